@@ -1,0 +1,65 @@
+# Thin wrapper around CMake for the README's commands. `make demo` and `make test` install the
+# Debian packages droptest needs (as root; otherwise they print the apt-get line and stop).
+
+BUILD      ?= build
+BUILD_ASAN ?= build-asan
+JOBS       ?= $(shell nproc 2>/dev/null || echo 2)
+GEAR       ?= campaigns/gears/paper_mlg.lua
+
+# Build and test dependencies, all Debian 12 packages (docs/dependencies.md says why each).
+PACKAGES = gcc make libc6-dev cmake pkg-config liblua5.4-dev libsundials-dev libcjson-dev \
+           libcmocka-dev
+
+.PHONY: all deps configure build demo test check check-asan perf format clean
+
+all: build
+
+deps:
+	@missing=""; \
+	for p in $(PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" != 0 ]; then \
+	    echo "droptest: missing Debian packages:$$missing"; \
+	    echo "run as root:  apt-get update && apt-get install -y --no-install-recommends$$missing"; \
+	    exit 1; \
+	  fi; \
+	  echo "droptest: installing$$missing"; \
+	  apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $$missing; \
+	fi
+
+configure: deps
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+# The main job: the paper's gear at the sink speeds of Tables 3-4 (4, 5, 6, 7 m/s), lift ratio 1.
+demo: build
+	@for v in 4 5 6 7; do \
+	  $(BUILD)/droptest simulate --gear $(GEAR) --sink $$v --lift 1 || exit $$?; echo; \
+	done
+
+# The whole suite: the release build, then the same tests under AddressSanitizer and UBSan.
+test: build
+	ctest --test-dir $(BUILD) --output-on-failure
+	$(MAKE) --no-print-directory check-asan
+
+check: test
+
+check-asan: deps
+	cmake -S . -B $(BUILD_ASAN) -DCMAKE_BUILD_TYPE=Debug -DDROPTEST_SANITIZE=ON
+	cmake --build $(BUILD_ASAN) -j $(JOBS)
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  ctest --test-dir $(BUILD_ASAN) --output-on-failure
+
+# Benchmarks, not tests: figures go to docs/performance.md.
+perf: build
+	$(BUILD)/tests/bench_drop
+
+format:
+	clang-format -i core/*.c core/*.h lua/*.c lua/*.h tests/*.c tests/*.h tests/perf/*.c
+
+clean:
+	rm -rf $(BUILD) $(BUILD_ASAN)

@@ -1,0 +1,502 @@
+#include "drop.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+const struct drop_channel_info drop_channels[DROP_NCHANNELS] = {
+    [DROP_CH_TIME] = {"time", "s", "time from the start of the run"},
+    [DROP_CH_CG_DISPLACEMENT] = {"cg_displacement", "m",
+                                 "sprung-mass (CG) displacement, down from touchdown"},
+    [DROP_CH_STROKE] = {"stroke", "m", "shock-absorber stroke S, from full extension"},
+    [DROP_CH_TIRE_DEFLECTION] = {"tire_deflection", "m", "tire deflection delta"},
+    [DROP_CH_CG_VELOCITY] = {"cg_velocity", "m/s", "sprung-mass velocity, down"},
+    [DROP_CH_AXLE_VELOCITY] = {"axle_velocity", "m/s", "unsprung-mass velocity, down"},
+    [DROP_CH_AIR_FORCE] = {"air_force", "N", "air-spring force F_a (Eq. 2)"},
+    [DROP_CH_OIL_FORCE] = {"oil_force", "N", "oil damping force F_h (Eq. 3)"},
+    [DROP_CH_FRICTION_FORCE] = {"friction_force", "N", "strut friction F_f (Eq. 4)"},
+    [DROP_CH_LIMIT_FORCE] = {"limit_force", "N", "stroke-limit force F_l (Eq. 6)"},
+    [DROP_CH_STRUT_FORCE] = {"strut_force", "N", "strut force F_a + F_h + F_f + F_l"},
+    [DROP_CH_TIRE_FORCE] = {"tire_force", "N", "tire vertical force F_t (Eq. 5)"},
+    [DROP_CH_LIFT] = {"lift", "N", "lift on the sprung mass"},
+};
+
+static const char *const model_names[DROP_MODEL_COUNT] = {
+    [DROP_THEORETICAL] = "theoretical",
+    [DROP_REDUCED_MASS] = "reduced-mass",
+};
+
+const char *drop_model_name(enum drop_model m)
+{
+    return m >= 0 && m < DROP_MODEL_COUNT ? model_names[m] : "?";
+}
+
+int drop_model_parse(const char *name, enum drop_model *m)
+{
+    for (int i = 0; i < DROP_MODEL_COUNT; i++) {
+        if (strcmp(name, model_names[i]) == 0) {
+            *m = (enum drop_model)i;
+            return 0;
+        }
+    }
+    return -1;
+}
+
+void drop_options_default(struct drop_options *o)
+{
+    o->duration = 1.0;
+    o->rate = 1000.0;
+    o->rtol = 1e-6;
+    o->max_step = 1e-3;
+    o->settle_velocity = 1e-3;
+    o->keep_history = 1;
+}
+
+int drop_condition_check(const struct drop_condition *c, char *err, size_t errlen)
+{
+    if (!(isfinite(c->sink_speed) && c->sink_speed >= 0.0 && c->sink_speed <= 20.0)) {
+        snprintf(err, errlen, "sink speed = %g m/s: expected 0 to 20 m/s", c->sink_speed);
+        return -1;
+    }
+    if (!(isfinite(c->lift_ratio) && c->lift_ratio >= 0.0 && c->lift_ratio <= 1.0)) {
+        snprintf(err, errlen, "lift ratio N = %g: expected 0 to 1 (Eq. 10: N <= 1.0)",
+                 c->lift_ratio);
+        return -1;
+    }
+    if (!(isfinite(c->release_height) && c->release_height >= 0.0 && c->release_height <= 20.0)) {
+        snprintf(err, errlen, "release height = %g m: expected 0 to 20 m", c->release_height);
+        return -1;
+    }
+    double fall = sqrt(2.0 * DROP_G * c->release_height);
+    if (c->sink_speed > 0.0 && c->release_height > 0.0 && fall > c->sink_speed) {
+        snprintf(err, errlen,
+                 "release height = %g m: a free fall from it alone reaches %.4g m/s, above "
+                 "the sink speed of %g m/s; give the height alone, or a lower one",
+                 c->release_height, fall, c->sink_speed);
+        return -1;
+    }
+    return 0;
+}
+
+void drop_result_free(struct drop_result *r)
+{
+    if (!r) return;
+    free(r->history.data);
+    r->history.data = NULL;
+    r->history.n = r->history.cap = 0;
+}
+
+/* ---- the two-mass model, Eq. 1-7 ---------------------------------------------------------- */
+
+/* States: CG (sprung-mass) displacement and velocity, stroke and stroke velocity, x down.
+ * The stroke is a state of its own, not x1 - x2: the events on S and S' must not lose their
+ * zero to cancellation between two nearly equal displacements or velocities. */
+enum { X1, V1, S, VS, NSTATE };
+enum { Q_GROUND_CG, Q_STRUT, Q_OIL, Q_FRICTION, Q_TIRE_DAMPING, Q_LIFT, NQUAD };
+enum {
+    R_CONTACT,         /* x2: the tire touches (rising) or leaves (falling) the platform */
+    R_TOPOUT,          /* S: the strut leaves or reaches full extension */
+    R_BOTTOMOUT,       /* S - S_max: the strut reaches or leaves its structural stroke */
+    R_STROKE_VELOCITY, /* S': falling through zero, a maximum of the stroke */
+    R_CG_VELOCITY,     /* x1': falling through zero, a maximum of the CG displacement */
+    R_AXLE_VELOCITY,   /* x2': falling through zero, a maximum of the tire deflection */
+    R_TIRE_PEAK,       /* dF_t/dt in contact: falling through zero, a tire-force peak */
+    R_STRUT_PEAK,      /* dF_s/dt in contact: falling through zero, a strut-force peak */
+    NROOT
+};
+
+struct twomass {
+    const struct gear *gear;
+    double m1, m2; /* kg: the gear's, or the effective sprung mass of the reduced-mass drop */
+    double lift;   /* N, L of Eq. 7 once on */
+    int lift_on;   /* lift acts from touchdown */
+    int on_ground; /* the tire touches the platform: set and cleared by the contact events */
+    double s0;     /* m, the stroke at rest on the top-out stop */
+};
+
+struct twomass_eval {
+    double stroke, velocity, x2, v2, lift, a1, a2;
+    struct strut_forces s;
+    struct tire_forces t;
+};
+
+static void twomass_eval(const struct twomass *m, const double *y, struct twomass_eval *e)
+{
+    e->stroke = y[S];
+    e->velocity = y[VS];
+    e->x2 = y[X1] - y[S];
+    e->v2 = y[V1] - y[VS];
+    strut_eval(&m->gear->strut, e->stroke, e->velocity, &e->s);
+    /* Eq. 11 with L0 = 0: the tire deflection is the axle travel x2 past contact. */
+    tire_eval(&m->gear->tire, e->x2, e->v2, &e->t);
+    e->lift = m->lift_on ? m->lift : 0.0;
+    /* Eq. 1 with erratum 2, x down: the strut force F_a + F_h + F_f + F_l pushes the masses
+     * apart, the lift pushes the sprung mass up, the tire the unsprung mass.
+     *   M1 x1'' = M1 g - L - F_strut
+     *   M2 x2'' = M2 g - F_t + F_strut */
+    e->a1 = DROP_G - (e->lift + e->s.total) / m->m1;
+    e->a2 = DROP_G + (e->s.total - e->t.force) / m->m2;
+}
+
+static int twomass_rhs(double t, const double *y, double *ydot, void *user)
+{
+    (void)t;
+    struct twomass_eval e;
+    twomass_eval(user, y, &e);
+    ydot[X1] = y[V1];
+    ydot[V1] = e.a1;
+    ydot[S] = y[VS];
+    ydot[VS] = e.a1 - e.a2;
+    return isfinite(e.a1) && isfinite(e.a2) ? 0 : 1;
+}
+
+static int twomass_jac(double t, const double *y, double *J, void *user)
+{
+    (void)t;
+    const struct twomass *m = user;
+    struct twomass_eval e;
+    twomass_eval(m, y, &e);
+    double fs = e.s.d_stroke, fv = e.s.d_velocity; /* partials of F_strut in S and S' */
+    double td = e.t.d_deflection, tv = e.t.d_rate; /* partials of F_t in delta and delta' */
+#define JAC(row, col) J[(col)*NSTATE + (row)]
+    memset(J, 0, NSTATE * NSTATE * sizeof *J);
+    /* a1 depends on S, S'; a2 on S, S' and, through delta = x1 - S, delta' = x1' - S', on
+     * x1, x1'. */
+    double a1[NSTATE] = {0.0, 0.0, -fs / m->m1, -fv / m->m1};
+    double a2[NSTATE] = {-td / m->m2, -tv / m->m2, (fs + td) / m->m2, (fv + tv) / m->m2};
+    JAC(X1, V1) = 1.0;
+    JAC(S, VS) = 1.0;
+    for (int c = 0; c < NSTATE; c++) {
+        JAC(V1, c) = a1[c];
+        JAC(VS, c) = a1[c] - a2[c];
+    }
+#undef JAC
+    return 0;
+}
+
+static int twomass_quad(double t, const double *y, double *qdot, void *user)
+{
+    (void)t;
+    struct twomass_eval e;
+    twomass_eval(user, y, &e);
+    qdot[Q_GROUND_CG] = e.t.force * y[V1];  /* work of the ground force along the CG travel */
+    qdot[Q_STRUT] = e.s.total * e.velocity; /* work of the strut force along the stroke */
+    qdot[Q_OIL] = e.s.oil * e.velocity;
+    qdot[Q_FRICTION] = e.s.friction * e.velocity;
+    qdot[Q_TIRE_DAMPING] = (e.t.force - e.t.elastic) * e.v2;
+    qdot[Q_LIFT] = e.lift * y[V1];
+    return 0;
+}
+
+static int twomass_roots(double t, const double *y, double *g, void *user)
+{
+    (void)t;
+    const struct twomass *m = user;
+    struct twomass_eval e;
+    twomass_eval(m, y, &e);
+    int contact = m->on_ground;
+    g[R_CONTACT] = e.x2;
+    g[R_TOPOUT] = e.stroke;
+    g[R_BOTTOMOUT] = e.stroke - m->gear->strut.stroke;
+    g[R_STROKE_VELOCITY] = e.velocity;
+    g[R_CG_VELOCITY] = y[V1];
+    g[R_AXLE_VELOCITY] = e.v2;
+    /* Rates of the forces by the chain rule along the motion; -1 off the ground (the flag
+     * changes only at a restart), so that only a fall through zero in contact is a peak. */
+    g[R_TIRE_PEAK] = contact ? e.t.d_deflection * e.v2 + e.t.d_rate * e.a2 : -1.0;
+    g[R_STRUT_PEAK] = contact ? e.s.d_stroke * e.velocity + e.s.d_velocity * (e.a1 - e.a2) : -1.0;
+    return 0;
+}
+
+/* Kinetic + gravity + stored elastic energy + what has been dissipated or done against the
+ * lift. It stays constant along an exact solution: the energy balance. */
+static double twomass_energy(const struct twomass *m, const double *y, const double *q)
+{
+    const struct gear *g = m->gear;
+    double x2 = y[X1] - y[S], v2 = y[V1] - y[VS];
+    return 0.5 * m->m1 * y[V1] * y[V1] + 0.5 * m->m2 * v2 * v2 -
+           DROP_G * (m->m1 * y[X1] + m->m2 * x2) + strut_air_energy(&g->strut, y[S]) +
+           strut_limit_energy(&g->strut, y[S]) + tire_energy(&g->tire, x2) + q[Q_OIL] +
+           q[Q_FRICTION] + q[Q_TIRE_DAMPING] + q[Q_LIFT];
+}
+
+struct run {
+    struct twomass m;
+    const struct drop_options *o;
+    struct drop_result *r;
+    int contact;      /* the first contact has happened */
+    double e0;        /* the energy at the start */
+    double max_error; /* J, the largest energy-balance error over the samples */
+};
+
+static void record_max_cg(struct run *run, double value, double t, const double *q)
+{
+    struct metrics *mt = &run->r->metrics;
+    if (metrics_peak(mt, METRIC_MAX_CG_DISPLACEMENT, METRIC_TIME_MAX_CG_DISPLACEMENT, value, t)) {
+        mt->v[METRIC_SYSTEM_ENERGY] = q[Q_GROUND_CG];
+        mt->v[METRIC_STRUT_ENERGY] = q[Q_STRUT];
+    }
+}
+
+static void record_max_deflection(struct metrics *mt, double deflection)
+{
+    double *v = &mt->v[METRIC_MAX_TIRE_DEFLECTION];
+    if (isnan(*v) || deflection > *v) *v = deflection;
+}
+
+static void record_contact(struct run *run, double t, const double *y)
+{
+    struct metrics *mt = &run->r->metrics;
+    run->contact = 1;
+    run->m.lift_on = 1;
+    mt->v[METRIC_TIME_CONTACT] = t;
+    mt->v[METRIC_SINK_SPEED_CONTACT] = y[V1] - y[VS];
+}
+
+/* Peaks come exactly from the events; the samples also feed them, so that a peak at the
+ * start or the end of the run (no event there) is still seen. */
+static int sample(struct run *run, double t, const double *y, const double *q)
+{
+    struct twomass_eval e;
+    struct metrics *mt = &run->r->metrics;
+    twomass_eval(&run->m, y, &e);
+    double cg = y[X1] - run->m.s0, deflection = e.x2 > 0.0 ? e.x2 : 0.0;
+
+    double err = fabs(twomass_energy(&run->m, y, q) - run->e0);
+    if (err > run->max_error) run->max_error = err;
+
+    if (run->contact) {
+        record_max_cg(run, cg, t, q);
+        metrics_peak(mt, METRIC_MAX_STROKE, METRIC_TIME_MAX_STROKE, e.stroke, t);
+        metrics_peak(mt, METRIC_MAX_TIRE_FORCE, METRIC_TIME_MAX_TIRE_FORCE, e.t.force, t);
+        metrics_peak(mt, METRIC_MAX_STRUT_FORCE, METRIC_TIME_MAX_STRUT_FORCE, e.s.total, t);
+    }
+    if (run->contact) record_max_deflection(mt, deflection);
+
+    if (run->o->keep_history) {
+        struct drop_history *h = &run->r->history;
+        if (h->n == h->cap) {
+            size_t cap = h->cap ? 2 * h->cap : 1024;
+            double *d = realloc(h->data, cap * DROP_NCHANNELS * sizeof *d);
+            if (!d) {
+                snprintf(run->r->message, sizeof run->r->message,
+                         "out of memory for %zu time-history samples", cap);
+                return -1;
+            }
+            h->data = d;
+            h->cap = cap;
+        }
+        double *row = h->data + h->n++ * DROP_NCHANNELS;
+        row[DROP_CH_TIME] = t;
+        row[DROP_CH_CG_DISPLACEMENT] = cg;
+        row[DROP_CH_STROKE] = e.stroke;
+        row[DROP_CH_TIRE_DEFLECTION] = deflection;
+        row[DROP_CH_CG_VELOCITY] = y[V1];
+        row[DROP_CH_AXLE_VELOCITY] = e.v2;
+        row[DROP_CH_AIR_FORCE] = e.s.air;
+        row[DROP_CH_OIL_FORCE] = e.s.oil;
+        row[DROP_CH_FRICTION_FORCE] = e.s.friction;
+        row[DROP_CH_LIMIT_FORCE] = e.s.limit;
+        row[DROP_CH_STRUT_FORCE] = e.s.total;
+        row[DROP_CH_TIRE_FORCE] = e.t.force;
+        row[DROP_CH_LIFT] = e.lift;
+    }
+
+    /* Settled: both masses slower than the settle velocity and their accelerations below
+     * what that velocity could change in 0.1 s, some time after contact. */
+    double vs = run->o->settle_velocity, as = 10.0 * vs;
+    int settled = run->contact && t > mt->v[METRIC_TIME_CONTACT] + 0.05 && fabs(y[V1]) < vs &&
+                  fabs(e.v2) < vs && fabs(e.a1) < as && fabs(e.a2) < as;
+    return settled ? 1 : 0;
+}
+
+/* An event: keep the peak it marks, and restart where the right-hand side jumps or kinks
+ * (lift switched on at touchdown, the tire curve and the stroke limits at their ends). */
+static int on_event(struct run *run, struct solver *sv, double t, const double *y, const double *q,
+                    const int *roots)
+{
+    struct twomass_eval e;
+    struct metrics *mt = &run->r->metrics;
+    int restart = 0;
+    if (roots[R_CONTACT] > 0 && !run->contact) record_contact(run, t, y);
+    if (roots[R_CONTACT]) run->m.on_ground = roots[R_CONTACT] > 0;
+    twomass_eval(&run->m, y, &e);
+    if (roots[R_CONTACT] || roots[R_TOPOUT] || roots[R_BOTTOMOUT]) restart = 1;
+    if (run->contact) {
+        if (roots[R_STROKE_VELOCITY] < 0)
+            metrics_peak(mt, METRIC_MAX_STROKE, METRIC_TIME_MAX_STROKE, e.stroke, t);
+        if (roots[R_CG_VELOCITY] < 0) record_max_cg(run, y[X1] - run->m.s0, t, q);
+        if (roots[R_AXLE_VELOCITY] < 0) record_max_deflection(mt, e.x2);
+        if (roots[R_TIRE_PEAK] < 0)
+            metrics_peak(mt, METRIC_MAX_TIRE_FORCE, METRIC_TIME_MAX_TIRE_FORCE, e.t.force, t);
+        if (roots[R_STRUT_PEAK] < 0)
+            metrics_peak(mt, METRIC_MAX_STRUT_FORCE, METRIC_TIME_MAX_STRUT_FORCE, e.s.total, t);
+    }
+    if (restart && solver_restart(sv, t, y, q, run->r->message, sizeof run->r->message)) return -1;
+    return 0;
+}
+
+static int run_twomass(const struct gear *g, double m1, double m2, double lift,
+                       const struct drop_condition *c, const struct drop_options *o,
+                       struct drop_result *r)
+{
+    struct run run = {.m = {g, m1, m2, lift, 0, 0, strut_topout_stroke(&g->strut)}, .o = o, .r = r};
+    struct solver *sv = NULL;
+    double y[NSTATE], q[NQUAD] = {0}, atol[NSTATE];
+    int roots[NROOT];
+    double h = c->release_height;
+    /* Free fall from h to contact adds 2 g h to the square of the starting speed. */
+    double v0 =
+        h > 0.0 ? sqrt(fmax(c->sink_speed * c->sink_speed - 2.0 * DROP_G * h, 0.0)) : c->sink_speed;
+
+    drop_result_free(r);
+    metrics_clear(&r->metrics);
+    r->stats = (struct solver_stats){0};
+    r->failed = 0;
+    r->message[0] = '\0';
+
+    /* Eq. 12: both masses at the sink speed, the strut at rest on its top-out stop. */
+    y[X1] = run.m.s0 - h;
+    y[V1] = v0;
+    y[S] = run.m.s0;
+    y[VS] = 0.0;
+    if (h == 0.0) {
+        record_contact(&run, 0.0, y);
+        run.m.on_ground = 1;
+    }
+    /* Absolute tolerances scale with rtol: 0.1 m of travel, 1 m/s of speed. */
+    atol[X1] = atol[S] = 0.1 * o->rtol;
+    atol[V1] = atol[VS] = 1.0 * o->rtol;
+
+    struct solver_problem p = {NSTATE,      NQUAD,       NROOT,        &run.m,
+                               twomass_rhs, twomass_jac, twomass_quad, twomass_roots};
+    struct solver_settings set = {o->rtol, atol, o->max_step, 100000};
+    if (solver_open(&sv, &p, &set, 0.0, y, q, r->message, sizeof r->message)) goto fail;
+
+    run.e0 = twomass_energy(&run.m, y, q);
+    size_t nsamples = (size_t)floor(o->duration * o->rate + 1e-9);
+    if (o->keep_history) {
+        r->history.data = malloc((nsamples + 1) * DROP_NCHANNELS * sizeof *r->history.data);
+        r->history.cap = r->history.data ? nsamples + 1 : 0;
+    }
+    double t = 0.0;
+    int settled = sample(&run, t, y, q);
+    if (settled < 0) goto fail;
+    for (size_t k = 1; k <= nsamples && !settled; k++) {
+        double tout = (double)k / o->rate;
+        int flag;
+        while ((flag = solver_advance(sv, tout, &t, y, q, roots, r->message, sizeof r->message)) ==
+               SOLVER_EVENT) {
+            if (on_event(&run, sv, t, y, q, roots)) goto fail;
+        }
+        if (flag == SOLVER_FAILED) goto fail;
+        settled = sample(&run, tout, y, q);
+        if (settled < 0) goto fail;
+    }
+    solver_add_stats(sv, &r->stats);
+    solver_close(sv);
+    sv = NULL;
+
+    struct metrics *mt = &r->metrics;
+    if (!run.contact) {
+        snprintf(r->message, sizeof r->message,
+                 "no contact within the duration of %g s (release height %g m)", o->duration, h);
+        goto fail;
+    }
+    mt->v[METRIC_SETTLED] = settled ? 1.0 : 0.0;
+    mt->v[METRIC_END_TIME] = t;
+    mt->v[METRIC_LIFT] = lift;
+    mt->v[METRIC_DROP_MASS] = m1 + m2;
+    /* Residual relative to the energy the gear must absorb: the kinetic energy at contact
+     * and the fall through the maximum CG displacement. */
+    double vc = mt->v[METRIC_SINK_SPEED_CONTACT], d = mt->v[METRIC_MAX_CG_DISPLACEMENT];
+    double eref = 0.5 * (m1 + m2) * vc * vc + (m1 + m2) * DROP_G * fmax(fabs(d), 1e-3);
+    mt->v[METRIC_ENERGY_RESIDUAL] = run.max_error / eref;
+    metrics_finish(mt, (g->sprung_mass + g->unsprung_mass) * DROP_G);
+    return 0;
+fail:
+    if (sv) {
+        solver_add_stats(sv, &r->stats);
+        solver_close(sv);
+    }
+    r->failed = 1;
+    return -1;
+}
+
+/* ---- the reduced-mass free drop, 14 CFR 23.725(b) ----------------------------------------- */
+
+static int run_reduced_mass(const struct gear *g, const struct drop_condition *c,
+                            const struct drop_options *o, struct drop_result *r)
+{
+    const double w = (g->sprung_mass + g->unsprung_mass) * DROP_G;
+    const double n = c->lift_ratio;
+    /* h: the free-fall height that gives the sink speed at contact. */
+    double vc = c->release_height > 0.0 && c->sink_speed == 0.0
+                    ? sqrt(2.0 * DROP_G * c->release_height)
+                    : c->sink_speed;
+    double h = vc * vc / (2.0 * DROP_G);
+    double d = g->strut.stroke; /* first guess of the CG travel after contact */
+    struct solver_stats total = {0};
+    for (int it = 1; it <= 50; it++) {
+        /* W_e = W (h + (1 - L) d) / (h + d), L the lift ratio (NOTES.md model map). */
+        double we = h + d > 0.0 ? w * (h + (1.0 - n) * d) / (h + d) : w;
+        double m1 = we / DROP_G - g->unsprung_mass;
+        if (!(m1 > 0.0)) {
+            snprintf(r->message, sizeof r->message,
+                     "effective mass %g kg is not above the unsprung mass %g kg (d = %g m)",
+                     we / DROP_G, g->unsprung_mass, d);
+            r->failed = 1;
+            return -1;
+        }
+        int rc = run_twomass(g, m1, g->unsprung_mass, 0.0, c, o, r);
+        total.steps += r->stats.steps;
+        total.rhs_evals += r->stats.rhs_evals;
+        total.jac_evals += r->stats.jac_evals;
+        total.root_evals += r->stats.root_evals;
+        total.restarts += r->stats.restarts;
+        total.error_test_fails += r->stats.error_test_fails;
+        total.nonlin_fails += r->stats.nonlin_fails;
+        r->stats = total;
+        if (rc) return -1;
+        double dn = r->metrics.v[METRIC_MAX_CG_DISPLACEMENT];
+        r->metrics.v[METRIC_EFFECTIVE_MASS] = we / DROP_G;
+        r->metrics.v[METRIC_EFFECTIVE_MASS_ITERATIONS] = it;
+        if (fabs(dn - d) <= 1e-7 + 1e-6 * fabs(dn)) return 0;
+        d = dn;
+    }
+    snprintf(r->message, sizeof r->message,
+             "effective mass did not converge in 50 iterations on d (last d = %g m)", d);
+    r->failed = 1;
+    return -1;
+}
+
+int drop_run(const struct gear *g, enum drop_model model, const struct drop_condition *c,
+             const struct drop_options *o, struct drop_result *r)
+{
+    memset(r, 0, sizeof *r);
+    metrics_clear(&r->metrics);
+    if (drop_condition_check(c, r->message, sizeof r->message)) {
+        r->failed = 1;
+        return -1;
+    }
+    if (c->sink_speed == 0.0 && c->release_height == 0.0 && model == DROP_REDUCED_MASS) {
+        snprintf(r->message, sizeof r->message,
+                 "reduced-mass drop needs a sink speed or a release height above 0");
+        r->failed = 1;
+        return -1;
+    }
+    switch (model) {
+    case DROP_THEORETICAL: {
+        /* Eq. 7 / Eq. 10: L = N (M1 + M2) g */
+        double lift = c->lift_ratio * (g->sprung_mass + g->unsprung_mass) * DROP_G;
+        return run_twomass(g, g->sprung_mass, g->unsprung_mass, lift, c, o, r);
+    }
+    case DROP_REDUCED_MASS:
+        return run_reduced_mass(g, c, o, r);
+    default:
+        snprintf(r->message, sizeof r->message, "unknown model %d", (int)model);
+        r->failed = 1;
+        return -1;
+    }
+}

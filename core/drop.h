@@ -1,0 +1,96 @@
+/* drop: one drop of a gear, run by a model, with its metrics and its time history.
+ *
+ * Models: `theoretical`, the two-mass model of Eq. 1-7 with a constant lift
+ * L = N (M1 + M2) g on the sprung mass from touchdown; and `reduced-mass`, the free drop
+ * without lift of an effective mass (14 CFR 23.725(b)), iterated on the CG travel d. A run
+ * starts at touchdown with the sink speed, or from a release height above contact. */
+#ifndef DROPTEST_DROP_H
+#define DROPTEST_DROP_H
+
+#include <stddef.h>
+
+#include "gear.h"
+#include "metrics.h"
+#include "solver.h"
+
+/* Standard gravity, m/s2. */
+#define DROP_G 9.80665
+
+enum drop_model { DROP_THEORETICAL, DROP_REDUCED_MASS, DROP_MODEL_COUNT };
+
+/* "theoretical" or "reduced-mass". */
+const char *drop_model_name(enum drop_model m);
+
+/* Returns 0 and *m for a known name, -1 otherwise. */
+int drop_model_parse(const char *name, enum drop_model *m);
+
+struct drop_condition {
+    double sink_speed;     /* m/s, vertical speed at contact */
+    double lift_ratio;     /* N, lift over weight, 0 to 1 (Eq. 10) */
+    double release_height; /* m, start this far above contact in free fall; 0: at touchdown */
+};
+
+struct drop_options {
+    double duration;        /* s, time limit from the start */
+    double rate;            /* Hz, time-history samples */
+    double rtol;            /* relative tolerance; absolute ones scale with it */
+    double max_step;        /* s, largest solver step */
+    double settle_velocity; /* m/s: settled when both masses move slower, and hardly accelerate */
+    int keep_history;       /* 0: metrics only */
+};
+
+/* The defaults: 1 s, 1 kHz, rtol 1e-6, 1 ms steps at most, settled below 1 mm/s, history. */
+void drop_options_default(struct drop_options *o);
+
+enum drop_channel {
+    DROP_CH_TIME,
+    DROP_CH_CG_DISPLACEMENT,
+    DROP_CH_STROKE,
+    DROP_CH_TIRE_DEFLECTION,
+    DROP_CH_CG_VELOCITY,
+    DROP_CH_AXLE_VELOCITY,
+    DROP_CH_AIR_FORCE,
+    DROP_CH_OIL_FORCE,
+    DROP_CH_FRICTION_FORCE,
+    DROP_CH_LIMIT_FORCE,
+    DROP_CH_STRUT_FORCE,
+    DROP_CH_TIRE_FORCE,
+    DROP_CH_LIFT,
+    DROP_NCHANNELS
+};
+
+struct drop_channel_info {
+    const char *name;
+    const char *unit;
+    const char *description;
+};
+
+extern const struct drop_channel_info drop_channels[DROP_NCHANNELS];
+
+/* Samples, row after row of DROP_NCHANNELS values. */
+struct drop_history {
+    size_t n, cap;
+    double *data;
+};
+
+struct drop_result {
+    int failed; /* 0: the run completed; 1: it failed, message says why */
+    char message[512];
+    struct metrics metrics;
+    struct drop_history history;
+    struct solver_stats stats;
+};
+
+/* Runs one drop. Returns 0, or -1 with r->failed set and the reason in r->message (a bad
+ * condition, a solver failure, no contact within the duration). r owns its history
+ * afterwards in both cases: free it with drop_result_free. The gear must pass gear_check. */
+int drop_run(const struct gear *g, enum drop_model model, const struct drop_condition *c,
+             const struct drop_options *o, struct drop_result *r);
+
+/* Checks a condition: the parameter, its value, unit and the expected range on failure. */
+int drop_condition_check(const struct drop_condition *c, char *err, size_t errlen);
+
+/* Frees the history; r may be NULL. */
+void drop_result_free(struct drop_result *r);
+
+#endif

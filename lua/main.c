@@ -1,0 +1,55 @@
+/* droptest: landing-gear drop-test campaigns. main() dispatches to the verbs. */
+#include <stdio.h>
+#include <string.h>
+
+#include "verbs.h"
+
+static const struct verb {
+    const char *name;
+    int (*run)(int argc, char **argv);
+    const char *summary;
+} verbs[] = {
+    {"simulate", verb_simulate, "drop a gear once with a model and print its figures"},
+    {NULL, NULL, NULL},
+};
+
+static void usage(FILE *f)
+{
+    fputs("usage: droptest VERB [options]      droptest VERB --help for a verb's options\n\n"
+          "verbs:\n",
+          f);
+    for (const struct verb *v = verbs; v->name; v++)
+        fprintf(f, "  %-10s %s\n", v->name, v->summary);
+    fputs("\nExit codes: 0 ok, 1 a run failed, 2 bad arguments or input.\n", f);
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return EXIT_BAD_INPUT;
+    }
+    if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0 ||
+        strcmp(argv[1], "help") == 0) {
+        if (argc > 2 && strcmp(argv[1], "help") == 0) {
+            for (const struct verb *v = verbs; v->name; v++) {
+                if (strcmp(v->name, argv[2]) == 0) {
+                    char help[] = "--help";
+                    char *args[] = {argv[2], help, NULL};
+                    return v->run(2, args);
+                }
+            }
+        }
+        usage(stdout);
+        return EXIT_OK;
+    }
+    if (strcmp(argv[1], "--version") == 0) {
+        printf("droptest %s\n", DROPTEST_VERSION);
+        return EXIT_OK;
+    }
+    for (const struct verb *v = verbs; v->name; v++)
+        if (strcmp(v->name, argv[1]) == 0) return v->run(argc - 1, argv + 1);
+    fprintf(stderr, "droptest: unknown verb '%s'\n", argv[1]);
+    usage(stderr);
+    return EXIT_BAD_INPUT;
+}

@@ -1,0 +1,193 @@
+#include "sandbox.h"
+
+#include <lauxlib.h>
+#include <lualib.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+struct budget {
+    size_t used, limit;
+    long instructions, executed;
+};
+
+#define HOOK_EVERY 1000
+
+static void *limited_alloc(void *ud, void *ptr, size_t osize, size_t nsize)
+{
+    struct budget *b = ud;
+    size_t old = ptr ? osize : 0;
+    if (nsize == 0) {
+        free(ptr);
+        b->used -= old;
+        return NULL;
+    }
+    if (nsize > old && b->used - old + nsize > b->limit)
+        return NULL; /* Lua raises "not enough memory" */
+    void *p = realloc(ptr, nsize);
+    if (p) b->used = b->used - old + nsize;
+    return p;
+}
+
+static struct budget *budget_of(lua_State *L)
+{
+    void *ud = NULL;
+    lua_getallocf(L, &ud);
+    return ud;
+}
+
+/* The count hook of Redis' script_lua.c: past the limit it raises, and re-arms itself to fire
+ * at every instruction, so that a pcall in the script cannot swallow the limit. */
+static void count_hook(lua_State *L, lua_Debug *ar)
+{
+    (void)ar;
+    struct budget *b = budget_of(L);
+    b->executed += HOOK_EVERY;
+    if (b->instructions > 0 && b->executed > b->instructions) {
+        lua_sethook(L, count_hook, LUA_MASKCOUNT, 1);
+        luaL_error(L, "instruction limit of %ld exceeded (raise it with --max-instructions)",
+                   b->instructions);
+    }
+}
+
+static int unknown_global(lua_State *L)
+{
+    const char *name = lua_tostring(L, 2);
+    return luaL_error(L, "unknown global '%s'", name ? name : "?");
+}
+
+lua_State *sandbox_new(const struct sandbox_limits *limits, char *err, size_t errlen)
+{
+    struct budget *b = calloc(1, sizeof *b);
+    if (!b) {
+        snprintf(err, errlen, "out of memory for the Lua state");
+        return NULL;
+    }
+    b->limit = limits->memory;
+    b->instructions = limits->instructions;
+    lua_State *L = lua_newstate(limited_alloc, b);
+    if (!L) {
+        free(b);
+        snprintf(err, errlen, "cannot create a Lua state within %zu bytes", limits->memory);
+        return NULL;
+    }
+    static const luaL_Reg libs[] = {
+        {LUA_GNAME, luaopen_base},        {LUA_MATHLIBNAME, luaopen_math},
+        {LUA_STRLIBNAME, luaopen_string}, {LUA_TABLIBNAME, luaopen_table},
+        {LUA_UTF8LIBNAME, luaopen_utf8},  {NULL, NULL}};
+    for (const luaL_Reg *lib = libs; lib->func; lib++) {
+        luaL_requiref(L, lib->name, lib->func, 1);
+        lua_pop(L, 1);
+    }
+    /* Hide the string metatable (whose __index is the shared string library). */
+    lua_pushliteral(L, "");
+    if (lua_getmetatable(L, -1)) {
+        lua_pushboolean(L, 0);
+        lua_setfield(L, -2, "__metatable");
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+    lua_sethook(L, count_hook, LUA_MASKCOUNT, HOOK_EVERY);
+    return L;
+}
+
+/* Copies of the libraries, so that a chunk that changes one changes only its own. */
+static void copy_table(lua_State *L, const char *name, const char *const *skip)
+{
+    lua_getglobal(L, name);
+    lua_newtable(L);
+    lua_pushnil(L);
+    while (lua_next(L, -3)) {
+        int keep = 1;
+        for (const char *const *s = skip; s && *s; s++)
+            if (lua_type(L, -2) == LUA_TSTRING && strcmp(lua_tostring(L, -2), *s) == 0) keep = 0;
+        if (keep) {
+            lua_pushvalue(L, -2);
+            lua_insert(L, -2);
+            lua_settable(L, -4);
+        } else {
+            lua_pop(L, 1);
+        }
+    }
+    lua_remove(L, -2);
+}
+
+void sandbox_push_env(lua_State *L)
+{
+    static const char *const globals[] = {"assert",       "error",        "ipairs",   "next",
+                                          "pairs",        "pcall",        "print",    "rawequal",
+                                          "rawget",       "rawlen",       "rawset",   "select",
+                                          "setmetatable", "getmetatable", "tonumber", "tostring",
+                                          "type",         "xpcall",       "_VERSION", NULL};
+    static const char *const no_dump[] = {"dump", NULL};
+    lua_newtable(L);
+    for (const char *const *g = globals; *g; g++) {
+        lua_getglobal(L, *g);
+        lua_setfield(L, -2, *g);
+    }
+    copy_table(L, LUA_MATHLIBNAME, NULL);
+    lua_setfield(L, -2, LUA_MATHLIBNAME);
+    copy_table(L, LUA_STRLIBNAME, no_dump);
+    lua_setfield(L, -2, LUA_STRLIBNAME);
+    copy_table(L, LUA_TABLIBNAME, NULL);
+    lua_setfield(L, -2, LUA_TABLIBNAME);
+    copy_table(L, LUA_UTF8LIBNAME, NULL);
+    lua_setfield(L, -2, LUA_UTF8LIBNAME);
+    lua_pushvalue(L, -1);
+    lua_setfield(L, -2, "_G");
+    lua_newtable(L);
+    lua_pushcfunction(L, unknown_global);
+    lua_setfield(L, -2, "__index");
+    lua_setmetatable(L, -2);
+}
+
+/* The message handler of lua.c: the error message with a traceback. */
+static int msghandler(lua_State *L)
+{
+    const char *msg = lua_tostring(L, 1);
+    if (!msg) {
+        if (luaL_callmeta(L, 1, "__tostring") && lua_type(L, -1) == LUA_TSTRING) return 1;
+        msg = lua_pushfstring(L, "(error object is a %s value)", luaL_typename(L, 1));
+    }
+    luaL_traceback(L, L, msg, 1);
+    return 1;
+}
+
+int sandbox_pcall(lua_State *L, int nargs, int nresults, char *err, size_t errlen)
+{
+    struct budget *b = budget_of(L);
+    b->executed = 0;
+    lua_sethook(L, count_hook, LUA_MASKCOUNT, HOOK_EVERY);
+    int base = lua_gettop(L) - nargs;
+    lua_pushcfunction(L, msghandler);
+    lua_insert(L, base);
+    int rc = lua_pcall(L, nargs, nresults, base);
+    lua_remove(L, base);
+    if (rc != LUA_OK) {
+        snprintf(err, errlen, "%s", lua_tostring(L, -1) ? lua_tostring(L, -1) : "error");
+        lua_pop(L, 1);
+        return -1;
+    }
+    return 0;
+}
+
+int sandbox_dofile(lua_State *L, const char *path, char *err, size_t errlen)
+{
+    /* Mode "t": text only, never precompiled bytecode. */
+    if (luaL_loadfilex(L, path, "t") != LUA_OK) {
+        snprintf(err, errlen, "%s", lua_tostring(L, -1));
+        lua_pop(L, 1);
+        return -1;
+    }
+    sandbox_push_env(L);
+    lua_setupvalue(L, -2, 1); /* the chunk's _ENV */
+    return sandbox_pcall(L, 0, 1, err, errlen);
+}
+
+void sandbox_close(lua_State *L)
+{
+    if (!L) return;
+    struct budget *b = budget_of(L);
+    lua_close(L);
+    free(b);
+}

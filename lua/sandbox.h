@@ -1,0 +1,37 @@
+/* sandbox: a Lua 5.4 state for files users write (gear files now, campaigns later).
+ *
+ * An allow-list of libraries and globals (no os, io, package, load of bytecode); reading an
+ * unknown global is an error that names it. Memory is capped by the allocator and work by a
+ * count hook that, once the limit is hit, re-arms itself so that pcall cannot swallow it. Every
+ * chunk runs under lua_pcall with a message handler that adds a traceback. */
+#ifndef DROPTEST_SANDBOX_H
+#define DROPTEST_SANDBOX_H
+
+#include <stddef.h>
+
+#include <lua.h>
+
+struct sandbox_limits {
+    size_t memory;     /* bytes the state may hold */
+    long instructions; /* VM instructions a chunk may run; 0: no limit */
+};
+
+/* A new sandboxed state, or NULL with the reason in err. Close it with sandbox_close. */
+lua_State *sandbox_new(const struct sandbox_limits *limits, char *err, size_t errlen);
+
+/* Pushes a fresh environment table holding only the allowed globals. */
+void sandbox_push_env(lua_State *L);
+
+/* Loads the text file at path (never bytecode) with a fresh environment and runs it, leaving
+ * its first result on the stack. Returns 0, or -1 with "file:line: message" and a traceback in
+ * err and nothing pushed. */
+int sandbox_dofile(lua_State *L, const char *path, char *err, size_t errlen);
+
+/* Calls the function below nargs arguments on the stack under lua_pcall with the traceback
+ * handler, keeping nresults. Returns 0, or -1 with the message in err (nothing pushed). */
+int sandbox_pcall(lua_State *L, int nargs, int nresults, char *err, size_t errlen);
+
+/* Closes L and frees its allocator; L may be NULL. */
+void sandbox_close(lua_State *L);
+
+#endif

@@ -1,0 +1,269 @@
+/* droptest simulate: one drop of a gear by a model, printed as a table or JSON, its time
+ * history optionally written as CSV. */
+#include <cjson/cJSON.h>
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "drop.h"
+#include "gearfile.h"
+#include "report_units.h"
+#include "verbs.h"
+
+static const char usage[] =
+    "usage: droptest simulate --gear FILE --sink V [options]\n"
+    "\n"
+    "Drops a gear once with a model and prints the figures of the paper's Tables 3-4.\n"
+    "\n"
+    "  --gear FILE        gear file (Lua, SI units; see docs/gear-file.md)\n"
+    "  --sink V           sink speed at contact, m/s\n"
+    "  --lift N           lift ratio N = L / W, 0 to 1 (default 1)\n"
+    "  --model M          theoretical (default) or reduced-mass\n"
+    "  --height H         start H m above contact in free fall; alone, the sink speed\n"
+    "                     is sqrt(2 g H); with --sink, the start speed makes up the rest\n"
+    "  --duration T       time limit, s (default 1); the run also ends once settled\n"
+    "  --rate HZ          time-history sample rate, Hz (default 1000)\n"
+    "  --rtol R           solver relative tolerance (default 1e-6)\n"
+    "  --json             print one JSON object (SI units) instead of the table\n"
+    "  --csv FILE         write the time history as CSV (SI units, a unit in each header)\n"
+    "  -h, --help         this help\n"
+    "\n"
+    "Exit codes: 0 ok, 1 the run failed (the message says why), 2 bad arguments or gear.\n";
+
+int verb_parse_number(const char *verb, const char *option, const char *text, const char *unit,
+                      double *out)
+{
+    char *end = NULL;
+    errno = 0;
+    double v = strtod(text, &end);
+    if (errno || end == text || *end != '\0' || !isfinite(v)) {
+        fprintf(stderr, "droptest %s: %s '%s': expected a number (%s)\n", verb, option, text, unit);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+static int write_csv(const char *path, const struct drop_history *h)
+{
+    char tmp[4096];
+    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    FILE *f = fopen(tmp, "w");
+    if (!f) {
+        fprintf(stderr, "droptest simulate: --csv %s: cannot write: %s\n", path, strerror(errno));
+        return -1;
+    }
+    for (int c = 0; c < DROP_NCHANNELS; c++)
+        fprintf(f, "%s%s [%s]", c ? "," : "", drop_channels[c].name, drop_channels[c].unit);
+    fputc('\n', f);
+    for (size_t i = 0; i < h->n; i++) {
+        const double *row = h->data + i * DROP_NCHANNELS;
+        for (int c = 0; c < DROP_NCHANNELS; c++)
+            fprintf(f, "%s%.10g", c ? "," : "", row[c]);
+        fputc('\n', f);
+    }
+    int bad = ferror(f);
+    if (fclose(f) != 0) bad = 1;
+    if (bad || rename(tmp, path) != 0) {
+        fprintf(stderr, "droptest simulate: --csv %s: write failed: %s\n", path, strerror(errno));
+        remove(tmp);
+        return -1;
+    }
+    return 0;
+}
+
+static void print_json(const struct gear *g, enum drop_model model, const struct drop_condition *c,
+                       const struct drop_result *r)
+{
+    cJSON *root = cJSON_CreateObject();
+    cJSON_AddStringToObject(root, "gear", g->name);
+    cJSON_AddStringToObject(root, "model", drop_model_name(model));
+    cJSON_AddStringToObject(root, "status", r->failed ? "failed" : "ok");
+    if (r->failed) cJSON_AddStringToObject(root, "message", r->message);
+    cJSON *cond = cJSON_AddObjectToObject(root, "condition");
+    cJSON_AddNumberToObject(cond, "sink_speed", c->sink_speed);
+    cJSON_AddNumberToObject(cond, "lift_ratio", c->lift_ratio);
+    cJSON_AddNumberToObject(cond, "release_height", c->release_height);
+    cJSON *m = cJSON_AddObjectToObject(root, "metrics");
+    cJSON *u = cJSON_AddObjectToObject(root, "units");
+    for (int i = 0; i < METRIC_COUNT; i++) {
+        double v = r->metrics.v[i];
+        if (isfinite(v))
+            cJSON_AddNumberToObject(m, metric_info[i].key, v);
+        else
+            cJSON_AddNullToObject(m, metric_info[i].key);
+        cJSON_AddStringToObject(u, metric_info[i].key, metric_info[i].unit);
+    }
+    cJSON *s = cJSON_AddObjectToObject(root, "solver");
+    cJSON_AddNumberToObject(s, "steps", (double)r->stats.steps);
+    cJSON_AddNumberToObject(s, "rhs_evals", (double)r->stats.rhs_evals);
+    cJSON_AddNumberToObject(s, "jac_evals", (double)r->stats.jac_evals);
+    cJSON_AddNumberToObject(s, "root_evals", (double)r->stats.root_evals);
+    cJSON_AddNumberToObject(s, "restarts", (double)r->stats.restarts);
+    cJSON_AddNumberToObject(s, "samples", (double)r->history.n);
+    char *text = cJSON_Print(root);
+    if (text) puts(text);
+    free(text);
+    cJSON_Delete(root);
+}
+
+static void print_table(const struct gear *g, enum drop_model model, const struct drop_condition *c,
+                        const struct drop_result *r)
+{
+    const double *v = r->metrics.v;
+    printf("%s: %s model, sink speed %.3f m/s at contact, lift ratio %.3f\n\n", g->name,
+           drop_model_name(model), v[METRIC_SINK_SPEED_CONTACT], c->lift_ratio);
+    static const struct {
+        enum metric m;
+        int at; /* the metric holding its time, or -1 */
+    } rows[] = {
+        {METRIC_MAX_CG_DISPLACEMENT, METRIC_TIME_MAX_CG_DISPLACEMENT},
+        {METRIC_MAX_STROKE, METRIC_TIME_MAX_STROKE},
+        {METRIC_MAX_TIRE_FORCE, METRIC_TIME_MAX_TIRE_FORCE},
+        {METRIC_SYSTEM_ENERGY, -1},
+        {METRIC_STRUT_ENERGY, -1},
+        {METRIC_MAX_STRUT_FORCE, METRIC_TIME_MAX_STRUT_FORCE},
+        {METRIC_MAX_TIRE_DEFLECTION, -1},
+        {METRIC_STRUT_EFFICIENCY, -1},
+        {METRIC_SYSTEM_EFFICIENCY, -1},
+        {METRIC_LOAD_FACTOR, -1},
+        {METRIC_LIFT, -1},
+        {METRIC_DROP_MASS, -1},
+        {METRIC_EFFECTIVE_MASS, -1},
+        {METRIC_ENERGY_RESIDUAL, -1},
+    };
+    for (size_t i = 0; i < sizeof rows / sizeof rows[0]; i++) {
+        enum metric m = rows[i].m;
+        if (isnan(v[m])) continue;
+        struct display d = display_unit(metric_info[m].unit);
+        printf("  %-52s %12.*f %-3s", metric_info[m].label, d.decimals, v[m] * d.scale, d.unit);
+        if (rows[i].at >= 0) printf("   at %.4f s", v[rows[i].at]);
+        putchar('\n');
+    }
+    printf("\n  %s at %.3f s; %ld steps, %ld right-hand sides, %ld restarts\n",
+           v[METRIC_SETTLED] > 0 ? "settled" : "time limit", v[METRIC_END_TIME], r->stats.steps,
+           r->stats.rhs_evals, r->stats.restarts);
+}
+
+int verb_simulate(int argc, char **argv)
+{
+    static const struct option longopts[] = {
+        {"gear", required_argument, NULL, 'g'},   {"sink", required_argument, NULL, 's'},
+        {"lift", required_argument, NULL, 'l'},   {"model", required_argument, NULL, 'm'},
+        {"height", required_argument, NULL, 'H'}, {"duration", required_argument, NULL, 'd'},
+        {"rate", required_argument, NULL, 'r'},   {"rtol", required_argument, NULL, 't'},
+        {"json", no_argument, NULL, 'j'},         {"csv", required_argument, NULL, 'c'},
+        {"help", no_argument, NULL, 'h'},         {NULL, 0, NULL, 0}};
+    const char *gear_path = NULL, *csv = NULL;
+    int json = 0, have_sink = 0;
+    enum drop_model model = DROP_THEORETICAL;
+    struct drop_condition cond = {0.0, 1.0, 0.0};
+    struct drop_options opt;
+    drop_options_default(&opt);
+
+    optind = 1;
+    opterr = 0;
+    int ch;
+    while ((ch = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+        int bad = 0;
+        switch (ch) {
+        case 'g':
+            gear_path = optarg;
+            break;
+        case 's':
+            bad = verb_parse_number("simulate", "--sink", optarg, "m/s", &cond.sink_speed);
+            have_sink = 1;
+            break;
+        case 'l':
+            bad = verb_parse_number("simulate", "--lift", optarg, "1", &cond.lift_ratio);
+            break;
+        case 'H':
+            bad = verb_parse_number("simulate", "--height", optarg, "m", &cond.release_height);
+            break;
+        case 'd':
+            bad = verb_parse_number("simulate", "--duration", optarg, "s", &opt.duration);
+            break;
+        case 'r':
+            bad = verb_parse_number("simulate", "--rate", optarg, "Hz", &opt.rate);
+            break;
+        case 't':
+            bad = verb_parse_number("simulate", "--rtol", optarg, "1", &opt.rtol);
+            break;
+        case 'm':
+            if (drop_model_parse(optarg, &model)) {
+                fprintf(stderr,
+                        "droptest simulate: --model '%s': expected theoretical or reduced-mass\n",
+                        optarg);
+                return EXIT_BAD_INPUT;
+            }
+            break;
+        case 'j':
+            json = 1;
+            break;
+        case 'c':
+            csv = optarg;
+            break;
+        case 'h':
+            fputs(usage, stdout);
+            return EXIT_OK;
+        default:
+            fprintf(stderr, "droptest simulate: unknown or incomplete option '%s'\n%s",
+                    argv[optind - 1], usage);
+            return EXIT_BAD_INPUT;
+        }
+        if (bad) return EXIT_BAD_INPUT;
+    }
+    if (optind < argc) {
+        fprintf(stderr, "droptest simulate: unexpected argument '%s'\n", argv[optind]);
+        return EXIT_BAD_INPUT;
+    }
+    if (!gear_path) {
+        fprintf(stderr, "droptest simulate: --gear FILE is required\n%s", usage);
+        return EXIT_BAD_INPUT;
+    }
+    if (!have_sink && cond.release_height == 0.0) {
+        fprintf(stderr, "droptest simulate: --sink V (m/s) or --height H (m) is required\n");
+        return EXIT_BAD_INPUT;
+    }
+    if (!(opt.duration > 0.0 && opt.duration <= 60.0)) {
+        fprintf(stderr, "droptest simulate: --duration %g s: expected above 0 s, at most 60 s\n",
+                opt.duration);
+        return EXIT_BAD_INPUT;
+    }
+    if (!(opt.rate >= 1.0 && opt.rate <= 1e6)) {
+        fprintf(stderr, "droptest simulate: --rate %g Hz: expected 1 Hz to 1 MHz\n", opt.rate);
+        return EXIT_BAD_INPUT;
+    }
+    if (!(opt.rtol >= 1e-12 && opt.rtol <= 1e-2)) {
+        fprintf(stderr, "droptest simulate: --rtol %g: expected 1e-12 to 1e-2\n", opt.rtol);
+        return EXIT_BAD_INPUT;
+    }
+    char err[1024];
+    if (drop_condition_check(&cond, err, sizeof err)) {
+        fprintf(stderr, "droptest simulate: %s\n", err);
+        return EXIT_BAD_INPUT;
+    }
+    struct gear gear;
+    if (gearfile_load(gear_path, &gear, err, sizeof err)) {
+        fprintf(stderr, "droptest simulate: %s\n", err);
+        return EXIT_BAD_INPUT;
+    }
+    opt.keep_history = csv != NULL;
+    struct drop_result r;
+    int rc = drop_run(&gear, model, &cond, &opt, &r);
+    int code = EXIT_OK;
+    if (json) print_json(&gear, model, &cond, &r);
+    if (rc) {
+        fprintf(stderr, "droptest simulate: run failed: %s\n", r.message);
+        code = EXIT_RUN_FAILED;
+    } else {
+        if (!json) print_table(&gear, model, &cond, &r);
+        if (csv && write_csv(csv, &r.history)) code = EXIT_BAD_INPUT;
+    }
+    drop_result_free(&r);
+    gear_free(&gear);
+    return code;
+}

@@ -1,0 +1,24 @@
+# Tests: one executable per module, each test named after the law it checks (cmocka, run by
+# ctest). The CLI is tested as a user runs it, by tests/cli.sh.
+find_package(cmocka CONFIG REQUIRED)   # libcmocka-dev
+
+function(droptest_test name)
+  add_executable(${name} ${name}.c)
+  target_link_libraries(${name} PRIVATE droptest_host ${CMOCKA_LIBRARIES})
+  target_include_directories(${name} PRIVATE ${CMOCKA_INCLUDE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    DROPTEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DROPTEST_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+  add_test(NAME ${name} COMMAND ${name})
+endfunction()
+
+droptest_test(test_table)
+droptest_test(test_strut)
+droptest_test(test_drop)
+droptest_test(test_gearfile)
+
+add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.sh $<TARGET_FILE:droptest>
+         ${PROJECT_SOURCE_DIR})
+
+add_executable(bench_drop perf/bench_drop.c)
+target_link_libraries(bench_drop PRIVATE droptest_host)
+target_compile_definitions(bench_drop PRIVATE DROPTEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
