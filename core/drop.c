@@ -48,7 +48,7 @@ void drop_options_default(struct drop_options *o)
     o->duration = 1.0;
     o->rate = 1000.0;
     o->rtol = 1e-6;
-    o->max_step = 1e-3;
+    o->max_step = 5e-3;
     o->settle_velocity = 1e-3;
     o->keep_history = 1;
 }
@@ -380,19 +380,23 @@ static int run_twomass(const struct gear *g, double m1, double m2, double lift,
         r->history.data = malloc((nsamples + 1) * DROP_NCHANNELS * sizeof *r->history.data);
         r->history.cap = r->history.data ? nsamples + 1 : 0;
     }
-    double t = 0.0;
+    double t = 0.0, ys[NSTATE], qs[NQUAD];
     int settled = sample(&run, t, y, q);
     if (settled < 0) goto fail;
-    for (size_t k = 1; k <= nsamples && !settled; k++) {
-        double tout = (double)k / o->rate;
-        int flag;
-        while ((flag = solver_advance(sv, tout, &t, y, q, roots, r->message, sizeof r->message)) ==
-               SOLVER_EVENT) {
-            if (on_event(&run, sv, t, y, q, roots)) goto fail;
-        }
+    /* One solver step at a time: the samples inside a step are read off its polynomial, in
+     * time order with the events, and the step size is the solver's own, not the rate's. */
+    size_t k = 1;
+    while (!settled && k <= nsamples) {
+        int flag = solver_step(sv, o->duration, &t, y, q, roots, r->message, sizeof r->message);
         if (flag == SOLVER_FAILED) goto fail;
-        settled = sample(&run, tout, y, q);
-        if (settled < 0) goto fail;
+        for (; !settled && k <= nsamples && (double)k / o->rate <= t; k++) {
+            double tk = (double)k / o->rate;
+            if (solver_interpolate(sv, tk, ys, qs, r->message, sizeof r->message)) goto fail;
+            settled = sample(&run, tk, ys, qs);
+            if (settled < 0) goto fail;
+            if (settled) t = tk;
+        }
+        if (flag == SOLVER_EVENT && !settled && on_event(&run, sv, t, y, q, roots)) goto fail;
     }
     solver_add_stats(sv, &r->stats);
     solver_close(sv);

@@ -1,6 +1,9 @@
 #include "solver.h"
 
+#include "nvfast.h"
+
 #include <cvodes/cvodes.h>
+#include <math.h>
 #include <nvector/nvector_serial.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -17,6 +20,7 @@ struct solver {
     SUNLinearSolver LS;
     void *mem;
     struct solver_stats done; /* counters of the integrations before the last restart */
+    double tstop;             /* the stop time set, NAN before the first step */
     char msg[256];            /* the last message of CVODE's error handler */
 };
 
@@ -84,6 +88,7 @@ int solver_open(struct solver **out, const struct solver_problem *p,
         return -1;
     }
     s->p = *p;
+    s->tstop = NAN;
     /* Setup order of cvRoberts_dns.c: context, vectors, CVodeCreate, CVodeInit, tolerances,
      * CVodeRootInit, matrix, linear solver; then this program's extras. */
     if (SUNContext_Create(NULL, &s->ctx) < 0) {
@@ -96,6 +101,9 @@ int solver_open(struct solver **out, const struct solver_problem *p,
         snprintf(err, errlen, "out of memory for %d states", p->n);
         goto fail;
     }
+    /* CVODE clones its work vectors from y: they inherit these kernels. */
+    nvfast_install(s->y);
+    nvfast_install(s->atol);
     memcpy(N_VGetArrayPointer(s->y), y0, (size_t)p->n * sizeof *y0);
     memcpy(N_VGetArrayPointer(s->atol), set->atol, (size_t)p->n * sizeof *set->atol);
     s->mem = CVodeCreate(CV_BDF, s->ctx);
@@ -131,6 +139,7 @@ int solver_open(struct solver **out, const struct solver_problem *p,
             snprintf(err, errlen, "out of memory for %d quadratures", p->nq);
             goto fail;
         }
+        nvfast_install(s->q);
         memcpy(N_VGetArrayPointer(s->q), q0, (size_t)p->nq * sizeof *q0);
         CHECK(CVodeQuadInit(s->mem, cv_quad, s->q));
         CHECK(CVodeSetQuadErrCon(s->mem, SUNFALSE));
@@ -142,34 +151,62 @@ fail:
     return -1;
 }
 
-int solver_advance(struct solver *s, double tout, double *t, double *y, double *q, int *roots,
-                   char *err, size_t errlen)
+/* The state at the solver's current time into y, and the quadratures into q when asked. */
+static int copy_out(struct solver *s, double *y, double *q, char *err, size_t errlen)
+{
+    memcpy(y, N_VGetArrayPointer(s->y), (size_t)s->p.n * sizeof *y);
+    if (q && s->p.nq > 0) {
+        realtype tq;
+        int f = CVodeGetQuad(s->mem, &tq, s->q);
+        if (f < 0) return fail(s, "CVodeGetQuad", f, err, errlen);
+        memcpy(q, N_VGetArrayPointer(s->q), (size_t)s->p.nq * sizeof *q);
+    }
+    return 0;
+}
+
+int solver_step(struct solver *s, double tstop, double *t, double *y, double *q, int *roots,
+                char *err, size_t errlen)
 {
     realtype tret = 0.0;
     s->msg[0] = '\0';
-    int flag = CVode(s->mem, tout, s->y, &tret, CV_NORMAL);
+    if (s->tstop != tstop) {
+        int f = CVodeSetStopTime(s->mem, tstop);
+        if (f < 0) {
+            fail(s, "CVodeSetStopTime", f, err, errlen);
+            return SOLVER_FAILED;
+        }
+        s->tstop = tstop;
+    }
+    int flag = CVode(s->mem, tstop, s->y, &tret, CV_ONE_STEP);
     if (flag < 0) {
         fail(s, "CVode", flag, err, errlen);
         return SOLVER_FAILED;
     }
     *t = tret;
-    memcpy(y, N_VGetArrayPointer(s->y), (size_t)s->p.n * sizeof *y);
-    if (s->p.nq > 0) {
-        realtype tq;
-        if (CVodeGetQuad(s->mem, &tq, s->q) < 0) {
-            fail(s, "CVodeGetQuad", flag, err, errlen);
-            return SOLVER_FAILED;
-        }
-        memcpy(q, N_VGetArrayPointer(s->q), (size_t)s->p.nq * sizeof *q);
-    }
+    /* The quadratures are read only at events: between them the caller interpolates. */
+    if (copy_out(s, y, flag == CV_ROOT_RETURN ? q : NULL, err, errlen)) return SOLVER_FAILED;
     if (flag == CV_ROOT_RETURN) {
-        if (CVodeGetRootInfo(s->mem, roots) < 0) {
-            fail(s, "CVodeGetRootInfo", flag, err, errlen);
+        int f = CVodeGetRootInfo(s->mem, roots);
+        if (f < 0) {
+            fail(s, "CVodeGetRootInfo", f, err, errlen);
             return SOLVER_FAILED;
         }
         return SOLVER_EVENT;
     }
     return SOLVER_REACHED;
+}
+
+int solver_interpolate(struct solver *s, double t, double *y, double *q, char *err, size_t errlen)
+{
+    int f = CVodeGetDky(s->mem, t, 0, s->y);
+    if (f < 0) return fail(s, "CVodeGetDky", f, err, errlen);
+    memcpy(y, N_VGetArrayPointer(s->y), (size_t)s->p.n * sizeof *y);
+    if (s->p.nq > 0) {
+        f = CVodeGetQuadDky(s->mem, t, 0, s->q);
+        if (f < 0) return fail(s, "CVodeGetQuadDky", f, err, errlen);
+        memcpy(q, N_VGetArrayPointer(s->q), (size_t)s->p.nq * sizeof *q);
+    }
+    return 0;
 }
 
 /* Adds CVODE's counters since the last (re)initialisation into *st. */
@@ -198,6 +235,7 @@ int solver_restart(struct solver *s, double t, const double *y, const double *q,
         if (flag < 0) return fail(s, "CVodeQuadReInit", flag, err, errlen);
     }
     s->done.restarts++;
+    s->tstop = NAN; /* set it again: CVODE may have dropped it */
     return 0;
 }
 

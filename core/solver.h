@@ -2,9 +2,10 @@
  *
  * A model gives its right-hand side, optionally its dense Jacobian, its quadratures (integrals
  * of power: the energies, integrated alongside but kept out of the error test) and its event
- * functions. The solver advances to an output time or stops at an event (CV_ROOT_RETURN), and
- * restarts the integration where the model's right-hand side jumps (CVodeReInit). The callbacks
- * return 0, >0 for a recoverable failure, <0 for a fatal one, as CVODE expects. */
+ * functions. The solver takes one step at a time (outputs are interpolated inside the step)
+ * or stops at an event (CV_ROOT_RETURN), and restarts the integration where the model's right-hand
+ * side jumps (CVodeReInit). The callbacks return 0, >0 for a recoverable failure, <0 for a fatal
+ * one, as CVODE expects. */
 #ifndef DROPTEST_SOLVER_H
 #define DROPTEST_SOLVER_H
 
@@ -43,11 +44,17 @@ int solver_open(struct solver **out, const struct solver_problem *p,
                 const struct solver_settings *set, double t0, const double *y0, const double *q0,
                 char *err, size_t errlen);
 
-/* Advances towards tout. Returns SOLVER_REACHED with *t = tout, SOLVER_EVENT with *t at the
- * event and roots[i] = +1/-1 for each event function that crossed zero rising/falling (0 for
- * the others), or SOLVER_FAILED with CVODE's reason in err. y and q receive the state. */
-int solver_advance(struct solver *s, double tout, double *t, double *y, double *q, int *roots,
-                   char *err, size_t errlen);
+/* Takes one internal step towards tstop (never past it). Returns SOLVER_REACHED with *t the
+ * end of the step, SOLVER_EVENT with *t at an event inside it and roots[i] = +1/-1 for each
+ * event function that crossed zero rising/falling (0 for the others), or SOLVER_FAILED with
+ * CVODE's reason in err. y receives the state at *t, and q the quadratures at an event only
+ * (between events, read them with solver_interpolate). */
+int solver_step(struct solver *s, double tstop, double *t, double *y, double *q, int *roots,
+                char *err, size_t errlen);
+
+/* The state at t inside the last step (dense output of the BDF polynomial), into y and q.
+ * Returns 0, or -1 with the reason in err. */
+int solver_interpolate(struct solver *s, double t, double *y, double *q, char *err, size_t errlen);
 
 /* Restarts the integration at (t, y, q): the history is dropped, as it must be where the
  * right-hand side jumps. Returns 0, or -1 with the reason in err. */

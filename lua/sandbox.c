@@ -45,8 +45,7 @@ static void count_hook(lua_State *L, lua_Debug *ar)
     b->executed += HOOK_EVERY;
     if (b->instructions > 0 && b->executed > b->instructions) {
         lua_sethook(L, count_hook, LUA_MASKCOUNT, 1);
-        luaL_error(L, "instruction limit of %ld exceeded (raise it with --max-instructions)",
-                   b->instructions);
+        luaL_error(L, "instruction limit of %I exceeded", (lua_Integer)b->instructions);
     }
 }
 
@@ -164,7 +163,11 @@ int sandbox_pcall(lua_State *L, int nargs, int nresults, char *err, size_t errle
     int rc = lua_pcall(L, nargs, nresults, base);
     lua_remove(L, base);
     if (rc != LUA_OK) {
-        snprintf(err, errlen, "%s", lua_tostring(L, -1) ? lua_tostring(L, -1) : "error");
+        const char *msg = lua_tostring(L, -1) ? lua_tostring(L, -1) : "error";
+        if (rc == LUA_ERRMEM)
+            snprintf(err, errlen, "memory limit of %zu bytes exceeded (%s)", b->limit, msg);
+        else
+            snprintf(err, errlen, "%s", msg);
         lua_pop(L, 1);
         return -1;
     }
@@ -174,14 +177,21 @@ int sandbox_pcall(lua_State *L, int nargs, int nresults, char *err, size_t errle
 int sandbox_dofile(lua_State *L, const char *path, char *err, size_t errlen)
 {
     /* Mode "t": text only, never precompiled bytecode. */
+    char msg[2048];
     if (luaL_loadfilex(L, path, "t") != LUA_OK) {
-        snprintf(err, errlen, "%s", lua_tostring(L, -1));
+        snprintf(msg, sizeof msg, "%s", lua_tostring(L, -1));
         lua_pop(L, 1);
-        return -1;
+    } else {
+        sandbox_push_env(L);
+        lua_setupvalue(L, -2, 1); /* the chunk's _ENV */
+        if (sandbox_pcall(L, 0, 1, msg, sizeof msg) == 0) return 0;
     }
-    sandbox_push_env(L);
-    lua_setupvalue(L, -2, 1); /* the chunk's _ENV */
-    return sandbox_pcall(L, 0, 1, err, errlen);
+    /* Lua's own messages start with "file:line:"; the others (memory, bytecode) get it here. */
+    if (strstr(msg, path))
+        snprintf(err, errlen, "%s", msg);
+    else
+        snprintf(err, errlen, "%s: %s", path, msg);
+    return -1;
 }
 
 void sandbox_close(lua_State *L)

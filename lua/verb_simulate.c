@@ -103,6 +103,8 @@ static void print_json(const struct gear *g, enum drop_model model, const struct
     cJSON_AddNumberToObject(s, "jac_evals", (double)r->stats.jac_evals);
     cJSON_AddNumberToObject(s, "root_evals", (double)r->stats.root_evals);
     cJSON_AddNumberToObject(s, "restarts", (double)r->stats.restarts);
+    cJSON_AddNumberToObject(s, "error_test_fails", (double)r->stats.error_test_fails);
+    cJSON_AddNumberToObject(s, "nonlin_fails", (double)r->stats.nonlin_fails);
     cJSON_AddNumberToObject(s, "samples", (double)r->history.n);
     char *text = cJSON_Print(root);
     if (text) puts(text);

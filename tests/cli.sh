@@ -1,1 +1,64 @@
-exit 0
+#!/usr/bin/env bash
+# The command line as a user meets it: --help on every verb, exit codes (0 ok, 1 run failed,
+# 2 bad arguments or input), messages that name the option or file, JSON keys, CSV layout.
+# usage: cli.sh DROPTEST SOURCE_DIR
+set -u
+bin=$1
+src=$2
+gear=$src/campaigns/gears/paper_mlg.lua
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+pass=0
+fail=0
+
+# expect NAME CODE PATTERN -- COMMAND...: exit code CODE and PATTERN (grep -E) in stdout+stderr
+expect() {
+  local name=$1 code=$2 pattern=$3
+  shift 4
+  local out rc
+  out=$("$@" 2>&1)
+  rc=$?
+  if [ "$rc" -eq "$code" ] && grep -Eq -- "$pattern" <<<"$out"; then
+    pass=$((pass + 1))
+  else
+    fail=$((fail + 1))
+    printf 'FAIL %s: exit %s (expected %s), output:\n%s\n' "$name" "$rc" "$code" "$out"
+  fi
+}
+
+expect top-help 0 'simulate' -- "$bin" --help
+expect help-verb 0 'usage: droptest simulate' -- "$bin" help simulate
+expect simulate-help 0 'Exit codes: 0 ok, 1' -- "$bin" simulate --help
+expect version 0 '^droptest [0-9]' -- "$bin" --version
+expect no-verb 2 'usage: droptest VERB' -- "$bin"
+expect unknown-verb 2 "unknown verb 'fly'" -- "$bin" fly
+expect no-gear 2 '--gear FILE is required' -- "$bin" simulate --sink 5
+expect no-sink 2 '--sink V \(m/s\) or --height H \(m\) is required' -- "$bin" simulate --gear "$gear"
+expect bad-number 2 "--sink 'abc': expected a number \(m/s\)" -- "$bin" simulate --gear "$gear" --sink abc
+expect bad-lift 2 'lift ratio N = 1.5: expected 0 to 1 \(Eq. 10' -- "$bin" simulate --gear "$gear" --sink 5 --lift 1.5
+expect bad-model 2 "--model 'rigg': expected theoretical or reduced-mass" -- "$bin" simulate --gear "$gear" --sink 5 --model rigg
+expect bad-option 2 "unknown or incomplete option '--sinc'" -- "$bin" simulate --gear "$gear" --sinc 5
+expect missing-gear 2 "cannot open $tmp/none.lua" -- "$bin" simulate --gear "$tmp/none.lua" --sink 5
+sed 's/sprung_mass = 9200/sprung_mass = -1/' "$gear" >"$tmp/bad.lua"
+expect bad-gear 2 "$tmp/bad.lua: sprung_mass = -1 kg: expected a mass above 0 kg" -- "$bin" simulate --gear "$tmp/bad.lua" --sink 5
+expect no-contact 1 'run failed: no contact within the duration of 0.2 s' -- "$bin" simulate --gear "$gear" --height 5 --duration 0.2
+
+expect table 0 'maximum shock-absorber stroke +[0-9.]+ mm' -- "$bin" simulate --gear "$gear" --sink 5
+for key in max_cg_displacement max_stroke max_tire_force max_strut_force system_energy \
+  strut_energy strut_efficiency load_factor; do
+  expect "json-$key" 0 "\"$key\":[[:space:]]+[0-9.e+-]+" -- "$bin" simulate --gear "$gear" --sink 5 --json
+done
+expect json-reduced 0 '"effective_mass":[[:space:]]+[0-9]' -- "$bin" simulate --gear "$gear" --sink 5 --model reduced-mass --json
+
+# CSV: a header naming every channel with its unit, then one row per sample from t = 0
+"$bin" simulate --gear "$gear" --sink 5 --duration 0.1 --rate 500 --csv "$tmp/h.csv" >/dev/null
+expect csv-header 0 '^time \[s\],cg_displacement \[m\],stroke \[m\],tire_deflection \[m\],cg_velocity \[m/s\],axle_velocity \[m/s\],air_force \[N\],oil_force \[N\],friction_force \[N\],limit_force \[N\],strut_force \[N\],tire_force \[N\],lift \[N\]$' -- head -1 "$tmp/h.csv"
+expect csv-rows 0 '^51$' -- bash -c "tail -n +2 '$tmp/h.csv' | wc -l"
+expect csv-last 0 '^0.1,' -- tail -1 "$tmp/h.csv"
+expect csv-unwritable 2 "--csv $tmp/no/dir/h.csv: cannot write" -- "$bin" simulate --gear "$gear" --sink 5 --csv "$tmp/no/dir/h.csv"
+mkdir "$tmp/dir"
+expect csv-onto-dir 2 "--csv $tmp/dir: write failed" -- "$bin" simulate --gear "$gear" --sink 5 --csv "$tmp/dir"
+expect csv-nothing-left 0 '^none$' -- bash -c "ls '$tmp/dir.tmp' 2>/dev/null || echo none"
+
+printf '%d passed, %d failed\n' "$pass" "$fail"
+[ "$fail" -eq 0 ]

@@ -1,4 +1,189 @@
+/* Gear files: the paper gear loads as Tables 1-2 give it, and every refusal names the file
+ * and the line, or the parameter, its value, its unit and what was expected. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "near.h"
+
+#include <lauxlib.h>
+#include <lualib.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "gearfile.h"
+
+#define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
+
+/* A valid gear as text; the cases below replace one piece of it. */
+static const char good[] =
+    "return {\n"
+    "  name = 'test gear',\n"
+    "  sprung_mass = 9200, unsprung_mass = 200,\n"
+    "  strut = { stroke = 0.48,\n"
+    "    air = { area = 0.01629, volume = 0.0085, pressure = 1.14e6, polytropic = 1.1 },\n"
+    "    oil = { density = 850, main = { area = 0.007, orifice = 1.2e-4, cd = 0.8 } } },\n"
+    "  tire = { radius = 0.2, curve = { {0, 0}, {0.03, 90e3}, {0.08, 300e3} } },\n"
+    "}\n";
+
+static const char *write_gear(const char *name, const char *text)
+{
+    static char path[1024];
+    snprintf(path, sizeof path, "%s/%s", DROPTEST_BINARY_DIR, name);
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs(text, f);
+    fclose(f);
+    return path;
+}
+
+/* The good gear with `from` replaced by `to`. */
+static const char *variant(const char *name, const char *from, const char *to)
+{
+    static char text[4096];
+    const char *at = strstr(good, from);
+    assert_non_null(at);
+    snprintf(text, sizeof text, "%.*s%s%s", (int)(at - good), good, to, at + strlen(from));
+    return write_gear(name, text);
+}
+
+static void expect_refusal(const char *path, const char *message)
+{
+    struct gear g;
+    char err[2048];
+    int rc = gearfile_load(path, &g, err, sizeof err);
+    if (rc == 0) {
+        gear_free(&g);
+        fail_msg("%s loaded; expected a refusal with \"%s\"", path, message);
+    }
+    if (!strstr(err, message)) fail_msg("message \"%s\" lacks \"%s\"", err, message);
+    if (!strstr(err, path)) fail_msg("message \"%s\" does not name the file %s", err, path);
+}
+
+static void paper_gear_has_the_figures_of_tables_1_and_2(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
+    assert_string_equal(g.name, "paper main gear");
+    assert_near(g.sprung_mass, 9200, 0);
+    assert_near(g.unsprung_mass, 200, 0);
+    assert_near(g.strut.stroke, 0.480, 1e-12);
+    assert_near(g.strut.operating_stroke, 0.432, 1e-12);
+    /* piston rod 144 mm: A_a = pi d^2 / 4; orifice 12.4 mm; 1.04 MPa gauge */
+    assert_rel(g.strut.air.area, 3.14159265358979 * 0.144 * 0.144 / 4, 1e-12);
+    assert_rel(g.strut.oil.main.area, 3.14159265358979 * 0.0124 * 0.0124 / 4, 1e-12);
+    assert_near(g.strut.air.pressure, 1.04e6 + 101325, 1e-6);
+    assert_near(g.tire.damping, 0.04, 1e-12);
+    gear_free(&g);
+}
+
+static void the_good_gear_loads_with_its_defaults(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    if (gearfile_load(write_gear("good.lua", good), &g, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(g.tire.count, 1);
+    assert_near(g.tire.damping, 0.04, 0);
+    assert_near(g.strut.limit_stiffness, 1e8, 0);
+    assert_near(g.strut.friction.seal, 0.0, 0);
+    assert_int_equal(g.strut.oil.has_rebound, 0);
+    gear_free(&g);
+}
+
+static void every_refusal_names_the_parameter_value_and_unit(void **state)
+{
+    (void)state;
+    expect_refusal(variant("neg_mass.lua", "sprung_mass = 9200", "sprung_mass = -5"),
+                   "sprung_mass = -5 kg: expected a mass above 0 kg");
+    expect_refusal(variant("missing.lua", "volume = 0.0085, ", ""),
+                   "missing field 'strut.air.volume' (a number, m3)");
+    expect_refusal(variant("small_volume.lua", "volume = 0.0085", "volume = 0.005"),
+                   "strut.air.volume = 0.005 m3: must be above strut.air.area * strut.stroke");
+    expect_refusal(variant("curve.lua", "{0.08, 300e3}", "{0.02, 300e3}"),
+                   "tire.curve: point 3: first column 0.02 does not increase");
+    expect_refusal(variant("typo.lua", "pressure = 1.14e6", "presure = 1.14e6"),
+                   "unknown field 'strut.air.presure'");
+    expect_refusal(variant("type.lua", "stroke = 0.48", "stroke = '480 mm'"),
+                   "strut.stroke: expected a number (m), got a string");
+    expect_refusal(variant("gauge.lua", "pressure = 1.14e6", "pressure = 1.04e4"),
+                   "strut.air.pressure = 10400 Pa: expected an ABSOLUTE pressure");
+    expect_refusal(variant("point.lua", "{0.03, 90e3}", "{0.03}"),
+                   "tire.curve[2]: expected a point {deflection (m), force (N)}");
+    expect_refusal(variant("origin.lua", "{0, 0}, ", "{0, 1000}, "),
+                   "tire.curve point 1 = {0, 1000}: expected {0, 0}");
+    expect_refusal(variant("cd.lua", "cd = 0.8", "cd = 1.5"),
+                   "strut.oil.main.cd = 1.5 : expected a discharge coefficient in (0, 1]");
+    expect_refusal(variant("count.lua", "radius = 0.2", "radius = 0.2, count = 1.5"),
+                   "tire.count = 1.5: expected a whole number");
+    expect_refusal(write_gear("number.lua", "return 42\n"),
+                   "a gear file must return a table, not a number");
+}
+
+static void lua_errors_give_the_file_and_line(void **state)
+{
+    (void)state;
+    expect_refusal(write_gear("syntax.lua", "return {\n  sprung_mass = 9200\n  unsprung = }\n"),
+                   "syntax.lua:3:");
+    expect_refusal(write_gear("runtime.lua", "local x = nil\n\nreturn { m = x.y }\n"),
+                   "runtime.lua:3: attempt to index a nil value");
+    expect_refusal(DROPTEST_BINARY_DIR "/no-such-gear.lua", "cannot open");
+}
+
+static int write_chunk(lua_State *L, const void *p, size_t size, void *ud)
+{
+    (void)L;
+    return fwrite(p, 1, size, ud) != size;
+}
+
+static void the_sandbox_refuses_each_escape(void **state)
+{
+    (void)state;
+    expect_refusal(write_gear("os.lua", "os.execute('true')\nreturn {}\n"),
+                   "os.lua:1: unknown global 'os'");
+    expect_refusal(write_gear("io.lua", "local f = io.open('/etc/passwd')\nreturn {}\n"),
+                   "io.lua:1: unknown global 'io'");
+    expect_refusal(write_gear("require.lua", "require('os')\nreturn {}\n"),
+                   "unknown global 'require'");
+    expect_refusal(write_gear("load.lua", "load('return 1')\nreturn {}\n"),
+                   "unknown global 'load'");
+    expect_refusal(write_gear("dump.lua", "string.dump(print)\nreturn {}\n"),
+                   "attempt to call a nil value (field 'dump')");
+    expect_refusal(write_gear("loop.lua", "while true do end\n"), "instruction limit of");
+    /* a limit hit inside pcall is not swallowed */
+    expect_refusal(write_gear("pcall.lua", "pcall(function() while true do end end)\nreturn {}\n"),
+                   "instruction limit of");
+    expect_refusal(
+        write_gear("memory.lua",
+                   "local t = {}\nfor i = 1, 1e9 do t[i] = string.rep('x', 1e6) .. i end\n"),
+        "not enough memory");
+
+    /* precompiled bytecode is refused: only text chunks load */
+    lua_State *L = luaL_newstate();
+    assert_int_equal(luaL_loadstring(L, "return {}"), LUA_OK);
+    char path[1024];
+    snprintf(path, sizeof path, "%s/bytecode.lua", DROPTEST_BINARY_DIR);
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    assert_int_equal(lua_dump(L, write_chunk, f, 0), 0);
+    lua_close(L);
+    fclose(f);
+    expect_refusal(path, "attempt to load a binary chunk");
+}
+
 int main(void)
 {
-    return 0;
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(paper_gear_has_the_figures_of_tables_1_and_2),
+        cmocka_unit_test(the_good_gear_loads_with_its_defaults),
+        cmocka_unit_test(every_refusal_names_the_parameter_value_and_unit),
+        cmocka_unit_test(lua_errors_give_the_file_and_line),
+        cmocka_unit_test(the_sandbox_refuses_each_escape),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,0 +1,218 @@
+#include "nvfast.h"
+
+#include <math.h>
+
+/* The formulas are those of SUNDIALS' nvector_serial.c, written for the compiler to optimise. */
+#define LEN(v)  NV_LENGTH_S(v)
+#define DATA(v) NV_DATA_S(v)
+
+static void linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z)
+{
+    sunindextype n = LEN(x);
+    const realtype *xd = DATA(x), *yd = DATA(y);
+    realtype *zd = DATA(z);
+    for (sunindextype i = 0; i < n; i++)
+        zd[i] = a * xd[i] + b * yd[i];
+}
+
+static void vconst(realtype c, N_Vector z)
+{
+    for (sunindextype i = 0; i < LEN(z); i++)
+        DATA(z)[i] = c;
+}
+
+static void prod(N_Vector x, N_Vector y, N_Vector z)
+{
+    for (sunindextype i = 0; i < LEN(x); i++)
+        DATA(z)[i] = DATA(x)[i] * DATA(y)[i];
+}
+
+static void vdiv(N_Vector x, N_Vector y, N_Vector z)
+{
+    for (sunindextype i = 0; i < LEN(x); i++)
+        DATA(z)[i] = DATA(x)[i] / DATA(y)[i];
+}
+
+static void scale(realtype c, N_Vector x, N_Vector z)
+{
+    for (sunindextype i = 0; i < LEN(x); i++)
+        DATA(z)[i] = c * DATA(x)[i];
+}
+
+static void vabs(N_Vector x, N_Vector z)
+{
+    for (sunindextype i = 0; i < LEN(x); i++)
+        DATA(z)[i] = fabs(DATA(x)[i]);
+}
+
+static void inv(N_Vector x, N_Vector z)
+{
+    for (sunindextype i = 0; i < LEN(x); i++)
+        DATA(z)[i] = 1.0 / DATA(x)[i];
+}
+
+static void add_const(N_Vector x, realtype b, N_Vector z)
+{
+    for (sunindextype i = 0; i < LEN(x); i++)
+        DATA(z)[i] = DATA(x)[i] + b;
+}
+
+static realtype dot_prod(N_Vector x, N_Vector y)
+{
+    realtype sum = 0.0;
+    for (sunindextype i = 0; i < LEN(x); i++)
+        sum += DATA(x)[i] * DATA(y)[i];
+    return sum;
+}
+
+static realtype max_norm(N_Vector x)
+{
+    realtype m = 0.0;
+    for (sunindextype i = 0; i < LEN(x); i++)
+        m = fmax(m, fabs(DATA(x)[i]));
+    return m;
+}
+
+static realtype wsqr_sum(N_Vector x, N_Vector w)
+{
+    realtype sum = 0.0;
+    for (sunindextype i = 0; i < LEN(x); i++) {
+        realtype p = DATA(x)[i] * DATA(w)[i];
+        sum += p * p;
+    }
+    return sum;
+}
+
+static realtype wsqr_sum_mask(N_Vector x, N_Vector w, N_Vector id)
+{
+    realtype sum = 0.0;
+    for (sunindextype i = 0; i < LEN(x); i++) {
+        if (DATA(id)[i] > 0.0) {
+            realtype p = DATA(x)[i] * DATA(w)[i];
+            sum += p * p;
+        }
+    }
+    return sum;
+}
+
+static realtype wrms_norm(N_Vector x, N_Vector w)
+{
+    return sqrt(wsqr_sum(x, w) / (realtype)LEN(x));
+}
+
+static realtype wrms_norm_mask(N_Vector x, N_Vector w, N_Vector id)
+{
+    return sqrt(wsqr_sum_mask(x, w, id) / (realtype)LEN(x));
+}
+
+static realtype vmin(N_Vector x)
+{
+    realtype m = DATA(x)[0];
+    for (sunindextype i = 1; i < LEN(x); i++)
+        m = fmin(m, DATA(x)[i]);
+    return m;
+}
+
+static realtype wl2_norm(N_Vector x, N_Vector w)
+{
+    return sqrt(wsqr_sum(x, w));
+}
+
+static realtype l1_norm(N_Vector x)
+{
+    realtype sum = 0.0;
+    for (sunindextype i = 0; i < LEN(x); i++)
+        sum += fabs(DATA(x)[i]);
+    return sum;
+}
+
+static void compare(realtype c, N_Vector x, N_Vector z)
+{
+    for (sunindextype i = 0; i < LEN(x); i++)
+        DATA(z)[i] = fabs(DATA(x)[i]) >= c ? 1.0 : 0.0;
+}
+
+static booleantype inv_test(N_Vector x, N_Vector z)
+{
+    booleantype ok = SUNTRUE;
+    for (sunindextype i = 0; i < LEN(x); i++) {
+        if (DATA(x)[i] == 0.0)
+            ok = SUNFALSE;
+        else
+            DATA(z)[i] = 1.0 / DATA(x)[i];
+    }
+    return ok;
+}
+
+static int linear_combination(int nv, realtype *c, N_Vector *x, N_Vector z)
+{
+    sunindextype n = LEN(z);
+    realtype *zd = DATA(z);
+    if (x[0] == z) {
+        if (c[0] != 1.0)
+            for (sunindextype i = 0; i < n; i++)
+                zd[i] *= c[0];
+    } else {
+        const realtype *xd = DATA(x[0]);
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = c[0] * xd[i];
+    }
+    for (int j = 1; j < nv; j++) {
+        const realtype *xd = DATA(x[j]);
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] += c[j] * xd[i];
+    }
+    return 0;
+}
+
+static int scale_add_multi(int nv, realtype *a, N_Vector x, N_Vector *y, N_Vector *z)
+{
+    sunindextype n = LEN(x);
+    const realtype *xd = DATA(x);
+    for (int j = 0; j < nv; j++) {
+        const realtype *yd = DATA(y[j]);
+        realtype *zd = DATA(z[j]);
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = a[j] * xd[i] + yd[i];
+    }
+    return 0;
+}
+
+static int dot_prod_multi(int nv, N_Vector x, N_Vector *y, realtype *d)
+{
+    for (int j = 0; j < nv; j++)
+        d[j] = dot_prod(x, y[j]);
+    return 0;
+}
+
+void nvfast_install(N_Vector v)
+{
+    N_Vector_Ops o = v->ops;
+    o->nvlinearsum = linear_sum;
+    o->nvconst = vconst;
+    o->nvprod = prod;
+    o->nvdiv = vdiv;
+    o->nvscale = scale;
+    o->nvabs = vabs;
+    o->nvinv = inv;
+    o->nvaddconst = add_const;
+    o->nvdotprod = dot_prod;
+    o->nvmaxnorm = max_norm;
+    o->nvwrmsnorm = wrms_norm;
+    o->nvwrmsnormmask = wrms_norm_mask;
+    o->nvmin = vmin;
+    o->nvwl2norm = wl2_norm;
+    o->nvl1norm = l1_norm;
+    o->nvcompare = compare;
+    o->nvinvtest = inv_test;
+    o->nvlinearcombination = linear_combination;
+    o->nvscaleaddmulti = scale_add_multi;
+    o->nvdotprodmulti = dot_prod_multi;
+    o->nvdotprodlocal = dot_prod;
+    o->nvmaxnormlocal = max_norm;
+    o->nvminlocal = vmin;
+    o->nvl1normlocal = l1_norm;
+    o->nvinvtestlocal = inv_test;
+    o->nvwsqrsumlocal = wsqr_sum;
+    o->nvwsqrsummasklocal = wsqr_sum_mask;
+}
