@@ -141,7 +141,11 @@ static void print_table(const struct gear *g, enum drop_model model, const struc
         enum metric m = rows[i].m;
         if (isnan(v[m])) continue;
         struct display d = display_unit(metric_info[m].unit);
-        printf("  %-52s %12.*f %-3s", metric_info[m].label, d.decimals, v[m] * d.scale, d.unit);
+        if (m == METRIC_ENERGY_RESIDUAL) /* a small pure number: scientific notation */
+            printf("  %-52s %12.2e %-3s", metric_info[m].label, v[m], d.unit);
+        else
+            printf("  %-52s %12.*f %-3s", metric_info[m].label, d.decimals, v[m] * d.scale,
+                   d.unit);
         if (rows[i].at >= 0) printf("   at %.4f s", v[rows[i].at]);
         putchar('\n');
     }
