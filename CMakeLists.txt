@@ -26,7 +26,7 @@ pkg_check_modules(LUA REQUIRED IMPORTED_TARGET lua5.4)   # liblua5.4-dev
 # core/: the physics and the run engine. Knows nothing of Lua or SQLite.
 add_library(droptest_core STATIC
   core/table.c core/strut.c core/tire.c core/gear.c
-  core/nvfast.c core/solver.c core/metrics.c core/drop.c)
+  core/sunfast.c core/solver.c core/metrics.c core/drop.c)
 target_include_directories(droptest_core PUBLIC core)
 target_link_libraries(droptest_core PUBLIC
   SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared

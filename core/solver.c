@@ -1,6 +1,6 @@
 #include "solver.h"
 
-#include "nvfast.h"
+#include "sunfast.h"
 
 #include <cvodes/cvodes.h>
 #include <math.h>
@@ -102,8 +102,8 @@ int solver_open(struct solver **out, const struct solver_problem *p,
         goto fail;
     }
     /* CVODE clones its work vectors from y: they inherit these kernels. */
-    nvfast_install(s->y);
-    nvfast_install(s->atol);
+    sunfast_vector(s->y);
+    sunfast_vector(s->atol);
     memcpy(N_VGetArrayPointer(s->y), y0, (size_t)p->n * sizeof *y0);
     memcpy(N_VGetArrayPointer(s->atol), set->atol, (size_t)p->n * sizeof *set->atol);
     s->mem = CVodeCreate(CV_BDF, s->ctx);
@@ -129,6 +129,7 @@ int solver_open(struct solver **out, const struct solver_problem *p,
         snprintf(err, errlen, "SUNLinSol_Dense failed");
         goto fail;
     }
+    sunfast_dense(s->A, s->LS);
     CHECK(CVodeSetLinearSolver(s->mem, s->LS, s->A));
     if (p->jac) CHECK(CVodeSetJacFn(s->mem, cv_jac));
     if (set->max_step > 0.0) CHECK(CVodeSetMaxStep(s->mem, set->max_step));
@@ -139,7 +140,7 @@ int solver_open(struct solver **out, const struct solver_problem *p,
             snprintf(err, errlen, "out of memory for %d quadratures", p->nq);
             goto fail;
         }
-        nvfast_install(s->q);
+        sunfast_vector(s->q);
         memcpy(N_VGetArrayPointer(s->q), q0, (size_t)p->nq * sizeof *q0);
         CHECK(CVodeQuadInit(s->mem, cv_quad, s->q));
         CHECK(CVodeSetQuadErrCon(s->mem, SUNFALSE));

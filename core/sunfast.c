@@ -1,4 +1,4 @@
-#include "nvfast.h"
+#include "sunfast.h"
 
 #include <math.h>
 
@@ -185,7 +185,7 @@ static int dot_prod_multi(int nv, N_Vector x, N_Vector *y, realtype *d)
     return 0;
 }
 
-void nvfast_install(N_Vector v)
+void sunfast_vector(N_Vector v)
 {
     N_Vector_Ops o = v->ops;
     o->nvlinearsum = linear_sum;
@@ -215,4 +215,115 @@ void nvfast_install(N_Vector v)
     o->nvinvtestlocal = inv_test;
     o->nvwsqrsumlocal = wsqr_sum;
     o->nvwsqrsummasklocal = wsqr_sum_mask;
+}
+
+/* ---- dense matrix: column-major, SM_COLUMN_D(A, j) is column j ------------------------- */
+
+static int mat_zero(SUNMatrix A)
+{
+    realtype *d = SM_DATA_D(A);
+    for (sunindextype i = 0; i < SM_LDATA_D(A); i++)
+        d[i] = 0.0;
+    return SUNMAT_SUCCESS;
+}
+
+static int mat_copy(SUNMatrix A, SUNMatrix B)
+{
+    if (SM_ROWS_D(A) != SM_ROWS_D(B) || SM_COLUMNS_D(A) != SM_COLUMNS_D(B)) return SUNMAT_ILL_INPUT;
+    const realtype *a = SM_DATA_D(A);
+    realtype *b = SM_DATA_D(B);
+    for (sunindextype i = 0; i < SM_LDATA_D(A); i++)
+        b[i] = a[i];
+    return SUNMAT_SUCCESS;
+}
+
+/* A = c A + I */
+static int mat_scale_add_i(realtype c, SUNMatrix A)
+{
+    sunindextype m = SM_ROWS_D(A), n = SM_COLUMNS_D(A);
+    for (sunindextype j = 0; j < n; j++) {
+        realtype *col = SM_COLUMN_D(A, j);
+        for (sunindextype i = 0; i < m; i++)
+            col[i] *= c;
+        if (j < m) col[j] += 1.0;
+    }
+    return SUNMAT_SUCCESS;
+}
+
+/* ---- dense LU with partial pivoting: the algorithm of SUNDlsMat_denseGETRF/GETRS ---------- */
+
+static int lu_setup(SUNLinearSolver S, SUNMatrix A)
+{
+    SUNLinearSolverContent_Dense c = S->content;
+    sunindextype n = SM_COLUMNS_D(A);
+    realtype **a = SM_COLS_D(A);
+    sunindextype *p = c->pivots;
+    for (sunindextype k = 0; k < n; k++) {
+        realtype *ck = a[k];
+        sunindextype l = k;
+        for (sunindextype i = k + 1; i < n; i++)
+            if (fabs(ck[i]) > fabs(ck[l])) l = i;
+        p[k] = l;
+        if (ck[l] == 0.0) {
+            c->last_flag = k + 1;
+            return SUNLS_LUFACT_FAIL; /* recoverable: CVODE retries with a smaller step */
+        }
+        if (l != k)
+            for (sunindextype j = 0; j < n; j++) {
+                realtype t = a[j][l];
+                a[j][l] = a[j][k];
+                a[j][k] = t;
+            }
+        realtype mult = 1.0 / ck[k];
+        for (sunindextype i = k + 1; i < n; i++)
+            ck[i] *= mult;
+        for (sunindextype j = k + 1; j < n; j++) {
+            realtype *cj = a[j], akj = cj[k];
+            if (akj != 0.0)
+                for (sunindextype i = k + 1; i < n; i++)
+                    cj[i] -= akj * ck[i];
+        }
+    }
+    c->last_flag = SUNLS_SUCCESS;
+    return SUNLS_SUCCESS;
+}
+
+static int lu_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, realtype tol)
+{
+    (void)tol;
+    SUNLinearSolverContent_Dense c = S->content;
+    sunindextype n = SM_COLUMNS_D(A);
+    realtype **a = SM_COLS_D(A);
+    const sunindextype *p = c->pivots;
+    realtype *xd = NV_DATA_S(x);
+    if (x != b)
+        for (sunindextype i = 0; i < n; i++)
+            xd[i] = NV_DATA_S(b)[i];
+    for (sunindextype k = 0; k < n; k++) {
+        sunindextype pk = p[k];
+        if (pk != k) {
+            realtype t = xd[k];
+            xd[k] = xd[pk];
+            xd[pk] = t;
+        }
+    }
+    for (sunindextype k = 0; k < n - 1; k++) /* L y = P b, unit lower triangle */
+        for (sunindextype i = k + 1; i < n; i++)
+            xd[i] -= a[k][i] * xd[k];
+    for (sunindextype k = n - 1; k >= 0; k--) { /* U x = y */
+        xd[k] /= a[k][k];
+        for (sunindextype i = 0; i < k; i++)
+            xd[i] -= a[k][i] * xd[k];
+    }
+    c->last_flag = SUNLS_SUCCESS;
+    return SUNLS_SUCCESS;
+}
+
+void sunfast_dense(SUNMatrix A, SUNLinearSolver LS)
+{
+    A->ops->zero = mat_zero;
+    A->ops->copy = mat_copy;
+    A->ops->scaleaddi = mat_scale_add_i;
+    LS->ops->setup = lu_setup;
+    LS->ops->solve = lu_solve;
 }
