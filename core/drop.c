@@ -371,7 +371,10 @@ static int run_twomass(const struct gear *g, double m1, double m2, double lift,
 
     struct solver_problem p = {NSTATE,      NQUAD,       NROOT,        &run.m,
                                twomass_rhs, twomass_jac, twomass_quad, twomass_roots};
-    struct solver_settings set = {o->rtol, atol, o->max_step, 100000};
+    /* BDF order 4 at most and a Newton test 3x tighter than CVODE's default: on these drops
+     * (stiff stops and friction) order 5 and the loose test fail steps, and the pair takes
+     * 12 % fewer steps (docs/performance.md). */
+    struct solver_settings set = {o->rtol, atol, o->max_step, 100000, 4, 0.03};
     if (solver_open(&sv, &p, &set, 0.0, y, q, r->message, sizeof r->message)) goto fail;
 
     run.e0 = twomass_energy(&run.m, y, q);

@@ -134,6 +134,8 @@ int solver_open(struct solver **out, const struct solver_problem *p,
     if (p->jac) CHECK(CVodeSetJacFn(s->mem, cv_jac));
     if (set->max_step > 0.0) CHECK(CVodeSetMaxStep(s->mem, set->max_step));
     if (set->max_steps > 0) CHECK(CVodeSetMaxNumSteps(s->mem, set->max_steps));
+    if (set->max_order > 0) CHECK(CVodeSetMaxOrd(s->mem, set->max_order));
+    if (set->nonlin_conv > 0.0) CHECK(CVodeSetNonlinConvCoef(s->mem, set->nonlin_conv));
     if (p->nq > 0) {
         s->q = N_VNew_Serial(p->nq, s->ctx);
         if (!s->q) {

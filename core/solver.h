@@ -28,6 +28,8 @@ struct solver_settings {
     const double *atol; /* n absolute tolerances */
     double max_step;    /* s; 0: no limit */
     long max_steps;     /* steps between two outputs */
+    int max_order;      /* BDF order limit, 1-5; 0: CVODE's 5 */
+    double nonlin_conv; /* Newton convergence coefficient; 0: CVODE's 0.1 */
 };
 
 struct solver_stats {
