@@ -22,6 +22,8 @@ find_package(SUNDIALS 6.4 REQUIRED)          # libsundials-dev
 find_package(cJSON CONFIG REQUIRED)          # libcjson-dev
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LUA REQUIRED IMPORTED_TARGET lua5.4)   # liblua5.4-dev
+pkg_check_modules(SQLITE REQUIRED IMPORTED_TARGET sqlite3>=3.37)  # libsqlite3-dev (STRICT)
+pkg_check_modules(NETTLE REQUIRED IMPORTED_TARGET nettle)  # nettle-dev: SHA-256
 
 # core/: the physics and the run engine. Knows nothing of Lua or SQLite.
 add_library(droptest_core STATIC
@@ -32,12 +34,30 @@ target_link_libraries(droptest_core PUBLIC
   SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
   SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared m)
 
+# db/: the results store. The migrations are SQL files embedded into the program.
+file(GLOB MIGRATIONS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/db/migrations/*.sql)
+add_custom_command(
+  OUTPUT ${CMAKE_BINARY_DIR}/migrations.c
+  COMMAND ${CMAKE_COMMAND} -DDIR=${PROJECT_SOURCE_DIR}/db/migrations
+          -DOUT=${CMAKE_BINARY_DIR}/migrations.c -P ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
+  DEPENDS ${MIGRATIONS} ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
+  COMMENT "Embedding the database migrations")
+add_library(droptest_store STATIC db/store.c db/report.c ${CMAKE_BINARY_DIR}/migrations.c)
+target_include_directories(droptest_store PUBLIC db)
+target_compile_definitions(droptest_store PUBLIC _POSIX_C_SOURCE=200809L
+  DROPTEST_VERSION="${PROJECT_VERSION}")
+target_link_libraries(droptest_store PUBLIC droptest_core PkgConfig::SQLITE PkgConfig::NETTLE
+  ${CJSON_LIBRARIES})
+target_include_directories(droptest_store PUBLIC ${CJSON_INCLUDE_DIRS})
+
 # lua/: the host, the sandbox and the gear-file loader.
-add_library(droptest_host STATIC lua/sandbox.c lua/gearfile.c lua/verb_simulate.c)
+add_library(droptest_host STATIC lua/sandbox.c lua/gearfile.c lua/verb_simulate.c
+  lua/verb_sql.c lua/verb_report.c)
 target_include_directories(droptest_host PUBLIC lua)
 target_compile_definitions(droptest_host PUBLIC _POSIX_C_SOURCE=200809L
   DROPTEST_VERSION="${PROJECT_VERSION}")
-target_link_libraries(droptest_host PUBLIC droptest_core PkgConfig::LUA ${CJSON_LIBRARIES})
+target_link_libraries(droptest_host PUBLIC droptest_core droptest_store PkgConfig::LUA
+  ${CJSON_LIBRARIES})
 target_include_directories(droptest_host PUBLIC ${CJSON_INCLUDE_DIRS})
 
 add_executable(droptest lua/main.c)

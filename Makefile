@@ -8,7 +8,7 @@ GEAR       ?= campaigns/gears/paper_mlg.lua
 
 # Build and test dependencies, all Debian 12 packages (docs/dependencies.md says why each).
 PACKAGES = gcc make libc6-dev cmake pkg-config liblua5.4-dev libsundials-dev libcjson-dev \
-           libcmocka-dev
+           libsqlite3-dev nettle-dev sqlite3 libcmocka-dev
 
 .PHONY: all deps configure build demo test check check-asan perf format clean
 
@@ -57,9 +57,10 @@ check-asan: deps
 # Benchmarks, not tests: figures go to docs/performance.md.
 perf: build
 	$(BUILD)/tests/bench_drop
+	$(BUILD)/tests/bench_store $(BUILD)/bench_store.db
 
 format:
-	clang-format -i core/*.c core/*.h lua/*.c lua/*.h tests/*.c tests/*.h tests/perf/*.c
+	clang-format -i core/*.c core/*.h db/*.c db/*.h lua/*.c lua/*.h tests/*.c tests/*.h tests/perf/*.c
 
 clean:
 	rm -rf $(BUILD) $(BUILD_ASAN)

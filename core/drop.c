@@ -499,8 +499,7 @@ int drop_run(const struct gear *g, enum drop_model model, const struct drop_cond
         double lift = c->lift_ratio * (g->sprung_mass + g->unsprung_mass) * DROP_G;
         return run_twomass(g, g->sprung_mass, g->unsprung_mass, lift, c, o, r);
     }
-    case DROP_REDUCED_MASS:
-        return run_reduced_mass(g, c, o, r);
+    case DROP_REDUCED_MASS: return run_reduced_mass(g, c, o, r);
     default:
         snprintf(r->message, sizeof r->message, "unknown model %d", (int)model);
         r->failed = 1;

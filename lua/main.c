@@ -10,6 +10,8 @@ static const struct verb {
     const char *summary;
 } verbs[] = {
     {"simulate", verb_simulate, "drop a gear once with a model and print its figures"},
+    {"sql", verb_sql, "query the results store with SQL"},
+    {"report", verb_report, "print the Tables 3-4 comparison of a campaign"},
     {NULL, NULL, NULL},
 };
 

@@ -7,10 +7,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "drop.h"
 #include "gearfile.h"
 #include "report_units.h"
+#include "store.h"
 #include "verbs.h"
 
 static const char usage[] =
@@ -29,9 +31,13 @@ static const char usage[] =
     "  --rtol R           solver relative tolerance (default 1e-6)\n"
     "  --json             print one JSON object (SI units) instead of the table\n"
     "  --csv FILE         write the time history as CSV (SI units, a unit in each header)\n"
+    "  --db FILE          store the run (gear, condition, metrics, history) in FILE;\n"
+    "                     a failed run is stored as failed, with its reason\n"
+    "  --campaign NAME    the campaign the stored run joins (default: simulate)\n"
     "  -h, --help         this help\n"
     "\n"
-    "Exit codes: 0 ok, 1 the run failed (the message says why), 2 bad arguments or gear.\n";
+    "Exit codes: 0 ok, 1 the run failed (the message says why), 2 bad arguments or gear,\n"
+    "or a database that cannot be opened or written.\n";
 
 int verb_parse_number(const char *verb, const char *option, const char *text, const char *unit,
                       double *out)
@@ -144,8 +150,7 @@ static void print_table(const struct gear *g, enum drop_model model, const struc
         if (m == METRIC_ENERGY_RESIDUAL) /* a small pure number: scientific notation */
             printf("  %-52s %12.2e %-3s", metric_info[m].label, v[m], d.unit);
         else
-            printf("  %-52s %12.*f %-3s", metric_info[m].label, d.decimals, v[m] * d.scale,
-                   d.unit);
+            printf("  %-52s %12.*f %-3s", metric_info[m].label, d.decimals, v[m] * d.scale, d.unit);
         if (rows[i].at >= 0) printf("   at %.4f s", v[rows[i].at]);
         putchar('\n');
     }
@@ -162,8 +167,9 @@ int verb_simulate(int argc, char **argv)
         {"height", required_argument, NULL, 'H'}, {"duration", required_argument, NULL, 'd'},
         {"rate", required_argument, NULL, 'r'},   {"rtol", required_argument, NULL, 't'},
         {"json", no_argument, NULL, 'j'},         {"csv", required_argument, NULL, 'c'},
+        {"db", required_argument, NULL, 'D'},     {"campaign", required_argument, NULL, 'C'},
         {"help", no_argument, NULL, 'h'},         {NULL, 0, NULL, 0}};
-    const char *gear_path = NULL, *csv = NULL;
+    const char *gear_path = NULL, *csv = NULL, *db = NULL, *campaign = "simulate";
     int json = 0, have_sink = 0;
     enum drop_model model = DROP_THEORETICAL;
     struct drop_condition cond = {0.0, 1.0, 0.0};
@@ -176,9 +182,7 @@ int verb_simulate(int argc, char **argv)
     while ((ch = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
         int bad = 0;
         switch (ch) {
-        case 'g':
-            gear_path = optarg;
-            break;
+        case 'g': gear_path = optarg; break;
         case 's':
             bad = verb_parse_number("simulate", "--sink", optarg, "m/s", &cond.sink_speed);
             have_sink = 1;
@@ -192,12 +196,8 @@ int verb_simulate(int argc, char **argv)
         case 'd':
             bad = verb_parse_number("simulate", "--duration", optarg, "s", &opt.duration);
             break;
-        case 'r':
-            bad = verb_parse_number("simulate", "--rate", optarg, "Hz", &opt.rate);
-            break;
-        case 't':
-            bad = verb_parse_number("simulate", "--rtol", optarg, "1", &opt.rtol);
-            break;
+        case 'r': bad = verb_parse_number("simulate", "--rate", optarg, "Hz", &opt.rate); break;
+        case 't': bad = verb_parse_number("simulate", "--rtol", optarg, "1", &opt.rtol); break;
         case 'm':
             if (drop_model_parse(optarg, &model)) {
                 fprintf(stderr,
@@ -206,15 +206,11 @@ int verb_simulate(int argc, char **argv)
                 return EXIT_BAD_INPUT;
             }
             break;
-        case 'j':
-            json = 1;
-            break;
-        case 'c':
-            csv = optarg;
-            break;
-        case 'h':
-            fputs(usage, stdout);
-            return EXIT_OK;
+        case 'j': json = 1; break;
+        case 'c': csv = optarg; break;
+        case 'D': db = optarg; break;
+        case 'C': campaign = optarg; break;
+        case 'h': fputs(usage, stdout); return EXIT_OK;
         default:
             fprintf(stderr, "droptest simulate: unknown or incomplete option '%s'\n%s",
                     argv[optind - 1], usage);
@@ -247,6 +243,8 @@ int verb_simulate(int argc, char **argv)
         fprintf(stderr, "droptest simulate: --rtol %g: expected 1e-12 to 1e-2\n", opt.rtol);
         return EXIT_BAD_INPUT;
     }
+    /* A height alone sets the sink speed by free fall, Eq. 12's V_S = sqrt(2 g h). */
+    if (!have_sink) cond.sink_speed = sqrt(2.0 * DROP_G * cond.release_height);
     char err[1024];
     if (drop_condition_check(&cond, err, sizeof err)) {
         fprintf(stderr, "droptest simulate: %s\n", err);
@@ -257,9 +255,23 @@ int verb_simulate(int argc, char **argv)
         fprintf(stderr, "droptest simulate: %s\n", err);
         return EXIT_BAD_INPUT;
     }
-    opt.keep_history = csv != NULL;
+    /* The store is opened before the run, so that a database that cannot take it is said
+     * before any work is done. */
+    struct store *store = NULL;
+    int64_t campaign_id = 0;
+    if (db && (store_open(&store, db, STORE_READ_WRITE, STORE_BUSY_MS, err, sizeof err) ||
+               store_campaign_for(store, campaign, &campaign_id, err, sizeof err))) {
+        fprintf(stderr, "droptest simulate: %s\n", err);
+        store_close(store);
+        gear_free(&gear);
+        return EXIT_BAD_INPUT;
+    }
+    opt.keep_history = csv != NULL || db != NULL;
     struct drop_result r;
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
     int rc = drop_run(&gear, model, &cond, &opt, &r);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
     int code = EXIT_OK;
     if (json) print_json(&gear, model, &cond, &r);
     if (rc) {
@@ -268,6 +280,27 @@ int verb_simulate(int argc, char **argv)
     } else {
         if (!json) print_table(&gear, model, &cond, &r);
         if (csv && write_csv(csv, &r.history)) code = EXIT_BAD_INPUT;
+    }
+    if (store) {
+        struct store_run sr = {.campaign_id = campaign_id,
+                               .gear = &gear,
+                               .gear_origin = gear_path,
+                               .condition = &cond,
+                               .drop_mass = 0.0, /* the aircraft's; W_e is a result */
+                               .source = drop_model_name(model),
+                               .result = &r,
+                               .rate = opt.rate,
+                               .rtol = opt.rtol,
+                               .wall_time = (double)(t1.tv_sec - t0.tv_sec) +
+                                            1e-9 * (double)(t1.tv_nsec - t0.tv_nsec)};
+        int64_t run_id;
+        if (store_put_run(store, &sr, &run_id, err, sizeof err)) {
+            fprintf(stderr, "droptest simulate: %s\n", err);
+            code = EXIT_BAD_INPUT;
+        } else if (!json) {
+            printf("  stored as run %lld in %s (campaign %s)\n", (long long)run_id, db, campaign);
+        }
+        store_close(store);
     }
     drop_result_free(&r);
     gear_free(&gear);

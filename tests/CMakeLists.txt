@@ -15,6 +15,7 @@ droptest_test(test_table)
 droptest_test(test_strut)
 droptest_test(test_drop)
 droptest_test(test_gearfile)
+droptest_test(test_store)
 
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.sh $<TARGET_FILE:droptest>
          ${PROJECT_SOURCE_DIR})
@@ -22,3 +23,7 @@ add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.sh $<TARGET_FILE:
 add_executable(bench_drop perf/bench_drop.c)
 target_link_libraries(bench_drop PRIVATE droptest_host)
 target_compile_definitions(bench_drop PRIVATE DROPTEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(bench_store perf/bench_store.c)
+target_link_libraries(bench_store PRIVATE droptest_host)
+target_compile_definitions(bench_store PRIVATE DROPTEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

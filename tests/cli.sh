@@ -60,5 +60,33 @@ mkdir "$tmp/dir"
 expect csv-onto-dir 2 "--csv $tmp/dir: write failed" -- "$bin" simulate --gear "$gear" --sink 5 --csv "$tmp/dir"
 expect csv-nothing-left 0 '^none$' -- bash -c "ls '$tmp/dir.tmp' 2>/dev/null || echo none"
 
+# The results store from the command line
+db=$tmp/c.db
+expect sql-help 0 'usage: droptest sql' -- "$bin" sql --help
+expect report-help 0 'usage: droptest report' -- "$bin" report --help
+expect store-1 0 'stored as run 1 in .*c.db \(campaign simulate\)' -- "$bin" simulate --gear "$gear" --sink 5 --db "$db"
+expect store-2 0 'stored as run 2' -- "$bin" simulate --gear "$gear" --sink 6 --db "$db"
+expect store-failed 1 'no contact' -- "$bin" simulate --gear "$gear" --height 5 --duration 0.2 --db "$db"
+expect sql-table 0 '^run_id +source +status' -- "$bin" sql --db "$db" "SELECT run_id, source, status FROM run_overview ORDER BY run_id"
+expect sql-failed-kept 0 '^3 +failed +no contact within the duration of 0.2 s' -- "$bin" sql --db "$db" "SELECT run_id, status, message FROM run WHERE status = 'failed'"
+expect sql-csv 0 '^run_id,sink_speed$' -- "$bin" sql --db "$db" --csv "SELECT run_id, sink_speed FROM run_overview"
+expect sql-json 0 '"sink_speed":[[:space:]]+6' -- "$bin" sql --db "$db" --json "SELECT run_id, sink_speed FROM run_overview"
+expect sql-syntax 2 "c.db: SQL error: near \"SELEC\": syntax error" -- "$bin" sql --db "$db" "SELEC 1"
+expect sql-readonly 2 'readonly database' -- "$bin" sql --db "$db" "DELETE FROM run"
+expect sql-missing 2 "$tmp/none.db: cannot open" -- "$bin" sql --db "$tmp/none.db" "SELECT 1"
+expect sqlite3-shell 0 '^3$' -- sqlite3 "$db" "SELECT count(*) FROM run"
+expect report-md 0 '^\| Theoretical simulation \| 495\.[0-9]+ \| 434\.[0-9]+ \|' -- "$bin" report --db "$db" --sink 5
+expect report-html 0 '<table class="table34">' -- "$bin" report --db "$db" --format html
+expect report-tex 0 'begin\{tabular\}' -- "$bin" report --db "$db" --format tex
+expect report-csv 0 '^"?simulate"?,5,1,' -- "$bin" report --db "$db" --format csv
+expect report-format 2 "--format 'pdf': expected md, csv, tex or html" -- "$bin" report --db "$db" --format pdf
+expect report-campaign 2 "no campaign named 'nope'" -- "$bin" report --db "$db" --campaign nope
+expect report-sink 2 "has no successful run at 9 m/s" -- "$bin" report --db "$db" --sink 9
+"$bin" report --db "$db" --out "$tmp/r.md" >/dev/null
+expect report-out 0 'Theoretical simulation' -- cat "$tmp/r.md"
+expect report-out-bad 2 "--out $tmp/no/r.md: cannot write" -- "$bin" report --db "$db" --out "$tmp/no/r.md"
+cp "$tmp/h.csv" "$tmp/text.db"
+expect store-not-db 2 "$tmp/text.db: not a droptest database" -- "$bin" simulate --gear "$gear" --sink 5 --db "$tmp/text.db"
+
 printf '%d passed, %d failed\n' "$pass" "$fail"
 [ "$fail" -eq 0 ]

@@ -1,0 +1,340 @@
+#include "report.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#define NCOL 5
+
+/* The columns of Tables 3-4: view column, header, SI-to-printed scale. */
+static const struct column {
+    const char *header;
+    double scale;
+} columns[NCOL] = {
+    {"Maximum vertical displacement of center of gravity / mm", 1e3},
+    {"Maximum shock-absorber stroke / mm", 1e3},
+    {"Maximum tire vertical force / kN", 1e-3},
+    {"Shock-absorbing system energy / J", 1.0},
+    {"Shock absorber energy / J", 1.0},
+};
+
+/* A row as printed: its label and values (already scaled; NAN prints "-"), or percentages. */
+struct row {
+    char label[256];
+    double v[NCOL];
+    int percent;
+};
+
+int report_format_parse(const char *name, enum report_format *f)
+{
+    static const char *const names[] = {"md", "csv", "tex", "html"};
+    for (int i = 0; i < 4; i++) {
+        if (strcmp(name, names[i]) == 0) {
+            *f = (enum report_format)i;
+            return 0;
+        }
+    }
+    return -1;
+}
+
+static int fail(struct store *s, const char *what, char *err, size_t errlen)
+{
+    snprintf(err, errlen, "%s: %s: %s", store_path(s), what, sqlite3_errmsg(store_db(s)));
+    return -1;
+}
+
+static void cell(const struct row *r, int c, char *out, size_t n)
+{
+    double v = r->v[c];
+    if (!isfinite(v))
+        snprintf(out, n, "-");
+    else if (r->percent) /* truncated to 0.01 %, as Table 3 prints 0.2289 % as 0.22 % */
+        snprintf(out, n, "%.2f%%", floor(v * 100.0 + 1e-6) / 100.0);
+    else
+        snprintf(out, n, "%.2f", v);
+}
+
+/* Escapes text for the format: TeX specials, HTML entities, CSV quoting. */
+static void put_text(FILE *f, enum report_format fmt, const char *s)
+{
+    if (fmt == REPORT_CSV) {
+        fputc('"', f);
+        for (; *s; s++) {
+            if (*s == '"') fputc('"', f);
+            fputc(*s, f);
+        }
+        fputc('"', f);
+        return;
+    }
+    for (; *s; s++) {
+        if (fmt == REPORT_TEX && strchr("&%$#_{}", *s)) {
+            fprintf(f, "\\%c", *s);
+        } else if (fmt == REPORT_TEX && *s == '|') {
+            fputs("$|$", f);
+        } else if (fmt == REPORT_HTML && (*s == '<' || *s == '>' || *s == '&')) {
+            fputs(*s == '<' ? "&lt;" : *s == '>' ? "&gt;" : "&amp;", f);
+        } else if (fmt == REPORT_MD && *s == '|') {
+            fputs("\\|", f);
+        } else {
+            fputc(*s, f);
+        }
+    }
+}
+
+static void table_begin(FILE *f, enum report_format fmt, const char *title)
+{
+    switch (fmt) {
+    case REPORT_MD:
+        fputs("### ", f);
+        put_text(f, fmt, title);
+        fputs("\n\n| Condition |", f);
+        for (int c = 0; c < NCOL; c++)
+            fprintf(f, " %s |", columns[c].header);
+        fputs("\n| --- |", f);
+        for (int c = 0; c < NCOL; c++)
+            fputs(" ---: |", f);
+        fputc('\n', f);
+        break;
+    case REPORT_CSV: break; /* one header for the whole file, written by report_write */
+    case REPORT_TEX:
+        fputs("\\begin{table}[htbp]\n\\centering\n\\caption{", f);
+        put_text(f, fmt, title);
+        fputs("}\n\\begin{tabular}{lrrrrr}\n\\hline\nCondition", f);
+        for (int c = 0; c < NCOL; c++) {
+            fputs(" & ", f);
+            put_text(f, fmt, columns[c].header);
+        }
+        fputs(" \\\\\n\\hline\n", f);
+        break;
+    case REPORT_HTML:
+        fputs("<table class=\"table34\">\n<caption>", f);
+        put_text(f, fmt, title);
+        fputs("</caption>\n<thead><tr><th>Condition</th>", f);
+        for (int c = 0; c < NCOL; c++) {
+            fputs("<th>", f);
+            put_text(f, fmt, columns[c].header);
+            fputs("</th>", f);
+        }
+        fputs("</tr></thead>\n<tbody>\n", f);
+        break;
+    }
+}
+
+static void table_row(FILE *f, enum report_format fmt, const char *campaign, double sink,
+                      double lift, const struct row *r)
+{
+    char text[64];
+    switch (fmt) {
+    case REPORT_MD:
+        fputs("| ", f);
+        put_text(f, fmt, r->label);
+        for (int c = 0; c < NCOL; c++) {
+            cell(r, c, text, sizeof text);
+            fprintf(f, " | %s", text);
+        }
+        fputs(" |\n", f);
+        break;
+    case REPORT_CSV:
+        put_text(f, fmt, campaign);
+        fprintf(f, ",%.10g,%.10g,", sink, lift);
+        put_text(f, fmt, r->label);
+        for (int c = 0; c < NCOL; c++) {
+            /* numbers only in CSV: percentages without the sign, '-' as an empty field */
+            if (isfinite(r->v[c]))
+                fprintf(f, ",%.6f", r->v[c]);
+            else
+                fputc(',', f);
+        }
+        fputc('\n', f);
+        break;
+    case REPORT_TEX:
+        put_text(f, fmt, r->label);
+        for (int c = 0; c < NCOL; c++) {
+            cell(r, c, text, sizeof text);
+            fputs(" & ", f);
+            put_text(f, fmt, text);
+        }
+        fputs(" \\\\\n", f);
+        break;
+    case REPORT_HTML:
+        fprintf(f, "<tr class=\"%s\"><th scope=\"row\">", r->percent ? "error" : "source");
+        put_text(f, fmt, r->label);
+        fputs("</th>", f);
+        for (int c = 0; c < NCOL; c++) {
+            cell(r, c, text, sizeof text);
+            fprintf(f, "<td>%s</td>", text);
+        }
+        fputs("</tr>\n", f);
+        break;
+    }
+}
+
+static void table_end(FILE *f, enum report_format fmt)
+{
+    if (fmt == REPORT_MD) fputc('\n', f);
+    if (fmt == REPORT_TEX) fputs("\\hline\n\\end{tabular}\n\\end{table}\n\n", f);
+    if (fmt == REPORT_HTML) fputs("</tbody>\n</table>\n", f);
+}
+
+/* SQL beside each query, as the store does it: bind, step, read, reset. */
+static const char sql_campaign_named[] = "SELECT campaign_id, name FROM campaign WHERE name = ?1 "
+                                         "ORDER BY started_at DESC, campaign_id DESC LIMIT 1";
+static const char sql_campaign_latest[] =
+    "SELECT c.campaign_id, c.name FROM campaign c "
+    "WHERE EXISTS (SELECT 1 FROM run r WHERE r.campaign_id = c.campaign_id) "
+    "ORDER BY c.started_at DESC, c.campaign_id DESC LIMIT 1";
+static const char sql_conditions[] =
+    "SELECT DISTINCT condition_id, sink_speed, lift_ratio FROM table34 "
+    "WHERE campaign_id = ?1 AND (?2 IS NULL OR abs(sink_speed - ?2) < 1e-9) "
+    "ORDER BY sink_speed, lift_ratio, condition_id";
+static const char sql_rows[] =
+    "SELECT source, source_kind, source_label, max_cg_displacement, max_stroke, "
+    "max_tire_force, system_energy, strut_energy FROM table34 "
+    "WHERE campaign_id = ?1 AND condition_id = ?2 "
+    "ORDER BY CASE source_kind WHEN 'model' THEN 0 WHEN 'reference' THEN 1 "
+    "WHEN 'bench' THEN 2 ELSE 3 END, source";
+static const char sql_errors[] =
+    "SELECT candidate_label, reference_label, max_cg_displacement_error, max_stroke_error, "
+    "max_tire_force_error, system_energy_error, strut_energy_error FROM table34_error "
+    "WHERE campaign_id = ?1 AND condition_id = ?2 AND reference = ?3 "
+    "ORDER BY CASE candidate_kind WHEN 'model' THEN 0 WHEN 'reference' THEN 1 "
+    "WHEN 'bench' THEN 2 ELSE 3 END, candidate";
+
+static double column_or_nan(sqlite3_stmt *st, int i)
+{
+    return sqlite3_column_type(st, i) == SQLITE_NULL ? NAN : sqlite3_column_double(st, i);
+}
+
+static int write_condition(struct store *s, const struct report_options *o, FILE *out,
+                           int64_t campaign_id, const char *campaign, int64_t condition_id,
+                           double sink, double lift, int *references_found, char *err,
+                           size_t errlen)
+{
+    sqlite3 *db = store_db(s);
+    sqlite3_stmt *st = NULL;
+    char title[512], reference[256] = "";
+    snprintf(title, sizeof title, "Campaign %s: V_s = %g m/s, lift ratio N = %g", campaign, sink,
+             lift);
+    table_begin(out, o->format, title);
+
+    if (sqlite3_prepare_v2(db, sql_rows, -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "reading table34", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    sqlite3_bind_int64(st, 2, condition_id);
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        struct row r = {.percent = 0};
+        const char *source = (const char *)sqlite3_column_text(st, 0);
+        const char *kind = (const char *)sqlite3_column_text(st, 1);
+        snprintf(r.label, sizeof r.label, "%s", (const char *)sqlite3_column_text(st, 2));
+        for (int c = 0; c < NCOL; c++)
+            r.v[c] = column_or_nan(st, 3 + c) * columns[c].scale;
+        table_row(out, o->format, campaign, sink, lift, &r);
+        int is_ref = o->reference ? strcmp(source, o->reference) == 0
+                                  : !reference[0] && (strcmp(kind, "measured") == 0 ||
+                                                      strcmp(kind, "bench") == 0);
+        if (is_ref) snprintf(reference, sizeof reference, "%s", source);
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE) return fail(s, "reading table34", err, errlen);
+
+    if (reference[0]) {
+        (*references_found)++;
+        if (sqlite3_prepare_v2(db, sql_errors, -1, &st, NULL) != SQLITE_OK)
+            return fail(s, "reading table34_error", err, errlen);
+        sqlite3_bind_int64(st, 1, campaign_id);
+        sqlite3_bind_int64(st, 2, condition_id);
+        sqlite3_bind_text(st, 3, reference, -1, SQLITE_TRANSIENT);
+        while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+            struct row r = {.percent = 1};
+            const char *cand = (const char *)sqlite3_column_text(st, 0);
+            const char *ref = (const char *)sqlite3_column_text(st, 1);
+            /* the paper's error definition, as its error rows read */
+            snprintf(r.label, sizeof r.label, "|%s - %s| / %s x 100%%", cand, ref, ref);
+            for (int c = 0; c < NCOL; c++)
+                r.v[c] = 100.0 * column_or_nan(st, 2 + c);
+            table_row(out, o->format, campaign, sink, lift, &r);
+        }
+        sqlite3_finalize(st);
+        if (rc != SQLITE_DONE) return fail(s, "reading table34_error", err, errlen);
+    }
+    table_end(out, o->format);
+    return 0;
+}
+
+int report_write(struct store *s, const struct report_options *o, FILE *out, char *err,
+                 size_t errlen)
+{
+    sqlite3 *db = store_db(s);
+    sqlite3_stmt *st = NULL;
+    int64_t campaign_id = 0;
+    char campaign[256] = "";
+
+    if (sqlite3_prepare_v2(db, o->campaign ? sql_campaign_named : sql_campaign_latest, -1, &st,
+                           NULL) != SQLITE_OK)
+        return fail(s, "finding the campaign", err, errlen);
+    if (o->campaign) sqlite3_bind_text(st, 1, o->campaign, -1, SQLITE_TRANSIENT);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) {
+        campaign_id = sqlite3_column_int64(st, 0);
+        snprintf(campaign, sizeof campaign, "%s", (const char *)sqlite3_column_text(st, 1));
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_ROW) {
+        if (rc != SQLITE_DONE) return fail(s, "finding the campaign", err, errlen);
+        if (o->campaign)
+            snprintf(err, errlen, "%s: no campaign named '%s'", store_path(s), o->campaign);
+        else
+            snprintf(err, errlen, "%s: no campaign with runs to report", store_path(s));
+        return -1;
+    }
+
+    if (sqlite3_prepare_v2(db, sql_conditions, -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "reading the conditions", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    if (isfinite(o->sink)) sqlite3_bind_double(st, 2, o->sink);
+
+    if (o->format == REPORT_HTML)
+        fputs("<!DOCTYPE html>\n<html lang=\"en\">\n<head><meta charset=\"utf-8\">"
+              "<title>droptest report</title>\n<style>body{font-family:sans-serif}"
+              "table{border-collapse:collapse;margin:1em 0}th,td{border:1px solid #888;"
+              "padding:.2em .5em}td{text-align:right}tr.error{color:#555}</style></head>\n"
+              "<body>\n",
+              out);
+    if (o->format == REPORT_CSV) {
+        fputs("campaign,sink speed / m/s,lift ratio,condition", out);
+        for (int c = 0; c < NCOL; c++) {
+            fputc(',', out);
+            put_text(out, REPORT_CSV, columns[c].header);
+        }
+        fputc('\n', out);
+    }
+    int conditions = 0, references = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        conditions++;
+        if (write_condition(s, o, out, campaign_id, campaign, sqlite3_column_int64(st, 0),
+                            sqlite3_column_double(st, 1), sqlite3_column_double(st, 2), &references,
+                            err, errlen)) {
+            sqlite3_finalize(st);
+            return -1;
+        }
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE) return fail(s, "reading the conditions", err, errlen);
+    if (o->format == REPORT_HTML) fputs("</body>\n</html>\n", out);
+    if (conditions == 0) {
+        if (isfinite(o->sink))
+            snprintf(err, errlen, "%s: campaign '%s' has no successful run at %g m/s",
+                     store_path(s), campaign, o->sink);
+        else
+            snprintf(err, errlen, "%s: campaign '%s' has no successful run", store_path(s),
+                     campaign);
+        return -1;
+    }
+    if (o->reference && references == 0) {
+        snprintf(err, errlen, "%s: reference source '%s' has no run in campaign '%s'",
+                 store_path(s), o->reference, campaign);
+        return -1;
+    }
+    return 0;
+}

@@ -1,0 +1,31 @@
+/* report: the comparison tables of the paper's Tables 3-4, from the database's table34 and
+ * table34_error views: for each condition a row per source (theoretical simulation, drop
+ * simulation, drop test, ...) and the relative-error rows against the reference row. Every
+ * value comes from the database; a missing one prints as "-". Units convert here, at the edge:
+ * mm, kN and J as the paper prints them. */
+#ifndef DROPTEST_REPORT_H
+#define DROPTEST_REPORT_H
+
+#include <stdio.h>
+
+#include "store.h"
+
+enum report_format { REPORT_MD, REPORT_CSV, REPORT_TEX, REPORT_HTML };
+
+struct report_options {
+    const char *campaign;  /* campaign name; NULL: the latest campaign that has runs */
+    double sink;           /* m/s; NAN: every condition */
+    const char *reference; /* the reference source; NULL: each condition's measured (or
+                              bench) source */
+    enum report_format format;
+};
+
+/* Parses "md", "csv", "tex" or "html". Returns 0, or -1. */
+int report_format_parse(const char *name, enum report_format *f);
+
+/* Writes the report to out. Returns 0, or -1 with err (an unknown campaign, no runs, a
+ * reference source that no condition has, a database error). */
+int report_write(struct store *s, const struct report_options *o, FILE *out, char *err,
+                 size_t errlen);
+
+#endif

@@ -1,0 +1,688 @@
+#include "store.h"
+
+#include <cjson/cJSON.h>
+#include <math.h>
+#include <nettle/sha2.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+/* The migrations, embedded from db/migrations/ by cmake/embed.cmake; index i brings a file
+ * from user_version i to i + 1. */
+extern const char store_migration_001[], store_migration_002[];
+static const char *const migrations[STORE_SCHEMA_VERSION] = {store_migration_001,
+                                                             store_migration_002};
+
+enum stmt {
+    S_BEGIN,
+    S_COMMIT,
+    S_ROLLBACK,
+    S_GEAR_INSERT,
+    S_GEAR_ID,
+    S_CONDITION_INSERT,
+    S_CONDITION_ID,
+    S_SOURCE_ID,
+    S_SOURCE_INSERT,
+    S_RUN_INSERT,
+    S_METRIC_INSERT,
+    S_HISTORY_INSERT,
+    S_CHANNEL_INSERT,
+    S_HISTORY_GET,
+    S_CHANNELS_GET,
+    S_CAMPAIGN_INSERT,
+    S_CAMPAIGN_LATEST,
+    S_CAMPAIGN_END,
+    S_COMPARE,
+    S_COUNT
+};
+
+static const char *const stmt_sql[S_COUNT] = {
+    [S_BEGIN] = "BEGIN IMMEDIATE",
+    [S_COMMIT] = "COMMIT",
+    [S_ROLLBACK] = "ROLLBACK",
+    [S_GEAR_INSERT] = "INSERT INTO gear (name, content_hash, parameters, origin) "
+                      "VALUES (?1, ?2, ?3, ?4) ON CONFLICT (content_hash) DO NOTHING",
+    [S_GEAR_ID] = "SELECT gear_id FROM gear WHERE content_hash = ?1",
+    [S_CONDITION_INSERT] = "INSERT INTO condition (sink_speed, lift_ratio, release_height, "
+                           "drop_mass, attitude, horizontal_speed) "
+                           "VALUES (?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT DO NOTHING",
+    [S_CONDITION_ID] = "SELECT condition_id FROM condition WHERE sink_speed = ?1 AND "
+                       "lift_ratio = ?2 AND release_height = ?3 AND drop_mass = ?4 AND "
+                       "attitude = ?5 AND horizontal_speed = ?6",
+    [S_SOURCE_ID] = "SELECT source_id FROM source WHERE name = ?1",
+    [S_SOURCE_INSERT] = "INSERT INTO source (name, kind, label) VALUES (?1, ?2, ?3) "
+                        "ON CONFLICT (name) DO NOTHING",
+    [S_RUN_INSERT] = "INSERT INTO run (campaign_id, gear_id, condition_id, source_id, label, "
+                     "status, message, started_at, wall_time, rtol, steps, rhs_evals, "
+                     "jac_evals, root_evals, restarts, error_test_fails, nonlin_fails) "
+                     "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, "
+                     "?15, ?16, ?17)",
+    [S_METRIC_INSERT] = "INSERT INTO metric (run_id, name, value, unit) VALUES (?1, ?2, ?3, ?4)",
+    [S_HISTORY_INSERT] = "INSERT INTO history (run_id, samples, rate) VALUES (?1, ?2, ?3)",
+    [S_CHANNEL_INSERT] = "INSERT INTO history_channel (run_id, position, name, unit, data) "
+                         "VALUES (?1, ?2, ?3, ?4, ?5)",
+    [S_HISTORY_GET] = "SELECT samples FROM history WHERE run_id = ?1",
+    [S_CHANNELS_GET] = "SELECT name, unit, data FROM history_channel WHERE run_id = ?1 "
+                       "ORDER BY position",
+    [S_CAMPAIGN_INSERT] = "INSERT INTO campaign (name, script, script_sha256, started_at, "
+                          "status, droptest_version, host) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+    [S_CAMPAIGN_LATEST] = "SELECT campaign_id FROM campaign WHERE name = ?1 "
+                          "ORDER BY started_at DESC, campaign_id DESC LIMIT 1",
+    [S_CAMPAIGN_END] = "UPDATE campaign SET ended_at = ?2, status = ?3, message = ?4 "
+                       "WHERE campaign_id = ?1",
+    [S_COMPARE] = "INSERT INTO comparison (reference_run_id, candidate_run_id, metric, "
+                  "reference_value, candidate_value, relative_error) "
+                  "SELECT r.run_id, c.run_id, r.name, r.value, c.value, "
+                  "abs(c.value - r.value) / nullif(abs(r.value), 0) "
+                  "FROM metric r JOIN metric c ON c.name = r.name "
+                  "WHERE r.run_id = ?1 AND c.run_id = ?2 "
+                  "ON CONFLICT (reference_run_id, candidate_run_id, metric) DO UPDATE SET "
+                  "reference_value = excluded.reference_value, "
+                  "candidate_value = excluded.candidate_value, "
+                  "relative_error = excluded.relative_error",
+};
+
+struct store {
+    sqlite3 *db;
+    sqlite3_stmt *st[S_COUNT];
+    int busy_ms;
+    char path[1024];
+};
+
+const char *store_migration_sql(int version)
+{
+    return version >= 1 && version <= STORE_SCHEMA_VERSION ? migrations[version - 1] : NULL;
+}
+
+sqlite3 *store_db(struct store *s)
+{
+    return s->db;
+}
+
+const char *store_path(const struct store *s)
+{
+    return s->path;
+}
+
+/* "FILE: what: SQLite's reason", with the two faults users meet most said plainly. */
+static int db_fail(struct store *s, const char *what, char *err, size_t errlen)
+{
+    int code = sqlite3_extended_errcode(s->db) & 0xff;
+    const char *msg = sqlite3_errmsg(s->db);
+    if (code == SQLITE_BUSY || code == SQLITE_LOCKED)
+        snprintf(err, errlen, "%s: %s: the database is locked by another writer (waited %d ms)",
+                 s->path, what, s->busy_ms);
+    else if (code == SQLITE_FULL)
+        snprintf(err, errlen, "%s: %s: the disk or the database is full (%s)", s->path, what, msg);
+    else if (code == SQLITE_NOTADB)
+        snprintf(err, errlen, "%s: not a droptest database (%s)", s->path, msg);
+    else
+        snprintf(err, errlen, "%s: %s: %s", s->path, what, msg);
+    return -1;
+}
+
+/* One statement run to completion, for pragmas and migrations. */
+static int exec(struct store *s, const char *sql, const char *what, char *err, size_t errlen)
+{
+    if (sqlite3_exec(s->db, sql, NULL, NULL, NULL) != SQLITE_OK)
+        return db_fail(s, what, err, errlen);
+    return 0;
+}
+
+/* An integer pragma's value. */
+static int pragma_int(struct store *s, const char *pragma, long long *out, char *err, size_t errlen)
+{
+    sqlite3_stmt *st = NULL;
+    char sql[128];
+    snprintf(sql, sizeof sql, "PRAGMA %s", pragma);
+    if (sqlite3_prepare_v2(s->db, sql, -1, &st, NULL) != SQLITE_OK ||
+        sqlite3_step(st) != SQLITE_ROW) {
+        sqlite3_finalize(st);
+        return db_fail(s, pragma, err, errlen);
+    }
+    *out = sqlite3_column_int64(st, 0);
+    sqlite3_finalize(st);
+    return 0;
+}
+
+/* Reads the file's identity before anything writes to it: an SQLite file of another program
+ * or of a newer droptest is refused untouched. *version receives the schema version. */
+static int check_file(struct store *s, long long *version, char *err, size_t errlen)
+{
+    long long app, objects;
+    if (pragma_int(s, "application_id", &app, err, errlen) ||
+        pragma_int(s, "user_version", version, err, errlen))
+        return -1;
+    sqlite3_stmt *st = NULL;
+    if (sqlite3_prepare_v2(s->db, "SELECT count(*) FROM sqlite_schema", -1, &st, NULL) !=
+            SQLITE_OK ||
+        sqlite3_step(st) != SQLITE_ROW) {
+        sqlite3_finalize(st);
+        return db_fail(s, "reading the schema", err, errlen);
+    }
+    objects = sqlite3_column_int64(st, 0);
+    sqlite3_finalize(st);
+
+    int fresh = app == 0 && *version == 0 && objects == 0;
+    if (!fresh && app != STORE_APPLICATION_ID) {
+        snprintf(err, errlen,
+                 "%s: not a droptest database (an SQLite file of another program: "
+                 "application_id %lld, user_version %lld); refusing to touch it",
+                 s->path, app, *version);
+        return -1;
+    }
+    if (*version > STORE_SCHEMA_VERSION) {
+        snprintf(err, errlen,
+                 "%s: schema version %lld is newer than this droptest's %d; refusing to touch "
+                 "it (use a newer droptest)",
+                 s->path, *version, STORE_SCHEMA_VERSION);
+        return -1;
+    }
+    return 0;
+}
+
+static int migrate(struct store *s, enum store_mode mode, long long version, char *err,
+                   size_t errlen)
+{
+    if (version == STORE_SCHEMA_VERSION) return 0;
+    if (mode == STORE_READ_ONLY) {
+        snprintf(err, errlen,
+                 "%s: schema version %lld must be migrated to %d; open it once for writing "
+                 "(droptest simulate --db or droptest run)",
+                 s->path, version, STORE_SCHEMA_VERSION);
+        return -1;
+    }
+    /* All migrations in one transaction; the version is read again inside it, in case
+     * another process migrated the file meanwhile. */
+    if (exec(s, "BEGIN IMMEDIATE", "starting the migration", err, errlen)) return -1;
+    if (pragma_int(s, "user_version", &version, err, errlen)) goto fail;
+    for (long long v = version; v < STORE_SCHEMA_VERSION; v++) {
+        char what[64];
+        snprintf(what, sizeof what, "migrating to schema version %lld", v + 1);
+        if (exec(s, migrations[v], what, err, errlen)) goto fail;
+    }
+    char sql[128];
+    snprintf(sql, sizeof sql, "PRAGMA application_id = %d; PRAGMA user_version = %d",
+             STORE_APPLICATION_ID, STORE_SCHEMA_VERSION);
+    if (exec(s, sql, "setting the schema version", err, errlen) ||
+        exec(s, "COMMIT", "committing the migration", err, errlen))
+        goto fail;
+    return 0;
+fail:
+    sqlite3_exec(s->db, "ROLLBACK", NULL, NULL, NULL);
+    return -1;
+}
+
+int store_open(struct store **out, const char *path, enum store_mode mode, int busy_ms, char *err,
+               size_t errlen)
+{
+    *out = NULL;
+    struct store *s = calloc(1, sizeof *s);
+    if (!s) {
+        snprintf(err, errlen, "%s: out of memory", path);
+        return -1;
+    }
+    snprintf(s->path, sizeof s->path, "%s", path);
+    s->busy_ms = busy_ms;
+    int flags =
+        mode == STORE_READ_ONLY ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+    if (sqlite3_open_v2(path, &s->db, flags, NULL) != SQLITE_OK) {
+        snprintf(err, errlen, "%s: cannot open: %s", path,
+                 s->db ? sqlite3_errmsg(s->db) : "out of memory");
+        goto fail;
+    }
+    sqlite3_extended_result_codes(s->db, 1);
+    sqlite3_busy_timeout(s->db, busy_ms);
+    long long version;
+    if (check_file(s, &version, err, errlen)) goto fail;
+    if (mode == STORE_READ_WRITE) {
+        /* WAL: readers work while runs are written, and a killed writer loses only its open
+         * transaction. */
+        sqlite3_stmt *st = NULL;
+        if (sqlite3_prepare_v2(s->db, "PRAGMA journal_mode = WAL", -1, &st, NULL) != SQLITE_OK ||
+            sqlite3_step(st) != SQLITE_ROW) {
+            sqlite3_finalize(st);
+            db_fail(s, "setting WAL mode", err, errlen);
+            goto fail;
+        }
+        sqlite3_finalize(st);
+    }
+    /* synchronous = NORMAL, SQLite's advice for WAL: a commit survives the process being
+     * killed; only an operating-system crash may lose the last commits, never the file. */
+    if (exec(s, "PRAGMA foreign_keys = ON; PRAGMA synchronous = NORMAL", "setting up", err,
+             errlen) ||
+        migrate(s, mode, version, err, errlen))
+        goto fail;
+    for (int i = 0; i < S_COUNT; i++) {
+        if (sqlite3_prepare_v3(s->db, stmt_sql[i], -1, SQLITE_PREPARE_PERSISTENT, &s->st[i],
+                               NULL) != SQLITE_OK) {
+            db_fail(s, "preparing a statement", err, errlen);
+            goto fail;
+        }
+    }
+    *out = s;
+    return 0;
+fail:
+    store_close(s);
+    return -1;
+}
+
+void store_close(struct store *s)
+{
+    if (!s) return;
+    for (int i = 0; i < S_COUNT; i++)
+        sqlite3_finalize(s->st[i]);
+    sqlite3_close(s->db);
+    free(s);
+}
+
+/* ---- small helpers: each query is bind, step, read, reset ------------------------------- */
+
+static int step_done(struct store *s, enum stmt i, const char *what, char *err, size_t errlen)
+{
+    int rc = sqlite3_step(s->st[i]);
+    sqlite3_reset(s->st[i]);
+    sqlite3_clear_bindings(s->st[i]);
+    if (rc != SQLITE_DONE) return db_fail(s, what, err, errlen);
+    return 0;
+}
+
+/* Steps a one-row, one-column query; *id gets the value. Returns 1 found, 0 none, -1 error. */
+static int step_id(struct store *s, enum stmt i, int64_t *id, const char *what, char *err,
+                   size_t errlen)
+{
+    int rc = sqlite3_step(s->st[i]);
+    if (rc == SQLITE_ROW) *id = sqlite3_column_int64(s->st[i], 0);
+    sqlite3_reset(s->st[i]);
+    sqlite3_clear_bindings(s->st[i]);
+    if (rc == SQLITE_ROW) return 1;
+    if (rc == SQLITE_DONE) return 0;
+    return db_fail(s, what, err, errlen);
+}
+
+static void bind_text(sqlite3_stmt *st, int i, const char *v)
+{
+    if (v)
+        sqlite3_bind_text(st, i, v, -1, SQLITE_TRANSIENT);
+    else
+        sqlite3_bind_null(st, i);
+}
+
+static void bind_real(sqlite3_stmt *st, int i, double v)
+{
+    if (isfinite(v))
+        sqlite3_bind_double(st, i, v);
+    else
+        sqlite3_bind_null(st, i);
+}
+
+static void now_iso(char out[32])
+{
+    time_t t = time(NULL);
+    struct tm tm;
+    gmtime_r(&t, &tm);
+    strftime(out, 32, "%Y-%m-%dT%H:%M:%SZ", &tm);
+}
+
+void store_sha256(const void *data, size_t len, char hex[65])
+{
+    struct sha256_ctx ctx;
+    uint8_t digest[SHA256_DIGEST_SIZE];
+    sha256_init(&ctx);
+    sha256_update(&ctx, len, data);
+    sha256_digest(&ctx, sizeof digest, digest);
+    for (int i = 0; i < SHA256_DIGEST_SIZE; i++)
+        snprintf(hex + 2 * i, 3, "%02x", digest[i]);
+}
+
+static int begin(struct store *s, char *err, size_t errlen)
+{
+    return step_done(s, S_BEGIN, "starting a transaction", err, errlen);
+}
+
+static int commit(struct store *s, char *err, size_t errlen)
+{
+    return step_done(s, S_COMMIT, "committing", err, errlen);
+}
+
+static void rollback(struct store *s)
+{
+    if (!sqlite3_get_autocommit(s->db)) {
+        sqlite3_step(s->st[S_ROLLBACK]);
+        sqlite3_reset(s->st[S_ROLLBACK]);
+    }
+}
+
+/* ---- campaigns and sources --------------------------------------------------------------- */
+
+static int insert_campaign(struct store *s, const char *name, const char *script,
+                           const char *status, int64_t *id, char *err, size_t errlen)
+{
+    char when[32], host[256] = "unknown", hash[65];
+    now_iso(when);
+    if (gethostname(host, sizeof host) != 0) snprintf(host, sizeof host, "unknown");
+    host[sizeof host - 1] = '\0';
+    sqlite3_stmt *st = s->st[S_CAMPAIGN_INSERT];
+    bind_text(st, 1, name);
+    bind_text(st, 2, script);
+    if (script) {
+        store_sha256(script, strlen(script), hash);
+        bind_text(st, 3, hash);
+    }
+    bind_text(st, 4, when);
+    bind_text(st, 5, status);
+    bind_text(st, 6, DROPTEST_VERSION);
+    bind_text(st, 7, host);
+    if (step_done(s, S_CAMPAIGN_INSERT, "recording the campaign", err, errlen)) return -1;
+    *id = sqlite3_last_insert_rowid(s->db);
+    return 0;
+}
+
+int store_campaign_begin(struct store *s, const char *name, const char *script, int64_t *id,
+                         char *err, size_t errlen)
+{
+    return insert_campaign(s, name, script, "running", id, err, errlen);
+}
+
+int store_campaign_for(struct store *s, const char *name, int64_t *id, char *err, size_t errlen)
+{
+    if (begin(s, err, errlen)) return -1;
+    bind_text(s->st[S_CAMPAIGN_LATEST], 1, name);
+    int found = step_id(s, S_CAMPAIGN_LATEST, id, "finding the campaign", err, errlen);
+    if (found < 0 || (found == 0 && insert_campaign(s, name, NULL, "completed", id, err, errlen)) ||
+        commit(s, err, errlen)) {
+        rollback(s);
+        return -1;
+    }
+    return 0;
+}
+
+int store_campaign_end(struct store *s, int64_t id, const char *status, const char *message,
+                       char *err, size_t errlen)
+{
+    char when[32];
+    now_iso(when);
+    sqlite3_stmt *st = s->st[S_CAMPAIGN_END];
+    sqlite3_bind_int64(st, 1, id);
+    bind_text(st, 2, when);
+    bind_text(st, 3, status);
+    bind_text(st, 4, message);
+    return step_done(s, S_CAMPAIGN_END, "ending the campaign", err, errlen);
+}
+
+int store_source(struct store *s, const char *name, const char *kind, const char *label, char *err,
+                 size_t errlen)
+{
+    sqlite3_stmt *st = s->st[S_SOURCE_INSERT];
+    bind_text(st, 1, name);
+    bind_text(st, 2, kind);
+    bind_text(st, 3, label);
+    return step_done(s, S_SOURCE_INSERT, "adding the source", err, errlen);
+}
+
+/* ---- gears as canonical JSON --------------------------------------------------------------- */
+
+static cJSON *points_json(const struct table *t)
+{
+    cJSON *a = cJSON_CreateArray();
+    for (size_t i = 0; i < t->n; i++) {
+        cJSON *p = cJSON_CreateArray();
+        cJSON_AddItemToArray(p, cJSON_CreateNumber(t->x[i]));
+        cJSON_AddItemToArray(p, cJSON_CreateNumber(t->y[i]));
+        cJSON_AddItemToArray(a, p);
+    }
+    return a;
+}
+
+char *store_gear_json(const struct gear *g)
+{
+    /* The fields in the gear file's layout and a fixed order, so that equal gears give equal
+     * text; cJSON prints each number with the digits that read back to the same double. */
+    const struct strut *s = &g->strut;
+    cJSON *root = cJSON_CreateObject();
+    cJSON_AddStringToObject(root, "name", g->name);
+    cJSON_AddNumberToObject(root, "sprung_mass", g->sprung_mass);
+    cJSON_AddNumberToObject(root, "unsprung_mass", g->unsprung_mass);
+    cJSON *strut = cJSON_AddObjectToObject(root, "strut");
+    cJSON_AddNumberToObject(strut, "stroke", s->stroke);
+    if (s->operating_stroke > 0.0)
+        cJSON_AddNumberToObject(strut, "operating_stroke", s->operating_stroke);
+    cJSON_AddNumberToObject(strut, "limit_stiffness", s->limit_stiffness);
+    cJSON *air = cJSON_AddObjectToObject(strut, "air");
+    if (s->air.model == STRUT_AIR_CURVE) {
+        cJSON_AddItemToObject(air, "curve", points_json(&s->air.curve));
+    } else {
+        cJSON_AddNumberToObject(air, "area", s->air.area);
+        cJSON_AddNumberToObject(air, "volume", s->air.volume);
+        cJSON_AddNumberToObject(air, "pressure", s->air.pressure);
+        cJSON_AddNumberToObject(air, "polytropic", s->air.polytropic);
+    }
+    if (s->oil.present) {
+        cJSON *oil = cJSON_AddObjectToObject(strut, "oil");
+        cJSON_AddNumberToObject(oil, "density", s->oil.density);
+        cJSON *m = cJSON_AddObjectToObject(oil, "main");
+        cJSON_AddNumberToObject(m, "area", s->oil.main_area);
+        if (s->oil.main.pin.n)
+            cJSON_AddItemToObject(m, "orifice", points_json(&s->oil.main.pin));
+        else
+            cJSON_AddNumberToObject(m, "orifice", s->oil.main.area);
+        cJSON_AddNumberToObject(m, "cd", s->oil.main_cd);
+        if (s->oil.has_rebound) {
+            cJSON *r = cJSON_AddObjectToObject(oil, "rebound");
+            cJSON_AddNumberToObject(r, "area", s->oil.rebound_area);
+            cJSON_AddNumberToObject(r, "cd", s->oil.rebound_cd);
+            cJSON_AddNumberToObject(r, "orifice", s->oil.rebound_orifice);
+            cJSON_AddNumberToObject(r, "orifice_compression", s->oil.rebound_orifice_compression);
+        }
+    }
+    cJSON *f = cJSON_AddObjectToObject(strut, "friction");
+    cJSON_AddNumberToObject(f, "seal", s->friction.seal);
+    cJSON_AddNumberToObject(f, "bending", s->friction.bending);
+    cJSON_AddNumberToObject(f, "velocity", s->friction.velocity);
+    cJSON *tire = cJSON_AddObjectToObject(root, "tire");
+    cJSON_AddNumberToObject(tire, "count", g->tire.count);
+    cJSON_AddNumberToObject(tire, "radius", g->tire.radius);
+    cJSON_AddNumberToObject(tire, "damping", g->tire.damping);
+    cJSON_AddItemToObject(tire, "curve", points_json(&g->tire.curve));
+    char *text = cJSON_PrintUnformatted(root);
+    cJSON_Delete(root);
+    return text;
+}
+
+/* ---- runs ----------------------------------------------------------------------------------- */
+
+static int gear_id(struct store *s, const struct gear *g, const char *origin, int64_t *id,
+                   char *err, size_t errlen)
+{
+    char *json = store_gear_json(g), hash[65];
+    if (!json) {
+        snprintf(err, errlen, "%s: out of memory for the gear's parameters", s->path);
+        return -1;
+    }
+    store_sha256(json, strlen(json), hash);
+    sqlite3_stmt *st = s->st[S_GEAR_INSERT];
+    bind_text(st, 1, g->name);
+    bind_text(st, 2, hash);
+    bind_text(st, 3, json);
+    bind_text(st, 4, origin);
+    free(json);
+    if (step_done(s, S_GEAR_INSERT, "storing the gear", err, errlen)) return -1;
+    bind_text(s->st[S_GEAR_ID], 1, hash);
+    return step_id(s, S_GEAR_ID, id, "finding the gear", err, errlen) == 1 ? 0 : -1;
+}
+
+static int condition_id(struct store *s, const struct drop_condition *c, double mass, int64_t *id,
+                        char *err, size_t errlen)
+{
+    for (int pass = 0; pass < 2; pass++) {
+        enum stmt i = pass == 0 ? S_CONDITION_INSERT : S_CONDITION_ID;
+        sqlite3_stmt *st = s->st[i];
+        sqlite3_bind_double(st, 1, c->sink_speed);
+        sqlite3_bind_double(st, 2, c->lift_ratio);
+        sqlite3_bind_double(st, 3, c->release_height);
+        sqlite3_bind_double(st, 4, mass);
+        sqlite3_bind_double(st, 5, 0.0); /* level attitude, no horizontal speed: the */
+        sqlite3_bind_double(st, 6, 0.0); /* models of this version drop vertically */
+        if (pass == 0 && step_done(s, i, "storing the condition", err, errlen)) return -1;
+        if (pass == 1 && step_id(s, i, id, "finding the condition", err, errlen) != 1) return -1;
+    }
+    return 0;
+}
+
+/* Channel c of the history as little-endian IEEE-754 binary64 bytes. */
+static unsigned char *channel_blob(const struct drop_history *h, int c)
+{
+    unsigned char *b = malloc(h->n * 8 + 1);
+    if (!b) return NULL;
+    for (size_t i = 0; i < h->n; i++) {
+        uint64_t u;
+        memcpy(&u, &h->data[i * DROP_NCHANNELS + (size_t)c], 8);
+        for (int k = 0; k < 8; k++)
+            b[i * 8 + (size_t)k] = (unsigned char)(u >> (8 * k));
+    }
+    return b;
+}
+
+static int put_history(struct store *s, int64_t run, const struct drop_history *h, double rate,
+                       char *err, size_t errlen)
+{
+    sqlite3_stmt *st = s->st[S_HISTORY_INSERT];
+    sqlite3_bind_int64(st, 1, run);
+    sqlite3_bind_int64(st, 2, (sqlite3_int64)h->n);
+    bind_real(st, 3, rate > 0.0 ? rate : NAN);
+    if (step_done(s, S_HISTORY_INSERT, "storing the time history", err, errlen)) return -1;
+    for (int c = 0; c < DROP_NCHANNELS; c++) {
+        unsigned char *blob = channel_blob(h, c);
+        if (!blob) {
+            snprintf(err, errlen, "%s: out of memory for a channel of %zu samples", s->path, h->n);
+            return -1;
+        }
+        st = s->st[S_CHANNEL_INSERT];
+        sqlite3_bind_int64(st, 1, run);
+        sqlite3_bind_int(st, 2, c);
+        bind_text(st, 3, drop_channels[c].name);
+        bind_text(st, 4, drop_channels[c].unit);
+        sqlite3_bind_blob64(st, 5, blob, h->n * 8, free);
+        if (step_done(s, S_CHANNEL_INSERT, "storing the time history", err, errlen)) return -1;
+    }
+    return 0;
+}
+
+int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id, char *err,
+                  size_t errlen)
+{
+    const struct drop_result *r = run->result;
+    int64_t gid, cid, sid, rid;
+    double mass =
+        run->drop_mass > 0.0 ? run->drop_mass : run->gear->sprung_mass + run->gear->unsprung_mass;
+    char when[32];
+    now_iso(when);
+    if (begin(s, err, errlen)) return -1;
+    if (gear_id(s, run->gear, run->gear_origin, &gid, err, errlen) ||
+        condition_id(s, run->condition, mass, &cid, err, errlen))
+        goto fail;
+    bind_text(s->st[S_SOURCE_ID], 1, run->source);
+    int found = step_id(s, S_SOURCE_ID, &sid, "finding the source", err, errlen);
+    if (found < 0) goto fail;
+    if (found == 0) {
+        snprintf(err, errlen, "%s: unknown source '%s' (add it with store_source first)", s->path,
+                 run->source);
+        goto fail;
+    }
+
+    sqlite3_stmt *st = s->st[S_RUN_INSERT];
+    if (run->campaign_id > 0) sqlite3_bind_int64(st, 1, run->campaign_id);
+    sqlite3_bind_int64(st, 2, gid);
+    sqlite3_bind_int64(st, 3, cid);
+    sqlite3_bind_int64(st, 4, sid);
+    bind_text(st, 5, run->label);
+    bind_text(st, 6, r->failed ? "failed" : "ok");
+    bind_text(st, 7, r->failed ? r->message : NULL);
+    bind_text(st, 8, when);
+    bind_real(st, 9, run->wall_time >= 0.0 ? run->wall_time : NAN);
+    bind_real(st, 10, run->rtol > 0.0 ? run->rtol : NAN);
+    if (run->rtol > 0.0) { /* computed here: the solver's statistics */
+        const struct solver_stats *x = &r->stats;
+        const long v[] = {x->steps,    x->rhs_evals,        x->jac_evals,   x->root_evals,
+                          x->restarts, x->error_test_fails, x->nonlin_fails};
+        for (int i = 0; i < 7; i++)
+            sqlite3_bind_int64(st, 11 + i, v[i]);
+    }
+    if (step_done(s, S_RUN_INSERT, "storing the run", err, errlen)) goto fail;
+    rid = sqlite3_last_insert_rowid(s->db);
+
+    if (!r->failed) {
+        for (int m = 0; m < METRIC_COUNT; m++) {
+            if (!isfinite(r->metrics.v[m])) continue;
+            st = s->st[S_METRIC_INSERT];
+            sqlite3_bind_int64(st, 1, rid);
+            bind_text(st, 2, metric_info[m].key);
+            sqlite3_bind_double(st, 3, r->metrics.v[m]);
+            bind_text(st, 4, metric_info[m].unit);
+            if (step_done(s, S_METRIC_INSERT, "storing a metric", err, errlen)) goto fail;
+        }
+        if (r->history.n && put_history(s, rid, &r->history, run->rate, err, errlen)) goto fail;
+    }
+    if (commit(s, err, errlen)) goto fail;
+    if (run_id) *run_id = rid;
+    return 0;
+fail:
+    rollback(s);
+    return -1;
+}
+
+int store_get_history(struct store *s, int64_t run_id, struct drop_history *h, int *channels,
+                      char *err, size_t errlen)
+{
+    int64_t n;
+    memset(h, 0, sizeof *h);
+    *channels = 0;
+    sqlite3_bind_int64(s->st[S_HISTORY_GET], 1, run_id);
+    int found = step_id(s, S_HISTORY_GET, &n, "reading the time history", err, errlen);
+    if (found <= 0) {
+        if (found == 0)
+            snprintf(err, errlen, "%s: run %lld has no stored time history", s->path,
+                     (long long)run_id);
+        return -1;
+    }
+    h->data = calloc((size_t)n * DROP_NCHANNELS + 1, sizeof *h->data);
+    if (!h->data) {
+        snprintf(err, errlen, "%s: out of memory for %lld samples", s->path, (long long)n);
+        return -1;
+    }
+    h->n = h->cap = (size_t)n;
+    sqlite3_stmt *st = s->st[S_CHANNELS_GET];
+    sqlite3_bind_int64(st, 1, run_id);
+    int rc, c = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW && c < DROP_NCHANNELS) {
+        const unsigned char *b = sqlite3_column_blob(st, 2);
+        size_t len = (size_t)sqlite3_column_bytes(st, 2);
+        for (size_t i = 0; i < (size_t)n && (i + 1) * 8 <= len; i++) {
+            uint64_t u = 0;
+            for (int k = 0; k < 8; k++)
+                u |= (uint64_t)b[i * 8 + (size_t)k] << (8 * k);
+            memcpy(&h->data[i * DROP_NCHANNELS + (size_t)c], &u, 8);
+        }
+        c++;
+    }
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
+    if (rc != SQLITE_DONE && rc != SQLITE_ROW) {
+        free(h->data);
+        h->data = NULL;
+        return db_fail(s, "reading the time history", err, errlen);
+    }
+    *channels = c;
+    return 0;
+}
+
+int store_put_comparison(struct store *s, int64_t reference_run, int64_t candidate_run, char *err,
+                         size_t errlen)
+{
+    sqlite3_stmt *st = s->st[S_COMPARE];
+    sqlite3_bind_int64(st, 1, reference_run);
+    sqlite3_bind_int64(st, 2, candidate_run);
+    return step_done(s, S_COMPARE, "storing the comparison", err, errlen);
+}

@@ -1,0 +1,99 @@
+/* store: the SQLite results store, the single record of everything droptest computes or
+ * measures (docs/database.md).
+ *
+ * One struct owns the connection and every prepared statement, prepared at open and finalized
+ * at close. The file is opened in WAL mode with foreign keys on and a busy timeout; its schema
+ * is migrated by PRAGMA user_version in one transaction, and a file newer than this program, or
+ * one that is not a droptest database, is refused untouched. Each run is written in one
+ * BEGIN IMMEDIATE ... COMMIT: it is all there or not there. */
+#ifndef DROPTEST_STORE_H
+#define DROPTEST_STORE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include <sqlite3.h>
+
+#include "drop.h"
+
+#define STORE_DEFAULT_PATH   "droptest.db"
+#define STORE_SCHEMA_VERSION 2
+#define STORE_APPLICATION_ID 0x44524f50 /* "DROP" */
+#define STORE_BUSY_MS        5000
+
+enum store_mode { STORE_READ_WRITE, STORE_READ_ONLY };
+
+struct store;
+
+/* Opens (creating it when absent and mode is STORE_READ_WRITE) and migrates the database at
+ * path. Returns 0 and *out, or -1 with a message naming the file in err; *out is then NULL. */
+int store_open(struct store **out, const char *path, enum store_mode mode, int busy_ms, char *err,
+               size_t errlen);
+
+/* Closes the store; s may be NULL. */
+void store_close(struct store *s);
+
+/* The connection, for read queries of the sql and report verbs; owned by the store. */
+sqlite3 *store_db(struct store *s);
+
+/* The file's path as opened. */
+const char *store_path(const struct store *s);
+
+/* The schema version migration `version` brings a file to, 1..STORE_SCHEMA_VERSION: its SQL,
+ * or NULL. Exposed so tests can build an older file. */
+const char *store_migration_sql(int version);
+
+/* Starts a campaign row (status 'running'). script may be NULL. Returns 0 and *id. */
+int store_campaign_begin(struct store *s, const char *name, const char *script, int64_t *id,
+                         char *err, size_t errlen);
+
+/* The latest campaign of that name, or a new completed one when there is none: where lone
+ * `simulate --db` runs go. Returns 0 and *id. */
+int store_campaign_for(struct store *s, const char *name, int64_t *id, char *err, size_t errlen);
+
+/* Ends a campaign with status 'completed', 'failed' or 'interrupted' and a message (or NULL). */
+int store_campaign_end(struct store *s, int64_t id, const char *status, const char *message,
+                       char *err, size_t errlen);
+
+/* Adds a source (a bench driver, a reference) if its name is new. kind is 'model', 'bench',
+ * 'measured' or 'reference'; label is what reports print. */
+int store_source(struct store *s, const char *name, const char *kind, const char *label, char *err,
+                 size_t errlen);
+
+struct store_run {
+    int64_t campaign_id; /* 0: no campaign */
+    const struct gear *gear;
+    const char *gear_origin; /* the gear file, or what derived the gear */
+    const struct drop_condition *condition;
+    double drop_mass;                 /* kg; 0: the gear's M1 + M2 */
+    const char *source;               /* a source name: "theoretical", "measured", ... */
+    const char *label;                /* may be NULL */
+    const struct drop_result *result; /* its failed flag, message, metrics, history, stats */
+    double rate;                      /* Hz of the history; 0 when there is none */
+    double rtol;                      /* 0 for data not computed here */
+    double wall_time;                 /* s; negative: unknown */
+};
+
+/* Stores one run, in one transaction: the gear and condition rows (found again when they
+ * exist), the run, its metrics and its time history. A failed result is stored as failed with
+ * its message. Returns 0 and *run_id (may be NULL), or -1 with err; nothing is then written. */
+int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id, char *err,
+                  size_t errlen);
+
+/* Reads a run's time history back (exactly as stored) into *h, which the caller frees with
+ * free(h->data). channels receives the number of channels. Returns 0, or -1 with err. */
+int store_get_history(struct store *s, int64_t run_id, struct drop_history *h, int *channels,
+                      char *err, size_t errlen);
+
+/* Stores the comparison of every metric two runs share: the candidate's value against the
+ * reference's and the relative error |c - r| / |r|. Returns 0, or -1 with err. */
+int store_put_comparison(struct store *s, int64_t reference_run, int64_t candidate_run, char *err,
+                         size_t errlen);
+
+/* The canonical JSON of a gear's parameters (SI units), malloc'd, or NULL. */
+char *store_gear_json(const struct gear *g);
+
+/* Lowercase hex SHA-256 of data into hex[65]. */
+void store_sha256(const void *data, size_t len, char hex[65]);
+
+#endif

@@ -1,0 +1,103 @@
+/* droptest report: the Tables 3-4 comparison of a campaign, from the database. */
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "report.h"
+#include "verbs.h"
+
+static const char usage[] =
+    "usage: droptest report [--db FILE] [--campaign NAME] [--sink V] [--reference SOURCE]\n"
+    "                       [--format md|csv|tex|html] [--out FILE]\n"
+    "\n"
+    "Prints the comparison table of each condition in the layout of the paper's Tables 3-4:\n"
+    "a row per source, then the relative errors against the reference row.\n"
+    "\n"
+    "  --db FILE           the database (default droptest.db)\n"
+    "  --campaign NAME     the latest campaign of that name (default: the latest with runs)\n"
+    "  --sink V            only the conditions at sink speed V, m/s\n"
+    "  --reference SOURCE  the row the errors are taken against (default: the measured or\n"
+    "                      bench row of each condition)\n"
+    "  --format F          md (default), csv, tex or html\n"
+    "  --out FILE          write to FILE (replaced whole, or left untouched on failure)\n"
+    "  -h, --help          this help\n"
+    "\n"
+    "Exit codes: 0 ok, 2 bad arguments, no such campaign or runs, a database error.\n";
+
+int verb_report(int argc, char **argv)
+{
+    static const struct option longopts[] = {
+        {"db", required_argument, NULL, 'd'},     {"campaign", required_argument, NULL, 'c'},
+        {"sink", required_argument, NULL, 's'},   {"reference", required_argument, NULL, 'r'},
+        {"format", required_argument, NULL, 'f'}, {"out", required_argument, NULL, 'o'},
+        {"help", no_argument, NULL, 'h'},         {NULL, 0, NULL, 0}};
+    const char *path = STORE_DEFAULT_PATH, *out_path = NULL;
+    struct report_options o = {NULL, NAN, NULL, REPORT_MD};
+    optind = 1;
+    opterr = 0;
+    int ch;
+    while ((ch = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+        switch (ch) {
+        case 'd': path = optarg; break;
+        case 'c': o.campaign = optarg; break;
+        case 's':
+            if (verb_parse_number("report", "--sink", optarg, "m/s", &o.sink))
+                return EXIT_BAD_INPUT;
+            break;
+        case 'r': o.reference = optarg; break;
+        case 'f':
+            if (report_format_parse(optarg, &o.format)) {
+                fprintf(stderr, "droptest report: --format '%s': expected md, csv, tex or html\n",
+                        optarg);
+                return EXIT_BAD_INPUT;
+            }
+            break;
+        case 'o': out_path = optarg; break;
+        case 'h': fputs(usage, stdout); return EXIT_OK;
+        default:
+            fprintf(stderr, "droptest report: unknown or incomplete option '%s'\n%s",
+                    argv[optind - 1], usage);
+            return EXIT_BAD_INPUT;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "droptest report: unexpected argument '%s'\n", argv[optind]);
+        return EXIT_BAD_INPUT;
+    }
+    char err[1024], tmp[4096];
+    struct store *s;
+    if (store_open(&s, path, STORE_READ_ONLY, STORE_BUSY_MS, err, sizeof err)) {
+        fprintf(stderr, "droptest report: %s\n", err);
+        return EXIT_BAD_INPUT;
+    }
+    FILE *out = stdout;
+    if (out_path) {
+        snprintf(tmp, sizeof tmp, "%s.tmp", out_path);
+        out = fopen(tmp, "w");
+        if (!out) {
+            fprintf(stderr, "droptest report: --out %s: cannot write: %s\n", out_path,
+                    strerror(errno));
+            store_close(s);
+            return EXIT_BAD_INPUT;
+        }
+    }
+    int rc = report_write(s, &o, out, err, sizeof err);
+    store_close(s);
+    if (out_path) {
+        int bad = ferror(out);
+        if (fclose(out) != 0) bad = 1;
+        if (rc || bad || rename(tmp, out_path) != 0) {
+            if (!rc)
+                snprintf(err, sizeof err, "--out %s: write failed: %s", out_path, strerror(errno));
+            remove(tmp);
+            rc = -1;
+        }
+    }
+    if (rc) {
+        fprintf(stderr, "droptest report: %s\n", err);
+        return EXIT_BAD_INPUT;
+    }
+    return EXIT_OK;
+}

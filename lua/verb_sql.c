@@ -1,0 +1,214 @@
+/* droptest sql: a query over the results store, printed as an aligned table, CSV or JSON.
+ * The file is opened read-only: changes are the campaign's business (or the sqlite3 shell's). */
+#include <cjson/cJSON.h>
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "store.h"
+#include "verbs.h"
+
+static const char usage[] =
+    "usage: droptest sql [--db FILE] [--csv | --json] \"SELECT ...\"\n"
+    "\n"
+    "Runs SQL over the results store (read-only) and prints the result.\n"
+    "Tables and views: docs/database.md. Values are SI units.\n"
+    "\n"
+    "  --db FILE    the database (default droptest.db)\n"
+    "  --csv        print CSV (RFC 4180) instead of an aligned table\n"
+    "  --json       print a JSON array of objects\n"
+    "  -h, --help   this help\n"
+    "\n"
+    "Exit codes: 0 ok, 2 bad arguments, a database that cannot be opened, an SQL error.\n";
+
+enum format { TABLE, CSV, JSON };
+
+/* One result cell as text; NULL as "NULL" in a table and empty in CSV. */
+static char *cell_text(sqlite3_stmt *st, int c, enum format fmt)
+{
+    char buf[64];
+    switch (sqlite3_column_type(st, c)) {
+    case SQLITE_NULL: return strdup(fmt == CSV ? "" : "NULL");
+    case SQLITE_INTEGER: snprintf(buf, sizeof buf, "%lld", sqlite3_column_int64(st, c)); break;
+    case SQLITE_FLOAT: snprintf(buf, sizeof buf, "%.10g", sqlite3_column_double(st, c)); break;
+    case SQLITE_BLOB:
+        snprintf(buf, sizeof buf, "<blob %d bytes>", sqlite3_column_bytes(st, c));
+        break;
+    default: return strdup((const char *)sqlite3_column_text(st, c));
+    }
+    return strdup(buf);
+}
+
+static void csv_field(const char *s)
+{
+    if (!strpbrk(s, ",\"\r\n")) {
+        fputs(s, stdout);
+        return;
+    }
+    putchar('"');
+    for (; *s; s++) {
+        if (*s == '"') putchar('"');
+        putchar(*s);
+    }
+    putchar('"');
+}
+
+/* Appends a row of cells for the aligned table: st's column names when header is set. */
+static int append_row(char ***cells, size_t *nrows, size_t *cap, sqlite3_stmt *st, int ncol,
+                      int header)
+{
+    if (*nrows == *cap) {
+        size_t grown = *cap ? 2 * *cap : 64;
+        char **p = realloc(*cells, grown * (size_t)ncol * sizeof *p);
+        if (!p) return -1;
+        *cells = p;
+        *cap = grown;
+    }
+    char **row = *cells + *nrows * (size_t)ncol;
+    for (int c = 0; c < ncol; c++)
+        row[c] = header ? strdup(sqlite3_column_name(st, c)) : cell_text(st, c, TABLE);
+    (*nrows)++;
+    return 0;
+}
+
+/* Prints one statement's rows. Returns 0, or -1 with the SQLite error. */
+static int print_result(sqlite3_stmt *st, enum format fmt)
+{
+    int ncol = sqlite3_column_count(st), rc;
+    size_t nrows = 0, cap = 0;
+    char **cells = NULL; /* rows x ncol, header first */
+    cJSON *array = fmt == JSON ? cJSON_CreateArray() : NULL;
+    if (ncol == 0) {
+        while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        }
+        return rc == SQLITE_DONE ? 0 : -1;
+    }
+    if (fmt == CSV) {
+        for (int c = 0; c < ncol; c++) {
+            if (c) putchar(',');
+            csv_field(sqlite3_column_name(st, c));
+        }
+        putchar('\n');
+    }
+    if (fmt == TABLE && append_row(&cells, &nrows, &cap, st, ncol, 1)) return -1;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        if (fmt == JSON) {
+            cJSON *o = cJSON_CreateObject();
+            for (int c = 0; c < ncol; c++) {
+                const char *name = sqlite3_column_name(st, c);
+                int type = sqlite3_column_type(st, c);
+                if (type == SQLITE_NULL)
+                    cJSON_AddNullToObject(o, name);
+                else if (type == SQLITE_INTEGER || type == SQLITE_FLOAT)
+                    cJSON_AddNumberToObject(o, name, sqlite3_column_double(st, c));
+                else {
+                    char *t = cell_text(st, c, fmt);
+                    cJSON_AddStringToObject(o, name, t);
+                    free(t);
+                }
+            }
+            cJSON_AddItemToArray(array, o);
+        } else if (fmt == CSV) {
+            for (int c = 0; c < ncol; c++) {
+                char *t = cell_text(st, c, fmt);
+                if (c) putchar(',');
+                csv_field(t);
+                free(t);
+            }
+            putchar('\n');
+        } else if (append_row(&cells, &nrows, &cap, st, ncol, 0)) {
+            break;
+        }
+    }
+    if (fmt == JSON) {
+        char *text = cJSON_Print(array);
+        if (text) puts(text);
+        free(text);
+        cJSON_Delete(array);
+    } else if (fmt == TABLE && nrows > 1) {
+        size_t *w = calloc((size_t)ncol, sizeof *w);
+        for (size_t r = 0; r < nrows; r++)
+            for (int c = 0; c < ncol; c++) {
+                size_t len = strlen(cells[r * (size_t)ncol + (size_t)c]);
+                if (len > w[c]) w[c] = len;
+            }
+        for (size_t r = 0; r < nrows; r++) {
+            for (int c = 0; c < ncol; c++)
+                printf("%s%-*s", c ? "  " : "", c + 1 < ncol ? (int)w[c] : 0,
+                       cells[r * (size_t)ncol + (size_t)c]);
+            putchar('\n');
+            if (r == 0) {
+                for (int c = 0; c < ncol; c++) {
+                    printf("%s", c ? "  " : "");
+                    for (size_t k = 0; k < w[c]; k++)
+                        putchar('-');
+                }
+                putchar('\n');
+            }
+        }
+        free(w);
+    }
+    for (size_t i = 0; i < nrows * (size_t)ncol; i++)
+        free(cells[i]);
+    free(cells);
+    return rc == SQLITE_DONE ? 0 : -1;
+}
+
+int verb_sql(int argc, char **argv)
+{
+    static const struct option longopts[] = {{"db", required_argument, NULL, 'd'},
+                                             {"csv", no_argument, NULL, 'c'},
+                                             {"json", no_argument, NULL, 'j'},
+                                             {"help", no_argument, NULL, 'h'},
+                                             {NULL, 0, NULL, 0}};
+    const char *path = STORE_DEFAULT_PATH;
+    enum format fmt = TABLE;
+    optind = 1;
+    opterr = 0;
+    int ch;
+    while ((ch = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+        switch (ch) {
+        case 'd': path = optarg; break;
+        case 'c': fmt = CSV; break;
+        case 'j': fmt = JSON; break;
+        case 'h': fputs(usage, stdout); return EXIT_OK;
+        default:
+            fprintf(stderr, "droptest sql: unknown or incomplete option '%s'\n%s", argv[optind - 1],
+                    usage);
+            return EXIT_BAD_INPUT;
+        }
+    }
+    if (optind != argc - 1) {
+        fprintf(stderr, "droptest sql: expected one SQL text argument\n%s", usage);
+        return EXIT_BAD_INPUT;
+    }
+    const char *sql = argv[optind];
+    char err[1024];
+    struct store *s;
+    if (store_open(&s, path, STORE_READ_ONLY, STORE_BUSY_MS, err, sizeof err)) {
+        fprintf(stderr, "droptest sql: %s\n", err);
+        return EXIT_BAD_INPUT;
+    }
+    sqlite3 *db = store_db(s);
+    int code = EXIT_OK;
+    /* every statement of the text in turn, each printing its rows */
+    while (sql && *sql) {
+        sqlite3_stmt *st = NULL;
+        const char *tail = NULL;
+        if (sqlite3_prepare_v2(db, sql, -1, &st, &tail) != SQLITE_OK) {
+            fprintf(stderr, "droptest sql: %s: SQL error: %s\n", path, sqlite3_errmsg(db));
+            code = EXIT_BAD_INPUT;
+            break;
+        }
+        if (st && print_result(st, fmt)) {
+            fprintf(stderr, "droptest sql: %s: %s\n", path, sqlite3_errmsg(db));
+            code = EXIT_BAD_INPUT;
+        }
+        sqlite3_finalize(st);
+        if (code) break;
+        sql = tail;
+    }
+    store_close(s);
+    return code;
+}
