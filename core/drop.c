@@ -51,6 +51,8 @@ void drop_options_default(struct drop_options *o)
     o->max_step = 5e-3;
     o->settle_velocity = 1e-3;
     o->keep_history = 1;
+    o->lift_law = NULL;
+    o->lift_user = NULL;
 }
 
 int drop_condition_check(const struct drop_condition *c, char *err, size_t errlen)
@@ -113,6 +115,11 @@ struct twomass {
     int lift_on;   /* lift acts from touchdown */
     int on_ground; /* the tire touches the platform: set and cleared by the contact events */
     double s0;     /* m, the stroke at rest on the top-out stop */
+    double weight; /* N, (M1 + M2) g of the gear: what a lift law's ratio multiplies */
+    double t_contact;
+    const struct drop_options *o;
+    int law_failed;     /* the lift law failed: the right-hand side reports it to CVODE */
+    char law_message[400];
 };
 
 struct twomass_eval {
@@ -121,7 +128,7 @@ struct twomass_eval {
     struct tire_forces t;
 };
 
-static void twomass_eval(const struct twomass *m, const double *y, struct twomass_eval *e)
+static void twomass_eval(struct twomass *m, double t, const double *y, struct twomass_eval *e)
 {
     e->stroke = y[S];
     e->velocity = y[VS];
@@ -131,6 +138,20 @@ static void twomass_eval(const struct twomass *m, const double *y, struct twomas
     /* Eq. 11 with L0 = 0: the tire deflection is the axle travel x2 past contact. */
     tire_eval(&m->gear->tire, e->x2, e->v2, &e->t);
     e->lift = m->lift_on ? m->lift : 0.0;
+    if (m->lift_on && m->o->lift_law) {
+        /* a user lift law: N(t) (M1 + M2) g, t from touchdown (Eq. 7 with N a function) */
+        int failed = 0;
+        double n = m->o->lift_law(m->o->lift_user, t - m->t_contact, &failed, m->law_message);
+        if (failed || !isfinite(n)) {
+            if (!failed)
+                snprintf(m->law_message, sizeof m->law_message,
+                         "the lift law returned %g at t = %g s, not a number", n,
+                         t - m->t_contact);
+            m->law_failed = 1;
+            n = 0.0;
+        }
+        e->lift = n * m->weight;
+    }
     /* Eq. 1 with erratum 2, x down: the strut force F_a + F_h + F_f + F_l pushes the masses
      * apart, the lift pushes the sprung mass up, the tire the unsprung mass.
      *   M1 x1'' = M1 g - L - F_strut
@@ -141,22 +162,22 @@ static void twomass_eval(const struct twomass *m, const double *y, struct twomas
 
 static int twomass_rhs(double t, const double *y, double *ydot, void *user)
 {
-    (void)t;
+    struct twomass *m = user;
     struct twomass_eval e;
-    twomass_eval(user, y, &e);
+    twomass_eval(user, t, y, &e);
     ydot[X1] = y[V1];
     ydot[V1] = e.a1;
     ydot[S] = y[VS];
     ydot[VS] = e.a1 - e.a2;
+    if (m->law_failed) return -1; /* fatal: the run fails with the law's message */
     return isfinite(e.a1) && isfinite(e.a2) ? 0 : 1;
 }
 
 static int twomass_jac(double t, const double *y, double *J, void *user)
 {
-    (void)t;
-    const struct twomass *m = user;
+    struct twomass *m = user;
     struct twomass_eval e;
-    twomass_eval(m, y, &e);
+    twomass_eval(m, t, y, &e);
     double fs = e.s.d_stroke, fv = e.s.d_velocity; /* partials of F_strut in S and S' */
     double td = e.t.d_deflection, tv = e.t.d_rate; /* partials of F_t in delta and delta' */
 #define JAC(row, col) J[(col)*NSTATE + (row)]
@@ -177,9 +198,8 @@ static int twomass_jac(double t, const double *y, double *J, void *user)
 
 static int twomass_quad(double t, const double *y, double *qdot, void *user)
 {
-    (void)t;
     struct twomass_eval e;
-    twomass_eval(user, y, &e);
+    twomass_eval(user, t, y, &e);
     qdot[Q_GROUND_CG] = e.t.force * y[V1];  /* work of the ground force along the CG travel */
     qdot[Q_STRUT] = e.s.total * e.velocity; /* work of the strut force along the stroke */
     qdot[Q_OIL] = e.s.oil * e.velocity;
@@ -191,10 +211,9 @@ static int twomass_quad(double t, const double *y, double *qdot, void *user)
 
 static int twomass_roots(double t, const double *y, double *g, void *user)
 {
-    (void)t;
-    const struct twomass *m = user;
+    struct twomass *m = user;
     struct twomass_eval e;
-    twomass_eval(m, y, &e);
+    twomass_eval(m, t, y, &e);
     int contact = m->on_ground;
     g[R_CONTACT] = e.x2;
     g[R_TOPOUT] = e.stroke;
@@ -250,6 +269,7 @@ static void record_contact(struct run *run, double t, const double *y)
     struct metrics *mt = &run->r->metrics;
     run->contact = 1;
     run->m.lift_on = 1;
+    run->m.t_contact = t;
     mt->v[METRIC_TIME_CONTACT] = t;
     mt->v[METRIC_SINK_SPEED_CONTACT] = y[V1] - y[VS];
 }
@@ -260,7 +280,7 @@ static int sample(struct run *run, double t, const double *y, const double *q)
 {
     struct twomass_eval e;
     struct metrics *mt = &run->r->metrics;
-    twomass_eval(&run->m, y, &e);
+    twomass_eval(&run->m, t, y, &e);
     double cg = y[X1] - run->m.s0, deflection = e.x2 > 0.0 ? e.x2 : 0.0;
 
     double err = fabs(twomass_energy(&run->m, y, q) - run->e0);
@@ -321,7 +341,7 @@ static int on_event(struct run *run, struct solver *sv, double t, const double *
     int restart = 0;
     if (roots[R_CONTACT] > 0 && !run->contact) record_contact(run, t, y);
     if (roots[R_CONTACT]) run->m.on_ground = roots[R_CONTACT] > 0;
-    twomass_eval(&run->m, y, &e);
+    twomass_eval(&run->m, t, y, &e);
     if (roots[R_CONTACT] || roots[R_TOPOUT] || roots[R_BOTTOMOUT]) restart = 1;
     if (run->contact) {
         if (roots[R_STROKE_VELOCITY] < 0)
@@ -341,7 +361,15 @@ static int run_twomass(const struct gear *g, double m1, double m2, double lift,
                        const struct drop_condition *c, const struct drop_options *o,
                        struct drop_result *r)
 {
-    struct run run = {.m = {g, m1, m2, lift, 0, 0, strut_topout_stroke(&g->strut)}, .o = o, .r = r};
+    struct run run = {.m = {.gear = g,
+                            .m1 = m1,
+                            .m2 = m2,
+                            .lift = lift,
+                            .s0 = strut_topout_stroke(&g->strut),
+                            .weight = (g->sprung_mass + g->unsprung_mass) * DROP_G,
+                            .o = o},
+                      .o = o,
+                      .r = r};
     struct solver *sv = NULL;
     double y[NSTATE], q[NQUAD] = {0}, atol[NSTATE];
     int roots[NROOT];
@@ -427,6 +455,8 @@ fail:
         solver_add_stats(sv, &r->stats);
         solver_close(sv);
     }
+    if (run.m.law_failed)
+        snprintf(r->message, sizeof r->message, "lift law: %s", run.m.law_message);
     r->failed = 1;
     return -1;
 }

@@ -37,9 +37,15 @@ struct drop_options {
     double max_step;        /* s, largest solver step */
     double settle_velocity; /* m/s: settled when both masses move slower, and hardly accelerate */
     int keep_history;       /* 0: metrics only */
+    /* Optional lift law: the lift ratio N at time t after touchdown, in place of the constant
+     * condition's. Called from the right-hand side: it must not longjmp; on failure it sets
+     * *failed, writes why into message (400 bytes) and the run fails with it. */
+    double (*lift_law)(void *user, double t, int *failed, char *message);
+    void *lift_user;
 };
 
-/* The defaults: 1 s, 1 kHz, rtol 1e-6, 1 ms steps at most, settled below 1 mm/s, history. */
+/* The defaults: 1 s, 1 kHz, rtol 1e-6, 5 ms steps at most, settled below 1 mm/s, history,
+ * constant lift. */
 void drop_options_default(struct drop_options *o);
 
 enum drop_channel {

@@ -334,14 +334,28 @@ static long long runs_now(const char *path)
     return n;
 }
 
+/* Waits until the writer has committed n runs; fails if it died or 60 s pass. */
+static void wait_runs(const char *path, long long n, pid_t writer)
+{
+    for (int i = 0; runs_now(path) < n; i++) {
+        int status;
+        if (waitpid(writer, &status, WNOHANG) == writer)
+            fail_msg("the writer exited early (status %d)", status);
+        if (i > 30000) {
+            kill(writer, SIGKILL);
+            fail_msg("the writer committed fewer than %lld runs in 60 s", n);
+        }
+        pause_ms(2);
+    }
+}
+
 static void sigkill_mid_series_leaves_every_finished_run_whole(void **state)
 {
     (void)state;
     const char *path = db_path("killed.db");
     store_close(open_ok(path));
     pid_t pid = spawn_writer(path);
-    while (runs_now(path) < 8)
-        pause_ms(2);
+    wait_runs(path, 8, pid);
     kill(pid, SIGKILL);
     int status;
     waitpid(pid, &status, 0);
@@ -375,8 +389,7 @@ static void a_reader_works_while_runs_are_written(void **state)
     const char *path = db_path("busy.db");
     store_close(open_ok(path));
     pid_t pid = spawn_writer(path);
-    while (runs_now(path) < 2)
-        pause_ms(2);
+    wait_runs(path, 2, pid);
     char err[1024];
     for (int i = 0; i < 20; i++) {
         struct store *s;
