@@ -11,9 +11,9 @@
 
 /* The migrations, embedded from db/migrations/ by cmake/embed.cmake; index i brings a file
  * from user_version i to i + 1. */
-extern const char store_migration_001[], store_migration_002[];
-static const char *const migrations[STORE_SCHEMA_VERSION] = {store_migration_001,
-                                                             store_migration_002};
+extern const char store_migration_001[], store_migration_002[], store_migration_003[];
+static const char *const migrations[STORE_SCHEMA_VERSION] = {
+    store_migration_001, store_migration_002, store_migration_003};
 
 enum stmt {
     S_BEGIN,
@@ -35,6 +35,14 @@ enum stmt {
     S_CAMPAIGN_LATEST,
     S_CAMPAIGN_END,
     S_COMPARE,
+    S_CAMPAIGN_RESUMABLE,
+    S_CAMPAIGN_REOPEN,
+    S_RUN_DONE,
+    S_RUN_METRIC,
+    S_CRITERION_INSERT,
+    S_CRITERION_ID,
+    S_VERDICT,
+    S_COMPARE_CAMPAIGN,
     S_COUNT
 };
 
@@ -56,9 +64,10 @@ static const char *const stmt_sql[S_COUNT] = {
                         "ON CONFLICT (name) DO NOTHING",
     [S_RUN_INSERT] = "INSERT INTO run (campaign_id, gear_id, condition_id, source_id, label, "
                      "status, message, started_at, wall_time, rtol, steps, rhs_evals, "
-                     "jac_evals, root_evals, restarts, error_test_fails, nonlin_fails) "
+                     "jac_evals, root_evals, restarts, error_test_fails, nonlin_fails, "
+                     "plan_key, tag) "
                      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, "
-                     "?15, ?16, ?17)",
+                     "?15, ?16, ?17, ?18, ?19)",
     [S_METRIC_INSERT] = "INSERT INTO metric (run_id, name, value, unit) VALUES (?1, ?2, ?3, ?4)",
     [S_HISTORY_INSERT] = "INSERT INTO history (run_id, samples, rate) VALUES (?1, ?2, ?3)",
     [S_CHANNEL_INSERT] = "INSERT INTO history_channel (run_id, position, name, unit, data) "
@@ -67,7 +76,8 @@ static const char *const stmt_sql[S_COUNT] = {
     [S_CHANNELS_GET] = "SELECT name, unit, data FROM history_channel WHERE run_id = ?1 "
                        "ORDER BY position",
     [S_CAMPAIGN_INSERT] = "INSERT INTO campaign (name, script, script_sha256, started_at, "
-                          "status, droptest_version, host) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+                          "status, droptest_version, host, parameters) "
+                          "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
     [S_CAMPAIGN_LATEST] = "SELECT campaign_id FROM campaign WHERE name = ?1 "
                           "ORDER BY started_at DESC, campaign_id DESC LIMIT 1",
     [S_CAMPAIGN_END] = "UPDATE campaign SET ended_at = ?2, status = ?3, message = ?4 "
@@ -82,6 +92,33 @@ static const char *const stmt_sql[S_COUNT] = {
                   "reference_value = excluded.reference_value, "
                   "candidate_value = excluded.candidate_value, "
                   "relative_error = excluded.relative_error",
+    [S_CAMPAIGN_RESUMABLE] = "SELECT campaign_id FROM campaign WHERE name = ?1 AND "
+                             "script_sha256 = ?2 AND status <> 'completed' "
+                             "ORDER BY started_at DESC, campaign_id DESC LIMIT 1",
+    [S_CAMPAIGN_REOPEN] = "UPDATE campaign SET status = 'running', ended_at = NULL, "
+                          "message = NULL WHERE campaign_id = ?1",
+    [S_RUN_DONE] = "SELECT run_id FROM run WHERE campaign_id = ?1 AND plan_key = ?2",
+    [S_RUN_METRIC] = "SELECT value FROM metric WHERE run_id = ?1 AND name = ?2",
+    [S_CRITERION_INSERT] = "INSERT INTO criterion (campaign_id, name, quantity, operator, "
+                           "limit_value, unit) VALUES (?1, ?2, ?3, ?4, ?5, ?6) "
+                           "ON CONFLICT (campaign_id, name) DO NOTHING",
+    [S_CRITERION_ID] = "SELECT criterion_id FROM criterion WHERE campaign_id = ?1 AND name = ?2",
+    [S_VERDICT] = "INSERT INTO verdict (criterion_id, run_id, value, passed) "
+                  "VALUES (?1, ?2, ?3, ?4) ON CONFLICT (criterion_id, run_id) DO UPDATE SET "
+                  "value = excluded.value, passed = excluded.passed",
+    [S_COMPARE_CAMPAIGN] =
+        "INSERT INTO comparison (reference_run_id, candidate_run_id, metric, reference_value, "
+        "candidate_value, relative_error) "
+        "SELECT ref.run_id, cand.run_id, mr.name, mr.value, mc.value, "
+        "abs(mc.value - mr.value) / nullif(abs(mr.value), 0) "
+        "FROM table34 ref JOIN table34 cand ON cand.condition_id = ref.condition_id "
+        "AND cand.campaign_id IS ref.campaign_id AND cand.source <> ref.source "
+        "JOIN metric mr ON mr.run_id = ref.run_id "
+        "JOIN metric mc ON mc.run_id = cand.run_id AND mc.name = mr.name "
+        "WHERE ref.campaign_id = ?1 AND ref.source = ?2 AND (?3 IS NULL OR cand.source = ?3) "
+        "ON CONFLICT (reference_run_id, candidate_run_id, metric) DO UPDATE SET "
+        "reference_value = excluded.reference_value, candidate_value = excluded.candidate_value, "
+        "relative_error = excluded.relative_error",
 };
 
 struct store {
@@ -358,7 +395,8 @@ static void rollback(struct store *s)
 /* ---- campaigns and sources --------------------------------------------------------------- */
 
 static int insert_campaign(struct store *s, const char *name, const char *script,
-                           const char *status, int64_t *id, char *err, size_t errlen)
+                           const char *parameters, const char *status, int64_t *id, char *err,
+                           size_t errlen)
 {
     char when[32], host[256] = "unknown", hash[65];
     now_iso(when);
@@ -375,15 +413,131 @@ static int insert_campaign(struct store *s, const char *name, const char *script
     bind_text(st, 5, status);
     bind_text(st, 6, DROPTEST_VERSION);
     bind_text(st, 7, host);
+    bind_text(st, 8, parameters);
     if (step_done(s, S_CAMPAIGN_INSERT, "recording the campaign", err, errlen)) return -1;
     *id = sqlite3_last_insert_rowid(s->db);
     return 0;
 }
 
-int store_campaign_begin(struct store *s, const char *name, const char *script, int64_t *id,
-                         char *err, size_t errlen)
+int store_campaign_begin(struct store *s, const char *name, const char *script,
+                         const char *parameters, int64_t *id, char *err, size_t errlen)
 {
-    return insert_campaign(s, name, script, "running", id, err, errlen);
+    return insert_campaign(s, name, script, parameters, "running", id, err, errlen);
+}
+
+int store_campaign_resumable(struct store *s, const char *name, const char *script, int64_t *id,
+                             char *err, size_t errlen)
+{
+    char hash[65];
+    store_sha256(script, strlen(script), hash);
+    bind_text(s->st[S_CAMPAIGN_RESUMABLE], 1, name);
+    bind_text(s->st[S_CAMPAIGN_RESUMABLE], 2, hash);
+    int found = step_id(s, S_CAMPAIGN_RESUMABLE, id, "finding the campaign to resume", err, errlen);
+    if (found != 1) return found;
+    sqlite3_bind_int64(s->st[S_CAMPAIGN_REOPEN], 1, *id);
+    return step_done(s, S_CAMPAIGN_REOPEN, "reopening the campaign", err, errlen) ? -1 : 1;
+}
+
+int store_run_done(struct store *s, int64_t campaign_id, const char *plan_key, int64_t *run_id,
+                   char *err, size_t errlen)
+{
+    sqlite3_bind_int64(s->st[S_RUN_DONE], 1, campaign_id);
+    bind_text(s->st[S_RUN_DONE], 2, plan_key);
+    return step_id(s, S_RUN_DONE, run_id, "finding a finished run", err, errlen);
+}
+
+int store_run_metric(struct store *s, int64_t run_id, const char *name, double *value, char *err,
+                     size_t errlen)
+{
+    sqlite3_stmt *st = s->st[S_RUN_METRIC];
+    sqlite3_bind_int64(st, 1, run_id);
+    bind_text(st, 2, name);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) *value = sqlite3_column_double(st, 0);
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
+    if (rc == SQLITE_ROW) return 1;
+    if (rc == SQLITE_DONE) return 0;
+    return db_fail(s, "reading a metric", err, errlen);
+}
+
+int store_put_criterion(struct store *s, int64_t campaign_id, const char *name,
+                        const char *quantity, const char *op, double limit, const char *unit,
+                        int64_t *id, char *err, size_t errlen)
+{
+    sqlite3_stmt *st = s->st[S_CRITERION_INSERT];
+    sqlite3_bind_int64(st, 1, campaign_id);
+    bind_text(st, 2, name);
+    bind_text(st, 3, quantity);
+    bind_text(st, 4, op);
+    sqlite3_bind_double(st, 5, limit);
+    bind_text(st, 6, unit);
+    if (step_done(s, S_CRITERION_INSERT, "storing a criterion", err, errlen)) return -1;
+    sqlite3_bind_int64(s->st[S_CRITERION_ID], 1, campaign_id);
+    bind_text(s->st[S_CRITERION_ID], 2, name);
+    return step_id(s, S_CRITERION_ID, id, "finding a criterion", err, errlen) == 1 ? 0 : -1;
+}
+
+int store_put_verdict(struct store *s, int64_t criterion_id, int64_t run_id, double value,
+                      int passed, char *err, size_t errlen)
+{
+    sqlite3_stmt *st = s->st[S_VERDICT];
+    sqlite3_bind_int64(st, 1, criterion_id);
+    sqlite3_bind_int64(st, 2, run_id);
+    bind_real(st, 3, value);
+    sqlite3_bind_int(st, 4, passed ? 1 : 0);
+    return step_done(s, S_VERDICT, "storing a verdict", err, errlen);
+}
+
+int store_compare_campaign(struct store *s, int64_t campaign_id, const char *reference,
+                           const char *candidate, char *err, size_t errlen)
+{
+    sqlite3_stmt *st = s->st[S_COMPARE_CAMPAIGN];
+    sqlite3_bind_int64(st, 1, campaign_id);
+    bind_text(st, 2, reference);
+    bind_text(st, 3, candidate);
+    if (step_done(s, S_COMPARE_CAMPAIGN, "storing the comparisons", err, errlen)) return -1;
+    return sqlite3_changes(s->db);
+}
+
+int store_error_verdicts(struct store *s, int64_t campaign_id, int64_t criterion_id,
+                         const char *metric, const char *op, double limit, const char *source,
+                         const char *tag, char *err, size_t errlen)
+{
+    /* The operator comes from a fixed list, never from the caller's text. */
+    static const char *const ops[] = {"<", "<=", ">", ">="};
+    const char *sql_op = NULL;
+    for (int i = 0; i < 4; i++)
+        if (strcmp(op, ops[i]) == 0) sql_op = ops[i];
+    if (!sql_op) {
+        snprintf(err, errlen, "%s: criterion operator '%s': expected <, <=, > or >=", s->path, op);
+        return -1;
+    }
+    char sql[1024];
+    snprintf(sql, sizeof sql,
+             "INSERT INTO verdict (criterion_id, run_id, value, passed) "
+             "SELECT ?1, c.candidate_run_id, c.relative_error, "
+             "coalesce(c.relative_error %s ?2, 0) "
+             "FROM comparison c JOIN run r ON r.run_id = c.candidate_run_id "
+             "JOIN source src ON src.source_id = r.source_id "
+             "WHERE r.campaign_id = ?3 AND c.metric = ?4 AND (?5 IS NULL OR src.name = ?5) "
+             "AND (?6 IS NULL OR r.tag = ?6) "
+             "ON CONFLICT (criterion_id, run_id) DO UPDATE SET value = excluded.value, "
+             "passed = excluded.passed",
+             sql_op);
+    sqlite3_stmt *st = NULL;
+    if (sqlite3_prepare_v2(s->db, sql, -1, &st, NULL) != SQLITE_OK)
+        return db_fail(s, "preparing the error verdicts", err, errlen);
+    sqlite3_bind_int64(st, 1, criterion_id);
+    sqlite3_bind_double(st, 2, limit);
+    sqlite3_bind_int64(st, 3, campaign_id);
+    bind_text(st, 4, metric);
+    bind_text(st, 5, source);
+    bind_text(st, 6, tag);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE) return db_fail(s, "storing the error verdicts", err, errlen);
+    return sqlite3_changes(s->db);
 }
 
 int store_campaign_for(struct store *s, const char *name, int64_t *id, char *err, size_t errlen)
@@ -391,7 +545,8 @@ int store_campaign_for(struct store *s, const char *name, int64_t *id, char *err
     if (begin(s, err, errlen)) return -1;
     bind_text(s->st[S_CAMPAIGN_LATEST], 1, name);
     int found = step_id(s, S_CAMPAIGN_LATEST, id, "finding the campaign", err, errlen);
-    if (found < 0 || (found == 0 && insert_campaign(s, name, NULL, "completed", id, err, errlen)) ||
+    if (found < 0 ||
+        (found == 0 && insert_campaign(s, name, NULL, NULL, "completed", id, err, errlen)) ||
         commit(s, err, errlen)) {
         rollback(s);
         return -1;
@@ -610,6 +765,8 @@ int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id,
         for (int i = 0; i < 7; i++)
             sqlite3_bind_int64(st, 11 + i, v[i]);
     }
+    bind_text(st, 18, run->plan_key);
+    bind_text(st, 19, run->tag);
     if (step_done(s, S_RUN_INSERT, "storing the run", err, errlen)) goto fail;
     rid = sqlite3_last_insert_rowid(s->db);
 
@@ -622,6 +779,14 @@ int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id,
             sqlite3_bind_double(st, 3, r->metrics.v[m]);
             bind_text(st, 4, metric_info[m].unit);
             if (step_done(s, S_METRIC_INSERT, "storing a metric", err, errlen)) goto fail;
+        }
+        for (int i = 0; i < run->nextra; i++) {
+            st = s->st[S_METRIC_INSERT];
+            sqlite3_bind_int64(st, 1, rid);
+            bind_text(st, 2, run->extra[i].name);
+            bind_real(st, 3, run->extra[i].value);
+            bind_text(st, 4, run->extra[i].unit);
+            if (step_done(s, S_METRIC_INSERT, "storing a user metric", err, errlen)) goto fail;
         }
         if (r->history.n && put_history(s, rid, &r->history, run->rate, err, errlen)) goto fail;
     }

@@ -17,7 +17,7 @@
 #include "drop.h"
 
 #define STORE_DEFAULT_PATH   "droptest.db"
-#define STORE_SCHEMA_VERSION 2
+#define STORE_SCHEMA_VERSION 3
 #define STORE_APPLICATION_ID 0x44524f50 /* "DROP" */
 #define STORE_BUSY_MS        5000
 
@@ -43,9 +43,48 @@ const char *store_path(const struct store *s);
  * or NULL. Exposed so tests can build an older file. */
 const char *store_migration_sql(int version);
 
-/* Starts a campaign row (status 'running'). script may be NULL. Returns 0 and *id. */
-int store_campaign_begin(struct store *s, const char *name, const char *script, int64_t *id,
-                         char *err, size_t errlen);
+/* Starts a campaign row (status 'running'). script and parameters (a JSON object) may be
+ * NULL. Returns 0 and *id. */
+int store_campaign_begin(struct store *s, const char *name, const char *script,
+                         const char *parameters, int64_t *id, char *err, size_t errlen);
+
+/* The latest campaign of that name and script text that did not complete ('running' when its
+ * process was killed, 'interrupted', 'failed'): what --resume continues. Returns 1 and *id,
+ * 0 when there is none, -1 with err. Its status is set back to 'running'. */
+int store_campaign_resumable(struct store *s, const char *name, const char *script, int64_t *id,
+                             char *err, size_t errlen);
+
+/* Whether the campaign already holds a run with that plan key. Returns 1 (and *run_id),
+ * 0, or -1 with err. */
+int store_run_done(struct store *s, int64_t campaign_id, const char *plan_key, int64_t *run_id,
+                   char *err, size_t errlen);
+
+/* A stored metric of a run. Returns 1 and *value, 0 when the run has none, -1 with err. */
+int store_run_metric(struct store *s, int64_t run_id, const char *name, double *value, char *err,
+                     size_t errlen);
+
+/* Declares a criterion of a campaign (found again when it exists). op is one of <, <=, >, >=.
+ * Returns 0 and *id. */
+int store_put_criterion(struct store *s, int64_t campaign_id, const char *name,
+                        const char *quantity, const char *op, double limit, const char *unit,
+                        int64_t *id, char *err, size_t errlen);
+
+/* Stores a verdict (replacing one of the same criterion and run); value NAN is NULL. */
+int store_put_verdict(struct store *s, int64_t criterion_id, int64_t run_id, double value,
+                      int passed, char *err, size_t errlen);
+
+/* Compares, for every condition of the campaign, the latest run of each candidate source (all
+ * others when candidate is NULL) against the latest run of the reference source: one
+ * comparison row per shared metric. Returns the number of rows written, or -1 with err. */
+int store_compare_campaign(struct store *s, int64_t campaign_id, const char *reference,
+                           const char *candidate, char *err, size_t errlen);
+
+/* Verdicts of an error criterion ("error:<metric>", op, limit) on every comparison of the
+ * campaign for that metric whose candidate run's source matches (NULL: any) and whose tag
+ * matches (NULL: any). Returns the number of verdicts, or -1 with err. */
+int store_error_verdicts(struct store *s, int64_t campaign_id, int64_t criterion_id,
+                         const char *metric, const char *op, double limit, const char *source,
+                         const char *tag, char *err, size_t errlen);
 
 /* The latest campaign of that name, or a new completed one when there is none: where lone
  * `simulate --db` runs go. Returns 0 and *id. */
@@ -60,6 +99,12 @@ int store_campaign_end(struct store *s, int64_t id, const char *status, const ch
 int store_source(struct store *s, const char *name, const char *kind, const char *label, char *err,
                  size_t errlen);
 
+struct store_metric {
+    const char *name;
+    double value; /* SI */
+    const char *unit;
+};
+
 struct store_run {
     int64_t campaign_id; /* 0: no campaign */
     const struct gear *gear;
@@ -72,6 +117,10 @@ struct store_run {
     double rate;                      /* Hz of the history; 0 when there is none */
     double rtol;                      /* 0 for data not computed here */
     double wall_time;                 /* s; negative: unknown */
+    const char *plan_key;             /* the campaign plan's key, or NULL */
+    const char *tag;                  /* the condition's role in the plan, or NULL */
+    const struct store_metric *extra; /* further metrics (user metrics), or NULL */
+    int nextra;
 };
 
 /* Stores one run, in one transaction: the gear and condition rows (found again when they
