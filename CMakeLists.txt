@@ -35,13 +35,23 @@ target_link_libraries(droptest_core PUBLIC
   SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared m)
 
 # db/: the results store. The migrations are SQL files embedded into the program.
+# Text the program carries inside: the database migrations and the Lua half of the campaign
+# library, embedded at build time by cmake/embed.cmake.
+function(droptest_embed out prefix)
+  string(REPLACE ";" "|" files "${ARGN}")
+  add_custom_command(
+    OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -DOUT=${out} -DPREFIX=${prefix} "-DFILES=${files}"
+            -P ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
+    DEPENDS ${ARGN} ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
+    COMMENT "Embedding ${prefix}*"
+    VERBATIM)
+endfunction()
 file(GLOB MIGRATIONS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/db/migrations/*.sql)
-add_custom_command(
-  OUTPUT ${CMAKE_BINARY_DIR}/migrations.c
-  COMMAND ${CMAKE_COMMAND} -DDIR=${PROJECT_SOURCE_DIR}/db/migrations
-          -DOUT=${CMAKE_BINARY_DIR}/migrations.c -P ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
-  DEPENDS ${MIGRATIONS} ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
-  COMMENT "Embedding the database migrations")
+droptest_embed(${CMAKE_BINARY_DIR}/migrations.c store_migration_ ${MIGRATIONS})
+file(GLOB LUA_LIBRARY CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/lua/droptest/*.lua)
+droptest_embed(${CMAKE_BINARY_DIR}/lua_library.c droptest_lua_ ${LUA_LIBRARY})
+
 add_library(droptest_store STATIC db/store.c db/report.c ${CMAKE_BINARY_DIR}/migrations.c)
 target_include_directories(droptest_store PUBLIC db)
 target_compile_definitions(droptest_store PUBLIC _POSIX_C_SOURCE=200809L
@@ -51,8 +61,9 @@ target_link_libraries(droptest_store PUBLIC droptest_core PkgConfig::SQLITE PkgC
 target_include_directories(droptest_store PUBLIC ${CJSON_INCLUDE_DIRS})
 
 # lua/: the host, the sandbox and the gear-file loader.
-add_library(droptest_host STATIC lua/sandbox.c lua/gearfile.c lua/verb_simulate.c
-  lua/verb_sql.c lua/verb_report.c)
+add_library(droptest_host STATIC lua/sandbox.c lua/gearfile.c lua/ldroptest.c lua/campaign.c
+  lua/verb_simulate.c lua/verb_sql.c lua/verb_report.c lua/verb_run.c
+  ${CMAKE_BINARY_DIR}/lua_library.c)
 target_include_directories(droptest_host PUBLIC lua)
 target_compile_definitions(droptest_host PUBLIC _POSIX_C_SOURCE=200809L
   DROPTEST_VERSION="${PROJECT_VERSION}")

@@ -118,7 +118,7 @@ struct twomass {
     double weight; /* N, (M1 + M2) g of the gear: what a lift law's ratio multiplies */
     double t_contact;
     const struct drop_options *o;
-    int law_failed;     /* the lift law failed: the right-hand side reports it to CVODE */
+    int law_failed; /* the lift law failed: the right-hand side reports it to CVODE */
     char law_message[400];
 };
 
@@ -145,8 +145,7 @@ static void twomass_eval(struct twomass *m, double t, const double *y, struct tw
         if (failed || !isfinite(n)) {
             if (!failed)
                 snprintf(m->law_message, sizeof m->law_message,
-                         "the lift law returned %g at t = %g s, not a number", n,
-                         t - m->t_contact);
+                         "the lift law returned %g at t = %g s, not a number", n, t - m->t_contact);
             m->law_failed = 1;
             n = 0.0;
         }

@@ -11,9 +11,10 @@
 
 /* The migrations, embedded from db/migrations/ by cmake/embed.cmake; index i brings a file
  * from user_version i to i + 1. */
-extern const char store_migration_001[], store_migration_002[], store_migration_003[];
+extern const char store_migration_001_initial[], store_migration_002_views[],
+    store_migration_003_campaign_plans[];
 static const char *const migrations[STORE_SCHEMA_VERSION] = {
-    store_migration_001, store_migration_002, store_migration_003};
+    store_migration_001_initial, store_migration_002_views, store_migration_003_campaign_plans};
 
 enum stmt {
     S_BEGIN,

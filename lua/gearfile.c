@@ -328,7 +328,7 @@ out:
 
 int gearfile_load(const char *path, struct gear *g, char *err, size_t errlen)
 {
-    struct sandbox_limits lim = {64u << 20, 10000000};
+    struct sandbox_limits lim = {64u << 20, 10000000, 10.0};
     memset(g, 0, sizeof *g);
     lua_State *L = sandbox_new(&lim, err, errlen);
     if (!L) return -1;

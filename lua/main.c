@@ -10,6 +10,7 @@ static const struct verb {
     const char *summary;
 } verbs[] = {
     {"simulate", verb_simulate, "drop a gear once with a model and print its figures"},
+    {"run", verb_run, "carry out a campaign script and store everything"},
     {"sql", verb_sql, "query the results store with SQL"},
     {"report", verb_report, "print the Tables 3-4 comparison of a campaign"},
     {NULL, NULL, NULL},

@@ -5,11 +5,26 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <signal.h>
+#include <time.h>
+
+static void count_hook(lua_State *L, lua_Debug *ar);
 
 struct budget {
     size_t used, limit;
     long instructions, executed;
+    double seconds;  /* wall-time limit of one outermost call; 0: none */
+    double deadline; /* CLOCK_MONOTONIC time the current outermost call must end by */
+    int depth;       /* nested sandbox_pcall calls: the budget is the outermost call's */
+    volatile sig_atomic_t interrupted;
 };
+
+static double monotonic(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 
 #define HOOK_EVERY 1000
 
@@ -38,14 +53,35 @@ static struct budget *budget_of(lua_State *L)
 
 /* The count hook of Redis' script_lua.c: past the limit it raises, and re-arms itself to fire
  * at every instruction, so that a pcall in the script cannot swallow the limit. */
+/* Raises a limit error at the script's current line. */
+static void limit_error(lua_State *L, lua_Debug *ar, const char *what)
+{
+    lua_sethook(L, count_hook, LUA_MASKCOUNT, 1); /* re-armed: pcall cannot swallow it */
+    if (ar && lua_getinfo(L, "Sl", ar) && ar->currentline > 0)
+        lua_pushfstring(L, "%s:%d: %s", ar->short_src, ar->currentline, what);
+    else
+        lua_pushstring(L, what);
+    lua_error(L);
+}
+
+/* The count hook of Redis' script_lua.c: past the limit it raises, and re-arms itself to fire
+ * at every instruction, so that a pcall in the script cannot swallow the limit. */
 static void count_hook(lua_State *L, lua_Debug *ar)
 {
-    (void)ar;
     struct budget *b = budget_of(L);
+    char what[160];
     b->executed += HOOK_EVERY;
+    if (b->interrupted) limit_error(L, ar, "interrupted");
     if (b->instructions > 0 && b->executed > b->instructions) {
-        lua_sethook(L, count_hook, LUA_MASKCOUNT, 1);
-        luaL_error(L, "instruction limit of %I exceeded", (lua_Integer)b->instructions);
+        snprintf(what, sizeof what,
+                 "instruction limit of %ld exceeded (raise it with --max-instructions)",
+                 b->instructions);
+        limit_error(L, ar, what);
+    }
+    if (b->seconds > 0 && monotonic() > b->deadline) {
+        snprintf(what, sizeof what, "time limit of %g s exceeded (raise it with --max-seconds)",
+                 b->seconds);
+        limit_error(L, ar, what);
     }
 }
 
@@ -64,6 +100,7 @@ lua_State *sandbox_new(const struct sandbox_limits *limits, char *err, size_t er
     }
     b->limit = limits->memory;
     b->instructions = limits->instructions;
+    b->seconds = limits->seconds;
     lua_State *L = lua_newstate(limited_alloc, b);
     if (!L) {
         free(b);
@@ -155,13 +192,17 @@ static int msghandler(lua_State *L)
 int sandbox_pcall(lua_State *L, int nargs, int nresults, char *err, size_t errlen)
 {
     struct budget *b = budget_of(L);
-    b->executed = 0;
-    lua_sethook(L, count_hook, LUA_MASKCOUNT, HOOK_EVERY);
+    if (b->depth++ == 0) { /* an outermost call: a fresh budget */
+        b->executed = 0;
+        b->deadline = monotonic() + b->seconds;
+        lua_sethook(L, count_hook, LUA_MASKCOUNT, HOOK_EVERY);
+    }
     int base = lua_gettop(L) - nargs;
     lua_pushcfunction(L, msghandler);
     lua_insert(L, base);
     int rc = lua_pcall(L, nargs, nresults, base);
     lua_remove(L, base);
+    b->depth--;
     if (rc != LUA_OK) {
         const char *msg = lua_tostring(L, -1) ? lua_tostring(L, -1) : "error";
         if (rc == LUA_ERRMEM)
@@ -172,6 +213,27 @@ int sandbox_pcall(lua_State *L, int nargs, int nresults, char *err, size_t errle
         return -1;
     }
     return 0;
+}
+
+int sandbox_protect(lua_State *L, lua_CFunction fn, void *ud, char *err, size_t errlen)
+{
+    int base = lua_gettop(L);
+    lua_pushcfunction(L, msghandler);
+    lua_pushcfunction(L, fn);
+    lua_pushlightuserdata(L, ud);
+    int rc = lua_pcall(L, 1, 0, base + 1);
+    if (rc != LUA_OK) {
+        snprintf(err, errlen, "%s", lua_tostring(L, -1) ? lua_tostring(L, -1) : "error");
+    }
+    lua_settop(L, base);
+    return rc == LUA_OK ? 0 : -1;
+}
+
+void sandbox_interrupt(lua_State *L)
+{
+    struct budget *b = budget_of(L);
+    b->interrupted = 1; /* the next hook raises, and keeps raising */
+    lua_sethook(L, count_hook, LUA_MASKCALL | LUA_MASKRET | LUA_MASKCOUNT, 1);
 }
 
 int sandbox_dofile(lua_State *L, const char *path, char *err, size_t errlen)

@@ -13,7 +13,8 @@
 
 struct sandbox_limits {
     size_t memory;     /* bytes the state may hold */
-    long instructions; /* VM instructions a chunk may run; 0: no limit */
+    long instructions; /* VM instructions one outermost call may run; 0: no limit */
+    double seconds;    /* wall time one outermost call may take; 0: no limit */
 };
 
 /* A new sandboxed state, or NULL with the reason in err. Close it with sandbox_close. */
@@ -30,6 +31,15 @@ int sandbox_dofile(lua_State *L, const char *path, char *err, size_t errlen);
 /* Calls the function below nargs arguments on the stack under lua_pcall with the traceback
  * handler, keeping nresults. Returns 0, or -1 with the message in err (nothing pushed). */
 int sandbox_pcall(lua_State *L, int nargs, int nresults, char *err, size_t errlen);
+
+/* Runs the C function fn(ud) (ud pushed as a light userdata) under lua_pcall with the
+ * traceback handler, outside any script budget: the host's own work, whose Lua calls into the
+ * script (sandbox_pcall) each get a budget of their own. Returns 0, or -1 with err. */
+int sandbox_protect(lua_State *L, lua_CFunction fn, void *ud, char *err, size_t errlen);
+
+/* Makes the running (or next) chunk stop with a limit error at its next instruction: what a
+ * SIGINT handler calls (it only sets a hook, as lua.c does). */
+void sandbox_interrupt(lua_State *L);
 
 /* Closes L and frees its allocator; L may be NULL. */
 void sandbox_close(lua_State *L);

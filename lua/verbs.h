@@ -9,6 +9,7 @@ enum { EXIT_OK = 0, EXIT_RUN_FAILED = 1, EXIT_BAD_INPUT = 2 };
 int verb_simulate(int argc, char **argv);
 int verb_sql(int argc, char **argv);
 int verb_report(int argc, char **argv);
+int verb_run(int argc, char **argv);
 
 /* Parses a whole decimal number into *out; 0 on success, -1 (with a message on stderr naming
  * the verb, the option, the value and the unit expected) otherwise. */

@@ -27,3 +27,6 @@ target_compile_definitions(bench_drop PRIVATE DROPTEST_SOURCE_DIR="${PROJECT_SOU
 add_executable(bench_store perf/bench_store.c)
 target_link_libraries(bench_store PRIVATE droptest_host)
 target_compile_definitions(bench_store PRIVATE DROPTEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_test(NAME campaign COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/campaign.sh $<TARGET_FILE:droptest>
+         ${PROJECT_SOURCE_DIR})

@@ -1,0 +1,684 @@
+#include "campaign.h"
+
+#include <errno.h>
+#include <lauxlib.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "ldroptest.h"
+#include "report.h"
+#include "sandbox.h"
+#include "store.h"
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Pushes plan[list]. */
+static void plan_list(lua_State *L, const char *list)
+{
+    lua_getfield(L, LUA_REGISTRYINDEX, LDROPTEST_PLAN);
+    lua_getfield(L, -1, list);
+    lua_remove(L, -2);
+}
+
+static const char *field_string(lua_State *L, int idx, const char *k, char *out, size_t n)
+{
+    lua_getfield(L, idx, k);
+    snprintf(out, n, "%s", lua_isstring(L, -1) ? lua_tostring(L, -1) : "");
+    lua_pop(L, 1);
+    return out;
+}
+
+static double field_number(lua_State *L, int idx, const char *k, double dflt)
+{
+    lua_getfield(L, idx, k);
+    double v = lua_isnumber(L, -1) ? lua_tonumber(L, -1) : dflt;
+    lua_pop(L, 1);
+    return v;
+}
+
+/* The gear of the table at idx. */
+static struct lgear *field_gear(lua_State *L, int idx)
+{
+    lua_getfield(L, idx, "gear");
+    struct lgear *g = ldroptest_checkgear(L, -1);
+    lua_pop(L, 1);
+    return g;
+}
+
+/* ---- the dry run ---------------------------------------------------------------------- */
+
+void campaign_print_plan(struct campaign *c, FILE *out)
+{
+    lua_State *L = c->L;
+    char label[256], model[64], source[128], kind[32];
+    struct lcondition k;
+    char err[256];
+    fprintf(out, "campaign %s (%s): dry run, nothing simulated or stored\n", c->name,
+            c->script_path);
+    for (int i = 0; i < c->host->nparams; i++)
+        fprintf(out, "  parameter %s = %s\n", c->host->param_name[i], c->host->param_value[i]);
+
+    plan_list(L, "runs");
+    int n = (int)lua_rawlen(L, -1);
+    fprintf(out, "\nruns: %d\n", n);
+    if (n)
+        fprintf(out, "  %4s  %-12s  %-28s  %9s  %6s  %9s  %-8s  %s\n", "#", "model", "gear",
+                "sink m/s", "lift N", "height m", "tag", "label");
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        int t = lua_gettop(L);
+        struct lgear *g = field_gear(L, t);
+        lua_getfield(L, t, "condition");
+        ldroptest_condition(L, -1, &k, err, sizeof err);
+        lua_pop(L, 1);
+        fprintf(out, "  %4d  %-12s  %-28.28s  %9.3f  %6.3f  %9.4f  %-8s  %s\n", i,
+                field_string(L, t, "model", model, sizeof model), g->g.name, k.sink_speed,
+                k.lift_ratio, k.release_height, k.tag,
+                field_string(L, t, "label", label, sizeof label));
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+
+    plan_list(L, "measured");
+    n = (int)lua_rawlen(L, -1);
+    fprintf(out, "\nmeasured and reference data: %d\n", n);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        int t = lua_gettop(L);
+        lua_getfield(L, t, "condition");
+        ldroptest_condition(L, -1, &k, err, sizeof err);
+        lua_pop(L, 1);
+        fprintf(out, "  %-20s %-10s %-28s sink %.3f m/s, lift %.3f, height %.4f m:",
+                field_string(L, t, "source", source, sizeof source),
+                field_string(L, t, "kind", kind, sizeof kind),
+                field_string(L, t, "label", label, sizeof label), k.sink_speed, k.lift_ratio,
+                k.release_height);
+        lua_getfield(L, t, "figures");
+        lua_pushnil(L);
+        while (lua_next(L, -2)) {
+            fprintf(out, " %s = %g", lua_tostring(L, -2), lua_tonumber(L, -1));
+            lua_pop(L, 1);
+        }
+        lua_pop(L, 2);
+        fputc('\n', out);
+    }
+    lua_pop(L, 1);
+
+    plan_list(L, "criteria");
+    n = (int)lua_rawlen(L, -1);
+    fprintf(out, "\ncriteria: %d\n", n);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        int t = lua_gettop(L);
+        char name[256], unit[32], src[128], tag[64];
+        fprintf(out, "  %s   (limit %g %s%s%s%s%s)\n",
+                field_string(L, t, "name", name, sizeof name), field_number(L, t, "limit", NAN),
+                field_string(L, t, "unit", unit, sizeof unit),
+                *field_string(L, t, "source", src, sizeof src) ? ", on " : "", src,
+                *field_string(L, t, "tag", tag, sizeof tag) ? ", tag " : "", tag);
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+
+    plan_list(L, "metrics");
+    n = (int)lua_rawlen(L, -1);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        char name[128], unit[32];
+        fprintf(out, "%suser metric %s (%s)\n", i == 1 ? "\n" : "",
+                field_string(L, -1, "name", name, sizeof name),
+                field_string(L, -1, "unit", unit, sizeof unit));
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+
+    plan_list(L, "reports");
+    n = (int)lua_rawlen(L, -1);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        char fmt[16], path[1024];
+        fprintf(out, "%sreport %s to %s\n", i == 1 ? "\n" : "",
+                field_string(L, -1, "format", fmt, sizeof fmt),
+                *field_string(L, -1, "out", path, sizeof path) ? path : "standard output");
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+}
+
+/* ---- carrying the plan out -------------------------------------------------------------- */
+
+static int script_error(struct campaign *c, const char *what, const char *msg)
+{
+    snprintf(c->message, sizeof c->message, "%.200s: %.3800s", what, msg);
+    return -1;
+}
+
+/* A run's key in the plan: what --resume recognises a finished run by. */
+static void plan_key(char *out, size_t n, const char *what, const char *source,
+                     const struct lgear *g, const struct lcondition *k, const char *label,
+                     int index)
+{
+    snprintf(out, n, "%s#%d|%s|%s|%.17g|%.17g|%.17g|%.17g|%s|%s", what, index, source, g->hash,
+             k->sink_speed, k->lift_ratio, k->release_height, k->drop_mass, k->tag, label);
+}
+
+static struct drop_condition stored_condition(const struct lcondition *k)
+{
+    return (struct drop_condition){k->sink_speed, k->lift_ratio, k->release_height};
+}
+
+static int compare_values(double v, const char *op, double limit)
+{
+    if (!isfinite(v)) return 0;
+    if (strcmp(op, "<") == 0) return v < limit;
+    if (strcmp(op, "<=") == 0) return v <= limit;
+    if (strcmp(op, ">") == 0) return v > limit;
+    return v >= limit;
+}
+
+/* The value of a metric or condition criterion for a run. */
+static double criterion_value(struct campaign *c, int crit, const char *kind, const char *quantity,
+                              const struct lcondition *k, int64_t run_id)
+{
+    lua_State *L = c->L;
+    (void)crit;
+    if (strcmp(kind, "condition") == 0) {
+        if (strcmp(quantity, "sink_speed") == 0) return k->sink_speed;
+        if (strcmp(quantity, "lift_ratio") == 0) return k->lift_ratio;
+        if (strcmp(quantity, "release_height") == 0) return k->release_height;
+        if (strcmp(quantity, "drop_mass") == 0) return k->drop_mass;
+        if (strcmp(quantity, "horizontal_speed") == 0) return k->horizontal_speed;
+        return k->attitude;
+    }
+    double v = NAN;
+    char err[512];
+    if (store_run_metric(c->host->store, run_id, quantity, &v, err, sizeof err) < 0)
+        luaL_error(L, "%s", err);
+    return v;
+}
+
+/* Verdicts of the metric and condition criteria that apply to one stored run. */
+static void run_verdicts(struct campaign *c, int64_t run_id, const char *source,
+                         const struct lcondition *k)
+{
+    lua_State *L = c->L;
+    char err[1024], kind[32], quantity[128], op[4], src[128], tag[64];
+    plan_list(L, "criteria");
+    int n = (int)lua_rawlen(L, -1);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        int t = lua_gettop(L);
+        field_string(L, t, "kind", kind, sizeof kind);
+        field_string(L, t, "source", src, sizeof src);
+        field_string(L, t, "tag", tag, sizeof tag);
+        int applies = strcmp(kind, "error") != 0 && (!*src || strcmp(src, source) == 0) &&
+                      (!*tag || strcmp(tag, k->tag) == 0);
+        if (applies) {
+            double v = criterion_value(
+                c, i, kind, field_string(L, t, "quantity", quantity, sizeof quantity), k, run_id);
+            int passed = compare_values(v, field_string(L, t, "op", op, sizeof op),
+                                        field_number(L, t, "limit", NAN));
+            if (store_put_verdict(c->host->store, (int64_t)field_number(L, t, "id", 0), run_id, v,
+                                  passed, err, sizeof err))
+                luaL_error(L, "%s", err);
+        }
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+}
+
+/* Calls the hook `name` of the script with the value on top of the stack (popped). */
+static int call_hook(struct campaign *c, const char *name)
+{
+    lua_State *L = c->L;
+    lua_rawgeti(L, LUA_REGISTRYINDEX, c->env_ref);
+    lua_pushstring(L, name);
+    lua_rawget(L, -2); /* raw: the environment raises on unknown globals */
+    lua_remove(L, -2);
+    if (!lua_isfunction(L, -1)) {
+        lua_pop(L, 2);
+        return 0;
+    }
+    lua_insert(L, -2);
+    char err[4096];
+    if (sandbox_pcall(L, 1, 0, err, sizeof err)) return script_error(c, name, err);
+    return 0;
+}
+
+static void progress(struct campaign *c, int done, int total, double t0)
+{
+    if (!c->progress || total <= 3) return;
+    double el = now() - t0, eta = done ? el / done * (total - done) : 0.0;
+    fprintf(stderr, "\r  %d / %d runs, %d failed, ETA %.0f s   ", done, total, c->failed, eta);
+    if (done == total) fputc('\n', stderr);
+    fflush(stderr);
+}
+
+static int put_measured(struct campaign *c)
+{
+    lua_State *L = c->L;
+    char err[1024], source[128], kind[32], label[256], key[1024];
+    plan_list(L, "measured");
+    int n = (int)lua_rawlen(L, -1);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        int t = lua_gettop(L);
+        struct lgear *g = field_gear(L, t);
+        struct lcondition k;
+        lua_getfield(L, t, "condition");
+        if (ldroptest_condition(L, -1, &k, err, sizeof err))
+            return script_error(c, "measured", err);
+        lua_pop(L, 1);
+        field_string(L, t, "source", source, sizeof source);
+        if (store_source(c->host->store, source, field_string(L, t, "kind", kind, sizeof kind),
+                         field_string(L, t, "label", label, sizeof label), err, sizeof err))
+            return script_error(c, "measured", err);
+        plan_key(key, sizeof key, "measured", source, g, &k, label, i);
+        int64_t run_id;
+        int done =
+            store_run_done(c->host->store, c->host->campaign_id, key, &run_id, err, sizeof err);
+        if (done < 0) return script_error(c, "measured", err);
+        if (!done) {
+            struct drop_result r;
+            memset(&r, 0, sizeof r);
+            metrics_clear(&r.metrics);
+            lua_getfield(L, t, "figures");
+            lua_pushnil(L);
+            while (lua_next(L, -2)) {
+                int m = metrics_find(lua_tostring(L, -2));
+                if (m >= 0) r.metrics.v[m] = lua_tonumber(L, -1);
+                lua_pop(L, 1);
+            }
+            lua_pop(L, 1);
+            struct drop_condition dc = stored_condition(&k);
+            struct store_run sr = {.campaign_id = c->host->campaign_id,
+                                   .gear = &g->g,
+                                   .gear_origin = g->origin,
+                                   .condition = &dc,
+                                   .drop_mass = k.drop_mass,
+                                   .source = source,
+                                   .label = label,
+                                   .result = &r,
+                                   .wall_time = -1.0,
+                                   .plan_key = key,
+                                   .tag = *k.tag ? k.tag : NULL};
+            if (store_put_run(c->host->store, &sr, NULL, err, sizeof err))
+                return script_error(c, "measured", err);
+        }
+        c->measured++;
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+    return 0;
+}
+
+/* One planned run: simulated (or found done), its user metrics, stored, its verdicts, its
+ * hook. Returns 0, or -1 on a script error. */
+static int carry_out_run(struct campaign *c, int index)
+{
+    lua_State *L = c->L;
+    char err[4096], label[256], key[1024];
+    int top = lua_gettop(L);
+    plan_list(L, "runs");
+    lua_rawgeti(L, -1, index);
+    int t = lua_gettop(L);
+    struct lgear *g = field_gear(L, t);
+    struct lcondition k;
+    lua_getfield(L, t, "condition");
+    int cond = lua_gettop(L);
+    if (ldroptest_condition(L, cond, &k, err, sizeof err)) return script_error(c, "run", err);
+    char model_name[32];
+    field_string(L, t, "model", model_name, sizeof model_name);
+    field_string(L, t, "label", label, sizeof label);
+    plan_key(key, sizeof key, "run", model_name, g, &k, label, index);
+
+    int64_t run_id = 0;
+    int done = store_run_done(c->host->store, c->host->campaign_id, key, &run_id, err, sizeof err);
+    if (done < 0) return script_error(c, "run", err);
+    if (done) { /* finished before an interruption: kept, not redone; its verdicts again */
+        c->resumed++;
+        run_verdicts(c, run_id, model_name, &k);
+        lua_settop(L, top);
+        return 0;
+    }
+
+    struct drop_result r;
+    enum drop_model model;
+    double t0 = now();
+    if (ldroptest_run_table(L, t, 1, &r, &k, &model, err, sizeof err))
+        return script_error(c, "run", err);
+    double wall = now() - t0;
+    if (r.failed) {
+        c->failed++;
+        fprintf(stderr, "droptest run: run %d (%s, %g m/s) failed: %s\n", index, model_name,
+                k.sink_speed, r.message);
+    }
+    ldroptest_push_result(L, &r, model_name, label, k.tag, 0, cond);
+    int res = lua_gettop(L);
+    struct drop_result *held = ldroptest_result(L, res);
+
+    /* user metrics, before the run is stored: all of it goes in one transaction */
+    struct store_metric extra[64];
+    int nextra = 0;
+    plan_list(L, "metrics");
+    int nm = (int)lua_rawlen(L, -1);
+    char names[64][64], units[64][16];
+    for (int i = 1; i <= nm && !held->failed && nextra < 64; i++) {
+        lua_rawgeti(L, -1, i);
+        int m = lua_gettop(L);
+        field_string(L, m, "name", names[nextra], sizeof names[nextra]);
+        field_string(L, m, "unit", units[nextra], sizeof units[nextra]);
+        lua_getfield(L, m, "fn");
+        lua_pushvalue(L, res);
+        if (sandbox_pcall(L, 1, 1, err, sizeof err)) {
+            char what[128];
+            snprintf(what, sizeof what, "user metric %s", names[nextra]);
+            ldroptest_close_result(L, res);
+            return script_error(c, what, err);
+        }
+        int isnum;
+        double v = lua_tonumberx(L, -1, &isnum);
+        lua_pop(L, 2);
+        if (!isnum) {
+            char what[128];
+            snprintf(what, sizeof what, "user metric %s", names[nextra]);
+            ldroptest_close_result(L, res);
+            return script_error(c, what, "the function returned no number");
+        }
+        extra[nextra] = (struct store_metric){names[nextra], v, units[nextra]};
+        nextra++;
+    }
+    lua_pop(L, 1);
+    /* the user metrics join the result's metrics, for the hooks */
+    lua_getiuservalue(L, res, 1);
+    lua_createtable(L, 0, nextra);
+    for (int i = 0; i < nextra; i++) {
+        lua_pushnumber(L, extra[i].value);
+        lua_setfield(L, -2, extra[i].name);
+    }
+    lua_setfield(L, -2, "user_metrics");
+    lua_pop(L, 1);
+
+    struct drop_condition dc = stored_condition(&k);
+    struct store_run sr = {.campaign_id = c->host->campaign_id,
+                           .gear = &g->g,
+                           .gear_origin = g->origin,
+                           .condition = &dc,
+                           .drop_mass = k.drop_mass,
+                           .source = model_name,
+                           .label = *label ? label : NULL,
+                           .result = held,
+                           .rate = field_number(L, t, "rate", 1000.0),
+                           .rtol = field_number(L, t, "rtol", 1e-6),
+                           .wall_time = wall,
+                           .plan_key = key,
+                           .tag = *k.tag ? k.tag : NULL,
+                           .extra = extra,
+                           .nextra = nextra};
+    if (store_put_run(c->host->store, &sr, &run_id, err, sizeof err)) {
+        ldroptest_close_result(L, res);
+        return script_error(c, "storing the run", err);
+    }
+    c->runs++;
+    run_verdicts(c, run_id, model_name, &k);
+    lua_getiuservalue(L, res, 1);
+    lua_pushinteger(L, run_id);
+    lua_setfield(L, -2, "run_id");
+    lua_pop(L, 1);
+
+    lua_pushvalue(L, res);
+    int rc = call_hook(c, held->failed ? "on_failure" : "on_run");
+    ldroptest_close_result(L, res); /* the history goes now, not at the next collection */
+    lua_settop(L, top);
+    return rc;
+}
+
+static int compare_and_judge(struct campaign *c)
+{
+    lua_State *L = c->L;
+    char err[1024], ref[128], cand[128];
+    struct store *s = c->host->store;
+    int64_t id = c->host->campaign_id;
+    plan_list(L, "compare");
+    int n = (int)lua_rawlen(L, -1);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        field_string(L, -1, "reference", ref, sizeof ref);
+        lua_getfield(L, -1, "candidates");
+        int nc = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
+        if (nc == 0 && store_compare_campaign(s, id, ref, NULL, err, sizeof err) < 0)
+            return script_error(c, "compare", err);
+        for (int j = 1; j <= nc; j++) {
+            lua_rawgeti(L, -1, j);
+            snprintf(cand, sizeof cand, "%s", luaL_optstring(L, -1, ""));
+            lua_pop(L, 1);
+            if (store_compare_campaign(s, id, ref, cand, err, sizeof err) < 0)
+                return script_error(c, "compare", err);
+        }
+        lua_pop(L, 2);
+    }
+    lua_pop(L, 1);
+    if (n == 0) { /* by default, everything against each measured source */
+        plan_list(L, "measured");
+        int nm = (int)lua_rawlen(L, -1);
+        for (int i = 1; i <= nm; i++) {
+            lua_rawgeti(L, -1, i);
+            char kind[32];
+            field_string(L, -1, "kind", kind, sizeof kind);
+            field_string(L, -1, "source", ref, sizeof ref);
+            if (strcmp(kind, "measured") == 0 &&
+                store_compare_campaign(s, id, ref, NULL, err, sizeof err) < 0)
+                return script_error(c, "compare", err);
+            lua_pop(L, 1);
+        }
+        lua_pop(L, 1);
+    }
+
+    plan_list(L, "criteria");
+    n = (int)lua_rawlen(L, -1);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        int t = lua_gettop(L);
+        char kind[32], quantity[128], op[4], src[128], tag[64];
+        if (strcmp(field_string(L, t, "kind", kind, sizeof kind), "error") == 0) {
+            field_string(L, t, "quantity", quantity, sizeof quantity);
+            field_string(L, t, "source", src, sizeof src);
+            field_string(L, t, "tag", tag, sizeof tag);
+            if (store_error_verdicts(
+                    s, id, (int64_t)field_number(L, t, "id", 0), quantity + strlen("error:"),
+                    field_string(L, t, "op", op, sizeof op), field_number(L, t, "limit", NAN),
+                    *src ? src : NULL, *tag ? tag : NULL, err, sizeof err) < 0)
+                return script_error(c, "criterion", err);
+        }
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+    return 0;
+}
+
+static int write_reports(struct campaign *c)
+{
+    lua_State *L = c->L;
+    char err[3000], fmt[16], out_rel[1024], path[2048], tmp[2100], ref[128];
+    plan_list(L, "reports");
+    int n = (int)lua_rawlen(L, -1);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        int t = lua_gettop(L);
+        struct report_options o = {c->name, field_number(L, t, "sink", NAN), NULL, REPORT_MD};
+        report_format_parse(field_string(L, t, "format", fmt, sizeof fmt), &o.format);
+        if (*field_string(L, t, "reference", ref, sizeof ref)) o.reference = ref;
+        FILE *out = stdout;
+        if (*field_string(L, t, "out", out_rel, sizeof out_rel)) {
+            if (host_path(c->host, out_rel, path, sizeof path))
+                return script_error(c, "report", path);
+            snprintf(tmp, sizeof tmp, "%s.tmp", path);
+            out = fopen(tmp, "w");
+            if (!out) {
+                snprintf(err, sizeof err, "%s: cannot write: %s", path, strerror(errno));
+                return script_error(c, "report", err);
+            }
+        }
+        int rc = report_write(c->host->store, &o, out, err, sizeof err);
+        if (out != stdout) {
+            int bad = fclose(out) != 0;
+            if (rc || bad || rename(tmp, path) != 0) {
+                remove(tmp);
+                if (!rc) snprintf(err, sizeof err, "%s: write failed", path);
+                return script_error(c, "report", err);
+            }
+            printf("report written to %s\n", path);
+        }
+        if (rc) return script_error(c, "report", err);
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+    return 0;
+}
+
+/* Verdict counts of the campaign, and the failures printed. */
+static void count_verdicts(struct campaign *c)
+{
+    sqlite3 *db = store_db(c->host->store);
+    sqlite3_stmt *st;
+    /* SELECT criterion, source, sink_speed, value, operator, limit_value, unit
+     *   FROM verdict_overview WHERE campaign_id = ?1 AND passed = 0 */
+    c->passed_criteria = c->failed_criteria = 0;
+    if (sqlite3_prepare_v2(db,
+                           "SELECT passed, criterion, source, sink_speed, value, unit "
+                           "FROM verdict_overview WHERE campaign_id = ?1 ORDER BY passed, "
+                           "criterion, sink_speed",
+                           -1, &st, NULL) != SQLITE_OK)
+        return;
+    sqlite3_bind_int64(st, 1, c->host->campaign_id);
+    while (sqlite3_step(st) == SQLITE_ROW) {
+        if (sqlite3_column_int(st, 0)) {
+            c->passed_criteria++;
+            continue;
+        }
+        if (c->failed_criteria++ == 0) printf("criteria failed:\n");
+        if (sqlite3_column_type(st, 4) == SQLITE_NULL)
+            printf("  %s: %s at %g m/s: no value\n", sqlite3_column_text(st, 1),
+                   sqlite3_column_text(st, 2), sqlite3_column_double(st, 3));
+        else
+            printf("  %s: %s at %g m/s: %g %s\n", sqlite3_column_text(st, 1),
+                   sqlite3_column_text(st, 2), sqlite3_column_double(st, 3),
+                   sqlite3_column_double(st, 4), sqlite3_column_text(st, 5));
+    }
+    sqlite3_finalize(st);
+}
+
+static int execute(struct campaign *c);
+
+/* The plan carried out under a protected call, so that a Lua error raised by the host's own
+ * work (a closed gear, a database error) is an error to report, never a panic. */
+static int protected_execute(lua_State *L)
+{
+    struct campaign *c = lua_touserdata(L, 1);
+    c->code = execute(c);
+    return 0;
+}
+
+int campaign_execute(struct campaign *c)
+{
+    char err[4096];
+    c->code = CAMPAIGN_SCRIPT_ERROR;
+    if (sandbox_protect(c->L, protected_execute, c, err, sizeof err)) {
+        if (*c->interrupted) {
+            snprintf(c->message, sizeof c->message, "interrupted after %d runs", c->runs);
+            return CAMPAIGN_INTERRUPTED;
+        }
+        snprintf(c->message, sizeof c->message, "%s", err);
+        return CAMPAIGN_SCRIPT_ERROR;
+    }
+    return c->code;
+}
+
+static int execute(struct campaign *c)
+{
+    lua_State *L = c->L;
+    char err[1024];
+    int interrupted = 0;
+
+    /* the criteria, declared once for the campaign */
+    plan_list(L, "criteria");
+    int n = (int)lua_rawlen(L, -1);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        int t = lua_gettop(L);
+        char name[256], quantity[128], op[4], unit[32];
+        int64_t id;
+        if (store_put_criterion(
+                c->host->store, c->host->campaign_id, field_string(L, t, "name", name, sizeof name),
+                field_string(L, t, "quantity", quantity, sizeof quantity),
+                field_string(L, t, "op", op, sizeof op), field_number(L, t, "limit", NAN),
+                field_string(L, t, "unit", unit, sizeof unit), &id, err, sizeof err))
+            return script_error(c, "criterion", err), CAMPAIGN_SCRIPT_ERROR;
+        lua_pushinteger(L, id);
+        lua_setfield(L, t, "id");
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+
+    if (put_measured(c)) return CAMPAIGN_SCRIPT_ERROR;
+
+    plan_list(L, "runs");
+    int total = (int)lua_rawlen(L, -1);
+    lua_pop(L, 1);
+    double t0 = now();
+    for (int i = 1; i <= total; i++) {
+        if (*c->interrupted) {
+            interrupted = 1;
+            break;
+        }
+        if (carry_out_run(c, i)) {
+            if (*c->interrupted) interrupted = 1;
+            if (interrupted) break;
+            return CAMPAIGN_SCRIPT_ERROR;
+        }
+        progress(c, i, total, t0);
+        if (i % 64 == 0) lua_gc(L, LUA_GCSTEP, 0);
+    }
+    if (interrupted) {
+        if (c->progress) fputc('\n', stderr);
+        snprintf(c->message, sizeof c->message, "interrupted after %d of %d runs", c->runs, total);
+        return CAMPAIGN_INTERRUPTED;
+    }
+    if (compare_and_judge(c)) return CAMPAIGN_SCRIPT_ERROR;
+
+    /* on_finish(summary) */
+    count_verdicts(c);
+    lua_createtable(L, 0, 8);
+    lua_pushstring(L, c->name);
+    lua_setfield(L, -2, "name");
+    lua_pushinteger(L, c->host->campaign_id);
+    lua_setfield(L, -2, "campaign_id");
+    lua_pushinteger(L, c->runs + c->resumed);
+    lua_setfield(L, -2, "runs");
+    lua_pushinteger(L, c->failed);
+    lua_setfield(L, -2, "failed");
+    lua_pushinteger(L, c->measured);
+    lua_setfield(L, -2, "measured");
+    lua_pushinteger(L, c->passed_criteria);
+    lua_setfield(L, -2, "criteria_passed");
+    lua_pushinteger(L, c->failed_criteria);
+    lua_setfield(L, -2, "criteria_failed");
+    if (call_hook(c, "on_finish")) return CAMPAIGN_SCRIPT_ERROR;
+    if (write_reports(c)) return CAMPAIGN_SCRIPT_ERROR;
+
+    printf("campaign %s: %d runs (%d failed, %d kept from before), %d measured; criteria: "
+           "%lld passed, %lld failed; campaign %lld in %s\n",
+           c->name, c->runs + c->resumed, c->failed, c->resumed, c->measured, c->passed_criteria,
+           c->failed_criteria, (long long)c->host->campaign_id, store_path(c->host->store));
+    if (c->failed) return CAMPAIGN_RUNS_FAILED;
+    if (c->failed_criteria) return CAMPAIGN_CRITERION_FAILED;
+    return CAMPAIGN_OK;
+}

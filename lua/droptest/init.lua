@@ -1,0 +1,445 @@
+-- droptest: the campaign library, the Lua half (docs/lua-api.md).
+--
+-- A campaign script declares its plan with these functions: gears, conditions, runs of a
+-- model, measured and reference data, criteria, comparisons, reports and user metrics.
+-- `droptest run` then carries the plan out (or prints it with --dry-run), storing everything,
+-- and calls the script's optional hooks on_run(result), on_failure(result) and
+-- on_finish(summary). SI units throughout; strings with a unit ("489.36 mm") are converted
+-- where figures are typed in or imported.
+local core = require "droptest.core"
+
+local M = {}
+local plan = core.plan()   -- the plan the host carries out, built by the calls below
+local g = core.g           -- standard gravity, m/s2
+
+M.g = g
+M.version = core.version
+
+-- Units accepted where figures are typed in or imported, to SI.
+local units = {
+  m = {1, "m"}, mm = {1e-3, "m"}, cm = {1e-2, "m"},
+  N = {1, "N"}, kN = {1e3, "N"}, MN = {1e6, "N"},
+  J = {1, "J"}, kJ = {1e3, "J"}, MJ = {1e6, "J"},
+  s = {1, "s"}, ms = {1e-3, "s"},
+  ["m/s"] = {1, "m/s"}, ["mm/s"] = {1e-3, "m/s"}, ["ft/s"] = {0.3048, "m/s"},
+  ft = {0.3048, "m"}, ["in"] = {0.0254, "m"},
+  kg = {1, "kg"}, t = {1e3, "kg"},
+  Pa = {1, "Pa"}, kPa = {1e3, "Pa"}, MPa = {1e6, "Pa"},
+  ["1"] = {1, "1"}, ["%"] = {1e-2, "1"},
+}
+
+local function fail(level, fmt, ...)
+  error(string.format(fmt, ...), level + 1)
+end
+
+-- Calls a core function; its error becomes the script's, at the line that called the API.
+local function call(f, ...)
+  local ok, a, b = pcall(f, ...)
+  if not ok then error(a, 3) end
+  return a, b
+end
+
+-- A number, or a string "value unit": the SI value and its unit.
+function M.si(v, what)
+  if type(v) == "number" then return v end
+  if type(v) ~= "string" then
+    fail(2, "%s: expected a number or a string like '489.36 mm', got a %s", what or "value", type(v))
+  end
+  local num, unit = v:match("^%s*([-+%d.eE]+)%s*(%S*)%s*$")
+  local x = tonumber(num)
+  if not x then fail(2, "%s = '%s': not a number with a unit", what or "value", v) end
+  if unit == "" then return x end
+  local u = units[unit]
+  if not u then fail(2, "%s = '%s': unknown unit '%s'", what or "value", v, unit) end
+  return x * u[1], u[2]
+end
+
+local function deep_copy(t)
+  if type(t) ~= "table" then return t end
+  local c = {}
+  for k, v in pairs(t) do c[k] = deep_copy(v) end
+  return c
+end
+
+-- Merges over into base: tables into tables, except lists (curves, metering pins), which
+-- replace whole, like every other value. changes collects "path=value" of what was replaced.
+local function merge(base, over, path, changes)
+  for k, v in pairs(over) do
+    local p = path == "" and tostring(k) or (path .. "." .. tostring(k))
+    if type(v) == "table" and type(base[k]) == "table" and #v == 0 and #base[k] == 0 then
+      merge(base[k], v, p, changes)
+    else
+      base[k] = deep_copy(v)
+      if k ~= "name" then
+        changes[#changes + 1] = p .. "=" .. (type(v) == "table" and "{...}" or tostring(v))
+      end
+    end
+  end
+end
+
+-- gear:with{strut = {air = {pressure = 1.2e6}}}: a variant of the gear, the given fields
+-- replaced and every other kept, checked as a gear file is. Its name says what changed,
+-- unless the table gives one.
+core.gear_methods.with = function(self, over)
+  if type(over) ~= "table" then fail(2, "gear:with: expected a table of the fields to change") end
+  local t, changes = deep_copy(core.gear_source(self)), {}
+  merge(t, over, "", changes)
+  table.sort(changes)
+  if over.name == nil then t.name = self.name .. " [" .. table.concat(changes, ", ") .. "]" end
+  local gear = call(core.gear_from_table, t, self.origin)
+  return gear
+end
+
+-- gear:params(): a copy of the gear's table, in the gear file's layout.
+core.gear_methods.params = function(self)
+  return deep_copy(core.gear_source(self))
+end
+
+-- A gear: load a gear file (relative to the campaign's folder). gear:with{...} derives one.
+function M.gear(path)
+  if type(path) ~= "string" then fail(2, "droptest.gear: expected a file path, got a %s", type(path)) end
+  local gear = call(core.load_gear, path)  -- not a tail call: the error names the script's line
+  return gear
+end
+
+-- A campaign parameter: the --param name=value given on the command line, or the default.
+function M.param(name, default)
+  return core.param(name, default)
+end
+
+-- The campaign's name (default: the script's file name).
+function M.campaign(t)
+  if type(t) == "string" then t = {name = t} end
+  if type(t) ~= "table" or type(t.name) ~= "string" then
+    fail(2, "droptest.campaign: expected {name = '...'}")
+  end
+  plan.name = t.name
+end
+
+local condition_fields = {sink_speed = true, lift_ratio = true, release_height = true,
+                          guide_friction = true, drop_mass = true, attitude = true,
+                          horizontal_speed = true, tag = true}
+
+-- A drop condition. The release height comes from the sink speed, h = V^2 / (2 g (1 - mu))
+-- with mu the guide friction as a fraction of the drop weight, or the sink speed from a given
+-- height. Lift ratio N defaults to 1 and may not exceed it (Eq. 10).
+function M.condition(t)
+  if type(t) ~= "table" then fail(2, "droptest.condition: expected a table") end
+  for k in pairs(t) do
+    if not condition_fields[k] then fail(2, "droptest.condition: unknown field '%s'", tostring(k)) end
+  end
+  local c = {}
+  for k, v in pairs(t) do c[k] = v end
+  local mu = c.guide_friction or 0
+  if type(mu) ~= "number" or mu < 0 or mu >= 1 then
+    fail(2, "guide_friction = %s: expected a fraction of the drop weight, 0 to below 1", tostring(mu))
+  end
+  c.guide_friction = mu
+  c.lift_ratio = c.lift_ratio == nil and 1.0 or c.lift_ratio
+  if type(c.lift_ratio) ~= "number" or c.lift_ratio < 0 or c.lift_ratio > 1 then
+    fail(2, "lift_ratio = %s: expected 0 to 1 (Eq. 10: N <= 1)", tostring(c.lift_ratio))
+  end
+  if c.sink_speed ~= nil then c.sink_speed = M.si(c.sink_speed, "sink_speed") end
+  if c.release_height ~= nil then c.release_height = M.si(c.release_height, "release_height") end
+  if c.sink_speed == nil and c.release_height == nil then
+    fail(2, "droptest.condition: give sink_speed (m/s) or release_height (m)")
+  end
+  if c.sink_speed ~= nil and (c.sink_speed < 0 or c.sink_speed > 20) then
+    fail(2, "sink_speed = %g m/s: expected 0 to 20 m/s", c.sink_speed)
+  end
+  if c.release_height ~= nil and (c.release_height < 0 or c.release_height > 20) then
+    fail(2, "release_height = %g m: expected 0 to 20 m", c.release_height)
+  end
+  if c.release_height == nil then
+    c.release_height = c.sink_speed ^ 2 / (2 * g * (1 - mu))
+  elseif c.sink_speed == nil then
+    c.sink_speed = math.sqrt(2 * g * c.release_height * (1 - mu))
+  end
+  c.attitude = c.attitude or 0
+  c.horizontal_speed = c.horizontal_speed or 0
+  if c.drop_mass ~= nil then c.drop_mass = M.si(c.drop_mass, "drop_mass") end
+  return setmetatable(c, {__name = "droptest.Condition",
+    __tostring = function(x)
+      return string.format("V = %.3f m/s, N = %.2f, h = %.3f m%s", x.sink_speed, x.lift_ratio,
+                           x.release_height, x.tag and (" [" .. x.tag .. "]") or "")
+    end})
+end
+
+-- Numbers from a to b by step, ends included (to a part in 1e9 of the step).
+function M.range(a, b, step)
+  step = step or 1
+  if step <= 0 then fail(2, "droptest.range: step must be above 0") end
+  local t, n = {}, math.floor((b - a) / step + 1e-9)
+  for i = 0, n do t[#t + 1] = a + i * step end
+  return t
+end
+
+-- Conditions: the product of the listed values ({sink_speed = {4, 5}, lift_ratio = {0.8, 1}})
+-- or, given a list of tables, one condition each.
+function M.sweep(t)
+  if type(t) ~= "table" then fail(2, "droptest.sweep: expected a table") end
+  if #t > 0 then
+    local out = {}
+    for i, c in ipairs(t) do out[i] = M.condition(c) end
+    return out
+  end
+  local keys = {}
+  for k in pairs(t) do keys[#keys + 1] = k end
+  table.sort(keys)
+  local out = {{}}
+  for _, k in ipairs(keys) do
+    local values = type(t[k]) == "table" and t[k] or {t[k]}
+    local grown = {}
+    for _, partial in ipairs(out) do
+      for _, v in ipairs(values) do
+        local c = {}
+        for kk, vv in pairs(partial) do c[kk] = vv end
+        c[k] = v
+        grown[#grown + 1] = c
+      end
+    end
+    out = grown
+  end
+  for i, c in ipairs(out) do out[i] = M.condition(c) end
+  return out
+end
+
+local function check_condition(c, what)
+  if getmetatable(c) == nil or getmetatable(c).__name ~= "droptest.Condition" then
+    fail(3, "%s: expected a droptest.condition (or one from droptest.sweep)", what)
+  end
+end
+
+local run_fields = {gear = true, condition = true, model = true, label = true, rtol = true,
+                    duration = true, rate = true, lift = true}
+
+-- Plans one drop by a model: {gear = g, condition = c, model = "theoretical", label = ...,
+-- rtol = 1e-6, duration = 1, rate = 1000, lift = function(t) return N end}.
+function M.run(t)
+  if type(t) ~= "table" then fail(2, "droptest.run: expected a table") end
+  for k in pairs(t) do
+    if not run_fields[k] then fail(2, "droptest.run: unknown field '%s'", tostring(k)) end
+  end
+  if not core.is_gear(t.gear) then fail(2, "droptest.run: gear must be a droptest.gear") end
+  check_condition(t.condition, "droptest.run")
+  local model = t.model or "theoretical"
+  if not core.is_model(model) then
+    fail(2, "droptest.run: model '%s': expected theoretical or reduced-mass", tostring(model))
+  end
+  if t.lift ~= nil and type(t.lift) ~= "function" then
+    fail(2, "droptest.run: lift must be a function of the time since touchdown")
+  end
+  local r = {gear = t.gear, condition = t.condition, model = model, label = t.label,
+             rtol = t.rtol, duration = t.duration, rate = t.rate, lift = t.lift}
+  plan.runs[#plan.runs + 1] = r
+  return r
+end
+
+-- Plans the product of gears x conditions x models: {gears = {...}, conditions = {...},
+-- models = {...}, label = function(gear, condition, model) ... end or a string}.
+function M.runs(t)
+  local planned = {}
+  for _, gear in ipairs(t.gears or {t.gear}) do
+    for _, c in ipairs(t.conditions or {}) do
+      for _, model in ipairs(t.models or {t.model or "theoretical"}) do
+        local label = type(t.label) == "function" and t.label(gear, c, model) or t.label
+        planned[#planned + 1] = M.run{gear = gear, condition = c, model = model, label = label,
+                                     rtol = t.rtol, duration = t.duration, rate = t.rate}
+      end
+    end
+  end
+  return planned
+end
+
+-- Measured (or reference) figures typed in: {gear = g, condition = c, source = "measured",
+-- kind = "measured" | "reference" | "bench", label = "Drop test", figures = {max_stroke =
+-- "423.60 mm", ...}}. Values are SI numbers or strings with a unit.
+function M.measured(t)
+  if type(t) ~= "table" then fail(2, "droptest.measured: expected a table") end
+  if not core.is_gear(t.gear) then fail(2, "droptest.measured: gear must be a droptest.gear") end
+  check_condition(t.condition, "droptest.measured")
+  local source = t.source or "measured"
+  local kind = t.kind or (source == "measured" and "measured" or "reference")
+  if kind ~= "measured" and kind ~= "reference" and kind ~= "bench" then
+    fail(2, "droptest.measured: kind '%s': expected measured, reference or bench", tostring(kind))
+  end
+  local figures = {}
+  for name, v in pairs(t.figures or {}) do
+    if not core.is_metric(name) then fail(2, "droptest.measured: unknown metric '%s'", tostring(name)) end
+    figures[name] = M.si(v, name)
+  end
+  local m = {gear = t.gear, condition = t.condition, source = source, kind = kind,
+             label = t.label or (kind == "measured" and "Drop test" or source),
+             figures = figures}
+  plan.measured[#plan.measured + 1] = m
+  return m
+end
+
+-- Splits one CSV line (RFC 4180 quoting).
+local function csv_fields(line)
+  local out, i, n = {}, 1, #line
+  while i <= n + 1 do
+    if line:sub(i, i) == '"' then
+      local j, buf = i + 1, {}
+      while j <= n do
+        local ch = line:sub(j, j)
+        if ch == '"' and line:sub(j + 1, j + 1) == '"' then buf[#buf + 1] = '"'; j = j + 2
+        elseif ch == '"' then j = j + 1; break
+        else buf[#buf + 1] = ch; j = j + 1 end
+      end
+      out[#out + 1] = table.concat(buf)
+      i = j + 1
+    else
+      local j = line:find(",", i, true) or n + 1
+      out[#out + 1] = line:sub(i, j - 1)
+      i = j + 1
+    end
+  end
+  return out
+end
+
+-- Measured figures imported from a CSV file (relative to the campaign's folder): a header of
+-- columns "name [unit]" (sink_speed [m/s], lift_ratio, release_height [m], tag, and metrics
+-- such as max_stroke [mm]), one row per condition. {file = ..., gear = g, source = ...,
+-- kind = ..., label = ...}. Returns the measured rows planned.
+function M.import(t)
+  if type(t) ~= "table" or type(t.file) ~= "string" then
+    fail(2, "droptest.import: expected {file = 'data.csv', gear = g, ...}")
+  end
+  local text = call(core.read_file, t.file)
+  local header, rows = nil, {}
+  local lineno = 0
+  for line in (text .. "\n"):gmatch("([^\n]*)\n") do
+    lineno = lineno + 1
+    line = line:gsub("\r$", "")
+    if line:match("^%s*$") or line:match("^#") then
+      -- blank or comment
+    elseif not header then
+      header = {}
+      for i, h in ipairs(csv_fields(line)) do
+        local name, unit = h:match("^%s*([%w_]+)%s*%[(.-)%]%s*$")
+        name = name or h:match("^%s*([%w_]+)%s*$")
+        if not name then fail(2, "%s:%d: column %d '%s': expected 'name [unit]'", t.file, lineno, i, h) end
+        if unit and not units[unit] then
+          fail(2, "%s:%d: column %s: unknown unit '%s'", t.file, lineno, name, unit)
+        end
+        header[i] = {name = name, unit = unit}
+      end
+    else
+      local f = csv_fields(line)
+      if #f ~= #header then
+        fail(2, "%s:%d: %d fields, the header has %d", t.file, lineno, #f, #header)
+      end
+      local cond, figures = {}, {}
+      for i, col in ipairs(header) do
+        local v = f[i]
+        if col.name == "tag" then
+          cond.tag = v ~= "" and v or nil
+        elseif v ~= "" and v ~= "-" then
+          local x = tonumber(v)
+          if not x then fail(2, "%s:%d: %s = '%s': not a number", t.file, lineno, col.name, v) end
+          if col.unit then x = x * units[col.unit][1] end
+          if condition_fields[col.name] then cond[col.name] = x
+          elseif core.is_metric(col.name) then figures[col.name] = x
+          else fail(2, "%s:%d: unknown column '%s'", t.file, lineno, col.name) end
+        end
+      end
+      rows[#rows + 1] = M.measured{gear = t.gear, condition = M.condition(cond), source = t.source,
+                                   kind = t.kind, label = t.label, figures = figures}
+    end
+  end
+  if not header then fail(2, "%s: no header line", t.file) end
+  return rows
+end
+
+local ops = {["<="] = true, ["<"] = true, [">="] = true, [">"] = true}
+
+-- An acceptance criterion, declared once and checked on every run it applies to:
+-- "max_stroke <= 0.432", "load_factor <= 2.5", "energy_error <= 0.03" (the relative error of
+-- a metric against the reference; energy_error is system_energy's), "lift_ratio <= 1" (a
+-- condition field), with an optional unit ("max_stroke <= 432 mm"). A table form adds
+-- filters: {"...", source = "theoretical", tag = "limit"}.
+function M.criterion(t)
+  if type(t) == "string" then t = {t} end
+  if type(t) ~= "table" or type(t[1]) ~= "string" then
+    fail(2, "droptest.criterion: expected 'quantity <= limit' or {'quantity <= limit', tag = ...}")
+  end
+  local text = t[1]
+  local q, op, rest = text:match("^%s*([%w_]+)%s*([<>]=?)%s*(.-)%s*$")
+  if not q or not ops[op] then
+    fail(2, "criterion '%s': expected 'quantity OP limit', OP one of <, <=, >, >=", text)
+  end
+  local limit, unit = M.si(rest, "criterion '" .. text .. "' limit")
+  local quantity, kind = q, "metric"
+  local metric = q:match("^(.+)_error$")
+  if q == "energy_error" then metric = "system_energy" end
+  if metric then
+    if not core.is_metric(metric) then fail(2, "criterion '%s': unknown metric '%s'", text, metric) end
+    quantity, kind, unit = "error:" .. metric, "error", "1"
+  elseif condition_fields[q] then
+    kind = "condition"
+    unit = unit or ({sink_speed = "m/s", release_height = "m", drop_mass = "kg",
+                     horizontal_speed = "m/s", attitude = "rad"})[q] or "1"
+  elseif core.is_metric(q) or plan.metric_names[q] then
+    unit = unit or core.metric_unit(q) or plan.metric_names[q] or "1"
+  else
+    fail(2, "criterion '%s': unknown quantity '%s' (a metric, <metric>_error, or a condition field)", text, q)
+  end
+  local c = {name = text, quantity = quantity, kind = kind, op = op, limit = limit,
+             unit = unit or "1", source = t.source, tag = t.tag}
+  plan.criteria[#plan.criteria + 1] = c
+  return c
+end
+
+-- Comparisons stored at the end: {reference = "measured", candidates = {"theoretical", ...}}
+-- (all other sources when candidates is absent). Without any, every source is compared with
+-- each measured source present.
+function M.compare(t)
+  if type(t) ~= "table" or type(t.reference) ~= "string" then
+    fail(2, "droptest.compare: expected {reference = 'source', candidates = {...}}")
+  end
+  plan.compare[#plan.compare + 1] = {reference = t.reference, candidates = t.candidates}
+end
+
+-- A report printed (or written, relative to the campaign's folder) at the end:
+-- {format = "md" | "csv" | "tex" | "html", out = "file", sink = V, reference = "source"}.
+function M.report(t)
+  t = t or {}
+  if t.format and not ({md = true, csv = true, tex = true, html = true})[t.format] then
+    fail(2, "droptest.report: format '%s': expected md, csv, tex or html", tostring(t.format))
+  end
+  if t.out ~= nil then call(core.check_path, t.out) end
+  plan.reports[#plan.reports + 1] = {format = t.format or "md", out = t.out, sink = t.sink,
+                                     reference = t.reference}
+end
+
+-- A user metric: fn(result) returns a number (SI), stored as metric `name` with `unit`.
+function M.metric(name, unit, fn)
+  if type(unit) == "function" then unit, fn = "1", unit end
+  if type(name) ~= "string" or not name:match("^[%a_][%w_]*$") then
+    fail(2, "droptest.metric: name must be an identifier, got %s", tostring(name))
+  end
+  if core.is_metric(name) then fail(2, "droptest.metric: '%s' is a built-in metric", name) end
+  if type(fn) ~= "function" then fail(2, "droptest.metric: expected a function of a result") end
+  plan.metrics[#plan.metrics + 1] = {name = name, unit = unit or "1", fn = fn}
+  plan.metric_names[name] = unit or "1"
+end
+
+-- Runs a model now, outside the plan (nothing stored): a droptest.Result, or nil and the
+-- reason (a failed run, or a dry run, which simulates nothing).
+function M.simulate(t)
+  if type(t) ~= "table" or not core.is_gear(t.gear) then
+    fail(2, "droptest.simulate: expected {gear = g, condition = c, model = ...}")
+  end
+  check_condition(t.condition, "droptest.simulate")
+  local result, why = call(core.simulate, t)
+  return result, why
+end
+
+-- The results of this campaign so far, from the database: a list of {run_id, label, tag,
+-- source, sink_speed, lift_ratio, status, message, metrics = {name = value}}.
+function M.results()
+  return core.results()
+end
+
+return M

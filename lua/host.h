@@ -1,0 +1,39 @@
+/* host: what the droptest Lua module needs to know of the `droptest run` that loaded it: the
+ * campaign's folder (script paths are relative to it), the command line's parameters, the dry
+ * run and resume flags, and the store and campaign once the plan is carried out. */
+#ifndef DROPTEST_HOST_H
+#define DROPTEST_HOST_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include <lua.h>
+
+#include "store.h"
+
+#define HOST_MAX_PARAMS 64
+
+struct host {
+    char dir[1024]; /* the campaign script's folder */
+    const char *param_name[HOST_MAX_PARAMS];
+    const char *param_value[HOST_MAX_PARAMS];
+    int param_used[HOST_MAX_PARAMS];
+    int nparams;
+    int dry_run;
+    struct store *store; /* NULL until the plan is carried out */
+    int64_t campaign_id;
+};
+
+/* Opens the droptest.core module (luaL_Reg, one luaopen) and makes `require "droptest"` and
+ * `require "droptest.core"` the only modules a script can require. h must outlive L. */
+void host_open(lua_State *L, struct host *h);
+
+/* The host a state was opened with. */
+struct host *host_of(lua_State *L);
+
+/* Resolves a path a script gave: relative to the campaign's folder. An absolute path or one
+ * with a '..' component is refused unless the command line gave it as a --param value.
+ * Returns 0 with the path in out, or -1 with the reason in out. */
+int host_path(const struct host *h, const char *path, char *out, size_t outlen);
+
+#endif

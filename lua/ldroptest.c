@@ -1,0 +1,753 @@
+/* droptest.core: the C half of the campaign library (docs/lua-api.md). One luaopen, its
+ * functions in luaL_Reg tables; gears and results are userdata with one metatable each, made
+ * valid-empty before they acquire anything, their __gc and __close safe twice. Misuse raises;
+ * an expected failure (a run that fails, a dry run) returns nil and a message. */
+#include "ldroptest.h"
+
+#include <errno.h>
+#include <lauxlib.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gearfile.h"
+#include "host.h"
+#include "sandbox.h"
+#include "store.h"
+
+extern const char droptest_lua_init[];
+
+static const char host_key = 'h';
+
+struct host *host_of(lua_State *L)
+{
+    lua_rawgetp(L, LUA_REGISTRYINDEX, &host_key);
+    struct host *h = lua_touserdata(L, -1);
+    lua_pop(L, 1);
+    return h;
+}
+
+int host_path(const struct host *h, const char *path, char *out, size_t outlen)
+{
+    for (int i = 0; i < h->nparams; i++) {
+        if (strcmp(h->param_value[i], path) == 0) { /* given on the command line: as it is */
+            snprintf(out, outlen, "%s", path);
+            return 0;
+        }
+    }
+    int dotdot = strcmp(path, "..") == 0 || strncmp(path, "../", 3) == 0 ||
+                 strstr(path, "/../") != NULL ||
+                 (strlen(path) >= 3 && strcmp(path + strlen(path) - 3, "/..") == 0);
+    if (path[0] == '/' || dotdot || path[0] == '\0') {
+        snprintf(out, outlen,
+                 "path '%s': a script's paths stay inside the campaign's folder (%s); an "
+                 "absolute path or '..' must come from the command line (--param)",
+                 path, h->dir);
+        return -1;
+    }
+    snprintf(out, outlen, "%s/%s", h->dir, path);
+    return 0;
+}
+
+/* Raises msg as it is: the Lua half re-raises it at the script's line (error(msg, 3)). */
+static int raise(lua_State *L, const char *msg)
+{
+    lua_pushstring(L, msg);
+    return lua_error(L);
+}
+
+static void resolve(lua_State *L, const char *path, char *out, size_t outlen)
+{
+    if (host_path(host_of(L), path, out, outlen)) raise(L, out);
+}
+
+/* ---- gears ----------------------------------------------------------------------------- */
+
+struct lgear *ldroptest_checkgear(lua_State *L, int idx)
+{
+    struct lgear *g = luaL_checkudata(L, idx, LDROPTEST_GEAR);
+    luaL_argcheck(L, g->loaded, idx, "a closed gear");
+    return g;
+}
+
+static int gear_free_ud(lua_State *L)
+{
+    struct lgear *g = luaL_checkudata(L, 1, LDROPTEST_GEAR);
+    if (g->loaded) gear_free(&g->g);
+    g->loaded = 0;
+    return 0;
+}
+
+/* Converts the table at idx into a new gear userdata, pushed; raises with the gear file's
+ * message (file, parameter, value, unit) when it cannot work. */
+static void push_gear(lua_State *L, int idx, const char *origin)
+{
+    idx = lua_absindex(L, idx);
+    struct lgear *g = lua_newuserdatauv(L, sizeof *g, 1);
+    memset(g, 0, sizeof *g); /* valid and empty before it owns anything */
+    luaL_setmetatable(L, LDROPTEST_GEAR);
+    char err[1024];
+    if (gearfile_from_table(L, idx, origin, &g->g, err, sizeof err)) raise(L, err);
+    g->loaded = 1;
+    snprintf(g->origin, sizeof g->origin, "%s", origin);
+    char *json = store_gear_json(&g->g);
+    if (!json) luaL_error(L, "out of memory for the gear's parameters");
+    store_sha256(json, strlen(json), g->hash);
+    free(json);
+    lua_pushvalue(L, idx);
+    lua_setiuservalue(L, -2, 1);
+}
+
+/* core.load_gear(path): a gear file, relative to the campaign's folder. */
+static int l_load_gear(lua_State *L)
+{
+    char path[2048], err[2048];
+    resolve(L, luaL_checkstring(L, 1), path, sizeof path);
+    if (sandbox_dofile(L, path, err, sizeof err)) return raise(L, err);
+    push_gear(L, -1, path);
+    return 1;
+}
+
+/* core.gear_from_table(t, origin): a gear from a table in the gear file's layout. */
+static int l_gear_from_table(lua_State *L)
+{
+    luaL_checktype(L, 1, LUA_TTABLE);
+    push_gear(L, 1, luaL_optstring(L, 2, "(derived in the script)"));
+    return 1;
+}
+
+/* core.gear_source(g): the table the gear was made from (a copy is the caller's business). */
+static int l_gear_source(lua_State *L)
+{
+    ldroptest_checkgear(L, 1);
+    lua_getiuservalue(L, 1, 1);
+    return 1;
+}
+
+static int gear_index(lua_State *L)
+{
+    struct lgear *g = ldroptest_checkgear(L, 1);
+    const char *k = luaL_checkstring(L, 2);
+    if (strcmp(k, "name") == 0)
+        lua_pushstring(L, g->g.name);
+    else if (strcmp(k, "sprung_mass") == 0)
+        lua_pushnumber(L, g->g.sprung_mass);
+    else if (strcmp(k, "unsprung_mass") == 0)
+        lua_pushnumber(L, g->g.unsprung_mass);
+    else if (strcmp(k, "stroke") == 0)
+        lua_pushnumber(L, g->g.strut.stroke);
+    else if (strcmp(k, "operating_stroke") == 0)
+        lua_pushnumber(L, g->g.strut.operating_stroke > 0 ? g->g.strut.operating_stroke
+                                                          : g->g.strut.stroke);
+    else if (strcmp(k, "origin") == 0)
+        lua_pushstring(L, g->origin);
+    else if (strcmp(k, "hash") == 0)
+        lua_pushstring(L, g->hash);
+    else {
+        luaL_getmetafield(L, 1, "methods");
+        lua_getfield(L, -1, k);
+    }
+    return 1;
+}
+
+static int gear_tostring(lua_State *L)
+{
+    struct lgear *g = luaL_checkudata(L, 1, LDROPTEST_GEAR);
+    lua_pushfstring(L, "droptest.Gear(%s)", g->loaded ? g->g.name : "closed");
+    return 1;
+}
+
+/* ---- conditions and options ------------------------------------------------------------ */
+
+static double field_number(lua_State *L, int idx, const char *k, double dflt)
+{
+    lua_getfield(L, idx, k);
+    double v = lua_isnumber(L, -1) ? lua_tonumber(L, -1) : dflt;
+    lua_pop(L, 1);
+    return v;
+}
+
+int ldroptest_condition(lua_State *L, int idx, struct lcondition *c, char *err, size_t errlen)
+{
+    idx = lua_absindex(L, idx);
+    if (lua_type(L, idx) != LUA_TTABLE) {
+        snprintf(err, errlen, "expected a droptest.condition, got a %s", luaL_typename(L, idx));
+        return -1;
+    }
+    c->sink_speed = field_number(L, idx, "sink_speed", NAN);
+    c->lift_ratio = field_number(L, idx, "lift_ratio", 1.0);
+    c->release_height = field_number(L, idx, "release_height", 0.0);
+    c->drop_mass = field_number(L, idx, "drop_mass", 0.0);
+    c->attitude = field_number(L, idx, "attitude", 0.0);
+    c->horizontal_speed = field_number(L, idx, "horizontal_speed", 0.0);
+    lua_getfield(L, idx, "tag");
+    snprintf(c->tag, sizeof c->tag, "%s", lua_isstring(L, -1) ? lua_tostring(L, -1) : "");
+    lua_pop(L, 1);
+    if (!isfinite(c->sink_speed)) {
+        snprintf(err, errlen, "condition without a sink_speed");
+        return -1;
+    }
+    return 0;
+}
+
+double ldroptest_lift_law(void *user, double t, int *failed, char *message)
+{
+    struct lift_bridge *b = user;
+    lua_rawgeti(b->L, LUA_REGISTRYINDEX, b->ref);
+    lua_pushnumber(b->L, t);
+    char err[1024];
+    /* under pcall: a Lua error here is caught here, and reported to CVODE as a failed
+     * right-hand side, never longjmp'd through the solver */
+    if (sandbox_pcall(b->L, 1, 1, err, sizeof err)) {
+        *failed = 1;
+        snprintf(message, 400, "%.399s", err);
+        return 0.0;
+    }
+    int isnum = 0;
+    double n = lua_tonumberx(b->L, -1, &isnum);
+    lua_pop(b->L, 1);
+    if (!isnum || !(n >= 0.0 && n <= 1.0)) {
+        *failed = 1;
+        snprintf(message, 400,
+                 "the lift function returned %s at t = %g s; expected a lift "
+                 "ratio from 0 to 1",
+                 isnum ? "a value out of range" : "no number", t);
+        return 0.0;
+    }
+    return n;
+}
+
+int ldroptest_options(lua_State *L, int idx, struct drop_options *o, struct lift_bridge *b,
+                      char *err, size_t errlen)
+{
+    idx = lua_absindex(L, idx);
+    drop_options_default(o);
+    o->rtol = field_number(L, idx, "rtol", o->rtol);
+    o->duration = field_number(L, idx, "duration", o->duration);
+    o->rate = field_number(L, idx, "rate", o->rate);
+    if (!(o->rtol >= 1e-12 && o->rtol <= 1e-2)) {
+        snprintf(err, errlen, "rtol = %g: expected 1e-12 to 1e-2", o->rtol);
+        return -1;
+    }
+    if (!(o->duration > 0 && o->duration <= 60)) {
+        snprintf(err, errlen, "duration = %g s: expected above 0 s, at most 60 s", o->duration);
+        return -1;
+    }
+    if (!(o->rate >= 1 && o->rate <= 1e6)) {
+        snprintf(err, errlen, "rate = %g Hz: expected 1 Hz to 1 MHz", o->rate);
+        return -1;
+    }
+    b->L = L;
+    b->ref = LUA_NOREF;
+    lua_getfield(L, idx, "lift");
+    if (lua_isfunction(L, -1)) {
+        b->ref = luaL_ref(L, LUA_REGISTRYINDEX);
+        o->lift_law = ldroptest_lift_law;
+        o->lift_user = b;
+    } else {
+        lua_pop(L, 1);
+    }
+    return 0;
+}
+
+/* ---- results ------------------------------------------------------------------------- */
+
+static struct lresult *checkresult(lua_State *L, int idx)
+{
+    return luaL_checkudata(L, idx, LDROPTEST_RESULT);
+}
+
+static int result_free_ud(lua_State *L)
+{
+    struct lresult *r = checkresult(L, 1);
+    if (r->loaded) drop_result_free(&r->r);
+    r->loaded = 0;
+    return 0;
+}
+
+void ldroptest_push_result(lua_State *L, struct drop_result *dr, const char *source,
+                           const char *label, const char *tag, long long run_id, int cond_idx)
+{
+    if (cond_idx) cond_idx = lua_absindex(L, cond_idx);
+    struct lresult *r = lua_newuserdatauv(L, sizeof *r, 1);
+    memset(r, 0, sizeof *r);
+    luaL_setmetatable(L, LDROPTEST_RESULT);
+    r->r = *dr; /* the history moves into the userdata */
+    dr->history.data = NULL;
+    dr->history.n = dr->history.cap = 0;
+    r->loaded = 1;
+    lua_createtable(L, 0, 6);
+    lua_pushstring(L, source);
+    lua_setfield(L, -2, "source");
+    if (label && *label) {
+        lua_pushstring(L, label);
+        lua_setfield(L, -2, "label");
+    }
+    if (tag && *tag) {
+        lua_pushstring(L, tag);
+        lua_setfield(L, -2, "tag");
+    }
+    if (run_id > 0) {
+        lua_pushinteger(L, run_id);
+        lua_setfield(L, -2, "run_id");
+    }
+    if (cond_idx) {
+        lua_pushvalue(L, cond_idx);
+        lua_setfield(L, -2, "condition");
+    }
+    lua_setiuservalue(L, -2, 1);
+}
+
+static int channel_index(const char *name)
+{
+    for (int c = 0; c < DROP_NCHANNELS; c++)
+        if (strcmp(drop_channels[c].name, name) == 0) return c;
+    return -1;
+}
+
+/* result:channel(name): the samples of a channel as a list (SI), or nil and a message. */
+static int result_channel(lua_State *L)
+{
+    struct lresult *r = checkresult(L, 1);
+    const char *name = luaL_checkstring(L, 2);
+    int c = channel_index(name);
+    if (c < 0) return luaL_argerror(L, 2, lua_pushfstring(L, "no channel '%s'", name));
+    if (!r->loaded || r->r.history.n == 0) {
+        luaL_pushfail(L);
+        lua_pushstring(L, "this result has no time history");
+        return 2;
+    }
+    const struct drop_history *h = &r->r.history;
+    lua_createtable(L, (int)h->n, 0);
+    for (size_t i = 0; i < h->n; i++) {
+        lua_pushnumber(L, h->data[i * DROP_NCHANNELS + (size_t)c]);
+        lua_rawseti(L, -2, (lua_Integer)i + 1);
+    }
+    return 1;
+}
+
+/* result:channels(): the channel names, with their units as a second list. */
+static int result_channels(lua_State *L)
+{
+    checkresult(L, 1);
+    lua_createtable(L, DROP_NCHANNELS, 0);
+    lua_createtable(L, DROP_NCHANNELS, 0);
+    for (int c = 0; c < DROP_NCHANNELS; c++) {
+        lua_pushstring(L, drop_channels[c].name);
+        lua_rawseti(L, -3, c + 1);
+        lua_pushstring(L, drop_channels[c].unit);
+        lua_rawseti(L, -2, c + 1);
+    }
+    return 2;
+}
+
+static int result_index(lua_State *L)
+{
+    struct lresult *r = checkresult(L, 1);
+    const char *k = luaL_checkstring(L, 2);
+    if (strcmp(k, "ok") == 0) {
+        lua_pushboolean(L, r->loaded && !r->r.failed);
+    } else if (strcmp(k, "message") == 0) {
+        if (r->loaded && r->r.failed)
+            lua_pushstring(L, r->r.message);
+        else
+            lua_pushnil(L);
+    } else if (strcmp(k, "metrics") == 0) {
+        lua_createtable(L, 0, METRIC_COUNT);
+        for (int m = 0; r->loaded && m < METRIC_COUNT; m++) {
+            if (!isfinite(r->r.metrics.v[m])) continue;
+            lua_pushnumber(L, r->r.metrics.v[m]);
+            lua_setfield(L, -2, metric_info[m].key);
+        }
+        /* and the campaign's user metrics, once computed */
+        lua_getiuservalue(L, 1, 1);
+        if (lua_getfield(L, -1, "user_metrics") == LUA_TTABLE) {
+            lua_pushnil(L);
+            while (lua_next(L, -2)) {
+                lua_pushvalue(L, -2);
+                lua_insert(L, -2);
+                lua_settable(L, -6);
+            }
+        }
+        lua_pop(L, 2);
+    } else {
+        luaL_getmetafield(L, 1, "methods");
+        if (lua_getfield(L, -1, k) == LUA_TNIL) {
+            lua_getiuservalue(L, 1, 1);
+            lua_getfield(L, -1, k);
+        }
+    }
+    return 1;
+}
+
+static int result_tostring(lua_State *L)
+{
+    struct lresult *r = checkresult(L, 1);
+    lua_getiuservalue(L, 1, 1);
+    lua_getfield(L, -1, "source");
+    lua_pushfstring(L, "droptest.Result(%s, %s)", lua_tostring(L, -1),
+                    !r->loaded    ? "closed"
+                    : r->r.failed ? "failed"
+                                  : "ok");
+    return 1;
+}
+
+/* ---- functions ------------------------------------------------------------------------ */
+
+static int l_plan(lua_State *L)
+{
+    lua_getfield(L, LUA_REGISTRYINDEX, LDROPTEST_PLAN);
+    return 1;
+}
+
+static int l_is_gear(lua_State *L)
+{
+    lua_pushboolean(L, luaL_testudata(L, 1, LDROPTEST_GEAR) != NULL);
+    return 1;
+}
+
+static int l_is_model(lua_State *L)
+{
+    enum drop_model m;
+    lua_pushboolean(L,
+                    lua_type(L, 1) == LUA_TSTRING && drop_model_parse(lua_tostring(L, 1), &m) == 0);
+    return 1;
+}
+
+static int l_is_metric(lua_State *L)
+{
+    lua_pushboolean(L, lua_type(L, 1) == LUA_TSTRING && metrics_find(lua_tostring(L, 1)) >= 0);
+    return 1;
+}
+
+static int l_metric_unit(lua_State *L)
+{
+    int m = metrics_find(luaL_checkstring(L, 1));
+    if (m < 0) return 0;
+    lua_pushstring(L, metric_info[m].unit);
+    return 1;
+}
+
+/* core.param(name, default): the --param value (a number when it reads as one and the default
+ * is not a string), or the default. */
+static int l_param(lua_State *L)
+{
+    struct host *h = host_of(L);
+    const char *name = luaL_checkstring(L, 1);
+    for (int i = 0; i < h->nparams; i++) {
+        if (strcmp(h->param_name[i], name) != 0) continue;
+        h->param_used[i] = 1;
+        const char *v = h->param_value[i];
+        if (lua_type(L, 2) != LUA_TSTRING && lua_stringtonumber(L, v)) return 1;
+        if (lua_type(L, 2) == LUA_TNUMBER)
+            return luaL_error(L, "--param %s=%s: expected a number (the default is %f)", name, v,
+                              lua_tonumber(L, 2));
+        lua_pushstring(L, v);
+        return 1;
+    }
+    lua_settop(L, 2);
+    return 1;
+}
+
+/* core.read_file(path): a data file's text, relative to the campaign's folder. */
+static int l_read_file(lua_State *L)
+{
+    char path[2048];
+    resolve(L, luaL_checkstring(L, 1), path, sizeof path);
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        char msg[2200];
+        snprintf(msg, sizeof msg, "%s: cannot open: %s", path, strerror(errno));
+        return raise(L, msg);
+    }
+    luaL_Buffer b;
+    luaL_buffinit(L, &b);
+    char chunk[4096];
+    size_t n, total = 0;
+    while ((n = fread(chunk, 1, sizeof chunk, f)) > 0) {
+        total += n;
+        if (total > (16u << 20)) {
+            fclose(f);
+            return luaL_error(L, "%s: larger than 16 MiB", path);
+        }
+        luaL_addlstring(&b, chunk, n);
+    }
+    fclose(f);
+    luaL_pushresult(&b);
+    return 1;
+}
+
+static int l_check_path(lua_State *L)
+{
+    char path[2048];
+    resolve(L, luaL_checkstring(L, 1), path, sizeof path);
+    lua_pushstring(L, path);
+    return 1;
+}
+
+int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_result *r,
+                        struct lcondition *c, enum drop_model *model, char *err, size_t errlen)
+{
+    idx = lua_absindex(L, idx);
+    lua_getfield(L, idx, "gear");
+    struct lgear *g = ldroptest_checkgear(L, -1);
+    lua_pop(L, 1);
+    lua_getfield(L, idx, "condition");
+    int rc = ldroptest_condition(L, -1, c, err, errlen);
+    lua_pop(L, 1);
+    if (rc) return -1;
+    *model = DROP_THEORETICAL;
+    lua_getfield(L, idx, "model");
+    if (lua_isstring(L, -1) && drop_model_parse(lua_tostring(L, -1), model)) {
+        snprintf(err, errlen, "model '%s': expected theoretical or reduced-mass",
+                 lua_tostring(L, -1));
+        lua_pop(L, 1);
+        return -1;
+    }
+    lua_pop(L, 1);
+    if (c->attitude != 0.0) {
+        snprintf(err, errlen, "attitude = %g rad: the %s model drops vertically (level only)",
+                 c->attitude, drop_model_name(*model));
+        return -1;
+    }
+    struct drop_options o;
+    struct lift_bridge bridge;
+    if (ldroptest_options(L, idx, &o, &bridge, err, errlen)) return -1;
+    o.keep_history = keep_history;
+    struct gear scaled;
+    const struct gear *use = &g->g;
+    if (c->drop_mass > 0.0) { /* another drop mass: the sprung mass takes the difference */
+        scaled = g->g;
+        scaled.sprung_mass = c->drop_mass - g->g.unsprung_mass;
+        if (!(scaled.sprung_mass > 0.0)) {
+            luaL_unref(L, LUA_REGISTRYINDEX, bridge.ref);
+            snprintf(err, errlen, "drop_mass = %g kg: not above the unsprung mass %g kg",
+                     c->drop_mass, g->g.unsprung_mass);
+            return -1;
+        }
+        use = &scaled;
+    }
+    /* the models start at touchdown with the sink speed; the release height is the plan's */
+    struct drop_condition dc = {c->sink_speed, c->lift_ratio, 0.0};
+    drop_run(use, *model, &dc, &o, r);
+    luaL_unref(L, LUA_REGISTRYINDEX, bridge.ref);
+    return 0;
+}
+
+/* core.simulate{...}: a result, or nil and why (a failed run; a dry run simulates nothing). */
+static int l_simulate(lua_State *L)
+{
+    luaL_checktype(L, 1, LUA_TTABLE);
+    if (host_of(L)->dry_run) {
+        luaL_pushfail(L);
+        lua_pushliteral(L, "dry run: nothing is simulated");
+        return 2;
+    }
+    struct drop_result r;
+    struct lcondition c;
+    enum drop_model model;
+    char err[1024];
+    if (ldroptest_run_table(L, 1, 1, &r, &c, &model, err, sizeof err)) return raise(L, err);
+    if (r.failed) {
+        luaL_pushfail(L);
+        lua_pushstring(L, r.message);
+        drop_result_free(&r);
+        return 2;
+    }
+    lua_getfield(L, 1, "condition");
+    ldroptest_push_result(L, &r, drop_model_name(model), NULL, c.tag, 0, -1);
+    return 1;
+}
+
+/* core.results(): this campaign's runs from the database, with their metrics. */
+static int l_results(lua_State *L)
+{
+    struct host *h = host_of(L);
+    lua_newtable(L);
+    if (!h->store || h->campaign_id <= 0) return 1;
+    sqlite3 *db = store_db(h->store);
+    sqlite3_stmt *st = NULL;
+    /* SELECT o.run_id, o.label, o.tag, o.source, o.sink_speed, o.lift_ratio, o.status,
+     *        o.message, m.name, m.value
+     *   FROM run_overview o LEFT JOIN metric m ON m.run_id = o.run_id
+     *  WHERE o.campaign_id = ?1 ORDER BY o.run_id */
+    const char *sql = "SELECT o.run_id, o.label, o.tag, o.source, o.sink_speed, o.lift_ratio, "
+                      "o.status, o.message, m.name, m.value FROM run_overview o "
+                      "LEFT JOIN metric m ON m.run_id = o.run_id WHERE o.campaign_id = ?1 "
+                      "ORDER BY o.run_id";
+    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
+        return luaL_error(L, "%s: %s", store_path(h->store), sqlite3_errmsg(db));
+    sqlite3_bind_int64(st, 1, h->campaign_id);
+    long long last = -1;
+    int n = 0;
+    while (sqlite3_step(st) == SQLITE_ROW) {
+        long long id = sqlite3_column_int64(st, 0);
+        if (id != last) {
+            if (last >= 0) { /* the previous run: drop its metrics table, append it */
+                lua_pop(L, 1);
+                lua_rawseti(L, -2, ++n);
+            }
+            last = id;
+            lua_createtable(L, 0, 9);
+            lua_pushinteger(L, id);
+            lua_setfield(L, -2, "run_id");
+            static const char *const cols[] = {NULL,         "label",      "tag",    "source",
+                                               "sink_speed", "lift_ratio", "status", "message"};
+            for (int c = 1; c < 8; c++) {
+                int t = sqlite3_column_type(st, c);
+                if (t == SQLITE_NULL) continue;
+                if (t == SQLITE_FLOAT || t == SQLITE_INTEGER)
+                    lua_pushnumber(L, sqlite3_column_double(st, c));
+                else
+                    lua_pushstring(L, (const char *)sqlite3_column_text(st, c));
+                lua_setfield(L, -2, cols[c]);
+            }
+            lua_newtable(L);
+            lua_pushvalue(L, -1);
+            lua_setfield(L, -3, "metrics");
+        }
+        if (sqlite3_column_type(st, 8) != SQLITE_NULL) {
+            lua_pushnumber(L, sqlite3_column_double(st, 9));
+            lua_setfield(L, -2, (const char *)sqlite3_column_text(st, 8));
+        }
+    }
+    sqlite3_finalize(st);
+    if (last >= 0) {
+        lua_pop(L, 1); /* the metrics table */
+        lua_rawseti(L, -2, ++n);
+    }
+    return 1;
+}
+
+/* `require` in a script: only the droptest modules. */
+static int l_require(lua_State *L)
+{
+    const char *name = luaL_checkstring(L, 1);
+    lua_getfield(L, LUA_REGISTRYINDEX, LUA_LOADED_TABLE);
+    if (lua_getfield(L, -1, name) != LUA_TNIL) return 1;
+    return luaL_error(L, "module '%s' not found (a campaign can require only 'droptest')", name);
+}
+
+static const luaL_Reg core_functions[] = {
+    {"plan", l_plan},
+    {"load_gear", l_load_gear},
+    {"gear_from_table", l_gear_from_table},
+    {"gear_source", l_gear_source},
+    {"is_gear", l_is_gear},
+    {"is_model", l_is_model},
+    {"is_metric", l_is_metric},
+    {"metric_unit", l_metric_unit},
+    {"param", l_param},
+    {"read_file", l_read_file},
+    {"check_path", l_check_path},
+    {"simulate", l_simulate},
+    {"results", l_results},
+    {NULL, NULL},
+};
+
+static const luaL_Reg gear_meta[] = {
+    {"__index", gear_index},       {"__gc", gear_free_ud}, {"__close", gear_free_ud},
+    {"__tostring", gear_tostring}, {NULL, NULL},
+};
+
+static const luaL_Reg result_methods[] = {
+    {"channel", result_channel},
+    {"channels", result_channels},
+    {"close", result_free_ud},
+    {NULL, NULL},
+};
+
+static const luaL_Reg result_meta[] = {
+    {"__index", result_index},
+    {"__gc", result_free_ud},
+    {"__close", result_free_ud},
+    {"__tostring", result_tostring},
+    {NULL, NULL},
+};
+
+static int luaopen_droptest_core(lua_State *L)
+{
+    luaL_newmetatable(L, LDROPTEST_GEAR);
+    luaL_setfuncs(L, gear_meta, 0);
+    lua_newtable(L); /* methods, which the Lua half fills (gear:with) */
+    lua_setfield(L, -2, "methods");
+    lua_pop(L, 1);
+    luaL_newmetatable(L, LDROPTEST_RESULT);
+    luaL_setfuncs(L, result_meta, 0);
+    luaL_newlib(L, result_methods);
+    lua_setfield(L, -2, "methods");
+    lua_pop(L, 1);
+
+    luaL_newlib(L, core_functions);
+    lua_pushnumber(L, DROP_G);
+    lua_setfield(L, -2, "g");
+    lua_pushstring(L, DROPTEST_VERSION);
+    lua_setfield(L, -2, "version");
+    luaL_getmetatable(L, LDROPTEST_GEAR);
+    lua_getfield(L, -1, "methods");
+    lua_setfield(L, -3, "gear_methods");
+    lua_pop(L, 1);
+    return 1;
+}
+
+void host_open(lua_State *L, struct host *h)
+{
+    lua_pushlightuserdata(L, h);
+    lua_rawsetp(L, LUA_REGISTRYINDEX, &host_key);
+    /* the plan the Lua half fills */
+    lua_newtable(L);
+    static const char *const lists[] = {"runs",    "measured", "criteria",     "compare",
+                                        "reports", "metrics",  "metric_names", NULL};
+    for (const char *const *k = lists; *k; k++) {
+        lua_newtable(L);
+        lua_setfield(L, -2, *k);
+    }
+    lua_setfield(L, LUA_REGISTRYINDEX, LDROPTEST_PLAN);
+    /* droptest.core in package.loaded; droptest from the embedded Lua half */
+    luaL_getsubtable(L, LUA_REGISTRYINDEX, LUA_LOADED_TABLE);
+    luaopen_droptest_core(L);
+    lua_setfield(L, -2, "droptest.core");
+    lua_pop(L, 1);
+}
+
+/* Loads the Lua half (lua/droptest/init.lua, embedded) with a sandbox environment whose
+ * require finds droptest.core; leaves package.loaded.droptest set. Returns 0 or -1. */
+int ldroptest_load_library(lua_State *L, char *err, size_t errlen)
+{
+    if (luaL_loadbufferx(L, droptest_lua_init, strlen(droptest_lua_init), "=droptest", "t") !=
+        LUA_OK) {
+        snprintf(err, errlen, "%s", lua_tostring(L, -1));
+        lua_pop(L, 1);
+        return -1;
+    }
+    sandbox_push_env(L);
+    lua_pushcfunction(L, l_require);
+    lua_setfield(L, -2, "require");
+    lua_setupvalue(L, -2, 1);
+    if (sandbox_pcall(L, 0, 1, err, errlen)) return -1;
+    luaL_getsubtable(L, LUA_REGISTRYINDEX, LUA_LOADED_TABLE);
+    lua_pushvalue(L, -2);
+    lua_setfield(L, -2, "droptest");
+    lua_pop(L, 2);
+    return 0;
+}
+
+/* The require function scripts get. */
+int ldroptest_require(lua_State *L)
+{
+    return l_require(L);
+}
+
+struct drop_result *ldroptest_result(lua_State *L, int idx)
+{
+    struct lresult *r = luaL_testudata(L, idx, LDROPTEST_RESULT);
+    return r && r->loaded ? &r->r : NULL;
+}
+
+void ldroptest_close_result(lua_State *L, int idx)
+{
+    struct lresult *r = luaL_testudata(L, idx, LDROPTEST_RESULT);
+    if (r && r->loaded) drop_result_free(&r->r);
+    if (r) r->loaded = 0;
+}

@@ -1,0 +1,78 @@
+/* ldroptest: the droptest.core Lua module, the C half of the campaign library: gears and
+ * results as userdata, conditions read from Lua tables, and the bridge that lets a Lua lift
+ * law run inside the solver without a longjmp through it. */
+#ifndef DROPTEST_LDROPTEST_H
+#define DROPTEST_LDROPTEST_H
+
+#include <lua.h>
+
+#include "drop.h"
+
+#define LDROPTEST_GEAR   "droptest.Gear"
+#define LDROPTEST_RESULT "droptest.Result"
+#define LDROPTEST_PLAN   "droptest.plan"
+
+/* A gear userdata: created empty, then loaded; its uservalue is the gear's source table. */
+struct lgear {
+    int loaded;
+    struct gear g;
+    char origin[1024];
+    char hash[65]; /* SHA-256 of its canonical JSON, as the store keys it */
+};
+
+/* A result userdata: created empty, then given a run's result (which it then owns). Its
+ * uservalue is a table: source, label, tag, run_id, condition. */
+struct lresult {
+    int loaded;
+    struct drop_result r;
+};
+
+/* The gear at idx, or a raised argument error. */
+struct lgear *ldroptest_checkgear(lua_State *L, int idx);
+
+/* A condition table (from droptest.condition) at idx. */
+struct lcondition {
+    double sink_speed, lift_ratio, release_height, drop_mass, attitude, horizontal_speed;
+    char tag[64];
+};
+
+/* Reads a condition table; returns 0, or -1 with the reason in err. */
+int ldroptest_condition(lua_State *L, int idx, struct lcondition *c, char *err, size_t errlen);
+
+/* Pushes a result userdata owning *r (r is emptied), with its context. cond_idx is the
+ * condition table's index, or 0. */
+void ldroptest_push_result(lua_State *L, struct drop_result *r, const char *source,
+                           const char *label, const char *tag, long long run_id, int cond_idx);
+
+/* A lift law in Lua: the function in the registry at ref, called as f(t) -> N under
+ * sandbox_pcall. Pass ldroptest_lift_law and a struct lift_bridge to drop_options. */
+struct lift_bridge {
+    lua_State *L;
+    int ref;
+};
+double ldroptest_lift_law(void *user, double t, int *failed, char *message);
+
+/* Fills drop options from a run or simulate table's rtol, duration, rate and lift (whose
+ * function, when present, is put in the registry: free bridge->ref with luaL_unref). */
+int ldroptest_options(lua_State *L, int idx, struct drop_options *o, struct lift_bridge *b,
+                      char *err, size_t errlen);
+
+/* Loads the embedded Lua half into package.loaded.droptest. Returns 0, or -1 with err. */
+int ldroptest_load_library(lua_State *L, char *err, size_t errlen);
+
+/* The `require` a campaign script's environment gets: droptest modules only. */
+int ldroptest_require(lua_State *L);
+
+/* Runs the model a table {gear, condition, model, rtol, duration, rate, lift} asks for into
+ * *r (which the caller frees; a failed run has r->failed set), with the condition read into
+ * *c. Returns 0, or -1 with err for a table that does not describe a run (nothing to free). */
+int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_result *r,
+                        struct lcondition *c, enum drop_model *model, char *err, size_t errlen);
+
+/* The result a Result userdata at idx holds, or NULL (not a result, or closed). */
+struct drop_result *ldroptest_result(lua_State *L, int idx);
+
+/* Frees a Result userdata's history now, as its __close does. */
+void ldroptest_close_result(lua_State *L, int idx);
+
+#endif

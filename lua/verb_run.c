@@ -1,0 +1,308 @@
+/* droptest run: carries out a campaign script (docs/lua-api.md) and stores everything. */
+#include <errno.h>
+#include <getopt.h>
+#include <lauxlib.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "campaign.h"
+#include "ldroptest.h"
+#include "sandbox.h"
+#include "store.h"
+#include "verbs.h"
+
+static const char usage[] =
+    "usage: droptest run CAMPAIGN.lua [--db FILE] [--dry-run] [--resume] [--param k=v ...]\n"
+    "                    [--max-instructions N] [--max-memory MIB] [--max-seconds S]\n"
+    "\n"
+    "Carries out a campaign script: its runs, measured data, criteria, comparisons and\n"
+    "reports, everything stored in the database (docs/lua-api.md).\n"
+    "\n"
+    "  --db FILE              the database (default droptest.db)\n"
+    "  --dry-run              print the plan; simulate and store nothing\n"
+    "  --resume               continue the interrupted campaign of this script: its\n"
+    "                         finished runs are kept, not redone\n"
+    "  --param NAME=VALUE     a value for the script's droptest.param(NAME, ...)\n"
+    "  --max-instructions N   Lua instructions one script call may run (default 1e8)\n"
+    "  --max-memory MIB       memory the script may hold, MiB (default 256)\n"
+    "  --max-seconds S        wall time one script call may take, s (default 60)\n"
+    "  -h, --help             this help\n"
+    "\n"
+    "Exit codes: 0 every criterion passed, 1 a criterion failed, 2 the script or a gear is\n"
+    "wrong (or the database), 3 runs failed, 130 interrupted.\n";
+
+static volatile sig_atomic_t interrupted;
+static lua_State *running;
+
+/* As lua.c does: the signal only sets a flag and a hook; the hook raises in the script. */
+static void on_signal(int sig)
+{
+    (void)sig;
+    interrupted = 1;
+    if (running) sandbox_interrupt(running);
+}
+
+static char *read_text(const char *path, char *err, size_t errlen)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+        return NULL;
+    }
+    size_t cap = 4096, n = 0;
+    char *text = malloc(cap);
+    size_t got;
+    while (text && (got = fread(text + n, 1, cap - n - 1, f)) > 0) {
+        n += got;
+        if (n + 1 == cap) {
+            char *grown = realloc(text, cap *= 2);
+            if (!grown) free(text);
+            text = grown;
+        }
+    }
+    fclose(f);
+    if (!text) {
+        snprintf(err, errlen, "%s: out of memory", path);
+        return NULL;
+    }
+    text[n] = '\0';
+    return text;
+}
+
+/* The plan's JSON-free parameters as a JSON object, for the campaign row. */
+static void params_json(const struct host *h, char *out, size_t n)
+{
+    size_t len = (size_t)snprintf(out, n, "{");
+    for (int i = 0; i < h->nparams && len < n; i++) {
+        len += (size_t)snprintf(out + len, n - len, "%s\"", i ? "," : "");
+        for (const char *p = h->param_name[i]; *p && len + 2 < n; p++)
+            if (*p != '"' && *p != '\\') out[len++] = *p;
+        len += (size_t)snprintf(out + len, n - len, "\":\"");
+        for (const char *p = h->param_value[i]; *p && len + 2 < n; p++)
+            if (*p != '"' && *p != '\\') out[len++] = *p;
+        len += (size_t)snprintf(out + len, n - len, "\"");
+    }
+    if (len < n) snprintf(out + len, n - len, "}");
+}
+
+/* Records a script error on a campaign row (opening the store for it when needed). */
+static void record_failure(struct host *h, const char *db, const char *name, const char *script,
+                           const char *status, const char *message)
+{
+    char err[1024];
+    int opened = 0;
+    if (!h->store) {
+        if (store_open(&h->store, db, STORE_READ_WRITE, STORE_BUSY_MS, err, sizeof err)) return;
+        opened = 1;
+    }
+    if (h->campaign_id <= 0 &&
+        store_campaign_begin(h->store, name, script, NULL, &h->campaign_id, err, sizeof err))
+        return;
+    store_campaign_end(h->store, h->campaign_id, status, message, err, sizeof err);
+    if (opened) {
+        store_close(h->store);
+        h->store = NULL;
+    }
+}
+
+int verb_run(int argc, char **argv)
+{
+    static const struct option longopts[] = {{"db", required_argument, NULL, 'd'},
+                                             {"dry-run", no_argument, NULL, 'n'},
+                                             {"resume", no_argument, NULL, 'r'},
+                                             {"param", required_argument, NULL, 'p'},
+                                             {"max-instructions", required_argument, NULL, 'i'},
+                                             {"max-memory", required_argument, NULL, 'm'},
+                                             {"max-seconds", required_argument, NULL, 's'},
+                                             {"help", no_argument, NULL, 'h'},
+                                             {NULL, 0, NULL, 0}};
+    struct host h;
+    memset(&h, 0, sizeof h);
+    const char *db = STORE_DEFAULT_PATH;
+    int resume = 0;
+    double instructions = 1e8, memory = 256, seconds = 60;
+    static char param_text[HOST_MAX_PARAMS][1024];
+    optind = 1;
+    opterr = 0;
+    int ch;
+    while ((ch = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+        switch (ch) {
+        case 'd': db = optarg; break;
+        case 'n': h.dry_run = 1; break;
+        case 'r': resume = 1; break;
+        case 'p': {
+            char *eq = strchr(optarg, '=');
+            if (!eq || eq == optarg || h.nparams == HOST_MAX_PARAMS) {
+                fprintf(stderr, "droptest run: --param '%s': expected NAME=VALUE\n", optarg);
+                return EXIT_BAD_INPUT;
+            }
+            snprintf(param_text[h.nparams], sizeof param_text[0], "%s", optarg);
+            param_text[h.nparams][eq - optarg] = '\0';
+            h.param_name[h.nparams] = param_text[h.nparams];
+            h.param_value[h.nparams] = param_text[h.nparams] + (eq - optarg) + 1;
+            h.nparams++;
+            break;
+        }
+        case 'i':
+            if (verb_parse_number("run", "--max-instructions", optarg, "instructions",
+                                  &instructions) ||
+                instructions < 1e3) {
+                fprintf(stderr, "droptest run: --max-instructions: expected at least 1000\n");
+                return EXIT_BAD_INPUT;
+            }
+            break;
+        case 'm':
+            if (verb_parse_number("run", "--max-memory", optarg, "MiB", &memory) || memory < 8) {
+                fprintf(stderr, "droptest run: --max-memory: expected at least 8 MiB\n");
+                return EXIT_BAD_INPUT;
+            }
+            break;
+        case 's':
+            if (verb_parse_number("run", "--max-seconds", optarg, "s", &seconds) || seconds <= 0) {
+                fprintf(stderr, "droptest run: --max-seconds: expected above 0 s\n");
+                return EXIT_BAD_INPUT;
+            }
+            break;
+        case 'h': fputs(usage, stdout); return EXIT_OK;
+        default:
+            fprintf(stderr, "droptest run: unknown or incomplete option '%s'\n%s", argv[optind - 1],
+                    usage);
+            return EXIT_BAD_INPUT;
+        }
+    }
+    if (optind != argc - 1) {
+        fprintf(stderr, "droptest run: expected one campaign script\n%s", usage);
+        return EXIT_BAD_INPUT;
+    }
+    const char *script_path = argv[optind];
+    char err[4096];
+    char *script = read_text(script_path, err, sizeof err);
+    if (!script) {
+        fprintf(stderr, "droptest run: %s\n", err);
+        return EXIT_BAD_INPUT;
+    }
+    const char *slash = strrchr(script_path, '/');
+    if (slash)
+        snprintf(h.dir, sizeof h.dir, "%.*s", (int)(slash - script_path), script_path);
+    else
+        snprintf(h.dir, sizeof h.dir, ".");
+    char name[256];
+    snprintf(name, sizeof name, "%s", slash ? slash + 1 : script_path);
+    char *dot = strrchr(name, '.');
+    if (dot && strcmp(dot, ".lua") == 0) *dot = '\0';
+
+    struct sandbox_limits lim = {(size_t)(memory * 1048576.0), (long)instructions, seconds};
+    lua_State *L = sandbox_new(&lim, err, sizeof err);
+    if (!L) {
+        fprintf(stderr, "droptest run: %s\n", err);
+        free(script);
+        return EXIT_BAD_INPUT;
+    }
+    host_open(L, &h);
+    int code = EXIT_BAD_INPUT;
+    struct campaign c = {.L = L,
+                         .host = &h,
+                         .name = name,
+                         .script_path = script_path,
+                         .env_ref = LUA_NOREF,
+                         .progress = isatty(STDERR_FILENO),
+                         .interrupted = &interrupted};
+    if (ldroptest_load_library(L, err, sizeof err)) {
+        fprintf(stderr, "droptest run: the droptest library: %s\n", err);
+        goto out;
+    }
+    running = L;
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+
+    /* the plan: the script runs once, in the sandbox, with require limited to droptest */
+    char chunkname[1100];
+    snprintf(chunkname, sizeof chunkname, "@%s", script_path);
+    int rc = luaL_loadbufferx(L, script, strlen(script), chunkname, "t");
+    if (rc == LUA_OK) {
+        sandbox_push_env(L);
+        lua_pushcfunction(L, ldroptest_require);
+        lua_setfield(L, -2, "require");
+        lua_pushvalue(L, -1);
+        c.env_ref = luaL_ref(L, LUA_REGISTRYINDEX);
+        lua_setupvalue(L, -2, 1);
+        rc = sandbox_pcall(L, 0, 0, err, sizeof err);
+    } else {
+        snprintf(err, sizeof err, "%s", lua_tostring(L, -1));
+        lua_pop(L, 1);
+    }
+    lua_getfield(L, LUA_REGISTRYINDEX, LDROPTEST_PLAN);
+    lua_getfield(L, -1, "name");
+    if (lua_isstring(L, -1)) snprintf(name, sizeof name, "%s", lua_tostring(L, -1));
+    lua_pop(L, 2);
+    if (rc) {
+        if (!strstr(err, script_path)) { /* a memory error has no line: name the script */
+            char named[4096];
+            snprintf(named, sizeof named, "%s: %.3900s", script_path, err);
+            snprintf(err, sizeof err, "%s", named);
+        }
+        fprintf(stderr, "droptest run: %s\n", err);
+        if (!h.dry_run) record_failure(&h, db, name, script, "failed", err);
+        goto out;
+    }
+    for (int i = 0; i < h.nparams; i++) {
+        if (!h.param_used[i]) {
+            fprintf(stderr,
+                    "droptest run: --param %s: the script asks for no parameter of that "
+                    "name (droptest.param)\n",
+                    h.param_name[i]);
+            goto out;
+        }
+    }
+    if (h.dry_run) {
+        campaign_print_plan(&c, stdout);
+        code = EXIT_OK;
+        goto out;
+    }
+
+    if (store_open(&h.store, db, STORE_READ_WRITE, STORE_BUSY_MS, err, sizeof err)) {
+        fprintf(stderr, "droptest run: %s\n", err);
+        goto out;
+    }
+    char params[4096];
+    params_json(&h, params, sizeof params);
+    int found = 0;
+    if (resume) {
+        found = store_campaign_resumable(h.store, name, script, &h.campaign_id, err, sizeof err);
+        if (found < 0) {
+            fprintf(stderr, "droptest run: %s\n", err);
+            goto out;
+        }
+        if (found)
+            printf("resuming campaign %lld (%s)\n", (long long)h.campaign_id, name);
+        else
+            printf("nothing to resume for %s: a new campaign\n", name);
+    }
+    if (!found &&
+        store_campaign_begin(h.store, name, script, params, &h.campaign_id, err, sizeof err)) {
+        fprintf(stderr, "droptest run: %s\n", err);
+        goto out;
+    }
+    code = campaign_execute(&c);
+    if (code == CAMPAIGN_SCRIPT_ERROR) {
+        fprintf(stderr, "droptest run: %s\n", c.message);
+        record_failure(&h, db, name, script, "failed", c.message);
+    } else if (code == CAMPAIGN_INTERRUPTED) {
+        fprintf(stderr, "droptest run: %s; --resume continues it\n", c.message);
+        record_failure(&h, db, name, script, "interrupted", c.message);
+    } else if (store_campaign_end(h.store, h.campaign_id, "completed", NULL, err, sizeof err)) {
+        fprintf(stderr, "droptest run: %s\n", err);
+        code = EXIT_BAD_INPUT;
+    }
+out:
+    running = NULL;
+    signal(SIGINT, SIG_DFL);
+    signal(SIGTERM, SIG_DFL);
+    store_close(h.store);
+    sandbox_close(L);
+    free(script);
+    return code;
+}

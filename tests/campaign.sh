@@ -1,0 +1,105 @@
+#!/usr/bin/env bash
+# Campaign scripts as `droptest run` carries them out: the Lua API (tests/lua/api.lua asserts
+# inside Lua), the sandbox (each escape gives its error), runaway loops and a memory bomb
+# stopped, a Lua error in the solver's lift law failing only its run, exit codes, --dry-run
+# writing nothing, --resume after SIGKILL redoing nothing finished, and the shipped campaigns.
+# usage: campaign.sh DROPTEST SOURCE_DIR
+set -u
+bin=$1
+src=$2
+lua=$src/tests/lua
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+pass=0
+fail=0
+
+expect() {  # NAME CODE PATTERN -- COMMAND...
+  local name=$1 code=$2 pattern=$3
+  shift 4
+  local out rc
+  out=$("$@" 2>&1)
+  rc=$?
+  if [ "$rc" -eq "$code" ] && grep -Eq -- "$pattern" <<<"$out"; then
+    pass=$((pass + 1))
+  else
+    fail=$((fail + 1))
+    printf 'FAIL %s: exit %s (expected %s), output:\n%s\n' "$name" "$rc" "$code" "$out"
+  fi
+}
+q() { sqlite3 "$1" "$2"; }
+
+expect help 0 'usage: droptest run CAMPAIGN.lua' -- "$bin" run --help
+expect api 0 '^api: ok$' -- "$bin" run "$lua/api.lua" --db "$tmp/api.db" --param speed=6
+expect api-stored 0 '^4\|1\|5$' -- q "$tmp/api.db" "SELECT sum(source_kind = 'model'), sum(source_kind = 'measured'), count(*) FROM run_overview"
+expect user-metric 0 '^4$' -- q "$tmp/api.db" "SELECT count(*) FROM metric WHERE name = 'peak_deceleration' AND unit = 'm/s2' AND value > 0"
+expect script-hash 0 '^64\|completed\|\{"speed":"6"\}$' -- q "$tmp/api.db" "SELECT length(script_sha256), status, parameters FROM campaign"
+expect unknown-param 2 "--param nope: the script asks for no parameter of that name" -- "$bin" run "$lua/api.lua" --db "$tmp/api.db" --param speed=6 --param nope=1
+expect bad-param 2 "--param 'speed': expected NAME=VALUE" -- "$bin" run "$lua/api.lua" --param speed
+
+# the sandbox: each escape named, with file and line and a traceback
+for e in os io package load dofile debug gc; do
+  expect "escape-$e" 2 "escape_$e.lua:[0-9]+: unknown global '(os|io|package|load|dofile|debug|collectgarbage)'" -- "$bin" run "$lua/escape_$e.lua" --db "$tmp/esc.db"
+done
+expect escape-require 2 "escape_require.lua:1: module 'os' not found \(a campaign can require only 'droptest'\)" -- "$bin" run "$lua/escape_require.lua" --db "$tmp/esc.db"
+expect escape-dump 2 "escape_dump.lua:1: attempt to call a nil value \(field 'dump'\)" -- "$bin" run "$lua/escape_dump.lua" --db "$tmp/esc.db"
+expect escape-metatable 2 "escape_metatable.lua:1: attempt to index a boolean value" -- "$bin" run "$lua/escape_metatable.lua" --db "$tmp/esc.db"
+expect escape-path 2 "escape_path.lua:2: path '../../campaigns/gears/paper_mlg.lua': a script's paths stay inside the campaign's folder" -- "$bin" run "$lua/escape_path.lua" --db "$tmp/esc.db"
+expect escape-import 2 "path '/etc/passwd': a script's paths stay inside" -- "$bin" run "$lua/escape_import.lua" --db "$tmp/esc.db"
+expect traceback 2 'stack traceback:' -- "$bin" run "$lua/escape_os.lua" --db "$tmp/esc.db"
+expect recorded 0 "^failed\|.*escape_os.lua:1: unknown global 'os'" -- q "$tmp/esc.db" "SELECT status, message FROM campaign WHERE name = 'escape_os'"
+expect path-from-cli 0 "^api: ok" -- "$bin" run "$lua/api.lua" --db "$tmp/api2.db" --param speed=6
+
+# limits: instructions, pcall cannot swallow them, memory, time, hooks
+expect loop 2 'loop.lua:2: instruction limit of 1000000 exceeded \(raise it with --max-instructions\)' -- "$bin" run "$lua/loop.lua" --db "$tmp/lim.db" --max-instructions 1e6
+expect pcall-loop 2 'instruction limit of 1000000 exceeded' -- "$bin" run "$lua/pcall_loop.lua" --db "$tmp/lim.db" --max-instructions 1e6
+expect no-escape 1 '^0$' -- bash -c "'$bin' run '$lua/pcall_loop.lua' --db '$tmp/lim.db' --max-instructions 1e6 2>&1 | grep -c escaped"
+expect memory 2 'memory.lua: memory limit of 16777216 bytes exceeded' -- "$bin" run "$lua/memory.lua" --db "$tmp/lim.db" --max-memory 16
+expect seconds 2 'time limit of 0.5 s exceeded \(raise it with --max-seconds\)' -- "$bin" run "$lua/loop.lua" --db "$tmp/lim.db" --max-seconds 0.5 --max-instructions 1e12
+expect hook-loop 2 'on_run: .*hook_loop.lua:5: instruction limit' -- "$bin" run "$lua/hook_loop.lua" --db "$tmp/hook.db" --max-instructions 1e6
+expect hook-run-kept 0 '^1\|failed$' -- q "$tmp/hook.db" "SELECT (SELECT count(*) FROM run), status FROM campaign"
+
+# a Lua error inside the solver's lift law: that run fails with the message, the other runs
+expect lift-error 3 "lift law: .*lift_error.lua:5: the lift law broke" -- "$bin" run "$lua/lift_error.lua" --db "$tmp/lift.db"
+expect lift-stored 0 "^failed\|lift law: .*the lift law broke" -- q "$tmp/lift.db" "SELECT status, message FROM run WHERE run_id = 1"
+# energy balance with a lift that decays: the lift work is what the lift law did
+expect lift-decay-energy 0 '^ok\|1$' -- q "$tmp/lift.db" "SELECT status, energy_residual < 1e-3 FROM run_overview WHERE run_id = 2"
+
+# exit codes of verdicts and errors
+expect criterion-fail 1 'criteria failed:' -- "$bin" run "$lua/criterion_fail.lua" --db "$tmp/crit.db"
+expect verdicts 0 '^max_stroke <= 100 mm\|0$' -- q "$tmp/crit.db" "SELECT criterion, passed FROM verdict_overview ORDER BY passed LIMIT 1"
+expect bad-lift 2 'bad_lift.lua:2: lift_ratio = 1.5: expected 0 to 1 \(Eq. 10: N <= 1\)' -- "$bin" run "$lua/bad_lift.lua" --db "$tmp/err.db"
+expect syntax 2 'syntax.lua:5: ' -- "$bin" run "$lua/syntax.lua" --db "$tmp/err.db"
+expect metric-error 2 'user metric broken: .*metric_error.lua:4: attempt to perform arithmetic on a nil value' -- "$bin" run "$lua/metric_error.lua" --db "$tmp/merr.db"
+expect metric-no-half-run 0 '^0\|failed$' -- q "$tmp/merr.db" "SELECT (SELECT count(*) FROM run), status FROM campaign"
+expect missing-script 2 "cannot open" -- "$bin" run "$tmp/none.lua"
+
+# --dry-run writes nothing
+expect dry-run 0 'runs: 4' -- "$bin" run "$lua/api.lua" --db "$tmp/dry.db" --dry-run --param speed=6
+expect dry-nothing 0 '^none$' -- bash -c "ls '$tmp'/dry.db* 2>/dev/null || echo none"
+
+# --resume after SIGKILL: the finished runs are kept, nothing finished is redone
+"$bin" run "$lua/series.lua" --db "$tmp/series.db" >/dev/null 2>&1 &
+pid=$!
+for _ in $(seq 1 3000); do
+  n=$(sqlite3 "$tmp/series.db" "SELECT count(*) FROM run" 2>/dev/null || echo 0)
+  [ "${n:-0}" -ge 40 ] && break
+  sleep 0.01
+done
+kill -9 "$pid" 2>/dev/null
+wait "$pid" 2>/dev/null
+before=$(sqlite3 "$tmp/series.db" "SELECT count(*) FROM run")
+expect killed-mid-series 0 '^running$' -- q "$tmp/series.db" "SELECT status FROM campaign"
+"$bin" run "$lua/series.lua" --db "$tmp/series.db" --resume >"$tmp/resume.out" 2>&1
+expect resume-says 0 '^resuming campaign 1 \(series\)$' -- cat "$tmp/resume.out"
+expect "resume-keeps-$before" 0 "300 runs \(0 failed, $before kept from before\)" -- cat "$tmp/resume.out"
+expect resume-complete 0 '^300\|300\|1\|completed$' -- q "$tmp/series.db" "SELECT count(*), count(DISTINCT plan_key), count(DISTINCT campaign_id), (SELECT status FROM campaign) FROM run"
+
+# the shipped campaigns
+camp=$src/campaigns
+expect paper-tables 0 '\| \\\|Theoretical simulation \(paper\) - Drop test\\\| / Drop test x 100% \| 0.22% \| 0.05% \| 2.65% \| 3.30% \| - \|' -- "$bin" run "$camp/paper_tables.lua" --db "$tmp/shipped.db"
+expect far25 0 'criteria: 5 passed, 0 failed' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db"
+expect far25-strict 1 'load_factor <= 1.5: theoretical at 3.048 m/s' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db" --param limit_load_factor=1.5
+expect orifice-sweep 0 'best orifice: d = 10.0 mm' -- "$bin" run "$camp/orifice_sweep.lua" --db "$tmp/shipped.db"
+
+printf '%d passed, %d failed\n' "$pass" "$fail"
+[ "$fail" -eq 0 ]

@@ -1,0 +1,2 @@
+local dt = require "droptest"
+local g = dt.gear "../../campaigns/gears/paper_mlg.lua"

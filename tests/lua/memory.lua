@@ -1,0 +1,3 @@
+-- a memory bomb
+local t = {}
+for i = 1, 1e9 do t[i] = string.rep("x", 1e6) .. i end

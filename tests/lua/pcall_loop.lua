@@ -1,0 +1,3 @@
+-- pcall cannot swallow the limit
+pcall(function() while true do end end)
+print("escaped")
