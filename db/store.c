@@ -12,9 +12,10 @@
 /* The migrations, embedded from db/migrations/ by cmake/embed.cmake; index i brings a file
  * from user_version i to i + 1. */
 extern const char store_migration_001_initial[], store_migration_002_views[],
-    store_migration_003_campaign_plans[];
+    store_migration_003_campaign_plans[], store_migration_004_metric_index[];
 static const char *const migrations[STORE_SCHEMA_VERSION] = {
-    store_migration_001_initial, store_migration_002_views, store_migration_003_campaign_plans};
+    store_migration_001_initial, store_migration_002_views, store_migration_003_campaign_plans,
+    store_migration_004_metric_index};
 
 enum stmt {
     S_BEGIN,
@@ -649,10 +650,17 @@ char *store_gear_json(const struct gear *g)
 
 /* ---- runs ----------------------------------------------------------------------------------- */
 
-static int gear_id(struct store *s, const struct gear *g, const char *origin, int64_t *id,
-                   char *err, size_t errlen)
+static int gear_id(struct store *s, const struct gear *g, const char *known_hash,
+                   const char *origin, int64_t *id, char *err, size_t errlen)
 {
-    char *json = store_gear_json(g), hash[65];
+    char hash[65];
+    if (known_hash && strlen(known_hash) == 64) {
+        snprintf(hash, sizeof hash, "%s", known_hash);
+        bind_text(s->st[S_GEAR_ID], 1, hash);
+        int found = step_id(s, S_GEAR_ID, id, "finding the gear", err, errlen);
+        if (found != 0) return found == 1 ? 0 : -1; /* a gear seen before: no JSON needed */
+    }
+    char *json = store_gear_json(g);
     if (!json) {
         snprintf(err, errlen, "%s: out of memory for the gear's parameters", s->path);
         return -1;
@@ -736,7 +744,7 @@ int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id,
     char when[32];
     now_iso(when);
     if (begin(s, err, errlen)) return -1;
-    if (gear_id(s, run->gear, run->gear_origin, &gid, err, errlen) ||
+    if (gear_id(s, run->gear, run->gear_hash, run->gear_origin, &gid, err, errlen) ||
         condition_id(s, run->condition, mass, &cid, err, errlen))
         goto fail;
     bind_text(s->st[S_SOURCE_ID], 1, run->source);

@@ -17,7 +17,7 @@
 #include "drop.h"
 
 #define STORE_DEFAULT_PATH   "droptest.db"
-#define STORE_SCHEMA_VERSION 3
+#define STORE_SCHEMA_VERSION 4
 #define STORE_APPLICATION_ID 0x44524f50 /* "DROP" */
 #define STORE_BUSY_MS        5000
 
@@ -109,6 +109,7 @@ struct store_run {
     int64_t campaign_id; /* 0: no campaign */
     const struct gear *gear;
     const char *gear_origin; /* the gear file, or what derived the gear */
+    const char *gear_hash;   /* its store_gear_json SHA-256 when known, or NULL */
     const struct drop_condition *condition;
     double drop_mass;                 /* kg; 0: the gear's M1 + M2 */
     const char *source;               /* a source name: "theoretical", "measured", ... */

@@ -48,8 +48,9 @@ int main(int argc, char **argv)
         double t0 = now();
         if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) return 1;
         double t1 = now();
-        struct store_run sr = {0,      &g,     "paper_mlg.lua", &c,   0.0,  "theoretical", NULL, &r,
-                               o.rate, o.rtol, t1 - t0,         NULL, NULL, NULL,          0};
+        struct store_run sr = {0,    &g, "paper_mlg.lua", NULL,   &c,      0.0,  "theoretical",
+                               NULL, &r, o.rate,          o.rtol, t1 - t0, NULL, NULL,
+                               NULL, 0};
         if (store_put_run(s, &sr, NULL, err, sizeof err)) {
             fprintf(stderr, "bench_store: %s\n", err);
             return 1;
