@@ -53,6 +53,69 @@ static struct lgear *field_gear(lua_State *L, int idx)
     return g;
 }
 
+/* ---- walking the planned runs --------------------------------------------------------- */
+
+/* The runs of the plan one after the other: plain entries as they are, lazy products made
+ * one run at a time by the Lua half's plan.expand. */
+struct run_iter {
+    int entry, nentries;
+    lua_Integer j, count; /* the next run of the current lazy entry, and its count */
+};
+
+static int plan_total(lua_State *L)
+{
+    plan_list(L, "runs");
+    int n = (int)lua_rawlen(L, -1), total = 0;
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        lua_getfield(L, -1, "lazy");
+        int lazy = lua_toboolean(L, -1);
+        lua_getfield(L, -2, "count");
+        total += lazy ? (int)lua_tointeger(L, -1) : 1;
+        lua_pop(L, 3);
+    }
+    lua_pop(L, 1);
+    return total;
+}
+
+/* Pushes the next run table. Returns 1, 0 at the end (nothing pushed), or -1 with err. */
+static int next_run(lua_State *L, struct run_iter *it, char *err, size_t errlen)
+{
+    for (;;) {
+        if (it->j < it->count) { /* inside a lazy product */
+            lua_getfield(L, LUA_REGISTRYINDEX, LDROPTEST_PLAN);
+            lua_getfield(L, -1, "expand");
+            lua_getfield(L, -2, "runs");
+            lua_rawgeti(L, -1, it->entry);
+            lua_remove(L, -2);
+            lua_pushinteger(L, it->j++);
+            int rc = sandbox_pcall(L, 2, 1, err, errlen);
+            lua_remove(L, rc ? -1 : -2); /* the plan table */
+            return rc ? -1 : 1;
+        }
+        if (it->entry >= it->nentries) return 0;
+        plan_list(L, "runs");
+        lua_rawgeti(L, -1, ++it->entry);
+        lua_remove(L, -2);
+        lua_getfield(L, -1, "lazy");
+        int lazy = lua_toboolean(L, -1);
+        lua_pop(L, 1);
+        if (!lazy) return 1;
+        lua_getfield(L, -1, "count");
+        it->count = lua_tointeger(L, -1);
+        it->j = 0;
+        lua_pop(L, 2);
+    }
+}
+
+static struct run_iter runs_begin(lua_State *L)
+{
+    plan_list(L, "runs");
+    struct run_iter it = {0, (int)lua_rawlen(L, -1), 0, 0};
+    lua_pop(L, 1);
+    return it;
+}
+
 /* ---- the dry run ---------------------------------------------------------------------- */
 
 void campaign_print_plan(struct campaign *c, FILE *out)
@@ -60,20 +123,19 @@ void campaign_print_plan(struct campaign *c, FILE *out)
     lua_State *L = c->L;
     char label[256], model[64], source[128], kind[32];
     struct lcondition k;
-    char err[256];
+    char err[1024];
     fprintf(out, "campaign %s (%s): dry run, nothing simulated or stored\n", c->name,
             c->script_path);
     for (int i = 0; i < c->host->nparams; i++)
         fprintf(out, "  parameter %s = %s\n", c->host->param_name[i], c->host->param_value[i]);
 
-    plan_list(L, "runs");
-    int n = (int)lua_rawlen(L, -1);
+    int n = plan_total(L);
     fprintf(out, "\nruns: %d\n", n);
     if (n)
         fprintf(out, "  %4s  %-12s  %-28s  %9s  %6s  %9s  %-8s  %s\n", "#", "model", "gear",
                 "sink m/s", "lift N", "height m", "tag", "label");
-    for (int i = 1; i <= n; i++) {
-        lua_rawgeti(L, -1, i);
+    struct run_iter it = runs_begin(L);
+    for (int i = 1; next_run(L, &it, err, sizeof err) == 1; i++) {
         int t = lua_gettop(L);
         struct lgear *g = field_gear(L, t);
         lua_getfield(L, t, "condition");
@@ -85,7 +147,6 @@ void campaign_print_plan(struct campaign *c, FILE *out)
                 field_string(L, t, "label", label, sizeof label));
         lua_pop(L, 1);
     }
-    lua_pop(L, 1);
 
     plan_list(L, "measured");
     n = (int)lua_rawlen(L, -1);
@@ -323,14 +384,11 @@ static int put_measured(struct campaign *c)
 
 /* One planned run: simulated (or found done), its user metrics, stored, its verdicts, its
  * hook. Returns 0, or -1 on a script error. */
-static int carry_out_run(struct campaign *c, int index)
+static int carry_out_run(struct campaign *c, int t, int index)
 {
     lua_State *L = c->L;
     char err[4096], label[256], key[1024];
-    int top = lua_gettop(L);
-    plan_list(L, "runs");
-    lua_rawgeti(L, -1, index);
-    int t = lua_gettop(L);
+    int top = t - 1; /* the run table goes too */
     struct lgear *g = field_gear(L, t);
     struct lcondition k;
     lua_getfield(L, t, "condition");
@@ -632,16 +690,21 @@ static int execute(struct campaign *c)
 
     if (put_measured(c)) return CAMPAIGN_SCRIPT_ERROR;
 
-    plan_list(L, "runs");
-    int total = (int)lua_rawlen(L, -1);
-    lua_pop(L, 1);
+    int total = plan_total(L);
     double t0 = now();
+    struct run_iter it = runs_begin(L);
     for (int i = 1; i <= total; i++) {
         if (*c->interrupted) {
             interrupted = 1;
             break;
         }
-        if (carry_out_run(c, i)) {
+        int got = next_run(L, &it, err, sizeof err);
+        if (got <= 0) {
+            if (got < 0)
+                return script_error(c, "making a run of a sweep", err), CAMPAIGN_SCRIPT_ERROR;
+            break;
+        }
+        if (carry_out_run(c, lua_gettop(L), i)) {
             if (*c->interrupted) interrupted = 1;
             if (interrupted) break;
             return CAMPAIGN_SCRIPT_ERROR;

@@ -73,6 +73,14 @@ expect metric-error 2 'user metric broken: .*metric_error.lua:4: attempt to perf
 expect metric-no-half-run 0 '^0\|failed$' -- q "$tmp/merr.db" "SELECT (SELECT count(*) FROM run), status FROM campaign"
 expect missing-script 2 "cannot open" -- "$bin" run "$tmp/none.lua"
 
+# a lazy sweep: the product made one run at a time, in the plan's order
+expect lazy-plan 0 'runs: 8' -- "$bin" run "$lua/lazy.lua" --dry-run
+expect lazy-order 0 '^ +2 +theoretical .* 5\.000 +0\.500 ' -- "$bin" run "$lua/lazy.lua" --dry-run
+expect lazy-run 0 '8 runs \(0 failed' -- "$bin" run "$lua/lazy.lua" --db "$tmp/lazy.db"
+expect lazy-stored 0 '^4\|2\|8$' -- q "$tmp/lazy.db" "SELECT count(DISTINCT condition_id), count(DISTINCT source), count(DISTINCT label) FROM run_overview"
+expect lazy-bad-first 2 'lazy_bad_first.lua:3: sink_speed = 40 m/s: expected 0 to 20 m/s' -- "$bin" run "$lua/lazy_bad_first.lua" --dry-run
+expect lazy-bad 2 'sink_speed = 25 m/s: expected 0 to 20 m/s' -- "$bin" run "$lua/lazy_bad.lua" --db "$tmp/lazybad.db"
+
 # --dry-run writes nothing
 expect dry-run 0 'runs: 4' -- "$bin" run "$lua/api.lua" --db "$tmp/dry.db" --dry-run --param speed=6
 expect dry-nothing 0 '^none$' -- bash -c "ls '$tmp'/dry.db* 2>/dev/null || echo none"

@@ -120,6 +120,13 @@ local condition_fields = {sink_speed = true, lift_ratio = true, release_height =
                           guide_friction = true, drop_mass = true, attitude = true,
                           horizontal_speed = true, tag = true}
 
+-- One metatable for every condition: a plan of 10 000 of them must stay small.
+local condition_mt = {__name = "droptest.Condition",
+  __tostring = function(x)
+    return string.format("V = %.3f m/s, N = %.2f, h = %.3f m%s", x.sink_speed, x.lift_ratio,
+                         x.release_height, x.tag and (" [" .. x.tag .. "]") or "")
+  end}
+
 -- A drop condition. The release height comes from the sink speed, h = V^2 / (2 g (1 - mu))
 -- with mu the guide friction as a fraction of the drop weight, or the sink speed from a given
 -- height. Lift ratio N defaults to 1 and may not exceed it (Eq. 10).
@@ -158,11 +165,7 @@ function M.condition(t)
   c.attitude = c.attitude or 0
   c.horizontal_speed = c.horizontal_speed or 0
   if c.drop_mass ~= nil then c.drop_mass = M.si(c.drop_mass, "drop_mass") end
-  return setmetatable(c, {__name = "droptest.Condition",
-    __tostring = function(x)
-      return string.format("V = %.3f m/s, N = %.2f, h = %.3f m%s", x.sink_speed, x.lift_ratio,
-                           x.release_height, x.tag and (" [" .. x.tag .. "]") or "")
-    end})
+  return setmetatable(c, condition_mt)
 end
 
 -- Numbers from a to b by step, ends included (to a part in 1e9 of the step).
@@ -235,13 +238,52 @@ function M.run(t)
   return r
 end
 
+local function axes_of(sweep)
+  local keys, count = {}, 1
+  for k, v in pairs(sweep) do
+    if not condition_fields[k] then fail(3, "droptest.runs: sweep: unknown field '%s'", tostring(k)) end
+    keys[#keys + 1] = k
+    count = count * (type(v) == "table" and #v or 1)
+  end
+  table.sort(keys)
+  return keys, count
+end
+
 -- Plans the product of gears x conditions x models: {gears = {...}, conditions = {...},
--- models = {...}, label = function(gear, condition, model) ... end or a string}.
+-- models = {...}, label = function(gear, condition, model) ... end or a string}. With
+-- sweep = {sink_speed = {...}, lift_ratio = ...} in place of conditions, the product is kept
+-- as it is and each run made when its turn comes, so that a plan of many thousands of runs
+-- costs the memory of its lists, not of its runs.
 function M.runs(t)
+  if type(t) ~= "table" then fail(2, "droptest.runs: expected a table") end
+  local gears, models = t.gears or {t.gear}, t.models or {t.model or "theoretical"}
+  for _, gear in ipairs(gears) do
+    if not core.is_gear(gear) then fail(2, "droptest.runs: gears must be droptest.gear") end
+  end
+  for _, model in ipairs(models) do
+    if not core.is_model(model) then
+      fail(2, "droptest.runs: model '%s': expected theoretical or reduced-mass", tostring(model))
+    end
+  end
+  if t.sweep then
+    local keys, count = axes_of(t.sweep)
+    local first = {}
+    for _, k in ipairs(keys) do
+      local v = t.sweep[k]
+      first[k] = type(v) == "table" and v[1] or v
+    end
+    local ok, e = pcall(M.condition, first)  -- checked now: a bad sweep fails at its line
+    if not ok then error((tostring(e):gsub("^droptest:%d+: ", "")), 2) end
+    local lazy = {lazy = true, gears = gears, models = models, sweep = t.sweep, keys = keys,
+                  count = count * #gears * #models, label = t.label, rtol = t.rtol,
+                  duration = t.duration, rate = t.rate}
+    plan.runs[#plan.runs + 1] = lazy
+    return lazy
+  end
   local planned = {}
-  for _, gear in ipairs(t.gears or {t.gear}) do
+  for _, gear in ipairs(gears) do
     for _, c in ipairs(t.conditions or {}) do
-      for _, model in ipairs(t.models or {t.model or "theoretical"}) do
+      for _, model in ipairs(models) do
         local label = type(t.label) == "function" and t.label(gear, c, model) or t.label
         planned[#planned + 1] = M.run{gear = gear, condition = c, model = model, label = label,
                                      rtol = t.rtol, duration = t.duration, rate = t.rate}
@@ -249,6 +291,30 @@ function M.runs(t)
     end
   end
   return planned
+end
+
+-- The j-th run (0-based) of a lazy product, made when the host needs it. The sweep's axes
+-- in the order of their sorted names, the last varying fastest; then the models; then the
+-- gears, slowest.
+function plan.expand(lazy, j)
+  local c = {}
+  for i = #lazy.keys, 1, -1 do
+    local k = lazy.keys[i]
+    local v = lazy.sweep[k]
+    if type(v) == "table" then
+      c[k] = v[j % #v + 1]
+      j = j // #v
+    else
+      c[k] = v
+    end
+  end
+  local model = lazy.models[j % #lazy.models + 1]
+  j = j // #lazy.models
+  local gear = lazy.gears[j + 1]
+  local cond = M.condition(c)
+  local label = type(lazy.label) == "function" and lazy.label(gear, cond, model) or lazy.label
+  return {gear = gear, condition = cond, model = model, label = label, rtol = lazy.rtol,
+          duration = lazy.duration, rate = lazy.rate}
 end
 
 -- Measured (or reference) figures typed in: {gear = g, condition = c, source = "measured",
