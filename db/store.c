@@ -108,16 +108,25 @@ static const char *const stmt_sql[S_COUNT] = {
     [S_VERDICT] = "INSERT INTO verdict (criterion_id, run_id, value, passed) "
                   "VALUES (?1, ?2, ?3, ?4) ON CONFLICT (criterion_id, run_id) DO UPDATE SET "
                   "value = excluded.value, passed = excluded.passed",
+    /* The latest successful run of each source at each condition of the campaign, straight
+     * from the tables (table34's view would group every run of the database first). */
     [S_COMPARE_CAMPAIGN] =
         "INSERT INTO comparison (reference_run_id, candidate_run_id, metric, reference_value, "
         "candidate_value, relative_error) "
         "SELECT ref.run_id, cand.run_id, mr.name, mr.value, mc.value, "
         "abs(mc.value - mr.value) / nullif(abs(mr.value), 0) "
-        "FROM table34 ref JOIN table34 cand ON cand.condition_id = ref.condition_id "
-        "AND cand.campaign_id IS ref.campaign_id AND cand.source <> ref.source "
+        "FROM run ref JOIN source rs ON rs.source_id = ref.source_id "
+        "JOIN run cand ON cand.campaign_id = ref.campaign_id "
+        "AND cand.condition_id = ref.condition_id AND cand.source_id <> ref.source_id "
+        "JOIN source cs ON cs.source_id = cand.source_id "
         "JOIN metric mr ON mr.run_id = ref.run_id "
         "JOIN metric mc ON mc.run_id = cand.run_id AND mc.name = mr.name "
-        "WHERE ref.campaign_id = ?1 AND ref.source = ?2 AND (?3 IS NULL OR cand.source = ?3) "
+        "WHERE ref.campaign_id = ?1 AND rs.name = ?2 AND (?3 IS NULL OR cs.name = ?3) "
+        "AND ref.status = 'ok' AND cand.status = 'ok' "
+        "AND ref.run_id = (SELECT max(run_id) FROM run WHERE campaign_id = ref.campaign_id "
+        "AND condition_id = ref.condition_id AND source_id = ref.source_id AND status = 'ok') "
+        "AND cand.run_id = (SELECT max(run_id) FROM run WHERE campaign_id = cand.campaign_id "
+        "AND condition_id = cand.condition_id AND source_id = cand.source_id AND status = 'ok') "
         "ON CONFLICT (reference_run_id, candidate_run_id, metric) DO UPDATE SET "
         "reference_value = excluded.reference_value, candidate_value = excluded.candidate_value, "
         "relative_error = excluded.relative_error",

@@ -609,13 +609,19 @@ static void count_verdicts(struct campaign *c)
 {
     sqlite3 *db = store_db(c->host->store);
     sqlite3_stmt *st;
-    /* SELECT criterion, source, sink_speed, value, operator, limit_value, unit
-     *   FROM verdict_overview WHERE campaign_id = ?1 AND passed = 0 */
+    /* SELECT v.passed, k.name, s.name, cd.sink_speed, v.value, k.unit
+     *   FROM verdict v JOIN criterion k, run r, source s, condition cd
+     *  WHERE k.campaign_id = ?1 ORDER BY v.passed, k.name, cd.sink_speed
+     * The tables themselves, not verdict_overview: that view groups every run's metrics, and
+     * a campaign of many thousand runs would pay for it here. */
     c->passed_criteria = c->failed_criteria = 0;
     if (sqlite3_prepare_v2(db,
-                           "SELECT passed, criterion, source, sink_speed, value, unit "
-                           "FROM verdict_overview WHERE campaign_id = ?1 ORDER BY passed, "
-                           "criterion, sink_speed",
+                           "SELECT v.passed, k.name, s.name, cd.sink_speed, v.value, k.unit "
+                           "FROM verdict v JOIN criterion k ON k.criterion_id = v.criterion_id "
+                           "JOIN run r ON r.run_id = v.run_id "
+                           "JOIN source s ON s.source_id = r.source_id "
+                           "JOIN condition cd ON cd.condition_id = r.condition_id "
+                           "WHERE k.campaign_id = ?1 ORDER BY v.passed, k.name, cd.sink_speed",
                            -1, &st, NULL) != SQLITE_OK)
         return;
     sqlite3_bind_int64(st, 1, c->host->campaign_id);

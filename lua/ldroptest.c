@@ -568,14 +568,13 @@ static int l_results(lua_State *L)
     if (!h->store || h->campaign_id <= 0) return 1;
     sqlite3 *db = store_db(h->store);
     sqlite3_stmt *st = NULL;
-    /* SELECT o.run_id, o.label, o.tag, o.source, o.sink_speed, o.lift_ratio, o.status,
-     *        o.message, m.name, m.value
-     *   FROM run_overview o LEFT JOIN metric m ON m.run_id = o.run_id
-     *  WHERE o.campaign_id = ?1 ORDER BY o.run_id */
-    const char *sql = "SELECT o.run_id, o.label, o.tag, o.source, o.sink_speed, o.lift_ratio, "
-                      "o.status, o.message, m.name, m.value FROM run_overview o "
-                      "LEFT JOIN metric m ON m.run_id = o.run_id WHERE o.campaign_id = ?1 "
-                      "ORDER BY o.run_id";
+    /* The tables, not run_overview: the view groups every run of the database first. */
+    const char *sql = "SELECT r.run_id, r.label, r.tag, s.name, cd.sink_speed, cd.lift_ratio, "
+                      "r.status, r.message, m.name, m.value FROM run r "
+                      "JOIN source s ON s.source_id = r.source_id "
+                      "JOIN condition cd ON cd.condition_id = r.condition_id "
+                      "LEFT JOIN metric m ON m.run_id = r.run_id WHERE r.campaign_id = ?1 "
+                      "ORDER BY r.run_id";
     if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
         return luaL_error(L, "%s: %s", store_path(h->store), sqlite3_errmsg(db));
     sqlite3_bind_int64(st, 1, h->campaign_id);
