@@ -4,7 +4,6 @@
 BUILD      ?= build
 BUILD_ASAN ?= build-asan
 JOBS       ?= $(shell nproc 2>/dev/null || echo 2)
-GEAR       ?= campaigns/gears/paper_mlg.lua
 
 # Build and test dependencies, all Debian 12 packages (docs/dependencies.md says why each).
 PACKAGES = gcc make libc6-dev cmake pkg-config liblua5.4-dev libsundials-dev libcjson-dev \
@@ -35,11 +34,10 @@ configure: deps
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
-# The main job: the paper's gear at the sink speeds of Tables 3-4 (4, 5, 6, 7 m/s), lift ratio 1.
+# The main job: the paper campaign (Tables 3-4) into the default droptest.db.
+DB ?= droptest.db
 demo: build
-	@for v in 4 5 6 7; do \
-	  $(BUILD)/droptest simulate --gear $(GEAR) --sink $$v --lift 1 || exit $$?; echo; \
-	done
+	$(BUILD)/droptest run campaigns/paper_tables.lua --db $(DB)
 
 # The whole suite: the release build, then the same tests under AddressSanitizer and UBSan.
 test: build
@@ -58,6 +56,7 @@ check-asan: deps
 perf: build
 	$(BUILD)/tests/bench_drop
 	$(BUILD)/tests/bench_store $(BUILD)/bench_store.db
+	$(BUILD)/tests/bench_campaign $(BUILD)/droptest $(BUILD)
 
 format:
 	clang-format -i core/*.c core/*.h db/*.c db/*.h lua/*.c lua/*.h tests/*.c tests/*.h tests/perf/*.c
