@@ -62,6 +62,7 @@ target_include_directories(droptest_store PUBLIC ${CJSON_INCLUDE_DIRS})
 
 # lua/: the host, the sandbox and the gear-file loader.
 add_library(droptest_host STATIC lua/sandbox.c lua/gearfile.c lua/ldroptest.c lua/campaign.c
+  lua/outfile.c
   lua/verb_simulate.c lua/verb_sql.c lua/verb_report.c lua/verb_run.c
   ${CMAKE_BINARY_DIR}/lua_library.c)
 target_include_directories(droptest_host PUBLIC lua)

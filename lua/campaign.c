@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "ldroptest.h"
+#include "outfile.h"
 #include "report.h"
 #include "sandbox.h"
 #include "store.h"
@@ -567,7 +568,7 @@ static int compare_and_judge(struct campaign *c)
 static int write_reports(struct campaign *c)
 {
     lua_State *L = c->L;
-    char err[3000], fmt[16], out_rel[1024], path[2048], tmp[2100], ref[128];
+    char err[3000], fmt[16], out_rel[1024], path[2048], ref[128];
     plan_list(L, "reports");
     int n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
@@ -576,27 +577,17 @@ static int write_reports(struct campaign *c)
         struct report_options o = {c->name, field_number(L, t, "sink", NAN), NULL, REPORT_MD};
         report_format_parse(field_string(L, t, "format", fmt, sizeof fmt), &o.format);
         if (*field_string(L, t, "reference", ref, sizeof ref)) o.reference = ref;
-        FILE *out = stdout;
+        const char *target = NULL;
         if (*field_string(L, t, "out", out_rel, sizeof out_rel)) {
             if (host_path(c->host, out_rel, path, sizeof path))
                 return script_error(c, "report", path);
-            snprintf(tmp, sizeof tmp, "%s.tmp", path);
-            out = fopen(tmp, "w");
-            if (!out) {
-                snprintf(err, sizeof err, "%s: cannot write: %s", path, strerror(errno));
-                return script_error(c, "report", err);
-            }
+            target = path;
         }
-        int rc = report_write(c->host->store, &o, out, err, sizeof err);
-        if (out != stdout) {
-            int bad = fclose(out) != 0;
-            if (rc || bad || rename(tmp, path) != 0) {
-                remove(tmp);
-                if (!rc) snprintf(err, sizeof err, "%s: write failed", path);
-                return script_error(c, "report", err);
-            }
-            printf("report written to %s\n", path);
-        }
+        struct outfile out;
+        if (outfile_open(&out, target, err, sizeof err)) return script_error(c, "report", err);
+        int rc = report_write(c->host->store, &o, out.f, err, sizeof err);
+        if (outfile_close(&out, rc == 0, err, sizeof err)) rc = -1;
+        if (rc == 0 && target) printf("report written to %s\n", target);
         if (rc) return script_error(c, "report", err);
         lua_pop(L, 1);
     }

@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "outfile.h"
 #include "report.h"
 #include "verbs.h"
 
@@ -66,35 +67,21 @@ int verb_report(int argc, char **argv)
         fprintf(stderr, "droptest report: unexpected argument '%s'\n", argv[optind]);
         return EXIT_BAD_INPUT;
     }
-    char err[1024], tmp[4096];
+    char err[2200];
     struct store *s;
     if (store_open(&s, path, STORE_READ_ONLY, STORE_BUSY_MS, err, sizeof err)) {
         fprintf(stderr, "droptest report: %s\n", err);
         return EXIT_BAD_INPUT;
     }
-    FILE *out = stdout;
-    if (out_path) {
-        snprintf(tmp, sizeof tmp, "%s.tmp", out_path);
-        out = fopen(tmp, "w");
-        if (!out) {
-            fprintf(stderr, "droptest report: --out %s: cannot write: %s\n", out_path,
-                    strerror(errno));
-            store_close(s);
-            return EXIT_BAD_INPUT;
-        }
+    struct outfile out;
+    if (outfile_open(&out, out_path, err, sizeof err)) {
+        fprintf(stderr, "droptest report: --out %s\n", err);
+        store_close(s);
+        return EXIT_BAD_INPUT;
     }
-    int rc = report_write(s, &o, out, err, sizeof err);
+    int rc = report_write(s, &o, out.f, err, sizeof err);
     store_close(s);
-    if (out_path) {
-        int bad = ferror(out);
-        if (fclose(out) != 0) bad = 1;
-        if (rc || bad || rename(tmp, out_path) != 0) {
-            if (!rc)
-                snprintf(err, sizeof err, "--out %s: write failed: %s", out_path, strerror(errno));
-            remove(tmp);
-            rc = -1;
-        }
-    }
+    if (outfile_close(&out, rc == 0, err, sizeof err)) rc = -1;
     if (rc) {
         fprintf(stderr, "droptest report: %s\n", err);
         return EXIT_BAD_INPUT;

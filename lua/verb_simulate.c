@@ -11,6 +11,7 @@
 
 #include "drop.h"
 #include "gearfile.h"
+#include "outfile.h"
 #include "report_units.h"
 #include "store.h"
 #include "verbs.h"
@@ -55,27 +56,23 @@ int verb_parse_number(const char *verb, const char *option, const char *text, co
 
 static int write_csv(const char *path, const struct drop_history *h)
 {
-    char tmp[4096];
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    FILE *f = fopen(tmp, "w");
-    if (!f) {
-        fprintf(stderr, "droptest simulate: --csv %s: cannot write: %s\n", path, strerror(errno));
+    struct outfile o;
+    char err[2200];
+    if (outfile_open(&o, path, err, sizeof err)) {
+        fprintf(stderr, "droptest simulate: --csv %s\n", err);
         return -1;
     }
     for (int c = 0; c < DROP_NCHANNELS; c++)
-        fprintf(f, "%s%s [%s]", c ? "," : "", drop_channels[c].name, drop_channels[c].unit);
-    fputc('\n', f);
+        fprintf(o.f, "%s%s [%s]", c ? "," : "", drop_channels[c].name, drop_channels[c].unit);
+    fputc('\n', o.f);
     for (size_t i = 0; i < h->n; i++) {
         const double *row = h->data + i * DROP_NCHANNELS;
         for (int c = 0; c < DROP_NCHANNELS; c++)
-            fprintf(f, "%s%.10g", c ? "," : "", row[c]);
-        fputc('\n', f);
+            fprintf(o.f, "%s%.10g", c ? "," : "", row[c]);
+        fputc('\n', o.f);
     }
-    int bad = ferror(f);
-    if (fclose(f) != 0) bad = 1;
-    if (bad || rename(tmp, path) != 0) {
-        fprintf(stderr, "droptest simulate: --csv %s: write failed: %s\n", path, strerror(errno));
-        remove(tmp);
+    if (outfile_close(&o, 1, err, sizeof err)) {
+        fprintf(stderr, "droptest simulate: --csv %s\n", err);
         return -1;
     }
     return 0;

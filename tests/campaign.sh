@@ -10,22 +10,7 @@ src=$2
 lua=$src/tests/lua
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-pass=0
-fail=0
-
-expect() {  # NAME CODE PATTERN -- COMMAND...
-  local name=$1 code=$2 pattern=$3
-  shift 4
-  local out rc
-  out=$("$@" 2>&1)
-  rc=$?
-  if [ "$rc" -eq "$code" ] && grep -Eq -- "$pattern" <<<"$out"; then
-    pass=$((pass + 1))
-  else
-    fail=$((fail + 1))
-    printf 'FAIL %s: exit %s (expected %s), output:\n%s\n' "$name" "$rc" "$code" "$out"
-  fi
-}
+. "$(dirname "$0")/lib.sh"
 q() { sqlite3 "$1" "$2"; }
 
 expect help 0 'usage: droptest run CAMPAIGN.lua' -- "$bin" run --help

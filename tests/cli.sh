@@ -8,23 +8,7 @@ src=$2
 gear=$src/campaigns/gears/paper_mlg.lua
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-pass=0
-fail=0
-
-# expect NAME CODE PATTERN -- COMMAND...: exit code CODE and PATTERN (grep -E) in stdout+stderr
-expect() {
-  local name=$1 code=$2 pattern=$3
-  shift 4
-  local out rc
-  out=$("$@" 2>&1)
-  rc=$?
-  if [ "$rc" -eq "$code" ] && grep -Eq -- "$pattern" <<<"$out"; then
-    pass=$((pass + 1))
-  else
-    fail=$((fail + 1))
-    printf 'FAIL %s: exit %s (expected %s), output:\n%s\n' "$name" "$rc" "$code" "$out"
-  fi
-}
+. "$(dirname "$0")/lib.sh"
 
 expect top-help 0 'simulate' -- "$bin" --help
 expect help-verb 0 'usage: droptest simulate' -- "$bin" help simulate

@@ -12,15 +12,9 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "bench.h"
 #include "drop.h"
 #include "gearfile.h"
-
-static double now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 /* Runs the campaign of n drops in a child; its wall time (s) and peak RSS (KiB). */
 static int campaign(const char *bin, const char *dir, int n, double *wall, long *rss)
@@ -31,7 +25,7 @@ static int campaign(const char *bin, const char *dir, int n, double *wall, long 
     snprintf(side, sizeof side, "%s-wal", db);
     remove(side);
     snprintf(param, sizeof param, "n=%d", n);
-    double t0 = now();
+    double t0 = bench_now();
     pid_t pid = fork();
     if (pid == 0) {
         freopen("/dev/null", "w", stdout);
@@ -45,7 +39,7 @@ static int campaign(const char *bin, const char *dir, int n, double *wall, long 
         fprintf(stderr, "bench_campaign: the %d-run campaign failed (status %d)\n", n, status);
         return -1;
     }
-    *wall = now() - t0;
+    *wall = bench_now() - t0;
     *rss = ru.ru_maxrss;
     remove(db);
     return 0;
@@ -68,14 +62,14 @@ int main(int argc, char **argv)
     struct drop_options o;
     drop_options_default(&o);
     o.duration = 0.6;
-    double t0 = now();
+    double t0 = bench_now();
     for (int i = 0; i < n; i++) { /* the campaign's sweep: 3 + 5 (i - 1) / n m/s */
         struct drop_condition c = {3.0 + 5.0 * i / n, 1.0, 0.0};
         struct drop_result r;
         if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) return 1;
         drop_result_free(&r);
     }
-    double bare = now() - t0, wall, wall100, wall10k;
+    double bare = bench_now() - t0, wall, wall100, wall10k;
     long rss, rss100, rss10k;
     if (campaign(argv[1], dir, n, &wall, &rss) || campaign(argv[1], dir, 100, &wall100, &rss100) ||
         campaign(argv[1], dir, 10000, &wall10k, &rss10k))

@@ -5,21 +5,9 @@
 #include <stdlib.h>
 #include <time.h>
 
+#include "bench.h"
 #include "drop.h"
 #include "gearfile.h"
-
-static double now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
-static int cmp(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
 
 int main(int argc, char **argv)
 {
@@ -42,9 +30,9 @@ int main(int argc, char **argv)
     struct drop_result r;
     for (int i = 0; i < n; i++) {
         struct drop_condition c = {speeds[i % nspeed], 1.0, 0.0};
-        double t0 = now();
+        double t0 = bench_now();
         int rc = drop_run(&g, DROP_THEORETICAL, &c, &o, &r);
-        ms[i] = 1e3 * (now() - t0);
+        ms[i] = 1e3 * (bench_now() - t0);
         if (rc) {
             fprintf(stderr, "bench_drop: %g m/s: %s\n", c.sink_speed, r.message);
             return 1;
@@ -53,7 +41,7 @@ int main(int argc, char **argv)
         steps += r.stats.steps;
         drop_result_free(&r);
     }
-    qsort(ms, (size_t)n, sizeof *ms, cmp);
+    qsort(ms, (size_t)n, sizeof *ms, bench_cmp);
     printf("theoretical drops: %d (%d rounds of 3-8 m/s), 0.6 s each, 1 kHz history\n", n, rounds);
     printf("per drop: min %.3f ms, median %.3f ms, p90 %.3f ms; %ld steps, %ld rhs\n", ms[0],
            ms[n / 2], ms[(int)(0.9 * n)], steps / n, rhs / n);

@@ -7,21 +7,9 @@
 #include <sys/stat.h>
 #include <time.h>
 
+#include "bench.h"
 #include "gearfile.h"
 #include "store.h"
-
-static double now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
-static int cmp(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
 
 int main(int argc, char **argv)
 {
@@ -45,9 +33,9 @@ int main(int argc, char **argv)
     for (int i = 0; i < n; i++) {
         struct drop_condition c = {3.0 + (i % 6), 1.0, 0.0};
         struct drop_result r;
-        double t0 = now();
+        double t0 = bench_now();
         if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) return 1;
-        double t1 = now();
+        double t1 = bench_now();
         struct store_run sr = {0,    &g, "paper_mlg.lua", NULL,   &c,      0.0,  "theoretical",
                                NULL, &r, o.rate,          o.rtol, t1 - t0, NULL, NULL,
                                NULL, 0};
@@ -55,7 +43,7 @@ int main(int argc, char **argv)
             fprintf(stderr, "bench_store: %s\n", err);
             return 1;
         }
-        double t2 = now();
+        double t2 = bench_now();
         sim[i] = 1e3 * (t1 - t0);
         put[i] = 1e3 * (t2 - t1);
         drop_result_free(&r);
@@ -63,8 +51,8 @@ int main(int argc, char **argv)
     store_close(s); /* checkpoints the WAL into the file */
     struct stat st;
     stat(path, &st);
-    qsort(sim, (size_t)n, sizeof *sim, cmp);
-    qsort(put, (size_t)n, sizeof *put, cmp);
+    qsort(sim, (size_t)n, sizeof *sim, bench_cmp);
+    qsort(put, (size_t)n, sizeof *put, bench_cmp);
     printf("runs: %d, 0.6 s at 1 kHz (601 samples x 13 channels), one transaction each\n", n);
     printf("per run: simulate median %.3f ms, store median %.3f ms (p90 %.3f ms); %.0f bytes\n",
            sim[n / 2], put[n / 2], put[(int)(0.9 * n)], (double)st.st_size / n);

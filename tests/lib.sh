@@ -1,0 +1,19 @@
+# Shared by the shell tests: expect NAME CODE PATTERN -- COMMAND... runs COMMAND and checks its
+# exit code is CODE and its output (stdout and stderr) matches PATTERN (grep -E). The caller
+# prints "$pass passed, $fail failed" at the end.
+pass=0
+fail=0
+
+expect() {
+  local name=$1 code=$2 pattern=$3
+  shift 4
+  local out rc
+  out=$("$@" 2>&1)
+  rc=$?
+  if [ "$rc" -eq "$code" ] && grep -Eq -- "$pattern" <<<"$out"; then
+    pass=$((pass + 1))
+  else
+    fail=$((fail + 1))
+    printf 'FAIL %s: exit %s (expected %s), output:\n%s\n' "$name" "$rc" "$code" "$out"
+  fi
+}
