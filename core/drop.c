@@ -108,6 +108,12 @@ enum {
     NROOT
 };
 
+struct twomass_eval {
+    double stroke, velocity, x2, v2, lift, a1, a2;
+    struct strut_forces s;
+    struct tire_forces t;
+};
+
 struct twomass {
     const struct gear *gear;
     double m1, m2; /* kg: the gear's, or the effective sprung mass of the reduced-mass drop */
@@ -120,15 +126,32 @@ struct twomass {
     const struct drop_options *o;
     int law_failed; /* the lift law failed: the right-hand side reports it to CVODE */
     char law_message[400];
+    /* the last evaluation, reused at the same (t, y, lift) */
+    int cached, cache_lift_on;
+    double cache_t, cache_y[4];
+    struct twomass_eval cache_e;
 };
 
-struct twomass_eval {
-    double stroke, velocity, x2, v2, lift, a1, a2;
-    struct strut_forces s;
-    struct tire_forces t;
-};
+static void twomass_eval_now(struct twomass *m, double t, const double *y, struct twomass_eval *e);
 
+/* CVODE asks for the quadratures and the event functions at the same converged point, one
+ * after the other: the forces there are computed once. */
 static void twomass_eval(struct twomass *m, double t, const double *y, struct twomass_eval *e)
+{
+    if (m->cached && t == m->cache_t && m->lift_on == m->cache_lift_on &&
+        memcmp(y, m->cache_y, sizeof m->cache_y) == 0) {
+        *e = m->cache_e;
+        return;
+    }
+    twomass_eval_now(m, t, y, e);
+    m->cached = 1;
+    m->cache_t = t;
+    m->cache_lift_on = m->lift_on;
+    memcpy(m->cache_y, y, sizeof m->cache_y);
+    m->cache_e = *e;
+}
+
+static void twomass_eval_now(struct twomass *m, double t, const double *y, struct twomass_eval *e)
 {
     e->stroke = y[S];
     e->velocity = y[VS];

@@ -12,10 +12,11 @@
 /* The migrations, embedded from db/migrations/ by cmake/embed.cmake; index i brings a file
  * from user_version i to i + 1. */
 extern const char store_migration_001_initial[], store_migration_002_views[],
-    store_migration_003_campaign_plans[], store_migration_004_metric_index[];
+    store_migration_003_campaign_plans[], store_migration_004_metric_index[],
+    store_migration_005_history_blob[];
 static const char *const migrations[STORE_SCHEMA_VERSION] = {
     store_migration_001_initial, store_migration_002_views, store_migration_003_campaign_plans,
-    store_migration_004_metric_index};
+    store_migration_004_metric_index, store_migration_005_history_blob};
 
 enum stmt {
     S_BEGIN,
@@ -30,9 +31,7 @@ enum stmt {
     S_RUN_INSERT,
     S_METRIC_INSERT,
     S_HISTORY_INSERT,
-    S_CHANNEL_INSERT,
     S_HISTORY_GET,
-    S_CHANNELS_GET,
     S_CAMPAIGN_INSERT,
     S_CAMPAIGN_LATEST,
     S_CAMPAIGN_END,
@@ -71,12 +70,9 @@ static const char *const stmt_sql[S_COUNT] = {
                      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, "
                      "?15, ?16, ?17, ?18, ?19)",
     [S_METRIC_INSERT] = "INSERT INTO metric (run_id, name, value, unit) VALUES (?1, ?2, ?3, ?4)",
-    [S_HISTORY_INSERT] = "INSERT INTO history (run_id, samples, rate) VALUES (?1, ?2, ?3)",
-    [S_CHANNEL_INSERT] = "INSERT INTO history_channel (run_id, position, name, unit, data) "
+    [S_HISTORY_INSERT] = "INSERT INTO history (run_id, samples, rate, channels, data) "
                          "VALUES (?1, ?2, ?3, ?4, ?5)",
-    [S_HISTORY_GET] = "SELECT samples FROM history WHERE run_id = ?1",
-    [S_CHANNELS_GET] = "SELECT name, unit, data FROM history_channel WHERE run_id = ?1 "
-                       "ORDER BY position",
+    [S_HISTORY_GET] = "SELECT samples, channels, data FROM history WHERE run_id = ?1",
     [S_CAMPAIGN_INSERT] = "INSERT INTO campaign (name, script, script_sha256, started_at, "
                           "status, droptest_version, host, parameters) "
                           "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
@@ -135,6 +131,9 @@ static const char *const stmt_sql[S_COUNT] = {
 struct store {
     sqlite3 *db;
     sqlite3_stmt *st[S_COUNT];
+    char *channels;      /* the JSON naming drop_channels, as history.channels holds it */
+    unsigned char *blob; /* the history being written, kept from run to run */
+    size_t blob_cap;
     int busy_ms;
     char path[1024];
 };
@@ -303,6 +302,19 @@ int store_open(struct store **out, const char *path, enum store_mode mode, int b
              errlen) ||
         migrate(s, mode, version, err, errlen))
         goto fail;
+    cJSON *list = cJSON_CreateArray();
+    for (int c = 0; c < DROP_NCHANNELS; c++) {
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddStringToObject(o, "name", drop_channels[c].name);
+        cJSON_AddStringToObject(o, "unit", drop_channels[c].unit);
+        cJSON_AddItemToArray(list, o);
+    }
+    s->channels = cJSON_PrintUnformatted(list);
+    cJSON_Delete(list);
+    if (!s->channels) {
+        snprintf(err, errlen, "%s: out of memory", path);
+        goto fail;
+    }
     for (int i = 0; i < S_COUNT; i++) {
         if (sqlite3_prepare_v3(s->db, stmt_sql[i], -1, SQLITE_PREPARE_PERSISTENT, &s->st[i],
                                NULL) != SQLITE_OK) {
@@ -704,43 +716,46 @@ static int condition_id(struct store *s, const struct drop_condition *c, double 
     return 0;
 }
 
-/* Channel c of the history as little-endian IEEE-754 binary64 bytes. */
-static unsigned char *channel_blob(const struct drop_history *h, int c)
+/* The history's channels one after the other, as little-endian IEEE-754 binary64 bytes, in
+ * the store's buffer: reused from run to run, so that a campaign does not allocate and give
+ * back 60 kB at every run. */
+static unsigned char *history_blob(struct store *s, const struct drop_history *h)
 {
-    unsigned char *b = malloc(h->n * 8 + 1);
-    if (!b) return NULL;
-    for (size_t i = 0; i < h->n; i++) {
-        uint64_t u;
-        memcpy(&u, &h->data[i * DROP_NCHANNELS + (size_t)c], 8);
-        for (int k = 0; k < 8; k++)
-            b[i * 8 + (size_t)k] = (unsigned char)(u >> (8 * k));
+    size_t need = h->n * DROP_NCHANNELS * 8 + 1;
+    if (need > s->blob_cap) {
+        unsigned char *grown = realloc(s->blob, need);
+        if (!grown) return NULL;
+        s->blob = grown;
+        s->blob_cap = need;
     }
-    return b;
+    unsigned char *p = s->blob;
+    for (int c = 0; c < DROP_NCHANNELS; c++) {
+        for (size_t i = 0; i < h->n; i++, p += 8) {
+            uint64_t u;
+            memcpy(&u, &h->data[i * DROP_NCHANNELS + (size_t)c], 8);
+            for (int k = 0; k < 8; k++)
+                p[k] = (unsigned char)(u >> (8 * k));
+        }
+    }
+    return s->blob;
 }
 
 static int put_history(struct store *s, int64_t run, const struct drop_history *h, double rate,
                        char *err, size_t errlen)
 {
+    unsigned char *blob = history_blob(s, h);
+    if (!blob) {
+        snprintf(err, errlen, "%s: out of memory for a history of %zu samples", s->path, h->n);
+        return -1;
+    }
     sqlite3_stmt *st = s->st[S_HISTORY_INSERT];
     sqlite3_bind_int64(st, 1, run);
     sqlite3_bind_int64(st, 2, (sqlite3_int64)h->n);
     bind_real(st, 3, rate > 0.0 ? rate : NAN);
-    if (step_done(s, S_HISTORY_INSERT, "storing the time history", err, errlen)) return -1;
-    for (int c = 0; c < DROP_NCHANNELS; c++) {
-        unsigned char *blob = channel_blob(h, c);
-        if (!blob) {
-            snprintf(err, errlen, "%s: out of memory for a channel of %zu samples", s->path, h->n);
-            return -1;
-        }
-        st = s->st[S_CHANNEL_INSERT];
-        sqlite3_bind_int64(st, 1, run);
-        sqlite3_bind_int(st, 2, c);
-        bind_text(st, 3, drop_channels[c].name);
-        bind_text(st, 4, drop_channels[c].unit);
-        sqlite3_bind_blob64(st, 5, blob, h->n * 8, free);
-        if (step_done(s, S_CHANNEL_INSERT, "storing the time history", err, errlen)) return -1;
-    }
-    return 0;
+    sqlite3_bind_text(st, 4, s->channels, -1, SQLITE_STATIC);
+    /* static: the buffer outlives the step, and the bindings are cleared after it */
+    sqlite3_bind_blob64(st, 5, blob, h->n * DROP_NCHANNELS * 8, SQLITE_STATIC);
+    return step_done(s, S_HISTORY_INSERT, "storing the time history", err, errlen);
 }
 
 int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id, char *err,
@@ -819,46 +834,58 @@ fail:
 int store_get_history(struct store *s, int64_t run_id, struct drop_history *h, int *channels,
                       char *err, size_t errlen)
 {
-    int64_t n;
     memset(h, 0, sizeof *h);
     *channels = 0;
-    sqlite3_bind_int64(s->st[S_HISTORY_GET], 1, run_id);
-    int found = step_id(s, S_HISTORY_GET, &n, "reading the time history", err, errlen);
-    if (found <= 0) {
-        if (found == 0)
+    sqlite3_stmt *st = s->st[S_HISTORY_GET];
+    sqlite3_bind_int64(st, 1, run_id);
+    int rc = sqlite3_step(st), result = -1;
+    if (rc != SQLITE_ROW) {
+        if (rc == SQLITE_DONE)
             snprintf(err, errlen, "%s: run %lld has no stored time history", s->path,
                      (long long)run_id);
-        return -1;
+        else
+            db_fail(s, "reading the time history", err, errlen);
+        goto out;
     }
-    h->data = calloc((size_t)n * DROP_NCHANNELS + 1, sizeof *h->data);
+    size_t n = (size_t)sqlite3_column_int64(st, 0);
+    cJSON *names = cJSON_Parse((const char *)sqlite3_column_text(st, 1));
+    const unsigned char *b = sqlite3_column_blob(st, 2);
+    size_t len = (size_t)sqlite3_column_bytes(st, 2);
+    int stored = cJSON_GetArraySize(names);
+    if (!names || !b || len < (size_t)stored * n * 8) {
+        snprintf(err, errlen, "%s: run %lld: a damaged time history", s->path, (long long)run_id);
+        cJSON_Delete(names);
+        goto out;
+    }
+    h->data = calloc(n * DROP_NCHANNELS + 1, sizeof *h->data);
     if (!h->data) {
-        snprintf(err, errlen, "%s: out of memory for %lld samples", s->path, (long long)n);
-        return -1;
+        snprintf(err, errlen, "%s: out of memory for %zu samples", s->path, n);
+        cJSON_Delete(names);
+        goto out;
     }
-    h->n = h->cap = (size_t)n;
-    sqlite3_stmt *st = s->st[S_CHANNELS_GET];
-    sqlite3_bind_int64(st, 1, run_id);
-    int rc, c = 0;
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW && c < DROP_NCHANNELS) {
-        const unsigned char *b = sqlite3_column_blob(st, 2);
-        size_t len = (size_t)sqlite3_column_bytes(st, 2);
-        for (size_t i = 0; i < (size_t)n && (i + 1) * 8 <= len; i++) {
-            uint64_t u = 0;
-            for (int k = 0; k < 8; k++)
-                u |= (uint64_t)b[i * 8 + (size_t)k] << (8 * k);
-            memcpy(&h->data[i * DROP_NCHANNELS + (size_t)c], &u, 8);
+    h->n = h->cap = n;
+    /* each stored channel into the place of the channel of that name */
+    for (int k = 0; k < stored; k++) {
+        const char *name = cJSON_GetStringValue(
+            cJSON_GetObjectItemCaseSensitive(cJSON_GetArrayItem(names, k), "name"));
+        for (int c = 0; name && c < DROP_NCHANNELS; c++) {
+            if (strcmp(name, drop_channels[c].name) != 0) continue;
+            const unsigned char *p = b + (size_t)k * n * 8;
+            for (size_t i = 0; i < n; i++, p += 8) {
+                uint64_t u = 0;
+                for (int q = 0; q < 8; q++)
+                    u |= (uint64_t)p[q] << (8 * q);
+                memcpy(&h->data[i * DROP_NCHANNELS + (size_t)c], &u, 8);
+            }
+            (*channels)++;
         }
-        c++;
     }
+    cJSON_Delete(names);
+    result = 0;
+out:
     sqlite3_reset(st);
     sqlite3_clear_bindings(st);
-    if (rc != SQLITE_DONE && rc != SQLITE_ROW) {
-        free(h->data);
-        h->data = NULL;
-        return db_fail(s, "reading the time history", err, errlen);
-    }
-    *channels = c;
-    return 0;
+    return result;
 }
 
 int store_put_comparison(struct store *s, int64_t reference_run, int64_t candidate_run, char *err,

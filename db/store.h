@@ -17,7 +17,7 @@
 #include "drop.h"
 
 #define STORE_DEFAULT_PATH   "droptest.db"
-#define STORE_SCHEMA_VERSION 4
+#define STORE_SCHEMA_VERSION 5
 #define STORE_APPLICATION_ID 0x44524f50 /* "DROP" */
 #define STORE_BUSY_MS        5000
 

@@ -468,6 +468,8 @@ static int carry_out_run(struct campaign *c, int t, int index)
     lua_pop(L, 1);
 
     struct drop_condition dc = stored_condition(&k);
+    struct drop_options defaults; /* what the run used where its table was silent */
+    drop_options_default(&defaults);
     struct store_run sr = {.campaign_id = c->host->campaign_id,
                            .gear = &g->g,
                            .gear_origin = g->origin,
@@ -477,8 +479,8 @@ static int carry_out_run(struct campaign *c, int t, int index)
                            .source = model_name,
                            .label = *label ? label : NULL,
                            .result = held,
-                           .rate = field_number(L, t, "rate", 1000.0),
-                           .rtol = field_number(L, t, "rtol", 1e-6),
+                           .rate = field_number(L, t, "rate", defaults.rate),
+                           .rtol = field_number(L, t, "rtol", defaults.rtol),
                            .wall_time = wall,
                            .plan_key = key,
                            .tag = *k.tag ? k.tag : NULL,

@@ -46,6 +46,7 @@ static void free_fall_reaches_sqrt_2gh_at_contact(void **state)
     load_paper(&g);
     drop_options_default(&o);
     o.keep_history = 0;
+    o.rtol = 1e-9; /* the law is exact: what is left is the solver's tolerance */
     run_ok(&g, DROP_THEORETICAL, (struct drop_condition){0.0, 0.0, 0.5}, &o, &r);
     /* v = sqrt(2 g h) after t = sqrt(2 h / g): free fall, no lift before touchdown */
     assert_rel(r.metrics.v[METRIC_SINK_SPEED_CONTACT], sqrt(2 * DROP_G * 0.5), 1e-6);
@@ -236,7 +237,7 @@ static void undamped_linear_springs_match_the_modal_solution(void **state)
     gear_free(&g);
 }
 
-static void figures_agree_between_rtol_1e6_and_1e9(void **state)
+static void figures_agree_between_rtol_1e6_or_1e5_and_1e9(void **state)
 {
     (void)state;
     static const enum metric figures[] = {METRIC_MAX_CG_DISPLACEMENT, METRIC_MAX_STROKE,
@@ -251,14 +252,19 @@ static void figures_agree_between_rtol_1e6_and_1e9(void **state)
     lo.keep_history = 0;
     hi = lo;
     hi.rtol = 1e-9;
-    for (double v = 4.0; v <= 7.0; v += 1.0) {
-        run_ok(&g, DROP_THEORETICAL, (struct drop_condition){v, 1.0, 0.0}, &lo, &a);
-        run_ok(&g, DROP_THEORETICAL, (struct drop_condition){v, 1.0, 0.0}, &hi, &b);
-        for (size_t i = 0; i < sizeof figures / sizeof figures[0]; i++) {
-            double x = a.metrics.v[figures[i]], y = b.metrics.v[figures[i]];
-            if (rel(x, y) >= 1e-3)
-                fail_msg("%s at %g m/s: %g (rtol 1e-6) against %g (rtol 1e-9)",
-                         metric_info[figures[i]].key, v, x, y);
+    /* rtol 1e-6 (the default) as the issue asks, and 1e-5, each against rtol 1e-9 */
+    const double tolerances[] = {1e-6, 1e-5};
+    for (int k = 0; k < 2; k++) {
+        lo.rtol = tolerances[k];
+        for (double v = 3.0; v <= 8.0; v += 1.0) {
+            run_ok(&g, DROP_THEORETICAL, (struct drop_condition){v, 1.0, 0.0}, &lo, &a);
+            run_ok(&g, DROP_THEORETICAL, (struct drop_condition){v, 1.0, 0.0}, &hi, &b);
+            for (size_t i = 0; i < sizeof figures / sizeof figures[0]; i++) {
+                double x = a.metrics.v[figures[i]], y = b.metrics.v[figures[i]];
+                if (rel(x, y) >= 1e-3)
+                    fail_msg("%s at %g m/s: %g (rtol %g) against %g (rtol 1e-9)",
+                             metric_info[figures[i]].key, v, x, lo.rtol, y);
+            }
         }
     }
     drop_result_free(&a);
@@ -342,7 +348,7 @@ int main(void)
         cmocka_unit_test(energy_balance_closes_within_0_1_percent),
         cmocka_unit_test(at_rest_the_air_force_carries_the_weight),
         cmocka_unit_test(undamped_linear_springs_match_the_modal_solution),
-        cmocka_unit_test(figures_agree_between_rtol_1e6_and_1e9),
+        cmocka_unit_test(figures_agree_between_rtol_1e6_or_1e5_and_1e9),
         cmocka_unit_test(reduced_mass_without_lift_is_the_theoretical_free_drop),
         cmocka_unit_test(reduced_mass_converges_on_the_cfr_23_725_formula),
         cmocka_unit_test(bad_conditions_are_refused_with_the_parameter),

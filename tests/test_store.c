@@ -134,7 +134,13 @@ static void an_old_file_is_migrated_and_keeps_its_runs(void **state)
                      "INSERT INTO condition VALUES (1, 5, 1, 0, 9400, 0, 0);"
                      "INSERT INTO run (gear_id, condition_id, source_id, status, started_at) "
                      "VALUES (1, 1, 1, 'ok', '2026-01-01T00:00:00Z');"
-                     "INSERT INTO metric VALUES (1, 'max_stroke', 0.42, 'm');",
+                     "INSERT INTO metric VALUES (1, 'max_stroke', 0.42, 'm');"
+                     /* two channels of three samples, one row each, as version 1 kept them:
+                      * time 0, 0.5, 1 s and stroke 0.1, 0.2, 0.3 m (binary64, little-endian) */
+                     "INSERT INTO history VALUES (1, 3, 2);"
+                     "INSERT INTO history_channel (run_id, position, name, unit, data) VALUES "
+                     "(1, 0, 'time', 's', x'0000000000000000000000000000e03f000000000000f03f'),"
+                     "(1, 1, 'stroke', 'm', x'9a9999999999b93f9a9999999999c93f333333333333d33f');",
                      NULL, NULL, NULL),
         SQLITE_OK);
     sqlite3_close(db);
@@ -145,6 +151,17 @@ static void an_old_file_is_migrated_and_keeps_its_runs(void **state)
     assert_int_equal(query_int(store_db(s), "SELECT count(*) FROM run_overview "
                                             "WHERE max_stroke = 0.42"),
                      1);
+    /* version 5 keeps the history in one BLOB: the old channels come back exactly */
+    struct drop_history h;
+    int channels;
+    char err[512];
+    if (store_get_history(s, 1, &h, &channels, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(channels, 2);
+    assert_int_equal(h.n, 3);
+    assert_true(h.data[2 * DROP_NCHANNELS + DROP_CH_TIME] == 1.0);
+    assert_true(h.data[1 * DROP_NCHANNELS + DROP_CH_STROKE] == 0.2);
+    assert_true(h.data[2 * DROP_NCHANNELS + DROP_CH_STROKE] == 0.3);
+    free(h.data);
     store_close(s);
 }
 
@@ -381,9 +398,8 @@ static void sigkill_mid_series_leaves_every_finished_run_whole(void **state)
                                "(SELECT count(*) FROM metric m WHERE m.run_id = r.run_id) < 15"),
                      0);
     assert_int_equal(query_int(db, "SELECT count(*) FROM run r LEFT JOIN history h USING (run_id) "
-                                   "WHERE h.samples IS NULL OR (SELECT count(*) FROM "
-                                   "history_channel c WHERE c.run_id = r.run_id AND "
-                                   "length(c.data) = 8 * h.samples) <> 13"),
+                                   "WHERE h.samples IS NULL OR json_array_length(h.channels) <> 13 "
+                                   "OR length(h.data) <> 8 * 13 * h.samples"),
                      0);
     store_close(s);
 }

@@ -25,6 +25,7 @@ static int campaign(const char *bin, const char *dir, int n, double *wall, long 
     snprintf(side, sizeof side, "%s-wal", db);
     remove(side);
     snprintf(param, sizeof param, "n=%d", n);
+    sync(); /* the last campaign's dirty pages written out first: they are not this one's */
     double t0 = bench_now();
     pid_t pid = fork();
     if (pid == 0) {
@@ -62,6 +63,7 @@ int main(int argc, char **argv)
     struct drop_options o;
     drop_options_default(&o);
     o.duration = 0.6;
+    sync();
     double t0 = bench_now();
     for (int i = 0; i < n; i++) { /* the campaign's sweep: 3 + 5 (i - 1) / n m/s */
         struct drop_condition c = {3.0 + 5.0 * i / n, 1.0, 0.0};
