@@ -87,6 +87,21 @@ expect resume-says 0 '^resuming campaign 1 \(series\)$' -- cat "$tmp/resume.out"
 expect "resume-keeps-$before" 0 "300 runs \(0 failed, $before kept from before\)" -- cat "$tmp/resume.out"
 expect resume-complete 0 '^300\|300\|1\|completed$' -- q "$tmp/series.db" "SELECT count(*), count(DISTINCT plan_key), count(DISTINCT campaign_id), (SELECT status FROM campaign) FROM run"
 
+# Ctrl-C: stops between runs, exit 130, the campaign stored as interrupted; --resume goes on
+"$bin" run "$lua/series.lua" --db "$tmp/int.db" --param n=3000 >"$tmp/int.out" 2>&1 &
+pid=$!
+for _ in $(seq 1 3000); do
+  n=$(sqlite3 "$tmp/int.db" "SELECT count(*) FROM run" 2>/dev/null || echo 0)
+  [ "${n:-0}" -ge 30 ] && break
+  sleep 0.01
+done
+kill -INT "$pid"
+wait "$pid"
+expect sigint-code 0 '^130$' -- echo "$?"
+expect sigint-said 0 'interrupted after [0-9]+ runs; --resume continues it' -- cat "$tmp/int.out"
+expect sigint-stored 0 '^interrupted\|interrupted after' -- q "$tmp/int.db" "SELECT status, message FROM campaign"
+expect sigint-resume 0 '3000 runs \(0 failed, [0-9]+ kept from before\)' -- "$bin" run "$lua/series.lua" --db "$tmp/int.db" --param n=3000 --resume
+
 # the shipped campaigns
 camp=$src/campaigns
 expect paper-tables 0 '\| \\\|Theoretical simulation \(paper\) - Drop test\\\| / Drop test x 100% \| 0.22% \| 0.05% \| 2.65% \| 3.30% \| - \|' -- "$bin" run "$camp/paper_tables.lua" --db "$tmp/shipped.db"
