@@ -335,6 +335,8 @@ void store_close(struct store *s)
     for (int i = 0; i < S_COUNT; i++)
         sqlite3_finalize(s->st[i]);
     sqlite3_close(s->db);
+    cJSON_free(s->channels);
+    free(s->blob);
     free(s);
 }
 
