@@ -12,6 +12,15 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 . "$(dirname "$0")/lib.sh"
 q() { sqlite3 "$1" "$2"; }
+# wait_runs DB N: until the campaign writing DB has committed N runs (30 s at most)
+wait_runs() {
+  local n
+  for _ in $(seq 1 3000); do
+    n=$(sqlite3 "$1" "SELECT count(*) FROM run" 2>/dev/null || echo 0)
+    [ "${n:-0}" -ge "$2" ] && return 0
+    sleep 0.01
+  done
+}
 
 expect help 0 'usage: droptest run CAMPAIGN.lua' -- "$bin" run --help
 expect api 0 '^api: ok$' -- "$bin" run "$lua/api.lua" --db "$tmp/api.db" --param speed=6
@@ -73,11 +82,7 @@ expect dry-nothing 0 '^none$' -- bash -c "ls '$tmp'/dry.db* 2>/dev/null || echo 
 # --resume after SIGKILL: the finished runs are kept, nothing finished is redone
 "$bin" run "$lua/series.lua" --db "$tmp/series.db" >/dev/null 2>&1 &
 pid=$!
-for _ in $(seq 1 3000); do
-  n=$(sqlite3 "$tmp/series.db" "SELECT count(*) FROM run" 2>/dev/null || echo 0)
-  [ "${n:-0}" -ge 40 ] && break
-  sleep 0.01
-done
+wait_runs "$tmp/series.db" 40
 kill -9 "$pid" 2>/dev/null
 wait "$pid" 2>/dev/null
 before=$(sqlite3 "$tmp/series.db" "SELECT count(*) FROM run")
@@ -90,11 +95,7 @@ expect resume-complete 0 '^300\|300\|1\|completed$' -- q "$tmp/series.db" "SELEC
 # Ctrl-C: stops between runs, exit 130, the campaign stored as interrupted; --resume goes on
 "$bin" run "$lua/series.lua" --db "$tmp/int.db" --param n=3000 >"$tmp/int.out" 2>&1 &
 pid=$!
-for _ in $(seq 1 3000); do
-  n=$(sqlite3 "$tmp/int.db" "SELECT count(*) FROM run" 2>/dev/null || echo 0)
-  [ "${n:-0}" -ge 30 ] && break
-  sleep 0.01
-done
+wait_runs "$tmp/int.db" 30
 kill -INT "$pid"
 wait "$pid"
 expect sigint-code 0 '^130$' -- echo "$?"
