@@ -23,7 +23,9 @@ static void usage(FILE *f)
           f);
     for (const struct verb *v = verbs; v->name; v++)
         fprintf(f, "  %-10s %s\n", v->name, v->summary);
-    fputs("\nExit codes: 0 ok, 1 a run failed, 2 bad arguments or input.\n", f);
+    fputs("\nExit codes: 0 ok, 1 a run failed, 2 bad arguments or input; run also 1 a criterion\n"
+          "failed, 3 runs failed, 130 interrupted.\n",
+          f);
 }
 
 int main(int argc, char **argv)
