@@ -75,6 +75,10 @@ expect lazy-stored 0 '^4\|2\|8$' -- q "$tmp/lazy.db" "SELECT count(DISTINCT cond
 expect lazy-bad-first 2 'lazy_bad_first.lua:3: sink_speed = 40 m/s: expected 0 to 20 m/s' -- "$bin" run "$lua/lazy_bad_first.lua" --dry-run
 expect lazy-bad 2 'sink_speed = 25 m/s: expected 0 to 20 m/s' -- "$bin" run "$lua/lazy_bad.lua" --db "$tmp/lazybad.db"
 
+# the progress line: on a terminal (script gives the run one), not when stderr is a pipe
+expect progress-tty 0 '8 / 8 runs, 0 failed, ETA [0-9]+ s' -- script -qec "'$bin' run '$lua/lazy.lua' --db '$tmp/tty.db'" /dev/null
+expect progress-pipe 1 '^0$' -- bash -c "'$bin' run '$lua/lazy.lua' --db '$tmp/tty2.db' 2>&1 | grep -c ETA"
+
 # --dry-run writes nothing
 expect dry-run 0 'runs: 4' -- "$bin" run "$lua/api.lua" --db "$tmp/dry.db" --dry-run --param speed=6
 expect dry-nothing 0 '^none$' -- bash -c "ls '$tmp'/dry.db* 2>/dev/null || echo none"
