@@ -482,8 +482,13 @@ end
 -- A user metric: fn(result) returns a number (SI), stored as metric `name` with `unit`.
 function M.metric(name, unit, fn)
   if type(unit) == "function" then unit, fn = "1", unit end
-  if type(name) ~= "string" or not name:match("^[%a_][%w_]*$") then
-    fail(2, "droptest.metric: name must be an identifier, got %s", tostring(name))
+  if type(name) ~= "string" or not name:match("^[%a_][%w_]*$") or #name > 63 then
+    fail(2, "droptest.metric: name must be an identifier of at most 63 characters, got %s",
+         tostring(name))
+  end
+  if #plan.metrics >= 64 then fail(2, "droptest.metric: at most 64 user metrics") end
+  if type(unit) == "string" and #unit > 15 then
+    fail(2, "droptest.metric: unit '%s': at most 15 characters", unit)
   end
   if core.is_metric(name) then fail(2, "droptest.metric: '%s' is a built-in metric", name) end
   if type(fn) ~= "function" then fail(2, "droptest.metric: expected a function of a result") end

@@ -89,6 +89,9 @@ dt.metric("peak_deceleration", "m/s2", function(res)
   return peak
 end)
 
+raises("name must be an identifier", dt.metric, "2fast", function() return 1 end)
+raises("is a built-in metric", dt.metric, "max_stroke", function() return 1 end)
+
 -- the plan
 dt.runs { gear = gear, conditions = dt.sweep { sink_speed = {5, 6} }, models = {"theoretical", "reduced-mass"} }
 dt.measured { gear = gear, condition = c, figures = { max_stroke = "423.60 mm", max_cg_displacement = "489.36 mm" } }
