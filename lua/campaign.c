@@ -247,11 +247,10 @@ static int compare_values(double v, const char *op, double limit)
 }
 
 /* The value of a metric or condition criterion for a run. */
-static double criterion_value(struct campaign *c, int crit, const char *kind, const char *quantity,
+static double criterion_value(struct campaign *c, const char *kind, const char *quantity,
                               const struct lcondition *k, int64_t run_id)
 {
     lua_State *L = c->L;
-    (void)crit;
     if (strcmp(kind, "condition") == 0) {
         if (strcmp(quantity, "sink_speed") == 0) return k->sink_speed;
         if (strcmp(quantity, "lift_ratio") == 0) return k->lift_ratio;
@@ -285,7 +284,7 @@ static void run_verdicts(struct campaign *c, int64_t run_id, const char *source,
                       (!*tag || strcmp(tag, k->tag) == 0);
         if (applies) {
             double v = criterion_value(
-                c, i, kind, field_string(L, t, "quantity", quantity, sizeof quantity), k, run_id);
+                c, kind, field_string(L, t, "quantity", quantity, sizeof quantity), k, run_id);
             int passed = compare_values(v, field_string(L, t, "op", op, sizeof op),
                                         field_number(L, t, "limit", NAN));
             if (store_put_verdict(c->host->store, (int64_t)field_number(L, t, "id", 0), run_id, v,

@@ -1,9 +1,7 @@
 /* droptest report: the Tables 3-4 comparison of a campaign, from the database. */
-#include <errno.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdio.h>
-#include <string.h>
 
 #include "outfile.h"
 #include "report.h"

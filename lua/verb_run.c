@@ -1,4 +1,5 @@
 /* droptest run: carries out a campaign script (docs/lua-api.md) and stores everything. */
+#include <cjson/cJSON.h>
 #include <errno.h>
 #include <getopt.h>
 #include <lauxlib.h>
@@ -72,20 +73,15 @@ static char *read_text(const char *path, char *err, size_t errlen)
     return text;
 }
 
-/* The plan's JSON-free parameters as a JSON object, for the campaign row. */
-static void params_json(const struct host *h, char *out, size_t n)
+/* The command line's parameters as a JSON object, for the campaign row (malloc'd, or NULL). */
+static char *params_json(const struct host *h)
 {
-    size_t len = (size_t)snprintf(out, n, "{");
-    for (int i = 0; i < h->nparams && len < n; i++) {
-        len += (size_t)snprintf(out + len, n - len, "%s\"", i ? "," : "");
-        for (const char *p = h->param_name[i]; *p && len + 2 < n; p++)
-            if (*p != '"' && *p != '\\') out[len++] = *p;
-        len += (size_t)snprintf(out + len, n - len, "\":\"");
-        for (const char *p = h->param_value[i]; *p && len + 2 < n; p++)
-            if (*p != '"' && *p != '\\') out[len++] = *p;
-        len += (size_t)snprintf(out + len, n - len, "\"");
-    }
-    if (len < n) snprintf(out + len, n - len, "}");
+    cJSON *o = cJSON_CreateObject();
+    for (int i = 0; i < h->nparams; i++)
+        cJSON_AddStringToObject(o, h->param_name[i], h->param_value[i]);
+    char *text = cJSON_PrintUnformatted(o);
+    cJSON_Delete(o);
+    return text;
 }
 
 /* Records a script error on a campaign row (opening the store for it when needed). */
@@ -267,8 +263,7 @@ int verb_run(int argc, char **argv)
         fprintf(stderr, "droptest run: %s\n", err);
         goto out;
     }
-    char params[4096];
-    params_json(&h, params, sizeof params);
+    char *params = params_json(&h);
     int found = 0;
     if (resume) {
         found = store_campaign_resumable(h.store, name, script, &h.campaign_id, err, sizeof err);
@@ -281,8 +276,10 @@ int verb_run(int argc, char **argv)
         else
             printf("nothing to resume for %s: a new campaign\n", name);
     }
-    if (!found &&
-        store_campaign_begin(h.store, name, script, params, &h.campaign_id, err, sizeof err)) {
+    int begun = found || store_campaign_begin(h.store, name, script, params, &h.campaign_id, err,
+                                              sizeof err) == 0;
+    cJSON_free(params);
+    if (!begun) {
         fprintf(stderr, "droptest run: %s\n", err);
         goto out;
     }
