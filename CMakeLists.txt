@@ -28,7 +28,7 @@ pkg_check_modules(NETTLE REQUIRED IMPORTED_TARGET nettle)  # nettle-dev: SHA-256
 # core/: the physics and the run engine. Knows nothing of Lua or SQLite.
 add_library(droptest_core STATIC
   core/table.c core/strut.c core/tire.c core/gear.c
-  core/sunfast.c core/solver.c core/metrics.c core/drop.c)
+  core/sunfast.c core/solver.c core/metrics.c core/drop.c core/rig.c core/rigmodel.c)
 target_include_directories(droptest_core PUBLIC core)
 target_link_libraries(droptest_core PUBLIC
   SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
@@ -61,7 +61,7 @@ target_link_libraries(droptest_store PUBLIC droptest_core PkgConfig::SQLITE PkgC
 target_include_directories(droptest_store PUBLIC ${CJSON_INCLUDE_DIRS})
 
 # lua/: the host, the sandbox and the gear-file loader.
-add_library(droptest_host STATIC lua/sandbox.c lua/gearfile.c lua/ldroptest.c lua/campaign.c
+add_library(droptest_host STATIC lua/sandbox.c lua/fields.c lua/gearfile.c lua/rigfile.c lua/ldroptest.c lua/campaign.c
   lua/outfile.c
   lua/verb_simulate.c lua/verb_sql.c lua/verb_report.c lua/verb_run.c
   ${CMAKE_BINARY_DIR}/lua_library.c)

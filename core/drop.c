@@ -19,12 +19,23 @@ const struct drop_channel_info drop_channels[DROP_NCHANNELS] = {
     [DROP_CH_LIMIT_FORCE] = {"limit_force", "N", "stroke-limit force F_l (Eq. 6)"},
     [DROP_CH_STRUT_FORCE] = {"strut_force", "N", "strut force F_a + F_h + F_f + F_l"},
     [DROP_CH_TIRE_FORCE] = {"tire_force", "N", "tire vertical force F_t (Eq. 5)"},
-    [DROP_CH_LIFT] = {"lift", "N", "lift on the sprung mass"},
+    [DROP_CH_LIFT] = {"lift", "N", "lift on the sprung mass (the rig: pad force F_L, Eq. 8)"},
+    [DROP_CH_PISTON_TRAVEL] = {"piston_travel", "m",
+                               "lift-actuator piston travel y_L, down from its top stop"},
+    [DROP_CH_ACTUATOR_PRESSURE] = {"actuator_pressure", "Pa",
+                                   "lift-actuator gauge pressure p (Eq. 16)"},
+    [DROP_CH_DRAG_FORCE] = {"drag_force", "N",
+                            "platform drag force on the tire D, rearward positive"},
+    [DROP_CH_WHEEL_SPEED] = {"wheel_speed", "rad/s", "wheel speed omega, rolling forward"},
+    [DROP_CH_SLIP] = {"slip", "1", "tire-platform slip ratio"},
+    [DROP_CH_FORE_AFT_DEFLECTION] = {"fore_aft_deflection", "m",
+                                     "axle deflection normal to the strut, forward positive"},
 };
 
 static const char *const model_names[DROP_MODEL_COUNT] = {
     [DROP_THEORETICAL] = "theoretical",
     [DROP_REDUCED_MASS] = "reduced-mass",
+    [DROP_RIG] = "rig",
 };
 
 const char *drop_model_name(enum drop_model m)
@@ -70,6 +81,17 @@ int drop_condition_check(const struct drop_condition *c, char *err, size_t errle
         snprintf(err, errlen, "release height = %g m: expected 0 to 20 m", c->release_height);
         return -1;
     }
+    if (!(isfinite(c->attitude) && fabs(c->attitude) <= 0.5236)) {
+        snprintf(err, errlen, "attitude = %g rad: expected -0.5236 to 0.5236 rad (30 degrees)",
+                 c->attitude);
+        return -1;
+    }
+    if (!(isfinite(c->horizontal_speed) && c->horizontal_speed >= 0.0 &&
+          c->horizontal_speed <= 150.0)) {
+        snprintf(err, errlen, "horizontal speed = %g m/s: expected 0 to 150 m/s",
+                 c->horizontal_speed);
+        return -1;
+    }
     double fall = sqrt(2.0 * DROP_G * c->release_height);
     if (c->sink_speed > 0.0 && c->release_height > 0.0 && fall > c->sink_speed) {
         snprintf(err, errlen,
@@ -78,6 +100,54 @@ int drop_condition_check(const struct drop_condition *c, char *err, size_t errle
                  c->release_height, fall, c->sink_speed);
         return -1;
     }
+    return 0;
+}
+
+double *drop_history_append(struct drop_history *h)
+{
+    if (h->n == h->cap) {
+        size_t cap = h->cap ? 2 * h->cap : 1024;
+        double *d = realloc(h->data, cap * (size_t)h->nch * sizeof *d);
+        if (!d) return NULL;
+        h->data = d;
+        h->cap = cap;
+    }
+    return h->data + h->n++ * (size_t)h->nch;
+}
+
+void drop_history_reserve(struct drop_history *h, const struct drop_options *o)
+{
+    if (!o->keep_history) return;
+    size_t rows = (size_t)floor(o->duration * o->rate + 1e-9) + 1;
+    h->data = malloc(rows * (size_t)h->nch * sizeof *h->data);
+    h->cap = h->data ? rows : 0;
+}
+
+int drop_integrate(struct solver *sv, const struct drop_options *o, const struct drop_stepper *m,
+                   double *y, double *q, double *t_end, int *settled_out, char *msg, size_t msglen)
+{
+    double t = 0.0, ys[DROP_MAX_STATES], qs[DROP_MAX_QUADS];
+    int roots[DROP_MAX_ROOTS];
+    size_t nsamples = (size_t)floor(o->duration * o->rate + 1e-9);
+    int settled = m->sample(m->model, t, y, q);
+    if (settled < 0) return -1;
+    /* One solver step at a time: the samples inside a step are read off its polynomial, in
+     * time order with the events, and the step size is the solver's own, not the rate's. */
+    size_t k = 1;
+    while (!settled && k <= nsamples) {
+        int flag = solver_step(sv, o->duration, &t, y, q, roots, msg, msglen);
+        if (flag == SOLVER_FAILED) return -1;
+        for (; !settled && k <= nsamples && (double)k / o->rate <= t; k++) {
+            double tk = (double)k / o->rate;
+            if (solver_interpolate(sv, tk, ys, qs, msg, msglen)) return -1;
+            settled = m->sample(m->model, tk, ys, qs);
+            if (settled < 0) return -1;
+            if (settled) t = tk;
+        }
+        if (flag == SOLVER_EVENT && !settled && m->event(m->model, sv, t, y, q, roots)) return -1;
+    }
+    *t_end = t;
+    *settled_out = settled;
     return 0;
 }
 
@@ -277,6 +347,7 @@ static void record_max_cg(struct run *run, double value, double t, const double 
     if (metrics_peak(mt, METRIC_MAX_CG_DISPLACEMENT, METRIC_TIME_MAX_CG_DISPLACEMENT, value, t)) {
         mt->v[METRIC_SYSTEM_ENERGY] = q[Q_GROUND_CG];
         mt->v[METRIC_STRUT_ENERGY] = q[Q_STRUT];
+        mt->v[METRIC_LIFT_WORK] = q[Q_LIFT];
     }
 }
 
@@ -298,8 +369,9 @@ static void record_contact(struct run *run, double t, const double *y)
 
 /* Peaks come exactly from the events; the samples also feed them, so that a peak at the
  * start or the end of the run (no event there) is still seen. */
-static int sample(struct run *run, double t, const double *y, const double *q)
+static int sample(void *model, double t, const double *y, const double *q)
 {
+    struct run *run = model;
     struct twomass_eval e;
     struct metrics *mt = &run->r->metrics;
     twomass_eval(&run->m, t, y, &e);
@@ -317,19 +389,12 @@ static int sample(struct run *run, double t, const double *y, const double *q)
     if (run->contact) record_max_deflection(mt, deflection);
 
     if (run->o->keep_history) {
-        struct drop_history *h = &run->r->history;
-        if (h->n == h->cap) {
-            size_t cap = h->cap ? 2 * h->cap : 1024;
-            double *d = realloc(h->data, cap * DROP_NCHANNELS * sizeof *d);
-            if (!d) {
-                snprintf(run->r->message, sizeof run->r->message,
-                         "out of memory for %zu time-history samples", cap);
-                return -1;
-            }
-            h->data = d;
-            h->cap = cap;
+        double *row = drop_history_append(&run->r->history);
+        if (!row) {
+            snprintf(run->r->message, sizeof run->r->message,
+                     "out of memory for %zu time-history samples", run->r->history.n + 1);
+            return -1;
         }
-        double *row = h->data + h->n++ * DROP_NCHANNELS;
         row[DROP_CH_TIME] = t;
         row[DROP_CH_CG_DISPLACEMENT] = cg;
         row[DROP_CH_STROKE] = e.stroke;
@@ -355,9 +420,10 @@ static int sample(struct run *run, double t, const double *y, const double *q)
 
 /* An event: keep the peak it marks, and restart where the right-hand side jumps or kinks
  * (lift switched on at touchdown, the tire curve and the stroke limits at their ends). */
-static int on_event(struct run *run, struct solver *sv, double t, const double *y, const double *q,
+static int on_event(void *model, struct solver *sv, double t, const double *y, const double *q,
                     const int *roots)
 {
+    struct run *run = model;
     struct twomass_eval e;
     struct metrics *mt = &run->r->metrics;
     int restart = 0;
@@ -394,7 +460,6 @@ static int run_twomass(const struct gear *g, double m1, double m2, double lift,
                       .r = r};
     struct solver *sv = NULL;
     double y[NSTATE], q[NQUAD] = {0}, atol[NSTATE];
-    int roots[NROOT];
     double h = c->release_height;
     /* Free fall from h to contact adds 2 g h to the square of the starting speed. */
     double v0 =
@@ -428,29 +493,13 @@ static int run_twomass(const struct gear *g, double m1, double m2, double lift,
     if (solver_open(&sv, &p, &set, 0.0, y, q, r->message, sizeof r->message)) goto fail;
 
     run.e0 = twomass_energy(&run.m, y, q);
-    size_t nsamples = (size_t)floor(o->duration * o->rate + 1e-9);
-    if (o->keep_history) {
-        r->history.data = malloc((nsamples + 1) * DROP_NCHANNELS * sizeof *r->history.data);
-        r->history.cap = r->history.data ? nsamples + 1 : 0;
-    }
-    double t = 0.0, ys[NSTATE], qs[NQUAD];
-    int settled = sample(&run, t, y, q);
-    if (settled < 0) goto fail;
-    /* One solver step at a time: the samples inside a step are read off its polynomial, in
-     * time order with the events, and the step size is the solver's own, not the rate's. */
-    size_t k = 1;
-    while (!settled && k <= nsamples) {
-        int flag = solver_step(sv, o->duration, &t, y, q, roots, r->message, sizeof r->message);
-        if (flag == SOLVER_FAILED) goto fail;
-        for (; !settled && k <= nsamples && (double)k / o->rate <= t; k++) {
-            double tk = (double)k / o->rate;
-            if (solver_interpolate(sv, tk, ys, qs, r->message, sizeof r->message)) goto fail;
-            settled = sample(&run, tk, ys, qs);
-            if (settled < 0) goto fail;
-            if (settled) t = tk;
-        }
-        if (flag == SOLVER_EVENT && !settled && on_event(&run, sv, t, y, q, roots)) goto fail;
-    }
+    r->history.nch = DROP_NCH_TWOMASS;
+    drop_history_reserve(&r->history, o);
+    double t;
+    int settled;
+    struct drop_stepper stepper = {&run, NSTATE, NQUAD, NROOT, sample, on_event};
+    if (drop_integrate(sv, o, &stepper, y, q, &t, &settled, r->message, sizeof r->message))
+        goto fail;
     solver_add_stats(sv, &r->stats);
     solver_close(sv);
     sv = NULL;
@@ -545,6 +594,14 @@ int drop_run(const struct gear *g, enum drop_model model, const struct drop_cond
         r->failed = 1;
         return -1;
     }
+    if (c->attitude != 0.0 && model != DROP_RIG) {
+        snprintf(r->message, sizeof r->message,
+                 "attitude = %g rad: the %s model drops vertically (level only; the rig model "
+                 "takes an attitude)",
+                 c->attitude, drop_model_name(model));
+        r->failed = 1;
+        return -1;
+    }
     switch (model) {
     case DROP_THEORETICAL: {
         /* Eq. 7 / Eq. 10: L = N (M1 + M2) g */
@@ -552,6 +609,10 @@ int drop_run(const struct gear *g, enum drop_model model, const struct drop_cond
         return run_twomass(g, g->sprung_mass, g->unsprung_mass, lift, c, o, r);
     }
     case DROP_REDUCED_MASS: return run_reduced_mass(g, c, o, r);
+    case DROP_RIG:
+        snprintf(r->message, sizeof r->message, "the rig model needs a rig (drop_run_rig)");
+        r->failed = 1;
+        return -1;
     default:
         snprintf(r->message, sizeof r->message, "unknown model %d", (int)model);
         r->failed = 1;

@@ -99,6 +99,10 @@ static int check_strut(const struct strut *s, char *err, size_t errlen)
           "expected a coefficient from 0 to 1");
     RANGE("strut.friction.velocity", s->friction.velocity, "m/s", 0.0, 1, 1.0,
           "expected a regularisation velocity above 0 m/s");
+    RANGE("strut.fore_aft.stiffness", s->fore_aft.stiffness, "N/m", 0.0, 0, 1e12,
+          "expected a fore-aft stiffness from 0 N/m (0: not given)");
+    RANGE("strut.fore_aft.damping", s->fore_aft.damping, "N s/m", 0.0, 0, 1e9,
+          "expected a fore-aft damping from 0 N s/m");
     return 0;
 }
 

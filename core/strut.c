@@ -107,6 +107,19 @@ void strut_eval(const struct strut *s, double stroke, double velocity, struct st
     f->d_velocity = oil_dv + fric_dv;
 }
 
+double strut_bending_friction(const struct strut *s, double normal_load, double velocity,
+                              double *d_velocity, double *d_load)
+{
+    /* Eq. 4, erratum 3: F_fc = mu_b |N| sign(S'), the sign regularised as for seal friction.
+     * The normal load is the bending load at the axle; the bearings' lever ratio is folded into
+     * mu_b (docs/gear-file.md). */
+    double th = tanh(velocity / s->friction.velocity),
+           mag = s->friction.bending * fabs(normal_load);
+    if (d_velocity) *d_velocity = mag * (1.0 - th * th) / s->friction.velocity;
+    if (d_load) *d_load = s->friction.bending * (normal_load < 0.0 ? -th : th);
+    return mag * th;
+}
+
 double strut_topout_stroke(const struct strut *s)
 {
     /* Newton on F_a(S) + K_l S = 0 from S = 0; K_l dominates the slope, so it converges in a

@@ -48,6 +48,13 @@ struct strut_friction {
     double velocity; /* m/s, regularisation of the sign of the stroke velocity */
 };
 
+/* The strut's bending compliance at the axle, normal to its axis: the fore-aft (drag)
+ * stiffness of Fig. 4's gear, which the rig model's horizontal degree of freedom needs. */
+struct strut_fore_aft {
+    double stiffness; /* N/m; 0: not given (the rig model then takes vertical drops only) */
+    double damping;   /* N s/m */
+};
+
 struct strut {
     double stroke;           /* m, structural stroke S_max */
     double operating_stroke; /* m, the design operating stroke; 0 when not given */
@@ -55,6 +62,7 @@ struct strut {
     struct strut_air air;
     struct strut_oil oil;
     struct strut_friction friction;
+    struct strut_fore_aft fore_aft;
 };
 
 /* The force terms at one stroke and stroke velocity, and the partials of their sum. */
@@ -67,6 +75,12 @@ struct strut_forces {
 
 /* Fills f with the strut force at stroke S (m) and stroke velocity v (m/s). */
 void strut_eval(const struct strut *s, double stroke, double velocity, struct strut_forces *f);
+
+/* Eq. 4's bending friction F_fc (N) at a bearing normal load (N, the strut's bending load at
+ * the axle) and stroke velocity v, opposing the stroke velocity (erratum 3); its partials in
+ * v and in the normal load in *d_velocity and *d_load when not NULL. */
+double strut_bending_friction(const struct strut *s, double normal_load, double velocity,
+                              double *d_velocity, double *d_load);
 
 /* Air-spring force alone (N) and its slope (N/m) in *slope when not NULL. */
 double strut_air_force(const struct strut *s, double stroke, double *slope);

@@ -13,10 +13,11 @@
  * from user_version i to i + 1. */
 extern const char store_migration_001_initial[], store_migration_002_views[],
     store_migration_003_campaign_plans[], store_migration_004_metric_index[],
-    store_migration_005_history_blob[];
+    store_migration_005_history_blob[], store_migration_006_rig[];
 static const char *const migrations[STORE_SCHEMA_VERSION] = {
-    store_migration_001_initial, store_migration_002_views, store_migration_003_campaign_plans,
-    store_migration_004_metric_index, store_migration_005_history_blob};
+    store_migration_001_initial,        store_migration_002_views,
+    store_migration_003_campaign_plans, store_migration_004_metric_index,
+    store_migration_005_history_blob,   store_migration_006_rig};
 
 enum stmt {
     S_BEGIN,
@@ -24,6 +25,8 @@ enum stmt {
     S_ROLLBACK,
     S_GEAR_INSERT,
     S_GEAR_ID,
+    S_RIG_INSERT,
+    S_RIG_ID,
     S_CONDITION_INSERT,
     S_CONDITION_ID,
     S_SOURCE_ID,
@@ -54,6 +57,9 @@ static const char *const stmt_sql[S_COUNT] = {
     [S_GEAR_INSERT] = "INSERT INTO gear (name, content_hash, parameters, origin) "
                       "VALUES (?1, ?2, ?3, ?4) ON CONFLICT (content_hash) DO NOTHING",
     [S_GEAR_ID] = "SELECT gear_id FROM gear WHERE content_hash = ?1",
+    [S_RIG_INSERT] = "INSERT INTO rig (name, content_hash, parameters, origin) "
+                     "VALUES (?1, ?2, ?3, ?4) ON CONFLICT (content_hash) DO NOTHING",
+    [S_RIG_ID] = "SELECT rig_id FROM rig WHERE content_hash = ?1",
     [S_CONDITION_INSERT] = "INSERT INTO condition (sink_speed, lift_ratio, release_height, "
                            "drop_mass, attitude, horizontal_speed) "
                            "VALUES (?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT DO NOTHING",
@@ -66,9 +72,9 @@ static const char *const stmt_sql[S_COUNT] = {
     [S_RUN_INSERT] = "INSERT INTO run (campaign_id, gear_id, condition_id, source_id, label, "
                      "status, message, started_at, wall_time, rtol, steps, rhs_evals, "
                      "jac_evals, root_evals, restarts, error_test_fails, nonlin_fails, "
-                     "plan_key, tag) "
+                     "plan_key, tag, rig_id) "
                      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, "
-                     "?15, ?16, ?17, ?18, ?19)",
+                     "?15, ?16, ?17, ?18, ?19, ?20)",
     [S_METRIC_INSERT] = "INSERT INTO metric (run_id, name, value, unit) VALUES (?1, ?2, ?3, ?4)",
     [S_HISTORY_INSERT] = "INSERT INTO history (run_id, samples, rate, channels, data) "
                          "VALUES (?1, ?2, ?3, ?4, ?5)",
@@ -131,7 +137,9 @@ static const char *const stmt_sql[S_COUNT] = {
 struct store {
     sqlite3 *db;
     sqlite3_stmt *st[S_COUNT];
-    char *channels;      /* the JSON naming drop_channels, as history.channels holds it */
+    /* the JSON naming channels 0 to nch - 1 of drop_channels, as history.channels holds it,
+     * made when a history of nch channels is first stored */
+    char *channels[DROP_NCHANNELS + 1];
     unsigned char *blob; /* the history being written, kept from run to run */
     size_t blob_cap;
     int busy_ms;
@@ -302,19 +310,6 @@ int store_open(struct store **out, const char *path, enum store_mode mode, int b
              errlen) ||
         migrate(s, mode, version, err, errlen))
         goto fail;
-    cJSON *list = cJSON_CreateArray();
-    for (int c = 0; c < DROP_NCHANNELS; c++) {
-        cJSON *o = cJSON_CreateObject();
-        cJSON_AddStringToObject(o, "name", drop_channels[c].name);
-        cJSON_AddStringToObject(o, "unit", drop_channels[c].unit);
-        cJSON_AddItemToArray(list, o);
-    }
-    s->channels = cJSON_PrintUnformatted(list);
-    cJSON_Delete(list);
-    if (!s->channels) {
-        snprintf(err, errlen, "%s: out of memory", path);
-        goto fail;
-    }
     for (int i = 0; i < S_COUNT; i++) {
         if (sqlite3_prepare_v3(s->db, stmt_sql[i], -1, SQLITE_PREPARE_PERSISTENT, &s->st[i],
                                NULL) != SQLITE_OK) {
@@ -335,7 +330,8 @@ void store_close(struct store *s)
     for (int i = 0; i < S_COUNT; i++)
         sqlite3_finalize(s->st[i]);
     sqlite3_close(s->db);
-    cJSON_free(s->channels);
+    for (int i = 0; i <= DROP_NCHANNELS; i++)
+        cJSON_free(s->channels[i]);
     free(s->blob);
     free(s);
 }
@@ -661,6 +657,11 @@ char *store_gear_json(const struct gear *g)
     cJSON_AddNumberToObject(f, "seal", s->friction.seal);
     cJSON_AddNumberToObject(f, "bending", s->friction.bending);
     cJSON_AddNumberToObject(f, "velocity", s->friction.velocity);
+    if (s->fore_aft.stiffness > 0.0) { /* absent before schema 6: old gears keep their hash */
+        cJSON *fa = cJSON_AddObjectToObject(strut, "fore_aft");
+        cJSON_AddNumberToObject(fa, "stiffness", s->fore_aft.stiffness);
+        cJSON_AddNumberToObject(fa, "damping", s->fore_aft.damping);
+    }
     cJSON *tire = cJSON_AddObjectToObject(root, "tire");
     cJSON_AddNumberToObject(tire, "count", g->tire.count);
     cJSON_AddNumberToObject(tire, "radius", g->tire.radius);
@@ -671,33 +672,88 @@ char *store_gear_json(const struct gear *g)
     return text;
 }
 
+char *store_rig_json(const struct rig *r)
+{
+    /* The rig file's layout in a fixed order, as for gears. */
+    const struct rig_actuator *a = &r->actuator;
+    cJSON *root = cJSON_CreateObject();
+    cJSON_AddStringToObject(root, "name", r->name);
+    cJSON_AddNumberToObject(root, "basket_mass", r->basket_mass);
+    cJSON *act = cJSON_AddObjectToObject(root, "actuator");
+    cJSON_AddNumberToObject(act, "count", a->count);
+    cJSON_AddNumberToObject(act, "radius", a->radius);
+    cJSON_AddNumberToObject(act, "rod_mass", a->rod_mass);
+    cJSON_AddNumberToObject(act, "stroke", a->stroke);
+    cJSON_AddNumberToObject(act, "stop_stiffness", a->stop_stiffness);
+    cJSON_AddNumberToObject(act, "volume", a->volume);
+    cJSON_AddNumberToObject(act, "tank_volume", a->tank_volume);
+    cJSON_AddNumberToObject(act, "polytropic", a->polytropic);
+    cJSON *pad = cJSON_AddObjectToObject(act, "pad");
+    cJSON_AddNumberToObject(pad, "stiffness", a->pad_stiffness);
+    cJSON_AddNumberToObject(pad, "damping", a->pad_damping);
+    cJSON_AddNumberToObject(act, "cap_gap", a->cap_gap);
+    cJSON *lift = cJSON_AddObjectToObject(root, "lift");
+    if (r->lift_ratio > 0.0) cJSON_AddNumberToObject(lift, "ratio", r->lift_ratio);
+    if (r->lift_pressure > 0.0) cJSON_AddNumberToObject(lift, "pressure", r->lift_pressure);
+    cJSON *guide = cJSON_AddObjectToObject(root, "guide");
+    cJSON_AddNumberToObject(guide, "friction", r->guide_friction);
+    cJSON_AddNumberToObject(guide, "velocity", r->guide_velocity);
+    cJSON *platform = cJSON_AddObjectToObject(root, "platform");
+    cJSON_AddNumberToObject(platform, "friction", r->platform_friction);
+    if (r->slip_curve.n) cJSON_AddItemToObject(platform, "slip_curve", points_json(&r->slip_curve));
+    cJSON *wheel = cJSON_AddObjectToObject(root, "wheel");
+    cJSON_AddNumberToObject(wheel, "inertia", r->wheel_inertia);
+    cJSON_AddStringToObject(wheel, "rolling_radius", rig_radius_rule_name(r->radius_rule));
+    cJSON_AddNumberToObject(wheel, "prespin", r->prespin);
+    char *text = cJSON_PrintUnformatted(root);
+    cJSON_Delete(root);
+    return text;
+}
+
 /* ---- runs ----------------------------------------------------------------------------------- */
 
-static int gear_id(struct store *s, const struct gear *g, const char *known_hash,
-                   const char *origin, int64_t *id, char *err, size_t errlen)
+/* The row of a parameter set (a gear's, a rig's) by the SHA-256 of its canonical JSON: found
+ * again by a hash known beforehand, or made from the JSON json_of gives. */
+static int parameters_id(struct store *s, enum stmt insert, enum stmt find, const char *what,
+                         const char *name, char *(*json_of)(const void *), const void *params,
+                         const char *known_hash, const char *origin, int64_t *id, char *err,
+                         size_t errlen)
 {
-    char hash[65];
+    char hash[65], doing[64];
+    snprintf(doing, sizeof doing, "finding the %s", what);
     if (known_hash && strlen(known_hash) == 64) {
         snprintf(hash, sizeof hash, "%s", known_hash);
-        bind_text(s->st[S_GEAR_ID], 1, hash);
-        int found = step_id(s, S_GEAR_ID, id, "finding the gear", err, errlen);
-        if (found != 0) return found == 1 ? 0 : -1; /* a gear seen before: no JSON needed */
+        bind_text(s->st[find], 1, hash);
+        int found = step_id(s, find, id, doing, err, errlen);
+        if (found != 0) return found == 1 ? 0 : -1; /* seen before: no JSON needed */
     }
-    char *json = store_gear_json(g);
+    char *json = json_of(params);
     if (!json) {
-        snprintf(err, errlen, "%s: out of memory for the gear's parameters", s->path);
+        snprintf(err, errlen, "%s: out of memory for the %s's parameters", s->path, what);
         return -1;
     }
     store_sha256(json, strlen(json), hash);
-    sqlite3_stmt *st = s->st[S_GEAR_INSERT];
-    bind_text(st, 1, g->name);
+    sqlite3_stmt *st = s->st[insert];
+    bind_text(st, 1, name);
     bind_text(st, 2, hash);
     bind_text(st, 3, json);
     bind_text(st, 4, origin);
     free(json);
-    if (step_done(s, S_GEAR_INSERT, "storing the gear", err, errlen)) return -1;
-    bind_text(s->st[S_GEAR_ID], 1, hash);
-    return step_id(s, S_GEAR_ID, id, "finding the gear", err, errlen) == 1 ? 0 : -1;
+    char storing[64];
+    snprintf(storing, sizeof storing, "storing the %s", what);
+    if (step_done(s, insert, storing, err, errlen)) return -1;
+    bind_text(s->st[find], 1, hash);
+    return step_id(s, find, id, doing, err, errlen) == 1 ? 0 : -1;
+}
+
+static char *gear_json(const void *g)
+{
+    return store_gear_json(g);
+}
+
+static char *rig_json(const void *r)
+{
+    return store_rig_json(r);
 }
 
 static int condition_id(struct store *s, const struct drop_condition *c, double mass, int64_t *id,
@@ -710,8 +766,8 @@ static int condition_id(struct store *s, const struct drop_condition *c, double 
         sqlite3_bind_double(st, 2, c->lift_ratio);
         sqlite3_bind_double(st, 3, c->release_height);
         sqlite3_bind_double(st, 4, mass);
-        sqlite3_bind_double(st, 5, 0.0); /* level attitude, no horizontal speed: the */
-        sqlite3_bind_double(st, 6, 0.0); /* models of this version drop vertically */
+        sqlite3_bind_double(st, 5, c->attitude);
+        sqlite3_bind_double(st, 6, c->horizontal_speed);
         if (pass == 0 && step_done(s, i, "storing the condition", err, errlen)) return -1;
         if (pass == 1 && step_id(s, i, id, "finding the condition", err, errlen) != 1) return -1;
     }
@@ -723,7 +779,7 @@ static int condition_id(struct store *s, const struct drop_condition *c, double 
  * back 60 kB at every run. */
 static unsigned char *history_blob(struct store *s, const struct drop_history *h)
 {
-    size_t need = h->n * DROP_NCHANNELS * 8 + 1;
+    size_t nch = (size_t)h->nch, need = h->n * nch * 8 + 1;
     if (need > s->blob_cap) {
         unsigned char *grown = realloc(s->blob, need);
         if (!grown) return NULL;
@@ -731,10 +787,10 @@ static unsigned char *history_blob(struct store *s, const struct drop_history *h
         s->blob_cap = need;
     }
     unsigned char *p = s->blob;
-    for (int c = 0; c < DROP_NCHANNELS; c++) {
+    for (size_t c = 0; c < nch; c++) {
         for (size_t i = 0; i < h->n; i++, p += 8) {
             uint64_t u;
-            memcpy(&u, &h->data[i * DROP_NCHANNELS + (size_t)c], 8);
+            memcpy(&u, &h->data[i * nch + c], 8);
             for (int k = 0; k < 8; k++)
                 p[k] = (unsigned char)(u >> (8 * k));
         }
@@ -742,11 +798,28 @@ static unsigned char *history_blob(struct store *s, const struct drop_history *h
     return s->blob;
 }
 
+/* The channels' JSON for a history of nch channels, made once; NULL when memory is short. */
+static const char *channels_json(struct store *s, int nch)
+{
+    if (s->channels[nch]) return s->channels[nch];
+    cJSON *list = cJSON_CreateArray();
+    for (int c = 0; c < nch; c++) {
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddStringToObject(o, "name", drop_channels[c].name);
+        cJSON_AddStringToObject(o, "unit", drop_channels[c].unit);
+        cJSON_AddItemToArray(list, o);
+    }
+    s->channels[nch] = cJSON_PrintUnformatted(list);
+    cJSON_Delete(list);
+    return s->channels[nch];
+}
+
 static int put_history(struct store *s, int64_t run, const struct drop_history *h, double rate,
                        char *err, size_t errlen)
 {
     unsigned char *blob = history_blob(s, h);
-    if (!blob) {
+    const char *channels = h->nch > 0 && h->nch <= DROP_NCHANNELS ? channels_json(s, h->nch) : NULL;
+    if (!blob || !channels) {
         snprintf(err, errlen, "%s: out of memory for a history of %zu samples", s->path, h->n);
         return -1;
     }
@@ -754,9 +827,9 @@ static int put_history(struct store *s, int64_t run, const struct drop_history *
     sqlite3_bind_int64(st, 1, run);
     sqlite3_bind_int64(st, 2, (sqlite3_int64)h->n);
     bind_real(st, 3, rate > 0.0 ? rate : NAN);
-    sqlite3_bind_text(st, 4, s->channels, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 4, channels, -1, SQLITE_STATIC);
     /* static: the buffer outlives the step, and the bindings are cleared after it */
-    sqlite3_bind_blob64(st, 5, blob, h->n * DROP_NCHANNELS * 8, SQLITE_STATIC);
+    sqlite3_bind_blob64(st, 5, blob, h->n * (size_t)h->nch * 8, SQLITE_STATIC);
     return step_done(s, S_HISTORY_INSERT, "storing the time history", err, errlen);
 }
 
@@ -764,14 +837,18 @@ int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id,
                   size_t errlen)
 {
     const struct drop_result *r = run->result;
-    int64_t gid, cid, sid, rid;
+    int64_t gid, cid, sid, rid, rigid = 0;
     double mass =
         run->drop_mass > 0.0 ? run->drop_mass : run->gear->sprung_mass + run->gear->unsprung_mass;
     char when[32];
     now_iso(when);
     if (begin(s, err, errlen)) return -1;
-    if (gear_id(s, run->gear, run->gear_hash, run->gear_origin, &gid, err, errlen) ||
+    if (parameters_id(s, S_GEAR_INSERT, S_GEAR_ID, "gear", run->gear->name, gear_json, run->gear,
+                      run->gear_hash, run->gear_origin, &gid, err, errlen) ||
         condition_id(s, run->condition, mass, &cid, err, errlen))
+        goto fail;
+    if (run->rig && parameters_id(s, S_RIG_INSERT, S_RIG_ID, "rig", run->rig->name, rig_json,
+                                  run->rig, NULL, run->rig_origin, &rigid, err, errlen))
         goto fail;
     bind_text(s->st[S_SOURCE_ID], 1, run->source);
     int found = step_id(s, S_SOURCE_ID, &sid, "finding the source", err, errlen);
@@ -802,6 +879,7 @@ int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id,
     }
     bind_text(st, 18, run->plan_key);
     bind_text(st, 19, run->tag);
+    if (run->rig) sqlite3_bind_int64(st, 20, rigid);
     if (step_done(s, S_RUN_INSERT, "storing the run", err, errlen)) goto fail;
     rid = sqlite3_last_insert_rowid(s->db);
 
@@ -859,13 +937,16 @@ int store_get_history(struct store *s, int64_t run_id, struct drop_history *h, i
         cJSON_Delete(names);
         goto out;
     }
-    h->data = calloc(n * DROP_NCHANNELS + 1, sizeof *h->data);
+    h->data = malloc((n * DROP_NCHANNELS + 1) * sizeof *h->data);
     if (!h->data) {
         snprintf(err, errlen, "%s: out of memory for %zu samples", s->path, n);
         cJSON_Delete(names);
         goto out;
     }
+    for (size_t i = 0; i < n * DROP_NCHANNELS; i++)
+        h->data[i] = NAN; /* a channel this run did not record */
     h->n = h->cap = n;
+    h->nch = DROP_NCHANNELS;
     /* each stored channel into the place of the channel of that name */
     for (int k = 0; k < stored; k++) {
         const char *name = cJSON_GetStringValue(

@@ -15,9 +15,10 @@
 #include <sqlite3.h>
 
 #include "drop.h"
+#include "rig.h"
 
 #define STORE_DEFAULT_PATH   "droptest.db"
-#define STORE_SCHEMA_VERSION 5
+#define STORE_SCHEMA_VERSION 6
 #define STORE_APPLICATION_ID 0x44524f50 /* "DROP" */
 #define STORE_BUSY_MS        5000
 
@@ -122,6 +123,8 @@ struct store_run {
     const char *tag;                  /* the condition's role in the plan, or NULL */
     const struct store_metric *extra; /* further metrics (user metrics), or NULL */
     int nextra;
+    const struct rig *rig;  /* the drop rig of a rig-model run, or NULL */
+    const char *rig_origin; /* the rig file */
 };
 
 /* Stores one run, in one transaction: the gear and condition rows (found again when they
@@ -142,6 +145,9 @@ int store_put_comparison(struct store *s, int64_t reference_run, int64_t candida
 
 /* The canonical JSON of a gear's parameters (SI units), malloc'd, or NULL. */
 char *store_gear_json(const struct gear *g);
+
+/* The canonical JSON of a rig's parameters (SI units), malloc'd, or NULL. */
+char *store_rig_json(const struct rig *r);
 
 /* Lowercase hex SHA-256 of data into hex[65]. */
 void store_sha256(const void *data, size_t len, char hex[65]);

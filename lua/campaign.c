@@ -225,16 +225,25 @@ static int script_error(struct campaign *c, const char *what, const char *msg)
 
 /* A run's key in the plan: what --resume recognises a finished run by. */
 static void plan_key(char *out, size_t n, const char *what, const char *source,
-                     const struct lgear *g, const struct lcondition *k, const char *label,
-                     int index)
+                     const struct lgear *g, const struct lrig *rig, const struct lcondition *k,
+                     const char *label, int index)
 {
-    snprintf(out, n, "%s#%d|%s|%s|%.17g|%.17g|%.17g|%.17g|%s|%s", what, index, source, g->hash,
-             k->sink_speed, k->lift_ratio, k->release_height, k->drop_mass, k->tag, label);
+    int len =
+        snprintf(out, n, "%s#%d|%s|%s|%.17g|%.17g|%.17g|%.17g|%s|%s", what, index, source, g->hash,
+                 k->sink_speed, k->lift_ratio, k->release_height, k->drop_mass, k->tag, label);
+    /* only what was added later extends the key, so that older plans resume as they were */
+    if (len > 0 && (size_t)len < n && (rig || k->attitude != 0.0 || k->horizontal_speed != 0.0))
+        snprintf(out + len, n - (size_t)len, "|%s|%.17g|%.17g", rig ? rig->hash : "", k->attitude,
+                 k->horizontal_speed);
 }
 
 static struct drop_condition stored_condition(const struct lcondition *k)
 {
-    return (struct drop_condition){k->sink_speed, k->lift_ratio, k->release_height};
+    return (struct drop_condition){.sink_speed = k->sink_speed,
+                                   .lift_ratio = k->lift_ratio,
+                                   .release_height = k->release_height,
+                                   .attitude = k->attitude,
+                                   .horizontal_speed = k->horizontal_speed};
 }
 
 static int compare_values(double v, const char *op, double limit)
@@ -342,7 +351,7 @@ static int put_measured(struct campaign *c)
         if (store_source(c->host->store, source, field_string(L, t, "kind", kind, sizeof kind),
                          field_string(L, t, "label", label, sizeof label), err, sizeof err))
             return script_error(c, "measured", err);
-        plan_key(key, sizeof key, "measured", source, g, &k, label, i);
+        plan_key(key, sizeof key, "measured", source, g, NULL, &k, label, i);
         int64_t run_id;
         int done =
             store_run_done(c->host->store, c->host->campaign_id, key, &run_id, err, sizeof err);
@@ -397,7 +406,8 @@ static int carry_out_run(struct campaign *c, int t, int index)
     char model_name[32];
     field_string(L, t, "model", model_name, sizeof model_name);
     field_string(L, t, "label", label, sizeof label);
-    plan_key(key, sizeof key, "run", model_name, g, &k, label, index);
+    struct lrig *rig = ldroptest_field_rig(L, t);
+    plan_key(key, sizeof key, "run", model_name, g, rig, &k, label, index);
 
     int64_t run_id = 0;
     int done = store_run_done(c->host->store, c->host->campaign_id, key, &run_id, err, sizeof err);
@@ -484,7 +494,9 @@ static int carry_out_run(struct campaign *c, int t, int index)
                            .plan_key = key,
                            .tag = *k.tag ? k.tag : NULL,
                            .extra = extra,
-                           .nextra = nextra};
+                           .nextra = nextra,
+                           .rig = rig ? &rig->r : NULL,
+                           .rig_origin = rig ? rig->origin : NULL};
     if (store_put_run(c->host->store, &sr, &run_id, err, sizeof err)) {
         ldroptest_close_result(L, res);
         return script_error(c, "storing the run", err);

@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "gearfile.h"
+#include "rigfile.h"
 #include "host.h"
 #include "sandbox.h"
 #include "store.h"
@@ -97,6 +98,106 @@ static void push_gear(lua_State *L, int idx, const char *origin)
     free(json);
     lua_pushvalue(L, idx);
     lua_setiuservalue(L, -2, 1);
+}
+
+/* ---- rigs, as gears ------------------------------------------------------------------- */
+
+static struct lrig *checkrig(lua_State *L, int idx)
+{
+    struct lrig *r = luaL_checkudata(L, idx, LDROPTEST_RIG);
+    luaL_argcheck(L, r->loaded, idx, "a closed rig");
+    return r;
+}
+
+struct lrig *ldroptest_field_rig(lua_State *L, int idx)
+{
+    lua_getfield(L, idx, "rig");
+    struct lrig *r = lua_isnil(L, -1) ? NULL : checkrig(L, -1);
+    lua_pop(L, 1); /* the table that holds the field keeps the rig alive */
+    return r;
+}
+
+static int rig_free_ud(lua_State *L)
+{
+    struct lrig *r = luaL_checkudata(L, 1, LDROPTEST_RIG);
+    if (r->loaded) rig_free(&r->r);
+    r->loaded = 0;
+    return 0;
+}
+
+static void push_rig(lua_State *L, int idx, const char *origin)
+{
+    idx = lua_absindex(L, idx);
+    struct lrig *r = lua_newuserdatauv(L, sizeof *r, 1);
+    memset(r, 0, sizeof *r); /* valid and empty before it owns anything */
+    luaL_setmetatable(L, LDROPTEST_RIG);
+    char err[1024];
+    if (rigfile_from_table(L, idx, origin, &r->r, err, sizeof err)) raise(L, err);
+    r->loaded = 1;
+    snprintf(r->origin, sizeof r->origin, "%s", origin);
+    char *json = store_rig_json(&r->r);
+    if (!json) luaL_error(L, "out of memory for the rig's parameters");
+    store_sha256(json, strlen(json), r->hash);
+    free(json);
+    lua_pushvalue(L, idx);
+    lua_setiuservalue(L, -2, 1);
+}
+
+/* core.load_rig(path): a rig file, relative to the campaign's folder. */
+static int l_load_rig(lua_State *L)
+{
+    char path[2048], err[2048];
+    resolve(L, luaL_checkstring(L, 1), path, sizeof path);
+    if (sandbox_dofile(L, path, err, sizeof err)) return raise(L, err);
+    push_rig(L, -1, path);
+    return 1;
+}
+
+/* core.rig_from_table(t, origin): a rig from a table in the rig file's layout. */
+static int l_rig_from_table(lua_State *L)
+{
+    luaL_checktype(L, 1, LUA_TTABLE);
+    push_rig(L, 1, luaL_optstring(L, 2, "(derived in the script)"));
+    return 1;
+}
+
+static int l_rig_source(lua_State *L)
+{
+    checkrig(L, 1);
+    lua_getiuservalue(L, 1, 1);
+    return 1;
+}
+
+static int l_is_rig(lua_State *L)
+{
+    lua_pushboolean(L, luaL_testudata(L, 1, LDROPTEST_RIG) != NULL);
+    return 1;
+}
+
+static int rig_index(lua_State *L)
+{
+    struct lrig *r = checkrig(L, 1);
+    const char *k = luaL_checkstring(L, 2);
+    if (strcmp(k, "name") == 0)
+        lua_pushstring(L, r->r.name);
+    else if (strcmp(k, "origin") == 0)
+        lua_pushstring(L, r->origin);
+    else if (strcmp(k, "hash") == 0)
+        lua_pushstring(L, r->hash);
+    else if (strcmp(k, "piston_area") == 0)
+        lua_pushnumber(L, rig_piston_area(&r->r));
+    else {
+        luaL_getmetafield(L, 1, "methods");
+        lua_getfield(L, -1, k);
+    }
+    return 1;
+}
+
+static int rig_tostring(lua_State *L)
+{
+    struct lrig *r = luaL_checkudata(L, 1, LDROPTEST_RIG);
+    lua_pushfstring(L, "droptest.Rig(%s)", r->loaded ? r->r.name : "closed");
+    return 1;
 }
 
 /* core.load_gear(path): a gear file, relative to the campaign's folder. */
@@ -319,21 +420,28 @@ static int result_channel(lua_State *L)
         return 2;
     }
     const struct drop_history *h = &r->r.history;
+    if (c >= h->nch) {
+        luaL_pushfail(L);
+        lua_pushfstring(L, "channel '%s' is the rig model's; this run did not record it", name);
+        return 2;
+    }
     lua_createtable(L, (int)h->n, 0);
     for (size_t i = 0; i < h->n; i++) {
-        lua_pushnumber(L, h->data[i * DROP_NCHANNELS + (size_t)c]);
+        lua_pushnumber(L, h->data[i * (size_t)h->nch + (size_t)c]);
         lua_rawseti(L, -2, (lua_Integer)i + 1);
     }
     return 1;
 }
 
-/* result:channels(): the channel names, with their units as a second list. */
+/* result:channels(): the names of the channels this run recorded, with their units as a
+ * second list. */
 static int result_channels(lua_State *L)
 {
-    checkresult(L, 1);
-    lua_createtable(L, DROP_NCHANNELS, 0);
-    lua_createtable(L, DROP_NCHANNELS, 0);
-    for (int c = 0; c < DROP_NCHANNELS; c++) {
+    struct lresult *r = checkresult(L, 1);
+    int nch = r->loaded && r->r.history.nch ? r->r.history.nch : DROP_NCH_TWOMASS;
+    lua_createtable(L, nch, 0);
+    lua_createtable(L, nch, 0);
+    for (int c = 0; c < nch; c++) {
         lua_pushstring(L, drop_channels[c].name);
         lua_rawseti(L, -3, c + 1);
         lua_pushstring(L, drop_channels[c].unit);
@@ -500,13 +608,20 @@ int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_res
     *model = DROP_THEORETICAL;
     lua_getfield(L, idx, "model");
     if (lua_isstring(L, -1) && drop_model_parse(lua_tostring(L, -1), model)) {
-        snprintf(err, errlen, "model '%s': expected theoretical or reduced-mass",
+        snprintf(err, errlen, "model '%s': expected theoretical, reduced-mass or rig",
                  lua_tostring(L, -1));
         lua_pop(L, 1);
         return -1;
     }
     lua_pop(L, 1);
-    if (c->attitude != 0.0) {
+    struct lrig *rig = ldroptest_field_rig(L, idx);
+    if ((*model == DROP_RIG) != (rig != NULL)) {
+        snprintf(err, errlen, "%s",
+                 rig ? "a rig is for the rig model (model = 'rig')"
+                     : "the rig model needs rig = droptest.rig(file)");
+        return -1;
+    }
+    if (c->attitude != 0.0 && *model != DROP_RIG) {
         snprintf(err, errlen, "attitude = %g rad: the %s model drops vertically (level only)",
                  c->attitude, drop_model_name(*model));
         return -1;
@@ -528,9 +643,16 @@ int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_res
         }
         use = &scaled;
     }
-    /* the models start at touchdown with the sink speed; the release height is the plan's */
-    struct drop_condition dc = {c->sink_speed, c->lift_ratio, 0.0};
-    drop_run(use, *model, &dc, &o, r);
+    /* The models start at touchdown with the sink speed (Eq. 12); the release height is the
+     * plan's. */
+    struct drop_condition dc = {.sink_speed = c->sink_speed,
+                                .lift_ratio = c->lift_ratio,
+                                .attitude = c->attitude,
+                                .horizontal_speed = c->horizontal_speed};
+    if (rig)
+        drop_run_rig(use, &rig->r, &dc, &o, r);
+    else
+        drop_run(use, *model, &dc, &o, r);
     luaL_unref(L, LUA_REGISTRYINDEX, bridge.ref);
     return 0;
 }
@@ -634,6 +756,10 @@ static const luaL_Reg core_functions[] = {
     {"gear_from_table", l_gear_from_table},
     {"gear_source", l_gear_source},
     {"is_gear", l_is_gear},
+    {"load_rig", l_load_rig},
+    {"rig_from_table", l_rig_from_table},
+    {"rig_source", l_rig_source},
+    {"is_rig", l_is_rig},
     {"is_model", l_is_model},
     {"is_metric", l_is_metric},
     {"metric_unit", l_metric_unit},
@@ -648,6 +774,11 @@ static const luaL_Reg core_functions[] = {
 static const luaL_Reg gear_meta[] = {
     {"__index", gear_index},       {"__gc", gear_free_ud}, {"__close", gear_free_ud},
     {"__tostring", gear_tostring}, {NULL, NULL},
+};
+
+static const luaL_Reg rig_meta[] = {
+    {"__index", rig_index},       {"__gc", rig_free_ud}, {"__close", rig_free_ud},
+    {"__tostring", rig_tostring}, {NULL, NULL},
 };
 
 static const luaL_Reg result_methods[] = {
@@ -672,6 +803,11 @@ static int luaopen_droptest_core(lua_State *L)
     lua_newtable(L); /* methods, which the Lua half fills (gear:with) */
     lua_setfield(L, -2, "methods");
     lua_pop(L, 1);
+    luaL_newmetatable(L, LDROPTEST_RIG);
+    luaL_setfuncs(L, rig_meta, 0);
+    lua_newtable(L); /* methods, which the Lua half fills (rig:with) */
+    lua_setfield(L, -2, "methods");
+    lua_pop(L, 1);
     luaL_newmetatable(L, LDROPTEST_RESULT);
     luaL_setfuncs(L, result_meta, 0);
     luaL_newlib(L, result_methods);
@@ -686,6 +822,10 @@ static int luaopen_droptest_core(lua_State *L)
     luaL_getmetatable(L, LDROPTEST_GEAR);
     lua_getfield(L, -1, "methods");
     lua_setfield(L, -3, "gear_methods");
+    lua_pop(L, 1);
+    luaL_getmetatable(L, LDROPTEST_RIG);
+    lua_getfield(L, -1, "methods");
+    lua_setfield(L, -3, "rig_methods");
     lua_pop(L, 1);
     return 1;
 }

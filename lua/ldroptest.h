@@ -7,8 +7,10 @@
 #include <lua.h>
 
 #include "drop.h"
+#include "rig.h"
 
 #define LDROPTEST_GEAR   "droptest.Gear"
+#define LDROPTEST_RIG    "droptest.Rig"
 #define LDROPTEST_RESULT "droptest.Result"
 #define LDROPTEST_PLAN   "droptest.plan"
 
@@ -19,6 +21,19 @@ struct lgear {
     char origin[1024];
     char hash[65]; /* SHA-256 of its canonical JSON, as the store keys it */
 };
+
+/* A rig userdata, as a gear's: created empty, then loaded; its uservalue is the rig's source
+ * table. */
+struct lrig {
+    int loaded;
+    struct rig r;
+    char origin[1024];
+    char hash[65];
+};
+
+/* The rig in field "rig" of the table at idx, or NULL when there is none (raises on a value
+ * that is not a loaded rig). */
+struct lrig *ldroptest_field_rig(lua_State *L, int idx);
 
 /* A result userdata: created empty, then given a run's result (which it then owns). Its
  * uservalue is a table: source, label, tag, run_id, condition. */
@@ -63,7 +78,7 @@ int ldroptest_load_library(lua_State *L, char *err, size_t errlen);
 /* The `require` a campaign script's environment gets: droptest modules only. */
 int ldroptest_require(lua_State *L);
 
-/* Runs the model a table {gear, condition, model, rtol, duration, rate, lift} asks for into
+/* Runs the model a table {gear, rig, condition, model, rtol, duration, rate, lift} asks for into
  * *r (which the caller frees; a failed run has r->failed set), with the condition read into
  * *c. Returns 0, or -1 with err for a table that does not describe a run (nothing to free). */
 int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_result *r,

@@ -19,6 +19,8 @@ static inline struct display display_unit(const char *si_unit)
     if (strcmp(si_unit, "kg") == 0) return (struct display){"kg", 1.0, 1};
     if (strcmp(si_unit, "s") == 0) return (struct display){"s", 1.0, 4};
     if (strcmp(si_unit, "m/s") == 0) return (struct display){"m/s", 1.0, 3};
+    if (strcmp(si_unit, "Pa") == 0) return (struct display){"MPa", 1e-6, 4};
+    if (strcmp(si_unit, "rad/s") == 0) return (struct display){"rad/s", 1.0, 2};
     return (struct display){"", 1.0, 6};
 }
 

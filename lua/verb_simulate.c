@@ -11,6 +11,8 @@
 
 #include "drop.h"
 #include "gearfile.h"
+#include "rig.h"
+#include "rigfile.h"
 #include "outfile.h"
 #include "report_units.h"
 #include "store.h"
@@ -24,7 +26,10 @@ static const char usage[] =
     "  --gear FILE        gear file (Lua, SI units; see docs/gear-file.md)\n"
     "  --sink V           sink speed at contact, m/s\n"
     "  --lift N           lift ratio N = L / W, 0 to 1 (default 1)\n"
-    "  --model M          theoretical (default) or reduced-mass\n"
+    "  --model M          theoretical (default), reduced-mass or rig (needs --rig)\n"
+    "  --rig FILE         rig file for the rig model (Lua, SI units; docs/rig-file.md)\n"
+    "  --attitude DEG     landing attitude theta, degrees, axle forward + (rig model)\n"
+    "  --horizontal-speed V  horizontal speed V_L, m/s (rig model: the wheel is dragged)\n"
     "  --height H         start H m above contact in free fall; alone, the sink speed\n"
     "                     is sqrt(2 g H); with --sink, the start speed makes up the rest\n"
     "  --duration T       time limit, s (default 1); the run also ends once settled\n"
@@ -62,12 +67,12 @@ static int write_csv(const char *path, const struct drop_history *h)
         fprintf(stderr, "droptest simulate: --csv %s\n", err);
         return -1;
     }
-    for (int c = 0; c < DROP_NCHANNELS; c++)
+    for (int c = 0; c < h->nch; c++)
         fprintf(o.f, "%s%s [%s]", c ? "," : "", drop_channels[c].name, drop_channels[c].unit);
     fputc('\n', o.f);
     for (size_t i = 0; i < h->n; i++) {
-        const double *row = h->data + i * DROP_NCHANNELS;
-        for (int c = 0; c < DROP_NCHANNELS; c++)
+        const double *row = h->data + i * (size_t)h->nch;
+        for (int c = 0; c < h->nch; c++)
             fprintf(o.f, "%s%.10g", c ? "," : "", row[c]);
         fputc('\n', o.f);
     }
@@ -90,6 +95,8 @@ static void print_json(const struct gear *g, enum drop_model model, const struct
     cJSON_AddNumberToObject(cond, "sink_speed", c->sink_speed);
     cJSON_AddNumberToObject(cond, "lift_ratio", c->lift_ratio);
     cJSON_AddNumberToObject(cond, "release_height", c->release_height);
+    cJSON_AddNumberToObject(cond, "attitude", c->attitude);
+    cJSON_AddNumberToObject(cond, "horizontal_speed", c->horizontal_speed);
     cJSON *m = cJSON_AddObjectToObject(root, "metrics");
     cJSON *u = cJSON_AddObjectToObject(root, "units");
     for (int i = 0; i < METRIC_COUNT; i++) {
@@ -138,6 +145,19 @@ static void print_table(const struct gear *g, enum drop_model model, const struc
         {METRIC_LIFT, -1},
         {METRIC_DROP_MASS, -1},
         {METRIC_EFFECTIVE_MASS, -1},
+        {METRIC_LIFT_PRESSURE, -1},
+        {METRIC_LIFT_SETPOINT_RATIO, -1},
+        {METRIC_LIFT_CONTACT, -1},
+        {METRIC_LIFT_RISE_TIME, -1},
+        {METRIC_LIFT_MAX_RATIO, -1},
+        {METRIC_LIFT_MIN_RATIO, -1},
+        {METRIC_ACTUATOR_TRAVEL, -1},
+        {METRIC_MAX_DRAG_LOAD, METRIC_TIME_MAX_DRAG_LOAD},
+        {METRIC_SPIN_UP_TIME, -1},
+        {METRIC_MAX_AFT_DEFLECTION, -1},
+        {METRIC_MAX_SPRING_BACK, -1},
+        {METRIC_PLATFORM_FRICTION_WORK, -1},
+        {METRIC_GUIDE_FRICTION_WORK, -1},
         {METRIC_ENERGY_RESIDUAL, -1},
     };
     for (size_t i = 0; i < sizeof rows / sizeof rows[0]; i++) {
@@ -158,18 +178,29 @@ static void print_table(const struct gear *g, enum drop_model model, const struc
 
 int verb_simulate(int argc, char **argv)
 {
-    static const struct option longopts[] = {
-        {"gear", required_argument, NULL, 'g'},   {"sink", required_argument, NULL, 's'},
-        {"lift", required_argument, NULL, 'l'},   {"model", required_argument, NULL, 'm'},
-        {"height", required_argument, NULL, 'H'}, {"duration", required_argument, NULL, 'd'},
-        {"rate", required_argument, NULL, 'r'},   {"rtol", required_argument, NULL, 't'},
-        {"json", no_argument, NULL, 'j'},         {"csv", required_argument, NULL, 'c'},
-        {"db", required_argument, NULL, 'D'},     {"campaign", required_argument, NULL, 'C'},
-        {"help", no_argument, NULL, 'h'},         {NULL, 0, NULL, 0}};
+    static const struct option longopts[] = {{"gear", required_argument, NULL, 'g'},
+                                             {"sink", required_argument, NULL, 's'},
+                                             {"lift", required_argument, NULL, 'l'},
+                                             {"model", required_argument, NULL, 'm'},
+                                             {"height", required_argument, NULL, 'H'},
+                                             {"duration", required_argument, NULL, 'd'},
+                                             {"rate", required_argument, NULL, 'r'},
+                                             {"rtol", required_argument, NULL, 't'},
+                                             {"json", no_argument, NULL, 'j'},
+                                             {"csv", required_argument, NULL, 'c'},
+                                             {"db", required_argument, NULL, 'D'},
+                                             {"campaign", required_argument, NULL, 'C'},
+                                             {"rig", required_argument, NULL, 'R'},
+                                             {"attitude", required_argument, NULL, 'a'},
+                                             {"horizontal-speed", required_argument, NULL, 'x'},
+                                             {"help", no_argument, NULL, 'h'},
+                                             {NULL, 0, NULL, 0}};
     const char *gear_path = NULL, *csv = NULL, *db = NULL, *campaign = "simulate";
+    const char *rig_path = NULL;
+    double attitude_deg = 0.0;
     int json = 0, have_sink = 0;
     enum drop_model model = DROP_THEORETICAL;
-    struct drop_condition cond = {0.0, 1.0, 0.0};
+    struct drop_condition cond = {.sink_speed = 0.0, .lift_ratio = 1.0, .release_height = 0.0};
     struct drop_options opt;
     drop_options_default(&opt);
 
@@ -197,11 +228,20 @@ int verb_simulate(int argc, char **argv)
         case 't': bad = verb_parse_number("simulate", "--rtol", optarg, "1", &opt.rtol); break;
         case 'm':
             if (drop_model_parse(optarg, &model)) {
-                fprintf(stderr,
-                        "droptest simulate: --model '%s': expected theoretical or reduced-mass\n",
-                        optarg);
+                fprintf(
+                    stderr,
+                    "droptest simulate: --model '%s': expected theoretical, reduced-mass or rig\n",
+                    optarg);
                 return EXIT_BAD_INPUT;
             }
+            break;
+        case 'R': rig_path = optarg; break;
+        case 'a':
+            bad = verb_parse_number("simulate", "--attitude", optarg, "degrees", &attitude_deg);
+            break;
+        case 'x':
+            bad = verb_parse_number("simulate", "--horizontal-speed", optarg, "m/s",
+                                    &cond.horizontal_speed);
             break;
         case 'j': json = 1; break;
         case 'c': csv = optarg; break;
@@ -240,6 +280,12 @@ int verb_simulate(int argc, char **argv)
         fprintf(stderr, "droptest simulate: --rtol %g: expected 1e-12 to 1e-2\n", opt.rtol);
         return EXIT_BAD_INPUT;
     }
+    if ((model == DROP_RIG) != (rig_path != NULL)) {
+        fprintf(stderr, "droptest simulate: %s\n",
+                rig_path ? "--rig FILE is for --model rig" : "--model rig needs --rig FILE");
+        return EXIT_BAD_INPUT;
+    }
+    cond.attitude = attitude_deg * (3.14159265358979323846 / 180.0); /* the edge: degrees in */
     /* A height alone sets the sink speed by free fall, Eq. 12's V_S = sqrt(2 g h). */
     if (!have_sink) cond.sink_speed = sqrt(2.0 * DROP_G * cond.release_height);
     char err[1024];
@@ -248,8 +294,14 @@ int verb_simulate(int argc, char **argv)
         return EXIT_BAD_INPUT;
     }
     struct gear gear;
+    struct rig rig = {0};
     if (gearfile_load(gear_path, &gear, err, sizeof err)) {
         fprintf(stderr, "droptest simulate: %s\n", err);
+        return EXIT_BAD_INPUT;
+    }
+    if (rig_path && rigfile_load(rig_path, &rig, err, sizeof err)) {
+        fprintf(stderr, "droptest simulate: %s\n", err);
+        gear_free(&gear);
         return EXIT_BAD_INPUT;
     }
     /* The store is opened before the run, so that a database that cannot take it is said
@@ -261,13 +313,15 @@ int verb_simulate(int argc, char **argv)
         fprintf(stderr, "droptest simulate: %s\n", err);
         store_close(store);
         gear_free(&gear);
+        rig_free(&rig);
         return EXIT_BAD_INPUT;
     }
     opt.keep_history = csv != NULL || db != NULL;
     struct drop_result r;
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
-    int rc = drop_run(&gear, model, &cond, &opt, &r);
+    int rc = rig_path ? drop_run_rig(&gear, &rig, &cond, &opt, &r)
+                      : drop_run(&gear, model, &cond, &opt, &r);
     clock_gettime(CLOCK_MONOTONIC, &t1);
     int code = EXIT_OK;
     if (json) print_json(&gear, model, &cond, &r);
@@ -282,6 +336,8 @@ int verb_simulate(int argc, char **argv)
         struct store_run sr = {.campaign_id = campaign_id,
                                .gear = &gear,
                                .gear_origin = gear_path,
+                               .rig = rig_path ? &rig : NULL,
+                               .rig_origin = rig_path,
                                .condition = &cond,
                                .drop_mass = 0.0, /* the aircraft's; W_e is a result */
                                .source = drop_model_name(model),
@@ -301,5 +357,6 @@ int verb_simulate(int argc, char **argv)
     }
     drop_result_free(&r);
     gear_free(&gear);
+    rig_free(&rig);
     return code;
 }

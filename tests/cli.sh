@@ -20,7 +20,7 @@ expect no-gear 2 '--gear FILE is required' -- "$bin" simulate --sink 5
 expect no-sink 2 '--sink V \(m/s\) or --height H \(m\) is required' -- "$bin" simulate --gear "$gear"
 expect bad-number 2 "--sink 'abc': expected a number \(m/s\)" -- "$bin" simulate --gear "$gear" --sink abc
 expect bad-lift 2 'lift ratio N = 1.5: expected 0 to 1 \(Eq. 10' -- "$bin" simulate --gear "$gear" --sink 5 --lift 1.5
-expect bad-model 2 "--model 'rigg': expected theoretical or reduced-mass" -- "$bin" simulate --gear "$gear" --sink 5 --model rigg
+expect bad-model 2 "--model 'rigg': expected theoretical, reduced-mass or rig" -- "$bin" simulate --gear "$gear" --sink 5 --model rigg
 expect bad-option 2 "unknown or incomplete option '--sinc'" -- "$bin" simulate --gear "$gear" --sinc 5
 expect missing-gear 2 "cannot open $tmp/none.lua" -- "$bin" simulate --gear "$tmp/none.lua" --sink 5
 sed 's/sprung_mass = 9200/sprung_mass = -1/' "$gear" >"$tmp/bad.lua"

@@ -47,12 +47,16 @@ static void free_fall_reaches_sqrt_2gh_at_contact(void **state)
     drop_options_default(&o);
     o.keep_history = 0;
     o.rtol = 1e-9; /* the law is exact: what is left is the solver's tolerance */
-    run_ok(&g, DROP_THEORETICAL, (struct drop_condition){0.0, 0.0, 0.5}, &o, &r);
+    run_ok(&g, DROP_THEORETICAL,
+           (struct drop_condition){.sink_speed = 0.0, .lift_ratio = 0.0, .release_height = 0.5}, &o,
+           &r);
     /* v = sqrt(2 g h) after t = sqrt(2 h / g): free fall, no lift before touchdown */
     assert_rel(r.metrics.v[METRIC_SINK_SPEED_CONTACT], sqrt(2 * DROP_G * 0.5), 1e-6);
     assert_rel(r.metrics.v[METRIC_TIME_CONTACT], sqrt(2 * 0.5 / DROP_G), 1e-6);
     /* from a height with a start speed, the contact speed is the sink speed asked for */
-    run_ok(&g, DROP_THEORETICAL, (struct drop_condition){5.0, 1.0, 0.3}, &o, &r);
+    run_ok(&g, DROP_THEORETICAL,
+           (struct drop_condition){.sink_speed = 5.0, .lift_ratio = 1.0, .release_height = 0.3}, &o,
+           &r);
     assert_rel(r.metrics.v[METRIC_SINK_SPEED_CONTACT], 5.0, 1e-6);
     drop_result_free(&r);
     gear_free(&g);
@@ -67,10 +71,12 @@ static void lift_acts_from_touchdown_only(void **state)
     load_paper(&g);
     drop_options_default(&o);
     o.duration = 0.5;
-    run_ok(&g, DROP_THEORETICAL, (struct drop_condition){0.0, 1.0, 0.2}, &o, &r);
+    run_ok(&g, DROP_THEORETICAL,
+           (struct drop_condition){.sink_speed = 0.0, .lift_ratio = 1.0, .release_height = 0.2}, &o,
+           &r);
     double tc = r.metrics.v[METRIC_TIME_CONTACT], weight = 9400 * DROP_G;
     for (size_t i = 0; i < r.history.n; i++) {
-        const double *row = r.history.data + i * DROP_NCHANNELS;
+        const double *row = r.history.data + i * (size_t)r.history.nch;
         double t = row[DROP_CH_TIME];
         if (t < tc) {
             assert_near(row[DROP_CH_LIFT], 0.0, 0.0);
@@ -96,16 +102,24 @@ static void energy_balance_closes_within_0_1_percent(void **state)
     o.keep_history = 0;
     /* kinetic + gravity - lift work = stored + dissipated, at every output sample */
     for (double v = 3.0; v <= 7.0; v += 1.0) {
-        run_ok(&g, DROP_THEORETICAL, (struct drop_condition){v, 1.0, 0.0}, &o, &r);
+        run_ok(&g, DROP_THEORETICAL,
+               (struct drop_condition){.sink_speed = v, .lift_ratio = 1.0, .release_height = 0.0},
+               &o, &r);
         assert_true(r.metrics.v[METRIC_ENERGY_RESIDUAL] < 1e-3);
     }
-    run_ok(&g, DROP_THEORETICAL, (struct drop_condition){0.0, 0.6, 0.8}, &o, &r);
+    run_ok(&g, DROP_THEORETICAL,
+           (struct drop_condition){.sink_speed = 0.0, .lift_ratio = 0.6, .release_height = 0.8}, &o,
+           &r);
     assert_true(r.metrics.v[METRIC_ENERGY_RESIDUAL] < 1e-3);
-    run_ok(&g, DROP_REDUCED_MASS, (struct drop_condition){5.0, 1.0, 0.0}, &o, &r);
+    run_ok(&g, DROP_REDUCED_MASS,
+           (struct drop_condition){.sink_speed = 5.0, .lift_ratio = 1.0, .release_height = 0.0}, &o,
+           &r);
     assert_true(r.metrics.v[METRIC_ENERGY_RESIDUAL] < 1e-3);
     /* with N = 1 the system energy is close to the impact energy 1/2 (M1 + M2) V^2 (NOTES.md:
      * 117.5 kJ at 5 m/s): the ground does that work plus M2's share of the fall */
-    run_ok(&g, DROP_THEORETICAL, (struct drop_condition){5.0, 1.0, 0.0}, &o, &r);
+    run_ok(&g, DROP_THEORETICAL,
+           (struct drop_condition){.sink_speed = 5.0, .lift_ratio = 1.0, .release_height = 0.0}, &o,
+           &r);
     assert_rel(r.metrics.v[METRIC_SYSTEM_ENERGY], 0.5 * 9400 * 25.0, 0.03);
     drop_result_free(&r);
     gear_free(&g);
@@ -127,9 +141,11 @@ static void at_rest_the_air_force_carries_the_weight(void **state)
     o.duration = 30.0;
     o.rate = 100.0;
     o.settle_velocity = 1e-5;
-    run_ok(&g, DROP_THEORETICAL, (struct drop_condition){0.0, 0.0, 0.0}, &o, &r);
+    run_ok(&g, DROP_THEORETICAL,
+           (struct drop_condition){.sink_speed = 0.0, .lift_ratio = 0.0, .release_height = 0.0}, &o,
+           &r);
     assert_true(r.metrics.v[METRIC_SETTLED] == 1.0);
-    const double *last = r.history.data + (r.history.n - 1) * DROP_NCHANNELS;
+    const double *last = r.history.data + (r.history.n - 1) * (size_t)r.history.nch;
     /* static equilibrium: F_a = M1 g on the sprung mass, F_t = (M1 + M2) g on the ground */
     assert_rel(last[DROP_CH_AIR_FORCE], 9200 * DROP_G, 1e-3);
     assert_rel(last[DROP_CH_TIRE_FORCE], 9400 * DROP_G, 1e-3);
@@ -228,7 +244,9 @@ static void undamped_linear_springs_match_the_modal_solution(void **state)
     o.rtol = 1e-10;
     o.duration = 0.3;
     o.keep_history = 0;
-    run_ok(&g, DROP_THEORETICAL, (struct drop_condition){v, 0.0, 0.0}, &o, &r);
+    run_ok(&g, DROP_THEORETICAL,
+           (struct drop_condition){.sink_speed = v, .lift_ratio = 0.0, .release_height = 0.0}, &o,
+           &r);
     assert_rel(r.metrics.v[METRIC_MAX_CG_DISPLACEMENT], x1, 1e-6);
     assert_true(fabs(r.metrics.v[METRIC_TIME_MAX_CG_DISPLACEMENT] - t0) < 1e-6);
     /* no damping, no lift: nothing dissipated, all of it comes back */
@@ -257,8 +275,14 @@ static void figures_agree_between_rtol_1e6_or_1e5_and_1e9(void **state)
     for (int k = 0; k < 2; k++) {
         lo.rtol = tolerances[k];
         for (double v = 3.0; v <= 8.0; v += 1.0) {
-            run_ok(&g, DROP_THEORETICAL, (struct drop_condition){v, 1.0, 0.0}, &lo, &a);
-            run_ok(&g, DROP_THEORETICAL, (struct drop_condition){v, 1.0, 0.0}, &hi, &b);
+            run_ok(
+                &g, DROP_THEORETICAL,
+                (struct drop_condition){.sink_speed = v, .lift_ratio = 1.0, .release_height = 0.0},
+                &lo, &a);
+            run_ok(
+                &g, DROP_THEORETICAL,
+                (struct drop_condition){.sink_speed = v, .lift_ratio = 1.0, .release_height = 0.0},
+                &hi, &b);
             for (size_t i = 0; i < sizeof figures / sizeof figures[0]; i++) {
                 double x = a.metrics.v[figures[i]], y = b.metrics.v[figures[i]];
                 if (rel(x, y) >= 1e-3)
@@ -282,8 +306,12 @@ static void reduced_mass_without_lift_is_the_theoretical_free_drop(void **state)
     drop_options_default(&o);
     o.keep_history = 0;
     /* N = 0: W_e = W, the reduced-mass drop is the theoretical drop without lift */
-    run_ok(&g, DROP_REDUCED_MASS, (struct drop_condition){5.0, 0.0, 0.0}, &o, &a);
-    run_ok(&g, DROP_THEORETICAL, (struct drop_condition){5.0, 0.0, 0.0}, &o, &b);
+    run_ok(&g, DROP_REDUCED_MASS,
+           (struct drop_condition){.sink_speed = 5.0, .lift_ratio = 0.0, .release_height = 0.0}, &o,
+           &a);
+    run_ok(&g, DROP_THEORETICAL,
+           (struct drop_condition){.sink_speed = 5.0, .lift_ratio = 0.0, .release_height = 0.0}, &o,
+           &b);
     assert_rel(a.metrics.v[METRIC_EFFECTIVE_MASS], 9400.0, 1e-12);
     for (int m = METRIC_MAX_CG_DISPLACEMENT; m <= METRIC_STRUT_ENERGY; m++)
         assert_rel(a.metrics.v[m], b.metrics.v[m], 1e-9);
@@ -302,7 +330,9 @@ static void reduced_mass_converges_on_the_cfr_23_725_formula(void **state)
     drop_options_default(&o);
     o.keep_history = 0;
     const double v = 5.0, n = 1.0, w = 9400 * DROP_G, h = v * v / (2 * DROP_G);
-    run_ok(&g, DROP_REDUCED_MASS, (struct drop_condition){v, n, 0.0}, &o, &r);
+    run_ok(&g, DROP_REDUCED_MASS,
+           (struct drop_condition){.sink_speed = v, .lift_ratio = n, .release_height = 0.0}, &o,
+           &r);
     double d = r.metrics.v[METRIC_MAX_CG_DISPLACEMENT];
     double we = w * (h + (1 - n) * d) / (h + d);
     /* the fixed point: the d the effective mass was computed with is the d it produces */
@@ -324,15 +354,15 @@ static void bad_conditions_are_refused_with_the_parameter(void **state)
     struct drop_result r;
     load_paper(&g);
     drop_options_default(&o);
-    struct drop_condition c = {5.0, 1.2, 0.0};
+    struct drop_condition c = {.sink_speed = 5.0, .lift_ratio = 1.2, .release_height = 0.0};
     assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), -1);
     assert_non_null(strstr(r.message, "lift ratio N = 1.2: expected 0 to 1 (Eq. 10"));
-    c = (struct drop_condition){3.0, 1.0, 1.0};
+    c = (struct drop_condition){.sink_speed = 3.0, .lift_ratio = 1.0, .release_height = 1.0};
     assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), -1);
     assert_non_null(strstr(r.message, "release height = 1 m"));
     /* from 5 m the platform is not reached in 0.2 s: a failed run, saying why */
     o.duration = 0.2;
-    c = (struct drop_condition){0.0, 1.0, 5.0};
+    c = (struct drop_condition){.sink_speed = 0.0, .lift_ratio = 1.0, .release_height = 5.0};
     assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), -1);
     assert_true(r.failed);
     assert_non_null(strstr(r.message, "no contact within the duration of 0.2 s"));

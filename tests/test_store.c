@@ -72,15 +72,16 @@ static long long query_int(sqlite3 *db, const char *sql)
 /* A simulated run of the paper gear at sink speed v, stored. */
 static int64_t put_simulated(struct store *s, const struct gear *g, double v, int64_t campaign)
 {
-    struct drop_condition c = {v, 1.0, 0.0};
+    struct drop_condition c = {.sink_speed = v, .lift_ratio = 1.0, .release_height = 0.0};
     struct drop_options o;
     struct drop_result r;
     char err[1024];
     drop_options_default(&o);
     o.duration = 0.6;
     if (drop_run(g, DROP_THEORETICAL, &c, &o, &r)) fail_msg("%s", r.message);
-    struct store_run sr = {campaign, g,      PAPER_GEAR, NULL, &c,   0.0,  "theoretical", NULL,
-                           &r,       o.rate, o.rtol,     0.01, NULL, NULL, NULL,          0};
+    struct store_run sr = {campaign,      g,    PAPER_GEAR, NULL,   &c,     0.0,
+                           "theoretical", NULL, &r,         o.rate, o.rtol, 0.01,
+                           NULL,          NULL, NULL,       0,      NULL,   NULL};
     int64_t id;
     if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
     drop_result_free(&r);
@@ -94,15 +95,15 @@ static int64_t put_figures(struct store *s, const struct gear *g, int64_t campai
     static const enum metric m[5] = {METRIC_MAX_CG_DISPLACEMENT, METRIC_MAX_STROKE,
                                      METRIC_MAX_TIRE_FORCE, METRIC_SYSTEM_ENERGY,
                                      METRIC_STRUT_ENERGY};
-    struct drop_condition c = {v, 1.0, 0.0};
+    struct drop_condition c = {.sink_speed = v, .lift_ratio = 1.0, .release_height = 0.0};
     struct drop_result r;
     char err[1024];
     memset(&r, 0, sizeof r);
     metrics_clear(&r.metrics);
     for (int i = 0; i < 5; i++)
         r.metrics.v[m[i]] = fig[i];
-    struct store_run sr = {campaign, g,   "paper", NULL, &c,   0.0,  source, NULL,
-                           &r,       0.0, 0.0,     -1.0, NULL, NULL, NULL,   0};
+    struct store_run sr = {campaign, g,   "paper", NULL, &c,   0.0,  source, NULL, &r,
+                           0.0,      0.0, -1.0,    NULL, NULL, NULL, 0,      NULL, NULL};
     int64_t id;
     if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
     return id;
@@ -214,7 +215,7 @@ static void histories_read_back_exactly(void **state)
 {
     (void)state;
     struct gear g;
-    struct drop_condition c = {5.0, 1.0, 0.0};
+    struct drop_condition c = {.sink_speed = 5.0, .lift_ratio = 1.0, .release_height = 0.0};
     struct drop_options o;
     struct drop_result r;
     char err[1024];
@@ -223,16 +224,19 @@ static void histories_read_back_exactly(void **state)
     o.duration = 0.6;
     assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), 0);
     struct store *s = open_ok(db_path("history.db"));
-    struct store_run sr = {0,  &g,     PAPER_GEAR, NULL, &c,   0.0,  "theoretical", NULL,
-                           &r, o.rate, o.rtol,     0,    NULL, NULL, NULL,          0};
+    struct store_run sr = {0,      &g, PAPER_GEAR, NULL, &c,   0.0, "theoretical", NULL, &r, o.rate,
+                           o.rtol, 0,  NULL,       NULL, NULL, 0,   NULL,          NULL};
     int64_t id;
     if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
     struct drop_history h;
     int channels;
     if (store_get_history(s, id, &h, &channels, err, sizeof err)) fail_msg("%s", err);
-    assert_int_equal(channels, DROP_NCHANNELS);
+    /* a two-mass run records the two-mass channels; they come back bit for bit */
+    assert_int_equal(channels, DROP_NCH_TWOMASS);
     assert_int_equal(h.n, r.history.n);
-    assert_memory_equal(h.data, r.history.data, h.n * DROP_NCHANNELS * sizeof *h.data);
+    for (size_t i = 0; i < h.n; i++)
+        assert_memory_equal(h.data + i * DROP_NCHANNELS, r.history.data + i * DROP_NCH_TWOMASS,
+                            DROP_NCH_TWOMASS * sizeof *h.data);
     /* the same gear and condition are found again, not stored twice */
     if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
     assert_int_equal(query_int(store_db(s), "SELECT count(*) FROM gear"), 1);
@@ -266,12 +270,12 @@ static void a_locked_database_is_said_and_nothing_is_written(void **state)
     assert_int_equal(sqlite3_exec(other, "BEGIN IMMEDIATE", NULL, NULL, NULL), SQLITE_OK);
     struct store *s;
     if (store_open(&s, path, STORE_READ_WRITE, 100, err, sizeof err)) fail_msg("%s", err);
-    struct drop_condition c = {5.0, 1.0, 0.0};
+    struct drop_condition c = {.sink_speed = 5.0, .lift_ratio = 1.0, .release_height = 0.0};
     struct drop_result r;
     memset(&r, 0, sizeof r);
     metrics_clear(&r.metrics);
-    struct store_run sr = {0,  &g, PAPER_GEAR, NULL, &c,   0.0,  "theoretical", NULL,
-                           &r, 0,  0,          0,    NULL, NULL, NULL,          0};
+    struct store_run sr = {0, &g, PAPER_GEAR, NULL, &c,   0.0, "theoretical", NULL, &r, 0,
+                           0, 0,  NULL,       NULL, NULL, 0,   NULL,          NULL};
     assert_int_equal(store_put_run(s, &sr, NULL, err, sizeof err), -1);
     assert_non_null(strstr(err, "locked by another writer (waited 100 ms)"));
     assert_non_null(strstr(err, path));
@@ -295,13 +299,13 @@ static void a_full_disk_is_said_and_the_run_rolled_back(void **state)
     snprintf(sql, sizeof sql, "PRAGMA max_page_count = %lld",
              query_int(store_db(s), "PRAGMA page_count") + 2);
     sqlite3_exec(store_db(s), sql, NULL, NULL, NULL);
-    struct drop_condition c = {5.0, 1.0, 0.0};
+    struct drop_condition c = {.sink_speed = 5.0, .lift_ratio = 1.0, .release_height = 0.0};
     struct drop_options o;
     struct drop_result r;
     drop_options_default(&o);
     assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), 0);
-    struct store_run sr = {0,  &g,     PAPER_GEAR, NULL, &c,   0.0,  "theoretical", NULL,
-                           &r, o.rate, o.rtol,     0,    NULL, NULL, NULL,          0};
+    struct store_run sr = {0,      &g, PAPER_GEAR, NULL, &c,   0.0, "theoretical", NULL, &r, o.rate,
+                           o.rtol, 0,  NULL,       NULL, NULL, 0,   NULL,          NULL};
     assert_int_equal(store_put_run(s, &sr, NULL, err, sizeof err), -1);
     assert_non_null(strstr(err, "the disk or the database is full"));
     assert_int_equal(query_int(store_db(s), "SELECT count(*) FROM run"), 1);
@@ -328,7 +332,8 @@ static pid_t spawn_writer(const char *path)
             store_campaign_for(s, "writer", &campaign, err, sizeof err))
             _exit(2);
         for (int i = 0;; i++) {
-            struct drop_condition c = {3.0 + (i % 50) * 0.1, 1.0, 0.0};
+            struct drop_condition c = {
+                .sink_speed = 3.0 + (i % 50) * 0.1, .lift_ratio = 1.0, .release_height = 0.0};
             struct drop_options o;
             struct drop_result r;
             drop_options_default(&o);
@@ -336,7 +341,7 @@ static pid_t spawn_writer(const char *path)
             if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) _exit(3);
             struct store_run sr = {campaign,      &g,   PAPER_GEAR, NULL,   &c,     0.0,
                                    "theoretical", NULL, &r,         o.rate, o.rtol, 0,
-                                   NULL,          NULL, NULL,       0};
+                                   NULL,          NULL, NULL,       0,      NULL,   NULL};
             if (store_put_run(s, &sr, NULL, err, sizeof err)) _exit(4);
             drop_result_free(&r);
         }
@@ -529,13 +534,13 @@ static void the_documented_queries_run_and_answer(void **state)
              "value, value <= 0.432 FROM metric WHERE name = 'max_stroke' AND run_id >= %lld",
              (long long)campaign, (long long)ids[0]);
     if (sqlite3_exec(db, sql, NULL, NULL, NULL) != SQLITE_OK) fail_msg("%s", sqlite3_errmsg(db));
-    struct drop_condition c = {0.0, 1.0, 5.0};
+    struct drop_condition c = {.sink_speed = 0.0, .lift_ratio = 1.0, .release_height = 5.0};
     struct drop_result r;
     memset(&r, 0, sizeof r);
     r.failed = 1;
     snprintf(r.message, sizeof r.message, "no contact within the duration of 0.2 s");
-    struct store_run sr = {campaign, &g, PAPER_GEAR, NULL, &c,   0.0,  "theoretical", NULL,
-                           &r,       0,  1e-6,       0,    NULL, NULL, NULL,          0};
+    struct store_run sr = {campaign, &g, PAPER_GEAR, NULL, &c,   0.0, "theoretical", NULL, &r, 0,
+                           1e-6,     0,  NULL,       NULL, NULL, 0,   NULL,          NULL};
     if (store_put_run(s, &sr, NULL, err, sizeof err)) fail_msg("%s", err);
 
     FILE *f = fopen(DROPTEST_SOURCE_DIR "/docs/database.md", "r");

@@ -29,7 +29,13 @@ return {
                cd = 0.76 },             -- C_d (chosen)
       rebound = { area = 0.0030, cd = 0.7, orifice = 7.5e-6 },  -- return chamber (chosen)
     },
-    friction = { seal = 0.06 },         -- coefficient on |F_a| (chosen)
+    friction = { seal = 0.06,           -- coefficient on |F_a| (chosen)
+                 bending = 0.1 },       -- coefficient on the bending load (chosen; drag only)
+    -- the gear's fore-aft compliance at the axle (chosen): a 19.5 Hz drag mode of the 200 kg
+    -- unsprung mass, 5 % damped. Only the rig model with a horizontal speed or an attitude
+    -- uses it.
+    fore_aft = { stiffness = 3.0e6,     -- N/m
+                 damping = 2.45e3 },    -- N s/m
   },
   tire = {
     count = 1,

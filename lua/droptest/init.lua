@@ -79,27 +79,38 @@ end
 
 -- gear:with{strut = {air = {pressure = 1.2e6}}}: a variant of the gear, the given fields
 -- replaced and every other kept, checked as a gear file is. Its name says what changed,
--- unless the table gives one.
-core.gear_methods.with = function(self, over)
-  if type(over) ~= "table" then fail(2, "gear:with: expected a table of the fields to change") end
-  local t, changes = deep_copy(core.gear_source(self)), {}
-  merge(t, over, "", changes)
-  table.sort(changes)
-  if over.name == nil then t.name = self.name .. " [" .. table.concat(changes, ", ") .. "]" end
-  local gear = call(core.gear_from_table, t, self.origin)
-  return gear
+-- unless the table gives one. rig:with{...} likewise for a rig.
+-- x:params(): a copy of the table, in the file's layout.
+local function variants(methods, what, source, from_table)
+  methods.with = function(self, over)
+    if type(over) ~= "table" then fail(2, "%s:with: expected a table of the fields to change", what) end
+    local t, changes = deep_copy(source(self)), {}
+    merge(t, over, "", changes)
+    table.sort(changes)
+    if over.name == nil then t.name = self.name .. " [" .. table.concat(changes, ", ") .. "]" end
+    local made = call(from_table, t, self.origin)
+    return made
+  end
+  methods.params = function(self)
+    return deep_copy(source(self))
+  end
 end
-
--- gear:params(): a copy of the gear's table, in the gear file's layout.
-core.gear_methods.params = function(self)
-  return deep_copy(core.gear_source(self))
-end
+variants(core.gear_methods, "gear", core.gear_source, core.gear_from_table)
+variants(core.rig_methods, "rig", core.rig_source, core.rig_from_table)
 
 -- A gear: load a gear file (relative to the campaign's folder). gear:with{...} derives one.
 function M.gear(path)
   if type(path) ~= "string" then fail(2, "droptest.gear: expected a file path, got a %s", type(path)) end
   local gear = call(core.load_gear, path)  -- not a tail call: the error names the script's line
   return gear
+end
+
+-- A drop rig for the rig model: load a rig file (relative to the campaign's folder).
+-- rig:with{...} derives one.
+function M.rig(path)
+  if type(path) ~= "string" then fail(2, "droptest.rig: expected a file path, got a %s", type(path)) end
+  local rig = call(core.load_rig, path)
+  return rig
 end
 
 -- A campaign parameter: the --param name=value given on the command line, or the default.
@@ -213,8 +224,19 @@ local function check_condition(c, what)
   end
 end
 
-local run_fields = {gear = true, condition = true, model = true, label = true, rtol = true,
-                    duration = true, rate = true, lift = true}
+local run_fields = {gear = true, rig = true, condition = true, model = true, label = true,
+                    rtol = true, duration = true, rate = true, lift = true}
+
+-- The rig model needs a rig, and only it takes one; only it drops at an attitude.
+local function check_rig(model, rig, condition, what)
+  if model == "rig" and not core.is_rig(rig) then
+    fail(3, "%s: model 'rig' needs rig = droptest.rig(file)", what)
+  end
+  if model ~= "rig" and condition and condition.attitude ~= 0 then
+    fail(3, "%s: attitude = %g rad: the %s model drops vertically (the rig model takes an attitude)",
+         what, condition.attitude, model)
+  end
+end
 
 -- Plans one drop by a model: {gear = g, condition = c, model = "theoretical", label = ...,
 -- rtol = 1e-6, duration = 1, rate = 1000, lift = function(t) return N end}.
@@ -227,12 +249,17 @@ function M.run(t)
   check_condition(t.condition, "droptest.run")
   local model = t.model or "theoretical"
   if not core.is_model(model) then
-    fail(2, "droptest.run: model '%s': expected theoretical or reduced-mass", tostring(model))
+    fail(2, "droptest.run: model '%s': expected theoretical, reduced-mass or rig", tostring(model))
   end
+  if t.rig ~= nil and model ~= "rig" then fail(2, "droptest.run: a rig is for model = 'rig'") end
+  check_rig(model, t.rig, t.condition, "droptest.run")
   if t.lift ~= nil and type(t.lift) ~= "function" then
     fail(2, "droptest.run: lift must be a function of the time since touchdown")
   end
-  local r = {gear = t.gear, condition = t.condition, model = model, label = t.label,
+  if t.lift ~= nil and model == "rig" then
+    fail(2, "droptest.run: the rig model's lift comes from its actuators; lift is for the theoretical model")
+  end
+  local r = {gear = t.gear, rig = t.rig, condition = t.condition, model = model, label = t.label,
              rtol = t.rtol, duration = t.duration, rate = t.rate, lift = t.lift}
   plan.runs[#plan.runs + 1] = r
   return r
@@ -262,8 +289,9 @@ function M.runs(t)
   end
   for _, model in ipairs(models) do
     if not core.is_model(model) then
-      fail(2, "droptest.runs: model '%s': expected theoretical or reduced-mass", tostring(model))
+      fail(2, "droptest.runs: model '%s': expected theoretical, reduced-mass or rig", tostring(model))
     end
+    check_rig(model, t.rig, nil, "droptest.runs")
   end
   if t.sweep then
     local keys, count = axes_of(t.sweep)
@@ -274,7 +302,8 @@ function M.runs(t)
     end
     local ok, e = pcall(M.condition, first)  -- checked now: a bad sweep fails at its line
     if not ok then error((tostring(e):gsub("^droptest:%d+: ", "")), 2) end
-    local lazy = {lazy = true, gears = gears, models = models, sweep = t.sweep, keys = keys,
+    for _, model in ipairs(models) do check_rig(model, t.rig, M.condition(first), "droptest.runs") end
+    local lazy = {lazy = true, gears = gears, rig = t.rig, models = models, sweep = t.sweep, keys = keys,
                   count = count * #gears * #models, label = t.label, rtol = t.rtol,
                   duration = t.duration, rate = t.rate}
     plan.runs[#plan.runs + 1] = lazy
@@ -286,6 +315,7 @@ function M.runs(t)
       for _, model in ipairs(models) do
         local label = type(t.label) == "function" and t.label(gear, c, model) or t.label
         planned[#planned + 1] = M.run{gear = gear, condition = c, model = model, label = label,
+                                     rig = model == "rig" and t.rig or nil,
                                      rtol = t.rtol, duration = t.duration, rate = t.rate}
       end
     end
@@ -313,8 +343,8 @@ function plan.expand(lazy, j)
   local gear = lazy.gears[j + 1]
   local cond = M.condition(c)
   local label = type(lazy.label) == "function" and lazy.label(gear, cond, model) or lazy.label
-  return {gear = gear, condition = cond, model = model, label = label, rtol = lazy.rtol,
-          duration = lazy.duration, rate = lazy.rate}
+  return {gear = gear, rig = model == "rig" and lazy.rig or nil, condition = cond, model = model,
+          label = label, rtol = lazy.rtol, duration = lazy.duration, rate = lazy.rate}
 end
 
 -- Measured (or reference) figures typed in: {gear = g, condition = c, source = "measured",

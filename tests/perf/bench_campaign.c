@@ -66,7 +66,8 @@ int main(int argc, char **argv)
     sync();
     double t0 = bench_now();
     for (int i = 0; i < n; i++) { /* the campaign's sweep: 3 + 5 (i - 1) / n m/s */
-        struct drop_condition c = {3.0 + 5.0 * i / n, 1.0, 0.0};
+        struct drop_condition c = {
+            .sink_speed = 3.0 + 5.0 * i / n, .lift_ratio = 1.0, .release_height = 0.0};
         struct drop_result r;
         if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) return 1;
         drop_result_free(&r);

@@ -29,7 +29,8 @@ int main(int argc, char **argv)
     long rhs = 0, steps = 0;
     struct drop_result r;
     for (int i = 0; i < n; i++) {
-        struct drop_condition c = {speeds[i % nspeed], 1.0, 0.0};
+        struct drop_condition c = {
+            .sink_speed = speeds[i % nspeed], .lift_ratio = 1.0, .release_height = 0.0};
         double t0 = bench_now();
         int rc = drop_run(&g, DROP_THEORETICAL, &c, &o, &r);
         ms[i] = 1e3 * (bench_now() - t0);

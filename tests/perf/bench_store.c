@@ -31,14 +31,16 @@ int main(int argc, char **argv)
     o.duration = 0.6;
     double *sim = malloc((size_t)n * sizeof *sim), *put = malloc((size_t)n * sizeof *put);
     for (int i = 0; i < n; i++) {
-        struct drop_condition c = {3.0 + (i % 6), 1.0, 0.0};
+        struct drop_condition c = {
+            .sink_speed = 3.0 + (i % 6), .lift_ratio = 1.0, .release_height = 0.0};
         struct drop_result r;
         double t0 = bench_now();
         if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) return 1;
         double t1 = bench_now();
-        struct store_run sr = {0,    &g, "paper_mlg.lua", NULL,   &c,      0.0,  "theoretical",
-                               NULL, &r, o.rate,          o.rtol, t1 - t0, NULL, NULL,
-                               NULL, 0};
+        struct store_run sr = {
+            0,    &g,     "paper_mlg.lua", NULL,    &c,   0.0,  "theoretical", NULL,
+            &r,   o.rate, o.rtol,          t1 - t0, NULL, NULL, NULL,          0,
+            NULL, NULL};
         if (store_put_run(s, &sr, NULL, err, sizeof err)) {
             fprintf(stderr, "bench_store: %s\n", err);
             return 1;

@@ -1,0 +1,557 @@
+/* The rig model: the drop rig of Fig. 3 and 5 (Eq. 8-12) carrying the gear of Fig. 4 (Eq.
+ * 13-15). The basket (sprung mass M_C) slides on its guides and meets the caps of the
+ * lift-simulation actuators through their pads; the actuators' pistons (mass M_L) are pushed up
+ * by their air (Eq. 10 and 16); the strut, inclined at the attitude theta, carries the unsprung
+ * mass M_U on its axis and, through its fore-aft compliance, normal to it; the wheel turns under
+ * the platform's friction. docs/model.md gives the equations and their sign conventions. */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "drop.h"
+#include "rig.h"
+
+/* States, vertical ones positive down: basket displacement and velocity from its position at
+ * tire contact, stroke and its rate, the axle's deflection normal to the strut (forward +) and
+ * its rate, the actuator piston's travel down from its top stop and its rate, the wheel speed
+ * (rolling forward +). */
+enum { YC, VC, S, VS, XN, VN, YL, VL, W, NSTATE };
+enum {
+    Q_GROUND_CG,    /* work of the tire's vertical force along the basket's travel */
+    Q_STRUT,        /* work of the strut force along the stroke */
+    Q_OIL,          /* dissipated: oil */
+    Q_FRICTION,     /* dissipated: seal and bending friction */
+    Q_TIRE_DAMPING, /* dissipated: tire damping */
+    Q_PAD,          /* absorbed by the pads (their damping, and what a parting pad keeps) */
+    Q_GUIDE,        /* dissipated: guide friction */
+    Q_FORE_AFT,     /* dissipated: fore-aft damping */
+    Q_SLIP,         /* dissipated: tire-platform friction, -D v_slip */
+    Q_BELT,         /* work on the ground moving at V_L under the axle, D V_L */
+    Q_LIFT,         /* work of the lift on the basket */
+    NQUAD
+};
+enum {
+    R_CONTACT,         /* tire deflection: contact and lift-off */
+    R_TOPOUT,          /* S: full extension */
+    R_BOTTOMOUT,       /* S - S_max */
+    R_STROKE_VELOCITY, /* S' falling through zero: a maximum of the stroke */
+    R_CG_VELOCITY,     /* basket velocity falling through zero: a maximum of its displacement */
+    R_AXLE_VELOCITY,   /* deflection rate falling through zero: a maximum of the deflection */
+    R_TIRE_PEAK,       /* dV_T/dt in contact */
+    R_STRUT_PEAK,      /* dF_s/dt in contact */
+    R_PAD,             /* pad compression: the basket meets or leaves the caps (Eq. 8) */
+    R_PAD_PULL,        /* pad force through zero while compressed: erratum 4, it never pulls */
+    R_UNLOCK,          /* the pad pushes the piston off its top stop */
+    R_RELOCK,          /* the piston returns to its top stop */
+    R_ACT_BOTTOM,      /* the piston reaches its bottom stop */
+    R_SLIP,            /* slip velocity through zero: the wheel is spun up */
+    R_DRAG_PEAK,       /* d(D^2)/dt falling through zero in contact: a drag-load peak */
+    R_LIFT_PEAK,       /* dF_L/dt through zero: a maximum or minimum of the lift */
+    R_FORE_AFT_RATE,   /* fore-aft rate through zero: an extreme of the deflection */
+    R_LIFT_RISE,       /* the lift reaches its set-point after contact */
+    NROOT
+};
+
+struct rig_eval {
+    double delta, ddelta, dddelta; /* tire deflection, its rate and acceleration */
+    double xu_rate;                /* axle horizontal velocity, forward */
+    double re, re_slope;           /* rolling radius and d re / d delta */
+    double slip_velocity, slip, mu, mu_slope;
+    double drag;  /* N, the platform's horizontal force on the tire, forward + */
+    double fn;    /* N, fore-aft spring and damper force on the axle (bending load) */
+    double strut; /* N, strut force along its axis, bending friction included */
+    double bending;
+    struct strut_forces s;
+    struct tire_forces t;
+    double gap, gap_rate, pad_raw, lift;
+    double air, air_slope, stop, guide;
+    double a_c, a_s, a_n, a_l, a_w;
+};
+
+struct rigm {
+    const struct gear *gear;
+    const struct rig *rig;
+    const struct drop_options *o;
+    struct drop_result *r;
+    double m_c, m_u, m_l, inertia;
+    double p0;       /* Pa gauge set-point */
+    double setpoint; /* N, n p0 pi R^2 (Eq. 16) */
+    double weight;   /* N, (M_C + M_U) g */
+    double cos_t, sin_t;
+    double vl, vref; /* m/s: ground speed under the axle, slip-ratio reference */
+    double s0, cap_gap;
+    double kn, cn, kpad, cpad, kstop;
+    int horizontal; /* a horizontal speed, a pre-spin or an attitude: the wheel is dragged */
+    /* modes, changed only at restarts */
+    int on_ground, pad_contact, locked, spinning, impact, risen;
+    int contact; /* the first contact has happened */
+    double t_contact;
+    double stop_loss; /* J, lost when the piston lands on its top stop */
+    double e0, max_error;
+    double q_end[NQUAD];
+    int cached;
+    double cache_t, cache_y[NSTATE];
+    struct rig_eval cache_e;
+};
+
+static void eval_now(const struct rigm *m, const double *y, struct rig_eval *e)
+{
+    const struct gear *g = m->gear;
+    const struct rig *rg = m->rig;
+    double ct = m->cos_t, st = m->sin_t;
+    /* The axle sits at (l0 - S) a + x_n n from the basket, a = (sin th, cos th) along the
+     * strut and n = (cos th, -sin th) normal to it (x forward, y down; Eq. 15). */
+    e->delta = y[YC] - (y[S] - m->s0) * ct - y[XN] * st;
+    e->ddelta = y[VC] - y[VS] * ct - y[VN] * st;
+    e->xu_rate = -y[VS] * st + y[VN] * ct;
+    tire_eval(&g->tire, e->delta, e->ddelta, &e->t); /* Eq. 5, Eq. 11 with L0 = 0 */
+    e->re = rig_rolling_radius(rg, g->tire.radius, e->delta, &e->re_slope);
+    /* The contact point's velocity over the platform (Eq. 13's D_T^x opposes it). */
+    e->slip_velocity = m->vl + e->xu_rate - y[W] * e->re;
+    e->slip = e->slip_velocity / m->vref;
+    e->mu = rig_friction(rg, e->slip, &e->mu_slope);
+    e->drag = -e->mu * e->t.force;
+    e->fn = m->kn * y[XN] + m->cn * y[VN];
+    strut_eval(&g->strut, y[S], y[VS], &e->s);
+    e->bending = strut_bending_friction(&g->strut, e->fn, y[VS], NULL, NULL);
+    e->strut = e->s.total + e->bending;
+    /* Eq. 8 with erratum 4: the pads push while compressed and never pull. */
+    e->gap = y[YC] - y[YL] - m->cap_gap;
+    e->gap_rate = y[VC] - y[VL];
+    e->pad_raw = m->kpad * e->gap + m->cpad * e->gap_rate;
+    e->lift = e->gap > 0.0 && e->pad_raw > 0.0 ? e->pad_raw : 0.0;
+    e->air = rig_air_force(rg, m->p0, y[YL], &e->air_slope);
+    double over = y[YL] - rg->actuator.stroke;
+    e->stop = over > 0.0 ? m->kstop * over : 0.0;
+    e->guide = rg->guide_friction * tanh(y[VC] / rg->guide_velocity);
+    /* Eq. 9, with the strut's force along a and the fore-aft force along n (Eq. 13, 15):
+     *   M_C y_C'' = M_C g - F_L - F_guide - F_s cos th - F_n sin th
+     *   M_U p''   = F_s a - F_n n + (D, M_U g - V_T),  p'' = (0, y_C'') - S'' a + x_n'' n
+     *   M_L y_L'' = F_L + M_L g - F_a - F_stop           (held on its top stop while locked)
+     *   I_U w'    = -D r_e                                (Eq. 9, 13) */
+    double wu = m->m_u * DROP_G - e->t.force;
+    e->a_c = DROP_G - (e->lift + e->guide + e->strut * ct + e->fn * st) / m->m_c;
+    e->a_s = e->a_c * ct - (e->strut + e->drag * st + wu * ct) / m->m_u;
+    e->a_n = e->a_c * st + (-e->fn + e->drag * ct - wu * st) / m->m_u;
+    e->a_l = m->locked ? 0.0 : DROP_G + (e->lift - e->air - e->stop) / m->m_l;
+    e->a_w = -e->drag * e->re / m->inertia;
+    e->dddelta = e->a_c - e->a_s * ct - e->a_n * st;
+}
+
+/* The forces at a converged point are asked for by the quadratures and the event functions
+ * one after the other: computed once. */
+static void eval(struct rigm *m, double t, const double *y, struct rig_eval *e)
+{
+    if (m->cached && t == m->cache_t && memcmp(y, m->cache_y, sizeof m->cache_y) == 0) {
+        *e = m->cache_e;
+        return;
+    }
+    eval_now(m, y, e);
+    m->cached = 1;
+    m->cache_t = t;
+    memcpy(m->cache_y, y, sizeof m->cache_y);
+    m->cache_e = *e;
+}
+
+static int rhs(double t, const double *y, double *ydot, void *user)
+{
+    struct rig_eval e;
+    eval(user, t, y, &e);
+    ydot[YC] = y[VC];
+    ydot[VC] = e.a_c;
+    ydot[S] = y[VS];
+    ydot[VS] = e.a_s;
+    ydot[XN] = y[VN];
+    ydot[VN] = e.a_n;
+    ydot[YL] = ((struct rigm *)user)->locked ? 0.0 : y[VL];
+    ydot[VL] = e.a_l;
+    ydot[W] = e.a_w;
+    for (int i = 0; i < NSTATE; i++)
+        if (!isfinite(ydot[i])) return 1;
+    return 0;
+}
+
+static int quad(double t, const double *y, double *qdot, void *user)
+{
+    struct rigm *m = user;
+    struct rig_eval e;
+    eval(m, t, y, &e);
+    qdot[Q_GROUND_CG] = e.t.force * y[VC];
+    qdot[Q_STRUT] = e.strut * y[VS];
+    qdot[Q_OIL] = e.s.oil * y[VS];
+    qdot[Q_FRICTION] = (e.s.friction + e.bending) * y[VS];
+    qdot[Q_TIRE_DAMPING] = (e.t.force - e.t.elastic) * e.ddelta;
+    qdot[Q_PAD] = e.lift * e.gap_rate;
+    qdot[Q_GUIDE] = e.guide * y[VC];
+    qdot[Q_FORE_AFT] = m->cn * y[VN] * y[VN];
+    qdot[Q_SLIP] = -e.drag * e.slip_velocity;
+    qdot[Q_BELT] = e.drag * m->vl;
+    qdot[Q_LIFT] = e.lift * y[VC];
+    return 0;
+}
+
+static int roots(double t, const double *y, double *g, void *user)
+{
+    struct rigm *m = user;
+    struct rig_eval e;
+    eval(m, t, y, &e);
+    g[R_CONTACT] = e.delta;
+    g[R_TOPOUT] = y[S];
+    g[R_BOTTOMOUT] = y[S] - m->gear->strut.stroke;
+    g[R_STROKE_VELOCITY] = y[VS];
+    g[R_CG_VELOCITY] = y[VC];
+    g[R_AXLE_VELOCITY] = e.ddelta;
+    /* Rates by the chain rule along the motion; constants where a mode rules the event out
+     * (modes change only at restarts). */
+    g[R_TIRE_PEAK] = m->on_ground ? e.t.d_deflection * e.ddelta + e.t.d_rate * e.dddelta : -1.0;
+    g[R_STRUT_PEAK] = m->on_ground ? e.s.d_stroke * y[VS] + e.s.d_velocity * e.a_s : -1.0;
+    g[R_PAD] = e.gap;
+    g[R_PAD_PULL] = m->pad_contact ? e.pad_raw : 1.0;
+    g[R_UNLOCK] = m->locked ? e.lift + m->m_l * DROP_G - e.air : -1.0;
+    g[R_RELOCK] = m->locked ? 1.0 : y[YL];
+    g[R_ACT_BOTTOM] = y[YL] - m->rig->actuator.stroke;
+    g[R_SLIP] = m->spinning ? e.slip_velocity : 1.0;
+    if (m->on_ground && m->horizontal) {
+        double xu_acc = -e.a_s * m->sin_t + e.a_n * m->cos_t;
+        double slip_rate = (xu_acc - e.a_w * e.re - y[W] * e.re_slope * e.ddelta) / m->vref;
+        double vt_rate = e.t.d_deflection * e.ddelta + e.t.d_rate * e.dddelta;
+        double drag_rate = -(e.mu_slope * slip_rate * e.t.force + e.mu * vt_rate);
+        g[R_DRAG_PEAK] = e.drag * drag_rate;
+    } else {
+        g[R_DRAG_PEAK] = -1.0;
+    }
+    g[R_LIFT_PEAK] =
+        m->pad_contact && e.lift > 0.0 ? m->kpad * e.gap_rate + m->cpad * (e.a_c - e.a_l) : 1.0;
+    g[R_FORE_AFT_RATE] = m->horizontal ? y[VN] : 1.0;
+    g[R_LIFT_RISE] = m->contact && !m->risen && m->setpoint > 0.0 ? e.lift - m->setpoint : -1.0;
+    return 0;
+}
+
+/* Kinetic + gravity + stored energy + what was dissipated or done on the moving ground: the
+ * energy balance holds it constant along an exact solution. */
+static double energy(const struct rigm *m, const double *y, const double *q)
+{
+    struct rig_eval e;
+    eval_now(m, y, &e);
+    const struct gear *g = m->gear;
+    const struct rig *rg = m->rig;
+    double over = y[YL] - rg->actuator.stroke;
+    double kinetic = 0.5 * m->m_c * y[VC] * y[VC] +
+                     0.5 * m->m_u * (e.xu_rate * e.xu_rate + e.ddelta * e.ddelta) +
+                     0.5 * m->m_l * y[VL] * y[VL] + 0.5 * m->inertia * y[W] * y[W];
+    double gravity = -DROP_G * (m->m_c * y[YC] + m->m_u * e.delta + m->m_l * y[YL]);
+    double stored = strut_air_energy(&g->strut, y[S]) + strut_limit_energy(&g->strut, y[S]) +
+                    tire_energy(&g->tire, e.delta) + 0.5 * m->kn * y[XN] * y[XN] +
+                    rig_air_energy(rg, m->p0, y[YL]) +
+                    (over > 0.0 ? 0.5 * m->kstop * over * over : 0.0);
+    double spent = q[Q_OIL] + q[Q_FRICTION] + q[Q_TIRE_DAMPING] + q[Q_PAD] + q[Q_GUIDE] +
+                   q[Q_FORE_AFT] + q[Q_SLIP] + q[Q_BELT] + m->stop_loss;
+    return kinetic + gravity + stored + spent;
+}
+
+static void record_max_cg(struct rigm *m, double value, double t, const double *q)
+{
+    struct metrics *mt = &m->r->metrics;
+    if (metrics_peak(mt, METRIC_MAX_CG_DISPLACEMENT, METRIC_TIME_MAX_CG_DISPLACEMENT, value, t)) {
+        mt->v[METRIC_SYSTEM_ENERGY] = q[Q_GROUND_CG];
+        mt->v[METRIC_STRUT_ENERGY] = q[Q_STRUT];
+        mt->v[METRIC_LIFT_WORK] = q[Q_LIFT];
+    }
+}
+
+static void keep_max(double *v, double x)
+{
+    if (isnan(*v) || x > *v) *v = x;
+}
+
+static void keep_min(double *v, double x)
+{
+    if (isnan(*v) || x < *v) *v = x;
+}
+
+/* The lift over its set-point while the impact lasts: from the moment it first reaches the
+ * set-point after contact (the pads must be compressed first: that is the rise time) to the
+ * first maximum of the basket's displacement. */
+static void record_lift(struct rigm *m, double lift)
+{
+    if (!(m->contact && m->impact && m->risen && m->setpoint > 0.0)) return;
+    keep_max(&m->r->metrics.v[METRIC_LIFT_MAX_RATIO], lift / m->setpoint);
+    keep_min(&m->r->metrics.v[METRIC_LIFT_MIN_RATIO], lift / m->setpoint);
+}
+
+static void record_peaks(struct rigm *m, double t, const double *y, const struct rig_eval *e)
+{
+    struct metrics *mt = &m->r->metrics;
+    if (!m->contact) return;
+    metrics_peak(mt, METRIC_MAX_STROKE, METRIC_TIME_MAX_STROKE, y[S], t);
+    metrics_peak(mt, METRIC_MAX_TIRE_FORCE, METRIC_TIME_MAX_TIRE_FORCE, e->t.force, t);
+    metrics_peak(mt, METRIC_MAX_STRUT_FORCE, METRIC_TIME_MAX_STRUT_FORCE, e->strut, t);
+    metrics_peak(mt, METRIC_MAX_DRAG_LOAD, METRIC_TIME_MAX_DRAG_LOAD, fabs(e->drag), t);
+    keep_max(&mt->v[METRIC_MAX_TIRE_DEFLECTION], e->delta > 0.0 ? e->delta : 0.0);
+    keep_max(&mt->v[METRIC_ACTUATOR_TRAVEL], y[YL]);
+    if (m->horizontal) {
+        keep_max(&mt->v[METRIC_MAX_AFT_DEFLECTION], -y[XN]);
+        keep_max(&mt->v[METRIC_MAX_SPRING_BACK], y[XN]);
+    }
+    record_lift(m, e->lift);
+}
+
+static int sample(void *model, double t, const double *y, const double *q)
+{
+    struct rigm *m = model;
+    struct rig_eval e;
+    struct metrics *mt = &m->r->metrics;
+    eval(m, t, y, &e);
+    double err = fabs(energy(m, y, q) - m->e0);
+    if (err > m->max_error) m->max_error = err;
+    memcpy(m->q_end, q, sizeof m->q_end);
+    if (m->contact) record_max_cg(m, y[YC], t, q);
+    record_peaks(m, t, y, &e);
+
+    if (m->o->keep_history) {
+        double *row = drop_history_append(&m->r->history);
+        if (!row) {
+            snprintf(m->r->message, sizeof m->r->message,
+                     "out of memory for %zu time-history samples", m->r->history.n + 1);
+            return -1;
+        }
+        row[DROP_CH_TIME] = t;
+        row[DROP_CH_CG_DISPLACEMENT] = y[YC];
+        row[DROP_CH_STROKE] = y[S];
+        row[DROP_CH_TIRE_DEFLECTION] = e.delta > 0.0 ? e.delta : 0.0;
+        row[DROP_CH_CG_VELOCITY] = y[VC];
+        row[DROP_CH_AXLE_VELOCITY] = e.ddelta;
+        row[DROP_CH_AIR_FORCE] = e.s.air;
+        row[DROP_CH_OIL_FORCE] = e.s.oil;
+        row[DROP_CH_FRICTION_FORCE] = e.s.friction + e.bending;
+        row[DROP_CH_LIMIT_FORCE] = e.s.limit;
+        row[DROP_CH_STRUT_FORCE] = e.strut;
+        row[DROP_CH_TIRE_FORCE] = e.t.force;
+        row[DROP_CH_LIFT] = e.lift;
+        row[DROP_CH_PISTON_TRAVEL] = y[YL];
+        row[DROP_CH_ACTUATOR_PRESSURE] = rig_air_pressure(m->rig, m->p0, y[YL]);
+        row[DROP_CH_DRAG_FORCE] = -e.drag; /* the platform's drag channel: rearward + */
+        row[DROP_CH_WHEEL_SPEED] = y[W];
+        row[DROP_CH_SLIP] = e.slip;
+        row[DROP_CH_FORE_AFT_DEFLECTION] = y[XN];
+    }
+    /* Settled as the two-mass models define it, the piston at rest too; the wheel may roll. */
+    double vs = m->o->settle_velocity, as = 10.0 * vs;
+    int settled = m->contact && t > mt->v[METRIC_TIME_CONTACT] + 0.05 && fabs(y[VC]) < vs &&
+                  fabs(e.ddelta) < vs && fabs(y[VL]) < vs && fabs(e.a_c) < as &&
+                  fabs(e.dddelta) < as;
+    return settled ? 1 : 0;
+}
+
+/* Sets the modes from the state at a restart (or the start): which contacts hold, whether the
+ * piston is on its top stop. y may be changed (a piston landing on its stop stops there).
+ * Returns 1 when a mode changed. */
+static int update_modes(struct rigm *m, double *y)
+{
+    struct rig_eval e;
+    int changed = 0;
+    eval_now(m, y, &e);
+    int on = e.delta > 0.0 || (e.delta == 0.0 && e.ddelta > 0.0);
+    int pad = e.gap > 0.0 || (e.gap == 0.0 && e.gap_rate > 0.0);
+    if (on != m->on_ground || pad != m->pad_contact) changed = 1;
+    m->on_ground = on;
+    m->pad_contact = pad;
+    if (!m->locked && y[YL] <= 0.0 && y[VL] < 0.0) {
+        /* the piston lands on its top stop and stays: an inelastic stop */
+        m->stop_loss += 0.5 * m->m_l * y[VL] * y[VL];
+        y[YL] = 0.0;
+        y[VL] = 0.0;
+        m->locked = 1;
+        changed = 1;
+        eval_now(m, y, &e);
+    }
+    if (m->locked && e.lift + m->m_l * DROP_G - e.air > 0.0) {
+        m->locked = 0;
+        changed = 1;
+    }
+    m->cached = 0;
+    return changed;
+}
+
+static void record_contact(struct rigm *m, double t, const double *y)
+{
+    struct rig_eval e;
+    struct metrics *mt = &m->r->metrics;
+    eval_now(m, y, &e);
+    m->contact = 1;
+    m->impact = 1;
+    m->t_contact = t;
+    mt->v[METRIC_TIME_CONTACT] = t;
+    mt->v[METRIC_SINK_SPEED_CONTACT] = e.ddelta;
+    mt->v[METRIC_LIFT_CONTACT] = e.lift;
+}
+
+static int on_event(void *model, struct solver *sv, double t, const double *y_in, const double *q,
+                    const int *rt)
+{
+    struct rigm *m = model;
+    struct metrics *mt = &m->r->metrics;
+    struct rig_eval e;
+    double y[NSTATE];
+    memcpy(y, y_in, sizeof y);
+    eval_now(m, y, &e);
+    int restart = rt[R_CONTACT] || rt[R_TOPOUT] || rt[R_BOTTOMOUT] || rt[R_PAD] || rt[R_PAD_PULL] ||
+                  rt[R_UNLOCK] || rt[R_RELOCK] || rt[R_ACT_BOTTOM];
+    if (rt[R_CONTACT] > 0 && !m->contact) record_contact(m, t, y);
+    if (m->contact) {
+        record_peaks(m, t, y, &e);
+        if (rt[R_CG_VELOCITY] < 0) {
+            record_max_cg(m, y[YC], t, q);
+            m->impact = 0; /* the energy-absorbing stroke is over */
+        }
+    }
+    if (rt[R_LIFT_RISE] > 0 && m->contact && !m->risen) {
+        m->risen = 1;
+        mt->v[METRIC_LIFT_RISE_TIME] = t - m->t_contact;
+        record_lift(m, e.lift);
+        restart = 1;
+    }
+    if (rt[R_SLIP] && m->spinning && m->contact) {
+        mt->v[METRIC_SPIN_UP_TIME] = t - m->t_contact;
+        m->spinning = 0;
+        restart = 1;
+    }
+    if (rt[R_UNLOCK] > 0) {
+        m->locked = 0;
+        m->cached = 0;
+    }
+    if (update_modes(m, y)) restart = 1;
+    if (restart && solver_restart(sv, t, y, q, m->r->message, sizeof m->r->message)) return -1;
+    return 0;
+}
+
+static void fail(struct drop_result *r, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(r->message, sizeof r->message, fmt, ap);
+    va_end(ap);
+    r->failed = 1;
+}
+
+int drop_run_rig(const struct gear *g, const struct rig *rig, const struct drop_condition *c,
+                 const struct drop_options *o, struct drop_result *r)
+{
+    memset(r, 0, sizeof *r);
+    metrics_clear(&r->metrics);
+    if (drop_condition_check(c, r->message, sizeof r->message)) {
+        r->failed = 1;
+        return -1;
+    }
+    if (o->lift_law) {
+        fail(r, "the rig model's lift comes from its actuators; a lift law is for the "
+                "theoretical model");
+        return -1;
+    }
+    const struct rig_actuator *a = &rig->actuator;
+    struct rigm m = {.gear = g, .rig = rig, .o = o, .r = r};
+    m.m_c = g->sprung_mass;
+    m.m_u = g->unsprung_mass;
+    m.m_l = a->count * a->rod_mass;
+    m.inertia = rig->wheel_inertia;
+    m.weight = (g->sprung_mass + g->unsprung_mass) * DROP_G;
+    m.p0 = rig_setpoint_pressure(rig, c->lift_ratio, m.weight);
+    m.setpoint = rig_air_force(rig, m.p0, 0.0, NULL);
+    m.cos_t = cos(c->attitude);
+    m.sin_t = sin(c->attitude);
+    m.vl = c->horizontal_speed;
+    m.vref = fmax(c->horizontal_speed, 1.0);
+    m.s0 = strut_topout_stroke(&g->strut);
+    m.cap_gap = a->cap_gap;
+    m.kn = g->strut.fore_aft.stiffness;
+    m.cn = g->strut.fore_aft.damping;
+    m.kpad = a->count * a->pad_stiffness;
+    m.cpad = a->count * a->pad_damping;
+    m.kstop = a->count * a->stop_stiffness;
+    m.horizontal = c->horizontal_speed > 0.0 || c->attitude != 0.0;
+    if (m.horizontal && !(m.kn > 0.0)) {
+        fail(r,
+             "gear '%s' has no strut.fore_aft.stiffness (N/m): the rig model needs it for a "
+             "horizontal speed (here %g m/s) or an attitude (here %g rad)",
+             g->name, c->horizontal_speed, c->attitude);
+        return -1;
+    }
+    if (rig->basket_mass > g->sprung_mass) {
+        fail(r,
+             "sprung mass %g kg is below the rig's basket and fixture, %g kg: the rig cannot drop "
+             "so light a body",
+             g->sprung_mass, rig->basket_mass);
+        return -1;
+    }
+
+    /* The start: the release height above contact, or (from touchdown) far enough above the
+     * caps when the basket meets them first. The speed there is the free fall's that reaches
+     * the sink speed at contact; guide friction and an early lift then show in the sink speed
+     * the run reaches. */
+    double h = c->release_height;
+    if (h == 0.0 && a->cap_gap < 0.0) h = -a->cap_gap + 1e-3;
+    double v0 =
+        h > 0.0 ? sqrt(fmax(c->sink_speed * c->sink_speed - 2.0 * DROP_G * h, 0.0)) : c->sink_speed;
+    double y[NSTATE] = {0}, q[NQUAD] = {0}, atol[NSTATE];
+    y[YC] = -h;
+    y[VC] = v0;
+    y[S] = m.s0;
+    /* Eq. 14 in the landing frame: the ground passes under the axle at V_L and the wheel turns
+     * at the pre-spin's share of the rolling speed. On the rig the platform stands still and
+     * the wheel is spun backwards by V_L / R more; the slip, and so everything, is the same. */
+    y[W] = rig->prespin * c->horizontal_speed / g->tire.radius;
+    m.locked = 1;
+    update_modes(&m, y);
+    m.spinning = m.horizontal && (m.vl - y[W] * g->tire.radius) != 0.0;
+    if (h == 0.0) {
+        record_contact(&m, 0.0, y);
+        m.on_ground = 1;
+    }
+    for (int i = 0; i < NSTATE; i++)
+        atol[i] = (i % 2 == 0 ? 0.1 : 1.0) * o->rtol; /* 0.1 m of travel, 1 m/s of speed */
+    atol[W] = 10.0 * o->rtol;                         /* 10 rad/s of wheel speed */
+
+    struct solver *sv = NULL;
+    struct solver_problem p = {NSTATE, NQUAD, NROOT, &m, rhs, NULL, quad, roots};
+    struct solver_settings set = {o->rtol, atol, o->max_step, 100000, 4, 0.03};
+    if (solver_open(&sv, &p, &set, 0.0, y, q, r->message, sizeof r->message)) goto fail;
+    m.e0 = energy(&m, y, q);
+    r->history.nch = DROP_NCHANNELS;
+    drop_history_reserve(&r->history, o);
+    double t;
+    int settled;
+    struct drop_stepper stepper = {&m, NSTATE, NQUAD, NROOT, sample, on_event};
+    if (drop_integrate(sv, o, &stepper, y, q, &t, &settled, r->message, sizeof r->message))
+        goto fail;
+    solver_add_stats(sv, &r->stats);
+    solver_close(sv);
+    sv = NULL;
+    if (!m.contact) {
+        fail(r, "no contact within the duration of %g s (release height %g m)", o->duration, h);
+        return -1;
+    }
+    struct metrics *mt = &r->metrics;
+    mt->v[METRIC_SETTLED] = settled ? 1.0 : 0.0;
+    mt->v[METRIC_END_TIME] = t;
+    mt->v[METRIC_LIFT] = m.setpoint;
+    mt->v[METRIC_LIFT_PRESSURE] = m.p0;
+    mt->v[METRIC_LIFT_SETPOINT_RATIO] = m.setpoint / m.weight;
+    mt->v[METRIC_DROP_MASS] = m.m_c + m.m_u;
+    mt->v[METRIC_RELEASE_HEIGHT] = h;
+    mt->v[METRIC_PLATFORM_FRICTION_WORK] = m.q_end[Q_SLIP];
+    mt->v[METRIC_GUIDE_FRICTION_WORK] = m.q_end[Q_GUIDE];
+    if (!m.horizontal) mt->v[METRIC_MAX_DRAG_LOAD] = mt->v[METRIC_TIME_MAX_DRAG_LOAD] = NAN;
+    double vc = mt->v[METRIC_SINK_SPEED_CONTACT], d = mt->v[METRIC_MAX_CG_DISPLACEMENT];
+    double eref = 0.5 * (m.m_c + m.m_u) * vc * vc + (m.m_c + m.m_u) * DROP_G * fmax(fabs(d), 1e-3);
+    mt->v[METRIC_ENERGY_RESIDUAL] = m.max_error / eref;
+    metrics_finish(mt, m.weight);
+    return 0;
+fail:
+    if (sv) {
+        solver_add_stats(sv, &r->stats);
+        solver_close(sv);
+    }
+    r->failed = 1;
+    return -1;
+}

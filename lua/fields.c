@@ -1,0 +1,177 @@
+#include "fields.h"
+
+#include <lauxlib.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "sandbox.h"
+
+int fields_fail(struct fields *rd, const char *fmt, ...)
+{
+    char msg[400];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    snprintf(rd->err, rd->errlen, "%s: %s", rd->source, msg);
+    return -1;
+}
+
+void fields_join(char *out, size_t n, const char *path, const char *key)
+{
+    snprintf(out, n, "%s%s%s", path, *path ? "." : "", key);
+}
+
+/* Refuses keys of the table at idx that are not in known: a typo must not pass silently. */
+int fields_check_keys(struct fields *rd, int idx, const char *path, const char *const *known)
+{
+    lua_State *L = rd->L;
+    idx = lua_absindex(L, idx);
+    lua_pushnil(L);
+    while (lua_next(L, idx)) {
+        lua_pop(L, 1);
+        int ok = 0;
+        if (lua_type(L, -1) == LUA_TSTRING)
+            for (const char *const *k = known; *k; k++)
+                if (strcmp(lua_tostring(L, -1), *k) == 0) ok = 1;
+        if (!ok) {
+            char list[256] = "";
+            for (const char *const *k = known; *k; k++) {
+                strncat(list, *k, sizeof list - strlen(list) - 1);
+                if (k[1]) strncat(list, ", ", sizeof list - strlen(list) - 1);
+            }
+            char full[128];
+            fields_join(full, sizeof full, path,
+                        lua_type(L, -1) == LUA_TSTRING ? lua_tostring(L, -1) : "[non-string key]");
+            lua_pop(L, 1);
+            return fields_fail(rd, "unknown field '%s' (expected one of: %s)", full, list);
+        }
+    }
+    return 0;
+}
+
+/* Pushes field key of the table at idx. Returns its Lua type. */
+/* A number field; required, or dflt when absent. */
+int fields_number(struct fields *rd, int idx, const char *path, const char *key, const char *unit,
+                  int required, double dflt, double *out)
+{
+    char full[128];
+    fields_join(full, sizeof full, path, key);
+    int type = lua_getfield(rd->L, idx, key);
+    if (type == LUA_TNIL) {
+        lua_pop(rd->L, 1);
+        if (required) return fields_fail(rd, "missing field '%s' (a number, %s)", full, unit);
+        *out = dflt;
+        return 0;
+    }
+    if (type != LUA_TNUMBER) {
+        const char *tn = luaL_typename(rd->L, -1);
+        lua_pop(rd->L, 1);
+        return fields_fail(rd, "%s: expected a number (%s), got a %s", full, unit, tn);
+    }
+    *out = lua_tonumber(rd->L, -1);
+    lua_pop(rd->L, 1);
+    return 0;
+}
+
+/* A sub-table field, pushed on success. Returns 1 pushed, 0 absent (nothing pushed), -1 bad. */
+int fields_subtable(struct fields *rd, int idx, const char *path, const char *key, int required)
+{
+    char full[128];
+    fields_join(full, sizeof full, path, key);
+    int type = lua_getfield(rd->L, idx, key);
+    if (type == LUA_TTABLE) return 1;
+    const char *tn = luaL_typename(rd->L, -1);
+    lua_pop(rd->L, 1);
+    if (type == LUA_TNIL && !required) return 0;
+    if (type == LUA_TNIL) return fields_fail(rd, "missing field '%s' (a table)", full);
+    return fields_fail(rd, "%s: expected a table, got a %s", full, tn);
+}
+
+/* A table of {x, y} points at the top of the stack into t. */
+int fields_points(struct fields *rd, const char *full, const char *xname, const char *yname,
+                  enum table_extrapolation ex, struct table *t)
+{
+    lua_State *L = rd->L;
+    size_t n = (size_t)lua_rawlen(L, -1);
+    if (n < 2)
+        return fields_fail(rd, "%s: expected at least 2 points {%s, %s}, got %zu", full, xname,
+                           yname, n);
+    double *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y);
+    if (!x || !y) {
+        free(x);
+        free(y);
+        return fields_fail(rd, "%s: out of memory for %zu points", full, n);
+    }
+    for (size_t i = 0; i < n; i++) {
+        int ok = lua_rawgeti(L, -1, (lua_Integer)i + 1) == LUA_TTABLE && lua_rawlen(L, -1) == 2;
+        if (ok) {
+            ok = lua_rawgeti(L, -1, 1) == LUA_TNUMBER;
+            x[i] = lua_tonumber(L, -1);
+            ok = lua_rawgeti(L, -2, 2) == LUA_TNUMBER && ok;
+            y[i] = lua_tonumber(L, -1);
+            lua_pop(L, 2);
+        }
+        lua_pop(L, 1);
+        if (!ok) {
+            free(x);
+            free(y);
+            return fields_fail(rd, "%s[%zu]: expected a point {%s, %s} of two numbers", full, i + 1,
+                               xname, yname);
+        }
+    }
+    char msg[200];
+    int rc = table_init(t, n, x, y, ex, msg, sizeof msg);
+    free(x);
+    free(y);
+    if (rc) return fields_fail(rd, "%s: %s", full, msg);
+    return 0;
+}
+
+/* A field that is a number or a table of points (orifice area, air curve). */
+int fields_points_field(struct fields *rd, int idx, const char *path, const char *key,
+                        const char *xname, const char *yname, enum table_extrapolation ex,
+                        struct table *t)
+{
+    char full[128];
+    fields_join(full, sizeof full, path, key);
+    if (fields_subtable(rd, idx, path, key, 1) != 1) return -1;
+    int rc = fields_points(rd, full, xname, yname, ex, t);
+    lua_pop(rd->L, 1);
+    return rc;
+}
+
+int fields_name(struct fields *rd, int idx, char *out, size_t n)
+{
+    int type = lua_getfield(rd->L, idx, "name");
+    if (type == LUA_TSTRING) {
+        snprintf(out, n, "%s", lua_tostring(rd->L, -1));
+    } else if (type == LUA_TNIL) {
+        const char *base = strrchr(rd->source, '/');
+        snprintf(out, n, "%s", base ? base + 1 : rd->source);
+    } else {
+        lua_pop(rd->L, 1);
+        return fields_fail(rd, "name: expected a string, got a %s", lua_typename(rd->L, type));
+    }
+    lua_pop(rd->L, 1);
+    return 0;
+}
+
+int fields_load(const char *path,
+                int (*from_table)(lua_State *L, int idx, const char *source, void *out, char *err,
+                                  size_t errlen),
+                void *out, char *err, size_t errlen)
+{
+    struct sandbox_limits lim = {64u << 20, 10000000, 10.0};
+    lua_State *L = sandbox_new(&lim, err, errlen);
+    if (!L) return -1;
+    int rc = sandbox_dofile(L, path, err, errlen);
+    if (rc == 0) {
+        rc = from_table(L, -1, path, out, err, errlen);
+        lua_pop(L, 1);
+    }
+    sandbox_close(L);
+    return rc;
+}
