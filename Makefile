@@ -55,6 +55,7 @@ check-asan: deps
 # Benchmarks, not tests: figures go to docs/performance.md.
 perf: build
 	$(BUILD)/tests/bench_drop
+	$(BUILD)/tests/bench_drop --rig campaigns/rigs/paper_rig.lua
 	$(BUILD)/tests/bench_store $(BUILD)/bench_store.db
 	$(BUILD)/tests/bench_campaign $(BUILD)/droptest $(BUILD)
 

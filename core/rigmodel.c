@@ -46,9 +46,10 @@ enum {
     R_RELOCK,          /* the piston returns to its top stop */
     R_ACT_BOTTOM,      /* the piston reaches its bottom stop */
     R_SLIP,            /* slip velocity through zero: the wheel is spun up */
-    R_DRAG_PEAK,       /* d(D^2)/dt falling through zero in contact: a drag-load peak */
-    R_LIFT_PEAK,       /* dF_L/dt through zero: a maximum or minimum of the lift */
-    R_FORE_AFT_RATE,   /* fore-aft rate through zero: an extreme of the deflection */
+    R_DRAG_PEAK,       /* d(D^2)/dt falling through zero while the wheel spins up: the drag
+                        * peak (later ones, far smaller, are read off the samples) */
+    R_LIFT_PEAK,       /* dF_L/dt through zero during the impact: a maximum or minimum of the
+                        * lift (a rate near nought elsewhere would make events of noise) */
     R_LIFT_RISE,       /* the lift reaches its set-point after contact */
     NROOT
 };
@@ -212,7 +213,7 @@ static int roots(double t, const double *y, double *g, void *user)
     g[R_RELOCK] = m->locked ? 1.0 : y[YL];
     g[R_ACT_BOTTOM] = y[YL] - m->rig->actuator.stroke;
     g[R_SLIP] = m->spinning ? e.slip_velocity : 1.0;
-    if (m->on_ground && m->horizontal) {
+    if (m->on_ground && m->spinning) {
         double xu_acc = -e.a_s * m->sin_t + e.a_n * m->cos_t;
         double slip_rate = (xu_acc - e.a_w * e.re - y[W] * e.re_slope * e.ddelta) / m->vref;
         double vt_rate = e.t.d_deflection * e.ddelta + e.t.d_rate * e.dddelta;
@@ -221,9 +222,9 @@ static int roots(double t, const double *y, double *g, void *user)
     } else {
         g[R_DRAG_PEAK] = -1.0;
     }
-    g[R_LIFT_PEAK] =
-        m->pad_contact && e.lift > 0.0 ? m->kpad * e.gap_rate + m->cpad * (e.a_c - e.a_l) : 1.0;
-    g[R_FORE_AFT_RATE] = m->horizontal ? y[VN] : 1.0;
+    g[R_LIFT_PEAK] = m->pad_contact && m->impact && m->risen && e.lift > 0.0
+                         ? m->kpad * e.gap_rate + m->cpad * (e.a_c - e.a_l)
+                         : 1.0;
     g[R_LIFT_RISE] = m->contact && !m->risen && m->setpoint > 0.0 ? e.lift - m->setpoint : -1.0;
     return 0;
 }
@@ -403,7 +404,8 @@ static int on_event(void *model, struct solver *sv, double t, const double *y_in
         record_peaks(m, t, y, &e);
         if (rt[R_CG_VELOCITY] < 0) {
             record_max_cg(m, y[YC], t, q);
-            m->impact = 0; /* the energy-absorbing stroke is over */
+            restart |= m->impact; /* the lift-peak event ends with it */
+            m->impact = 0;        /* the energy-absorbing stroke is over */
         }
     }
     if (rt[R_LIFT_RISE] > 0 && m->contact && !m->risen) {
