@@ -1,17 +1,20 @@
 -- The paper's study, Tables 3-4: the main gear of Tables 1-2 dropped at 4, 5, 6 and 7 m/s
--- with lift equal to weight (lift ratio 1), by the theoretical two-mass model; the measured
--- 5 m/s drop of Table 3, imported from data/table3_measured.csv; the paper's own computed
--- rows as a further reference; the comparison tables printed at the end. `make demo` runs it.
+-- with lift equal to weight (lift ratio 1), by the theoretical two-mass model and by the
+-- model of the drop rig (the "drop simulation" rows); the measured 5 m/s drop of Table 3,
+-- imported from data/table3_measured.csv; the paper's own computed rows as a further
+-- reference; the comparison tables printed at the end. `make demo` runs it.
 local dt = require "droptest"
 
 dt.campaign "paper tables"
 
 local gear = dt.gear "gears/paper_mlg.lua"
+local rig = dt.rig "rigs/paper_rig.lua"
 local rtol = dt.param("rtol", 1e-6)
 
 -- Table 2: level landing, lift ratio 1. The release heights come from V^2 / 2g.
 local conditions = dt.sweep { sink_speed = {4, 5, 6, 7}, lift_ratio = 1.0 }
-dt.runs { gear = gear, conditions = conditions, models = {"theoretical"}, rtol = rtol }
+dt.runs { gear = gear, rig = rig, conditions = conditions, models = {"theoretical", "rig"},
+          rtol = rtol }
 
 -- The measured row of Table 3.
 dt.import { file = "data/table3_measured.csv", gear = gear, source = "measured",
@@ -47,6 +50,14 @@ dt.criterion { "max_stroke_error <= 0.05", source = "theoretical" }
 dt.criterion { "energy_error <= 0.05", source = "theoretical" }
 -- and the gear stays within its structural stroke at every sink speed
 dt.criterion { "max_stroke <= 0.480", source = "theoretical" }
+-- The drop simulation against the drop test, as the paper holds its own (3.97 % at most).
+dt.criterion { "max_cg_displacement_error <= 0.05", source = "rig" }
+dt.criterion { "energy_error <= 0.05", source = "rig" }
+-- Section 2.3's first lift-loading criterion on the planned rig: once the pads are
+-- compressed the lift stays near its set-point. The pistons' inertia makes it overshoot at
+-- contact, the more the faster the drop (docs/rig-file.md): held to +30 % / -10 %.
+dt.criterion { "lift_max_ratio <= 1.3", source = "rig" }
+dt.criterion { "lift_min_ratio >= 0.9", source = "rig" }
 
 dt.compare { reference = "measured" }
 dt.report { format = "md" }

@@ -192,13 +192,15 @@ static const char sql_rows[] =
     "max_tire_force, system_energy, strut_energy FROM table34 "
     "WHERE campaign_id = ?1 AND condition_id = ?2 "
     "ORDER BY CASE source_kind WHEN 'model' THEN 0 WHEN 'reference' THEN 1 "
-    "WHEN 'bench' THEN 2 ELSE 3 END, source";
+    "WHEN 'bench' THEN 2 ELSE 3 END, "
+    "CASE source WHEN 'theoretical' THEN 0 WHEN 'rig' THEN 1 ELSE 2 END, source";
 static const char sql_errors[] =
     "SELECT candidate_label, reference_label, max_cg_displacement_error, max_stroke_error, "
     "max_tire_force_error, system_energy_error, strut_energy_error FROM table34_error "
     "WHERE campaign_id = ?1 AND condition_id = ?2 AND reference = ?3 "
     "ORDER BY CASE candidate_kind WHEN 'model' THEN 0 WHEN 'reference' THEN 1 "
-    "WHEN 'bench' THEN 2 ELSE 3 END, candidate";
+    "WHEN 'bench' THEN 2 ELSE 3 END, "
+    "CASE candidate WHEN 'theoretical' THEN 0 WHEN 'rig' THEN 1 ELSE 2 END, candidate";
 
 static double column_or_nan(sqlite3_stmt *st, int i)
 {

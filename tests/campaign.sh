@@ -110,6 +110,11 @@ expect sigint-resume 0 '3000 runs \(0 failed, [0-9]+ kept from before\)' -- "$bi
 # the shipped campaigns
 camp=$src/campaigns
 expect paper-tables 0 '\| \\\|Theoretical simulation \(paper\) - Drop test\\\| / Drop test x 100% \| 0.22% \| 0.05% \| 2.65% \| 3.30% \| - \|' -- "$bin" run "$camp/paper_tables.lua" --db "$tmp/shipped.db"
+expect rig-api 0 '^rig api: ok$' -- "$bin" run "$lua/rig_api.lua" --db "$tmp/rig.db"
+expect rig-stored 0 '^2\|1\|2$' -- q "$tmp/rig.db" "SELECT count(rig_id), count(DISTINCT rig_id), sum(source_id = (SELECT source_id FROM source WHERE name = 'rig')) FROM run"
+expect rig-check 0 'criteria: 13 passed, 0 failed' -- "$bin" run "$camp/rig_check.lua" --db "$tmp/shipped.db"
+expect rig-spin-up 0 'spin-up none, drag' -- "$bin" run "$camp/rig_check.lua" --db "$tmp/rig_check.db"
+expect paper-tables-rig 0 '^\| Drop simulation \| 494\.[0-9]+ \| 433\.[0-9]+ \|' -- "$bin" run "$camp/paper_tables.lua" --db "$tmp/shipped2.db"
 expect far25 0 'criteria: 5 passed, 0 failed' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db"
 expect far25-strict 1 'load_factor <= 1.5: theoretical at 3.048 m/s' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db" --param limit_load_factor=1.5
 expect orifice-sweep 0 'best orifice: d = 10.0 mm' -- "$bin" run "$camp/orifice_sweep.lua" --db "$tmp/shipped.db"

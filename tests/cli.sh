@@ -69,6 +69,22 @@ expect report-sink 2 "has no successful run at 9 m/s" -- "$bin" report --db "$db
 "$bin" report --db "$db" --out "$tmp/r.md" >/dev/null
 expect report-out 0 'Theoretical simulation' -- cat "$tmp/r.md"
 expect report-out-bad 2 "--out $tmp/no/r.md: cannot write" -- "$bin" report --db "$db" --out "$tmp/no/r.md"
+# The rig model (docs/rig-file.md). Eq. 16 for N = 1 on the paper's bench: p = N (M_C + M_U) g
+# / (n pi R^2) with 9400 kg, four actuators of R = 0.1 m; the report prints it in MPa.
+rig=$src/campaigns/rigs/paper_rig.lua
+eq16=$(awk 'BEGIN { printf "%.4f", 9400 * 9.80665 / (4 * atan2(0, -1) * 0.1 * 0.1) / 1e6 }')
+expect rig-eq16 0 "gauge pressure set-point \(Eq. 16\) +$eq16 MPa" -- "$bin" simulate --gear "$gear" --model rig --rig "$rig" --sink 5
+expect rig-eq16-ratio 0 'n p pi R\^2 / weight \(Eq. 16\) +1\.000000' -- "$bin" simulate --gear "$gear" --model rig --rig "$rig" --sink 5
+expect rig-needs-rig 2 '--model rig needs --rig FILE' -- "$bin" simulate --gear "$gear" --model rig --sink 5
+expect rig-only-rig 2 '--rig FILE is for --model rig' -- "$bin" simulate --gear "$gear" --rig "$rig" --sink 5
+printf 'return { name = "bad", actuator = { count = 4, radius = 0.1, rod_mass = 5, stroke = 0.9,\n pad = { stiffness = 0 } }, wheel = { inertia = 1 } }\n' > "$tmp/bad_rig.lua"
+expect rig-bad-file 2 "$tmp/bad_rig.lua: actuator.pad_stiffness = 0 N/m: expected a pad stiffness above 0" -- "$bin" simulate --gear "$gear" --model rig --rig "$tmp/bad_rig.lua" --sink 5
+expect rig-json 0 '"spin_up_time":[[:space:]]+0\.0[0-9]+' -- "$bin" simulate --gear "$gear" --model rig --rig "$rig" --sink 5 --horizontal-speed 30 --attitude 5 --json
+expect rig-attitude-vertical 1 'attitude = 0.0872665 rad: the theoretical model drops vertically' -- "$bin" simulate --gear "$gear" --sink 5 --attitude 5
+"$bin" simulate --gear "$gear" --model rig --rig "$rig" --sink 5 --db "$tmp/rig.db" --csv "$tmp/rig.csv" >/dev/null
+expect rig-stored 0 '^paper lift-simulation drop rig\|rig\|19$' -- sqlite3 "$tmp/rig.db" "SELECT g.name, s.name, json_array_length(h.channels) FROM run JOIN rig g USING (rig_id) JOIN source s USING (source_id) JOIN history h USING (run_id)"
+expect rig-csv 0 'piston_travel \[m\],actuator_pressure \[Pa\],drag_force \[N\]' -- head -1 "$tmp/rig.csv"
+
 cp "$tmp/h.csv" "$tmp/text.db"
 expect store-not-db 2 "$tmp/text.db: not a droptest database" -- "$bin" simulate --gear "$gear" --sink 5 --db "$tmp/text.db"
 

@@ -10,14 +10,14 @@ return {
   actuator = {
     count = 4,                     -- n of Eq. 16 (Fig. 7)
     radius = 0.100,                -- m, R of Eq. 16: 0.734 MPa gauge lifts 9.4 t at N = 1
-    rod_mass = 10,                 -- kg, M_L of Eq. 9, each piston and rod
+    rod_mass = 5,                  -- kg, M_L of Eq. 9, each piston and rod (light alloy)
     stroke = 0.90,                 -- m, piston travel: the drop's ~0.6 m and a margin
     stop_stiffness = 1e8,          -- N/m, bottom stop, each
     volume = 0.0314,               -- m3, each cylinder's air below the piston (R = 0.1 m, 1 m)
     tank_volume = 4.0,             -- m3, the shared pressure-stabilising tank
     polytropic = 1.4,              -- an impact is too quick for heat exchange: adiabatic
-    pad = { stiffness = 1.0e6,     -- N/m, K_L of Eq. 8, each rubber pad
-            damping = 1.5e3 },     -- N s/m, C_L of Eq. 8, each
+    pad = { stiffness = 5.0e5,     -- N/m, K_L of Eq. 8, each rubber pad
+            damping = 2.0e3 },     -- N s/m, C_L of Eq. 8, each
     cap_gap = 0.0,                 -- m: the caps meet the basket as the tire meets the platform
   },
   -- lift: no set-point here, the condition's lift ratio N sets the pressure through Eq. 16

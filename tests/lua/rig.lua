@@ -1,0 +1,1 @@
+../../campaigns/rigs/paper_rig.lua
