@@ -222,7 +222,7 @@ static int roots(double t, const double *y, double *g, void *user)
     } else {
         g[R_DRAG_PEAK] = -1.0;
     }
-    g[R_LIFT_PEAK] = m->pad_contact && m->impact && m->risen && e.lift > 0.0
+    g[R_LIFT_PEAK] = m->pad_contact && m->impact && e.lift > 0.0
                          ? m->kpad * e.gap_rate + m->cpad * (e.a_c - e.a_l)
                          : 1.0;
     g[R_LIFT_RISE] = m->contact && !m->risen && m->setpoint > 0.0 ? e.lift - m->setpoint : -1.0;
@@ -231,19 +231,18 @@ static int roots(double t, const double *y, double *g, void *user)
 
 /* Kinetic + gravity + stored energy + what was dissipated or done on the moving ground: the
  * energy balance holds it constant along an exact solution. */
-static double energy(const struct rigm *m, const double *y, const double *q)
+static double energy(const struct rigm *m, const double *y, const double *q,
+                     const struct rig_eval *ev)
 {
-    struct rig_eval e;
-    eval_now(m, y, &e);
     const struct gear *g = m->gear;
     const struct rig *rg = m->rig;
     double over = y[YL] - rg->actuator.stroke;
     double kinetic = 0.5 * m->m_c * y[VC] * y[VC] +
-                     0.5 * m->m_u * (e.xu_rate * e.xu_rate + e.ddelta * e.ddelta) +
+                     0.5 * m->m_u * (ev->xu_rate * ev->xu_rate + ev->ddelta * ev->ddelta) +
                      0.5 * m->m_l * y[VL] * y[VL] + 0.5 * m->inertia * y[W] * y[W];
-    double gravity = -DROP_G * (m->m_c * y[YC] + m->m_u * e.delta + m->m_l * y[YL]);
+    double gravity = -DROP_G * (m->m_c * y[YC] + m->m_u * ev->delta + m->m_l * y[YL]);
     double stored = strut_air_energy(&g->strut, y[S]) + strut_limit_energy(&g->strut, y[S]) +
-                    tire_energy(&g->tire, e.delta) + 0.5 * m->kn * y[XN] * y[XN] +
+                    tire_energy(&g->tire, ev->delta) + 0.5 * m->kn * y[XN] * y[XN] +
                     rig_air_energy(rg, m->p0, y[YL]) +
                     (over > 0.0 ? 0.5 * m->kstop * over * over : 0.0);
     double spent = q[Q_OIL] + q[Q_FRICTION] + q[Q_TIRE_DAMPING] + q[Q_PAD] + q[Q_GUIDE] +
@@ -304,7 +303,7 @@ static int sample(void *model, double t, const double *y, const double *q)
     struct rig_eval e;
     struct metrics *mt = &m->r->metrics;
     eval(m, t, y, &e);
-    double err = fabs(energy(m, y, q) - m->e0);
+    double err = fabs(energy(m, y, q, &e) - m->e0);
     if (err > m->max_error) m->max_error = err;
     memcpy(m->q_end, q, sizeof m->q_end);
     if (m->contact) record_max_cg(m, y[YC], t, q);
@@ -331,7 +330,7 @@ static int sample(void *model, double t, const double *y, const double *q)
         row[DROP_CH_TIRE_FORCE] = e.t.force;
         row[DROP_CH_LIFT] = e.lift;
         row[DROP_CH_PISTON_TRAVEL] = y[YL];
-        row[DROP_CH_ACTUATOR_PRESSURE] = rig_air_pressure(m->rig, m->p0, y[YL]);
+        row[DROP_CH_ACTUATOR_PRESSURE] = e.air / rig_piston_area(m->rig); /* Eq. 16 */
         row[DROP_CH_DRAG_FORCE] = -e.drag; /* the platform's drag channel: rearward + */
         row[DROP_CH_WHEEL_SPEED] = y[W];
         row[DROP_CH_SLIP] = e.slip;
@@ -411,8 +410,7 @@ static int on_event(void *model, struct solver *sv, double t, const double *y_in
     if (rt[R_LIFT_RISE] > 0 && m->contact && !m->risen) {
         m->risen = 1;
         mt->v[METRIC_LIFT_RISE_TIME] = t - m->t_contact;
-        record_lift(m, e.lift);
-        restart = 1;
+        record_lift(m, e.lift); /* no restart: no event function depends on the rise */
     }
     if (rt[R_SLIP] && m->spinning && m->contact) {
         mt->v[METRIC_SPIN_UP_TIME] = t - m->t_contact;
@@ -518,7 +516,9 @@ int drop_run_rig(const struct gear *g, const struct rig *rig, const struct drop_
     struct solver_problem p = {NSTATE, NQUAD, NROOT, &m, rhs, NULL, quad, roots};
     struct solver_settings set = {o->rtol, atol, o->max_step, 100000, 4, 0.03};
     if (solver_open(&sv, &p, &set, 0.0, y, q, r->message, sizeof r->message)) goto fail;
-    m.e0 = energy(&m, y, q);
+    struct rig_eval e0;
+    eval_now(&m, y, &e0);
+    m.e0 = energy(&m, y, q, &e0);
     r->history.nch = DROP_NCHANNELS;
     drop_history_reserve(&r->history, o);
     double t;

@@ -20,10 +20,12 @@
 #include <unistd.h>
 
 #include "gearfile.h"
+#include "rigfile.h"
 #include "report.h"
 #include "store.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
+#define PAPER_RIG  DROPTEST_SOURCE_DIR "/campaigns/rigs/paper_rig.lua"
 
 static void pause_ms(long ms)
 {
@@ -86,6 +88,34 @@ static int64_t put_simulated(struct store *s, const struct gear *g, double v, in
     if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
     drop_result_free(&r);
     return id;
+}
+
+/* A rig-model run of the paper gear on the paper rig at sink speed v, stored with its rig. */
+static void put_rig_run(struct store *s, const struct gear *g, double v, int64_t campaign)
+{
+    struct drop_condition c = {.sink_speed = v, .lift_ratio = 1.0};
+    struct drop_options o;
+    struct drop_result r;
+    struct rig rig;
+    char err[1024];
+    if (rigfile_load(PAPER_RIG, &rig, err, sizeof err)) fail_msg("%s", err);
+    drop_options_default(&o);
+    o.duration = 0.6;
+    if (drop_run_rig(g, &rig, &c, &o, &r)) fail_msg("%s", r.message);
+    struct store_run sr = {.campaign_id = campaign,
+                           .gear = g,
+                           .gear_origin = PAPER_GEAR,
+                           .condition = &c,
+                           .source = "rig",
+                           .result = &r,
+                           .rate = o.rate,
+                           .rtol = o.rtol,
+                           .wall_time = -1.0,
+                           .rig = &rig,
+                           .rig_origin = PAPER_RIG};
+    if (store_put_run(s, &sr, NULL, err, sizeof err)) fail_msg("%s", err);
+    drop_result_free(&r);
+    rig_free(&rig);
 }
 
 /* A run of given figures only (measured data, or the paper's computed rows). */
@@ -524,6 +554,7 @@ static void the_documented_queries_run_and_answer(void **state)
     int64_t ids[4];
     for (int i = 0; i < 4; i++)
         ids[i] = put_simulated(s, &g, 4.0 + i, campaign);
+    put_rig_run(s, &g, 5.0, campaign);
     int64_t measured = query_int(db, "SELECT run_id FROM run_overview WHERE source = 'measured'");
     if (store_put_comparison(s, measured, ids[1], err, sizeof err)) fail_msg("%s", err);
     char sql[512];
