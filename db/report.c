@@ -202,9 +202,53 @@ static const char sql_errors[] =
     "WHEN 'bench' THEN 2 ELSE 3 END, "
     "CASE candidate WHEN 'theoretical' THEN 0 WHEN 'rig' THEN 1 ELSE 2 END, candidate";
 
+static const char sql_rig_note[] =
+    "SELECT g.name, "
+    "(SELECT value FROM metric WHERE run_id = r.run_id AND name = 'lift_pressure'), "
+    "(SELECT value FROM metric WHERE run_id = r.run_id AND name = 'lift'), "
+    "(SELECT value FROM metric WHERE run_id = r.run_id AND name = 'lift_setpoint_ratio'), "
+    "(SELECT value FROM metric WHERE run_id = r.run_id AND name = 'lift_min_ratio'), "
+    "(SELECT value FROM metric WHERE run_id = r.run_id AND name = 'lift_max_ratio') "
+    "FROM run r JOIN rig g USING (rig_id) "
+    "WHERE r.condition_id = ?2 AND r.source_id = (SELECT source_id FROM source WHERE name = "
+    "'rig') AND r.campaign_id = ?1 AND r.status = 'ok' "
+    "ORDER BY r.run_id DESC LIMIT 1";
+
 static double column_or_nan(sqlite3_stmt *st, int i)
 {
     return sqlite3_column_type(st, i) == SQLITE_NULL ? NAN : sqlite3_column_double(st, i);
+}
+
+/* Under a condition's table, the drop simulation's rig and its lift set-point: Eq. 16's
+ * pressure, the lift it gives and the lift's range over the impact. Nothing in CSV, which
+ * holds the table's numbers only. */
+static int rig_note(struct store *s, const struct report_options *o, FILE *out, int64_t campaign_id,
+                    int64_t condition_id, char *err, size_t errlen)
+{
+    sqlite3_stmt *st = NULL;
+    if (o->format == REPORT_CSV) return 0;
+    if (sqlite3_prepare_v2(store_db(s), sql_rig_note, -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "reading the rig", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    sqlite3_bind_int64(st, 2, condition_id);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) {
+        char text[768];
+        double p = column_or_nan(st, 1), t = column_or_nan(st, 2), n = column_or_nan(st, 3);
+        double lo = column_or_nan(st, 4), hi = column_or_nan(st, 5);
+        int len = snprintf(text, sizeof text,
+                           "Drop simulation on %s: lift set-point %.4f MPa gauge (Eq. 16, "
+                           "T = n p pi R^2 = %.2f kN, N = %.3f)",
+                           (const char *)sqlite3_column_text(st, 0), p * 1e-6, t * 1e-3, n);
+        if (isfinite(lo) && isfinite(hi) && len > 0 && (size_t)len < sizeof text)
+            snprintf(text + len, sizeof text - (size_t)len,
+                     "; over the impact the lift stays within %.2f to %.2f of it", lo, hi);
+        fputs(o->format == REPORT_HTML ? "<p class=\"note\">" : "", out);
+        put_text(out, o->format, text);
+        fputs(o->format == REPORT_HTML ? ".</p>\n" : ".\n\n", out);
+    }
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW || rc == SQLITE_DONE ? 0 : fail(s, "reading the rig", err, errlen);
 }
 
 static int write_condition(struct store *s, const struct report_options *o, FILE *out,
@@ -261,7 +305,7 @@ static int write_condition(struct store *s, const struct report_options *o, FILE
         if (rc != SQLITE_DONE) return fail(s, "reading table34_error", err, errlen);
     }
     table_end(out, o->format);
-    return 0;
+    return rig_note(s, o, out, campaign_id, condition_id, err, errlen);
 }
 
 int report_write(struct store *s, const struct report_options *o, FILE *out, char *err,

@@ -115,6 +115,9 @@ expect rig-stored 0 '^2\|1\|2$' -- q "$tmp/rig.db" "SELECT count(rig_id), count(
 expect rig-check 0 'criteria: 13 passed, 0 failed' -- "$bin" run "$camp/rig_check.lua" --db "$tmp/shipped.db"
 expect rig-spin-up 0 'spin-up none, drag' -- "$bin" run "$camp/rig_check.lua" --db "$tmp/rig_check.db"
 expect paper-tables-rig 0 '^\| Drop simulation \| 494\.[0-9]+ \| 433\.[0-9]+ \|' -- "$bin" run "$camp/paper_tables.lua" --db "$tmp/shipped2.db"
+# Eq. 16 for N = 1 on the paper's bench, p = (M_C + M_U) g / (n pi R^2), as the report prints it
+eq16=$(awk 'BEGIN { printf "%.4f", 9400 * 9.80665 / (4 * atan2(0, -1) * 0.1 * 0.1) / 1e6 }')
+expect paper-tables-eq16 0 "^Drop simulation on paper lift-simulation drop rig: lift set-point $eq16 MPa gauge \(Eq. 16" -- "$bin" report --db "$tmp/shipped2.db" --sink 5
 expect far25 0 'criteria: 5 passed, 0 failed' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db"
 expect far25-strict 1 'load_factor <= 1.5: theoretical at 3.048 m/s' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db" --param limit_load_factor=1.5
 expect orifice-sweep 0 'best orifice: d = 10.0 mm' -- "$bin" run "$camp/orifice_sweep.lua" --db "$tmp/shipped.db"

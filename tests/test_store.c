@@ -347,8 +347,9 @@ static void a_full_disk_is_said_and_the_run_rolled_back(void **state)
     gear_free(&g);
 }
 
-/* A child that stores simulated runs until it is killed. */
-static pid_t spawn_writer(const char *path)
+/* A child that stores simulated runs until it is killed, or limit runs (0: no limit) and then
+ * idles until it is killed. */
+static pid_t spawn_writer(const char *path, int limit)
 {
     pid_t pid = fork();
     assert_true(pid >= 0);
@@ -362,6 +363,10 @@ static pid_t spawn_writer(const char *path)
             store_campaign_for(s, "writer", &campaign, err, sizeof err))
             _exit(2);
         for (int i = 0;; i++) {
+            if (limit && i >= limit) { /* done: idle until killed */
+                pause_ms(10);
+                continue;
+            }
             struct drop_condition c = {
                 .sink_speed = 3.0 + (i % 50) * 0.1, .lift_ratio = 1.0, .release_height = 0.0};
             struct drop_options o;
@@ -411,7 +416,7 @@ static void sigkill_mid_series_leaves_every_finished_run_whole(void **state)
     (void)state;
     const char *path = db_path("killed.db");
     store_close(open_ok(path));
-    pid_t pid = spawn_writer(path);
+    pid_t pid = spawn_writer(path, 0);
     wait_runs(path, 8, pid);
     kill(pid, SIGKILL);
     int status;
@@ -444,7 +449,9 @@ static void a_reader_works_while_runs_are_written(void **state)
     (void)state;
     const char *path = db_path("busy.db");
     store_close(open_ok(path));
-    pid_t pid = spawn_writer(path);
+    /* 300 runs, then idle: the reports overlap the writing, and a report's cost, which grows
+     * with the runs of the campaign, stays bounded */
+    pid_t pid = spawn_writer(path, 300);
     wait_runs(path, 2, pid);
     char err[1024];
     for (int i = 0; i < 20; i++) {
