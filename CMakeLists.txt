@@ -23,7 +23,8 @@ find_package(cJSON CONFIG REQUIRED)          # libcjson-dev
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LUA REQUIRED IMPORTED_TARGET lua5.4)   # liblua5.4-dev
 pkg_check_modules(SQLITE REQUIRED IMPORTED_TARGET sqlite3>=3.37)  # libsqlite3-dev (STRICT)
-pkg_check_modules(NETTLE REQUIRED IMPORTED_TARGET nettle)  # nettle-dev: SHA-256
+pkg_check_modules(NETTLE REQUIRED IMPORTED_TARGET nettle)  # nettle-dev: SHA-256, base64
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)  # libplplot-dev (+ plplot-driver-cairo)
 
 # core/: the physics and the run engine. Knows nothing of Lua or SQLite.
 add_library(droptest_core STATIC
@@ -52,18 +53,19 @@ droptest_embed(${CMAKE_BINARY_DIR}/migrations.c store_migration_ ${MIGRATIONS})
 file(GLOB LUA_LIBRARY CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/lua/droptest/*.lua)
 droptest_embed(${CMAKE_BINARY_DIR}/lua_library.c droptest_lua_ ${LUA_LIBRARY})
 
-add_library(droptest_store STATIC db/store.c db/report.c ${CMAKE_BINARY_DIR}/migrations.c)
+add_library(droptest_store STATIC db/store.c db/report.c db/plot.c ${CMAKE_BINARY_DIR}/migrations.c)
 target_include_directories(droptest_store PUBLIC db)
 target_compile_definitions(droptest_store PUBLIC _POSIX_C_SOURCE=200809L
   DROPTEST_VERSION="${PROJECT_VERSION}")
 target_link_libraries(droptest_store PUBLIC droptest_core PkgConfig::SQLITE PkgConfig::NETTLE
+  PkgConfig::PLPLOT
   ${CJSON_LIBRARIES})
 target_include_directories(droptest_store PUBLIC ${CJSON_INCLUDE_DIRS})
 
 # lua/: the host, the sandbox and the gear-file loader.
 add_library(droptest_host STATIC lua/sandbox.c lua/fields.c lua/gearfile.c lua/rigfile.c lua/ldroptest.c lua/campaign.c
   lua/outfile.c
-  lua/verb_simulate.c lua/verb_sql.c lua/verb_report.c lua/verb_run.c
+  lua/verb_simulate.c lua/verb_sql.c lua/verb_report.c lua/verb_run.c lua/verb_plot.c
   ${CMAKE_BINARY_DIR}/lua_library.c)
 target_include_directories(droptest_host PUBLIC lua)
 target_compile_definitions(droptest_host PUBLIC _POSIX_C_SOURCE=200809L

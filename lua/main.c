@@ -13,6 +13,7 @@ static const struct verb {
     {"run", verb_run, "carry out a campaign script and store everything"},
     {"sql", verb_sql, "query the results store with SQL"},
     {"report", verb_report, "print the Tables 3-4 comparison of a campaign"},
+    {"plot", verb_plot, "draw load-stroke diagrams, time histories and sweeps"},
     {NULL, NULL, NULL},
 };
 

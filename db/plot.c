@@ -1,0 +1,702 @@
+#include "plot.h"
+
+#include <errno.h>
+#include <math.h>
+#include <plplot.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "report_units.h"
+
+static const char *const kind_names[PLOT_KIND_COUNT] = {
+    [PLOT_LOAD_STROKE] = "load-stroke",
+    [PLOT_TIME] = "time",
+    [PLOT_SWEEP] = "sweep",
+};
+
+const char *plot_kind_name(enum plot_kind k)
+{
+    return k >= 0 && k < PLOT_KIND_COUNT ? kind_names[k] : "?";
+}
+
+int plot_kind_parse(const char *name, enum plot_kind *k)
+{
+    for (int i = 0; i < PLOT_KIND_COUNT; i++) {
+        if (strcmp(name, kind_names[i]) == 0) {
+            *k = (enum plot_kind)i;
+            return 0;
+        }
+    }
+    return -1;
+}
+
+/* ---- what is drawn: series of points, gathered from the store ------------------------- */
+
+struct series {
+    char label[256];
+    char source[256]; /* its source's label and its own: "Drop simulation (planned)" */
+    double sink, lift; /* its condition */
+    size_t n;
+    double *x, *y;   /* first panel (or the only one), printed units */
+    double *x2, *y2; /* load-stroke's second panel */
+    double **ys;     /* time: one array per channel */
+};
+
+struct figure {
+    struct series s[PLOT_MAX_RUNS];
+    int n;
+    char title[320];
+    char xlabel[128], ylabel[128], x2label[128], y2label[128];
+    char xname[64], yname[96]; /* the sweep's quantities, for the title */
+    char ylabels[PLOT_MAX_CHANNELS][128];
+    int nchannels;
+    int points; /* draw a symbol at each point (sweeps) */
+};
+
+static void figure_free(struct figure *f)
+{
+    for (int i = 0; i < f->n; i++) {
+        free(f->s[i].x);
+        free(f->s[i].y);
+        free(f->s[i].x2);
+        free(f->s[i].y2);
+        if (f->s[i].ys)
+            for (int c = 0; c < f->nchannels; c++)
+                free(f->s[i].ys[c]);
+        free(f->s[i].ys);
+    }
+    f->n = 0;
+}
+
+static int db_fail(struct store *s, const char *what, char *err, size_t errlen)
+{
+    snprintf(err, errlen, "%s: %s: %s", store_path(s), what, sqlite3_errmsg(store_db(s)));
+    return -1;
+}
+
+/* The campaign's id: the latest execution of that name, or the latest campaign. */
+static int campaign_id(struct store *s, const char *name, int64_t *id, char *err, size_t errlen)
+{
+    sqlite3_stmt *st;
+    /* SELECT campaign_id FROM campaign WHERE ?1 IS NULL OR name = ?1 ... LIMIT 1 */
+    if (sqlite3_prepare_v2(store_db(s),
+                           "SELECT campaign_id FROM campaign WHERE ?1 IS NULL OR name = ?1 "
+                           "ORDER BY started_at DESC, campaign_id DESC LIMIT 1",
+                           -1, &st, NULL) != SQLITE_OK)
+        return db_fail(s, "finding the campaign", err, errlen);
+    if (name) sqlite3_bind_text(st, 1, name, -1, SQLITE_TRANSIENT);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) *id = sqlite3_column_int64(st, 0);
+    sqlite3_finalize(st);
+    if (rc == SQLITE_ROW) return 0;
+    if (rc != SQLITE_DONE) return db_fail(s, "finding the campaign", err, errlen);
+    if (name)
+        snprintf(err, errlen, "%s: no campaign named '%s'", store_path(s), name);
+    else
+        snprintf(err, errlen, "%s: no campaign", store_path(s));
+    return -1;
+}
+
+/* The latest successful run of each source, label and condition of the campaign: what its
+ * reports show. The paper's order: theoretical, rig, then the rest by name. */
+#define LATEST_RUNS                                                                                \
+    "FROM run r JOIN condition c USING (condition_id) JOIN source s USING (source_id) "            \
+    "WHERE r.campaign_id = ?1 AND r.status = 'ok' "                                                \
+    "AND (?2 IS NULL OR abs(c.sink_speed - ?2) < 1e-9) "                                           \
+    "AND r.run_id = (SELECT max(r2.run_id) FROM run r2 WHERE r2.campaign_id = r.campaign_id "      \
+    "AND r2.condition_id = r.condition_id AND r2.source_id = r.source_id "                         \
+    "AND r2.label IS r.label AND r2.status = 'ok') "
+#define SOURCE_ORDER                                                                               \
+    "CASE s.kind WHEN 'model' THEN 0 WHEN 'bench' THEN 1 WHEN 'measured' THEN 2 ELSE 3 END, "      \
+    "CASE s.name WHEN 'theoretical' THEN 0 WHEN 'rig' THEN 1 ELSE 2 END, s.name, r.label"
+
+static int campaign_runs(struct store *s, const struct plot_request *rq, int64_t *runs, int *n,
+                         char *err, size_t errlen)
+{
+    int64_t cid;
+    if (campaign_id(s, rq->campaign, &cid, err, errlen)) return -1;
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s),
+                           "SELECT r.run_id " LATEST_RUNS
+                           "AND EXISTS (SELECT 1 FROM history h WHERE h.run_id = r.run_id) "
+                           "ORDER BY c.sink_speed, c.lift_ratio, " SOURCE_ORDER,
+                           -1, &st, NULL) != SQLITE_OK)
+        return db_fail(s, "finding the runs", err, errlen);
+    sqlite3_bind_int64(st, 1, cid);
+    if (isfinite(rq->sink)) sqlite3_bind_double(st, 2, rq->sink);
+    int rc;
+    *n = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW && *n < PLOT_MAX_RUNS)
+        runs[(*n)++] = sqlite3_column_int64(st, 0);
+    sqlite3_finalize(st);
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE) return db_fail(s, "finding the runs", err, errlen);
+    if (*n == 0) {
+        char at[64] = "";
+        if (isfinite(rq->sink)) snprintf(at, sizeof at, " at %g m/s", rq->sink);
+        snprintf(err, errlen, "%s: campaign '%s' has no run with a stored time history%s",
+                 store_path(s), rq->campaign ? rq->campaign : "(latest)", at);
+        return -1;
+    }
+    return 0;
+}
+
+/* "Drop simulation (planned)": a source's label and a run's own, when it has one of its own. */
+static void source_label(char *out, size_t n, const char *source, const char *own)
+{
+    if (own && *own && strcmp(own, source) != 0)
+        snprintf(out, n, "%s (%s)", source, own);
+    else
+        snprintf(out, n, "%s", source);
+}
+
+/* A run's source label, condition and contact time, into the series. */
+static int run_label(struct store *s, int64_t run, struct series *out, double *t_contact,
+                     char *err, size_t errlen)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s),
+                           "SELECT s.label, r.label, c.sink_speed, c.lift_ratio, "
+                           "(SELECT value FROM metric m WHERE m.run_id = r.run_id "
+                           "AND m.name = 'time_contact') "
+                           "FROM run r JOIN source s USING (source_id) "
+                           "JOIN condition c USING (condition_id) WHERE r.run_id = ?1",
+                           -1, &st, NULL) != SQLITE_OK)
+        return db_fail(s, "reading the run", err, errlen);
+    sqlite3_bind_int64(st, 1, run);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) {
+        source_label(out->source, sizeof out->source, (const char *)sqlite3_column_text(st, 0),
+                     (const char *)sqlite3_column_text(st, 1));
+        out->sink = sqlite3_column_double(st, 2);
+        out->lift = sqlite3_column_double(st, 3);
+        *t_contact = sqlite3_column_type(st, 4) == SQLITE_NULL ? 0.0 : sqlite3_column_double(st, 4);
+    }
+    sqlite3_finalize(st);
+    if (rc == SQLITE_ROW) return 0;
+    if (rc != SQLITE_DONE) return db_fail(s, "reading the run", err, errlen);
+    snprintf(err, errlen, "%s: no run %lld", store_path(s), (long long)run);
+    return -1;
+}
+
+static int channel_index(const char *name)
+{
+    for (int c = 0; c < DROP_NCHANNELS; c++)
+        if (strcmp(drop_channels[c].name, name) == 0) return c;
+    return -1;
+}
+
+/* "Strut force / kN": a quantity and the unit it prints in. */
+static void axis_label(char *out, size_t n, const char *quantity, const char *si_unit)
+{
+    struct display d = display_unit(si_unit);
+    const char *unit = *d.unit ? d.unit : strcmp(si_unit, "1") == 0 ? "" : si_unit;
+    snprintf(out, n, "%s%s%s", quantity, *unit ? " / " : "", unit);
+}
+
+/* A channel's samples after contact, scaled to its printed unit, into a new array. */
+static double *channel_values(const struct drop_history *h, int ch, size_t first, size_t n)
+{
+    double *v = malloc((n ? n : 1) * sizeof *v);
+    if (!v) return NULL;
+    double scale = display_unit(drop_channels[ch].unit).scale;
+    for (size_t i = 0; i < n; i++)
+        v[i] = h->data[(first + i) * (size_t)h->nch + (size_t)ch] * scale;
+    return v;
+}
+
+static int gather_histories(struct store *s, const struct plot_request *rq, struct figure *f,
+                            char *err, size_t errlen)
+{
+    int64_t runs[PLOT_MAX_RUNS];
+    int nruns = rq->nruns;
+    if (rq->runs) {
+        if (nruns > PLOT_MAX_RUNS) {
+            snprintf(err, errlen, "%d runs: at most %d in one plot", nruns, PLOT_MAX_RUNS);
+            return -1;
+        }
+        memcpy(runs, rq->runs, (size_t)nruns * sizeof *runs);
+    } else if (campaign_runs(s, rq, runs, &nruns, err, errlen)) {
+        return -1;
+    }
+    int chans[PLOT_MAX_CHANNELS];
+    static const char *const default_channels[] = {"strut_force", "tire_force", "lift"};
+    const char *const *names = rq->channels ? rq->channels : default_channels;
+    int nch = rq->channels ? rq->nchannels : 3;
+    if (rq->kind == PLOT_TIME) {
+        if (nch < 1 || nch > PLOT_MAX_CHANNELS) {
+            snprintf(err, errlen, "%d channels: expected 1 to %d", nch, PLOT_MAX_CHANNELS);
+            return -1;
+        }
+        for (int c = 0; c < nch; c++) {
+            chans[c] = channel_index(names[c]);
+            if (chans[c] < 0) {
+                snprintf(err, errlen, "unknown channel '%s' (docs/cli.md lists them)", names[c]);
+                return -1;
+            }
+            char q[96];
+            snprintf(q, sizeof q, "%s", drop_channels[chans[c]].name);
+            for (char *p = q; *p; p++)
+                if (*p == '_') *p = ' ';
+            q[0] = (char)(q[0] >= 'a' && q[0] <= 'z' ? q[0] - 32 : q[0]);
+            axis_label(f->ylabels[c], sizeof f->ylabels[c], q, drop_channels[chans[c]].unit);
+        }
+        f->nchannels = nch;
+    }
+    for (int i = 0; i < nruns; i++) {
+        struct series *sr = &f->s[f->n];
+        double t_contact;
+        if (run_label(s, runs[i], sr, &t_contact, err, errlen))
+            return -1;
+        struct drop_history h = {0};
+        int got;
+        if (store_get_history(s, runs[i], &h, &got, err, errlen)) return -1;
+        /* from contact on: a drop from a release height falls first */
+        size_t first = 0;
+        while (first < h.n && h.data[first * (size_t)h.nch + DROP_CH_TIME] < t_contact - 1e-12)
+            first++;
+        size_t n = h.n - first;
+        if (rq->kind == PLOT_LOAD_STROKE) {
+            /* the impact: compression and rebound until the tire leaves the platform */
+            size_t k = 0;
+            int loaded = 0;
+            for (; k < n; k++) {
+                double ft = h.data[(first + k) * (size_t)h.nch + DROP_CH_TIRE_FORCE];
+                if (ft > 0.0) loaded = 1;
+                if (loaded && !(ft > 0.0)) {
+                    k++;
+                    break;
+                }
+            }
+            n = k;
+        }
+        f->n++;
+        sr->n = n;
+        if (rq->kind == PLOT_LOAD_STROKE) {
+            sr->x = channel_values(&h, DROP_CH_STROKE, first, n);
+            sr->y = channel_values(&h, DROP_CH_STRUT_FORCE, first, n);
+            sr->x2 = channel_values(&h, DROP_CH_CG_DISPLACEMENT, first, n);
+            sr->y2 = channel_values(&h, DROP_CH_TIRE_FORCE, first, n);
+        } else {
+            sr->x = channel_values(&h, DROP_CH_TIME, first, n);
+            sr->ys = calloc((size_t)nch, sizeof *sr->ys);
+            for (int c = 0; sr->ys && c < nch; c++)
+                sr->ys[c] = channel_values(&h, chans[c], first, n);
+        }
+        int missing = 0;
+        if (rq->kind == PLOT_TIME)
+            for (int c = 0; c < nch; c++)
+                for (size_t k = 0; sr->ys && sr->ys[c] && k < n; k++)
+                    if (isnan(sr->ys[c][k])) missing = c + 1;
+        free(h.data);
+        if (!sr->x || (rq->kind == PLOT_LOAD_STROKE ? !sr->y || !sr->x2 || !sr->y2 : !sr->ys)) {
+            snprintf(err, errlen, "out of memory for run %lld's history", (long long)runs[i]);
+            return -1;
+        }
+        if (missing) {
+            snprintf(err, errlen, "%s: run %lld did not record channel '%s' (a rig-model channel)",
+                     store_path(s), (long long)runs[i], names[missing - 1]);
+            return -1;
+        }
+    }
+    if (rq->kind == PLOT_LOAD_STROKE) {
+        axis_label(f->xlabel, sizeof f->xlabel, "Stroke", "m");
+        axis_label(f->ylabel, sizeof f->ylabel, "Strut force", "N");
+        axis_label(f->x2label, sizeof f->x2label, "CG displacement", "m");
+        axis_label(f->y2label, sizeof f->y2label, "Tire vertical force", "N");
+    } else {
+        axis_label(f->xlabel, sizeof f->xlabel, "Time", "s");
+    }
+    return 0;
+}
+
+/* The condition variables a sweep can run along, and their units. */
+static const struct {
+    const char *name, *unit, *label;
+} sweep_axes[] = {
+    {"sink_speed", "m/s", "Sink speed"},
+    {"lift_ratio", "1", "Lift ratio N"},
+    {"release_height", "m", "Release height"},
+    {"drop_mass", "kg", "Drop mass"},
+    {"attitude", "rad", "Attitude"},
+    {"horizontal_speed", "m/s", "Horizontal speed"},
+};
+
+static int gather_sweep(struct store *s, const struct plot_request *rq, struct figure *f,
+                        char *err, size_t errlen)
+{
+    const char *metric = rq->metric ? rq->metric : "max_tire_force";
+    const char *x = rq->x ? rq->x : "sink_speed";
+    int m = metrics_find(metric), ax = -1;
+    for (size_t i = 0; i < sizeof sweep_axes / sizeof sweep_axes[0]; i++)
+        if (strcmp(x, sweep_axes[i].name) == 0) ax = (int)i;
+    if (m < 0) {
+        snprintf(err, errlen, "unknown metric '%s' (docs/metrics.md lists them)", metric);
+        return -1;
+    }
+    if (ax < 0) {
+        snprintf(err, errlen,
+                 "unknown condition variable '%s': expected sink_speed, lift_ratio, "
+                 "release_height, drop_mass, attitude or horizontal_speed",
+                 x);
+        return -1;
+    }
+    int64_t cid;
+    if (campaign_id(s, rq->campaign, &cid, err, errlen)) return -1;
+    char sql[2048];
+    /* the column name comes from the table above, never from the caller */
+    snprintf(sql, sizeof sql,
+             "SELECT s.label, r.label, c.%s, m.value FROM run r "
+             "JOIN condition c USING (condition_id) JOIN source s USING (source_id) "
+             "JOIN metric m ON m.run_id = r.run_id AND m.name = ?3 "
+             "WHERE r.campaign_id = ?1 AND r.status = 'ok' AND ?2 IS NULL "
+             "AND r.run_id = (SELECT max(r2.run_id) FROM run r2 WHERE r2.campaign_id = "
+             "r.campaign_id AND r2.condition_id = r.condition_id AND r2.source_id = r.source_id "
+             "AND r2.label IS r.label AND r2.status = 'ok') "
+             "ORDER BY " SOURCE_ORDER ", c.%s",
+             sweep_axes[ax].name, sweep_axes[ax].name);
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s), sql, -1, &st, NULL) != SQLITE_OK)
+        return db_fail(s, "reading the sweep", err, errlen);
+    sqlite3_bind_int64(st, 1, cid);
+    sqlite3_bind_text(st, 3, metric, -1, SQLITE_STATIC);
+    double xs = display_unit(sweep_axes[ax].unit).scale;
+    double ys = display_unit(metric_info[m].unit).scale;
+    int rc;
+    struct series *cur = NULL;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        char label[256];
+        source_label(label, sizeof label, (const char *)sqlite3_column_text(st, 0),
+                     (const char *)sqlite3_column_text(st, 1));
+        if (!cur || strcmp(cur->label, label) != 0) {
+            if (f->n == PLOT_MAX_RUNS) break;
+            cur = &f->s[f->n++];
+            snprintf(cur->label, sizeof cur->label, "%s", label);
+            snprintf(cur->source, sizeof cur->source, "%s", label);
+        }
+        double *nx = realloc(cur->x, (cur->n + 1) * sizeof *nx);
+        if (nx) cur->x = nx;
+        double *ny = realloc(cur->y, (cur->n + 1) * sizeof *ny);
+        if (ny) cur->y = ny;
+        if (!nx || !ny) {
+            sqlite3_finalize(st);
+            snprintf(err, errlen, "out of memory for the sweep");
+            return -1;
+        }
+        cur->x[cur->n] = sqlite3_column_double(st, 2) * xs;
+        cur->y[cur->n] = sqlite3_column_double(st, 3) * ys;
+        cur->n++;
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE) return db_fail(s, "reading the sweep", err, errlen);
+    if (f->n == 0) {
+        snprintf(err, errlen, "%s: campaign '%s' has no run with metric '%s'", store_path(s),
+                 rq->campaign ? rq->campaign : "(latest)", metric);
+        return -1;
+    }
+    axis_label(f->xlabel, sizeof f->xlabel, sweep_axes[ax].label, sweep_axes[ax].unit);
+    char q[96];
+    snprintf(q, sizeof q, "%s", metric_info[m].label);
+    q[0] = (char)(q[0] >= 'a' && q[0] <= 'z' ? q[0] - 32 : q[0]);
+    axis_label(f->ylabel, sizeof f->ylabel, q, metric_info[m].unit);
+    snprintf(f->yname, sizeof f->yname, "%s", q);
+    snprintf(f->xname, sizeof f->xname, "%s", sweep_axes[ax].label);
+    for (char *p = f->xname; *p; p++)
+        if (*p >= 'A' && *p <= 'Z') *p = (char)(*p + 32);
+    f->points = 1;
+    return 0;
+}
+
+/* ---- drawing ---------------------------------------------------------------------------- */
+
+/* Set1 of ColorBrewer: told apart in colour, and by line style in grey print. */
+static const int palette[8][3] = {{228, 26, 28},  {55, 126, 184}, {77, 175, 74},
+                                  {152, 78, 163}, {255, 127, 0},  {166, 86, 40},
+                                  {247, 129, 191}, {153, 153, 153}};
+
+/* PLplot reads '#' as its escape character. */
+static void plain(char *out, size_t n, const char *in)
+{
+    size_t k = 0;
+    for (; *in && k + 2 < n; in++) {
+        if (*in == '#') out[k++] = '#';
+        out[k++] = *in;
+    }
+    out[k] = '\0';
+}
+
+static void range(const double *v, size_t n, double *lo, double *hi)
+{
+    for (size_t i = 0; i < n; i++) {
+        if (!isfinite(v[i])) continue;
+        if (v[i] < *lo) *lo = v[i];
+        if (v[i] > *hi) *hi = v[i];
+    }
+}
+
+/* The window of one panel: every series' values, 0 included, 5 % margins. */
+static void window_of(const struct figure *f, int which, int ch, double w[4])
+{
+    double xlo = 0, xhi = 0, ylo = 0, yhi = 0;
+    for (int i = 0; i < f->n; i++) {
+        const struct series *s = &f->s[i];
+        range(which ? s->x2 : s->x, s->n, &xlo, &xhi);
+        range(ch >= 0 ? s->ys[ch] : which ? s->y2 : s->y, s->n, &ylo, &yhi);
+    }
+    if (f->points) { /* a sweep: its own range, not from 0 */
+        xlo = xhi = f->s[0].x[0];
+        ylo = yhi = f->s[0].y[0];
+        for (int i = 0; i < f->n; i++) {
+            range(f->s[i].x, f->s[i].n, &xlo, &xhi);
+            range(f->s[i].y, f->s[i].n, &ylo, &yhi);
+        }
+    }
+    double dx = xhi - xlo, dy = yhi - ylo;
+    if (!(dx > 0)) dx = fabs(xhi) > 0 ? fabs(xhi) : 1.0;
+    if (!(dy > 0)) dy = fabs(yhi) > 0 ? fabs(yhi) : 1.0;
+    w[0] = xlo - 0.05 * dx;
+    w[1] = xhi + 0.05 * dx;
+    w[2] = ylo - 0.05 * dy;
+    w[3] = yhi + 0.05 * dy;
+}
+
+static void panel(const struct figure *f, double x0, double x1, double y0, double y1, int which,
+                  int ch, const char *xlabel, const char *ylabel, int with_xlabel)
+{
+    double w[4];
+    char xl[160], yl[160];
+    window_of(f, which, ch, w);
+    plcol0(1);
+    plvpor(x0, x1, y0, y1);
+    plwind(w[0], w[1], w[2], w[3]);
+    plcol0(10); /* a light grid under black axes */
+    plwidth(0.5);
+    plbox("g", 0.0, 0, "g", 0.0, 0);
+    plcol0(1);
+    plwidth(1.0);
+    plbox(with_xlabel ? "bcnst" : "bcst", 0.0, 0, "bcnstv", 0.0, 0);
+    plain(xl, sizeof xl, xlabel);
+    plain(yl, sizeof yl, ylabel);
+    if (with_xlabel) plmtex("b", 3.0, 0.5, 0.5, xl);
+    plmtex("l", 5.0, 0.5, 0.5, yl);
+    for (int i = 0; i < f->n; i++) {
+        const struct series *s = &f->s[i];
+        const double *x = which ? s->x2 : s->x;
+        const double *y = ch >= 0 ? s->ys[ch] : which ? s->y2 : s->y;
+        plcol0(2 + i % 8);
+        pllsty(1 + (i / 8) % 8);
+        plwidth(2.0);
+        if (s->n > 1) plline((PLINT)s->n, x, y);
+        if (f->points) plpoin((PLINT)s->n, x, y, 17);
+    }
+    pllsty(1);
+}
+
+static void legend(const struct figure *f, double y0, double y1)
+{
+    PLINT opt[PLOT_MAX_RUNS], tcol[PLOT_MAX_RUNS], lcol[PLOT_MAX_RUNS], lsty[PLOT_MAX_RUNS];
+    PLINT scol[PLOT_MAX_RUNS], snum[PLOT_MAX_RUNS];
+    PLFLT lw[PLOT_MAX_RUNS], ss[PLOT_MAX_RUNS];
+    char texts[PLOT_MAX_RUNS][280];
+    const char *text[PLOT_MAX_RUNS], *sym[PLOT_MAX_RUNS];
+    for (int i = 0; i < f->n; i++) {
+        opt[i] = PL_LEGEND_LINE | (f->points ? PL_LEGEND_SYMBOL : 0);
+        tcol[i] = 1;
+        lcol[i] = scol[i] = 2 + i % 8;
+        lsty[i] = 1 + (i / 8) % 8;
+        lw[i] = 2.0;
+        ss[i] = 1.0;
+        snum[i] = 1;
+        plain(texts[i], sizeof texts[i], f->s[i].label);
+        text[i] = texts[i];
+        sym[i] = "#(728)";
+    }
+    PLFLT wl, hl;
+    size_t longest = 0;
+    for (int i = 0; i < f->n; i++)
+        if (strlen(texts[i]) > longest) longest = strlen(texts[i]);
+    int cols = f->n < 2 || longest > 34 ? 1 : 2;
+    plvpor(0.08, 0.97, y0, y1);
+    plwind(0.0, 1.0, 0.0, 1.0);
+    pllegend(&wl, &hl, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
+             PL_POSITION_VIEWPORT | PL_POSITION_INSIDE | PL_POSITION_TOP | PL_POSITION_LEFT, 0.0,
+             0.0, 0.08, 0, 1, 1, (f->n + cols - 1) / cols, cols, f->n, opt, 0.8, 0.8, 1.7, 0.0,
+             tcol, text, NULL, NULL, NULL, NULL, lcol, lsty, lw, scol, ss, snum, sym);
+}
+
+static int draw(const struct figure *f, enum plot_kind kind, const char *device, const char *path)
+{
+    /* a page of print size: 720 x 480 pt (10 x 6.7 in), or taller for stacked channels */
+    int h = kind == PLOT_TIME ? 240 + 160 * f->nchannels : 480;
+    plsdev(device);
+    plsfnam(path);
+    plspage(0.0, 0.0, 720, h, 0, 0);
+    plscolbg(255, 255, 255);
+    plscmap0n(16);
+    plscol0(0, 255, 255, 255);
+    plscol0(1, 0, 0, 0);
+    for (int i = 0; i < 8; i++)
+        plscol0(2 + i, palette[i][0], palette[i][1], palette[i][2]);
+    plscol0(10, 210, 210, 210);
+    plinit();
+    pladv(0);
+    plschr(0.0, 0.85);
+    size_t longest = 0;
+    for (int i = 0; i < f->n; i++)
+        if (strlen(f->s[i].label) > longest) longest = strlen(f->s[i].label);
+    int rows = f->n < 2 || longest > 34 ? f->n : (f->n + 1) / 2;
+    double legend_h = (0.045 * rows + 0.03) * 480.0 / h;
+    double top = 0.92, bottom = legend_h + 0.13;
+    if (kind == PLOT_LOAD_STROKE) {
+        panel(f, 0.1, 0.5, bottom, top, 0, -1, f->xlabel, f->ylabel, 1);
+        panel(f, 0.6, 0.97, bottom, top, 1, -1, f->x2label, f->y2label, 1);
+    } else if (kind == PLOT_TIME) {
+        double step = (top - bottom) / f->nchannels;
+        for (int c = 0; c < f->nchannels; c++) {
+            double y1 = top - c * step, y0 = y1 - step + 0.03;
+            panel(f, 0.12, 0.97, y0, y1, 0, c, f->xlabel, f->ylabels[c], c == f->nchannels - 1);
+        }
+    } else {
+        panel(f, 0.12, 0.97, bottom, top, 0, -1, f->xlabel, f->ylabel, 1);
+    }
+    char title[700];
+    plain(title, sizeof title, f->title);
+    plcol0(1);
+    plvpor(0.0, 1.0, 0.0, 1.0);
+    plwind(0.0, 1.0, 0.0, 1.0);
+    plschr(0.0, 1.0);
+    plptex(0.5, 0.965, 1.0, 0.0, 0.5, title);
+    plschr(0.0, 0.8);
+    legend(f, 0.01, legend_h + 0.01);
+    plend();
+    return 0;
+}
+
+static const char *device_for(const char *path)
+{
+    const char *dot = strrchr(path, '.');
+    if (!dot || strchr(dot, '/')) return NULL;
+    if (strcmp(dot, ".svg") == 0) return "svgcairo";
+    if (strcmp(dot, ".png") == 0) return "pngcairo";
+    if (strcmp(dot, ".pdf") == 0) return "pdfcairo";
+    return NULL;
+}
+
+static int gather(struct store *s, const struct plot_request *rq, struct figure *f, char *err,
+                  size_t errlen)
+{
+    memset(f, 0, sizeof *f);
+    int rc = rq->kind == PLOT_SWEEP ? gather_sweep(s, rq, f, err, errlen)
+                                    : gather_histories(s, rq, f, err, errlen);
+    if (rc) return -1;
+    /* the condition goes in the title when all curves share it, in each legend otherwise */
+    int same = 1;
+    for (int i = 1; i < f->n; i++)
+        if (f->s[i].sink != f->s[0].sink || f->s[i].lift != f->s[0].lift) same = 0;
+    char cond[96] = "";
+    if (rq->kind != PLOT_SWEEP && same)
+        snprintf(cond, sizeof cond, ", V_s = %g m/s, N = %g", f->s[0].sink, f->s[0].lift);
+    for (int i = 0; rq->kind != PLOT_SWEEP && i < f->n; i++) {
+        if (same)
+            snprintf(f->s[i].label, sizeof f->s[i].label, "%s", f->s[i].source);
+        else
+            snprintf(f->s[i].label, sizeof f->s[i].label, "%s, %g m/s, N = %g", f->s[i].source,
+                     f->s[i].sink, f->s[i].lift);
+    }
+    if (rq->title)
+        snprintf(f->title, sizeof f->title, "%s", rq->title);
+    else if (rq->kind == PLOT_LOAD_STROKE)
+        snprintf(f->title, sizeof f->title, "Buffer system power diagram%s", cond);
+    else if (rq->kind == PLOT_TIME)
+        snprintf(f->title, sizeof f->title, "Time histories%s", cond);
+    else
+        snprintf(f->title, sizeof f->title, "%s against %s", f->yname, f->xname);
+    return 0;
+}
+
+/* Draws into a file PLplot writes by name: first made here, so that a path PLplot could not
+ * open (which it would answer by exiting) is refused before it is asked. */
+static int render(struct store *s, const struct plot_request *rq, const char *device,
+                  const char *tmp, const char *shown, char *err, size_t errlen)
+{
+    struct figure f;
+    if (gather(s, rq, &f, err, errlen)) {
+        figure_free(&f);
+        return -1;
+    }
+    FILE *probe = fopen(tmp, "w");
+    if (!probe) {
+        snprintf(err, errlen, "%s: cannot write: %s", shown, strerror(errno));
+        figure_free(&f);
+        return -1;
+    }
+    fclose(probe);
+    draw(&f, rq->kind, device, tmp);
+    figure_free(&f);
+    FILE *check = fopen(tmp, "r");
+    long size = -1;
+    if (check && fseek(check, 0, SEEK_END) == 0) size = ftell(check);
+    if (check) fclose(check);
+    if (size <= 0) {
+        snprintf(err, errlen, "%s: the %s driver wrote nothing", shown, device);
+        remove(tmp);
+        return -1;
+    }
+    return 0;
+}
+
+int plot_write(struct store *s, const struct plot_request *rq, const char *path, char *err,
+               size_t errlen)
+{
+    const char *device = device_for(path);
+    if (!device) {
+        snprintf(err, errlen, "%s: expected a file ending in .svg, .png or .pdf", path);
+        return -1;
+    }
+    char tmp[4200];
+    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    if (render(s, rq, device, tmp, path, err, errlen)) return -1;
+    if (rename(tmp, path) != 0) {
+        snprintf(err, errlen, "%s: write failed: %s", path, strerror(errno));
+        remove(tmp);
+        return -1;
+    }
+    return 0;
+}
+
+int plot_svg(struct store *s, const struct plot_request *rq, char **svg, size_t *len, char *err,
+             size_t errlen)
+{
+    const char *dir = getenv("TMPDIR");
+    char path[1024];
+    snprintf(path, sizeof path, "%s/droptest-plot-XXXXXX", dir && *dir ? dir : "/tmp");
+    int fd = mkstemp(path);
+    if (fd < 0) {
+        snprintf(err, errlen, "%s: cannot make a temporary file: %s", path, strerror(errno));
+        return -1;
+    }
+    close(fd);
+    *svg = NULL;
+    *len = 0;
+    int rc = render(s, rq, "svgcairo", path, "the report's figure", err, errlen);
+    FILE *in = rc ? NULL : fopen(path, "rb");
+    if (in) {
+        fseek(in, 0, SEEK_END);
+        long n = ftell(in);
+        rewind(in);
+        *svg = n > 0 ? malloc((size_t)n + 1) : NULL;
+        if (*svg && fread(*svg, 1, (size_t)n, in) == (size_t)n) {
+            (*svg)[n] = '\0';
+            *len = (size_t)n;
+        } else {
+            free(*svg);
+            *svg = NULL;
+            snprintf(err, errlen, "reading the report's figure back failed");
+            rc = -1;
+        }
+        fclose(in);
+    }
+    remove(path);
+    return rc;
+}

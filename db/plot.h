@@ -1,0 +1,45 @@
+/* plot: the diagrams of a campaign, drawn from the store with PLplot (cairo drivers): the
+ * load-stroke diagrams of the paper's Figs. 9-12, time histories, and a metric swept against a
+ * condition variable. Values are SI inside; the axes print mm, kN, MPa as the reports do. */
+#ifndef DROPTEST_PLOT_H
+#define DROPTEST_PLOT_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "store.h"
+
+enum plot_kind { PLOT_LOAD_STROKE, PLOT_TIME, PLOT_SWEEP, PLOT_KIND_COUNT };
+
+/* "load-stroke", "time", "sweep"; plot_kind_parse gives 0 and *k for one of them. */
+const char *plot_kind_name(enum plot_kind k);
+int plot_kind_parse(const char *name, enum plot_kind *k);
+
+#define PLOT_MAX_RUNS     32
+#define PLOT_MAX_CHANNELS 6
+
+struct plot_request {
+    enum plot_kind kind;
+    const int64_t *runs; /* the runs to draw, or NULL: the campaign's */
+    int nruns;
+    const char *campaign; /* campaign name (its latest execution); NULL: the latest campaign */
+    double sink;          /* m/s: only that condition's runs; NAN: all */
+    const char *const *channels; /* time: channel names; NULL: strut_force, tire_force, lift */
+    int nchannels;
+    const char *metric; /* sweep: the metric (default max_tire_force) */
+    const char *x;      /* sweep: the condition variable (default sink_speed) */
+    const char *title;  /* NULL: made from the runs */
+};
+
+/* Draws the plot into path, the device chosen by its suffix (.svg, .png, .pdf), written whole
+ * or not at all (a temporary beside it, renamed when complete). Returns 0, or -1 with err: an
+ * unknown suffix, run, channel or metric, a run without a stored time history, nothing to
+ * draw; no file is then left behind. */
+int plot_write(struct store *s, const struct plot_request *rq, const char *path, char *err,
+               size_t errlen);
+
+/* The plot as SVG text in *svg (malloc'd, *len bytes), for embedding. Same errors. */
+int plot_svg(struct store *s, const struct plot_request *rq, char **svg, size_t *len, char *err,
+             size_t errlen);
+
+#endif
