@@ -7,15 +7,17 @@ JOBS       ?= $(shell nproc 2>/dev/null || echo 2)
 
 # Build and test dependencies, all Debian 12 packages (docs/dependencies.md says why each).
 PACKAGES = gcc make libc6-dev cmake pkg-config liblua5.4-dev libsundials-dev libcjson-dev \
-           libsqlite3-dev nettle-dev sqlite3 libcmocka-dev
+           libsqlite3-dev nettle-dev sqlite3 libcmocka-dev libplplot-dev plplot-driver-cairo
+# Only the test suite's: a real browser for the HTML report, and libpng to read its screenshot.
+TEST_PACKAGES = chromium libpng-dev
 
-.PHONY: all deps configure build demo test check check-asan perf format clean
+.PHONY: all deps deps-test configure build demo test check check-asan perf format clean
 
 all: build
 
-deps:
+deps deps-test:
 	@missing=""; \
-	for p in $(PACKAGES); do \
+	for p in $(PACKAGES) $(if $(filter deps-test,$@),$(TEST_PACKAGES)); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
 	done; \
 	if [ -n "$$missing" ]; then \
@@ -37,16 +39,16 @@ build: configure
 # The main job: the paper campaign (Tables 3-4) into the default droptest.db.
 DB ?= droptest.db
 demo: build
-	$(BUILD)/droptest run campaigns/paper_tables.lua --db $(DB)
+	$(BUILD)/droptest run campaigns/paper_tables.lua --db $(DB) --param out=$(CURDIR)/report
 
 # The whole suite: the release build, then the same tests under AddressSanitizer and UBSan.
-test: build
+test: deps-test build
 	ctest --test-dir $(BUILD) --output-on-failure
 	$(MAKE) --no-print-directory check-asan
 
 check: test
 
-check-asan: deps
+check-asan: deps-test
 	cmake -S . -B $(BUILD_ASAN) -DCMAKE_BUILD_TYPE=Debug -DDROPTEST_SANITIZE=ON
 	cmake --build $(BUILD_ASAN) -j $(JOBS)
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \

@@ -62,6 +62,14 @@ dt.criterion { "lift_min_ratio >= 0.9", source = "rig" }
 dt.compare { reference = "measured" }
 dt.report { format = "md" }
 
+-- The report to hand over (one self-contained HTML file) and the load-stroke diagrams of
+-- Figs. 9-12, into the folder --param out=DIR names (default: reports/ beside this script).
+local out = dt.param("out", "reports")
+dt.report { format = "html", out = out .. "/paper_tables.html" }
+for _, v in ipairs {4, 5, 6, 7} do
+  dt.plot { kind = "load-stroke", sink = v, out = string.format("%s/load_stroke_%d.svg", out, v) }
+end
+
 function on_finish(summary)
   print(string.format("paper tables: %d runs, %d criteria passed, %d failed",
                       summary.runs, summary.criteria_passed, summary.criteria_failed))

@@ -105,6 +105,7 @@ static int campaign_id(struct store *s, const char *name, int64_t *id, char *err
     "FROM run r JOIN condition c USING (condition_id) JOIN source s USING (source_id) "            \
     "WHERE r.campaign_id = ?1 AND r.status = 'ok' "                                                \
     "AND (?2 IS NULL OR abs(c.sink_speed - ?2) < 1e-9) "                                           \
+    "AND (?3 IS NULL OR abs(c.lift_ratio - ?3) < 1e-9) "                                           \
     "AND r.run_id = (SELECT max(r2.run_id) FROM run r2 WHERE r2.campaign_id = r.campaign_id "      \
     "AND r2.condition_id = r.condition_id AND r2.source_id = r.source_id "                         \
     "AND r2.label IS r.label AND r2.status = 'ok') "
@@ -115,8 +116,8 @@ static int campaign_id(struct store *s, const char *name, int64_t *id, char *err
 static int campaign_runs(struct store *s, const struct plot_request *rq, int64_t *runs, int *n,
                          char *err, size_t errlen)
 {
-    int64_t cid;
-    if (campaign_id(s, rq->campaign, &cid, err, errlen)) return -1;
+    int64_t cid = rq->campaign_id;
+    if (!cid && campaign_id(s, rq->campaign, &cid, err, errlen)) return -1;
     sqlite3_stmt *st;
     if (sqlite3_prepare_v2(store_db(s),
                            "SELECT r.run_id " LATEST_RUNS
@@ -126,6 +127,7 @@ static int campaign_runs(struct store *s, const struct plot_request *rq, int64_t
         return db_fail(s, "finding the runs", err, errlen);
     sqlite3_bind_int64(st, 1, cid);
     if (isfinite(rq->sink)) sqlite3_bind_double(st, 2, rq->sink);
+    if (isfinite(rq->sink) && isfinite(rq->lift)) sqlite3_bind_double(st, 3, rq->lift);
     int rc;
     *n = 0;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW && *n < PLOT_MAX_RUNS)
@@ -342,8 +344,8 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
                  x);
         return -1;
     }
-    int64_t cid;
-    if (campaign_id(s, rq->campaign, &cid, err, errlen)) return -1;
+    int64_t cid = rq->campaign_id;
+    if (!cid && campaign_id(s, rq->campaign, &cid, err, errlen)) return -1;
     char sql[2048];
     /* the column name comes from the table above, never from the caller */
     snprintf(sql, sizeof sql,

@@ -22,8 +22,10 @@ struct plot_request {
     enum plot_kind kind;
     const int64_t *runs; /* the runs to draw, or NULL: the campaign's */
     int nruns;
+    int64_t campaign_id;  /* the campaign; 0: by name */
     const char *campaign; /* campaign name (its latest execution); NULL: the latest campaign */
-    double sink;          /* m/s: only that condition's runs; NAN: all */
+    double sink;          /* m/s: only the runs at that sink speed; NAN: all */
+    double lift;          /* with a sink speed, only the runs at that lift ratio too; NAN: all */
     const char *const *channels; /* time: channel names; NULL: strut_force, tire_force, lift */
     int nchannels;
     const char *metric; /* sweep: the metric (default max_tire_force) */

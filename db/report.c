@@ -1,8 +1,13 @@
 #include "report.h"
 
+#include <cjson/cJSON.h>
 #include <math.h>
+#include <nettle/base64.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
+
+#include "plot.h"
 
 #define NCOL 5
 
@@ -251,6 +256,9 @@ static int rig_note(struct store *s, const struct report_options *o, FILE *out, 
     return rc == SQLITE_ROW || rc == SQLITE_DONE ? 0 : fail(s, "reading the rig", err, errlen);
 }
 
+static int html_figure(struct store *s, FILE *out, const struct plot_request *rq,
+                       const char *caption, char *err, size_t errlen);
+
 static int write_condition(struct store *s, const struct report_options *o, FILE *out,
                            int64_t campaign_id, const char *campaign, int64_t condition_id,
                            double sink, double lift, int *references_found, char *err,
@@ -305,7 +313,235 @@ static int write_condition(struct store *s, const struct report_options *o, FILE
         if (rc != SQLITE_DONE) return fail(s, "reading table34_error", err, errlen);
     }
     table_end(out, o->format);
-    return rig_note(s, o, out, campaign_id, condition_id, err, errlen);
+    if (rig_note(s, o, out, campaign_id, condition_id, err, errlen)) return -1;
+    if (o->format != REPORT_HTML) return 0;
+    struct plot_request rq = {.kind = PLOT_LOAD_STROKE,
+                              .campaign_id = campaign_id,
+                              .sink = sink,
+                              .lift = lift};
+    char caption[200];
+    snprintf(caption, sizeof caption,
+             "Load-stroke diagram at V_s = %g m/s, N = %g: strut force against stroke, tire "
+             "force against CG displacement, one curve per source (the paper's Figs. 9-12)",
+             sink, lift);
+    return html_figure(s, out, &rq, caption, err, errlen);
+}
+
+/* ---- the HTML campaign report --------------------------------------------------------- */
+
+/* A figure, embedded whole: the plot's SVG as a data URI, so that the file needs nothing
+ * beside it and the figures' own ids cannot clash. A plot with nothing to draw is left out. */
+static int html_figure(struct store *s, FILE *out, const struct plot_request *rq,
+                       const char *caption, char *err, size_t errlen)
+{
+    char *svg;
+    size_t len;
+    if (plot_svg(s, rq, &svg, &len, err, errlen)) {
+        if (strstr(err, "has no run")) return 0; /* nothing to draw here: no figure */
+        return -1;
+    }
+    char *b64 = malloc(BASE64_ENCODE_RAW_LENGTH(len) + 1);
+    if (!b64) {
+        free(svg);
+        snprintf(err, errlen, "out of memory for a figure");
+        return -1;
+    }
+    base64_encode_raw(b64, len, (const uint8_t *)svg);
+    b64[BASE64_ENCODE_RAW_LENGTH(len)] = '\0';
+    fputs("<figure><img src=\"data:image/svg+xml;base64,", out);
+    fputs(b64, out);
+    fputs("\" alt=\"", out);
+    for (const char *c = caption; *c; c++) /* an attribute: no quotes, no markup */
+        fputc(*c == '"' || *c == '<' || *c == '>' || *c == '&' ? '\'' : *c, out);
+    fputs("\"><figcaption>", out);
+    put_text(out, REPORT_HTML, caption);
+    fputs("</figcaption></figure>\n", out);
+    free(b64);
+    free(svg);
+    return 0;
+}
+
+static void html_cell(FILE *out, const char *tag, const char *text)
+{
+    fprintf(out, "<%s>", tag);
+    put_text(out, REPORT_HTML, text ? text : "-");
+    fprintf(out, "</%s>", tag);
+}
+
+/* Parameters as stored (canonical JSON), printed readable. */
+static void html_parameters(FILE *out, const char *what, const char *name, const char *origin,
+                            const char *hash, const char *json)
+{
+    fputs("<details><summary>", out);
+    put_text(out, REPORT_HTML, what);
+    fputs(" <b>", out);
+    put_text(out, REPORT_HTML, name);
+    fputs("</b> from ", out);
+    put_text(out, REPORT_HTML, origin ? origin : "(no file)");
+    fputs(", SHA-256 <code>", out);
+    put_text(out, REPORT_HTML, hash);
+    fputs("</code></summary><pre>", out);
+    cJSON *j = cJSON_Parse(json);
+    char *pretty = j ? cJSON_Print(j) : NULL;
+    put_text(out, REPORT_HTML, pretty ? pretty : json);
+    cJSON_free(pretty);
+    cJSON_Delete(j);
+    fputs("</pre></details>\n", out);
+}
+
+/* The campaign's identity: what was run, by which version, when, on what gears and rigs. */
+static int html_identity(struct store *s, FILE *out, int64_t campaign_id, char *err,
+                         size_t errlen)
+{
+    sqlite3 *db = store_db(s);
+    sqlite3_stmt *st;
+    /* SELECT name, script, script_sha256, started_at, ended_at, status, message,
+     *        droptest_version, host, parameters FROM campaign WHERE campaign_id = ?1 */
+    if (sqlite3_prepare_v2(db,
+                           "SELECT name, script, script_sha256, started_at, ended_at, status, "
+                           "message, droptest_version, host, parameters FROM campaign "
+                           "WHERE campaign_id = ?1",
+                           -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "reading the campaign", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    if (sqlite3_step(st) == SQLITE_ROW) {
+        const char *name = (const char *)sqlite3_column_text(st, 0);
+        fputs("<h1>Drop-test campaign ", out);
+        put_text(out, REPORT_HTML, name);
+        fputs("</h1>\n<table class=\"identity\"><tbody>\n", out);
+        static const char *const labels[] = {
+            NULL,     NULL,     "Script SHA-256",   "Started (UTC)", "Ended (UTC)", "Status",
+            "Message", "droptest version", "Host", "Parameters (--param)"};
+        for (int i = 2; i < 10; i++) {
+            const char *v = (const char *)sqlite3_column_text(st, i);
+            if (!v && i == 6) continue;
+            fputs("<tr>", out);
+            html_cell(out, "th", labels[i]);
+            html_cell(out, "td", v);
+            fputs("</tr>\n", out);
+        }
+        fputs("</tbody></table>\n", out);
+        const char *script = (const char *)sqlite3_column_text(st, 1);
+        if (script) {
+            fputs("<details><summary>The campaign script</summary><pre>", out);
+            put_text(out, REPORT_HTML, script);
+            fputs("</pre></details>\n", out);
+        }
+    }
+    sqlite3_finalize(st);
+    /* the gears and rigs of the campaign's runs */
+    static const char *const sql[2] = {
+        "SELECT DISTINCT g.name, g.origin, g.content_hash, g.parameters FROM run r "
+        "JOIN gear g USING (gear_id) WHERE r.campaign_id = ?1 ORDER BY g.gear_id",
+        "SELECT DISTINCT g.name, g.origin, g.content_hash, g.parameters FROM run r "
+        "JOIN rig g USING (rig_id) WHERE r.campaign_id = ?1 ORDER BY g.rig_id"};
+    fputs("<h2>Gears and rigs</h2>\n", out);
+    for (int k = 0; k < 2; k++) {
+        if (sqlite3_prepare_v2(db, sql[k], -1, &st, NULL) != SQLITE_OK)
+            return fail(s, "reading the gears and rigs", err, errlen);
+        sqlite3_bind_int64(st, 1, campaign_id);
+        while (sqlite3_step(st) == SQLITE_ROW)
+            html_parameters(out, k ? "Rig" : "Gear", (const char *)sqlite3_column_text(st, 0),
+                            (const char *)sqlite3_column_text(st, 1),
+                            (const char *)sqlite3_column_text(st, 2),
+                            (const char *)sqlite3_column_text(st, 3));
+        sqlite3_finalize(st);
+    }
+    return 0;
+}
+
+/* The criteria and their verdicts, failures first. */
+static int html_verdicts(struct store *s, FILE *out, int64_t campaign_id, char *err,
+                         size_t errlen)
+{
+    sqlite3_stmt *st;
+    /* the tables, not verdict_overview, which groups every run's metrics */
+    if (sqlite3_prepare_v2(store_db(s),
+                           "SELECT v.passed, k.name, so.label, r.label, r.tag, cd.sink_speed, "
+                           "cd.lift_ratio, v.value, k.unit FROM verdict v "
+                           "JOIN criterion k ON k.criterion_id = v.criterion_id "
+                           "JOIN run r ON r.run_id = v.run_id "
+                           "JOIN source so ON so.source_id = r.source_id "
+                           "JOIN condition cd ON cd.condition_id = r.condition_id "
+                           "WHERE k.campaign_id = ?1 "
+                           "ORDER BY v.passed, k.criterion_id, cd.sink_speed, r.run_id",
+                           -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "reading the verdicts", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    int rows = 0, failed = 0;
+    fputs("<h2>Criteria and verdicts</h2>\n", out);
+    while (sqlite3_step(st) == SQLITE_ROW) {
+        if (rows++ == 0)
+            fputs("<table class=\"verdicts\"><thead><tr><th>Verdict</th><th>Criterion</th>"
+                  "<th>Source</th><th>Run</th><th>Sink speed / m/s</th><th>Lift ratio</th>"
+                  "<th>Value</th></tr></thead>\n<tbody>\n",
+                  out);
+        int passed = sqlite3_column_int(st, 0);
+        failed += !passed;
+        fprintf(out, "<tr class=\"%s\">", passed ? "pass" : "fail");
+        html_cell(out, "td", passed ? "passed" : "FAILED");
+        for (int i = 1; i < 3; i++)
+            html_cell(out, "td", (const char *)sqlite3_column_text(st, i));
+        char run[192], num[64];
+        const char *label = (const char *)sqlite3_column_text(st, 3);
+        const char *tag = (const char *)sqlite3_column_text(st, 4);
+        snprintf(run, sizeof run, "%s%s%s%s", label ? label : "", label && tag ? ", " : "",
+                 tag ? "tag " : "", tag ? tag : "");
+        html_cell(out, "td", *run ? run : NULL);
+        snprintf(num, sizeof num, "%g", sqlite3_column_double(st, 5));
+        html_cell(out, "td", num);
+        snprintf(num, sizeof num, "%g", sqlite3_column_double(st, 6));
+        html_cell(out, "td", num);
+        if (sqlite3_column_type(st, 7) == SQLITE_NULL)
+            snprintf(num, sizeof num, "missing");
+        else
+            snprintf(num, sizeof num, "%.6g %s", sqlite3_column_double(st, 7),
+                     strcmp((const char *)sqlite3_column_text(st, 8), "1") == 0
+                         ? "" /* a pure number */
+                         : (const char *)sqlite3_column_text(st, 8));
+        html_cell(out, "td", num);
+        fputs("</tr>\n", out);
+    }
+    sqlite3_finalize(st);
+    if (rows)
+        fprintf(out, "</tbody></table>\n<p>%d of %d verdicts failed.</p>\n", failed, rows);
+    else
+        fputs("<p>The campaign declares no criteria.</p>\n", out);
+    return 0;
+}
+
+/* The sweeps of the Tables 3-4 figures against sink speed, when the campaign has several. */
+static int html_sweeps(struct store *s, FILE *out, int64_t campaign_id, char *err,
+                       size_t errlen)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s),
+                           "SELECT count(DISTINCT c.sink_speed) FROM run r "
+                           "JOIN condition c USING (condition_id) WHERE r.campaign_id = ?1 "
+                           "AND r.status = 'ok'",
+                           -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "counting the sink speeds", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    int speeds = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_int(st, 0) : 0;
+    sqlite3_finalize(st);
+    if (speeds < 2) return 0;
+    static const char *const metrics[] = {"max_cg_displacement", "max_stroke", "max_tire_force",
+                                          "system_energy", "strut_energy"};
+    fputs("<h2>Sweeps</h2>\n<div class=\"sweeps\">\n", out);
+    for (int i = 0; i < 5; i++) {
+        struct plot_request rq = {.kind = PLOT_SWEEP,
+                                  .campaign_id = campaign_id,
+                                  .sink = NAN,
+                                  .lift = NAN,
+                                  .metric = metrics[i],
+                                  .x = "sink_speed"};
+        char caption[160];
+        snprintf(caption, sizeof caption, "Sweep: %s against sink speed, one line per source",
+                 columns[i].header);
+        if (html_figure(s, out, &rq, caption, err, errlen)) return -1;
+    }
+    fputs("</div>\n", out);
+    return 0;
 }
 
 int report_write(struct store *s, const struct report_options *o, FILE *out, char *err,
@@ -340,13 +576,27 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
     sqlite3_bind_int64(st, 1, campaign_id);
     if (isfinite(o->sink)) sqlite3_bind_double(st, 2, o->sink);
 
-    if (o->format == REPORT_HTML)
+    if (o->format == REPORT_HTML) {
         fputs("<!DOCTYPE html>\n<html lang=\"en\">\n<head><meta charset=\"utf-8\">"
-              "<title>droptest report</title>\n<style>body{font-family:sans-serif}"
-              "table{border-collapse:collapse;margin:1em 0}th,td{border:1px solid #888;"
-              "padding:.2em .5em}td{text-align:right}tr.error{color:#555}</style></head>\n"
-              "<body>\n",
+              "<title>droptest report: ",
               out);
+        put_text(out, REPORT_HTML, campaign);
+        fputs("</title>\n<style>body{font-family:sans-serif;max-width:72em;margin:1em auto;"
+              "padding:0 1em}table{border-collapse:collapse;margin:1em 0}"
+              "th,td{border:1px solid #888;padding:.2em .5em}td{text-align:right}"
+              "table.identity td,table.verdicts td{text-align:left}tr.error{color:#555}"
+              "tr.fail td{background:#fdd;font-weight:bold}tr.pass td:first-child{color:#060}"
+              "figure{margin:1em 0}figure img{max-width:100%;height:auto;"
+              "border:1px solid #ccc}figcaption{font-size:90%;color:#333}"
+              "div.sweeps{display:grid;grid-template-columns:repeat(auto-fill,minmax(30em,1fr));"
+              "gap:1em}pre{background:#f6f6f6;padding:.5em;overflow:auto;font-size:85%}"
+              "p.note{font-size:90%}</style></head>\n<body>\n",
+              out);
+        if (html_identity(s, out, campaign_id, err, errlen) ||
+            html_verdicts(s, out, campaign_id, err, errlen))
+            return -1;
+        fputs("<h2>Tables 3-4: computed against measured</h2>\n", out);
+    }
     if (o->format == REPORT_CSV) {
         fputs("campaign,sink speed / m/s,lift ratio,condition", out);
         for (int c = 0; c < NCOL; c++) {
@@ -367,7 +617,13 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
     }
     sqlite3_finalize(st);
     if (rc != SQLITE_DONE) return fail(s, "reading the conditions", err, errlen);
-    if (o->format == REPORT_HTML) fputs("</body>\n</html>\n", out);
+    if (o->format == REPORT_HTML) {
+        if (conditions && !isfinite(o->sink) && html_sweeps(s, out, campaign_id, err, errlen))
+            return -1;
+        fprintf(out, "<footer><p>Made by droptest %s from %s.</p></footer>\n", DROPTEST_VERSION,
+                store_path(s));
+        fputs("</body>\n</html>\n", out);
+    }
     if (conditions == 0) {
         if (isfinite(o->sink))
             snprintf(err, errlen, "%s: campaign '%s' has no successful run at %g m/s",

@@ -5,11 +5,13 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
 #include "ldroptest.h"
 #include "outfile.h"
+#include "plot.h"
 #include "report.h"
 #include "sandbox.h"
 #include "store.h"
@@ -210,6 +212,17 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         fprintf(out, "%sreport %s to %s\n", i == 1 ? "\n" : "",
                 field_string(L, -1, "format", fmt, sizeof fmt),
                 *field_string(L, -1, "out", path, sizeof path) ? path : "standard output");
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+    plan_list(L, "plots");
+    n = (int)lua_rawlen(L, -1);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        char kind[32], path[1024];
+        fprintf(out, "%splot %s to %s\n", i == 1 ? "\n" : "",
+                field_string(L, -1, "kind", kind, sizeof kind),
+                field_string(L, -1, "out", path, sizeof path));
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
@@ -578,6 +591,19 @@ static int compare_and_judge(struct campaign *c)
     return 0;
 }
 
+/* The folders above a file, made when missing (the file's path is checked already). */
+static void make_parents(const char *path)
+{
+    char dir[2048];
+    snprintf(dir, sizeof dir, "%s", path);
+    for (char *p = dir + 1; *p; p++) {
+        if (*p != '/') continue;
+        *p = '\0';
+        mkdir(dir, 0777); /* an existing folder says EEXIST; a real failure shows at the write */
+        *p = '/';
+    }
+}
+
 static int write_reports(struct campaign *c)
 {
     lua_State *L = c->L;
@@ -595,6 +621,7 @@ static int write_reports(struct campaign *c)
             if (host_path(c->host, out_rel, path, sizeof path))
                 return script_error(c, "report", path);
             target = path;
+            make_parents(path);
         }
         struct outfile out;
         if (outfile_open(&out, target, err, sizeof err)) return script_error(c, "report", err);
@@ -602,6 +629,43 @@ static int write_reports(struct campaign *c)
         if (outfile_close(&out, rc == 0, err, sizeof err)) rc = -1;
         if (rc == 0 && target) printf("report written to %s\n", target);
         if (rc) return script_error(c, "report", err);
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+    return 0;
+}
+
+static int write_plots(struct campaign *c)
+{
+    lua_State *L = c->L;
+    char err[3000], kind[32], out_rel[1024], path[2048], channels[512], metric[64], x[64];
+    char title[256];
+    const char *names[PLOT_MAX_CHANNELS + 1];
+    plan_list(L, "plots");
+    int n = (int)lua_rawlen(L, -1);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        int t = lua_gettop(L);
+        struct plot_request rq = {.campaign_id = c->host->campaign_id,
+                                  .sink = field_number(L, t, "sink", NAN),
+                                  .lift = field_number(L, t, "lift", NAN)};
+        plot_kind_parse(field_string(L, t, "kind", kind, sizeof kind), &rq.kind);
+        if (*field_string(L, t, "metric", metric, sizeof metric)) rq.metric = metric;
+        if (*field_string(L, t, "x", x, sizeof x)) rq.x = x;
+        if (*field_string(L, t, "title", title, sizeof title)) rq.title = title;
+        if (*field_string(L, t, "channels", channels, sizeof channels)) {
+            for (char *tok = strtok(channels, ","); tok && rq.nchannels < PLOT_MAX_CHANNELS;
+                 tok = strtok(NULL, ","))
+                names[rq.nchannels++] = tok;
+            rq.channels = names;
+        }
+        if (host_path(c->host, field_string(L, t, "out", out_rel, sizeof out_rel), path,
+                      sizeof path))
+            return script_error(c, "plot", path);
+        make_parents(path);
+        if (plot_write(c->host->store, &rq, path, err, sizeof err))
+            return script_error(c, "plot", err);
+        printf("plot written to %s\n", path);
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
@@ -747,7 +811,7 @@ static int execute(struct campaign *c)
     lua_pushinteger(L, c->failed_criteria);
     lua_setfield(L, -2, "criteria_failed");
     if (call_hook(c, "on_finish")) return CAMPAIGN_SCRIPT_ERROR;
-    if (write_reports(c)) return CAMPAIGN_SCRIPT_ERROR;
+    if (write_reports(c) || write_plots(c)) return CAMPAIGN_SCRIPT_ERROR;
 
     printf("campaign %s: %d runs (%d failed, %d kept from before), %d measured; criteria: "
            "%lld passed, %lld failed; campaign %lld in %s\n",

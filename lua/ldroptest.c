@@ -31,19 +31,24 @@ struct host *host_of(lua_State *L)
 
 int host_path(const struct host *h, const char *path, char *out, size_t outlen)
 {
+    int dotdot = strcmp(path, "..") == 0 || strncmp(path, "../", 3) == 0 ||
+                 strstr(path, "/../") != NULL ||
+                 (strlen(path) >= 3 && strcmp(path + strlen(path) - 3, "/..") == 0);
     for (int i = 0; i < h->nparams; i++) {
-        if (strcmp(h->param_value[i], path) == 0) { /* given on the command line: as it is */
+        const char *v = h->param_value[i];
+        size_t n = strlen(v);
+        /* given on the command line, as it is, or a file under a folder given there */
+        if (strcmp(v, path) == 0 || (n && !dotdot && strncmp(v, path, n) == 0 &&
+                                     (path[n] == '/' || v[n - 1] == '/'))) {
             snprintf(out, outlen, "%s", path);
             return 0;
         }
     }
-    int dotdot = strcmp(path, "..") == 0 || strncmp(path, "../", 3) == 0 ||
-                 strstr(path, "/../") != NULL ||
-                 (strlen(path) >= 3 && strcmp(path + strlen(path) - 3, "/..") == 0);
     if (path[0] == '/' || dotdot || path[0] == '\0') {
         snprintf(out, outlen,
                  "path '%s': a script's paths stay inside the campaign's folder (%s); an "
-                 "absolute path or '..' must come from the command line (--param)",
+                 "absolute path or '..' must come from the command line (--param), or lie in a "
+                 "folder that does",
                  path, h->dir);
         return -1;
     }
@@ -836,8 +841,8 @@ void host_open(lua_State *L, struct host *h)
     lua_rawsetp(L, LUA_REGISTRYINDEX, &host_key);
     /* the plan the Lua half fills */
     lua_newtable(L);
-    static const char *const lists[] = {"runs",    "measured", "criteria",     "compare",
-                                        "reports", "metrics",  "metric_names", NULL};
+    static const char *const lists[] = {"runs",    "measured", "criteria",     "compare", "reports",
+                                        "plots",   "metrics",  "metric_names", NULL};
     for (const char *const *k = lists; *k; k++) {
         lua_newtable(L);
         lua_setfield(L, -2, *k);

@@ -48,7 +48,7 @@ int verb_plot(int argc, char **argv)
     int64_t runs[PLOT_MAX_RUNS];
     char channel_text[512] = "";
     const char *channels[PLOT_MAX_CHANNELS + 1];
-    struct plot_request rq = {.sink = NAN};
+    struct plot_request rq = {.sink = NAN, .lift = NAN};
     int have_kind = 0;
     optind = 1;
     opterr = 0;

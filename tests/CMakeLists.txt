@@ -35,3 +35,15 @@ add_test(NAME campaign COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/campaign.sh $<TA
 add_executable(bench_campaign perf/bench_campaign.c)
 target_link_libraries(bench_campaign PRIVATE droptest_host)
 target_compile_definitions(bench_campaign PRIVATE DROPTEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Diagrams and the HTML report (tests/plot.sh): the plot verb's kinds, devices and refusals,
+# and the campaign report opened in headless Chromium, whose screenshot png_probe reads.
+find_package(PNG)   # libpng-dev, installed by make test
+if(PNG_FOUND)
+  add_executable(png_probe png_probe.c)
+  target_link_libraries(png_probe PRIVATE PNG::PNG)
+  add_test(NAME plot COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot.sh $<TARGET_FILE:droptest>
+           ${PROJECT_SOURCE_DIR} $<TARGET_FILE:png_probe>)
+else()
+  add_test(NAME plot COMMAND sh -c "echo 'libpng-dev is missing: make test installs it'; exit 1")
+endif()

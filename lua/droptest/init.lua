@@ -509,6 +509,38 @@ function M.report(t)
                                      reference = t.reference}
 end
 
+-- A diagram drawn from the store once the runs are done: {kind = "load-stroke" | "time" |
+-- "sweep", out = "file.svg" | ".png" | ".pdf", sink = V, lift = N, channels = {...},
+-- metric = "...", x = "sink_speed", title = "..."}.
+local plot_fields = {kind = true, out = true, sink = true, lift = true, channels = true,
+                     metric = true, x = true, title = true}
+function M.plot(t)
+  if type(t) ~= "table" then fail(2, "droptest.plot: expected a table") end
+  for k in pairs(t) do
+    if not plot_fields[k] then fail(2, "droptest.plot: unknown field '%s'", tostring(k)) end
+  end
+  if not ({["load-stroke"] = true, time = true, sweep = true})[t.kind] then
+    fail(2, "droptest.plot: kind '%s': expected load-stroke, time or sweep", tostring(t.kind))
+  end
+  if type(t.out) ~= "string" or not (t.out:match("%.svg$") or t.out:match("%.png$") or t.out:match("%.pdf$")) then
+    fail(2, "droptest.plot: out '%s': expected a file ending in .svg, .png or .pdf", tostring(t.out))
+  end
+  call(core.check_path, t.out)
+  if t.metric ~= nil and not core.is_metric(t.metric) then
+    fail(2, "droptest.plot: unknown metric '%s'", tostring(t.metric))
+  end
+  local channels
+  if t.channels ~= nil then
+    if type(t.channels) ~= "table" or #t.channels == 0 then
+      fail(2, "droptest.plot: channels must be a list of channel names")
+    end
+    channels = table.concat(t.channels, ",")
+  end
+  plan.plots[#plan.plots + 1] = {kind = t.kind, out = t.out, sink = t.sink and M.si(t.sink, "sink"),
+                                 lift = t.lift, channels = channels, metric = t.metric, x = t.x,
+                                 title = t.title}
+end
+
 -- A user metric: fn(result) returns a number (SI), stored as metric `name` with `unit`.
 function M.metric(name, unit, fn)
   if type(unit) == "function" then unit, fn = "1", unit end
