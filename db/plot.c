@@ -36,7 +36,7 @@ int plot_kind_parse(const char *name, enum plot_kind *k)
 
 struct series {
     char label[256];
-    char source[256]; /* its source's label and its own: "Drop simulation (planned)" */
+    char source[256];  /* its source's label and its own: "Drop simulation (planned)" */
     double sink, lift; /* its condition */
     size_t n;
     double *x, *y;   /* first panel (or the only one), printed units */
@@ -154,8 +154,8 @@ static void source_label(char *out, size_t n, const char *source, const char *ow
 }
 
 /* A run's source label, condition and contact time, into the series. */
-static int run_label(struct store *s, int64_t run, struct series *out, double *t_contact,
-                     char *err, size_t errlen)
+static int run_label(struct store *s, int64_t run, struct series *out, double *t_contact, char *err,
+                     size_t errlen)
 {
     sqlite3_stmt *st;
     if (sqlite3_prepare_v2(store_db(s),
@@ -249,8 +249,7 @@ static int gather_histories(struct store *s, const struct plot_request *rq, stru
     for (int i = 0; i < nruns; i++) {
         struct series *sr = &f->s[f->n];
         double t_contact;
-        if (run_label(s, runs[i], sr, &t_contact, err, errlen))
-            return -1;
+        if (run_label(s, runs[i], sr, &t_contact, err, errlen)) return -1;
         struct drop_history h = {0};
         int got;
         if (store_get_history(s, runs[i], &h, &got, err, errlen)) return -1;
@@ -317,16 +316,13 @@ static int gather_histories(struct store *s, const struct plot_request *rq, stru
 static const struct {
     const char *name, *unit, *label;
 } sweep_axes[] = {
-    {"sink_speed", "m/s", "Sink speed"},
-    {"lift_ratio", "1", "Lift ratio N"},
-    {"release_height", "m", "Release height"},
-    {"drop_mass", "kg", "Drop mass"},
-    {"attitude", "rad", "Attitude"},
-    {"horizontal_speed", "m/s", "Horizontal speed"},
+    {"sink_speed", "m/s", "Sink speed"},       {"lift_ratio", "1", "Lift ratio N"},
+    {"release_height", "m", "Release height"}, {"drop_mass", "kg", "Drop mass"},
+    {"attitude", "rad", "Attitude"},           {"horizontal_speed", "m/s", "Horizontal speed"},
 };
 
-static int gather_sweep(struct store *s, const struct plot_request *rq, struct figure *f,
-                        char *err, size_t errlen)
+static int gather_sweep(struct store *s, const struct plot_request *rq, struct figure *f, char *err,
+                        size_t errlen)
 {
     const char *metric = rq->metric ? rq->metric : "max_tire_force";
     const char *x = rq->x ? rq->x : "sink_speed";
@@ -413,9 +409,8 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
 /* ---- drawing ---------------------------------------------------------------------------- */
 
 /* Set1 of ColorBrewer: told apart in colour, and by line style in grey print. */
-static const int palette[8][3] = {{228, 26, 28},  {55, 126, 184}, {77, 175, 74},
-                                  {152, 78, 163}, {255, 127, 0},  {166, 86, 40},
-                                  {247, 129, 191}, {153, 153, 153}};
+static const int palette[8][3] = {{228, 26, 28}, {55, 126, 184}, {77, 175, 74},   {152, 78, 163},
+                                  {255, 127, 0}, {166, 86, 40},  {247, 129, 191}, {153, 153, 153}};
 
 /* PLplot reads '#' as its escape character. */
 static void plain(char *out, size_t n, const char *in)
@@ -600,11 +595,13 @@ static int gather(struct store *s, const struct plot_request *rq, struct figure 
     if (rq->kind != PLOT_SWEEP && same)
         snprintf(cond, sizeof cond, ", V_s = %g m/s, N = %g", f->s[0].sink, f->s[0].lift);
     for (int i = 0; rq->kind != PLOT_SWEEP && i < f->n; i++) {
+        struct series *sr = &f->s[i];
+        char label[sizeof sr->label + 64];
         if (same)
-            snprintf(f->s[i].label, sizeof f->s[i].label, "%s", f->s[i].source);
+            snprintf(label, sizeof label, "%s", sr->source);
         else
-            snprintf(f->s[i].label, sizeof f->s[i].label, "%s, %g m/s, N = %g", f->s[i].source,
-                     f->s[i].sink, f->s[i].lift);
+            snprintf(label, sizeof label, "%s, %g m/s, N = %g", sr->source, sr->sink, sr->lift);
+        snprintf(sr->label, sizeof sr->label, "%.255s", label);
     }
     if (rq->title)
         snprintf(f->title, sizeof f->title, "%s", rq->title);

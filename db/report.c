@@ -315,10 +315,8 @@ static int write_condition(struct store *s, const struct report_options *o, FILE
     table_end(out, o->format);
     if (rig_note(s, o, out, campaign_id, condition_id, err, errlen)) return -1;
     if (o->format != REPORT_HTML) return 0;
-    struct plot_request rq = {.kind = PLOT_LOAD_STROKE,
-                              .campaign_id = campaign_id,
-                              .sink = sink,
-                              .lift = lift};
+    struct plot_request rq = {
+        .kind = PLOT_LOAD_STROKE, .campaign_id = campaign_id, .sink = sink, .lift = lift};
     char caption[200];
     snprintf(caption, sizeof caption,
              "Load-stroke diagram at V_s = %g m/s, N = %g: strut force against stroke, tire "
@@ -390,8 +388,7 @@ static void html_parameters(FILE *out, const char *what, const char *name, const
 }
 
 /* The campaign's identity: what was run, by which version, when, on what gears and rigs. */
-static int html_identity(struct store *s, FILE *out, int64_t campaign_id, char *err,
-                         size_t errlen)
+static int html_identity(struct store *s, FILE *out, int64_t campaign_id, char *err, size_t errlen)
 {
     sqlite3 *db = store_db(s);
     sqlite3_stmt *st;
@@ -410,8 +407,8 @@ static int html_identity(struct store *s, FILE *out, int64_t campaign_id, char *
         put_text(out, REPORT_HTML, name);
         fputs("</h1>\n<table class=\"identity\"><tbody>\n", out);
         static const char *const labels[] = {
-            NULL,     NULL,     "Script SHA-256",   "Started (UTC)", "Ended (UTC)", "Status",
-            "Message", "droptest version", "Host", "Parameters (--param)"};
+            NULL,     NULL,      "Script SHA-256",   "Started (UTC)", "Ended (UTC)",
+            "Status", "Message", "droptest version", "Host",          "Parameters (--param)"};
         for (int i = 2; i < 10; i++) {
             const char *v = (const char *)sqlite3_column_text(st, i);
             if (!v && i == 6) continue;
@@ -451,8 +448,7 @@ static int html_identity(struct store *s, FILE *out, int64_t campaign_id, char *
 }
 
 /* The criteria and their verdicts, failures first. */
-static int html_verdicts(struct store *s, FILE *out, int64_t campaign_id, char *err,
-                         size_t errlen)
+static int html_verdicts(struct store *s, FILE *out, int64_t campaign_id, char *err, size_t errlen)
 {
     sqlite3_stmt *st;
     /* the tables, not verdict_overview, which groups every run's metrics */
@@ -511,8 +507,7 @@ static int html_verdicts(struct store *s, FILE *out, int64_t campaign_id, char *
 }
 
 /* The sweeps of the Tables 3-4 figures against sink speed, when the campaign has several. */
-static int html_sweeps(struct store *s, FILE *out, int64_t campaign_id, char *err,
-                       size_t errlen)
+static int html_sweeps(struct store *s, FILE *out, int64_t campaign_id, char *err, size_t errlen)
 {
     sqlite3_stmt *st;
     if (sqlite3_prepare_v2(store_db(s),

@@ -38,8 +38,8 @@ int host_path(const struct host *h, const char *path, char *out, size_t outlen)
         const char *v = h->param_value[i];
         size_t n = strlen(v);
         /* given on the command line, as it is, or a file under a folder given there */
-        if (strcmp(v, path) == 0 || (n && !dotdot && strncmp(v, path, n) == 0 &&
-                                     (path[n] == '/' || v[n - 1] == '/'))) {
+        if (strcmp(v, path) == 0 ||
+            (n && !dotdot && strncmp(v, path, n) == 0 && (path[n] == '/' || v[n - 1] == '/'))) {
             snprintf(out, outlen, "%s", path);
             return 0;
         }
@@ -841,8 +841,8 @@ void host_open(lua_State *L, struct host *h)
     lua_rawsetp(L, LUA_REGISTRYINDEX, &host_key);
     /* the plan the Lua half fills */
     lua_newtable(L);
-    static const char *const lists[] = {"runs",    "measured", "criteria",     "compare", "reports",
-                                        "plots",   "metrics",  "metric_names", NULL};
+    static const char *const lists[] = {"runs",  "measured", "criteria",     "compare", "reports",
+                                        "plots", "metrics",  "metric_names", NULL};
     for (const char *const *k = lists; *k; k++) {
         lua_newtable(L);
         lua_setfield(L, -2, *k);

@@ -79,8 +79,7 @@ int verb_plot(int argc, char **argv)
             break;
         case 'k':
             if (plot_kind_parse(optarg, &rq.kind)) {
-                fprintf(stderr,
-                        "droptest plot: --kind '%s': expected load-stroke, time or sweep\n",
+                fprintf(stderr, "droptest plot: --kind '%s': expected load-stroke, time or sweep\n",
                         optarg);
                 return EXIT_BAD_INPUT;
             }
