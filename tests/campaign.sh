@@ -109,12 +109,12 @@ expect sigint-resume 0 '3000 runs \(0 failed, [0-9]+ kept from before\)' -- "$bi
 
 # the shipped campaigns
 camp=$src/campaigns
-expect paper-tables 0 '\| \\\|Theoretical simulation \(paper\) - Drop test\\\| / Drop test x 100% \| 0.22% \| 0.05% \| 2.65% \| 3.30% \| - \|' -- "$bin" run "$camp/paper_tables.lua" --db "$tmp/shipped.db"
+expect paper-tables 0 '\| \\\|Theoretical simulation \(paper\) - Drop test\\\| / Drop test x 100% \| 0.22% \| 0.05% \| 2.65% \| 3.30% \| - \|' -- "$bin" run "$camp/paper_tables.lua" --db "$tmp/shipped.db" --param out="$tmp/out1"
 expect rig-api 0 '^rig api: ok$' -- "$bin" run "$lua/rig_api.lua" --db "$tmp/rig.db"
 expect rig-stored 0 '^2\|1\|2$' -- q "$tmp/rig.db" "SELECT count(rig_id), count(DISTINCT rig_id), sum(source_id = (SELECT source_id FROM source WHERE name = 'rig')) FROM run"
 expect rig-check 0 'criteria: 13 passed, 0 failed' -- "$bin" run "$camp/rig_check.lua" --db "$tmp/shipped.db"
 expect rig-spin-up 0 'spin-up none, drag' -- "$bin" run "$camp/rig_check.lua" --db "$tmp/rig_check.db"
-expect paper-tables-rig 0 '^\| Drop simulation \| 494\.[0-9]+ \| 433\.[0-9]+ \|' -- "$bin" run "$camp/paper_tables.lua" --db "$tmp/shipped2.db"
+expect paper-tables-rig 0 '^\| Drop simulation \| 494\.[0-9]+ \| 433\.[0-9]+ \|' -- "$bin" run "$camp/paper_tables.lua" --db "$tmp/shipped2.db" --param out="$tmp/out2"
 # Eq. 16 for N = 1 on the paper's bench, p = (M_C + M_U) g / (n pi R^2), as the report prints it
 eq16=$(awk 'BEGIN { printf "%.4f", 9400 * 9.80665 / (4 * atan2(0, -1) * 0.1 * 0.1) / 1e6 }')
 expect paper-tables-eq16 0 "^Drop simulation on paper lift-simulation drop rig: lift set-point $eq16 MPa gauge \(Eq. 16" -- "$bin" report --db "$tmp/shipped2.db" --sink 5

@@ -18,6 +18,10 @@ expect help 0 'usage: droptest plot' -- "$bin" plot --help
 expect campaign 0 'plot written to .*/load_stroke_7\.svg' -- "$bin" run "$src/campaigns/paper_tables.lua" --db "$db" --param out="$out"
 expect campaign-files 0 '^5$' -- bash -c "ls '$out' | grep -cE '^(paper_tables\.html|load_stroke_[4-7]\.svg)$'"
 
+# an output folder from the command line takes files below it, not beside it
+printf 'local dt = require "droptest"\ndt.plot { kind = "sweep", out = dt.param("out", "x") .. "/../escape.svg" }\n' > "$tmp/escape.lua"
+expect out-escape 2 "escape.svg': a script's paths stay inside" -- "$bin" run "$tmp/escape.lua" --db "$tmp/e.db" --param out="$tmp/sub"
+
 # every kind into every device: SVG text, the PNG and PDF signatures
 for kind in load-stroke time sweep; do
   expect "$kind-svg" 0 '' -- "$bin" plot --db "$db" --campaign "paper tables" --kind "$kind" --out "$tmp/$kind.svg"

@@ -23,6 +23,14 @@ raises("unknown field 'strut.air.presure'", gear.with, gear, { strut = { air = {
 raises("stay inside the campaign's folder", dt.gear, "../campaigns/gears/paper_mlg.lua")
 raises("stay inside the campaign's folder", dt.gear, "/etc/passwd")
 
+-- plots: the kinds and devices there are, and paths that stay inside
+raises("kind 'power': expected load-stroke, time or sweep", dt.plot, { kind = "power", out = "p.svg" })
+raises("expected a file ending in .svg, .png or .pdf", dt.plot, { kind = "sweep", out = "p.jpg" })
+raises("unknown field 'file'", dt.plot, { kind = "sweep", file = "p.svg" })
+raises("unknown metric 'peak'", dt.plot, { kind = "sweep", out = "p.svg", metric = "peak" })
+raises("stay inside the campaign's folder", dt.plot, { kind = "sweep", out = "/tmp/p.svg" })
+raises("stay inside the campaign's folder", dt.plot, { kind = "sweep", out = "../p.svg" })
+
 -- conditions: free fall gives h = V^2 / 2g; guide friction lengthens it; a height gives V
 local c = dt.condition { sink_speed = 5 }
 near(c.release_height, 25 / (2 * dt.g), 1e-12, "h = V^2 / 2g")
