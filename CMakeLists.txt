@@ -25,15 +25,16 @@ pkg_check_modules(LUA REQUIRED IMPORTED_TARGET lua5.4)   # liblua5.4-dev
 pkg_check_modules(SQLITE REQUIRED IMPORTED_TARGET sqlite3>=3.37)  # libsqlite3-dev (STRICT)
 pkg_check_modules(NETTLE REQUIRED IMPORTED_TARGET nettle)  # nettle-dev: SHA-256, base64
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)  # libplplot-dev (+ plplot-driver-cairo)
+pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)    # libnlopt-dev: calibration
 
 # core/: the physics and the run engine. Knows nothing of Lua or SQLite.
 add_library(droptest_core STATIC
   core/table.c core/strut.c core/tire.c core/gear.c
-  core/sunfast.c core/solver.c core/metrics.c core/drop.c core/rig.c core/rigmodel.c)
+  core/sunfast.c core/solver.c core/metrics.c core/drop.c core/rig.c core/rigmodel.c core/calibrate.c)
 target_include_directories(droptest_core PUBLIC core)
 target_link_libraries(droptest_core PUBLIC
   SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
-  SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared m)
+  SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared PkgConfig::NLOPT m)
 
 # db/: the results store. The migrations are SQL files embedded into the program.
 # Text the program carries inside: the database migrations and the Lua half of the campaign

@@ -7,7 +7,8 @@ JOBS       ?= $(shell nproc 2>/dev/null || echo 2)
 
 # Build and test dependencies, all Debian 12 packages (docs/dependencies.md says why each).
 PACKAGES = gcc make libc6-dev cmake pkg-config liblua5.4-dev libsundials-dev libcjson-dev \
-           libsqlite3-dev nettle-dev sqlite3 libcmocka-dev libplplot-dev plplot-driver-cairo
+           libsqlite3-dev nettle-dev sqlite3 libcmocka-dev libplplot-dev plplot-driver-cairo \
+           libnlopt-dev
 # Only the test suite's: a real browser for the HTML report, and libpng to read its screenshot.
 TEST_PACKAGES = chromium libpng-dev
 

@@ -136,6 +136,68 @@ int gear_check(const struct gear *g, char *err, size_t errlen)
     return check_tire(&g->tire, err, errlen);
 }
 
+const char *const gear_parameters[] = {
+    "strut.air.volume",     "strut.air.pressure",   "strut.air.polytropic",
+    "strut.limit_stiffness", "strut.oil.main.area", "strut.oil.main.cd",
+    "strut.oil.main.orifice", "strut.oil.rebound.area", "strut.oil.rebound.cd",
+    "strut.oil.rebound.orifice", "strut.friction.seal", "strut.friction.bending",
+    "tire.damping",         "tire.scale",           NULL};
+
+/* The field behind a path, or NULL (tire.scale has none: it acts on the curve). */
+static double *parameter_field(struct gear *g, const char *path)
+{
+    struct strut *s = &g->strut;
+    int poly = s->air.model == STRUT_AIR_POLYTROPIC, oil = s->oil.present;
+    int reb = oil && s->oil.has_rebound;
+    const struct {
+        const char *path;
+        double *field;
+        int applies;
+    } map[] = {
+        {"strut.air.volume", &s->air.volume, poly},
+        {"strut.air.pressure", &s->air.pressure, poly},
+        {"strut.air.polytropic", &s->air.polytropic, poly},
+        {"strut.limit_stiffness", &s->limit_stiffness, 1},
+        {"strut.oil.main.area", &s->oil.main_area, oil},
+        {"strut.oil.main.cd", &s->oil.main_cd, oil},
+        {"strut.oil.main.orifice", &s->oil.main.area, oil && s->oil.main.pin.n == 0},
+        {"strut.oil.rebound.area", &s->oil.rebound_area, reb},
+        {"strut.oil.rebound.cd", &s->oil.rebound_cd, reb},
+        {"strut.oil.rebound.orifice", &s->oil.rebound_orifice, reb},
+        {"strut.friction.seal", &s->friction.seal, 1},
+        {"strut.friction.bending", &s->friction.bending, 1},
+        {"tire.damping", &g->tire.damping, 1},
+    };
+    for (size_t i = 0; i < sizeof map / sizeof map[0]; i++)
+        if (strcmp(path, map[i].path) == 0) return map[i].applies ? map[i].field : NULL;
+    return NULL;
+}
+
+int gear_get_parameter(const struct gear *g, const char *path, double *v)
+{
+    if (strcmp(path, "tire.scale") == 0) {
+        *v = 1.0;
+        return 0;
+    }
+    double *f = parameter_field((struct gear *)g, path);
+    if (!f) return -1;
+    *v = *f;
+    return 0;
+}
+
+int gear_set_parameter(struct gear *g, const struct gear *base, const char *path, double value)
+{
+    if (strcmp(path, "tire.scale") == 0) {
+        for (size_t i = 0; i < g->tire.curve.n && i < base->tire.curve.n; i++)
+            g->tire.curve.y[i] = base->tire.curve.y[i] * value;
+        return 0;
+    }
+    double *f = parameter_field(g, path);
+    if (!f) return -1;
+    *f = value;
+    return 0;
+}
+
 int gear_copy(struct gear *dst, const struct gear *src)
 {
     *dst = *src;

@@ -20,6 +20,23 @@ struct gear {
  * value, its unit and what was expected. */
 int gear_check(const struct gear *g, char *err, size_t errlen);
 
+/* The parameters a calibration or an optimisation may free, by their gear-file path:
+ * strut.air.volume, strut.air.pressure, strut.air.polytropic, strut.limit_stiffness,
+ * strut.oil.main.area, strut.oil.main.cd, strut.oil.main.orifice (a constant orifice),
+ * strut.oil.rebound.area, strut.oil.rebound.cd, strut.oil.rebound.orifice,
+ * strut.friction.seal, strut.friction.bending, tire.damping, and tire.scale, a factor on the
+ * tire curve's forces (1 for the gear as given). NULL-terminated. */
+extern const char *const gear_parameters[];
+
+/* The value of parameter path of g into *v (tire.scale: 1). Returns 0, or -1 for a path that
+ * is not in gear_parameters or does not apply to this gear (no rebound chamber, a metering
+ * pin, an air curve). */
+int gear_get_parameter(const struct gear *g, const char *path, double *v);
+
+/* Sets parameter path of g to value; tire.scale scales base's tire curve into g's (g and base
+ * share the curve's size). Returns 0, or -1 as gear_get_parameter. */
+int gear_set_parameter(struct gear *g, const struct gear *base, const char *path, double value);
+
 /* Deep copy (the tables are copied). Returns 0, or -1 when memory is short. */
 int gear_copy(struct gear *dst, const struct gear *src);
 

@@ -17,6 +17,7 @@ droptest_test(test_drop)
 droptest_test(test_gearfile)
 droptest_test(test_store)
 droptest_test(test_rig)
+droptest_test(test_calibrate)
 
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.sh $<TARGET_FILE:droptest>
          ${PROJECT_SOURCE_DIR})

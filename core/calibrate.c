@@ -1,0 +1,305 @@
+#include "calibrate.h"
+
+#include <math.h>
+#include <nlopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const struct {
+    const char *name;
+    nlopt_algorithm algorithm;
+} methods[] = {
+    {"bobyqa", NLOPT_LN_BOBYQA},
+    {"neldermead", NLOPT_LN_NELDERMEAD},
+    {"sbplx", NLOPT_LN_SBPLX},
+    {"cobyla", NLOPT_LN_COBYLA},
+};
+
+int calib_method_parse(const char *name, int *out)
+{
+    for (size_t i = 0; i < sizeof methods / sizeof methods[0]; i++) {
+        if (strcmp(name, methods[i].name) == 0) {
+            *out = (int)methods[i].algorithm;
+            return 0;
+        }
+    }
+    return -1;
+}
+
+/* A working copy of the gear with the parameters at p (SI). Returns 0, or -1 when the gear
+ * cannot work there (message in err). */
+static int gear_at(const struct calib_problem *pb, struct gear *work, const double *p, char *err,
+                   size_t errlen)
+{
+    for (int i = 0; i < pb->nparams; i++)
+        gear_set_parameter(work, pb->gear, pb->params[i].path, p[i]);
+    return gear_check(work, err, errlen);
+}
+
+static int run_model(const struct calib_problem *pb, const struct gear *g,
+                     const struct drop_condition *c, struct drop_result *r)
+{
+    struct drop_options o = pb->options;
+    o.keep_history = 0;
+    return pb->rig ? drop_run_rig(g, pb->rig, c, &o, r) : drop_run(g, pb->model, c, &o, r);
+}
+
+/* The figures of every target with the gear at p, into computed[target][metric]. Returns 0,
+ * or -1 (a gear that cannot work, a run that failed: why in err). */
+static int figures(const struct calib_problem *pb, struct gear *work, const double *p,
+                   double *computed, char *err, size_t errlen)
+{
+    if (gear_at(pb, work, p, err, errlen)) return -1;
+    for (int t = 0; t < pb->ntargets; t++) {
+        struct drop_result r;
+        int rc = run_model(pb, work, &pb->targets[t].condition, &r);
+        if (rc) snprintf(err, errlen, "%s", r.message);
+        for (int m = 0; m < METRIC_COUNT; m++)
+            computed[t * METRIC_COUNT + m] = rc ? NAN : r.metrics.v[m];
+        drop_result_free(&r);
+        if (rc) return -1;
+    }
+    return 0;
+}
+
+/* sum over targets and metrics of w ((computed - measured) / measured)^2 */
+static double objective_of(const struct calib_problem *pb, const double *computed)
+{
+    double sum = 0.0;
+    for (int t = 0; t < pb->ntargets; t++) {
+        for (int m = 0; m < METRIC_COUNT; m++) {
+            double w = pb->weight[m], meas = pb->targets[t].measured[m];
+            if (!(w > 0.0) || !isfinite(meas) || meas == 0.0) continue;
+            double e = (computed[t * METRIC_COUNT + m] - meas) / meas;
+            sum += w * e * e;
+        }
+    }
+    return sum;
+}
+
+struct search {
+    const struct calib_problem *pb;
+    struct gear work;
+    double *p, *computed;
+    int evaluations;
+};
+
+/* A gear that cannot work, or a run that fails, is far from any measurement: a large finite
+ * value keeps the derivative-free methods' models sane. */
+#define PENALTY 1e6
+
+static double nlopt_objective(unsigned n, const double *x, double *grad, void *data)
+{
+    (void)grad; /* derivative-free methods only */
+    struct search *s = data;
+    const struct calib_problem *pb = s->pb;
+    for (unsigned i = 0; i < n; i++) /* x in [0, 1]: each parameter scaled to its bounds */
+        s->p[i] = pb->params[i].lower + x[i] * (pb->params[i].upper - pb->params[i].lower);
+    char err[512];
+    double f = figures(pb, &s->work, s->p, s->computed, err, sizeof err) ? PENALTY
+                                                                          : objective_of(pb, s->computed);
+    if (!isfinite(f)) f = PENALTY;
+    s->evaluations++;
+    if (pb->on_evaluation) pb->on_evaluation(pb->user, s->evaluations, f, s->p);
+    return f;
+}
+
+int calib_check(struct calib_problem *p, char *err, size_t errlen)
+{
+    int algorithm;
+    if (calib_method_parse(p->method ? p->method : "bobyqa", &algorithm)) {
+        snprintf(err, errlen, "method '%s': expected bobyqa, neldermead, sbplx or cobyla",
+                 p->method);
+        return -1;
+    }
+    if (p->nparams < 1 || p->nparams > 32) {
+        snprintf(err, errlen, "%d parameters: expected 1 to 32", p->nparams);
+        return -1;
+    }
+    if (p->ntargets < 1) {
+        snprintf(err, errlen, "no target: give the measured figures to match");
+        return -1;
+    }
+    int matched = 0;
+    for (int t = 0; t < p->ntargets; t++)
+        for (int m = 0; m < METRIC_COUNT; m++)
+            if (p->weight[m] > 0.0 && isfinite(p->targets[t].measured[m])) matched++;
+    if (!matched) {
+        snprintf(err, errlen, "no weighted metric has a measured value to match");
+        return -1;
+    }
+    if (p->max_evaluations < 1) {
+        snprintf(err, errlen, "max_evaluations = %d: expected at least 1", p->max_evaluations);
+        return -1;
+    }
+    struct gear work;
+    if (gear_copy(&work, p->gear)) {
+        snprintf(err, errlen, "out of memory for the gear");
+        return -1;
+    }
+    int rc = 0;
+    for (int i = 0; i < p->nparams && !rc; i++) {
+        struct calib_param *c = &p->params[i];
+        double v;
+        if (gear_get_parameter(p->gear, c->path, &v)) {
+            snprintf(err, errlen,
+                     "parameter '%s': not a parameter of gear '%s' (docs/calibration.md lists "
+                     "them; a metering pin, an air curve or a missing chamber has none)",
+                     c->path, p->gear->name);
+            rc = -1;
+            break;
+        }
+        if (!(isfinite(c->lower) && isfinite(c->upper) && c->lower < c->upper)) {
+            snprintf(err, errlen, "parameter '%s': bounds [%g, %g]: expected lower < upper",
+                     c->path, c->lower, c->upper);
+            rc = -1;
+            break;
+        }
+        /* no valid gear at either end: the box holds none along this parameter */
+        char lo_err[400], hi_err[400];
+        gear_set_parameter(&work, p->gear, c->path, c->lower);
+        int lo_bad = gear_check(&work, lo_err, sizeof lo_err);
+        gear_set_parameter(&work, p->gear, c->path, c->upper);
+        int hi_bad = gear_check(&work, hi_err, sizeof hi_err);
+        gear_set_parameter(&work, p->gear, c->path, v);
+        if (lo_bad && hi_bad) {
+            snprintf(err, errlen,
+                     "parameter '%s': bounds [%g, %g] exclude every valid gear: at the lower "
+                     "bound %s; at the upper %s",
+                     c->path, c->lower, c->upper, lo_err, hi_err);
+            rc = -1;
+        }
+        c->start = v < c->lower ? c->lower : v > c->upper ? c->upper : v;
+    }
+    gear_free(&work);
+    return rc;
+}
+
+void calib_result_free(struct calib_result *r)
+{
+    if (!r) return;
+    gear_free(&r->gear);
+    free(r->computed);
+    free(r->sensitivity);
+    r->computed = r->sensitivity = NULL;
+}
+
+/* d figure / d parameter at the optimum, by central differences of 1e-3 of each bound range
+ * (one-sided at a bound). */
+static void sensitivities(const struct calib_problem *pb, struct search *s, double *p,
+                          double *out)
+{
+    int n = pb->nparams, nt = pb->ntargets;
+    double *hi = malloc((size_t)nt * METRIC_COUNT * sizeof *hi);
+    double *lo = malloc((size_t)nt * METRIC_COUNT * sizeof *lo);
+    for (size_t k = 0; k < (size_t)nt * METRIC_COUNT * (size_t)n; k++)
+        out[k] = NAN;
+    for (int i = 0; hi && lo && i < n; i++) {
+        const struct calib_param *c = &pb->params[i];
+        double h = 1e-3 * (c->upper - c->lower), x0 = p[i];
+        double a = fmax(c->lower, x0 - h), b = fmin(c->upper, x0 + h);
+        char err[512];
+        p[i] = b;
+        int bad = figures(pb, &s->work, p, hi, err, sizeof err);
+        p[i] = a;
+        bad |= figures(pb, &s->work, p, lo, err, sizeof err);
+        p[i] = x0;
+        if (bad || !(b > a)) continue;
+        for (int t = 0; t < nt; t++)
+            for (int m = 0; m < METRIC_COUNT; m++)
+                out[((size_t)t * METRIC_COUNT + (size_t)m) * (size_t)n + (size_t)i] =
+                    (hi[t * METRIC_COUNT + m] - lo[t * METRIC_COUNT + m]) / (b - a);
+    }
+    free(hi);
+    free(lo);
+}
+
+int calib_run(const struct calib_problem *pb, struct calib_result *r)
+{
+    memset(r, 0, sizeof *r);
+    r->status = CALIB_FAILED;
+    int n = pb->nparams, nt = pb->ntargets, algorithm = NLOPT_LN_BOBYQA;
+    calib_method_parse(pb->method ? pb->method : "bobyqa", &algorithm);
+    /* BOBYQA's quadratic model needs two dimensions at least */
+    if (n == 1 && algorithm == NLOPT_LN_BOBYQA) algorithm = NLOPT_LN_NELDERMEAD;
+    struct search s = {.pb = pb};
+    double *x = malloc((size_t)n * sizeof *x), *lb = calloc((size_t)n, sizeof *lb);
+    double *ub = malloc((size_t)n * sizeof *ub);
+    s.p = malloc((size_t)n * sizeof *s.p);
+    s.computed = malloc((size_t)nt * METRIC_COUNT * sizeof *s.computed);
+    r->computed = malloc((size_t)nt * METRIC_COUNT * sizeof *r->computed);
+    r->sensitivity = malloc((size_t)nt * METRIC_COUNT * (size_t)n * sizeof *r->sensitivity);
+    nlopt_opt opt = NULL;
+    int rc = -1;
+    if (!x || !lb || !ub || !s.p || !s.computed || !r->computed || !r->sensitivity ||
+        gear_copy(&s.work, pb->gear)) {
+        snprintf(r->message, sizeof r->message, "out of memory for the calibration");
+        goto out;
+    }
+    for (int i = 0; i < n; i++) {
+        const struct calib_param *c = &pb->params[i];
+        x[i] = (c->start - c->lower) / (c->upper - c->lower);
+        ub[i] = 1.0;
+        s.p[i] = c->start;
+    }
+    char err[512];
+    if (figures(pb, &s.work, s.p, s.computed, err, sizeof err)) {
+        snprintf(r->message, sizeof r->message, "the starting gear: %.400s", err);
+        goto out;
+    }
+    r->start_objective = objective_of(pb, s.computed);
+    opt = nlopt_create((nlopt_algorithm)algorithm, (unsigned)n);
+    if (!opt || nlopt_set_min_objective(opt, nlopt_objective, &s) < 0 ||
+        nlopt_set_lower_bounds(opt, lb) < 0 || nlopt_set_upper_bounds(opt, ub) < 0 ||
+        nlopt_set_xtol_rel(opt, pb->xtol > 0.0 ? pb->xtol : 1e-4) < 0 ||
+        nlopt_set_maxeval(opt, pb->max_evaluations) < 0 ||
+        nlopt_set_initial_step1(opt, 0.1) < 0) {
+        snprintf(r->message, sizeof r->message, "NLopt could not set up the %s method",
+                 nlopt_algorithm_name((nlopt_algorithm)algorithm));
+        goto out;
+    }
+    double best;
+    nlopt_result res = nlopt_optimize(opt, x, &best);
+    r->evaluations = s.evaluations;
+    if (res < 0) {
+        snprintf(r->message, sizeof r->message, "NLopt failed (%d) after %d evaluations",
+                 (int)res, s.evaluations);
+        goto out;
+    }
+    for (int i = 0; i < n; i++) {
+        s.p[i] = pb->params[i].lower + x[i] * (pb->params[i].upper - pb->params[i].lower);
+        pb->params[i].final = s.p[i];
+    }
+    if (figures(pb, &s.work, s.p, r->computed, err, sizeof err)) {
+        snprintf(r->message, sizeof r->message, "the calibrated gear: %.400s", err);
+        goto out;
+    }
+    r->final_objective = objective_of(pb, r->computed);
+    sensitivities(pb, &s, s.p, r->sensitivity);
+    gear_at(pb, &s.work, s.p, err, sizeof err);
+    r->gear = s.work;
+    memset(&s.work, 0, sizeof s.work); /* r owns it now */
+    if (res == NLOPT_MAXEVAL_REACHED) {
+        r->status = CALIB_BUDGET;
+        snprintf(r->message, sizeof r->message,
+                 "stopped at its budget of %d evaluations, objective %.4g (from %.4g), not "
+                 "converged",
+                 pb->max_evaluations, r->final_objective, r->start_objective);
+    } else {
+        r->status = CALIB_CONVERGED;
+        snprintf(r->message, sizeof r->message,
+                 "converged in %d evaluations, objective %.4g (from %.4g)", s.evaluations,
+                 r->final_objective, r->start_objective);
+    }
+    rc = 0;
+out:
+    if (opt) nlopt_destroy(opt);
+    gear_free(&s.work);
+    free(x);
+    free(lb);
+    free(ub);
+    free(s.p);
+    free(s.computed);
+    return rc;
+}

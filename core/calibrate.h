@@ -1,0 +1,75 @@
+/* calibrate: the parameters of a gear that make a model match measured figures, found with
+ * NLopt's derivative-free bounded methods; the sensitivities of every matched figure to every
+ * parameter at the optimum. The objective is the weighted sum of squared relative errors,
+ * sum over targets and metrics of w_m ((computed - measured) / measured)^2. */
+#ifndef DROPTEST_CALIBRATE_H
+#define DROPTEST_CALIBRATE_H
+
+#include <stddef.h>
+
+#include "drop.h"
+#include "rig.h"
+
+struct calib_param {
+    char path[64];       /* a gear_parameters path */
+    double lower, upper; /* bounds, in the parameter's SI unit */
+    double start;        /* the gear's value (clamped into the bounds) */
+    double final;        /* the calibrated value */
+};
+
+struct calib_target {
+    struct drop_condition condition;
+    double measured[METRIC_COUNT]; /* NAN: not measured */
+};
+
+enum calib_status { CALIB_CONVERGED, CALIB_BUDGET, CALIB_FAILED };
+
+struct calib_problem {
+    const struct gear *gear; /* the starting gear */
+    const struct rig *rig;   /* the rig model's rig, or NULL */
+    enum drop_model model;
+    struct calib_param *params;
+    int nparams;
+    const struct calib_target *targets;
+    int ntargets;
+    double weight[METRIC_COUNT]; /* 0: not matched */
+    const char *method;          /* "bobyqa" (default), "neldermead", "sbplx", "cobyla" */
+    int max_evaluations;         /* the budget */
+    double xtol;                 /* relative change of the parameters that ends the search */
+    struct drop_options options;
+    /* Called after each evaluation (may be NULL): its number from 1, the objective, the
+     * parameters. */
+    void (*on_evaluation)(void *user, int k, double objective, const double *x);
+    void *user;
+};
+
+struct calib_result {
+    enum calib_status status;
+    char message[512];
+    int evaluations; /* model evaluations of the search, each ntargets runs */
+    double start_objective, final_objective;
+    struct gear gear;    /* the calibrated gear: free with gear_free */
+    double *computed;    /* [target][metric], the calibrated gear's figures */
+    double *sensitivity; /* [target][metric][param]: d figure / d parameter at the optimum,
+                          * by central differences (SI per SI; NAN where not defined) */
+};
+
+/* "bobyqa", ... as their NLopt names; 0 and *out, or -1. */
+int calib_method_parse(const char *name, int *out);
+
+/* Refuses, before any run, a problem that cannot work: an unknown or inapplicable parameter,
+ * bounds that are not lower < upper, bounds inside which no gear is valid (gear_check fails at
+ * both ends), no target, no weighted metric with a measured value, a method NLopt lacks.
+ * Returns 0, or -1 with the parameter, its bounds and unit, and the reason in err. Clamps each
+ * start into its bounds. */
+int calib_check(struct calib_problem *p, char *err, size_t errlen);
+
+/* Runs the calibration (calib_check first). Returns 0 with r filled (also when the budget was
+ * reached: r->status says so), or -1 with r->status CALIB_FAILED and r->message (a model run
+ * that failed at the start, memory). r owns its gear and arrays either way. */
+int calib_run(const struct calib_problem *p, struct calib_result *r);
+
+/* Frees what r owns; r may be NULL. */
+void calib_result_free(struct calib_result *r);
+
+#endif

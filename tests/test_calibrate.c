@@ -1,0 +1,162 @@
+/* Calibration (NLopt over the models): it recovers parameters known beforehand from figures
+ * made with them, stops at its budget and says so, refuses bounds that hold no valid gear
+ * before any run, and its sensitivities have the signs the physics gives. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "near.h"
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "calibrate.h"
+#include "gearfile.h"
+
+#define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
+
+static const enum metric tables34[] = {METRIC_MAX_CG_DISPLACEMENT, METRIC_MAX_STROKE,
+                                       METRIC_MAX_TIRE_FORCE, METRIC_SYSTEM_ENERGY,
+                                       METRIC_STRUT_ENERGY};
+
+/* Targets at 4 and 6 m/s made by the paper gear with V0 = 0.0085 m3 and C_d = 0.70. */
+static void truth_targets(const struct gear *g, struct calib_target t[2])
+{
+    struct gear truth;
+    assert_int_equal(gear_copy(&truth, g), 0);
+    truth.strut.air.volume = 0.0085;
+    truth.strut.oil.main_cd = 0.70;
+    struct drop_options o;
+    drop_options_default(&o);
+    o.keep_history = 0;
+    for (int i = 0; i < 2; i++) {
+        struct drop_result r;
+        t[i].condition = (struct drop_condition){.sink_speed = 4.0 + 2.0 * i, .lift_ratio = 1.0};
+        if (drop_run(&truth, DROP_THEORETICAL, &t[i].condition, &o, &r)) fail_msg("%s", r.message);
+        for (int m = 0; m < METRIC_COUNT; m++)
+            t[i].measured[m] = NAN;
+        for (size_t k = 0; k < 5; k++)
+            t[i].measured[tables34[k]] = r.metrics.v[tables34[k]];
+        drop_result_free(&r);
+    }
+    gear_free(&truth);
+}
+
+static void problem(struct calib_problem *p, const struct gear *g, struct calib_param *params,
+                    const struct calib_target *t)
+{
+    memset(p, 0, sizeof *p);
+    p->gear = g;
+    p->model = DROP_THEORETICAL;
+    snprintf(params[0].path, sizeof params[0].path, "strut.air.volume");
+    params[0].lower = 0.0079;
+    params[0].upper = 0.0100;
+    snprintf(params[1].path, sizeof params[1].path, "strut.oil.main.cd");
+    params[1].lower = 0.5;
+    params[1].upper = 0.9;
+    p->params = params;
+    p->nparams = 2;
+    p->targets = t;
+    p->ntargets = 2;
+    for (size_t k = 0; k < 5; k++)
+        p->weight[tables34[k]] = 1.0;
+    p->max_evaluations = 300;
+    p->xtol = 1e-7;
+    drop_options_default(&p->options);
+}
+
+static void calibration_recovers_known_parameters(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
+    struct calib_target t[2];
+    truth_targets(&g, t);
+    struct calib_param params[2];
+    struct calib_problem p;
+    problem(&p, &g, params, t);
+    if (calib_check(&p, err, sizeof err)) fail_msg("%s", err);
+    /* the start is the gear file's, away from the truth: 0.0079 m3 and 0.76 */
+    assert_near(params[0].start, 0.0079, 1e-12);
+    assert_near(params[1].start, 0.76, 1e-12);
+    struct calib_result r;
+    if (calib_run(&p, &r)) fail_msg("%s", r.message);
+    assert_int_equal(r.status, CALIB_CONVERGED);
+    /* Exact data: the objective's minimum is 0 at the truth, and the figures depend on both
+     * parameters strongly enough that 0.2 % of either shows (the sensitivities below). */
+    assert_rel(params[0].final, 0.0085, 0.002);
+    assert_rel(params[1].final, 0.70, 0.002);
+    assert_true(r.final_objective < 1e-8 && r.final_objective < r.start_objective);
+    assert_near(r.gear.strut.air.volume, params[0].final, 1e-15);
+    /* More air volume is a softer spring: more stroke (d S_max / d V0 > 0); a larger discharge
+     * coefficient is less damping: more stroke too. */
+    size_t max_stroke = ((size_t)0 * METRIC_COUNT + METRIC_MAX_STROKE) * 2;
+    assert_true(r.sensitivity[max_stroke + 0] > 0.0);
+    assert_true(r.sensitivity[max_stroke + 1] > 0.0);
+    calib_result_free(&r);
+    gear_free(&g);
+}
+
+static void a_calibration_that_cannot_converge_stops_at_its_budget(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
+    struct calib_target t[2];
+    truth_targets(&g, t);
+    struct calib_param params[2];
+    struct calib_problem p;
+    problem(&p, &g, params, t);
+    p.max_evaluations = 4;
+    int evaluations = 0;
+    if (calib_check(&p, err, sizeof err)) fail_msg("%s", err);
+    struct calib_result r;
+    if (calib_run(&p, &r)) fail_msg("%s", r.message);
+    evaluations = r.evaluations;
+    assert_int_equal(r.status, CALIB_BUDGET);
+    assert_int_equal(evaluations, 4);
+    assert_non_null(strstr(r.message, "stopped at its budget of 4 evaluations"));
+    calib_result_free(&r);
+    gear_free(&g);
+}
+
+static void bounds_without_a_valid_gear_are_refused_before_any_run(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
+    struct calib_target t[2];
+    truth_targets(&g, t);
+    struct calib_param params[2];
+    struct calib_problem p;
+    problem(&p, &g, params, t);
+    /* below A_a S_max = 0.00782 m3 the stroke would compress the air to nothing */
+    params[0].lower = 0.001;
+    params[0].upper = 0.005;
+    assert_int_equal(calib_check(&p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "parameter 'strut.air.volume': bounds [0.001, 0.005] exclude"));
+    params[0].lower = 0.009;
+    params[0].upper = 0.008;
+    assert_int_equal(calib_check(&p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "expected lower < upper"));
+    snprintf(params[0].path, sizeof params[0].path, "strut.air.colour");
+    assert_int_equal(calib_check(&p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "'strut.air.colour': not a parameter"));
+    gear_free(&g);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(calibration_recovers_known_parameters),
+        cmocka_unit_test(a_calibration_that_cannot_converge_stops_at_its_budget),
+        cmocka_unit_test(bounds_without_a_valid_gear_are_refused_before_any_run),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
