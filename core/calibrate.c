@@ -97,8 +97,9 @@ static double nlopt_objective(unsigned n, const double *x, double *grad, void *d
     for (unsigned i = 0; i < n; i++) /* x in [0, 1]: each parameter scaled to its bounds */
         s->p[i] = pb->params[i].lower + x[i] * (pb->params[i].upper - pb->params[i].lower);
     char err[512];
-    double f = figures(pb, &s->work, s->p, s->computed, err, sizeof err) ? PENALTY
-                                                                          : objective_of(pb, s->computed);
+    double f = figures(pb, &s->work, s->p, s->computed, err, sizeof err)
+                   ? PENALTY
+                   : objective_of(pb, s->computed);
     if (!isfinite(f)) f = PENALTY;
     s->evaluations++;
     if (pb->on_evaluation) pb->on_evaluation(pb->user, s->evaluations, f, s->p);
@@ -187,8 +188,7 @@ void calib_result_free(struct calib_result *r)
 
 /* d figure / d parameter at the optimum, by central differences of 1e-3 of each bound range
  * (one-sided at a bound). */
-static void sensitivities(const struct calib_problem *pb, struct search *s, double *p,
-                          double *out)
+static void sensitivities(const struct calib_problem *pb, struct search *s, double *p, double *out)
 {
     int n = pb->nparams, nt = pb->ntargets;
     double *hi = malloc((size_t)nt * METRIC_COUNT * sizeof *hi);
@@ -253,8 +253,7 @@ int calib_run(const struct calib_problem *pb, struct calib_result *r)
     if (!opt || nlopt_set_min_objective(opt, nlopt_objective, &s) < 0 ||
         nlopt_set_lower_bounds(opt, lb) < 0 || nlopt_set_upper_bounds(opt, ub) < 0 ||
         nlopt_set_xtol_rel(opt, pb->xtol > 0.0 ? pb->xtol : 1e-4) < 0 ||
-        nlopt_set_maxeval(opt, pb->max_evaluations) < 0 ||
-        nlopt_set_initial_step1(opt, 0.1) < 0) {
+        nlopt_set_maxeval(opt, pb->max_evaluations) < 0 || nlopt_set_initial_step1(opt, 0.1) < 0) {
         snprintf(r->message, sizeof r->message, "NLopt could not set up the %s method",
                  nlopt_algorithm_name((nlopt_algorithm)algorithm));
         goto out;
@@ -263,8 +262,8 @@ int calib_run(const struct calib_problem *pb, struct calib_result *r)
     nlopt_result res = nlopt_optimize(opt, x, &best);
     r->evaluations = s.evaluations;
     if (res < 0) {
-        snprintf(r->message, sizeof r->message, "NLopt failed (%d) after %d evaluations",
-                 (int)res, s.evaluations);
+        snprintf(r->message, sizeof r->message, "NLopt failed (%d) after %d evaluations", (int)res,
+                 s.evaluations);
         goto out;
     }
     for (int i = 0; i < n; i++) {

@@ -136,12 +136,21 @@ int gear_check(const struct gear *g, char *err, size_t errlen)
     return check_tire(&g->tire, err, errlen);
 }
 
-const char *const gear_parameters[] = {
-    "strut.air.volume",     "strut.air.pressure",   "strut.air.polytropic",
-    "strut.limit_stiffness", "strut.oil.main.area", "strut.oil.main.cd",
-    "strut.oil.main.orifice", "strut.oil.rebound.area", "strut.oil.rebound.cd",
-    "strut.oil.rebound.orifice", "strut.friction.seal", "strut.friction.bending",
-    "tire.damping",         "tire.scale",           NULL};
+const char *const gear_parameters[] = {"strut.air.volume",
+                                       "strut.air.pressure",
+                                       "strut.air.polytropic",
+                                       "strut.limit_stiffness",
+                                       "strut.oil.main.area",
+                                       "strut.oil.main.cd",
+                                       "strut.oil.main.orifice",
+                                       "strut.oil.rebound.area",
+                                       "strut.oil.rebound.cd",
+                                       "strut.oil.rebound.orifice",
+                                       "strut.friction.seal",
+                                       "strut.friction.bending",
+                                       "tire.damping",
+                                       "tire.scale",
+                                       NULL};
 
 /* The field behind a path, or NULL (tire.scale has none: it acts on the curve). */
 static double *parameter_field(struct gear *g, const char *path)

@@ -219,9 +219,46 @@ static const char sql_rig_note[] =
     "'rig') AND r.campaign_id = ?1 AND r.status = 'ok' "
     "ORDER BY r.run_id DESC LIMIT 1";
 
+static const char sql_calibration_note[] =
+    "SELECT s.label, r.tag FROM run r JOIN source s USING (source_id) "
+    "WHERE r.campaign_id = ?1 AND r.condition_id = ?2 AND r.status = 'ok' "
+    "AND s.name LIKE 'calibrated:%' AND r.tag IN ('calibration', 'prediction') "
+    "GROUP BY s.source_id ORDER BY s.name";
+
 static double column_or_nan(sqlite3_stmt *st, int i)
 {
     return sqlite3_column_type(st, i) == SQLITE_NULL ? NAN : sqlite3_column_double(st, i);
+}
+
+static void put_note(FILE *out, enum report_format fmt, const char *text)
+{
+    fputs(fmt == REPORT_HTML ? "<p class=\"note\">" : "", out);
+    put_text(out, fmt, text);
+    fputs(fmt == REPORT_HTML ? ".</p>\n" : ".\n\n", out);
+}
+
+/* Under a condition's table, what a calibrated model's row is there: calibrated on this
+ * condition, or a prediction where it was not calibrated. */
+static int calibration_note(struct store *s, const struct report_options *o, FILE *out,
+                            int64_t campaign_id, int64_t condition_id, char *err, size_t errlen)
+{
+    sqlite3_stmt *st = NULL;
+    if (o->format == REPORT_CSV) return 0;
+    if (sqlite3_prepare_v2(store_db(s), sql_calibration_note, -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "reading the calibrations", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    sqlite3_bind_int64(st, 2, condition_id);
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        char text[512];
+        int used = strcmp((const char *)sqlite3_column_text(st, 1), "calibration") == 0;
+        snprintf(text, sizeof text, "%s: %s", (const char *)sqlite3_column_text(st, 0),
+                 used ? "calibrated on this condition's drop test (not a validation)"
+                      : "predicted; this condition was not used for its calibration");
+        put_note(out, o->format, text);
+    }
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : fail(s, "reading the calibrations", err, errlen);
 }
 
 /* Under a condition's table, the drop simulation's rig and its lift set-point: Eq. 16's
@@ -248,9 +285,7 @@ static int rig_note(struct store *s, const struct report_options *o, FILE *out, 
         if (isfinite(lo) && isfinite(hi) && len > 0 && (size_t)len < sizeof text)
             snprintf(text + len, sizeof text - (size_t)len,
                      "; over the impact the lift stays within %.2f to %.2f of it", lo, hi);
-        fputs(o->format == REPORT_HTML ? "<p class=\"note\">" : "", out);
-        put_text(out, o->format, text);
-        fputs(o->format == REPORT_HTML ? ".</p>\n" : ".\n\n", out);
+        put_note(out, o->format, text);
     }
     sqlite3_finalize(st);
     return rc == SQLITE_ROW || rc == SQLITE_DONE ? 0 : fail(s, "reading the rig", err, errlen);
@@ -313,7 +348,9 @@ static int write_condition(struct store *s, const struct report_options *o, FILE
         if (rc != SQLITE_DONE) return fail(s, "reading table34_error", err, errlen);
     }
     table_end(out, o->format);
-    if (rig_note(s, o, out, campaign_id, condition_id, err, errlen)) return -1;
+    if (rig_note(s, o, out, campaign_id, condition_id, err, errlen) ||
+        calibration_note(s, o, out, campaign_id, condition_id, err, errlen))
+        return -1;
     if (o->format != REPORT_HTML) return 0;
     struct plot_request rq = {
         .kind = PLOT_LOAD_STROKE, .campaign_id = campaign_id, .sink = sink, .lift = lift};

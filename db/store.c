@@ -13,11 +13,13 @@
  * from user_version i to i + 1. */
 extern const char store_migration_001_initial[], store_migration_002_views[],
     store_migration_003_campaign_plans[], store_migration_004_metric_index[],
-    store_migration_005_history_blob[], store_migration_006_rig[];
+    store_migration_005_history_blob[], store_migration_006_rig[],
+    store_migration_007_calibration[];
 static const char *const migrations[STORE_SCHEMA_VERSION] = {
     store_migration_001_initial,        store_migration_002_views,
     store_migration_003_campaign_plans, store_migration_004_metric_index,
-    store_migration_005_history_blob,   store_migration_006_rig};
+    store_migration_005_history_blob,   store_migration_006_rig,
+    store_migration_007_calibration};
 
 enum stmt {
     S_BEGIN,
@@ -47,10 +49,29 @@ enum stmt {
     S_CRITERION_ID,
     S_VERDICT,
     S_COMPARE_CAMPAIGN,
+    S_CAL_INSERT,
+    S_CAL_PARAM,
+    S_CAL_ITERATION,
+    S_CAL_RESIDUAL,
+    S_CAL_SENSITIVITY,
     S_COUNT
 };
 
 static const char *const stmt_sql[S_COUNT] = {
+    [S_CAL_INSERT] = "INSERT INTO calibration (campaign_id, name, model, method, gear_id, "
+                     "calibrated_gear_id, status, message, evaluations, max_evaluations, "
+                     "start_objective, final_objective, started_at, wall_time) "
+                     "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)",
+    [S_CAL_PARAM] = "INSERT INTO calibration_parameter (calibration_id, position, path, lower, "
+                    "upper, start, final) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+    [S_CAL_ITERATION] = "INSERT INTO calibration_iteration (calibration_id, evaluation, "
+                        "objective, parameters) VALUES (?1, ?2, ?3, ?4)",
+    [S_CAL_RESIDUAL] = "INSERT INTO calibration_residual (calibration_id, condition_id, metric, "
+                       "measured, computed, weight, relative_error) "
+                       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+    [S_CAL_SENSITIVITY] = "INSERT INTO calibration_sensitivity (calibration_id, condition_id, "
+                          "metric, parameter, derivative, elasticity) "
+                          "VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
     [S_BEGIN] = "BEGIN IMMEDIATE",
     [S_COMMIT] = "COMMIT",
     [S_ROLLBACK] = "ROLLBACK",
@@ -831,6 +852,113 @@ static int put_history(struct store *s, int64_t run, const struct drop_history *
     /* static: the buffer outlives the step, and the bindings are cleared after it */
     sqlite3_bind_blob64(st, 5, blob, h->n * (size_t)h->nch * 8, SQLITE_STATIC);
     return step_done(s, S_HISTORY_INSERT, "storing the time history", err, errlen);
+}
+
+/* ---- calibrations --------------------------------------------------------------------------- */
+
+/* One row of calibration_residual or calibration_sensitivity per figure of a target. */
+static int put_target_figures(struct store *s, const struct store_calibration *c, int64_t cal,
+                              int t, char *err, size_t errlen)
+{
+    int64_t cid;
+    double mass = c->drop_mass > 0.0 ? c->drop_mass : c->gear->sprung_mass + c->gear->unsprung_mass;
+    struct drop_condition stored = c->targets[t].condition;
+    if (c->release_heights) stored.release_height = c->release_heights[t];
+    if (condition_id(s, &stored, mass, &cid, err, errlen)) return -1;
+    for (int m = 0; m < METRIC_COUNT; m++) {
+        double meas = c->targets[t].measured[m], comp = c->computed[t * METRIC_COUNT + m];
+        sqlite3_stmt *st;
+        if (isfinite(meas) && c->weight[m] > 0.0) {
+            st = s->st[S_CAL_RESIDUAL];
+            sqlite3_bind_int64(st, 1, cal);
+            sqlite3_bind_int64(st, 2, cid);
+            bind_text(st, 3, metric_info[m].key);
+            sqlite3_bind_double(st, 4, meas);
+            bind_real(st, 5, comp);
+            sqlite3_bind_double(st, 6, c->weight[m]);
+            bind_real(st, 7, meas != 0.0 ? fabs(comp - meas) / fabs(meas) : NAN);
+            if (step_done(s, S_CAL_RESIDUAL, "storing a residual", err, errlen)) return -1;
+        }
+        for (int i = 0; c->sensitivity && i < c->nparams; i++) {
+            size_t k = ((size_t)t * METRIC_COUNT + (size_t)m) * (size_t)c->nparams + (size_t)i;
+            double d = c->sensitivity[k];
+            if (!isfinite(d) || !isfinite(comp)) continue;
+            st = s->st[S_CAL_SENSITIVITY];
+            sqlite3_bind_int64(st, 1, cal);
+            sqlite3_bind_int64(st, 2, cid);
+            bind_text(st, 3, metric_info[m].key);
+            bind_text(st, 4, c->params[i].path);
+            sqlite3_bind_double(st, 5, d);
+            bind_real(st, 6, comp != 0.0 ? d * c->params[i].final / comp : NAN);
+            if (step_done(s, S_CAL_SENSITIVITY, "storing a sensitivity", err, errlen)) return -1;
+        }
+    }
+    return 0;
+}
+
+int store_put_calibration(struct store *s, const struct store_calibration *c, int64_t *id,
+                          int64_t *calibrated_gear_id, char *err, size_t errlen)
+{
+    int64_t gid, cgid = 0, cal;
+    char when[32];
+    now_iso(when);
+    if (begin(s, err, errlen)) return -1;
+    if (parameters_id(s, S_GEAR_INSERT, S_GEAR_ID, "gear", c->gear->name, gear_json, c->gear,
+                      c->gear_hash, c->gear_origin, &gid, err, errlen) ||
+        (c->calibrated &&
+         parameters_id(s, S_GEAR_INSERT, S_GEAR_ID, "gear", c->calibrated->name, gear_json,
+                       c->calibrated, NULL, c->calibrated_origin, &cgid, err, errlen)))
+        goto fail;
+    sqlite3_stmt *st = s->st[S_CAL_INSERT];
+    if (c->campaign_id) sqlite3_bind_int64(st, 1, c->campaign_id);
+    bind_text(st, 2, c->name);
+    bind_text(st, 3, c->model);
+    bind_text(st, 4, c->method);
+    sqlite3_bind_int64(st, 5, gid);
+    if (cgid) sqlite3_bind_int64(st, 6, cgid);
+    bind_text(st, 7, c->status);
+    bind_text(st, 8, c->message);
+    sqlite3_bind_int(st, 9, c->evaluations);
+    sqlite3_bind_int(st, 10, c->max_evaluations);
+    bind_real(st, 11, c->start_objective);
+    bind_real(st, 12, c->final_objective);
+    bind_text(st, 13, when);
+    bind_real(st, 14, c->wall_time);
+    if (step_done(s, S_CAL_INSERT, "storing the calibration", err, errlen)) goto fail;
+    cal = sqlite3_last_insert_rowid(s->db);
+    for (int i = 0; i < c->nparams; i++) {
+        st = s->st[S_CAL_PARAM];
+        sqlite3_bind_int64(st, 1, cal);
+        sqlite3_bind_int(st, 2, i);
+        bind_text(st, 3, c->params[i].path);
+        sqlite3_bind_double(st, 4, c->params[i].lower);
+        sqlite3_bind_double(st, 5, c->params[i].upper);
+        sqlite3_bind_double(st, 6, c->params[i].start);
+        bind_real(st, 7, c->calibrated ? c->params[i].final : NAN);
+        if (step_done(s, S_CAL_PARAM, "storing a calibration parameter", err, errlen)) goto fail;
+    }
+    for (int k = 0; k < c->niterations; k++) {
+        const double *row = c->iterations + (size_t)k * (size_t)(1 + c->nparams);
+        cJSON *a = cJSON_CreateDoubleArray(row + 1, c->nparams);
+        char *text = a ? cJSON_PrintUnformatted(a) : NULL;
+        cJSON_Delete(a);
+        st = s->st[S_CAL_ITERATION];
+        sqlite3_bind_int64(st, 1, cal);
+        sqlite3_bind_int(st, 2, k + 1);
+        sqlite3_bind_double(st, 3, row[0]);
+        bind_text(st, 4, text ? text : "[]");
+        cJSON_free(text);
+        if (step_done(s, S_CAL_ITERATION, "storing a calibration step", err, errlen)) goto fail;
+    }
+    for (int t = 0; c->computed && t < c->ntargets; t++)
+        if (put_target_figures(s, c, cal, t, err, errlen)) goto fail;
+    if (commit(s, err, errlen)) goto fail;
+    if (id) *id = cal;
+    if (calibrated_gear_id) *calibrated_gear_id = cgid;
+    return 0;
+fail:
+    rollback(s);
+    return -1;
 }
 
 int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id, char *err,

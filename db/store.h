@@ -15,10 +15,11 @@
 #include <sqlite3.h>
 
 #include "drop.h"
+#include "calibrate.h"
 #include "rig.h"
 
 #define STORE_DEFAULT_PATH   "droptest.db"
-#define STORE_SCHEMA_VERSION 6
+#define STORE_SCHEMA_VERSION 7
 #define STORE_APPLICATION_ID 0x44524f50 /* "DROP" */
 #define STORE_BUSY_MS        5000
 
@@ -145,6 +146,38 @@ int store_put_comparison(struct store *s, int64_t reference_run, int64_t candida
 
 /* The canonical JSON of a gear's parameters (SI units), malloc'd, or NULL. */
 char *store_gear_json(const struct gear *g);
+
+struct store_calibration {
+    int64_t campaign_id;
+    const char *name, *model, *method;
+    const struct gear *gear; /* the starting gear, its file and known hash (or NULL) */
+    const char *gear_origin, *gear_hash;
+    const struct gear *calibrated; /* NULL when it failed */
+    const char *calibrated_origin; /* what made it: the calibration, its start, its values */
+    const char *status;            /* converged, budget, failed */
+    const char *message;
+    int evaluations, max_evaluations;
+    double start_objective, final_objective, wall_time;
+    const struct calib_param *params;
+    int nparams;
+    const double *iterations; /* [k][1 + nparams]: the objective, then the parameters */
+    int niterations;
+    const struct calib_target *targets;
+    int ntargets;
+    double drop_mass;              /* kg of the targets' conditions; 0: the gear's */
+    const double *release_heights; /* m, each target's plan release height as stored with its
+                                    * condition (the models start at touchdown); NULL: 0 */
+    const double *weight;          /* [METRIC_COUNT] */
+    const double *computed;        /* [target][metric], or NULL */
+    const double *sensitivity;     /* [target][metric][param], or NULL */
+};
+
+/* Stores a calibration in one transaction: its row, parameters, every evaluation, the
+ * residuals and sensitivities at the optimum, and the calibrated gear as a gear row (its id in
+ * *calibrated_gear_id when not NULL). Returns 0 and *id, or -1 with err; nothing is then
+ * written. */
+int store_put_calibration(struct store *s, const struct store_calibration *c, int64_t *id,
+                          int64_t *calibrated_gear_id, char *err, size_t errlen);
 
 /* The canonical JSON of a rig's parameters (SI units), malloc'd, or NULL. */
 char *store_rig_json(const struct rig *r);

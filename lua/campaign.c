@@ -1,5 +1,7 @@
 #include "campaign.h"
 
+#include "calibrate.h"
+
 #include <errno.h>
 #include <lauxlib.h>
 #include <math.h>
@@ -528,6 +530,334 @@ static int carry_out_run(struct campaign *c, int t, int index)
     return rc;
 }
 
+/* ---- calibrations ---------------------------------------------------------------------- */
+
+/* The label a model's runs have in the reports (db/migrations/001_initial.sql). */
+static const char *model_label(enum drop_model m)
+{
+    return m == DROP_RIG            ? "Drop simulation"
+           : m == DROP_REDUCED_MASS ? "Reduced-mass drop"
+                                    : "Theoretical simulation";
+}
+
+/* The measured figures of the source's runs in this campaign, as targets. */
+static int measured_targets(struct campaign *c, const char *source, struct calib_target *t,
+                            double *release, int max, int *n, char *err, size_t errlen)
+{
+    sqlite3 *db = store_db(c->host->store);
+    sqlite3_stmt *st;
+    /* SELECT r.run_id, cd.sink_speed, cd.lift_ratio, cd.attitude, cd.horizontal_speed
+     *   FROM run r JOIN source s, condition cd WHERE campaign = ?1 AND s.name = ?2 */
+    if (sqlite3_prepare_v2(
+            db,
+            "SELECT r.run_id, cd.sink_speed, cd.lift_ratio, cd.attitude, "
+            "cd.horizontal_speed, cd.release_height FROM run r JOIN source s USING (source_id) "
+            "JOIN condition cd USING (condition_id) WHERE r.campaign_id = ?1 "
+            "AND s.name = ?2 AND r.status = 'ok' ORDER BY cd.sink_speed, r.run_id",
+            -1, &st, NULL) != SQLITE_OK) {
+        snprintf(err, errlen, "%s", sqlite3_errmsg(db));
+        return -1;
+    }
+    sqlite3_bind_int64(st, 1, c->host->campaign_id);
+    sqlite3_bind_text(st, 2, source, -1, SQLITE_TRANSIENT);
+    *n = 0;
+    while (sqlite3_step(st) == SQLITE_ROW && *n < max) {
+        struct calib_target *x = &t[(*n)++];
+        x->condition = (struct drop_condition){.sink_speed = sqlite3_column_double(st, 1),
+                                               .lift_ratio = sqlite3_column_double(st, 2),
+                                               .attitude = sqlite3_column_double(st, 3),
+                                               .horizontal_speed = sqlite3_column_double(st, 4)};
+        release[*n - 1] = sqlite3_column_double(st, 5);
+        int64_t run = sqlite3_column_int64(st, 0);
+        for (int m = 0; m < METRIC_COUNT; m++) {
+            double v = NAN;
+            if (store_run_metric(c->host->store, run, metric_info[m].key, &v, err, errlen) < 0) {
+                sqlite3_finalize(st);
+                return -1;
+            }
+            x->measured[m] = v;
+        }
+    }
+    sqlite3_finalize(st);
+    if (*n == 0) {
+        snprintf(err, errlen, "measured = '%s': the campaign has no run of that source", source);
+        return -1;
+    }
+    return 0;
+}
+
+struct evaluation_log {
+    double *rows; /* [k][1 + n] */
+    int n, count, cap;
+};
+
+static void log_evaluation(void *user, int k, double objective, const double *x)
+{
+    struct evaluation_log *log = user;
+    (void)k;
+    if (log->count == log->cap) {
+        int cap = log->cap ? 2 * log->cap : 64;
+        double *rows = realloc(log->rows, (size_t)cap * (size_t)(1 + log->n) * sizeof *rows);
+        if (!rows) return; /* the log is short then; the calibration goes on */
+        log->rows = rows;
+        log->cap = cap;
+    }
+    double *row = log->rows + (size_t)log->count++ * (size_t)(1 + log->n);
+    row[0] = objective;
+    memcpy(row + 1, x, (size_t)log->n * sizeof *x);
+}
+
+/* Runs the calibrated gear at a condition (history kept), stores it under the calibration's
+ * source with its tag, and judges it. */
+static int store_calibrated_run(struct campaign *c, const struct calib_problem *p,
+                                const struct gear *g, const char *origin, const struct lrig *rig,
+                                const struct drop_condition *dc, double release, const char *source,
+                                const char *tag, const char *key)
+{
+    struct drop_condition stored = *dc; /* the model from touchdown; the plan's height kept */
+    stored.release_height = release;
+    char err[1024];
+    struct drop_options o = p->options;
+    o.keep_history = 1;
+    struct drop_result r;
+    double t0 = now();
+    if (rig)
+        drop_run_rig(g, &rig->r, dc, &o, &r);
+    else
+        drop_run(g, p->model, dc, &o, &r);
+    if (r.failed) c->failed++;
+    struct store_run sr = {.campaign_id = c->host->campaign_id,
+                           .gear = g,
+                           .gear_origin = origin,
+                           .condition = &stored,
+                           .source = source,
+                           .result = &r,
+                           .rate = o.rate,
+                           .rtol = o.rtol,
+                           .wall_time = now() - t0,
+                           .plan_key = key,
+                           .tag = tag,
+                           .rig = rig ? &rig->r : NULL,
+                           .rig_origin = rig ? rig->origin : NULL};
+    int64_t run_id;
+    int rc = store_put_run(c->host->store, &sr, &run_id, err, sizeof err);
+    drop_result_free(&r);
+    if (rc) return script_error(c, "storing a calibrated run", err);
+    c->runs++;
+    struct lcondition k = {.sink_speed = dc->sink_speed, .lift_ratio = dc->lift_ratio};
+    snprintf(k.tag, sizeof k.tag, "%s", tag);
+    run_verdicts(c, run_id, source, &k);
+    return 0;
+}
+
+#define CALIB_MAX_TARGETS 32
+
+/* One planned calibration: checked (refused before any run), searched, stored, and the
+ * calibrated gear run at the calibration's conditions and at those it predicts. */
+static int carry_out_calibration(struct campaign *c, int t, int index)
+{
+    lua_State *L = c->L;
+    char err[2048], name[128], model_name[32], method[32], label[256], source[200];
+    struct lgear *g = field_gear(L, t);
+    struct lrig *rig = ldroptest_field_rig(L, t);
+    field_string(L, t, "name", name, sizeof name);
+    struct calib_problem p = {.gear = &g->g, .rig = rig ? &rig->r : NULL};
+    p.model = DROP_THEORETICAL;
+    drop_model_parse(field_string(L, t, "model", model_name, sizeof model_name), &p.model);
+    p.method = *field_string(L, t, "method", method, sizeof method) ? method : "bobyqa";
+    p.max_evaluations = (int)field_number(L, t, "max_evaluations", 200);
+    p.xtol = field_number(L, t, "xtol", 1e-4);
+    drop_options_default(&p.options);
+    p.options.rtol = field_number(L, t, "rtol", p.options.rtol);
+
+    struct calib_param params[32];
+    lua_getfield(L, t, "parameters");
+    p.nparams = (int)lua_rawlen(L, -1);
+    if (p.nparams > 32) p.nparams = 32;
+    for (int i = 0; i < p.nparams; i++) {
+        lua_rawgeti(L, -1, i + 1);
+        field_string(L, -1, "path", params[i].path, sizeof params[i].path);
+        params[i].lower = field_number(L, -1, "lower", NAN);
+        params[i].upper = field_number(L, -1, "upper", NAN);
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+    p.params = params;
+
+    struct calib_target targets[CALIB_MAX_TARGETS];
+    double release[CALIB_MAX_TARGETS];
+    char measured_source[128];
+    if (*field_string(L, t, "measured", measured_source, sizeof measured_source)) {
+        if (measured_targets(c, measured_source, targets, release, CALIB_MAX_TARGETS, &p.ntargets,
+                             err, sizeof err))
+            return script_error(c, "calibrate", err);
+    } else {
+        lua_getfield(L, t, "targets");
+        p.ntargets = (int)lua_rawlen(L, -1);
+        if (p.ntargets > CALIB_MAX_TARGETS) p.ntargets = CALIB_MAX_TARGETS;
+        for (int i = 0; i < p.ntargets; i++) {
+            lua_rawgeti(L, -1, i + 1);
+            struct lcondition k;
+            lua_getfield(L, -1, "condition");
+            if (ldroptest_condition(L, -1, &k, err, sizeof err))
+                return script_error(c, "calibrate", err);
+            lua_pop(L, 1);
+            targets[i].condition = (struct drop_condition){.sink_speed = k.sink_speed,
+                                                           .lift_ratio = k.lift_ratio,
+                                                           .attitude = k.attitude,
+                                                           .horizontal_speed = k.horizontal_speed};
+            release[i] = k.release_height;
+            for (int m = 0; m < METRIC_COUNT; m++)
+                targets[i].measured[m] = NAN;
+            lua_getfield(L, -1, "figures");
+            lua_pushnil(L);
+            while (lua_next(L, -2)) {
+                int m = metrics_find(lua_tostring(L, -2));
+                if (m >= 0) targets[i].measured[m] = lua_tonumber(L, -1);
+                lua_pop(L, 1);
+            }
+            lua_pop(L, 2);
+        }
+        lua_pop(L, 1);
+    }
+    p.targets = targets;
+    lua_getfield(L, t, "metrics");
+    lua_pushnil(L);
+    while (lua_next(L, -2)) {
+        int m = metrics_find(lua_tostring(L, -2));
+        if (m >= 0) p.weight[m] = lua_tonumber(L, -1);
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+
+    if (calib_check(&p, err, sizeof err)) { /* refused before any run */
+        char what[200];
+        snprintf(what, sizeof what, "calibration '%s'", name);
+        return script_error(c, what, err);
+    }
+    struct evaluation_log log = {.n = p.nparams};
+    p.on_evaluation = log_evaluation;
+    p.user = &log;
+    struct calib_result r;
+    double t0 = now();
+    calib_run(&p, &r);
+    double wall = now() - t0;
+
+    /* the calibrated gear: a gear row whose name and origin say where it comes from */
+    char origin[1024];
+    int len = snprintf(origin, sizeof origin, "calibration '%s' (campaign %lld) of %s:", name,
+                       (long long)c->host->campaign_id, g->origin);
+    for (int i = 0; i < p.nparams && len > 0 && (size_t)len < sizeof origin; i++)
+        len += snprintf(origin + len, sizeof origin - (size_t)len, " %s=%.6g", params[i].path,
+                        params[i].final);
+    if (r.status != CALIB_FAILED)
+        snprintf(r.gear.name, sizeof r.gear.name, "%.80s [calibrated: %.30s]", g->g.name, name);
+    static const char *const status[] = {"converged", "budget", "failed"};
+    struct store_calibration sc = {.campaign_id = c->host->campaign_id,
+                                   .name = name,
+                                   .model = drop_model_name(p.model),
+                                   .method = p.method,
+                                   .gear = &g->g,
+                                   .gear_origin = g->origin,
+                                   .gear_hash = g->hash,
+                                   .calibrated = r.status == CALIB_FAILED ? NULL : &r.gear,
+                                   .calibrated_origin = origin,
+                                   .status = status[r.status],
+                                   .message = r.message,
+                                   .evaluations = r.evaluations,
+                                   .max_evaluations = p.max_evaluations,
+                                   .start_objective = r.start_objective,
+                                   .final_objective = r.final_objective,
+                                   .wall_time = wall,
+                                   .params = params,
+                                   .nparams = p.nparams,
+                                   .iterations = log.rows,
+                                   .niterations = log.count,
+                                   .targets = targets,
+                                   .ntargets = p.ntargets,
+                                   .weight = p.weight,
+                                   .release_heights = release,
+                                   .computed = r.status == CALIB_FAILED ? NULL : r.computed,
+                                   .sensitivity = r.status == CALIB_FAILED ? NULL : r.sensitivity};
+    int64_t cal_id;
+    int rc = store_put_calibration(c->host->store, &sc, &cal_id, NULL, err, sizeof err);
+    free(log.rows);
+    if (rc) {
+        calib_result_free(&r);
+        return script_error(c, "storing the calibration", err);
+    }
+    printf("calibration %s: %s%s\n", name, r.status == CALIB_FAILED ? "FAILED: " : "", r.message);
+    for (int i = 0; i < p.nparams; i++)
+        printf("  %-28s %12.6g -> %12.6g   [%g, %g]\n", params[i].path, params[i].start,
+               params[i].final, params[i].lower, params[i].upper);
+    if (r.status == CALIB_FAILED) {
+        c->failed++;
+        calib_result_free(&r);
+        return 0;
+    }
+
+    /* the calibrated model as a source of its own, at the calibration's conditions and at
+     * those it predicts */
+    char sinks[96] = "";
+    for (int i = 0, n = 0; i < p.ntargets && n < 80; i++)
+        n += snprintf(sinks + n, sizeof sinks - (size_t)n, "%s%g", i ? ", " : "",
+                      targets[i].condition.sink_speed);
+    if (!*field_string(L, t, "label", label, sizeof label))
+        snprintf(label, sizeof label, "%s (calibrated at %s m/s)", model_label(p.model), sinks);
+    snprintf(source, sizeof source, "calibrated:%s", name);
+    if (store_source(c->host->store, source, "model", label, err, sizeof err)) {
+        calib_result_free(&r);
+        return script_error(c, "calibrate", err);
+    }
+    char key[512];
+    for (int i = 0; i < p.ntargets; i++) {
+        snprintf(key, sizeof key, "calibration#%d|%s|calibration|%d", index, name, i);
+        if (store_calibrated_run(c, &p, &r.gear, origin, rig, &targets[i].condition, release[i],
+                                 source, "calibration", key)) {
+            calib_result_free(&r);
+            return -1;
+        }
+    }
+    lua_getfield(L, t, "predict");
+    int np = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
+    for (int i = 0; i < np; i++) {
+        lua_rawgeti(L, -1, i + 1);
+        struct lcondition k;
+        if (ldroptest_condition(L, -1, &k, err, sizeof err)) {
+            calib_result_free(&r);
+            return script_error(c, "calibrate: predict", err);
+        }
+        lua_pop(L, 1);
+        struct drop_condition dc = {.sink_speed = k.sink_speed,
+                                    .lift_ratio = k.lift_ratio,
+                                    .attitude = k.attitude,
+                                    .horizontal_speed = k.horizontal_speed};
+        snprintf(key, sizeof key, "calibration#%d|%s|prediction|%d", index, name, i);
+        if (store_calibrated_run(c, &p, &r.gear, origin, rig, &dc, k.release_height, source,
+                                 "prediction", key)) {
+            calib_result_free(&r);
+            return -1;
+        }
+    }
+    lua_pop(L, 1);
+    calib_result_free(&r);
+    return 0;
+}
+
+static int carry_out_calibrations(struct campaign *c)
+{
+    lua_State *L = c->L;
+    plan_list(L, "calibrations");
+    int n = (int)lua_rawlen(L, -1);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        if (carry_out_calibration(c, lua_gettop(L), i)) return -1;
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+    return 0;
+}
+
 static int compare_and_judge(struct campaign *c)
 {
     lua_State *L = c->L;
@@ -791,7 +1121,7 @@ static int execute(struct campaign *c)
         snprintf(c->message, sizeof c->message, "interrupted after %d of %d runs", c->runs, total);
         return CAMPAIGN_INTERRUPTED;
     }
-    if (compare_and_judge(c)) return CAMPAIGN_SCRIPT_ERROR;
+    if (carry_out_calibrations(c) || compare_and_judge(c)) return CAMPAIGN_SCRIPT_ERROR;
 
     /* on_finish(summary) */
     count_verdicts(c);

@@ -32,7 +32,8 @@ void host_open(lua_State *L, struct host *h);
 struct host *host_of(lua_State *L);
 
 /* Resolves a path a script gave: relative to the campaign's folder. An absolute path or one
- * with a '..' component is refused unless the command line gave it as a --param value.
+ * with a '..' component is refused unless the command line gave it as a --param value, or it
+ * lies (without '..') under a folder the command line gave so.
  * Returns 0 with the path in out, or -1 with the reason in out. */
 int host_path(const struct host *h, const char *path, char *out, size_t outlen);
 

@@ -841,8 +841,9 @@ void host_open(lua_State *L, struct host *h)
     lua_rawsetp(L, LUA_REGISTRYINDEX, &host_key);
     /* the plan the Lua half fills */
     lua_newtable(L);
-    static const char *const lists[] = {"runs",  "measured", "criteria",     "compare", "reports",
-                                        "plots", "metrics",  "metric_names", NULL};
+    static const char *const lists[] = {"runs",         "measured", "criteria",     "compare",
+                                        "reports",      "plots",    "calibrations", "metrics",
+                                        "metric_names", NULL};
     for (const char *const *k = lists; *k; k++) {
         lua_newtable(L);
         lua_setfield(L, -2, *k);

@@ -541,6 +541,79 @@ function M.plot(t)
                                  title = t.title}
 end
 
+-- A calibration (docs/calibration.md): the gear's parameters that make the model match
+-- measured figures, then the calibrated gear run at the calibration's conditions and at the
+-- ones it predicts. {name, gear, model = "theoretical", rig = r, parameters = {{path, lower,
+-- upper}, ...}, measured = "source" | targets = {{condition = c, figures = {...}}, ...},
+-- metrics = {name = weight, ...} (default the Tables 3-4 five, weight 1), method = "bobyqa",
+-- max_evaluations = 200, xtol = 1e-4, predict = {conditions}, label = "...", rtol = 1e-6}.
+local calibrate_fields = {name = true, gear = true, model = true, rig = true, parameters = true,
+                          measured = true, targets = true, metrics = true, method = true,
+                          max_evaluations = true, xtol = true, predict = true, label = true,
+                          rtol = true}
+local tables34 = {"max_cg_displacement", "max_stroke", "max_tire_force", "system_energy",
+                  "strut_energy"}
+function M.calibrate(t)
+  if type(t) ~= "table" then fail(2, "droptest.calibrate: expected a table") end
+  for k in pairs(t) do
+    if not calibrate_fields[k] then fail(2, "droptest.calibrate: unknown field '%s'", tostring(k)) end
+  end
+  if type(t.name) ~= "string" or #t.name == 0 or #t.name > 60 then
+    fail(2, "droptest.calibrate: name must be a string of 1 to 60 characters")
+  end
+  if not core.is_gear(t.gear) then fail(2, "droptest.calibrate: gear must be a droptest.gear") end
+  local model = t.model or "theoretical"
+  if not core.is_model(model) then
+    fail(2, "droptest.calibrate: model '%s': expected theoretical, reduced-mass or rig", tostring(model))
+  end
+  check_rig(model, t.rig, nil, "droptest.calibrate")
+  if type(t.parameters) ~= "table" or #t.parameters == 0 then
+    fail(2, "droptest.calibrate: parameters must list {path, lower, upper}")
+  end
+  local params = {}
+  for i, p in ipairs(t.parameters) do
+    if type(p) ~= "table" or type(p[1]) ~= "string" then
+      fail(2, "droptest.calibrate: parameters[%d]: expected {path, lower, upper}", i)
+    end
+    params[i] = {path = p[1], lower = M.si(p[2], p[1] .. " lower bound"),
+                 upper = M.si(p[3], p[1] .. " upper bound")}
+  end
+  if (t.measured == nil) == (t.targets == nil) then
+    fail(2, "droptest.calibrate: give measured = 'source' or targets = {...}, one of them")
+  end
+  local targets
+  if t.targets then
+    targets = {}
+    for i, x in ipairs(t.targets) do
+      check_condition(x.condition, "droptest.calibrate: targets[" .. i .. "]")
+      local figures = {}
+      for k, v in pairs(x.figures or {}) do
+        if not core.is_metric(k) then fail(2, "droptest.calibrate: targets[%d]: unknown metric '%s'", i, tostring(k)) end
+        figures[k] = M.si(v, k)
+      end
+      targets[i] = {condition = x.condition, figures = figures}
+    end
+  end
+  local metrics = {}
+  if t.metrics then
+    for k, v in pairs(t.metrics) do
+      local name, w = k, v
+      if type(k) == "number" then name, w = v, 1 end
+      if not core.is_metric(name) then fail(2, "droptest.calibrate: metrics: unknown metric '%s'", tostring(name)) end
+      if type(w) ~= "number" or w < 0 then fail(2, "droptest.calibrate: metrics.%s: a weight of 0 or more", name) end
+      metrics[name] = w
+    end
+  else
+    for _, name in ipairs(tables34) do metrics[name] = 1 end
+  end
+  for i, c in ipairs(t.predict or {}) do check_condition(c, "droptest.calibrate: predict[" .. i .. "]") end
+  plan.calibrations[#plan.calibrations + 1] = {
+    name = t.name, gear = t.gear, rig = t.rig, model = model, parameters = params,
+    measured = t.measured, targets = targets, metrics = metrics, method = t.method,
+    max_evaluations = t.max_evaluations, xtol = t.xtol, predict = t.predict, label = t.label,
+    rtol = t.rtol}
+end
+
 -- A user metric: fn(result) returns a number (SI), stored as metric `name` with `unit`.
 function M.metric(name, unit, fn)
   if type(unit) == "function" then unit, fn = "1", unit end
