@@ -337,6 +337,8 @@ struct run {
     const struct drop_options *o;
     struct drop_result *r;
     int contact;      /* the first contact has happened */
+    int lifted_off;   /* the tire has left the platform after the maximum CG displacement */
+    double cg_liftoff, cg_last; /* m: the CG displacement then, and at the last sample */
     double e0;        /* the energy at the start */
     double max_error; /* J, the largest energy-balance error over the samples */
 };
@@ -377,6 +379,7 @@ static int sample(void *model, double t, const double *y, const double *q)
     twomass_eval(&run->m, t, y, &e);
     double cg = y[X1] - run->m.s0, deflection = e.x2 > 0.0 ? e.x2 : 0.0;
 
+    run->cg_last = cg;
     double err = fabs(twomass_energy(&run->m, y, q) - run->e0);
     if (err > run->max_error) run->max_error = err;
 
@@ -431,6 +434,11 @@ static int on_event(void *model, struct solver *sv, double t, const double *y, c
     if (roots[R_CONTACT]) run->m.on_ground = roots[R_CONTACT] > 0;
     twomass_eval(&run->m, t, y, &e);
     if (roots[R_CONTACT] || roots[R_TOPOUT] || roots[R_BOTTOMOUT]) restart = 1;
+    if (roots[R_CONTACT] < 0 && run->contact && !run->lifted_off &&
+        isfinite(mt->v[METRIC_TIME_MAX_CG_DISPLACEMENT])) {
+        run->lifted_off = 1; /* the first lift-off after the compression: the rebound */
+        run->cg_liftoff = y[X1] - run->m.s0;
+    }
     if (run->contact) {
         if (roots[R_STROKE_VELOCITY] < 0)
             metrics_peak(mt, METRIC_MAX_STROKE, METRIC_TIME_MAX_STROKE, e.stroke, t);
@@ -519,6 +527,9 @@ static int run_twomass(const struct gear *g, double m1, double m2, double lift,
     double vc = mt->v[METRIC_SINK_SPEED_CONTACT], d = mt->v[METRIC_MAX_CG_DISPLACEMENT];
     double eref = 0.5 * (m1 + m2) * vc * vc + (m1 + m2) * DROP_G * fmax(fabs(d), 1e-3);
     mt->v[METRIC_ENERGY_RESIDUAL] = run.max_error / eref;
+    /* the sprung mass's rise from its maximum displacement to the tire's lift-off (or to the
+     * run's end when the tire stays on), over that maximum */
+    if (d > 0.0) mt->v[METRIC_REBOUND] = (d - (run.lifted_off ? run.cg_liftoff : run.cg_last)) / d;
     metrics_finish(mt, (g->sprung_mass + g->unsprung_mass) * DROP_G);
     return 0;
 fail:

@@ -29,6 +29,7 @@ enum metric {
     METRIC_SETTLED,
     METRIC_END_TIME,
     METRIC_LIFT_WORK,
+    METRIC_REBOUND,
     /* the rig model's own (docs/metrics.md) */
     METRIC_RELEASE_HEIGHT,
     METRIC_LIFT_CONTACT,

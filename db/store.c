@@ -54,6 +54,7 @@ enum stmt {
     S_CAL_ITERATION,
     S_CAL_RESIDUAL,
     S_CAL_SENSITIVITY,
+    S_DESIGN_INSERT,
     S_COUNT
 };
 
@@ -62,6 +63,14 @@ static const char *const stmt_sql[S_COUNT] = {
                      "calibrated_gear_id, status, message, evaluations, max_evaluations, "
                      "start_objective, final_objective, started_at, wall_time) "
                      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)",
+    [S_DESIGN_INSERT] = "INSERT INTO orifice_design (campaign_id, name, goal, gear_id, "
+                        "designed_gear_id, feasible, converged, message, evaluations, "
+                        "start_objective, final_objective, stroke_limit, load_factor_limit, "
+                        "rebound_limit, start_stroke_margin, start_load_factor_margin, "
+                        "start_rebound_margin, stroke_margin, load_factor_margin, "
+                        "rebound_margin, started_at, wall_time) VALUES (?1, ?2, ?3, ?4, ?5, "
+                        "?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, "
+                        "?21, ?22)",
     [S_CAL_PARAM] = "INSERT INTO calibration_parameter (calibration_id, position, path, lower, "
                     "upper, start, final) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
     [S_CAL_ITERATION] = "INSERT INTO calibration_iteration (calibration_id, evaluation, "
@@ -955,6 +964,51 @@ int store_put_calibration(struct store *s, const struct store_calibration *c, in
     if (commit(s, err, errlen)) goto fail;
     if (id) *id = cal;
     if (calibrated_gear_id) *calibrated_gear_id = cgid;
+    return 0;
+fail:
+    rollback(s);
+    return -1;
+}
+
+int store_put_design(struct store *s, const struct store_design *d, int64_t *id, char *err,
+                     size_t errlen)
+{
+    int64_t gid, dgid = 0;
+    char when[32];
+    now_iso(when);
+    const struct orifice_result *r = d->result;
+    if (begin(s, err, errlen)) return -1;
+    if (parameters_id(s, S_GEAR_INSERT, S_GEAR_ID, "gear", d->gear->name, gear_json, d->gear,
+                      d->gear_hash, d->gear_origin, &gid, err, errlen) ||
+        (d->designed && parameters_id(s, S_GEAR_INSERT, S_GEAR_ID, "gear", d->designed->name,
+                                      gear_json, d->designed, NULL, d->designed_origin, &dgid,
+                                      err, errlen)))
+        goto fail;
+    sqlite3_stmt *st = s->st[S_DESIGN_INSERT];
+    if (d->campaign_id) sqlite3_bind_int64(st, 1, d->campaign_id);
+    bind_text(st, 2, d->name);
+    bind_text(st, 3, d->goal);
+    sqlite3_bind_int64(st, 4, gid);
+    if (dgid) sqlite3_bind_int64(st, 5, dgid);
+    sqlite3_bind_int(st, 6, r->feasible);
+    sqlite3_bind_int(st, 7, r->converged);
+    bind_text(st, 8, r->message);
+    sqlite3_bind_int(st, 9, r->evaluations);
+    bind_real(st, 10, r->start_objective);
+    bind_real(st, 11, r->feasible ? r->final_objective : NAN);
+    sqlite3_bind_double(st, 12, d->stroke_limit);
+    bind_real(st, 13, d->load_factor_limit > 0.0 ? d->load_factor_limit : NAN);
+    bind_real(st, 14, d->rebound_limit > 0.0 ? d->rebound_limit : NAN);
+    for (int i = 0; i < 3; i++) {
+        bind_real(st, 15 + i, r->start_margin[i]);
+        bind_real(st, 18 + i, r->feasible ? r->final_margin[i] : NAN);
+    }
+    bind_text(st, 21, when);
+    bind_real(st, 22, d->wall_time);
+    if (step_done(s, S_DESIGN_INSERT, "storing the orifice design", err, errlen)) goto fail;
+    int64_t did = sqlite3_last_insert_rowid(s->db);
+    if (commit(s, err, errlen)) goto fail;
+    if (id) *id = did;
     return 0;
 fail:
     rollback(s);

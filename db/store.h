@@ -16,6 +16,7 @@
 
 #include "drop.h"
 #include "calibrate.h"
+#include "orifice.h"
 #include "rig.h"
 
 #define STORE_DEFAULT_PATH   "droptest.db"
@@ -178,6 +179,23 @@ struct store_calibration {
  * written. */
 int store_put_calibration(struct store *s, const struct store_calibration *c, int64_t *id,
                           int64_t *calibrated_gear_id, char *err, size_t errlen);
+
+struct store_design {
+    int64_t campaign_id;
+    const char *name, *goal; /* goal: efficiency, peak-load */
+    const struct gear *gear;
+    const char *gear_origin, *gear_hash;
+    const struct gear *designed; /* NULL: no feasible design */
+    const char *designed_origin;
+    const struct orifice_result *result;
+    double stroke_limit, load_factor_limit, rebound_limit; /* 0: none */
+    double wall_time;
+};
+
+/* Stores an orifice design and the designed gear in one transaction. Returns 0 and *id, or -1
+ * with err. */
+int store_put_design(struct store *s, const struct store_design *d, int64_t *id, char *err,
+                     size_t errlen);
 
 /* The canonical JSON of a rig's parameters (SI units), malloc'd, or NULL. */
 char *store_rig_json(const struct rig *r);

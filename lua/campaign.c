@@ -1,6 +1,7 @@
 #include "campaign.h"
 
 #include "calibrate.h"
+#include "orifice.h"
 
 #include <errno.h>
 #include <lauxlib.h>
@@ -844,6 +845,126 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     return 0;
 }
 
+/* One planned orifice design: checked (refused before any run), optimised, stored, and the
+ * designed gear run at the design's conditions. */
+static int carry_out_design(struct campaign *c, int t, int index)
+{
+    lua_State *L = c->L;
+    char err[2048], name[128], model_name[32], goal[32], label[256], source[200];
+    struct lgear *g = field_gear(L, t);
+    struct lrig *rig = ldroptest_field_rig(L, t);
+    field_string(L, t, "name", name, sizeof name);
+    struct orifice_problem p = {.gear = &g->g, .rig = rig ? &rig->r : NULL};
+    p.model = DROP_THEORETICAL;
+    drop_model_parse(field_string(L, t, "model", model_name, sizeof model_name), &p.model);
+    p.goal = strcmp(field_string(L, t, "goal", goal, sizeof goal), "peak-load") == 0
+                 ? ORIFICE_PEAK_LOAD
+                 : ORIFICE_EFFICIENCY;
+    p.pin_points = (int)field_number(L, t, "pin_points", 0);
+    p.area_lower = field_number(L, t, "area_lower", NAN);
+    p.area_upper = field_number(L, t, "area_upper", NAN);
+    p.rebound_lower = field_number(L, t, "rebound_lower", NAN);
+    p.rebound_upper = field_number(L, t, "rebound_upper", NAN);
+    p.rebound = isfinite(p.rebound_lower);
+    p.max_stroke = field_number(L, t, "max_stroke", NAN);
+    p.max_load_factor = field_number(L, t, "max_load_factor", 0.0);
+    p.max_rebound = field_number(L, t, "max_rebound", 0.0);
+    p.max_evaluations = (int)field_number(L, t, "max_evaluations", 300);
+    p.xtol = field_number(L, t, "xtol", 1e-4);
+    drop_options_default(&p.options);
+    struct drop_condition conds[ORIFICE_MAX_CONDITIONS];
+    double release[ORIFICE_MAX_CONDITIONS];
+    lua_getfield(L, t, "conditions");
+    p.nconditions = (int)lua_rawlen(L, -1);
+    for (int i = 0; i < p.nconditions && i < ORIFICE_MAX_CONDITIONS; i++) {
+        lua_rawgeti(L, -1, i + 1);
+        struct lcondition k;
+        if (ldroptest_condition(L, -1, &k, err, sizeof err))
+            return script_error(c, "design_orifice", err);
+        lua_pop(L, 1);
+        conds[i] = (struct drop_condition){.sink_speed = k.sink_speed,
+                                           .lift_ratio = k.lift_ratio,
+                                           .attitude = k.attitude,
+                                           .horizontal_speed = k.horizontal_speed};
+        release[i] = k.release_height;
+    }
+    lua_pop(L, 1);
+    p.conditions = conds;
+    if (orifice_check(&p, err, sizeof err)) { /* refused before any run */
+        char what[200];
+        snprintf(what, sizeof what, "orifice design '%s'", name);
+        return script_error(c, what, err);
+    }
+    struct orifice_result r;
+    double t0 = now();
+    if (orifice_run(&p, &r)) {
+        char what[200];
+        snprintf(what, sizeof what, "orifice design '%s'", name);
+        orifice_result_free(&r);
+        return script_error(c, what, r.message);
+    }
+    char origin[1300];
+    snprintf(origin, sizeof origin, "orifice design '%s' (campaign %lld) of %s", name,
+             (long long)c->host->campaign_id, g->origin);
+    if (r.feasible)
+        snprintf(r.gear.name, sizeof r.gear.name, "%.70s [orifice design: %.30s]", g->g.name,
+                 name);
+    struct store_design sd = {.campaign_id = c->host->campaign_id,
+                              .name = name,
+                              .goal = p.goal == ORIFICE_PEAK_LOAD ? "peak-load" : "efficiency",
+                              .gear = &g->g,
+                              .gear_origin = g->origin,
+                              .gear_hash = g->hash,
+                              .designed = r.feasible ? &r.gear : NULL,
+                              .designed_origin = origin,
+                              .result = &r,
+                              .stroke_limit = p.max_stroke,
+                              .load_factor_limit = p.max_load_factor,
+                              .rebound_limit = p.max_rebound,
+                              .wall_time = now() - t0};
+    if (store_put_design(c->host->store, &sd, NULL, err, sizeof err)) {
+        orifice_result_free(&r);
+        return script_error(c, "storing the orifice design", err);
+    }
+    static const char *const what[3] = {"stroke at the highest sink speed", "load factor",
+                                        "rebound"};
+    printf("orifice design %s: %s%s\n", name, r.feasible ? "" : "NO FEASIBLE DESIGN: ",
+           r.message);
+    for (int i = 0; i < 3; i++)
+        if (isfinite(r.start_margin[i]))
+            printf("  margin of the %-34s %10.4g -> %10.4g%s\n", what[i], r.start_margin[i],
+                   r.feasible ? r.final_margin[i] : NAN, i == 0 ? " m" : "");
+    const struct strut_oil *o = &r.gear.strut.oil;
+    for (size_t i = 0; r.feasible && i < o->main.pin.n; i++)
+        printf("  metering pin at %6.1f mm: %10.4g mm2\n", 1e3 * o->main.pin.x[i],
+               1e6 * o->main.pin.y[i]);
+    if (r.feasible && !o->main.pin.n) printf("  main orifice %10.4g mm2\n", 1e6 * o->main.area);
+    if (r.feasible && p.rebound) printf("  rebound orifice %10.4g mm2\n", 1e6 * o->rebound_orifice);
+    if (!r.feasible) {
+        orifice_result_free(&r);
+        return 0;
+    }
+    if (!*field_string(L, t, "label", label, sizeof label))
+        snprintf(label, sizeof label, "%s, orifice designed (%s)", model_label(p.model), name);
+    snprintf(source, sizeof source, "designed:%s", name);
+    if (store_source(c->host->store, source, "model", label, err, sizeof err)) {
+        orifice_result_free(&r);
+        return script_error(c, "design_orifice", err);
+    }
+    struct calib_problem runner = {.model = p.model, .options = p.options};
+    char key[512];
+    for (int i = 0; i < p.nconditions; i++) {
+        snprintf(key, sizeof key, "design#%d|%s|%d", index, name, i);
+        if (store_calibrated_run(c, &runner, &r.gear, origin, rig, &conds[i], release[i], source,
+                                 "design", key)) {
+            orifice_result_free(&r);
+            return -1;
+        }
+    }
+    orifice_result_free(&r);
+    return 0;
+}
+
 static int carry_out_calibrations(struct campaign *c)
 {
     lua_State *L = c->L;
@@ -851,7 +972,11 @@ static int carry_out_calibrations(struct campaign *c)
     int n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
-        if (carry_out_calibration(c, lua_gettop(L), i)) return -1;
+        int t = lua_gettop(L);
+        lua_getfield(L, t, "design");
+        int design = lua_toboolean(L, -1);
+        lua_pop(L, 1);
+        if ((design ? carry_out_design(c, t, i) : carry_out_calibration(c, t, i))) return -1;
         lua_pop(L, 1);
     }
     lua_pop(L, 1);

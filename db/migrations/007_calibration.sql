@@ -66,3 +66,32 @@ CREATE TABLE calibration_sensitivity (
     elasticity     REAL,
     PRIMARY KEY (calibration_id, condition_id, metric, parameter)
 ) STRICT, WITHOUT ROWID;
+
+-- An orifice design (docs/calibration.md): the main (and rebound) orifice chosen to maximise
+-- the strut efficiency or to minimise the peak load over a set of conditions, within the
+-- stroke, load-factor and rebound limits. Margins are limit minus value (>= 0 within).
+CREATE TABLE orifice_design (
+    design_id              INTEGER PRIMARY KEY,
+    campaign_id            INTEGER REFERENCES campaign (campaign_id) ON DELETE CASCADE,
+    name                   TEXT NOT NULL,
+    goal                   TEXT NOT NULL CHECK (goal IN ('efficiency', 'peak-load')),
+    gear_id                INTEGER NOT NULL REFERENCES gear (gear_id),  -- the starting gear
+    designed_gear_id       INTEGER REFERENCES gear (gear_id),  -- NULL: no feasible design
+    feasible               INTEGER NOT NULL CHECK (feasible IN (0, 1)),
+    converged              INTEGER NOT NULL CHECK (converged IN (0, 1)),
+    message                TEXT NOT NULL,
+    evaluations            INTEGER NOT NULL CHECK (evaluations >= 0),
+    start_objective        REAL,  -- mean strut efficiency, or largest load factor
+    final_objective        REAL,
+    stroke_limit           REAL NOT NULL,  -- m, at the highest sink speed
+    load_factor_limit      REAL,           -- NULL: none
+    rebound_limit          REAL,           -- NULL: none
+    start_stroke_margin    REAL,           -- m
+    start_load_factor_margin REAL,
+    start_rebound_margin   REAL,
+    stroke_margin          REAL,           -- m, of the design
+    load_factor_margin     REAL,
+    rebound_margin         REAL,
+    started_at             TEXT NOT NULL,
+    wall_time              REAL CHECK (wall_time >= 0)  -- s
+) STRICT;

@@ -25,6 +25,7 @@ local units = {
   ft = {0.3048, "m"}, ["in"] = {0.0254, "m"},
   kg = {1, "kg"}, t = {1e3, "kg"},
   Pa = {1, "Pa"}, kPa = {1e3, "Pa"}, MPa = {1e6, "Pa"},
+  m2 = {1, "m2"}, cm2 = {1e-4, "m2"}, mm2 = {1e-6, "m2"},
   ["1"] = {1, "1"}, ["%"] = {1e-2, "1"},
 }
 
@@ -612,6 +613,50 @@ function M.calibrate(t)
     measured = t.measured, targets = targets, metrics = metrics, method = t.method,
     max_evaluations = t.max_evaluations, xtol = t.xtol, predict = t.predict, label = t.label,
     rtol = t.rtol}
+end
+
+-- An orifice design (docs/calibration.md): {name, gear, model = "theoretical", rig = r,
+-- goal = "efficiency" | "peak-load", pin_points = 0 (a constant orifice) or 2 to 8 (a metering
+-- pin), area = {lower, upper} (m2, the main orifice), rebound = {lower, upper} (m2, optional),
+-- conditions = {...}, max_stroke = m (default the gear's operating stroke), max_load_factor,
+-- max_rebound, max_evaluations = 300, xtol = 1e-4, label = "..."}.
+local design_fields = {name = true, gear = true, model = true, rig = true, goal = true,
+                       pin_points = true, area = true, rebound = true, conditions = true,
+                       max_stroke = true, max_load_factor = true, max_rebound = true,
+                       max_evaluations = true, xtol = true, label = true}
+function M.design_orifice(t)
+  if type(t) ~= "table" then fail(2, "droptest.design_orifice: expected a table") end
+  for k in pairs(t) do
+    if not design_fields[k] then fail(2, "droptest.design_orifice: unknown field '%s'", tostring(k)) end
+  end
+  if type(t.name) ~= "string" or #t.name == 0 or #t.name > 60 then
+    fail(2, "droptest.design_orifice: name must be a string of 1 to 60 characters")
+  end
+  if not core.is_gear(t.gear) then fail(2, "droptest.design_orifice: gear must be a droptest.gear") end
+  local model = t.model or "theoretical"
+  if not core.is_model(model) then
+    fail(2, "droptest.design_orifice: model '%s': expected theoretical, reduced-mass or rig", tostring(model))
+  end
+  check_rig(model, t.rig, nil, "droptest.design_orifice")
+  local goal = t.goal or "efficiency"
+  if goal ~= "efficiency" and goal ~= "peak-load" then
+    fail(2, "droptest.design_orifice: goal '%s': expected efficiency or peak-load", tostring(goal))
+  end
+  if type(t.area) ~= "table" then fail(2, "droptest.design_orifice: area = {lower, upper} (m2) is required") end
+  if type(t.conditions) ~= "table" or #t.conditions == 0 then
+    fail(2, "droptest.design_orifice: conditions must list the conditions to design over")
+  end
+  for i, c in ipairs(t.conditions) do check_condition(c, "droptest.design_orifice: conditions[" .. i .. "]") end
+  local r = t.rebound or {}
+  plan.calibrations[#plan.calibrations + 1] = {
+    design = true, name = t.name, gear = t.gear, rig = t.rig, model = model, goal = goal,
+    pin_points = t.pin_points or 0, area_lower = M.si(t.area[1], "area lower bound"),
+    area_upper = M.si(t.area[2], "area upper bound"),
+    rebound_lower = r[1] and M.si(r[1], "rebound lower bound"),
+    rebound_upper = r[2] and M.si(r[2], "rebound upper bound"),
+    conditions = t.conditions, max_stroke = t.max_stroke and M.si(t.max_stroke, "max_stroke") or t.gear.operating_stroke,
+    max_load_factor = t.max_load_factor, max_rebound = t.max_rebound,
+    max_evaluations = t.max_evaluations, xtol = t.xtol, label = t.label}
 end
 
 -- A user metric: fn(result) returns a number (SI), stored as metric `name` with `unit`.
