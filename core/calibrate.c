@@ -134,20 +134,26 @@ int calib_check(struct calib_problem *p, char *err, size_t errlen)
         snprintf(err, errlen, "max_evaluations = %d: expected at least 1", p->max_evaluations);
         return -1;
     }
+    return calib_check_params(p->gear, p->params, p->nparams, err, errlen);
+}
+
+int calib_check_params(const struct gear *g, struct calib_param *params, int n, char *err,
+                       size_t errlen)
+{
     struct gear work;
-    if (gear_copy(&work, p->gear)) {
+    if (gear_copy(&work, g)) {
         snprintf(err, errlen, "out of memory for the gear");
         return -1;
     }
     int rc = 0;
-    for (int i = 0; i < p->nparams && !rc; i++) {
-        struct calib_param *c = &p->params[i];
+    for (int i = 0; i < n && !rc; i++) {
+        struct calib_param *c = &params[i];
         double v;
-        if (gear_get_parameter(p->gear, c->path, &v)) {
+        if (gear_get_parameter(g, c->path, &v)) {
             snprintf(err, errlen,
                      "parameter '%s': not a parameter of gear '%s' (docs/calibration.md lists "
                      "them; a metering pin, an air curve or a missing chamber has none)",
-                     c->path, p->gear->name);
+                     c->path, g->name);
             rc = -1;
             break;
         }
@@ -159,11 +165,11 @@ int calib_check(struct calib_problem *p, char *err, size_t errlen)
         }
         /* no valid gear at either end: the box holds none along this parameter */
         char lo_err[400], hi_err[400];
-        gear_set_parameter(&work, p->gear, c->path, c->lower);
+        gear_set_parameter(&work, g, c->path, c->lower);
         int lo_bad = gear_check(&work, lo_err, sizeof lo_err);
-        gear_set_parameter(&work, p->gear, c->path, c->upper);
+        gear_set_parameter(&work, g, c->path, c->upper);
         int hi_bad = gear_check(&work, hi_err, sizeof hi_err);
-        gear_set_parameter(&work, p->gear, c->path, v);
+        gear_set_parameter(&work, g, c->path, v);
         if (lo_bad && hi_bad) {
             snprintf(err, errlen,
                      "parameter '%s': bounds [%g, %g] exclude every valid gear: at the lower "

@@ -64,6 +64,12 @@ int calib_method_parse(const char *name, int *out);
  * start into its bounds. */
 int calib_check(struct calib_problem *p, char *err, size_t errlen);
 
+/* The parameter part of calib_check, for a plan to refuse bad bounds before anything runs:
+ * each path a parameter of g, lower < upper, a valid gear at one end at least; each start set
+ * to g's value clamped into the bounds. Returns 0, or -1 with err. */
+int calib_check_params(const struct gear *g, struct calib_param *params, int n, char *err,
+                       size_t errlen);
+
 /* Runs the calibration (calib_check first). Returns 0 with r filled (also when the budget was
  * reached: r->status says so), or -1 with r->status CALIB_FAILED and r->message (a model run
  * that failed at the start, memory). r owns its gear and arrays either way. */

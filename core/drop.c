@@ -336,11 +336,11 @@ struct run {
     struct twomass m;
     const struct drop_options *o;
     struct drop_result *r;
-    int contact;      /* the first contact has happened */
-    int lifted_off;   /* the tire has left the platform after the maximum CG displacement */
+    int contact;    /* the first contact has happened */
+    int lifted_off; /* the tire has left the platform after the maximum CG displacement */
     double cg_liftoff, cg_last; /* m: the CG displacement then, and at the last sample */
-    double e0;        /* the energy at the start */
-    double max_error; /* J, the largest energy-balance error over the samples */
+    double e0;                  /* the energy at the start */
+    double max_error;           /* J, the largest energy-balance error over the samples */
 };
 
 static void record_max_cg(struct run *run, double value, double t, const double *q)

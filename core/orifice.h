@@ -15,18 +15,18 @@
 
 enum orifice_goal { ORIFICE_EFFICIENCY, ORIFICE_PEAK_LOAD };
 
-#define ORIFICE_MAX_PIN 8
+#define ORIFICE_MAX_PIN        8
 #define ORIFICE_MAX_CONDITIONS 16
 
 struct orifice_problem {
     const struct gear *gear; /* the starting gear */
     const struct rig *rig;   /* the rig model's rig, or NULL */
     enum drop_model model;
-    enum orifice_goal goal;  /* maximise the mean strut efficiency, or minimise the largest
-                              * load factor */
-    int pin_points;          /* 0: a constant main orifice; 2 to ORIFICE_MAX_PIN: a metering
-                              * pin, its area at that many strokes evenly from 0 to S_max,
-                              * never increasing with the stroke */
+    enum orifice_goal goal;        /* maximise the mean strut efficiency, or minimise the largest
+                                    * load factor */
+    int pin_points;                /* 0: a constant main orifice; 2 to ORIFICE_MAX_PIN: a metering
+                                    * pin, its area at that many strokes evenly from 0 to S_max,
+                                    * never increasing with the stroke */
     double area_lower, area_upper; /* m2, the main orifice's area (each pin point's) */
     int rebound;                   /* the rebound orifice too (the gear must have one) */
     double rebound_lower, rebound_upper; /* m2 */
@@ -41,8 +41,8 @@ struct orifice_problem {
 };
 
 struct orifice_result {
-    int feasible;    /* a design within the constraints was found */
-    int converged;   /* the search ended by its tolerance, not its budget */
+    int feasible;  /* a design within the constraints was found */
+    int converged; /* the search ended by its tolerance, not its budget */
     char message[512];
     int evaluations;
     double start_objective, final_objective; /* the goal's figure: mean efficiency, or the

@@ -980,9 +980,9 @@ int store_put_design(struct store *s, const struct store_design *d, int64_t *id,
     if (begin(s, err, errlen)) return -1;
     if (parameters_id(s, S_GEAR_INSERT, S_GEAR_ID, "gear", d->gear->name, gear_json, d->gear,
                       d->gear_hash, d->gear_origin, &gid, err, errlen) ||
-        (d->designed && parameters_id(s, S_GEAR_INSERT, S_GEAR_ID, "gear", d->designed->name,
-                                      gear_json, d->designed, NULL, d->designed_origin, &dgid,
-                                      err, errlen)))
+        (d->designed &&
+         parameters_id(s, S_GEAR_INSERT, S_GEAR_ID, "gear", d->designed->name, gear_json,
+                       d->designed, NULL, d->designed_origin, &dgid, err, errlen)))
         goto fail;
     sqlite3_stmt *st = s->st[S_DESIGN_INSERT];
     if (d->campaign_id) sqlite3_bind_int64(st, 1, d->campaign_id);

@@ -907,8 +907,7 @@ static int carry_out_design(struct campaign *c, int t, int index)
     snprintf(origin, sizeof origin, "orifice design '%s' (campaign %lld) of %s", name,
              (long long)c->host->campaign_id, g->origin);
     if (r.feasible)
-        snprintf(r.gear.name, sizeof r.gear.name, "%.70s [orifice design: %.30s]", g->g.name,
-                 name);
+        snprintf(r.gear.name, sizeof r.gear.name, "%.70s [orifice design: %.30s]", g->g.name, name);
     struct store_design sd = {.campaign_id = c->host->campaign_id,
                               .name = name,
                               .goal = p.goal == ORIFICE_PEAK_LOAD ? "peak-load" : "efficiency",
@@ -928,8 +927,7 @@ static int carry_out_design(struct campaign *c, int t, int index)
     }
     static const char *const what[3] = {"stroke at the highest sink speed", "load factor",
                                         "rebound"};
-    printf("orifice design %s: %s%s\n", name, r.feasible ? "" : "NO FEASIBLE DESIGN: ",
-           r.message);
+    printf("orifice design %s: %s%s\n", name, r.feasible ? "" : "NO FEASIBLE DESIGN: ", r.message);
     for (int i = 0; i < 3; i++)
         if (isfinite(r.start_margin[i]))
             printf("  margin of the %-34s %10.4g -> %10.4g%s\n", what[i], r.start_margin[i],

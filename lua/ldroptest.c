@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "calibrate.h"
 #include "gearfile.h"
 #include "rigfile.h"
 #include "host.h"
@@ -202,6 +203,32 @@ static int rig_tostring(lua_State *L)
 {
     struct lrig *r = luaL_checkudata(L, 1, LDROPTEST_RIG);
     lua_pushfstring(L, "droptest.Rig(%s)", r->loaded ? r->r.name : "closed");
+    return 1;
+}
+
+/* core.check_parameters(gear, {{path, lower, upper}, ...}): true, or raises the reason a
+ * calibration's bounds cannot work (calib_check_params), so that a plan is refused before
+ * anything runs. */
+static int l_check_parameters(lua_State *L)
+{
+    struct lgear *g = ldroptest_checkgear(L, 1);
+    luaL_checktype(L, 2, LUA_TTABLE);
+    struct calib_param params[32];
+    int n = (int)lua_rawlen(L, 2);
+    luaL_argcheck(L, n >= 1 && n <= 32, 2, "1 to 32 parameters");
+    for (int i = 0; i < n; i++) {
+        lua_rawgeti(L, 2, i + 1);
+        lua_getfield(L, -1, "path");
+        snprintf(params[i].path, sizeof params[i].path, "%s", luaL_optstring(L, -1, ""));
+        lua_getfield(L, -2, "lower");
+        params[i].lower = luaL_optnumber(L, -1, NAN);
+        lua_getfield(L, -3, "upper");
+        params[i].upper = luaL_optnumber(L, -1, NAN);
+        lua_pop(L, 4);
+    }
+    char err[1024];
+    if (calib_check_params(&g->g, params, n, err, sizeof err)) return raise(L, err);
+    lua_pushboolean(L, 1);
     return 1;
 }
 
@@ -761,6 +788,7 @@ static const luaL_Reg core_functions[] = {
     {"gear_from_table", l_gear_from_table},
     {"gear_source", l_gear_source},
     {"is_gear", l_is_gear},
+    {"check_parameters", l_check_parameters},
     {"load_rig", l_load_rig},
     {"rig_from_table", l_rig_from_table},
     {"rig_source", l_rig_source},

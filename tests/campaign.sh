@@ -118,6 +118,23 @@ expect paper-tables-rig 0 '^\| Drop simulation \| 494\.[0-9]+ \| 433\.[0-9]+ \|'
 # Eq. 16 for N = 1 on the paper's bench, p = (M_C + M_U) g / (n pi R^2), as the report prints it
 eq16=$(awk 'BEGIN { printf "%.4f", 9400 * 9.80665 / (4 * atan2(0, -1) * 0.1 * 0.1) / 1e6 }')
 expect paper-tables-eq16 0 "^Drop simulation on paper lift-simulation drop rig: lift set-point $eq16 MPa gauge \(Eq. 16" -- "$bin" report --db "$tmp/shipped2.db" --sink 5
+# calibration: converged, stored whole, the calibrated gear a gear row that says where it comes
+# from, and the report says which condition served for the calibration
+expect calibrate 0 'calibration Table 3 drop test: converged in [0-9]+ evaluations' -- "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cal.db"
+expect calibrate-criteria 0 'criteria: 3 passed, 0 failed' -- "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cal2.db"
+expect calibrate-stored 0 '^converged\|4\|4\|1\|1$' -- q "$tmp/cal.db" "SELECT c.status, (SELECT count(*) FROM calibration_parameter), (SELECT count(*) FROM calibration_residual), (SELECT count(*) FROM calibration_iteration) = c.evaluations, (SELECT count(*) FROM calibration_sensitivity) > 0 FROM calibration c"
+expect calibrate-gear 0 "^paper main gear \[calibrated: Table 3 drop test\]\|calibration 'Table 3 drop test' \(campaign 1\) of .*strut.air.volume=" -- q "$tmp/cal.db" "SELECT g.name, g.origin FROM calibration c JOIN gear g ON g.gear_id = c.calibrated_gear_id"
+expect calibrate-report 0 'calibrated at 5 m/s: predicted; this condition was not used for its calibration' -- "$bin" report --db "$tmp/cal.db" --sink 6
+expect calibrate-budget 0 'calibration Table 3 drop test: stopped at its budget of 3 evaluations' -- "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cal3.db" --param max_evaluations=3
+expect calibrate-budget-stored 0 '^budget\|3$' -- q "$tmp/cal3.db" "SELECT status, evaluations FROM calibration"
+cp "$lua/gear.lua" "$tmp/gear.lua"
+printf 'local dt = require "droptest"\nlocal g = dt.gear "gear.lua"\ndt.run { gear = g, condition = dt.condition{sink_speed = 5} }\ndt.calibrate { name = "x", gear = g, targets = {{condition = dt.condition{sink_speed = 5}, figures = {max_stroke = 0.42}}}, parameters = {{"strut.air.volume", 0.001, 0.005}} }\n' > "$tmp/cal_bounds.lua"
+expect calibrate-bounds 2 "cal_bounds.lua:4: parameter 'strut.air.volume': bounds \[0.001, 0.005\] exclude every valid gear" -- "$bin" run "$tmp/cal_bounds.lua" --db "$tmp/calb.db"
+expect calibrate-bounds-no-run 0 '^0$' -- q "$tmp/calb.db" "SELECT count(*) FROM run"
+# orifice design: the design holds its limits at every condition, and is stored with them
+expect design 0 'orifice design pin 4-7 m/s: converged in [0-9]+ evaluations: mean strut efficiency 0\.8[0-9]+ \(from 0\.8179\)' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od.db"
+expect design-criteria 0 'criteria: 12 passed, 0 failed' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od2.db"
+expect design-stored 0 '^1\|1\|1$' -- q "$tmp/od.db" "SELECT feasible, stroke_margin >= 0 AND load_factor_margin >= 0 AND rebound_margin >= 0, final_objective > start_objective FROM orifice_design"
 expect far25 0 'criteria: 5 passed, 0 failed' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db"
 expect far25-strict 1 'load_factor <= 1.5: theoretical at 3.048 m/s' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db" --param limit_load_factor=1.5
 expect orifice-sweep 0 'best orifice: d = 10.0 mm' -- "$bin" run "$camp/orifice_sweep.lua" --db "$tmp/shipped.db"

@@ -1,6 +1,8 @@
-/* Calibration (NLopt over the models): it recovers parameters known beforehand from figures
- * made with them, stops at its budget and says so, refuses bounds that hold no valid gear
- * before any run, and its sensitivities have the signs the physics gives. */
+/* Calibration and orifice design (NLopt over the models): a calibration recovers parameters
+ * known beforehand from figures made with them, stops at its budget and says so, refuses
+ * bounds that hold no valid gear before any run, and its sensitivities have the signs the
+ * physics gives; an orifice design's optimum never violates its constraints, and limits no
+ * design can meet are said. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -14,6 +16,7 @@
 #include <string.h>
 
 #include "calibrate.h"
+#include "orifice.h"
 #include "gearfile.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
@@ -151,12 +154,85 @@ static void bounds_without_a_valid_gear_are_refused_before_any_run(void **state)
     gear_free(&g);
 }
 
+static void orifice_problem(struct orifice_problem *p, const struct gear *g,
+                            struct drop_condition c[4])
+{
+    for (int i = 0; i < 4; i++)
+        c[i] = (struct drop_condition){.sink_speed = 4.0 + i, .lift_ratio = 1.0};
+    *p = (struct orifice_problem){.gear = g,
+                                  .model = DROP_THEORETICAL,
+                                  .goal = ORIFICE_EFFICIENCY,
+                                  .pin_points = 4,
+                                  .area_lower = 3e-5,
+                                  .area_upper = 3e-4,
+                                  .conditions = c,
+                                  .nconditions = 4,
+                                  .max_stroke = 0.460,
+                                  .max_load_factor = 6.0,
+                                  .max_rebound = 0.5,
+                                  .max_evaluations = 150,
+                                  .xtol = 1e-4};
+    drop_options_default(&p->options);
+}
+
+static void the_optimum_never_violates_its_constraints(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
+    struct drop_condition c[4];
+    struct orifice_problem p;
+    orifice_problem(&p, &g, c);
+    if (orifice_check(&p, err, sizeof err)) fail_msg("%s", err);
+    struct orifice_result r;
+    if (orifice_run(&p, &r)) fail_msg("%s", r.message);
+    assert_true(r.feasible);
+    /* the starting gear (its 12.4 mm orifice) takes 458.7 mm at 7 m/s: within 460 mm */
+    assert_true(r.start_feasible && r.final_objective >= r.start_objective);
+    /* run the optimum again, condition by condition: every limit holds */
+    struct drop_options o;
+    drop_options_default(&o);
+    o.keep_history = 0;
+    for (int i = 0; i < 4; i++) {
+        struct drop_result d;
+        if (drop_run(&r.gear, DROP_THEORETICAL, &c[i], &o, &d)) fail_msg("%s", d.message);
+        if (i == 3) assert_true(d.metrics.v[METRIC_MAX_STROKE] <= 0.460);
+        assert_true(d.metrics.v[METRIC_LOAD_FACTOR] <= 6.0);
+        assert_true(d.metrics.v[METRIC_REBOUND] <= 0.5);
+        drop_result_free(&d);
+    }
+    /* the pin never opens up with the stroke */
+    const struct table *pin = &r.gear.strut.oil.main.pin;
+    assert_int_equal(pin->n, 4);
+    for (size_t i = 1; i < pin->n; i++)
+        assert_true(pin->y[i] <= pin->y[i - 1]);
+    for (int i = 0; i < 3; i++)
+        assert_true(r.final_margin[i] >= 0.0);
+    orifice_result_free(&r);
+
+    /* limits no orifice can meet: said, and no design is offered */
+    p.max_stroke = 0.300;
+    p.max_evaluations = 40;
+    if (orifice_run(&p, &r)) fail_msg("%s", r.message);
+    assert_false(r.feasible);
+    assert_non_null(strstr(r.message, "no design within the constraints"));
+    orifice_result_free(&r);
+    /* and bounds that cannot be are refused before any run */
+    p.area_lower = 3e-4;
+    p.area_upper = 3e-5;
+    assert_int_equal(orifice_check(&p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "expected 0 < lower < upper"));
+    gear_free(&g);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(calibration_recovers_known_parameters),
         cmocka_unit_test(a_calibration_that_cannot_converge_stops_at_its_budget),
         cmocka_unit_test(bounds_without_a_valid_gear_are_refused_before_any_run),
+        cmocka_unit_test(the_optimum_never_violates_its_constraints),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
