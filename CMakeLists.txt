@@ -30,7 +30,7 @@ pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)    # libnlopt-dev: calib
 # core/: the physics and the run engine. Knows nothing of Lua or SQLite.
 add_library(droptest_core STATIC
   core/table.c core/strut.c core/tire.c core/gear.c
-  core/sunfast.c core/solver.c core/metrics.c core/drop.c core/rig.c core/rigmodel.c core/calibrate.c core/orifice.c)
+  core/sunfast.c core/solver.c core/metrics.c core/drop.c core/rig.c core/rigmodel.c core/calibrate.c core/orifice.c core/batch.c)
 target_include_directories(droptest_core PUBLIC core)
 target_link_libraries(droptest_core PUBLIC
   SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
@@ -64,7 +64,7 @@ target_link_libraries(droptest_store PUBLIC droptest_core PkgConfig::SQLITE PkgC
 target_include_directories(droptest_store PUBLIC ${CJSON_INCLUDE_DIRS})
 
 # lua/: the host, the sandbox and the gear-file loader.
-add_library(droptest_host STATIC lua/sandbox.c lua/fields.c lua/gearfile.c lua/rigfile.c lua/ldroptest.c lua/campaign.c
+add_library(droptest_host STATIC lua/sandbox.c lua/fields.c lua/pool.c lua/gearfile.c lua/rigfile.c lua/ldroptest.c lua/campaign.c
   lua/outfile.c
   lua/verb_simulate.c lua/verb_sql.c lua/verb_report.c lua/verb_run.c lua/verb_plot.c
   ${CMAKE_BINARY_DIR}/lua_library.c)

@@ -45,24 +45,6 @@ static int run_model(const struct calib_problem *pb, const struct gear *g,
     return pb->rig ? drop_run_rig(g, pb->rig, c, &o, r) : drop_run(g, pb->model, c, &o, r);
 }
 
-/* The figures of every target with the gear at p, into computed[target][metric]. Returns 0,
- * or -1 (a gear that cannot work, a run that failed: why in err). */
-static int figures(const struct calib_problem *pb, struct gear *work, const double *p,
-                   double *computed, char *err, size_t errlen)
-{
-    if (gear_at(pb, work, p, err, errlen)) return -1;
-    for (int t = 0; t < pb->ntargets; t++) {
-        struct drop_result r;
-        int rc = run_model(pb, work, &pb->targets[t].condition, &r);
-        if (rc) snprintf(err, errlen, "%s", r.message);
-        for (int m = 0; m < METRIC_COUNT; m++)
-            computed[t * METRIC_COUNT + m] = rc ? NAN : r.metrics.v[m];
-        drop_result_free(&r);
-        if (rc) return -1;
-    }
-    return 0;
-}
-
 /* sum over targets and metrics of w ((computed - measured) / measured)^2 */
 static double objective_of(const struct calib_problem *pb, const double *computed)
 {
@@ -80,10 +62,63 @@ static double objective_of(const struct calib_problem *pb, const double *compute
 
 struct search {
     const struct calib_problem *pb;
-    struct gear work;
+    struct gear work; /* the jobs' own gear (a worker's copy in a worker) */
     double *p, *computed;
     int evaluations;
+    struct batch *batch;
 };
+
+/* A job: the gear at the parameters p, parameter `shift` (or none, -1) moved to `value`, run
+ * at target `target`. Each job builds its gear itself, so that it may run anywhere. */
+struct calib_arg {
+    int target, shift;
+    double value;
+    double p[32];
+};
+
+static void calib_job(void *ctx, const void *arg, struct metrics *out)
+{
+    struct search *s = ctx;
+    const struct calib_arg *a = arg;
+    const struct calib_problem *pb = s->pb;
+    metrics_clear(out);
+    for (int i = 0; i < pb->nparams; i++)
+        gear_set_parameter(&s->work, pb->gear, pb->params[i].path,
+                           i == a->shift ? a->value : a->p[i]);
+    char err[400];
+    if (gear_check(&s->work, err, sizeof err)) return;
+    struct drop_result r;
+    if (run_model(pb, &s->work, &pb->targets[a->target].condition, &r) == 0) *out = r.metrics;
+    drop_result_free(&r);
+}
+
+/* The figures of every target with the gear at p, into computed[target][metric]. Returns 0,
+ * or -1 (a gear that cannot work, a run that failed: why in err). */
+static int figures(struct search *s, const double *p, double *computed, char *err, size_t errlen)
+{
+    const struct calib_problem *pb = s->pb;
+    if (gear_at(pb, &s->work, p, err, errlen)) return -1;
+    struct calib_arg args[64];
+    struct metrics out[64];
+    int nt = pb->ntargets < 64 ? pb->ntargets : 64;
+    for (int t = 0; t < nt; t++) {
+        args[t] = (struct calib_arg){.target = t, .shift = -1};
+        memcpy(args[t].p, p, (size_t)pb->nparams * sizeof *p);
+    }
+    if (batch_map(s->batch, nt, args, out)) {
+        snprintf(err, errlen, "a worker process was lost");
+        return -1;
+    }
+    for (int t = 0; t < nt; t++) {
+        for (int m = 0; m < METRIC_COUNT; m++)
+            computed[t * METRIC_COUNT + m] = out[t].v[m];
+        if (isnan(out[t].v[METRIC_MAX_STROKE])) {
+            snprintf(err, errlen, "the run at %g m/s failed", pb->targets[t].condition.sink_speed);
+            return -1;
+        }
+    }
+    return 0;
+}
 
 /* A gear that cannot work, or a run that fails, is far from any measurement: a large finite
  * value keeps the derivative-free methods' models sane. */
@@ -97,9 +132,8 @@ static double nlopt_objective(unsigned n, const double *x, double *grad, void *d
     for (unsigned i = 0; i < n; i++) /* x in [0, 1]: each parameter scaled to its bounds */
         s->p[i] = pb->params[i].lower + x[i] * (pb->params[i].upper - pb->params[i].lower);
     char err[512];
-    double f = figures(pb, &s->work, s->p, s->computed, err, sizeof err)
-                   ? PENALTY
-                   : objective_of(pb, s->computed);
+    double f =
+        figures(s, s->p, s->computed, err, sizeof err) ? PENALTY : objective_of(pb, s->computed);
     if (!isfinite(f)) f = PENALTY;
     s->evaluations++;
     if (pb->on_evaluation) pb->on_evaluation(pb->user, s->evaluations, f, s->p);
@@ -194,31 +228,41 @@ void calib_result_free(struct calib_result *r)
 
 /* d figure / d parameter at the optimum, by central differences of 1e-3 of each bound range
  * (one-sided at a bound). */
-static void sensitivities(const struct calib_problem *pb, struct search *s, double *p, double *out)
+static void sensitivities(struct search *s, const double *p, double *out)
 {
-    int n = pb->nparams, nt = pb->ntargets;
-    double *hi = malloc((size_t)nt * METRIC_COUNT * sizeof *hi);
-    double *lo = malloc((size_t)nt * METRIC_COUNT * sizeof *lo);
+    const struct calib_problem *pb = s->pb;
+    int n = pb->nparams, nt = pb->ntargets, jobs = 2 * n * nt;
     for (size_t k = 0; k < (size_t)nt * METRIC_COUNT * (size_t)n; k++)
         out[k] = NAN;
-    for (int i = 0; hi && lo && i < n; i++) {
-        const struct calib_param *c = &pb->params[i];
-        double h = 1e-3 * (c->upper - c->lower), x0 = p[i];
-        double a = fmax(c->lower, x0 - h), b = fmin(c->upper, x0 + h);
-        char err[512];
-        p[i] = b;
-        int bad = figures(pb, &s->work, p, hi, err, sizeof err);
-        p[i] = a;
-        bad |= figures(pb, &s->work, p, lo, err, sizeof err);
-        p[i] = x0;
-        if (bad || !(b > a)) continue;
-        for (int t = 0; t < nt; t++)
-            for (int m = 0; m < METRIC_COUNT; m++)
-                out[((size_t)t * METRIC_COUNT + (size_t)m) * (size_t)n + (size_t)i] =
-                    (hi[t * METRIC_COUNT + m] - lo[t * METRIC_COUNT + m]) / (b - a);
+    struct calib_arg *args = malloc((size_t)jobs * sizeof *args);
+    double *step = malloc((size_t)n * sizeof *step);
+    struct metrics *m = malloc((size_t)jobs * sizeof *m);
+    if (args && step && m) {
+        /* every parameter moved down and up at every target: one batch of 2 n nt runs */
+        for (int i = 0; i < n; i++) {
+            const struct calib_param *c = &pb->params[i];
+            double h = 1e-3 * (c->upper - c->lower);
+            double a = fmax(c->lower, p[i] - h), b = fmin(c->upper, p[i] + h);
+            step[i] = b - a;
+            for (int t = 0; t < nt; t++) {
+                int j = (i * nt + t) * 2;
+                args[j] = (struct calib_arg){.target = t, .shift = i, .value = a};
+                args[j + 1] = (struct calib_arg){.target = t, .shift = i, .value = b};
+                memcpy(args[j].p, p, (size_t)n * sizeof *p);
+                memcpy(args[j + 1].p, p, (size_t)n * sizeof *p);
+            }
+        }
+        batch_map(s->batch, jobs, args, m);
+        for (int i = 0; i < n; i++)
+            for (int t = 0; t < nt; t++)
+                for (int k = 0; k < METRIC_COUNT; k++)
+                    if (step[i] > 0.0)
+                        out[((size_t)t * METRIC_COUNT + (size_t)k) * (size_t)n + (size_t)i] =
+                            (m[(i * nt + t) * 2 + 1].v[k] - m[(i * nt + t) * 2].v[k]) / step[i];
     }
-    free(hi);
-    free(lo);
+    free(args);
+    free(step);
+    free(m);
 }
 
 int calib_run(const struct calib_problem *pb, struct calib_result *r)
@@ -250,7 +294,12 @@ int calib_run(const struct calib_problem *pb, struct calib_result *r)
         s.p[i] = c->start;
     }
     char err[512];
-    if (figures(pb, &s.work, s.p, s.computed, err, sizeof err)) {
+    s.batch = batch_open(pb->runner, calib_job, &s, sizeof(struct calib_arg));
+    if (!s.batch) {
+        snprintf(r->message, sizeof r->message, "out of memory for the calibration's runs");
+        goto out;
+    }
+    if (figures(&s, s.p, s.computed, err, sizeof err)) {
         snprintf(r->message, sizeof r->message, "the starting gear: %.400s", err);
         goto out;
     }
@@ -276,12 +325,12 @@ int calib_run(const struct calib_problem *pb, struct calib_result *r)
         s.p[i] = pb->params[i].lower + x[i] * (pb->params[i].upper - pb->params[i].lower);
         pb->params[i].final = s.p[i];
     }
-    if (figures(pb, &s.work, s.p, r->computed, err, sizeof err)) {
+    if (figures(&s, s.p, r->computed, err, sizeof err)) {
         snprintf(r->message, sizeof r->message, "the calibrated gear: %.400s", err);
         goto out;
     }
     r->final_objective = objective_of(pb, r->computed);
-    sensitivities(pb, &s, s.p, r->sensitivity);
+    sensitivities(&s, s.p, r->sensitivity);
     gear_at(pb, &s.work, s.p, err, sizeof err);
     r->gear = s.work;
     memset(&s.work, 0, sizeof s.work); /* r owns it now */
@@ -300,6 +349,7 @@ int calib_run(const struct calib_problem *pb, struct calib_result *r)
     rc = 0;
 out:
     if (opt) nlopt_destroy(opt);
+    batch_close(s.batch);
     gear_free(&s.work);
     free(x);
     free(lb);

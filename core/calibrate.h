@@ -7,6 +7,7 @@
 
 #include <stddef.h>
 
+#include "batch.h"
 #include "drop.h"
 #include "rig.h"
 
@@ -37,6 +38,7 @@ struct calib_problem {
     int max_evaluations;         /* the budget */
     double xtol;                 /* relative change of the parameters that ends the search */
     struct drop_options options;
+    const struct batch_runner *runner; /* where the independent runs go; NULL: in turn */
     /* Called after each evaluation (may be NULL): its number from 1, the objective, the
      * parameters. */
     void (*on_evaluation)(void *user, int k, double objective, const double *x);

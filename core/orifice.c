@@ -18,6 +18,13 @@ struct design {
     int evaluations;
     double best_x[ORIFICE_MAX_PIN + 1], best;
     int have_best;
+    struct batch *batch;
+};
+
+/* A job: the design x, run at condition `condition`. */
+struct orifice_arg {
+    int condition;
+    double x[ORIFICE_MAX_PIN + 1];
 };
 
 static int nvars(const struct orifice_problem *p)
@@ -54,6 +61,26 @@ static int apply(const struct orifice_problem *p, struct gear *g, const double *
     return 0;
 }
 
+static int apply(const struct orifice_problem *p, struct gear *g, const double *x);
+
+/* One condition's run with design x, the gear built here (a worker builds its own). */
+static void condition_job(void *ctx, const void *arg, struct metrics *out)
+{
+    struct design *d = ctx;
+    const struct orifice_arg *a = arg;
+    const struct orifice_problem *p = d->pb;
+    metrics_clear(out);
+    char err[400];
+    if (apply(p, &d->work, a->x) || gear_check(&d->work, err, sizeof err)) return;
+    struct drop_options o = p->options;
+    o.keep_history = 0;
+    struct drop_result r;
+    int rc = p->rig ? drop_run_rig(&d->work, p->rig, &p->conditions[a->condition], &o, &r)
+                    : drop_run(&d->work, p->model, &p->conditions[a->condition], &o, &r);
+    if (rc == 0) *out = r.metrics;
+    drop_result_free(&r);
+}
+
 /* Runs every condition with the design x and fills the objective and constraints. */
 static void evaluate(struct design *d, const double *x)
 {
@@ -68,17 +95,16 @@ static void evaluate(struct design *d, const double *x)
     char err[400];
     if (apply(p, &d->work, x) || gear_check(&d->work, err, sizeof err)) return;
     double eff = 0.0, lf = 0.0, reb = 0.0, stroke_top = -1.0, v_top = -1.0;
+    struct metrics out[ORIFICE_MAX_CONDITIONS];
+    struct orifice_arg args[ORIFICE_MAX_CONDITIONS];
     for (int i = 0; i < p->nconditions; i++) {
-        struct drop_options o = p->options;
-        o.keep_history = 0;
-        struct drop_result r;
-        int rc = p->rig ? drop_run_rig(&d->work, p->rig, &p->conditions[i], &o, &r)
-                        : drop_run(&d->work, p->model, &p->conditions[i], &o, &r);
-        const double *m = r.metrics.v;
-        if (rc) {
-            drop_result_free(&r);
-            return;
-        }
+        args[i].condition = i;
+        memcpy(args[i].x, x, (size_t)d->n * sizeof *x);
+    }
+    if (batch_map(d->batch, p->nconditions, args, out)) return;
+    for (int i = 0; i < p->nconditions; i++) {
+        const double *m = out[i].v;
+        if (isnan(m[METRIC_MAX_STROKE])) return; /* the run failed */
         eff += m[METRIC_STRUT_EFFICIENCY] / p->nconditions;
         lf = fmax(lf, m[METRIC_LOAD_FACTOR]);
         if (isfinite(m[METRIC_REBOUND])) reb = fmax(reb, m[METRIC_REBOUND]);
@@ -86,7 +112,6 @@ static void evaluate(struct design *d, const double *x)
             v_top = p->conditions[i].sink_speed;
             stroke_top = m[METRIC_MAX_STROKE];
         }
-        drop_result_free(&r);
     }
     d->ok = isfinite(eff) && isfinite(lf);
     if (!d->ok) return;
@@ -230,10 +255,17 @@ int orifice_run(const struct orifice_problem *p, struct orifice_result *r)
     }
     for (int i = 0; i < d.n; i++)
         ub[i] = 1.0;
+    d.batch = batch_open(p->runner, condition_job, &d, sizeof(struct orifice_arg));
+    if (!d.batch) {
+        snprintf(r->message, sizeof r->message, "out of memory for the design's runs");
+        gear_free(&d.work);
+        return -1;
+    }
     start_point(p, x);
     evaluate(&d, x);
     if (!d.ok) {
         snprintf(r->message, sizeof r->message, "the starting design's runs failed");
+        batch_close(d.batch);
         gear_free(&d.work);
         return -1;
     }
@@ -283,6 +315,7 @@ int orifice_run(const struct orifice_problem *p, struct orifice_result *r)
     rc = 0;
 out:
     if (opt) nlopt_destroy(opt);
+    batch_close(d.batch);
     gear_free(&d.work);
     return rc;
 }

@@ -10,6 +10,7 @@
 
 #include <stddef.h>
 
+#include "batch.h"
 #include "drop.h"
 #include "rig.h"
 
@@ -38,6 +39,7 @@ struct orifice_problem {
     int max_evaluations;
     double xtol;
     struct drop_options options;
+    const struct batch_runner *runner; /* where the conditions' runs go; NULL: in turn */
 };
 
 struct orifice_result {

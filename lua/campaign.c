@@ -2,6 +2,7 @@
 
 #include "calibrate.h"
 #include "orifice.h"
+#include "pool.h"
 
 #include <errno.h>
 #include <lauxlib.h>
@@ -215,6 +216,28 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         fprintf(out, "%sreport %s to %s\n", i == 1 ? "\n" : "",
                 field_string(L, -1, "format", fmt, sizeof fmt),
                 *field_string(L, -1, "out", path, sizeof path) ? path : "standard output");
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+    plan_list(L, "calibrations");
+    n = (int)lua_rawlen(L, -1);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        char name[128], model[32];
+        lua_getfield(L, -1, "design");
+        int design = lua_toboolean(L, -1);
+        lua_pop(L, 1);
+        lua_getfield(L, -1, "parameters");
+        int np = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
+        lua_pop(L, 1);
+        if (design)
+            fprintf(out, "%sorifice design %s (%s model)\n", i == 1 ? "\n" : "",
+                    field_string(L, -1, "name", name, sizeof name),
+                    field_string(L, -1, "model", model, sizeof model));
+        else
+            fprintf(out, "%scalibration %s (%s model, %d parameters)\n", i == 1 ? "\n" : "",
+                    field_string(L, -1, "name", name, sizeof name),
+                    field_string(L, -1, "model", model, sizeof model), np);
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
@@ -670,6 +693,10 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     p.xtol = field_number(L, t, "xtol", 1e-4);
     drop_options_default(&p.options);
     p.options.rtol = field_number(L, t, "rtol", p.options.rtol);
+    struct pool_factory pool = {c->host->jobs};
+    struct batch_runner runner;
+    pool_runner(&runner, &pool);
+    p.runner = &runner;
 
     struct calib_param params[32];
     lua_getfield(L, t, "parameters");
@@ -872,6 +899,10 @@ static int carry_out_design(struct campaign *c, int t, int index)
     p.max_evaluations = (int)field_number(L, t, "max_evaluations", 300);
     p.xtol = field_number(L, t, "xtol", 1e-4);
     drop_options_default(&p.options);
+    struct pool_factory pool = {c->host->jobs};
+    struct batch_runner runner;
+    pool_runner(&runner, &pool);
+    p.runner = &runner;
     struct drop_condition conds[ORIFICE_MAX_CONDITIONS];
     double release[ORIFICE_MAX_CONDITIONS];
     lua_getfield(L, t, "conditions");
@@ -949,11 +980,11 @@ static int carry_out_design(struct campaign *c, int t, int index)
         orifice_result_free(&r);
         return script_error(c, "design_orifice", err);
     }
-    struct calib_problem runner = {.model = p.model, .options = p.options};
+    struct calib_problem model = {.model = p.model, .options = p.options};
     char key[512];
     for (int i = 0; i < p.nconditions; i++) {
         snprintf(key, sizeof key, "design#%d|%s|%d", index, name, i);
-        if (store_calibrated_run(c, &runner, &r.gear, origin, rig, &conds[i], release[i], source,
+        if (store_calibrated_run(c, &model, &r.gear, origin, rig, &conds[i], release[i], source,
                                  "design", key)) {
             orifice_result_free(&r);
             return -1;

@@ -20,6 +20,7 @@ struct host {
     int param_used[HOST_MAX_PARAMS];
     int nparams;
     int dry_run;
+    int jobs;            /* processes for independent runs (calibrations, designs); 1: this one */
     struct store *store; /* NULL until the plan is carried out */
     int64_t campaign_id;
 };

@@ -13,11 +13,13 @@
 #include "ldroptest.h"
 #include "sandbox.h"
 #include "store.h"
+#include "pool.h"
 #include "verbs.h"
 
 static const char usage[] =
     "usage: droptest run CAMPAIGN.lua [--db FILE] [--dry-run] [--resume] [--param k=v ...]\n"
     "                    [--max-instructions N] [--max-memory MIB] [--max-seconds S]\n"
+    "                    [--jobs N]\n"
     "\n"
     "Carries out a campaign script: its runs, measured data, criteria, comparisons and\n"
     "reports, everything stored in the database (docs/lua-api.md).\n"
@@ -30,6 +32,8 @@ static const char usage[] =
     "  --max-instructions N   Lua instructions one script call may run (default 1e8)\n"
     "  --max-memory MIB       memory the script may hold, MiB (default 256)\n"
     "  --max-seconds S        wall time one script call may take, s (default 60)\n"
+    "  --jobs N               processes for the independent runs of calibrations and\n"
+    "                         orifice designs (default: the processors online)\n"
     "  -h, --help             this help\n"
     "\n"
     "Exit codes: 0 every criterion passed, 1 a criterion failed, 2 the script or a gear is\n"
@@ -113,10 +117,12 @@ int verb_run(int argc, char **argv)
                                              {"max-instructions", required_argument, NULL, 'i'},
                                              {"max-memory", required_argument, NULL, 'm'},
                                              {"max-seconds", required_argument, NULL, 's'},
+                                             {"jobs", required_argument, NULL, 'j'},
                                              {"help", no_argument, NULL, 'h'},
                                              {NULL, 0, NULL, 0}};
     struct host h;
     memset(&h, 0, sizeof h);
+    h.jobs = pool_default_jobs();
     const char *db = STORE_DEFAULT_PATH;
     int resume = 0;
     double instructions = 1e8, memory = 256, seconds = 60;
@@ -162,6 +168,16 @@ int verb_run(int argc, char **argv)
                 return EXIT_BAD_INPUT;
             }
             break;
+        case 'j': {
+            double jobs;
+            if (verb_parse_number("run", "--jobs", optarg, "processes", &jobs) || jobs < 1 ||
+                jobs > 64 || jobs != (int)jobs) {
+                fprintf(stderr, "droptest run: --jobs: expected a whole number from 1 to 64\n");
+                return EXIT_BAD_INPUT;
+            }
+            h.jobs = (int)jobs;
+            break;
+        }
         case 'h': fputs(usage, stdout); return EXIT_OK;
         default:
             fprintf(stderr, "droptest run: unknown or incomplete option '%s'\n%s", argv[optind - 1],

@@ -135,6 +135,15 @@ expect calibrate-bounds-no-run 0 '^0$' -- q "$tmp/calb.db" "SELECT count(*) FROM
 expect design 0 'orifice design pin 4-7 m/s: converged in [0-9]+ evaluations: mean strut efficiency 0\.8[0-9]+ \(from 0\.8179\)' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od.db"
 expect design-criteria 0 'criteria: 12 passed, 0 failed' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od2.db"
 expect design-stored 0 '^1\|1\|1$' -- q "$tmp/od.db" "SELECT feasible, stroke_margin >= 0 AND load_factor_margin >= 0 AND rebound_margin >= 0, final_objective > start_objective FROM orifice_design"
+# the same design and the same calibration whatever the number of processes
+"$bin" run "$camp/orifice_design.lua" --db "$tmp/od1.db" --jobs 1 >/dev/null 2>&1
+"$bin" run "$camp/orifice_design.lua" --db "$tmp/od3.db" --jobs 2 >/dev/null 2>&1
+expect jobs-same-design 0 '^same$' -- bash -c "[ \"\$(sqlite3 '$tmp/od1.db' 'SELECT final_objective, evaluations FROM orifice_design')\" = \"\$(sqlite3 '$tmp/od3.db' 'SELECT final_objective, evaluations FROM orifice_design')\" ] && echo same"
+"$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cj1.db" --jobs 1 >/dev/null 2>&1
+"$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cj2.db" --jobs 2 >/dev/null 2>&1
+expect jobs-same-calibration 0 '^same$' -- bash -c "[ \"\$(sqlite3 '$tmp/cj1.db' 'SELECT final_objective FROM calibration; SELECT derivative FROM calibration_sensitivity ORDER BY 1')\" = \"\$(sqlite3 '$tmp/cj2.db' 'SELECT final_objective FROM calibration; SELECT derivative FROM calibration_sensitivity ORDER BY 1')\" ] && echo same"
+expect jobs-bad 2 '--jobs: expected a whole number from 1 to 64' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/x.db" --jobs 0
+expect dry-run-calibration 0 'calibration Table 3 drop test \(theoretical model, 4 parameters\)' -- "$bin" run "$camp/paper_calibrate.lua" --dry-run
 expect far25 0 'criteria: 5 passed, 0 failed' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db"
 expect far25-strict 1 'load_factor <= 1.5: theoretical at 3.048 m/s' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db" --param limit_load_factor=1.5
 expect orifice-sweep 0 'best orifice: d = 10.0 mm' -- "$bin" run "$camp/orifice_sweep.lua" --db "$tmp/shipped.db"
