@@ -118,6 +118,50 @@ static void put_rig_run(struct store *s, const struct gear *g, double v, int64_t
     rig_free(&rig);
 }
 
+/* A small calibration (the air volume on a 5 m/s stroke), stored. */
+static void put_calibration(struct store *s, const struct gear *g, int64_t campaign)
+{
+    struct calib_param param = {.path = "strut.air.volume", .lower = 0.0080, .upper = 0.0100};
+    struct calib_target target = {.condition = {.sink_speed = 5.0, .lift_ratio = 1.0}};
+    for (int m = 0; m < METRIC_COUNT; m++)
+        target.measured[m] = NAN;
+    target.measured[METRIC_MAX_STROKE] = 0.44;
+    struct calib_problem p = {.gear = g, .params = &param, .nparams = 1, .targets = &target,
+                              .ntargets = 1, .max_evaluations = 20};
+    p.weight[METRIC_MAX_STROKE] = 1.0;
+    drop_options_default(&p.options);
+    char err[1024];
+    if (calib_check(&p, err, sizeof err)) fail_msg("%s", err);
+    struct calib_result r;
+    if (calib_run(&p, &r)) fail_msg("%s", r.message);
+    double it[2] = {r.final_objective, param.final};
+    struct store_calibration sc = {.campaign_id = campaign,
+                                   .name = "queries",
+                                   .model = "theoretical",
+                                   .method = "bobyqa",
+                                   .gear = g,
+                                   .gear_origin = PAPER_GEAR,
+                                   .calibrated = &r.gear,
+                                   .calibrated_origin = "calibration 'queries'",
+                                   .status = "converged",
+                                   .message = r.message,
+                                   .evaluations = r.evaluations,
+                                   .max_evaluations = 20,
+                                   .start_objective = r.start_objective,
+                                   .final_objective = r.final_objective,
+                                   .params = &param,
+                                   .nparams = 1,
+                                   .iterations = it,
+                                   .niterations = 1,
+                                   .targets = &target,
+                                   .ntargets = 1,
+                                   .weight = p.weight,
+                                   .computed = r.computed,
+                                   .sensitivity = r.sensitivity};
+    if (store_put_calibration(s, &sc, NULL, NULL, err, sizeof err)) fail_msg("%s", err);
+    calib_result_free(&r);
+}
+
 /* A run of given figures only (measured data, or the paper's computed rows). */
 static int64_t put_figures(struct store *s, const struct gear *g, int64_t campaign,
                            const char *source, double v, const double fig[5])
@@ -562,6 +606,7 @@ static void the_documented_queries_run_and_answer(void **state)
     for (int i = 0; i < 4; i++)
         ids[i] = put_simulated(s, &g, 4.0 + i, campaign);
     put_rig_run(s, &g, 5.0, campaign);
+    put_calibration(s, &g, campaign);
     int64_t measured = query_int(db, "SELECT run_id FROM run_overview WHERE source = 'measured'");
     if (store_put_comparison(s, measured, ids[1], err, sizeof err)) fail_msg("%s", err);
     char sql[512];
