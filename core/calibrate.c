@@ -29,20 +29,35 @@ int calib_method_parse(const char *name, int *out)
 
 /* A working copy of the gear with the parameters at p (SI). Returns 0, or -1 when the gear
  * cannot work there (message in err). */
-static int gear_at(const struct calib_problem *pb, struct gear *work, const double *p, char *err,
-                   size_t errlen)
+/* Sets parameter path (a gear's, or with "rig." a rig's) of the working gear and rig. */
+static int set_param(const struct gear *base, struct gear *g, struct rig *rig, const char *path,
+                     double v)
 {
-    for (int i = 0; i < pb->nparams; i++)
-        gear_set_parameter(work, pb->gear, pb->params[i].path, p[i]);
-    return gear_check(work, err, errlen);
+    if (strncmp(path, "rig.", 4) == 0) return rig ? rig_set_parameter(rig, path + 4, v) : -1;
+    return gear_set_parameter(g, base, path, v);
 }
 
-static int run_model(const struct calib_problem *pb, const struct gear *g,
+static int get_param(const struct gear *g, const struct rig *rig, const char *path, double *v)
+{
+    if (strncmp(path, "rig.", 4) == 0) return rig ? rig_get_parameter(rig, path + 4, v) : -1;
+    return gear_get_parameter(g, path, v);
+}
+
+static int gear_at(const struct calib_problem *pb, struct gear *work, struct rig *rig,
+                   const double *p, char *err, size_t errlen)
+{
+    for (int i = 0; i < pb->nparams; i++)
+        set_param(pb->gear, work, rig, pb->params[i].path, p[i]);
+    if (gear_check(work, err, errlen)) return -1;
+    return rig ? rig_check(rig, err, errlen) : 0;
+}
+
+static int run_model(const struct calib_problem *pb, const struct gear *g, const struct rig *rig,
                      const struct drop_condition *c, struct drop_result *r)
 {
     struct drop_options o = pb->options;
     o.keep_history = 0;
-    return pb->rig ? drop_run_rig(g, pb->rig, c, &o, r) : drop_run(g, pb->model, c, &o, r);
+    return rig ? drop_run_rig(g, rig, c, &o, r) : drop_run(g, pb->model, c, &o, r);
 }
 
 /* sum over targets and metrics of w ((computed - measured) / measured)^2 */
@@ -62,7 +77,9 @@ static double objective_of(const struct calib_problem *pb, const double *compute
 
 struct search {
     const struct calib_problem *pb;
-    struct gear work; /* the jobs' own gear (a worker's copy in a worker) */
+    struct gear work; /* the jobs' own gear and rig (a worker's copies in a worker) */
+    struct rig rig;
+    int has_rig;
     double *p, *computed;
     int evaluations;
     struct batch *batch;
@@ -82,13 +99,13 @@ static void calib_job(void *ctx, const void *arg, struct metrics *out)
     const struct calib_arg *a = arg;
     const struct calib_problem *pb = s->pb;
     metrics_clear(out);
+    struct rig *rig = s->has_rig ? &s->rig : NULL;
     for (int i = 0; i < pb->nparams; i++)
-        gear_set_parameter(&s->work, pb->gear, pb->params[i].path,
-                           i == a->shift ? a->value : a->p[i]);
+        set_param(pb->gear, &s->work, rig, pb->params[i].path, i == a->shift ? a->value : a->p[i]);
     char err[400];
-    if (gear_check(&s->work, err, sizeof err)) return;
+    if (gear_check(&s->work, err, sizeof err) || (rig && rig_check(rig, err, sizeof err))) return;
     struct drop_result r;
-    if (run_model(pb, &s->work, &pb->targets[a->target].condition, &r) == 0) *out = r.metrics;
+    if (run_model(pb, &s->work, rig, &pb->targets[a->target].condition, &r) == 0) *out = r.metrics;
     drop_result_free(&r);
 }
 
@@ -97,7 +114,7 @@ static void calib_job(void *ctx, const void *arg, struct metrics *out)
 static int figures(struct search *s, const double *p, double *computed, char *err, size_t errlen)
 {
     const struct calib_problem *pb = s->pb;
-    if (gear_at(pb, &s->work, p, err, errlen)) return -1;
+    if (gear_at(pb, &s->work, s->has_rig ? &s->rig : NULL, p, err, errlen)) return -1;
     struct calib_arg args[64];
     struct metrics out[64];
     int nt = pb->ntargets < 64 ? pb->ntargets : 64;
@@ -168,26 +185,40 @@ int calib_check(struct calib_problem *p, char *err, size_t errlen)
         snprintf(err, errlen, "max_evaluations = %d: expected at least 1", p->max_evaluations);
         return -1;
     }
-    return calib_check_params(p->gear, p->params, p->nparams, err, errlen);
+    return calib_check_params(p->gear, p->rig, p->params, p->nparams, err, errlen);
 }
 
-int calib_check_params(const struct gear *g, struct calib_param *params, int n, char *err,
-                       size_t errlen)
+/* The gear and rig valid? */
+static int valid(const struct gear *g, const struct rig *rig, char *err, size_t errlen)
+{
+    return gear_check(g, err, errlen) || (rig && rig_check(rig, err, errlen)) ? -1 : 0;
+}
+
+int calib_check_params(const struct gear *g, const struct rig *rig, struct calib_param *params,
+                       int n, char *err, size_t errlen)
 {
     struct gear work;
+    struct rig wrig;
     if (gear_copy(&work, g)) {
         snprintf(err, errlen, "out of memory for the gear");
         return -1;
     }
+    if (rig && rig_copy(&wrig, rig)) {
+        gear_free(&work);
+        snprintf(err, errlen, "out of memory for the rig");
+        return -1;
+    }
+    struct rig *wr = rig ? &wrig : NULL;
     int rc = 0;
     for (int i = 0; i < n && !rc; i++) {
         struct calib_param *c = &params[i];
         double v;
-        if (gear_get_parameter(g, c->path, &v)) {
+        if (get_param(g, rig, c->path, &v)) {
             snprintf(err, errlen,
-                     "parameter '%s': not a parameter of gear '%s' (docs/calibration.md lists "
-                     "them; a metering pin, an air curve or a missing chamber has none)",
-                     c->path, g->name);
+                     "parameter '%s': not a parameter of gear '%s'%s (docs/calibration.md lists "
+                     "them; a metering pin, an air curve or a missing chamber has none, and a "
+                     "rig's are \"rig.<path>\" with the rig model)",
+                     c->path, g->name, rig ? " or of its rig" : "");
             rc = -1;
             break;
         }
@@ -199,11 +230,11 @@ int calib_check_params(const struct gear *g, struct calib_param *params, int n, 
         }
         /* no valid gear at either end: the box holds none along this parameter */
         char lo_err[400], hi_err[400];
-        gear_set_parameter(&work, g, c->path, c->lower);
-        int lo_bad = gear_check(&work, lo_err, sizeof lo_err);
-        gear_set_parameter(&work, g, c->path, c->upper);
-        int hi_bad = gear_check(&work, hi_err, sizeof hi_err);
-        gear_set_parameter(&work, g, c->path, v);
+        set_param(g, &work, wr, c->path, c->lower);
+        int lo_bad = valid(&work, wr, lo_err, sizeof lo_err);
+        set_param(g, &work, wr, c->path, c->upper);
+        int hi_bad = valid(&work, wr, hi_err, sizeof hi_err);
+        set_param(g, &work, wr, c->path, v);
         if (lo_bad && hi_bad) {
             snprintf(err, errlen,
                      "parameter '%s': bounds [%g, %g] exclude every valid gear: at the lower "
@@ -214,6 +245,7 @@ int calib_check_params(const struct gear *g, struct calib_param *params, int n, 
         c->start = v < c->lower ? c->lower : v > c->upper ? c->upper : v;
     }
     gear_free(&work);
+    if (wr) rig_free(wr);
     return rc;
 }
 
@@ -221,6 +253,8 @@ void calib_result_free(struct calib_result *r)
 {
     if (!r) return;
     gear_free(&r->gear);
+    if (r->has_rig) rig_free(&r->rig);
+    r->has_rig = 0;
     free(r->computed);
     free(r->sensitivity);
     r->computed = r->sensitivity = NULL;
@@ -283,10 +317,11 @@ int calib_run(const struct calib_problem *pb, struct calib_result *r)
     nlopt_opt opt = NULL;
     int rc = -1;
     if (!x || !lb || !ub || !s.p || !s.computed || !r->computed || !r->sensitivity ||
-        gear_copy(&s.work, pb->gear)) {
+        gear_copy(&s.work, pb->gear) || (pb->rig && rig_copy(&s.rig, pb->rig))) {
         snprintf(r->message, sizeof r->message, "out of memory for the calibration");
         goto out;
     }
+    s.has_rig = pb->rig != NULL;
     for (int i = 0; i < n; i++) {
         const struct calib_param *c = &pb->params[i];
         x[i] = (c->start - c->lower) / (c->upper - c->lower);
@@ -331,9 +366,12 @@ int calib_run(const struct calib_problem *pb, struct calib_result *r)
     }
     r->final_objective = objective_of(pb, r->computed);
     sensitivities(&s, s.p, r->sensitivity);
-    gear_at(pb, &s.work, s.p, err, sizeof err);
+    gear_at(pb, &s.work, s.has_rig ? &s.rig : NULL, s.p, err, sizeof err);
     r->gear = s.work;
-    memset(&s.work, 0, sizeof s.work); /* r owns it now */
+    memset(&s.work, 0, sizeof s.work); /* r owns it now, and the rig */
+    r->rig = s.rig;
+    r->has_rig = s.has_rig;
+    s.has_rig = 0;
     if (res == NLOPT_MAXEVAL_REACHED) {
         r->status = CALIB_BUDGET;
         snprintf(r->message, sizeof r->message,
@@ -351,6 +389,7 @@ out:
     if (opt) nlopt_destroy(opt);
     batch_close(s.batch);
     gear_free(&s.work);
+    if (s.has_rig) rig_free(&s.rig);
     free(x);
     free(lb);
     free(ub);

@@ -12,7 +12,7 @@
 #include "rig.h"
 
 struct calib_param {
-    char path[64];       /* a gear_parameters path */
+    char path[64];       /* a gear_parameters path, or "rig." and a rig_parameters one */
     double lower, upper; /* bounds, in the parameter's SI unit */
     double start;        /* the gear's value (clamped into the bounds) */
     double final;        /* the calibrated value */
@@ -50,7 +50,9 @@ struct calib_result {
     char message[512];
     int evaluations; /* model evaluations of the search, each ntargets runs */
     double start_objective, final_objective;
-    struct gear gear;    /* the calibrated gear: free with gear_free */
+    struct gear gear; /* the calibrated gear */
+    struct rig rig;   /* and rig, when the problem has one (has_rig) */
+    int has_rig;
     double *computed;    /* [target][metric], the calibrated gear's figures */
     double *sensitivity; /* [target][metric][param]: d figure / d parameter at the optimum,
                           * by central differences (SI per SI; NAN where not defined) */
@@ -69,8 +71,8 @@ int calib_check(struct calib_problem *p, char *err, size_t errlen);
 /* The parameter part of calib_check, for a plan to refuse bad bounds before anything runs:
  * each path a parameter of g, lower < upper, a valid gear at one end at least; each start set
  * to g's value clamped into the bounds. Returns 0, or -1 with err. */
-int calib_check_params(const struct gear *g, struct calib_param *params, int n, char *err,
-                       size_t errlen);
+int calib_check_params(const struct gear *g, const struct rig *rig, struct calib_param *params,
+                       int n, char *err, size_t errlen);
 
 /* Runs the calibration (calib_check first). Returns 0 with r filled (also when the budget was
  * reached: r->status says so), or -1 with r->status CALIB_FAILED and r->message (a model run

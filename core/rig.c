@@ -220,6 +220,45 @@ double rig_rolling_radius(const struct rig *r, double radius, double deflection,
     return radius - k * d; /* Eq. 9 (R - delta/3) or Eq. 13 (R - delta), erratum 5 */
 }
 
+const char *const rig_parameters[] = {"actuator.pad.stiffness",
+                                      "actuator.pad.damping",
+                                      "actuator.rod_mass",
+                                      "actuator.volume",
+                                      "actuator.tank_volume",
+                                      "actuator.polytropic",
+                                      "actuator.cap_gap",
+                                      "guide.friction",
+                                      "platform.friction",
+                                      "wheel.inertia",
+                                      NULL};
+
+static double *rig_field(struct rig *r, const char *path)
+{
+    struct rig_actuator *a = &r->actuator;
+    double *fields[] = {&a->pad_stiffness,     &a->pad_damping,  &a->rod_mass, &a->volume,
+                        &a->tank_volume,       &a->polytropic,   &a->cap_gap,  &r->guide_friction,
+                        &r->platform_friction, &r->wheel_inertia};
+    for (int i = 0; rig_parameters[i]; i++)
+        if (strcmp(path, rig_parameters[i]) == 0) return fields[i];
+    return NULL;
+}
+
+int rig_get_parameter(const struct rig *r, const char *path, double *v)
+{
+    double *f = rig_field((struct rig *)r, path);
+    if (!f) return -1;
+    *v = *f;
+    return 0;
+}
+
+int rig_set_parameter(struct rig *r, const char *path, double v)
+{
+    double *f = rig_field(r, path);
+    if (!f) return -1;
+    *f = v;
+    return 0;
+}
+
 int rig_copy(struct rig *dst, const struct rig *src)
 {
     *dst = *src;

@@ -86,6 +86,16 @@ double rig_friction(const struct rig *r, double slip, double *slope);
  * derivative in delta. */
 double rig_rolling_radius(const struct rig *r, double radius, double deflection, double *slope);
 
+/* The rig parameters a calibration may free, by their rig-file path: actuator.pad.stiffness,
+ * actuator.pad.damping, actuator.rod_mass, actuator.volume, actuator.tank_volume,
+ * actuator.polytropic, actuator.cap_gap, guide.friction, platform.friction, wheel.inertia.
+ * NULL-terminated. */
+extern const char *const rig_parameters[];
+
+/* A parameter's value into *v, or sets it. Return 0, or -1 for a path not in rig_parameters. */
+int rig_get_parameter(const struct rig *r, const char *path, double *v);
+int rig_set_parameter(struct rig *r, const char *path, double v);
+
 /* Deep copy; returns 0, or -1 when memory is short. */
 int rig_copy(struct rig *dst, const struct rig *src);
 

@@ -634,9 +634,10 @@ static void log_evaluation(void *user, int k, double objective, const double *x)
 /* Runs the calibrated gear at a condition (history kept), stores it under the calibration's
  * source with its tag, and judges it. */
 static int store_calibrated_run(struct campaign *c, const struct calib_problem *p,
-                                const struct gear *g, const char *origin, const struct lrig *rig,
-                                const struct drop_condition *dc, double release, const char *source,
-                                const char *tag, const char *key)
+                                const struct gear *g, const char *origin, const struct rig *rig,
+                                const char *rig_origin, const struct drop_condition *dc,
+                                double release, const char *source, const char *tag,
+                                const char *key)
 {
     struct drop_condition stored = *dc; /* the model from touchdown; the plan's height kept */
     stored.release_height = release;
@@ -646,7 +647,7 @@ static int store_calibrated_run(struct campaign *c, const struct calib_problem *
     struct drop_result r;
     double t0 = now();
     if (rig)
-        drop_run_rig(g, &rig->r, dc, &o, &r);
+        drop_run_rig(g, rig, dc, &o, &r);
     else
         drop_run(g, p->model, dc, &o, &r);
     if (r.failed) c->failed++;
@@ -661,8 +662,8 @@ static int store_calibrated_run(struct campaign *c, const struct calib_problem *
                            .wall_time = now() - t0,
                            .plan_key = key,
                            .tag = tag,
-                           .rig = rig ? &rig->r : NULL,
-                           .rig_origin = rig ? rig->origin : NULL};
+                           .rig = rig,
+                           .rig_origin = rig_origin};
     int64_t run_id;
     int rc = store_put_run(c->host->store, &sr, &run_id, err, sizeof err);
     drop_result_free(&r);
@@ -833,6 +834,9 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     if (!*field_string(L, t, "label", label, sizeof label))
         snprintf(label, sizeof label, "%s (calibrated at %s m/s)", model_label(p.model), sinks);
     snprintf(source, sizeof source, "calibrated:%s", name);
+    const struct rig *cal_rig = r.has_rig ? &r.rig : NULL; /* with its calibrated values */
+    if (cal_rig)
+        snprintf(r.rig.name, sizeof r.rig.name, "%.80s [calibrated: %.30s]", rig->r.name, name);
     if (store_source(c->host->store, source, "model", label, err, sizeof err)) {
         calib_result_free(&r);
         return script_error(c, "calibrate", err);
@@ -840,8 +844,8 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     char key[512];
     for (int i = 0; i < p.ntargets; i++) {
         snprintf(key, sizeof key, "calibration#%d|%s|calibration|%d", index, name, i);
-        if (store_calibrated_run(c, &p, &r.gear, origin, rig, &targets[i].condition, release[i],
-                                 source, "calibration", key)) {
+        if (store_calibrated_run(c, &p, &r.gear, origin, cal_rig, rig ? origin : NULL,
+                                 &targets[i].condition, release[i], source, "calibration", key)) {
             calib_result_free(&r);
             return -1;
         }
@@ -861,8 +865,8 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
                                     .attitude = k.attitude,
                                     .horizontal_speed = k.horizontal_speed};
         snprintf(key, sizeof key, "calibration#%d|%s|prediction|%d", index, name, i);
-        if (store_calibrated_run(c, &p, &r.gear, origin, rig, &dc, k.release_height, source,
-                                 "prediction", key)) {
+        if (store_calibrated_run(c, &p, &r.gear, origin, cal_rig, rig ? origin : NULL, &dc,
+                                 k.release_height, source, "prediction", key)) {
             calib_result_free(&r);
             return -1;
         }
@@ -984,8 +988,9 @@ static int carry_out_design(struct campaign *c, int t, int index)
     char key[512];
     for (int i = 0; i < p.nconditions; i++) {
         snprintf(key, sizeof key, "design#%d|%s|%d", index, name, i);
-        if (store_calibrated_run(c, &model, &r.gear, origin, rig, &conds[i], release[i], source,
-                                 "design", key)) {
+        if (store_calibrated_run(c, &model, &r.gear, origin, rig ? &rig->r : NULL,
+                                 rig ? rig->origin : NULL, &conds[i], release[i], source, "design",
+                                 key)) {
             orifice_result_free(&r);
             return -1;
         }

@@ -206,7 +206,7 @@ static int rig_tostring(lua_State *L)
     return 1;
 }
 
-/* core.check_parameters(gear, {{path, lower, upper}, ...}): true, or raises the reason a
+/* core.check_parameters(gear, {{path, lower, upper}, ...}, rig): true, or raises the reason a
  * calibration's bounds cannot work (calib_check_params), so that a plan is refused before
  * anything runs. */
 static int l_check_parameters(lua_State *L)
@@ -227,7 +227,9 @@ static int l_check_parameters(lua_State *L)
         lua_pop(L, 4);
     }
     char err[1024];
-    if (calib_check_params(&g->g, params, n, err, sizeof err)) return raise(L, err);
+    struct lrig *rig = lua_isnoneornil(L, 3) ? NULL : checkrig(L, 3);
+    if (calib_check_params(&g->g, rig ? &rig->r : NULL, params, n, err, sizeof err))
+        return raise(L, err);
     lua_pushboolean(L, 1);
     return 1;
 }

@@ -18,8 +18,10 @@
 #include "calibrate.h"
 #include "orifice.h"
 #include "gearfile.h"
+#include "rigfile.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
+#define PAPER_RIG  DROPTEST_SOURCE_DIR "/campaigns/rigs/paper_rig.lua"
 
 static const enum metric tables34[] = {METRIC_MAX_CG_DISPLACEMENT, METRIC_MAX_STROKE,
                                        METRIC_MAX_TIRE_FORCE, METRIC_SYSTEM_ENERGY,
@@ -154,6 +156,62 @@ static void bounds_without_a_valid_gear_are_refused_before_any_run(void **state)
     gear_free(&g);
 }
 
+/* A rig's parameter: the pads' stiffness recovered from the lift's rise and overshoot that a
+ * rig with 0.8 MN/m pads gives at 5 and 7 m/s, from the rig file's 0.5 MN/m. */
+static void calibration_recovers_a_rig_parameter(void **state)
+{
+    (void)state;
+    struct gear g;
+    struct rig rig, truth;
+    char err[1024];
+    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err) ||
+        rigfile_load(PAPER_RIG, &rig, err, sizeof err))
+        fail_msg("%s", err);
+    assert_int_equal(rig_copy(&truth, &rig), 0);
+    truth.actuator.pad_stiffness = 8e5;
+    struct calib_target t[2];
+    struct drop_options o;
+    drop_options_default(&o);
+    o.keep_history = 0;
+    for (int i = 0; i < 2; i++) {
+        struct drop_result r;
+        t[i].condition = (struct drop_condition){.sink_speed = 5.0 + 2.0 * i, .lift_ratio = 1.0};
+        if (drop_run_rig(&g, &truth, &t[i].condition, &o, &r)) fail_msg("%s", r.message);
+        for (int m = 0; m < METRIC_COUNT; m++)
+            t[i].measured[m] = NAN;
+        t[i].measured[METRIC_LIFT_MAX_RATIO] = r.metrics.v[METRIC_LIFT_MAX_RATIO];
+        t[i].measured[METRIC_LIFT_RISE_TIME] = r.metrics.v[METRIC_LIFT_RISE_TIME];
+        drop_result_free(&r);
+    }
+    struct calib_param param = {.path = "rig.actuator.pad.stiffness", .lower = 2e5, .upper = 2e6};
+    struct calib_problem p = {.gear = &g,
+                              .rig = &rig,
+                              .model = DROP_RIG,
+                              .params = &param,
+                              .nparams = 1,
+                              .targets = t,
+                              .ntargets = 2,
+                              .max_evaluations = 100,
+                              .xtol = 1e-7};
+    p.weight[METRIC_LIFT_MAX_RATIO] = p.weight[METRIC_LIFT_RISE_TIME] = 1.0;
+    p.options = o;
+    if (calib_check(&p, err, sizeof err)) fail_msg("%s", err);
+    assert_near(param.start, 5e5, 1e-6);
+    struct calib_result r;
+    if (calib_run(&p, &r)) fail_msg("%s", r.message);
+    assert_rel(param.final, 8e5, 0.01);
+    assert_true(r.has_rig);
+    assert_rel(r.rig.actuator.pad_stiffness, param.final, 1e-12);
+    /* a rig path without a rig is no parameter */
+    p.rig = NULL;
+    assert_int_equal(calib_check(&p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "not a parameter of gear"));
+    calib_result_free(&r);
+    gear_free(&g);
+    rig_free(&rig);
+    rig_free(&truth);
+}
+
 static void orifice_problem(struct orifice_problem *p, const struct gear *g,
                             struct drop_condition c[4])
 {
@@ -233,6 +291,7 @@ int main(void)
         cmocka_unit_test(a_calibration_that_cannot_converge_stops_at_its_budget),
         cmocka_unit_test(bounds_without_a_valid_gear_are_refused_before_any_run),
         cmocka_unit_test(the_optimum_never_violates_its_constraints),
+        cmocka_unit_test(calibration_recovers_a_rig_parameter),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -126,8 +126,12 @@ static void put_calibration(struct store *s, const struct gear *g, int64_t campa
     for (int m = 0; m < METRIC_COUNT; m++)
         target.measured[m] = NAN;
     target.measured[METRIC_MAX_STROKE] = 0.44;
-    struct calib_problem p = {.gear = g, .params = &param, .nparams = 1, .targets = &target,
-                              .ntargets = 1, .max_evaluations = 20};
+    struct calib_problem p = {.gear = g,
+                              .params = &param,
+                              .nparams = 1,
+                              .targets = &target,
+                              .ntargets = 1,
+                              .max_evaluations = 20};
     p.weight[METRIC_MAX_STROKE] = 1.0;
     drop_options_default(&p.options);
     char err[1024];

@@ -579,7 +579,7 @@ function M.calibrate(t)
     params[i] = {path = p[1], lower = M.si(p[2], p[1] .. " lower bound"),
                  upper = M.si(p[3], p[1] .. " upper bound")}
   end
-  call(core.check_parameters, t.gear, params)  -- bounds that hold no valid gear: refused now
+  call(core.check_parameters, t.gear, params, t.rig)  -- bounds that hold no valid gear: refused now
   if (t.measured == nil) == (t.targets == nil) then
     fail(2, "droptest.calibrate: give measured = 'source' or targets = {...}, one of them")
   end
