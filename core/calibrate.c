@@ -53,11 +53,54 @@ static int gear_at(const struct calib_problem *pb, struct gear *work, struct rig
 }
 
 static int run_model(const struct calib_problem *pb, const struct gear *g, const struct rig *rig,
-                     const struct drop_condition *c, struct drop_result *r)
+                     const struct drop_condition *c, int history, struct drop_result *r)
 {
     struct drop_options o = pb->options;
-    o.keep_history = 0;
+    o.keep_history = history;
     return rig ? drop_run_rig(g, rig, c, &o, r) : drop_run(g, pb->model, c, &o, r);
+}
+
+/* The model's channel c at time t, linear between its samples (held past its ends). */
+static double sample_at(const struct drop_history *h, int c, double t, size_t *k)
+{
+    size_t nch = (size_t)h->nch;
+    while (*k + 1 < h->n && h->data[(*k + 1) * nch + DROP_CH_TIME] < t)
+        (*k)++;
+    if (*k + 1 >= h->n) return h->data[(h->n - 1) * nch + (size_t)c];
+    double t0 = h->data[*k * nch + DROP_CH_TIME], t1 = h->data[(*k + 1) * nch + DROP_CH_TIME];
+    double y0 = h->data[*k * nch + (size_t)c], y1 = h->data[(*k + 1) * nch + (size_t)c];
+    if (t <= t0 || t1 <= t0) return y0;
+    return y0 + (y1 - y0) * (t - t0) / (t1 - t0);
+}
+
+/* The mean over the channels of (RMS(model - measured) / measured range)^2, the model
+ * resampled onto the measured samples' times. */
+static double history_residual(const struct calib_target *t, const struct drop_history *model)
+{
+    const struct drop_history *m = t->history;
+    double sum = 0.0;
+    int used = 0;
+    for (int i = 0; i < t->nchannels; i++) {
+        int c = t->channels[i];
+        if (c >= m->nch || c >= model->nch || m->n == 0 || model->n == 0) continue;
+        double lo = INFINITY, hi = -INFINITY, sq = 0.0;
+        size_t k = 0, n = 0;
+        for (size_t j = 0; j < m->n; j++) {
+            double y = m->data[j * (size_t)m->nch + (size_t)c];
+            double tj = m->data[j * (size_t)m->nch + DROP_CH_TIME];
+            if (!isfinite(y)) continue;
+            double e = sample_at(model, c, tj, &k) - y;
+            sq += e * e;
+            n++;
+            lo = fmin(lo, y);
+            hi = fmax(hi, y);
+        }
+        if (n == 0 || !(hi > lo)) continue;
+        double rel = sqrt(sq / (double)n) / (hi - lo);
+        sum += rel * rel;
+        used++;
+    }
+    return used ? sum / used : NAN;
 }
 
 /* sum over targets and metrics of w ((computed - measured) / measured)^2 */
@@ -65,6 +108,9 @@ static double objective_of(const struct calib_problem *pb, const double *compute
 {
     double sum = 0.0;
     for (int t = 0; t < pb->ntargets; t++) {
+        const struct calib_target *x = &pb->targets[t];
+        if (x->history)
+            sum += x->history_weight * computed[t * METRIC_COUNT + METRIC_HISTORY_RESIDUAL];
         for (int m = 0; m < METRIC_COUNT; m++) {
             double w = pb->weight[m], meas = pb->targets[t].measured[m];
             if (!(w > 0.0) || !isfinite(meas) || meas == 0.0) continue;
@@ -105,7 +151,11 @@ static void calib_job(void *ctx, const void *arg, struct metrics *out)
     char err[400];
     if (gear_check(&s->work, err, sizeof err) || (rig && rig_check(rig, err, sizeof err))) return;
     struct drop_result r;
-    if (run_model(pb, &s->work, rig, &pb->targets[a->target].condition, &r) == 0) *out = r.metrics;
+    const struct calib_target *t = &pb->targets[a->target];
+    if (run_model(pb, &s->work, rig, &t->condition, t->history != NULL, &r) == 0) {
+        *out = r.metrics;
+        if (t->history) out->v[METRIC_HISTORY_RESIDUAL] = history_residual(t, &r.history);
+    }
     drop_result_free(&r);
 }
 
@@ -174,11 +224,16 @@ int calib_check(struct calib_problem *p, char *err, size_t errlen)
         return -1;
     }
     int matched = 0;
-    for (int t = 0; t < p->ntargets; t++)
+    for (int t = 0; t < p->ntargets; t++) {
+        const struct calib_target *x = &p->targets[t];
+        if (x->history && x->nchannels > 0 && x->history_weight > 0.0) matched++;
         for (int m = 0; m < METRIC_COUNT; m++)
-            if (p->weight[m] > 0.0 && isfinite(p->targets[t].measured[m])) matched++;
+            if (p->weight[m] > 0.0 && m != METRIC_HISTORY_RESIDUAL && isfinite(x->measured[m]))
+                matched++;
+    }
     if (!matched) {
-        snprintf(err, errlen, "no weighted metric has a measured value to match");
+        snprintf(err, errlen,
+                 "no weighted metric has a measured value to match, and no measured history");
         return -1;
     }
     if (p->max_evaluations < 1) {

@@ -1,7 +1,9 @@
 /* calibrate: the parameters of a gear that make a model match measured figures, found with
  * NLopt's derivative-free bounded methods; the sensitivities of every matched figure to every
  * parameter at the optimum. The objective is the weighted sum of squared relative errors,
- * sum over targets and metrics of w_m ((computed - measured) / measured)^2. */
+ * sum over targets and metrics of w_m ((computed - measured) / measured)^2, plus, for a target
+ * with a measured time history, w_h times its history_residual: the mean over the matched
+ * channels of (RMS of model - measured at the measured samples / the measured range)^2. */
 #ifndef DROPTEST_CALIBRATE_H
 #define DROPTEST_CALIBRATE_H
 
@@ -18,9 +20,17 @@ struct calib_param {
     double final;        /* the calibrated value */
 };
 
+#define CALIB_MAX_CHANNELS 8
+
 struct calib_target {
     struct drop_condition condition;
     double measured[METRIC_COUNT]; /* NAN: not measured */
+    /* Optionally a measured time history (from touchdown, as the models' are) matched on the
+     * channels listed: the history_residual metric, weighted by history_weight. */
+    const struct drop_history *history;
+    int channels[CALIB_MAX_CHANNELS];
+    int nchannels;
+    double history_weight;
 };
 
 enum calib_status { CALIB_CONVERGED, CALIB_BUDGET, CALIB_FAILED };

@@ -32,6 +32,8 @@ const struct metric_info metric_info[METRIC_COUNT] = {
     [METRIC_END_TIME] = {"end_time", "s", "time the run ended"},
     [METRIC_LIFT_WORK] = {"lift_work", "J", "work of the lift to the max CG displacement"},
     [METRIC_REBOUND] = {"rebound", "1", "rebound: CG rise to tire lift-off / max CG displacement"},
+    [METRIC_HISTORY_RESIDUAL] = {"history_residual", "1",
+                                 "time-history misfit against the measured history"},
     [METRIC_RELEASE_HEIGHT] = {"release_height", "m", "release height above contact"},
     [METRIC_LIFT_CONTACT] = {"lift_contact", "N", "lift at tire contact"},
     [METRIC_LIFT_RISE_TIME] = {"lift_rise_time", "s", "lift rise time, contact to set-point"},

@@ -30,6 +30,7 @@ enum metric {
     METRIC_END_TIME,
     METRIC_LIFT_WORK,
     METRIC_REBOUND,
+    METRIC_HISTORY_RESIDUAL,
     /* the rig model's own (docs/metrics.md) */
     METRIC_RELEASE_HEIGHT,
     METRIC_LIFT_CONTACT,

@@ -876,15 +876,20 @@ static int put_target_figures(struct store *s, const struct store_calibration *c
     if (condition_id(s, &stored, mass, &cid, err, errlen)) return -1;
     for (int m = 0; m < METRIC_COUNT; m++) {
         double meas = c->targets[t].measured[m], comp = c->computed[t * METRIC_COUNT + m];
+        double w = c->weight[m];
         sqlite3_stmt *st;
-        if (isfinite(meas) && c->weight[m] > 0.0) {
+        if (m == METRIC_HISTORY_RESIDUAL && c->targets[t].history) {
+            meas = 0.0; /* a misfit: 0 is the match */
+            w = c->targets[t].history_weight;
+        }
+        if (isfinite(meas) && w > 0.0) {
             st = s->st[S_CAL_RESIDUAL];
             sqlite3_bind_int64(st, 1, cal);
             sqlite3_bind_int64(st, 2, cid);
             bind_text(st, 3, metric_info[m].key);
             sqlite3_bind_double(st, 4, meas);
             bind_real(st, 5, comp);
-            sqlite3_bind_double(st, 6, c->weight[m]);
+            sqlite3_bind_double(st, 6, w);
             bind_real(st, 7, meas != 0.0 ? fabs(comp - meas) / fabs(meas) : NAN);
             if (step_done(s, S_CAL_RESIDUAL, "storing a residual", err, errlen)) return -1;
         }

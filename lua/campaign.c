@@ -564,9 +564,13 @@ static const char *model_label(enum drop_model m)
                                     : "Theoretical simulation";
 }
 
-/* The measured figures of the source's runs in this campaign, as targets. */
-static int measured_targets(struct campaign *c, const char *source, struct calib_target *t,
-                            double *release, int max, int *n, char *err, size_t errlen)
+/* The measured figures of the source's runs in this campaign (those of the tag, when one is
+ * given), as targets; with channels, the runs' stored time histories too (into hist[], which
+ * the caller frees), where they have one. */
+static int measured_targets(struct campaign *c, const char *source, const char *tag,
+                            const int *channels, int nchannels, double history_weight,
+                            struct calib_target *t, struct drop_history *hist, double *release,
+                            int max, int *n, char *err, size_t errlen)
 {
     sqlite3 *db = store_db(c->host->store);
     sqlite3_stmt *st;
@@ -577,13 +581,15 @@ static int measured_targets(struct campaign *c, const char *source, struct calib
             "SELECT r.run_id, cd.sink_speed, cd.lift_ratio, cd.attitude, "
             "cd.horizontal_speed, cd.release_height FROM run r JOIN source s USING (source_id) "
             "JOIN condition cd USING (condition_id) WHERE r.campaign_id = ?1 "
-            "AND s.name = ?2 AND r.status = 'ok' ORDER BY cd.sink_speed, r.run_id",
+            "AND s.name = ?2 AND r.status = 'ok' AND (?3 IS NULL OR r.tag = ?3) "
+            "ORDER BY cd.sink_speed, r.run_id",
             -1, &st, NULL) != SQLITE_OK) {
         snprintf(err, errlen, "%s", sqlite3_errmsg(db));
         return -1;
     }
     sqlite3_bind_int64(st, 1, c->host->campaign_id);
     sqlite3_bind_text(st, 2, source, -1, SQLITE_TRANSIENT);
+    if (tag && *tag) sqlite3_bind_text(st, 3, tag, -1, SQLITE_TRANSIENT);
     *n = 0;
     while (sqlite3_step(st) == SQLITE_ROW && *n < max) {
         struct calib_target *x = &t[(*n)++];
@@ -600,6 +606,17 @@ static int measured_targets(struct campaign *c, const char *source, struct calib
                 return -1;
             }
             x->measured[m] = v;
+        }
+        if (nchannels > 0) {
+            int got;
+            char herr[512];
+            struct drop_history *h = &hist[*n - 1];
+            if (store_get_history(c->host->store, run, h, &got, herr, sizeof herr) == 0) {
+                x->history = h;
+                memcpy(x->channels, channels, (size_t)nchannels * sizeof *channels);
+                x->nchannels = nchannels;
+                x->history_weight = history_weight;
+            }
         }
     }
     sqlite3_finalize(st);
@@ -715,11 +732,34 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
 
     struct calib_target targets[CALIB_MAX_TARGETS];
     double release[CALIB_MAX_TARGETS];
-    char measured_source[128];
+    memset(targets, 0, sizeof targets); /* no measured history unless one is given */
+    char measured_source[128], tag[64];
+    struct drop_history histories[CALIB_MAX_TARGETS];
+    memset(histories, 0, sizeof histories);
+    int channels[CALIB_MAX_CHANNELS], nchannels = 0;
+    double history_weight = 1.0;
+    lua_getfield(L, t, "histories"); /* {channels..., weight = w} */
+    if (lua_istable(L, -1)) {
+        int m = (int)lua_rawlen(L, -1);
+        for (int i = 0; i < m && nchannels < CALIB_MAX_CHANNELS; i++) {
+            lua_rawgeti(L, -1, i + 1);
+            const char *name = lua_tostring(L, -1);
+            for (int k = 0; name && k < DROP_NCHANNELS; k++)
+                if (strcmp(name, drop_channels[k].name) == 0) channels[nchannels++] = k;
+            lua_pop(L, 1);
+        }
+        history_weight = field_number(L, -1, "weight", 1.0);
+    }
+    lua_pop(L, 1);
     if (*field_string(L, t, "measured", measured_source, sizeof measured_source)) {
-        if (measured_targets(c, measured_source, targets, release, CALIB_MAX_TARGETS, &p.ntargets,
-                             err, sizeof err))
+        int rc = measured_targets(c, measured_source, field_string(L, t, "tag", tag, sizeof tag),
+                                  channels, nchannels, history_weight, targets, histories, release,
+                                  CALIB_MAX_TARGETS, &p.ntargets, err, sizeof err);
+        if (rc) {
+            for (int i = 0; i < CALIB_MAX_TARGETS; i++)
+                free(histories[i].data);
             return script_error(c, "calibrate", err);
+        }
     } else {
         lua_getfield(L, t, "targets");
         p.ntargets = (int)lua_rawlen(L, -1);
@@ -760,6 +800,8 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     lua_pop(L, 1);
 
     if (calib_check(&p, err, sizeof err)) { /* refused before any run */
+        for (int i = 0; i < CALIB_MAX_TARGETS; i++)
+            free(histories[i].data);
         char what[200];
         snprintf(what, sizeof what, "calibration '%s'", name);
         return script_error(c, what, err);
@@ -811,6 +853,8 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     int64_t cal_id;
     int rc = store_put_calibration(c->host->store, &sc, &cal_id, NULL, err, sizeof err);
     free(log.rows);
+    for (int i = 0; i < CALIB_MAX_TARGETS; i++) /* the measured histories have served */
+        free(histories[i].data);
     if (rc) {
         calib_result_free(&r);
         return script_error(c, "storing the calibration", err);

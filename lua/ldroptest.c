@@ -549,6 +549,12 @@ static int l_is_gear(lua_State *L)
     return 1;
 }
 
+static int l_is_channel(lua_State *L)
+{
+    lua_pushboolean(L, lua_type(L, 1) == LUA_TSTRING && channel_index(lua_tostring(L, 1)) >= 0);
+    return 1;
+}
+
 static int l_is_model(lua_State *L)
 {
     enum drop_model m;
@@ -796,6 +802,7 @@ static const luaL_Reg core_functions[] = {
     {"rig_source", l_rig_source},
     {"is_rig", l_is_rig},
     {"is_model", l_is_model},
+    {"is_channel", l_is_channel},
     {"is_metric", l_is_metric},
     {"metric_unit", l_metric_unit},
     {"param", l_param},

@@ -39,7 +39,7 @@ static void truth_targets(const struct gear *g, struct calib_target t[2])
     o.keep_history = 0;
     for (int i = 0; i < 2; i++) {
         struct drop_result r;
-        t[i].condition = (struct drop_condition){.sink_speed = 4.0 + 2.0 * i, .lift_ratio = 1.0};
+        t[i] = (struct calib_target){.condition = {.sink_speed = 4.0 + 2.0 * i, .lift_ratio = 1.0}};
         if (drop_run(&truth, DROP_THEORETICAL, &t[i].condition, &o, &r)) fail_msg("%s", r.message);
         for (int m = 0; m < METRIC_COUNT; m++)
             t[i].measured[m] = NAN;
@@ -175,7 +175,7 @@ static void calibration_recovers_a_rig_parameter(void **state)
     o.keep_history = 0;
     for (int i = 0; i < 2; i++) {
         struct drop_result r;
-        t[i].condition = (struct drop_condition){.sink_speed = 5.0 + 2.0 * i, .lift_ratio = 1.0};
+        t[i] = (struct calib_target){.condition = {.sink_speed = 5.0 + 2.0 * i, .lift_ratio = 1.0}};
         if (drop_run_rig(&g, &truth, &t[i].condition, &o, &r)) fail_msg("%s", r.message);
         for (int m = 0; m < METRIC_COUNT; m++)
             t[i].measured[m] = NAN;
@@ -210,6 +210,51 @@ static void calibration_recovers_a_rig_parameter(void **state)
     gear_free(&g);
     rig_free(&rig);
     rig_free(&truth);
+}
+
+/* Whole time histories instead of figures: the stroke and tire force of a drop made with
+ * V0 = 0.0085 m3 give V0 back from 0.0079 m3. */
+static void calibration_on_time_histories_recovers_the_air_volume(void **state)
+{
+    (void)state;
+    struct gear g, truth;
+    char err[1024];
+    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(gear_copy(&truth, &g), 0);
+    truth.strut.air.volume = 0.0085;
+    struct drop_options o;
+    drop_options_default(&o);
+    o.duration = 0.4;
+    struct calib_target t = {.condition = {.sink_speed = 5.0, .lift_ratio = 1.0}};
+    struct drop_result measured;
+    if (drop_run(&truth, DROP_THEORETICAL, &t.condition, &o, &measured))
+        fail_msg("%s", measured.message);
+    for (int m = 0; m < METRIC_COUNT; m++)
+        t.measured[m] = NAN;
+    t.history = &measured.history;
+    t.channels[0] = DROP_CH_STROKE;
+    t.channels[1] = DROP_CH_TIRE_FORCE;
+    t.nchannels = 2;
+    t.history_weight = 1.0;
+    struct calib_param param = {.path = "strut.air.volume", .lower = 0.0079, .upper = 0.0100};
+    struct calib_problem p = {.gear = &g,
+                              .params = &param,
+                              .nparams = 1,
+                              .targets = &t,
+                              .ntargets = 1,
+                              .max_evaluations = 100,
+                              .xtol = 1e-7};
+    p.options = o;
+    if (calib_check(&p, err, sizeof err)) fail_msg("%s", err);
+    struct calib_result r;
+    if (calib_run(&p, &r)) fail_msg("%s", r.message);
+    assert_rel(param.final, 0.0085, 0.005);
+    /* the misfit at the truth is that of the samples' interpolation: small */
+    assert_true(r.computed[METRIC_HISTORY_RESIDUAL] < 1e-6);
+    calib_result_free(&r);
+    drop_result_free(&measured);
+    gear_free(&truth);
+    gear_free(&g);
 }
 
 static void orifice_problem(struct orifice_problem *p, const struct gear *g,
@@ -292,6 +337,7 @@ int main(void)
         cmocka_unit_test(bounds_without_a_valid_gear_are_refused_before_any_run),
         cmocka_unit_test(the_optimum_never_violates_its_constraints),
         cmocka_unit_test(calibration_recovers_a_rig_parameter),
+        cmocka_unit_test(calibration_on_time_histories_recovers_the_air_volume),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -549,9 +549,9 @@ end
 -- metrics = {name = weight, ...} (default the Tables 3-4 five, weight 1), method = "bobyqa",
 -- max_evaluations = 200, xtol = 1e-4, predict = {conditions}, label = "...", rtol = 1e-6}.
 local calibrate_fields = {name = true, gear = true, model = true, rig = true, parameters = true,
-                          measured = true, targets = true, metrics = true, method = true,
-                          max_evaluations = true, xtol = true, predict = true, label = true,
-                          rtol = true}
+                          measured = true, tag = true, histories = true, targets = true,
+                          metrics = true, method = true, max_evaluations = true, xtol = true,
+                          predict = true, label = true, rtol = true}
 local tables34 = {"max_cg_displacement", "max_stroke", "max_tire_force", "system_energy",
                   "strut_energy"}
 function M.calibrate(t)
@@ -609,9 +609,19 @@ function M.calibrate(t)
     for _, name in ipairs(tables34) do metrics[name] = 1 end
   end
   for i, c in ipairs(t.predict or {}) do check_condition(c, "droptest.calibrate: predict[" .. i .. "]") end
+  if t.histories ~= nil then
+    if t.measured == nil then fail(2, "droptest.calibrate: histories are of the measured runs: give measured = 'source'") end
+    if type(t.histories) ~= "table" or #t.histories == 0 then
+      fail(2, "droptest.calibrate: histories = {'channel', ..., weight = w}")
+    end
+    for _, ch in ipairs(t.histories) do
+      if not core.is_channel(ch) then fail(2, "droptest.calibrate: histories: unknown channel '%s'", tostring(ch)) end
+    end
+  end
   plan.calibrations[#plan.calibrations + 1] = {
     name = t.name, gear = t.gear, rig = t.rig, model = model, parameters = params,
-    measured = t.measured, targets = targets, metrics = metrics, method = t.method,
+    measured = t.measured, tag = t.tag, histories = t.histories, targets = targets,
+    metrics = metrics, method = t.method,
     max_evaluations = t.max_evaluations, xtol = t.xtol, predict = t.predict, label = t.label,
     rtol = t.rtol}
 end
