@@ -1043,6 +1043,24 @@ static int carry_out_design(struct campaign *c, int t, int index)
     return 0;
 }
 
+/* Whether this campaign already holds the calibration or design of that name (a resumed
+ * campaign keeps it, as it keeps finished runs). 1 yes, 0 no, -1 error. */
+static int already_done(struct campaign *c, int design, const char *name)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(c->host->store),
+                           design
+                               ? "SELECT 1 FROM orifice_design WHERE campaign_id = ?1 AND name = ?2"
+                               : "SELECT 1 FROM calibration WHERE campaign_id = ?1 AND name = ?2",
+                           -1, &st, NULL) != SQLITE_OK)
+        return -1;
+    sqlite3_bind_int64(st, 1, c->host->campaign_id);
+    sqlite3_bind_text(st, 2, name, -1, SQLITE_TRANSIENT);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW ? 1 : rc == SQLITE_DONE ? 0 : -1;
+}
+
 static int carry_out_calibrations(struct campaign *c)
 {
     lua_State *L = c->L;
@@ -1054,6 +1072,14 @@ static int carry_out_calibrations(struct campaign *c)
         lua_getfield(L, t, "design");
         int design = lua_toboolean(L, -1);
         lua_pop(L, 1);
+        char name[128];
+        int done = already_done(c, design, field_string(L, t, "name", name, sizeof name));
+        if (done < 0) return script_error(c, "calibrate", sqlite3_errmsg(store_db(c->host->store)));
+        if (done) {
+            printf("%s %s: kept from before\n", design ? "orifice design" : "calibration", name);
+            lua_pop(L, 1);
+            continue;
+        }
         if ((design ? carry_out_design(c, t, i) : carry_out_calibration(c, t, i))) return -1;
         lua_pop(L, 1);
     }

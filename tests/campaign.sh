@@ -136,6 +136,8 @@ expect calibrate-history-value 0 '^0\.008(49|50|51)' -- q "$tmp/calh.db" "SELECT
 expect calibrate-history-residual 0 '^history_residual\|0\.0\|' -- q "$tmp/calh.db" "SELECT metric, measured, computed FROM calibration_residual"
 printf 'local dt = require "droptest"\nlocal g = dt.gear "gear.lua"\ndt.calibrate { name = "x", gear = g, measured = "measured", histories = {"speed"}, parameters = {{"strut.air.volume", 0.008, 0.01}} }\n' > "$tmp/cal_channel.lua"
 expect calibrate-bad-channel 2 "cal_channel.lua:3: droptest.calibrate: histories: unknown channel 'speed'" -- "$bin" run "$tmp/cal_channel.lua" --db "$tmp/calc.db"
+expect calibrate-resume 0 'calibration Table 3 drop test: kept from before' -- bash -c "'$bin' run '$camp/paper_calibrate.lua' --db '$tmp/calr.db' >/dev/null; sqlite3 '$tmp/calr.db' \"UPDATE campaign SET status = 'interrupted'\"; '$bin' run '$camp/paper_calibrate.lua' --db '$tmp/calr.db' --resume"
+expect calibrate-resume-once 0 '^1\|4$' -- q "$tmp/calr.db" "SELECT (SELECT count(*) FROM calibration), (SELECT count(*) FROM run r JOIN source s USING (source_id) WHERE s.name LIKE 'calibrated:%')"
 # orifice design: the design holds its limits at every condition, and is stored with them
 expect design 0 'orifice design pin 4-7 m/s: converged in [0-9]+ evaluations: mean strut efficiency 0\.8[0-9]+ \(from 0\.8179\)' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od.db"
 expect design-criteria 0 'criteria: 12 passed, 0 failed' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od2.db"
