@@ -23,6 +23,7 @@ struct pool {
     size_t arg_size;
     batch_job job; /* a batch of one runs here: the pipes would only slow it */
     void *ctx;
+    void (*sigpipe)(int); /* the handler before: a lost worker must not kill us by SIGPIPE */
 };
 
 int pool_default_jobs(void)
@@ -84,6 +85,7 @@ static void pool_close(void *handle)
     for (int i = 0; i < p->n; i++)
         while (waitpid(p->w[i].pid, NULL, 0) < 0 && errno == EINTR) {
         }
+    signal(SIGPIPE, p->sigpipe);
     free(p);
 }
 
@@ -131,6 +133,7 @@ static void *pool_open(void *factory, batch_job job, void *ctx, size_t arg_size)
         free(p);
         return NULL; /* no worker: the jobs run in turn */
     }
+    p->sigpipe = signal(SIGPIPE, SIG_IGN); /* a write to a lost worker fails, and is said */
     return p;
 }
 
