@@ -385,6 +385,10 @@ static void record_contact(struct rigm *m, double t, const double *y)
     mt->v[METRIC_TIME_CONTACT] = t;
     mt->v[METRIC_SINK_SPEED_CONTACT] = e.ddelta;
     mt->v[METRIC_LIFT_CONTACT] = e.lift;
+    if (m->setpoint > 0.0 && e.lift >= m->setpoint) { /* the caps were met before: risen */
+        m->risen = 1;
+        mt->v[METRIC_LIFT_RISE_TIME] = 0.0;
+    }
 }
 
 static int on_event(void *model, struct solver *sv, double t, const double *y_in, const double *q,

@@ -64,9 +64,9 @@ if [ -z "$chromium" ]; then
   echo "FAIL browser: chromium is not installed (make test installs it)"
 else
   # headless, as root needs --no-sandbox; a window tall enough for the whole report
-  "$chromium" --headless --no-sandbox --disable-gpu --hide-scrollbars --window-size=1280,12000 \
+  "$chromium" --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --hide-scrollbars --window-size=1280,12000 \
     --screenshot="$tmp/shot.png" "file://$html" >/dev/null 2>&1
-  "$chromium" --headless --no-sandbox --disable-gpu --dump-dom "file://$html" 2>/dev/null >"$tmp/dom.html"
+  "$chromium" --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --dump-dom "file://$html" 2>/dev/null >"$tmp/dom.html"
   # the browser parsed the tables and the images
   expect dom-tables 0 '^4$' -- grep -c '<table class="table34">' "$tmp/dom.html"
   expect dom-figures 0 '^9$' -- grep -o '<img src="data:image/svg+xml' "$tmp/dom.html" -c
