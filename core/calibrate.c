@@ -129,6 +129,7 @@ struct search {
     double *p, *computed;
     int evaluations;
     struct batch *batch;
+    nlopt_opt opt;
 };
 
 /* A job: the gear at the parameters p, parameter `shift` (or none, -1) moved to `value`, run
@@ -204,6 +205,7 @@ static double nlopt_objective(unsigned n, const double *x, double *grad, void *d
     if (!isfinite(f)) f = PENALTY;
     s->evaluations++;
     if (pb->on_evaluation) pb->on_evaluation(pb->user, s->evaluations, f, s->p);
+    if (pb->stop && pb->stop(pb->stop_user)) nlopt_force_stop(s->opt); /* Ctrl-C: the last */
     return f;
 }
 
@@ -395,6 +397,7 @@ int calib_run(const struct calib_problem *pb, struct calib_result *r)
     }
     r->start_objective = objective_of(pb, s.computed);
     opt = nlopt_create((nlopt_algorithm)algorithm, (unsigned)n);
+    s.opt = opt;
     if (!opt || nlopt_set_min_objective(opt, nlopt_objective, &s) < 0 ||
         nlopt_set_lower_bounds(opt, lb) < 0 || nlopt_set_upper_bounds(opt, ub) < 0 ||
         nlopt_set_xtol_rel(opt, pb->xtol > 0.0 ? pb->xtol : 1e-4) < 0 ||
@@ -406,7 +409,7 @@ int calib_run(const struct calib_problem *pb, struct calib_result *r)
     double best;
     nlopt_result res = nlopt_optimize(opt, x, &best);
     r->evaluations = s.evaluations;
-    if (res < 0) {
+    if (res < 0 && res != NLOPT_FORCED_STOP) {
         snprintf(r->message, sizeof r->message, "NLopt failed (%d) after %d evaluations", (int)res,
                  s.evaluations);
         goto out;
@@ -427,7 +430,12 @@ int calib_run(const struct calib_problem *pb, struct calib_result *r)
     r->rig = s.rig;
     r->has_rig = s.has_rig;
     s.has_rig = 0;
-    if (res == NLOPT_MAXEVAL_REACHED) {
+    if (res == NLOPT_FORCED_STOP) {
+        r->status = CALIB_STOPPED;
+        snprintf(r->message, sizeof r->message,
+                 "interrupted after %d evaluations, objective %.4g (from %.4g), not converged",
+                 s.evaluations, r->final_objective, r->start_objective);
+    } else if (res == NLOPT_MAXEVAL_REACHED) {
         r->status = CALIB_BUDGET;
         snprintf(r->message, sizeof r->message,
                  "stopped at its budget of %d evaluations, objective %.4g (from %.4g), not "

@@ -33,7 +33,7 @@ struct calib_target {
     double history_weight;
 };
 
-enum calib_status { CALIB_CONVERGED, CALIB_BUDGET, CALIB_FAILED };
+enum calib_status { CALIB_CONVERGED, CALIB_BUDGET, CALIB_FAILED, CALIB_STOPPED };
 
 struct calib_problem {
     const struct gear *gear; /* the starting gear */
@@ -49,6 +49,10 @@ struct calib_problem {
     double xtol;                 /* relative change of the parameters that ends the search */
     struct drop_options options;
     const struct batch_runner *runner; /* where the independent runs go; NULL: in turn */
+    /* May be NULL; when it returns non-zero (an interrupt) the search stops after the
+     * evaluation under way: status CALIB_STOPPED, its best point kept. */
+    int (*stop)(void *stop_user);
+    void *stop_user;
     /* Called after each evaluation (may be NULL): its number from 1, the objective, the
      * parameters. */
     void (*on_evaluation)(void *user, int k, double objective, const double *x);

@@ -529,7 +529,7 @@ static int run_twomass(const struct gear *g, double m1, double m2, double lift,
     mt->v[METRIC_ENERGY_RESIDUAL] = run.max_error / eref;
     /* the sprung mass's rise from its maximum displacement to the tire's lift-off (or to the
      * run's end when the tire stays on), over that maximum */
-    if (d > 0.0) mt->v[METRIC_REBOUND] = (d - (run.lifted_off ? run.cg_liftoff : run.cg_last)) / d;
+    mt->v[METRIC_REBOUND] = metrics_rebound(d, run.lifted_off ? run.cg_liftoff : run.cg_last);
     metrics_finish(mt, (g->sprung_mass + g->unsprung_mass) * DROP_G);
     return 0;
 fail:

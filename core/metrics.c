@@ -83,6 +83,11 @@ void metrics_finish(struct metrics *m, double weight)
     v[METRIC_LOAD_FACTOR] = v[METRIC_MAX_TIRE_FORCE] / weight;
 }
 
+double metrics_rebound(double d, double cg)
+{
+    return d > 0.0 ? (d - cg) / d : NAN;
+}
+
 int metrics_find(const char *key)
 {
     for (int i = 0; i < METRIC_COUNT; i++)

@@ -72,6 +72,11 @@ int metrics_peak(struct metrics *m, enum metric which, enum metric at, double va
 /* Efficiencies and load factor from the peaks and energies; weight in N. */
 void metrics_finish(struct metrics *m, double weight);
 
+/* The rebound metric: the sprung mass's rise from its maximum displacement d (m) to cg (m, its
+ * displacement when the tire leaves the platform, or at the run's end), over d; NAN without
+ * a positive d. */
+double metrics_rebound(double d, double cg);
+
 /* The metric with that key, or -1. */
 int metrics_find(const char *key);
 

@@ -19,6 +19,7 @@ struct design {
     double best_x[ORIFICE_MAX_PIN + 1], best;
     int have_best;
     struct batch *batch;
+    nlopt_opt opt;
 };
 
 /* A job: the design x, run at condition `condition`. */
@@ -133,6 +134,7 @@ static double objective(unsigned n, const double *x, double *grad, void *data)
     (void)grad; /* COBYLA: derivative-free */
     struct design *d = data;
     evaluate(d, x);
+    if (d->pb->stop && d->pb->stop(d->pb->stop_user)) nlopt_force_stop(d->opt); /* Ctrl-C */
     return d->objective;
 }
 
@@ -273,6 +275,7 @@ int orifice_run(const struct orifice_problem *p, struct orifice_result *r)
     margins(&d, r->start_margin);
     r->start_feasible = d.have_best;
     nlopt_opt opt = nlopt_create(NLOPT_LN_COBYLA, (unsigned)d.n);
+    d.opt = opt;
     int rc = -1;
     if (!opt || nlopt_set_min_objective(opt, objective, &d) < 0 ||
         nlopt_set_lower_bounds(opt, lb) < 0 || nlopt_set_upper_bounds(opt, ub) < 0 ||
@@ -288,6 +291,7 @@ int orifice_run(const struct orifice_problem *p, struct orifice_result *r)
     nlopt_result res = nlopt_optimize(opt, x, &f);
     r->evaluations = d.evaluations;
     r->converged = res > 0 && res != NLOPT_MAXEVAL_REACHED;
+    r->stopped = res == NLOPT_FORCED_STOP;
     if (!d.have_best) { /* no feasible design seen: the constraints cannot all hold */
         snprintf(r->message, sizeof r->message,
                  "no design within the constraints in %d evaluations (the starting one's "
@@ -307,7 +311,10 @@ int orifice_run(const struct orifice_problem *p, struct orifice_result *r)
     r->final_objective = p->goal == ORIFICE_EFFICIENCY ? -d.objective : d.objective;
     margins(&d, r->final_margin);
     snprintf(r->message, sizeof r->message, "%s in %d evaluations: %s %.4g (from %.4g)",
-             r->converged ? "converged" : "stopped at its budget", d.evaluations,
+             r->converged ? "converged"
+             : r->stopped ? "interrupted"
+                          : "stopped at its budget",
+             d.evaluations,
              p->goal == ORIFICE_EFFICIENCY ? "mean strut efficiency" : "largest load factor",
              r->final_objective, r->start_objective);
     r->gear = d.work;

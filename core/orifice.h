@@ -40,11 +40,14 @@ struct orifice_problem {
     double xtol;
     struct drop_options options;
     const struct batch_runner *runner; /* where the conditions' runs go; NULL: in turn */
+    int (*stop)(void *stop_user);      /* as calib_problem's: non-zero stops the search */
+    void *stop_user;
 };
 
 struct orifice_result {
     int feasible;  /* a design within the constraints was found */
     int converged; /* the search ended by its tolerance, not its budget */
+    int stopped;   /* interrupted (stop) */
     char message[512];
     int evaluations;
     double start_objective, final_objective; /* the goal's figure: mean efficiency, or the

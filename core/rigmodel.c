@@ -86,7 +86,9 @@ struct rigm {
     int horizontal; /* a horizontal speed, a pre-spin or an attitude: the wheel is dragged */
     /* modes, changed only at restarts */
     int on_ground, pad_contact, locked, spinning, impact, risen;
-    int contact; /* the first contact has happened */
+    int contact;    /* the first contact has happened */
+    int lifted_off; /* the tire has left the platform after the maximum CG displacement */
+    double cg_liftoff, cg_last; /* m: the basket's displacement then, and at the last sample */
     double t_contact;
     double stop_loss; /* J, lost when the piston lands on its top stop */
     double e0, max_error;
@@ -306,6 +308,7 @@ static int sample(void *model, double t, const double *y, const double *q)
     double err = fabs(energy(m, y, q, &e) - m->e0);
     if (err > m->max_error) m->max_error = err;
     memcpy(m->q_end, q, sizeof m->q_end);
+    m->cg_last = y[YC];
     if (m->contact) record_max_cg(m, y[YC], t, q);
     record_peaks(m, t, y, &e);
 
@@ -403,6 +406,11 @@ static int on_event(void *model, struct solver *sv, double t, const double *y_in
     int restart = rt[R_CONTACT] || rt[R_TOPOUT] || rt[R_BOTTOMOUT] || rt[R_PAD] || rt[R_PAD_PULL] ||
                   rt[R_UNLOCK] || rt[R_RELOCK] || rt[R_ACT_BOTTOM];
     if (rt[R_CONTACT] > 0 && !m->contact) record_contact(m, t, y);
+    if (rt[R_CONTACT] < 0 && m->contact && !m->lifted_off &&
+        isfinite(mt->v[METRIC_TIME_MAX_CG_DISPLACEMENT])) {
+        m->lifted_off = 1; /* the first lift-off after the compression: the rebound */
+        m->cg_liftoff = y[YC];
+    }
     if (m->contact) {
         record_peaks(m, t, y, &e);
         if (rt[R_CG_VELOCITY] < 0) {
@@ -551,6 +559,7 @@ int drop_run_rig(const struct gear *g, const struct rig *rig, const struct drop_
     double vc = mt->v[METRIC_SINK_SPEED_CONTACT], d = mt->v[METRIC_MAX_CG_DISPLACEMENT];
     double eref = 0.5 * (m.m_c + m.m_u) * vc * vc + (m.m_c + m.m_u) * DROP_G * fmax(fabs(d), 1e-3);
     mt->v[METRIC_ENERGY_RESIDUAL] = m.max_error / eref;
+    mt->v[METRIC_REBOUND] = metrics_rebound(d, m.lifted_off ? m.cg_liftoff : m.cg_last);
     metrics_finish(mt, m.weight);
     return 0;
 fail:

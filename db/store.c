@@ -68,9 +68,9 @@ static const char *const stmt_sql[S_COUNT] = {
                         "start_objective, final_objective, stroke_limit, load_factor_limit, "
                         "rebound_limit, start_stroke_margin, start_load_factor_margin, "
                         "start_rebound_margin, stroke_margin, load_factor_margin, "
-                        "rebound_margin, started_at, wall_time) VALUES (?1, ?2, ?3, ?4, ?5, "
-                        "?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, "
-                        "?21, ?22)",
+                        "rebound_margin, started_at, wall_time, stopped) VALUES (?1, ?2, ?3, ?4, "
+                        "?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, "
+                        "?20, ?21, ?22, ?23)",
     [S_CAL_PARAM] = "INSERT INTO calibration_parameter (calibration_id, position, path, lower, "
                     "upper, start, final) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
     [S_CAL_ITERATION] = "INSERT INTO calibration_iteration (calibration_id, evaluation, "
@@ -1010,6 +1010,7 @@ int store_put_design(struct store *s, const struct store_design *d, int64_t *id,
     }
     bind_text(st, 21, when);
     bind_real(st, 22, d->wall_time);
+    sqlite3_bind_int(st, 23, r->stopped);
     if (step_done(s, S_DESIGN_INSERT, "storing the orifice design", err, errlen)) goto fail;
     int64_t did = sqlite3_last_insert_rowid(s->db);
     if (commit(s, err, errlen)) goto fail;

@@ -556,6 +556,13 @@ static int carry_out_run(struct campaign *c, int t, int index)
 
 /* ---- calibrations ---------------------------------------------------------------------- */
 
+/* An interrupt (Ctrl-C, SIGTERM) stops a calibration's or design's search. */
+static int interrupted(void *user)
+{
+    const struct campaign *c = user;
+    return *c->interrupted != 0;
+}
+
 /* The label a model's runs have in the reports (db/migrations/001_initial.sql). */
 static const char *model_label(enum drop_model m)
 {
@@ -715,6 +722,8 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     struct batch_runner runner;
     pool_runner(&runner, &pool);
     p.runner = &runner;
+    p.stop = interrupted;
+    p.stop_user = c;
 
     struct calib_param params[32];
     lua_getfield(L, t, "parameters");
@@ -823,7 +832,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
                         params[i].final);
     if (r.status != CALIB_FAILED)
         snprintf(r.gear.name, sizeof r.gear.name, "%.80s [calibrated: %.30s]", g->g.name, name);
-    static const char *const status[] = {"converged", "budget", "failed"};
+    static const char *const status[] = {"converged", "budget", "failed", "stopped"};
     struct store_calibration sc = {.campaign_id = c->host->campaign_id,
                                    .name = name,
                                    .model = drop_model_name(p.model),
@@ -863,10 +872,10 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     for (int i = 0; i < p.nparams; i++)
         printf("  %-28s %12.6g -> %12.6g   [%g, %g]\n", params[i].path, params[i].start,
                params[i].final, params[i].lower, params[i].upper);
-    if (r.status == CALIB_FAILED) {
-        c->failed++;
+    if (r.status == CALIB_FAILED || r.status == CALIB_STOPPED) {
+        c->failed += r.status == CALIB_FAILED;
         calib_result_free(&r);
-        return 0;
+        return 0; /* an interrupted one is stored as stopped; the campaign ends interrupted */
     }
 
     /* the calibrated model as a source of its own, at the calibration's conditions and at
@@ -951,6 +960,8 @@ static int carry_out_design(struct campaign *c, int t, int index)
     struct batch_runner runner;
     pool_runner(&runner, &pool);
     p.runner = &runner;
+    p.stop = interrupted;
+    p.stop_user = c;
     struct drop_condition conds[ORIFICE_MAX_CONDITIONS];
     double release[ORIFICE_MAX_CONDITIONS];
     lua_getfield(L, t, "conditions");
@@ -1017,7 +1028,7 @@ static int carry_out_design(struct campaign *c, int t, int index)
                1e6 * o->main.pin.y[i]);
     if (r.feasible && !o->main.pin.n) printf("  main orifice %10.4g mm2\n", 1e6 * o->main.area);
     if (r.feasible && p.rebound) printf("  rebound orifice %10.4g mm2\n", 1e6 * o->rebound_orifice);
-    if (!r.feasible) {
+    if (!r.feasible || r.stopped) {
         orifice_result_free(&r);
         return 0;
     }
@@ -1043,15 +1054,17 @@ static int carry_out_design(struct campaign *c, int t, int index)
     return 0;
 }
 
-/* Whether this campaign already holds the calibration or design of that name (a resumed
- * campaign keeps it, as it keeps finished runs). 1 yes, 0 no, -1 error. */
+/* Whether this campaign already holds the calibration or design of that name, finished (a
+ * resumed campaign keeps it, as it keeps finished runs; an interrupted one is searched again).
+ * 1 yes, 0 no, -1 error. */
 static int already_done(struct campaign *c, int design, const char *name)
 {
     sqlite3_stmt *st;
     if (sqlite3_prepare_v2(store_db(c->host->store),
-                           design
-                               ? "SELECT 1 FROM orifice_design WHERE campaign_id = ?1 AND name = ?2"
-                               : "SELECT 1 FROM calibration WHERE campaign_id = ?1 AND name = ?2",
+                           design ? "SELECT 1 FROM orifice_design WHERE campaign_id = ?1 "
+                                    "AND name = ?2 AND NOT stopped"
+                                  : "SELECT 1 FROM calibration WHERE campaign_id = ?1 "
+                                    "AND name = ?2 AND status <> 'stopped'",
                            -1, &st, NULL) != SQLITE_OK)
         return -1;
     sqlite3_bind_int64(st, 1, c->host->campaign_id);
@@ -1081,6 +1094,7 @@ static int carry_out_calibrations(struct campaign *c)
             continue;
         }
         if ((design ? carry_out_design(c, t, i) : carry_out_calibration(c, t, i))) return -1;
+        if (*c->interrupted) return 0; /* stored as stopped; the campaign ends interrupted */
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
@@ -1350,7 +1364,12 @@ static int execute(struct campaign *c)
         snprintf(c->message, sizeof c->message, "interrupted after %d of %d runs", c->runs, total);
         return CAMPAIGN_INTERRUPTED;
     }
-    if (carry_out_calibrations(c) || compare_and_judge(c)) return CAMPAIGN_SCRIPT_ERROR;
+    if (carry_out_calibrations(c)) return CAMPAIGN_SCRIPT_ERROR;
+    if (*c->interrupted) {
+        snprintf(c->message, sizeof c->message, "interrupted in a calibration or design");
+        return CAMPAIGN_INTERRUPTED;
+    }
+    if (compare_and_judge(c)) return CAMPAIGN_SCRIPT_ERROR;
 
     /* on_finish(summary) */
     count_verdicts(c);

@@ -138,6 +138,28 @@ printf 'local dt = require "droptest"\nlocal g = dt.gear "gear.lua"\ndt.calibrat
 expect calibrate-bad-channel 2 "cal_channel.lua:3: droptest.calibrate: histories: unknown channel 'speed'" -- "$bin" run "$tmp/cal_channel.lua" --db "$tmp/calc.db"
 expect calibrate-resume 0 'calibration Table 3 drop test: kept from before' -- bash -c "'$bin' run '$camp/paper_calibrate.lua' --db '$tmp/calr.db' >/dev/null; sqlite3 '$tmp/calr.db' \"UPDATE campaign SET status = 'interrupted'\"; '$bin' run '$camp/paper_calibrate.lua' --db '$tmp/calr.db' --resume"
 expect calibrate-resume-once 0 '^1\|4$' -- q "$tmp/calr.db" "SELECT (SELECT count(*) FROM calibration), (SELECT count(*) FROM run r JOIN source s USING (source_id) WHERE s.name LIKE 'calibrated:%')"
+# Ctrl-C inside a long calibration: it stops after the evaluation under way, is stored as
+# stopped, the campaign as interrupted (130), and --resume searches it again
+cp "$lua/gear.lua" "$tmp/gear.lua"
+cat > "$tmp/long.lua" <<'LUA'
+local dt = require "droptest"
+local g = dt.gear "gear.lua"
+local targets = {}
+for i = 1, 32 do
+  targets[i] = {condition = dt.condition{sink_speed = 3 + i * 0.1},
+                figures = {max_stroke = 0.30, max_tire_force = 1e5}}  -- out of reach: no end
+end
+dt.calibrate { name = "long", gear = g, xtol = 1e-12, max_evaluations = tonumber(dt.param("budget", "100000")),
+  targets = targets, parameters = {{"strut.air.volume", 0.008, 0.012}, {"strut.oil.main.cd", 0.5, 0.95},
+                                   {"tire.scale", 0.5, 1.5}} }
+LUA
+"$bin" run "$tmp/long.lua" --db "$tmp/long.db" --jobs 1 >/dev/null 2>&1 &
+sleep 0.5
+kill -INT $!
+wait $!
+expect calibrate-sigint 0 '^130$' -- echo $?
+expect calibrate-sigint-stored 0 '^stopped\|interrupted$' -- q "$tmp/long.db" "SELECT c.status, p.status FROM calibration c JOIN campaign p USING (campaign_id)"
+expect calibrate-sigint-resume 0 'calibration long: stopped at its budget of 3 evaluations' -- "$bin" run "$tmp/long.lua" --db "$tmp/long.db" --resume --param budget=3
 # orifice design: the design holds its limits at every condition, and is stored with them
 expect design 0 'orifice design pin 4-7 m/s: converged in [0-9]+ evaluations: mean strut efficiency 0\.8[0-9]+ \(from 0\.8179\)' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od.db"
 expect design-criteria 0 'criteria: 12 passed, 0 failed' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od2.db"

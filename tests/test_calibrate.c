@@ -130,6 +130,48 @@ static void a_calibration_that_cannot_converge_stops_at_its_budget(void **state)
     gear_free(&g);
 }
 
+static int evaluations_seen;
+
+static void count_evaluation(void *user, int k, double objective, const double *x)
+{
+    (void)user;
+    (void)objective;
+    (void)x;
+    evaluations_seen = k;
+}
+
+/* an interrupt arriving during the fifth evaluation */
+static int stop_after_five(void *user)
+{
+    (void)user;
+    return evaluations_seen >= 5;
+}
+
+static void an_interrupt_stops_the_search_after_the_evaluation_under_way(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
+    struct calib_target t[2];
+    truth_targets(&g, t);
+    struct calib_param params[2];
+    struct calib_problem p;
+    problem(&p, &g, params, t);
+    p.on_evaluation = count_evaluation;
+    p.stop = stop_after_five;
+    evaluations_seen = 0;
+    if (calib_check(&p, err, sizeof err)) fail_msg("%s", err);
+    struct calib_result r;
+    if (calib_run(&p, &r)) fail_msg("%s", r.message);
+    assert_int_equal(r.status, CALIB_STOPPED);
+    assert_int_equal(r.evaluations, 5);
+    assert_non_null(strstr(r.message, "interrupted after 5 evaluations"));
+    assert_true(r.final_objective <= r.start_objective); /* the best point so far is kept */
+    calib_result_free(&r);
+    gear_free(&g);
+}
+
 static void bounds_without_a_valid_gear_are_refused_before_any_run(void **state)
 {
     (void)state;
@@ -334,6 +376,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(calibration_recovers_known_parameters),
         cmocka_unit_test(a_calibration_that_cannot_converge_stops_at_its_budget),
+        cmocka_unit_test(an_interrupt_stops_the_search_after_the_evaluation_under_way),
         cmocka_unit_test(bounds_without_a_valid_gear_are_refused_before_any_run),
         cmocka_unit_test(the_optimum_never_violates_its_constraints),
         cmocka_unit_test(calibration_recovers_a_rig_parameter),

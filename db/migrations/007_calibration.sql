@@ -9,7 +9,8 @@ CREATE TABLE calibration (
     method             TEXT NOT NULL,          -- NLopt's method: bobyqa, neldermead, ...
     gear_id            INTEGER NOT NULL REFERENCES gear (gear_id),  -- the starting gear
     calibrated_gear_id INTEGER REFERENCES gear (gear_id),           -- NULL when it failed
-    status             TEXT NOT NULL CHECK (status IN ('converged', 'budget', 'failed')),
+    status             TEXT NOT NULL
+                       CHECK (status IN ('converged', 'budget', 'stopped', 'failed')),
     message            TEXT NOT NULL,
     evaluations        INTEGER NOT NULL CHECK (evaluations >= 0),   -- of the search
     max_evaluations    INTEGER NOT NULL CHECK (max_evaluations > 0),
@@ -79,6 +80,7 @@ CREATE TABLE orifice_design (
     designed_gear_id       INTEGER REFERENCES gear (gear_id),  -- NULL: no feasible design
     feasible               INTEGER NOT NULL CHECK (feasible IN (0, 1)),
     converged              INTEGER NOT NULL CHECK (converged IN (0, 1)),
+    stopped                INTEGER NOT NULL DEFAULT 0 CHECK (stopped IN (0, 1)),  -- interrupted
     message                TEXT NOT NULL,
     evaluations            INTEGER NOT NULL CHECK (evaluations >= 0),
     start_objective        REAL,  -- mean strut efficiency, or largest load factor
