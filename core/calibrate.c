@@ -16,7 +16,7 @@ static const struct {
     {"cobyla", NLOPT_LN_COBYLA},
 };
 
-int calib_method_parse(const char *name, int *out)
+int calibrate_method_parse(const char *name, int *out)
 {
     for (size_t i = 0; i < sizeof methods / sizeof methods[0]; i++) {
         if (strcmp(name, methods[i].name) == 0) {
@@ -43,7 +43,7 @@ static int get_param(const struct gear *g, const struct rig *rig, const char *pa
     return gear_get_parameter(g, path, v);
 }
 
-static int gear_at(const struct calib_problem *pb, struct gear *work, struct rig *rig,
+static int gear_at(const struct calibrate_problem *pb, struct gear *work, struct rig *rig,
                    const double *p, char *err, size_t errlen)
 {
     for (int i = 0; i < pb->nparams; i++)
@@ -52,8 +52,9 @@ static int gear_at(const struct calib_problem *pb, struct gear *work, struct rig
     return rig ? rig_check(rig, err, errlen) : 0;
 }
 
-static int run_model(const struct calib_problem *pb, const struct gear *g, const struct rig *rig,
-                     const struct drop_condition *c, int history, struct drop_result *r)
+static int run_model(const struct calibrate_problem *pb, const struct gear *g,
+                     const struct rig *rig, const struct drop_condition *c, int history,
+                     struct drop_result *r)
 {
     struct drop_options o = pb->options;
     o.keep_history = history;
@@ -75,7 +76,7 @@ static double sample_at(const struct drop_history *h, int c, double t, size_t *k
 
 /* The mean over the channels of (RMS(model - measured) / measured range)^2, the model
  * resampled onto the measured samples' times. */
-static double history_residual(const struct calib_target *t, const struct drop_history *model)
+static double history_residual(const struct calibrate_target *t, const struct drop_history *model)
 {
     const struct drop_history *m = t->history;
     double sum = 0.0;
@@ -104,11 +105,11 @@ static double history_residual(const struct calib_target *t, const struct drop_h
 }
 
 /* sum over targets and metrics of w ((computed - measured) / measured)^2 */
-static double objective_of(const struct calib_problem *pb, const double *computed)
+static double objective_of(const struct calibrate_problem *pb, const double *computed)
 {
     double sum = 0.0;
     for (int t = 0; t < pb->ntargets; t++) {
-        const struct calib_target *x = &pb->targets[t];
+        const struct calibrate_target *x = &pb->targets[t];
         if (x->history)
             sum += x->history_weight * computed[t * METRIC_COUNT + METRIC_HISTORY_RESIDUAL];
         for (int m = 0; m < METRIC_COUNT; m++) {
@@ -122,7 +123,7 @@ static double objective_of(const struct calib_problem *pb, const double *compute
 }
 
 struct search {
-    const struct calib_problem *pb;
+    const struct calibrate_problem *pb;
     struct gear work; /* the jobs' own gear and rig (a worker's copies in a worker) */
     struct rig rig;
     int has_rig;
@@ -134,17 +135,17 @@ struct search {
 
 /* A job: the gear at the parameters p, parameter `shift` (or none, -1) moved to `value`, run
  * at target `target`. Each job builds its gear itself, so that it may run anywhere. */
-struct calib_arg {
+struct calibrate_arg {
     int target, shift;
     double value;
     double p[32];
 };
 
-static void calib_job(void *ctx, const void *arg, struct metrics *out)
+static void calibrate_job(void *ctx, const void *arg, struct metrics *out)
 {
     struct search *s = ctx;
-    const struct calib_arg *a = arg;
-    const struct calib_problem *pb = s->pb;
+    const struct calibrate_arg *a = arg;
+    const struct calibrate_problem *pb = s->pb;
     metrics_clear(out);
     struct rig *rig = s->has_rig ? &s->rig : NULL;
     for (int i = 0; i < pb->nparams; i++)
@@ -152,7 +153,7 @@ static void calib_job(void *ctx, const void *arg, struct metrics *out)
     char err[400];
     if (gear_check(&s->work, err, sizeof err) || (rig && rig_check(rig, err, sizeof err))) return;
     struct drop_result r;
-    const struct calib_target *t = &pb->targets[a->target];
+    const struct calibrate_target *t = &pb->targets[a->target];
     if (run_model(pb, &s->work, rig, &t->condition, t->history != NULL, &r) == 0) {
         *out = r.metrics;
         if (t->history) out->v[METRIC_HISTORY_RESIDUAL] = history_residual(t, &r.history);
@@ -164,13 +165,13 @@ static void calib_job(void *ctx, const void *arg, struct metrics *out)
  * or -1 (a gear that cannot work, a run that failed: why in err). */
 static int figures(struct search *s, const double *p, double *computed, char *err, size_t errlen)
 {
-    const struct calib_problem *pb = s->pb;
+    const struct calibrate_problem *pb = s->pb;
     if (gear_at(pb, &s->work, s->has_rig ? &s->rig : NULL, p, err, errlen)) return -1;
-    struct calib_arg args[64];
+    struct calibrate_arg args[64];
     struct metrics out[64];
     int nt = pb->ntargets < 64 ? pb->ntargets : 64;
     for (int t = 0; t < nt; t++) {
-        args[t] = (struct calib_arg){.target = t, .shift = -1};
+        args[t] = (struct calibrate_arg){.target = t, .shift = -1};
         memcpy(args[t].p, p, (size_t)pb->nparams * sizeof *p);
     }
     if (batch_map(s->batch, nt, args, out)) {
@@ -196,7 +197,7 @@ static double nlopt_objective(unsigned n, const double *x, double *grad, void *d
 {
     (void)grad; /* derivative-free methods only */
     struct search *s = data;
-    const struct calib_problem *pb = s->pb;
+    const struct calibrate_problem *pb = s->pb;
     for (unsigned i = 0; i < n; i++) /* x in [0, 1]: each parameter scaled to its bounds */
         s->p[i] = pb->params[i].lower + x[i] * (pb->params[i].upper - pb->params[i].lower);
     char err[512];
@@ -209,10 +210,10 @@ static double nlopt_objective(unsigned n, const double *x, double *grad, void *d
     return f;
 }
 
-int calib_check(struct calib_problem *p, char *err, size_t errlen)
+int calibrate_check(struct calibrate_problem *p, char *err, size_t errlen)
 {
     int algorithm;
-    if (calib_method_parse(p->method ? p->method : "bobyqa", &algorithm)) {
+    if (calibrate_method_parse(p->method ? p->method : "bobyqa", &algorithm)) {
         snprintf(err, errlen, "method '%s': expected bobyqa, neldermead, sbplx or cobyla",
                  p->method);
         return -1;
@@ -227,7 +228,7 @@ int calib_check(struct calib_problem *p, char *err, size_t errlen)
     }
     int matched = 0;
     for (int t = 0; t < p->ntargets; t++) {
-        const struct calib_target *x = &p->targets[t];
+        const struct calibrate_target *x = &p->targets[t];
         if (x->history && x->nchannels > 0 && x->history_weight > 0.0) matched++;
         for (int m = 0; m < METRIC_COUNT; m++)
             if (p->weight[m] > 0.0 && m != METRIC_HISTORY_RESIDUAL && isfinite(x->measured[m]))
@@ -242,7 +243,7 @@ int calib_check(struct calib_problem *p, char *err, size_t errlen)
         snprintf(err, errlen, "max_evaluations = %d: expected at least 1", p->max_evaluations);
         return -1;
     }
-    return calib_check_params(p->gear, p->rig, p->params, p->nparams, err, errlen);
+    return calibrate_check_params(p->gear, p->rig, p->params, p->nparams, err, errlen);
 }
 
 /* The gear and rig valid? */
@@ -251,8 +252,8 @@ static int valid(const struct gear *g, const struct rig *rig, char *err, size_t 
     return gear_check(g, err, errlen) || (rig && rig_check(rig, err, errlen)) ? -1 : 0;
 }
 
-int calib_check_params(const struct gear *g, const struct rig *rig, struct calib_param *params,
-                       int n, char *err, size_t errlen)
+int calibrate_check_params(const struct gear *g, const struct rig *rig,
+                           struct calibrate_param *params, int n, char *err, size_t errlen)
 {
     struct gear work;
     struct rig wrig;
@@ -268,7 +269,7 @@ int calib_check_params(const struct gear *g, const struct rig *rig, struct calib
     struct rig *wr = rig ? &wrig : NULL;
     int rc = 0;
     for (int i = 0; i < n && !rc; i++) {
-        struct calib_param *c = &params[i];
+        struct calibrate_param *c = &params[i];
         double v;
         if (get_param(g, rig, c->path, &v)) {
             snprintf(err, errlen,
@@ -306,7 +307,7 @@ int calib_check_params(const struct gear *g, const struct rig *rig, struct calib
     return rc;
 }
 
-void calib_result_free(struct calib_result *r)
+void calibrate_result_free(struct calibrate_result *r)
 {
     if (!r) return;
     gear_free(&r->gear);
@@ -321,24 +322,24 @@ void calib_result_free(struct calib_result *r)
  * (one-sided at a bound). */
 static void sensitivities(struct search *s, const double *p, double *out)
 {
-    const struct calib_problem *pb = s->pb;
+    const struct calibrate_problem *pb = s->pb;
     int n = pb->nparams, nt = pb->ntargets, jobs = 2 * n * nt;
     for (size_t k = 0; k < (size_t)nt * METRIC_COUNT * (size_t)n; k++)
         out[k] = NAN;
-    struct calib_arg *args = malloc((size_t)jobs * sizeof *args);
+    struct calibrate_arg *args = malloc((size_t)jobs * sizeof *args);
     double *step = malloc((size_t)n * sizeof *step);
     struct metrics *m = malloc((size_t)jobs * sizeof *m);
     if (args && step && m) {
         /* every parameter moved down and up at every target: one batch of 2 n nt runs */
         for (int i = 0; i < n; i++) {
-            const struct calib_param *c = &pb->params[i];
+            const struct calibrate_param *c = &pb->params[i];
             double h = 1e-3 * (c->upper - c->lower);
             double a = fmax(c->lower, p[i] - h), b = fmin(c->upper, p[i] + h);
             step[i] = b - a;
             for (int t = 0; t < nt; t++) {
                 int j = (i * nt + t) * 2;
-                args[j] = (struct calib_arg){.target = t, .shift = i, .value = a};
-                args[j + 1] = (struct calib_arg){.target = t, .shift = i, .value = b};
+                args[j] = (struct calibrate_arg){.target = t, .shift = i, .value = a};
+                args[j + 1] = (struct calibrate_arg){.target = t, .shift = i, .value = b};
                 memcpy(args[j].p, p, (size_t)n * sizeof *p);
                 memcpy(args[j + 1].p, p, (size_t)n * sizeof *p);
             }
@@ -356,12 +357,12 @@ static void sensitivities(struct search *s, const double *p, double *out)
     free(m);
 }
 
-int calib_run(const struct calib_problem *pb, struct calib_result *r)
+int calibrate_run(const struct calibrate_problem *pb, struct calibrate_result *r)
 {
     memset(r, 0, sizeof *r);
-    r->status = CALIB_FAILED;
+    r->status = CALIBRATE_FAILED;
     int n = pb->nparams, nt = pb->ntargets, algorithm = NLOPT_LN_BOBYQA;
-    calib_method_parse(pb->method ? pb->method : "bobyqa", &algorithm);
+    calibrate_method_parse(pb->method ? pb->method : "bobyqa", &algorithm);
     /* BOBYQA's quadratic model needs two dimensions at least */
     if (n == 1 && algorithm == NLOPT_LN_BOBYQA) algorithm = NLOPT_LN_NELDERMEAD;
     struct search s = {.pb = pb};
@@ -380,13 +381,13 @@ int calib_run(const struct calib_problem *pb, struct calib_result *r)
     }
     s.has_rig = pb->rig != NULL;
     for (int i = 0; i < n; i++) {
-        const struct calib_param *c = &pb->params[i];
+        const struct calibrate_param *c = &pb->params[i];
         x[i] = (c->start - c->lower) / (c->upper - c->lower);
         ub[i] = 1.0;
         s.p[i] = c->start;
     }
     char err[512];
-    s.batch = batch_open(pb->runner, calib_job, &s, sizeof(struct calib_arg));
+    s.batch = batch_open(pb->runner, calibrate_job, &s, sizeof(struct calibrate_arg));
     if (!s.batch) {
         snprintf(r->message, sizeof r->message, "out of memory for the calibration's runs");
         goto out;
@@ -431,18 +432,18 @@ int calib_run(const struct calib_problem *pb, struct calib_result *r)
     r->has_rig = s.has_rig;
     s.has_rig = 0;
     if (res == NLOPT_FORCED_STOP) {
-        r->status = CALIB_STOPPED;
+        r->status = CALIBRATE_STOPPED;
         snprintf(r->message, sizeof r->message,
                  "interrupted after %d evaluations, objective %.4g (from %.4g), not converged",
                  s.evaluations, r->final_objective, r->start_objective);
     } else if (res == NLOPT_MAXEVAL_REACHED) {
-        r->status = CALIB_BUDGET;
+        r->status = CALIBRATE_BUDGET;
         snprintf(r->message, sizeof r->message,
                  "stopped at its budget of %d evaluations, objective %.4g (from %.4g), not "
                  "converged",
                  pb->max_evaluations, r->final_objective, r->start_objective);
     } else {
-        r->status = CALIB_CONVERGED;
+        r->status = CALIBRATE_CONVERGED;
         snprintf(r->message, sizeof r->message,
                  "converged in %d evaluations, objective %.4g (from %.4g)", s.evaluations,
                  r->final_objective, r->start_objective);

@@ -13,35 +13,40 @@
 #include "drop.h"
 #include "rig.h"
 
-struct calib_param {
+struct calibrate_param {
     char path[64];       /* a gear_parameters path, or "rig." and a rig_parameters one */
     double lower, upper; /* bounds, in the parameter's SI unit */
     double start;        /* the gear's value (clamped into the bounds) */
     double final;        /* the calibrated value */
 };
 
-#define CALIB_MAX_CHANNELS 8
+#define CALIBRATE_MAX_CHANNELS 8
 
-struct calib_target {
+struct calibrate_target {
     struct drop_condition condition;
     double measured[METRIC_COUNT]; /* NAN: not measured */
     /* Optionally a measured time history (from touchdown, as the models' are) matched on the
      * channels listed: the history_residual metric, weighted by history_weight. */
     const struct drop_history *history;
-    int channels[CALIB_MAX_CHANNELS];
+    int channels[CALIBRATE_MAX_CHANNELS];
     int nchannels;
     double history_weight;
 };
 
-enum calib_status { CALIB_CONVERGED, CALIB_BUDGET, CALIB_FAILED, CALIB_STOPPED };
+enum calibrate_status {
+    CALIBRATE_CONVERGED,
+    CALIBRATE_BUDGET,
+    CALIBRATE_FAILED,
+    CALIBRATE_STOPPED
+};
 
-struct calib_problem {
+struct calibrate_problem {
     const struct gear *gear; /* the starting gear */
     const struct rig *rig;   /* the rig model's rig, or NULL */
     enum drop_model model;
-    struct calib_param *params;
+    struct calibrate_param *params;
     int nparams;
-    const struct calib_target *targets;
+    const struct calibrate_target *targets;
     int ntargets;
     double weight[METRIC_COUNT]; /* 0: not matched */
     const char *method;          /* "bobyqa" (default), "neldermead", "sbplx", "cobyla" */
@@ -50,7 +55,7 @@ struct calib_problem {
     struct drop_options options;
     const struct batch_runner *runner; /* where the independent runs go; NULL: in turn */
     /* May be NULL; when it returns non-zero (an interrupt) the search stops after the
-     * evaluation under way: status CALIB_STOPPED, its best point kept. */
+     * evaluation under way: status CALIBRATE_STOPPED, its best point kept. */
     int (*stop)(void *stop_user);
     void *stop_user;
     /* Called after each evaluation (may be NULL): its number from 1, the objective, the
@@ -59,8 +64,8 @@ struct calib_problem {
     void *user;
 };
 
-struct calib_result {
-    enum calib_status status;
+struct calibrate_result {
+    enum calibrate_status status;
     char message[512];
     int evaluations; /* model evaluations of the search, each ntargets runs */
     double start_objective, final_objective;
@@ -73,27 +78,27 @@ struct calib_result {
 };
 
 /* "bobyqa", ... as their NLopt names; 0 and *out, or -1. */
-int calib_method_parse(const char *name, int *out);
+int calibrate_method_parse(const char *name, int *out);
 
 /* Refuses, before any run, a problem that cannot work: an unknown or inapplicable parameter,
  * bounds that are not lower < upper, bounds inside which no gear is valid (gear_check fails at
  * both ends), no target, no weighted metric with a measured value, a method NLopt lacks.
  * Returns 0, or -1 with the parameter, its bounds and unit, and the reason in err. Clamps each
  * start into its bounds. */
-int calib_check(struct calib_problem *p, char *err, size_t errlen);
+int calibrate_check(struct calibrate_problem *p, char *err, size_t errlen);
 
-/* The parameter part of calib_check, for a plan to refuse bad bounds before anything runs:
+/* The parameter part of calibrate_check, for a plan to refuse bad bounds before anything runs:
  * each path a parameter of g, lower < upper, a valid gear at one end at least; each start set
  * to g's value clamped into the bounds. Returns 0, or -1 with err. */
-int calib_check_params(const struct gear *g, const struct rig *rig, struct calib_param *params,
-                       int n, char *err, size_t errlen);
+int calibrate_check_params(const struct gear *g, const struct rig *rig,
+                           struct calibrate_param *params, int n, char *err, size_t errlen);
 
-/* Runs the calibration (calib_check first). Returns 0 with r filled (also when the budget was
- * reached: r->status says so), or -1 with r->status CALIB_FAILED and r->message (a model run
+/* Runs the calibration (calibrate_check first). Returns 0 with r filled (also when the budget was
+ * reached: r->status says so), or -1 with r->status CALIBRATE_FAILED and r->message (a model run
  * that failed at the start, memory). r owns its gear and arrays either way. */
-int calib_run(const struct calib_problem *p, struct calib_result *r);
+int calibrate_run(const struct calibrate_problem *p, struct calibrate_result *r);
 
 /* Frees what r owns; r may be NULL. */
-void calib_result_free(struct calib_result *r);
+void calibrate_result_free(struct calibrate_result *r);
 
 #endif

@@ -40,7 +40,7 @@ struct orifice_problem {
     double xtol;
     struct drop_options options;
     const struct batch_runner *runner; /* where the conditions' runs go; NULL: in turn */
-    int (*stop)(void *stop_user);      /* as calib_problem's: non-zero stops the search */
+    int (*stop)(void *stop_user);      /* as calibrate_problem's: non-zero stops the search */
     void *stop_user;
 };
 

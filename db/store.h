@@ -159,11 +159,11 @@ struct store_calibration {
     const char *message;
     int evaluations, max_evaluations;
     double start_objective, final_objective, wall_time;
-    const struct calib_param *params;
+    const struct calibrate_param *params;
     int nparams;
     const double *iterations; /* [k][1 + nparams]: the objective, then the parameters */
     int niterations;
-    const struct calib_target *targets;
+    const struct calibrate_target *targets;
     int ntargets;
     double drop_mass;              /* kg of the targets' conditions; 0: the gear's */
     const double *release_heights; /* m, each target's plan release height as stored with its

@@ -576,7 +576,7 @@ static const char *model_label(enum drop_model m)
  * the caller frees), where they have one. */
 static int measured_targets(struct campaign *c, const char *source, const char *tag,
                             const int *channels, int nchannels, double history_weight,
-                            struct calib_target *t, struct drop_history *hist, double *release,
+                            struct calibrate_target *t, struct drop_history *hist, double *release,
                             int max, int *n, char *err, size_t errlen)
 {
     sqlite3 *db = store_db(c->host->store);
@@ -599,7 +599,7 @@ static int measured_targets(struct campaign *c, const char *source, const char *
     if (tag && *tag) sqlite3_bind_text(st, 3, tag, -1, SQLITE_TRANSIENT);
     *n = 0;
     while (sqlite3_step(st) == SQLITE_ROW && *n < max) {
-        struct calib_target *x = &t[(*n)++];
+        struct calibrate_target *x = &t[(*n)++];
         x->condition = (struct drop_condition){.sink_speed = sqlite3_column_double(st, 1),
                                                .lift_ratio = sqlite3_column_double(st, 2),
                                                .attitude = sqlite3_column_double(st, 3),
@@ -657,7 +657,7 @@ static void log_evaluation(void *user, int k, double objective, const double *x)
 
 /* Runs the calibrated gear at a condition (history kept), stores it under the calibration's
  * source with its tag, and judges it. */
-static int store_calibrated_run(struct campaign *c, const struct calib_problem *p,
+static int store_calibrated_run(struct campaign *c, const struct calibrate_problem *p,
                                 const struct gear *g, const char *origin, const struct rig *rig,
                                 const char *rig_origin, const struct drop_condition *dc,
                                 double release, const char *source, const char *tag,
@@ -699,7 +699,7 @@ static int store_calibrated_run(struct campaign *c, const struct calib_problem *
     return 0;
 }
 
-#define CALIB_MAX_TARGETS 32
+#define CALIBRATE_MAX_TARGETS 32
 
 /* One planned calibration: checked (refused before any run), searched, stored, and the
  * calibrated gear run at the calibration's conditions and at those it predicts. */
@@ -710,7 +710,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     struct lgear *g = field_gear(L, t);
     struct lrig *rig = ldroptest_field_rig(L, t);
     field_string(L, t, "name", name, sizeof name);
-    struct calib_problem p = {.gear = &g->g, .rig = rig ? &rig->r : NULL};
+    struct calibrate_problem p = {.gear = &g->g, .rig = rig ? &rig->r : NULL};
     p.model = DROP_THEORETICAL;
     drop_model_parse(field_string(L, t, "model", model_name, sizeof model_name), &p.model);
     p.method = *field_string(L, t, "method", method, sizeof method) ? method : "bobyqa";
@@ -725,7 +725,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     p.stop = interrupted;
     p.stop_user = c;
 
-    struct calib_param params[32];
+    struct calibrate_param params[32];
     lua_getfield(L, t, "parameters");
     p.nparams = (int)lua_rawlen(L, -1);
     if (p.nparams > 32) p.nparams = 32;
@@ -739,18 +739,18 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     lua_pop(L, 1);
     p.params = params;
 
-    struct calib_target targets[CALIB_MAX_TARGETS];
-    double release[CALIB_MAX_TARGETS];
+    struct calibrate_target targets[CALIBRATE_MAX_TARGETS];
+    double release[CALIBRATE_MAX_TARGETS];
     memset(targets, 0, sizeof targets); /* no measured history unless one is given */
     char measured_source[128], tag[64];
-    struct drop_history histories[CALIB_MAX_TARGETS];
+    struct drop_history histories[CALIBRATE_MAX_TARGETS];
     memset(histories, 0, sizeof histories);
-    int channels[CALIB_MAX_CHANNELS], nchannels = 0;
+    int channels[CALIBRATE_MAX_CHANNELS], nchannels = 0;
     double history_weight = 1.0;
     lua_getfield(L, t, "histories"); /* {channels..., weight = w} */
     if (lua_istable(L, -1)) {
         int m = (int)lua_rawlen(L, -1);
-        for (int i = 0; i < m && nchannels < CALIB_MAX_CHANNELS; i++) {
+        for (int i = 0; i < m && nchannels < CALIBRATE_MAX_CHANNELS; i++) {
             lua_rawgeti(L, -1, i + 1);
             const char *name = lua_tostring(L, -1);
             for (int k = 0; name && k < DROP_NCHANNELS; k++)
@@ -763,16 +763,16 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     if (*field_string(L, t, "measured", measured_source, sizeof measured_source)) {
         int rc = measured_targets(c, measured_source, field_string(L, t, "tag", tag, sizeof tag),
                                   channels, nchannels, history_weight, targets, histories, release,
-                                  CALIB_MAX_TARGETS, &p.ntargets, err, sizeof err);
+                                  CALIBRATE_MAX_TARGETS, &p.ntargets, err, sizeof err);
         if (rc) {
-            for (int i = 0; i < CALIB_MAX_TARGETS; i++)
+            for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
                 free(histories[i].data);
             return script_error(c, "calibrate", err);
         }
     } else {
         lua_getfield(L, t, "targets");
         p.ntargets = (int)lua_rawlen(L, -1);
-        if (p.ntargets > CALIB_MAX_TARGETS) p.ntargets = CALIB_MAX_TARGETS;
+        if (p.ntargets > CALIBRATE_MAX_TARGETS) p.ntargets = CALIBRATE_MAX_TARGETS;
         for (int i = 0; i < p.ntargets; i++) {
             lua_rawgeti(L, -1, i + 1);
             struct lcondition k;
@@ -808,8 +808,8 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     }
     lua_pop(L, 1);
 
-    if (calib_check(&p, err, sizeof err)) { /* refused before any run */
-        for (int i = 0; i < CALIB_MAX_TARGETS; i++)
+    if (calibrate_check(&p, err, sizeof err)) { /* refused before any run */
+        for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
             free(histories[i].data);
         char what[200];
         snprintf(what, sizeof what, "calibration '%s'", name);
@@ -818,9 +818,9 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     struct evaluation_log log = {.n = p.nparams};
     p.on_evaluation = log_evaluation;
     p.user = &log;
-    struct calib_result r;
+    struct calibrate_result r;
     double t0 = now();
-    calib_run(&p, &r);
+    calibrate_run(&p, &r);
     double wall = now() - t0;
 
     /* the calibrated gear: a gear row whose name and origin say where it comes from */
@@ -830,7 +830,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     for (int i = 0; i < p.nparams && len > 0 && (size_t)len < sizeof origin; i++)
         len += snprintf(origin + len, sizeof origin - (size_t)len, " %s=%.6g", params[i].path,
                         params[i].final);
-    if (r.status != CALIB_FAILED)
+    if (r.status != CALIBRATE_FAILED)
         snprintf(r.gear.name, sizeof r.gear.name, "%.80s [calibrated: %.30s]", g->g.name, name);
     static const char *const status[] = {"converged", "budget", "failed", "stopped"};
     struct store_calibration sc = {.campaign_id = c->host->campaign_id,
@@ -840,7 +840,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
                                    .gear = &g->g,
                                    .gear_origin = g->origin,
                                    .gear_hash = g->hash,
-                                   .calibrated = r.status == CALIB_FAILED ? NULL : &r.gear,
+                                   .calibrated = r.status == CALIBRATE_FAILED ? NULL : &r.gear,
                                    .calibrated_origin = origin,
                                    .status = status[r.status],
                                    .message = r.message,
@@ -857,24 +857,26 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
                                    .ntargets = p.ntargets,
                                    .weight = p.weight,
                                    .release_heights = release,
-                                   .computed = r.status == CALIB_FAILED ? NULL : r.computed,
-                                   .sensitivity = r.status == CALIB_FAILED ? NULL : r.sensitivity};
+                                   .computed = r.status == CALIBRATE_FAILED ? NULL : r.computed,
+                                   .sensitivity =
+                                       r.status == CALIBRATE_FAILED ? NULL : r.sensitivity};
     int64_t cal_id;
     int rc = store_put_calibration(c->host->store, &sc, &cal_id, NULL, err, sizeof err);
     free(log.rows);
-    for (int i = 0; i < CALIB_MAX_TARGETS; i++) /* the measured histories have served */
+    for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++) /* the measured histories have served */
         free(histories[i].data);
     if (rc) {
-        calib_result_free(&r);
+        calibrate_result_free(&r);
         return script_error(c, "storing the calibration", err);
     }
-    printf("calibration %s: %s%s\n", name, r.status == CALIB_FAILED ? "FAILED: " : "", r.message);
+    printf("calibration %s: %s%s\n", name, r.status == CALIBRATE_FAILED ? "FAILED: " : "",
+           r.message);
     for (int i = 0; i < p.nparams; i++)
         printf("  %-28s %12.6g -> %12.6g   [%g, %g]\n", params[i].path, params[i].start,
                params[i].final, params[i].lower, params[i].upper);
-    if (r.status == CALIB_FAILED || r.status == CALIB_STOPPED) {
-        c->failed += r.status == CALIB_FAILED;
-        calib_result_free(&r);
+    if (r.status == CALIBRATE_FAILED || r.status == CALIBRATE_STOPPED) {
+        c->failed += r.status == CALIBRATE_FAILED;
+        calibrate_result_free(&r);
         return 0; /* an interrupted one is stored as stopped; the campaign ends interrupted */
     }
 
@@ -891,7 +893,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     if (cal_rig)
         snprintf(r.rig.name, sizeof r.rig.name, "%.80s [calibrated: %.30s]", rig->r.name, name);
     if (store_source(c->host->store, source, "model", label, err, sizeof err)) {
-        calib_result_free(&r);
+        calibrate_result_free(&r);
         return script_error(c, "calibrate", err);
     }
     char key[512];
@@ -899,7 +901,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
         snprintf(key, sizeof key, "calibration#%d|%s|calibration|%d", index, name, i);
         if (store_calibrated_run(c, &p, &r.gear, origin, cal_rig, rig ? origin : NULL,
                                  &targets[i].condition, release[i], source, "calibration", key)) {
-            calib_result_free(&r);
+            calibrate_result_free(&r);
             return -1;
         }
     }
@@ -909,7 +911,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
         lua_rawgeti(L, -1, i + 1);
         struct lcondition k;
         if (ldroptest_condition(L, -1, &k, err, sizeof err)) {
-            calib_result_free(&r);
+            calibrate_result_free(&r);
             return script_error(c, "calibrate: predict", err);
         }
         lua_pop(L, 1);
@@ -920,12 +922,12 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
         snprintf(key, sizeof key, "calibration#%d|%s|prediction|%d", index, name, i);
         if (store_calibrated_run(c, &p, &r.gear, origin, cal_rig, rig ? origin : NULL, &dc,
                                  k.release_height, source, "prediction", key)) {
-            calib_result_free(&r);
+            calibrate_result_free(&r);
             return -1;
         }
     }
     lua_pop(L, 1);
-    calib_result_free(&r);
+    calibrate_result_free(&r);
     return 0;
 }
 
@@ -1039,7 +1041,7 @@ static int carry_out_design(struct campaign *c, int t, int index)
         orifice_result_free(&r);
         return script_error(c, "design_orifice", err);
     }
-    struct calib_problem model = {.model = p.model, .options = p.options};
+    struct calibrate_problem model = {.model = p.model, .options = p.options};
     char key[512];
     for (int i = 0; i < p.nconditions; i++) {
         snprintf(key, sizeof key, "design#%d|%s|%d", index, name, i);

@@ -207,13 +207,13 @@ static int rig_tostring(lua_State *L)
 }
 
 /* core.check_parameters(gear, {{path, lower, upper}, ...}, rig): true, or raises the reason a
- * calibration's bounds cannot work (calib_check_params), so that a plan is refused before
+ * calibration's bounds cannot work (calibrate_check_params), so that a plan is refused before
  * anything runs. */
 static int l_check_parameters(lua_State *L)
 {
     struct lgear *g = ldroptest_checkgear(L, 1);
     luaL_checktype(L, 2, LUA_TTABLE);
-    struct calib_param params[32];
+    struct calibrate_param params[32];
     int n = (int)lua_rawlen(L, 2);
     luaL_argcheck(L, n >= 1 && n <= 32, 2, "1 to 32 parameters");
     for (int i = 0; i < n; i++) {
@@ -228,7 +228,7 @@ static int l_check_parameters(lua_State *L)
     }
     char err[1024];
     struct lrig *rig = lua_isnoneornil(L, 3) ? NULL : checkrig(L, 3);
-    if (calib_check_params(&g->g, rig ? &rig->r : NULL, params, n, err, sizeof err))
+    if (calibrate_check_params(&g->g, rig ? &rig->r : NULL, params, n, err, sizeof err))
         return raise(L, err);
     lua_pushboolean(L, 1);
     return 1;

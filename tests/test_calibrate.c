@@ -28,7 +28,7 @@ static const enum metric tables34[] = {METRIC_MAX_CG_DISPLACEMENT, METRIC_MAX_ST
                                        METRIC_STRUT_ENERGY};
 
 /* Targets at 4 and 6 m/s made by the paper gear with V0 = 0.0085 m3 and C_d = 0.70. */
-static void truth_targets(const struct gear *g, struct calib_target t[2])
+static void truth_targets(const struct gear *g, struct calibrate_target t[2])
 {
     struct gear truth;
     assert_int_equal(gear_copy(&truth, g), 0);
@@ -39,7 +39,8 @@ static void truth_targets(const struct gear *g, struct calib_target t[2])
     o.keep_history = 0;
     for (int i = 0; i < 2; i++) {
         struct drop_result r;
-        t[i] = (struct calib_target){.condition = {.sink_speed = 4.0 + 2.0 * i, .lift_ratio = 1.0}};
+        t[i] = (struct calibrate_target){
+            .condition = {.sink_speed = 4.0 + 2.0 * i, .lift_ratio = 1.0}};
         if (drop_run(&truth, DROP_THEORETICAL, &t[i].condition, &o, &r)) fail_msg("%s", r.message);
         for (int m = 0; m < METRIC_COUNT; m++)
             t[i].measured[m] = NAN;
@@ -50,8 +51,8 @@ static void truth_targets(const struct gear *g, struct calib_target t[2])
     gear_free(&truth);
 }
 
-static void problem(struct calib_problem *p, const struct gear *g, struct calib_param *params,
-                    const struct calib_target *t)
+static void problem(struct calibrate_problem *p, const struct gear *g,
+                    struct calibrate_param *params, const struct calibrate_target *t)
 {
     memset(p, 0, sizeof *p);
     p->gear = g;
@@ -79,18 +80,18 @@ static void calibration_recovers_known_parameters(void **state)
     struct gear g;
     char err[1024];
     if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
-    struct calib_target t[2];
+    struct calibrate_target t[2];
     truth_targets(&g, t);
-    struct calib_param params[2];
-    struct calib_problem p;
+    struct calibrate_param params[2];
+    struct calibrate_problem p;
     problem(&p, &g, params, t);
-    if (calib_check(&p, err, sizeof err)) fail_msg("%s", err);
+    if (calibrate_check(&p, err, sizeof err)) fail_msg("%s", err);
     /* the start is the gear file's, away from the truth: 0.0079 m3 and 0.76 */
     assert_near(params[0].start, 0.0079, 1e-12);
     assert_near(params[1].start, 0.76, 1e-12);
-    struct calib_result r;
-    if (calib_run(&p, &r)) fail_msg("%s", r.message);
-    assert_int_equal(r.status, CALIB_CONVERGED);
+    struct calibrate_result r;
+    if (calibrate_run(&p, &r)) fail_msg("%s", r.message);
+    assert_int_equal(r.status, CALIBRATE_CONVERGED);
     /* Exact data: the objective's minimum is 0 at the truth, and the figures depend on both
      * parameters strongly enough that 0.2 % of either shows (the sensitivities below). */
     assert_rel(params[0].final, 0.0085, 0.002);
@@ -102,7 +103,7 @@ static void calibration_recovers_known_parameters(void **state)
     size_t max_stroke = ((size_t)0 * METRIC_COUNT + METRIC_MAX_STROKE) * 2;
     assert_true(r.sensitivity[max_stroke + 0] > 0.0);
     assert_true(r.sensitivity[max_stroke + 1] > 0.0);
-    calib_result_free(&r);
+    calibrate_result_free(&r);
     gear_free(&g);
 }
 
@@ -112,21 +113,21 @@ static void a_calibration_that_cannot_converge_stops_at_its_budget(void **state)
     struct gear g;
     char err[1024];
     if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
-    struct calib_target t[2];
+    struct calibrate_target t[2];
     truth_targets(&g, t);
-    struct calib_param params[2];
-    struct calib_problem p;
+    struct calibrate_param params[2];
+    struct calibrate_problem p;
     problem(&p, &g, params, t);
     p.max_evaluations = 4;
     int evaluations = 0;
-    if (calib_check(&p, err, sizeof err)) fail_msg("%s", err);
-    struct calib_result r;
-    if (calib_run(&p, &r)) fail_msg("%s", r.message);
+    if (calibrate_check(&p, err, sizeof err)) fail_msg("%s", err);
+    struct calibrate_result r;
+    if (calibrate_run(&p, &r)) fail_msg("%s", r.message);
     evaluations = r.evaluations;
-    assert_int_equal(r.status, CALIB_BUDGET);
+    assert_int_equal(r.status, CALIBRATE_BUDGET);
     assert_int_equal(evaluations, 4);
     assert_non_null(strstr(r.message, "stopped at its budget of 4 evaluations"));
-    calib_result_free(&r);
+    calibrate_result_free(&r);
     gear_free(&g);
 }
 
@@ -153,22 +154,22 @@ static void an_interrupt_stops_the_search_after_the_evaluation_under_way(void **
     struct gear g;
     char err[1024];
     if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
-    struct calib_target t[2];
+    struct calibrate_target t[2];
     truth_targets(&g, t);
-    struct calib_param params[2];
-    struct calib_problem p;
+    struct calibrate_param params[2];
+    struct calibrate_problem p;
     problem(&p, &g, params, t);
     p.on_evaluation = count_evaluation;
     p.stop = stop_after_five;
     evaluations_seen = 0;
-    if (calib_check(&p, err, sizeof err)) fail_msg("%s", err);
-    struct calib_result r;
-    if (calib_run(&p, &r)) fail_msg("%s", r.message);
-    assert_int_equal(r.status, CALIB_STOPPED);
+    if (calibrate_check(&p, err, sizeof err)) fail_msg("%s", err);
+    struct calibrate_result r;
+    if (calibrate_run(&p, &r)) fail_msg("%s", r.message);
+    assert_int_equal(r.status, CALIBRATE_STOPPED);
     assert_int_equal(r.evaluations, 5);
     assert_non_null(strstr(r.message, "interrupted after 5 evaluations"));
     assert_true(r.final_objective <= r.start_objective); /* the best point so far is kept */
-    calib_result_free(&r);
+    calibrate_result_free(&r);
     gear_free(&g);
 }
 
@@ -178,22 +179,22 @@ static void bounds_without_a_valid_gear_are_refused_before_any_run(void **state)
     struct gear g;
     char err[1024];
     if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
-    struct calib_target t[2];
+    struct calibrate_target t[2];
     truth_targets(&g, t);
-    struct calib_param params[2];
-    struct calib_problem p;
+    struct calibrate_param params[2];
+    struct calibrate_problem p;
     problem(&p, &g, params, t);
     /* below A_a S_max = 0.00782 m3 the stroke would compress the air to nothing */
     params[0].lower = 0.001;
     params[0].upper = 0.005;
-    assert_int_equal(calib_check(&p, err, sizeof err), -1);
+    assert_int_equal(calibrate_check(&p, err, sizeof err), -1);
     assert_non_null(strstr(err, "parameter 'strut.air.volume': bounds [0.001, 0.005] exclude"));
     params[0].lower = 0.009;
     params[0].upper = 0.008;
-    assert_int_equal(calib_check(&p, err, sizeof err), -1);
+    assert_int_equal(calibrate_check(&p, err, sizeof err), -1);
     assert_non_null(strstr(err, "expected lower < upper"));
     snprintf(params[0].path, sizeof params[0].path, "strut.air.colour");
-    assert_int_equal(calib_check(&p, err, sizeof err), -1);
+    assert_int_equal(calibrate_check(&p, err, sizeof err), -1);
     assert_non_null(strstr(err, "'strut.air.colour': not a parameter"));
     gear_free(&g);
 }
@@ -211,13 +212,14 @@ static void calibration_recovers_a_rig_parameter(void **state)
         fail_msg("%s", err);
     assert_int_equal(rig_copy(&truth, &rig), 0);
     truth.actuator.pad_stiffness = 8e5;
-    struct calib_target t[2];
+    struct calibrate_target t[2];
     struct drop_options o;
     drop_options_default(&o);
     o.keep_history = 0;
     for (int i = 0; i < 2; i++) {
         struct drop_result r;
-        t[i] = (struct calib_target){.condition = {.sink_speed = 5.0 + 2.0 * i, .lift_ratio = 1.0}};
+        t[i] = (struct calibrate_target){
+            .condition = {.sink_speed = 5.0 + 2.0 * i, .lift_ratio = 1.0}};
         if (drop_run_rig(&g, &truth, &t[i].condition, &o, &r)) fail_msg("%s", r.message);
         for (int m = 0; m < METRIC_COUNT; m++)
             t[i].measured[m] = NAN;
@@ -225,30 +227,31 @@ static void calibration_recovers_a_rig_parameter(void **state)
         t[i].measured[METRIC_LIFT_RISE_TIME] = r.metrics.v[METRIC_LIFT_RISE_TIME];
         drop_result_free(&r);
     }
-    struct calib_param param = {.path = "rig.actuator.pad.stiffness", .lower = 2e5, .upper = 2e6};
-    struct calib_problem p = {.gear = &g,
-                              .rig = &rig,
-                              .model = DROP_RIG,
-                              .params = &param,
-                              .nparams = 1,
-                              .targets = t,
-                              .ntargets = 2,
-                              .max_evaluations = 100,
-                              .xtol = 1e-7};
+    struct calibrate_param param = {
+        .path = "rig.actuator.pad.stiffness", .lower = 2e5, .upper = 2e6};
+    struct calibrate_problem p = {.gear = &g,
+                                  .rig = &rig,
+                                  .model = DROP_RIG,
+                                  .params = &param,
+                                  .nparams = 1,
+                                  .targets = t,
+                                  .ntargets = 2,
+                                  .max_evaluations = 100,
+                                  .xtol = 1e-7};
     p.weight[METRIC_LIFT_MAX_RATIO] = p.weight[METRIC_LIFT_RISE_TIME] = 1.0;
     p.options = o;
-    if (calib_check(&p, err, sizeof err)) fail_msg("%s", err);
+    if (calibrate_check(&p, err, sizeof err)) fail_msg("%s", err);
     assert_near(param.start, 5e5, 1e-6);
-    struct calib_result r;
-    if (calib_run(&p, &r)) fail_msg("%s", r.message);
+    struct calibrate_result r;
+    if (calibrate_run(&p, &r)) fail_msg("%s", r.message);
     assert_rel(param.final, 8e5, 0.01);
     assert_true(r.has_rig);
     assert_rel(r.rig.actuator.pad_stiffness, param.final, 1e-12);
     /* a rig path without a rig is no parameter */
     p.rig = NULL;
-    assert_int_equal(calib_check(&p, err, sizeof err), -1);
+    assert_int_equal(calibrate_check(&p, err, sizeof err), -1);
     assert_non_null(strstr(err, "not a parameter of gear"));
-    calib_result_free(&r);
+    calibrate_result_free(&r);
     gear_free(&g);
     rig_free(&rig);
     rig_free(&truth);
@@ -267,7 +270,7 @@ static void calibration_on_time_histories_recovers_the_air_volume(void **state)
     struct drop_options o;
     drop_options_default(&o);
     o.duration = 0.4;
-    struct calib_target t = {.condition = {.sink_speed = 5.0, .lift_ratio = 1.0}};
+    struct calibrate_target t = {.condition = {.sink_speed = 5.0, .lift_ratio = 1.0}};
     struct drop_result measured;
     if (drop_run(&truth, DROP_THEORETICAL, &t.condition, &o, &measured))
         fail_msg("%s", measured.message);
@@ -278,22 +281,22 @@ static void calibration_on_time_histories_recovers_the_air_volume(void **state)
     t.channels[1] = DROP_CH_TIRE_FORCE;
     t.nchannels = 2;
     t.history_weight = 1.0;
-    struct calib_param param = {.path = "strut.air.volume", .lower = 0.0079, .upper = 0.0100};
-    struct calib_problem p = {.gear = &g,
-                              .params = &param,
-                              .nparams = 1,
-                              .targets = &t,
-                              .ntargets = 1,
-                              .max_evaluations = 100,
-                              .xtol = 1e-7};
+    struct calibrate_param param = {.path = "strut.air.volume", .lower = 0.0079, .upper = 0.0100};
+    struct calibrate_problem p = {.gear = &g,
+                                  .params = &param,
+                                  .nparams = 1,
+                                  .targets = &t,
+                                  .ntargets = 1,
+                                  .max_evaluations = 100,
+                                  .xtol = 1e-7};
     p.options = o;
-    if (calib_check(&p, err, sizeof err)) fail_msg("%s", err);
-    struct calib_result r;
-    if (calib_run(&p, &r)) fail_msg("%s", r.message);
+    if (calibrate_check(&p, err, sizeof err)) fail_msg("%s", err);
+    struct calibrate_result r;
+    if (calibrate_run(&p, &r)) fail_msg("%s", r.message);
     assert_rel(param.final, 0.0085, 0.005);
     /* the misfit at the truth is that of the samples' interpolation: small */
     assert_true(r.computed[METRIC_HISTORY_RESIDUAL] < 1e-6);
-    calib_result_free(&r);
+    calibrate_result_free(&r);
     drop_result_free(&measured);
     gear_free(&truth);
     gear_free(&g);

@@ -121,23 +121,23 @@ static void put_rig_run(struct store *s, const struct gear *g, double v, int64_t
 /* A small calibration (the air volume on a 5 m/s stroke), stored. */
 static void put_calibration(struct store *s, const struct gear *g, int64_t campaign)
 {
-    struct calib_param param = {.path = "strut.air.volume", .lower = 0.0080, .upper = 0.0100};
-    struct calib_target target = {.condition = {.sink_speed = 5.0, .lift_ratio = 1.0}};
+    struct calibrate_param param = {.path = "strut.air.volume", .lower = 0.0080, .upper = 0.0100};
+    struct calibrate_target target = {.condition = {.sink_speed = 5.0, .lift_ratio = 1.0}};
     for (int m = 0; m < METRIC_COUNT; m++)
         target.measured[m] = NAN;
     target.measured[METRIC_MAX_STROKE] = 0.44;
-    struct calib_problem p = {.gear = g,
-                              .params = &param,
-                              .nparams = 1,
-                              .targets = &target,
-                              .ntargets = 1,
-                              .max_evaluations = 20};
+    struct calibrate_problem p = {.gear = g,
+                                  .params = &param,
+                                  .nparams = 1,
+                                  .targets = &target,
+                                  .ntargets = 1,
+                                  .max_evaluations = 20};
     p.weight[METRIC_MAX_STROKE] = 1.0;
     drop_options_default(&p.options);
     char err[1024];
-    if (calib_check(&p, err, sizeof err)) fail_msg("%s", err);
-    struct calib_result r;
-    if (calib_run(&p, &r)) fail_msg("%s", r.message);
+    if (calibrate_check(&p, err, sizeof err)) fail_msg("%s", err);
+    struct calibrate_result r;
+    if (calibrate_run(&p, &r)) fail_msg("%s", r.message);
     double it[2] = {r.final_objective, param.final};
     struct store_calibration sc = {.campaign_id = campaign,
                                    .name = "queries",
@@ -163,7 +163,7 @@ static void put_calibration(struct store *s, const struct gear *g, int64_t campa
                                    .computed = r.computed,
                                    .sensitivity = r.sensitivity};
     if (store_put_calibration(s, &sc, NULL, NULL, err, sizeof err)) fail_msg("%s", err);
-    calib_result_free(&r);
+    calibrate_result_free(&r);
 }
 
 /* A run of given figures only (measured data, or the paper's computed rows). */
