@@ -246,6 +246,7 @@ static int gather_histories(struct store *s, const struct plot_request *rq, stru
         }
         f->nchannels = nch;
     }
+    const char *skipped = NULL;
     for (int i = 0; i < nruns; i++) {
         struct series *sr = &f->s[f->n];
         double t_contact;
@@ -295,11 +296,25 @@ static int gather_histories(struct store *s, const struct plot_request *rq, stru
             snprintf(err, errlen, "out of memory for run %lld's history", (long long)runs[i]);
             return -1;
         }
-        if (missing) {
+        if (missing && rq->runs) { /* a run asked for by its id: said */
             snprintf(err, errlen, "%s: run %lld did not record channel '%s' (a rig-model channel)",
                      store_path(s), (long long)runs[i], names[missing - 1]);
             return -1;
         }
+        if (missing) { /* a campaign's run without the channel (a two-mass run): left out */
+            free(sr->x);
+            for (int c = 0; c < nch; c++)
+                free(sr->ys[c]);
+            free(sr->ys);
+            memset(sr, 0, sizeof *sr);
+            f->n--;
+            skipped = names[missing - 1];
+        }
+    }
+    if (f->n == 0) {
+        snprintf(err, errlen, "%s: no run of campaign '%s' recorded channel '%s'", store_path(s),
+                 rq->campaign ? rq->campaign : "(latest)", skipped ? skipped : "?");
+        return -1;
     }
     if (rq->kind == PLOT_LOAD_STROKE) {
         axis_label(f->xlabel, sizeof f->xlabel, "Stroke", "m");

@@ -45,6 +45,7 @@ expect empty-campaign 2 "no campaign named 'nope'" -- "$bin" plot --db "$db" --c
 expect no-runs-there 2 "has no run with a stored time history at 9 m/s" -- "$bin" plot --db "$db" --campaign "paper tables" --sink 9 --kind load-stroke --out "$tmp/bad5.svg"
 expect bad-channel 2 "unknown channel 'speed'" -- "$bin" plot --db "$db" --run "$theory" --kind time --channels speed --out "$tmp/bad6.svg"
 expect not-recorded 2 "did not record channel 'piston_travel'" -- "$bin" plot --db "$db" --run "$theory" --kind time --channels piston_travel --out "$tmp/bad7.svg"
+expect campaign-rig-channels 0 '' -- "$bin" plot --db "$db" --campaign "paper tables" --sink 5 --kind time --channels lift,actuator_pressure --out "$tmp/rigch.svg"
 expect bad-metric 2 "unknown metric 'peak'" -- "$bin" plot --db "$db" --kind sweep --metric peak --out "$tmp/bad8.svg"
 expect bad-dir 2 "no/such/x.svg: cannot write" -- "$bin" plot --db "$db" --kind sweep --out "$tmp/no/such/x.svg"
 expect no-out 2 '--kind and --out are required' -- "$bin" plot --db "$db" --kind sweep
