@@ -69,6 +69,10 @@ dt.report { format = "html", out = out .. "/paper_tables.html" }
 for _, v in ipairs {4, 5, 6, 7} do
   dt.plot { kind = "load-stroke", sink = v, out = string.format("%s/load_stroke_%d.svg", out, v) }
 end
+-- and Fig. 8's question, the actuators' pressure through the 5 m/s drop on the rig
+dt.plot { kind = "time", sink = 5, channels = {"lift", "actuator_pressure", "piston_travel"},
+          title = "Lift actuators through the 5 m/s drop (Fig. 8)",
+          out = out .. "/actuator_pressure_5.svg" }
 
 function on_finish(summary)
   print(string.format("paper tables: %d runs, %d criteria passed, %d failed",
