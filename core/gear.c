@@ -4,19 +4,7 @@
 #include <stdio.h>
 #include <string.h>
 
-/* A value must be finite and inside (lo, hi] or [lo, hi]. */
-static int check_range(const char *name, double v, const char *unit, double lo, int lo_open,
-                       double hi, const char *why, char *err, size_t errlen)
-{
-    int ok = isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
-    if (!ok) snprintf(err, errlen, "%s = %g %s: %s", name, v, unit, why);
-    return ok ? 0 : -1;
-}
-
-#define RANGE(name, v, unit, lo, lo_open, hi, why)                                                 \
-    do {                                                                                           \
-        if (check_range(name, v, unit, lo, lo_open, hi, why, err, errlen)) return -1;              \
-    } while (0)
+#include "check.h"
 
 static int check_table_values(const char *name, const struct table *t, const char *unit,
                               int positive, int nondecreasing, char *err, size_t errlen)
@@ -40,20 +28,21 @@ static int check_table_values(const char *name, const struct table *t, const cha
 
 static int check_strut(const struct strut *s, char *err, size_t errlen)
 {
-    RANGE("strut.stroke", s->stroke, "m", 0.0, 1, 5.0, "expected a structural stroke above 0 m");
+    CHECK_RANGE("strut.stroke", s->stroke, "m", 0.0, 1, 5.0,
+                "expected a structural stroke above 0 m");
     if (s->operating_stroke != 0.0)
-        RANGE("strut.operating_stroke", s->operating_stroke, "m", 0.0, 1, s->stroke,
-              "expected above 0 m and not above strut.stroke");
-    RANGE("strut.limit_stiffness", s->limit_stiffness, "N/m", 0.0, 1, 1e13,
-          "expected a stop stiffness above 0 N/m");
+        CHECK_RANGE("strut.operating_stroke", s->operating_stroke, "m", 0.0, 1, s->stroke,
+                    "expected above 0 m and not above strut.stroke");
+    CHECK_RANGE("strut.limit_stiffness", s->limit_stiffness, "N/m", 0.0, 1, 1e13,
+                "expected a stop stiffness above 0 N/m");
 
     const struct strut_air *a = &s->air;
     if (a->model == STRUT_AIR_POLYTROPIC) {
-        RANGE("strut.air.area", a->area, "m2", 0.0, 1, 10.0, "expected an area above 0 m2");
-        RANGE("strut.air.pressure", a->pressure, "Pa", STRUT_P_ATM, 1, 1e9,
-              "expected an ABSOLUTE pressure above the atmosphere's 101325 Pa");
-        RANGE("strut.air.polytropic", a->polytropic, "", 1.0, 0, 1.7,
-              "expected a polytropic exponent from 1.0 (isothermal) to 1.7");
+        CHECK_RANGE("strut.air.area", a->area, "m2", 0.0, 1, 10.0, "expected an area above 0 m2");
+        CHECK_RANGE("strut.air.pressure", a->pressure, "Pa", STRUT_P_ATM, 1, 1e9,
+                    "expected an ABSOLUTE pressure above the atmosphere's 101325 Pa");
+        CHECK_RANGE("strut.air.polytropic", a->polytropic, "", 1.0, 0, 1.7,
+                    "expected a polytropic exponent from 1.0 (isothermal) to 1.7");
         double swept = a->area * s->stroke;
         if (!(isfinite(a->volume) && a->volume > swept)) {
             snprintf(err, errlen,
@@ -68,41 +57,41 @@ static int check_strut(const struct strut *s, char *err, size_t errlen)
 
     const struct strut_oil *o = &s->oil;
     if (o->present) {
-        RANGE("strut.oil.density", o->density, "kg/m3", 0.0, 1, 2e4,
-              "expected a density above 0 kg/m3");
-        RANGE("strut.oil.main.area", o->main_area, "m2", 0.0, 1, 10.0,
-              "expected an area above 0 m2");
-        RANGE("strut.oil.main.cd", o->main_cd, "", 0.0, 1, 1.0,
-              "expected a discharge coefficient in (0, 1]");
+        CHECK_RANGE("strut.oil.density", o->density, "kg/m3", 0.0, 1, 2e4,
+                    "expected a density above 0 kg/m3");
+        CHECK_RANGE("strut.oil.main.area", o->main_area, "m2", 0.0, 1, 10.0,
+                    "expected an area above 0 m2");
+        CHECK_RANGE("strut.oil.main.cd", o->main_cd, "", 0.0, 1, 1.0,
+                    "expected a discharge coefficient in (0, 1]");
         if (o->main.pin.n) {
             if (check_table_values("strut.oil.main.orifice", &o->main.pin, "m2", 1, 0, err, errlen))
                 return -1;
         } else {
-            RANGE("strut.oil.main.orifice", o->main.area, "m2", 0.0, 1, o->main_area,
-                  "expected an orifice area above 0 m2 and not above strut.oil.main.area");
+            CHECK_RANGE("strut.oil.main.orifice", o->main.area, "m2", 0.0, 1, o->main_area,
+                        "expected an orifice area above 0 m2 and not above strut.oil.main.area");
         }
         if (o->has_rebound) {
-            RANGE("strut.oil.rebound.area", o->rebound_area, "m2", 0.0, 1, 10.0,
-                  "expected an area above 0 m2");
-            RANGE("strut.oil.rebound.cd", o->rebound_cd, "", 0.0, 1, 1.0,
-                  "expected a discharge coefficient in (0, 1]");
-            RANGE("strut.oil.rebound.orifice", o->rebound_orifice, "m2", 0.0, 1, o->rebound_area,
-                  "expected an orifice area above 0 m2, not above the area");
-            RANGE("strut.oil.rebound.orifice_compression", o->rebound_orifice_compression, "m2",
-                  0.0, 0, o->rebound_area,
-                  "expected 0 (valve open) or an orifice area not above the area");
+            CHECK_RANGE("strut.oil.rebound.area", o->rebound_area, "m2", 0.0, 1, 10.0,
+                        "expected an area above 0 m2");
+            CHECK_RANGE("strut.oil.rebound.cd", o->rebound_cd, "", 0.0, 1, 1.0,
+                        "expected a discharge coefficient in (0, 1]");
+            CHECK_RANGE("strut.oil.rebound.orifice", o->rebound_orifice, "m2", 0.0, 1,
+                        o->rebound_area, "expected an orifice area above 0 m2, not above the area");
+            CHECK_RANGE("strut.oil.rebound.orifice_compression", o->rebound_orifice_compression,
+                        "m2", 0.0, 0, o->rebound_area,
+                        "expected 0 (valve open) or an orifice area not above the area");
         }
     }
-    RANGE("strut.friction.seal", s->friction.seal, "", 0.0, 0, 1.0,
-          "expected a coefficient from 0 to 1");
-    RANGE("strut.friction.bending", s->friction.bending, "", 0.0, 0, 1.0,
-          "expected a coefficient from 0 to 1");
-    RANGE("strut.friction.velocity", s->friction.velocity, "m/s", 0.0, 1, 1.0,
-          "expected a regularisation velocity above 0 m/s");
-    RANGE("strut.fore_aft.stiffness", s->fore_aft.stiffness, "N/m", 0.0, 0, 1e12,
-          "expected a fore-aft stiffness from 0 N/m (0: not given)");
-    RANGE("strut.fore_aft.damping", s->fore_aft.damping, "N s/m", 0.0, 0, 1e9,
-          "expected a fore-aft damping from 0 N s/m");
+    CHECK_RANGE("strut.friction.seal", s->friction.seal, "", 0.0, 0, 1.0,
+                "expected a coefficient from 0 to 1");
+    CHECK_RANGE("strut.friction.bending", s->friction.bending, "", 0.0, 0, 1.0,
+                "expected a coefficient from 0 to 1");
+    CHECK_RANGE("strut.friction.velocity", s->friction.velocity, "m/s", 0.0, 1, 1.0,
+                "expected a regularisation velocity above 0 m/s");
+    CHECK_RANGE("strut.fore_aft.stiffness", s->fore_aft.stiffness, "N/m", 0.0, 0, 1e12,
+                "expected a fore-aft stiffness from 0 N/m (0: not given)");
+    CHECK_RANGE("strut.fore_aft.damping", s->fore_aft.damping, "N s/m", 0.0, 0, 1e9,
+                "expected a fore-aft damping from 0 N s/m");
     return 0;
 }
 
@@ -112,9 +101,10 @@ static int check_tire(const struct tire *t, char *err, size_t errlen)
         snprintf(err, errlen, "tire.count = %d: expected 1 to 32 tires", t->count);
         return -1;
     }
-    RANGE("tire.radius", t->radius, "m", 0.0, 1, 5.0, "expected an unloaded radius above 0 m");
-    RANGE("tire.damping", t->damping, "s/m", 0.0, 0, 10.0,
-          "expected a damping coefficient from 0 s/m");
+    CHECK_RANGE("tire.radius", t->radius, "m", 0.0, 1, 5.0,
+                "expected an unloaded radius above 0 m");
+    CHECK_RANGE("tire.damping", t->damping, "s/m", 0.0, 0, 10.0,
+                "expected a damping coefficient from 0 s/m");
     if (t->curve.n < 2) {
         snprintf(err, errlen, "tire.curve: expected at least 2 points {deflection, force}");
         return -1;
@@ -130,8 +120,8 @@ static int check_tire(const struct tire *t, char *err, size_t errlen)
 
 int gear_check(const struct gear *g, char *err, size_t errlen)
 {
-    RANGE("sprung_mass", g->sprung_mass, "kg", 0.0, 1, 1e6, "expected a mass above 0 kg");
-    RANGE("unsprung_mass", g->unsprung_mass, "kg", 0.0, 1, 1e5, "expected a mass above 0 kg");
+    CHECK_RANGE("sprung_mass", g->sprung_mass, "kg", 0.0, 1, 1e6, "expected a mass above 0 kg");
+    CHECK_RANGE("unsprung_mass", g->unsprung_mass, "kg", 0.0, 1, 1e5, "expected a mass above 0 kg");
     if (check_strut(&g->strut, err, errlen)) return -1;
     return check_tire(&g->tire, err, errlen);
 }

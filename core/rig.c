@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "check.h"
 #include "strut.h"
 
 #ifndef M_PI
@@ -38,43 +39,32 @@ int rig_radius_rule_parse(const char *name, enum rig_radius_rule *rule)
     return -1;
 }
 
-static int check_range(const char *name, double v, const char *unit, double lo, int lo_open,
-                       double hi, const char *why, char *err, size_t errlen)
-{
-    int ok = isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
-    if (!ok) snprintf(err, errlen, "%s = %g %s: %s", name, v, unit, why);
-    return ok ? 0 : -1;
-}
-
-#define RANGE(name, v, unit, lo, lo_open, hi, why)                                                 \
-    do {                                                                                           \
-        if (check_range(name, v, unit, lo, lo_open, hi, why, err, errlen)) return -1;              \
-    } while (0)
-
 int rig_check(const struct rig *r, char *err, size_t errlen)
 {
     const struct rig_actuator *a = &r->actuator;
-    RANGE("basket_mass", r->basket_mass, "kg", 0.0, 0, 1e6, "expected a mass from 0 kg");
+    CHECK_RANGE("basket_mass", r->basket_mass, "kg", 0.0, 0, 1e6, "expected a mass from 0 kg");
     if (a->count < 1 || a->count > 64) {
         snprintf(err, errlen, "actuator.count = %d: expected 1 to 64 actuators (n of Eq. 16)",
                  a->count);
         return -1;
     }
-    RANGE("actuator.radius", a->radius, "m", 0.0, 1, 2.0,
-          "expected a piston radius above 0 m (R of Eq. 16)");
-    RANGE("actuator.rod_mass", a->rod_mass, "kg", 0.0, 1, 1e4,
-          "expected a piston-rod mass above 0 kg (M_L of Eq. 9); a tiny one models a massless "
-          "piston");
-    RANGE("actuator.stroke", a->stroke, "m", 0.0, 1, 10.0, "expected a piston travel above 0 m");
-    RANGE("actuator.stop_stiffness", a->stop_stiffness, "N/m", 0.0, 1, 1e13,
-          "expected a stop stiffness above 0 N/m");
-    RANGE("actuator.volume", a->volume, "m3", 0.0, 0, 1e6,
-          "expected 0 (constant air force, Eq. 10) or an air volume above 0 m3");
-    RANGE("actuator.tank_volume", a->tank_volume, "m3", 0.0, 0, 1e9,
-          "expected a tank volume from 0 m3");
+    CHECK_RANGE("actuator.radius", a->radius, "m", 0.0, 1, 2.0,
+                "expected a piston radius above 0 m (R of Eq. 16)");
+    CHECK_RANGE(
+        "actuator.rod_mass", a->rod_mass, "kg", 0.0, 1, 1e4,
+        "expected a piston-rod mass above 0 kg (M_L of Eq. 9); a tiny one models a massless "
+        "piston");
+    CHECK_RANGE("actuator.stroke", a->stroke, "m", 0.0, 1, 10.0,
+                "expected a piston travel above 0 m");
+    CHECK_RANGE("actuator.stop_stiffness", a->stop_stiffness, "N/m", 0.0, 1, 1e13,
+                "expected a stop stiffness above 0 N/m");
+    CHECK_RANGE("actuator.volume", a->volume, "m3", 0.0, 0, 1e6,
+                "expected 0 (constant air force, Eq. 10) or an air volume above 0 m3");
+    CHECK_RANGE("actuator.tank_volume", a->tank_volume, "m3", 0.0, 0, 1e9,
+                "expected a tank volume from 0 m3");
     if (a->volume > 0.0) {
-        RANGE("actuator.polytropic", a->polytropic, "", 1.0, 0, 1.7,
-              "expected a polytropic exponent from 1.0 (isothermal) to 1.7");
+        CHECK_RANGE("actuator.polytropic", a->polytropic, "", 1.0, 0, 1.7,
+                    "expected a polytropic exponent from 1.0 (isothermal) to 1.7");
         double swept = a->count * M_PI * a->radius * a->radius * a->stroke;
         double total = a->count * a->volume + a->tank_volume;
         if (!(total > swept)) {
@@ -85,29 +75,29 @@ int rig_check(const struct rig *r, char *err, size_t errlen)
             return -1;
         }
     }
-    RANGE("actuator.pad_stiffness", a->pad_stiffness, "N/m", 0.0, 1, 1e13,
-          "expected a pad stiffness above 0 N/m (K_L of Eq. 8)");
-    RANGE("actuator.pad_damping", a->pad_damping, "N s/m", 0.0, 0, 1e9,
-          "expected a pad damping from 0 N s/m (C_L of Eq. 8)");
-    RANGE("actuator.cap_gap", a->cap_gap, "m", -1.0, 0, 1.0,
-          "expected a gap from -1 to 1 m (0: the basket meets the caps as the tire touches)");
+    CHECK_RANGE("actuator.pad_stiffness", a->pad_stiffness, "N/m", 0.0, 1, 1e13,
+                "expected a pad stiffness above 0 N/m (K_L of Eq. 8)");
+    CHECK_RANGE("actuator.pad_damping", a->pad_damping, "N s/m", 0.0, 0, 1e9,
+                "expected a pad damping from 0 N s/m (C_L of Eq. 8)");
+    CHECK_RANGE("actuator.cap_gap", a->cap_gap, "m", -1.0, 0, 1.0,
+                "expected a gap from -1 to 1 m (0: the basket meets the caps as the tire touches)");
     if (r->lift_pressure != 0.0)
-        RANGE("lift.pressure", r->lift_pressure, "Pa", 0.0, 1, 1e8,
-              "expected a GAUGE set-point above 0 Pa, or no pressure (from the lift ratio)");
-    RANGE("lift.ratio", r->lift_ratio, "", 0.0, 0, 1.0,
-          "expected a lift ratio from 0 to 1 (Eq. 10: N <= 1.0), or none (the condition's)");
+        CHECK_RANGE("lift.pressure", r->lift_pressure, "Pa", 0.0, 1, 1e8,
+                    "expected a GAUGE set-point above 0 Pa, or no pressure (from the lift ratio)");
+    CHECK_RANGE("lift.ratio", r->lift_ratio, "", 0.0, 0, 1.0,
+                "expected a lift ratio from 0 to 1 (Eq. 10: N <= 1.0), or none (the condition's)");
     if (r->lift_ratio > 0.0 && r->lift_pressure > 0.0) {
         snprintf(err, errlen,
                  "lift: give a ratio or a pressure, not both (ratio %g, pressure %g Pa)",
                  r->lift_ratio, r->lift_pressure);
         return -1;
     }
-    RANGE("guide.friction", r->guide_friction, "N", 0.0, 0, 1e7,
-          "expected a friction force from 0 N");
-    RANGE("guide.velocity", r->guide_velocity, "m/s", 0.0, 1, 1.0,
-          "expected a regularisation velocity above 0 m/s");
-    RANGE("platform.friction", r->platform_friction, "", 0.0, 0, 2.0,
-          "expected a friction coefficient from 0 to 2");
+    CHECK_RANGE("guide.friction", r->guide_friction, "N", 0.0, 0, 1e7,
+                "expected a friction force from 0 N");
+    CHECK_RANGE("guide.velocity", r->guide_velocity, "m/s", 0.0, 1, 1.0,
+                "expected a regularisation velocity above 0 m/s");
+    CHECK_RANGE("platform.friction", r->platform_friction, "", 0.0, 0, 2.0,
+                "expected a friction coefficient from 0 to 2");
     if (r->slip_curve.n) {
         const struct table *t = &r->slip_curve;
         if (t->x[0] != 0.0 || t->y[0] != 0.0) {
@@ -127,10 +117,10 @@ int rig_check(const struct rig *r, char *err, size_t errlen)
             }
         }
     }
-    RANGE("wheel.inertia", r->wheel_inertia, "kg m2", 0.0, 1, 1e4,
-          "expected a wheel inertia above 0 kg m2 (I_U of Eq. 9)");
-    RANGE("wheel.prespin", r->prespin, "", -2.0, 0, 2.0,
-          "expected a fraction of the rolling speed from -2 to 2 (0: none, 1: rolling)");
+    CHECK_RANGE("wheel.inertia", r->wheel_inertia, "kg m2", 0.0, 1, 1e4,
+                "expected a wheel inertia above 0 kg m2 (I_U of Eq. 9)");
+    CHECK_RANGE("wheel.prespin", r->prespin, "", -2.0, 0, 2.0,
+                "expected a fraction of the rolling speed from -2 to 2 (0: none, 1: rolling)");
     return 0;
 }
 
