@@ -655,25 +655,25 @@ static void log_evaluation(void *user, int k, double objective, const double *x)
     memcpy(row + 1, x, (size_t)log->n * sizeof *x);
 }
 
-/* Runs the calibrated gear at a condition (history kept), stores it under the calibration's
- * source with its tag, and judges it. */
-static int store_calibrated_run(struct campaign *c, const struct calibrate_problem *p,
-                                const struct gear *g, const char *origin, const struct rig *rig,
-                                const char *rig_origin, const struct drop_condition *dc,
-                                double release, const char *source, const char *tag,
-                                const char *key)
+/* Runs a derived gear (calibrated, designed) with the model at a condition (history kept),
+ * stores it under the derivation's source with its tag, and judges it. */
+static int store_derived_run(struct campaign *c, enum drop_model model,
+                             const struct drop_options *options, const struct gear *g,
+                             const char *origin, const struct rig *rig, const char *rig_origin,
+                             const struct drop_condition *dc, double release, const char *source,
+                             const char *tag, const char *key)
 {
     struct drop_condition stored = *dc; /* the model from touchdown; the plan's height kept */
     stored.release_height = release;
     char err[1024];
-    struct drop_options o = p->options;
+    struct drop_options o = *options;
     o.keep_history = 1;
     struct drop_result r;
     double t0 = now();
     if (rig)
         drop_run_rig(g, rig, dc, &o, &r);
     else
-        drop_run(g, p->model, dc, &o, &r);
+        drop_run(g, model, dc, &o, &r);
     if (r.failed) c->failed++;
     struct store_run sr = {.campaign_id = c->host->campaign_id,
                            .gear = g,
@@ -691,7 +691,7 @@ static int store_calibrated_run(struct campaign *c, const struct calibrate_probl
     int64_t run_id;
     int rc = store_put_run(c->host->store, &sr, &run_id, err, sizeof err);
     drop_result_free(&r);
-    if (rc) return script_error(c, "storing a calibrated run", err);
+    if (rc) return script_error(c, "storing a derived gear's run", err);
     c->runs++;
     struct lcondition k = {.sink_speed = dc->sink_speed, .lift_ratio = dc->lift_ratio};
     snprintf(k.tag, sizeof k.tag, "%s", tag);
@@ -899,8 +899,8 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     char key[512];
     for (int i = 0; i < p.ntargets; i++) {
         snprintf(key, sizeof key, "calibration#%d|%s|calibration|%d", index, name, i);
-        if (store_calibrated_run(c, &p, &r.gear, origin, cal_rig, rig ? origin : NULL,
-                                 &targets[i].condition, release[i], source, "calibration", key)) {
+        if (store_derived_run(c, p.model, &p.options, &r.gear, origin, cal_rig, rig ? origin : NULL,
+                              &targets[i].condition, release[i], source, "calibration", key)) {
             calibrate_result_free(&r);
             return -1;
         }
@@ -920,8 +920,8 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
                                     .attitude = k.attitude,
                                     .horizontal_speed = k.horizontal_speed};
         snprintf(key, sizeof key, "calibration#%d|%s|prediction|%d", index, name, i);
-        if (store_calibrated_run(c, &p, &r.gear, origin, cal_rig, rig ? origin : NULL, &dc,
-                                 k.release_height, source, "prediction", key)) {
+        if (store_derived_run(c, p.model, &p.options, &r.gear, origin, cal_rig, rig ? origin : NULL,
+                              &dc, k.release_height, source, "prediction", key)) {
             calibrate_result_free(&r);
             return -1;
         }
@@ -1041,13 +1041,12 @@ static int carry_out_design(struct campaign *c, int t, int index)
         orifice_result_free(&r);
         return script_error(c, "design_orifice", err);
     }
-    struct calibrate_problem model = {.model = p.model, .options = p.options};
     char key[512];
     for (int i = 0; i < p.nconditions; i++) {
         snprintf(key, sizeof key, "design#%d|%s|%d", index, name, i);
-        if (store_calibrated_run(c, &model, &r.gear, origin, rig ? &rig->r : NULL,
-                                 rig ? rig->origin : NULL, &conds[i], release[i], source, "design",
-                                 key)) {
+        if (store_derived_run(c, p.model, &p.options, &r.gear, origin, rig ? &rig->r : NULL,
+                              rig ? rig->origin : NULL, &conds[i], release[i], source, "design",
+                              key)) {
             orifice_result_free(&r);
             return -1;
         }
