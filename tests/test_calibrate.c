@@ -74,23 +74,36 @@ static void problem(struct calibrate_problem *p, const struct gear *g,
     drop_options_default(&p->options);
 }
 
+/* The paper gear, the truth's targets at 4 and 6 m/s, and the problem freeing V0 and C_d. */
+struct fixture {
+    struct gear g;
+    struct calibrate_target t[2];
+    struct calibrate_param params[2];
+    struct calibrate_problem p;
+};
+
+static void fixture_open(struct fixture *f)
+{
+    char err[1024];
+    if (gearfile_load(PAPER_GEAR, &f->g, err, sizeof err)) fail_msg("%s", err);
+    truth_targets(&f->g, f->t);
+    problem(&f->p, &f->g, f->params, f->t);
+}
+
 static void calibration_recovers_known_parameters(void **state)
 {
     (void)state;
-    struct gear g;
+    struct fixture f;
     char err[1024];
-    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
-    struct calibrate_target t[2];
-    truth_targets(&g, t);
-    struct calibrate_param params[2];
-    struct calibrate_problem p;
-    problem(&p, &g, params, t);
-    if (calibrate_check(&p, err, sizeof err)) fail_msg("%s", err);
+    fixture_open(&f);
+    struct calibrate_param *params = f.params;
+    struct calibrate_problem *p = &f.p;
+    if (calibrate_check(p, err, sizeof err)) fail_msg("%s", err);
     /* the start is the gear file's, away from the truth: 0.0079 m3 and 0.76 */
     assert_near(params[0].start, 0.0079, 1e-12);
     assert_near(params[1].start, 0.76, 1e-12);
     struct calibrate_result r;
-    if (calibrate_run(&p, &r)) fail_msg("%s", r.message);
+    if (calibrate_run(p, &r)) fail_msg("%s", r.message);
     assert_int_equal(r.status, CALIBRATE_CONVERGED);
     /* Exact data: the objective's minimum is 0 at the truth, and the figures depend on both
      * parameters strongly enough that 0.2 % of either shows (the sensitivities below). */
@@ -104,31 +117,25 @@ static void calibration_recovers_known_parameters(void **state)
     assert_true(r.sensitivity[max_stroke + 0] > 0.0);
     assert_true(r.sensitivity[max_stroke + 1] > 0.0);
     calibrate_result_free(&r);
-    gear_free(&g);
+    gear_free(&f.g);
 }
 
 static void a_calibration_that_cannot_converge_stops_at_its_budget(void **state)
 {
     (void)state;
-    struct gear g;
+    struct fixture f;
     char err[1024];
-    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
-    struct calibrate_target t[2];
-    truth_targets(&g, t);
-    struct calibrate_param params[2];
-    struct calibrate_problem p;
-    problem(&p, &g, params, t);
-    p.max_evaluations = 4;
-    int evaluations = 0;
-    if (calibrate_check(&p, err, sizeof err)) fail_msg("%s", err);
+    fixture_open(&f);
+    struct calibrate_problem *p = &f.p;
+    p->max_evaluations = 4;
+    if (calibrate_check(p, err, sizeof err)) fail_msg("%s", err);
     struct calibrate_result r;
-    if (calibrate_run(&p, &r)) fail_msg("%s", r.message);
-    evaluations = r.evaluations;
+    if (calibrate_run(p, &r)) fail_msg("%s", r.message);
     assert_int_equal(r.status, CALIBRATE_BUDGET);
-    assert_int_equal(evaluations, 4);
+    assert_int_equal(r.evaluations, 4);
     assert_non_null(strstr(r.message, "stopped at its budget of 4 evaluations"));
     calibrate_result_free(&r);
-    gear_free(&g);
+    gear_free(&f.g);
 }
 
 static int evaluations_seen;
@@ -151,52 +158,45 @@ static int stop_after_five(void *user)
 static void an_interrupt_stops_the_search_after_the_evaluation_under_way(void **state)
 {
     (void)state;
-    struct gear g;
+    struct fixture f;
     char err[1024];
-    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
-    struct calibrate_target t[2];
-    truth_targets(&g, t);
-    struct calibrate_param params[2];
-    struct calibrate_problem p;
-    problem(&p, &g, params, t);
-    p.on_evaluation = count_evaluation;
-    p.stop = stop_after_five;
+    fixture_open(&f);
+    struct calibrate_problem *p = &f.p;
+    p->on_evaluation = count_evaluation;
+    p->stop = stop_after_five;
     evaluations_seen = 0;
-    if (calibrate_check(&p, err, sizeof err)) fail_msg("%s", err);
+    if (calibrate_check(p, err, sizeof err)) fail_msg("%s", err);
     struct calibrate_result r;
-    if (calibrate_run(&p, &r)) fail_msg("%s", r.message);
+    if (calibrate_run(p, &r)) fail_msg("%s", r.message);
     assert_int_equal(r.status, CALIBRATE_STOPPED);
     assert_int_equal(r.evaluations, 5);
     assert_non_null(strstr(r.message, "interrupted after 5 evaluations"));
     assert_true(r.final_objective <= r.start_objective); /* the best point so far is kept */
     calibrate_result_free(&r);
-    gear_free(&g);
+    gear_free(&f.g);
 }
 
 static void bounds_without_a_valid_gear_are_refused_before_any_run(void **state)
 {
     (void)state;
-    struct gear g;
+    struct fixture f;
     char err[1024];
-    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
-    struct calibrate_target t[2];
-    truth_targets(&g, t);
-    struct calibrate_param params[2];
-    struct calibrate_problem p;
-    problem(&p, &g, params, t);
+    fixture_open(&f);
+    struct calibrate_param *params = f.params;
+    struct calibrate_problem *p = &f.p;
     /* below A_a S_max = 0.00782 m3 the stroke would compress the air to nothing */
     params[0].lower = 0.001;
     params[0].upper = 0.005;
-    assert_int_equal(calibrate_check(&p, err, sizeof err), -1);
+    assert_int_equal(calibrate_check(p, err, sizeof err), -1);
     assert_non_null(strstr(err, "parameter 'strut.air.volume': bounds [0.001, 0.005] exclude"));
     params[0].lower = 0.009;
     params[0].upper = 0.008;
-    assert_int_equal(calibrate_check(&p, err, sizeof err), -1);
+    assert_int_equal(calibrate_check(p, err, sizeof err), -1);
     assert_non_null(strstr(err, "expected lower < upper"));
     snprintf(params[0].path, sizeof params[0].path, "strut.air.colour");
-    assert_int_equal(calibrate_check(&p, err, sizeof err), -1);
+    assert_int_equal(calibrate_check(p, err, sizeof err), -1);
     assert_non_null(strstr(err, "'strut.air.colour': not a parameter"));
-    gear_free(&g);
+    gear_free(&f.g);
 }
 
 /* A rig's parameter: the pads' stiffness recovered from the lift's rise and overshoot that a
