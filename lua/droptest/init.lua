@@ -228,13 +228,15 @@ end
 local run_fields = {gear = true, rig = true, condition = true, model = true, label = true,
                     rtol = true, duration = true, rate = true, lift = true}
 
--- The rig model needs a rig, and only it takes one; only it drops at an attitude.
-local function check_rig(model, rig, condition, what)
+-- The rig model needs a rig, and only it takes one; only it drops at an attitude. The error
+-- names the line `level` calls up (default 3: the caller of the API function that asks).
+local function check_rig(model, rig, condition, what, level)
+  level = level or 3
   if model == "rig" and not core.is_rig(rig) then
-    fail(3, "%s: model 'rig' needs rig = droptest.rig(file)", what)
+    fail(level, "%s: model 'rig' needs rig = droptest.rig(file)", what)
   end
   if model ~= "rig" and condition and condition.attitude ~= 0 then
-    fail(3, "%s: attitude = %g rad: the %s model drops vertically (the rig model takes an attitude)",
+    fail(level, "%s: attitude = %g rad: the %s model drops vertically (the rig model takes an attitude)",
          what, condition.attitude, model)
   end
 end
@@ -510,6 +512,30 @@ function M.report(t)
                                      reference = t.reference}
 end
 
+-- Refuses a field of t not in fields, at the script's line (level: the caller's caller's).
+local function known_fields(t, fields, what, level)
+  for k in pairs(t) do
+    if not fields[k] then fail(level + 1, "%s: unknown field '%s'", what, tostring(k)) end
+  end
+end
+
+-- What a calibration and an orifice design both check first: the table and its fields, the
+-- name, the gear, the model and its rig. Returns the model.
+local function derivation(t, fields, what)
+  if type(t) ~= "table" then fail(3, "%s: expected a table", what) end
+  known_fields(t, fields, what, 3)
+  if type(t.name) ~= "string" or #t.name == 0 or #t.name > 60 then
+    fail(3, "%s: name must be a string of 1 to 60 characters", what)
+  end
+  if not core.is_gear(t.gear) then fail(3, "%s: gear must be a droptest.gear", what) end
+  local model = t.model or "theoretical"
+  if not core.is_model(model) then
+    fail(3, "%s: model '%s': expected theoretical, reduced-mass or rig", what, tostring(model))
+  end
+  check_rig(model, t.rig, nil, what, 4)
+  return model
+end
+
 -- A diagram drawn from the store once the runs are done: {kind = "load-stroke" | "time" |
 -- "sweep", out = "file.svg" | ".png" | ".pdf", sink = V, lift = N, channels = {...},
 -- metric = "...", x = "sink_speed", title = "..."}.
@@ -517,9 +543,7 @@ local plot_fields = {kind = true, out = true, sink = true, lift = true, channels
                      metric = true, x = true, title = true}
 function M.plot(t)
   if type(t) ~= "table" then fail(2, "droptest.plot: expected a table") end
-  for k in pairs(t) do
-    if not plot_fields[k] then fail(2, "droptest.plot: unknown field '%s'", tostring(k)) end
-  end
+  known_fields(t, plot_fields, "droptest.plot", 2)
   if not ({["load-stroke"] = true, time = true, sweep = true})[t.kind] then
     fail(2, "droptest.plot: kind '%s': expected load-stroke, time or sweep", tostring(t.kind))
   end
@@ -555,19 +579,7 @@ local calibrate_fields = {name = true, gear = true, model = true, rig = true, pa
 local tables34 = {"max_cg_displacement", "max_stroke", "max_tire_force", "system_energy",
                   "strut_energy"}
 function M.calibrate(t)
-  if type(t) ~= "table" then fail(2, "droptest.calibrate: expected a table") end
-  for k in pairs(t) do
-    if not calibrate_fields[k] then fail(2, "droptest.calibrate: unknown field '%s'", tostring(k)) end
-  end
-  if type(t.name) ~= "string" or #t.name == 0 or #t.name > 60 then
-    fail(2, "droptest.calibrate: name must be a string of 1 to 60 characters")
-  end
-  if not core.is_gear(t.gear) then fail(2, "droptest.calibrate: gear must be a droptest.gear") end
-  local model = t.model or "theoretical"
-  if not core.is_model(model) then
-    fail(2, "droptest.calibrate: model '%s': expected theoretical, reduced-mass or rig", tostring(model))
-  end
-  check_rig(model, t.rig, nil, "droptest.calibrate")
+  local model = derivation(t, calibrate_fields, "droptest.calibrate")
   if type(t.parameters) ~= "table" or #t.parameters == 0 then
     fail(2, "droptest.calibrate: parameters must list {path, lower, upper}")
   end
@@ -636,19 +648,7 @@ local design_fields = {name = true, gear = true, model = true, rig = true, goal 
                        max_stroke = true, max_load_factor = true, max_rebound = true,
                        max_evaluations = true, xtol = true, label = true}
 function M.design_orifice(t)
-  if type(t) ~= "table" then fail(2, "droptest.design_orifice: expected a table") end
-  for k in pairs(t) do
-    if not design_fields[k] then fail(2, "droptest.design_orifice: unknown field '%s'", tostring(k)) end
-  end
-  if type(t.name) ~= "string" or #t.name == 0 or #t.name > 60 then
-    fail(2, "droptest.design_orifice: name must be a string of 1 to 60 characters")
-  end
-  if not core.is_gear(t.gear) then fail(2, "droptest.design_orifice: gear must be a droptest.gear") end
-  local model = t.model or "theoretical"
-  if not core.is_model(model) then
-    fail(2, "droptest.design_orifice: model '%s': expected theoretical, reduced-mass or rig", tostring(model))
-  end
-  check_rig(model, t.rig, nil, "droptest.design_orifice")
+  local model = derivation(t, design_fields, "droptest.design_orifice")
   local goal = t.goal or "efficiency"
   if goal ~= "efficiency" and goal ~= "peak-load" then
     fail(2, "droptest.design_orifice: goal '%s': expected efficiency or peak-load", tostring(goal))
