@@ -101,8 +101,10 @@ static int campaign_id(struct store *s, const char *name, int64_t *id, char *err
 
 /* The latest successful run of each source, label and condition of the campaign: what its
  * reports show. The paper's order: theoretical, rig, then the rest by name. */
-#define LATEST_RUNS                                                                                \
-    "FROM run r JOIN condition c USING (condition_id) JOIN source s USING (source_id) "            \
+#define LATEST_RUNS LATEST_RUNS_FROM LATEST_RUNS_WHERE
+#define LATEST_RUNS_FROM                                                                           \
+    "FROM run r JOIN condition c USING (condition_id) JOIN source s USING (source_id) "
+#define LATEST_RUNS_WHERE                                                                          \
     "WHERE r.campaign_id = ?1 AND r.status = 'ok' "                                                \
     "AND (?2 IS NULL OR abs(c.sink_speed - ?2) < 1e-9) "                                           \
     "AND (?3 IS NULL OR abs(c.lift_ratio - ?3) < 1e-9) "                                           \
@@ -359,21 +361,17 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
     if (!cid && campaign_id(s, rq->campaign, &cid, err, errlen)) return -1;
     char sql[2048];
     /* the column name comes from the table above, never from the caller */
+    /* the runs the reports show (every condition: ?2 and ?3 unbound), those with the metric */
     snprintf(sql, sizeof sql,
-             "SELECT s.label, r.label, c.%s, m.value FROM run r "
-             "JOIN condition c USING (condition_id) JOIN source s USING (source_id) "
-             "JOIN metric m ON m.run_id = r.run_id AND m.name = ?3 "
-             "WHERE r.campaign_id = ?1 AND r.status = 'ok' AND ?2 IS NULL "
-             "AND r.run_id = (SELECT max(r2.run_id) FROM run r2 WHERE r2.campaign_id = "
-             "r.campaign_id AND r2.condition_id = r.condition_id AND r2.source_id = r.source_id "
-             "AND r2.label IS r.label AND r2.status = 'ok') "
+             "SELECT s.label, r.label, c.%s, m.value " LATEST_RUNS_FROM
+             "JOIN metric m ON m.run_id = r.run_id AND m.name = ?4 " LATEST_RUNS_WHERE
              "ORDER BY " SOURCE_ORDER ", c.%s",
              sweep_axes[ax].name, sweep_axes[ax].name);
     sqlite3_stmt *st;
     if (sqlite3_prepare_v2(store_db(s), sql, -1, &st, NULL) != SQLITE_OK)
         return db_fail(s, "reading the sweep", err, errlen);
     sqlite3_bind_int64(st, 1, cid);
-    sqlite3_bind_text(st, 3, metric, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 4, metric, -1, SQLITE_STATIC);
     double xs = display_unit(sweep_axes[ax].unit).scale;
     double ys = display_unit(metric_info[m].unit).scale;
     int rc;
