@@ -353,12 +353,6 @@ static void record_max_cg(struct run *run, double value, double t, const double 
     }
 }
 
-static void record_max_deflection(struct metrics *mt, double deflection)
-{
-    double *v = &mt->v[METRIC_MAX_TIRE_DEFLECTION];
-    if (isnan(*v) || deflection > *v) *v = deflection;
-}
-
 static void record_contact(struct run *run, double t, const double *y)
 {
     struct metrics *mt = &run->r->metrics;
@@ -389,7 +383,7 @@ static int sample(void *model, double t, const double *y, const double *q)
         metrics_peak(mt, METRIC_MAX_TIRE_FORCE, METRIC_TIME_MAX_TIRE_FORCE, e.t.force, t);
         metrics_peak(mt, METRIC_MAX_STRUT_FORCE, METRIC_TIME_MAX_STRUT_FORCE, e.s.total, t);
     }
-    if (run->contact) record_max_deflection(mt, deflection);
+    if (run->contact) metrics_max(mt, METRIC_MAX_TIRE_DEFLECTION, deflection);
 
     if (run->o->keep_history) {
         double *row = drop_history_append(&run->r->history);
@@ -443,7 +437,7 @@ static int on_event(void *model, struct solver *sv, double t, const double *y, c
         if (roots[R_STROKE_VELOCITY] < 0)
             metrics_peak(mt, METRIC_MAX_STROKE, METRIC_TIME_MAX_STROKE, e.stroke, t);
         if (roots[R_CG_VELOCITY] < 0) record_max_cg(run, y[X1] - run->m.s0, t, q);
-        if (roots[R_AXLE_VELOCITY] < 0) record_max_deflection(mt, e.x2);
+        if (roots[R_AXLE_VELOCITY] < 0) metrics_max(mt, METRIC_MAX_TIRE_DEFLECTION, e.x2);
         if (roots[R_TIRE_PEAK] < 0)
             metrics_peak(mt, METRIC_MAX_TIRE_FORCE, METRIC_TIME_MAX_TIRE_FORCE, e.t.force, t);
         if (roots[R_STRUT_PEAK] < 0)

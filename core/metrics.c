@@ -71,6 +71,16 @@ int metrics_peak(struct metrics *m, enum metric which, enum metric at, double va
     return 1;
 }
 
+void metrics_max(struct metrics *m, enum metric which, double value)
+{
+    if (isnan(m->v[which]) || value > m->v[which]) m->v[which] = value;
+}
+
+void metrics_min(struct metrics *m, enum metric which, double value)
+{
+    if (isnan(m->v[which]) || value < m->v[which]) m->v[which] = value;
+}
+
 void metrics_finish(struct metrics *m, double weight)
 {
     double *v = m->v;

@@ -69,6 +69,11 @@ void metrics_clear(struct metrics *m);
  * Returns 1 when it was kept. */
 int metrics_peak(struct metrics *m, enum metric which, enum metric at, double value, double t);
 
+/* Keeps value as metric `which` when it is above (metrics_max) or below (metrics_min) the one
+ * held, or none is held. */
+void metrics_max(struct metrics *m, enum metric which, double value);
+void metrics_min(struct metrics *m, enum metric which, double value);
+
 /* Efficiencies and load factor from the peaks and energies; weight in N. */
 void metrics_finish(struct metrics *m, double weight);
 

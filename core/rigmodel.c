@@ -262,24 +262,14 @@ static void record_max_cg(struct rigm *m, double value, double t, const double *
     }
 }
 
-static void keep_max(double *v, double x)
-{
-    if (isnan(*v) || x > *v) *v = x;
-}
-
-static void keep_min(double *v, double x)
-{
-    if (isnan(*v) || x < *v) *v = x;
-}
-
 /* The lift over its set-point while the impact lasts: from the moment it first reaches the
  * set-point after contact (the pads must be compressed first: that is the rise time) to the
  * first maximum of the basket's displacement. */
 static void record_lift(struct rigm *m, double lift)
 {
     if (!(m->contact && m->impact && m->risen && m->setpoint > 0.0)) return;
-    keep_max(&m->r->metrics.v[METRIC_LIFT_MAX_RATIO], lift / m->setpoint);
-    keep_min(&m->r->metrics.v[METRIC_LIFT_MIN_RATIO], lift / m->setpoint);
+    metrics_max(&m->r->metrics, METRIC_LIFT_MAX_RATIO, lift / m->setpoint);
+    metrics_min(&m->r->metrics, METRIC_LIFT_MIN_RATIO, lift / m->setpoint);
 }
 
 static void record_peaks(struct rigm *m, double t, const double *y, const struct rig_eval *e)
@@ -290,11 +280,11 @@ static void record_peaks(struct rigm *m, double t, const double *y, const struct
     metrics_peak(mt, METRIC_MAX_TIRE_FORCE, METRIC_TIME_MAX_TIRE_FORCE, e->t.force, t);
     metrics_peak(mt, METRIC_MAX_STRUT_FORCE, METRIC_TIME_MAX_STRUT_FORCE, e->strut, t);
     metrics_peak(mt, METRIC_MAX_DRAG_LOAD, METRIC_TIME_MAX_DRAG_LOAD, fabs(e->drag), t);
-    keep_max(&mt->v[METRIC_MAX_TIRE_DEFLECTION], e->delta > 0.0 ? e->delta : 0.0);
-    keep_max(&mt->v[METRIC_ACTUATOR_TRAVEL], y[YL]);
+    metrics_max(mt, METRIC_MAX_TIRE_DEFLECTION, e->delta > 0.0 ? e->delta : 0.0);
+    metrics_max(mt, METRIC_ACTUATOR_TRAVEL, y[YL]);
     if (m->horizontal) {
-        keep_max(&mt->v[METRIC_MAX_AFT_DEFLECTION], -y[XN]);
-        keep_max(&mt->v[METRIC_MAX_SPRING_BACK], y[XN]);
+        metrics_max(mt, METRIC_MAX_AFT_DEFLECTION, -y[XN]);
+        metrics_max(mt, METRIC_MAX_SPRING_BACK, y[XN]);
     }
     record_lift(m, e->lift);
 }
