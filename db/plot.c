@@ -141,7 +141,7 @@ static int campaign_runs(struct store *s, const struct plot_request *rq, int64_t
         if (isfinite(rq->sink)) snprintf(at, sizeof at, " at %g m/s", rq->sink);
         snprintf(err, errlen, "%s: campaign '%s' has no run with a stored time history%s",
                  store_path(s), rq->campaign ? rq->campaign : "(latest)", at);
-        return -1;
+        return PLOT_NOTHING;
     }
     return 0;
 }
@@ -221,8 +221,9 @@ static int gather_histories(struct store *s, const struct plot_request *rq, stru
             return -1;
         }
         memcpy(runs, rq->runs, (size_t)nruns * sizeof *runs);
-    } else if (campaign_runs(s, rq, runs, &nruns, err, errlen)) {
-        return -1;
+    } else {
+        int rc = campaign_runs(s, rq, runs, &nruns, err, errlen);
+        if (rc) return rc;
     }
     int chans[PLOT_MAX_CHANNELS];
     static const char *const default_channels[] = {"strut_force", "tire_force", "lift"};
@@ -316,7 +317,7 @@ static int gather_histories(struct store *s, const struct plot_request *rq, stru
     if (f->n == 0) {
         snprintf(err, errlen, "%s: no run of campaign '%s' recorded channel '%s'", store_path(s),
                  rq->campaign ? rq->campaign : "(latest)", skipped ? skipped : "?");
-        return -1;
+        return PLOT_NOTHING;
     }
     if (rq->kind == PLOT_LOAD_STROKE) {
         axis_label(f->xlabel, sizeof f->xlabel, "Stroke", "m");
@@ -404,7 +405,7 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
     if (f->n == 0) {
         snprintf(err, errlen, "%s: campaign '%s' has no run with metric '%s'", store_path(s),
                  rq->campaign ? rq->campaign : "(latest)", metric);
-        return -1;
+        return PLOT_NOTHING;
     }
     axis_label(f->xlabel, sizeof f->xlabel, sweep_axes[ax].label, sweep_axes[ax].unit);
     char q[96];
@@ -599,7 +600,7 @@ static int gather(struct store *s, const struct plot_request *rq, struct figure 
     memset(f, 0, sizeof *f);
     int rc = rq->kind == PLOT_SWEEP ? gather_sweep(s, rq, f, err, errlen)
                                     : gather_histories(s, rq, f, err, errlen);
-    if (rc) return -1;
+    if (rc) return rc;
     /* the condition goes in the title when all curves share it, in each legend otherwise */
     int same = 1;
     for (int i = 1; i < f->n; i++)
@@ -633,9 +634,10 @@ static int render(struct store *s, const struct plot_request *rq, const char *de
                   const char *tmp, const char *shown, char *err, size_t errlen)
 {
     struct figure f;
-    if (gather(s, rq, &f, err, errlen)) {
+    int rc = gather(s, rq, &f, err, errlen);
+    if (rc) {
         figure_free(&f);
-        return -1;
+        return rc;
     }
     FILE *probe = fopen(tmp, "w");
     if (!probe) {
@@ -668,7 +670,8 @@ int plot_write(struct store *s, const struct plot_request *rq, const char *path,
     }
     char tmp[4200];
     snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    if (render(s, rq, device, tmp, path, err, errlen)) return -1;
+    int rc = render(s, rq, device, tmp, path, err, errlen);
+    if (rc) return rc;
     if (rename(tmp, path) != 0) {
         snprintf(err, errlen, "%s: write failed: %s", path, strerror(errno));
         remove(tmp);

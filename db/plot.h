@@ -11,6 +11,10 @@
 
 enum plot_kind { PLOT_LOAD_STROKE, PLOT_TIME, PLOT_SWEEP, PLOT_KIND_COUNT };
 
+/* What plot_write and plot_svg return when the request is sound but finds nothing to draw
+ * (no run with a time history, a metric or a channel there); err then says what is missing. */
+#define PLOT_NOTHING 1
+
 /* "load-stroke", "time", "sweep"; plot_kind_parse gives 0 and *k for one of them. */
 const char *plot_kind_name(enum plot_kind k);
 int plot_kind_parse(const char *name, enum plot_kind *k);
@@ -34,13 +38,13 @@ struct plot_request {
 };
 
 /* Draws the plot into path, the device chosen by its suffix (.svg, .png, .pdf), written whole
- * or not at all (a temporary beside it, renamed when complete). Returns 0, or -1 with err: an
- * unknown suffix, run, channel or metric, a run without a stored time history, nothing to
- * draw; no file is then left behind. */
+ * or not at all (a temporary beside it, renamed when complete). Returns 0; PLOT_NOTHING with
+ * err when there is nothing to draw; or -1 with err: an unknown suffix, run, channel or metric,
+ * a run without a stored time history. No file is left behind but on 0. */
 int plot_write(struct store *s, const struct plot_request *rq, const char *path, char *err,
                size_t errlen);
 
-/* The plot as SVG text in *svg (malloc'd, *len bytes), for embedding. Same errors. */
+/* The plot as SVG text in *svg (malloc'd, *len bytes), for embedding. Same returns. */
 int plot_svg(struct store *s, const struct plot_request *rq, char **svg, size_t *len, char *err,
              size_t errlen);
 

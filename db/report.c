@@ -371,10 +371,9 @@ static int html_figure(struct store *s, FILE *out, const struct plot_request *rq
 {
     char *svg;
     size_t len;
-    if (plot_svg(s, rq, &svg, &len, err, errlen)) {
-        if (strstr(err, "has no run")) return 0; /* nothing to draw here: no figure */
-        return -1;
-    }
+    int rc = plot_svg(s, rq, &svg, &len, err, errlen);
+    if (rc == PLOT_NOTHING) return 0; /* nothing to draw here: no figure */
+    if (rc) return -1;
     char *b64 = malloc(BASE64_ENCODE_RAW_LENGTH(len) + 1);
     if (!b64) {
         free(svg);
