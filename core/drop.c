@@ -30,7 +30,23 @@ const struct drop_channel_info drop_channels[DROP_NCHANNELS] = {
     [DROP_CH_SLIP] = {"slip", "1", "tire-platform slip ratio"},
     [DROP_CH_FORE_AFT_DEFLECTION] = {"fore_aft_deflection", "m",
                                      "axle deflection normal to the strut, forward positive"},
+    [DROP_CH_CG_ACCELERATION] = {"cg_acceleration", "m/s2", "sprung-mass acceleration, down"},
+    [DROP_CH_AXLE_ACCELERATION] = {"axle_acceleration", "m/s2",
+                                   "axle vertical acceleration, down"},
+    [DROP_CH_ATTITUDE] = {"attitude", "rad", "drop body's pitch, theta of Eq. 15 (a bench's)"},
 };
+
+int drop_history_channel(const struct drop_history *h, int k)
+{
+    return h->map ? h->map[k] : k;
+}
+
+int drop_history_column(const struct drop_history *h, int ch)
+{
+    for (int k = 0; k < h->nch; k++)
+        if (drop_history_channel(h, k) == ch) return k;
+    return -1;
+}
 
 static const char *const model_names[DROP_MODEL_COUNT] = {
     [DROP_THEORETICAL] = "theoretical",

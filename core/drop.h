@@ -73,11 +73,17 @@ enum drop_channel {
     DROP_CH_WHEEL_SPEED,
     DROP_CH_SLIP,
     DROP_CH_FORE_AFT_DEFLECTION,
+    DROP_CH_CG_ACCELERATION,
+    DROP_CH_AXLE_ACCELERATION,
+    /* measured on a bench only (core/bench/bench.h) */
+    DROP_CH_ATTITUDE,
     DROP_NCHANNELS
 };
 
-/* The two-mass models record the channels before the rig's. */
+/* The two-mass models record the channels before the rig's, the rig model those before the
+ * bench's. */
 #define DROP_NCH_TWOMASS (DROP_CH_LIFT + 1)
+#define DROP_NCH_RIG     (DROP_CH_AXLE_ACCELERATION + 1)
 
 struct drop_channel_info {
     const char *name;
@@ -87,12 +93,20 @@ struct drop_channel_info {
 
 extern const struct drop_channel_info drop_channels[DROP_NCHANNELS];
 
-/* Samples, row after row of nch values: channels 0 to nch - 1 of enum drop_channel. */
+/* Samples, row after row of nch values: channels 0 to nch - 1 of enum drop_channel, or, when
+ * map is set, channels map[0] to map[nch - 1] (a bench's measured set). */
 struct drop_history {
     size_t n, cap;
     int nch;
     double *data;
+    const int *map;
 };
+
+/* The drop channel (enum drop_channel) of a history's column k. */
+int drop_history_channel(const struct drop_history *h, int k);
+
+/* The column of a history holding drop channel ch, or -1 when it did not record it. */
+int drop_history_column(const struct drop_history *h, int ch);
 
 /* Allocates room for every sample a run with options o records (nothing when it keeps no
  * history; drop_history_append grows it if need be). h->nch must be set, h empty. */

@@ -55,6 +55,16 @@ const struct metric_info metric_info[METRIC_COUNT] = {
                                        "work of tire-platform friction (slip)"},
     [METRIC_GUIDE_FRICTION_WORK] = {"guide_friction_work", "J",
                                     "work of the basket's guide friction"},
+    [METRIC_SINK_SPEED_ERROR] = {"sink_speed_error", "1",
+                                 "sink speed at contact off the condition's, a fraction"},
+    [METRIC_ATTITUDE_CHANGE] = {"attitude_change", "rad",
+                                "largest change of the landing attitude over the impact"},
+    [METRIC_FORCE_CHECK_ERROR] = {"force_check_error", "1",
+                                  "platform force peak against the body's force balance"},
+    [METRIC_ENERGY_CHECK_ERROR] = {"energy_check_error", "1",
+                                   "system energy against the condition's impact energy"},
+    [METRIC_LIFT_FROM_ENERGY] = {"lift_from_energy", "N",
+                                 "the lift that acted, from the energy balance"},
 };
 
 void metrics_clear(struct metrics *m)

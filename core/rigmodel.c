@@ -328,6 +328,8 @@ static int sample(void *model, double t, const double *y, const double *q)
         row[DROP_CH_WHEEL_SPEED] = y[W];
         row[DROP_CH_SLIP] = e.slip;
         row[DROP_CH_FORE_AFT_DEFLECTION] = y[XN];
+        row[DROP_CH_CG_ACCELERATION] = e.a_c;
+        row[DROP_CH_AXLE_ACCELERATION] = e.dddelta;
     }
     /* Settled as the two-mass models define it, the piston at rest too; the wheel may roll. */
     double vs = m->o->settle_velocity, as = 10.0 * vs;
@@ -521,7 +523,7 @@ int drop_run_rig(const struct gear *g, const struct rig *rig, const struct drop_
     struct rig_eval e0;
     eval_now(&m, y, &e0);
     m.e0 = energy(&m, y, q, &e0);
-    r->history.nch = DROP_NCHANNELS;
+    r->history.nch = DROP_NCH_RIG;
     drop_history_reserve(&r->history, o);
     double t;
     int settled;

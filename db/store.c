@@ -828,27 +828,42 @@ static unsigned char *history_blob(struct store *s, const struct drop_history *h
     return s->blob;
 }
 
-/* The channels' JSON for a history of nch channels, made once; NULL when memory is short. */
-static const char *channels_json(struct store *s, int nch)
+/* The channels' JSON of a history (malloc'd), or NULL when memory is short. */
+static char *history_channels_json(const struct drop_history *h)
 {
-    if (s->channels[nch]) return s->channels[nch];
     cJSON *list = cJSON_CreateArray();
-    for (int c = 0; c < nch; c++) {
+    for (int k = 0; k < h->nch; k++) {
         cJSON *o = cJSON_CreateObject();
-        cJSON_AddStringToObject(o, "name", drop_channels[c].name);
-        cJSON_AddStringToObject(o, "unit", drop_channels[c].unit);
+        const struct drop_channel_info *ch = &drop_channels[drop_history_channel(h, k)];
+        cJSON_AddStringToObject(o, "name", ch->name);
+        cJSON_AddStringToObject(o, "unit", ch->unit);
         cJSON_AddItemToArray(list, o);
     }
-    s->channels[nch] = cJSON_PrintUnformatted(list);
+    char *json = cJSON_PrintUnformatted(list);
     cJSON_Delete(list);
-    return s->channels[nch];
+    return json;
+}
+
+/* The channels' JSON for a history of channels 0 to nch - 1, made once; the JSON of a mapped
+ * history (a bench's) is made each time into *owned. NULL when memory is short. */
+static const char *channels_json(struct store *s, const struct drop_history *h, char **owned)
+{
+    *owned = NULL;
+    if (h->nch <= 0 || h->nch > DROP_NCHANNELS) return NULL;
+    for (int k = 0; k < h->nch; k++)
+        if (drop_history_channel(h, k) < 0 || drop_history_channel(h, k) >= DROP_NCHANNELS)
+            return NULL;
+    if (h->map) return *owned = history_channels_json(h);
+    if (!s->channels[h->nch]) s->channels[h->nch] = history_channels_json(h);
+    return s->channels[h->nch];
 }
 
 static int put_history(struct store *s, int64_t run, const struct drop_history *h, double rate,
                        char *err, size_t errlen)
 {
     unsigned char *blob = history_blob(s, h);
-    const char *channels = h->nch > 0 && h->nch <= DROP_NCHANNELS ? channels_json(s, h->nch) : NULL;
+    char *owned;
+    const char *channels = channels_json(s, h, &owned);
     if (!blob || !channels) {
         snprintf(err, errlen, "%s: out of memory for a history of %zu samples", s->path, h->n);
         return -1;
@@ -860,7 +875,9 @@ static int put_history(struct store *s, int64_t run, const struct drop_history *
     sqlite3_bind_text(st, 4, channels, -1, SQLITE_STATIC);
     /* static: the buffer outlives the step, and the bindings are cleared after it */
     sqlite3_bind_blob64(st, 5, blob, h->n * (size_t)h->nch * 8, SQLITE_STATIC);
-    return step_done(s, S_HISTORY_INSERT, "storing the time history", err, errlen);
+    int rc = step_done(s, S_HISTORY_INSERT, "storing the time history", err, errlen);
+    free(owned);
+    return rc;
 }
 
 /* ---- calibrations --------------------------------------------------------------------------- */

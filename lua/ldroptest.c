@@ -454,14 +454,15 @@ static int result_channel(lua_State *L)
         return 2;
     }
     const struct drop_history *h = &r->r.history;
-    if (c >= h->nch) {
+    int k = drop_history_column(h, c);
+    if (k < 0) {
         luaL_pushfail(L);
-        lua_pushfstring(L, "channel '%s' is the rig model's; this run did not record it", name);
+        lua_pushfstring(L, "this run did not record channel '%s'", name);
         return 2;
     }
     lua_createtable(L, (int)h->n, 0);
     for (size_t i = 0; i < h->n; i++) {
-        lua_pushnumber(L, h->data[i * (size_t)h->nch + (size_t)c]);
+        lua_pushnumber(L, h->data[i * (size_t)h->nch + (size_t)k]);
         lua_rawseti(L, -2, (lua_Integer)i + 1);
     }
     return 1;
@@ -472,14 +473,16 @@ static int result_channel(lua_State *L)
 static int result_channels(lua_State *L)
 {
     struct lresult *r = checkresult(L, 1);
-    int nch = r->loaded && r->r.history.nch ? r->r.history.nch : DROP_NCH_TWOMASS;
-    lua_createtable(L, nch, 0);
-    lua_createtable(L, nch, 0);
-    for (int c = 0; c < nch; c++) {
+    struct drop_history none = {.nch = DROP_NCH_TWOMASS};
+    const struct drop_history *h = r->loaded && r->r.history.nch ? &r->r.history : &none;
+    lua_createtable(L, h->nch, 0);
+    lua_createtable(L, h->nch, 0);
+    for (int k = 0; k < h->nch; k++) {
+        int c = drop_history_channel(h, k);
         lua_pushstring(L, drop_channels[c].name);
-        lua_rawseti(L, -3, c + 1);
+        lua_rawseti(L, -3, k + 1);
         lua_pushstring(L, drop_channels[c].unit);
-        lua_rawseti(L, -2, c + 1);
+        lua_rawseti(L, -2, k + 1);
     }
     return 2;
 }

@@ -18,6 +18,7 @@ droptest_test(test_gearfile)
 droptest_test(test_store)
 droptest_test(test_rig)
 droptest_test(test_calibrate)
+droptest_test(test_bench)
 
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.sh $<TARGET_FILE:droptest>
          ${PROJECT_SOURCE_DIR})

@@ -31,7 +31,7 @@ raises("the theoretical model drops vertically", dt.run,
 -- a rig run now: its channels and metrics
 local r = assert(dt.simulate { gear = gear, rig = rig, condition = c, model = "rig" })
 local names = r:channels()
-assert(#names == 19 and names[14] == "piston_travel", #names)
+assert(#names == 21 and names[14] == "piston_travel" and names[21] == "axle_acceleration", #names)
 local p = assert(r:channel "actuator_pressure")
 assert(math.abs(p[1] - r.metrics.lift_pressure) < 1e-6)
 assert(r.metrics.lift_setpoint_ratio > 0.999999 and r.metrics.lift_setpoint_ratio < 1.000001)

@@ -1,0 +1,485 @@
+/* The bench layer in front of every driver, and the metrics of a bench drop from its channels
+ * (docs/bench.md). */
+#include "bench.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+const int bench_channel_map[BENCH_NCH] = {
+    [BENCH_TIME] = DROP_CH_TIME,
+    [BENCH_DISPLACEMENT] = DROP_CH_CG_DISPLACEMENT,
+    [BENCH_STROKE] = DROP_CH_STROKE,
+    [BENCH_FORCE] = DROP_CH_TIRE_FORCE,
+    [BENCH_DRAG] = DROP_CH_DRAG_FORCE,
+    [BENCH_LIFT] = DROP_CH_LIFT,
+    [BENCH_PRESSURE] = DROP_CH_ACTUATOR_PRESSURE,
+    [BENCH_WHEEL] = DROP_CH_WHEEL_SPEED,
+    [BENCH_ACCEL] = DROP_CH_CG_ACCELERATION,
+    [BENCH_AXLE_ACCEL] = DROP_CH_AXLE_ACCELERATION,
+    [BENCH_ATTITUDE] = DROP_CH_ATTITUDE,
+    [BENCH_STRUT_FORCE] = DROP_CH_STRUT_FORCE,
+};
+
+void bench_record_free(struct bench_record *r)
+{
+    if (!r) return;
+    free(r->h.data);
+    r->h.data = NULL;
+    r->h.n = r->h.cap = 0;
+}
+
+/* ---- the metrics of a drop from its channels ----------------------------------------------- */
+
+#define X(i, c) (h->data[(size_t)(i) * BENCH_NCH + (c)])
+
+int bench_analyse(struct bench_record *r, struct metrics *m, char *err, size_t errlen)
+{
+    struct drop_history *h = &r->h;
+    const struct bench_setup *s = &r->setup;
+    metrics_clear(m);
+    if (h->nch != BENCH_NCH || h->n < 8) {
+        snprintf(err, errlen, "a bench record of %zu samples: too few to analyse", h->n);
+        return -1;
+    }
+    size_t n = h->n;
+    double mass = s->drop_mass, mu = s->unsprung_mass, mc = mass - mu, w = mass * DROP_G;
+    /* The strut force from the unsprung mass's vertical balance, Eq. 1's second line read
+     * backwards: M2 y2'' = M2 g + F_s - F_t. */
+    for (size_t i = 0; i < n; i++)
+        X(i, BENCH_STRUT_FORCE) = X(i, BENCH_FORCE) + mu * (X(i, BENCH_AXLE_ACCEL) - DROP_G);
+
+    /* Contact: the platform force first above 2 % of the weight (at least 200 N, well above
+     * the platform's noise), the crossing interpolated between samples. */
+    double threshold = fmax(0.02 * w, 200.0);
+    size_t ic = 0;
+    while (ic < n && !(X(ic, BENCH_FORCE) >= threshold))
+        ic++;
+    if (ic == 0 || ic >= n) {
+        snprintf(err, errlen,
+                 "no contact in the record: the platform force is never above %.0f N after the "
+                 "first sample",
+                 threshold);
+        return -1;
+    }
+    double f0 = X(ic - 1, BENCH_FORCE), f1 = X(ic, BENCH_FORCE);
+    double t0 = X(ic - 1, BENCH_TIME), t1 = X(ic, BENCH_TIME);
+    double tc = f1 > f0 ? t0 + (threshold - f0) / (f1 - f0) * (t1 - t0) : t1;
+
+    /* The sink speed at contact: a free fall is a parabola in time, so a least-squares
+     * parabola through the displacement of the 20 ms before contact, differentiated there. */
+    double sx[5] = {0}, sy[3] = {0};
+    int used = 0;
+    for (size_t i = 0; i < ic; i++) {
+        double tau = X(i, BENCH_TIME) - tc, y = X(i, BENCH_DISPLACEMENT);
+        if (tau < -0.02 || !isfinite(y)) continue;
+        double p = 1.0;
+        for (int k = 0; k < 5; k++, p *= tau)
+            sx[k] += p;
+        sy[0] += y;
+        sy[1] += y * tau;
+        sy[2] += y * tau * tau;
+        used++;
+    }
+    double vc = NAN;
+    if (used >= 5) { /* the normal equations by Cramer's rule: b of y = a + b tau + c tau^2 */
+        double a[3][3] = {{sx[0], sx[1], sx[2]}, {sx[1], sx[2], sx[3]}, {sx[2], sx[3], sx[4]}};
+        double det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+                     a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+                     a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+        double detb = a[0][0] * (sy[1] * a[2][2] - a[1][2] * sy[2]) -
+                      sy[0] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+                      a[0][2] * (a[1][0] * sy[2] - sy[1] * a[2][0]);
+        if (det != 0.0) vc = detb / det;
+    }
+
+    double *v = m->v;
+    v[METRIC_TIME_CONTACT] = tc;
+    v[METRIC_SINK_SPEED_CONTACT] = vc;
+    v[METRIC_DROP_MASS] = mass;
+    v[METRIC_RELEASE_HEIGHT] = s->release_height;
+    v[METRIC_LIFT_PRESSURE] = s->lift_pressure;
+    v[METRIC_LIFT] = s->lift_pressure * s->piston_area; /* Eq. 16 */
+    v[METRIC_LIFT_SETPOINT_RATIO] = v[METRIC_LIFT] / w;
+    v[METRIC_LIFT_CONTACT] = X(ic, BENCH_LIFT);
+    v[METRIC_END_TIME] = X(n - 1, BENCH_TIME);
+
+    /* Peaks after contact; the impact lasts to the first maximum of the CG displacement. */
+    size_t imax = ic;
+    for (size_t i = ic; i < n; i++) {
+        double t = X(i, BENCH_TIME);
+        if (X(i, BENCH_DISPLACEMENT) > X(imax, BENCH_DISPLACEMENT)) imax = i;
+        metrics_peak(m, METRIC_MAX_STROKE, METRIC_TIME_MAX_STROKE, X(i, BENCH_STROKE), t);
+        metrics_peak(m, METRIC_MAX_TIRE_FORCE, METRIC_TIME_MAX_TIRE_FORCE, X(i, BENCH_FORCE), t);
+        metrics_peak(m, METRIC_MAX_STRUT_FORCE, METRIC_TIME_MAX_STRUT_FORCE,
+                     X(i, BENCH_STRUT_FORCE), t);
+    }
+    double d = X(imax, BENCH_DISPLACEMENT);
+    v[METRIC_MAX_CG_DISPLACEMENT] = d;
+    v[METRIC_TIME_MAX_CG_DISPLACEMENT] = X(imax, BENCH_TIME);
+
+    /* The energies as docs/metrics.md defines them: the work of the ground force along the CG
+     * travel and of the strut force along the stroke, contact to the maximum CG displacement,
+     * by the trapezoidal rule on the samples. */
+    double es = 0.0, ea = 0.0;
+    for (size_t i = ic; i <= imax; i++) {
+        es += 0.5 * (X(i, BENCH_FORCE) + X(i - 1, BENCH_FORCE)) *
+              (X(i, BENCH_DISPLACEMENT) - X(i - 1, BENCH_DISPLACEMENT));
+        ea += 0.5 * (X(i, BENCH_STRUT_FORCE) + X(i - 1, BENCH_STRUT_FORCE)) *
+              (X(i, BENCH_STROKE) - X(i - 1, BENCH_STROKE));
+    }
+    v[METRIC_SYSTEM_ENERGY] = es;
+    v[METRIC_STRUT_ENERGY] = ea;
+
+    /* The lift over the impact, from its rise to the maximum CG displacement (the rig model's
+     * definition). */
+    double set = v[METRIC_LIFT];
+    size_t irise = ic;
+    while (irise < imax && !(X(irise, BENCH_LIFT) >= set))
+        irise++;
+    if (X(irise, BENCH_LIFT) >= set) v[METRIC_LIFT_RISE_TIME] = fmax(X(irise, BENCH_TIME) - tc, 0);
+    for (size_t i = irise; i <= imax && set > 0.0; i++) {
+        metrics_max(m, METRIC_LIFT_MAX_RATIO, X(i, BENCH_LIFT) / set);
+        metrics_min(m, METRIC_LIFT_MIN_RATIO, X(i, BENCH_LIFT) / set);
+    }
+    /* Section 2.3's other two criteria: the sink speed at contact, and the attitude. */
+    if (s->sink_speed > 0.0) v[METRIC_SINK_SPEED_ERROR] = fabs(vc - s->sink_speed) / s->sink_speed;
+    for (size_t i = ic; i <= imax; i++)
+        metrics_max(m, METRIC_ATTITUDE_CHANGE, fabs(X(i, BENCH_ATTITUDE) - s->attitude));
+
+    if (s->horizontal_speed > 0.0 || s->attitude != 0.0) {
+        for (size_t i = ic; i < n; i++)
+            metrics_peak(m, METRIC_MAX_DRAG_LOAD, METRIC_TIME_MAX_DRAG_LOAD, X(i, BENCH_DRAG),
+                         X(i, BENCH_TIME));
+    }
+    if (s->horizontal_speed > 0.0) { /* spun up: the wheel speed's maximum, first reached */
+        size_t iw = ic;
+        for (size_t i = ic; i < n; i++)
+            if (X(i, BENCH_WHEEL) > X(iw, BENCH_WHEEL)) iw = i;
+        v[METRIC_SPIN_UP_TIME] = X(iw, BENCH_TIME) - tc;
+    }
+
+    /* The procedure's force check: the platform's peak against the force the drop body's own
+     * sensors give at that instant, Newton's second law on basket and gear (down +):
+     * M_C a_C + M_U a_U = W - F_platform - F_lift. */
+    size_t ip = ic;
+    for (size_t i = ic; i < n; i++)
+        if (X(i, BENCH_FORCE) > X(ip, BENCH_FORCE)) ip = i;
+    double fref = w - X(ip, BENCH_LIFT) - mc * X(ip, BENCH_ACCEL) - mu * X(ip, BENCH_AXLE_ACCEL);
+    v[METRIC_FORCE_CHECK_ERROR] = fabs(X(ip, BENCH_FORCE) - fref) / X(ip, BENCH_FORCE);
+
+    /* The energy check: the system energy against the impact energy the condition asks for,
+     * 1/2 M V^2 + (W - N W) d with the measured d; and the lift that the energy says acted,
+     * from E = 1/2 M v_c^2 + (W - L) d: what the set-point is corrected by (Eq. 16). */
+    double eref =
+        0.5 * mass * s->sink_speed * s->sink_speed + (1.0 - s->lift_ratio) * w * d;
+    if (eref > 0.0) v[METRIC_ENERGY_CHECK_ERROR] = fabs(es - eref) / eref;
+    if (d > 0.0) v[METRIC_LIFT_FROM_ENERGY] = w - (es - 0.5 * mass * vc * vc) / d;
+
+    /* Rebound: the CG's rise to the tire's leaving the platform after the maximum. */
+    size_t ioff = imax;
+    while (ioff + 1 < n && X(ioff, BENCH_FORCE) >= threshold)
+        ioff++;
+    v[METRIC_REBOUND] = metrics_rebound(d, X(ioff, BENCH_DISPLACEMENT));
+    metrics_finish(m, w);
+    return 0;
+}
+
+#undef X
+
+/* ---- the layer ------------------------------------------------------------------------------ */
+
+struct bench {
+    const struct bench_driver *d;
+    void *self;
+    struct bench_info info;
+    double timeout;
+    volatile sig_atomic_t *stop;
+    int pressurised, raised, armed, released, closed;
+    double mass;             /* kg, last weighed; NAN before, and after a ballast change */
+    double height, pressure; /* m and Pa, the last readings; NAN before */
+    struct bench_log_entry *log;
+    size_t nlog, caplog;
+};
+
+int bench_open(struct bench **out, const struct bench_driver *d, void *self, double timeout,
+               volatile sig_atomic_t *stop)
+{
+    *out = NULL;
+    struct bench *b = calloc(1, sizeof *b);
+    if (!b) {
+        d->close(self);
+        return -1;
+    }
+    b->d = d;
+    b->self = self;
+    b->timeout = timeout;
+    b->stop = stop;
+    b->mass = b->height = b->pressure = NAN;
+    d->identify(self, &b->info);
+    *out = b;
+    return 0;
+}
+
+const struct bench_info *bench_info(const struct bench *b)
+{
+    return &b->info;
+}
+
+int bench_pressurised(const struct bench *b)
+{
+    return b->pressurised;
+}
+
+int bench_raised(const struct bench *b)
+{
+    return b->raised;
+}
+
+int bench_armed(const struct bench *b)
+{
+    return b->armed;
+}
+
+/* One entry of the log; a log out of memory loses the entry, never the command. */
+static void note(struct bench *b, char kind, const char *op, double value, const char *unit,
+                 int status, const char *message)
+{
+    if (b->nlog == b->caplog) {
+        size_t cap = b->caplog ? 2 * b->caplog : 32;
+        struct bench_log_entry *grown = realloc(b->log, cap * sizeof *grown);
+        if (!grown) return;
+        b->log = grown;
+        b->caplog = cap;
+    }
+    struct bench_log_entry *e = &b->log[b->nlog++];
+    e->time = b->d->clock(b->self);
+    e->kind = kind;
+    snprintf(e->operation, sizeof e->operation, "%s", op);
+    e->value = value;
+    snprintf(e->unit, sizeof e->unit, "%s", unit);
+    e->status = status;
+    snprintf(e->message, sizeof e->message, "%s", status ? message : "");
+}
+
+struct bench_log_entry *bench_take_log(struct bench *b, size_t *n)
+{
+    struct bench_log_entry *l = b->log;
+    *n = b->nlog;
+    b->log = NULL;
+    b->nlog = b->caplog = 0;
+    return l;
+}
+
+/* A refusal: logged, and the message in err. */
+static int refuse(struct bench *b, const char *op, double value, const char *unit, char *err,
+                  size_t errlen, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, errlen, fmt, ap);
+    va_end(ap);
+    note(b, 'c', op, value, unit, BENCH_REFUSED, err);
+    return BENCH_REFUSED;
+}
+
+/* A command's outcome, logged. */
+static int command(struct bench *b, const char *op, double value, const char *unit, int rc,
+                   const char *err)
+{
+    note(b, 'c', op, value, unit, rc, err);
+    return rc;
+}
+
+/* A reading's outcome, logged. */
+static int reading(struct bench *b, const char *op, double value, const char *unit, int rc,
+                   const char *err)
+{
+    note(b, 'r', op, rc ? NAN : value, unit, rc, err);
+    return rc;
+}
+
+int bench_read_filling(struct bench *b, double *pressure, char *err, size_t errlen)
+{
+    int rc = b->d->read_filling(b->self, pressure, err, errlen);
+    return reading(b, "filling", *pressure, "Pa", rc, err);
+}
+
+int bench_weigh(struct bench *b, double *mass, char *err, size_t errlen)
+{
+    if (b->raised)
+        return refuse(b, "weigh", NAN, "kg", err, errlen,
+                      "weigh: the drop body is raised; lower it onto the scale first");
+    int rc = b->d->weigh(b->self, mass, err, errlen);
+    if (rc == 0) b->mass = *mass;
+    return reading(b, "weigh", *mass, "kg", rc, err);
+}
+
+int bench_set_ballast(struct bench *b, double mass, char *err, size_t errlen)
+{
+    const struct bench_limits *l = &b->info.limits;
+    if (!isfinite(mass))
+        return refuse(b, "ballast", mass, "kg", err, errlen, "ballast %g kg: expected a number",
+                      mass);
+    if (isnan(b->mass))
+        return refuse(b, "ballast", mass, "kg", err, errlen,
+                      "ballast %g kg: weigh the drop body first", mass);
+    double after = b->mass + mass;
+    if (after < l->min_mass || after > l->max_mass)
+        return refuse(b, "ballast", mass, "kg", err, errlen,
+                      "ballast %+.1f kg would make the drop body %.1f kg: the bench takes "
+                      "%.1f to %.1f kg",
+                      mass, after, l->min_mass, l->max_mass);
+    if (b->raised)
+        return refuse(b, "ballast", mass, "kg", err, errlen,
+                      "ballast: the drop body is raised; lower it first");
+    int rc = b->d->set_ballast(b->self, mass, err, errlen);
+    if (rc == 0) b->mass = NAN; /* weigh again */
+    return command(b, "ballast", mass, "kg", rc, err);
+}
+
+int bench_read_pressure(struct bench *b, double *pressure, char *err, size_t errlen)
+{
+    int rc = b->d->read_pressure(b->self, pressure, err, errlen);
+    if (rc == 0) b->pressure = *pressure;
+    return reading(b, "pressure", *pressure, "Pa", rc, err);
+}
+
+int bench_set_pressure(struct bench *b, double pressure, char *err, size_t errlen)
+{
+    const struct bench_limits *l = &b->info.limits;
+    if (!(pressure >= 0.0) || pressure > l->max_pressure)
+        return refuse(b, "set_pressure", pressure, "Pa", err, errlen,
+                      "lift pressure %.0f Pa: the actuators take 0 to %.0f Pa (gauge)", pressure,
+                      l->max_pressure);
+    int rc = b->d->set_pressure(b->self, pressure, b->timeout, err, errlen);
+    if (rc == 0) b->pressurised = pressure > 0.0;
+    return command(b, "set_pressure", pressure, "Pa", rc, err);
+}
+
+int bench_zero_point(struct bench *b, char *err, size_t errlen)
+{
+    if (b->raised)
+        return refuse(b, "zero_point", NAN, "", err, errlen,
+                      "zero point: the drop body is raised; lower it first");
+    return command(b, "zero_point", NAN, "", b->d->zero_point(b->self, b->timeout, err, errlen),
+                   err);
+}
+
+int bench_raise(struct bench *b, double height, char *err, size_t errlen)
+{
+    const struct bench_limits *l = &b->info.limits;
+    if (!(height > 0.0) || height > l->max_release_height)
+        return refuse(b, "raise", height, "m", err, errlen,
+                      "release height %.4f m: the bench raises the body above 0 and up to %.3f m",
+                      height, l->max_release_height);
+    if (isfinite(b->mass) && b->mass > l->max_mass)
+        return refuse(b, "raise", height, "m", err, errlen,
+                      "raise: the drop body weighs %.1f kg, above the bench's %.1f kg", b->mass,
+                      l->max_mass);
+    if (b->released)
+        return refuse(b, "raise", height, "m", err, errlen,
+                      "raise: a drop is under way; capture it first");
+    int rc = b->d->raise(b->self, height, b->timeout, err, errlen);
+    if (rc == 0) b->raised = 1;
+    return command(b, "raise", height, "m", rc, err);
+}
+
+int bench_read_height(struct bench *b, double *height, char *err, size_t errlen)
+{
+    int rc = b->d->read_height(b->self, height, err, errlen);
+    if (rc == 0) b->height = *height;
+    return reading(b, "height", *height, "m", rc, err);
+}
+
+int bench_zero(struct bench *b, char *err, size_t errlen)
+{
+    return command(b, "zero", NAN, "", b->d->zero(b->self, err, errlen), err);
+}
+
+int bench_hold(struct bench *b, double seconds, char *err, size_t errlen)
+{
+    if (!(seconds >= 0.0) || seconds > b->timeout)
+        return refuse(b, "hold", seconds, "s", err, errlen,
+                      "hold %g s: expected 0 to the bench's timeout, %g s", seconds, b->timeout);
+    return command(b, "hold", seconds, "s", b->d->hold(b->self, seconds, err, errlen), err);
+}
+
+int bench_check_sensors(struct bench *b, char *err, size_t errlen)
+{
+    return command(b, "check_sensors", NAN, "", b->d->check_sensors(b->self, err, errlen), err);
+}
+
+int bench_arm(struct bench *b, double rate, double duration, char *err, size_t errlen)
+{
+    const struct bench_limits *l = &b->info.limits;
+    if (!(rate > 0.0) || rate > l->max_rate)
+        return refuse(b, "arm", rate, "Hz", err, errlen,
+                      "sample rate %g Hz: the acquisition takes above 0 to %g Hz", rate,
+                      l->max_rate);
+    if (!(duration > 0.0) || duration > b->timeout)
+        return refuse(b, "arm", rate, "Hz", err, errlen,
+                      "record duration %g s: expected above 0 and within the timeout, %g s",
+                      duration, b->timeout);
+    int rc = b->d->arm(b->self, rate, duration, err, errlen);
+    if (rc == 0) b->armed = 1;
+    return command(b, "arm", rate, "Hz", rc, err);
+}
+
+int bench_release(struct bench *b, char *err, size_t errlen)
+{
+    if (!b->raised)
+        return refuse(b, "release", NAN, "", err, errlen,
+                      "release: the drop body is not raised and locked");
+    if (!b->armed)
+        return refuse(b, "release", NAN, "", err, errlen,
+                      "release: the acquisition is not armed; the drop would not be recorded");
+    int rc = b->d->release(b->self, b->timeout, err, errlen);
+    if (rc == 0) {
+        b->released = 1;
+        b->raised = 0;
+    }
+    return command(b, "release", NAN, "", rc, err);
+}
+
+int bench_capture(struct bench *b, const struct bench_setup *plan, struct bench_record *rec,
+                  char *err, size_t errlen)
+{
+    memset(rec, 0, sizeof *rec);
+    if (!b->released)
+        return refuse(b, "capture", NAN, "", err, errlen, "capture: no drop has been released");
+    /* what the bench measured before the release, beside what the test planned (a recording
+     * brings its own) */
+    rec->setup = *plan;
+    if (!isnan(b->mass)) rec->setup.drop_mass = b->mass;
+    if (!isnan(b->height)) rec->setup.release_height = b->height;
+    if (!isnan(b->pressure)) rec->setup.lift_pressure = b->pressure;
+    int rc = b->d->capture(b->self, rec, b->timeout, b->stop, err, errlen);
+    b->released = b->armed = 0;
+    note(b, 'r', "capture", rc ? NAN : (double)rec->h.n, "1", rc, err);
+    return rc;
+}
+
+int bench_safe(struct bench *b, char *err, size_t errlen)
+{
+    int rc = b->d->safe(b->self, err, errlen);
+    if (rc == 0) b->pressurised = b->raised = b->armed = b->released = 0;
+    return command(b, "safe", NAN, "", rc, err);
+}
+
+int bench_abort(struct bench *b, char *err, size_t errlen)
+{
+    note(b, 'c', "abort", NAN, "", 0, "");
+    return bench_safe(b, err, errlen);
+}
+
+void bench_close(struct bench *b)
+{
+    if (!b) return;
+    char err[256];
+    bench_safe(b, err, sizeof err);
+    b->d->close(b->self);
+    free(b->log);
+    free(b);
+}

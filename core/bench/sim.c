@@ -1,0 +1,489 @@
+/* The `sim` driver: a virtual drop rig. Its physical truth is the rig model (drop_run_rig) of
+ * the gear on the rig; between the truth and the caller stand the imperfections of a real
+ * bench (positioning error, lock delay, guide friction, pressure drift, sensors with gain,
+ * offset and noise, an anti-alias filter and the acquisition's sampling) and the faults a
+ * test injects (a sensor dropping out, a leak, a stuck lock, miscalibrations). Every random
+ * draw comes from one seeded generator, so a seed reproduces a session. Time is the bench's
+ * own clock, advanced by what each operation would take. docs/bench.md has every parameter. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "bench.h"
+
+struct sim {
+    struct gear gear;
+    struct rig rig;
+    struct bench_sim_params p;
+    char name[128];
+    uint64_t rng;
+    double clock; /* s */
+    double ballast;
+    double gain[BENCH_NMEASURED], offset[BENCH_NMEASURED];
+    int zeroed, zero_point;
+    double p_set, t_set; /* the actuators' air when it was set, and when */
+    int vented;
+    double height; /* m, the body's true height above contact; 0: down */
+    int locked;
+    double rate, duration;
+    int armed, released, drops, stuck_left, dropout_left;
+    double release_time, lock_delay;
+};
+
+/* ---- one seeded generator: splitmix64, and normal draws by Box-Muller ----------------------- */
+
+static uint64_t next_u64(struct sim *s)
+{
+    uint64_t z = (s->rng += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+static double uniform(struct sim *s) /* in (0, 1) */
+{
+    return ((double)(next_u64(s) >> 11) + 0.5) * 0x1.0p-53;
+}
+
+static double normal(struct sim *s)
+{
+    return sqrt(-2.0 * log(uniform(s))) * cos(2.0 * M_PI * uniform(s));
+}
+
+/* Each channel's full scale, which its offset before zeroing is a share of. */
+static const double full_scale[BENCH_NMEASURED] = {
+    [BENCH_DISPLACEMENT] = 2.0, [BENCH_STROKE] = 0.5,     [BENCH_FORCE] = 5e5,
+    [BENCH_DRAG] = 2e5,         [BENCH_LIFT] = 2e5,       [BENCH_PRESSURE] = 2e6,
+    [BENCH_WHEEL] = 200.0,      [BENCH_ACCEL] = 200.0,    [BENCH_AXLE_ACCEL] = 2000.0,
+    [BENCH_ATTITUDE] = 0.5,
+};
+
+void bench_sim_defaults(struct bench_sim_params *p)
+{
+    memset(p, 0, sizeof *p);
+    p->seed = 1;
+    p->limits = (struct bench_limits){.max_release_height = 3.0,
+                                      .max_pressure = 1.6e6,
+                                      .min_mass = 0.0,
+                                      .max_mass = 20000.0,
+                                      .max_rate = 50000.0};
+    p->height_error = 0.002;
+    p->lock_delay = 0.015;
+    p->lock_jitter = 0.002;
+    p->guide_friction = -1.0;
+    p->gain_error = 0.002;
+    p->offset = 0.002;
+    static const double noise[BENCH_NMEASURED] = {
+        [BENCH_DISPLACEMENT] = 5e-5, [BENCH_STROKE] = 5e-5, [BENCH_FORCE] = 150.0,
+        [BENCH_DRAG] = 150.0,        [BENCH_LIFT] = 100.0,  [BENCH_PRESSURE] = 200.0,
+        [BENCH_WHEEL] = 0.05,        [BENCH_ACCEL] = 0.05,  [BENCH_AXLE_ACCEL] = 0.5,
+        [BENCH_ATTITUDE] = 1e-4,
+    };
+    memcpy(p->noise, noise, sizeof noise);
+    p->oversample = 8.0;
+    p->pressure_drift = -2.0;
+    p->weigh_error = 2.0;
+    p->raise_speed = 0.05;
+    p->pitch_compliance = 1e-6;
+    p->actuator_arm = 0.5;
+    p->dropout_channel = -1;
+    p->dropout_drops = 1;
+}
+
+static double sim_clock(void *self)
+{
+    return ((struct sim *)self)->clock;
+}
+
+static int sim_identify(void *self, struct bench_info *info)
+{
+    struct sim *s = self;
+    memset(info, 0, sizeof *info);
+    snprintf(info->name, sizeof info->name, "%s", s->name);
+    snprintf(info->driver, sizeof info->driver, "sim");
+    info->limits = s->p.limits;
+    info->repeatable = 1;
+    return 0;
+}
+
+/* The actuators' true gauge pressure now: the set value, drifting and leaking since. */
+static double air_now(const struct sim *s)
+{
+    if (s->vented) return 0.0;
+    return fmax(s->p_set + (s->p.pressure_drift - s->p.leak_rate) * (s->clock - s->t_set), 0.0);
+}
+
+/* A sensor's reading of a true value x. */
+static double sense(struct sim *s, int c, double x)
+{
+    double gain = 1.0 + s->gain[c];
+    if (c == BENCH_FORCE) gain *= 1.0 + s->p.force_gain;
+    if (c == BENCH_PRESSURE) gain *= 1.0 + s->p.pressure_gain;
+    return gain * x + s->offset[c] + s->p.noise[c] * normal(s);
+}
+
+static int sim_read_filling(void *self, double *pressure, char *err, size_t errlen)
+{
+    (void)err, (void)errlen;
+    struct sim *s = self;
+    s->clock += 30.0;
+    *pressure = s->gear.strut.air.pressure * (1.0 + 1e-3 * normal(s)); /* as charged */
+    return 0;
+}
+
+static double body_mass(const struct sim *s)
+{
+    return s->rig.basket_mass + s->gear.unsprung_mass + s->ballast;
+}
+
+static int sim_weigh(void *self, double *mass, char *err, size_t errlen)
+{
+    (void)err, (void)errlen;
+    struct sim *s = self;
+    s->clock += 60.0;
+    *mass = body_mass(s) + s->p.weigh_error * normal(s);
+    return 0;
+}
+
+static int sim_set_ballast(void *self, double mass, char *err, size_t errlen)
+{
+    struct sim *s = self;
+    if (s->ballast + mass < 0.0) {
+        snprintf(err, errlen, "ballast %+.1f kg: only %.1f kg of ballast is loaded", mass,
+                 s->ballast);
+        return BENCH_REFUSED;
+    }
+    s->clock += 120.0;
+    s->ballast += mass;
+    return 0;
+}
+
+static int sim_read_pressure(void *self, double *pressure, char *err, size_t errlen)
+{
+    (void)err, (void)errlen;
+    struct sim *s = self;
+    s->clock += 0.5;
+    *pressure = sense(s, BENCH_PRESSURE, air_now(s));
+    return 0;
+}
+
+/* The controller fills the actuators until its transducer reads the command, then closes the
+ * valve: a transducer's gain error is a set-point error. */
+static int sim_set_pressure(void *self, double pressure, double timeout, char *err,
+                            size_t errlen)
+{
+    struct sim *s = self;
+    double fill = 20.0;
+    if (fill > timeout) {
+        s->clock += timeout;
+        snprintf(err, errlen, "the actuators did not reach %.0f Pa within the timeout, %g s",
+                 pressure, timeout);
+        return BENCH_TIMEOUT;
+    }
+    s->clock += fill;
+    s->p_set = pressure / ((1.0 + s->gain[BENCH_PRESSURE]) * (1.0 + s->p.pressure_gain));
+    s->t_set = s->clock;
+    s->vented = pressure == 0.0;
+    return 0;
+}
+
+static int sim_zero_point(void *self, double timeout, char *err, size_t errlen)
+{
+    struct sim *s = self;
+    if (10.0 > timeout) {
+        snprintf(err, errlen, "the zero point took longer than the timeout, %g s", timeout);
+        return BENCH_TIMEOUT;
+    }
+    s->clock += 10.0;
+    s->offset[BENCH_DISPLACEMENT] = s->offset[BENCH_STROKE] = 0.0;
+    s->zero_point = 1;
+    return 0;
+}
+
+static int sim_raise(void *self, double height, double timeout, char *err, size_t errlen)
+{
+    struct sim *s = self;
+    double travel = fabs(height - s->height) / s->p.raise_speed;
+    if (travel > timeout) {
+        s->clock += timeout;
+        snprintf(err, errlen, "the lift did not reach %.3f m within the timeout, %g s", height,
+                 timeout);
+        return BENCH_TIMEOUT;
+    }
+    s->clock += travel + 5.0;
+    s->height = fmax(height + s->p.height_error * normal(s), 1e-3);
+    s->locked = 1;
+    return 0;
+}
+
+/* The height is read off the displacement sensor: minus the basket's displacement. */
+static int sim_read_height(void *self, double *height, char *err, size_t errlen)
+{
+    (void)err, (void)errlen;
+    struct sim *s = self;
+    s->clock += 0.5;
+    *height = -sense(s, BENCH_DISPLACEMENT, -s->height);
+    return 0;
+}
+
+/* Zeroing the platform and the sensors at rest: their offsets go (not the displacement's,
+ * which the zero point sets, nor the inclinometer's). */
+static int sim_zero(void *self, char *err, size_t errlen)
+{
+    (void)err, (void)errlen;
+    struct sim *s = self;
+    s->clock += 2.0;
+    int zeroed[] = {BENCH_FORCE, BENCH_DRAG, BENCH_LIFT, BENCH_ACCEL, BENCH_AXLE_ACCEL};
+    for (size_t i = 0; i < sizeof zeroed / sizeof *zeroed; i++)
+        s->offset[zeroed[i]] = 0.0;
+    s->zeroed = 1;
+    return 0;
+}
+
+static int sim_hold(void *self, double seconds, char *err, size_t errlen)
+{
+    (void)err, (void)errlen;
+    ((struct sim *)self)->clock += seconds;
+    return 0;
+}
+
+/* A persistent dropout fails the self-test; line interference (a dropout that lasts some
+ * drops) does not show in it. */
+static int sim_check_sensors(void *self, char *report, size_t reportlen)
+{
+    struct sim *s = self;
+    s->clock += 60.0;
+    if (s->p.dropout_channel >= 0 && s->p.dropout_drops == 0) {
+        snprintf(report, reportlen, "sensor %s fails its self-test: no signal",
+                 drop_channels[bench_channel_map[s->p.dropout_channel]].name);
+        return BENCH_FAULT;
+    }
+    return 0;
+}
+
+static int sim_arm(void *self, double rate, double duration, char *err, size_t errlen)
+{
+    (void)err, (void)errlen;
+    struct sim *s = self;
+    s->clock += 1.0;
+    s->rate = rate;
+    s->duration = duration;
+    s->armed = 1;
+    return 0;
+}
+
+static int sim_release(void *self, double timeout, char *err, size_t errlen)
+{
+    struct sim *s = self;
+    if (s->stuck_left != 0) {
+        if (s->stuck_left > 0) s->stuck_left--;
+        s->clock += timeout;
+        snprintf(err, errlen, "the electromagnetic lock did not open within the timeout, %g s",
+                 timeout);
+        return BENCH_TIMEOUT;
+    }
+    s->release_time = s->clock;
+    s->lock_delay = fmax(s->p.lock_delay + s->p.lock_jitter * normal(s), 0.0);
+    s->locked = 0;
+    s->released = 1;
+    return 0;
+}
+
+/* A second-order Butterworth low-pass at fc for samples at fs (bilinear transform), run
+ * forward as the acquisition's analogue filter would, from rest at its first input. */
+static void lowpass(double *x, size_t n, size_t stride, double fc, double fs)
+{
+    double k = tan(M_PI * fc / fs), q = sqrt(2.0), norm = 1.0 / (1.0 + q * k + k * k);
+    double b0 = k * k * norm, b1 = 2.0 * b0, a1 = 2.0 * (k * k - 1.0) * norm,
+           a2 = (1.0 - q * k + k * k) * norm;
+    double x1 = x[0], x2 = x[0], y1 = x[0], y2 = x[0];
+    for (size_t i = 0; i < n; i++) {
+        double in = x[i * stride];
+        double out = b0 * in + b1 * x1 + b0 * x2 - a1 * y1 - a2 * y2;
+        x2 = x1;
+        x1 = in;
+        y2 = y1;
+        y1 = out;
+        x[i * stride] = out;
+    }
+}
+
+static int sim_capture(void *self, struct bench_record *rec, double timeout,
+                       volatile sig_atomic_t *stop, char *err, size_t errlen)
+{
+    (void)stop; /* the virtual rig does not wait in real time */
+    struct sim *s = self;
+    s->released = s->armed = 0;
+    if (s->duration > timeout) {
+        snprintf(err, errlen, "the acquisition's %g s exceed the timeout, %g s", s->duration,
+                 timeout);
+        return BENCH_TIMEOUT;
+    }
+    double fs = s->rate * s->p.oversample;
+    double fc = s->p.filter_cutoff == 0.0 ? 0.25 * s->rate : s->p.filter_cutoff; /* < 0: none */
+    /* the truth: the rig model from the lock's opening, at the body's mass and height and the
+     * air the actuators hold then */
+    struct gear g;
+    struct rig r;
+    memset(&g, 0, sizeof g);
+    memset(&r, 0, sizeof r);
+    if (gear_copy(&g, &s->gear) || rig_copy(&r, &s->rig)) {
+        gear_free(&g);
+        rig_free(&r);
+        snprintf(err, errlen, "out of memory for the virtual rig's truth");
+        return BENCH_FAULT;
+    }
+    g.sprung_mass = body_mass(s) - g.unsprung_mass;
+    s->clock += s->lock_delay;
+    r.lift_pressure = air_now(s);
+    r.lift_ratio = 0.0; /* no air: no lift (the condition's ratio below is 0 too) */
+    if (s->p.guide_friction >= 0.0) r.guide_friction = s->p.guide_friction;
+    struct drop_condition c = {.sink_speed = 0.0,
+                               .lift_ratio = 0.0,
+                               .release_height = s->height,
+                               .attitude = s->p.attitude,
+                               .horizontal_speed = s->p.horizontal_speed};
+    struct drop_options o;
+    drop_options_default(&o);
+    o.duration = s->duration;
+    o.rate = fs;
+    struct drop_result truth;
+    memset(&truth, 0, sizeof truth);
+    int rc = drop_run_rig(&g, &r, &c, &o, &truth);
+    gear_free(&g);
+    rig_free(&r);
+    s->clock += s->duration;
+    s->height = 0.0;
+    s->drops++;
+    if (rc) {
+        snprintf(err, errlen, "the virtual rig's drop failed: %s", truth.message);
+        drop_result_free(&truth);
+        return BENCH_FAULT;
+    }
+
+    /* the truth at the fine rate, on the acquisition's time base (from the release command),
+     * filtered, then sampled */
+    size_t fine = (size_t)floor(s->duration * fs) + 1, n = (fine - 1) / (size_t)s->p.oversample + 1;
+    double *x = malloc(fine * BENCH_NMEASURED * sizeof *x);
+    rec->h.data = malloc(n * BENCH_NCH * sizeof *rec->h.data);
+    if (!x || !rec->h.data) {
+        free(x);
+        drop_result_free(&truth);
+        snprintf(err, errlen, "out of memory for %zu samples", fine);
+        return BENCH_FAULT;
+    }
+    const struct drop_history *th = &truth.history;
+    size_t tn = th->n;
+    for (size_t i = 0; i < fine; i++) {
+        double tau = (double)i / fs, tt = tau - s->lock_delay;
+        size_t k = tt <= 0.0 ? 0 : (size_t)llround(tt * fs);
+        if (k >= tn) k = tn - 1;
+        const double *row = th->data + k * (size_t)th->nch;
+        double *out = x + i * BENCH_NMEASURED;
+        out[BENCH_TIME] = tau;
+        out[BENCH_DISPLACEMENT] = row[DROP_CH_CG_DISPLACEMENT];
+        out[BENCH_STROKE] = row[DROP_CH_STROKE];
+        out[BENCH_FORCE] = row[DROP_CH_TIRE_FORCE];
+        out[BENCH_DRAG] = row[DROP_CH_DRAG_FORCE];
+        out[BENCH_LIFT] = row[DROP_CH_LIFT];
+        out[BENCH_PRESSURE] = row[DROP_CH_ACTUATOR_PRESSURE];
+        out[BENCH_WHEEL] = row[DROP_CH_WHEEL_SPEED];
+        out[BENCH_ACCEL] = tt <= 0.0 ? 0.0 : row[DROP_CH_CG_ACCELERATION]; /* held by the lock */
+        out[BENCH_AXLE_ACCEL] = tt <= 0.0 ? 0.0 : row[DROP_CH_AXLE_ACCELERATION];
+        /* the pitch an unbalanced lift gives the basket on its guides */
+        out[BENCH_ATTITUDE] =
+            s->p.attitude + s->p.pitch_compliance * s->p.imbalance * row[DROP_CH_LIFT] *
+                                s->p.actuator_arm;
+    }
+    drop_result_free(&truth);
+    for (int ch = 1; ch < BENCH_NMEASURED && fc > 0.0; ch++)
+        lowpass(x + ch, fine, BENCH_NMEASURED, fc, fs);
+    int dropout = s->p.dropout_channel >= 0 && (s->p.dropout_drops == 0 || s->dropout_left > 0);
+    if (dropout && s->dropout_left > 0) s->dropout_left--;
+    for (size_t j = 0; j < n; j++) {
+        const double *in = x + j * (size_t)s->p.oversample * BENCH_NMEASURED;
+        double *out = rec->h.data + j * BENCH_NCH;
+        out[BENCH_TIME] = in[BENCH_TIME];
+        for (int ch = 1; ch < BENCH_NMEASURED; ch++) {
+            out[ch] = sense(s, ch, in[ch]);
+            if (dropout && ch == s->p.dropout_channel && in[BENCH_TIME] >= s->p.dropout_time)
+                out[ch] = 0.0; /* a dead line */
+        }
+        out[BENCH_STRUT_FORCE] = NAN;
+    }
+    free(x);
+    rec->h.n = rec->h.cap = n;
+    rec->h.nch = BENCH_NCH;
+    rec->h.map = bench_channel_map;
+    rec->rate = s->rate;
+    return 0;
+}
+
+static int sim_safe(void *self, char *err, size_t errlen)
+{
+    (void)err, (void)errlen;
+    struct sim *s = self;
+    if (!s->vented || s->height > 0.0) s->clock += 10.0 + s->height / s->p.raise_speed;
+    s->vented = 1;
+    s->p_set = 0.0;
+    s->height = 0.0;
+    s->locked = s->armed = s->released = 0;
+    return 0;
+}
+
+static void sim_close(void *self)
+{
+    struct sim *s = self;
+    if (!s) return;
+    gear_free(&s->gear);
+    rig_free(&s->rig);
+    free(s);
+}
+
+static const struct bench_driver sim_driver = {
+    "sim",          sim_identify,  sim_clock,         sim_read_filling, sim_weigh,
+    sim_set_ballast, sim_read_pressure, sim_set_pressure, sim_zero_point, sim_raise,
+    sim_read_height, sim_zero,     sim_hold,          sim_check_sensors, sim_arm,
+    sim_release,    sim_capture,   sim_safe,          sim_close,
+};
+
+int bench_sim_new(const struct gear *g, const struct rig *r, const struct bench_sim_params *p,
+                  const char *name, const struct bench_driver **d, void **self, char *err,
+                  size_t errlen)
+{
+    if (p->dropout_channel >= BENCH_NMEASURED || p->dropout_channel == BENCH_TIME ||
+        p->dropout_channel < -1) {
+        snprintf(err, errlen, "faults.dropout: channel %d is not a bench sensor",
+                 p->dropout_channel);
+        return -1;
+    }
+    if (!(p->oversample >= 1.0) || p->oversample > 64.0 || !(p->raise_speed > 0.0)) {
+        snprintf(err, errlen,
+                 "oversample %g (expected 1 to 64) or raise_speed %g m/s (expected > 0)",
+                 p->oversample, p->raise_speed);
+        return -1;
+    }
+    struct sim *s = calloc(1, sizeof *s);
+    if (!s || gear_copy(&s->gear, g) || rig_copy(&s->rig, r)) {
+        if (s) gear_free(&s->gear), rig_free(&s->rig);
+        free(s);
+        snprintf(err, errlen, "out of memory for the virtual rig");
+        return -1;
+    }
+    s->p = *p;
+    s->p.oversample = floor(p->oversample);
+    snprintf(s->name, sizeof s->name, "%s", name && *name ? name : "virtual rig");
+    s->rng = p->seed;
+    for (int c = 1; c < BENCH_NMEASURED; c++) {
+        s->gain[c] = p->gain_error * normal(s);
+        s->offset[c] = p->offset * full_scale[c] * normal(s);
+    }
+    s->vented = 1;
+    s->stuck_left = p->lock_stuck;
+    s->dropout_left = p->dropout_drops;
+    /* the strut as charged, which the filling check reads */
+    if (p->filling_error != 0.0) s->gear.strut.air.pressure *= 1.0 + p->filling_error;
+    *d = &sim_driver;
+    *self = s;
+    return 0;
+}

@@ -1,0 +1,449 @@
+/* The bench layer and its drivers, each test named after the law or the rule it checks: a
+ * perfect virtual rig measures what the rig model computes; free fall gives the sink speed at
+ * contact; with the lift equal to the weight the system energy is the impact energy; the
+ * platform force balances the drop body's inertia; the interlocks refuse, never clamp; a seed
+ * reproduces a session; a sim drop written out and replayed gives identical metrics; each
+ * injected fault shows where it should. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "near.h"
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "bench.h"
+#include "gearfile.h"
+#include "rigfile.h"
+
+#define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
+#define PAPER_RIG  DROPTEST_SOURCE_DIR "/campaigns/rigs/paper_rig.lua"
+
+struct fixture {
+    struct gear g;
+    struct rig r;
+    double mass, weight;
+};
+
+static int setup(void **state)
+{
+    static struct fixture f;
+    char err[1024];
+    memset(&f, 0, sizeof f);
+    if (gearfile_load(PAPER_GEAR, &f.g, err, sizeof err)) fail_msg("%s", err);
+    if (rigfile_load(PAPER_RIG, &f.r, err, sizeof err)) fail_msg("%s", err);
+    f.mass = f.g.sprung_mass + f.g.unsprung_mass;
+    f.weight = f.mass * DROP_G;
+    *state = &f;
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    struct fixture *f = *state;
+    gear_free(&f->g);
+    rig_free(&f->r);
+    return 0;
+}
+
+/* A virtual rig without imperfections: exact sensors, no filter, no positioning error, no lock
+ * delay, no drift, frictionless guides. */
+static void perfect(struct bench_sim_params *p)
+{
+    bench_sim_defaults(p);
+    p->height_error = p->lock_delay = p->lock_jitter = 0.0;
+    p->guide_friction = 0.0;
+    p->gain_error = p->offset = 0.0;
+    memset(p->noise, 0, sizeof p->noise);
+    p->filter_cutoff = -1.0;
+    p->oversample = 1.0;
+    p->pressure_drift = 0.0;
+    p->weigh_error = 0.0;
+}
+
+static struct bench *open_sim(const struct fixture *f, const struct bench_sim_params *p)
+{
+    const struct bench_driver *d;
+    void *self;
+    char err[512];
+    if (bench_sim_new(&f->g, &f->r, p, "test rig", &d, &self, err, sizeof err))
+        fail_msg("%s", err);
+    struct bench *b;
+    assert_int_equal(bench_open(&b, d, self, 600.0, NULL), 0);
+    return b;
+}
+
+static struct bench_setup plan_at(const struct fixture *f, double sink_speed)
+{
+    return (struct bench_setup){.drop_mass = f->mass,
+                                .unsprung_mass = f->g.unsprung_mass,
+                                .piston_area = rig_piston_area(&f->r),
+                                .sink_speed = sink_speed,
+                                .lift_ratio = 1.0,
+                                .tire_radius = f->g.tire.radius};
+}
+
+/* The test procedure's drop, shortly: ballast to the drop mass, the Eq. 16 set-point, the zero
+ * point, raise to h, zero, arm, release, capture. */
+static void drop(struct bench *b, const struct fixture *f, double h, double sink_speed,
+                 struct bench_record *rec)
+{
+    char err[512];
+    double m, p, hh;
+    assert_int_equal(bench_weigh(b, &m, err, sizeof err), 0);
+    if (fabs(f->mass - m) > 1.0) {
+        assert_int_equal(bench_set_ballast(b, f->mass - m, err, sizeof err), 0);
+        assert_int_equal(bench_weigh(b, &m, err, sizeof err), 0);
+    }
+    if (bench_set_pressure(b, rig_setpoint_pressure(&f->r, 1.0, f->weight), err, sizeof err))
+        fail_msg("%s", err);
+    assert_int_equal(bench_read_pressure(b, &p, err, sizeof err), 0);
+    assert_int_equal(bench_zero_point(b, err, sizeof err), 0);
+    assert_int_equal(bench_raise(b, h, err, sizeof err), 0);
+    assert_int_equal(bench_read_height(b, &hh, err, sizeof err), 0);
+    assert_int_equal(bench_zero(b, err, sizeof err), 0);
+    assert_int_equal(bench_arm(b, 2000.0, 1.3, err, sizeof err), 0);
+    assert_int_equal(bench_release(b, err, sizeof err), 0);
+    struct bench_setup plan = plan_at(f, sink_speed);
+    if (bench_capture(b, &plan, rec, err, sizeof err)) fail_msg("%s", err);
+}
+
+static void analyse(struct bench_record *rec, struct metrics *m)
+{
+    char err[512];
+    if (bench_analyse(rec, m, err, sizeof err)) fail_msg("%s", err);
+}
+
+/* The limit of a perfect bench: what it measures is the rig model's run from the same height
+ * with the same air, within what sampling at 2 kHz and the force threshold of contact cost
+ * (0.5 %; the energies by the trapezoidal rule on the samples). */
+static void perfect_bench_measures_the_rig_model(void **state)
+{
+    struct fixture *f = *state;
+    struct bench_sim_params p;
+    perfect(&p);
+    struct bench *b = open_sim(f, &p);
+    double h = 25.0 / (2.0 * DROP_G);
+    struct bench_record rec;
+    drop(b, f, h, 5.0, &rec);
+    struct metrics bm;
+    analyse(&rec, &bm);
+
+    struct rig r;
+    rig_copy(&r, &f->r);
+    r.guide_friction = 0.0;
+    r.lift_pressure = rig_setpoint_pressure(&f->r, 1.0, f->weight);
+    struct drop_condition c = {.sink_speed = 0.0, .release_height = h};
+    struct drop_options o;
+    drop_options_default(&o);
+    o.duration = 1.3;
+    struct drop_result model;
+    memset(&model, 0, sizeof model);
+    if (drop_run_rig(&f->g, &r, &c, &o, &model)) fail_msg("%s", model.message);
+    const enum metric same[] = {METRIC_MAX_CG_DISPLACEMENT, METRIC_MAX_STROKE,
+                                METRIC_MAX_TIRE_FORCE,      METRIC_MAX_STRUT_FORCE,
+                                METRIC_SYSTEM_ENERGY,       METRIC_STRUT_ENERGY,
+                                METRIC_SINK_SPEED_CONTACT,  METRIC_LIFT_MAX_RATIO};
+    for (size_t i = 0; i < sizeof same / sizeof *same; i++)
+        assert_rel(bm.v[same[i]], model.metrics.v[same[i]], 5e-3);
+    drop_result_free(&model);
+    rig_free(&r);
+    bench_record_free(&rec);
+    bench_close(b);
+}
+
+/* Free fall: from h the sink speed at contact is sqrt(2 g h), guide friction aside; with the
+ * bench's default imperfections (positioning error 2 mm, noise, filter) within 0.5 %. */
+static void free_fall_gives_the_sink_speed(void **state)
+{
+    struct fixture *f = *state;
+    struct bench_sim_params p;
+    bench_sim_defaults(&p);
+    p.guide_friction = 0.0;
+    p.height_error = 0.0;
+    struct bench *b = open_sim(f, &p);
+    double h = 1.5;
+    struct bench_record rec;
+    drop(b, f, h, sqrt(2.0 * DROP_G * h), &rec);
+    struct metrics m;
+    analyse(&rec, &m);
+    assert_rel(m.v[METRIC_SINK_SPEED_CONTACT], sqrt(2.0 * DROP_G * h), 5e-3);
+    assert_true(m.v[METRIC_SINK_SPEED_ERROR] < 5e-3);
+    bench_record_free(&rec);
+    bench_close(b);
+}
+
+/* With the lift equal to the weight the ground's work along the CG travel is the impact
+ * energy 1/2 M V^2 (NOTES.md), but for the lift's rise at contact: on the paper's rig it
+ * passes the procedure's 3 % (it is 1.7 %: for the 5 ms the lift takes to rise, W - L works
+ * over 25 mm). The drop body's force balance closes on the platform's peak within 1 %, its
+ * sensors' noise and gains (0.2 %) and the guide friction being all that is left. */
+static void energy_and_force_checks_hold_on_a_sound_bench(void **state)
+{
+    struct fixture *f = *state;
+    struct bench_sim_params p;
+    bench_sim_defaults(&p);
+    struct bench *b = open_sim(f, &p);
+    struct bench_record rec;
+    drop(b, f, 25.0 / (2.0 * DROP_G), 5.0, &rec);
+    struct metrics m;
+    analyse(&rec, &m);
+    assert_true(m.v[METRIC_ENERGY_CHECK_ERROR] < 0.03);
+    assert_true(m.v[METRIC_FORCE_CHECK_ERROR] < 0.01);
+    assert_rel(m.v[METRIC_LIFT_FROM_ENERGY], f->weight, 0.06);
+    bench_record_free(&rec);
+    bench_close(b);
+}
+
+/* One drop at 5 m/s on a bench with the platform's and the pressure transducer's gains off
+ * by force_gain and pressure_gain. */
+static void drop_miscalibrated(const struct fixture *f, double force_gain, double pressure_gain,
+                               struct metrics *m)
+{
+    struct bench_sim_params p;
+    bench_sim_defaults(&p);
+    p.force_gain = force_gain;
+    p.pressure_gain = pressure_gain;
+    struct bench *b = open_sim(f, &p);
+    struct bench_record rec;
+    drop(b, f, 25.0 / (2.0 * DROP_G), 5.0, &rec);
+    analyse(&rec, m);
+    bench_record_free(&rec);
+    bench_close(b);
+}
+
+/* A platform calibrated 5 % high shows as a force-check error of 0.05 / 1.05, within what
+ * the sound bench's own error is (its sensors' gains, 0.7 % with seed 1).
+ * A pressure transducer reading 10 % high sets the air 1/1.1 low: E = 1/2 M v^2 + (W - L) d
+ * is linear in L, so the lift the energy balance finds falls by W (1 - 1/1.1), within a tenth
+ * of it (the rise at contact changes a little with the air), and the energy check fails. */
+static void miscalibrations_show_in_the_checks(void **state)
+{
+    struct fixture *f = *state;
+    struct metrics sound, platform, transducer;
+    drop_miscalibrated(f, 0.0, 0.0, &sound);
+    drop_miscalibrated(f, 0.05, 0.0, &platform);
+    drop_miscalibrated(f, 0.0, 0.10, &transducer);
+    assert_near(platform.v[METRIC_FORCE_CHECK_ERROR], 0.05 / 1.05,
+                sound.v[METRIC_FORCE_CHECK_ERROR] + 1e-3);
+    double drop = f->weight * (1.0 - 1.0 / 1.1);
+    assert_near(sound.v[METRIC_LIFT_FROM_ENERGY] - transducer.v[METRIC_LIFT_FROM_ENERGY], drop,
+                0.1 * drop);
+    assert_true(transducer.v[METRIC_ENERGY_CHECK_ERROR] > 0.03);
+    assert_true(transducer.v[METRIC_FORCE_CHECK_ERROR] < 0.01);
+}
+
+/* The interlocks refuse a command past a limit or out of sequence, and change nothing. */
+static void interlocks_refuse_never_clamp(void **state)
+{
+    struct fixture *f = *state;
+    struct bench_sim_params p;
+    bench_sim_defaults(&p);
+    struct bench *b = open_sim(f, &p);
+    char err[512];
+    double m;
+    assert_int_equal(bench_raise(b, 3.5, err, sizeof err), BENCH_REFUSED);
+    assert_non_null(strstr(err, "up to 3.000 m"));
+    assert_false(bench_raised(b));
+    assert_int_equal(bench_set_pressure(b, 2e6, err, sizeof err), BENCH_REFUSED);
+    assert_int_equal(bench_set_pressure(b, -1.0, err, sizeof err), BENCH_REFUSED);
+    assert_false(bench_pressurised(b));
+    assert_int_equal(bench_set_ballast(b, 100.0, err, sizeof err), BENCH_REFUSED); /* unweighed */
+    assert_int_equal(bench_weigh(b, &m, err, sizeof err), 0);
+    assert_int_equal(bench_set_ballast(b, 30000.0, err, sizeof err), BENCH_REFUSED);
+    assert_int_equal(bench_release(b, err, sizeof err), BENCH_REFUSED); /* not raised */
+    assert_int_equal(bench_raise(b, 1.0, err, sizeof err), 0);
+    assert_int_equal(bench_release(b, err, sizeof err), BENCH_REFUSED); /* not armed */
+    assert_non_null(strstr(err, "not armed"));
+    assert_int_equal(bench_arm(b, 1e6, 1.0, err, sizeof err), BENCH_REFUSED);
+    struct bench_record rec;
+    struct bench_setup plan = plan_at(f, 5.0);
+    assert_int_equal(bench_capture(b, &plan, &rec, err, sizeof err), BENCH_REFUSED);
+    assert_true(bench_raised(b));
+    /* every refusal is in the log, with its value and why */
+    size_t n;
+    struct bench_log_entry *log = bench_take_log(b, &n);
+    int refused = 0;
+    for (size_t i = 0; i < n; i++)
+        refused += log[i].status == BENCH_REFUSED;
+    assert_int_equal(refused, 9);
+    assert_string_equal(log[0].operation, "raise");
+    assert_true(log[0].value == 3.5);
+    free(log);
+    /* the safe state: vented and lowered */
+    assert_int_equal(bench_set_pressure(b, 5e5, err, sizeof err), 0);
+    assert_int_equal(bench_abort(b, err, sizeof err), 0);
+    assert_false(bench_raised(b));
+    assert_false(bench_pressurised(b));
+    bench_close(b);
+}
+
+/* One seed, one session: the same seed gives the same samples, another seed others. */
+static void a_seed_reproduces_a_session(void **state)
+{
+    struct fixture *f = *state;
+    struct bench_sim_params p;
+    bench_sim_defaults(&p);
+    struct bench_record a, b2, c;
+    struct bench *b = open_sim(f, &p);
+    drop(b, f, 1.0, 4.43, &a);
+    bench_close(b);
+    b = open_sim(f, &p);
+    drop(b, f, 1.0, 4.43, &b2);
+    bench_close(b);
+    p.seed = 2;
+    b = open_sim(f, &p);
+    drop(b, f, 1.0, 4.43, &c);
+    bench_close(b);
+    assert_int_equal(a.h.n, b2.h.n);
+    assert_memory_equal(a.h.data, b2.h.data, a.h.n * BENCH_NCH * sizeof *a.h.data);
+    assert_true(memcmp(a.h.data, c.h.data, a.h.n * BENCH_NCH * sizeof *a.h.data) != 0);
+    bench_record_free(&a);
+    bench_record_free(&b2);
+    bench_record_free(&c);
+}
+
+/* A sim drop written out and replayed through the layer gives identical metrics. */
+static void sim_to_file_to_replay_is_identical(void **state)
+{
+    struct fixture *f = *state;
+    struct bench_sim_params p;
+    bench_sim_defaults(&p);
+    struct bench *b = open_sim(f, &p);
+    struct bench_record rec;
+    drop(b, f, 1.274, 5.0, &rec);
+    bench_close(b);
+    struct metrics live;
+    analyse(&rec, &live);
+    char err[512], path[] = DROPTEST_BINARY_DIR "/replay_test.csv";
+    if (bench_record_write(&rec, path, err, sizeof err)) fail_msg("%s", err);
+
+    const struct bench_driver *d;
+    void *self;
+    if (bench_replay_new(path, &d, &self, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(bench_open(&b, d, self, 600.0, NULL), 0);
+    assert_int_equal(bench_raise(b, 1.5, err, sizeof err), BENCH_FAULT); /* not as recorded */
+    assert_int_equal(bench_raise(b, rec.setup.release_height, err, sizeof err), 0);
+    assert_int_equal(bench_arm(b, 2000.0, 1.3, err, sizeof err), 0);
+    assert_int_equal(bench_release(b, err, sizeof err), 0);
+    struct bench_record back;
+    struct bench_setup plan = plan_at(f, 5.0);
+    if (bench_capture(b, &plan, &back, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(bench_release(b, err, sizeof err), BENCH_REFUSED); /* not raised */
+    bench_close(b);
+    struct metrics replayed;
+    analyse(&back, &replayed);
+    for (int i = 0; i < METRIC_COUNT; i++) {
+        if (isnan(live.v[i])) {
+            assert_true(isnan(replayed.v[i]));
+            continue;
+        }
+        if (live.v[i] != replayed.v[i])
+            fail_msg("%s: live %.17g, replayed %.17g", metric_info[i].key, live.v[i],
+                     replayed.v[i]);
+    }
+    bench_record_free(&rec);
+    bench_record_free(&back);
+    remove(path);
+}
+
+/* The faults: a stuck lock times out the release; a dead sensor fails its self-test; line
+ * interference drops the force out of one drop only; a leak empties the actuators at its
+ * rate (within the transducer's noise). */
+static void injected_faults_show_where_they_should(void **state)
+{
+    struct fixture *f = *state;
+    char err[512];
+    struct bench_sim_params p;
+    bench_sim_defaults(&p);
+    p.lock_stuck = -1;
+    struct bench *b = open_sim(f, &p);
+    assert_int_equal(bench_raise(b, 1.0, err, sizeof err), 0);
+    assert_int_equal(bench_arm(b, 2000.0, 1.0, err, sizeof err), 0);
+    assert_int_equal(bench_release(b, err, sizeof err), BENCH_TIMEOUT);
+    assert_non_null(strstr(err, "lock did not open"));
+    assert_true(bench_raised(b));
+    bench_close(b);
+
+    bench_sim_defaults(&p);
+    p.dropout_channel = BENCH_FORCE;
+    p.dropout_drops = 0;
+    b = open_sim(f, &p);
+    assert_int_equal(bench_check_sensors(b, err, sizeof err), BENCH_FAULT);
+    assert_non_null(strstr(err, "tire_force"));
+    bench_close(b);
+
+    bench_sim_defaults(&p);
+    p.dropout_channel = BENCH_FORCE;
+    p.dropout_time = 0.45;
+    p.dropout_drops = 1;
+    b = open_sim(f, &p);
+    assert_int_equal(bench_check_sensors(b, err, sizeof err), 0);
+    struct bench_record rec;
+    struct metrics m;
+    drop(b, f, 1.274, 5.0, &rec);
+    char aerr[256];
+    int rc = bench_analyse(&rec, &m, aerr, sizeof aerr);
+    assert_true(rc != 0 || m.v[METRIC_FORCE_CHECK_ERROR] > 0.03);
+    bench_record_free(&rec);
+    drop(b, f, 1.274, 5.0, &rec);
+    analyse(&rec, &m);
+    assert_true(m.v[METRIC_FORCE_CHECK_ERROR] < 0.01);
+    bench_record_free(&rec);
+    bench_close(b);
+
+    bench_sim_defaults(&p);
+    p.leak_rate = 2000.0;
+    b = open_sim(f, &p);
+    double p0, p1;
+    assert_int_equal(bench_set_pressure(b, 7e5, err, sizeof err), 0);
+    assert_int_equal(bench_read_pressure(b, &p0, err, sizeof err), 0);
+    assert_int_equal(bench_hold(b, 10.0, err, sizeof err), 0);
+    assert_int_equal(bench_read_pressure(b, &p1, err, sizeof err), 0);
+    assert_near((p0 - p1) / 10.5, 2000.0 + 2.0, 100.0); /* the read takes 0.5 s; drift 2 Pa/s */
+    bench_close(b);
+}
+
+/* A record file that is wrong is refused with its file and line. */
+static void replay_refuses_bad_files(void **state)
+{
+    (void)state;
+    char err[512], path[] = DROPTEST_BINARY_DIR "/replay_bad.csv";
+    struct bench_record r;
+    FILE *f = fopen(path, "w");
+    fprintf(f, "# droptest bench record 1\n# drop_mass = 9400 kg\n# unsprung_mass = 200 kg\n"
+               "# piston_area = 0.1257 m2\n# release_height = 1274 mm\n# lift_pressure = 7.3 bar\n"
+               "# sink_speed = 5 m/s\n# lift_ratio = 1\n"
+               "time [s],tire_force [kN],stroke [furlong]\n0,0,0\n");
+    fclose(f);
+    assert_int_equal(bench_record_read(&r, path, err, sizeof err), -1);
+    assert_non_null(strstr(err, "replay_bad.csv:9: channel stroke in 'furlong'"));
+    f = fopen(path, "w");
+    fprintf(f, "# droptest bench record 1\n# drop_mass = 9400 kg\n");
+    fprintf(f, "time [s],tire_force [kN]\n0,0\n");
+    fclose(f);
+    assert_int_equal(bench_record_read(&r, path, err, sizeof err), -1);
+    assert_non_null(strstr(err, ":3: the setup line '# unsprung_mass"));
+    remove(path);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(perfect_bench_measures_the_rig_model),
+        cmocka_unit_test(free_fall_gives_the_sink_speed),
+        cmocka_unit_test(energy_and_force_checks_hold_on_a_sound_bench),
+        cmocka_unit_test(miscalibrations_show_in_the_checks),
+        cmocka_unit_test(interlocks_refuse_never_clamp),
+        cmocka_unit_test(a_seed_reproduces_a_session),
+        cmocka_unit_test(sim_to_file_to_replay_is_identical),
+        cmocka_unit_test(injected_faults_show_where_they_should),
+        cmocka_unit_test(replay_refuses_bad_files),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
