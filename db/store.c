@@ -14,12 +14,12 @@
 extern const char store_migration_001_initial[], store_migration_002_views[],
     store_migration_003_campaign_plans[], store_migration_004_metric_index[],
     store_migration_005_history_blob[], store_migration_006_rig[],
-    store_migration_007_calibration[];
+    store_migration_007_calibration[], store_migration_008_bench[];
 static const char *const migrations[STORE_SCHEMA_VERSION] = {
     store_migration_001_initial,        store_migration_002_views,
     store_migration_003_campaign_plans, store_migration_004_metric_index,
     store_migration_005_history_blob,   store_migration_006_rig,
-    store_migration_007_calibration};
+    store_migration_007_calibration,    store_migration_008_bench};
 
 enum stmt {
     S_BEGIN,
@@ -55,6 +55,14 @@ enum stmt {
     S_CAL_RESIDUAL,
     S_CAL_SENSITIVITY,
     S_DESIGN_INSERT,
+    S_BENCH_INSERT,
+    S_BENCH_ID,
+    S_BENCH_TEST_INSERT,
+    S_BENCH_TEST_END,
+    S_BENCH_TEST_DONE,
+    S_BENCH_STEP_INSERT,
+    S_BENCH_LOG_INSERT,
+    S_BENCH_LOG_SEQ,
     S_COUNT
 };
 
@@ -81,6 +89,24 @@ static const char *const stmt_sql[S_COUNT] = {
     [S_CAL_SENSITIVITY] = "INSERT INTO calibration_sensitivity (calibration_id, condition_id, "
                           "metric, parameter, derivative, elasticity) "
                           "VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+    [S_BENCH_INSERT] = "INSERT INTO bench (name, driver, content_hash, parameters) "
+                       "VALUES (?1, ?4, ?2, ?3) ON CONFLICT (content_hash) DO NOTHING",
+    [S_BENCH_ID] = "SELECT bench_id FROM bench WHERE content_hash = ?1",
+    [S_BENCH_TEST_INSERT] = "INSERT INTO bench_test (campaign_id, bench_id, gear_id, "
+                            "condition_id, label, plan_key, started_at) "
+                            "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+    [S_BENCH_TEST_END] = "UPDATE bench_test SET status = ?2, message = ?3, run_id = ?4, "
+                         "ended_at = ?5 WHERE test_id = ?1",
+    [S_BENCH_TEST_DONE] = "SELECT status FROM bench_test WHERE campaign_id = ?1 AND "
+                          "plan_key = ?2 AND status IN ('passed', 'failed') "
+                          "ORDER BY test_id DESC LIMIT 1",
+    [S_BENCH_STEP_INSERT] = "INSERT INTO bench_step (test_id, position, name, attempt, status, "
+                            "message, value, limit_value, unit, run_id, ended_at) "
+                            "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)",
+    [S_BENCH_LOG_INSERT] = "INSERT INTO bench_log (test_id, seq, step_id, bench_time, kind, "
+                           "operation, value, unit, status, message) "
+                           "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
+    [S_BENCH_LOG_SEQ] = "SELECT coalesce(max(seq), 0) FROM bench_log WHERE test_id = ?1",
     [S_BEGIN] = "BEGIN IMMEDIATE",
     [S_COMMIT] = "COMMIT",
     [S_ROLLBACK] = "ROLLBACK",
@@ -1114,6 +1140,135 @@ int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id,
 fail:
     rollback(s);
     return -1;
+}
+
+/* ---- the bench ------------------------------------------------------------------------------ */
+
+static char *json_copy(const void *json)
+{
+    size_t n = strlen(json) + 1;
+    char *c = malloc(n);
+    if (c) memcpy(c, json, n);
+    return c;
+}
+
+int store_bench_test_begin(struct store *s, const struct store_bench_test *t, int64_t *test_id,
+                           char *err, size_t errlen)
+{
+    int64_t bid, gid, cid;
+    char when[32];
+    now_iso(when);
+    double mass = t->drop_mass > 0.0 ? t->drop_mass : t->gear->sprung_mass + t->gear->unsprung_mass;
+    if (begin(s, err, errlen)) return -1;
+    /* the bench's row takes its driver where a gear's takes its origin */
+    if (parameters_id(s, S_BENCH_INSERT, S_BENCH_ID, "bench", t->bench_name, json_copy,
+                      t->bench_parameters, NULL, t->driver, &bid, err, errlen) ||
+        parameters_id(s, S_GEAR_INSERT, S_GEAR_ID, "gear", t->gear->name, gear_json, t->gear,
+                      t->gear_hash, t->gear_origin, &gid, err, errlen) ||
+        condition_id(s, t->condition, mass, &cid, err, errlen))
+        goto fail;
+    sqlite3_stmt *st = s->st[S_BENCH_TEST_INSERT];
+    if (t->campaign_id > 0) sqlite3_bind_int64(st, 1, t->campaign_id);
+    sqlite3_bind_int64(st, 2, bid);
+    sqlite3_bind_int64(st, 3, gid);
+    sqlite3_bind_int64(st, 4, cid);
+    bind_text(st, 5, t->label);
+    bind_text(st, 6, t->plan_key);
+    bind_text(st, 7, when);
+    if (step_done(s, S_BENCH_TEST_INSERT, "storing the bench test", err, errlen)) goto fail;
+    *test_id = sqlite3_last_insert_rowid(s->db);
+    if (commit(s, err, errlen)) goto fail;
+    return 0;
+fail:
+    rollback(s);
+    return -1;
+}
+
+static const char *log_status(int status)
+{
+    switch (status) {
+    case 0: return "ok";
+    case BENCH_REFUSED: return "refused";
+    case BENCH_FAULT: return "fault";
+    case BENCH_TIMEOUT: return "timeout";
+    default: return "stopped";
+    }
+}
+
+int store_put_bench_step(struct store *s, const struct store_bench_step *b, char *err,
+                         size_t errlen)
+{
+    char when[32];
+    now_iso(when);
+    if (begin(s, err, errlen)) return -1;
+    sqlite3_stmt *st = s->st[S_BENCH_STEP_INSERT];
+    sqlite3_bind_int64(st, 1, b->test_id);
+    sqlite3_bind_int(st, 2, b->position);
+    bind_text(st, 3, b->name);
+    sqlite3_bind_int(st, 4, b->attempt > 0 ? b->attempt : 1);
+    bind_text(st, 5, b->status);
+    bind_text(st, 6, b->message && *b->message ? b->message : NULL);
+    bind_real(st, 7, b->value);
+    bind_real(st, 8, b->limit);
+    bind_text(st, 9, b->unit && *b->unit ? b->unit : NULL);
+    if (b->run_id > 0) sqlite3_bind_int64(st, 10, b->run_id);
+    bind_text(st, 11, when);
+    if (step_done(s, S_BENCH_STEP_INSERT, "storing a bench step", err, errlen)) goto fail;
+    int64_t step = sqlite3_last_insert_rowid(s->db), seq;
+    sqlite3_bind_int64(s->st[S_BENCH_LOG_SEQ], 1, b->test_id);
+    if (step_id(s, S_BENCH_LOG_SEQ, &seq, "numbering the bench log", err, errlen) != 1) goto fail;
+    for (size_t i = 0; i < b->nlog; i++) {
+        const struct bench_log_entry *e = &b->log[i];
+        st = s->st[S_BENCH_LOG_INSERT];
+        sqlite3_bind_int64(st, 1, b->test_id);
+        sqlite3_bind_int64(st, 2, seq + 1 + (int64_t)i);
+        sqlite3_bind_int64(st, 3, step);
+        sqlite3_bind_double(st, 4, e->time);
+        bind_text(st, 5, e->kind == 'c' ? "command" : "reading");
+        bind_text(st, 6, e->operation);
+        bind_real(st, 7, e->value);
+        bind_text(st, 8, e->unit);
+        bind_text(st, 9, log_status(e->status));
+        bind_text(st, 10, e->status ? e->message : NULL);
+        if (step_done(s, S_BENCH_LOG_INSERT, "storing the bench log", err, errlen)) goto fail;
+    }
+    if (commit(s, err, errlen)) goto fail;
+    return 0;
+fail:
+    rollback(s);
+    return -1;
+}
+
+int store_bench_test_end(struct store *s, int64_t test_id, const char *status,
+                         const char *message, int64_t run_id, char *err, size_t errlen)
+{
+    char when[32];
+    now_iso(when);
+    sqlite3_stmt *st = s->st[S_BENCH_TEST_END];
+    sqlite3_bind_int64(st, 1, test_id);
+    bind_text(st, 2, status);
+    bind_text(st, 3, message && *message ? message : NULL);
+    if (run_id > 0) sqlite3_bind_int64(st, 4, run_id);
+    bind_text(st, 5, when);
+    return step_done(s, S_BENCH_TEST_END, "ending the bench test", err, errlen);
+}
+
+int store_bench_test_done(struct store *s, int64_t campaign_id, const char *plan_key,
+                          char *status, size_t n, char *err, size_t errlen)
+{
+    sqlite3_stmt *st = s->st[S_BENCH_TEST_DONE];
+    sqlite3_bind_int64(st, 1, campaign_id);
+    bind_text(st, 2, plan_key);
+    int rc = sqlite3_step(st), found = 0;
+    if (rc == SQLITE_ROW) {
+        snprintf(status, n, "%s", (const char *)sqlite3_column_text(st, 0));
+        found = 1;
+    } else if (rc != SQLITE_DONE) {
+        found = db_fail(s, "finding a finished bench test", err, errlen);
+    }
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
+    return found;
 }
 
 int store_get_history(struct store *s, int64_t run_id, struct drop_history *h, int *channels,

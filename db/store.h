@@ -17,10 +17,11 @@
 #include "drop.h"
 #include "calibrate.h"
 #include "orifice.h"
+#include "bench.h"
 #include "rig.h"
 
 #define STORE_DEFAULT_PATH   "droptest.db"
-#define STORE_SCHEMA_VERSION 7
+#define STORE_SCHEMA_VERSION 8
 #define STORE_APPLICATION_ID 0x44524f50 /* "DROP" */
 #define STORE_BUSY_MS        5000
 
@@ -196,6 +197,51 @@ struct store_design {
  * with err. */
 int store_put_design(struct store *s, const struct store_design *d, int64_t *id, char *err,
                      size_t errlen);
+
+/* ---- the bench ------------------------------------------------------------------------------ */
+
+struct store_bench_test {
+    int64_t campaign_id;
+    const char *bench_name, *driver;
+    const char *bench_parameters; /* JSON: the bench's settings, SI */
+    const struct gear *gear;
+    const char *gear_origin, *gear_hash;
+    const struct drop_condition *condition;
+    double drop_mass; /* kg; 0: the gear's M1 + M2 */
+    const char *label, *plan_key;
+};
+
+/* Starts a drop test (status 'running'), its bench, gear and condition rows found again when
+ * they exist, in one transaction. Returns 0 and *test_id, or -1 with err. */
+int store_bench_test_begin(struct store *s, const struct store_bench_test *t, int64_t *test_id,
+                           char *err, size_t errlen);
+
+struct store_bench_step {
+    int64_t test_id;
+    int position, attempt;
+    const char *name, *status; /* status: ok, failed, repeat, skipped */
+    const char *message;       /* may be NULL */
+    double value, limit;       /* what the step checked (NAN: none), in unit */
+    const char *unit;
+    int64_t run_id; /* the drop the step made, or 0 */
+    const struct bench_log_entry *log;
+    size_t nlog;
+};
+
+/* Stores a step and the bench's log entries taken during it, in one transaction. Returns 0,
+ * or -1 with err. */
+int store_put_bench_step(struct store *s, const struct store_bench_step *b, char *err,
+                         size_t errlen);
+
+/* Ends a test: status passed, failed, error or interrupted, a message (or NULL) and its last
+ * drop (or 0). */
+int store_bench_test_end(struct store *s, int64_t test_id, const char *status,
+                         const char *message, int64_t run_id, char *err, size_t errlen);
+
+/* Whether the campaign holds a test of that plan key that ended passed or failed: 1 and its
+ * status, 0, or -1 with err. */
+int store_bench_test_done(struct store *s, int64_t campaign_id, const char *plan_key,
+                          char *status, size_t n, char *err, size_t errlen);
 
 /* The canonical JSON of a rig's parameters (SI units), malloc'd, or NULL. */
 char *store_rig_json(const struct rig *r);

@@ -27,15 +27,14 @@ static double now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* Pushes plan[list]. */
-static void plan_list(lua_State *L, const char *list)
+void campaign_plan_list(lua_State *L, const char *list)
 {
     lua_getfield(L, LUA_REGISTRYINDEX, LDROPTEST_PLAN);
     lua_getfield(L, -1, list);
     lua_remove(L, -2);
 }
 
-static const char *field_string(lua_State *L, int idx, const char *k, char *out, size_t n)
+const char *campaign_field_string(lua_State *L, int idx, const char *k, char *out, size_t n)
 {
     lua_getfield(L, idx, k);
     snprintf(out, n, "%s", lua_isstring(L, -1) ? lua_tostring(L, -1) : "");
@@ -43,7 +42,7 @@ static const char *field_string(lua_State *L, int idx, const char *k, char *out,
     return out;
 }
 
-static double field_number(lua_State *L, int idx, const char *k, double dflt)
+double campaign_field_number(lua_State *L, int idx, const char *k, double dflt)
 {
     lua_getfield(L, idx, k);
     double v = lua_isnumber(L, -1) ? lua_tonumber(L, -1) : dflt;
@@ -71,7 +70,7 @@ struct run_iter {
 
 static int plan_total(lua_State *L)
 {
-    plan_list(L, "runs");
+    campaign_plan_list(L, "runs");
     int n = (int)lua_rawlen(L, -1), total = 0;
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
@@ -101,7 +100,7 @@ static int next_run(lua_State *L, struct run_iter *it, char *err, size_t errlen)
             return rc ? -1 : 1;
         }
         if (it->entry >= it->nentries) return 0;
-        plan_list(L, "runs");
+        campaign_plan_list(L, "runs");
         lua_rawgeti(L, -1, ++it->entry);
         lua_remove(L, -2);
         lua_getfield(L, -1, "lazy");
@@ -117,7 +116,7 @@ static int next_run(lua_State *L, struct run_iter *it, char *err, size_t errlen)
 
 static struct run_iter runs_begin(lua_State *L)
 {
-    plan_list(L, "runs");
+    campaign_plan_list(L, "runs");
     struct run_iter it = {0, (int)lua_rawlen(L, -1), 0, 0};
     lua_pop(L, 1);
     return it;
@@ -149,13 +148,13 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         ldroptest_condition(L, -1, &k, err, sizeof err);
         lua_pop(L, 1);
         fprintf(out, "  %4d  %-12s  %-28.28s  %9.3f  %6.3f  %9.4f  %-8s  %s\n", i,
-                field_string(L, t, "model", model, sizeof model), g->g.name, k.sink_speed,
+                campaign_field_string(L, t, "model", model, sizeof model), g->g.name, k.sink_speed,
                 k.lift_ratio, k.release_height, k.tag,
-                field_string(L, t, "label", label, sizeof label));
+                campaign_field_string(L, t, "label", label, sizeof label));
         lua_pop(L, 1);
     }
 
-    plan_list(L, "measured");
+    campaign_plan_list(L, "measured");
     n = (int)lua_rawlen(L, -1);
     fprintf(out, "\nmeasured and reference data: %d\n", n);
     for (int i = 1; i <= n; i++) {
@@ -165,9 +164,9 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         ldroptest_condition(L, -1, &k, err, sizeof err);
         lua_pop(L, 1);
         fprintf(out, "  %-20s %-10s %-28s sink %.3f m/s, lift %.3f, height %.4f m:",
-                field_string(L, t, "source", source, sizeof source),
-                field_string(L, t, "kind", kind, sizeof kind),
-                field_string(L, t, "label", label, sizeof label), k.sink_speed, k.lift_ratio,
+                campaign_field_string(L, t, "source", source, sizeof source),
+                campaign_field_string(L, t, "kind", kind, sizeof kind),
+                campaign_field_string(L, t, "label", label, sizeof label), k.sink_speed, k.lift_ratio,
                 k.release_height);
         lua_getfield(L, t, "figures");
         lua_pushnil(L);
@@ -180,7 +179,9 @@ void campaign_print_plan(struct campaign *c, FILE *out)
     }
     lua_pop(L, 1);
 
-    plan_list(L, "criteria");
+    benchtest_print_plan(c, out);
+
+    campaign_plan_list(L, "criteria");
     n = (int)lua_rawlen(L, -1);
     fprintf(out, "\ncriteria: %d\n", n);
     for (int i = 1; i <= n; i++) {
@@ -188,38 +189,38 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         int t = lua_gettop(L);
         char name[256], unit[32], src[128], tag[64];
         fprintf(out, "  %s   (limit %g %s%s%s%s%s)\n",
-                field_string(L, t, "name", name, sizeof name), field_number(L, t, "limit", NAN),
-                field_string(L, t, "unit", unit, sizeof unit),
-                *field_string(L, t, "source", src, sizeof src) ? ", on " : "", src,
-                *field_string(L, t, "tag", tag, sizeof tag) ? ", tag " : "", tag);
+                campaign_field_string(L, t, "name", name, sizeof name), campaign_field_number(L, t, "limit", NAN),
+                campaign_field_string(L, t, "unit", unit, sizeof unit),
+                *campaign_field_string(L, t, "source", src, sizeof src) ? ", on " : "", src,
+                *campaign_field_string(L, t, "tag", tag, sizeof tag) ? ", tag " : "", tag);
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
 
-    plan_list(L, "metrics");
+    campaign_plan_list(L, "metrics");
     n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         char name[128], unit[32];
         fprintf(out, "%suser metric %s (%s)\n", i == 1 ? "\n" : "",
-                field_string(L, -1, "name", name, sizeof name),
-                field_string(L, -1, "unit", unit, sizeof unit));
+                campaign_field_string(L, -1, "name", name, sizeof name),
+                campaign_field_string(L, -1, "unit", unit, sizeof unit));
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
 
-    plan_list(L, "reports");
+    campaign_plan_list(L, "reports");
     n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         char fmt[16], path[1024];
         fprintf(out, "%sreport %s to %s\n", i == 1 ? "\n" : "",
-                field_string(L, -1, "format", fmt, sizeof fmt),
-                *field_string(L, -1, "out", path, sizeof path) ? path : "standard output");
+                campaign_field_string(L, -1, "format", fmt, sizeof fmt),
+                *campaign_field_string(L, -1, "out", path, sizeof path) ? path : "standard output");
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
-    plan_list(L, "calibrations");
+    campaign_plan_list(L, "calibrations");
     n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
@@ -232,23 +233,23 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         lua_pop(L, 1);
         if (design)
             fprintf(out, "%sorifice design %s (%s model)\n", i == 1 ? "\n" : "",
-                    field_string(L, -1, "name", name, sizeof name),
-                    field_string(L, -1, "model", model, sizeof model));
+                    campaign_field_string(L, -1, "name", name, sizeof name),
+                    campaign_field_string(L, -1, "model", model, sizeof model));
         else
             fprintf(out, "%scalibration %s (%s model, %d parameters)\n", i == 1 ? "\n" : "",
-                    field_string(L, -1, "name", name, sizeof name),
-                    field_string(L, -1, "model", model, sizeof model), np);
+                    campaign_field_string(L, -1, "name", name, sizeof name),
+                    campaign_field_string(L, -1, "model", model, sizeof model), np);
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
-    plan_list(L, "plots");
+    campaign_plan_list(L, "plots");
     n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         char kind[32], path[1024];
         fprintf(out, "%splot %s to %s\n", i == 1 ? "\n" : "",
-                field_string(L, -1, "kind", kind, sizeof kind),
-                field_string(L, -1, "out", path, sizeof path));
+                campaign_field_string(L, -1, "kind", kind, sizeof kind),
+                campaign_field_string(L, -1, "out", path, sizeof path));
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
@@ -256,14 +257,14 @@ void campaign_print_plan(struct campaign *c, FILE *out)
 
 /* ---- carrying the plan out -------------------------------------------------------------- */
 
-static int script_error(struct campaign *c, const char *what, const char *msg)
+int campaign_script_error(struct campaign *c, const char *what, const char *msg)
 {
     snprintf(c->message, sizeof c->message, "%.200s: %.3800s", what, msg);
     return -1;
 }
 
 /* A run's key in the plan: what --resume recognises a finished run by. */
-static void plan_key(char *out, size_t n, const char *what, const char *source,
+void campaign_plan_key(char *out, size_t n, const char *what, const char *source,
                      const struct lgear *g, const struct lrig *rig, const struct lcondition *k,
                      const char *label, int index)
 {
@@ -276,7 +277,7 @@ static void plan_key(char *out, size_t n, const char *what, const char *source,
                  k->horizontal_speed);
 }
 
-static struct drop_condition stored_condition(const struct lcondition *k)
+struct drop_condition campaign_condition(const struct lcondition *k)
 {
     return (struct drop_condition){.sink_speed = k->sink_speed,
                                    .lift_ratio = k->lift_ratio,
@@ -315,27 +316,27 @@ static double criterion_value(struct campaign *c, const char *kind, const char *
 }
 
 /* Verdicts of the metric and condition criteria that apply to one stored run. */
-static void run_verdicts(struct campaign *c, int64_t run_id, const char *source,
+void campaign_run_verdicts(struct campaign *c, int64_t run_id, const char *source,
                          const struct lcondition *k)
 {
     lua_State *L = c->L;
     char err[1024], kind[32], quantity[128], op[4], src[128], tag[64];
-    plan_list(L, "criteria");
+    campaign_plan_list(L, "criteria");
     int n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         int t = lua_gettop(L);
-        field_string(L, t, "kind", kind, sizeof kind);
-        field_string(L, t, "source", src, sizeof src);
-        field_string(L, t, "tag", tag, sizeof tag);
+        campaign_field_string(L, t, "kind", kind, sizeof kind);
+        campaign_field_string(L, t, "source", src, sizeof src);
+        campaign_field_string(L, t, "tag", tag, sizeof tag);
         int applies = strcmp(kind, "error") != 0 && (!*src || strcmp(src, source) == 0) &&
                       (!*tag || strcmp(tag, k->tag) == 0);
         if (applies) {
             double v = criterion_value(
-                c, kind, field_string(L, t, "quantity", quantity, sizeof quantity), k, run_id);
-            int passed = compare_values(v, field_string(L, t, "op", op, sizeof op),
-                                        field_number(L, t, "limit", NAN));
-            if (store_put_verdict(c->host->store, (int64_t)field_number(L, t, "id", 0), run_id, v,
+                c, kind, campaign_field_string(L, t, "quantity", quantity, sizeof quantity), k, run_id);
+            int passed = compare_values(v, campaign_field_string(L, t, "op", op, sizeof op),
+                                        campaign_field_number(L, t, "limit", NAN));
+            if (store_put_verdict(c->host->store, (int64_t)campaign_field_number(L, t, "id", 0), run_id, v,
                                   passed, err, sizeof err))
                 luaL_error(L, "%s", err);
         }
@@ -345,7 +346,7 @@ static void run_verdicts(struct campaign *c, int64_t run_id, const char *source,
 }
 
 /* Calls the hook `name` of the script with the value on top of the stack (popped). */
-static int call_hook(struct campaign *c, const char *name)
+int campaign_call_hook(struct campaign *c, const char *name)
 {
     lua_State *L = c->L;
     lua_rawgeti(L, LUA_REGISTRYINDEX, c->env_ref);
@@ -358,7 +359,7 @@ static int call_hook(struct campaign *c, const char *name)
     }
     lua_insert(L, -2);
     char err[4096];
-    if (sandbox_pcall(L, 1, 0, err, sizeof err)) return script_error(c, name, err);
+    if (sandbox_pcall(L, 1, 0, err, sizeof err)) return campaign_script_error(c, name, err);
     return 0;
 }
 
@@ -375,7 +376,7 @@ static int put_measured(struct campaign *c)
 {
     lua_State *L = c->L;
     char err[1024], source[128], kind[32], label[256], key[1024];
-    plan_list(L, "measured");
+    campaign_plan_list(L, "measured");
     int n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
@@ -384,17 +385,17 @@ static int put_measured(struct campaign *c)
         struct lcondition k;
         lua_getfield(L, t, "condition");
         if (ldroptest_condition(L, -1, &k, err, sizeof err))
-            return script_error(c, "measured", err);
+            return campaign_script_error(c, "measured", err);
         lua_pop(L, 1);
-        field_string(L, t, "source", source, sizeof source);
-        if (store_source(c->host->store, source, field_string(L, t, "kind", kind, sizeof kind),
-                         field_string(L, t, "label", label, sizeof label), err, sizeof err))
-            return script_error(c, "measured", err);
-        plan_key(key, sizeof key, "measured", source, g, NULL, &k, label, i);
+        campaign_field_string(L, t, "source", source, sizeof source);
+        if (store_source(c->host->store, source, campaign_field_string(L, t, "kind", kind, sizeof kind),
+                         campaign_field_string(L, t, "label", label, sizeof label), err, sizeof err))
+            return campaign_script_error(c, "measured", err);
+        campaign_plan_key(key, sizeof key, "measured", source, g, NULL, &k, label, i);
         int64_t run_id;
         int done =
             store_run_done(c->host->store, c->host->campaign_id, key, &run_id, err, sizeof err);
-        if (done < 0) return script_error(c, "measured", err);
+        if (done < 0) return campaign_script_error(c, "measured", err);
         if (!done) {
             struct drop_result r;
             memset(&r, 0, sizeof r);
@@ -407,7 +408,7 @@ static int put_measured(struct campaign *c)
                 lua_pop(L, 1);
             }
             lua_pop(L, 1);
-            struct drop_condition dc = stored_condition(&k);
+            struct drop_condition dc = campaign_condition(&k);
             struct store_run sr = {.campaign_id = c->host->campaign_id,
                                    .gear = &g->g,
                                    .gear_origin = g->origin,
@@ -421,11 +422,55 @@ static int put_measured(struct campaign *c)
                                    .plan_key = key,
                                    .tag = *k.tag ? k.tag : NULL};
             if (store_put_run(c->host->store, &sr, NULL, err, sizeof err))
-                return script_error(c, "measured", err);
+                return campaign_script_error(c, "measured", err);
         }
         c->measured++;
         lua_pop(L, 1);
     }
+    lua_pop(L, 1);
+    return 0;
+}
+
+int campaign_user_metrics(struct campaign *c, int res, struct campaign_user_metrics *um)
+{
+    lua_State *L = c->L;
+    char err[4096];
+    const struct drop_result *held = ldroptest_result(L, res);
+    um->n = 0;
+    campaign_plan_list(L, "metrics");
+    int nm = (int)lua_rawlen(L, -1);
+    for (int i = 1; i <= nm && !held->failed && um->n < CAMPAIGN_MAX_USER_METRICS; i++) {
+        lua_rawgeti(L, -1, i);
+        int m = lua_gettop(L), k = um->n;
+        campaign_field_string(L, m, "name", um->names[k], sizeof um->names[k]);
+        campaign_field_string(L, m, "unit", um->units[k], sizeof um->units[k]);
+        lua_getfield(L, m, "fn");
+        lua_pushvalue(L, res);
+        char what[128];
+        snprintf(what, sizeof what, "user metric %s", um->names[k]);
+        if (sandbox_pcall(L, 1, 1, err, sizeof err)) {
+            lua_settop(L, res);
+            return campaign_script_error(c, what, err);
+        }
+        int isnum;
+        double v = lua_tonumberx(L, -1, &isnum);
+        lua_pop(L, 2);
+        if (!isnum) {
+            lua_settop(L, res);
+            return campaign_script_error(c, what, "the function returned no number");
+        }
+        um->extra[k] = (struct store_metric){um->names[k], v, um->units[k]};
+        um->n++;
+    }
+    lua_pop(L, 1);
+    /* the user metrics join the result's metrics, for the hooks */
+    lua_getiuservalue(L, res, 1);
+    lua_createtable(L, 0, um->n);
+    for (int i = 0; i < um->n; i++) {
+        lua_pushnumber(L, um->extra[i].value);
+        lua_setfield(L, -2, um->extra[i].name);
+    }
+    lua_setfield(L, -2, "user_metrics");
     lua_pop(L, 1);
     return 0;
 }
@@ -441,19 +486,19 @@ static int carry_out_run(struct campaign *c, int t, int index)
     struct lcondition k;
     lua_getfield(L, t, "condition");
     int cond = lua_gettop(L);
-    if (ldroptest_condition(L, cond, &k, err, sizeof err)) return script_error(c, "run", err);
+    if (ldroptest_condition(L, cond, &k, err, sizeof err)) return campaign_script_error(c, "run", err);
     char model_name[32];
-    field_string(L, t, "model", model_name, sizeof model_name);
-    field_string(L, t, "label", label, sizeof label);
+    campaign_field_string(L, t, "model", model_name, sizeof model_name);
+    campaign_field_string(L, t, "label", label, sizeof label);
     struct lrig *rig = ldroptest_field_rig(L, t);
-    plan_key(key, sizeof key, "run", model_name, g, rig, &k, label, index);
+    campaign_plan_key(key, sizeof key, "run", model_name, g, rig, &k, label, index);
 
     int64_t run_id = 0;
     int done = store_run_done(c->host->store, c->host->campaign_id, key, &run_id, err, sizeof err);
-    if (done < 0) return script_error(c, "run", err);
+    if (done < 0) return campaign_script_error(c, "run", err);
     if (done) { /* finished before an interruption: kept, not redone; its verdicts again */
         c->resumed++;
-        run_verdicts(c, run_id, model_name, &k);
+        campaign_run_verdicts(c, run_id, model_name, &k);
         lua_settop(L, top);
         return 0;
     }
@@ -462,7 +507,7 @@ static int carry_out_run(struct campaign *c, int t, int index)
     enum drop_model model;
     double t0 = now();
     if (ldroptest_run_table(L, t, 1, &r, &k, &model, err, sizeof err))
-        return script_error(c, "run", err);
+        return campaign_script_error(c, "run", err);
     double wall = now() - t0;
     if (r.failed) {
         c->failed++;
@@ -474,48 +519,13 @@ static int carry_out_run(struct campaign *c, int t, int index)
     struct drop_result *held = ldroptest_result(L, res);
 
     /* user metrics, before the run is stored: all of it goes in one transaction */
-    struct store_metric extra[64];
-    int nextra = 0;
-    plan_list(L, "metrics");
-    int nm = (int)lua_rawlen(L, -1);
-    char names[64][64], units[64][16];
-    for (int i = 1; i <= nm && !held->failed && nextra < 64; i++) {
-        lua_rawgeti(L, -1, i);
-        int m = lua_gettop(L);
-        field_string(L, m, "name", names[nextra], sizeof names[nextra]);
-        field_string(L, m, "unit", units[nextra], sizeof units[nextra]);
-        lua_getfield(L, m, "fn");
-        lua_pushvalue(L, res);
-        if (sandbox_pcall(L, 1, 1, err, sizeof err)) {
-            char what[128];
-            snprintf(what, sizeof what, "user metric %s", names[nextra]);
-            ldroptest_close_result(L, res);
-            return script_error(c, what, err);
-        }
-        int isnum;
-        double v = lua_tonumberx(L, -1, &isnum);
-        lua_pop(L, 2);
-        if (!isnum) {
-            char what[128];
-            snprintf(what, sizeof what, "user metric %s", names[nextra]);
-            ldroptest_close_result(L, res);
-            return script_error(c, what, "the function returned no number");
-        }
-        extra[nextra] = (struct store_metric){names[nextra], v, units[nextra]};
-        nextra++;
+    struct campaign_user_metrics um;
+    if (campaign_user_metrics(c, res, &um)) {
+        ldroptest_close_result(L, res);
+        return -1;
     }
-    lua_pop(L, 1);
-    /* the user metrics join the result's metrics, for the hooks */
-    lua_getiuservalue(L, res, 1);
-    lua_createtable(L, 0, nextra);
-    for (int i = 0; i < nextra; i++) {
-        lua_pushnumber(L, extra[i].value);
-        lua_setfield(L, -2, extra[i].name);
-    }
-    lua_setfield(L, -2, "user_metrics");
-    lua_pop(L, 1);
 
-    struct drop_condition dc = stored_condition(&k);
+    struct drop_condition dc = campaign_condition(&k);
     struct drop_options defaults; /* what the run used where its table was silent */
     drop_options_default(&defaults);
     struct store_run sr = {.campaign_id = c->host->campaign_id,
@@ -527,28 +537,28 @@ static int carry_out_run(struct campaign *c, int t, int index)
                            .source = model_name,
                            .label = *label ? label : NULL,
                            .result = held,
-                           .rate = field_number(L, t, "rate", defaults.rate),
-                           .rtol = field_number(L, t, "rtol", defaults.rtol),
+                           .rate = campaign_field_number(L, t, "rate", defaults.rate),
+                           .rtol = campaign_field_number(L, t, "rtol", defaults.rtol),
                            .wall_time = wall,
                            .plan_key = key,
                            .tag = *k.tag ? k.tag : NULL,
-                           .extra = extra,
-                           .nextra = nextra,
+                           .extra = um.extra,
+                           .nextra = um.n,
                            .rig = rig ? &rig->r : NULL,
                            .rig_origin = rig ? rig->origin : NULL};
     if (store_put_run(c->host->store, &sr, &run_id, err, sizeof err)) {
         ldroptest_close_result(L, res);
-        return script_error(c, "storing the run", err);
+        return campaign_script_error(c, "storing the run", err);
     }
     c->runs++;
-    run_verdicts(c, run_id, model_name, &k);
+    campaign_run_verdicts(c, run_id, model_name, &k);
     lua_getiuservalue(L, res, 1);
     lua_pushinteger(L, run_id);
     lua_setfield(L, -2, "run_id");
     lua_pop(L, 1);
 
     lua_pushvalue(L, res);
-    int rc = call_hook(c, held->failed ? "on_failure" : "on_run");
+    int rc = campaign_call_hook(c, held->failed ? "on_failure" : "on_run");
     ldroptest_close_result(L, res); /* the history goes now, not at the next collection */
     lua_settop(L, top);
     return rc;
@@ -691,11 +701,11 @@ static int store_derived_run(struct campaign *c, enum drop_model model,
     int64_t run_id;
     int rc = store_put_run(c->host->store, &sr, &run_id, err, sizeof err);
     drop_result_free(&r);
-    if (rc) return script_error(c, "storing a derived gear's run", err);
+    if (rc) return campaign_script_error(c, "storing a derived gear's run", err);
     c->runs++;
     struct lcondition k = {.sink_speed = dc->sink_speed, .lift_ratio = dc->lift_ratio};
     snprintf(k.tag, sizeof k.tag, "%s", tag);
-    run_verdicts(c, run_id, source, &k);
+    campaign_run_verdicts(c, run_id, source, &k);
     return 0;
 }
 
@@ -709,15 +719,15 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     char err[2048], name[128], model_name[32], method[32], label[256], source[200];
     struct lgear *g = field_gear(L, t);
     struct lrig *rig = ldroptest_field_rig(L, t);
-    field_string(L, t, "name", name, sizeof name);
+    campaign_field_string(L, t, "name", name, sizeof name);
     struct calibrate_problem p = {.gear = &g->g, .rig = rig ? &rig->r : NULL};
     p.model = DROP_THEORETICAL;
-    drop_model_parse(field_string(L, t, "model", model_name, sizeof model_name), &p.model);
-    p.method = *field_string(L, t, "method", method, sizeof method) ? method : "bobyqa";
-    p.max_evaluations = (int)field_number(L, t, "max_evaluations", 200);
-    p.xtol = field_number(L, t, "xtol", 1e-4);
+    drop_model_parse(campaign_field_string(L, t, "model", model_name, sizeof model_name), &p.model);
+    p.method = *campaign_field_string(L, t, "method", method, sizeof method) ? method : "bobyqa";
+    p.max_evaluations = (int)campaign_field_number(L, t, "max_evaluations", 200);
+    p.xtol = campaign_field_number(L, t, "xtol", 1e-4);
     drop_options_default(&p.options);
-    p.options.rtol = field_number(L, t, "rtol", p.options.rtol);
+    p.options.rtol = campaign_field_number(L, t, "rtol", p.options.rtol);
     struct pool_factory pool = {c->host->jobs};
     struct batch_runner runner;
     pool_runner(&runner, &pool);
@@ -731,9 +741,9 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     if (p.nparams > 32) p.nparams = 32;
     for (int i = 0; i < p.nparams; i++) {
         lua_rawgeti(L, -1, i + 1);
-        field_string(L, -1, "path", params[i].path, sizeof params[i].path);
-        params[i].lower = field_number(L, -1, "lower", NAN);
-        params[i].upper = field_number(L, -1, "upper", NAN);
+        campaign_field_string(L, -1, "path", params[i].path, sizeof params[i].path);
+        params[i].lower = campaign_field_number(L, -1, "lower", NAN);
+        params[i].upper = campaign_field_number(L, -1, "upper", NAN);
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
@@ -757,17 +767,17 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
                 if (strcmp(name, drop_channels[k].name) == 0) channels[nchannels++] = k;
             lua_pop(L, 1);
         }
-        history_weight = field_number(L, -1, "weight", 1.0);
+        history_weight = campaign_field_number(L, -1, "weight", 1.0);
     }
     lua_pop(L, 1);
-    if (*field_string(L, t, "measured", measured_source, sizeof measured_source)) {
-        int rc = measured_targets(c, measured_source, field_string(L, t, "tag", tag, sizeof tag),
+    if (*campaign_field_string(L, t, "measured", measured_source, sizeof measured_source)) {
+        int rc = measured_targets(c, measured_source, campaign_field_string(L, t, "tag", tag, sizeof tag),
                                   channels, nchannels, history_weight, targets, histories, release,
                                   CALIBRATE_MAX_TARGETS, &p.ntargets, err, sizeof err);
         if (rc) {
             for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
                 free(histories[i].data);
-            return script_error(c, "calibrate", err);
+            return campaign_script_error(c, "calibrate", err);
         }
     } else {
         lua_getfield(L, t, "targets");
@@ -778,7 +788,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
             struct lcondition k;
             lua_getfield(L, -1, "condition");
             if (ldroptest_condition(L, -1, &k, err, sizeof err))
-                return script_error(c, "calibrate", err);
+                return campaign_script_error(c, "calibrate", err);
             lua_pop(L, 1);
             targets[i].condition = (struct drop_condition){.sink_speed = k.sink_speed,
                                                            .lift_ratio = k.lift_ratio,
@@ -813,7 +823,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
             free(histories[i].data);
         char what[200];
         snprintf(what, sizeof what, "calibration '%s'", name);
-        return script_error(c, what, err);
+        return campaign_script_error(c, what, err);
     }
     struct evaluation_log log = {.n = p.nparams};
     p.on_evaluation = log_evaluation;
@@ -867,7 +877,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
         free(histories[i].data);
     if (rc) {
         calibrate_result_free(&r);
-        return script_error(c, "storing the calibration", err);
+        return campaign_script_error(c, "storing the calibration", err);
     }
     printf("calibration %s: %s%s\n", name, r.status == CALIBRATE_FAILED ? "FAILED: " : "",
            r.message);
@@ -886,7 +896,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     for (int i = 0, n = 0; i < p.ntargets && n < 80; i++)
         n += snprintf(sinks + n, sizeof sinks - (size_t)n, "%s%g", i ? ", " : "",
                       targets[i].condition.sink_speed);
-    if (!*field_string(L, t, "label", label, sizeof label))
+    if (!*campaign_field_string(L, t, "label", label, sizeof label))
         snprintf(label, sizeof label, "%s (calibrated at %s m/s)", model_label(p.model), sinks);
     snprintf(source, sizeof source, "calibrated:%s", name);
     const struct rig *cal_rig = r.has_rig ? &r.rig : NULL; /* with its calibrated values */
@@ -894,7 +904,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
         snprintf(r.rig.name, sizeof r.rig.name, "%.80s [calibrated: %.30s]", rig->r.name, name);
     if (store_source(c->host->store, source, "model", label, err, sizeof err)) {
         calibrate_result_free(&r);
-        return script_error(c, "calibrate", err);
+        return campaign_script_error(c, "calibrate", err);
     }
     char key[512];
     for (int i = 0; i < p.ntargets; i++) {
@@ -912,7 +922,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
         struct lcondition k;
         if (ldroptest_condition(L, -1, &k, err, sizeof err)) {
             calibrate_result_free(&r);
-            return script_error(c, "calibrate: predict", err);
+            return campaign_script_error(c, "calibrate: predict", err);
         }
         lua_pop(L, 1);
         struct drop_condition dc = {.sink_speed = k.sink_speed,
@@ -939,24 +949,24 @@ static int carry_out_design(struct campaign *c, int t, int index)
     char err[2048], name[128], model_name[32], goal[32], label[256], source[200];
     struct lgear *g = field_gear(L, t);
     struct lrig *rig = ldroptest_field_rig(L, t);
-    field_string(L, t, "name", name, sizeof name);
+    campaign_field_string(L, t, "name", name, sizeof name);
     struct orifice_problem p = {.gear = &g->g, .rig = rig ? &rig->r : NULL};
     p.model = DROP_THEORETICAL;
-    drop_model_parse(field_string(L, t, "model", model_name, sizeof model_name), &p.model);
-    p.goal = strcmp(field_string(L, t, "goal", goal, sizeof goal), "peak-load") == 0
+    drop_model_parse(campaign_field_string(L, t, "model", model_name, sizeof model_name), &p.model);
+    p.goal = strcmp(campaign_field_string(L, t, "goal", goal, sizeof goal), "peak-load") == 0
                  ? ORIFICE_PEAK_LOAD
                  : ORIFICE_EFFICIENCY;
-    p.pin_points = (int)field_number(L, t, "pin_points", 0);
-    p.area_lower = field_number(L, t, "area_lower", NAN);
-    p.area_upper = field_number(L, t, "area_upper", NAN);
-    p.rebound_lower = field_number(L, t, "rebound_lower", NAN);
-    p.rebound_upper = field_number(L, t, "rebound_upper", NAN);
+    p.pin_points = (int)campaign_field_number(L, t, "pin_points", 0);
+    p.area_lower = campaign_field_number(L, t, "area_lower", NAN);
+    p.area_upper = campaign_field_number(L, t, "area_upper", NAN);
+    p.rebound_lower = campaign_field_number(L, t, "rebound_lower", NAN);
+    p.rebound_upper = campaign_field_number(L, t, "rebound_upper", NAN);
     p.rebound = isfinite(p.rebound_lower);
-    p.max_stroke = field_number(L, t, "max_stroke", NAN);
-    p.max_load_factor = field_number(L, t, "max_load_factor", 0.0);
-    p.max_rebound = field_number(L, t, "max_rebound", 0.0);
-    p.max_evaluations = (int)field_number(L, t, "max_evaluations", 300);
-    p.xtol = field_number(L, t, "xtol", 1e-4);
+    p.max_stroke = campaign_field_number(L, t, "max_stroke", NAN);
+    p.max_load_factor = campaign_field_number(L, t, "max_load_factor", 0.0);
+    p.max_rebound = campaign_field_number(L, t, "max_rebound", 0.0);
+    p.max_evaluations = (int)campaign_field_number(L, t, "max_evaluations", 300);
+    p.xtol = campaign_field_number(L, t, "xtol", 1e-4);
     drop_options_default(&p.options);
     struct pool_factory pool = {c->host->jobs};
     struct batch_runner runner;
@@ -972,7 +982,7 @@ static int carry_out_design(struct campaign *c, int t, int index)
         lua_rawgeti(L, -1, i + 1);
         struct lcondition k;
         if (ldroptest_condition(L, -1, &k, err, sizeof err))
-            return script_error(c, "design_orifice", err);
+            return campaign_script_error(c, "design_orifice", err);
         lua_pop(L, 1);
         conds[i] = (struct drop_condition){.sink_speed = k.sink_speed,
                                            .lift_ratio = k.lift_ratio,
@@ -985,7 +995,7 @@ static int carry_out_design(struct campaign *c, int t, int index)
     if (orifice_check(&p, err, sizeof err)) { /* refused before any run */
         char what[200];
         snprintf(what, sizeof what, "orifice design '%s'", name);
-        return script_error(c, what, err);
+        return campaign_script_error(c, what, err);
     }
     struct orifice_result r;
     double t0 = now();
@@ -993,7 +1003,7 @@ static int carry_out_design(struct campaign *c, int t, int index)
         char what[200];
         snprintf(what, sizeof what, "orifice design '%s'", name);
         orifice_result_free(&r);
-        return script_error(c, what, r.message);
+        return campaign_script_error(c, what, r.message);
     }
     char origin[1300];
     snprintf(origin, sizeof origin, "orifice design '%s' (campaign %lld) of %s", name,
@@ -1015,7 +1025,7 @@ static int carry_out_design(struct campaign *c, int t, int index)
                               .wall_time = now() - t0};
     if (store_put_design(c->host->store, &sd, NULL, err, sizeof err)) {
         orifice_result_free(&r);
-        return script_error(c, "storing the orifice design", err);
+        return campaign_script_error(c, "storing the orifice design", err);
     }
     static const char *const what[3] = {"stroke at the highest sink speed", "load factor",
                                         "rebound"};
@@ -1034,12 +1044,12 @@ static int carry_out_design(struct campaign *c, int t, int index)
         orifice_result_free(&r);
         return 0;
     }
-    if (!*field_string(L, t, "label", label, sizeof label))
+    if (!*campaign_field_string(L, t, "label", label, sizeof label))
         snprintf(label, sizeof label, "%s, orifice designed (%s)", model_label(p.model), name);
     snprintf(source, sizeof source, "designed:%s", name);
     if (store_source(c->host->store, source, "model", label, err, sizeof err)) {
         orifice_result_free(&r);
-        return script_error(c, "design_orifice", err);
+        return campaign_script_error(c, "design_orifice", err);
     }
     char key[512];
     for (int i = 0; i < p.nconditions; i++) {
@@ -1078,7 +1088,7 @@ static int already_done(struct campaign *c, int design, const char *name)
 static int carry_out_calibrations(struct campaign *c)
 {
     lua_State *L = c->L;
-    plan_list(L, "calibrations");
+    campaign_plan_list(L, "calibrations");
     int n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
@@ -1087,8 +1097,8 @@ static int carry_out_calibrations(struct campaign *c)
         int design = lua_toboolean(L, -1);
         lua_pop(L, 1);
         char name[128];
-        int done = already_done(c, design, field_string(L, t, "name", name, sizeof name));
-        if (done < 0) return script_error(c, "calibrate", sqlite3_errmsg(store_db(c->host->store)));
+        int done = already_done(c, design, campaign_field_string(L, t, "name", name, sizeof name));
+        if (done < 0) return campaign_script_error(c, "calibrate", sqlite3_errmsg(store_db(c->host->store)));
         if (done) {
             printf("%s %s: kept from before\n", design ? "orifice design" : "calibration", name);
             lua_pop(L, 1);
@@ -1108,56 +1118,56 @@ static int compare_and_judge(struct campaign *c)
     char err[1024], ref[128], cand[128];
     struct store *s = c->host->store;
     int64_t id = c->host->campaign_id;
-    plan_list(L, "compare");
+    campaign_plan_list(L, "compare");
     int n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
-        field_string(L, -1, "reference", ref, sizeof ref);
+        campaign_field_string(L, -1, "reference", ref, sizeof ref);
         lua_getfield(L, -1, "candidates");
         int nc = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
         if (nc == 0 && store_compare_campaign(s, id, ref, NULL, err, sizeof err) < 0)
-            return script_error(c, "compare", err);
+            return campaign_script_error(c, "compare", err);
         for (int j = 1; j <= nc; j++) {
             lua_rawgeti(L, -1, j);
             snprintf(cand, sizeof cand, "%s", luaL_optstring(L, -1, ""));
             lua_pop(L, 1);
             if (store_compare_campaign(s, id, ref, cand, err, sizeof err) < 0)
-                return script_error(c, "compare", err);
+                return campaign_script_error(c, "compare", err);
         }
         lua_pop(L, 2);
     }
     lua_pop(L, 1);
     if (n == 0) { /* by default, everything against each measured source */
-        plan_list(L, "measured");
+        campaign_plan_list(L, "measured");
         int nm = (int)lua_rawlen(L, -1);
         for (int i = 1; i <= nm; i++) {
             lua_rawgeti(L, -1, i);
             char kind[32];
-            field_string(L, -1, "kind", kind, sizeof kind);
-            field_string(L, -1, "source", ref, sizeof ref);
+            campaign_field_string(L, -1, "kind", kind, sizeof kind);
+            campaign_field_string(L, -1, "source", ref, sizeof ref);
             if (strcmp(kind, "measured") == 0 &&
                 store_compare_campaign(s, id, ref, NULL, err, sizeof err) < 0)
-                return script_error(c, "compare", err);
+                return campaign_script_error(c, "compare", err);
             lua_pop(L, 1);
         }
         lua_pop(L, 1);
     }
 
-    plan_list(L, "criteria");
+    campaign_plan_list(L, "criteria");
     n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         int t = lua_gettop(L);
         char kind[32], quantity[128], op[4], src[128], tag[64];
-        if (strcmp(field_string(L, t, "kind", kind, sizeof kind), "error") == 0) {
-            field_string(L, t, "quantity", quantity, sizeof quantity);
-            field_string(L, t, "source", src, sizeof src);
-            field_string(L, t, "tag", tag, sizeof tag);
+        if (strcmp(campaign_field_string(L, t, "kind", kind, sizeof kind), "error") == 0) {
+            campaign_field_string(L, t, "quantity", quantity, sizeof quantity);
+            campaign_field_string(L, t, "source", src, sizeof src);
+            campaign_field_string(L, t, "tag", tag, sizeof tag);
             if (store_error_verdicts(
-                    s, id, (int64_t)field_number(L, t, "id", 0), quantity + strlen("error:"),
-                    field_string(L, t, "op", op, sizeof op), field_number(L, t, "limit", NAN),
+                    s, id, (int64_t)campaign_field_number(L, t, "id", 0), quantity + strlen("error:"),
+                    campaign_field_string(L, t, "op", op, sizeof op), campaign_field_number(L, t, "limit", NAN),
                     *src ? src : NULL, *tag ? tag : NULL, err, sizeof err) < 0)
-                return script_error(c, "criterion", err);
+                return campaign_script_error(c, "criterion", err);
         }
         lua_pop(L, 1);
     }
@@ -1165,44 +1175,31 @@ static int compare_and_judge(struct campaign *c)
     return 0;
 }
 
-/* The folders above a file, made when missing (the file's path is checked already). */
-static void make_parents(const char *path)
-{
-    char dir[2048];
-    snprintf(dir, sizeof dir, "%s", path);
-    for (char *p = dir + 1; *p; p++) {
-        if (*p != '/') continue;
-        *p = '\0';
-        mkdir(dir, 0777); /* an existing folder says EEXIST; a real failure shows at the write */
-        *p = '/';
-    }
-}
-
 static int write_reports(struct campaign *c)
 {
     lua_State *L = c->L;
     char err[3000], fmt[16], out_rel[1024], path[2048], ref[128];
-    plan_list(L, "reports");
+    campaign_plan_list(L, "reports");
     int n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         int t = lua_gettop(L);
-        struct report_options o = {c->name, field_number(L, t, "sink", NAN), NULL, REPORT_MD};
-        report_format_parse(field_string(L, t, "format", fmt, sizeof fmt), &o.format);
-        if (*field_string(L, t, "reference", ref, sizeof ref)) o.reference = ref;
+        struct report_options o = {c->name, campaign_field_number(L, t, "sink", NAN), NULL, REPORT_MD};
+        report_format_parse(campaign_field_string(L, t, "format", fmt, sizeof fmt), &o.format);
+        if (*campaign_field_string(L, t, "reference", ref, sizeof ref)) o.reference = ref;
         const char *target = NULL;
-        if (*field_string(L, t, "out", out_rel, sizeof out_rel)) {
+        if (*campaign_field_string(L, t, "out", out_rel, sizeof out_rel)) {
             if (host_path(c->host, out_rel, path, sizeof path))
-                return script_error(c, "report", path);
+                return campaign_script_error(c, "report", path);
             target = path;
-            make_parents(path);
+            outfile_make_parents(path);
         }
         struct outfile out;
-        if (outfile_open(&out, target, err, sizeof err)) return script_error(c, "report", err);
+        if (outfile_open(&out, target, err, sizeof err)) return campaign_script_error(c, "report", err);
         int rc = report_write(c->host->store, &o, out.f, err, sizeof err);
         if (outfile_close(&out, rc == 0, err, sizeof err)) rc = -1;
         if (rc == 0 && target) printf("report written to %s\n", target);
-        if (rc) return script_error(c, "report", err);
+        if (rc) return campaign_script_error(c, "report", err);
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
@@ -1215,30 +1212,30 @@ static int write_plots(struct campaign *c)
     char err[3000], kind[32], out_rel[1024], path[2048], channels[512], metric[64], x[64];
     char title[256];
     const char *names[PLOT_MAX_CHANNELS + 1];
-    plan_list(L, "plots");
+    campaign_plan_list(L, "plots");
     int n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         int t = lua_gettop(L);
         struct plot_request rq = {.campaign_id = c->host->campaign_id,
-                                  .sink = field_number(L, t, "sink", NAN),
-                                  .lift = field_number(L, t, "lift", NAN)};
-        plot_kind_parse(field_string(L, t, "kind", kind, sizeof kind), &rq.kind);
-        if (*field_string(L, t, "metric", metric, sizeof metric)) rq.metric = metric;
-        if (*field_string(L, t, "x", x, sizeof x)) rq.x = x;
-        if (*field_string(L, t, "title", title, sizeof title)) rq.title = title;
-        if (*field_string(L, t, "channels", channels, sizeof channels)) {
+                                  .sink = campaign_field_number(L, t, "sink", NAN),
+                                  .lift = campaign_field_number(L, t, "lift", NAN)};
+        plot_kind_parse(campaign_field_string(L, t, "kind", kind, sizeof kind), &rq.kind);
+        if (*campaign_field_string(L, t, "metric", metric, sizeof metric)) rq.metric = metric;
+        if (*campaign_field_string(L, t, "x", x, sizeof x)) rq.x = x;
+        if (*campaign_field_string(L, t, "title", title, sizeof title)) rq.title = title;
+        if (*campaign_field_string(L, t, "channels", channels, sizeof channels)) {
             for (char *tok = strtok(channels, ","); tok && rq.nchannels < PLOT_MAX_CHANNELS;
                  tok = strtok(NULL, ","))
                 names[rq.nchannels++] = tok;
             rq.channels = names;
         }
-        if (host_path(c->host, field_string(L, t, "out", out_rel, sizeof out_rel), path,
+        if (host_path(c->host, campaign_field_string(L, t, "out", out_rel, sizeof out_rel), path,
                       sizeof path))
-            return script_error(c, "plot", path);
-        make_parents(path);
+            return campaign_script_error(c, "plot", path);
+        outfile_make_parents(path);
         if (plot_write(c->host->store, &rq, path, err, sizeof err))
-            return script_error(c, "plot", err);
+            return campaign_script_error(c, "plot", err);
         printf("plot written to %s\n", path);
         lua_pop(L, 1);
     }
@@ -1317,7 +1314,7 @@ static int execute(struct campaign *c)
     int interrupted = 0;
 
     /* the criteria, declared once for the campaign */
-    plan_list(L, "criteria");
+    campaign_plan_list(L, "criteria");
     int n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
@@ -1325,11 +1322,11 @@ static int execute(struct campaign *c)
         char name[256], quantity[128], op[4], unit[32];
         int64_t id;
         if (store_put_criterion(
-                c->host->store, c->host->campaign_id, field_string(L, t, "name", name, sizeof name),
-                field_string(L, t, "quantity", quantity, sizeof quantity),
-                field_string(L, t, "op", op, sizeof op), field_number(L, t, "limit", NAN),
-                field_string(L, t, "unit", unit, sizeof unit), &id, err, sizeof err))
-            return script_error(c, "criterion", err), CAMPAIGN_SCRIPT_ERROR;
+                c->host->store, c->host->campaign_id, campaign_field_string(L, t, "name", name, sizeof name),
+                campaign_field_string(L, t, "quantity", quantity, sizeof quantity),
+                campaign_field_string(L, t, "op", op, sizeof op), campaign_field_number(L, t, "limit", NAN),
+                campaign_field_string(L, t, "unit", unit, sizeof unit), &id, err, sizeof err))
+            return campaign_script_error(c, "criterion", err), CAMPAIGN_SCRIPT_ERROR;
         lua_pushinteger(L, id);
         lua_setfield(L, t, "id");
         lua_pop(L, 1);
@@ -1349,7 +1346,7 @@ static int execute(struct campaign *c)
         int got = next_run(L, &it, err, sizeof err);
         if (got <= 0) {
             if (got < 0)
-                return script_error(c, "making a run of a sweep", err), CAMPAIGN_SCRIPT_ERROR;
+                return campaign_script_error(c, "making a run of a sweep", err), CAMPAIGN_SCRIPT_ERROR;
             break;
         }
         if (carry_out_run(c, lua_gettop(L), i)) {
@@ -1363,6 +1360,11 @@ static int execute(struct campaign *c)
     if (interrupted) {
         if (c->progress) fputc('\n', stderr);
         snprintf(c->message, sizeof c->message, "interrupted after %d of %d runs", c->runs, total);
+        return CAMPAIGN_INTERRUPTED;
+    }
+    if (benchtest_carry_out(c)) {
+        if (!*c->interrupted) return CAMPAIGN_SCRIPT_ERROR;
+        snprintf(c->message, sizeof c->message, "interrupted in a drop test on a bench");
         return CAMPAIGN_INTERRUPTED;
     }
     if (carry_out_calibrations(c)) return CAMPAIGN_SCRIPT_ERROR;
@@ -1389,14 +1391,18 @@ static int execute(struct campaign *c)
     lua_setfield(L, -2, "criteria_passed");
     lua_pushinteger(L, c->failed_criteria);
     lua_setfield(L, -2, "criteria_failed");
-    if (call_hook(c, "on_finish")) return CAMPAIGN_SCRIPT_ERROR;
+    if (campaign_call_hook(c, "on_finish")) return CAMPAIGN_SCRIPT_ERROR;
     if (write_reports(c) || write_plots(c)) return CAMPAIGN_SCRIPT_ERROR;
 
     printf("campaign %s: %d runs (%d failed, %d kept from before), %d measured; criteria: "
-           "%lld passed, %lld failed; campaign %lld in %s\n",
+           "%lld passed, %lld failed; ",
            c->name, c->runs + c->resumed, c->failed, c->resumed, c->measured, c->passed_criteria,
-           c->failed_criteria, (long long)c->host->campaign_id, store_path(c->host->store));
+           c->failed_criteria);
+    if (c->tests_passed + c->tests_failed)
+        printf("drop tests: %d passed, %d failed (%d kept from before); ", c->tests_passed,
+               c->tests_failed, c->tests_resumed);
+    printf("campaign %lld in %s\n", (long long)c->host->campaign_id, store_path(c->host->store));
     if (c->failed) return CAMPAIGN_RUNS_FAILED;
-    if (c->failed_criteria) return CAMPAIGN_CRITERION_FAILED;
+    if (c->failed_criteria || c->tests_failed) return CAMPAIGN_CRITERION_FAILED;
     return CAMPAIGN_OK;
 }

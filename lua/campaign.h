@@ -11,6 +11,7 @@
 #include <lua.h>
 
 #include "host.h"
+#include "ldroptest.h"
 
 enum {
     CAMPAIGN_OK = 0,               /* every criterion passed */
@@ -30,6 +31,7 @@ struct campaign {
     volatile sig_atomic_t *interrupted;
     /* filled while running */
     int runs, failed, resumed, measured;
+    int tests_passed, tests_failed, tests_resumed; /* drop tests on a bench */
     long long passed_criteria, failed_criteria;
     char message[4096]; /* a script error, with its traceback */
     int code;           /* the CAMPAIGN_ code of the protected execution */
@@ -37,6 +39,53 @@ struct campaign {
 
 /* Prints the plan (runs, measured data, criteria, comparisons, reports, parameters). */
 void campaign_print_plan(struct campaign *c, FILE *out);
+
+/* ---- the campaign's own parts, which the drop tests on a bench (benchtest.c) share -------- */
+
+/* Pushes plan[list]. */
+void campaign_plan_list(lua_State *L, const char *list);
+
+/* A string or number field of the table at idx ("" or dflt when it is not one). */
+const char *campaign_field_string(lua_State *L, int idx, const char *k, char *out, size_t n);
+double campaign_field_number(lua_State *L, int idx, const char *k, double dflt);
+
+/* Records a script error (what: message) in c->message; returns -1. */
+int campaign_script_error(struct campaign *c, const char *what, const char *msg);
+
+/* A run's key in the plan: what --resume recognises a finished run by. */
+void campaign_plan_key(char *out, size_t n, const char *what, const char *source,
+                       const struct lgear *g, const struct lrig *rig, const struct lcondition *k,
+                       const char *label, int index);
+
+/* The condition as the store keeps it. */
+struct drop_condition campaign_condition(const struct lcondition *k);
+
+/* Verdicts of the metric and condition criteria that apply to one stored run. */
+void campaign_run_verdicts(struct campaign *c, int64_t run_id, const char *source,
+                           const struct lcondition *k);
+
+/* Calls the script's hook `name` with the value on top of the stack (popped). Returns 0, or -1
+ * on a script error. */
+int campaign_call_hook(struct campaign *c, const char *name);
+
+#define CAMPAIGN_MAX_USER_METRICS 64
+
+struct campaign_user_metrics {
+    struct store_metric extra[CAMPAIGN_MAX_USER_METRICS];
+    char names[CAMPAIGN_MAX_USER_METRICS][64], units[CAMPAIGN_MAX_USER_METRICS][16];
+    int n;
+};
+
+/* The script's user metrics of the result at index res (none for a failed run), which join
+ * its metrics for the hooks. Returns 0, or -1 on a script error. */
+int campaign_user_metrics(struct campaign *c, int res, struct campaign_user_metrics *um);
+
+/* Carries out the plan's drop tests on a bench (benchtest.c). Returns 0, or -1 on a script
+ * error or an interrupt. */
+int benchtest_carry_out(struct campaign *c);
+
+/* Prints the plan's drop tests, for --dry-run. */
+void benchtest_print_plan(struct campaign *c, FILE *out);
 
 /* Carries the plan out into host->store and host->campaign_id (both set by the caller).
  * Returns one of the CAMPAIGN_ codes; c->message says why on a script error. */

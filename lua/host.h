@@ -4,6 +4,7 @@
 #ifndef DROPTEST_HOST_H
 #define DROPTEST_HOST_H
 
+#include <signal.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -23,6 +24,7 @@ struct host {
     int jobs;            /* processes for independent runs (calibrations, designs); 1: this one */
     struct store *store; /* NULL until the plan is carried out */
     int64_t campaign_id;
+    volatile sig_atomic_t *interrupted; /* set by SIGINT and SIGTERM; a bench's waits end on it */
 };
 
 /* Opens the droptest.core module (luaL_Reg, one luaopen) and makes `require "droptest"` and

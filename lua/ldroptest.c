@@ -14,11 +14,13 @@
 #include "calibrate.h"
 #include "gearfile.h"
 #include "rigfile.h"
+#include "lbench.h"
 #include "host.h"
 #include "sandbox.h"
 #include "store.h"
 
 extern const char droptest_lua_init[];
+extern const char droptest_lua_procedure[];
 
 static const char host_key = 'h';
 
@@ -58,7 +60,7 @@ int host_path(const struct host *h, const char *path, char *out, size_t outlen)
 }
 
 /* Raises msg as it is: the Lua half re-raises it at the script's line (error(msg, 3)). */
-static int raise(lua_State *L, const char *msg)
+static int raise_message(lua_State *L, const char *msg)
 {
     lua_pushstring(L, msg);
     return lua_error(L);
@@ -66,7 +68,7 @@ static int raise(lua_State *L, const char *msg)
 
 static void resolve(lua_State *L, const char *path, char *out, size_t outlen)
 {
-    if (host_path(host_of(L), path, out, outlen)) raise(L, out);
+    if (host_path(host_of(L), path, out, outlen)) raise_message(L, out);
 }
 
 /* ---- gears ----------------------------------------------------------------------------- */
@@ -95,7 +97,7 @@ static void push_gear(lua_State *L, int idx, const char *origin)
     memset(g, 0, sizeof *g); /* valid and empty before it owns anything */
     luaL_setmetatable(L, LDROPTEST_GEAR);
     char err[1024];
-    if (gearfile_from_table(L, idx, origin, &g->g, err, sizeof err)) raise(L, err);
+    if (gearfile_from_table(L, idx, origin, &g->g, err, sizeof err)) raise_message(L, err);
     g->loaded = 1;
     snprintf(g->origin, sizeof g->origin, "%s", origin);
     char *json = store_gear_json(&g->g);
@@ -138,7 +140,7 @@ static void push_rig(lua_State *L, int idx, const char *origin)
     memset(r, 0, sizeof *r); /* valid and empty before it owns anything */
     luaL_setmetatable(L, LDROPTEST_RIG);
     char err[1024];
-    if (rigfile_from_table(L, idx, origin, &r->r, err, sizeof err)) raise(L, err);
+    if (rigfile_from_table(L, idx, origin, &r->r, err, sizeof err)) raise_message(L, err);
     r->loaded = 1;
     snprintf(r->origin, sizeof r->origin, "%s", origin);
     char *json = store_rig_json(&r->r);
@@ -154,7 +156,7 @@ static int l_load_rig(lua_State *L)
 {
     char path[2048], err[2048];
     resolve(L, luaL_checkstring(L, 1), path, sizeof path);
-    if (sandbox_dofile(L, path, err, sizeof err)) return raise(L, err);
+    if (sandbox_dofile(L, path, err, sizeof err)) return raise_message(L, err);
     push_rig(L, -1, path);
     return 1;
 }
@@ -229,7 +231,7 @@ static int l_check_parameters(lua_State *L)
     char err[1024];
     struct lrig *rig = lua_isnoneornil(L, 3) ? NULL : checkrig(L, 3);
     if (calibrate_check_params(&g->g, rig ? &rig->r : NULL, params, n, err, sizeof err))
-        return raise(L, err);
+        return raise_message(L, err);
     lua_pushboolean(L, 1);
     return 1;
 }
@@ -239,7 +241,7 @@ static int l_load_gear(lua_State *L)
 {
     char path[2048], err[2048];
     resolve(L, luaL_checkstring(L, 1), path, sizeof path);
-    if (sandbox_dofile(L, path, err, sizeof err)) return raise(L, err);
+    if (sandbox_dofile(L, path, err, sizeof err)) return raise_message(L, err);
     push_gear(L, -1, path);
     return 1;
 }
@@ -610,7 +612,7 @@ static int l_read_file(lua_State *L)
     if (!f) {
         char msg[2200];
         snprintf(msg, sizeof msg, "%s: cannot open: %s", path, strerror(errno));
-        return raise(L, msg);
+        return raise_message(L, msg);
     }
     luaL_Buffer b;
     luaL_buffinit(L, &b);
@@ -713,7 +715,7 @@ static int l_simulate(lua_State *L)
     struct lcondition c;
     enum drop_model model;
     char err[1024];
-    if (ldroptest_run_table(L, 1, 1, &r, &c, &model, err, sizeof err)) return raise(L, err);
+    if (ldroptest_run_table(L, 1, 1, &r, &c, &model, err, sizeof err)) return raise_message(L, err);
     if (r.failed) {
         luaL_pushfail(L);
         lua_pushstring(L, r.message);
@@ -883,7 +885,7 @@ void host_open(lua_State *L, struct host *h)
     lua_newtable(L);
     static const char *const lists[] = {"runs",         "measured", "criteria",     "compare",
                                         "reports",      "plots",    "calibrations", "metrics",
-                                        "metric_names", NULL};
+                                        "metric_names", "bench_tests", NULL};
     for (const char *const *k = lists; *k; k++) {
         lua_newtable(L);
         lua_setfield(L, -2, *k);
@@ -893,15 +895,19 @@ void host_open(lua_State *L, struct host *h)
     luaL_getsubtable(L, LUA_REGISTRYINDEX, LUA_LOADED_TABLE);
     luaopen_droptest_core(L);
     lua_setfield(L, -2, "droptest.core");
+    luaopen_droptest_bench(L);
+    lua_setfield(L, -2, "droptest.bench");
     lua_pop(L, 1);
 }
 
-/* Loads the Lua half (lua/droptest/init.lua, embedded) with a sandbox environment whose
- * require finds droptest.core; leaves package.loaded.droptest set. Returns 0 or -1. */
-int ldroptest_load_library(lua_State *L, char *err, size_t errlen)
+/* Runs one embedded module of the Lua half with a sandbox environment whose require finds
+ * the modules loaded before it, and puts what it returns in package.loaded[name]. */
+static int load_module(lua_State *L, const char *text, const char *name, char *err,
+                       size_t errlen)
 {
-    if (luaL_loadbufferx(L, droptest_lua_init, strlen(droptest_lua_init), "=droptest", "t") !=
-        LUA_OK) {
+    char chunk[64];
+    snprintf(chunk, sizeof chunk, "=%s", name);
+    if (luaL_loadbufferx(L, text, strlen(text), chunk, "t") != LUA_OK) {
         snprintf(err, errlen, "%s", lua_tostring(L, -1));
         lua_pop(L, 1);
         return -1;
@@ -913,9 +919,19 @@ int ldroptest_load_library(lua_State *L, char *err, size_t errlen)
     if (sandbox_pcall(L, 0, 1, err, errlen)) return -1;
     luaL_getsubtable(L, LUA_REGISTRYINDEX, LUA_LOADED_TABLE);
     lua_pushvalue(L, -2);
-    lua_setfield(L, -2, "droptest");
+    lua_setfield(L, -2, name);
     lua_pop(L, 2);
     return 0;
+}
+
+/* Loads the Lua half (lua/droptest/procedure.lua, then init.lua, embedded); leaves
+ * package.loaded.droptest set. Returns 0 or -1. */
+int ldroptest_load_library(lua_State *L, char *err, size_t errlen)
+{
+    return load_module(L, droptest_lua_procedure, "droptest.procedure", err, errlen) ||
+                   load_module(L, droptest_lua_init, "droptest", err, errlen)
+               ? -1
+               : 0;
 }
 
 /* The require function scripts get. */

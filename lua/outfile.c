@@ -1,5 +1,7 @@
 #include "outfile.h"
 
+#include <sys/stat.h>
+
 #include <errno.h>
 #include <string.h>
 
@@ -33,4 +35,16 @@ int outfile_close(struct outfile *o, int ok, char *err, size_t errlen)
     if (ok) snprintf(err, errlen, "%s: write failed: %s", o->path, strerror(errno));
     remove(o->tmp);
     return ok ? -1 : 0;
+}
+
+void outfile_make_parents(const char *path)
+{
+    char dir[2048];
+    snprintf(dir, sizeof dir, "%s", path);
+    for (char *p = dir + 1; *p; p++) {
+        if (*p != '/') continue;
+        *p = '\0';
+        mkdir(dir, 0777); /* an existing folder says EEXIST */
+        *p = '/';
+    }
 }

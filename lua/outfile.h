@@ -22,4 +22,8 @@ int outfile_open(struct outfile *o, const char *path, char *err, size_t errlen);
  * set). stdout is flushed, not closed. */
 int outfile_close(struct outfile *o, int ok, char *err, size_t errlen);
 
+/* The folders above a file, made when missing (the file's path is checked already); a real
+ * failure shows when the file is written. */
+void outfile_make_parents(const char *path);
+
 #endif

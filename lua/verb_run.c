@@ -123,6 +123,7 @@ int verb_run(int argc, char **argv)
     struct host h;
     memset(&h, 0, sizeof h);
     h.jobs = pool_default_jobs();
+    h.interrupted = &interrupted;
     const char *db = STORE_DEFAULT_PATH;
     int resume = 0;
     double instructions = 1e8, memory = 256, seconds = 60;

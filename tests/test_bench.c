@@ -173,7 +173,7 @@ static void free_fall_gives_the_sink_speed(void **state)
     struct metrics m;
     analyse(&rec, &m);
     assert_rel(m.v[METRIC_SINK_SPEED_CONTACT], sqrt(2.0 * DROP_G * h), 5e-3);
-    assert_true(m.v[METRIC_SINK_SPEED_ERROR] < 5e-3);
+    assert_true(m.v[METRIC_SINK_SPEED_DEVIATION] < 5e-3);
     bench_record_free(&rec);
     bench_close(b);
 }
@@ -193,8 +193,8 @@ static void energy_and_force_checks_hold_on_a_sound_bench(void **state)
     drop(b, f, 25.0 / (2.0 * DROP_G), 5.0, &rec);
     struct metrics m;
     analyse(&rec, &m);
-    assert_true(m.v[METRIC_ENERGY_CHECK_ERROR] < 0.03);
-    assert_true(m.v[METRIC_FORCE_CHECK_ERROR] < 0.01);
+    assert_true(m.v[METRIC_ENERGY_DEVIATION] < 0.03);
+    assert_true(m.v[METRIC_FORCE_DEVIATION] < 0.01);
     assert_rel(m.v[METRIC_LIFT_FROM_ENERGY], f->weight, 0.06);
     bench_record_free(&rec);
     bench_close(b);
@@ -229,13 +229,13 @@ static void miscalibrations_show_in_the_checks(void **state)
     drop_miscalibrated(f, 0.0, 0.0, &sound);
     drop_miscalibrated(f, 0.05, 0.0, &platform);
     drop_miscalibrated(f, 0.0, 0.10, &transducer);
-    assert_near(platform.v[METRIC_FORCE_CHECK_ERROR], 0.05 / 1.05,
-                sound.v[METRIC_FORCE_CHECK_ERROR] + 1e-3);
+    assert_near(platform.v[METRIC_FORCE_DEVIATION], 0.05 / 1.05,
+                sound.v[METRIC_FORCE_DEVIATION] + 1e-3);
     double drop = f->weight * (1.0 - 1.0 / 1.1);
     assert_near(sound.v[METRIC_LIFT_FROM_ENERGY] - transducer.v[METRIC_LIFT_FROM_ENERGY], drop,
                 0.1 * drop);
-    assert_true(transducer.v[METRIC_ENERGY_CHECK_ERROR] > 0.03);
-    assert_true(transducer.v[METRIC_FORCE_CHECK_ERROR] < 0.01);
+    assert_true(transducer.v[METRIC_ENERGY_DEVIATION] > 0.03);
+    assert_true(transducer.v[METRIC_FORCE_DEVIATION] < 0.01);
 }
 
 /* The interlocks refuse a command past a limit or out of sequence, and change nothing. */
@@ -389,11 +389,11 @@ static void injected_faults_show_where_they_should(void **state)
     drop(b, f, 1.274, 5.0, &rec);
     char aerr[256];
     int rc = bench_analyse(&rec, &m, aerr, sizeof aerr);
-    assert_true(rc != 0 || m.v[METRIC_FORCE_CHECK_ERROR] > 0.03);
+    assert_true(rc != 0 || m.v[METRIC_FORCE_DEVIATION] > 0.03);
     bench_record_free(&rec);
     drop(b, f, 1.274, 5.0, &rec);
     analyse(&rec, &m);
-    assert_true(m.v[METRIC_FORCE_CHECK_ERROR] < 0.01);
+    assert_true(m.v[METRIC_FORCE_DEVIATION] < 0.01);
     bench_record_free(&rec);
     bench_close(b);
 

@@ -144,7 +144,7 @@ int bench_analyse(struct bench_record *r, struct metrics *m, char *err, size_t e
         metrics_min(m, METRIC_LIFT_MIN_RATIO, X(i, BENCH_LIFT) / set);
     }
     /* Section 2.3's other two criteria: the sink speed at contact, and the attitude. */
-    if (s->sink_speed > 0.0) v[METRIC_SINK_SPEED_ERROR] = fabs(vc - s->sink_speed) / s->sink_speed;
+    if (s->sink_speed > 0.0) v[METRIC_SINK_SPEED_DEVIATION] = fabs(vc - s->sink_speed) / s->sink_speed;
     for (size_t i = ic; i <= imax; i++)
         metrics_max(m, METRIC_ATTITUDE_CHANGE, fabs(X(i, BENCH_ATTITUDE) - s->attitude));
 
@@ -167,14 +167,14 @@ int bench_analyse(struct bench_record *r, struct metrics *m, char *err, size_t e
     for (size_t i = ic; i < n; i++)
         if (X(i, BENCH_FORCE) > X(ip, BENCH_FORCE)) ip = i;
     double fref = w - X(ip, BENCH_LIFT) - mc * X(ip, BENCH_ACCEL) - mu * X(ip, BENCH_AXLE_ACCEL);
-    v[METRIC_FORCE_CHECK_ERROR] = fabs(X(ip, BENCH_FORCE) - fref) / X(ip, BENCH_FORCE);
+    v[METRIC_FORCE_DEVIATION] = fabs(X(ip, BENCH_FORCE) - fref) / X(ip, BENCH_FORCE);
 
     /* The energy check: the system energy against the impact energy the condition asks for,
      * 1/2 M V^2 + (W - N W) d with the measured d; and the lift that the energy says acted,
      * from E = 1/2 M v_c^2 + (W - L) d: what the set-point is corrected by (Eq. 16). */
     double eref =
         0.5 * mass * s->sink_speed * s->sink_speed + (1.0 - s->lift_ratio) * w * d;
-    if (eref > 0.0) v[METRIC_ENERGY_CHECK_ERROR] = fabs(es - eref) / eref;
+    if (eref > 0.0) v[METRIC_ENERGY_DEVIATION] = fabs(es - eref) / eref;
     if (d > 0.0) v[METRIC_LIFT_FROM_ENERGY] = w - (es - 0.5 * mass * vc * vc) / d;
 
     /* Rebound: the CG's rise to the tire's leaving the platform after the maximum. */

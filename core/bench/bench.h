@@ -93,8 +93,8 @@ struct bench_record {
 void bench_record_free(struct bench_record *r);
 
 /* Computes a bench drop's metrics from its channels (docs/metrics.md, docs/bench.md: the
- * models' definitions, and the procedure's checks force_check_error, energy_check_error,
- * lift_from_energy, sink_speed_error, attitude_change), deriving the strut-force column
+ * models' definitions, and the procedure's checks force_deviation, energy_deviation,
+ * lift_from_energy, sink_speed_deviation, attitude_change), deriving the strut-force column
  * first. Returns 0, or -1 with the reason in err (no contact in the record, too few samples). */
 int bench_analyse(struct bench_record *r, struct metrics *m, char *err, size_t errlen);
 

@@ -7,6 +7,8 @@
 -- on_finish(summary). SI units throughout; strings with a unit ("489.36 mm") are converted
 -- where figures are typed in or imported.
 local core = require "droptest.core"
+local bench = require "droptest.bench"
+local procedure = require "droptest.procedure"
 
 local M = {}
 local plan = core.plan()   -- the plan the host carries out, built by the calls below
@@ -457,7 +459,7 @@ local ops = {["<="] = true, ["<"] = true, [">="] = true, [">"] = true}
 -- "max_stroke <= 0.432", "load_factor <= 2.5", "energy_error <= 0.03" (the relative error of
 -- a metric against the reference; energy_error is system_energy's), "lift_ratio <= 1" (a
 -- condition field), with an optional unit ("max_stroke <= 432 mm"). A table form adds
--- filters: {"...", source = "theoretical", tag = "limit"}.
+-- filters: {"...", source = "theoretical", tag = "limit"}, and a name other than the text.
 function M.criterion(t)
   if type(t) == "string" then t = {t} end
   if type(t) ~= "table" or type(t[1]) ~= "string" then
@@ -484,7 +486,7 @@ function M.criterion(t)
   else
     fail(2, "criterion '%s': unknown quantity '%s' (a metric, <metric>_error, or a condition field)", text, q)
   end
-  local c = {name = text, quantity = quantity, kind = kind, op = op, limit = limit,
+  local c = {name = t.name or text, quantity = quantity, kind = kind, op = op, limit = limit,
              unit = unit or "1", source = t.source, tag = t.tag}
   plan.criteria[#plan.criteria + 1] = c
   return c
@@ -696,6 +698,147 @@ function M.simulate(t)
   check_condition(t.condition, "droptest.simulate")
   local result, why = call(core.simulate, t)
   return result, why
+end
+
+-- ---- drop tests on a bench (docs/bench.md) ------------------------------------------------
+
+M.bench = bench          -- droptest.bench.open{driver = "sim" | "replay", ...}
+M.procedure = procedure  -- the procedure of Fig. 6, step by step
+
+-- Section 2.3's lift-loading criteria, checked on every drop of a bench source: the lift
+-- constant through the impact, the sink speed at contact as the condition's, the landing
+-- attitude unchanged. The tolerances are the campaign's (these are the defaults).
+local lift_criteria = {lift = 0.25, sink_speed = 0.02, attitude = 0.5 * math.pi / 180}
+local declared = {}
+
+local test_fields = {bench = true, gear = true, condition = true, conditions = true, label = true,
+                     source = true, procedure = true, tolerances = true, max_repeats = true,
+                     rate = true, impact = true, record = true}
+
+-- The bench's settings as canonical JSON (sorted keys, SI numbers to 17 digits; a gear or a
+-- rig by its hash): what the database keys a bench by.
+local function spec_json(v)
+  local t = type(v)
+  if t == "number" then
+    if v ~= v or v == math.huge or v == -math.huge then return "null" end
+    return math.type(v) == "integer" and tostring(v) or string.format("%.17g", v)
+  elseif t == "string" then
+    return '"' .. v:gsub('[%c"\\]', function(ch) return string.format("\\u%04x", ch:byte()) end) .. '"'
+  elseif t == "boolean" then
+    return tostring(v)
+  elseif t == "table" then
+    local keys = {}
+    for k in pairs(v) do keys[#keys + 1] = tostring(k) end
+    table.sort(keys)
+    local out = {}
+    for _, k in ipairs(keys) do out[#out + 1] = spec_json(k) .. ":" .. spec_json(v[k]) end
+    return "{" .. table.concat(out, ",") .. "}"
+  elseif core.is_gear(v) or core.is_rig(v) then
+    return spec_json(v.hash)
+  end
+  return "null"
+end
+
+-- Plans drop tests on a bench: {bench = {driver = "sim", rig = r, ...} (droptest.bench.open's
+-- table; its gear is the test's), gear = g, condition = c | conditions = {...}, label,
+-- source = "bench", procedure = dt.procedure (or a variant), tolerances = {...} (the
+-- procedure's and Section 2.3's), max_repeats, rate = 2000 (Hz), impact = 0.8 (s recorded
+-- after the fall), record = "folder" (each drop's record written there as
+-- bench_<test>_<drop>.csv, replay's file)}. Returns the tests planned.
+function M.drop_test(t)
+  if type(t) ~= "table" then fail(2, "droptest.drop_test: expected a table") end
+  for k in pairs(t) do
+    if not test_fields[k] then fail(2, "droptest.drop_test: unknown field '%s'", tostring(k)) end
+  end
+  if not core.is_gear(t.gear) then fail(2, "droptest.drop_test: gear must be a droptest.gear") end
+  if type(t.bench) ~= "table" then
+    fail(2, "droptest.drop_test: bench must be droptest.bench.open's table {driver = 'sim', ...}")
+  end
+  local conditions = t.conditions or {t.condition}
+  if #conditions == 0 then fail(2, "droptest.drop_test: give condition = c or conditions = {...}") end
+  local proc = t.procedure or procedure
+  if type(proc) ~= "table" or type(proc.run) ~= "function" then
+    fail(2, "droptest.drop_test: procedure must be droptest.procedure or a variant (procedure:with{...})")
+  end
+  local tol = setmetatable({}, {__index = function(_, k) return proc.tolerances[k] or lift_criteria[k] end})
+  for k, v in pairs(t.tolerances or {}) do
+    if proc.tolerances[k] == nil and lift_criteria[k] == nil then
+      fail(2, "droptest.drop_test: unknown tolerance '%s'", tostring(k))
+    end
+    tol[k] = M.si(v, "tolerances." .. tostring(k))
+  end
+  local source = t.source or "bench"
+  if type(source) ~= "string" then fail(2, "droptest.drop_test: source must be a name") end
+  if t.record ~= nil then
+    if type(t.record) ~= "string" then
+      fail(2, "droptest.drop_test: record = %s: expected the folder the records go to", tostring(t.record))
+    end
+    call(core.check_path, t.record)
+  end
+  local rate = t.rate and M.si(t.rate, "rate") or 2000
+  local impact = t.impact and M.si(t.impact, "impact") or 0.8
+  local tests = {}
+  for _, c in ipairs(conditions) do
+    check_condition(c, "droptest.drop_test")
+    local spec = {}
+    for k, v in pairs(t.bench) do spec[k] = v end
+    if spec.driver == "sim" then
+      spec.gear = spec.gear or t.gear
+      spec.attitude = spec.attitude or c.attitude
+      spec.horizontal_speed = spec.horizontal_speed or c.horizontal_speed
+      if not core.is_rig(spec.rig) then
+        fail(2, "droptest.drop_test: the sim driver needs bench.rig = droptest.rig(file)")
+      end
+    end
+    call(bench.check, spec)
+    local test = {bench = spec, gear = t.gear, condition = c, label = t.label, source = source,
+                  procedure = proc, tolerances = tol, max_repeats = t.max_repeats,
+                  rate = rate, impact = impact, record = t.record,
+                  bench_name = spec.name or (spec.driver == "sim" and "virtual rig" or
+                                             "replay of " .. tostring(spec.file)),
+                  bench_json = spec_json(spec)}
+    plan.bench_tests[#plan.bench_tests + 1] = test
+    test.index = #plan.bench_tests
+    tests[#tests + 1] = test
+  end
+  for _, text in ipairs {
+    string.format("lift_max_ratio <= %.6g", 1 + tol.lift),
+    string.format("lift_min_ratio >= %.6g", 1 - tol.lift),
+    string.format("sink_speed_deviation <= %.6g", tol.sink_speed),
+    string.format("attitude_change <= %.6g", tol.attitude),
+  } do
+    if not declared[source .. "|" .. text] then
+      declared[source .. "|" .. text] = true
+      M.criterion {text, source = source, name = text .. " [" .. source .. "]"}
+    end
+  end
+  return tests
+end
+
+-- Carries out one planned test (the host calls it): the test T the procedure works on, its
+-- bench opened and step and drop the host's.
+function plan.carry_out_test(test, b, step, drop)
+  local gear, c = test.gear, test.condition
+  local params = gear:params()
+  local mass = c.drop_mass or (gear.sprung_mass + gear.unsprung_mass)
+  local area = test.bench.rig and test.bench.rig.piston_area or 0
+  local T = {
+    bench = b, gear = gear, condition = c, tolerances = test.tolerances, label = test.label,
+    g = g, rate = test.rate, impact = test.impact, index = test.index,
+    record = test.record and (test.record .. "/bench_" .. test.index .. "_%d.csv"),
+    release_height = c.release_height, filling = params.strut.air.pressure,
+    lift = c.lift_ratio * mass * g,
+    setup = {drop_mass = mass, unsprung_mass = gear.unsprung_mass, piston_area = area,
+             sink_speed = c.sink_speed, lift_ratio = c.lift_ratio, attitude = c.attitude,
+             horizontal_speed = c.horizontal_speed, tire_radius = params.tire.radius},
+  }
+  -- Eq. 16 solved for p: the set-point whose lift n p pi R^2 is N times the weight
+  T.pressure = area > 0 and T.lift / area or 0
+  function T.step(_, s) step(s) end
+  function T.drop(_, record, o) return drop(record, o) end
+  local proc = test.procedure
+  if test.max_repeats then proc = proc:with {max_repeats = test.max_repeats} end
+  return proc:run(T)
 end
 
 -- The results of this campaign so far, from the database: a list of {run_id, label, tag,

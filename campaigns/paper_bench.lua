@@ -1,0 +1,34 @@
+-- The paper's drop tests on the virtual rig: the main gear of Tables 1-2 dropped at 4, 5, 6 and
+-- 7 m/s with lift equal to weight, each by the test procedure of Fig. 6 on the `sim` bench
+-- (the rig model as the physical truth, with a real bench's imperfections: docs/bench.md),
+-- beside the theoretical model and the rig model; Tables 3-4 printed with the bench's drops
+-- as the measured rows, and Section 2.3's lift-loading criteria checked on every drop.
+-- The 5 m/s drop's record is then replayed from its file, as a recorded drop from elsewhere
+-- would be: it must read exactly as the live drop did.
+local dt = require "droptest"
+
+dt.campaign "paper bench"
+
+local gear = dt.gear "gears/paper_mlg.lua"
+local rig = dt.rig "rigs/paper_rig.lua"
+local out = dt.param("out", "reports")
+
+local conditions = dt.sweep { sink_speed = {4, 5, 6, 7}, lift_ratio = 1.0 }
+dt.runs { gear = gear, rig = rig, conditions = conditions, models = {"theoretical", "rig"} }
+
+-- The virtual rig: the paper's rig with its default imperfections (positioning 2 mm, lock
+-- delay 15 ms, guide friction, sensors' gains, offsets and noise, a 500 Hz anti-alias filter
+-- at 2 kHz), seed 1 so that the campaign is reproducible.
+local bench = { driver = "sim", name = "virtual rig", rig = rig, seed = 1 }
+dt.drop_test { bench = bench, gear = gear, conditions = conditions, record = out .. "/drops",
+               tolerances = { lift = 0.25 } }
+
+-- The 5 m/s test is the second planned; its first drop's record replayed.
+dt.drop_test { bench = { driver = "replay", name = "replay of the 5 m/s drop",
+                         file = out .. "/drops/bench_2_1.csv", rig = rig },
+               gear = gear, condition = conditions[2], source = "replay",
+               tolerances = { lift = 0.25 } }
+
+dt.criterion "max_stroke <= 0.480"
+dt.compare { reference = "bench" }
+dt.report { format = "md" }
