@@ -31,8 +31,7 @@ const struct drop_channel_info drop_channels[DROP_NCHANNELS] = {
     [DROP_CH_FORE_AFT_DEFLECTION] = {"fore_aft_deflection", "m",
                                      "axle deflection normal to the strut, forward positive"},
     [DROP_CH_CG_ACCELERATION] = {"cg_acceleration", "m/s2", "sprung-mass acceleration, down"},
-    [DROP_CH_AXLE_ACCELERATION] = {"axle_acceleration", "m/s2",
-                                   "axle vertical acceleration, down"},
+    [DROP_CH_AXLE_ACCELERATION] = {"axle_acceleration", "m/s2", "axle vertical acceleration, down"},
     [DROP_CH_ATTITUDE] = {"attitude", "rad", "drop body's pitch, theta of Eq. 15 (a bench's)"},
 };
 

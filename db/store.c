@@ -1239,8 +1239,8 @@ fail:
     return -1;
 }
 
-int store_bench_test_end(struct store *s, int64_t test_id, const char *status,
-                         const char *message, int64_t run_id, char *err, size_t errlen)
+int store_bench_test_end(struct store *s, int64_t test_id, const char *status, const char *message,
+                         int64_t run_id, char *err, size_t errlen)
 {
     char when[32];
     now_iso(when);
@@ -1253,8 +1253,8 @@ int store_bench_test_end(struct store *s, int64_t test_id, const char *status,
     return step_done(s, S_BENCH_TEST_END, "ending the bench test", err, errlen);
 }
 
-int store_bench_test_done(struct store *s, int64_t campaign_id, const char *plan_key,
-                          char *status, size_t n, char *err, size_t errlen)
+int store_bench_test_done(struct store *s, int64_t campaign_id, const char *plan_key, char *status,
+                          size_t n, char *err, size_t errlen)
 {
     sqlite3_stmt *st = s->st[S_BENCH_TEST_DONE];
     sqlite3_bind_int64(st, 1, campaign_id);

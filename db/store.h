@@ -235,13 +235,13 @@ int store_put_bench_step(struct store *s, const struct store_bench_step *b, char
 
 /* Ends a test: status passed, failed, error or interrupted, a message (or NULL) and its last
  * drop (or 0). */
-int store_bench_test_end(struct store *s, int64_t test_id, const char *status,
-                         const char *message, int64_t run_id, char *err, size_t errlen);
+int store_bench_test_end(struct store *s, int64_t test_id, const char *status, const char *message,
+                         int64_t run_id, char *err, size_t errlen);
 
 /* Whether the campaign holds a test of that plan key that ended passed or failed: 1 and its
  * status, 0, or -1 with err. */
-int store_bench_test_done(struct store *s, int64_t campaign_id, const char *plan_key,
-                          char *status, size_t n, char *err, size_t errlen);
+int store_bench_test_done(struct store *s, int64_t campaign_id, const char *plan_key, char *status,
+                          size_t n, char *err, size_t errlen);
 
 /* The canonical JSON of a rig's parameters (SI units), malloc'd, or NULL. */
 char *store_rig_json(const struct rig *r);

@@ -151,8 +151,10 @@ static int l_drop(lua_State *L)
     int64_t run_id;
     if (store_put_run(c->host->store, &sr, &run_id, err, sizeof err))
         return luaL_error(L, "storing the bench drop: %s", err);
-    if (held->failed) c->failed++;
-    else c->runs++;
+    if (held->failed)
+        c->failed++;
+    else
+        c->runs++;
     if (!low) t->last_run = run_id;
     campaign_run_verdicts(c, run_id, t->source, &k);
     lua_getiuservalue(L, res, 1);

@@ -166,8 +166,8 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         fprintf(out, "  %-20s %-10s %-28s sink %.3f m/s, lift %.3f, height %.4f m:",
                 campaign_field_string(L, t, "source", source, sizeof source),
                 campaign_field_string(L, t, "kind", kind, sizeof kind),
-                campaign_field_string(L, t, "label", label, sizeof label), k.sink_speed, k.lift_ratio,
-                k.release_height);
+                campaign_field_string(L, t, "label", label, sizeof label), k.sink_speed,
+                k.lift_ratio, k.release_height);
         lua_getfield(L, t, "figures");
         lua_pushnil(L);
         while (lua_next(L, -2)) {
@@ -189,7 +189,8 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         int t = lua_gettop(L);
         char name[256], unit[32], src[128], tag[64];
         fprintf(out, "  %s   (limit %g %s%s%s%s%s)\n",
-                campaign_field_string(L, t, "name", name, sizeof name), campaign_field_number(L, t, "limit", NAN),
+                campaign_field_string(L, t, "name", name, sizeof name),
+                campaign_field_number(L, t, "limit", NAN),
                 campaign_field_string(L, t, "unit", unit, sizeof unit),
                 *campaign_field_string(L, t, "source", src, sizeof src) ? ", on " : "", src,
                 *campaign_field_string(L, t, "tag", tag, sizeof tag) ? ", tag " : "", tag);
@@ -265,8 +266,8 @@ int campaign_script_error(struct campaign *c, const char *what, const char *msg)
 
 /* A run's key in the plan: what --resume recognises a finished run by. */
 void campaign_plan_key(char *out, size_t n, const char *what, const char *source,
-                     const struct lgear *g, const struct lrig *rig, const struct lcondition *k,
-                     const char *label, int index)
+                       const struct lgear *g, const struct lrig *rig, const struct lcondition *k,
+                       const char *label, int index)
 {
     int len =
         snprintf(out, n, "%s#%d|%s|%s|%.17g|%.17g|%.17g|%.17g|%s|%s", what, index, source, g->hash,
@@ -317,7 +318,7 @@ static double criterion_value(struct campaign *c, const char *kind, const char *
 
 /* Verdicts of the metric and condition criteria that apply to one stored run. */
 void campaign_run_verdicts(struct campaign *c, int64_t run_id, const char *source,
-                         const struct lcondition *k)
+                           const struct lcondition *k)
 {
     lua_State *L = c->L;
     char err[1024], kind[32], quantity[128], op[4], src[128], tag[64];
@@ -333,11 +334,12 @@ void campaign_run_verdicts(struct campaign *c, int64_t run_id, const char *sourc
                       (!*tag || strcmp(tag, k->tag) == 0);
         if (applies) {
             double v = criterion_value(
-                c, kind, campaign_field_string(L, t, "quantity", quantity, sizeof quantity), k, run_id);
+                c, kind, campaign_field_string(L, t, "quantity", quantity, sizeof quantity), k,
+                run_id);
             int passed = compare_values(v, campaign_field_string(L, t, "op", op, sizeof op),
                                         campaign_field_number(L, t, "limit", NAN));
-            if (store_put_verdict(c->host->store, (int64_t)campaign_field_number(L, t, "id", 0), run_id, v,
-                                  passed, err, sizeof err))
+            if (store_put_verdict(c->host->store, (int64_t)campaign_field_number(L, t, "id", 0),
+                                  run_id, v, passed, err, sizeof err))
                 luaL_error(L, "%s", err);
         }
         lua_pop(L, 1);
@@ -388,8 +390,9 @@ static int put_measured(struct campaign *c)
             return campaign_script_error(c, "measured", err);
         lua_pop(L, 1);
         campaign_field_string(L, t, "source", source, sizeof source);
-        if (store_source(c->host->store, source, campaign_field_string(L, t, "kind", kind, sizeof kind),
-                         campaign_field_string(L, t, "label", label, sizeof label), err, sizeof err))
+        if (store_source(
+                c->host->store, source, campaign_field_string(L, t, "kind", kind, sizeof kind),
+                campaign_field_string(L, t, "label", label, sizeof label), err, sizeof err))
             return campaign_script_error(c, "measured", err);
         campaign_plan_key(key, sizeof key, "measured", source, g, NULL, &k, label, i);
         int64_t run_id;
@@ -486,7 +489,8 @@ static int carry_out_run(struct campaign *c, int t, int index)
     struct lcondition k;
     lua_getfield(L, t, "condition");
     int cond = lua_gettop(L);
-    if (ldroptest_condition(L, cond, &k, err, sizeof err)) return campaign_script_error(c, "run", err);
+    if (ldroptest_condition(L, cond, &k, err, sizeof err))
+        return campaign_script_error(c, "run", err);
     char model_name[32];
     campaign_field_string(L, t, "model", model_name, sizeof model_name);
     campaign_field_string(L, t, "label", label, sizeof label);
@@ -771,8 +775,9 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     }
     lua_pop(L, 1);
     if (*campaign_field_string(L, t, "measured", measured_source, sizeof measured_source)) {
-        int rc = measured_targets(c, measured_source, campaign_field_string(L, t, "tag", tag, sizeof tag),
-                                  channels, nchannels, history_weight, targets, histories, release,
+        int rc = measured_targets(c, measured_source,
+                                  campaign_field_string(L, t, "tag", tag, sizeof tag), channels,
+                                  nchannels, history_weight, targets, histories, release,
                                   CALIBRATE_MAX_TARGETS, &p.ntargets, err, sizeof err);
         if (rc) {
             for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
@@ -1098,7 +1103,8 @@ static int carry_out_calibrations(struct campaign *c)
         lua_pop(L, 1);
         char name[128];
         int done = already_done(c, design, campaign_field_string(L, t, "name", name, sizeof name));
-        if (done < 0) return campaign_script_error(c, "calibrate", sqlite3_errmsg(store_db(c->host->store)));
+        if (done < 0)
+            return campaign_script_error(c, "calibrate", sqlite3_errmsg(store_db(c->host->store)));
         if (done) {
             printf("%s %s: kept from before\n", design ? "orifice design" : "calibration", name);
             lua_pop(L, 1);
@@ -1163,10 +1169,11 @@ static int compare_and_judge(struct campaign *c)
             campaign_field_string(L, t, "quantity", quantity, sizeof quantity);
             campaign_field_string(L, t, "source", src, sizeof src);
             campaign_field_string(L, t, "tag", tag, sizeof tag);
-            if (store_error_verdicts(
-                    s, id, (int64_t)campaign_field_number(L, t, "id", 0), quantity + strlen("error:"),
-                    campaign_field_string(L, t, "op", op, sizeof op), campaign_field_number(L, t, "limit", NAN),
-                    *src ? src : NULL, *tag ? tag : NULL, err, sizeof err) < 0)
+            if (store_error_verdicts(s, id, (int64_t)campaign_field_number(L, t, "id", 0),
+                                     quantity + strlen("error:"),
+                                     campaign_field_string(L, t, "op", op, sizeof op),
+                                     campaign_field_number(L, t, "limit", NAN), *src ? src : NULL,
+                                     *tag ? tag : NULL, err, sizeof err) < 0)
                 return campaign_script_error(c, "criterion", err);
         }
         lua_pop(L, 1);
@@ -1184,7 +1191,8 @@ static int write_reports(struct campaign *c)
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         int t = lua_gettop(L);
-        struct report_options o = {c->name, campaign_field_number(L, t, "sink", NAN), NULL, REPORT_MD};
+        struct report_options o = {c->name, campaign_field_number(L, t, "sink", NAN), NULL,
+                                   REPORT_MD};
         report_format_parse(campaign_field_string(L, t, "format", fmt, sizeof fmt), &o.format);
         if (*campaign_field_string(L, t, "reference", ref, sizeof ref)) o.reference = ref;
         const char *target = NULL;
@@ -1195,7 +1203,8 @@ static int write_reports(struct campaign *c)
             outfile_make_parents(path);
         }
         struct outfile out;
-        if (outfile_open(&out, target, err, sizeof err)) return campaign_script_error(c, "report", err);
+        if (outfile_open(&out, target, err, sizeof err))
+            return campaign_script_error(c, "report", err);
         int rc = report_write(c->host->store, &o, out.f, err, sizeof err);
         if (outfile_close(&out, rc == 0, err, sizeof err)) rc = -1;
         if (rc == 0 && target) printf("report written to %s\n", target);
@@ -1321,11 +1330,13 @@ static int execute(struct campaign *c)
         int t = lua_gettop(L);
         char name[256], quantity[128], op[4], unit[32];
         int64_t id;
-        if (store_put_criterion(
-                c->host->store, c->host->campaign_id, campaign_field_string(L, t, "name", name, sizeof name),
-                campaign_field_string(L, t, "quantity", quantity, sizeof quantity),
-                campaign_field_string(L, t, "op", op, sizeof op), campaign_field_number(L, t, "limit", NAN),
-                campaign_field_string(L, t, "unit", unit, sizeof unit), &id, err, sizeof err))
+        if (store_put_criterion(c->host->store, c->host->campaign_id,
+                                campaign_field_string(L, t, "name", name, sizeof name),
+                                campaign_field_string(L, t, "quantity", quantity, sizeof quantity),
+                                campaign_field_string(L, t, "op", op, sizeof op),
+                                campaign_field_number(L, t, "limit", NAN),
+                                campaign_field_string(L, t, "unit", unit, sizeof unit), &id, err,
+                                sizeof err))
             return campaign_script_error(c, "criterion", err), CAMPAIGN_SCRIPT_ERROR;
         lua_pushinteger(L, id);
         lua_setfield(L, t, "id");
@@ -1346,7 +1357,8 @@ static int execute(struct campaign *c)
         int got = next_run(L, &it, err, sizeof err);
         if (got <= 0) {
             if (got < 0)
-                return campaign_script_error(c, "making a run of a sweep", err), CAMPAIGN_SCRIPT_ERROR;
+                return campaign_script_error(c, "making a run of a sweep", err),
+                       CAMPAIGN_SCRIPT_ERROR;
             break;
         }
         if (carry_out_run(c, lua_gettop(L), i)) {

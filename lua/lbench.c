@@ -35,10 +35,10 @@ static int channel_of(const char *name)
 static int read_imperfections(struct fields *rd, int idx, struct bench_sim_params *p)
 {
     static const char *const known[] = {
-        "height_error",  "lock_delay",   "lock_jitter",      "guide_friction", "gain_error",
-        "offset",        "noise",        "filter_cutoff",    "oversample",     "pressure_drift",
-        "weigh_error",   "raise_speed",  "imbalance",        "pitch_compliance",
-        "actuator_arm",  NULL};
+        "height_error", "lock_delay",       "lock_jitter",  "guide_friction",
+        "gain_error",   "offset",           "noise",        "filter_cutoff",
+        "oversample",   "pressure_drift",   "weigh_error",  "raise_speed",
+        "imbalance",    "pitch_compliance", "actuator_arm", NULL};
     const char *path = "imperfections";
     if (fields_check_keys(rd, idx, path, known) ||
         fields_number(rd, idx, path, "height_error", "m", 0, p->height_error, &p->height_error) ||
@@ -71,10 +71,11 @@ static int read_imperfections(struct fields *rd, int idx, struct bench_sim_param
             int c = channel_of(name);
             if (c < 0 || !lua_isnumber(L, -1) || !(lua_tonumber(L, -1) >= 0.0)) {
                 lua_pop(L, 3);
-                return fields_fail(rd,
-                                   "imperfections.noise.%s: expected a bench channel (docs/bench.md) "
-                                   "and a standard deviation >= 0 in its unit",
-                                   name);
+                return fields_fail(
+                    rd,
+                    "imperfections.noise.%s: expected a bench channel (docs/bench.md) "
+                    "and a standard deviation >= 0 in its unit",
+                    name);
             }
             p->noise[c] = lua_tonumber(L, -1);
             lua_pop(L, 1);
@@ -86,9 +87,8 @@ static int read_imperfections(struct fields *rd, int idx, struct bench_sim_param
 
 static int read_faults(struct fields *rd, int idx, struct bench_sim_params *p)
 {
-    static const char *const known[] = {"dropout",       "leak",          "lock_stuck",
-                                        "force_gain",    "pressure_gain", "filling_error",
-                                        NULL};
+    static const char *const known[] = {
+        "dropout", "leak", "lock_stuck", "force_gain", "pressure_gain", "filling_error", NULL};
     const char *path = "faults";
     double stuck = p->lock_stuck;
     if (fields_check_keys(rd, idx, path, known) ||
@@ -119,8 +119,9 @@ static int read_faults(struct fields *rd, int idx, struct bench_sim_params *p)
     lua_pop(L, 1);
     if (rc) return -1;
     if (p->dropout_channel < 0)
-        return fields_fail(rd, "faults.dropout.channel = %s: expected a bench sensor's channel "
-                               "(docs/bench.md)",
+        return fields_fail(rd,
+                           "faults.dropout.channel = %s: expected a bench sensor's channel "
+                           "(docs/bench.md)",
                            name ? name : "nil");
     if (drops != (int)drops || drops < 0)
         return fields_fail(rd, "faults.dropout.drops = %g: expected a whole number >= 0", drops);
@@ -134,8 +135,8 @@ static int read_limits(struct fields *rd, int idx, struct bench_limits *l)
                                         "max_mass",           "max_rate",     NULL};
     const char *path = "limits";
     return fields_check_keys(rd, idx, path, known) ||
-                   fields_number(rd, idx, path, "max_release_height", "m", 0,
-                                 l->max_release_height, &l->max_release_height) ||
+                   fields_number(rd, idx, path, "max_release_height", "m", 0, l->max_release_height,
+                                 &l->max_release_height) ||
                    fields_number(rd, idx, path, "max_pressure", "Pa gauge", 0, l->max_pressure,
                                  &l->max_pressure) ||
                    fields_number(rd, idx, path, "min_mass", "kg", 0, l->min_mass, &l->min_mass) ||
@@ -173,9 +174,9 @@ static int limits_fn(struct fields *rd, int idx, void *l)
 
 int lbench_spec(lua_State *L, int idx, struct lbench_spec *s, char *err, size_t errlen)
 {
-    static const char *const known[] = {"driver",   "name",   "timeout",          "gear",
-                                        "rig",      "seed",   "limits",           "imperfections",
-                                        "faults",   "file",   "attitude",         "horizontal_speed",
+    static const char *const known[] = {"driver", "name", "timeout",  "gear",
+                                        "rig",    "seed", "limits",   "imperfections",
+                                        "faults", "file", "attitude", "horizontal_speed",
                                         NULL};
     idx = lua_absindex(L, idx);
     memset(s, 0, sizeof *s);
@@ -229,8 +230,9 @@ int lbench_spec(lua_State *L, int idx, struct lbench_spec *s, char *err, size_t 
         if (rc) return fields_fail(&rd, "%s", s->file);
         return 0;
     }
-    return fields_fail(&rd, "driver = '%s': expected 'sim' (the virtual rig) or 'replay' (a "
-                            "recorded drop)",
+    return fields_fail(&rd,
+                       "driver = '%s': expected 'sim' (the virtual rig) or 'replay' (a "
+                       "recorded drop)",
                        s->driver);
 }
 
@@ -323,39 +325,39 @@ static int outcome(lua_State *L, int rc, const char *err, int has_value, double 
     return 3;
 }
 
-#define READING(fn, call)                                                                         \
-    static int fn(lua_State *L)                                                                   \
-    {                                                                                             \
-        struct bench *b = lbench_check(L, 1);                                                     \
-        char err[512] = "";                                                                       \
-        double v = NAN;                                                                           \
-        int rc = call(b, &v, err, sizeof err);                                                    \
-        return outcome(L, rc, err, 1, v);                                                         \
+#define READING(fn, call)                                                                          \
+    static int fn(lua_State *L)                                                                    \
+    {                                                                                              \
+        struct bench *b = lbench_check(L, 1);                                                      \
+        char err[512] = "";                                                                        \
+        double v = NAN;                                                                            \
+        int rc = call(b, &v, err, sizeof err);                                                     \
+        return outcome(L, rc, err, 1, v);                                                          \
     }
 READING(b_read_filling, bench_read_filling)
 READING(b_weigh, bench_weigh)
 READING(b_pressure, bench_read_pressure)
 READING(b_height, bench_read_height)
 
-#define COMMAND1(fn, call)                                                                        \
-    static int fn(lua_State *L)                                                                   \
-    {                                                                                             \
-        struct bench *b = lbench_check(L, 1);                                                     \
-        double x = luaL_checknumber(L, 2);                                                        \
-        char err[512] = "";                                                                       \
-        return outcome(L, call(b, x, err, sizeof err), err, 0, 0);                                \
+#define COMMAND1(fn, call)                                                                         \
+    static int fn(lua_State *L)                                                                    \
+    {                                                                                              \
+        struct bench *b = lbench_check(L, 1);                                                      \
+        double x = luaL_checknumber(L, 2);                                                         \
+        char err[512] = "";                                                                        \
+        return outcome(L, call(b, x, err, sizeof err), err, 0, 0);                                 \
     }
 COMMAND1(b_set_ballast, bench_set_ballast)
 COMMAND1(b_set_pressure, bench_set_pressure)
 COMMAND1(b_raise, bench_raise)
 COMMAND1(b_hold, bench_hold)
 
-#define COMMAND0(fn, call)                                                                        \
-    static int fn(lua_State *L)                                                                   \
-    {                                                                                             \
-        struct bench *b = lbench_check(L, 1);                                                     \
-        char err[512] = "";                                                                       \
-        return outcome(L, call(b, err, sizeof err), err, 0, 0);                                   \
+#define COMMAND0(fn, call)                                                                         \
+    static int fn(lua_State *L)                                                                    \
+    {                                                                                              \
+        struct bench *b = lbench_check(L, 1);                                                      \
+        char err[512] = "";                                                                        \
+        return outcome(L, call(b, err, sizeof err), err, 0, 0);                                    \
     }
 COMMAND0(b_zero_point, bench_zero_point)
 COMMAND0(b_zero, bench_zero)
@@ -627,11 +629,8 @@ static const luaL_Reg bench_meta[] = {
 };
 
 static const luaL_Reg record_methods[] = {
-    {"metrics", r_metrics},
-    {"channel", r_channel},
-    {"write", r_write},
-    {"close", r_close},
-    {NULL, NULL},
+    {"metrics", r_metrics}, {"channel", r_channel}, {"write", r_write},
+    {"close", r_close},     {NULL, NULL},
 };
 
 static const luaL_Reg record_meta[] = {

@@ -459,7 +459,10 @@ static int result_channel(lua_State *L)
     int k = drop_history_column(h, c);
     if (k < 0) {
         luaL_pushfail(L);
-        lua_pushfstring(L, "this run did not record channel '%s'", name);
+        if (c >= DROP_NCH_TWOMASS && c < DROP_NCH_RIG)
+            lua_pushfstring(L, "channel '%s' is the rig model's; this run did not record it", name);
+        else
+            lua_pushfstring(L, "this run did not record channel '%s'", name);
         return 2;
     }
     lua_createtable(L, (int)h->n, 0);
@@ -883,9 +886,9 @@ void host_open(lua_State *L, struct host *h)
     lua_rawsetp(L, LUA_REGISTRYINDEX, &host_key);
     /* the plan the Lua half fills */
     lua_newtable(L);
-    static const char *const lists[] = {"runs",         "measured", "criteria",     "compare",
-                                        "reports",      "plots",    "calibrations", "metrics",
-                                        "metric_names", "bench_tests", NULL};
+    static const char *const lists[] = {
+        "runs",         "measured", "criteria",     "compare",     "reports", "plots",
+        "calibrations", "metrics",  "metric_names", "bench_tests", NULL};
     for (const char *const *k = lists; *k; k++) {
         lua_newtable(L);
         lua_setfield(L, -2, *k);
@@ -902,8 +905,7 @@ void host_open(lua_State *L, struct host *h)
 
 /* Runs one embedded module of the Lua half with a sandbox environment whose require finds
  * the modules loaded before it, and puts what it returns in package.loaded[name]. */
-static int load_module(lua_State *L, const char *text, const char *name, char *err,
-                       size_t errlen)
+static int load_module(lua_State *L, const char *text, const char *name, char *err, size_t errlen)
 {
     char chunk[64];
     snprintf(chunk, sizeof chunk, "=%s", name);

@@ -177,5 +177,57 @@ expect far25 0 'criteria: 5 passed, 0 failed' -- "$bin" run "$camp/far25.lua" --
 expect far25-strict 1 'load_factor <= 1.5: theoretical at 3.048 m/s' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db" --param limit_load_factor=1.5
 expect orifice-sweep 0 'best orifice: d = 10.0 mm' -- "$bin" run "$camp/orifice_sweep.lua" --db "$tmp/shipped.db"
 
+# drop tests on a bench (docs/bench.md): the Lua API of a bench, the procedure of Fig. 6 on the
+# virtual rig with each injected fault, the bench left safe after each, a script error and an
+# interrupt in the middle of a procedure, and the shipped bench campaign
+expect bench-api 0 '^bench api: ok$' -- "$bin" run "$lua/bench_api.lua" --db "$tmp/ba.db" --param out="$tmp/ba"
+expect bench-api-dry 0 '^bench api: dry run: no bench is opened$' -- "$bin" run "$lua/bench_api.lua" --dry-run
+expect bench-faults 1 'drop tests: 4 passed, 7 failed' -- "$bin" run "$lua/bench_faults.lua" --db "$tmp/bf.db"
+bt() { q "$tmp/bf.db" "SELECT status || '|' || drops || '|' || coalesce(message, '') FROM bench_test_overview WHERE label = '$1'"; }
+expect bench-sound 0 '^passed\|1\|$' -- bt sound
+expect bench-interference 0 '^passed\|2\|$' -- bt interference
+expect bench-interference-repeat 0 '^check_force\|repeat\|check_sensors\|ok$' -- q "$tmp/bf.db" "SELECT group_concat(name || '|' || status, '|') FROM (SELECT s.name, s.status FROM bench_step s JOIN bench_test t USING (test_id) WHERE t.label = 'interference' AND s.status = 'repeat' OR (t.label = 'interference' AND s.name = 'check_sensors') ORDER BY s.position)"
+expect bench-dead-sensor 0 '^failed\|0\|confirm: sensor tire_force fails its self-test' -- bt dead-sensor
+expect bench-leak 0 '^failed\|0\|confirm: the lift pressure fell [0-9.]+ kPa in 10 s .* a leak$' -- bt leak
+expect bench-stuck-lock 0 '^failed\|0\|low_drop: the electromagnetic lock did not open within the timeout, 60 s$' -- bt stuck-lock
+expect bench-platform 0 '^failed\|3\|check_force: measured force 4\.[0-9]+ % off its reference, after 3 drops$' -- bt platform
+expect bench-transducer 0 '^passed\|2\|$' -- bt transducer
+expect bench-transducer-adjusted 0 '^1$' -- q "$tmp/bf.db" "SELECT value / limit_value > 1.08 FROM bench_step s JOIN bench_test t USING (test_id) WHERE t.label = 'transducer' AND s.name = 'adjust_pressure'"
+expect bench-filling 0 '^failed\|0\|check_filling: strut air 1\.19[0-9]+ MPa, the gear file.s 1\.1413 MPa' -- bt filling
+expect bench-early-caps 0 '^failed\|[0-9]\|check_energy: .*the lift is right, the sink speed at contact is not' -- bt early-caps
+expect bench-too-high 0 '^failed\|0\|raise: release height 1\.2746 m: the bench raises the body above 0 and up to 1\.000 m$' -- bt too-high
+expect bench-too-high-logged 0 '^raise\|1\.27[0-9]+\|refused$' -- q "$tmp/bf.db" "SELECT operation, round(value, 4), l.status FROM bench_log l JOIN bench_test t USING (test_id) WHERE t.label = 'too-high' AND l.status = 'refused'"
+# Section 2.3's criteria as stored verdicts: an unbalanced lift changes the attitude, early caps
+# the sink speed; a sound bench passes all three
+expect bench-verdicts 0 '^attitude_change <= 0.00872665 \[imbalance\]\|imbalance\|0$' -- q "$tmp/bf.db" "SELECT criterion, source, passed FROM verdict_overview WHERE source = 'imbalance' AND passed = 0"
+expect bench-verdicts-caps 0 '^sink_speed_deviation <= 0.02 \[early-caps\]$' -- q "$tmp/bf.db" "SELECT DISTINCT criterion FROM verdict_overview WHERE source = 'early-caps' AND passed = 0"
+expect bench-verdicts-sound 0 '^8\|8$' -- q "$tmp/bf.db" "SELECT count(*), sum(passed) FROM verdict_overview WHERE source = 'sound'"
+expect bench-all-safe 0 '^11$' -- q "$tmp/bf.db" "SELECT count(*) FROM bench_test t WHERE (SELECT name || '|' || status FROM bench_step s WHERE s.test_id = t.test_id ORDER BY position DESC LIMIT 1) = 'safe_state|ok' AND (SELECT operation FROM bench_log l WHERE l.test_id = t.test_id ORDER BY seq DESC LIMIT 1) = 'safe'"
+cp "$lua/gear.lua" "$lua/rig.lua" "$tmp/"
+cat > "$tmp/bench_stop.lua" <<'LUA'
+local dt = require "droptest"
+local what = dt.param("what", "loop")
+dt.drop_test { bench = { driver = "sim", rig = dt.rig "rig.lua" }, gear = dt.gear "gear.lua",
+  condition = dt.condition { sink_speed = 5 },
+  procedure = dt.procedure:with { record_conditions = function(T)
+    assert(T.bench:raise(1.0))
+    print("raised and pressurised")
+    if what == "error" then error("a step that breaks") end
+    while true do end
+  end } }
+LUA
+"$bin" run "$tmp/bench_stop.lua" --db "$tmp/bs.db" --max-instructions 1e12 --max-seconds 100 >"$tmp/bs.out" 2>&1 &
+for _ in $(seq 1 500); do grep -q raised "$tmp/bs.out" 2>/dev/null && break; sleep 0.01; done
+kill -INT $!
+wait $!
+expect bench-sigint 0 '^130$' -- echo $?
+expect bench-sigint-safe 0 '^interrupted\|safe_state\|ok\|safe\|interrupted$' -- q "$tmp/bs.db" "SELECT t.status, s.name, s.status, (SELECT operation FROM bench_log WHERE test_id = t.test_id ORDER BY seq DESC LIMIT 1), (SELECT status FROM campaign) FROM bench_test t JOIN bench_step s USING (test_id) ORDER BY s.position DESC LIMIT 1"
+expect bench-error 2 'drop test procedure: .*bench_stop.lua:8: a step that breaks' -- "$bin" run "$tmp/bench_stop.lua" --db "$tmp/be.db" --param what=error
+expect bench-error-safe 0 '^error\|1\|safe_state\|ok$' -- q "$tmp/be.db" "SELECT t.status, instr(t.message, 'a step that breaks') > 0, s.name, s.status FROM bench_test t JOIN bench_step s USING (test_id) ORDER BY s.position DESC LIMIT 1"
+expect paper-bench 0 'drop tests: 5 passed, 0 failed' -- "$bin" run "$camp/paper_bench.lua" --db "$tmp/pb.db" --param out="$tmp/pb"
+expect paper-bench-table 0 '^\| Drop test \(virtual rig\) \| 494\.[0-9]+ \| 433\.[0-9]+ \|' -- "$bin" report --db "$tmp/pb.db" --sink 5
+# sim -> file -> replay: the replayed drop's metrics are the live drop's, every one
+expect paper-bench-replay 0 '^0\|[0-9]{2}$' -- q "$tmp/pb.db" "SELECT sum(b.value IS NOT a.value), count(*) FROM metric a JOIN run ra ON ra.run_id = a.run_id JOIN source sa ON sa.source_id = ra.source_id JOIN bench_test t ON t.run_id = ra.run_id JOIN metric b ON b.name = a.name JOIN run rb ON rb.run_id = b.run_id JOIN source sb ON sb.source_id = rb.source_id JOIN bench_test u ON u.run_id = rb.run_id WHERE sa.name = 'bench' AND sb.name = 'replay' AND ra.condition_id = rb.condition_id"
+
 printf '%d passed, %d failed\n' "$pass" "$fail"
 [ "$fail" -eq 0 ]

@@ -82,7 +82,7 @@ expect rig-bad-file 2 "$tmp/bad_rig.lua: actuator.pad_stiffness = 0 N/m: expecte
 expect rig-json 0 '"spin_up_time":[[:space:]]+0\.0[0-9]+' -- "$bin" simulate --gear "$gear" --model rig --rig "$rig" --sink 5 --horizontal-speed 30 --attitude 5 --json
 expect rig-attitude-vertical 1 'attitude = 0.0872665 rad: the theoretical model drops vertically' -- "$bin" simulate --gear "$gear" --sink 5 --attitude 5
 "$bin" simulate --gear "$gear" --model rig --rig "$rig" --sink 5 --db "$tmp/rig.db" --csv "$tmp/rig.csv" >/dev/null
-expect rig-stored 0 '^paper lift-simulation drop rig\|rig\|19$' -- sqlite3 "$tmp/rig.db" "SELECT g.name, s.name, json_array_length(h.channels) FROM run JOIN rig g USING (rig_id) JOIN source s USING (source_id) JOIN history h USING (run_id)"
+expect rig-stored 0 '^paper lift-simulation drop rig\|rig\|21$' -- sqlite3 "$tmp/rig.db" "SELECT g.name, s.name, json_array_length(h.channels) FROM run JOIN rig g USING (rig_id) JOIN source s USING (source_id) JOIN history h USING (run_id)"
 expect rig-csv 0 'piston_travel \[m\],actuator_pressure \[Pa\],drag_force \[N\]' -- head -1 "$tmp/rig.csv"
 
 cp "$tmp/h.csv" "$tmp/text.db"

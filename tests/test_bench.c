@@ -71,8 +71,7 @@ static struct bench *open_sim(const struct fixture *f, const struct bench_sim_pa
     const struct bench_driver *d;
     void *self;
     char err[512];
-    if (bench_sim_new(&f->g, &f->r, p, "test rig", &d, &self, err, sizeof err))
-        fail_msg("%s", err);
+    if (bench_sim_new(&f->g, &f->r, p, "test rig", &d, &self, err, sizeof err)) fail_msg("%s", err);
     struct bench *b;
     assert_int_equal(bench_open(&b, d, self, 600.0, NULL), 0);
     return b;

@@ -32,7 +32,7 @@ void bench_record_free(struct bench_record *r)
 
 /* ---- the metrics of a drop from its channels ----------------------------------------------- */
 
-#define X(i, c) (h->data[(size_t)(i) * BENCH_NCH + (c)])
+#define X(i, c) (h->data[(size_t)(i)*BENCH_NCH + (c)])
 
 int bench_analyse(struct bench_record *r, struct metrics *m, char *err, size_t errlen)
 {
@@ -144,7 +144,8 @@ int bench_analyse(struct bench_record *r, struct metrics *m, char *err, size_t e
         metrics_min(m, METRIC_LIFT_MIN_RATIO, X(i, BENCH_LIFT) / set);
     }
     /* Section 2.3's other two criteria: the sink speed at contact, and the attitude. */
-    if (s->sink_speed > 0.0) v[METRIC_SINK_SPEED_DEVIATION] = fabs(vc - s->sink_speed) / s->sink_speed;
+    if (s->sink_speed > 0.0)
+        v[METRIC_SINK_SPEED_DEVIATION] = fabs(vc - s->sink_speed) / s->sink_speed;
     for (size_t i = ic; i <= imax; i++)
         metrics_max(m, METRIC_ATTITUDE_CHANGE, fabs(X(i, BENCH_ATTITUDE) - s->attitude));
 
@@ -160,20 +161,23 @@ int bench_analyse(struct bench_record *r, struct metrics *m, char *err, size_t e
         v[METRIC_SPIN_UP_TIME] = X(iw, BENCH_TIME) - tc;
     }
 
-    /* The procedure's force check: the platform's peak against the force the drop body's own
-     * sensors give at that instant, Newton's second law on basket and gear (down +):
-     * M_C a_C + M_U a_U = W - F_platform - F_lift. */
-    size_t ip = ic;
-    for (size_t i = ic; i < n; i++)
-        if (X(i, BENCH_FORCE) > X(ip, BENCH_FORCE)) ip = i;
-    double fref = w - X(ip, BENCH_LIFT) - mc * X(ip, BENCH_ACCEL) - mu * X(ip, BENCH_AXLE_ACCEL);
-    v[METRIC_FORCE_DEVIATION] = fabs(X(ip, BENCH_FORCE) - fref) / X(ip, BENCH_FORCE);
+    /* The procedure's force check: the platform's force against the force the drop body's own
+     * sensors give, Newton's second law on basket and gear (down +):
+     * M_C a_C + M_U a_U = W - F_platform - F_lift, its largest misfit over the impact as a
+     * share of the platform's peak. Every channel passes the same linear filter, so the law
+     * holds sample by sample; a sensor that drops out or reads off breaks it. */
+    double worst = 0.0;
+    for (size_t i = ic; i <= imax; i++) {
+        double fref = w - X(i, BENCH_LIFT) - mc * X(i, BENCH_ACCEL) - mu * X(i, BENCH_AXLE_ACCEL);
+        double e = fabs(X(i, BENCH_FORCE) - fref);
+        worst = e > worst || isnan(e) ? e : worst;
+    }
+    v[METRIC_FORCE_DEVIATION] = worst / v[METRIC_MAX_TIRE_FORCE];
 
     /* The energy check: the system energy against the impact energy the condition asks for,
      * 1/2 M V^2 + (W - N W) d with the measured d; and the lift that the energy says acted,
      * from E = 1/2 M v_c^2 + (W - L) d: what the set-point is corrected by (Eq. 16). */
-    double eref =
-        0.5 * mass * s->sink_speed * s->sink_speed + (1.0 - s->lift_ratio) * w * d;
+    double eref = 0.5 * mass * s->sink_speed * s->sink_speed + (1.0 - s->lift_ratio) * w * d;
     if (eref > 0.0) v[METRIC_ENERGY_DEVIATION] = fabs(es - eref) / eref;
     if (d > 0.0) v[METRIC_LIFT_FROM_ENERGY] = w - (es - 0.5 * mass * vc * vc) / d;
 

@@ -196,33 +196,33 @@ struct bench_log_entry *bench_take_log(struct bench *b, size_t *n);
 struct bench_sim_params {
     uint64_t seed;
     struct bench_limits limits;
-    double height_error;      /* m, std dev of the lift's positioning */
-    double lock_delay;        /* s, from the release command to the lock opening */
-    double lock_jitter;       /* s, its std dev */
-    double guide_friction;    /* N; < 0: the rig's */
-    double gain_error;        /* std dev of each sensor's gain error, drawn at open */
-    double offset;            /* std dev of each sensor's offset before zeroing, of its scale */
+    double height_error;   /* m, std dev of the lift's positioning */
+    double lock_delay;     /* s, from the release command to the lock opening */
+    double lock_jitter;    /* s, its std dev */
+    double guide_friction; /* N; < 0: the rig's */
+    double gain_error;     /* std dev of each sensor's gain error, drawn at open */
+    double offset;         /* std dev of each sensor's offset before zeroing, of its scale */
     double noise[BENCH_NMEASURED]; /* each channel's noise std dev, its unit */
-    double filter_cutoff;     /* Hz of the anti-alias filter; 0: a quarter of the rate,
-                               * < 0: none */
-    double oversample;        /* truth samples per acquisition sample */
-    double pressure_drift;    /* Pa/s, the actuators' air after it is set */
-    double weigh_error;       /* kg, std dev of the scale */
-    double raise_speed;       /* m/s */
-    double imbalance;         /* fore-aft share of the lift the actuators do not balance */
-    double pitch_compliance;  /* rad / (N m), the basket on its guides */
-    double actuator_arm;      /* m, from the drop body's CG to the actuators' line */
-    double attitude;          /* rad, the fixture's landing attitude (theta of Eq. 15) */
-    double horizontal_speed;  /* m/s, the landing's V_L the wheel's pre-spin stands for */
+    double filter_cutoff;          /* Hz of the anti-alias filter; 0: a quarter of the rate,
+                                    * < 0: none */
+    double oversample;             /* truth samples per acquisition sample */
+    double pressure_drift;         /* Pa/s, the actuators' air after it is set */
+    double weigh_error;            /* kg, std dev of the scale */
+    double raise_speed;            /* m/s */
+    double imbalance;              /* fore-aft share of the lift the actuators do not balance */
+    double pitch_compliance;       /* rad / (N m), the basket on its guides */
+    double actuator_arm;           /* m, from the drop body's CG to the actuators' line */
+    double attitude;               /* rad, the fixture's landing attitude (theta of Eq. 15) */
+    double horizontal_speed;       /* m/s, the landing's V_L the wheel's pre-spin stands for */
     /* faults */
-    int dropout_channel;      /* a bench_channel that drops out (reads 0); -1: none */
-    double dropout_time;      /* s after the release */
-    int dropout_drops;        /* drops it lasts; 0: until the sensor is repaired (never) */
-    double leak_rate;         /* Pa/s, a leak of the actuators' air */
-    int lock_stuck;           /* releases the lock refuses; -1: every one */
-    double force_gain;        /* the platform's calibration error, a fraction */
-    double pressure_gain;     /* the pressure transducer's, a fraction */
-    double filling_error;     /* the strut's charge off the gear file's, a fraction */
+    int dropout_channel;  /* a bench_channel that drops out (reads 0); -1: none */
+    double dropout_time;  /* s after the release */
+    int dropout_drops;    /* drops it lasts; 0: until the sensor is repaired (never) */
+    double leak_rate;     /* Pa/s, a leak of the actuators' air */
+    int lock_stuck;       /* releases the lock refuses; -1: every one */
+    double force_gain;    /* the platform's calibration error, a fraction */
+    double pressure_gain; /* the pressure transducer's, a fraction */
+    double filling_error; /* the strut's charge off the gear file's, a fraction */
 };
 
 /* The defaults of docs/bench.md. */

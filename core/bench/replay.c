@@ -15,15 +15,19 @@ static const struct {
     double scale;
     const char *si;
 } units[] = {
-    {"s", 1, "s"},        {"ms", 1e-3, "s"},         {"m", 1, "m"},
-    {"mm", 1e-3, "m"},    {"cm", 1e-2, "m"},         {"N", 1, "N"},
-    {"kN", 1e3, "N"},     {"MN", 1e6, "N"},          {"Pa", 1, "Pa"},
-    {"kPa", 1e3, "Pa"},   {"MPa", 1e6, "Pa"},        {"bar", 1e5, "Pa"},
-    {"rad", 1, "rad"},    {"deg", M_PI / 180, "rad"}, {"rad/s", 1, "rad/s"},
-    {"rpm", 2 * M_PI / 60, "rad/s"},                 {"m/s2", 1, "m/s2"},
-    {"g", DROP_G, "m/s2"}, {"m/s", 1, "m/s"},        {"kg", 1, "kg"},
-    {"t", 1e3, "kg"},     {"m2", 1, "m2"},           {"cm2", 1e-4, "m2"},
-    {"Hz", 1, "Hz"},      {"1", 1, "1"},
+    {"s", 1, "s"},         {"ms", 1e-3, "s"},
+    {"m", 1, "m"},         {"mm", 1e-3, "m"},
+    {"cm", 1e-2, "m"},     {"N", 1, "N"},
+    {"kN", 1e3, "N"},      {"MN", 1e6, "N"},
+    {"Pa", 1, "Pa"},       {"kPa", 1e3, "Pa"},
+    {"MPa", 1e6, "Pa"},    {"bar", 1e5, "Pa"},
+    {"rad", 1, "rad"},     {"deg", M_PI / 180, "rad"},
+    {"rad/s", 1, "rad/s"}, {"rpm", 2 * M_PI / 60, "rad/s"},
+    {"m/s2", 1, "m/s2"},   {"g", DROP_G, "m/s2"},
+    {"m/s", 1, "m/s"},     {"kg", 1, "kg"},
+    {"t", 1e3, "kg"},      {"m2", 1, "m2"},
+    {"cm2", 1e-4, "m2"},   {"Hz", 1, "Hz"},
+    {"1", 1, "1"},
 };
 
 /* The scale of unit u to the SI unit si; 0 when u is not one of si's. */
@@ -50,7 +54,7 @@ static const struct {
     {"horizontal_speed", "m/s", offsetof(struct bench_setup, horizontal_speed), 0},
     {"tire_radius", "m", offsetof(struct bench_setup, tire_radius), 0},
 };
-#define NSETUP (sizeof setup_keys / sizeof *setup_keys)
+#define NSETUP       (sizeof setup_keys / sizeof *setup_keys)
 #define RECORD_MAGIC "# droptest bench record 1"
 
 int bench_record_write(const struct bench_record *r, const char *path, char *err, size_t errlen)
@@ -86,8 +90,8 @@ int bench_record_write(const struct bench_record *r, const char *path, char *err
 }
 
 /* "value unit" into SI by the unit expected; returns 0, or -1 with err at file:line. */
-static int setup_value(const char *text, const char *si, double *out, const char *path,
-                       int line, const char *key, char *err, size_t errlen)
+static int setup_value(const char *text, const char *si, double *out, const char *path, int line,
+                       const char *key, char *err, size_t errlen)
 {
     char *end;
     double v = strtod(text, &end);
@@ -167,7 +171,8 @@ int bench_record_read(struct bench_record *r, const char *path, char *err, size_
                     goto fail;
                 }
                 int c = 0;
-                while (c < BENCH_NMEASURED && strcmp(drop_channels[bench_channel_map[c]].name, name))
+                while (c < BENCH_NMEASURED &&
+                       strcmp(drop_channels[bench_channel_map[c]].name, name))
                     c++;
                 if (c == BENCH_NMEASURED) {
                     snprintf(err, errlen, "%s:%d: unknown channel '%s' (docs/bench.md lists them)",
@@ -225,7 +230,8 @@ int bench_record_read(struct bench_record *r, const char *path, char *err, size_
     fclose(f);
     f = NULL;
     if (!have_header || r->h.n < 2) {
-        snprintf(err, errlen, "%s: %s", path, have_header ? "fewer than 2 samples" : "no header line");
+        snprintf(err, errlen, "%s: %s", path,
+                 have_header ? "fewer than 2 samples" : "no header line");
         goto fail;
     }
     r->h.cap = r->h.n;
@@ -290,8 +296,10 @@ static int replay_set_ballast(void *self, double mass, char *err, size_t errlen)
 {
     struct replay *r = self;
     if (mass == 0.0) return 0;
-    snprintf(err, errlen, "replay: the recorded drop body weighed %.1f kg; a recording takes no "
-             "ballast (%+.1f kg)", r->rec.setup.drop_mass, mass);
+    snprintf(err, errlen,
+             "replay: the recorded drop body weighed %.1f kg; a recording takes no "
+             "ballast (%+.1f kg)",
+             r->rec.setup.drop_mass, mass);
     return BENCH_FAULT;
 }
 
@@ -324,8 +332,8 @@ static int replay_raise(void *self, double height, double timeout, char *err, si
     double h = r->rec.setup.release_height;
     if (fabs(height - h) > 0.01 * h) {
         snprintf(err, errlen,
-                 "replay: the recording was dropped from %.4f m, not %.4f m (more than 1 %% off)", h,
-                 height);
+                 "replay: the recording was dropped from %.4f m, not %.4f m (more than 1 %% off)",
+                 h, height);
         return BENCH_FAULT;
     }
     return 0;
@@ -395,11 +403,11 @@ static void replay_close(void *self)
 }
 
 static const struct bench_driver replay_driver = {
-    "replay",           replay_identify,      replay_clock,     replay_read_filling,
-    replay_weigh,       replay_set_ballast,   replay_read_pressure, replay_set_pressure,
-    replay_wait,        replay_raise,         replay_read_height, replay_nothing,
-    replay_hold,        replay_check_sensors, replay_arm,       replay_release,
-    replay_capture,     replay_nothing,       replay_close,
+    "replay",       replay_identify,      replay_clock,         replay_read_filling,
+    replay_weigh,   replay_set_ballast,   replay_read_pressure, replay_set_pressure,
+    replay_wait,    replay_raise,         replay_read_height,   replay_nothing,
+    replay_hold,    replay_check_sensors, replay_arm,           replay_release,
+    replay_capture, replay_nothing,       replay_close,
 };
 
 int bench_replay_new(const char *path, const struct bench_driver **d, void **self, char *err,

@@ -52,9 +52,9 @@ static double normal(struct sim *s)
 
 /* Each channel's full scale, which its offset before zeroing is a share of. */
 static const double full_scale[BENCH_NMEASURED] = {
-    [BENCH_DISPLACEMENT] = 2.0, [BENCH_STROKE] = 0.5,     [BENCH_FORCE] = 5e5,
-    [BENCH_DRAG] = 2e5,         [BENCH_LIFT] = 2e5,       [BENCH_PRESSURE] = 2e6,
-    [BENCH_WHEEL] = 200.0,      [BENCH_ACCEL] = 200.0,    [BENCH_AXLE_ACCEL] = 2000.0,
+    [BENCH_DISPLACEMENT] = 2.0, [BENCH_STROKE] = 0.5,  [BENCH_FORCE] = 5e5,
+    [BENCH_DRAG] = 2e5,         [BENCH_LIFT] = 2e5,    [BENCH_PRESSURE] = 2e6,
+    [BENCH_WHEEL] = 200.0,      [BENCH_ACCEL] = 200.0, [BENCH_AXLE_ACCEL] = 2000.0,
     [BENCH_ATTITUDE] = 0.5,
 };
 
@@ -169,8 +169,7 @@ static int sim_read_pressure(void *self, double *pressure, char *err, size_t err
 
 /* The controller fills the actuators until its transducer reads the command, then closes the
  * valve: a transducer's gain error is a set-point error. */
-static int sim_set_pressure(void *self, double pressure, double timeout, char *err,
-                            size_t errlen)
+static int sim_set_pressure(void *self, double pressure, double timeout, char *err, size_t errlen)
 {
     struct sim *s = self;
     double fill = 20.0;
@@ -391,9 +390,8 @@ static int sim_capture(void *self, struct bench_record *rec, double timeout,
         out[BENCH_ACCEL] = tt <= 0.0 ? 0.0 : row[DROP_CH_CG_ACCELERATION]; /* held by the lock */
         out[BENCH_AXLE_ACCEL] = tt <= 0.0 ? 0.0 : row[DROP_CH_AXLE_ACCELERATION];
         /* the pitch an unbalanced lift gives the basket on its guides */
-        out[BENCH_ATTITUDE] =
-            s->p.attitude + s->p.pitch_compliance * s->p.imbalance * row[DROP_CH_LIFT] *
-                                s->p.actuator_arm;
+        out[BENCH_ATTITUDE] = s->p.attitude + s->p.pitch_compliance * s->p.imbalance *
+                                                  row[DROP_CH_LIFT] * s->p.actuator_arm;
     }
     drop_result_free(&truth);
     for (int ch = 1; ch < BENCH_NMEASURED && fc > 0.0; ch++)
@@ -441,10 +439,10 @@ static void sim_close(void *self)
 }
 
 static const struct bench_driver sim_driver = {
-    "sim",          sim_identify,  sim_clock,         sim_read_filling, sim_weigh,
-    sim_set_ballast, sim_read_pressure, sim_set_pressure, sim_zero_point, sim_raise,
-    sim_read_height, sim_zero,     sim_hold,          sim_check_sensors, sim_arm,
-    sim_release,    sim_capture,   sim_safe,          sim_close,
+    "sim",           sim_identify,      sim_clock,        sim_read_filling,  sim_weigh,
+    sim_set_ballast, sim_read_pressure, sim_set_pressure, sim_zero_point,    sim_raise,
+    sim_read_height, sim_zero,          sim_hold,         sim_check_sensors, sim_arm,
+    sim_release,     sim_capture,       sim_safe,         sim_close,
 };
 
 int bench_sim_new(const struct gear *g, const struct rig *r, const struct bench_sim_params *p,

@@ -18,6 +18,7 @@ P.tolerances = {
   energy = 0.03, leak = 0.001,
 }
 P.max_repeats = 3   -- drops for one test, the first included
+P.max_adjust = 0.25 -- the largest pressure correction one energy check may make, a fraction
 P.low_height = 0.1  -- m
 P.hold = 10         -- s, the lift pressure's hold in the systems' check
 
@@ -210,14 +211,22 @@ function P.check_sensors(T)
   return ok and "ok" or "failed", ok and "sensors pass their self-test" or err
 end
 
--- Is the energy error <= 3 %? The system energy against the condition's impact energy.
+-- Is the energy error <= 3 %? The system energy against the condition's impact energy. When
+-- the lift that acted is right and the energy is not, the sink speed at contact is wrong, which
+-- no pressure mends: the test fails (Section 2.3's second criterion says why).
 function P.check_energy(T, m)
-  local e = m.energy_deviation
-  if not e then return "failed", "no energy check: the record lacks a channel it needs" end
-  return e <= T.tolerances.energy and "ok" or "repeat",
-         string.format("energy %s off the impact energy; the lift that acted %.1f kN for %.1f kN",
-                       pct(e), (m.lift_from_energy or 0) * 1e-3, T.lift * 1e-3),
-         e, T.tolerances.energy, "1"
+  local e, acted = m.energy_deviation, m.lift_from_energy
+  if not e or not acted then return "failed", "no energy check: the record lacks a channel it needs" end
+  local msg = string.format("energy %s off the impact energy; the lift that acted %.1f kN for %.1f kN",
+                            pct(e), acted * 1e-3, T.lift * 1e-3)
+  if e <= T.tolerances.energy then return "ok", msg, e, T.tolerances.energy, "1" end
+  if math.abs(acted / T.lift - 1) <= T.tolerances.energy then
+    return "failed", string.format("%s: the lift is right, the sink speed at contact is not "
+                                   .. "(%.3f m/s for %.3f m/s): check the release height and the "
+                                   .. "actuators' caps", msg, m.sink_speed_contact or 0,
+                                   T.condition.sink_speed), e, T.tolerances.energy, "1"
+  end
+  return "repeat", msg, e, T.tolerances.energy, "1"
 end
 
 -- Adjust the lift actuators' pressure: Eq. 16 is linear in p, so the set-point is scaled by
@@ -226,6 +235,11 @@ function P.adjust_pressure(T, m)
   local acted = m.lift_from_energy
   if not acted or acted <= 0 then return "failed", "no lift from the energy balance to adjust by" end
   local p = T.pressure * T.lift / acted
+  if math.abs(p / T.pressure - 1) > T.procedure.max_adjust then
+    return "failed", string.format("the energy asks for the lift pressure %.1f kPa -> %.1f kPa, more "
+                                   .. "than %s: not a pressure error; check the sensors and the rig",
+                                   T.pressure * 1e-3, p * 1e-3, pct(T.procedure.max_adjust))
+  end
   local ok, err = T.bench:set_pressure(p)
   if not ok then return "failed", err end
   local old = T.pressure
