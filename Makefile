@@ -60,6 +60,7 @@ check-asan: deps-test
 perf: build
 	$(BUILD)/tests/bench_drop
 	$(BUILD)/tests/bench_drop --rig campaigns/rigs/paper_rig.lua
+	$(BUILD)/tests/bench_sim
 	$(BUILD)/tests/bench_store $(BUILD)/bench_store.db
 	$(BUILD)/tests/bench_campaign $(BUILD)/droptest $(BUILD)
 

@@ -32,3 +32,8 @@ dt.drop_test { bench = { driver = "replay", name = "replay of the 5 m/s drop",
 dt.criterion "max_stroke <= 0.480"
 dt.compare { reference = "bench" }
 dt.report { format = "md" }
+dt.report { format = "html", out = out .. "/paper_bench.html" }
+dt.plot { kind = "load-stroke", sink = 5, out = out .. "/bench_load_stroke_5.svg",
+          title = "Load-stroke at 5 m/s: models and the virtual rig's drop" }
+dt.plot { kind = "time", sink = 5, channels = { "lift", "actuator_pressure" },
+          out = out .. "/bench_lift_5.svg", title = "Lift and actuator pressure at 5 m/s" }

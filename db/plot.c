@@ -284,7 +284,11 @@ static int gather_histories(struct store *s, const struct plot_request *rq, stru
             sr->x2 = channel_values(&h, DROP_CH_CG_DISPLACEMENT, first, n);
             sr->y2 = channel_values(&h, DROP_CH_TIRE_FORCE, first, n);
         } else {
+            /* from contact, so that a bench drop's record (from its release) and a model run
+             * (from touchdown) share their time axis */
             sr->x = channel_values(&h, DROP_CH_TIME, first, n);
+            for (size_t k = 0; sr->x && k < n; k++)
+                sr->x[k] -= t_contact;
             sr->ys = calloc((size_t)nch, sizeof *sr->ys);
             for (int c = 0; sr->ys && c < nch; c++)
                 sr->ys[c] = channel_values(&h, chans[c], first, n);
@@ -325,7 +329,7 @@ static int gather_histories(struct store *s, const struct plot_request *rq, stru
         axis_label(f->x2label, sizeof f->x2label, "CG displacement", "m");
         axis_label(f->y2label, sizeof f->y2label, "Tire vertical force", "N");
     } else {
-        axis_label(f->xlabel, sizeof f->xlabel, "Time", "s");
+        axis_label(f->xlabel, sizeof f->xlabel, "Time from contact", "s");
     }
     return 0;
 }

@@ -21,6 +21,8 @@ static inline struct display display_unit(const char *si_unit)
     if (strcmp(si_unit, "m/s") == 0) return (struct display){"m/s", 1.0, 3};
     if (strcmp(si_unit, "Pa") == 0) return (struct display){"MPa", 1e-6, 4};
     if (strcmp(si_unit, "rad/s") == 0) return (struct display){"rad/s", 1.0, 2};
+    if (strcmp(si_unit, "m/s2") == 0) return (struct display){"m/s2", 1.0, 2};
+    if (strcmp(si_unit, "rad") == 0) return (struct display){"deg", 57.29577951308232, 3};
     return (struct display){"", 1.0, 6};
 }
 

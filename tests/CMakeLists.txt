@@ -27,6 +27,10 @@ add_executable(bench_drop perf/bench_drop.c)
 target_link_libraries(bench_drop PRIVATE droptest_host)
 target_compile_definitions(bench_drop PRIVATE DROPTEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+add_executable(bench_sim perf/bench_sim.c)
+target_link_libraries(bench_sim PRIVATE droptest_host)
+target_compile_definitions(bench_sim PRIVATE DROPTEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 add_executable(bench_store perf/bench_store.c)
 target_link_libraries(bench_store PRIVATE droptest_host)
 target_compile_definitions(bench_store PRIVATE DROPTEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -118,6 +118,104 @@ static void put_rig_run(struct store *s, const struct gear *g, double v, int64_t
     rig_free(&rig);
 }
 
+/* A drop test on a bench at sink speed v, as the procedure stores one: the test, a weighing
+ * step with its log, a drop (a run of source "bench" with a mapped history of two channels)
+ * and the end, passed or failed. Returns the drop's run id. */
+static int64_t put_bench_test(struct store *s, const struct gear *g, double v, int passed,
+                              int64_t campaign)
+{
+    char err[1024];
+    struct drop_condition c = {.sink_speed = v, .lift_ratio = 1.0};
+    struct store_bench_test t = {.campaign_id = campaign,
+                                 .bench_name = "virtual rig",
+                                 .driver = "sim",
+                                 .bench_parameters = "{\"seed\":1}",
+                                 .gear = g,
+                                 .gear_origin = PAPER_GEAR,
+                                 .condition = &c,
+                                 .label = "test",
+                                 .plan_key = passed ? "bench#1" : "bench#2"};
+    int64_t test, run;
+    if (store_source(s, "bench", "bench", "Drop test (virtual rig)", err, sizeof err) ||
+        store_bench_test_begin(s, &t, &test, err, sizeof err))
+        fail_msg("%s", err);
+    struct bench_log_entry log[2] = {
+        {.time = 60.0, .kind = 'r', .operation = "weigh", .value = 2200.0, .unit = "kg"},
+        {.time = 180.0, .kind = 'c', .operation = "ballast", .value = 7200.0, .unit = "kg"}};
+    struct store_bench_step weigh = {.test_id = test,
+                                     .position = 1,
+                                     .name = "weigh",
+                                     .status = "ok",
+                                     .value = 1e-4,
+                                     .limit = 0.005,
+                                     .unit = "1",
+                                     .log = log,
+                                     .nlog = 2};
+    if (store_put_bench_step(s, &weigh, err, sizeof err)) fail_msg("%s", err);
+    static const int map[] = {DROP_CH_TIME, DROP_CH_TIRE_FORCE};
+    double data[] = {0.0, 0.0, 0.001, 1e5};
+    struct drop_result r;
+    memset(&r, 0, sizeof r);
+    metrics_clear(&r.metrics);
+    r.metrics.v[METRIC_MAX_TIRE_FORCE] = 1e5;
+    r.metrics.v[METRIC_MAX_CG_DISPLACEMENT] = 0.49;
+    r.metrics.v[METRIC_FORCE_DEVIATION] = passed ? 0.01 : 0.05;
+    r.history = (struct drop_history){.n = 2, .cap = 2, .nch = 2, .data = data, .map = map};
+    struct store_run sr = {.campaign_id = campaign,
+                           .gear = g,
+                           .gear_origin = PAPER_GEAR,
+                           .condition = &c,
+                           .source = "bench",
+                           .label = "drop 1",
+                           .result = &r,
+                           .rate = 1000.0,
+                           .wall_time = -1.0};
+    if (store_put_run(s, &sr, &run, err, sizeof err)) fail_msg("%s", err);
+    struct store_bench_step drop = {.test_id = test,
+                                    .position = 2,
+                                    .name = "drop",
+                                    .status = passed ? "ok" : "failed",
+                                    .value = NAN,
+                                    .limit = NAN,
+                                    .run_id = run};
+    if (store_put_bench_step(s, &drop, err, sizeof err) ||
+        store_bench_test_end(s, test, passed ? "passed" : "failed",
+                             passed ? NULL : "check_force: 5 % off", run, err, sizeof err))
+        fail_msg("%s", err);
+    return run;
+}
+
+/* A drop test's steps and log read back in order, its bench found again by its settings, its
+ * drop's mapped channels back in their places by name; --resume finds the ended test. */
+static void a_bench_test_is_stored_whole(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024], status[16];
+    load_paper(&g);
+    struct store *s = open_ok(db_path("bench.db"));
+    sqlite3 *db = store_db(s);
+    int64_t run = put_bench_test(s, &g, 5.0, 1, 0);
+    put_bench_test(s, &g, 6.0, 0, 0);
+    assert_int_equal(query_int(db, "SELECT count(*) FROM bench"), 1);
+    assert_int_equal(query_int(db, "SELECT count(*) FROM bench_test WHERE status = 'passed'"), 1);
+    assert_int_equal(query_int(db, "SELECT group_concat(seq) = '1,2' FROM bench_log "
+                                   "WHERE test_id = 1 AND step_id = 1"),
+                     1);
+    assert_int_equal(query_int(db, "SELECT run_id FROM bench_test WHERE test_id = 1"), run);
+    struct drop_history h;
+    int got;
+    if (store_get_history(s, run, &h, &got, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(got, 2);
+    assert_true(h.data[1 * DROP_NCHANNELS + DROP_CH_TIRE_FORCE] == 1e5);
+    assert_true(isnan(h.data[1 * DROP_NCHANNELS + DROP_CH_STROKE]));
+    free(h.data);
+    assert_int_equal(store_bench_test_done(s, 0, "bench#1", status, sizeof status, err, sizeof err),
+                     0); /* no campaign 0: none */
+    store_close(s);
+    gear_free(&g);
+}
+
 /* A small calibration (the air volume on a 5 m/s stroke), stored. */
 static void put_calibration(struct store *s, const struct gear *g, int64_t campaign)
 {
@@ -611,6 +709,8 @@ static void the_documented_queries_run_and_answer(void **state)
         ids[i] = put_simulated(s, &g, 4.0 + i, campaign);
     put_rig_run(s, &g, 5.0, campaign);
     put_calibration(s, &g, campaign);
+    put_bench_test(s, &g, 5.0, 1, campaign);
+    put_bench_test(s, &g, 6.0, 0, campaign);
     int64_t measured = query_int(db, "SELECT run_id FROM run_overview WHERE source = 'measured'");
     if (store_put_comparison(s, measured, ids[1], err, sizeof err)) fail_msg("%s", err);
     char sql[512];
@@ -673,6 +773,7 @@ int main(void)
         cmocka_unit_test(sigkill_mid_series_leaves_every_finished_run_whole),
         cmocka_unit_test(a_reader_works_while_runs_are_written),
         cmocka_unit_test(the_report_gives_table3_its_own_error_percentages),
+        cmocka_unit_test(a_bench_test_is_stored_whole),
         cmocka_unit_test(the_documented_queries_run_and_answer),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -12,7 +12,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "bench.h"
+#include "perf.h"
 #include "drop.h"
 #include "gearfile.h"
 
@@ -26,7 +26,7 @@ static int campaign(const char *bin, const char *dir, int n, double *wall, long 
     remove(side);
     snprintf(param, sizeof param, "n=%d", n);
     sync(); /* the last campaign's dirty pages written out first: they are not this one's */
-    double t0 = bench_now();
+    double t0 = perf_now();
     pid_t pid = fork();
     if (pid == 0) {
         freopen("/dev/null", "w", stdout);
@@ -40,7 +40,7 @@ static int campaign(const char *bin, const char *dir, int n, double *wall, long 
         fprintf(stderr, "bench_campaign: the %d-run campaign failed (status %d)\n", n, status);
         return -1;
     }
-    *wall = bench_now() - t0;
+    *wall = perf_now() - t0;
     *rss = ru.ru_maxrss;
     remove(db);
     return 0;
@@ -64,7 +64,7 @@ int main(int argc, char **argv)
     drop_options_default(&o);
     o.duration = 0.6;
     sync();
-    double t0 = bench_now();
+    double t0 = perf_now();
     for (int i = 0; i < n; i++) { /* the campaign's sweep: 3 + 5 (i - 1) / n m/s */
         struct drop_condition c = {
             .sink_speed = 3.0 + 5.0 * i / n, .lift_ratio = 1.0, .release_height = 0.0};
@@ -72,7 +72,7 @@ int main(int argc, char **argv)
         if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) return 1;
         drop_result_free(&r);
     }
-    double bare = bench_now() - t0, wall, wall100, wall10k;
+    double bare = perf_now() - t0, wall, wall100, wall10k;
     long rss, rss100, rss10k;
     if (campaign(argv[1], dir, n, &wall, &rss) || campaign(argv[1], dir, 100, &wall100, &rss100) ||
         campaign(argv[1], dir, 10000, &wall10k, &rss10k))

@@ -8,7 +8,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "bench.h"
+#include "perf.h"
 #include "drop.h"
 #include "gearfile.h"
 #include "rigfile.h"
@@ -43,10 +43,10 @@ int main(int argc, char **argv)
     for (int i = 0; i < n; i++) {
         struct drop_condition c = {
             .sink_speed = speeds[i % nspeed], .lift_ratio = 1.0, .release_height = 0.0};
-        double t0 = bench_now();
+        double t0 = perf_now();
         int rc = rig_path ? drop_run_rig(&g, &rig, &c, &o, &r)
                           : drop_run(&g, DROP_THEORETICAL, &c, &o, &r);
-        ms[i] = 1e3 * (bench_now() - t0);
+        ms[i] = 1e3 * (perf_now() - t0);
         if (rc) {
             fprintf(stderr, "bench_drop: %g m/s: %s\n", c.sink_speed, r.message);
             return 1;
@@ -55,7 +55,7 @@ int main(int argc, char **argv)
         steps += r.stats.steps;
         drop_result_free(&r);
     }
-    qsort(ms, (size_t)n, sizeof *ms, bench_cmp);
+    qsort(ms, (size_t)n, sizeof *ms, perf_cmp);
     printf("%s drops: %d (%d rounds of 3-8 m/s), 0.6 s each, 1 kHz history\n",
            rig_path ? "rig-model" : "theoretical", n, rounds);
     printf("per drop: min %.3f ms, median %.3f ms, p90 %.3f ms; %ld steps, %ld rhs\n", ms[0],

@@ -7,7 +7,7 @@
 #include <sys/stat.h>
 #include <time.h>
 
-#include "bench.h"
+#include "perf.h"
 #include "gearfile.h"
 #include "store.h"
 
@@ -34,9 +34,9 @@ int main(int argc, char **argv)
         struct drop_condition c = {
             .sink_speed = 3.0 + (i % 6), .lift_ratio = 1.0, .release_height = 0.0};
         struct drop_result r;
-        double t0 = bench_now();
+        double t0 = perf_now();
         if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) return 1;
-        double t1 = bench_now();
+        double t1 = perf_now();
         struct store_run sr = {
             0,    &g,     "paper_mlg.lua", NULL,    &c,   0.0,  "theoretical", NULL,
             &r,   o.rate, o.rtol,          t1 - t0, NULL, NULL, NULL,          0,
@@ -45,7 +45,7 @@ int main(int argc, char **argv)
             fprintf(stderr, "bench_store: %s\n", err);
             return 1;
         }
-        double t2 = bench_now();
+        double t2 = perf_now();
         sim[i] = 1e3 * (t1 - t0);
         put[i] = 1e3 * (t2 - t1);
         drop_result_free(&r);
@@ -53,8 +53,8 @@ int main(int argc, char **argv)
     store_close(s); /* checkpoints the WAL into the file */
     struct stat st;
     stat(path, &st);
-    qsort(sim, (size_t)n, sizeof *sim, bench_cmp);
-    qsort(put, (size_t)n, sizeof *put, bench_cmp);
+    qsort(sim, (size_t)n, sizeof *sim, perf_cmp);
+    qsort(put, (size_t)n, sizeof *put, perf_cmp);
     printf("runs: %d, 0.6 s at 1 kHz (601 samples x 13 channels), one transaction each\n", n);
     printf("per run: simulate median %.3f ms, store median %.3f ms (p90 %.3f ms); %.0f bytes\n",
            sim[n / 2], put[n / 2], put[(int)(0.9 * n)], (double)st.st_size / n);
