@@ -542,8 +542,13 @@ static void legend(const struct figure *f, double y0, double y1)
 
 static int draw(const struct figure *f, enum plot_kind kind, const char *device, const char *path)
 {
-    /* a page of print size: 720 x 480 pt (10 x 6.7 in), or taller for stacked channels */
-    int h = kind == PLOT_TIME ? 240 + 160 * f->nchannels : 480;
+    /* a page of print size: 720 x 480 pt (10 x 6.7 in), or taller for stacked channels and for
+     * a legend of more than four rows (22 pt a row), so that the panels keep their height */
+    size_t longest = 0;
+    for (int i = 0; i < f->n; i++)
+        if (strlen(f->s[i].label) > longest) longest = strlen(f->s[i].label);
+    int rows = f->n < 2 || longest > 34 ? f->n : (f->n + 1) / 2;
+    int h = (kind == PLOT_TIME ? 240 + 160 * f->nchannels : 480) + 22 * (rows > 4 ? rows - 4 : 0);
     plsdev(device);
     plsfnam(path);
     plspage(0.0, 0.0, 720, h, 0, 0);
@@ -557,10 +562,6 @@ static int draw(const struct figure *f, enum plot_kind kind, const char *device,
     plinit();
     pladv(0);
     plschr(0.0, 0.85);
-    size_t longest = 0;
-    for (int i = 0; i < f->n; i++)
-        if (strlen(f->s[i].label) > longest) longest = strlen(f->s[i].label);
-    int rows = f->n < 2 || longest > 34 ? f->n : (f->n + 1) / 2;
     double legend_h = (0.045 * rows + 0.03) * 480.0 / h;
     double top = 0.92, bottom = legend_h + 0.13;
     if (kind == PLOT_LOAD_STROKE) {

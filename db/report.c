@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "plot.h"
+#include "report_units.h"
 
 #define NCOL 5
 
@@ -542,6 +543,109 @@ static int html_verdicts(struct store *s, FILE *out, int64_t campaign_id, char *
     return 0;
 }
 
+/* The steps of one drop test, in order, as a table. */
+static int html_bench_steps(struct store *s, FILE *out, int64_t test_id, char *err, size_t errlen)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s),
+                           "SELECT position, name, attempt, status, value, limit_value, unit, "
+                           "run_id, message FROM bench_step WHERE test_id = ?1 ORDER BY position",
+                           -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "reading a drop test's steps", err, errlen);
+    sqlite3_bind_int64(st, 1, test_id);
+    fputs("<table class=\"verdicts\"><thead><tr><th>#</th><th>Step</th><th>Status</th>"
+          "<th>Checked</th><th>Limit</th><th>Run</th><th>What happened</th></tr></thead>\n"
+          "<tbody>\n",
+          out);
+    while (sqlite3_step(st) == SQLITE_ROW) {
+        const char *status = (const char *)sqlite3_column_text(st, 3);
+        const char *unit = (const char *)sqlite3_column_text(st, 6);
+        int pure = !unit || strcmp(unit, "1") == 0;
+        char num[64], name[96];
+        fprintf(out, "<tr class=\"%s\">",
+                strcmp(status, "failed") == 0   ? "fail"
+                : strcmp(status, "repeat") == 0 ? "error"
+                                                : "pass");
+        snprintf(num, sizeof num, "%d", sqlite3_column_int(st, 0));
+        html_cell(out, "td", num);
+        snprintf(name, sizeof name, "%s%s", (const char *)sqlite3_column_text(st, 1),
+                 sqlite3_column_int(st, 2) > 1 ? " (again)" : "");
+        html_cell(out, "td", name);
+        html_cell(out, "td", status);
+        for (int c = 4; c <= 5; c++) {
+            if (sqlite3_column_type(st, c) == SQLITE_NULL) {
+                html_cell(out, "td", NULL);
+                continue;
+            }
+            double v = sqlite3_column_double(st, c);
+            struct display d = display_unit(unit ? unit : "");
+            if (pure)
+                snprintf(num, sizeof num, "%.2f %%", 100.0 * v);
+            else if (*d.unit)
+                snprintf(num, sizeof num, "%.*f %s", d.decimals, v * d.scale, d.unit);
+            else
+                snprintf(num, sizeof num, "%.6g %s", v, unit);
+            html_cell(out, "td", num);
+        }
+        if (sqlite3_column_type(st, 7) == SQLITE_NULL)
+            html_cell(out, "td", NULL);
+        else {
+            snprintf(num, sizeof num, "%lld", (long long)sqlite3_column_int64(st, 7));
+            html_cell(out, "td", num);
+        }
+        html_cell(out, "td", (const char *)sqlite3_column_text(st, 8));
+        fputs("</tr>\n", out);
+    }
+    sqlite3_finalize(st);
+    fputs("</tbody></table>\n", out);
+    return 0;
+}
+
+/* The campaign's drop tests on a bench: one line each, failures first, and every step. */
+static int html_bench_tests(struct store *s, FILE *out, int64_t campaign_id, char *err,
+                            size_t errlen)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s),
+                           "SELECT t.test_id, b.name, b.driver, c.sink_speed, c.lift_ratio, "
+                           "t.label, t.status, t.message, (SELECT count(*) FROM bench_step s "
+                           "WHERE s.test_id = t.test_id AND s.name = 'drop') "
+                           "FROM bench_test t JOIN bench b USING (bench_id) "
+                           "JOIN condition c USING (condition_id) WHERE t.campaign_id = ?1 "
+                           "ORDER BY t.status = 'passed', t.test_id",
+                           -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "reading the drop tests", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    int rows = 0, rc = 0;
+    while (rc == 0 && sqlite3_step(st) == SQLITE_ROW) {
+        if (rows++ == 0) fputs("<h2>Drop tests on a bench (Fig. 6)</h2>\n", out);
+        const char *status = (const char *)sqlite3_column_text(st, 6);
+        const char *label = (const char *)sqlite3_column_text(st, 5);
+        char title[512], said[16];
+        snprintf(said, sizeof said, "%s", status);
+        for (char *p = said; *p && strcmp(status, "passed") != 0; p++)
+            *p = (char)(*p - 'a' + 'A'); /* a test that did not pass, in capitals */
+        snprintf(title, sizeof title,
+                 "Test %lld%s%s: %s (%s), %g m/s, lift ratio %g: %s, %d drop%s",
+                 (long long)sqlite3_column_int64(st, 0), label ? " " : "", label ? label : "",
+                 (const char *)sqlite3_column_text(st, 1), (const char *)sqlite3_column_text(st, 2),
+                 sqlite3_column_double(st, 3), sqlite3_column_double(st, 4), said,
+                 sqlite3_column_int(st, 8), sqlite3_column_int(st, 8) == 1 ? "" : "s");
+        fprintf(out, "<details%s><summary>", strcmp(status, "passed") == 0 ? "" : " open");
+        put_text(out, REPORT_HTML, title);
+        fputs("</summary>\n", out);
+        if (sqlite3_column_type(st, 7) != SQLITE_NULL) {
+            fputs("<p class=\"note\">", out);
+            put_text(out, REPORT_HTML, (const char *)sqlite3_column_text(st, 7));
+            fputs("</p>\n", out);
+        }
+        rc = html_bench_steps(s, out, sqlite3_column_int64(st, 0), err, errlen);
+        fputs("</details>\n", out);
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
 /* The sweeps of the Tables 3-4 figures against sink speed, when the campaign has several. */
 static int html_sweeps(struct store *s, FILE *out, int64_t campaign_id, char *err, size_t errlen)
 {
@@ -624,7 +728,8 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
               "p.note{font-size:90%}</style></head>\n<body>\n",
               out);
         if (html_identity(s, out, campaign_id, err, errlen) ||
-            html_verdicts(s, out, campaign_id, err, errlen))
+            html_verdicts(s, out, campaign_id, err, errlen) ||
+            html_bench_tests(s, out, campaign_id, err, errlen))
             return -1;
         fputs("<h2>Tables 3-4: computed against measured</h2>\n", out);
     }

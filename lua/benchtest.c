@@ -236,7 +236,9 @@ static int carry_out_test(struct campaign *c, int e, int index)
     int spec = lua_gettop(L);
     campaign_field_string(L, spec, "driver", driver, sizeof driver);
     char source_label[256];
-    snprintf(source_label, sizeof source_label, "Drop test (%s)", name);
+    /* what the Tables print: the bench's name for the usual source, else the source's */
+    snprintf(source_label, sizeof source_label, "Drop test (%s)",
+             strcmp(t->source, "bench") == 0 ? name : t->source);
     if (store_source(st, t->source, "bench", source_label, err, sizeof err))
         return campaign_script_error(c, "drop test", err);
     struct drop_condition dc = campaign_condition(&t->k);

@@ -185,6 +185,7 @@ expect bench-api-dry 0 '^bench api: dry run: no bench is opened$' -- "$bin" run 
 expect bench-faults 1 'drop tests: 4 passed, 7 failed' -- "$bin" run "$lua/bench_faults.lua" --db "$tmp/bf.db"
 bt() { q "$tmp/bf.db" "SELECT status || '|' || drops || '|' || coalesce(message, '') FROM bench_test_overview WHERE label = '$1'"; }
 expect bench-sound 0 '^passed\|1\|$' -- bt sound
+expect bench-user-metric 0 '^1$' -- q "$tmp/bf.db" "SELECT u.value = m.value FROM metric u JOIN metric m USING (run_id) JOIN run r USING (run_id) JOIN source s USING (source_id) WHERE s.name = 'sound' AND r.label = 'drop 1' AND u.name = 'platform_peak' AND m.name = 'max_tire_force'"
 expect bench-interference 0 '^passed\|2\|$' -- bt interference
 expect bench-interference-repeat 0 '^check_force\|repeat\|check_sensors\|ok$' -- q "$tmp/bf.db" "SELECT group_concat(name || '|' || status, '|') FROM (SELECT s.name, s.status FROM bench_step s JOIN bench_test t USING (test_id) WHERE t.label = 'interference' AND s.status = 'repeat' OR (t.label = 'interference' AND s.name = 'check_sensors') ORDER BY s.position)"
 expect bench-dead-sensor 0 '^failed\|0\|confirm: sensor tire_force fails its self-test' -- bt dead-sensor
@@ -225,6 +226,7 @@ expect bench-sigint-safe 0 '^interrupted\|safe_state\|ok\|safe\|interrupted$' --
 expect bench-error 2 'drop test procedure: .*bench_stop.lua:8: a step that breaks' -- "$bin" run "$tmp/bench_stop.lua" --db "$tmp/be.db" --param what=error
 expect bench-error-safe 0 '^error\|1\|safe_state\|ok$' -- q "$tmp/be.db" "SELECT t.status, instr(t.message, 'a step that breaks') > 0, s.name, s.status FROM bench_test t JOIN bench_step s USING (test_id) ORDER BY s.position DESC LIMIT 1"
 expect paper-bench 0 'drop tests: 5 passed, 0 failed' -- "$bin" run "$camp/paper_bench.lua" --db "$tmp/pb.db" --param out="$tmp/pb"
+expect paper-bench-html 0 'Test 2: virtual rig \(sim\), 5 m/s, lift ratio 1: passed, 1 drop' -- cat "$tmp/pb/paper_bench.html"
 expect paper-bench-table 0 '^\| Drop test \(virtual rig\) \| 494\.[0-9]+ \| 433\.[0-9]+ \|' -- "$bin" report --db "$tmp/pb.db" --sink 5
 # sim -> file -> replay: the replayed drop's metrics are the live drop's, every one
 expect paper-bench-replay 0 '^0\|[0-9]{2}$' -- q "$tmp/pb.db" "SELECT sum(b.value IS NOT a.value), count(*) FROM metric a JOIN run ra ON ra.run_id = a.run_id JOIN source sa ON sa.source_id = ra.source_id JOIN bench_test t ON t.run_id = ra.run_id JOIN metric b ON b.name = a.name JOIN run rb ON rb.run_id = b.run_id JOIN source sb ON sb.source_id = rb.source_id JOIN bench_test u ON u.run_id = rb.run_id WHERE sa.name = 'bench' AND sb.name = 'replay' AND ra.condition_id = rb.condition_id"

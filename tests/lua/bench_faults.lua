@@ -10,6 +10,13 @@ local gear = dt.gear "gear.lua"
 local rig = dt.rig "rig.lua"
 local at5 = dt.condition { sink_speed = 5, lift_ratio = 1 }
 
+-- a user metric on every drop, from the bench's own channel: the platform's peak
+dt.metric("platform_peak", "N", function(r)
+  local peak = 0
+  for _, f in ipairs(assert(r:channel "tire_force")) do peak = math.max(peak, f) end
+  return peak
+end)
+
 local function test(label, bench, extra)
   local spec = { driver = "sim", rig = rig, seed = 3 }
   for k, v in pairs(bench) do spec[k] = v end
