@@ -174,7 +174,7 @@ static int l_drop(lua_State *L)
         return 2;
     }
     lua_pushinteger(L, run_id);
-    lbench_push_metrics(L, &m);
+    ldroptest_push_metrics(L, &m);
     for (int i = 0; i < um.n; i++) {
         lua_pushnumber(L, um.extra[i].value);
         lua_setfield(L, -2, um.extra[i].name);

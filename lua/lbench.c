@@ -507,16 +507,6 @@ struct bench_record *lbench_record(lua_State *L, int idx)
     return r && r->loaded ? &r->r : NULL;
 }
 
-void lbench_push_metrics(lua_State *L, const struct metrics *m)
-{
-    lua_createtable(L, 0, METRIC_COUNT);
-    for (int i = 0; i < METRIC_COUNT; i++) {
-        if (isnan(m->v[i])) continue;
-        lua_pushnumber(L, m->v[i]);
-        lua_setfield(L, -2, metric_info[i].key);
-    }
-}
-
 /* record:metrics(): the drop's metrics from its channels, or nil and why. */
 static int r_metrics(lua_State *L)
 {
@@ -528,7 +518,7 @@ static int r_metrics(lua_State *L)
         lua_pushstring(L, err);
         return 2;
     }
-    lbench_push_metrics(L, &m);
+    ldroptest_push_metrics(L, &m);
     return 1;
 }
 

@@ -50,9 +50,6 @@ void lbench_push_record(lua_State *L, struct bench_record *r);
 /* The record of the Record at idx, or NULL. */
 struct bench_record *lbench_record(lua_State *L, int idx);
 
-/* Pushes a table of the metrics that are defined (key -> SI value). */
-void lbench_push_metrics(lua_State *L, const struct metrics *m);
-
 /* The module's luaopen: pushes the droptest.bench table. */
 int luaopen_droptest_bench(lua_State *L);
 

@@ -492,6 +492,16 @@ static int result_channels(lua_State *L)
     return 2;
 }
 
+void ldroptest_push_metrics(lua_State *L, const struct metrics *m)
+{
+    lua_createtable(L, 0, METRIC_COUNT);
+    for (int i = 0; i < METRIC_COUNT; i++) {
+        if (!isfinite(m->v[i])) continue;
+        lua_pushnumber(L, m->v[i]);
+        lua_setfield(L, -2, metric_info[i].key);
+    }
+}
+
 static int result_index(lua_State *L)
 {
     struct lresult *r = checkresult(L, 1);
@@ -504,12 +514,9 @@ static int result_index(lua_State *L)
         else
             lua_pushnil(L);
     } else if (strcmp(k, "metrics") == 0) {
-        lua_createtable(L, 0, METRIC_COUNT);
-        for (int m = 0; r->loaded && m < METRIC_COUNT; m++) {
-            if (!isfinite(r->r.metrics.v[m])) continue;
-            lua_pushnumber(L, r->r.metrics.v[m]);
-            lua_setfield(L, -2, metric_info[m].key);
-        }
+        struct metrics none;
+        metrics_clear(&none);
+        ldroptest_push_metrics(L, r->loaded ? &r->r.metrics : &none);
         /* and the campaign's user metrics, once computed */
         lua_getiuservalue(L, 1, 1);
         if (lua_getfield(L, -1, "user_metrics") == LUA_TTABLE) {

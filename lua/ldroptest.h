@@ -84,6 +84,9 @@ int ldroptest_require(lua_State *L);
 int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_result *r,
                         struct lcondition *c, enum drop_model *model, char *err, size_t errlen);
 
+/* Pushes a table of the metrics that are defined (key -> SI value). */
+void ldroptest_push_metrics(lua_State *L, const struct metrics *m);
+
 /* The result a Result userdata at idx holds, or NULL (not a result, or closed). */
 struct drop_result *ldroptest_result(lua_State *L, int idx);
 
