@@ -138,8 +138,9 @@ int bench_analyse(struct bench_record *r, struct metrics *m, char *err, size_t e
     size_t irise = ic;
     while (irise < imax && !(X(irise, BENCH_LIFT) >= set))
         irise++;
-    if (X(irise, BENCH_LIFT) >= set) v[METRIC_LIFT_RISE_TIME] = fmax(X(irise, BENCH_TIME) - tc, 0);
-    for (size_t i = irise; i <= imax && set > 0.0; i++) {
+    int risen = X(irise, BENCH_LIFT) >= set;
+    if (risen) v[METRIC_LIFT_RISE_TIME] = fmax(X(irise, BENCH_TIME) - tc, 0);
+    for (size_t i = irise; risen && i <= imax && set > 0.0; i++) { /* never risen: undefined */
         metrics_max(m, METRIC_LIFT_MAX_RATIO, X(i, BENCH_LIFT) / set);
         metrics_min(m, METRIC_LIFT_MIN_RATIO, X(i, BENCH_LIFT) / set);
     }
