@@ -147,8 +147,17 @@ int bench_analyse(struct bench_record *r, struct metrics *m, char *err, size_t e
     /* Section 2.3's other two criteria: the sink speed at contact, and the attitude. */
     if (s->sink_speed > 0.0)
         v[METRIC_SINK_SPEED_DEVIATION] = fabs(vc - s->sink_speed) / s->sink_speed;
+    /* The attitude against the one the fixture set: the mean over the record's first 20 ms
+     * before contact, when no lift acts (the body hangs on its lock or falls free), so that
+     * the inclinometer's offset cancels; the condition's attitude when the record starts at
+     * contact. */
+    double sum = 0.0, theta0 = s->attitude;
+    size_t count = 0;
+    for (size_t i = 0; i < ic && X(i, BENCH_TIME) <= X(0, BENCH_TIME) + 0.02; i++, count++)
+        sum += X(i, BENCH_ATTITUDE);
+    if (count) theta0 = sum / (double)count;
     for (size_t i = ic; i <= imax; i++)
-        metrics_max(m, METRIC_ATTITUDE_CHANGE, fabs(X(i, BENCH_ATTITUDE) - s->attitude));
+        metrics_max(m, METRIC_ATTITUDE_CHANGE, fabs(X(i, BENCH_ATTITUDE) - theta0));
 
     if (s->horizontal_speed > 0.0 || s->attitude != 0.0) {
         for (size_t i = ic; i < n; i++)
