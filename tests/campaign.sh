@@ -182,7 +182,7 @@ expect orifice-sweep 0 'best orifice: d = 10.0 mm' -- "$bin" run "$camp/orifice_
 # interrupt in the middle of a procedure, and the shipped bench campaign
 expect bench-api 0 '^bench api: ok$' -- "$bin" run "$lua/bench_api.lua" --db "$tmp/ba.db" --param out="$tmp/ba"
 expect bench-api-dry 0 '^bench api: dry run: no bench is opened$' -- "$bin" run "$lua/bench_api.lua" --dry-run
-expect bench-faults 1 'drop tests: 4 passed, 7 failed' -- "$bin" run "$lua/bench_faults.lua" --db "$tmp/bf.db"
+expect bench-faults 1 'drop tests: 4 passed, 8 failed' -- "$bin" run "$lua/bench_faults.lua" --db "$tmp/bf.db"
 bt() { q "$tmp/bf.db" "SELECT status || '|' || drops || '|' || coalesce(message, '') FROM bench_test_overview WHERE label = '$1'"; }
 expect bench-sound 0 '^passed\|1\|$' -- bt sound
 expect bench-user-metric 0 '^1$' -- q "$tmp/bf.db" "SELECT u.value = m.value FROM metric u JOIN metric m USING (run_id) JOIN run r USING (run_id) JOIN source s USING (source_id) WHERE s.name = 'sound' AND r.label = 'drop 1' AND u.name = 'platform_peak' AND m.name = 'max_tire_force'"
@@ -197,13 +197,14 @@ expect bench-transducer-adjusted 0 '^1$' -- q "$tmp/bf.db" "SELECT value / limit
 expect bench-filling 0 '^failed\|0\|check_filling: strut air 1\.19[0-9]+ MPa, the gear file.s 1\.1413 MPa' -- bt filling
 expect bench-early-caps 0 '^failed\|[0-9]\|check_energy: .*the lift is right, the sink speed at contact is not' -- bt early-caps
 expect bench-too-high 0 '^failed\|0\|raise: release height 1\.2746 m: the bench raises the body above 0 and up to 1\.000 m$' -- bt too-high
+expect bench-slow-lift 0 '^failed\|0\|raise: the lift did not reach 1\.275 m within the timeout, 60 s$' -- bt slow-lift
 expect bench-too-high-logged 0 '^raise\|1\.27[0-9]+\|refused$' -- q "$tmp/bf.db" "SELECT operation, round(value, 4), l.status FROM bench_log l JOIN bench_test t USING (test_id) WHERE t.label = 'too-high' AND l.status = 'refused'"
 # Section 2.3's criteria as stored verdicts: an unbalanced lift changes the attitude, early caps
 # the sink speed; a sound bench passes all three
 expect bench-verdicts 0 '^attitude_change <= 0.00872665 \[imbalance\]\|imbalance\|0$' -- q "$tmp/bf.db" "SELECT criterion, source, passed FROM verdict_overview WHERE source = 'imbalance' AND passed = 0"
 expect bench-verdicts-caps 0 '^sink_speed_deviation <= 0.02 \[early-caps\]$' -- q "$tmp/bf.db" "SELECT DISTINCT criterion FROM verdict_overview WHERE source = 'early-caps' AND passed = 0"
 expect bench-verdicts-sound 0 '^8\|8$' -- q "$tmp/bf.db" "SELECT count(*), sum(passed) FROM verdict_overview WHERE source = 'sound'"
-expect bench-all-safe 0 '^11$' -- q "$tmp/bf.db" "SELECT count(*) FROM bench_test t WHERE (SELECT name || '|' || status FROM bench_step s WHERE s.test_id = t.test_id ORDER BY position DESC LIMIT 1) = 'safe_state|ok' AND (SELECT operation FROM bench_log l WHERE l.test_id = t.test_id ORDER BY seq DESC LIMIT 1) = 'safe'"
+expect bench-all-safe 0 '^12$' -- q "$tmp/bf.db" "SELECT count(*) FROM bench_test t WHERE (SELECT name || '|' || status FROM bench_step s WHERE s.test_id = t.test_id ORDER BY position DESC LIMIT 1) = 'safe_state|ok' AND (SELECT operation FROM bench_log l WHERE l.test_id = t.test_id ORDER BY seq DESC LIMIT 1) = 'safe'"
 cp "$lua/gear.lua" "$lua/rig.lua" "$tmp/"
 cat > "$tmp/bench_stop.lua" <<'LUA'
 local dt = require "droptest"
@@ -223,6 +224,16 @@ kill -INT $!
 wait $!
 expect bench-sigint 0 '^130$' -- echo $?
 expect bench-sigint-safe 0 '^interrupted\|safe_state\|ok\|safe\|interrupted$' -- q "$tmp/bs.db" "SELECT t.status, s.name, s.status, (SELECT operation FROM bench_log WHERE test_id = t.test_id ORDER BY seq DESC LIMIT 1), (SELECT status FROM campaign) FROM bench_test t JOIN bench_step s USING (test_id) ORDER BY s.position DESC LIMIT 1"
+# killed (SIGKILL) in the middle of a procedure: every step it committed is there, the test
+# left running; --resume keeps the tests that ended and does the rest again
+"$bin" run "$tmp/bench_stop.lua" --db "$tmp/bk.db" --max-instructions 1e12 --max-seconds 100 >"$tmp/bk.out" 2>&1 &
+for _ in $(seq 1 500); do grep -q raised "$tmp/bk.out" 2>/dev/null && break; sleep 0.01; done
+kill -KILL $!
+wait $! 2>/dev/null
+expect bench-sigkill-kept 0 '^running\|6\|check_filling,weigh,pressurise,zero_point,low_drop,confirm$' -- q "$tmp/bk.db" "SELECT t.status, count(*), group_concat(s.name) FROM bench_test t JOIN bench_step s USING (test_id) GROUP BY t.test_id"
+cp "$tmp/bf.db" "$tmp/br.db"
+sqlite3 "$tmp/br.db" "UPDATE campaign SET status = 'interrupted'; UPDATE bench_test SET status = 'interrupted', message = 'killed' WHERE label = 'slow-lift'"
+expect bench-resume 1 'drop tests: 4 passed, 8 failed \(11 kept from before\)' -- "$bin" run "$lua/bench_faults.lua" --db "$tmp/br.db" --resume
 expect bench-error 2 'drop test procedure: .*bench_stop.lua:8: a step that breaks' -- "$bin" run "$tmp/bench_stop.lua" --db "$tmp/be.db" --param what=error
 expect bench-error-safe 0 '^error\|1\|safe_state\|ok$' -- q "$tmp/be.db" "SELECT t.status, instr(t.message, 'a step that breaks') > 0, s.name, s.status FROM bench_test t JOIN bench_step s USING (test_id) ORDER BY s.position DESC LIMIT 1"
 expect paper-bench 0 'drop tests: 5 passed, 0 failed' -- "$bin" run "$camp/paper_bench.lua" --db "$tmp/pb.db" --param out="$tmp/pb"

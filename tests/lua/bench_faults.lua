@@ -1,8 +1,8 @@
 -- The procedure of Fig. 6 on the virtual rig, once sound and once with each injected fault
 -- (tests/campaign.sh checks where each test ended, and how): a line interference that spoils
 -- one drop, a dead sensor, a leak, a stuck lock, a miscalibrated platform, a miscalibrated
--- pressure transducer, a strut charged wrong, an unbalanced lift, caps set early, and a
--- release height past the bench's limit.
+-- pressure transducer, a strut charged wrong, an unbalanced lift, caps set early, a
+-- release height past the bench's limit, and a lift too slow for the bench's timeout.
 local dt = require "droptest"
 dt.campaign "bench faults"
 
@@ -36,3 +36,4 @@ test("filling", { faults = { filling_error = 0.05 } })
 test("imbalance", { imperfections = { imbalance = 0.3 } })
 test("early-caps", { rig = rig:with { actuator = { cap_gap = -0.10 } } })
 test("too-high", { limits = { max_release_height = 1.0 } })
+test("slow-lift", { imperfections = { raise_speed = 0.01 }, timeout = 60 })
