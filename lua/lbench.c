@@ -373,7 +373,9 @@ static int b_arm(lua_State *L)
     luaL_checktype(L, 2, LUA_TTABLE);
     lua_getfield(L, 2, "rate");
     lua_getfield(L, 2, "duration");
-    double rate = luaL_checknumber(L, -2), duration = luaL_checknumber(L, -1);
+    int r_ok, d_ok;
+    double rate = lua_tonumberx(L, -2, &r_ok), duration = lua_tonumberx(L, -1, &d_ok);
+    if (!r_ok || !d_ok) return luaL_argerror(L, 2, "expected {rate = Hz, duration = s}");
     char err[512] = "";
     return outcome(L, bench_arm(b, rate, duration, err, sizeof err), err, 0, 0);
 }
