@@ -367,17 +367,24 @@ static int sim_capture(void *self, struct bench_record *rec, double timeout,
     rec->h.data = malloc(n * BENCH_NCH * sizeof *rec->h.data);
     if (!x || !rec->h.data) {
         free(x);
+        free(rec->h.data);
+        rec->h.data = NULL;
         drop_result_free(&truth);
         snprintf(err, errlen, "out of memory for %zu samples", fine);
         return BENCH_FAULT;
     }
     const struct drop_history *th = &truth.history;
     size_t tn = th->n;
+    double row[DROP_NCHANNELS];
     for (size_t i = 0; i < fine; i++) {
-        double tau = (double)i / fs, tt = tau - s->lock_delay;
-        size_t k = tt <= 0.0 ? 0 : (size_t)llround(tt * fs);
-        if (k >= tn) k = tn - 1;
-        const double *row = th->data + k * (size_t)th->nch;
+        /* the truth at the record's time less the lock's delay, linear between its samples */
+        double tau = (double)i / fs, tt = tau - s->lock_delay, at = tt > 0.0 ? tt * fs : 0.0;
+        size_t k = (size_t)floor(at);
+        double w = at - (double)k;
+        if (k + 1 >= tn) k = tn - 1, w = 0.0;
+        const double *r0 = th->data + k * (size_t)th->nch, *r1 = w > 0.0 ? r0 + th->nch : r0;
+        for (int c = 0; c < th->nch; c++)
+            row[c] = r0[c] + w * (r1[c] - r0[c]);
         double *out = x + i * BENCH_NMEASURED;
         out[BENCH_TIME] = tau;
         out[BENCH_DISPLACEMENT] = row[DROP_CH_CG_DISPLACEMENT];
