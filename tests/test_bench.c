@@ -408,6 +408,56 @@ static void injected_faults_show_where_they_should(void **state)
     bench_close(b);
 }
 
+/* A drop recorded elsewhere: its own units (mm, kN, ms, t), its own column order, a strut
+ * load cell instead of an axle accelerometer, no lift or pressure channels. Read back into SI,
+ * the Tables' five figures are the live drop's (to rounding, 1e-12), and what needs a channel
+ * the file lacks is left out, not made up. */
+static void replay_reads_a_foreign_record(void **state)
+{
+    struct fixture *f = *state;
+    struct bench_sim_params p;
+    bench_sim_defaults(&p);
+    struct bench *b = open_sim(f, &p);
+    struct bench_record rec;
+    drop(b, f, 1.274, 5.0, &rec);
+    bench_close(b);
+    struct metrics live;
+    analyse(&rec, &live); /* derives the strut force column */
+    char err[512], path[] = DROPTEST_BINARY_DIR "/replay_foreign.csv";
+    FILE *out = fopen(path, "w");
+    const struct bench_setup *s = &rec.setup;
+    fprintf(out,
+            "# droptest bench record 1\n# from another lab's acquisition, units of its own\n"
+            "# drop_mass = %.17g t\n# unsprung_mass = %.17g kg\n# piston_area = %.17g cm2\n"
+            "# release_height = %.17g mm\n# lift_pressure = %.17g bar\n# sink_speed = %.17g m/s\n"
+            "# lift_ratio = 1\n"
+            "tire_force [kN],time [ms],cg_displacement [mm],stroke [mm],strut_force [kN]\n",
+            s->drop_mass / 1e3, s->unsprung_mass, s->piston_area / 1e-4, s->release_height * 1e3,
+            s->lift_pressure / 1e5, s->sink_speed);
+    for (size_t i = 0; i < rec.h.n; i++) {
+        const double *row = rec.h.data + i * BENCH_NCH;
+        fprintf(out, "%.17g,%.17g,%.17g,%.17g,%.17g\n", row[BENCH_FORCE] / 1e3,
+                row[BENCH_TIME] * 1e3, row[BENCH_DISPLACEMENT] * 1e3, row[BENCH_STROKE] * 1e3,
+                row[BENCH_STRUT_FORCE] / 1e3);
+    }
+    fclose(out);
+    struct bench_record back;
+    if (bench_record_read(&back, path, err, sizeof err)) fail_msg("%s", err);
+    assert_rel(back.rate, 2000.0, 1e-9);
+    struct metrics m;
+    analyse(&back, &m);
+    const enum metric five[] = {METRIC_MAX_CG_DISPLACEMENT, METRIC_MAX_STROKE,
+                                METRIC_MAX_TIRE_FORCE, METRIC_SYSTEM_ENERGY, METRIC_STRUT_ENERGY};
+    for (size_t i = 0; i < sizeof five / sizeof *five; i++)
+        assert_rel(m.v[five[i]], live.v[five[i]], 1e-12);
+    assert_true(isnan(m.v[METRIC_FORCE_DEVIATION])); /* no accelerometers */
+    assert_true(isnan(m.v[METRIC_LIFT_MAX_RATIO]));  /* no lift channel */
+    assert_true(isfinite(m.v[METRIC_SINK_SPEED_CONTACT]));
+    bench_record_free(&rec);
+    bench_record_free(&back);
+    remove(path);
+}
+
 /* A record file that is wrong is refused with its file and line. */
 static void replay_refuses_bad_files(void **state)
 {
@@ -442,6 +492,7 @@ int main(void)
         cmocka_unit_test(a_seed_reproduces_a_session),
         cmocka_unit_test(sim_to_file_to_replay_is_identical),
         cmocka_unit_test(injected_faults_show_where_they_should),
+        cmocka_unit_test(replay_reads_a_foreign_record),
         cmocka_unit_test(replay_refuses_bad_files),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

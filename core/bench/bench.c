@@ -46,8 +46,12 @@ int bench_analyse(struct bench_record *r, struct metrics *m, char *err, size_t e
     size_t n = h->n;
     double mass = s->drop_mass, mu = s->unsprung_mass, mc = mass - mu, w = mass * DROP_G;
     /* The strut force from the unsprung mass's vertical balance, Eq. 1's second line read
-     * backwards: M2 y2'' = M2 g + F_s - F_t. */
-    for (size_t i = 0; i < n; i++)
+     * backwards: M2 y2'' = M2 g + F_s - F_t; unless the record brings one a load cell
+     * measured. */
+    int measured = 0;
+    for (size_t i = 0; i < n && !measured; i++)
+        measured = isfinite(X(i, BENCH_STRUT_FORCE));
+    for (size_t i = 0; i < n && !measured; i++)
         X(i, BENCH_STRUT_FORCE) = X(i, BENCH_FORCE) + mu * (X(i, BENCH_AXLE_ACCEL) - DROP_G);
 
     /* Contact: the platform force first above 2 % of the weight (at least 200 N, well above

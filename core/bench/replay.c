@@ -170,11 +170,10 @@ int bench_record_read(struct bench_record *r, const char *path, char *err, size_
                              lineno, ncol + 1, tok);
                     goto fail;
                 }
-                int c = 0;
-                while (c < BENCH_NMEASURED &&
-                       strcmp(drop_channels[bench_channel_map[c]].name, name))
+                int c = 0; /* a measured channel, or a strut force a load cell measured */
+                while (c < BENCH_NCH && strcmp(drop_channels[bench_channel_map[c]].name, name))
                     c++;
-                if (c == BENCH_NMEASURED) {
+                if (c == BENCH_NCH) {
                     snprintf(err, errlen, "%s:%d: unknown channel '%s' (docs/bench.md lists them)",
                              path, lineno, name);
                     goto fail;
@@ -189,8 +188,22 @@ int bench_record_read(struct bench_record *r, const char *path, char *err, size_
                 col_channel[ncol] = c;
                 col_scale[ncol++] = scale;
             }
-            if (ncol == 0 || col_channel[0] != BENCH_TIME) {
-                snprintf(err, errlen, "%s:%d: the first column must be time [s]", path, lineno);
+            int has_time = 0, has_force = 0;
+            for (int k = 0; k < ncol; k++) {
+                for (int j = 0; j < k; j++)
+                    if (col_channel[j] == col_channel[k]) {
+                        snprintf(err, errlen, "%s:%d: channel %s given twice", path, lineno,
+                                 drop_channels[bench_channel_map[col_channel[k]]].name);
+                        goto fail;
+                    }
+                has_time |= col_channel[k] == BENCH_TIME;
+                has_force |= col_channel[k] == BENCH_FORCE;
+            }
+            if (!has_time || !has_force) {
+                snprintf(err, errlen,
+                         "%s:%d: a record needs the columns time [s] and tire_force [N] (the "
+                         "platform's vertical force) at least",
+                         path, lineno);
                 goto fail;
             }
             have_header = 1;
