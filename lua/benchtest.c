@@ -268,6 +268,7 @@ static int carry_out_test(struct campaign *c, int e, int index)
         return 0;
     }
     int bench = lua_gettop(L);
+    lbench_hold(L, bench, 1);
     lua_pushvalue(L, bench);
     lua_setiuservalue(L, tidx, 1);
     t->active = 1;

@@ -16,6 +16,7 @@
 
 struct lbench {
     struct bench *b; /* NULL: closed */
+    int held;        /* the host's, for a drop test under way: not the script's to close */
 };
 
 struct lrecord {
@@ -254,6 +255,7 @@ int lbench_open(lua_State *L, const struct lbench_spec *s, char *err, size_t err
 {
     struct lbench *ud = lua_newuserdatauv(L, sizeof *ud, 0); /* closed until opened */
     ud->b = NULL;
+    ud->held = 0;
     luaL_setmetatable(L, LBENCH_BENCH);
     const struct bench_driver *d;
     void *self;
@@ -467,12 +469,31 @@ void lbench_close(lua_State *L, int idx)
     if (!ud || !ud->b) return;
     bench_close(ud->b);
     ud->b = NULL;
+    ud->held = 0;
 }
 
-/* __close, __gc and bench:close(): the safe state, then the driver closed; safe twice. */
+void lbench_hold(lua_State *L, int idx, int held)
+{
+    struct lbench *ud = luaL_testudata(L, idx, LBENCH_BENCH);
+    if (ud) ud->held = held;
+}
+
+/* __close and bench:close(): the safe state, then the driver closed; safe twice. A bench the
+ * host holds for a drop test is the host's to close (it stores what closing logs). */
 static int b_close(lua_State *L)
 {
-    checkbench(L, 1);
+    struct lbench *ud = checkbench(L, 1);
+    if (ud->held)
+        return luaL_error(L, "this bench belongs to the drop test under way: the host returns it "
+                             "to its safe state when the procedure ends (bench:safe() makes it "
+                             "safe now)");
+    lbench_close(L, 1);
+    return 0;
+}
+
+/* __gc: the safe state whatever holds it (at the state's close the host's test is over). */
+static int b_gc(lua_State *L)
+{
     lbench_close(L, 1);
     return 0;
 }
@@ -614,7 +635,7 @@ static const luaL_Reg bench_methods[] = {
 };
 
 static const luaL_Reg bench_meta[] = {
-    {"__gc", b_close},
+    {"__gc", b_gc},
     {"__close", b_close},
     {"__tostring", b_tostring},
     {NULL, NULL},

@@ -44,6 +44,10 @@ struct bench *lbench_check(lua_State *L, int idx);
 /* Returns the Bench at idx to its safe state and closes it, as its __close does. */
 void lbench_close(lua_State *L, int idx);
 
+/* Marks the Bench at idx as the host's (held 1) for a drop test, which the script may use but
+ * not close, or gives it back (0). */
+void lbench_hold(lua_State *L, int idx, int held);
+
 /* Pushes a Record owning *r (r is emptied). */
 void lbench_push_record(lua_State *L, struct bench_record *r);
 

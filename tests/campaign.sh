@@ -215,6 +215,7 @@ dt.drop_test { bench = { driver = "sim", rig = dt.rig "rig.lua" }, gear = dt.gea
     assert(T.bench:raise(1.0))
     print("raised and pressurised")
     if what == "error" then error("a step that breaks") end
+    if what == "close" then T.bench:close() end
     while true do end
   end } }
 LUA
@@ -235,6 +236,8 @@ cp "$tmp/bf.db" "$tmp/br.db"
 sqlite3 "$tmp/br.db" "UPDATE campaign SET status = 'interrupted'; UPDATE bench_test SET status = 'interrupted', message = 'killed' WHERE label = 'slow-lift'"
 expect bench-resume 1 'drop tests: 4 passed, 8 failed \(11 kept from before\)' -- "$bin" run "$lua/bench_faults.lua" --db "$tmp/br.db" --resume
 expect bench-error 2 'drop test procedure: .*bench_stop.lua:8: a step that breaks' -- "$bin" run "$tmp/bench_stop.lua" --db "$tmp/be.db" --param what=error
+expect bench-close-held 2 'this bench belongs to the drop test under way' -- "$bin" run "$tmp/bench_stop.lua" --db "$tmp/bc.db" --param what=close
+expect bench-close-held-safe 0 '^error\|safe_state\|ok$' -- q "$tmp/bc.db" "SELECT t.status, s.name, s.status FROM bench_test t JOIN bench_step s USING (test_id) ORDER BY s.position DESC LIMIT 1"
 expect bench-error-safe 0 '^error\|1\|safe_state\|ok$' -- q "$tmp/be.db" "SELECT t.status, instr(t.message, 'a step that breaks') > 0, s.name, s.status FROM bench_test t JOIN bench_step s USING (test_id) ORDER BY s.position DESC LIMIT 1"
 expect paper-bench 0 'drop tests: 5 passed, 0 failed' -- "$bin" run "$camp/paper_bench.lua" --db "$tmp/pb.db" --param out="$tmp/pb"
 expect paper-bench-html 0 'Test 2: virtual rig \(sim\), 5 m/s, lift ratio 1: passed, 1 drop' -- cat "$tmp/pb/paper_bench.html"
