@@ -1,7 +1,8 @@
 /* campaign: carries out the plan a campaign script declared (docs/lua-api.md): the measured
- * data and the model runs, each stored in its own transaction, user metrics, verdicts,
- * comparisons, the script's hooks, reports and the summary. Or, for --dry-run, prints the plan
- * and touches nothing. */
+ * data and the model runs, each stored in its own transaction, user metrics, verdicts, then
+ * the drop tests on a bench (benchtest.c) and the calibrations and designs (calibrun.c), the
+ * comparisons, the script's hooks, reports and the summary. Or, for --dry-run, prints the
+ * plan and touches nothing. */
 #ifndef DROPTEST_CAMPAIGN_H
 #define DROPTEST_CAMPAIGN_H
 
@@ -79,6 +80,13 @@ struct campaign_user_metrics {
 /* The script's user metrics of the result at index res (none for a failed run), which join
  * its metrics for the hooks. Returns 0, or -1 on a script error. */
 int campaign_user_metrics(struct campaign *c, int res, struct campaign_user_metrics *um);
+
+/* The gear of the table at idx (raises when it is not a loaded gear). */
+struct lgear *campaign_field_gear(lua_State *L, int idx);
+
+/* Carries out the plan's calibrations and orifice designs (calibrun.c). Returns 0, or -1 on a
+ * script error. */
+int calibrun_carry_out(struct campaign *c);
 
 /* Carries out the plan's drop tests on a bench (benchtest.c). Returns 0, or -1 on a script
  * error or an interrupt. */

@@ -1,0 +1,573 @@
+/* calibrun: a campaign's calibrations and orifice designs (dt.calibrate, dt.design_orifice,
+ * docs/calibration.md), carried out after the runs and the drop tests: each searched (its
+ * independent runs in --jobs worker processes), stored with every evaluation, and its gear
+ * run where it was calibrated and where it predicts; --resume keeps the finished ones and
+ * Ctrl-C stops one after the evaluation under way. */
+#include "campaign.h"
+
+#include <lauxlib.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "calibrate.h"
+#include "orifice.h"
+#include "pool.h"
+#include "sandbox.h"
+#include "store.h"
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* An interrupt (Ctrl-C, SIGTERM) stops a calibration's or design's search. */
+static int interrupted(void *user)
+{
+    const struct campaign *c = user;
+    return *c->interrupted != 0;
+}
+
+/* The label a model's runs have in the reports (db/migrations/001_initial.sql). */
+static const char *model_label(enum drop_model m)
+{
+    return m == DROP_RIG            ? "Drop simulation"
+           : m == DROP_REDUCED_MASS ? "Reduced-mass drop"
+                                    : "Theoretical simulation";
+}
+
+/* The measured figures of the source's runs in this campaign (those of the tag, when one is
+ * given), as targets; with channels, the runs' stored time histories too (into hist[], which
+ * the caller frees), where they have one. */
+static int measured_targets(struct campaign *c, const char *source, const char *tag,
+                            const int *channels, int nchannels, double history_weight,
+                            struct calibrate_target *t, struct drop_history *hist, double *release,
+                            int max, int *n, char *err, size_t errlen)
+{
+    sqlite3 *db = store_db(c->host->store);
+    sqlite3_stmt *st;
+    /* SELECT r.run_id, cd.sink_speed, cd.lift_ratio, cd.attitude, cd.horizontal_speed
+     *   FROM run r JOIN source s, condition cd WHERE campaign = ?1 AND s.name = ?2 */
+    if (sqlite3_prepare_v2(
+            db,
+            "SELECT r.run_id, cd.sink_speed, cd.lift_ratio, cd.attitude, "
+            "cd.horizontal_speed, cd.release_height FROM run r JOIN source s USING (source_id) "
+            "JOIN condition cd USING (condition_id) WHERE r.campaign_id = ?1 "
+            "AND s.name = ?2 AND r.status = 'ok' AND (?3 IS NULL OR r.tag = ?3) "
+            "ORDER BY cd.sink_speed, r.run_id",
+            -1, &st, NULL) != SQLITE_OK) {
+        snprintf(err, errlen, "%s", sqlite3_errmsg(db));
+        return -1;
+    }
+    sqlite3_bind_int64(st, 1, c->host->campaign_id);
+    sqlite3_bind_text(st, 2, source, -1, SQLITE_TRANSIENT);
+    if (tag && *tag) sqlite3_bind_text(st, 3, tag, -1, SQLITE_TRANSIENT);
+    *n = 0;
+    while (sqlite3_step(st) == SQLITE_ROW && *n < max) {
+        struct calibrate_target *x = &t[(*n)++];
+        x->condition = (struct drop_condition){.sink_speed = sqlite3_column_double(st, 1),
+                                               .lift_ratio = sqlite3_column_double(st, 2),
+                                               .attitude = sqlite3_column_double(st, 3),
+                                               .horizontal_speed = sqlite3_column_double(st, 4)};
+        release[*n - 1] = sqlite3_column_double(st, 5);
+        int64_t run = sqlite3_column_int64(st, 0);
+        for (int m = 0; m < METRIC_COUNT; m++) {
+            double v = NAN;
+            if (store_run_metric(c->host->store, run, metric_info[m].key, &v, err, errlen) < 0) {
+                sqlite3_finalize(st);
+                return -1;
+            }
+            x->measured[m] = v;
+        }
+        if (nchannels > 0) {
+            int got;
+            char herr[512];
+            struct drop_history *h = &hist[*n - 1];
+            if (store_get_history(c->host->store, run, h, &got, herr, sizeof herr) == 0) {
+                x->history = h;
+                memcpy(x->channels, channels, (size_t)nchannels * sizeof *channels);
+                x->nchannels = nchannels;
+                x->history_weight = history_weight;
+            }
+        }
+    }
+    sqlite3_finalize(st);
+    if (*n == 0) {
+        snprintf(err, errlen, "measured = '%s': the campaign has no run of that source", source);
+        return -1;
+    }
+    return 0;
+}
+
+struct evaluation_log {
+    double *rows; /* [k][1 + n] */
+    int n, count, cap;
+};
+
+static void log_evaluation(void *user, int k, double objective, const double *x)
+{
+    struct evaluation_log *log = user;
+    (void)k;
+    if (log->count == log->cap) {
+        int cap = log->cap ? 2 * log->cap : 64;
+        double *rows = realloc(log->rows, (size_t)cap * (size_t)(1 + log->n) * sizeof *rows);
+        if (!rows) return; /* the log is short then; the calibration goes on */
+        log->rows = rows;
+        log->cap = cap;
+    }
+    double *row = log->rows + (size_t)log->count++ * (size_t)(1 + log->n);
+    row[0] = objective;
+    memcpy(row + 1, x, (size_t)log->n * sizeof *x);
+}
+
+/* Runs a derived gear (calibrated, designed) with the model at a condition (history kept),
+ * stores it under the derivation's source with its tag, and judges it. */
+static int store_derived_run(struct campaign *c, enum drop_model model,
+                             const struct drop_options *options, const struct gear *g,
+                             const char *origin, const struct rig *rig, const char *rig_origin,
+                             const struct drop_condition *dc, double release, const char *source,
+                             const char *tag, const char *key)
+{
+    struct drop_condition stored = *dc; /* the model from touchdown; the plan's height kept */
+    stored.release_height = release;
+    char err[1024];
+    struct drop_options o = *options;
+    o.keep_history = 1;
+    struct drop_result r;
+    double t0 = now();
+    if (rig)
+        drop_run_rig(g, rig, dc, &o, &r);
+    else
+        drop_run(g, model, dc, &o, &r);
+    if (r.failed) c->failed++;
+    struct store_run sr = {.campaign_id = c->host->campaign_id,
+                           .gear = g,
+                           .gear_origin = origin,
+                           .condition = &stored,
+                           .source = source,
+                           .result = &r,
+                           .rate = o.rate,
+                           .rtol = o.rtol,
+                           .wall_time = now() - t0,
+                           .plan_key = key,
+                           .tag = tag,
+                           .rig = rig,
+                           .rig_origin = rig_origin};
+    int64_t run_id;
+    int rc = store_put_run(c->host->store, &sr, &run_id, err, sizeof err);
+    drop_result_free(&r);
+    if (rc) return campaign_script_error(c, "storing a derived gear's run", err);
+    c->runs++;
+    struct lcondition k = {.sink_speed = dc->sink_speed, .lift_ratio = dc->lift_ratio};
+    snprintf(k.tag, sizeof k.tag, "%s", tag);
+    campaign_run_verdicts(c, run_id, source, &k);
+    return 0;
+}
+
+#define CALIBRATE_MAX_TARGETS 32
+
+/* One planned calibration: checked (refused before any run), searched, stored, and the
+ * calibrated gear run at the calibration's conditions and at those it predicts. */
+static int carry_out_calibration(struct campaign *c, int t, int index)
+{
+    lua_State *L = c->L;
+    char err[2048], name[128], model_name[32], method[32], label[256], source[200];
+    struct lgear *g = campaign_field_gear(L, t);
+    struct lrig *rig = ldroptest_field_rig(L, t);
+    campaign_field_string(L, t, "name", name, sizeof name);
+    struct calibrate_problem p = {.gear = &g->g, .rig = rig ? &rig->r : NULL};
+    p.model = DROP_THEORETICAL;
+    drop_model_parse(campaign_field_string(L, t, "model", model_name, sizeof model_name), &p.model);
+    p.method = *campaign_field_string(L, t, "method", method, sizeof method) ? method : "bobyqa";
+    p.max_evaluations = (int)campaign_field_number(L, t, "max_evaluations", 200);
+    p.xtol = campaign_field_number(L, t, "xtol", 1e-4);
+    drop_options_default(&p.options);
+    p.options.rtol = campaign_field_number(L, t, "rtol", p.options.rtol);
+    struct pool_factory pool = {c->host->jobs};
+    struct batch_runner runner;
+    pool_runner(&runner, &pool);
+    p.runner = &runner;
+    p.stop = interrupted;
+    p.stop_user = c;
+
+    struct calibrate_param params[32];
+    lua_getfield(L, t, "parameters");
+    p.nparams = (int)lua_rawlen(L, -1);
+    if (p.nparams > 32) p.nparams = 32;
+    for (int i = 0; i < p.nparams; i++) {
+        lua_rawgeti(L, -1, i + 1);
+        campaign_field_string(L, -1, "path", params[i].path, sizeof params[i].path);
+        params[i].lower = campaign_field_number(L, -1, "lower", NAN);
+        params[i].upper = campaign_field_number(L, -1, "upper", NAN);
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+    p.params = params;
+
+    struct calibrate_target targets[CALIBRATE_MAX_TARGETS];
+    double release[CALIBRATE_MAX_TARGETS];
+    memset(targets, 0, sizeof targets); /* no measured history unless one is given */
+    char measured_source[128], tag[64];
+    struct drop_history histories[CALIBRATE_MAX_TARGETS];
+    memset(histories, 0, sizeof histories);
+    int channels[CALIBRATE_MAX_CHANNELS], nchannels = 0;
+    double history_weight = 1.0;
+    lua_getfield(L, t, "histories"); /* {channels..., weight = w} */
+    if (lua_istable(L, -1)) {
+        int m = (int)lua_rawlen(L, -1);
+        for (int i = 0; i < m && nchannels < CALIBRATE_MAX_CHANNELS; i++) {
+            lua_rawgeti(L, -1, i + 1);
+            const char *name = lua_tostring(L, -1);
+            for (int k = 0; name && k < DROP_NCHANNELS; k++)
+                if (strcmp(name, drop_channels[k].name) == 0) channels[nchannels++] = k;
+            lua_pop(L, 1);
+        }
+        history_weight = campaign_field_number(L, -1, "weight", 1.0);
+    }
+    lua_pop(L, 1);
+    if (*campaign_field_string(L, t, "measured", measured_source, sizeof measured_source)) {
+        int rc = measured_targets(c, measured_source,
+                                  campaign_field_string(L, t, "tag", tag, sizeof tag), channels,
+                                  nchannels, history_weight, targets, histories, release,
+                                  CALIBRATE_MAX_TARGETS, &p.ntargets, err, sizeof err);
+        if (rc) {
+            for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
+                free(histories[i].data);
+            return campaign_script_error(c, "calibrate", err);
+        }
+    } else {
+        lua_getfield(L, t, "targets");
+        p.ntargets = (int)lua_rawlen(L, -1);
+        if (p.ntargets > CALIBRATE_MAX_TARGETS) p.ntargets = CALIBRATE_MAX_TARGETS;
+        for (int i = 0; i < p.ntargets; i++) {
+            lua_rawgeti(L, -1, i + 1);
+            struct lcondition k;
+            lua_getfield(L, -1, "condition");
+            if (ldroptest_condition(L, -1, &k, err, sizeof err))
+                return campaign_script_error(c, "calibrate", err);
+            lua_pop(L, 1);
+            targets[i].condition = (struct drop_condition){.sink_speed = k.sink_speed,
+                                                           .lift_ratio = k.lift_ratio,
+                                                           .attitude = k.attitude,
+                                                           .horizontal_speed = k.horizontal_speed};
+            release[i] = k.release_height;
+            for (int m = 0; m < METRIC_COUNT; m++)
+                targets[i].measured[m] = NAN;
+            lua_getfield(L, -1, "figures");
+            lua_pushnil(L);
+            while (lua_next(L, -2)) {
+                int m = metrics_find(lua_tostring(L, -2));
+                if (m >= 0) targets[i].measured[m] = lua_tonumber(L, -1);
+                lua_pop(L, 1);
+            }
+            lua_pop(L, 2);
+        }
+        lua_pop(L, 1);
+    }
+    p.targets = targets;
+    lua_getfield(L, t, "metrics");
+    lua_pushnil(L);
+    while (lua_next(L, -2)) {
+        int m = metrics_find(lua_tostring(L, -2));
+        if (m >= 0) p.weight[m] = lua_tonumber(L, -1);
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+
+    if (calibrate_check(&p, err, sizeof err)) { /* refused before any run */
+        for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
+            free(histories[i].data);
+        char what[200];
+        snprintf(what, sizeof what, "calibration '%s'", name);
+        return campaign_script_error(c, what, err);
+    }
+    struct evaluation_log log = {.n = p.nparams};
+    p.on_evaluation = log_evaluation;
+    p.user = &log;
+    struct calibrate_result r;
+    double t0 = now();
+    calibrate_run(&p, &r);
+    double wall = now() - t0;
+
+    /* the calibrated gear: a gear row whose name and origin say where it comes from */
+    char origin[1024];
+    int len = snprintf(origin, sizeof origin, "calibration '%s' (campaign %lld) of %s:", name,
+                       (long long)c->host->campaign_id, g->origin);
+    for (int i = 0; i < p.nparams && len > 0 && (size_t)len < sizeof origin; i++)
+        len += snprintf(origin + len, sizeof origin - (size_t)len, " %s=%.6g", params[i].path,
+                        params[i].final);
+    if (r.status != CALIBRATE_FAILED)
+        snprintf(r.gear.name, sizeof r.gear.name, "%.80s [calibrated: %.30s]", g->g.name, name);
+    static const char *const status[] = {"converged", "budget", "failed", "stopped"};
+    struct store_calibration sc = {.campaign_id = c->host->campaign_id,
+                                   .name = name,
+                                   .model = drop_model_name(p.model),
+                                   .method = p.method,
+                                   .gear = &g->g,
+                                   .gear_origin = g->origin,
+                                   .gear_hash = g->hash,
+                                   .calibrated = r.status == CALIBRATE_FAILED ? NULL : &r.gear,
+                                   .calibrated_origin = origin,
+                                   .status = status[r.status],
+                                   .message = r.message,
+                                   .evaluations = r.evaluations,
+                                   .max_evaluations = p.max_evaluations,
+                                   .start_objective = r.start_objective,
+                                   .final_objective = r.final_objective,
+                                   .wall_time = wall,
+                                   .params = params,
+                                   .nparams = p.nparams,
+                                   .iterations = log.rows,
+                                   .niterations = log.count,
+                                   .targets = targets,
+                                   .ntargets = p.ntargets,
+                                   .weight = p.weight,
+                                   .release_heights = release,
+                                   .computed = r.status == CALIBRATE_FAILED ? NULL : r.computed,
+                                   .sensitivity =
+                                       r.status == CALIBRATE_FAILED ? NULL : r.sensitivity};
+    int64_t cal_id;
+    int rc = store_put_calibration(c->host->store, &sc, &cal_id, NULL, err, sizeof err);
+    free(log.rows);
+    for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++) /* the measured histories have served */
+        free(histories[i].data);
+    if (rc) {
+        calibrate_result_free(&r);
+        return campaign_script_error(c, "storing the calibration", err);
+    }
+    printf("calibration %s: %s%s\n", name, r.status == CALIBRATE_FAILED ? "FAILED: " : "",
+           r.message);
+    for (int i = 0; i < p.nparams; i++)
+        printf("  %-28s %12.6g -> %12.6g   [%g, %g]\n", params[i].path, params[i].start,
+               params[i].final, params[i].lower, params[i].upper);
+    if (r.status == CALIBRATE_FAILED || r.status == CALIBRATE_STOPPED) {
+        c->failed += r.status == CALIBRATE_FAILED;
+        calibrate_result_free(&r);
+        return 0; /* an interrupted one is stored as stopped; the campaign ends interrupted */
+    }
+
+    /* the calibrated model as a source of its own, at the calibration's conditions and at
+     * those it predicts */
+    char sinks[96] = "";
+    for (int i = 0, n = 0; i < p.ntargets && n < 80; i++)
+        n += snprintf(sinks + n, sizeof sinks - (size_t)n, "%s%g", i ? ", " : "",
+                      targets[i].condition.sink_speed);
+    if (!*campaign_field_string(L, t, "label", label, sizeof label))
+        snprintf(label, sizeof label, "%s (calibrated at %s m/s)", model_label(p.model), sinks);
+    snprintf(source, sizeof source, "calibrated:%s", name);
+    const struct rig *cal_rig = r.has_rig ? &r.rig : NULL; /* with its calibrated values */
+    if (cal_rig)
+        snprintf(r.rig.name, sizeof r.rig.name, "%.80s [calibrated: %.30s]", rig->r.name, name);
+    if (store_source(c->host->store, source, "model", label, err, sizeof err)) {
+        calibrate_result_free(&r);
+        return campaign_script_error(c, "calibrate", err);
+    }
+    char key[512];
+    for (int i = 0; i < p.ntargets; i++) {
+        snprintf(key, sizeof key, "calibration#%d|%s|calibration|%d", index, name, i);
+        if (store_derived_run(c, p.model, &p.options, &r.gear, origin, cal_rig, rig ? origin : NULL,
+                              &targets[i].condition, release[i], source, "calibration", key)) {
+            calibrate_result_free(&r);
+            return -1;
+        }
+    }
+    lua_getfield(L, t, "predict");
+    int np = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
+    for (int i = 0; i < np; i++) {
+        lua_rawgeti(L, -1, i + 1);
+        struct lcondition k;
+        if (ldroptest_condition(L, -1, &k, err, sizeof err)) {
+            calibrate_result_free(&r);
+            return campaign_script_error(c, "calibrate: predict", err);
+        }
+        lua_pop(L, 1);
+        struct drop_condition dc = {.sink_speed = k.sink_speed,
+                                    .lift_ratio = k.lift_ratio,
+                                    .attitude = k.attitude,
+                                    .horizontal_speed = k.horizontal_speed};
+        snprintf(key, sizeof key, "calibration#%d|%s|prediction|%d", index, name, i);
+        if (store_derived_run(c, p.model, &p.options, &r.gear, origin, cal_rig, rig ? origin : NULL,
+                              &dc, k.release_height, source, "prediction", key)) {
+            calibrate_result_free(&r);
+            return -1;
+        }
+    }
+    lua_pop(L, 1);
+    calibrate_result_free(&r);
+    return 0;
+}
+
+/* One planned orifice design: checked (refused before any run), optimised, stored, and the
+ * designed gear run at the design's conditions. */
+static int carry_out_design(struct campaign *c, int t, int index)
+{
+    lua_State *L = c->L;
+    char err[2048], name[128], model_name[32], goal[32], label[256], source[200];
+    struct lgear *g = campaign_field_gear(L, t);
+    struct lrig *rig = ldroptest_field_rig(L, t);
+    campaign_field_string(L, t, "name", name, sizeof name);
+    struct orifice_problem p = {.gear = &g->g, .rig = rig ? &rig->r : NULL};
+    p.model = DROP_THEORETICAL;
+    drop_model_parse(campaign_field_string(L, t, "model", model_name, sizeof model_name), &p.model);
+    p.goal = strcmp(campaign_field_string(L, t, "goal", goal, sizeof goal), "peak-load") == 0
+                 ? ORIFICE_PEAK_LOAD
+                 : ORIFICE_EFFICIENCY;
+    p.pin_points = (int)campaign_field_number(L, t, "pin_points", 0);
+    p.area_lower = campaign_field_number(L, t, "area_lower", NAN);
+    p.area_upper = campaign_field_number(L, t, "area_upper", NAN);
+    p.rebound_lower = campaign_field_number(L, t, "rebound_lower", NAN);
+    p.rebound_upper = campaign_field_number(L, t, "rebound_upper", NAN);
+    p.rebound = isfinite(p.rebound_lower);
+    p.max_stroke = campaign_field_number(L, t, "max_stroke", NAN);
+    p.max_load_factor = campaign_field_number(L, t, "max_load_factor", 0.0);
+    p.max_rebound = campaign_field_number(L, t, "max_rebound", 0.0);
+    p.max_evaluations = (int)campaign_field_number(L, t, "max_evaluations", 300);
+    p.xtol = campaign_field_number(L, t, "xtol", 1e-4);
+    drop_options_default(&p.options);
+    struct pool_factory pool = {c->host->jobs};
+    struct batch_runner runner;
+    pool_runner(&runner, &pool);
+    p.runner = &runner;
+    p.stop = interrupted;
+    p.stop_user = c;
+    struct drop_condition conds[ORIFICE_MAX_CONDITIONS];
+    double release[ORIFICE_MAX_CONDITIONS];
+    lua_getfield(L, t, "conditions");
+    p.nconditions = (int)lua_rawlen(L, -1);
+    for (int i = 0; i < p.nconditions && i < ORIFICE_MAX_CONDITIONS; i++) {
+        lua_rawgeti(L, -1, i + 1);
+        struct lcondition k;
+        if (ldroptest_condition(L, -1, &k, err, sizeof err))
+            return campaign_script_error(c, "design_orifice", err);
+        lua_pop(L, 1);
+        conds[i] = (struct drop_condition){.sink_speed = k.sink_speed,
+                                           .lift_ratio = k.lift_ratio,
+                                           .attitude = k.attitude,
+                                           .horizontal_speed = k.horizontal_speed};
+        release[i] = k.release_height;
+    }
+    lua_pop(L, 1);
+    p.conditions = conds;
+    if (orifice_check(&p, err, sizeof err)) { /* refused before any run */
+        char what[200];
+        snprintf(what, sizeof what, "orifice design '%s'", name);
+        return campaign_script_error(c, what, err);
+    }
+    struct orifice_result r;
+    double t0 = now();
+    if (orifice_run(&p, &r)) {
+        char what[200];
+        snprintf(what, sizeof what, "orifice design '%s'", name);
+        orifice_result_free(&r);
+        return campaign_script_error(c, what, r.message);
+    }
+    char origin[1300];
+    snprintf(origin, sizeof origin, "orifice design '%s' (campaign %lld) of %s", name,
+             (long long)c->host->campaign_id, g->origin);
+    if (r.feasible)
+        snprintf(r.gear.name, sizeof r.gear.name, "%.70s [orifice design: %.30s]", g->g.name, name);
+    struct store_design sd = {.campaign_id = c->host->campaign_id,
+                              .name = name,
+                              .goal = p.goal == ORIFICE_PEAK_LOAD ? "peak-load" : "efficiency",
+                              .gear = &g->g,
+                              .gear_origin = g->origin,
+                              .gear_hash = g->hash,
+                              .designed = r.feasible ? &r.gear : NULL,
+                              .designed_origin = origin,
+                              .result = &r,
+                              .stroke_limit = p.max_stroke,
+                              .load_factor_limit = p.max_load_factor,
+                              .rebound_limit = p.max_rebound,
+                              .wall_time = now() - t0};
+    if (store_put_design(c->host->store, &sd, NULL, err, sizeof err)) {
+        orifice_result_free(&r);
+        return campaign_script_error(c, "storing the orifice design", err);
+    }
+    static const char *const what[3] = {"stroke at the highest sink speed", "load factor",
+                                        "rebound"};
+    printf("orifice design %s: %s%s\n", name, r.feasible ? "" : "NO FEASIBLE DESIGN: ", r.message);
+    for (int i = 0; i < 3; i++)
+        if (isfinite(r.start_margin[i]))
+            printf("  margin of the %-34s %10.4g -> %10.4g%s\n", what[i], r.start_margin[i],
+                   r.feasible ? r.final_margin[i] : NAN, i == 0 ? " m" : "");
+    const struct strut_oil *o = &r.gear.strut.oil;
+    for (size_t i = 0; r.feasible && i < o->main.pin.n; i++)
+        printf("  metering pin at %6.1f mm: %10.4g mm2\n", 1e3 * o->main.pin.x[i],
+               1e6 * o->main.pin.y[i]);
+    if (r.feasible && !o->main.pin.n) printf("  main orifice %10.4g mm2\n", 1e6 * o->main.area);
+    if (r.feasible && p.rebound) printf("  rebound orifice %10.4g mm2\n", 1e6 * o->rebound_orifice);
+    if (!r.feasible || r.stopped) {
+        orifice_result_free(&r);
+        return 0;
+    }
+    if (!*campaign_field_string(L, t, "label", label, sizeof label))
+        snprintf(label, sizeof label, "%s, orifice designed (%s)", model_label(p.model), name);
+    snprintf(source, sizeof source, "designed:%s", name);
+    if (store_source(c->host->store, source, "model", label, err, sizeof err)) {
+        orifice_result_free(&r);
+        return campaign_script_error(c, "design_orifice", err);
+    }
+    char key[512];
+    for (int i = 0; i < p.nconditions; i++) {
+        snprintf(key, sizeof key, "design#%d|%s|%d", index, name, i);
+        if (store_derived_run(c, p.model, &p.options, &r.gear, origin, rig ? &rig->r : NULL,
+                              rig ? rig->origin : NULL, &conds[i], release[i], source, "design",
+                              key)) {
+            orifice_result_free(&r);
+            return -1;
+        }
+    }
+    orifice_result_free(&r);
+    return 0;
+}
+
+/* Whether this campaign already holds the calibration or design of that name, finished (a
+ * resumed campaign keeps it, as it keeps finished runs; an interrupted one is searched again).
+ * 1 yes, 0 no, -1 error. */
+static int already_done(struct campaign *c, int design, const char *name)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(c->host->store),
+                           design ? "SELECT 1 FROM orifice_design WHERE campaign_id = ?1 "
+                                    "AND name = ?2 AND NOT stopped"
+                                  : "SELECT 1 FROM calibration WHERE campaign_id = ?1 "
+                                    "AND name = ?2 AND status <> 'stopped'",
+                           -1, &st, NULL) != SQLITE_OK)
+        return -1;
+    sqlite3_bind_int64(st, 1, c->host->campaign_id);
+    sqlite3_bind_text(st, 2, name, -1, SQLITE_TRANSIENT);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW ? 1 : rc == SQLITE_DONE ? 0 : -1;
+}
+
+int calibrun_carry_out(struct campaign *c)
+{
+    lua_State *L = c->L;
+    campaign_plan_list(L, "calibrations");
+    int n = (int)lua_rawlen(L, -1);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        int t = lua_gettop(L);
+        lua_getfield(L, t, "design");
+        int design = lua_toboolean(L, -1);
+        lua_pop(L, 1);
+        char name[128];
+        int done = already_done(c, design, campaign_field_string(L, t, "name", name, sizeof name));
+        if (done < 0)
+            return campaign_script_error(c, "calibrate", sqlite3_errmsg(store_db(c->host->store)));
+        if (done) {
+            printf("%s %s: kept from before\n", design ? "orifice design" : "calibration", name);
+            lua_pop(L, 1);
+            continue;
+        }
+        if ((design ? carry_out_design(c, t, i) : carry_out_calibration(c, t, i))) return -1;
+        if (*c->interrupted) return 0; /* stored as stopped; the campaign ends interrupted */
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+    return 0;
+}
