@@ -58,22 +58,14 @@ static int put_step(struct btest *t, int idx, const struct store_bench_step *ste
     return rc;
 }
 
-static double opt_number(lua_State *L, int idx, const char *k)
-{
-    lua_getfield(L, idx, k);
-    double v = lua_isnumber(L, -1) ? lua_tonumber(L, -1) : NAN;
-    lua_pop(L, 1);
-    return v;
-}
-
 /* T:step{name, status, message, value, limit, unit, run_id, attempt} */
 static int l_step(lua_State *L)
 {
     struct btest *t = test_of(L);
     luaL_checktype(L, 1, LUA_TTABLE);
     char name[64], status[16], message[1024], unit[16], err[1024];
-    campaign_field_string(L, 1, "name", name, sizeof name);
-    campaign_field_string(L, 1, "status", status, sizeof status);
+    ldroptest_field_string(L, 1, "name", name, sizeof name);
+    ldroptest_field_string(L, 1, "status", status, sizeof status);
     static const char *const statuses[] = {"ok", "failed", "repeat", "skipped", NULL};
     int known = 0;
     for (const char *const *s = statuses; *s; s++)
@@ -84,12 +76,12 @@ static int l_step(lua_State *L)
     struct store_bench_step s = {
         .name = name,
         .status = status,
-        .message = campaign_field_string(L, 1, "message", message, sizeof message),
-        .value = opt_number(L, 1, "value"),
-        .limit = opt_number(L, 1, "limit"),
-        .unit = campaign_field_string(L, 1, "unit", unit, sizeof unit),
-        .run_id = (int64_t)campaign_field_number(L, 1, "run_id", 0),
-        .attempt = (int)campaign_field_number(L, 1, "attempt", 1),
+        .message = ldroptest_field_string(L, 1, "message", message, sizeof message),
+        .value = ldroptest_field_number(L, 1, "value", NAN),
+        .limit = ldroptest_field_number(L, 1, "limit", NAN),
+        .unit = ldroptest_field_string(L, 1, "unit", unit, sizeof unit),
+        .run_id = (int64_t)ldroptest_field_number(L, 1, "run_id", 0),
+        .attempt = (int)ldroptest_field_number(L, 1, "attempt", 1),
     };
     if (put_step(t, lua_upvalueindex(1), &s, err, sizeof err)) return luaL_error(L, "%s", err);
     return 0;
@@ -105,7 +97,7 @@ static int l_drop(lua_State *L)
     luaL_argcheck(L, rec != NULL, 1, "expected a droptest.Record from bench:capture");
     luaL_checktype(L, 2, LUA_TTABLE);
     char label[256], err[1024];
-    campaign_field_string(L, 2, "label", label, sizeof label);
+    ldroptest_field_string(L, 2, "label", label, sizeof label);
     lua_getfield(L, 2, "low");
     int low = lua_toboolean(L, -1);
     lua_pop(L, 1);
@@ -123,8 +115,8 @@ static int l_drop(lua_State *L)
     /* the low-height drop is a condition of its own: its height and its free fall's speed */
     struct lcondition k = t->k;
     if (low) {
-        k.release_height = opt_number(L, 2, "height");
-        k.sink_speed = opt_number(L, 2, "sink_speed");
+        k.release_height = ldroptest_field_number(L, 2, "height", NAN);
+        k.sink_speed = ldroptest_field_number(L, 2, "sink_speed", NAN);
         snprintf(k.tag, sizeof k.tag, "low-height");
     }
     struct metrics m = r.metrics;
@@ -209,15 +201,13 @@ static int carry_out_test(struct campaign *c, int e, int index)
     memset(t, 0, sizeof *t);
     t->c = c;
     int tidx = lua_gettop(L);
-    lua_getfield(L, e, "gear");
-    t->g = ldroptest_checkgear(L, -1);
-    lua_pop(L, 1);
+    t->g = campaign_field_gear(L, e);
     lua_getfield(L, e, "condition");
     if (ldroptest_condition(L, -1, &t->k, err, sizeof err))
         return campaign_script_error(c, "drop test", err);
     lua_pop(L, 1);
-    campaign_field_string(L, e, "source", t->source, sizeof t->source);
-    campaign_field_string(L, e, "label", t->label, sizeof t->label);
+    ldroptest_field_string(L, e, "source", t->source, sizeof t->source);
+    ldroptest_field_string(L, e, "label", t->label, sizeof t->label);
     campaign_plan_key(key, sizeof key, "bench", t->source, t->g, NULL, &t->k, t->label, index);
 
     struct store *st = c->host->store;
@@ -230,11 +220,11 @@ static int carry_out_test(struct campaign *c, int e, int index)
         lua_settop(L, tidx - 1);
         return 0;
     }
-    campaign_field_string(L, e, "bench_name", name, sizeof name);
-    campaign_field_string(L, e, "bench_json", json, sizeof json);
+    ldroptest_field_string(L, e, "bench_name", name, sizeof name);
+    ldroptest_field_string(L, e, "bench_json", json, sizeof json);
     lua_getfield(L, e, "bench");
     int spec = lua_gettop(L);
-    campaign_field_string(L, spec, "driver", driver, sizeof driver);
+    ldroptest_field_string(L, spec, "driver", driver, sizeof driver);
     char source_label[256];
     /* what the Tables print: the bench's name for the usual source, else the source's */
     snprintf(source_label, sizeof source_label, "Drop test (%s)",
@@ -344,10 +334,10 @@ void benchtest_print_plan(struct campaign *c, FILE *out)
         ldroptest_condition(L, -1, &k, err, sizeof err);
         lua_pop(L, 1);
         fprintf(out, "  %4d  %-24.24s  source %-10s  sink %.3f m/s, lift %.3f, height %.4f m  %s\n",
-                i, campaign_field_string(L, t, "bench_name", name, sizeof name),
-                campaign_field_string(L, t, "source", source, sizeof source), k.sink_speed,
+                i, ldroptest_field_string(L, t, "bench_name", name, sizeof name),
+                ldroptest_field_string(L, t, "source", source, sizeof source), k.sink_speed,
                 k.lift_ratio, k.release_height,
-                campaign_field_string(L, t, "label", label, sizeof label));
+                ldroptest_field_string(L, t, "label", label, sizeof label));
         lua_pop(L, 1);
     }
     lua_pop(L, 1);

@@ -177,15 +177,16 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     char err[2048], name[128], model_name[32], method[32], label[256], source[200];
     struct lgear *g = campaign_field_gear(L, t);
     struct lrig *rig = ldroptest_field_rig(L, t);
-    campaign_field_string(L, t, "name", name, sizeof name);
+    ldroptest_field_string(L, t, "name", name, sizeof name);
     struct calibrate_problem p = {.gear = &g->g, .rig = rig ? &rig->r : NULL};
     p.model = DROP_THEORETICAL;
-    drop_model_parse(campaign_field_string(L, t, "model", model_name, sizeof model_name), &p.model);
-    p.method = *campaign_field_string(L, t, "method", method, sizeof method) ? method : "bobyqa";
-    p.max_evaluations = (int)campaign_field_number(L, t, "max_evaluations", 200);
-    p.xtol = campaign_field_number(L, t, "xtol", 1e-4);
+    drop_model_parse(ldroptest_field_string(L, t, "model", model_name, sizeof model_name),
+                     &p.model);
+    p.method = *ldroptest_field_string(L, t, "method", method, sizeof method) ? method : "bobyqa";
+    p.max_evaluations = (int)ldroptest_field_number(L, t, "max_evaluations", 200);
+    p.xtol = ldroptest_field_number(L, t, "xtol", 1e-4);
     drop_options_default(&p.options);
-    p.options.rtol = campaign_field_number(L, t, "rtol", p.options.rtol);
+    p.options.rtol = ldroptest_field_number(L, t, "rtol", p.options.rtol);
     struct pool_factory pool = {c->host->jobs};
     struct batch_runner runner;
     pool_runner(&runner, &pool);
@@ -199,9 +200,9 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     if (p.nparams > 32) p.nparams = 32;
     for (int i = 0; i < p.nparams; i++) {
         lua_rawgeti(L, -1, i + 1);
-        campaign_field_string(L, -1, "path", params[i].path, sizeof params[i].path);
-        params[i].lower = campaign_field_number(L, -1, "lower", NAN);
-        params[i].upper = campaign_field_number(L, -1, "upper", NAN);
+        ldroptest_field_string(L, -1, "path", params[i].path, sizeof params[i].path);
+        params[i].lower = ldroptest_field_number(L, -1, "lower", NAN);
+        params[i].upper = ldroptest_field_number(L, -1, "upper", NAN);
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
@@ -225,12 +226,12 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
                 if (strcmp(name, drop_channels[k].name) == 0) channels[nchannels++] = k;
             lua_pop(L, 1);
         }
-        history_weight = campaign_field_number(L, -1, "weight", 1.0);
+        history_weight = ldroptest_field_number(L, -1, "weight", 1.0);
     }
     lua_pop(L, 1);
-    if (*campaign_field_string(L, t, "measured", measured_source, sizeof measured_source)) {
+    if (*ldroptest_field_string(L, t, "measured", measured_source, sizeof measured_source)) {
         int rc = measured_targets(c, measured_source,
-                                  campaign_field_string(L, t, "tag", tag, sizeof tag), channels,
+                                  ldroptest_field_string(L, t, "tag", tag, sizeof tag), channels,
                                   nchannels, history_weight, targets, histories, release,
                                   CALIBRATE_MAX_TARGETS, &p.ntargets, err, sizeof err);
         if (rc) {
@@ -355,7 +356,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     for (int i = 0, n = 0; i < p.ntargets && n < 80; i++)
         n += snprintf(sinks + n, sizeof sinks - (size_t)n, "%s%g", i ? ", " : "",
                       targets[i].condition.sink_speed);
-    if (!*campaign_field_string(L, t, "label", label, sizeof label))
+    if (!*ldroptest_field_string(L, t, "label", label, sizeof label))
         snprintf(label, sizeof label, "%s (calibrated at %s m/s)", model_label(p.model), sinks);
     snprintf(source, sizeof source, "calibrated:%s", name);
     const struct rig *cal_rig = r.has_rig ? &r.rig : NULL; /* with its calibrated values */
@@ -408,24 +409,25 @@ static int carry_out_design(struct campaign *c, int t, int index)
     char err[2048], name[128], model_name[32], goal[32], label[256], source[200];
     struct lgear *g = campaign_field_gear(L, t);
     struct lrig *rig = ldroptest_field_rig(L, t);
-    campaign_field_string(L, t, "name", name, sizeof name);
+    ldroptest_field_string(L, t, "name", name, sizeof name);
     struct orifice_problem p = {.gear = &g->g, .rig = rig ? &rig->r : NULL};
     p.model = DROP_THEORETICAL;
-    drop_model_parse(campaign_field_string(L, t, "model", model_name, sizeof model_name), &p.model);
-    p.goal = strcmp(campaign_field_string(L, t, "goal", goal, sizeof goal), "peak-load") == 0
+    drop_model_parse(ldroptest_field_string(L, t, "model", model_name, sizeof model_name),
+                     &p.model);
+    p.goal = strcmp(ldroptest_field_string(L, t, "goal", goal, sizeof goal), "peak-load") == 0
                  ? ORIFICE_PEAK_LOAD
                  : ORIFICE_EFFICIENCY;
-    p.pin_points = (int)campaign_field_number(L, t, "pin_points", 0);
-    p.area_lower = campaign_field_number(L, t, "area_lower", NAN);
-    p.area_upper = campaign_field_number(L, t, "area_upper", NAN);
-    p.rebound_lower = campaign_field_number(L, t, "rebound_lower", NAN);
-    p.rebound_upper = campaign_field_number(L, t, "rebound_upper", NAN);
+    p.pin_points = (int)ldroptest_field_number(L, t, "pin_points", 0);
+    p.area_lower = ldroptest_field_number(L, t, "area_lower", NAN);
+    p.area_upper = ldroptest_field_number(L, t, "area_upper", NAN);
+    p.rebound_lower = ldroptest_field_number(L, t, "rebound_lower", NAN);
+    p.rebound_upper = ldroptest_field_number(L, t, "rebound_upper", NAN);
     p.rebound = isfinite(p.rebound_lower);
-    p.max_stroke = campaign_field_number(L, t, "max_stroke", NAN);
-    p.max_load_factor = campaign_field_number(L, t, "max_load_factor", 0.0);
-    p.max_rebound = campaign_field_number(L, t, "max_rebound", 0.0);
-    p.max_evaluations = (int)campaign_field_number(L, t, "max_evaluations", 300);
-    p.xtol = campaign_field_number(L, t, "xtol", 1e-4);
+    p.max_stroke = ldroptest_field_number(L, t, "max_stroke", NAN);
+    p.max_load_factor = ldroptest_field_number(L, t, "max_load_factor", 0.0);
+    p.max_rebound = ldroptest_field_number(L, t, "max_rebound", 0.0);
+    p.max_evaluations = (int)ldroptest_field_number(L, t, "max_evaluations", 300);
+    p.xtol = ldroptest_field_number(L, t, "xtol", 1e-4);
     drop_options_default(&p.options);
     struct pool_factory pool = {c->host->jobs};
     struct batch_runner runner;
@@ -503,7 +505,7 @@ static int carry_out_design(struct campaign *c, int t, int index)
         orifice_result_free(&r);
         return 0;
     }
-    if (!*campaign_field_string(L, t, "label", label, sizeof label))
+    if (!*ldroptest_field_string(L, t, "label", label, sizeof label))
         snprintf(label, sizeof label, "%s, orifice designed (%s)", model_label(p.model), name);
     snprintf(source, sizeof source, "designed:%s", name);
     if (store_source(c->host->store, source, "model", label, err, sizeof err)) {
@@ -556,7 +558,7 @@ int calibrun_carry_out(struct campaign *c)
         int design = lua_toboolean(L, -1);
         lua_pop(L, 1);
         char name[128];
-        int done = already_done(c, design, campaign_field_string(L, t, "name", name, sizeof name));
+        int done = already_done(c, design, ldroptest_field_string(L, t, "name", name, sizeof name));
         if (done < 0)
             return campaign_script_error(c, "calibrate", sqlite3_errmsg(store_db(c->host->store)));
         if (done) {

@@ -27,22 +27,6 @@ void campaign_plan_list(lua_State *L, const char *list)
     lua_remove(L, -2);
 }
 
-const char *campaign_field_string(lua_State *L, int idx, const char *k, char *out, size_t n)
-{
-    lua_getfield(L, idx, k);
-    snprintf(out, n, "%s", lua_isstring(L, -1) ? lua_tostring(L, -1) : "");
-    lua_pop(L, 1);
-    return out;
-}
-
-double campaign_field_number(lua_State *L, int idx, const char *k, double dflt)
-{
-    lua_getfield(L, idx, k);
-    double v = lua_isnumber(L, -1) ? lua_tonumber(L, -1) : dflt;
-    lua_pop(L, 1);
-    return v;
-}
-
 struct lgear *campaign_field_gear(lua_State *L, int idx)
 {
     lua_getfield(L, idx, "gear");
@@ -140,9 +124,9 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         ldroptest_condition(L, -1, &k, err, sizeof err);
         lua_pop(L, 1);
         fprintf(out, "  %4d  %-12s  %-28.28s  %9.3f  %6.3f  %9.4f  %-8s  %s\n", i,
-                campaign_field_string(L, t, "model", model, sizeof model), g->g.name, k.sink_speed,
+                ldroptest_field_string(L, t, "model", model, sizeof model), g->g.name, k.sink_speed,
                 k.lift_ratio, k.release_height, k.tag,
-                campaign_field_string(L, t, "label", label, sizeof label));
+                ldroptest_field_string(L, t, "label", label, sizeof label));
         lua_pop(L, 1);
     }
 
@@ -156,9 +140,9 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         ldroptest_condition(L, -1, &k, err, sizeof err);
         lua_pop(L, 1);
         fprintf(out, "  %-20s %-10s %-28s sink %.3f m/s, lift %.3f, height %.4f m:",
-                campaign_field_string(L, t, "source", source, sizeof source),
-                campaign_field_string(L, t, "kind", kind, sizeof kind),
-                campaign_field_string(L, t, "label", label, sizeof label), k.sink_speed,
+                ldroptest_field_string(L, t, "source", source, sizeof source),
+                ldroptest_field_string(L, t, "kind", kind, sizeof kind),
+                ldroptest_field_string(L, t, "label", label, sizeof label), k.sink_speed,
                 k.lift_ratio, k.release_height);
         lua_getfield(L, t, "figures");
         lua_pushnil(L);
@@ -181,11 +165,11 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         int t = lua_gettop(L);
         char name[256], unit[32], src[128], tag[64];
         fprintf(out, "  %s   (limit %g %s%s%s%s%s)\n",
-                campaign_field_string(L, t, "name", name, sizeof name),
-                campaign_field_number(L, t, "limit", NAN),
-                campaign_field_string(L, t, "unit", unit, sizeof unit),
-                *campaign_field_string(L, t, "source", src, sizeof src) ? ", on " : "", src,
-                *campaign_field_string(L, t, "tag", tag, sizeof tag) ? ", tag " : "", tag);
+                ldroptest_field_string(L, t, "name", name, sizeof name),
+                ldroptest_field_number(L, t, "limit", NAN),
+                ldroptest_field_string(L, t, "unit", unit, sizeof unit),
+                *ldroptest_field_string(L, t, "source", src, sizeof src) ? ", on " : "", src,
+                *ldroptest_field_string(L, t, "tag", tag, sizeof tag) ? ", tag " : "", tag);
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
@@ -196,8 +180,8 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         lua_rawgeti(L, -1, i);
         char name[128], unit[32];
         fprintf(out, "%suser metric %s (%s)\n", i == 1 ? "\n" : "",
-                campaign_field_string(L, -1, "name", name, sizeof name),
-                campaign_field_string(L, -1, "unit", unit, sizeof unit));
+                ldroptest_field_string(L, -1, "name", name, sizeof name),
+                ldroptest_field_string(L, -1, "unit", unit, sizeof unit));
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
@@ -208,8 +192,9 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         lua_rawgeti(L, -1, i);
         char fmt[16], path[1024];
         fprintf(out, "%sreport %s to %s\n", i == 1 ? "\n" : "",
-                campaign_field_string(L, -1, "format", fmt, sizeof fmt),
-                *campaign_field_string(L, -1, "out", path, sizeof path) ? path : "standard output");
+                ldroptest_field_string(L, -1, "format", fmt, sizeof fmt),
+                *ldroptest_field_string(L, -1, "out", path, sizeof path) ? path
+                                                                         : "standard output");
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
@@ -226,12 +211,12 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         lua_pop(L, 1);
         if (design)
             fprintf(out, "%sorifice design %s (%s model)\n", i == 1 ? "\n" : "",
-                    campaign_field_string(L, -1, "name", name, sizeof name),
-                    campaign_field_string(L, -1, "model", model, sizeof model));
+                    ldroptest_field_string(L, -1, "name", name, sizeof name),
+                    ldroptest_field_string(L, -1, "model", model, sizeof model));
         else
             fprintf(out, "%scalibration %s (%s model, %d parameters)\n", i == 1 ? "\n" : "",
-                    campaign_field_string(L, -1, "name", name, sizeof name),
-                    campaign_field_string(L, -1, "model", model, sizeof model), np);
+                    ldroptest_field_string(L, -1, "name", name, sizeof name),
+                    ldroptest_field_string(L, -1, "model", model, sizeof model), np);
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
@@ -241,8 +226,8 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         lua_rawgeti(L, -1, i);
         char kind[32], path[1024];
         fprintf(out, "%splot %s to %s\n", i == 1 ? "\n" : "",
-                campaign_field_string(L, -1, "kind", kind, sizeof kind),
-                campaign_field_string(L, -1, "out", path, sizeof path));
+                ldroptest_field_string(L, -1, "kind", kind, sizeof kind),
+                ldroptest_field_string(L, -1, "out", path, sizeof path));
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
@@ -319,18 +304,18 @@ void campaign_run_verdicts(struct campaign *c, int64_t run_id, const char *sourc
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         int t = lua_gettop(L);
-        campaign_field_string(L, t, "kind", kind, sizeof kind);
-        campaign_field_string(L, t, "source", src, sizeof src);
-        campaign_field_string(L, t, "tag", tag, sizeof tag);
+        ldroptest_field_string(L, t, "kind", kind, sizeof kind);
+        ldroptest_field_string(L, t, "source", src, sizeof src);
+        ldroptest_field_string(L, t, "tag", tag, sizeof tag);
         int applies = strcmp(kind, "error") != 0 && (!*src || strcmp(src, source) == 0) &&
                       (!*tag || strcmp(tag, k->tag) == 0);
         if (applies) {
             double v = criterion_value(
-                c, kind, campaign_field_string(L, t, "quantity", quantity, sizeof quantity), k,
+                c, kind, ldroptest_field_string(L, t, "quantity", quantity, sizeof quantity), k,
                 run_id);
-            int passed = compare_values(v, campaign_field_string(L, t, "op", op, sizeof op),
-                                        campaign_field_number(L, t, "limit", NAN));
-            if (store_put_verdict(c->host->store, (int64_t)campaign_field_number(L, t, "id", 0),
+            int passed = compare_values(v, ldroptest_field_string(L, t, "op", op, sizeof op),
+                                        ldroptest_field_number(L, t, "limit", NAN));
+            if (store_put_verdict(c->host->store, (int64_t)ldroptest_field_number(L, t, "id", 0),
                                   run_id, v, passed, err, sizeof err))
                 luaL_error(L, "%s", err);
         }
@@ -381,10 +366,10 @@ static int put_measured(struct campaign *c)
         if (ldroptest_condition(L, -1, &k, err, sizeof err))
             return campaign_script_error(c, "measured", err);
         lua_pop(L, 1);
-        campaign_field_string(L, t, "source", source, sizeof source);
+        ldroptest_field_string(L, t, "source", source, sizeof source);
         if (store_source(
-                c->host->store, source, campaign_field_string(L, t, "kind", kind, sizeof kind),
-                campaign_field_string(L, t, "label", label, sizeof label), err, sizeof err))
+                c->host->store, source, ldroptest_field_string(L, t, "kind", kind, sizeof kind),
+                ldroptest_field_string(L, t, "label", label, sizeof label), err, sizeof err))
             return campaign_script_error(c, "measured", err);
         campaign_plan_key(key, sizeof key, "measured", source, g, NULL, &k, label, i);
         int64_t run_id;
@@ -437,8 +422,8 @@ int campaign_user_metrics(struct campaign *c, int res, struct campaign_user_metr
     for (int i = 1; i <= nm && !held->failed && um->n < CAMPAIGN_MAX_USER_METRICS; i++) {
         lua_rawgeti(L, -1, i);
         int m = lua_gettop(L), k = um->n;
-        campaign_field_string(L, m, "name", um->names[k], sizeof um->names[k]);
-        campaign_field_string(L, m, "unit", um->units[k], sizeof um->units[k]);
+        ldroptest_field_string(L, m, "name", um->names[k], sizeof um->names[k]);
+        ldroptest_field_string(L, m, "unit", um->units[k], sizeof um->units[k]);
         lua_getfield(L, m, "fn");
         lua_pushvalue(L, res);
         char what[128];
@@ -484,8 +469,8 @@ static int carry_out_run(struct campaign *c, int t, int index)
     if (ldroptest_condition(L, cond, &k, err, sizeof err))
         return campaign_script_error(c, "run", err);
     char model_name[32];
-    campaign_field_string(L, t, "model", model_name, sizeof model_name);
-    campaign_field_string(L, t, "label", label, sizeof label);
+    ldroptest_field_string(L, t, "model", model_name, sizeof model_name);
+    ldroptest_field_string(L, t, "label", label, sizeof label);
     struct lrig *rig = ldroptest_field_rig(L, t);
     campaign_plan_key(key, sizeof key, "run", model_name, g, rig, &k, label, index);
 
@@ -533,8 +518,8 @@ static int carry_out_run(struct campaign *c, int t, int index)
                            .source = model_name,
                            .label = *label ? label : NULL,
                            .result = held,
-                           .rate = campaign_field_number(L, t, "rate", defaults.rate),
-                           .rtol = campaign_field_number(L, t, "rtol", defaults.rtol),
+                           .rate = ldroptest_field_number(L, t, "rate", defaults.rate),
+                           .rtol = ldroptest_field_number(L, t, "rtol", defaults.rtol),
                            .wall_time = wall,
                            .plan_key = key,
                            .tag = *k.tag ? k.tag : NULL,
@@ -570,7 +555,7 @@ static int compare_and_judge(struct campaign *c)
     int n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
-        campaign_field_string(L, -1, "reference", ref, sizeof ref);
+        ldroptest_field_string(L, -1, "reference", ref, sizeof ref);
         lua_getfield(L, -1, "candidates");
         int nc = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
         if (nc == 0 && store_compare_campaign(s, id, ref, NULL, err, sizeof err) < 0)
@@ -591,8 +576,8 @@ static int compare_and_judge(struct campaign *c)
         for (int i = 1; i <= nm; i++) {
             lua_rawgeti(L, -1, i);
             char kind[32];
-            campaign_field_string(L, -1, "kind", kind, sizeof kind);
-            campaign_field_string(L, -1, "source", ref, sizeof ref);
+            ldroptest_field_string(L, -1, "kind", kind, sizeof kind);
+            ldroptest_field_string(L, -1, "source", ref, sizeof ref);
             if (strcmp(kind, "measured") == 0 &&
                 store_compare_campaign(s, id, ref, NULL, err, sizeof err) < 0)
                 return campaign_script_error(c, "compare", err);
@@ -607,14 +592,14 @@ static int compare_and_judge(struct campaign *c)
         lua_rawgeti(L, -1, i);
         int t = lua_gettop(L);
         char kind[32], quantity[128], op[4], src[128], tag[64];
-        if (strcmp(campaign_field_string(L, t, "kind", kind, sizeof kind), "error") == 0) {
-            campaign_field_string(L, t, "quantity", quantity, sizeof quantity);
-            campaign_field_string(L, t, "source", src, sizeof src);
-            campaign_field_string(L, t, "tag", tag, sizeof tag);
-            if (store_error_verdicts(s, id, (int64_t)campaign_field_number(L, t, "id", 0),
+        if (strcmp(ldroptest_field_string(L, t, "kind", kind, sizeof kind), "error") == 0) {
+            ldroptest_field_string(L, t, "quantity", quantity, sizeof quantity);
+            ldroptest_field_string(L, t, "source", src, sizeof src);
+            ldroptest_field_string(L, t, "tag", tag, sizeof tag);
+            if (store_error_verdicts(s, id, (int64_t)ldroptest_field_number(L, t, "id", 0),
                                      quantity + strlen("error:"),
-                                     campaign_field_string(L, t, "op", op, sizeof op),
-                                     campaign_field_number(L, t, "limit", NAN), *src ? src : NULL,
+                                     ldroptest_field_string(L, t, "op", op, sizeof op),
+                                     ldroptest_field_number(L, t, "limit", NAN), *src ? src : NULL,
                                      *tag ? tag : NULL, err, sizeof err) < 0)
                 return campaign_script_error(c, "criterion", err);
         }
@@ -633,12 +618,12 @@ static int write_reports(struct campaign *c)
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         int t = lua_gettop(L);
-        struct report_options o = {c->name, campaign_field_number(L, t, "sink", NAN), NULL,
+        struct report_options o = {c->name, ldroptest_field_number(L, t, "sink", NAN), NULL,
                                    REPORT_MD};
-        report_format_parse(campaign_field_string(L, t, "format", fmt, sizeof fmt), &o.format);
-        if (*campaign_field_string(L, t, "reference", ref, sizeof ref)) o.reference = ref;
+        report_format_parse(ldroptest_field_string(L, t, "format", fmt, sizeof fmt), &o.format);
+        if (*ldroptest_field_string(L, t, "reference", ref, sizeof ref)) o.reference = ref;
         const char *target = NULL;
-        if (*campaign_field_string(L, t, "out", out_rel, sizeof out_rel)) {
+        if (*ldroptest_field_string(L, t, "out", out_rel, sizeof out_rel)) {
             if (host_path(c->host, out_rel, path, sizeof path))
                 return campaign_script_error(c, "report", path);
             target = path;
@@ -669,19 +654,19 @@ static int write_plots(struct campaign *c)
         lua_rawgeti(L, -1, i);
         int t = lua_gettop(L);
         struct plot_request rq = {.campaign_id = c->host->campaign_id,
-                                  .sink = campaign_field_number(L, t, "sink", NAN),
-                                  .lift = campaign_field_number(L, t, "lift", NAN)};
-        plot_kind_parse(campaign_field_string(L, t, "kind", kind, sizeof kind), &rq.kind);
-        if (*campaign_field_string(L, t, "metric", metric, sizeof metric)) rq.metric = metric;
-        if (*campaign_field_string(L, t, "x", x, sizeof x)) rq.x = x;
-        if (*campaign_field_string(L, t, "title", title, sizeof title)) rq.title = title;
-        if (*campaign_field_string(L, t, "channels", channels, sizeof channels)) {
+                                  .sink = ldroptest_field_number(L, t, "sink", NAN),
+                                  .lift = ldroptest_field_number(L, t, "lift", NAN)};
+        plot_kind_parse(ldroptest_field_string(L, t, "kind", kind, sizeof kind), &rq.kind);
+        if (*ldroptest_field_string(L, t, "metric", metric, sizeof metric)) rq.metric = metric;
+        if (*ldroptest_field_string(L, t, "x", x, sizeof x)) rq.x = x;
+        if (*ldroptest_field_string(L, t, "title", title, sizeof title)) rq.title = title;
+        if (*ldroptest_field_string(L, t, "channels", channels, sizeof channels)) {
             for (char *tok = strtok(channels, ","); tok && rq.nchannels < PLOT_MAX_CHANNELS;
                  tok = strtok(NULL, ","))
                 names[rq.nchannels++] = tok;
             rq.channels = names;
         }
-        if (host_path(c->host, campaign_field_string(L, t, "out", out_rel, sizeof out_rel), path,
+        if (host_path(c->host, ldroptest_field_string(L, t, "out", out_rel, sizeof out_rel), path,
                       sizeof path))
             return campaign_script_error(c, "plot", path);
         outfile_make_parents(path);
@@ -773,11 +758,11 @@ static int execute(struct campaign *c)
         char name[256], quantity[128], op[4], unit[32];
         int64_t id;
         if (store_put_criterion(c->host->store, c->host->campaign_id,
-                                campaign_field_string(L, t, "name", name, sizeof name),
-                                campaign_field_string(L, t, "quantity", quantity, sizeof quantity),
-                                campaign_field_string(L, t, "op", op, sizeof op),
-                                campaign_field_number(L, t, "limit", NAN),
-                                campaign_field_string(L, t, "unit", unit, sizeof unit), &id, err,
+                                ldroptest_field_string(L, t, "name", name, sizeof name),
+                                ldroptest_field_string(L, t, "quantity", quantity, sizeof quantity),
+                                ldroptest_field_string(L, t, "op", op, sizeof op),
+                                ldroptest_field_number(L, t, "limit", NAN),
+                                ldroptest_field_string(L, t, "unit", unit, sizeof unit), &id, err,
                                 sizeof err))
             return campaign_script_error(c, "criterion", err), CAMPAIGN_SCRIPT_ERROR;
         lua_pushinteger(L, id);

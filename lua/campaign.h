@@ -46,10 +46,6 @@ void campaign_print_plan(struct campaign *c, FILE *out);
 /* Pushes plan[list]. */
 void campaign_plan_list(lua_State *L, const char *list);
 
-/* A string or number field of the table at idx ("" or dflt when it is not one). */
-const char *campaign_field_string(lua_State *L, int idx, const char *k, char *out, size_t n);
-double campaign_field_number(lua_State *L, int idx, const char *k, double dflt);
-
 /* Records a script error (what: message) in c->message; returns -1. */
 int campaign_script_error(struct campaign *c, const char *what, const char *msg);
 

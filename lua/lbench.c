@@ -185,11 +185,8 @@ int lbench_spec(lua_State *L, int idx, struct lbench_spec *s, char *err, size_t 
     if (!lua_istable(L, idx))
         return fields_fail(&rd, "expected a table {driver = 'sim' | 'replay', ...}");
     if (fields_check_keys(&rd, idx, "", known)) return -1;
-    lua_getfield(L, idx, "driver");
-    snprintf(s->driver, sizeof s->driver, "%s", lua_isstring(L, -1) ? lua_tostring(L, -1) : "");
-    lua_getfield(L, idx, "name");
-    snprintf(s->name, sizeof s->name, "%s", lua_isstring(L, -1) ? lua_tostring(L, -1) : "");
-    lua_pop(L, 2);
+    ldroptest_field_string(L, idx, "driver", s->driver, sizeof s->driver);
+    ldroptest_field_string(L, idx, "name", s->name, sizeof s->name);
     if (fields_number(&rd, idx, "", "timeout", "s", 0, 60.0, &s->timeout)) return -1;
     if (!(s->timeout > 0.0))
         return fields_fail(&rd, "timeout = %g s: expected a wait above 0 s", s->timeout);
@@ -382,14 +379,6 @@ static int b_arm(lua_State *L)
     return outcome(L, bench_arm(b, rate, duration, err, sizeof err), err, 0, 0);
 }
 
-static double setup_field(lua_State *L, int idx, const char *k)
-{
-    lua_getfield(L, idx, k);
-    double v = lua_isnumber(L, -1) ? lua_tonumber(L, -1) : 0.0;
-    lua_pop(L, 1);
-    return v;
-}
-
 void lbench_push_record(lua_State *L, struct bench_record *r)
 {
     struct lrecord *ud = lua_newuserdatauv(L, sizeof *ud, 0);
@@ -407,14 +396,14 @@ static int b_capture(lua_State *L)
     struct bench *b = lbench_check(L, 1);
     luaL_checktype(L, 2, LUA_TTABLE);
     struct bench_setup plan = {
-        .drop_mass = setup_field(L, 2, "drop_mass"),
-        .unsprung_mass = setup_field(L, 2, "unsprung_mass"),
-        .piston_area = setup_field(L, 2, "piston_area"),
-        .sink_speed = setup_field(L, 2, "sink_speed"),
-        .lift_ratio = setup_field(L, 2, "lift_ratio"),
-        .attitude = setup_field(L, 2, "attitude"),
-        .horizontal_speed = setup_field(L, 2, "horizontal_speed"),
-        .tire_radius = setup_field(L, 2, "tire_radius"),
+        .drop_mass = ldroptest_field_number(L, 2, "drop_mass", 0.0),
+        .unsprung_mass = ldroptest_field_number(L, 2, "unsprung_mass", 0.0),
+        .piston_area = ldroptest_field_number(L, 2, "piston_area", 0.0),
+        .sink_speed = ldroptest_field_number(L, 2, "sink_speed", 0.0),
+        .lift_ratio = ldroptest_field_number(L, 2, "lift_ratio", 0.0),
+        .attitude = ldroptest_field_number(L, 2, "attitude", 0.0),
+        .horizontal_speed = ldroptest_field_number(L, 2, "horizontal_speed", 0.0),
+        .tire_radius = ldroptest_field_number(L, 2, "tire_radius", 0.0),
     };
     struct bench_record r;
     char err[512] = "";

@@ -297,12 +297,20 @@ static int gear_tostring(lua_State *L)
 
 /* ---- conditions and options ------------------------------------------------------------ */
 
-static double field_number(lua_State *L, int idx, const char *k, double dflt)
+double ldroptest_field_number(lua_State *L, int idx, const char *k, double dflt)
 {
     lua_getfield(L, idx, k);
     double v = lua_isnumber(L, -1) ? lua_tonumber(L, -1) : dflt;
     lua_pop(L, 1);
     return v;
+}
+
+const char *ldroptest_field_string(lua_State *L, int idx, const char *k, char *out, size_t n)
+{
+    lua_getfield(L, idx, k);
+    snprintf(out, n, "%s", lua_isstring(L, -1) ? lua_tostring(L, -1) : "");
+    lua_pop(L, 1);
+    return out;
 }
 
 int ldroptest_condition(lua_State *L, int idx, struct lcondition *c, char *err, size_t errlen)
@@ -312,15 +320,13 @@ int ldroptest_condition(lua_State *L, int idx, struct lcondition *c, char *err, 
         snprintf(err, errlen, "expected a droptest.condition, got a %s", luaL_typename(L, idx));
         return -1;
     }
-    c->sink_speed = field_number(L, idx, "sink_speed", NAN);
-    c->lift_ratio = field_number(L, idx, "lift_ratio", 1.0);
-    c->release_height = field_number(L, idx, "release_height", 0.0);
-    c->drop_mass = field_number(L, idx, "drop_mass", 0.0);
-    c->attitude = field_number(L, idx, "attitude", 0.0);
-    c->horizontal_speed = field_number(L, idx, "horizontal_speed", 0.0);
-    lua_getfield(L, idx, "tag");
-    snprintf(c->tag, sizeof c->tag, "%s", lua_isstring(L, -1) ? lua_tostring(L, -1) : "");
-    lua_pop(L, 1);
+    c->sink_speed = ldroptest_field_number(L, idx, "sink_speed", NAN);
+    c->lift_ratio = ldroptest_field_number(L, idx, "lift_ratio", 1.0);
+    c->release_height = ldroptest_field_number(L, idx, "release_height", 0.0);
+    c->drop_mass = ldroptest_field_number(L, idx, "drop_mass", 0.0);
+    c->attitude = ldroptest_field_number(L, idx, "attitude", 0.0);
+    c->horizontal_speed = ldroptest_field_number(L, idx, "horizontal_speed", 0.0);
+    ldroptest_field_string(L, idx, "tag", c->tag, sizeof c->tag);
     if (!isfinite(c->sink_speed)) {
         snprintf(err, errlen, "condition without a sink_speed");
         return -1;
@@ -360,9 +366,9 @@ int ldroptest_options(lua_State *L, int idx, struct drop_options *o, struct lift
 {
     idx = lua_absindex(L, idx);
     drop_options_default(o);
-    o->rtol = field_number(L, idx, "rtol", o->rtol);
-    o->duration = field_number(L, idx, "duration", o->duration);
-    o->rate = field_number(L, idx, "rate", o->rate);
+    o->rtol = ldroptest_field_number(L, idx, "rtol", o->rtol);
+    o->duration = ldroptest_field_number(L, idx, "duration", o->duration);
+    o->rate = ldroptest_field_number(L, idx, "rate", o->rate);
     if (!(o->rtol >= 1e-12 && o->rtol <= 1e-2)) {
         snprintf(err, errlen, "rtol = %g: expected 1e-12 to 1e-2", o->rtol);
         return -1;

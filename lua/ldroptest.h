@@ -51,6 +51,10 @@ struct lcondition {
     char tag[64];
 };
 
+/* A number or string field of the table at idx: dflt, or "" into out, when it is not one. */
+double ldroptest_field_number(lua_State *L, int idx, const char *k, double dflt);
+const char *ldroptest_field_string(lua_State *L, int idx, const char *k, char *out, size_t n);
+
 /* Reads a condition table; returns 0, or -1 with the reason in err. */
 int ldroptest_condition(lua_State *L, int idx, struct lcondition *c, char *err, size_t errlen);
 
