@@ -214,7 +214,7 @@ struct bench {
     struct bench_info info;
     double timeout;
     volatile sig_atomic_t *stop;
-    int pressurised, raised, armed, released, closed;
+    int pressurised, raised, armed, released;
     double mass;             /* kg, last weighed; NAN before, and after a ballast change */
     double height, pressure; /* m and Pa, the last readings; NAN before */
     struct bench_log_entry *log;

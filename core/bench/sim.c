@@ -20,14 +20,13 @@ struct sim {
     double clock; /* s */
     double ballast;
     double gain[BENCH_NMEASURED], offset[BENCH_NMEASURED];
-    int zeroed, zero_point;
     double p_set, t_set; /* the actuators' air when it was set, and when */
     int vented;
     double height; /* m, the body's true height above contact; 0: down */
-    int locked;
     double rate, duration;
-    int armed, released, drops, stuck_left, dropout_left;
-    double release_time, lock_delay;
+    int stuck_left, dropout_left;
+    double lock_delay;
+    /* the sequence (raised, armed, released) is the layer's to keep and check */
 };
 
 /* ---- one seeded generator: splitmix64, and normal draws by Box-Muller ----------------------- */
@@ -195,7 +194,6 @@ static int sim_zero_point(void *self, double timeout, char *err, size_t errlen)
     }
     s->clock += 10.0;
     s->offset[BENCH_DISPLACEMENT] = s->offset[BENCH_STROKE] = 0.0;
-    s->zero_point = 1;
     return 0;
 }
 
@@ -211,7 +209,6 @@ static int sim_raise(void *self, double height, double timeout, char *err, size_
     }
     s->clock += travel + 5.0;
     s->height = fmax(height + s->p.height_error * normal(s), 1e-3);
-    s->locked = 1;
     return 0;
 }
 
@@ -235,7 +232,6 @@ static int sim_zero(void *self, char *err, size_t errlen)
     int zeroed[] = {BENCH_FORCE, BENCH_DRAG, BENCH_LIFT, BENCH_ACCEL, BENCH_AXLE_ACCEL};
     for (size_t i = 0; i < sizeof zeroed / sizeof *zeroed; i++)
         s->offset[zeroed[i]] = 0.0;
-    s->zeroed = 1;
     return 0;
 }
 
@@ -267,7 +263,6 @@ static int sim_arm(void *self, double rate, double duration, char *err, size_t e
     s->clock += 1.0;
     s->rate = rate;
     s->duration = duration;
-    s->armed = 1;
     return 0;
 }
 
@@ -281,10 +276,7 @@ static int sim_release(void *self, double timeout, char *err, size_t errlen)
                  timeout);
         return BENCH_TIMEOUT;
     }
-    s->release_time = s->clock;
     s->lock_delay = fmax(s->p.lock_delay + s->p.lock_jitter * normal(s), 0.0);
-    s->locked = 0;
-    s->released = 1;
     return 0;
 }
 
@@ -312,7 +304,6 @@ static int sim_capture(void *self, struct bench_record *rec, double timeout,
 {
     (void)stop; /* the virtual rig does not wait in real time */
     struct sim *s = self;
-    s->released = s->armed = 0;
     if (s->duration > timeout) {
         snprintf(err, errlen, "the acquisition's %g s exceed the timeout, %g s", s->duration,
                  timeout);
@@ -353,7 +344,6 @@ static int sim_capture(void *self, struct bench_record *rec, double timeout,
     rig_free(&r);
     s->clock += s->duration;
     s->height = 0.0;
-    s->drops++;
     if (rc) {
         snprintf(err, errlen, "the virtual rig's drop failed: %s", truth.message);
         drop_result_free(&truth);
@@ -432,7 +422,6 @@ static int sim_safe(void *self, char *err, size_t errlen)
     s->vented = 1;
     s->p_set = 0.0;
     s->height = 0.0;
-    s->locked = s->armed = s->released = 0;
     return 0;
 }
 

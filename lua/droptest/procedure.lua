@@ -24,12 +24,6 @@ P.hold = 10         -- s, the lift pressure's hold in the systems' check
 
 local function pct(x) return string.format("%.2f %%", 100 * x) end
 
--- A bench call's failure as a failed step: bench methods return nil, message, kind.
-local function bench_ok(v, err)
-  if v == nil then return nil, err end
-  return v
-end
-
 -- Check the filling parameters of the test article: the strut's air charge.
 function P.check_filling(T)
   local p, err = T.bench:read_filling()
@@ -44,12 +38,12 @@ end
 -- Weigh the drop body; adjust the ballast to the equivalent mass.
 function P.weigh(T)
   local b, target = T.bench, T.setup.drop_mass
-  local m, err = bench_ok(b:weigh())
+  local m, err = b:weigh()
   if not m then return "failed", err end
   if math.abs(m - target) > T.tolerances.mass * target then
     local ok, e2 = b:set_ballast(target - m)
     if not ok then return "failed", e2 end
-    m, err = bench_ok(b:weigh())
+    m, err = b:weigh()
     if not m then return "failed", err end
   end
   local e = math.abs(m - target) / target
@@ -65,7 +59,7 @@ function P.pressurise(T)
   end
   local ok, err = T.bench:set_pressure(T.pressure)
   if not ok then return "failed", err end
-  local p, e2 = bench_ok(T.bench:pressure())
+  local p, e2 = T.bench:pressure()
   if not p then return "failed", e2 end
   return "ok", string.format("lift actuators at %.1f kPa for %.1f kPa (Eq. 16)", p * 1e-3,
                              T.pressure * 1e-3), p, T.pressure, "Pa"
@@ -117,7 +111,7 @@ function P.low_drop(T)
   end
   local ok, err = T.bench:raise(P.low_height)
   if not ok then return "failed", err end
-  local h, e2 = bench_ok(T.bench:height())
+  local h, e2 = T.bench:height()
   if not h then return "failed", e2 end
   if math.abs(h - P.low_height) > T.tolerances.low_height then
     return "failed", string.format("low-height drop at %.1f mm: expected 100 +- 20 mm", h * 1e3),
@@ -141,11 +135,11 @@ function P.confirm(T)
   local b = T.bench
   local ok, err = b:check_sensors()
   if not ok then return "failed", err end
-  local p0, e0 = bench_ok(b:pressure())
+  local p0, e0 = b:pressure()
   if not p0 then return "failed", e0 end
   ok, err = b:hold(P.hold)
   if not ok then return "failed", err end
-  local p1, e1 = bench_ok(b:pressure())
+  local p1, e1 = b:pressure()
   if not p1 then return "failed", e1 end
   if not (T.pressure > 0) then return "ok", "sensors pass their self-test; no lift to hold" end
   local loss = (p0 - p1) / T.pressure
@@ -160,7 +154,7 @@ end
 
 -- Record the system's operating conditions (the readings go to the log).
 function P.record_conditions(T)
-  local p = bench_ok(T.bench:pressure())
+  local p = T.bench:pressure()
   return "ok", string.format("sink speed %.3f m/s, lift ratio %.2f, release height %.4f m, "
                              .. "lift pressure %s, drop mass %.1f kg", T.condition.sink_speed,
                              T.condition.lift_ratio, T.release_height,
@@ -175,7 +169,7 @@ function P.raise(T, height)
   for _ = 1, 3 do
     local ok, e = b:raise(height)
     if not ok then return "failed", e end
-    h, err = bench_ok(b:height())
+    h, err = b:height()
     if not h then return "failed", err end
     if math.abs(h - height) <= tol * height then
       return "ok", string.format("raised to %.4f m for %.4f m", h, height),
