@@ -118,6 +118,17 @@ static void analyse(struct bench_record *rec, struct metrics *m)
     if (bench_analyse(rec, m, err, sizeof err)) fail_msg("%s", err);
 }
 
+/* One drop from h on a fresh virtual rig of parameters p, closed again: its record (which the
+ * caller frees) and, when m is given, its metrics. */
+static void drop_on(const struct fixture *f, const struct bench_sim_params *p, double h,
+                    double sink_speed, struct bench_record *rec, struct metrics *m)
+{
+    struct bench *b = open_sim(f, p);
+    drop(b, f, h, sink_speed, rec);
+    bench_close(b);
+    if (m) analyse(rec, m);
+}
+
 /* The limit of a perfect bench: what it measures is the rig model's run from the same height
  * with the same air, within what sampling at 2 kHz and the force threshold of contact cost
  * (0.5 %; the energies by the trapezoidal rule on the samples). */
@@ -126,12 +137,10 @@ static void perfect_bench_measures_the_rig_model(void **state)
     struct fixture *f = *state;
     struct bench_sim_params p;
     perfect(&p);
-    struct bench *b = open_sim(f, &p);
     double h = 25.0 / (2.0 * DROP_G);
     struct bench_record rec;
-    drop(b, f, h, 5.0, &rec);
     struct metrics bm;
-    analyse(&rec, &bm);
+    drop_on(f, &p, h, 5.0, &rec, &bm);
 
     struct rig r;
     rig_copy(&r, &f->r);
@@ -153,7 +162,6 @@ static void perfect_bench_measures_the_rig_model(void **state)
     drop_result_free(&model);
     rig_free(&r);
     bench_record_free(&rec);
-    bench_close(b);
 }
 
 /* Free fall: from h the sink speed at contact is sqrt(2 g h), guide friction aside; with the
@@ -165,16 +173,13 @@ static void free_fall_gives_the_sink_speed(void **state)
     bench_sim_defaults(&p);
     p.guide_friction = 0.0;
     p.height_error = 0.0;
-    struct bench *b = open_sim(f, &p);
     double h = 1.5;
     struct bench_record rec;
-    drop(b, f, h, sqrt(2.0 * DROP_G * h), &rec);
     struct metrics m;
-    analyse(&rec, &m);
+    drop_on(f, &p, h, sqrt(2.0 * DROP_G * h), &rec, &m);
     assert_rel(m.v[METRIC_SINK_SPEED_CONTACT], sqrt(2.0 * DROP_G * h), 5e-3);
     assert_true(m.v[METRIC_SINK_SPEED_DEVIATION] < 5e-3);
     bench_record_free(&rec);
-    bench_close(b);
 }
 
 /* With the lift equal to the weight the ground's work along the CG travel is the impact
@@ -187,16 +192,13 @@ static void energy_and_force_checks_hold_on_a_sound_bench(void **state)
     struct fixture *f = *state;
     struct bench_sim_params p;
     bench_sim_defaults(&p);
-    struct bench *b = open_sim(f, &p);
     struct bench_record rec;
-    drop(b, f, 25.0 / (2.0 * DROP_G), 5.0, &rec);
     struct metrics m;
-    analyse(&rec, &m);
+    drop_on(f, &p, 25.0 / (2.0 * DROP_G), 5.0, &rec, &m);
     assert_true(m.v[METRIC_ENERGY_DEVIATION] < 0.03);
     assert_true(m.v[METRIC_FORCE_DEVIATION] < 0.01);
     assert_rel(m.v[METRIC_LIFT_FROM_ENERGY], f->weight, 0.06);
     bench_record_free(&rec);
-    bench_close(b);
 }
 
 /* One drop at 5 m/s on a bench with the platform's and the pressure transducer's gains off
@@ -208,12 +210,9 @@ static void drop_miscalibrated(const struct fixture *f, double force_gain, doubl
     bench_sim_defaults(&p);
     p.force_gain = force_gain;
     p.pressure_gain = pressure_gain;
-    struct bench *b = open_sim(f, &p);
     struct bench_record rec;
-    drop(b, f, 25.0 / (2.0 * DROP_G), 5.0, &rec);
-    analyse(&rec, m);
+    drop_on(f, &p, 25.0 / (2.0 * DROP_G), 5.0, &rec, m);
     bench_record_free(&rec);
-    bench_close(b);
 }
 
 /* A platform calibrated 5 % high shows as a force-check error of 0.05 / 1.05, within what
@@ -289,16 +288,10 @@ static void a_seed_reproduces_a_session(void **state)
     struct bench_sim_params p;
     bench_sim_defaults(&p);
     struct bench_record a, b2, c;
-    struct bench *b = open_sim(f, &p);
-    drop(b, f, 1.0, 4.43, &a);
-    bench_close(b);
-    b = open_sim(f, &p);
-    drop(b, f, 1.0, 4.43, &b2);
-    bench_close(b);
+    drop_on(f, &p, 1.0, 4.43, &a, NULL);
+    drop_on(f, &p, 1.0, 4.43, &b2, NULL);
     p.seed = 2;
-    b = open_sim(f, &p);
-    drop(b, f, 1.0, 4.43, &c);
-    bench_close(b);
+    drop_on(f, &p, 1.0, 4.43, &c, NULL);
     assert_int_equal(a.h.n, b2.h.n);
     assert_memory_equal(a.h.data, b2.h.data, a.h.n * BENCH_NCH * sizeof *a.h.data);
     assert_true(memcmp(a.h.data, c.h.data, a.h.n * BENCH_NCH * sizeof *a.h.data) != 0);
@@ -313,17 +306,15 @@ static void sim_to_file_to_replay_is_identical(void **state)
     struct fixture *f = *state;
     struct bench_sim_params p;
     bench_sim_defaults(&p);
-    struct bench *b = open_sim(f, &p);
     struct bench_record rec;
-    drop(b, f, 1.274, 5.0, &rec);
-    bench_close(b);
     struct metrics live;
-    analyse(&rec, &live);
+    drop_on(f, &p, 1.274, 5.0, &rec, &live);
     char err[512], path[] = DROPTEST_BINARY_DIR "/replay_test.csv";
     if (bench_record_write(&rec, path, err, sizeof err)) fail_msg("%s", err);
 
     const struct bench_driver *d;
     void *self;
+    struct bench *b;
     if (bench_replay_new(path, &d, &self, err, sizeof err)) fail_msg("%s", err);
     assert_int_equal(bench_open(&b, d, self, 600.0, NULL), 0);
     assert_int_equal(bench_raise(b, 1.5, err, sizeof err), BENCH_FAULT); /* not as recorded */
@@ -417,12 +408,9 @@ static void replay_reads_a_foreign_record(void **state)
     struct fixture *f = *state;
     struct bench_sim_params p;
     bench_sim_defaults(&p);
-    struct bench *b = open_sim(f, &p);
     struct bench_record rec;
-    drop(b, f, 1.274, 5.0, &rec);
-    bench_close(b);
     struct metrics live;
-    analyse(&rec, &live); /* derives the strut force column */
+    drop_on(f, &p, 1.274, 5.0, &rec, &live); /* the analysis derives the strut force column */
     char err[512], path[] = DROPTEST_BINARY_DIR "/replay_foreign.csv";
     FILE *out = fopen(path, "w");
     const struct bench_setup *s = &rec.setup;
