@@ -559,7 +559,13 @@ static int r_write(lua_State *L)
     if (host_path(host_of(L), luaL_checkstring(L, 2), path, sizeof path))
         return luaL_argerror(L, 2, path);
     outfile_make_parents(path);
-    if (bench_record_write(&r->r, path, err, sizeof err)) {
+    struct outfile out;
+    int rc = outfile_open(&out, path, err, sizeof err);
+    if (rc == 0) {
+        bench_record_print(&r->r, out.f);
+        rc = outfile_close(&out, 1, err, sizeof err); /* a write error fails the close */
+    }
+    if (rc) {
         luaL_pushfail(L);
         lua_pushstring(L, err);
         return 2;

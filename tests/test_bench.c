@@ -19,6 +19,7 @@
 
 #include "bench.h"
 #include "gearfile.h"
+#include "outfile.h"
 #include "rigfile.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
@@ -310,7 +311,10 @@ static void sim_to_file_to_replay_is_identical(void **state)
     struct metrics live;
     drop_on(f, &p, 1.274, 5.0, &rec, &live);
     char err[512], path[] = DROPTEST_BINARY_DIR "/replay_test.csv";
-    if (bench_record_write(&rec, path, err, sizeof err)) fail_msg("%s", err);
+    struct outfile out;
+    if (outfile_open(&out, path, err, sizeof err)) fail_msg("%s", err);
+    bench_record_print(&rec, out.f);
+    if (outfile_close(&out, 1, err, sizeof err)) fail_msg("%s", err);
 
     const struct bench_driver *d;
     void *self;

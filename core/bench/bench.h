@@ -98,9 +98,10 @@ void bench_record_free(struct bench_record *r);
  * first. Returns 0, or -1 with the reason in err (no contact in the record, too few samples). */
 int bench_analyse(struct bench_record *r, struct metrics *m, char *err, size_t errlen);
 
-/* Writes a record as the CSV file replay reads (docs/bench.md), SI values to 17 digits so
- * that it reads back exactly. Returns 0, or -1 with err naming the file. */
-int bench_record_write(const struct bench_record *r, const char *path, char *err, size_t errlen);
+/* Prints a record as the CSV file replay reads (docs/bench.md), SI values to 17 digits so
+ * that it reads back exactly. The caller checks f for write errors; the host writes the file
+ * whole or not at all, as its other files (lua/outfile.h). */
+void bench_record_print(const struct bench_record *r, FILE *f);
 
 /* Reads a record from a CSV file (units in its header converted to SI). Returns 0, or -1 with
  * err naming the file and line. */
@@ -234,7 +235,7 @@ int bench_sim_new(const struct gear *g, const struct rig *r, const struct bench_
                   const char *name, const struct bench_driver **d, void **self, char *err,
                   size_t errlen);
 
-/* A replay of the recorded drop in a CSV file (bench_record_write's format). Returns 0 and
+/* A replay of the recorded drop in a CSV file (bench_record_print's format). Returns 0 and
  * the driver and its instance, or -1 with err naming the file and line. */
 int bench_replay_new(const char *path, const struct bench_driver **d, void **self, char *err,
                      size_t errlen);

@@ -57,15 +57,8 @@ static const struct {
 #define NSETUP       (sizeof setup_keys / sizeof *setup_keys)
 #define RECORD_MAGIC "# droptest bench record 1"
 
-int bench_record_write(const struct bench_record *r, const char *path, char *err, size_t errlen)
+void bench_record_print(const struct bench_record *r, FILE *f)
 {
-    char tmp[1100];
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    FILE *f = fopen(tmp, "w");
-    if (!f) {
-        snprintf(err, errlen, "%s: %s", tmp, strerror(errno));
-        return -1;
-    }
     fprintf(f, "%s\n# rate = %.17g Hz\n", RECORD_MAGIC, r->rate);
     for (size_t k = 0; k < NSETUP; k++)
         fprintf(f, "# %s = %.17g %s\n", setup_keys[k].key,
@@ -80,13 +73,6 @@ int bench_record_write(const struct bench_record *r, const char *path, char *err
         for (int c = 0; c < BENCH_NMEASURED; c++)
             fprintf(f, "%.17g%c", r->h.data[i * BENCH_NCH + (size_t)c],
                     c + 1 < BENCH_NMEASURED ? ',' : '\n');
-    int bad = ferror(f);
-    if (fclose(f) || bad || rename(tmp, path)) {
-        snprintf(err, errlen, "%s: %s", path, strerror(errno ? errno : EIO));
-        remove(tmp);
-        return -1;
-    }
-    return 0;
 }
 
 /* "value unit" into SI by the unit expected; returns 0, or -1 with err at file:line. */
