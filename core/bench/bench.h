@@ -33,7 +33,9 @@ enum {
     BENCH_STOPPED = -4, /* an interrupt (Ctrl-C) ended a wait */
 };
 
-/* The channels a bench measures, in a record's column order, and the one derived from them. */
+/* The channels a bench measures, in a record's column order, and the one derived from them.
+ * Those between time and attitude are channels the rig model records too (the virtual rig
+ * reads them off its truth). */
 enum bench_channel {
     BENCH_TIME,         /* s, from the release */
     BENCH_DISPLACEMENT, /* m, basket (CG) displacement, down, zero at the zero point */

@@ -365,7 +365,6 @@ static int sim_capture(void *self, struct bench_record *rec, double timeout,
     }
     const struct drop_history *th = &truth.history;
     size_t tn = th->n;
-    double row[DROP_NCHANNELS];
     for (size_t i = 0; i < fine; i++) {
         /* the truth at the record's time less the lock's delay, linear between its samples */
         double tau = (double)i / fs, tt = tau - s->lock_delay, at = tt > 0.0 ? tt * fs : 0.0;
@@ -373,22 +372,16 @@ static int sim_capture(void *self, struct bench_record *rec, double timeout,
         double w = at - (double)k;
         if (k + 1 >= tn) k = tn - 1, w = 0.0;
         const double *r0 = th->data + k * (size_t)th->nch, *r1 = w > 0.0 ? r0 + th->nch : r0;
-        for (int c = 0; c < th->nch; c++)
-            row[c] = r0[c] + w * (r1[c] - r0[c]);
         double *out = x + i * BENCH_NMEASURED;
         out[BENCH_TIME] = tau;
-        out[BENCH_DISPLACEMENT] = row[DROP_CH_CG_DISPLACEMENT];
-        out[BENCH_STROKE] = row[DROP_CH_STROKE];
-        out[BENCH_FORCE] = row[DROP_CH_TIRE_FORCE];
-        out[BENCH_DRAG] = row[DROP_CH_DRAG_FORCE];
-        out[BENCH_LIFT] = row[DROP_CH_LIFT];
-        out[BENCH_PRESSURE] = row[DROP_CH_ACTUATOR_PRESSURE];
-        out[BENCH_WHEEL] = row[DROP_CH_WHEEL_SPEED];
-        out[BENCH_ACCEL] = tt <= 0.0 ? 0.0 : row[DROP_CH_CG_ACCELERATION]; /* held by the lock */
-        out[BENCH_AXLE_ACCEL] = tt <= 0.0 ? 0.0 : row[DROP_CH_AXLE_ACCELERATION];
+        for (int c = BENCH_TIME + 1; c < BENCH_ATTITUDE; c++) { /* the rig model's channels */
+            int d = bench_channel_map[c];
+            out[c] = r0[d] + w * (r1[d] - r0[d]);
+        }
+        if (tt <= 0.0) out[BENCH_ACCEL] = out[BENCH_AXLE_ACCEL] = 0.0; /* held by the lock */
         /* the pitch an unbalanced lift gives the basket on its guides */
         out[BENCH_ATTITUDE] = s->p.attitude + s->p.pitch_compliance * s->p.imbalance *
-                                                  row[DROP_CH_LIFT] * s->p.actuator_arm;
+                                                  out[BENCH_LIFT] * s->p.actuator_arm;
     }
     drop_result_free(&truth);
     for (int ch = 1; ch < BENCH_NMEASURED && fc > 0.0; ch++)
