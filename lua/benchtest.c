@@ -87,8 +87,8 @@ static int l_step(lua_State *L)
     return 0;
 }
 
-/* T:drop(record, {label, low, height, sink_speed}): the drop analysed and stored as a run of
- * the bench's source; returns its run id and metrics, or nil and why it could not be read. */
+/* T:drop(record, {label, low}): the drop analysed and stored as a run of the bench's source;
+ * returns its run id and metrics, or nil and why it could not be read. */
 static int l_drop(lua_State *L)
 {
     struct btest *t = test_of(L);
@@ -112,11 +112,12 @@ static int l_drop(lua_State *L)
     memcpy(r.history.data, rec->h.data, rec->h.n * BENCH_NCH * sizeof *r.history.data);
     if (r.failed) r.history.n = 0;
 
-    /* the low-height drop is a condition of its own: its height and its free fall's speed */
+    /* the low-height drop is a condition of its own: its height and its free fall's speed, as
+     * the record's setup has them */
     struct lcondition k = t->k;
     if (low) {
-        k.release_height = ldroptest_field_number(L, 2, "height", NAN);
-        k.sink_speed = ldroptest_field_number(L, 2, "sink_speed", NAN);
+        k.release_height = rec->setup.release_height;
+        k.sink_speed = rec->setup.sink_speed;
         snprintf(k.tag, sizeof k.tag, "low-height");
     }
     struct metrics m = r.metrics;

@@ -75,24 +75,20 @@ end
 -- Returns the step's outcome with the run id and the drop's metrics.
 function P.drop_from(T, h, label, low)
   local b = T.bench
-  for _, call in ipairs {
-    function() return b:zero() end,
-    function() return b:arm { rate = T.rate, duration = math.sqrt(2 * h / T.g) + T.impact } end,
-    function() return b:release() end,
-  } do
-    local ok, err = call()
-    if not ok then return "failed", err end
-  end
+  local ok, err = b:zero()
+  if ok then ok, err = b:arm { rate = T.rate, duration = math.sqrt(2 * h / T.g) + T.impact } end
+  if ok then ok, err = b:release() end
+  if not ok then return "failed", err end
   local setup = T.setup
   if low then
     setup = {}
     for k, v in pairs(T.setup) do setup[k] = v end
     setup.sink_speed = math.sqrt(2 * T.g * h)
   end
-  local record, err = b:capture(setup)
+  local record
+  record, err = b:capture(setup)
   if not record then return "failed", err end
-  local run_id, metrics = T:drop(record, { label = label, low = low, height = h,
-                                           sink_speed = setup.sink_speed })
+  local run_id, metrics = T:drop(record, { label = label, low = low })
   if T.record and not low then
     local ok, werr = record:write(string.format(T.record, T.drops))
     if not ok then return "failed", werr end
