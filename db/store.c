@@ -199,6 +199,7 @@ struct store {
     unsigned char *blob; /* the history being written, kept from run to run */
     size_t blob_cap;
     int busy_ms;
+    char denied[160]; /* what the query authorizer last refused, for store_query_prepare */
     char path[1024];
 };
 
@@ -215,6 +216,115 @@ sqlite3 *store_db(struct store *s)
 const char *store_path(const struct store *s)
 {
     return s->path;
+}
+
+/* ---- the sql verb's statements: reads only ----------------------------------------------- */
+
+/* Pragmas that only read: those that take a table or an index name (or a count) as their
+ * argument, and those that report a setting when given none (with one they would set it). */
+static const char *const pragma_query[] = {
+    "table_info",      "table_xinfo", "table_list",       "index_list",
+    "index_info",      "index_xinfo", "foreign_key_list", "foreign_key_check",
+    "integrity_check", "quick_check", "collation_list",   "function_list",
+    "module_list",     "pragma_list", "compile_options",  "database_list"};
+static const char *const pragma_setting[] = {"user_version",   "application_id", "schema_version",
+                                             "data_version",   "page_count",     "page_size",
+                                             "freelist_count", "encoding",       "foreign_keys"};
+/* Functions a query may not call though the statement only reads: loading code, or reaching
+ * into SQLite's internals. */
+static const char *const function_denied[] = {"load_extension", "fts3_tokenizer"};
+
+static int in_list(const char *name, const char *const *list, size_t n)
+{
+    for (size_t i = 0; name && i < n; i++)
+        if (sqlite3_stricmp(name, list[i]) == 0) return 1;
+    return 0;
+}
+
+#define COUNT(a) (sizeof(a) / sizeof(a)[0])
+
+/* The authorizer of the sql verb's statements: SELECT, reading tables and views, recursive
+ * common table expressions, functions but the denied ones, and the pragmas that only read.
+ * Everything else (ATTACH, transactions, temporary objects, any write) is denied and named in
+ * s->denied. */
+static int query_authorizer(void *data, int action, const char *a, const char *b,
+                            const char *dbname, const char *trigger)
+{
+    struct store *s = data;
+    (void)dbname;
+    (void)trigger;
+    switch (action) {
+    case SQLITE_SELECT:
+    case SQLITE_READ:
+    case SQLITE_RECURSIVE: return SQLITE_OK;
+    case SQLITE_FUNCTION:
+        if (!in_list(b, function_denied, COUNT(function_denied))) return SQLITE_OK;
+        snprintf(s->denied, sizeof s->denied, "the function %s()", b);
+        return SQLITE_DENY;
+    case SQLITE_PRAGMA:
+        if (in_list(a, pragma_query, COUNT(pragma_query)) ||
+            (!b && in_list(a, pragma_setting, COUNT(pragma_setting))))
+            return SQLITE_OK;
+        snprintf(s->denied, sizeof s->denied, "PRAGMA %s%s%s", a ? a : "", b ? " = " : "",
+                 b ? b : "");
+        return SQLITE_DENY;
+    case SQLITE_ATTACH: snprintf(s->denied, sizeof s->denied, "ATTACH"); return SQLITE_DENY;
+    case SQLITE_DETACH: snprintf(s->denied, sizeof s->denied, "DETACH"); return SQLITE_DENY;
+    case SQLITE_TRANSACTION:
+    case SQLITE_SAVEPOINT:
+        snprintf(s->denied, sizeof s->denied, "transaction control (%s)", a ? a : "");
+        return SQLITE_DENY;
+    case SQLITE_UPDATE:
+        /* SQLite declares an eponymous virtual table (json_each, pragma_table_info) in the
+         * in-memory schema at its first use, through this code; a statement that really
+         * updates sqlite_master is refused by the sqlite3_stmt_readonly check after prepare,
+         * and by defensive mode */
+        if (a && sqlite3_stricmp(a, "sqlite_master") == 0 && dbname && strcmp(dbname, "main") == 0)
+            return SQLITE_OK;
+        /* fall through */
+    case SQLITE_INSERT:
+    case SQLITE_DELETE:
+        if (a && sqlite3_strnicmp(a, "sqlite_", 7) != 0) {
+            snprintf(s->denied, sizeof s->denied, "writing to the table %s", a);
+            return SQLITE_DENY;
+        }
+        /* fall through */
+    default:
+        snprintf(s->denied, sizeof s->denied, "%s",
+                 dbname && strcmp(dbname, "temp") == 0 ? "a temporary table, view, index or trigger"
+                                                       : "a statement that changes the schema");
+        return SQLITE_DENY;
+    }
+}
+
+int store_query_prepare(struct store *s, const char *sql, sqlite3_stmt **st, const char **tail,
+                        char *err, size_t errlen)
+{
+    *st = NULL;
+    *tail = sql;
+    if (!sql) return 0;
+    s->denied[0] = '\0';
+    sqlite3_set_authorizer(s->db, query_authorizer, s);
+    if (sqlite3_prepare_v2(s->db, sql, -1, st, tail) != SQLITE_OK) {
+        if (s->denied[0])
+            snprintf(err, errlen, "refused: %s; droptest sql only reads the store", s->denied);
+        else
+            snprintf(err, errlen, "SQL error: %s", sqlite3_errmsg(s->db));
+        sqlite3_finalize(*st);
+        *st = NULL;
+        return -1;
+    }
+    if (*st && !sqlite3_stmt_readonly(*st)) {
+        const char *text = sqlite3_sql(*st);
+        int n = (int)strcspn(text, "\n");
+        snprintf(err, errlen,
+                 "refused: the statement %.*s%s would write; droptest sql only reads the store",
+                 n > 60 ? 60 : n, text, n > 60 || text[n] ? "..." : "");
+        sqlite3_finalize(*st);
+        *st = NULL;
+        return -1;
+    }
+    return 0;
 }
 
 /* "FILE: what: SQLite's reason", with the two faults users meet most said plainly. */
@@ -346,6 +456,10 @@ int store_open(struct store **out, const char *path, enum store_mode mode, int b
     }
     sqlite3_extended_result_codes(s->db, 1);
     sqlite3_busy_timeout(s->db, busy_ms);
+    /* no extension is ever loaded, and SQL cannot corrupt the schema (writable_schema and the
+     * like are refused), whatever a statement asks */
+    sqlite3_db_config(s->db, SQLITE_DBCONFIG_ENABLE_LOAD_EXTENSION, 0, (int *)NULL);
+    sqlite3_db_config(s->db, SQLITE_DBCONFIG_DEFENSIVE, 1, (int *)NULL);
     long long version;
     if (check_file(s, &version, err, errlen)) goto fail;
     if (mode == STORE_READ_WRITE) {

@@ -43,6 +43,14 @@ sqlite3 *store_db(struct store *s);
 /* The file's path as opened. */
 const char *store_path(const struct store *s);
 
+/* Prepares the next statement of sql for the `sql` verb: *st NULL at the end of the text
+ * (only white space or comments left). Returns 0, or -1 with the reason in err (an SQL
+ * error, or a statement that would write). *tail is where the next statement starts.
+ * From the first call on, the connection's authorizer lets through only reads: SELECT, reading
+ * tables and views, functions but load_extension and its kind, the pragmas that only read. */
+int store_query_prepare(struct store *s, const char *sql, sqlite3_stmt **st, const char **tail,
+                        char *err, size_t errlen);
+
 /* The schema version migration `version` brings a file to, 1..STORE_SCHEMA_VERSION: its SQL,
  * or NULL. Exposed so tests can build an older file. */
 const char *store_migration_sql(int version);

@@ -190,25 +190,43 @@ int verb_sql(int argc, char **argv)
         fprintf(stderr, "droptest sql: %s\n", err);
         return EXIT_BAD_INPUT;
     }
-    sqlite3 *db = store_db(s);
+    /* every statement of the text checked before any runs: a refusal prints nothing */
+    sqlite3_stmt **sts = NULL;
+    size_t n = 0, cap = 0;
     int code = EXIT_OK;
-    /* every statement of the text in turn, each printing its rows */
-    while (sql && *sql) {
+    for (;;) {
         sqlite3_stmt *st = NULL;
         const char *tail = NULL;
-        if (sqlite3_prepare_v2(db, sql, -1, &st, &tail) != SQLITE_OK) {
-            fprintf(stderr, "droptest sql: %s: SQL error: %s\n", path, sqlite3_errmsg(db));
+        if (store_query_prepare(s, sql, &st, &tail, err, sizeof err)) {
+            fprintf(stderr, "droptest sql: %s: %s\n", path, err);
             code = EXIT_BAD_INPUT;
             break;
         }
-        if (st && print_result(st, fmt)) {
-            fprintf(stderr, "droptest sql: %s: %s\n", path, sqlite3_errmsg(db));
-            code = EXIT_BAD_INPUT;
+        if (!st) break;
+        if (n == cap) {
+            size_t grown = cap ? 2 * cap : 8;
+            sqlite3_stmt **p = realloc(sts, grown * sizeof *p);
+            if (!p) {
+                sqlite3_finalize(st);
+                fprintf(stderr, "droptest sql: out of memory\n");
+                code = EXIT_BAD_INPUT;
+                break;
+            }
+            sts = p;
+            cap = grown;
         }
-        sqlite3_finalize(st);
-        if (code) break;
+        sts[n++] = st;
         sql = tail;
     }
+    /* then each in turn, printing its rows */
+    for (size_t i = 0; i < n && code == EXIT_OK; i++)
+        if (print_result(sts[i], fmt)) {
+            fprintf(stderr, "droptest sql: %s: %s\n", path, sqlite3_errmsg(store_db(s)));
+            code = EXIT_BAD_INPUT;
+        }
+    for (size_t i = 0; i < n; i++)
+        sqlite3_finalize(sts[i]);
+    free(sts);
     store_close(s);
     return code;
 }

@@ -56,7 +56,19 @@ expect sql-failed-kept 0 '^3 +failed +no contact within the duration of 0.2 s' -
 expect sql-csv 0 '^run_id,sink_speed$' -- "$bin" sql --db "$db" --csv "SELECT run_id, sink_speed FROM run_overview"
 expect sql-json 0 '"sink_speed":[[:space:]]+6' -- "$bin" sql --db "$db" --json "SELECT run_id, sink_speed FROM run_overview"
 expect sql-syntax 2 "c.db: SQL error: near \"SELEC\": syntax error" -- "$bin" sql --db "$db" "SELEC 1"
-expect sql-readonly 2 'readonly database' -- "$bin" sql --db "$db" "DELETE FROM run"
+expect sql-readonly 2 'c.db: refused: writing to the table run; droptest sql only reads the store' -- "$bin" sql --db "$db" "DELETE FROM run"
+# sql only reads: whatever would write a file, the schema or the connection is refused before
+# anything runs (exit 2, nothing printed, no file made)
+expect sql-vacuum-into 2 "refused: the statement VACUUM INTO '$tmp/copy.db' would write" -- "$bin" sql --db "$db" "VACUUM INTO '$tmp/copy.db'"
+expect sql-vacuum-no-file 0 '^none$' -- bash -c "ls '$tmp/copy.db' 2>/dev/null || echo none"
+expect sql-writable-schema 2 'refused: PRAGMA writable_schema = 1' -- "$bin" sql --db "$db" "PRAGMA writable_schema = 1"
+expect sql-temp-table 2 'refused: a temporary table' -- "$bin" sql --db "$db" "CREATE TEMP TABLE t AS SELECT * FROM run"
+expect sql-checkpoint 2 'refused: PRAGMA wal_checkpoint' -- "$bin" sql --db "$db" "PRAGMA wal_checkpoint(TRUNCATE)"
+expect sql-attach 2 'refused: ATTACH' -- "$bin" sql --db "$db" "ATTACH '$tmp/other.db' AS other"
+expect sql-attach-no-file 0 '^none$' -- bash -c "ls '$tmp/other.db' 2>/dev/null || echo none"
+expect sql-extension 2 'refused: the function load_extension\(\)' -- "$bin" sql --db "$db" "SELECT load_extension('libm.so.6')"
+expect sql-checked-first 1 '^0$' -- bash -c "'$bin' sql --db '$db' \"SELECT 'printed'; DELETE FROM run\" 2>&1 | grep -c printed"
+expect sql-pragma-read 0 '^0 +run_id ' -- "$bin" sql --db "$db" "PRAGMA table_info(run)"
 expect sql-missing 2 "$tmp/none.db: cannot open" -- "$bin" sql --db "$tmp/none.db" "SELECT 1"
 expect sqlite3-shell 0 '^3$' -- sqlite3 "$db" "SELECT count(*) FROM run"
 expect report-md 0 '^\| Theoretical simulation \| 495\.[0-9]+ \| 434\.[0-9]+ \|' -- "$bin" report --db "$db" --sink 5

@@ -744,8 +744,10 @@ static void the_documented_queries_run_and_answer(void **state)
             in = 0;
             queries++;
             sqlite3_stmt *st;
-            if (sqlite3_prepare_v2(db, query, -1, &st, NULL) != SQLITE_OK)
-                fail_msg("query %d does not prepare: %s\n%s", queries, sqlite3_errmsg(db), query);
+            const char *tail;
+            /* as `droptest sql` prepares it: each documented query only reads */
+            if (store_query_prepare(s, query, &st, &tail, err, sizeof err) || !st)
+                fail_msg("query %d does not prepare: %s\n%s", queries, err, query);
             int rc = sqlite3_step(st);
             sqlite3_finalize(st);
             if (rc != SQLITE_ROW) fail_msg("query %d returns no row:\n%s", queries, query);
@@ -758,6 +760,99 @@ static void the_documented_queries_run_and_answer(void **state)
     }
     fclose(f);
     assert_true(queries >= 12);
+    store_close(s);
+    gear_free(&g);
+}
+
+/* The sql verb's statement check: reads pass, every statement that writes (a file, the
+ * schema, the connection's state) is refused before it runs, whatever route it takes. */
+static void the_sql_verb_prepares_only_reads(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    load_paper(&g);
+    const char *path = db_path("query.db");
+    struct store *s = open_ok(path);
+    put_simulated(s, &g, 5.0, 0);
+    store_close(s);
+    if (store_open(&s, path, STORE_READ_ONLY, 100, err, sizeof err)) fail_msg("%s", err);
+    sqlite3_stmt *st;
+    const char *tail;
+    static const char *const reads[] = {
+        "SELECT count(*) FROM run_overview",
+        "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c WHERE x < 3) "
+        "SELECT sum(x) FROM c",
+        "SELECT json_extract(channels, '$[0]') FROM history",
+        "SELECT count(*) FROM json_each('[1, 2]')",
+        "SELECT name FROM pragma_table_info('run')",
+        "PRAGMA table_info(run)",
+        "PRAGMA user_version",
+        "PRAGMA integrity_check",
+    };
+    for (size_t i = 0; i < sizeof reads / sizeof reads[0]; i++) {
+        if (store_query_prepare(s, reads[i], &st, &tail, err, sizeof err))
+            fail_msg("%s: %s", reads[i], err);
+        assert_non_null(st);
+        assert_int_equal(sqlite3_step(st), SQLITE_ROW);
+        sqlite3_finalize(st);
+    }
+    char copy[1100];
+    snprintf(copy, sizeof copy, "%s.copy", path);
+    remove(copy);
+    char vacuum[1200];
+    snprintf(vacuum, sizeof vacuum, "VACUUM INTO '%s'", copy);
+    const char *const writes[] = {
+        "DELETE FROM run",
+        "INSERT INTO source (name, kind, label) VALUES ('x', 'model', 'x')",
+        "UPDATE run SET status = 'ok'",
+        "DROP VIEW run_overview",
+        "CREATE TABLE t (x)",
+        "CREATE TEMP TABLE t (x)",
+        "CREATE TEMP VIEW v AS SELECT 1",
+        "PRAGMA writable_schema = 1",
+        "PRAGMA user_version = 3",
+        "PRAGMA journal_mode = DELETE",
+        "PRAGMA wal_checkpoint",
+        "PRAGMA wal_checkpoint(TRUNCATE)",
+        "PRAGMA optimize",
+        "ATTACH 'other.db' AS other",
+        "DETACH main",
+        "BEGIN",
+        "SAVEPOINT a",
+        "ANALYZE",
+        "REINDEX",
+        "VACUUM",
+        vacuum,
+        "SELECT load_extension('libm')",
+        "SELECT fts3_tokenizer('simple')",
+    };
+    for (size_t i = 0; i < sizeof writes / sizeof writes[0]; i++) {
+        err[0] = '\0';
+        st = (sqlite3_stmt *)&st; /* set to NULL by the call */
+        if (store_query_prepare(s, writes[i], &st, &tail, err, sizeof err) != -1)
+            fail_msg("%s: not refused", writes[i]);
+        assert_null(st);
+        if (!strstr(err, "refused: ") && !strstr(err, "SQL error: "))
+            fail_msg("%s: %s", writes[i], err);
+    }
+    assert_int_equal(access(copy, F_OK), -1);
+    assert_non_null(strstr(err, "refused: the function fts3_tokenizer()"));
+
+    /* statements one after the other; the end of the text is a NULL statement */
+    const char *sql = "SELECT 1; -- a comment\n SELECT 2; /* the end */ ";
+    assert_int_equal(store_query_prepare(s, sql, &st, &tail, err, sizeof err), 0);
+    assert_non_null(st);
+    sqlite3_finalize(st);
+    assert_int_equal(store_query_prepare(s, tail, &st, &tail, err, sizeof err), 0);
+    assert_non_null(st);
+    assert_int_equal(sqlite3_step(st), SQLITE_ROW);
+    assert_int_equal(sqlite3_column_int(st, 0), 2);
+    sqlite3_finalize(st);
+    assert_int_equal(store_query_prepare(s, tail, &st, &tail, err, sizeof err), 0);
+    assert_null(st);
+    assert_int_equal(store_query_prepare(s, "SELEC 1", &st, &tail, err, sizeof err), -1);
+    assert_non_null(strstr(err, "SQL error: near \"SELEC\": syntax error"));
     store_close(s);
     gear_free(&g);
 }
@@ -775,6 +870,7 @@ int main(void)
         cmocka_unit_test(the_report_gives_table3_its_own_error_percentages),
         cmocka_unit_test(a_bench_test_is_stored_whole),
         cmocka_unit_test(the_documented_queries_run_and_answer),
+        cmocka_unit_test(the_sql_verb_prepares_only_reads),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
