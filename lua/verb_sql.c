@@ -2,6 +2,7 @@
  * The file is opened read-only: changes are the campaign's business (or the sqlite3 shell's). */
 #include <cjson/cJSON.h>
 #include <getopt.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -24,14 +25,32 @@ static const char usage[] =
 
 enum format { TABLE, CSV, JSON };
 
-/* One result cell as text; NULL as "NULL" in a table and empty in CSV. */
+/* The shortest decimal form of a finite v that reads back as the same double: 0.1 stays
+ * "0.1", 0.1 + 0.2 is "0.30000000000000004", and 5.0 is "5.0", a real still (an infinity
+ * is "inf"). */
+static void exact_double(char *buf, size_t n, double v)
+{
+    for (int digits = 15; digits <= 17; digits++) {
+        snprintf(buf, n, "%.*g", digits, v);
+        if (strtod(buf, NULL) == v) break;
+    }
+    if (!strpbrk(buf, ".en")) strncat(buf, ".0", n - strlen(buf) - 1);
+}
+
+/* One result cell as text; NULL as "NULL" in a table and empty in CSV. A table rounds reals
+ * to ten digits for reading; CSV gives them exactly. */
 static char *cell_text(sqlite3_stmt *st, int c, enum format fmt)
 {
     char buf[64];
     switch (sqlite3_column_type(st, c)) {
     case SQLITE_NULL: return strdup(fmt == CSV ? "" : "NULL");
     case SQLITE_INTEGER: snprintf(buf, sizeof buf, "%lld", sqlite3_column_int64(st, c)); break;
-    case SQLITE_FLOAT: snprintf(buf, sizeof buf, "%.10g", sqlite3_column_double(st, c)); break;
+    case SQLITE_FLOAT:
+        if (fmt == TABLE)
+            snprintf(buf, sizeof buf, "%.10g", sqlite3_column_double(st, c));
+        else
+            exact_double(buf, sizeof buf, sqlite3_column_double(st, c));
+        break;
     case SQLITE_BLOB:
         snprintf(buf, sizeof buf, "<blob %d bytes>", sqlite3_column_bytes(st, c));
         break;
@@ -52,6 +71,22 @@ static void csv_field(const char *s)
         putchar(*s);
     }
     putchar('"');
+}
+
+/* A number cell as JSON, printed as it is stored rather than through cJSON's double: an
+ * integer exactly (2^53 + 1 too), a real so that it reads back equal, an infinity as null
+ * (JSON has none; SQLite stores NaN as NULL already). */
+static cJSON *json_number(sqlite3_stmt *st, int c, int type)
+{
+    char buf[64];
+    if (type == SQLITE_INTEGER) {
+        snprintf(buf, sizeof buf, "%lld", sqlite3_column_int64(st, c));
+        return cJSON_CreateRaw(buf);
+    }
+    double v = sqlite3_column_double(st, c);
+    if (!isfinite(v)) return cJSON_CreateNull();
+    exact_double(buf, sizeof buf, v);
+    return cJSON_CreateRaw(buf);
 }
 
 /* Appends a row of cells for the aligned table: st's column names when header is set. */
@@ -101,7 +136,7 @@ static int print_result(sqlite3_stmt *st, enum format fmt)
                 if (type == SQLITE_NULL)
                     cJSON_AddNullToObject(o, name);
                 else if (type == SQLITE_INTEGER || type == SQLITE_FLOAT)
-                    cJSON_AddNumberToObject(o, name, sqlite3_column_double(st, c));
+                    cJSON_AddItemToObject(o, name, json_number(st, c, type));
                 else {
                     char *t = cell_text(st, c, fmt);
                     cJSON_AddStringToObject(o, name, t);

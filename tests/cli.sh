@@ -68,6 +68,23 @@ expect sql-attach 2 'refused: ATTACH' -- "$bin" sql --db "$db" "ATTACH '$tmp/oth
 expect sql-attach-no-file 0 '^none$' -- bash -c "ls '$tmp/other.db' 2>/dev/null || echo none"
 expect sql-extension 2 'refused: the function load_extension\(\)' -- "$bin" sql --db "$db" "SELECT load_extension('libm.so.6')"
 expect sql-checked-first 1 '^0$' -- bash -c "'$bin' sql --db '$db' \"SELECT 'printed'; DELETE FROM run\" 2>&1 | grep -c printed"
+# --json gives numbers as stored: an integer above 2^53 exactly, a real so that it reads back
+# equal (every stored metric, against the exact text of SQLite's quote()), an infinity as null
+cp "$db" "$tmp/num.db"
+sqlite3 "$tmp/num.db" "CREATE TABLE numbers (i INTEGER, d REAL, f REAL, inf REAL); INSERT INTO numbers VALUES (9007199254740993, 0.1 + 0.2, 5, 1e999)"
+expect sql-json-exact 0 '^exact$' -- bash -c "'$bin' sql --db '$tmp/num.db' --json 'SELECT * FROM numbers' | python3 -c '
+import json, sys
+r = json.load(sys.stdin)[0]
+ok = r[\"i\"] == 2**53 + 1 and r[\"d\"] == 0.1 + 0.2 and r[\"f\"] == 5.0 and type(r[\"f\"]) is float and r[\"inf\"] is None
+print(\"exact\" if ok else r)'"
+"$bin" sql --db "$db" --json "SELECT run_id || name AS k, value FROM metric" >"$tmp/metrics.json"
+sqlite3 -separator ' ' "$db" "SELECT run_id || name, quote(value) FROM metric" >"$tmp/metrics.txt"
+expect sql-json-metrics 0 '^[1-9][0-9]* equal$' -- python3 -c "
+import json
+got = {r['k']: r['value'] for r in json.load(open('$tmp/metrics.json'))}
+want = {k: float(v) for k, v in (l.split() for l in open('$tmp/metrics.txt'))}
+print(len(want), 'equal' if got == want and want else 'differ')"
+expect sql-csv-exact 0 '^9007199254740993,0.30000000000000004,5.0,inf$' -- "$bin" sql --db "$tmp/num.db" --csv "SELECT * FROM numbers"
 expect sql-pragma-read 0 '^0 +run_id ' -- "$bin" sql --db "$db" "PRAGMA table_info(run)"
 expect sql-missing 2 "$tmp/none.db: cannot open" -- "$bin" sql --db "$tmp/none.db" "SELECT 1"
 expect sqlite3-shell 0 '^3$' -- sqlite3 "$db" "SELECT count(*) FROM run"
