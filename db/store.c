@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -436,6 +437,48 @@ fail:
     return -1;
 }
 
+/* Opens s->db on path: read-only, or read-write and created when absent. immutable (read-only
+ * only) reads the file as it is on disk, without locks nor -wal and -shm files. */
+static int connect(struct store *s, const char *path, enum store_mode mode, int immutable,
+                   char *err, size_t errlen)
+{
+    int flags =
+        mode == STORE_READ_ONLY ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+    char *uri = NULL;
+    if (immutable) {
+        /* file:PATH?immutable=1, every byte of the path but the unreserved ones escaped */
+        size_t n = strlen(path);
+        uri = malloc(3 * n + 32);
+        if (!uri) {
+            snprintf(err, errlen, "%s: out of memory", path);
+            return -1;
+        }
+        char *p = uri + sprintf(uri, "file:");
+        for (const unsigned char *c = (const unsigned char *)path; *c; c++)
+            if ((*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') || (*c >= '0' && *c <= '9') ||
+                strchr("/-._~", *c))
+                *p++ = (char)*c;
+            else
+                p += sprintf(p, "%%%02X", *c);
+        strcpy(p, "?immutable=1");
+        flags |= SQLITE_OPEN_URI;
+    }
+    int rc = sqlite3_open_v2(uri ? uri : path, &s->db, flags, NULL);
+    free(uri);
+    if (rc != SQLITE_OK) {
+        snprintf(err, errlen, "%s: cannot open: %s", path,
+                 s->db ? sqlite3_errmsg(s->db) : "out of memory");
+        return -1;
+    }
+    sqlite3_extended_result_codes(s->db, 1);
+    sqlite3_busy_timeout(s->db, s->busy_ms);
+    /* no extension is ever loaded, and SQL cannot corrupt the schema (writable_schema and the
+     * like are refused), whatever a statement asks */
+    sqlite3_db_config(s->db, SQLITE_DBCONFIG_ENABLE_LOAD_EXTENSION, 0, (int *)NULL);
+    sqlite3_db_config(s->db, SQLITE_DBCONFIG_DEFENSIVE, 1, (int *)NULL);
+    return 0;
+}
+
 int store_open(struct store **out, const char *path, enum store_mode mode, int busy_ms, char *err,
                size_t errlen)
 {
@@ -447,21 +490,34 @@ int store_open(struct store **out, const char *path, enum store_mode mode, int b
     }
     snprintf(s->path, sizeof s->path, "%s", path);
     s->busy_ms = busy_ms;
-    int flags =
-        mode == STORE_READ_ONLY ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
-    if (sqlite3_open_v2(path, &s->db, flags, NULL) != SQLITE_OK) {
-        snprintf(err, errlen, "%s: cannot open: %s", path,
-                 s->db ? sqlite3_errmsg(s->db) : "out of memory");
-        goto fail;
-    }
-    sqlite3_extended_result_codes(s->db, 1);
-    sqlite3_busy_timeout(s->db, busy_ms);
-    /* no extension is ever loaded, and SQL cannot corrupt the schema (writable_schema and the
-     * like are refused), whatever a statement asks */
-    sqlite3_db_config(s->db, SQLITE_DBCONFIG_ENABLE_LOAD_EXTENSION, 0, (int *)NULL);
-    sqlite3_db_config(s->db, SQLITE_DBCONFIG_DEFENSIVE, 1, (int *)NULL);
     long long version;
-    if (check_file(s, &version, err, errlen)) goto fail;
+    if (connect(s, path, mode, 0, err, errlen)) goto fail;
+    if (check_file(s, &version, err, errlen)) {
+        /* A WAL file in a folder the reader may not write: SQLite cannot make the -shm file
+         * it reads through. Without commits in a -wal file the file alone is the whole
+         * store, read as immutable; with them there is no way to read them. */
+        int code = sqlite3_extended_errcode(s->db);
+        if (mode != STORE_READ_ONLY ||
+            (code != SQLITE_READONLY_DIRECTORY && (code & 0xff) != SQLITE_CANTOPEN))
+            goto fail;
+        char wal[1100];
+        struct stat st;
+        snprintf(wal, sizeof wal, "%s-wal", path);
+        if (stat(wal, &st) == 0 && st.st_size > 0) {
+            snprintf(err, errlen,
+                     "%s: cannot read it from a folder you may not write: its write-ahead log "
+                     "%s holds commits not yet in the file, which SQLite reads only through a "
+                     "%s-shm file beside it; let the store's owner run any droptest verb that "
+                     "writes to it (that folds the log into the file), or copy the store with "
+                     "its -wal file to a folder you may write",
+                     path, wal, path);
+            goto fail;
+        }
+        sqlite3_close(s->db);
+        s->db = NULL;
+        if (connect(s, path, mode, 1, err, errlen) || check_file(s, &version, err, errlen))
+            goto fail;
+    }
     if (mode == STORE_READ_WRITE) {
         /* WAL: readers work while runs are written, and a killed writer loses only its open
          * transaction. */

@@ -30,7 +30,9 @@ enum store_mode { STORE_READ_WRITE, STORE_READ_ONLY };
 struct store;
 
 /* Opens (creating it when absent and mode is STORE_READ_WRITE) and migrates the database at
- * path. Returns 0 and *out, or -1 with a message naming the file in err; *out is then NULL. */
+ * path. Returns 0 and *out, or -1 with a message naming the file in err; *out is then NULL.
+ * STORE_READ_ONLY never writes nor migrates: a WAL file in a folder the user may not write is
+ * read as the file alone when its -wal file holds no commit, and refused when one does. */
 int store_open(struct store **out, const char *path, enum store_mode mode, int busy_ms, char *err,
                size_t errlen);
 

@@ -114,6 +114,52 @@ expect rig-attitude-vertical 1 'attitude = 0.0872665 rad: the theoretical model 
 expect rig-stored 0 '^paper lift-simulation drop rig\|rig\|21$' -- sqlite3 "$tmp/rig.db" "SELECT g.name, s.name, json_array_length(h.channels) FROM run JOIN rig g USING (rig_id) JOIN source s USING (source_id) JOIN history h USING (run_id)"
 expect rig-csv 0 'piston_travel \[m\],actuator_pressure \[Pa\],drag_force \[N\]' -- head -1 "$tmp/rig.csv"
 
+# A store the user may only read (a 444 file in a 555 folder, not as root: as nobody when the
+# tests run as root). The read-only verbs open it read-only and leave nothing beside it; a WAL
+# store with no -shm file to read through is read as the file alone when no commit waits in its
+# -wal file, and refused plainly when one does; an old store asks to be migrated by a verb
+# that writes.
+if [ "$(id -u)" -ne 0 ]; then
+  reader=()
+elif command -v setpriv >/dev/null; then
+  reader=(setpriv --reuid="$(id -u nobody)" --regid="$(id -g nobody)" --clear-groups)
+elif command -v runuser >/dev/null; then
+  reader=(runuser -u nobody --)
+else
+  reader=(skip)
+fi
+if [ "${reader[0]:-}" = skip ]; then
+  echo "skipped the read-only store tests: running as root without setpriv or runuser to drop it"
+else
+  ro=$(mktemp -d)
+  trap 'chmod -R u+w "$ro"; rm -rf "$tmp" "$ro"' EXIT
+  chmod 755 "$ro"
+  mkdir "$ro/store" "$ro/pending" "$ro/stale" "$ro/old" "$ro/out"
+  chmod 777 "$ro/out"
+  sqlite3 "$db" "PRAGMA wal_checkpoint(TRUNCATE)" >/dev/null
+  cp "$db" "$ro/store/c.db"
+  # a commit still in the -wal file, copied while the writer had the store open
+  cp "$db" "$ro/p.db"
+  printf 'CREATE TABLE extra (x); INSERT INTO extra VALUES (42);\n.shell for f in db db-wal db-shm; do cp %s.$f %s.$f; done\n' \
+    "$ro/p" "$ro/stale/c" | sqlite3 "$ro/p.db" >/dev/null
+  cp "$ro/stale/c.db" "$ro/stale/c.db-wal" "$ro/pending/"
+  cp "$db" "$ro/old/c.db"
+  sqlite3 "$ro/old/c.db" "PRAGMA user_version = 7" >/dev/null
+  chmod 444 "$ro"/*/c.db*
+  chmod 555 "$ro/store" "$ro/pending" "$ro/stale" "$ro/old"
+  sum_before=$(cat "$ro"/*/c.db* | md5sum)
+  expect ro-sql 0 '^3$' -- "${reader[@]}" "$bin" sql --db "$ro/store/c.db" "SELECT count(*) AS n FROM run"
+  expect ro-report 0 '^\| Theoretical simulation \| 495\.' -- "${reader[@]}" "$bin" report --db "$ro/store/c.db" --sink 5
+  expect ro-plot 0 '' -- "${reader[@]}" "$bin" plot --db "$ro/store/c.db" --run 1 --kind time --out "$ro/out/p.svg"
+  expect ro-plot-drawn 0 '<svg' -- head -c 400 "$ro/out/p.svg"
+  expect ro-sql-write 2 'refused: writing to the table run' -- "${reader[@]}" "$bin" sql --db "$ro/store/c.db" "DELETE FROM run"
+  expect ro-nothing-beside 0 '^c\.db$' -- ls "$ro/store"
+  expect ro-stale-wal 0 '^42$' -- "${reader[@]}" "$bin" sql --db "$ro/stale/c.db" "SELECT x FROM extra"
+  expect ro-pending-wal 2 "pending/c.db: cannot read it from a folder you may not write: its write-ahead log .*pending/c.db-wal holds commits not yet in the file" -- "${reader[@]}" "$bin" sql --db "$ro/pending/c.db" "SELECT x FROM extra"
+  expect ro-old 2 'old/c.db: schema version 7 must be migrated to 8; open it once for writing' -- "${reader[@]}" "$bin" report --db "$ro/old/c.db"
+  expect ro-untouched 0 "^$sum_before\$" -- bash -c "cat '$ro'/*/c.db* | md5sum"
+fi
+
 cp "$tmp/h.csv" "$tmp/text.db"
 expect store-not-db 2 "$tmp/text.db: not a droptest database" -- "$bin" simulate --gear "$gear" --sink 5 --db "$tmp/text.db"
 
