@@ -46,6 +46,7 @@ enum stmt {
     S_CAMPAIGN_REOPEN,
     S_RUN_DONE,
     S_RUN_METRIC,
+    S_RUN_FAILED,
     S_CRITERION_INSERT,
     S_CRITERION_ID,
     S_VERDICT,
@@ -160,6 +161,7 @@ static const char *const stmt_sql[S_COUNT] = {
                           "message = NULL WHERE campaign_id = ?1",
     [S_RUN_DONE] = "SELECT run_id FROM run WHERE campaign_id = ?1 AND plan_key = ?2",
     [S_RUN_METRIC] = "SELECT value FROM metric WHERE run_id = ?1 AND name = ?2",
+    [S_RUN_FAILED] = "SELECT status = 'failed' FROM run WHERE run_id = ?1",
     [S_CRITERION_INSERT] = "INSERT INTO criterion (campaign_id, name, quantity, operator, "
                            "limit_value, unit) VALUES (?1, ?2, ?3, ?4, ?5, ?6) "
                            "ON CONFLICT (campaign_id, name) DO NOTHING",
@@ -691,6 +693,15 @@ int store_run_done(struct store *s, int64_t campaign_id, const char *plan_key, i
     sqlite3_bind_int64(s->st[S_RUN_DONE], 1, campaign_id);
     bind_text(s->st[S_RUN_DONE], 2, plan_key);
     return step_id(s, S_RUN_DONE, run_id, "finding a finished run", err, errlen);
+}
+
+int store_run_failed(struct store *s, int64_t run_id, char *err, size_t errlen)
+{
+    int64_t failed = 0;
+    sqlite3_bind_int64(s->st[S_RUN_FAILED], 1, run_id);
+    int rc = step_id(s, S_RUN_FAILED, &failed, "reading a run's status", err, errlen);
+    if (rc == 0) snprintf(err, errlen, "%s: no run %lld", s->path, (long long)run_id);
+    return rc <= 0 ? -1 : failed != 0;
 }
 
 int store_run_metric(struct store *s, int64_t run_id, const char *name, double *value, char *err,

@@ -73,6 +73,10 @@ int store_campaign_resumable(struct store *s, const char *name, const char *scri
 int store_run_done(struct store *s, int64_t campaign_id, const char *plan_key, int64_t *run_id,
                    char *err, size_t errlen);
 
+/* Whether a stored run failed: 1 failed, 0 ok, -1 with err (no such run too). What --resume
+ * counts a kept run by. */
+int store_run_failed(struct store *s, int64_t run_id, char *err, size_t errlen);
+
 /* A stored metric of a run. Returns 1 and *value, 0 when the run has none, -1 with err. */
 int store_run_metric(struct store *s, int64_t run_id, const char *name, double *value, char *err,
                      size_t errlen);

@@ -477,8 +477,12 @@ static int carry_out_run(struct campaign *c, int t, int index)
     int64_t run_id = 0;
     int done = store_run_done(c->host->store, c->host->campaign_id, key, &run_id, err, sizeof err);
     if (done < 0) return campaign_script_error(c, "run", err);
-    if (done) { /* finished before an interruption: kept, not redone; its verdicts again */
+    if (done) { /* finished before an interruption: kept, not redone, counted (a failed one
+                 * too); its verdicts again */
+        int failed = store_run_failed(c->host->store, run_id, err, sizeof err);
+        if (failed < 0) return campaign_script_error(c, "run", err);
         c->resumed++;
+        c->failed += failed;
         campaign_run_verdicts(c, run_id, model_name, &k);
         lua_settop(L, top);
         return 0;

@@ -106,6 +106,9 @@ expect sigint-code 0 '^130$' -- echo "$?"
 expect sigint-said 0 'interrupted after [0-9]+ runs; --resume continues it' -- cat "$tmp/int.out"
 expect sigint-stored 0 '^interrupted\|interrupted after' -- q "$tmp/int.db" "SELECT status, message FROM campaign"
 expect sigint-resume 0 '3000 runs \(0 failed, [0-9]+ kept from before\)' -- "$bin" run "$lua/series.lua" --db "$tmp/int.db" --param n=3000 --resume
+# a failed run kept by --resume still counts: "1 failed" and exit 3, as without the stop
+expect resume-failed-stop 2 'on_run: .*stopped once run 2 is stored' -- "$bin" run "$lua/resume_failed.lua" --db "$tmp/rf.db"
+expect resume-failed-counted 3 '3 runs \(1 failed, 2 kept from before\)' -- "$bin" run "$lua/resume_failed.lua" --db "$tmp/rf.db" --resume
 
 # the shipped campaigns
 camp=$src/campaigns
