@@ -134,6 +134,18 @@ static int store_derived_run(struct campaign *c, enum drop_model model,
     struct drop_condition stored = *dc; /* the model from touchdown; the plan's height kept */
     stored.release_height = release;
     char err[1024];
+    struct lcondition k = {.sink_speed = dc->sink_speed, .lift_ratio = dc->lift_ratio};
+    snprintf(k.tag, sizeof k.tag, "%s", tag);
+    int64_t run_id;
+    int done = store_run_done(c->host->store, c->host->campaign_id, key, &run_id, err, sizeof err);
+    int failed = done > 0 ? store_run_failed(c->host->store, run_id, err, sizeof err) : 0;
+    if (done < 0 || failed < 0) return campaign_script_error(c, "a derived gear's run", err);
+    if (done) { /* stored before an interruption: kept, counted, judged again */
+        c->resumed++;
+        c->failed += failed;
+        campaign_run_verdicts(c, run_id, source, &k);
+        return 0;
+    }
     struct drop_options o = *options;
     o.keep_history = 1;
     struct drop_result r;
@@ -156,22 +168,60 @@ static int store_derived_run(struct campaign *c, enum drop_model model,
                            .tag = tag,
                            .rig = rig,
                            .rig_origin = rig_origin};
-    int64_t run_id;
     int rc = store_put_run(c->host->store, &sr, &run_id, err, sizeof err);
     drop_result_free(&r);
     if (rc) return campaign_script_error(c, "storing a derived gear's run", err);
     c->runs++;
-    struct lcondition k = {.sink_speed = dc->sink_speed, .lift_ratio = dc->lift_ratio};
-    snprintf(k.tag, sizeof k.tag, "%s", tag);
     campaign_run_verdicts(c, run_id, source, &k);
     return 0;
+}
+
+/* What a resumed campaign holds of a calibration or design: its derived gear's canonical
+ * JSON (NULL when it failed or found no feasible design). */
+struct kept {
+    int found;
+    char *gear_json; /* malloc'd */
+};
+
+/* How many of the n derived runs whose plan keys fmt (with index, name and j) makes are not
+ * stored yet; -1 with err. */
+static int missing_runs(struct campaign *c, const char *fmt, int index, const char *name, int n,
+                        char *err, size_t errlen)
+{
+    int missing = 0;
+    char key[512];
+    for (int j = 0; j < n; j++) {
+        int64_t run_id;
+        snprintf(key, sizeof key, fmt, index, name, j);
+        int done = store_run_done(c->host->store, c->host->campaign_id, key, &run_id, err, errlen);
+        if (done < 0) return -1;
+        missing += !done;
+    }
+    return missing;
+}
+
+/* A kept derivation searched again to complete its runs must find the gear it found then (g
+ * NULL: it found none). Returns 0, or -1 with the campaign's message. */
+static int same_gear(struct campaign *c, const struct kept *kept, const struct gear *g,
+                     const char *what, const char *name)
+{
+    char *json = g ? store_gear_json(g) : NULL;
+    int same = json && kept->gear_json && strcmp(json, kept->gear_json) == 0;
+    free(json);
+    if (same) return 0;
+    char msg[512];
+    snprintf(msg, sizeof msg,
+             "%s '%s': searched again to complete the runs an interruption left missing, it "
+             "found another gear than the stored one; run the campaign anew (without --resume)",
+             what, name);
+    return campaign_script_error(c, "--resume", msg);
 }
 
 #define CALIBRATE_MAX_TARGETS 32
 
 /* One planned calibration: checked (refused before any run), searched, stored, and the
  * calibrated gear run at the calibration's conditions and at those it predicts. */
-static int carry_out_calibration(struct campaign *c, int t, int index)
+static int carry_out_calibration(struct campaign *c, int t, int index, const struct kept *kept)
 {
     lua_State *L = c->L;
     char err[2048], name[128], model_name[32], method[32], label[256], source[200];
@@ -285,73 +335,127 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
         snprintf(what, sizeof what, "calibration '%s'", name);
         return campaign_script_error(c, what, err);
     }
-    struct evaluation_log log = {.n = p.nparams};
-    p.on_evaluation = log_evaluation;
-    p.user = &log;
-    struct calibrate_result r;
-    double t0 = now();
-    calibrate_run(&p, &r);
-    double wall = now() - t0;
-
-    /* the calibrated gear: a gear row whose name and origin say where it comes from */
-    char origin[1024];
-    int len = snprintf(origin, sizeof origin, "calibration '%s' (campaign %lld) of %s:", name,
-                       (long long)c->host->campaign_id, g->origin);
-    for (int i = 0; i < p.nparams && len > 0 && (size_t)len < sizeof origin; i++)
-        len += snprintf(origin + len, sizeof origin - (size_t)len, " %s=%.6g", params[i].path,
-                        params[i].final);
-    if (r.status != CALIBRATE_FAILED)
-        snprintf(r.gear.name, sizeof r.gear.name, "%.80s [calibrated: %.30s]", g->g.name, name);
-    static const char *const status[] = {"converged", "budget", "failed", "stopped"};
-    struct store_calibration sc = {.campaign_id = c->host->campaign_id,
-                                   .name = name,
-                                   .model = drop_model_name(p.model),
-                                   .method = p.method,
-                                   .gear = &g->g,
-                                   .gear_origin = g->origin,
-                                   .gear_hash = g->hash,
-                                   .calibrated = r.status == CALIBRATE_FAILED ? NULL : &r.gear,
-                                   .calibrated_origin = origin,
-                                   .status = status[r.status],
-                                   .message = r.message,
-                                   .evaluations = r.evaluations,
-                                   .max_evaluations = p.max_evaluations,
-                                   .start_objective = r.start_objective,
-                                   .final_objective = r.final_objective,
-                                   .wall_time = wall,
-                                   .params = params,
-                                   .nparams = p.nparams,
-                                   .iterations = log.rows,
-                                   .niterations = log.count,
-                                   .targets = targets,
-                                   .ntargets = p.ntargets,
-                                   .weight = p.weight,
-                                   .release_heights = release,
-                                   .computed = r.status == CALIBRATE_FAILED ? NULL : r.computed,
-                                   .sensitivity =
-                                       r.status == CALIBRATE_FAILED ? NULL : r.sensitivity};
-    int64_t cal_id;
-    int rc = store_put_calibration(c->host->store, &sc, &cal_id, NULL, err, sizeof err);
-    free(log.rows);
-    for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++) /* the measured histories have served */
-        free(histories[i].data);
-    if (rc) {
-        calibrate_result_free(&r);
-        return campaign_script_error(c, "storing the calibration", err);
+    lua_getfield(L, t, "predict");
+    int npredict = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
+    lua_pop(L, 1);
+    /* stored before an interruption: kept whole when its runs are all there (a failed one has
+     * none), else searched again, and not stored again, for the runs it lacks */
+    int search = 1;
+    if (kept->found) {
+        int missing = 0, more = 0;
+        if (kept->gear_json &&
+            ((missing = missing_runs(c, "calibration#%d|%s|calibration|%d", index, name, p.ntargets,
+                                     err, sizeof err)) < 0 ||
+             (more = missing_runs(c, "calibration#%d|%s|prediction|%d", index, name, npredict, err,
+                                  sizeof err)) < 0)) {
+            for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
+                free(histories[i].data);
+            return campaign_script_error(c, "calibrate", err);
+        }
+        missing += more;
+        search = missing > 0;
+        if (search)
+            printf("calibration %s: kept from before; searched again for its %d missing runs\n",
+                   name, missing);
+        else
+            printf("calibration %s: kept from before%s\n", name,
+                   kept->gear_json ? "" : " (it failed)");
+        if (!kept->gear_json) {
+            for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
+                free(histories[i].data);
+            c->failed++;
+            return 0;
+        }
     }
-    printf("calibration %s: %s%s\n", name, r.status == CALIBRATE_FAILED ? "FAILED: " : "",
-           r.message);
-    for (int i = 0; i < p.nparams; i++)
-        printf("  %-28s %12.6g -> %12.6g   [%g, %g]\n", params[i].path, params[i].start,
-               params[i].final, params[i].lower, params[i].upper);
-    if (r.status == CALIBRATE_FAILED || r.status == CALIBRATE_STOPPED) {
-        c->failed += r.status == CALIBRATE_FAILED;
-        calibrate_result_free(&r);
-        return 0; /* an interrupted one is stored as stopped; the campaign ends interrupted */
+    struct evaluation_log log = {.n = p.nparams};
+    struct calibrate_result r;
+    memset(&r, 0, sizeof r);
+    char origin[1024] = "";
+    if (search) {
+        p.on_evaluation = log_evaluation;
+        p.user = &log;
+        double t0 = now();
+        calibrate_run(&p, &r);
+        double wall = now() - t0;
+
+        /* the calibrated gear: a gear row whose name and origin say where it comes from */
+        int len = snprintf(origin, sizeof origin, "calibration '%s' (campaign %lld) of %s:", name,
+                           (long long)c->host->campaign_id, g->origin);
+        for (int i = 0; i < p.nparams && len > 0 && (size_t)len < sizeof origin; i++)
+            len += snprintf(origin + len, sizeof origin - (size_t)len, " %s=%.6g", params[i].path,
+                            params[i].final);
+        if (r.status != CALIBRATE_FAILED)
+            snprintf(r.gear.name, sizeof r.gear.name, "%.80s [calibrated: %.30s]", g->g.name, name);
+        if (kept->found) {
+            free(log.rows);
+            for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
+                free(histories[i].data);
+            if (r.status == CALIBRATE_STOPPED) {
+                calibrate_result_free(&r);
+                return 0; /* the campaign ends interrupted; --resume completes it later */
+            }
+            if (same_gear(c, kept, r.status == CALIBRATE_FAILED ? NULL : &r.gear, "calibration",
+                          name)) {
+                calibrate_result_free(&r);
+                return -1;
+            }
+        } else {
+            static const char *const status[] = {"converged", "budget", "failed", "stopped"};
+            struct store_calibration sc = {
+                .campaign_id = c->host->campaign_id,
+                .name = name,
+                .model = drop_model_name(p.model),
+                .method = p.method,
+                .gear = &g->g,
+                .gear_origin = g->origin,
+                .gear_hash = g->hash,
+                .calibrated = r.status == CALIBRATE_FAILED ? NULL : &r.gear,
+                .calibrated_origin = origin,
+                .status = status[r.status],
+                .message = r.message,
+                .evaluations = r.evaluations,
+                .max_evaluations = p.max_evaluations,
+                .start_objective = r.start_objective,
+                .final_objective = r.final_objective,
+                .wall_time = wall,
+                .params = params,
+                .nparams = p.nparams,
+                .iterations = log.rows,
+                .niterations = log.count,
+                .targets = targets,
+                .ntargets = p.ntargets,
+                .weight = p.weight,
+                .release_heights = release,
+                .computed = r.status == CALIBRATE_FAILED ? NULL : r.computed,
+                .sensitivity = r.status == CALIBRATE_FAILED ? NULL : r.sensitivity};
+            int64_t cal_id;
+            int rc = store_put_calibration(c->host->store, &sc, &cal_id, NULL, err, sizeof err);
+            free(log.rows);
+            for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++) /* the measured histories served */
+                free(histories[i].data);
+            if (rc) {
+                calibrate_result_free(&r);
+                return campaign_script_error(c, "storing the calibration", err);
+            }
+            printf("calibration %s: %s%s\n", name, r.status == CALIBRATE_FAILED ? "FAILED: " : "",
+                   r.message);
+            for (int i = 0; i < p.nparams; i++)
+                printf("  %-28s %12.6g -> %12.6g   [%g, %g]\n", params[i].path, params[i].start,
+                       params[i].final, params[i].lower, params[i].upper);
+            if (r.status == CALIBRATE_FAILED || r.status == CALIBRATE_STOPPED) {
+                c->failed += r.status == CALIBRATE_FAILED;
+                calibrate_result_free(&r);
+                return 0; /* an interrupted one is stored as stopped; the campaign ends
+                           * interrupted */
+            }
+        }
+    } else {
+        for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
+            free(histories[i].data);
     }
 
     /* the calibrated model as a source of its own, at the calibration's conditions and at
-     * those it predicts */
+     * those it predicts (with nothing searched, every one of them is stored already) */
     char sinks[96] = "";
     for (int i = 0, n = 0; i < p.ntargets && n < 80; i++)
         n += snprintf(sinks + n, sizeof sinks - (size_t)n, "%s%g", i ? ", " : "",
@@ -376,8 +480,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
         }
     }
     lua_getfield(L, t, "predict");
-    int np = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
-    for (int i = 0; i < np; i++) {
+    for (int i = 0; i < npredict; i++) {
         lua_rawgeti(L, -1, i + 1);
         struct lcondition k;
         if (ldroptest_condition(L, -1, &k, err, sizeof err)) {
@@ -403,7 +506,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
 
 /* One planned orifice design: checked (refused before any run), optimised, stored, and the
  * designed gear run at the design's conditions. */
-static int carry_out_design(struct campaign *c, int t, int index)
+static int carry_out_design(struct campaign *c, int t, int index, const struct kept *kept)
 {
     lua_State *L = c->L;
     char err[2048], name[128], model_name[32], goal[32], label[256], source[200];
@@ -458,6 +561,30 @@ static int carry_out_design(struct campaign *c, int t, int index)
         snprintf(what, sizeof what, "orifice design '%s'", name);
         return campaign_script_error(c, what, err);
     }
+    if (kept->found) { /* as a kept calibration: whole, or searched again for its runs */
+        int missing = kept->gear_json ? missing_runs(c, "design#%d|%s|%d", index, name,
+                                                     p.nconditions, err, sizeof err)
+                                      : 0;
+        if (missing < 0) return campaign_script_error(c, "design_orifice", err);
+        if (missing)
+            printf("orifice design %s: kept from before; searched again for its %d missing "
+                   "runs\n",
+                   name, missing);
+        else
+            printf("orifice design %s: kept from before\n", name);
+        if (!kept->gear_json) return 0;
+        if (!missing) { /* its runs kept, counted and judged again */
+            snprintf(source, sizeof source, "designed:%s", name);
+            char key[512];
+            for (int i = 0; i < p.nconditions; i++) {
+                snprintf(key, sizeof key, "design#%d|%s|%d", index, name, i);
+                if (store_derived_run(c, p.model, &p.options, &g->g, g->origin, NULL, NULL,
+                                      &conds[i], release[i], source, "design", key))
+                    return -1;
+            }
+            return 0;
+        }
+    }
     struct orifice_result r;
     double t0 = now();
     if (orifice_run(&p, &r)) {
@@ -484,7 +611,16 @@ static int carry_out_design(struct campaign *c, int t, int index)
                               .load_factor_limit = p.max_load_factor,
                               .rebound_limit = p.max_rebound,
                               .wall_time = now() - t0};
-    if (store_put_design(c->host->store, &sd, NULL, err, sizeof err)) {
+    if (kept->found) {
+        if (r.stopped) {
+            orifice_result_free(&r);
+            return 0; /* the campaign ends interrupted; --resume completes it later */
+        }
+        if (same_gear(c, kept, r.feasible ? &r.gear : NULL, "orifice design", name)) {
+            orifice_result_free(&r);
+            return -1;
+        }
+    } else if (store_put_design(c->host->store, &sd, NULL, err, sizeof err)) {
         orifice_result_free(&r);
         return campaign_script_error(c, "storing the orifice design", err);
     }
@@ -527,23 +663,34 @@ static int carry_out_design(struct campaign *c, int t, int index)
 }
 
 /* Whether this campaign already holds the calibration or design of that name, finished (a
- * resumed campaign keeps it, as it keeps finished runs; an interrupted one is searched again).
- * 1 yes, 0 no, -1 error. */
-static int already_done(struct campaign *c, int design, const char *name)
+ * resumed campaign keeps it, as it keeps finished runs; an interrupted one is searched again),
+ * and its derived gear. 0, or -1 with err. */
+static int already_done(struct campaign *c, int design, const char *name, struct kept *kept)
 {
     sqlite3_stmt *st;
+    kept->found = 0;
+    kept->gear_json = NULL;
     if (sqlite3_prepare_v2(store_db(c->host->store),
-                           design ? "SELECT 1 FROM orifice_design WHERE campaign_id = ?1 "
-                                    "AND name = ?2 AND NOT stopped"
-                                  : "SELECT 1 FROM calibration WHERE campaign_id = ?1 "
-                                    "AND name = ?2 AND status <> 'stopped'",
+                           design ? "SELECT g.parameters FROM orifice_design d LEFT JOIN gear g "
+                                    "ON g.gear_id = d.designed_gear_id WHERE d.campaign_id = ?1 "
+                                    "AND d.name = ?2 AND NOT d.stopped "
+                                    "ORDER BY d.design_id DESC LIMIT 1"
+                                  : "SELECT g.parameters FROM calibration k LEFT JOIN gear g "
+                                    "ON g.gear_id = k.calibrated_gear_id WHERE k.campaign_id = ?1 "
+                                    "AND k.name = ?2 AND k.status <> 'stopped' "
+                                    "ORDER BY k.calibration_id DESC LIMIT 1",
                            -1, &st, NULL) != SQLITE_OK)
         return -1;
     sqlite3_bind_int64(st, 1, c->host->campaign_id);
     sqlite3_bind_text(st, 2, name, -1, SQLITE_TRANSIENT);
     int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) {
+        kept->found = 1;
+        const char *json = (const char *)sqlite3_column_text(st, 0);
+        if (json && !(kept->gear_json = strdup(json))) rc = SQLITE_NOMEM;
+    }
     sqlite3_finalize(st);
-    return rc == SQLITE_ROW ? 1 : rc == SQLITE_DONE ? 0 : -1;
+    return rc == SQLITE_ROW || rc == SQLITE_DONE ? 0 : -1;
 }
 
 int calibrun_carry_out(struct campaign *c)
@@ -558,15 +705,12 @@ int calibrun_carry_out(struct campaign *c)
         int design = lua_toboolean(L, -1);
         lua_pop(L, 1);
         char name[128];
-        int done = already_done(c, design, ldroptest_field_string(L, t, "name", name, sizeof name));
-        if (done < 0)
+        struct kept kept;
+        if (already_done(c, design, ldroptest_field_string(L, t, "name", name, sizeof name), &kept))
             return campaign_script_error(c, "calibrate", sqlite3_errmsg(store_db(c->host->store)));
-        if (done) {
-            printf("%s %s: kept from before\n", design ? "orifice design" : "calibration", name);
-            lua_pop(L, 1);
-            continue;
-        }
-        if ((design ? carry_out_design(c, t, i) : carry_out_calibration(c, t, i))) return -1;
+        int rc = design ? carry_out_design(c, t, i, &kept) : carry_out_calibration(c, t, i, &kept);
+        free(kept.gear_json);
+        if (rc) return -1;
         if (*c->interrupted) return 0; /* stored as stopped; the campaign ends interrupted */
         lua_pop(L, 1);
     }

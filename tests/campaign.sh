@@ -141,6 +141,21 @@ printf 'local dt = require "droptest"\nlocal g = dt.gear "gear.lua"\ndt.calibrat
 expect calibrate-bad-channel 2 "cal_channel.lua:3: droptest.calibrate: histories: unknown channel 'speed'" -- "$bin" run "$tmp/cal_channel.lua" --db "$tmp/calc.db"
 expect calibrate-resume 0 'calibration Table 3 drop test: kept from before' -- bash -c "'$bin' run '$camp/paper_calibrate.lua' --db '$tmp/calr.db' >/dev/null; sqlite3 '$tmp/calr.db' \"UPDATE campaign SET status = 'interrupted'\"; '$bin' run '$camp/paper_calibrate.lua' --db '$tmp/calr.db' --resume"
 expect calibrate-resume-once 0 '^1\|4$' -- q "$tmp/calr.db" "SELECT (SELECT count(*) FROM calibration), (SELECT count(*) FROM run r JOIN source s USING (source_id) WHERE s.name LIKE 'calibrated:%')"
+# killed between storing a calibration (a design) and storing its runs: --resume completes
+# them with the gear it stored, not kept without them (the state made by deleting the runs)
+"$bin" run "$camp/paper_calibrate.lua" --db "$tmp/calk.db" >/dev/null
+q "$tmp/calk.db" "PRAGMA foreign_keys = ON; DELETE FROM run WHERE plan_key GLOB 'calibration#*|prediction|[12]'; UPDATE campaign SET status = 'interrupted'"
+expect calibrate-resume-completes 0 'calibration Table 3 drop test: kept from before; searched again for its 2 missing runs' -- "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/calk.db" --resume
+expect calibrate-resume-completed 0 '^1\|4\|4\|1$' -- q "$tmp/calk.db" "SELECT (SELECT count(*) FROM calibration), count(*), count(DISTINCT plan_key), min(r.gear_id = (SELECT calibrated_gear_id FROM calibration)) FROM run r JOIN source s USING (source_id) WHERE s.name LIKE 'calibrated:%'"
+"$bin" run "$camp/orifice_design.lua" --db "$tmp/odk.db" >/dev/null
+q "$tmp/odk.db" "PRAGMA foreign_keys = ON; DELETE FROM run WHERE plan_key GLOB 'design#*|[23]'; UPDATE campaign SET status = 'interrupted'"
+expect design-resume-completes 0 'orifice design pin 4-7 m/s: kept from before; searched again for its 2 missing runs' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/odk.db" --resume
+expect design-resume-completed 0 '^1\|4\|4\|1$' -- q "$tmp/odk.db" "SELECT (SELECT count(*) FROM orifice_design), count(*), count(DISTINCT plan_key), min(r.gear_id = (SELECT designed_gear_id FROM orifice_design)) FROM run r JOIN source s USING (source_id) WHERE s.name LIKE 'designed:%'"
+# a kept calibration that failed, and a kept derived run that failed, still count (exit 3)
+q "$tmp/calk.db" "UPDATE run SET status = 'failed', message = 'made to fail' WHERE plan_key GLOB 'calibration#*|prediction|2'; UPDATE campaign SET status = 'interrupted'"
+expect calibrate-resume-failed-run 3 '8 runs \(1 failed, 8 kept from before\)' -- "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/calk.db" --resume
+q "$tmp/calk.db" "PRAGMA foreign_keys = ON; DELETE FROM run WHERE plan_key GLOB 'calibration#*'; UPDATE calibration SET status = 'failed', calibrated_gear_id = NULL; UPDATE campaign SET status = 'interrupted'"
+expect calibrate-resume-failed 3 'calibration Table 3 drop test: kept from before \(it failed\)' -- "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/calk.db" --resume
 # Ctrl-C inside a long calibration: it stops after the evaluation under way, is stored as
 # stopped, the campaign as interrupted (130), and --resume searches it again
 cp "$lua/gear.lua" "$tmp/gear.lua"
