@@ -330,9 +330,22 @@ int store_query_prepare(struct store *s, const char *sql, sqlite3_stmt **st, con
     return 0;
 }
 
-/* "FILE: what: SQLite's reason", with the two faults users meet most said plainly. */
+/* Whether the -wal or -shm file beside path exists and is not writable by this process: a
+ * writer then cannot write. Its name goes to side. */
+static int side_file_unwritable(const char *path, char *side, size_t n)
+{
+    static const char *const suffix[] = {"-wal", "-shm"};
+    for (int i = 0; i < 2; i++) {
+        snprintf(side, n, "%s%s", path, suffix[i]);
+        if (access(side, F_OK) == 0 && access(side, W_OK) != 0) return 1;
+    }
+    return 0;
+}
+
+/* "FILE: what: SQLite's reason", with the faults users meet most said plainly. */
 static int db_fail(struct store *s, const char *what, char *err, size_t errlen)
 {
+    char side[1100];
     int code = sqlite3_extended_errcode(s->db) & 0xff;
     const char *msg = sqlite3_errmsg(s->db);
     if (code == SQLITE_BUSY || code == SQLITE_LOCKED)
@@ -342,6 +355,12 @@ static int db_fail(struct store *s, const char *what, char *err, size_t errlen)
         snprintf(err, errlen, "%s: %s: the disk or the database is full (%s)", s->path, what, msg);
     else if (code == SQLITE_NOTADB)
         snprintf(err, errlen, "%s: not a droptest database (%s)", s->path, msg);
+    else if (code == SQLITE_READONLY && side_file_unwritable(s->path, side, sizeof side))
+        snprintf(err, errlen,
+                 "%s: %s: %s: %s is not writable for you (left by another user, a reader "
+                 "too); its owner can fold it into the store by any droptest verb that writes, "
+                 "or remove it when it is empty and nobody has the store open",
+                 s->path, what, msg, side);
     else
         snprintf(err, errlen, "%s: %s: %s", s->path, what, msg);
     return -1;

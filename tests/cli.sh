@@ -158,6 +158,15 @@ else
   expect ro-pending-wal 2 "pending/c.db: cannot read it from a folder you may not write: its write-ahead log .*pending/c.db-wal holds commits not yet in the file" -- "${reader[@]}" "$bin" sql --db "$ro/pending/c.db" "SELECT x FROM extra"
   expect ro-old 2 'old/c.db: schema version 7 must be migrated to 8; open it once for writing' -- "${reader[@]}" "$bin" report --db "$ro/old/c.db"
   expect ro-untouched 0 "^$sum_before\$" -- bash -c "cat '$ro'/*/c.db* | md5sum"
+  # in a shared folder a reader leaves SQLite's -wal and -shm files, its own: the store's
+  # owner, another user, is then told which file stops it writing
+  if [ "$(id -u)" -eq 0 ] && [ "${reader[0]}" = setpriv ] && id daemon >/dev/null 2>&1; then
+    mkdir -m 777 "$ro/shared"
+    cp "$db" "$ro/shared/c.db"
+    chown daemon "$ro/shared/c.db"
+    "${reader[@]}" "$bin" sql --db "$ro/shared/c.db" "SELECT 1" >/dev/null
+    expect ro-shared-writer 2 'shared/c.db-(wal|shm) is not writable for you \(left by another user' -- setpriv --reuid="$(id -u daemon)" --regid="$(id -g daemon)" --clear-groups "$bin" simulate --gear "$gear" --sink 5 --db "$ro/shared/c.db"
+  fi
 fi
 
 cp "$tmp/h.csv" "$tmp/text.db"
