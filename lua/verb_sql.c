@@ -14,14 +14,17 @@ static const char usage[] =
     "usage: droptest sql [--db FILE] [--csv | --json] \"SELECT ...\"\n"
     "\n"
     "Runs SQL over the results store (read-only) and prints the result.\n"
-    "Tables and views: docs/database.md. Values are SI units.\n"
+    "Tables and views: docs/database.md. Values are SI units. Only reading passes: a\n"
+    "statement that would write, ATTACH, VACUUM, transactions and the pragmas that set\n"
+    "something are refused before anything runs.\n"
     "\n"
     "  --db FILE    the database (default droptest.db)\n"
     "  --csv        print CSV (RFC 4180) instead of an aligned table\n"
-    "  --json       print a JSON array of objects\n"
+    "  --json       print a JSON array of objects (numbers exactly as stored)\n"
     "  -h, --help   this help\n"
     "\n"
-    "Exit codes: 0 ok, 2 bad arguments, a database that cannot be opened, an SQL error.\n";
+    "Exit codes: 0 ok, 2 bad arguments, a database that cannot be opened, an SQL error, a\n"
+    "statement refused.\n";
 
 enum format { TABLE, CSV, JSON };
 
