@@ -30,7 +30,9 @@ enum store_mode { STORE_READ_WRITE, STORE_READ_ONLY };
 struct store;
 
 /* Opens (creating it when absent and mode is STORE_READ_WRITE) and migrates the database at
- * path. Returns 0 and *out, or -1 with a message naming the file in err; *out is then NULL. */
+ * path. Returns 0 and *out, or -1 with a message naming the file in err; *out is then NULL.
+ * STORE_READ_ONLY never writes nor migrates: a WAL file in a folder the user may not write is
+ * read as the file alone when its -wal file holds no commit, and refused when one does. */
 int store_open(struct store **out, const char *path, enum store_mode mode, int busy_ms, char *err,
                size_t errlen);
 
@@ -70,6 +72,10 @@ int store_campaign_resumable(struct store *s, const char *name, const char *scri
  * 0, or -1 with err. */
 int store_run_done(struct store *s, int64_t campaign_id, const char *plan_key, int64_t *run_id,
                    char *err, size_t errlen);
+
+/* Whether a stored run failed: 1 failed, 0 ok, -1 with err (no such run too). What --resume
+ * counts a kept run by. */
+int store_run_failed(struct store *s, int64_t run_id, char *err, size_t errlen);
 
 /* A stored metric of a run. Returns 1 and *value, 0 when the run has none, -1 with err. */
 int store_run_metric(struct store *s, int64_t run_id, const char *name, double *value, char *err,
