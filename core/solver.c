@@ -19,9 +19,11 @@ struct solver {
     SUNMatrix A;
     SUNLinearSolver LS;
     void *mem;
-    struct solver_stats done; /* counters of the integrations before the last restart */
-    double tstop;             /* the stop time set, NAN before the first step */
-    char msg[256];            /* the last message of CVODE's error handler */
+    struct solver_stats done;           /* counters of the integrations before the last restart */
+    double tstop;                       /* the stop time set, NAN before the first step */
+    int at_event;                       /* the last step returned an event, at event_t */
+    double event_t, *event_y, *event_q; /* the state and quadratures there */
+    char msg[256];                      /* the last message of CVODE's error handler */
 };
 
 static int cv_rhs(realtype t, N_Vector y, N_Vector ydot, void *ud)
@@ -89,6 +91,12 @@ int solver_open(struct solver **out, const struct solver_problem *p,
     }
     s->p = *p;
     s->tstop = NAN;
+    s->event_y = calloc((size_t)p->n + (size_t)p->nq, sizeof *s->event_y);
+    if (!s->event_y) {
+        snprintf(err, errlen, "out of memory for %d states", p->n);
+        goto fail;
+    }
+    s->event_q = s->event_y + p->n;
     /* Setup order of cvRoberts_dns.c: context, vectors, CVodeCreate, CVodeInit, tolerances,
      * CVodeRootInit, matrix, linear solver; then this program's extras. */
     if (SUNContext_Create(NULL, &s->ctx) < 0) {
@@ -181,6 +189,24 @@ int solver_step(struct solver *s, double tstop, double *t, double *y, double *q,
         s->tstop = tstop;
     }
     int flag = CVode(s->mem, tstop, s->y, &tret, CV_ONE_STEP);
+    if (flag == CV_ILL_INPUT && s->at_event) {
+        /* Resuming the search after an event, CVODE refuses an event function that is exactly
+         * zero at the event and still zero just after it ("root found at and very near t"):
+         * a function flat at zero there, or a difference of two states that cancels. At a
+         * restart CVODE sets such a function aside until it leaves zero instead: restart at
+         * the event (nothing after it has been handed out) and take the step again. */
+        if (solver_restart(s, s->event_t, s->event_y, s->event_q, err, errlen))
+            return SOLVER_FAILED;
+        s->msg[0] = '\0';
+        int f = CVodeSetStopTime(s->mem, tstop);
+        if (f < 0) {
+            fail(s, "CVodeSetStopTime", f, err, errlen);
+            return SOLVER_FAILED;
+        }
+        s->tstop = tstop;
+        flag = CVode(s->mem, tstop, s->y, &tret, CV_ONE_STEP);
+    }
+    s->at_event = 0;
     if (flag < 0) {
         fail(s, "CVode", flag, err, errlen);
         return SOLVER_FAILED;
@@ -194,6 +220,11 @@ int solver_step(struct solver *s, double tstop, double *t, double *y, double *q,
             fail(s, "CVodeGetRootInfo", f, err, errlen);
             return SOLVER_FAILED;
         }
+        /* kept for a restart at the event, should CVODE refuse to resume the search there */
+        s->at_event = 1;
+        s->event_t = tret;
+        memcpy(s->event_y, y, (size_t)s->p.n * sizeof *y);
+        if (s->p.nq > 0 && q) memcpy(s->event_q, q, (size_t)s->p.nq * sizeof *q);
         return SOLVER_EVENT;
     }
     return SOLVER_REACHED;
@@ -238,7 +269,8 @@ int solver_restart(struct solver *s, double t, const double *y, const double *q,
         if (flag < 0) return fail(s, "CVodeQuadReInit", flag, err, errlen);
     }
     s->done.restarts++;
-    s->tstop = NAN; /* set it again: CVODE may have dropped it */
+    s->tstop = NAN;  /* set it again: CVODE may have dropped it */
+    s->at_event = 0; /* a restart starts the search afresh */
     return 0;
 }
 
@@ -265,5 +297,6 @@ void solver_close(struct solver *s)
     if (s->atol) N_VDestroy(s->atol);
     if (s->y) N_VDestroy(s->y);
     if (s->ctx) SUNContext_Free(&s->ctx);
+    free(s->event_y);
     free(s);
 }

@@ -50,7 +50,9 @@ int solver_open(struct solver **out, const struct solver_problem *p,
  * end of the step, SOLVER_EVENT with *t at an event inside it and roots[i] = +1/-1 for each
  * event function that crossed zero rising/falling (0 for the others), or SOLVER_FAILED with
  * CVODE's reason in err. y receives the state at *t, and q the quadratures at an event only
- * (between events, read them with solver_interpolate). */
+ * (between events, read them with solver_interpolate). An event function exactly zero at the
+ * last event and just after it, which CVODE refuses when it resumes the search, is set aside
+ * by a restart at that event (counted in restarts) until it leaves zero. */
 int solver_step(struct solver *s, double tstop, double *t, double *y, double *q, int *roots,
                 char *err, size_t errlen);
 

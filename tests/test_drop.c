@@ -370,6 +370,44 @@ static void bad_conditions_are_refused_with_the_parameter(void **state)
     gear_free(&g);
 }
 
+/* The drop at 1.6600000000000006 m/s, a fine sweep as a campaign's dt.range(1, 7, 0.003) makes
+ * it, then lift ratios 0.5 to 1 at a few sink speeds: no valid drop fails. An event function
+ * exactly zero at an event and just after it (the axle velocity, a difference of two states,
+ * at t = 0.3128 s of the 1.6600000000000006 m/s drop) stopped such runs. */
+static void every_drop_of_a_fine_sweep_completes(void **state)
+{
+    (void)state;
+    struct gear g;
+    struct drop_options o;
+    struct drop_result r = {0};
+    load_paper(&g);
+    drop_options_default(&o);
+    o.keep_history = 0;
+    struct drop_condition c = {.sink_speed = 1.6600000000000006, .lift_ratio = 1.0};
+    run_ok(&g, DROP_THEORETICAL, c, &o, &r);
+    int failed = 0, runs = 0;
+    char first[600] = "";
+    for (int i = 0; i <= 2000; i++) {
+        c = (struct drop_condition){.sink_speed = 1.0 + i * 0.003, .lift_ratio = 1.0};
+        runs++;
+        if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r) && failed++ == 0)
+            snprintf(first, sizeof first, "%.17g m/s: %s", c.sink_speed, r.message);
+    }
+    static const double sinks[] = {1.05, 1.11, 1.19};
+    for (int k = 0; k < 3; k++) {
+        for (int i = 0; i <= 250; i++) {
+            c = (struct drop_condition){.sink_speed = sinks[k], .lift_ratio = 0.5 + i * 0.002};
+            runs++;
+            if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r) && failed++ == 0)
+                snprintf(first, sizeof first, "%.17g m/s, N = %.17g: %s", c.sink_speed,
+                         c.lift_ratio, r.message);
+        }
+    }
+    if (failed) fail_msg("%d of %d runs failed, the first at %s", failed, runs, first);
+    drop_result_free(&r);
+    gear_free(&g);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -382,6 +420,7 @@ int main(void)
         cmocka_unit_test(reduced_mass_without_lift_is_the_theoretical_free_drop),
         cmocka_unit_test(reduced_mass_converges_on_the_cfr_23_725_formula),
         cmocka_unit_test(bad_conditions_are_refused_with_the_parameter),
+        cmocka_unit_test(every_drop_of_a_fine_sweep_completes),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

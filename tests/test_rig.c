@@ -359,6 +359,46 @@ static void bad_rig_files_are_refused_with_the_parameter_named(void **state)
                    ":2:"); /* a Lua error names the line */
 }
 
+/* The rig model over a sweep of sink speeds and lift ratios, and the drops at 1.627 m/s (found
+ * by a sweep in 0.003 m/s steps) and 1.6600000000000006 m/s: no valid drop fails (an event
+ * function exactly zero at an event and just after it stopped such runs). */
+static void every_rig_drop_of_a_fine_sweep_completes(void **state)
+{
+    (void)state;
+    struct gear g;
+    struct rig rig;
+    struct drop_options o;
+    struct drop_result r = {0};
+    load(&g, &rig);
+    drop_options_default(&o);
+    o.keep_history = 0;
+    run_rig(&g, &rig, at(1.627), &o, &r);
+    run_rig(&g, &rig, at(1.6600000000000006), &o, &r);
+    int failed = 0, runs = 0;
+    char first[600] = "";
+    for (int i = 0; i <= 1000; i++) {
+        struct drop_condition c = at(1.0 + i * 0.006);
+        runs++;
+        if (drop_run_rig(&g, &rig, &c, &o, &r) && failed++ == 0)
+            snprintf(first, sizeof first, "%.17g m/s: %s", c.sink_speed, r.message);
+    }
+    static const double sinks[] = {1.04, 1.16};
+    for (int k = 0; k < 2; k++) {
+        for (int i = 0; i <= 50; i++) {
+            struct drop_condition c = at(sinks[k]);
+            c.lift_ratio = 0.5 + i * 0.01;
+            runs++;
+            if (drop_run_rig(&g, &rig, &c, &o, &r) && failed++ == 0)
+                snprintf(first, sizeof first, "%.17g m/s, N = %.17g: %s", c.sink_speed,
+                         c.lift_ratio, r.message);
+        }
+    }
+    if (failed) fail_msg("%d of %d runs failed, the first at %s", failed, runs, first);
+    drop_result_free(&r);
+    rig_free(&rig);
+    gear_free(&g);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -370,6 +410,7 @@ int main(void)
         cmocka_unit_test(caps_met_before_contact_slow_the_sink_speed),
         cmocka_unit_test(a_dragged_wheel_needs_the_fore_aft_stiffness),
         cmocka_unit_test(bad_rig_files_are_refused_with_the_parameter_named),
+        cmocka_unit_test(every_rig_drop_of_a_fine_sweep_completes),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
