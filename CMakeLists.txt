@@ -37,7 +37,8 @@ target_link_libraries(droptest_core PUBLIC
   SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
   SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared PkgConfig::NLOPT m)
 
-# db/: the results store. The migrations are SQL files embedded into the program.
+# db/: the results store, its reports and plots, and the output files (outfile). The migrations
+# are SQL files embedded into the program.
 # Text the program carries inside: the database migrations and the Lua half of the campaign
 # library, embedded at build time by cmake/embed.cmake.
 function(droptest_embed out prefix)
@@ -55,7 +56,7 @@ droptest_embed(${CMAKE_BINARY_DIR}/migrations.c store_migration_ ${MIGRATIONS})
 file(GLOB LUA_LIBRARY CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/lua/droptest/*.lua)
 droptest_embed(${CMAKE_BINARY_DIR}/lua_library.c droptest_lua_ ${LUA_LIBRARY})
 
-add_library(droptest_store STATIC db/store.c db/report.c db/plot.c ${CMAKE_BINARY_DIR}/migrations.c)
+add_library(droptest_store STATIC db/store.c db/report.c db/plot.c db/outfile.c ${CMAKE_BINARY_DIR}/migrations.c)
 target_include_directories(droptest_store PUBLIC db)
 target_compile_definitions(droptest_store PUBLIC _POSIX_C_SOURCE=200809L
   DROPTEST_VERSION="${PROJECT_VERSION}")
@@ -66,7 +67,6 @@ target_include_directories(droptest_store PUBLIC ${CJSON_INCLUDE_DIRS})
 
 # lua/: the host, the sandbox and the gear-file loader.
 add_library(droptest_host STATIC lua/sandbox.c lua/fields.c lua/pool.c lua/gearfile.c lua/rigfile.c lua/ldroptest.c lua/lbench.c lua/campaign.c lua/calibrun.c lua/benchtest.c
-  lua/outfile.c
   lua/verb_simulate.c lua/verb_sql.c lua/verb_report.c lua/verb_run.c lua/verb_plot.c
   ${CMAKE_BINARY_DIR}/lua_library.c)
 target_include_directories(droptest_host PUBLIC lua)

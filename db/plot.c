@@ -1,5 +1,7 @@
 #include "plot.h"
 
+#include <sys/stat.h>
+
 #include <errno.h>
 #include <math.h>
 #include <plplot.h>
@@ -8,6 +10,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "outfile.h"
 #include "report_units.h"
 
 static const char *const kind_names[PLOT_KIND_COUNT] = {
@@ -633,10 +636,11 @@ static int gather(struct store *s, const struct plot_request *rq, struct figure 
     return 0;
 }
 
-/* Draws into a file PLplot writes by name: first made here, so that a path PLplot could not
- * open (which it would answer by exiting) is refused before it is asked. */
+/* Draws into the file called name, which PLplot opens by name itself; fd is that file, made
+ * and held open here (so that a name PLplot could not open, which it would answer by exiting,
+ * never reaches it), to check what was written. */
 static int render(struct store *s, const struct plot_request *rq, const char *device,
-                  const char *tmp, const char *shown, char *err, size_t errlen)
+                  const char *name, int fd, const char *shown, char *err, size_t errlen)
 {
     struct figure f;
     int rc = gather(s, rq, &f, err, errlen);
@@ -644,22 +648,16 @@ static int render(struct store *s, const struct plot_request *rq, const char *de
         figure_free(&f);
         return rc;
     }
-    FILE *probe = fopen(tmp, "w");
-    if (!probe) {
-        snprintf(err, errlen, "%s: cannot write: %s", shown, strerror(errno));
-        figure_free(&f);
+    draw(&f, rq->kind, device, name);
+    figure_free(&f);
+    struct stat a, b;
+    if (fstat(fd, &a) != 0 || !S_ISREG(a.st_mode)) return 0; /* a device or a FIFO */
+    if (lstat(name, &b) != 0 || a.st_dev != b.st_dev || a.st_ino != b.st_ino) {
+        snprintf(err, errlen, "%s: the file being written was replaced", shown);
         return -1;
     }
-    fclose(probe);
-    draw(&f, rq->kind, device, tmp);
-    figure_free(&f);
-    FILE *check = fopen(tmp, "r");
-    long size = -1;
-    if (check && fseek(check, 0, SEEK_END) == 0) size = ftell(check);
-    if (check) fclose(check);
-    if (size <= 0) {
+    if (a.st_size <= 0) {
         snprintf(err, errlen, "%s: the %s driver wrote nothing", shown, device);
-        remove(tmp);
         return -1;
     }
     return 0;
@@ -673,16 +671,12 @@ int plot_write(struct store *s, const struct plot_request *rq, const char *path,
         snprintf(err, errlen, "%s: expected a file ending in .svg, .png or .pdf", path);
         return -1;
     }
-    char tmp[4200];
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    int rc = render(s, rq, device, tmp, path, err, errlen);
-    if (rc) return rc;
-    if (rename(tmp, path) != 0) {
-        snprintf(err, errlen, "%s: write failed: %s", path, strerror(errno));
-        remove(tmp);
-        return -1;
-    }
-    return 0;
+    struct outfile out;
+    if (outfile_open(&out, path, err, errlen)) return -1;
+    fflush(out.f); /* nothing is written through it: PLplot writes the file by name */
+    int rc = render(s, rq, device, outfile_name(&out), fileno(out.f), path, err, errlen);
+    if (outfile_close(&out, rc == 0, err, errlen)) rc = -1;
+    return rc;
 }
 
 int plot_svg(struct store *s, const struct plot_request *rq, char **svg, size_t *len, char *err,
@@ -691,32 +685,39 @@ int plot_svg(struct store *s, const struct plot_request *rq, char **svg, size_t 
     const char *dir = getenv("TMPDIR");
     char path[1024];
     snprintf(path, sizeof path, "%s/droptest-plot-XXXXXX", dir && *dir ? dir : "/tmp");
-    int fd = mkstemp(path);
+    int fd = mkstemp(path); /* O_CREAT | O_EXCL: a fresh file, never through a link */
     if (fd < 0) {
         snprintf(err, errlen, "%s: cannot make a temporary file: %s", path, strerror(errno));
         return -1;
     }
-    close(fd);
     *svg = NULL;
     *len = 0;
-    int rc = render(s, rq, "svgcairo", path, "the report's figure", err, errlen);
-    FILE *in = rc ? NULL : fopen(path, "rb");
-    if (in) {
-        fseek(in, 0, SEEK_END);
-        long n = ftell(in);
-        rewind(in);
-        *svg = n > 0 ? malloc((size_t)n + 1) : NULL;
-        if (*svg && fread(*svg, 1, (size_t)n, in) == (size_t)n) {
-            (*svg)[n] = '\0';
-            *len = (size_t)n;
+    int rc = render(s, rq, "svgcairo", path, fd, "the report's figure", err, errlen);
+    /* read back through the file made here, not by name */
+    struct stat st;
+    if (rc == 0 && (fstat(fd, &st) != 0 || lseek(fd, 0, SEEK_SET) != 0)) {
+        snprintf(err, errlen, "reading the report's figure back failed: %s", strerror(errno));
+        rc = -1;
+    }
+    if (rc == 0) {
+        *svg = malloc((size_t)st.st_size + 1);
+        size_t got = 0;
+        while (*svg && got < (size_t)st.st_size) {
+            ssize_t n = read(fd, *svg + got, (size_t)st.st_size - got);
+            if (n <= 0) break;
+            got += (size_t)n;
+        }
+        if (*svg && got == (size_t)st.st_size) {
+            (*svg)[got] = '\0';
+            *len = got;
         } else {
             free(*svg);
             *svg = NULL;
             snprintf(err, errlen, "reading the report's figure back failed");
             rc = -1;
         }
-        fclose(in);
     }
-    remove(path);
+    close(fd);
+    unlink(path);
     return rc;
 }

@@ -38,7 +38,7 @@ struct plot_request {
 };
 
 /* Draws the plot into path, the device chosen by its suffix (.svg, .png, .pdf), written whole
- * or not at all (a temporary beside it, renamed when complete). Returns 0; PLOT_NOTHING with
+ * or not at all as every output is (outfile.h). Returns 0; PLOT_NOTHING with
  * err when there is nothing to draw; or -1 with err: an unknown suffix, run, channel or metric,
  * a run without a stored time history. No file is left behind but on 0. */
 int plot_write(struct store *s, const struct plot_request *rq, const char *path, char *err,

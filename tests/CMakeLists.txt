@@ -23,6 +23,9 @@ droptest_test(test_bench)
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.sh $<TARGET_FILE:droptest>
          ${PROJECT_SOURCE_DIR})
 
+add_test(NAME outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/outputs.sh $<TARGET_FILE:droptest>
+         ${PROJECT_SOURCE_DIR})
+
 add_executable(bench_drop perf/bench_drop.c)
 target_link_libraries(bench_drop PRIVATE droptest_host)
 target_compile_definitions(bench_drop PRIVATE DROPTEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

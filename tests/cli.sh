@@ -41,8 +41,8 @@ expect csv-rows 0 '^51$' -- bash -c "tail -n +2 '$tmp/h.csv' | wc -l"
 expect csv-last 0 '^0.1,' -- tail -1 "$tmp/h.csv"
 expect csv-unwritable 2 "--csv $tmp/no/dir/h.csv: cannot write" -- "$bin" simulate --gear "$gear" --sink 5 --csv "$tmp/no/dir/h.csv"
 mkdir "$tmp/dir"
-expect csv-onto-dir 2 "--csv $tmp/dir: write failed" -- "$bin" simulate --gear "$gear" --sink 5 --csv "$tmp/dir"
-expect csv-nothing-left 0 '^none$' -- bash -c "ls '$tmp/dir.tmp' 2>/dev/null || echo none"
+expect csv-onto-dir 2 "--csv $tmp/dir: cannot write: it is a folder" -- "$bin" simulate --gear "$gear" --sink 5 --csv "$tmp/dir"
+expect csv-nothing-left 0 '^none$' -- bash -c "ls -A '$tmp' | grep '^\.' || echo none"
 
 # The results store from the command line
 db=$tmp/c.db

@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# Output files and the text in them (docs/security.md): every output written whole or not at
+# all through a temporary made with O_EXCL beside it, never through a link planted at its name
+# or at the old predictable temporary's; a device or a FIFO written in place, never replaced; a
+# full disk exit 2 naming the file, the earlier file untouched and nothing left behind.
+# usage: outputs.sh DROPTEST SOURCE_DIR
+set -u
+bin=$1
+src=$2
+gear=$src/campaigns/gears/paper_mlg.lua
+tmp=$(mktemp -d)
+mnt=
+trap '[ -n "$mnt" ] && umount "$mnt"; rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/lib.sh"
+sim() { "$bin" simulate --gear "$gear" --sink 5 --duration 0.1 --rate 500 "$@"; }
+# leftovers DIR: the temporaries a failed or finished write left in DIR, or "none"
+leftovers() { ls -A "$1" | grep -E '^\.|\.tmp$' || echo none; }
+
+# devices and FIFOs: written in place, still what they were
+expect devnull 0 'time limit|settled' -- sim --csv /dev/null
+expect devnull-kept 0 '^c$' -- bash -c "[ -c /dev/null ] && echo c"
+expect devnull-no-temp 0 '^none$' -- bash -c "ls -A /dev | grep -E '^null\.|^\.null' || echo none"
+if mknod "$tmp/null" c 1 3 2>/dev/null && mknod "$tmp/full" c 1 7 2>/dev/null; then
+  expect node-null 0 'time limit|settled' -- sim --csv "$tmp/null"
+  expect node-null-kept 0 '^c$' -- bash -c "[ -c '$tmp/null' ] && echo c"
+  expect node-full 2 "--csv $tmp/full: write failed: No space left on device" -- sim --csv "$tmp/full"
+  expect node-full-kept 0 '^c$' -- bash -c "[ -c '$tmp/full' ] && echo c"
+  rm "$tmp/null" "$tmp/full"
+else
+  echo "note: mknod not permitted here; the device nodes are checked on /dev/null and /dev/full only"
+fi
+expect devfull 2 '--csv /dev/full: write failed: No space left on device' -- sim --csv /dev/full
+expect devfull-kept 0 '^c$' -- bash -c "[ -c /dev/full ] && echo c"
+mkfifo "$tmp/fifo"
+timeout 20 bash -c "wc -l <'$tmp/fifo'" >"$tmp/fifo.lines" & # a writer that never comes
+expect fifo 0 'time limit|settled' -- sim --csv "$tmp/fifo"
+wait
+expect fifo-read 0 '^52$' -- cat "$tmp/fifo.lines"
+expect fifo-kept 0 '^p$' -- bash -c "[ -p '$tmp/fifo' ] && echo p"
+rm "$tmp/fifo" "$tmp/fifo.lines"
+
+# links: one planted at the old predictable temporary's name is not followed, one at the
+# output's own name is refused, and its target is untouched either way
+echo "precious" >"$tmp/victim"
+ln -s "$tmp/victim" "$tmp/h.csv.tmp"
+expect tmp-link 0 'time limit|settled' -- sim --csv "$tmp/h.csv"
+expect tmp-link-victim 0 '^precious$' -- cat "$tmp/victim"
+expect tmp-link-kept 0 '^l$' -- bash -c "[ -L '$tmp/h.csv.tmp' ] && echo l"
+expect tmp-link-written 0 '^time \[s\],' -- head -1 "$tmp/h.csv"
+rm "$tmp/h.csv.tmp"
+ln -s "$tmp/victim" "$tmp/link.csv"
+expect out-link 2 "--csv $tmp/link.csv: cannot write: it is a symbolic link" -- sim --csv "$tmp/link.csv"
+expect out-link-victim 0 '^precious$' -- cat "$tmp/victim"
+# a new file has the mode the umask gives (mkstemp's own is 0600); a replaced one keeps its own
+expect new-mode 0 '^640$' -- bash -c "umask 027; '$bin' simulate --gear '$gear' --sink 5 --duration 0.1 --csv '$tmp/m.csv' >/dev/null && stat -c %a '$tmp/m.csv'"
+chmod 604 "$tmp/m.csv"
+expect kept-mode 0 '^604$' -- bash -c "'$bin' simulate --gear '$gear' --sink 5 --duration 0.1 --csv '$tmp/m.csv' >/dev/null && stat -c %a '$tmp/m.csv'"
+expect no-temporaries 0 '^none$' -- leftovers "$tmp"
+
+# a full disk: exit 2 naming the file, the earlier report untouched, no temporary left
+sim --db "$tmp/r.db" >/dev/null
+ln -s "$tmp/victim" "$tmp/link.md"
+expect report-link 2 "--out $tmp/link.md: cannot write: it is a symbolic link" -- "$bin" report --db "$tmp/r.db" --out "$tmp/link.md"
+expect report-link-victim 0 '^precious$' -- cat "$tmp/victim"
+mkdir "$tmp/small"
+if mount -t tmpfs -o size=64k tmpfs "$tmp/small" 2>/dev/null; then
+  mnt=$tmp/small
+  echo "earlier report" >"$mnt/r.html"
+  dd if=/dev/zero of="$mnt/fill" bs=1k count=1024 2>/dev/null
+  expect full-report 2 "$mnt/r.html: write failed: No space left on device" -- "$bin" report --db "$tmp/r.db" --format html --out "$mnt/r.html"
+  expect full-report-kept 0 '^earlier report$' -- cat "$mnt/r.html"
+  expect full-report-nothing-left 0 '^none$' -- leftovers "$mnt"
+  expect full-plot 2 "$mnt/p.svg: (write failed|the svgcairo driver wrote nothing)" -- "$bin" plot --db "$tmp/r.db" --kind load-stroke --out "$mnt/p.svg"
+  expect full-plot-nothing-left 0 '^none$' -- leftovers "$mnt"
+  umount "$mnt"
+  mnt=
+else
+  echo "note: mount not permitted here; the full disk is checked on /dev/full only"
+fi
+expect stdout-full 2 'stdout: write failed: No space left on device' -- bash -c "'$bin' report --db '$tmp/r.db' >/dev/full"
+
+printf '%d passed, %d failed\n' "$pass" "$fail"
+[ "$fail" -eq 0 ]
