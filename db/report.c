@@ -60,30 +60,85 @@ static void cell(const struct row *r, int c, char *out, size_t n)
         snprintf(out, n, "%.2f", v);
 }
 
-/* Escapes text for the format: TeX specials, HTML entities, CSV quoting. */
+/* Text from scripts and gear files (names, labels, messages) escaped for each format, one
+ * function each; every text cell of a report goes through put_text. Control characters (a
+ * newline ends a Markdown row, a blank line a TeX cell) print as spaces, but in CSV, whose
+ * quoted cells hold them. */
+
+/* TeX: the ten specials as text, so that a name never becomes a command. */
+static void put_tex(FILE *f, const char *s)
+{
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (strchr("&%$#_{}", c))
+            fprintf(f, "\\%c", c);
+        else if (c == '\\')
+            fputs("\\textbackslash{}", f);
+        else if (c == '^')
+            fputs("\\textasciicircum{}", f);
+        else if (c == '~')
+            fputs("\\textasciitilde{}", f);
+        else if (c == '<' || c == '>') /* OT1 has no < and > in text */
+            fputs(c == '<' ? "\\textless{}" : "\\textgreater{}", f);
+        else if (c == '|')
+            fputs("$|$", f);
+        else
+            fputc(c < 0x20 || c == 0x7f ? ' ' : c, f);
+    }
+}
+
+/* Markdown (GitHub's tables): a | ends a cell unless escaped, a \ escapes what follows, and
+ * < would open raw HTML. */
+static void put_md(FILE *f, const char *s)
+{
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '|' || c == '\\')
+            fprintf(f, "\\%c", c);
+        else if (c == '<' || c == '>')
+            fputs(c == '<' ? "&lt;" : "&gt;", f);
+        else
+            fputc(c < 0x20 || c == 0x7f ? ' ' : c, f);
+    }
+}
+
+/* HTML: element text and attribute values alike. */
+static void put_html(FILE *f, const char *s)
+{
+    for (; *s; s++) {
+        switch (*s) {
+        case '<': fputs("&lt;", f); break;
+        case '>': fputs("&gt;", f); break;
+        case '&': fputs("&amp;", f); break;
+        case '"': fputs("&quot;", f); break;
+        case '\'': fputs("&#39;", f); break;
+        default: fputc(*s, f);
+        }
+    }
+}
+
+/* CSV (RFC 4180): every text cell quoted, a quote doubled. A text cell that begins with
+ * = + - @, a tab or a carriage return is a formula to a spreadsheet (CSV injection, OWASP):
+ * it gets a leading ' inside the quotes, which the spreadsheet shows as text. Numbers are
+ * printed bare by their callers and never get one. */
+static void put_csv(FILE *f, const char *s)
+{
+    fputc('"', f);
+    if (*s && strchr("=+-@\t\r", *s)) fputc('\'', f);
+    for (; *s; s++) {
+        if (*s == '"') fputc('"', f);
+        fputc(*s, f);
+    }
+    fputc('"', f);
+}
+
 static void put_text(FILE *f, enum report_format fmt, const char *s)
 {
-    if (fmt == REPORT_CSV) {
-        fputc('"', f);
-        for (; *s; s++) {
-            if (*s == '"') fputc('"', f);
-            fputc(*s, f);
-        }
-        fputc('"', f);
-        return;
-    }
-    for (; *s; s++) {
-        if (fmt == REPORT_TEX && strchr("&%$#_{}", *s)) {
-            fprintf(f, "\\%c", *s);
-        } else if (fmt == REPORT_TEX && *s == '|') {
-            fputs("$|$", f);
-        } else if (fmt == REPORT_HTML && (*s == '<' || *s == '>' || *s == '&')) {
-            fputs(*s == '<' ? "&lt;" : *s == '>' ? "&gt;" : "&amp;", f);
-        } else if (fmt == REPORT_MD && *s == '|') {
-            fputs("\\|", f);
-        } else {
-            fputc(*s, f);
-        }
+    switch (fmt) {
+    case REPORT_MD: put_md(f, s); break;
+    case REPORT_CSV: put_csv(f, s); break;
+    case REPORT_TEX: put_tex(f, s); break;
+    case REPORT_HTML: put_html(f, s); break;
     }
 }
 
@@ -386,8 +441,7 @@ static int html_figure(struct store *s, FILE *out, const struct plot_request *rq
     fputs("<figure><img src=\"data:image/svg+xml;base64,", out);
     fputs(b64, out);
     fputs("\" alt=\"", out);
-    for (const char *c = caption; *c; c++) /* an attribute: no quotes, no markup */
-        fputc(*c == '"' || *c == '<' || *c == '>' || *c == '&' ? '\'' : *c, out);
+    put_html(out, caption); /* an attribute: its quotes escaped too */
     fputs("\"><figcaption>", out);
     put_text(out, REPORT_HTML, caption);
     fputs("</figcaption></figure>\n", out);
@@ -756,8 +810,9 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
     if (o->format == REPORT_HTML) {
         if (conditions && !isfinite(o->sink) && html_sweeps(s, out, campaign_id, err, errlen))
             return -1;
-        fprintf(out, "<footer><p>Made by droptest %s from %s.</p></footer>\n", DROPTEST_VERSION,
-                store_path(s));
+        fprintf(out, "<footer><p>Made by droptest %s from ", DROPTEST_VERSION);
+        put_html(out, store_path(s));
+        fputs(".</p></footer>\n", out);
         fputs("</body>\n</html>\n", out);
     }
     if (conditions == 0) {

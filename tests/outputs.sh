@@ -2,7 +2,8 @@
 # Output files and the text in them (docs/security.md): every output written whole or not at
 # all through a temporary made with O_EXCL beside it, never through a link planted at its name
 # or at the old predictable temporary's; a device or a FIFO written in place, never replaced; a
-# full disk exit 2 naming the file, the earlier file untouched and nothing left behind.
+# full disk exit 2 naming the file, the earlier file untouched and nothing left behind. Names
+# and labels from scripts escaped in each report format (TeX, CSV, Markdown, HTML).
 # usage: outputs.sh DROPTEST SOURCE_DIR
 set -u
 bin=$1
@@ -78,6 +79,37 @@ else
   echo "note: mount not permitted here; the full disk is checked on /dev/full only"
 fi
 expect stdout-full 2 'stdout: write failed: No space left on device' -- bash -c "'$bin' report --db '$tmp/r.db' >/dev/full"
+
+# text from scripts in reports: a campaign named \input{/etc/passwd}, a gear named
+# =HYPERLINK("x"), labels with ^ ~ | and a leading =
+mkdir "$tmp/esc"
+sed 's/name = "paper main gear"/name = "=HYPERLINK(\\"x\\")"/' "$gear" >"$tmp/esc/g.lua"
+cat >"$tmp/esc/esc.lua" <<'EOF'
+local dt = require "droptest"
+dt.campaign [[\input{/etc/passwd}]]
+local gear = dt.gear "g.lua"
+local c = dt.condition { sink_speed = 5, lift_ratio = 1 }
+dt.runs { gear = gear, conditions = {c}, models = {"theoretical"} }
+dt.measured { gear = gear, condition = c, source = "m1", kind = "measured",
+              label = "a^b~c|d \\ 50% #1 $x$ {y} _z & <w>", figures = { max_stroke = "420 mm" } }
+dt.measured { gear = gear, condition = c, source = "m2", kind = "reference",
+              label = '=HYPERLINK("x")', figures = { max_stroke = "430 mm" } }
+for _, f in ipairs { "tex", "csv", "md", "html" } do dt.report { format = f, out = "r." .. f } end
+EOF
+expect esc-run 0 'report written to' -- "$bin" run "$tmp/esc/esc.lua" --db "$tmp/esc.db"
+tex=$tmp/esc/r.tex
+expect tex-campaign 0 'Campaign \\textbackslash\{\}input\\\{/etc/passwd\\\}' -- cat "$tex"
+expect tex-label 0 'a\\textasciicircum\{\}b\\textasciitilde\{\}c\$\|\$d \\textbackslash\{\} 50\\% \\#1 \\\$x\\\$ \\\{y\\\} \\_z \\& \\textless\{\}w\\textgreater\{\}' -- cat "$tex"
+expect tex-no-command 0 '^none$' -- bash -c "grep -E '\\\\input|[^\\\\]\\^|[^{]~' '$tex' || echo none"
+expect csv-formula 0 "^\"\\\\input\{/etc/passwd\}\",5,1,\"'=HYPERLINK\(\"\"x\"\"\)\"," -- cat "$tmp/esc/r.csv"
+expect csv-no-formula-cell 0 '^none$' -- bash -c "grep -E '(^|,)\"[=+@-]' '$tmp/esc/r.csv' || echo none"
+expect csv-number 0 '^"\\input\{/etc/passwd\}",5,1,"\|Theoretical simulation - ' -- cat "$tmp/esc/r.csv"
+# every row of a Markdown table has the header's seven cell borders, eight fields (escaped |
+# do not count)
+expect md-cells 0 '^8$' -- bash -c "grep '^| ' '$tmp/esc/r.md' | sed 's/\\\\\\\\//g; s/\\\\|//g' | awk -F'|' '{ print NF }' | sort -u"
+expect md-label 0 '\| a\^b~c\\\|d \\\\ 50% #1 \$x\$ \{y\} _z & &lt;w&gt; \|' -- cat "$tmp/esc/r.md"
+expect html-gear 0 '<b>=HYPERLINK\(&quot;x&quot;\)</b>' -- cat "$tmp/esc/r.html"
+expect html-label 0 'a\^b~c\|d \\ 50% #1 \$x\$ \{y\} _z &amp; &lt;w&gt;' -- cat "$tmp/esc/r.html"
 
 printf '%d passed, %d failed\n' "$pass" "$fail"
 [ "$fail" -eq 0 ]
