@@ -19,6 +19,14 @@
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
 
+/* The sanitizer build runs some 20 times slower: it sweeps every tenth condition (and the
+ * drops named), the release build every one. */
+#ifdef __SANITIZE_ADDRESS__
+#define SWEEP_STRIDE 10
+#else
+#define SWEEP_STRIDE 1
+#endif
+
 static void load_paper(struct gear *g)
 {
     char err[512];
@@ -387,7 +395,7 @@ static void every_drop_of_a_fine_sweep_completes(void **state)
     run_ok(&g, DROP_THEORETICAL, c, &o, &r);
     int failed = 0, runs = 0;
     char first[600] = "";
-    for (int i = 0; i <= 2000; i++) {
+    for (int i = 0; i <= 2000; i += SWEEP_STRIDE) {
         c = (struct drop_condition){.sink_speed = 1.0 + i * 0.003, .lift_ratio = 1.0};
         runs++;
         if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r) && failed++ == 0)
@@ -395,7 +403,7 @@ static void every_drop_of_a_fine_sweep_completes(void **state)
     }
     static const double sinks[] = {1.05, 1.11, 1.19};
     for (int k = 0; k < 3; k++) {
-        for (int i = 0; i <= 250; i++) {
+        for (int i = 0; i <= 250; i += SWEEP_STRIDE) {
             c = (struct drop_condition){.sink_speed = sinks[k], .lift_ratio = 0.5 + i * 0.002};
             runs++;
             if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r) && failed++ == 0)

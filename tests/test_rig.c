@@ -22,6 +22,14 @@
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
 #define PAPER_RIG  DROPTEST_SOURCE_DIR "/campaigns/rigs/paper_rig.lua"
 
+/* The sanitizer build runs some 20 times slower: it sweeps every tenth condition (and the
+ * drops named), the release build every one. */
+#ifdef __SANITIZE_ADDRESS__
+#define SWEEP_STRIDE 10
+#else
+#define SWEEP_STRIDE 1
+#endif
+
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
 #endif
@@ -376,7 +384,7 @@ static void every_rig_drop_of_a_fine_sweep_completes(void **state)
     run_rig(&g, &rig, at(1.6600000000000006), &o, &r);
     int failed = 0, runs = 0;
     char first[600] = "";
-    for (int i = 0; i <= 1000; i++) {
+    for (int i = 0; i <= 1000; i += SWEEP_STRIDE) {
         struct drop_condition c = at(1.0 + i * 0.006);
         runs++;
         if (drop_run_rig(&g, &rig, &c, &o, &r) && failed++ == 0)
@@ -384,7 +392,7 @@ static void every_rig_drop_of_a_fine_sweep_completes(void **state)
     }
     static const double sinks[] = {1.04, 1.16};
     for (int k = 0; k < 2; k++) {
-        for (int i = 0; i <= 50; i++) {
+        for (int i = 0; i <= 50; i += SWEEP_STRIDE) {
             struct drop_condition c = at(sinks[k]);
             c.lift_ratio = 0.5 + i * 0.01;
             runs++;
