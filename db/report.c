@@ -121,7 +121,7 @@ static void put_html(FILE *f, const char *s)
  * = + - @, a tab or a carriage return is a formula to a spreadsheet (CSV injection, OWASP):
  * it gets a leading ' inside the quotes, which the spreadsheet shows as text. Numbers are
  * printed bare by their callers and never get one. */
-static void put_csv(FILE *f, const char *s)
+void report_csv_text(FILE *f, const char *s)
 {
     fputc('"', f);
     if (*s && strchr("=+-@\t\r", *s)) fputc('\'', f);
@@ -136,7 +136,7 @@ static void put_text(FILE *f, enum report_format fmt, const char *s)
 {
     switch (fmt) {
     case REPORT_MD: put_md(f, s); break;
-    case REPORT_CSV: put_csv(f, s); break;
+    case REPORT_CSV: report_csv_text(f, s); break;
     case REPORT_TEX: put_tex(f, s); break;
     case REPORT_HTML: put_html(f, s); break;
     }

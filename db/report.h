@@ -20,6 +20,10 @@ struct report_options {
     enum report_format format;
 };
 
+/* Writes s to f as one CSV text cell (RFC 4180, always quoted); a cell that begins with
+ * = + - @, a tab or a carriage return gets a leading ' so that a spreadsheet shows it as text. */
+void report_csv_text(FILE *f, const char *s);
+
 /* Parses "md", "csv", "tex" or "html". Returns 0, or -1. */
 int report_format_parse(const char *name, enum report_format *f);
 

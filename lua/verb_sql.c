@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "report.h"
 #include "store.h"
 #include "verbs.h"
 
@@ -151,7 +152,12 @@ static int print_result(sqlite3_stmt *st, enum format fmt)
             for (int c = 0; c < ncol; c++) {
                 char *t = cell_text(st, c, fmt);
                 if (c) putchar(',');
-                csv_field(t);
+                /* text from scripts and gear files, guarded against a spreadsheet's formulas
+                 * as the reports' CSV is (docs/security.md); numbers stay bare */
+                if (sqlite3_column_type(st, c) == SQLITE_TEXT)
+                    report_csv_text(stdout, t);
+                else
+                    csv_field(t);
                 free(t);
             }
             putchar('\n');

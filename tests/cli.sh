@@ -85,6 +85,9 @@ got = {r['k']: r['value'] for r in json.load(open('$tmp/metrics.json'))}
 want = {k: float(v) for k, v in (l.split() for l in open('$tmp/metrics.txt'))}
 print(len(want), 'equal' if got == want and want else 'differ')"
 expect sql-csv-exact 0 '^9007199254740993,0.30000000000000004,5.0,inf$' -- "$bin" sql --db "$tmp/num.db" --csv "SELECT * FROM numbers"
+# CSV injection by another route than the reports: a text cell that a spreadsheet would take
+# for a formula is quoted and led by ', a number that starts with '-' stays a number
+expect sql-csv-formula 0 "^\"'=HYPERLINK\\(\"\"x\"\"\\)\",-5,\"plain\"\$" -- "$bin" sql --db "$tmp/num.db" --csv "SELECT '=HYPERLINK(\"x\")' AS t, -5 AS n, 'plain' AS p"
 expect sql-pragma-read 0 '^0 +run_id ' -- "$bin" sql --db "$db" "PRAGMA table_info(run)"
 expect sql-missing 2 "$tmp/none.db: cannot open" -- "$bin" sql --db "$tmp/none.db" "SELECT 1"
 expect sqlite3-shell 0 '^3$' -- sqlite3 "$db" "SELECT count(*) FROM run"
