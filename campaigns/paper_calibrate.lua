@@ -32,7 +32,7 @@ dt.calibrate {
     {"tire.scale", 0.5, 1.5},               -- the tire curve's forces
   },
   -- Travel first, as docs/paper-gear.md chose: the drop test's figures are not all reachable
-  -- by one consistent model (NOTES.md: a system efficiency of 0.98), and the tire force is
+  -- by one consistent model (docs/model.md: a system efficiency of 0.98), and the tire force is
   -- the one that gives (weight 0.05), the energy next (0.2: with lift equal to weight it is
   -- the impact energy, 1/2 M V^2, 1.3 % above the measured one whatever the gear).
   metrics = { max_cg_displacement = 1, max_stroke = 1, max_tire_force = 0.05, system_energy = 0.2 },

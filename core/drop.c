@@ -567,7 +567,7 @@ static int run_reduced_mass(const struct gear *g, const struct drop_condition *c
     double d = g->strut.stroke; /* first guess of the CG travel after contact */
     struct solver_stats total = {0};
     for (int it = 1; it <= 50; it++) {
-        /* W_e = W (h + (1 - L) d) / (h + d), L the lift ratio (NOTES.md model map). */
+        /* W_e = W (h + (1 - L) d) / (h + d), L the lift ratio (docs/model.md's model map). */
         double we = h + d > 0.0 ? w * (h + (1.0 - n) * d) / (h + d) : w;
         double m1 = we / DROP_G - g->unsprung_mass;
         if (!(m1 > 0.0)) {

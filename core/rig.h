@@ -10,7 +10,7 @@
 
 #include "table.h"
 
-/* The wheel's effective rolling radius (NOTES.md erratum 5). */
+/* The wheel's effective rolling radius (docs/model.md, erratum 5). */
 enum rig_radius_rule {
     RIG_RADIUS_THIRD,    /* R - delta/3, Eq. 9 (the default) */
     RIG_RADIUS_FULL,     /* R - delta, Eq. 13 */

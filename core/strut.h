@@ -1,7 +1,7 @@
 /* strut: the oleo-pneumatic shock absorber of the two-mass model, Eq. 2-4 and 6.
  *
  * Gives the strut force as the sum of the air spring (Eq. 2, or a measured static curve), the
- * oil damping of the main and the return chamber (Eq. 3 with NOTES.md erratum 1), seal friction
+ * oil damping of the main and the return chamber (Eq. 3, docs/model.md erratum 1), seal friction
  * (Eq. 4, erratum 3) and the stroke limits (Eq. 6), with its partial derivatives, and the elastic
  * energies stored in the air spring and the limit stops. Sign convention: stroke S grows in
  * compression, a positive force pushes the two masses apart. */

@@ -184,7 +184,7 @@ static void free_fall_gives_the_sink_speed(void **state)
 }
 
 /* With the lift equal to the weight the ground's work along the CG travel is the impact
- * energy 1/2 M V^2 (NOTES.md), but for the lift's rise at contact: on the paper's rig it
+ * energy 1/2 M V^2 (docs/model.md), but for the lift's rise at contact: on the paper's rig it
  * passes the procedure's 3 % (it is 1.7 %: for the 5 ms the lift takes to rise, W - L works
  * over 25 mm). The drop body's force balance closes on the platform's peak within 1 %, its
  * sensors' noise and gains (0.2 %) and the guide friction being all that is left. */

@@ -123,7 +123,7 @@ static void energy_balance_closes_within_0_1_percent(void **state)
            (struct drop_condition){.sink_speed = 5.0, .lift_ratio = 1.0, .release_height = 0.0}, &o,
            &r);
     assert_true(r.metrics.v[METRIC_ENERGY_RESIDUAL] < 1e-3);
-    /* with N = 1 the system energy is close to the impact energy 1/2 (M1 + M2) V^2 (NOTES.md:
+    /* with N = 1 the system energy is close to the impact energy 1/2 (M1 + M2) V^2 (docs/model.md:
      * 117.5 kJ at 5 m/s): the ground does that work plus M2's share of the fall */
     run_ok(&g, DROP_THEORETICAL,
            (struct drop_condition){.sink_speed = 5.0, .lift_ratio = 1.0, .release_height = 0.0}, &o,
