@@ -27,8 +27,8 @@ struct host {
     volatile sig_atomic_t *interrupted; /* set by SIGINT and SIGTERM; a bench's waits end on it */
 };
 
-/* Opens the droptest.core module (luaL_Reg, one luaopen) and makes `require "droptest"` and
- * `require "droptest.core"` the only modules a script can require. h must outlive L. */
+/* Opens the droptest.core module (luaL_Reg, one luaopen) for the Lua half; a script can
+ * require "droptest" alone (ldroptest_require). h must outlive L. */
 void host_open(lua_State *L, struct host *h);
 
 /* The host a state was opened with. */

@@ -650,13 +650,19 @@ static const luaL_Reg record_meta[] = {
 
 int luaopen_droptest_bench(lua_State *L)
 {
+    /* __metatable: getmetatable gives the type's name, never the shared table whose __gc and
+     * methods a script could replace */
     luaL_newmetatable(L, LBENCH_BENCH);
     luaL_setfuncs(L, bench_meta, 0);
+    lua_pushliteral(L, LBENCH_BENCH);
+    lua_setfield(L, -2, "__metatable");
     luaL_newlib(L, bench_methods);
     lua_setfield(L, -2, "__index");
     lua_pop(L, 1);
     luaL_newmetatable(L, LBENCH_RECORD);
     luaL_setfuncs(L, record_meta, 0);
+    lua_pushliteral(L, LBENCH_RECORD);
+    lua_setfield(L, -2, "__metatable");
     luaL_newlib(L, record_methods);
     lua_setfield(L, -2, "methods");
     lua_pop(L, 1);

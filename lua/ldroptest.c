@@ -802,12 +802,25 @@ static int l_results(lua_State *L)
     return 1;
 }
 
-/* `require` in a script: only the droptest modules. */
-static int l_require(lua_State *L)
+/* `require` in the Lua half: the modules loaded before it (droptest.core, droptest.bench,
+ * droptest.procedure). */
+static int l_require_internal(lua_State *L)
 {
     const char *name = luaL_checkstring(L, 1);
     lua_getfield(L, LUA_REGISTRYINDEX, LUA_LOADED_TABLE);
-    if (lua_getfield(L, -1, name) != LUA_TNIL) return 1;
+    if (strncmp(name, "droptest", 8) == 0 && lua_getfield(L, -1, name) != LUA_TNIL) return 1;
+    return luaL_error(L, "module '%s' not found", name);
+}
+
+/* `require` in a script: the droptest module alone, never another entry of the registry's
+ * _LOADED (the host's own modules, whatever it may hold). */
+static int l_require(lua_State *L)
+{
+    const char *name = luaL_checkstring(L, 1);
+    if (strcmp(name, "droptest") == 0) {
+        lua_getfield(L, LUA_REGISTRYINDEX, LUA_LOADED_TABLE);
+        if (lua_getfield(L, -1, name) != LUA_TNIL) return 1;
+    }
     return luaL_error(L, "module '%s' not found (a campaign can require only 'droptest')", name);
 }
 
@@ -863,16 +876,22 @@ static int luaopen_droptest_core(lua_State *L)
 {
     luaL_newmetatable(L, LDROPTEST_GEAR);
     luaL_setfuncs(L, gear_meta, 0);
+    lua_pushliteral(L, LDROPTEST_GEAR); /* getmetatable gives the name, never the shared table */
+    lua_setfield(L, -2, "__metatable");
     lua_newtable(L); /* methods, which the Lua half fills (gear:with) */
     lua_setfield(L, -2, "methods");
     lua_pop(L, 1);
     luaL_newmetatable(L, LDROPTEST_RIG);
     luaL_setfuncs(L, rig_meta, 0);
+    lua_pushliteral(L, LDROPTEST_RIG); /* getmetatable gives the name, never the shared table */
+    lua_setfield(L, -2, "__metatable");
     lua_newtable(L); /* methods, which the Lua half fills (rig:with) */
     lua_setfield(L, -2, "methods");
     lua_pop(L, 1);
     luaL_newmetatable(L, LDROPTEST_RESULT);
     luaL_setfuncs(L, result_meta, 0);
+    lua_pushliteral(L, LDROPTEST_RESULT); /* getmetatable gives the name, never the shared table */
+    lua_setfield(L, -2, "__metatable");
     luaL_newlib(L, result_methods);
     lua_setfield(L, -2, "methods");
     lua_pop(L, 1);
@@ -928,7 +947,7 @@ static int load_module(lua_State *L, const char *text, const char *name, char *e
         return -1;
     }
     sandbox_push_env(L);
-    lua_pushcfunction(L, l_require);
+    lua_pushcfunction(L, l_require_internal);
     lua_setfield(L, -2, "require");
     lua_setupvalue(L, -2, 1);
     if (sandbox_pcall(L, 0, 1, err, errlen)) return -1;

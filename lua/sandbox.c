@@ -91,6 +91,73 @@ static int unknown_global(lua_State *L)
     return luaL_error(L, "unknown global '%s'", name ? name : "?");
 }
 
+/* The allow-list: the base functions a script sees, and the libraries it gets a copy of. */
+static const char *const allowed_globals[] = {
+    "assert",   "error",  "ipairs",       "next",         "pairs",
+    "pcall",    "print",  "rawequal",     "rawget",       "rawlen",
+    "rawset",   "select", "setmetatable", "getmetatable", "tonumber",
+    "tostring", "type",   "xpcall",       "_VERSION",     NULL};
+
+static const struct {
+    const char *name;
+    lua_CFunction open;
+} allowed_libs[] = {{LUA_MATHLIBNAME, luaopen_math},
+                    {LUA_STRLIBNAME, luaopen_string},
+                    {LUA_TABLIBNAME, luaopen_table},
+                    {LUA_UTF8LIBNAME, luaopen_utf8},
+                    {NULL, NULL}};
+
+/* The registry key of the sandbox's own table: the allowed globals and libraries, which only
+ * the host reaches; every environment gets copies. */
+static const char allowed_key = 'a';
+
+/* Opens the libraries as Redis' script_lua.c does (lua_pushcfunction and lua_call, never
+ * luaL_requiref): nothing lands in the registry's _LOADED, where `require` would hand the real
+ * tables out. What a script may use goes into the sandbox's own table; the real global table
+ * is emptied, and string.dump is removed from the string library itself, which the string
+ * metatable's __index is. */
+static int open_allowed(lua_State *L)
+{
+    lua_newtable(L); /* the sandbox's own table */
+    int own = lua_gettop(L);
+    lua_pushcfunction(L, luaopen_base);
+    lua_call(L, 0, 1); /* the real global table, filled */
+    int g = lua_gettop(L);
+    for (const char *const *name = allowed_globals; *name; name++) {
+        lua_getfield(L, g, *name);
+        lua_setfield(L, own, *name);
+    }
+    /* nothing stays in the real globals: dofile, load, loadfile, collectgarbage, _G */
+    lua_pushnil(L);
+    while (lua_next(L, g)) {
+        lua_pop(L, 1);
+        lua_pushvalue(L, -1);
+        lua_pushnil(L);
+        lua_rawset(L, g);
+    }
+    lua_pop(L, 1);
+    for (int i = 0; allowed_libs[i].name; i++) {
+        lua_pushcfunction(L, allowed_libs[i].open);
+        lua_call(L, 0, 1);
+        if (strcmp(allowed_libs[i].name, LUA_STRLIBNAME) == 0) {
+            lua_pushnil(L);
+            lua_setfield(L, -2, "dump"); /* not through ("").dump either */
+        }
+        lua_setfield(L, own, allowed_libs[i].name);
+    }
+    /* The string metatable hidden: getmetatable("") is false, so that nobody reaches the
+     * shared string library through it. */
+    lua_pushliteral(L, "");
+    if (lua_getmetatable(L, -1)) {
+        lua_pushboolean(L, 0);
+        lua_setfield(L, -2, "__metatable");
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+    lua_rawsetp(L, LUA_REGISTRYINDEX, &allowed_key);
+    return 0;
+}
+
 lua_State *sandbox_new(const struct sandbox_limits *limits, char *err, size_t errlen)
 {
     struct budget *b = calloc(1, sizeof *b);
@@ -107,74 +174,53 @@ lua_State *sandbox_new(const struct sandbox_limits *limits, char *err, size_t er
         snprintf(err, errlen, "cannot create a Lua state within %zu bytes", limits->memory);
         return NULL;
     }
-    static const luaL_Reg libs[] = {
-        {LUA_GNAME, luaopen_base},        {LUA_MATHLIBNAME, luaopen_math},
-        {LUA_STRLIBNAME, luaopen_string}, {LUA_TABLIBNAME, luaopen_table},
-        {LUA_UTF8LIBNAME, luaopen_utf8},  {NULL, NULL}};
-    for (const luaL_Reg *lib = libs; lib->func; lib++) {
-        luaL_requiref(L, lib->name, lib->func, 1);
-        lua_pop(L, 1);
+    lua_pushcfunction(L, open_allowed);
+    if (lua_pcall(L, 0, 0, 0) != LUA_OK) {
+        snprintf(err, errlen, "cannot open the Lua libraries within %zu bytes: %s", limits->memory,
+                 lua_tostring(L, -1) ? lua_tostring(L, -1) : "error");
+        lua_close(L);
+        free(b);
+        return NULL;
     }
-    /* Hide the string metatable (whose __index is the shared string library). */
-    lua_pushliteral(L, "");
-    if (lua_getmetatable(L, -1)) {
-        lua_pushboolean(L, 0);
-        lua_setfield(L, -2, "__metatable");
-        lua_pop(L, 1);
-    }
-    lua_pop(L, 1);
     lua_sethook(L, count_hook, LUA_MASKCOUNT, HOOK_EVERY);
     return L;
 }
 
-/* Copies of the libraries, so that a chunk that changes one changes only its own. */
-static void copy_table(lua_State *L, const char *name, const char *const *skip)
+/* A copy of the sandbox's library `name`, so that a chunk that changes one changes only its
+ * own; pushed. */
+static void copy_table(lua_State *L, int own, const char *name)
 {
-    lua_getglobal(L, name);
+    lua_getfield(L, own, name);
     lua_newtable(L);
     lua_pushnil(L);
     while (lua_next(L, -3)) {
-        int keep = 1;
-        for (const char *const *s = skip; s && *s; s++)
-            if (lua_type(L, -2) == LUA_TSTRING && strcmp(lua_tostring(L, -2), *s) == 0) keep = 0;
-        if (keep) {
-            lua_pushvalue(L, -2);
-            lua_insert(L, -2);
-            lua_settable(L, -4);
-        } else {
-            lua_pop(L, 1);
-        }
+        lua_pushvalue(L, -2);
+        lua_insert(L, -2);
+        lua_rawset(L, -4);
     }
     lua_remove(L, -2);
 }
 
 void sandbox_push_env(lua_State *L)
 {
-    static const char *const globals[] = {"assert",       "error",        "ipairs",   "next",
-                                          "pairs",        "pcall",        "print",    "rawequal",
-                                          "rawget",       "rawlen",       "rawset",   "select",
-                                          "setmetatable", "getmetatable", "tonumber", "tostring",
-                                          "type",         "xpcall",       "_VERSION", NULL};
-    static const char *const no_dump[] = {"dump", NULL};
+    lua_rawgetp(L, LUA_REGISTRYINDEX, &allowed_key);
+    int own = lua_gettop(L);
     lua_newtable(L);
-    for (const char *const *g = globals; *g; g++) {
-        lua_getglobal(L, *g);
+    for (const char *const *g = allowed_globals; *g; g++) {
+        lua_getfield(L, own, *g);
         lua_setfield(L, -2, *g);
     }
-    copy_table(L, LUA_MATHLIBNAME, NULL);
-    lua_setfield(L, -2, LUA_MATHLIBNAME);
-    copy_table(L, LUA_STRLIBNAME, no_dump);
-    lua_setfield(L, -2, LUA_STRLIBNAME);
-    copy_table(L, LUA_TABLIBNAME, NULL);
-    lua_setfield(L, -2, LUA_TABLIBNAME);
-    copy_table(L, LUA_UTF8LIBNAME, NULL);
-    lua_setfield(L, -2, LUA_UTF8LIBNAME);
+    for (int i = 0; allowed_libs[i].name; i++) {
+        copy_table(L, own, allowed_libs[i].name);
+        lua_setfield(L, -2, allowed_libs[i].name);
+    }
     lua_pushvalue(L, -1);
     lua_setfield(L, -2, "_G");
     lua_newtable(L);
     lua_pushcfunction(L, unknown_global);
     lua_setfield(L, -2, "__index");
     lua_setmetatable(L, -2);
+    lua_remove(L, own);
 }
 
 /* The message handler of lua.c: the error message with a traceback. */

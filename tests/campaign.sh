@@ -37,6 +37,15 @@ done
 expect escape-require 2 "escape_require.lua:1: module 'os' not found \(a campaign can require only 'droptest'\)" -- "$bin" run "$lua/escape_require.lua" --db "$tmp/esc.db"
 expect escape-dump 2 "escape_dump.lua:1: attempt to call a nil value \(field 'dump'\)" -- "$bin" run "$lua/escape_dump.lua" --db "$tmp/esc.db"
 expect escape-metatable 2 "escape_metatable.lua:1: attempt to index a boolean value" -- "$bin" run "$lua/escape_metatable.lua" --db "$tmp/esc.db"
+# the real libraries are nowhere to be had: not through require, not through the string
+# metatable; the userdata's shared metatables are not handed out
+expect escape-require-g 2 "escape_require_g.lua:1: module '_G' not found" -- "$bin" run "$lua/escape_require_g.lua" --db "$tmp/esc.db"
+expect escape-require-string 2 "escape_require_string.lua:1: module 'string' not found" -- "$bin" run "$lua/escape_require_string.lua" --db "$tmp/esc.db"
+expect escape-require-core 2 "escape_require_core.lua:1: module 'droptest.core' not found" -- "$bin" run "$lua/escape_require_core.lua" --db "$tmp/esc.db"
+expect escape-string-dump 2 "escape_string_dump.lua:2: attempt to call a nil value \(local 'dump'\)" -- "$bin" run "$lua/escape_string_dump.lua" --db "$tmp/esc.db"
+expect escape-gear-gc 2 "escape_gear_gc.lua:4: attempt to index a string value \(local 'mt'\)" -- "$bin" run "$lua/escape_gear_gc.lua" --db "$tmp/esc.db"
+expect escape-result-index 2 "escape_result_index.lua:6: attempt to index a string value \(local 'mt'\)" -- "$bin" run "$lua/escape_result_index.lua" --db "$tmp/esc.db"
+expect escape-bench-index 2 "escape_bench_index.lua:4: attempt to index a nil value \(field '__index'\)" -- "$bin" run "$lua/escape_bench_index.lua" --db "$tmp/esc.db"
 expect escape-path 2 "escape_path.lua:2: path '../../campaigns/gears/paper_mlg.lua': a script's paths stay inside the campaign's folder" -- "$bin" run "$lua/escape_path.lua" --db "$tmp/esc.db"
 expect escape-import 2 "path '/etc/passwd': a script's paths stay inside" -- "$bin" run "$lua/escape_import.lua" --db "$tmp/esc.db"
 expect traceback 2 'stack traceback:' -- "$bin" run "$lua/escape_os.lua" --db "$tmp/esc.db"

@@ -1,0 +1,2 @@
+local G = require "_G"
+G.dofile "/etc/passwd"

@@ -1,0 +1,2 @@
+local string = require "string"
+print(string.dump(function() end))

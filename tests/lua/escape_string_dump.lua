@@ -1,0 +1,2 @@
+local dump = ("").dump
+print(#dump(function() end))
