@@ -147,6 +147,11 @@ int fields_name(struct fields *rd, int idx, char *out, size_t n)
 {
     int type = lua_getfield(rd->L, idx, "name");
     if (type == LUA_TSTRING) {
+        if (lua_rawlen(rd->L, -1) >= n) {
+            size_t len = lua_rawlen(rd->L, -1);
+            lua_pop(rd->L, 1);
+            return fields_fail(rd, "name: %zu characters, at most %zu", len, n - 1);
+        }
         snprintf(out, n, "%s", lua_tostring(rd->L, -1));
     } else if (type == LUA_TNIL) {
         const char *base = strrchr(rd->source, '/');

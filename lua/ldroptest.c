@@ -43,9 +43,14 @@ int host_path(const struct host *h, const char *path, char *out, size_t outlen)
         /* given on the command line, as it is, or a file under a folder given there */
         if (strcmp(v, path) == 0 ||
             (n && !dotdot && strncmp(v, path, n) == 0 && (path[n] == '/' || v[n - 1] == '/'))) {
+            if (strlen(path) >= outlen) break;
             snprintf(out, outlen, "%s", path);
             return 0;
         }
+    }
+    if (strlen(path) >= outlen) {
+        snprintf(out, outlen, "path '%.60s...': longer than %zu characters", path, outlen - 1);
+        return -1;
     }
     if (path[0] == '/' || dotdot || path[0] == '\0') {
         snprintf(out, outlen,
@@ -53,6 +58,10 @@ int host_path(const struct host *h, const char *path, char *out, size_t outlen)
                  "absolute path or '..' must come from the command line (--param), or lie in a "
                  "folder that does",
                  path, h->dir);
+        return -1;
+    }
+    if (strlen(path) + strlen(h->dir) + 1 >= outlen) { /* never cut to another file's name */
+        snprintf(out, outlen, "path '%.60s...': longer than %zu characters", path, outlen - 1);
         return -1;
     }
     snprintf(out, outlen, "%s/%s", h->dir, path);
@@ -99,6 +108,9 @@ static void push_gear(lua_State *L, int idx, const char *origin)
     char err[1024];
     if (gearfile_from_table(L, idx, origin, &g->g, err, sizeof err)) raise_message(L, err);
     g->loaded = 1;
+    if (strlen(origin) >= sizeof g->origin)
+        luaL_error(L, "origin '%.40s...': longer than %zu characters", origin,
+                   sizeof g->origin - 1);
     snprintf(g->origin, sizeof g->origin, "%s", origin);
     char *json = store_gear_json(&g->g);
     if (!json) luaL_error(L, "out of memory for the gear's parameters");
@@ -142,6 +154,9 @@ static void push_rig(lua_State *L, int idx, const char *origin)
     char err[1024];
     if (rigfile_from_table(L, idx, origin, &r->r, err, sizeof err)) raise_message(L, err);
     r->loaded = 1;
+    if (strlen(origin) >= sizeof r->origin)
+        luaL_error(L, "origin '%.40s...': longer than %zu characters", origin,
+                   sizeof r->origin - 1);
     snprintf(r->origin, sizeof r->origin, "%s", origin);
     char *json = store_rig_json(&r->r);
     if (!json) luaL_error(L, "out of memory for the rig's parameters");
@@ -308,7 +323,11 @@ double ldroptest_field_number(lua_State *L, int idx, const char *k, double dflt)
 const char *ldroptest_field_string(lua_State *L, int idx, const char *k, char *out, size_t n)
 {
     lua_getfield(L, idx, k);
-    snprintf(out, n, "%s", lua_isstring(L, -1) ? lua_tostring(L, -1) : "");
+    size_t len = 0;
+    const char *v = lua_isstring(L, -1) ? lua_tolstring(L, -1, &len) : "";
+    if (len >= n) /* never cut without a word */
+        luaL_error(L, "%s = '%.40s...': %zu characters, at most %zu here", k, v, len, n - 1);
+    snprintf(out, n, "%s", v);
     lua_pop(L, 1);
     return out;
 }

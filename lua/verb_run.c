@@ -108,7 +108,8 @@ static void record_failure(struct host *h, const char *db, const char *name, con
     }
 }
 
-int verb_run(int argc, char **argv)
+/* verb_run's work; param_text holds the copies of the --param texts, which the caller frees. */
+static int run_campaign(int argc, char **argv, char **param_text)
 {
     static const struct option longopts[] = {{"db", required_argument, NULL, 'd'},
                                              {"dry-run", no_argument, NULL, 'n'},
@@ -127,7 +128,6 @@ int verb_run(int argc, char **argv)
     const char *db = STORE_DEFAULT_PATH;
     int resume = 0;
     double instructions = 1e8, memory = 256, seconds = 60;
-    static char param_text[HOST_MAX_PARAMS][1024];
     optind = 1;
     opterr = 0;
     int ch;
@@ -138,11 +138,22 @@ int verb_run(int argc, char **argv)
         case 'r': resume = 1; break;
         case 'p': {
             char *eq = strchr(optarg, '=');
-            if (!eq || eq == optarg || h.nparams == HOST_MAX_PARAMS) {
+            if (!eq || eq == optarg) {
                 fprintf(stderr, "droptest run: --param '%s': expected NAME=VALUE\n", optarg);
                 return EXIT_BAD_INPUT;
             }
-            snprintf(param_text[h.nparams], sizeof param_text[0], "%s", optarg);
+            if (h.nparams == HOST_MAX_PARAMS) {
+                fprintf(stderr, "droptest run: --param '%.*s': more than %d parameters\n",
+                        (int)(eq - optarg), optarg, HOST_MAX_PARAMS);
+                return EXIT_BAD_INPUT;
+            }
+            /* a copy of any length: the name ends where '=' was */
+            param_text[h.nparams] = malloc(strlen(optarg) + 1);
+            if (!param_text[h.nparams]) {
+                fprintf(stderr, "droptest run: --param: out of memory\n");
+                return EXIT_BAD_INPUT;
+            }
+            strcpy(param_text[h.nparams], optarg);
             param_text[h.nparams][eq - optarg] = '\0';
             h.param_name[h.nparams] = param_text[h.nparams];
             h.param_value[h.nparams] = param_text[h.nparams] + (eq - optarg) + 1;
@@ -198,11 +209,23 @@ int verb_run(int argc, char **argv)
         return EXIT_BAD_INPUT;
     }
     const char *slash = strrchr(script_path, '/');
+    if (slash && (size_t)(slash - script_path) >= sizeof h.dir) {
+        fprintf(stderr, "droptest run: %s: the script's folder is longer than %zu characters\n",
+                script_path, sizeof h.dir - 1);
+        free(script);
+        return EXIT_BAD_INPUT;
+    }
     if (slash)
         snprintf(h.dir, sizeof h.dir, "%.*s", (int)(slash - script_path), script_path);
     else
         snprintf(h.dir, sizeof h.dir, ".");
     char name[256];
+    if (strlen(slash ? slash + 1 : script_path) >= sizeof name) {
+        fprintf(stderr, "droptest run: %s: the script's name is longer than %zu characters\n",
+                script_path, sizeof name - 1);
+        free(script);
+        return EXIT_BAD_INPUT;
+    }
     snprintf(name, sizeof name, "%s", slash ? slash + 1 : script_path);
     char *dot = strrchr(name, '.');
     if (dot && strcmp(dot, ".lua") == 0) *dot = '\0';
@@ -318,5 +341,14 @@ out:
     store_close(h.store);
     sandbox_close(L);
     free(script);
+    return code;
+}
+
+int verb_run(int argc, char **argv)
+{
+    char *param_text[HOST_MAX_PARAMS] = {NULL};
+    int code = run_campaign(argc, argv, param_text);
+    for (int i = 0; i < HOST_MAX_PARAMS; i++)
+        free(param_text[i]);
     return code;
 }

@@ -30,6 +30,16 @@ expect script-hash 0 '^64\|completed\|\{"speed":"6"\}$' -- q "$tmp/api.db" "SELE
 expect unknown-param 2 "--param nope: the script asks for no parameter of that name" -- "$bin" run "$lua/api.lua" --db "$tmp/api.db" --param speed=6 --param nope=1
 expect bad-param 2 "--param 'speed': expected NAME=VALUE" -- "$bin" run "$lua/api.lua" --param speed
 
+# --param of any length: a long name named whole, a long value whole, too many refused
+long=$(printf 'n%.0s' $(seq 1 2000))
+expect param-long-name 2 "--param n{2000}: the script asks for no parameter" -- "$bin" run "$lua/param_long.lua" --dry-run --param "$long=1"
+expect param-long-value 0 "^text length 5000$" -- "$bin" run "$lua/param_long.lua" --dry-run --param "text=$(printf 'v%.0s' $(seq 1 5000))"
+many=(); for i in $(seq 1 65); do many+=(--param "p$i=1"); done
+expect param-too-many 2 "--param 'p65': more than 64 parameters" -- "$bin" run "$lua/param_long.lua" --dry-run "${many[@]}"
+long_dir=$tmp/$(printf 'd%.0s' $(seq 1 200))/$(printf 'e%.0s' $(seq 1 200))/$(printf 'f%.0s' $(seq 1 200))/$(printf 'g%.0s' $(seq 1 200))/$(printf 'h%.0s' $(seq 1 200))
+mkdir -p "$long_dir" && cp "$lua/param_long.lua" "$long_dir/"
+expect script-folder-long 2 "the script's folder is longer than 1023 characters" -- "$bin" run "$long_dir/param_long.lua" --dry-run
+
 # the sandbox: each escape named, with file and line and a traceback
 for e in os io package load dofile debug gc; do
   expect "escape-$e" 2 "escape_$e.lua:[0-9]+: unknown global '(os|io|package|load|dofile|debug|collectgarbage)'" -- "$bin" run "$lua/escape_$e.lua" --db "$tmp/esc.db"

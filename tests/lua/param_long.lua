@@ -1,0 +1,3 @@
+-- a --param value of any length arrives whole
+local dt = require "droptest"
+print("text length " .. #dt.param("text", ""))
