@@ -107,6 +107,30 @@ static const struct {
                     {LUA_UTF8LIBNAME, luaopen_utf8},
                     {NULL, NULL}};
 
+/* setmetatable as the base library's, except that a metatable with a __gc field is refused:
+ * Lua runs no hook inside a finaliser, so that one that loops could never be stopped. Lua
+ * marks a table for finalisation only when its metatable has __gc as setmetatable sets it
+ * (a __gc added later is never called), and a script makes no userdata: with this, a
+ * script's code never runs as a finaliser. */
+static int sandbox_setmetatable(lua_State *L)
+{
+    luaL_checktype(L, 1, LUA_TTABLE);
+    int t = lua_type(L, 2);
+    luaL_argexpected(L, t == LUA_TNIL || t == LUA_TTABLE, 2, "nil or table");
+    if (t == LUA_TTABLE) {
+        lua_pushliteral(L, "__gc");
+        if (lua_rawget(L, 2) != LUA_TNIL)
+            return luaL_error(L, "setmetatable: a metatable with __gc (finalisers are not allowed "
+                                 "in the sandbox: nothing could stop one that loops)");
+        lua_pop(L, 1);
+    }
+    if (luaL_getmetafield(L, 1, "__metatable") != LUA_TNIL)
+        return luaL_error(L, "cannot change a protected metatable");
+    lua_settop(L, 2);
+    lua_setmetatable(L, 1);
+    return 1;
+}
+
 /* The registry key of the sandbox's own table: the allowed globals and libraries, which only
  * the host reaches; every environment gets copies. */
 static const char allowed_key = 'a';
@@ -136,6 +160,8 @@ static int open_allowed(lua_State *L)
         lua_rawset(L, g);
     }
     lua_pop(L, 1);
+    lua_pushcfunction(L, sandbox_setmetatable);
+    lua_setfield(L, own, "setmetatable");
     for (int i = 0; allowed_libs[i].name; i++) {
         lua_pushcfunction(L, allowed_libs[i].open);
         lua_call(L, 0, 1);

@@ -71,6 +71,12 @@ expect seconds 2 'time limit of 0.5 s exceeded \(raise it with --max-seconds\)' 
 expect hook-loop 2 'on_run: .*hook_loop.lua:5: instruction limit' -- "$bin" run "$lua/hook_loop.lua" --db "$tmp/hook.db" --max-instructions 1e6
 expect hook-run-kept 0 '^1\|failed$' -- q "$tmp/hook.db" "SELECT (SELECT count(*) FROM run), status FROM campaign"
 
+# a finaliser that loops, in a campaign and in a gear file: refused where it is set (before,
+# droptest hung: Lua runs no hook inside a finaliser)
+expect gc-loop 2 "gc_loop.lua:2: setmetatable: a metatable with __gc" -- timeout 30 "$bin" run "$lua/gc_loop.lua" --db "$tmp/gc.db"
+{ echo 'setmetatable({}, {__gc = function() while true do end end})'; cat "$lua/gear.lua"; } >"$tmp/gc_gear.lua"
+expect gc-loop-gear 2 "gc_gear.lua:1: setmetatable: a metatable with __gc" -- timeout 30 "$bin" simulate --gear "$tmp/gc_gear.lua" --sink 3
+
 # a Lua error inside the solver's lift law: that run fails with the message, the other runs
 expect lift-error 3 "lift law: .*lift_error.lua:5: the lift law broke" -- "$bin" run "$lua/lift_error.lua" --db "$tmp/lift.db"
 expect lift-stored 0 "^failed\|lift law: .*the lift law broke" -- q "$tmp/lift.db" "SELECT status, message FROM run WHERE run_id = 1"
