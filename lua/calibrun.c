@@ -24,11 +24,14 @@ static double now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* An interrupt (Ctrl-C, SIGTERM) stops a calibration's or design's search. */
+/* The time the calibration or design under way must end by (CLOCK_MONOTONIC), or 0. */
+static double deadline;
+
+/* An interrupt (Ctrl-C, SIGTERM) or --max-seconds stops a calibration's or design's search. */
 static int interrupted(void *user)
 {
     const struct campaign *c = user;
-    return *c->interrupted != 0;
+    return *c->interrupted != 0 || (deadline > 0 && now() > deadline);
 }
 
 /* The label a model's runs have in the reports (db/migrations/001_initial.sql). */
@@ -566,7 +569,21 @@ int calibrun_carry_out(struct campaign *c)
             lua_pop(L, 1);
             continue;
         }
-        if ((design ? carry_out_design(c, t, i) : carry_out_calibration(c, t, i))) return -1;
+        /* --max-seconds bounds each: its search stops ("stopped"), the watchdog ends what
+         * does not */
+        double limit = sandbox_seconds(L);
+        deadline = limit > 0 ? now() + limit : 0;
+        sandbox_watchdog_arm(NULL, limit, design ? "an orifice design" : "a calibration");
+        int rc = design ? carry_out_design(c, t, i) : carry_out_calibration(c, t, i);
+        sandbox_watchdog_disarm();
+        int late = deadline > 0 && now() > deadline;
+        deadline = 0;
+        if (rc) return -1;
+        if (late && !*c->interrupted)
+            fprintf(stderr,
+                    "droptest run: %s %s: stopped at the time limit of %g s (raise it with "
+                    "--max-seconds)\n",
+                    design ? "orifice design" : "calibration", name, limit);
         if (*c->interrupted) return 0; /* stored as stopped; the campaign ends interrupted */
         lua_pop(L, 1);
     }

@@ -1,5 +1,6 @@
 #include "sandbox.h"
 
+#include <errno.h>
 #include <lauxlib.h>
 #include <lualib.h>
 #include <stdio.h>
@@ -7,6 +8,7 @@
 #include <string.h>
 #include <signal.h>
 #include <time.h>
+#include <unistd.h>
 
 static void count_hook(lua_State *L, lua_Debug *ar);
 
@@ -78,11 +80,123 @@ static void count_hook(lua_State *L, lua_Debug *ar)
                  b->instructions);
         limit_error(L, ar, what);
     }
-    if (b->seconds > 0 && monotonic() > b->deadline) {
+    /* the time limit is a script call's; the host's own work between calls has none */
+    if (b->seconds > 0 && b->depth > 0 && monotonic() > b->deadline) {
         snprintf(what, sizeof what, "time limit of %g s exceeded (raise it with --max-seconds)",
                  b->seconds);
         limit_error(L, ar, what);
     }
+}
+
+/* ---- the watchdog ------------------------------------------------------------------------
+ * One POSIX timer (CLOCK_MONOTONIC, SIGALRM) for the process, armed for the outermost bounded
+ * piece of work: a script call (sandbox_pcall), a calibration or a design. At the limit it asks
+ * the count hook to stop the script (a hook at every instruction, as a SIGINT does); when the
+ * work is still going SANDBOX_GRACE seconds later (a long C call: a backtracking pattern,
+ * string.rep, a finaliser), it writes its message and ends the process with _exit: what the
+ * store committed stays, an open transaction is rolled back when the store is next opened. */
+static timer_t watch_timer;
+static int watch_ready;                    /* the timer and the handler are installed */
+static int watch_depth;                    /* nested arms: only the outermost counts */
+static volatile sig_atomic_t watch_stage;  /* 0 idle, 1 before the limit, 2 in the grace */
+static lua_State *volatile watch_L;        /* whose hook to ask, or NULL */
+static volatile sig_atomic_t watch_signal; /* hurried by this signal, or 0 */
+static char watch_msg[512], watch_sigmsg[256];
+static size_t watch_len, watch_siglen;
+
+static void watch_set(double seconds)
+{
+    struct itimerspec it;
+    memset(&it, 0, sizeof it);
+    if (seconds > 0) {
+        it.it_value.tv_sec = (time_t)seconds;
+        it.it_value.tv_nsec = (long)((seconds - (double)it.it_value.tv_sec) * 1e9);
+        if (it.it_value.tv_sec == 0 && it.it_value.tv_nsec == 0) it.it_value.tv_nsec = 1;
+    }
+    timer_settime(watch_timer, 0, &it, NULL); /* async-signal-safe */
+}
+
+/* The limit reached: the hook is asked, and the grace begins. Async-signal-safe. */
+static void watch_grace(void)
+{
+    watch_stage = 2;
+    if (watch_L) lua_sethook(watch_L, count_hook, LUA_MASKCALL | LUA_MASKRET | LUA_MASKCOUNT, 1);
+    watch_set(SANDBOX_GRACE);
+}
+
+static void on_alarm(int sig)
+{
+    (void)sig;
+    int saved = errno;
+    if (watch_stage == 1) {
+        watch_grace();
+    } else if (watch_stage == 2) {
+        int by_signal = watch_signal != 0;
+        ssize_t n = by_signal ? write(STDERR_FILENO, watch_sigmsg, watch_siglen)
+                              : write(STDERR_FILENO, watch_msg, watch_len);
+        (void)n;
+        _exit(by_signal ? 128 + watch_signal : SANDBOX_EXIT_WATCHDOG);
+    }
+    errno = saved;
+}
+
+static int watch_install(void)
+{
+    if (watch_ready) return 0;
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_alarm;
+    sa.sa_flags = SA_RESTART;
+    sigemptyset(&sa.sa_mask);
+    struct sigevent ev;
+    memset(&ev, 0, sizeof ev);
+    ev.sigev_notify = SIGEV_SIGNAL;
+    ev.sigev_signo = SIGALRM;
+    if (sigaction(SIGALRM, &sa, NULL) || timer_create(CLOCK_MONOTONIC, &ev, &watch_timer))
+        return -1;
+    watch_ready = 1;
+    return 0;
+}
+
+void sandbox_watchdog_arm(lua_State *L, double seconds, const char *what)
+{
+    if (watch_depth++ > 0 || !(seconds > 0) || watch_install()) return;
+    int n = snprintf(watch_msg, sizeof watch_msg,
+                     "droptest: %s went on %g s past its time limit of %g s (--max-seconds), in "
+                     "work that cannot be stopped there; the watchdog ends droptest (exit %d); "
+                     "what was stored stays, --resume continues\n",
+                     what, SANDBOX_GRACE, seconds, SANDBOX_EXIT_WATCHDOG);
+    watch_len = n < 0 ? 0 : (size_t)n >= sizeof watch_msg ? sizeof watch_msg - 1 : (size_t)n;
+    n = snprintf(watch_sigmsg, sizeof watch_sigmsg,
+                 "droptest: interrupted, and %s did not stop within %g s; ending droptest now\n",
+                 what, SANDBOX_GRACE);
+    watch_siglen = n < 0                              ? 0
+                   : (size_t)n >= sizeof watch_sigmsg ? sizeof watch_sigmsg - 1
+                                                      : (size_t)n;
+    watch_signal = 0;
+    watch_L = L;
+    watch_stage = 1;
+    watch_set(seconds);
+}
+
+void sandbox_watchdog_disarm(void)
+{
+    if (watch_depth == 0 || --watch_depth > 0 || !watch_ready) return;
+    watch_stage = 0;
+    watch_set(0);
+    watch_L = NULL;
+}
+
+void sandbox_watchdog_hurry(int sig)
+{
+    if (watch_stage == 0) return;
+    watch_signal = sig;
+    if (watch_stage == 1) watch_grace();
+}
+
+double sandbox_seconds(lua_State *L)
+{
+    return budget_of(L)->seconds;
 }
 
 static int unknown_global(lua_State *L)
@@ -269,11 +383,13 @@ int sandbox_pcall(lua_State *L, int nargs, int nresults, char *err, size_t errle
         b->deadline = monotonic() + b->seconds;
         lua_sethook(L, count_hook, LUA_MASKCOUNT, HOOK_EVERY);
     }
+    sandbox_watchdog_arm(L, b->seconds, "a script call");
     int base = lua_gettop(L) - nargs;
     lua_pushcfunction(L, msghandler);
     lua_insert(L, base);
     int rc = lua_pcall(L, nargs, nresults, base);
     lua_remove(L, base);
+    sandbox_watchdog_disarm();
     b->depth--;
     if (rc != LUA_OK) {
         const char *msg = lua_tostring(L, -1) ? lua_tostring(L, -1) : "error";

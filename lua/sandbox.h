@@ -41,6 +41,24 @@ int sandbox_protect(lua_State *L, lua_CFunction fn, void *ud, char *err, size_t 
  * SIGINT handler calls (it only sets a hook, as lua.c does). */
 void sandbox_interrupt(lua_State *L);
 
+/* The watchdog's grace, s, and the exit code with which it ends the process. */
+#define SANDBOX_GRACE         2.0
+#define SANDBOX_EXIT_WATCHDOG 124
+
+/* Arms the process's watchdog for `seconds` of bounded work (what: "a script call", "a
+ * calibration"), unless an outer arm already watches: past the limit it asks L's hook to stop
+ * (L may be NULL), SANDBOX_GRACE s later it ends the process with SANDBOX_EXIT_WATCHDOG.
+ * sandbox_pcall arms it for each outermost call; pair every arm with a disarm. */
+void sandbox_watchdog_arm(lua_State *L, double seconds, const char *what);
+void sandbox_watchdog_disarm(void);
+
+/* From the handler of signal sig (SIGINT, SIGTERM): when the watchdog is armed, its grace
+ * starts now, and past it the process ends with 128 + sig. */
+void sandbox_watchdog_hurry(int sig);
+
+/* The wall-time limit of one outermost call, s (0: none). */
+double sandbox_seconds(lua_State *L);
+
 /* Closes L and frees its allocator; L may be NULL. */
 void sandbox_close(lua_State *L);
 

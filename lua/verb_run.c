@@ -42,12 +42,20 @@ static const char usage[] =
 static volatile sig_atomic_t interrupted;
 static lua_State *running;
 
-/* As lua.c does: the signal only sets a flag and a hook; the hook raises in the script. */
+/* As lua.c does: the signal only sets a flag and a hook; the hook raises in the script, and
+ * the watchdog ends a script call that does not stop within its grace. A second signal ends
+ * the process at once. */
 static void on_signal(int sig)
 {
-    (void)sig;
+    if (interrupted) {
+        static const char msg[] = "droptest run: interrupted again: ending now\n";
+        ssize_t n = write(STDERR_FILENO, msg, sizeof msg - 1);
+        (void)n;
+        _exit(128 + sig);
+    }
     interrupted = 1;
     if (running) sandbox_interrupt(running);
+    sandbox_watchdog_hurry(sig);
 }
 
 static char *read_text(const char *path, char *err, size_t errlen)
@@ -251,8 +259,12 @@ static int run_campaign(int argc, char **argv, char **param_text)
         goto out;
     }
     running = L;
-    signal(SIGINT, on_signal);
-    signal(SIGTERM, on_signal);
+    struct sigaction sa; /* not signal(): its System V semantics reset the handler */
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
 
     /* the plan: the script runs once, in the sandbox, with require limited to droptest */
     char chunkname[1100];

@@ -77,6 +77,35 @@ expect gc-loop 2 "gc_loop.lua:2: setmetatable: a metatable with __gc" -- timeout
 { echo 'setmetatable({}, {__gc = function() while true do end end})'; cat "$lua/gear.lua"; } >"$tmp/gc_gear.lua"
 expect gc-loop-gear 2 "gc_gear.lua:1: setmetatable: a metatable with __gc" -- timeout 30 "$bin" simulate --gear "$tmp/gc_gear.lua" --sink 3
 
+# the watchdog: a long C call is not stopped by the hook; at --max-seconds and 2 s of grace
+# the process ends, exit 124 (timeout 30 only bounds a failure)
+expect watchdog-backtrack 124 "a script call went on 2 s past its time limit of 1 s .*the watchdog ends droptest \(exit 124\)" -- timeout 30 "$bin" run "$lua/backtrack.lua" --db "$tmp/wd.db" --max-seconds 1
+expect watchdog-find-loop 2 "find_loop.lua:4: time limit of 1 s exceeded" -- timeout 30 "$bin" run "$lua/find_loop.lua" --db "$tmp/wd.db" --max-seconds 1
+# SIGTERM in a long C call: the grace, then 143; a second SIGTERM (sent apart, so that the
+# kernel does not merge the two): at once
+# wait_handler PID: until the process catches SIGTERM (its handler is installed)
+wait_handler() {
+  for _ in $(seq 1 3000); do
+    local m
+    m=$(awk '/^SigCgt:/ {print $2}' "/proc/$1/status" 2>/dev/null) || return 0
+    [ -n "$m" ] && (( (16#$m >> 14) & 1 )) && return 0
+    sleep 0.01
+  done
+}
+term_once() {
+  "$bin" run "$lua/backtrack.lua" --db "$tmp/term.db" --max-seconds 600 & local pid=$!
+  wait_handler $pid; kill -TERM $pid; wait $pid
+}
+term_twice() {
+  "$bin" run "$lua/backtrack.lua" --db "$tmp/term.db" --max-seconds 600 & local pid=$!
+  wait_handler $pid; kill -TERM $pid; sleep 0.5; kill -TERM $pid; wait $pid
+}
+expect sigterm-grace 143 "interrupted, and a script call did not stop within 2 s" -- timeout 30 bash -c "$(declare -f wait_handler term_once); bin='$bin' lua='$lua' tmp='$tmp' term_once"
+expect sigterm-twice 143 "interrupted again: ending now" -- timeout 30 bash -c "$(declare -f wait_handler term_twice); bin='$bin' lua='$lua' tmp='$tmp' term_twice"
+# --max-seconds bounds a calibration: its search stops, stored as stopped
+expect calibrate-time 0 "calibration slow: stopped at the time limit of 0.3 s" -- "$bin" run "$lua/calibrate_slow.lua" --db "$tmp/cals.db" --max-seconds 0.3 --jobs 1
+expect calibrate-time-stored 0 "^stopped$" -- q "$tmp/cals.db" "SELECT status FROM calibration"
+
 # a Lua error inside the solver's lift law: that run fails with the message, the other runs
 expect lift-error 3 "lift law: .*lift_error.lua:5: the lift law broke" -- "$bin" run "$lua/lift_error.lua" --db "$tmp/lift.db"
 expect lift-stored 0 "^failed\|lift law: .*the lift law broke" -- q "$tmp/lift.db" "SELECT status, message FROM run WHERE run_id = 1"
