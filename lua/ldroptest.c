@@ -420,11 +420,18 @@ static struct lresult *checkresult(lua_State *L, int idx)
     return luaL_checkudata(L, idx, LDROPTEST_RESULT);
 }
 
-static int result_free_ud(lua_State *L)
+/* Frees a result's history and gives its memory back to the budget; safe twice. */
+static void result_release(lua_State *L, struct lresult *r)
 {
-    struct lresult *r = checkresult(L, 1);
     if (r->loaded) drop_result_free(&r->r);
     r->loaded = 0;
+    sandbox_uncharge(L, r->charged);
+    r->charged = 0;
+}
+
+static int result_free_ud(lua_State *L)
+{
+    result_release(L, checkresult(L, 1));
     return 0;
 }
 
@@ -439,6 +446,10 @@ void ldroptest_push_result(lua_State *L, struct drop_result *dr, const char *sou
     dr->history.data = NULL;
     dr->history.n = dr->history.cap = 0;
     r->loaded = 1;
+    /* its history counts against --max-memory while the result lives (run_table refused
+     * one that could not fit beforehand) */
+    r->charged = r->r.history.cap * (size_t)r->r.history.nch * sizeof(double);
+    sandbox_charge(L, r->charged, 1);
     lua_createtable(L, 0, 6);
     lua_pushstring(L, source);
     lua_setfield(L, -2, "source");
@@ -710,6 +721,20 @@ int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_res
     struct lift_bridge bridge;
     if (ldroptest_options(L, idx, &o, &bridge, err, errlen)) return -1;
     o.keep_history = keep_history;
+    if (keep_history) { /* the history is C memory: it must fit in what --max-memory leaves */
+        double rows = floor(o.duration * o.rate + 1e-9) + 1;
+        double bytes = rows * (rig ? DROP_NCH_RIG : DROP_NCH_TWOMASS) * sizeof(double);
+        if (sandbox_charge(L, (size_t)bytes, 0)) {
+            luaL_unref(L, LUA_REGISTRYINDEX, bridge.ref);
+            snprintf(err, errlen,
+                     "duration = %g s at rate = %g Hz: a time history of %.1f MiB, more than the "
+                     "memory limit of %.0f MiB leaves (--max-memory)",
+                     o.duration, o.rate, bytes / 1048576.0,
+                     (double)sandbox_memory_limit(L) / 1048576.0);
+            return -1;
+        }
+        sandbox_uncharge(L, (size_t)bytes); /* counted again, exactly, by the result */
+    }
     struct gear scaled;
     const struct gear *use = &g->g;
     if (c->drop_mass > 0.0) { /* another drop mass: the sprung mass takes the difference */
@@ -1002,6 +1027,5 @@ struct drop_result *ldroptest_result(lua_State *L, int idx)
 void ldroptest_close_result(lua_State *L, int idx)
 {
     struct lresult *r = luaL_testudata(L, idx, LDROPTEST_RESULT);
-    if (r && r->loaded) drop_result_free(&r->r);
-    if (r) r->loaded = 0;
+    if (r) result_release(L, r);
 }

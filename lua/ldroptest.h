@@ -40,6 +40,7 @@ struct lrig *ldroptest_field_rig(lua_State *L, int idx);
 struct lresult {
     int loaded;
     struct drop_result r;
+    size_t charged; /* bytes of its history counted against --max-memory (sandbox_charge) */
 };
 
 /* The gear at idx, or a raised argument error. */

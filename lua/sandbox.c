@@ -194,6 +194,30 @@ void sandbox_watchdog_hurry(int sig)
     if (watch_stage == 1) watch_grace();
 }
 
+int sandbox_charge(lua_State *L, size_t bytes, int force)
+{
+    struct budget *b = budget_of(L);
+    if (!force && (b->used > b->limit || bytes > b->limit - b->used)) {
+        lua_gc(L, LUA_GCCOLLECT); /* results nobody holds give their memory back first */
+        if (b->used > b->limit || bytes > b->limit - b->used) return -1;
+    }
+    b->used += bytes;
+    if (bytes >= 1024)
+        lua_gc(L, LUA_GCSTEP, (int)(bytes / 1024 > 1 << 20 ? 1 << 20 : bytes / 1024));
+    return 0;
+}
+
+void sandbox_uncharge(lua_State *L, size_t bytes)
+{
+    struct budget *b = budget_of(L);
+    b->used -= bytes < b->used ? bytes : b->used;
+}
+
+size_t sandbox_memory_limit(lua_State *L)
+{
+    return budget_of(L)->limit;
+}
+
 double sandbox_seconds(lua_State *L)
 {
     return budget_of(L)->seconds;

@@ -56,6 +56,16 @@ void sandbox_watchdog_disarm(void);
  * starts now, and past it the process ends with 128 + sig. */
 void sandbox_watchdog_hurry(int sig);
 
+/* Counts bytes of C memory that a Lua object holds (a result's time history) against the
+ * state's memory limit, after a full collection when they do not fit at first, and steps the
+ * collector by as much. Returns 0, or -1 when they do not fit (nothing counted); force counts
+ * them whatever. Pair with sandbox_uncharge when the object lets the memory go. */
+int sandbox_charge(lua_State *L, size_t bytes, int force);
+void sandbox_uncharge(lua_State *L, size_t bytes);
+
+/* The state's memory limit, bytes. */
+size_t sandbox_memory_limit(lua_State *L);
+
 /* The wall-time limit of one outermost call, s (0: none). */
 double sandbox_seconds(lua_State *L);
 

@@ -106,6 +106,13 @@ expect sigterm-twice 143 "interrupted again: ending now" -- timeout 30 bash -c "
 expect calibrate-time 0 "calibration slow: stopped at the time limit of 0.3 s" -- "$bin" run "$lua/calibrate_slow.lua" --db "$tmp/cals.db" --max-seconds 0.3 --jobs 1
 expect calibrate-time-stored 0 "^stopped$" -- q "$tmp/cals.db" "SELECT status FROM calibration"
 
+# time histories are C memory, counted against --max-memory: refused before the run when they
+# cannot fit, held while their results live (before, a loop reached 5 GB under 16 MiB)
+expect history-huge 2 "history_memory.lua:8: duration = 60 s at rate = 1e\+06 Hz: a time history of 5950.9 MiB, more than the memory limit of 16 MiB leaves \(--max-memory\)" -- timeout 30 "$bin" run "$lua/history_memory.lua" --db "$tmp/hm.db" --max-memory 16 --param mode=huge
+expect history-dropped 0 "^history memory: dropped ok$" -- timeout 30 "$bin" run "$lua/history_memory.lua" --db "$tmp/hm.db" --max-memory 16 --param mode=drop
+expect history-kept 2 "history_memory.lua:14: duration = 1 s at rate = 100000 Hz: a time history of 9.9 MiB, more than" -- timeout 30 /usr/bin/time -f "%M" -o "$tmp/rss" "$bin" run "$lua/history_memory.lua" --db "$tmp/hm.db" --max-memory 16 --param mode=keep
+expect history-rss 0 "^bounded$" -- bash -c "[ \$(tail -1 '$tmp/rss') -lt 200000 ] && echo bounded"
+
 # a Lua error inside the solver's lift law: that run fails with the message, the other runs
 expect lift-error 3 "lift law: .*lift_error.lua:5: the lift law broke" -- "$bin" run "$lua/lift_error.lua" --db "$tmp/lift.db"
 expect lift-stored 0 "^failed\|lift law: .*the lift law broke" -- q "$tmp/lift.db" "SELECT status, message FROM run WHERE run_id = 1"
