@@ -203,7 +203,7 @@ static int carry_out_test(struct campaign *c, int e, int index)
     t->c = c;
     int tidx = lua_gettop(L);
     t->g = campaign_field_gear(L, e);
-    lua_getfield(L, e, "condition");
+    ldroptest_rawfield(L, e, "condition");
     if (ldroptest_condition(L, -1, &t->k, err, sizeof err))
         return campaign_script_error(c, "drop test", err);
     lua_pop(L, 1);
@@ -223,7 +223,7 @@ static int carry_out_test(struct campaign *c, int e, int index)
     }
     ldroptest_field_string(L, e, "bench_name", name, sizeof name);
     ldroptest_field_string(L, e, "bench_json", json, sizeof json);
-    lua_getfield(L, e, "bench");
+    ldroptest_rawfield(L, e, "bench");
     int spec = lua_gettop(L);
     ldroptest_field_string(L, spec, "driver", driver, sizeof driver);
     char source_label[256];
@@ -331,7 +331,7 @@ void benchtest_print_plan(struct campaign *c, FILE *out)
         lua_rawgeti(L, -1, i);
         int t = lua_gettop(L);
         struct lcondition k;
-        lua_getfield(L, t, "condition");
+        ldroptest_rawfield(L, t, "condition");
         ldroptest_condition(L, -1, &k, err, sizeof err);
         lua_pop(L, 1);
         fprintf(out, "  %4d  %-24.24s  source %-10s  sink %.3f m/s, lift %.3f, height %.4f m  %s\n",

@@ -198,8 +198,8 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     p.stop_user = c;
 
     struct calibrate_param params[32];
-    lua_getfield(L, t, "parameters");
-    p.nparams = (int)lua_rawlen(L, -1);
+    ldroptest_rawfield(L, t, "parameters");
+    p.nparams = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
     if (p.nparams > 32) p.nparams = 32;
     for (int i = 0; i < p.nparams; i++) {
         lua_rawgeti(L, -1, i + 1);
@@ -219,7 +219,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
     memset(histories, 0, sizeof histories);
     int channels[CALIBRATE_MAX_CHANNELS], nchannels = 0;
     double history_weight = 1.0;
-    lua_getfield(L, t, "histories"); /* {channels..., weight = w} */
+    ldroptest_rawfield(L, t, "histories"); /* {channels..., weight = w} */
     if (lua_istable(L, -1)) {
         int m = (int)lua_rawlen(L, -1);
         for (int i = 0; i < m && nchannels < CALIBRATE_MAX_CHANNELS; i++) {
@@ -243,13 +243,13 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
             return campaign_script_error(c, "calibrate", err);
         }
     } else {
-        lua_getfield(L, t, "targets");
-        p.ntargets = (int)lua_rawlen(L, -1);
+        ldroptest_rawfield(L, t, "targets");
+        p.ntargets = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
         if (p.ntargets > CALIBRATE_MAX_TARGETS) p.ntargets = CALIBRATE_MAX_TARGETS;
         for (int i = 0; i < p.ntargets; i++) {
             lua_rawgeti(L, -1, i + 1);
             struct lcondition k;
-            lua_getfield(L, -1, "condition");
+            ldroptest_rawfield(L, -1, "condition");
             if (ldroptest_condition(L, -1, &k, err, sizeof err))
                 return campaign_script_error(c, "calibrate", err);
             lua_pop(L, 1);
@@ -260,10 +260,10 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
             release[i] = k.release_height;
             for (int m = 0; m < METRIC_COUNT; m++)
                 targets[i].measured[m] = NAN;
-            lua_getfield(L, -1, "figures");
+            ldroptest_rawfield(L, -1, "figures");
             lua_pushnil(L);
-            while (lua_next(L, -2)) {
-                int m = metrics_find(lua_tostring(L, -2));
+            while (lua_istable(L, -2) && lua_next(L, -2)) {
+                int m = lua_type(L, -2) == LUA_TSTRING ? metrics_find(lua_tostring(L, -2)) : -1;
                 if (m >= 0) targets[i].measured[m] = lua_tonumber(L, -1);
                 lua_pop(L, 1);
             }
@@ -272,10 +272,10 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
         lua_pop(L, 1);
     }
     p.targets = targets;
-    lua_getfield(L, t, "metrics");
+    ldroptest_rawfield(L, t, "metrics");
     lua_pushnil(L);
-    while (lua_next(L, -2)) {
-        int m = metrics_find(lua_tostring(L, -2));
+    while (lua_istable(L, -2) && lua_next(L, -2)) {
+        int m = lua_type(L, -2) == LUA_TSTRING ? metrics_find(lua_tostring(L, -2)) : -1;
         if (m >= 0) p.weight[m] = lua_tonumber(L, -1);
         lua_pop(L, 1);
     }
@@ -378,7 +378,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index)
             return -1;
         }
     }
-    lua_getfield(L, t, "predict");
+    ldroptest_rawfield(L, t, "predict");
     int np = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
     for (int i = 0; i < np; i++) {
         lua_rawgeti(L, -1, i + 1);
@@ -440,8 +440,8 @@ static int carry_out_design(struct campaign *c, int t, int index)
     p.stop_user = c;
     struct drop_condition conds[ORIFICE_MAX_CONDITIONS];
     double release[ORIFICE_MAX_CONDITIONS];
-    lua_getfield(L, t, "conditions");
-    p.nconditions = (int)lua_rawlen(L, -1);
+    ldroptest_rawfield(L, t, "conditions");
+    p.nconditions = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
     for (int i = 0; i < p.nconditions && i < ORIFICE_MAX_CONDITIONS; i++) {
         lua_rawgeti(L, -1, i + 1);
         struct lcondition k;
@@ -557,7 +557,7 @@ int calibrun_carry_out(struct campaign *c)
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         int t = lua_gettop(L);
-        lua_getfield(L, t, "design");
+        ldroptest_rawfield(L, t, "design");
         int design = lua_toboolean(L, -1);
         lua_pop(L, 1);
         char name[128];

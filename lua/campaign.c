@@ -29,7 +29,7 @@ void campaign_plan_list(lua_State *L, const char *list)
 
 struct lgear *campaign_field_gear(lua_State *L, int idx)
 {
-    lua_getfield(L, idx, "gear");
+    ldroptest_rawfield(L, idx, "gear");
     struct lgear *g = ldroptest_checkgear(L, -1);
     lua_pop(L, 1);
     return g;
@@ -50,9 +50,9 @@ static int plan_total(lua_State *L)
     int n = (int)lua_rawlen(L, -1), total = 0;
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
-        lua_getfield(L, -1, "lazy");
+        ldroptest_rawfield(L, -1, "lazy");
         int lazy = lua_toboolean(L, -1);
-        lua_getfield(L, -2, "count");
+        ldroptest_rawfield(L, -2, "count");
         total += lazy ? (int)lua_tointeger(L, -1) : 1;
         lua_pop(L, 3);
     }
@@ -66,8 +66,8 @@ static int next_run(lua_State *L, struct run_iter *it, char *err, size_t errlen)
     for (;;) {
         if (it->j < it->count) { /* inside a lazy product */
             lua_getfield(L, LUA_REGISTRYINDEX, LDROPTEST_PLAN);
-            lua_getfield(L, -1, "expand");
-            lua_getfield(L, -2, "runs");
+            ldroptest_rawfield(L, -1, "expand");
+            ldroptest_rawfield(L, -2, "runs");
             lua_rawgeti(L, -1, it->entry);
             lua_remove(L, -2);
             lua_pushinteger(L, it->j++);
@@ -79,11 +79,11 @@ static int next_run(lua_State *L, struct run_iter *it, char *err, size_t errlen)
         campaign_plan_list(L, "runs");
         lua_rawgeti(L, -1, ++it->entry);
         lua_remove(L, -2);
-        lua_getfield(L, -1, "lazy");
+        ldroptest_rawfield(L, -1, "lazy");
         int lazy = lua_toboolean(L, -1);
         lua_pop(L, 1);
         if (!lazy) return 1;
-        lua_getfield(L, -1, "count");
+        ldroptest_rawfield(L, -1, "count");
         it->count = lua_tointeger(L, -1);
         it->j = 0;
         lua_pop(L, 2);
@@ -120,7 +120,7 @@ void campaign_print_plan(struct campaign *c, FILE *out)
     for (int i = 1; next_run(L, &it, err, sizeof err) == 1; i++) {
         int t = lua_gettop(L);
         struct lgear *g = campaign_field_gear(L, t);
-        lua_getfield(L, t, "condition");
+        ldroptest_rawfield(L, t, "condition");
         ldroptest_condition(L, -1, &k, err, sizeof err);
         lua_pop(L, 1);
         fprintf(out, "  %4d  %-12s  %-28.28s  %9.3f  %6.3f  %9.4f  %-8s  %s\n", i,
@@ -136,7 +136,7 @@ void campaign_print_plan(struct campaign *c, FILE *out)
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         int t = lua_gettop(L);
-        lua_getfield(L, t, "condition");
+        ldroptest_rawfield(L, t, "condition");
         ldroptest_condition(L, -1, &k, err, sizeof err);
         lua_pop(L, 1);
         fprintf(out, "  %-20s %-10s %-28s sink %.3f m/s, lift %.3f, height %.4f m:",
@@ -144,10 +144,11 @@ void campaign_print_plan(struct campaign *c, FILE *out)
                 ldroptest_field_string(L, t, "kind", kind, sizeof kind),
                 ldroptest_field_string(L, t, "label", label, sizeof label), k.sink_speed,
                 k.lift_ratio, k.release_height);
-        lua_getfield(L, t, "figures");
+        ldroptest_rawfield(L, t, "figures");
         lua_pushnil(L);
-        while (lua_next(L, -2)) {
-            fprintf(out, " %s = %g", lua_tostring(L, -2), lua_tonumber(L, -1));
+        while (lua_istable(L, -2) && lua_next(L, -2)) {
+            fprintf(out, " %s = %g", lua_type(L, -2) == LUA_TSTRING ? lua_tostring(L, -2) : "?",
+                    lua_tonumber(L, -1));
             lua_pop(L, 1);
         }
         lua_pop(L, 2);
@@ -203,10 +204,10 @@ void campaign_print_plan(struct campaign *c, FILE *out)
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         char name[128], model[32];
-        lua_getfield(L, -1, "design");
+        ldroptest_rawfield(L, -1, "design");
         int design = lua_toboolean(L, -1);
         lua_pop(L, 1);
-        lua_getfield(L, -1, "parameters");
+        ldroptest_rawfield(L, -1, "parameters");
         int np = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
         lua_pop(L, 1);
         if (design)
@@ -362,7 +363,7 @@ static int put_measured(struct campaign *c)
         int t = lua_gettop(L);
         struct lgear *g = campaign_field_gear(L, t);
         struct lcondition k;
-        lua_getfield(L, t, "condition");
+        ldroptest_rawfield(L, t, "condition");
         if (ldroptest_condition(L, -1, &k, err, sizeof err))
             return campaign_script_error(c, "measured", err);
         lua_pop(L, 1);
@@ -380,10 +381,10 @@ static int put_measured(struct campaign *c)
             struct drop_result r;
             memset(&r, 0, sizeof r);
             metrics_clear(&r.metrics);
-            lua_getfield(L, t, "figures");
+            ldroptest_rawfield(L, t, "figures");
             lua_pushnil(L);
-            while (lua_next(L, -2)) {
-                int m = metrics_find(lua_tostring(L, -2));
+            while (lua_istable(L, -2) && lua_next(L, -2)) {
+                int m = lua_type(L, -2) == LUA_TSTRING ? metrics_find(lua_tostring(L, -2)) : -1;
                 if (m >= 0) r.metrics.v[m] = lua_tonumber(L, -1);
                 lua_pop(L, 1);
             }
@@ -424,7 +425,7 @@ int campaign_user_metrics(struct campaign *c, int res, struct campaign_user_metr
         int m = lua_gettop(L), k = um->n;
         ldroptest_field_string(L, m, "name", um->names[k], sizeof um->names[k]);
         ldroptest_field_string(L, m, "unit", um->units[k], sizeof um->units[k]);
-        lua_getfield(L, m, "fn");
+        ldroptest_rawfield(L, m, "fn");
         lua_pushvalue(L, res);
         char what[128];
         snprintf(what, sizeof what, "user metric %s", um->names[k]);
@@ -464,7 +465,7 @@ static int carry_out_run(struct campaign *c, int t, int index)
     int top = t - 1; /* the run table goes too */
     struct lgear *g = campaign_field_gear(L, t);
     struct lcondition k;
-    lua_getfield(L, t, "condition");
+    ldroptest_rawfield(L, t, "condition");
     int cond = lua_gettop(L);
     if (ldroptest_condition(L, cond, &k, err, sizeof err))
         return campaign_script_error(c, "run", err);
@@ -556,7 +557,7 @@ static int compare_and_judge(struct campaign *c)
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         ldroptest_field_string(L, -1, "reference", ref, sizeof ref);
-        lua_getfield(L, -1, "candidates");
+        ldroptest_rawfield(L, -1, "candidates");
         int nc = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
         if (nc == 0 && store_compare_campaign(s, id, ref, NULL, err, sizeof err) < 0)
             return campaign_script_error(c, "compare", err);

@@ -52,14 +52,36 @@ int fields_check_keys(struct fields *rd, int idx, const char *path, const char *
     return 0;
 }
 
-/* Pushes field key of the table at idx. Returns its Lua type. */
+static int get_field(lua_State *L)
+{
+    lua_gettable(L, 1);
+    return 1;
+}
+
+int fields_get(struct fields *rd, int idx, const char *path, const char *key)
+{
+    lua_State *L = rd->L;
+    idx = lua_absindex(L, idx);
+    lua_pushcfunction(L, get_field);
+    lua_pushvalue(L, idx);
+    lua_pushstring(L, key);
+    if (lua_pcall(L, 2, 1, 0) == LUA_OK) return lua_type(L, -1);
+    char full[128], why[300];
+    fields_join(full, sizeof full, path, key);
+    snprintf(why, sizeof why, "%s", lua_tostring(L, -1) ? lua_tostring(L, -1) : "an error object");
+    lua_pop(L, 1);
+    fields_fail(rd, "%s: reading the field failed: %s", full, why);
+    return FIELDS_FAILED;
+}
+
 /* A number field; required, or dflt when absent. */
 int fields_number(struct fields *rd, int idx, const char *path, const char *key, const char *unit,
                   int required, double dflt, double *out)
 {
     char full[128];
     fields_join(full, sizeof full, path, key);
-    int type = lua_getfield(rd->L, idx, key);
+    int type = fields_get(rd, idx, path, key);
+    if (type == FIELDS_FAILED) return -1;
     if (type == LUA_TNIL) {
         lua_pop(rd->L, 1);
         if (required) return fields_fail(rd, "missing field '%s' (a number, %s)", full, unit);
@@ -81,7 +103,8 @@ int fields_subtable(struct fields *rd, int idx, const char *path, const char *ke
 {
     char full[128];
     fields_join(full, sizeof full, path, key);
-    int type = lua_getfield(rd->L, idx, key);
+    int type = fields_get(rd, idx, path, key);
+    if (type == FIELDS_FAILED) return -1;
     if (type == LUA_TTABLE) return 1;
     const char *tn = luaL_typename(rd->L, -1);
     lua_pop(rd->L, 1);
@@ -145,7 +168,8 @@ int fields_points_field(struct fields *rd, int idx, const char *path, const char
 
 int fields_name(struct fields *rd, int idx, char *out, size_t n)
 {
-    int type = lua_getfield(rd->L, idx, "name");
+    int type = fields_get(rd, idx, "", "name");
+    if (type == FIELDS_FAILED) return -1;
     if (type == LUA_TSTRING) {
         if (lua_rawlen(rd->L, -1) >= n) {
             size_t len = lua_rawlen(rd->L, -1);
@@ -164,6 +188,23 @@ int fields_name(struct fields *rd, int idx, char *out, size_t n)
     return 0;
 }
 
+struct load_call {
+    const char *path;
+    int (*from_table)(lua_State *L, int idx, const char *source, void *out, char *err,
+                      size_t errlen);
+    void *out;
+    char *err;
+    size_t errlen;
+    int rc;
+};
+
+static int load_call(lua_State *L)
+{
+    struct load_call *lc = lua_touserdata(L, 1);
+    lc->rc = lc->from_table(L, 2, lc->path, lc->out, lc->err, lc->errlen);
+    return 0;
+}
+
 int fields_load(const char *path,
                 int (*from_table)(lua_State *L, int idx, const char *source, void *out, char *err,
                                   size_t errlen),
@@ -174,7 +215,17 @@ int fields_load(const char *path,
     if (!L) return -1;
     int rc = sandbox_dofile(L, path, err, errlen);
     if (rc == 0) {
-        rc = from_table(L, -1, path, out, err, errlen);
+        /* the table read as a script call: a metamethod that raises, loops or eats memory is
+         * stopped by the limits and reported, never a panic */
+        struct load_call lc = {path, from_table, out, err, errlen, -1};
+        char msg[1024];
+        lua_pushvalue(L, -1);
+        if (sandbox_call(L, load_call, &lc, msg, sizeof msg)) {
+            snprintf(err, errlen, "%s: %s", path, msg);
+            rc = -1;
+        } else {
+            rc = lc.rc;
+        }
         lua_pop(L, 1);
     }
     sandbox_close(L);

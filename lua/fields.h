@@ -27,6 +27,13 @@ void fields_join(char *out, size_t n, const char *path, const char *key);
  * pass silently. Returns 0 or -1. */
 int fields_check_keys(struct fields *rd, int idx, const char *path, const char *const *known);
 
+#define FIELDS_FAILED (-2)
+
+/* Pushes field key of the table at idx (path names it), read under a protected call: a
+ * metamethod's error (or a limit) fails with the file, the field and the reason. Returns the
+ * value's Lua type, or FIELDS_FAILED with the message in rd->err and nothing pushed. */
+int fields_get(struct fields *rd, int idx, const char *path, const char *key);
+
 /* A number field into *out; required, or dflt when absent. Returns 0 or -1. */
 int fields_number(struct fields *rd, int idx, const char *path, const char *key, const char *unit,
                   int required, double dflt, double *out);

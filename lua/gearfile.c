@@ -14,8 +14,9 @@ static int read_air(struct fields *rd, int idx, struct strut *s)
     static const char *const known[] = {"area", "volume", "pressure", "polytropic", "curve", NULL};
     struct strut_air *a = &s->air;
     if (fields_check_keys(rd, idx, "strut.air", known)) return -1;
-    lua_getfield(rd->L, idx, "curve");
-    int has_curve = !lua_isnil(rd->L, -1);
+    int type = fields_get(rd, idx, "strut.air", "curve");
+    if (type == FIELDS_FAILED) return -1;
+    int has_curve = type != LUA_TNIL;
     lua_pop(rd->L, 1);
     if (has_curve) {
         a->model = STRUT_AIR_CURVE;
@@ -48,9 +49,11 @@ static int read_oil(struct fields *rd, int idx, struct strut_oil *o)
              fields_number(rd, m, "strut.oil.main", "area", "m2", 1, 0, &o->main_area) ||
              fields_number(rd, m, "strut.oil.main", "cd", "1", 1, 0, &o->main_cd);
     if (!rc) {
-        int type = lua_getfield(L, m, "orifice");
-        lua_pop(L, 1);
-        if (type == LUA_TTABLE)
+        int type = fields_get(rd, m, "strut.oil.main", "orifice");
+        if (type != FIELDS_FAILED) lua_pop(L, 1);
+        if (type == FIELDS_FAILED)
+            rc = -1;
+        else if (type == LUA_TTABLE)
             rc = fields_points_field(rd, m, "strut.oil.main", "orifice", "stroke (m)", "area (m2)",
                                      TABLE_CLAMP, &o->main.pin);
         else

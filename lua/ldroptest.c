@@ -131,7 +131,7 @@ static struct lrig *checkrig(lua_State *L, int idx)
 
 struct lrig *ldroptest_field_rig(lua_State *L, int idx)
 {
-    lua_getfield(L, idx, "rig");
+    ldroptest_rawfield(L, idx, "rig");
     struct lrig *r = lua_isnil(L, -1) ? NULL : checkrig(L, -1);
     lua_pop(L, 1); /* the table that holds the field keeps the rig alive */
     return r;
@@ -312,9 +312,20 @@ static int gear_tostring(lua_State *L)
 
 /* ---- conditions and options ------------------------------------------------------------ */
 
+int ldroptest_rawfield(lua_State *L, int idx, const char *k)
+{
+    idx = lua_absindex(L, idx);
+    if (lua_type(L, idx) != LUA_TTABLE) {
+        lua_pushnil(L);
+        return LUA_TNIL;
+    }
+    lua_pushstring(L, k);
+    return lua_rawget(L, idx);
+}
+
 double ldroptest_field_number(lua_State *L, int idx, const char *k, double dflt)
 {
-    lua_getfield(L, idx, k);
+    ldroptest_rawfield(L, idx, k);
     double v = lua_isnumber(L, -1) ? lua_tonumber(L, -1) : dflt;
     lua_pop(L, 1);
     return v;
@@ -322,7 +333,7 @@ double ldroptest_field_number(lua_State *L, int idx, const char *k, double dflt)
 
 const char *ldroptest_field_string(lua_State *L, int idx, const char *k, char *out, size_t n)
 {
-    lua_getfield(L, idx, k);
+    ldroptest_rawfield(L, idx, k);
     size_t len = 0;
     const char *v = lua_isstring(L, -1) ? lua_tolstring(L, -1, &len) : "";
     if (len >= n) /* never cut without a word */
@@ -402,7 +413,7 @@ int ldroptest_options(lua_State *L, int idx, struct drop_options *o, struct lift
     }
     b->L = L;
     b->ref = LUA_NOREF;
-    lua_getfield(L, idx, "lift");
+    ldroptest_rawfield(L, idx, "lift");
     if (lua_isfunction(L, -1)) {
         b->ref = luaL_ref(L, LUA_REGISTRYINDEX);
         o->lift_law = ldroptest_lift_law;
@@ -689,15 +700,15 @@ int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_res
                         struct lcondition *c, enum drop_model *model, char *err, size_t errlen)
 {
     idx = lua_absindex(L, idx);
-    lua_getfield(L, idx, "gear");
+    ldroptest_rawfield(L, idx, "gear");
     struct lgear *g = ldroptest_checkgear(L, -1);
     lua_pop(L, 1);
-    lua_getfield(L, idx, "condition");
+    ldroptest_rawfield(L, idx, "condition");
     int rc = ldroptest_condition(L, -1, c, err, errlen);
     lua_pop(L, 1);
     if (rc) return -1;
     *model = DROP_THEORETICAL;
-    lua_getfield(L, idx, "model");
+    ldroptest_rawfield(L, idx, "model");
     if (lua_isstring(L, -1) && drop_model_parse(lua_tostring(L, -1), model)) {
         snprintf(err, errlen, "model '%s': expected theoretical, reduced-mass or rig",
                  lua_tostring(L, -1));

@@ -52,7 +52,12 @@ struct lcondition {
     char tag[64];
 };
 
-/* A number or string field of the table at idx: dflt, or "" into out, when it is not one. */
+/* Pushes field k of the table at idx, read raw (no metamethod of the script's runs in the
+ * host's reads of its plan), or nil when idx is not a table. Returns the value's type. */
+int ldroptest_rawfield(lua_State *L, int idx, const char *k);
+
+/* A number or string field of the table at idx, read raw: dflt, or "" into out, when it is
+ * not one; a string longer than n - 1 raises. */
 double ldroptest_field_number(lua_State *L, int idx, const char *k, double dflt);
 const char *ldroptest_field_string(lua_State *L, int idx, const char *k, char *out, size_t n);
 

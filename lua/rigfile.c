@@ -69,7 +69,8 @@ static int read_platform(struct fields *rd, int idx, struct rig *r)
 {
     if (fields_number(rd, idx, "platform", "friction", "1", 0, 0.8, &r->platform_friction))
         return -1;
-    int type = lua_getfield(rd->L, idx, "slip_curve");
+    int type = fields_get(rd, idx, "platform", "slip_curve");
+    if (type == FIELDS_FAILED) return -1;
     lua_pop(rd->L, 1);
     if (type == LUA_TNIL) return 0;
     return fields_points_field(rd, idx, "platform", "slip_curve", "slip ratio",
@@ -81,7 +82,8 @@ static int read_wheel(struct fields *rd, int idx, struct rig *r)
     if (fields_number(rd, idx, "wheel", "inertia", "kg m2", 1, 0, &r->wheel_inertia) ||
         fields_number(rd, idx, "wheel", "prespin", "1", 0, 0.0, &r->prespin))
         return -1;
-    int type = lua_getfield(rd->L, idx, "rolling_radius");
+    int type = fields_get(rd, idx, "wheel", "rolling_radius");
+    if (type == FIELDS_FAILED) return -1;
     if (type == LUA_TNIL) {
         lua_pop(rd->L, 1);
         return 0;

@@ -162,9 +162,8 @@ void sandbox_watchdog_arm(lua_State *L, double seconds, const char *what)
 {
     if (watch_depth++ > 0 || !(seconds > 0) || watch_install()) return;
     int n = snprintf(watch_msg, sizeof watch_msg,
-                     "droptest: %s went on %g s past its time limit of %g s (--max-seconds), in "
-                     "work that cannot be stopped there; the watchdog ends droptest (exit %d); "
-                     "what was stored stays, --resume continues\n",
+                     "droptest: %s went on %g s past its time limit of %g s, in work that "
+                     "cannot be stopped there; the watchdog ends droptest (exit %d)\n",
                      what, SANDBOX_GRACE, seconds, SANDBOX_EXIT_WATCHDOG);
     watch_len = n < 0 ? 0 : (size_t)n >= sizeof watch_msg ? sizeof watch_msg - 1 : (size_t)n;
     n = snprintf(watch_sigmsg, sizeof watch_sigmsg,
@@ -425,6 +424,14 @@ int sandbox_pcall(lua_State *L, int nargs, int nresults, char *err, size_t errle
         return -1;
     }
     return 0;
+}
+
+int sandbox_call(lua_State *L, lua_CFunction fn, void *ud, char *err, size_t errlen)
+{
+    lua_pushcfunction(L, fn);
+    lua_pushlightuserdata(L, ud);
+    lua_rotate(L, -3, -1); /* fn, ud, value */
+    return sandbox_pcall(L, 2, 0, err, errlen);
 }
 
 int sandbox_protect(lua_State *L, lua_CFunction fn, void *ud, char *err, size_t errlen)

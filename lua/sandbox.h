@@ -32,6 +32,11 @@ int sandbox_dofile(lua_State *L, const char *path, char *err, size_t errlen);
  * handler, keeping nresults. Returns 0, or -1 with the message in err (nothing pushed). */
 int sandbox_pcall(lua_State *L, int nargs, int nresults, char *err, size_t errlen);
 
+/* Runs the C function fn(ud, v) (ud a light userdata, v the value on top of the stack, which
+ * is popped) as sandbox_pcall runs a script call, within its limits: for the host's reads of
+ * a script's values, whose metamethods are the script's code. Returns 0, or -1 with err. */
+int sandbox_call(lua_State *L, lua_CFunction fn, void *ud, char *err, size_t errlen);
+
 /* Runs the C function fn(ud) (ud pushed as a light userdata) under lua_pcall with the
  * traceback handler, outside any script budget: the host's own work, whose Lua calls into the
  * script (sandbox_pcall) each get a budget of their own. Returns 0, or -1 with err. */

@@ -116,6 +116,23 @@ static void record_failure(struct host *h, const char *db, const char *name, con
     }
 }
 
+/* The plan's name (dt.campaign) into the 256-byte buffer ud, when it has one. */
+static int read_plan_name(lua_State *L)
+{
+    char *name = lua_touserdata(L, 1);
+    lua_getfield(L, LUA_REGISTRYINDEX, LDROPTEST_PLAN);
+    if (ldroptest_rawfield(L, -1, "name") == LUA_TSTRING)
+        ldroptest_field_string(L, -2, "name", name, 256);
+    return 0;
+}
+
+/* The dry run's plan, printed under a protected call: reading it may raise. */
+static int print_plan(lua_State *L)
+{
+    campaign_print_plan(lua_touserdata(L, 1), stdout);
+    return 0;
+}
+
 /* verb_run's work; param_text holds the copies of the --param texts, which the caller frees. */
 static int run_campaign(int argc, char **argv, char **param_text)
 {
@@ -282,10 +299,12 @@ static int run_campaign(int argc, char **argv, char **param_text)
         snprintf(err, sizeof err, "%s", lua_tostring(L, -1));
         lua_pop(L, 1);
     }
-    lua_getfield(L, LUA_REGISTRYINDEX, LDROPTEST_PLAN);
-    lua_getfield(L, -1, "name");
-    if (lua_isstring(L, -1)) snprintf(name, sizeof name, "%s", lua_tostring(L, -1));
-    lua_pop(L, 2);
+    lua_pushnil(L); /* the plan's name, read protected (raising when too long) */
+    char name_err[512];
+    if (sandbox_call(L, read_plan_name, name, name_err, sizeof name_err) && rc == 0) {
+        snprintf(err, sizeof err, "%s", name_err);
+        rc = -1;
+    }
     if (rc) {
         if (!strstr(err, script_path)) { /* a memory error has no line: name the script */
             char named[4096];
@@ -306,7 +325,11 @@ static int run_campaign(int argc, char **argv, char **param_text)
         }
     }
     if (h.dry_run) {
-        campaign_print_plan(&c, stdout);
+        lua_pushnil(L);
+        if (sandbox_call(L, print_plan, &c, err, sizeof err)) {
+            fprintf(stderr, "droptest run: the plan: %s\n", err);
+            goto out;
+        }
         code = EXIT_OK;
         goto out;
     }

@@ -79,7 +79,7 @@ expect gc-loop-gear 2 "gc_gear.lua:1: setmetatable: a metatable with __gc" -- ti
 
 # the watchdog: a long C call is not stopped by the hook; at --max-seconds and 2 s of grace
 # the process ends, exit 124 (timeout 30 only bounds a failure)
-expect watchdog-backtrack 124 "a script call went on 2 s past its time limit of 1 s .*the watchdog ends droptest \(exit 124\)" -- timeout 30 "$bin" run "$lua/backtrack.lua" --db "$tmp/wd.db" --max-seconds 1
+expect watchdog-backtrack 124 "a script call went on 2 s past its time limit of 1 s, .*the watchdog ends droptest \(exit 124\)" -- timeout 30 "$bin" run "$lua/backtrack.lua" --db "$tmp/wd.db" --max-seconds 1
 expect watchdog-find-loop 2 "find_loop.lua:4: time limit of 1 s exceeded" -- timeout 30 "$bin" run "$lua/find_loop.lua" --db "$tmp/wd.db" --max-seconds 1
 # SIGTERM in a long C call: the grace, then 143; a second SIGTERM (sent apart, so that the
 # kernel does not merge the two): at once
@@ -112,6 +112,26 @@ expect history-huge 2 "history_memory.lua:8: duration = 60 s at rate = 1e\+06 Hz
 expect history-dropped 0 "^history memory: dropped ok$" -- timeout 30 "$bin" run "$lua/history_memory.lua" --db "$tmp/hm.db" --max-memory 16 --param mode=drop
 expect history-kept 2 "history_memory.lua:14: duration = 1 s at rate = 100000 Hz: a time history of 9.9 MiB, more than" -- timeout 30 /usr/bin/time -f "%M" -o "$tmp/rss" "$bin" run "$lua/history_memory.lua" --db "$tmp/hm.db" --max-memory 16 --param mode=keep
 expect history-rss 0 "^bounded$" -- bash -c "[ \$(tail -1 '$tmp/rss') -lt 200000 ] && echo bounded"
+
+# a gear or rig file whose tables carry an __index that raises, loops or eats memory: an error
+# naming the file, the field and the reason (before: exit 134, no message)
+ix() { { echo "local g = (function()"; cat "$lua/$1"; echo "end)()"; echo "$2"; echo "return g"; } >"$tmp/$3"; }
+ix gear.lua 'setmetatable(g.strut.air, {__index = function(t, k) error("no field " .. k) end})' ix_error.lua
+ix gear.lua 'setmetatable(g.strut.friction, {__index = function() while true do end end})' ix_loop.lua
+ix gear.lua 'setmetatable(g.strut.oil.rebound, {__index = function() local t = {} for i = 1, 1e9 do t[i] = ("x"):rep(100) .. i end end})' ix_memory.lua
+expect gear-index-error 2 "ix_error.lua: strut.air.curve: reading the field failed: .*ix_error.lua:[0-9]+: no field curve" -- "$bin" simulate --gear "$tmp/ix_error.lua" --sink 3
+expect gear-index-loop 2 "ix_loop.lua: strut.friction.velocity: reading the field failed: .*instruction limit" -- "$bin" simulate --gear "$tmp/ix_loop.lua" --sink 3
+expect gear-index-memory 2 "ix_memory.lua: strut.oil.rebound.orifice_compression: reading the field failed: not enough memory" -- "$bin" simulate --gear "$tmp/ix_memory.lua" --sink 3
+cp "$lua/gear.lua" "$tmp/gear.lua"
+ix rig.lua 'setmetatable(g.platform, {__index = function(t, k) error("no field " .. k) end})' ix_rig.lua
+printf 'local dt = require "droptest"\ndt.rig "ix_rig.lua"\n' >"$tmp/ix_rig_campaign.lua"
+expect rig-index-error 2 "ix_rig.lua: platform.slip_curve: reading the field failed: .*no field" -- "$bin" run "$tmp/ix_rig_campaign.lua" --db "$tmp/ix.db"
+# the host reads its plan raw and checks what it finds: a planned entry the script changed
+# after planning neither crashes it (before: SEGV, exit 134) nor runs the script's code
+expect plan-figures 0 "1 measured" -- "$bin" run "$lua/plan_figures.lua" --db "$tmp/pf.db"
+expect plan-figures-dry 0 "criteria: 0" -- "$bin" run "$lua/plan_figures.lua" --dry-run
+expect plan-index 0 "1 runs \(0 failed" -- "$bin" run "$lua/plan_index.lua" --db "$tmp/pi.db"
+expect plan-index-dry 0 "runs: 1" -- "$bin" run "$lua/plan_index.lua" --dry-run
 
 # a Lua error inside the solver's lift law: that run fails with the message, the other runs
 expect lift-error 3 "lift law: .*lift_error.lua:5: the lift law broke" -- "$bin" run "$lua/lift_error.lua" --db "$tmp/lift.db"
