@@ -31,13 +31,15 @@ static const char usage[] =
     "  --param NAME=VALUE     a value for the script's droptest.param(NAME, ...)\n"
     "  --max-instructions N   Lua instructions one script call may run (default 1e8)\n"
     "  --max-memory MIB       memory the script may hold, MiB (default 256)\n"
-    "  --max-seconds S        wall time one script call may take, s (default 60)\n"
+    "  --max-seconds S        wall time one script call, calibration or design may take,\n"
+    "                         s (default 60)\n"
     "  --jobs N               processes for the independent runs of calibrations and\n"
     "                         orifice designs (default: the processors online)\n"
     "  -h, --help             this help\n"
     "\n"
     "Exit codes: 0 every criterion passed, 1 a criterion failed, 2 the script or a gear is\n"
-    "wrong (or the database), 3 runs failed, 130 interrupted.\n";
+    "wrong (or the database), 3 runs failed, 124 the watchdog ended work that went on 2 s\n"
+    "past --max-seconds, 130 interrupted, 143 ended by SIGTERM or a second signal.\n";
 
 static volatile sig_atomic_t interrupted;
 static lua_State *running;
