@@ -108,9 +108,12 @@ static void push_gear(lua_State *L, int idx, const char *origin)
     char err[1024];
     if (gearfile_from_table(L, idx, origin, &g->g, err, sizeof err)) raise_message(L, err);
     g->loaded = 1;
-    if (strlen(origin) >= sizeof g->origin)
-        luaL_error(L, "origin '%.40s...': longer than %zu characters", origin,
-                   sizeof g->origin - 1);
+    if (strlen(origin) >= sizeof g->origin) {
+        char msg[200];
+        snprintf(msg, sizeof msg, "origin '%.40s...': longer than %zu characters", origin,
+                 sizeof g->origin - 1);
+        raise_message(L, msg);
+    }
     snprintf(g->origin, sizeof g->origin, "%s", origin);
     char *json = store_gear_json(&g->g);
     if (!json) luaL_error(L, "out of memory for the gear's parameters");
@@ -154,9 +157,12 @@ static void push_rig(lua_State *L, int idx, const char *origin)
     char err[1024];
     if (rigfile_from_table(L, idx, origin, &r->r, err, sizeof err)) raise_message(L, err);
     r->loaded = 1;
-    if (strlen(origin) >= sizeof r->origin)
-        luaL_error(L, "origin '%.40s...': longer than %zu characters", origin,
-                   sizeof r->origin - 1);
+    if (strlen(origin) >= sizeof r->origin) {
+        char msg[200];
+        snprintf(msg, sizeof msg, "origin '%.40s...': longer than %zu characters", origin,
+                 sizeof r->origin - 1);
+        raise_message(L, msg);
+    }
     snprintf(r->origin, sizeof r->origin, "%s", origin);
     char *json = store_rig_json(&r->r);
     if (!json) luaL_error(L, "out of memory for the rig's parameters");
@@ -336,8 +342,12 @@ const char *ldroptest_field_string(lua_State *L, int idx, const char *k, char *o
     ldroptest_rawfield(L, idx, k);
     size_t len = 0;
     const char *v = lua_isstring(L, -1) ? lua_tolstring(L, -1, &len) : "";
-    if (len >= n) /* never cut without a word */
-        luaL_error(L, "%s = '%.40s...': %zu characters, at most %zu here", k, v, len, n - 1);
+    if (len >= n) { /* never cut without a word */
+        char msg[200];
+        snprintf(msg, sizeof msg, "%s = '%.40s...': %zu characters, at most %zu here", k, v, len,
+                 n - 1);
+        raise_message(L, msg);
+    }
     snprintf(out, n, "%s", v);
     lua_pop(L, 1);
     return out;

@@ -40,6 +40,8 @@ long_dir=$tmp/$(printf 'd%.0s' $(seq 1 200))/$(printf 'e%.0s' $(seq 1 200))/$(pr
 mkdir -p "$long_dir" && cp "$lua/param_long.lua" "$long_dir/"
 expect script-folder-long 2 "the script's folder is longer than 1023 characters" -- "$bin" run "$long_dir/param_long.lua" --dry-run
 
+expect label-long 2 "label = 'x{40}\.\.\.': 300 characters, at most 255 here" -- "$bin" run "$lua/label_long.lua" --db "$tmp/ll.db"
+expect tag-long 2 "tag = 't{40}\.\.\.': 100 characters, at most 63 here" -- "$bin" run "$lua/label_long.lua" --db "$tmp/ll.db" --param what=tag
 # the sandbox: each escape named, with file and line and a traceback
 for e in os io package load dofile debug gc; do
   expect "escape-$e" 2 "escape_$e.lua:[0-9]+: unknown global '(os|io|package|load|dofile|debug|collectgarbage)'" -- "$bin" run "$lua/escape_$e.lua" --db "$tmp/esc.db"
