@@ -53,8 +53,6 @@ static struct budget *budget_of(lua_State *L)
     return ud;
 }
 
-/* The count hook of Redis' script_lua.c: past the limit it raises, and re-arms itself to fire
- * at every instruction, so that a pcall in the script cannot swallow the limit. */
 /* Raises a limit error at the script's current line. */
 static void limit_error(lua_State *L, lua_Debug *ar, const char *what)
 {
@@ -74,16 +72,17 @@ static void count_hook(lua_State *L, lua_Debug *ar)
     char what[160];
     b->executed += HOOK_EVERY;
     if (b->interrupted) limit_error(L, ar, "interrupted");
+    /* the time limit is a script call's; the host's own work between calls has none. First:
+     * when the watchdog asks, the hook runs at every instruction and counts each as many */
+    if (b->seconds > 0 && b->depth > 0 && monotonic() > b->deadline) {
+        snprintf(what, sizeof what, "time limit of %g s exceeded (raise it with --max-seconds)",
+                 b->seconds);
+        limit_error(L, ar, what);
+    }
     if (b->instructions > 0 && b->executed > b->instructions) {
         snprintf(what, sizeof what,
                  "instruction limit of %ld exceeded (raise it with --max-instructions)",
                  b->instructions);
-        limit_error(L, ar, what);
-    }
-    /* the time limit is a script call's; the host's own work between calls has none */
-    if (b->seconds > 0 && b->depth > 0 && monotonic() > b->deadline) {
-        snprintf(what, sizeof what, "time limit of %g s exceeded (raise it with --max-seconds)",
-                 b->seconds);
         limit_error(L, ar, what);
     }
 }
@@ -92,8 +91,8 @@ static void count_hook(lua_State *L, lua_Debug *ar)
  * One POSIX timer (CLOCK_MONOTONIC, SIGALRM) for the process, armed for the outermost bounded
  * piece of work: a script call (sandbox_pcall), a calibration or a design. At the limit it asks
  * the count hook to stop the script (a hook at every instruction, as a SIGINT does); when the
- * work is still going SANDBOX_GRACE seconds later (a long C call: a backtracking pattern,
- * string.rep, a finaliser), it writes its message and ends the process with _exit: what the
+ * work is still going SANDBOX_GRACE seconds later (a long C call: a backtracking pattern, a
+ * slow model run), it writes its message and ends the process with _exit: what the
  * store committed stays, an open transaction is rolled back when the store is next opened. */
 static timer_t watch_timer;
 static int watch_ready;                    /* the timer and the handler are installed */

@@ -75,14 +75,14 @@ expect hook-run-kept 0 '^1\|failed$' -- q "$tmp/hook.db" "SELECT (SELECT count(*
 
 # a finaliser that loops, in a campaign and in a gear file: refused where it is set (before,
 # droptest hung: Lua runs no hook inside a finaliser)
-expect gc-loop 2 "gc_loop.lua:2: setmetatable: a metatable with __gc" -- timeout 30 "$bin" run "$lua/gc_loop.lua" --db "$tmp/gc.db"
+expect gc-loop 2 "gc_loop.lua:2: setmetatable: a metatable with __gc" -- timeout -k 5 30 "$bin" run "$lua/gc_loop.lua" --db "$tmp/gc.db"
 { echo 'setmetatable({}, {__gc = function() while true do end end})'; cat "$lua/gear.lua"; } >"$tmp/gc_gear.lua"
-expect gc-loop-gear 2 "gc_gear.lua:1: setmetatable: a metatable with __gc" -- timeout 30 "$bin" simulate --gear "$tmp/gc_gear.lua" --sink 3
+expect gc-loop-gear 2 "gc_gear.lua:1: setmetatable: a metatable with __gc" -- timeout -k 5 30 "$bin" simulate --gear "$tmp/gc_gear.lua" --sink 3
 
 # the watchdog: a long C call is not stopped by the hook; at --max-seconds and 2 s of grace
-# the process ends, exit 124 (timeout 30 only bounds a failure)
-expect watchdog-backtrack 124 "a script call went on 2 s past its time limit of 1 s, .*the watchdog ends droptest \(exit 124\)" -- timeout 30 "$bin" run "$lua/backtrack.lua" --db "$tmp/wd.db" --max-seconds 1
-expect watchdog-find-loop 2 "find_loop.lua:4: time limit of 1 s exceeded" -- timeout 30 "$bin" run "$lua/find_loop.lua" --db "$tmp/wd.db" --max-seconds 1
+# the process ends, exit 124 (timeout -k 5 30 only bounds a failure)
+expect watchdog-backtrack 124 "a script call went on 2 s past its time limit of 1 s, .*the watchdog ends droptest \(exit 124\)" -- timeout -k 5 30 "$bin" run "$lua/backtrack.lua" --db "$tmp/wd.db" --max-seconds 1
+expect watchdog-find-loop 2 "find_loop.lua:4: time limit of 1 s exceeded" -- timeout -k 5 30 "$bin" run "$lua/find_loop.lua" --db "$tmp/wd.db" --max-seconds 1
 # SIGTERM in a long C call: the grace, then 143; a second SIGTERM (sent apart, so that the
 # kernel does not merge the two): at once
 # wait_handler PID: until the process catches SIGTERM (its handler is installed)
@@ -94,25 +94,28 @@ wait_handler() {
     sleep 0.01
   done
 }
-term_once() {
+# term_run once|twice: SIGTERM (twice) to a run in a long C call; a guard kills it after 30 s,
+# so that a droptest that outlives its signals fails the test instead of hanging the suite
+term_run() {
   "$bin" run "$lua/backtrack.lua" --db "$tmp/term.db" --max-seconds 600 & local pid=$!
-  wait_handler $pid; kill -TERM $pid; wait $pid
+  wait_handler $pid; kill -TERM $pid
+  if [ "$1" = twice ]; then sleep 0.5; kill -TERM $pid; fi
+  (sleep 30; kill -KILL $pid) >/dev/null 2>&1 & local guard=$!
+  wait $pid; local rc=$?
+  kill $guard 2>/dev/null
+  return $rc
 }
-term_twice() {
-  "$bin" run "$lua/backtrack.lua" --db "$tmp/term.db" --max-seconds 600 & local pid=$!
-  wait_handler $pid; kill -TERM $pid; sleep 0.5; kill -TERM $pid; wait $pid
-}
-expect sigterm-grace 143 "interrupted, and a script call did not stop within 2 s" -- timeout 30 bash -c "$(declare -f wait_handler term_once); bin='$bin' lua='$lua' tmp='$tmp' term_once"
-expect sigterm-twice 143 "interrupted again: ending now" -- timeout 30 bash -c "$(declare -f wait_handler term_twice); bin='$bin' lua='$lua' tmp='$tmp' term_twice"
+expect sigterm-grace 143 "interrupted, and a script call did not stop within 2 s" -- term_run once
+expect sigterm-twice 143 "interrupted again: ending now" -- term_run twice
 # --max-seconds bounds a calibration: its search stops, stored as stopped
 expect calibrate-time 0 "calibration slow: stopped at the time limit of 0.3 s" -- "$bin" run "$lua/calibrate_slow.lua" --db "$tmp/cals.db" --max-seconds 0.3 --jobs 1
 expect calibrate-time-stored 0 "^stopped$" -- q "$tmp/cals.db" "SELECT status FROM calibration"
 
 # time histories are C memory, counted against --max-memory: refused before the run when they
 # cannot fit, held while their results live (before, a loop reached 5 GB under 16 MiB)
-expect history-huge 2 "history_memory.lua:8: duration = 60 s at rate = 1e\+06 Hz: a time history of 5950.9 MiB, more than the memory limit of 16 MiB leaves \(--max-memory\)" -- timeout 30 "$bin" run "$lua/history_memory.lua" --db "$tmp/hm.db" --max-memory 16 --param mode=huge
-expect history-dropped 0 "^history memory: dropped ok$" -- timeout 30 "$bin" run "$lua/history_memory.lua" --db "$tmp/hm.db" --max-memory 16 --param mode=drop
-expect history-kept 2 "history_memory.lua:14: duration = 1 s at rate = 100000 Hz: a time history of 9.9 MiB, more than" -- timeout 30 /usr/bin/time -f "%M" -o "$tmp/rss" "$bin" run "$lua/history_memory.lua" --db "$tmp/hm.db" --max-memory 16 --param mode=keep
+expect history-huge 2 "history_memory.lua:8: duration = 60 s at rate = 1e\+06 Hz: a time history of 5950.9 MiB, more than the memory limit of 16 MiB leaves \(--max-memory\)" -- timeout -k 5 30 "$bin" run "$lua/history_memory.lua" --db "$tmp/hm.db" --max-memory 16 --param mode=huge
+expect history-dropped 0 "^history memory: dropped ok$" -- timeout -k 5 30 "$bin" run "$lua/history_memory.lua" --db "$tmp/hm.db" --max-memory 16 --param mode=drop
+expect history-kept 2 "history_memory.lua:14: duration = 1 s at rate = 100000 Hz: a time history of 9.9 MiB, more than" -- timeout -k 5 30 /usr/bin/time -f "%M" -o "$tmp/rss" "$bin" run "$lua/history_memory.lua" --db "$tmp/hm.db" --max-memory 16 --param mode=keep
 expect history-rss 0 "^bounded$" -- bash -c "[ \$(tail -1 '$tmp/rss') -lt 200000 ] && echo bounded"
 
 # a gear or rig file whose tables carry an __index that raises, loops or eats memory: an error
