@@ -573,7 +573,9 @@ int calibrun_carry_out(struct campaign *c)
          * does not */
         double limit = sandbox_seconds(L);
         deadline = limit > 0 ? now() + limit : 0;
-        sandbox_watchdog_arm(NULL, limit, design ? "an orifice design" : "a calibration");
+        /* a grace as long again: the evaluation under way (many model runs) ends first */
+        sandbox_watchdog_arm(NULL, limit, limit > SANDBOX_GRACE ? limit : SANDBOX_GRACE,
+                             design ? "an orifice design" : "a calibration");
         int rc = design ? carry_out_design(c, t, i) : carry_out_calibration(c, t, i);
         sandbox_watchdog_disarm();
         int late = deadline > 0 && now() > deadline;

@@ -102,6 +102,7 @@ static lua_State *volatile watch_L;        /* whose hook to ask, or NULL */
 static volatile sig_atomic_t watch_signal; /* hurried by this signal, or 0 */
 static char watch_msg[512], watch_sigmsg[256];
 static size_t watch_len, watch_siglen;
+static double watch_grace_s; /* the grace of the work watched */
 
 static void watch_set(double seconds)
 {
@@ -120,7 +121,7 @@ static void watch_grace(void)
 {
     watch_stage = 2;
     if (watch_L) lua_sethook(watch_L, count_hook, LUA_MASKCALL | LUA_MASKRET | LUA_MASKCOUNT, 1);
-    watch_set(SANDBOX_GRACE);
+    watch_set(watch_grace_s);
 }
 
 static void on_alarm(int sig)
@@ -157,21 +158,22 @@ static int watch_install(void)
     return 0;
 }
 
-void sandbox_watchdog_arm(lua_State *L, double seconds, const char *what)
+void sandbox_watchdog_arm(lua_State *L, double seconds, double grace, const char *what)
 {
     if (watch_depth++ > 0 || !(seconds > 0) || watch_install()) return;
     int n = snprintf(watch_msg, sizeof watch_msg,
                      "droptest: %s went on %g s past its time limit of %g s, in work that "
                      "cannot be stopped there; the watchdog ends droptest (exit %d)\n",
-                     what, SANDBOX_GRACE, seconds, SANDBOX_EXIT_WATCHDOG);
+                     what, grace, seconds, SANDBOX_EXIT_WATCHDOG);
     watch_len = n < 0 ? 0 : (size_t)n >= sizeof watch_msg ? sizeof watch_msg - 1 : (size_t)n;
     n = snprintf(watch_sigmsg, sizeof watch_sigmsg,
                  "droptest: interrupted, and %s did not stop within %g s; ending droptest now\n",
-                 what, SANDBOX_GRACE);
+                 what, grace);
     watch_siglen = n < 0                              ? 0
                    : (size_t)n >= sizeof watch_sigmsg ? sizeof watch_sigmsg - 1
                                                       : (size_t)n;
     watch_signal = 0;
+    watch_grace_s = grace;
     watch_L = L;
     watch_stage = 1;
     watch_set(seconds);
@@ -187,7 +189,8 @@ void sandbox_watchdog_disarm(void)
 
 void sandbox_watchdog_hurry(int sig)
 {
-    if (watch_stage == 0) return;
+    /* a script call only: the host's own work (a calibration) stops at its own checks */
+    if (watch_stage == 0 || !watch_L) return;
     watch_signal = sig;
     if (watch_stage == 1) watch_grace();
 }
@@ -405,7 +408,7 @@ int sandbox_pcall(lua_State *L, int nargs, int nresults, char *err, size_t errle
         b->deadline = monotonic() + b->seconds;
         lua_sethook(L, count_hook, LUA_MASKCOUNT, HOOK_EVERY);
     }
-    sandbox_watchdog_arm(L, b->seconds, "a script call");
+    sandbox_watchdog_arm(L, b->seconds, SANDBOX_GRACE, "a script call");
     int base = lua_gettop(L) - nargs;
     lua_pushcfunction(L, msghandler);
     lua_insert(L, base);

@@ -52,13 +52,14 @@ void sandbox_interrupt(lua_State *L);
 
 /* Arms the process's watchdog for `seconds` of bounded work (what: "a script call", "a
  * calibration"), unless an outer arm already watches: past the limit it asks L's hook to stop
- * (L may be NULL), SANDBOX_GRACE s later it ends the process with SANDBOX_EXIT_WATCHDOG.
- * sandbox_pcall arms it for each outermost call; pair every arm with a disarm. */
-void sandbox_watchdog_arm(lua_State *L, double seconds, const char *what);
+ * (L may be NULL: work that stops at checks of its own), `grace` s later it ends the process
+ * with SANDBOX_EXIT_WATCHDOG. sandbox_pcall arms it for each outermost call with
+ * SANDBOX_GRACE; pair every arm with a disarm. */
+void sandbox_watchdog_arm(lua_State *L, double seconds, double grace, const char *what);
 void sandbox_watchdog_disarm(void);
 
-/* From the handler of signal sig (SIGINT, SIGTERM): when the watchdog is armed, its grace
- * starts now, and past it the process ends with 128 + sig. */
+/* From the handler of signal sig (SIGINT, SIGTERM): when the watchdog watches a script call,
+ * its grace starts now, and past it the process ends with 128 + sig. */
 void sandbox_watchdog_hurry(int sig);
 
 /* Counts bytes of C memory that a Lua object holds (a result's time history) against the
