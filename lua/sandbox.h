@@ -1,9 +1,12 @@
-/* sandbox: a Lua 5.4 state for files users write (gear files now, campaigns later).
+/* sandbox: a Lua 5.4 state for files users write (gear and rig files, campaigns).
  *
- * An allow-list of libraries and globals (no os, io, package, load of bytecode); reading an
- * unknown global is an error that names it. Memory is capped by the allocator and work by a
- * count hook that, once the limit is hit, re-arms itself so that pcall cannot swallow it. Every
- * chunk runs under lua_pcall with a message handler that adds a traceback. */
+ * An allow-list of libraries and globals (no os, io, package, load of bytecode), opened outside
+ * package.loaded and copied into each environment; reading an unknown global is an error that
+ * names it; no finaliser of a script's. Memory is capped by the allocator (and C memory the
+ * host charges to it) and work by a count hook that, once the limit is hit, re-arms itself so
+ * that pcall cannot swallow it; a watchdog timer ends the process when a long C call outlives
+ * the time limit and its grace (docs/security.md). Every chunk runs under lua_pcall with a
+ * message handler that adds a traceback. */
 #ifndef DROPTEST_SANDBOX_H
 #define DROPTEST_SANDBOX_H
 
