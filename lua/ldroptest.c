@@ -43,9 +43,14 @@ int host_path(const struct host *h, const char *path, char *out, size_t outlen)
         /* given on the command line, as it is, or a file under a folder given there */
         if (strcmp(v, path) == 0 ||
             (n && !dotdot && strncmp(v, path, n) == 0 && (path[n] == '/' || v[n - 1] == '/'))) {
+            if (strlen(path) >= outlen) break;
             snprintf(out, outlen, "%s", path);
             return 0;
         }
+    }
+    if (strlen(path) >= outlen) {
+        snprintf(out, outlen, "path '%.60s...': longer than %zu characters", path, outlen - 1);
+        return -1;
     }
     if (path[0] == '/' || dotdot || path[0] == '\0') {
         snprintf(out, outlen,
@@ -53,6 +58,10 @@ int host_path(const struct host *h, const char *path, char *out, size_t outlen)
                  "absolute path or '..' must come from the command line (--param), or lie in a "
                  "folder that does",
                  path, h->dir);
+        return -1;
+    }
+    if (strlen(path) + strlen(h->dir) + 1 >= outlen) { /* never cut to another file's name */
+        snprintf(out, outlen, "path '%.60s...': longer than %zu characters", path, outlen - 1);
         return -1;
     }
     snprintf(out, outlen, "%s/%s", h->dir, path);
@@ -99,6 +108,12 @@ static void push_gear(lua_State *L, int idx, const char *origin)
     char err[1024];
     if (gearfile_from_table(L, idx, origin, &g->g, err, sizeof err)) raise_message(L, err);
     g->loaded = 1;
+    if (strlen(origin) >= sizeof g->origin) {
+        char msg[200];
+        snprintf(msg, sizeof msg, "origin '%.40s...': longer than %zu characters", origin,
+                 sizeof g->origin - 1);
+        raise_message(L, msg);
+    }
     snprintf(g->origin, sizeof g->origin, "%s", origin);
     char *json = store_gear_json(&g->g);
     if (!json) luaL_error(L, "out of memory for the gear's parameters");
@@ -119,7 +134,7 @@ static struct lrig *checkrig(lua_State *L, int idx)
 
 struct lrig *ldroptest_field_rig(lua_State *L, int idx)
 {
-    lua_getfield(L, idx, "rig");
+    ldroptest_rawfield(L, idx, "rig");
     struct lrig *r = lua_isnil(L, -1) ? NULL : checkrig(L, -1);
     lua_pop(L, 1); /* the table that holds the field keeps the rig alive */
     return r;
@@ -142,6 +157,12 @@ static void push_rig(lua_State *L, int idx, const char *origin)
     char err[1024];
     if (rigfile_from_table(L, idx, origin, &r->r, err, sizeof err)) raise_message(L, err);
     r->loaded = 1;
+    if (strlen(origin) >= sizeof r->origin) {
+        char msg[200];
+        snprintf(msg, sizeof msg, "origin '%.40s...': longer than %zu characters", origin,
+                 sizeof r->origin - 1);
+        raise_message(L, msg);
+    }
     snprintf(r->origin, sizeof r->origin, "%s", origin);
     char *json = store_rig_json(&r->r);
     if (!json) luaL_error(L, "out of memory for the rig's parameters");
@@ -297,9 +318,20 @@ static int gear_tostring(lua_State *L)
 
 /* ---- conditions and options ------------------------------------------------------------ */
 
+int ldroptest_rawfield(lua_State *L, int idx, const char *k)
+{
+    idx = lua_absindex(L, idx);
+    if (lua_type(L, idx) != LUA_TTABLE) {
+        lua_pushnil(L);
+        return LUA_TNIL;
+    }
+    lua_pushstring(L, k);
+    return lua_rawget(L, idx);
+}
+
 double ldroptest_field_number(lua_State *L, int idx, const char *k, double dflt)
 {
-    lua_getfield(L, idx, k);
+    ldroptest_rawfield(L, idx, k);
     double v = lua_isnumber(L, -1) ? lua_tonumber(L, -1) : dflt;
     lua_pop(L, 1);
     return v;
@@ -307,8 +339,16 @@ double ldroptest_field_number(lua_State *L, int idx, const char *k, double dflt)
 
 const char *ldroptest_field_string(lua_State *L, int idx, const char *k, char *out, size_t n)
 {
-    lua_getfield(L, idx, k);
-    snprintf(out, n, "%s", lua_isstring(L, -1) ? lua_tostring(L, -1) : "");
+    ldroptest_rawfield(L, idx, k);
+    size_t len = 0;
+    const char *v = lua_isstring(L, -1) ? lua_tolstring(L, -1, &len) : "";
+    if (len >= n) { /* never cut without a word */
+        char msg[200];
+        snprintf(msg, sizeof msg, "%s = '%.40s...': %zu characters, at most %zu here", k, v, len,
+                 n - 1);
+        raise_message(L, msg);
+    }
+    snprintf(out, n, "%s", v);
     lua_pop(L, 1);
     return out;
 }
@@ -383,7 +423,7 @@ int ldroptest_options(lua_State *L, int idx, struct drop_options *o, struct lift
     }
     b->L = L;
     b->ref = LUA_NOREF;
-    lua_getfield(L, idx, "lift");
+    ldroptest_rawfield(L, idx, "lift");
     if (lua_isfunction(L, -1)) {
         b->ref = luaL_ref(L, LUA_REGISTRYINDEX);
         o->lift_law = ldroptest_lift_law;
@@ -401,11 +441,18 @@ static struct lresult *checkresult(lua_State *L, int idx)
     return luaL_checkudata(L, idx, LDROPTEST_RESULT);
 }
 
-static int result_free_ud(lua_State *L)
+/* Frees a result's history and gives its memory back to the budget; safe twice. */
+static void result_release(lua_State *L, struct lresult *r)
 {
-    struct lresult *r = checkresult(L, 1);
     if (r->loaded) drop_result_free(&r->r);
     r->loaded = 0;
+    sandbox_uncharge(L, r->charged);
+    r->charged = 0;
+}
+
+static int result_free_ud(lua_State *L)
+{
+    result_release(L, checkresult(L, 1));
     return 0;
 }
 
@@ -420,6 +467,10 @@ void ldroptest_push_result(lua_State *L, struct drop_result *dr, const char *sou
     dr->history.data = NULL;
     dr->history.n = dr->history.cap = 0;
     r->loaded = 1;
+    /* its history counts against --max-memory while the result lives (run_table refused
+     * one that could not fit beforehand) */
+    r->charged = r->r.history.cap * (size_t)r->r.history.nch * sizeof(double);
+    sandbox_charge(L, r->charged, 1);
     lua_createtable(L, 0, 6);
     lua_pushstring(L, source);
     lua_setfield(L, -2, "source");
@@ -659,15 +710,15 @@ int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_res
                         struct lcondition *c, enum drop_model *model, char *err, size_t errlen)
 {
     idx = lua_absindex(L, idx);
-    lua_getfield(L, idx, "gear");
+    ldroptest_rawfield(L, idx, "gear");
     struct lgear *g = ldroptest_checkgear(L, -1);
     lua_pop(L, 1);
-    lua_getfield(L, idx, "condition");
+    ldroptest_rawfield(L, idx, "condition");
     int rc = ldroptest_condition(L, -1, c, err, errlen);
     lua_pop(L, 1);
     if (rc) return -1;
     *model = DROP_THEORETICAL;
-    lua_getfield(L, idx, "model");
+    ldroptest_rawfield(L, idx, "model");
     if (lua_isstring(L, -1) && drop_model_parse(lua_tostring(L, -1), model)) {
         snprintf(err, errlen, "model '%s': expected theoretical, reduced-mass or rig",
                  lua_tostring(L, -1));
@@ -691,6 +742,20 @@ int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_res
     struct lift_bridge bridge;
     if (ldroptest_options(L, idx, &o, &bridge, err, errlen)) return -1;
     o.keep_history = keep_history;
+    if (keep_history) { /* the history is C memory: it must fit in what --max-memory leaves */
+        double rows = floor(o.duration * o.rate + 1e-9) + 1;
+        double bytes = rows * (rig ? DROP_NCH_RIG : DROP_NCH_TWOMASS) * sizeof(double);
+        if (sandbox_charge(L, (size_t)bytes, 0)) {
+            luaL_unref(L, LUA_REGISTRYINDEX, bridge.ref);
+            snprintf(err, errlen,
+                     "duration = %g s at rate = %g Hz: a time history of %.1f MiB, more than the "
+                     "memory limit of %.0f MiB leaves (--max-memory)",
+                     o.duration, o.rate, bytes / 1048576.0,
+                     (double)sandbox_memory_limit(L) / 1048576.0);
+            return -1;
+        }
+        sandbox_uncharge(L, (size_t)bytes); /* counted again, exactly, by the result */
+    }
     struct gear scaled;
     const struct gear *use = &g->g;
     if (c->drop_mass > 0.0) { /* another drop mass: the sprung mass takes the difference */
@@ -802,12 +867,25 @@ static int l_results(lua_State *L)
     return 1;
 }
 
-/* `require` in a script: only the droptest modules. */
-static int l_require(lua_State *L)
+/* `require` in the Lua half: the modules loaded before it (droptest.core, droptest.bench,
+ * droptest.procedure). */
+static int l_require_internal(lua_State *L)
 {
     const char *name = luaL_checkstring(L, 1);
     lua_getfield(L, LUA_REGISTRYINDEX, LUA_LOADED_TABLE);
-    if (lua_getfield(L, -1, name) != LUA_TNIL) return 1;
+    if (strncmp(name, "droptest", 8) == 0 && lua_getfield(L, -1, name) != LUA_TNIL) return 1;
+    return luaL_error(L, "module '%s' not found", name);
+}
+
+/* `require` in a script: the droptest module alone, never another entry of the registry's
+ * _LOADED (the host's own modules, whatever it may hold). */
+static int l_require(lua_State *L)
+{
+    const char *name = luaL_checkstring(L, 1);
+    if (strcmp(name, "droptest") == 0) {
+        lua_getfield(L, LUA_REGISTRYINDEX, LUA_LOADED_TABLE);
+        if (lua_getfield(L, -1, name) != LUA_TNIL) return 1;
+    }
     return luaL_error(L, "module '%s' not found (a campaign can require only 'droptest')", name);
 }
 
@@ -863,16 +941,22 @@ static int luaopen_droptest_core(lua_State *L)
 {
     luaL_newmetatable(L, LDROPTEST_GEAR);
     luaL_setfuncs(L, gear_meta, 0);
+    lua_pushliteral(L, LDROPTEST_GEAR); /* getmetatable gives the name, never the shared table */
+    lua_setfield(L, -2, "__metatable");
     lua_newtable(L); /* methods, which the Lua half fills (gear:with) */
     lua_setfield(L, -2, "methods");
     lua_pop(L, 1);
     luaL_newmetatable(L, LDROPTEST_RIG);
     luaL_setfuncs(L, rig_meta, 0);
+    lua_pushliteral(L, LDROPTEST_RIG); /* getmetatable gives the name, never the shared table */
+    lua_setfield(L, -2, "__metatable");
     lua_newtable(L); /* methods, which the Lua half fills (rig:with) */
     lua_setfield(L, -2, "methods");
     lua_pop(L, 1);
     luaL_newmetatable(L, LDROPTEST_RESULT);
     luaL_setfuncs(L, result_meta, 0);
+    lua_pushliteral(L, LDROPTEST_RESULT); /* getmetatable gives the name, never the shared table */
+    lua_setfield(L, -2, "__metatable");
     luaL_newlib(L, result_methods);
     lua_setfield(L, -2, "methods");
     lua_pop(L, 1);
@@ -928,7 +1012,7 @@ static int load_module(lua_State *L, const char *text, const char *name, char *e
         return -1;
     }
     sandbox_push_env(L);
-    lua_pushcfunction(L, l_require);
+    lua_pushcfunction(L, l_require_internal);
     lua_setfield(L, -2, "require");
     lua_setupvalue(L, -2, 1);
     if (sandbox_pcall(L, 0, 1, err, errlen)) return -1;
@@ -964,6 +1048,5 @@ struct drop_result *ldroptest_result(lua_State *L, int idx)
 void ldroptest_close_result(lua_State *L, int idx)
 {
     struct lresult *r = luaL_testudata(L, idx, LDROPTEST_RESULT);
-    if (r && r->loaded) drop_result_free(&r->r);
-    if (r) r->loaded = 0;
+    if (r) result_release(L, r);
 }

@@ -1,5 +1,6 @@
 #include "sandbox.h"
 
+#include <errno.h>
 #include <lauxlib.h>
 #include <lualib.h>
 #include <stdio.h>
@@ -7,6 +8,7 @@
 #include <string.h>
 #include <signal.h>
 #include <time.h>
+#include <unistd.h>
 
 static void count_hook(lua_State *L, lua_Debug *ar);
 
@@ -51,8 +53,6 @@ static struct budget *budget_of(lua_State *L)
     return ud;
 }
 
-/* The count hook of Redis' script_lua.c: past the limit it raises, and re-arms itself to fire
- * at every instruction, so that a pcall in the script cannot swallow the limit. */
 /* Raises a limit error at the script's current line. */
 static void limit_error(lua_State *L, lua_Debug *ar, const char *what)
 {
@@ -72,23 +72,255 @@ static void count_hook(lua_State *L, lua_Debug *ar)
     char what[160];
     b->executed += HOOK_EVERY;
     if (b->interrupted) limit_error(L, ar, "interrupted");
+    /* the time limit is a script call's; the host's own work between calls has none. First:
+     * when the watchdog asks, the hook runs at every instruction and counts each as many */
+    if (b->seconds > 0 && b->depth > 0 && monotonic() > b->deadline) {
+        snprintf(what, sizeof what, "time limit of %g s exceeded (raise it with --max-seconds)",
+                 b->seconds);
+        limit_error(L, ar, what);
+    }
     if (b->instructions > 0 && b->executed > b->instructions) {
         snprintf(what, sizeof what,
                  "instruction limit of %ld exceeded (raise it with --max-instructions)",
                  b->instructions);
         limit_error(L, ar, what);
     }
-    if (b->seconds > 0 && monotonic() > b->deadline) {
-        snprintf(what, sizeof what, "time limit of %g s exceeded (raise it with --max-seconds)",
-                 b->seconds);
-        limit_error(L, ar, what);
+}
+
+/* ---- the watchdog ------------------------------------------------------------------------
+ * One POSIX timer (CLOCK_MONOTONIC, SIGALRM) for the process, armed for the outermost bounded
+ * piece of work: a script call (sandbox_pcall), a calibration or a design. At the limit it asks
+ * the count hook to stop the script (a hook at every instruction, as a SIGINT does); when the
+ * work is still going SANDBOX_GRACE seconds later (a long C call: a backtracking pattern, a
+ * slow model run), it writes its message and ends the process with _exit: what the
+ * store committed stays, an open transaction is rolled back when the store is next opened. */
+static timer_t watch_timer;
+static int watch_ready;                    /* the timer and the handler are installed */
+static int watch_depth;                    /* nested arms: only the outermost counts */
+static volatile sig_atomic_t watch_stage;  /* 0 idle, 1 before the limit, 2 in the grace */
+static lua_State *volatile watch_L;        /* whose hook to ask, or NULL */
+static volatile sig_atomic_t watch_signal; /* hurried by this signal, or 0 */
+static char watch_msg[512], watch_sigmsg[256];
+static size_t watch_len, watch_siglen;
+static double watch_grace_s; /* the grace of the work watched */
+
+static void watch_set(double seconds)
+{
+    struct itimerspec it;
+    memset(&it, 0, sizeof it);
+    if (seconds > 0) {
+        it.it_value.tv_sec = (time_t)seconds;
+        it.it_value.tv_nsec = (long)((seconds - (double)it.it_value.tv_sec) * 1e9);
+        if (it.it_value.tv_sec == 0 && it.it_value.tv_nsec == 0) it.it_value.tv_nsec = 1;
     }
+    timer_settime(watch_timer, 0, &it, NULL); /* async-signal-safe */
+}
+
+/* The limit reached: the hook is asked, and the grace begins. Async-signal-safe. */
+static void watch_grace(void)
+{
+    watch_stage = 2;
+    if (watch_L) lua_sethook(watch_L, count_hook, LUA_MASKCALL | LUA_MASKRET | LUA_MASKCOUNT, 1);
+    watch_set(watch_grace_s);
+}
+
+static void on_alarm(int sig)
+{
+    (void)sig;
+    int saved = errno;
+    if (watch_stage == 1) {
+        watch_grace();
+    } else if (watch_stage == 2) {
+        int by_signal = watch_signal != 0;
+        ssize_t n = by_signal ? write(STDERR_FILENO, watch_sigmsg, watch_siglen)
+                              : write(STDERR_FILENO, watch_msg, watch_len);
+        (void)n;
+        _exit(by_signal ? 128 + watch_signal : SANDBOX_EXIT_WATCHDOG);
+    }
+    errno = saved;
+}
+
+static int watch_install(void)
+{
+    if (watch_ready) return 0;
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_alarm;
+    sa.sa_flags = SA_RESTART;
+    sigemptyset(&sa.sa_mask);
+    struct sigevent ev;
+    memset(&ev, 0, sizeof ev);
+    ev.sigev_notify = SIGEV_SIGNAL;
+    ev.sigev_signo = SIGALRM;
+    if (sigaction(SIGALRM, &sa, NULL) || timer_create(CLOCK_MONOTONIC, &ev, &watch_timer))
+        return -1;
+    watch_ready = 1;
+    return 0;
+}
+
+void sandbox_watchdog_arm(lua_State *L, double seconds, double grace, const char *what)
+{
+    if (watch_depth++ > 0 || !(seconds > 0) || watch_install()) return;
+    int n = snprintf(watch_msg, sizeof watch_msg,
+                     "droptest: %s went on %g s past its time limit of %g s, in work that "
+                     "cannot be stopped there; the watchdog ends droptest (exit %d)\n",
+                     what, grace, seconds, SANDBOX_EXIT_WATCHDOG);
+    watch_len = n < 0 ? 0 : (size_t)n >= sizeof watch_msg ? sizeof watch_msg - 1 : (size_t)n;
+    n = snprintf(watch_sigmsg, sizeof watch_sigmsg,
+                 "droptest: interrupted, and %s did not stop within %g s; ending droptest now\n",
+                 what, grace);
+    watch_siglen = n < 0                              ? 0
+                   : (size_t)n >= sizeof watch_sigmsg ? sizeof watch_sigmsg - 1
+                                                      : (size_t)n;
+    watch_signal = 0;
+    watch_grace_s = grace;
+    watch_L = L;
+    watch_stage = 1;
+    watch_set(seconds);
+}
+
+void sandbox_watchdog_disarm(void)
+{
+    if (watch_depth == 0 || --watch_depth > 0 || !watch_ready) return;
+    watch_stage = 0;
+    watch_set(0);
+    watch_L = NULL;
+}
+
+void sandbox_watchdog_hurry(int sig)
+{
+    /* a script call only: the host's own work (a calibration) stops at its own checks */
+    if (watch_stage == 0 || !watch_L) return;
+    watch_signal = sig;
+    if (watch_stage == 1) watch_grace();
+}
+
+int sandbox_charge(lua_State *L, size_t bytes, int force)
+{
+    struct budget *b = budget_of(L);
+    if (!force && (b->used > b->limit || bytes > b->limit - b->used)) {
+        lua_gc(L, LUA_GCCOLLECT); /* results nobody holds give their memory back first */
+        if (b->used > b->limit || bytes > b->limit - b->used) return -1;
+    }
+    b->used += bytes;
+    if (bytes >= 1024)
+        lua_gc(L, LUA_GCSTEP, (int)(bytes / 1024 > 1 << 20 ? 1 << 20 : bytes / 1024));
+    return 0;
+}
+
+void sandbox_uncharge(lua_State *L, size_t bytes)
+{
+    struct budget *b = budget_of(L);
+    b->used -= bytes < b->used ? bytes : b->used;
+}
+
+size_t sandbox_memory_limit(lua_State *L)
+{
+    return budget_of(L)->limit;
+}
+
+double sandbox_seconds(lua_State *L)
+{
+    return budget_of(L)->seconds;
 }
 
 static int unknown_global(lua_State *L)
 {
     const char *name = lua_tostring(L, 2);
     return luaL_error(L, "unknown global '%s'", name ? name : "?");
+}
+
+/* The allow-list: the base functions a script sees, and the libraries it gets a copy of. */
+static const char *const allowed_globals[] = {
+    "assert",   "error",  "ipairs",       "next",         "pairs",
+    "pcall",    "print",  "rawequal",     "rawget",       "rawlen",
+    "rawset",   "select", "setmetatable", "getmetatable", "tonumber",
+    "tostring", "type",   "xpcall",       "_VERSION",     NULL};
+
+static const struct {
+    const char *name;
+    lua_CFunction open;
+} allowed_libs[] = {{LUA_MATHLIBNAME, luaopen_math},
+                    {LUA_STRLIBNAME, luaopen_string},
+                    {LUA_TABLIBNAME, luaopen_table},
+                    {LUA_UTF8LIBNAME, luaopen_utf8},
+                    {NULL, NULL}};
+
+/* setmetatable as the base library's, except that a metatable with a __gc field is refused:
+ * Lua runs no hook inside a finaliser, so that one that loops could never be stopped. Lua
+ * marks a table for finalisation only when its metatable has __gc as setmetatable sets it
+ * (a __gc added later is never called), and a script makes no userdata: with this, a
+ * script's code never runs as a finaliser. */
+static int sandbox_setmetatable(lua_State *L)
+{
+    luaL_checktype(L, 1, LUA_TTABLE);
+    int t = lua_type(L, 2);
+    luaL_argexpected(L, t == LUA_TNIL || t == LUA_TTABLE, 2, "nil or table");
+    if (t == LUA_TTABLE) {
+        lua_pushliteral(L, "__gc");
+        if (lua_rawget(L, 2) != LUA_TNIL)
+            return luaL_error(L, "setmetatable: a metatable with __gc (finalisers are not allowed "
+                                 "in the sandbox: nothing could stop one that loops)");
+        lua_pop(L, 1);
+    }
+    if (luaL_getmetafield(L, 1, "__metatable") != LUA_TNIL)
+        return luaL_error(L, "cannot change a protected metatable");
+    lua_settop(L, 2);
+    lua_setmetatable(L, 1);
+    return 1;
+}
+
+/* The registry key of the sandbox's own table: the allowed globals and libraries, which only
+ * the host reaches; every environment gets copies. */
+static const char allowed_key = 'a';
+
+/* Opens the libraries as Redis' script_lua.c does (lua_pushcfunction and lua_call, never
+ * luaL_requiref): nothing lands in the registry's _LOADED, where `require` would hand the real
+ * tables out. What a script may use goes into the sandbox's own table; the real global table
+ * is emptied, and string.dump is removed from the string library itself, which the string
+ * metatable's __index is. */
+static int open_allowed(lua_State *L)
+{
+    lua_newtable(L); /* the sandbox's own table */
+    int own = lua_gettop(L);
+    lua_pushcfunction(L, luaopen_base);
+    lua_call(L, 0, 1); /* the real global table, filled */
+    int g = lua_gettop(L);
+    for (const char *const *name = allowed_globals; *name; name++) {
+        lua_getfield(L, g, *name);
+        lua_setfield(L, own, *name);
+    }
+    /* nothing stays in the real globals: dofile, load, loadfile, collectgarbage, _G */
+    lua_pushnil(L);
+    while (lua_next(L, g)) {
+        lua_pop(L, 1);
+        lua_pushvalue(L, -1);
+        lua_pushnil(L);
+        lua_rawset(L, g);
+    }
+    lua_pop(L, 1);
+    lua_pushcfunction(L, sandbox_setmetatable);
+    lua_setfield(L, own, "setmetatable");
+    for (int i = 0; allowed_libs[i].name; i++) {
+        lua_pushcfunction(L, allowed_libs[i].open);
+        lua_call(L, 0, 1);
+        if (strcmp(allowed_libs[i].name, LUA_STRLIBNAME) == 0) {
+            lua_pushnil(L);
+            lua_setfield(L, -2, "dump"); /* not through ("").dump either */
+        }
+        lua_setfield(L, own, allowed_libs[i].name);
+    }
+    /* The string metatable hidden: getmetatable("") is false, so that nobody reaches the
+     * shared string library through it. */
+    lua_pushliteral(L, "");
+    if (lua_getmetatable(L, -1)) {
+        lua_pushboolean(L, 0);
+        lua_setfield(L, -2, "__metatable");
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+    lua_rawsetp(L, LUA_REGISTRYINDEX, &allowed_key);
+    return 0;
 }
 
 lua_State *sandbox_new(const struct sandbox_limits *limits, char *err, size_t errlen)
@@ -107,74 +339,53 @@ lua_State *sandbox_new(const struct sandbox_limits *limits, char *err, size_t er
         snprintf(err, errlen, "cannot create a Lua state within %zu bytes", limits->memory);
         return NULL;
     }
-    static const luaL_Reg libs[] = {
-        {LUA_GNAME, luaopen_base},        {LUA_MATHLIBNAME, luaopen_math},
-        {LUA_STRLIBNAME, luaopen_string}, {LUA_TABLIBNAME, luaopen_table},
-        {LUA_UTF8LIBNAME, luaopen_utf8},  {NULL, NULL}};
-    for (const luaL_Reg *lib = libs; lib->func; lib++) {
-        luaL_requiref(L, lib->name, lib->func, 1);
-        lua_pop(L, 1);
+    lua_pushcfunction(L, open_allowed);
+    if (lua_pcall(L, 0, 0, 0) != LUA_OK) {
+        snprintf(err, errlen, "cannot open the Lua libraries within %zu bytes: %s", limits->memory,
+                 lua_tostring(L, -1) ? lua_tostring(L, -1) : "error");
+        lua_close(L);
+        free(b);
+        return NULL;
     }
-    /* Hide the string metatable (whose __index is the shared string library). */
-    lua_pushliteral(L, "");
-    if (lua_getmetatable(L, -1)) {
-        lua_pushboolean(L, 0);
-        lua_setfield(L, -2, "__metatable");
-        lua_pop(L, 1);
-    }
-    lua_pop(L, 1);
     lua_sethook(L, count_hook, LUA_MASKCOUNT, HOOK_EVERY);
     return L;
 }
 
-/* Copies of the libraries, so that a chunk that changes one changes only its own. */
-static void copy_table(lua_State *L, const char *name, const char *const *skip)
+/* A copy of the sandbox's library `name`, so that a chunk that changes one changes only its
+ * own; pushed. */
+static void copy_table(lua_State *L, int own, const char *name)
 {
-    lua_getglobal(L, name);
+    lua_getfield(L, own, name);
     lua_newtable(L);
     lua_pushnil(L);
     while (lua_next(L, -3)) {
-        int keep = 1;
-        for (const char *const *s = skip; s && *s; s++)
-            if (lua_type(L, -2) == LUA_TSTRING && strcmp(lua_tostring(L, -2), *s) == 0) keep = 0;
-        if (keep) {
-            lua_pushvalue(L, -2);
-            lua_insert(L, -2);
-            lua_settable(L, -4);
-        } else {
-            lua_pop(L, 1);
-        }
+        lua_pushvalue(L, -2);
+        lua_insert(L, -2);
+        lua_rawset(L, -4);
     }
     lua_remove(L, -2);
 }
 
 void sandbox_push_env(lua_State *L)
 {
-    static const char *const globals[] = {"assert",       "error",        "ipairs",   "next",
-                                          "pairs",        "pcall",        "print",    "rawequal",
-                                          "rawget",       "rawlen",       "rawset",   "select",
-                                          "setmetatable", "getmetatable", "tonumber", "tostring",
-                                          "type",         "xpcall",       "_VERSION", NULL};
-    static const char *const no_dump[] = {"dump", NULL};
+    lua_rawgetp(L, LUA_REGISTRYINDEX, &allowed_key);
+    int own = lua_gettop(L);
     lua_newtable(L);
-    for (const char *const *g = globals; *g; g++) {
-        lua_getglobal(L, *g);
+    for (const char *const *g = allowed_globals; *g; g++) {
+        lua_getfield(L, own, *g);
         lua_setfield(L, -2, *g);
     }
-    copy_table(L, LUA_MATHLIBNAME, NULL);
-    lua_setfield(L, -2, LUA_MATHLIBNAME);
-    copy_table(L, LUA_STRLIBNAME, no_dump);
-    lua_setfield(L, -2, LUA_STRLIBNAME);
-    copy_table(L, LUA_TABLIBNAME, NULL);
-    lua_setfield(L, -2, LUA_TABLIBNAME);
-    copy_table(L, LUA_UTF8LIBNAME, NULL);
-    lua_setfield(L, -2, LUA_UTF8LIBNAME);
+    for (int i = 0; allowed_libs[i].name; i++) {
+        copy_table(L, own, allowed_libs[i].name);
+        lua_setfield(L, -2, allowed_libs[i].name);
+    }
     lua_pushvalue(L, -1);
     lua_setfield(L, -2, "_G");
     lua_newtable(L);
     lua_pushcfunction(L, unknown_global);
     lua_setfield(L, -2, "__index");
     lua_setmetatable(L, -2);
+    lua_remove(L, own);
 }
 
 /* The message handler of lua.c: the error message with a traceback. */
@@ -197,11 +408,13 @@ int sandbox_pcall(lua_State *L, int nargs, int nresults, char *err, size_t errle
         b->deadline = monotonic() + b->seconds;
         lua_sethook(L, count_hook, LUA_MASKCOUNT, HOOK_EVERY);
     }
+    sandbox_watchdog_arm(L, b->seconds, SANDBOX_GRACE, "a script call");
     int base = lua_gettop(L) - nargs;
     lua_pushcfunction(L, msghandler);
     lua_insert(L, base);
     int rc = lua_pcall(L, nargs, nresults, base);
     lua_remove(L, base);
+    sandbox_watchdog_disarm();
     b->depth--;
     if (rc != LUA_OK) {
         const char *msg = lua_tostring(L, -1) ? lua_tostring(L, -1) : "error";
@@ -213,6 +426,14 @@ int sandbox_pcall(lua_State *L, int nargs, int nresults, char *err, size_t errle
         return -1;
     }
     return 0;
+}
+
+int sandbox_call(lua_State *L, lua_CFunction fn, void *ud, char *err, size_t errlen)
+{
+    lua_pushcfunction(L, fn);
+    lua_pushlightuserdata(L, ud);
+    lua_rotate(L, -3, -1); /* fn, ud, value */
+    return sandbox_pcall(L, 2, 0, err, errlen);
 }
 
 int sandbox_protect(lua_State *L, lua_CFunction fn, void *ud, char *err, size_t errlen)
