@@ -13,6 +13,7 @@
 #include "fields.h"
 #include "ldroptest.h"
 #include "outfile.h"
+#include "sandbox.h"
 
 struct lbench {
     struct bench *b; /* NULL: closed */
@@ -22,6 +23,7 @@ struct lbench {
 struct lrecord {
     int loaded;
     struct bench_record r;
+    size_t charged; /* bytes of its samples counted against --max-memory (sandbox_charge) */
 };
 
 /* ---- the spec: what bench.open takes ----------------------------------------------------- */
@@ -375,6 +377,18 @@ static int b_arm(lua_State *L)
     int r_ok, d_ok;
     double rate = lua_tonumberx(L, -2, &r_ok), duration = lua_tonumberx(L, -1, &d_ok);
     if (!r_ok || !d_ok) return luaL_argerror(L, 2, "expected {rate = Hz, duration = s}");
+    /* the record it makes is C memory: it must fit in what --max-memory leaves */
+    double bytes = (floor(rate * duration) + 2.0) * BENCH_NCH * sizeof(double);
+    if (rate > 0.0 && duration > 0.0 && bytes < 1e18 && sandbox_charge(L, (size_t)bytes, 0) == 0)
+        sandbox_uncharge(L, (size_t)bytes);
+    else if (rate > 0.0 && duration > 0.0) {
+        char msg[256];
+        snprintf(msg, sizeof msg,
+                 "bench:arm: rate = %g Hz for duration = %g s: a record of %.1f MiB, more than "
+                 "the memory limit of %.0f MiB leaves (--max-memory)",
+                 rate, duration, bytes / 1048576.0, (double)sandbox_memory_limit(L) / 1048576.0);
+        return luaL_error(L, "%s", msg);
+    }
     char err[512] = "";
     return outcome(L, bench_arm(b, rate, duration, err, sizeof err), err, 0, 0);
 }
@@ -383,10 +397,14 @@ void lbench_push_record(lua_State *L, struct bench_record *r)
 {
     struct lrecord *ud = lua_newuserdatauv(L, sizeof *ud, 0);
     ud->loaded = 0;
+    ud->charged = 0;
     luaL_setmetatable(L, LBENCH_RECORD);
     ud->r = *r;
     ud->loaded = 1;
     memset(r, 0, sizeof *r);
+    /* its samples are C memory: counted against --max-memory while the record lives */
+    ud->charged = ud->r.h.cap * (size_t)ud->r.h.nch * sizeof(double);
+    sandbox_charge(L, ud->charged, 1);
 }
 
 /* bench:capture{drop_mass, unsprung_mass, piston_area, sink_speed, lift_ratio, attitude,
@@ -409,6 +427,18 @@ static int b_capture(lua_State *L)
     char err[512] = "";
     int rc = bench_capture(b, &plan, &r, err, sizeof err);
     if (rc) return outcome(L, rc, err, 0, 0);
+    size_t bytes = r.h.cap * (size_t)r.h.nch * sizeof(double);
+    if (sandbox_charge(L, bytes, 0)) { /* what the records a script keeps may hold */
+        char msg[256];
+        snprintf(msg, sizeof msg,
+                 "bench:capture: a record of %.1f MiB (%zu samples of %d channels), more than "
+                 "the memory limit of %.0f MiB leaves (--max-memory)",
+                 (double)bytes / 1048576.0, r.h.n, r.h.nch,
+                 (double)sandbox_memory_limit(L) / 1048576.0);
+        bench_record_free(&r);
+        return luaL_error(L, "%s", msg);
+    }
+    sandbox_uncharge(L, bytes); /* counted again, by the record */
     lbench_push_record(L, &r);
     return 1;
 }
@@ -597,6 +627,8 @@ static int r_close(lua_State *L)
     struct lrecord *r = luaL_checkudata(L, 1, LBENCH_RECORD);
     if (r->loaded) bench_record_free(&r->r);
     r->loaded = 0;
+    sandbox_uncharge(L, r->charged);
+    r->charged = 0;
     return 0;
 }
 

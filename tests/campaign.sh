@@ -118,6 +118,12 @@ expect history-dropped 0 "^history memory: dropped ok$" -- timeout -k 5 30 "$bin
 expect history-kept 2 "history_memory.lua:14: duration = 1 s at rate = 100000 Hz: a time history of 9.9 MiB, more than" -- timeout -k 5 30 /usr/bin/time -f "%M" -o "$tmp/rss" "$bin" run "$lua/history_memory.lua" --db "$tmp/hm.db" --max-memory 16 --param mode=keep
 expect history-rss 0 "^bounded$" -- bash -c "[ \$(tail -1 '$tmp/rss') -lt 200000 ] && echo bounded"
 
+# a bench's records are C memory too: one that cannot fit is refused at arm, records kept are
+# counted while they live (before, twelve kept records of 1.8 MiB passed a 16 MiB limit)
+expect record-arm 2 "record_memory.lua:12: bench:arm: rate = 20000 Hz for duration = 100000 s: a record of 183105.5 MiB, more than the memory limit of 16 MiB leaves \\(--max-memory\\)" -- timeout -k 5 30 "$bin" run "$lua/record_memory.lua" --db "$tmp/rm.db" --max-memory 16 --param mode=arm
+expect record-kept 2 "record_memory.lua:19: bench:arm: rate = 20000 Hz for duration = 1 s: a record of 1.8 MiB, more than the memory limit of 16 MiB leaves" -- timeout -k 5 30 "$bin" run "$lua/record_memory.lua" --db "$tmp/rm.db" --max-memory 16 --param mode=keep
+expect record-closed 0 "^record memory: closed ok$" -- timeout -k 5 30 "$bin" run "$lua/record_memory.lua" --db "$tmp/rm.db" --max-memory 16 --param mode=close
+
 # a gear or rig file whose tables carry an __index that raises, loops or eats memory: an error
 # naming the file, the field and the reason (before: exit 134, no message)
 ix() { { echo "local g = (function()"; cat "$lua/$1"; echo "end)()"; echo "$2"; echo "return g"; } >"$tmp/$3"; }
