@@ -264,7 +264,7 @@ dt.calibrate { name = "long", gear = g, xtol = 1e-12, max_evaluations = tonumber
                                    {"tire.scale", 0.5, 1.5}} }
 LUA
 "$bin" run "$tmp/long.lua" --db "$tmp/long.db" --jobs 1 >/dev/null 2>&1 &
-sleep 2  # the search never ends by itself: past its start, well within the plan
+sleep 2  # the search never ends by itself: 2 s in, it is under way whatever the build
 kill -INT $!
 wait $!
 expect calibrate-sigint 0 '^130$' -- echo $?
