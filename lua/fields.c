@@ -210,7 +210,7 @@ int fields_load(const char *path,
                                   size_t errlen),
                 void *out, char *err, size_t errlen)
 {
-    struct sandbox_limits lim = {64u << 20, 10000000, 10.0};
+    struct sandbox_limits lim = {64u << 20, 10000000, 10.0, 1};
     lua_State *L = sandbox_new(&lim, err, errlen);
     if (!L) return -1;
     int rc = sandbox_dofile(L, path, err, errlen);

@@ -18,6 +18,8 @@ struct budget {
     double seconds;  /* wall-time limit of one outermost call; 0: none */
     double deadline; /* CLOCK_MONOTONIC time the current outermost call must end by */
     int depth;       /* nested sandbox_pcall calls: the budget is the outermost call's */
+    int fixed;       /* limits droptest set itself: no option raises them */
+    char first[512]; /* the limit error of this outermost call, where it was first raised */
     volatile sig_atomic_t interrupted;
 };
 
@@ -56,11 +58,27 @@ static struct budget *budget_of(lua_State *L)
 /* Raises a limit error at the script's current line. */
 static void limit_error(lua_State *L, lua_Debug *ar, const char *what)
 {
+    struct budget *b = budget_of(L);
     lua_sethook(L, count_hook, LUA_MASKCOUNT, 1); /* re-armed: pcall cannot swallow it */
-    if (ar && lua_getinfo(L, "Sl", ar) && ar->currentline > 0)
-        lua_pushfstring(L, "%s:%d: %s", ar->short_src, ar->currentline, what);
-    else
-        lua_pushstring(L, what);
+    /* raised again as it was first: the file and line where the limit was hit (a gear file's
+     * loop), not the library's line that the re-armed hook meets next */
+    if (!b->first[0]) {
+        /* the running Lua line: the hook's own, or the nearest caller's when a C function (a
+         * string.find that backtracks) was running */
+        lua_Debug d;
+        int line = 0;
+        if (ar && lua_getinfo(L, "Sl", ar) && ar->currentline > 0) {
+            d = *ar;
+            line = 1;
+        }
+        for (int level = 0; !line && lua_getstack(L, level, &d); level++)
+            line = lua_getinfo(L, "Sl", &d) && d.currentline > 0;
+        if (line)
+            snprintf(b->first, sizeof b->first, "%s:%d: %s", d.short_src, d.currentline, what);
+        else
+            snprintf(b->first, sizeof b->first, "%s", what);
+    }
+    lua_pushstring(L, b->first);
     lua_error(L);
 }
 
@@ -75,14 +93,14 @@ static void count_hook(lua_State *L, lua_Debug *ar)
     /* the time limit is a script call's; the host's own work between calls has none. First:
      * when the watchdog asks, the hook runs at every instruction and counts each as many */
     if (b->seconds > 0 && b->depth > 0 && monotonic() > b->deadline) {
-        snprintf(what, sizeof what, "time limit of %g s exceeded (raise it with --max-seconds)",
-                 b->seconds);
+        snprintf(what, sizeof what, "time limit of %g s exceeded (%s)", b->seconds,
+                 b->fixed ? "a file read on its own gets no more" : "raise it with --max-seconds");
         limit_error(L, ar, what);
     }
     if (b->instructions > 0 && b->executed > b->instructions) {
-        snprintf(what, sizeof what,
-                 "instruction limit of %ld exceeded (raise it with --max-instructions)",
-                 b->instructions);
+        snprintf(what, sizeof what, "instruction limit of %ld exceeded (%s)", b->instructions,
+                 b->fixed ? "a file read on its own gets no more"
+                          : "raise it with --max-instructions");
         limit_error(L, ar, what);
     }
 }
@@ -270,6 +288,52 @@ static int sandbox_setmetatable(lua_State *L)
     return 1;
 }
 
+/* "memory limit of N MiB exceeded (...)", with where (a script's "file:line: ") before it. */
+static const char *memory_message(const struct budget *b, const char *where)
+{
+    static char msg[256];
+    snprintf(msg, sizeof msg, "%smemory limit of %.0f MiB exceeded (%s)", where ? where : "",
+             (double)b->limit / 1048576.0,
+             b->fixed ? "a file read on its own gets no more" : "raise it with --max-memory");
+    return msg;
+}
+
+/* pcall and xpcall as the base library's, except that a memory error is not caught: it goes
+ * on up as the memory limit, so that no pcall in a script swallows --max-memory (the count
+ * hook does the same for the instruction and time limits). No coroutine library: nothing
+ * yields across them. */
+static int pass_memory_error(lua_State *L, int status)
+{
+    if (status != LUA_ERRMEM) return 0;
+    luaL_where(L, 1);
+    lua_pushstring(L, memory_message(budget_of(L), lua_tostring(L, -1)));
+    return lua_error(L); /* a new message needs memory: if it fails, ERRMEM goes on anyway */
+}
+
+static int sandbox_pcall_fn(lua_State *L)
+{
+    luaL_checkany(L, 1);
+    int status = lua_pcall(L, lua_gettop(L) - 1, LUA_MULTRET, 0);
+    pass_memory_error(L, status);
+    lua_pushboolean(L, status == LUA_OK);
+    lua_insert(L, 1);
+    return status == LUA_OK ? lua_gettop(L) : 2;
+}
+
+static int sandbox_xpcall_fn(lua_State *L)
+{
+    int n = lua_gettop(L);
+    luaL_checktype(L, 2, LUA_TFUNCTION);
+    lua_pushvalue(L, 1); /* the function, above the handler */
+    lua_copy(L, 2, 1);   /* the handler first */
+    lua_replace(L, 2);
+    int status = lua_pcall(L, n - 2, LUA_MULTRET, 1);
+    pass_memory_error(L, status);
+    lua_pushboolean(L, status == LUA_OK);
+    lua_replace(L, 1); /* the handler's slot */
+    return status == LUA_OK ? lua_gettop(L) : 2;
+}
+
 /* The registry key of the sandbox's own table: the allowed globals and libraries, which only
  * the host reaches; every environment gets copies. */
 static const char allowed_key = 'a';
@@ -301,6 +365,10 @@ static int open_allowed(lua_State *L)
     lua_pop(L, 1);
     lua_pushcfunction(L, sandbox_setmetatable);
     lua_setfield(L, own, "setmetatable");
+    lua_pushcfunction(L, sandbox_pcall_fn);
+    lua_setfield(L, own, "pcall");
+    lua_pushcfunction(L, sandbox_xpcall_fn);
+    lua_setfield(L, own, "xpcall");
     for (int i = 0; allowed_libs[i].name; i++) {
         lua_pushcfunction(L, allowed_libs[i].open);
         lua_call(L, 0, 1);
@@ -333,6 +401,7 @@ lua_State *sandbox_new(const struct sandbox_limits *limits, char *err, size_t er
     b->limit = limits->memory;
     b->instructions = limits->instructions;
     b->seconds = limits->seconds;
+    b->fixed = limits->fixed;
     lua_State *L = lua_newstate(limited_alloc, b);
     if (!L) {
         free(b);
@@ -405,6 +474,7 @@ int sandbox_pcall(lua_State *L, int nargs, int nresults, char *err, size_t errle
     struct budget *b = budget_of(L);
     if (b->depth++ == 0) { /* an outermost call: a fresh budget */
         b->executed = 0;
+        b->first[0] = '\0';
         b->deadline = monotonic() + b->seconds;
         lua_sethook(L, count_hook, LUA_MASKCOUNT, HOOK_EVERY);
     }
@@ -419,7 +489,7 @@ int sandbox_pcall(lua_State *L, int nargs, int nresults, char *err, size_t errle
     if (rc != LUA_OK) {
         const char *msg = lua_tostring(L, -1) ? lua_tostring(L, -1) : "error";
         if (rc == LUA_ERRMEM)
-            snprintf(err, errlen, "memory limit of %zu bytes exceeded (%s)", b->limit, msg);
+            snprintf(err, errlen, "%s", memory_message(b, NULL));
         else
             snprintf(err, errlen, "%s", msg);
         lua_pop(L, 1);
@@ -438,6 +508,8 @@ int sandbox_call(lua_State *L, lua_CFunction fn, void *ud, char *err, size_t err
 
 int sandbox_protect(lua_State *L, lua_CFunction fn, void *ud, char *err, size_t errlen)
 {
+    struct budget *b = budget_of(L);
+    if (b->depth == 0) b->first[0] = '\0'; /* a limit error of its own, if any */
     int base = lua_gettop(L);
     lua_pushcfunction(L, msghandler);
     lua_pushcfunction(L, fn);

@@ -18,6 +18,7 @@ struct sandbox_limits {
     size_t memory;     /* bytes the state may hold */
     long instructions; /* VM instructions one outermost call may run; 0: no limit */
     double seconds;    /* wall time one outermost call may take; 0: no limit */
+    int fixed;         /* droptest's own limits, which no option raises (the messages say so) */
 };
 
 /* A new sandboxed state, or NULL with the reason in err. Close it with sandbox_close. */

@@ -29,8 +29,9 @@ static const char usage[] =
     "  --resume               continue the interrupted campaign of this script: its\n"
     "                         finished runs are kept, not redone\n"
     "  --param NAME=VALUE     a value for the script's droptest.param(NAME, ...)\n"
-    "  --max-instructions N   Lua instructions one script call may run (default 1e8)\n"
-    "  --max-memory MIB       memory the script may hold, MiB (default 256)\n"
+    "  --max-instructions N   Lua instructions one script call may run (default 1e8,\n"
+    "                         at least 1000)\n"
+    "  --max-memory MIB       memory the script may hold, MiB (default 256, at least 8)\n"
     "  --max-seconds S        wall time one script call, calibration or design may take,\n"
     "                         s (default 60)\n"
     "  --jobs N               processes for the independent runs of calibrations and\n"
@@ -257,7 +258,7 @@ static int run_campaign(int argc, char **argv, char **param_text)
     char *dot = strrchr(name, '.');
     if (dot && strcmp(dot, ".lua") == 0) *dot = '\0';
 
-    struct sandbox_limits lim = {(size_t)(memory * 1048576.0), (long)instructions, seconds};
+    struct sandbox_limits lim = {(size_t)(memory * 1048576.0), (long)instructions, seconds, 0};
     lua_State *L = sandbox_new(&lim, err, sizeof err);
     if (!L) {
         fprintf(stderr, "droptest run: %s\n", err);

@@ -68,7 +68,16 @@ expect path-from-cli 0 "^api: ok" -- "$bin" run "$lua/api.lua" --db "$tmp/api2.d
 expect loop 2 'loop.lua:2: instruction limit of 1000000 exceeded \(raise it with --max-instructions\)' -- "$bin" run "$lua/loop.lua" --db "$tmp/lim.db" --max-instructions 1e6
 expect pcall-loop 2 'instruction limit of 1000000 exceeded' -- "$bin" run "$lua/pcall_loop.lua" --db "$tmp/lim.db" --max-instructions 1e6
 expect no-escape 1 '^0$' -- bash -c "'$bin' run '$lua/pcall_loop.lua' --db '$tmp/lim.db' --max-instructions 1e6 2>&1 | grep -c escaped"
-expect memory 2 'memory.lua: memory limit of 16777216 bytes exceeded' -- "$bin" run "$lua/memory.lua" --db "$tmp/lim.db" --max-memory 16
+expect memory 2 'memory.lua: memory limit of 16 MiB exceeded \(raise it with --max-memory\)' -- "$bin" run "$lua/memory.lua" --db "$tmp/lim.db" --max-memory 16
+# pcall and xpcall do not swallow the memory limit (before: caught, and the script went on)
+expect memory-pcall 2 'pcall_memory.lua:6: memory limit of 16 MiB exceeded \(raise it with --max-memory\)' -- "$bin" run "$lua/pcall_memory.lua" --db "$tmp/lim.db" --max-memory 16
+printf 'while true do end\n' >"$tmp/loop_gear.lua"
+# a loop in a gear file that a campaign loads: the error names the gear file's line, where
+# the limit was hit (before: droptest:41, the library's line the re-armed hook met next)
+printf 'local dt = require "droptest"\ndt.campaign "loop gear"\nlocal g = dt.gear "loop_gear.lua"\n' >"$tmp/loop_gear_campaign.lua"
+expect gear-loop-where 2 'loop_gear.lua:1: instruction limit of 100000 exceeded \(raise it with --max-instructions\)' -- "$bin" run "$tmp/loop_gear_campaign.lua" --db "$tmp/lim.db" --max-instructions 100000
+# a gear file read on its own (simulate) has fixed limits: the message names no option
+expect gear-loop-fixed 2 'loop_gear.lua:1: instruction limit of 10000000 exceeded \(a file read on its own gets no more\)' -- "$bin" simulate --gear "$tmp/loop_gear.lua" --sink 3
 expect seconds 2 'time limit of 0.5 s exceeded \(raise it with --max-seconds\)' -- "$bin" run "$lua/loop.lua" --db "$tmp/lim.db" --max-seconds 0.5 --max-instructions 1e12
 expect hook-loop 2 'on_run: .*hook_loop.lua:5: instruction limit' -- "$bin" run "$lua/hook_loop.lua" --db "$tmp/hook.db" --max-instructions 1e6
 expect hook-run-kept 0 '^1\|failed$' -- q "$tmp/hook.db" "SELECT (SELECT count(*) FROM run), status FROM campaign"
