@@ -473,6 +473,86 @@ static void replay_refuses_bad_files(void **state)
     remove(path);
 }
 
+/* Writes text into the file at path. */
+static void write_file(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs(text, f);
+    assert_int_equal(fclose(f), 0);
+}
+
+/* A line of a record has no length limit: a setup line and a header line of 20 000 bytes read
+ * as what they say (a split line used to read as a second line, and the error named a setup
+ * line that was there), and a 20 000-character key that is no setup key is refused as one,
+ * at its line, its name shortened. */
+static void replay_reads_lines_of_any_length(void **state)
+{
+    (void)state;
+    char err[512], path[] = DROPTEST_BINARY_DIR "/replay_long.csv";
+    enum { LONG = 20000 };
+    size_t cap = 4 * LONG + 4096;
+    char *text = malloc(cap), *p = text;
+    p += sprintf(p, "# droptest bench record 1\n# drop_mass = 9400.");
+    memset(p, '0', LONG), p += LONG; /* 9400.000...0: one number of 20 000 digits */
+    p += sprintf(p, " kg\n# unsprung_mass = 200 kg\n# piston_area = 0.1257 m2\n"
+                    "# release_height = 1274 mm\n# lift_pressure = 7.3 bar\n"
+                    "# sink_speed = 5 m/s\n# lift_ratio = 1\n# ");
+    memset(p, 'x', LONG), p += LONG; /* a comment: skipped, however long */
+    p += sprintf(p, "\ntime [s],");
+    memset(p, ' ', LONG), p += LONG; /* the header's second column after 20 000 spaces */
+    p += sprintf(p, "tire_force [kN]\n0,0\n0.001,1\n");
+    write_file(path, text);
+    struct bench_record r;
+    if (bench_record_read(&r, path, err, sizeof err)) fail_msg("%s", err);
+    assert_near(r.setup.drop_mass, 9400.0, 0.0);
+    assert_near(r.setup.lift_ratio, 1.0, 0.0);
+    assert_int_equal(r.h.n, 2);
+    assert_near(r.h.data[BENCH_NCH + BENCH_FORCE], 1000.0, 0.0);
+    bench_record_free(&r);
+
+    p = text + sprintf(text, "# droptest bench record 1\n# ");
+    memset(p, 'a', LONG), p += LONG;
+    sprintf(p, " = 1 kg\n");
+    write_file(path, text);
+    assert_int_equal(bench_record_read(&r, path, err, sizeof err), -1);
+    assert_non_null(strstr(err, "replay_long.csv:2: unknown setup 'aaaaaaaaaa"));
+    assert_non_null(strstr(err, "aaa...' (docs/bench.md lists them)"));
+    free(text);
+    remove(path);
+}
+
+/* docs/bench.md's table of setup keys is the reader's: the same keys in the same order, with
+ * the same units and the same ones required. */
+static void setup_keys_are_the_documented_ones(void **state)
+{
+    (void)state;
+    FILE *f = fopen(DROPTEST_SOURCE_DIR "/docs/bench.md", "r");
+    assert_non_null(f);
+    char line[1024];
+    size_t k = 0;
+    int in_table = 0;
+    while (fgets(line, sizeof line, f)) {
+        if (!in_table) {
+            in_table = strncmp(line, "| setup key | unit | required |", 30) == 0;
+            continue;
+        }
+        if (strncmp(line, "| ---", 5) == 0) continue;
+        if (line[0] != '|') break;
+        char key[64], unit[16], required[8];
+        assert_int_equal(sscanf(line, "| `%63[a-z_]` | %15s | %7[a-z] |", key, unit, required), 3);
+        if (k == bench_nsetup_keys) fail_msg("docs/bench.md lists '%s', the reader does not", key);
+        assert_string_equal(key, bench_setup_keys[k].key);
+        assert_string_equal(unit, bench_setup_keys[k].unit);
+        assert_string_equal(required, bench_setup_keys[k].required ? "yes" : "no");
+        k++;
+    }
+    fclose(f);
+    assert_true(in_table);
+    if (k < bench_nsetup_keys)
+        fail_msg("the reader knows '%s', docs/bench.md does not list it", bench_setup_keys[k].key);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -486,6 +566,8 @@ int main(void)
         cmocka_unit_test(injected_faults_show_where_they_should),
         cmocka_unit_test(replay_reads_a_foreign_record),
         cmocka_unit_test(replay_refuses_bad_files),
+        cmocka_unit_test(replay_reads_lines_of_any_length),
+        cmocka_unit_test(setup_keys_are_the_documented_ones),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -109,6 +109,20 @@ void bench_record_print(const struct bench_record *r, FILE *f);
  * err naming the file and line. */
 int bench_record_read(struct bench_record *r, const char *path, char *err, size_t errlen);
 
+/* The same from an open stream, path naming it in messages (lines of any length). */
+int bench_record_fread(struct bench_record *r, FILE *f, const char *path, char *err, size_t errlen);
+
+/* The setup lines of a record file, `# key = value unit`, in the order they are written: the
+ * key, its SI unit, where it goes and whether a record must give it (the others read 0).
+ * docs/bench.md's table of them is checked against this one (tests/test_bench.c). */
+struct bench_setup_key {
+    const char *key, *unit;
+    size_t offset; /* in struct bench_setup */
+    int required;
+};
+extern const struct bench_setup_key bench_setup_keys[];
+extern const size_t bench_nsetup_keys;
+
 /* ---- the driver interface ----------------------------------------------------------------- */
 
 /* Every operation returns 0 or a BENCH_ code with its message in err; a waiting one gives up

@@ -2,6 +2,7 @@
  * through the same operations as a live bench. Readings come from the recording; a command
  * the recording contradicts (another release height) is a fault, since the data would then
  * stand for a drop that was not made; and a recording holds one drop. */
+#define _POSIX_C_SOURCE 200809L /* getline */
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -30,19 +31,17 @@ static const struct {
     {"1", 1, "1"},
 };
 
-/* The scale of unit u to the SI unit si; 0 when u is not one of si's. */
-static double unit_scale(const char *u, const char *si)
+/* The scale of unit u (its first n characters) to the SI unit si; 0 when u is not one of si's. */
+static double unit_scale(const char *u, size_t n, const char *si)
 {
     for (size_t i = 0; i < sizeof units / sizeof *units; i++)
-        if (strcmp(units[i].name, u) == 0 && strcmp(units[i].si, si) == 0) return units[i].scale;
+        if (strlen(units[i].name) == n && strncmp(units[i].name, u, n) == 0 &&
+            strcmp(units[i].si, si) == 0)
+            return units[i].scale;
     return 0.0;
 }
 
-static const struct {
-    const char *key, *unit;
-    size_t offset;
-    int required;
-} setup_keys[] = {
+const struct bench_setup_key bench_setup_keys[] = {
     {"drop_mass", "kg", offsetof(struct bench_setup, drop_mass), 1},
     {"unsprung_mass", "kg", offsetof(struct bench_setup, unsprung_mass), 1},
     {"piston_area", "m2", offsetof(struct bench_setup, piston_area), 1},
@@ -54,16 +53,22 @@ static const struct {
     {"horizontal_speed", "m/s", offsetof(struct bench_setup, horizontal_speed), 0},
     {"tire_radius", "m", offsetof(struct bench_setup, tire_radius), 0},
 };
-#define NSETUP       (sizeof setup_keys / sizeof *setup_keys)
+#define NSETUP (sizeof bench_setup_keys / sizeof *bench_setup_keys)
+const size_t bench_nsetup_keys = NSETUP;
 #define RECORD_MAGIC "# droptest bench record 1"
+
+static double *setup_field(struct bench_setup *s, size_t k)
+{
+    return (double *)((char *)s + bench_setup_keys[k].offset);
+}
 
 void bench_record_print(const struct bench_record *r, FILE *f)
 {
     fprintf(f, "%s\n# rate = %.17g Hz\n", RECORD_MAGIC, r->rate);
     for (size_t k = 0; k < NSETUP; k++)
-        fprintf(f, "# %s = %.17g %s\n", setup_keys[k].key,
-                *(const double *)((const char *)&r->setup + setup_keys[k].offset),
-                setup_keys[k].unit);
+        fprintf(f, "# %s = %.17g %s\n", bench_setup_keys[k].key,
+                *(const double *)((const char *)&r->setup + bench_setup_keys[k].offset),
+                bench_setup_keys[k].unit);
     for (int c = 0; c < BENCH_NMEASURED; c++) {
         const struct drop_channel_info *ch = &drop_channels[bench_channel_map[c]];
         fprintf(f, "%s%s [%s]", c ? "," : "", ch->name, ch->unit);
@@ -75,23 +80,67 @@ void bench_record_print(const struct bench_record *r, FILE *f)
                     c + 1 < BENCH_NMEASURED ? ',' : '\n');
 }
 
+/* The length of the name (a-z and _) that starts at s. */
+static size_t name_span(const char *s)
+{
+    return strspn(s, "abcdefghijklmnopqrstuvwxyz_");
+}
+
 /* "value unit" into SI by the unit expected; returns 0, or -1 with err at file:line. */
 static int setup_value(const char *text, const char *si, double *out, const char *path, int line,
                        const char *key, char *err, size_t errlen)
 {
     char *end;
     double v = strtod(text, &end);
-    while (*end == ' ')
-        end++;
-    char unit[16];
-    snprintf(unit, sizeof unit, "%.*s", (int)strcspn(end, " \r\n"), end);
-    double scale = *unit ? unit_scale(unit, si) : 1.0;
-    if (end == text || !isfinite(v) || scale == 0.0) {
-        snprintf(err, errlen, "%s:%d: %s = '%.40s': expected a number in %s (or a unit of it)",
-                 path, line, key, text, si);
+    const char *unit = end + strspn(end, " \t");
+    size_t n = strcspn(unit, " \t");
+    double scale = n ? unit_scale(unit, n, si) : 1.0;
+    if (end == text || !isfinite(v) || scale == 0.0 || unit[n + strspn(unit + n, " \t")] != '\0') {
+        snprintf(err, errlen, "%s:%d: %s = '%.40s%s': expected a number in %s (or a unit of it)",
+                 path, line, key, text, strlen(text) > 40 ? "..." : "", si);
         return -1;
     }
     *out = v * scale;
+    return 0;
+}
+
+/* A header column "name [unit]" (spaces around either) into its channel and scale; returns 0,
+ * or -1 with err at file:line. */
+static int header_column(const char *tok, int ncol, int *channel, double *scale, const char *path,
+                         int line, char *err, size_t errlen)
+{
+    const char *name = tok + strspn(tok, " \t");
+    size_t n = name_span(name);
+    const char *p = name + n + strspn(name + n, " \t"), *unit = "";
+    size_t un = 0;
+    if (*p == '[') {
+        unit = p + 1;
+        un = strcspn(unit, "]");
+        p = unit[un] == ']' ? unit + un + 1 + strspn(unit + un + 1, " \t") : "[";
+    }
+    if (n == 0 || *p != '\0') {
+        snprintf(err, errlen, "%s:%d: column %d '%.40s%s': expected 'name [unit]'", path, line,
+                 ncol + 1, tok, strlen(tok) > 40 ? "..." : "");
+        return -1;
+    }
+    int c = 0; /* a measured channel, or a strut force a load cell measured */
+    while (c < BENCH_NCH && (strlen(drop_channels[bench_channel_map[c]].name) != n ||
+                             strncmp(drop_channels[bench_channel_map[c]].name, name, n)))
+        c++;
+    if (c == BENCH_NCH) {
+        snprintf(err, errlen, "%s:%d: unknown channel '%.*s%s' (docs/bench.md lists them)", path,
+                 line, n > 40 ? 40 : (int)n, name, n > 40 ? "..." : "");
+        return -1;
+    }
+    const char *si = drop_channels[bench_channel_map[c]].unit;
+    *scale = un ? unit_scale(unit, un, si) : 1.0;
+    if (*scale == 0.0) {
+        snprintf(err, errlen, "%s:%d: channel %s in '%.*s%s': expected %s or a unit of it", path,
+                 line, drop_channels[bench_channel_map[c]].name, un > 40 ? 40 : (int)un, unit,
+                 un > 40 ? "..." : "", si);
+        return -1;
+    }
+    *channel = c;
     return 0;
 }
 
@@ -103,40 +152,51 @@ int bench_record_read(struct bench_record *r, const char *path, char *err, size_
         snprintf(err, errlen, "%s: %s", path, strerror(errno));
         return -1;
     }
-    char line[8192];
+    int rc = bench_record_fread(r, f, path, err, errlen);
+    fclose(f);
+    return rc;
+}
+
+int bench_record_fread(struct bench_record *r, FILE *f, const char *path, char *err, size_t errlen)
+{
+    memset(r, 0, sizeof *r);
+    char *line = NULL; /* a line of any length: getline grows it */
+    size_t linecap = 0;
     int lineno = 0, have_header = 0, ncol = 0, col_channel[64];
     double col_scale[64];
     int seen[NSETUP] = {0};
-    for (size_t k = 0; k < NSETUP; k++)
-        *(double *)((char *)&r->setup + setup_keys[k].offset) = 0.0;
     size_t cap = 0;
-    while (fgets(line, sizeof line, f)) {
+    errno = 0;
+    while (getline(&line, &linecap, f) >= 0) {
         lineno++;
         line[strcspn(line, "\r\n")] = '\0';
         if (lineno == 1 && strcmp(line, RECORD_MAGIC) != 0) {
             snprintf(err, errlen, "%s:1: expected '%s' (docs/bench.md)", path, RECORD_MAGIC);
             goto fail;
         }
-        if (line[0] == '#') { /* # key = value unit */
-            char key[64];
-            int at = 0;
-            if (sscanf(line, "# %63[a-z_] = %n", key, &at) != 1 || at == 0) continue;
-            if (strcmp(key, "rate") == 0) {
-                if (setup_value(line + at, "Hz", &r->rate, path, lineno, key, err, errlen))
-                    goto fail;
+        if (line[0] == '#') { /* # key = value unit; any other comment is skipped */
+            const char *key = line + 1 + strspn(line + 1, " \t");
+            size_t n = name_span(key);
+            const char *eq = key + n + strspn(key + n, " \t");
+            if (n == 0 || *eq != '=') continue;
+            const char *value = eq + 1 + strspn(eq + 1, " \t");
+            char name[64];
+            snprintf(name, sizeof name, "%.*s%s", n > 40 ? 40 : (int)n, key, n > 40 ? "..." : "");
+            if (n == 4 && strncmp(key, "rate", 4) == 0) {
+                if (setup_value(value, "Hz", &r->rate, path, lineno, name, err, errlen)) goto fail;
                 continue;
             }
             size_t k = 0;
-            while (k < NSETUP && strcmp(setup_keys[k].key, key) != 0)
+            while (k < NSETUP && (strlen(bench_setup_keys[k].key) != n ||
+                                  strncmp(bench_setup_keys[k].key, key, n) != 0))
                 k++;
             if (k == NSETUP) {
                 snprintf(err, errlen, "%s:%d: unknown setup '%s' (docs/bench.md lists them)", path,
-                         lineno, key);
+                         lineno, name);
                 goto fail;
             }
-            if (setup_value(line + at, setup_keys[k].unit,
-                            (double *)((char *)&r->setup + setup_keys[k].offset), path, lineno, key,
-                            err, errlen))
+            if (setup_value(value, bench_setup_keys[k].unit, setup_field(&r->setup, k), path,
+                            lineno, name, err, errlen))
                 goto fail;
             seen[k] = 1;
             continue;
@@ -144,35 +204,22 @@ int bench_record_read(struct bench_record *r, const char *path, char *err, size_
         if (line[0] == '\0') continue;
         if (!have_header) { /* name [unit],... */
             for (size_t k = 0; k < NSETUP; k++)
-                if (setup_keys[k].required && !seen[k]) {
+                if (bench_setup_keys[k].required && !seen[k]) {
                     snprintf(err, errlen, "%s:%d: the setup line '# %s = ... %s' is missing", path,
-                             lineno, setup_keys[k].key, setup_keys[k].unit);
+                             lineno, bench_setup_keys[k].key, bench_setup_keys[k].unit);
                     goto fail;
                 }
-            for (char *tok = strtok(line, ","); tok; tok = strtok(NULL, ",")) {
-                char name[64], unit[16] = "";
-                if (ncol == 64 || sscanf(tok, " %63[a-z_] [%15[^]]]", name, unit) < 1) {
-                    snprintf(err, errlen, "%s:%d: column %d '%.40s': expected 'name [unit]'", path,
-                             lineno, ncol + 1, tok);
+            for (char *tok = line, *next; tok; tok = next) {
+                next = strchr(tok, ',');
+                if (next) *next++ = '\0';
+                if (ncol == 64) {
+                    snprintf(err, errlen, "%s:%d: more than 64 columns", path, lineno);
                     goto fail;
                 }
-                int c = 0; /* a measured channel, or a strut force a load cell measured */
-                while (c < BENCH_NCH && strcmp(drop_channels[bench_channel_map[c]].name, name))
-                    c++;
-                if (c == BENCH_NCH) {
-                    snprintf(err, errlen, "%s:%d: unknown channel '%s' (docs/bench.md lists them)",
-                             path, lineno, name);
+                if (header_column(tok, ncol, &col_channel[ncol], &col_scale[ncol], path, lineno,
+                                  err, errlen))
                     goto fail;
-                }
-                const char *si = drop_channels[bench_channel_map[c]].unit;
-                double scale = *unit ? unit_scale(unit, si) : 1.0;
-                if (scale == 0.0) {
-                    snprintf(err, errlen, "%s:%d: channel %s in '%s': expected %s or a unit of it",
-                             path, lineno, name, unit, si);
-                    goto fail;
-                }
-                col_channel[ncol] = c;
-                col_scale[ncol++] = scale;
+                ncol++;
             }
             int has_time = 0, has_force = 0;
             for (int k = 0; k < ncol; k++) {
@@ -226,8 +273,13 @@ int bench_record_read(struct bench_record *r, const char *path, char *err, size_
         }
         r->h.n++;
     }
-    fclose(f);
-    f = NULL;
+    if (ferror(f)) {
+        snprintf(err, errlen, "%s:%d: %s", path, lineno + 1,
+                 errno ? strerror(errno) : "read error");
+        goto fail;
+    }
+    free(line);
+    line = NULL;
     if (!have_header || r->h.n < 2) {
         snprintf(err, errlen, "%s: %s", path,
                  have_header ? "fewer than 2 samples" : "no header line");
@@ -240,7 +292,7 @@ int bench_record_read(struct bench_record *r, const char *path, char *err, size_
         r->rate = (double)(r->h.n - 1) / (r->h.data[(r->h.n - 1) * BENCH_NCH] - r->h.data[0]);
     return 0;
 fail:
-    if (f) fclose(f);
+    free(line);
     bench_record_free(r);
     return -1;
 }
