@@ -17,6 +17,17 @@ if(DROPTEST_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# make fuzz: every library instrumented for libFuzzer (clang only), the targets in tests/fuzz/.
+option(DROPTEST_FUZZ "Build the fuzz targets (clang: libFuzzer, ASan, UBSan)" OFF)
+if(DROPTEST_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "DROPTEST_FUZZ needs clang (CC=clang), not ${CMAKE_C_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Dependencies: Debian 12 packages, found through their own CMake configs or pkg-config.
 find_package(SUNDIALS 6.4 REQUIRED)          # libsundials-dev
 find_package(cJSON CONFIG REQUIRED)          # libcjson-dev

@@ -11,14 +11,17 @@ PACKAGES = gcc make libc6-dev cmake pkg-config liblua5.4-dev libsundials-dev lib
            libnlopt-dev
 # Only the test suite's: a real browser for the HTML report, and libpng to read its screenshot.
 TEST_PACKAGES = chromium libpng-dev
+# Only `make fuzz`'s: clang, and the libFuzzer runtime (libclang_rt.fuzzer) beside it.
+FUZZ_PACKAGES = clang libclang-rt-14-dev
 
-.PHONY: all deps deps-test configure build demo test check check-asan perf format clean
+.PHONY: all deps deps-test deps-fuzz configure build demo test check check-asan fuzz perf format clean
 
 all: build
 
-deps deps-test:
+deps deps-test deps-fuzz:
 	@missing=""; \
-	for p in $(PACKAGES) $(if $(filter deps-test,$@),$(TEST_PACKAGES)); do \
+	for p in $(PACKAGES) $(if $(filter deps-test,$@),$(TEST_PACKAGES)) \
+	           $(if $(filter deps-fuzz,$@),$(FUZZ_PACKAGES)); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
 	done; \
 	if [ -n "$$missing" ]; then \
@@ -56,6 +59,28 @@ check-asan: deps-test
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp:print_suppressions=0 \
 	  ctest --test-dir $(BUILD_ASAN) --output-on-failure
 
+# Fuzzing (docs/security.md), not part of `make test`: each target for FUZZ_SECONDS, under
+# libFuzzer with ASan and UBSan, in its own build. `make fuzz TARGET=gearfile FUZZ_SECONDS=600`.
+# Seeds are read from tests/fuzz/TARGET/; what the fuzzer adds goes to BUILD_FUZZ/corpus/, and
+# a crash to BUILD_FUZZ/crashes/TARGET/ (copy it into tests/fuzz/regress/TARGET/).
+BUILD_FUZZ   ?= build-fuzz
+FUZZ_SECONDS ?= 60
+FUZZ_TARGETS  = gearfile rigfile replay campaign
+TARGET       ?= $(FUZZ_TARGETS)
+FUZZ_FLAGS   ?=
+fuzz: deps-fuzz deps
+	CC=clang cmake -S . -B $(BUILD_FUZZ) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDROPTEST_FUZZ=ON
+	cmake --build $(BUILD_FUZZ) -j $(JOBS) --target $(addprefix fuzz_,$(TARGET))
+	@for t in $(TARGET); do \
+	  mkdir -p $(BUILD_FUZZ)/corpus/$$t $(BUILD_FUZZ)/crashes/$$t || exit 1; \
+	  echo "droptest: fuzzing $$t for $(FUZZ_SECONDS) s"; \
+	  LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp:print_suppressions=0 \
+	  $(BUILD_FUZZ)/tests/fuzz/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -timeout=10 \
+	    -rss_limit_mb=2048 -close_fd_mask=1 -print_final_stats=1 \
+	    -artifact_prefix=$(BUILD_FUZZ)/crashes/$$t/ $(FUZZ_FLAGS) \
+	    $(BUILD_FUZZ)/corpus/$$t tests/fuzz/$$t || exit 1; \
+	done
+
 # Benchmarks, not tests: figures go to docs/performance.md.
 perf: build
 	$(BUILD)/tests/bench_drop
@@ -68,4 +93,4 @@ format:
 	clang-format -i core/*.c core/*.h core/bench/*.c core/bench/*.h db/*.c db/*.h lua/*.c lua/*.h tests/*.c tests/*.h tests/perf/*.c
 
 clean:
-	rm -rf $(BUILD) $(BUILD_ASAN)
+	rm -rf $(BUILD) $(BUILD_ASAN) $(BUILD_FUZZ)

@@ -20,6 +20,9 @@ droptest_test(test_rig)
 droptest_test(test_calibrate)
 droptest_test(test_bench)
 
+# The fuzz targets' seeds and regression files, fed to each target (tests/fuzz/).
+add_subdirectory(fuzz)
+
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.sh $<TARGET_FILE:droptest>
          ${PROJECT_SOURCE_DIR})
 

@@ -1,0 +1,1 @@
+local dump = string.dump(print)

@@ -1,0 +1,2 @@
+local dt = require "droptest"
+local t = dt.import { file = "/etc/passwd" }

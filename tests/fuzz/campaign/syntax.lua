@@ -1,0 +1,5 @@
+local dt = require "droptest"
+
+local x = {
+  1, 2
+  3 }

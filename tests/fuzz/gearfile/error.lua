@@ -1,0 +1,1 @@
+error("a gear that raises")
