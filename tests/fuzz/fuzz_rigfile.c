@@ -1,6 +1,6 @@
 /* fuzz_rigfile: a rig file (docs/rig-file.md) through the loader the program uses,
- * rigfile_load. Oracle: no crash, no sanitizer report, and a refusal is a message that starts
- * with the file's path. */
+ * rigfile_load. Oracle: no crash, no sanitizer report, and a refusal is a message that names
+ * the file (docs/security.md, "Fuzzing", says where a message does not start with it). */
 #include <string.h>
 
 #include "fuzz.h"
@@ -16,6 +16,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         rig_free(&g);
         return 0;
     }
-    FUZZ_ASSERT(strncmp(err, path, strlen(path)) == 0, "message '%s'", err);
+    FUZZ_ASSERT(strstr(err, path), "message '%s'", err);
     return 0;
 }

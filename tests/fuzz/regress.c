@@ -1,10 +1,11 @@
-/* regress: the fuzz targets in the normal test suite. Feeds a target every file of the folders
- * given (its seeds and its regression files, tests/fuzz/regress/), one at a time, as libFuzzer
- * would; an input that crashes or breaks an oracle ends the test as it ended the fuzzer. */
+/* regress: the fuzz targets in the normal test suite. Feeds a target every regular file of the
+ * folders given (its seeds and its regression files, tests/fuzz/regress/), one at a time, as
+ * libFuzzer would; an input that crashes or breaks an oracle fails the test. */
 #include <dirent.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "fuzz.h"
 
@@ -63,6 +64,11 @@ int main(int argc, char **argv)
         for (size_t i = 0; i < n; i++) {
             char path[4096];
             snprintf(path, sizeof path, "%s/%s", argv[a], names[i]);
+            struct stat st;
+            if (stat(path, &st) != 0 || !S_ISREG(st.st_mode)) { /* a folder of notes, say */
+                free(names[i]);
+                continue;
+            }
             if (feed(path)) {
                 fprintf(stderr, "regress: %s: cannot read\n", path);
                 return 2;

@@ -1,0 +1,1 @@
+PRAGMA table_info(run); PRAGMA user_version; PRAGMA journal_mode; PRAGMA integrity_check;
