@@ -66,7 +66,7 @@ check-asan: deps-test
 # tests/fuzz/regress/TARGET/).
 BUILD_FUZZ   ?= build-fuzz
 FUZZ_SECONDS ?= 60
-FUZZ_TARGETS  = gearfile rigfile replay campaign
+FUZZ_TARGETS  = gearfile rigfile replay campaign sql
 TARGET       ?= $(FUZZ_TARGETS)
 FUZZ_FLAGS   ?=
 fuzz: deps-fuzz deps

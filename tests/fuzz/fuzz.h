@@ -11,8 +11,8 @@
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 /* The path of a file of this process that holds data, for a loader that takes a path: made
- * once in /dev/shm (or $TMPDIR) with mkstemp, rewritten for each input. Returns the path, or
- * NULL when it cannot be written (the input is then skipped). */
+ * once in /dev/shm (or $TMPDIR) with mkstemp and unlinked at once (read as /proc/self/fd/N),
+ * rewritten for each input. Returns the path, or NULL when it cannot be written. */
 const char *fuzz_file(const uint8_t *data, size_t size, const char *suffix);
 
 /* An oracle failed: prints what and aborts, which libFuzzer and the regression test report as

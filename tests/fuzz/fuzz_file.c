@@ -11,8 +11,7 @@ static int fd = -1;
 
 static void remove_file(void)
 {
-    if (fd >= 0) close(fd);
-    if (*path) unlink(path);
+    unlink(path);
 }
 
 const char *fuzz_file(const uint8_t *data, size_t size, const char *suffix)
@@ -26,7 +25,13 @@ const char *fuzz_file(const uint8_t *data, size_t size, const char *suffix)
             *path = '\0';
             return NULL;
         }
-        atexit(remove_file);
+        /* read through /proc, the file can go at once: a crash leaves nothing behind */
+        char proc[64];
+        snprintf(proc, sizeof proc, "/proc/self/fd/%d", fd);
+        if (access(proc, R_OK) == 0 && unlink(path) == 0)
+            snprintf(path, sizeof path, "%s", proc);
+        else
+            atexit(remove_file);
     }
     if (ftruncate(fd, 0) != 0) return NULL;
     for (size_t done = 0; done < size;) {

@@ -41,7 +41,7 @@ static void listing(char *out, size_t n)
     int k = 0;
     DIR *d = opendir(dir);
     for (struct dirent *e; d && (e = readdir(d));)
-        if (e->d_name[0] != '.' && k < 16) snprintf(names[k++], sizeof *names, "%s", e->d_name);
+        if (e->d_name[0] != '.' && k < 16) snprintf(names[k++], sizeof *names, "%.63s", e->d_name);
     if (d) closedir(d);
     qsort(names, (size_t)k, sizeof *names, (int (*)(const void *, const void *))strcmp);
     out[0] = '\0';
@@ -51,11 +51,11 @@ static void listing(char *out, size_t n)
 
 static void remove_store(void)
 {
-    char p[700];
+    char p[1024];
     DIR *d = opendir(dir);
     for (struct dirent *e; d && (e = readdir(d));)
         if (e->d_name[0] != '.') {
-            snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
+            snprintf(p, sizeof p, "%.511s/%.255s", dir, e->d_name);
             unlink(p);
         }
     if (d) closedir(d);
@@ -122,30 +122,39 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     long steps = 0;
     sqlite3_progress_handler(db, 1000, progress, &steps);
     sqlite3_limit(db, SQLITE_LIMIT_LENGTH, 1 << 20);
-    for (const char *next = sql; next && *next;) {
+    /* as the verb does: every statement checked before any runs, then each stepped */
+    enum { MAX = 256 };
+    sqlite3_stmt *sts[MAX];
+    int n = 0, refused = 0;
+    for (const char *next = sql; n < MAX;) {
         sqlite3_stmt *st = NULL;
         const char *tail = NULL;
         err[0] = '\0';
         if (store_query_prepare(s, next, &st, &tail, err, sizeof err)) {
-            FUZZ_ASSERT(*err, "a refusal without a message");
+            FUZZ_ASSERT(*err && !st, "a refusal without a message, or with a statement");
+            refused = 1;
             break;
         }
         if (!st) break;
         FUZZ_ASSERT(sqlite3_stmt_readonly(st), "let through: %s", sqlite3_sql(st));
-        int rc, rows = 0;
-        while ((rc = sqlite3_step(st)) == SQLITE_ROW && ++rows < 10000)
-            for (int c = 0; c < sqlite3_column_count(st); c++)
-                (void)sqlite3_column_text(st, c);
-        sqlite3_finalize(st);
-        FUZZ_ASSERT(tail >= next && tail <= sql + size, "tail out of the text");
+        FUZZ_ASSERT(tail > next && tail <= sql + size, "the tail does not move on in the text");
+        sts[n++] = st;
         next = tail;
+    }
+    for (int i = 0; i < n; i++) {
+        int rows = 0;
+        while (!refused && sqlite3_step(sts[i]) == SQLITE_ROW && ++rows < 10000)
+            for (int c = 0; c < sqlite3_column_count(sts[i]); c++)
+                (void)sqlite3_column_text(sts[i], c);
+        sqlite3_finalize(sts[i]);
     }
     FUZZ_ASSERT(sqlite3_total_changes(db) == 0, "%d rows changed", sqlite3_total_changes(db));
     store_close(s);
     free(sql);
-    size_t n = 0;
-    unsigned char *now = slurp(path, &n);
-    FUZZ_ASSERT(now && n == image_size && memcmp(now, image, n) == 0, "the store's file changed");
+    size_t bytes = 0;
+    unsigned char *now = slurp(path, &bytes);
+    FUZZ_ASSERT(now && bytes == image_size && memcmp(now, image, bytes) == 0,
+                "the store's file changed");
     free(now);
     char after[1024];
     listing(after, sizeof after);
