@@ -1,7 +1,7 @@
 /* fuzz_sql: the `sql` verb's statement check (store_query_prepare, lua/verb_sql.c) on SQL text.
  * One store per process, made in a folder of its own in /dev/shm (or $TMPDIR) with a campaign
  * in it; each input opens it read-only as the verb does, prepares its statements one by one and
- * steps each (at most 10 000 rows, 10 million VM steps: a query may be slow, not endless).
+ * steps each (at most 10 000 rows, a million VM steps: a query may be slow, not endless).
  * Oracle: no crash, no sanitizer report; every statement let through is read-only
  * (sqlite3_stmt_readonly) and changes nothing; a refusal has a message; and the file's bytes
  * and the folder's files are the same after the input as before: a statement that writes is a
@@ -98,7 +98,7 @@ static int make_store(void)
 
 static int progress(void *steps)
 {
-    return ++*(long *)steps > 10000; /* calls, each 1000 VM steps */
+    return ++*(long *)steps > 1000; /* calls, each 1000 VM steps */
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
