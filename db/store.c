@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -45,6 +46,7 @@ enum stmt {
     S_CAMPAIGN_REOPEN,
     S_RUN_DONE,
     S_RUN_METRIC,
+    S_RUN_FAILED,
     S_CRITERION_INSERT,
     S_CRITERION_ID,
     S_VERDICT,
@@ -159,6 +161,7 @@ static const char *const stmt_sql[S_COUNT] = {
                           "message = NULL WHERE campaign_id = ?1",
     [S_RUN_DONE] = "SELECT run_id FROM run WHERE campaign_id = ?1 AND plan_key = ?2",
     [S_RUN_METRIC] = "SELECT value FROM metric WHERE run_id = ?1 AND name = ?2",
+    [S_RUN_FAILED] = "SELECT status = 'failed' FROM run WHERE run_id = ?1",
     [S_CRITERION_INSERT] = "INSERT INTO criterion (campaign_id, name, quantity, operator, "
                            "limit_value, unit) VALUES (?1, ?2, ?3, ?4, ?5, ?6) "
                            "ON CONFLICT (campaign_id, name) DO NOTHING",
@@ -327,9 +330,22 @@ int store_query_prepare(struct store *s, const char *sql, sqlite3_stmt **st, con
     return 0;
 }
 
-/* "FILE: what: SQLite's reason", with the two faults users meet most said plainly. */
+/* Whether the -wal or -shm file beside path exists and is not writable by this process: a
+ * writer then cannot write. Its name goes to side. */
+static int side_file_unwritable(const char *path, char *side, size_t n)
+{
+    static const char *const suffix[] = {"-wal", "-shm"};
+    for (int i = 0; i < 2; i++) {
+        snprintf(side, n, "%s%s", path, suffix[i]);
+        if (access(side, F_OK) == 0 && access(side, W_OK) != 0) return 1;
+    }
+    return 0;
+}
+
+/* "FILE: what: SQLite's reason", with the faults users meet most said plainly. */
 static int db_fail(struct store *s, const char *what, char *err, size_t errlen)
 {
+    char side[1100];
     int code = sqlite3_extended_errcode(s->db) & 0xff;
     const char *msg = sqlite3_errmsg(s->db);
     if (code == SQLITE_BUSY || code == SQLITE_LOCKED)
@@ -339,6 +355,12 @@ static int db_fail(struct store *s, const char *what, char *err, size_t errlen)
         snprintf(err, errlen, "%s: %s: the disk or the database is full (%s)", s->path, what, msg);
     else if (code == SQLITE_NOTADB)
         snprintf(err, errlen, "%s: not a droptest database (%s)", s->path, msg);
+    else if (code == SQLITE_READONLY && side_file_unwritable(s->path, side, sizeof side))
+        snprintf(err, errlen,
+                 "%s: %s: %s: %s is not writable for you (left by another user, a reader "
+                 "too); its owner can fold it into the store by any droptest verb that writes, "
+                 "or remove it when it is empty and nobody has the store open",
+                 s->path, what, msg, side);
     else
         snprintf(err, errlen, "%s: %s: %s", s->path, what, msg);
     return -1;
@@ -436,6 +458,48 @@ fail:
     return -1;
 }
 
+/* Opens s->db on path: read-only, or read-write and created when absent. immutable (read-only
+ * only) reads the file as it is on disk, without locks nor -wal and -shm files. */
+static int connect(struct store *s, const char *path, enum store_mode mode, int immutable,
+                   char *err, size_t errlen)
+{
+    int flags =
+        mode == STORE_READ_ONLY ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+    char *uri = NULL;
+    if (immutable) {
+        /* file:PATH?immutable=1, every byte of the path but the unreserved ones escaped */
+        size_t n = strlen(path);
+        uri = malloc(3 * n + 32);
+        if (!uri) {
+            snprintf(err, errlen, "%s: out of memory", path);
+            return -1;
+        }
+        char *p = uri + sprintf(uri, "file:");
+        for (const unsigned char *c = (const unsigned char *)path; *c; c++)
+            if ((*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') || (*c >= '0' && *c <= '9') ||
+                strchr("/-._~", *c))
+                *p++ = (char)*c;
+            else
+                p += sprintf(p, "%%%02X", *c);
+        strcpy(p, "?immutable=1");
+        flags |= SQLITE_OPEN_URI;
+    }
+    int rc = sqlite3_open_v2(uri ? uri : path, &s->db, flags, NULL);
+    free(uri);
+    if (rc != SQLITE_OK) {
+        snprintf(err, errlen, "%s: cannot open: %s", path,
+                 s->db ? sqlite3_errmsg(s->db) : "out of memory");
+        return -1;
+    }
+    sqlite3_extended_result_codes(s->db, 1);
+    sqlite3_busy_timeout(s->db, s->busy_ms);
+    /* no extension is ever loaded, and SQL cannot corrupt the schema (writable_schema and the
+     * like are refused), whatever a statement asks */
+    sqlite3_db_config(s->db, SQLITE_DBCONFIG_ENABLE_LOAD_EXTENSION, 0, (int *)NULL);
+    sqlite3_db_config(s->db, SQLITE_DBCONFIG_DEFENSIVE, 1, (int *)NULL);
+    return 0;
+}
+
 int store_open(struct store **out, const char *path, enum store_mode mode, int busy_ms, char *err,
                size_t errlen)
 {
@@ -447,21 +511,34 @@ int store_open(struct store **out, const char *path, enum store_mode mode, int b
     }
     snprintf(s->path, sizeof s->path, "%s", path);
     s->busy_ms = busy_ms;
-    int flags =
-        mode == STORE_READ_ONLY ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
-    if (sqlite3_open_v2(path, &s->db, flags, NULL) != SQLITE_OK) {
-        snprintf(err, errlen, "%s: cannot open: %s", path,
-                 s->db ? sqlite3_errmsg(s->db) : "out of memory");
-        goto fail;
-    }
-    sqlite3_extended_result_codes(s->db, 1);
-    sqlite3_busy_timeout(s->db, busy_ms);
-    /* no extension is ever loaded, and SQL cannot corrupt the schema (writable_schema and the
-     * like are refused), whatever a statement asks */
-    sqlite3_db_config(s->db, SQLITE_DBCONFIG_ENABLE_LOAD_EXTENSION, 0, (int *)NULL);
-    sqlite3_db_config(s->db, SQLITE_DBCONFIG_DEFENSIVE, 1, (int *)NULL);
     long long version;
-    if (check_file(s, &version, err, errlen)) goto fail;
+    if (connect(s, path, mode, 0, err, errlen)) goto fail;
+    if (check_file(s, &version, err, errlen)) {
+        /* A WAL file in a folder the reader may not write: SQLite cannot make the -shm file
+         * it reads through. Without commits in a -wal file the file alone is the whole
+         * store, read as immutable; with them there is no way to read them. */
+        int code = sqlite3_extended_errcode(s->db);
+        if (mode != STORE_READ_ONLY ||
+            (code != SQLITE_READONLY_DIRECTORY && (code & 0xff) != SQLITE_CANTOPEN))
+            goto fail;
+        char wal[1100];
+        struct stat st;
+        snprintf(wal, sizeof wal, "%s-wal", path);
+        if (stat(wal, &st) == 0 && st.st_size > 0) {
+            snprintf(err, errlen,
+                     "%s: cannot read it from a folder you may not write: its write-ahead log "
+                     "%s holds commits not yet in the file, which SQLite reads only through a "
+                     "%s-shm file beside it; let the store's owner run any droptest verb that "
+                     "writes to it (that folds the log into the file), or copy the store with "
+                     "its -wal file to a folder you may write",
+                     path, wal, path);
+            goto fail;
+        }
+        sqlite3_close(s->db);
+        s->db = NULL;
+        if (connect(s, path, mode, 1, err, errlen) || check_file(s, &version, err, errlen))
+            goto fail;
+    }
     if (mode == STORE_READ_WRITE) {
         /* WAL: readers work while runs are written, and a killed writer loses only its open
          * transaction. */
@@ -635,6 +712,15 @@ int store_run_done(struct store *s, int64_t campaign_id, const char *plan_key, i
     sqlite3_bind_int64(s->st[S_RUN_DONE], 1, campaign_id);
     bind_text(s->st[S_RUN_DONE], 2, plan_key);
     return step_id(s, S_RUN_DONE, run_id, "finding a finished run", err, errlen);
+}
+
+int store_run_failed(struct store *s, int64_t run_id, char *err, size_t errlen)
+{
+    int64_t failed = 0;
+    sqlite3_bind_int64(s->st[S_RUN_FAILED], 1, run_id);
+    int rc = step_id(s, S_RUN_FAILED, &failed, "reading a run's status", err, errlen);
+    if (rc == 0) snprintf(err, errlen, "%s: no run %lld", s->path, (long long)run_id);
+    return rc <= 0 ? -1 : failed != 0;
 }
 
 int store_run_metric(struct store *s, int64_t run_id, const char *name, double *value, char *err,
