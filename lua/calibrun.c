@@ -24,11 +24,14 @@ static double now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* An interrupt (Ctrl-C, SIGTERM) stops a calibration's or design's search. */
+/* The time the calibration or design under way must end by (CLOCK_MONOTONIC), or 0. */
+static double deadline;
+
+/* An interrupt (Ctrl-C, SIGTERM) or --max-seconds stops a calibration's or design's search. */
 static int interrupted(void *user)
 {
     const struct campaign *c = user;
-    return *c->interrupted != 0;
+    return *c->interrupted != 0 || (deadline > 0 && now() > deadline);
 }
 
 /* The label a model's runs have in the reports (db/migrations/001_initial.sql). */
@@ -245,8 +248,8 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
     p.stop_user = c;
 
     struct calibrate_param params[32];
-    lua_getfield(L, t, "parameters");
-    p.nparams = (int)lua_rawlen(L, -1);
+    ldroptest_rawfield(L, t, "parameters");
+    p.nparams = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
     if (p.nparams > 32) p.nparams = 32;
     for (int i = 0; i < p.nparams; i++) {
         lua_rawgeti(L, -1, i + 1);
@@ -266,7 +269,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
     memset(histories, 0, sizeof histories);
     int channels[CALIBRATE_MAX_CHANNELS], nchannels = 0;
     double history_weight = 1.0;
-    lua_getfield(L, t, "histories"); /* {channels..., weight = w} */
+    ldroptest_rawfield(L, t, "histories"); /* {channels..., weight = w} */
     if (lua_istable(L, -1)) {
         int m = (int)lua_rawlen(L, -1);
         for (int i = 0; i < m && nchannels < CALIBRATE_MAX_CHANNELS; i++) {
@@ -290,13 +293,13 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
             return campaign_script_error(c, "calibrate", err);
         }
     } else {
-        lua_getfield(L, t, "targets");
-        p.ntargets = (int)lua_rawlen(L, -1);
+        ldroptest_rawfield(L, t, "targets");
+        p.ntargets = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
         if (p.ntargets > CALIBRATE_MAX_TARGETS) p.ntargets = CALIBRATE_MAX_TARGETS;
         for (int i = 0; i < p.ntargets; i++) {
             lua_rawgeti(L, -1, i + 1);
             struct lcondition k;
-            lua_getfield(L, -1, "condition");
+            ldroptest_rawfield(L, -1, "condition");
             if (ldroptest_condition(L, -1, &k, err, sizeof err))
                 return campaign_script_error(c, "calibrate", err);
             lua_pop(L, 1);
@@ -307,10 +310,10 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
             release[i] = k.release_height;
             for (int m = 0; m < METRIC_COUNT; m++)
                 targets[i].measured[m] = NAN;
-            lua_getfield(L, -1, "figures");
+            ldroptest_rawfield(L, -1, "figures");
             lua_pushnil(L);
-            while (lua_next(L, -2)) {
-                int m = metrics_find(lua_tostring(L, -2));
+            while (lua_istable(L, -2) && lua_next(L, -2)) {
+                int m = lua_type(L, -2) == LUA_TSTRING ? metrics_find(lua_tostring(L, -2)) : -1;
                 if (m >= 0) targets[i].measured[m] = lua_tonumber(L, -1);
                 lua_pop(L, 1);
             }
@@ -319,10 +322,10 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
         lua_pop(L, 1);
     }
     p.targets = targets;
-    lua_getfield(L, t, "metrics");
+    ldroptest_rawfield(L, t, "metrics");
     lua_pushnil(L);
-    while (lua_next(L, -2)) {
-        int m = metrics_find(lua_tostring(L, -2));
+    while (lua_istable(L, -2) && lua_next(L, -2)) {
+        int m = lua_type(L, -2) == LUA_TSTRING ? metrics_find(lua_tostring(L, -2)) : -1;
         if (m >= 0) p.weight[m] = lua_tonumber(L, -1);
         lua_pop(L, 1);
     }
@@ -335,7 +338,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
         snprintf(what, sizeof what, "calibration '%s'", name);
         return campaign_script_error(c, what, err);
     }
-    lua_getfield(L, t, "predict");
+    ldroptest_rawfield(L, t, "predict");
     int npredict = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
     lua_pop(L, 1);
     /* stored before an interruption: kept whole when its runs are all there (a failed one has
@@ -479,7 +482,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
             return -1;
         }
     }
-    lua_getfield(L, t, "predict");
+    ldroptest_rawfield(L, t, "predict");
     for (int i = 0; i < npredict; i++) {
         lua_rawgeti(L, -1, i + 1);
         struct lcondition k;
@@ -540,8 +543,8 @@ static int carry_out_design(struct campaign *c, int t, int index, const struct k
     p.stop_user = c;
     struct drop_condition conds[ORIFICE_MAX_CONDITIONS];
     double release[ORIFICE_MAX_CONDITIONS];
-    lua_getfield(L, t, "conditions");
-    p.nconditions = (int)lua_rawlen(L, -1);
+    ldroptest_rawfield(L, t, "conditions");
+    p.nconditions = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
     for (int i = 0; i < p.nconditions && i < ORIFICE_MAX_CONDITIONS; i++) {
         lua_rawgeti(L, -1, i + 1);
         struct lcondition k;
@@ -701,16 +704,31 @@ int calibrun_carry_out(struct campaign *c)
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         int t = lua_gettop(L);
-        lua_getfield(L, t, "design");
+        ldroptest_rawfield(L, t, "design");
         int design = lua_toboolean(L, -1);
         lua_pop(L, 1);
         char name[128];
         struct kept kept;
         if (already_done(c, design, ldroptest_field_string(L, t, "name", name, sizeof name), &kept))
             return campaign_script_error(c, "calibrate", sqlite3_errmsg(store_db(c->host->store)));
+        /* --max-seconds bounds each: its search stops ("stopped"), the watchdog ends what
+         * does not */
+        double limit = sandbox_seconds(L);
+        deadline = limit > 0 ? now() + limit : 0;
+        /* a grace as long again: the evaluation under way (many model runs) ends first */
+        sandbox_watchdog_arm(NULL, limit, limit > SANDBOX_GRACE ? limit : SANDBOX_GRACE,
+                             design ? "an orifice design" : "a calibration");
         int rc = design ? carry_out_design(c, t, i, &kept) : carry_out_calibration(c, t, i, &kept);
+        sandbox_watchdog_disarm();
         free(kept.gear_json);
+        int late = deadline > 0 && now() > deadline;
+        deadline = 0;
         if (rc) return -1;
+        if (late && !*c->interrupted)
+            fprintf(stderr,
+                    "droptest run: %s %s: stopped at the time limit of %g s (raise it with "
+                    "--max-seconds)\n",
+                    design ? "orifice design" : "calibration", name, limit);
         if (*c->interrupted) return 0; /* stored as stopped; the campaign ends interrupted */
         lua_pop(L, 1);
     }

@@ -1,9 +1,12 @@
-/* sandbox: a Lua 5.4 state for files users write (gear files now, campaigns later).
+/* sandbox: a Lua 5.4 state for files users write (gear and rig files, campaigns).
  *
- * An allow-list of libraries and globals (no os, io, package, load of bytecode); reading an
- * unknown global is an error that names it. Memory is capped by the allocator and work by a
- * count hook that, once the limit is hit, re-arms itself so that pcall cannot swallow it. Every
- * chunk runs under lua_pcall with a message handler that adds a traceback. */
+ * An allow-list of libraries and globals (no os, io, package, load of bytecode), opened outside
+ * package.loaded and copied into each environment; reading an unknown global is an error that
+ * names it; no finaliser of a script's. Memory is capped by the allocator (and C memory the
+ * host charges to it) and work by a count hook that, once the limit is hit, re-arms itself so
+ * that pcall cannot swallow it; a watchdog timer ends the process when a long C call outlives
+ * the time limit and its grace (docs/security.md). Every chunk runs under lua_pcall with a
+ * message handler that adds a traceback. */
 #ifndef DROPTEST_SANDBOX_H
 #define DROPTEST_SANDBOX_H
 
@@ -32,6 +35,11 @@ int sandbox_dofile(lua_State *L, const char *path, char *err, size_t errlen);
  * handler, keeping nresults. Returns 0, or -1 with the message in err (nothing pushed). */
 int sandbox_pcall(lua_State *L, int nargs, int nresults, char *err, size_t errlen);
 
+/* Runs the C function fn(ud, v) (ud a light userdata, v the value on top of the stack, which
+ * is popped) as sandbox_pcall runs a script call, within its limits: for the host's reads of
+ * a script's values, whose metamethods are the script's code. Returns 0, or -1 with err. */
+int sandbox_call(lua_State *L, lua_CFunction fn, void *ud, char *err, size_t errlen);
+
 /* Runs the C function fn(ud) (ud pushed as a light userdata) under lua_pcall with the
  * traceback handler, outside any script budget: the host's own work, whose Lua calls into the
  * script (sandbox_pcall) each get a budget of their own. Returns 0, or -1 with err. */
@@ -40,6 +48,35 @@ int sandbox_protect(lua_State *L, lua_CFunction fn, void *ud, char *err, size_t 
 /* Makes the running (or next) chunk stop with a limit error at its next instruction: what a
  * SIGINT handler calls (it only sets a hook, as lua.c does). */
 void sandbox_interrupt(lua_State *L);
+
+/* The watchdog's grace, s, and the exit code with which it ends the process. */
+#define SANDBOX_GRACE         2.0
+#define SANDBOX_EXIT_WATCHDOG 124
+
+/* Arms the process's watchdog for `seconds` of bounded work (what: "a script call", "a
+ * calibration"), unless an outer arm already watches: past the limit it asks L's hook to stop
+ * (L may be NULL: work that stops at checks of its own), `grace` s later it ends the process
+ * with SANDBOX_EXIT_WATCHDOG. sandbox_pcall arms it for each outermost call with
+ * SANDBOX_GRACE; pair every arm with a disarm. */
+void sandbox_watchdog_arm(lua_State *L, double seconds, double grace, const char *what);
+void sandbox_watchdog_disarm(void);
+
+/* From the handler of signal sig (SIGINT, SIGTERM): when the watchdog watches a script call,
+ * its grace starts now, and past it the process ends with 128 + sig. */
+void sandbox_watchdog_hurry(int sig);
+
+/* Counts bytes of C memory that a Lua object holds (a result's time history) against the
+ * state's memory limit, after a full collection when they do not fit at first, and steps the
+ * collector by as much. Returns 0, or -1 when they do not fit (nothing counted); force counts
+ * them whatever. Pair with sandbox_uncharge when the object lets the memory go. */
+int sandbox_charge(lua_State *L, size_t bytes, int force);
+void sandbox_uncharge(lua_State *L, size_t bytes);
+
+/* The state's memory limit, bytes. */
+size_t sandbox_memory_limit(lua_State *L);
+
+/* The wall-time limit of one outermost call, s (0: none). */
+double sandbox_seconds(lua_State *L);
 
 /* Closes L and frees its allocator; L may be NULL. */
 void sandbox_close(lua_State *L);

@@ -31,23 +31,33 @@ static const char usage[] =
     "  --param NAME=VALUE     a value for the script's droptest.param(NAME, ...)\n"
     "  --max-instructions N   Lua instructions one script call may run (default 1e8)\n"
     "  --max-memory MIB       memory the script may hold, MiB (default 256)\n"
-    "  --max-seconds S        wall time one script call may take, s (default 60)\n"
+    "  --max-seconds S        wall time one script call, calibration or design may take,\n"
+    "                         s (default 60)\n"
     "  --jobs N               processes for the independent runs of calibrations and\n"
     "                         orifice designs (default: the processors online)\n"
     "  -h, --help             this help\n"
     "\n"
     "Exit codes: 0 every criterion passed, 1 a criterion failed, 2 the script or a gear is\n"
-    "wrong (or the database), 3 runs failed, 130 interrupted.\n";
+    "wrong (or the database), 3 runs failed, 124 the watchdog ended work that went on 2 s\n"
+    "past --max-seconds, 130 interrupted, 143 ended by SIGTERM or a second signal.\n";
 
 static volatile sig_atomic_t interrupted;
 static lua_State *running;
 
-/* As lua.c does: the signal only sets a flag and a hook; the hook raises in the script. */
+/* As lua.c does: the signal only sets a flag and a hook; the hook raises in the script, and
+ * the watchdog ends a script call that does not stop within its grace. A second signal ends
+ * the process at once. */
 static void on_signal(int sig)
 {
-    (void)sig;
+    if (interrupted) {
+        static const char msg[] = "droptest run: interrupted again: ending now\n";
+        ssize_t n = write(STDERR_FILENO, msg, sizeof msg - 1);
+        (void)n;
+        _exit(128 + sig);
+    }
     interrupted = 1;
     if (running) sandbox_interrupt(running);
+    sandbox_watchdog_hurry(sig);
 }
 
 static char *read_text(const char *path, char *err, size_t errlen)
@@ -108,7 +118,25 @@ static void record_failure(struct host *h, const char *db, const char *name, con
     }
 }
 
-int verb_run(int argc, char **argv)
+/* The plan's name (dt.campaign) into the 256-byte buffer ud, when it has one. */
+static int read_plan_name(lua_State *L)
+{
+    char *name = lua_touserdata(L, 1);
+    lua_getfield(L, LUA_REGISTRYINDEX, LDROPTEST_PLAN);
+    if (ldroptest_rawfield(L, -1, "name") == LUA_TSTRING)
+        ldroptest_field_string(L, -2, "name", name, 256);
+    return 0;
+}
+
+/* The dry run's plan, printed under a protected call: reading it may raise. */
+static int print_plan(lua_State *L)
+{
+    campaign_print_plan(lua_touserdata(L, 1), stdout);
+    return 0;
+}
+
+/* verb_run's work; param_text holds the copies of the --param texts, which the caller frees. */
+static int run_campaign(int argc, char **argv, char **param_text)
 {
     static const struct option longopts[] = {{"db", required_argument, NULL, 'd'},
                                              {"dry-run", no_argument, NULL, 'n'},
@@ -127,7 +155,6 @@ int verb_run(int argc, char **argv)
     const char *db = STORE_DEFAULT_PATH;
     int resume = 0;
     double instructions = 1e8, memory = 256, seconds = 60;
-    static char param_text[HOST_MAX_PARAMS][1024];
     optind = 1;
     opterr = 0;
     int ch;
@@ -138,11 +165,22 @@ int verb_run(int argc, char **argv)
         case 'r': resume = 1; break;
         case 'p': {
             char *eq = strchr(optarg, '=');
-            if (!eq || eq == optarg || h.nparams == HOST_MAX_PARAMS) {
+            if (!eq || eq == optarg) {
                 fprintf(stderr, "droptest run: --param '%s': expected NAME=VALUE\n", optarg);
                 return EXIT_BAD_INPUT;
             }
-            snprintf(param_text[h.nparams], sizeof param_text[0], "%s", optarg);
+            if (h.nparams == HOST_MAX_PARAMS) {
+                fprintf(stderr, "droptest run: --param '%.*s': more than %d parameters\n",
+                        (int)(eq - optarg), optarg, HOST_MAX_PARAMS);
+                return EXIT_BAD_INPUT;
+            }
+            /* a copy of any length: the name ends where '=' was */
+            param_text[h.nparams] = malloc(strlen(optarg) + 1);
+            if (!param_text[h.nparams]) {
+                fprintf(stderr, "droptest run: --param: out of memory\n");
+                return EXIT_BAD_INPUT;
+            }
+            strcpy(param_text[h.nparams], optarg);
             param_text[h.nparams][eq - optarg] = '\0';
             h.param_name[h.nparams] = param_text[h.nparams];
             h.param_value[h.nparams] = param_text[h.nparams] + (eq - optarg) + 1;
@@ -198,11 +236,23 @@ int verb_run(int argc, char **argv)
         return EXIT_BAD_INPUT;
     }
     const char *slash = strrchr(script_path, '/');
+    if (slash && (size_t)(slash - script_path) >= sizeof h.dir) {
+        fprintf(stderr, "droptest run: %s: the script's folder is longer than %zu characters\n",
+                script_path, sizeof h.dir - 1);
+        free(script);
+        return EXIT_BAD_INPUT;
+    }
     if (slash)
         snprintf(h.dir, sizeof h.dir, "%.*s", (int)(slash - script_path), script_path);
     else
         snprintf(h.dir, sizeof h.dir, ".");
     char name[256];
+    if (strlen(slash ? slash + 1 : script_path) >= sizeof name) {
+        fprintf(stderr, "droptest run: %s: the script's name is longer than %zu characters\n",
+                script_path, sizeof name - 1);
+        free(script);
+        return EXIT_BAD_INPUT;
+    }
     snprintf(name, sizeof name, "%s", slash ? slash + 1 : script_path);
     char *dot = strrchr(name, '.');
     if (dot && strcmp(dot, ".lua") == 0) *dot = '\0';
@@ -228,8 +278,12 @@ int verb_run(int argc, char **argv)
         goto out;
     }
     running = L;
-    signal(SIGINT, on_signal);
-    signal(SIGTERM, on_signal);
+    struct sigaction sa; /* not signal(): its System V semantics reset the handler */
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
 
     /* the plan: the script runs once, in the sandbox, with require limited to droptest */
     char chunkname[1100];
@@ -247,10 +301,12 @@ int verb_run(int argc, char **argv)
         snprintf(err, sizeof err, "%s", lua_tostring(L, -1));
         lua_pop(L, 1);
     }
-    lua_getfield(L, LUA_REGISTRYINDEX, LDROPTEST_PLAN);
-    lua_getfield(L, -1, "name");
-    if (lua_isstring(L, -1)) snprintf(name, sizeof name, "%s", lua_tostring(L, -1));
-    lua_pop(L, 2);
+    lua_pushnil(L); /* the plan's name, read protected (raising when too long) */
+    char name_err[512];
+    if (sandbox_call(L, read_plan_name, name, name_err, sizeof name_err) && rc == 0) {
+        snprintf(err, sizeof err, "%s", name_err);
+        rc = -1;
+    }
     if (rc) {
         if (!strstr(err, script_path)) { /* a memory error has no line: name the script */
             char named[4096];
@@ -271,7 +327,11 @@ int verb_run(int argc, char **argv)
         }
     }
     if (h.dry_run) {
-        campaign_print_plan(&c, stdout);
+        lua_pushnil(L);
+        if (sandbox_call(L, print_plan, &c, err, sizeof err)) {
+            fprintf(stderr, "droptest run: the plan: %s\n", err);
+            goto out;
+        }
         code = EXIT_OK;
         goto out;
     }
@@ -318,5 +378,14 @@ out:
     store_close(h.store);
     sandbox_close(L);
     free(script);
+    return code;
+}
+
+int verb_run(int argc, char **argv)
+{
+    char *param_text[HOST_MAX_PARAMS] = {NULL};
+    int code = run_campaign(argc, argv, param_text);
+    for (int i = 0; i < HOST_MAX_PARAMS; i++)
+        free(param_text[i]);
     return code;
 }

@@ -30,6 +30,18 @@ expect script-hash 0 '^64\|completed\|\{"speed":"6"\}$' -- q "$tmp/api.db" "SELE
 expect unknown-param 2 "--param nope: the script asks for no parameter of that name" -- "$bin" run "$lua/api.lua" --db "$tmp/api.db" --param speed=6 --param nope=1
 expect bad-param 2 "--param 'speed': expected NAME=VALUE" -- "$bin" run "$lua/api.lua" --param speed
 
+# --param of any length: a long name named whole, a long value whole, too many refused
+long=$(printf 'n%.0s' $(seq 1 2000))
+expect param-long-name 2 "--param n{2000}: the script asks for no parameter" -- "$bin" run "$lua/param_long.lua" --dry-run --param "$long=1"
+expect param-long-value 0 "^text length 5000$" -- "$bin" run "$lua/param_long.lua" --dry-run --param "text=$(printf 'v%.0s' $(seq 1 5000))"
+many=(); for i in $(seq 1 65); do many+=(--param "p$i=1"); done
+expect param-too-many 2 "--param 'p65': more than 64 parameters" -- "$bin" run "$lua/param_long.lua" --dry-run "${many[@]}"
+long_dir=$tmp/$(printf 'd%.0s' $(seq 1 200))/$(printf 'e%.0s' $(seq 1 200))/$(printf 'f%.0s' $(seq 1 200))/$(printf 'g%.0s' $(seq 1 200))/$(printf 'h%.0s' $(seq 1 200))
+mkdir -p "$long_dir" && cp "$lua/param_long.lua" "$long_dir/"
+expect script-folder-long 2 "the script's folder is longer than 1023 characters" -- "$bin" run "$long_dir/param_long.lua" --dry-run
+
+expect label-long 2 "label = 'x{40}\.\.\.': 300 characters, at most 255 here" -- "$bin" run "$lua/label_long.lua" --db "$tmp/ll.db"
+expect tag-long 2 "tag = 't{40}\.\.\.': 100 characters, at most 63 here" -- "$bin" run "$lua/label_long.lua" --db "$tmp/ll.db" --param what=tag
 # the sandbox: each escape named, with file and line and a traceback
 for e in os io package load dofile debug gc; do
   expect "escape-$e" 2 "escape_$e.lua:[0-9]+: unknown global '(os|io|package|load|dofile|debug|collectgarbage)'" -- "$bin" run "$lua/escape_$e.lua" --db "$tmp/esc.db"
@@ -37,6 +49,15 @@ done
 expect escape-require 2 "escape_require.lua:1: module 'os' not found \(a campaign can require only 'droptest'\)" -- "$bin" run "$lua/escape_require.lua" --db "$tmp/esc.db"
 expect escape-dump 2 "escape_dump.lua:1: attempt to call a nil value \(field 'dump'\)" -- "$bin" run "$lua/escape_dump.lua" --db "$tmp/esc.db"
 expect escape-metatable 2 "escape_metatable.lua:1: attempt to index a boolean value" -- "$bin" run "$lua/escape_metatable.lua" --db "$tmp/esc.db"
+# the real libraries are nowhere to be had: not through require, not through the string
+# metatable; the userdata's shared metatables are not handed out
+expect escape-require-g 2 "escape_require_g.lua:1: module '_G' not found" -- "$bin" run "$lua/escape_require_g.lua" --db "$tmp/esc.db"
+expect escape-require-string 2 "escape_require_string.lua:1: module 'string' not found" -- "$bin" run "$lua/escape_require_string.lua" --db "$tmp/esc.db"
+expect escape-require-core 2 "escape_require_core.lua:1: module 'droptest.core' not found" -- "$bin" run "$lua/escape_require_core.lua" --db "$tmp/esc.db"
+expect escape-string-dump 2 "escape_string_dump.lua:2: attempt to call a nil value \(local 'dump'\)" -- "$bin" run "$lua/escape_string_dump.lua" --db "$tmp/esc.db"
+expect escape-gear-gc 2 "escape_gear_gc.lua:4: attempt to index a string value \(local 'mt'\)" -- "$bin" run "$lua/escape_gear_gc.lua" --db "$tmp/esc.db"
+expect escape-result-index 2 "escape_result_index.lua:6: attempt to index a string value \(local 'mt'\)" -- "$bin" run "$lua/escape_result_index.lua" --db "$tmp/esc.db"
+expect escape-bench-index 2 "escape_bench_index.lua:4: attempt to index a nil value \(field '__index'\)" -- "$bin" run "$lua/escape_bench_index.lua" --db "$tmp/esc.db"
 expect escape-path 2 "escape_path.lua:2: path '../../campaigns/gears/paper_mlg.lua': a script's paths stay inside the campaign's folder" -- "$bin" run "$lua/escape_path.lua" --db "$tmp/esc.db"
 expect escape-import 2 "path '/etc/passwd': a script's paths stay inside" -- "$bin" run "$lua/escape_import.lua" --db "$tmp/esc.db"
 expect traceback 2 'stack traceback:' -- "$bin" run "$lua/escape_os.lua" --db "$tmp/esc.db"
@@ -51,6 +72,71 @@ expect memory 2 'memory.lua: memory limit of 16777216 bytes exceeded' -- "$bin" 
 expect seconds 2 'time limit of 0.5 s exceeded \(raise it with --max-seconds\)' -- "$bin" run "$lua/loop.lua" --db "$tmp/lim.db" --max-seconds 0.5 --max-instructions 1e12
 expect hook-loop 2 'on_run: .*hook_loop.lua:5: instruction limit' -- "$bin" run "$lua/hook_loop.lua" --db "$tmp/hook.db" --max-instructions 1e6
 expect hook-run-kept 0 '^1\|failed$' -- q "$tmp/hook.db" "SELECT (SELECT count(*) FROM run), status FROM campaign"
+
+# a finaliser that loops, in a campaign and in a gear file: refused where it is set (before,
+# droptest hung: Lua runs no hook inside a finaliser)
+expect gc-loop 2 "gc_loop.lua:2: setmetatable: a metatable with __gc" -- timeout -k 5 30 "$bin" run "$lua/gc_loop.lua" --db "$tmp/gc.db"
+{ echo 'setmetatable({}, {__gc = function() while true do end end})'; cat "$lua/gear.lua"; } >"$tmp/gc_gear.lua"
+expect gc-loop-gear 2 "gc_gear.lua:1: setmetatable: a metatable with __gc" -- timeout -k 5 30 "$bin" simulate --gear "$tmp/gc_gear.lua" --sink 3
+
+# the watchdog: a long C call is not stopped by the hook; at --max-seconds and 2 s of grace
+# the process ends, exit 124 (timeout -k 5 30 only bounds a failure)
+expect watchdog-backtrack 124 "a script call went on 2 s past its time limit of 1 s, .*the watchdog ends droptest \(exit 124\)" -- timeout -k 5 30 "$bin" run "$lua/backtrack.lua" --db "$tmp/wd.db" --max-seconds 1
+expect watchdog-find-loop 2 "find_loop.lua:4: time limit of 1 s exceeded" -- timeout -k 5 30 "$bin" run "$lua/find_loop.lua" --db "$tmp/wd.db" --max-seconds 1
+# SIGTERM in a long C call: the grace, then 143; a second SIGTERM (sent apart, so that the
+# kernel does not merge the two): at once
+# wait_handler PID: until the process catches SIGTERM (its handler is installed)
+wait_handler() {
+  for _ in $(seq 1 3000); do
+    local m
+    m=$(awk '/^SigCgt:/ {print $2}' "/proc/$1/status" 2>/dev/null) || return 0
+    [ -n "$m" ] && (( (16#$m >> 14) & 1 )) && return 0
+    sleep 0.01
+  done
+}
+# term_run once|twice: SIGTERM (twice) to a run in a long C call; a guard kills it after 30 s,
+# so that a droptest that outlives its signals fails the test instead of hanging the suite
+term_run() {
+  "$bin" run "$lua/backtrack.lua" --db "$tmp/term.db" --max-seconds 600 & local pid=$!
+  wait_handler $pid; kill -TERM $pid
+  if [ "$1" = twice ]; then sleep 0.5; kill -TERM $pid; fi
+  (sleep 30; kill -KILL $pid) >/dev/null 2>&1 & local guard=$!
+  wait $pid; local rc=$?
+  kill $guard 2>/dev/null
+  return $rc
+}
+expect sigterm-grace 143 "interrupted, and a script call did not stop within 2 s" -- term_run once
+expect sigterm-twice 143 "interrupted again: ending now" -- term_run twice
+# --max-seconds bounds a calibration: its search stops, stored as stopped
+expect calibrate-time 0 "calibration slow: stopped at the time limit of 0.3 s" -- "$bin" run "$lua/calibrate_slow.lua" --db "$tmp/cals.db" --max-seconds 0.3 --jobs 1
+expect calibrate-time-stored 0 "^stopped$" -- q "$tmp/cals.db" "SELECT status FROM calibration"
+
+# time histories are C memory, counted against --max-memory: refused before the run when they
+# cannot fit, held while their results live (before, a loop reached 5 GB under 16 MiB)
+expect history-huge 2 "history_memory.lua:8: duration = 60 s at rate = 1e\+06 Hz: a time history of 5950.9 MiB, more than the memory limit of 16 MiB leaves \(--max-memory\)" -- timeout -k 5 30 "$bin" run "$lua/history_memory.lua" --db "$tmp/hm.db" --max-memory 16 --param mode=huge
+expect history-dropped 0 "^history memory: dropped ok$" -- timeout -k 5 30 "$bin" run "$lua/history_memory.lua" --db "$tmp/hm.db" --max-memory 16 --param mode=drop
+expect history-kept 2 "history_memory.lua:14: duration = 1 s at rate = 100000 Hz: a time history of 9.9 MiB, more than" -- timeout -k 5 30 /usr/bin/time -f "%M" -o "$tmp/rss" "$bin" run "$lua/history_memory.lua" --db "$tmp/hm.db" --max-memory 16 --param mode=keep
+expect history-rss 0 "^bounded$" -- bash -c "[ \$(tail -1 '$tmp/rss') -lt 200000 ] && echo bounded"
+
+# a gear or rig file whose tables carry an __index that raises, loops or eats memory: an error
+# naming the file, the field and the reason (before: exit 134, no message)
+ix() { { echo "local g = (function()"; cat "$lua/$1"; echo "end)()"; echo "$2"; echo "return g"; } >"$tmp/$3"; }
+ix gear.lua 'setmetatable(g.strut.air, {__index = function(t, k) error("no field " .. k) end})' ix_error.lua
+ix gear.lua 'setmetatable(g.strut.friction, {__index = function() while true do end end})' ix_loop.lua
+ix gear.lua 'setmetatable(g.strut.oil.rebound, {__index = function() local t = {} for i = 1, 1e9 do t[i] = ("x"):rep(100) .. i end end})' ix_memory.lua
+expect gear-index-error 2 "ix_error.lua: strut.air.curve: reading the field failed: .*ix_error.lua:[0-9]+: no field curve" -- "$bin" simulate --gear "$tmp/ix_error.lua" --sink 3
+expect gear-index-loop 2 "ix_loop.lua: strut.friction.velocity: reading the field failed: .*instruction limit" -- "$bin" simulate --gear "$tmp/ix_loop.lua" --sink 3
+expect gear-index-memory 2 "ix_memory.lua: strut.oil.rebound.orifice_compression: reading the field failed: not enough memory" -- "$bin" simulate --gear "$tmp/ix_memory.lua" --sink 3
+cp "$lua/gear.lua" "$tmp/gear.lua"
+ix rig.lua 'setmetatable(g.platform, {__index = function(t, k) error("no field " .. k) end})' ix_rig.lua
+printf 'local dt = require "droptest"\ndt.rig "ix_rig.lua"\n' >"$tmp/ix_rig_campaign.lua"
+expect rig-index-error 2 "ix_rig.lua: platform.slip_curve: reading the field failed: .*no field" -- "$bin" run "$tmp/ix_rig_campaign.lua" --db "$tmp/ix.db"
+# the host reads its plan raw and checks what it finds: a planned entry the script changed
+# after planning neither crashes it (before: SEGV, exit 134) nor runs the script's code
+expect plan-figures 0 "1 measured" -- "$bin" run "$lua/plan_figures.lua" --db "$tmp/pf.db"
+expect plan-figures-dry 0 "criteria: 0" -- "$bin" run "$lua/plan_figures.lua" --dry-run
+expect plan-index 0 "1 runs \(0 failed" -- "$bin" run "$lua/plan_index.lua" --db "$tmp/pi.db"
+expect plan-index-dry 0 "runs: 1" -- "$bin" run "$lua/plan_index.lua" --dry-run
 
 # a Lua error inside the solver's lift law: that run fails with the message, the other runs
 expect lift-error 3 "lift law: .*lift_error.lua:5: the lift law broke" -- "$bin" run "$lua/lift_error.lua" --db "$tmp/lift.db"
