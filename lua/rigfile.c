@@ -1,6 +1,7 @@
 #include "rigfile.h"
 
 #include <lauxlib.h>
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -25,8 +26,9 @@ static int read_actuator(struct fields *rd, int idx, struct rig_actuator *a)
         fields_number(rd, idx, "actuator", "polytropic", "1", 0, 1.4, &a->polytropic) ||
         fields_number(rd, idx, "actuator", "cap_gap", "m", 0, 0.0, &a->cap_gap))
         return -1;
-    if (count != (int)count)
-        return fields_fail(rd, "actuator.count = %g: expected a whole number", count);
+    /* a whole number that an int holds (core checks its range): never converted before */
+    if (!(fabs(count) <= 1e6) || count != floor(count))
+        return fields_fail(rd, "actuator.count = %g: expected a whole number of actuators", count);
     a->count = (int)count;
     if (fields_subtable(rd, idx, "actuator", "pad", 1) != 1) return -1;
     int p = lua_gettop(L);

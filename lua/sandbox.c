@@ -142,9 +142,13 @@ static void watch_grace(void)
     watch_set(watch_grace_s);
 }
 
-static void on_alarm(int sig)
+static void on_alarm(int sig, siginfo_t *info, void *context)
 {
     (void)sig;
+    (void)context;
+    /* the watchdog's own timer only: a SIGALRM from kill(1), or a fuzzer's timeout alarm, is
+     * not the limit */
+    if (!info || info->si_code != SI_TIMER) return;
     int saved = errno;
     if (watch_stage == 1) {
         watch_grace();
@@ -163,8 +167,8 @@ static int watch_install(void)
     if (watch_ready) return 0;
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_alarm;
-    sa.sa_flags = SA_RESTART;
+    sa.sa_sigaction = on_alarm;
+    sa.sa_flags = SA_RESTART | SA_SIGINFO;
     sigemptyset(&sa.sa_mask);
     struct sigevent ev;
     memset(&ev, 0, sizeof ev);
@@ -541,8 +545,11 @@ int sandbox_dofile(lua_State *L, const char *path, char *err, size_t errlen)
         lua_setupvalue(L, -2, 1); /* the chunk's _ENV */
         if (sandbox_pcall(L, 0, 1, msg, sizeof msg) == 0) return 0;
     }
-    /* Lua's own messages start with "file:line:"; the others (memory, bytecode) get it here. */
-    if (strstr(msg, path))
+    /* Lua's own messages start with "file:line:"; the others (memory, bytecode, an error
+     * object that is not a string, whose traceback alone names the file) get it here. */
+    size_t first = strcspn(msg, "\n"), plen = strlen(path);
+    const char *at = strstr(msg, path);
+    if (at && (size_t)(at - msg) + plen <= first)
         snprintf(err, errlen, "%s", msg);
     else
         snprintf(err, errlen, "%s: %s", path, msg);

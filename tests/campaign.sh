@@ -92,6 +92,23 @@ expect gc-loop-gear 2 "gc_gear.lua:1: setmetatable: a metatable with __gc" -- ti
 # the process ends, exit 124 (timeout -k 5 30 only bounds a failure)
 expect watchdog-backtrack 124 "a script call went on 2 s past its time limit of 1 s, .*the watchdog ends droptest \(exit 124\)" -- timeout -k 5 30 "$bin" run "$lua/backtrack.lua" --db "$tmp/wd.db" --max-seconds 1
 expect watchdog-find-loop 2 "find_loop.lua:4: time limit of 1 s exceeded" -- timeout -k 5 30 "$bin" run "$lua/find_loop.lua" --db "$tmp/wd.db" --max-seconds 1
+# a SIGALRM that is not the watchdog's timer (kill -ALRM) is not the time limit: the loop
+# runs on to its instruction limit (before: ended 2 s later as "past its time limit", 124)
+"$bin" run "$lua/loop.lua" --db "$tmp/wd.db" --max-seconds 60 --max-instructions 2e9 >"$tmp/alrm.out" 2>&1 &
+alrm=$!
+for _ in $(seq 1 3000); do  # until it catches SIGALRM (the watchdog's handler is installed)
+  m=$(awk '/^SigCgt:/ {print $2}' "/proc/$alrm/status" 2>/dev/null) || break
+  [ -n "$m" ] && (( (16#$m >> 13) & 1 )) && break
+  sleep 0.01
+done
+kill -ALRM "$alrm"
+sleep 3
+expect watchdog-alien-alarm 0 '^running$' -- bash -c "kill -0 $alrm 2>/dev/null && echo running"
+kill -INT "$alrm"
+wait "$alrm"
+# a gear file that raises a table: the message begins with the file's name, as every other
+printf 'error {}\n' >"$tmp/error_table.lua"
+expect gear-error-table 2 "^droptest simulate: $tmp/error_table.lua: \\(error object is a table value\\)" -- "$bin" simulate --gear "$tmp/error_table.lua" --sink 3
 # SIGTERM in a long C call: the grace, then 143; a second SIGTERM (sent apart, so that the
 # kernel does not merge the two): at once
 # wait_handler PID: until the process catches SIGTERM (its handler is installed)
@@ -138,7 +155,7 @@ expect record-closed 0 "^record memory: closed ok$" -- timeout -k 5 30 "$bin" ru
 ix() { { echo "local g = (function()"; cat "$lua/$1"; echo "end)()"; echo "$2"; echo "return g"; } >"$tmp/$3"; }
 ix gear.lua 'setmetatable(g.strut.air, {__index = function(t, k) error("no field " .. k) end})' ix_error.lua
 ix gear.lua 'setmetatable(g.strut.friction, {__index = function() while true do end end})' ix_loop.lua
-ix gear.lua 'setmetatable(g.strut.oil.rebound, {__index = function() local t = {} for i = 1, 1e9 do t[i] = ("x"):rep(100) .. i end end})' ix_memory.lua
+ix gear.lua 'setmetatable(g.strut.oil.rebound, {__index = function() local t = {} for i = 1, 1e9 do t[i] = ("x"):rep(100000) .. i end end})' ix_memory.lua
 expect gear-index-error 2 "ix_error.lua: strut.air.curve: reading the field failed: .*ix_error.lua:[0-9]+: no field curve" -- "$bin" simulate --gear "$tmp/ix_error.lua" --sink 3
 expect gear-index-loop 2 "ix_loop.lua: strut.friction.velocity: reading the field failed: .*instruction limit" -- "$bin" simulate --gear "$tmp/ix_loop.lua" --sink 3
 expect gear-index-memory 2 "ix_memory.lua: strut.oil.rebound.orifice_compression: reading the field failed: not enough memory" -- "$bin" simulate --gear "$tmp/ix_memory.lua" --sink 3

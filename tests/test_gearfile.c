@@ -161,7 +161,7 @@ static void the_sandbox_refuses_each_escape(void **state)
     expect_refusal(
         write_gear("memory.lua",
                    "local t = {}\nfor i = 1, 1e9 do t[i] = string.rep('x', 1e6) .. i end\n"),
-        "not enough memory");
+        "memory limit of 64 MiB exceeded");
 
     /* precompiled bytecode is refused: only text chunks load */
     lua_State *L = luaL_newstate();

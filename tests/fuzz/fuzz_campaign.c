@@ -19,7 +19,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     struct host h = {.jobs = 1, .dry_run = 1, .interrupted = &interrupted};
     snprintf(h.dir, sizeof h.dir, "%s", DROPTEST_SOURCE_DIR "/tests/lua");
     char err[4096];
-    struct sandbox_limits lim = {16u << 20, 2000000, 2.0};
+    struct sandbox_limits lim = {16u << 20, 2000000, 2.0, 0};
     lua_State *L = sandbox_new(&lim, err, sizeof err);
     if (!L) return 0;
     host_open(L, &h);
