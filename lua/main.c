@@ -1,4 +1,5 @@
 /* droptest: landing-gear drop-test campaigns. main() dispatches to the verbs. */
+#include <errno.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -30,6 +31,20 @@ static void usage(FILE *f)
           f);
 }
 
+/* The verb's exit code, or 2 when what it printed did not all reach standard output (a full
+ * disk behind a redirection, /dev/full): said once here for every verb. A verb that failed
+ * keeps its own code. */
+static int stdout_checked(const char *verb, int rc)
+{
+    errno = 0;
+    int e = fflush(stdout) != 0 ? errno : 0;
+    if (!e && !ferror(stdout)) return rc;
+    /* a write that failed earlier left no reason behind */
+    fprintf(stderr, "droptest %s: standard output: write failed: %s\n", verb,
+            e ? strerror(e) : "part of what was printed was lost");
+    return rc == EXIT_OK ? EXIT_BAD_INPUT : rc;
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -43,7 +58,7 @@ int main(int argc, char **argv)
                 if (strcmp(v->name, argv[2]) == 0) {
                     char help[] = "--help";
                     char *args[] = {argv[2], help, NULL};
-                    return v->run(2, args);
+                    return stdout_checked(v->name, v->run(2, args));
                 }
             }
         }
@@ -55,7 +70,8 @@ int main(int argc, char **argv)
         return EXIT_OK;
     }
     for (const struct verb *v = verbs; v->name; v++)
-        if (strcmp(v->name, argv[1]) == 0) return v->run(argc - 1, argv + 1);
+        if (strcmp(v->name, argv[1]) == 0)
+            return stdout_checked(v->name, v->run(argc - 1, argv + 1));
     fprintf(stderr, "droptest: unknown verb '%s'\n", argv[1]);
     usage(stderr);
     return EXIT_BAD_INPUT;

@@ -53,6 +53,14 @@ expect store-2 0 'stored as run 2' -- "$bin" simulate --gear "$gear" --sink 6 --
 expect store-failed 1 'no contact' -- "$bin" simulate --gear "$gear" --height 5 --duration 0.2 --db "$db"
 expect sql-table 0 '^run_id +source +status' -- "$bin" sql --db "$db" "SELECT run_id, source, status FROM run_overview ORDER BY run_id"
 expect sql-failed-kept 0 '^3 +failed +no contact within the duration of 0.2 s' -- "$bin" sql --db "$db" "SELECT run_id, status, message FROM run WHERE status = 'failed'"
+# what a verb prints is checked to have reached standard output, for every verb
+i=0
+for v in "sql sql --db '$db' 'SELECT * FROM run'" "sql sql --json --db '$db' 'SELECT * FROM run'" \
+         "sql sql --db '$db' 'SELECT 1'" "simulate simulate --gear '$gear' --sink 5" \
+         "simulate simulate --json --gear '$gear' --sink 5" "sql help sql"; do
+  i=$((i + 1))
+  expect "stdout-full-$i" 2 "^droptest ${v%% *}: standard output: write failed: " -- bash -c "'$bin' ${v#* } >/dev/full"
+done
 expect sql-csv 0 '^run_id,sink_speed$' -- "$bin" sql --db "$db" --csv "SELECT run_id, sink_speed FROM run_overview"
 expect sql-json 0 '"sink_speed":[[:space:]]+6' -- "$bin" sql --db "$db" --json "SELECT run_id, sink_speed FROM run_overview"
 expect sql-syntax 2 "c.db: SQL error: near \"SELEC\": syntax error" -- "$bin" sql --db "$db" "SELEC 1"
