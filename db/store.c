@@ -10,6 +10,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "outfile.h"
+
 /* The migrations, embedded from db/migrations/ by cmake/embed.cmake; index i brings a file
  * from user_version i to i + 1. */
 extern const char store_migration_001_initial[], store_migration_002_views[],
@@ -204,6 +206,7 @@ struct store {
     int busy_ms;
     char denied[160]; /* what the query authorizer last refused, for store_query_prepare */
     char path[1024];
+    int guarded; /* its files are recorded as outputs may not replace them */
 };
 
 const char *store_migration_sql(int version)
@@ -500,6 +503,26 @@ static int connect(struct store *s, const char *path, enum store_mode mode, int 
     return 0;
 }
 
+/* The store's file and the files SQLite keeps beside it, recorded as outputs may not replace
+ * them (on), or forgotten (off). */
+static void protect(const char *path, int on)
+{
+    static const char *const side[][2] = {
+        {"", "the results store"},
+        {"-wal", "the results store's write-ahead log"},
+        {"-shm", "the results store's shared-memory index"},
+        {"-journal", "the results store's journal"},
+    };
+    for (size_t i = 0; i < sizeof side / sizeof side[0]; i++) {
+        char name[1100];
+        snprintf(name, sizeof name, "%s%s", path, side[i][0]);
+        if (on)
+            outfile_protect(name, side[i][1]);
+        else
+            outfile_forget(name);
+    }
+}
+
 int store_open(struct store **out, const char *path, enum store_mode mode, int busy_ms, char *err,
                size_t errlen)
 {
@@ -511,6 +534,12 @@ int store_open(struct store **out, const char *path, enum store_mode mode, int b
     }
     snprintf(s->path, sizeof s->path, "%s", path);
     s->busy_ms = busy_ms;
+    /* a FIFO or a device would make SQLite wait for ever or read garbage */
+    struct stat st;
+    if (stat(path, &st) == 0 && !S_ISREG(st.st_mode)) {
+        snprintf(err, errlen, "%s: not a regular file: a results store is a SQLite file", path);
+        goto fail;
+    }
     long long version;
     if (connect(s, path, mode, 0, err, errlen)) goto fail;
     if (check_file(s, &version, err, errlen)) {
@@ -522,7 +551,6 @@ int store_open(struct store **out, const char *path, enum store_mode mode, int b
             (code != SQLITE_READONLY_DIRECTORY && (code & 0xff) != SQLITE_CANTOPEN))
             goto fail;
         char wal[1100];
-        struct stat st;
         snprintf(wal, sizeof wal, "%s-wal", path);
         if (stat(wal, &st) == 0 && st.st_size > 0) {
             snprintf(err, errlen,
@@ -564,6 +592,8 @@ int store_open(struct store **out, const char *path, enum store_mode mode, int b
             goto fail;
         }
     }
+    protect(s->path, 1);
+    s->guarded = 1;
     *out = s;
     return 0;
 fail:
@@ -574,6 +604,7 @@ fail:
 void store_close(struct store *s)
 {
     if (!s) return;
+    if (s->guarded) protect(s->path, 0);
     for (int i = 0; i < S_COUNT; i++)
         sqlite3_finalize(s->st[i]);
     sqlite3_close(s->db);

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "fields.h"
+#include "outfile.h"
 #include "sandbox.h"
 
 static int read_air(struct fields *rd, int idx, struct strut *s)
@@ -198,5 +199,6 @@ static int from_table(lua_State *L, int idx, const char *source, void *out, char
 int gearfile_load(const char *path, struct gear *g, char *err, size_t errlen)
 {
     memset(g, 0, sizeof *g);
+    outfile_protect(path, "the gear file"); /* no output of this run replaces it */
     return fields_load(path, from_table, g, err, errlen);
 }

@@ -259,6 +259,7 @@ int lbench_open(lua_State *L, const struct lbench_spec *s, char *err, size_t err
     int rc = strcmp(s->driver, "sim") == 0
                  ? bench_sim_new(&s->gear->g, &s->rig->r, &s->sim, s->name, &d, &self, err, errlen)
                  : bench_replay_new(s->file, &d, &self, err, errlen);
+    if (!rc && strcmp(s->driver, "sim") != 0) outfile_protect(s->file, "the bench record");
     if (rc || bench_open(&ud->b, d, self, s->timeout, host_of(L)->interrupted)) {
         if (!rc) snprintf(err, errlen, "out of memory for the bench");
         lua_pop(L, 1);

@@ -16,6 +16,7 @@
 #include "rigfile.h"
 #include "lbench.h"
 #include "host.h"
+#include "outfile.h"
 #include "sandbox.h"
 #include "store.h"
 
@@ -178,6 +179,7 @@ static int l_load_rig(lua_State *L)
     char path[2048], err[2048];
     resolve(L, luaL_checkstring(L, 1), path, sizeof path);
     if (sandbox_dofile(L, path, err, sizeof err)) return raise_message(L, err);
+    outfile_protect(path, "the rig file");
     push_rig(L, -1, path);
     return 1;
 }
@@ -263,6 +265,7 @@ static int l_load_gear(lua_State *L)
     char path[2048], err[2048];
     resolve(L, luaL_checkstring(L, 1), path, sizeof path);
     if (sandbox_dofile(L, path, err, sizeof err)) return raise_message(L, err);
+    outfile_protect(path, "the gear file");
     push_gear(L, -1, path);
     return 1;
 }
@@ -681,6 +684,7 @@ static int l_read_file(lua_State *L)
         snprintf(msg, sizeof msg, "%s: cannot open: %s", path, strerror(errno));
         return raise_message(L, msg);
     }
+    outfile_protect(path, "a data file");
     luaL_Buffer b;
     luaL_buffinit(L, &b);
     char chunk[4096];

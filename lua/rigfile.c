@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "fields.h"
+#include "outfile.h"
 
 static int read_actuator(struct fields *rd, int idx, struct rig_actuator *a)
 {
@@ -157,5 +158,6 @@ static int from_table(lua_State *L, int idx, const char *source, void *out, char
 int rigfile_load(const char *path, struct rig *r, char *err, size_t errlen)
 {
     memset(r, 0, sizeof *r);
+    outfile_protect(path, "the rig file"); /* no output of this run replaces it */
     return fields_load(path, from_table, r, err, errlen);
 }

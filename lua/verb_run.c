@@ -11,6 +11,7 @@
 
 #include "campaign.h"
 #include "ldroptest.h"
+#include "outfile.h"
 #include "sandbox.h"
 #include "store.h"
 #include "pool.h"
@@ -231,6 +232,7 @@ static int run_campaign(int argc, char **argv, char **param_text)
     const char *script_path = argv[optind];
     char err[4096];
     char *script = read_text(script_path, err, sizeof err);
+    outfile_protect(script_path, "the campaign script"); /* no report of it replaces it */
     if (!script) {
         fprintf(stderr, "droptest run: %s\n", err);
         return EXIT_BAD_INPUT;

@@ -52,6 +52,21 @@ rm "$tmp/h.csv.tmp"
 ln -s "$tmp/victim" "$tmp/link.csv"
 expect out-link 2 "--csv $tmp/link.csv: cannot write: it is a symbolic link" -- sim --csv "$tmp/link.csv"
 expect out-link-victim 0 '^precious$' -- cat "$tmp/victim"
+# a link the system owns (/dev/stdout, /proc/self/fd/1) is followed and written in place; one
+# planted in a folder under /dev that anyone may write (/dev/shm) is not
+expect dev-stdout 0 '^time \[s\],' -- bash -c "'$bin' simulate --gear '$gear' --sink 5 --duration 0.1 --rate 500 --csv /dev/stdout | sed -n '/^time/p'"
+expect proc-fd 0 '^time \[s\],' -- bash -c "'$bin' simulate --gear '$gear' --sink 5 --duration 0.1 --rate 500 --csv /proc/self/fd/1 | sed -n '/^time/p'"
+expect dev-stdout-file 0 '^1 52 1$' -- bash -c "'$bin' simulate --gear '$gear' --sink 5 --duration 0.1 --rate 500 --csv /dev/stdout >'$tmp/both.txt' && echo \$(grep -c 'sink speed 5.000' '$tmp/both.txt') \$(grep -c '^[0-9t]' '$tmp/both.txt') \$(grep -c 'steps' '$tmp/both.txt')"
+if [ -d /dev/shm ] && [ -k /dev/shm ] && ln -s "$tmp/victim" /dev/shm/droptest-test-$$.csv 2>/dev/null; then
+  expect shm-link 2 'it is a symbolic link' -- sim --csv /dev/shm/droptest-test-$$.csv
+  rm -f /dev/shm/droptest-test-$$.csv
+  expect shm-link-victim 0 '^precious$' -- cat "$tmp/victim"
+fi
+# a name as long as the folder takes: the temporary's is cut short to fit
+long=$(printf 'a%.0s' $(seq 248)).csv
+expect long-name 0 'time limit|settled' -- sim --csv "$tmp/$long"
+expect long-name-written 0 '^time \[s\],' -- head -1 "$tmp/$long"
+rm -f "$tmp/$long"
 # a new file has the mode the umask gives (mkstemp's own is 0600); a replaced one keeps its own
 expect new-mode 0 '^640$' -- bash -c "umask 027; '$bin' simulate --gear '$gear' --sink 5 --duration 0.1 --csv '$tmp/m.csv' >/dev/null && stat -c %a '$tmp/m.csv'"
 chmod 604 "$tmp/m.csv"
@@ -79,6 +94,44 @@ else
   echo "note: mount not permitted here; the full disk is checked on /dev/full only"
 fi
 expect stdout-full 2 'stdout: write failed: No space left on device' -- bash -c "'$bin' report --db '$tmp/r.db' >/dev/full"
+expect report-stdout 0 '^### Campaign simulate' -- bash -c "'$bin' report --db '$tmp/r.db' --out /dev/stdout | head -1"
+# a store that is not a regular file is refused before SQLite opens it (a FIFO hung for ever)
+mkfifo "$tmp/fifo.db"
+expect fifo-store 2 'fifo.db: not a regular file: a results store is a SQLite file' -- timeout 20 "$bin" sql --db "$tmp/fifo.db" "SELECT 1"
+rm "$tmp/fifo.db"
+
+# the files a run reads or keeps are never outputs: the store (by any name, a hard link, its
+# -wal not made yet), the gear file, a campaign's script and store, a replayed record
+mkdir "$tmp/keep"
+cp "$tmp/r.db" "$tmp/keep/o.db"
+cp "$gear" "$tmp/keep/g.lua"
+keep() { (cd "$tmp/keep" && "$bin" "$@"); }
+store_ok() { "$bin" sql --db "$1" "SELECT count(*) > 0 FROM run"; }
+expect keep-report 2 '--out o.db: is the results store this run reads; droptest will not write over it' -- keep report --db o.db --out o.db
+expect keep-report-store 0 '^1$' -- store_ok "$tmp/keep/o.db"
+ln "$tmp/keep/o.db" "$tmp/keep/hard.md"
+expect keep-hard-link 2 '--out hard.md: is the results store this run reads' -- keep report --db o.db --out hard.md
+expect keep-csv 2 '--csv ./o.db: is the results store this run reads' -- keep simulate --gear g.lua --sink 5 --duration 0.1 --db o.db --csv ./o.db
+expect keep-wal 2 '--csv o.db-wal: is the results store.s write-ahead log this run reads' -- keep simulate --gear g.lua --sink 5 --duration 0.1 --db o.db --csv o.db-wal
+expect keep-store 0 '^1$' -- store_ok "$tmp/keep/o.db"
+cp "$tmp/keep/o.db" "$tmp/keep/p.svg"
+expect keep-plot 2 'p.svg: is the results store this run reads' -- keep plot --db p.svg --kind load-stroke --out p.svg
+expect keep-plot-store 0 '^1$' -- store_ok "$tmp/keep/p.svg"
+expect keep-gear 2 '--csv g.lua: is the gear file this run reads' -- keep simulate --gear g.lua --sink 5 --duration 0.1 --csv g.lua
+expect keep-gear-kept 0 'maximum shock-absorber stroke' -- keep simulate --gear g.lua --sink 5 --duration 0.1
+cat >"$tmp/keep/c.lua" <<'EOF'
+local dt = require "droptest"
+local gear = dt.gear "g.lua"
+dt.runs { gear = gear, conditions = { dt.condition { sink_speed = 5 } }, models = { "theoretical" } }
+dt.report { format = "md", out = dt.param("out", "droptest.db") }
+EOF
+expect keep-campaign-store 2 'droptest.db: is the results store this run reads' -- keep run c.lua
+expect keep-campaign-store-kept 0 '^1$' -- store_ok "$tmp/keep/droptest.db"
+expect keep-campaign-wal 2 'droptest.db-wal: is the results store.s write-ahead log' -- keep run c.lua --param out=droptest.db-wal
+expect keep-campaign-script 2 'c.lua: is the campaign script this run reads' -- keep run c.lua --param out=c.lua
+expect keep-campaign-gear 2 'g.lua: is the gear file this run reads' -- keep run c.lua --param out=g.lua
+expect keep-campaign-kept 0 '^local dt = require' -- head -1 "$tmp/keep/c.lua"
+expect keep-no-temporaries 0 '^none$' -- leftovers "$tmp/keep"
 
 # text from scripts in reports: a campaign named \input{/etc/passwd}, a gear named
 # =HYPERLINK("x"), labels with ^ ~ | and a leading =

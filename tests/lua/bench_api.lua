@@ -82,6 +82,9 @@ do
   local back <close> = assert(r:capture { drop_mass = 1, sink_speed = 5, lift_ratio = 1 })
   local mb = assert(back:metrics())
   for k, v in pairs(m) do assert(mb[k] == v, k) end
+  -- the record a replay reads is never written over
+  local okw, ew = back:write(out .. "/api_drop.csv")
+  assert(okw == nil and ew:match("api_drop.csv: is the bench record this run reads"), ew)
   ok, msg = r:release()
   assert(ok == nil and msg:match("not raised"), msg)
 end
