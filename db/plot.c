@@ -1,8 +1,10 @@
 #include "plot.h"
 
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <plplot.h>
 #include <stdio.h>
@@ -636,9 +638,39 @@ static int gather(struct store *s, const struct plot_request *rq, struct figure 
     return 0;
 }
 
+/* Whether the file ends as a whole figure of the device's format: PNG its IEND chunk last,
+ * SVG "</svg>" and then only white space, PDF "%%EOF" near the end. cairo does not tell PLplot
+ * of a failed write (a full disk), so a cut file shows only here. */
+static int figure_whole(int fd, off_t size, const char *device)
+{
+    unsigned char tail[1024];
+    size_t n = size < (off_t)sizeof tail ? (size_t)size : sizeof tail;
+    if (pread(fd, tail, n, size - (off_t)n) != (ssize_t)n) return 0;
+    if (strcmp(device, "pngcairo") == 0) {
+        static const unsigned char iend[12] = {0,   0,   0,    0,    'I',  'E',
+                                               'N', 'D', 0xae, 0x42, 0x60, 0x82};
+        return n >= sizeof iend && memcmp(tail + n - sizeof iend, iend, sizeof iend) == 0;
+    }
+    if (strcmp(device, "svgcairo") == 0) {
+        while (n > 0 && strchr(" \t\r\n", tail[n - 1]) && tail[n - 1])
+            n--;
+        return n >= 6 && memcmp(tail + n - 6, "</svg>", 6) == 0;
+    }
+    for (size_t i = 0; i + 5 <= n; i++) /* pdfcairo */
+        if (memcmp(tail + i, "%%EOF", 5) == 0) return 1;
+    return 0;
+}
+
+/* Whether the file system fd is on has no room left. */
+static int disk_full(int fd)
+{
+    struct statvfs v;
+    return fstatvfs(fd, &v) == 0 && (v.f_bavail == 0 || v.f_bfree == 0);
+}
+
 /* Draws into the file called name, which PLplot opens by name itself; fd is that file, made
  * and held open here (so that a name PLplot could not open, which it would answer by exiting,
- * never reaches it), to check what was written. */
+ * never reaches it), to check what was written: the same file, and a whole figure. */
 static int render(struct store *s, const struct plot_request *rq, const char *device,
                   const char *name, int fd, const char *shown, char *err, size_t errlen)
 {
@@ -652,15 +684,28 @@ static int render(struct store *s, const struct plot_request *rq, const char *de
     figure_free(&f);
     struct stat a, b;
     if (fstat(fd, &a) != 0 || !S_ISREG(a.st_mode)) return 0; /* a device or a FIFO */
-    if (lstat(name, &b) != 0 || a.st_dev != b.st_dev || a.st_ino != b.st_ino) {
+    /* read back by name (fd may be open for writing only), and only the file written */
+    int rd = open(name, O_RDONLY | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+    if (rd < 0 || fstat(rd, &b) != 0 || a.st_dev != b.st_dev || a.st_ino != b.st_ino) {
+        if (rd >= 0) close(rd);
         snprintf(err, errlen, "%s: the file being written was replaced", shown);
         return -1;
     }
-    if (a.st_size <= 0) {
+    rc = 0;
+    if (b.st_size <= 0 && disk_full(rd)) {
+        snprintf(err, errlen, "%s: write failed: no space left on the device", shown);
+        rc = -1;
+    } else if (b.st_size <= 0) {
         snprintf(err, errlen, "%s: the %s driver wrote nothing", shown, device);
-        return -1;
+        rc = -1;
+    } else if (!figure_whole(rd, b.st_size, device)) {
+        snprintf(err, errlen,
+                 "%s: write failed: the figure is incomplete (no space left on the device?)",
+                 shown);
+        rc = -1;
     }
-    return 0;
+    close(rd);
+    return rc;
 }
 
 int plot_write(struct store *s, const struct plot_request *rq, const char *path, char *err,
@@ -692,7 +737,9 @@ int plot_svg(struct store *s, const struct plot_request *rq, char **svg, size_t 
     }
     *svg = NULL;
     *len = 0;
-    int rc = render(s, rq, "svgcairo", path, fd, "the report's figure", err, errlen);
+    char shown[1100];
+    snprintf(shown, sizeof shown, "%s (a figure of the report, drawn there)", path);
+    int rc = render(s, rq, "svgcairo", path, fd, shown, err, errlen);
     /* read back through the file made here, not by name */
     struct stat st;
     if (rc == 0 && (fstat(fd, &st) != 0 || lseek(fd, 0, SEEK_SET) != 0)) {

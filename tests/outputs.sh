@@ -86,8 +86,19 @@ if mount -t tmpfs -o size=64k tmpfs "$tmp/small" 2>/dev/null; then
   expect full-report 2 "$mnt/r.html: write failed: No space left on device" -- "$bin" report --db "$tmp/r.db" --format html --out "$mnt/r.html"
   expect full-report-kept 0 '^earlier report$' -- cat "$mnt/r.html"
   expect full-report-nothing-left 0 '^none$' -- leftovers "$mnt"
-  expect full-plot 2 "$mnt/p.svg: (write failed|the svgcairo driver wrote nothing)" -- "$bin" plot --db "$tmp/r.db" --kind load-stroke --out "$mnt/p.svg"
+  expect full-plot 2 "$mnt/p.svg: write failed: no space left on the device" -- "$bin" plot --db "$tmp/r.db" --kind load-stroke --out "$mnt/p.svg"
   expect full-plot-nothing-left 0 '^none$' -- leftovers "$mnt"
+  # room for part of a figure: cairo's failed writes are not told to PLplot, so the file is
+  # checked for its format's end (PNG 37 KB, SVG 116 KB here, in 24 KB)
+  rm "$mnt/fill"
+  head -c 40000 /dev/zero >"$mnt/fill"
+  for e in png svg; do
+    expect cut-plot-$e 2 "$mnt/p.$e: write failed: the figure is incomplete \(no space left on the device\?\)" -- "$bin" plot --db "$tmp/r.db" --kind load-stroke --out "$mnt/p.$e"
+    expect cut-plot-$e-nothing-left 0 '^none$' -- leftovers "$mnt"
+  done
+  expect cut-figure 2 "$mnt/droptest-plot-.*: write failed: the figure is incomplete" -- env TMPDIR="$mnt" "$bin" report --db "$tmp/r.db" --format html --out "$tmp/cut.html"
+  expect cut-figure-no-report 0 '^none$' -- bash -c "ls '$tmp/cut.html' 2>/dev/null || echo none"
+  expect cut-figure-nothing-left 0 '^none$' -- leftovers "$mnt"
   umount "$mnt"
   mnt=
 else
