@@ -324,12 +324,27 @@ static int sandbox_pcall_fn(lua_State *L)
     return status == LUA_OK ? lua_gettop(L) : 2;
 }
 
+/* xpcall's message handler around the script's (its upvalue): a limit error goes on as it
+ * is, without the script's handler. Lua raises a limit inside the count hook, where it runs
+ * no hook, and calls the handler there: a handler that looped would be stopped by nothing. */
+static int xpcall_handler(lua_State *L)
+{
+    struct budget *b = budget_of(L);
+    if (b->first[0] || b->interrupted) return 1;
+    lua_pushvalue(L, lua_upvalueindex(1));
+    lua_insert(L, 1);
+    lua_call(L, lua_gettop(L) - 1, 1);
+    return 1;
+}
+
 static int sandbox_xpcall_fn(lua_State *L)
 {
     int n = lua_gettop(L);
     luaL_checktype(L, 2, LUA_TFUNCTION);
     lua_pushvalue(L, 1); /* the function, above the handler */
-    lua_copy(L, 2, 1);   /* the handler first */
+    lua_pushvalue(L, 2);
+    lua_pushcclosure(L, xpcall_handler, 1);
+    lua_replace(L, 1); /* the handler first */
     lua_replace(L, 2);
     int status = lua_pcall(L, n - 2, LUA_MULTRET, 1);
     pass_memory_error(L, status);

@@ -106,6 +106,10 @@ sleep 3
 expect watchdog-alien-alarm 0 '^running$' -- bash -c "kill -0 $alrm 2>/dev/null && echo running"
 kill -INT "$alrm"
 wait "$alrm"
+# a message handler that loops on a limit error is not run (Lua would run it hookless)
+expect xpcall-loop 2 'xpcall_loop.lua:4: instruction limit of 1000000 exceeded' -- timeout -k 5 30 "$bin" run "$lua/xpcall_loop.lua" --db "$tmp/wd.db" --max-instructions 1e6 --max-seconds 20
+# a bench spec's table given a metatable after the test was declared: the plan's copy is read
+expect bench-spec-index 0 'drop tests: 1 passed, 0 failed' -- timeout -k 5 60 "$bin" run "$lua/bench_spec_index.lua" --db "$tmp/bsi.db" --max-seconds 3
 # a gear file that raises a table: the message begins with the file's name, as every other
 printf 'error {}\n' >"$tmp/error_table.lua"
 expect gear-error-table 2 "^droptest simulate: $tmp/error_table.lua: \\(error object is a table value\\)" -- "$bin" simulate --gear "$tmp/error_table.lua" --sink 3

@@ -780,8 +780,9 @@ function M.drop_test(t)
   local tests = {}
   for _, c in ipairs(conditions) do
     check_condition(c, "droptest.drop_test")
-    local spec = {}
-    for k, v in pairs(t.bench) do spec[k] = v end
+    -- copied whole now, in the script's call: the host reads it when the test runs, and a
+    -- table of the script's (limits, faults) must not run its metamethods then, unbounded
+    local spec = deep_copy(t.bench)
     if spec.driver == "sim" then
       spec.gear = spec.gear or t.gear
       spec.attitude = spec.attitude or c.attitude
