@@ -123,6 +123,7 @@ static double objective_of(const struct calibrate_problem *pb, const double *com
 }
 
 struct search {
+    int stop_reason; /* what the stop callback returned, 0 while it has not */
     const struct calibrate_problem *pb;
     struct gear work; /* the jobs' own gear and rig (a worker's copies in a worker) */
     struct rig rig;
@@ -206,7 +207,8 @@ static double nlopt_objective(unsigned n, const double *x, double *grad, void *d
     if (!isfinite(f)) f = PENALTY;
     s->evaluations++;
     if (pb->on_evaluation) pb->on_evaluation(pb->user, s->evaluations, f, s->p);
-    if (pb->stop && pb->stop(pb->stop_user)) nlopt_force_stop(s->opt); /* Ctrl-C: the last */
+    if (pb->stop && (s->stop_reason = pb->stop(pb->stop_user)) != 0)
+        nlopt_force_stop(s->opt); /* Ctrl-C or the time limit: the last */
     return f;
 }
 
@@ -434,7 +436,8 @@ int calibrate_run(const struct calibrate_problem *pb, struct calibrate_result *r
     if (res == NLOPT_FORCED_STOP) {
         r->status = CALIBRATE_STOPPED;
         snprintf(r->message, sizeof r->message,
-                 "interrupted after %d evaluations, objective %.4g (from %.4g), not converged",
+                 "%s after %d evaluations, objective %.4g (from %.4g), not converged",
+                 s.stop_reason == CALIBRATE_STOP_TIME ? "stopped at the time limit" : "interrupted",
                  s.evaluations, r->final_objective, r->start_objective);
     } else if (res == NLOPT_MAXEVAL_REACHED) {
         r->status = CALIBRATE_BUDGET;

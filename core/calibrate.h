@@ -7,6 +7,10 @@
 #ifndef DROPTEST_CALIBRATE_H
 #define DROPTEST_CALIBRATE_H
 
+/* What a search's stop callback returns for the time limit (any other non-zero: an
+ * interrupt); orifice designs use it too. */
+#define CALIBRATE_STOP_TIME 2
+
 #include <stddef.h>
 
 #include "batch.h"
@@ -54,8 +58,9 @@ struct calibrate_problem {
     double xtol;                 /* relative change of the parameters that ends the search */
     struct drop_options options;
     const struct batch_runner *runner; /* where the independent runs go; NULL: in turn */
-    /* May be NULL; when it returns non-zero (an interrupt) the search stops after the
-     * evaluation under way: status CALIBRATE_STOPPED, its best point kept. */
+    /* May be NULL; when it returns non-zero the search stops after the evaluation under way:
+     * status CALIBRATE_STOPPED, its best point kept; CALIBRATE_STOP_TIME (the time limit)
+     * says so in the message, any other value is an interrupt. */
     int (*stop)(void *stop_user);
     void *stop_user;
     /* Called after each evaluation (may be NULL): its number from 1, the objective, the

@@ -1,5 +1,7 @@
 #include "orifice.h"
 
+#include "calibrate.h"
+
 #include <math.h>
 #include <nlopt.h>
 #include <stdio.h>
@@ -7,6 +9,7 @@
 #include <string.h>
 
 struct design {
+    int stop_reason; /* what the stop callback returned, 0 while it has not */
     const struct orifice_problem *pb;
     struct gear work;
     int n; /* variables */
@@ -134,7 +137,8 @@ static double objective(unsigned n, const double *x, double *grad, void *data)
     (void)grad; /* COBYLA: derivative-free */
     struct design *d = data;
     evaluate(d, x);
-    if (d->pb->stop && d->pb->stop(d->pb->stop_user)) nlopt_force_stop(d->opt); /* Ctrl-C */
+    if (d->pb->stop && (d->stop_reason = d->pb->stop(d->pb->stop_user)) != 0)
+        nlopt_force_stop(d->opt); /* Ctrl-C or the time limit */
     return d->objective;
 }
 
@@ -312,7 +316,8 @@ int orifice_run(const struct orifice_problem *p, struct orifice_result *r)
     margins(&d, r->final_margin);
     snprintf(r->message, sizeof r->message, "%s in %d evaluations: %s %.4g (from %.4g)",
              r->converged ? "converged"
-             : r->stopped ? "interrupted"
+             : r->stopped ? (d.stop_reason == CALIBRATE_STOP_TIME ? "stopped at the time limit"
+                                                                  : "interrupted")
                           : "stopped at its budget",
              d.evaluations,
              p->goal == ORIFICE_EFFICIENCY ? "mean strut efficiency" : "largest load factor",

@@ -40,7 +40,8 @@ struct orifice_problem {
     double xtol;
     struct drop_options options;
     const struct batch_runner *runner; /* where the conditions' runs go; NULL: in turn */
-    int (*stop)(void *stop_user);      /* as calibrate_problem's: non-zero stops the search */
+    int (*stop)(void *stop_user);      /* as calibrate_problem's: non-zero stops the search,
+                                          CALIBRATE_STOP_TIME at the time limit */
     void *stop_user;
 };
 

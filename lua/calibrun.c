@@ -31,7 +31,8 @@ static double deadline;
 static int interrupted(void *user)
 {
     const struct campaign *c = user;
-    return *c->interrupted != 0 || (deadline > 0 && now() > deadline);
+    if (*c->interrupted) return 1;
+    return deadline > 0 && now() > deadline ? CALIBRATE_STOP_TIME : 0;
 }
 
 /* The label a model's runs have in the reports (db/migrations/001_initial.sql). */

@@ -139,6 +139,9 @@ expect sigterm-grace 143 "interrupted, and a script call did not stop within 2 s
 expect sigterm-twice 143 "interrupted again: ending now" -- term_run twice
 # --max-seconds bounds a calibration: its search stops, stored as stopped
 expect calibrate-time 0 "calibration slow: stopped at the time limit of 0.3 s" -- "$bin" run "$lua/calibrate_slow.lua" --db "$tmp/cals.db" --max-seconds 0.3 --jobs 1
+# its stored message says the time limit, not an interrupt
+expect calibrate-time-stored 0 '^stopped\|stopped at the time limit after [0-9]+ evaluations' -- q "$tmp/cals.db" "SELECT status, message FROM calibration"
+
 expect calibrate-time-stored 0 "^stopped$" -- q "$tmp/cals.db" "SELECT status FROM calibration"
 
 # time histories are C memory, counted against --max-memory: refused before the run when they
