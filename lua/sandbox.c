@@ -118,7 +118,8 @@ static int watch_depth;                    /* nested arms: only the outermost co
 static volatile sig_atomic_t watch_stage;  /* 0 idle, 1 before the limit, 2 in the grace */
 static lua_State *volatile watch_L;        /* whose hook to ask, or NULL */
 static volatile sig_atomic_t watch_signal; /* hurried by this signal, or 0 */
-static char watch_msg[512], watch_sigmsg[256];
+static char watch_msg[1024], watch_sigmsg[768];
+static char watch_note[512]; /* what the user may do next (sandbox_watchdog_note), or "" */
 static size_t watch_len, watch_siglen;
 static double watch_grace_s; /* the grace of the work watched */
 
@@ -180,17 +181,24 @@ static int watch_install(void)
     return 0;
 }
 
+void sandbox_watchdog_note(const char *note)
+{
+    snprintf(watch_note, sizeof watch_note, "%s", note ? note : "");
+}
+
 void sandbox_watchdog_arm(lua_State *L, double seconds, double grace, const char *what)
 {
     if (watch_depth++ > 0 || !(seconds > 0) || watch_install()) return;
     int n = snprintf(watch_msg, sizeof watch_msg,
                      "droptest: %s went on %g s past its time limit of %g s, in work that "
-                     "cannot be stopped there; the watchdog ends droptest (exit %d)\n",
-                     what, grace, seconds, SANDBOX_EXIT_WATCHDOG);
+                     "cannot be stopped there; the watchdog ends droptest (exit %d)%s%s\n",
+                     what, grace, seconds, SANDBOX_EXIT_WATCHDOG, *watch_note ? "; " : "",
+                     watch_note);
     watch_len = n < 0 ? 0 : (size_t)n >= sizeof watch_msg ? sizeof watch_msg - 1 : (size_t)n;
     n = snprintf(watch_sigmsg, sizeof watch_sigmsg,
-                 "droptest: interrupted, and %s did not stop within %g s; ending droptest now\n",
-                 what, grace);
+                 "droptest: interrupted, and %s did not stop within %g s; ending droptest "
+                 "now%s%s\n",
+                 what, grace, *watch_note ? "; " : "", watch_note);
     watch_siglen = n < 0                              ? 0
                    : (size_t)n >= sizeof watch_sigmsg ? sizeof watch_sigmsg - 1
                                                       : (size_t)n;

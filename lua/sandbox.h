@@ -54,6 +54,10 @@ void sandbox_interrupt(lua_State *L);
 #define SANDBOX_GRACE         2.0
 #define SANDBOX_EXIT_WATCHDOG 124
 
+/* What the watchdog's message adds when it ends the process: what the user may do next
+ * ("droptest run FILE --resume continues the campaign"); NULL or "" for nothing. */
+void sandbox_watchdog_note(const char *note);
+
 /* Arms the process's watchdog for `seconds` of bounded work (what: "a script call", "a
  * calibration"), unless an outer arm already watches: past the limit it asks L's hook to stop
  * (L may be NULL: work that stops at checks of its own), `grace` s later it ends the process
