@@ -65,9 +65,12 @@ static void cell(const struct row *r, int c, char *out, size_t n)
  * newline ends a Markdown row, a blank line a TeX cell) print as spaces, but in CSV, whose
  * quoted cells hold them. */
 
-/* TeX: the ten specials as text, so that a name never becomes a command. */
+/* TeX: the ten specials as text, so that a name never becomes a command. A text that begins
+ * with [ or * gets {} before it: after a row's \\ they would be its optional arguments
+ * (\\[2pt] a vertical skip, \\* no page break), and the text would vanish or break the build. */
 static void put_tex(FILE *f, const char *s)
 {
+    if (*s == '[' || *s == '*') fputs("{}", f);
     for (; *s; s++) {
         unsigned char c = (unsigned char)*s;
         if (strchr("&%$#_{}", c))

@@ -94,6 +94,10 @@ dt.measured { gear = gear, condition = c, source = "m1", kind = "measured",
               label = "a^b~c|d \\ 50% #1 $x$ {y} _z & <w>", figures = { max_stroke = "420 mm" } }
 dt.measured { gear = gear, condition = c, source = "m2", kind = "reference",
               label = '=HYPERLINK("x")', figures = { max_stroke = "430 mm" } }
+dt.measured { gear = gear, condition = c, source = "m3", kind = "reference",
+              label = "[2pt] bracket", figures = { max_stroke = "431 mm" } }
+dt.measured { gear = gear, condition = c, source = "m4", kind = "reference",
+              label = "*star", figures = { max_stroke = "432 mm" } }
 for _, f in ipairs { "tex", "csv", "md", "html" } do dt.report { format = f, out = "r." .. f } end
 EOF
 expect esc-run 0 'report written to' -- "$bin" run "$tmp/esc/esc.lua" --db "$tmp/esc.db"
@@ -101,6 +105,10 @@ tex=$tmp/esc/r.tex
 expect tex-campaign 0 'Campaign \\textbackslash\{\}input\\\{/etc/passwd\\\}' -- cat "$tex"
 expect tex-label 0 'a\\textasciicircum\{\}b\\textasciitilde\{\}c\$\|\$d \\textbackslash\{\} 50\\% \\#1 \\\$x\\\$ \\\{y\\\} \\_z \\& \\textless\{\}w\\textgreater\{\}' -- cat "$tex"
 expect tex-no-command 0 '^none$' -- bash -c "grep -E '\\\\input|[^\\\\]\\^|[^{]~' '$tex' || echo none"
+# a row after \\ that begins with [ or * would be the \\'s optional argument: {} comes first
+expect tex-bracket 0 '^\{\}\[2pt\] bracket & ' -- cat "$tex"
+expect tex-star 0 '^\{\}\*star & ' -- cat "$tex"
+expect tex-no-row-argument 0 '^none$' -- bash -c "grep -E '^[[*]' '$tex' || echo none"
 expect csv-formula 0 "^\"\\\\input\{/etc/passwd\}\",5,1,\"'=HYPERLINK\(\"\"x\"\"\)\"," -- cat "$tmp/esc/r.csv"
 expect csv-no-formula-cell 0 '^none$' -- bash -c "grep -E '(^|,)\"[=+@-]' '$tmp/esc/r.csv' || echo none"
 expect csv-number 0 '^"\\input\{/etc/passwd\}",5,1,"\|Theoretical simulation - ' -- cat "$tmp/esc/r.csv"
