@@ -36,8 +36,14 @@ struct host *host_of(lua_State *L);
 
 /* Resolves a path a script gave: relative to the campaign's folder. An absolute path or one
  * with a '..' component is refused unless the command line gave it as a --param value, or it
- * lies (without '..') under a folder the command line gave so.
+ * lies (without '..') under a folder the command line gave so; and so is one whose real path
+ * (symbolic links followed, of its deepest existing folder for a file to be made) lies
+ * outside the campaign's folder and outside whatever the command line gave.
  * Returns 0 with the path in out, or -1 with the reason in out. */
 int host_path(const struct host *h, const char *path, char *out, size_t outlen);
+
+/* Whether a path host_path gave lies, symbolic links followed, in the campaign's folder
+ * itself (not only under a --param): 1 or 0. */
+int host_path_inside(const struct host *h, const char *path);
 
 #endif

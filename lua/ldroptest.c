@@ -2,6 +2,7 @@
  * functions in luaL_Reg tables; gears and results are userdata with one metatable each, made
  * valid-empty before they acquire anything, their __gc and __close safe twice. Misuse raises;
  * an expected failure (a run that fails, a dry run) returns nil and a message. */
+#define _XOPEN_SOURCE 700 /* realpath */
 #include "ldroptest.h"
 
 #include <errno.h>
@@ -10,6 +11,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "calibrate.h"
 #include "gearfile.h"
@@ -32,6 +34,90 @@ struct host *host_of(lua_State *L)
     return h;
 }
 
+/* The real path of path, into out: realpath() of the file, or for one still to be made, of
+ * its deepest existing folder with the rest of the path after it. Returns 0, or -1 when no
+ * part of it can be resolved (a link that leads nowhere, a folder that cannot be read). */
+static int real_path(const char *path, char *out, size_t outlen)
+{
+    size_t len = strlen(path);
+    char *head = malloc(len + 2);
+    if (!head) return -1;
+    memcpy(head, path, len + 1);
+    size_t cut = len; /* path[cut..] is what does not exist yet */
+    int rc = -1;
+    for (;;) {
+        char *real = realpath(*head ? head : ".", NULL);
+        if (real) {
+            const char *rest = path + cut;
+            while (*rest == '/')
+                rest++;
+            int sep = *rest && strcmp(real, "/") != 0;
+            rc = (size_t)snprintf(out, outlen, "%s%s%s", real, sep ? "/" : "", rest) < outlen ? 0
+                                                                                              : -1;
+            free(real);
+            break;
+        }
+        struct stat st;
+        if (errno != ENOENT || lstat(*head ? head : ".", &st) == 0 || !*head)
+            break; /* a link that leads nowhere, or a folder that cannot be read */
+        char *slash = strrchr(head, '/');
+        while (slash && slash > head && slash[-1] == '/')
+            slash--;
+        if (!slash) { /* a bare name: the current folder holds it */
+            cut = 0;
+            head[0] = '\0';
+        } else if (slash == head) {
+            cut = 1;
+            head[1] = '\0';
+        } else {
+            cut = (size_t)(slash - head);
+            *slash = '\0';
+        }
+    }
+    free(head);
+    return rc;
+}
+
+/* Whether the real path p is root or lies under it. */
+static int real_under(const char *root, const char *p)
+{
+    size_t n = strlen(root);
+    if (strcmp(root, "/") == 0) return 1;
+    return strncmp(root, p, n) == 0 && (p[n] == '\0' || p[n] == '/');
+}
+
+int host_path_inside(const struct host *h, const char *path)
+{
+    char real[4096], root[4096];
+    return real_path(path, real, sizeof real) == 0 && real_path(h->dir, root, sizeof root) == 0 &&
+           real_under(root, real);
+}
+
+/* Whether the path, resolved, lies in the campaign's folder or under a file or folder the
+ * command line gave, both resolved too: a symbolic link does not lead a script outside. */
+static int real_allowed(const struct host *h, const char *path)
+{
+    char real[4096], root[4096];
+    if (real_path(path, real, sizeof real)) return 0;
+    if (real_path(h->dir, root, sizeof root) == 0 && real_under(root, real)) return 1;
+    for (int i = 0; i < h->nparams; i++)
+        if (*h->param_value[i] && real_path(h->param_value[i], root, sizeof root) == 0 &&
+            real_under(root, real))
+            return 1;
+    return 0;
+}
+
+static int refuse_path(const struct host *h, const char *path, const char *why, char *out,
+                       size_t outlen)
+{
+    snprintf(out, outlen,
+             "path '%s': a script's paths stay inside the campaign's folder (%s); an absolute "
+             "path or '..' must come from the command line (--param), or lie in a folder that "
+             "does%s",
+             path, h->dir, why);
+    return -1;
+}
+
 int host_path(const struct host *h, const char *path, char *out, size_t outlen)
 {
     int dotdot = strcmp(path, "..") == 0 || strncmp(path, "../", 3) == 0 ||
@@ -44,6 +130,9 @@ int host_path(const struct host *h, const char *path, char *out, size_t outlen)
         if (strcmp(v, path) == 0 ||
             (n && !dotdot && strncmp(v, path, n) == 0 && (path[n] == '/' || v[n - 1] == '/'))) {
             if (strlen(path) >= outlen) break;
+            if (strcmp(v, path) != 0 && !real_allowed(h, path))
+                return refuse_path(h, path, " (it leads outside through a symbolic link)", out,
+                                   outlen);
             snprintf(out, outlen, "%s", path);
             return 0;
         }
@@ -52,19 +141,14 @@ int host_path(const struct host *h, const char *path, char *out, size_t outlen)
         snprintf(out, outlen, "path '%.60s...': longer than %zu characters", path, outlen - 1);
         return -1;
     }
-    if (path[0] == '/' || dotdot || path[0] == '\0') {
-        snprintf(out, outlen,
-                 "path '%s': a script's paths stay inside the campaign's folder (%s); an "
-                 "absolute path or '..' must come from the command line (--param), or lie in a "
-                 "folder that does",
-                 path, h->dir);
-        return -1;
-    }
+    if (path[0] == '/' || dotdot || path[0] == '\0') return refuse_path(h, path, "", out, outlen);
     if (strlen(path) + strlen(h->dir) + 1 >= outlen) { /* never cut to another file's name */
         snprintf(out, outlen, "path '%.60s...': longer than %zu characters", path, outlen - 1);
         return -1;
     }
     snprintf(out, outlen, "%s/%s", h->dir, path);
+    if (!real_allowed(h, out))
+        return refuse_path(h, path, " (it leads outside through a symbolic link)", out, outlen);
     return 0;
 }
 
@@ -670,7 +754,8 @@ static int l_param(lua_State *L)
     return 1;
 }
 
-/* core.read_file(path): a data file's text, relative to the campaign's folder. */
+/* core.read_file(path): a data file's text, relative to the campaign's folder, and whether
+ * it lies inside that folder (a message may then quote it). */
 static int l_read_file(lua_State *L)
 {
     char path[2048];
@@ -695,7 +780,8 @@ static int l_read_file(lua_State *L)
     }
     fclose(f);
     luaL_pushresult(&b);
-    return 1;
+    lua_pushboolean(L, host_path_inside(host_of(L), path));
+    return 2;
 }
 
 static int l_check_path(lua_State *L)

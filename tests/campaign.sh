@@ -60,6 +60,35 @@ expect escape-result-index 2 "escape_result_index.lua:6: attempt to index a stri
 expect escape-bench-index 2 "escape_bench_index.lua:4: attempt to index a nil value \(field '__index'\)" -- "$bin" run "$lua/escape_bench_index.lua" --db "$tmp/esc.db"
 expect escape-path 2 "escape_path.lua:2: path '../../campaigns/gears/paper_mlg.lua': a script's paths stay inside the campaign's folder" -- "$bin" run "$lua/escape_path.lua" --db "$tmp/esc.db"
 expect escape-import 2 "path '/etc/passwd': a script's paths stay inside" -- "$bin" run "$lua/escape_import.lua" --db "$tmp/esc.db"
+# tests/lua's gear and rig are copies of the shipped ones (a link would lead a script outside
+# its folder): they stay the same
+expect fixture-gear 0 '^same$' -- bash -c "cmp '$lua/gear.lua' '$src/campaigns/gears/paper_mlg.lua' && echo same"
+expect fixture-rig 0 '^same$' -- bash -c "cmp '$lua/rig.lua' '$src/campaigns/rigs/paper_rig.lua' && echo same"
+# symbolic links: a script's path resolved, links followed, stays in the campaign's folder or
+# under what the command line gave; a campaign a colleague sends may ship links (git keeps them)
+sl=$tmp/sl
+mkdir -p "$sl/sub" "$tmp/outside"
+cp "$lua/escape_symlink.lua" "$lua/gear.lua" "$lua/rig.lua" "$sl/"
+cp "$lua/gear.lua" "$lua/rig.lua" "$sl/sub/"
+cp "$lua/gear.lua" "$lua/rig.lua" "$tmp/outside/"
+printf 'time [s],tire_force [N]\n0,0\n' >"$tmp/outside/drop.csv"
+ln -s "$tmp/outside" "$sl/lnk"
+ln -s / "$sl/lnk2"
+ln -s sub "$sl/in"
+ln -s "$tmp/outside" "$sl/sub/out"
+outside_msg="a script's paths stay inside the campaign's folder .* \\(it leads outside through a symbolic link\\)"
+for w in report report-new-folder plot import gear rig replay record-folder record; do
+  expect "symlink-$w" "$([ $w = record ] && echo 0 || echo 2)" "path 'lnk2?(/[^']*)?': $outside_msg" -- "$bin" run "$sl/escape_symlink.lua" --db "$tmp/sl.db" --param what=$w
+done
+expect symlink-nothing-written 0 '^drop.csv gear.lua rig.lua $' -- bash -c "ls '$tmp/outside' | tr '\n' ' '"
+expect symlink-import-quiet 1 '^$' -- bash -c "'$bin' run '$sl/escape_symlink.lua' --db '$tmp/sl.db' --param what=import 2>&1 | grep root"
+printf 'secret line,x\n' >"$tmp/outside/secret.csv"
+expect symlink-import-given 2 "secret.csv:1: column 1: expected 'name \\[unit\\]' \\(the text is not quoted: the file lies outside the campaign's folder\\)" -- "$bin" run "$sl/escape_symlink.lua" --db "$tmp/sl.db" --param what=import-param --param file="$tmp/outside/secret.csv"
+expect symlink-import-given-quiet 1 '^$' -- bash -c "'$bin' run '$sl/escape_symlink.lua' --db '$tmp/sl.db' --param what=import-param --param file='$tmp/outside/secret.csv' 2>&1 | grep secret.line"
+cp "$tmp/outside/secret.csv" "$sl/"
+expect symlink-import-inside 2 "secret.csv:1: column 1 'secret line': expected" -- "$bin" run "$sl/escape_symlink.lua" --db "$tmp/sl.db" --param what=import-param --param file="$sl/secret.csv"
+expect symlink-inside 0 '^inside: ok' -- "$bin" run "$sl/escape_symlink.lua" --db "$tmp/sl.db" --param what=inside
+expect symlink-param 2 "path '$sl/in/out/gear.lua': $outside_msg" -- "$bin" run "$sl/escape_symlink.lua" --db "$tmp/sl.db" --param what=param --param dir="$sl/in"
 expect traceback 2 'stack traceback:' -- "$bin" run "$lua/escape_os.lua" --db "$tmp/esc.db"
 expect recorded 0 "^failed\|.*escape_os.lua:1: unknown global 'os'" -- q "$tmp/esc.db" "SELECT status, message FROM campaign WHERE name = 'escape_os'"
 expect path-from-cli 0 "^api: ok" -- "$bin" run "$lua/api.lua" --db "$tmp/api2.db" --param speed=6

@@ -407,7 +407,13 @@ function M.import(t)
   if type(t) ~= "table" or type(t.file) ~= "string" then
     fail(2, "droptest.import: expected {file = 'data.csv', gear = g, ...}")
   end
-  local text = call(core.read_file, t.file)
+  local text, inside = call(core.read_file, t.file)
+  -- the file's own text in a message only when it lies in the campaign's folder: a file the
+  -- command line gave may be anything the user can read
+  local function bad(lineno, quoted, plain)
+    fail(3, "%s:%d: %s", t.file, lineno,
+         inside and quoted or plain .. " (the text is not quoted: the file lies outside the campaign's folder)")
+  end
   local header, rows = nil, {}
   local lineno = 0
   for line in (text .. "\n"):gmatch("([^\n]*)\n") do
@@ -420,9 +426,13 @@ function M.import(t)
       for i, h in ipairs(csv_fields(line)) do
         local name, unit = h:match("^%s*([%w_]+)%s*%[(.-)%]%s*$")
         name = name or h:match("^%s*([%w_]+)%s*$")
-        if not name then fail(2, "%s:%d: column %d '%s': expected 'name [unit]'", t.file, lineno, i, h) end
+        if not name then
+          bad(lineno, string.format("column %d '%s': expected 'name [unit]'", i, h),
+              string.format("column %d: expected 'name [unit]'", i))
+        end
         if unit and not units[unit] then
-          fail(2, "%s:%d: column %s: unknown unit '%s'", t.file, lineno, name, unit)
+          bad(lineno, string.format("column %s: unknown unit '%s'", name, unit),
+              string.format("column %d: unknown unit", i))
         end
         header[i] = {name = name, unit = unit}
       end
@@ -438,11 +448,15 @@ function M.import(t)
           cond.tag = v ~= "" and v or nil
         elseif v ~= "" and v ~= "-" then
           local x = tonumber(v)
-          if not x then fail(2, "%s:%d: %s = '%s': not a number", t.file, lineno, col.name, v) end
+          if not x then
+            bad(lineno, string.format("%s = '%s': not a number", col.name, v),
+                string.format("column %d: not a number", i))
+          end
           if col.unit then x = x * units[col.unit][1] end
           if condition_fields[col.name] then cond[col.name] = x
           elseif core.is_metric(col.name) then figures[col.name] = x
-          else fail(2, "%s:%d: unknown column '%s'", t.file, lineno, col.name) end
+          else bad(lineno, string.format("unknown column '%s'", col.name),
+                   string.format("unknown column %d", i)) end
         end
       end
       rows[#rows + 1] = M.measured{gear = t.gear, condition = M.condition(cond), source = t.source,
