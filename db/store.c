@@ -154,9 +154,9 @@ static const char *const stmt_sql[S_COUNT] = {
                   "reference_value = excluded.reference_value, "
                   "candidate_value = excluded.candidate_value, "
                   "relative_error = excluded.relative_error",
-    [S_CAMPAIGN_RESUMABLE] = "SELECT campaign_id FROM campaign WHERE name = ?1 AND "
-                             "script_sha256 = ?2 AND status <> 'completed' "
-                             "ORDER BY started_at DESC, campaign_id DESC LIMIT 1",
+    [S_CAMPAIGN_RESUMABLE] = "SELECT campaign_id, parameters FROM campaign WHERE name = ?1 "
+                             "AND script_sha256 = ?2 AND status <> 'completed' "
+                             "ORDER BY started_at DESC, campaign_id DESC",
     [S_CAMPAIGN_REOPEN] = "UPDATE campaign SET status = 'running', ended_at = NULL, "
                           "message = NULL WHERE campaign_id = ?1",
     [S_RUN_DONE] = "SELECT run_id FROM run WHERE campaign_id = ?1 AND plan_key = ?2",
@@ -693,15 +693,69 @@ int store_campaign_begin(struct store *s, const char *name, const char *script,
     return insert_campaign(s, name, script, parameters, "running", id, err, errlen);
 }
 
-int store_campaign_resumable(struct store *s, const char *name, const char *script, int64_t *id,
-                             char *err, size_t errlen)
+/* Whether the stored parameters (a JSON object of strings, or NULL: a row made for a failure
+ * before anything ran) are those given: 1; or 0 with the first difference in why. */
+static int same_parameters(const char *stored, const char *given, char *why, size_t whylen)
 {
-    char hash[65];
+    if (!stored) return 1;
+    cJSON *a = cJSON_Parse(stored), *b = cJSON_Parse(given ? given : "{}");
+    int same = 1;
+    const cJSON *p;
+    cJSON_ArrayForEach(p, a)
+    {
+        const cJSON *q = cJSON_GetObjectItemCaseSensitive(b, p->string);
+        if (!q || !cJSON_IsString(p) || !cJSON_IsString(q) ||
+            strcmp(p->valuestring, q->valuestring) != 0) {
+            snprintf(why, whylen, "with --param %s=%s", p->string,
+                     cJSON_IsString(p) ? p->valuestring : "?");
+            same = 0;
+            break;
+        }
+    }
+    cJSON_ArrayForEach(p, b)
+    {
+        if (same && !cJSON_GetObjectItemCaseSensitive(a, p->string)) {
+            snprintf(why, whylen, "without --param %s", p->string);
+            same = 0;
+            break;
+        }
+    }
+    if (same && (!a || !b)) {
+        snprintf(why, whylen, "with parameters that do not read as JSON (%.60s)", stored);
+        same = 0;
+    }
+    cJSON_Delete(a);
+    cJSON_Delete(b);
+    return same;
+}
+
+int store_campaign_resumable(struct store *s, const char *name, const char *script,
+                             const char *parameters, int64_t *id, char *err, size_t errlen)
+{
+    char hash[65], why[600] = "", later[600];
     store_sha256(script, strlen(script), hash);
-    bind_text(s->st[S_CAMPAIGN_RESUMABLE], 1, name);
-    bind_text(s->st[S_CAMPAIGN_RESUMABLE], 2, hash);
-    int found = step_id(s, S_CAMPAIGN_RESUMABLE, id, "finding the campaign to resume", err, errlen);
-    if (found != 1) return found;
+    sqlite3_stmt *st = s->st[S_CAMPAIGN_RESUMABLE];
+    bind_text(st, 1, name);
+    bind_text(st, 2, hash);
+    int rc, found = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        const char *stored = (const char *)sqlite3_column_text(st, 1);
+        if (same_parameters(stored, parameters, found ? later : why, sizeof why)) {
+            *id = sqlite3_column_int64(st, 0);
+            found = 1;
+            break;
+        }
+        found = 2; /* the latest one's difference is in why */
+    }
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE)
+        return db_fail(s, "finding the campaign to resume", err, errlen);
+    if (found == 2) {
+        snprintf(err, errlen, "the campaign '%s' was run %s", name, why);
+        return 2;
+    }
+    if (!found) return 0;
     sqlite3_bind_int64(s->st[S_CAMPAIGN_REOPEN], 1, *id);
     return step_done(s, S_CAMPAIGN_REOPEN, "reopening the campaign", err, errlen) ? -1 : 1;
 }

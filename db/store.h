@@ -62,11 +62,14 @@ const char *store_migration_sql(int version);
 int store_campaign_begin(struct store *s, const char *name, const char *script,
                          const char *parameters, int64_t *id, char *err, size_t errlen);
 
-/* The latest campaign of that name and script text that did not complete ('running' when its
- * process was killed, 'interrupted', 'failed'): what --resume continues. Returns 1 and *id,
- * 0 when there is none, -1 with err. Its status is set back to 'running'. */
-int store_campaign_resumable(struct store *s, const char *name, const char *script, int64_t *id,
-                             char *err, size_t errlen);
+/* The latest campaign of that name, script text and parameters (the JSON object
+ * store_campaign_begin stored; NULL for none) that did not complete ('running' when its
+ * process was killed, 'interrupted', 'failed'): what --resume continues. Returns 1 and *id
+ * (its status set back to 'running'); 0 when there is none; 2 when there are only ones run
+ * with other parameters, err saying the latest one's first difference ("the campaign 'X'
+ * was run with --param rtol=1e-3"); -1 with err. */
+int store_campaign_resumable(struct store *s, const char *name, const char *script,
+                             const char *parameters, int64_t *id, char *err, size_t errlen);
 
 /* Whether the campaign already holds a run with that plan key. Returns 1 (and *run_id),
  * 0, or -1 with err. */

@@ -26,8 +26,8 @@ static const char usage[] =
     "\n"
     "  --db FILE              the database (default droptest.db)\n"
     "  --dry-run              print the plan; simulate and store nothing\n"
-    "  --resume               continue the interrupted campaign of this script: its\n"
-    "                         finished runs are kept, not redone\n"
+    "  --resume               continue the interrupted campaign of this script and these\n"
+    "                         --param values: its finished runs are kept, not redone\n"
     "  --param NAME=VALUE     a value for the script's droptest.param(NAME, ...)\n"
     "  --max-instructions N   Lua instructions one script call may run (default 1e8)\n"
     "  --max-memory MIB       memory the script may hold, MiB (default 256)\n"
@@ -108,9 +108,13 @@ static void record_failure(struct host *h, const char *db, const char *name, con
         if (store_open(&h->store, db, STORE_READ_WRITE, STORE_BUSY_MS, err, sizeof err)) return;
         opened = 1;
     }
-    if (h->campaign_id <= 0 &&
-        store_campaign_begin(h->store, name, script, NULL, &h->campaign_id, err, sizeof err))
-        return;
+    if (h->campaign_id <= 0) { /* with its --param values, which a --resume must match */
+        char *params = params_json(h);
+        int rc =
+            store_campaign_begin(h->store, name, script, params, &h->campaign_id, err, sizeof err);
+        cJSON_free(params);
+        if (rc) return;
+    }
     store_campaign_end(h->store, h->campaign_id, status, message, err, sizeof err);
     if (opened) {
         store_close(h->store);
@@ -343,9 +347,19 @@ static int run_campaign(int argc, char **argv, char **param_text)
     char *params = params_json(&h);
     int found = 0;
     if (resume) {
-        found = store_campaign_resumable(h.store, name, script, &h.campaign_id, err, sizeof err);
+        found = store_campaign_resumable(h.store, name, script, params, &h.campaign_id, err,
+                                         sizeof err);
+        if (found == 2) { /* one campaign mixing runs at two settings would pass for one */
+            fprintf(stderr,
+                    "droptest run: --resume: %s; resume with the same parameters, or run it "
+                    "anew\n",
+                    err);
+            cJSON_free(params);
+            goto out;
+        }
         if (found < 0) {
             fprintf(stderr, "droptest run: %s\n", err);
+            cJSON_free(params);
             goto out;
         }
         if (found)

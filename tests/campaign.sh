@@ -221,6 +221,17 @@ expect sigint-code 0 '^130$' -- echo "$?"
 expect sigint-said 0 'interrupted after [0-9]+ runs; --resume continues it' -- cat "$tmp/int.out"
 expect sigint-stored 0 '^interrupted\|interrupted after' -- q "$tmp/int.db" "SELECT status, message FROM campaign"
 expect sigint-resume 0 '3000 runs \(0 failed, [0-9]+ kept from before\)' -- "$bin" run "$lua/series.lua" --db "$tmp/int.db" --param n=3000 --resume
+# --resume continues only a campaign run with the same --param values: one campaign must not
+# mix runs at two settings (the row as a SIGKILL leaves it: 'running')
+rp=$tmp/rp.db
+"$bin" run "$lua/series.lua" --db "$rp" --param n=3 >/dev/null 2>&1
+sqlite3 "$rp" "UPDATE campaign SET status = 'running'"
+expect resume-other-param 2 "^droptest run: --resume: the campaign 'series' was run with --param n=3; resume with the same parameters, or run it anew$" -- "$bin" run "$lua/series.lua" --db "$rp" --param n=4 --resume
+expect resume-no-param 2 "was run with --param n=3; resume with the same" -- "$bin" run "$lua/series.lua" --db "$rp" --resume
+expect resume-other-untouched 0 '^1\|3\|running$' -- q "$rp" "SELECT count(*), (SELECT count(*) FROM run), status FROM campaign"
+expect resume-same-param 0 'resuming campaign 1 \(series\)' -- "$bin" run "$lua/series.lua" --db "$rp" --param n=3 --resume
+sqlite3 "$rp" "UPDATE campaign SET status = 'interrupted', parameters = '{}'"
+expect resume-extra-param 2 "the campaign 'series' was run without --param n; resume" -- "$bin" run "$lua/series.lua" --db "$rp" --param n=3 --resume
 # a failed run kept by --resume still counts: "1 failed" and exit 3, as without the stop
 expect resume-failed-stop 2 'on_run: .*stopped once run 2 is stored' -- "$bin" run "$lua/resume_failed.lua" --db "$tmp/rf.db"
 expect resume-failed-counted 3 '3 runs \(1 failed, 2 kept from before\)' -- "$bin" run "$lua/resume_failed.lua" --db "$tmp/rf.db" --resume
@@ -292,7 +303,10 @@ kill -INT $!
 wait $!
 expect calibrate-sigint 0 '^130$' -- echo $?
 expect calibrate-sigint-stored 0 '^stopped\|interrupted$' -- q "$tmp/long.db" "SELECT c.status, p.status FROM calibration c JOIN campaign p USING (campaign_id)"
-expect calibrate-sigint-resume 0 'calibration long: stopped at its budget of 3 evaluations' -- "$bin" run "$tmp/long.lua" --db "$tmp/long.db" --resume --param budget=3
+# a resume with another budget is refused (it would not be the campaign stored); with the same
+# parameters the calibration is searched again (stopped here by --max-seconds, whatever the exit)
+expect calibrate-sigint-other-budget 2 "was run without --param budget; resume with the same parameters" -- "$bin" run "$tmp/long.lua" --db "$tmp/long.db" --resume --param budget=3
+expect calibrate-sigint-resume 0 'resuming campaign 1 \(long\).*calibration long: interrupted after [0-9]+ evaluations' -- bash -c "'$bin' run '$tmp/long.lua' --db '$tmp/long.db' --resume --jobs 1 --max-seconds 1 2>/dev/null | tr '\\n' ' '; true"
 # orifice design: the design holds its limits at every condition, and is stored with them
 expect design 0 'orifice design pin 4-7 m/s: converged in [0-9]+ evaluations: mean strut efficiency 0\.8[0-9]+ \(from 0\.8179\)' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od.db"
 expect design-criteria 0 'criteria: 12 passed, 0 failed' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od2.db"
