@@ -257,8 +257,18 @@ static int query_authorizer(void *data, int action, const char *a, const char *b
     (void)dbname;
     (void)trigger;
     switch (action) {
-    case SQLITE_SELECT:
     case SQLITE_READ:
+        /* a table-valued pragma (pragma_journal_mode) runs its PRAGMA only when the statement
+         * steps, where a refusal would come after earlier statements printed: refused here,
+         * at prepare, unless it only reads */
+        if (a && sqlite3_strnicmp(a, "pragma_", 7) == 0 &&
+            !in_list(a + 7, pragma_query, COUNT(pragma_query)) &&
+            !in_list(a + 7, pragma_setting, COUNT(pragma_setting))) {
+            snprintf(s->denied, sizeof s->denied, "PRAGMA %s (as the table %s)", a + 7, a);
+            return SQLITE_DENY;
+        }
+        return SQLITE_OK;
+    case SQLITE_SELECT:
     case SQLITE_RECURSIVE: return SQLITE_OK;
     case SQLITE_FUNCTION:
         if (!in_list(b, function_denied, COUNT(function_denied))) return SQLITE_OK;
@@ -298,6 +308,11 @@ static int query_authorizer(void *data, int action, const char *a, const char *b
                                                        : "a statement that changes the schema");
         return SQLITE_DENY;
     }
+}
+
+const char *store_query_refused(const struct store *s)
+{
+    return s->denied;
 }
 
 int store_query_prepare(struct store *s, const char *sql, sqlite3_stmt **st, const char **tail,

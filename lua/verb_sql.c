@@ -265,7 +265,13 @@ int verb_sql(int argc, char **argv)
     /* then each in turn, printing its rows */
     for (size_t i = 0; i < n && code == EXIT_OK; i++)
         if (print_result(sts[i], fmt)) {
-            fprintf(stderr, "droptest sql: %s: %s\n", path, sqlite3_errmsg(store_db(s)));
+            if ((sqlite3_errcode(store_db(s)) & 0xff) == SQLITE_AUTH) /* refused as it ran */
+                fprintf(stderr,
+                        "droptest sql: %s: refused: %s; droptest sql only reads the store\n", path,
+                        *store_query_refused(s) ? store_query_refused(s)
+                                                : sqlite3_errmsg(store_db(s)));
+            else
+                fprintf(stderr, "droptest sql: %s: %s\n", path, sqlite3_errmsg(store_db(s)));
             code = EXIT_BAD_INPUT;
         }
     for (size_t i = 0; i < n; i++)

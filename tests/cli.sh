@@ -68,6 +68,12 @@ expect sql-attach 2 'refused: ATTACH' -- "$bin" sql --db "$db" "ATTACH '$tmp/oth
 expect sql-attach-no-file 0 '^none$' -- bash -c "ls '$tmp/other.db' 2>/dev/null || echo none"
 expect sql-extension 2 'refused: the function load_extension\(\)' -- "$bin" sql --db "$db" "SELECT load_extension('libm.so.6')"
 expect sql-checked-first 1 '^0$' -- bash -c "'$bin' sql --db '$db' \"SELECT 'printed'; DELETE FROM run\" 2>&1 | grep -c printed"
+# a table-valued pragma that does not only read (pragma_journal_mode runs its PRAGMA as the
+# statement steps) is refused with the rest of the text, before the first result prints
+expect sql-pragma-table 2 '^droptest sql: [^ ]+: refused: PRAGMA journal_mode \(as the table pragma_journal_mode\); droptest sql only reads the store$' -- "$bin" sql --db "$db" "SELECT 'printed' AS a; SELECT * FROM pragma_journal_mode"
+expect sql-pragma-table-count 2 'refused: PRAGMA OPTIMIZE \(as the table PRAGMA_OPTIMIZE\)' -- "$bin" sql --db "$db" "SELECT 'printed' AS a; SELECT count(*) FROM PRAGMA_OPTIMIZE"
+expect sql-pragma-table-nothing 1 '^0$' -- bash -c "'$bin' sql --db '$db' \"SELECT 'printed' AS a; SELECT * FROM pragma_journal_mode\" 2>&1 | grep -c printed"
+expect sql-pragma-table-read 0 '^"run_id"$' -- "$bin" sql --db "$db" --csv "SELECT name FROM pragma_table_info('run') LIMIT 1; SELECT * FROM pragma_user_version"
 # --json gives numbers as stored: an integer above 2^53 exactly, a real so that it reads back
 # equal (every stored metric, against the exact text of SQLite's quote()), an infinity as null
 cp "$db" "$tmp/num.db"
