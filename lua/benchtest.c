@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fields.h"
 #include "lbench.h"
 #include "sandbox.h"
 #include "store.h"
@@ -251,7 +252,9 @@ static int carry_out_test(struct campaign *c, int e, int index)
     if (lbench_spec(L, spec, &s, err, sizeof err) || lbench_open(L, &s, err, sizeof err)) {
         char msg[4200];
         snprintf(msg, sizeof msg, "the bench did not open: %s", err);
-        fprintf(stderr, "droptest run: drop test %d (%g m/s): %s\n", index, t->k.sink_speed, msg);
+        char shown[sizeof msg];
+        fprintf(stderr, "droptest run: drop test %d (%g m/s): %s\n", index, t->k.sink_speed,
+                fields_term(shown, sizeof shown, msg, 1));
         c->tests_failed++;
         if (store_bench_test_end(st, t->test_id, "failed", msg, 0, err, sizeof err))
             return campaign_script_error(c, "drop test", err);
@@ -299,8 +302,10 @@ static int carry_out_test(struct campaign *c, int e, int index)
         c->tests_passed++;
     } else {
         c->tests_failed++;
-        fprintf(stderr, "droptest run: drop test %d (%s, %g m/s) failed: %s\n", index, name,
-                t->k.sink_speed, message);
+        char sname[sizeof name], smsg[sizeof err];
+        fprintf(stderr, "droptest run: drop test %d (%s, %g m/s) failed: %s\n", index,
+                fields_term(sname, sizeof sname, name, 0), t->k.sink_speed,
+                fields_term(smsg, sizeof smsg, message, 1));
     }
     lua_settop(L, tidx - 1);
     return 0;

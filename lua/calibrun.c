@@ -12,6 +12,7 @@
 #include <time.h>
 
 #include "calibrate.h"
+#include "fields.h"
 #include "orifice.h"
 #include "pool.h"
 #include "sandbox.h"
@@ -357,11 +358,13 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
         }
         missing += more;
         search = missing > 0;
+        char shown[sizeof name];
+        fields_term(shown, sizeof shown, name, 0);
         if (search)
             printf("calibration %s: kept from before; searched again for its %d missing runs\n",
-                   name, missing);
+                   shown, missing);
         else
-            printf("calibration %s: kept from before%s\n", name,
+            printf("calibration %s: kept from before%s\n", shown,
                    kept->gear_json ? "" : " (it failed)");
         if (!kept->gear_json) {
             for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
@@ -440,8 +443,9 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
                 calibrate_result_free(&r);
                 return campaign_script_error(c, "storing the calibration", err);
             }
-            printf("calibration %s: %s%s\n", name, r.status == CALIBRATE_FAILED ? "FAILED: " : "",
-                   r.message);
+            char shown[sizeof name];
+            printf("calibration %s: %s%s\n", fields_term(shown, sizeof shown, name, 0),
+                   r.status == CALIBRATE_FAILED ? "FAILED: " : "", r.message);
             for (int i = 0; i < p.nparams; i++)
                 printf("  %-28s %12.6g -> %12.6g   [%g, %g]\n", params[i].path, params[i].start,
                        params[i].final, params[i].lower, params[i].upper);
@@ -569,12 +573,14 @@ static int carry_out_design(struct campaign *c, int t, int index, const struct k
                                                      p.nconditions, err, sizeof err)
                                       : 0;
         if (missing < 0) return campaign_script_error(c, "design_orifice", err);
+        char shown[sizeof name];
+        fields_term(shown, sizeof shown, name, 0);
         if (missing)
             printf("orifice design %s: kept from before; searched again for its %d missing "
                    "runs\n",
-                   name, missing);
+                   shown, missing);
         else
-            printf("orifice design %s: kept from before\n", name);
+            printf("orifice design %s: kept from before\n", shown);
         if (!kept->gear_json) return 0;
         if (!missing) { /* its runs kept, counted and judged again */
             snprintf(source, sizeof source, "designed:%s", name);
@@ -629,7 +635,9 @@ static int carry_out_design(struct campaign *c, int t, int index, const struct k
     }
     static const char *const what[3] = {"stroke at the highest sink speed", "load factor",
                                         "rebound"};
-    printf("orifice design %s: %s%s\n", name, r.feasible ? "" : "NO FEASIBLE DESIGN: ", r.message);
+    char shown[sizeof name];
+    printf("orifice design %s: %s%s\n", fields_term(shown, sizeof shown, name, 0),
+           r.feasible ? "" : "NO FEASIBLE DESIGN: ", r.message);
     for (int i = 0; i < 3; i++)
         if (isfinite(r.start_margin[i]))
             printf("  margin of the %-34s %10.4g -> %10.4g%s\n", what[i], r.start_margin[i],

@@ -6,6 +6,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "fields.h"
 #include "ldroptest.h"
 #include "outfile.h"
 #include "plot.h"
@@ -497,8 +498,9 @@ static int carry_out_run(struct campaign *c, int t, int index)
     double wall = now() - t0;
     if (r.failed) {
         c->failed++;
+        char shown[sizeof r.message]; /* the message as stored; on the terminal, no escapes */
         fprintf(stderr, "droptest run: run %d (%s, %g m/s) failed: %s\n", index, model_name,
-                k.sink_speed, r.message);
+                k.sink_speed, fields_term(shown, sizeof shown, r.message, 1));
     }
     ldroptest_push_result(L, &r, model_name, label, k.tag, 0, cond);
     int res = lua_gettop(L);
@@ -639,7 +641,8 @@ static int write_reports(struct campaign *c)
             return campaign_script_error(c, "report", err);
         int rc = report_write(c->host->store, &o, out.f, err, sizeof err);
         if (outfile_close(&out, rc == 0, err, sizeof err)) rc = -1;
-        if (rc == 0 && target) printf("report written to %s\n", target);
+        if (rc == 0 && target)
+            printf("report written to %s\n", fields_term(path, sizeof path, path, 0));
         if (rc) return campaign_script_error(c, "report", err);
         lua_pop(L, 1);
     }
@@ -677,7 +680,7 @@ static int write_plots(struct campaign *c)
         outfile_make_parents(path);
         if (plot_write(c->host->store, &rq, path, err, sizeof err))
             return campaign_script_error(c, "plot", err);
-        printf("plot written to %s\n", path);
+        printf("plot written to %s\n", fields_term(path, sizeof path, path, 0));
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
@@ -711,13 +714,15 @@ static void count_verdicts(struct campaign *c)
             continue;
         }
         if (c->failed_criteria++ == 0) printf("criteria failed:\n");
+        char crit[256], src[256], unit[64]; /* names from the script, shown on a terminal */
+        fields_term(crit, sizeof crit, (const char *)sqlite3_column_text(st, 1), 0);
+        fields_term(src, sizeof src, (const char *)sqlite3_column_text(st, 2), 0);
         if (sqlite3_column_type(st, 4) == SQLITE_NULL)
-            printf("  %s: %s at %g m/s: no value\n", sqlite3_column_text(st, 1),
-                   sqlite3_column_text(st, 2), sqlite3_column_double(st, 3));
+            printf("  %s: %s at %g m/s: no value\n", crit, src, sqlite3_column_double(st, 3));
         else
-            printf("  %s: %s at %g m/s: %g %s\n", sqlite3_column_text(st, 1),
-                   sqlite3_column_text(st, 2), sqlite3_column_double(st, 3),
-                   sqlite3_column_double(st, 4), sqlite3_column_text(st, 5));
+            printf("  %s: %s at %g m/s: %g %s\n", crit, src, sqlite3_column_double(st, 3),
+                   sqlite3_column_double(st, 4),
+                   fields_term(unit, sizeof unit, (const char *)sqlite3_column_text(st, 5), 0));
     }
     sqlite3_finalize(st);
 }
@@ -838,10 +843,11 @@ static int execute(struct campaign *c)
     if (campaign_call_hook(c, "on_finish")) return CAMPAIGN_SCRIPT_ERROR;
     if (write_reports(c) || write_plots(c)) return CAMPAIGN_SCRIPT_ERROR;
 
+    char shown[256];
     printf("campaign %s: %d runs (%d failed, %d kept from before), %d measured; criteria: "
            "%lld passed, %lld failed; ",
-           c->name, c->runs + c->resumed, c->failed, c->resumed, c->measured, c->passed_criteria,
-           c->failed_criteria);
+           fields_term(shown, sizeof shown, c->name, 0), c->runs + c->resumed, c->failed,
+           c->resumed, c->measured, c->passed_criteria, c->failed_criteria);
     if (c->tests_passed + c->tests_failed)
         printf("drop tests: %d passed, %d failed (%d kept from before); ", c->tests_passed,
                c->tests_failed, c->tests_resumed);

@@ -231,3 +231,15 @@ int fields_load(const char *path,
     sandbox_close(L);
     return rc;
 }
+
+char *fields_term(char *buf, size_t n, const char *s, int lines)
+{
+    size_t i = 0;
+    for (; s && n && i + 1 < n && s[i]; i++) {
+        unsigned char c = (unsigned char)s[i];
+        int kept = lines && (c == '\n' || c == '\t');
+        buf[i] = (c < 0x20 || c == 0x7f) && !kept ? '?' : (char)c;
+    }
+    if (n) buf[i] = '\0';
+    return buf;
+}

@@ -62,4 +62,10 @@ int fields_load(const char *path,
                                   size_t errlen),
                 void *out, char *err, size_t errlen);
 
+/* s for a terminal, into buf (n bytes, cut to fit): every control character (below 0x20,
+ * and 0x7f) as '?', but newlines and tabs when lines is set (a message with its traceback),
+ * so that an escape sequence in a script's name or message cannot clear the screen or
+ * retitle the window. buf may be s itself; s NULL is "". Returns buf. */
+char *fields_term(char *buf, size_t n, const char *s, int lines);
+
 #endif

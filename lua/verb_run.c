@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "campaign.h"
+#include "fields.h"
 #include "ldroptest.h"
 #include "sandbox.h"
 #include "store.h"
@@ -96,6 +97,16 @@ static char *params_json(const struct host *h)
     char *text = cJSON_PrintUnformatted(o);
     cJSON_Delete(o);
     return text;
+}
+
+/* A script's error on stderr, its control characters but newlines and tabs as '?' (an
+ * escape sequence in an error message must not act on the terminal); after follows it. */
+static void print_script_error(const char *msg, const char *after)
+{
+    char *shown = malloc(strlen(msg) + 1);
+    fprintf(stderr, "droptest run: %s%s\n",
+            shown ? fields_term(shown, strlen(msg) + 1, msg, 1) : "(out of memory)", after);
+    free(shown);
 }
 
 /* Records a script error on a campaign row (opening the store for it when needed). */
@@ -317,7 +328,7 @@ static int run_campaign(int argc, char **argv, char **param_text)
             snprintf(named, sizeof named, "%s: %.3900s", script_path, err);
             snprintf(err, sizeof err, "%s", named);
         }
-        fprintf(stderr, "droptest run: %s\n", err);
+        print_script_error(err, "");
         if (!h.dry_run) record_failure(&h, db, name, script, "failed", err);
         goto out;
     }
@@ -376,10 +387,10 @@ static int run_campaign(int argc, char **argv, char **param_text)
     }
     code = campaign_execute(&c);
     if (code == CAMPAIGN_SCRIPT_ERROR) {
-        fprintf(stderr, "droptest run: %s\n", c.message);
+        print_script_error(c.message, "");
         record_failure(&h, db, name, script, "failed", c.message);
     } else if (code == CAMPAIGN_INTERRUPTED) {
-        fprintf(stderr, "droptest run: %s; --resume continues it\n", c.message);
+        print_script_error(c.message, "; --resume continues it");
         record_failure(&h, db, name, script, "interrupted", c.message);
     } else if (store_campaign_end(h.store, h.campaign_id, "completed", NULL, err, sizeof err)) {
         fprintf(stderr, "droptest run: %s\n", err);

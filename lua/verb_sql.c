@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fields.h"
 #include "report.h"
 #include "store.h"
 #include "verbs.h"
@@ -105,8 +106,12 @@ static int append_row(char ***cells, size_t *nrows, size_t *cap, sqlite3_stmt *s
         *cap = grown;
     }
     char **row = *cells + *nrows * (size_t)ncol;
-    for (int c = 0; c < ncol; c++)
+    for (int c = 0; c < ncol; c++) {
         row[c] = header ? strdup(sqlite3_column_name(st, c)) : cell_text(st, c, TABLE);
+        /* for the terminal: a name with an escape sequence must not act on it (CSV and JSON
+         * are data, and keep the text as stored) */
+        if (row[c]) fields_term(row[c], strlen(row[c]) + 1, row[c], 0);
+    }
     (*nrows)++;
     return 0;
 }

@@ -89,6 +89,19 @@ cp "$tmp/outside/secret.csv" "$sl/"
 expect symlink-import-inside 2 "secret.csv:1: column 1 'secret line': expected" -- "$bin" run "$sl/escape_symlink.lua" --db "$tmp/sl.db" --param what=import-param --param file="$sl/secret.csv"
 expect symlink-inside 0 '^inside: ok' -- "$bin" run "$sl/escape_symlink.lua" --db "$tmp/sl.db" --param what=inside
 expect symlink-param 2 "path '$sl/in/out/gear.lua': $outside_msg" -- "$bin" run "$sl/escape_symlink.lua" --db "$tmp/sl.db" --param what=param --param dir="$sl/in"
+# escape sequences in a script's names do not reach the terminal: the summary and the failed
+# criteria print control characters as ?, the store keeps the text as given
+cat >"$sl/esc_term.lua" <<'LUA'
+local dt = require "droptest"
+dt.campaign "\27[2Jclear\27]0;title\7"
+local g = dt.gear "gear.lua"
+dt.run { gear = g, condition = dt.condition { sink_speed = 3 } }
+dt.criterion { "max_stroke <= 1 mm", name = "\27[31mred" }
+LUA
+expect term-summary 1 '^campaign \?\[2Jclear\?\]0;title\?: 1 runs' -- "$bin" run "$sl/esc_term.lua" --db "$tmp/term.db"
+expect term-criterion 1 '^  \?\[31mred: ' -- "$bin" run "$sl/esc_term.lua" --db "$tmp/term.db"
+expect term-no-escape 1 '^0$' -- bash -c "'$bin' run '$sl/esc_term.lua' --db '$tmp/term.db' 2>&1 | grep -c \$'[\\x01-\\x08\\x0b-\\x1f\\x7f]'"
+expect term-stored 0 '^1B5B324A636C656172$' -- q "$tmp/term.db" "SELECT DISTINCT substr(hex(name), 1, 18) FROM campaign WHERE name LIKE '%clear%'"
 expect traceback 2 'stack traceback:' -- "$bin" run "$lua/escape_os.lua" --db "$tmp/esc.db"
 expect recorded 0 "^failed\|.*escape_os.lua:1: unknown global 'os'" -- q "$tmp/esc.db" "SELECT status, message FROM campaign WHERE name = 'escape_os'"
 expect path-from-cli 0 "^api: ok" -- "$bin" run "$lua/api.lua" --db "$tmp/api2.db" --param speed=6

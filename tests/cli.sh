@@ -74,6 +74,11 @@ expect sql-pragma-table 2 '^droptest sql: [^ ]+: refused: PRAGMA journal_mode \(
 expect sql-pragma-table-count 2 'refused: PRAGMA OPTIMIZE \(as the table PRAGMA_OPTIMIZE\)' -- "$bin" sql --db "$db" "SELECT 'printed' AS a; SELECT count(*) FROM PRAGMA_OPTIMIZE"
 expect sql-pragma-table-nothing 1 '^0$' -- bash -c "'$bin' sql --db '$db' \"SELECT 'printed' AS a; SELECT * FROM pragma_journal_mode\" 2>&1 | grep -c printed"
 expect sql-pragma-table-read 0 '^"run_id"$' -- "$bin" sql --db "$db" --csv "SELECT name FROM pragma_table_info('run') LIMIT 1; SELECT * FROM pragma_user_version"
+# an escape sequence in a cell does not reach the terminal through the aligned table (as ?);
+# CSV and JSON are data, and keep the text as stored
+expect sql-term-table 0 '^\?\[2Jx\?\]0;t\?  \?$' -- "$bin" sql --db "$db" "SELECT char(27) || '[2Jx' || char(27) || ']0;t' || char(7) AS t, char(127) AS u"
+expect sql-term-header 0 '^a\?b *$' -- "$bin" sql --db "$db" "SELECT 1 AS \"a$(printf '\033')b\""
+expect sql-term-csv 0 '^"1b5b324a78"$' -- bash -c "'$bin' sql --db '$db' --csv \"SELECT char(27) || '[2Jx' AS t\" | tail -1 | od -An -tx1 | tr -d ' \\n' | sed 's/^22\\(.*\\)220a$/\\\"\\1\\\"/'"
 # --json gives numbers as stored: an integer above 2^53 exactly, a real so that it reads back
 # equal (every stored metric, against the exact text of SQLite's quote()), an infinity as null
 cp "$db" "$tmp/num.db"
