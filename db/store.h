@@ -49,9 +49,14 @@ const char *store_path(const struct store *s);
  * (only white space or comments left). Returns 0, or -1 with the reason in err (an SQL
  * error, or a statement that would write). *tail is where the next statement starts.
  * From the first call on, the connection's authorizer lets through only reads: SELECT, reading
- * tables and views, functions but load_extension and its kind, the pragmas that only read. */
+ * tables and views, functions but load_extension and its kind, the pragmas that only read;
+ * a table-valued pragma (pragma_journal_mode) that does not only read is refused here too. */
 int store_query_prepare(struct store *s, const char *sql, sqlite3_stmt **st, const char **tail,
                         char *err, size_t errlen);
+
+/* What the query authorizer last refused ("PRAGMA journal_mode"), or "" : for a refusal that
+ * comes when a statement steps (SQLITE_AUTH) rather than at store_query_prepare. */
+const char *store_query_refused(const struct store *s);
 
 /* The schema version migration `version` brings a file to, 1..STORE_SCHEMA_VERSION: its SQL,
  * or NULL. Exposed so tests can build an older file. */
@@ -62,11 +67,14 @@ const char *store_migration_sql(int version);
 int store_campaign_begin(struct store *s, const char *name, const char *script,
                          const char *parameters, int64_t *id, char *err, size_t errlen);
 
-/* The latest campaign of that name and script text that did not complete ('running' when its
- * process was killed, 'interrupted', 'failed'): what --resume continues. Returns 1 and *id,
- * 0 when there is none, -1 with err. Its status is set back to 'running'. */
-int store_campaign_resumable(struct store *s, const char *name, const char *script, int64_t *id,
-                             char *err, size_t errlen);
+/* The latest campaign of that name, script text and parameters (the JSON object
+ * store_campaign_begin stored; NULL for none) that did not complete ('running' when its
+ * process was killed, 'interrupted', 'failed'): what --resume continues. Returns 1 and *id
+ * (its status set back to 'running'); 0 when there is none; 2 when there are only ones run
+ * with other parameters, err saying the latest one's first difference ("the campaign 'X'
+ * was run with --param rtol=1e-3"); -1 with err. */
+int store_campaign_resumable(struct store *s, const char *name, const char *script,
+                             const char *parameters, int64_t *id, char *err, size_t errlen);
 
 /* Whether the campaign already holds a run with that plan key. Returns 1 (and *run_id),
  * 0, or -1 with err. */

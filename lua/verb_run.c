@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "campaign.h"
+#include "fields.h"
 #include "ldroptest.h"
 #include "outfile.h"
 #include "sandbox.h"
@@ -27,8 +28,8 @@ static const char usage[] =
     "\n"
     "  --db FILE              the database (default droptest.db)\n"
     "  --dry-run              print the plan; simulate and store nothing\n"
-    "  --resume               continue the interrupted campaign of this script: its\n"
-    "                         finished runs are kept, not redone\n"
+    "  --resume               continue the interrupted campaign of this script and these\n"
+    "                         --param values: its finished runs are kept, not redone\n"
     "  --param NAME=VALUE     a value for the script's droptest.param(NAME, ...)\n"
     "  --max-instructions N   Lua instructions one script call may run (default 1e8,\n"
     "                         at least 1000)\n"
@@ -100,6 +101,16 @@ static char *params_json(const struct host *h)
     return text;
 }
 
+/* A script's error on stderr, its control characters but newlines and tabs as '?' (an
+ * escape sequence in an error message must not act on the terminal); after follows it. */
+static void print_script_error(const char *msg, const char *after)
+{
+    char *shown = malloc(strlen(msg) + 1);
+    fprintf(stderr, "droptest run: %s%s\n",
+            shown ? fields_term(shown, strlen(msg) + 1, msg, 1) : "(out of memory)", after);
+    free(shown);
+}
+
 /* Records a script error on a campaign row (opening the store for it when needed). */
 static void record_failure(struct host *h, const char *db, const char *name, const char *script,
                            const char *status, const char *message)
@@ -110,9 +121,13 @@ static void record_failure(struct host *h, const char *db, const char *name, con
         if (store_open(&h->store, db, STORE_READ_WRITE, STORE_BUSY_MS, err, sizeof err)) return;
         opened = 1;
     }
-    if (h->campaign_id <= 0 &&
-        store_campaign_begin(h->store, name, script, NULL, &h->campaign_id, err, sizeof err))
-        return;
+    if (h->campaign_id <= 0) { /* with its --param values, which a --resume must match */
+        char *params = params_json(h);
+        int rc =
+            store_campaign_begin(h->store, name, script, params, &h->campaign_id, err, sizeof err);
+        cJSON_free(params);
+        if (rc) return;
+    }
     store_campaign_end(h->store, h->campaign_id, status, message, err, sizeof err);
     if (opened) {
         store_close(h->store);
@@ -316,7 +331,7 @@ static int run_campaign(int argc, char **argv, char **param_text)
             snprintf(named, sizeof named, "%s: %.3900s", script_path, err);
             snprintf(err, sizeof err, "%s", named);
         }
-        fprintf(stderr, "droptest run: %s\n", err);
+        print_script_error(err, "");
         if (!h.dry_run) record_failure(&h, db, name, script, "failed", err);
         goto out;
     }
@@ -346,9 +361,19 @@ static int run_campaign(int argc, char **argv, char **param_text)
     char *params = params_json(&h);
     int found = 0;
     if (resume) {
-        found = store_campaign_resumable(h.store, name, script, &h.campaign_id, err, sizeof err);
+        found = store_campaign_resumable(h.store, name, script, params, &h.campaign_id, err,
+                                         sizeof err);
+        if (found == 2) { /* one campaign mixing runs at two settings would pass for one */
+            fprintf(stderr,
+                    "droptest run: --resume: %s; resume with the same parameters, or run it "
+                    "anew\n",
+                    err);
+            cJSON_free(params);
+            goto out;
+        }
         if (found < 0) {
             fprintf(stderr, "droptest run: %s\n", err);
+            cJSON_free(params);
             goto out;
         }
         if (found)
@@ -365,10 +390,10 @@ static int run_campaign(int argc, char **argv, char **param_text)
     }
     code = campaign_execute(&c);
     if (code == CAMPAIGN_SCRIPT_ERROR) {
-        fprintf(stderr, "droptest run: %s\n", c.message);
+        print_script_error(c.message, "");
         record_failure(&h, db, name, script, "failed", c.message);
     } else if (code == CAMPAIGN_INTERRUPTED) {
-        fprintf(stderr, "droptest run: %s; --resume continues it\n", c.message);
+        print_script_error(c.message, "; --resume continues it");
         record_failure(&h, db, name, script, "interrupted", c.message);
     } else if (store_campaign_end(h.store, h.campaign_id, "completed", NULL, err, sizeof err)) {
         fprintf(stderr, "droptest run: %s\n", err);

@@ -60,6 +60,48 @@ expect escape-result-index 2 "escape_result_index.lua:6: attempt to index a stri
 expect escape-bench-index 2 "escape_bench_index.lua:4: attempt to index a nil value \(field '__index'\)" -- "$bin" run "$lua/escape_bench_index.lua" --db "$tmp/esc.db"
 expect escape-path 2 "escape_path.lua:2: path '../../campaigns/gears/paper_mlg.lua': a script's paths stay inside the campaign's folder" -- "$bin" run "$lua/escape_path.lua" --db "$tmp/esc.db"
 expect escape-import 2 "path '/etc/passwd': a script's paths stay inside" -- "$bin" run "$lua/escape_import.lua" --db "$tmp/esc.db"
+# tests/lua's gear and rig are copies of the shipped ones (a link would lead a script outside
+# its folder): they stay the same
+expect fixture-gear 0 '^same$' -- bash -c "cmp '$lua/gear.lua' '$src/campaigns/gears/paper_mlg.lua' && echo same"
+expect fixture-rig 0 '^same$' -- bash -c "cmp '$lua/rig.lua' '$src/campaigns/rigs/paper_rig.lua' && echo same"
+# symbolic links: a script's path resolved, links followed, stays in the campaign's folder or
+# under what the command line gave; a campaign a colleague sends may ship links (git keeps them)
+sl=$tmp/sl
+mkdir -p "$sl/sub" "$tmp/outside"
+cp "$lua/escape_symlink.lua" "$lua/gear.lua" "$lua/rig.lua" "$sl/"
+cp "$lua/gear.lua" "$lua/rig.lua" "$sl/sub/"
+cp "$lua/gear.lua" "$lua/rig.lua" "$tmp/outside/"
+printf 'time [s],tire_force [N]\n0,0\n' >"$tmp/outside/drop.csv"
+ln -s "$tmp/outside" "$sl/lnk"
+ln -s / "$sl/lnk2"
+ln -s sub "$sl/in"
+ln -s "$tmp/outside" "$sl/sub/out"
+outside_msg="a script's paths stay inside the campaign's folder .* \\(it leads outside through a symbolic link\\)"
+for w in report report-new-folder plot import gear rig replay record-folder record; do
+  expect "symlink-$w" "$([ $w = record ] && echo 0 || echo 2)" "path 'lnk2?(/[^']*)?': $outside_msg" -- "$bin" run "$sl/escape_symlink.lua" --db "$tmp/sl.db" --param what=$w
+done
+expect symlink-nothing-written 0 '^drop.csv gear.lua rig.lua $' -- bash -c "ls '$tmp/outside' | tr '\n' ' '"
+expect symlink-import-quiet 1 '^$' -- bash -c "'$bin' run '$sl/escape_symlink.lua' --db '$tmp/sl.db' --param what=import 2>&1 | grep root"
+printf 'secret line,x\n' >"$tmp/outside/secret.csv"
+expect symlink-import-given 2 "secret.csv:1: column 1: expected 'name \\[unit\\]' \\(the text is not quoted: the file lies outside the campaign's folder\\)" -- "$bin" run "$sl/escape_symlink.lua" --db "$tmp/sl.db" --param what=import-param --param file="$tmp/outside/secret.csv"
+expect symlink-import-given-quiet 1 '^$' -- bash -c "'$bin' run '$sl/escape_symlink.lua' --db '$tmp/sl.db' --param what=import-param --param file='$tmp/outside/secret.csv' 2>&1 | grep secret.line"
+cp "$tmp/outside/secret.csv" "$sl/"
+expect symlink-import-inside 2 "secret.csv:1: column 1 'secret line': expected" -- "$bin" run "$sl/escape_symlink.lua" --db "$tmp/sl.db" --param what=import-param --param file="$sl/secret.csv"
+expect symlink-inside 0 '^inside: ok' -- "$bin" run "$sl/escape_symlink.lua" --db "$tmp/sl.db" --param what=inside
+expect symlink-param 2 "path '$sl/in/out/gear.lua': $outside_msg" -- "$bin" run "$sl/escape_symlink.lua" --db "$tmp/sl.db" --param what=param --param dir="$sl/in"
+# escape sequences in a script's names do not reach the terminal: the summary and the failed
+# criteria print control characters as ?, the store keeps the text as given
+cat >"$sl/esc_term.lua" <<'LUA'
+local dt = require "droptest"
+dt.campaign "\27[2Jclear\27]0;title\7"
+local g = dt.gear "gear.lua"
+dt.run { gear = g, condition = dt.condition { sink_speed = 3 } }
+dt.criterion { "max_stroke <= 1 mm", name = "\27[31mred" }
+LUA
+expect term-summary 1 '^campaign \?\[2Jclear\?\]0;title\?: 1 runs' -- "$bin" run "$sl/esc_term.lua" --db "$tmp/term.db"
+expect term-criterion 1 '^  \?\[31mred: ' -- "$bin" run "$sl/esc_term.lua" --db "$tmp/term.db"
+expect term-no-escape 1 '^0$' -- bash -c "'$bin' run '$sl/esc_term.lua' --db '$tmp/term.db' 2>&1 | grep -c \$'[\\x01-\\x08\\x0b-\\x1f\\x7f]'"
+expect term-stored 0 '^1B5B324A636C656172$' -- q "$tmp/term.db" "SELECT DISTINCT substr(hex(name), 1, 18) FROM campaign WHERE name LIKE '%clear%'"
 expect traceback 2 'stack traceback:' -- "$bin" run "$lua/escape_os.lua" --db "$tmp/esc.db"
 expect recorded 0 "^failed\|.*escape_os.lua:1: unknown global 'os'" -- q "$tmp/esc.db" "SELECT status, message FROM campaign WHERE name = 'escape_os'"
 expect path-from-cli 0 "^api: ok" -- "$bin" run "$lua/api.lua" --db "$tmp/api2.db" --param speed=6
@@ -231,6 +273,17 @@ expect sigint-code 0 '^130$' -- echo "$?"
 expect sigint-said 0 'interrupted after [0-9]+ runs; --resume continues it' -- cat "$tmp/int.out"
 expect sigint-stored 0 '^interrupted\|interrupted after' -- q "$tmp/int.db" "SELECT status, message FROM campaign"
 expect sigint-resume 0 '3000 runs \(0 failed, [0-9]+ kept from before\)' -- "$bin" run "$lua/series.lua" --db "$tmp/int.db" --param n=3000 --resume
+# --resume continues only a campaign run with the same --param values: one campaign must not
+# mix runs at two settings (the row as a SIGKILL leaves it: 'running')
+rp=$tmp/rp.db
+"$bin" run "$lua/series.lua" --db "$rp" --param n=3 >/dev/null 2>&1
+sqlite3 "$rp" "UPDATE campaign SET status = 'running'"
+expect resume-other-param 2 "^droptest run: --resume: the campaign 'series' was run with --param n=3; resume with the same parameters, or run it anew$" -- "$bin" run "$lua/series.lua" --db "$rp" --param n=4 --resume
+expect resume-no-param 2 "was run with --param n=3; resume with the same" -- "$bin" run "$lua/series.lua" --db "$rp" --resume
+expect resume-other-untouched 0 '^1\|3\|running$' -- q "$rp" "SELECT count(*), (SELECT count(*) FROM run), status FROM campaign"
+expect resume-same-param 0 'resuming campaign 1 \(series\)' -- "$bin" run "$lua/series.lua" --db "$rp" --param n=3 --resume
+sqlite3 "$rp" "UPDATE campaign SET status = 'interrupted', parameters = '{}'"
+expect resume-extra-param 2 "the campaign 'series' was run without --param n; resume" -- "$bin" run "$lua/series.lua" --db "$rp" --param n=3 --resume
 # a failed run kept by --resume still counts: "1 failed" and exit 3, as without the stop
 expect resume-failed-stop 2 'on_run: .*stopped once run 2 is stored' -- "$bin" run "$lua/resume_failed.lua" --db "$tmp/rf.db"
 expect resume-failed-counted 3 '3 runs \(1 failed, 2 kept from before\)' -- "$bin" run "$lua/resume_failed.lua" --db "$tmp/rf.db" --resume
@@ -302,7 +355,10 @@ kill -INT $!
 wait $!
 expect calibrate-sigint 0 '^130$' -- echo $?
 expect calibrate-sigint-stored 0 '^stopped\|interrupted$' -- q "$tmp/long.db" "SELECT c.status, p.status FROM calibration c JOIN campaign p USING (campaign_id)"
-expect calibrate-sigint-resume 0 'calibration long: stopped at its budget of 3 evaluations' -- "$bin" run "$tmp/long.lua" --db "$tmp/long.db" --resume --param budget=3
+# a resume with another budget is refused (it would not be the campaign stored); with the same
+# parameters the calibration is searched again (stopped here by --max-seconds, whatever the exit)
+expect calibrate-sigint-other-budget 2 "was run without --param budget; resume with the same parameters" -- "$bin" run "$tmp/long.lua" --db "$tmp/long.db" --resume --param budget=3
+expect calibrate-sigint-resume 0 'resuming campaign 1 \(long\).*calibration long: interrupted after [0-9]+ evaluations' -- bash -c "'$bin' run '$tmp/long.lua' --db '$tmp/long.db' --resume --jobs 1 --max-seconds 1 2>/dev/null | tr '\\n' ' '; true"
 # orifice design: the design holds its limits at every condition, and is stored with them
 expect design 0 'orifice design pin 4-7 m/s: converged in [0-9]+ evaluations: mean strut efficiency 0\.8[0-9]+ \(from 0\.8179\)' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od.db"
 expect design-criteria 0 'criteria: 12 passed, 0 failed' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od2.db"
