@@ -358,7 +358,7 @@ expect calibrate-sigint-stored 0 '^stopped\|interrupted$' -- q "$tmp/long.db" "S
 # a resume with another budget is refused (it would not be the campaign stored); with the same
 # parameters the calibration is searched again (stopped here by --max-seconds, whatever the exit)
 expect calibrate-sigint-other-budget 2 "was run without --param budget; resume with the same parameters" -- "$bin" run "$tmp/long.lua" --db "$tmp/long.db" --resume --param budget=3
-expect calibrate-sigint-resume 0 'resuming campaign 1 \(long\).*calibration long: interrupted after [0-9]+ evaluations' -- bash -c "'$bin' run '$tmp/long.lua' --db '$tmp/long.db' --resume --jobs 1 --max-seconds 1 2>/dev/null | tr '\\n' ' '; true"
+expect calibrate-sigint-resume 0 'resuming campaign 1 \(long\).*calibration long: stopped at the time limit after [0-9]+ evaluations' -- bash -c "'$bin' run '$tmp/long.lua' --db '$tmp/long.db' --resume --jobs 1 --max-seconds 1 2>/dev/null | tr '\\n' ' '; true"
 # orifice design: the design holds its limits at every condition, and is stored with them
 expect design 0 'orifice design pin 4-7 m/s: converged in [0-9]+ evaluations: mean strut efficiency 0\.8[0-9]+ \(from 0\.8179\)' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od.db"
 expect design-criteria 0 'criteria: 12 passed, 0 failed' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od2.db"
