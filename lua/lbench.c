@@ -220,10 +220,15 @@ int lbench_spec(lua_State *L, int idx, struct lbench_spec *s, char *err, size_t 
     }
     if (strcmp(s->driver, "replay") == 0) {
         lua_getfield(L, idx, "file");
-        const char *file = lua_tostring(L, -1);
+        size_t len = 0;
+        const char *file = lua_tolstring(L, -1, &len);
         if (!file) {
             lua_pop(L, 1);
             return fields_fail(&rd, "file: the replay driver needs the recorded drop's CSV file");
+        }
+        if (strlen(file) != len) {
+            lua_pop(L, 1);
+            return fields_fail(&rd, "file: a path with a NUL character inside");
         }
         int rc = host_path(host_of(L), file, s->file, sizeof s->file);
         lua_pop(L, 1);
@@ -587,7 +592,7 @@ static int r_write(lua_State *L)
 {
     struct lrecord *r = checkrecord(L, 1);
     char path[1100], err[1300];
-    if (host_path(host_of(L), luaL_checkstring(L, 2), path, sizeof path))
+    if (host_path(host_of(L), ldroptest_checkpath(L, 2), path, sizeof path))
         return luaL_argerror(L, 2, path);
     outfile_make_parents(path);
     struct outfile out;

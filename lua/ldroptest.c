@@ -165,6 +165,15 @@ static void resolve(lua_State *L, const char *path, char *out, size_t outlen)
     if (host_path(host_of(L), path, out, outlen)) raise_message(L, out);
 }
 
+const char *ldroptest_checkpath(lua_State *L, int arg)
+{
+    size_t len;
+    const char *path = luaL_checklstring(L, arg, &len);
+    if (strlen(path) != len) /* C would read a shorter path than the script gave */
+        luaL_argerror(L, arg, "a path with a NUL character inside");
+    return path;
+}
+
 /* ---- gears ----------------------------------------------------------------------------- */
 
 struct lgear *ldroptest_checkgear(lua_State *L, int idx)
@@ -261,7 +270,7 @@ static void push_rig(lua_State *L, int idx, const char *origin)
 static int l_load_rig(lua_State *L)
 {
     char path[2048], err[2048];
-    resolve(L, luaL_checkstring(L, 1), path, sizeof path);
+    resolve(L, ldroptest_checkpath(L, 1), path, sizeof path);
     if (sandbox_dofile(L, path, err, sizeof err)) return raise_message(L, err);
     outfile_protect(path, "the rig file");
     push_rig(L, -1, path);
@@ -347,7 +356,7 @@ static int l_check_parameters(lua_State *L)
 static int l_load_gear(lua_State *L)
 {
     char path[2048], err[2048];
-    resolve(L, luaL_checkstring(L, 1), path, sizeof path);
+    resolve(L, ldroptest_checkpath(L, 1), path, sizeof path);
     if (sandbox_dofile(L, path, err, sizeof err)) return raise_message(L, err);
     outfile_protect(path, "the gear file");
     push_gear(L, -1, path);
@@ -433,6 +442,11 @@ const char *ldroptest_field_string(lua_State *L, int idx, const char *k, char *o
         char msg[200];
         snprintf(msg, sizeof msg, "%s = '%.40s...': %zu characters, at most %zu here", k, v, len,
                  n - 1);
+        raise_message(L, msg);
+    }
+    if (strlen(v) != len) { /* nor at a NUL, where C would end it */
+        char msg[200];
+        snprintf(msg, sizeof msg, "%s = '%.40s\\0...': a NUL character inside the text", k, v);
         raise_message(L, msg);
     }
     snprintf(out, n, "%s", v);
@@ -762,7 +776,7 @@ static int l_param(lua_State *L)
 static int l_read_file(lua_State *L)
 {
     char path[2048];
-    resolve(L, luaL_checkstring(L, 1), path, sizeof path);
+    resolve(L, ldroptest_checkpath(L, 1), path, sizeof path);
     FILE *f = fopen(path, "rb");
     if (!f) {
         char msg[2200];
@@ -791,7 +805,7 @@ static int l_read_file(lua_State *L)
 static int l_check_path(lua_State *L)
 {
     char path[2048];
-    resolve(L, luaL_checkstring(L, 1), path, sizeof path);
+    resolve(L, ldroptest_checkpath(L, 1), path, sizeof path);
     lua_pushstring(L, path);
     return 1;
 }

@@ -56,6 +56,10 @@ struct lcondition {
  * host's reads of its plan), or nil when idx is not a table. Returns the value's type. */
 int ldroptest_rawfield(lua_State *L, int idx, const char *k);
 
+/* The path at argument arg, refused (luaL_argerror) when it holds a NUL character, which
+ * C would read as a shorter path. */
+const char *ldroptest_checkpath(lua_State *L, int arg);
+
 /* A number or string field of the table at idx, read raw: dflt, or "" into out, when it is
  * not one; a string longer than n - 1 raises. */
 double ldroptest_field_number(lua_State *L, int idx, const char *k, double dflt);

@@ -42,9 +42,9 @@ static const char usage[] =
     "\n"
     "Exit codes: 0 every criterion passed, 1 a criterion failed, 2 the script or a gear is\n"
     "wrong (or the database), 3 runs failed, 124 the watchdog ended work that went on 2 s\n"
-    "past --max-seconds, 130 interrupted, 143 ended by SIGTERM or a second signal.\n";
+    "past --max-seconds, 130 interrupted by SIGINT (Ctrl-C), 143 by SIGTERM.\n";
 
-static volatile sig_atomic_t interrupted;
+static volatile sig_atomic_t interrupted; /* the first signal's number, or 0 */
 static lua_State *running;
 
 /* As lua.c does: the signal only sets a flag and a hook; the hook raises in the script, and
@@ -58,7 +58,7 @@ static void on_signal(int sig)
         (void)n;
         _exit(128 + sig);
     }
-    interrupted = 1;
+    interrupted = sig;
     if (running) sandbox_interrupt(running);
     sandbox_watchdog_hurry(sig);
 }
@@ -388,13 +388,22 @@ static int run_campaign(int argc, char **argv, char **param_text)
         fprintf(stderr, "droptest run: %s\n", err);
         goto out;
     }
+    /* if the watchdog must end the process, its message says how to go on */
+    char note[1400];
+    snprintf(note, sizeof note,
+             "what was committed is kept: droptest run %s --resume (with the same --param "
+             "values) continues campaign %lld",
+             script_path, (long long)h.campaign_id);
+    sandbox_watchdog_note(note);
     code = campaign_execute(&c);
+    sandbox_watchdog_note(NULL);
     if (code == CAMPAIGN_SCRIPT_ERROR) {
         print_script_error(c.message, "");
         record_failure(&h, db, name, script, "failed", c.message);
     } else if (code == CAMPAIGN_INTERRUPTED) {
         print_script_error(c.message, "; --resume continues it");
         record_failure(&h, db, name, script, "interrupted", c.message);
+        code = 128 + (interrupted ? interrupted : SIGINT); /* 130 by SIGINT, 143 by SIGTERM */
     } else if (store_campaign_end(h.store, h.campaign_id, "completed", NULL, err, sizeof err)) {
         fprintf(stderr, "droptest run: %s\n", err);
         code = EXIT_BAD_INPUT;
@@ -411,6 +420,9 @@ out:
 
 int verb_run(int argc, char **argv)
 {
+    /* line by line, before anything is printed: if the watchdog must end the process, every
+     * line printed so far is out (its signal handler cannot flush stdio) */
+    setvbuf(stdout, NULL, _IOLBF, 0);
     char *param_text[HOST_MAX_PARAMS] = {NULL};
     int code = run_campaign(argc, argv, param_text);
     for (int i = 0; i < HOST_MAX_PARAMS; i++)

@@ -52,6 +52,7 @@ expect escape-metatable 2 "escape_metatable.lua:1: attempt to index a boolean va
 # the real libraries are nowhere to be had: not through require, not through the string
 # metatable; the userdata's shared metatables are not handed out
 expect escape-require-g 2 "escape_require_g.lua:1: module '_G' not found" -- "$bin" run "$lua/escape_require_g.lua" --db "$tmp/esc.db"
+expect escape-nul 2 "escape_nul.lua:3: .*a path with a NUL character inside" -- "$bin" run "$lua/escape_nul.lua" --db "$tmp/esc.db"
 expect escape-require-string 2 "escape_require_string.lua:1: module 'string' not found" -- "$bin" run "$lua/escape_require_string.lua" --db "$tmp/esc.db"
 expect escape-require-core 2 "escape_require_core.lua:1: module 'droptest.core' not found" -- "$bin" run "$lua/escape_require_core.lua" --db "$tmp/esc.db"
 expect escape-string-dump 2 "escape_string_dump.lua:2: attempt to call a nil value \(local 'dump'\)" -- "$bin" run "$lua/escape_string_dump.lua" --db "$tmp/esc.db"
@@ -273,6 +274,14 @@ expect sigint-code 0 '^130$' -- echo "$?"
 expect sigint-said 0 'interrupted after [0-9]+ runs; --resume continues it' -- cat "$tmp/int.out"
 expect sigint-stored 0 '^interrupted\|interrupted after' -- q "$tmp/int.db" "SELECT status, message FROM campaign"
 expect sigint-resume 0 '3000 runs \(0 failed, [0-9]+ kept from before\)' -- "$bin" run "$lua/series.lua" --db "$tmp/int.db" --param n=3000 --resume
+# SIGTERM between runs: the same, and exit 143 (before: 130, as for Ctrl-C)
+"$bin" run "$lua/series.lua" --db "$tmp/term2.db" --param n=3000 >"$tmp/term2.out" 2>&1 &
+pid=$!
+wait_runs "$tmp/term2.db" 30
+kill -TERM "$pid"
+wait "$pid"
+expect sigterm-code 0 '^143$' -- echo "$?"
+expect sigterm-stored 0 '^interrupted\|interrupted after' -- q "$tmp/term2.db" "SELECT status, message FROM campaign"
 # --resume continues only a campaign run with the same --param values: one campaign must not
 # mix runs at two settings (the row as a SIGKILL leaves it: 'running')
 rp=$tmp/rp.db
