@@ -91,7 +91,7 @@ perf: build
 	$(BUILD)/tests/bench_campaign $(BUILD)/droptest $(BUILD)
 
 format:
-	clang-format -i core/*.c core/*.h core/bench/*.c core/bench/*.h db/*.c db/*.h lua/*.c lua/*.h tests/*.c tests/*.h tests/perf/*.c
+	clang-format -i core/*.c core/*.h core/bench/*.c core/bench/*.h db/*.c db/*.h lua/*.c lua/*.h tests/*.c tests/*.h tests/perf/*.c tests/fuzz/*.c
 
 clean:
 	rm -rf $(BUILD) $(BUILD_ASAN) $(BUILD_FUZZ)

@@ -189,11 +189,11 @@ void sandbox_watchdog_note(const char *note)
 void sandbox_watchdog_arm(lua_State *L, double seconds, double grace, const char *what)
 {
     if (watch_depth++ > 0 || !(seconds > 0) || watch_install()) return;
-    int n = snprintf(watch_msg, sizeof watch_msg,
-                     "droptest: %s went on %g s past its time limit of %g s, in work that "
-                     "cannot be stopped there; the watchdog ends droptest (exit %d)%s%s\n",
-                     what, grace, seconds, SANDBOX_EXIT_WATCHDOG, *watch_note ? "; " : "",
-                     watch_note);
+    int n =
+        snprintf(watch_msg, sizeof watch_msg,
+                 "droptest: %s went on %g s past its time limit of %g s, in work that "
+                 "cannot be stopped there; the watchdog ends droptest (exit %d)%s%s\n",
+                 what, grace, seconds, SANDBOX_EXIT_WATCHDOG, *watch_note ? "; " : "", watch_note);
     watch_len = n < 0 ? 0 : (size_t)n >= sizeof watch_msg ? sizeof watch_msg - 1 : (size_t)n;
     n = snprintf(watch_sigmsg, sizeof watch_sigmsg,
                  "droptest: interrupted, and %s did not stop within %g s; ending droptest "
