@@ -101,6 +101,24 @@ static struct run_iter runs_begin(lua_State *L)
 
 /* ---- the dry run ---------------------------------------------------------------------- */
 
+int campaign_run_script(struct campaign *c, const char *text, size_t len, const char *chunkname,
+                        char *err, size_t errlen)
+{
+    lua_State *L = c->L;
+    if (luaL_loadbufferx(L, text, len, chunkname, "t") != LUA_OK) { /* text only, no bytecode */
+        snprintf(err, errlen, "%s", lua_tostring(L, -1));
+        lua_pop(L, 1);
+        return -1;
+    }
+    sandbox_push_env(L);
+    lua_pushcfunction(L, ldroptest_require);
+    lua_setfield(L, -2, "require");
+    lua_pushvalue(L, -1);
+    c->env_ref = luaL_ref(L, LUA_REGISTRYINDEX);
+    lua_setupvalue(L, -2, 1); /* the chunk's _ENV */
+    return sandbox_pcall(L, 0, 0, err, errlen);
+}
+
 void campaign_print_plan(struct campaign *c, FILE *out)
 {
     lua_State *L = c->L;

@@ -38,6 +38,12 @@ struct campaign {
     int code;           /* the CAMPAIGN_ code of the protected execution */
 };
 
+/* Runs the script's text (chunkname "@FILE") once, as a script call, in a fresh environment
+ * whose require finds only droptest, kept as c->env_ref: what builds the plan. Returns 0, or
+ * -1 with the Lua error (file, line, traceback) in err. */
+int campaign_run_script(struct campaign *c, const char *text, size_t len, const char *chunkname,
+                        char *err, size_t errlen);
+
 /* Prints the plan (runs, measured data, criteria, comparisons, reports, parameters). */
 void campaign_print_plan(struct campaign *c, FILE *out);
 

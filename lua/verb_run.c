@@ -306,19 +306,7 @@ static int run_campaign(int argc, char **argv, char **param_text)
     /* the plan: the script runs once, in the sandbox, with require limited to droptest */
     char chunkname[1100];
     snprintf(chunkname, sizeof chunkname, "@%s", script_path);
-    int rc = luaL_loadbufferx(L, script, strlen(script), chunkname, "t");
-    if (rc == LUA_OK) {
-        sandbox_push_env(L);
-        lua_pushcfunction(L, ldroptest_require);
-        lua_setfield(L, -2, "require");
-        lua_pushvalue(L, -1);
-        c.env_ref = luaL_ref(L, LUA_REGISTRYINDEX);
-        lua_setupvalue(L, -2, 1);
-        rc = sandbox_pcall(L, 0, 0, err, sizeof err);
-    } else {
-        snprintf(err, sizeof err, "%s", lua_tostring(L, -1));
-        lua_pop(L, 1);
-    }
+    int rc = campaign_run_script(&c, script, strlen(script), chunkname, err, sizeof err);
     lua_pushnil(L); /* the plan's name, read protected (raising when too long) */
     char name_err[512];
     if (sandbox_call(L, read_plan_name, name, name_err, sizeof name_err) && rc == 0) {

@@ -30,19 +30,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                          .env_ref = LUA_NOREF,
                          .interrupted = &interrupted};
     if (ldroptest_load_library(L, err, sizeof err)) goto out;
-    int rc = luaL_loadbufferx(L, (const char *)data, size, "@fuzz.lua", "t");
-    if (rc == LUA_OK) {
-        sandbox_push_env(L);
-        lua_pushcfunction(L, ldroptest_require);
-        lua_setfield(L, -2, "require");
-        lua_pushvalue(L, -1);
-        c.env_ref = luaL_ref(L, LUA_REGISTRYINDEX);
-        lua_setupvalue(L, -2, 1);
-        rc = sandbox_pcall(L, 0, 0, err, sizeof err);
-    } else {
-        lua_pop(L, 1);
-    }
-    if (rc == LUA_OK) campaign_print_plan(&c, devnull);
+    if (campaign_run_script(&c, (const char *)data, size, "@fuzz.lua", err, sizeof err) == 0)
+        campaign_print_plan(&c, devnull);
 out:
     sandbox_close(L);
     return 0;
