@@ -61,9 +61,9 @@ check-asan: deps-test
 
 # Fuzzing (docs/security.md), not part of `make test`: each target for FUZZ_SECONDS, under
 # libFuzzer with ASan and UBSan, in its own build. `make fuzz TARGET=gearfile FUZZ_SECONDS=600`.
-# Seeds are read from tests/fuzz/TARGET/ and words from tests/fuzz/TARGET.dict; what the fuzzer
-# adds goes to BUILD_FUZZ/corpus/, and a crash to BUILD_FUZZ/crashes/TARGET/ (copy it into
-# tests/fuzz/regress/TARGET/).
+# Seeds are read from tests/fuzz/TARGET/ (and the shipped gear and rig files), words from
+# tests/fuzz/TARGET.dict; what the fuzzer adds goes to BUILD_FUZZ/corpus/, and a crash to
+# BUILD_FUZZ/crashes/TARGET/ (copy it into tests/fuzz/regress/TARGET/).
 BUILD_FUZZ   ?= build-fuzz
 FUZZ_SECONDS ?= 60
 FUZZ_TARGETS  = gearfile rigfile replay campaign sql
@@ -79,7 +79,9 @@ fuzz: deps-fuzz deps
 	  $(BUILD_FUZZ)/tests/fuzz/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -timeout=10 \
 	    -rss_limit_mb=2048 -close_fd_mask=1 -print_final_stats=1 \
 	    -artifact_prefix=$(BUILD_FUZZ)/crashes/$$t/ -dict=tests/fuzz/$$t.dict $(FUZZ_FLAGS) \
-	    $(BUILD_FUZZ)/corpus/$$t tests/fuzz/$$t || exit 1; \
+	    $(BUILD_FUZZ)/corpus/$$t tests/fuzz/$$t \
+	    $$(case $$t in gearfile) echo campaigns/gears;; rigfile) echo campaigns/rigs;; esac) \
+	    || exit 1; \
 	done
 
 # Benchmarks, not tests: figures go to docs/performance.md.
