@@ -572,7 +572,7 @@ static int html_verdicts(struct store *s, FILE *out, int64_t campaign_id, char *
         html_cell(out, "td", passed ? "passed" : "FAILED");
         for (int i = 1; i < 3; i++)
             html_cell(out, "td", (const char *)sqlite3_column_text(st, i));
-        char run[192], num[64];
+        char run[400], num[64]; /* a label (at most 255) and a tag (63): never cut */
         const char *label = (const char *)sqlite3_column_text(st, 3);
         const char *tag = (const char *)sqlite3_column_text(st, 4);
         snprintf(run, sizeof run, "%s%s%s%s", label ? label : "", label && tag ? ", " : "",
@@ -618,7 +618,7 @@ static int html_bench_steps(struct store *s, FILE *out, int64_t test_id, char *e
         const char *status = (const char *)sqlite3_column_text(st, 3);
         const char *unit = (const char *)sqlite3_column_text(st, 6);
         int pure = !unit || strcmp(unit, "1") == 0;
-        char num[64], name[96];
+        char num[64], name[300]; /* a criterion (at most 255) and " (again)" */
         fprintf(out, "<tr class=\"%s\">",
                 strcmp(status, "failed") == 0   ? "fail"
                 : strcmp(status, "repeat") == 0 ? "error"
@@ -678,7 +678,7 @@ static int html_bench_tests(struct store *s, FILE *out, int64_t campaign_id, cha
         if (rows++ == 0) fputs("<h2>Drop tests on a bench (Fig. 6)</h2>\n", out);
         const char *status = (const char *)sqlite3_column_text(st, 6);
         const char *label = (const char *)sqlite3_column_text(st, 5);
-        char title[512], said[16];
+        char title[1024], said[16]; /* a label (255), the bench (127), its driver */
         snprintf(said, sizeof said, "%s", status);
         for (char *p = said; *p && strcmp(status, "passed") != 0; p++)
             *p = (char)(*p - 'a' + 'A'); /* a test that did not pass, in capitals */
