@@ -143,13 +143,20 @@ static void watch_grace(void)
     watch_set(watch_grace_s);
 }
 
+static struct sigaction watch_prior; /* SIGALRM's handler before the watchdog's */
+
 static void on_alarm(int sig, siginfo_t *info, void *context)
 {
-    (void)sig;
-    (void)context;
     /* the watchdog's own timer only: a SIGALRM from kill(1), or a fuzzer's timeout alarm, is
-     * not the limit */
-    if (!info || info->si_code != SI_TIMER) return;
+     * not the limit (a handler that was there before, the fuzzer's, gets its own) */
+    if (!info || info->si_code != SI_TIMER) {
+        if (watch_prior.sa_flags & SA_SIGINFO) {
+            if (watch_prior.sa_sigaction) watch_prior.sa_sigaction(sig, info, context);
+        } else if (watch_prior.sa_handler != SIG_DFL && watch_prior.sa_handler != SIG_IGN) {
+            watch_prior.sa_handler(sig);
+        }
+        return;
+    }
     int saved = errno;
     if (watch_stage == 1) {
         watch_grace();
@@ -175,7 +182,7 @@ static int watch_install(void)
     memset(&ev, 0, sizeof ev);
     ev.sigev_notify = SIGEV_SIGNAL;
     ev.sigev_signo = SIGALRM;
-    if (sigaction(SIGALRM, &sa, NULL) || timer_create(CLOCK_MONOTONIC, &ev, &watch_timer))
+    if (sigaction(SIGALRM, &sa, &watch_prior) || timer_create(CLOCK_MONOTONIC, &ev, &watch_timer))
         return -1;
     watch_ready = 1;
     return 0;
