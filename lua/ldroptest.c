@@ -94,6 +94,24 @@ int host_path_inside(const struct host *h, const char *path)
            real_under(root, real);
 }
 
+/* Whether path has a '..' component. */
+static int has_dotdot(const char *path)
+{
+    size_t n = strlen(path);
+    return strcmp(path, "..") == 0 || strncmp(path, "../", 3) == 0 ||
+           strstr(path, "/../") != NULL || (n >= 3 && strcmp(path + n - 3, "/..") == 0);
+}
+
+/* Whether a --param value grants a path outside the campaign's folder: one that names a place
+ * outside it at all (absolute, or with '..'), and not the root itself, which would grant
+ * every path. A value such as "3" or "data" grants nothing: the script's relative paths stay
+ * in its folder whatever the parameters are. */
+static int grants(const char *v)
+{
+    if (v[0] != '/' && !has_dotdot(v)) return 0;
+    return v[strspn(v, "/")] != '\0';
+}
+
 /* Whether the path, resolved, lies in the campaign's folder or under a file or folder the
  * command line gave, both resolved too: a symbolic link does not lead a script outside. */
 static int real_allowed(const struct host *h, const char *path)
@@ -102,7 +120,7 @@ static int real_allowed(const struct host *h, const char *path)
     if (real_path(path, real, sizeof real)) return 0;
     if (real_path(h->dir, root, sizeof root) == 0 && real_under(root, real)) return 1;
     for (int i = 0; i < h->nparams; i++)
-        if (*h->param_value[i] && real_path(h->param_value[i], root, sizeof root) == 0 &&
+        if (grants(h->param_value[i]) && real_path(h->param_value[i], root, sizeof root) == 0 &&
             real_under(root, real))
             return 1;
     return 0;
@@ -121,12 +139,11 @@ static int refuse_path(const struct host *h, const char *path, const char *why, 
 
 int host_path(const struct host *h, const char *path, char *out, size_t outlen)
 {
-    int dotdot = strcmp(path, "..") == 0 || strncmp(path, "../", 3) == 0 ||
-                 strstr(path, "/../") != NULL ||
-                 (strlen(path) >= 3 && strcmp(path + strlen(path) - 3, "/..") == 0);
-    for (int i = 0; i < h->nparams; i++) {
+    int dotdot = has_dotdot(path);
+    for (int i = 0; (path[0] == '/' || dotdot) && i < h->nparams; i++) {
         const char *v = h->param_value[i];
         size_t n = strlen(v);
+        if (!grants(v)) continue;
         /* given on the command line, as it is, or a file under a folder given there */
         if (strcmp(v, path) == 0 ||
             (n && !dotdot && strncmp(v, path, n) == 0 && (path[n] == '/' || v[n - 1] == '/'))) {

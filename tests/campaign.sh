@@ -282,6 +282,13 @@ kill -TERM "$pid"
 wait "$pid"
 expect sigterm-code 0 '^143$' -- echo "$?"
 expect sigterm-stored 0 '^interrupted\|interrupted after' -- q "$tmp/term2.db" "SELECT status, message FROM campaign"
+# a --param value grants outside paths only when it names one, and never the root
+mkdir -p "$tmp/grant/sub" "$tmp/cwd/sub"
+cp "$lua/param_grant.lua" "$tmp/grant/"
+cp "$lua/gear.lua" "$tmp/grant/sub/gear.lua"
+printf 'return 1\n' >"$tmp/cwd/sub/gear.lua"   # a gear file the script must not reach
+expect param-grant-root 2 "path '/etc/hostname': a script's paths stay inside the campaign's folder" -- "$bin" run "$tmp/grant/param_grant.lua" --db "$tmp/grant.db" --param sep=/ --param what=root
+expect param-grant-relative 0 'loaded from the campaign.s folder: paper main gear' -- bash -c "cd '$tmp/cwd' && '$bin' run '$tmp/grant/param_grant.lua' --db '$tmp/grant.db' --param what=relative --param p=sub"
 # --resume continues only a campaign run with the same --param values: one campaign must not
 # mix runs at two settings (the row as a SIGKILL leaves it: 'running')
 rp=$tmp/rp.db
