@@ -207,6 +207,7 @@ struct store {
     char denied[160]; /* what the query authorizer last refused, for store_query_prepare */
     char path[1024];
     int guarded; /* its files are recorded as outputs may not replace them */
+    char real[1100]; /* the file's name as SQLite opened it (links resolved), also guarded */
 };
 
 const char *store_migration_sql(int version)
@@ -542,6 +543,17 @@ int store_open(struct store **out, const char *path, enum store_mode mode, int b
                size_t errlen)
 {
     *out = NULL;
+    /* a name that begins with "file:" is a URI to SQLite (Debian's is built so): it would open
+     * another file than every check here looks at. Read as the file of that name, in this
+     * folder. */
+    char literal[1024];
+    if (strncmp(path, "file:", 5) == 0) {
+        if ((size_t)snprintf(literal, sizeof literal, "./%s", path) >= sizeof literal) {
+            snprintf(err, errlen, "%.60s...: a store's name of at most 1021 characters", path);
+            return -1;
+        }
+        path = literal;
+    }
     struct store *s = calloc(1, sizeof *s);
     if (!s) {
         snprintf(err, errlen, "%s: out of memory", path);
@@ -565,7 +577,7 @@ int store_open(struct store **out, const char *path, enum store_mode mode, int b
         if (mode != STORE_READ_ONLY ||
             (code != SQLITE_READONLY_DIRECTORY && (code & 0xff) != SQLITE_CANTOPEN))
             goto fail;
-        char wal[1100];
+        char wal[1040];
         snprintf(wal, sizeof wal, "%s-wal", path);
         if (stat(wal, &st) == 0 && st.st_size > 0) {
             snprintf(err, errlen,
@@ -608,6 +620,12 @@ int store_open(struct store **out, const char *path, enum store_mode mode, int b
         }
     }
     protect(s->path, 1);
+    /* and as SQLite named it: through a link, its -wal and -shm lie beside the link's target */
+    const char *real = sqlite3_db_filename(s->db, "main");
+    if (real && *real && strcmp(real, s->path) != 0) {
+        snprintf(s->real, sizeof s->real, "%s", real);
+        protect(s->real, 1);
+    }
     s->guarded = 1;
     *out = s;
     return 0;
@@ -620,6 +638,7 @@ void store_close(struct store *s)
 {
     if (!s) return;
     if (s->guarded) protect(s->path, 0);
+    if (s->guarded && s->real[0]) protect(s->real, 0);
     for (int i = 0; i < S_COUNT; i++)
         sqlite3_finalize(s->st[i]);
     sqlite3_close(s->db);

@@ -125,6 +125,17 @@ expect keep-hard-link 2 '--out hard.md: is the results store this run reads' -- 
 expect keep-csv 2 '--csv ./o.db: is the results store this run reads' -- keep simulate --gear g.lua --sink 5 --duration 0.1 --db o.db --csv ./o.db
 expect keep-wal 2 '--csv o.db-wal: is the results store.s write-ahead log this run reads' -- keep simulate --gear g.lua --sink 5 --duration 0.1 --db o.db --csv o.db-wal
 expect keep-store 0 '^1$' -- store_ok "$tmp/keep/o.db"
+# a store named file:NAME is the file of that name (SQLite would read a URI and open NAME,
+# past every check), and a store reached through a link keeps its -wal beside the target
+# guarded too (before: a report over the live log lost its commits)
+cp "$tmp/keep/o.db" "$tmp/keep/u.db"
+expect keep-file-uri 2 '\./file:u\.db: cannot open' -- keep report --db file:u.db --out u.db
+expect keep-file-uri-store 0 '^1$' -- store_ok "$tmp/keep/u.db"
+mkdir -p "$tmp/keep/real"
+cp "$tmp/keep/o.db" "$tmp/keep/real/s.db"
+ln -s real/s.db "$tmp/keep/lnk.db"
+expect keep-link-wal 2 '--out real/s.db-wal: is the results store.s write-ahead log this run reads' -- keep report --db lnk.db --out real/s.db-wal
+expect keep-link-target 2 '--out real/s.db: is the results store this run reads' -- keep report --db lnk.db --out real/s.db
 cp "$tmp/keep/o.db" "$tmp/keep/p.svg"
 expect keep-plot 2 'p.svg: is the results store this run reads' -- keep plot --db p.svg --kind load-stroke --out p.svg
 expect keep-plot-store 0 '^1$' -- store_ok "$tmp/keep/p.svg"
