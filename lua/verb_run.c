@@ -146,9 +146,22 @@ static int read_plan_name(lua_State *L)
 }
 
 /* The dry run's plan, printed under a protected call: reading it may raise. */
+/* The plan, for a terminal: names, labels and tags come from the script, so that the whole
+ * text goes through fields_term's filter (a dry run is how one reads a campaign from
+ * elsewhere: an escape sequence in it must not clear the screen). */
 static int print_plan(lua_State *L)
 {
-    campaign_print_plan(lua_touserdata(L, 1), stdout);
+    char *text = NULL;
+    size_t len = 0;
+    FILE *mem = open_memstream(&text, &len);
+    if (!mem) return luaL_error(L, "out of memory for the plan");
+    campaign_print_plan(lua_touserdata(L, 1), mem);
+    fclose(mem);
+    for (size_t i = 0; i < len; i++) {
+        unsigned char ch = (unsigned char)text[i];
+        putchar((ch < 0x20 && ch != '\n' && ch != '\t') || ch == 0x7f ? '?' : ch);
+    }
+    free(text);
     return 0;
 }
 
@@ -348,6 +361,7 @@ static int run_campaign(int argc, char **argv, char **param_text)
     }
     char *params = params_json(&h);
     int found = 0;
+    char shown[300];
     if (resume) {
         found = store_campaign_resumable(h.store, name, script, params, &h.campaign_id, err,
                                          sizeof err);
@@ -365,9 +379,11 @@ static int run_campaign(int argc, char **argv, char **param_text)
             goto out;
         }
         if (found)
-            printf("resuming campaign %lld (%s)\n", (long long)h.campaign_id, name);
+            printf("resuming campaign %lld (%s)\n", (long long)h.campaign_id,
+                   fields_term(shown, sizeof shown, name, 0));
         else
-            printf("nothing to resume for %s: a new campaign\n", name);
+            printf("nothing to resume for %s: a new campaign\n",
+                   fields_term(shown, sizeof shown, name, 0));
     }
     int begun = found || store_campaign_begin(h.store, name, script, params, &h.campaign_id, err,
                                               sizeof err) == 0;

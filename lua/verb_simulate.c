@@ -10,6 +10,7 @@
 #include <time.h>
 
 #include "drop.h"
+#include "fields.h"
 #include "gearfile.h"
 #include "rig.h"
 #include "rigfile.h"
@@ -126,8 +127,10 @@ static void print_table(const struct gear *g, enum drop_model model, const struc
                         const struct drop_result *r)
 {
     const double *v = r->metrics.v;
-    printf("%s: %s model, sink speed %.3f m/s at contact, lift ratio %.3f\n\n", g->name,
-           drop_model_name(model), v[METRIC_SINK_SPEED_CONTACT], c->lift_ratio);
+    char shown[300];
+    printf("%s: %s model, sink speed %.3f m/s at contact, lift ratio %.3f\n\n",
+           fields_term(shown, sizeof shown, g->name, 0), drop_model_name(model),
+           v[METRIC_SINK_SPEED_CONTACT], c->lift_ratio);
     static const struct {
         enum metric m;
         int at; /* the metric holding its time, or -1 */

@@ -103,6 +103,11 @@ expect term-summary 1 '^campaign \?\[2Jclear\?\]0;title\?: 1 runs' -- "$bin" run
 expect term-criterion 1 '^  \?\[31mred: ' -- "$bin" run "$sl/esc_term.lua" --db "$tmp/term.db"
 expect term-no-escape 1 '^0$' -- bash -c "'$bin' run '$sl/esc_term.lua' --db '$tmp/term.db' 2>&1 | grep -c \$'[\\x01-\\x08\\x0b-\\x1f\\x7f]'"
 expect term-stored 0 '^1B5B324A636C656172$' -- q "$tmp/term.db" "SELECT DISTINCT substr(hex(name), 1, 18) FROM campaign WHERE name LIKE '%clear%'"
+# and by the other routes: the dry run's plan, the resume line, simulate's gear name
+expect term-dry-run 0 '^0$' -- bash -c "'$bin' run '$sl/esc_term.lua' --dry-run 2>&1 | grep -c \$'[\\x01-\\x08\\x0b-\\x1f\\x7f]'; true"
+expect term-resume 0 '^0$' -- bash -c "'$bin' run '$sl/esc_term.lua' --db '$tmp/term.db' --resume 2>&1 | grep -c \$'[\\x01-\\x08\\x0b-\\x1f\\x7f]'; true"
+{ echo "local g = (function()"; cat "$lua/gear.lua"; echo "end)()"; printf 'g.name = "N\\27[2J"\nreturn g\n'; } >"$tmp/esc_gear.lua"
+expect term-simulate 0 '^N\?\[2J: theoretical model' -- "$bin" simulate --gear "$tmp/esc_gear.lua" --sink 3
 expect traceback 2 'stack traceback:' -- "$bin" run "$lua/escape_os.lua" --db "$tmp/esc.db"
 expect recorded 0 "^failed\|.*escape_os.lua:1: unknown global 'os'" -- q "$tmp/esc.db" "SELECT status, message FROM campaign WHERE name = 'escape_os'"
 expect path-from-cli 0 "^api: ok" -- "$bin" run "$lua/api.lua" --db "$tmp/api2.db" --param speed=6
