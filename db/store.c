@@ -206,7 +206,7 @@ struct store {
     int busy_ms;
     char denied[160]; /* what the query authorizer last refused, for store_query_prepare */
     char path[1024];
-    int guarded; /* its files are recorded as outputs may not replace them */
+    int guarded;     /* its files are recorded as outputs may not replace them */
     char real[1100]; /* the file's name as SQLite opened it (links resolved), also guarded */
 };
 
