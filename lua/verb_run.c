@@ -212,6 +212,13 @@ static int run_campaign(int argc, char **argv, char **param_text)
             }
             strcpy(param_text[h.nparams], optarg);
             param_text[h.nparams][eq - optarg] = '\0';
+            for (int i = 0; i < h.nparams; i++) {
+                if (strcmp(h.param_name[i], param_text[h.nparams]) == 0) {
+                    fprintf(stderr, "droptest run: --param %s: given twice (%s and %s)\n",
+                            param_text[h.nparams], h.param_value[i], eq + 1);
+                    return EXIT_BAD_INPUT; /* the caller frees the copies */
+                }
+            }
             h.param_name[h.nparams] = param_text[h.nparams];
             h.param_value[h.nparams] = param_text[h.nparams] + (eq - optarg) + 1;
             h.nparams++;
