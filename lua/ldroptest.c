@@ -627,7 +627,9 @@ static int result_channel(lua_State *L)
     if (c < 0) return luaL_argerror(L, 2, lua_pushfstring(L, "no channel '%s'", name));
     if (!r->loaded || r->r.history.n == 0) {
         luaL_pushfail(L);
-        lua_pushstring(L, "this result has no time history");
+        lua_pushstring(L, r->let_go ? "this result's time history was let go after its hooks "
+                                      "(read what you need of it inside on_run)"
+                                    : "this result has no time history");
         return 2;
     }
     const struct drop_history *h = &r->r.history;
@@ -1169,5 +1171,9 @@ struct drop_result *ldroptest_result(lua_State *L, int idx)
 void ldroptest_close_result(lua_State *L, int idx)
 {
     struct lresult *r = luaL_testudata(L, idx, LDROPTEST_RESULT);
-    if (r) result_release(L, r);
+    if (!r || !r->loaded) return;
+    drop_result_free(&r->r); /* the history only: the metrics are the struct's own */
+    sandbox_uncharge(L, r->charged);
+    r->charged = 0;
+    r->let_go = 1;
 }

@@ -41,6 +41,7 @@ struct lresult {
     int loaded;
     struct drop_result r;
     size_t charged; /* bytes of its history counted against --max-memory (sandbox_charge) */
+    int let_go;     /* its history freed by the host after the hooks; the figures stay */
 };
 
 /* The gear at idx, or a raised argument error. */
@@ -104,7 +105,8 @@ void ldroptest_push_metrics(lua_State *L, const struct metrics *m);
 /* The result a Result userdata at idx holds, or NULL (not a result, or closed). */
 struct drop_result *ldroptest_result(lua_State *L, int idx);
 
-/* Frees a Result userdata's history now, as its __close does. */
+/* Frees a Result userdata's history now, after the hooks that were given it: its figures
+ * (ok, message, metrics) stay readable for a script that kept it; its channels are gone. */
 void ldroptest_close_result(lua_State *L, int idx);
 
 #endif

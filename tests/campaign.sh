@@ -287,6 +287,8 @@ kill -TERM "$pid"
 wait "$pid"
 expect sigterm-code 0 '^143$' -- echo "$?"
 expect sigterm-stored 0 '^interrupted\|interrupted after' -- q "$tmp/term2.db" "SELECT status, message FROM campaign"
+# a result kept past its hook keeps its figures, its history let go (before: ok false, no metrics)
+expect kept-result 0 '^kept: ok true, max_stroke 0\.[0-9]+ m, history nil \(this result.s time history was let go after its hooks' -- "$bin" run "$lua/kept_result.lua" --db "$tmp/kr.db"
 # a parameter given twice is said so (before: "the script asks for no parameter of that name")
 expect param-twice 2 '^droptest run: --param n: given twice \(3 and 4\)$' -- "$bin" run "$lua/series.lua" --db "$tmp/x.db" --param n=3 --param n=4 --dry-run
 # a --param value grants outside paths only when it names one, and never the root
