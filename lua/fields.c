@@ -1,6 +1,7 @@
 #include "fields.h"
 
 #include <lauxlib.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -99,6 +100,20 @@ int fields_number(struct fields *rd, int idx, const char *path, const char *key,
 }
 
 /* A sub-table field, pushed on success. Returns 1 pushed, 0 absent (nothing pushed), -1 bad. */
+int fields_whole(struct fields *rd, int idx, const char *path, const char *key, const char *unit,
+                 int required, int dflt, int *out)
+{
+    double v;
+    if (fields_number(rd, idx, path, key, unit, required, dflt, &v)) return -1;
+    if (!(fabs(v) <= 1e6) || v != floor(v)) { /* never converted before it is known to fit */
+        char full[128];
+        fields_join(full, sizeof full, path, key);
+        return fields_fail(rd, "%s = %g: expected a whole number of %s", full, v, unit);
+    }
+    *out = (int)v;
+    return 0;
+}
+
 int fields_subtable(struct fields *rd, int idx, const char *path, const char *key, int required)
 {
     char full[128];

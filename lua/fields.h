@@ -38,6 +38,12 @@ int fields_get(struct fields *rd, int idx, const char *path, const char *key);
 int fields_number(struct fields *rd, int idx, const char *path, const char *key, const char *unit,
                   int required, double dflt, double *out);
 
+/* A whole-number field (a count) into *out; required, or dflt when absent. It must be whole
+ * and within +-1e6 before it is converted to an int (the caller checks the range it needs).
+ * Returns 0 or -1. */
+int fields_whole(struct fields *rd, int idx, const char *path, const char *key, const char *unit,
+                 int required, int dflt, int *out);
+
 /* A sub-table field, pushed on success. Returns 1 pushed, 0 absent (nothing pushed), -1 bad. */
 int fields_subtable(struct fields *rd, int idx, const char *path, const char *key, int required);
 

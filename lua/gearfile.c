@@ -1,7 +1,6 @@
 #include "gearfile.h"
 
 #include <lauxlib.h>
-#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -137,16 +136,11 @@ static int read_strut(struct fields *rd, int idx, struct strut *s)
 static int read_tire(struct fields *rd, int idx, struct tire *t)
 {
     static const char *const known[] = {"count", "radius", "damping", "curve", NULL};
-    double count;
     if (fields_check_keys(rd, idx, "tire", known) ||
-        fields_number(rd, idx, "tire", "count", "tires", 0, 1.0, &count) ||
+        fields_whole(rd, idx, "tire", "count", "tires", 0, 1, &t->count) ||
         fields_number(rd, idx, "tire", "radius", "m", 1, 0, &t->radius) ||
         fields_number(rd, idx, "tire", "damping", "s/m", 0, 0.04, &t->damping))
         return -1;
-    /* a whole number that an int holds (core checks its range): never converted before */
-    if (!(fabs(count) <= 1e6) || count != floor(count))
-        return fields_fail(rd, "tire.count = %g: expected a whole number of tires", count);
-    t->count = (int)count;
     return fields_points_field(rd, idx, "tire", "curve", "deflection (m)", "force (N)",
                                TABLE_LINEAR, &t->curve);
 }

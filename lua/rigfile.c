@@ -1,7 +1,6 @@
 #include "rigfile.h"
 
 #include <lauxlib.h>
-#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -15,9 +14,8 @@ static int read_actuator(struct fields *rd, int idx, struct rig_actuator *a)
         "polytropic", "pad",    "cap_gap",  NULL};
     static const char *const known_pad[] = {"stiffness", "damping", NULL};
     lua_State *L = rd->L;
-    double count;
     if (fields_check_keys(rd, idx, "actuator", known) ||
-        fields_number(rd, idx, "actuator", "count", "actuators", 1, 0, &count) ||
+        fields_whole(rd, idx, "actuator", "count", "actuators", 1, 0, &a->count) ||
         fields_number(rd, idx, "actuator", "radius", "m", 1, 0, &a->radius) ||
         fields_number(rd, idx, "actuator", "rod_mass", "kg", 1, 0, &a->rod_mass) ||
         fields_number(rd, idx, "actuator", "stroke", "m", 1, 0, &a->stroke) ||
@@ -27,10 +25,6 @@ static int read_actuator(struct fields *rd, int idx, struct rig_actuator *a)
         fields_number(rd, idx, "actuator", "polytropic", "1", 0, 1.4, &a->polytropic) ||
         fields_number(rd, idx, "actuator", "cap_gap", "m", 0, 0.0, &a->cap_gap))
         return -1;
-    /* a whole number that an int holds (core checks its range): never converted before */
-    if (!(fabs(count) <= 1e6) || count != floor(count))
-        return fields_fail(rd, "actuator.count = %g: expected a whole number of actuators", count);
-    a->count = (int)count;
     if (fields_subtable(rd, idx, "actuator", "pad", 1) != 1) return -1;
     int p = lua_gettop(L);
     int rc = fields_check_keys(rd, p, "actuator.pad", known_pad) ||
