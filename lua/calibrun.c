@@ -224,6 +224,13 @@ static int same_gear(struct campaign *c, const struct kept *kept, const struct g
 
 #define CALIBRATE_MAX_TARGETS 32
 
+/* The measured histories a calibration read from the store, freed on every way out. */
+static void free_histories(struct drop_history *h)
+{
+    for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
+        free(h[i].data);
+}
+
 /* One planned calibration: checked (refused before any run), searched, stored, and the
  * calibrated gear run at the calibration's conditions and at those it predicts. */
 static int carry_out_calibration(struct campaign *c, int t, int index, const struct kept *kept)
@@ -290,8 +297,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
                                   nchannels, history_weight, targets, histories, release,
                                   CALIBRATE_MAX_TARGETS, &p.ntargets, err, sizeof err);
         if (rc) {
-            for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
-                free(histories[i].data);
+            free_histories(histories);
             return campaign_script_error(c, "calibrate", err);
         }
     } else {
@@ -334,8 +340,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
     lua_pop(L, 1);
 
     if (calibrate_check(&p, err, sizeof err)) { /* refused before any run */
-        for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
-            free(histories[i].data);
+        free_histories(histories);
         char what[200];
         snprintf(what, sizeof what, "calibration '%s'", name);
         return campaign_script_error(c, what, err);
@@ -353,8 +358,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
                                      err, sizeof err)) < 0 ||
              (more = missing_runs(c, "calibration#%d|%s|prediction|%d", index, name, npredict, err,
                                   sizeof err)) < 0)) {
-            for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
-                free(histories[i].data);
+            free_histories(histories);
             return campaign_script_error(c, "calibrate", err);
         }
         missing += more;
@@ -368,8 +372,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
             printf("calibration %s: kept from before%s\n", shown,
                    kept->gear_json ? "" : " (it failed)");
         if (!kept->gear_json) {
-            for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
-                free(histories[i].data);
+            free_histories(histories);
             c->failed++;
             return 0;
         }
@@ -395,8 +398,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
             snprintf(r.gear.name, sizeof r.gear.name, "%.80s [calibrated: %.30s]", g->g.name, name);
         if (kept->found) {
             free(log.rows);
-            for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
-                free(histories[i].data);
+            free_histories(histories);
             if (r.status == CALIBRATE_STOPPED) {
                 calibrate_result_free(&r);
                 return 0; /* the campaign ends interrupted; --resume completes it later */
@@ -438,8 +440,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
             int64_t cal_id;
             int rc = store_put_calibration(c->host->store, &sc, &cal_id, NULL, err, sizeof err);
             free(log.rows);
-            for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++) /* the measured histories served */
-                free(histories[i].data);
+            free_histories(histories); /* the measured histories served */
             if (rc) {
                 calibrate_result_free(&r);
                 return campaign_script_error(c, "storing the calibration", err);
@@ -458,8 +459,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
             }
         }
     } else {
-        for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
-            free(histories[i].data);
+        free_histories(histories);
     }
 
     /* the calibrated model as a source of its own, at the calibration's conditions and at
