@@ -191,6 +191,18 @@ const char *ldroptest_checkpath(lua_State *L, int arg)
     return path;
 }
 
+/* A gear's or rig's origin (its file, or what it was derived from) into dst, or raised when it
+ * does not fit: never cut. */
+static void copy_origin(lua_State *L, char *dst, size_t n, const char *origin)
+{
+    if (strlen(origin) >= n) {
+        char msg[200];
+        snprintf(msg, sizeof msg, "origin '%.40s...': longer than %zu characters", origin, n - 1);
+        raise_message(L, msg);
+    }
+    snprintf(dst, n, "%s", origin);
+}
+
 /* ---- gears ----------------------------------------------------------------------------- */
 
 struct lgear *ldroptest_checkgear(lua_State *L, int idx)
@@ -219,13 +231,7 @@ static void push_gear(lua_State *L, int idx, const char *origin)
     char err[1024];
     if (gearfile_from_table(L, idx, origin, &g->g, err, sizeof err)) raise_message(L, err);
     g->loaded = 1;
-    if (strlen(origin) >= sizeof g->origin) {
-        char msg[200];
-        snprintf(msg, sizeof msg, "origin '%.40s...': longer than %zu characters", origin,
-                 sizeof g->origin - 1);
-        raise_message(L, msg);
-    }
-    snprintf(g->origin, sizeof g->origin, "%s", origin);
+    copy_origin(L, g->origin, sizeof g->origin, origin);
     char *json = store_gear_json(&g->g);
     if (!json) luaL_error(L, "out of memory for the gear's parameters");
     store_sha256(json, strlen(json), g->hash);
@@ -268,13 +274,7 @@ static void push_rig(lua_State *L, int idx, const char *origin)
     char err[1024];
     if (rigfile_from_table(L, idx, origin, &r->r, err, sizeof err)) raise_message(L, err);
     r->loaded = 1;
-    if (strlen(origin) >= sizeof r->origin) {
-        char msg[200];
-        snprintf(msg, sizeof msg, "origin '%.40s...': longer than %zu characters", origin,
-                 sizeof r->origin - 1);
-        raise_message(L, msg);
-    }
-    snprintf(r->origin, sizeof r->origin, "%s", origin);
+    copy_origin(L, r->origin, sizeof r->origin, origin);
     char *json = store_rig_json(&r->r);
     if (!json) luaL_error(L, "out of memory for the rig's parameters");
     store_sha256(json, strlen(json), r->hash);
@@ -560,12 +560,18 @@ static struct lresult *checkresult(lua_State *L, int idx)
 }
 
 /* Frees a result's history and gives its memory back to the budget; safe twice. */
-static void result_release(lua_State *L, struct lresult *r)
+static void let_history_go(lua_State *L, struct lresult *r)
 {
-    if (r->loaded) drop_result_free(&r->r);
-    r->loaded = 0;
+    drop_result_free(&r->r); /* the history only: the metrics are the struct's own */
     sandbox_uncharge(L, r->charged);
     r->charged = 0;
+}
+
+/* Closes a result: its history and its figures; safe twice. */
+static void result_release(lua_State *L, struct lresult *r)
+{
+    let_history_go(L, r);
+    r->loaded = 0;
 }
 
 static int result_free_ud(lua_State *L)
@@ -1172,8 +1178,6 @@ void ldroptest_close_result(lua_State *L, int idx)
 {
     struct lresult *r = luaL_testudata(L, idx, LDROPTEST_RESULT);
     if (!r || !r->loaded) return;
-    drop_result_free(&r->r); /* the history only: the metrics are the struct's own */
-    sandbox_uncharge(L, r->charged);
-    r->charged = 0;
+    let_history_go(L, r);
     r->let_go = 1;
 }
