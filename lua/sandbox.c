@@ -55,6 +55,13 @@ static struct budget *budget_of(lua_State *L)
     return ud;
 }
 
+/* What a limit's message says to do: the option that raises it, or that none does (a gear or
+ * rig file read on its own has droptest's fixed limits). */
+static const char *raise_hint(const struct budget *b, const char *option_hint)
+{
+    return b->fixed ? "a file read on its own gets no more" : option_hint;
+}
+
 /* Raises a limit error at the script's current line. */
 static void limit_error(lua_State *L, lua_Debug *ar, const char *what)
 {
@@ -94,13 +101,12 @@ static void count_hook(lua_State *L, lua_Debug *ar)
      * when the watchdog asks, the hook runs at every instruction and counts each as many */
     if (b->seconds > 0 && b->depth > 0 && monotonic() > b->deadline) {
         snprintf(what, sizeof what, "time limit of %g s exceeded (%s)", b->seconds,
-                 b->fixed ? "a file read on its own gets no more" : "raise it with --max-seconds");
+                 raise_hint(b, "raise it with --max-seconds"));
         limit_error(L, ar, what);
     }
     if (b->instructions > 0 && b->executed > b->instructions) {
         snprintf(what, sizeof what, "instruction limit of %ld exceeded (%s)", b->instructions,
-                 b->fixed ? "a file read on its own gets no more"
-                          : "raise it with --max-instructions");
+                 raise_hint(b, "raise it with --max-instructions"));
         limit_error(L, ar, what);
     }
 }
@@ -312,8 +318,7 @@ static const char *memory_message(const struct budget *b, const char *where)
 {
     static char msg[256];
     snprintf(msg, sizeof msg, "%smemory limit of %.0f MiB exceeded (%s)", where ? where : "",
-             (double)b->limit / 1048576.0,
-             b->fixed ? "a file read on its own gets no more" : "raise it with --max-memory");
+             (double)b->limit / 1048576.0, raise_hint(b, "raise it with --max-memory"));
     return msg;
 }
 
