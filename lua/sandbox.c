@@ -199,6 +199,12 @@ void sandbox_watchdog_note(const char *note)
     snprintf(watch_note, sizeof watch_note, "%s", note ? note : "");
 }
 
+/* The length snprintf left in a buffer of size bytes, given what it returned. */
+static size_t written(int n, size_t size)
+{
+    return n < 0 ? 0 : (size_t)n >= size ? size - 1 : (size_t)n;
+}
+
 void sandbox_watchdog_arm(lua_State *L, double seconds, double grace, const char *what)
 {
     if (watch_depth++ > 0 || !(seconds > 0) || watch_install()) return;
@@ -207,14 +213,12 @@ void sandbox_watchdog_arm(lua_State *L, double seconds, double grace, const char
                  "droptest: %s went on %g s past its time limit of %g s, in work that "
                  "cannot be stopped there; the watchdog ends droptest (exit %d)%s%s\n",
                  what, grace, seconds, SANDBOX_EXIT_WATCHDOG, *watch_note ? "; " : "", watch_note);
-    watch_len = n < 0 ? 0 : (size_t)n >= sizeof watch_msg ? sizeof watch_msg - 1 : (size_t)n;
+    watch_len = written(n, sizeof watch_msg);
     n = snprintf(watch_sigmsg, sizeof watch_sigmsg,
                  "droptest: interrupted, and %s did not stop within %g s; ending droptest "
                  "now%s%s\n",
                  what, grace, *watch_note ? "; " : "", watch_note);
-    watch_siglen = n < 0                              ? 0
-                   : (size_t)n >= sizeof watch_sigmsg ? sizeof watch_sigmsg - 1
-                                                      : (size_t)n;
+    watch_siglen = written(n, sizeof watch_sigmsg);
     watch_signal = 0;
     watch_grace_s = grace;
     watch_L = L;
