@@ -145,10 +145,10 @@ static int read_plan_name(lua_State *L)
     return 0;
 }
 
-/* The dry run's plan, printed under a protected call: reading it may raise. */
-/* The plan, for a terminal: names, labels and tags come from the script, so that the whole
- * text goes through fields_term's filter (a dry run is how one reads a campaign from
- * elsewhere: an escape sequence in it must not clear the screen). */
+/* The dry run's plan, printed under a protected call (reading it may raise), for a terminal:
+ * names, labels and tags come from the script, so that the whole text goes through
+ * fields_term (a dry run is how one reads a campaign from elsewhere: an escape sequence in it
+ * must not clear the screen). */
 static int print_plan(lua_State *L)
 {
     char *text = NULL;
@@ -157,10 +157,7 @@ static int print_plan(lua_State *L)
     if (!mem) return luaL_error(L, "out of memory for the plan");
     campaign_print_plan(lua_touserdata(L, 1), mem);
     fclose(mem);
-    for (size_t i = 0; i < len; i++) {
-        unsigned char ch = (unsigned char)text[i];
-        putchar((ch < 0x20 && ch != '\n' && ch != '\t') || ch == 0x7f ? '?' : ch);
-    }
+    fputs(fields_term(text, len + 1, text, 1), stdout); /* no NUL inside: plan texts refuse it */
     free(text);
     return 0;
 }
