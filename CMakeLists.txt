@@ -29,7 +29,7 @@ if(DROPTEST_FUZZ)
 endif()
 
 # Dependencies: Debian 12 packages, found through their own CMake configs or pkg-config.
-find_package(SUNDIALS 6.4 REQUIRED)          # libsundials-dev
+include(cmake/sundials.cmake)               # SUNDIALS: built from Debian's source, or libsundials-dev
 find_package(cJSON CONFIG REQUIRED)          # libcjson-dev
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LUA REQUIRED IMPORTED_TARGET lua5.4)   # liblua5.4-dev
@@ -44,9 +44,7 @@ add_library(droptest_core STATIC
   core/sunfast.c core/solver.c core/metrics.c core/drop.c core/rig.c core/rigmodel.c core/calibrate.c core/orifice.c core/batch.c
   core/bench/bench.c core/bench/sim.c core/bench/replay.c)
 target_include_directories(droptest_core PUBLIC core core/bench)
-target_link_libraries(droptest_core PUBLIC
-  SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
-  SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared PkgConfig::NLOPT m)
+target_link_libraries(droptest_core PUBLIC ${DROPTEST_SUNDIALS_LIBS} PkgConfig::NLOPT m)
 
 # db/: the results store, its reports and plots, and the output files (outfile). The migrations
 # are SQL files embedded into the program.

@@ -3,12 +3,17 @@
 
 BUILD      ?= build
 BUILD_ASAN ?= build-asan
+BUILD_SYS  ?= build-system-sundials
+# Every build tree links the one SUNDIALS built from Debian's source in the main tree's cache.
+SUNDIALS   = -DDROPTEST_SUNDIALS_DIR=$(abspath $(BUILD))/sundials
 JOBS       ?= $(shell nproc 2>/dev/null || echo 2)
 
 # Build and test dependencies, all Debian 12 packages (docs/dependencies.md says why each).
+# dpkg-dev: `apt-get source` and dpkg-source, which fetch and unpack Debian's SUNDIALS source
+# package for the build (cmake/sundials.cmake); libsundials-dev names its version.
 PACKAGES = gcc make libc6-dev cmake pkg-config liblua5.4-dev libsundials-dev libcjson-dev \
            libsqlite3-dev nettle-dev sqlite3 libcmocka-dev libplplot-dev plplot-driver-cairo \
-           libnlopt-dev
+           libnlopt-dev dpkg-dev
 # Only the test suite's: a real browser for the HTML report, and libpng to read its screenshot.
 TEST_PACKAGES = chromium libpng-dev
 # Only `make fuzz`'s: clang, and the libFuzzer runtime (libclang_rt.fuzzer) beside it.
@@ -35,7 +40,7 @@ deps deps-test deps-fuzz:
 	fi
 
 configure: deps
-	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo $(SUNDIALS)
 
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
@@ -53,7 +58,7 @@ test: deps-test build
 check: test
 
 check-asan: deps-test
-	cmake -S . -B $(BUILD_ASAN) -DCMAKE_BUILD_TYPE=Debug -DDROPTEST_SANITIZE=ON
+	cmake -S . -B $(BUILD_ASAN) -DCMAKE_BUILD_TYPE=Debug -DDROPTEST_SANITIZE=ON $(SUNDIALS)
 	cmake --build $(BUILD_ASAN) -j $(JOBS)
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp:print_suppressions=0 \
@@ -70,7 +75,7 @@ FUZZ_TARGETS  = gearfile rigfile replay campaign sql
 TARGET       ?= $(FUZZ_TARGETS)
 FUZZ_FLAGS   ?=
 fuzz: deps-fuzz deps
-	CC=clang cmake -S . -B $(BUILD_FUZZ) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDROPTEST_FUZZ=ON
+	CC=clang cmake -S . -B $(BUILD_FUZZ) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDROPTEST_FUZZ=ON $(SUNDIALS)
 	cmake --build $(BUILD_FUZZ) -j $(JOBS) --target $(addprefix fuzz_,$(TARGET))
 	@for t in $(TARGET); do \
 	  mkdir -p $(BUILD_FUZZ)/corpus/$$t $(BUILD_FUZZ)/crashes/$$t || exit 1; \
@@ -84,10 +89,16 @@ fuzz: deps-fuzz deps
 	    || exit 1; \
 	done
 
-# Benchmarks, not tests: figures go to docs/performance.md.
+# Benchmarks, not tests: figures go to docs/performance.md. The drop benchmarks run twice, against
+# the SUNDIALS built here and against Debian's (BUILD_SYS), so that the gain is a ratio.
 perf: build
+	cmake -S . -B $(BUILD_SYS) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDROPTEST_SYSTEM_SUNDIALS=ON
+	cmake --build $(BUILD_SYS) -j $(JOBS) --target bench_drop bench_sim
 	$(BUILD)/tests/bench_drop
+	$(BUILD_SYS)/tests/bench_drop
 	$(BUILD)/tests/bench_drop --rig campaigns/rigs/paper_rig.lua
+	$(BUILD_SYS)/tests/bench_drop --rig campaigns/rigs/paper_rig.lua
+	$(BUILD_SYS)/tests/bench_sim
 	$(BUILD)/tests/bench_sim
 	$(BUILD)/tests/bench_store $(BUILD)/bench_store.db
 	$(BUILD)/tests/bench_campaign $(BUILD)/droptest $(BUILD)
@@ -96,4 +107,4 @@ format:
 	clang-format -i core/*.c core/*.h core/bench/*.c core/bench/*.h db/*.c db/*.h lua/*.c lua/*.h tests/*.c tests/*.h tests/perf/*.c tests/fuzz/*.c
 
 clean:
-	rm -rf $(BUILD) $(BUILD_ASAN) $(BUILD_FUZZ)
+	rm -rf $(BUILD) $(BUILD_ASAN) $(BUILD_FUZZ) $(BUILD_SYS)
