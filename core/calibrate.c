@@ -58,7 +58,7 @@ static int run_model(const struct calibrate_problem *pb, const struct gear *g,
 {
     struct drop_options o = pb->options;
     o.keep_history = history;
-    return rig ? drop_run_rig(g, rig, c, &o, r) : drop_run(g, pb->model, c, &o, r);
+    return drop_run(g, rig, pb->model, c, &o, r);
 }
 
 /* The model's channel c at time t, linear between its samples (held past its ends). */

@@ -5,6 +5,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "model.h"
+#include "rigmodel.h"
+
 const struct drop_channel_info drop_channels[DROP_NCHANNELS] = {
     [DROP_CH_TIME] = {"time", "s", "time from the start of the run"},
     [DROP_CH_CG_DISPLACEMENT] = {"cg_displacement", "m",
@@ -44,28 +47,6 @@ int drop_history_column(const struct drop_history *h, int ch)
 {
     for (int k = 0; k < h->nch; k++)
         if (drop_history_channel(h, k) == ch) return k;
-    return -1;
-}
-
-static const char *const model_names[DROP_MODEL_COUNT] = {
-    [DROP_THEORETICAL] = "theoretical",
-    [DROP_REDUCED_MASS] = "reduced-mass",
-    [DROP_RIG] = "rig",
-};
-
-const char *drop_model_name(enum drop_model m)
-{
-    return m >= 0 && m < DROP_MODEL_COUNT ? model_names[m] : "?";
-}
-
-int drop_model_parse(const char *name, enum drop_model *m)
-{
-    for (int i = 0; i < DROP_MODEL_COUNT; i++) {
-        if (strcmp(name, model_names[i]) == 0) {
-            *m = (enum drop_model)i;
-            return 0;
-        }
-    }
     return -1;
 }
 
@@ -138,34 +119,6 @@ void drop_history_reserve(struct drop_history *h, const struct drop_options *o)
     h->cap = h->data ? rows : 0;
 }
 
-int drop_integrate(struct solver *sv, const struct drop_options *o, const struct drop_stepper *m,
-                   double *y, double *q, double *t_end, int *settled_out, char *msg, size_t msglen)
-{
-    double t = 0.0, ys[DROP_MAX_STATES], qs[DROP_MAX_QUADS];
-    int roots[DROP_MAX_ROOTS];
-    size_t nsamples = (size_t)floor(o->duration * o->rate + 1e-9);
-    int settled = m->sample(m->model, t, y, q);
-    if (settled < 0) return -1;
-    /* One solver step at a time: the samples inside a step are read off its polynomial, in
-     * time order with the events, and the step size is the solver's own, not the rate's. */
-    size_t k = 1;
-    while (!settled && k <= nsamples) {
-        int flag = solver_step(sv, o->duration, &t, y, q, roots, msg, msglen);
-        if (flag == SOLVER_FAILED) return -1;
-        for (; !settled && k <= nsamples && (double)k / o->rate <= t; k++) {
-            double tk = (double)k / o->rate;
-            if (solver_interpolate(sv, tk, ys, qs, msg, msglen)) return -1;
-            settled = m->sample(m->model, tk, ys, qs);
-            if (settled < 0) return -1;
-            if (settled) t = tk;
-        }
-        if (flag == SOLVER_EVENT && !settled && m->event(m->model, sv, t, y, q, roots)) return -1;
-    }
-    *t_end = t;
-    *settled_out = settled;
-    return 0;
-}
-
 void drop_result_free(struct drop_result *r)
 {
     if (!r) return;
@@ -180,7 +133,15 @@ void drop_result_free(struct drop_result *r)
  * The stroke is a state of its own, not x1 - x2: the events on S and S' must not lose their
  * zero to cancellation between two nearly equal displacements or velocities. */
 enum { X1, V1, S, VS, NSTATE };
-enum { Q_GROUND_CG, Q_STRUT, Q_OIL, Q_FRICTION, Q_TIRE_DAMPING, Q_LIFT, NQUAD };
+enum {
+    Q_GROUND_CG = DROP_Q_GROUND_CG,
+    Q_STRUT = DROP_Q_STRUT,
+    Q_OIL,
+    Q_FRICTION,
+    Q_TIRE_DAMPING,
+    Q_LIFT,
+    NQUAD
+};
 enum {
     R_CONTACT,         /* x2: the tire touches (rising) or leaves (falling) the platform */
     R_TOPOUT,          /* S: the strut leaves or reaches full extension */
@@ -200,16 +161,13 @@ struct twomass_eval {
 };
 
 struct twomass {
-    const struct gear *gear;
-    double m1, m2; /* kg: the gear's, or the effective sprung mass of the reduced-mass drop */
-    double lift;   /* N, L of Eq. 7 once on */
-    int lift_on;   /* lift acts from touchdown */
-    int on_ground; /* the tire touches the platform: set and cleared by the contact events */
-    double s0;     /* m, the stroke at rest on the top-out stop */
-    double weight; /* N, (M1 + M2) g of the gear: what a lift law's ratio multiplies */
-    double t_contact;
-    const struct drop_options *o;
-    int law_failed; /* the lift law failed: the right-hand side reports it to CVODE */
+    struct drop_run run; /* first: the run state the model layer shares */
+    double m1, m2;       /* kg: the gear's, or the effective sprung mass of the reduced-mass drop */
+    double lift;         /* N, L of Eq. 7 once on */
+    int lift_on;         /* lift acts from touchdown */
+    int on_ground;       /* the tire touches the platform: set and cleared by the contact events */
+    double s0;           /* m, the stroke at rest on the top-out stop */
+    int law_failed;      /* the lift law failed: the right-hand side reports it to CVODE */
     char law_message[400];
     /* the last evaluation, reused at the same (t, y, lift) */
     int cached, cache_lift_on;
@@ -242,22 +200,24 @@ static void twomass_eval_now(struct twomass *m, double t, const double *y, struc
     e->velocity = y[VS];
     e->x2 = y[X1] - y[S];
     e->v2 = y[V1] - y[VS];
-    strut_eval(&m->gear->strut, e->stroke, e->velocity, &e->s);
+    const struct drop_options *o = m->run.o;
+    strut_eval(&m->run.gear->strut, e->stroke, e->velocity, &e->s);
     /* Eq. 11 with L0 = 0: the tire deflection is the axle travel x2 past contact. */
-    tire_eval(&m->gear->tire, e->x2, e->v2, &e->t);
+    tire_eval(&m->run.gear->tire, e->x2, e->v2, &e->t);
     e->lift = m->lift_on ? m->lift : 0.0;
-    if (m->lift_on && m->o->lift_law) {
+    if (m->lift_on && o->lift_law) {
         /* a user lift law: N(t) (M1 + M2) g, t from touchdown (Eq. 7 with N a function) */
         int failed = 0;
-        double n = m->o->lift_law(m->o->lift_user, t - m->t_contact, &failed, m->law_message);
+        double since = t - m->run.t_contact;
+        double n = o->lift_law(o->lift_user, since, &failed, m->law_message);
         if (failed || !isfinite(n)) {
             if (!failed)
                 snprintf(m->law_message, sizeof m->law_message,
-                         "the lift law returned %g at t = %g s, not a number", n, t - m->t_contact);
+                         "the lift law returned %g at t = %g s, not a number", n, since);
             m->law_failed = 1;
             n = 0.0;
         }
-        e->lift = n * m->weight;
+        e->lift = n * m->run.weight;
     }
     /* Eq. 1 with erratum 2, x down: the strut force F_a + F_h + F_f + F_l pushes the masses
      * apart, the lift pushes the sprung mass up, the tire the unsprung mass.
@@ -324,7 +284,7 @@ static int twomass_roots(double t, const double *y, double *g, void *user)
     int contact = m->on_ground;
     g[R_CONTACT] = e.x2;
     g[R_TOPOUT] = e.stroke;
-    g[R_BOTTOMOUT] = e.stroke - m->gear->strut.stroke;
+    g[R_BOTTOMOUT] = e.stroke - m->run.gear->strut.stroke;
     g[R_STROKE_VELOCITY] = e.velocity;
     g[R_CG_VELOCITY] = y[V1];
     g[R_AXLE_VELOCITY] = e.v2;
@@ -337,9 +297,10 @@ static int twomass_roots(double t, const double *y, double *g, void *user)
 
 /* Kinetic + gravity + stored elastic energy + what has been dissipated or done against the
  * lift. It stays constant along an exact solution: the energy balance. */
-static double twomass_energy(const struct twomass *m, const double *y, const double *q)
+static double twomass_energy(void *model, const double *y, const double *q)
 {
-    const struct gear *g = m->gear;
+    const struct twomass *m = model;
+    const struct gear *g = m->run.gear;
     double x2 = y[X1] - y[S], v2 = y[V1] - y[VS];
     return 0.5 * m->m1 * y[V1] * y[V1] + 0.5 * m->m2 * v2 * v2 -
            DROP_G * (m->m1 * y[X1] + m->m2 * x2) + strut_air_energy(&g->strut, y[S]) +
@@ -347,216 +308,157 @@ static double twomass_energy(const struct twomass *m, const double *y, const dou
            q[Q_FRICTION] + q[Q_TIRE_DAMPING] + q[Q_LIFT];
 }
 
-struct run {
-    struct twomass m;
-    const struct drop_options *o;
-    struct drop_result *r;
-    int contact;    /* the first contact has happened */
-    int lifted_off; /* the tire has left the platform after the maximum CG displacement */
-    double cg_liftoff, cg_last; /* m: the CG displacement then, and at the last sample */
-    double e0;                  /* the energy at the start */
-    double max_error;           /* J, the largest energy-balance error over the samples */
-};
-
-static void record_max_cg(struct run *run, double value, double t, const double *q)
+static void record_contact(struct twomass *m, double t, const double *y)
 {
-    struct metrics *mt = &run->r->metrics;
-    if (metrics_peak(mt, METRIC_MAX_CG_DISPLACEMENT, METRIC_TIME_MAX_CG_DISPLACEMENT, value, t)) {
-        mt->v[METRIC_SYSTEM_ENERGY] = q[Q_GROUND_CG];
-        mt->v[METRIC_STRUT_ENERGY] = q[Q_STRUT];
-        mt->v[METRIC_LIFT_WORK] = q[Q_LIFT];
-    }
+    drop_run_touchdown(&m->run, t, y[V1] - y[VS]);
+    m->lift_on = 1;
 }
 
-static void record_contact(struct run *run, double t, const double *y)
+static int twomass_sample(void *model, double t, const double *y, const double *q,
+                          struct drop_sample *s, double *row)
 {
-    struct metrics *mt = &run->r->metrics;
-    run->contact = 1;
-    run->m.lift_on = 1;
-    run->m.t_contact = t;
-    mt->v[METRIC_TIME_CONTACT] = t;
-    mt->v[METRIC_SINK_SPEED_CONTACT] = y[V1] - y[VS];
-}
-
-/* Peaks come exactly from the events; the samples also feed them, so that a peak at the
- * start or the end of the run (no event there) is still seen. */
-static int sample(void *model, double t, const double *y, const double *q)
-{
-    struct run *run = model;
+    struct twomass *m = model;
     struct twomass_eval e;
-    struct metrics *mt = &run->r->metrics;
-    twomass_eval(&run->m, t, y, &e);
-    double cg = y[X1] - run->m.s0, deflection = e.x2 > 0.0 ? e.x2 : 0.0;
-
-    run->cg_last = cg;
-    double err = fabs(twomass_energy(&run->m, y, q) - run->e0);
-    if (err > run->max_error) run->max_error = err;
-
-    if (run->contact) {
-        record_max_cg(run, cg, t, q);
-        metrics_peak(mt, METRIC_MAX_STROKE, METRIC_TIME_MAX_STROKE, e.stroke, t);
-        metrics_peak(mt, METRIC_MAX_TIRE_FORCE, METRIC_TIME_MAX_TIRE_FORCE, e.t.force, t);
-        metrics_peak(mt, METRIC_MAX_STRUT_FORCE, METRIC_TIME_MAX_STRUT_FORCE, e.s.total, t);
-    }
-    if (run->contact) metrics_max(mt, METRIC_MAX_TIRE_DEFLECTION, deflection);
-
-    if (run->o->keep_history) {
-        double *row = drop_history_append(&run->r->history);
-        if (!row) {
-            snprintf(run->r->message, sizeof run->r->message,
-                     "out of memory for %zu time-history samples", run->r->history.n + 1);
-            return -1;
-        }
-        row[DROP_CH_TIME] = t;
-        row[DROP_CH_CG_DISPLACEMENT] = cg;
-        row[DROP_CH_STROKE] = e.stroke;
-        row[DROP_CH_TIRE_DEFLECTION] = deflection;
-        row[DROP_CH_CG_VELOCITY] = y[V1];
-        row[DROP_CH_AXLE_VELOCITY] = e.v2;
-        row[DROP_CH_AIR_FORCE] = e.s.air;
-        row[DROP_CH_OIL_FORCE] = e.s.oil;
-        row[DROP_CH_FRICTION_FORCE] = e.s.friction;
-        row[DROP_CH_LIMIT_FORCE] = e.s.limit;
-        row[DROP_CH_STRUT_FORCE] = e.s.total;
-        row[DROP_CH_TIRE_FORCE] = e.t.force;
-        row[DROP_CH_LIFT] = e.lift;
-    }
-
-    /* Settled: both masses slower than the settle velocity and their accelerations below
-     * what that velocity could change in 0.1 s, some time after contact. */
-    double vs = run->o->settle_velocity, as = 10.0 * vs;
-    int settled = run->contact && t > mt->v[METRIC_TIME_CONTACT] + 0.05 && fabs(y[V1]) < vs &&
-                  fabs(e.v2) < vs && fabs(e.a1) < as && fabs(e.a2) < as;
-    return settled ? 1 : 0;
+    (void)row; /* the two-mass channels are all the model has */
+    twomass_eval(m, t, y, &e);
+    *s = (struct drop_sample){.energy = twomass_energy(m, y, q),
+                              .cg = y[X1] - m->s0,
+                              .stroke = e.stroke,
+                              .deflection = e.x2 > 0.0 ? e.x2 : 0.0,
+                              .cg_velocity = y[V1],
+                              .axle_velocity = e.v2,
+                              .air = e.s.air,
+                              .oil = e.s.oil,
+                              .friction = e.s.friction,
+                              .limit = e.s.limit,
+                              .strut = e.s.total,
+                              .tire = e.t.force,
+                              .lift = e.lift,
+                              .cg_acceleration = e.a1,
+                              .axle_acceleration = e.a2};
+    return 0;
 }
 
 /* An event: keep the peak it marks, and restart where the right-hand side jumps or kinks
  * (lift switched on at touchdown, the tire curve and the stroke limits at their ends). */
-static int on_event(void *model, struct solver *sv, double t, const double *y, const double *q,
-                    const int *roots)
+static int twomass_event(void *model, struct solver *sv, double t, const double *y, const double *q,
+                         const int *roots)
 {
-    struct run *run = model;
+    struct twomass *m = model;
     struct twomass_eval e;
-    struct metrics *mt = &run->r->metrics;
+    struct metrics *mt = &m->run.r->metrics;
     int restart = 0;
-    if (roots[R_CONTACT] > 0 && !run->contact) record_contact(run, t, y);
-    if (roots[R_CONTACT]) run->m.on_ground = roots[R_CONTACT] > 0;
-    twomass_eval(&run->m, t, y, &e);
+    if (roots[R_CONTACT] > 0 && !m->run.contact) record_contact(m, t, y);
+    if (roots[R_CONTACT]) m->on_ground = roots[R_CONTACT] > 0;
+    twomass_eval(m, t, y, &e);
     if (roots[R_CONTACT] || roots[R_TOPOUT] || roots[R_BOTTOMOUT]) restart = 1;
-    if (roots[R_CONTACT] < 0 && run->contact && !run->lifted_off &&
-        isfinite(mt->v[METRIC_TIME_MAX_CG_DISPLACEMENT])) {
-        run->lifted_off = 1; /* the first lift-off after the compression: the rebound */
-        run->cg_liftoff = y[X1] - run->m.s0;
-    }
-    if (run->contact) {
+    if (roots[R_CONTACT] < 0) drop_run_liftoff(&m->run, y[X1] - m->s0);
+    if (m->run.contact) {
         if (roots[R_STROKE_VELOCITY] < 0)
             metrics_peak(mt, METRIC_MAX_STROKE, METRIC_TIME_MAX_STROKE, e.stroke, t);
-        if (roots[R_CG_VELOCITY] < 0) record_max_cg(run, y[X1] - run->m.s0, t, q);
+        if (roots[R_CG_VELOCITY] < 0) drop_run_max_cg(&m->run, y[X1] - m->s0, t, q);
         if (roots[R_AXLE_VELOCITY] < 0) metrics_max(mt, METRIC_MAX_TIRE_DEFLECTION, e.x2);
         if (roots[R_TIRE_PEAK] < 0)
             metrics_peak(mt, METRIC_MAX_TIRE_FORCE, METRIC_TIME_MAX_TIRE_FORCE, e.t.force, t);
         if (roots[R_STRUT_PEAK] < 0)
             metrics_peak(mt, METRIC_MAX_STRUT_FORCE, METRIC_TIME_MAX_STRUT_FORCE, e.s.total, t);
     }
-    if (restart && solver_restart(sv, t, y, q, run->r->message, sizeof run->r->message)) return -1;
+    if (restart && solver_restart(sv, t, y, q, m->run.r->message, sizeof m->run.r->message))
+        return -1;
     return 0;
 }
+
+/* Eq. 12: both masses at the sink speed, the strut at rest on its top-out stop. */
+static int twomass_start(void *model, const struct drop_condition *c, double *y, double *atol,
+                         double *height)
+{
+    struct twomass *m = model;
+    double h = c->release_height;
+    y[X1] = m->s0 - h;
+    y[V1] = drop_start_speed(c, h);
+    y[S] = m->s0;
+    y[VS] = 0.0;
+    if (h == 0.0) {
+        record_contact(m, 0.0, y);
+        m->on_ground = 1;
+    }
+    /* Absolute tolerances scale with rtol: 0.1 m of travel, 1 m/s of speed. */
+    atol[X1] = atol[S] = 0.1 * m->run.o->rtol;
+    atol[V1] = atol[VS] = 1.0 * m->run.o->rtol;
+    *height = h;
+    return 0;
+}
+
+static void twomass_finish(void *model, struct metrics *mt)
+{
+    mt->v[METRIC_LIFT] = ((struct twomass *)model)->lift;
+}
+
+static int run_theoretical(const struct gear *g, const struct rig *rig,
+                           const struct drop_condition *c, const struct drop_options *o,
+                           struct drop_result *r);
+static int run_reduced_mass(const struct gear *g, const struct rig *rig,
+                            const struct drop_condition *c, const struct drop_options *o,
+                            struct drop_result *r);
+
+/* The two-mass models share their equations and hooks; they differ in their masses and lift
+ * (run_theoretical, run_reduced_mass). */
+#define TWOMASS_OPS                                                                                \
+    .n = NSTATE, .nq = NQUAD, .nroot = NROOT, .nch = DROP_NCH_TWOMASS, .q_lift = Q_LIFT,           \
+    .start = twomass_start, .rhs = twomass_rhs, .jac = twomass_jac, .quad = twomass_quad,          \
+    .roots = twomass_roots, .energy = twomass_energy, .sample = twomass_sample,                    \
+    .event = twomass_event, .finish = twomass_finish
+
+static const struct drop_model_ops theoretical = {
+    .name = "theoretical", .run = run_theoretical, TWOMASS_OPS};
+static const struct drop_model_ops reduced_mass = {
+    .name = "reduced-mass", .run = run_reduced_mass, TWOMASS_OPS};
+
+_Static_assert(NSTATE <= DROP_MAX_STATES && NQUAD <= DROP_MAX_QUADS && NROOT <= DROP_MAX_ROOTS,
+               "the two-mass model outgrows model.h's limits");
 
 static int run_twomass(const struct gear *g, double m1, double m2, double lift,
                        const struct drop_condition *c, const struct drop_options *o,
                        struct drop_result *r)
 {
-    struct run run = {.m = {.gear = g,
-                            .m1 = m1,
-                            .m2 = m2,
-                            .lift = lift,
-                            .s0 = strut_topout_stroke(&g->strut),
-                            .weight = (g->sprung_mass + g->unsprung_mass) * DROP_G,
-                            .o = o},
-                      .o = o,
-                      .r = r};
-    struct solver *sv = NULL;
-    double y[NSTATE], q[NQUAD] = {0}, atol[NSTATE];
-    double h = c->release_height;
-    /* Free fall from h to contact adds 2 g h to the square of the starting speed. */
-    double v0 =
-        h > 0.0 ? sqrt(fmax(c->sink_speed * c->sink_speed - 2.0 * DROP_G * h, 0.0)) : c->sink_speed;
+    struct twomass m = {.run = {.ops = &theoretical,
+                                .gear = g,
+                                .o = o,
+                                .r = r,
+                                .drop_mass = m1 + m2,
+                                .weight = (g->sprung_mass + g->unsprung_mass) * DROP_G},
+                        .m1 = m1,
+                        .m2 = m2,
+                        .lift = lift,
+                        .s0 = strut_topout_stroke(&g->strut)};
+    int rc = drop_model_integrate(&m.run, c);
+    if (rc && m.law_failed) snprintf(r->message, sizeof r->message, "lift law: %s", m.law_message);
+    return rc;
+}
 
-    drop_result_free(r);
-    metrics_clear(&r->metrics);
-    r->stats = (struct solver_stats){0};
-    r->failed = 0;
-    r->message[0] = '\0';
-
-    /* Eq. 12: both masses at the sink speed, the strut at rest on its top-out stop. */
-    y[X1] = run.m.s0 - h;
-    y[V1] = v0;
-    y[S] = run.m.s0;
-    y[VS] = 0.0;
-    if (h == 0.0) {
-        record_contact(&run, 0.0, y);
-        run.m.on_ground = 1;
-    }
-    /* Absolute tolerances scale with rtol: 0.1 m of travel, 1 m/s of speed. */
-    atol[X1] = atol[S] = 0.1 * o->rtol;
-    atol[V1] = atol[VS] = 1.0 * o->rtol;
-
-    struct solver_problem p = {NSTATE,      NQUAD,       NROOT,        &run.m,
-                               twomass_rhs, twomass_jac, twomass_quad, twomass_roots};
-    /* BDF order 4 at most and a Newton test 3x tighter than CVODE's default: on these drops
-     * (stiff stops and friction) order 5 and the loose test fail steps, and the pair takes
-     * 12 % fewer steps (docs/performance.md). */
-    struct solver_settings set = {o->rtol, atol, o->max_step, 100000, 4, 0.03};
-    if (solver_open(&sv, &p, &set, 0.0, y, q, r->message, sizeof r->message)) goto fail;
-
-    run.e0 = twomass_energy(&run.m, y, q);
-    r->history.nch = DROP_NCH_TWOMASS;
-    drop_history_reserve(&r->history, o);
-    double t;
-    int settled;
-    struct drop_stepper stepper = {&run, NSTATE, NQUAD, NROOT, sample, on_event};
-    if (drop_integrate(sv, o, &stepper, y, q, &t, &settled, r->message, sizeof r->message))
-        goto fail;
-    solver_add_stats(sv, &r->stats);
-    solver_close(sv);
-    sv = NULL;
-
-    struct metrics *mt = &r->metrics;
-    if (!run.contact) {
-        snprintf(r->message, sizeof r->message,
-                 "no contact within the duration of %g s (release height %g m)", o->duration, h);
-        goto fail;
-    }
-    mt->v[METRIC_SETTLED] = settled ? 1.0 : 0.0;
-    mt->v[METRIC_END_TIME] = t;
-    mt->v[METRIC_LIFT] = lift;
-    mt->v[METRIC_DROP_MASS] = m1 + m2;
-    /* Residual relative to the energy the gear must absorb: the kinetic energy at contact
-     * and the fall through the maximum CG displacement. */
-    double vc = mt->v[METRIC_SINK_SPEED_CONTACT], d = mt->v[METRIC_MAX_CG_DISPLACEMENT];
-    double eref = 0.5 * (m1 + m2) * vc * vc + (m1 + m2) * DROP_G * fmax(fabs(d), 1e-3);
-    mt->v[METRIC_ENERGY_RESIDUAL] = run.max_error / eref;
-    /* the sprung mass's rise from its maximum displacement to the tire's lift-off (or to the
-     * run's end when the tire stays on), over that maximum */
-    mt->v[METRIC_REBOUND] = metrics_rebound(d, run.lifted_off ? run.cg_liftoff : run.cg_last);
-    metrics_finish(mt, (g->sprung_mass + g->unsprung_mass) * DROP_G);
-    return 0;
-fail:
-    if (sv) {
-        solver_add_stats(sv, &r->stats);
-        solver_close(sv);
-    }
-    if (run.m.law_failed)
-        snprintf(r->message, sizeof r->message, "lift law: %s", run.m.law_message);
-    r->failed = 1;
-    return -1;
+static int run_theoretical(const struct gear *g, const struct rig *rig,
+                           const struct drop_condition *c, const struct drop_options *o,
+                           struct drop_result *r)
+{
+    (void)rig;
+    /* Eq. 7 / Eq. 10: L = N (M1 + M2) g */
+    double lift = c->lift_ratio * (g->sprung_mass + g->unsprung_mass) * DROP_G;
+    return run_twomass(g, g->sprung_mass, g->unsprung_mass, lift, c, o, r);
 }
 
 /* ---- the reduced-mass free drop, 14 CFR 23.725(b) ----------------------------------------- */
 
-static int run_reduced_mass(const struct gear *g, const struct drop_condition *c,
-                            const struct drop_options *o, struct drop_result *r)
+static int run_reduced_mass(const struct gear *g, const struct rig *rig,
+                            const struct drop_condition *c, const struct drop_options *o,
+                            struct drop_result *r)
 {
+    (void)rig;
+    if (c->sink_speed == 0.0 && c->release_height == 0.0) {
+        snprintf(r->message, sizeof r->message,
+                 "reduced-mass drop needs a sink speed or a release height above 0");
+        r->failed = 1;
+        return -1;
+    }
     const double w = (g->sprung_mass + g->unsprung_mass) * DROP_G;
     const double n = c->lift_ratio;
     /* h: the free-fall height that gives the sink speed at contact. */
@@ -599,43 +501,66 @@ static int run_reduced_mass(const struct gear *g, const struct drop_condition *c
     return -1;
 }
 
-int drop_run(const struct gear *g, enum drop_model model, const struct drop_condition *c,
-             const struct drop_options *o, struct drop_result *r)
+/* The registry: each model's table, in enum drop_model's order. */
+static const struct drop_model_ops *const drop_models[DROP_MODEL_COUNT] = {
+    [DROP_THEORETICAL] = &theoretical,
+    [DROP_REDUCED_MASS] = &reduced_mass,
+    [DROP_RIG] = &drop_model_rig,
+};
+
+const char *drop_model_name(enum drop_model m)
+{
+    return m >= 0 && m < DROP_MODEL_COUNT ? drop_models[m]->name : "?";
+}
+
+int drop_model_parse(const char *name, enum drop_model *m)
+{
+    for (int i = 0; i < DROP_MODEL_COUNT; i++) {
+        if (strcmp(name, drop_models[i]->name) == 0) {
+            *m = (enum drop_model)i;
+            return 0;
+        }
+    }
+    return -1;
+}
+
+int drop_model_check_rig(enum drop_model model, const struct rig *rig, char *err, size_t errlen)
+{
+    if (!(model >= 0 && model < DROP_MODEL_COUNT)) {
+        snprintf(err, errlen, "model = %d: expected one of enum drop_model, 0 to %d", (int)model,
+                 DROP_MODEL_COUNT - 1);
+        return -1;
+    }
+    if (drop_models[model]->takes_rig && !rig) {
+        snprintf(err, errlen, "the %s model needs a rig (rig = NULL)", drop_model_name(model));
+        return -1;
+    }
+    if (!drop_models[model]->takes_rig && rig) {
+        snprintf(err, errlen, "a rig given to the %s model: a rig is for the rig model",
+                 drop_model_name(model));
+        return -1;
+    }
+    return 0;
+}
+
+int drop_run(const struct gear *g, const struct rig *rig, enum drop_model model,
+             const struct drop_condition *c, const struct drop_options *o, struct drop_result *r)
 {
     memset(r, 0, sizeof *r);
     metrics_clear(&r->metrics);
-    if (drop_condition_check(c, r->message, sizeof r->message)) {
+    if (drop_model_check_rig(model, rig, r->message, sizeof r->message) ||
+        drop_condition_check(c, r->message, sizeof r->message)) {
         r->failed = 1;
         return -1;
     }
-    if (c->sink_speed == 0.0 && c->release_height == 0.0 && model == DROP_REDUCED_MASS) {
-        snprintf(r->message, sizeof r->message,
-                 "reduced-mass drop needs a sink speed or a release height above 0");
-        r->failed = 1;
-        return -1;
-    }
-    if (c->attitude != 0.0 && model != DROP_RIG) {
+    const struct drop_model_ops *ops = drop_models[model];
+    if (c->attitude != 0.0 && !ops->takes_attitude) {
         snprintf(r->message, sizeof r->message,
                  "attitude = %g rad: the %s model drops vertically (level only; the rig model "
                  "takes an attitude)",
-                 c->attitude, drop_model_name(model));
+                 c->attitude, ops->name);
         r->failed = 1;
         return -1;
     }
-    switch (model) {
-    case DROP_THEORETICAL: {
-        /* Eq. 7 / Eq. 10: L = N (M1 + M2) g */
-        double lift = c->lift_ratio * (g->sprung_mass + g->unsprung_mass) * DROP_G;
-        return run_twomass(g, g->sprung_mass, g->unsprung_mass, lift, c, o, r);
-    }
-    case DROP_REDUCED_MASS: return run_reduced_mass(g, c, o, r);
-    case DROP_RIG:
-        snprintf(r->message, sizeof r->message, "the rig model needs a rig (drop_run_rig)");
-        r->failed = 1;
-        return -1;
-    default:
-        snprintf(r->message, sizeof r->message, "unknown model %d", (int)model);
-        r->failed = 1;
-        return -1;
-    }
+    return ops->run(g, rig, c, o, r);
 }

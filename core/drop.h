@@ -2,8 +2,10 @@
  *
  * Models: `theoretical`, the two-mass model of Eq. 1-7 with a constant lift
  * L = N (M1 + M2) g on the sprung mass from touchdown; and `reduced-mass`, the free drop
- * without lift of an effective mass (14 CFR 23.725(b)), iterated on the CG travel d. A run
- * starts at touchdown with the sink speed, or from a release height above contact. */
+ * without lift of an effective mass (14 CFR 23.725(b)), iterated on the CG travel d (both in
+ * core/drop.c); and `rig`, the drop rig carrying the gear (Eq. 8-16, core/rigmodel.h). A run
+ * starts at touchdown with the sink speed, or from a release height above contact. The models
+ * are written against core/model.h, which callers need not read. */
 #ifndef DROPTEST_DROP_H
 #define DROPTEST_DROP_H
 
@@ -125,43 +127,21 @@ struct drop_result {
 
 struct rig;
 
-/* Runs one drop. Returns 0, or -1 with r->failed set and the reason in r->message (a bad
- * condition, a solver failure, no contact within the duration). r owns its history
- * afterwards in both cases: free it with drop_result_free. The gear must pass gear_check. */
-int drop_run(const struct gear *g, enum drop_model model, const struct drop_condition *c,
-             const struct drop_options *o, struct drop_result *r);
+/* Runs one drop of gear g by the model at condition c. rig is the drop rig that performs it,
+ * given exactly when model is DROP_RIG (NULL otherwise: a mismatch is refused with a message
+ * naming the model). The gear must pass gear_check, a rig rig_check. Returns 0, or -1 with
+ * r->failed set and the reason in r->message (a bad condition, a solver failure, no contact
+ * within the duration). r owns its history afterwards in both cases: free it with
+ * drop_result_free. */
+int drop_run(const struct gear *g, const struct rig *rig, enum drop_model model,
+             const struct drop_condition *c, const struct drop_options *o, struct drop_result *r);
 
-/* The rig model (Eq. 8-16): drop_run with the drop rig that performs it. The gear must pass
- * gear_check, the rig rig_check. Same contract as drop_run. */
-int drop_run_rig(const struct gear *g, const struct rig *rig, const struct drop_condition *c,
-                 const struct drop_options *o, struct drop_result *r);
+/* Whether the model and the rig go together (drop_run's rule: a rig exactly for the rig
+ * model). Returns 0, or -1 with the reason in err. */
+int drop_model_check_rig(enum drop_model model, const struct rig *rig, char *err, size_t errlen);
 
 /* Checks a condition: the parameter, its value, unit and the expected range on failure. */
 int drop_condition_check(const struct drop_condition *c, char *err, size_t errlen);
-
-/* ---- for the models: one loop that steps, samples and handles events ---------------------- */
-
-#define DROP_MAX_STATES 16
-#define DROP_MAX_QUADS  16
-#define DROP_MAX_ROOTS  24
-
-struct solver;
-
-struct drop_stepper {
-    void *model;
-    int n, nq, nroot;
-    /* A sample at t: 1 when the drop has settled, 0 to go on, -1 failed (message written). */
-    int (*sample)(void *model, double t, const double *y, const double *q);
-    /* An event at t (roots as solver_step gives them): 0, or -1 failed (message written). */
-    int (*event)(void *model, struct solver *sv, double t, const double *y, const double *q,
-                 const int *roots);
-};
-
-/* Samples the start (y, q at t = 0), then steps sv to o->duration, sampling at o->rate and
- * handing events to the model, until the model says it has settled. Returns 0 with the end
- * time in *t_end and *settled, or -1 with the reason in msg. */
-int drop_integrate(struct solver *sv, const struct drop_options *o, const struct drop_stepper *m,
-                   double *y, double *q, double *t_end, int *settled, char *msg, size_t msglen);
 
 /* Frees the history; r may be NULL. */
 void drop_result_free(struct drop_result *r);

@@ -79,8 +79,7 @@ static void condition_job(void *ctx, const void *arg, struct metrics *out)
     struct drop_options o = p->options;
     o.keep_history = 0;
     struct drop_result r;
-    int rc = p->rig ? drop_run_rig(&d->work, p->rig, &p->conditions[a->condition], &o, &r)
-                    : drop_run(&d->work, p->model, &p->conditions[a->condition], &o, &r);
+    int rc = drop_run(&d->work, p->rig, p->model, &p->conditions[a->condition], &o, &r);
     if (rc == 0) *out = r.metrics;
     drop_result_free(&r);
 }

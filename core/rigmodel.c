@@ -9,8 +9,9 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "drop.h"
+#include "model.h"
 #include "rig.h"
+#include "rigmodel.h"
 
 /* States, vertical ones positive down: basket displacement and velocity from its position at
  * tire contact, stroke and its rate, the axle's deflection normal to the strut (forward +) and
@@ -18,17 +19,18 @@
  * (rolling forward +). */
 enum { YC, VC, S, VS, XN, VN, YL, VL, W, NSTATE };
 enum {
-    Q_GROUND_CG,    /* work of the tire's vertical force along the basket's travel */
-    Q_STRUT,        /* work of the strut force along the stroke */
-    Q_OIL,          /* dissipated: oil */
-    Q_FRICTION,     /* dissipated: seal and bending friction */
-    Q_TIRE_DAMPING, /* dissipated: tire damping */
-    Q_PAD,          /* absorbed by the pads (their damping, and what a parting pad keeps) */
-    Q_GUIDE,        /* dissipated: guide friction */
-    Q_FORE_AFT,     /* dissipated: fore-aft damping */
-    Q_SLIP,         /* dissipated: tire-platform friction, -D v_slip */
-    Q_BELT,         /* work on the ground moving at V_L under the axle, D V_L */
-    Q_LIFT,         /* work of the lift on the basket */
+    Q_GROUND_CG = DROP_Q_GROUND_CG, /* work of the tire's vertical force along the basket's
+                                     * travel */
+    Q_STRUT = DROP_Q_STRUT,         /* work of the strut force along the stroke */
+    Q_OIL,                          /* dissipated: oil */
+    Q_FRICTION,                     /* dissipated: seal and bending friction */
+    Q_TIRE_DAMPING,                 /* dissipated: tire damping */
+    Q_PAD,      /* absorbed by the pads (their damping, and what a parting pad keeps) */
+    Q_GUIDE,    /* dissipated: guide friction */
+    Q_FORE_AFT, /* dissipated: fore-aft damping */
+    Q_SLIP,     /* dissipated: tire-platform friction, -D v_slip */
+    Q_BELT,     /* work on the ground moving at V_L under the axle, D V_L */
+    Q_LIFT,     /* work of the lift on the basket */
     NQUAD
 };
 enum {
@@ -71,14 +73,11 @@ struct rig_eval {
 };
 
 struct rigm {
-    const struct gear *gear;
+    struct drop_run run; /* first: the run state the model layer shares */
     const struct rig *rig;
-    const struct drop_options *o;
-    struct drop_result *r;
     double m_c, m_u, m_l, inertia;
     double p0;       /* Pa gauge set-point */
     double setpoint; /* N, n p0 pi R^2 (Eq. 16) */
-    double weight;   /* N, (M_C + M_U) g */
     double cos_t, sin_t;
     double vl, vref; /* m/s: ground speed under the axle, slip-ratio reference */
     double s0, cap_gap;
@@ -86,12 +85,8 @@ struct rigm {
     int horizontal; /* a horizontal speed, a pre-spin or an attitude: the wheel is dragged */
     /* modes, changed only at restarts */
     int on_ground, pad_contact, locked, spinning, impact, risen;
-    int contact;    /* the first contact has happened */
-    int lifted_off; /* the tire has left the platform after the maximum CG displacement */
-    double cg_liftoff, cg_last; /* m: the basket's displacement then, and at the last sample */
-    double t_contact;
-    double stop_loss; /* J, lost when the piston lands on its top stop */
-    double e0, max_error;
+    double stop_loss;      /* J, lost when the piston lands on its top stop */
+    double release_height; /* m, where the run starts above contact */
     double q_end[NQUAD];
     int cached;
     double cache_t, cache_y[NSTATE];
@@ -100,7 +95,7 @@ struct rigm {
 
 static void eval_now(const struct rigm *m, const double *y, struct rig_eval *e)
 {
-    const struct gear *g = m->gear;
+    const struct gear *g = m->run.gear;
     const struct rig *rg = m->rig;
     double ct = m->cos_t, st = m->sin_t;
     /* The axle sits at (l0 - S) a + x_n n from the basket, a = (sin th, cos th) along the
@@ -201,7 +196,7 @@ static int roots(double t, const double *y, double *g, void *user)
     eval(m, t, y, &e);
     g[R_CONTACT] = e.delta;
     g[R_TOPOUT] = y[S];
-    g[R_BOTTOMOUT] = y[S] - m->gear->strut.stroke;
+    g[R_BOTTOMOUT] = y[S] - m->run.gear->strut.stroke;
     g[R_STROKE_VELOCITY] = y[VS];
     g[R_CG_VELOCITY] = y[VC];
     g[R_AXLE_VELOCITY] = e.ddelta;
@@ -227,7 +222,7 @@ static int roots(double t, const double *y, double *g, void *user)
     g[R_LIFT_PEAK] = m->pad_contact && m->impact && e.lift > 0.0
                          ? m->kpad * e.gap_rate + m->cpad * (e.a_c - e.a_l)
                          : 1.0;
-    g[R_LIFT_RISE] = m->contact && !m->risen && m->setpoint > 0.0 ? e.lift - m->setpoint : -1.0;
+    g[R_LIFT_RISE] = m->run.contact && !m->risen && m->setpoint > 0.0 ? e.lift - m->setpoint : -1.0;
     return 0;
 }
 
@@ -236,7 +231,7 @@ static int roots(double t, const double *y, double *g, void *user)
 static double energy(const struct rigm *m, const double *y, const double *q,
                      const struct rig_eval *ev)
 {
-    const struct gear *g = m->gear;
+    const struct gear *g = m->run.gear;
     const struct rig *rg = m->rig;
     double over = y[YL] - rg->actuator.stroke;
     double kinetic = 0.5 * m->m_c * y[VC] * y[VC] +
@@ -252,14 +247,12 @@ static double energy(const struct rigm *m, const double *y, const double *q,
     return kinetic + gravity + stored + spent;
 }
 
-static void record_max_cg(struct rigm *m, double value, double t, const double *q)
+/* The energy at the start (the model layer's hook). */
+static double start_energy(void *model, const double *y, const double *q)
 {
-    struct metrics *mt = &m->r->metrics;
-    if (metrics_peak(mt, METRIC_MAX_CG_DISPLACEMENT, METRIC_TIME_MAX_CG_DISPLACEMENT, value, t)) {
-        mt->v[METRIC_SYSTEM_ENERGY] = q[Q_GROUND_CG];
-        mt->v[METRIC_STRUT_ENERGY] = q[Q_STRUT];
-        mt->v[METRIC_LIFT_WORK] = q[Q_LIFT];
-    }
+    struct rig_eval e;
+    eval_now(model, y, &e);
+    return energy(model, y, q, &e);
 }
 
 /* The lift over its set-point while the impact lasts: from the moment it first reaches the
@@ -267,20 +260,17 @@ static void record_max_cg(struct rigm *m, double value, double t, const double *
  * first maximum of the basket's displacement. */
 static void record_lift(struct rigm *m, double lift)
 {
-    if (!(m->contact && m->impact && m->risen && m->setpoint > 0.0)) return;
-    metrics_max(&m->r->metrics, METRIC_LIFT_MAX_RATIO, lift / m->setpoint);
-    metrics_min(&m->r->metrics, METRIC_LIFT_MIN_RATIO, lift / m->setpoint);
+    if (!(m->run.contact && m->impact && m->risen && m->setpoint > 0.0)) return;
+    metrics_max(&m->run.r->metrics, METRIC_LIFT_MAX_RATIO, lift / m->setpoint);
+    metrics_min(&m->run.r->metrics, METRIC_LIFT_MIN_RATIO, lift / m->setpoint);
 }
 
-static void record_peaks(struct rigm *m, double t, const double *y, const struct rig_eval *e)
+/* The rig's own maxima (the model layer keeps the shared ones at the samples). */
+static void record_own_peaks(struct rigm *m, double t, const double *y, const struct rig_eval *e)
 {
-    struct metrics *mt = &m->r->metrics;
-    if (!m->contact) return;
-    metrics_peak(mt, METRIC_MAX_STROKE, METRIC_TIME_MAX_STROKE, y[S], t);
-    metrics_peak(mt, METRIC_MAX_TIRE_FORCE, METRIC_TIME_MAX_TIRE_FORCE, e->t.force, t);
-    metrics_peak(mt, METRIC_MAX_STRUT_FORCE, METRIC_TIME_MAX_STRUT_FORCE, e->strut, t);
+    struct metrics *mt = &m->run.r->metrics;
+    if (!m->run.contact) return;
     metrics_peak(mt, METRIC_MAX_DRAG_LOAD, METRIC_TIME_MAX_DRAG_LOAD, fabs(e->drag), t);
-    metrics_max(mt, METRIC_MAX_TIRE_DEFLECTION, e->delta > 0.0 ? e->delta : 0.0);
     metrics_max(mt, METRIC_ACTUATOR_TRAVEL, y[YL]);
     if (m->horizontal) {
         metrics_max(mt, METRIC_MAX_AFT_DEFLECTION, -y[XN]);
@@ -289,39 +279,31 @@ static void record_peaks(struct rigm *m, double t, const double *y, const struct
     record_lift(m, e->lift);
 }
 
-static int sample(void *model, double t, const double *y, const double *q)
+static int sample(void *model, double t, const double *y, const double *q, struct drop_sample *s,
+                  double *row)
 {
     struct rigm *m = model;
     struct rig_eval e;
-    struct metrics *mt = &m->r->metrics;
     eval(m, t, y, &e);
-    double err = fabs(energy(m, y, q, &e) - m->e0);
-    if (err > m->max_error) m->max_error = err;
     memcpy(m->q_end, q, sizeof m->q_end);
-    m->cg_last = y[YC];
-    if (m->contact) record_max_cg(m, y[YC], t, q);
-    record_peaks(m, t, y, &e);
-
-    if (m->o->keep_history) {
-        double *row = drop_history_append(&m->r->history);
-        if (!row) {
-            snprintf(m->r->message, sizeof m->r->message,
-                     "out of memory for %zu time-history samples", m->r->history.n + 1);
-            return -1;
-        }
-        row[DROP_CH_TIME] = t;
-        row[DROP_CH_CG_DISPLACEMENT] = y[YC];
-        row[DROP_CH_STROKE] = y[S];
-        row[DROP_CH_TIRE_DEFLECTION] = e.delta > 0.0 ? e.delta : 0.0;
-        row[DROP_CH_CG_VELOCITY] = y[VC];
-        row[DROP_CH_AXLE_VELOCITY] = e.ddelta;
-        row[DROP_CH_AIR_FORCE] = e.s.air;
-        row[DROP_CH_OIL_FORCE] = e.s.oil;
-        row[DROP_CH_FRICTION_FORCE] = e.s.friction + e.bending;
-        row[DROP_CH_LIMIT_FORCE] = e.s.limit;
-        row[DROP_CH_STRUT_FORCE] = e.strut;
-        row[DROP_CH_TIRE_FORCE] = e.t.force;
-        row[DROP_CH_LIFT] = e.lift;
+    record_own_peaks(m, t, y, &e);
+    *s = (struct drop_sample){.energy = energy(m, y, q, &e),
+                              .cg = y[YC],
+                              .stroke = y[S],
+                              .deflection = e.delta > 0.0 ? e.delta : 0.0,
+                              .cg_velocity = y[VC],
+                              .axle_velocity = e.ddelta,
+                              .air = e.s.air,
+                              .oil = e.s.oil,
+                              .friction = e.s.friction + e.bending,
+                              .limit = e.s.limit,
+                              .strut = e.strut,
+                              .tire = e.t.force,
+                              .lift = e.lift,
+                              .cg_acceleration = e.a_c,
+                              .axle_acceleration = e.dddelta,
+                              .still = y[VL]}; /* the piston at rest too; the wheel may roll */
+    if (row) {
         row[DROP_CH_PISTON_TRAVEL] = y[YL];
         row[DROP_CH_ACTUATOR_PRESSURE] = e.air / rig_piston_area(m->rig); /* Eq. 16 */
         row[DROP_CH_DRAG_FORCE] = -e.drag; /* the platform's drag channel: rearward + */
@@ -331,12 +313,7 @@ static int sample(void *model, double t, const double *y, const double *q)
         row[DROP_CH_CG_ACCELERATION] = e.a_c;
         row[DROP_CH_AXLE_ACCELERATION] = e.dddelta;
     }
-    /* Settled as the two-mass models define it, the piston at rest too; the wheel may roll. */
-    double vs = m->o->settle_velocity, as = 10.0 * vs;
-    int settled = m->contact && t > mt->v[METRIC_TIME_CONTACT] + 0.05 && fabs(y[VC]) < vs &&
-                  fabs(e.ddelta) < vs && fabs(y[VL]) < vs && fabs(e.a_c) < as &&
-                  fabs(e.dddelta) < as;
-    return settled ? 1 : 0;
+    return 0;
 }
 
 /* Sets the modes from the state at a restart (or the start): which contacts hold, whether the
@@ -372,13 +349,10 @@ static int update_modes(struct rigm *m, double *y)
 static void record_contact(struct rigm *m, double t, const double *y)
 {
     struct rig_eval e;
-    struct metrics *mt = &m->r->metrics;
+    struct metrics *mt = &m->run.r->metrics;
     eval_now(m, y, &e);
-    m->contact = 1;
+    drop_run_touchdown(&m->run, t, e.ddelta);
     m->impact = 1;
-    m->t_contact = t;
-    mt->v[METRIC_TIME_CONTACT] = t;
-    mt->v[METRIC_SINK_SPEED_CONTACT] = e.ddelta;
     mt->v[METRIC_LIFT_CONTACT] = e.lift;
     if (m->setpoint > 0.0 && e.lift >= m->setpoint) { /* the caps were met before: risen */
         m->risen = 1;
@@ -390,34 +364,31 @@ static int on_event(void *model, struct solver *sv, double t, const double *y_in
                     const int *rt)
 {
     struct rigm *m = model;
-    struct metrics *mt = &m->r->metrics;
+    struct metrics *mt = &m->run.r->metrics;
     struct rig_eval e;
     double y[NSTATE];
     memcpy(y, y_in, sizeof y);
     eval_now(m, y, &e);
     int restart = rt[R_CONTACT] || rt[R_TOPOUT] || rt[R_BOTTOMOUT] || rt[R_PAD] || rt[R_PAD_PULL] ||
                   rt[R_UNLOCK] || rt[R_RELOCK] || rt[R_ACT_BOTTOM];
-    if (rt[R_CONTACT] > 0 && !m->contact) record_contact(m, t, y);
-    if (rt[R_CONTACT] < 0 && m->contact && !m->lifted_off &&
-        isfinite(mt->v[METRIC_TIME_MAX_CG_DISPLACEMENT])) {
-        m->lifted_off = 1; /* the first lift-off after the compression: the rebound */
-        m->cg_liftoff = y[YC];
-    }
-    if (m->contact) {
-        record_peaks(m, t, y, &e);
+    if (rt[R_CONTACT] > 0 && !m->run.contact) record_contact(m, t, y);
+    if (rt[R_CONTACT] < 0) drop_run_liftoff(&m->run, y[YC]);
+    if (m->run.contact) {
+        drop_run_peaks(&m->run, t, y[S], e.t.force, e.strut, e.delta > 0.0 ? e.delta : 0.0);
+        record_own_peaks(m, t, y, &e);
         if (rt[R_CG_VELOCITY] < 0) {
-            record_max_cg(m, y[YC], t, q);
+            drop_run_max_cg(&m->run, y[YC], t, q);
             restart |= m->impact; /* the lift-peak event ends with it */
             m->impact = 0;        /* the energy-absorbing stroke is over */
         }
     }
-    if (rt[R_LIFT_RISE] > 0 && m->contact && !m->risen) {
+    if (rt[R_LIFT_RISE] > 0 && m->run.contact && !m->risen) {
         m->risen = 1;
-        mt->v[METRIC_LIFT_RISE_TIME] = t - m->t_contact;
+        mt->v[METRIC_LIFT_RISE_TIME] = t - m->run.t_contact;
         record_lift(m, e.lift); /* no restart: no event function depends on the rise */
     }
-    if (rt[R_SLIP] && m->spinning && m->contact) {
-        mt->v[METRIC_SPIN_UP_TIME] = t - m->t_contact;
+    if (rt[R_SLIP] && m->spinning && m->run.contact) {
+        mt->v[METRIC_SPIN_UP_TIME] = t - m->run.t_contact;
         m->spinning = 0;
         restart = 1;
     }
@@ -426,7 +397,8 @@ static int on_event(void *model, struct solver *sv, double t, const double *y_in
         m->cached = 0;
     }
     if (update_modes(m, y)) restart = 1;
-    if (restart && solver_restart(sv, t, y, q, m->r->message, sizeof m->r->message)) return -1;
+    if (restart && solver_restart(sv, t, y, q, m->run.r->message, sizeof m->run.r->message))
+        return -1;
     return 0;
 }
 
@@ -439,28 +411,73 @@ static void fail(struct drop_result *r, const char *fmt, ...)
     r->failed = 1;
 }
 
-int drop_run_rig(const struct gear *g, const struct rig *rig, const struct drop_condition *c,
-                 const struct drop_options *o, struct drop_result *r)
+/* The start: the release height above contact, or (from touchdown) far enough above the caps
+ * when the basket meets them first. The speed there is the free fall's that reaches the sink
+ * speed at contact; guide friction and an early lift then show in the sink speed the run
+ * reaches. */
+static int start(void *model, const struct drop_condition *c, double *y, double *atol,
+                 double *height)
 {
-    memset(r, 0, sizeof *r);
-    metrics_clear(&r->metrics);
-    if (drop_condition_check(c, r->message, sizeof r->message)) {
-        r->failed = 1;
-        return -1;
+    struct rigm *m = model;
+    const struct gear *g = m->run.gear;
+    double h = c->release_height;
+    if (h == 0.0 && m->rig->actuator.cap_gap < 0.0) h = -m->rig->actuator.cap_gap + 1e-3;
+    y[YC] = -h;
+    y[VC] = drop_start_speed(c, h);
+    y[S] = m->s0;
+    /* Eq. 14 in the landing frame: the ground passes under the axle at V_L and the wheel turns
+     * at the pre-spin's share of the rolling speed. On the rig the platform stands still and
+     * the wheel is spun backwards by V_L / R more; the slip, and so everything, is the same. */
+    y[W] = m->rig->prespin * c->horizontal_speed / g->tire.radius;
+    m->locked = 1;
+    update_modes(m, y);
+    m->spinning = m->horizontal && (m->vl - y[W] * g->tire.radius) != 0.0;
+    if (h == 0.0) {
+        record_contact(m, 0.0, y);
+        m->on_ground = 1;
     }
+    double rtol = m->run.o->rtol;
+    for (int i = 0; i < NSTATE; i++)
+        atol[i] = (i % 2 == 0 ? 0.1 : 1.0) * rtol; /* 0.1 m of travel, 1 m/s of speed */
+    atol[W] = 10.0 * rtol;                         /* 10 rad/s of wheel speed */
+    m->release_height = h;
+    *height = h;
+    return 0;
+}
+
+static void finish(void *model, struct metrics *mt)
+{
+    struct rigm *m = model;
+    mt->v[METRIC_LIFT] = m->setpoint;
+    mt->v[METRIC_LIFT_PRESSURE] = m->p0;
+    mt->v[METRIC_LIFT_SETPOINT_RATIO] = m->setpoint / m->run.weight;
+    mt->v[METRIC_RELEASE_HEIGHT] = m->release_height;
+    mt->v[METRIC_PLATFORM_FRICTION_WORK] = m->q_end[Q_SLIP];
+    mt->v[METRIC_GUIDE_FRICTION_WORK] = m->q_end[Q_GUIDE];
+    if (!m->horizontal) mt->v[METRIC_MAX_DRAG_LOAD] = mt->v[METRIC_TIME_MAX_DRAG_LOAD] = NAN;
+}
+
+static int run_rig(const struct gear *g, const struct rig *rig, const struct drop_condition *c,
+                   const struct drop_options *o, struct drop_result *r)
+{
     if (o->lift_law) {
         fail(r, "the rig model's lift comes from its actuators; a lift law is for the "
                 "theoretical model");
         return -1;
     }
     const struct rig_actuator *a = &rig->actuator;
-    struct rigm m = {.gear = g, .rig = rig, .o = o, .r = r};
+    struct rigm m = {.run = {.ops = &drop_model_rig,
+                             .gear = g,
+                             .o = o,
+                             .r = r,
+                             .drop_mass = g->sprung_mass + g->unsprung_mass,
+                             .weight = (g->sprung_mass + g->unsprung_mass) * DROP_G},
+                     .rig = rig};
     m.m_c = g->sprung_mass;
     m.m_u = g->unsprung_mass;
     m.m_l = a->count * a->rod_mass;
     m.inertia = rig->wheel_inertia;
-    m.weight = (g->sprung_mass + g->unsprung_mass) * DROP_G;
-    m.p0 = rig_setpoint_pressure(rig, c->lift_ratio, m.weight);
+    m.p0 = rig_setpoint_pressure(rig, c->lift_ratio, m.run.weight);
     m.setpoint = rig_air_force(rig, m.p0, 0.0, NULL);
     m.cos_t = cos(c->attitude);
     m.sin_t = sin(c->attitude);
@@ -488,77 +505,29 @@ int drop_run_rig(const struct gear *g, const struct rig *rig, const struct drop_
              g->sprung_mass, rig->basket_mass);
         return -1;
     }
-
-    /* The start: the release height above contact, or (from touchdown) far enough above the
-     * caps when the basket meets them first. The speed there is the free fall's that reaches
-     * the sink speed at contact; guide friction and an early lift then show in the sink speed
-     * the run reaches. */
-    double h = c->release_height;
-    if (h == 0.0 && a->cap_gap < 0.0) h = -a->cap_gap + 1e-3;
-    double v0 =
-        h > 0.0 ? sqrt(fmax(c->sink_speed * c->sink_speed - 2.0 * DROP_G * h, 0.0)) : c->sink_speed;
-    double y[NSTATE] = {0}, q[NQUAD] = {0}, atol[NSTATE];
-    y[YC] = -h;
-    y[VC] = v0;
-    y[S] = m.s0;
-    /* Eq. 14 in the landing frame: the ground passes under the axle at V_L and the wheel turns
-     * at the pre-spin's share of the rolling speed. On the rig the platform stands still and
-     * the wheel is spun backwards by V_L / R more; the slip, and so everything, is the same. */
-    y[W] = rig->prespin * c->horizontal_speed / g->tire.radius;
-    m.locked = 1;
-    update_modes(&m, y);
-    m.spinning = m.horizontal && (m.vl - y[W] * g->tire.radius) != 0.0;
-    if (h == 0.0) {
-        record_contact(&m, 0.0, y);
-        m.on_ground = 1;
-    }
-    for (int i = 0; i < NSTATE; i++)
-        atol[i] = (i % 2 == 0 ? 0.1 : 1.0) * o->rtol; /* 0.1 m of travel, 1 m/s of speed */
-    atol[W] = 10.0 * o->rtol;                         /* 10 rad/s of wheel speed */
-
-    struct solver *sv = NULL;
-    struct solver_problem p = {NSTATE, NQUAD, NROOT, &m, rhs, NULL, quad, roots};
-    struct solver_settings set = {o->rtol, atol, o->max_step, 100000, 4, 0.03};
-    if (solver_open(&sv, &p, &set, 0.0, y, q, r->message, sizeof r->message)) goto fail;
-    struct rig_eval e0;
-    eval_now(&m, y, &e0);
-    m.e0 = energy(&m, y, q, &e0);
-    r->history.nch = DROP_NCH_RIG;
-    drop_history_reserve(&r->history, o);
-    double t;
-    int settled;
-    struct drop_stepper stepper = {&m, NSTATE, NQUAD, NROOT, sample, on_event};
-    if (drop_integrate(sv, o, &stepper, y, q, &t, &settled, r->message, sizeof r->message))
-        goto fail;
-    solver_add_stats(sv, &r->stats);
-    solver_close(sv);
-    sv = NULL;
-    if (!m.contact) {
-        fail(r, "no contact within the duration of %g s (release height %g m)", o->duration, h);
-        return -1;
-    }
-    struct metrics *mt = &r->metrics;
-    mt->v[METRIC_SETTLED] = settled ? 1.0 : 0.0;
-    mt->v[METRIC_END_TIME] = t;
-    mt->v[METRIC_LIFT] = m.setpoint;
-    mt->v[METRIC_LIFT_PRESSURE] = m.p0;
-    mt->v[METRIC_LIFT_SETPOINT_RATIO] = m.setpoint / m.weight;
-    mt->v[METRIC_DROP_MASS] = m.m_c + m.m_u;
-    mt->v[METRIC_RELEASE_HEIGHT] = h;
-    mt->v[METRIC_PLATFORM_FRICTION_WORK] = m.q_end[Q_SLIP];
-    mt->v[METRIC_GUIDE_FRICTION_WORK] = m.q_end[Q_GUIDE];
-    if (!m.horizontal) mt->v[METRIC_MAX_DRAG_LOAD] = mt->v[METRIC_TIME_MAX_DRAG_LOAD] = NAN;
-    double vc = mt->v[METRIC_SINK_SPEED_CONTACT], d = mt->v[METRIC_MAX_CG_DISPLACEMENT];
-    double eref = 0.5 * (m.m_c + m.m_u) * vc * vc + (m.m_c + m.m_u) * DROP_G * fmax(fabs(d), 1e-3);
-    mt->v[METRIC_ENERGY_RESIDUAL] = m.max_error / eref;
-    mt->v[METRIC_REBOUND] = metrics_rebound(d, m.lifted_off ? m.cg_liftoff : m.cg_last);
-    metrics_finish(mt, m.weight);
-    return 0;
-fail:
-    if (sv) {
-        solver_add_stats(sv, &r->stats);
-        solver_close(sv);
-    }
-    r->failed = 1;
-    return -1;
+    return drop_model_integrate(&m.run, c);
 }
+
+_Static_assert(NSTATE <= DROP_MAX_STATES && NQUAD <= DROP_MAX_QUADS && NROOT <= DROP_MAX_ROOTS,
+               "the rig model outgrows model.h's limits");
+
+const struct drop_model_ops drop_model_rig = {
+    .name = "rig",
+    .takes_rig = 1,
+    .takes_attitude = 1,
+    .n = NSTATE,
+    .nq = NQUAD,
+    .nroot = NROOT,
+    .nch = DROP_NCH_RIG,
+    .q_lift = Q_LIFT,
+    .run = run_rig,
+    .start = start,
+    .rhs = rhs,
+    .jac = NULL,
+    .quad = quad,
+    .roots = roots,
+    .energy = start_energy,
+    .sample = sample,
+    .event = on_event,
+    .finish = finish,
+};

@@ -155,10 +155,7 @@ static int store_derived_run(struct campaign *c, enum drop_model model,
     o.keep_history = 1;
     struct drop_result r;
     double t0 = now();
-    if (rig)
-        drop_run_rig(g, rig, dc, &o, &r);
-    else
-        drop_run(g, model, dc, &o, &r);
+    drop_run(g, rig, model, dc, &o, &r);
     if (r.failed) c->failed++;
     struct store_run sr = {.campaign_id = c->host->campaign_id,
                            .gear = g,

@@ -904,10 +904,7 @@ int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_res
                                 .lift_ratio = c->lift_ratio,
                                 .attitude = c->attitude,
                                 .horizontal_speed = c->horizontal_speed};
-    if (rig)
-        drop_run_rig(use, &rig->r, &dc, &o, r);
-    else
-        drop_run(use, *model, &dc, &o, r);
+    drop_run(use, rig ? &rig->r : NULL, *model, &dc, &o, r);
     luaL_unref(L, LUA_REGISTRYINDEX, bridge.ref);
     return 0;
 }

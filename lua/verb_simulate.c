@@ -323,8 +323,7 @@ int verb_simulate(int argc, char **argv)
     struct drop_result r;
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
-    int rc = rig_path ? drop_run_rig(&gear, &rig, &cond, &opt, &r)
-                      : drop_run(&gear, model, &cond, &opt, &r);
+    int rc = drop_run(&gear, rig_path ? &rig : NULL, model, &cond, &opt, &r);
     clock_gettime(CLOCK_MONOTONIC, &t1);
     int code = EXIT_OK;
     if (json) print_json(&gear, model, &cond, &r);

@@ -153,7 +153,7 @@ static void perfect_bench_measures_the_rig_model(void **state)
     o.duration = 1.3;
     struct drop_result model;
     memset(&model, 0, sizeof model);
-    if (drop_run_rig(&f->g, &r, &c, &o, &model)) fail_msg("%s", model.message);
+    if (drop_run(&f->g, &r, DROP_RIG, &c, &o, &model)) fail_msg("%s", model.message);
     const enum metric same[] = {METRIC_MAX_CG_DISPLACEMENT, METRIC_MAX_STROKE,
                                 METRIC_MAX_TIRE_FORCE,      METRIC_MAX_STRUT_FORCE,
                                 METRIC_SYSTEM_ENERGY,       METRIC_STRUT_ENERGY,

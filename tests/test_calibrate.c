@@ -41,7 +41,8 @@ static void truth_targets(const struct gear *g, struct calibrate_target t[2])
         struct drop_result r;
         t[i] = (struct calibrate_target){
             .condition = {.sink_speed = 4.0 + 2.0 * i, .lift_ratio = 1.0}};
-        if (drop_run(&truth, DROP_THEORETICAL, &t[i].condition, &o, &r)) fail_msg("%s", r.message);
+        if (drop_run(&truth, NULL, DROP_THEORETICAL, &t[i].condition, &o, &r))
+            fail_msg("%s", r.message);
         for (int m = 0; m < METRIC_COUNT; m++)
             t[i].measured[m] = NAN;
         for (size_t k = 0; k < 5; k++)
@@ -220,7 +221,7 @@ static void calibration_recovers_a_rig_parameter(void **state)
         struct drop_result r;
         t[i] = (struct calibrate_target){
             .condition = {.sink_speed = 5.0 + 2.0 * i, .lift_ratio = 1.0}};
-        if (drop_run_rig(&g, &truth, &t[i].condition, &o, &r)) fail_msg("%s", r.message);
+        if (drop_run(&g, &truth, DROP_RIG, &t[i].condition, &o, &r)) fail_msg("%s", r.message);
         for (int m = 0; m < METRIC_COUNT; m++)
             t[i].measured[m] = NAN;
         t[i].measured[METRIC_LIFT_MAX_RATIO] = r.metrics.v[METRIC_LIFT_MAX_RATIO];
@@ -272,7 +273,7 @@ static void calibration_on_time_histories_recovers_the_air_volume(void **state)
     o.duration = 0.4;
     struct calibrate_target t = {.condition = {.sink_speed = 5.0, .lift_ratio = 1.0}};
     struct drop_result measured;
-    if (drop_run(&truth, DROP_THEORETICAL, &t.condition, &o, &measured))
+    if (drop_run(&truth, NULL, DROP_THEORETICAL, &t.condition, &o, &measured))
         fail_msg("%s", measured.message);
     for (int m = 0; m < METRIC_COUNT; m++)
         t.measured[m] = NAN;
@@ -344,7 +345,7 @@ static void the_optimum_never_violates_its_constraints(void **state)
     o.keep_history = 0;
     for (int i = 0; i < 4; i++) {
         struct drop_result d;
-        if (drop_run(&r.gear, DROP_THEORETICAL, &c[i], &o, &d)) fail_msg("%s", d.message);
+        if (drop_run(&r.gear, NULL, DROP_THEORETICAL, &c[i], &o, &d)) fail_msg("%s", d.message);
         if (i == 3) assert_true(d.metrics.v[METRIC_MAX_STROKE] <= 0.460);
         assert_true(d.metrics.v[METRIC_LOAD_FACTOR] <= 6.0);
         assert_true(d.metrics.v[METRIC_REBOUND] <= 0.5);

@@ -37,7 +37,7 @@ static void load_paper(struct gear *g)
 static void run_ok(const struct gear *g, enum drop_model m, struct drop_condition c,
                    const struct drop_options *o, struct drop_result *r)
 {
-    if (drop_run(g, m, &c, o, r)) fail_msg("run failed: %s", r->message);
+    if (drop_run(g, NULL, m, &c, o, r)) fail_msg("run failed: %s", r->message);
 }
 
 static double rel(double a, double b)
@@ -363,15 +363,15 @@ static void bad_conditions_are_refused_with_the_parameter(void **state)
     load_paper(&g);
     drop_options_default(&o);
     struct drop_condition c = {.sink_speed = 5.0, .lift_ratio = 1.2, .release_height = 0.0};
-    assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), -1);
+    assert_int_equal(drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r), -1);
     assert_non_null(strstr(r.message, "lift ratio N = 1.2: expected 0 to 1 (Eq. 10"));
     c = (struct drop_condition){.sink_speed = 3.0, .lift_ratio = 1.0, .release_height = 1.0};
-    assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), -1);
+    assert_int_equal(drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r), -1);
     assert_non_null(strstr(r.message, "release height = 1 m"));
     /* from 5 m the platform is not reached in 0.2 s: a failed run, saying why */
     o.duration = 0.2;
     c = (struct drop_condition){.sink_speed = 0.0, .lift_ratio = 1.0, .release_height = 5.0};
-    assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), -1);
+    assert_int_equal(drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r), -1);
     assert_true(r.failed);
     assert_non_null(strstr(r.message, "no contact within the duration of 0.2 s"));
     drop_result_free(&r);
@@ -398,7 +398,7 @@ static void every_drop_of_a_fine_sweep_completes(void **state)
     for (int i = 0; i <= 2000; i += SWEEP_STRIDE) {
         c = (struct drop_condition){.sink_speed = 1.0 + i * 0.003, .lift_ratio = 1.0};
         runs++;
-        if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r) && failed++ == 0)
+        if (drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r) && failed++ == 0)
             snprintf(first, sizeof first, "%.17g m/s: %s", c.sink_speed, r.message);
     }
     static const double sinks[] = {1.05, 1.11, 1.19};
@@ -406,7 +406,7 @@ static void every_drop_of_a_fine_sweep_completes(void **state)
         for (int i = 0; i <= 250; i += SWEEP_STRIDE) {
             c = (struct drop_condition){.sink_speed = sinks[k], .lift_ratio = 0.5 + i * 0.002};
             runs++;
-            if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r) && failed++ == 0)
+            if (drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r) && failed++ == 0)
                 snprintf(first, sizeof first, "%.17g m/s, N = %.17g: %s", c.sink_speed,
                          c.lift_ratio, r.message);
         }

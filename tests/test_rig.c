@@ -44,7 +44,7 @@ static void load(struct gear *g, struct rig *rig)
 static void run_rig(const struct gear *g, const struct rig *rig, struct drop_condition c,
                     const struct drop_options *o, struct drop_result *r)
 {
-    if (drop_run_rig(g, rig, &c, o, r)) fail_msg("rig run failed: %s", r->message);
+    if (drop_run(g, rig, DROP_RIG, &c, o, r)) fail_msg("rig run failed: %s", r->message);
 }
 
 static struct drop_condition at(double sink_speed)
@@ -89,7 +89,7 @@ static void stiff_massless_rig_reduces_to_the_theoretical_model(void **state)
     for (double v = 4.0; v <= 7.0; v += 1.0) {
         struct drop_result a, b;
         struct drop_condition c = at(v);
-        if (drop_run(&g, DROP_THEORETICAL, &c, &o, &a)) fail_msg("%s", a.message);
+        if (drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &a)) fail_msg("%s", a.message);
         run_rig(&g, &rig, c, &o, &b);
         /* the bound: the figures of Tables 3-4 within 0.5 % */
         for (size_t i = 0; i < sizeof figures / sizeof figures[0]; i++)
@@ -281,13 +281,13 @@ static void a_dragged_wheel_needs_the_fore_aft_stiffness(void **state)
     drop_options_default(&o);
     struct drop_condition c = at(5.0);
     c.horizontal_speed = 10.0;
-    assert_int_equal(drop_run_rig(&g, &rig, &c, &o, &r), -1);
+    assert_int_equal(drop_run(&g, &rig, DROP_RIG, &c, &o, &r), -1);
     assert_non_null(strstr(r.message, "strut.fore_aft.stiffness"));
     drop_result_free(&r);
     /* and the vertical models refuse an attitude */
     c.horizontal_speed = 0.0;
     c.attitude = 0.1;
-    assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), -1);
+    assert_int_equal(drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r), -1);
     assert_non_null(strstr(r.message, "attitude"));
     drop_result_free(&r);
     gear_free(&g);
@@ -387,7 +387,7 @@ static void every_rig_drop_of_a_fine_sweep_completes(void **state)
     for (int i = 0; i <= 1000; i += SWEEP_STRIDE) {
         struct drop_condition c = at(1.0 + i * 0.006);
         runs++;
-        if (drop_run_rig(&g, &rig, &c, &o, &r) && failed++ == 0)
+        if (drop_run(&g, &rig, DROP_RIG, &c, &o, &r) && failed++ == 0)
             snprintf(first, sizeof first, "%.17g m/s: %s", c.sink_speed, r.message);
     }
     static const double sinks[] = {1.04, 1.16};
@@ -396,7 +396,7 @@ static void every_rig_drop_of_a_fine_sweep_completes(void **state)
             struct drop_condition c = at(sinks[k]);
             c.lift_ratio = 0.5 + i * 0.01;
             runs++;
-            if (drop_run_rig(&g, &rig, &c, &o, &r) && failed++ == 0)
+            if (drop_run(&g, &rig, DROP_RIG, &c, &o, &r) && failed++ == 0)
                 snprintf(first, sizeof first, "%.17g m/s, N = %.17g: %s", c.sink_speed,
                          c.lift_ratio, r.message);
         }

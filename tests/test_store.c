@@ -80,7 +80,7 @@ static int64_t put_simulated(struct store *s, const struct gear *g, double v, in
     char err[1024];
     drop_options_default(&o);
     o.duration = 0.6;
-    if (drop_run(g, DROP_THEORETICAL, &c, &o, &r)) fail_msg("%s", r.message);
+    if (drop_run(g, NULL, DROP_THEORETICAL, &c, &o, &r)) fail_msg("%s", r.message);
     struct store_run sr = {campaign,      g,    PAPER_GEAR, NULL,   &c,     0.0,
                            "theoretical", NULL, &r,         o.rate, o.rtol, 0.01,
                            NULL,          NULL, NULL,       0,      NULL,   NULL};
@@ -101,7 +101,7 @@ static void put_rig_run(struct store *s, const struct gear *g, double v, int64_t
     if (rigfile_load(PAPER_RIG, &rig, err, sizeof err)) fail_msg("%s", err);
     drop_options_default(&o);
     o.duration = 0.6;
-    if (drop_run_rig(g, &rig, &c, &o, &r)) fail_msg("%s", r.message);
+    if (drop_run(g, &rig, DROP_RIG, &c, &o, &r)) fail_msg("%s", r.message);
     struct store_run sr = {.campaign_id = campaign,
                            .gear = g,
                            .gear_origin = PAPER_GEAR,
@@ -398,7 +398,7 @@ static void histories_read_back_exactly(void **state)
     load_paper(&g);
     drop_options_default(&o);
     o.duration = 0.6;
-    assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), 0);
+    assert_int_equal(drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r), 0);
     struct store *s = open_ok(db_path("history.db"));
     struct store_run sr = {0,      &g, PAPER_GEAR, NULL, &c,   0.0, "theoretical", NULL, &r, o.rate,
                            o.rtol, 0,  NULL,       NULL, NULL, 0,   NULL,          NULL};
@@ -479,7 +479,7 @@ static void a_full_disk_is_said_and_the_run_rolled_back(void **state)
     struct drop_options o;
     struct drop_result r;
     drop_options_default(&o);
-    assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), 0);
+    assert_int_equal(drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r), 0);
     struct store_run sr = {0,      &g, PAPER_GEAR, NULL, &c,   0.0, "theoretical", NULL, &r, o.rate,
                            o.rtol, 0,  NULL,       NULL, NULL, 0,   NULL,          NULL};
     assert_int_equal(store_put_run(s, &sr, NULL, err, sizeof err), -1);
@@ -519,7 +519,7 @@ static pid_t spawn_writer(const char *path, int limit)
             struct drop_result r;
             drop_options_default(&o);
             o.duration = 0.6;
-            if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) _exit(3);
+            if (drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r)) _exit(3);
             struct store_run sr = {campaign,      &g,   PAPER_GEAR, NULL,   &c,     0.0,
                                    "theoretical", NULL, &r,         o.rate, o.rtol, 0,
                                    NULL,          NULL, NULL,       0,      NULL,   NULL};

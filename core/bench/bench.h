@@ -245,8 +245,8 @@ struct bench_sim_params {
 /* The defaults of docs/bench.md. */
 void bench_sim_defaults(struct bench_sim_params *p);
 
-/* A virtual rig: the rig model (drop_run_rig) of the gear on the rig is its physical truth.
- * The gear and rig are copied. Returns 0 and the driver and its instance, or -1 with err. */
+/* A virtual rig: the rig model (drop_run with DROP_RIG) of the gear on the rig is its physical
+ * truth. The gear and rig are copied. Returns 0 and the driver and its instance, or -1 with err. */
 int bench_sim_new(const struct gear *g, const struct rig *r, const struct bench_sim_params *p,
                   const char *name, const struct bench_driver **d, void **self, char *err,
                   size_t errlen);

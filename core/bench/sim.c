@@ -1,6 +1,6 @@
-/* The `sim` driver: a virtual drop rig. Its physical truth is the rig model (drop_run_rig) of
- * the gear on the rig; between the truth and the caller stand the imperfections of a real
- * bench (positioning error, lock delay, guide friction, pressure drift, sensors with gain,
+/* The `sim` driver: a virtual drop rig. Its physical truth is the rig model (drop_run with
+ * DROP_RIG) of the gear on the rig; between the truth and the caller stand the imperfections of a
+ * real bench (positioning error, lock delay, guide friction, pressure drift, sensors with gain,
  * offset and noise, an anti-alias filter and the acquisition's sampling) and the faults a
  * test injects (a sensor dropping out, a leak, a stuck lock, miscalibrations). Every random
  * draw comes from one seeded generator, so a seed reproduces a session. Time is the bench's
@@ -339,7 +339,7 @@ static int sim_capture(void *self, struct bench_record *rec, double timeout,
     o.rate = fs;
     struct drop_result truth;
     memset(&truth, 0, sizeof truth);
-    int rc = drop_run_rig(&g, &r, &c, &o, &truth);
+    int rc = drop_run(&g, &r, DROP_RIG, &c, &o, &truth);
     gear_free(&g);
     rig_free(&r);
     s->clock += s->duration;

@@ -69,7 +69,7 @@ int main(int argc, char **argv)
         struct drop_condition c = {
             .sink_speed = 3.0 + 5.0 * i / n, .lift_ratio = 1.0, .release_height = 0.0};
         struct drop_result r;
-        if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) return 1;
+        if (drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r)) return 1;
         drop_result_free(&r);
     }
     double bare = perf_now() - t0, wall, wall100, wall10k;

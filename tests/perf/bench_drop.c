@@ -44,8 +44,8 @@ int main(int argc, char **argv)
         struct drop_condition c = {
             .sink_speed = speeds[i % nspeed], .lift_ratio = 1.0, .release_height = 0.0};
         double t0 = perf_now();
-        int rc = rig_path ? drop_run_rig(&g, &rig, &c, &o, &r)
-                          : drop_run(&g, DROP_THEORETICAL, &c, &o, &r);
+        int rc = drop_run(&g, rig_path ? &rig : NULL, rig_path ? DROP_RIG : DROP_THEORETICAL, &c,
+                          &o, &r);
         ms[i] = 1e3 * (perf_now() - t0);
         if (rc) {
             fprintf(stderr, "bench_drop: %g m/s: %s\n", c.sink_speed, r.message);

@@ -35,7 +35,7 @@ int main(int argc, char **argv)
             .sink_speed = 3.0 + (i % 6), .lift_ratio = 1.0, .release_height = 0.0};
         struct drop_result r;
         double t0 = perf_now();
-        if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) return 1;
+        if (drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r)) return 1;
         double t1 = perf_now();
         struct store_run sr = {
             0,    &g,     "paper_mlg.lua", NULL,    &c,   0.0,  "theoretical", NULL,
