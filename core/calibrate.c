@@ -215,6 +215,7 @@ static double nlopt_objective(unsigned n, const double *x, double *grad, void *d
 int calibrate_check(struct calibrate_problem *p, char *err, size_t errlen)
 {
     int algorithm;
+    if (drop_model_check_rig(p->model, p->rig, err, errlen)) return -1;
     if (calibrate_method_parse(p->method ? p->method : "bobyqa", &algorithm)) {
         snprintf(err, errlen, "method '%s': expected bobyqa, neldermead, sbplx or cobyla",
                  p->method);

@@ -46,7 +46,7 @@ enum calibrate_status {
 
 struct calibrate_problem {
     const struct gear *gear; /* the starting gear */
-    const struct rig *rig;   /* the rig model's rig, or NULL */
+    const struct rig *rig;   /* the rig model's rig, NULL for the others (the check says so) */
     enum drop_model model;
     struct calibrate_param *params;
     int nparams;
@@ -85,9 +85,11 @@ struct calibrate_result {
 /* "bobyqa", ... as their NLopt names; 0 and *out, or -1. */
 int calibrate_method_parse(const char *name, int *out);
 
-/* Refuses, before any run, a problem that cannot work: an unknown or inapplicable parameter,
- * bounds that are not lower < upper, bounds inside which no gear is valid (gear_check fails at
- * both ends), no target, no weighted metric with a measured value, a method NLopt lacks.
+/* Refuses, before any run, a problem that cannot work: a rig with a model other than the rig
+ * model, or the rig model without one (drop_model_check_rig), an unknown or inapplicable
+ * parameter, bounds that are not lower < upper, bounds inside which no gear is valid
+ * (gear_check fails at both ends), no target, no weighted metric with a measured value, a
+ * method NLopt lacks.
  * Returns 0, or -1 with the parameter, its bounds and unit, and the reason in err. Clamps each
  * start into its bounds. */
 int calibrate_check(struct calibrate_problem *p, char *err, size_t errlen);

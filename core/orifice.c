@@ -172,6 +172,7 @@ static double constraint_rebound(unsigned n, const double *x, double *grad, void
 int orifice_check(const struct orifice_problem *p, char *err, size_t errlen)
 {
     const struct strut_oil *o = &p->gear->strut.oil;
+    if (drop_model_check_rig(p->model, p->rig, err, errlen)) return -1;
     if (!o->present) {
         snprintf(err, errlen, "gear '%s' has no oil: no orifice to design", p->gear->name);
         return -1;

@@ -21,7 +21,7 @@ enum orifice_goal { ORIFICE_EFFICIENCY, ORIFICE_PEAK_LOAD };
 
 struct orifice_problem {
     const struct gear *gear; /* the starting gear */
-    const struct rig *rig;   /* the rig model's rig, or NULL */
+    const struct rig *rig;   /* the rig model's rig, NULL for the others (the check says so) */
     enum drop_model model;
     enum orifice_goal goal;        /* maximise the mean strut efficiency, or minimise the largest
                                     * load factor */
@@ -59,8 +59,9 @@ struct orifice_result {
     struct gear gear; /* the optimum (free with gear_free) */
 };
 
-/* Refuses a problem that cannot work, before any run: bounds not 0 < lower < upper, a pin of
- * a bad size, a rebound orifice the gear lacks, no condition. Returns 0, or -1 with err. */
+/* Refuses a problem that cannot work, before any run: a rig and a model that do not go together
+ * (drop_model_check_rig), bounds not 0 < lower < upper, a pin of a bad size, a rebound orifice
+ * the gear lacks, no condition. Returns 0, or -1 with err. */
 int orifice_check(const struct orifice_problem *p, char *err, size_t errlen);
 
 /* Runs the optimisation. Returns 0 with r filled (r->feasible says whether a design within the

@@ -250,6 +250,7 @@ static void calibration_recovers_a_rig_parameter(void **state)
     assert_rel(r.rig.actuator.pad_stiffness, param.final, 1e-12);
     /* a rig path without a rig is no parameter */
     p.rig = NULL;
+    p.model = DROP_THEORETICAL;
     assert_int_equal(calibrate_check(&p, err, sizeof err), -1);
     assert_non_null(strstr(err, "not a parameter of gear"));
     calibrate_result_free(&r);
@@ -375,6 +376,33 @@ static void the_optimum_never_violates_its_constraints(void **state)
     gear_free(&g);
 }
 
+/* A rig goes with the rig model and with it only: a calibration or a design that pairs them
+ * otherwise is refused before any run (it used to run the rig model under the other's name). */
+static void a_rig_is_for_the_rig_model_only(void **state)
+{
+    (void)state;
+    struct fixture f;
+    struct rig rig;
+    char err[1024];
+    fixture_open(&f);
+    if (rigfile_load(PAPER_RIG, &rig, err, sizeof err)) fail_msg("%s", err);
+    f.p.rig = &rig;
+    assert_int_equal(calibrate_check(&f.p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "a rig given to the theoretical model"));
+    f.p.rig = NULL;
+    f.p.model = DROP_RIG;
+    assert_int_equal(calibrate_check(&f.p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "the rig model needs a rig"));
+    struct drop_condition c[4];
+    struct orifice_problem p;
+    orifice_problem(&p, &f.g, c);
+    p.rig = &rig;
+    assert_int_equal(orifice_check(&p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "a rig given to the theoretical model"));
+    gear_free(&f.g);
+    rig_free(&rig);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -385,6 +413,7 @@ int main(void)
         cmocka_unit_test(the_optimum_never_violates_its_constraints),
         cmocka_unit_test(calibration_recovers_a_rig_parameter),
         cmocka_unit_test(calibration_on_time_histories_recovers_the_air_volume),
+        cmocka_unit_test(a_rig_is_for_the_rig_model_only),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
