@@ -16,6 +16,7 @@
 
 #include "drop.h"
 #include "gearfile.h"
+#include "rig.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
 
@@ -378,6 +379,38 @@ static void bad_conditions_are_refused_with_the_parameter(void **state)
     gear_free(&g);
 }
 
+/* One entry point for every model: the registry names each model once (drop_model_name and
+ * drop_model_parse agree on all of them), and drop_run takes a rig exactly for the rig model,
+ * refusing any other pairing, or a model it does not know, with a message naming it. */
+static void every_model_is_named_and_takes_a_rig_only_if_it_is_the_rig_model(void **state)
+{
+    (void)state;
+    struct gear g;
+    struct rig rig = {0}; /* never read: each pairing below is refused before a run */
+    struct drop_options o;
+    struct drop_result r;
+    for (int m = 0; m < DROP_MODEL_COUNT; m++) {
+        enum drop_model back = DROP_MODEL_COUNT;
+        assert_int_equal(drop_model_parse(drop_model_name((enum drop_model)m), &back), 0);
+        assert_int_equal(back, m);
+    }
+    assert_string_equal(drop_model_name(DROP_MODEL_COUNT), "?");
+    load_paper(&g);
+    drop_options_default(&o);
+    struct drop_condition c = {.sink_speed = 3.0, .lift_ratio = 1.0};
+    assert_int_equal(drop_run(&g, &rig, DROP_THEORETICAL, &c, &o, &r), -1);
+    assert_non_null(strstr(r.message, "a rig given to the theoretical model"));
+    assert_int_equal(drop_run(&g, &rig, DROP_REDUCED_MASS, &c, &o, &r), -1);
+    assert_non_null(strstr(r.message, "a rig given to the reduced-mass model"));
+    assert_int_equal(drop_run(&g, NULL, DROP_RIG, &c, &o, &r), -1);
+    assert_true(r.failed);
+    assert_non_null(strstr(r.message, "the rig model needs a rig"));
+    assert_int_equal(drop_run(&g, NULL, DROP_MODEL_COUNT, &c, &o, &r), -1);
+    assert_non_null(strstr(r.message, "model = 3: expected one of enum drop_model, 0 to 2"));
+    drop_result_free(&r);
+    gear_free(&g);
+}
+
 /* The drop at 1.6600000000000006 m/s, a fine sweep as a campaign's dt.range(1, 7, 0.003) makes
  * it, then lift ratios 0.5 to 1 at a few sink speeds: no valid drop fails. An event function
  * exactly zero at an event and just after it (the axle velocity, a difference of two states,
@@ -428,6 +461,7 @@ int main(void)
         cmocka_unit_test(reduced_mass_without_lift_is_the_theoretical_free_drop),
         cmocka_unit_test(reduced_mass_converges_on_the_cfr_23_725_formula),
         cmocka_unit_test(bad_conditions_are_refused_with_the_parameter),
+        cmocka_unit_test(every_model_is_named_and_takes_a_rig_only_if_it_is_the_rig_model),
         cmocka_unit_test(every_drop_of_a_fine_sweep_completes),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
