@@ -410,9 +410,9 @@ static int run_reduced_mass(const struct gear *g, const struct rig *rig,
     .event = twomass_event, .finish = twomass_finish
 
 static const struct drop_model_ops theoretical = {
-    .name = "theoretical", .run = run_theoretical, TWOMASS_OPS};
+    .name = "theoretical", .label = "Theoretical simulation", .run = run_theoretical, TWOMASS_OPS};
 static const struct drop_model_ops reduced_mass = {
-    .name = "reduced-mass", .run = run_reduced_mass, TWOMASS_OPS};
+    .name = "reduced-mass", .label = "Reduced-mass drop", .run = run_reduced_mass, TWOMASS_OPS};
 
 _Static_assert(NSTATE <= DROP_MAX_STATES && NQUAD <= DROP_MAX_QUADS && NROOT <= DROP_MAX_ROOTS,
                "the two-mass model outgrows model.h's limits");
@@ -508,9 +508,29 @@ static const struct drop_model_ops *const drop_models[DROP_MODEL_COUNT] = {
     [DROP_RIG] = &drop_model_rig,
 };
 
+static const struct drop_model_ops *model_ops(enum drop_model m)
+{
+    return m >= 0 && m < DROP_MODEL_COUNT ? drop_models[m] : NULL;
+}
+
 const char *drop_model_name(enum drop_model m)
 {
-    return m >= 0 && m < DROP_MODEL_COUNT ? drop_models[m]->name : "?";
+    return model_ops(m) ? model_ops(m)->name : "?";
+}
+
+const char *drop_model_label(enum drop_model m)
+{
+    return model_ops(m) ? model_ops(m)->label : "?";
+}
+
+int drop_model_takes_rig(enum drop_model m)
+{
+    return model_ops(m) && model_ops(m)->takes_rig;
+}
+
+int drop_model_takes_attitude(enum drop_model m)
+{
+    return model_ops(m) && model_ops(m)->takes_attitude;
 }
 
 int drop_model_parse(const char *name, enum drop_model *m)
@@ -526,16 +546,16 @@ int drop_model_parse(const char *name, enum drop_model *m)
 
 int drop_model_check_rig(enum drop_model model, const struct rig *rig, char *err, size_t errlen)
 {
-    if (!(model >= 0 && model < DROP_MODEL_COUNT)) {
+    if (!model_ops(model)) {
         snprintf(err, errlen, "model = %d: expected one of enum drop_model, 0 to %d", (int)model,
                  DROP_MODEL_COUNT - 1);
         return -1;
     }
-    if (drop_models[model]->takes_rig && !rig) {
+    if (drop_model_takes_rig(model) && !rig) {
         snprintf(err, errlen, "the %s model needs a rig (rig = NULL)", drop_model_name(model));
         return -1;
     }
-    if (!drop_models[model]->takes_rig && rig) {
+    if (!drop_model_takes_rig(model) && rig) {
         snprintf(err, errlen, "a rig given to the %s model: a rig is for the rig model",
                  drop_model_name(model));
         return -1;

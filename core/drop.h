@@ -26,6 +26,15 @@ const char *drop_model_name(enum drop_model m);
 /* Returns 0 and *m for a known name, -1 otherwise. */
 int drop_model_parse(const char *name, enum drop_model *m);
 
+/* The label a model's runs have in the reports: "Theoretical simulation", "Reduced-mass drop",
+ * "Drop simulation" (the paper's row names); "?" for an unknown model. */
+const char *drop_model_label(enum drop_model m);
+
+/* 1 when the model takes a rig (the rig model: drop_run wants one for it and none for the
+ * others), or an attitude other than 0 (the others drop level); 0 otherwise, or unknown. */
+int drop_model_takes_rig(enum drop_model m);
+int drop_model_takes_attitude(enum drop_model m);
+
 struct drop_condition {
     double sink_speed;       /* m/s, vertical speed at contact */
     double lift_ratio;       /* N, lift over weight, 0 to 1 (Eq. 10) */

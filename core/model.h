@@ -65,6 +65,7 @@ struct drop_sample {
 
 struct drop_model_ops {
     const char *name;   /* as drop_model_name gives it */
+    const char *label;  /* as drop_model_label gives it */
     int takes_rig;      /* 1: drop_run must give a rig, 0: it must give none */
     int takes_attitude; /* 1: the condition's attitude may be other than 0 */
     int n, nq, nroot;   /* states, quadratures (DROP_Q_* first), event functions */

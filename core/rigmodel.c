@@ -513,6 +513,7 @@ _Static_assert(NSTATE <= DROP_MAX_STATES && NQUAD <= DROP_MAX_QUADS && NROOT <= 
 
 const struct drop_model_ops drop_model_rig = {
     .name = "rig",
+    .label = "Drop simulation",
     .takes_rig = 1,
     .takes_attitude = 1,
     .n = NSTATE,

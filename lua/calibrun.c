@@ -36,14 +36,6 @@ static int interrupted(void *user)
     return deadline > 0 && now() > deadline ? CALIBRATE_STOP_TIME : 0;
 }
 
-/* The label a model's runs have in the reports (db/migrations/001_initial.sql). */
-static const char *model_label(enum drop_model m)
-{
-    return m == DROP_RIG            ? "Drop simulation"
-           : m == DROP_REDUCED_MASS ? "Reduced-mass drop"
-                                    : "Theoretical simulation";
-}
-
 /* The measured figures of the source's runs in this campaign (those of the tag, when one is
  * given), as targets; with channels, the runs' stored time histories too (into hist[], which
  * the caller frees), where they have one. */
@@ -466,7 +458,8 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
         n += snprintf(sinks + n, sizeof sinks - (size_t)n, "%s%g", i ? ", " : "",
                       targets[i].condition.sink_speed);
     if (!*ldroptest_field_string(L, t, "label", label, sizeof label))
-        snprintf(label, sizeof label, "%s (calibrated at %s m/s)", model_label(p.model), sinks);
+        snprintf(label, sizeof label, "%s (calibrated at %s m/s)", drop_model_label(p.model),
+                 sinks);
     snprintf(source, sizeof source, "calibrated:%s", name);
     const struct rig *cal_rig = r.has_rig ? &r.rig : NULL; /* with its calibrated values */
     if (cal_rig)
@@ -651,7 +644,7 @@ static int carry_out_design(struct campaign *c, int t, int index, const struct k
         return 0;
     }
     if (!*ldroptest_field_string(L, t, "label", label, sizeof label))
-        snprintf(label, sizeof label, "%s, orifice designed (%s)", model_label(p.model), name);
+        snprintf(label, sizeof label, "%s, orifice designed (%s)", drop_model_label(p.model), name);
     snprintf(source, sizeof source, "designed:%s", name);
     if (store_source(c->host->store, source, "model", label, err, sizeof err)) {
         orifice_result_free(&r);

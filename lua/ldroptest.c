@@ -856,13 +856,13 @@ int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_res
     }
     lua_pop(L, 1);
     struct lrig *rig = ldroptest_field_rig(L, idx);
-    if ((*model == DROP_RIG) != (rig != NULL)) {
+    if (drop_model_takes_rig(*model) != (rig != NULL)) {
         snprintf(err, errlen, "%s",
                  rig ? "a rig is for the rig model (model = 'rig')"
                      : "the rig model needs rig = droptest.rig(file)");
         return -1;
     }
-    if (c->attitude != 0.0 && *model != DROP_RIG) {
+    if (c->attitude != 0.0 && !drop_model_takes_attitude(*model)) {
         snprintf(err, errlen, "attitude = %g rad: the %s model drops vertically (level only)",
                  c->attitude, drop_model_name(*model));
         return -1;

@@ -283,7 +283,7 @@ int verb_simulate(int argc, char **argv)
         fprintf(stderr, "droptest simulate: --rtol %g: expected 1e-12 to 1e-2\n", opt.rtol);
         return EXIT_BAD_INPUT;
     }
-    if ((model == DROP_RIG) != (rig_path != NULL)) {
+    if (drop_model_takes_rig(model) != (rig_path != NULL)) {
         fprintf(stderr, "droptest simulate: %s\n",
                 rig_path ? "--rig FILE is for --model rig" : "--model rig needs --rig FILE");
         return EXIT_BAD_INPUT;

@@ -395,6 +395,12 @@ static void every_model_is_named_and_takes_a_rig_only_if_it_is_the_rig_model(voi
         assert_int_equal(back, m);
     }
     assert_string_equal(drop_model_name(DROP_MODEL_COUNT), "?");
+    assert_string_equal(drop_model_label(DROP_THEORETICAL), "Theoretical simulation");
+    assert_string_equal(drop_model_label(DROP_RIG), "Drop simulation");
+    assert_true(drop_model_takes_rig(DROP_RIG) && drop_model_takes_attitude(DROP_RIG));
+    assert_false(drop_model_takes_rig(DROP_REDUCED_MASS) ||
+                 drop_model_takes_attitude(DROP_REDUCED_MASS));
+    assert_false(drop_model_takes_rig(DROP_MODEL_COUNT));
     load_paper(&g);
     drop_options_default(&o);
     struct drop_condition c = {.sink_speed = 3.0, .lift_ratio = 1.0};
