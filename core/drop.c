@@ -421,6 +421,7 @@ static int run_twomass(const struct gear *g, double m1, double m2, double lift,
                        const struct drop_condition *c, const struct drop_options *o,
                        struct drop_result *r)
 {
+    /* both two-mass models step with the one set of hooks: theoretical's table serves */
     struct twomass m = {.run = {.ops = &theoretical,
                                 .gear = g,
                                 .o = o,
