@@ -58,7 +58,7 @@ static int run_model(const struct calibrate_problem *pb, const struct gear *g,
 {
     struct drop_options o = pb->options;
     o.keep_history = history;
-    return rig ? drop_run_rig(g, rig, c, &o, r) : drop_run(g, pb->model, c, &o, r);
+    return drop_run(g, rig, pb->model, c, &o, r);
 }
 
 /* The model's channel c at time t, linear between its samples (held past its ends). */
@@ -215,6 +215,7 @@ static double nlopt_objective(unsigned n, const double *x, double *grad, void *d
 int calibrate_check(struct calibrate_problem *p, char *err, size_t errlen)
 {
     int algorithm;
+    if (drop_model_check_rig(p->model, p->rig, err, errlen)) return -1;
     if (calibrate_method_parse(p->method ? p->method : "bobyqa", &algorithm)) {
         snprintf(err, errlen, "method '%s': expected bobyqa, neldermead, sbplx or cobyla",
                  p->method);

@@ -79,8 +79,7 @@ static void condition_job(void *ctx, const void *arg, struct metrics *out)
     struct drop_options o = p->options;
     o.keep_history = 0;
     struct drop_result r;
-    int rc = p->rig ? drop_run_rig(&d->work, p->rig, &p->conditions[a->condition], &o, &r)
-                    : drop_run(&d->work, p->model, &p->conditions[a->condition], &o, &r);
+    int rc = drop_run(&d->work, p->rig, p->model, &p->conditions[a->condition], &o, &r);
     if (rc == 0) *out = r.metrics;
     drop_result_free(&r);
 }
@@ -173,6 +172,7 @@ static double constraint_rebound(unsigned n, const double *x, double *grad, void
 int orifice_check(const struct orifice_problem *p, char *err, size_t errlen)
 {
     const struct strut_oil *o = &p->gear->strut.oil;
+    if (drop_model_check_rig(p->model, p->rig, err, errlen)) return -1;
     if (!o->present) {
         snprintf(err, errlen, "gear '%s' has no oil: no orifice to design", p->gear->name);
         return -1;

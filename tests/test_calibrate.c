@@ -41,7 +41,8 @@ static void truth_targets(const struct gear *g, struct calibrate_target t[2])
         struct drop_result r;
         t[i] = (struct calibrate_target){
             .condition = {.sink_speed = 4.0 + 2.0 * i, .lift_ratio = 1.0}};
-        if (drop_run(&truth, DROP_THEORETICAL, &t[i].condition, &o, &r)) fail_msg("%s", r.message);
+        if (drop_run(&truth, NULL, DROP_THEORETICAL, &t[i].condition, &o, &r))
+            fail_msg("%s", r.message);
         for (int m = 0; m < METRIC_COUNT; m++)
             t[i].measured[m] = NAN;
         for (size_t k = 0; k < 5; k++)
@@ -220,7 +221,7 @@ static void calibration_recovers_a_rig_parameter(void **state)
         struct drop_result r;
         t[i] = (struct calibrate_target){
             .condition = {.sink_speed = 5.0 + 2.0 * i, .lift_ratio = 1.0}};
-        if (drop_run_rig(&g, &truth, &t[i].condition, &o, &r)) fail_msg("%s", r.message);
+        if (drop_run(&g, &truth, DROP_RIG, &t[i].condition, &o, &r)) fail_msg("%s", r.message);
         for (int m = 0; m < METRIC_COUNT; m++)
             t[i].measured[m] = NAN;
         t[i].measured[METRIC_LIFT_MAX_RATIO] = r.metrics.v[METRIC_LIFT_MAX_RATIO];
@@ -249,6 +250,7 @@ static void calibration_recovers_a_rig_parameter(void **state)
     assert_rel(r.rig.actuator.pad_stiffness, param.final, 1e-12);
     /* a rig path without a rig is no parameter */
     p.rig = NULL;
+    p.model = DROP_THEORETICAL;
     assert_int_equal(calibrate_check(&p, err, sizeof err), -1);
     assert_non_null(strstr(err, "not a parameter of gear"));
     calibrate_result_free(&r);
@@ -272,7 +274,7 @@ static void calibration_on_time_histories_recovers_the_air_volume(void **state)
     o.duration = 0.4;
     struct calibrate_target t = {.condition = {.sink_speed = 5.0, .lift_ratio = 1.0}};
     struct drop_result measured;
-    if (drop_run(&truth, DROP_THEORETICAL, &t.condition, &o, &measured))
+    if (drop_run(&truth, NULL, DROP_THEORETICAL, &t.condition, &o, &measured))
         fail_msg("%s", measured.message);
     for (int m = 0; m < METRIC_COUNT; m++)
         t.measured[m] = NAN;
@@ -344,7 +346,7 @@ static void the_optimum_never_violates_its_constraints(void **state)
     o.keep_history = 0;
     for (int i = 0; i < 4; i++) {
         struct drop_result d;
-        if (drop_run(&r.gear, DROP_THEORETICAL, &c[i], &o, &d)) fail_msg("%s", d.message);
+        if (drop_run(&r.gear, NULL, DROP_THEORETICAL, &c[i], &o, &d)) fail_msg("%s", d.message);
         if (i == 3) assert_true(d.metrics.v[METRIC_MAX_STROKE] <= 0.460);
         assert_true(d.metrics.v[METRIC_LOAD_FACTOR] <= 6.0);
         assert_true(d.metrics.v[METRIC_REBOUND] <= 0.5);
@@ -374,6 +376,33 @@ static void the_optimum_never_violates_its_constraints(void **state)
     gear_free(&g);
 }
 
+/* A rig goes with the rig model and with it only: a calibration or a design that pairs them
+ * otherwise is refused before any run (it used to run the rig model under the other's name). */
+static void a_rig_is_for_the_rig_model_only(void **state)
+{
+    (void)state;
+    struct fixture f;
+    struct rig rig;
+    char err[1024];
+    fixture_open(&f);
+    if (rigfile_load(PAPER_RIG, &rig, err, sizeof err)) fail_msg("%s", err);
+    f.p.rig = &rig;
+    assert_int_equal(calibrate_check(&f.p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "a rig given to the theoretical model"));
+    f.p.rig = NULL;
+    f.p.model = DROP_RIG;
+    assert_int_equal(calibrate_check(&f.p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "the rig model needs a rig"));
+    struct drop_condition c[4];
+    struct orifice_problem p;
+    orifice_problem(&p, &f.g, c);
+    p.rig = &rig;
+    assert_int_equal(orifice_check(&p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "a rig given to the theoretical model"));
+    gear_free(&f.g);
+    rig_free(&rig);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -384,6 +413,7 @@ int main(void)
         cmocka_unit_test(the_optimum_never_violates_its_constraints),
         cmocka_unit_test(calibration_recovers_a_rig_parameter),
         cmocka_unit_test(calibration_on_time_histories_recovers_the_air_volume),
+        cmocka_unit_test(a_rig_is_for_the_rig_model_only),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

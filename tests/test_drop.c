@@ -16,6 +16,7 @@
 
 #include "drop.h"
 #include "gearfile.h"
+#include "rig.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
 
@@ -37,7 +38,7 @@ static void load_paper(struct gear *g)
 static void run_ok(const struct gear *g, enum drop_model m, struct drop_condition c,
                    const struct drop_options *o, struct drop_result *r)
 {
-    if (drop_run(g, m, &c, o, r)) fail_msg("run failed: %s", r->message);
+    if (drop_run(g, NULL, m, &c, o, r)) fail_msg("run failed: %s", r->message);
 }
 
 static double rel(double a, double b)
@@ -363,17 +364,55 @@ static void bad_conditions_are_refused_with_the_parameter(void **state)
     load_paper(&g);
     drop_options_default(&o);
     struct drop_condition c = {.sink_speed = 5.0, .lift_ratio = 1.2, .release_height = 0.0};
-    assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), -1);
+    assert_int_equal(drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r), -1);
     assert_non_null(strstr(r.message, "lift ratio N = 1.2: expected 0 to 1 (Eq. 10"));
     c = (struct drop_condition){.sink_speed = 3.0, .lift_ratio = 1.0, .release_height = 1.0};
-    assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), -1);
+    assert_int_equal(drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r), -1);
     assert_non_null(strstr(r.message, "release height = 1 m"));
     /* from 5 m the platform is not reached in 0.2 s: a failed run, saying why */
     o.duration = 0.2;
     c = (struct drop_condition){.sink_speed = 0.0, .lift_ratio = 1.0, .release_height = 5.0};
-    assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), -1);
+    assert_int_equal(drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r), -1);
     assert_true(r.failed);
     assert_non_null(strstr(r.message, "no contact within the duration of 0.2 s"));
+    drop_result_free(&r);
+    gear_free(&g);
+}
+
+/* One entry point for every model: the registry names each model once (drop_model_name and
+ * drop_model_parse agree on all of them), and drop_run takes a rig exactly for the rig model,
+ * refusing any other pairing, or a model it does not know, with a message naming it. */
+static void every_model_is_named_and_takes_a_rig_only_if_it_is_the_rig_model(void **state)
+{
+    (void)state;
+    struct gear g;
+    struct rig rig = {0}; /* never read: each pairing below is refused before a run */
+    struct drop_options o;
+    struct drop_result r;
+    for (int m = 0; m < DROP_MODEL_COUNT; m++) {
+        enum drop_model back = DROP_MODEL_COUNT;
+        assert_int_equal(drop_model_parse(drop_model_name((enum drop_model)m), &back), 0);
+        assert_int_equal(back, m);
+    }
+    assert_string_equal(drop_model_name(DROP_MODEL_COUNT), "?");
+    assert_string_equal(drop_model_label(DROP_THEORETICAL), "Theoretical simulation");
+    assert_string_equal(drop_model_label(DROP_RIG), "Drop simulation");
+    assert_true(drop_model_takes_rig(DROP_RIG) && drop_model_takes_attitude(DROP_RIG));
+    assert_false(drop_model_takes_rig(DROP_REDUCED_MASS) ||
+                 drop_model_takes_attitude(DROP_REDUCED_MASS));
+    assert_false(drop_model_takes_rig(DROP_MODEL_COUNT));
+    load_paper(&g);
+    drop_options_default(&o);
+    struct drop_condition c = {.sink_speed = 3.0, .lift_ratio = 1.0};
+    assert_int_equal(drop_run(&g, &rig, DROP_THEORETICAL, &c, &o, &r), -1);
+    assert_non_null(strstr(r.message, "a rig given to the theoretical model"));
+    assert_int_equal(drop_run(&g, &rig, DROP_REDUCED_MASS, &c, &o, &r), -1);
+    assert_non_null(strstr(r.message, "a rig given to the reduced-mass model"));
+    assert_int_equal(drop_run(&g, NULL, DROP_RIG, &c, &o, &r), -1);
+    assert_true(r.failed);
+    assert_non_null(strstr(r.message, "the rig model needs a rig"));
+    assert_int_equal(drop_run(&g, NULL, DROP_MODEL_COUNT, &c, &o, &r), -1);
+    assert_non_null(strstr(r.message, "model = 3: expected one of enum drop_model, 0 to 2"));
     drop_result_free(&r);
     gear_free(&g);
 }
@@ -398,7 +437,7 @@ static void every_drop_of_a_fine_sweep_completes(void **state)
     for (int i = 0; i <= 2000; i += SWEEP_STRIDE) {
         c = (struct drop_condition){.sink_speed = 1.0 + i * 0.003, .lift_ratio = 1.0};
         runs++;
-        if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r) && failed++ == 0)
+        if (drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r) && failed++ == 0)
             snprintf(first, sizeof first, "%.17g m/s: %s", c.sink_speed, r.message);
     }
     static const double sinks[] = {1.05, 1.11, 1.19};
@@ -406,7 +445,7 @@ static void every_drop_of_a_fine_sweep_completes(void **state)
         for (int i = 0; i <= 250; i += SWEEP_STRIDE) {
             c = (struct drop_condition){.sink_speed = sinks[k], .lift_ratio = 0.5 + i * 0.002};
             runs++;
-            if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r) && failed++ == 0)
+            if (drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r) && failed++ == 0)
                 snprintf(first, sizeof first, "%.17g m/s, N = %.17g: %s", c.sink_speed,
                          c.lift_ratio, r.message);
         }
@@ -428,6 +467,7 @@ int main(void)
         cmocka_unit_test(reduced_mass_without_lift_is_the_theoretical_free_drop),
         cmocka_unit_test(reduced_mass_converges_on_the_cfr_23_725_formula),
         cmocka_unit_test(bad_conditions_are_refused_with_the_parameter),
+        cmocka_unit_test(every_model_is_named_and_takes_a_rig_only_if_it_is_the_rig_model),
         cmocka_unit_test(every_drop_of_a_fine_sweep_completes),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
