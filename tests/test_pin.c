@@ -92,8 +92,7 @@ static void the_paper_gears_figures_are_those_pinned(void **state)
         const struct pin *p = &pins[i];
         struct drop_condition c = {.sink_speed = p->sink_speed, .lift_ratio = 1.0};
         struct drop_result r;
-        int rc = p->model == DROP_RIG ? drop_run_rig(&g, &rig, &c, &o, &r)
-                                      : drop_run(&g, p->model, &c, &o, &r);
+        int rc = drop_run(&g, p->model == DROP_RIG ? &rig : NULL, p->model, &c, &o, &r);
         if (rc) fail_msg("%s at %g m/s: %s", drop_model_name(p->model), p->sink_speed, r.message);
         for (size_t k = 0; k < NPINNED; k++) {
             double got = r.metrics.v[pinned_metrics[k]], want = p->value[k];
