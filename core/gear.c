@@ -4,7 +4,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "check.h"
+#include "fieldtab.h"
 
 static int check_table_values(const char *name, const struct table *t, const char *unit,
                               int positive, int nondecreasing, char *err, size_t errlen)
@@ -26,85 +26,40 @@ static int check_table_values(const char *name, const struct table *t, const cha
     return 0;
 }
 
-static int check_strut(const struct strut *s, char *err, size_t errlen)
+static int air_curve_check(const struct fieldtab *f, const void *obj, char *err, size_t errlen)
 {
-    CHECK_RANGE("strut.stroke", s->stroke, "m", 0.0, 1, 5.0,
-                "expected a structural stroke above 0 m");
-    if (s->operating_stroke != 0.0)
-        CHECK_RANGE("strut.operating_stroke", s->operating_stroke, "m", 0.0, 1, s->stroke,
-                    "expected above 0 m and not above strut.stroke");
-    CHECK_RANGE("strut.limit_stiffness", s->limit_stiffness, "N/m", 0.0, 1, 1e13,
-                "expected a stop stiffness above 0 N/m");
+    (void)f;
+    const struct gear *g = obj;
+    return check_table_values("strut.air.curve", &g->strut.air.curve, "N", 0, 1, err, errlen);
+}
 
-    const struct strut_air *a = &s->air;
-    if (a->model == STRUT_AIR_POLYTROPIC) {
-        CHECK_RANGE("strut.air.area", a->area, "m2", 0.0, 1, 10.0, "expected an area above 0 m2");
-        CHECK_RANGE("strut.air.pressure", a->pressure, "Pa", STRUT_P_ATM, 1, 1e9,
-                    "expected an ABSOLUTE pressure above the atmosphere's 101325 Pa");
-        CHECK_RANGE("strut.air.polytropic", a->polytropic, "", 1.0, 0, 1.7,
-                    "expected a polytropic exponent from 1.0 (isothermal) to 1.7");
-        double swept = a->area * s->stroke;
-        if (!(isfinite(a->volume) && a->volume > swept)) {
-            snprintf(err, errlen,
-                     "strut.air.volume = %g m3: must be above strut.air.area * strut.stroke = "
-                     "%g m3, or the stroke would compress the air to nothing",
-                     a->volume, swept);
-            return -1;
-        }
-    } else if (check_table_values("strut.air.curve", &a->curve, "N", 0, 1, err, errlen)) {
+static int air_volume_check(const struct fieldtab *f, const void *obj, char *err, size_t errlen)
+{
+    (void)f;
+    const struct strut *s = &((const struct gear *)obj)->strut;
+    double swept = s->air.area * s->stroke;
+    if (!(isfinite(s->air.volume) && s->air.volume > swept)) {
+        snprintf(err, errlen,
+                 "strut.air.volume = %g m3: must be above strut.air.area * strut.stroke = "
+                 "%g m3, or the stroke would compress the air to nothing",
+                 s->air.volume, swept);
         return -1;
     }
-
-    const struct strut_oil *o = &s->oil;
-    if (o->present) {
-        CHECK_RANGE("strut.oil.density", o->density, "kg/m3", 0.0, 1, 2e4,
-                    "expected a density above 0 kg/m3");
-        CHECK_RANGE("strut.oil.main.area", o->main_area, "m2", 0.0, 1, 10.0,
-                    "expected an area above 0 m2");
-        CHECK_RANGE("strut.oil.main.cd", o->main_cd, "", 0.0, 1, 1.0,
-                    "expected a discharge coefficient in (0, 1]");
-        if (o->main.pin.n) {
-            if (check_table_values("strut.oil.main.orifice", &o->main.pin, "m2", 1, 0, err, errlen))
-                return -1;
-        } else {
-            CHECK_RANGE("strut.oil.main.orifice", o->main.area, "m2", 0.0, 1, o->main_area,
-                        "expected an orifice area above 0 m2 and not above strut.oil.main.area");
-        }
-        if (o->has_rebound) {
-            CHECK_RANGE("strut.oil.rebound.area", o->rebound_area, "m2", 0.0, 1, 10.0,
-                        "expected an area above 0 m2");
-            CHECK_RANGE("strut.oil.rebound.cd", o->rebound_cd, "", 0.0, 1, 1.0,
-                        "expected a discharge coefficient in (0, 1]");
-            CHECK_RANGE("strut.oil.rebound.orifice", o->rebound_orifice, "m2", 0.0, 1,
-                        o->rebound_area, "expected an orifice area above 0 m2, not above the area");
-            CHECK_RANGE("strut.oil.rebound.orifice_compression", o->rebound_orifice_compression,
-                        "m2", 0.0, 0, o->rebound_area,
-                        "expected 0 (valve open) or an orifice area not above the area");
-        }
-    }
-    CHECK_RANGE("strut.friction.seal", s->friction.seal, "", 0.0, 0, 1.0,
-                "expected a coefficient from 0 to 1");
-    CHECK_RANGE("strut.friction.bending", s->friction.bending, "", 0.0, 0, 1.0,
-                "expected a coefficient from 0 to 1");
-    CHECK_RANGE("strut.friction.velocity", s->friction.velocity, "m/s", 0.0, 1, 1.0,
-                "expected a regularisation velocity above 0 m/s");
-    CHECK_RANGE("strut.fore_aft.stiffness", s->fore_aft.stiffness, "N/m", 0.0, 0, 1e12,
-                "expected a fore-aft stiffness from 0 N/m (0: not given)");
-    CHECK_RANGE("strut.fore_aft.damping", s->fore_aft.damping, "N s/m", 0.0, 0, 1e9,
-                "expected a fore-aft damping from 0 N s/m");
     return 0;
 }
 
-static int check_tire(const struct tire *t, char *err, size_t errlen)
+static int pin_check(const struct fieldtab *f, const void *obj, char *err, size_t errlen)
 {
-    if (t->count < 1 || t->count > 32) {
-        snprintf(err, errlen, "tire.count = %d: expected 1 to 32 tires", t->count);
-        return -1;
-    }
-    CHECK_RANGE("tire.radius", t->radius, "m", 0.0, 1, 5.0,
-                "expected an unloaded radius above 0 m");
-    CHECK_RANGE("tire.damping", t->damping, "s/m", 0.0, 0, 10.0,
-                "expected a damping coefficient from 0 s/m");
+    (void)f;
+    const struct gear *g = obj;
+    return check_table_values("strut.oil.main.orifice", &g->strut.oil.main.pin, "m2", 1, 0, err,
+                              errlen);
+}
+
+static int tire_curve_check(const struct fieldtab *f, const void *obj, char *err, size_t errlen)
+{
+    (void)f;
+    const struct tire *t = &((const struct gear *)obj)->tire;
     if (t->curve.n < 2) {
         snprintf(err, errlen, "tire.curve: expected at least 2 points {deflection, force}");
         return -1;
@@ -118,82 +73,318 @@ static int check_tire(const struct tire *t, char *err, size_t errlen)
     return check_table_values("tire.curve", &t->curve, "N", 0, 1, err, errlen);
 }
 
-int gear_check(const struct gear *g, char *err, size_t errlen)
+static int polytropic_air(const void *obj)
 {
-    CHECK_RANGE("sprung_mass", g->sprung_mass, "kg", 0.0, 1, 1e6, "expected a mass above 0 kg");
-    CHECK_RANGE("unsprung_mass", g->unsprung_mass, "kg", 0.0, 1, 1e5, "expected a mass above 0 kg");
-    if (check_strut(&g->strut, err, errlen)) return -1;
-    return check_tire(&g->tire, err, errlen);
+    return ((const struct gear *)obj)->strut.air.model == STRUT_AIR_POLYTROPIC;
 }
 
-const char *const gear_parameters[] = {"strut.air.volume",
-                                       "strut.air.pressure",
-                                       "strut.air.polytropic",
-                                       "strut.limit_stiffness",
-                                       "strut.oil.main.area",
-                                       "strut.oil.main.cd",
-                                       "strut.oil.main.orifice",
-                                       "strut.oil.rebound.area",
-                                       "strut.oil.rebound.cd",
-                                       "strut.oil.rebound.orifice",
-                                       "strut.friction.seal",
-                                       "strut.friction.bending",
-                                       "tire.damping",
-                                       "tire.scale",
-                                       NULL};
-
-/* The field behind a path, or NULL (tire.scale has none: it acts on the curve). */
-static double *parameter_field(struct gear *g, const char *path)
+static int curve_air(const void *obj)
 {
-    struct strut *s = &g->strut;
-    int poly = s->air.model == STRUT_AIR_POLYTROPIC, oil = s->oil.present;
-    int reb = oil && s->oil.has_rebound;
-    const struct {
-        const char *path;
-        double *field;
-        int applies;
-    } map[] = {
-        {"strut.air.volume", &s->air.volume, poly},
-        {"strut.air.pressure", &s->air.pressure, poly},
-        {"strut.air.polytropic", &s->air.polytropic, poly},
-        {"strut.limit_stiffness", &s->limit_stiffness, 1},
-        {"strut.oil.main.area", &s->oil.main_area, oil},
-        {"strut.oil.main.cd", &s->oil.main_cd, oil},
-        {"strut.oil.main.orifice", &s->oil.main.area, oil && s->oil.main.pin.n == 0},
-        {"strut.oil.rebound.area", &s->oil.rebound_area, reb},
-        {"strut.oil.rebound.cd", &s->oil.rebound_cd, reb},
-        {"strut.oil.rebound.orifice", &s->oil.rebound_orifice, reb},
-        {"strut.friction.seal", &s->friction.seal, 1},
-        {"strut.friction.bending", &s->friction.bending, 1},
-        {"tire.damping", &g->tire.damping, 1},
-    };
-    for (size_t i = 0; i < sizeof map / sizeof map[0]; i++)
-        if (strcmp(path, map[i].path) == 0) return map[i].applies ? map[i].field : NULL;
-    return NULL;
+    return ((const struct gear *)obj)->strut.air.model == STRUT_AIR_CURVE;
+}
+
+/* the air model is read and marked through an int */
+_Static_assert(sizeof(enum strut_air_model) == sizeof(int), "an enum is an int here");
+
+#define AT(member) offsetof(struct gear, member)
+#define AREA       "expected an area above 0 m2"
+#define CD         "expected a discharge coefficient in (0, 1]"
+
+const struct fieldtab gear_fields[] = {
+    {.path = "name",
+     .kind = FIELDTAB_NAME,
+     .offset = AT(name),
+     .unit = "",
+     .size = sizeof((struct gear *)0)->name},
+    {.path = "description", .kind = FIELDTAB_TEXT, .unit = ""},
+    {.path = "sprung_mass",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(sprung_mass),
+     .unit = "kg",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN,
+     .lo = 0.0,
+     .hi = 1e6,
+     .expect = "expected a mass above 0 kg"},
+    {.path = "unsprung_mass",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(unsprung_mass),
+     .unit = "kg",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN,
+     .lo = 0.0,
+     .hi = 1e5,
+     .expect = "expected a mass above 0 kg"},
+    {.path = "strut", .kind = FIELDTAB_GROUP, .flags = FIELDTAB_REQUIRED},
+    {.path = "strut.stroke",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.stroke),
+     .unit = "m",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN,
+     .lo = 0.0,
+     .hi = 5.0,
+     .expect = "expected a structural stroke above 0 m"},
+    {.path = "strut.operating_stroke",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.operating_stroke),
+     .unit = "m",
+     .flags = FIELDTAB_OPEN | FIELDTAB_ZERO_UNSET,
+     .lo = 0.0,
+     .hi_field = "strut.stroke",
+     .expect = "expected above 0 m and not above strut.stroke"},
+    {.path = "strut.limit_stiffness",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.limit_stiffness),
+     .unit = "N/m",
+     .flags = FIELDTAB_OPEN | FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi = 1e13,
+     .dflt = 1e8,
+     .expect = "expected a stop stiffness above 0 N/m"},
+    {.path = "strut.air", .kind = FIELDTAB_GROUP, .flags = FIELDTAB_REQUIRED},
+    {.path = "strut.air.area",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.air.area),
+     .unit = "m2",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN,
+     .lo = 0.0,
+     .hi = 10.0,
+     .expect = AREA,
+     .applies = polytropic_air},
+    {.path = "strut.air.volume",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.air.volume),
+     .unit = "m3",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_FREE | FIELDTAB_UNBOUNDED,
+     .range = "above area * stroke",
+     .applies = polytropic_air,
+     .check = air_volume_check},
+    {.path = "strut.air.pressure",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.air.pressure),
+     .unit = "Pa",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN | FIELDTAB_FREE,
+     .lo = STRUT_P_ATM,
+     .hi = 1e9,
+     .expect = "expected an ABSOLUTE pressure above the atmosphere's 101325 Pa",
+     .applies = polytropic_air},
+    {.path = "strut.air.polytropic",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.air.polytropic),
+     .unit = "1",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_FREE,
+     .lo = 1.0,
+     .hi = 1.7,
+     .expect = "expected a polytropic exponent from 1.0 (isothermal) to 1.7",
+     .applies = polytropic_air},
+    {.path = "strut.air.curve",
+     .kind = FIELDTAB_POINTS,
+     .offset = AT(strut.air.curve),
+     .unit = "m, N",
+     .flags = FIELDTAB_MARKS,
+     .mark = AT(strut.air.model),
+     .mark_value = STRUT_AIR_CURVE,
+     .xname = "stroke (m)",
+     .yname = "force (N)",
+     .extrapolation = TABLE_LINEAR,
+     .applies = curve_air,
+     .check = air_curve_check},
+    {.path = "strut.oil",
+     .kind = FIELDTAB_GROUP,
+     .flags = FIELDTAB_MARKS,
+     .mark = AT(strut.oil.present),
+     .mark_value = 1},
+    {.path = "strut.oil.density",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.oil.density),
+     .unit = "kg/m3",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN,
+     .lo = 0.0,
+     .hi = 2e4,
+     .expect = "expected a density above 0 kg/m3"},
+    {.path = "strut.oil.main", .kind = FIELDTAB_GROUP, .flags = FIELDTAB_REQUIRED},
+    {.path = "strut.oil.main.area",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.oil.main_area),
+     .unit = "m2",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN | FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi = 10.0,
+     .expect = AREA},
+    {.path = "strut.oil.main.orifice",
+     .kind = FIELDTAB_NUMBER_OR_POINTS,
+     .offset = AT(strut.oil.main.area),
+     .points = AT(strut.oil.main.pin),
+     .unit = "m2",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN | FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi_field = "strut.oil.main.area",
+     .expect = "expected an orifice area above 0 m2 and not above strut.oil.main.area",
+     .xname = "stroke (m)",
+     .yname = "area (m2)",
+     .extrapolation = TABLE_CLAMP,
+     .also = "or a metering-pin table",
+     .check = pin_check},
+    {.path = "strut.oil.main.cd",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.oil.main_cd),
+     .unit = "1",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN | FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi = 1.0,
+     .expect = CD},
+    {.path = "strut.oil.rebound",
+     .kind = FIELDTAB_GROUP,
+     .flags = FIELDTAB_MARKS,
+     .mark = AT(strut.oil.has_rebound),
+     .mark_value = 1},
+    {.path = "strut.oil.rebound.area",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.oil.rebound_area),
+     .unit = "m2",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN | FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi = 10.0,
+     .expect = AREA},
+    {.path = "strut.oil.rebound.cd",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.oil.rebound_cd),
+     .unit = "1",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN | FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi = 1.0,
+     .expect = CD},
+    {.path = "strut.oil.rebound.orifice",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.oil.rebound_orifice),
+     .unit = "m2",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN | FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi_field = "strut.oil.rebound.area",
+     .expect = "expected an orifice area above 0 m2, not above the area"},
+    {.path = "strut.oil.rebound.orifice_compression",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.oil.rebound_orifice_compression),
+     .unit = "m2",
+     .lo = 0.0,
+     .hi_field = "strut.oil.rebound.area",
+     .expect = "expected 0 (valve open) or an orifice area not above the area"},
+    {.path = "strut.friction", .kind = FIELDTAB_GROUP},
+    {.path = "strut.friction.seal",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.friction.seal),
+     .unit = "1",
+     .flags = FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi = 1.0,
+     .expect = "expected a coefficient from 0 to 1"},
+    {.path = "strut.friction.bending",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.friction.bending),
+     .unit = "1",
+     .flags = FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi = 1.0,
+     .expect = "expected a coefficient from 0 to 1"},
+    {.path = "strut.friction.velocity",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.friction.velocity),
+     .unit = "m/s",
+     .flags = FIELDTAB_OPEN,
+     .lo = 0.0,
+     .hi = 1.0,
+     .dflt = 1e-3,
+     .expect = "expected a regularisation velocity above 0 m/s"},
+    /* left out of the canonical form without a stiffness: gears stored before schema 6 keep
+     * their hash */
+    {.path = "strut.fore_aft", .kind = FIELDTAB_GROUP, .flags = FIELDTAB_ZERO_UNSET},
+    {.path = "strut.fore_aft.stiffness",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.fore_aft.stiffness),
+     .unit = "N/m",
+     .flags = FIELDTAB_REQUIRED,
+     .lo = 0.0,
+     .hi = 1e12,
+     .expect = "expected a fore-aft stiffness from 0 N/m (0: not given)"},
+    {.path = "strut.fore_aft.damping",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(strut.fore_aft.damping),
+     .unit = "N s/m",
+     .lo = 0.0,
+     .hi = 1e9,
+     .expect = "expected a fore-aft damping from 0 N s/m"},
+    {.path = "tire", .kind = FIELDTAB_GROUP, .flags = FIELDTAB_REQUIRED},
+    {.path = "tire.count",
+     .kind = FIELDTAB_COUNT,
+     .offset = AT(tire.count),
+     .unit = "tires",
+     .lo = 1,
+     .hi = 32,
+     .dflt = 1,
+     .expect = "expected 1 to 32 tires"},
+    {.path = "tire.radius",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(tire.radius),
+     .unit = "m",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN,
+     .lo = 0.0,
+     .hi = 5.0,
+     .expect = "expected an unloaded radius above 0 m"},
+    {.path = "tire.damping",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(tire.damping),
+     .unit = "s/m",
+     .flags = FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi = 10.0,
+     .dflt = 0.04,
+     .expect = "expected a damping coefficient from 0 s/m"},
+    {.path = "tire.curve",
+     .kind = FIELDTAB_POINTS,
+     .offset = AT(tire.curve),
+     .unit = "m, N",
+     .flags = FIELDTAB_REQUIRED,
+     .xname = "deflection (m)",
+     .yname = "force (N)",
+     .extrapolation = TABLE_LINEAR,
+     .check = tire_curve_check},
+    {.path = "tire.scale",
+     .kind = FIELDTAB_SCALE,
+     .offset = AT(tire.curve),
+     .unit = "1",
+     .flags = FIELDTAB_FREE | FIELDTAB_UNBOUNDED},
+    {.path = NULL},
+};
+
+int gear_check(const struct gear *g, char *err, size_t errlen)
+{
+    return fieldtab_check(gear_fields, g, err, errlen);
 }
 
 int gear_get_parameter(const struct gear *g, const char *path, double *v)
 {
-    if (strcmp(path, "tire.scale") == 0) {
+    const struct fieldtab *f = fieldtab_find(gear_fields, path);
+    if (f && f->kind == FIELDTAB_SCALE) {
         *v = 1.0;
         return 0;
     }
-    double *f = parameter_field((struct gear *)g, path);
-    if (!f) return -1;
-    *v = *f;
+    double *p = fieldtab_parameter(gear_fields, path, (struct gear *)g);
+    if (!p) return -1;
+    *v = *p;
     return 0;
 }
 
 int gear_set_parameter(struct gear *g, const struct gear *base, const char *path, double value)
 {
-    if (strcmp(path, "tire.scale") == 0) {
-        for (size_t i = 0; i < g->tire.curve.n && i < base->tire.curve.n; i++)
-            g->tire.curve.y[i] = base->tire.curve.y[i] * value;
+    const struct fieldtab *f = fieldtab_find(gear_fields, path);
+    if (f && f->kind == FIELDTAB_SCALE) { /* the curve at f->offset, base's scaled into g's */
+        struct table *t = (struct table *)((char *)g + f->offset);
+        const struct table *b = (const struct table *)((const char *)base + f->offset);
+        for (size_t i = 0; i < t->n && i < b->n; i++)
+            t->y[i] = b->y[i] * value;
         return 0;
     }
-    double *f = parameter_field(g, path);
-    if (!f) return -1;
-    *f = value;
+    double *p = fieldtab_parameter(gear_fields, path, g);
+    if (!p) return -1;
+    *p = value;
     return 0;
 }
 

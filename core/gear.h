@@ -5,6 +5,7 @@
 
 #include <stddef.h>
 
+#include "fieldtab.h"
 #include "strut.h"
 #include "tire.h"
 
@@ -20,16 +21,15 @@ struct gear {
  * value, its unit and what was expected. */
 int gear_check(const struct gear *g, char *err, size_t errlen);
 
-/* The parameters a calibration or an optimisation may free, by their gear-file path:
- * strut.air.volume, strut.air.pressure, strut.air.polytropic, strut.limit_stiffness,
- * strut.oil.main.area, strut.oil.main.cd, strut.oil.main.orifice (a constant orifice),
- * strut.oil.rebound.area, strut.oil.rebound.cd, strut.oil.rebound.orifice,
- * strut.friction.seal, strut.friction.bending, tire.damping, and tire.scale, a factor on the
- * tire curve's forces (1 for the gear as given). NULL-terminated. */
-extern const char *const gear_parameters[];
+/* The gear's fields: its gear-file paths, units, bounds and defaults (docs/gear-file.md). The
+ * entries flagged FIELDTAB_FREE are what a calibration or an optimisation may free: the air
+ * spring's volume, pressure and exponent, the stop stiffness, the oil's orifices, areas and
+ * discharge coefficients, the seal and bending friction, tire.damping, and tire.scale, a
+ * factor on the tire curve's forces (1 for the gear as given). */
+extern const struct fieldtab gear_fields[];
 
 /* The value of parameter path of g into *v (tire.scale: 1). Returns 0, or -1 for a path that
- * is not in gear_parameters or does not apply to this gear (no rebound chamber, a metering
+ * is not a free field of gear_fields or does not apply to this gear (no rebound chamber, a metering
  * pin, an air curve). */
 int gear_get_parameter(const struct gear *g, const char *path, double *v);
 

@@ -4,7 +4,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "check.h"
+#include "fieldtab.h"
 #include "strut.h"
 
 #ifndef M_PI
@@ -17,7 +17,7 @@
 #define SLIP_B 15.0
 #define SLIP_C 1.5
 
-static const char *const radius_rule_names[RIG_RADIUS_RULE_COUNT] = {
+const char *const rig_radius_rules[RIG_RADIUS_RULE_COUNT + 1] = {
     [RIG_RADIUS_THIRD] = "R - delta/3",
     [RIG_RADIUS_FULL] = "R - delta",
     [RIG_RADIUS_UNLOADED] = "R",
@@ -25,13 +25,13 @@ static const char *const radius_rule_names[RIG_RADIUS_RULE_COUNT] = {
 
 const char *rig_radius_rule_name(enum rig_radius_rule rule)
 {
-    return rule >= 0 && rule < RIG_RADIUS_RULE_COUNT ? radius_rule_names[rule] : "?";
+    return rule >= 0 && rule < RIG_RADIUS_RULE_COUNT ? rig_radius_rules[rule] : "?";
 }
 
 int rig_radius_rule_parse(const char *name, enum rig_radius_rule *rule)
 {
     for (int i = 0; i < RIG_RADIUS_RULE_COUNT; i++) {
-        if (strcmp(name, radius_rule_names[i]) == 0) {
+        if (strcmp(name, rig_radius_rules[i]) == 0) {
             *rule = (enum rig_radius_rule)i;
             return 0;
         }
@@ -39,89 +39,259 @@ int rig_radius_rule_parse(const char *name, enum rig_radius_rule *rule)
     return -1;
 }
 
-int rig_check(const struct rig *r, char *err, size_t errlen)
+static int polytropic_check(const struct fieldtab *f, const void *obj, char *err, size_t errlen)
 {
+    const struct rig *r = obj;
     const struct rig_actuator *a = &r->actuator;
-    CHECK_RANGE("basket_mass", r->basket_mass, "kg", 0.0, 0, 1e6, "expected a mass from 0 kg");
-    if (a->count < 1 || a->count > 64) {
-        snprintf(err, errlen, "actuator.count = %d: expected 1 to 64 actuators (n of Eq. 16)",
-                 a->count);
+    if (!(a->volume > 0.0)) return 0; /* Eq. 10's constant force: no gas law */
+    if (fieldtab_check_bounds(rig_fields, f, obj, err, errlen)) return -1;
+    double swept = a->count * M_PI * a->radius * a->radius * a->stroke;
+    double total = a->count * a->volume + a->tank_volume;
+    if (!(total > swept)) {
+        snprintf(err, errlen,
+                 "actuator.volume = %g m3: actuators and tank (%g m3) must hold more than "
+                 "the pistons sweep over their stroke (%g m3)",
+                 a->volume, total, swept);
         return -1;
     }
-    CHECK_RANGE("actuator.radius", a->radius, "m", 0.0, 1, 2.0,
-                "expected a piston radius above 0 m (R of Eq. 16)");
-    CHECK_RANGE(
-        "actuator.rod_mass", a->rod_mass, "kg", 0.0, 1, 1e4,
-        "expected a piston-rod mass above 0 kg (M_L of Eq. 9); a tiny one models a massless "
-        "piston");
-    CHECK_RANGE("actuator.stroke", a->stroke, "m", 0.0, 1, 10.0,
-                "expected a piston travel above 0 m");
-    CHECK_RANGE("actuator.stop_stiffness", a->stop_stiffness, "N/m", 0.0, 1, 1e13,
-                "expected a stop stiffness above 0 N/m");
-    CHECK_RANGE("actuator.volume", a->volume, "m3", 0.0, 0, 1e6,
-                "expected 0 (constant air force, Eq. 10) or an air volume above 0 m3");
-    CHECK_RANGE("actuator.tank_volume", a->tank_volume, "m3", 0.0, 0, 1e9,
-                "expected a tank volume from 0 m3");
-    if (a->volume > 0.0) {
-        CHECK_RANGE("actuator.polytropic", a->polytropic, "", 1.0, 0, 1.7,
-                    "expected a polytropic exponent from 1.0 (isothermal) to 1.7");
-        double swept = a->count * M_PI * a->radius * a->radius * a->stroke;
-        double total = a->count * a->volume + a->tank_volume;
-        if (!(total > swept)) {
-            snprintf(err, errlen,
-                     "actuator.volume = %g m3: actuators and tank (%g m3) must hold more than "
-                     "the pistons sweep over their stroke (%g m3)",
-                     a->volume, total, swept);
-            return -1;
-        }
-    }
-    CHECK_RANGE("actuator.pad_stiffness", a->pad_stiffness, "N/m", 0.0, 1, 1e13,
-                "expected a pad stiffness above 0 N/m (K_L of Eq. 8)");
-    CHECK_RANGE("actuator.pad_damping", a->pad_damping, "N s/m", 0.0, 0, 1e9,
-                "expected a pad damping from 0 N s/m (C_L of Eq. 8)");
-    CHECK_RANGE("actuator.cap_gap", a->cap_gap, "m", -1.0, 0, 1.0,
-                "expected a gap from -1 to 1 m (0: the basket meets the caps as the tire touches)");
-    if (r->lift_pressure != 0.0)
-        CHECK_RANGE("lift.pressure", r->lift_pressure, "Pa", 0.0, 1, 1e8,
-                    "expected a GAUGE set-point above 0 Pa, or no pressure (from the lift ratio)");
-    CHECK_RANGE("lift.ratio", r->lift_ratio, "", 0.0, 0, 1.0,
-                "expected a lift ratio from 0 to 1 (Eq. 10: N <= 1.0), or none (the condition's)");
+    return 0;
+}
+
+static int lift_check(const struct fieldtab *f, const void *obj, char *err, size_t errlen)
+{
+    (void)f;
+    const struct rig *r = obj;
     if (r->lift_ratio > 0.0 && r->lift_pressure > 0.0) {
         snprintf(err, errlen,
                  "lift: give a ratio or a pressure, not both (ratio %g, pressure %g Pa)",
                  r->lift_ratio, r->lift_pressure);
         return -1;
     }
-    CHECK_RANGE("guide.friction", r->guide_friction, "N", 0.0, 0, 1e7,
-                "expected a friction force from 0 N");
-    CHECK_RANGE("guide.velocity", r->guide_velocity, "m/s", 0.0, 1, 1.0,
-                "expected a regularisation velocity above 0 m/s");
-    CHECK_RANGE("platform.friction", r->platform_friction, "", 0.0, 0, 2.0,
-                "expected a friction coefficient from 0 to 2");
-    if (r->slip_curve.n) {
-        const struct table *t = &r->slip_curve;
-        if (t->x[0] != 0.0 || t->y[0] != 0.0) {
+    return 0;
+}
+
+static int slip_curve_check(const struct fieldtab *f, const void *obj, char *err, size_t errlen)
+{
+    (void)f;
+    const struct table *t = &((const struct rig *)obj)->slip_curve;
+    if (!t->n) return 0; /* the default curve */
+    if (t->x[0] != 0.0 || t->y[0] != 0.0) {
+        snprintf(err, errlen,
+                 "platform.slip_curve point 1 = {%g, %g}: expected {0, 0}, no friction "
+                 "without slip",
+                 t->x[0], t->y[0]);
+        return -1;
+    }
+    for (size_t i = 0; i < t->n; i++) {
+        if (!(isfinite(t->y[i]) && t->y[i] >= 0.0 && t->y[i] <= 2.0)) {
             snprintf(err, errlen,
-                     "platform.slip_curve point 1 = {%g, %g}: expected {0, 0}, no friction "
-                     "without slip",
-                     t->x[0], t->y[0]);
+                     "platform.slip_curve point %zu = {%g, %g}: expected a fraction of "
+                     "platform.friction from 0 to 2",
+                     i + 1, t->x[i], t->y[i]);
             return -1;
         }
-        for (size_t i = 0; i < t->n; i++) {
-            if (!(isfinite(t->y[i]) && t->y[i] >= 0.0 && t->y[i] <= 2.0)) {
-                snprintf(err, errlen,
-                         "platform.slip_curve point %zu = {%g, %g}: expected a fraction of "
-                         "platform.friction from 0 to 2",
-                         i + 1, t->x[i], t->y[i]);
-                return -1;
-            }
-        }
     }
-    CHECK_RANGE("wheel.inertia", r->wheel_inertia, "kg m2", 0.0, 1, 1e4,
-                "expected a wheel inertia above 0 kg m2 (I_U of Eq. 9)");
-    CHECK_RANGE("wheel.prespin", r->prespin, "", -2.0, 0, 2.0,
-                "expected a fraction of the rolling speed from -2 to 2 (0: none, 1: rolling)");
     return 0;
+}
+
+/* the rolling-radius rule is read as a choice through an int */
+_Static_assert(sizeof(enum rig_radius_rule) == sizeof(int), "an enum is an int here");
+
+#define AT(member) offsetof(struct rig, member)
+
+const struct fieldtab rig_fields[] = {
+    {.path = "name",
+     .kind = FIELDTAB_NAME,
+     .offset = AT(name),
+     .unit = "",
+     .size = sizeof((struct rig *)0)->name},
+    {.path = "description", .kind = FIELDTAB_TEXT, .unit = ""},
+    {.path = "basket_mass",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(basket_mass),
+     .unit = "kg",
+     .lo = 0.0,
+     .hi = 1e6,
+     .expect = "expected a mass from 0 kg"},
+    {.path = "actuator", .kind = FIELDTAB_GROUP, .flags = FIELDTAB_REQUIRED},
+    {.path = "actuator.count",
+     .kind = FIELDTAB_COUNT,
+     .offset = AT(actuator.count),
+     .unit = "actuators",
+     .flags = FIELDTAB_REQUIRED,
+     .lo = 1,
+     .hi = 64,
+     .expect = "expected 1 to 64 actuators (n of Eq. 16)"},
+    {.path = "actuator.radius",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(actuator.radius),
+     .unit = "m",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN,
+     .lo = 0.0,
+     .hi = 2.0,
+     .expect = "expected a piston radius above 0 m (R of Eq. 16)"},
+    {.path = "actuator.rod_mass",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(actuator.rod_mass),
+     .unit = "kg",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN | FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi = 1e4,
+     .expect = "expected a piston-rod mass above 0 kg (M_L of Eq. 9); a tiny one models a "
+               "massless piston"},
+    {.path = "actuator.stroke",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(actuator.stroke),
+     .unit = "m",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN,
+     .lo = 0.0,
+     .hi = 10.0,
+     .expect = "expected a piston travel above 0 m"},
+    {.path = "actuator.stop_stiffness",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(actuator.stop_stiffness),
+     .unit = "N/m",
+     .flags = FIELDTAB_OPEN,
+     .lo = 0.0,
+     .hi = 1e13,
+     .dflt = 1e8,
+     .expect = "expected a stop stiffness above 0 N/m"},
+    {.path = "actuator.volume",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(actuator.volume),
+     .unit = "m3",
+     .flags = FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi = 1e6,
+     .expect = "expected 0 (constant air force, Eq. 10) or an air volume above 0 m3"},
+    {.path = "actuator.tank_volume",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(actuator.tank_volume),
+     .unit = "m3",
+     .flags = FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi = 1e9,
+     .expect = "expected a tank volume from 0 m3"},
+    /* checked with the gas law, when there is an air volume */
+    {.path = "actuator.polytropic",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(actuator.polytropic),
+     .unit = "1",
+     .flags = FIELDTAB_FREE | FIELDTAB_BOUNDS_BY_CHECK,
+     .lo = 1.0,
+     .hi = 1.7,
+     .dflt = 1.4,
+     .expect = "expected a polytropic exponent from 1.0 (isothermal) to 1.7",
+     .check = polytropic_check},
+    {.path = "actuator.pad", .kind = FIELDTAB_GROUP, .flags = FIELDTAB_REQUIRED},
+    {.path = "actuator.pad.stiffness",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(actuator.pad_stiffness),
+     .unit = "N/m",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN | FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi = 1e13,
+     .expect = "expected a pad stiffness above 0 N/m (K_L of Eq. 8)"},
+    {.path = "actuator.pad.damping",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(actuator.pad_damping),
+     .unit = "N s/m",
+     .flags = FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi = 1e9,
+     .expect = "expected a pad damping from 0 N s/m (C_L of Eq. 8)"},
+    {.path = "actuator.cap_gap",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(actuator.cap_gap),
+     .unit = "m",
+     .flags = FIELDTAB_FREE,
+     .lo = -1.0,
+     .hi = 1.0,
+     .expect = "expected a gap from -1 to 1 m (0: the basket meets the caps as the tire touches)"},
+    {.path = "lift", .kind = FIELDTAB_GROUP},
+    {.path = "lift.ratio",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(lift_ratio),
+     .unit = "1",
+     .flags = FIELDTAB_ZERO_UNSET,
+     .lo = 0.0,
+     .hi = 1.0,
+     .expect = "expected a lift ratio from 0 to 1 (Eq. 10: N <= 1.0), or none (the condition's)"},
+    {.path = "lift.pressure",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(lift_pressure),
+     .unit = "Pa",
+     .flags = FIELDTAB_OPEN | FIELDTAB_ZERO_UNSET,
+     .lo = 0.0,
+     .hi = 1e8,
+     .expect = "expected a GAUGE set-point above 0 Pa, or no pressure (from the lift ratio)",
+     .check = lift_check},
+    {.path = "guide", .kind = FIELDTAB_GROUP},
+    {.path = "guide.friction",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(guide_friction),
+     .unit = "N",
+     .flags = FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi = 1e7,
+     .expect = "expected a friction force from 0 N"},
+    {.path = "guide.velocity",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(guide_velocity),
+     .unit = "m/s",
+     .flags = FIELDTAB_OPEN,
+     .lo = 0.0,
+     .hi = 1.0,
+     .dflt = 1e-3,
+     .expect = "expected a regularisation velocity above 0 m/s"},
+    {.path = "platform", .kind = FIELDTAB_GROUP},
+    {.path = "platform.friction",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(platform_friction),
+     .unit = "1",
+     .flags = FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi = 2.0,
+     .dflt = 0.8,
+     .expect = "expected a friction coefficient from 0 to 2"},
+    {.path = "platform.slip_curve",
+     .kind = FIELDTAB_POINTS,
+     .offset = AT(slip_curve),
+     .unit = "1, 1",
+     .xname = "slip ratio",
+     .yname = "friction / platform.friction",
+     .extrapolation = TABLE_CLAMP,
+     .check = slip_curve_check},
+    {.path = "wheel", .kind = FIELDTAB_GROUP, .flags = FIELDTAB_REQUIRED},
+    {.path = "wheel.inertia",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(wheel_inertia),
+     .unit = "kg m2",
+     .flags = FIELDTAB_REQUIRED | FIELDTAB_OPEN | FIELDTAB_FREE,
+     .lo = 0.0,
+     .hi = 1e4,
+     .expect = "expected a wheel inertia above 0 kg m2 (I_U of Eq. 9)"},
+    {.path = "wheel.rolling_radius",
+     .kind = FIELDTAB_CHOICE,
+     .offset = AT(radius_rule),
+     .unit = "",
+     .flags = FIELDTAB_UNBOUNDED,
+     .dflt = RIG_RADIUS_THIRD,
+     .choices = rig_radius_rules,
+     .expect = "expected \"R - delta/3\" (Eq. 9), \"R - delta\" (Eq. 13) or \"R\""},
+    {.path = "wheel.prespin",
+     .kind = FIELDTAB_NUMBER,
+     .offset = AT(prespin),
+     .unit = "1",
+     .lo = -2.0,
+     .hi = 2.0,
+     .expect = "expected a fraction of the rolling speed from -2 to 2 (0: none, 1: rolling)"},
+    {.path = NULL},
+};
+
+int rig_check(const struct rig *r, char *err, size_t errlen)
+{
+    return fieldtab_check(rig_fields, r, err, errlen);
 }
 
 double rig_piston_area(const struct rig *r)
@@ -210,32 +380,9 @@ double rig_rolling_radius(const struct rig *r, double radius, double deflection,
     return radius - k * d; /* Eq. 9 (R - delta/3) or Eq. 13 (R - delta), erratum 5 */
 }
 
-const char *const rig_parameters[] = {"actuator.pad.stiffness",
-                                      "actuator.pad.damping",
-                                      "actuator.rod_mass",
-                                      "actuator.volume",
-                                      "actuator.tank_volume",
-                                      "actuator.polytropic",
-                                      "actuator.cap_gap",
-                                      "guide.friction",
-                                      "platform.friction",
-                                      "wheel.inertia",
-                                      NULL};
-
-static double *rig_field(struct rig *r, const char *path)
-{
-    struct rig_actuator *a = &r->actuator;
-    double *fields[] = {&a->pad_stiffness,     &a->pad_damping,  &a->rod_mass, &a->volume,
-                        &a->tank_volume,       &a->polytropic,   &a->cap_gap,  &r->guide_friction,
-                        &r->platform_friction, &r->wheel_inertia};
-    for (int i = 0; rig_parameters[i]; i++)
-        if (strcmp(path, rig_parameters[i]) == 0) return fields[i];
-    return NULL;
-}
-
 int rig_get_parameter(const struct rig *r, const char *path, double *v)
 {
-    double *f = rig_field((struct rig *)r, path);
+    double *f = fieldtab_parameter(rig_fields, path, (struct rig *)r);
     if (!f) return -1;
     *v = *f;
     return 0;
@@ -243,7 +390,7 @@ int rig_get_parameter(const struct rig *r, const char *path, double *v)
 
 int rig_set_parameter(struct rig *r, const char *path, double v)
 {
-    double *f = rig_field(r, path);
+    double *f = fieldtab_parameter(rig_fields, path, r);
     if (!f) return -1;
     *f = v;
     return 0;

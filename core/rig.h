@@ -8,6 +8,7 @@
 
 #include <stddef.h>
 
+#include "fieldtab.h"
 #include "table.h"
 
 /* The wheel's effective rolling radius (docs/model.md, erratum 5). */
@@ -56,6 +57,9 @@ struct rig {
  * unit and what was expected. */
 int rig_check(const struct rig *r, char *err, size_t errlen);
 
+/* The rules' names, "R - delta/3", "R - delta", "R", NULL-terminated, in enum order. */
+extern const char *const rig_radius_rules[RIG_RADIUS_RULE_COUNT + 1];
+
 /* "R - delta/3", "R - delta", "R"; rig_radius_rule_parse gives 0 and *rule for one of them. */
 const char *rig_radius_rule_name(enum rig_radius_rule rule);
 int rig_radius_rule_parse(const char *name, enum rig_radius_rule *rule);
@@ -86,13 +90,14 @@ double rig_friction(const struct rig *r, double slip, double *slope);
  * derivative in delta. */
 double rig_rolling_radius(const struct rig *r, double radius, double deflection, double *slope);
 
-/* The rig parameters a calibration may free, by their rig-file path: actuator.pad.stiffness,
- * actuator.pad.damping, actuator.rod_mass, actuator.volume, actuator.tank_volume,
- * actuator.polytropic, actuator.cap_gap, guide.friction, platform.friction, wheel.inertia.
- * NULL-terminated. */
-extern const char *const rig_parameters[];
+/* The rig's fields: its rig-file paths, units, bounds and defaults (docs/rig-file.md). The
+ * entries flagged FIELDTAB_FREE are what a calibration may free: the pads' stiffness and
+ * damping, the rod mass, the air and tank volumes, the exponent, the cap gap, the guide and
+ * platform friction and the wheel's inertia. */
+extern const struct fieldtab rig_fields[];
 
-/* A parameter's value into *v, or sets it. Return 0, or -1 for a path not in rig_parameters. */
+/* A parameter's value into *v, or sets it. Return 0, or -1 for a path that is not a free field of
+ * rig_fields. */
 int rig_get_parameter(const struct rig *r, const char *path, double *v);
 int rig_set_parameter(struct rig *r, const char *path, double v);
 

@@ -129,7 +129,7 @@ expect rig-eq16-ratio 0 'n p pi R\^2 / weight \(Eq. 16\) +1\.000000' -- "$bin" s
 expect rig-needs-rig 2 '--model rig needs --rig FILE' -- "$bin" simulate --gear "$gear" --model rig --sink 5
 expect rig-only-rig 2 '--rig FILE is for --model rig' -- "$bin" simulate --gear "$gear" --rig "$rig" --sink 5
 printf 'return { name = "bad", actuator = { count = 4, radius = 0.1, rod_mass = 5, stroke = 0.9,\n pad = { stiffness = 0 } }, wheel = { inertia = 1 } }\n' > "$tmp/bad_rig.lua"
-expect rig-bad-file 2 "$tmp/bad_rig.lua: actuator.pad_stiffness = 0 N/m: expected a pad stiffness above 0" -- "$bin" simulate --gear "$gear" --model rig --rig "$tmp/bad_rig.lua" --sink 5
+expect rig-bad-file 2 "$tmp/bad_rig.lua: actuator.pad.stiffness = 0 N/m: expected a pad stiffness above 0" -- "$bin" simulate --gear "$gear" --model rig --rig "$tmp/bad_rig.lua" --sink 5
 expect rig-json 0 '"spin_up_time":[[:space:]]+0\.0[0-9]+' -- "$bin" simulate --gear "$gear" --model rig --rig "$rig" --sink 5 --horizontal-speed 30 --attitude 5 --json
 expect rig-attitude-vertical 1 'attitude = 0.0872665 rad: the theoretical model drops vertically' -- "$bin" simulate --gear "$gear" --sink 5 --attitude 5
 "$bin" simulate --gear "$gear" --model rig --rig "$rig" --sink 5 --db "$tmp/rig.db" --csv "$tmp/rig.csv" >/dev/null

@@ -344,7 +344,7 @@ static void bad_rig_files_are_refused_with_the_parameter_named(void **state)
                    "unknown field 'basket_mas'");
     expect_refusal(variant("rig_noact.lua", "actuator", "actuators"), "unknown field 'actuators'");
     expect_refusal(variant("rig_pad.lua", "stiffness = 1e6", "stiffness = -1"),
-                   "actuator.pad_stiffness = -1 N/m");
+                   "actuator.pad.stiffness = -1 N/m");
     expect_refusal(variant("rig_count.lua", "count = 4", "count = 2.5"),
                    "actuator.count = 2.5: expected a whole number");
     expect_refusal(variant("rig_radius.lua", "radius = 0.1", "radius = '0.1 m'"),

@@ -17,7 +17,7 @@ assert(math.abs(rig.piston_area - 4 * math.pi * 0.01) < 1e-15)
 local soft = rig:with { actuator = { pad = { stiffness = 2e5 } } }
 assert(soft.name == "paper lift-simulation drop rig [actuator.pad.stiffness=200000.0]", soft.name)
 assert(soft.hash ~= rig.hash and soft:params().actuator.pad.stiffness == 2e5)
-raises("actuator.pad_stiffness = -1 N/m", rig.with, rig, { actuator = { pad = { stiffness = -1 } } })
+raises("actuator.pad.stiffness = -1 N/m", rig.with, rig, { actuator = { pad = { stiffness = -1 } } })
 raises("unknown field 'wheel.spin'", rig.with, rig, { wheel = { spin = 1 } })
 
 local c = dt.condition { sink_speed = 5 }
