@@ -203,6 +203,130 @@ int fields_name(struct fields *rd, int idx, char *out, size_t n)
     return 0;
 }
 
+/* The value of f in obj. */
+static void *field_at(void *obj, const struct fieldtab *f)
+{
+    return (char *)obj + f->offset;
+}
+
+static int read_group(struct fields *rd, int idx, const struct fieldtab *tab,
+                      const struct fieldtab *group, void *obj);
+
+/* A choice: the file's string, one of f->choices, into the int at f's offset. */
+static int read_choice(struct fields *rd, int idx, const char *path, const struct fieldtab *f,
+                       int *out)
+{
+    const char *key = fieldtab_key(f);
+    int type = fields_get(rd, idx, path, key);
+    if (type == FIELDS_FAILED) return -1;
+    if (type == LUA_TNIL) {
+        lua_pop(rd->L, 1);
+        return 0;
+    }
+    const char *name = type == LUA_TSTRING ? lua_tostring(rd->L, -1) : "";
+    char text[64];
+    snprintf(text, sizeof text, "%s", type == LUA_TSTRING ? name : luaL_typename(rd->L, -1));
+    int found = -1;
+    for (int i = 0; type == LUA_TSTRING && f->choices[i]; i++)
+        if (strcmp(name, f->choices[i]) == 0) found = i;
+    lua_pop(rd->L, 1);
+    if (found < 0) return fields_fail(rd, "%s = '%s': %s", f->path, text, f->expect);
+    *out = found;
+    return 0;
+}
+
+/* A number, or a table of points when the file gives one (a metering pin). */
+static int read_number_or_points(struct fields *rd, int idx, const char *path,
+                                 const struct fieldtab *f, void *obj)
+{
+    const char *key = fieldtab_key(f);
+    int type = fields_get(rd, idx, path, key);
+    if (type == FIELDS_FAILED) return -1;
+    lua_pop(rd->L, 1);
+    if (type == LUA_TTABLE)
+        return fields_points_field(rd, idx, path, key, f->xname, f->yname, f->extrapolation,
+                                   (struct table *)((char *)obj + f->points));
+    char unit[96];
+    snprintf(unit, sizeof unit, "%s, %s", f->unit, f->also);
+    return fields_number(rd, idx, path, key, unit, (f->flags & FIELDTAB_REQUIRED) != 0, f->dflt,
+                         field_at(obj, f));
+}
+
+static void mark(const struct fieldtab *f, void *obj)
+{
+    if (f->flags & FIELDTAB_MARKS) *(int *)((char *)obj + f->mark) = f->mark_value;
+}
+
+static int read_entry(struct fields *rd, int idx, const char *path, const struct fieldtab *tab,
+                      const struct fieldtab *f, void *obj)
+{
+    const char *key = fieldtab_key(f);
+    int required = (f->flags & FIELDTAB_REQUIRED) != 0;
+    switch (f->kind) {
+    case FIELDTAB_GROUP: {
+        int has = fields_subtable(rd, idx, path, key, required);
+        if (has <= 0) return has;
+        mark(f, obj);
+        int rc = read_group(rd, lua_gettop(rd->L), tab, f, obj);
+        lua_pop(rd->L, 1);
+        return rc;
+    }
+    case FIELDTAB_NUMBER:
+        return fields_number(rd, idx, path, key, f->unit, required, f->dflt, field_at(obj, f));
+    case FIELDTAB_COUNT:
+        return fields_whole(rd, idx, path, key, f->unit, required, (int)f->dflt, field_at(obj, f));
+    case FIELDTAB_POINTS:
+        if (!required) {
+            int type = fields_get(rd, idx, path, key);
+            if (type == FIELDS_FAILED) return -1;
+            lua_pop(rd->L, 1);
+            if (type == LUA_TNIL) return 0;
+        }
+        mark(f, obj);
+        return fields_points_field(rd, idx, path, key, f->xname, f->yname, f->extrapolation,
+                                   field_at(obj, f));
+    case FIELDTAB_NUMBER_OR_POINTS: return read_number_or_points(rd, idx, path, f, obj);
+    case FIELDTAB_CHOICE: return read_choice(rd, idx, path, f, field_at(obj, f));
+    case FIELDTAB_NAME: return fields_name(rd, idx, field_at(obj, f), f->size);
+    default: /* free text, and what is not a file's field */ return 0;
+    }
+}
+
+/* The fields of group (NULL: the top level) from the table at idx: the keys first, then the
+ * entries that decide which of their siblings apply (an air curve), then the others. */
+static int read_group(struct fields *rd, int idx, const struct fieldtab *tab,
+                      const struct fieldtab *group, void *obj)
+{
+    const char *path = group ? group->path : "", *known[64];
+    size_t n = 0;
+    for (const struct fieldtab *f = tab; f->path; f++)
+        if (fieldtab_parent(tab, f) == group && f->kind != FIELDTAB_SCALE &&
+            n + 1 < sizeof known / sizeof known[0])
+            known[n++] = fieldtab_key(f);
+    known[n] = NULL;
+    if (fields_check_keys(rd, idx, path, known)) return -1;
+    for (int marking = 1; marking >= 0; marking--) {
+        for (const struct fieldtab *f = tab; f->path; f++) {
+            int marks = f->kind != FIELDTAB_GROUP && (f->flags & FIELDTAB_MARKS);
+            if (fieldtab_parent(tab, f) != group || marks != marking) continue;
+            if (!marks && f->applies && !f->applies(obj)) continue;
+            if (read_entry(rd, idx, path, tab, f, obj)) return -1;
+        }
+    }
+    return 0;
+}
+
+int fields_read(struct fields *rd, int idx, const struct fieldtab *tab, void *obj)
+{
+    for (const struct fieldtab *f = tab; f->path; f++) {
+        if (f->flags & FIELDTAB_REQUIRED) continue;
+        if (f->kind == FIELDTAB_NUMBER) *(double *)field_at(obj, f) = f->dflt;
+        if (f->kind == FIELDTAB_COUNT || f->kind == FIELDTAB_CHOICE)
+            *(int *)field_at(obj, f) = (int)f->dflt;
+    }
+    return read_group(rd, lua_absindex(rd->L, idx), tab, NULL, obj);
+}
+
 struct load_call {
     const char *path;
     int (*from_table)(lua_State *L, int idx, const char *source, void *out, char *err,

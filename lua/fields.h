@@ -7,6 +7,7 @@
 
 #include <lua.h>
 
+#include "fieldtab.h"
 #include "table.h"
 
 /* What every reader needs to say where a value came from. */
@@ -59,6 +60,11 @@ int fields_points_field(struct fields *rd, int idx, const char *path, const char
 /* The table's `name` field into out, or the source's file name when it has none. Returns 0 or
  * -1. */
 int fields_name(struct fields *rd, int idx, char *out, size_t n);
+
+/* Every field of tab from the table at idx into obj: the defaults first, then each group's
+ * keys checked and its fields read, as the table describes them. Returns 0 or -1; what obj
+ * owns then (a curve read) is the caller's to free. */
+int fields_read(struct fields *rd, int idx, const struct fieldtab *tab, void *obj);
 
 /* Runs the Lua file at path in a fresh sandbox and converts the table it returns with
  * from_table(L, idx, path, out, err, errlen). Returns what from_table returns, or -1 with the
