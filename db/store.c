@@ -987,102 +987,70 @@ static cJSON *points_json(const struct table *t)
     return a;
 }
 
-char *store_gear_json(const struct gear *g)
+/* The fields of group (NULL: the top level) that apply to obj, in the table's order. */
+static void fields_json(cJSON *into, const struct fieldtab *tab, const struct fieldtab *group,
+                        const void *obj)
 {
-    /* The fields in the gear file's layout and a fixed order, so that equal gears give equal
-     * text; cJSON prints each number with the digits that read back to the same double. */
-    const struct strut *s = &g->strut;
-    cJSON *root = cJSON_CreateObject();
-    cJSON_AddStringToObject(root, "name", g->name);
-    cJSON_AddNumberToObject(root, "sprung_mass", g->sprung_mass);
-    cJSON_AddNumberToObject(root, "unsprung_mass", g->unsprung_mass);
-    cJSON *strut = cJSON_AddObjectToObject(root, "strut");
-    cJSON_AddNumberToObject(strut, "stroke", s->stroke);
-    if (s->operating_stroke > 0.0)
-        cJSON_AddNumberToObject(strut, "operating_stroke", s->operating_stroke);
-    cJSON_AddNumberToObject(strut, "limit_stiffness", s->limit_stiffness);
-    cJSON *air = cJSON_AddObjectToObject(strut, "air");
-    if (s->air.model == STRUT_AIR_CURVE) {
-        cJSON_AddItemToObject(air, "curve", points_json(&s->air.curve));
-    } else {
-        cJSON_AddNumberToObject(air, "area", s->air.area);
-        cJSON_AddNumberToObject(air, "volume", s->air.volume);
-        cJSON_AddNumberToObject(air, "pressure", s->air.pressure);
-        cJSON_AddNumberToObject(air, "polytropic", s->air.polytropic);
-    }
-    if (s->oil.present) {
-        cJSON *oil = cJSON_AddObjectToObject(strut, "oil");
-        cJSON_AddNumberToObject(oil, "density", s->oil.density);
-        cJSON *m = cJSON_AddObjectToObject(oil, "main");
-        cJSON_AddNumberToObject(m, "area", s->oil.main_area);
-        if (s->oil.main.pin.n)
-            cJSON_AddItemToObject(m, "orifice", points_json(&s->oil.main.pin));
-        else
-            cJSON_AddNumberToObject(m, "orifice", s->oil.main.area);
-        cJSON_AddNumberToObject(m, "cd", s->oil.main_cd);
-        if (s->oil.has_rebound) {
-            cJSON *r = cJSON_AddObjectToObject(oil, "rebound");
-            cJSON_AddNumberToObject(r, "area", s->oil.rebound_area);
-            cJSON_AddNumberToObject(r, "cd", s->oil.rebound_cd);
-            cJSON_AddNumberToObject(r, "orifice", s->oil.rebound_orifice);
-            cJSON_AddNumberToObject(r, "orifice_compression", s->oil.rebound_orifice_compression);
+    for (const struct fieldtab *f = tab; f->path; f++) {
+        if (fieldtab_parent(tab, f) != group || !fieldtab_applies(tab, f, obj)) continue;
+        const char *key = fieldtab_key(f);
+        const void *at = (const char *)obj + f->offset;
+        int unset = (f->flags & FIELDTAB_ZERO_UNSET) != 0;
+        switch (f->kind) {
+        case FIELDTAB_GROUP:
+            /* a group that is "not given" without its first field: f + 1 */
+            if (unset && !(fieldtab_number(f + 1, obj) > 0.0)) break;
+            fields_json(cJSON_AddObjectToObject(into, key), tab, f, obj);
+            break;
+        case FIELDTAB_NUMBER:
+        case FIELDTAB_COUNT:
+            if (!unset || fieldtab_number(f, obj) > 0.0)
+                cJSON_AddNumberToObject(into, key, fieldtab_number(f, obj));
+            break;
+        case FIELDTAB_POINTS:
+            if (((const struct table *)at)->n) cJSON_AddItemToObject(into, key, points_json(at));
+            break;
+        case FIELDTAB_NUMBER_OR_POINTS: {
+            const struct table *t = (const void *)((const char *)obj + f->points);
+            if (t->n)
+                cJSON_AddItemToObject(into, key, points_json(t));
+            else
+                cJSON_AddNumberToObject(into, key, fieldtab_number(f, obj));
+            break;
+        }
+        case FIELDTAB_CHOICE: {
+            int i = *(const int *)at, n = 0;
+            while (f->choices[n])
+                n++;
+            cJSON_AddStringToObject(into, key, i >= 0 && i < n ? f->choices[i] : "?");
+            break;
+        }
+        case FIELDTAB_NAME: cJSON_AddStringToObject(into, key, at); break;
+        default: /* free text, and what is not a file's field */ break;
         }
     }
-    cJSON *f = cJSON_AddObjectToObject(strut, "friction");
-    cJSON_AddNumberToObject(f, "seal", s->friction.seal);
-    cJSON_AddNumberToObject(f, "bending", s->friction.bending);
-    cJSON_AddNumberToObject(f, "velocity", s->friction.velocity);
-    if (s->fore_aft.stiffness > 0.0) { /* absent before schema 6: old gears keep their hash */
-        cJSON *fa = cJSON_AddObjectToObject(strut, "fore_aft");
-        cJSON_AddNumberToObject(fa, "stiffness", s->fore_aft.stiffness);
-        cJSON_AddNumberToObject(fa, "damping", s->fore_aft.damping);
-    }
-    cJSON *tire = cJSON_AddObjectToObject(root, "tire");
-    cJSON_AddNumberToObject(tire, "count", g->tire.count);
-    cJSON_AddNumberToObject(tire, "radius", g->tire.radius);
-    cJSON_AddNumberToObject(tire, "damping", g->tire.damping);
-    cJSON_AddItemToObject(tire, "curve", points_json(&g->tire.curve));
+}
+
+/* The fields in the file's layout and the table's fixed order, so that equal parameter sets
+ * give equal text; cJSON prints each number with the digits that read back to the same
+ * double. */
+static char *canonical_json(const struct fieldtab *tab, const void *obj)
+{
+    cJSON *root = cJSON_CreateObject();
+    fields_json(root, tab, NULL, obj);
     char *text = cJSON_PrintUnformatted(root);
     cJSON_Delete(root);
     return text;
 }
 
+char *store_gear_json(const struct gear *g)
+{
+    return canonical_json(gear_fields, g);
+}
+
 char *store_rig_json(const struct rig *r)
 {
-    /* The rig file's layout in a fixed order, as for gears. */
-    const struct rig_actuator *a = &r->actuator;
-    cJSON *root = cJSON_CreateObject();
-    cJSON_AddStringToObject(root, "name", r->name);
-    cJSON_AddNumberToObject(root, "basket_mass", r->basket_mass);
-    cJSON *act = cJSON_AddObjectToObject(root, "actuator");
-    cJSON_AddNumberToObject(act, "count", a->count);
-    cJSON_AddNumberToObject(act, "radius", a->radius);
-    cJSON_AddNumberToObject(act, "rod_mass", a->rod_mass);
-    cJSON_AddNumberToObject(act, "stroke", a->stroke);
-    cJSON_AddNumberToObject(act, "stop_stiffness", a->stop_stiffness);
-    cJSON_AddNumberToObject(act, "volume", a->volume);
-    cJSON_AddNumberToObject(act, "tank_volume", a->tank_volume);
-    cJSON_AddNumberToObject(act, "polytropic", a->polytropic);
-    cJSON *pad = cJSON_AddObjectToObject(act, "pad");
-    cJSON_AddNumberToObject(pad, "stiffness", a->pad_stiffness);
-    cJSON_AddNumberToObject(pad, "damping", a->pad_damping);
-    cJSON_AddNumberToObject(act, "cap_gap", a->cap_gap);
-    cJSON *lift = cJSON_AddObjectToObject(root, "lift");
-    if (r->lift_ratio > 0.0) cJSON_AddNumberToObject(lift, "ratio", r->lift_ratio);
-    if (r->lift_pressure > 0.0) cJSON_AddNumberToObject(lift, "pressure", r->lift_pressure);
-    cJSON *guide = cJSON_AddObjectToObject(root, "guide");
-    cJSON_AddNumberToObject(guide, "friction", r->guide_friction);
-    cJSON_AddNumberToObject(guide, "velocity", r->guide_velocity);
-    cJSON *platform = cJSON_AddObjectToObject(root, "platform");
-    cJSON_AddNumberToObject(platform, "friction", r->platform_friction);
-    if (r->slip_curve.n) cJSON_AddItemToObject(platform, "slip_curve", points_json(&r->slip_curve));
-    cJSON *wheel = cJSON_AddObjectToObject(root, "wheel");
-    cJSON_AddNumberToObject(wheel, "inertia", r->wheel_inertia);
-    cJSON_AddStringToObject(wheel, "rolling_radius", rig_radius_rule_name(r->radius_rule));
-    cJSON_AddNumberToObject(wheel, "prespin", r->prespin);
-    char *text = cJSON_PrintUnformatted(root);
-    cJSON_Delete(root);
-    return text;
+    return canonical_json(rig_fields, r);
 }
 
 /* ---- runs ----------------------------------------------------------------------------------- */
