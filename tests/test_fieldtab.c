@@ -152,6 +152,26 @@ static void a_doc_that_misses_a_field_or_differs_is_caught(void **state)
     free(doc);
 }
 
+/* docs/calibration.md names every parameter a calibration may free: the gear's by their path,
+ * the rig's as rig. and theirs. */
+static void the_calibration_doc_names_every_free_parameter(void **state)
+{
+    (void)state;
+    char path[512], name[160];
+    snprintf(path, sizeof path, "%s/docs/calibration.md", DROPTEST_SOURCE_DIR);
+    char *doc = slurp(path);
+    const struct fieldtab *tabs[] = {gear_fields, rig_fields};
+    for (int t = 0; t < 2; t++) {
+        for (const struct fieldtab *f = tabs[t]; f->path; f++) {
+            if (!(f->flags & FIELDTAB_FREE)) continue;
+            snprintf(name, sizeof name, "`%s%s`", t ? "rig." : "", f->path);
+            if (!strstr(doc, name)) print_error("docs/calibration.md does not name %s\n", name);
+            assert_non_null(strstr(doc, name));
+        }
+    }
+    free(doc);
+}
+
 /* The free paths are the table's FREE entries, and each applies only where the gear has it. */
 static void the_free_parameters_are_the_tables_and_apply_where_the_gear_has_them(void **state)
 {
@@ -191,6 +211,7 @@ int main(void)
         cmocka_unit_test(the_gear_doc_lists_every_field_of_the_table_and_no_other),
         cmocka_unit_test(the_rig_doc_lists_every_field_of_the_table_and_no_other),
         cmocka_unit_test(a_doc_that_misses_a_field_or_differs_is_caught),
+        cmocka_unit_test(the_calibration_doc_names_every_free_parameter),
         cmocka_unit_test(the_free_parameters_are_the_tables_and_apply_where_the_gear_has_them),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
