@@ -18,7 +18,7 @@
 #include "rig.h"
 
 struct calibrate_param {
-    char path[64];       /* a gear_parameters path, or "rig." and a rig_parameters one */
+    char path[64];       /* a free field of gear_fields, or "rig." and one of rig_fields */
     double lower, upper; /* bounds, in the parameter's SI unit */
     double start;        /* the gear's value (clamped into the bounds) */
     double final;        /* the calibrated value */
