@@ -46,7 +46,7 @@ static int apply(const struct orifice_problem *p, struct gear *g, const double *
     int k = 0;
     if (p->pin_points == 0) {
         table_free(&o->main.pin);
-        o->main.area = lo + x[k++] * (hi - lo);
+        o->main.orifice_area = lo + x[k++] * (hi - lo);
     } else {
         double s[ORIFICE_MAX_PIN], a[ORIFICE_MAX_PIN], prev = hi;
         for (int i = 0; i < p->pin_points; i++) {
@@ -61,7 +61,7 @@ static int apply(const struct orifice_problem *p, struct gear *g, const double *
             return -1;
     }
     if (p->rebound)
-        o->rebound_orifice = p->rebound_lower + x[k] * (p->rebound_upper - p->rebound_lower);
+        o->rebound_orifice_area = p->rebound_lower + x[k] * (p->rebound_upper - p->rebound_lower);
     return 0;
 }
 
@@ -177,11 +177,12 @@ int orifice_check(const struct orifice_problem *p, char *err, size_t errlen)
         snprintf(err, errlen, "gear '%s' has no oil: no orifice to design", p->gear->name);
         return -1;
     }
-    if (!(p->area_lower > 0.0 && p->area_lower < p->area_upper && p->area_upper <= o->main_area)) {
+    if (!(p->area_lower > 0.0 && p->area_lower < p->area_upper &&
+          p->area_upper <= o->main_piston_area)) {
         snprintf(err, errlen,
                  "main orifice bounds [%g, %g] m2: expected 0 < lower < upper <= the oil area "
                  "A_h = %g m2",
-                 p->area_lower, p->area_upper, o->main_area);
+                 p->area_lower, p->area_upper, o->main_piston_area);
         return -1;
     }
     if (p->pin_points != 0 && (p->pin_points < 2 || p->pin_points > ORIFICE_MAX_PIN)) {
@@ -195,10 +196,10 @@ int orifice_check(const struct orifice_problem *p, char *err, size_t errlen)
         return -1;
     }
     if (p->rebound && !(p->rebound_lower > 0.0 && p->rebound_lower < p->rebound_upper &&
-                        p->rebound_upper <= o->rebound_area)) {
+                        p->rebound_upper <= o->rebound_piston_area)) {
         snprintf(err, errlen,
                  "rebound orifice bounds [%g, %g] m2: expected 0 < lower < upper <= A_hs = %g m2",
-                 p->rebound_lower, p->rebound_upper, o->rebound_area);
+                 p->rebound_lower, p->rebound_upper, o->rebound_piston_area);
         return -1;
     }
     if (p->nconditions < 1 || p->nconditions > ORIFICE_MAX_CONDITIONS) {
@@ -232,13 +233,13 @@ static void start_point(const struct orifice_problem *p, double *x)
     int points = p->pin_points ? p->pin_points : 1;
     for (int i = 0; i < points; i++) {
         double s = p->pin_points ? p->gear->strut.stroke * i / (p->pin_points - 1) : 0.0;
-        double a = o->main.pin.n ? table_eval(&o->main.pin, s, NULL) : o->main.area;
+        double a = o->main.pin.n ? table_eval(&o->main.pin, s, NULL) : o->main.orifice_area;
         a = fmin(fmax(a, lo), i == 0 ? hi : prev);
         x[k++] = i == 0 ? (a - lo) / (hi - lo) : (prev > lo ? (a - lo) / (prev - lo) : 1.0);
         prev = a;
     }
     if (p->rebound) {
-        double a = fmin(fmax(o->rebound_orifice, p->rebound_lower), p->rebound_upper);
+        double a = fmin(fmax(o->rebound_orifice_area, p->rebound_lower), p->rebound_upper);
         x[k] = (a - p->rebound_lower) / (p->rebound_upper - p->rebound_lower);
     }
 }

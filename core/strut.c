@@ -69,15 +69,16 @@ static void oil_force(const struct strut_oil *o, double stroke, double v, double
     *force = *d_stroke = *d_velocity = 0.0;
     if (!o->present) return;
     /* Main chamber, both directions; a metering pin makes A_d a function of stroke. */
-    double ad = o->main.area, ad_slope = 0.0;
+    double ad = o->main.orifice_area, ad_slope = 0.0;
     if (o->main.pin.n) ad = table_eval(&o->main.pin, stroke, &ad_slope);
-    double k = orifice_coefficient(o->density, o->main_area, o->main_cd, ad);
+    double k = orifice_coefficient(o->density, o->main_piston_area, o->main_cd, ad);
     double k_stroke = -2.0 * k * ad_slope / ad;
     /* Return chamber (erratum 1): its own area and orifice, which a one-way valve makes
      * different in compression and in rebound. An orifice of 0 means the valve is open. */
     if (o->has_rebound) {
-        double ads = v < 0.0 ? o->rebound_orifice : o->rebound_orifice_compression;
-        if (ads > 0.0) k += orifice_coefficient(o->density, o->rebound_area, o->rebound_cd, ads);
+        double ads = v < 0.0 ? o->rebound_orifice_area : o->rebound_compression_orifice_area;
+        if (ads > 0.0)
+            k += orifice_coefficient(o->density, o->rebound_piston_area, o->rebound_cd, ads);
     }
     /* Eq. 3 with Sng the sign function: F_h = k S'|S'| opposes the stroke velocity. */
     double vv = v * fabs(v);

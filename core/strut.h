@@ -25,21 +25,23 @@ struct strut_air {
 };
 
 struct strut_orifice {
-    double area;      /* m2, constant orifice area, when pin.n == 0 */
-    struct table pin; /* metering pin: net orifice area (m2) against stroke (m) */
+    double orifice_area; /* m2, A_d: the constant orifice's flow area, when pin.n == 0 (the gear
+                          * file's oil.main.orifice) */
+    struct table pin;    /* metering pin: net orifice area (m2) against stroke (m) */
 };
 
 struct strut_oil {
-    int present;      /* 0: no oil, no damping */
-    double density;   /* kg/m3, rho */
-    double main_area; /* m2, A_h */
-    double main_cd;   /* C_d */
+    int present;             /* 0: no oil, no damping */
+    double density;          /* kg/m3, rho */
+    double main_piston_area; /* m2, A_h: the piston's hydraulic area on the main chamber (the
+                              * gear file's oil.main.area), not the orifice's */
+    double main_cd;          /* C_d */
     struct strut_orifice main;
-    int has_rebound;                    /* the return (rebound) chamber of erratum 1 */
-    double rebound_area;                /* m2, A_hs */
-    double rebound_cd;                  /* C_ds */
-    double rebound_orifice;             /* m2, A_ds in rebound */
-    double rebound_orifice_compression; /* m2, A_ds in compression; 0: valve open, no term */
+    int has_rebound;             /* the return (rebound) chamber of erratum 1 */
+    double rebound_piston_area;  /* m2, A_hs: the hydraulic area on the return chamber */
+    double rebound_cd;           /* C_ds */
+    double rebound_orifice_area; /* m2, A_ds: the return orifice's flow area in rebound */
+    double rebound_compression_orifice_area; /* m2, A_ds in compression; 0: valve open */
 };
 
 struct strut_friction {

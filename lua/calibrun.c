@@ -647,8 +647,10 @@ static int carry_out_design(struct campaign *c, int t, int index, const struct k
     for (size_t i = 0; r.feasible && i < o->main.pin.n; i++)
         printf("  metering pin at %6.1f mm: %10.4g mm2\n", 1e3 * o->main.pin.x[i],
                1e6 * o->main.pin.y[i]);
-    if (r.feasible && !o->main.pin.n) printf("  main orifice %10.4g mm2\n", 1e6 * o->main.area);
-    if (r.feasible && p.rebound) printf("  rebound orifice %10.4g mm2\n", 1e6 * o->rebound_orifice);
+    if (r.feasible && !o->main.pin.n)
+        printf("  main orifice %10.4g mm2\n", 1e6 * o->main.orifice_area);
+    if (r.feasible && p.rebound)
+        printf("  rebound orifice %10.4g mm2\n", 1e6 * o->rebound_orifice_area);
     if (!r.feasible || r.stopped) {
         orifice_result_free(&r);
         return 0;

@@ -76,7 +76,7 @@ static void paper_gear_has_the_figures_of_tables_1_and_2(void **state)
     assert_near(g.strut.operating_stroke, 0.432, 1e-12);
     /* piston rod 144 mm: A_a = pi d^2 / 4; orifice 12.4 mm; 1.04 MPa gauge */
     assert_rel(g.strut.air.area, 3.14159265358979 * 0.144 * 0.144 / 4, 1e-12);
-    assert_rel(g.strut.oil.main.area, 3.14159265358979 * 0.0124 * 0.0124 / 4, 1e-12);
+    assert_rel(g.strut.oil.main.orifice_area, 3.14159265358979 * 0.0124 * 0.0124 / 4, 1e-12);
     assert_near(g.strut.air.pressure, 1.04e6 + 101325, 1e-6);
     assert_near(g.tire.damping, 0.04, 1e-12);
     gear_free(&g);

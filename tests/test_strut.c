@@ -29,9 +29,9 @@ static struct strut base_strut(void)
     s.friction.velocity = 1e-3;
     s.oil.present = 1;
     s.oil.density = 850.0;
-    s.oil.main_area = 0.007;
+    s.oil.main_piston_area = 0.007;
     s.oil.main_cd = 0.8;
-    s.oil.main.area = 1.2e-4;
+    s.oil.main.orifice_area = 1.2e-4;
     return s;
 }
 
@@ -99,9 +99,9 @@ static void rebound_chamber_acts_in_rebound_only_unless_given_a_compression_orif
     (void)state;
     struct strut s = base_strut();
     s.oil.has_rebound = 1;
-    s.oil.rebound_area = 0.003;
+    s.oil.rebound_piston_area = 0.003;
     s.oil.rebound_cd = 0.7;
-    s.oil.rebound_orifice = 1e-5;
+    s.oil.rebound_orifice_area = 1e-5;
     struct strut_forces f;
     double main_c = orifice_term(850, 0.007, 0.8, 1.2e-4, 2.0);
     /* compression, valve open: the main term alone */
@@ -113,7 +113,7 @@ static void rebound_chamber_acts_in_rebound_only_unless_given_a_compression_orif
     assert_near(f.oil, -main_c + ret, 1e-9 * fabs(ret));
     assert_true(f.oil < 0.0);
     /* a compression orifice brings the return term into compression too */
-    s.oil.rebound_orifice_compression = 4e-5;
+    s.oil.rebound_compression_orifice_area = 4e-5;
     strut_eval(&s, 0.2, 2.0, &f);
     double comp = orifice_term(850, 0.003, 0.7, 4e-5, 2.0);
     assert_near(f.oil, main_c + comp, 1e-9 * (main_c + comp));
@@ -164,9 +164,9 @@ static void analytic_partials_match_difference_quotients(void **state)
     struct strut s = base_strut();
     s.friction.seal = 0.05;
     s.oil.has_rebound = 1;
-    s.oil.rebound_area = 0.003;
+    s.oil.rebound_piston_area = 0.003;
     s.oil.rebound_cd = 0.7;
-    s.oil.rebound_orifice = 1e-5;
+    s.oil.rebound_orifice_area = 1e-5;
     const double pts[][2] = {{0.1, 2.0}, {0.3, -0.7}, {0.2, 2e-4}, {0.49, 1.0}};
     for (size_t i = 0; i < sizeof pts / sizeof pts[0]; i++) {
         double S = pts[i][0], v = pts[i][1], hs = 1e-7, hv = 1e-8;
