@@ -354,6 +354,7 @@ struct run {
     int contact;    /* the first contact has happened */
     int lifted_off; /* the tire has left the platform after the maximum CG displacement */
     double cg_liftoff, cg_last; /* m: the CG displacement then, and at the last sample */
+    double q_contact[NQUAD];    /* the quadratures at the first contact: the energies start there */
     double e0;                  /* the energy at the start */
     double max_error;           /* J, the largest energy-balance error over the samples */
 };
@@ -362,18 +363,19 @@ static void record_max_cg(struct run *run, double value, double t, const double 
 {
     struct metrics *mt = &run->r->metrics;
     if (metrics_peak(mt, METRIC_MAX_CG_DISPLACEMENT, METRIC_TIME_MAX_CG_DISPLACEMENT, value, t)) {
-        mt->v[METRIC_SYSTEM_ENERGY] = q[Q_GROUND_CG];
-        mt->v[METRIC_STRUT_ENERGY] = q[Q_STRUT];
-        mt->v[METRIC_LIFT_WORK] = q[Q_LIFT];
+        mt->v[METRIC_SYSTEM_ENERGY] = q[Q_GROUND_CG] - run->q_contact[Q_GROUND_CG];
+        mt->v[METRIC_STRUT_ENERGY] = q[Q_STRUT] - run->q_contact[Q_STRUT];
+        mt->v[METRIC_LIFT_WORK] = q[Q_LIFT] - run->q_contact[Q_LIFT];
     }
 }
 
-static void record_contact(struct run *run, double t, const double *y)
+static void record_contact(struct run *run, double t, const double *y, const double *q)
 {
     struct metrics *mt = &run->r->metrics;
     run->contact = 1;
     run->m.lift_on = 1;
     run->m.t_contact = t;
+    memcpy(run->q_contact, q, sizeof run->q_contact);
     mt->v[METRIC_TIME_CONTACT] = t;
     mt->v[METRIC_SINK_SPEED_CONTACT] = y[V1] - y[VS];
 }
@@ -439,7 +441,7 @@ static int on_event(void *model, struct solver *sv, double t, const double *y, c
     struct twomass_eval e;
     struct metrics *mt = &run->r->metrics;
     int restart = 0;
-    if (roots[R_CONTACT] > 0 && !run->contact) record_contact(run, t, y);
+    if (roots[R_CONTACT] > 0 && !run->contact) record_contact(run, t, y, q);
     if (roots[R_CONTACT]) run->m.on_ground = roots[R_CONTACT] > 0;
     twomass_eval(&run->m, t, y, &e);
     if (roots[R_CONTACT] || roots[R_TOPOUT] || roots[R_BOTTOMOUT]) restart = 1;
@@ -494,7 +496,7 @@ static int run_twomass(const struct gear *g, double m1, double m2, double lift,
     y[S] = run.m.s0;
     y[VS] = 0.0;
     if (h == 0.0) {
-        record_contact(&run, 0.0, y);
+        record_contact(&run, 0.0, y, q);
         run.m.on_ground = 1;
     }
     /* Absolute tolerances scale with rtol: 0.1 m of travel, 1 m/s of speed. */

@@ -90,7 +90,8 @@ struct rigm {
     int lifted_off; /* the tire has left the platform after the maximum CG displacement */
     double cg_liftoff, cg_last; /* m: the basket's displacement then, and at the last sample */
     double t_contact;
-    double stop_loss; /* J, lost when the piston lands on its top stop */
+    double q_contact[NQUAD]; /* the quadratures at the first contact: the energies start there */
+    double stop_loss;        /* J, lost when the piston lands on its top stop */
     double e0, max_error;
     double q_end[NQUAD];
     int cached;
@@ -256,9 +257,9 @@ static void record_max_cg(struct rigm *m, double value, double t, const double *
 {
     struct metrics *mt = &m->r->metrics;
     if (metrics_peak(mt, METRIC_MAX_CG_DISPLACEMENT, METRIC_TIME_MAX_CG_DISPLACEMENT, value, t)) {
-        mt->v[METRIC_SYSTEM_ENERGY] = q[Q_GROUND_CG];
-        mt->v[METRIC_STRUT_ENERGY] = q[Q_STRUT];
-        mt->v[METRIC_LIFT_WORK] = q[Q_LIFT];
+        mt->v[METRIC_SYSTEM_ENERGY] = q[Q_GROUND_CG] - m->q_contact[Q_GROUND_CG];
+        mt->v[METRIC_STRUT_ENERGY] = q[Q_STRUT] - m->q_contact[Q_STRUT];
+        mt->v[METRIC_LIFT_WORK] = q[Q_LIFT] - m->q_contact[Q_LIFT];
     }
 }
 
@@ -369,7 +370,7 @@ static int update_modes(struct rigm *m, double *y)
     return changed;
 }
 
-static void record_contact(struct rigm *m, double t, const double *y)
+static void record_contact(struct rigm *m, double t, const double *y, const double *q)
 {
     struct rig_eval e;
     struct metrics *mt = &m->r->metrics;
@@ -377,6 +378,7 @@ static void record_contact(struct rigm *m, double t, const double *y)
     m->contact = 1;
     m->impact = 1;
     m->t_contact = t;
+    memcpy(m->q_contact, q, sizeof m->q_contact);
     mt->v[METRIC_TIME_CONTACT] = t;
     mt->v[METRIC_SINK_SPEED_CONTACT] = e.ddelta;
     mt->v[METRIC_LIFT_CONTACT] = e.lift;
@@ -397,7 +399,7 @@ static int on_event(void *model, struct solver *sv, double t, const double *y_in
     eval_now(m, y, &e);
     int restart = rt[R_CONTACT] || rt[R_TOPOUT] || rt[R_BOTTOMOUT] || rt[R_PAD] || rt[R_PAD_PULL] ||
                   rt[R_UNLOCK] || rt[R_RELOCK] || rt[R_ACT_BOTTOM];
-    if (rt[R_CONTACT] > 0 && !m->contact) record_contact(m, t, y);
+    if (rt[R_CONTACT] > 0 && !m->contact) record_contact(m, t, y, q);
     if (rt[R_CONTACT] < 0 && m->contact && !m->lifted_off &&
         isfinite(mt->v[METRIC_TIME_MAX_CG_DISPLACEMENT])) {
         m->lifted_off = 1; /* the first lift-off after the compression: the rebound */
@@ -509,7 +511,7 @@ int drop_run_rig(const struct gear *g, const struct rig *rig, const struct drop_
     update_modes(&m, y);
     m.spinning = m.horizontal && (m.vl - y[W] * g->tire.radius) != 0.0;
     if (h == 0.0) {
-        record_contact(&m, 0.0, y);
+        record_contact(&m, 0.0, y, q);
         m.on_ground = 1;
     }
     for (int i = 0; i < NSTATE; i++)

@@ -407,6 +407,91 @@ static void every_rig_drop_of_a_fine_sweep_completes(void **state)
     gear_free(&g);
 }
 
+/* ---- what docs/model.md and docs/metrics.md say the rig model does, one test a rule ---- */
+
+static double hist(const struct drop_result *r, size_t k, int ch)
+{
+    return r->history.data[k * (size_t)r->history.nch + (size_t)ch];
+}
+
+/* A channel at time t, linear between the samples around it. */
+static double hist_at(const struct drop_result *r, double t, int ch)
+{
+    size_t k = 1;
+    while (k + 1 < r->history.n && hist(r, k, DROP_CH_TIME) < t)
+        k++;
+    double t0 = hist(r, k - 1, DROP_CH_TIME), t1 = hist(r, k, DROP_CH_TIME);
+    double w = (t - t0) / (t1 - t0);
+    return (1.0 - w) * hist(r, k - 1, ch) + w * hist(r, k, ch);
+}
+
+/* The trapezoidal integral of a(t) b'(t) dt, b' the channel db, over [t0, t1] of the samples. */
+static double hist_work(const struct drop_result *r, int force, int velocity, double t0, double t1)
+{
+    double w = 0.0, tp = t0, fp = hist_at(r, t0, force) * hist_at(r, t0, velocity);
+    for (size_t k = 0; k < r->history.n; k++) {
+        double t = hist(r, k, DROP_CH_TIME);
+        if (t <= t0) continue;
+        if (t > t1) break;
+        double f = hist(r, k, force) * hist(r, k, velocity);
+        w += 0.5 * (f + fp) * (t - tp);
+        tp = t;
+        fp = f;
+    }
+    return w + 0.5 * (fp + hist_at(r, t1, force) * hist_at(r, t1, velocity)) * (t1 - tp);
+}
+
+/* docs/model.md, the start: with the caps below the basket's contact level and no release
+ * height, the run starts 1 mm above the caps, -cap_gap + 1 mm above contact, at the speed of a
+ * free fall that reaches V at contact; release_height reports that height. */
+static void early_caps_start_the_run_1_mm_above_them(void **state)
+{
+    (void)state;
+    struct gear g;
+    struct rig rig;
+    struct drop_options o;
+    struct drop_result r;
+    load(&g, &rig);
+    drop_options_default(&o);
+    o.duration = 0.02;
+    rig.actuator.cap_gap = -0.05;
+    run_rig(&g, &rig, at(5.0), &o, &r);
+    assert_rel(r.metrics.v[METRIC_RELEASE_HEIGHT], 0.051, 1e-15);
+    assert_rel(hist(&r, 0, DROP_CH_CG_DISPLACEMENT), -0.051, 1e-15);
+    assert_rel(hist(&r, 0, DROP_CH_CG_VELOCITY), sqrt(25.0 - 2.0 * DROP_G * 0.051), 1e-15);
+    assert_true(hist(&r, 0, DROP_CH_LIFT) == 0.0);
+    drop_result_free(&r);
+    gear_free(&g);
+    rig_free(&rig);
+}
+
+/* docs/metrics.md: lift_work, system_energy and strut_energy are integrals from the first
+ * contact to the maximum CG displacement, also when the caps are met first and the lift has
+ * worked on the basket before contact (it was counted from the start of the run: 10 % more
+ * here). */
+static void the_energies_count_from_contact_when_the_caps_are_met_first(void **state)
+{
+    (void)state;
+    struct gear g;
+    struct rig rig;
+    struct drop_options o;
+    struct drop_result r;
+    load(&g, &rig);
+    drop_options_default(&o);
+    o.rate = 20000.0;
+    rig.actuator.cap_gap = -0.05;
+    run_rig(&g, &rig, at(5.0), &o, &r);
+    const double *v = r.metrics.v;
+    double t0 = v[METRIC_TIME_CONTACT], t1 = v[METRIC_TIME_MAX_CG_DISPLACEMENT];
+    assert_true(t0 > 0.0);
+    assert_rel(v[METRIC_LIFT_WORK], hist_work(&r, DROP_CH_LIFT, DROP_CH_CG_VELOCITY, t0, t1), 1e-4);
+    assert_rel(v[METRIC_SYSTEM_ENERGY],
+               hist_work(&r, DROP_CH_TIRE_FORCE, DROP_CH_CG_VELOCITY, t0, t1), 1e-4);
+    drop_result_free(&r);
+    gear_free(&g);
+    rig_free(&rig);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -419,6 +504,8 @@ int main(void)
         cmocka_unit_test(a_dragged_wheel_needs_the_fore_aft_stiffness),
         cmocka_unit_test(bad_rig_files_are_refused_with_the_parameter_named),
         cmocka_unit_test(every_rig_drop_of_a_fine_sweep_completes),
+        cmocka_unit_test(early_caps_start_the_run_1_mm_above_them),
+        cmocka_unit_test(the_energies_count_from_contact_when_the_caps_are_met_first),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
