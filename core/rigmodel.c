@@ -491,6 +491,15 @@ int drop_run_rig(const struct gear *g, const struct rig *rig, const struct drop_
         return -1;
     }
 
+    if (c->release_height > 0.0 && c->release_height < -a->cap_gap) {
+        fail(r,
+             "release height = %g m: the basket meets the actuator caps %g m above contact "
+             "(actuator.cap_gap = %g m) and would start on compressed pads; release it from "
+             "%g m or higher, or give no height (the run then starts 1 mm above the caps)",
+             c->release_height, -a->cap_gap, a->cap_gap, -a->cap_gap);
+        return -1;
+    }
+
     /* The start: the release height above contact, or (from touchdown) far enough above the
      * caps when the basket meets them first. The speed there is the free fall's that reaches
      * the sink speed at contact; guide friction and an early lift then show in the sink speed

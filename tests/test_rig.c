@@ -492,6 +492,35 @@ static void the_energies_count_from_contact_when_the_caps_are_met_first(void **s
     rig_free(&rig);
 }
 
+/* A release height below where the basket meets the caps would start the run on pads already
+ * compressed (a force step of K_L z at the start that no rig can hold): refused, the field
+ * named. At the caps' level it starts there. */
+static void a_release_height_below_the_caps_is_refused(void **state)
+{
+    (void)state;
+    struct gear g;
+    struct rig rig;
+    struct drop_options o;
+    struct drop_result r;
+    load(&g, &rig);
+    drop_options_default(&o);
+    o.keep_history = 0;
+    rig.actuator.cap_gap = -0.05;
+    struct drop_condition c = at(5.0);
+    c.release_height = 0.01;
+    assert_int_equal(drop_run_rig(&g, &rig, &c, &o, &r), -1);
+    if (!strstr(r.message, "release height = 0.01 m") ||
+        !strstr(r.message, "actuator.cap_gap = -0.05 m"))
+        fail_msg("unexpected message: %s", r.message);
+    drop_result_free(&r);
+    c.release_height = 0.05;
+    run_rig(&g, &rig, c, &o, &r);
+    assert_true(r.metrics.v[METRIC_LIFT_CONTACT] > 0.0);
+    drop_result_free(&r);
+    gear_free(&g);
+    rig_free(&rig);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -506,6 +535,7 @@ int main(void)
         cmocka_unit_test(every_rig_drop_of_a_fine_sweep_completes),
         cmocka_unit_test(early_caps_start_the_run_1_mm_above_them),
         cmocka_unit_test(the_energies_count_from_contact_when_the_caps_are_met_first),
+        cmocka_unit_test(a_release_height_below_the_caps_is_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
