@@ -521,6 +521,151 @@ static void a_release_height_below_the_caps_is_refused(void **state)
     rig_free(&rig);
 }
 
+/* docs/metrics.md: sink_speed_contact is the axle's vertical speed (the tire deflection's rate)
+ * at the first contact. When the caps are met first the lift holds the basket back and the
+ * unsprung mass, hanging on the top-out stop, arrives some 0.6 mm/s faster: the metric is its. */
+static void the_sink_speed_at_contact_is_the_axles(void **state)
+{
+    (void)state;
+    struct gear g;
+    struct rig rig;
+    struct drop_options o;
+    struct drop_result r;
+    load(&g, &rig);
+    drop_options_default(&o);
+    o.rate = 1e5;
+    o.duration = 0.02;
+    rig.actuator.cap_gap = -0.05;
+    run_rig(&g, &rig, at(5.0), &o, &r);
+    double tc = r.metrics.v[METRIC_TIME_CONTACT], vc = r.metrics.v[METRIC_SINK_SPEED_CONTACT];
+    double axle = hist_at(&r, tc, DROP_CH_AXLE_VELOCITY),
+           basket = hist_at(&r, tc, DROP_CH_CG_VELOCITY);
+    assert_near(vc, axle, 5e-5);
+    assert_true(fabs(axle - basket) > 4e-4);
+    drop_result_free(&r);
+    gear_free(&g);
+    rig_free(&rig);
+}
+
+/* docs/model.md: the guides act over a fall from a release height, so the contact comes below
+ * the condition's V: (M_C + M_U) v_c^2 / 2 = (M_C + M_U) V^2 / 2 - F_g H. Without guide
+ * friction it is V, to the integration's tolerance (rtol 1e-6 on a 1 m fall). */
+static void guide_friction_slows_a_fall_from_a_release_height(void **state)
+{
+    (void)state;
+    struct gear g;
+    struct rig rig;
+    struct drop_options o;
+    struct drop_result r;
+    load(&g, &rig);
+    drop_options_default(&o);
+    o.keep_history = 0;
+    struct drop_condition c = at(5.0);
+    c.release_height = 1.0;
+    run_rig(&g, &rig, c, &o, &r);
+    double m = g.sprung_mass + g.unsprung_mass;
+    assert_rel(r.metrics.v[METRIC_RELEASE_HEIGHT], 1.0, 1e-15);
+    assert_rel(r.metrics.v[METRIC_SINK_SPEED_CONTACT],
+               sqrt(25.0 - 2.0 * rig.guide_friction * 1.0 / m), 1e-5);
+    assert_true(r.metrics.v[METRIC_SINK_SPEED_CONTACT] < 5.0 - 0.01);
+    assert_true(r.metrics.v[METRIC_GUIDE_FRICTION_WORK] > rig.guide_friction * 1.0);
+    drop_result_free(&r);
+    rig.guide_friction = 0.0;
+    run_rig(&g, &rig, c, &o, &r);
+    assert_rel(r.metrics.v[METRIC_SINK_SPEED_CONTACT], 5.0, 1e-5); /* the solver's error */
+    drop_result_free(&r);
+    gear_free(&g);
+    rig_free(&rig);
+}
+
+/* docs/model.md, Eq. 8: F_L = n (K_L z + C_L z') is the n pads' total, K_L and C_L each pad's;
+ * z = 0 at the contact gives F_L = 0 there (lift_contact 0), and the damping term steps the
+ * force to n C_L z' right after it. Checked at every sample while the pistons sit on their
+ * top stop (y_L' = 0). */
+static void the_pad_force_is_n_pads_and_steps_by_the_damping_at_contact(void **state)
+{
+    (void)state;
+    struct gear g;
+    struct rig rig;
+    struct drop_options o;
+    struct drop_result r;
+    load(&g, &rig);
+    drop_options_default(&o);
+    o.rate = 1e4;
+    o.duration = 0.01;
+    run_rig(&g, &rig, at(5.0), &o, &r);
+    int n = rig.actuator.count, checked = 0;
+    double k = rig.actuator.pad_stiffness, cl = rig.actuator.pad_damping;
+    assert_true(r.metrics.v[METRIC_LIFT_CONTACT] == 0.0);
+    assert_true(hist(&r, 0, DROP_CH_LIFT) == 0.0);
+    for (size_t i = 1; i < r.history.n && hist(&r, i, DROP_CH_PISTON_TRAVEL) == 0.0; i++) {
+        double z = hist(&r, i, DROP_CH_CG_DISPLACEMENT), v = hist(&r, i, DROP_CH_CG_VELOCITY);
+        assert_rel(hist(&r, i, DROP_CH_LIFT), n * (k * z + cl * v), 1e-12);
+        checked++;
+    }
+    assert_true(checked >= 5);
+    /* 0.1 ms after contact: the damping's step, n C_L V, and a little of the spring */
+    assert_rel(hist(&r, 1, DROP_CH_LIFT), n * cl * 5.0, 0.05);
+    drop_result_free(&r);
+    gear_free(&g);
+    rig_free(&rig);
+}
+
+/* docs/model.md, the actuators' top stop: a piston that comes back to its stop stays there
+ * until the pads push harder than the air again, and then leaves it once more. With the caps
+ * 50 mm early the basket bounces off them: the pistons leave at 6 ms, land at 0.61 s and leave
+ * again at 0.91 s. */
+static void a_piston_back_on_its_stop_leaves_it_again(void **state)
+{
+    (void)state;
+    struct gear g;
+    struct rig rig;
+    struct drop_options o;
+    struct drop_result r;
+    load(&g, &rig);
+    drop_options_default(&o);
+    rig.actuator.cap_gap = -0.05;
+    run_rig(&g, &rig, at(5.0), &o, &r);
+    int on_stop = 1, leaves = 0, landings = 0;
+    for (size_t i = 0; i < r.history.n; i++) {
+        double y = hist(&r, i, DROP_CH_PISTON_TRAVEL);
+        if (on_stop && y > 0.0) leaves++, on_stop = 0;
+        if (!on_stop && y == 0.0) landings++, on_stop = 1;
+    }
+    assert_int_equal(leaves, 2);
+    assert_int_equal(landings, 1);
+    assert_true(r.metrics.v[METRIC_ENERGY_RESIDUAL] < 1e-4); /* the landing's loss is counted */
+    drop_result_free(&r);
+    gear_free(&g);
+    rig_free(&rig);
+}
+
+/* docs/metrics.md: the maxima run from the first contact to the end of the run, not to the
+ * maximum CG displacement: the stroke peaks after it, in both models (the axle is already
+ * rising when the CG turns). */
+static void the_maxima_run_over_the_whole_run(void **state)
+{
+    (void)state;
+    struct gear g;
+    struct rig rig;
+    struct drop_options o;
+    struct drop_result r;
+    load(&g, &rig);
+    drop_options_default(&o);
+    o.keep_history = 0;
+    run_rig(&g, &rig, at(5.0), &o, &r);
+    assert_true(r.metrics.v[METRIC_TIME_MAX_STROKE] >
+                r.metrics.v[METRIC_TIME_MAX_CG_DISPLACEMENT] + 0.005);
+    drop_result_free(&r);
+    struct drop_condition c = at(5.0);
+    if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) fail_msg("%s", r.message);
+    assert_true(r.metrics.v[METRIC_TIME_MAX_STROKE] >
+                r.metrics.v[METRIC_TIME_MAX_CG_DISPLACEMENT] + 0.005);
+    drop_result_free(&r);
+    gear_free(&g);
+    rig_free(&rig);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -536,6 +681,11 @@ int main(void)
         cmocka_unit_test(early_caps_start_the_run_1_mm_above_them),
         cmocka_unit_test(the_energies_count_from_contact_when_the_caps_are_met_first),
         cmocka_unit_test(a_release_height_below_the_caps_is_refused),
+        cmocka_unit_test(the_sink_speed_at_contact_is_the_axles),
+        cmocka_unit_test(guide_friction_slows_a_fall_from_a_release_height),
+        cmocka_unit_test(the_pad_force_is_n_pads_and_steps_by_the_damping_at_contact),
+        cmocka_unit_test(a_piston_back_on_its_stop_leaves_it_again),
+        cmocka_unit_test(the_maxima_run_over_the_whole_run),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
