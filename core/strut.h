@@ -39,7 +39,7 @@ struct strut_oil {
     double rebound_area;                /* m2, A_hs */
     double rebound_cd;                  /* C_ds */
     double rebound_orifice;             /* m2, A_ds in rebound */
-    double rebound_orifice_compression; /* m2, A_ds in compression; 0: valve open, no term */
+    double rebound_orifice_compression; /* m2, A_dsc in compression; 0: valve open, no term */
 };
 
 struct strut_friction {
