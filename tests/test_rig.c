@@ -409,6 +409,21 @@ static void every_rig_drop_of_a_fine_sweep_completes(void **state)
 
 /* ---- what docs/model.md and docs/metrics.md say the rig model does, one test a rule ---- */
 
+/* The paper's gear and rig with the caps at cap_gap, the default options. */
+static void paper_setup(struct gear *g, struct rig *rig, struct drop_options *o, double cap_gap)
+{
+    load(g, rig);
+    drop_options_default(o);
+    rig->actuator.cap_gap = cap_gap;
+}
+
+static void paper_free(struct drop_result *r, struct gear *g, struct rig *rig)
+{
+    drop_result_free(r);
+    gear_free(g);
+    rig_free(rig);
+}
+
 static double hist(const struct drop_result *r, size_t k, int ch)
 {
     return r->history.data[k * (size_t)r->history.nch + (size_t)ch];
@@ -451,18 +466,14 @@ static void early_caps_start_the_run_1_mm_above_them(void **state)
     struct rig rig;
     struct drop_options o;
     struct drop_result r;
-    load(&g, &rig);
-    drop_options_default(&o);
+    paper_setup(&g, &rig, &o, -0.05);
     o.duration = 0.02;
-    rig.actuator.cap_gap = -0.05;
     run_rig(&g, &rig, at(5.0), &o, &r);
     assert_rel(r.metrics.v[METRIC_RELEASE_HEIGHT], 0.051, 1e-15);
     assert_rel(hist(&r, 0, DROP_CH_CG_DISPLACEMENT), -0.051, 1e-15);
     assert_rel(hist(&r, 0, DROP_CH_CG_VELOCITY), sqrt(25.0 - 2.0 * DROP_G * 0.051), 1e-15);
     assert_true(hist(&r, 0, DROP_CH_LIFT) == 0.0);
-    drop_result_free(&r);
-    gear_free(&g);
-    rig_free(&rig);
+    paper_free(&r, &g, &rig);
 }
 
 /* docs/metrics.md: lift_work, system_energy and strut_energy are integrals from the first
@@ -476,10 +487,8 @@ static void the_energies_count_from_contact_when_the_caps_are_met_first(void **s
     struct rig rig;
     struct drop_options o;
     struct drop_result r;
-    load(&g, &rig);
-    drop_options_default(&o);
+    paper_setup(&g, &rig, &o, -0.05);
     o.rate = 20000.0;
-    rig.actuator.cap_gap = -0.05;
     run_rig(&g, &rig, at(5.0), &o, &r);
     const double *v = r.metrics.v;
     double t0 = v[METRIC_TIME_CONTACT], t1 = v[METRIC_TIME_MAX_CG_DISPLACEMENT];
@@ -487,9 +496,7 @@ static void the_energies_count_from_contact_when_the_caps_are_met_first(void **s
     assert_rel(v[METRIC_LIFT_WORK], hist_work(&r, DROP_CH_LIFT, DROP_CH_CG_VELOCITY, t0, t1), 1e-4);
     assert_rel(v[METRIC_SYSTEM_ENERGY],
                hist_work(&r, DROP_CH_TIRE_FORCE, DROP_CH_CG_VELOCITY, t0, t1), 1e-4);
-    drop_result_free(&r);
-    gear_free(&g);
-    rig_free(&rig);
+    paper_free(&r, &g, &rig);
 }
 
 /* A release height below where the basket meets the caps would start the run on pads already
@@ -502,10 +509,8 @@ static void a_release_height_below_the_caps_is_refused(void **state)
     struct rig rig;
     struct drop_options o;
     struct drop_result r;
-    load(&g, &rig);
-    drop_options_default(&o);
+    paper_setup(&g, &rig, &o, -0.05);
     o.keep_history = 0;
-    rig.actuator.cap_gap = -0.05;
     struct drop_condition c = at(5.0);
     c.release_height = 0.01;
     assert_int_equal(drop_run_rig(&g, &rig, &c, &o, &r), -1);
@@ -516,9 +521,7 @@ static void a_release_height_below_the_caps_is_refused(void **state)
     c.release_height = 0.05;
     run_rig(&g, &rig, c, &o, &r);
     assert_true(r.metrics.v[METRIC_LIFT_CONTACT] > 0.0);
-    drop_result_free(&r);
-    gear_free(&g);
-    rig_free(&rig);
+    paper_free(&r, &g, &rig);
 }
 
 /* docs/metrics.md: sink_speed_contact is the axle's vertical speed (the tire deflection's rate)
@@ -531,20 +534,16 @@ static void the_sink_speed_at_contact_is_the_axles(void **state)
     struct rig rig;
     struct drop_options o;
     struct drop_result r;
-    load(&g, &rig);
-    drop_options_default(&o);
+    paper_setup(&g, &rig, &o, -0.05);
     o.rate = 1e5;
     o.duration = 0.02;
-    rig.actuator.cap_gap = -0.05;
     run_rig(&g, &rig, at(5.0), &o, &r);
     double tc = r.metrics.v[METRIC_TIME_CONTACT], vc = r.metrics.v[METRIC_SINK_SPEED_CONTACT];
     double axle = hist_at(&r, tc, DROP_CH_AXLE_VELOCITY),
            basket = hist_at(&r, tc, DROP_CH_CG_VELOCITY);
     assert_near(vc, axle, 5e-5);
     assert_true(fabs(axle - basket) > 4e-4);
-    drop_result_free(&r);
-    gear_free(&g);
-    rig_free(&rig);
+    paper_free(&r, &g, &rig);
 }
 
 /* docs/model.md: the guides act over a fall from a release height, so the contact comes below
@@ -557,8 +556,7 @@ static void guide_friction_slows_a_fall_from_a_release_height(void **state)
     struct rig rig;
     struct drop_options o;
     struct drop_result r;
-    load(&g, &rig);
-    drop_options_default(&o);
+    paper_setup(&g, &rig, &o, 0.0);
     o.keep_history = 0;
     struct drop_condition c = at(5.0);
     c.release_height = 1.0;
@@ -573,9 +571,7 @@ static void guide_friction_slows_a_fall_from_a_release_height(void **state)
     rig.guide_friction = 0.0;
     run_rig(&g, &rig, c, &o, &r);
     assert_rel(r.metrics.v[METRIC_SINK_SPEED_CONTACT], 5.0, 1e-5); /* the solver's error */
-    drop_result_free(&r);
-    gear_free(&g);
-    rig_free(&rig);
+    paper_free(&r, &g, &rig);
 }
 
 /* docs/model.md, Eq. 8: F_L = n (K_L z + C_L z') is the n pads' total, K_L and C_L each pad's;
@@ -589,8 +585,7 @@ static void the_pad_force_is_n_pads_and_steps_by_the_damping_at_contact(void **s
     struct rig rig;
     struct drop_options o;
     struct drop_result r;
-    load(&g, &rig);
-    drop_options_default(&o);
+    paper_setup(&g, &rig, &o, 0.0);
     o.rate = 1e4;
     o.duration = 0.01;
     run_rig(&g, &rig, at(5.0), &o, &r);
@@ -606,14 +601,12 @@ static void the_pad_force_is_n_pads_and_steps_by_the_damping_at_contact(void **s
     assert_true(checked >= 5);
     /* 0.1 ms after contact: the damping's step, n C_L V, and a little of the spring */
     assert_rel(hist(&r, 1, DROP_CH_LIFT), n * cl * 5.0, 0.05);
-    drop_result_free(&r);
-    gear_free(&g);
-    rig_free(&rig);
+    paper_free(&r, &g, &rig);
 }
 
 /* docs/model.md, the actuators' top stop: a piston that comes back to its stop stays there
  * until the pads push harder than the air again, and then leaves it once more. With the caps
- * 50 mm early the basket bounces off them: the pistons leave at 6 ms, land at 0.61 s and leave
+ * 50 mm early the basket bounces off them: the pistons leave at 5.6 ms, land at 0.61 s and leave
  * again at 0.91 s. */
 static void a_piston_back_on_its_stop_leaves_it_again(void **state)
 {
@@ -622,9 +615,7 @@ static void a_piston_back_on_its_stop_leaves_it_again(void **state)
     struct rig rig;
     struct drop_options o;
     struct drop_result r;
-    load(&g, &rig);
-    drop_options_default(&o);
-    rig.actuator.cap_gap = -0.05;
+    paper_setup(&g, &rig, &o, -0.05);
     run_rig(&g, &rig, at(5.0), &o, &r);
     int on_stop = 1, leaves = 0, landings = 0;
     for (size_t i = 0; i < r.history.n; i++) {
@@ -635,9 +626,7 @@ static void a_piston_back_on_its_stop_leaves_it_again(void **state)
     assert_int_equal(leaves, 2);
     assert_int_equal(landings, 1);
     assert_true(r.metrics.v[METRIC_ENERGY_RESIDUAL] < 1e-4); /* the landing's loss is counted */
-    drop_result_free(&r);
-    gear_free(&g);
-    rig_free(&rig);
+    paper_free(&r, &g, &rig);
 }
 
 /* docs/metrics.md: the maxima run from the first contact to the end of the run, not to the
@@ -650,8 +639,7 @@ static void the_maxima_run_over_the_whole_run(void **state)
     struct rig rig;
     struct drop_options o;
     struct drop_result r;
-    load(&g, &rig);
-    drop_options_default(&o);
+    paper_setup(&g, &rig, &o, 0.0);
     o.keep_history = 0;
     run_rig(&g, &rig, at(5.0), &o, &r);
     assert_true(r.metrics.v[METRIC_TIME_MAX_STROKE] >
@@ -661,9 +649,7 @@ static void the_maxima_run_over_the_whole_run(void **state)
     if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) fail_msg("%s", r.message);
     assert_true(r.metrics.v[METRIC_TIME_MAX_STROKE] >
                 r.metrics.v[METRIC_TIME_MAX_CG_DISPLACEMENT] + 0.005);
-    drop_result_free(&r);
-    gear_free(&g);
-    rig_free(&rig);
+    paper_free(&r, &g, &rig);
 }
 
 int main(void)
