@@ -308,9 +308,9 @@ static double twomass_energy(void *model, const double *y, const double *q)
            q[Q_FRICTION] + q[Q_TIRE_DAMPING] + q[Q_LIFT];
 }
 
-static void record_contact(struct twomass *m, double t, const double *y)
+static void record_contact(struct twomass *m, double t, const double *y, const double *q)
 {
-    drop_run_touchdown(&m->run, t, y[V1] - y[VS]);
+    drop_run_touchdown(&m->run, t, y[V1] - y[VS], q);
     m->lift_on = 1;
 }
 
@@ -348,7 +348,7 @@ static int twomass_event(void *model, struct solver *sv, double t, const double 
     struct twomass_eval e;
     struct metrics *mt = &m->run.r->metrics;
     int restart = 0;
-    if (roots[R_CONTACT] > 0 && !m->run.contact) record_contact(m, t, y);
+    if (roots[R_CONTACT] > 0 && !m->run.contact) record_contact(m, t, y, q);
     if (roots[R_CONTACT]) m->on_ground = roots[R_CONTACT] > 0;
     twomass_eval(m, t, y, &e);
     if (roots[R_CONTACT] || roots[R_TOPOUT] || roots[R_BOTTOMOUT]) restart = 1;
@@ -379,7 +379,7 @@ static int twomass_start(void *model, const struct drop_condition *c, double *y,
     y[S] = m->s0;
     y[VS] = 0.0;
     if (h == 0.0) {
-        record_contact(m, 0.0, y);
+        record_contact(m, 0.0, y, NULL);
         m->on_ground = 1;
     }
     /* Absolute tolerances scale with rtol: 0.1 m of travel, 1 m/s of speed. */

@@ -10,11 +10,13 @@ double drop_start_speed(const struct drop_condition *c, double h)
                    : c->sink_speed;
 }
 
-void drop_run_touchdown(struct drop_run *run, double t, double sink_speed)
+void drop_run_touchdown(struct drop_run *run, double t, double sink_speed, const double *q)
 {
     struct metrics *mt = &run->r->metrics;
     run->contact = 1;
     run->t_contact = t;
+    for (int i = 0; i < run->ops->nq; i++)
+        run->q_contact[i] = q ? q[i] : 0.0;
     mt->v[METRIC_TIME_CONTACT] = t;
     mt->v[METRIC_SINK_SPEED_CONTACT] = sink_speed;
 }
@@ -32,9 +34,10 @@ void drop_run_max_cg(struct drop_run *run, double cg, double t, const double *q)
 {
     struct metrics *mt = &run->r->metrics;
     if (metrics_peak(mt, METRIC_MAX_CG_DISPLACEMENT, METRIC_TIME_MAX_CG_DISPLACEMENT, cg, t)) {
-        mt->v[METRIC_SYSTEM_ENERGY] = q[DROP_Q_GROUND_CG];
-        mt->v[METRIC_STRUT_ENERGY] = q[DROP_Q_STRUT];
-        mt->v[METRIC_LIFT_WORK] = q[run->ops->q_lift];
+        /* from the first contact: a lift or guide before it shows in the sink speed there */
+        mt->v[METRIC_SYSTEM_ENERGY] = q[DROP_Q_GROUND_CG] - run->q_contact[DROP_Q_GROUND_CG];
+        mt->v[METRIC_STRUT_ENERGY] = q[DROP_Q_STRUT] - run->q_contact[DROP_Q_STRUT];
+        mt->v[METRIC_LIFT_WORK] = q[run->ops->q_lift] - run->q_contact[run->ops->q_lift];
     }
 }
 

@@ -42,7 +42,8 @@ struct drop_run {
     double weight;    /* N, the gear's (M1 + M2) g: the load factor's and a lift law's */
     int contact;      /* the first contact has happened */
     double t_contact; /* s, its time */
-    int lifted_off;   /* the tire has left the platform after the maximum CG displacement */
+    double q_contact[DROP_MAX_QUADS]; /* the quadratures then: the energies count from there */
+    int lifted_off; /* the tire has left the platform after the maximum CG displacement */
     double cg_liftoff, cg_last; /* m: the CG displacement then, and at the last sample */
     double e0;                  /* J, the energy at the start */
     double max_error;           /* J, the largest energy-balance error over the samples */
@@ -108,8 +109,9 @@ int drop_model_integrate(struct drop_run *run, const struct drop_condition *c);
  * at contact, so it is sqrt(v^2 - 2 g h) for the condition's sink speed v (0 at the least). */
 double drop_start_speed(const struct drop_condition *c, double h);
 
-/* The first contact at t with the axle's sink speed (m/s, down). */
-void drop_run_touchdown(struct drop_run *run, double t, double sink_speed);
+/* The first contact at t with the axle's sink speed (m/s, down) and the quadratures q then
+ * (NULL: all 0, a start at touchdown), from which the energies are counted. */
+void drop_run_touchdown(struct drop_run *run, double t, double sink_speed, const double *q);
 
 /* The tire leaves the platform with the CG at cg (m): the first time after the maximum CG
  * displacement, the rebound's end. */

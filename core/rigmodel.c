@@ -346,12 +346,12 @@ static int update_modes(struct rigm *m, double *y)
     return changed;
 }
 
-static void record_contact(struct rigm *m, double t, const double *y)
+static void record_contact(struct rigm *m, double t, const double *y, const double *q)
 {
     struct rig_eval e;
     struct metrics *mt = &m->run.r->metrics;
     eval_now(m, y, &e);
-    drop_run_touchdown(&m->run, t, e.ddelta);
+    drop_run_touchdown(&m->run, t, e.ddelta, q);
     m->impact = 1;
     mt->v[METRIC_LIFT_CONTACT] = e.lift;
     if (m->setpoint > 0.0 && e.lift >= m->setpoint) { /* the caps were met before: risen */
@@ -371,7 +371,7 @@ static int on_event(void *model, struct solver *sv, double t, const double *y_in
     eval_now(m, y, &e);
     int restart = rt[R_CONTACT] || rt[R_TOPOUT] || rt[R_BOTTOMOUT] || rt[R_PAD] || rt[R_PAD_PULL] ||
                   rt[R_UNLOCK] || rt[R_RELOCK] || rt[R_ACT_BOTTOM];
-    if (rt[R_CONTACT] > 0 && !m->run.contact) record_contact(m, t, y);
+    if (rt[R_CONTACT] > 0 && !m->run.contact) record_contact(m, t, y, q);
     if (rt[R_CONTACT] < 0) drop_run_liftoff(&m->run, y[YC]);
     if (m->run.contact) {
         drop_run_peaks(&m->run, t, y[S], e.t.force, e.strut, e.delta > 0.0 ? e.delta : 0.0);
@@ -433,7 +433,7 @@ static int start(void *model, const struct drop_condition *c, double *y, double 
     update_modes(m, y);
     m->spinning = m->horizontal && (m->vl - y[W] * g->tire.radius) != 0.0;
     if (h == 0.0) {
-        record_contact(m, 0.0, y);
+        record_contact(m, 0.0, y, NULL);
         m->on_ground = 1;
     }
     double rtol = m->run.o->rtol;
@@ -503,6 +503,14 @@ static int run_rig(const struct gear *g, const struct rig *rig, const struct dro
              "sprung mass %g kg is below the rig's basket and fixture, %g kg: the rig cannot drop "
              "so light a body",
              g->sprung_mass, rig->basket_mass);
+        return -1;
+    }
+    if (c->release_height > 0.0 && c->release_height < -a->cap_gap) {
+        fail(r,
+             "release height = %g m: the basket meets the actuator caps %g m above contact "
+             "(actuator.cap_gap = %g m) and would start on compressed pads; release it from "
+             "%g m or higher, or give no height (the run then starts 1 mm above the caps)",
+             c->release_height, -a->cap_gap, a->cap_gap, -a->cap_gap);
         return -1;
     }
     return drop_model_integrate(&m.run, c);

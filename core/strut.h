@@ -41,7 +41,7 @@ struct strut_oil {
     double rebound_piston_area;  /* m2, A_hs: the hydraulic area on the return chamber */
     double rebound_cd;           /* C_ds */
     double rebound_orifice_area; /* m2, A_ds: the return orifice's flow area in rebound */
-    double rebound_compression_orifice_area; /* m2, A_ds in compression; 0: valve open */
+    double rebound_compression_orifice_area; /* m2, A_dsc in compression; 0: valve open */
 };
 
 struct strut_friction {
