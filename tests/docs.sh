@@ -9,7 +9,7 @@ src=$1
 # Each piston area (A_h, A_hs) and orifice area (A_d, A_ds, A_dsc) is the symbol of exactly one
 # gear-file field, and docs/model.md's oil law uses each.
 for sym in A_h A_hs A_d A_ds A_dsc; do
-  expect "gear-file-$sym" 0 '^1$' -- grep -c "^| \`strut\.oil\.[a-z_.]*\` | m2 | $sym |" "$src/docs/gear-file.md"
+  expect "gear-file-$sym" 0 '^1$' -- grep -c "^| \`strut\.oil\.[a-z_.]*\` | m2 | [^|]* | $sym |" "$src/docs/gear-file.md"
   expect "model-$sym" 0 "$sym" -- grep -E "^ +.*= rho.*[ (]$sym[(^]" "$src/docs/model.md"
 done
 
