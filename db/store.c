@@ -67,10 +67,42 @@ enum stmt {
     S_BENCH_STEP_INSERT,
     S_BENCH_LOG_INSERT,
     S_BENCH_LOG_SEQ,
+    S_MEASURED_RUNS,
+    S_KEPT_CALIBRATION,
+    S_KEPT_DESIGN,
+    S_VERDICTS,
+    S_RESULTS,
     S_COUNT
 };
 
 static const char *const stmt_sql[S_COUNT] = {
+    /* a campaign's own runs, verdicts and derived gears: the tables themselves, not the
+     * views, which would group every run of the database first */
+    [S_MEASURED_RUNS] = "SELECT r.run_id, cd.sink_speed, cd.lift_ratio, cd.attitude, "
+                        "cd.horizontal_speed, cd.release_height, m.name, m.value FROM run r "
+                        "JOIN source s USING (source_id) JOIN condition cd USING (condition_id) "
+                        "LEFT JOIN metric m ON m.run_id = r.run_id WHERE r.campaign_id = ?1 "
+                        "AND s.name = ?2 AND r.status = 'ok' AND (?3 IS NULL OR r.tag = ?3) "
+                        "ORDER BY cd.sink_speed, r.run_id",
+    [S_KEPT_CALIBRATION] = "SELECT g.parameters FROM calibration k LEFT JOIN gear g "
+                           "ON g.gear_id = k.calibrated_gear_id WHERE k.campaign_id = ?1 "
+                           "AND k.name = ?2 AND k.status <> 'stopped' "
+                           "ORDER BY k.calibration_id DESC LIMIT 1",
+    [S_KEPT_DESIGN] = "SELECT g.parameters FROM orifice_design d LEFT JOIN gear g "
+                      "ON g.gear_id = d.designed_gear_id WHERE d.campaign_id = ?1 "
+                      "AND d.name = ?2 AND NOT d.stopped ORDER BY d.design_id DESC LIMIT 1",
+    [S_VERDICTS] = "SELECT v.passed, k.name, s.name, cd.sink_speed, v.value, k.unit "
+                   "FROM verdict v JOIN criterion k ON k.criterion_id = v.criterion_id "
+                   "JOIN run r ON r.run_id = v.run_id "
+                   "JOIN source s ON s.source_id = r.source_id "
+                   "JOIN condition cd ON cd.condition_id = r.condition_id "
+                   "WHERE k.campaign_id = ?1 ORDER BY v.passed, k.name, cd.sink_speed",
+    [S_RESULTS] = "SELECT r.run_id, r.label, r.tag, s.name, cd.sink_speed, cd.lift_ratio, "
+                  "r.status, r.message, m.name, m.value FROM run r "
+                  "JOIN source s ON s.source_id = r.source_id "
+                  "JOIN condition cd ON cd.condition_id = r.condition_id "
+                  "LEFT JOIN metric m ON m.run_id = r.run_id WHERE r.campaign_id = ?1 "
+                  "ORDER BY r.run_id",
     [S_CAL_INSERT] = "INSERT INTO calibration (campaign_id, name, model, method, gear_id, "
                      "calibrated_gear_id, status, message, evaluations, max_evaluations, "
                      "start_objective, final_objective, started_at, wall_time) "
@@ -1461,8 +1493,7 @@ fail:
     return -1;
 }
 
-/* ---- the bench ------------------------------------------------------------------------------ */
-
+/* A malloc'd copy of a NUL-terminated text, or NULL. */
 static char *json_copy(const void *json)
 {
     size_t n = strlen(json) + 1;
@@ -1470,6 +1501,141 @@ static char *json_copy(const void *json)
     if (c) memcpy(c, json, n);
     return c;
 }
+
+/* ---- what a campaign asks of its own rows ------------------------------------------------- */
+
+int store_measured_runs(struct store *s, int64_t campaign_id, const char *source, const char *tag,
+                        struct store_measured_run *out, int max, char *err, size_t errlen)
+{
+    sqlite3_stmt *st = s->st[S_MEASURED_RUNS];
+    sqlite3_bind_int64(st, 1, campaign_id);
+    bind_text(st, 2, source);
+    if (tag && *tag) bind_text(st, 3, tag);
+    int n = 0;
+    int64_t last = 0;
+    while (sqlite3_step(st) == SQLITE_ROW) {
+        int64_t run = sqlite3_column_int64(st, 0);
+        if (n == 0 || run != last) {
+            if (n == max) break;
+            struct store_measured_run *x = &out[n++];
+            last = x->run_id = run;
+            x->condition = (struct drop_condition){.sink_speed = sqlite3_column_double(st, 1),
+                                                   .lift_ratio = sqlite3_column_double(st, 2),
+                                                   .attitude = sqlite3_column_double(st, 3),
+                                                   .horizontal_speed = sqlite3_column_double(st, 4),
+                                                   .release_height = sqlite3_column_double(st, 5)};
+            for (int m = 0; m < METRIC_COUNT; m++)
+                x->metrics[m] = NAN;
+        }
+        int m = sqlite3_column_type(st, 6) == SQLITE_NULL
+                    ? -1
+                    : metrics_find((const char *)sqlite3_column_text(st, 6));
+        if (m >= 0) out[n - 1].metrics[m] = sqlite3_column_double(st, 7);
+    }
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
+    (void)err;
+    (void)errlen;
+    return n;
+}
+
+/* The derived gear's parameters of the latest kept calibration or design (statement i). */
+static int kept_gear(struct store *s, enum stmt i, int64_t campaign_id, const char *name,
+                     char **gear_json, char *err, size_t errlen)
+{
+    sqlite3_stmt *st = s->st[i];
+    *gear_json = NULL;
+    sqlite3_bind_int64(st, 1, campaign_id);
+    bind_text(st, 2, name);
+    int rc = sqlite3_step(st), found = 0;
+    if (rc == SQLITE_ROW) {
+        found = 1;
+        const char *json = (const char *)sqlite3_column_text(st, 0);
+        if (json && !(*gear_json = json_copy(json))) {
+            snprintf(err, errlen, "%s: out of memory for a kept gear", s->path);
+            found = -1;
+        }
+    } else if (rc != SQLITE_DONE) {
+        found = db_fail(
+            s, i == S_KEPT_DESIGN ? "finding a kept orifice design" : "finding a kept calibration",
+            err, errlen);
+    }
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
+    return found;
+}
+
+int store_kept_calibration(struct store *s, int64_t campaign_id, const char *name, char **gear_json,
+                           char *err, size_t errlen)
+{
+    return kept_gear(s, S_KEPT_CALIBRATION, campaign_id, name, gear_json, err, errlen);
+}
+
+int store_kept_design(struct store *s, int64_t campaign_id, const char *name, char **gear_json,
+                      char *err, size_t errlen)
+{
+    return kept_gear(s, S_KEPT_DESIGN, campaign_id, name, gear_json, err, errlen);
+}
+
+int store_each_verdict(struct store *s, int64_t campaign_id,
+                       int (*each)(void *user, const struct store_verdict_row *v), void *user,
+                       char *err, size_t errlen)
+{
+    sqlite3_stmt *st = s->st[S_VERDICTS];
+    sqlite3_reset(st); /* a walk an error left unfinished */
+    sqlite3_bind_int64(st, 1, campaign_id);
+    int stop = 0;
+    while (!stop && sqlite3_step(st) == SQLITE_ROW) {
+        struct store_verdict_row v = {
+            .passed = sqlite3_column_int(st, 0),
+            .criterion = (const char *)sqlite3_column_text(st, 1),
+            .source = (const char *)sqlite3_column_text(st, 2),
+            .sink_speed = sqlite3_column_double(st, 3),
+            .value = sqlite3_column_type(st, 4) == SQLITE_NULL ? NAN : sqlite3_column_double(st, 4),
+            .unit = (const char *)sqlite3_column_text(st, 5)};
+        stop = each(user, &v);
+    }
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
+    (void)err;
+    (void)errlen;
+    return stop;
+}
+
+int store_each_result(struct store *s, int64_t campaign_id, const struct store_results_walk *w,
+                      char *err, size_t errlen)
+{
+    sqlite3_stmt *st = s->st[S_RESULTS];
+    sqlite3_reset(st); /* a walk an error left unfinished */
+    sqlite3_bind_int64(st, 1, campaign_id);
+    int64_t last = -1;
+    int stop = 0;
+    while (!stop && sqlite3_step(st) == SQLITE_ROW) {
+        int64_t id = sqlite3_column_int64(st, 0);
+        if (id != last) {
+            last = id;
+            struct store_result_run r = {.run_id = id,
+                                         .label = (const char *)sqlite3_column_text(st, 1),
+                                         .tag = (const char *)sqlite3_column_text(st, 2),
+                                         .source = (const char *)sqlite3_column_text(st, 3),
+                                         .sink_speed = sqlite3_column_double(st, 4),
+                                         .lift_ratio = sqlite3_column_double(st, 5),
+                                         .status = (const char *)sqlite3_column_text(st, 6),
+                                         .message = (const char *)sqlite3_column_text(st, 7)};
+            stop = w->run(w->user, &r);
+        }
+        if (!stop && sqlite3_column_type(st, 8) != SQLITE_NULL)
+            stop = w->metric(w->user, (const char *)sqlite3_column_text(st, 8),
+                             sqlite3_column_double(st, 9));
+    }
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
+    (void)err;
+    (void)errlen;
+    return stop;
+}
+
+/* ---- the bench ------------------------------------------------------------------------------ */
 
 int store_bench_test_begin(struct store *s, const struct store_bench_test *t, int64_t *test_id,
                            char *err, size_t errlen)

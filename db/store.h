@@ -265,6 +265,59 @@ int store_bench_test_end(struct store *s, int64_t test_id, const char *status, c
 int store_bench_test_done(struct store *s, int64_t campaign_id, const char *plan_key, char *status,
                           size_t n, char *err, size_t errlen);
 
+/* ---- what a campaign asks of its own rows --------------------------------------------------- */
+
+struct store_measured_run {
+    int64_t run_id;
+    struct drop_condition condition; /* as stored, its release height too */
+    double metrics[METRIC_COUNT];    /* NAN where the run has none */
+};
+
+/* The successful runs of source in the campaign (those of tag; NULL or "": any), by sink speed
+ * then run, with their metrics: at most max into out[]. Returns how many, or -1 with err. */
+int store_measured_runs(struct store *s, int64_t campaign_id, const char *source, const char *tag,
+                        struct store_measured_run *out, int max, char *err, size_t errlen);
+
+/* Whether the campaign holds a calibration (a design) of that name that was not stopped: 1 and
+ * *gear_json, the latest one's derived gear parameters (malloc'd, NULL when it made none), 0
+ * when it holds none, -1 with err. What --resume keeps. */
+int store_kept_calibration(struct store *s, int64_t campaign_id, const char *name, char **gear_json,
+                           char *err, size_t errlen);
+int store_kept_design(struct store *s, int64_t campaign_id, const char *name, char **gear_json,
+                      char *err, size_t errlen);
+
+struct store_verdict_row {
+    int passed;
+    const char *criterion, *source, *unit;
+    double sink_speed; /* m/s, the run's condition */
+    double value;      /* in unit; NAN: the run had none */
+};
+
+/* Calls each with every verdict of the campaign: failures first, then by criterion and sink
+ * speed. A nonzero return of each ends the walk and is returned; 0 at the end, -1 with err. */
+int store_each_verdict(struct store *s, int64_t campaign_id,
+                       int (*each)(void *user, const struct store_verdict_row *v), void *user,
+                       char *err, size_t errlen);
+
+struct store_result_run {
+    int64_t run_id;
+    const char *label, *tag, *message; /* NULL: none */
+    const char *source, *status;
+    double sink_speed, lift_ratio;
+};
+
+/* What store_each_result calls: run at each run, then metric at each of its metrics. */
+struct store_results_walk {
+    int (*run)(void *user, const struct store_result_run *r);
+    int (*metric)(void *user, const char *name, double value);
+    void *user;
+};
+
+/* Walks the campaign's runs by run id, each with its metrics (the texts valid during the call).
+ * A nonzero return of a call ends the walk and is returned; 0 at the end, -1 with err. */
+int store_each_result(struct store *s, int64_t campaign_id, const struct store_results_walk *w,
+                      char *err, size_t errlen);
+
 /* The canonical JSON of a rig's parameters (SI units), malloc'd, or NULL. */
 char *store_rig_json(const struct rig *r);
 

@@ -52,46 +52,34 @@ static int measured_targets(struct campaign *c, const char *source, const char *
                             struct calibrate_target *t, struct drop_history *hist, double *release,
                             int max, int *n, char *err, size_t errlen)
 {
-    sqlite3 *db = store_db(c->host->store);
-    sqlite3_stmt *st;
-    /* SELECT r.run_id, cd.sink_speed, cd.lift_ratio, cd.attitude, cd.horizontal_speed
-     *   FROM run r JOIN source s, condition cd WHERE campaign = ?1 AND s.name = ?2 */
-    if (sqlite3_prepare_v2(
-            db,
-            "SELECT r.run_id, cd.sink_speed, cd.lift_ratio, cd.attitude, "
-            "cd.horizontal_speed, cd.release_height FROM run r JOIN source s USING (source_id) "
-            "JOIN condition cd USING (condition_id) WHERE r.campaign_id = ?1 "
-            "AND s.name = ?2 AND r.status = 'ok' AND (?3 IS NULL OR r.tag = ?3) "
-            "ORDER BY cd.sink_speed, r.run_id",
-            -1, &st, NULL) != SQLITE_OK) {
-        snprintf(err, errlen, "%s", sqlite3_errmsg(db));
+    struct store_measured_run *runs = malloc((size_t)max * sizeof *runs);
+    *n = 0;
+    if (!runs) {
+        snprintf(err, errlen, "out of memory for %d measured runs", max);
         return -1;
     }
-    sqlite3_bind_int64(st, 1, c->host->campaign_id);
-    sqlite3_bind_text(st, 2, source, -1, SQLITE_TRANSIENT);
-    if (tag && *tag) sqlite3_bind_text(st, 3, tag, -1, SQLITE_TRANSIENT);
-    *n = 0;
-    while (sqlite3_step(st) == SQLITE_ROW && *n < max) {
-        struct calibrate_target *x = &t[(*n)++];
-        x->condition = (struct drop_condition){.sink_speed = sqlite3_column_double(st, 1),
-                                               .lift_ratio = sqlite3_column_double(st, 2),
-                                               .attitude = sqlite3_column_double(st, 3),
-                                               .horizontal_speed = sqlite3_column_double(st, 4)};
-        release[*n - 1] = sqlite3_column_double(st, 5);
-        int64_t run = sqlite3_column_int64(st, 0);
-        for (int m = 0; m < METRIC_COUNT; m++) {
-            double v = NAN;
-            if (store_run_metric(c->host->store, run, metric_info[m].key, &v, err, errlen) < 0) {
-                sqlite3_finalize(st);
-                return -1;
-            }
-            x->measured[m] = v;
-        }
+    int got = store_measured_runs(c->host->store, c->host->campaign_id, source, tag, runs, max, err,
+                                  errlen);
+    if (got < 0) {
+        free(runs);
+        return -1;
+    }
+    *n = got;
+    for (int i = 0; i < *n; i++) {
+        struct calibrate_target *x = &t[i];
+        const struct drop_condition *k = &runs[i].condition;
+        x->condition = (struct drop_condition){.sink_speed = k->sink_speed,
+                                               .lift_ratio = k->lift_ratio,
+                                               .attitude = k->attitude,
+                                               .horizontal_speed = k->horizontal_speed};
+        release[i] = k->release_height;
+        memcpy(x->measured, runs[i].metrics, sizeof x->measured);
         if (nchannels > 0) {
-            int got;
+            int stored;
             char herr[512];
-            struct drop_history *h = &hist[*n - 1];
-            if (store_get_history(c->host->store, run, h, &got, herr, sizeof herr) == 0) {
+            struct drop_history *h = &hist[i];
+            if (store_get_history(c->host->store, runs[i].run_id, h, &stored, herr, sizeof herr) ==
+                0) {
                 x->history = h;
                 memcpy(x->channels, channels, (size_t)nchannels * sizeof *channels);
                 x->nchannels = nchannels;
@@ -99,7 +87,7 @@ static int measured_targets(struct campaign *c, const char *source, const char *
             }
         }
     }
-    sqlite3_finalize(st);
+    free(runs);
     if (*n == 0) {
         snprintf(err, errlen, "measured = '%s': the campaign has no run of that source", source);
         return -1;
@@ -677,32 +665,17 @@ static int carry_out_design(struct campaign *c, int t, int index, const struct k
 /* Whether this campaign already holds the calibration or design of that name, finished (a
  * resumed campaign keeps it, as it keeps finished runs; an interrupted one is searched again),
  * and its derived gear. 0, or -1 with err. */
-static int already_done(struct campaign *c, int design, const char *name, struct kept *kept)
+static int already_done(struct campaign *c, int design, const char *name, struct kept *kept,
+                        char *err, size_t errlen)
 {
-    sqlite3_stmt *st;
     kept->found = 0;
     kept->gear_json = NULL;
-    if (sqlite3_prepare_v2(store_db(c->host->store),
-                           design ? "SELECT g.parameters FROM orifice_design d LEFT JOIN gear g "
-                                    "ON g.gear_id = d.designed_gear_id WHERE d.campaign_id = ?1 "
-                                    "AND d.name = ?2 AND NOT d.stopped "
-                                    "ORDER BY d.design_id DESC LIMIT 1"
-                                  : "SELECT g.parameters FROM calibration k LEFT JOIN gear g "
-                                    "ON g.gear_id = k.calibrated_gear_id WHERE k.campaign_id = ?1 "
-                                    "AND k.name = ?2 AND k.status <> 'stopped' "
-                                    "ORDER BY k.calibration_id DESC LIMIT 1",
-                           -1, &st, NULL) != SQLITE_OK)
-        return -1;
-    sqlite3_bind_int64(st, 1, c->host->campaign_id);
-    sqlite3_bind_text(st, 2, name, -1, SQLITE_TRANSIENT);
-    int rc = sqlite3_step(st);
-    if (rc == SQLITE_ROW) {
-        kept->found = 1;
-        const char *json = (const char *)sqlite3_column_text(st, 0);
-        if (json && !(kept->gear_json = strdup(json))) rc = SQLITE_NOMEM;
-    }
-    sqlite3_finalize(st);
-    return rc == SQLITE_ROW || rc == SQLITE_DONE ? 0 : -1;
+    int64_t id = c->host->campaign_id;
+    int rc = design
+                 ? store_kept_design(c->host->store, id, name, &kept->gear_json, err, errlen)
+                 : store_kept_calibration(c->host->store, id, name, &kept->gear_json, err, errlen);
+    kept->found = rc == 1;
+    return rc < 0 ? -1 : 0;
 }
 
 int calibrun_carry_out(struct campaign *c)
@@ -718,8 +691,10 @@ int calibrun_carry_out(struct campaign *c)
         lua_pop(L, 1);
         char name[128];
         struct kept kept;
-        if (already_done(c, design, ldroptest_field_string(L, t, "name", name, sizeof name), &kept))
-            return campaign_script_error(c, "calibrate", sqlite3_errmsg(store_db(c->host->store)));
+        char err[1024];
+        if (already_done(c, design, ldroptest_field_string(L, t, "name", name, sizeof name), &kept,
+                         err, sizeof err))
+            return campaign_script_error(c, "calibrate", err);
         /* --max-seconds bounds each: its search stops ("stopped"), the watchdog ends what
          * does not */
         double limit = sandbox_seconds(L);

@@ -705,44 +705,31 @@ static int write_plots(struct campaign *c)
     return 0;
 }
 
-/* Verdict counts of the campaign, and the failures printed. */
-static void count_verdicts(struct campaign *c)
+/* One verdict counted, a failure printed. */
+static int count_verdict(void *user, const struct store_verdict_row *v)
 {
-    sqlite3 *db = store_db(c->host->store);
-    sqlite3_stmt *st;
-    /* SELECT v.passed, k.name, s.name, cd.sink_speed, v.value, k.unit
-     *   FROM verdict v JOIN criterion k, run r, source s, condition cd
-     *  WHERE k.campaign_id = ?1 ORDER BY v.passed, k.name, cd.sink_speed
-     * The tables themselves, not verdict_overview: that view groups every run's metrics, and
-     * a campaign of many thousand runs would pay for it here. */
-    c->passed_criteria = c->failed_criteria = 0;
-    if (sqlite3_prepare_v2(db,
-                           "SELECT v.passed, k.name, s.name, cd.sink_speed, v.value, k.unit "
-                           "FROM verdict v JOIN criterion k ON k.criterion_id = v.criterion_id "
-                           "JOIN run r ON r.run_id = v.run_id "
-                           "JOIN source s ON s.source_id = r.source_id "
-                           "JOIN condition cd ON cd.condition_id = r.condition_id "
-                           "WHERE k.campaign_id = ?1 ORDER BY v.passed, k.name, cd.sink_speed",
-                           -1, &st, NULL) != SQLITE_OK)
-        return;
-    sqlite3_bind_int64(st, 1, c->host->campaign_id);
-    while (sqlite3_step(st) == SQLITE_ROW) {
-        if (sqlite3_column_int(st, 0)) {
-            c->passed_criteria++;
-            continue;
-        }
-        if (c->failed_criteria++ == 0) printf("criteria failed:\n");
-        char crit[256], src[256], unit[64]; /* names from the script, shown on a terminal */
-        fields_term(crit, sizeof crit, (const char *)sqlite3_column_text(st, 1), 0);
-        fields_term(src, sizeof src, (const char *)sqlite3_column_text(st, 2), 0);
-        if (sqlite3_column_type(st, 4) == SQLITE_NULL)
-            printf("  %s: %s at %g m/s: no value\n", crit, src, sqlite3_column_double(st, 3));
-        else
-            printf("  %s: %s at %g m/s: %g %s\n", crit, src, sqlite3_column_double(st, 3),
-                   sqlite3_column_double(st, 4),
-                   fields_term(unit, sizeof unit, (const char *)sqlite3_column_text(st, 5), 0));
+    struct campaign *c = user;
+    if (v->passed) {
+        c->passed_criteria++;
+        return 0;
     }
-    sqlite3_finalize(st);
+    if (c->failed_criteria++ == 0) printf("criteria failed:\n");
+    char crit[256], src[256], unit[64]; /* names from the script, shown on a terminal */
+    fields_term(crit, sizeof crit, v->criterion, 0);
+    fields_term(src, sizeof src, v->source, 0);
+    if (isnan(v->value))
+        printf("  %s: %s at %g m/s: no value\n", crit, src, v->sink_speed);
+    else
+        printf("  %s: %s at %g m/s: %g %s\n", crit, src, v->sink_speed, v->value,
+               fields_term(unit, sizeof unit, v->unit, 0));
+    return 0;
+}
+
+/* Verdict counts of the campaign, and the failures printed. 0, or -1 with err. */
+static int count_verdicts(struct campaign *c, char *err, size_t errlen)
+{
+    c->passed_criteria = c->failed_criteria = 0;
+    return store_each_verdict(c->host->store, c->host->campaign_id, count_verdict, c, err, errlen);
 }
 
 static int execute(struct campaign *c);
@@ -842,7 +829,7 @@ static int execute(struct campaign *c)
     if (compare_and_judge(c)) return CAMPAIGN_SCRIPT_ERROR;
 
     /* on_finish(summary) */
-    count_verdicts(c);
+    if (count_verdicts(c, err, sizeof err)) return campaign_script_error(c, "criteria", err);
     lua_createtable(L, 0, 8);
     lua_pushstring(L, c->name);
     lua_setfield(L, -2, "name");

@@ -937,62 +937,71 @@ static int l_simulate(lua_State *L)
     return 1;
 }
 
+/* core.results()'s walk: the runs appended to the list table, each with its metrics table
+ * above it on the stack while its metrics come. */
+struct results_walk {
+    lua_State *L;
+    int n;    /* runs appended */
+    int open; /* a run and its metrics table are on the stack */
+};
+
+/* The run on the stack (with its metrics table above it) appended to the list. */
+static void append_result(struct results_walk *w)
+{
+    if (!w->open) return;
+    lua_pop(w->L, 1); /* its metrics table */
+    lua_rawseti(w->L, -2, ++w->n);
+    w->open = 0;
+}
+
+static int result_run(void *user, const struct store_result_run *r)
+{
+    struct results_walk *w = user;
+    lua_State *L = w->L;
+    append_result(w);
+    lua_createtable(L, 0, 9);
+    lua_pushinteger(L, r->run_id);
+    lua_setfield(L, -2, "run_id");
+    /* the fields in the order the rows' columns come */
+    const char *const text[] = {r->label, r->tag, r->source, NULL, NULL, r->status, r->message};
+    static const char *const cols[] = {"label",      "tag",    "source", "sink_speed",
+                                       "lift_ratio", "status", "message"};
+    for (int c = 0; c < 7; c++) {
+        if (c == 3 || c == 4)
+            lua_pushnumber(L, c == 3 ? r->sink_speed : r->lift_ratio);
+        else if (text[c])
+            lua_pushstring(L, text[c]);
+        else
+            continue;
+        lua_setfield(L, -2, cols[c]);
+    }
+    lua_newtable(L);
+    lua_pushvalue(L, -1);
+    lua_setfield(L, -3, "metrics");
+    w->open = 1;
+    return 0;
+}
+
+static int result_metric(void *user, const char *name, double value)
+{
+    struct results_walk *w = user;
+    lua_pushnumber(w->L, value);
+    lua_setfield(w->L, -2, name);
+    return 0;
+}
+
 /* core.results(): this campaign's runs from the database, with their metrics. */
 static int l_results(lua_State *L)
 {
     struct host *h = host_of(L);
     lua_newtable(L);
     if (!h->store || h->campaign_id <= 0) return 1;
-    sqlite3 *db = store_db(h->store);
-    sqlite3_stmt *st = NULL;
-    /* The tables, not run_overview: the view groups every run of the database first. */
-    const char *sql = "SELECT r.run_id, r.label, r.tag, s.name, cd.sink_speed, cd.lift_ratio, "
-                      "r.status, r.message, m.name, m.value FROM run r "
-                      "JOIN source s ON s.source_id = r.source_id "
-                      "JOIN condition cd ON cd.condition_id = r.condition_id "
-                      "LEFT JOIN metric m ON m.run_id = r.run_id WHERE r.campaign_id = ?1 "
-                      "ORDER BY r.run_id";
-    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
-        return luaL_error(L, "%s: %s", store_path(h->store), sqlite3_errmsg(db));
-    sqlite3_bind_int64(st, 1, h->campaign_id);
-    long long last = -1;
-    int n = 0;
-    while (sqlite3_step(st) == SQLITE_ROW) {
-        long long id = sqlite3_column_int64(st, 0);
-        if (id != last) {
-            if (last >= 0) { /* the previous run: drop its metrics table, append it */
-                lua_pop(L, 1);
-                lua_rawseti(L, -2, ++n);
-            }
-            last = id;
-            lua_createtable(L, 0, 9);
-            lua_pushinteger(L, id);
-            lua_setfield(L, -2, "run_id");
-            static const char *const cols[] = {NULL,         "label",      "tag",    "source",
-                                               "sink_speed", "lift_ratio", "status", "message"};
-            for (int c = 1; c < 8; c++) {
-                int t = sqlite3_column_type(st, c);
-                if (t == SQLITE_NULL) continue;
-                if (t == SQLITE_FLOAT || t == SQLITE_INTEGER)
-                    lua_pushnumber(L, sqlite3_column_double(st, c));
-                else
-                    lua_pushstring(L, (const char *)sqlite3_column_text(st, c));
-                lua_setfield(L, -2, cols[c]);
-            }
-            lua_newtable(L);
-            lua_pushvalue(L, -1);
-            lua_setfield(L, -3, "metrics");
-        }
-        if (sqlite3_column_type(st, 8) != SQLITE_NULL) {
-            lua_pushnumber(L, sqlite3_column_double(st, 9));
-            lua_setfield(L, -2, (const char *)sqlite3_column_text(st, 8));
-        }
-    }
-    sqlite3_finalize(st);
-    if (last >= 0) {
-        lua_pop(L, 1); /* the metrics table */
-        lua_rawseti(L, -2, ++n);
-    }
+    struct results_walk w = {L, 0, 0};
+    struct store_results_walk walk = {result_run, result_metric, &w};
+    char err[1024];
+    if (store_each_result(h->store, h->campaign_id, &walk, err, sizeof err))
+        return luaL_error(L, "%s", err);
+    append_result(&w);
     return 1;
 }
 
