@@ -68,7 +68,7 @@ file(GLOB LUA_LIBRARY CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/lua/droptest/*.lua
 droptest_embed(${CMAKE_BINARY_DIR}/lua_library.c droptest_lua_ ${LUA_LIBRARY})
 
 add_library(droptest_store STATIC db/store.c db/report.c db/plot.c db/outfile.c ${CMAKE_BINARY_DIR}/migrations.c)
-target_include_directories(droptest_store PUBLIC db)
+target_include_directories(droptest_store PUBLIC db PRIVATE db/raw)
 target_compile_definitions(droptest_store PUBLIC _POSIX_C_SOURCE=200809L
   DROPTEST_VERSION="${PROJECT_VERSION}")
 target_link_libraries(droptest_store PUBLIC droptest_core PkgConfig::SQLITE PkgConfig::NETTLE
@@ -86,6 +86,11 @@ target_compile_definitions(droptest_host PUBLIC _POSIX_C_SOURCE=200809L
 target_link_libraries(droptest_host PUBLIC droptest_core droptest_store PkgConfig::LUA
   ${CJSON_LIBRARIES})
 target_include_directories(droptest_host PUBLIC ${CJSON_INCLUDE_DIRS})
+
+# The store's connection (db/raw/store_raw.h) for the sql verb alone: any other file of lua/
+# that writes SQL does not compile.
+set_source_files_properties(lua/verb_sql.c PROPERTIES
+  INCLUDE_DIRECTORIES ${PROJECT_SOURCE_DIR}/db/raw)
 
 add_executable(droptest lua/main.c)
 target_link_libraries(droptest PRIVATE droptest_host)

@@ -1,5 +1,7 @@
 #include "plot.h"
 
+#include "store_raw.h"
+
 #include <sys/stat.h>
 #include <sys/statvfs.h>
 

@@ -1,5 +1,7 @@
 #include "report.h"
 
+#include "store_raw.h"
+
 #include <cjson/cJSON.h>
 #include <math.h>
 #include <nettle/base64.h>

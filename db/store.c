@@ -1,4 +1,4 @@
-#include "store.h"
+#include "store_raw.h"
 
 #include <cjson/cJSON.h>
 #include <math.h>

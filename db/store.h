@@ -12,8 +12,6 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include <sqlite3.h>
-
 #include "drop.h"
 #include "calibrate.h"
 #include "orifice.h"
@@ -39,24 +37,8 @@ int store_open(struct store **out, const char *path, enum store_mode mode, int b
 /* Closes the store; s may be NULL. */
 void store_close(struct store *s);
 
-/* The connection, for read queries of the sql and report verbs; owned by the store. */
-sqlite3 *store_db(struct store *s);
-
 /* The file's path as opened. */
 const char *store_path(const struct store *s);
-
-/* Prepares the next statement of sql for the `sql` verb: *st NULL at the end of the text
- * (only white space or comments left). Returns 0, or -1 with the reason in err (an SQL
- * error, or a statement that would write). *tail is where the next statement starts.
- * From the first call on, the connection's authorizer lets through only reads: SELECT, reading
- * tables and views, functions but load_extension and its kind, the pragmas that only read;
- * a table-valued pragma (pragma_journal_mode) that does not only read is refused here too. */
-int store_query_prepare(struct store *s, const char *sql, sqlite3_stmt **st, const char **tail,
-                        char *err, size_t errlen);
-
-/* What the query authorizer last refused ("PRAGMA journal_mode"), or "" : for a refusal that
- * comes when a statement steps (SQLITE_AUTH) rather than at store_query_prepare. */
-const char *store_query_refused(const struct store *s);
 
 /* The schema version migration `version` brings a file to, 1..STORE_SCHEMA_VERSION: its SQL,
  * or NULL. Exposed so tests can build an older file. */

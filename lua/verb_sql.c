@@ -9,7 +9,7 @@
 
 #include "fields.h"
 #include "report.h"
-#include "store.h"
+#include "store_raw.h"
 #include "verbs.h"
 
 static const char usage[] =

@@ -16,6 +16,7 @@ droptest_test(test_strut)
 droptest_test(test_drop)
 droptest_test(test_gearfile)
 droptest_test(test_store)
+target_include_directories(test_store PRIVATE ${PROJECT_SOURCE_DIR}/db/raw) # the connection
 droptest_test(test_rig)
 droptest_test(test_calibrate)
 droptest_test(test_bench)

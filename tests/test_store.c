@@ -22,7 +22,7 @@
 #include "gearfile.h"
 #include "rigfile.h"
 #include "report.h"
-#include "store.h"
+#include "store_raw.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
 #define PAPER_RIG  DROPTEST_SOURCE_DIR "/campaigns/rigs/paper_rig.lua"

@@ -14,7 +14,7 @@
 #include <unistd.h>
 
 #include "fuzz.h"
-#include "store.h"
+#include "store_raw.h"
 
 static char dir[512], path[600];
 static unsigned char *image; /* the file's bytes after it was made */
