@@ -1504,6 +1504,19 @@ static char *json_copy(const void *json)
 
 /* ---- what a campaign asks of its own rows ------------------------------------------------- */
 
+/* The end of a walk over a statement's rows: the statement reset, and stop (what the caller's
+ * function returned) when it ended the walk; else 0 when the rows ran out (rc SQLITE_DONE),
+ * -1 with err when a step failed (rc anything else: never taken for the end of the rows). */
+static int walk_end(struct store *s, sqlite3_stmt *st, int rc, int stop, const char *what,
+                    char *err, size_t errlen)
+{
+    int failed = !stop && rc != SQLITE_DONE;
+    if (failed) db_fail(s, what, err, errlen); /* before the reset, which clears the reason */
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
+    return failed ? -1 : stop;
+}
+
 int store_measured_runs(struct store *s, int64_t campaign_id, const char *source, const char *tag,
                         struct store_measured_run *out, int max, char *err, size_t errlen)
 {
@@ -1511,12 +1524,15 @@ int store_measured_runs(struct store *s, int64_t campaign_id, const char *source
     sqlite3_bind_int64(st, 1, campaign_id);
     bind_text(st, 2, source);
     if (tag && *tag) bind_text(st, 3, tag);
-    int n = 0;
+    int n = 0, rc;
     int64_t last = 0;
-    while (sqlite3_step(st) == SQLITE_ROW) {
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
         int64_t run = sqlite3_column_int64(st, 0);
         if (n == 0 || run != last) {
-            if (n == max) break;
+            if (n == max) {
+                rc = SQLITE_DONE; /* the rest not read */
+                break;
+            }
             struct store_measured_run *x = &out[n++];
             last = x->run_id = run;
             x->condition = (struct drop_condition){.sink_speed = sqlite3_column_double(st, 1),
@@ -1532,11 +1548,7 @@ int store_measured_runs(struct store *s, int64_t campaign_id, const char *source
                     : metrics_find((const char *)sqlite3_column_text(st, 6));
         if (m >= 0) out[n - 1].metrics[m] = sqlite3_column_double(st, 7);
     }
-    sqlite3_reset(st);
-    sqlite3_clear_bindings(st);
-    (void)err;
-    (void)errlen;
-    return n;
+    return walk_end(s, st, rc, 0, "reading the measured runs", err, errlen) ? -1 : n;
 }
 
 /* The derived gear's parameters of the latest kept calibration or design (statement i). */
@@ -1584,8 +1596,8 @@ int store_each_verdict(struct store *s, int64_t campaign_id,
     sqlite3_stmt *st = s->st[S_VERDICTS];
     sqlite3_reset(st); /* a walk an error left unfinished */
     sqlite3_bind_int64(st, 1, campaign_id);
-    int stop = 0;
-    while (!stop && sqlite3_step(st) == SQLITE_ROW) {
+    int stop = 0, rc;
+    while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
         struct store_verdict_row v = {
             .passed = sqlite3_column_int(st, 0),
             .criterion = (const char *)sqlite3_column_text(st, 1),
@@ -1595,11 +1607,7 @@ int store_each_verdict(struct store *s, int64_t campaign_id,
             .unit = (const char *)sqlite3_column_text(st, 5)};
         stop = each(user, &v);
     }
-    sqlite3_reset(st);
-    sqlite3_clear_bindings(st);
-    (void)err;
-    (void)errlen;
-    return stop;
+    return walk_end(s, st, rc, stop, "reading the verdicts", err, errlen);
 }
 
 int store_each_result(struct store *s, int64_t campaign_id, const struct store_results_walk *w,
@@ -1609,8 +1617,8 @@ int store_each_result(struct store *s, int64_t campaign_id, const struct store_r
     sqlite3_reset(st); /* a walk an error left unfinished */
     sqlite3_bind_int64(st, 1, campaign_id);
     int64_t last = -1;
-    int stop = 0;
-    while (!stop && sqlite3_step(st) == SQLITE_ROW) {
+    int stop = 0, rc;
+    while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
         int64_t id = sqlite3_column_int64(st, 0);
         if (id != last) {
             last = id;
@@ -1628,11 +1636,7 @@ int store_each_result(struct store *s, int64_t campaign_id, const struct store_r
             stop = w->metric(w->user, (const char *)sqlite3_column_text(st, 8),
                              sqlite3_column_double(st, 9));
     }
-    sqlite3_reset(st);
-    sqlite3_clear_bindings(st);
-    (void)err;
-    (void)errlen;
-    return stop;
+    return walk_end(s, st, rc, stop, "reading the campaign's runs", err, errlen);
 }
 
 /* ---- the bench ------------------------------------------------------------------------------ */

@@ -857,6 +857,99 @@ static void the_sql_verb_prepares_only_reads(void **state)
     gear_free(&g);
 }
 
+/* ---- a campaign's own queries: a step error is an error, not the end of the rows ---------- */
+
+/* SQLite's progress handler, called at every VM step: counts, and interrupts the statement
+ * from step `stop` on (0: never). */
+struct steps {
+    long count, stop;
+};
+
+static int count_or_interrupt(void *user)
+{
+    struct steps *k = user;
+    return ++k->count >= k->stop && k->stop > 0;
+}
+
+static int count_row(void *user, const struct store_verdict_row *v)
+{
+    (void)v;
+    ++*(int *)user;
+    return 0;
+}
+
+static int count_run(void *user, const struct store_result_run *r)
+{
+    (void)r;
+    ++*(int *)user;
+    return 0;
+}
+
+static int count_metric(void *user, const char *name, double value)
+{
+    (void)user;
+    (void)name;
+    (void)value;
+    return 0;
+}
+
+/* Each walk of the campaign's rows once whole, counting its VM steps, then again interrupted
+ * near its end: the interruption must come back as -1 with SQLite's reason, not as fewer rows
+ * (the loops in lua/ that these walks replace stopped at any step that was not a row). */
+static void a_step_error_in_a_campaign_query_is_reported(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    load_paper(&g);
+    struct store *s = open_ok(db_path("steperror.db"));
+    int64_t campaign, criterion;
+    if (store_campaign_begin(s, "steps", NULL, NULL, &campaign, err, sizeof err) ||
+        store_put_criterion(s, campaign, "stroke", "max_stroke", "<", 0.5, "m", &criterion, err,
+                            sizeof err))
+        fail_msg("%s", err);
+    for (int i = 0; i < 4; i++) {
+        int64_t run = put_simulated(s, &g, 3.0 + i, campaign);
+        if (store_put_verdict(s, criterion, run, 0.4, 1, err, sizeof err)) fail_msg("%s", err);
+    }
+    sqlite3 *db = store_db(s);
+    struct store_measured_run runs[8];
+    for (int walk = 0; walk < 3; walk++) {
+        int rows[2] = {0, 0}, rc[2];
+        struct steps k = {0, 0};
+        for (int pass = 0; pass < 2; pass++) {
+            k.stop = pass ? k.count * 9 / 10 : 0; /* among the last rows */
+            k.count = 0;
+            sqlite3_progress_handler(db, 1, count_or_interrupt, &k);
+            err[0] = '\0';
+            if (walk == 0) {
+                rc[pass] =
+                    store_measured_runs(s, campaign, "theoretical", NULL, runs, 8, err, sizeof err);
+                rows[pass] = rc[pass];
+            } else if (walk == 1) {
+                rc[pass] = store_each_verdict(s, campaign, count_row, &rows[pass], err, sizeof err);
+            } else {
+                struct store_results_walk w = {count_run, count_metric, &rows[pass]};
+                rc[pass] = store_each_result(s, campaign, &w, err, sizeof err);
+            }
+            sqlite3_progress_handler(db, 0, NULL, NULL);
+        }
+        print_message("walk %d: %d rows whole; interrupted: %d, '%s'\n", walk, rows[0], rc[1], err);
+        assert_int_equal(rows[0], 4);
+        assert_int_equal(rc[0], walk == 0 ? 4 : 0);
+        assert_int_equal(rc[1], -1);
+        assert_non_null(strstr(err, "interrupted"));
+        if (walk > 0) assert_true(rows[1] > 0);
+    }
+    /* and the statements work again afterwards */
+    assert_int_equal(
+        store_measured_runs(s, campaign, "theoretical", NULL, runs, 8, err, sizeof err), 4);
+    assert_true(runs[0].condition.sink_speed == 3.0 && runs[3].condition.sink_speed == 6.0);
+    assert_true(isfinite(runs[2].metrics[METRIC_MAX_STROKE]));
+    store_close(s);
+    gear_free(&g);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -871,6 +964,7 @@ int main(void)
         cmocka_unit_test(a_bench_test_is_stored_whole),
         cmocka_unit_test(the_documented_queries_run_and_answer),
         cmocka_unit_test(the_sql_verb_prepares_only_reads),
+        cmocka_unit_test(a_step_error_in_a_campaign_query_is_reported),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
