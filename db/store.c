@@ -37,7 +37,6 @@ enum stmt {
     S_SOURCE_ID,
     S_SOURCE_INSERT,
     S_RUN_INSERT,
-    S_METRIC_INSERT,
     S_HISTORY_INSERT,
     S_HISTORY_GET,
     S_CAMPAIGN_INSERT,
@@ -167,7 +166,6 @@ static const char *const stmt_sql[S_COUNT] = {
                      "plan_key, tag, rig_id) "
                      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, "
                      "?15, ?16, ?17, ?18, ?19, ?20)",
-    [S_METRIC_INSERT] = "INSERT INTO metric (run_id, name, value, unit) VALUES (?1, ?2, ?3, ?4)",
     [S_HISTORY_INSERT] = "INSERT INTO history (run_id, samples, rate, channels, data) "
                          "VALUES (?1, ?2, ?3, ?4, ?5)",
     [S_HISTORY_GET] = "SELECT samples, channels, data FROM history WHERE run_id = ?1",
@@ -227,6 +225,10 @@ static const char *const stmt_sql[S_COUNT] = {
         "relative_error = excluded.relative_error",
 };
 
+/* The most metric rows one INSERT writes: a run's metrics (and most runs' user metrics) in
+ * one statement, 4 parameters a row. */
+#define METRIC_ROWS 64
+
 struct store {
     sqlite3 *db;
     sqlite3_stmt *st[S_COUNT];
@@ -240,6 +242,9 @@ struct store {
     char path[1024];
     int guarded;     /* its files are recorded as outputs may not replace them */
     char real[1100]; /* the file's name as SQLite opened it (links resolved), also guarded */
+    /* INSERT INTO metric of k rows, k = 1..METRIC_ROWS, prepared when first needed */
+    sqlite3_stmt *metric_rows[METRIC_ROWS + 1];
+    unsigned long long statements; /* started on the connection: store_statement_count */
 };
 
 const char *store_migration_sql(int version)
@@ -255,6 +260,22 @@ sqlite3 *store_db(struct store *s)
 const char *store_path(const struct store *s)
 {
     return s->path;
+}
+
+/* SQLite's statement trace: each statement counted as it starts; a trigger's program (its
+ * text a "-- TRIGGER" comment) belongs to the statement that fired it. */
+static int count_statement(unsigned mask, void *user, void *stmt, void *text)
+{
+    struct store *s = user;
+    (void)mask;
+    (void)stmt;
+    if (strncmp(text, "--", 2) != 0) s->statements++;
+    return 0;
+}
+
+unsigned long long store_statement_count(const struct store *s)
+{
+    return s->statements;
 }
 
 /* ---- the sql verb's statements: reads only ----------------------------------------------- */
@@ -544,6 +565,7 @@ static int connect(struct store *s, const char *path, enum store_mode mode, int 
     }
     sqlite3_extended_result_codes(s->db, 1);
     sqlite3_busy_timeout(s->db, s->busy_ms);
+    sqlite3_trace_v2(s->db, SQLITE_TRACE_STMT, count_statement, s);
     /* no extension is ever loaded, and SQL cannot corrupt the schema (writable_schema and the
      * like are refused), whatever a statement asks */
     sqlite3_db_config(s->db, SQLITE_DBCONFIG_ENABLE_LOAD_EXTENSION, 0, (int *)NULL);
@@ -673,6 +695,8 @@ void store_close(struct store *s)
     if (s->guarded && s->real[0]) protect(s->real, 0);
     for (int i = 0; i < S_COUNT; i++)
         sqlite3_finalize(s->st[i]);
+    for (int i = 0; i <= METRIC_ROWS; i++)
+        sqlite3_finalize(s->metric_rows[i]);
     sqlite3_close(s->db);
     for (int i = 0; i <= DROP_NCHANNELS; i++)
         cJSON_free(s->channels[i]);
@@ -682,13 +706,19 @@ void store_close(struct store *s)
 
 /* ---- small helpers: each query is bind, step, read, reset ------------------------------- */
 
+/* Steps st, which returns no row, and resets it. 0, or -1 with err. */
+static int run_done(struct store *s, sqlite3_stmt *st, const char *what, char *err, size_t errlen)
+{
+    int rc = sqlite3_step(st);
+    if (rc != SQLITE_DONE) db_fail(s, what, err, errlen); /* before the reset, as the reason */
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
+    return rc == SQLITE_DONE ? 0 : -1;
+}
+
 static int step_done(struct store *s, enum stmt i, const char *what, char *err, size_t errlen)
 {
-    int rc = sqlite3_step(s->st[i]);
-    sqlite3_reset(s->st[i]);
-    sqlite3_clear_bindings(s->st[i]);
-    if (rc != SQLITE_DONE) return db_fail(s, what, err, errlen);
-    return 0;
+    return run_done(s, s->st[i], what, err, errlen);
 }
 
 /* Steps a one-row, one-column query; *id gets the value. Returns 1 found, 0 none, -1 error. */
@@ -1415,6 +1445,45 @@ fail:
     return -1;
 }
 
+/* The INSERT INTO metric of k rows (1..METRIC_ROWS): ?1 the run, then name, value and unit
+ * of each row. Prepared once, kept. NULL with err when it cannot be prepared. */
+static sqlite3_stmt *metric_rows(struct store *s, int k, char *err, size_t errlen)
+{
+    if (s->metric_rows[k]) return s->metric_rows[k];
+    char sql[64 + 32 * METRIC_ROWS];
+    int at = snprintf(sql, sizeof sql, "INSERT INTO metric (run_id, name, value, unit) VALUES ");
+    for (int j = 0; j < k; j++)
+        at += snprintf(sql + at, sizeof sql - (size_t)at, "%s(?1, ?%d, ?%d, ?%d)", j ? ", " : "",
+                       2 + 3 * j, 3 + 3 * j, 4 + 3 * j);
+    if (sqlite3_prepare_v3(s->db, sql, -1, SQLITE_PREPARE_PERSISTENT, &s->metric_rows[k], NULL) !=
+        SQLITE_OK) {
+        db_fail(s, "preparing the metrics' statement", err, errlen);
+        return NULL;
+    }
+    return s->metric_rows[k];
+}
+
+/* A run's n metrics (a value NAN is NULL, which the table refuses), METRIC_ROWS a statement.
+ * 0, or -1 with err. */
+static int put_metrics(struct store *s, int64_t run, const struct store_metric *m, int n,
+                       const char *what, char *err, size_t errlen)
+{
+    for (int done = 0; done < n;) {
+        int k = n - done < METRIC_ROWS ? n - done : METRIC_ROWS;
+        sqlite3_stmt *st = metric_rows(s, k, err, errlen);
+        if (!st) return -1;
+        sqlite3_bind_int64(st, 1, run);
+        for (int j = 0; j < k; j++) {
+            bind_text(st, 2 + 3 * j, m[done + j].name);
+            bind_real(st, 3 + 3 * j, m[done + j].value);
+            bind_text(st, 4 + 3 * j, m[done + j].unit);
+        }
+        if (run_done(s, st, what, err, errlen)) return -1;
+        done += k;
+    }
+    return 0;
+}
+
 int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id, char *err,
                   size_t errlen)
 {
@@ -1466,23 +1535,15 @@ int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id,
     rid = sqlite3_last_insert_rowid(s->db);
 
     if (!r->failed) {
-        for (int m = 0; m < METRIC_COUNT; m++) {
-            if (!isfinite(r->metrics.v[m])) continue;
-            st = s->st[S_METRIC_INSERT];
-            sqlite3_bind_int64(st, 1, rid);
-            bind_text(st, 2, metric_info[m].key);
-            sqlite3_bind_double(st, 3, r->metrics.v[m]);
-            bind_text(st, 4, metric_info[m].unit);
-            if (step_done(s, S_METRIC_INSERT, "storing a metric", err, errlen)) goto fail;
-        }
-        for (int i = 0; i < run->nextra; i++) {
-            st = s->st[S_METRIC_INSERT];
-            sqlite3_bind_int64(st, 1, rid);
-            bind_text(st, 2, run->extra[i].name);
-            bind_real(st, 3, run->extra[i].value);
-            bind_text(st, 4, run->extra[i].unit);
-            if (step_done(s, S_METRIC_INSERT, "storing a user metric", err, errlen)) goto fail;
-        }
+        struct store_metric own[METRIC_COUNT];
+        int n = 0;
+        for (int m = 0; m < METRIC_COUNT; m++)
+            if (isfinite(r->metrics.v[m]))
+                own[n++] =
+                    (struct store_metric){metric_info[m].key, r->metrics.v[m], metric_info[m].unit};
+        if (put_metrics(s, rid, own, n, "storing a metric", err, errlen) ||
+            put_metrics(s, rid, run->extra, run->nextra, "storing a user metric", err, errlen))
+            goto fail;
         if (r->history.n && put_history(s, rid, &r->history, run->rate, err, errlen)) goto fail;
     }
     if (commit(s, err, errlen)) goto fail;

@@ -40,6 +40,10 @@ void store_close(struct store *s);
 /* The file's path as opened. */
 const char *store_path(const struct store *s);
 
+/* How many SQL statements the store has started on its connection since it was opened (the
+ * pragmas and migrations at open too): what the tests bound a run's cost by. */
+unsigned long long store_statement_count(const struct store *s);
+
 /* The schema version migration `version` brings a file to, 1..STORE_SCHEMA_VERSION: its SQL,
  * or NULL. Exposed so tests can build an older file. */
 const char *store_migration_sql(int version);

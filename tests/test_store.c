@@ -950,6 +950,103 @@ static void a_step_error_in_a_campaign_query_is_reported(void **state)
     gear_free(&g);
 }
 
+/* A run costs the store a fixed few statements, whatever its metrics: the transaction, the
+ * gear (found by its known hash), the rig (stored, then found), the condition (stored, then
+ * found), the source, the run, its metrics in one (its user metrics in another), its history.
+ * Before, each metric was a statement of its own: 33 for this two-mass run (35 with its new
+ * gear), 43 for the rig run. A statement writes at most 64 metrics: 70 take two. */
+static void a_run_costs_a_few_statements(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    load_paper(&g);
+    char *json = store_gear_json(&g);
+    char hash[65];
+    store_sha256(json, strlen(json), hash);
+    free(json);
+    struct store *s = open_ok(db_path("statements.db"));
+    struct drop_condition c = {.sink_speed = 5.0, .lift_ratio = 1.0};
+    struct drop_options o;
+    struct drop_result r;
+    drop_options_default(&o);
+    o.duration = 0.6;
+    if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) fail_msg("%s", r.message);
+    struct store_metric user[] = {{"peak_g", 2.5, "1"}, {"late", 0.1, "s"}};
+    struct store_run sr = {.gear = &g,
+                           .gear_origin = PAPER_GEAR,
+                           .gear_hash = hash,
+                           .condition = &c,
+                           .source = "theoretical",
+                           .result = &r,
+                           .rate = o.rate,
+                           .rtol = o.rtol,
+                           .wall_time = -1.0,
+                           .extra = user,
+                           .nextra = 2};
+    int64_t id;
+    for (int k = 0; k < 2; k++) { /* the first stores the gear: 2 more */
+        unsigned long long before = store_statement_count(s);
+        if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
+        unsigned long long spent = store_statement_count(s) - before;
+        print_message("a two-mass run with 2 user metrics: %llu statements\n", spent);
+        assert_true(spent <= (k == 0 ? 12u : 10u));
+    }
+    drop_result_free(&r);
+    /* every metric there, as given */
+    sqlite3 *db = store_db(s);
+    char sql[128];
+    snprintf(sql, sizeof sql, "SELECT count(*) FROM metric WHERE run_id = %lld", (long long)id);
+    int finite = 0;
+    if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) fail_msg("%s", r.message);
+    for (int m = 0; m < METRIC_COUNT; m++)
+        finite += isfinite(r.metrics.v[m]) != 0;
+    assert_int_equal(query_int(db, sql), finite + 2);
+    double v;
+    assert_int_equal(store_run_metric(s, id, "peak_g", &v, err, sizeof err), 1);
+    assert_true(v == 2.5);
+    assert_int_equal(store_run_metric(s, id, "max_stroke", &v, err, sizeof err), 1);
+    assert_true(v == r.metrics.v[METRIC_MAX_STROKE]);
+    drop_result_free(&r);
+
+    struct rig rig;
+    if (rigfile_load(PAPER_RIG, &rig, err, sizeof err)) fail_msg("%s", err);
+    if (drop_run_rig(&g, &rig, &c, &o, &r)) fail_msg("%s", r.message);
+    if (store_source(s, "rig", "model", "Drop simulation", err, sizeof err)) fail_msg("%s", err);
+    sr.source = "rig";
+    sr.rig = &rig;
+    sr.rig_origin = PAPER_RIG;
+    sr.nextra = 0;
+    unsigned long long before = store_statement_count(s);
+    if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
+    unsigned long long spent = store_statement_count(s) - before;
+    print_message("a rig run: %llu statements\n", spent);
+    assert_true(spent <= 11);
+
+    r.failed = 0;
+    metrics_clear(&r.metrics); /* only the user metrics */
+    struct store_metric many[70];
+    char names[70][16];
+    for (int i = 0; i < 70; i++) {
+        snprintf(names[i], sizeof names[i], "user_%d", i);
+        many[i] = (struct store_metric){names[i], i * 0.5, "1"};
+    }
+    sr.extra = many;
+    sr.nextra = 70;
+    before = store_statement_count(s);
+    if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
+    assert_true(store_statement_count(s) - before <= 12);
+    snprintf(sql, sizeof sql, "SELECT count(*), sum(value) FROM metric WHERE run_id = %lld",
+             (long long)id);
+    assert_int_equal(query_int(db, sql), 70);
+    assert_int_equal(store_run_metric(s, id, "user_69", &v, err, sizeof err), 1);
+    assert_true(v == 34.5);
+    drop_result_free(&r);
+    rig_free(&rig);
+    store_close(s);
+    gear_free(&g);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -965,6 +1062,7 @@ int main(void)
         cmocka_unit_test(the_documented_queries_run_and_answer),
         cmocka_unit_test(the_sql_verb_prepares_only_reads),
         cmocka_unit_test(a_step_error_in_a_campaign_query_is_reported),
+        cmocka_unit_test(a_run_costs_a_few_statements),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
