@@ -2,24 +2,43 @@
 # ctest). The CLI is tested as a user runs it, by tests/cli.sh.
 find_package(cmocka CONFIG REQUIRED)   # libcmocka-dev
 
+# droptest_test(NAME LIBRARY...): each test links the least it needs, so that the build keeps
+# the layers: the core's tests droptest_core alone, the store's droptest_store (db/ and core/),
+# the file readers' droptest_host (lua/).
 function(droptest_test name)
   add_executable(${name} ${name}.c)
-  target_link_libraries(${name} PRIVATE droptest_host ${CMOCKA_LIBRARIES})
+  target_link_libraries(${name} PRIVATE ${ARGN} ${CMOCKA_LIBRARIES})
   target_include_directories(${name} PRIVATE ${CMOCKA_INCLUDE_DIR})
   target_compile_definitions(${name} PRIVATE
     DROPTEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DROPTEST_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
   add_test(NAME ${name} COMMAND ${name})
 endfunction()
 
-droptest_test(test_table)
-droptest_test(test_strut)
-droptest_test(test_drop)
-droptest_test(test_gearfile)
-droptest_test(test_store)
+# The paper gear and rig for the tests of core/ and db/ (fixture.h): read once at build time by
+# lua/'s readers (fixture_gen), so that those tests need neither lua/ nor Lua.
+add_executable(fixture_gen fixture_gen.c)
+target_link_libraries(fixture_gen PRIVATE droptest_host)
+target_compile_definitions(fixture_gen PRIVATE DROPTEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/paper_fixture.c
+  COMMAND fixture_gen ${CMAKE_CURRENT_BINARY_DIR}/paper_fixture.c
+  DEPENDS fixture_gen ${PROJECT_SOURCE_DIR}/campaigns/gears/paper_mlg.lua
+          ${PROJECT_SOURCE_DIR}/campaigns/rigs/paper_rig.lua
+  COMMENT "Reading the paper gear and rig for the core tests"
+  VERBATIM)
+add_library(droptest_fixture STATIC fixture.c ${CMAKE_CURRENT_BINARY_DIR}/paper_fixture.c)
+target_include_directories(droptest_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(droptest_fixture PUBLIC droptest_core)
+
+droptest_test(test_table droptest_core)
+droptest_test(test_strut droptest_core)
+droptest_test(test_drop droptest_fixture droptest_core)
+droptest_test(test_gearfile droptest_host droptest_fixture)
+droptest_test(test_store droptest_store droptest_fixture droptest_core)
 target_include_directories(test_store PRIVATE ${PROJECT_SOURCE_DIR}/db/raw) # the connection
-droptest_test(test_rig)
-droptest_test(test_calibrate)
-droptest_test(test_bench)
+droptest_test(test_rig droptest_fixture droptest_core)
+droptest_test(test_calibrate droptest_fixture droptest_core)
+droptest_test(test_bench droptest_fixture droptest_core)
 
 # The fuzz targets' seeds and regression files, fed to each target (tests/fuzz/).
 add_subdirectory(fuzz)

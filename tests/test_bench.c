@@ -18,9 +18,7 @@
 #include <string.h>
 
 #include "bench.h"
-#include "gearfile.h"
-#include "outfile.h"
-#include "rigfile.h"
+#include "fixture.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
 #define PAPER_RIG  DROPTEST_SOURCE_DIR "/campaigns/rigs/paper_rig.lua"
@@ -36,8 +34,8 @@ static int setup(void **state)
     static struct fixture f;
     char err[1024];
     memset(&f, 0, sizeof f);
-    if (gearfile_load(PAPER_GEAR, &f.g, err, sizeof err)) fail_msg("%s", err);
-    if (rigfile_load(PAPER_RIG, &f.r, err, sizeof err)) fail_msg("%s", err);
+    if (fixture_paper_gear(&f.g, err, sizeof err)) fail_msg("%s", err);
+    if (fixture_paper_rig(&f.r, err, sizeof err)) fail_msg("%s", err);
     f.mass = f.g.sprung_mass + f.g.unsprung_mass;
     f.weight = f.mass * DROP_G;
     *state = &f;
@@ -311,10 +309,10 @@ static void sim_to_file_to_replay_is_identical(void **state)
     struct metrics live;
     drop_on(f, &p, 1.274, 5.0, &rec, &live);
     char err[512], path[] = DROPTEST_BINARY_DIR "/replay_test.csv";
-    struct outfile out;
-    if (outfile_open(&out, path, err, sizeof err)) fail_msg("%s", err);
-    bench_record_print(&rec, out.f);
-    if (outfile_close(&out, 1, err, sizeof err)) fail_msg("%s", err);
+    FILE *out = fopen(path, "w");
+    if (!out) fail_msg("%s: cannot write", path);
+    bench_record_print(&rec, out);
+    if (fclose(out)) fail_msg("%s: cannot write", path);
 
     const struct bench_driver *d;
     void *self;

@@ -17,8 +17,7 @@
 
 #include "calibrate.h"
 #include "orifice.h"
-#include "gearfile.h"
-#include "rigfile.h"
+#include "fixture.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
 #define PAPER_RIG  DROPTEST_SOURCE_DIR "/campaigns/rigs/paper_rig.lua"
@@ -85,7 +84,7 @@ struct fixture {
 static void fixture_open(struct fixture *f)
 {
     char err[1024];
-    if (gearfile_load(PAPER_GEAR, &f->g, err, sizeof err)) fail_msg("%s", err);
+    if (fixture_paper_gear(&f->g, err, sizeof err)) fail_msg("%s", err);
     truth_targets(&f->g, f->t);
     problem(&f->p, &f->g, f->params, f->t);
 }
@@ -207,8 +206,7 @@ static void calibration_recovers_a_rig_parameter(void **state)
     struct gear g;
     struct rig rig, truth;
     char err[1024];
-    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err) ||
-        rigfile_load(PAPER_RIG, &rig, err, sizeof err))
+    if (fixture_paper_gear(&g, err, sizeof err) || fixture_paper_rig(&rig, err, sizeof err))
         fail_msg("%s", err);
     assert_int_equal(rig_copy(&truth, &rig), 0);
     truth.actuator.pad_stiffness = 8e5;
@@ -264,7 +262,7 @@ static void calibration_on_time_histories_recovers_the_air_volume(void **state)
     (void)state;
     struct gear g, truth;
     char err[1024];
-    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
+    if (fixture_paper_gear(&g, err, sizeof err)) fail_msg("%s", err);
     assert_int_equal(gear_copy(&truth, &g), 0);
     truth.strut.air.volume = 0.0085;
     struct drop_options o;
@@ -328,7 +326,7 @@ static void the_optimum_never_violates_its_constraints(void **state)
     (void)state;
     struct gear g;
     char err[1024];
-    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
+    if (fixture_paper_gear(&g, err, sizeof err)) fail_msg("%s", err);
     struct drop_condition c[4];
     struct orifice_problem p;
     orifice_problem(&p, &g, c);

@@ -15,7 +15,7 @@
 #include <string.h>
 
 #include "drop.h"
-#include "gearfile.h"
+#include "fixture.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
 
@@ -30,7 +30,7 @@
 static void load_paper(struct gear *g)
 {
     char err[512];
-    int rc = gearfile_load(PAPER_GEAR, g, err, sizeof err);
+    int rc = fixture_paper_gear(g, err, sizeof err);
     if (rc) fail_msg("%s", err);
 }
 

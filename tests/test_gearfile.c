@@ -1,5 +1,5 @@
-/* Gear files: the paper gear loads as Tables 1-2 give it, and every refusal names the file
- * and the line, or the parameter, its value, its unit and what was expected. */
+/* Gear and rig files: the paper gear loads as Tables 1-2 give it, and every refusal names the
+ * file and the line, or the parameter, its value, its unit and what was expected. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -12,9 +12,13 @@
 #include <lauxlib.h>
 #include <lualib.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
+#include "fixture.h"
 #include "gearfile.h"
+#include "rigfile.h"
+#include "store.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
 
@@ -176,6 +180,109 @@ static void the_sandbox_refuses_each_escape(void **state)
     expect_refusal(path, "attempt to load a binary chunk");
 }
 
+/* ---- rig files ------------------------------------------------------------------------- */
+
+static const char good_rig[] =
+    "return {\n"
+    "  name = 'test rig', basket_mass = 2000,\n"
+    "  actuator = { count = 4, radius = 0.1, rod_mass = 10, stroke = 0.9, volume = 0.03,\n"
+    "               tank_volume = 4, pad = { stiffness = 1e6, damping = 1500 } },\n"
+    "  platform = { friction = 0.8 },\n"
+    "  wheel = { inertia = 1.5 },\n"
+    "}\n";
+
+static const char *rig_variant(const char *name, const char *from, const char *to)
+{
+    static char path[1024], text[4096];
+    const char *at = strstr(good_rig, from);
+    assert_non_null(at);
+    snprintf(text, sizeof text, "%.*s%s%s", (int)(at - good_rig), good_rig, to, at + strlen(from));
+    snprintf(path, sizeof path, "%s/%s", DROPTEST_BINARY_DIR, name);
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs(text, f);
+    fclose(f);
+    return path;
+}
+
+static void expect_rig_refusal(const char *path, const char *message)
+{
+    struct rig r;
+    char err[2048];
+    if (rigfile_load(path, &r, err, sizeof err) == 0) {
+        rig_free(&r);
+        fail_msg("%s loaded; expected a refusal with \"%s\"", path, message);
+    }
+    if (!strstr(err, message)) fail_msg("message \"%s\" lacks \"%s\"", err, message);
+    if (!strstr(err, path)) fail_msg("message \"%s\" does not name the file %s", err, path);
+}
+
+static void bad_rig_files_are_refused_with_the_parameter_named(void **state)
+{
+    (void)state;
+    struct rig r;
+    char err[1024];
+    if (rigfile_load(rig_variant("rig_good.lua", "", ""), &r, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(r.actuator.count, 4);
+    assert_int_equal(r.radius_rule, RIG_RADIUS_THIRD); /* Eq. 9's, the default */
+    rig_free(&r);
+    expect_rig_refusal(rig_variant("rig_unknown.lua", "basket_mass", "basket_mas"),
+                       "unknown field 'basket_mas'");
+    expect_rig_refusal(rig_variant("rig_noact.lua", "actuator", "actuators"),
+                       "unknown field 'actuators'");
+    expect_rig_refusal(rig_variant("rig_pad.lua", "stiffness = 1e6", "stiffness = -1"),
+                       "actuator.pad_stiffness = -1 N/m");
+    expect_rig_refusal(rig_variant("rig_count.lua", "count = 4", "count = 2.5"),
+                       "actuator.count = 2.5: expected a whole number");
+    expect_rig_refusal(rig_variant("rig_radius.lua", "radius = 0.1", "radius = '0.1 m'"),
+                       "actuator.radius: expected a number (m), got a string");
+    expect_rig_refusal(rig_variant("rig_volume.lua",
+                                   "volume = 0.03,\n               tank_volume = 4",
+                                   "volume = 0.02, tank_volume = 0"),
+                       "must hold more than the pistons sweep");
+    expect_rig_refusal(
+        rig_variant("rig_rule.lua", "inertia = 1.5", "inertia = 1.5, rolling_radius = 'R/2'"),
+        "wheel.rolling_radius = 'R/2'");
+    expect_rig_refusal(
+        rig_variant("rig_lift.lua", "platform", "lift = { ratio = 1, pressure = 7e5 }, platform"),
+        "give a ratio or a pressure, not both");
+    expect_rig_refusal(rig_variant("rig_slip.lua", "friction = 0.8",
+                                   "friction = 0.8, slip_curve = {{0.1, 0.5}, {1, 1}}"),
+                       "platform.slip_curve point 1");
+    expect_rig_refusal(rig_variant("rig_wheel.lua", "wheel = { inertia = 1.5 },", ""),
+                       "missing field 'wheel'");
+    expect_rig_refusal(rig_variant("rig_syntax.lua", "name = 'test rig',", "name = 'test rig'"),
+                       ":2:"); /* a Lua error names the line */
+}
+
+/* The core tests' paper gear and rig (fixture.h, an image the build made with these readers)
+ * are the files' gear and rig, to the last bit of every field and table point. */
+static void the_core_tests_fixture_is_the_paper_gear_and_rig(void **state)
+{
+    (void)state;
+    struct gear g, f;
+    struct rig r, fr;
+    char err[1024];
+    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err) ||
+        rigfile_load(DROPTEST_SOURCE_DIR "/campaigns/rigs/paper_rig.lua", &r, err, sizeof err) ||
+        fixture_paper_gear(&f, err, sizeof err) || fixture_paper_rig(&fr, err, sizeof err))
+        fail_msg("%s", err);
+    char *a = store_gear_json(&g), *b = store_gear_json(&f);
+    assert_string_equal(a, b);
+    assert_non_null(strstr(a, "\"curve\":[[0,0],[0.05,195000]")); /* its tables too */
+    free(a);
+    free(b);
+    a = store_rig_json(&r);
+    b = store_rig_json(&fr);
+    assert_string_equal(a, b);
+    free(a);
+    free(b);
+    gear_free(&g);
+    gear_free(&f);
+    rig_free(&r);
+    rig_free(&fr);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -184,6 +291,8 @@ int main(void)
         cmocka_unit_test(every_refusal_names_the_parameter_value_and_unit),
         cmocka_unit_test(lua_errors_give_the_file_and_line),
         cmocka_unit_test(the_sandbox_refuses_each_escape),
+        cmocka_unit_test(bad_rig_files_are_refused_with_the_parameter_named),
+        cmocka_unit_test(the_core_tests_fixture_is_the_paper_gear_and_rig),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

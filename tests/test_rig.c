@@ -16,8 +16,7 @@
 #include <string.h>
 
 #include "drop.h"
-#include "gearfile.h"
-#include "rigfile.h"
+#include "fixture.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
 #define PAPER_RIG  DROPTEST_SOURCE_DIR "/campaigns/rigs/paper_rig.lua"
@@ -37,8 +36,8 @@
 static void load(struct gear *g, struct rig *rig)
 {
     char err[1024];
-    if (gearfile_load(PAPER_GEAR, g, err, sizeof err)) fail_msg("%s", err);
-    if (rig && rigfile_load(PAPER_RIG, rig, err, sizeof err)) fail_msg("%s", err);
+    if (fixture_paper_gear(g, err, sizeof err)) fail_msg("%s", err);
+    if (rig && fixture_paper_rig(rig, err, sizeof err)) fail_msg("%s", err);
 }
 
 static void run_rig(const struct gear *g, const struct rig *rig, struct drop_condition c,
@@ -294,79 +293,6 @@ static void a_dragged_wheel_needs_the_fore_aft_stiffness(void **state)
     rig_free(&rig);
 }
 
-/* ---- rig files ------------------------------------------------------------------------- */
-
-static const char good[] =
-    "return {\n"
-    "  name = 'test rig', basket_mass = 2000,\n"
-    "  actuator = { count = 4, radius = 0.1, rod_mass = 10, stroke = 0.9, volume = 0.03,\n"
-    "               tank_volume = 4, pad = { stiffness = 1e6, damping = 1500 } },\n"
-    "  platform = { friction = 0.8 },\n"
-    "  wheel = { inertia = 1.5 },\n"
-    "}\n";
-
-static const char *variant(const char *name, const char *from, const char *to)
-{
-    static char path[1024], text[4096];
-    const char *at = strstr(good, from);
-    assert_non_null(at);
-    snprintf(text, sizeof text, "%.*s%s%s", (int)(at - good), good, to, at + strlen(from));
-    snprintf(path, sizeof path, "%s/%s", DROPTEST_BINARY_DIR, name);
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    fputs(text, f);
-    fclose(f);
-    return path;
-}
-
-static void expect_refusal(const char *path, const char *message)
-{
-    struct rig r;
-    char err[2048];
-    if (rigfile_load(path, &r, err, sizeof err) == 0) {
-        rig_free(&r);
-        fail_msg("%s loaded; expected a refusal with \"%s\"", path, message);
-    }
-    if (!strstr(err, message)) fail_msg("message \"%s\" lacks \"%s\"", err, message);
-    if (!strstr(err, path)) fail_msg("message \"%s\" does not name the file %s", err, path);
-}
-
-static void bad_rig_files_are_refused_with_the_parameter_named(void **state)
-{
-    (void)state;
-    struct rig r;
-    char err[1024];
-    if (rigfile_load(variant("rig_good.lua", "", ""), &r, err, sizeof err)) fail_msg("%s", err);
-    assert_int_equal(r.actuator.count, 4);
-    assert_int_equal(r.radius_rule, RIG_RADIUS_THIRD); /* Eq. 9's, the default */
-    rig_free(&r);
-    expect_refusal(variant("rig_unknown.lua", "basket_mass", "basket_mas"),
-                   "unknown field 'basket_mas'");
-    expect_refusal(variant("rig_noact.lua", "actuator", "actuators"), "unknown field 'actuators'");
-    expect_refusal(variant("rig_pad.lua", "stiffness = 1e6", "stiffness = -1"),
-                   "actuator.pad_stiffness = -1 N/m");
-    expect_refusal(variant("rig_count.lua", "count = 4", "count = 2.5"),
-                   "actuator.count = 2.5: expected a whole number");
-    expect_refusal(variant("rig_radius.lua", "radius = 0.1", "radius = '0.1 m'"),
-                   "actuator.radius: expected a number (m), got a string");
-    expect_refusal(variant("rig_volume.lua", "volume = 0.03,\n               tank_volume = 4",
-                           "volume = 0.02, tank_volume = 0"),
-                   "must hold more than the pistons sweep");
-    expect_refusal(
-        variant("rig_rule.lua", "inertia = 1.5", "inertia = 1.5, rolling_radius = 'R/2'"),
-        "wheel.rolling_radius = 'R/2'");
-    expect_refusal(
-        variant("rig_lift.lua", "platform", "lift = { ratio = 1, pressure = 7e5 }, platform"),
-        "give a ratio or a pressure, not both");
-    expect_refusal(variant("rig_slip.lua", "friction = 0.8",
-                           "friction = 0.8, slip_curve = {{0.1, 0.5}, {1, 1}}"),
-                   "platform.slip_curve point 1");
-    expect_refusal(variant("rig_wheel.lua", "wheel = { inertia = 1.5 },", ""),
-                   "missing field 'wheel'");
-    expect_refusal(variant("rig_syntax.lua", "name = 'test rig',", "name = 'test rig'"),
-                   ":2:"); /* a Lua error names the line */
-}
-
 /* The rig model over a sweep of sink speeds and lift ratios, and the drops at 1.627 m/s (found
  * by a sweep in 0.003 m/s steps) and 1.6600000000000006 m/s: no valid drop fails (an event
  * function exactly zero at an event and just after it stopped such runs). */
@@ -417,7 +343,6 @@ int main(void)
         cmocka_unit_test(eq_16_gives_the_set_point_pressure),
         cmocka_unit_test(caps_met_before_contact_slow_the_sink_speed),
         cmocka_unit_test(a_dragged_wheel_needs_the_fore_aft_stiffness),
-        cmocka_unit_test(bad_rig_files_are_refused_with_the_parameter_named),
         cmocka_unit_test(every_rig_drop_of_a_fine_sweep_completes),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

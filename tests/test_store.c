@@ -19,8 +19,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "gearfile.h"
-#include "rigfile.h"
+#include "fixture.h"
 #include "report.h"
 #include "store_raw.h"
 
@@ -57,7 +56,7 @@ static struct store *open_ok(const char *path)
 static void load_paper(struct gear *g)
 {
     char err[512];
-    if (gearfile_load(PAPER_GEAR, g, err, sizeof err)) fail_msg("%s", err);
+    if (fixture_paper_gear(g, err, sizeof err)) fail_msg("%s", err);
 }
 
 static long long query_int(sqlite3 *db, const char *sql)
@@ -98,7 +97,7 @@ static void put_rig_run(struct store *s, const struct gear *g, double v, int64_t
     struct drop_result r;
     struct rig rig;
     char err[1024];
-    if (rigfile_load(PAPER_RIG, &rig, err, sizeof err)) fail_msg("%s", err);
+    if (fixture_paper_rig(&rig, err, sizeof err)) fail_msg("%s", err);
     drop_options_default(&o);
     o.duration = 0.6;
     if (drop_run_rig(g, &rig, &c, &o, &r)) fail_msg("%s", r.message);
@@ -504,7 +503,7 @@ static pid_t spawn_writer(const char *path, int limit)
         char err[1024];
         struct store *s;
         int64_t campaign;
-        if (gearfile_load(PAPER_GEAR, &g, err, sizeof err) ||
+        if (fixture_paper_gear(&g, err, sizeof err) ||
             store_open(&s, path, STORE_READ_WRITE, 5000, err, sizeof err) ||
             store_campaign_for(s, "writer", &campaign, err, sizeof err))
             _exit(2);
@@ -1010,7 +1009,7 @@ static void a_run_costs_a_few_statements(void **state)
     drop_result_free(&r);
 
     struct rig rig;
-    if (rigfile_load(PAPER_RIG, &rig, err, sizeof err)) fail_msg("%s", err);
+    if (fixture_paper_rig(&rig, err, sizeof err)) fail_msg("%s", err);
     if (drop_run_rig(&g, &rig, &c, &o, &r)) fail_msg("%s", r.message);
     if (store_source(s, "rig", "model", "Drop simulation", err, sizeof err)) fail_msg("%s", err);
     sr.source = "rig";
