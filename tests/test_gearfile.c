@@ -44,27 +44,53 @@ static const char *write_gear(const char *name, const char *text)
     return path;
 }
 
+/* The text base with `from` replaced by `to`, written as the file name. */
+static const char *replaced(const char *base, const char *name, const char *from, const char *to)
+{
+    static char text[4096];
+    const char *at = strstr(base, from);
+    assert_non_null(at);
+    snprintf(text, sizeof text, "%.*s%s%s", (int)(at - base), base, to, at + strlen(from));
+    return write_gear(name, text);
+}
+
 /* The good gear with `from` replaced by `to`. */
 static const char *variant(const char *name, const char *from, const char *to)
 {
-    static char text[4096];
-    const char *at = strstr(good, from);
-    assert_non_null(at);
-    snprintf(text, sizeof text, "%.*s%s%s", (int)(at - good), good, to, at + strlen(from));
-    return write_gear(name, text);
+    return replaced(good, name, from, to);
+}
+
+/* Whether the gear file (load_gear) or the rig file (load_rig) at path loads; err says why not. */
+static int load_gear(const char *path, char *err, size_t errlen)
+{
+    struct gear g;
+    int rc = gearfile_load(path, &g, err, errlen);
+    if (rc == 0) gear_free(&g);
+    return rc;
+}
+
+static int load_rig(const char *path, char *err, size_t errlen)
+{
+    struct rig r;
+    int rc = rigfile_load(path, &r, err, errlen);
+    if (rc == 0) rig_free(&r);
+    return rc;
+}
+
+/* The file at path refused by load, the message naming the file and saying message. */
+static void refused(int (*load)(const char *, char *, size_t), const char *path,
+                    const char *message)
+{
+    char err[2048];
+    if (load(path, err, sizeof err) == 0)
+        fail_msg("%s loaded; expected a refusal with \"%s\"", path, message);
+    if (!strstr(err, message)) fail_msg("message \"%s\" lacks \"%s\"", err, message);
+    if (!strstr(err, path)) fail_msg("message \"%s\" does not name the file %s", err, path);
 }
 
 static void expect_refusal(const char *path, const char *message)
 {
-    struct gear g;
-    char err[2048];
-    int rc = gearfile_load(path, &g, err, sizeof err);
-    if (rc == 0) {
-        gear_free(&g);
-        fail_msg("%s loaded; expected a refusal with \"%s\"", path, message);
-    }
-    if (!strstr(err, message)) fail_msg("message \"%s\" lacks \"%s\"", err, message);
-    if (!strstr(err, path)) fail_msg("message \"%s\" does not name the file %s", err, path);
+    refused(load_gear, path, message);
 }
 
 static void paper_gear_has_the_figures_of_tables_1_and_2(void **state)
@@ -193,28 +219,12 @@ static const char good_rig[] =
 
 static const char *rig_variant(const char *name, const char *from, const char *to)
 {
-    static char path[1024], text[4096];
-    const char *at = strstr(good_rig, from);
-    assert_non_null(at);
-    snprintf(text, sizeof text, "%.*s%s%s", (int)(at - good_rig), good_rig, to, at + strlen(from));
-    snprintf(path, sizeof path, "%s/%s", DROPTEST_BINARY_DIR, name);
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    fputs(text, f);
-    fclose(f);
-    return path;
+    return replaced(good_rig, name, from, to);
 }
 
 static void expect_rig_refusal(const char *path, const char *message)
 {
-    struct rig r;
-    char err[2048];
-    if (rigfile_load(path, &r, err, sizeof err) == 0) {
-        rig_free(&r);
-        fail_msg("%s loaded; expected a refusal with \"%s\"", path, message);
-    }
-    if (!strstr(err, message)) fail_msg("message \"%s\" lacks \"%s\"", err, message);
-    if (!strstr(err, path)) fail_msg("message \"%s\" does not name the file %s", err, path);
+    refused(load_rig, path, message);
 }
 
 static void bad_rig_files_are_refused_with_the_parameter_named(void **state)
