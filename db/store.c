@@ -710,10 +710,10 @@ void store_close(struct store *s)
 static int run_done(struct store *s, sqlite3_stmt *st, const char *what, char *err, size_t errlen)
 {
     int rc = sqlite3_step(st);
-    if (rc != SQLITE_DONE) db_fail(s, what, err, errlen); /* before the reset, as the reason */
     sqlite3_reset(st);
     sqlite3_clear_bindings(st);
-    return rc == SQLITE_DONE ? 0 : -1;
+    if (rc != SQLITE_DONE) return db_fail(s, what, err, errlen);
+    return 0;
 }
 
 static int step_done(struct store *s, enum stmt i, const char *what, char *err, size_t errlen)
@@ -1571,11 +1571,10 @@ static char *json_copy(const void *json)
 static int walk_end(struct store *s, sqlite3_stmt *st, int rc, int stop, const char *what,
                     char *err, size_t errlen)
 {
-    int failed = !stop && rc != SQLITE_DONE;
-    if (failed) db_fail(s, what, err, errlen); /* before the reset, which clears the reason */
     sqlite3_reset(st);
     sqlite3_clear_bindings(st);
-    return failed ? -1 : stop;
+    if (!stop && rc != SQLITE_DONE) return db_fail(s, what, err, errlen);
+    return stop;
 }
 
 int store_measured_runs(struct store *s, int64_t campaign_id, const char *source, const char *tag,
