@@ -6,6 +6,9 @@ find_package(cmocka CONFIG REQUIRED)   # libcmocka-dev
 # the layers: the core's tests droptest_core alone, the store's droptest_store (db/ and core/),
 # the file readers' droptest_host (lua/).
 function(droptest_test name)
+  if(NOT ARGN)
+    message(FATAL_ERROR "droptest_test(${name} LIBRARY...): name the libraries it links")
+  endif()
   add_executable(${name} ${name}.c)
   target_link_libraries(${name} PRIVATE ${ARGN} ${CMOCKA_LIBRARIES})
   target_include_directories(${name} PRIVATE ${CMOCKA_INCLUDE_DIR})
