@@ -1,4 +1,4 @@
-#include "store.h"
+#include "store_raw.h"
 
 #include <cjson/cJSON.h>
 #include <math.h>
@@ -37,7 +37,6 @@ enum stmt {
     S_SOURCE_ID,
     S_SOURCE_INSERT,
     S_RUN_INSERT,
-    S_METRIC_INSERT,
     S_HISTORY_INSERT,
     S_HISTORY_GET,
     S_CAMPAIGN_INSERT,
@@ -67,10 +66,42 @@ enum stmt {
     S_BENCH_STEP_INSERT,
     S_BENCH_LOG_INSERT,
     S_BENCH_LOG_SEQ,
+    S_MEASURED_RUNS,
+    S_KEPT_CALIBRATION,
+    S_KEPT_DESIGN,
+    S_VERDICTS,
+    S_RESULTS,
     S_COUNT
 };
 
 static const char *const stmt_sql[S_COUNT] = {
+    /* a campaign's own runs, verdicts and derived gears: the tables themselves, not the
+     * views, which would group every run of the database first */
+    [S_MEASURED_RUNS] = "SELECT r.run_id, cd.sink_speed, cd.lift_ratio, cd.attitude, "
+                        "cd.horizontal_speed, cd.release_height, m.name, m.value FROM run r "
+                        "JOIN source s USING (source_id) JOIN condition cd USING (condition_id) "
+                        "LEFT JOIN metric m ON m.run_id = r.run_id WHERE r.campaign_id = ?1 "
+                        "AND s.name = ?2 AND r.status = 'ok' AND (?3 IS NULL OR r.tag = ?3) "
+                        "ORDER BY cd.sink_speed, r.run_id",
+    [S_KEPT_CALIBRATION] = "SELECT g.parameters FROM calibration k LEFT JOIN gear g "
+                           "ON g.gear_id = k.calibrated_gear_id WHERE k.campaign_id = ?1 "
+                           "AND k.name = ?2 AND k.status <> 'stopped' "
+                           "ORDER BY k.calibration_id DESC LIMIT 1",
+    [S_KEPT_DESIGN] = "SELECT g.parameters FROM orifice_design d LEFT JOIN gear g "
+                      "ON g.gear_id = d.designed_gear_id WHERE d.campaign_id = ?1 "
+                      "AND d.name = ?2 AND NOT d.stopped ORDER BY d.design_id DESC LIMIT 1",
+    [S_VERDICTS] = "SELECT v.passed, k.name, s.name, cd.sink_speed, v.value, k.unit "
+                   "FROM verdict v JOIN criterion k ON k.criterion_id = v.criterion_id "
+                   "JOIN run r ON r.run_id = v.run_id "
+                   "JOIN source s ON s.source_id = r.source_id "
+                   "JOIN condition cd ON cd.condition_id = r.condition_id "
+                   "WHERE k.campaign_id = ?1 ORDER BY v.passed, k.name, cd.sink_speed",
+    [S_RESULTS] = "SELECT r.run_id, r.label, r.tag, s.name, cd.sink_speed, cd.lift_ratio, "
+                  "r.status, r.message, m.name, m.value FROM run r "
+                  "JOIN source s ON s.source_id = r.source_id "
+                  "JOIN condition cd ON cd.condition_id = r.condition_id "
+                  "LEFT JOIN metric m ON m.run_id = r.run_id WHERE r.campaign_id = ?1 "
+                  "ORDER BY r.run_id",
     [S_CAL_INSERT] = "INSERT INTO calibration (campaign_id, name, model, method, gear_id, "
                      "calibrated_gear_id, status, message, evaluations, max_evaluations, "
                      "start_objective, final_objective, started_at, wall_time) "
@@ -135,7 +166,6 @@ static const char *const stmt_sql[S_COUNT] = {
                      "plan_key, tag, rig_id) "
                      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, "
                      "?15, ?16, ?17, ?18, ?19, ?20)",
-    [S_METRIC_INSERT] = "INSERT INTO metric (run_id, name, value, unit) VALUES (?1, ?2, ?3, ?4)",
     [S_HISTORY_INSERT] = "INSERT INTO history (run_id, samples, rate, channels, data) "
                          "VALUES (?1, ?2, ?3, ?4, ?5)",
     [S_HISTORY_GET] = "SELECT samples, channels, data FROM history WHERE run_id = ?1",
@@ -195,6 +225,10 @@ static const char *const stmt_sql[S_COUNT] = {
         "relative_error = excluded.relative_error",
 };
 
+/* The most metric rows one INSERT writes: a run's metrics (and most runs' user metrics) in
+ * one statement, 4 parameters a row. */
+#define METRIC_ROWS 64
+
 struct store {
     sqlite3 *db;
     sqlite3_stmt *st[S_COUNT];
@@ -208,6 +242,9 @@ struct store {
     char path[1024];
     int guarded;     /* its files are recorded as outputs may not replace them */
     char real[1100]; /* the file's name as SQLite opened it (links resolved), also guarded */
+    /* INSERT INTO metric of k rows, k = 1..METRIC_ROWS, prepared when first needed */
+    sqlite3_stmt *metric_rows[METRIC_ROWS + 1];
+    unsigned long long statements; /* started on the connection: store_statement_count */
 };
 
 const char *store_migration_sql(int version)
@@ -223,6 +260,22 @@ sqlite3 *store_db(struct store *s)
 const char *store_path(const struct store *s)
 {
     return s->path;
+}
+
+/* SQLite's statement trace: each statement counted as it starts; a trigger's program (its
+ * text a "-- TRIGGER" comment) belongs to the statement that fired it. */
+static int count_statement(unsigned mask, void *user, void *stmt, void *text)
+{
+    struct store *s = user;
+    (void)mask;
+    (void)stmt;
+    if (strncmp(text, "--", 2) != 0) s->statements++;
+    return 0;
+}
+
+unsigned long long store_statement_count(const struct store *s)
+{
+    return s->statements;
 }
 
 /* ---- the sql verb's statements: reads only ----------------------------------------------- */
@@ -512,6 +565,7 @@ static int connect(struct store *s, const char *path, enum store_mode mode, int 
     }
     sqlite3_extended_result_codes(s->db, 1);
     sqlite3_busy_timeout(s->db, s->busy_ms);
+    sqlite3_trace_v2(s->db, SQLITE_TRACE_STMT, count_statement, s);
     /* no extension is ever loaded, and SQL cannot corrupt the schema (writable_schema and the
      * like are refused), whatever a statement asks */
     sqlite3_db_config(s->db, SQLITE_DBCONFIG_ENABLE_LOAD_EXTENSION, 0, (int *)NULL);
@@ -641,6 +695,8 @@ void store_close(struct store *s)
     if (s->guarded && s->real[0]) protect(s->real, 0);
     for (int i = 0; i < S_COUNT; i++)
         sqlite3_finalize(s->st[i]);
+    for (int i = 0; i <= METRIC_ROWS; i++)
+        sqlite3_finalize(s->metric_rows[i]);
     sqlite3_close(s->db);
     for (int i = 0; i <= DROP_NCHANNELS; i++)
         cJSON_free(s->channels[i]);
@@ -650,13 +706,19 @@ void store_close(struct store *s)
 
 /* ---- small helpers: each query is bind, step, read, reset ------------------------------- */
 
-static int step_done(struct store *s, enum stmt i, const char *what, char *err, size_t errlen)
+/* Steps st, which returns no row, and resets it. 0, or -1 with err. */
+static int run_done(struct store *s, sqlite3_stmt *st, const char *what, char *err, size_t errlen)
 {
-    int rc = sqlite3_step(s->st[i]);
-    sqlite3_reset(s->st[i]);
-    sqlite3_clear_bindings(s->st[i]);
+    int rc = sqlite3_step(st);
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
     if (rc != SQLITE_DONE) return db_fail(s, what, err, errlen);
     return 0;
+}
+
+static int step_done(struct store *s, enum stmt i, const char *what, char *err, size_t errlen)
+{
+    return run_done(s, s->st[i], what, err, errlen);
 }
 
 /* Steps a one-row, one-column query; *id gets the value. Returns 1 found, 0 none, -1 error. */
@@ -1351,6 +1413,45 @@ fail:
     return -1;
 }
 
+/* The INSERT INTO metric of k rows (1..METRIC_ROWS): ?1 the run, then name, value and unit
+ * of each row. Prepared once, kept. NULL with err when it cannot be prepared. */
+static sqlite3_stmt *metric_rows(struct store *s, int k, char *err, size_t errlen)
+{
+    if (s->metric_rows[k]) return s->metric_rows[k];
+    char sql[64 + 32 * METRIC_ROWS];
+    int at = snprintf(sql, sizeof sql, "INSERT INTO metric (run_id, name, value, unit) VALUES ");
+    for (int j = 0; j < k; j++)
+        at += snprintf(sql + at, sizeof sql - (size_t)at, "%s(?1, ?%d, ?%d, ?%d)", j ? ", " : "",
+                       2 + 3 * j, 3 + 3 * j, 4 + 3 * j);
+    if (sqlite3_prepare_v3(s->db, sql, -1, SQLITE_PREPARE_PERSISTENT, &s->metric_rows[k], NULL) !=
+        SQLITE_OK) {
+        db_fail(s, "preparing the metrics' statement", err, errlen);
+        return NULL;
+    }
+    return s->metric_rows[k];
+}
+
+/* A run's n metrics (a value NAN is NULL, which the table refuses), METRIC_ROWS a statement.
+ * 0, or -1 with err. */
+static int put_metrics(struct store *s, int64_t run, const struct store_metric *m, int n,
+                       const char *what, char *err, size_t errlen)
+{
+    for (int done = 0; done < n;) {
+        int k = n - done < METRIC_ROWS ? n - done : METRIC_ROWS;
+        sqlite3_stmt *st = metric_rows(s, k, err, errlen);
+        if (!st) return -1;
+        sqlite3_bind_int64(st, 1, run);
+        for (int j = 0; j < k; j++) {
+            bind_text(st, 2 + 3 * j, m[done + j].name);
+            bind_real(st, 3 + 3 * j, m[done + j].value);
+            bind_text(st, 4 + 3 * j, m[done + j].unit);
+        }
+        if (run_done(s, st, what, err, errlen)) return -1;
+        done += k;
+    }
+    return 0;
+}
+
 int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id, char *err,
                   size_t errlen)
 {
@@ -1402,23 +1503,15 @@ int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id,
     rid = sqlite3_last_insert_rowid(s->db);
 
     if (!r->failed) {
-        for (int m = 0; m < METRIC_COUNT; m++) {
-            if (!isfinite(r->metrics.v[m])) continue;
-            st = s->st[S_METRIC_INSERT];
-            sqlite3_bind_int64(st, 1, rid);
-            bind_text(st, 2, metric_info[m].key);
-            sqlite3_bind_double(st, 3, r->metrics.v[m]);
-            bind_text(st, 4, metric_info[m].unit);
-            if (step_done(s, S_METRIC_INSERT, "storing a metric", err, errlen)) goto fail;
-        }
-        for (int i = 0; i < run->nextra; i++) {
-            st = s->st[S_METRIC_INSERT];
-            sqlite3_bind_int64(st, 1, rid);
-            bind_text(st, 2, run->extra[i].name);
-            bind_real(st, 3, run->extra[i].value);
-            bind_text(st, 4, run->extra[i].unit);
-            if (step_done(s, S_METRIC_INSERT, "storing a user metric", err, errlen)) goto fail;
-        }
+        struct store_metric own[METRIC_COUNT];
+        int n = 0;
+        for (int m = 0; m < METRIC_COUNT; m++)
+            if (isfinite(r->metrics.v[m]))
+                own[n++] =
+                    (struct store_metric){metric_info[m].key, r->metrics.v[m], metric_info[m].unit};
+        if (put_metrics(s, rid, own, n, "storing a metric", err, errlen) ||
+            put_metrics(s, rid, run->extra, run->nextra, "storing a user metric", err, errlen))
+            goto fail;
         if (r->history.n && put_history(s, rid, &r->history, run->rate, err, errlen)) goto fail;
     }
     if (commit(s, err, errlen)) goto fail;
@@ -1429,8 +1522,7 @@ fail:
     return -1;
 }
 
-/* ---- the bench ------------------------------------------------------------------------------ */
-
+/* A malloc'd copy of a NUL-terminated text, or NULL. */
 static char *json_copy(const void *json)
 {
     size_t n = strlen(json) + 1;
@@ -1438,6 +1530,144 @@ static char *json_copy(const void *json)
     if (c) memcpy(c, json, n);
     return c;
 }
+
+/* ---- what a campaign asks of its own rows ------------------------------------------------- */
+
+/* The end of a walk over a statement's rows: the statement reset, and stop (what the caller's
+ * function returned) when it ended the walk; else 0 when the rows ran out (rc SQLITE_DONE),
+ * -1 with err when a step failed (rc anything else: never taken for the end of the rows). */
+static int walk_end(struct store *s, sqlite3_stmt *st, int rc, int stop, const char *what,
+                    char *err, size_t errlen)
+{
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
+    if (!stop && rc != SQLITE_DONE) return db_fail(s, what, err, errlen);
+    return stop;
+}
+
+int store_measured_runs(struct store *s, int64_t campaign_id, const char *source, const char *tag,
+                        struct store_measured_run *out, int max, char *err, size_t errlen)
+{
+    sqlite3_stmt *st = s->st[S_MEASURED_RUNS];
+    sqlite3_bind_int64(st, 1, campaign_id);
+    bind_text(st, 2, source);
+    if (tag && *tag) bind_text(st, 3, tag);
+    int n = 0, rc;
+    int64_t last = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        int64_t run = sqlite3_column_int64(st, 0);
+        if (n == 0 || run != last) {
+            if (n == max) {
+                rc = SQLITE_DONE; /* the rest not read */
+                break;
+            }
+            struct store_measured_run *x = &out[n++];
+            last = x->run_id = run;
+            x->condition = (struct drop_condition){.sink_speed = sqlite3_column_double(st, 1),
+                                                   .lift_ratio = sqlite3_column_double(st, 2),
+                                                   .attitude = sqlite3_column_double(st, 3),
+                                                   .horizontal_speed = sqlite3_column_double(st, 4),
+                                                   .release_height = sqlite3_column_double(st, 5)};
+            for (int m = 0; m < METRIC_COUNT; m++)
+                x->metrics[m] = NAN;
+        }
+        int m = sqlite3_column_type(st, 6) == SQLITE_NULL
+                    ? -1
+                    : metrics_find((const char *)sqlite3_column_text(st, 6));
+        if (m >= 0) out[n - 1].metrics[m] = sqlite3_column_double(st, 7);
+    }
+    return walk_end(s, st, rc, 0, "reading the measured runs", err, errlen) ? -1 : n;
+}
+
+/* The derived gear's parameters of the latest kept calibration or design (statement i). */
+static int kept_gear(struct store *s, enum stmt i, int64_t campaign_id, const char *name,
+                     char **gear_json, char *err, size_t errlen)
+{
+    sqlite3_stmt *st = s->st[i];
+    *gear_json = NULL;
+    sqlite3_bind_int64(st, 1, campaign_id);
+    bind_text(st, 2, name);
+    int rc = sqlite3_step(st), found = 0;
+    if (rc == SQLITE_ROW) {
+        found = 1;
+        const char *json = (const char *)sqlite3_column_text(st, 0);
+        if (json && !(*gear_json = json_copy(json))) {
+            snprintf(err, errlen, "%s: out of memory for a kept gear", s->path);
+            found = -1;
+        }
+    } else if (rc != SQLITE_DONE) {
+        found = db_fail(
+            s, i == S_KEPT_DESIGN ? "finding a kept orifice design" : "finding a kept calibration",
+            err, errlen);
+    }
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
+    return found;
+}
+
+int store_kept_calibration(struct store *s, int64_t campaign_id, const char *name, char **gear_json,
+                           char *err, size_t errlen)
+{
+    return kept_gear(s, S_KEPT_CALIBRATION, campaign_id, name, gear_json, err, errlen);
+}
+
+int store_kept_design(struct store *s, int64_t campaign_id, const char *name, char **gear_json,
+                      char *err, size_t errlen)
+{
+    return kept_gear(s, S_KEPT_DESIGN, campaign_id, name, gear_json, err, errlen);
+}
+
+int store_each_verdict(struct store *s, int64_t campaign_id,
+                       int (*each)(void *user, const struct store_verdict_row *v), void *user,
+                       char *err, size_t errlen)
+{
+    sqlite3_stmt *st = s->st[S_VERDICTS];
+    sqlite3_reset(st); /* a walk an error left unfinished */
+    sqlite3_bind_int64(st, 1, campaign_id);
+    int stop = 0, rc;
+    while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+        struct store_verdict_row v = {
+            .passed = sqlite3_column_int(st, 0),
+            .criterion = (const char *)sqlite3_column_text(st, 1),
+            .source = (const char *)sqlite3_column_text(st, 2),
+            .sink_speed = sqlite3_column_double(st, 3),
+            .value = sqlite3_column_type(st, 4) == SQLITE_NULL ? NAN : sqlite3_column_double(st, 4),
+            .unit = (const char *)sqlite3_column_text(st, 5)};
+        stop = each(user, &v);
+    }
+    return walk_end(s, st, rc, stop, "reading the verdicts", err, errlen);
+}
+
+int store_each_result(struct store *s, int64_t campaign_id, const struct store_results_walk *w,
+                      char *err, size_t errlen)
+{
+    sqlite3_stmt *st = s->st[S_RESULTS];
+    sqlite3_reset(st); /* a walk an error left unfinished */
+    sqlite3_bind_int64(st, 1, campaign_id);
+    int64_t last = -1;
+    int stop = 0, rc;
+    while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+        int64_t id = sqlite3_column_int64(st, 0);
+        if (id != last) {
+            last = id;
+            struct store_result_run r = {.run_id = id,
+                                         .label = (const char *)sqlite3_column_text(st, 1),
+                                         .tag = (const char *)sqlite3_column_text(st, 2),
+                                         .source = (const char *)sqlite3_column_text(st, 3),
+                                         .sink_speed = sqlite3_column_double(st, 4),
+                                         .lift_ratio = sqlite3_column_double(st, 5),
+                                         .status = (const char *)sqlite3_column_text(st, 6),
+                                         .message = (const char *)sqlite3_column_text(st, 7)};
+            stop = w->run(w->user, &r);
+        }
+        if (!stop && sqlite3_column_type(st, 8) != SQLITE_NULL)
+            stop = w->metric(w->user, (const char *)sqlite3_column_text(st, 8),
+                             sqlite3_column_double(st, 9));
+    }
+    return walk_end(s, st, rc, stop, "reading the campaign's runs", err, errlen);
+}
+
+/* ---- the bench ------------------------------------------------------------------------------ */
 
 int store_bench_test_begin(struct store *s, const struct store_bench_test *t, int64_t *test_id,
                            char *err, size_t errlen)

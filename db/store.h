@@ -12,8 +12,6 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include <sqlite3.h>
-
 #include "drop.h"
 #include "calibrate.h"
 #include "orifice.h"
@@ -39,24 +37,12 @@ int store_open(struct store **out, const char *path, enum store_mode mode, int b
 /* Closes the store; s may be NULL. */
 void store_close(struct store *s);
 
-/* The connection, for read queries of the sql and report verbs; owned by the store. */
-sqlite3 *store_db(struct store *s);
-
 /* The file's path as opened. */
 const char *store_path(const struct store *s);
 
-/* Prepares the next statement of sql for the `sql` verb: *st NULL at the end of the text
- * (only white space or comments left). Returns 0, or -1 with the reason in err (an SQL
- * error, or a statement that would write). *tail is where the next statement starts.
- * From the first call on, the connection's authorizer lets through only reads: SELECT, reading
- * tables and views, functions but load_extension and its kind, the pragmas that only read;
- * a table-valued pragma (pragma_journal_mode) that does not only read is refused here too. */
-int store_query_prepare(struct store *s, const char *sql, sqlite3_stmt **st, const char **tail,
-                        char *err, size_t errlen);
-
-/* What the query authorizer last refused ("PRAGMA journal_mode"), or "" : for a refusal that
- * comes when a statement steps (SQLITE_AUTH) rather than at store_query_prepare. */
-const char *store_query_refused(const struct store *s);
+/* How many SQL statements the store has started on its connection since it was opened (the
+ * pragmas and migrations at open too): what the tests bound a run's cost by. */
+unsigned long long store_statement_count(const struct store *s);
 
 /* The schema version migration `version` brings a file to, 1..STORE_SCHEMA_VERSION: its SQL,
  * or NULL. Exposed so tests can build an older file. */
@@ -264,6 +250,59 @@ int store_bench_test_end(struct store *s, int64_t test_id, const char *status, c
  * status, 0, or -1 with err. */
 int store_bench_test_done(struct store *s, int64_t campaign_id, const char *plan_key, char *status,
                           size_t n, char *err, size_t errlen);
+
+/* ---- what a campaign asks of its own rows --------------------------------------------------- */
+
+struct store_measured_run {
+    int64_t run_id;
+    struct drop_condition condition; /* as stored, its release height too */
+    double metrics[METRIC_COUNT];    /* NAN where the run has none */
+};
+
+/* The successful runs of source in the campaign (those of tag; NULL or "": any), by sink speed
+ * then run, with their metrics: at most max into out[]. Returns how many, or -1 with err. */
+int store_measured_runs(struct store *s, int64_t campaign_id, const char *source, const char *tag,
+                        struct store_measured_run *out, int max, char *err, size_t errlen);
+
+/* Whether the campaign holds a calibration (a design) of that name that was not stopped: 1 and
+ * *gear_json, the latest one's derived gear parameters (malloc'd, NULL when it made none), 0
+ * when it holds none, -1 with err. What --resume keeps. */
+int store_kept_calibration(struct store *s, int64_t campaign_id, const char *name, char **gear_json,
+                           char *err, size_t errlen);
+int store_kept_design(struct store *s, int64_t campaign_id, const char *name, char **gear_json,
+                      char *err, size_t errlen);
+
+struct store_verdict_row {
+    int passed;
+    const char *criterion, *source, *unit;
+    double sink_speed; /* m/s, the run's condition */
+    double value;      /* in unit; NAN: the run had none */
+};
+
+/* Calls each with every verdict of the campaign: failures first, then by criterion and sink
+ * speed. A nonzero return of each ends the walk and is returned; 0 at the end, -1 with err. */
+int store_each_verdict(struct store *s, int64_t campaign_id,
+                       int (*each)(void *user, const struct store_verdict_row *v), void *user,
+                       char *err, size_t errlen);
+
+struct store_result_run {
+    int64_t run_id;
+    const char *label, *tag, *message; /* NULL: none */
+    const char *source, *status;
+    double sink_speed, lift_ratio;
+};
+
+/* What store_each_result calls: run at each run, then metric at each of its metrics. */
+struct store_results_walk {
+    int (*run)(void *user, const struct store_result_run *r);
+    int (*metric)(void *user, const char *name, double value);
+    void *user;
+};
+
+/* Walks the campaign's runs by run id, each with its metrics (the texts valid during the call).
+ * A nonzero return of a call ends the walk and is returned; 0 at the end, -1 with err. */
+int store_each_result(struct store *s, int64_t campaign_id, const struct store_results_walk *w,
+                      char *err, size_t errlen);
 
 /* The canonical JSON of a rig's parameters (SI units), malloc'd, or NULL. */
 char *store_rig_json(const struct rig *r);

@@ -17,8 +17,7 @@
 
 #include "calibrate.h"
 #include "orifice.h"
-#include "gearfile.h"
-#include "rigfile.h"
+#include "fixture.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
 #define PAPER_RIG  DROPTEST_SOURCE_DIR "/campaigns/rigs/paper_rig.lua"
@@ -86,7 +85,7 @@ struct fixture {
 static void fixture_open(struct fixture *f)
 {
     char err[1024];
-    if (gearfile_load(PAPER_GEAR, &f->g, err, sizeof err)) fail_msg("%s", err);
+    if (fixture_paper_gear(&f->g, err, sizeof err)) fail_msg("%s", err);
     truth_targets(&f->g, f->t);
     problem(&f->p, &f->g, f->params, f->t);
 }
@@ -208,8 +207,7 @@ static void calibration_recovers_a_rig_parameter(void **state)
     struct gear g;
     struct rig rig, truth;
     char err[1024];
-    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err) ||
-        rigfile_load(PAPER_RIG, &rig, err, sizeof err))
+    if (fixture_paper_gear(&g, err, sizeof err) || fixture_paper_rig(&rig, err, sizeof err))
         fail_msg("%s", err);
     assert_int_equal(rig_copy(&truth, &rig), 0);
     truth.actuator.pad_stiffness = 8e5;
@@ -266,7 +264,7 @@ static void calibration_on_time_histories_recovers_the_air_volume(void **state)
     (void)state;
     struct gear g, truth;
     char err[1024];
-    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
+    if (fixture_paper_gear(&g, err, sizeof err)) fail_msg("%s", err);
     assert_int_equal(gear_copy(&truth, &g), 0);
     truth.strut.air.volume = 0.0085;
     struct drop_options o;
@@ -330,7 +328,7 @@ static void the_optimum_never_violates_its_constraints(void **state)
     (void)state;
     struct gear g;
     char err[1024];
-    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
+    if (fixture_paper_gear(&g, err, sizeof err)) fail_msg("%s", err);
     struct drop_condition c[4];
     struct orifice_problem p;
     orifice_problem(&p, &g, c);
@@ -385,7 +383,7 @@ static void a_rig_is_for_the_rig_model_only(void **state)
     struct rig rig;
     char err[1024];
     fixture_open(&f);
-    if (rigfile_load(PAPER_RIG, &rig, err, sizeof err)) fail_msg("%s", err);
+    if (fixture_paper_rig(&rig, err, sizeof err)) fail_msg("%s", err);
     f.p.rig = &rig;
     assert_int_equal(calibrate_check(&f.p, err, sizeof err), -1);
     assert_non_null(strstr(err, "a rig given to the theoretical model"));

@@ -19,10 +19,9 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "gearfile.h"
-#include "rigfile.h"
+#include "fixture.h"
 #include "report.h"
-#include "store.h"
+#include "store_raw.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
 #define PAPER_RIG  DROPTEST_SOURCE_DIR "/campaigns/rigs/paper_rig.lua"
@@ -57,7 +56,7 @@ static struct store *open_ok(const char *path)
 static void load_paper(struct gear *g)
 {
     char err[512];
-    if (gearfile_load(PAPER_GEAR, g, err, sizeof err)) fail_msg("%s", err);
+    if (fixture_paper_gear(g, err, sizeof err)) fail_msg("%s", err);
 }
 
 static long long query_int(sqlite3 *db, const char *sql)
@@ -98,7 +97,7 @@ static void put_rig_run(struct store *s, const struct gear *g, double v, int64_t
     struct drop_result r;
     struct rig rig;
     char err[1024];
-    if (rigfile_load(PAPER_RIG, &rig, err, sizeof err)) fail_msg("%s", err);
+    if (fixture_paper_rig(&rig, err, sizeof err)) fail_msg("%s", err);
     drop_options_default(&o);
     o.duration = 0.6;
     if (drop_run(g, &rig, DROP_RIG, &c, &o, &r)) fail_msg("%s", r.message);
@@ -504,7 +503,7 @@ static pid_t spawn_writer(const char *path, int limit)
         char err[1024];
         struct store *s;
         int64_t campaign;
-        if (gearfile_load(PAPER_GEAR, &g, err, sizeof err) ||
+        if (fixture_paper_gear(&g, err, sizeof err) ||
             store_open(&s, path, STORE_READ_WRITE, 5000, err, sizeof err) ||
             store_campaign_for(s, "writer", &campaign, err, sizeof err))
             _exit(2);
@@ -857,6 +856,196 @@ static void the_sql_verb_prepares_only_reads(void **state)
     gear_free(&g);
 }
 
+/* ---- a campaign's own queries: a step error is an error, not the end of the rows ---------- */
+
+/* SQLite's progress handler, called at every VM step: counts, and interrupts the statement
+ * from step `stop` on (0: never). */
+struct steps {
+    long count, stop;
+};
+
+static int count_or_interrupt(void *user)
+{
+    struct steps *k = user;
+    return ++k->count >= k->stop && k->stop > 0;
+}
+
+static int count_row(void *user, const struct store_verdict_row *v)
+{
+    (void)v;
+    ++*(int *)user;
+    return 0;
+}
+
+static int count_run(void *user, const struct store_result_run *r)
+{
+    (void)r;
+    ++*(int *)user;
+    return 0;
+}
+
+static int count_metric(void *user, const char *name, double value)
+{
+    (void)user;
+    (void)name;
+    (void)value;
+    return 0;
+}
+
+/* Each walk of the campaign's rows once whole, counting its VM steps, then again interrupted
+ * near its end: the interruption must come back as -1 with SQLite's reason, not as fewer rows
+ * (the loops in lua/ that these walks replace stopped at any step that was not a row). */
+static void a_step_error_in_a_campaign_query_is_reported(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    load_paper(&g);
+    struct store *s = open_ok(db_path("steperror.db"));
+    int64_t campaign, criterion;
+    if (store_campaign_begin(s, "steps", NULL, NULL, &campaign, err, sizeof err) ||
+        store_put_criterion(s, campaign, "stroke", "max_stroke", "<", 0.5, "m", &criterion, err,
+                            sizeof err))
+        fail_msg("%s", err);
+    for (int i = 0; i < 4; i++) {
+        int64_t run = put_simulated(s, &g, 3.0 + i, campaign);
+        if (store_put_verdict(s, criterion, run, 0.4, 1, err, sizeof err)) fail_msg("%s", err);
+    }
+    sqlite3 *db = store_db(s);
+    struct store_measured_run runs[8];
+    for (int walk = 0; walk < 3; walk++) {
+        int rows[2] = {0, 0}, rc[2];
+        struct steps k = {0, 0};
+        for (int pass = 0; pass < 2; pass++) {
+            k.stop = pass ? k.count * 9 / 10 : 0; /* among the last rows */
+            k.count = 0;
+            sqlite3_progress_handler(db, 1, count_or_interrupt, &k);
+            err[0] = '\0';
+            if (walk == 0) {
+                rc[pass] =
+                    store_measured_runs(s, campaign, "theoretical", NULL, runs, 8, err, sizeof err);
+                rows[pass] = rc[pass];
+            } else if (walk == 1) {
+                rc[pass] = store_each_verdict(s, campaign, count_row, &rows[pass], err, sizeof err);
+            } else {
+                struct store_results_walk w = {count_run, count_metric, &rows[pass]};
+                rc[pass] = store_each_result(s, campaign, &w, err, sizeof err);
+            }
+            sqlite3_progress_handler(db, 0, NULL, NULL);
+        }
+        print_message("walk %d: %d rows whole; interrupted: %d, '%s'\n", walk, rows[0], rc[1], err);
+        assert_int_equal(rows[0], 4);
+        assert_int_equal(rc[0], walk == 0 ? 4 : 0);
+        assert_int_equal(rc[1], -1);
+        assert_non_null(strstr(err, "interrupted"));
+        if (walk > 0) assert_true(rows[1] > 0);
+    }
+    /* and the statements work again afterwards */
+    assert_int_equal(
+        store_measured_runs(s, campaign, "theoretical", NULL, runs, 8, err, sizeof err), 4);
+    assert_true(runs[0].condition.sink_speed == 3.0 && runs[3].condition.sink_speed == 6.0);
+    assert_true(isfinite(runs[2].metrics[METRIC_MAX_STROKE]));
+    store_close(s);
+    gear_free(&g);
+}
+
+/* A run costs the store a fixed few statements, whatever its metrics: the transaction, the
+ * gear (found by its known hash), the rig (stored, then found), the condition (stored, then
+ * found), the source, the run, its metrics in one (its user metrics in another), its history.
+ * Before, each metric was a statement of its own: 33 for this two-mass run (35 with its new
+ * gear), 43 for the rig run. A statement writes at most 64 metrics: 70 take two. */
+static void a_run_costs_a_few_statements(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    load_paper(&g);
+    char *json = store_gear_json(&g);
+    char hash[65];
+    store_sha256(json, strlen(json), hash);
+    free(json);
+    struct store *s = open_ok(db_path("statements.db"));
+    struct drop_condition c = {.sink_speed = 5.0, .lift_ratio = 1.0};
+    struct drop_options o;
+    struct drop_result r;
+    drop_options_default(&o);
+    o.duration = 0.6;
+    if (drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r)) fail_msg("%s", r.message);
+    struct store_metric user[] = {{"peak_g", 2.5, "1"}, {"late", 0.1, "s"}};
+    struct store_run sr = {.gear = &g,
+                           .gear_origin = PAPER_GEAR,
+                           .gear_hash = hash,
+                           .condition = &c,
+                           .source = "theoretical",
+                           .result = &r,
+                           .rate = o.rate,
+                           .rtol = o.rtol,
+                           .wall_time = -1.0,
+                           .extra = user,
+                           .nextra = 2};
+    int64_t id;
+    for (int k = 0; k < 2; k++) { /* the first stores the gear: 2 more */
+        unsigned long long before = store_statement_count(s);
+        if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
+        unsigned long long spent = store_statement_count(s) - before;
+        print_message("a two-mass run with 2 user metrics: %llu statements\n", spent);
+        assert_true(spent <= (k == 0 ? 12u : 10u));
+    }
+    drop_result_free(&r);
+    /* every metric there, as given */
+    sqlite3 *db = store_db(s);
+    char sql[128];
+    snprintf(sql, sizeof sql, "SELECT count(*) FROM metric WHERE run_id = %lld", (long long)id);
+    int finite = 0;
+    if (drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r)) fail_msg("%s", r.message);
+    for (int m = 0; m < METRIC_COUNT; m++)
+        finite += isfinite(r.metrics.v[m]) != 0;
+    assert_int_equal(query_int(db, sql), finite + 2);
+    double v;
+    assert_int_equal(store_run_metric(s, id, "peak_g", &v, err, sizeof err), 1);
+    assert_true(v == 2.5);
+    assert_int_equal(store_run_metric(s, id, "max_stroke", &v, err, sizeof err), 1);
+    assert_true(v == r.metrics.v[METRIC_MAX_STROKE]);
+    drop_result_free(&r);
+
+    struct rig rig;
+    if (fixture_paper_rig(&rig, err, sizeof err)) fail_msg("%s", err);
+    if (drop_run(&g, &rig, DROP_RIG, &c, &o, &r)) fail_msg("%s", r.message);
+    if (store_source(s, "rig", "model", "Drop simulation", err, sizeof err)) fail_msg("%s", err);
+    sr.source = "rig";
+    sr.rig = &rig;
+    sr.rig_origin = PAPER_RIG;
+    sr.nextra = 0;
+    unsigned long long before = store_statement_count(s);
+    if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
+    unsigned long long spent = store_statement_count(s) - before;
+    print_message("a rig run: %llu statements\n", spent);
+    assert_true(spent <= 11);
+
+    r.failed = 0;
+    metrics_clear(&r.metrics); /* only the user metrics */
+    struct store_metric many[70];
+    char names[70][16];
+    for (int i = 0; i < 70; i++) {
+        snprintf(names[i], sizeof names[i], "user_%d", i);
+        many[i] = (struct store_metric){names[i], i * 0.5, "1"};
+    }
+    sr.extra = many;
+    sr.nextra = 70;
+    before = store_statement_count(s);
+    if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
+    assert_true(store_statement_count(s) - before <= 12);
+    snprintf(sql, sizeof sql, "SELECT count(*), sum(value) FROM metric WHERE run_id = %lld",
+             (long long)id);
+    assert_int_equal(query_int(db, sql), 70);
+    assert_int_equal(store_run_metric(s, id, "user_69", &v, err, sizeof err), 1);
+    assert_true(v == 34.5);
+    drop_result_free(&r);
+    rig_free(&rig);
+    store_close(s);
+    gear_free(&g);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -871,6 +1060,8 @@ int main(void)
         cmocka_unit_test(a_bench_test_is_stored_whole),
         cmocka_unit_test(the_documented_queries_run_and_answer),
         cmocka_unit_test(the_sql_verb_prepares_only_reads),
+        cmocka_unit_test(a_step_error_in_a_campaign_query_is_reported),
+        cmocka_unit_test(a_run_costs_a_few_statements),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
