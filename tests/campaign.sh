@@ -59,6 +59,15 @@ expect escape-string-dump 2 "escape_string_dump.lua:2: attempt to call a nil val
 expect escape-gear-gc 2 "escape_gear_gc.lua:4: attempt to index a string value \(local 'mt'\)" -- "$bin" run "$lua/escape_gear_gc.lua" --db "$tmp/esc.db"
 expect escape-result-index 2 "escape_result_index.lua:6: attempt to index a string value \(local 'mt'\)" -- "$bin" run "$lua/escape_result_index.lua" --db "$tmp/esc.db"
 expect escape-bench-index 2 "escape_bench_index.lua:4: attempt to index a nil value \(field '__index'\)" -- "$bin" run "$lua/escape_bench_index.lua" --db "$tmp/esc.db"
+# the string-metatable route: the strings' shared metatable cannot be read, replaced or
+# written through a string value, and the script's string table is its own copy, so that
+# changing it reaches neither the strings' methods nor the host's library
+expect escape-string-setmetatable 2 "escape_string_setmetatable.lua:2: bad argument #1 to 'setmetatable' \(table expected, got string\)" -- "$bin" run "$lua/escape_string_setmetatable.lua" --db "$tmp/esc.db"
+expect escape-string-newindex 2 "escape_string_newindex.lua:2: attempt to index a string value \(constant ''\)" -- "$bin" run "$lua/escape_string_newindex.lua" --db "$tmp/esc.db"
+expect escape-string-index 2 "escape_string_index.lua:3: attempt to index a nil value \(local 'lib'\)" -- "$bin" run "$lua/escape_string_index.lua" --db "$tmp/esc.db"
+expect escape-string-rawget 2 "escape_string_rawget.lua:2: bad argument #1 to 'rawget' \(table expected, got boolean\)" -- "$bin" run "$lua/escape_string_rawget.lua" --db "$tmp/esc.db"
+expect escape-string-copy 2 "escape_string_copy.lua:9: methods: abab X; host: droptest:[0-9]+: sink_speed = '3 parsec': unknown unit 'parsec'" -- "$bin" run "$lua/escape_string_copy.lua" --db "$tmp/esc.db"
+expect escape-string-rep 2 "escape_string_rep.lua: memory limit of 16 MiB exceeded \(raise it with --max-memory\)" -- "$bin" run "$lua/escape_string_rep.lua" --db "$tmp/esc.db" --max-memory 16
 expect escape-path 2 "escape_path.lua:2: path '../../campaigns/gears/paper_mlg.lua': a script's paths stay inside the campaign's folder" -- "$bin" run "$lua/escape_path.lua" --db "$tmp/esc.db"
 expect escape-import 2 "path '/etc/passwd': a script's paths stay inside" -- "$bin" run "$lua/escape_import.lua" --db "$tmp/esc.db"
 # tests/lua's gear and rig are copies of the shipped ones (a link would lead a script outside
