@@ -173,7 +173,8 @@ else
   expect ro-sql 0 '^3$' -- "${reader[@]}" "$bin" sql --db "$ro/store/c.db" "SELECT count(*) AS n FROM run"
   expect ro-report 0 '^\| Theoretical simulation \| 495\.' -- "${reader[@]}" "$bin" report --db "$ro/store/c.db" --sink 5
   expect ro-plot 0 '' -- "${reader[@]}" "$bin" plot --db "$ro/store/c.db" --run 1 --kind time --out "$ro/out/p.svg"
-  expect ro-plot-drawn 0 '<svg' -- head -c 400 "$ro/out/p.svg"
+  # drawn, not only begun: one run's curves, in one colour (tests/svg_probe.awk)
+  expect ro-plot-drawn 0 '^curves 1 points [0-9]{3,} legend 1 .* closed 1$' -- bash -c "awk -f '$src/tests/svg_probe.awk' '$ro/out/p.svg' | paste -sd ' '"
   expect ro-sql-write 2 'refused: writing to the table run' -- "${reader[@]}" "$bin" sql --db "$ro/store/c.db" "DELETE FROM run"
   expect ro-nothing-beside 0 '^c\.db$' -- ls "$ro/store"
   expect ro-stale-wal 0 '^42$' -- "${reader[@]}" "$bin" sql --db "$ro/stale/c.db" "SELECT x FROM extra"
