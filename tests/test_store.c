@@ -71,6 +71,69 @@ static long long query_int(sqlite3 *db, const char *sql)
     return v;
 }
 
+/* What a test stored, run by run, for the answers the documented queries must give: kept
+ * while `kept` points here (the_documented_queries_run_and_answer), by the helpers below. */
+struct kept_run {
+    int64_t id;
+    const char *source, *kind, *label; /* the source's name, kind and label (001_initial.sql) */
+    double sink;
+    int ok;
+    char message[512];
+    struct metrics m;
+    long steps, rhs_evals; /* -1: none stored (a run of given figures) */
+    double wall_time;      /* NAN: none stored */
+    size_t samples;        /* 0: no history */
+    int channels;
+    const char *channel_2; /* the third column's channel, NULL without one */
+    double rate;
+};
+struct kept {
+    struct kept_run run[16];
+    int nruns;
+    int64_t tests[2]; /* the bench tests, in order */
+    int ntests;
+    /* the calibration: its evaluations, its parameter's bounds, start and end, and the
+     * calibrated gear's figures and their derivatives by that parameter */
+    int evaluations;
+    struct calibrate_param param;
+    double calibrated_volume, computed[METRIC_COUNT], derivative[METRIC_COUNT];
+};
+static struct kept *kept;
+
+static void keep_run(int64_t id, const char *source, double v, const struct drop_result *r,
+                     const struct store_run *sr)
+{
+    if (!kept) return;
+    assert_true(kept->nruns < 16);
+    static const char *const names[][3] = {{"theoretical", "model", "Theoretical simulation"},
+                                           {"rig", "model", "Drop simulation"},
+                                           {"measured", "measured", "Drop test"},
+                                           {"bench", "bench", "Drop test (virtual rig)"}};
+    struct kept_run *k = &kept->run[kept->nruns++];
+    memset(k, 0, sizeof *k);
+    k->id = id;
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+        if (strcmp(names[i][0], source) == 0) {
+            k->source = names[i][0];
+            k->kind = names[i][1];
+            k->label = names[i][2];
+        }
+    assert_non_null(k->source);
+    k->sink = v;
+    k->ok = !r->failed;
+    snprintf(k->message, sizeof k->message, "%s", r->failed ? r->message : "");
+    k->m = r->metrics;
+    if (r->failed) metrics_clear(&k->m); /* a failed run is stored without figures */
+    k->steps = sr->rtol > 0.0 ? r->stats.steps : -1;
+    k->rhs_evals = sr->rtol > 0.0 ? r->stats.rhs_evals : -1;
+    k->wall_time = sr->wall_time >= 0.0 ? sr->wall_time : NAN;
+    k->samples = r->history.n;
+    k->channels = r->history.nch;
+    k->channel_2 =
+        r->history.nch > 2 ? drop_channels[drop_history_channel(&r->history, 2)].name : NULL;
+    k->rate = sr->rate;
+}
+
 /* A simulated run of the paper gear at sink speed v, stored. */
 static int64_t put_simulated(struct store *s, const struct gear *g, double v, int64_t campaign)
 {
@@ -86,6 +149,7 @@ static int64_t put_simulated(struct store *s, const struct gear *g, double v, in
                            NULL,          NULL, NULL,       0,      NULL,   NULL};
     int64_t id;
     if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
+    keep_run(id, "theoretical", v, &r, &sr);
     drop_result_free(&r);
     return id;
 }
@@ -113,7 +177,9 @@ static void put_rig_run(struct store *s, const struct gear *g, double v, int64_t
                            .wall_time = -1.0,
                            .rig = &rig,
                            .rig_origin = PAPER_RIG};
-    if (store_put_run(s, &sr, NULL, err, sizeof err)) fail_msg("%s", err);
+    int64_t id;
+    if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
+    keep_run(id, "rig", v, &r, &sr);
     drop_result_free(&r);
     rig_free(&rig);
 }
@@ -171,6 +237,8 @@ static int64_t put_bench_test(struct store *s, const struct gear *g, double v, i
                            .rate = 1000.0,
                            .wall_time = -1.0};
     if (store_put_run(s, &sr, &run, err, sizeof err)) fail_msg("%s", err);
+    keep_run(run, "bench", v, &r, &sr);
+    if (kept) kept->tests[kept->ntests++] = test;
     struct store_bench_step drop = {.test_id = test,
                                     .position = 2,
                                     .name = "drop",
@@ -261,6 +329,15 @@ static void put_calibration(struct store *s, const struct gear *g, int64_t campa
                                    .computed = r.computed,
                                    .sensitivity = r.sensitivity};
     if (store_put_calibration(s, &sc, NULL, NULL, err, sizeof err)) fail_msg("%s", err);
+    if (kept) {
+        kept->evaluations = r.evaluations;
+        kept->param = param;
+        kept->calibrated_volume = r.gear.strut.air.volume;
+        for (int m = 0; m < METRIC_COUNT; m++) {
+            kept->computed[m] = r.computed[m];
+            kept->derivative[m] = r.sensitivity[m]; /* one target, one parameter */
+        }
+    }
     calibrate_result_free(&r);
 }
 
@@ -282,6 +359,7 @@ static int64_t put_figures(struct store *s, const struct gear *g, int64_t campai
                            0.0,      0.0, -1.0,    NULL, NULL, NULL, 0,      NULL, NULL};
     int64_t id;
     if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
+    keep_run(id, source, v, &r, &sr);
     return id;
 }
 
@@ -693,14 +771,406 @@ static void the_report_gives_table3_its_own_error_percentages(void **state)
     gear_free(&g);
 }
 
-/* Every ```sql block of docs/database.md runs and returns rows on a store that has runs,
- * comparisons, criteria and verdicts. */
+/* ---- the documented queries' answers ---------------------------------------------------------
+ * Each query of docs/database.md has its answer here, worked out from what the test stored
+ * (struct kept) as the query's words define it; a query's rows are compared cell by cell, in
+ * order when it says ORDER BY (ties in run order, as SQLite gives them), as a set when not. A
+ * number stored and read back is exact; one that SQL works out (x / 1000.0, d * p / f) is
+ * IEEE arithmetic done the same way here, exact too; round(x, k) is within half a unit of
+ * its last place of x. A query the test has no answer for fails: a new one needs its answer. */
+
+enum { ANSWER_ROWS = 48, ANSWER_COLS = 10 };
+
+struct cell {
+    char kind; /* 'n' NULL, 'd' number within tol, 's' text, 'T' an ISO 8601 UTC time */
+    double v, tol;
+    char s[96];
+};
+
+struct answer {
+    int rows, cols;
+    struct cell c[ANSWER_ROWS][ANSWER_COLS];
+};
+
+/* Appends a row: per column of kinds, 'i' a long long (exact), 'd' a double and its tolerance
+ * (NAN: NULL), 'r' a double to be rounded to k decimals and k (NAN: NULL), 's' a text (NULL:
+ * NULL), 'T' a time stamp. */
+static void row(struct answer *a, const char *kinds, ...)
+{
+    assert_true(a->rows < ANSWER_ROWS);
+    va_list ap;
+    va_start(ap, kinds);
+    int n = 0;
+    for (const char *k = kinds; *k; k++, n++) {
+        struct cell *c = &a->c[a->rows][n];
+        memset(c, 0, sizeof *c);
+        if (*k == 'i') {
+            c->kind = 'd';
+            c->v = (double)va_arg(ap, long long);
+        } else if (*k == 'd') {
+            c->v = va_arg(ap, double);
+            c->tol = va_arg(ap, double);
+            c->kind = isnan(c->v) ? 'n' : 'd';
+        } else if (*k == 'r') {
+            double x = va_arg(ap, double);
+            int places = va_arg(ap, int);
+            c->kind = isnan(x) ? 'n' : 'd';
+            c->v = x;
+            c->tol = 0.5 * pow(10.0, -places) * (1.0 + 1e-9);
+        } else if (*k == 's') {
+            const char *t = va_arg(ap, const char *);
+            c->kind = t ? 's' : 'n';
+            snprintf(c->s, sizeof c->s, "%s", t ? t : "");
+        } else {
+            c->kind = 'T';
+        }
+    }
+    va_end(ap);
+    if (a->rows == 0) a->cols = n;
+    assert_int_equal(n, a->cols);
+    a->rows++;
+}
+
+/* "" when the statement's current row has cell c's value in column i, else what it has. */
+static const char *cell_mismatch(sqlite3_stmt *st, int i, const struct cell *c)
+{
+    static char why[160];
+    int type = sqlite3_column_type(st, i);
+    const char *text = (const char *)sqlite3_column_text(st, i);
+    snprintf(why, sizeof why, "column %d (%s) is %s", i + 1, sqlite3_column_name(st, i),
+             text ? text : "NULL");
+    switch (c->kind) {
+    case 'n': return type == SQLITE_NULL ? "" : why;
+    case 'd':
+        return (type == SQLITE_INTEGER || type == SQLITE_FLOAT) &&
+                       fabs(sqlite3_column_double(st, i) - c->v) <= c->tol
+                   ? ""
+                   : why;
+    case 's': return type == SQLITE_TEXT && strcmp(text, c->s) == 0 ? "" : why;
+    default: { /* 2026-01-01T00:00:00Z */
+        int y, mo, d, h, mi, sec;
+        char z = 0;
+        return type == SQLITE_TEXT &&
+                       sscanf(text, "%4d-%2d-%2dT%2d:%2d:%2d%c", &y, &mo, &d, &h, &mi, &sec, &z) ==
+                           7 &&
+                       z == 'Z'
+                   ? ""
+                   : why;
+    }
+    }
+}
+
+static const char *row_mismatch(sqlite3_stmt *st, const struct answer *a, int r)
+{
+    for (int i = 0; i < a->cols; i++) {
+        const char *why = cell_mismatch(st, i, &a->c[r][i]);
+        if (*why) return why;
+    }
+    return "";
+}
+
+/* The query's rows against its answer (see above). */
+static void check_answer(sqlite3_stmt *st, const struct answer *a, int ordered, int q,
+                         const char *query)
+{
+    if (sqlite3_column_count(st) != a->cols)
+        fail_msg("query %d gives %d columns, its answer %d:\n%s", q, sqlite3_column_count(st),
+                 a->cols, query);
+    int used[ANSWER_ROWS] = {0}, n = 0, rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        if (n >= a->rows) fail_msg("query %d gives more than its %d rows:\n%s", q, a->rows, query);
+        int found = -1;
+        const char *why = "";
+        if (ordered) {
+            why = row_mismatch(st, a, n);
+            if (!*why) found = n;
+        } else {
+            for (int r = 0; r < a->rows && found < 0; r++)
+                if (!used[r] && !*row_mismatch(st, a, r)) found = r;
+            if (found < 0) why = "it is no row of the answer";
+        }
+        if (found < 0) fail_msg("query %d, row %d: %s\n%s", q, n + 1, why, query);
+        used[found] = 1;
+        n++;
+    }
+    assert_int_equal(rc, SQLITE_DONE);
+    if (n != a->rows) fail_msg("query %d gives %d rows, its answer %d:\n%s", q, n, a->rows, query);
+}
+
+static const struct kept_run *kept_id(int64_t id)
+{
+    for (int i = 0; i < kept->nruns; i++)
+        if (kept->run[i].id == id) return &kept->run[i];
+    fail_msg("no run %lld kept", (long long)id);
+    return NULL;
+}
+
+/* The end of the runs kept, which are in run order (as stored). */
+static const struct kept_run *runs_end(void)
+{
+    return kept->run + kept->nruns;
+}
+
+/* table34's row of a source at a sink speed: its latest successful run, or NULL. */
+static const struct kept_run *latest(const char *source, double sink)
+{
+    const struct kept_run *found = NULL;
+    for (const struct kept_run *k = kept->run; k < runs_end(); k++)
+        if (k->ok && k->sink == sink && strcmp(k->source, source) == 0) found = k;
+    return found;
+}
+
+/* |c - r| / |r| in percent, as table34_error and comparison work it out; NAN where either is
+ * missing or r is 0. */
+static double pct(double c, double r)
+{
+    return isnan(c) || isnan(r) || r == 0.0 ? NAN : 100 * (fabs(c - r) / fabs(r));
+}
+
+static int by_key(const void *a, const void *b)
+{
+    return strcmp(metric_info[*(const int *)a].key, metric_info[*(const int *)b].key);
+}
+
+/* The metrics in the order of their keys (ORDER BY metric). */
+static const int *metrics_by_key(void)
+{
+    static int order[METRIC_COUNT];
+    for (int m = 0; m < METRIC_COUNT; m++)
+        order[m] = m;
+    qsort(order, METRIC_COUNT, sizeof order[0], by_key);
+    return order;
+}
+
+static const double sinks[] = {0.0, 4.0, 5.0, 6.0, 7.0};
+#define NSINKS ((int)(sizeof sinks / sizeof sinks[0]))
+static const char *const sources[] = {"bench", "measured", "rig", "theoretical"}; /* by name */
+#define NSOURCES     ((int)(sizeof sources / sizeof sources[0]))
+#define STROKE_LIMIT 0.432
+
+static void q_runs_of_a_gear(struct answer *a)
+{
+    for (int i = kept->nruns - 1; i >= 0; i--) {
+        const struct kept_run *k = &kept->run[i];
+        row(a, "issddsd", (long long)k->id, "table3", k->source, k->sink, 0.0, 1.0, 0.0,
+            k->ok ? "ok" : "failed", k->m.v[METRIC_MAX_STROKE], 0.0);
+    }
+}
+
+static void q_rig_runs(struct answer *a, const struct rig *rig)
+{
+    for (const struct kept_run *k = kept->run; k < runs_end(); k++)
+        if (k->ok && strcmp(k->source, "rig") == 0 && k->rate > 0.0)
+            row(a, "isddddd", (long long)k->id, rig->name, k->sink, 0.0,
+                rig->actuator.pad_stiffness, 0.0, k->m.v[METRIC_LIFT_PRESSURE] / 1e6, 0.0,
+                k->m.v[METRIC_LIFT_MIN_RATIO], 0.0, k->m.v[METRIC_LIFT_MAX_RATIO], 0.0);
+}
+
+static void q_calibration(struct answer *a)
+{
+    const struct calibrate_param *p = &kept->param;
+    row(a, "ssisdddd", "queries", "converged", (long long)kept->evaluations, p->path, p->lower, 0.0,
+        p->upper, 0.0, p->start, 0.0, p->final, 0.0);
+}
+
+/* elasticity = (d figure / figure) / (d parameter / parameter), NULL where the figure is 0 */
+static void q_sensitivity(struct answer *a)
+{
+    const int *order = metrics_by_key();
+    for (int i = 0; i < METRIC_COUNT; i++) {
+        int m = order[i];
+        double d = kept->derivative[m], f = kept->computed[m];
+        if (!isfinite(d) || !isfinite(f)) continue;
+        row(a, "ssd", metric_info[m].key, kept->param.path,
+            f != 0.0 ? fabs(d * kept->param.final / f) : NAN, 0.0);
+    }
+}
+
+static void q_tire_force(struct answer *a)
+{
+    for (int s = 0; s < NSOURCES; s++)
+        for (int v = 0; v < NSINKS; v++)
+            for (const struct kept_run *k = kept->run; k < runs_end(); k++)
+                if (k->ok && k->sink == sinks[v] && strcmp(k->source, sources[s]) == 0 &&
+                    !isnan(k->m.v[METRIC_MAX_TIRE_FORCE]))
+                    row(a, "sdd", k->source, k->sink, 0.0, k->m.v[METRIC_MAX_TIRE_FORCE] / 1000.0,
+                        0.0);
+}
+
+/* table34_error's rows at a sink speed whose reference is measured or a bench's */
+static void error_rows(struct answer *a, double sink, int energy_over_3_pct)
+{
+    for (int r = 0; r < NSOURCES; r++) {
+        const struct kept_run *ref = latest(sources[r], sink);
+        if (!ref || (strcmp(ref->kind, "measured") && strcmp(ref->kind, "bench"))) continue;
+        for (int c = 0; c < NSOURCES; c++) {
+            const struct kept_run *cand = latest(sources[c], sink);
+            if (!cand || cand == ref) continue;
+            const double *x = cand->m.v, *y = ref->m.v;
+            double energy = pct(x[METRIC_SYSTEM_ENERGY], y[METRIC_SYSTEM_ENERGY]);
+            if (!energy_over_3_pct)
+                row(a, "ssrrrr", cand->label, ref->label,
+                    pct(x[METRIC_MAX_CG_DISPLACEMENT], y[METRIC_MAX_CG_DISPLACEMENT]), 2,
+                    pct(x[METRIC_MAX_STROKE], y[METRIC_MAX_STROKE]), 2,
+                    pct(x[METRIC_MAX_TIRE_FORCE], y[METRIC_MAX_TIRE_FORCE]), 2, energy, 2);
+            else if (energy > 3.0)
+                row(a, "sdsr", "table3", sink, 0.0, cand->source, energy, 2);
+        }
+    }
+}
+
+static void q_errors_at_5(struct answer *a)
+{
+    error_rows(a, 5.0, 0);
+}
+
+static void q_energy_over_3_pct(struct answer *a)
+{
+    for (int v = 0; v < NSINKS; v++)
+        error_rows(a, sinks[v], 1);
+}
+
+static void q_stroke_over_limit(struct answer *a)
+{
+    for (const struct kept_run *k = kept->run; k < runs_end(); k++)
+        if (k->m.v[METRIC_MAX_STROKE] > STROKE_LIMIT)
+            row(a, "isdr", (long long)k->id, k->source, k->sink, 0.0,
+                k->m.v[METRIC_MAX_STROKE] * 1000, 1);
+}
+
+static void q_failed_runs(struct answer *a)
+{
+    for (const struct kept_run *k = kept->run; k < runs_end(); k++)
+        if (!k->ok)
+            row(a, "issds", (long long)k->id, "table3", k->source, k->sink, 0.0, k->message);
+}
+
+/* The verdicts the test wrote: max_stroke <= 0.432 for every run from the first simulated
+ * one that has a stroke. */
+static int judged(const struct kept_run *k, int64_t first)
+{
+    return k->id >= first && !isnan(k->m.v[METRIC_MAX_STROKE]);
+}
+
+static void q_failed_verdicts(struct answer *a, int64_t first)
+{
+    for (int v = 0; v < NSINKS; v++)
+        for (const struct kept_run *k = kept->run; k < runs_end(); k++)
+            if (k->sink == sinks[v] && judged(k, first) &&
+                !(k->m.v[METRIC_MAX_STROKE] <= STROKE_LIMIT))
+                row(a, "sssddds", "table3", "max_stroke <= 0.432", k->source, k->sink, 0.0,
+                    k->m.v[METRIC_MAX_STROKE], 0.0, STROKE_LIMIT, 0.0, "m");
+}
+
+static void q_verdict_counts(struct answer *a, int64_t first)
+{
+    long long passed = 0, all = 0;
+    for (const struct kept_run *k = kept->run; k < runs_end(); k++)
+        if (judged(k, first)) {
+            all++;
+            passed += k->m.v[METRIC_MAX_STROKE] <= STROKE_LIMIT;
+        }
+    row(a, "sii", "max_stroke <= 0.432", passed, all - passed);
+}
+
+static void q_solver_work(struct answer *a)
+{
+    for (int v = 0; v < NSINKS; v++)
+        for (const struct kept_run *k = kept->run; k < runs_end(); k++)
+            if (k->ok && k->sink == sinks[v] && strcmp(k->source, "theoretical") == 0)
+                row(a, "drddd", k->sink, 0.0, k->m.v[METRIC_STRUT_EFFICIENCY], 3,
+                    k->steps < 0 ? NAN : (double)k->steps, 0.0,
+                    k->rhs_evals < 0 ? NAN : (double)k->rhs_evals, 0.0, k->wall_time, 0.0);
+}
+
+static void q_comparison(struct answer *a, int64_t candidate, int64_t reference)
+{
+    const struct kept_run *c = kept_id(candidate), *r = kept_id(reference);
+    const int *order = metrics_by_key();
+    for (int i = 0; i < METRIC_COUNT; i++) {
+        int m = order[i];
+        if (isnan(c->m.v[m]) || isnan(r->m.v[m])) continue;
+        row(a, "isddr", (long long)candidate, metric_info[m].key, r->m.v[m], 0.0, c->m.v[m], 0.0,
+            pct(c->m.v[m], r->m.v[m]), 2);
+    }
+}
+
+static void q_gears(struct answer *a, const struct gear *g)
+{
+    row(a, "isdi", 1LL, g->name, g->strut.air.volume, 0.0, (long long)kept->nruns);
+    row(a, "isdi", 2LL, g->name, kept->calibrated_volume, 0.0, 0LL); /* the calibrated one */
+}
+
+static void q_campaigns(struct answer *a)
+{
+    long long failed = 0;
+    for (const struct kept_run *k = kept->run; k < runs_end(); k++)
+        failed += !k->ok;
+    row(a, "issTTii", 1LL, "table3", "completed", (long long)kept->nruns, failed);
+}
+
+static void q_histories(struct answer *a)
+{
+    for (const struct kept_run *k = kept->run; k < runs_end(); k++)
+        if (k->samples > 0)
+            row(a, "iidisi", (long long)k->id, (long long)k->samples, k->rate, 0.0,
+                (long long)k->channels, k->channel_2,
+                (long long)(k->channels > 2 ? k->samples : 0));
+}
+
+static void q_bench_tests_not_passed(struct answer *a)
+{
+    /* the second test failed, with the one drop it made */
+    row(a, "isssdssi", (long long)kept->tests[1], "table3", "virtual rig", "sim", 6.0, 0.0,
+        "failed", "check_force: 5 % off", 1LL);
+}
+
+/* each test's two steps: the weighing (1e-4 of 0.005) and the drop */
+static void q_bench_steps(struct answer *a)
+{
+    int r = 0;
+    for (const struct kept_run *k = kept->run; k < runs_end(); k++)
+        if (strcmp(k->source, "bench") == 0) {
+            long long t = (long long)kept->tests[r++];
+            row(a, "iisisddsds", t, 1LL, "weigh", 1LL, "ok", 1e-4, 0.0, 0.005, 0.0, "1", NAN, 0.0,
+                NULL);
+            row(a, "iisisddsds", t, 2LL, "drop", 1LL, r == 1 ? "ok" : "failed", NAN, 0.0, NAN, 0.0,
+                NULL, (double)k->id, 0.0, NULL);
+        }
+}
+
+static void q_bench_log(struct answer *a)
+{
+    /* the latest bench drop's test, whose weighing step logged a reading and a command */
+    row(a, "idssdsss", 1LL, 60.0, 0.0, "reading", "weigh", 2200.0, 0.0, "kg", "ok", NULL);
+    row(a, "idssdsss", 2LL, 180.0, 0.0, "command", "ballast", 7200.0, 0.0, "kg", "ok", NULL);
+}
+
+static void q_metrics_at_5(struct answer *a)
+{
+    const int *order = metrics_by_key();
+    for (const struct kept_run *k = kept->run; k < runs_end(); k++)
+        if (k->sink == 5.0 && strcmp(k->source, "theoretical") == 0)
+            for (int i = 0; i < METRIC_COUNT; i++)
+                if (!isnan(k->m.v[order[i]]))
+                    row(a, "isds", (long long)k->id, metric_info[order[i]].key, k->m.v[order[i]],
+                        0.0, metric_info[order[i]].unit);
+}
+
+/* Every ```sql block of docs/database.md runs and gives its answer on a store that has
+ * figures of the paper's Table 3, simulated and rig runs, a calibration, bench tests, a
+ * comparison, criteria and verdicts and a failed run. */
 static void the_documented_queries_run_and_answer(void **state)
 {
     (void)state;
     struct gear g;
+    struct rig rig;
     char err[1024];
+    static struct kept stored;
+    memset(&stored, 0, sizeof stored);
+    kept = &stored;
     load_paper(&g);
+    if (rigfile_load(PAPER_RIG, &rig, err, sizeof err)) fail_msg("%s", err);
     struct store *s = table3_store("queries.db", &g);
     sqlite3 *db = store_db(s);
     int64_t campaign = query_int(db, "SELECT campaign_id FROM campaign");
@@ -711,7 +1181,8 @@ static void the_documented_queries_run_and_answer(void **state)
     put_calibration(s, &g, campaign);
     put_bench_test(s, &g, 5.0, 1, campaign);
     put_bench_test(s, &g, 6.0, 0, campaign);
-    int64_t measured = query_int(db, "SELECT run_id FROM run_overview WHERE source = 'measured'");
+    int64_t measured = kept->run[2].id;
+    assert_string_equal(kept->run[2].source, "measured");
     if (store_put_comparison(s, measured, ids[1], err, sizeof err)) fail_msg("%s", err);
     char sql[512];
     snprintf(sql, sizeof sql,
@@ -728,13 +1199,39 @@ static void the_documented_queries_run_and_answer(void **state)
     snprintf(r.message, sizeof r.message, "no contact within the duration of 0.2 s");
     struct store_run sr = {campaign, &g, PAPER_GEAR, NULL, &c,   0.0, "theoretical", NULL, &r, 0,
                            1e-6,     0,  NULL,       NULL, NULL, 0,   NULL,          NULL};
-    if (store_put_run(s, &sr, NULL, err, sizeof err)) fail_msg("%s", err);
+    int64_t failed;
+    if (store_put_run(s, &sr, &failed, err, sizeof err)) fail_msg("%s", err);
+    keep_run(failed, "theoretical", 0.0, &r, &sr);
 
+    /* each query found by words of its own */
+    static const char *const keys[] = {"WHERE gear = 'paper main gear'",
+                                       "'$.actuator.pad.stiffness'",
+                                       "FROM calibration c JOIN",
+                                       "FROM calibration_sensitivity",
+                                       "max_tire_force / 1000.0",
+                                       "WHERE sink_speed = 5 AND reference_kind",
+                                       "system_energy_error > 0.03",
+                                       "WHERE max_stroke > 0.432",
+                                       "FROM failed_runs",
+                                       "WHERE passed = 0",
+                                       "sum(passed) AS passed",
+                                       "r.steps, r.rhs_evals",
+                                       "FROM comparison",
+                                       "'$.strut.air.volume'",
+                                       "FROM campaign c LEFT JOIN run",
+                                       "FROM history h",
+                                       "FROM bench_test_overview",
+                                       "FROM bench_step s JOIN bench_test",
+                                       "FROM bench_log l",
+                                       "FROM metric_overview"};
+    enum { NKEYS = sizeof keys / sizeof keys[0] };
+    int answered[NKEYS] = {0};
     FILE *f = fopen(DROPTEST_SOURCE_DIR "/docs/database.md", "r");
     assert_non_null(f);
     char line[1024], query[8192];
     int in = 0, queries = 0;
     size_t qlen = 0;
+    static struct answer a;
     while (fgets(line, sizeof line, f)) {
         if (!in && strncmp(line, "```sql", 6) == 0) {
             in = 1;
@@ -743,14 +1240,48 @@ static void the_documented_queries_run_and_answer(void **state)
         } else if (in && strncmp(line, "```", 3) == 0) {
             in = 0;
             queries++;
+            int which = -1;
+            for (int k = 0; k < NKEYS; k++)
+                if (strstr(query, keys[k])) {
+                    if (which >= 0) fail_msg("query %d matches two answers:\n%s", queries, query);
+                    which = k;
+                }
+            if (which < 0) {
+                fail_msg("query %d has no answer in this test:\n%s", queries, query);
+                break;
+            }
+            answered[which]++;
+            memset(&a, 0, sizeof a);
+            switch (which) {
+            case 0: q_runs_of_a_gear(&a); break;
+            case 1: q_rig_runs(&a, &rig); break;
+            case 2: q_calibration(&a); break;
+            case 3: q_sensitivity(&a); break;
+            case 4: q_tire_force(&a); break;
+            case 5: q_errors_at_5(&a); break;
+            case 6: q_energy_over_3_pct(&a); break;
+            case 7: q_stroke_over_limit(&a); break;
+            case 8: q_failed_runs(&a); break;
+            case 9: q_failed_verdicts(&a, ids[0]); break;
+            case 10: q_verdict_counts(&a, ids[0]); break;
+            case 11: q_solver_work(&a); break;
+            case 12: q_comparison(&a, ids[1], measured); break;
+            case 13: q_gears(&a, &g); break;
+            case 14: q_campaigns(&a); break;
+            case 15: q_histories(&a); break;
+            case 16: q_bench_tests_not_passed(&a); break;
+            case 17: q_bench_steps(&a); break;
+            case 18: q_bench_log(&a); break;
+            default: q_metrics_at_5(&a); break;
+            }
+            assert_true(a.rows > 0); /* each answer has rows: the query is tried on some */
             sqlite3_stmt *st;
             const char *tail;
             /* as `droptest sql` prepares it: each documented query only reads */
             if (store_query_prepare(s, query, &st, &tail, err, sizeof err) || !st)
                 fail_msg("query %d does not prepare: %s\n%s", queries, err, query);
-            int rc = sqlite3_step(st);
+            check_answer(st, &a, strstr(query, "ORDER BY") != NULL, queries, query);
             sqlite3_finalize(st);
-            if (rc != SQLITE_ROW) fail_msg("query %d returns no row:\n%s", queries, query);
         } else if (in) {
             size_t n = strlen(line);
             assert_true(qlen + n < sizeof query);
@@ -759,8 +1290,11 @@ static void the_documented_queries_run_and_answer(void **state)
         }
     }
     fclose(f);
-    assert_true(queries >= 12);
+    for (int k = 0; k < NKEYS; k++)
+        if (answered[k] != 1) fail_msg("'%s' answers %d queries, not one", keys[k], answered[k]);
+    kept = NULL;
     store_close(s);
+    rig_free(&rig);
     gear_free(&g);
 }
 
