@@ -59,3 +59,13 @@ if(PNG_FOUND)
 else()
   add_test(NAME plot COMMAND sh -c "echo 'libpng-dev is missing: make test installs it'; exit 1")
 endif()
+
+# Unit tests of parts that had none (tests/test_solver.c, test_metrics.c: core/ alone, so they
+# link the core library only; test_sandbox.c, test_pool.c, test_fields.c: the host's).
+function(droptest_core_test name)
+  add_executable(${name} ${name}.c)
+  target_link_libraries(${name} PRIVATE droptest_core ${CMOCKA_LIBRARIES})
+  target_include_directories(${name} PRIVATE ${CMOCKA_INCLUDE_DIR})
+  add_test(NAME ${name} COMMAND ${name})
+endfunction()
+droptest_core_test(test_solver)
