@@ -948,8 +948,17 @@ static const char *const sources[] = {"bench", "measured", "rig", "theoretical"}
 #define NSOURCES     ((int)(sizeof sources / sizeof sources[0]))
 #define STROKE_LIMIT 0.432
 
-static void q_runs_of_a_gear(struct answer *a)
+/* What the answers need beyond struct kept: the rig and gear stored, the first simulated run
+ * (the verdicts start there), the compared runs. */
+struct stored {
+    const struct gear *gear;
+    const struct rig *rig;
+    int64_t first, candidate, measured;
+};
+
+static void q_runs_of_a_gear(struct answer *a, const struct stored *w)
 {
+    (void)w;
     for (int i = kept->nruns - 1; i >= 0; i--) {
         const struct kept_run *k = &kept->run[i];
         row(a, "issddsd", (long long)k->id, "table3", k->source, k->sink, 0.0, 1.0, 0.0,
@@ -957,8 +966,9 @@ static void q_runs_of_a_gear(struct answer *a)
     }
 }
 
-static void q_rig_runs(struct answer *a, const struct rig *rig)
+static void q_rig_runs(struct answer *a, const struct stored *w)
 {
+    const struct rig *rig = w->rig;
     for (const struct kept_run *k = kept->run; k < runs_end(); k++)
         if (k->ok && strcmp(k->source, "rig") == 0 && k->rate > 0.0)
             row(a, "isddddd", (long long)k->id, rig->name, k->sink, 0.0,
@@ -966,16 +976,18 @@ static void q_rig_runs(struct answer *a, const struct rig *rig)
                 k->m.v[METRIC_LIFT_MIN_RATIO], 0.0, k->m.v[METRIC_LIFT_MAX_RATIO], 0.0);
 }
 
-static void q_calibration(struct answer *a)
+static void q_calibration(struct answer *a, const struct stored *w)
 {
+    (void)w;
     const struct calibrate_param *p = &kept->param;
     row(a, "ssisdddd", "queries", "converged", (long long)kept->evaluations, p->path, p->lower, 0.0,
         p->upper, 0.0, p->start, 0.0, p->final, 0.0);
 }
 
 /* elasticity = (d figure / figure) / (d parameter / parameter), NULL where the figure is 0 */
-static void q_sensitivity(struct answer *a)
+static void q_sensitivity(struct answer *a, const struct stored *w)
 {
+    (void)w;
     const int *order = metrics_by_key();
     for (int i = 0; i < METRIC_COUNT; i++) {
         int m = order[i];
@@ -986,8 +998,9 @@ static void q_sensitivity(struct answer *a)
     }
 }
 
-static void q_tire_force(struct answer *a)
+static void q_tire_force(struct answer *a, const struct stored *w)
 {
+    (void)w;
     for (int s = 0; s < NSOURCES; s++)
         for (int v = 0; v < NSINKS; v++)
             for (const struct kept_run *k = kept->run; k < runs_end(); k++)
@@ -1019,27 +1032,31 @@ static void error_rows(struct answer *a, double sink, int energy_over_3_pct)
     }
 }
 
-static void q_errors_at_5(struct answer *a)
+static void q_errors_at_5(struct answer *a, const struct stored *w)
 {
+    (void)w;
     error_rows(a, 5.0, 0);
 }
 
-static void q_energy_over_3_pct(struct answer *a)
+static void q_energy_over_3_pct(struct answer *a, const struct stored *w)
 {
+    (void)w;
     for (int v = 0; v < NSINKS; v++)
         error_rows(a, sinks[v], 1);
 }
 
-static void q_stroke_over_limit(struct answer *a)
+static void q_stroke_over_limit(struct answer *a, const struct stored *w)
 {
+    (void)w;
     for (const struct kept_run *k = kept->run; k < runs_end(); k++)
         if (k->m.v[METRIC_MAX_STROKE] > STROKE_LIMIT)
             row(a, "isdr", (long long)k->id, k->source, k->sink, 0.0,
                 k->m.v[METRIC_MAX_STROKE] * 1000, 1);
 }
 
-static void q_failed_runs(struct answer *a)
+static void q_failed_runs(struct answer *a, const struct stored *w)
 {
+    (void)w;
     for (const struct kept_run *k = kept->run; k < runs_end(); k++)
         if (!k->ok)
             row(a, "issds", (long long)k->id, "table3", k->source, k->sink, 0.0, k->message);
@@ -1052,8 +1069,9 @@ static int judged(const struct kept_run *k, int64_t first)
     return k->id >= first && !isnan(k->m.v[METRIC_MAX_STROKE]);
 }
 
-static void q_failed_verdicts(struct answer *a, int64_t first)
+static void q_failed_verdicts(struct answer *a, const struct stored *w)
 {
+    int64_t first = w->first;
     for (int v = 0; v < NSINKS; v++)
         for (const struct kept_run *k = kept->run; k < runs_end(); k++)
             if (k->sink == sinks[v] && judged(k, first) &&
@@ -1062,8 +1080,9 @@ static void q_failed_verdicts(struct answer *a, int64_t first)
                     k->m.v[METRIC_MAX_STROKE], 0.0, STROKE_LIMIT, 0.0, "m");
 }
 
-static void q_verdict_counts(struct answer *a, int64_t first)
+static void q_verdict_counts(struct answer *a, const struct stored *w)
 {
+    int64_t first = w->first;
     long long passed = 0, all = 0;
     for (const struct kept_run *k = kept->run; k < runs_end(); k++)
         if (judged(k, first)) {
@@ -1073,8 +1092,9 @@ static void q_verdict_counts(struct answer *a, int64_t first)
     row(a, "sii", "max_stroke <= 0.432", passed, all - passed);
 }
 
-static void q_solver_work(struct answer *a)
+static void q_solver_work(struct answer *a, const struct stored *w)
 {
+    (void)w;
     for (int v = 0; v < NSINKS; v++)
         for (const struct kept_run *k = kept->run; k < runs_end(); k++)
             if (k->ok && k->sink == sinks[v] && strcmp(k->source, "theoretical") == 0)
@@ -1083,8 +1103,9 @@ static void q_solver_work(struct answer *a)
                     k->rhs_evals < 0 ? NAN : (double)k->rhs_evals, 0.0, k->wall_time, 0.0);
 }
 
-static void q_comparison(struct answer *a, int64_t candidate, int64_t reference)
+static void q_comparison(struct answer *a, const struct stored *w)
 {
+    int64_t candidate = w->candidate, reference = w->measured;
     const struct kept_run *c = kept_id(candidate), *r = kept_id(reference);
     const int *order = metrics_by_key();
     for (int i = 0; i < METRIC_COUNT; i++) {
@@ -1095,22 +1116,25 @@ static void q_comparison(struct answer *a, int64_t candidate, int64_t reference)
     }
 }
 
-static void q_gears(struct answer *a, const struct gear *g)
+static void q_gears(struct answer *a, const struct stored *w)
 {
+    const struct gear *g = w->gear;
     row(a, "isdi", 1LL, g->name, g->strut.air.volume, 0.0, (long long)kept->nruns);
     row(a, "isdi", 2LL, g->name, kept->calibrated_volume, 0.0, 0LL); /* the calibrated one */
 }
 
-static void q_campaigns(struct answer *a)
+static void q_campaigns(struct answer *a, const struct stored *w)
 {
+    (void)w;
     long long failed = 0;
     for (const struct kept_run *k = kept->run; k < runs_end(); k++)
         failed += !k->ok;
     row(a, "issTTii", 1LL, "table3", "completed", (long long)kept->nruns, failed);
 }
 
-static void q_histories(struct answer *a)
+static void q_histories(struct answer *a, const struct stored *w)
 {
+    (void)w;
     for (const struct kept_run *k = kept->run; k < runs_end(); k++)
         if (k->samples > 0)
             row(a, "iidisi", (long long)k->id, (long long)k->samples, k->rate, 0.0,
@@ -1118,16 +1142,18 @@ static void q_histories(struct answer *a)
                 (long long)(k->channels > 2 ? k->samples : 0));
 }
 
-static void q_bench_tests_not_passed(struct answer *a)
+static void q_bench_tests_not_passed(struct answer *a, const struct stored *w)
 {
+    (void)w;
     /* the second test failed, with the one drop it made */
     row(a, "isssdssi", (long long)kept->tests[1], "table3", "virtual rig", "sim", 6.0, 0.0,
         "failed", "check_force: 5 % off", 1LL);
 }
 
 /* each test's two steps: the weighing (1e-4 of 0.005) and the drop */
-static void q_bench_steps(struct answer *a)
+static void q_bench_steps(struct answer *a, const struct stored *w)
 {
+    (void)w;
     int r = 0;
     for (const struct kept_run *k = kept->run; k < runs_end(); k++)
         if (strcmp(k->source, "bench") == 0) {
@@ -1139,15 +1165,17 @@ static void q_bench_steps(struct answer *a)
         }
 }
 
-static void q_bench_log(struct answer *a)
+static void q_bench_log(struct answer *a, const struct stored *w)
 {
+    (void)w;
     /* the latest bench drop's test, whose weighing step logged a reading and a command */
     row(a, "idssdsss", 1LL, 60.0, 0.0, "reading", "weigh", 2200.0, 0.0, "kg", "ok", NULL);
     row(a, "idssdsss", 2LL, 180.0, 0.0, "command", "ballast", 7200.0, 0.0, "kg", "ok", NULL);
 }
 
-static void q_metrics_at_5(struct answer *a)
+static void q_metrics_at_5(struct answer *a, const struct stored *w)
 {
+    (void)w;
     const int *order = metrics_by_key();
     for (const struct kept_run *k = kept->run; k < runs_end(); k++)
         if (k->sink == 5.0 && strcmp(k->source, "theoretical") == 0)
@@ -1203,28 +1231,34 @@ static void the_documented_queries_run_and_answer(void **state)
     if (store_put_run(s, &sr, &failed, err, sizeof err)) fail_msg("%s", err);
     keep_run(failed, "theoretical", 0.0, &r, &sr);
 
-    /* each query found by words of its own */
-    static const char *const keys[] = {"WHERE gear = 'paper main gear'",
-                                       "'$.actuator.pad.stiffness'",
-                                       "FROM calibration c JOIN",
-                                       "FROM calibration_sensitivity",
-                                       "max_tire_force / 1000.0",
-                                       "WHERE sink_speed = 5 AND reference_kind",
-                                       "system_energy_error > 0.03",
-                                       "WHERE max_stroke > 0.432",
-                                       "FROM failed_runs",
-                                       "WHERE passed = 0",
-                                       "sum(passed) AS passed",
-                                       "r.steps, r.rhs_evals",
-                                       "FROM comparison",
-                                       "'$.strut.air.volume'",
-                                       "FROM campaign c LEFT JOIN run",
-                                       "FROM history h",
-                                       "FROM bench_test_overview",
-                                       "FROM bench_step s JOIN bench_test",
-                                       "FROM bench_log l",
-                                       "FROM metric_overview"};
-    enum { NKEYS = sizeof keys / sizeof keys[0] };
+    /* each query found by words of its own, and its answer */
+    static const struct {
+        const char *key;
+        void (*answer)(struct answer *, const struct stored *);
+    } answers[] = {
+        {"WHERE gear = 'paper main gear'", q_runs_of_a_gear},
+        {"'$.actuator.pad.stiffness'", q_rig_runs},
+        {"FROM calibration c JOIN", q_calibration},
+        {"FROM calibration_sensitivity", q_sensitivity},
+        {"max_tire_force / 1000.0", q_tire_force},
+        {"WHERE sink_speed = 5 AND reference_kind", q_errors_at_5},
+        {"system_energy_error > 0.03", q_energy_over_3_pct},
+        {"WHERE max_stroke > 0.432", q_stroke_over_limit},
+        {"FROM failed_runs", q_failed_runs},
+        {"WHERE passed = 0", q_failed_verdicts},
+        {"sum(passed) AS passed", q_verdict_counts},
+        {"r.steps, r.rhs_evals", q_solver_work},
+        {"FROM comparison", q_comparison},
+        {"'$.strut.air.volume'", q_gears},
+        {"FROM campaign c LEFT JOIN run", q_campaigns},
+        {"FROM history h", q_histories},
+        {"FROM bench_test_overview", q_bench_tests_not_passed},
+        {"FROM bench_step s JOIN bench_test", q_bench_steps},
+        {"FROM bench_log l", q_bench_log},
+        {"FROM metric_overview", q_metrics_at_5},
+    };
+    const struct stored w = {&g, &rig, ids[0], ids[1], measured};
+    enum { NKEYS = sizeof answers / sizeof answers[0] };
     int answered[NKEYS] = {0};
     FILE *f = fopen(DROPTEST_SOURCE_DIR "/docs/database.md", "r");
     assert_non_null(f);
@@ -1242,7 +1276,7 @@ static void the_documented_queries_run_and_answer(void **state)
             queries++;
             int which = -1;
             for (int k = 0; k < NKEYS; k++)
-                if (strstr(query, keys[k])) {
+                if (strstr(query, answers[k].key)) {
                     if (which >= 0) fail_msg("query %d matches two answers:\n%s", queries, query);
                     which = k;
                 }
@@ -1252,28 +1286,7 @@ static void the_documented_queries_run_and_answer(void **state)
             }
             answered[which]++;
             memset(&a, 0, sizeof a);
-            switch (which) {
-            case 0: q_runs_of_a_gear(&a); break;
-            case 1: q_rig_runs(&a, &rig); break;
-            case 2: q_calibration(&a); break;
-            case 3: q_sensitivity(&a); break;
-            case 4: q_tire_force(&a); break;
-            case 5: q_errors_at_5(&a); break;
-            case 6: q_energy_over_3_pct(&a); break;
-            case 7: q_stroke_over_limit(&a); break;
-            case 8: q_failed_runs(&a); break;
-            case 9: q_failed_verdicts(&a, ids[0]); break;
-            case 10: q_verdict_counts(&a, ids[0]); break;
-            case 11: q_solver_work(&a); break;
-            case 12: q_comparison(&a, ids[1], measured); break;
-            case 13: q_gears(&a, &g); break;
-            case 14: q_campaigns(&a); break;
-            case 15: q_histories(&a); break;
-            case 16: q_bench_tests_not_passed(&a); break;
-            case 17: q_bench_steps(&a); break;
-            case 18: q_bench_log(&a); break;
-            default: q_metrics_at_5(&a); break;
-            }
+            answers[which].answer(&a, &w);
             assert_true(a.rows > 0); /* each answer has rows: the query is tried on some */
             sqlite3_stmt *st;
             const char *tail;
@@ -1291,7 +1304,8 @@ static void the_documented_queries_run_and_answer(void **state)
     }
     fclose(f);
     for (int k = 0; k < NKEYS; k++)
-        if (answered[k] != 1) fail_msg("'%s' answers %d queries, not one", keys[k], answered[k]);
+        if (answered[k] != 1)
+            fail_msg("'%s' answers %d queries, not one", answers[k].key, answered[k]);
     kept = NULL;
     store_close(s);
     rig_free(&rig);
