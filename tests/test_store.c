@@ -1197,7 +1197,7 @@ static void the_documented_queries_run_and_answer(void **state)
     memset(&stored, 0, sizeof stored);
     kept = &stored;
     load_paper(&g);
-    if (rigfile_load(PAPER_RIG, &rig, err, sizeof err)) fail_msg("%s", err);
+    if (fixture_paper_rig(&rig, err, sizeof err)) fail_msg("%s", err);
     struct store *s = table3_store("queries.db", &g);
     sqlite3 *db = store_db(s);
     int64_t campaign = query_int(db, "SELECT campaign_id FROM campaign");
