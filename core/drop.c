@@ -69,55 +69,6 @@ int drop_model_parse(const char *name, enum drop_model *m)
     return -1;
 }
 
-void drop_options_default(struct drop_options *o)
-{
-    o->duration = 1.0;
-    o->rate = 1000.0;
-    o->rtol = 1e-6;
-    o->max_step = 5e-3;
-    o->settle_velocity = 1e-3;
-    o->keep_history = 1;
-    o->lift_law = NULL;
-    o->lift_user = NULL;
-}
-
-int drop_condition_check(const struct drop_condition *c, char *err, size_t errlen)
-{
-    if (!(isfinite(c->sink_speed) && c->sink_speed >= 0.0 && c->sink_speed <= 20.0)) {
-        snprintf(err, errlen, "sink speed = %g m/s: expected 0 to 20 m/s", c->sink_speed);
-        return -1;
-    }
-    if (!(isfinite(c->lift_ratio) && c->lift_ratio >= 0.0 && c->lift_ratio <= 1.0)) {
-        snprintf(err, errlen, "lift ratio N = %g: expected 0 to 1 (Eq. 10: N <= 1.0)",
-                 c->lift_ratio);
-        return -1;
-    }
-    if (!(isfinite(c->release_height) && c->release_height >= 0.0 && c->release_height <= 20.0)) {
-        snprintf(err, errlen, "release height = %g m: expected 0 to 20 m", c->release_height);
-        return -1;
-    }
-    if (!(isfinite(c->attitude) && fabs(c->attitude) <= 0.5236)) {
-        snprintf(err, errlen, "attitude = %g rad: expected -0.5236 to 0.5236 rad (30 degrees)",
-                 c->attitude);
-        return -1;
-    }
-    if (!(isfinite(c->horizontal_speed) && c->horizontal_speed >= 0.0 &&
-          c->horizontal_speed <= 150.0)) {
-        snprintf(err, errlen, "horizontal speed = %g m/s: expected 0 to 150 m/s",
-                 c->horizontal_speed);
-        return -1;
-    }
-    double fall = sqrt(2.0 * DROP_G * c->release_height);
-    if (c->sink_speed > 0.0 && c->release_height > 0.0 && fall > c->sink_speed) {
-        snprintf(err, errlen,
-                 "release height = %g m: a free fall from it alone reaches %.4g m/s, above "
-                 "the sink speed of %g m/s; give the height alone, or a lower one",
-                 c->release_height, fall, c->sink_speed);
-        return -1;
-    }
-    return 0;
-}
-
 double *drop_history_append(struct drop_history *h)
 {
     if (h->n == h->cap) {
@@ -477,7 +428,7 @@ static int run_twomass(const struct gear *g, double m1, double m2, double lift,
                       .r = r};
     struct solver *sv = NULL;
     double y[NSTATE], q[NQUAD] = {0}, atol[NSTATE];
-    double h = c->release_height;
+    double h = o->start_height;
     /* Free fall from h to contact adds 2 g h to the square of the starting speed. */
     double v0 =
         h > 0.0 ? sqrt(fmax(c->sink_speed * c->sink_speed - 2.0 * DROP_G * h, 0.0)) : c->sink_speed;
@@ -524,7 +475,7 @@ static int run_twomass(const struct gear *g, double m1, double m2, double lift,
     struct metrics *mt = &r->metrics;
     if (!run.contact) {
         snprintf(r->message, sizeof r->message,
-                 "no contact within the duration of %g s (release height %g m)", o->duration, h);
+                 "no contact within the duration of %g s (start height %g m)", o->duration, h);
         goto fail;
     }
     mt->v[METRIC_SETTLED] = settled ? 1.0 : 0.0;
@@ -560,8 +511,8 @@ static int run_reduced_mass(const struct gear *g, const struct drop_condition *c
     const double w = (g->sprung_mass + g->unsprung_mass) * DROP_G;
     const double n = c->lift_ratio;
     /* h: the free-fall height that gives the sink speed at contact. */
-    double vc = c->release_height > 0.0 && c->sink_speed == 0.0
-                    ? sqrt(2.0 * DROP_G * c->release_height)
+    double vc = o->start_height > 0.0 && c->sink_speed == 0.0
+                    ? drop_condition_fall_speed(o->start_height, 0.0)
                     : c->sink_speed;
     double h = vc * vc / (2.0 * DROP_G);
     double d = g->strut.stroke; /* first guess of the CG travel after contact */
@@ -604,13 +555,17 @@ int drop_run(const struct gear *g, enum drop_model model, const struct drop_cond
 {
     memset(r, 0, sizeof *r);
     metrics_clear(&r->metrics);
-    if (drop_condition_check(c, r->message, sizeof r->message)) {
+    struct gear dropped; /* the gear at the condition's drop mass */
+    if (drop_condition_check(c, r->message, sizeof r->message) ||
+        drop_options_check(o, r->message, sizeof r->message) ||
+        drop_condition_gear(g, c, &dropped, r->message, sizeof r->message)) {
         r->failed = 1;
         return -1;
     }
-    if (c->sink_speed == 0.0 && c->release_height == 0.0 && model == DROP_REDUCED_MASS) {
+    g = &dropped;
+    if (c->sink_speed == 0.0 && o->start_height == 0.0 && model == DROP_REDUCED_MASS) {
         snprintf(r->message, sizeof r->message,
-                 "reduced-mass drop needs a sink speed or a release height above 0");
+                 "reduced-mass drop needs a sink speed or a start height above 0");
         r->failed = 1;
         return -1;
     }

@@ -3,18 +3,17 @@
  * Models: `theoretical`, the two-mass model of Eq. 1-7 with a constant lift
  * L = N (M1 + M2) g on the sprung mass from touchdown; and `reduced-mass`, the free drop
  * without lift of an effective mass (14 CFR 23.725(b)), iterated on the CG travel d. A run
- * starts at touchdown with the sink speed, or from a release height above contact. */
+ * starts at touchdown with the sink speed (condition.h says what a condition means), or, for a
+ * simulated fall, from drop_options.start_height above contact. */
 #ifndef DROPTEST_DROP_H
 #define DROPTEST_DROP_H
 
 #include <stddef.h>
 
+#include "condition.h"
 #include "gear.h"
 #include "metrics.h"
 #include "solver.h"
-
-/* Standard gravity, m/s2. */
-#define DROP_G 9.80665
 
 enum drop_model { DROP_THEORETICAL, DROP_REDUCED_MASS, DROP_RIG, DROP_MODEL_COUNT };
 
@@ -23,34 +22,6 @@ const char *drop_model_name(enum drop_model m);
 
 /* Returns 0 and *m for a known name, -1 otherwise. */
 int drop_model_parse(const char *name, enum drop_model *m);
-
-struct drop_condition {
-    double sink_speed;       /* m/s, vertical speed at contact */
-    double lift_ratio;       /* N, lift over weight, 0 to 1 (Eq. 10) */
-    double release_height;   /* m, start this far above contact in free fall; 0: at touchdown */
-    double attitude;         /* rad, theta of Eq. 15: the strut's pitch from vertical, axle
-                              * forward positive; the vertical models take 0 only */
-    double horizontal_speed; /* m/s, V_L of Eq. 12/14: the landing's horizontal speed; the
-                              * vertical models ignore it */
-};
-
-struct drop_options {
-    double duration;        /* s, time limit from the start */
-    double rate;            /* Hz, time-history samples */
-    double rtol;            /* relative tolerance; absolute ones scale with it */
-    double max_step;        /* s, largest solver step */
-    double settle_velocity; /* m/s: settled when both masses move slower, and hardly accelerate */
-    int keep_history;       /* 0: metrics only */
-    /* Optional lift law: the lift ratio N at time t after touchdown, in place of the constant
-     * condition's. Called from the right-hand side: it must not longjmp; on failure it sets
-     * *failed, writes why into message (400 bytes) and the run fails with it. */
-    double (*lift_law)(void *user, double t, int *failed, char *message);
-    void *lift_user;
-};
-
-/* The defaults: 1 s, 1 kHz, rtol 1e-6, 5 ms steps at most, settled below 1 mm/s, history,
- * constant lift. */
-void drop_options_default(struct drop_options *o);
 
 enum drop_channel {
     DROP_CH_TIME,
@@ -135,9 +106,6 @@ int drop_run(const struct gear *g, enum drop_model model, const struct drop_cond
  * gear_check, the rig rig_check. Same contract as drop_run. */
 int drop_run_rig(const struct gear *g, const struct rig *rig, const struct drop_condition *c,
                  const struct drop_options *o, struct drop_result *r);
-
-/* Checks a condition: the parameter, its value, unit and the expected range on failure. */
-int drop_condition_check(const struct drop_condition *c, char *err, size_t errlen);
 
 /* ---- for the models: one loop that steps, samples and handles events ---------------------- */
 

@@ -444,10 +444,14 @@ int drop_run_rig(const struct gear *g, const struct rig *rig, const struct drop_
 {
     memset(r, 0, sizeof *r);
     metrics_clear(&r->metrics);
-    if (drop_condition_check(c, r->message, sizeof r->message)) {
+    struct gear dropped; /* the gear at the condition's drop mass */
+    if (drop_condition_check(c, r->message, sizeof r->message) ||
+        drop_options_check(o, r->message, sizeof r->message) ||
+        drop_condition_gear(g, c, &dropped, r->message, sizeof r->message)) {
         r->failed = 1;
         return -1;
     }
+    g = &dropped;
     if (o->lift_law) {
         fail(r, "the rig model's lift comes from its actuators; a lift law is for the "
                 "theoretical model");
@@ -489,11 +493,11 @@ int drop_run_rig(const struct gear *g, const struct rig *rig, const struct drop_
         return -1;
     }
 
-    /* The start: the release height above contact, or (from touchdown) far enough above the
-     * caps when the basket meets them first. The speed there is the free fall's that reaches
-     * the sink speed at contact; guide friction and an early lift then show in the sink speed
-     * the run reaches. */
-    double h = c->release_height;
+    /* The start: the start height above contact (a simulated fall), or (from touchdown) far
+     * enough above the caps when the basket meets them first. The speed there is the free
+     * fall's that reaches the sink speed at contact; guide friction and an early lift then
+     * show in the sink speed the run reaches. */
+    double h = o->start_height;
     if (h == 0.0 && a->cap_gap < 0.0) h = -a->cap_gap + 1e-3;
     double v0 =
         h > 0.0 ? sqrt(fmax(c->sink_speed * c->sink_speed - 2.0 * DROP_G * h, 0.0)) : c->sink_speed;
@@ -534,7 +538,7 @@ int drop_run_rig(const struct gear *g, const struct rig *rig, const struct drop_
     solver_close(sv);
     sv = NULL;
     if (!m.contact) {
-        fail(r, "no contact within the duration of %g s (release height %g m)", o->duration, h);
+        fail(r, "no contact within the duration of %g s (start height %g m)", o->duration, h);
         return -1;
     }
     struct metrics *mt = &r->metrics;

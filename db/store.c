@@ -1232,10 +1232,8 @@ static int put_target_figures(struct store *s, const struct store_calibration *c
                               int t, char *err, size_t errlen)
 {
     int64_t cid;
-    double mass = c->drop_mass > 0.0 ? c->drop_mass : c->gear->sprung_mass + c->gear->unsprung_mass;
-    struct drop_condition stored = c->targets[t].condition;
-    if (c->release_heights) stored.release_height = c->release_heights[t];
-    if (condition_id(s, &stored, mass, &cid, err, errlen)) return -1;
+    const struct drop_condition *k = &c->targets[t].condition;
+    if (condition_id(s, k, drop_condition_mass(k, c->gear), &cid, err, errlen)) return -1;
     for (int m = 0; m < METRIC_COUNT; m++) {
         double meas = c->targets[t].measured[m], comp = c->computed[t * METRIC_COUNT + m];
         double w = c->weight[m];
@@ -1388,8 +1386,7 @@ int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id,
 {
     const struct drop_result *r = run->result;
     int64_t gid, cid, sid, rid, rigid = 0;
-    double mass =
-        run->drop_mass > 0.0 ? run->drop_mass : run->gear->sprung_mass + run->gear->unsprung_mass;
+    double mass = drop_condition_mass(run->condition, run->gear);
     char when[32];
     now_iso(when);
     if (begin(s, err, errlen)) return -1;
@@ -1477,7 +1474,7 @@ int store_bench_test_begin(struct store *s, const struct store_bench_test *t, in
     int64_t bid, gid, cid;
     char when[32];
     now_iso(when);
-    double mass = t->drop_mass > 0.0 ? t->drop_mass : t->gear->sprung_mass + t->gear->unsprung_mass;
+    double mass = drop_condition_mass(t->condition, t->gear);
     if (begin(s, err, errlen)) return -1;
     /* the bench's row takes its driver where a gear's takes its origin */
     if (parameters_id(s, S_BENCH_INSERT, S_BENCH_ID, "bench", t->bench_name, json_copy,

@@ -136,8 +136,8 @@ struct store_run {
     const struct gear *gear;
     const char *gear_origin; /* the gear file, or what derived the gear */
     const char *gear_hash;   /* its store_gear_json SHA-256 when known, or NULL */
+    /* with its drop mass (0: the gear's M1 + M2) */
     const struct drop_condition *condition;
-    double drop_mass;                 /* kg; 0: the gear's M1 + M2 */
     const char *source;               /* a source name: "theoretical", "measured", ... */
     const char *label;                /* may be NULL */
     const struct drop_result *result; /* its failed flag, message, metrics, history, stats */
@@ -188,12 +188,9 @@ struct store_calibration {
     int niterations;
     const struct calibrate_target *targets;
     int ntargets;
-    double drop_mass;              /* kg of the targets' conditions; 0: the gear's */
-    const double *release_heights; /* m, each target's plan release height as stored with its
-                                    * condition (the models start at touchdown); NULL: 0 */
-    const double *weight;          /* [METRIC_COUNT] */
-    const double *computed;        /* [target][metric], or NULL */
-    const double *sensitivity;     /* [target][metric][param], or NULL */
+    const double *weight;      /* [METRIC_COUNT] */
+    const double *computed;    /* [target][metric], or NULL */
+    const double *sensitivity; /* [target][metric][param], or NULL */
 };
 
 /* Stores a calibration in one transaction: its row, parameters, every evaluation, the
@@ -228,8 +225,7 @@ struct store_bench_test {
     const char *bench_parameters; /* JSON: the bench's settings, SI */
     const struct gear *gear;
     const char *gear_origin, *gear_hash;
-    const struct drop_condition *condition;
-    double drop_mass; /* kg; 0: the gear's M1 + M2 */
+    const struct drop_condition *condition; /* with its drop mass (0: the gear's M1 + M2) */
     const char *label, *plan_key;
 };
 

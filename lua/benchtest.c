@@ -117,8 +117,8 @@ static int l_drop(lua_State *L)
      * the record's setup has them */
     struct lcondition k = t->k;
     if (low) {
-        k.release_height = rec->setup.release_height;
-        k.sink_speed = rec->setup.sink_speed;
+        k.c.release_height = rec->setup.release_height;
+        k.c.sink_speed = rec->setup.sink_speed;
         snprintf(k.tag, sizeof k.tag, "low-height");
     }
     struct metrics m = r.metrics;
@@ -127,13 +127,11 @@ static int l_drop(lua_State *L)
     struct drop_result *held = ldroptest_result(L, res);
     struct campaign_user_metrics um;
     if (campaign_user_metrics(c, res, &um)) return luaL_error(L, "%s", c->message);
-    struct drop_condition dc = campaign_condition(&k);
     struct store_run sr = {.campaign_id = c->host->campaign_id,
                            .gear = &t->g->g,
                            .gear_origin = t->g->origin,
                            .gear_hash = t->g->hash,
-                           .condition = &dc,
-                           .drop_mass = k.drop_mass,
+                           .condition = &k.c,
                            .source = t->source,
                            .label = *label ? label : NULL,
                            .result = held,
@@ -233,7 +231,6 @@ static int carry_out_test(struct campaign *c, int e, int index)
              strcmp(t->source, "bench") == 0 ? name : t->source);
     if (store_source(st, t->source, "bench", source_label, err, sizeof err))
         return campaign_script_error(c, "drop test", err);
-    struct drop_condition dc = campaign_condition(&t->k);
     struct store_bench_test bt = {.campaign_id = c->host->campaign_id,
                                   .bench_name = name,
                                   .driver = driver,
@@ -241,8 +238,7 @@ static int carry_out_test(struct campaign *c, int e, int index)
                                   .gear = &t->g->g,
                                   .gear_origin = t->g->origin,
                                   .gear_hash = t->g->hash,
-                                  .condition = &dc,
-                                  .drop_mass = t->k.drop_mass,
+                                  .condition = &t->k.c,
                                   .label = *t->label ? t->label : NULL,
                                   .plan_key = key};
     if (store_bench_test_begin(st, &bt, &t->test_id, err, sizeof err))
@@ -253,7 +249,7 @@ static int carry_out_test(struct campaign *c, int e, int index)
         char msg[4200];
         snprintf(msg, sizeof msg, "the bench did not open: %s", err);
         char shown[sizeof msg];
-        fprintf(stderr, "droptest run: drop test %d (%g m/s): %s\n", index, t->k.sink_speed,
+        fprintf(stderr, "droptest run: drop test %d (%g m/s): %s\n", index, t->k.c.sink_speed,
                 fields_term(shown, sizeof shown, msg, 1));
         c->tests_failed++;
         if (store_bench_test_end(st, t->test_id, "failed", msg, 0, err, sizeof err))
@@ -304,7 +300,7 @@ static int carry_out_test(struct campaign *c, int e, int index)
         c->tests_failed++;
         char sname[sizeof name], smsg[sizeof err];
         fprintf(stderr, "droptest run: drop test %d (%s, %g m/s) failed: %s\n", index,
-                fields_term(sname, sizeof sname, name, 0), t->k.sink_speed,
+                fields_term(sname, sizeof sname, name, 0), t->k.c.sink_speed,
                 fields_term(smsg, sizeof smsg, message, 1));
     }
     lua_settop(L, tidx - 1);
@@ -341,8 +337,8 @@ void benchtest_print_plan(struct campaign *c, FILE *out)
         lua_pop(L, 1);
         fprintf(out, "  %4d  %-24.24s  source %-10s  sink %.3f m/s, lift %.3f, height %.4f m  %s\n",
                 i, ldroptest_field_string(L, t, "bench_name", name, sizeof name),
-                ldroptest_field_string(L, t, "source", source, sizeof source), k.sink_speed,
-                k.lift_ratio, k.release_height,
+                ldroptest_field_string(L, t, "source", source, sizeof source), k.c.sink_speed,
+                k.c.lift_ratio, k.c.release_height,
                 ldroptest_field_string(L, t, "label", label, sizeof label));
         lua_pop(L, 1);
     }

@@ -133,13 +133,11 @@ static void log_evaluation(void *user, int k, double objective, const double *x)
 static int store_derived_run(struct campaign *c, enum drop_model model,
                              const struct drop_options *options, const struct gear *g,
                              const char *origin, const struct rig *rig, const char *rig_origin,
-                             const struct drop_condition *dc, double release, const char *source,
-                             const char *tag, const char *key)
+                             const struct drop_condition *dc, const char *source, const char *tag,
+                             const char *key)
 {
-    struct drop_condition stored = *dc; /* the model from touchdown; the plan's height kept */
-    stored.release_height = release;
     char err[1024];
-    struct lcondition k = {.sink_speed = dc->sink_speed, .lift_ratio = dc->lift_ratio};
+    struct lcondition k = {.c = *dc};
     snprintf(k.tag, sizeof k.tag, "%s", tag);
     int64_t run_id;
     int done = store_run_done(c->host->store, c->host->campaign_id, key, &run_id, err, sizeof err);
@@ -163,7 +161,7 @@ static int store_derived_run(struct campaign *c, enum drop_model model,
     struct store_run sr = {.campaign_id = c->host->campaign_id,
                            .gear = g,
                            .gear_origin = origin,
-                           .condition = &stored,
+                           .condition = dc,
                            .source = source,
                            .result = &r,
                            .rate = o.rate,
@@ -300,6 +298,8 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
             free_histories(histories);
             return campaign_script_error(c, "calibrate", err);
         }
+        for (int i = 0; i < p.ntargets; i++) /* the stored condition whole, its height too */
+            targets[i].condition.release_height = release[i];
     } else {
         ldroptest_rawfield(L, t, "targets");
         p.ntargets = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
@@ -311,11 +311,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
             if (ldroptest_condition(L, -1, &k, err, sizeof err))
                 return campaign_script_error(c, "calibrate", err);
             lua_pop(L, 1);
-            targets[i].condition = (struct drop_condition){.sink_speed = k.sink_speed,
-                                                           .lift_ratio = k.lift_ratio,
-                                                           .attitude = k.attitude,
-                                                           .horizontal_speed = k.horizontal_speed};
-            release[i] = k.release_height;
+            targets[i].condition = k.c;
             for (int m = 0; m < METRIC_COUNT; m++)
                 targets[i].measured[m] = NAN;
             ldroptest_rawfield(L, -1, "figures");
@@ -434,7 +430,6 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
                 .targets = targets,
                 .ntargets = p.ntargets,
                 .weight = p.weight,
-                .release_heights = release,
                 .computed = r.status == CALIBRATE_FAILED ? NULL : r.computed,
                 .sensitivity = r.status == CALIBRATE_FAILED ? NULL : r.sensitivity};
             int64_t cal_id;
@@ -482,7 +477,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
     for (int i = 0; i < p.ntargets; i++) {
         snprintf(key, sizeof key, "calibration#%d|%s|calibration|%d", index, name, i);
         if (store_derived_run(c, p.model, &p.options, &r.gear, origin, cal_rig, rig ? origin : NULL,
-                              &targets[i].condition, release[i], source, "calibration", key)) {
+                              &targets[i].condition, source, "calibration", key)) {
             calibrate_result_free(&r);
             return -1;
         }
@@ -496,13 +491,9 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
             return campaign_script_error(c, "calibrate: predict", err);
         }
         lua_pop(L, 1);
-        struct drop_condition dc = {.sink_speed = k.sink_speed,
-                                    .lift_ratio = k.lift_ratio,
-                                    .attitude = k.attitude,
-                                    .horizontal_speed = k.horizontal_speed};
         snprintf(key, sizeof key, "calibration#%d|%s|prediction|%d", index, name, i);
         if (store_derived_run(c, p.model, &p.options, &r.gear, origin, cal_rig, rig ? origin : NULL,
-                              &dc, k.release_height, source, "prediction", key)) {
+                              &k.c, source, "prediction", key)) {
             calibrate_result_free(&r);
             return -1;
         }
@@ -547,7 +538,6 @@ static int carry_out_design(struct campaign *c, int t, int index, const struct k
     p.stop = interrupted;
     p.stop_user = c;
     struct drop_condition conds[ORIFICE_MAX_CONDITIONS];
-    double release[ORIFICE_MAX_CONDITIONS];
     ldroptest_rawfield(L, t, "conditions");
     p.nconditions = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
     for (int i = 0; i < p.nconditions && i < ORIFICE_MAX_CONDITIONS; i++) {
@@ -556,11 +546,7 @@ static int carry_out_design(struct campaign *c, int t, int index, const struct k
         if (ldroptest_condition(L, -1, &k, err, sizeof err))
             return campaign_script_error(c, "design_orifice", err);
         lua_pop(L, 1);
-        conds[i] = (struct drop_condition){.sink_speed = k.sink_speed,
-                                           .lift_ratio = k.lift_ratio,
-                                           .attitude = k.attitude,
-                                           .horizontal_speed = k.horizontal_speed};
-        release[i] = k.release_height;
+        conds[i] = k.c;
     }
     lua_pop(L, 1);
     p.conditions = conds;
@@ -589,7 +575,7 @@ static int carry_out_design(struct campaign *c, int t, int index, const struct k
             for (int i = 0; i < p.nconditions; i++) {
                 snprintf(key, sizeof key, "design#%d|%s|%d", index, name, i);
                 if (store_derived_run(c, p.model, &p.options, &g->g, g->origin, NULL, NULL,
-                                      &conds[i], release[i], source, "design", key))
+                                      &conds[i], source, "design", key))
                     return -1;
             }
             return 0;
@@ -664,8 +650,7 @@ static int carry_out_design(struct campaign *c, int t, int index, const struct k
     for (int i = 0; i < p.nconditions; i++) {
         snprintf(key, sizeof key, "design#%d|%s|%d", index, name, i);
         if (store_derived_run(c, p.model, &p.options, &r.gear, origin, rig ? &rig->r : NULL,
-                              rig ? rig->origin : NULL, &conds[i], release[i], source, "design",
-                              key)) {
+                              rig ? rig->origin : NULL, &conds[i], source, "design", key)) {
             orifice_result_free(&r);
             return -1;
         }

@@ -143,8 +143,8 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         ldroptest_condition(L, -1, &k, err, sizeof err);
         lua_pop(L, 1);
         fprintf(out, "  %4d  %-12s  %-28.28s  %9.3f  %6.3f  %9.4f  %-8s  %s\n", i,
-                ldroptest_field_string(L, t, "model", model, sizeof model), g->g.name, k.sink_speed,
-                k.lift_ratio, k.release_height, k.tag,
+                ldroptest_field_string(L, t, "model", model, sizeof model), g->g.name,
+                k.c.sink_speed, k.c.lift_ratio, k.c.release_height, k.tag,
                 ldroptest_field_string(L, t, "label", label, sizeof label));
         lua_pop(L, 1);
     }
@@ -161,8 +161,8 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         fprintf(out, "  %-20s %-10s %-28s sink %.3f m/s, lift %.3f, height %.4f m:",
                 ldroptest_field_string(L, t, "source", source, sizeof source),
                 ldroptest_field_string(L, t, "kind", kind, sizeof kind),
-                ldroptest_field_string(L, t, "label", label, sizeof label), k.sink_speed,
-                k.lift_ratio, k.release_height);
+                ldroptest_field_string(L, t, "label", label, sizeof label), k.c.sink_speed,
+                k.c.lift_ratio, k.c.release_height);
         ldroptest_rawfield(L, t, "figures");
         lua_pushnil(L);
         while (lua_istable(L, -2) && lua_next(L, -2)) {
@@ -266,22 +266,13 @@ void campaign_plan_key(char *out, size_t n, const char *what, const char *source
                        const struct lgear *g, const struct lrig *rig, const struct lcondition *k,
                        const char *label, int index)
 {
-    int len =
-        snprintf(out, n, "%s#%d|%s|%s|%.17g|%.17g|%.17g|%.17g|%s|%s", what, index, source, g->hash,
-                 k->sink_speed, k->lift_ratio, k->release_height, k->drop_mass, k->tag, label);
+    int len = snprintf(out, n, "%s#%d|%s|%s|%.17g|%.17g|%.17g|%.17g|%s|%s", what, index, source,
+                       g->hash, k->c.sink_speed, k->c.lift_ratio, k->c.release_height,
+                       k->c.drop_mass, k->tag, label);
     /* only what was added later extends the key, so that older plans resume as they were */
-    if (len > 0 && (size_t)len < n && (rig || k->attitude != 0.0 || k->horizontal_speed != 0.0))
-        snprintf(out + len, n - (size_t)len, "|%s|%.17g|%.17g", rig ? rig->hash : "", k->attitude,
-                 k->horizontal_speed);
-}
-
-struct drop_condition campaign_condition(const struct lcondition *k)
-{
-    return (struct drop_condition){.sink_speed = k->sink_speed,
-                                   .lift_ratio = k->lift_ratio,
-                                   .release_height = k->release_height,
-                                   .attitude = k->attitude,
-                                   .horizontal_speed = k->horizontal_speed};
+    if (len > 0 && (size_t)len < n && (rig || k->c.attitude != 0.0 || k->c.horizontal_speed != 0.0))
+        snprintf(out + len, n - (size_t)len, "|%s|%.17g|%.17g", rig ? rig->hash : "", k->c.attitude,
+                 k->c.horizontal_speed);
 }
 
 static int compare_values(double v, const char *op, double limit)
@@ -299,12 +290,12 @@ static double criterion_value(struct campaign *c, const char *kind, const char *
 {
     lua_State *L = c->L;
     if (strcmp(kind, "condition") == 0) {
-        if (strcmp(quantity, "sink_speed") == 0) return k->sink_speed;
-        if (strcmp(quantity, "lift_ratio") == 0) return k->lift_ratio;
-        if (strcmp(quantity, "release_height") == 0) return k->release_height;
-        if (strcmp(quantity, "drop_mass") == 0) return k->drop_mass;
-        if (strcmp(quantity, "horizontal_speed") == 0) return k->horizontal_speed;
-        return k->attitude;
+        if (strcmp(quantity, "sink_speed") == 0) return k->c.sink_speed;
+        if (strcmp(quantity, "lift_ratio") == 0) return k->c.lift_ratio;
+        if (strcmp(quantity, "release_height") == 0) return k->c.release_height;
+        if (strcmp(quantity, "drop_mass") == 0) return k->c.drop_mass;
+        if (strcmp(quantity, "horizontal_speed") == 0) return k->c.horizontal_speed;
+        return k->c.attitude;
     }
     double v = NAN;
     char err[512];
@@ -408,13 +399,11 @@ static int put_measured(struct campaign *c)
                 lua_pop(L, 1);
             }
             lua_pop(L, 1);
-            struct drop_condition dc = campaign_condition(&k);
             struct store_run sr = {.campaign_id = c->host->campaign_id,
                                    .gear = &g->g,
                                    .gear_origin = g->origin,
                                    .gear_hash = g->hash,
-                                   .condition = &dc,
-                                   .drop_mass = k.drop_mass,
+                                   .condition = &k.c,
                                    .source = source,
                                    .label = label,
                                    .result = &r,
@@ -518,7 +507,7 @@ static int carry_out_run(struct campaign *c, int t, int index)
         c->failed++;
         char shown[sizeof r.message]; /* the message as stored; on the terminal, no escapes */
         fprintf(stderr, "droptest run: run %d (%s, %g m/s) failed: %s\n", index, model_name,
-                k.sink_speed, fields_term(shown, sizeof shown, r.message, 1));
+                k.c.sink_speed, fields_term(shown, sizeof shown, r.message, 1));
     }
     ldroptest_push_result(L, &r, model_name, label, k.tag, 0, cond);
     int res = lua_gettop(L);
@@ -531,15 +520,13 @@ static int carry_out_run(struct campaign *c, int t, int index)
         return -1;
     }
 
-    struct drop_condition dc = campaign_condition(&k);
     struct drop_options defaults; /* what the run used where its table was silent */
     drop_options_default(&defaults);
     struct store_run sr = {.campaign_id = c->host->campaign_id,
                            .gear = &g->g,
                            .gear_origin = g->origin,
                            .gear_hash = g->hash,
-                           .condition = &dc,
-                           .drop_mass = k.drop_mass,
+                           .condition = &k.c,
                            .source = model_name,
                            .label = *label ? label : NULL,
                            .result = held,

@@ -60,9 +60,6 @@ void campaign_plan_key(char *out, size_t n, const char *what, const char *source
                        const struct lgear *g, const struct lrig *rig, const struct lcondition *k,
                        const char *label, int index);
 
-/* The condition as the store keeps it. */
-struct drop_condition campaign_condition(const struct lcondition *k);
-
 /* Verdicts of the metric and condition criteria that apply to one stored run. */
 void campaign_run_verdicts(struct campaign *c, int64_t run_id, const char *source,
                            const struct lcondition *k);

@@ -478,18 +478,19 @@ int ldroptest_condition(lua_State *L, int idx, struct lcondition *c, char *err, 
         snprintf(err, errlen, "expected a droptest.condition, got a %s", luaL_typename(L, idx));
         return -1;
     }
-    c->sink_speed = ldroptest_field_number(L, idx, "sink_speed", NAN);
-    c->lift_ratio = ldroptest_field_number(L, idx, "lift_ratio", 1.0);
-    c->release_height = ldroptest_field_number(L, idx, "release_height", 0.0);
-    c->drop_mass = ldroptest_field_number(L, idx, "drop_mass", 0.0);
-    c->attitude = ldroptest_field_number(L, idx, "attitude", 0.0);
-    c->horizontal_speed = ldroptest_field_number(L, idx, "horizontal_speed", 0.0);
+    struct drop_condition *k = &c->c;
+    k->sink_speed = ldroptest_field_number(L, idx, "sink_speed", NAN);
+    k->lift_ratio = ldroptest_field_number(L, idx, "lift_ratio", 1.0);
+    k->release_height = ldroptest_field_number(L, idx, "release_height", 0.0);
+    k->drop_mass = ldroptest_field_number(L, idx, "drop_mass", 0.0);
+    k->attitude = ldroptest_field_number(L, idx, "attitude", 0.0);
+    k->horizontal_speed = ldroptest_field_number(L, idx, "horizontal_speed", 0.0);
     ldroptest_field_string(L, idx, "tag", c->tag, sizeof c->tag);
-    if (!isfinite(c->sink_speed)) {
+    if (!isfinite(k->sink_speed)) {
         snprintf(err, errlen, "condition without a sink_speed");
         return -1;
     }
-    return 0;
+    return drop_condition_check(k, err, errlen);
 }
 
 double ldroptest_lift_law(void *user, double t, int *failed, char *message)
@@ -527,18 +528,7 @@ int ldroptest_options(lua_State *L, int idx, struct drop_options *o, struct lift
     o->rtol = ldroptest_field_number(L, idx, "rtol", o->rtol);
     o->duration = ldroptest_field_number(L, idx, "duration", o->duration);
     o->rate = ldroptest_field_number(L, idx, "rate", o->rate);
-    if (!(o->rtol >= 1e-12 && o->rtol <= 1e-2)) {
-        snprintf(err, errlen, "rtol = %g: expected 1e-12 to 1e-2", o->rtol);
-        return -1;
-    }
-    if (!(o->duration > 0 && o->duration <= 60)) {
-        snprintf(err, errlen, "duration = %g s: expected above 0 s, at most 60 s", o->duration);
-        return -1;
-    }
-    if (!(o->rate >= 1 && o->rate <= 1e6)) {
-        snprintf(err, errlen, "rate = %g Hz: expected 1 Hz to 1 MHz", o->rate);
-        return -1;
-    }
+    if (drop_options_check(o, err, errlen)) return -1;
     b->L = L;
     b->ref = LUA_NOREF;
     ldroptest_rawfield(L, idx, "lift");
@@ -761,6 +751,24 @@ static int l_is_model(lua_State *L)
     return 1;
 }
 
+/* core.check_condition(t): nil, or why the condition's figures are out of range (the one
+ * check, drop_condition_check; a field not given is read as its default: 0, N = 1). */
+static int l_check_condition(lua_State *L)
+{
+    luaL_checktype(L, 1, LUA_TTABLE);
+    struct drop_condition c = {
+        .sink_speed = ldroptest_field_number(L, 1, "sink_speed", 0.0),
+        .lift_ratio = ldroptest_field_number(L, 1, "lift_ratio", 1.0),
+        .release_height = ldroptest_field_number(L, 1, "release_height", 0.0),
+        .drop_mass = ldroptest_field_number(L, 1, "drop_mass", 0.0),
+        .attitude = ldroptest_field_number(L, 1, "attitude", 0.0),
+        .horizontal_speed = ldroptest_field_number(L, 1, "horizontal_speed", 0.0)};
+    char err[256];
+    if (drop_condition_check(&c, err, sizeof err) == 0) return 0;
+    lua_pushstring(L, err);
+    return 1;
+}
+
 static int l_is_metric(lua_State *L)
 {
     lua_pushboolean(L, lua_type(L, 1) == LUA_TSTRING && metrics_find(lua_tostring(L, 1)) >= 0);
@@ -862,11 +870,13 @@ int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_res
                      : "the rig model needs rig = droptest.rig(file)");
         return -1;
     }
-    if (c->attitude != 0.0 && *model != DROP_RIG) {
+    if (c->c.attitude != 0.0 && *model != DROP_RIG) {
         snprintf(err, errlen, "attitude = %g rad: the %s model drops vertically (level only)",
-                 c->attitude, drop_model_name(*model));
+                 c->c.attitude, drop_model_name(*model));
         return -1;
     }
+    struct gear dropped; /* a drop mass the gear cannot take is the plan's error, not a run's */
+    if (drop_condition_gear(&g->g, &c->c, &dropped, err, errlen)) return -1;
     struct drop_options o;
     struct lift_bridge bridge;
     if (ldroptest_options(L, idx, &o, &bridge, err, errlen)) return -1;
@@ -885,29 +895,12 @@ int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_res
         }
         sandbox_uncharge(L, (size_t)bytes); /* counted again, exactly, by the result */
     }
-    struct gear scaled;
-    const struct gear *use = &g->g;
-    if (c->drop_mass > 0.0) { /* another drop mass: the sprung mass takes the difference */
-        scaled = g->g;
-        scaled.sprung_mass = c->drop_mass - g->g.unsprung_mass;
-        if (!(scaled.sprung_mass > 0.0)) {
-            luaL_unref(L, LUA_REGISTRYINDEX, bridge.ref);
-            snprintf(err, errlen, "drop_mass = %g kg: not above the unsprung mass %g kg",
-                     c->drop_mass, g->g.unsprung_mass);
-            return -1;
-        }
-        use = &scaled;
-    }
-    /* The models start at touchdown with the sink speed (Eq. 12); the release height is the
-     * plan's. */
-    struct drop_condition dc = {.sink_speed = c->sink_speed,
-                                .lift_ratio = c->lift_ratio,
-                                .attitude = c->attitude,
-                                .horizontal_speed = c->horizontal_speed};
+    /* The condition as it is: the models start at touchdown with its sink speed (Eq. 12),
+     * at its drop mass; its release height is the plan's (condition.h). */
     if (rig)
-        drop_run_rig(use, &rig->r, &dc, &o, r);
+        drop_run_rig(&g->g, &rig->r, &c->c, &o, r);
     else
-        drop_run(use, *model, &dc, &o, r);
+        drop_run(&g->g, *model, &c->c, &o, r);
     luaL_unref(L, LUA_REGISTRYINDEX, bridge.ref);
     return 0;
 }
@@ -1030,6 +1023,7 @@ static const luaL_Reg core_functions[] = {
     {"rig_source", l_rig_source},
     {"is_rig", l_is_rig},
     {"is_model", l_is_model},
+    {"check_condition", l_check_condition},
     {"is_channel", l_is_channel},
     {"is_metric", l_is_metric},
     {"metric_unit", l_metric_unit},

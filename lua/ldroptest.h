@@ -47,9 +47,10 @@ struct lresult {
 /* The gear at idx, or a raised argument error. */
 struct lgear *ldroptest_checkgear(lua_State *L, int idx);
 
-/* A condition table (from droptest.condition) at idx. */
+/* A condition table (from droptest.condition) at idx: the condition as core takes it, and the
+ * script's tag for it. */
 struct lcondition {
-    double sink_speed, lift_ratio, release_height, drop_mass, attitude, horizontal_speed;
+    struct drop_condition c;
     char tag[64];
 };
 
@@ -66,7 +67,8 @@ const char *ldroptest_checkpath(lua_State *L, int arg);
 double ldroptest_field_number(lua_State *L, int idx, const char *k, double dflt);
 const char *ldroptest_field_string(lua_State *L, int idx, const char *k, char *out, size_t n);
 
-/* Reads a condition table; returns 0, or -1 with the reason in err. */
+/* Reads a condition table and checks it (drop_condition_check); returns 0, or -1 with the
+ * reason in err. */
 int ldroptest_condition(lua_State *L, int idx, struct lcondition *c, char *err, size_t errlen);
 
 /* Pushes a result userdata owning *r (r is emptied), with its context. cond_idx is the

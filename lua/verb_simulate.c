@@ -31,8 +31,9 @@ static const char usage[] =
     "  --rig FILE         rig file for the rig model (Lua, SI units; docs/rig-file.md)\n"
     "  --attitude DEG     landing attitude theta, degrees, axle forward + (rig model)\n"
     "  --horizontal-speed V  horizontal speed V_L, m/s (rig model: the wheel is dragged)\n"
-    "  --height H         start H m above contact in free fall; alone, the sink speed\n"
-    "                     is sqrt(2 g H); with --sink, the start speed makes up the rest\n"
+    "  --height H         release height, m: the free-fall height that gives the sink\n"
+    "                     speed (alone, V = sqrt(2 g H); default V^2 / 2 g); the run\n"
+    "                     starts at touchdown, as a campaign's\n"
     "  --duration T       time limit, s (default 1); the run also ends once settled\n"
     "  --rate HZ          time-history sample rate, Hz (default 1000)\n"
     "  --rtol R           solver relative tolerance (default 1e-6)\n"
@@ -201,7 +202,7 @@ int verb_simulate(int argc, char **argv)
     const char *gear_path = NULL, *csv = NULL, *db = NULL, *campaign = "simulate";
     const char *rig_path = NULL;
     double attitude_deg = 0.0;
-    int json = 0, have_sink = 0;
+    int json = 0, have_sink = 0, have_height = 0;
     enum drop_model model = DROP_THEORETICAL;
     struct drop_condition cond = {.sink_speed = 0.0, .lift_ratio = 1.0, .release_height = 0.0};
     struct drop_options opt;
@@ -223,6 +224,7 @@ int verb_simulate(int argc, char **argv)
             break;
         case 'H':
             bad = verb_parse_number("simulate", "--height", optarg, "m", &cond.release_height);
+            have_height = 1;
             break;
         case 'd':
             bad = verb_parse_number("simulate", "--duration", optarg, "s", &opt.duration);
@@ -270,17 +272,9 @@ int verb_simulate(int argc, char **argv)
         fprintf(stderr, "droptest simulate: --sink V (m/s) or --height H (m) is required\n");
         return EXIT_BAD_INPUT;
     }
-    if (!(opt.duration > 0.0 && opt.duration <= 60.0)) {
-        fprintf(stderr, "droptest simulate: --duration %g s: expected above 0 s, at most 60 s\n",
-                opt.duration);
-        return EXIT_BAD_INPUT;
-    }
-    if (!(opt.rate >= 1.0 && opt.rate <= 1e6)) {
-        fprintf(stderr, "droptest simulate: --rate %g Hz: expected 1 Hz to 1 MHz\n", opt.rate);
-        return EXIT_BAD_INPUT;
-    }
-    if (!(opt.rtol >= 1e-12 && opt.rtol <= 1e-2)) {
-        fprintf(stderr, "droptest simulate: --rtol %g: expected 1e-12 to 1e-2\n", opt.rtol);
+    char err[1024];
+    if (drop_options_check(&opt, err, sizeof err)) {
+        fprintf(stderr, "droptest simulate: %s\n", err);
         return EXIT_BAD_INPUT;
     }
     if ((model == DROP_RIG) != (rig_path != NULL)) {
@@ -289,9 +283,11 @@ int verb_simulate(int argc, char **argv)
         return EXIT_BAD_INPUT;
     }
     cond.attitude = attitude_deg * (3.14159265358979323846 / 180.0); /* the edge: degrees in */
-    /* A height alone sets the sink speed by free fall, Eq. 12's V_S = sqrt(2 g h). */
-    if (!have_sink) cond.sink_speed = sqrt(2.0 * DROP_G * cond.release_height);
-    char err[1024];
+    /* The condition as a campaign's droptest.condition makes it (condition.h): a height alone
+     * sets the sink speed at contact by free fall, V = sqrt(2 g h); a sink speed alone the
+     * release height that gives it, h = V^2 / 2 g. The run starts at touchdown either way. */
+    if (!have_sink) cond.sink_speed = drop_condition_fall_speed(cond.release_height, 0.0);
+    if (!have_height) cond.release_height = drop_condition_fall_height(cond.sink_speed, 0.0);
     if (drop_condition_check(&cond, err, sizeof err)) {
         fprintf(stderr, "droptest simulate: %s\n", err);
         return EXIT_BAD_INPUT;
@@ -342,7 +338,6 @@ int verb_simulate(int argc, char **argv)
                                .rig = rig_path ? &rig : NULL,
                                .rig_origin = rig_path,
                                .condition = &cond,
-                               .drop_mass = 0.0, /* the aircraft's; W_e is a result */
                                .source = drop_model_name(model),
                                .result = &r,
                                .rate = opt.rate,

@@ -19,13 +19,24 @@ expect unknown-verb 2 "unknown verb 'fly'" -- "$bin" fly
 expect no-gear 2 '--gear FILE is required' -- "$bin" simulate --sink 5
 expect no-sink 2 '--sink V \(m/s\) or --height H \(m\) is required' -- "$bin" simulate --gear "$gear"
 expect bad-number 2 "--sink 'abc': expected a number \(m/s\)" -- "$bin" simulate --gear "$gear" --sink abc
-expect bad-lift 2 'lift ratio N = 1.5: expected 0 to 1 \(Eq. 10' -- "$bin" simulate --gear "$gear" --sink 5 --lift 1.5
+expect bad-lift 2 'lift_ratio = 1.5: expected 0 to 1 \(Eq. 10' -- "$bin" simulate --gear "$gear" --sink 5 --lift 1.5
 expect bad-model 2 "--model 'rigg': expected theoretical, reduced-mass or rig" -- "$bin" simulate --gear "$gear" --sink 5 --model rigg
 expect bad-option 2 "unknown or incomplete option '--sinc'" -- "$bin" simulate --gear "$gear" --sinc 5
 expect missing-gear 2 "cannot open $tmp/none.lua" -- "$bin" simulate --gear "$tmp/none.lua" --sink 5
 sed 's/sprung_mass = 9200/sprung_mass = -1/' "$gear" >"$tmp/bad.lua"
 expect bad-gear 2 "$tmp/bad.lua: sprung_mass = -1 kg: expected a mass above 0 kg" -- "$bin" simulate --gear "$tmp/bad.lua" --sink 5
-expect no-contact 1 'run failed: no contact within the duration of 0.2 s' -- "$bin" simulate --gear "$gear" --height 5 --duration 0.2
+expect run-failed 1 'run failed: effective mass 9.97413 kg is not above the unsprung mass' -- "$bin" simulate --gear "$gear" --model reduced-mass --sink 0.1
+expect bad-rtol 2 'droptest simulate: rtol = 0.5: expected 1e-12 to 1e-2' -- "$bin" simulate --gear "$gear" --sink 5 --rtol 0.5
+# one condition is one run: simulate's --sink and --height, and a campaign's condition by speed
+# or by height, store one condition and the same figures (before: simulate stored no release
+# height, so one run had two conditions, and --height ran a fall from it where a campaign ran
+# from touchdown, so one condition had two runs)
+one=$tmp/one.db
+"$bin" simulate --gear "$gear" --sink 5 --db "$one" >/dev/null
+"$bin" simulate --gear "$gear" --height "$(awk 'BEGIN { printf "%.17g", 25 / (2 * 9.80665) }')" --db "$one" >/dev/null
+"$bin" run "$src/tests/lua/one_condition.lua" --db "$one" >/dev/null
+expect one-condition 0 '^4 +1 +1 +1$' -- "$bin" sql --db "$one" "SELECT count(*), count(DISTINCT round(c.sink_speed, 9)), count(DISTINCT round(c.release_height, 9)), count(DISTINCT round(m.value, 3)) FROM run r JOIN condition c USING (condition_id) JOIN metric m ON m.run_id = r.run_id AND m.name = 'time_max_tire_force'"
+expect one-condition-figures 0 '^4 +1$' -- "$bin" sql --db "$one" "SELECT count(*), count(DISTINCT round(value, 0)) FROM metric WHERE name = 'max_tire_force'"
 
 expect table 0 'maximum shock-absorber stroke +[0-9.]+ mm' -- "$bin" simulate --gear "$gear" --sink 5
 for key in max_cg_displacement max_stroke max_tire_force max_strut_force system_energy \
@@ -50,9 +61,9 @@ expect sql-help 0 'usage: droptest sql' -- "$bin" sql --help
 expect report-help 0 'usage: droptest report' -- "$bin" report --help
 expect store-1 0 'stored as run 1 in .*c.db \(campaign simulate\)' -- "$bin" simulate --gear "$gear" --sink 5 --db "$db"
 expect store-2 0 'stored as run 2' -- "$bin" simulate --gear "$gear" --sink 6 --db "$db"
-expect store-failed 1 'no contact' -- "$bin" simulate --gear "$gear" --height 5 --duration 0.2 --db "$db"
+expect store-failed 1 'effective mass' -- "$bin" simulate --gear "$gear" --model reduced-mass --sink 0.1 --db "$db"
 expect sql-table 0 '^run_id +source +status' -- "$bin" sql --db "$db" "SELECT run_id, source, status FROM run_overview ORDER BY run_id"
-expect sql-failed-kept 0 '^3 +failed +no contact within the duration of 0.2 s' -- "$bin" sql --db "$db" "SELECT run_id, status, message FROM run WHERE status = 'failed'"
+expect sql-failed-kept 0 '^3 +failed +effective mass 9.97413 kg is not above the unsprung mass' -- "$bin" sql --db "$db" "SELECT run_id, status, message FROM run WHERE status = 'failed'"
 # what a verb prints is checked to have reached standard output, for every verb
 i=0
 for v in "sql sql --db '$db' 'SELECT * FROM run'" "sql sql --json --db '$db' 'SELECT * FROM run'" \

@@ -151,6 +151,7 @@ static void perfect_bench_measures_the_rig_model(void **state)
     struct drop_options o;
     drop_options_default(&o);
     o.duration = 1.3;
+    o.start_height = h; /* the bench's fall, simulated */
     struct drop_result model;
     memset(&model, 0, sizeof model);
     if (drop_run_rig(&f->g, &r, &c, &o, &model)) fail_msg("%s", model.message);

@@ -54,7 +54,8 @@ static void free_fall_reaches_sqrt_2gh_at_contact(void **state)
     load_paper(&g);
     drop_options_default(&o);
     o.keep_history = 0;
-    o.rtol = 1e-9; /* the law is exact: what is left is the solver's tolerance */
+    o.rtol = 1e-9;        /* the law is exact: what is left is the solver's tolerance */
+    o.start_height = 0.5; /* the fall simulated */
     run_ok(&g, DROP_THEORETICAL,
            (struct drop_condition){.sink_speed = 0.0, .lift_ratio = 0.0, .release_height = 0.5}, &o,
            &r);
@@ -62,6 +63,7 @@ static void free_fall_reaches_sqrt_2gh_at_contact(void **state)
     assert_rel(r.metrics.v[METRIC_SINK_SPEED_CONTACT], sqrt(2 * DROP_G * 0.5), 1e-6);
     assert_rel(r.metrics.v[METRIC_TIME_CONTACT], sqrt(2 * 0.5 / DROP_G), 1e-6);
     /* from a height with a start speed, the contact speed is the sink speed asked for */
+    o.start_height = 0.3;
     run_ok(&g, DROP_THEORETICAL,
            (struct drop_condition){.sink_speed = 5.0, .lift_ratio = 1.0, .release_height = 0.3}, &o,
            &r);
@@ -79,6 +81,7 @@ static void lift_acts_from_touchdown_only(void **state)
     load_paper(&g);
     drop_options_default(&o);
     o.duration = 0.5;
+    o.start_height = 0.2;
     run_ok(&g, DROP_THEORETICAL,
            (struct drop_condition){.sink_speed = 0.0, .lift_ratio = 1.0, .release_height = 0.2}, &o,
            &r);
@@ -115,10 +118,12 @@ static void energy_balance_closes_within_0_1_percent(void **state)
                &o, &r);
         assert_true(r.metrics.v[METRIC_ENERGY_RESIDUAL] < 1e-3);
     }
+    o.start_height = 0.8;
     run_ok(&g, DROP_THEORETICAL,
            (struct drop_condition){.sink_speed = 0.0, .lift_ratio = 0.6, .release_height = 0.8}, &o,
            &r);
     assert_true(r.metrics.v[METRIC_ENERGY_RESIDUAL] < 1e-3);
+    o.start_height = 0.0;
     run_ok(&g, DROP_REDUCED_MASS,
            (struct drop_condition){.sink_speed = 5.0, .lift_ratio = 1.0, .release_height = 0.0}, &o,
            &r);
@@ -364,12 +369,21 @@ static void bad_conditions_are_refused_with_the_parameter(void **state)
     drop_options_default(&o);
     struct drop_condition c = {.sink_speed = 5.0, .lift_ratio = 1.2, .release_height = 0.0};
     assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), -1);
-    assert_non_null(strstr(r.message, "lift ratio N = 1.2: expected 0 to 1 (Eq. 10"));
-    c = (struct drop_condition){.sink_speed = 3.0, .lift_ratio = 1.0, .release_height = 1.0};
+    assert_non_null(strstr(r.message, "lift_ratio = 1.2: expected 0 to 1 (Eq. 10"));
+    c = (struct drop_condition){.sink_speed = 3.0, .lift_ratio = 1.0, .release_height = 25.0};
     assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), -1);
-    assert_non_null(strstr(r.message, "release height = 1 m"));
-    /* from 5 m the platform is not reached in 0.2 s: a failed run, saying why */
+    assert_non_null(strstr(r.message, "release_height = 25 m: expected 0 to 20 m"));
+    c = (struct drop_condition){.sink_speed = 3.0, .lift_ratio = 1.0, .drop_mass = 100.0};
+    assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), -1);
+    assert_non_null(strstr(r.message, "drop_mass = 100 kg: not above the unsprung mass"));
+    o.rtol = 1.0;
+    c = (struct drop_condition){.sink_speed = 3.0, .lift_ratio = 1.0};
+    assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), -1);
+    assert_non_null(strstr(r.message, "rtol = 1: expected 1e-12 to 1e-2"));
+    drop_options_default(&o);
+    /* a simulated fall from 5 m does not reach the platform in 0.2 s: a failed run, saying why */
     o.duration = 0.2;
+    o.start_height = 5.0;
     c = (struct drop_condition){.sink_speed = 0.0, .lift_ratio = 1.0, .release_height = 5.0};
     assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), -1);
     assert_true(r.failed);

@@ -81,9 +81,9 @@ static int64_t put_simulated(struct store *s, const struct gear *g, double v, in
     drop_options_default(&o);
     o.duration = 0.6;
     if (drop_run(g, DROP_THEORETICAL, &c, &o, &r)) fail_msg("%s", r.message);
-    struct store_run sr = {campaign,      g,    PAPER_GEAR, NULL,   &c,     0.0,
-                           "theoretical", NULL, &r,         o.rate, o.rtol, 0.01,
-                           NULL,          NULL, NULL,       0,      NULL,   NULL};
+    struct store_run sr = {campaign, g,    PAPER_GEAR, NULL,   &c,   "theoretical",
+                           NULL,     &r,   o.rate,     o.rtol, 0.01, NULL,
+                           NULL,     NULL, 0,          NULL,   NULL};
     int64_t id;
     if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
     drop_result_free(&r);
@@ -278,8 +278,8 @@ static int64_t put_figures(struct store *s, const struct gear *g, int64_t campai
     metrics_clear(&r.metrics);
     for (int i = 0; i < 5; i++)
         r.metrics.v[m[i]] = fig[i];
-    struct store_run sr = {campaign, g,   "paper", NULL, &c,   0.0,  source, NULL, &r,
-                           0.0,      0.0, -1.0,    NULL, NULL, NULL, 0,      NULL, NULL};
+    struct store_run sr = {campaign, g,    "paper", NULL, &c,   source, NULL, &r,  0.0,
+                           0.0,      -1.0, NULL,    NULL, NULL, 0,      NULL, NULL};
     int64_t id;
     if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
     return id;
@@ -400,8 +400,8 @@ static void histories_read_back_exactly(void **state)
     o.duration = 0.6;
     assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), 0);
     struct store *s = open_ok(db_path("history.db"));
-    struct store_run sr = {0,      &g, PAPER_GEAR, NULL, &c,   0.0, "theoretical", NULL, &r, o.rate,
-                           o.rtol, 0,  NULL,       NULL, NULL, 0,   NULL,          NULL};
+    struct store_run sr = {0, &g,   PAPER_GEAR, NULL, &c, "theoretical", NULL, &r, o.rate, o.rtol,
+                           0, NULL, NULL,       NULL, 0,  NULL,          NULL};
     int64_t id;
     if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
     struct drop_history h;
@@ -450,8 +450,8 @@ static void a_locked_database_is_said_and_nothing_is_written(void **state)
     struct drop_result r;
     memset(&r, 0, sizeof r);
     metrics_clear(&r.metrics);
-    struct store_run sr = {0, &g, PAPER_GEAR, NULL, &c,   0.0, "theoretical", NULL, &r, 0,
-                           0, 0,  NULL,       NULL, NULL, 0,   NULL,          NULL};
+    struct store_run sr = {0, &g,   PAPER_GEAR, NULL, &c, "theoretical", NULL, &r, 0, 0,
+                           0, NULL, NULL,       NULL, 0,  NULL,          NULL};
     assert_int_equal(store_put_run(s, &sr, NULL, err, sizeof err), -1);
     assert_non_null(strstr(err, "locked by another writer (waited 100 ms)"));
     assert_non_null(strstr(err, path));
@@ -480,8 +480,8 @@ static void a_full_disk_is_said_and_the_run_rolled_back(void **state)
     struct drop_result r;
     drop_options_default(&o);
     assert_int_equal(drop_run(&g, DROP_THEORETICAL, &c, &o, &r), 0);
-    struct store_run sr = {0,      &g, PAPER_GEAR, NULL, &c,   0.0, "theoretical", NULL, &r, o.rate,
-                           o.rtol, 0,  NULL,       NULL, NULL, 0,   NULL,          NULL};
+    struct store_run sr = {0, &g,   PAPER_GEAR, NULL, &c, "theoretical", NULL, &r, o.rate, o.rtol,
+                           0, NULL, NULL,       NULL, 0,  NULL,          NULL};
     assert_int_equal(store_put_run(s, &sr, NULL, err, sizeof err), -1);
     assert_non_null(strstr(err, "the disk or the database is full"));
     assert_int_equal(query_int(store_db(s), "SELECT count(*) FROM run"), 1);
@@ -520,9 +520,9 @@ static pid_t spawn_writer(const char *path, int limit)
             drop_options_default(&o);
             o.duration = 0.6;
             if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) _exit(3);
-            struct store_run sr = {campaign,      &g,   PAPER_GEAR, NULL,   &c,     0.0,
-                                   "theoretical", NULL, &r,         o.rate, o.rtol, 0,
-                                   NULL,          NULL, NULL,       0,      NULL,   NULL};
+            struct store_run sr = {campaign, &g,   PAPER_GEAR, NULL,   &c,  "theoretical",
+                                   NULL,     &r,   o.rate,     o.rtol, 0,   NULL,
+                                   NULL,     NULL, 0,          NULL,   NULL};
             if (store_put_run(s, &sr, NULL, err, sizeof err)) _exit(4);
             drop_result_free(&r);
         }
@@ -726,8 +726,8 @@ static void the_documented_queries_run_and_answer(void **state)
     memset(&r, 0, sizeof r);
     r.failed = 1;
     snprintf(r.message, sizeof r.message, "no contact within the duration of 0.2 s");
-    struct store_run sr = {campaign, &g, PAPER_GEAR, NULL, &c,   0.0, "theoretical", NULL, &r, 0,
-                           1e-6,     0,  NULL,       NULL, NULL, 0,   NULL,          NULL};
+    struct store_run sr = {campaign, &g,   PAPER_GEAR, NULL, &c, "theoretical", NULL, &r, 0, 1e-6,
+                           0,        NULL, NULL,       NULL, 0,  NULL,          NULL};
     if (store_put_run(s, &sr, NULL, err, sizeof err)) fail_msg("%s", err);
 
     FILE *f = fopen(DROPTEST_SOURCE_DIR "/docs/database.md", "r");

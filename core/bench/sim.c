@@ -331,12 +331,14 @@ static int sim_capture(void *self, struct bench_record *rec, double timeout,
     struct drop_condition c = {.sink_speed = 0.0,
                                .lift_ratio = 0.0,
                                .release_height = s->height,
+                               .drop_mass = 0.0, /* the body's: g is set to it above */
                                .attitude = s->p.attitude,
                                .horizontal_speed = s->p.horizontal_speed};
     struct drop_options o;
     drop_options_default(&o);
     o.duration = s->duration;
     o.rate = fs;
+    o.start_height = s->height; /* the truth falls from the release, guides and all */
     struct drop_result truth;
     memset(&truth, 0, sizeof truth);
     int rc = drop_run_rig(&g, &r, &c, &o, &truth);

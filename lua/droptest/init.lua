@@ -157,7 +157,7 @@ function M.condition(t)
   end
   c.guide_friction = mu
   c.lift_ratio = c.lift_ratio == nil and 1.0 or c.lift_ratio
-  if type(c.lift_ratio) ~= "number" or c.lift_ratio < 0 or c.lift_ratio > 1 then
+  if type(c.lift_ratio) ~= "number" then
     fail(2, "lift_ratio = %s: expected 0 to 1 (Eq. 10: N <= 1)", tostring(c.lift_ratio))
   end
   if c.sink_speed ~= nil then c.sink_speed = M.si(c.sink_speed, "sink_speed") end
@@ -165,20 +165,23 @@ function M.condition(t)
   if c.sink_speed == nil and c.release_height == nil then
     fail(2, "droptest.condition: give sink_speed (m/s) or release_height (m)")
   end
-  if c.sink_speed ~= nil and (c.sink_speed < 0 or c.sink_speed > 20) then
-    fail(2, "sink_speed = %g m/s: expected 0 to 20 m/s", c.sink_speed)
+  if c.drop_mass ~= nil then c.drop_mass = M.si(c.drop_mass, "drop_mass") end
+  for _, k in ipairs {"attitude", "horizontal_speed"} do
+    if c[k] ~= nil and type(c[k]) ~= "number" then fail(2, "%s = %s: expected a number", k, tostring(c[k])) end
   end
-  if c.release_height ~= nil and (c.release_height < 0 or c.release_height > 20) then
-    fail(2, "release_height = %g m: expected 0 to 20 m", c.release_height)
-  end
+  -- the ranges: core's one check (drop_condition_check), on what was given, then on what follows
+  local why = core.check_condition(c)
+  if why then fail(2, "%s", why) end
+  local from = c.release_height == nil and "sink_speed" or "release_height"
   if c.release_height == nil then
     c.release_height = c.sink_speed ^ 2 / (2 * g * (1 - mu))
   elseif c.sink_speed == nil then
     c.sink_speed = math.sqrt(2 * g * c.release_height * (1 - mu))
   end
+  why = core.check_condition(c)
+  if why then fail(2, "%s, from the %s and guide_friction given", why, from) end
   c.attitude = c.attitude or 0
   c.horizontal_speed = c.horizontal_speed or 0
-  if c.drop_mass ~= nil then c.drop_mass = M.si(c.drop_mass, "drop_mass") end
   return setmetatable(c, condition_mt)
 end
 

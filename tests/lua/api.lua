@@ -43,6 +43,13 @@ near(dt.condition { sink_speed = "10 ft/s" }.sink_speed, 3.048, 1e-12, "ft/s")
 raises("lift_ratio = 1.2: expected 0 to 1 (Eq. 10", dt.condition, { sink_speed = 5, lift_ratio = 1.2 })
 raises("unknown field 'sink'", dt.condition, { sink = 5 })
 raises("give sink_speed (m/s) or release_height (m)", dt.condition, { lift_ratio = 1 })
+-- core's one check of conditions, on what is given and on what follows from it (before: the
+-- attitude and the derived height were checked by no one until the run failed)
+raises("attitude = 1 rad: expected -0.5236 to 0.5236 rad", dt.condition, { sink_speed = 5, attitude = 1 })
+raises("horizontal_speed = 200 m/s: expected 0 to 150 m/s", dt.condition, { sink_speed = 5, horizontal_speed = 200 })
+raises("release_height = 203.943 m: expected 0 to 20 m, from the sink_speed and guide_friction given",
+       dt.condition, { sink_speed = 20, guide_friction = 0.9 })
+raises("sink_speed = 25 m/s: expected 0 to 20 m/s", dt.condition, { sink_speed = 25 })
 
 -- sweeps are products; ranges include their ends
 local sw = dt.sweep { sink_speed = {4, 5, 6}, lift_ratio = {0.8, 1.0} }

@@ -38,9 +38,9 @@ int main(int argc, char **argv)
         if (drop_run(&g, DROP_THEORETICAL, &c, &o, &r)) return 1;
         double t1 = perf_now();
         struct store_run sr = {
-            0,    &g,     "paper_mlg.lua", NULL,    &c,   0.0,  "theoretical", NULL,
-            &r,   o.rate, o.rtol,          t1 - t0, NULL, NULL, NULL,          0,
-            NULL, NULL};
+            0,      &g,     "paper_mlg.lua", NULL, &c,   "theoretical", NULL, &r,
+            o.rate, o.rtol, t1 - t0,         NULL, NULL, NULL,          0,    NULL,
+            NULL};
         if (store_put_run(s, &sr, NULL, err, sizeof err)) {
             fprintf(stderr, "bench_store: %s\n", err);
             return 1;
