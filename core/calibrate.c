@@ -139,7 +139,7 @@ struct search {
 struct calibrate_arg {
     int target, shift;
     double value;
-    double p[32];
+    double p[CALIBRATE_MAX_PARAMS];
 };
 
 static void calibrate_job(void *ctx, const void *arg, struct metrics *out)
@@ -168,9 +168,9 @@ static int figures(struct search *s, const double *p, double *computed, char *er
 {
     const struct calibrate_problem *pb = s->pb;
     if (gear_at(pb, &s->work, s->has_rig ? &s->rig : NULL, p, err, errlen)) return -1;
-    struct calibrate_arg args[64];
-    struct metrics out[64];
-    int nt = pb->ntargets < 64 ? pb->ntargets : 64;
+    struct calibrate_arg args[CALIBRATE_MAX_TARGETS];
+    struct metrics out[CALIBRATE_MAX_TARGETS];
+    int nt = pb->ntargets; /* at most CALIBRATE_MAX_TARGETS: check_counts */
     for (int t = 0; t < nt; t++) {
         args[t] = (struct calibrate_arg){.target = t, .shift = -1};
         memcpy(args[t].p, p, (size_t)pb->nparams * sizeof *p);
@@ -212,6 +212,28 @@ static double nlopt_objective(unsigned n, const double *x, double *grad, void *d
     return f;
 }
 
+static int check_nparams(int n, char *err, size_t errlen)
+{
+    if (n >= 1 && n <= CALIBRATE_MAX_PARAMS) return 0;
+    snprintf(err, errlen, "%d parameters: expected 1 to %d", n, CALIBRATE_MAX_PARAMS);
+    return -1;
+}
+
+/* The numbers of parameters and targets within what a calibration takes. */
+static int check_counts(const struct calibrate_problem *p, char *err, size_t errlen)
+{
+    if (check_nparams(p->nparams, err, errlen)) return -1;
+    if (p->ntargets < 1) {
+        snprintf(err, errlen, "no target: give the measured figures to match");
+        return -1;
+    }
+    if (p->ntargets > CALIBRATE_MAX_TARGETS) {
+        snprintf(err, errlen, "%d targets: expected 1 to %d", p->ntargets, CALIBRATE_MAX_TARGETS);
+        return -1;
+    }
+    return 0;
+}
+
 int calibrate_check(struct calibrate_problem *p, char *err, size_t errlen)
 {
     int algorithm;
@@ -220,14 +242,7 @@ int calibrate_check(struct calibrate_problem *p, char *err, size_t errlen)
                  p->method);
         return -1;
     }
-    if (p->nparams < 1 || p->nparams > 32) {
-        snprintf(err, errlen, "%d parameters: expected 1 to 32", p->nparams);
-        return -1;
-    }
-    if (p->ntargets < 1) {
-        snprintf(err, errlen, "no target: give the measured figures to match");
-        return -1;
-    }
+    if (check_counts(p, err, errlen)) return -1;
     int matched = 0;
     for (int t = 0; t < p->ntargets; t++) {
         const struct calibrate_target *x = &p->targets[t];
@@ -257,6 +272,7 @@ static int valid(const struct gear *g, const struct rig *rig, char *err, size_t 
 int calibrate_check_params(const struct gear *g, const struct rig *rig,
                            struct calibrate_param *params, int n, char *err, size_t errlen)
 {
+    if (check_nparams(n, err, errlen)) return -1;
     struct gear work;
     struct rig wrig;
     if (gear_copy(&work, g)) {
@@ -363,6 +379,7 @@ int calibrate_run(const struct calibrate_problem *pb, struct calibrate_result *r
 {
     memset(r, 0, sizeof *r);
     r->status = CALIBRATE_FAILED;
+    if (check_counts(pb, r->message, sizeof r->message)) return -1;
     int n = pb->nparams, nt = pb->ntargets, algorithm = NLOPT_LN_BOBYQA;
     calibrate_method_parse(pb->method ? pb->method : "bobyqa", &algorithm);
     /* BOBYQA's quadratic model needs two dimensions at least */

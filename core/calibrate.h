@@ -26,6 +26,11 @@ struct calibrate_param {
 
 #define CALIBRATE_MAX_CHANNELS 8
 
+/* The most parameters and targets a calibration takes; calibrate_check and calibrate_run
+ * refuse more, saying so. */
+#define CALIBRATE_MAX_PARAMS  32
+#define CALIBRATE_MAX_TARGETS 64
+
 struct calibrate_target {
     struct drop_condition condition;
     double measured[METRIC_COUNT]; /* NAN: not measured */
@@ -93,8 +98,9 @@ int calibrate_method_parse(const char *name, int *out);
 int calibrate_check(struct calibrate_problem *p, char *err, size_t errlen);
 
 /* The parameter part of calibrate_check, for a plan to refuse bad bounds before anything runs:
- * each path a parameter of g, lower < upper, a valid gear at one end at least; each start set
- * to g's value clamped into the bounds. Returns 0, or -1 with err. */
+ * 1 to CALIBRATE_MAX_PARAMS of them (params is read no further), each path a parameter of g, lower
+ * < upper, a valid gear at one end at least; each start set to g's value clamped into the bounds.
+ * Returns 0, or -1 with err. */
 int calibrate_check_params(const struct gear *g, const struct rig *rig,
                            struct calibrate_param *params, int n, char *err, size_t errlen);
 

@@ -220,443 +220,528 @@ static int same_gear(struct campaign *c, const struct kept *kept, const struct g
     return campaign_script_error(c, "--resume", msg);
 }
 
-#define CALIBRATE_MAX_TARGETS 32
+/* A planned calibration as C holds it while it is carried out. The target arrays have room
+ * for one more than a calibration takes: a measured source with more runs is read one past
+ * the limit, and calibrate_check refuses the count instead of a silent cut. */
+struct calibration {
+    struct campaign *c;
+    int t, index, npredict;
+    char name[128], method[32];
+    struct lgear *g;
+    struct lrig *rig;
+    struct calibrate_problem p;
+    struct calibrate_param params[CALIBRATE_MAX_PARAMS];
+    struct calibrate_target targets[CALIBRATE_MAX_TARGETS + 1];
+    double release[CALIBRATE_MAX_TARGETS + 1];
+    struct drop_history histories[CALIBRATE_MAX_TARGETS + 1]; /* measured, read from the store */
+    struct pool_factory pool;
+    struct batch_runner runner;
+    char origin[1024]; /* the calibrated gear's */
+};
 
-/* The measured histories a calibration read from the store, freed on every way out. */
+/* The measured histories a calibration read from the store. */
 static void free_histories(struct drop_history *h)
 {
-    for (int i = 0; i < CALIBRATE_MAX_TARGETS; i++)
+    for (int i = 0; i < CALIBRATE_MAX_TARGETS + 1; i++) {
         free(h[i].data);
+        h[i].data = NULL;
+    }
+}
+
+/* The search's settings and the parameters from the plan's table. */
+static void read_search(struct calibration *k)
+{
+    lua_State *L = k->c->L;
+    int t = k->t;
+    char model_name[32];
+    struct calibrate_problem *p = &k->p;
+    *p = (struct calibrate_problem){.gear = &k->g->g, .rig = k->rig ? &k->rig->r : NULL};
+    p->model = DROP_THEORETICAL;
+    drop_model_parse(ldroptest_field_string(L, t, "model", model_name, sizeof model_name),
+                     &p->model);
+    p->method =
+        *ldroptest_field_string(L, t, "method", k->method, sizeof k->method) ? k->method : "bobyqa";
+    p->max_evaluations = (int)ldroptest_field_number(L, t, "max_evaluations", 200);
+    p->xtol = ldroptest_field_number(L, t, "xtol", 1e-4);
+    drop_options_default(&p->options);
+    p->options.rtol = ldroptest_field_number(L, t, "rtol", p->options.rtol);
+    k->pool = (struct pool_factory){k->c->host->jobs};
+    pool_runner(&k->runner, &k->pool);
+    p->runner = &k->runner;
+    p->stop = interrupted;
+    p->stop_user = k->c;
+    ldroptest_rawfield(L, t, "parameters");
+    p->nparams = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0; /* more: calibrate_check says */
+    for (int i = 0; i < p->nparams && i < CALIBRATE_MAX_PARAMS; i++) {
+        lua_rawgeti(L, -1, i + 1);
+        ldroptest_field_string(L, -1, "path", k->params[i].path, sizeof k->params[i].path);
+        k->params[i].lower = ldroptest_field_number(L, -1, "lower", NAN);
+        k->params[i].upper = ldroptest_field_number(L, -1, "upper", NAN);
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+    p->params = k->params;
+    ldroptest_rawfield(L, t, "metrics");
+    lua_pushnil(L);
+    while (lua_istable(L, -2) && lua_next(L, -2)) {
+        int m = lua_type(L, -2) == LUA_TSTRING ? metrics_find(lua_tostring(L, -2)) : -1;
+        if (m >= 0) p->weight[m] = lua_tonumber(L, -1);
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+}
+
+/* The measured source's runs as targets (with their histories when channels are asked for).
+ * Returns 0, or -1 with err. */
+static int read_measured_targets(struct calibration *k, const char *source, char *err,
+                                 size_t errlen)
+{
+    lua_State *L = k->c->L;
+    char tag[64];
+    int channels[CALIBRATE_MAX_CHANNELS], nchannels = 0;
+    double history_weight = 1.0;
+    ldroptest_rawfield(L, k->t, "histories"); /* {channels..., weight = w} */
+    if (lua_istable(L, -1)) {
+        int m = (int)lua_rawlen(L, -1);
+        for (int i = 0; i < m && nchannels < CALIBRATE_MAX_CHANNELS; i++) {
+            lua_rawgeti(L, -1, i + 1);
+            const char *name = lua_tostring(L, -1);
+            for (int ch = 0; name && ch < DROP_NCHANNELS; ch++)
+                if (strcmp(name, drop_channels[ch].name) == 0) channels[nchannels++] = ch;
+            lua_pop(L, 1);
+        }
+        history_weight = ldroptest_field_number(L, -1, "weight", 1.0);
+    }
+    lua_pop(L, 1);
+    if (measured_targets(k->c, source, ldroptest_field_string(L, k->t, "tag", tag, sizeof tag),
+                         channels, nchannels, history_weight, k->targets, k->histories, k->release,
+                         CALIBRATE_MAX_TARGETS + 1, &k->p.ntargets, err, errlen))
+        return -1;
+    for (int i = 0; i < k->p.ntargets; i++) /* the stored condition whole, its height too */
+        k->targets[i].condition.release_height = k->release[i];
+    return 0;
+}
+
+/* The plan's own targets: a condition and the figures to match each. Returns 0, or -1. */
+static int read_plan_targets(struct calibration *k, char *err, size_t errlen)
+{
+    lua_State *L = k->c->L;
+    ldroptest_rawfield(L, k->t, "targets");
+    k->p.ntargets = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0; /* more: refused later */
+    for (int i = 0; i < k->p.ntargets && i < CALIBRATE_MAX_TARGETS; i++) {
+        struct calibrate_target *x = &k->targets[i];
+        lua_rawgeti(L, -1, i + 1);
+        struct lcondition lc;
+        ldroptest_rawfield(L, -1, "condition");
+        if (ldroptest_condition(L, -1, &lc, err, errlen)) return -1;
+        lua_pop(L, 1);
+        x->condition = lc.c;
+        for (int m = 0; m < METRIC_COUNT; m++)
+            x->measured[m] = NAN;
+        ldroptest_rawfield(L, -1, "figures");
+        lua_pushnil(L);
+        while (lua_istable(L, -2) && lua_next(L, -2)) {
+            int m = lua_type(L, -2) == LUA_TSTRING ? metrics_find(lua_tostring(L, -2)) : -1;
+            if (m >= 0) x->measured[m] = lua_tonumber(L, -1);
+            lua_pop(L, 1);
+        }
+        lua_pop(L, 2);
+    }
+    lua_pop(L, 1);
+    return 0;
+}
+
+/* Reads the calibration and refuses, before any run, one that cannot work. Returns 0, or -1
+ * with the campaign's message. */
+static int read_calibration(struct calibration *k)
+{
+    lua_State *L = k->c->L;
+    char err[2048], source[128];
+    read_search(k);
+    int rc = *ldroptest_field_string(L, k->t, "measured", source, sizeof source)
+                 ? read_measured_targets(k, source, err, sizeof err)
+                 : read_plan_targets(k, err, sizeof err);
+    if (rc) return campaign_script_error(k->c, "calibrate", err);
+    k->p.targets = k->targets;
+    if (calibrate_check(&k->p, err, sizeof err)) { /* refused before any run */
+        char what[200];
+        snprintf(what, sizeof what, "calibration '%s'", k->name);
+        return campaign_script_error(k->c, what, err);
+    }
+    ldroptest_rawfield(L, k->t, "predict");
+    k->npredict = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
+    lua_pop(L, 1);
+    return 0;
+}
+
+/* What a resumed campaign kept of the calibration: sets *search when it must be searched
+ * again (runs are missing). Returns 1 when nothing is left to do, 0 to go on, -1 failed. */
+static int resume_calibration(struct calibration *k, const struct kept *kept, int *search)
+{
+    char err[2048];
+    *search = 1;
+    if (!kept->found) return 0;
+    int missing = 0, more = 0;
+    if (kept->gear_json &&
+        ((missing = missing_runs(k->c, "calibration#%d|%s|calibration|%d", k->index, k->name,
+                                 k->p.ntargets, err, sizeof err)) < 0 ||
+         (more = missing_runs(k->c, "calibration#%d|%s|prediction|%d", k->index, k->name,
+                              k->npredict, err, sizeof err)) < 0))
+        return campaign_script_error(k->c, "calibrate", err);
+    missing += more;
+    *search = missing > 0;
+    char shown[sizeof k->name];
+    fields_term(shown, sizeof shown, k->name, 0);
+    if (*search)
+        printf("calibration %s: kept from before; searched again for its %d missing runs\n", shown,
+               missing);
+    else
+        printf("calibration %s: kept from before%s\n", shown,
+               kept->gear_json ? "" : " (it failed)");
+    if (kept->gear_json) return 0;
+    k->c->failed++;
+    return 1;
+}
+
+/* Stores the searched calibration and prints its outcome. Returns 1 when it ends there
+ * (failed, stopped), 0 to run the calibrated gear, -1 failed. */
+static int store_calibration(struct calibration *k, const struct calibrate_result *r,
+                             const struct evaluation_log *log, double wall)
+{
+    static const char *const status[] = {"converged", "budget", "failed", "stopped"};
+    char err[2048];
+    struct calibrate_problem *p = &k->p;
+    int ok = r->status != CALIBRATE_FAILED;
+    struct store_calibration sc = {.campaign_id = k->c->host->campaign_id,
+                                   .name = k->name,
+                                   .model = drop_model_name(p->model),
+                                   .method = p->method,
+                                   .gear = &k->g->g,
+                                   .gear_origin = k->g->origin,
+                                   .gear_hash = k->g->hash,
+                                   .calibrated = ok ? &r->gear : NULL,
+                                   .calibrated_origin = k->origin,
+                                   .status = status[r->status],
+                                   .message = r->message,
+                                   .evaluations = r->evaluations,
+                                   .max_evaluations = p->max_evaluations,
+                                   .start_objective = r->start_objective,
+                                   .final_objective = r->final_objective,
+                                   .wall_time = wall,
+                                   .params = k->params,
+                                   .nparams = p->nparams,
+                                   .iterations = log->rows,
+                                   .niterations = log->count,
+                                   .targets = k->targets,
+                                   .ntargets = p->ntargets,
+                                   .weight = p->weight,
+                                   .computed = ok ? r->computed : NULL,
+                                   .sensitivity = ok ? r->sensitivity : NULL};
+    int64_t cal_id;
+    if (store_put_calibration(k->c->host->store, &sc, &cal_id, NULL, err, sizeof err))
+        return campaign_script_error(k->c, "storing the calibration", err);
+    char shown[sizeof k->name];
+    printf("calibration %s: %s%s\n", fields_term(shown, sizeof shown, k->name, 0),
+           ok ? "" : "FAILED: ", r->message);
+    for (int i = 0; i < p->nparams; i++)
+        printf("  %-28s %12.6g -> %12.6g   [%g, %g]\n", k->params[i].path, k->params[i].start,
+               k->params[i].final, k->params[i].lower, k->params[i].upper);
+    if (ok && r->status != CALIBRATE_STOPPED) return 0;
+    k->c->failed += !ok;
+    return 1; /* an interrupted one is stored as stopped; the campaign ends interrupted */
+}
+
+/* Searches, names the calibrated gear and stores the calibration (or, kept from before,
+ * checks that it found the same gear). Returns 1 when it ends there, 0 to run the calibrated
+ * gear, -1 failed. */
+static int search_calibration(struct calibration *k, const struct kept *kept,
+                              struct calibrate_result *r)
+{
+    struct evaluation_log log = {.n = k->p.nparams};
+    k->p.on_evaluation = log_evaluation;
+    k->p.user = &log;
+    double t0 = now();
+    calibrate_run(&k->p, r);
+    double wall = now() - t0;
+    /* the calibrated gear: a gear row whose name and origin say where it comes from */
+    int len =
+        snprintf(k->origin, sizeof k->origin, "calibration '%s' (campaign %lld) of %s:", k->name,
+                 (long long)k->c->host->campaign_id, k->g->origin);
+    for (int i = 0; i < k->p.nparams && len > 0 && (size_t)len < sizeof k->origin; i++)
+        len += snprintf(k->origin + len, sizeof k->origin - (size_t)len, " %s=%.6g",
+                        k->params[i].path, k->params[i].final);
+    if (r->status != CALIBRATE_FAILED)
+        snprintf(r->gear.name, sizeof r->gear.name, "%.80s [calibrated: %.30s]", k->g->g.name,
+                 k->name);
+    int rc;
+    if (!kept->found)
+        rc = store_calibration(k, r, &log, wall);
+    else if (r->status == CALIBRATE_STOPPED)
+        rc = 1; /* the campaign ends interrupted; --resume completes it later */
+    else
+        rc = same_gear(k->c, kept, r->status == CALIBRATE_FAILED ? NULL : &r->gear, "calibration",
+                       k->name);
+    free(log.rows);
+    free_histories(k->histories); /* the measured histories served */
+    return rc;
+}
+
+/* The calibrated model as a source of its own, run at the calibration's conditions and at
+ * those it predicts (with nothing searched, every one of them is stored already). Returns 0,
+ * or -1 failed. */
+static int run_calibrated(struct calibration *k, struct calibrate_result *r)
+{
+    lua_State *L = k->c->L;
+    char err[2048], label[256], source[200], sinks[96] = "", key[512];
+    for (int i = 0, n = 0; i < k->p.ntargets && n < 80; i++)
+        n += snprintf(sinks + n, sizeof sinks - (size_t)n, "%s%g", i ? ", " : "",
+                      k->targets[i].condition.sink_speed);
+    if (!*ldroptest_field_string(L, k->t, "label", label, sizeof label))
+        snprintf(label, sizeof label, "%s (calibrated at %s m/s)", model_label(k->p.model), sinks);
+    snprintf(source, sizeof source, "calibrated:%s", k->name);
+    const struct rig *cal_rig = r->has_rig ? &r->rig : NULL; /* with its calibrated values */
+    if (cal_rig)
+        snprintf(r->rig.name, sizeof r->rig.name, "%.80s [calibrated: %.30s]", k->rig->r.name,
+                 k->name);
+    if (store_source(k->c->host->store, source, "model", label, err, sizeof err))
+        return campaign_script_error(k->c, "calibrate", err);
+    const char *rig_origin = k->rig ? k->origin : NULL;
+    for (int i = 0; i < k->p.ntargets; i++) {
+        snprintf(key, sizeof key, "calibration#%d|%s|calibration|%d", k->index, k->name, i);
+        if (store_derived_run(k->c, k->p.model, &k->p.options, &r->gear, k->origin, cal_rig,
+                              rig_origin, &k->targets[i].condition, source, "calibration", key))
+            return -1;
+    }
+    ldroptest_rawfield(L, k->t, "predict");
+    for (int i = 0; i < k->npredict; i++) {
+        lua_rawgeti(L, -1, i + 1);
+        struct lcondition lc;
+        if (ldroptest_condition(L, -1, &lc, err, sizeof err))
+            return campaign_script_error(k->c, "calibrate: predict", err);
+        lua_pop(L, 1);
+        snprintf(key, sizeof key, "calibration#%d|%s|prediction|%d", k->index, k->name, i);
+        if (store_derived_run(k->c, k->p.model, &k->p.options, &r->gear, k->origin, cal_rig,
+                              rig_origin, &lc.c, source, "prediction", key))
+            return -1;
+    }
+    lua_pop(L, 1);
+    return 0;
 }
 
 /* One planned calibration: checked (refused before any run), searched, stored, and the
  * calibrated gear run at the calibration's conditions and at those it predicts. */
 static int carry_out_calibration(struct campaign *c, int t, int index, const struct kept *kept)
 {
-    lua_State *L = c->L;
-    char err[2048], name[128], model_name[32], method[32], label[256], source[200];
-    struct lgear *g = campaign_field_gear(L, t);
-    struct lrig *rig = ldroptest_field_rig(L, t);
-    ldroptest_field_string(L, t, "name", name, sizeof name);
-    struct calibrate_problem p = {.gear = &g->g, .rig = rig ? &rig->r : NULL};
-    p.model = DROP_THEORETICAL;
-    drop_model_parse(ldroptest_field_string(L, t, "model", model_name, sizeof model_name),
-                     &p.model);
-    p.method = *ldroptest_field_string(L, t, "method", method, sizeof method) ? method : "bobyqa";
-    p.max_evaluations = (int)ldroptest_field_number(L, t, "max_evaluations", 200);
-    p.xtol = ldroptest_field_number(L, t, "xtol", 1e-4);
-    drop_options_default(&p.options);
-    p.options.rtol = ldroptest_field_number(L, t, "rtol", p.options.rtol);
-    struct pool_factory pool = {c->host->jobs};
-    struct batch_runner runner;
-    pool_runner(&runner, &pool);
-    p.runner = &runner;
-    p.stop = interrupted;
-    p.stop_user = c;
-
-    struct calibrate_param params[32];
-    ldroptest_rawfield(L, t, "parameters");
-    p.nparams = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
-    if (p.nparams > 32) p.nparams = 32;
-    for (int i = 0; i < p.nparams; i++) {
-        lua_rawgeti(L, -1, i + 1);
-        ldroptest_field_string(L, -1, "path", params[i].path, sizeof params[i].path);
-        params[i].lower = ldroptest_field_number(L, -1, "lower", NAN);
-        params[i].upper = ldroptest_field_number(L, -1, "upper", NAN);
-        lua_pop(L, 1);
-    }
-    lua_pop(L, 1);
-    p.params = params;
-
-    struct calibrate_target targets[CALIBRATE_MAX_TARGETS];
-    double release[CALIBRATE_MAX_TARGETS];
-    memset(targets, 0, sizeof targets); /* no measured history unless one is given */
-    char measured_source[128], tag[64];
-    struct drop_history histories[CALIBRATE_MAX_TARGETS];
-    memset(histories, 0, sizeof histories);
-    int channels[CALIBRATE_MAX_CHANNELS], nchannels = 0;
-    double history_weight = 1.0;
-    ldroptest_rawfield(L, t, "histories"); /* {channels..., weight = w} */
-    if (lua_istable(L, -1)) {
-        int m = (int)lua_rawlen(L, -1);
-        for (int i = 0; i < m && nchannels < CALIBRATE_MAX_CHANNELS; i++) {
-            lua_rawgeti(L, -1, i + 1);
-            const char *name = lua_tostring(L, -1);
-            for (int k = 0; name && k < DROP_NCHANNELS; k++)
-                if (strcmp(name, drop_channels[k].name) == 0) channels[nchannels++] = k;
-            lua_pop(L, 1);
-        }
-        history_weight = ldroptest_field_number(L, -1, "weight", 1.0);
-    }
-    lua_pop(L, 1);
-    if (*ldroptest_field_string(L, t, "measured", measured_source, sizeof measured_source)) {
-        int rc = measured_targets(c, measured_source,
-                                  ldroptest_field_string(L, t, "tag", tag, sizeof tag), channels,
-                                  nchannels, history_weight, targets, histories, release,
-                                  CALIBRATE_MAX_TARGETS, &p.ntargets, err, sizeof err);
-        if (rc) {
-            free_histories(histories);
-            return campaign_script_error(c, "calibrate", err);
-        }
-        for (int i = 0; i < p.ntargets; i++) /* the stored condition whole, its height too */
-            targets[i].condition.release_height = release[i];
-    } else {
-        ldroptest_rawfield(L, t, "targets");
-        p.ntargets = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
-        if (p.ntargets > CALIBRATE_MAX_TARGETS) p.ntargets = CALIBRATE_MAX_TARGETS;
-        for (int i = 0; i < p.ntargets; i++) {
-            lua_rawgeti(L, -1, i + 1);
-            struct lcondition k;
-            ldroptest_rawfield(L, -1, "condition");
-            if (ldroptest_condition(L, -1, &k, err, sizeof err))
-                return campaign_script_error(c, "calibrate", err);
-            lua_pop(L, 1);
-            targets[i].condition = k.c;
-            for (int m = 0; m < METRIC_COUNT; m++)
-                targets[i].measured[m] = NAN;
-            ldroptest_rawfield(L, -1, "figures");
-            lua_pushnil(L);
-            while (lua_istable(L, -2) && lua_next(L, -2)) {
-                int m = lua_type(L, -2) == LUA_TSTRING ? metrics_find(lua_tostring(L, -2)) : -1;
-                if (m >= 0) targets[i].measured[m] = lua_tonumber(L, -1);
-                lua_pop(L, 1);
-            }
-            lua_pop(L, 2);
-        }
-        lua_pop(L, 1);
-    }
-    p.targets = targets;
-    ldroptest_rawfield(L, t, "metrics");
-    lua_pushnil(L);
-    while (lua_istable(L, -2) && lua_next(L, -2)) {
-        int m = lua_type(L, -2) == LUA_TSTRING ? metrics_find(lua_tostring(L, -2)) : -1;
-        if (m >= 0) p.weight[m] = lua_tonumber(L, -1);
-        lua_pop(L, 1);
-    }
-    lua_pop(L, 1);
-
-    if (calibrate_check(&p, err, sizeof err)) { /* refused before any run */
-        free_histories(histories);
-        char what[200];
-        snprintf(what, sizeof what, "calibration '%s'", name);
-        return campaign_script_error(c, what, err);
-    }
-    ldroptest_rawfield(L, t, "predict");
-    int npredict = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
-    lua_pop(L, 1);
-    /* stored before an interruption: kept whole when its runs are all there (a failed one has
-     * none), else searched again, and not stored again, for the runs it lacks */
-    int search = 1;
-    if (kept->found) {
-        int missing = 0, more = 0;
-        if (kept->gear_json &&
-            ((missing = missing_runs(c, "calibration#%d|%s|calibration|%d", index, name, p.ntargets,
-                                     err, sizeof err)) < 0 ||
-             (more = missing_runs(c, "calibration#%d|%s|prediction|%d", index, name, npredict, err,
-                                  sizeof err)) < 0)) {
-            free_histories(histories);
-            return campaign_script_error(c, "calibrate", err);
-        }
-        missing += more;
-        search = missing > 0;
-        char shown[sizeof name];
-        fields_term(shown, sizeof shown, name, 0);
-        if (search)
-            printf("calibration %s: kept from before; searched again for its %d missing runs\n",
-                   shown, missing);
-        else
-            printf("calibration %s: kept from before%s\n", shown,
-                   kept->gear_json ? "" : " (it failed)");
-        if (!kept->gear_json) {
-            free_histories(histories);
-            c->failed++;
-            return 0;
-        }
-    }
-    struct evaluation_log log = {.n = p.nparams};
+    struct calibration k;
+    memset(&k, 0, sizeof k);
+    k.c = c;
+    k.t = t;
+    k.index = index;
+    k.g = campaign_field_gear(c->L, t);
+    k.rig = ldroptest_field_rig(c->L, t);
+    ldroptest_field_string(c->L, t, "name", k.name, sizeof k.name);
     struct calibrate_result r;
     memset(&r, 0, sizeof r);
-    char origin[1024] = "";
-    if (search) {
-        p.on_evaluation = log_evaluation;
-        p.user = &log;
-        double t0 = now();
-        calibrate_run(&p, &r);
-        double wall = now() - t0;
+    int search = 0;
+    int rc = read_calibration(&k);
+    if (rc == 0) rc = resume_calibration(&k, kept, &search);
+    if (rc == 0 && search) rc = search_calibration(&k, kept, &r);
+    if (rc == 0) rc = run_calibrated(&k, &r);
+    free_histories(k.histories);
+    calibrate_result_free(&r);
+    return rc < 0 ? -1 : 0;
+}
 
-        /* the calibrated gear: a gear row whose name and origin say where it comes from */
-        int len = snprintf(origin, sizeof origin, "calibration '%s' (campaign %lld) of %s:", name,
-                           (long long)c->host->campaign_id, g->origin);
-        for (int i = 0; i < p.nparams && len > 0 && (size_t)len < sizeof origin; i++)
-            len += snprintf(origin + len, sizeof origin - (size_t)len, " %s=%.6g", params[i].path,
-                            params[i].final);
-        if (r.status != CALIBRATE_FAILED)
-            snprintf(r.gear.name, sizeof r.gear.name, "%.80s [calibrated: %.30s]", g->g.name, name);
-        if (kept->found) {
-            free(log.rows);
-            free_histories(histories);
-            if (r.status == CALIBRATE_STOPPED) {
-                calibrate_result_free(&r);
-                return 0; /* the campaign ends interrupted; --resume completes it later */
-            }
-            if (same_gear(c, kept, r.status == CALIBRATE_FAILED ? NULL : &r.gear, "calibration",
-                          name)) {
-                calibrate_result_free(&r);
-                return -1;
-            }
-        } else {
-            static const char *const status[] = {"converged", "budget", "failed", "stopped"};
-            struct store_calibration sc = {
-                .campaign_id = c->host->campaign_id,
-                .name = name,
-                .model = drop_model_name(p.model),
-                .method = p.method,
-                .gear = &g->g,
-                .gear_origin = g->origin,
-                .gear_hash = g->hash,
-                .calibrated = r.status == CALIBRATE_FAILED ? NULL : &r.gear,
-                .calibrated_origin = origin,
-                .status = status[r.status],
-                .message = r.message,
-                .evaluations = r.evaluations,
-                .max_evaluations = p.max_evaluations,
-                .start_objective = r.start_objective,
-                .final_objective = r.final_objective,
-                .wall_time = wall,
-                .params = params,
-                .nparams = p.nparams,
-                .iterations = log.rows,
-                .niterations = log.count,
-                .targets = targets,
-                .ntargets = p.ntargets,
-                .weight = p.weight,
-                .computed = r.status == CALIBRATE_FAILED ? NULL : r.computed,
-                .sensitivity = r.status == CALIBRATE_FAILED ? NULL : r.sensitivity};
-            int64_t cal_id;
-            int rc = store_put_calibration(c->host->store, &sc, &cal_id, NULL, err, sizeof err);
-            free(log.rows);
-            free_histories(histories); /* the measured histories served */
-            if (rc) {
-                calibrate_result_free(&r);
-                return campaign_script_error(c, "storing the calibration", err);
-            }
-            char shown[sizeof name];
-            printf("calibration %s: %s%s\n", fields_term(shown, sizeof shown, name, 0),
-                   r.status == CALIBRATE_FAILED ? "FAILED: " : "", r.message);
-            for (int i = 0; i < p.nparams; i++)
-                printf("  %-28s %12.6g -> %12.6g   [%g, %g]\n", params[i].path, params[i].start,
-                       params[i].final, params[i].lower, params[i].upper);
-            if (r.status == CALIBRATE_FAILED || r.status == CALIBRATE_STOPPED) {
-                c->failed += r.status == CALIBRATE_FAILED;
-                calibrate_result_free(&r);
-                return 0; /* an interrupted one is stored as stopped; the campaign ends
-                           * interrupted */
-            }
-        }
-    } else {
-        free_histories(histories);
-    }
+/* A planned orifice design as C holds it while it is carried out. */
+struct design {
+    struct campaign *c;
+    int t, index;
+    char name[128];
+    struct lgear *g;
+    struct lrig *rig;
+    struct orifice_problem p;
+    struct drop_condition conds[ORIFICE_MAX_CONDITIONS];
+    struct pool_factory pool;
+    struct batch_runner runner;
+};
 
-    /* the calibrated model as a source of its own, at the calibration's conditions and at
-     * those it predicts (with nothing searched, every one of them is stored already) */
-    char sinks[96] = "";
-    for (int i = 0, n = 0; i < p.ntargets && n < 80; i++)
-        n += snprintf(sinks + n, sizeof sinks - (size_t)n, "%s%g", i ? ", " : "",
-                      targets[i].condition.sink_speed);
-    if (!*ldroptest_field_string(L, t, "label", label, sizeof label))
-        snprintf(label, sizeof label, "%s (calibrated at %s m/s)", model_label(p.model), sinks);
-    snprintf(source, sizeof source, "calibrated:%s", name);
-    const struct rig *cal_rig = r.has_rig ? &r.rig : NULL; /* with its calibrated values */
-    if (cal_rig)
-        snprintf(r.rig.name, sizeof r.rig.name, "%.80s [calibrated: %.30s]", rig->r.name, name);
-    if (store_source(c->host->store, source, "model", label, err, sizeof err)) {
-        calibrate_result_free(&r);
-        return campaign_script_error(c, "calibrate", err);
-    }
-    char key[512];
-    for (int i = 0; i < p.ntargets; i++) {
-        snprintf(key, sizeof key, "calibration#%d|%s|calibration|%d", index, name, i);
-        if (store_derived_run(c, p.model, &p.options, &r.gear, origin, cal_rig, rig ? origin : NULL,
-                              &targets[i].condition, source, "calibration", key)) {
-            calibrate_result_free(&r);
-            return -1;
-        }
-    }
-    ldroptest_rawfield(L, t, "predict");
-    for (int i = 0; i < npredict; i++) {
+/* Reads the design from the plan's table and refuses, before any run, one that cannot work.
+ * Returns 0, or -1 with the campaign's message. */
+static int read_design(struct design *d)
+{
+    lua_State *L = d->c->L;
+    int t = d->t;
+    char err[2048], model_name[32], goal[32];
+    struct orifice_problem *p = &d->p;
+    *p = (struct orifice_problem){.gear = &d->g->g, .rig = d->rig ? &d->rig->r : NULL};
+    p->model = DROP_THEORETICAL;
+    drop_model_parse(ldroptest_field_string(L, t, "model", model_name, sizeof model_name),
+                     &p->model);
+    p->goal = strcmp(ldroptest_field_string(L, t, "goal", goal, sizeof goal), "peak-load") == 0
+                  ? ORIFICE_PEAK_LOAD
+                  : ORIFICE_EFFICIENCY;
+    p->pin_points = (int)ldroptest_field_number(L, t, "pin_points", 0);
+    p->area_lower = ldroptest_field_number(L, t, "area_lower", NAN);
+    p->area_upper = ldroptest_field_number(L, t, "area_upper", NAN);
+    p->rebound_lower = ldroptest_field_number(L, t, "rebound_lower", NAN);
+    p->rebound_upper = ldroptest_field_number(L, t, "rebound_upper", NAN);
+    p->rebound = isfinite(p->rebound_lower);
+    p->max_stroke = ldroptest_field_number(L, t, "max_stroke", NAN);
+    p->max_load_factor = ldroptest_field_number(L, t, "max_load_factor", 0.0);
+    p->max_rebound = ldroptest_field_number(L, t, "max_rebound", 0.0);
+    p->max_evaluations = (int)ldroptest_field_number(L, t, "max_evaluations", 300);
+    p->xtol = ldroptest_field_number(L, t, "xtol", 1e-4);
+    drop_options_default(&p->options);
+    d->pool = (struct pool_factory){d->c->host->jobs};
+    pool_runner(&d->runner, &d->pool);
+    p->runner = &d->runner;
+    p->stop = interrupted;
+    p->stop_user = d->c;
+    ldroptest_rawfield(L, t, "conditions");
+    p->nconditions = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
+    for (int i = 0; i < p->nconditions && i < ORIFICE_MAX_CONDITIONS; i++) {
         lua_rawgeti(L, -1, i + 1);
         struct lcondition k;
-        if (ldroptest_condition(L, -1, &k, err, sizeof err)) {
-            calibrate_result_free(&r);
-            return campaign_script_error(c, "calibrate: predict", err);
-        }
+        if (ldroptest_condition(L, -1, &k, err, sizeof err))
+            return campaign_script_error(d->c, "design_orifice", err);
         lua_pop(L, 1);
-        snprintf(key, sizeof key, "calibration#%d|%s|prediction|%d", index, name, i);
-        if (store_derived_run(c, p.model, &p.options, &r.gear, origin, cal_rig, rig ? origin : NULL,
-                              &k.c, source, "prediction", key)) {
-            calibrate_result_free(&r);
-            return -1;
-        }
+        d->conds[i] = k.c;
     }
     lua_pop(L, 1);
-    calibrate_result_free(&r);
+    p->conditions = d->conds;
+    if (orifice_check(p, err, sizeof err)) { /* refused before any run */
+        char what[200];
+        snprintf(what, sizeof what, "orifice design '%s'", d->name);
+        return campaign_script_error(d->c, what, err);
+    }
     return 0;
+}
+
+/* Stores the designed (or, kept, the starting) gear's runs at the design's conditions under
+ * its source. Returns 0, or -1 failed. */
+static int run_designed(struct design *d, const struct gear *g, const char *origin,
+                        const struct rig *rig, const char *rig_origin)
+{
+    char source[200], key[512];
+    snprintf(source, sizeof source, "designed:%s", d->name);
+    for (int i = 0; i < d->p.nconditions; i++) {
+        snprintf(key, sizeof key, "design#%d|%s|%d", d->index, d->name, i);
+        if (store_derived_run(d->c, d->p.model, &d->p.options, g, origin, rig, rig_origin,
+                              &d->conds[i], source, "design", key))
+            return -1;
+    }
+    return 0;
+}
+
+/* What a resumed campaign kept of the design. Returns 1 when nothing is left to search (its
+ * runs kept, counted and judged again), 0 to search, -1 failed. */
+static int resume_design(struct design *d, const struct kept *kept)
+{
+    char err[2048];
+    if (!kept->found) return 0; /* as a kept calibration: whole, or searched again for its runs */
+    int missing = kept->gear_json ? missing_runs(d->c, "design#%d|%s|%d", d->index, d->name,
+                                                 d->p.nconditions, err, sizeof err)
+                                  : 0;
+    if (missing < 0) return campaign_script_error(d->c, "design_orifice", err);
+    char shown[sizeof d->name];
+    fields_term(shown, sizeof shown, d->name, 0);
+    if (missing)
+        printf("orifice design %s: kept from before; searched again for its %d missing runs\n",
+               shown, missing);
+    else
+        printf("orifice design %s: kept from before\n", shown);
+    if (!kept->gear_json) return 1;
+    if (missing) return 0;
+    return run_designed(d, &d->g->g, d->g->origin, NULL, NULL) ? -1 : 1;
+}
+
+/* The design's outcome on the terminal: its margins and the orifice it found. */
+static void print_design(const struct design *d, const struct orifice_result *r)
+{
+    static const char *const what[3] = {"stroke at the highest sink speed", "load factor",
+                                        "rebound"};
+    char shown[sizeof d->name];
+    printf("orifice design %s: %s%s\n", fields_term(shown, sizeof shown, d->name, 0),
+           r->feasible ? "" : "NO FEASIBLE DESIGN: ", r->message);
+    for (int i = 0; i < 3; i++)
+        if (isfinite(r->start_margin[i]))
+            printf("  margin of the %-34s %10.4g -> %10.4g%s\n", what[i], r->start_margin[i],
+                   r->feasible ? r->final_margin[i] : NAN, i == 0 ? " m" : "");
+    const struct strut_oil *o = &r->gear.strut.oil;
+    for (size_t i = 0; r->feasible && i < o->main.pin.n; i++)
+        printf("  metering pin at %6.1f mm: %10.4g mm2\n", 1e3 * o->main.pin.x[i],
+               1e6 * o->main.pin.y[i]);
+    if (r->feasible && !o->main.pin.n) printf("  main orifice %10.4g mm2\n", 1e6 * o->main.area);
+    if (r->feasible && d->p.rebound)
+        printf("  rebound orifice %10.4g mm2\n", 1e6 * o->rebound_orifice);
+}
+
+/* Optimises, stores the design (or, kept, checks it found the same gear), prints it and runs
+ * the designed gear. Returns 0, or -1 failed. */
+static int search_design(struct design *d, const struct kept *kept, struct orifice_result *r)
+{
+    char err[2048], what[200], origin[1300], label[256], source[200];
+    double t0 = now();
+    if (orifice_run(&d->p, r)) {
+        snprintf(what, sizeof what, "orifice design '%s'", d->name);
+        return campaign_script_error(d->c, what, r->message);
+    }
+    snprintf(origin, sizeof origin, "orifice design '%s' (campaign %lld) of %s", d->name,
+             (long long)d->c->host->campaign_id, d->g->origin);
+    if (r->feasible)
+        snprintf(r->gear.name, sizeof r->gear.name, "%.70s [orifice design: %.30s]", d->g->g.name,
+                 d->name);
+    struct store_design sd = {.campaign_id = d->c->host->campaign_id,
+                              .name = d->name,
+                              .goal = d->p.goal == ORIFICE_PEAK_LOAD ? "peak-load" : "efficiency",
+                              .gear = &d->g->g,
+                              .gear_origin = d->g->origin,
+                              .gear_hash = d->g->hash,
+                              .designed = r->feasible ? &r->gear : NULL,
+                              .designed_origin = origin,
+                              .result = r,
+                              .stroke_limit = d->p.max_stroke,
+                              .load_factor_limit = d->p.max_load_factor,
+                              .rebound_limit = d->p.max_rebound,
+                              .wall_time = now() - t0};
+    if (kept->found) {
+        if (r->stopped) return 0; /* the campaign ends interrupted; --resume completes it later */
+        if (same_gear(d->c, kept, r->feasible ? &r->gear : NULL, "orifice design", d->name))
+            return -1;
+    } else if (store_put_design(d->c->host->store, &sd, NULL, err, sizeof err)) {
+        return campaign_script_error(d->c, "storing the orifice design", err);
+    }
+    print_design(d, r);
+    if (!r->feasible || r->stopped) return 0;
+    if (!*ldroptest_field_string(d->c->L, d->t, "label", label, sizeof label))
+        snprintf(label, sizeof label, "%s, orifice designed (%s)", model_label(d->p.model),
+                 d->name);
+    snprintf(source, sizeof source, "designed:%s", d->name);
+    if (store_source(d->c->host->store, source, "model", label, err, sizeof err))
+        return campaign_script_error(d->c, "design_orifice", err);
+    return run_designed(d, &r->gear, origin, d->rig ? &d->rig->r : NULL,
+                        d->rig ? d->rig->origin : NULL);
 }
 
 /* One planned orifice design: checked (refused before any run), optimised, stored, and the
  * designed gear run at the design's conditions. */
 static int carry_out_design(struct campaign *c, int t, int index, const struct kept *kept)
 {
-    lua_State *L = c->L;
-    char err[2048], name[128], model_name[32], goal[32], label[256], source[200];
-    struct lgear *g = campaign_field_gear(L, t);
-    struct lrig *rig = ldroptest_field_rig(L, t);
-    ldroptest_field_string(L, t, "name", name, sizeof name);
-    struct orifice_problem p = {.gear = &g->g, .rig = rig ? &rig->r : NULL};
-    p.model = DROP_THEORETICAL;
-    drop_model_parse(ldroptest_field_string(L, t, "model", model_name, sizeof model_name),
-                     &p.model);
-    p.goal = strcmp(ldroptest_field_string(L, t, "goal", goal, sizeof goal), "peak-load") == 0
-                 ? ORIFICE_PEAK_LOAD
-                 : ORIFICE_EFFICIENCY;
-    p.pin_points = (int)ldroptest_field_number(L, t, "pin_points", 0);
-    p.area_lower = ldroptest_field_number(L, t, "area_lower", NAN);
-    p.area_upper = ldroptest_field_number(L, t, "area_upper", NAN);
-    p.rebound_lower = ldroptest_field_number(L, t, "rebound_lower", NAN);
-    p.rebound_upper = ldroptest_field_number(L, t, "rebound_upper", NAN);
-    p.rebound = isfinite(p.rebound_lower);
-    p.max_stroke = ldroptest_field_number(L, t, "max_stroke", NAN);
-    p.max_load_factor = ldroptest_field_number(L, t, "max_load_factor", 0.0);
-    p.max_rebound = ldroptest_field_number(L, t, "max_rebound", 0.0);
-    p.max_evaluations = (int)ldroptest_field_number(L, t, "max_evaluations", 300);
-    p.xtol = ldroptest_field_number(L, t, "xtol", 1e-4);
-    drop_options_default(&p.options);
-    struct pool_factory pool = {c->host->jobs};
-    struct batch_runner runner;
-    pool_runner(&runner, &pool);
-    p.runner = &runner;
-    p.stop = interrupted;
-    p.stop_user = c;
-    struct drop_condition conds[ORIFICE_MAX_CONDITIONS];
-    ldroptest_rawfield(L, t, "conditions");
-    p.nconditions = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
-    for (int i = 0; i < p.nconditions && i < ORIFICE_MAX_CONDITIONS; i++) {
-        lua_rawgeti(L, -1, i + 1);
-        struct lcondition k;
-        if (ldroptest_condition(L, -1, &k, err, sizeof err))
-            return campaign_script_error(c, "design_orifice", err);
-        lua_pop(L, 1);
-        conds[i] = k.c;
-    }
-    lua_pop(L, 1);
-    p.conditions = conds;
-    if (orifice_check(&p, err, sizeof err)) { /* refused before any run */
-        char what[200];
-        snprintf(what, sizeof what, "orifice design '%s'", name);
-        return campaign_script_error(c, what, err);
-    }
-    if (kept->found) { /* as a kept calibration: whole, or searched again for its runs */
-        int missing = kept->gear_json ? missing_runs(c, "design#%d|%s|%d", index, name,
-                                                     p.nconditions, err, sizeof err)
-                                      : 0;
-        if (missing < 0) return campaign_script_error(c, "design_orifice", err);
-        char shown[sizeof name];
-        fields_term(shown, sizeof shown, name, 0);
-        if (missing)
-            printf("orifice design %s: kept from before; searched again for its %d missing "
-                   "runs\n",
-                   shown, missing);
-        else
-            printf("orifice design %s: kept from before\n", shown);
-        if (!kept->gear_json) return 0;
-        if (!missing) { /* its runs kept, counted and judged again */
-            snprintf(source, sizeof source, "designed:%s", name);
-            char key[512];
-            for (int i = 0; i < p.nconditions; i++) {
-                snprintf(key, sizeof key, "design#%d|%s|%d", index, name, i);
-                if (store_derived_run(c, p.model, &p.options, &g->g, g->origin, NULL, NULL,
-                                      &conds[i], source, "design", key))
-                    return -1;
-            }
-            return 0;
-        }
-    }
+    struct design d;
+    memset(&d, 0, sizeof d);
+    d.c = c;
+    d.t = t;
+    d.index = index;
+    d.g = campaign_field_gear(c->L, t);
+    d.rig = ldroptest_field_rig(c->L, t);
+    ldroptest_field_string(c->L, t, "name", d.name, sizeof d.name);
+    int rc = read_design(&d);
+    if (rc == 0) rc = resume_design(&d, kept);
+    if (rc != 0) return rc < 0 ? -1 : 0;
     struct orifice_result r;
-    double t0 = now();
-    if (orifice_run(&p, &r)) {
-        char what[200];
-        snprintf(what, sizeof what, "orifice design '%s'", name);
-        orifice_result_free(&r);
-        return campaign_script_error(c, what, r.message);
-    }
-    char origin[1300];
-    snprintf(origin, sizeof origin, "orifice design '%s' (campaign %lld) of %s", name,
-             (long long)c->host->campaign_id, g->origin);
-    if (r.feasible)
-        snprintf(r.gear.name, sizeof r.gear.name, "%.70s [orifice design: %.30s]", g->g.name, name);
-    struct store_design sd = {.campaign_id = c->host->campaign_id,
-                              .name = name,
-                              .goal = p.goal == ORIFICE_PEAK_LOAD ? "peak-load" : "efficiency",
-                              .gear = &g->g,
-                              .gear_origin = g->origin,
-                              .gear_hash = g->hash,
-                              .designed = r.feasible ? &r.gear : NULL,
-                              .designed_origin = origin,
-                              .result = &r,
-                              .stroke_limit = p.max_stroke,
-                              .load_factor_limit = p.max_load_factor,
-                              .rebound_limit = p.max_rebound,
-                              .wall_time = now() - t0};
-    if (kept->found) {
-        if (r.stopped) {
-            orifice_result_free(&r);
-            return 0; /* the campaign ends interrupted; --resume completes it later */
-        }
-        if (same_gear(c, kept, r.feasible ? &r.gear : NULL, "orifice design", name)) {
-            orifice_result_free(&r);
-            return -1;
-        }
-    } else if (store_put_design(c->host->store, &sd, NULL, err, sizeof err)) {
-        orifice_result_free(&r);
-        return campaign_script_error(c, "storing the orifice design", err);
-    }
-    static const char *const what[3] = {"stroke at the highest sink speed", "load factor",
-                                        "rebound"};
-    char shown[sizeof name];
-    printf("orifice design %s: %s%s\n", fields_term(shown, sizeof shown, name, 0),
-           r.feasible ? "" : "NO FEASIBLE DESIGN: ", r.message);
-    for (int i = 0; i < 3; i++)
-        if (isfinite(r.start_margin[i]))
-            printf("  margin of the %-34s %10.4g -> %10.4g%s\n", what[i], r.start_margin[i],
-                   r.feasible ? r.final_margin[i] : NAN, i == 0 ? " m" : "");
-    const struct strut_oil *o = &r.gear.strut.oil;
-    for (size_t i = 0; r.feasible && i < o->main.pin.n; i++)
-        printf("  metering pin at %6.1f mm: %10.4g mm2\n", 1e3 * o->main.pin.x[i],
-               1e6 * o->main.pin.y[i]);
-    if (r.feasible && !o->main.pin.n) printf("  main orifice %10.4g mm2\n", 1e6 * o->main.area);
-    if (r.feasible && p.rebound) printf("  rebound orifice %10.4g mm2\n", 1e6 * o->rebound_orifice);
-    if (!r.feasible || r.stopped) {
-        orifice_result_free(&r);
-        return 0;
-    }
-    if (!*ldroptest_field_string(L, t, "label", label, sizeof label))
-        snprintf(label, sizeof label, "%s, orifice designed (%s)", model_label(p.model), name);
-    snprintf(source, sizeof source, "designed:%s", name);
-    if (store_source(c->host->store, source, "model", label, err, sizeof err)) {
-        orifice_result_free(&r);
-        return campaign_script_error(c, "design_orifice", err);
-    }
-    char key[512];
-    for (int i = 0; i < p.nconditions; i++) {
-        snprintf(key, sizeof key, "design#%d|%s|%d", index, name, i);
-        if (store_derived_run(c, p.model, &p.options, &r.gear, origin, rig ? &rig->r : NULL,
-                              rig ? rig->origin : NULL, &conds[i], source, "design", key)) {
-            orifice_result_free(&r);
-            return -1;
-        }
-    }
+    rc = search_design(&d, kept, &r);
     orifice_result_free(&r);
-    return 0;
+    return rc;
 }
 
 /* Whether this campaign already holds the calibration or design of that name, finished (a

@@ -348,10 +348,9 @@ static int l_check_parameters(lua_State *L)
 {
     struct lgear *g = ldroptest_checkgear(L, 1);
     luaL_checktype(L, 2, LUA_TTABLE);
-    struct calibrate_param params[32];
-    int n = (int)lua_rawlen(L, 2);
-    luaL_argcheck(L, n >= 1 && n <= 32, 2, "1 to 32 parameters");
-    for (int i = 0; i < n; i++) {
+    struct calibrate_param params[CALIBRATE_MAX_PARAMS];
+    int n = (int)lua_rawlen(L, 2); /* more than it takes: calibrate_check_params says */
+    for (int i = 0; i < n && i < CALIBRATE_MAX_PARAMS; i++) {
         lua_rawgeti(L, 2, i + 1);
         lua_getfield(L, -1, "path");
         snprintf(params[i].path, sizeof params[i].path, "%s", luaL_optstring(L, -1, ""));

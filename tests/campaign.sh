@@ -380,6 +380,7 @@ kill -INT $!
 wait $!
 expect calibrate-sigint 0 '^130$' -- echo $?
 expect calibrate-sigint-stored 0 '^stopped\|interrupted$' -- q "$tmp/long.db" "SELECT c.status, p.status FROM calibration c JOIN campaign p USING (campaign_id)"
+expect calibrate-too-many 2 "calibration 'many': 65 targets: expected 1 to 64" -- "$bin" run "$lua/calibrate_many.lua" --db "$tmp/many.db"
 # a resume with another budget is refused (it would not be the campaign stored); with the same
 # parameters the calibration is searched again (stopped here by --max-seconds, whatever the exit)
 expect calibrate-sigint-other-budget 2 "was run without --param budget; resume with the same parameters" -- "$bin" run "$tmp/long.lua" --db "$tmp/long.db" --resume --param budget=3

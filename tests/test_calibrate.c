@@ -257,6 +257,43 @@ static void calibration_recovers_a_rig_parameter(void **state)
     rig_free(&truth);
 }
 
+/* More targets than a calibration takes are refused, by the check and by the run (before: the
+ * check let 65 pass and the run left the 65th target's figures unset, silently). */
+static void too_many_targets_are_refused(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    if (gearfile_load(PAPER_GEAR, &g, err, sizeof err)) fail_msg("%s", err);
+    static struct calibrate_target t[CALIBRATE_MAX_TARGETS + 1];
+    for (int i = 0; i <= CALIBRATE_MAX_TARGETS; i++) {
+        t[i] = (struct calibrate_target){
+            .condition = {.sink_speed = 3.0 + 0.01 * i, .lift_ratio = 1.0}};
+        for (int m = 0; m < METRIC_COUNT; m++)
+            t[i].measured[m] = NAN;
+        t[i].measured[METRIC_MAX_STROKE] = 0.3;
+    }
+    struct calibrate_param param = {.path = "strut.air.volume", .lower = 0.0079, .upper = 0.0100};
+    struct calibrate_problem p = {.gear = &g,
+                                  .params = &param,
+                                  .nparams = 1,
+                                  .targets = t,
+                                  .ntargets = CALIBRATE_MAX_TARGETS + 1,
+                                  .max_evaluations = 1,
+                                  .xtol = 1e-4};
+    drop_options_default(&p.options);
+    p.weight[METRIC_MAX_STROKE] = 1.0;
+    assert_int_equal(calibrate_check(&p, err, sizeof err), -1);
+    assert_string_equal(err, "65 targets: expected 1 to 64");
+    struct calibrate_result r;
+    assert_int_equal(calibrate_run(&p, &r), -1);
+    assert_string_equal(r.message, "65 targets: expected 1 to 64");
+    calibrate_result_free(&r);
+    p.ntargets = CALIBRATE_MAX_TARGETS; /* 64 pass */
+    assert_int_equal(calibrate_check(&p, err, sizeof err), 0);
+    gear_free(&g);
+}
+
 /* Whole time histories instead of figures: the stroke and tire force of a drop made with
  * V0 = 0.0085 m3 give V0 back from 0.0079 m3. */
 static void calibration_on_time_histories_recovers_the_air_volume(void **state)
@@ -384,6 +421,7 @@ int main(void)
         cmocka_unit_test(the_optimum_never_violates_its_constraints),
         cmocka_unit_test(calibration_recovers_a_rig_parameter),
         cmocka_unit_test(calibration_on_time_histories_recovers_the_air_volume),
+        cmocka_unit_test(too_many_targets_are_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
