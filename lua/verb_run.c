@@ -162,8 +162,86 @@ static int print_plan(lua_State *L)
     return 0;
 }
 
-/* verb_run's work; param_text holds the copies of the --param texts, which the caller frees. */
-static int run_campaign(int argc, char **argv, char **param_text)
+/* What the command line sets besides the host's fields. */
+struct run_options {
+    const char *db;
+    int resume;
+    double instructions, memory, seconds;
+};
+
+/* --param NAME=VALUE into the host; param_text keeps the copy, which verb_run frees. Returns
+ * -1 to go on, or the exit code. */
+static int add_param(struct host *h, char **param_text, const char *arg)
+{
+    const char *eq = strchr(arg, '=');
+    if (!eq || eq == arg) {
+        fprintf(stderr, "droptest run: --param '%s': expected NAME=VALUE\n", arg);
+        return EXIT_BAD_INPUT;
+    }
+    if (h->nparams == HOST_MAX_PARAMS) {
+        fprintf(stderr, "droptest run: --param '%.*s': more than %d parameters\n", (int)(eq - arg),
+                arg, HOST_MAX_PARAMS);
+        return EXIT_BAD_INPUT;
+    }
+    /* a copy of any length: the name ends where '=' was */
+    char *text = param_text[h->nparams] = malloc(strlen(arg) + 1);
+    if (!text) {
+        fprintf(stderr, "droptest run: --param: out of memory\n");
+        return EXIT_BAD_INPUT;
+    }
+    strcpy(text, arg);
+    text[eq - arg] = '\0';
+    for (int i = 0; i < h->nparams; i++) {
+        if (strcmp(h->param_name[i], text) == 0) {
+            fprintf(stderr, "droptest run: --param %s: given twice (%s and %s)\n", text,
+                    h->param_value[i], eq + 1);
+            return EXIT_BAD_INPUT; /* verb_run frees the copies */
+        }
+    }
+    h->param_name[h->nparams] = text;
+    h->param_value[h->nparams] = text + (eq - arg) + 1;
+    h->nparams++;
+    return -1;
+}
+
+/* One option of the limits or --jobs. Returns -1 to go on, or the exit code. */
+static int limit_option(int ch, const char *arg, struct host *h, struct run_options *o)
+{
+    double jobs;
+    switch (ch) {
+    case 'i':
+        if (verb_parse_number("run", "--max-instructions", arg, "instructions", &o->instructions) ||
+            o->instructions < 1e3) {
+            fprintf(stderr, "droptest run: --max-instructions: expected at least 1000\n");
+            return EXIT_BAD_INPUT;
+        }
+        return -1;
+    case 'm':
+        if (verb_parse_number("run", "--max-memory", arg, "MiB", &o->memory) || o->memory < 8) {
+            fprintf(stderr, "droptest run: --max-memory: expected at least 8 MiB\n");
+            return EXIT_BAD_INPUT;
+        }
+        return -1;
+    case 's':
+        if (verb_parse_number("run", "--max-seconds", arg, "s", &o->seconds) || o->seconds <= 0) {
+            fprintf(stderr, "droptest run: --max-seconds: expected above 0 s\n");
+            return EXIT_BAD_INPUT;
+        }
+        return -1;
+    default: /* 'j' */
+        if (verb_parse_number("run", "--jobs", arg, "processes", &jobs) || jobs < 1 || jobs > 64 ||
+            jobs != (int)jobs) {
+            fprintf(stderr, "droptest run: --jobs: expected a whole number from 1 to 64\n");
+            return EXIT_BAD_INPUT;
+        }
+        h->jobs = (int)jobs;
+        return -1;
+    }
+}
+
+/* The command line into h and o. Returns -1 to go on, or the exit code. */
+static int parse_run_options(int argc, char **argv, struct host *h, struct run_options *o,
+                             char **param_text)
 {
     static const struct option longopts[] = {{"db", required_argument, NULL, 'd'},
                                              {"dry-run", no_argument, NULL, 'n'},
@@ -175,82 +253,19 @@ static int run_campaign(int argc, char **argv, char **param_text)
                                              {"jobs", required_argument, NULL, 'j'},
                                              {"help", no_argument, NULL, 'h'},
                                              {NULL, 0, NULL, 0}};
-    struct host h;
-    memset(&h, 0, sizeof h);
-    h.jobs = pool_default_jobs();
-    h.interrupted = &interrupted;
-    const char *db = STORE_DEFAULT_PATH;
-    int resume = 0;
-    double instructions = 1e8, memory = 256, seconds = 60;
     optind = 1;
     opterr = 0;
-    int ch;
-    while ((ch = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+    int ch, code = -1;
+    while (code < 0 && (ch = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
         switch (ch) {
-        case 'd': db = optarg; break;
-        case 'n': h.dry_run = 1; break;
-        case 'r': resume = 1; break;
-        case 'p': {
-            char *eq = strchr(optarg, '=');
-            if (!eq || eq == optarg) {
-                fprintf(stderr, "droptest run: --param '%s': expected NAME=VALUE\n", optarg);
-                return EXIT_BAD_INPUT;
-            }
-            if (h.nparams == HOST_MAX_PARAMS) {
-                fprintf(stderr, "droptest run: --param '%.*s': more than %d parameters\n",
-                        (int)(eq - optarg), optarg, HOST_MAX_PARAMS);
-                return EXIT_BAD_INPUT;
-            }
-            /* a copy of any length: the name ends where '=' was */
-            param_text[h.nparams] = malloc(strlen(optarg) + 1);
-            if (!param_text[h.nparams]) {
-                fprintf(stderr, "droptest run: --param: out of memory\n");
-                return EXIT_BAD_INPUT;
-            }
-            strcpy(param_text[h.nparams], optarg);
-            param_text[h.nparams][eq - optarg] = '\0';
-            for (int i = 0; i < h.nparams; i++) {
-                if (strcmp(h.param_name[i], param_text[h.nparams]) == 0) {
-                    fprintf(stderr, "droptest run: --param %s: given twice (%s and %s)\n",
-                            param_text[h.nparams], h.param_value[i], eq + 1);
-                    return EXIT_BAD_INPUT; /* the caller frees the copies */
-                }
-            }
-            h.param_name[h.nparams] = param_text[h.nparams];
-            h.param_value[h.nparams] = param_text[h.nparams] + (eq - optarg) + 1;
-            h.nparams++;
-            break;
-        }
+        case 'd': o->db = optarg; break;
+        case 'n': h->dry_run = 1; break;
+        case 'r': o->resume = 1; break;
+        case 'p': code = add_param(h, param_text, optarg); break;
         case 'i':
-            if (verb_parse_number("run", "--max-instructions", optarg, "instructions",
-                                  &instructions) ||
-                instructions < 1e3) {
-                fprintf(stderr, "droptest run: --max-instructions: expected at least 1000\n");
-                return EXIT_BAD_INPUT;
-            }
-            break;
         case 'm':
-            if (verb_parse_number("run", "--max-memory", optarg, "MiB", &memory) || memory < 8) {
-                fprintf(stderr, "droptest run: --max-memory: expected at least 8 MiB\n");
-                return EXIT_BAD_INPUT;
-            }
-            break;
         case 's':
-            if (verb_parse_number("run", "--max-seconds", optarg, "s", &seconds) || seconds <= 0) {
-                fprintf(stderr, "droptest run: --max-seconds: expected above 0 s\n");
-                return EXIT_BAD_INPUT;
-            }
-            break;
-        case 'j': {
-            double jobs;
-            if (verb_parse_number("run", "--jobs", optarg, "processes", &jobs) || jobs < 1 ||
-                jobs > 64 || jobs != (int)jobs) {
-                fprintf(stderr, "droptest run: --jobs: expected a whole number from 1 to 64\n");
-                return EXIT_BAD_INPUT;
-            }
-            h.jobs = (int)jobs;
-            break;
-        }
+        case 'j': code = limit_option(ch, optarg, h, o); break;
         case 'h': fputs(usage, stdout); return EXIT_OK;
         default:
             fprintf(stderr, "droptest run: unknown or incomplete option '%s'\n%s", argv[optind - 1],
@@ -258,51 +273,167 @@ static int run_campaign(int argc, char **argv, char **param_text)
             return EXIT_BAD_INPUT;
         }
     }
-    if (optind != argc - 1) {
+    if (code < 0 && optind != argc - 1) {
         fprintf(stderr, "droptest run: expected one campaign script\n%s", usage);
         return EXIT_BAD_INPUT;
     }
-    const char *script_path = argv[optind];
+    return code;
+}
+
+/* The script's text (*script, which the caller frees), its folder into h->dir and its name
+ * without ".lua" into name. Returns -1 to go on, or the exit code. */
+static int read_script(const char *script_path, struct host *h, char *name, size_t namelen,
+                       char **script)
+{
     char err[4096];
-    char *script = read_text(script_path, err, sizeof err);
+    *script = read_text(script_path, err, sizeof err);
     outfile_protect(script_path, "the campaign script"); /* no report of it replaces it */
-    if (!script) {
+    if (!*script) {
         fprintf(stderr, "droptest run: %s\n", err);
         return EXIT_BAD_INPUT;
     }
     const char *slash = strrchr(script_path, '/');
-    if (slash && (size_t)(slash - script_path) >= sizeof h.dir) {
+    if (slash && (size_t)(slash - script_path) >= sizeof h->dir) {
         fprintf(stderr, "droptest run: %s: the script's folder is longer than %zu characters\n",
-                script_path, sizeof h.dir - 1);
-        free(script);
+                script_path, sizeof h->dir - 1);
         return EXIT_BAD_INPUT;
     }
     if (slash)
-        snprintf(h.dir, sizeof h.dir, "%.*s", (int)(slash - script_path), script_path);
+        snprintf(h->dir, sizeof h->dir, "%.*s", (int)(slash - script_path), script_path);
     else
-        snprintf(h.dir, sizeof h.dir, ".");
-    char name[256];
-    if (strlen(slash ? slash + 1 : script_path) >= sizeof name) {
+        snprintf(h->dir, sizeof h->dir, ".");
+    if (strlen(slash ? slash + 1 : script_path) >= namelen) {
         fprintf(stderr, "droptest run: %s: the script's name is longer than %zu characters\n",
-                script_path, sizeof name - 1);
-        free(script);
+                script_path, namelen - 1);
         return EXIT_BAD_INPUT;
     }
-    snprintf(name, sizeof name, "%s", slash ? slash + 1 : script_path);
+    snprintf(name, namelen, "%s", slash ? slash + 1 : script_path);
     char *dot = strrchr(name, '.');
     if (dot && strcmp(dot, ".lua") == 0) *dot = '\0';
+    return -1;
+}
 
-    struct sandbox_limits lim = {(size_t)(memory * 1048576.0), (long)instructions, seconds, 0};
+/* The plan: the script runs once (name, 256 bytes, takes the plan's name), in the sandbox, with
+ * require limited to droptest; every
+ * --param asked for; a dry run prints it. Returns -1 to carry it out, or the exit code. */
+static int make_plan(struct campaign *c, const char *db, char *name, const char *script)
+{
+    struct host *h = c->host;
+    lua_State *L = c->L;
+    char err[4096], chunkname[1100];
+    snprintf(chunkname, sizeof chunkname, "@%s", c->script_path);
+    int rc = campaign_run_script(c, script, strlen(script), chunkname, err, sizeof err);
+    lua_pushnil(L); /* the plan's name, read protected (raising when too long) */
+    char name_err[512];
+    if (sandbox_call(L, read_plan_name, name, name_err, sizeof name_err) && rc == 0) {
+        snprintf(err, sizeof err, "%s", name_err);
+        rc = -1;
+    }
+    if (rc) {
+        if (!strstr(err, c->script_path)) { /* a memory error has no line: name the script */
+            char named[4096];
+            snprintf(named, sizeof named, "%s: %.3900s", c->script_path, err);
+            snprintf(err, sizeof err, "%s", named);
+        }
+        print_script_error(err, "");
+        if (!h->dry_run) record_failure(h, db, name, script, "failed", err);
+        return EXIT_BAD_INPUT;
+    }
+    for (int i = 0; i < h->nparams; i++) {
+        if (!h->param_used[i]) {
+            fprintf(stderr,
+                    "droptest run: --param %s: the script asks for no parameter of that "
+                    "name (droptest.param)\n",
+                    h->param_name[i]);
+            return EXIT_BAD_INPUT;
+        }
+    }
+    if (!h->dry_run) return -1;
+    lua_pushnil(L);
+    if (sandbox_call(L, print_plan, c, err, sizeof err)) {
+        fprintf(stderr, "droptest run: the plan: %s\n", err);
+        return EXIT_BAD_INPUT;
+    }
+    return EXIT_OK;
+}
+
+/* The campaign's row: the one --resume finds with the same script and parameters, or a new
+ * one, into h->campaign_id. Returns 0, or -1 (said on stderr). */
+static int open_campaign(struct host *h, const char *name, const char *script, int resume)
+{
+    char err[4096], shown[300];
+    char *params = params_json(h); /* freed here, on every way out */
+    int found = 0;
+    if (resume)
+        found = store_campaign_resumable(h->store, name, script, params, &h->campaign_id, err,
+                                         sizeof err);
+    if (found == 2) /* one campaign mixing runs at two settings would pass for one */
+        fprintf(stderr,
+                "droptest run: --resume: %s; resume with the same parameters, or run it anew\n",
+                err);
+    else if (found < 0)
+        fprintf(stderr, "droptest run: %s\n", err);
+    else if (found)
+        printf("resuming campaign %lld (%s)\n", (long long)h->campaign_id,
+               fields_term(shown, sizeof shown, name, 0));
+    else if (resume)
+        printf("nothing to resume for %s: a new campaign\n",
+               fields_term(shown, sizeof shown, name, 0));
+    int rc = found < 0 || found == 2 ? -1 : 0;
+    if (found == 0 &&
+        store_campaign_begin(h->store, name, script, params, &h->campaign_id, err, sizeof err)) {
+        fprintf(stderr, "droptest run: %s\n", err);
+        rc = -1;
+    }
+    cJSON_free(params);
+    return rc;
+}
+
+/* Carries the plan out and ends the campaign's row as it went. Returns the exit code. */
+static int carry_out(struct campaign *c, const char *db, const char *name, const char *script)
+{
+    struct host *h = c->host;
+    char err[4096];
+    /* if the watchdog must end the process, its message says how to go on */
+    char note[1400];
+    snprintf(note, sizeof note,
+             "what was committed is kept: droptest run %s --resume (with the same --param "
+             "values) continues campaign %lld",
+             c->script_path, (long long)h->campaign_id);
+    sandbox_watchdog_note(note);
+    int code = campaign_execute(c);
+    sandbox_watchdog_note(NULL);
+    if (code == CAMPAIGN_SCRIPT_ERROR) {
+        print_script_error(c->message, "");
+        record_failure(h, db, name, script, "failed", c->message);
+    } else if (code == CAMPAIGN_INTERRUPTED) {
+        print_script_error(c->message, "; --resume continues it");
+        record_failure(h, db, name, script, "interrupted", c->message);
+        code = 128 + (interrupted ? interrupted : SIGINT); /* 130 by SIGINT, 143 by SIGTERM */
+    } else if (store_campaign_end(h->store, h->campaign_id, "completed", NULL, err, sizeof err)) {
+        fprintf(stderr, "droptest run: %s\n", err);
+        code = EXIT_BAD_INPUT;
+    }
+    return code;
+}
+
+/* The sandbox's run of the script: the plan, then (not a dry run) the store and the plan
+ * carried out. Returns the exit code. */
+static int run_in_sandbox(struct host *h, const struct run_options *o, const char *script_path,
+                          char *name, const char *script)
+{
+    char err[4096];
+    struct sandbox_limits lim = {(size_t)(o->memory * 1048576.0), (long)o->instructions, o->seconds,
+                                 0};
     lua_State *L = sandbox_new(&lim, err, sizeof err);
     if (!L) {
         fprintf(stderr, "droptest run: %s\n", err);
-        free(script);
         return EXIT_BAD_INPUT;
     }
-    host_open(L, &h);
+    host_open(L, h);
     int code = EXIT_BAD_INPUT;
     struct campaign c = {.L = L,
-                         .host = &h,
+                         .host = h,
                          .name = name,
                          .script_path = script_path,
                          .env_ref = LUA_NOREF,
@@ -319,109 +450,37 @@ static int run_campaign(int argc, char **argv, char **param_text)
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
-
-    /* the plan: the script runs once, in the sandbox, with require limited to droptest */
-    char chunkname[1100];
-    snprintf(chunkname, sizeof chunkname, "@%s", script_path);
-    int rc = campaign_run_script(&c, script, strlen(script), chunkname, err, sizeof err);
-    lua_pushnil(L); /* the plan's name, read protected (raising when too long) */
-    char name_err[512];
-    if (sandbox_call(L, read_plan_name, name, name_err, sizeof name_err) && rc == 0) {
-        snprintf(err, sizeof err, "%s", name_err);
-        rc = -1;
-    }
-    if (rc) {
-        if (!strstr(err, script_path)) { /* a memory error has no line: name the script */
-            char named[4096];
-            snprintf(named, sizeof named, "%s: %.3900s", script_path, err);
-            snprintf(err, sizeof err, "%s", named);
-        }
-        print_script_error(err, "");
-        if (!h.dry_run) record_failure(&h, db, name, script, "failed", err);
-        goto out;
-    }
-    for (int i = 0; i < h.nparams; i++) {
-        if (!h.param_used[i]) {
-            fprintf(stderr,
-                    "droptest run: --param %s: the script asks for no parameter of that "
-                    "name (droptest.param)\n",
-                    h.param_name[i]);
-            goto out;
-        }
-    }
-    if (h.dry_run) {
-        lua_pushnil(L);
-        if (sandbox_call(L, print_plan, &c, err, sizeof err)) {
-            fprintf(stderr, "droptest run: the plan: %s\n", err);
-            goto out;
-        }
-        code = EXIT_OK;
-        goto out;
-    }
-
-    if (store_open(&h.store, db, STORE_READ_WRITE, STORE_BUSY_MS, err, sizeof err)) {
+    code = make_plan(&c, o->db, name, script);
+    if (code >= 0) goto out;
+    code = EXIT_BAD_INPUT;
+    if (store_open(&h->store, o->db, STORE_READ_WRITE, STORE_BUSY_MS, err, sizeof err)) {
         fprintf(stderr, "droptest run: %s\n", err);
         goto out;
     }
-    char *params = params_json(&h);
-    int found = 0;
-    char shown[300];
-    if (resume) {
-        found = store_campaign_resumable(h.store, name, script, params, &h.campaign_id, err,
-                                         sizeof err);
-        if (found == 2) { /* one campaign mixing runs at two settings would pass for one */
-            fprintf(stderr,
-                    "droptest run: --resume: %s; resume with the same parameters, or run it "
-                    "anew\n",
-                    err);
-            cJSON_free(params);
-            goto out;
-        }
-        if (found < 0) {
-            fprintf(stderr, "droptest run: %s\n", err);
-            cJSON_free(params);
-            goto out;
-        }
-        if (found)
-            printf("resuming campaign %lld (%s)\n", (long long)h.campaign_id,
-                   fields_term(shown, sizeof shown, name, 0));
-        else
-            printf("nothing to resume for %s: a new campaign\n",
-                   fields_term(shown, sizeof shown, name, 0));
-    }
-    int begun = found || store_campaign_begin(h.store, name, script, params, &h.campaign_id, err,
-                                              sizeof err) == 0;
-    cJSON_free(params);
-    if (!begun) {
-        fprintf(stderr, "droptest run: %s\n", err);
-        goto out;
-    }
-    /* if the watchdog must end the process, its message says how to go on */
-    char note[1400];
-    snprintf(note, sizeof note,
-             "what was committed is kept: droptest run %s --resume (with the same --param "
-             "values) continues campaign %lld",
-             script_path, (long long)h.campaign_id);
-    sandbox_watchdog_note(note);
-    code = campaign_execute(&c);
-    sandbox_watchdog_note(NULL);
-    if (code == CAMPAIGN_SCRIPT_ERROR) {
-        print_script_error(c.message, "");
-        record_failure(&h, db, name, script, "failed", c.message);
-    } else if (code == CAMPAIGN_INTERRUPTED) {
-        print_script_error(c.message, "; --resume continues it");
-        record_failure(&h, db, name, script, "interrupted", c.message);
-        code = 128 + (interrupted ? interrupted : SIGINT); /* 130 by SIGINT, 143 by SIGTERM */
-    } else if (store_campaign_end(h.store, h.campaign_id, "completed", NULL, err, sizeof err)) {
-        fprintf(stderr, "droptest run: %s\n", err);
-        code = EXIT_BAD_INPUT;
-    }
+    if (open_campaign(h, name, script, o->resume) == 0) code = carry_out(&c, o->db, name, script);
 out:
     running = NULL;
     signal(SIGINT, SIG_DFL);
     signal(SIGTERM, SIG_DFL);
-    store_close(h.store);
+    store_close(h->store);
     sandbox_close(L);
+    return code;
+}
+
+/* verb_run's work; param_text holds the copies of the --param texts, which the caller frees. */
+static int run_campaign(int argc, char **argv, char **param_text)
+{
+    struct host h;
+    memset(&h, 0, sizeof h);
+    h.jobs = pool_default_jobs();
+    h.interrupted = &interrupted;
+    struct run_options o = {STORE_DEFAULT_PATH, 0, 1e8, 256, 60};
+    int code = parse_run_options(argc, argv, &h, &o, param_text);
+    if (code >= 0) return code;
+    const char *script_path = argv[optind];
+    char name[256], *script = NULL;
+    code = read_script(script_path, &h, name, sizeof name, &script);
+    if (code < 0) code = run_in_sandbox(&h, &o, script_path, name, script);
     free(script);
     return code;
 }
