@@ -180,7 +180,61 @@ static void print_table(const struct gear *g, enum drop_model model, const struc
            r->stats.rhs_evals, r->stats.restarts);
 }
 
-int verb_simulate(int argc, char **argv)
+/* What the command line asks for. */
+struct simulate_args {
+    const char *gear_path, *csv, *db, *campaign, *rig_path;
+    double attitude_deg;
+    int json, have_sink, have_height;
+    enum drop_model model;
+    struct drop_condition cond;
+    struct drop_options opt;
+};
+
+/* One option into a. Returns -1 to go on, or the exit code. */
+static int simulate_option(int ch, const char *arg, struct simulate_args *a)
+{
+    int bad = 0;
+    switch (ch) {
+    case 'g': a->gear_path = arg; break;
+    case 's':
+        bad = verb_parse_number("simulate", "--sink", arg, "m/s", &a->cond.sink_speed);
+        a->have_sink = 1;
+        break;
+    case 'l': bad = verb_parse_number("simulate", "--lift", arg, "1", &a->cond.lift_ratio); break;
+    case 'H':
+        bad = verb_parse_number("simulate", "--height", arg, "m", &a->cond.release_height);
+        a->have_height = 1;
+        break;
+    case 'd': bad = verb_parse_number("simulate", "--duration", arg, "s", &a->opt.duration); break;
+    case 'r': bad = verb_parse_number("simulate", "--rate", arg, "Hz", &a->opt.rate); break;
+    case 't': bad = verb_parse_number("simulate", "--rtol", arg, "1", &a->opt.rtol); break;
+    case 'm':
+        if (drop_model_parse(arg, &a->model)) {
+            fprintf(stderr,
+                    "droptest simulate: --model '%s': expected theoretical, reduced-mass or rig\n",
+                    arg);
+            return EXIT_BAD_INPUT;
+        }
+        break;
+    case 'R': a->rig_path = arg; break;
+    case 'a':
+        bad = verb_parse_number("simulate", "--attitude", arg, "degrees", &a->attitude_deg);
+        break;
+    case 'x':
+        bad = verb_parse_number("simulate", "--horizontal-speed", arg, "m/s",
+                                &a->cond.horizontal_speed);
+        break;
+    case 'j': a->json = 1; break;
+    case 'c': a->csv = arg; break;
+    case 'D': a->db = arg; break;
+    case 'C': a->campaign = arg; break;
+    default: return EXIT_BAD_INPUT;
+    }
+    return bad ? EXIT_BAD_INPUT : -1;
+}
+
+/* The command line into a. Returns -1 to go on, or the exit code. */
+static int parse_simulate(int argc, char **argv, struct simulate_args *a)
 {
     static const struct option longopts[] = {{"gear", required_argument, NULL, 'g'},
                                              {"sink", required_argument, NULL, 's'},
@@ -199,106 +253,137 @@ int verb_simulate(int argc, char **argv)
                                              {"horizontal-speed", required_argument, NULL, 'x'},
                                              {"help", no_argument, NULL, 'h'},
                                              {NULL, 0, NULL, 0}};
-    const char *gear_path = NULL, *csv = NULL, *db = NULL, *campaign = "simulate";
-    const char *rig_path = NULL;
-    double attitude_deg = 0.0;
-    int json = 0, have_sink = 0, have_height = 0;
-    enum drop_model model = DROP_THEORETICAL;
-    struct drop_condition cond = {.sink_speed = 0.0, .lift_ratio = 1.0, .release_height = 0.0};
-    struct drop_options opt;
-    drop_options_default(&opt);
-
     optind = 1;
     opterr = 0;
     int ch;
     while ((ch = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
-        int bad = 0;
-        switch (ch) {
-        case 'g': gear_path = optarg; break;
-        case 's':
-            bad = verb_parse_number("simulate", "--sink", optarg, "m/s", &cond.sink_speed);
-            have_sink = 1;
-            break;
-        case 'l':
-            bad = verb_parse_number("simulate", "--lift", optarg, "1", &cond.lift_ratio);
-            break;
-        case 'H':
-            bad = verb_parse_number("simulate", "--height", optarg, "m", &cond.release_height);
-            have_height = 1;
-            break;
-        case 'd':
-            bad = verb_parse_number("simulate", "--duration", optarg, "s", &opt.duration);
-            break;
-        case 'r': bad = verb_parse_number("simulate", "--rate", optarg, "Hz", &opt.rate); break;
-        case 't': bad = verb_parse_number("simulate", "--rtol", optarg, "1", &opt.rtol); break;
-        case 'm':
-            if (drop_model_parse(optarg, &model)) {
-                fprintf(
-                    stderr,
-                    "droptest simulate: --model '%s': expected theoretical, reduced-mass or rig\n",
-                    optarg);
-                return EXIT_BAD_INPUT;
-            }
-            break;
-        case 'R': rig_path = optarg; break;
-        case 'a':
-            bad = verb_parse_number("simulate", "--attitude", optarg, "degrees", &attitude_deg);
-            break;
-        case 'x':
-            bad = verb_parse_number("simulate", "--horizontal-speed", optarg, "m/s",
-                                    &cond.horizontal_speed);
-            break;
-        case 'j': json = 1; break;
-        case 'c': csv = optarg; break;
-        case 'D': db = optarg; break;
-        case 'C': campaign = optarg; break;
-        case 'h': fputs(usage, stdout); return EXIT_OK;
-        default:
+        if (ch == 'h') {
+            fputs(usage, stdout);
+            return EXIT_OK;
+        }
+        if (ch == '?' || ch == ':') {
             fprintf(stderr, "droptest simulate: unknown or incomplete option '%s'\n%s",
                     argv[optind - 1], usage);
             return EXIT_BAD_INPUT;
         }
-        if (bad) return EXIT_BAD_INPUT;
+        int code = simulate_option(ch, optarg, a);
+        if (code >= 0) return code;
     }
     if (optind < argc) {
         fprintf(stderr, "droptest simulate: unexpected argument '%s'\n", argv[optind]);
         return EXIT_BAD_INPUT;
     }
-    if (!gear_path) {
+    return -1;
+}
+
+/* The options that must be given, the run options' and the condition's checks; the condition
+ * completed as a campaign's droptest.condition completes it (condition.h). Returns -1 to go
+ * on, or the exit code. */
+static int check_simulate(struct simulate_args *a)
+{
+    char err[1024];
+    if (!a->gear_path) {
         fprintf(stderr, "droptest simulate: --gear FILE is required\n%s", usage);
         return EXIT_BAD_INPUT;
     }
-    if (!have_sink && cond.release_height == 0.0) {
+    if (!a->have_sink && a->cond.release_height == 0.0) {
         fprintf(stderr, "droptest simulate: --sink V (m/s) or --height H (m) is required\n");
         return EXIT_BAD_INPUT;
     }
-    char err[1024];
-    if (drop_options_check(&opt, err, sizeof err)) {
+    if (drop_options_check(&a->opt, err, sizeof err)) {
         fprintf(stderr, "droptest simulate: %s\n", err);
         return EXIT_BAD_INPUT;
     }
-    if ((model == DROP_RIG) != (rig_path != NULL)) {
+    if ((a->model == DROP_RIG) != (a->rig_path != NULL)) {
         fprintf(stderr, "droptest simulate: %s\n",
-                rig_path ? "--rig FILE is for --model rig" : "--model rig needs --rig FILE");
+                a->rig_path ? "--rig FILE is for --model rig" : "--model rig needs --rig FILE");
         return EXIT_BAD_INPUT;
     }
-    cond.attitude = attitude_deg * (3.14159265358979323846 / 180.0); /* the edge: degrees in */
-    /* The condition as a campaign's droptest.condition makes it (condition.h): a height alone
-     * sets the sink speed at contact by free fall, V = sqrt(2 g h); a sink speed alone the
-     * release height that gives it, h = V^2 / 2 g. The run starts at touchdown either way. */
-    if (!have_sink) cond.sink_speed = drop_condition_fall_speed(cond.release_height, 0.0);
-    if (!have_height) cond.release_height = drop_condition_fall_height(cond.sink_speed, 0.0);
-    if (drop_condition_check(&cond, err, sizeof err)) {
+    a->cond.attitude = a->attitude_deg * (3.14159265358979323846 / 180.0); /* degrees in */
+    /* a height alone sets the sink speed at contact by free fall, V = sqrt(2 g h); a sink
+     * speed alone the release height that gives it, h = V^2 / 2 g. The run starts at
+     * touchdown either way. */
+    if (!a->have_sink) a->cond.sink_speed = drop_condition_fall_speed(a->cond.release_height, 0.0);
+    if (!a->have_height)
+        a->cond.release_height = drop_condition_fall_height(a->cond.sink_speed, 0.0);
+    if (drop_condition_check(&a->cond, err, sizeof err)) {
         fprintf(stderr, "droptest simulate: %s\n", err);
         return EXIT_BAD_INPUT;
     }
+    return -1;
+}
+
+/* Stores the run in the store and says so. Returns the exit code's part: 0, or bad input. */
+static int store_simulation(struct store *store, int64_t campaign_id, const struct simulate_args *a,
+                            const struct gear *gear, const struct rig *rig,
+                            const struct drop_result *r, double wall)
+{
+    char err[1024];
+    struct store_run sr = {.campaign_id = campaign_id,
+                           .gear = gear,
+                           .gear_origin = a->gear_path,
+                           .rig = a->rig_path ? rig : NULL,
+                           .rig_origin = a->rig_path,
+                           .condition = &a->cond,
+                           .source = drop_model_name(a->model),
+                           .result = r,
+                           .rate = a->opt.rate,
+                           .rtol = a->opt.rtol,
+                           .wall_time = wall};
+    int64_t run_id;
+    if (store_put_run(store, &sr, &run_id, err, sizeof err)) {
+        fprintf(stderr, "droptest simulate: %s\n", err);
+        return EXIT_BAD_INPUT;
+    }
+    if (!a->json)
+        printf("  stored as run %lld in %s (campaign %s)\n", (long long)run_id, a->db, a->campaign);
+    return EXIT_OK;
+}
+
+/* Runs the drop, prints it and writes or stores what was asked for. Returns the exit code. */
+static int simulate(struct simulate_args *a, const struct gear *gear, const struct rig *rig,
+                    struct store *store, int64_t campaign_id)
+{
+    a->opt.keep_history = a->csv != NULL || a->db != NULL;
+    struct drop_result r;
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    int rc = a->rig_path ? drop_run_rig(gear, rig, &a->cond, &a->opt, &r)
+                         : drop_run(gear, a->model, &a->cond, &a->opt, &r);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    int code = EXIT_OK;
+    if (a->json) print_json(gear, a->model, &a->cond, &r);
+    if (rc) {
+        fprintf(stderr, "droptest simulate: run failed: %s\n", r.message);
+        code = EXIT_RUN_FAILED;
+    } else {
+        if (!a->json) print_table(gear, a->model, &a->cond, &r);
+        if (a->csv && write_csv(a->csv, &r.history)) code = EXIT_BAD_INPUT;
+    }
+    double wall = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    if (store && store_simulation(store, campaign_id, a, gear, rig, &r, wall))
+        code = EXIT_BAD_INPUT;
+    drop_result_free(&r);
+    return code;
+}
+
+int verb_simulate(int argc, char **argv)
+{
+    struct simulate_args a = {.campaign = "simulate",
+                              .model = DROP_THEORETICAL,
+                              .cond = {.sink_speed = 0.0, .lift_ratio = 1.0}};
+    drop_options_default(&a.opt);
+    int code = parse_simulate(argc, argv, &a);
+    if (code < 0) code = check_simulate(&a);
+    if (code >= 0) return code;
+    char err[1024];
     struct gear gear;
     struct rig rig = {0};
-    if (gearfile_load(gear_path, &gear, err, sizeof err)) {
+    if (gearfile_load(a.gear_path, &gear, err, sizeof err)) {
         fprintf(stderr, "droptest simulate: %s\n", err);
         return EXIT_BAD_INPUT;
     }
-    if (rig_path && rigfile_load(rig_path, &rig, err, sizeof err)) {
+    if (a.rig_path && rigfile_load(a.rig_path, &rig, err, sizeof err)) {
         fprintf(stderr, "droptest simulate: %s\n", err);
         gear_free(&gear);
         return EXIT_BAD_INPUT;
@@ -307,53 +392,14 @@ int verb_simulate(int argc, char **argv)
      * before any work is done. */
     struct store *store = NULL;
     int64_t campaign_id = 0;
-    if (db && (store_open(&store, db, STORE_READ_WRITE, STORE_BUSY_MS, err, sizeof err) ||
-               store_campaign_for(store, campaign, &campaign_id, err, sizeof err))) {
+    if (a.db && (store_open(&store, a.db, STORE_READ_WRITE, STORE_BUSY_MS, err, sizeof err) ||
+                 store_campaign_for(store, a.campaign, &campaign_id, err, sizeof err))) {
         fprintf(stderr, "droptest simulate: %s\n", err);
-        store_close(store);
-        gear_free(&gear);
-        rig_free(&rig);
-        return EXIT_BAD_INPUT;
-    }
-    opt.keep_history = csv != NULL || db != NULL;
-    struct drop_result r;
-    struct timespec t0, t1;
-    clock_gettime(CLOCK_MONOTONIC, &t0);
-    int rc = rig_path ? drop_run_rig(&gear, &rig, &cond, &opt, &r)
-                      : drop_run(&gear, model, &cond, &opt, &r);
-    clock_gettime(CLOCK_MONOTONIC, &t1);
-    int code = EXIT_OK;
-    if (json) print_json(&gear, model, &cond, &r);
-    if (rc) {
-        fprintf(stderr, "droptest simulate: run failed: %s\n", r.message);
-        code = EXIT_RUN_FAILED;
+        code = EXIT_BAD_INPUT;
     } else {
-        if (!json) print_table(&gear, model, &cond, &r);
-        if (csv && write_csv(csv, &r.history)) code = EXIT_BAD_INPUT;
+        code = simulate(&a, &gear, &rig, store, campaign_id);
     }
-    if (store) {
-        struct store_run sr = {.campaign_id = campaign_id,
-                               .gear = &gear,
-                               .gear_origin = gear_path,
-                               .rig = rig_path ? &rig : NULL,
-                               .rig_origin = rig_path,
-                               .condition = &cond,
-                               .source = drop_model_name(model),
-                               .result = &r,
-                               .rate = opt.rate,
-                               .rtol = opt.rtol,
-                               .wall_time = (double)(t1.tv_sec - t0.tv_sec) +
-                                            1e-9 * (double)(t1.tv_nsec - t0.tv_nsec)};
-        int64_t run_id;
-        if (store_put_run(store, &sr, &run_id, err, sizeof err)) {
-            fprintf(stderr, "droptest simulate: %s\n", err);
-            code = EXIT_BAD_INPUT;
-        } else if (!json) {
-            printf("  stored as run %lld in %s (campaign %s)\n", (long long)run_id, db, campaign);
-        }
-        store_close(store);
-    }
-    drop_result_free(&r);
+    store_close(store);
     gear_free(&gear);
     rig_free(&rig);
     return code;
