@@ -119,10 +119,99 @@ int campaign_run_script(struct campaign *c, const char *text, size_t len, const 
     return sandbox_pcall(L, 0, 0, err, errlen);
 }
 
+/* Prints each entry of the plan's list (item with the entry at t): under "heading: n" when a
+ * heading is given, else after a blank line before the first. */
+static void print_list(lua_State *L, FILE *out, const char *list, const char *heading,
+                       void (*item)(lua_State *L, int t, FILE *out))
+{
+    campaign_plan_list(L, list);
+    int n = (int)lua_rawlen(L, -1);
+    if (heading) fprintf(out, "\n%s: %d\n", heading, n);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        int t = lua_gettop(L);
+        if (i == 1 && !heading) fputc('\n', out);
+        item(L, t, out);
+        lua_settop(L, t - 1);
+    }
+    lua_pop(L, 1);
+}
+
+static void print_measured(lua_State *L, int t, FILE *out)
+{
+    char label[256], source[128], kind[32], err[1024];
+    struct lcondition k;
+    ldroptest_rawfield(L, t, "condition");
+    ldroptest_condition(L, -1, &k, err, sizeof err);
+    lua_pop(L, 1);
+    fprintf(out, "  %-20s %-10s %-28s sink %.3f m/s, lift %.3f, height %.4f m:",
+            ldroptest_field_string(L, t, "source", source, sizeof source),
+            ldroptest_field_string(L, t, "kind", kind, sizeof kind),
+            ldroptest_field_string(L, t, "label", label, sizeof label), k.c.sink_speed,
+            k.c.lift_ratio, k.c.release_height);
+    ldroptest_rawfield(L, t, "figures");
+    lua_pushnil(L);
+    while (lua_istable(L, -2) && lua_next(L, -2)) {
+        fprintf(out, " %s = %g", lua_type(L, -2) == LUA_TSTRING ? lua_tostring(L, -2) : "?",
+                lua_tonumber(L, -1));
+        lua_pop(L, 1);
+    }
+    fputc('\n', out);
+}
+
+static void print_criterion(lua_State *L, int t, FILE *out)
+{
+    char name[256], unit[32], src[128], tag[64];
+    fprintf(out, "  %s   (limit %g %s%s%s%s%s)\n",
+            ldroptest_field_string(L, t, "name", name, sizeof name),
+            ldroptest_field_number(L, t, "limit", NAN),
+            ldroptest_field_string(L, t, "unit", unit, sizeof unit),
+            *ldroptest_field_string(L, t, "source", src, sizeof src) ? ", on " : "", src,
+            *ldroptest_field_string(L, t, "tag", tag, sizeof tag) ? ", tag " : "", tag);
+}
+
+static void print_metric(lua_State *L, int t, FILE *out)
+{
+    char name[128], unit[32];
+    fprintf(out, "user metric %s (%s)\n", ldroptest_field_string(L, t, "name", name, sizeof name),
+            ldroptest_field_string(L, t, "unit", unit, sizeof unit));
+}
+
+static void print_report(lua_State *L, int t, FILE *out)
+{
+    char fmt[16], path[1024];
+    fprintf(out, "report %s to %s\n", ldroptest_field_string(L, t, "format", fmt, sizeof fmt),
+            *ldroptest_field_string(L, t, "out", path, sizeof path) ? path : "standard output");
+}
+
+static void print_calibration(lua_State *L, int t, FILE *out)
+{
+    char name[128], model[32];
+    ldroptest_rawfield(L, t, "design");
+    int design = lua_toboolean(L, -1);
+    lua_pop(L, 1);
+    ldroptest_rawfield(L, t, "parameters");
+    int np = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
+    lua_pop(L, 1);
+    ldroptest_field_string(L, t, "name", name, sizeof name);
+    ldroptest_field_string(L, t, "model", model, sizeof model);
+    if (design)
+        fprintf(out, "orifice design %s (%s model)\n", name, model);
+    else
+        fprintf(out, "calibration %s (%s model, %d parameters)\n", name, model, np);
+}
+
+static void print_plot(lua_State *L, int t, FILE *out)
+{
+    char kind[32], path[1024];
+    fprintf(out, "plot %s to %s\n", ldroptest_field_string(L, t, "kind", kind, sizeof kind),
+            ldroptest_field_string(L, t, "out", path, sizeof path));
+}
+
 void campaign_print_plan(struct campaign *c, FILE *out)
 {
     lua_State *L = c->L;
-    char label[256], model[64], source[128], kind[32];
+    char label[256], model[64];
     struct lcondition k;
     char err[1024];
     fprintf(out, "campaign %s (%s): dry run, nothing simulated or stored\n", c->name,
@@ -149,108 +238,13 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         lua_pop(L, 1);
     }
 
-    campaign_plan_list(L, "measured");
-    n = (int)lua_rawlen(L, -1);
-    fprintf(out, "\nmeasured and reference data: %d\n", n);
-    for (int i = 1; i <= n; i++) {
-        lua_rawgeti(L, -1, i);
-        int t = lua_gettop(L);
-        ldroptest_rawfield(L, t, "condition");
-        ldroptest_condition(L, -1, &k, err, sizeof err);
-        lua_pop(L, 1);
-        fprintf(out, "  %-20s %-10s %-28s sink %.3f m/s, lift %.3f, height %.4f m:",
-                ldroptest_field_string(L, t, "source", source, sizeof source),
-                ldroptest_field_string(L, t, "kind", kind, sizeof kind),
-                ldroptest_field_string(L, t, "label", label, sizeof label), k.c.sink_speed,
-                k.c.lift_ratio, k.c.release_height);
-        ldroptest_rawfield(L, t, "figures");
-        lua_pushnil(L);
-        while (lua_istable(L, -2) && lua_next(L, -2)) {
-            fprintf(out, " %s = %g", lua_type(L, -2) == LUA_TSTRING ? lua_tostring(L, -2) : "?",
-                    lua_tonumber(L, -1));
-            lua_pop(L, 1);
-        }
-        lua_pop(L, 2);
-        fputc('\n', out);
-    }
-    lua_pop(L, 1);
-
+    print_list(L, out, "measured", "measured and reference data", print_measured);
     benchtest_print_plan(c, out);
-
-    campaign_plan_list(L, "criteria");
-    n = (int)lua_rawlen(L, -1);
-    fprintf(out, "\ncriteria: %d\n", n);
-    for (int i = 1; i <= n; i++) {
-        lua_rawgeti(L, -1, i);
-        int t = lua_gettop(L);
-        char name[256], unit[32], src[128], tag[64];
-        fprintf(out, "  %s   (limit %g %s%s%s%s%s)\n",
-                ldroptest_field_string(L, t, "name", name, sizeof name),
-                ldroptest_field_number(L, t, "limit", NAN),
-                ldroptest_field_string(L, t, "unit", unit, sizeof unit),
-                *ldroptest_field_string(L, t, "source", src, sizeof src) ? ", on " : "", src,
-                *ldroptest_field_string(L, t, "tag", tag, sizeof tag) ? ", tag " : "", tag);
-        lua_pop(L, 1);
-    }
-    lua_pop(L, 1);
-
-    campaign_plan_list(L, "metrics");
-    n = (int)lua_rawlen(L, -1);
-    for (int i = 1; i <= n; i++) {
-        lua_rawgeti(L, -1, i);
-        char name[128], unit[32];
-        fprintf(out, "%suser metric %s (%s)\n", i == 1 ? "\n" : "",
-                ldroptest_field_string(L, -1, "name", name, sizeof name),
-                ldroptest_field_string(L, -1, "unit", unit, sizeof unit));
-        lua_pop(L, 1);
-    }
-    lua_pop(L, 1);
-
-    campaign_plan_list(L, "reports");
-    n = (int)lua_rawlen(L, -1);
-    for (int i = 1; i <= n; i++) {
-        lua_rawgeti(L, -1, i);
-        char fmt[16], path[1024];
-        fprintf(out, "%sreport %s to %s\n", i == 1 ? "\n" : "",
-                ldroptest_field_string(L, -1, "format", fmt, sizeof fmt),
-                *ldroptest_field_string(L, -1, "out", path, sizeof path) ? path
-                                                                         : "standard output");
-        lua_pop(L, 1);
-    }
-    lua_pop(L, 1);
-    campaign_plan_list(L, "calibrations");
-    n = (int)lua_rawlen(L, -1);
-    for (int i = 1; i <= n; i++) {
-        lua_rawgeti(L, -1, i);
-        char name[128], model[32];
-        ldroptest_rawfield(L, -1, "design");
-        int design = lua_toboolean(L, -1);
-        lua_pop(L, 1);
-        ldroptest_rawfield(L, -1, "parameters");
-        int np = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
-        lua_pop(L, 1);
-        if (design)
-            fprintf(out, "%sorifice design %s (%s model)\n", i == 1 ? "\n" : "",
-                    ldroptest_field_string(L, -1, "name", name, sizeof name),
-                    ldroptest_field_string(L, -1, "model", model, sizeof model));
-        else
-            fprintf(out, "%scalibration %s (%s model, %d parameters)\n", i == 1 ? "\n" : "",
-                    ldroptest_field_string(L, -1, "name", name, sizeof name),
-                    ldroptest_field_string(L, -1, "model", model, sizeof model), np);
-        lua_pop(L, 1);
-    }
-    lua_pop(L, 1);
-    campaign_plan_list(L, "plots");
-    n = (int)lua_rawlen(L, -1);
-    for (int i = 1; i <= n; i++) {
-        lua_rawgeti(L, -1, i);
-        char kind[32], path[1024];
-        fprintf(out, "%splot %s to %s\n", i == 1 ? "\n" : "",
-                ldroptest_field_string(L, -1, "kind", kind, sizeof kind),
-                ldroptest_field_string(L, -1, "out", path, sizeof path));
-        lua_pop(L, 1);
-    }
-    lua_pop(L, 1);
+    print_list(L, out, "criteria", "criteria", print_criterion);
+    print_list(L, out, "metrics", NULL, print_metric);
+    print_list(L, out, "reports", NULL, print_report);
+    print_list(L, out, "calibrations", NULL, print_calibration);
+    print_list(L, out, "plots", NULL, print_plot);
 }
 
 /* ---- carrying the plan out -------------------------------------------------------------- */
