@@ -34,49 +34,60 @@ void bench_record_free(struct bench_record *r)
 
 #define X(i, c) (h->data[(size_t)(i)*BENCH_NCH + (c)])
 
-int bench_analyse(struct bench_record *r, struct metrics *m, char *err, size_t errlen)
+/* One record's analysis as it goes: the setup's masses, contact, the impact's end. */
+struct analysis {
+    struct drop_history *h;
+    const struct bench_setup *s;
+    struct metrics *m;
+    size_t n, ic, imax; /* samples; contact's; the maximum CG displacement's */
+    double mass, mu, mc, w;
+    double threshold, tc, vc, d, es;
+};
+
+/* The strut force from the unsprung mass's vertical balance, Eq. 1's second line read
+ * backwards: M2 y2'' = M2 g + F_s - F_t; unless the record brings one a load cell measured. */
+static void derive_strut_force(struct drop_history *h, size_t n, double mu)
 {
-    struct drop_history *h = &r->h;
-    const struct bench_setup *s = &r->setup;
-    metrics_clear(m);
-    if (h->nch != BENCH_NCH || h->n < 8) {
-        snprintf(err, errlen, "a bench record of %zu samples: too few to analyse", h->n);
-        return -1;
-    }
-    size_t n = h->n;
-    double mass = s->drop_mass, mu = s->unsprung_mass, mc = mass - mu, w = mass * DROP_G;
-    /* The strut force from the unsprung mass's vertical balance, Eq. 1's second line read
-     * backwards: M2 y2'' = M2 g + F_s - F_t; unless the record brings one a load cell
-     * measured. */
     int measured = 0;
     for (size_t i = 0; i < n && !measured; i++)
         measured = isfinite(X(i, BENCH_STRUT_FORCE));
     for (size_t i = 0; i < n && !measured; i++)
         X(i, BENCH_STRUT_FORCE) = X(i, BENCH_FORCE) + mu * (X(i, BENCH_AXLE_ACCEL) - DROP_G);
+}
 
-    /* Contact: the platform force first above 2 % of the weight (at least 200 N, well above
-     * the platform's noise), the crossing interpolated between samples. */
-    double threshold = fmax(0.02 * w, 200.0);
+/* Contact: the platform force first above 2 % of the weight (at least 200 N, well above the
+ * platform's noise), the crossing interpolated between samples. Returns 0, or -1 with err. */
+static int find_contact(struct analysis *a, char *err, size_t errlen)
+{
+    struct drop_history *h = a->h;
+    a->threshold = fmax(0.02 * a->w, 200.0);
     size_t ic = 0;
-    while (ic < n && !(X(ic, BENCH_FORCE) >= threshold))
+    while (ic < a->n && !(X(ic, BENCH_FORCE) >= a->threshold))
         ic++;
-    if (ic == 0 || ic >= n) {
+    if (ic == 0 || ic >= a->n) {
         snprintf(err, errlen,
                  "no contact in the record: the platform force is never above %.0f N after the "
                  "first sample",
-                 threshold);
+                 a->threshold);
         return -1;
     }
     double f0 = X(ic - 1, BENCH_FORCE), f1 = X(ic, BENCH_FORCE);
     double t0 = X(ic - 1, BENCH_TIME), t1 = X(ic, BENCH_TIME);
-    double tc = f1 > f0 ? t0 + (threshold - f0) / (f1 - f0) * (t1 - t0) : t1;
+    a->ic = ic;
+    a->tc = f1 > f0 ? t0 + (a->threshold - f0) / (f1 - f0) * (t1 - t0) : t1;
+    return 0;
+}
 
-    /* The sink speed at contact: a free fall is a parabola in time, so a least-squares
-     * parabola through the displacement of the 20 ms before contact, differentiated there. */
+/* The sink speed at contact: a free fall is a parabola in time, so a least-squares parabola
+ * through the displacement of the 20 ms before contact, differentiated there; NAN with fewer
+ * than 5 samples. */
+static double contact_speed(const struct analysis *a)
+{
+    const struct drop_history *h = a->h;
     double sx[5] = {0}, sy[3] = {0};
     int used = 0;
-    for (size_t i = 0; i < ic; i++) {
-        double tau = X(i, BENCH_TIME) - tc, y = X(i, BENCH_DISPLACEMENT);
+    for (size_t i = 0; i < a->ic; i++) {
+        double tau = X(i, BENCH_TIME) - a->tc, y = X(i, BENCH_DISPLACEMENT);
         if (tau < -0.02 || !isfinite(y)) continue;
         double p = 1.0;
         for (int k = 0; k < 5; k++, p *= tau)
@@ -86,32 +97,28 @@ int bench_analyse(struct bench_record *r, struct metrics *m, char *err, size_t e
         sy[2] += y * tau * tau;
         used++;
     }
-    double vc = NAN;
-    if (used >= 5) { /* the normal equations by Cramer's rule: b of y = a + b tau + c tau^2 */
-        double a[3][3] = {{sx[0], sx[1], sx[2]}, {sx[1], sx[2], sx[3]}, {sx[2], sx[3], sx[4]}};
-        double det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
-                     a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
-                     a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
-        double detb = a[0][0] * (sy[1] * a[2][2] - a[1][2] * sy[2]) -
-                      sy[0] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
-                      a[0][2] * (a[1][0] * sy[2] - sy[1] * a[2][0]);
-        if (det != 0.0) vc = detb / det;
-    }
+    if (used < 5) return NAN;
+    /* the normal equations by Cramer's rule: b of y = a + b tau + c tau^2 */
+    double m[3][3] = {{sx[0], sx[1], sx[2]}, {sx[1], sx[2], sx[3]}, {sx[2], sx[3], sx[4]}};
+    double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+                 m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                 m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    double detb = m[0][0] * (sy[1] * m[2][2] - m[1][2] * sy[2]) -
+                  sy[0] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                  m[0][2] * (m[1][0] * sy[2] - sy[1] * m[2][0]);
+    return det != 0.0 ? detb / det : NAN;
+}
 
-    double *v = m->v;
-    v[METRIC_TIME_CONTACT] = tc;
-    v[METRIC_SINK_SPEED_CONTACT] = vc;
-    v[METRIC_DROP_MASS] = mass;
-    v[METRIC_RELEASE_HEIGHT] = s->release_height;
-    v[METRIC_LIFT_PRESSURE] = s->lift_pressure;
-    v[METRIC_LIFT] = s->lift_pressure * s->piston_area; /* Eq. 16 */
-    v[METRIC_LIFT_SETPOINT_RATIO] = v[METRIC_LIFT] / w;
-    v[METRIC_LIFT_CONTACT] = X(ic, BENCH_LIFT);
-    v[METRIC_END_TIME] = X(n - 1, BENCH_TIME);
-
-    /* Peaks after contact; the impact lasts to the first maximum of the CG displacement. */
-    size_t imax = ic;
-    for (size_t i = ic; i < n; i++) {
+/* Peaks after contact; the impact lasts to the first maximum of the CG displacement. Then the
+ * energies as docs/metrics.md defines them: the work of the ground force along the CG travel
+ * and of the strut force along the stroke, contact to the maximum CG displacement, by the
+ * trapezoidal rule on the samples. */
+static void impact(struct analysis *a)
+{
+    const struct drop_history *h = a->h;
+    struct metrics *m = a->m;
+    size_t imax = a->ic;
+    for (size_t i = a->ic; i < a->n; i++) {
         double t = X(i, BENCH_TIME);
         if (X(i, BENCH_DISPLACEMENT) > X(imax, BENCH_DISPLACEMENT)) imax = i;
         metrics_peak(m, METRIC_MAX_STROKE, METRIC_TIME_MAX_STROKE, X(i, BENCH_STROKE), t);
@@ -119,88 +126,136 @@ int bench_analyse(struct bench_record *r, struct metrics *m, char *err, size_t e
         metrics_peak(m, METRIC_MAX_STRUT_FORCE, METRIC_TIME_MAX_STRUT_FORCE,
                      X(i, BENCH_STRUT_FORCE), t);
     }
-    double d = X(imax, BENCH_DISPLACEMENT);
-    v[METRIC_MAX_CG_DISPLACEMENT] = d;
-    v[METRIC_TIME_MAX_CG_DISPLACEMENT] = X(imax, BENCH_TIME);
-
-    /* The energies as docs/metrics.md defines them: the work of the ground force along the CG
-     * travel and of the strut force along the stroke, contact to the maximum CG displacement,
-     * by the trapezoidal rule on the samples. */
+    a->imax = imax;
+    a->d = X(imax, BENCH_DISPLACEMENT);
+    m->v[METRIC_MAX_CG_DISPLACEMENT] = a->d;
+    m->v[METRIC_TIME_MAX_CG_DISPLACEMENT] = X(imax, BENCH_TIME);
     double es = 0.0, ea = 0.0;
-    for (size_t i = ic; i <= imax; i++) {
+    for (size_t i = a->ic; i <= imax; i++) {
         es += 0.5 * (X(i, BENCH_FORCE) + X(i - 1, BENCH_FORCE)) *
               (X(i, BENCH_DISPLACEMENT) - X(i - 1, BENCH_DISPLACEMENT));
         ea += 0.5 * (X(i, BENCH_STRUT_FORCE) + X(i - 1, BENCH_STRUT_FORCE)) *
               (X(i, BENCH_STROKE) - X(i - 1, BENCH_STROKE));
     }
-    v[METRIC_SYSTEM_ENERGY] = es;
-    v[METRIC_STRUT_ENERGY] = ea;
+    a->es = es;
+    m->v[METRIC_SYSTEM_ENERGY] = es;
+    m->v[METRIC_STRUT_ENERGY] = ea;
+}
 
-    /* The lift over the impact, from its rise to the maximum CG displacement (the rig model's
-     * definition). */
-    double set = v[METRIC_LIFT];
-    size_t irise = ic;
-    while (irise < imax && !(X(irise, BENCH_LIFT) >= set))
+/* The lift over the impact, from its rise to the maximum CG displacement (the rig model's
+ * definition). */
+static void lift_figures(const struct analysis *a)
+{
+    const struct drop_history *h = a->h;
+    struct metrics *m = a->m;
+    double set = m->v[METRIC_LIFT];
+    size_t irise = a->ic;
+    while (irise < a->imax && !(X(irise, BENCH_LIFT) >= set))
         irise++;
     int risen = X(irise, BENCH_LIFT) >= set;
-    if (risen) v[METRIC_LIFT_RISE_TIME] = fmax(X(irise, BENCH_TIME) - tc, 0);
-    for (size_t i = irise; risen && i <= imax && set > 0.0; i++) { /* never risen: undefined */
+    if (risen) m->v[METRIC_LIFT_RISE_TIME] = fmax(X(irise, BENCH_TIME) - a->tc, 0);
+    for (size_t i = irise; risen && i <= a->imax && set > 0.0; i++) { /* never risen: undefined */
         metrics_max(m, METRIC_LIFT_MAX_RATIO, X(i, BENCH_LIFT) / set);
         metrics_min(m, METRIC_LIFT_MIN_RATIO, X(i, BENCH_LIFT) / set);
     }
-    /* Section 2.3's other two criteria: the sink speed at contact, and the attitude. */
+}
+
+/* Section 2.3's other two criteria, the sink speed at contact and the attitude; and the drag
+ * and spin-up of a landing with a horizontal speed or an attitude. */
+static void landing_figures(const struct analysis *a)
+{
+    const struct drop_history *h = a->h;
+    const struct bench_setup *s = a->s;
+    struct metrics *m = a->m;
     if (s->sink_speed > 0.0)
-        v[METRIC_SINK_SPEED_DEVIATION] = fabs(vc - s->sink_speed) / s->sink_speed;
+        m->v[METRIC_SINK_SPEED_DEVIATION] = fabs(a->vc - s->sink_speed) / s->sink_speed;
     /* The attitude against the one the fixture set: the mean over the record's first 20 ms
      * before contact, when no lift acts (the body hangs on its lock or falls free), so that
      * the inclinometer's offset cancels; the condition's attitude when the record starts at
      * contact. */
     double sum = 0.0, theta0 = s->attitude;
     size_t count = 0;
-    for (size_t i = 0; i < ic && X(i, BENCH_TIME) <= X(0, BENCH_TIME) + 0.02; i++, count++)
+    for (size_t i = 0; i < a->ic && X(i, BENCH_TIME) <= X(0, BENCH_TIME) + 0.02; i++, count++)
         sum += X(i, BENCH_ATTITUDE);
     if (count) theta0 = sum / (double)count;
-    for (size_t i = ic; i <= imax; i++)
+    for (size_t i = a->ic; i <= a->imax; i++)
         metrics_max(m, METRIC_ATTITUDE_CHANGE, fabs(X(i, BENCH_ATTITUDE) - theta0));
-
     if (s->horizontal_speed > 0.0 || s->attitude != 0.0) {
-        for (size_t i = ic; i < n; i++)
+        for (size_t i = a->ic; i < a->n; i++)
             metrics_peak(m, METRIC_MAX_DRAG_LOAD, METRIC_TIME_MAX_DRAG_LOAD, X(i, BENCH_DRAG),
                          X(i, BENCH_TIME));
     }
     if (s->horizontal_speed > 0.0) { /* spun up: the wheel speed's maximum, first reached */
-        size_t iw = ic;
-        for (size_t i = ic; i < n; i++)
+        size_t iw = a->ic;
+        for (size_t i = a->ic; i < a->n; i++)
             if (X(i, BENCH_WHEEL) > X(iw, BENCH_WHEEL)) iw = i;
-        v[METRIC_SPIN_UP_TIME] = X(iw, BENCH_TIME) - tc;
+        m->v[METRIC_SPIN_UP_TIME] = X(iw, BENCH_TIME) - a->tc;
     }
+}
 
-    /* The procedure's force check: the platform's force against the force the drop body's own
-     * sensors give, Newton's second law on basket and gear (down +):
+/* The procedure's checks and the rebound. */
+static void checks(const struct analysis *a)
+{
+    const struct drop_history *h = a->h;
+    const struct bench_setup *s = a->s;
+    double *v = a->m->v, w = a->w, d = a->d, es = a->es;
+    /* The force check: the platform's force against the force the drop body's own sensors
+     * give, Newton's second law on basket and gear (down +):
      * M_C a_C + M_U a_U = W - F_platform - F_lift, its largest misfit over the impact as a
      * share of the platform's peak. Every channel passes the same linear filter, so the law
      * holds sample by sample; a sensor that drops out or reads off breaks it. */
     double worst = 0.0;
-    for (size_t i = ic; i <= imax; i++) {
-        double fref = w - X(i, BENCH_LIFT) - mc * X(i, BENCH_ACCEL) - mu * X(i, BENCH_AXLE_ACCEL);
+    for (size_t i = a->ic; i <= a->imax; i++) {
+        double fref =
+            w - X(i, BENCH_LIFT) - a->mc * X(i, BENCH_ACCEL) - a->mu * X(i, BENCH_AXLE_ACCEL);
         double e = fabs(X(i, BENCH_FORCE) - fref);
         worst = e > worst || isnan(e) ? e : worst;
     }
     v[METRIC_FORCE_DEVIATION] = worst / v[METRIC_MAX_TIRE_FORCE];
-
     /* The energy check: the system energy against the impact energy the condition asks for,
      * 1/2 M V^2 + (W - N W) d with the measured d; and the lift that the energy says acted,
      * from E = 1/2 M v_c^2 + (W - L) d: what the set-point is corrected by (Eq. 16). */
-    double eref = 0.5 * mass * s->sink_speed * s->sink_speed + (1.0 - s->lift_ratio) * w * d;
+    double eref = 0.5 * a->mass * s->sink_speed * s->sink_speed + (1.0 - s->lift_ratio) * w * d;
     if (eref > 0.0) v[METRIC_ENERGY_DEVIATION] = fabs(es - eref) / eref;
-    if (d > 0.0) v[METRIC_LIFT_FROM_ENERGY] = w - (es - 0.5 * mass * vc * vc) / d;
-
+    if (d > 0.0) v[METRIC_LIFT_FROM_ENERGY] = w - (es - 0.5 * a->mass * a->vc * a->vc) / d;
     /* Rebound: the CG's rise to the tire's leaving the platform after the maximum. */
-    size_t ioff = imax;
-    while (ioff + 1 < n && X(ioff, BENCH_FORCE) >= threshold)
+    size_t ioff = a->imax;
+    while (ioff + 1 < a->n && X(ioff, BENCH_FORCE) >= a->threshold)
         ioff++;
     v[METRIC_REBOUND] = metrics_rebound(d, X(ioff, BENCH_DISPLACEMENT));
-    metrics_finish(m, w);
+}
+
+int bench_analyse(struct bench_record *r, struct metrics *m, char *err, size_t errlen)
+{
+    struct drop_history *h = &r->h;
+    const struct bench_setup *s = &r->setup;
+    metrics_clear(m);
+    if (h->nch != BENCH_NCH || h->n < 8) {
+        snprintf(err, errlen, "a bench record of %zu samples: too few to analyse", h->n);
+        return -1;
+    }
+    struct analysis a = {.h = h, .s = s, .m = m, .n = h->n, .mass = s->drop_mass};
+    a.mu = s->unsprung_mass;
+    a.mc = a.mass - a.mu;
+    a.w = a.mass * DROP_G;
+    derive_strut_force(h, a.n, a.mu);
+    if (find_contact(&a, err, errlen)) return -1;
+    a.vc = contact_speed(&a);
+    double *v = m->v;
+    v[METRIC_TIME_CONTACT] = a.tc;
+    v[METRIC_SINK_SPEED_CONTACT] = a.vc;
+    v[METRIC_DROP_MASS] = a.mass;
+    v[METRIC_RELEASE_HEIGHT] = s->release_height;
+    v[METRIC_LIFT_PRESSURE] = s->lift_pressure;
+    v[METRIC_LIFT] = s->lift_pressure * s->piston_area; /* Eq. 16 */
+    v[METRIC_LIFT_SETPOINT_RATIO] = v[METRIC_LIFT] / a.w;
+    v[METRIC_LIFT_CONTACT] = X(a.ic, BENCH_LIFT);
+    v[METRIC_END_TIME] = X(a.n - 1, BENCH_TIME);
+    impact(&a);
+    lift_figures(&a);
+    landing_figures(&a);
+    checks(&a);
+    metrics_finish(m, a.w);
     return 0;
 }
 
