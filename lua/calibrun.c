@@ -220,23 +220,44 @@ static int same_gear(struct campaign *c, const struct kept *kept, const struct g
     return campaign_script_error(c, "--resume", msg);
 }
 
+/* What a calibration and an orifice design hold alike: the campaign, the plan's table at t
+ * (the index-th derivation), its name, gear and rig, and the pool its runs go to. */
+struct derivation {
+    struct campaign *c;
+    int t, index;
+    char name[128];
+    struct lgear *g;
+    struct lrig *rig;
+    struct pool_factory pool;
+    struct batch_runner runner;
+};
+
+/* Fills b from the plan's table at t. */
+static void derivation_begin(struct derivation *b, struct campaign *c, int t, int index)
+{
+    b->c = c;
+    b->t = t;
+    b->index = index;
+    b->g = campaign_field_gear(c->L, t);
+    b->rig = ldroptest_field_rig(c->L, t);
+    ldroptest_field_string(c->L, t, "name", b->name, sizeof b->name);
+    b->pool = (struct pool_factory){c->host->jobs};
+    pool_runner(&b->runner, &b->pool);
+}
+
 /* A planned calibration as C holds it while it is carried out. The target arrays have room
  * for one more than a calibration takes: a measured source with more runs is read one past
  * the limit, and calibrate_check refuses the count instead of a silent cut. */
 struct calibration {
-    struct campaign *c;
-    int t, index, npredict;
-    char name[128], method[32];
-    struct lgear *g;
-    struct lrig *rig;
+    struct derivation base;
+    int npredict;
+    char method[32];
     struct calibrate_problem p;
     struct calibrate_param params[CALIBRATE_MAX_PARAMS];
     struct calibrate_target targets[CALIBRATE_MAX_TARGETS + 1];
     double release[CALIBRATE_MAX_TARGETS + 1];
     struct drop_history histories[CALIBRATE_MAX_TARGETS + 1]; /* measured, read from the store */
-    struct pool_factory pool;
-    struct batch_runner runner;
-    char origin[1024]; /* the calibrated gear's */
+    char origin[1024];                                        /* the calibrated gear's */
 };
 
 /* The measured histories a calibration read from the store. */
@@ -251,11 +272,12 @@ static void free_histories(struct drop_history *h)
 /* The search's settings and the parameters from the plan's table. */
 static void read_search(struct calibration *k)
 {
-    lua_State *L = k->c->L;
-    int t = k->t;
+    lua_State *L = k->base.c->L;
+    int t = k->base.t;
     char model_name[32];
     struct calibrate_problem *p = &k->p;
-    *p = (struct calibrate_problem){.gear = &k->g->g, .rig = k->rig ? &k->rig->r : NULL};
+    *p = (struct calibrate_problem){.gear = &k->base.g->g,
+                                    .rig = k->base.rig ? &k->base.rig->r : NULL};
     p->model = DROP_THEORETICAL;
     drop_model_parse(ldroptest_field_string(L, t, "model", model_name, sizeof model_name),
                      &p->model);
@@ -265,11 +287,9 @@ static void read_search(struct calibration *k)
     p->xtol = ldroptest_field_number(L, t, "xtol", 1e-4);
     drop_options_default(&p->options);
     p->options.rtol = ldroptest_field_number(L, t, "rtol", p->options.rtol);
-    k->pool = (struct pool_factory){k->c->host->jobs};
-    pool_runner(&k->runner, &k->pool);
-    p->runner = &k->runner;
+    p->runner = &k->base.runner;
     p->stop = interrupted;
-    p->stop_user = k->c;
+    p->stop_user = k->base.c;
     ldroptest_rawfield(L, t, "parameters");
     p->nparams = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0; /* more: calibrate_check says */
     for (int i = 0; i < p->nparams && i < CALIBRATE_MAX_PARAMS; i++) {
@@ -296,11 +316,11 @@ static void read_search(struct calibration *k)
 static int read_measured_targets(struct calibration *k, const char *source, char *err,
                                  size_t errlen)
 {
-    lua_State *L = k->c->L;
+    lua_State *L = k->base.c->L;
     char tag[64];
     int channels[CALIBRATE_MAX_CHANNELS], nchannels = 0;
     double history_weight = 1.0;
-    ldroptest_rawfield(L, k->t, "histories"); /* {channels..., weight = w} */
+    ldroptest_rawfield(L, k->base.t, "histories"); /* {channels..., weight = w} */
     if (lua_istable(L, -1)) {
         int m = (int)lua_rawlen(L, -1);
         for (int i = 0; i < m && nchannels < CALIBRATE_MAX_CHANNELS; i++) {
@@ -313,8 +333,9 @@ static int read_measured_targets(struct calibration *k, const char *source, char
         history_weight = ldroptest_field_number(L, -1, "weight", 1.0);
     }
     lua_pop(L, 1);
-    if (measured_targets(k->c, source, ldroptest_field_string(L, k->t, "tag", tag, sizeof tag),
-                         channels, nchannels, history_weight, k->targets, k->histories, k->release,
+    if (measured_targets(k->base.c, source,
+                         ldroptest_field_string(L, k->base.t, "tag", tag, sizeof tag), channels,
+                         nchannels, history_weight, k->targets, k->histories, k->release,
                          CALIBRATE_MAX_TARGETS + 1, &k->p.ntargets, err, errlen))
         return -1;
     for (int i = 0; i < k->p.ntargets; i++) /* the stored condition whole, its height too */
@@ -325,8 +346,8 @@ static int read_measured_targets(struct calibration *k, const char *source, char
 /* The plan's own targets: a condition and the figures to match each. Returns 0, or -1. */
 static int read_plan_targets(struct calibration *k, char *err, size_t errlen)
 {
-    lua_State *L = k->c->L;
-    ldroptest_rawfield(L, k->t, "targets");
+    lua_State *L = k->base.c->L;
+    ldroptest_rawfield(L, k->base.t, "targets");
     k->p.ntargets = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0; /* more: refused later */
     for (int i = 0; i < k->p.ntargets && i < CALIBRATE_MAX_TARGETS; i++) {
         struct calibrate_target *x = &k->targets[i];
@@ -355,20 +376,20 @@ static int read_plan_targets(struct calibration *k, char *err, size_t errlen)
  * with the campaign's message. */
 static int read_calibration(struct calibration *k)
 {
-    lua_State *L = k->c->L;
+    lua_State *L = k->base.c->L;
     char err[2048], source[128];
     read_search(k);
-    int rc = *ldroptest_field_string(L, k->t, "measured", source, sizeof source)
+    int rc = *ldroptest_field_string(L, k->base.t, "measured", source, sizeof source)
                  ? read_measured_targets(k, source, err, sizeof err)
                  : read_plan_targets(k, err, sizeof err);
-    if (rc) return campaign_script_error(k->c, "calibrate", err);
+    if (rc) return campaign_script_error(k->base.c, "calibrate", err);
     k->p.targets = k->targets;
     if (calibrate_check(&k->p, err, sizeof err)) { /* refused before any run */
         char what[200];
-        snprintf(what, sizeof what, "calibration '%s'", k->name);
-        return campaign_script_error(k->c, what, err);
+        snprintf(what, sizeof what, "calibration '%s'", k->base.name);
+        return campaign_script_error(k->base.c, what, err);
     }
-    ldroptest_rawfield(L, k->t, "predict");
+    ldroptest_rawfield(L, k->base.t, "predict");
     k->npredict = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
     lua_pop(L, 1);
     return 0;
@@ -383,15 +404,15 @@ static int resume_calibration(struct calibration *k, const struct kept *kept, in
     if (!kept->found) return 0;
     int missing = 0, more = 0;
     if (kept->gear_json &&
-        ((missing = missing_runs(k->c, "calibration#%d|%s|calibration|%d", k->index, k->name,
-                                 k->p.ntargets, err, sizeof err)) < 0 ||
-         (more = missing_runs(k->c, "calibration#%d|%s|prediction|%d", k->index, k->name,
-                              k->npredict, err, sizeof err)) < 0))
-        return campaign_script_error(k->c, "calibrate", err);
+        ((missing = missing_runs(k->base.c, "calibration#%d|%s|calibration|%d", k->base.index,
+                                 k->base.name, k->p.ntargets, err, sizeof err)) < 0 ||
+         (more = missing_runs(k->base.c, "calibration#%d|%s|prediction|%d", k->base.index,
+                              k->base.name, k->npredict, err, sizeof err)) < 0))
+        return campaign_script_error(k->base.c, "calibrate", err);
     missing += more;
     *search = missing > 0;
-    char shown[sizeof k->name];
-    fields_term(shown, sizeof shown, k->name, 0);
+    char shown[sizeof k->base.name];
+    fields_term(shown, sizeof shown, k->base.name, 0);
     if (*search)
         printf("calibration %s: kept from before; searched again for its %d missing runs\n", shown,
                missing);
@@ -399,7 +420,7 @@ static int resume_calibration(struct calibration *k, const struct kept *kept, in
         printf("calibration %s: kept from before%s\n", shown,
                kept->gear_json ? "" : " (it failed)");
     if (kept->gear_json) return 0;
-    k->c->failed++;
+    k->base.c->failed++;
     return 1;
 }
 
@@ -412,13 +433,13 @@ static int store_calibration(struct calibration *k, const struct calibrate_resul
     char err[2048];
     struct calibrate_problem *p = &k->p;
     int ok = r->status != CALIBRATE_FAILED;
-    struct store_calibration sc = {.campaign_id = k->c->host->campaign_id,
-                                   .name = k->name,
+    struct store_calibration sc = {.campaign_id = k->base.c->host->campaign_id,
+                                   .name = k->base.name,
                                    .model = drop_model_name(p->model),
                                    .method = p->method,
-                                   .gear = &k->g->g,
-                                   .gear_origin = k->g->origin,
-                                   .gear_hash = k->g->hash,
+                                   .gear = &k->base.g->g,
+                                   .gear_origin = k->base.g->origin,
+                                   .gear_hash = k->base.g->hash,
                                    .calibrated = ok ? &r->gear : NULL,
                                    .calibrated_origin = k->origin,
                                    .status = status[r->status],
@@ -438,16 +459,16 @@ static int store_calibration(struct calibration *k, const struct calibrate_resul
                                    .computed = ok ? r->computed : NULL,
                                    .sensitivity = ok ? r->sensitivity : NULL};
     int64_t cal_id;
-    if (store_put_calibration(k->c->host->store, &sc, &cal_id, NULL, err, sizeof err))
-        return campaign_script_error(k->c, "storing the calibration", err);
-    char shown[sizeof k->name];
-    printf("calibration %s: %s%s\n", fields_term(shown, sizeof shown, k->name, 0),
+    if (store_put_calibration(k->base.c->host->store, &sc, &cal_id, NULL, err, sizeof err))
+        return campaign_script_error(k->base.c, "storing the calibration", err);
+    char shown[sizeof k->base.name];
+    printf("calibration %s: %s%s\n", fields_term(shown, sizeof shown, k->base.name, 0),
            ok ? "" : "FAILED: ", r->message);
     for (int i = 0; i < p->nparams; i++)
         printf("  %-28s %12.6g -> %12.6g   [%g, %g]\n", k->params[i].path, k->params[i].start,
                k->params[i].final, k->params[i].lower, k->params[i].upper);
     if (ok && r->status != CALIBRATE_STOPPED) return 0;
-    k->c->failed += !ok;
+    k->base.c->failed += !ok;
     return 1; /* an interrupted one is stored as stopped; the campaign ends interrupted */
 }
 
@@ -464,23 +485,23 @@ static int search_calibration(struct calibration *k, const struct kept *kept,
     calibrate_run(&k->p, r);
     double wall = now() - t0;
     /* the calibrated gear: a gear row whose name and origin say where it comes from */
-    int len =
-        snprintf(k->origin, sizeof k->origin, "calibration '%s' (campaign %lld) of %s:", k->name,
-                 (long long)k->c->host->campaign_id, k->g->origin);
+    int len = snprintf(k->origin, sizeof k->origin,
+                       "calibration '%s' (campaign %lld) of %s:", k->base.name,
+                       (long long)k->base.c->host->campaign_id, k->base.g->origin);
     for (int i = 0; i < k->p.nparams && len > 0 && (size_t)len < sizeof k->origin; i++)
         len += snprintf(k->origin + len, sizeof k->origin - (size_t)len, " %s=%.6g",
                         k->params[i].path, k->params[i].final);
     if (r->status != CALIBRATE_FAILED)
-        snprintf(r->gear.name, sizeof r->gear.name, "%.80s [calibrated: %.30s]", k->g->g.name,
-                 k->name);
+        snprintf(r->gear.name, sizeof r->gear.name, "%.80s [calibrated: %.30s]", k->base.g->g.name,
+                 k->base.name);
     int rc;
     if (!kept->found)
         rc = store_calibration(k, r, &log, wall);
     else if (r->status == CALIBRATE_STOPPED)
         rc = 1; /* the campaign ends interrupted; --resume completes it later */
     else
-        rc = same_gear(k->c, kept, r->status == CALIBRATE_FAILED ? NULL : &r->gear, "calibration",
-                       k->name);
+        rc = same_gear(k->base.c, kept, r->status == CALIBRATE_FAILED ? NULL : &r->gear,
+                       "calibration", k->base.name);
     free(log.rows);
     free_histories(k->histories); /* the measured histories served */
     return rc;
@@ -491,36 +512,38 @@ static int search_calibration(struct calibration *k, const struct kept *kept,
  * or -1 failed. */
 static int run_calibrated(struct calibration *k, struct calibrate_result *r)
 {
-    lua_State *L = k->c->L;
+    lua_State *L = k->base.c->L;
     char err[2048], label[256], source[200], sinks[96] = "", key[512];
     for (int i = 0, n = 0; i < k->p.ntargets && n < 80; i++)
         n += snprintf(sinks + n, sizeof sinks - (size_t)n, "%s%g", i ? ", " : "",
                       k->targets[i].condition.sink_speed);
-    if (!*ldroptest_field_string(L, k->t, "label", label, sizeof label))
+    if (!*ldroptest_field_string(L, k->base.t, "label", label, sizeof label))
         snprintf(label, sizeof label, "%s (calibrated at %s m/s)", model_label(k->p.model), sinks);
-    snprintf(source, sizeof source, "calibrated:%s", k->name);
+    snprintf(source, sizeof source, "calibrated:%s", k->base.name);
     const struct rig *cal_rig = r->has_rig ? &r->rig : NULL; /* with its calibrated values */
     if (cal_rig)
-        snprintf(r->rig.name, sizeof r->rig.name, "%.80s [calibrated: %.30s]", k->rig->r.name,
-                 k->name);
-    if (store_source(k->c->host->store, source, "model", label, err, sizeof err))
-        return campaign_script_error(k->c, "calibrate", err);
-    const char *rig_origin = k->rig ? k->origin : NULL;
+        snprintf(r->rig.name, sizeof r->rig.name, "%.80s [calibrated: %.30s]", k->base.rig->r.name,
+                 k->base.name);
+    if (store_source(k->base.c->host->store, source, "model", label, err, sizeof err))
+        return campaign_script_error(k->base.c, "calibrate", err);
+    const char *rig_origin = k->base.rig ? k->origin : NULL;
     for (int i = 0; i < k->p.ntargets; i++) {
-        snprintf(key, sizeof key, "calibration#%d|%s|calibration|%d", k->index, k->name, i);
-        if (store_derived_run(k->c, k->p.model, &k->p.options, &r->gear, k->origin, cal_rig,
+        snprintf(key, sizeof key, "calibration#%d|%s|calibration|%d", k->base.index, k->base.name,
+                 i);
+        if (store_derived_run(k->base.c, k->p.model, &k->p.options, &r->gear, k->origin, cal_rig,
                               rig_origin, &k->targets[i].condition, source, "calibration", key))
             return -1;
     }
-    ldroptest_rawfield(L, k->t, "predict");
+    ldroptest_rawfield(L, k->base.t, "predict");
     for (int i = 0; i < k->npredict; i++) {
         lua_rawgeti(L, -1, i + 1);
         struct lcondition lc;
         if (ldroptest_condition(L, -1, &lc, err, sizeof err))
-            return campaign_script_error(k->c, "calibrate: predict", err);
+            return campaign_script_error(k->base.c, "calibrate: predict", err);
         lua_pop(L, 1);
-        snprintf(key, sizeof key, "calibration#%d|%s|prediction|%d", k->index, k->name, i);
-        if (store_derived_run(k->c, k->p.model, &k->p.options, &r->gear, k->origin, cal_rig,
+        snprintf(key, sizeof key, "calibration#%d|%s|prediction|%d", k->base.index, k->base.name,
+                 i);
+        if (store_derived_run(k->base.c, k->p.model, &k->p.options, &r->gear, k->origin, cal_rig,
                               rig_origin, &lc.c, source, "prediction", key))
             return -1;
     }
@@ -534,12 +557,7 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
 {
     struct calibration k;
     memset(&k, 0, sizeof k);
-    k.c = c;
-    k.t = t;
-    k.index = index;
-    k.g = campaign_field_gear(c->L, t);
-    k.rig = ldroptest_field_rig(c->L, t);
-    ldroptest_field_string(c->L, t, "name", k.name, sizeof k.name);
+    derivation_begin(&k.base, c, t, index);
     struct calibrate_result r;
     memset(&r, 0, sizeof r);
     int search = 0;
@@ -554,26 +572,21 @@ static int carry_out_calibration(struct campaign *c, int t, int index, const str
 
 /* A planned orifice design as C holds it while it is carried out. */
 struct design {
-    struct campaign *c;
-    int t, index;
-    char name[128];
-    struct lgear *g;
-    struct lrig *rig;
+    struct derivation base;
     struct orifice_problem p;
     struct drop_condition conds[ORIFICE_MAX_CONDITIONS];
-    struct pool_factory pool;
-    struct batch_runner runner;
 };
 
 /* Reads the design from the plan's table and refuses, before any run, one that cannot work.
  * Returns 0, or -1 with the campaign's message. */
 static int read_design(struct design *d)
 {
-    lua_State *L = d->c->L;
-    int t = d->t;
+    lua_State *L = d->base.c->L;
+    int t = d->base.t;
     char err[2048], model_name[32], goal[32];
     struct orifice_problem *p = &d->p;
-    *p = (struct orifice_problem){.gear = &d->g->g, .rig = d->rig ? &d->rig->r : NULL};
+    *p = (struct orifice_problem){.gear = &d->base.g->g,
+                                  .rig = d->base.rig ? &d->base.rig->r : NULL};
     p->model = DROP_THEORETICAL;
     drop_model_parse(ldroptest_field_string(L, t, "model", model_name, sizeof model_name),
                      &p->model);
@@ -592,18 +605,16 @@ static int read_design(struct design *d)
     p->max_evaluations = (int)ldroptest_field_number(L, t, "max_evaluations", 300);
     p->xtol = ldroptest_field_number(L, t, "xtol", 1e-4);
     drop_options_default(&p->options);
-    d->pool = (struct pool_factory){d->c->host->jobs};
-    pool_runner(&d->runner, &d->pool);
-    p->runner = &d->runner;
+    p->runner = &d->base.runner;
     p->stop = interrupted;
-    p->stop_user = d->c;
+    p->stop_user = d->base.c;
     ldroptest_rawfield(L, t, "conditions");
     p->nconditions = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
     for (int i = 0; i < p->nconditions && i < ORIFICE_MAX_CONDITIONS; i++) {
         lua_rawgeti(L, -1, i + 1);
         struct lcondition k;
         if (ldroptest_condition(L, -1, &k, err, sizeof err))
-            return campaign_script_error(d->c, "design_orifice", err);
+            return campaign_script_error(d->base.c, "design_orifice", err);
         lua_pop(L, 1);
         d->conds[i] = k.c;
     }
@@ -611,8 +622,8 @@ static int read_design(struct design *d)
     p->conditions = d->conds;
     if (orifice_check(p, err, sizeof err)) { /* refused before any run */
         char what[200];
-        snprintf(what, sizeof what, "orifice design '%s'", d->name);
-        return campaign_script_error(d->c, what, err);
+        snprintf(what, sizeof what, "orifice design '%s'", d->base.name);
+        return campaign_script_error(d->base.c, what, err);
     }
     return 0;
 }
@@ -623,10 +634,10 @@ static int run_designed(struct design *d, const struct gear *g, const char *orig
                         const struct rig *rig, const char *rig_origin)
 {
     char source[200], key[512];
-    snprintf(source, sizeof source, "designed:%s", d->name);
+    snprintf(source, sizeof source, "designed:%s", d->base.name);
     for (int i = 0; i < d->p.nconditions; i++) {
-        snprintf(key, sizeof key, "design#%d|%s|%d", d->index, d->name, i);
-        if (store_derived_run(d->c, d->p.model, &d->p.options, g, origin, rig, rig_origin,
+        snprintf(key, sizeof key, "design#%d|%s|%d", d->base.index, d->base.name, i);
+        if (store_derived_run(d->base.c, d->p.model, &d->p.options, g, origin, rig, rig_origin,
                               &d->conds[i], source, "design", key))
             return -1;
     }
@@ -639,12 +650,12 @@ static int resume_design(struct design *d, const struct kept *kept)
 {
     char err[2048];
     if (!kept->found) return 0; /* as a kept calibration: whole, or searched again for its runs */
-    int missing = kept->gear_json ? missing_runs(d->c, "design#%d|%s|%d", d->index, d->name,
-                                                 d->p.nconditions, err, sizeof err)
+    int missing = kept->gear_json ? missing_runs(d->base.c, "design#%d|%s|%d", d->base.index,
+                                                 d->base.name, d->p.nconditions, err, sizeof err)
                                   : 0;
-    if (missing < 0) return campaign_script_error(d->c, "design_orifice", err);
-    char shown[sizeof d->name];
-    fields_term(shown, sizeof shown, d->name, 0);
+    if (missing < 0) return campaign_script_error(d->base.c, "design_orifice", err);
+    char shown[sizeof d->base.name];
+    fields_term(shown, sizeof shown, d->base.name, 0);
     if (missing)
         printf("orifice design %s: kept from before; searched again for its %d missing runs\n",
                shown, missing);
@@ -652,7 +663,7 @@ static int resume_design(struct design *d, const struct kept *kept)
         printf("orifice design %s: kept from before\n", shown);
     if (!kept->gear_json) return 1;
     if (missing) return 0;
-    return run_designed(d, &d->g->g, d->g->origin, NULL, NULL) ? -1 : 1;
+    return run_designed(d, &d->base.g->g, d->base.g->origin, NULL, NULL) ? -1 : 1;
 }
 
 /* The design's outcome on the terminal: its margins and the orifice it found. */
@@ -660,8 +671,8 @@ static void print_design(const struct design *d, const struct orifice_result *r)
 {
     static const char *const what[3] = {"stroke at the highest sink speed", "load factor",
                                         "rebound"};
-    char shown[sizeof d->name];
-    printf("orifice design %s: %s%s\n", fields_term(shown, sizeof shown, d->name, 0),
+    char shown[sizeof d->base.name];
+    printf("orifice design %s: %s%s\n", fields_term(shown, sizeof shown, d->base.name, 0),
            r->feasible ? "" : "NO FEASIBLE DESIGN: ", r->message);
     for (int i = 0; i < 3; i++)
         if (isfinite(r->start_margin[i]))
@@ -683,20 +694,20 @@ static int search_design(struct design *d, const struct kept *kept, struct orifi
     char err[2048], what[200], origin[1300], label[256], source[200];
     double t0 = now();
     if (orifice_run(&d->p, r)) {
-        snprintf(what, sizeof what, "orifice design '%s'", d->name);
-        return campaign_script_error(d->c, what, r->message);
+        snprintf(what, sizeof what, "orifice design '%s'", d->base.name);
+        return campaign_script_error(d->base.c, what, r->message);
     }
-    snprintf(origin, sizeof origin, "orifice design '%s' (campaign %lld) of %s", d->name,
-             (long long)d->c->host->campaign_id, d->g->origin);
+    snprintf(origin, sizeof origin, "orifice design '%s' (campaign %lld) of %s", d->base.name,
+             (long long)d->base.c->host->campaign_id, d->base.g->origin);
     if (r->feasible)
-        snprintf(r->gear.name, sizeof r->gear.name, "%.70s [orifice design: %.30s]", d->g->g.name,
-                 d->name);
-    struct store_design sd = {.campaign_id = d->c->host->campaign_id,
-                              .name = d->name,
+        snprintf(r->gear.name, sizeof r->gear.name, "%.70s [orifice design: %.30s]",
+                 d->base.g->g.name, d->base.name);
+    struct store_design sd = {.campaign_id = d->base.c->host->campaign_id,
+                              .name = d->base.name,
                               .goal = d->p.goal == ORIFICE_PEAK_LOAD ? "peak-load" : "efficiency",
-                              .gear = &d->g->g,
-                              .gear_origin = d->g->origin,
-                              .gear_hash = d->g->hash,
+                              .gear = &d->base.g->g,
+                              .gear_origin = d->base.g->origin,
+                              .gear_hash = d->base.g->hash,
                               .designed = r->feasible ? &r->gear : NULL,
                               .designed_origin = origin,
                               .result = r,
@@ -706,21 +717,22 @@ static int search_design(struct design *d, const struct kept *kept, struct orifi
                               .wall_time = now() - t0};
     if (kept->found) {
         if (r->stopped) return 0; /* the campaign ends interrupted; --resume completes it later */
-        if (same_gear(d->c, kept, r->feasible ? &r->gear : NULL, "orifice design", d->name))
+        if (same_gear(d->base.c, kept, r->feasible ? &r->gear : NULL, "orifice design",
+                      d->base.name))
             return -1;
-    } else if (store_put_design(d->c->host->store, &sd, NULL, err, sizeof err)) {
-        return campaign_script_error(d->c, "storing the orifice design", err);
+    } else if (store_put_design(d->base.c->host->store, &sd, NULL, err, sizeof err)) {
+        return campaign_script_error(d->base.c, "storing the orifice design", err);
     }
     print_design(d, r);
     if (!r->feasible || r->stopped) return 0;
-    if (!*ldroptest_field_string(d->c->L, d->t, "label", label, sizeof label))
+    if (!*ldroptest_field_string(d->base.c->L, d->base.t, "label", label, sizeof label))
         snprintf(label, sizeof label, "%s, orifice designed (%s)", model_label(d->p.model),
-                 d->name);
-    snprintf(source, sizeof source, "designed:%s", d->name);
-    if (store_source(d->c->host->store, source, "model", label, err, sizeof err))
-        return campaign_script_error(d->c, "design_orifice", err);
-    return run_designed(d, &r->gear, origin, d->rig ? &d->rig->r : NULL,
-                        d->rig ? d->rig->origin : NULL);
+                 d->base.name);
+    snprintf(source, sizeof source, "designed:%s", d->base.name);
+    if (store_source(d->base.c->host->store, source, "model", label, err, sizeof err))
+        return campaign_script_error(d->base.c, "design_orifice", err);
+    return run_designed(d, &r->gear, origin, d->base.rig ? &d->base.rig->r : NULL,
+                        d->base.rig ? d->base.rig->origin : NULL);
 }
 
 /* One planned orifice design: checked (refused before any run), optimised, stored, and the
@@ -729,12 +741,7 @@ static int carry_out_design(struct campaign *c, int t, int index, const struct k
 {
     struct design d;
     memset(&d, 0, sizeof d);
-    d.c = c;
-    d.t = t;
-    d.index = index;
-    d.g = campaign_field_gear(c->L, t);
-    d.rig = ldroptest_field_rig(c->L, t);
-    ldroptest_field_string(c->L, t, "name", d.name, sizeof d.name);
+    derivation_begin(&d.base, c, t, index);
     int rc = read_design(&d);
     if (rc == 0) rc = resume_design(&d, kept);
     if (rc != 0) return rc < 0 ? -1 : 0;

@@ -470,6 +470,19 @@ const char *ldroptest_field_string(lua_State *L, int idx, const char *k, char *o
     return out;
 }
 
+/* The condition table's fields at idx (absolute), read raw, each field not given its
+ * default: sink, N = 1, the rest 0. */
+static struct drop_condition read_condition(lua_State *L, int idx, double sink)
+{
+    return (struct drop_condition){
+        .sink_speed = ldroptest_field_number(L, idx, "sink_speed", sink),
+        .lift_ratio = ldroptest_field_number(L, idx, "lift_ratio", 1.0),
+        .release_height = ldroptest_field_number(L, idx, "release_height", 0.0),
+        .drop_mass = ldroptest_field_number(L, idx, "drop_mass", 0.0),
+        .attitude = ldroptest_field_number(L, idx, "attitude", 0.0),
+        .horizontal_speed = ldroptest_field_number(L, idx, "horizontal_speed", 0.0)};
+}
+
 int ldroptest_condition(lua_State *L, int idx, struct lcondition *c, char *err, size_t errlen)
 {
     idx = lua_absindex(L, idx);
@@ -477,19 +490,13 @@ int ldroptest_condition(lua_State *L, int idx, struct lcondition *c, char *err, 
         snprintf(err, errlen, "expected a droptest.condition, got a %s", luaL_typename(L, idx));
         return -1;
     }
-    struct drop_condition *k = &c->c;
-    k->sink_speed = ldroptest_field_number(L, idx, "sink_speed", NAN);
-    k->lift_ratio = ldroptest_field_number(L, idx, "lift_ratio", 1.0);
-    k->release_height = ldroptest_field_number(L, idx, "release_height", 0.0);
-    k->drop_mass = ldroptest_field_number(L, idx, "drop_mass", 0.0);
-    k->attitude = ldroptest_field_number(L, idx, "attitude", 0.0);
-    k->horizontal_speed = ldroptest_field_number(L, idx, "horizontal_speed", 0.0);
+    c->c = read_condition(L, idx, NAN);
     ldroptest_field_string(L, idx, "tag", c->tag, sizeof c->tag);
-    if (!isfinite(k->sink_speed)) {
+    if (!isfinite(c->c.sink_speed)) {
         snprintf(err, errlen, "condition without a sink_speed");
         return -1;
     }
-    return drop_condition_check(k, err, errlen);
+    return drop_condition_check(&c->c, err, errlen);
 }
 
 double ldroptest_lift_law(void *user, double t, int *failed, char *message)
@@ -755,13 +762,7 @@ static int l_is_model(lua_State *L)
 static int l_check_condition(lua_State *L)
 {
     luaL_checktype(L, 1, LUA_TTABLE);
-    struct drop_condition c = {
-        .sink_speed = ldroptest_field_number(L, 1, "sink_speed", 0.0),
-        .lift_ratio = ldroptest_field_number(L, 1, "lift_ratio", 1.0),
-        .release_height = ldroptest_field_number(L, 1, "release_height", 0.0),
-        .drop_mass = ldroptest_field_number(L, 1, "drop_mass", 0.0),
-        .attitude = ldroptest_field_number(L, 1, "attitude", 0.0),
-        .horizontal_speed = ldroptest_field_number(L, 1, "horizontal_speed", 0.0)};
+    struct drop_condition c = read_condition(L, 1, 0.0);
     char err[256];
     if (drop_condition_check(&c, err, sizeof err) == 0) return 0;
     lua_pushstring(L, err);
