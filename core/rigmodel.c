@@ -411,16 +411,16 @@ static void fail(struct drop_result *r, const char *fmt, ...)
     r->failed = 1;
 }
 
-/* The start: the release height above contact, or (from touchdown) far enough above the caps
- * when the basket meets them first. The speed there is the free fall's that reaches the sink
- * speed at contact; guide friction and an early lift then show in the sink speed the run
- * reaches. */
+/* The start: the start height above contact (a simulated fall), or (from touchdown) far
+ * enough above the caps when the basket meets them first. The speed there is the free fall's that
+ * reaches the sink speed at contact; guide friction and an early lift then show in the sink speed
+ * the run reaches. */
 static int start(void *model, const struct drop_condition *c, double *y, double *atol,
                  double *height)
 {
     struct rigm *m = model;
     const struct gear *g = m->run.gear;
-    double h = c->release_height;
+    double h = m->run.o->start_height; /* 0: at touchdown, as every run but a simulated fall */
     if (h == 0.0 && m->rig->actuator.cap_gap < 0.0) h = -m->rig->actuator.cap_gap + 1e-3;
     y[YC] = -h;
     y[VC] = drop_start_speed(c, h);
@@ -505,12 +505,12 @@ static int run_rig(const struct gear *g, const struct rig *rig, const struct dro
              g->sprung_mass, rig->basket_mass);
         return -1;
     }
-    if (c->release_height > 0.0 && c->release_height < -a->cap_gap) {
+    if (o->start_height > 0.0 && o->start_height < -a->cap_gap) {
         fail(r,
-             "release height = %g m: the basket meets the actuator caps %g m above contact "
-             "(actuator.cap_gap = %g m) and would start on compressed pads; release it from "
+             "start height = %g m: the basket meets the actuator caps %g m above contact "
+             "(actuator.cap_gap = %g m) and would start on compressed pads; start it from "
              "%g m or higher, or give no height (the run then starts 1 mm above the caps)",
-             c->release_height, -a->cap_gap, a->cap_gap, -a->cap_gap);
+             o->start_height, -a->cap_gap, a->cap_gap, -a->cap_gap);
         return -1;
     }
     return drop_model_integrate(&m.run, c);

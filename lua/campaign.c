@@ -119,10 +119,99 @@ int campaign_run_script(struct campaign *c, const char *text, size_t len, const 
     return sandbox_pcall(L, 0, 0, err, errlen);
 }
 
+/* Prints each entry of the plan's list (item with the entry at t): under "heading: n" when a
+ * heading is given, else after a blank line before the first. */
+static void print_list(lua_State *L, FILE *out, const char *list, const char *heading,
+                       void (*item)(lua_State *L, int t, FILE *out))
+{
+    campaign_plan_list(L, list);
+    int n = (int)lua_rawlen(L, -1);
+    if (heading) fprintf(out, "\n%s: %d\n", heading, n);
+    for (int i = 1; i <= n; i++) {
+        lua_rawgeti(L, -1, i);
+        int t = lua_gettop(L);
+        if (i == 1 && !heading) fputc('\n', out);
+        item(L, t, out);
+        lua_settop(L, t - 1);
+    }
+    lua_pop(L, 1);
+}
+
+static void print_measured(lua_State *L, int t, FILE *out)
+{
+    char label[256], source[128], kind[32], err[1024];
+    struct lcondition k;
+    ldroptest_rawfield(L, t, "condition");
+    ldroptest_condition(L, -1, &k, err, sizeof err);
+    lua_pop(L, 1);
+    fprintf(out, "  %-20s %-10s %-28s sink %.3f m/s, lift %.3f, height %.4f m:",
+            ldroptest_field_string(L, t, "source", source, sizeof source),
+            ldroptest_field_string(L, t, "kind", kind, sizeof kind),
+            ldroptest_field_string(L, t, "label", label, sizeof label), k.c.sink_speed,
+            k.c.lift_ratio, k.c.release_height);
+    ldroptest_rawfield(L, t, "figures");
+    lua_pushnil(L);
+    while (lua_istable(L, -2) && lua_next(L, -2)) {
+        fprintf(out, " %s = %g", lua_type(L, -2) == LUA_TSTRING ? lua_tostring(L, -2) : "?",
+                lua_tonumber(L, -1));
+        lua_pop(L, 1);
+    }
+    fputc('\n', out);
+}
+
+static void print_criterion(lua_State *L, int t, FILE *out)
+{
+    char name[256], unit[32], src[128], tag[64];
+    fprintf(out, "  %s   (limit %g %s%s%s%s%s)\n",
+            ldroptest_field_string(L, t, "name", name, sizeof name),
+            ldroptest_field_number(L, t, "limit", NAN),
+            ldroptest_field_string(L, t, "unit", unit, sizeof unit),
+            *ldroptest_field_string(L, t, "source", src, sizeof src) ? ", on " : "", src,
+            *ldroptest_field_string(L, t, "tag", tag, sizeof tag) ? ", tag " : "", tag);
+}
+
+static void print_metric(lua_State *L, int t, FILE *out)
+{
+    char name[128], unit[32];
+    fprintf(out, "user metric %s (%s)\n", ldroptest_field_string(L, t, "name", name, sizeof name),
+            ldroptest_field_string(L, t, "unit", unit, sizeof unit));
+}
+
+static void print_report(lua_State *L, int t, FILE *out)
+{
+    char fmt[16], path[1024];
+    fprintf(out, "report %s to %s\n", ldroptest_field_string(L, t, "format", fmt, sizeof fmt),
+            *ldroptest_field_string(L, t, "out", path, sizeof path) ? path : "standard output");
+}
+
+static void print_calibration(lua_State *L, int t, FILE *out)
+{
+    char name[128], model[32];
+    ldroptest_rawfield(L, t, "design");
+    int design = lua_toboolean(L, -1);
+    lua_pop(L, 1);
+    ldroptest_rawfield(L, t, "parameters");
+    int np = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
+    lua_pop(L, 1);
+    ldroptest_field_string(L, t, "name", name, sizeof name);
+    ldroptest_field_string(L, t, "model", model, sizeof model);
+    if (design)
+        fprintf(out, "orifice design %s (%s model)\n", name, model);
+    else
+        fprintf(out, "calibration %s (%s model, %d parameters)\n", name, model, np);
+}
+
+static void print_plot(lua_State *L, int t, FILE *out)
+{
+    char kind[32], path[1024];
+    fprintf(out, "plot %s to %s\n", ldroptest_field_string(L, t, "kind", kind, sizeof kind),
+            ldroptest_field_string(L, t, "out", path, sizeof path));
+}
+
 void campaign_print_plan(struct campaign *c, FILE *out)
 {
     lua_State *L = c->L;
-    char label[256], model[64], source[128], kind[32];
+    char label[256], model[64];
     struct lcondition k;
     char err[1024];
     fprintf(out, "campaign %s (%s): dry run, nothing simulated or stored\n", c->name,
@@ -143,114 +232,19 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         ldroptest_condition(L, -1, &k, err, sizeof err);
         lua_pop(L, 1);
         fprintf(out, "  %4d  %-12s  %-28.28s  %9.3f  %6.3f  %9.4f  %-8s  %s\n", i,
-                ldroptest_field_string(L, t, "model", model, sizeof model), g->g.name, k.sink_speed,
-                k.lift_ratio, k.release_height, k.tag,
+                ldroptest_field_string(L, t, "model", model, sizeof model), g->g.name,
+                k.c.sink_speed, k.c.lift_ratio, k.c.release_height, k.tag,
                 ldroptest_field_string(L, t, "label", label, sizeof label));
         lua_pop(L, 1);
     }
 
-    campaign_plan_list(L, "measured");
-    n = (int)lua_rawlen(L, -1);
-    fprintf(out, "\nmeasured and reference data: %d\n", n);
-    for (int i = 1; i <= n; i++) {
-        lua_rawgeti(L, -1, i);
-        int t = lua_gettop(L);
-        ldroptest_rawfield(L, t, "condition");
-        ldroptest_condition(L, -1, &k, err, sizeof err);
-        lua_pop(L, 1);
-        fprintf(out, "  %-20s %-10s %-28s sink %.3f m/s, lift %.3f, height %.4f m:",
-                ldroptest_field_string(L, t, "source", source, sizeof source),
-                ldroptest_field_string(L, t, "kind", kind, sizeof kind),
-                ldroptest_field_string(L, t, "label", label, sizeof label), k.sink_speed,
-                k.lift_ratio, k.release_height);
-        ldroptest_rawfield(L, t, "figures");
-        lua_pushnil(L);
-        while (lua_istable(L, -2) && lua_next(L, -2)) {
-            fprintf(out, " %s = %g", lua_type(L, -2) == LUA_TSTRING ? lua_tostring(L, -2) : "?",
-                    lua_tonumber(L, -1));
-            lua_pop(L, 1);
-        }
-        lua_pop(L, 2);
-        fputc('\n', out);
-    }
-    lua_pop(L, 1);
-
+    print_list(L, out, "measured", "measured and reference data", print_measured);
     benchtest_print_plan(c, out);
-
-    campaign_plan_list(L, "criteria");
-    n = (int)lua_rawlen(L, -1);
-    fprintf(out, "\ncriteria: %d\n", n);
-    for (int i = 1; i <= n; i++) {
-        lua_rawgeti(L, -1, i);
-        int t = lua_gettop(L);
-        char name[256], unit[32], src[128], tag[64];
-        fprintf(out, "  %s   (limit %g %s%s%s%s%s)\n",
-                ldroptest_field_string(L, t, "name", name, sizeof name),
-                ldroptest_field_number(L, t, "limit", NAN),
-                ldroptest_field_string(L, t, "unit", unit, sizeof unit),
-                *ldroptest_field_string(L, t, "source", src, sizeof src) ? ", on " : "", src,
-                *ldroptest_field_string(L, t, "tag", tag, sizeof tag) ? ", tag " : "", tag);
-        lua_pop(L, 1);
-    }
-    lua_pop(L, 1);
-
-    campaign_plan_list(L, "metrics");
-    n = (int)lua_rawlen(L, -1);
-    for (int i = 1; i <= n; i++) {
-        lua_rawgeti(L, -1, i);
-        char name[128], unit[32];
-        fprintf(out, "%suser metric %s (%s)\n", i == 1 ? "\n" : "",
-                ldroptest_field_string(L, -1, "name", name, sizeof name),
-                ldroptest_field_string(L, -1, "unit", unit, sizeof unit));
-        lua_pop(L, 1);
-    }
-    lua_pop(L, 1);
-
-    campaign_plan_list(L, "reports");
-    n = (int)lua_rawlen(L, -1);
-    for (int i = 1; i <= n; i++) {
-        lua_rawgeti(L, -1, i);
-        char fmt[16], path[1024];
-        fprintf(out, "%sreport %s to %s\n", i == 1 ? "\n" : "",
-                ldroptest_field_string(L, -1, "format", fmt, sizeof fmt),
-                *ldroptest_field_string(L, -1, "out", path, sizeof path) ? path
-                                                                         : "standard output");
-        lua_pop(L, 1);
-    }
-    lua_pop(L, 1);
-    campaign_plan_list(L, "calibrations");
-    n = (int)lua_rawlen(L, -1);
-    for (int i = 1; i <= n; i++) {
-        lua_rawgeti(L, -1, i);
-        char name[128], model[32];
-        ldroptest_rawfield(L, -1, "design");
-        int design = lua_toboolean(L, -1);
-        lua_pop(L, 1);
-        ldroptest_rawfield(L, -1, "parameters");
-        int np = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
-        lua_pop(L, 1);
-        if (design)
-            fprintf(out, "%sorifice design %s (%s model)\n", i == 1 ? "\n" : "",
-                    ldroptest_field_string(L, -1, "name", name, sizeof name),
-                    ldroptest_field_string(L, -1, "model", model, sizeof model));
-        else
-            fprintf(out, "%scalibration %s (%s model, %d parameters)\n", i == 1 ? "\n" : "",
-                    ldroptest_field_string(L, -1, "name", name, sizeof name),
-                    ldroptest_field_string(L, -1, "model", model, sizeof model), np);
-        lua_pop(L, 1);
-    }
-    lua_pop(L, 1);
-    campaign_plan_list(L, "plots");
-    n = (int)lua_rawlen(L, -1);
-    for (int i = 1; i <= n; i++) {
-        lua_rawgeti(L, -1, i);
-        char kind[32], path[1024];
-        fprintf(out, "%splot %s to %s\n", i == 1 ? "\n" : "",
-                ldroptest_field_string(L, -1, "kind", kind, sizeof kind),
-                ldroptest_field_string(L, -1, "out", path, sizeof path));
-        lua_pop(L, 1);
-    }
-    lua_pop(L, 1);
+    print_list(L, out, "criteria", "criteria", print_criterion);
+    print_list(L, out, "metrics", NULL, print_metric);
+    print_list(L, out, "reports", NULL, print_report);
+    print_list(L, out, "calibrations", NULL, print_calibration);
+    print_list(L, out, "plots", NULL, print_plot);
 }
 
 /* ---- carrying the plan out -------------------------------------------------------------- */
@@ -266,22 +260,13 @@ void campaign_plan_key(char *out, size_t n, const char *what, const char *source
                        const struct lgear *g, const struct lrig *rig, const struct lcondition *k,
                        const char *label, int index)
 {
-    int len =
-        snprintf(out, n, "%s#%d|%s|%s|%.17g|%.17g|%.17g|%.17g|%s|%s", what, index, source, g->hash,
-                 k->sink_speed, k->lift_ratio, k->release_height, k->drop_mass, k->tag, label);
+    int len = snprintf(out, n, "%s#%d|%s|%s|%.17g|%.17g|%.17g|%.17g|%s|%s", what, index, source,
+                       g->hash, k->c.sink_speed, k->c.lift_ratio, k->c.release_height,
+                       k->c.drop_mass, k->tag, label);
     /* only what was added later extends the key, so that older plans resume as they were */
-    if (len > 0 && (size_t)len < n && (rig || k->attitude != 0.0 || k->horizontal_speed != 0.0))
-        snprintf(out + len, n - (size_t)len, "|%s|%.17g|%.17g", rig ? rig->hash : "", k->attitude,
-                 k->horizontal_speed);
-}
-
-struct drop_condition campaign_condition(const struct lcondition *k)
-{
-    return (struct drop_condition){.sink_speed = k->sink_speed,
-                                   .lift_ratio = k->lift_ratio,
-                                   .release_height = k->release_height,
-                                   .attitude = k->attitude,
-                                   .horizontal_speed = k->horizontal_speed};
+    if (len > 0 && (size_t)len < n && (rig || k->c.attitude != 0.0 || k->c.horizontal_speed != 0.0))
+        snprintf(out + len, n - (size_t)len, "|%s|%.17g|%.17g", rig ? rig->hash : "", k->c.attitude,
+                 k->c.horizontal_speed);
 }
 
 static int compare_values(double v, const char *op, double limit)
@@ -299,12 +284,12 @@ static double criterion_value(struct campaign *c, const char *kind, const char *
 {
     lua_State *L = c->L;
     if (strcmp(kind, "condition") == 0) {
-        if (strcmp(quantity, "sink_speed") == 0) return k->sink_speed;
-        if (strcmp(quantity, "lift_ratio") == 0) return k->lift_ratio;
-        if (strcmp(quantity, "release_height") == 0) return k->release_height;
-        if (strcmp(quantity, "drop_mass") == 0) return k->drop_mass;
-        if (strcmp(quantity, "horizontal_speed") == 0) return k->horizontal_speed;
-        return k->attitude;
+        if (strcmp(quantity, "sink_speed") == 0) return k->c.sink_speed;
+        if (strcmp(quantity, "lift_ratio") == 0) return k->c.lift_ratio;
+        if (strcmp(quantity, "release_height") == 0) return k->c.release_height;
+        if (strcmp(quantity, "drop_mass") == 0) return k->c.drop_mass;
+        if (strcmp(quantity, "horizontal_speed") == 0) return k->c.horizontal_speed;
+        return k->c.attitude;
     }
     double v = NAN;
     char err[512];
@@ -408,13 +393,11 @@ static int put_measured(struct campaign *c)
                 lua_pop(L, 1);
             }
             lua_pop(L, 1);
-            struct drop_condition dc = campaign_condition(&k);
             struct store_run sr = {.campaign_id = c->host->campaign_id,
                                    .gear = &g->g,
                                    .gear_origin = g->origin,
                                    .gear_hash = g->hash,
-                                   .condition = &dc,
-                                   .drop_mass = k.drop_mass,
+                                   .condition = &k.c,
                                    .source = source,
                                    .label = label,
                                    .result = &r,
@@ -518,7 +501,7 @@ static int carry_out_run(struct campaign *c, int t, int index)
         c->failed++;
         char shown[sizeof r.message]; /* the message as stored; on the terminal, no escapes */
         fprintf(stderr, "droptest run: run %d (%s, %g m/s) failed: %s\n", index, model_name,
-                k.sink_speed, fields_term(shown, sizeof shown, r.message, 1));
+                k.c.sink_speed, fields_term(shown, sizeof shown, r.message, 1));
     }
     ldroptest_push_result(L, &r, model_name, label, k.tag, 0, cond);
     int res = lua_gettop(L);
@@ -531,15 +514,13 @@ static int carry_out_run(struct campaign *c, int t, int index)
         return -1;
     }
 
-    struct drop_condition dc = campaign_condition(&k);
     struct drop_options defaults; /* what the run used where its table was silent */
     drop_options_default(&defaults);
     struct store_run sr = {.campaign_id = c->host->campaign_id,
                            .gear = &g->g,
                            .gear_origin = g->origin,
                            .gear_hash = g->hash,
-                           .condition = &dc,
-                           .drop_mass = k.drop_mass,
+                           .condition = &k.c,
                            .source = model_name,
                            .label = *label ? label : NULL,
                            .result = held,

@@ -428,7 +428,7 @@ static void the_energies_count_from_contact_when_the_caps_are_met_first(void **s
 /* A release height below where the basket meets the caps would start the run on pads already
  * compressed (a force step of K_L z at the start that no rig can hold): refused, the field
  * named. At the caps' level it starts there. */
-static void a_release_height_below_the_caps_is_refused(void **state)
+static void a_start_height_below_the_caps_is_refused(void **state)
 {
     (void)state;
     struct gear g;
@@ -438,13 +438,13 @@ static void a_release_height_below_the_caps_is_refused(void **state)
     paper_setup(&g, &rig, &o, -0.05);
     o.keep_history = 0;
     struct drop_condition c = at(5.0);
-    c.release_height = 0.01;
+    o.start_height = 0.01; /* a simulated fall, the virtual bench's */
     assert_int_equal(drop_run(&g, &rig, DROP_RIG, &c, &o, &r), -1);
-    if (!strstr(r.message, "release height = 0.01 m") ||
+    if (!strstr(r.message, "start height = 0.01 m") ||
         !strstr(r.message, "actuator.cap_gap = -0.05 m"))
         fail_msg("unexpected message: %s", r.message);
     drop_result_free(&r);
-    c.release_height = 0.05;
+    o.start_height = 0.05;
     run_rig(&g, &rig, c, &o, &r);
     assert_true(r.metrics.v[METRIC_LIFT_CONTACT] > 0.0);
     paper_free(&r, &g, &rig);
@@ -472,10 +472,11 @@ static void the_sink_speed_at_contact_is_the_axles(void **state)
     paper_free(&r, &g, &rig);
 }
 
-/* docs/model.md: the guides act over a fall from a release height, so the contact comes below
- * the condition's V: (M_C + M_U) v_c^2 / 2 = (M_C + M_U) V^2 / 2 - F_g H. Without guide
- * friction it is V, to the integration's tolerance (rtol 1e-6 on a 1 m fall). */
-static void guide_friction_slows_a_fall_from_a_release_height(void **state)
+/* docs/model.md: the guides act over a simulated fall from a start height (the virtual bench's),
+ * so the contact comes below the condition's V: (M_C + M_U) v_c^2 / 2 = (M_C + M_U) V^2 / 2 -
+ * F_g H. Without guide friction it is V, to the integration's tolerance (rtol 1e-6 on a 1 m
+ * fall). */
+static void guide_friction_slows_a_simulated_fall(void **state)
 {
     (void)state;
     struct gear g;
@@ -485,7 +486,7 @@ static void guide_friction_slows_a_fall_from_a_release_height(void **state)
     paper_setup(&g, &rig, &o, 0.0);
     o.keep_history = 0;
     struct drop_condition c = at(5.0);
-    c.release_height = 1.0;
+    o.start_height = 1.0;
     run_rig(&g, &rig, c, &o, &r);
     double m = g.sprung_mass + g.unsprung_mass;
     assert_rel(r.metrics.v[METRIC_RELEASE_HEIGHT], 1.0, 1e-15);
@@ -591,9 +592,9 @@ int main(void)
         cmocka_unit_test(every_rig_drop_of_a_fine_sweep_completes),
         cmocka_unit_test(early_caps_start_the_run_1_mm_above_them),
         cmocka_unit_test(the_energies_count_from_contact_when_the_caps_are_met_first),
-        cmocka_unit_test(a_release_height_below_the_caps_is_refused),
+        cmocka_unit_test(a_start_height_below_the_caps_is_refused),
         cmocka_unit_test(the_sink_speed_at_contact_is_the_axles),
-        cmocka_unit_test(guide_friction_slows_a_fall_from_a_release_height),
+        cmocka_unit_test(guide_friction_slows_a_simulated_fall),
         cmocka_unit_test(the_pad_force_is_n_pads_and_steps_by_the_damping_at_contact),
         cmocka_unit_test(a_piston_back_on_its_stop_leaves_it_again),
         cmocka_unit_test(the_maxima_run_over_the_whole_run),
