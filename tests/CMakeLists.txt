@@ -19,6 +19,7 @@ droptest_test(test_store)
 droptest_test(test_rig)
 droptest_test(test_calibrate)
 droptest_test(test_bench)
+droptest_test(test_histcodec)
 
 # The fuzz targets' seeds and regression files, fed to each target (tests/fuzz/).
 add_subdirectory(fuzz)
