@@ -66,7 +66,7 @@ check-asan: deps-test
 # BUILD_FUZZ/crashes/TARGET/ (copy it into tests/fuzz/regress/TARGET/).
 BUILD_FUZZ   ?= build-fuzz
 FUZZ_SECONDS ?= 60
-FUZZ_TARGETS  = gearfile rigfile replay campaign sql
+FUZZ_TARGETS  = gearfile rigfile replay campaign sql history
 TARGET       ?= $(FUZZ_TARGETS)
 FUZZ_FLAGS   ?=
 fuzz: deps-fuzz deps

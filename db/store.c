@@ -1,4 +1,5 @@
 #include "store.h"
+#include "histcodec.h"
 
 #include <cjson/cJSON.h>
 #include <math.h>
@@ -17,12 +18,14 @@
 extern const char store_migration_001_initial[], store_migration_002_views[],
     store_migration_003_campaign_plans[], store_migration_004_metric_index[],
     store_migration_005_history_blob[], store_migration_006_rig[],
-    store_migration_007_calibration[], store_migration_008_bench[];
+    store_migration_007_calibration[], store_migration_008_bench[],
+    store_migration_009_history_encoding[];
 static const char *const migrations[STORE_SCHEMA_VERSION] = {
-    store_migration_001_initial,        store_migration_002_views,
-    store_migration_003_campaign_plans, store_migration_004_metric_index,
-    store_migration_005_history_blob,   store_migration_006_rig,
-    store_migration_007_calibration,    store_migration_008_bench};
+    store_migration_001_initial,         store_migration_002_views,
+    store_migration_003_campaign_plans,  store_migration_004_metric_index,
+    store_migration_005_history_blob,    store_migration_006_rig,
+    store_migration_007_calibration,     store_migration_008_bench,
+    store_migration_009_history_encoding};
 
 enum stmt {
     S_BEGIN,
@@ -136,9 +139,9 @@ static const char *const stmt_sql[S_COUNT] = {
                      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, "
                      "?15, ?16, ?17, ?18, ?19, ?20)",
     [S_METRIC_INSERT] = "INSERT INTO metric (run_id, name, value, unit) VALUES (?1, ?2, ?3, ?4)",
-    [S_HISTORY_INSERT] = "INSERT INTO history (run_id, samples, rate, channels, data) "
-                         "VALUES (?1, ?2, ?3, ?4, ?5)",
-    [S_HISTORY_GET] = "SELECT samples, channels, data FROM history WHERE run_id = ?1",
+    [S_HISTORY_INSERT] = "INSERT INTO history (run_id, samples, rate, channels, data, encoding) "
+                         "VALUES (?1, ?2, ?3, ?4, ?5, 'q24')",
+    [S_HISTORY_GET] = "SELECT samples, channels, data, encoding FROM history WHERE run_id = ?1",
     [S_CAMPAIGN_INSERT] = "INSERT INTO campaign (name, script, script_sha256, started_at, "
                           "status, droptest_version, host, parameters) "
                           "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
@@ -201,8 +204,7 @@ struct store {
     /* the JSON naming channels 0 to nch - 1 of drop_channels, as history.channels holds it,
      * made when a history of nch channels is first stored */
     char *channels[DROP_NCHANNELS + 1];
-    unsigned char *blob; /* the history being written, kept from run to run */
-    size_t blob_cap;
+    struct histcodec_buf blob; /* the history being written, kept from run to run */
     int busy_ms;
     char denied[160]; /* what the query authorizer last refused, for store_query_prepare */
     char path[1024];
@@ -644,7 +646,7 @@ void store_close(struct store *s)
     sqlite3_close(s->db);
     for (int i = 0; i <= DROP_NCHANNELS; i++)
         cJSON_free(s->channels[i]);
-    free(s->blob);
+    free(s->blob.data);
     free(s);
 }
 
@@ -1149,30 +1151,6 @@ static int condition_id(struct store *s, const struct drop_condition *c, double 
     return 0;
 }
 
-/* The history's channels one after the other, as little-endian IEEE-754 binary64 bytes, in
- * the store's buffer: reused from run to run, so that a campaign does not allocate and give
- * back 60 kB at every run. */
-static unsigned char *history_blob(struct store *s, const struct drop_history *h)
-{
-    size_t nch = (size_t)h->nch, need = h->n * nch * 8 + 1;
-    if (need > s->blob_cap) {
-        unsigned char *grown = realloc(s->blob, need);
-        if (!grown) return NULL;
-        s->blob = grown;
-        s->blob_cap = need;
-    }
-    unsigned char *p = s->blob;
-    for (size_t c = 0; c < nch; c++) {
-        for (size_t i = 0; i < h->n; i++, p += 8) {
-            uint64_t u;
-            memcpy(&u, &h->data[i * nch + c], 8);
-            for (int k = 0; k < 8; k++)
-                p[k] = (unsigned char)(u >> (8 * k));
-        }
-    }
-    return s->blob;
-}
-
 /* The channels' JSON of a history (malloc'd), or NULL when memory is short. */
 static char *history_channels_json(const struct drop_history *h)
 {
@@ -1206,10 +1184,12 @@ static const char *channels_json(struct store *s, const struct drop_history *h, 
 static int put_history(struct store *s, int64_t run, const struct drop_history *h, double rate,
                        char *err, size_t errlen)
 {
-    unsigned char *blob = history_blob(s, h);
+    /* the store's buffer, reused from run to run: a campaign does not allocate and give back
+     * a history's bytes at every run */
+    int coded = histcodec_encode(h->data, h->n, h->nch, (size_t)h->nch, &s->blob);
     char *owned;
     const char *channels = channels_json(s, h, &owned);
-    if (!blob || !channels) {
+    if (coded || !channels) {
         snprintf(err, errlen, "%s: out of memory for a history of %zu samples", s->path, h->n);
         return -1;
     }
@@ -1219,7 +1199,7 @@ static int put_history(struct store *s, int64_t run, const struct drop_history *
     bind_real(st, 3, rate > 0.0 ? rate : NAN);
     sqlite3_bind_text(st, 4, channels, -1, SQLITE_STATIC);
     /* static: the buffer outlives the step, and the bindings are cleared after it */
-    sqlite3_bind_blob64(st, 5, blob, h->n * (size_t)h->nch * 8, SQLITE_STATIC);
+    sqlite3_bind_blob64(st, 5, s->blob.data, s->blob.len, SQLITE_STATIC);
     int rc = step_done(s, S_HISTORY_INSERT, "storing the time history", err, errlen);
     free(owned);
     return rc;
@@ -1590,6 +1570,29 @@ int store_bench_test_done(struct store *s, int64_t campaign_id, const char *plan
     return found;
 }
 
+/* The stored channels of a history into rows (sample i of stored channel k at
+ * rows[i * stored + k]): binary64 as written, or decoded. Returns 0, or -1 with why. */
+static int history_rows(const unsigned char *b, size_t len, size_t n, int stored, int f64,
+                        double *rows, char *why, size_t whylen)
+{
+    if (!f64) return histcodec_decode(b, len, n, stored, rows, (size_t)stored, why, whylen);
+    if (len < (size_t)stored * n * 8) {
+        snprintf(why, whylen, "a damaged time history: %zu bytes for %d channels of %zu samples",
+                 len, stored, n);
+        return -1;
+    }
+    for (size_t k = 0; k < (size_t)stored; k++) {
+        for (size_t i = 0; i < n; i++) {
+            const unsigned char *p = b + 8 * (k * n + i);
+            uint64_t u = 0;
+            for (int q = 0; q < 8; q++)
+                u |= (uint64_t)p[q] << (8 * q);
+            memcpy(&rows[i * (size_t)stored + k], &u, 8);
+        }
+    }
+    return 0;
+}
+
 int store_get_history(struct store *s, int64_t run_id, struct drop_history *h, int *channels,
                       char *err, size_t errlen)
 {
@@ -1598,6 +1601,8 @@ int store_get_history(struct store *s, int64_t run_id, struct drop_history *h, i
     sqlite3_stmt *st = s->st[S_HISTORY_GET];
     sqlite3_bind_int64(st, 1, run_id);
     int rc = sqlite3_step(st), result = -1;
+    cJSON *names = NULL;
+    double *rows = NULL;
     if (rc != SQLITE_ROW) {
         if (rc == SQLITE_DONE)
             snprintf(err, errlen, "%s: run %lld has no stored time history", s->path,
@@ -1607,19 +1612,25 @@ int store_get_history(struct store *s, int64_t run_id, struct drop_history *h, i
         goto out;
     }
     size_t n = (size_t)sqlite3_column_int64(st, 0);
-    cJSON *names = cJSON_Parse((const char *)sqlite3_column_text(st, 1));
+    names = cJSON_Parse((const char *)sqlite3_column_text(st, 1));
     const unsigned char *b = sqlite3_column_blob(st, 2);
     size_t len = (size_t)sqlite3_column_bytes(st, 2);
-    int stored = cJSON_GetArraySize(names);
-    if (!names || !b || len < (size_t)stored * n * 8) {
-        snprintf(err, errlen, "%s: run %lld: a damaged time history", s->path, (long long)run_id);
-        cJSON_Delete(names);
+    const char *encoding = (const char *)sqlite3_column_text(st, 3);
+    int stored = cJSON_GetArraySize(names), f64 = encoding && strcmp(encoding, "f64") == 0;
+    char why[200];
+    if (!names || stored <= 0 || stored > DROP_NCHANNELS) {
+        snprintf(err, errlen, "%s: run %lld: a damaged time history (its channels)", s->path,
+                 (long long)run_id);
         goto out;
     }
     h->data = malloc((n * DROP_NCHANNELS + 1) * sizeof *h->data);
-    if (!h->data) {
+    rows = malloc((n * (size_t)stored + 1) * sizeof *rows);
+    if (!h->data || !rows) {
         snprintf(err, errlen, "%s: out of memory for %zu samples", s->path, n);
-        cJSON_Delete(names);
+        goto out;
+    }
+    if (history_rows(b, len, n, stored, f64, rows, why, sizeof why)) {
+        snprintf(err, errlen, "%s: run %lld: %s", s->path, (long long)run_id, why);
         goto out;
     }
     for (size_t i = 0; i < n * DROP_NCHANNELS; i++)
@@ -1632,19 +1643,19 @@ int store_get_history(struct store *s, int64_t run_id, struct drop_history *h, i
             cJSON_GetObjectItemCaseSensitive(cJSON_GetArrayItem(names, k), "name"));
         for (int c = 0; name && c < DROP_NCHANNELS; c++) {
             if (strcmp(name, drop_channels[c].name) != 0) continue;
-            const unsigned char *p = b + (size_t)k * n * 8;
-            for (size_t i = 0; i < n; i++, p += 8) {
-                uint64_t u = 0;
-                for (int q = 0; q < 8; q++)
-                    u |= (uint64_t)p[q] << (8 * q);
-                memcpy(&h->data[i * DROP_NCHANNELS + (size_t)c], &u, 8);
-            }
+            for (size_t i = 0; i < n; i++)
+                h->data[i * DROP_NCHANNELS + (size_t)c] = rows[i * (size_t)stored + (size_t)k];
             (*channels)++;
         }
     }
-    cJSON_Delete(names);
     result = 0;
 out:
+    if (result) {
+        free(h->data);
+        memset(h, 0, sizeof *h);
+    }
+    free(rows);
+    cJSON_Delete(names);
     sqlite3_reset(st);
     sqlite3_clear_bindings(st);
     return result;

@@ -21,7 +21,7 @@
 #include "rig.h"
 
 #define STORE_DEFAULT_PATH   "droptest.db"
-#define STORE_SCHEMA_VERSION 8
+#define STORE_SCHEMA_VERSION 9
 #define STORE_APPLICATION_ID 0x44524f50 /* "DROP" */
 #define STORE_BUSY_MS        5000
 
@@ -158,8 +158,8 @@ struct store_run {
 int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id, char *err,
                   size_t errlen);
 
-/* Reads a run's time history back (exactly as stored) into *h, which the caller frees with
- * free(h->data). channels receives the number of channels. Returns 0, or -1 with err. */
+/* Reads a run's time history back into *h, which the caller frees with free(h->data): as it
+ * was stored ('f64', bit for bit) or within histcodec's bound of it ('q24'). channels receives the number of channels. Returns 0, or -1 with err. */
 int store_get_history(struct store *s, int64_t run_id, struct drop_history *h, int *channels,
                       char *err, size_t errlen);
 

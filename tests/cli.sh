@@ -14,6 +14,14 @@ expect top-help 0 'simulate' -- "$bin" --help
 expect help-verb 0 'usage: droptest simulate' -- "$bin" help simulate
 expect simulate-help 0 'Exit codes: 0 ok, 1' -- "$bin" simulate --help
 expect version 0 '^droptest [0-9]' -- "$bin" --version
+
+# the stored history, read by the Python reader docs/database.md gives (python3 where there is one)
+"$bin" simulate --gear "$gear" --sink 5 --db "$tmp/reader.db" --csv "$tmp/reader.csv" >/dev/null 2>&1
+if command -v python3 >/dev/null; then
+  expect history-reader 0 '^history reader: 13 channels, 13013 samples checked$' -- python3 "$src/tests/history_reader.py" "$src/docs/database.md" "$tmp/reader.db" 1 "$tmp/reader.csv"
+else
+  echo "history-reader: skipped, no python3"
+fi
 expect no-verb 2 'usage: droptest VERB' -- "$bin"
 expect unknown-verb 2 "unknown verb 'fly'" -- "$bin" fly
 expect no-gear 2 '--gear FILE is required' -- "$bin" simulate --sink 5
@@ -178,7 +186,7 @@ else
   expect ro-nothing-beside 0 '^c\.db$' -- ls "$ro/store"
   expect ro-stale-wal 0 '^42$' -- "${reader[@]}" "$bin" sql --db "$ro/stale/c.db" "SELECT x FROM extra"
   expect ro-pending-wal 2 "pending/c.db: cannot read it from a folder you may not write: its write-ahead log .*pending/c.db-wal holds commits not yet in the file" -- "${reader[@]}" "$bin" sql --db "$ro/pending/c.db" "SELECT x FROM extra"
-  expect ro-old 2 'old/c.db: schema version 7 must be migrated to 8; open it once for writing' -- "${reader[@]}" "$bin" report --db "$ro/old/c.db"
+  expect ro-old 2 'old/c.db: schema version 7 must be migrated to 9; open it once for writing' -- "${reader[@]}" "$bin" report --db "$ro/old/c.db"
   expect ro-untouched 0 "^$sum_before\$" -- bash -c "cat '$ro'/*/c.db* | md5sum"
   # in a shared folder a reader leaves SQLite's -wal and -shm files, its own: the store's
   # owner, another user, is then told which file stops it writing

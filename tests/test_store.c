@@ -22,6 +22,7 @@
 #include "gearfile.h"
 #include "rigfile.h"
 #include "report.h"
+#include "histcodec.h"
 #include "store.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
@@ -387,7 +388,7 @@ static void a_newer_or_foreign_file_is_refused_untouched(void **state)
     assert_non_null(strstr(err, "cannot open"));
 }
 
-static void histories_read_back_exactly(void **state)
+static void histories_read_back_within_the_codecs_bound_and_old_ones_exactly(void **state)
 {
     (void)state;
     struct gear g;
@@ -407,12 +408,51 @@ static void histories_read_back_exactly(void **state)
     struct drop_history h;
     int channels;
     if (store_get_history(s, id, &h, &channels, err, sizeof err)) fail_msg("%s", err);
-    /* a two-mass run records the two-mass channels; they come back bit for bit */
+    /* a two-mass run records the two-mass channels; each sample comes back within 2^-24 of
+     * its channel's peak (histcodec's quantisation), in a quarter of binary64's bytes */
     assert_int_equal(channels, DROP_NCH_TWOMASS);
     assert_int_equal(h.n, r.history.n);
+    for (int k = 0; k < DROP_NCH_TWOMASS; k++) {
+        double peak = 0.0;
+        for (size_t i = 0; i < h.n; i++)
+            peak = fmax(peak, fabs(r.history.data[i * DROP_NCH_TWOMASS + (size_t)k]));
+        for (size_t i = 0; i < h.n; i++)
+            assert_near(h.data[i * DROP_NCHANNELS + (size_t)k],
+                        r.history.data[i * DROP_NCH_TWOMASS + (size_t)k],
+                        HISTCODEC_BOUND * peak * (1.0 + 1e-9));
+    }
+    assert_true(query_int(store_db(s), "SELECT length(data) FROM history") <
+                (long long)(h.n * DROP_NCH_TWOMASS * 8 / 4));
+    free(h.data);
+    /* a history an older droptest stored ('f64', schema 5 to 8) is read bit for bit */
+    size_t bytes = r.history.n * DROP_NCH_TWOMASS * 8;
+    unsigned char *raw = malloc(bytes);
+    for (int k = 0; k < DROP_NCH_TWOMASS; k++)
+        for (size_t i = 0; i < r.history.n; i++)
+            memcpy(raw + 8 * ((size_t)k * r.history.n + i),
+                   &r.history.data[i * DROP_NCH_TWOMASS + (size_t)k], 8); /* x86-64: LE */
+    sqlite3_stmt *up;
+    assert_int_equal(sqlite3_prepare_v2(store_db(s),
+                                        "UPDATE history SET data = ?1, encoding = 'f64' "
+                                        "WHERE run_id = ?2",
+                                        -1, &up, NULL),
+                     SQLITE_OK);
+    sqlite3_bind_blob(up, 1, raw, (int)bytes, SQLITE_STATIC);
+    sqlite3_bind_int64(up, 2, id);
+    assert_int_equal(sqlite3_step(up), SQLITE_DONE);
+    sqlite3_finalize(up);
+    if (store_get_history(s, id, &h, &channels, err, sizeof err)) fail_msg("%s", err);
     for (size_t i = 0; i < h.n; i++)
         assert_memory_equal(h.data + i * DROP_NCHANNELS, r.history.data + i * DROP_NCH_TWOMASS,
                             DROP_NCH_TWOMASS * sizeof *h.data);
+    /* a damaged one is said, with the run */
+    assert_int_equal(
+        sqlite3_exec(store_db(s), "UPDATE history SET encoding = 'q24'", NULL, NULL, NULL),
+        SQLITE_OK);
+    free(h.data);
+    assert_int_equal(store_get_history(s, id, &h, &channels, err, sizeof err), -1);
+    assert_non_null(strstr(err, "not a compact time history"));
+    free(raw);
     /* the same gear and condition are found again, not stored twice */
     if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
     assert_int_equal(query_int(store_db(s), "SELECT count(*) FROM gear"), 1);
@@ -427,7 +467,6 @@ static void histories_read_back_exactly(void **state)
     assert_int_equal(query_int(store_db(s), "SELECT count(*) FROM metric m JOIN run USING "
                                             "(run_id) WHERE status = 'failed'"),
                      0);
-    free(h.data);
     drop_result_free(&r);
     gear_free(&g);
     store_close(s);
@@ -585,7 +624,7 @@ static void sigkill_mid_series_leaves_every_finished_run_whole(void **state)
                      0);
     assert_int_equal(query_int(db, "SELECT count(*) FROM run r LEFT JOIN history h USING (run_id) "
                                    "WHERE h.samples IS NULL OR json_array_length(h.channels) <> 13 "
-                                   "OR length(h.data) <> 8 * 13 * h.samples"),
+                                   "OR h.encoding <> 'q24' OR length(h.data) < 4 + 13"),
                      0);
     store_close(s);
 }
@@ -862,7 +901,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(an_old_file_is_migrated_and_keeps_its_runs),
         cmocka_unit_test(a_newer_or_foreign_file_is_refused_untouched),
-        cmocka_unit_test(histories_read_back_exactly),
+        cmocka_unit_test(histories_read_back_within_the_codecs_bound_and_old_ones_exactly),
         cmocka_unit_test(a_locked_database_is_said_and_nothing_is_written),
         cmocka_unit_test(a_full_disk_is_said_and_the_run_rolled_back),
         cmocka_unit_test(sigkill_mid_series_leaves_every_finished_run_whole),
