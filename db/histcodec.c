@@ -3,6 +3,7 @@
  * 0, 1 or 2: the step q as little-endian binary64, then n zigzag LEB128 varints). */
 #include "histcodec.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -64,23 +65,26 @@ static int encode_channel(const double *data, size_t n, size_t stride, int32_t *
                           struct histcodec_buf *out)
 {
     double peak = 0.0;
-    for (size_t i = 0; i < n; i++) {
-        double x = data[i * stride];
-        if (!isfinite(x)) {
-            if (reserve(out, 1 + 8 * n)) return -1;
-            out->data[out->len++] = K_RAW;
-            for (size_t j = 0; j < n; j++)
-                put_double(out, data[j * stride]);
-            return 0;
-        }
-        peak = fmax(peak, fabs(x));
+    int finite = 1;
+    for (size_t i = 0; i < n && finite; i++) {
+        finite = isfinite(data[i * stride]);
+        peak = fmax(peak, fabs(data[i * stride]));
     }
-    if (peak == 0.0) {
+    if (finite && peak == 0.0) {
         if (reserve(out, 1)) return -1;
         out->data[out->len++] = K_ZERO;
         return 0;
     }
     double q = peak / FULL;
+    /* a NaN or an infinity, or a step below the normal doubles (a channel of magnitudes
+     * under 1e-301, whose step would lose its own precision): raw, exactly */
+    if (!finite || q < DBL_MIN) {
+        if (reserve(out, 1 + 8 * n)) return -1;
+        out->data[out->len++] = K_RAW;
+        for (size_t j = 0; j < n; j++)
+            put_double(out, data[j * stride]);
+        return 0;
+    }
     for (size_t i = 0; i < n; i++)
         c[i] = (int32_t)lround(data[i * stride] / q);
     /* the order whose differences are smallest in sum: a proxy for the varints' length */

@@ -5,8 +5,9 @@
  * channel's peak, below any drop-test instrument's resolution and the solver's rtol). The
  * integers are differenced (order 0, 1 or 2, whichever is smallest for that channel: a smooth
  * history's second differences are small) and written as zigzag LEB128 varints. A channel that
- * is zero throughout costs one byte; one holding a NaN or an infinity is kept as raw binary64,
- * exactly. docs/database.md gives the byte layout and a reader for other tools. */
+ * is zero throughout costs one byte; one holding a NaN or an infinity, or of magnitudes so small
+ * (under 1e-301) that the step would not be a normal double, is kept as raw binary64, exactly.
+ * docs/database.md gives the byte layout and a reader for other tools. */
 #ifndef DROPTEST_HISTCODEC_H
 #define DROPTEST_HISTCODEC_H
 

@@ -152,6 +152,20 @@ static void a_damaged_blob_is_refused_whatever_is_cut(void **state)
     free(b.data);
 }
 
+static void a_channel_too_small_for_a_normal_step_is_kept_raw(void **state)
+{
+    (void)state;
+    /* found by the fuzzer: samples of 1e-320 would need a step of 1e-327, below the normal
+     * doubles, and came back refused; such a channel is kept exactly instead */
+    double x[3] = {1e-320, -2e-320, 0.0}, y[3];
+    struct histcodec_buf b = {0};
+    assert_int_equal(histcodec_encode(x, 3, 1, 1, &b), 0);
+    char err[256];
+    assert_int_equal(histcodec_decode(b.data, b.len, 3, 1, y, 1, err, sizeof err), 0);
+    assert_memory_equal(x, y, sizeof x);
+    free(b.data);
+}
+
 static void an_empty_history_round_trips(void **state)
 {
     (void)state;
@@ -169,6 +183,7 @@ int main(void)
         cmocka_unit_test(every_sample_is_within_the_bound_of_its_channels_peak),
         cmocka_unit_test(a_paper_drop_at_1_khz_for_0_6_s_fits_in_16_kB),
         cmocka_unit_test(a_damaged_blob_is_refused_whatever_is_cut),
+        cmocka_unit_test(a_channel_too_small_for_a_normal_step_is_kept_raw),
         cmocka_unit_test(an_empty_history_round_trips),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
