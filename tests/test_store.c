@@ -21,6 +21,7 @@
 
 #include "fixture.h"
 #include "report.h"
+#include "histcodec.h"
 #include "store_raw.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
@@ -85,6 +86,7 @@ struct kept_run {
     int channels;
     const char *channel_2; /* the third column's channel, NULL without one */
     double rate;
+    size_t bytes; /* its history's compact form (histcodec), as the store keeps it */
 };
 struct kept {
     struct kept_run run[16];
@@ -131,6 +133,14 @@ static void keep_run(int64_t id, const char *source, double v, const struct drop
     k->channel_2 =
         r->history.nch > 2 ? drop_channels[drop_history_channel(&r->history, 2)].name : NULL;
     k->rate = sr->rate;
+    struct histcodec_buf b = {0};
+    if (r->history.n) {
+        assert_int_equal(histcodec_encode(r->history.data, r->history.n, r->history.nch,
+                                          (size_t)r->history.nch, &b),
+                         0);
+        k->bytes = b.len;
+        free(b.data);
+    }
 }
 
 /* A simulated run of the paper gear at sink speed v, stored. */
@@ -464,7 +474,7 @@ static void a_newer_or_foreign_file_is_refused_untouched(void **state)
     assert_non_null(strstr(err, "cannot open"));
 }
 
-static void histories_read_back_exactly(void **state)
+static void histories_read_back_within_the_codecs_bound_and_old_ones_exactly(void **state)
 {
     (void)state;
     struct gear g;
@@ -484,12 +494,51 @@ static void histories_read_back_exactly(void **state)
     struct drop_history h;
     int channels;
     if (store_get_history(s, id, &h, &channels, err, sizeof err)) fail_msg("%s", err);
-    /* a two-mass run records the two-mass channels; they come back bit for bit */
+    /* a two-mass run records the two-mass channels; each sample comes back within 2^-24 of
+     * its channel's peak (histcodec's quantisation), in a quarter of binary64's bytes */
     assert_int_equal(channels, DROP_NCH_TWOMASS);
     assert_int_equal(h.n, r.history.n);
+    for (int k = 0; k < DROP_NCH_TWOMASS; k++) {
+        double peak = 0.0;
+        for (size_t i = 0; i < h.n; i++)
+            peak = fmax(peak, fabs(r.history.data[i * DROP_NCH_TWOMASS + (size_t)k]));
+        for (size_t i = 0; i < h.n; i++)
+            assert_near(h.data[i * DROP_NCHANNELS + (size_t)k],
+                        r.history.data[i * DROP_NCH_TWOMASS + (size_t)k],
+                        HISTCODEC_BOUND * peak * (1.0 + 1e-9));
+    }
+    assert_true(query_int(store_db(s), "SELECT length(data) FROM history") <
+                (long long)(h.n * DROP_NCH_TWOMASS * 8 / 4));
+    free(h.data);
+    /* a history an older droptest stored ('f64', schema 5 to 8) is read bit for bit */
+    size_t bytes = r.history.n * DROP_NCH_TWOMASS * 8;
+    unsigned char *raw = malloc(bytes);
+    for (int k = 0; k < DROP_NCH_TWOMASS; k++)
+        for (size_t i = 0; i < r.history.n; i++)
+            memcpy(raw + 8 * ((size_t)k * r.history.n + i),
+                   &r.history.data[i * DROP_NCH_TWOMASS + (size_t)k], 8); /* x86-64: LE */
+    sqlite3_stmt *up;
+    assert_int_equal(sqlite3_prepare_v2(store_db(s),
+                                        "UPDATE history SET data = ?1, encoding = 'f64' "
+                                        "WHERE run_id = ?2",
+                                        -1, &up, NULL),
+                     SQLITE_OK);
+    sqlite3_bind_blob(up, 1, raw, (int)bytes, SQLITE_STATIC);
+    sqlite3_bind_int64(up, 2, id);
+    assert_int_equal(sqlite3_step(up), SQLITE_DONE);
+    sqlite3_finalize(up);
+    if (store_get_history(s, id, &h, &channels, err, sizeof err)) fail_msg("%s", err);
     for (size_t i = 0; i < h.n; i++)
         assert_memory_equal(h.data + i * DROP_NCHANNELS, r.history.data + i * DROP_NCH_TWOMASS,
                             DROP_NCH_TWOMASS * sizeof *h.data);
+    /* a damaged one is said, with the run */
+    assert_int_equal(
+        sqlite3_exec(store_db(s), "UPDATE history SET encoding = 'q24'", NULL, NULL, NULL),
+        SQLITE_OK);
+    free(h.data);
+    assert_int_equal(store_get_history(s, id, &h, &channels, err, sizeof err), -1);
+    assert_non_null(strstr(err, "not a compact time history"));
+    free(raw);
     /* the same gear and condition are found again, not stored twice */
     if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
     assert_int_equal(query_int(store_db(s), "SELECT count(*) FROM gear"), 1);
@@ -504,7 +553,6 @@ static void histories_read_back_exactly(void **state)
     assert_int_equal(query_int(store_db(s), "SELECT count(*) FROM metric m JOIN run USING "
                                             "(run_id) WHERE status = 'failed'"),
                      0);
-    free(h.data);
     drop_result_free(&r);
     gear_free(&g);
     store_close(s);
@@ -662,7 +710,7 @@ static void sigkill_mid_series_leaves_every_finished_run_whole(void **state)
                      0);
     assert_int_equal(query_int(db, "SELECT count(*) FROM run r LEFT JOIN history h USING (run_id) "
                                    "WHERE h.samples IS NULL OR json_array_length(h.channels) <> 13 "
-                                   "OR length(h.data) <> 8 * 13 * h.samples"),
+                                   "OR h.encoding <> 'q24' OR length(h.data) < 4 + 13"),
                      0);
     store_close(s);
 }
@@ -1136,9 +1184,9 @@ static void q_histories(struct answer *a, const struct stored *w)
     (void)w;
     for (const struct kept_run *k = kept->run; k < runs_end(); k++)
         if (k->samples > 0)
-            row(a, "iidisi", (long long)k->id, (long long)k->samples, k->rate, 0.0,
-                (long long)k->channels, k->channel_2,
-                (long long)(k->channels > 2 ? k->samples : 0));
+            row(a, "iidissir", (long long)k->id, (long long)k->samples, k->rate, 0.0,
+                (long long)k->channels, k->channel_2, "q24", (long long)k->bytes,
+                (double)k->bytes / (8.0 * (double)k->samples * k->channels), 3);
 }
 
 static void q_bench_tests_not_passed(struct answer *a, const struct stored *w)
@@ -1599,7 +1647,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(an_old_file_is_migrated_and_keeps_its_runs),
         cmocka_unit_test(a_newer_or_foreign_file_is_refused_untouched),
-        cmocka_unit_test(histories_read_back_exactly),
+        cmocka_unit_test(histories_read_back_within_the_codecs_bound_and_old_ones_exactly),
         cmocka_unit_test(a_locked_database_is_said_and_nothing_is_written),
         cmocka_unit_test(a_full_disk_is_said_and_the_run_rolled_back),
         cmocka_unit_test(sigkill_mid_series_leaves_every_finished_run_whole),
