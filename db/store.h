@@ -145,7 +145,8 @@ int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id,
                   size_t errlen);
 
 /* Reads a run's time history back into *h, which the caller frees with free(h->data): as it
- * was stored ('f64', bit for bit) or within histcodec's bound of it ('q24'). channels receives the number of channels. Returns 0, or -1 with err. */
+ * was stored ('f64', bit for bit) or within histcodec's bound of it ('q24'). channels receives
+ * the number of channels. Returns 0, or -1 with err. */
 int store_get_history(struct store *s, int64_t run_id, struct drop_history *h, int *channels,
                       char *err, size_t errlen);
 
