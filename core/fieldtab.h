@@ -32,8 +32,10 @@ enum {
     FIELDTAB_REQUIRED = 1 << 0, /* the file must give it (else dflt) */
     FIELDTAB_OPEN = 1 << 1,     /* the lower bound is open: (lo, hi] rather than [lo, hi] */
     FIELDTAB_FREE = 1 << 2,     /* a calibration or a design may free it */
-    /* 0 means "not given": not checked then, and out of the canonical form unless above 0 (a
-     * group: unless its first field is above 0) */
+    /* 0 means "not given": not checked then, and out of the canonical form while exactly 0 (a
+     * group: while its first field is). A new optional field must be this (or otherwise leave
+     * the canonical form of a file that does not give it as it was): the stored gears' and
+     * rigs' content hashes must not change (tests/test_fieldtab.c pins the shipped ones). */
     FIELDTAB_ZERO_UNSET = 1 << 3,
     /* its presence in the file sets the int at mark to mark_value (read before its siblings);
      * a marking group applies only while that int holds mark_value */

@@ -1065,12 +1065,13 @@ static void fields_json(cJSON *into, const struct fieldtab *tab, const struct fi
         switch (f->kind) {
         case FIELDTAB_GROUP:
             /* a group that is "not given" without its first field: f + 1 */
-            if (unset && !(fieldtab_number(f + 1, obj) > 0.0)) break;
+            if (unset && fieldtab_number(f + 1, obj) == 0.0) break;
             fields_json(cJSON_AddObjectToObject(into, key), tab, f, obj);
             break;
         case FIELDTAB_NUMBER:
         case FIELDTAB_COUNT:
-            if (!unset || fieldtab_number(f, obj) > 0.0)
+            /* "not given" is exactly 0: any other value, a negative one too, is in the form */
+            if (!unset || fieldtab_number(f, obj) != 0.0)
                 cJSON_AddNumberToObject(into, key, fieldtab_number(f, obj));
             break;
         case FIELDTAB_POINTS:

@@ -13,6 +13,8 @@
 #include "gear.h"
 #include "gearfile.h"
 #include "rig.h"
+#include "rigfile.h"
+#include "store.h"
 
 static char *slurp(const char *path)
 {
@@ -205,10 +207,93 @@ static void the_free_parameters_are_the_tables_and_apply_where_the_gear_has_them
     gear_free(&g);
 }
 
+/* The canonical form of a gear or a rig is what the store hashes into content_hash, and users'
+ * stores hold those hashes: a change of the table (a new optional field that writes itself into
+ * every gear's form, a renamed key, another order) must not move them. Pinned: the shipped gear
+ * and rig, and a gear with every optional part (an air curve, a metering pin, a rebound chamber
+ * with its compression orifice, seal and bending friction, a fore-aft compliance, two tires),
+ * each hash as droptest stored it before the field tables (b4166fe). */
+static const char variant[] =
+    "return {\n"
+    "  name = 'hash variant', sprung_mass = 9000, unsprung_mass = 400,\n"
+    "  strut = {\n"
+    "    stroke = 0.45, operating_stroke = 0.43, limit_stiffness = 1e8,\n"
+    "    air = { curve = { {0, 1.5e4}, {0.2, 4e4}, {0.45, 2.5e5} } },\n"
+    "    oil = { density = 860,\n"
+    "            main = { area = 0.012, cd = 0.7,\n"
+    "                     orifice = { {0, 2e-4}, {0.2, 1.2e-4}, {0.45, 0.8e-4} } },\n"
+    "            rebound = { area = 0.004, cd = 0.6, orifice = 2e-5,\n"
+    "                        orifice_compression = 1e-4 } },\n"
+    "    friction = { seal = 0.02, bending = 0.1, velocity = 0.002 },\n"
+    "    fore_aft = { stiffness = 5e6, damping = 2e3 },\n"
+    "  },\n"
+    "  tire = { count = 2, radius = 0.5, damping = 0.03,\n"
+    "           curve = { {0, 0}, {0.05, 1e5}, {0.12, 3.5e5} } },\n"
+    "}\n";
+
+/* and one that gives no optional field at all: each must stay out of its form */
+static const char minimal[] =
+    "return {\n"
+    "  name = 'hash minimal', sprung_mass = 5000, unsprung_mass = 300,\n"
+    "  strut = { stroke = 0.3,\n"
+    "            air = { area = 0.01, volume = 0.004, pressure = 1.5e6, polytropic = 1.2 },\n"
+    "            oil = { density = 850, main = { area = 0.008, cd = 0.8, orifice = 5e-5 } } },\n"
+    "  tire = { radius = 0.4, curve = { {0, 0}, {0.1, 2e5} } },\n"
+    "}\n";
+
+static void expect_file_hash(const char *name, const char *text, const char *want);
+
+static void expect_hash(char *json, const char *want)
+{
+    assert_non_null(json);
+    char hex[65];
+    store_sha256(json, strlen(json), hex);
+    if (strcmp(hex, want) != 0)
+        fail_msg("content hash %s, stored ones are %s; canonical form now: %s", hex, want, json);
+    free(json);
+}
+
+static void the_stored_content_hashes_do_not_move(void **state)
+{
+    (void)state;
+    struct gear g;
+    struct rig r;
+    char err[2048];
+    if (gearfile_load(DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua", &g, err, sizeof err))
+        fail_msg("%s", err);
+    expect_hash(store_gear_json(&g),
+                "2bda392637d8c84320f13523072364ff20b7c478740389c1d3f0a05954f34680");
+    gear_free(&g);
+    if (rigfile_load(DROPTEST_SOURCE_DIR "/campaigns/rigs/paper_rig.lua", &r, err, sizeof err))
+        fail_msg("%s", err);
+    expect_hash(store_rig_json(&r),
+                "bda18c0f362c0154b05bcbb126183e67386b66e7437b798cdd2137674a6ff827");
+    rig_free(&r);
+    expect_file_hash("hash_variant.lua", variant,
+                     "01a0bedda10cc0a14a7e7ef70054ba379244fb1730faacaa1853116620080b8b");
+    expect_file_hash("hash_minimal.lua", minimal,
+                     "d7eab3c67e9ba860dc25d218da265470f7ea8253696eff29785a137c2aee1926");
+}
+
+static void expect_file_hash(const char *name, const char *text, const char *want)
+{
+    char path[1024], err[2048];
+    snprintf(path, sizeof path, "%s/%s", DROPTEST_BINARY_DIR, name);
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs(text, f);
+    fclose(f);
+    struct gear g;
+    if (gearfile_load(path, &g, err, sizeof err)) fail_msg("%s", err);
+    expect_hash(store_gear_json(&g), want);
+    gear_free(&g);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(the_gear_doc_lists_every_field_of_the_table_and_no_other),
+        cmocka_unit_test(the_stored_content_hashes_do_not_move),
         cmocka_unit_test(the_rig_doc_lists_every_field_of_the_table_and_no_other),
         cmocka_unit_test(a_doc_that_misses_a_field_or_differs_is_caught),
         cmocka_unit_test(the_calibration_doc_names_every_free_parameter),

@@ -148,7 +148,7 @@ static void every_refusal_names_the_parameter_value_and_unit(void **state)
     expect_refusal(variant("origin.lua", "{0, 0}, ", "{0, 1000}, "),
                    "tire.curve point 1 = {0, 1000}: expected {0, 0}");
     expect_refusal(variant("cd.lua", "cd = 0.8", "cd = 1.5"),
-                   "strut.oil.main.cd = 1.5 : expected a discharge coefficient in (0, 1]");
+                   "strut.oil.main.cd = 1.5: expected a discharge coefficient in (0, 1]");
     expect_refusal(variant("count.lua", "radius = 0.2", "radius = 0.2, count = 1.5"),
                    "tire.count = 1.5: expected a whole number");
     expect_refusal(write_gear("number.lua", "return 42\n"),
