@@ -1451,6 +1451,14 @@ int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id,
         goto fail;
     bind_text(s->st[S_SOURCE_ID], 1, run->source);
     int found = step_id(s, S_SOURCE_ID, &sid, "finding the source", err, errlen);
+    enum drop_model model;
+    if (found == 0 && drop_model_parse(run->source, &model) == 0) {
+        /* a model the store's first migration did not know (one added since): its source
+         * as the registry names it, in this run's transaction */
+        if (store_source(s, run->source, "model", drop_model_label(model), err, errlen)) goto fail;
+        bind_text(s->st[S_SOURCE_ID], 1, run->source);
+        found = step_id(s, S_SOURCE_ID, &sid, "finding the source", err, errlen);
+    }
     if (found < 0) goto fail;
     if (found == 0) {
         snprintf(err, errlen, "%s: unknown source '%s' (add it with store_source first)", s->path,

@@ -1550,6 +1550,45 @@ static void a_step_error_in_a_campaign_query_is_reported(void **state)
  * found), the source, the run, its metrics in one (its user metrics in another), its history.
  * Before, each metric was a statement of its own: 33 for this two-mass run (35 with its new
  * gear), 43 for the rig run. A statement writes at most 64 metrics: 70 take two. */
+/* A model added since a store was made (its source not among the first migration's rows)
+ * stores its runs: the source is made from the model registry's name and label. */
+static void a_model_the_store_did_not_know_gets_its_source(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    load_paper(&g);
+    struct store *s = open_ok(db_path("newmodel.db"));
+    assert_int_equal(sqlite3_exec(store_db(s), "DELETE FROM source WHERE name = 'reduced-mass'",
+                                  NULL, NULL, NULL),
+                     SQLITE_OK);
+    struct drop_condition c = {.sink_speed = 5.0, .lift_ratio = 1.0};
+    struct drop_options o;
+    struct drop_result r;
+    drop_options_default(&o);
+    o.duration = 0.6;
+    o.keep_history = 0;
+    if (drop_run(&g, NULL, DROP_REDUCED_MASS, &c, &o, &r)) fail_msg("%s", r.message);
+    struct store_run sr = {.gear = &g,
+                           .gear_origin = PAPER_GEAR,
+                           .condition = &c,
+                           .source = "reduced-mass",
+                           .result = &r,
+                           .wall_time = -1.0};
+    if (store_put_run(s, &sr, NULL, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(query_int(store_db(s), "SELECT count(*) FROM source WHERE name = "
+                                            "'reduced-mass' AND kind = 'model' AND label = "
+                                            "'Reduced-mass drop'"),
+                     1);
+    /* a name that is no model stays refused */
+    sr.source = "no such source";
+    assert_int_equal(store_put_run(s, &sr, NULL, err, sizeof err), -1);
+    assert_non_null(strstr(err, "unknown source 'no such source'"));
+    drop_result_free(&r);
+    gear_free(&g);
+    store_close(s);
+}
+
 static void a_run_costs_a_few_statements(void **state)
 {
     (void)state;
@@ -1658,6 +1697,7 @@ int main(void)
         cmocka_unit_test(the_sql_verb_prepares_only_reads),
         cmocka_unit_test(a_step_error_in_a_campaign_query_is_reported),
         cmocka_unit_test(a_run_costs_a_few_statements),
+        cmocka_unit_test(a_model_the_store_did_not_know_gets_its_source),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
