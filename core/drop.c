@@ -496,6 +496,18 @@ int drop_model_parse(const char *name, enum drop_model *m)
     return -1;
 }
 
+const char *drop_model_list(char *out, size_t n)
+{
+    size_t at = 0;
+    out[0] = '\0';
+    for (int i = 0; i < DROP_MODEL_COUNT && at < n; i++) {
+        const char *sep = i == 0 ? "" : i == DROP_MODEL_COUNT - 1 ? " or " : ", ";
+        int w = snprintf(out + at, n - at, "%s%s", sep, drop_models[i]->name);
+        at += w > 0 ? (size_t)w : 0;
+    }
+    return out;
+}
+
 int drop_model_check_rig(enum drop_model model, const struct rig *rig, char *err, size_t errlen)
 {
     if (!model_ops(model)) {

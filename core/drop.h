@@ -25,6 +25,10 @@ const char *drop_model_name(enum drop_model m);
 /* Returns 0 and *m for a known name, -1 otherwise. */
 int drop_model_parse(const char *name, enum drop_model *m);
 
+/* The models' names as a message lists them, "theoretical, reduced-mass or rig", into out
+ * (n bytes; cut short when it does not fit). Returns out. */
+const char *drop_model_list(char *out, size_t n);
+
 /* The label a model's runs have in the reports: "Theoretical simulation", "Reduced-mass drop",
  * "Drop simulation" (the paper's row names); "?" for an unknown model. */
 const char *drop_model_label(enum drop_model m);

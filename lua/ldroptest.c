@@ -752,8 +752,22 @@ static int l_is_channel(lua_State *L)
 static int l_is_model(lua_State *L)
 {
     enum drop_model m;
-    lua_pushboolean(L,
-                    lua_type(L, 1) == LUA_TSTRING && drop_model_parse(lua_tostring(L, 1), &m) == 0);
+    if (lua_type(L, 1) != LUA_TSTRING || drop_model_parse(lua_tostring(L, 1), &m) != 0) {
+        lua_pushboolean(L, 0);
+        return 1;
+    }
+    /* true, and what the model takes: a rig, an attitude (the registry's, core/model.h) */
+    lua_pushboolean(L, 1);
+    lua_pushboolean(L, drop_model_takes_rig(m));
+    lua_pushboolean(L, drop_model_takes_attitude(m));
+    return 3;
+}
+
+/* core.model_list(): the models' names as a message lists them. */
+static int l_model_list(lua_State *L)
+{
+    char list[256];
+    lua_pushstring(L, drop_model_list(list, sizeof list));
     return 1;
 }
 
@@ -857,8 +871,9 @@ int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_res
     *model = DROP_THEORETICAL;
     ldroptest_rawfield(L, idx, "model");
     if (lua_isstring(L, -1) && drop_model_parse(lua_tostring(L, -1), model)) {
-        snprintf(err, errlen, "model '%s': expected theoretical, reduced-mass or rig",
-                 lua_tostring(L, -1));
+        char list[256];
+        snprintf(err, errlen, "model '%s': expected %s", lua_tostring(L, -1),
+                 drop_model_list(list, sizeof list));
         lua_pop(L, 1);
         return -1;
     }
@@ -1029,6 +1044,7 @@ static const luaL_Reg core_functions[] = {
     {"rig_source", l_rig_source},
     {"is_rig", l_is_rig},
     {"is_model", l_is_model},
+    {"model_list", l_model_list},
     {"check_condition", l_check_condition},
     {"is_channel", l_is_channel},
     {"is_metric", l_is_metric},

@@ -210,9 +210,9 @@ static int simulate_option(int ch, const char *arg, struct simulate_args *a)
     case 't': bad = verb_parse_number("simulate", "--rtol", arg, "1", &a->opt.rtol); break;
     case 'm':
         if (drop_model_parse(arg, &a->model)) {
-            fprintf(stderr,
-                    "droptest simulate: --model '%s': expected theoretical, reduced-mass or rig\n",
-                    arg);
+            char list[256];
+            fprintf(stderr, "droptest simulate: --model '%s': expected %s\n", arg,
+                    drop_model_list(list, sizeof list));
             return EXIT_BAD_INPUT;
         }
         break;

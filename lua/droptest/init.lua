@@ -233,14 +233,16 @@ end
 local run_fields = {gear = true, rig = true, condition = true, model = true, label = true,
                     rtol = true, duration = true, rate = true, lift = true}
 
--- The rig model needs a rig, and only it takes one; only it drops at an attitude. The error
--- names the line `level` calls up (default 3: the caller of the API function that asks).
+-- A model that takes a rig needs one, and only such a model takes one; only a model that
+-- takes an attitude drops at one (the core's registry says which). The error names the line
+-- `level` calls up (default 3: the caller of the API function that asks).
 local function check_rig(model, rig, condition, what, level)
   level = level or 3
-  if model == "rig" and not core.is_rig(rig) then
-    fail(level, "%s: model 'rig' needs rig = droptest.rig(file)", what)
+  local _, takes_rig, takes_attitude = core.is_model(model)
+  if takes_rig and not core.is_rig(rig) then
+    fail(level, "%s: model '%s' needs rig = droptest.rig(file)", what, model)
   end
-  if model ~= "rig" and condition and condition.attitude ~= 0 then
+  if not takes_attitude and condition and condition.attitude ~= 0 then
     fail(level, "%s: attitude = %g rad: the %s model drops vertically (the rig model takes an attitude)",
          what, condition.attitude, model)
   end
@@ -257,14 +259,16 @@ function M.run(t)
   check_condition(t.condition, "droptest.run")
   local model = t.model or "theoretical"
   if not core.is_model(model) then
-    fail(2, "droptest.run: model '%s': expected theoretical, reduced-mass or rig", tostring(model))
+    fail(2, "droptest.run: model '%s': expected %s", tostring(model), core.model_list())
   end
-  if t.rig ~= nil and model ~= "rig" then fail(2, "droptest.run: a rig is for model = 'rig'") end
+  if t.rig ~= nil and not select(2, core.is_model(model)) then
+    fail(2, "droptest.run: a rig is for the rig model, not model = '%s'", model)
+  end
   check_rig(model, t.rig, t.condition, "droptest.run")
   if t.lift ~= nil and type(t.lift) ~= "function" then
     fail(2, "droptest.run: lift must be a function of the time since touchdown")
   end
-  if t.lift ~= nil and model == "rig" then
+  if t.lift ~= nil and select(2, core.is_model(model)) then
     fail(2, "droptest.run: the rig model's lift comes from its actuators; lift is for the theoretical model")
   end
   local r = {gear = t.gear, rig = t.rig, condition = t.condition, model = model, label = t.label,
@@ -297,7 +301,7 @@ function M.runs(t)
   end
   for _, model in ipairs(models) do
     if not core.is_model(model) then
-      fail(2, "droptest.runs: model '%s': expected theoretical, reduced-mass or rig", tostring(model))
+      fail(2, "droptest.runs: model '%s': expected %s", tostring(model), core.model_list())
     end
     check_rig(model, t.rig, nil, "droptest.runs")
   end
@@ -323,7 +327,7 @@ function M.runs(t)
       for _, model in ipairs(models) do
         local label = type(t.label) == "function" and t.label(gear, c, model) or t.label
         planned[#planned + 1] = M.run{gear = gear, condition = c, model = model, label = label,
-                                     rig = model == "rig" and t.rig or nil,
+                                     rig = select(2, core.is_model(model)) and t.rig or nil,
                                      rtol = t.rtol, duration = t.duration, rate = t.rate}
       end
     end
@@ -351,7 +355,7 @@ function plan.expand(lazy, j)
   local gear = lazy.gears[j + 1]
   local cond = M.condition(c)
   local label = type(lazy.label) == "function" and lazy.label(gear, cond, model) or lazy.label
-  return {gear = gear, rig = model == "rig" and lazy.rig or nil, condition = cond, model = model,
+  return {gear = gear, rig = select(2, core.is_model(model)) and lazy.rig or nil, condition = cond, model = model,
           label = label, rtol = lazy.rtol, duration = lazy.duration, rate = lazy.rate}
 end
 
@@ -549,7 +553,7 @@ local function derivation(t, fields, what)
   if not core.is_gear(t.gear) then fail(3, "%s: gear must be a droptest.gear", what) end
   local model = t.model or "theoretical"
   if not core.is_model(model) then
-    fail(3, "%s: model '%s': expected theoretical, reduced-mass or rig", what, tostring(model))
+    fail(3, "%s: model '%s': expected %s", what, tostring(model), core.model_list())
   end
   check_rig(model, t.rig, nil, what, 4)
   return model

@@ -22,7 +22,7 @@ raises("unknown field 'wheel.spin'", rig.with, rig, { wheel = { spin = 1 } })
 
 local c = dt.condition { sink_speed = 5 }
 raises("model 'rig' needs rig = droptest.rig(file)", dt.run, { gear = gear, condition = c, model = "rig" })
-raises("a rig is for model = 'rig'", dt.run, { gear = gear, rig = rig, condition = c })
+raises("a rig is for the rig model, not model = 'theoretical'", dt.run, { gear = gear, rig = rig, condition = c })
 raises("lift is for the theoretical model", dt.run,
        { gear = gear, rig = rig, condition = c, model = "rig", lift = function() return 1 end })
 raises("the theoretical model drops vertically", dt.run,
