@@ -132,7 +132,8 @@ static void a_damaged_blob_is_refused_whatever_is_cut(void **state)
     more[b.len] = 0;
     assert_int_equal(histcodec_decode(more, b.len + 1, N, NCH, y, NCH, err, sizeof err), -1);
     assert_non_null(strstr(err, "1 bytes after its 5 channels"));
-    assert_int_equal(histcodec_decode(b.data, b.len, N + 1, NCH, y, NCH, err, sizeof err), -1);
+    static double longer[(N + 1) * NCH]; /* room for the samples it is asked for */
+    assert_int_equal(histcodec_decode(b.data, b.len, N + 1, NCH, longer, NCH, err, sizeof err), -1);
     /* not ours: raw binary64 of an old store */
     assert_int_equal(
         histcodec_decode((const unsigned char *)x, sizeof x, N, NCH, y, NCH, err, sizeof err), -1);
