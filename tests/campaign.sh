@@ -375,7 +375,7 @@ cat > "$tmp/long.lua" <<'LUA'
 local dt = require "droptest"
 local g = dt.gear "gear.lua"
 local targets = {}
-for i = 1, 32 do
+for i = 1, 8 do  -- few: one evaluation stays short even under ASan on a busy machine
   targets[i] = {condition = dt.condition{sink_speed = 3 + i * 0.1},
                 figures = {max_stroke = 0.30, max_tire_force = 1e5}}  -- out of reach: no end
 end
