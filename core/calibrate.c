@@ -274,6 +274,14 @@ int calibrate_check_params(const struct gear *g, const struct rig *rig,
                            struct calibrate_param *params, int n, char *err, size_t errlen)
 {
     if (check_nparams(n, err, errlen)) return -1;
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < i; j++)
+            if (strcmp(params[i].path, params[j].path) == 0) {
+                snprintf(err, errlen,
+                         "parameter '%s' is freed twice (parameters %d and %d): free each once",
+                         params[i].path, j + 1, i + 1);
+                return -1;
+            }
     struct gear work;
     struct rig wrig;
     if (gear_copy(&work, g)) {

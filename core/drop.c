@@ -360,8 +360,11 @@ static int run_reduced_mass(const struct gear *g, const struct rig *rig,
     .roots = twomass_roots, .energy = twomass_energy, .sample = twomass_sample,                    \
     .event = twomass_event, .finish = twomass_finish
 
-static const struct drop_model_ops theoretical = {
-    .name = "theoretical", .label = "Theoretical simulation", .run = run_theoretical, TWOMASS_OPS};
+static const struct drop_model_ops theoretical = {.name = "theoretical",
+                                                  .label = "Theoretical simulation",
+                                                  .takes_lift_law = 1,
+                                                  .run = run_theoretical,
+                                                  TWOMASS_OPS};
 static const struct drop_model_ops reduced_mass = {
     .name = "reduced-mass", .label = "Reduced-mass drop", .run = run_reduced_mass, TWOMASS_OPS};
 
@@ -485,6 +488,11 @@ int drop_model_takes_attitude(enum drop_model m)
     return model_ops(m) && model_ops(m)->takes_attitude;
 }
 
+int drop_model_takes_lift_law(enum drop_model m)
+{
+    return model_ops(m) && model_ops(m)->takes_lift_law;
+}
+
 int drop_model_parse(const char *name, enum drop_model *m)
 {
     for (int i = 0; i < DROP_MODEL_COUNT; i++) {
@@ -542,6 +550,14 @@ int drop_run(const struct gear *g, const struct rig *rig, enum drop_model model,
     }
     g = &dropped;
     const struct drop_model_ops *ops = drop_models[model];
+    if (o->lift_law && !ops->takes_lift_law) {
+        snprintf(r->message, sizeof r->message,
+                 "a lift law is for the theoretical model: the %s model's lift is its own (the "
+                 "reduced-mass drop's effective mass, the rig's actuators)",
+                 ops->name);
+        r->failed = 1;
+        return -1;
+    }
     if (c->attitude != 0.0 && !ops->takes_attitude) {
         snprintf(r->message, sizeof r->message,
                  "attitude = %g rad: the %s model drops vertically (level only; the rig model "

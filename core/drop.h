@@ -34,9 +34,11 @@ const char *drop_model_list(char *out, size_t n);
 const char *drop_model_label(enum drop_model m);
 
 /* 1 when the model takes a rig (the rig model: drop_run wants one for it and none for the
- * others), or an attitude other than 0 (the others drop level); 0 otherwise, or unknown. */
+ * others), an attitude other than 0 (the others drop level), or a lift law (the theoretical
+ * model: the others' lift is their own); 0 otherwise, or unknown. */
 int drop_model_takes_rig(enum drop_model m);
 int drop_model_takes_attitude(enum drop_model m);
+int drop_model_takes_lift_law(enum drop_model m);
 
 enum drop_channel {
     DROP_CH_TIME,

@@ -69,6 +69,7 @@ struct drop_model_ops {
     const char *label;  /* as drop_model_label gives it */
     int takes_rig;      /* 1: drop_run must give a rig, 0: it must give none */
     int takes_attitude; /* 1: the condition's attitude may be other than 0 */
+    int takes_lift_law; /* 1: drop_options.lift_law may replace the condition's lift ratio */
     int n, nq, nroot;   /* states, quadratures (DROP_Q_* first), event functions */
     int nch;            /* history channels: enum drop_channel 0 to nch - 1 */
     int q_lift;         /* the quadrature of the lift's work on the sprung mass */

@@ -460,11 +460,7 @@ static void finish(void *model, struct metrics *mt)
 static int run_rig(const struct gear *g, const struct rig *rig, const struct drop_condition *c,
                    const struct drop_options *o, struct drop_result *r)
 {
-    if (o->lift_law) {
-        fail(r, "the rig model's lift comes from its actuators; a lift law is for the "
-                "theoretical model");
-        return -1;
-    }
+    /* a lift law: refused by drop_run, the rig's lift being its actuators' */
     const struct rig_actuator *a = &rig->actuator;
     struct rigm m = {.run = {.ops = &drop_model_rig,
                              .gear = g,

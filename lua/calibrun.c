@@ -240,6 +240,20 @@ static void free_histories(struct drop_history *h)
     }
 }
 
+/* A count of the plan's table t (dflt when absent) into *out: 0, or -1 with err for a value
+ * that is not a whole number from lo to hi (a cast would have cut 2.9 to 2 and wrapped 1e10). */
+static int count_field(lua_State *L, int t, const char *key, int dflt, int lo, int hi, int *out,
+                       char *err, size_t errlen)
+{
+    double v = ldroptest_field_number(L, t, key, dflt);
+    if (!(v >= lo && v <= hi && v == floor(v))) {
+        snprintf(err, errlen, "%s = %g: expected a whole number from %d to %d", key, v, lo, hi);
+        return -1;
+    }
+    *out = (int)v;
+    return 0;
+}
+
 /* The search's settings and the parameters from the plan's table. */
 static void read_search(struct calibration *k)
 {
@@ -254,7 +268,6 @@ static void read_search(struct calibration *k)
                      &p->model);
     p->method =
         *ldroptest_field_string(L, t, "method", k->method, sizeof k->method) ? k->method : "bobyqa";
-    p->max_evaluations = (int)ldroptest_field_number(L, t, "max_evaluations", 200);
     p->xtol = ldroptest_field_number(L, t, "xtol", 1e-4);
     drop_options_default(&p->options);
     p->options.rtol = ldroptest_field_number(L, t, "rtol", p->options.rtol);
@@ -348,6 +361,9 @@ static int read_calibration(struct calibration *k)
     lua_State *L = k->base.c->L;
     char err[2048], source[128];
     read_search(k);
+    if (count_field(L, k->base.t, "max_evaluations", 200, 1, 10000000, &k->p.max_evaluations, err,
+                    sizeof err))
+        return campaign_script_error(k->base.c, "calibrate", err);
     int rc = *ldroptest_field_string(L, k->base.t, "measured", source, sizeof source)
                  ? read_measured_targets(k, source, err, sizeof err)
                  : read_plan_targets(k, err, sizeof err);
@@ -563,7 +579,8 @@ static int read_design(struct design *d)
     p->goal = strcmp(ldroptest_field_string(L, t, "goal", goal, sizeof goal), "peak-load") == 0
                   ? ORIFICE_PEAK_LOAD
                   : ORIFICE_EFFICIENCY;
-    p->pin_points = (int)ldroptest_field_number(L, t, "pin_points", 0);
+    if (count_field(L, t, "pin_points", 0, 0, ORIFICE_MAX_PIN, &p->pin_points, err, sizeof err))
+        return campaign_script_error(d->base.c, "design_orifice", err);
     p->area_lower = ldroptest_field_number(L, t, "area_lower", NAN);
     p->area_upper = ldroptest_field_number(L, t, "area_upper", NAN);
     p->rebound_lower = ldroptest_field_number(L, t, "rebound_lower", NAN);
@@ -572,7 +589,9 @@ static int read_design(struct design *d)
     p->max_stroke = ldroptest_field_number(L, t, "max_stroke", NAN);
     p->max_load_factor = ldroptest_field_number(L, t, "max_load_factor", 0.0);
     p->max_rebound = ldroptest_field_number(L, t, "max_rebound", 0.0);
-    p->max_evaluations = (int)ldroptest_field_number(L, t, "max_evaluations", 300);
+    if (count_field(L, t, "max_evaluations", 300, 1, 10000000, &p->max_evaluations, err,
+                    sizeof err))
+        return campaign_script_error(d->base.c, "design_orifice", err);
     p->xtol = ldroptest_field_number(L, t, "xtol", 1e-4);
     drop_options_default(&p->options);
     p->runner = &d->base.runner;

@@ -497,6 +497,13 @@ static int carry_out_run(struct campaign *c, int t, int index)
     if (ldroptest_run_table(L, t, 1, &r, &k, &model, err, sizeof err))
         return campaign_script_error(c, "run", err);
     double wall = now() - t0;
+    if (r.failed && *c->interrupted) {
+        /* the interrupt stopped it (a lift law's Lua call raises it): not a failed run, not
+         * stored; --resume makes it */
+        drop_result_free(&r);
+        lua_settop(L, top);
+        return -1;
+    }
     if (r.failed) {
         c->failed++;
         char shown[sizeof r.message]; /* the message as stored; on the terminal, no escapes */

@@ -756,11 +756,13 @@ static int l_is_model(lua_State *L)
         lua_pushboolean(L, 0);
         return 1;
     }
-    /* true, and what the model takes: a rig, an attitude (the registry's, core/model.h) */
+    /* true, and what the model takes: a rig, an attitude, a lift law (the registry's,
+     * core/model.h) */
     lua_pushboolean(L, 1);
     lua_pushboolean(L, drop_model_takes_rig(m));
     lua_pushboolean(L, drop_model_takes_attitude(m));
-    return 3;
+    lua_pushboolean(L, drop_model_takes_lift_law(m));
+    return 4;
 }
 
 /* core.model_list(): the models' names as a message lists them. */

@@ -375,7 +375,7 @@ cat > "$tmp/long.lua" <<'LUA'
 local dt = require "droptest"
 local g = dt.gear "gear.lua"
 local targets = {}
-for i = 1, 8 do  -- few: one evaluation stays short even under ASan on a busy machine
+for i = 1, 32 do
   targets[i] = {condition = dt.condition{sink_speed = 3 + i * 0.1},
                 figures = {max_stroke = 0.30, max_tire_force = 1e5}}  -- out of reach: no end
 end
@@ -390,6 +390,18 @@ wait $!
 expect calibrate-sigint 0 '^130$' -- echo $?
 expect calibrate-sigint-stored 0 '^stopped\|interrupted$' -- q "$tmp/long.db" "SELECT c.status, p.status FROM calibration c JOIN campaign p USING (campaign_id)"
 expect calibrate-too-many 2 "calibration 'many': 65 targets: expected 1 to 64" -- "$bin" run "$lua/calibrate_many.lua" --db "$tmp/many.db"
+# Ctrl-C inside a run's Lua lift law: exit 130, the run not stored as failed, --resume makes it
+cp "$lua/lift_law_slow.lua" "$tmp/lift_law_slow.lua"
+"$bin" run "$tmp/lift_law_slow.lua" --db "$tmp/law.db" >/dev/null 2>&1 &
+sleep 0.8
+kill -INT $!
+wait $!
+expect lift-law-sigint 0 '^130$' -- echo $?
+expect lift-law-sigint-none-failed 0 '^0$' -- q "$tmp/law.db" "SELECT count(*) FROM run WHERE status = 'failed'"
+expect lift-law-resume 0 'campaign slow lift law: 2 runs \(0 failed' -- "$bin" run "$tmp/lift_law_slow.lua" --db "$tmp/law.db" --resume
+# a count that is not whole, or does not fit, is refused (a cast cut 2.5 to 2, wrapped 1e10)
+expect calibrate-budget-whole 2 "calibrate: max_evaluations = 2.5: expected a whole number from 1 to 10000000" -- "$bin" run "$tmp/long.lua" --db "$tmp/whole.db" --param budget=2.5
+expect calibrate-budget-huge 2 "calibrate: max_evaluations = 1e\+10: expected a whole number" -- "$bin" run "$tmp/long.lua" --db "$tmp/whole.db" --param budget=1e10
 # a resume with another budget is refused (it would not be the campaign stored); with the same
 # parameters the calibration is searched again (stopped here by --max-seconds, whatever the exit)
 expect calibrate-sigint-other-budget 2 "was run without --param budget; resume with the same parameters" -- "$bin" run "$tmp/long.lua" --db "$tmp/long.db" --resume --param budget=3

@@ -257,6 +257,22 @@ static void calibration_recovers_a_rig_parameter(void **state)
     rig_free(&truth);
 }
 
+/* A parameter freed twice is refused before any run (before: the whole search ran, then its
+ * sensitivities could not be stored twice and the calibration was lost). */
+static void a_parameter_freed_twice_is_refused(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    if (fixture_paper_gear(&g, err, sizeof err)) fail_msg("%s", err);
+    struct calibrate_param p[2] = {{.path = "strut.air.volume", .lower = 0.008, .upper = 0.012},
+                                   {.path = "strut.air.volume", .lower = 0.009, .upper = 0.011}};
+    assert_int_equal(calibrate_check_params(&g, NULL, p, 2, err, sizeof err), -1);
+    assert_non_null(
+        strstr(err, "parameter 'strut.air.volume' is freed twice (parameters 1 and 2)"));
+    gear_free(&g);
+}
+
 /* More targets than a calibration takes are refused, by the check and by the run (before: the
  * check let 65 pass and the run left the 65th target's figures unset, silently). */
 static void too_many_targets_are_refused(void **state)
@@ -450,6 +466,7 @@ int main(void)
         cmocka_unit_test(calibration_on_time_histories_recovers_the_air_volume),
         cmocka_unit_test(a_rig_is_for_the_rig_model_only),
         cmocka_unit_test(too_many_targets_are_refused),
+        cmocka_unit_test(a_parameter_freed_twice_is_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -396,6 +396,12 @@ static void bad_conditions_are_refused_with_the_parameter(void **state)
 /* One entry point for every model: the registry names each model once (drop_model_name and
  * drop_model_parse agree on all of them), and drop_run takes a rig exactly for the rig model,
  * refusing any other pairing, or a model it does not know, with a message naming it. */
+static double half_lift(void *user, double t, int *failed, char *message)
+{
+    (void)user, (void)t, (void)failed, (void)message;
+    return 0.5;
+}
+
 static void every_model_is_named_and_takes_a_rig_only_if_it_is_the_rig_model(void **state)
 {
     (void)state;
@@ -427,6 +433,18 @@ static void every_model_is_named_and_takes_a_rig_only_if_it_is_the_rig_model(voi
     assert_non_null(strstr(r.message, "the rig model needs a rig"));
     assert_int_equal(drop_run(&g, NULL, DROP_MODEL_COUNT, &c, &o, &r), -1);
     assert_non_null(strstr(r.message, "model = 3: expected one of enum drop_model, 0 to 2"));
+    char list[256];
+    assert_string_equal(drop_model_list(list, sizeof list), "theoretical, reduced-mass or rig");
+    /* a lift law is the theoretical model's alone: the reduced-mass drop took one and counted
+     * the lift twice (its effective mass already stands for it) */
+    assert_true(drop_model_takes_lift_law(DROP_THEORETICAL));
+    assert_false(drop_model_takes_lift_law(DROP_REDUCED_MASS) ||
+                 drop_model_takes_lift_law(DROP_RIG));
+    o.lift_law = half_lift;
+    assert_int_equal(drop_run(&g, NULL, DROP_REDUCED_MASS, &c, &o, &r), -1);
+    assert_non_null(strstr(r.message, "a lift law is for the theoretical model"));
+    drop_result_free(&r);
+    assert_int_equal(drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r), 0);
     drop_result_free(&r);
     gear_free(&g);
 }

@@ -268,8 +268,8 @@ function M.run(t)
   if t.lift ~= nil and type(t.lift) ~= "function" then
     fail(2, "droptest.run: lift must be a function of the time since touchdown")
   end
-  if t.lift ~= nil and select(2, core.is_model(model)) then
-    fail(2, "droptest.run: the rig model's lift comes from its actuators; lift is for the theoretical model")
+  if t.lift ~= nil and not select(4, core.is_model(model)) then
+    fail(2, "droptest.run: lift is for the theoretical model: the %s model's lift is its own", model)
   end
   local r = {gear = t.gear, rig = t.rig, condition = t.condition, model = model, label = t.label,
              rtol = t.rtol, duration = t.duration, rate = t.rate, lift = t.lift}
