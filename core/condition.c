@@ -76,6 +76,7 @@ void drop_options_default(struct drop_options *o)
     o->keep_history = 1;
     o->lift_law = NULL;
     o->lift_user = NULL;
+    o->probe = NULL;
 }
 
 int drop_options_check(const struct drop_options *o, char *err, size_t errlen)

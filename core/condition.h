@@ -59,6 +59,8 @@ double drop_condition_mass(const struct drop_condition *c, const struct gear *g)
 int drop_condition_gear(const struct gear *g, const struct drop_condition *c, struct gear *out,
                         char *err, size_t errlen);
 
+struct drop_probe; /* model.h: a look inside a run, for the models' tests */
+
 struct drop_options {
     double duration;        /* s, time limit from the start */
     double rate;            /* Hz, time-history samples */
@@ -76,10 +78,11 @@ struct drop_options {
      * *failed, writes why into message (400 bytes) and the run fails with it. */
     double (*lift_law)(void *user, double t, int *failed, char *message);
     void *lift_user;
+    const struct drop_probe *probe; /* tests only (model.h); NULL in every run */
 };
 
 /* The defaults: 1 s, 1 kHz, rtol 1e-6, 5 ms steps at most, settled below 1 mm/s, from
- * touchdown, history, constant lift. */
+ * touchdown, history, constant lift, no probe. */
 void drop_options_default(struct drop_options *o);
 
 /* Checks the options a user sets (rtol, duration, rate, max_step, start_height): the

@@ -63,9 +63,10 @@ static int settled(const struct drop_run *run, double t, const struct drop_sampl
 }
 
 /* Peaks come exactly from the events; the samples also feed them, so that a peak at the
- * start or the end of the run (no event there) is still seen. A sample: 1 when the drop has
- * settled, 0 to go on, -1 failed (message written). */
-static int sample(struct drop_run *run, double t, const double *y, const double *q)
+ * start or the end of the run (no event there) is still seen. A sample of the problem p: 1
+ * when the drop has settled, 0 to go on, -1 failed (message written). */
+static int sample(struct drop_run *run, const struct solver_problem *p, double t, const double *y,
+                  const double *q)
 {
     struct drop_result *r = run->r;
     double *row = NULL;
@@ -101,14 +102,16 @@ static int sample(struct drop_run *run, double t, const double *y, const double 
         row[DROP_CH_TIRE_FORCE] = s.tire;
         row[DROP_CH_LIFT] = s.lift;
     }
+    const struct drop_probe *probe = run->o->probe;
+    if (probe) probe->visit(probe->user, t, y, p);
     return settled(run, t, &s);
 }
 
-/* Samples the start (y, q at t = 0), then steps sv to the duration, sampling at the rate and
- * handing events to the model, until it has settled. Returns 0 with the end time in *t_end
+/* Samples the start (y, q at t = 0), then steps sv (solving p) to the duration, sampling at the
+ * rate and handing events to the model, until it has settled. Returns 0 with the end time in *t_end
  * and *settled, or -1 with the reason in the result's message. */
-static int integrate(struct drop_run *run, struct solver *sv, double *y, double *q, double *t_end,
-                     int *settled_out)
+static int integrate(struct drop_run *run, const struct solver_problem *p, struct solver *sv,
+                     double *y, double *q, double *t_end, int *settled_out)
 {
     const struct drop_options *o = run->o;
     char *msg = run->r->message;
@@ -116,7 +119,7 @@ static int integrate(struct drop_run *run, struct solver *sv, double *y, double 
     double t = 0.0, ys[DROP_MAX_STATES], qs[DROP_MAX_QUADS];
     int roots[DROP_MAX_ROOTS];
     size_t nsamples = (size_t)floor(o->duration * o->rate + 1e-9);
-    int settled = sample(run, t, y, q);
+    int settled = sample(run, p, t, y, q);
     if (settled < 0) return -1;
     /* One solver step at a time: the samples inside a step are read off its polynomial, in
      * time order with the events, and the step size is the solver's own, not the rate's. */
@@ -127,7 +130,7 @@ static int integrate(struct drop_run *run, struct solver *sv, double *y, double 
         for (; !settled && k <= nsamples && (double)k / o->rate <= t; k++) {
             double tk = (double)k / o->rate;
             if (solver_interpolate(sv, tk, ys, qs, msg, msglen)) return -1;
-            settled = sample(run, tk, ys, qs);
+            settled = sample(run, p, tk, ys, qs);
             if (settled < 0) return -1;
             if (settled) t = tk;
         }
@@ -164,7 +167,7 @@ int drop_model_integrate(struct drop_run *run, const struct drop_condition *c)
     run->e0 = ops->energy(run, y, q);
     r->history.nch = ops->nch;
     drop_history_reserve(&r->history, o);
-    if (integrate(run, sv, y, q, &t, &is_settled)) goto fail;
+    if (integrate(run, &p, sv, y, q, &t, &is_settled)) goto fail;
     solver_add_stats(sv, &r->stats);
     solver_close(sv);
     sv = NULL;

@@ -100,6 +100,15 @@ struct drop_model_ops {
     void (*finish)(void *model, struct metrics *mt);
 };
 
+/* A look inside a run, for the models' tests (drop_options.probe): visit gets, at every
+ * output sample, the time, the state y and the problem the solver integrates there (the
+ * model's rhs and jac with its user pointer, in the modes that hold at that sample, to be
+ * called at other states too). */
+struct drop_probe {
+    void (*visit)(void *user, double t, const double *y, const struct solver_problem *p);
+    void *user;
+};
+
 /* Runs the model whose state run heads: clears the result, asks the model for its start, opens
  * the solver, steps it to the duration sampling at the rate (until settled), and writes the
  * shared metrics. Returns 0, or -1 with r->failed set and the reason in r->message. */

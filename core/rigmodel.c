@@ -170,6 +170,58 @@ static int rhs(double t, const double *y, double *ydot, void *user)
     return 0;
 }
 
+/* d f / d y of rhs, column-major (solver.h), from the same force laws and their slopes: each
+ * intermediate of eval_now carries its gradient over the nine states, by the chain rule
+ * through Eq. 5 (tire), Eq. 2-4 and 6 (strut), Eq. 4 (bending friction), Eq. 8 (pads), Eq. 9,
+ * 13 and 15 (the accelerations), Eq. 16 (actuator air) and the slip curve; docs/model.md
+ * writes it out. The branches (contact, pad, stop, lock) are eval_now's own. */
+static int rig_jac(double t, const double *y, double *J, void *user)
+{
+    struct rigm *m = user;
+    struct rig_eval e;
+    eval(m, t, y, &e);
+    const struct rig *rg = m->rig;
+    double ct = m->cos_t, st = m->sin_t;
+    /* gradients of the deflection, its rate and the axle's forward speed (Eq. 15) */
+    double dl[NSTATE] = {[YC] = 1.0, [S] = -ct, [XN] = -st};
+    double dr[NSTATE] = {[VC] = 1.0, [VS] = -ct, [VN] = -st};
+    double dx[NSTATE] = {[VS] = -st, [VN] = ct};
+    /* the fore-aft force and the strut's own force, bending friction included (Eq. 4) */
+    double dfn[NSTATE] = {[XN] = m->kn, [VN] = m->cn};
+    double bend_v, bend_n;
+    strut_bending_friction(&m->run.gear->strut, e.fn, y[VS], &bend_v, &bend_n);
+    /* the pads (Eq. 8, erratum 4), the actuator's air (Eq. 16), its bottom stop, the guides */
+    int pad = e.gap > 0.0 && e.pad_raw > 0.0;
+    double kp = pad ? m->kpad : 0.0, cp = pad ? m->cpad : 0.0;
+    double stop = y[YL] - rg->actuator.stroke > 0.0 ? m->kstop : 0.0;
+    double th = tanh(y[VC] / rg->guide_velocity);
+    double guide = rg->guide_friction * (1.0 - th * th) / rg->guide_velocity;
+    double mu_s = e.mu_slope / m->vref;
+#define JAC(row, col) J[(col)*NSTATE + (row)]
+    memset(J, 0, NSTATE * NSTATE * sizeof *J);
+    JAC(YC, VC) = 1.0;
+    JAC(S, VS) = 1.0;
+    JAC(XN, VN) = 1.0;
+    JAC(YL, VL) = m->locked ? 0.0 : 1.0;
+    for (int c = 0; c < NSTATE; c++) {
+        double ft = e.t.d_deflection * dl[c] + e.t.d_rate * dr[c]; /* Eq. 5 */
+        double re = e.re_slope * dl[c];
+        double sv = dx[c] - y[W] * re - (c == W ? e.re : 0.0);
+        double drag = -(e.mu * ft + e.t.force * mu_s * sv);
+        double strut = (c == S ? e.s.d_stroke : 0.0) + (c == VS ? e.s.d_velocity + bend_v : 0.0) +
+                       bend_n * dfn[c];
+        double lift = kp * ((c == YC) - (c == YL)) + cp * ((c == VC) - (c == VL));
+        double ac = -(lift + (c == VC ? guide : 0.0) + strut * ct + dfn[c] * st) / m->m_c;
+        JAC(VC, c) = ac;
+        JAC(VS, c) = ac * ct - (strut + drag * st - ft * ct) / m->m_u;
+        JAC(VN, c) = ac * st + (-dfn[c] + drag * ct + ft * st) / m->m_u;
+        if (!m->locked) JAC(VL, c) = (lift - (c == YL ? e.air_slope + stop : 0.0)) / m->m_l;
+        JAC(W, c) = -(drag * e.re + e.drag * re) / m->inertia;
+    }
+#undef JAC
+    return 0;
+}
+
 static int quad(double t, const double *y, double *qdot, void *user)
 {
     struct rigm *m = user;
@@ -532,7 +584,7 @@ const struct drop_model_ops drop_model_rig = {
     .run = run_rig,
     .start = start,
     .rhs = rhs,
-    .jac = NULL,
+    .jac = rig_jac,
     .quad = quad,
     .roots = roots,
     .energy = start_energy,

@@ -117,7 +117,9 @@ double strut_bending_friction(const struct strut *s, double normal_load, double 
     double th = tanh(velocity / s->friction.velocity),
            mag = s->friction.bending * fabs(normal_load);
     if (d_velocity) *d_velocity = mag * (1.0 - th * th) / s->friction.velocity;
-    if (d_load) *d_load = s->friction.bending * (normal_load < 0.0 ? -th : th);
+    /* d|N|/dN = sign N; at N = 0, where a vertical drop holds it, |N| has no slope and the
+     * mean of its two sides, 0, is taken */
+    if (d_load) *d_load = s->friction.bending * ((normal_load > 0.0) - (normal_load < 0.0)) * th;
     return mag * th;
 }
 

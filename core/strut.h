@@ -80,7 +80,8 @@ void strut_eval(const struct strut *s, double stroke, double velocity, struct st
 
 /* Eq. 4's bending friction F_fc (N) at a bearing normal load (N, the strut's bending load at
  * the axle) and stroke velocity v, opposing the stroke velocity (erratum 3); its partials in
- * v and in the normal load in *d_velocity and *d_load when not NULL. */
+ * v and in the normal load in *d_velocity and *d_load when not NULL (in the load 0 at a load
+ * of 0, where |N| has no slope). */
 double strut_bending_friction(const struct strut *s, double normal_load, double velocity,
                               double *d_velocity, double *d_load);
 

@@ -11,12 +11,14 @@
 #include <cmocka.h>
 
 #include "near.h"
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "drop.h"
 #include "fixture.h"
+#include "model.h"
 
 #define PAPER_GEAR DROPTEST_SOURCE_DIR "/campaigns/gears/paper_mlg.lua"
 #define PAPER_RIG  DROPTEST_SOURCE_DIR "/campaigns/rigs/paper_rig.lua"
@@ -289,6 +291,149 @@ static void a_dragged_wheel_needs_the_fore_aft_stiffness(void **state)
     assert_int_equal(drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r), -1);
     assert_non_null(strstr(r.message, "attitude"));
     drop_result_free(&r);
+    gear_free(&g);
+    rig_free(&rig);
+}
+
+/* The rig model's analytic Jacobian against central differences of its right-hand side, at
+ * every output sample of real drops. The difference quotient D(h) of column c errs by
+ * O(h^2) (truncation) plus eps |f| / h (rounding); D(2h) - D(h) = 3 c h^2 + ... measures the
+ * first, so an entry passes within 2 |D(2h) - D(h)| + 8 eps max|f| / h. Where a stencil
+ * straddles a kink of the force laws (contact, a pad, a stop, a table's knot) D(2h) and D(h)
+ * disagree and the entry is not judged; elsewhere the bound is far tighter than 1e-3 of the
+ * entry, and a copy of the Jacobian with one entry 1e-3 off must fail. */
+enum { JNS = 9 }; /* the rig model's states */
+struct jac_probe {
+    const struct drop_result *r;
+    double scale[JNS]; /* the largest force, over each row's mass */
+    double bottom;     /* m, the piston's bottom stop */
+    int states, tight, caught, modes[7];
+    double worst; /* the largest error over its bound */
+};
+
+static int jac_mismatch(const double *ja, const double *jd, const double *tol, int n)
+{
+    int bad = 0;
+    for (int i = 0; i < n * n; i++)
+        if (fabs(ja[i] - jd[i]) > tol[i]) bad++;
+    return bad;
+}
+
+static void probe_jacobian(void *u, double t, const double *y, const struct solver_problem *p)
+{
+    struct jac_probe *pr = u;
+    assert_int_equal(p->n, JNS);
+    /* a drop from touchdown starts on the tire's kink (delta = 0), where the Jacobian takes
+     * the side of the branch and a central difference the mean of both: not compared */
+    if (t == 0.0) return;
+    double ja[JNS * JNS], jd[JNS * JNS], tol[JNS * JNS], f[6][JNS], yp[JNS];
+    assert_int_equal(p->jac(t, y, ja, p->user), 0);
+    for (int c = 0; c < JNS; c++) {
+        double h = 1e-7 * (1.0 + fabs(y[c])), x[6];
+        static const double k[6] = {1.0, -1.0, 2.0, -2.0, 0.5, -0.5};
+        for (int s = 0; s < 6; s++) {
+            memcpy(yp, y, sizeof yp);
+            yp[c] += k[s] * h;
+            x[s] = yp[c]; /* the step as taken, rounded */
+            assert_int_equal(p->rhs(t, yp, f[s], p->user), 0);
+        }
+        for (int r = 0; r < JNS; r++) {
+            double d[3];
+            for (int s = 0; s < 3; s++)
+                d[s] = (f[2 * s][r] - f[2 * s + 1][r]) / (x[2 * s] - x[2 * s + 1]);
+            /* rounding: of f and of the forces inside it, over h/2 */
+            double big = pr->scale[r];
+            for (int s = 0; s < 6; s++)
+                big = fmax(big, fabs(f[s][r]));
+            jd[c * JNS + r] = d[0];
+            tol[c * JNS + r] = 2.0 * (fabs(d[1] - d[0]) + 4.0 / 3.0 * fabs(d[0] - d[2])) +
+                               16.0 * DBL_EPSILON * big / h;
+        }
+    }
+    for (int i = 0; i < JNS * JNS; i++) {
+        double err = fabs(ja[i] - jd[i]) / tol[i];
+        if (tol[i] > 0.0 && err > pr->worst) pr->worst = err;
+    }
+    if (jac_mismatch(ja, jd, tol, JNS)) {
+        for (int i = 0; i < JNS * JNS; i++)
+            if (fabs(ja[i] - jd[i]) > tol[i])
+                print_error("t = %.6f s: J(%d, %d) = %.15g, differences %.15g +- %.3g\n", t,
+                            i % JNS, i / JNS, ja[i], jd[i], tol[i]);
+        fail_msg("the rig model's Jacobian disagrees with its right-hand side at t = %g s", t);
+    }
+    /* the stroke's stiffness entry d S'' / d S, 1e-3 off: the bound must catch it */
+    int e = 2 * JNS + 3;
+    if (tol[e] < 1e-3 * fabs(ja[e])) {
+        pr->tight++;
+        ja[e] *= 1.0 + 1e-3;
+        if (jac_mismatch(ja, jd, tol, JNS)) pr->caught++;
+    }
+    pr->states++;
+    /* the modes this state is in, from the sample's own history row */
+    const struct drop_history *hs = &pr->r->history;
+    const double *row = hs->data + (hs->n - 1) * (size_t)hs->nch;
+    assert_true(row[DROP_CH_TIME] == t);
+    pr->modes[0] += row[DROP_CH_TIRE_DEFLECTION] > 0.0;      /* on the ground */
+    pr->modes[1] += row[DROP_CH_TIRE_DEFLECTION] == 0.0;     /* in the air */
+    pr->modes[2] += row[DROP_CH_LIFT] > 0.0;                 /* the pads pressed */
+    pr->modes[3] += row[DROP_CH_PISTON_TRAVEL] == 0.0;       /* the piston on its top stop */
+    pr->modes[4] += row[DROP_CH_PISTON_TRAVEL] > 0.0;        /* the piston pushed down */
+    pr->modes[5] += fabs(row[DROP_CH_SLIP]) > 1e-3;          /* the wheel spinning up */
+    pr->modes[6] += row[DROP_CH_PISTON_TRAVEL] > pr->bottom; /* on its bottom stop */
+}
+
+static void rig_jacobian_matches_central_differences_in_every_mode(void **state)
+{
+    (void)state;
+    struct gear g;
+    struct rig rig;
+    struct drop_options o;
+    load(&g, &rig);
+    drop_options_default(&o);
+    o.duration = 0.6;
+    /* vertical from a start height (in the air, locked, then on the ground with the pads
+     * pressed and the piston pushed down), vertical from touchdown, dragged: 60 m/s at
+     * 6 degrees, the wheel spinning up, and (the last) with the actuators' stroke cut to
+     * 0.3 m, the pistons landing on their bottom stops */
+    struct drop_condition cs[] = {
+        {.sink_speed = 3.0, .lift_ratio = 1.0}, /* from 0.2 m: o.start_height below */
+        {.sink_speed = 2.0, .lift_ratio = 0.8},
+        {.sink_speed = 3.0,
+         .lift_ratio = 1.0,
+         .horizontal_speed = 60.0,
+         .attitude = 6.0 * M_PI / 180.0},
+        {.sink_speed = 4.0, .lift_ratio = 1.0},
+    };
+    int total[7] = {0};
+    size_t n = sizeof cs / sizeof cs[0];
+    for (size_t i = 0; i < n; i++) {
+        struct drop_result r;
+        o.start_height = i == 0 ? 0.2 : 0.0;
+        if (i == n - 1) rig.actuator.stroke = 0.3;
+        /* ten drop weights: more than any force of these drops */
+        double f = 10.0 * (g.sprung_mass + g.unsprung_mass) * DROP_G;
+        struct jac_probe pr = {.r = &r,
+                               .bottom = rig.actuator.stroke,
+                               .scale = {[1] = f / g.sprung_mass,
+                                         [3] = f / g.unsprung_mass,
+                                         [5] = f / g.unsprung_mass,
+                                         [7] = f / (rig.actuator.count * rig.actuator.rod_mass),
+                                         [8] = f * g.tire.radius / rig.wheel_inertia}};
+        struct drop_probe probe = {probe_jacobian, &pr};
+        o.probe = &probe;
+        run_rig(&g, &rig, cs[i], &o, &r);
+        print_message("drop %zu: %d states, worst error %.3g of its bound, %d of %d with a "
+                      "1e-3 error caught\n",
+                      i, pr.states, pr.worst, pr.caught, pr.tight);
+        assert_true(pr.states > 100);
+        assert_true(pr.tight > pr.states * 9 / 10);
+        assert_int_equal(pr.caught, pr.tight);
+        for (int k = 0; k < 7; k++)
+            total[k] += pr.modes[k];
+        drop_result_free(&r);
+    }
+    for (int k = 0; k < 7; k++)
+        if (total[k] < 10) fail_msg("mode %d seen at %d states only", k, total[k]);
     gear_free(&g);
     rig_free(&rig);
 }
@@ -589,6 +734,7 @@ int main(void)
         cmocka_unit_test(eq_16_gives_the_set_point_pressure),
         cmocka_unit_test(caps_met_before_contact_slow_the_sink_speed),
         cmocka_unit_test(a_dragged_wheel_needs_the_fore_aft_stiffness),
+        cmocka_unit_test(rig_jacobian_matches_central_differences_in_every_mode),
         cmocka_unit_test(every_rig_drop_of_a_fine_sweep_completes),
         cmocka_unit_test(early_caps_start_the_run_1_mm_above_them),
         cmocka_unit_test(the_energies_count_from_contact_when_the_caps_are_met_first),
