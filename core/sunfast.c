@@ -144,10 +144,50 @@ static booleantype inv_test(N_Vector x, N_Vector z)
     return ok;
 }
 
+/* z = sum c_j x_j, added in the order j = 0, 1, ... as nvector_serial.c does, but element by
+ * element, so each sum stays in a register (CVodeGetDky's interpolation, up to order 5, is
+ * the common call): the same operations in the same order, the same bits. */
 static int linear_combination(int nv, realtype *c, N_Vector *x, N_Vector z)
 {
     sunindextype n = LEN(z);
     realtype *zd = DATA(z);
+    int alias = 0;
+    for (int j = 1; j < nv; j++)
+        alias |= x[j] == z;
+    if (nv <= 6 && !alias) {
+        /* c_0 x_0 is x_0 when c_0 is 1 (a product by 1 is exact), as the in-place case skips */
+        const realtype *x0 = DATA(x[0]), *x1 = nv > 1 ? DATA(x[1]) : NULL,
+                       *x2 = nv > 2 ? DATA(x[2]) : NULL, *x3 = nv > 3 ? DATA(x[3]) : NULL,
+                       *x4 = nv > 4 ? DATA(x[4]) : NULL, *x5 = nv > 5 ? DATA(x[5]) : NULL;
+        const realtype c0 = c[0], c1 = nv > 1 ? c[1] : 0.0, c2 = nv > 2 ? c[2] : 0.0,
+                       c3 = nv > 3 ? c[3] : 0.0, c4 = nv > 4 ? c[4] : 0.0, c5 = nv > 5 ? c[5] : 0.0;
+        switch (nv) {
+        case 1:
+            for (sunindextype i = 0; i < n; i++)
+                zd[i] = c0 * x0[i];
+            return 0;
+        case 2:
+            for (sunindextype i = 0; i < n; i++)
+                zd[i] = c0 * x0[i] + c1 * x1[i];
+            return 0;
+        case 3:
+            for (sunindextype i = 0; i < n; i++)
+                zd[i] = c0 * x0[i] + c1 * x1[i] + c2 * x2[i];
+            return 0;
+        case 4:
+            for (sunindextype i = 0; i < n; i++)
+                zd[i] = c0 * x0[i] + c1 * x1[i] + c2 * x2[i] + c3 * x3[i];
+            return 0;
+        case 5:
+            for (sunindextype i = 0; i < n; i++)
+                zd[i] = c0 * x0[i] + c1 * x1[i] + c2 * x2[i] + c3 * x3[i] + c4 * x4[i];
+            return 0;
+        default:
+            for (sunindextype i = 0; i < n; i++)
+                zd[i] = c0 * x0[i] + c1 * x1[i] + c2 * x2[i] + c3 * x3[i] + c4 * x4[i] + c5 * x5[i];
+            return 0;
+        }
+    }
     if (x[0] == z) {
         if (c[0] != 1.0)
             for (sunindextype i = 0; i < n; i++)
