@@ -72,7 +72,7 @@ struct drop_options {
      * reaches the condition's sink speed at contact (at rest when that is 0): the virtual
      * bench's drop, whose guide friction and early lift then show in the speed it reaches. */
     double start_height;
-    int keep_history; /* 0: metrics only */
+    int keep_history; /* 0: metrics only; 1: metrics and history; DROP_HISTORY_ONLY */
     /* Optional lift law: the lift ratio N at time t after touchdown, in place of the constant
      * condition's. Called from the right-hand side: it must not longjmp; on failure it sets
      * *failed, writes why into message (400 bytes) and the run fails with it. */
@@ -80,6 +80,11 @@ struct drop_options {
     void *lift_user;
     const struct drop_probe *probe; /* tests only (model.h); NULL in every run */
 };
+
+/* keep_history for a run only its history is read from (the virtual rig's truth): the samples
+ * take no metric (no energy balance, maxima or quadratures interpolated there) and the run
+ * leaves every metric NaN; the same history, bit for bit, in the same steps. */
+#define DROP_HISTORY_ONLY 2
 
 /* The defaults: 1 s, 1 kHz, rtol 1e-6, 5 ms steps at most, settled below 1 mm/s, from
  * touchdown, history, constant lift, no probe. */

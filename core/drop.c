@@ -272,7 +272,7 @@ static int twomass_sample(void *model, double t, const double *y, const double *
     struct twomass_eval e;
     (void)row; /* the two-mass channels are all the model has */
     twomass_eval(m, t, y, &e);
-    *s = (struct drop_sample){.energy = twomass_energy(m, y, q),
+    *s = (struct drop_sample){.energy = q ? twomass_energy(m, y, q) : 0.0,
                               .cg = y[X1] - m->s0,
                               .stroke = e.stroke,
                               .deflection = e.x2 > 0.0 ? e.x2 : 0.0,
@@ -408,6 +408,13 @@ static int run_reduced_mass(const struct gear *g, const struct rig *rig,
     if (c->sink_speed == 0.0 && o->start_height == 0.0) {
         snprintf(r->message, sizeof r->message,
                  "reduced-mass drop needs a sink speed or a start height above 0");
+        r->failed = 1;
+        return -1;
+    }
+    if (o->keep_history == DROP_HISTORY_ONLY) {
+        snprintf(r->message, sizeof r->message,
+                 "keep_history = DROP_HISTORY_ONLY: the reduced-mass drop iterates on its maximum "
+                 "CG displacement, a metric such a run does not take");
         r->failed = 1;
         return -1;
     }

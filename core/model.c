@@ -80,12 +80,14 @@ static int sample(struct drop_run *run, const struct solver_problem *p, double t
     }
     struct drop_sample s;
     if (run->ops->sample(run, t, y, q, &s, row)) return -1;
-    double err = fabs(s.energy - run->e0);
-    if (err > run->max_error) run->max_error = err;
-    run->cg_last = s.cg;
-    if (run->contact) {
-        drop_run_max_cg(run, s.cg, t, q);
-        drop_run_peaks(run, t, s.stroke, s.tire, s.strut, s.deflection);
+    if (q) { /* else a run for its history only: no metric at the samples */
+        double err = fabs(s.energy - run->e0);
+        if (err > run->max_error) run->max_error = err;
+        run->cg_last = s.cg;
+        if (run->contact) {
+            drop_run_max_cg(run, s.cg, t, q);
+            drop_run_peaks(run, t, s.stroke, s.tire, s.strut, s.deflection);
+        }
     }
     if (row) {
         row[DROP_CH_TIME] = t;
@@ -108,8 +110,9 @@ static int sample(struct drop_run *run, const struct solver_problem *p, double t
 }
 
 /* Samples the start (y, q at t = 0), then steps sv (solving p) to the duration, sampling at the
- * rate and handing events to the model, until it has settled. Returns 0 with the end time in *t_end
- * and *settled, or -1 with the reason in the result's message. */
+ * rate and handing events to the model, until it has settled; the samples of a DROP_HISTORY_ONLY
+ * run get no quadratures (q NULL). Returns 0 with the end time in *t_end and *settled, or -1
+ * with the reason in the result's message. */
 static int integrate(struct drop_run *run, const struct solver_problem *p, struct solver *sv,
                      double *y, double *q, double *t_end, int *settled_out)
 {
@@ -119,7 +122,8 @@ static int integrate(struct drop_run *run, const struct solver_problem *p, struc
     double t = 0.0, ys[DROP_MAX_STATES], qs[DROP_MAX_QUADS];
     int roots[DROP_MAX_ROOTS];
     size_t nsamples = (size_t)floor(o->duration * o->rate + 1e-9);
-    int settled = sample(run, p, t, y, q);
+    double *qk = o->keep_history == DROP_HISTORY_ONLY ? NULL : qs;
+    int settled = sample(run, p, t, y, qk ? q : NULL);
     if (settled < 0) return -1;
     /* One solver step at a time: the samples inside a step are read off its polynomial, in
      * time order with the events, and the step size is the solver's own, not the rate's. */
@@ -129,8 +133,8 @@ static int integrate(struct drop_run *run, const struct solver_problem *p, struc
         if (flag == SOLVER_FAILED) return -1;
         for (; !settled && k <= nsamples && (double)k / o->rate <= t; k++) {
             double tk = (double)k / o->rate;
-            if (solver_interpolate(sv, tk, ys, qs, msg, msglen)) return -1;
-            settled = sample(run, p, tk, ys, qs);
+            if (solver_interpolate(sv, tk, ys, qk, msg, msglen)) return -1;
+            settled = sample(run, p, tk, ys, qk);
             if (settled < 0) return -1;
             if (settled) t = tk;
         }
@@ -177,6 +181,10 @@ int drop_model_integrate(struct drop_run *run, const struct drop_condition *c)
         snprintf(r->message, sizeof r->message,
                  "no contact within the duration of %g s (release height %g m)", o->duration, h);
         goto fail;
+    }
+    if (o->keep_history == DROP_HISTORY_ONLY) { /* no metric was taken at the samples */
+        metrics_clear(mt);
+        return 0;
     }
     mt->v[METRIC_SETTLED] = is_settled ? 1.0 : 0.0;
     mt->v[METRIC_END_TIME] = t;

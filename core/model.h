@@ -89,7 +89,9 @@ struct drop_model_ops {
     /* The energy balance at the start (the residual's reference point). */
     double (*energy)(void *model, const double *y, const double *q);
     /* A sample at t: fills *s, keeps the model's own maxima and, when row is not NULL, writes
-     * its own channels (DROP_NCH_TWOMASS to nch - 1) into row. 0, or -1 (message written). */
+     * its own channels (DROP_NCH_TWOMASS to nch - 1) into row. q NULL (a DROP_HISTORY_ONLY
+     * run): no quadratures, so no energy (0) and no maxima, the channels only. 0, or -1
+     * (message written). */
     int (*sample)(void *model, double t, const double *y, const double *q, struct drop_sample *s,
                   double *row);
     /* An event at t (roots as solver_step gives them): the peaks it marks, the modes, the

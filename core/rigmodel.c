@@ -336,10 +336,12 @@ static int sample(void *model, double t, const double *y, const double *q, struc
 {
     struct rigm *m = model;
     struct rig_eval e;
-    eval(m, t, y, &e);
-    memcpy(m->q_end, q, sizeof m->q_end);
-    record_own_peaks(m, t, y, &e);
-    *s = (struct drop_sample){.energy = energy(m, y, q, &e),
+    eval_now(m, y, &e); /* a sample lies between the solver's points: no cached forces there */
+    if (q) {            /* else a run for its history only: no metric */
+        memcpy(m->q_end, q, sizeof m->q_end);
+        record_own_peaks(m, t, y, &e);
+    }
+    *s = (struct drop_sample){.energy = q ? energy(m, y, q, &e) : 0.0,
                               .cg = y[YC],
                               .stroke = y[S],
                               .deflection = e.delta > 0.0 ? e.delta : 0.0,

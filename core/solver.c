@@ -235,7 +235,7 @@ int solver_interpolate(struct solver *s, double t, double *y, double *q, char *e
     int f = CVodeGetDky(s->mem, t, 0, s->y);
     if (f < 0) return fail(s, "CVodeGetDky", f, err, errlen);
     memcpy(y, N_VGetArrayPointer(s->y), (size_t)s->p.n * sizeof *y);
-    if (s->p.nq > 0) {
+    if (s->p.nq > 0 && q) {
         f = CVodeGetQuadDky(s->mem, t, 0, s->q);
         if (f < 0) return fail(s, "CVodeGetQuadDky", f, err, errlen);
         memcpy(q, N_VGetArrayPointer(s->q), (size_t)s->p.nq * sizeof *q);

@@ -56,8 +56,8 @@ int solver_open(struct solver **out, const struct solver_problem *p,
 int solver_step(struct solver *s, double tstop, double *t, double *y, double *q, int *roots,
                 char *err, size_t errlen);
 
-/* The state at t inside the last step (dense output of the BDF polynomial), into y and q.
- * Returns 0, or -1 with the reason in err. */
+/* The state at t inside the last step (dense output of the BDF polynomial), into y and q (q
+ * NULL: no quadratures). Returns 0, or -1 with the reason in err. */
 int solver_interpolate(struct solver *s, double t, double *y, double *q, char *err, size_t errlen);
 
 /* Restarts the integration at (t, y, q): the history is dropped, as it must be where the

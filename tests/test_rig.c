@@ -724,6 +724,52 @@ static void the_maxima_run_over_the_whole_run(void **state)
     paper_free(&r, &g, &rig);
 }
 
+/* A run kept for its history only (the virtual rig's truth) records the same history, bit for
+ * bit, as the full run, in the same steps, and no metric: the rig model and a two-mass one
+ * (the model layer's samples serve both). */
+static void a_history_only_run_records_the_full_runs_history(void **state)
+{
+    (void)state;
+    struct gear g;
+    struct rig rig;
+    load(&g, &rig);
+    static const enum drop_model models[] = {DROP_RIG, DROP_THEORETICAL};
+    for (size_t i = 0; i < sizeof models / sizeof models[0]; i++) {
+        const struct rig *rg = models[i] == DROP_RIG ? &rig : NULL;
+        struct drop_options o;
+        drop_options_default(&o);
+        o.duration = 0.6;
+        o.rate = 4000.0;
+        struct drop_result full, only;
+        struct drop_condition c = at(3.0);
+        if (drop_run(&g, rg, models[i], &c, &o, &full)) fail_msg("%s", full.message);
+        o.keep_history = DROP_HISTORY_ONLY;
+        if (drop_run(&g, rg, models[i], &c, &o, &only)) fail_msg("%s", only.message);
+        assert_true(full.history.n > 2000);
+        assert_int_equal(only.history.n, full.history.n);
+        assert_int_equal(only.history.nch, full.history.nch);
+        assert_memory_equal(only.history.data, full.history.data,
+                            full.history.n * (size_t)full.history.nch * sizeof *full.history.data);
+        assert_int_equal(only.stats.steps, full.stats.steps);
+        assert_int_equal(only.stats.rhs_evals, full.stats.rhs_evals);
+        for (int k = 0; k < METRIC_COUNT; k++)
+            assert_true(isnan(only.metrics.v[k]));
+        drop_result_free(&full);
+        drop_result_free(&only);
+    }
+    /* the reduced-mass drop iterates on a metric: refused, not run on NaN */
+    struct drop_options o;
+    drop_options_default(&o);
+    o.keep_history = DROP_HISTORY_ONLY;
+    struct drop_result r;
+    struct drop_condition c = at(3.0);
+    assert_int_equal(drop_run(&g, NULL, DROP_REDUCED_MASS, &c, &o, &r), -1);
+    assert_non_null(strstr(r.message, "DROP_HISTORY_ONLY"));
+    drop_result_free(&r);
+    gear_free(&g);
+    rig_free(&rig);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -736,6 +782,7 @@ int main(void)
         cmocka_unit_test(a_dragged_wheel_needs_the_fore_aft_stiffness),
         cmocka_unit_test(rig_jacobian_matches_central_differences_in_every_mode),
         cmocka_unit_test(every_rig_drop_of_a_fine_sweep_completes),
+        cmocka_unit_test(a_history_only_run_records_the_full_runs_history),
         cmocka_unit_test(early_caps_start_the_run_1_mm_above_them),
         cmocka_unit_test(the_energies_count_from_contact_when_the_caps_are_met_first),
         cmocka_unit_test(a_start_height_below_the_caps_is_refused),

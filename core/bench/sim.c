@@ -338,7 +338,8 @@ static int sim_capture(void *self, struct bench_record *rec, double timeout,
     drop_options_default(&o);
     o.duration = s->duration;
     o.rate = fs;
-    o.start_height = s->height; /* the truth falls from the release, guides and all */
+    o.start_height = s->height;         /* the truth falls from the release, guides and all */
+    o.keep_history = DROP_HISTORY_ONLY; /* the truth's metrics are not the bench's */
     struct drop_result truth;
     memset(&truth, 0, sizeof truth);
     int rc = drop_run(&g, &r, DROP_RIG, &c, &o, &truth);
