@@ -361,10 +361,13 @@ double rig_friction(const struct rig *r, double slip, double *slope)
     double sign = slip < 0.0 ? -1.0 : 1.0, s = fabs(slip), f, df;
     if (r->slip_curve.n) {
         f = table_eval(&r->slip_curve, s, &df);
+    } else if (s == 0.0) { /* no slip (a vertical drop): the values below at u = 0, exactly */
+        f = 0.0;
+        df = SLIP_C * SLIP_B;
     } else {
-        double u = SLIP_B * s;
-        f = sin(SLIP_C * atan(u));
-        df = cos(SLIP_C * atan(u)) * SLIP_C * SLIP_B / (1.0 + u * u);
+        double u = SLIP_B * s, a = SLIP_C * atan(u);
+        f = sin(a);
+        df = cos(a) * SLIP_C * SLIP_B / (1.0 + u * u);
     }
     if (slope) *slope = r->platform_friction * df; /* odd function: even derivative */
     return sign * r->platform_friction * f;

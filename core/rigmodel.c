@@ -81,6 +81,7 @@ struct rigm {
     double cos_t, sin_t;
     double vl, vref; /* m/s: ground speed under the axle, slip-ratio reference */
     double s0, cap_gap;
+    double setpoint_slope; /* N/m, the air's stiffness at the set-point (the piston on its stop) */
     double kn, cn, kpad, cpad, kstop;
     int horizontal; /* a horizontal speed, a pre-spin or an attitude: the wheel is dragged */
     /* modes, changed only at restarts */
@@ -119,7 +120,10 @@ static void eval_now(const struct rigm *m, const double *y, struct rig_eval *e)
     e->gap_rate = y[VC] - y[VL];
     e->pad_raw = m->kpad * e->gap + m->cpad * e->gap_rate;
     e->lift = e->gap > 0.0 && e->pad_raw > 0.0 ? e->pad_raw : 0.0;
-    e->air = rig_air_force(rg, m->p0, y[YL], &e->air_slope);
+    if (y[YL] == 0.0) /* on its top stop, for most of a drop */
+        e->air = m->setpoint, e->air_slope = m->setpoint_slope;
+    else
+        e->air = rig_air_force(rg, m->p0, y[YL], &e->air_slope);
     double over = y[YL] - rg->actuator.stroke;
     e->stop = over > 0.0 ? m->kstop * over : 0.0;
     e->guide = rg->guide_friction * tanh(y[VC] / rg->guide_velocity);
@@ -532,7 +536,7 @@ static int run_rig(const struct gear *g, const struct rig *rig, const struct dro
     m.m_l = a->count * a->rod_mass;
     m.inertia = rig->wheel_inertia;
     m.p0 = rig_setpoint_pressure(rig, c->lift_ratio, m.run.weight);
-    m.setpoint = rig_air_force(rig, m.p0, 0.0, NULL);
+    m.setpoint = rig_air_force(rig, m.p0, 0.0, &m.setpoint_slope);
     m.cos_t = cos(c->attitude);
     m.sin_t = sin(c->attitude);
     m.vl = c->horizontal_speed;

@@ -114,8 +114,10 @@ double strut_bending_friction(const struct strut *s, double normal_load, double 
     /* Eq. 4, erratum 3: F_fc = mu_b |N| sign(S'), the sign regularised as for seal friction.
      * The normal load is the bending load at the axle; the bearings' lever ratio is folded into
      * mu_b (docs/gear-file.md). */
-    double th = tanh(velocity / s->friction.velocity),
-           mag = s->friction.bending * fabs(normal_load);
+    double mag = s->friction.bending * fabs(normal_load);
+    /* no load (a vertical drop) and no d_load asked for: mag th is a zero of S''s sign, exactly */
+    double th = mag == 0.0 && !d_load && !isnan(velocity) ? copysign(0.0, velocity)
+                                                          : tanh(velocity / s->friction.velocity);
     if (d_velocity) *d_velocity = mag * (1.0 - th * th) / s->friction.velocity;
     /* d|N|/dN = sign N; at N = 0, where a vertical drop holds it, |N| has no slope and the
      * mean of its two sides, 0, is taken */
