@@ -3,7 +3,7 @@
  * contact; with the lift equal to the weight the system energy is the impact energy; the
  * platform force balances the drop body's inertia; the interlocks refuse, never clamp; a seed
  * reproduces a session; a sim drop written out and replayed gives identical metrics; each
- * injected fault shows where it should. */
+ * injected fault shows where it should; the record at the defaults is pinned. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -128,6 +128,15 @@ static void drop_on(const struct fixture *f, const struct bench_sim_params *p, d
     if (m) analyse(rec, m);
 }
 
+/* The paper's drop at 5 m/s (from 1.275 m) on a virtual rig at its defaults: its record (which
+ * the caller frees) and metrics. */
+static void default_drop(const struct fixture *f, struct bench_record *rec, struct metrics *m)
+{
+    struct bench_sim_params p;
+    bench_sim_defaults(&p);
+    drop_on(f, &p, 25.0 / (2.0 * DROP_G), 5.0, rec, m);
+}
+
 /* The limit of a perfect bench: what it measures is the rig model's run from the same height
  * with the same air, within what sampling at 2 kHz and the force threshold of contact cost
  * (0.5 %; the energies by the trapezoidal rule on the samples). */
@@ -190,11 +199,9 @@ static void free_fall_gives_the_sink_speed(void **state)
 static void energy_and_force_checks_hold_on_a_sound_bench(void **state)
 {
     struct fixture *f = *state;
-    struct bench_sim_params p;
-    bench_sim_defaults(&p);
     struct bench_record rec;
     struct metrics m;
-    drop_on(f, &p, 25.0 / (2.0 * DROP_G), 5.0, &rec, &m);
+    default_drop(f, &rec, &m);
     assert_true(m.v[METRIC_ENERGY_DEVIATION] < 0.03);
     assert_true(m.v[METRIC_FORCE_DEVIATION] < 0.01);
     assert_rel(m.v[METRIC_LIFT_FROM_ENERGY], f->weight, 0.06);
@@ -552,6 +559,34 @@ static void setup_keys_are_the_documented_ones(void **state)
         fail_msg("the reader knows '%s', docs/bench.md does not list it", bench_setup_keys[k].key);
 }
 
+/* The virtual rig's record at its defaults (gains, offsets, noise, the anti-alias filter, the
+ * truth at 8 times the rate) pinned: each channel's sum over the 2 601 samples and three
+ * metrics, to 1e-12 relative. The values are those the capture gave before it was made
+ * faster (docs/performance.md; the rig model already with its analytic Jacobian): a change of
+ * the algorithm, not of its rounding, fails here. */
+static void the_virtual_rigs_record_is_pinned(void **state)
+{
+    struct bench_record rec;
+    struct metrics m;
+    default_drop(*state, &rec, &m);
+    assert_int_equal(rec.h.n, 2601);
+    double sum[BENCH_NMEASURED] = {0};
+    for (size_t j = 0; j < rec.h.n; j++)
+        for (int c = 0; c < BENCH_NMEASURED; c++)
+            sum[c] += rec.h.data[j * BENCH_NCH + c];
+    static const double pinned[BENCH_NMEASURED] = {
+        1690.6499999999999, -595.52633721638381, 487.74687461042123,   119877960.52597992,
+        9760.6778981478674, 104717024.09076506,  1926961585.1236231,   -270.29976785565003,
+        1251.6134217557401, 1731.9123759858301,  -0.80760965035843768,
+    };
+    for (int c = 0; c < BENCH_NMEASURED; c++)
+        assert_rel(sum[c], pinned[c], 1e-12);
+    assert_rel(m.v[METRIC_MAX_TIRE_FORCE], 317321.81801242637, 1e-12);
+    assert_rel(m.v[METRIC_MAX_STROKE], 0.43390815097054647, 1e-12);
+    assert_rel(m.v[METRIC_SINK_SPEED_CONTACT], 4.9920912373015591, 1e-12);
+    bench_record_free(&rec);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -567,6 +602,7 @@ int main(void)
         cmocka_unit_test(replay_refuses_bad_files),
         cmocka_unit_test(replay_reads_lines_of_any_length),
         cmocka_unit_test(setup_keys_are_the_documented_ones),
+        cmocka_unit_test(the_virtual_rigs_record_is_pinned),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
