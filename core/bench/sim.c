@@ -281,21 +281,36 @@ static int sim_release(void *self, double timeout, char *err, size_t errlen)
 }
 
 /* A second-order Butterworth low-pass at fc for samples at fs (bilinear transform), run
- * forward as the acquisition's analogue filter would, from rest at its first input. */
-static void lowpass(double *x, size_t n, size_t stride, double fc, double fs)
+ * forward as the acquisition's analogue filter would, from rest at its first input: one for
+ * each measured channel (1 .. BENCH_NMEASURED - 1), a row of them at a time. */
+#define NFILTER (BENCH_NMEASURED - 1)
+struct lowpass {
+    double b0, b1, a1, a2;
+    double x1[NFILTER], x2[NFILTER], y1[NFILTER], y2[NFILTER];
+};
+
+static void lowpass_start(struct lowpass *f, double fc, double fs, const double *in)
 {
     double k = tan(M_PI * fc / fs), q = sqrt(2.0), norm = 1.0 / (1.0 + q * k + k * k);
-    double b0 = k * k * norm, b1 = 2.0 * b0, a1 = 2.0 * (k * k - 1.0) * norm,
-           a2 = (1.0 - q * k + k * k) * norm;
-    double x1 = x[0], x2 = x[0], y1 = x[0], y2 = x[0];
-    for (size_t i = 0; i < n; i++) {
-        double in = x[i * stride];
-        double out = b0 * in + b1 * x1 + b0 * x2 - a1 * y1 - a2 * y2;
-        x2 = x1;
-        x1 = in;
-        y2 = y1;
-        y1 = out;
-        x[i * stride] = out;
+    f->b0 = k * k * norm;
+    f->b1 = 2.0 * f->b0;
+    f->a1 = 2.0 * (k * k - 1.0) * norm;
+    f->a2 = (1.0 - q * k + k * k) * norm;
+    for (int c = 0; c < NFILTER; c++)
+        f->x1[c] = f->x2[c] = f->y1[c] = f->y2[c] = in[c];
+}
+
+/* in[c] filtered, in place; the channels side by side, for the compiler to pair */
+static void lowpass_row(struct lowpass *f, double *in)
+{
+    const double b0 = f->b0, b1 = f->b1, a1 = f->a1, a2 = f->a2;
+    for (int c = 0; c < NFILTER; c++) {
+        double out = b0 * in[c] + b1 * f->x1[c] + b0 * f->x2[c] - a1 * f->y1[c] - a2 * f->y2[c];
+        f->x2[c] = f->x1[c];
+        f->x1[c] = in[c];
+        f->y2[c] = f->y1[c];
+        f->y1[c] = out;
+        in[c] = out;
     }
 }
 
@@ -354,20 +369,18 @@ static int sim_capture(void *self, struct bench_record *rec, double timeout,
     }
 
     /* the truth at the fine rate, on the acquisition's time base (from the release command),
-     * filtered, then sampled */
-    size_t fine = (size_t)floor(s->duration * fs) + 1, n = (fine - 1) / (size_t)s->p.oversample + 1;
-    double *x = malloc(fine * BENCH_NMEASURED * sizeof *x);
+     * filtered, then sampled: a row at a time, every os-th kept */
+    size_t os = (size_t)s->p.oversample, fine = (size_t)floor(s->duration * fs) + 1,
+           n = (fine - 1) / os + 1;
     rec->h.data = malloc(n * BENCH_NCH * sizeof *rec->h.data);
-    if (!x || !rec->h.data) {
-        free(x);
-        free(rec->h.data);
-        rec->h.data = NULL;
+    if (!rec->h.data) {
         drop_result_free(&truth);
-        snprintf(err, errlen, "out of memory for %zu samples", fine);
+        snprintf(err, errlen, "out of memory for %zu samples", n);
         return BENCH_FAULT;
     }
     const struct drop_history *th = &truth.history;
     size_t tn = th->n;
+    struct lowpass f = {0};
     for (size_t i = 0; i < fine; i++) {
         /* the truth at the record's time less the lock's delay, linear between its samples */
         double tau = (double)i / fs, tt = tau - s->lock_delay, at = tt > 0.0 ? tt * fs : 0.0;
@@ -375,34 +388,34 @@ static int sim_capture(void *self, struct bench_record *rec, double timeout,
         double w = at - (double)k;
         if (k + 1 >= tn) k = tn - 1, w = 0.0;
         const double *r0 = th->data + k * (size_t)th->nch, *r1 = w > 0.0 ? r0 + th->nch : r0;
-        double *out = x + i * BENCH_NMEASURED;
-        out[BENCH_TIME] = tau;
+        double x[BENCH_NMEASURED];
+        x[BENCH_TIME] = tau;
         for (int c = BENCH_TIME + 1; c < BENCH_ATTITUDE; c++) { /* the rig model's channels */
             int d = bench_channel_map[c];
-            out[c] = r0[d] + w * (r1[d] - r0[d]);
+            x[c] = r0[d] + w * (r1[d] - r0[d]);
         }
-        if (tt <= 0.0) out[BENCH_ACCEL] = out[BENCH_AXLE_ACCEL] = 0.0; /* held by the lock */
+        if (tt <= 0.0) x[BENCH_ACCEL] = x[BENCH_AXLE_ACCEL] = 0.0; /* held by the lock */
         /* the pitch an unbalanced lift gives the basket on its guides */
-        out[BENCH_ATTITUDE] = s->p.attitude + s->p.pitch_compliance * s->p.imbalance *
-                                                  out[BENCH_LIFT] * s->p.actuator_arm;
+        x[BENCH_ATTITUDE] = s->p.attitude + s->p.pitch_compliance * s->p.imbalance * x[BENCH_LIFT] *
+                                                s->p.actuator_arm;
+        if (fc > 0.0) {
+            if (i == 0) lowpass_start(&f, fc, fs, x + 1);
+            lowpass_row(&f, x + 1);
+        }
+        if (i % os == 0) memcpy(rec->h.data + i / os * BENCH_NCH, x, sizeof x);
     }
     drop_result_free(&truth);
-    for (int ch = 1; ch < BENCH_NMEASURED && fc > 0.0; ch++)
-        lowpass(x + ch, fine, BENCH_NMEASURED, fc, fs);
     int dropout = s->p.dropout_channel >= 0 && (s->p.dropout_drops == 0 || s->dropout_left > 0);
     if (dropout && s->dropout_left > 0) s->dropout_left--;
     for (size_t j = 0; j < n; j++) {
-        const double *in = x + j * (size_t)s->p.oversample * BENCH_NMEASURED;
         double *out = rec->h.data + j * BENCH_NCH;
-        out[BENCH_TIME] = in[BENCH_TIME];
         for (int ch = 1; ch < BENCH_NMEASURED; ch++) {
-            out[ch] = sense(s, ch, in[ch]);
-            if (dropout && ch == s->p.dropout_channel && in[BENCH_TIME] >= s->p.dropout_time)
+            out[ch] = sense(s, ch, out[ch]);
+            if (dropout && ch == s->p.dropout_channel && out[BENCH_TIME] >= s->p.dropout_time)
                 out[ch] = 0.0; /* a dead line */
         }
         out[BENCH_STRUT_FORCE] = NAN;
     }
-    free(x);
     rec->h.n = rec->h.cap = n;
     rec->h.nch = BENCH_NCH;
     rec->h.map = bench_channel_map;
