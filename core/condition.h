@@ -59,6 +59,8 @@ double drop_condition_mass(const struct drop_condition *c, const struct gear *g)
 int drop_condition_gear(const struct gear *g, const struct drop_condition *c, struct gear *out,
                         char *err, size_t errlen);
 
+struct drop_probe; /* model.h: a look inside a run, for the models' tests */
+
 struct drop_options {
     double duration;        /* s, time limit from the start */
     double rate;            /* Hz, time-history samples */
@@ -70,16 +72,22 @@ struct drop_options {
      * reaches the condition's sink speed at contact (at rest when that is 0): the virtual
      * bench's drop, whose guide friction and early lift then show in the speed it reaches. */
     double start_height;
-    int keep_history; /* 0: metrics only */
+    int keep_history; /* 0: metrics only; 1: metrics and history; DROP_HISTORY_ONLY */
     /* Optional lift law: the lift ratio N at time t after touchdown, in place of the constant
      * condition's. Called from the right-hand side: it must not longjmp; on failure it sets
      * *failed, writes why into message (400 bytes) and the run fails with it. */
     double (*lift_law)(void *user, double t, int *failed, char *message);
     void *lift_user;
+    const struct drop_probe *probe; /* tests only (model.h); NULL in every run */
 };
 
+/* keep_history for a run only its history is read from (the virtual rig's truth): the samples
+ * take no metric (no energy balance, maxima or quadratures interpolated there) and the run
+ * leaves every metric NaN; the same history, bit for bit, in the same steps. */
+#define DROP_HISTORY_ONLY 2
+
 /* The defaults: 1 s, 1 kHz, rtol 1e-6, 5 ms steps at most, settled below 1 mm/s, from
- * touchdown, history, constant lift. */
+ * touchdown, history, constant lift, no probe. */
 void drop_options_default(struct drop_options *o);
 
 /* Checks the options a user sets (rtol, duration, rate, max_step, start_height): the

@@ -90,7 +90,9 @@ struct drop_model_ops {
     /* The energy balance at the start (the residual's reference point). */
     double (*energy)(void *model, const double *y, const double *q);
     /* A sample at t: fills *s, keeps the model's own maxima and, when row is not NULL, writes
-     * its own channels (DROP_NCH_TWOMASS to nch - 1) into row. 0, or -1 (message written). */
+     * its own channels (DROP_NCH_TWOMASS to nch - 1) into row. q NULL (a DROP_HISTORY_ONLY
+     * run): no quadratures, so no energy (0) and no maxima, the channels only. 0, or -1
+     * (message written). */
     int (*sample)(void *model, double t, const double *y, const double *q, struct drop_sample *s,
                   double *row);
     /* An event at t (roots as solver_step gives them): the peaks it marks, the modes, the
@@ -99,6 +101,15 @@ struct drop_model_ops {
                  const int *roots);
     /* The model's own metrics at the end of a run that made contact. */
     void (*finish)(void *model, struct metrics *mt);
+};
+
+/* A look inside a run, for the models' tests (drop_options.probe): visit gets, at every
+ * output sample, the time, the state y and the problem the solver integrates there (the
+ * model's rhs and jac with its user pointer, in the modes that hold at that sample, to be
+ * called at other states too). */
+struct drop_probe {
+    void (*visit)(void *user, double t, const double *y, const struct solver_problem *p);
+    void *user;
 };
 
 /* Runs the model whose state run heads: clears the result, asks the model for its start, opens

@@ -81,6 +81,7 @@ struct rigm {
     double cos_t, sin_t;
     double vl, vref; /* m/s: ground speed under the axle, slip-ratio reference */
     double s0, cap_gap;
+    double setpoint_slope; /* N/m, the air's stiffness at the set-point (the piston on its stop) */
     double kn, cn, kpad, cpad, kstop;
     int horizontal; /* a horizontal speed, a pre-spin or an attitude: the wheel is dragged */
     /* modes, changed only at restarts */
@@ -119,7 +120,10 @@ static void eval_now(const struct rigm *m, const double *y, struct rig_eval *e)
     e->gap_rate = y[VC] - y[VL];
     e->pad_raw = m->kpad * e->gap + m->cpad * e->gap_rate;
     e->lift = e->gap > 0.0 && e->pad_raw > 0.0 ? e->pad_raw : 0.0;
-    e->air = rig_air_force(rg, m->p0, y[YL], &e->air_slope);
+    if (y[YL] == 0.0) /* on its top stop, for most of a drop */
+        e->air = m->setpoint, e->air_slope = m->setpoint_slope;
+    else
+        e->air = rig_air_force(rg, m->p0, y[YL], &e->air_slope);
     double over = y[YL] - rg->actuator.stroke;
     e->stop = over > 0.0 ? m->kstop * over : 0.0;
     e->guide = rg->guide_friction * tanh(y[VC] / rg->guide_velocity);
@@ -167,6 +171,58 @@ static int rhs(double t, const double *y, double *ydot, void *user)
     ydot[W] = e.a_w;
     for (int i = 0; i < NSTATE; i++)
         if (!isfinite(ydot[i])) return 1;
+    return 0;
+}
+
+/* d f / d y of rhs, column-major (solver.h), from the same force laws and their slopes: each
+ * intermediate of eval_now carries its gradient over the nine states, by the chain rule
+ * through Eq. 5 (tire), Eq. 2-4 and 6 (strut), Eq. 4 (bending friction), Eq. 8 (pads), Eq. 9,
+ * 13 and 15 (the accelerations), Eq. 16 (actuator air) and the slip curve; docs/model.md
+ * writes it out. The branches (contact, pad, stop, lock) are eval_now's own. */
+static int rig_jac(double t, const double *y, double *J, void *user)
+{
+    struct rigm *m = user;
+    struct rig_eval e;
+    eval(m, t, y, &e);
+    const struct rig *rg = m->rig;
+    double ct = m->cos_t, st = m->sin_t;
+    /* gradients of the deflection, its rate and the axle's forward speed (Eq. 15) */
+    double dl[NSTATE] = {[YC] = 1.0, [S] = -ct, [XN] = -st};
+    double dr[NSTATE] = {[VC] = 1.0, [VS] = -ct, [VN] = -st};
+    double dx[NSTATE] = {[VS] = -st, [VN] = ct};
+    /* the fore-aft force and the strut's own force, bending friction included (Eq. 4) */
+    double dfn[NSTATE] = {[XN] = m->kn, [VN] = m->cn};
+    double bend_v, bend_n;
+    strut_bending_friction(&m->run.gear->strut, e.fn, y[VS], &bend_v, &bend_n);
+    /* the pads (Eq. 8, erratum 4), the actuator's air (Eq. 16), its bottom stop, the guides */
+    int pad = e.gap > 0.0 && e.pad_raw > 0.0;
+    double kp = pad ? m->kpad : 0.0, cp = pad ? m->cpad : 0.0;
+    double stop = y[YL] - rg->actuator.stroke > 0.0 ? m->kstop : 0.0;
+    double th = tanh(y[VC] / rg->guide_velocity);
+    double guide = rg->guide_friction * (1.0 - th * th) / rg->guide_velocity;
+    double mu_s = e.mu_slope / m->vref;
+#define JAC(row, col) J[(col)*NSTATE + (row)]
+    memset(J, 0, NSTATE * NSTATE * sizeof *J);
+    JAC(YC, VC) = 1.0;
+    JAC(S, VS) = 1.0;
+    JAC(XN, VN) = 1.0;
+    JAC(YL, VL) = m->locked ? 0.0 : 1.0;
+    for (int c = 0; c < NSTATE; c++) {
+        double ft = e.t.d_deflection * dl[c] + e.t.d_rate * dr[c]; /* Eq. 5 */
+        double re = e.re_slope * dl[c];
+        double sv = dx[c] - y[W] * re - (c == W ? e.re : 0.0);
+        double drag = -(e.mu * ft + e.t.force * mu_s * sv);
+        double strut = (c == S ? e.s.d_stroke : 0.0) + (c == VS ? e.s.d_velocity + bend_v : 0.0) +
+                       bend_n * dfn[c];
+        double lift = kp * ((c == YC) - (c == YL)) + cp * ((c == VC) - (c == VL));
+        double ac = -(lift + (c == VC ? guide : 0.0) + strut * ct + dfn[c] * st) / m->m_c;
+        JAC(VC, c) = ac;
+        JAC(VS, c) = ac * ct - (strut + drag * st - ft * ct) / m->m_u;
+        JAC(VN, c) = ac * st + (-dfn[c] + drag * ct + ft * st) / m->m_u;
+        if (!m->locked) JAC(VL, c) = (lift - (c == YL ? e.air_slope + stop : 0.0)) / m->m_l;
+        JAC(W, c) = -(drag * e.re + e.drag * re) / m->inertia;
+    }
+#undef JAC
     return 0;
 }
 
@@ -284,10 +340,12 @@ static int sample(void *model, double t, const double *y, const double *q, struc
 {
     struct rigm *m = model;
     struct rig_eval e;
-    eval(m, t, y, &e);
-    memcpy(m->q_end, q, sizeof m->q_end);
-    record_own_peaks(m, t, y, &e);
-    *s = (struct drop_sample){.energy = energy(m, y, q, &e),
+    eval_now(m, y, &e); /* a sample lies between the solver's points: no cached forces there */
+    if (q) {            /* else a run for its history only: no metric */
+        memcpy(m->q_end, q, sizeof m->q_end);
+        record_own_peaks(m, t, y, &e);
+    }
+    *s = (struct drop_sample){.energy = q ? energy(m, y, q, &e) : 0.0,
                               .cg = y[YC],
                               .stroke = y[S],
                               .deflection = e.delta > 0.0 ? e.delta : 0.0,
@@ -474,7 +532,7 @@ static int run_rig(const struct gear *g, const struct rig *rig, const struct dro
     m.m_l = a->count * a->rod_mass;
     m.inertia = rig->wheel_inertia;
     m.p0 = rig_setpoint_pressure(rig, c->lift_ratio, m.run.weight);
-    m.setpoint = rig_air_force(rig, m.p0, 0.0, NULL);
+    m.setpoint = rig_air_force(rig, m.p0, 0.0, &m.setpoint_slope);
     m.cos_t = cos(c->attitude);
     m.sin_t = sin(c->attitude);
     m.vl = c->horizontal_speed;
@@ -528,7 +586,7 @@ const struct drop_model_ops drop_model_rig = {
     .run = run_rig,
     .start = start,
     .rhs = rhs,
-    .jac = NULL,
+    .jac = rig_jac,
     .quad = quad,
     .roots = roots,
     .energy = start_energy,
