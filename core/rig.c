@@ -23,22 +23,6 @@ const char *const rig_radius_rules[RIG_RADIUS_RULE_COUNT + 1] = {
     [RIG_RADIUS_UNLOADED] = "R",
 };
 
-const char *rig_radius_rule_name(enum rig_radius_rule rule)
-{
-    return rule >= 0 && rule < RIG_RADIUS_RULE_COUNT ? rig_radius_rules[rule] : "?";
-}
-
-int rig_radius_rule_parse(const char *name, enum rig_radius_rule *rule)
-{
-    for (int i = 0; i < RIG_RADIUS_RULE_COUNT; i++) {
-        if (strcmp(name, rig_radius_rules[i]) == 0) {
-            *rule = (enum rig_radius_rule)i;
-            return 0;
-        }
-    }
-    return -1;
-}
-
 static int polytropic_check(const struct fieldtab *f, const void *obj, char *err, size_t errlen)
 {
     const struct rig *r = obj;
@@ -317,14 +301,6 @@ static double volume_ratio(const struct rig *r, double travel)
 {
     double v = 1.0 - rig_piston_area(r) * travel / air_volume(r);
     return v > 1e-6 ? v : 1e-6;
-}
-
-double rig_air_pressure(const struct rig *r, double p0, double travel)
-{
-    if (!(r->actuator.volume > 0.0)) return p0;
-    /* polytropic p V^n constant, in absolute pressure */
-    double pa = (p0 + STRUT_P_ATM) * pow(volume_ratio(r, travel), -r->actuator.polytropic);
-    return pa - STRUT_P_ATM;
 }
 
 double rig_air_force(const struct rig *r, double p0, double travel, double *slope)

@@ -60,10 +60,6 @@ int rig_check(const struct rig *r, char *err, size_t errlen);
 /* The rules' names, "R - delta/3", "R - delta", "R", NULL-terminated, in enum order. */
 extern const char *const rig_radius_rules[RIG_RADIUS_RULE_COUNT + 1];
 
-/* "R - delta/3", "R - delta", "R"; rig_radius_rule_parse gives 0 and *rule for one of them. */
-const char *rig_radius_rule_name(enum rig_radius_rule rule);
-int rig_radius_rule_parse(const char *name, enum rig_radius_rule *rule);
-
 /* The piston area the air pushes on, all actuators: n pi R^2 (Eq. 16), m2. */
 double rig_piston_area(const struct rig *r);
 
@@ -79,9 +75,6 @@ double rig_air_force(const struct rig *r, double p0, double travel, double *slop
 
 /* The air's stored energy (J) at travel y: the integral of rig_air_force from 0 to y. */
 double rig_air_energy(const struct rig *r, double p0, double travel);
-
-/* The actuators' gauge pressure (Pa) at travel y from the set-point p0. */
-double rig_air_pressure(const struct rig *r, double p0, double travel);
 
 /* The tire-platform friction coefficient at slip ratio s (odd in s), and d mu / d s. */
 double rig_friction(const struct rig *r, double slip, double *slope);

@@ -26,7 +26,8 @@ static void usage(FILE *f)
     for (const struct verb *v = verbs; v->name; v++)
         fprintf(f, "  %-10s %s\n", v->name, v->summary);
     fputs("\nExit codes: 0 ok, 1 a run failed, 2 bad arguments or input; run also 1 a criterion\n"
-          "failed, 3 runs failed, 130 interrupted, 143 ended by SIGTERM or a second signal;\n"
+          "failed, 3 runs failed, 130 interrupted (SIGINT), 143 ended by SIGTERM (a second\n"
+          "signal ends at once, with the same code);\n"
           "124 the watchdog ended work that went on 2 s past its time limit.\n",
           f);
 }

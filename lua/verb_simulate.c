@@ -286,8 +286,15 @@ static int check_simulate(struct simulate_args *a)
         fprintf(stderr, "droptest simulate: --gear FILE is required\n%s", usage);
         return EXIT_BAD_INPUT;
     }
-    if (!a->have_sink && a->cond.release_height == 0.0) {
+    if (!a->have_sink && !a->have_height) {
         fprintf(stderr, "droptest simulate: --sink V (m/s) or --height H (m) is required\n");
+        return EXIT_BAD_INPUT;
+    }
+    /* the height as given, before a sink speed is derived from it (the message then names
+     * what the user wrote) */
+    double h = a->cond.release_height;
+    if (a->have_height && !(isfinite(h) && h >= 0.0 && h <= 20.0)) {
+        fprintf(stderr, "droptest simulate: --height %g m: expected 0 to 20 m\n", h);
         return EXIT_BAD_INPUT;
     }
     if (drop_options_check(&a->opt, err, sizeof err)) {

@@ -26,6 +26,8 @@ expect no-verb 2 'usage: droptest VERB' -- "$bin"
 expect unknown-verb 2 "unknown verb 'fly'" -- "$bin" fly
 expect no-gear 2 '--gear FILE is required' -- "$bin" simulate --sink 5
 expect no-sink 2 '--sink V \(m/s\) or --height H \(m\) is required' -- "$bin" simulate --gear "$gear"
+expect height-negative 2 "^droptest simulate: --height -1 m: expected 0 to 20 m$" -- "$bin" simulate --gear "$gear" --height -1
+expect height-high 2 "^droptest simulate: --height 20.5 m: expected 0 to 20 m$" -- "$bin" simulate --gear "$gear" --height 20.5
 expect bad-number 2 "--sink 'abc': expected a number \(m/s\)" -- "$bin" simulate --gear "$gear" --sink abc
 expect bad-lift 2 'lift_ratio = 1.5: expected 0 to 1 \(Eq. 10' -- "$bin" simulate --gear "$gear" --sink 5 --lift 1.5
 expect bad-model 2 "--model 'rigg': expected theoretical, reduced-mass or rig" -- "$bin" simulate --gear "$gear" --sink 5 --model rigg
