@@ -892,8 +892,8 @@ int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_res
                  c->c.attitude, drop_model_name(*model));
         return -1;
     }
-    struct gear dropped; /* a drop mass the gear cannot take is the plan's error, not a run's */
-    if (drop_condition_gear(&g->g, &c->c, &dropped, err, errlen)) return -1;
+    /* a drop mass the gear cannot take fails the run (drop_run says why): stored as failed,
+     * the campaign goes on */
     struct drop_options o;
     struct lift_bridge bridge;
     if (ldroptest_options(L, idx, &o, &bridge, err, errlen)) return -1;

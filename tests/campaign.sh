@@ -399,6 +399,9 @@ wait $!
 expect lift-law-sigint 0 '^130$' -- echo $?
 expect lift-law-sigint-none-failed 0 '^0$' -- q "$tmp/law.db" "SELECT count(*) FROM run WHERE status = 'failed'"
 expect lift-law-resume 0 'campaign slow lift law: 2 runs \(0 failed' -- "$bin" run "$tmp/lift_law_slow.lua" --db "$tmp/law.db" --resume
+# a drop mass below the gear's unsprung mass: that run stored failed, the others made (exit 3)
+expect drop-mass-failed 3 'campaign drop mass: 3 runs \(1 failed' -- "$bin" run "$lua/drop_mass_fail.lua" --db "$tmp/dm.db"
+expect drop-mass-failed-stored 0 '^ok\|failed\|ok$' -- q "$tmp/dm.db" "SELECT group_concat(status, '|') FROM (SELECT status FROM run ORDER BY run_id)"
 # a count that is not whole, or does not fit, is refused (a cast cut 2.5 to 2, wrapped 1e10)
 expect calibrate-budget-whole 2 "calibrate: max_evaluations = 2.5: expected a whole number from 1 to 10000000" -- "$bin" run "$tmp/long.lua" --db "$tmp/whole.db" --param budget=2.5
 expect calibrate-budget-huge 2 "calibrate: max_evaluations = 1e\+10: expected a whole number" -- "$bin" run "$tmp/long.lua" --db "$tmp/whole.db" --param budget=1e10
