@@ -458,6 +458,61 @@ int campaign_user_metrics(struct campaign *c, int res, struct campaign_user_metr
     return 0;
 }
 
+int campaign_history_parse(const char *text, double *hz)
+{
+    char *end;
+    if (strcmp(text, "full") == 0) return *hz = INFINITY, 0;
+    if (strcmp(text, "none") == 0) return *hz = 0.0, 0;
+    *hz = strtod(text, &end);
+    return end != text && *end == '\0' && *hz > 0.0 && isfinite(*hz) ? 0 : -1;
+}
+
+/* What run t keeps of its history, sampled at its rate: *stride 0 (none), 1 (every sample) or
+ * k, every k-th sample, k = round(rate / kept rate) (at least 1), from --history or the plan's
+ * history field; *kept the rate kept (Hz; 0: none). Returns 0, or -1 with err naming the
+ * field, its value and what was expected. */
+static int history_stride(struct campaign *c, int t, int *stride, double *kept, char *err,
+                          size_t errlen)
+{
+    lua_State *L = c->L;
+    struct drop_options defaults;
+    drop_options_default(&defaults);
+    double rate = ldroptest_field_number(L, t, "rate", defaults.rate), hz = INFINITY;
+    const char *from = "--history";
+    if (c->history) {
+        campaign_history_parse(c->history, &hz); /* checked by the verb */
+    } else {
+        from = "history";
+        ldroptest_rawfield(L, t, "history");
+        if (lua_type(L, -1) == LUA_TSTRING)
+            campaign_history_parse(lua_tostring(L, -1), &hz);
+        else if (lua_type(L, -1) == LUA_TNUMBER)
+            hz = lua_tonumber(L, -1);
+        lua_pop(L, 1); /* the plan checked its form (droptest.run) */
+    }
+    if (hz > rate && isfinite(hz)) {
+        snprintf(
+            err, errlen,
+            "%s = %g Hz: above the run's rate of %g Hz; expected a rate from above 0 to %g Hz, "
+            "\"full\" or \"none\"",
+            from, hz, rate, rate);
+        return -1;
+    }
+    *stride = hz == 0.0 ? 0 : isfinite(hz) ? (int)fmax(1.0, round(rate / hz)) : 1;
+    *kept = *stride ? rate / *stride : 0.0;
+    return 0;
+}
+
+/* Keeps every stride-th sample of h, in place (the first, then each stride-th after it). */
+static void decimate_history(struct drop_history *h, int stride)
+{
+    if (stride <= 1 || h->n == 0) return;
+    size_t kept = (h->n - 1) / (size_t)stride + 1, row = (size_t)h->nch;
+    for (size_t i = 1; i < kept; i++)
+        memmove(h->data + i * row, h->data + i * (size_t)stride * row, row * sizeof *h->data);
+    h->n = kept;
+}
+
 /* One planned run: simulated (or found done), its user metrics, stored, its verdicts, its
  * hook. Returns 0, or -1 on a script error. */
 static int carry_out_run(struct campaign *c, int t, int index)
@@ -491,10 +546,14 @@ static int carry_out_run(struct campaign *c, int t, int index)
         return 0;
     }
 
+    int stride;
+    double kept_rate;
+    if (history_stride(c, t, &stride, &kept_rate, err, sizeof err))
+        return campaign_script_error(c, "run", err);
     struct drop_result r;
     enum drop_model model;
     double t0 = now();
-    if (ldroptest_run_table(L, t, 1, &r, &k, &model, err, sizeof err))
+    if (ldroptest_run_table(L, t, stride > 0, &r, &k, &model, err, sizeof err))
         return campaign_script_error(c, "run", err);
     double wall = now() - t0;
     if (r.failed) {
@@ -506,6 +565,7 @@ static int carry_out_run(struct campaign *c, int t, int index)
     ldroptest_push_result(L, &r, model_name, label, k.tag, 0, cond);
     int res = lua_gettop(L);
     struct drop_result *held = ldroptest_result(L, res);
+    decimate_history(&held->history, stride); /* the metrics are the full run's */
 
     /* user metrics, before the run is stored: all of it goes in one transaction */
     struct campaign_user_metrics um;
@@ -524,7 +584,7 @@ static int carry_out_run(struct campaign *c, int t, int index)
                            .source = model_name,
                            .label = *label ? label : NULL,
                            .result = held,
-                           .rate = ldroptest_field_number(L, t, "rate", defaults.rate),
+                           .rate = kept_rate,
                            .rtol = ldroptest_field_number(L, t, "rtol", defaults.rtol),
                            .wall_time = wall,
                            .plan_key = key,

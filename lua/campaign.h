@@ -30,6 +30,7 @@ struct campaign {
     int env_ref;  /* the script's environment, where its hooks live */
     int progress; /* print a progress line on stderr */
     volatile sig_atomic_t *interrupted;
+    const char *history; /* --history: none, full or a rate in Hz; NULL: the plan's */
     /* filled while running */
     int runs, failed, resumed, measured;
     int tests_passed, tests_failed, tests_resumed; /* drop tests on a bench */
@@ -37,6 +38,10 @@ struct campaign {
     char message[4096]; /* a script error, with its traceback */
     int code;           /* the CAMPAIGN_ code of the protected execution */
 };
+
+/* Reads a history setting ("full", "none" or a rate in Hz above 0): *hz INFINITY, 0 or the
+ * rate. Returns 0, or -1 when text is none of them. */
+int campaign_history_parse(const char *text, double *hz);
 
 /* Runs the script's text (chunkname "@FILE") once, as a script call, in a fresh environment
  * whose require finds only droptest, kept as c->env_ref: what builds the plan. Returns 0, or

@@ -21,7 +21,7 @@
 static const char usage[] =
     "usage: droptest run CAMPAIGN.lua [--db FILE] [--dry-run] [--resume] [--param k=v ...]\n"
     "                    [--max-instructions N] [--max-memory MIB] [--max-seconds S]\n"
-    "                    [--jobs N]\n"
+    "                    [--jobs N] [--history none|full|RATE]\n"
     "\n"
     "Carries out a campaign script: its runs, measured data, criteria, comparisons and\n"
     "reports, everything stored in the database (docs/lua-api.md).\n"
@@ -38,6 +38,9 @@ static const char usage[] =
     "                         s (default 60)\n"
     "  --jobs N               processes for the independent runs of calibrations and\n"
     "                         orifice designs (default: the processors online)\n"
+    "  --history none|full|RATE  what each run keeps of its time history, over the script's\n"
+    "                         history fields: none (metrics, verdicts and condition only),\n"
+    "                         full (every sample) or a rate in Hz, at most the run's rate\n"
     "  -h, --help             this help\n"
     "\n"
     "Exit codes: 0 every criterion passed, 1 a criterion failed, 2 the script or a gear is\n"
@@ -167,6 +170,7 @@ struct run_options {
     const char *db;
     int resume;
     double instructions, memory, seconds;
+    const char *history; /* --history, or NULL */
 };
 
 /* --param NAME=VALUE into the host; param_text keeps the copy, which verb_run frees. Returns
@@ -239,6 +243,19 @@ static int limit_option(int ch, const char *arg, struct host *h, struct run_opti
     }
 }
 
+/* --history into o. Returns -1 to go on, or the exit code. */
+static int history_option(struct run_options *o, const char *arg)
+{
+    double hz;
+    if (campaign_history_parse(arg, &hz)) {
+        fprintf(stderr, "droptest run: --history %s: expected none, full or a rate in Hz above 0\n",
+                arg);
+        return EXIT_BAD_INPUT;
+    }
+    o->history = arg;
+    return -1;
+}
+
 /* The command line into h and o. Returns -1 to go on, or the exit code. */
 static int parse_run_options(int argc, char **argv, struct host *h, struct run_options *o,
                              char **param_text)
@@ -251,6 +268,7 @@ static int parse_run_options(int argc, char **argv, struct host *h, struct run_o
                                              {"max-memory", required_argument, NULL, 'm'},
                                              {"max-seconds", required_argument, NULL, 's'},
                                              {"jobs", required_argument, NULL, 'j'},
+                                             {"history", required_argument, NULL, 'H'},
                                              {"help", no_argument, NULL, 'h'},
                                              {NULL, 0, NULL, 0}};
     optind = 1;
@@ -266,6 +284,7 @@ static int parse_run_options(int argc, char **argv, struct host *h, struct run_o
         case 'm':
         case 's':
         case 'j': code = limit_option(ch, optarg, h, o); break;
+        case 'H': code = history_option(o, optarg); break;
         case 'h': fputs(usage, stdout); return EXIT_OK;
         default:
             fprintf(stderr, "droptest run: unknown or incomplete option '%s'\n%s", argv[optind - 1],
@@ -438,6 +457,7 @@ static int run_in_sandbox(struct host *h, const struct run_options *o, const cha
                          .script_path = script_path,
                          .env_ref = LUA_NOREF,
                          .progress = isatty(STDERR_FILENO),
+                         .history = o->history,
                          .interrupted = &interrupted};
     if (ldroptest_load_library(L, err, sizeof err)) {
         fprintf(stderr, "droptest run: the droptest library: %s\n", err);
@@ -474,7 +494,7 @@ static int run_campaign(int argc, char **argv, char **param_text)
     memset(&h, 0, sizeof h);
     h.jobs = pool_default_jobs();
     h.interrupted = &interrupted;
-    struct run_options o = {STORE_DEFAULT_PATH, 0, 1e8, 256, 60};
+    struct run_options o = {STORE_DEFAULT_PATH, 0, 1e8, 256, 60, NULL};
     int code = parse_run_options(argc, argv, &h, &o, param_text);
     if (code >= 0) return code;
     const char *script_path = argv[optind];

@@ -231,7 +231,17 @@ local function check_condition(c, what)
 end
 
 local run_fields = {gear = true, rig = true, condition = true, model = true, label = true,
-                    rtol = true, duration = true, rate = true, lift = true}
+                    rtol = true, duration = true, rate = true, lift = true, history = true}
+
+-- What a run keeps of its time history: "full" (the default), "none" (metrics, verdicts and
+-- condition only) or a rate in Hz, positive; the host refuses one above the run's own rate.
+local function check_history(h, what)
+  if h == nil or h == "full" or h == "none" then return end
+  if type(h) ~= "number" or not (h > 0) or h == math.huge then
+    fail(3, "%s: history = %s: expected \"full\", \"none\" or a rate in Hz above 0",
+         what, type(h) == "string" and string.format("%q", h) or tostring(h))
+  end
+end
 
 -- The rig model needs a rig, and only it takes one; only it drops at an attitude. The error
 -- names the line `level` calls up (default 3: the caller of the API function that asks).
@@ -247,7 +257,8 @@ local function check_rig(model, rig, condition, what, level)
 end
 
 -- Plans one drop by a model: {gear = g, condition = c, model = "theoretical", label = ...,
--- rtol = 1e-6, duration = 1, rate = 1000, lift = function(t) return N end}.
+-- rtol = 1e-6, duration = 1, rate = 1000, lift = function(t) return N end,
+-- history = "full" | "none" | Hz}.
 function M.run(t)
   if type(t) ~= "table" then fail(2, "droptest.run: expected a table") end
   for k in pairs(t) do
@@ -267,8 +278,9 @@ function M.run(t)
   if t.lift ~= nil and model == "rig" then
     fail(2, "droptest.run: the rig model's lift comes from its actuators; lift is for the theoretical model")
   end
+  check_history(t.history, "droptest.run")
   local r = {gear = t.gear, rig = t.rig, condition = t.condition, model = model, label = t.label,
-             rtol = t.rtol, duration = t.duration, rate = t.rate, lift = t.lift}
+             rtol = t.rtol, duration = t.duration, rate = t.rate, lift = t.lift, history = t.history}
   plan.runs[#plan.runs + 1] = r
   return r
 end
@@ -301,6 +313,7 @@ function M.runs(t)
     end
     check_rig(model, t.rig, nil, "droptest.runs")
   end
+  check_history(t.history, "droptest.runs")
   if t.sweep then
     local keys, count = axes_of(t.sweep)
     local first = {}
@@ -313,7 +326,7 @@ function M.runs(t)
     for _, model in ipairs(models) do check_rig(model, t.rig, M.condition(first), "droptest.runs") end
     local lazy = {lazy = true, gears = gears, rig = t.rig, models = models, sweep = t.sweep, keys = keys,
                   count = count * #gears * #models, label = t.label, rtol = t.rtol,
-                  duration = t.duration, rate = t.rate}
+                  duration = t.duration, rate = t.rate, history = t.history}
     plan.runs[#plan.runs + 1] = lazy
     return lazy
   end
@@ -324,7 +337,8 @@ function M.runs(t)
         local label = type(t.label) == "function" and t.label(gear, c, model) or t.label
         planned[#planned + 1] = M.run{gear = gear, condition = c, model = model, label = label,
                                      rig = model == "rig" and t.rig or nil,
-                                     rtol = t.rtol, duration = t.duration, rate = t.rate}
+                                     rtol = t.rtol, duration = t.duration, rate = t.rate,
+                                     history = t.history}
       end
     end
   end
@@ -352,7 +366,8 @@ function plan.expand(lazy, j)
   local cond = M.condition(c)
   local label = type(lazy.label) == "function" and lazy.label(gear, cond, model) or lazy.label
   return {gear = gear, rig = model == "rig" and lazy.rig or nil, condition = cond, model = model,
-          label = label, rtol = lazy.rtol, duration = lazy.duration, rate = lazy.rate}
+          label = label, rtol = lazy.rtol, duration = lazy.duration, rate = lazy.rate,
+          history = lazy.history}
 end
 
 -- Measured (or reference) figures typed in: {gear = g, condition = c, source = "measured",

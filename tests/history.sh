@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# What a run keeps (issue 16): history = "full" | "none" | a rate in Hz in the plan and
+# --history over it (the stored histories' samples and rate; the metrics the same whatever is
+# kept), the refusals, and a metrics-only run's bytes in the store.
+# usage: history.sh DROPTEST SOURCE_DIR
+set -u
+bin=$1
+src=$2
+lua=$src/tests/lua
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/lib.sh"
+q() { sqlite3 "$1" "$2"; }
+
+expect modes 0 'campaign history_modes: 5 runs' -- "$bin" run "$lua/history_modes.lua" --db "$tmp/m.db"
+# full: the 0.6 s at 1 kHz; none: no history row; 100 Hz: every 10th sample; 300 Hz of
+# 1 kHz: every 3rd (k = round(1000 / 300)), at the rate kept, 1000 / 3 Hz
+expect modes-kept 0 '^full\|601\|1000\.0 none\|\| 100\|61\|100\.0 sweep\|201\|333\.333 sweep\|201\|333\.333 $' -- \
+  bash -c "sqlite3 '$tmp/m.db' \"SELECT r.label, h.samples, round(h.rate, 3) FROM run r LEFT JOIN history h USING (run_id) ORDER BY run_id\" | tr '\n' ' '"
+# the metrics are the full run's, bit for bit, whatever is kept
+expect modes-metrics 0 '^23\|23\|23\|0$' -- q "$tmp/m.db" "SELECT
+  (SELECT count(*) FROM metric JOIN run USING (run_id) WHERE label = 'full'),
+  (SELECT count(*) FROM metric JOIN run USING (run_id) WHERE label = 'none'),
+  (SELECT count(*) FROM metric JOIN run USING (run_id) WHERE label = '100'),
+  (SELECT count(*) FROM metric a JOIN run ra ON ra.run_id = a.run_id AND ra.label = 'full'
+     JOIN metric b ON b.name = a.name JOIN run rb ON rb.run_id = b.run_id AND rb.label IN ('none', '100')
+   WHERE a.value IS NOT b.value OR a.unit IS NOT b.unit)"
+# the 100 Hz history is every 10th sample of the full one (runs 1 and 3)
+expect modes-samples 0 'kept history: [0-9]+ channels, [0-9]+ samples, every 10-th' -- python3 "$src/tests/history_kept.py" "$src/docs/database.md" "$tmp/m.db" 1 3 10
+
+# refused: above the run's rate, not positive, not a rate; each naming the field and value
+expect refuse-above 2 'history = 2000 Hz: above the run.s rate of 1000 Hz; expected a rate from above 0 to 1000 Hz' -- "$bin" run "$lua/history_modes.lua" --db "$tmp/r.db" --param keep=2000
+expect refuse-zero 2 'history_modes.lua:9: droptest.run: history = 0: expected "full", "none" or a rate in Hz above 0' -- "$bin" run "$lua/history_modes.lua" --db "$tmp/r.db" --param keep=0
+expect refuse-negative 2 'droptest.run: history = -5: expected "full", "none" or a rate in Hz above 0' -- "$bin" run "$lua/history_modes.lua" --db "$tmp/r.db" --param keep=-5
+expect refuse-word 2 'droptest.run: history = "half": expected' -- "$bin" run "$lua/history_modes.lua" --db "$tmp/r.db" --param keep=half
+expect refuse-option 2 '--history fast: expected none, full or a rate in Hz above 0' -- "$bin" run "$lua/history_modes.lua" --db "$tmp/r.db" --history fast
+expect refuse-option-above 2 '--history = 5000 Hz: above the run.s rate of 1000 Hz' -- "$bin" run "$lua/history_modes.lua" --db "$tmp/r2.db" --history 5000
+expect help 0 '--history none\|full\|RATE' -- "$bin" run --help
+
+# --history over the plan's fields
+expect override-none 0 'campaign history_modes: 5 runs' -- "$bin" run "$lua/history_modes.lua" --db "$tmp/n.db" --history none
+expect override-none-kept 0 '^0\|115$' -- q "$tmp/n.db" "SELECT (SELECT count(*) FROM history), (SELECT count(*) FROM metric)"
+expect override-rate 0 'campaign history_modes: 5 runs' -- "$bin" run "$lua/history_modes.lua" --db "$tmp/o.db" --history 50
+expect override-rate-kept 0 '^5\|31\|50\.0$' -- q "$tmp/o.db" "SELECT count(*), min(samples), max(rate) FROM history"
+
+# a metrics-only run: at most 2 kB in the store, everything counted (2 000 runs)
+expect bytes-run 0 'campaign sweep: 2000 runs' -- "$bin" run "$lua/sweep.lua" --db "$tmp/b.db" --param n=2000 --param history=none
+bytes=$(q "$tmp/b.db" "PRAGMA wal_checkpoint(TRUNCATE)" >/dev/null; q "$tmp/b.db" "SELECT (SELECT page_count FROM pragma_page_count) * (SELECT page_size FROM pragma_page_size) / (SELECT count(*) FROM run)")
+expect bytes-bound 0 '^ok$' -- bash -c "[ '$bytes' -le 2048 ] && echo ok || echo '$bytes bytes a run'"
+
+printf '%d passed, %d failed\n' "$pass" "$fail"
+[ "$fail" -eq 0 ]
