@@ -136,6 +136,8 @@ static double objective(unsigned n, const double *x, double *grad, void *data)
     (void)grad; /* COBYLA: derivative-free */
     struct design *d = data;
     evaluate(d, x);
+    if (d->pb->on_evaluation)
+        d->pb->on_evaluation(d->pb->user, d->evaluations, d->have_best ? d->best : NAN);
     if (d->pb->stop && (d->stop_reason = d->pb->stop(d->pb->stop_user)) != 0)
         nlopt_force_stop(d->opt); /* Ctrl-C or the time limit */
     return d->objective;

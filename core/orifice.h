@@ -43,6 +43,10 @@ struct orifice_problem {
     int (*stop)(void *stop_user);      /* as calibrate_problem's: non-zero stops the search,
                                           CALIBRATE_STOP_TIME at the time limit */
     void *stop_user;
+    /* called after each evaluation k (1, 2, ...) with the best feasible objective so far (NAN:
+     * none yet), or NULL */
+    void (*on_evaluation)(void *user, int k, double best_objective);
+    void *user;
 };
 
 struct orifice_result {

@@ -809,8 +809,10 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
             sqlite3_finalize(st);
             return -1;
         }
+        if (o->progress) o->progress(o->progress_user, conditions, 0);
     }
     sqlite3_finalize(st);
+    if (o->progress) o->progress(o->progress_user, conditions, conditions);
     if (rc != SQLITE_DONE) return fail(s, "reading the conditions", err, errlen);
     if (o->format == REPORT_HTML) {
         if (conditions && !isfinite(o->sink) && html_sweeps(s, out, campaign_id, err, errlen))

@@ -18,6 +18,10 @@ struct report_options {
     const char *reference; /* the reference source; NULL: each condition's measured (or
                               bench) source */
     enum report_format format;
+    /* called after each condition written (total 0: not counted ahead) and once at the end
+     * (done = total), for a progress line: db/ prints none; NULL: none */
+    void (*progress)(void *user, int done, int total);
+    void *progress_user;
 };
 
 /* Writes s to f as one CSV text cell (RFC 4180, always quoted); a cell that begins with

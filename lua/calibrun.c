@@ -15,6 +15,7 @@
 #include "fields.h"
 #include "orifice.h"
 #include "pool.h"
+#include "progress.h"
 #include "sandbox.h"
 #include "store.h"
 
@@ -85,12 +86,17 @@ static int measured_targets(struct campaign *c, const char *source, const char *
 struct evaluation_log {
     double *rows; /* [k][1 + n] */
     int n, count, cap;
+    struct progress bar; /* the evaluations' line on a terminal */
+    double best;         /* the least objective so far */
 };
 
 static void log_evaluation(void *user, int k, double objective, const double *x)
 {
     struct evaluation_log *log = user;
-    (void)k;
+    char best[64];
+    if (!(objective >= log->best)) log->best = objective; /* NAN never best */
+    snprintf(best, sizeof best, "best objective %.6g", log->best);
+    progress_update(&log->bar, k, best);
     if (log->count == log->cap) {
         int cap = log->cap ? 2 * log->cap : 64;
         double *rows = realloc(log->rows, (size_t)cap * (size_t)(1 + log->n) * sizeof *rows);
@@ -447,11 +453,13 @@ static int store_calibration(struct calibration *k, const struct calibrate_resul
 static int search_calibration(struct calibration *k, const struct kept *kept,
                               struct calibrate_result *r)
 {
-    struct evaluation_log log = {.n = k->p.nparams};
+    struct evaluation_log log = {.n = k->p.nparams, .best = INFINITY};
     k->p.on_evaluation = log_evaluation;
     k->p.user = &log;
+    progress_begin(&log.bar, k->base.c->progress, "evaluations", k->p.max_evaluations);
     double t0 = now();
     calibrate_run(&k->p, r);
+    progress_end(&log.bar);
     double wall = now() - t0;
     /* the calibrated gear: a gear row whose name and origin say where it comes from */
     int len = snprintf(k->origin, sizeof k->origin,
@@ -545,6 +553,7 @@ struct design {
     struct derivation base;
     struct orifice_problem p;
     struct drop_condition conds[ORIFICE_MAX_CONDITIONS];
+    struct progress bar; /* the evaluations' line on a terminal */
 };
 
 /* Reads the design from the plan's table and refuses, before any run, one that cannot work.
@@ -658,13 +667,31 @@ static void print_design(const struct design *d, const struct orifice_result *r)
         printf("  rebound orifice %10.4g mm2\n", 1e6 * o->rebound_orifice_area);
 }
 
+/* A design's evaluation on its progress line, with the best feasible design's figure. */
+static void design_progress(void *user, int k, double best)
+{
+    struct design *d = user;
+    char text[64] = "no feasible design yet";
+    if (isfinite(best))
+        snprintf(text, sizeof text,
+                 d->p.goal == ORIFICE_EFFICIENCY ? "best mean efficiency %.4f"
+                                                 : "best load factor %.4f",
+                 d->p.goal == ORIFICE_EFFICIENCY ? -best : best);
+    progress_update(&d->bar, k, text);
+}
+
 /* Optimises, stores the design (or, kept, checks it found the same gear), prints it and runs
  * the designed gear. Returns 0, or -1 failed. */
 static int search_design(struct design *d, const struct kept *kept, struct orifice_result *r)
 {
     char err[2048], what[200], origin[1300], label[256], source[200];
     double t0 = now();
-    if (orifice_run(&d->p, r)) {
+    progress_begin(&d->bar, d->base.c->progress, "evaluations", d->p.max_evaluations);
+    d->p.on_evaluation = design_progress;
+    d->p.user = d;
+    int failed = orifice_run(&d->p, r);
+    progress_end(&d->bar);
+    if (failed) {
         snprintf(what, sizeof what, "orifice design '%s'", d->base.name);
         return campaign_script_error(d->base.c, what, r->message);
     }

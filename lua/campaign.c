@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "fields.h"
 #include "ldroptest.h"
@@ -347,13 +348,15 @@ int campaign_call_hook(struct campaign *c, const char *name)
     return 0;
 }
 
+/* The runs' progress line (progress.h), from the first run's start t0. */
 static void progress(struct campaign *c, int done, int total, double t0)
 {
-    if (!c->progress || total <= 3) return;
-    double el = now() - t0, eta = done ? el / done * (total - done) : 0.0;
-    fprintf(stderr, "\r  %d / %d runs, %d failed, ETA %.0f s   ", done, total, c->failed, eta);
-    if (done == total) fputc('\n', stderr);
-    fflush(stderr);
+    if (done == 1) progress_begin(&c->bar, c->progress && total > 3, "runs", total);
+    c->bar.t0 = t0;
+    char failed[32];
+    snprintf(failed, sizeof failed, "%d failed", c->failed);
+    progress_update(&c->bar, done, failed);
+    if (done == total) progress_end(&c->bar);
 }
 
 static int put_measured(struct campaign *c)
@@ -684,8 +687,10 @@ static int write_reports(struct campaign *c)
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         int t = lua_gettop(L);
-        struct report_options o = {c->name, ldroptest_field_number(L, t, "sink", NAN), NULL,
-                                   REPORT_MD};
+        struct report_options o = {.campaign = c->name,
+                                   .sink = ldroptest_field_number(L, t, "sink", NAN),
+                                   .reference = NULL,
+                                   .format = REPORT_MD};
         report_format_parse(ldroptest_field_string(L, t, "format", fmt, sizeof fmt), &o.format);
         if (*ldroptest_field_string(L, t, "reference", ref, sizeof ref)) o.reference = ref;
         const char *target = NULL;
@@ -698,6 +703,10 @@ static int write_reports(struct campaign *c)
         struct outfile out;
         if (outfile_open(&out, target, err, sizeof err))
             return campaign_script_error(c, "report", err);
+        struct progress bar;
+        progress_begin(&bar, c->progress && (target || !isatty(STDOUT_FILENO)), "conditions", 0);
+        o.progress = progress_report;
+        o.progress_user = &bar;
         int rc = report_write(c->host->store, &o, out.f, err, sizeof err);
         if (outfile_close(&out, rc == 0, err, sizeof err)) rc = -1;
         if (rc == 0 && target)

@@ -13,6 +13,7 @@
 
 #include "host.h"
 #include "ldroptest.h"
+#include "progress.h"
 
 enum {
     CAMPAIGN_OK = 0,               /* every criterion passed */
@@ -31,6 +32,7 @@ struct campaign {
     int progress; /* print a progress line on stderr */
     volatile sig_atomic_t *interrupted;
     const char *history; /* --history: none, full or a rate in Hz; NULL: the plan's */
+    struct progress bar; /* the runs' progress line */
     /* filled while running */
     int runs, failed, resumed, measured;
     int tests_passed, tests_failed, tests_resumed; /* drop tests on a bench */

@@ -2,8 +2,10 @@
 #include <getopt.h>
 #include <math.h>
 #include <stdio.h>
+#include <unistd.h>
 
 #include "outfile.h"
+#include "progress.h"
 #include "report.h"
 #include "verbs.h"
 
@@ -33,7 +35,8 @@ int verb_report(int argc, char **argv)
         {"format", required_argument, NULL, 'f'}, {"out", required_argument, NULL, 'o'},
         {"help", no_argument, NULL, 'h'},         {NULL, 0, NULL, 0}};
     const char *path = STORE_DEFAULT_PATH, *out_path = NULL;
-    struct report_options o = {NULL, NAN, NULL, REPORT_MD};
+    struct report_options o = {
+        .campaign = NULL, .sink = NAN, .reference = NULL, .format = REPORT_MD};
     optind = 1;
     opterr = 0;
     int ch;
@@ -77,6 +80,12 @@ int verb_report(int argc, char **argv)
         store_close(s);
         return EXIT_BAD_INPUT;
     }
+    struct progress bar;
+    /* not over a report coming out on the same terminal */
+    progress_begin(&bar, isatty(STDERR_FILENO) && (out_path || !isatty(STDOUT_FILENO)),
+                   "conditions", 0);
+    o.progress = progress_report;
+    o.progress_user = &bar;
     int rc = report_write(s, &o, out.f, err, sizeof err);
     store_close(s);
     if (outfile_close(&out, rc == 0, err, sizeof err)) rc = -1;

@@ -73,7 +73,7 @@ add_test(NAME campaign COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/campaign.sh $<TA
          ${PROJECT_SOURCE_DIR})
 
 # What a run keeps of its history (--history, the plan's history field), a metrics-only run's
-# bytes.
+# bytes, and the progress lines of a campaign's phases on a terminal.
 add_test(NAME history COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/history.sh $<TARGET_FILE:droptest>
          ${PROJECT_SOURCE_DIR})
 

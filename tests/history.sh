@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # What a run keeps (issue 16): history = "full" | "none" | a rate in Hz in the plan and
 # --history over it (the stored histories' samples and rate; the metrics the same whatever is
-# kept), the refusals, and a metrics-only run's bytes in the store.
+# kept), the refusals, a metrics-only run's bytes in the store, and the progress lines of a
+# campaign's phases on a terminal (script gives the run one), none when stderr is a pipe.
 # usage: history.sh DROPTEST SOURCE_DIR
 set -u
 bin=$1
@@ -47,6 +48,18 @@ expect override-rate-kept 0 '^5\|31\|50\.0$' -- q "$tmp/o.db" "SELECT count(*), 
 expect bytes-run 0 'campaign sweep: 2000 runs' -- "$bin" run "$lua/sweep.lua" --db "$tmp/b.db" --param n=2000 --param history=none
 bytes=$(q "$tmp/b.db" "PRAGMA wal_checkpoint(TRUNCATE)" >/dev/null; q "$tmp/b.db" "SELECT (SELECT page_count FROM pragma_page_count) * (SELECT page_size FROM pragma_page_size) / (SELECT count(*) FROM run)")
 expect bytes-bound 0 '^ok$' -- bash -c "[ '$bytes' -le 2048 ] && echo ok || echo '$bytes bytes a run'"
+
+# progress lines on a terminal: runs, a calibration's and a design's evaluations with the best
+# objective so far, a report's conditions; none when stderr is not a terminal
+cp "$src/campaigns/orifice_design.lua" "$src/campaigns/paper_calibrate.lua" "$tmp/"
+cp -r "$src/campaigns/gears" "$src/campaigns/data" "$tmp/" 2>/dev/null
+expect progress-design 0 '[0-9]+ / 300 evaluations, best mean efficiency 0\.8[0-9]+, ETA' -- script -qec "'$bin' run '$tmp/orifice_design.lua' --db '$tmp/p1.db'" /dev/null
+expect progress-design-runs 0 '4 / 4 runs, 0 failed' -- script -qec "'$bin' run '$tmp/orifice_design.lua' --db '$tmp/p1b.db'" /dev/null
+expect progress-calibration 0 '[0-9]+ / 300 evaluations, best objective 0\.00[0-9]+, ETA' -- script -qec "'$bin' run '$tmp/paper_calibrate.lua' --db '$tmp/p2.db'" /dev/null
+expect progress-report 0 '4 conditions, written' -- script -qec "'$bin' report --db '$tmp/p1.db' --out '$tmp/p1.md'" /dev/null
+expect progress-report-stdout 1 '^0$' -- bash -c "script -qec \"'$bin' report --db '$tmp/p1.db'\" /dev/null | grep -c 'conditions, written'"
+expect progress-pipe 1 '^0$' -- bash -c "'$bin' run '$tmp/orifice_design.lua' --db '$tmp/p3.db' 2>&1 | grep -Ec 'evaluations,|conditions,'"
+expect progress-report-pipe 1 '^0$' -- bash -c "'$bin' report --db '$tmp/p1.db' --out '$tmp/p2.md' 2>&1 | grep -c 'conditions'"
 
 printf '%d passed, %d failed\n' "$pass" "$fail"
 [ "$fail" -eq 0 ]
