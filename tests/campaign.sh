@@ -5,13 +5,8 @@
 # writing nothing, --resume after SIGKILL redoing nothing finished, and the shipped campaigns.
 # usage: campaign.sh DROPTEST SOURCE_DIR
 set -u
-bin=$1
-src=$2
-lua=$src/tests/lua
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
 . "$(dirname "$0")/lib.sh"
-q() { sqlite3 "$1" "$2"; }
+test_dirs "$1" "$2"
 # wait_runs DB N: until the campaign writing DB has committed N runs (30 s at most)
 wait_runs() {
   local n

@@ -5,13 +5,8 @@
 # campaign's phases on a terminal (script gives the run one), none when stderr is a pipe.
 # usage: history.sh DROPTEST SOURCE_DIR
 set -u
-bin=$1
-src=$2
-lua=$src/tests/lua
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
 . "$(dirname "$0")/lib.sh"
-q() { sqlite3 "$1" "$2"; }
+test_dirs "$1" "$2"
 
 expect modes 0 'campaign history_modes: 5 runs' -- "$bin" run "$lua/history_modes.lua" --db "$tmp/m.db"
 # full: the 0.6 s at 1 kHz; none: no history row; 100 Hz: every 10th sample; 300 Hz of

@@ -4,6 +4,17 @@
 pass=0
 fail=0
 
+# test_dirs DROPTEST SOURCE_DIR: bin, src, lua (its tests/lua) and tmp, a fresh folder removed
+# at exit; q DB SQL asks the store.
+test_dirs() {
+  bin=$1
+  src=$2
+  lua=$src/tests/lua
+  tmp=$(mktemp -d)
+  trap 'rm -rf "$tmp"' EXIT
+}
+q() { sqlite3 "$1" "$2"; }
+
 expect() {
   local name=$1 code=$2 pattern=$3
   shift 4
