@@ -231,7 +231,17 @@ local function check_condition(c, what)
 end
 
 local run_fields = {gear = true, rig = true, condition = true, model = true, label = true,
-                    rtol = true, duration = true, rate = true, lift = true}
+                    rtol = true, duration = true, rate = true, lift = true, history = true}
+
+-- What a run keeps of its time history: "full" (the default), "none" (metrics, verdicts and
+-- condition only) or a rate in Hz, positive; the host refuses one above the run's own rate.
+local function check_history(h, what)
+  if h == nil or h == "full" or h == "none" then return end
+  if type(h) ~= "number" or not (h > 0) or h == math.huge then
+    fail(3, "%s: history = %s: expected \"full\", \"none\" or a rate in Hz above 0",
+         what, type(h) == "string" and string.format("%q", h) or tostring(h))
+  end
+end
 
 -- A model that takes a rig needs one, and only such a model takes one; only a model that
 -- takes an attitude drops at one (the core's registry says which). The error names the line
@@ -249,7 +259,8 @@ local function check_rig(model, rig, condition, what, level)
 end
 
 -- Plans one drop by a model: {gear = g, condition = c, model = "theoretical", label = ...,
--- rtol = 1e-6, duration = 1, rate = 1000, lift = function(t) return N end}.
+-- rtol = 1e-6, duration = 1, rate = 1000, lift = function(t) return N end,
+-- history = "full" | "none" | Hz}.
 function M.run(t)
   if type(t) ~= "table" then fail(2, "droptest.run: expected a table") end
   for k in pairs(t) do
@@ -271,8 +282,9 @@ function M.run(t)
   if t.lift ~= nil and not select(4, core.is_model(model)) then
     fail(2, "droptest.run: lift is for the theoretical model: the %s model's lift is its own", model)
   end
+  check_history(t.history, "droptest.run")
   local r = {gear = t.gear, rig = t.rig, condition = t.condition, model = model, label = t.label,
-             rtol = t.rtol, duration = t.duration, rate = t.rate, lift = t.lift}
+             rtol = t.rtol, duration = t.duration, rate = t.rate, lift = t.lift, history = t.history}
   plan.runs[#plan.runs + 1] = r
   return r
 end
@@ -305,6 +317,7 @@ function M.runs(t)
     end
     check_rig(model, t.rig, nil, "droptest.runs")
   end
+  check_history(t.history, "droptest.runs")
   if t.sweep then
     local keys, count = axes_of(t.sweep)
     local first = {}
@@ -317,7 +330,7 @@ function M.runs(t)
     for _, model in ipairs(models) do check_rig(model, t.rig, M.condition(first), "droptest.runs") end
     local lazy = {lazy = true, gears = gears, rig = t.rig, models = models, sweep = t.sweep, keys = keys,
                   count = count * #gears * #models, label = t.label, rtol = t.rtol,
-                  duration = t.duration, rate = t.rate}
+                  duration = t.duration, rate = t.rate, history = t.history}
     plan.runs[#plan.runs + 1] = lazy
     return lazy
   end
@@ -328,7 +341,8 @@ function M.runs(t)
         local label = type(t.label) == "function" and t.label(gear, c, model) or t.label
         planned[#planned + 1] = M.run{gear = gear, condition = c, model = model, label = label,
                                      rig = select(2, core.is_model(model)) and t.rig or nil,
-                                     rtol = t.rtol, duration = t.duration, rate = t.rate}
+                                     rtol = t.rtol, duration = t.duration, rate = t.rate,
+                                     history = t.history}
       end
     end
   end
@@ -355,8 +369,9 @@ function plan.expand(lazy, j)
   local gear = lazy.gears[j + 1]
   local cond = M.condition(c)
   local label = type(lazy.label) == "function" and lazy.label(gear, cond, model) or lazy.label
-  return {gear = gear, rig = select(2, core.is_model(model)) and lazy.rig or nil, condition = cond, model = model,
-          label = label, rtol = lazy.rtol, duration = lazy.duration, rate = lazy.rate}
+  return {gear = gear, rig = select(2, core.is_model(model)) and lazy.rig or nil, condition = cond,
+          model = model, label = label, rtol = lazy.rtol, duration = lazy.duration,
+          rate = lazy.rate, history = lazy.history}
 end
 
 -- Measured (or reference) figures typed in: {gear = g, condition = c, source = "measured",
