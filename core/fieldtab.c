@@ -70,7 +70,14 @@ int fieldtab_check_bounds(const struct fieldtab *tab, const struct fieldtab *f, 
     }
     /* a pure number's unit, "1", is not written after its value */
     const char *unit = strcmp(f->unit, "1") == 0 ? "" : f->unit;
-    return check_range(f->path, v, unit, f->lo, open, hi, f->expect, err, errlen);
+    if (check_range(f->path, v, unit, f->lo, open, hi, f->expect, err, errlen) == 0) return 0;
+    /* the words of the table's expect, and the range the check holds it to, from the same
+     * bounds (the words alone may give one end only) */
+    char range[96];
+    size_t at = strlen(err);
+    if (*fieldtab_range_text(tab, f, range, sizeof range) && at < errlen)
+        snprintf(err + at, errlen - at, " (the range is %s%s%s)", range, *unit ? " " : "", unit);
+    return -1;
 }
 
 static int check_field(const struct fieldtab *tab, const struct fieldtab *f, const void *obj,
