@@ -21,6 +21,7 @@ static const char *const kind_names[PLOT_KIND_COUNT] = {
     [PLOT_LOAD_STROKE] = "load-stroke",
     [PLOT_TIME] = "time",
     [PLOT_SWEEP] = "sweep",
+    [PLOT_CONTOUR] = "contour",
 };
 
 const char *plot_kind_name(enum plot_kind k)
@@ -59,7 +60,11 @@ struct figure {
     char xname[64], yname[96]; /* the sweep's quantities, for the title */
     char ylabels[PLOT_MAX_CHANNELS][128];
     int nchannels;
-    int points; /* draw a symbol at each point (sweeps) */
+    int points;           /* draw a symbol at each point (sweeps) */
+    int sweep;            /* a sweep or a contour: the window is the values' own range */
+    double *gx, *gy, *gz; /* contour: the grid's axes and values gz[i * gny + j] (NAN: none) */
+    int gnx, gny;
+    char zlabel[128];
 };
 
 static void figure_free(struct figure *f)
@@ -74,6 +79,10 @@ static void figure_free(struct figure *f)
                 free(f->s[i].ys[c]);
         free(f->s[i].ys);
     }
+    free(f->gx);
+    free(f->gy);
+    free(f->gz);
+    f->gx = f->gy = f->gz = NULL;
     f->n = 0;
 }
 
@@ -122,17 +131,17 @@ static int campaign_id(struct store *s, const char *name, int64_t *id, char *err
     "CASE s.kind WHEN 'model' THEN 0 WHEN 'bench' THEN 1 WHEN 'measured' THEN 2 ELSE 3 END, "      \
     "CASE s.name WHEN 'theoretical' THEN 0 WHEN 'rig' THEN 1 ELSE 2 END, s.name, r.label"
 
+static const char sql_campaign_runs[] =
+    "SELECT r.run_id " LATEST_RUNS "AND EXISTS (SELECT 1 FROM history h WHERE h.run_id = r.run_id) "
+    "ORDER BY c.sink_speed, c.lift_ratio, " SOURCE_ORDER;
+
 static int campaign_runs(struct store *s, const struct plot_request *rq, int64_t *runs, int *n,
                          char *err, size_t errlen)
 {
     int64_t cid = rq->campaign_id;
     if (!cid && campaign_id(s, rq->campaign, &cid, err, errlen)) return -1;
     sqlite3_stmt *st;
-    if (sqlite3_prepare_v2(store_db(s),
-                           "SELECT r.run_id " LATEST_RUNS
-                           "AND EXISTS (SELECT 1 FROM history h WHERE h.run_id = r.run_id) "
-                           "ORDER BY c.sink_speed, c.lift_ratio, " SOURCE_ORDER,
-                           -1, &st, NULL) != SQLITE_OK)
+    if (sqlite3_prepare_v2(store_db(s), sql_campaign_runs, -1, &st, NULL) != SQLITE_OK)
         return db_fail(s, "finding the runs", err, errlen);
     sqlite3_bind_int64(st, 1, cid);
     if (isfinite(rq->sink)) sqlite3_bind_double(st, 2, rq->sink);
@@ -162,18 +171,18 @@ static void source_label(char *out, size_t n, const char *source, const char *ow
         snprintf(out, n, "%s", source);
 }
 
+static const char sql_run_label[] =
+    "SELECT s.label, r.label, c.sink_speed, c.lift_ratio, "
+    "(SELECT value FROM metric m WHERE m.run_id = r.run_id AND m.name = 'time_contact') "
+    "FROM run r JOIN source s USING (source_id) JOIN condition c USING (condition_id) "
+    "WHERE r.run_id = ?1";
+
 /* A run's source label, condition and contact time, into the series. */
 static int run_label(struct store *s, int64_t run, struct series *out, double *t_contact, char *err,
                      size_t errlen)
 {
     sqlite3_stmt *st;
-    if (sqlite3_prepare_v2(store_db(s),
-                           "SELECT s.label, r.label, c.sink_speed, c.lift_ratio, "
-                           "(SELECT value FROM metric m WHERE m.run_id = r.run_id "
-                           "AND m.name = 'time_contact') "
-                           "FROM run r JOIN source s USING (source_id) "
-                           "JOIN condition c USING (condition_id) WHERE r.run_id = ?1",
-                           -1, &st, NULL) != SQLITE_OK)
+    if (sqlite3_prepare_v2(store_db(s), sql_run_label, -1, &st, NULL) != SQLITE_OK)
         return db_fail(s, "reading the run", err, errlen);
     sqlite3_bind_int64(st, 1, run);
     int rc = sqlite3_step(st);
@@ -341,62 +350,212 @@ static int gather_histories(struct store *s, const struct plot_request *rq, stru
     return 0;
 }
 
-/* The condition variables a sweep can run along, and their units. */
-static const struct {
-    const char *name, *unit, *label;
-} sweep_axes[] = {
-    {"sink_speed", "m/s", "Sink speed"},       {"lift_ratio", "1", "Lift ratio N"},
-    {"release_height", "m", "Release height"}, {"drop_mass", "kg", "Drop mass"},
-    {"attitude", "rad", "Attitude"},           {"horizontal_speed", "m/s", "Horizontal speed"},
+/* The variables a campaign can sweep, and their units: the columns of sql_swept. */
+const struct plot_var plot_vars[PLOT_NVARS] = {
+    {"sink_speed", "m/s", "Sink speed"},
+    {"lift_ratio", "1", "Lift ratio N"},
+    {"attitude", "rad", "Attitude"},
+    {"horizontal_speed", "m/s", "Horizontal speed"},
+    {"drop_mass", "kg", "Drop mass"},
+    {"gear", NULL, "Gear"},
+    {"rig", NULL, "Rig"},
+    {"source", NULL, "Source"},
 };
+
+static const char sql_swept[] =
+    "SELECT count(DISTINCT c.sink_speed), count(DISTINCT c.lift_ratio), "
+    "count(DISTINCT c.attitude), count(DISTINCT c.horizontal_speed), count(DISTINCT c.drop_mass), "
+    "count(DISTINCT r.gear_id), count(DISTINCT r.rig_id), count(DISTINCT r.source_id), count(*) "
+    "FROM run r JOIN condition c USING (condition_id) "
+    "WHERE r.campaign_id = ?1 AND r.status = 'ok'";
+
+int plot_swept(struct store *s, int64_t campaign_id, long long counts[PLOT_NVARS], long long *runs,
+               char *err, size_t errlen)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s), sql_swept, -1, &st, NULL) != SQLITE_OK)
+        return db_fail(s, "reading the swept variables", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    int rc = sqlite3_step(st);
+    for (int i = 0; i < PLOT_NVARS; i++)
+        counts[i] = rc == SQLITE_ROW ? sqlite3_column_int64(st, i) : 0;
+    *runs = rc == SQLITE_ROW ? sqlite3_column_int64(st, PLOT_NVARS) : 0;
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW ? 0 : db_fail(s, "reading the swept variables", err, errlen);
+}
+
+static int numeric_var(const char *name)
+{
+    for (int i = 0; name && i < PLOT_NUMERIC_VARS; i++)
+        if (strcmp(name, plot_vars[i].name) == 0) return i;
+    return -1;
+}
+
+/* The sweep's rows: the runs the reports show (every condition: ?2 and ?3 unbound) of the
+ * campaign's first source, with the metric ?4; the column names come from plot_vars, never
+ * from the caller. */
+static void sweep_sql(char *sql, size_t n, int ax, int group)
+{
+    const char *g = group >= 0 ? plot_vars[group].name : "sink_speed";
+    snprintf(sql, n,
+             "SELECT s.label, r.label, c.%s, m.value, c.%s " LATEST_RUNS_FROM
+             "JOIN metric m ON m.run_id = r.run_id AND m.name = ?4 " LATEST_RUNS_WHERE
+             "%s ORDER BY " SOURCE_ORDER ", c.%s, c.%s",
+             plot_vars[ax].name, g,
+             group >= 0 ? "AND r.source_id = (SELECT r3.source_id FROM run r3 WHERE "
+                          "r3.campaign_id = ?1 AND r3.status = 'ok' ORDER BY r3.run_id LIMIT 1)"
+                        : "",
+             g, plot_vars[ax].name);
+}
+
+/* The distinct values of a variable among the campaign's successful runs, ascending. */
+static void values_sql(char *sql, size_t n, int v)
+{
+    snprintf(sql, n,
+             "SELECT DISTINCT c.%s FROM run r JOIN condition c USING (condition_id) "
+             "WHERE r.campaign_id = ?1 AND r.status = 'ok' ORDER BY 1",
+             plot_vars[v].name);
+}
+
+/* Up to `most` of the values of variable v, evenly chosen from the first to the last. */
+static int chosen_values(struct store *s, int64_t cid, int v, int most, double *out, int *n,
+                         char *err, size_t errlen)
+{
+    char sql[512];
+    values_sql(sql, sizeof sql, v);
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s), sql, -1, &st, NULL) != SQLITE_OK)
+        return db_fail(s, "reading a swept variable", err, errlen);
+    sqlite3_bind_int64(st, 1, cid);
+    double *all = NULL;
+    size_t cnt = 0, cap = 0;
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        if (cnt == cap) {
+            cap = cap ? 2 * cap : 64;
+            double *p = realloc(all, cap * sizeof *p);
+            if (!p) break;
+            all = p;
+        }
+        all[cnt++] = sqlite3_column_double(st, 0);
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE) {
+        free(all);
+        return rc == SQLITE_ROW ? (snprintf(err, errlen, "out of memory for a sweep"), -1)
+                                : db_fail(s, "reading a swept variable", err, errlen);
+    }
+    *n = 0;
+    for (int i = 0; i < most && cnt; i++) {
+        size_t k = cnt <= (size_t)most ? (size_t)i : (size_t)i * (cnt - 1) / (size_t)(most - 1);
+        if (k >= cnt) break;
+        if (*n == 0 || out[*n - 1] != all[k]) out[(*n)++] = all[k];
+    }
+    free(all);
+    return 0;
+}
+
+static int find_value(const double *v, int n, double x)
+{
+    for (int i = 0; i < n; i++)
+        if (v[i] == x) return i;
+    return -1;
+}
 
 static int gather_sweep(struct store *s, const struct plot_request *rq, struct figure *f, char *err,
                         size_t errlen)
 {
     const char *metric = rq->metric ? rq->metric : "max_tire_force";
     const char *x = rq->x ? rq->x : "sink_speed";
-    int m = metrics_find(metric), ax = -1;
-    for (size_t i = 0; i < sizeof sweep_axes / sizeof sweep_axes[0]; i++)
-        if (strcmp(x, sweep_axes[i].name) == 0) ax = (int)i;
+    int m = metrics_find(metric), ax = numeric_var(x), group = numeric_var(rq->group);
     if (m < 0) {
         snprintf(err, errlen, "unknown metric '%s' (docs/metrics.md lists them)", metric);
         return -1;
     }
-    if (ax < 0) {
+    if (ax < 0 || (rq->group && group < 0)) {
         snprintf(err, errlen,
-                 "unknown condition variable '%s': expected sink_speed, lift_ratio, "
-                 "release_height, drop_mass, attitude or horizontal_speed",
-                 x);
+                 "unknown condition variable '%s': expected sink_speed, lift_ratio, attitude, "
+                 "horizontal_speed or drop_mass",
+                 ax < 0 ? x : rq->group);
         return -1;
     }
     int64_t cid = rq->campaign_id;
     if (!cid && campaign_id(s, rq->campaign, &cid, err, errlen)) return -1;
+    if (!rq->group) { /* the campaign's other swept condition variable */
+        long long counts[PLOT_NVARS], runs;
+        if (plot_swept(s, cid, counts, &runs, err, errlen)) return -1;
+        for (int i = 0; i < PLOT_NUMERIC_VARS && group < 0; i++)
+            if (i != ax && counts[i] > 1) group = i;
+    }
+    int contour = rq->kind == PLOT_CONTOUR;
+    if (contour && group < 0) {
+        snprintf(err, errlen, "%s: a contour needs a second swept condition variable",
+                 store_path(s));
+        return PLOT_NOTHING;
+    }
+    double gv[PLOT_MAX_GRID], xv[PLOT_MAX_GRID];
+    int ngv = 0, nxv = 0;
+    if (group >= 0 && chosen_values(s, cid, group, contour ? PLOT_MAX_GRID : PLOT_MAX_LINES, gv,
+                                    &ngv, err, errlen))
+        return -1;
+    if (contour && chosen_values(s, cid, ax, PLOT_MAX_GRID, xv, &nxv, err, errlen)) return -1;
     char sql[2048];
-    /* the column name comes from the table above, never from the caller */
-    /* the runs the reports show (every condition: ?2 and ?3 unbound), those with the metric */
-    snprintf(sql, sizeof sql,
-             "SELECT s.label, r.label, c.%s, m.value " LATEST_RUNS_FROM
-             "JOIN metric m ON m.run_id = r.run_id AND m.name = ?4 " LATEST_RUNS_WHERE
-             "ORDER BY " SOURCE_ORDER ", c.%s",
-             sweep_axes[ax].name, sweep_axes[ax].name);
+    sweep_sql(sql, sizeof sql, ax, group);
     sqlite3_stmt *st;
     if (sqlite3_prepare_v2(store_db(s), sql, -1, &st, NULL) != SQLITE_OK)
         return db_fail(s, "reading the sweep", err, errlen);
     sqlite3_bind_int64(st, 1, cid);
     sqlite3_bind_text(st, 4, metric, -1, SQLITE_STATIC);
-    double xs = display_unit(sweep_axes[ax].unit).scale;
+    double xs = display_unit(plot_vars[ax].unit).scale;
     double ys = display_unit(metric_info[m].unit).scale;
-    int rc;
+    double gs = group >= 0 ? display_unit(plot_vars[group].unit).scale : 1.0;
+    if (contour) {
+        f->gnx = nxv;
+        f->gny = ngv;
+        f->gz = malloc((size_t)(nxv * ngv) * sizeof *f->gz);
+        f->gx = malloc((size_t)nxv * sizeof *f->gx);
+        f->gy = malloc((size_t)ngv * sizeof *f->gy);
+        if (!f->gz || !f->gx || !f->gy) {
+            sqlite3_finalize(st);
+            snprintf(err, errlen, "out of memory for the contour");
+            return -1;
+        }
+        for (int i = 0; i < nxv * ngv; i++)
+            f->gz[i] = NAN;
+        for (int i = 0; i < nxv; i++)
+            f->gx[i] = xv[i] * xs;
+        for (int j = 0; j < ngv; j++)
+            f->gy[j] = gv[j] * gs;
+    }
+    int rc, rows = 0;
     struct series *cur = NULL;
+    double cur_g = NAN;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        double g = sqlite3_column_double(st, 4);
+        int gi = group >= 0 ? find_value(gv, ngv, g) : 0;
+        if (gi < 0) continue; /* a value of the second variable not drawn */
+        if (contour) {
+            int xi = find_value(xv, nxv, sqlite3_column_double(st, 2));
+            if (xi >= 0) f->gz[xi * ngv + gi] = sqlite3_column_double(st, 3) * ys, rows++;
+            continue;
+        }
         char label[256];
         source_label(label, sizeof label, (const char *)sqlite3_column_text(st, 0),
-                     (const char *)sqlite3_column_text(st, 1));
-        if (!cur || strcmp(cur->label, label) != 0) {
+                     group >= 0 ? NULL : (const char *)sqlite3_column_text(st, 1));
+        if (group >= 0) {
+            char with[300];
+            snprintf(with, sizeof with, "%s = %g", plot_vars[group].label, g * gs);
+            if (strcmp(plot_vars[group].unit, "1") != 0)
+                snprintf(with + strlen(with), sizeof with - strlen(with), " %s",
+                         display_unit(plot_vars[group].unit).unit);
+            snprintf(label, sizeof label, "%.255s", with);
+        }
+        if (!cur || strcmp(cur->source, label) != 0 || (group >= 0 && g != cur_g)) {
             if (f->n == PLOT_MAX_RUNS) break;
             cur = &f->s[f->n++];
             snprintf(cur->label, sizeof cur->label, "%s", label);
             snprintf(cur->source, sizeof cur->source, "%s", label);
+            cur_g = g;
         }
         double *nx = realloc(cur->x, (cur->n + 1) * sizeof *nx);
         if (nx) cur->x = nx;
@@ -410,25 +569,44 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
         cur->x[cur->n] = sqlite3_column_double(st, 2) * xs;
         cur->y[cur->n] = sqlite3_column_double(st, 3) * ys;
         cur->n++;
+        rows++;
     }
     sqlite3_finalize(st);
     if (rc != SQLITE_ROW && rc != SQLITE_DONE) return db_fail(s, "reading the sweep", err, errlen);
-    if (f->n == 0) {
+    if (rows == 0) {
         snprintf(err, errlen, "%s: campaign '%s' has no run with metric '%s'", store_path(s),
                  rq->campaign ? rq->campaign : "(latest)", metric);
         return PLOT_NOTHING;
     }
-    axis_label(f->xlabel, sizeof f->xlabel, sweep_axes[ax].label, sweep_axes[ax].unit);
+    axis_label(f->xlabel, sizeof f->xlabel, plot_vars[ax].label, plot_vars[ax].unit);
     char q[96];
     snprintf(q, sizeof q, "%s", metric_info[m].label);
     q[0] = (char)(q[0] >= 'a' && q[0] <= 'z' ? q[0] - 32 : q[0]);
-    axis_label(f->ylabel, sizeof f->ylabel, q, metric_info[m].unit);
+    axis_label(contour ? f->zlabel : f->ylabel, sizeof f->ylabel, q, metric_info[m].unit);
+    if (contour)
+        axis_label(f->ylabel, sizeof f->ylabel, plot_vars[group].label, plot_vars[group].unit);
     snprintf(f->yname, sizeof f->yname, "%s", q);
-    snprintf(f->xname, sizeof f->xname, "%s", sweep_axes[ax].label);
+    snprintf(f->xname, sizeof f->xname, "%s", plot_vars[ax].label);
+    if (contour)
+        snprintf(f->xname + strlen(f->xname), sizeof f->xname - strlen(f->xname), " and %s",
+                 plot_vars[group].label);
     for (char *p = f->xname; *p; p++)
         if (*p >= 'A' && *p <= 'Z') *p = (char)(*p + 32);
     f->points = 1;
+    for (int i = 0; i < f->n; i++)
+        if (f->s[i].n > 40) f->points = 0; /* a dense sweep: its lines, no symbols */
+    f->sweep = 1;                          /* its window is its own range, not from 0 */
     return 0;
+}
+
+const char *plot_statement(int i, char *buf, size_t n)
+{
+    static const char *const fixed[] = {sql_swept, sql_campaign_runs, sql_run_label};
+    if (i < 3) return fixed[i];
+    if (i == 3) return sweep_sql(buf, n, 0, 1), buf;
+    if (i == 4) return sweep_sql(buf, n, 0, -1), buf;
+    if (i == 5) return values_sql(buf, n, 1), buf;
+    return NULL;
 }
 
 /* ---- drawing ---------------------------------------------------------------------------- */
@@ -466,7 +644,7 @@ static void window_of(const struct figure *f, int which, int ch, double w[4])
         range(which ? s->x2 : s->x, s->n, &xlo, &xhi);
         range(ch >= 0 ? s->ys[ch] : which ? s->y2 : s->y, s->n, &ylo, &yhi);
     }
-    if (f->points) { /* a sweep: its own range, not from 0 */
+    if (f->sweep && f->n) { /* a sweep: its own range, not from 0 */
         xlo = xhi = f->s[0].x[0];
         ylo = yhi = f->s[0].y[0];
         for (int i = 0; i < f->n; i++) {
@@ -513,6 +691,55 @@ static void panel(const struct figure *f, double x0, double x1, double y0, doubl
         if (f->points) plpoin((PLINT)s->n, x, y, 17);
     }
     pllsty(1);
+}
+
+/* A metric over two swept variables: shaded bands between ten levels (plshades) and the
+ * level lines over them, labelled with their values (plcont), on the grid as swept
+ * (pltr1). A cell without a value takes the lowest level's. */
+static void contour_panel(const struct figure *f, double x0, double x1, double y0, double y1)
+{
+    int nx = f->gnx, ny = f->gny;
+    double lo = INFINITY, hi = -INFINITY;
+    range(f->gz, (size_t)(nx * ny), &lo, &hi);
+    PLFLT **z = NULL;
+    plAlloc2dGrid(&z, nx, ny);
+    for (int i = 0; i < nx; i++)
+        for (int j = 0; j < ny; j++)
+            z[i][j] = isfinite(f->gz[i * ny + j]) ? f->gz[i * ny + j] : lo;
+    if (!(hi > lo)) hi = lo + 1.0;
+    enum { NLEV = 10 };
+    PLFLT shade[NLEV + 1], level[NLEV];
+    for (int k = 0; k <= NLEV; k++)
+        shade[k] = lo + (hi - lo) * k / NLEV;
+    for (int k = 0; k < NLEV; k++)
+        level[k] = lo + (hi - lo) * (k + 0.5) / NLEV;
+    PLcGrid grid = {f->gx, f->gy, NULL, nx, ny, 0};
+    double w[4] = {f->gx[0], f->gx[nx - 1], f->gy[0], f->gy[ny - 1]};
+    if (!(w[1] > w[0])) w[1] = w[0] + 1.0;
+    if (!(w[3] > w[2])) w[3] = w[2] + 1.0;
+    char xl[160], yl[160], title[200];
+    plcol0(1);
+    plvpor(x0, x1, y0, y1);
+    plwind(w[0], w[1], w[2], w[3]);
+    PLFLT pos[2] = {0.0, 1.0}, r[2] = {0.85, 0.15}, g[2] = {0.92, 0.25}, b[2] = {1.0, 0.6};
+    plscmap1n(NLEV);
+    plscmap1l(1, 2, pos, r, g, b, NULL); /* light to dark blue: the larger, the darker */
+    plshades((PLFLT_MATRIX)z, nx, ny, NULL, w[0], w[1], w[2], w[3], shade, NLEV + 1, 0.0, 0, 0.0,
+             plfill, 0, pltr1, &grid);
+    plcol0(1);
+    plwidth(1.0);
+    pl_setcontlabelformat(4, 3);
+    pl_setcontlabelparam(0.006, 0.35, 0.1, 1);
+    plcont((PLFLT_MATRIX)z, nx, ny, 1, nx, 1, ny, level, NLEV, pltr1, &grid);
+    pl_setcontlabelparam(0.006, 0.35, 0.1, 0);
+    plbox("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
+    plain(xl, sizeof xl, f->xlabel);
+    plain(yl, sizeof yl, f->ylabel);
+    plmtex("b", 3.0, 0.5, 0.5, xl);
+    plmtex("l", 5.0, 0.5, 0.5, yl);
+    plain(title, sizeof title, f->zlabel);
+    plmtex("t", 1.0, 0.5, 0.5, title);
+    plFree2dGrid(z, nx, ny);
 }
 
 static void legend(const struct figure *f, double y0, double y1)
@@ -580,6 +807,8 @@ static int draw(const struct figure *f, enum plot_kind kind, const char *device,
             double y1 = top - c * step, y0 = y1 - step + 0.03;
             panel(f, 0.12, 0.97, y0, y1, 0, c, f->xlabel, f->ylabels[c], c == f->nchannels - 1);
         }
+    } else if (kind == PLOT_CONTOUR) {
+        contour_panel(f, 0.12, 0.97, bottom, top - 0.05);
     } else {
         panel(f, 0.12, 0.97, bottom, top, 0, -1, f->xlabel, f->ylabel, 1);
     }
@@ -591,7 +820,7 @@ static int draw(const struct figure *f, enum plot_kind kind, const char *device,
     plschr(0.0, 1.0);
     plptex(0.5, 0.965, 1.0, 0.0, 0.5, title);
     plschr(0.0, 0.8);
-    legend(f, 0.01, legend_h + 0.01);
+    if (f->n) legend(f, 0.01, legend_h + 0.01);
     plend();
     return 0;
 }
@@ -610,17 +839,17 @@ static int gather(struct store *s, const struct plot_request *rq, struct figure 
                   size_t errlen)
 {
     memset(f, 0, sizeof *f);
-    int rc = rq->kind == PLOT_SWEEP ? gather_sweep(s, rq, f, err, errlen)
-                                    : gather_histories(s, rq, f, err, errlen);
+    int sweep = rq->kind == PLOT_SWEEP || rq->kind == PLOT_CONTOUR;
+    int rc = sweep ? gather_sweep(s, rq, f, err, errlen) : gather_histories(s, rq, f, err, errlen);
     if (rc) return rc;
     /* the condition goes in the title when all curves share it, in each legend otherwise */
     int same = 1;
     for (int i = 1; i < f->n; i++)
         if (f->s[i].sink != f->s[0].sink || f->s[i].lift != f->s[0].lift) same = 0;
     char cond[96] = "";
-    if (rq->kind != PLOT_SWEEP && same)
+    if (!sweep && same)
         snprintf(cond, sizeof cond, ", V_s = %g m/s, N = %g", f->s[0].sink, f->s[0].lift);
-    for (int i = 0; rq->kind != PLOT_SWEEP && i < f->n; i++) {
+    for (int i = 0; !sweep && i < f->n; i++) {
         struct series *sr = &f->s[i];
         char label[sizeof sr->label + 64];
         if (same)

@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "metrics.h"
 #include "plot.h"
 #include "report_units.h"
 
@@ -249,10 +250,11 @@ static const char sql_campaign_latest[] =
     "SELECT c.campaign_id, c.name FROM campaign c "
     "WHERE EXISTS (SELECT 1 FROM run r WHERE r.campaign_id = c.campaign_id) "
     "ORDER BY c.started_at DESC, c.campaign_id DESC LIMIT 1";
+/* The conditions, and whether each has a measured or bench row. */
 static const char sql_conditions[] =
-    "SELECT DISTINCT condition_id, sink_speed, lift_ratio FROM table34 "
-    "WHERE campaign_id = ?1 AND (?2 IS NULL OR abs(sink_speed - ?2) < 1e-9) "
-    "ORDER BY sink_speed, lift_ratio, condition_id";
+    "SELECT condition_id, sink_speed, lift_ratio, max(source_kind IN ('measured', 'bench')) "
+    "FROM table34 WHERE campaign_id = ?1 AND (?2 IS NULL OR abs(sink_speed - ?2) < 1e-9) "
+    "GROUP BY condition_id ORDER BY sink_speed, lift_ratio, condition_id";
 static const char sql_rows[] =
     "SELECT source, source_kind, source_label, max_cg_displacement, max_stroke, "
     "max_tire_force, system_energy, strut_energy FROM table34 "
@@ -533,15 +535,19 @@ static int html_identity(struct store *s, FILE *out, int64_t campaign_id, char *
         if (sqlite3_prepare_v2(db, sql[k], -1, &st, NULL) != SQLITE_OK)
             return fail(s, "reading the gears and rigs", err, errlen);
         sqlite3_bind_int64(st, 1, campaign_id);
-        while (sqlite3_step(st) == SQLITE_ROW)
+        int rc;
+        while ((rc = sqlite3_step(st)) == SQLITE_ROW)
             html_parameters(out, k ? "Rig" : "Gear", (const char *)sqlite3_column_text(st, 0),
                             (const char *)sqlite3_column_text(st, 1),
                             (const char *)sqlite3_column_text(st, 2),
                             (const char *)sqlite3_column_text(st, 3));
         sqlite3_finalize(st);
+        if (rc != SQLITE_DONE) return fail(s, "reading the gears and rigs", err, errlen);
     }
     return 0;
 }
+
+#define VERDICTS_LISTED 200 /* verdicts listed, failures first; the rest are counted */
 
 /* The criteria and their verdicts, failures first. */
 static int html_verdicts(struct store *s, FILE *out, int64_t campaign_id, char *err, size_t errlen)
@@ -562,7 +568,13 @@ static int html_verdicts(struct store *s, FILE *out, int64_t campaign_id, char *
     sqlite3_bind_int64(st, 1, campaign_id);
     int rows = 0, failed = 0;
     fputs("<h2>Criteria and verdicts</h2>\n", out);
-    while (sqlite3_step(st) == SQLITE_ROW) {
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        if (rows >= VERDICTS_LISTED) { /* past the first, failures first: counted */
+            rows++;
+            failed += !sqlite3_column_int(st, 0);
+            continue;
+        }
         if (rows++ == 0)
             fputs("<table class=\"verdicts\"><thead><tr><th>Verdict</th><th>Criterion</th>"
                   "<th>Source</th><th>Run</th><th>Sink speed / m/s</th><th>Lift ratio</th>"
@@ -595,8 +607,12 @@ static int html_verdicts(struct store *s, FILE *out, int64_t campaign_id, char *
         fputs("</tr>\n", out);
     }
     sqlite3_finalize(st);
+    if (rc != SQLITE_DONE) return fail(s, "reading the verdicts", err, errlen);
     if (rows)
-        fprintf(out, "</tbody></table>\n<p>%d of %d verdicts failed.</p>\n", failed, rows);
+        fprintf(out, "</tbody></table>\n<p>%d of %d verdicts failed%s.</p>\n", failed, rows,
+                rows > VERDICTS_LISTED ? " (the first listed, failures first: the summary "
+                                         "gives each condition's verdict)"
+                                       : "");
     else
         fputs("<p>The campaign declares no criteria.</p>\n", out);
     return 0;
@@ -616,7 +632,8 @@ static int html_bench_steps(struct store *s, FILE *out, int64_t test_id, char *e
           "<th>Checked</th><th>Limit</th><th>Run</th><th>What happened</th></tr></thead>\n"
           "<tbody>\n",
           out);
-    while (sqlite3_step(st) == SQLITE_ROW) {
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
         const char *status = (const char *)sqlite3_column_text(st, 3);
         const char *unit = (const char *)sqlite3_column_text(st, 6);
         int pure = !unit || strcmp(unit, "1") == 0;
@@ -657,7 +674,7 @@ static int html_bench_steps(struct store *s, FILE *out, int64_t test_id, char *e
     }
     sqlite3_finalize(st);
     fputs("</tbody></table>\n", out);
-    return 0;
+    return rc == SQLITE_DONE ? 0 : fail(s, "reading a drop test's steps", err, errlen);
 }
 
 /* The campaign's drop tests on a bench: one line each, failures first, and every step. */
@@ -675,8 +692,8 @@ static int html_bench_tests(struct store *s, FILE *out, int64_t campaign_id, cha
                            -1, &st, NULL) != SQLITE_OK)
         return fail(s, "reading the drop tests", err, errlen);
     sqlite3_bind_int64(st, 1, campaign_id);
-    int rows = 0, rc = 0;
-    while (rc == 0 && sqlite3_step(st) == SQLITE_ROW) {
+    int rows = 0, rc = 0, step = SQLITE_DONE;
+    while (rc == 0 && (step = sqlite3_step(st)) == SQLITE_ROW) {
         if (rows++ == 0) fputs("<h2>Drop tests on a bench (Fig. 6)</h2>\n", out);
         const char *status = (const char *)sqlite3_column_text(st, 6);
         const char *label = (const char *)sqlite3_column_text(st, 5);
@@ -702,40 +719,485 @@ static int html_bench_tests(struct store *s, FILE *out, int64_t campaign_id, cha
         fputs("</details>\n", out);
     }
     sqlite3_finalize(st);
+    if (rc == 0 && step != SQLITE_DONE) return fail(s, "reading the drop tests", err, errlen);
     return rc;
 }
 
-/* The sweeps of the Tables 3-4 figures against sink speed, when the campaign has several. */
-static int html_sweeps(struct store *s, FILE *out, int64_t campaign_id, char *err, size_t errlen)
+/* ---- the summary of a sweep ------------------------------------------------------------- */
+
+#define NVAR      PLOT_NVARS
+#define NUMERIC   PLOT_NUMERIC_VARS
+#define MAX_SHOWN 24
+
+/* A row per condition, gear, rig and source: the latest successful run, its verdicts. */
+static const char sql_summary[] =
+    "SELECT r.run_id, r.condition_id, c.sink_speed, c.lift_ratio, c.attitude, "
+    "c.horizontal_speed, c.drop_mass, g.name, ig.name, s.label, "
+    "(SELECT count(*) FROM verdict v WHERE v.run_id = r.run_id), "
+    "(SELECT sum(v.passed) FROM verdict v WHERE v.run_id = r.run_id) "
+    "FROM run r JOIN condition c USING (condition_id) JOIN gear g USING (gear_id) "
+    "JOIN source s USING (source_id) LEFT JOIN rig ig ON ig.rig_id = r.rig_id "
+    "WHERE r.campaign_id = ?1 AND r.status = 'ok' "
+    "AND r.run_id = (SELECT max(r2.run_id) FROM run r2 WHERE r2.campaign_id = r.campaign_id "
+    "AND r2.condition_id = r.condition_id AND r2.source_id = r.source_id AND r2.status = 'ok' "
+    "AND r2.gear_id = r.gear_id AND r2.rig_id IS r.rig_id) "
+    "ORDER BY c.sink_speed, c.lift_ratio, c.attitude, c.horizontal_speed, c.drop_mass, "
+    "r.gear_id, r.rig_id, r.source_id";
+static const char sql_metric_value[] = "SELECT value FROM metric WHERE run_id = ?1 AND name = ?2";
+/* The metrics of the campaign's criteria, in the order declared. */
+static const char sql_criterion_metrics[] =
+    "SELECT quantity FROM criterion WHERE campaign_id = ?1 GROUP BY quantity "
+    "ORDER BY min(criterion_id)";
+
+struct summary {
+    int swept[NVAR]; /* the variables that take more than one value, in sweep_vars' order */
+    int nswept;
+    int metric[MAX_SHOWN]; /* metric_info indices */
+    int nmetric;
+    long rows;
+    /* the verdict matrix over the first two numeric swept variables */
+    int a, b; /* their sweep_vars indices, or -1 */
+    double *av, *bv;
+    signed char *state; /* per row: 1 passed, 0 failed, -1 no verdict */
+    long cap;
+};
+
+static int summary_add_metric(struct summary *u, int m)
 {
-    sqlite3_stmt *st;
-    if (sqlite3_prepare_v2(store_db(s),
-                           "SELECT count(DISTINCT c.sink_speed) FROM run r "
-                           "JOIN condition c USING (condition_id) WHERE r.campaign_id = ?1 "
-                           "AND r.status = 'ok'",
-                           -1, &st, NULL) != SQLITE_OK)
-        return fail(s, "counting the sink speeds", err, errlen);
-    sqlite3_bind_int64(st, 1, campaign_id);
-    int speeds = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_int(st, 0) : 0;
-    sqlite3_finalize(st);
-    if (speeds < 2) return 0;
-    static const char *const metrics[] = {"max_cg_displacement", "max_stroke", "max_tire_force",
+    for (int i = 0; i < u->nmetric; i++)
+        if (u->metric[i] == m) return 0;
+    if (u->nmetric == MAX_SHOWN) return -1;
+    u->metric[u->nmetric++] = m;
+    return 0;
+}
+
+/* The metrics shown: --metrics, or Tables 3-4's five and those the criteria check. */
+static int summary_metrics(struct store *s, const struct report_options *o, int64_t campaign_id,
+                           struct summary *u, char *err, size_t errlen)
+{
+    if (o->metrics) {
+        const char *p = o->metrics;
+        while (*p) {
+            size_t n = strcspn(p, ",");
+            char name[64];
+            snprintf(name, sizeof name, "%.*s", (int)(n < 63 ? n : 63), p);
+            int m = metrics_find(name);
+            if (m < 0) {
+                snprintf(err, errlen, "--metrics: unknown metric '%s' (docs/metrics.md lists them)",
+                         name);
+                return -1;
+            }
+            if (summary_add_metric(u, m)) {
+                snprintf(err, errlen, "--metrics: at most %d metrics", MAX_SHOWN);
+                return -1;
+            }
+            p += n + (p[n] == ',');
+        }
+        return 0;
+    }
+    static const char *const table34[] = {"max_cg_displacement", "max_stroke", "max_tire_force",
                                           "system_energy", "strut_energy"};
+    for (int i = 0; i < 5; i++)
+        summary_add_metric(u, metrics_find(table34[i]));
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s), sql_criterion_metrics, -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "reading the criteria", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        int m = metrics_find((const char *)sqlite3_column_text(st, 0));
+        if (m >= 0) summary_add_metric(u, m); /* a condition's quantity or an error: not here */
+    }
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : fail(s, "reading the criteria", err, errlen);
+}
+
+/* Which variables the campaign sweeps. Returns 0 with u->nswept (0: not a sweep), or -1. */
+static int summary_swept(struct store *s, int64_t campaign_id, struct summary *u, char *err,
+                         size_t errlen)
+{
+    long long counts[PLOT_NVARS], runs;
+    if (plot_swept(s, campaign_id, counts, &runs, err, errlen)) return -1;
+    u->nswept = 0;
+    u->a = u->b = -1;
+    int varied = 0; /* the sources alone are Tables 3-4's rows, not a sweep */
+    for (int i = 0; i < NVAR - 1; i++)
+        varied |= counts[i] > 1;
+    for (int i = 0; varied && i < NVAR; i++)
+        if (counts[i] > 1) {
+            u->swept[u->nswept++] = i;
+            if (i < NUMERIC && u->a < 0)
+                u->a = i;
+            else if (i < NUMERIC && u->b < 0)
+                u->b = i;
+        }
+    return 0;
+}
+
+static void var_header(char *out, size_t n, int v)
+{
+    const struct plot_var *x = &plot_vars[v];
+    if (!x->unit || strcmp(x->unit, "1") == 0)
+        snprintf(out, n, "%s", x->label);
+    else
+        snprintf(out, n, "%s / %s", x->label, display_unit(x->unit).unit);
+}
+
+static void var_value(char *out, size_t n, int v, double value)
+{
+    snprintf(out, n, "%.10g", value * display_unit(plot_vars[v].unit).scale);
+}
+
+/* A table of text cells in each format: its header, a row, its end. */
+static void grid_begin(FILE *f, enum report_format fmt, const char *title, const char *const *head,
+                       int n)
+{
+    switch (fmt) {
+    case REPORT_MD:
+        fputs("### ", f);
+        put_text(f, fmt, title);
+        fputs("\n\n|", f);
+        for (int c = 0; c < n; c++) {
+            fputc(' ', f);
+            put_text(f, fmt, head[c]);
+            fputs(" |", f);
+        }
+        fputs("\n|", f);
+        for (int c = 0; c < n; c++)
+            fputs(" ---: |", f);
+        fputc('\n', f);
+        break;
+    case REPORT_CSV:
+        for (int c = 0; c < n; c++) {
+            if (c) fputc(',', f);
+            put_text(f, fmt, head[c]);
+        }
+        fputc('\n', f);
+        break;
+    case REPORT_TEX:
+        fputs("\\begin{longtable}{", f);
+        for (int c = 0; c < n; c++)
+            fputc(c ? 'r' : 'l', f);
+        fputs("}\n\\caption{", f);
+        put_text(f, fmt, title);
+        fputs("}\\\\\n\\hline\n", f);
+        for (int c = 0; c < n; c++) {
+            if (c) fputs(" & ", f);
+            put_text(f, fmt, head[c]);
+        }
+        fputs(" \\\\\n\\hline\n\\endhead\n", f);
+        break;
+    case REPORT_HTML:
+        fputs("<table class=\"summary\">\n<caption>", f);
+        put_text(f, fmt, title);
+        fputs("</caption>\n<thead><tr>", f);
+        for (int c = 0; c < n; c++) {
+            fputs("<th>", f);
+            put_text(f, fmt, head[c]);
+        }
+        fputs("</thead>\n<tbody>\n", f);
+        break;
+    }
+}
+
+/* One row; a number cell (num[c]) is printed bare in CSV, every other cell as text. In HTML the
+ * end tags a row and a cell may leave out are left out: a 100 000-row summary stays small. */
+static void grid_row(FILE *f, enum report_format fmt, const char *const *cell, const int *num,
+                     int n)
+{
+    for (int c = 0; c < n; c++) {
+        switch (fmt) {
+        case REPORT_MD:
+            fputs(c ? " " : "| ", f);
+            put_text(f, fmt, cell[c]);
+            fputs(" |", f);
+            break;
+        case REPORT_CSV:
+            if (c) fputc(',', f);
+            if (num[c])
+                fputs(strcmp(cell[c], "-") == 0 ? "" : cell[c], f);
+            else
+                put_text(f, fmt, cell[c]);
+            break;
+        case REPORT_TEX:
+            if (c) fputs(" & ", f);
+            put_text(f, fmt, cell[c]);
+            break;
+        case REPORT_HTML:
+            fputs(c ? "<td>" : "<tr><td>", f);
+            put_text(f, fmt, cell[c]);
+            break;
+        }
+    }
+    fputs(fmt == REPORT_TEX ? " \\\\\n" : "\n", f);
+}
+
+static void grid_end(FILE *f, enum report_format fmt)
+{
+    if (fmt == REPORT_MD || fmt == REPORT_CSV) fputc('\n', f);
+    if (fmt == REPORT_TEX) fputs("\\hline\n\\end{longtable}\n\n", f);
+    if (fmt == REPORT_HTML) fputs("</tbody>\n</table>\n", f);
+}
+
+/* The verdict of a row: "pass", "FAIL (k of n)", or "-" with no criterion checked. */
+static signed char verdict_of(sqlite3_stmt *st, char *out, size_t n)
+{
+    int checked = sqlite3_column_int(st, 10), passed = sqlite3_column_int(st, 11);
+    if (checked == 0) {
+        snprintf(out, n, "-");
+        return -1;
+    }
+    if (passed == checked) {
+        snprintf(out, n, "pass");
+        return 1;
+    }
+    snprintf(out, n, "FAIL (%d of %d)", checked - passed, checked);
+    return 0;
+}
+
+/* The summary table: a row per condition (and gear, rig, source where they vary), the swept
+ * variables, the metrics in the units a report prints, the verdict. Keeps each row's two
+ * matrix variables and verdict in u for the matrix. */
+static int summary_table(struct store *s, const struct report_options *o, FILE *out,
+                         int64_t campaign_id, const char *campaign, struct summary *u, char *err,
+                         size_t errlen)
+{
+    sqlite3 *db = store_db(s);
+    sqlite3_stmt *st = NULL, *mv = NULL;
+    enum { MAXC = 2 + NVAR + MAX_SHOWN + 1 };
+    char head[MAXC][160], text[MAXC][300];
+    const char *hp[MAXC], *tp[MAXC];
+    int num[MAXC], n = 0;
+    if (o->format == REPORT_CSV) {
+        snprintf(head[n], sizeof head[n], "campaign");
+        num[n++] = 0;
+    }
+    snprintf(head[n], sizeof head[n], "Condition");
+    num[n++] = 1;
+    for (int i = 0; i < u->nswept; i++) {
+        var_header(head[n], sizeof head[n], u->swept[i]);
+        num[n++] = u->swept[i] < NUMERIC;
+    }
+    for (int i = 0; i < u->nmetric; i++) {
+        const struct metric_info *m = &metric_info[u->metric[i]];
+        struct display d = display_unit(m->unit);
+        if (*d.unit)
+            snprintf(head[n], sizeof head[n], "%s / %s", m->key, d.unit);
+        else if (strcmp(m->unit, "1") == 0)
+            snprintf(head[n], sizeof head[n], "%s", m->key);
+        else
+            snprintf(head[n], sizeof head[n], "%s / %s", m->key, m->unit);
+        num[n++] = 1;
+    }
+    snprintf(head[n], sizeof head[n], "Verdict");
+    num[n++] = 0;
+    for (int c = 0; c < n; c++) {
+        hp[c] = head[c];
+        tp[c] = text[c];
+    }
+    char title[400];
+    snprintf(title, sizeof title, "Campaign %s: summary, a row per condition", campaign);
+    if (sqlite3_prepare_v2(db, sql_summary, -1, &st, NULL) != SQLITE_OK ||
+        sqlite3_prepare_v2(db, sql_metric_value, -1, &mv, NULL) != SQLITE_OK) {
+        sqlite3_finalize(st);
+        return fail(s, "reading the summary", err, errlen);
+    }
+    grid_begin(out, o->format, title, hp, n);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        int k = 0;
+        if (o->format == REPORT_CSV) snprintf(text[k++], sizeof text[0], "%s", campaign);
+        snprintf(text[k++], sizeof text[0], "%lld", (long long)sqlite3_column_int64(st, 1));
+        for (int i = 0; i < u->nswept; i++, k++) {
+            int v = u->swept[i];
+            if (v < NUMERIC)
+                var_value(text[k], sizeof text[0], v, sqlite3_column_double(st, 2 + v));
+            else {
+                const char *t = (const char *)sqlite3_column_text(st, 2 + v);
+                snprintf(text[k], sizeof text[0], "%s", t ? t : "-");
+            }
+        }
+        for (int i = 0; i < u->nmetric; i++, k++) {
+            const struct metric_info *m = &metric_info[u->metric[i]];
+            sqlite3_bind_int64(mv, 1, sqlite3_column_int64(st, 0));
+            sqlite3_bind_text(mv, 2, m->key, -1, SQLITE_STATIC);
+            int mrc = sqlite3_step(mv);
+            if (mrc == SQLITE_ROW) {
+                struct display d = display_unit(m->unit);
+                double x = sqlite3_column_double(mv, 0) * d.scale;
+                snprintf(text[k], sizeof text[0], "%.*f", *d.unit ? d.decimals : 4, x);
+            } else
+                snprintf(text[k], sizeof text[0], "-");
+            sqlite3_reset(mv);
+            if (mrc != SQLITE_ROW && mrc != SQLITE_DONE) {
+                rc = mrc;
+                break;
+            }
+        }
+        if (rc != SQLITE_ROW) break;
+        signed char state = verdict_of(st, text[k++], sizeof text[0]);
+        grid_row(out, o->format, tp, num, k);
+        if (u->rows == u->cap) {
+            long cap = u->cap ? 2 * u->cap : 1024;
+            double *av = realloc(u->av, (size_t)cap * sizeof *av);
+            if (av) u->av = av;
+            double *bv = realloc(u->bv, (size_t)cap * sizeof *bv);
+            if (bv) u->bv = bv;
+            signed char *sv = realloc(u->state, (size_t)cap);
+            if (sv) u->state = sv;
+            if (!av || !bv || !sv) {
+                sqlite3_finalize(st);
+                sqlite3_finalize(mv);
+                snprintf(err, errlen, "out of memory for the summary");
+                return -1;
+            }
+            u->cap = cap;
+        }
+        u->av[u->rows] = u->a >= 0 ? sqlite3_column_double(st, 2 + u->a) : 0;
+        u->bv[u->rows] = u->b >= 0 ? sqlite3_column_double(st, 2 + u->b) : 0;
+        u->state[u->rows++] = state;
+    }
+    sqlite3_finalize(st);
+    sqlite3_finalize(mv);
+    if (rc != SQLITE_DONE) return fail(s, "reading the summary", err, errlen);
+    grid_end(out, o->format);
+    return 0;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The distinct values of v[0..n), sorted, into a fresh array; *m of them. */
+static double *distinct(const double *v, long n, long *m)
+{
+    double *d = malloc((size_t)(n ? n : 1) * sizeof *d);
+    if (!d) return NULL;
+    memcpy(d, v, (size_t)n * sizeof *d);
+    qsort(d, (size_t)n, sizeof *d, cmp_double);
+    *m = 0;
+    for (long i = 0; i < n; i++)
+        if (*m == 0 || d[*m - 1] != d[i]) d[(*m)++] = d[i];
+    return d;
+}
+
+static long index_of(const double *d, long m, double x)
+{
+    const double *p = bsearch(&x, d, (size_t)m, sizeof *d, cmp_double);
+    return p ? p - d : -1;
+}
+
+/* The verdict matrix: a row per value of the first swept variable, a column per value of the
+ * second; a cell passes when every verdict of its runs passed, fails when one failed, and is
+ * missing without a verdict (no successful run there, or no criterion checked). */
+static int verdict_matrix(const struct report_options *o, FILE *out, const char *campaign,
+                          const struct summary *u, char *err, size_t errlen)
+{
+    int any = 0;
+    for (long i = 0; i < u->rows; i++)
+        any |= u->state[i] >= 0;
+    if (u->a < 0 || u->b < 0 || !any) return 0;
+    long na, nb;
+    double *av = distinct(u->av, u->rows, &na), *bv = distinct(u->bv, u->rows, &nb);
+    signed char *cell = av && bv ? malloc((size_t)(na * nb)) : NULL;
+    const char **tp = cell ? malloc((size_t)(nb + 1) * sizeof *tp) : NULL;
+    char(*text)[32] = tp ? malloc((size_t)(nb + 1) * sizeof *text) : NULL;
+    int *num = text ? calloc((size_t)(nb + 1), sizeof *num) : NULL;
+    if (!num) {
+        free(av), free(bv), free(cell), free(tp), free(text);
+        snprintf(err, errlen, "out of memory for the verdict matrix");
+        return -1;
+    }
+    memset(cell, -1, (size_t)(na * nb));
+    for (long i = 0; i < u->rows; i++) {
+        signed char *c = &cell[index_of(av, na, u->av[i]) * nb + index_of(bv, nb, u->bv[i])];
+        if (u->state[i] == 0 || *c == 0)
+            *c = 0;
+        else if (u->state[i] == 1)
+            *c = 1;
+    }
+    char corner[200], a[96], b[96], title[400];
+    var_header(a, sizeof a, u->a);
+    var_header(b, sizeof b, u->b);
+    snprintf(corner, sizeof corner, "%s \\ %s", a, b);
+    snprintf(title, sizeof title, "Campaign %s: verdicts, %s against %s", campaign, a, b);
+    snprintf(text[0], sizeof text[0], "%s", "");
+    tp[0] = corner;
+    for (long j = 0; j < nb; j++) {
+        var_value(text[j + 1], sizeof text[0], u->b, bv[j]);
+        tp[j + 1] = text[j + 1];
+    }
+    grid_begin(out, o->format, title, tp, (int)nb + 1);
+    for (long i = 0; i < na; i++) {
+        var_value(text[0], sizeof text[0], u->a, av[i]);
+        tp[0] = text[0];
+        for (long j = 0; j < nb; j++) {
+            signed char c = cell[i * nb + j];
+            tp[j + 1] = c == 1 ? "pass" : c == 0 ? "FAIL" : "missing";
+        }
+        grid_row(out, o->format, tp, num, (int)nb + 1);
+    }
+    grid_end(out, o->format);
+    free(av), free(bv), free(cell), free(tp), free(text), free(num);
+    return 0;
+}
+
+/* The sweep's figures: each metric against the first swept variable, a line per value of the
+ * second, and where both vary, a contour of it over them. */
+static int summary_figures(struct store *s, FILE *out, int64_t campaign_id, const struct summary *u,
+                           char *err, size_t errlen)
+{
+    if (u->a < 0) return 0;
     fputs("<h2>Sweeps</h2>\n<div class=\"sweeps\">\n", out);
-    for (int i = 0; i < 5; i++) {
-        struct plot_request rq = {.kind = PLOT_SWEEP,
-                                  .campaign_id = campaign_id,
-                                  .sink = NAN,
-                                  .lift = NAN,
-                                  .metric = metrics[i],
-                                  .x = "sink_speed"};
-        char caption[160];
-        snprintf(caption, sizeof caption, "Sweep: %s against sink speed, one line per source",
-                 columns[i].header);
-        if (html_figure(s, out, &rq, caption, err, errlen)) return -1;
+    for (int i = 0; i < u->nmetric; i++) {
+        for (int k = 0; k < (u->b >= 0 ? 2 : 1); k++) {
+            struct plot_request rq = {.kind = k ? PLOT_CONTOUR : PLOT_SWEEP,
+                                      .campaign_id = campaign_id,
+                                      .sink = NAN,
+                                      .lift = NAN,
+                                      .metric = metric_info[u->metric[i]].key,
+                                      .x = plot_vars[u->a].name,
+                                      .group = u->b >= 0 ? plot_vars[u->b].name : NULL};
+            char caption[400];
+            if (k)
+                snprintf(caption, sizeof caption,
+                         "Contour: %s over %s and %s (at most %d values of each, evenly chosen)",
+                         metric_info[u->metric[i]].label, plot_vars[u->a].label,
+                         plot_vars[u->b].label, PLOT_MAX_GRID);
+            else if (u->b >= 0)
+                snprintf(caption, sizeof caption,
+                         "Sweep: %s against %s, one line per value of %s (at most %d, evenly "
+                         "chosen)",
+                         metric_info[u->metric[i]].label, plot_vars[u->a].label,
+                         plot_vars[u->b].label, PLOT_MAX_LINES);
+            else
+                snprintf(caption, sizeof caption, "Sweep: %s against %s, one line per source",
+                         metric_info[u->metric[i]].label, plot_vars[u->a].label);
+            if (html_figure(s, out, &rq, caption, err, errlen)) return -1;
+        }
     }
     fputs("</div>\n", out);
     return 0;
+}
+
+/* text in single quotes for a POSIX shell */
+static void shell_quoted(char *out, size_t n, const char *text)
+{
+    size_t k = 0;
+    if (n < 3) return;
+    out[k++] = '\'';
+    for (; *text && k + 6 < n; text++) {
+        if (*text == '\'') {
+            memcpy(out + k, "'\\''", 4);
+            k += 4;
+        } else
+            out[k++] = *text;
+    }
+    out[k++] = '\'';
+    out[k] = '\0';
 }
 
 int report_write(struct store *s, const struct report_options *o, FILE *out, char *err,
@@ -790,9 +1252,29 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
             html_verdicts(s, out, campaign_id, err, errlen) ||
             html_bench_tests(s, out, campaign_id, err, errlen))
             return -1;
-        fputs("<h2>Tables 3-4: computed against measured</h2>\n", out);
     }
-    if (o->format == REPORT_CSV) {
+    struct summary u = {.nswept = 0};
+    int chosen = isfinite(o->sink) || o->all_conditions || o->nconditions > 0;
+    if (summary_swept(s, campaign_id, &u, err, errlen) ||
+        (u.nswept && summary_metrics(s, o, campaign_id, &u, err, errlen))) {
+        sqlite3_finalize(st);
+        return -1;
+    }
+    int summarise = u.nswept > 0 && !(o->format == REPORT_CSV && chosen);
+    if (summarise) {
+        if (o->format == REPORT_HTML) fputs("<h2>Summary</h2>\n", out);
+        rc = summary_table(s, o, out, campaign_id, campaign, &u, err, errlen);
+        if (rc == 0) rc = verdict_matrix(o, out, campaign, &u, err, errlen);
+        if (rc == 0 && o->format == REPORT_HTML)
+            rc = summary_figures(s, out, campaign_id, &u, err, errlen);
+        free(u.av), free(u.bv), free(u.state);
+        if (rc) {
+            sqlite3_finalize(st);
+            return -1;
+        }
+    }
+    if (o->format == REPORT_HTML) fputs("<h2>Tables 3-4: computed against measured</h2>\n", out);
+    if (o->format == REPORT_CSV && !summarise) {
         fputs("campaign,sink speed / m/s,lift ratio,condition", out);
         for (int c = 0; c < NCOL; c++) {
             fputc(',', out);
@@ -800,9 +1282,18 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
         }
         fputc('\n', out);
     }
-    int conditions = 0, references = 0;
+    int conditions = 0, references = 0, left_out = 0;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
         conditions++;
+        int64_t id = sqlite3_column_int64(st, 0);
+        int listed = o->all_conditions || isfinite(o->sink);
+        for (int i = 0; i < o->nconditions; i++)
+            listed |= o->conditions[i] == id;
+        int shown = listed || (!chosen && (u.nswept == 0 || sqlite3_column_int(st, 3)));
+        if (!shown || (summarise && o->format == REPORT_CSV)) {
+            left_out += !shown;
+            continue;
+        }
         if (write_condition(s, o, out, campaign_id, campaign, sqlite3_column_int64(st, 0),
                             sqlite3_column_double(st, 1), sqlite3_column_double(st, 2), &references,
                             err, errlen)) {
@@ -812,9 +1303,20 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
     }
     sqlite3_finalize(st);
     if (rc != SQLITE_DONE) return fail(s, "reading the conditions", err, errlen);
+    if (left_out && o->format != REPORT_CSV) {
+        char db[1100], name[600], text[2400];
+        shell_quoted(db, sizeof db, store_path(s));
+        shell_quoted(name, sizeof name, campaign);
+        snprintf(text, sizeof text,
+                 "%d of %d conditions left out of the per-condition tables (those without a "
+                 "measured or bench row; the summary has them). All of them: droptest report "
+                 "--db %s --campaign %s --conditions all --format %s; some: --conditions ID,ID "
+                 "(the summary's Condition column) or --sink V",
+                 left_out, conditions, db, name,
+                 (const char *[]){"md", "csv", "tex", "html"}[o->format]);
+        put_note(out, o->format, text);
+    }
     if (o->format == REPORT_HTML) {
-        if (conditions && !isfinite(o->sink) && html_sweeps(s, out, campaign_id, err, errlen))
-            return -1;
         fprintf(out, "<footer><p>Made by droptest %s from ", DROPTEST_VERSION);
         put_html(out, store_path(s));
         fputs(".</p></footer>\n", out);

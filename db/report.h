@@ -6,6 +6,7 @@
 #ifndef DROPTEST_REPORT_H
 #define DROPTEST_REPORT_H
 
+#include <stdint.h>
 #include <stdio.h>
 
 #include "store.h"
@@ -18,6 +19,11 @@ struct report_options {
     const char *reference; /* the reference source; NULL: each condition's measured (or
                               bench) source */
     enum report_format format;
+    const char *metrics;       /* the summary's metrics, comma-separated (max_stroke,load_factor);
+                                  NULL: Tables 3-4's five and those the campaign's criteria check */
+    const int64_t *conditions; /* the conditions (condition_id) whose Tables 3-4 to print */
+    int nconditions;
+    int all_conditions; /* every condition's Tables 3-4 */
 };
 
 /* Writes s to f as one CSV text cell (RFC 4180, always quoted); a cell that begins with
@@ -27,8 +33,12 @@ void report_csv_text(FILE *f, const char *s);
 /* Parses "md", "csv", "tex" or "html". Returns 0, or -1. */
 int report_format_parse(const char *name, enum report_format *f);
 
-/* Writes the report to out. Returns 0, or -1 with err (an unknown campaign, no runs, a
- * reference source that no condition has, a database error). */
+/* Writes the report to out. A sweep (a campaign whose successful runs differ in a condition
+ * variable, the gear, the rig or the source) gets a summary: a row per condition, the verdict
+ * matrix over the first two swept condition variables, and (HTML) its figures; then Tables 3-4
+ * of the conditions with a measured or bench row, or those chosen, and a note of how many were
+ * left out and the command that prints them. Returns 0, or -1 with err (an unknown campaign, no
+ * runs, a reference source that no condition has, a database error). */
 int report_write(struct store *s, const struct report_options *o, FILE *out, char *err,
                  size_t errlen);
 

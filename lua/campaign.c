@@ -624,8 +624,8 @@ static int write_reports(struct campaign *c)
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         int t = lua_gettop(L);
-        struct report_options o = {c->name, ldroptest_field_number(L, t, "sink", NAN), NULL,
-                                   REPORT_MD};
+        struct report_options o = {.campaign = c->name,
+                                   .sink = ldroptest_field_number(L, t, "sink", NAN)};
         report_format_parse(ldroptest_field_string(L, t, "format", fmt, sizeof fmt), &o.format);
         if (*ldroptest_field_string(L, t, "reference", ref, sizeof ref)) o.reference = ref;
         const char *target = NULL;

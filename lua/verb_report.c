@@ -1,7 +1,10 @@
 /* droptest report: the Tables 3-4 comparison of a campaign, from the database. */
 #include <getopt.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "outfile.h"
 #include "report.h"
@@ -9,16 +12,26 @@
 
 static const char usage[] =
     "usage: droptest report [--db FILE] [--campaign NAME] [--sink V] [--reference SOURCE]\n"
+    "                       [--metrics A,B,...] [--conditions all|ID,ID,...]\n"
     "                       [--format md|csv|tex|html] [--out FILE]\n"
     "\n"
     "Prints the comparison table of each condition in the layout of the paper's Tables 3-4:\n"
-    "a row per source, then the relative errors against the reference row.\n"
+    "a row per source, then the relative errors against the reference row. A sweep (runs\n"
+    "that differ in sink speed, lift ratio, attitude, horizontal speed, drop mass, gear, rig\n"
+    "or source) gets a summary first: a row per condition, the verdict matrix over the first\n"
+    "two swept variables and (html) the sweep's figures; the Tables 3-4 then are those of the\n"
+    "conditions with a measured or bench row, or those chosen, and a note says how many were\n"
+    "left out. In CSV a sweep gives the summary, or with --sink/--conditions the tables.\n"
     "\n"
     "  --db FILE           the database (default droptest.db)\n"
     "  --campaign NAME     the latest campaign of that name (default: the latest with runs)\n"
     "  --sink V            only the conditions at sink speed V, m/s\n"
     "  --reference SOURCE  the row the errors are taken against (default: the measured or\n"
     "                      bench row of each condition)\n"
+    "  --metrics A,B,...   the summary's metrics (default: the five of Tables 3-4 and those\n"
+    "                      the campaign's criteria check; docs/metrics.md lists them)\n"
+    "  --conditions C      the Tables 3-4 of these conditions: all, or condition ids as the\n"
+    "                      summary's Condition column gives them, comma-separated\n"
     "  --format F          md (default), csv, tex or html\n"
     "  --out FILE          write to FILE (replaced whole, or left untouched on failure)\n"
     "  -h, --help          this help\n"
@@ -28,12 +41,14 @@ static const char usage[] =
 int verb_report(int argc, char **argv)
 {
     static const struct option longopts[] = {
-        {"db", required_argument, NULL, 'd'},     {"campaign", required_argument, NULL, 'c'},
-        {"sink", required_argument, NULL, 's'},   {"reference", required_argument, NULL, 'r'},
-        {"format", required_argument, NULL, 'f'}, {"out", required_argument, NULL, 'o'},
-        {"help", no_argument, NULL, 'h'},         {NULL, 0, NULL, 0}};
+        {"db", required_argument, NULL, 'd'},      {"campaign", required_argument, NULL, 'c'},
+        {"sink", required_argument, NULL, 's'},    {"reference", required_argument, NULL, 'r'},
+        {"format", required_argument, NULL, 'f'},  {"out", required_argument, NULL, 'o'},
+        {"metrics", required_argument, NULL, 'm'}, {"conditions", required_argument, NULL, 'C'},
+        {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0}};
     const char *path = STORE_DEFAULT_PATH, *out_path = NULL;
-    struct report_options o = {NULL, NAN, NULL, REPORT_MD};
+    struct report_options o = {.sink = NAN, .format = REPORT_MD};
+    int64_t conditions[256];
     optind = 1;
     opterr = 0;
     int ch;
@@ -54,6 +69,28 @@ int verb_report(int argc, char **argv)
             }
             break;
         case 'o': out_path = optarg; break;
+        case 'm': o.metrics = optarg; break;
+        case 'C':
+            if (strcmp(optarg, "all") == 0) {
+                o.all_conditions = 1;
+                break;
+            }
+            for (const char *p = optarg; *p;) {
+                char *end;
+                long long id = strtoll(p, &end, 10);
+                if (end == p || (*end && *end != ',') || id < 1 ||
+                    o.nconditions == (int)(sizeof conditions / sizeof conditions[0])) {
+                    fprintf(stderr,
+                            "droptest report: --conditions '%s': expected all, or at most %d "
+                            "condition ids (positive integers) separated by commas\n",
+                            optarg, (int)(sizeof conditions / sizeof conditions[0]));
+                    return EXIT_BAD_INPUT;
+                }
+                conditions[o.nconditions++] = id;
+                p = *end ? end + 1 : end;
+            }
+            o.conditions = conditions;
+            break;
         case 'h': fputs(usage, stdout); return EXIT_OK;
         default:
             fprintf(stderr, "droptest report: unknown or incomplete option '%s'\n%s",

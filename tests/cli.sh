@@ -130,13 +130,13 @@ expect sql-pragma-read 0 '^0 +run_id ' -- "$bin" sql --db "$db" "PRAGMA table_in
 expect sql-missing 2 "$tmp/none.db: cannot open" -- "$bin" sql --db "$tmp/none.db" "SELECT 1"
 expect sqlite3-shell 0 '^3$' -- sqlite3 "$db" "SELECT count(*) FROM run"
 expect report-md 0 '^\| Theoretical simulation \| 495\.[0-9]+ \| 434\.[0-9]+ \|' -- "$bin" report --db "$db" --sink 5
-expect report-html 0 '<table class="table34">' -- "$bin" report --db "$db" --format html
-expect report-tex 0 'begin\{tabular\}' -- "$bin" report --db "$db" --format tex
-expect report-csv 0 '^"?simulate"?,5,1,' -- "$bin" report --db "$db" --format csv
+expect report-html 0 '<table class="table34">' -- "$bin" report --db "$db" --format html --conditions all
+expect report-tex 0 'begin\{tabular\}' -- "$bin" report --db "$db" --format tex --conditions all
+expect report-csv 0 '^"?simulate"?,5,1,' -- "$bin" report --db "$db" --format csv --conditions all
 expect report-format 2 "--format 'pdf': expected md, csv, tex or html" -- "$bin" report --db "$db" --format pdf
 expect report-campaign 2 "no campaign named 'nope'" -- "$bin" report --db "$db" --campaign nope
 expect report-sink 2 "has no successful run at 9 m/s" -- "$bin" report --db "$db" --sink 9
-"$bin" report --db "$db" --out "$tmp/r.md" >/dev/null
+"$bin" report --db "$db" --conditions all --out "$tmp/r.md" >/dev/null
 expect report-out 0 'Theoretical simulation' -- cat "$tmp/r.md"
 expect report-out-bad 2 "--out $tmp/no/r.md: cannot write" -- "$bin" report --db "$db" --out "$tmp/no/r.md"
 # The rig model (docs/rig-file.md). Eq. 16 for N = 1 on the paper's bench: p = N (M_C + M_U) g
@@ -198,7 +198,7 @@ else
   expect ro-nothing-beside 0 '^c\.db$' -- ls "$ro/store"
   expect ro-stale-wal 0 '^42$' -- "${reader[@]}" "$bin" sql --db "$ro/stale/c.db" "SELECT x FROM extra"
   expect ro-pending-wal 2 "pending/c.db: cannot read it from a folder you may not write: its write-ahead log .*pending/c.db-wal holds commits not yet in the file" -- "${reader[@]}" "$bin" sql --db "$ro/pending/c.db" "SELECT x FROM extra"
-  expect ro-old 2 'old/c.db: schema version 7 must be migrated to 9; open it once for writing' -- "${reader[@]}" "$bin" report --db "$ro/old/c.db"
+  expect ro-old 2 'old/c.db: schema version 7 must be migrated to 10; open it once for writing' -- "${reader[@]}" "$bin" report --db "$ro/old/c.db"
   expect ro-untouched 0 "^$sum_before\$" -- bash -c "cat '$ro'/*/c.db* | md5sum"
   # in a shared folder a reader leaves SQLite's -wal and -shm files, its own: the store's
   # owner, another user, is then told which file stops it writing

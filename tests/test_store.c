@@ -731,7 +731,7 @@ static void a_reader_works_while_runs_are_written(void **state)
         char *text = NULL;
         size_t len = 0;
         FILE *out = open_memstream(&text, &len);
-        struct report_options o = {"writer", NAN, NULL, REPORT_MD};
+        struct report_options o = {.campaign = "writer", .sink = NAN};
         int rc = report_write(s, &o, out, err, sizeof err);
         fclose(out);
         store_close(s);
@@ -778,7 +778,7 @@ static void the_report_gives_table3_its_own_error_percentages(void **state)
     char *text = NULL;
     size_t len = 0;
     FILE *out = open_memstream(&text, &len);
-    struct report_options o = {"table3", 5.0, NULL, REPORT_MD};
+    struct report_options o = {.campaign = "table3", .sink = 5.0};
     if (report_write(s, &o, out, err, sizeof err)) fail_msg("%s", err);
     fclose(out);
     static const char *const expect[] = {
@@ -805,11 +805,11 @@ static void the_report_gives_table3_its_own_error_percentages(void **state)
         free(text);
     }
     /* an unknown campaign, a reference no row has */
-    o = (struct report_options){"nope", NAN, NULL, REPORT_MD};
+    o = (struct report_options){.campaign = "nope", .sink = NAN};
     out = open_memstream(&text, &len);
     assert_int_equal(report_write(s, &o, out, err, sizeof err), -1);
     assert_non_null(strstr(err, "no campaign named 'nope'"));
-    o = (struct report_options){"table3", NAN, "bench:sim", REPORT_MD};
+    o = (struct report_options){.campaign = "table3", .sink = NAN, .reference = "bench:sim"};
     assert_int_equal(report_write(s, &o, out, err, sizeof err), -1);
     assert_non_null(strstr(err, "reference source 'bench:sim' has no run"));
     fclose(out);
