@@ -547,7 +547,8 @@ static int html_identity(struct store *s, FILE *out, int64_t campaign_id, char *
     return 0;
 }
 
-#define VERDICTS_LISTED 200 /* verdicts listed, failures first; the rest are counted */
+#define REPORT_TABLES_ALL 8   /* a sweep of at most this many conditions keeps every table */
+#define VERDICTS_LISTED   200 /* verdicts listed, failures first; the rest are counted */
 
 /* The criteria and their verdicts, failures first. */
 static int html_verdicts(struct store *s, FILE *out, int64_t campaign_id, char *err, size_t errlen)
@@ -754,7 +755,8 @@ struct summary {
     int nswept;
     int metric[MAX_SHOWN]; /* metric_info indices */
     int nmetric;
-    long rows;
+    long rows, conditions; /* rows, and the conditions among them */
+    int64_t last_condition;
     /* the verdict matrix over the first two numeric swept variables */
     int a, b; /* their sweep_vars indices, or -1 */
     double *av, *bv;
@@ -1008,7 +1010,10 @@ static int summary_table(struct store *s, const struct report_options *o, FILE *
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
         int k = 0;
         if (o->format == REPORT_CSV) snprintf(text[k++], sizeof text[0], "%s", campaign);
-        snprintf(text[k++], sizeof text[0], "%lld", (long long)sqlite3_column_int64(st, 1));
+        int64_t condition = sqlite3_column_int64(st, 1);
+        u->conditions += u->conditions == 0 || condition != u->last_condition;
+        u->last_condition = condition;
+        snprintf(text[k++], sizeof text[0], "%lld", (long long)condition);
         for (int i = 0; i < u->nswept; i++, k++) {
             int v = u->swept[i];
             if (v < NUMERIC)
@@ -1283,13 +1288,15 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
         fputc('\n', out);
     }
     int conditions = 0, references = 0, left_out = 0;
+    int few =
+        u.conditions <= REPORT_TABLES_ALL; /* at the paper's scale: every condition's tables */
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
         conditions++;
         int64_t id = sqlite3_column_int64(st, 0);
         int listed = o->all_conditions || isfinite(o->sink);
         for (int i = 0; i < o->nconditions; i++)
             listed |= o->conditions[i] == id;
-        int shown = listed || (!chosen && (u.nswept == 0 || sqlite3_column_int(st, 3)));
+        int shown = listed || (!chosen && (u.nswept == 0 || few || sqlite3_column_int(st, 3)));
         if (!shown || (summarise && o->format == REPORT_CSV)) {
             left_out += !shown;
             continue;

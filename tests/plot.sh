@@ -98,9 +98,9 @@ expect nothing-left 0 '^0$' -- bash -c "ls '$tmp' | grep -c '^bad' || true"
 html=$out/paper_tables.html
 expect html-no-network 0 '^0$' -- bash -c "grep -cE '(src|href)=\"(https?:)?//' '$html' || true"
 expect html-tables 0 '^4$' -- grep -c '<table class="table34">' "$html"
-expect html-figures 0 '^9$' -- grep -o '<img src="data:image/svg+xml;base64,' "$html" -c
-# the report's first figure, the 4 m/s load-stroke diagram: the simulation and the rig
-grep -o 'data:image/svg+xml;base64,[^"]*' "$html" | head -1 | cut -d, -f2 | base64 -d >"$tmp/html1.svg"
+expect html-figures 0 '^11$' -- grep -o '<img src="data:image/svg+xml;base64,' "$html" -c
+# the report's first load-stroke figure (after the summary's seven sweeps), at 4 m/s: the simulation and the rig
+grep -o 'data:image/svg+xml;base64,[^"]*' "$html" | sed -n 8p | cut -d, -f2 | base64 -d >"$tmp/html1.svg"
 expect html-figure-drawn 0 '^drawn$' -- drawn "$tmp/html1.svg" 2 2 100
 expect html-identity 0 'Script SHA-256' -- grep -o 'Script SHA-256' "$html"
 expect html-verdicts 0 '0 of 17 verdicts failed' -- cat "$html"
@@ -116,7 +116,7 @@ else
   "$chromium" --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --dump-dom "file://$html" 2>/dev/null >"$tmp/dom.html"
   # the browser parsed the tables and the images
   expect dom-tables 0 '^4$' -- grep -c '<table class="table34">' "$tmp/dom.html"
-  expect dom-figures 0 '^9$' -- grep -o '<img src="data:image/svg+xml' "$tmp/dom.html" -c
+  expect dom-figures 0 '^11$' -- grep -o '<img src="data:image/svg+xml' "$tmp/dom.html" -c
   # What the screenshot shows: the figures' second curve colour (Set1 blue, 55,126,184: the
   # drop simulation in every load-stroke diagram and sweep; about 2 000 pixels a figure), the
   # tables' borders (#888) and ink on a good part of the page.
