@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# The report of a sweep (docs/cli.md, report): its summary table against the store, its verdict
+# matrix against the verdict table, its figures looked inside, the conditions it left out.
+# usage: report.sh DROPTEST REPO
+set -u
+bin=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
+repo=$(cd "$2" && pwd)
+. "$repo/tests/lib.sh"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+db=$tmp/s.db
+(cd "$repo/tests/lua" && "$bin" run report_sweep.lua --db "$db" >/dev/null 2>&1)
+"$bin" report --db "$db" >"$tmp/r.md"
+# a summary row per condition (24), the values those of the store in mm
+expect summary-rows 0 '^24$' -- bash -c "awk '/summary, a row per condition/ {f = 1} /verdicts, Sink/ {f = 0} f && /^\\| [0-9]/' '$tmp/r.md' | wc -l"
+awk '/summary, a row per condition/ {f = 1} /verdicts, Sink/ {f = 0} f && /^\| [0-9]/' "$tmp/r.md" |
+  awk -F' *\\| *' '{printf "%s|%s|%s\n", $3, $4, $6}' >"$tmp/summary.txt"
+"$bin" sql --db "$db" --csv "SELECT c.sink_speed, c.lift_ratio, printf('%.2f', m.value * 1000) FROM run r JOIN condition c USING (condition_id) JOIN metric m ON m.run_id = r.run_id AND m.name = 'max_stroke' ORDER BY c.sink_speed, c.lift_ratio" |
+  tail -n +2 | awk -F, '{printf "%g|%g|%s\n", $1, $2, $3}' | tr -d '"' >"$tmp/sql.txt"
+expect summary-values 0 '^same$' -- bash -c "diff '$tmp/summary.txt' '$tmp/sql.txt' >&2 && echo same"
+# the verdict matrix: a cell per (sink speed, lift ratio), as the verdict table has it
+awk '/verdicts, Sink speed/ {f = 1} /conditions left out/ {f = 0} f && /^\| [0-9]/' "$tmp/r.md" |
+  awk -F' *\\| *' 'BEGIN {split("0.6 0.8 0.9 1", n, " ")} {for (i = 3; i < NF; i++) printf "%g|%s|%s\n", $2, n[i - 2], $i == "pass" ? 1 : 0}' | sort >"$tmp/matrix.txt"
+"$bin" sql --db "$db" --csv "SELECT c.sink_speed, c.lift_ratio, v.passed FROM verdict v JOIN run r USING (run_id) JOIN condition c USING (condition_id)" |
+  tail -n +2 | tr -d '"' | awk -F, '{printf "%g|%g|%s\n", $1, $2, $3}' | sort >"$tmp/verdicts.txt"
+expect matrix-cells 0 '^24$' -- bash -c "wc -l <'$tmp/matrix.txt'"
+expect matrix-verdicts 0 '^same$' -- bash -c "diff '$tmp/matrix.txt' '$tmp/verdicts.txt' >&2 && echo same"
+expect matrix-has-both 0 '^ok$' -- bash -c "grep -q '|0\$' '$tmp/matrix.txt' && grep -q '|1\$' '$tmp/matrix.txt' && echo ok"
+# the conditions left out of the Tables 3-4, and the command that prints them
+expect left-out 0 "24 of 24 conditions left out of the per-condition tables" -- cat "$tmp/r.md"
+expect left-out-none 0 '^0$' -- bash -c "grep -c '^| Theoretical simulation' '$tmp/r.md' || true"
+cmd=$(grep -o "droptest report --db .* --conditions all --format md" "$tmp/r.md")
+expect left-out-command 0 '^24$' -- bash -c "cd '$tmp' && eval \"'$bin' \${0#droptest }\" | grep -c '^| Theoretical simulation'" "$cmd"
+expect chosen-conditions 0 '^2$' -- bash -c "'$bin' report --db '$db' --conditions 1,2 | grep -c '^| Theoretical simulation'"
+expect chosen-sink 0 '^4$' -- bash -c "'$bin' report --db '$db' --sink 3 | grep -c '^| Theoretical simulation'"
+expect metrics-chosen 0 '^\| Condition \| Sink speed / m/s \| Lift ratio N \| load_factor \| max_stroke / mm \| Verdict \|$' -- "$bin" report --db "$db" --metrics load_factor,max_stroke
+expect metrics-unknown 2 "--metrics: unknown metric 'peak'" -- "$bin" report --db "$db" --metrics peak
+expect conditions-bad 2 "--conditions 'x': expected all" -- "$bin" report --db "$db" --conditions x
+expect csv-summary 0 '^24$' -- bash -c "'$bin' report --db '$db' --format csv | grep -c '^\"report sweep\",'"
+# the HTML's sweep figure: one line per lift ratio (4), and a contour
+"$bin" report --db "$db" --format html --out "$tmp/r.html"
+grep -o 'data:image/svg+xml;base64,[^"]*' "$tmp/r.html" | sed -n 3p | cut -d, -f2 | base64 -d >"$tmp/sweep.svg"
+expect sweep-lines 0 '^curves 4$' -- bash -c "awk -f '$repo/tests/svg_probe.awk' '$tmp/sweep.svg' | grep curves"
+expect sweep-legend 0 '^legend 4$' -- bash -c "awk -f '$repo/tests/svg_probe.awk' '$tmp/sweep.svg' | grep legend"
+expect contour-caption 0 'Contour: maximum shock-absorber stroke over Sink speed and Lift ratio N' -- cat "$tmp/r.html"
+# a step error inside a loop is the report's failure, not the end of its rows: the verdict
+# table's page overwritten (the HTML reads the verdicts first, through their index)
+cp "$db" "$tmp/bad.db"
+sqlite3 "$tmp/bad.db" "PRAGMA journal_mode = DELETE" >/dev/null
+page=$(sqlite3 "$tmp/bad.db" "SELECT rootpage FROM sqlite_schema WHERE name = 'verdict'")
+size=$(sqlite3 "$tmp/bad.db" "PRAGMA page_size")
+printf '\377\377\377\377\377\377\377\377' | dd of="$tmp/bad.db" bs=1 seek=$(((page - 1) * size)) conv=notrunc status=none
+expect step-error 2 'reading the verdicts: database disk image is malformed' -- "$bin" report --db "$tmp/bad.db" --format html --out "$tmp/bad.html"
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]
