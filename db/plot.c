@@ -92,15 +92,16 @@ static int db_fail(struct store *s, const char *what, char *err, size_t errlen)
     return -1;
 }
 
+static const char sql_campaign_id[] =
+    "SELECT campaign_id FROM campaign WHERE ?1 IS NULL OR "
+    "name = ?1 ORDER BY started_at DESC, campaign_id DESC LIMIT 1";
+
 /* The campaign's id: the latest execution of that name, or the latest campaign. */
 static int campaign_id(struct store *s, const char *name, int64_t *id, char *err, size_t errlen)
 {
     sqlite3_stmt *st;
     /* SELECT campaign_id FROM campaign WHERE ?1 IS NULL OR name = ?1 ... LIMIT 1 */
-    if (sqlite3_prepare_v2(store_db(s),
-                           "SELECT campaign_id FROM campaign WHERE ?1 IS NULL OR name = ?1 "
-                           "ORDER BY started_at DESC, campaign_id DESC LIMIT 1",
-                           -1, &st, NULL) != SQLITE_OK)
+    if (sqlite3_prepare_v2(store_db(s), sql_campaign_id, -1, &st, NULL) != SQLITE_OK)
         return db_fail(s, "finding the campaign", err, errlen);
     if (name) sqlite3_bind_text(st, 1, name, -1, SQLITE_TRANSIENT);
     int rc = sqlite3_step(st);
@@ -601,11 +602,12 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
 
 const char *plot_statement(int i, char *buf, size_t n)
 {
-    static const char *const fixed[] = {sql_swept, sql_campaign_runs, sql_run_label};
-    if (i < 3) return fixed[i];
-    if (i == 3) return sweep_sql(buf, n, 0, 1), buf;
-    if (i == 4) return sweep_sql(buf, n, 0, -1), buf;
-    if (i == 5) return values_sql(buf, n, 1), buf;
+    static const char *const fixed[] = {sql_swept, sql_campaign_runs, sql_run_label,
+                                        sql_campaign_id};
+    if (i < 4) return fixed[i];
+    if (i == 4) return sweep_sql(buf, n, 0, 1), buf;
+    if (i == 5) return sweep_sql(buf, n, 0, -1), buf;
+    if (i == 6) return values_sql(buf, n, 1), buf;
     return NULL;
 }
 

@@ -485,6 +485,18 @@ static void html_parameters(FILE *out, const char *what, const char *name, const
     fputs("</pre></details>\n", out);
 }
 
+static const char sql_identity[] =
+    "SELECT name, script, script_sha256, started_at, ended_at, status, "
+    "message, droptest_version, host, parameters FROM campaign "
+    "WHERE campaign_id = ?1";
+
+/* the gears and rigs of the campaign's runs */
+static const char *const sql_gears_rigs[2] = {
+    "SELECT DISTINCT g.name, g.origin, g.content_hash, g.parameters FROM run r "
+    "JOIN gear g USING (gear_id) WHERE r.campaign_id = ?1 ORDER BY g.gear_id",
+    "SELECT DISTINCT g.name, g.origin, g.content_hash, g.parameters FROM run r "
+    "JOIN rig g USING (rig_id) WHERE r.campaign_id = ?1 ORDER BY g.rig_id"};
+
 /* The campaign's identity: what was run, by which version, when, on what gears and rigs. */
 static int html_identity(struct store *s, FILE *out, int64_t campaign_id, char *err, size_t errlen)
 {
@@ -492,11 +504,7 @@ static int html_identity(struct store *s, FILE *out, int64_t campaign_id, char *
     sqlite3_stmt *st;
     /* SELECT name, script, script_sha256, started_at, ended_at, status, message,
      *        droptest_version, host, parameters FROM campaign WHERE campaign_id = ?1 */
-    if (sqlite3_prepare_v2(db,
-                           "SELECT name, script, script_sha256, started_at, ended_at, status, "
-                           "message, droptest_version, host, parameters FROM campaign "
-                           "WHERE campaign_id = ?1",
-                           -1, &st, NULL) != SQLITE_OK)
+    if (sqlite3_prepare_v2(db, sql_identity, -1, &st, NULL) != SQLITE_OK)
         return fail(s, "reading the campaign", err, errlen);
     sqlite3_bind_int64(st, 1, campaign_id);
     if (sqlite3_step(st) == SQLITE_ROW) {
@@ -525,14 +533,10 @@ static int html_identity(struct store *s, FILE *out, int64_t campaign_id, char *
     }
     sqlite3_finalize(st);
     /* the gears and rigs of the campaign's runs */
-    static const char *const sql[2] = {
-        "SELECT DISTINCT g.name, g.origin, g.content_hash, g.parameters FROM run r "
-        "JOIN gear g USING (gear_id) WHERE r.campaign_id = ?1 ORDER BY g.gear_id",
-        "SELECT DISTINCT g.name, g.origin, g.content_hash, g.parameters FROM run r "
-        "JOIN rig g USING (rig_id) WHERE r.campaign_id = ?1 ORDER BY g.rig_id"};
+
     fputs("<h2>Gears and rigs</h2>\n", out);
     for (int k = 0; k < 2; k++) {
-        if (sqlite3_prepare_v2(db, sql[k], -1, &st, NULL) != SQLITE_OK)
+        if (sqlite3_prepare_v2(db, sql_gears_rigs[k], -1, &st, NULL) != SQLITE_OK)
             return fail(s, "reading the gears and rigs", err, errlen);
         sqlite3_bind_int64(st, 1, campaign_id);
         int rc;
@@ -550,21 +554,22 @@ static int html_identity(struct store *s, FILE *out, int64_t campaign_id, char *
 #define REPORT_TABLES_ALL 8   /* a sweep of at most this many conditions keeps every table */
 #define VERDICTS_LISTED   200 /* verdicts listed, failures first; the rest are counted */
 
+static const char sql_verdicts[] =
+    "SELECT v.passed, k.name, so.label, r.label, r.tag, cd.sink_speed, "
+    "cd.lift_ratio, v.value, k.unit FROM verdict v "
+    "JOIN criterion k ON k.criterion_id = v.criterion_id "
+    "JOIN run r ON r.run_id = v.run_id "
+    "JOIN source so ON so.source_id = r.source_id "
+    "JOIN condition cd ON cd.condition_id = r.condition_id "
+    "WHERE k.campaign_id = ?1 "
+    "ORDER BY v.passed, k.criterion_id, cd.sink_speed, r.run_id";
+
 /* The criteria and their verdicts, failures first. */
 static int html_verdicts(struct store *s, FILE *out, int64_t campaign_id, char *err, size_t errlen)
 {
     sqlite3_stmt *st;
     /* the tables, not verdict_overview, which groups every run's metrics */
-    if (sqlite3_prepare_v2(store_db(s),
-                           "SELECT v.passed, k.name, so.label, r.label, r.tag, cd.sink_speed, "
-                           "cd.lift_ratio, v.value, k.unit FROM verdict v "
-                           "JOIN criterion k ON k.criterion_id = v.criterion_id "
-                           "JOIN run r ON r.run_id = v.run_id "
-                           "JOIN source so ON so.source_id = r.source_id "
-                           "JOIN condition cd ON cd.condition_id = r.condition_id "
-                           "WHERE k.campaign_id = ?1 "
-                           "ORDER BY v.passed, k.criterion_id, cd.sink_speed, r.run_id",
-                           -1, &st, NULL) != SQLITE_OK)
+    if (sqlite3_prepare_v2(store_db(s), sql_verdicts, -1, &st, NULL) != SQLITE_OK)
         return fail(s, "reading the verdicts", err, errlen);
     sqlite3_bind_int64(st, 1, campaign_id);
     int rows = 0, failed = 0;
@@ -619,14 +624,15 @@ static int html_verdicts(struct store *s, FILE *out, int64_t campaign_id, char *
     return 0;
 }
 
+static const char sql_bench_steps[] =
+    "SELECT position, name, attempt, status, value, limit_value, unit, "
+    "run_id, message FROM bench_step WHERE test_id = ?1 ORDER BY position";
+
 /* The steps of one drop test, in order, as a table. */
 static int html_bench_steps(struct store *s, FILE *out, int64_t test_id, char *err, size_t errlen)
 {
     sqlite3_stmt *st;
-    if (sqlite3_prepare_v2(store_db(s),
-                           "SELECT position, name, attempt, status, value, limit_value, unit, "
-                           "run_id, message FROM bench_step WHERE test_id = ?1 ORDER BY position",
-                           -1, &st, NULL) != SQLITE_OK)
+    if (sqlite3_prepare_v2(store_db(s), sql_bench_steps, -1, &st, NULL) != SQLITE_OK)
         return fail(s, "reading a drop test's steps", err, errlen);
     sqlite3_bind_int64(st, 1, test_id);
     fputs("<table class=\"verdicts\"><thead><tr><th>#</th><th>Step</th><th>Status</th>"
@@ -678,19 +684,20 @@ static int html_bench_steps(struct store *s, FILE *out, int64_t test_id, char *e
     return rc == SQLITE_DONE ? 0 : fail(s, "reading a drop test's steps", err, errlen);
 }
 
+static const char sql_bench_tests[] =
+    "SELECT t.test_id, b.name, b.driver, c.sink_speed, c.lift_ratio, "
+    "t.label, t.status, t.message, (SELECT count(*) FROM bench_step s "
+    "WHERE s.test_id = t.test_id AND s.name = 'drop') "
+    "FROM bench_test t JOIN bench b USING (bench_id) "
+    "JOIN condition c USING (condition_id) WHERE t.campaign_id = ?1 "
+    "ORDER BY t.status = 'passed', t.test_id";
+
 /* The campaign's drop tests on a bench: one line each, failures first, and every step. */
 static int html_bench_tests(struct store *s, FILE *out, int64_t campaign_id, char *err,
                             size_t errlen)
 {
     sqlite3_stmt *st;
-    if (sqlite3_prepare_v2(store_db(s),
-                           "SELECT t.test_id, b.name, b.driver, c.sink_speed, c.lift_ratio, "
-                           "t.label, t.status, t.message, (SELECT count(*) FROM bench_step s "
-                           "WHERE s.test_id = t.test_id AND s.name = 'drop') "
-                           "FROM bench_test t JOIN bench b USING (bench_id) "
-                           "JOIN condition c USING (condition_id) WHERE t.campaign_id = ?1 "
-                           "ORDER BY t.status = 'passed', t.test_id",
-                           -1, &st, NULL) != SQLITE_OK)
+    if (sqlite3_prepare_v2(store_db(s), sql_bench_tests, -1, &st, NULL) != SQLITE_OK)
         return fail(s, "reading the drop tests", err, errlen);
     sqlite3_bind_int64(st, 1, campaign_id);
     int rows = 0, rc = 0, step = SQLITE_DONE;
@@ -1344,4 +1351,28 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
         return -1;
     }
     return 0;
+}
+
+const char *report_statement(int i)
+{
+    static const char *const all[] = {sql_campaign_named,
+                                      sql_campaign_latest,
+                                      sql_conditions,
+                                      sql_rows,
+                                      sql_errors,
+                                      sql_rig_note,
+                                      sql_calibration_note,
+                                      sql_identity,
+                                      sql_verdicts,
+                                      sql_bench_steps,
+                                      sql_bench_tests,
+                                      sql_criterion_metrics,
+                                      sql_summary,
+                                      sql_metric_value,
+                                      NULL};
+    static const int n = (int)(sizeof all / sizeof all[0]) - 1;
+    if (i >= 0 && i < n) return all[i];
+    if (i == n) return sql_gears_rigs[0];
+    if (i == n + 1) return sql_gears_rigs[1];
+    return NULL;
 }

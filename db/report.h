@@ -42,4 +42,8 @@ int report_format_parse(const char *name, enum report_format *f);
 int report_write(struct store *s, const struct report_options *o, FILE *out, char *err,
                  size_t errlen);
 
+/* The SQL report_write prepares, one statement each for i = 0, 1, ... and NULL past the last,
+ * for the test that reads their query plans (plot_statement gives the figures'). */
+const char *report_statement(int i);
+
 #endif

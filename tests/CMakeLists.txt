@@ -44,6 +44,8 @@ droptest_test(test_calibrate droptest_fixture droptest_core)
 droptest_test(test_bench droptest_fixture droptest_core)
 droptest_test(test_pin droptest_host)      # the paper's files through the real readers
 droptest_test(test_fieldtab droptest_host) # the tables against the readers and the docs
+droptest_test(test_report_plan droptest_store droptest_core)
+target_include_directories(test_report_plan PRIVATE ${PROJECT_SOURCE_DIR}/db/raw) # the connection
 droptest_test(test_histcodec droptest_store droptest_fixture droptest_core)
 
 # The fuzz targets' seeds and regression files, fed to each target (tests/fuzz/).
