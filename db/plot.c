@@ -696,8 +696,8 @@ static void panel(const struct figure *f, double x0, double x1, double y0, doubl
 }
 
 /* A metric over two swept variables: shaded bands between ten levels (plshades) and the
- * level lines over them, labelled with their values (plcont), on the grid as swept
- * (pltr1). A cell without a value takes the lowest level's. */
+ * lines between them (plcont), on the grid as swept (pltr1), and a key of the bands' values.
+ * A cell without a value takes the lowest level's. */
 static void contour_panel(const struct figure *f, double x0, double x1, double y0, double y1)
 {
     int nx = f->gnx, ny = f->gny;
@@ -730,18 +730,29 @@ static void contour_panel(const struct figure *f, double x0, double x1, double y
              plfill, 0, pltr1, &grid);
     plcol0(1);
     plwidth(1.0);
-    pl_setcontlabelformat(4, 3);
-    pl_setcontlabelparam(0.006, 0.35, 0.1, 1);
     plcont((PLFLT_MATRIX)z, nx, ny, 1, nx, 1, ny, level, NLEV, pltr1, &grid);
-    pl_setcontlabelparam(0.006, 0.35, 0.1, 0);
     plbox("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
     plain(xl, sizeof xl, f->xlabel);
     plain(yl, sizeof yl, f->ylabel);
     plmtex("b", 3.0, 0.5, 0.5, xl);
     plmtex("l", 5.0, 0.5, 0.5, yl);
     plain(title, sizeof title, f->zlabel);
-    plmtex("t", 1.0, 0.5, 0.5, title);
     plFree2dGrid(z, nx, ny);
+    /* the key: the bands' colours against the metric's values, at the right (labels drawn
+     * once here, not along every level line, which would write each in glyphs many times) */
+    PLFLT **key = NULL;
+    plAlloc2dGrid(&key, 2, NLEV + 1);
+    for (int k = 0; k <= NLEV; k++)
+        key[0][k] = key[1][k] = shade[k];
+    plvpor(x1 + 0.015, x1 + 0.04, y0, y1);
+    plwind(0.0, 1.0, lo, hi);
+    plshades((PLFLT_MATRIX)key, 2, NLEV + 1, NULL, 0.0, 1.0, lo, hi, shade, NLEV + 1, 0.0, 0, 0.0,
+             plfill, 1, NULL, NULL);
+    plcol0(1);
+    plbox("bc", 0.0, 0, "bcmstv", 0.0, 0);
+    plFree2dGrid(key, 2, NLEV + 1);
+    plvpor(x0, x1, y0, y1);
+    plmtex("t", 1.0, 0.5, 0.5, title);
 }
 
 static void legend(const struct figure *f, double y0, double y1)
@@ -810,7 +821,7 @@ static int draw(const struct figure *f, enum plot_kind kind, const char *device,
             panel(f, 0.12, 0.97, y0, y1, 0, c, f->xlabel, f->ylabels[c], c == f->nchannels - 1);
         }
     } else if (kind == PLOT_CONTOUR) {
-        contour_panel(f, 0.12, 0.97, bottom, top - 0.05);
+        contour_panel(f, 0.12, 0.84, bottom, top - 0.05);
     } else {
         panel(f, 0.12, 0.97, bottom, top, 0, -1, f->xlabel, f->ylabel, 1);
     }

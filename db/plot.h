@@ -22,7 +22,7 @@ int plot_kind_parse(const char *name, enum plot_kind *k);
 #define PLOT_MAX_RUNS     32
 #define PLOT_MAX_CHANNELS 6
 #define PLOT_MAX_LINES    8  /* a sweep's lines, one per value of its second variable */
-#define PLOT_MAX_GRID     60 /* a contour's grid points along each axis, evenly chosen */
+#define PLOT_MAX_GRID     30 /* a contour's grid points along each axis, evenly chosen */
 
 /* The variables a campaign can sweep: the condition's columns (the first PLOT_NUMERIC_VARS,
  * numbers in the unit given), then the gear, the rig and the source (names). */

@@ -762,6 +762,7 @@ struct summary {
     int nswept;
     int metric[MAX_SHOWN]; /* metric_info indices */
     int nmetric;
+    int contour;           /* the metric (its index in metric[]) a contour shows */
     long rows, conditions; /* rows, and the conditions among them */
     int64_t last_condition;
     /* the verdict matrix over the first two numeric swept variables */
@@ -812,10 +813,13 @@ static int summary_metrics(struct store *s, const struct report_options *o, int6
     if (sqlite3_prepare_v2(store_db(s), sql_criterion_metrics, -1, &st, NULL) != SQLITE_OK)
         return fail(s, "reading the criteria", err, errlen);
     sqlite3_bind_int64(st, 1, campaign_id);
-    int rc;
+    int rc, criteria = 0;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
         int m = metrics_find((const char *)sqlite3_column_text(st, 0));
-        if (m >= 0) summary_add_metric(u, m); /* a condition's quantity or an error: not here */
+        if (m < 0) continue; /* a condition's quantity or an error: not here */
+        summary_add_metric(u, m);
+        for (int i = 0; i < u->nmetric && !criteria++; i++)
+            if (u->metric[i] == m) u->contour = i;
     }
     sqlite3_finalize(st);
     return rc == SQLITE_DONE ? 0 : fail(s, "reading the criteria", err, errlen);
@@ -1158,14 +1162,15 @@ static int verdict_matrix(const struct report_options *o, FILE *out, const char 
 }
 
 /* The sweep's figures: each metric against the first swept variable, a line per value of the
- * second, and where both vary, a contour of it over them. */
+ * second, and where both vary, a contour over them of one metric (u->contour: the first a
+ * criterion checks, or the first shown; a contour is some megabytes of SVG). */
 static int summary_figures(struct store *s, FILE *out, int64_t campaign_id, const struct summary *u,
                            char *err, size_t errlen)
 {
     if (u->a < 0) return 0;
     fputs("<h2>Sweeps</h2>\n<div class=\"sweeps\">\n", out);
     for (int i = 0; i < u->nmetric; i++) {
-        for (int k = 0; k < (u->b >= 0 ? 2 : 1); k++) {
+        for (int k = 0; k < (u->b >= 0 && i == u->contour ? 2 : 1); k++) {
             struct plot_request rq = {.kind = k ? PLOT_CONTOUR : PLOT_SWEEP,
                                       .campaign_id = campaign_id,
                                       .sink = NAN,
