@@ -592,7 +592,8 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
         snprintf(f->xname + strlen(f->xname), sizeof f->xname - strlen(f->xname), " and %s",
                  plot_vars[group].label);
     for (char *p = f->xname; *p; p++)
-        if (*p >= 'A' && *p <= 'Z') *p = (char)(*p + 32);
+        if (*p >= 'A' && *p <= 'Z' && p[1] >= 'a' && p[1] <= 'z') /* a word, not a symbol */
+            *p = (char)(*p + 32);
     f->points = 1;
     for (int i = 0; i < f->n; i++)
         if (f->s[i].n > 40) f->points = 0; /* a dense sweep: its lines, no symbols */

@@ -818,8 +818,9 @@ static int summary_metrics(struct store *s, const struct report_options *o, int6
         int m = metrics_find((const char *)sqlite3_column_text(st, 0));
         if (m < 0) continue; /* a condition's quantity or an error: not here */
         summary_add_metric(u, m);
-        for (int i = 0; i < u->nmetric && !criteria++; i++)
+        for (int i = 0; i < u->nmetric && !criteria; i++)
             if (u->metric[i] == m) u->contour = i;
+        criteria = 1;
     }
     sqlite3_finalize(st);
     return rc == SQLITE_DONE ? 0 : fail(s, "reading the criteria", err, errlen);

@@ -39,7 +39,7 @@ expect conditions-bad 2 "--conditions 'x': expected all" -- "$bin" report --db "
 expect csv-summary 0 '^24$' -- bash -c "'$bin' report --db '$db' --format csv | grep -c '^\"report sweep\",'"
 # the HTML's sweep figure: one line per lift ratio (4), and a contour
 "$bin" report --db "$db" --format html --out "$tmp/r.html"
-grep -o 'data:image/svg+xml;base64,[^"]*' "$tmp/r.html" | sed -n 3p | cut -d, -f2 | base64 -d >"$tmp/sweep.svg"
+grep -o 'data:image/svg+xml;base64,[^"]*' "$tmp/r.html" | sed -n 1p | cut -d, -f2 | base64 -d >"$tmp/sweep.svg"
 expect sweep-lines 0 '^curves 4$' -- bash -c "awk -f '$repo/tests/svg_probe.awk' '$tmp/sweep.svg' | grep curves"
 expect sweep-legend 0 '^legend 4$' -- bash -c "awk -f '$repo/tests/svg_probe.awk' '$tmp/sweep.svg' | grep legend"
 expect contour-caption 0 'Contour: maximum shock-absorber stroke over Sink speed and Lift ratio N' -- cat "$tmp/r.html"
