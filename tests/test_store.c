@@ -731,7 +731,7 @@ static void a_reader_works_while_runs_are_written(void **state)
         char *text = NULL;
         size_t len = 0;
         FILE *out = open_memstream(&text, &len);
-        struct report_options o = {.campaign = "writer", .sink = NAN};
+        struct report_options o = {.campaign = "writer", .sink = NAN, .all_conditions = 1};
         int rc = report_write(s, &o, out, err, sizeof err);
         fclose(out);
         store_close(s);
