@@ -94,5 +94,5 @@ cond=$(sqlite3 "$db" "SELECT condition_id FROM run WHERE campaign_id = $cid LIMI
 echo "table34 of one campaign and condition: $(timed sqlite3 "$db" "SELECT * FROM table34 WHERE campaign_id = $cid AND condition_id = $cond")"
 echo "table34_error of one campaign and condition: $(timed sqlite3 "$db" "SELECT * FROM table34_error WHERE campaign_id = $cid AND condition_id = $cond")"
 echo "table34 of one campaign (100 000 rows): $(timed sqlite3 "$db" "SELECT count(*) FROM table34 WHERE campaign_id = $cid")"
-echo "report --sink 3.2 (250 conditions... of the latest campaign): $(timed "$bin" report --db "$db" --campaign 'bench copy 9' --sink 3.2)"
+echo "report --sink 3.2 of a copy (the summary and 400 conditions' Tables 3-4): $(timed "$bin" report --db "$db" --campaign 'bench copy 9' --sink 3.2)"
 echo "report --format md of the first 100 000-run campaign: $(timed "$bin" report --db "$db" --campaign 'bench sweep' --format md)"
