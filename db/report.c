@@ -1268,8 +1268,10 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
               out);
         if (html_identity(s, out, campaign_id, err, errlen) ||
             html_verdicts(s, out, campaign_id, err, errlen) ||
-            html_bench_tests(s, out, campaign_id, err, errlen))
+            html_bench_tests(s, out, campaign_id, err, errlen)) {
+            sqlite3_finalize(st); /* the conditions' statement, prepared above */
             return -1;
+        }
     }
     struct summary u = {.nswept = 0};
     int chosen = isfinite(o->sink) || o->all_conditions || o->nconditions > 0;
