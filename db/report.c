@@ -1264,7 +1264,7 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
               "border:1px solid #ccc}figcaption{font-size:90%;color:#333}"
               "div.sweeps{display:grid;grid-template-columns:repeat(auto-fill,minmax(30em,1fr));"
               "gap:1em}pre{background:#f6f6f6;padding:.5em;overflow:auto;font-size:85%}"
-              "p.note{font-size:90%}</style></head>\n<body>\n",
+              "p.note{font-size:90%}table.summary td{white-space:nowrap}</style></head>\n<body>\n",
               out);
         if (html_identity(s, out, campaign_id, err, errlen) ||
             html_verdicts(s, out, campaign_id, err, errlen) ||
