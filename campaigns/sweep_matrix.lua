@@ -1,6 +1,8 @@
 -- A certification-style matrix: sink speed by lift ratio, theoretical drops of the paper's gear,
 -- checked against its operating stroke. Its report is a summary: one row per condition, the
 -- verdict matrix over the two swept variables, and the sweep figures (docs/cli.md, report).
+-- The fast drops at low lift pass the operating stroke: seven of the 24 fail on purpose, so that
+-- the matrix shows where, and `droptest run` exits 1 (a criterion failed).
 local dt = require "droptest"
 
 dt.campaign "sweep matrix"
