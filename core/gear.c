@@ -52,8 +52,22 @@ static int pin_check(const struct fieldtab *f, const void *obj, char *err, size_
 {
     (void)f;
     const struct gear *g = obj;
-    return check_table_values("strut.oil.main.orifice", &g->strut.oil.main.pin, "m2", 1, 0, err,
-                              errlen);
+    const struct table *pin = &g->strut.oil.main.pin;
+    if (check_table_values("strut.oil.main.orifice", pin, "m2", 1, 0, err, errlen)) return -1;
+    /* a pin's areas as the constant orifice's: (0, strut.oil.main.area] (Eq. 3: the orifice
+     * cannot pass more than the piston pushes) */
+    double piston = g->strut.oil.main_piston_area;
+    for (size_t i = 0; i < pin->n; i++) {
+        if (pin->y[i] > piston) {
+            snprintf(err, errlen,
+                     "strut.oil.main.orifice point %zu = {%g, %g}: the area is above "
+                     "strut.oil.main.area = %g m2; expected an orifice area above 0 m2 and not "
+                     "above it",
+                     i + 1, pin->x[i], pin->y[i], piston);
+            return -1;
+        }
+    }
+    return 0;
 }
 
 static int tire_curve_check(const struct fieldtab *f, const void *obj, char *err, size_t errlen)

@@ -151,6 +151,14 @@ static void every_refusal_names_the_parameter_value_and_unit(void **state)
                    "strut.oil.main.cd = 1.5: expected a discharge coefficient in (0, 1]");
     expect_refusal(variant("count.lua", "radius = 0.2", "radius = 0.2, count = 1.5"),
                    "tire.count = 1.5: expected a whole number");
+    /* a metering pin's areas as the constant orifice's: not above the piston's (before, a pin
+     * point of 1 m2 on a 0.007 m2 piston ran) */
+    expect_refusal(variant("pin_big.lua", "orifice = 1.2e-4", "orifice = {{0, 1.2e-4}, {0.3, 1}}"),
+                   "strut.oil.main.orifice point 2 = {0.3, 1}: the area is above "
+                   "strut.oil.main.area = 0.007 m2");
+    /* the range from the table's own bounds, beside its words */
+    expect_refusal(variant("big_mass.lua", "sprung_mass = 9200", "sprung_mass = 2e6"),
+                   "sprung_mass = 2e+06 kg: expected a mass above 0 kg (the range is (0, 1e6] kg)");
     expect_refusal(write_gear("number.lua", "return 42\n"),
                    "a gear file must return a table, not a number");
 }
