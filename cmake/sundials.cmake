@@ -13,7 +13,11 @@ option(DROPTEST_SYSTEM_SUNDIALS "Link Debian's libsundials instead of one built 
 set(DROPTEST_SUNDIALS_DIR "${CMAKE_BINARY_DIR}/sundials" CACHE PATH
     "Where the SUNDIALS built from Debian's source package is kept (shared by build trees)")
 
+# find_package remembers where it found SUNDIALS in SUNDIALS_DIR, and a remembered place wins
+# over the paths it is given: each branch says where to look, so that a tree configured the
+# other way before (or before this file existed) does not keep the other library.
 if(DROPTEST_SYSTEM_SUNDIALS)
+  unset(SUNDIALS_DIR CACHE)
   find_package(SUNDIALS 6.4 REQUIRED)          # libsundials-dev
   set(DROPTEST_SUNDIALS_LIBS SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
       SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)
@@ -63,7 +67,13 @@ if(NOT EXISTS "${_prefix}/.complete")
   file(TOUCH "${_prefix}/.complete")
 endif()
 
+set(SUNDIALS_DIR "${_prefix}/lib/cmake/sundials" CACHE PATH "SUNDIALS' CMake config" FORCE)
 find_package(SUNDIALS 6.4 REQUIRED CONFIG PATHS "${_prefix}" NO_DEFAULT_PATH)
+get_target_property(_cvodes SUNDIALS::cvodes_static LOCATION)
+string(FIND "${_cvodes}" "${_prefix}/" _at)
+if(NOT _at EQUAL 0)
+  message(FATAL_ERROR "SUNDIALS: found ${_cvodes}, not the build in ${_prefix}")
+endif()
 set(DROPTEST_SUNDIALS_LIBS SUNDIALS::cvodes_static SUNDIALS::nvecserial_static
     SUNDIALS::sunmatrixdense_static SUNDIALS::sunlinsoldense_static)
 message(STATUS "SUNDIALS: ${_sundials_version}, -O2, static, from ${_prefix}")
