@@ -10,6 +10,7 @@
 #include "ldroptest.h"
 #include "outfile.h"
 #include "plot.h"
+#include "pool.h"
 #include "report.h"
 #include "sandbox.h"
 #include "store.h"
@@ -458,27 +459,161 @@ int campaign_user_metrics(struct campaign *c, int res, struct campaign_user_metr
     return 0;
 }
 
-/* One planned run: simulated (or found done), its user metrics, stored, its verdicts, its
- * hook. Returns 0, or -1 on a script error. */
-static int carry_out_run(struct campaign *c, int t, int index)
+/* ---- the runs ahead: simulated in worker processes, carried out here in plan order --------- */
+
+/* The planned runs read ahead of the one carried out: their tables in a Lua table (by plan
+ * index) and those whose simulation went to a worker, answered in plan order. */
+struct ahead {
+    int win;    /* the stack index of the table of run tables (also at window_key) */
+    int size;   /* how many runs may be read ahead: 1 without workers */
+    int read;   /* the plan's runs read so far */
+    int failed; /* reading run read + 1 failed: err says why */
+    int keep_history;
+    char err[1024];
+    struct pool_stream *stream; /* NULL: every run simulated here */
+    unsigned long serial;       /* the last gear or rig the workers hold */
+    struct ldroptest_job *sent; /* sent[i % size]: run i's simulation if it went to a worker
+                                 * (g NULL if not) */
+};
+
+static const char window_key = 'w'; /* the registry's key of the window's table */
+
+/* What a worker answers for a run: this, then the history's rows when it kept one. */
+struct answer {
+    struct drop_result r; /* r.history.data: non-NULL when rows follow */
+    double wall;
+};
+
+/* A worker's run (pool_task): simulated as ldroptest_run_table simulates it. */
+static void simulate_task(void *ctx, const void *arg, struct pool_answer *a)
+{
+    (void)ctx;
+    const struct ldroptest_job *j = arg;
+    struct answer ans;
+    memset(&ans, 0, sizeof ans);
+    double t0 = now();
+    drop_run(j->g, j->rig, j->model, &j->c, &j->o, &ans.r);
+    ans.wall = now() - t0;
+    pool_answer(a, &ans, sizeof ans);
+    const struct drop_history *h = &ans.r.history;
+    if (h->data) pool_answer(a, h->data, h->n * (size_t)h->nch * sizeof(double));
+    drop_result_free(&ans.r);
+}
+
+/* The oldest answer of the stream into *r (the history allocated as the run made it, so that
+ * it counts the same against --max-memory). Returns 0, or -1 (a worker lost: nothing to free). */
+static int take_answer(struct pool_stream *s, struct drop_result *r, double *wall)
+{
+    struct answer ans;
+    if (pool_stream_read(s, &ans, sizeof ans)) return -1;
+    *r = ans.r;
+    *wall = ans.wall;
+    struct drop_history *h = &r->history;
+    if (h->data) {
+        size_t cap = h->cap > h->n ? h->cap : h->n, width = (size_t)h->nch * sizeof(double);
+        h->data = malloc(cap * width > 0 ? cap * width : 1);
+        if (!h->data || pool_stream_read(s, h->data, h->n * width)) {
+            free(h->data);
+            h->data = NULL;
+            return -1;
+        }
+    }
+    pool_stream_next(s);
+    return 0;
+}
+
+/* What a planned run's table says: its gear, rig, condition (the table at cond), model name,
+ * label and key. Returns 0, or -1 with err (a bad condition). */
+struct run_head {
+    struct lgear *g;
+    struct lrig *rig;
+    struct lcondition k;
+    int cond;
+    char model_name[32], label[256], key[1024];
+};
+
+static int read_head(lua_State *L, int t, int index, struct run_head *h, char *err, size_t errlen)
+{
+    h->g = campaign_field_gear(L, t);
+    ldroptest_rawfield(L, t, "condition");
+    h->cond = lua_gettop(L);
+    if (ldroptest_condition(L, h->cond, &h->k, err, errlen)) return -1;
+    ldroptest_field_string(L, t, "model", h->model_name, sizeof h->model_name);
+    ldroptest_field_string(L, t, "label", h->label, sizeof h->label);
+    h->rig = ldroptest_field_rig(L, t);
+    campaign_plan_key(h->key, sizeof h->key, "run", h->model_name, h->g, h->rig, &h->k, h->label,
+                      index);
+    return 0;
+}
+
+struct send_call {
+    struct campaign *c;
+    struct ahead *a;
+    int t, index;
+    struct ldroptest_job *sent;
+};
+
+/* Sends the run table at s->t to a worker when it is to be simulated, by the plan's gears and
+ * rigs, without a Lua lift law (under sandbox_protect: what raises is left to the run's turn). */
+static int send_run(lua_State *L)
+{
+    struct send_call *s = lua_touserdata(L, 1);
+    lua_rawgetp(L, LUA_REGISTRYINDEX, &window_key);
+    lua_rawgeti(L, -1, s->index);
+    s->t = lua_gettop(L);
+    struct run_head h;
+    struct ldroptest_job j;
+    char err[1024];
+    int64_t run_id;
+    if (read_head(L, s->t, s->index, &h, err, sizeof err)) return 0;
+    if (store_run_done(s->c->host->store, s->c->host->campaign_id, h.key, &run_id, err,
+                       sizeof err) != 0)
+        return 0; /* done before, or a database error to say in turn */
+    if (!ldroptest_run_job(L, s->t, s->a->keep_history, &j) || j.serial > s->a->serial) return 0;
+    if (pool_stream_send(s->a->stream, &j) == 0) *s->sent = j;
+    return 0;
+}
+
+/* Reads the plan's runs up to run `upto` into the window (at most a->size ahead of the run
+ * carried out), handing their simulations to the workers. */
+static void read_ahead(struct campaign *c, struct ahead *a, struct run_iter *it, int upto)
 {
     lua_State *L = c->L;
-    char err[4096], label[256], key[1024];
-    int top = t - 1; /* the run table goes too */
-    struct lgear *g = campaign_field_gear(L, t);
-    struct lcondition k;
-    ldroptest_rawfield(L, t, "condition");
-    int cond = lua_gettop(L);
-    if (ldroptest_condition(L, cond, &k, err, sizeof err))
-        return campaign_script_error(c, "run", err);
-    char model_name[32];
-    ldroptest_field_string(L, t, "model", model_name, sizeof model_name);
-    ldroptest_field_string(L, t, "label", label, sizeof label);
-    struct lrig *rig = ldroptest_field_rig(L, t);
-    campaign_plan_key(key, sizeof key, "run", model_name, g, rig, &k, label, index);
+    while (a->read < upto && !a->failed) {
+        int got = next_run(L, it, a->err, sizeof a->err);
+        if (got < 0) a->failed = 1;
+        if (got <= 0) return;
+        int i = ++a->read;
+        lua_rawseti(L, a->win, i);
+        struct send_call s = {c, a, 0, i, &a->sent[i % a->size]};
+        char err[1024];
+        s.sent->g = NULL;
+        if (a->stream && !*c->interrupted) sandbox_protect(L, send_run, &s, err, sizeof err);
+    }
+}
 
+/* One planned run: simulated (here, or taken from the worker it went to) or found done, its
+ * user metrics, stored, its verdicts, its hook. Returns 0, or -1 on a script error. */
+static int carry_out_run(struct campaign *c, int t, int index, struct ahead *a)
+{
+    lua_State *L = c->L;
+    char err[4096];
+    int top = t - 1; /* the run table goes too */
+    struct run_head h;
+    if (read_head(L, t, index, &h, err, sizeof err)) return campaign_script_error(c, "run", err);
+    struct lgear *g = h.g;
+    struct lrig *rig = h.rig;
+    int cond = h.cond;
+    const char *model_name = h.model_name, *label = h.label, *key = h.key;
+    struct lcondition k = h.k;
+
+    /* a run sent to a worker was found not done then: none but this one stores it */
+    const struct ldroptest_job *sent = a->stream ? &a->sent[index % a->size] : NULL;
+    if (sent && !sent->g) sent = NULL;
     int64_t run_id = 0;
-    int done = store_run_done(c->host->store, c->host->campaign_id, key, &run_id, err, sizeof err);
+    int done =
+        sent ? 0
+             : store_run_done(c->host->store, c->host->campaign_id, key, &run_id, err, sizeof err);
     if (done < 0) return campaign_script_error(c, "run", err);
     if (done) { /* finished before an interruption: kept, not redone, counted (a failed one
                  * too); its verdicts again */
@@ -493,10 +628,23 @@ static int carry_out_run(struct campaign *c, int t, int index)
 
     struct drop_result r;
     enum drop_model model;
-    double t0 = now();
-    if (ldroptest_run_table(L, t, 1, &r, &k, &model, err, sizeof err))
-        return campaign_script_error(c, "run", err);
-    double wall = now() - t0;
+    double wall = 0.0;
+    int simulated = 0;
+    if (sent) { /* its history must fit now, as a run here checks it */
+        if (ldroptest_history_fits(L, &sent->o, sent->rig != NULL, err, sizeof err))
+            return campaign_script_error(c, "run", err);
+        simulated = take_answer(a->stream, &r, &wall) == 0;
+        if (!simulated) { /* a worker lost: the rest run here */
+            pool_stream_close(a->stream);
+            a->stream = c->stream = NULL;
+        }
+    }
+    if (!simulated) {
+        double t0 = now();
+        if (ldroptest_run_table(L, t, a->keep_history, &r, &k, &model, err, sizeof err))
+            return campaign_script_error(c, "run", err);
+        wall = now() - t0;
+    }
     if (r.failed) {
         c->failed++;
         char shown[sizeof r.message]; /* the message as stored; on the terminal, no escapes */
@@ -713,6 +861,58 @@ static int count_verdicts(struct campaign *c, char *err, size_t errlen)
     return store_each_verdict(c->host->store, c->host->campaign_id, count_verdict, c, err, errlen);
 }
 
+/* The plan's runs, read ahead when there are workers (--jobs above 1): each one's simulation
+ * goes to a worker, and the runs are carried out here, in plan order, as their answers come
+ * back, so that the store is the same as without. Returns 0 (*interrupted set when a signal
+ * stopped it), or a CAMPAIGN_ code. */
+static int carry_out_runs(struct campaign *c, struct run_iter *it, int total, int *interrupted)
+{
+    lua_State *L = c->L;
+    double t0 = now();
+    struct ahead a = {.size = 1, .keep_history = 1, .serial = ldroptest_serial()};
+    if (total > 1 && c->host->jobs > 1)
+        c->stream =
+            pool_stream_open(c->host->jobs, simulate_task, NULL, sizeof(struct ldroptest_job));
+    a.stream = c->stream;
+    if (a.stream) a.size = 16 * pool_stream_workers(a.stream);
+    a.sent = lua_newuserdatauv(L, (size_t)a.size * sizeof *a.sent, 0);
+    memset(a.sent, 0, (size_t)a.size * sizeof *a.sent);
+    lua_createtable(L, a.size, 0);
+    a.win = lua_gettop(L);
+    lua_pushvalue(L, a.win);
+    lua_rawsetp(L, LUA_REGISTRYINDEX, &window_key);
+    int rc = 0;
+    for (int i = 1; i <= total; i++) {
+        if (*c->interrupted) {
+            *interrupted = 1;
+            break;
+        }
+        read_ahead(c, &a, it, i - 1 + a.size);
+        if (i > a.read) { /* the end of the plan, or a sweep that could not make run i */
+            if (a.failed && *c->interrupted)
+                *interrupted = 1;
+            else if (a.failed)
+                rc = (campaign_script_error(c, "making a run of a sweep", a.err),
+                      CAMPAIGN_SCRIPT_ERROR);
+            break;
+        }
+        lua_rawgeti(L, a.win, i);
+        lua_pushnil(L);
+        lua_rawseti(L, a.win, i);
+        if (carry_out_run(c, lua_gettop(L), i, &a)) {
+            if (*c->interrupted) *interrupted = 1;
+            if (!*interrupted) rc = CAMPAIGN_SCRIPT_ERROR;
+            break;
+        }
+        progress(c, i, total, t0);
+        if (i % 64 == 0) lua_gc(L, LUA_GCSTEP, 0);
+    }
+    lua_pushnil(L);
+    lua_rawsetp(L, LUA_REGISTRYINDEX, &window_key);
+    lua_settop(L, a.win - 2); /* the window and its record of what was sent */
+    return rc;
+}
+
 static int execute(struct campaign *c);
 
 /* The plan carried out under a protected call, so that a Lua error raised by the host's own
@@ -728,7 +928,10 @@ int campaign_execute(struct campaign *c)
 {
     char err[4096];
     c->code = CAMPAIGN_SCRIPT_ERROR;
-    if (sandbox_protect(c->L, protected_execute, c, err, sizeof err)) {
+    int rc = sandbox_protect(c->L, protected_execute, c, err, sizeof err);
+    pool_stream_close(c->stream); /* workers left by an error raised among the runs */
+    c->stream = NULL;
+    if (rc) {
         if (*c->interrupted) {
             snprintf(c->message, sizeof c->message, "interrupted after %d runs", c->runs);
             return CAMPAIGN_INTERRUPTED;
@@ -770,28 +973,11 @@ static int execute(struct campaign *c)
     if (put_measured(c)) return CAMPAIGN_SCRIPT_ERROR;
 
     int total = plan_total(L);
-    double t0 = now();
     struct run_iter it = runs_begin(L);
-    for (int i = 1; i <= total; i++) {
-        if (*c->interrupted) {
-            interrupted = 1;
-            break;
-        }
-        int got = next_run(L, &it, err, sizeof err);
-        if (got <= 0) {
-            if (got < 0)
-                return campaign_script_error(c, "making a run of a sweep", err),
-                       CAMPAIGN_SCRIPT_ERROR;
-            break;
-        }
-        if (carry_out_run(c, lua_gettop(L), i)) {
-            if (*c->interrupted) interrupted = 1;
-            if (interrupted) break;
-            return CAMPAIGN_SCRIPT_ERROR;
-        }
-        progress(c, i, total, t0);
-        if (i % 64 == 0) lua_gc(L, LUA_GCSTEP, 0);
-    }
+    int rc = carry_out_runs(c, &it, total, &interrupted);
+    pool_stream_close(c->stream);
+    c->stream = NULL;
+    if (rc) return rc;
     if (interrupted) {
         if (c->progress) fputc('\n', stderr);
         snprintf(c->message, sizeof c->message, "interrupted after %d of %d runs", c->runs, total);

@@ -14,6 +14,8 @@
 #include "host.h"
 #include "ldroptest.h"
 
+struct pool_stream;
+
 enum {
     CAMPAIGN_OK = 0,               /* every criterion passed */
     CAMPAIGN_CRITERION_FAILED = 1, /* a criterion failed */
@@ -34,8 +36,9 @@ struct campaign {
     int runs, failed, resumed, measured;
     int tests_passed, tests_failed, tests_resumed; /* drop tests on a bench */
     long long passed_criteria, failed_criteria;
-    char message[4096]; /* a script error, with its traceback */
-    int code;           /* the CAMPAIGN_ code of the protected execution */
+    char message[4096];         /* a script error, with its traceback */
+    int code;                   /* the CAMPAIGN_ code of the protected execution */
+    struct pool_stream *stream; /* the workers simulating the runs (--jobs), while they run */
 };
 
 /* Runs the script's text (chunkname "@FILE") once, as a script call, in a fresh environment

@@ -205,6 +205,8 @@ static void copy_origin(lua_State *L, char *dst, size_t n, const char *origin)
 
 /* ---- gears ----------------------------------------------------------------------------- */
 
+static unsigned long loads; /* gears and rigs loaded so far: the last one's serial */
+
 struct lgear *ldroptest_checkgear(lua_State *L, int idx)
 {
     struct lgear *g = luaL_checkudata(L, idx, LDROPTEST_GEAR);
@@ -231,6 +233,7 @@ static void push_gear(lua_State *L, int idx, const char *origin)
     char err[1024];
     if (gearfile_from_table(L, idx, origin, &g->g, err, sizeof err)) raise_message(L, err);
     g->loaded = 1;
+    g->serial = ++loads;
     copy_origin(L, g->origin, sizeof g->origin, origin);
     char *json = store_gear_json(&g->g);
     if (!json) luaL_error(L, "out of memory for the gear's parameters");
@@ -274,6 +277,7 @@ static void push_rig(lua_State *L, int idx, const char *origin)
     char err[1024];
     if (rigfile_from_table(L, idx, origin, &r->r, err, sizeof err)) raise_message(L, err);
     r->loaded = 1;
+    r->serial = ++loads;
     copy_origin(L, r->origin, sizeof r->origin, origin);
     char *json = store_rig_json(&r->r);
     if (!json) luaL_error(L, "out of memory for the rig's parameters");
@@ -843,8 +847,10 @@ static int l_check_path(lua_State *L)
     return 1;
 }
 
-int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_result *r,
-                        struct lcondition *c, enum drop_model *model, char *err, size_t errlen)
+/* Reads and checks the run the table at idx describes, as ldroptest_run_table takes it; a lift
+ * function goes into the registry (bridge->ref). Returns 0, or -1 with err (nothing to free). */
+static int read_run(lua_State *L, int idx, struct ldroptest_job *j, struct lift_bridge *bridge,
+                    struct lcondition *c, char *err, size_t errlen)
 {
     idx = lua_absindex(L, idx);
     ldroptest_rawfield(L, idx, "gear");
@@ -854,9 +860,9 @@ int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_res
     int rc = ldroptest_condition(L, -1, c, err, errlen);
     lua_pop(L, 1);
     if (rc) return -1;
-    *model = DROP_THEORETICAL;
+    j->model = DROP_THEORETICAL;
     ldroptest_rawfield(L, idx, "model");
-    if (lua_isstring(L, -1) && drop_model_parse(lua_tostring(L, -1), model)) {
+    if (lua_isstring(L, -1) && drop_model_parse(lua_tostring(L, -1), &j->model)) {
         snprintf(err, errlen, "model '%s': expected theoretical, reduced-mass or rig",
                  lua_tostring(L, -1));
         lua_pop(L, 1);
@@ -864,42 +870,80 @@ int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_res
     }
     lua_pop(L, 1);
     struct lrig *rig = ldroptest_field_rig(L, idx);
-    if (drop_model_takes_rig(*model) != (rig != NULL)) {
+    if (drop_model_takes_rig(j->model) != (rig != NULL)) {
         snprintf(err, errlen, "%s",
                  rig ? "a rig is for the rig model (model = 'rig')"
                      : "the rig model needs rig = droptest.rig(file)");
         return -1;
     }
-    if (c->c.attitude != 0.0 && !drop_model_takes_attitude(*model)) {
+    if (c->c.attitude != 0.0 && !drop_model_takes_attitude(j->model)) {
         snprintf(err, errlen, "attitude = %g rad: the %s model drops vertically (level only)",
-                 c->c.attitude, drop_model_name(*model));
+                 c->c.attitude, drop_model_name(j->model));
         return -1;
     }
     struct gear dropped; /* a drop mass the gear cannot take is the plan's error, not a run's */
     if (drop_condition_gear(&g->g, &c->c, &dropped, err, errlen)) return -1;
-    struct drop_options o;
+    if (ldroptest_options(L, idx, &j->o, bridge, err, errlen)) return -1;
+    j->g = &g->g;
+    j->rig = rig ? &rig->r : NULL;
+    j->c = c->c;
+    j->serial = rig && rig->serial > g->serial ? rig->serial : g->serial;
+    return 0;
+}
+
+int ldroptest_history_fits(lua_State *L, const struct drop_options *o, int rig, char *err,
+                           size_t errlen)
+{
+    if (!o->keep_history) return 0;
+    double rows = floor(o->duration * o->rate + 1e-9) + 1;
+    double bytes = rows * (rig ? DROP_NCH_RIG : DROP_NCH_TWOMASS) * sizeof(double);
+    if (sandbox_charge(L, (size_t)bytes, 0)) {
+        snprintf(err, errlen,
+                 "duration = %g s at rate = %g Hz: a time history of %.1f MiB, more than the "
+                 "memory limit of %.0f MiB leaves (--max-memory)",
+                 o->duration, o->rate, bytes / 1048576.0,
+                 (double)sandbox_memory_limit(L) / 1048576.0);
+        return -1;
+    }
+    sandbox_uncharge(L, (size_t)bytes); /* counted again, exactly, by the result */
+    return 0;
+}
+
+int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_result *r,
+                        struct lcondition *c, enum drop_model *model, char *err, size_t errlen)
+{
+    struct ldroptest_job j;
     struct lift_bridge bridge;
-    if (ldroptest_options(L, idx, &o, &bridge, err, errlen)) return -1;
-    o.keep_history = keep_history;
-    if (keep_history) { /* the history is C memory: it must fit in what --max-memory leaves */
-        double rows = floor(o.duration * o.rate + 1e-9) + 1;
-        double bytes = rows * (rig ? DROP_NCH_RIG : DROP_NCH_TWOMASS) * sizeof(double);
-        if (sandbox_charge(L, (size_t)bytes, 0)) {
-            luaL_unref(L, LUA_REGISTRYINDEX, bridge.ref);
-            snprintf(err, errlen,
-                     "duration = %g s at rate = %g Hz: a time history of %.1f MiB, more than the "
-                     "memory limit of %.0f MiB leaves (--max-memory)",
-                     o.duration, o.rate, bytes / 1048576.0,
-                     (double)sandbox_memory_limit(L) / 1048576.0);
-            return -1;
-        }
-        sandbox_uncharge(L, (size_t)bytes); /* counted again, exactly, by the result */
+    if (read_run(L, idx, &j, &bridge, c, err, errlen)) return -1;
+    *model = j.model;
+    j.o.keep_history = keep_history;
+    /* the history is C memory: it must fit in what --max-memory leaves */
+    if (ldroptest_history_fits(L, &j.o, j.rig != NULL, err, errlen)) {
+        luaL_unref(L, LUA_REGISTRYINDEX, bridge.ref);
+        return -1;
     }
     /* The condition as it is: the models start at touchdown with its sink speed (Eq. 12),
      * at its drop mass; its release height is the plan's (condition.h). */
-    drop_run(&g->g, rig ? &rig->r : NULL, *model, &c->c, &o, r);
+    drop_run(j.g, j.rig, j.model, &j.c, &j.o, r);
     luaL_unref(L, LUA_REGISTRYINDEX, bridge.ref);
     return 0;
+}
+
+int ldroptest_run_job(lua_State *L, int idx, int keep_history, struct ldroptest_job *j)
+{
+    struct lift_bridge bridge;
+    struct lcondition c;
+    char err[1024];
+    if (read_run(L, idx, j, &bridge, &c, err, sizeof err)) return 0;
+    luaL_unref(L, LUA_REGISTRYINDEX, bridge.ref);
+    j->o.keep_history = keep_history;
+    j->o.lift_user = NULL; /* the bridge is gone */
+    return j->o.lift_law == NULL;
+}
+
+unsigned long ldroptest_serial(void)
+{
+    return loads;
 }
 
 /* core.simulate{...}: a result, or nil and why (a failed run; a dry run simulates nothing). */

@@ -19,7 +19,8 @@ struct lgear {
     int loaded;
     struct gear g;
     char origin[1024];
-    char hash[65]; /* SHA-256 of its canonical JSON, as the store keys it */
+    char hash[65];        /* SHA-256 of its canonical JSON, as the store keys it */
+    unsigned long serial; /* its place among the gears and rigs loaded (ldroptest_serial) */
 };
 
 /* A rig userdata, as a gear's: created empty, then loaded; its uservalue is the rig's source
@@ -29,6 +30,7 @@ struct lrig {
     struct rig r;
     char origin[1024];
     char hash[65];
+    unsigned long serial;
 };
 
 /* The rig in field "rig" of the table at idx, or NULL when there is none (raises on a value
@@ -100,6 +102,30 @@ int ldroptest_require(lua_State *L);
  * *c. Returns 0, or -1 with err for a table that does not describe a run (nothing to free). */
 int ldroptest_run_table(lua_State *L, int idx, int keep_history, struct drop_result *r,
                         struct lcondition *c, enum drop_model *model, char *err, size_t errlen);
+
+/* A run as a worker process takes it: the gear and rig as pointers, valid in a process forked
+ * after they were loaded (serial: the later's serial), the rest by value. */
+struct ldroptest_job {
+    const struct gear *g;
+    const struct rig *rig;
+    enum drop_model model;
+    struct drop_condition c;
+    struct drop_options o;
+    unsigned long serial;
+};
+
+/* Reads the run table at idx as ldroptest_run_table does, into *j for a run in another process.
+ * Returns 1, or 0 when it must run here (a lift function in Lua, a table that does not describe
+ * a run: ldroptest_run_table says why). */
+int ldroptest_run_job(lua_State *L, int idx, int keep_history, struct ldroptest_job *j);
+
+/* Whether a history that options o keep (rig: the rig model's channels) fits in what
+ * --max-memory leaves. Returns 0, or -1 with err. */
+int ldroptest_history_fits(lua_State *L, const struct drop_options *o, int rig, char *err,
+                           size_t errlen);
+
+/* The serial of the last gear or rig loaded (0: none yet). */
+unsigned long ldroptest_serial(void);
 
 /* Pushes a table of the metrics that are defined (key -> SI value). */
 void ldroptest_push_metrics(lua_State *L, const struct metrics *m);

@@ -58,49 +58,33 @@ static int full_read(int fd, void *buf, size_t len)
     return 0;
 }
 
-/* A worker: a job's arguments in, its figures out, until the request pipe closes. */
-static void work(int in, int out, batch_job job, void *ctx, size_t arg_size)
+/* A worker: a task's arguments in, its answer out, until the request pipe closes. */
+static void work(int in, int out, pool_task task, void *ctx, size_t arg_size)
 {
-    signal(SIGINT, SIG_IGN); /* the parent stops between batches; a worker just finishes */
+    signal(SIGINT, SIG_IGN); /* the parent stops between jobs; a worker just finishes */
     signal(SIGTERM, SIG_DFL);
     char *arg = malloc(arg_size);
     if (!arg) _exit(1);
-    while (full_read(in, arg, arg_size) == 0) {
-        struct metrics m;
-        job(ctx, arg, &m);
-        if (full_write(out, &m, sizeof m)) _exit(1);
-    }
+    struct pool_answer a = {out};
+    while (full_read(in, arg, arg_size) == 0)
+        task(ctx, arg, &a);
     free(arg);
     _exit(0); /* nothing of the parent's is flushed, closed or freed here */
 }
 
-static void pool_close(void *handle)
+void pool_answer(struct pool_answer *a, const void *buf, size_t len)
 {
-    struct pool *p = handle;
-    if (!p) return;
-    for (int i = 0; i < p->n; i++) {
-        close(p->w[i].to); /* the worker reads the end and exits */
-        close(p->w[i].from);
-    }
-    for (int i = 0; i < p->n; i++)
-        while (waitpid(p->w[i].pid, NULL, 0) < 0 && errno == EINTR) {
-        }
-    signal(SIGPIPE, p->sigpipe);
-    free(p);
+    if (full_write(a->fd, buf, len)) _exit(1); /* the parent is gone, or stopped reading */
 }
 
-static void *pool_open(void *factory, batch_job job, void *ctx, size_t arg_size)
+/* Forks up to want workers into w for task and ctx. Returns how many run, with the parent's
+ * SIGPIPE handler in *sigpipe (SIGPIPE ignored now) when there is one. */
+static int spawn(struct worker *w, int want, pool_task task, void *ctx, size_t arg_size,
+                 void (**sigpipe)(int))
 {
-    const struct pool_factory *f = factory;
-    int n = f && f->jobs > 1 ? (f->jobs < POOL_MAX ? f->jobs : POOL_MAX) : 0;
-    if (n == 0) return NULL;
-    struct pool *p = calloc(1, sizeof *p);
-    if (!p) return NULL;
-    p->arg_size = arg_size;
-    p->job = job;
-    p->ctx = ctx;
+    int n = 0;
     fflush(NULL); /* nothing buffered is written twice by a worker */
-    for (int i = 0; i < n; i++) {
+    for (int i = 0; i < want; i++) {
         int req[2], ans[2];
         if (pipe(req) != 0) break;
         if (pipe(ans) != 0) {
@@ -119,21 +103,66 @@ static void *pool_open(void *factory, batch_job job, void *ctx, size_t arg_size)
         if (pid == 0) {
             close(req[1]);
             close(ans[0]);
-            for (int k = 0; k < p->n; k++) { /* the earlier workers' pipes are not ours */
-                close(p->w[k].to);
-                close(p->w[k].from);
+            for (int k = 0; k < n; k++) { /* the earlier workers' pipes are not ours */
+                close(w[k].to);
+                close(w[k].from);
             }
-            work(req[0], ans[1], job, ctx, arg_size);
+            work(req[0], ans[1], task, ctx, arg_size);
         }
         close(req[0]);
         close(ans[1]);
-        p->w[p->n++] = (struct worker){pid, req[1], ans[0], -1};
+        w[n++] = (struct worker){pid, req[1], ans[0], -1};
     }
+    if (n) *sigpipe = signal(SIGPIPE, SIG_IGN); /* a write to a lost worker fails, and is said */
+    return n;
+}
+
+/* Ends the workers: each reads the end of its requests and exits (or, stopped in an answer
+ * nobody reads, fails to write it and exits). */
+static void reap(struct worker *w, int n, void (*sigpipe)(int))
+{
+    for (int i = 0; i < n; i++) {
+        close(w[i].to);
+        close(w[i].from);
+    }
+    for (int i = 0; i < n; i++)
+        while (waitpid(w[i].pid, NULL, 0) < 0 && errno == EINTR) {
+        }
+    if (n) signal(SIGPIPE, sigpipe);
+}
+
+static void pool_close(void *handle)
+{
+    struct pool *p = handle;
+    if (!p) return;
+    reap(p->w, p->n, p->sigpipe);
+    free(p);
+}
+
+/* The batch's job as a task: its figures are the answer. */
+static void batch_task(void *ctx, const void *arg, struct pool_answer *a)
+{
+    const struct pool *p = ctx;
+    struct metrics m;
+    p->job(p->ctx, arg, &m);
+    pool_answer(a, &m, sizeof m);
+}
+
+static void *pool_open(void *factory, batch_job job, void *ctx, size_t arg_size)
+{
+    const struct pool_factory *f = factory;
+    int n = f && f->jobs > 1 ? (f->jobs < POOL_MAX ? f->jobs : POOL_MAX) : 0;
+    if (n == 0) return NULL;
+    struct pool *p = calloc(1, sizeof *p);
+    if (!p) return NULL;
+    p->arg_size = arg_size;
+    p->job = job;
+    p->ctx = ctx;
+    p->n = spawn(p->w, n, batch_task, p, arg_size, &p->sigpipe);
     if (p->n == 0) {
         free(p);
         return NULL; /* no worker: the jobs run in turn */
     }
-    p->sigpipe = signal(SIGPIPE, SIG_IGN); /* a write to a lost worker fails, and is said */
     return p;
 }
 
@@ -194,4 +223,57 @@ static int pool_map(void *handle, int n, const void *args, struct metrics *out)
 void pool_runner(struct batch_runner *r, struct pool_factory *factory)
 {
     *r = (struct batch_runner){pool_open, pool_map, pool_close, factory};
+}
+
+/* ---- a stream of jobs answered in order ------------------------------------------------- */
+
+struct pool_stream {
+    struct worker w[POOL_MAX];
+    int n;
+    size_t arg_size;
+    long sent, answered; /* job k goes to worker k % n, which answers its jobs in turn */
+    void (*sigpipe)(int);
+};
+
+struct pool_stream *pool_stream_open(int jobs, pool_task task, void *ctx, size_t arg_size)
+{
+    int n = jobs > 1 ? (jobs < POOL_MAX ? jobs : POOL_MAX) : 0;
+    if (n == 0) return NULL;
+    struct pool_stream *s = calloc(1, sizeof *s);
+    if (!s) return NULL;
+    s->arg_size = arg_size;
+    s->n = spawn(s->w, n, task, ctx, arg_size, &s->sigpipe);
+    if (s->n == 0) {
+        free(s);
+        return NULL;
+    }
+    return s;
+}
+
+int pool_stream_workers(const struct pool_stream *s)
+{
+    return s ? s->n : 0;
+}
+
+int pool_stream_send(struct pool_stream *s, const void *arg)
+{
+    return full_write(s->w[s->sent++ % s->n].to, arg, s->arg_size);
+}
+
+int pool_stream_read(struct pool_stream *s, void *buf, size_t len)
+{
+    if (s->answered >= s->sent) return -1;
+    return full_read(s->w[s->answered % s->n].from, buf, len);
+}
+
+void pool_stream_next(struct pool_stream *s)
+{
+    s->answered++;
+}
+
+void pool_stream_close(struct pool_stream *s)
+{
+    if (!s) return;
+    reap(s->w, s->n, s->sigpipe);
+    free(s);
 }

@@ -72,6 +72,9 @@ target_compile_definitions(bench_store PRIVATE DROPTEST_SOURCE_DIR="${PROJECT_SO
 add_test(NAME campaign COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/campaign.sh $<TARGET_FILE:droptest>
          ${PROJECT_SOURCE_DIR})
 
+add_test(NAME jobs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/jobs.sh $<TARGET_FILE:droptest>
+         ${PROJECT_SOURCE_DIR})
+
 add_executable(bench_campaign perf/bench_campaign.c)
 target_link_libraries(bench_campaign PRIVATE droptest_host)
 target_compile_definitions(bench_campaign PRIVATE DROPTEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,8 +1,8 @@
 /* bench_campaign: a campaign's cost against the bare simulations it makes (make perf).
  * 1 000 theoretical drops of the paper gear (sink speed swept 3-8 m/s, 0.6 s, 1 kHz history
- * kept): first simulated bare in this process, then as `droptest run tests/lua/sweep.lua`
- * (metrics stored, histories kept, one transaction a run). Then the peak resident memory of
- * the same campaign at 100 and at 10 000 runs. The last line is one JSON object.
+ * kept): first simulated bare in this process, then as `droptest run tests/lua/sweep.lua
+ * --jobs 1` (metrics stored, histories kept, one transaction a run). Then the peak resident
+ * memory of the same campaign at 100 and at 10 000 runs. The last line is one JSON object.
  * usage: bench_campaign DROPTEST [WORKDIR] */
 #define _DEFAULT_SOURCE /* wait4 */
 #include <stdio.h>
@@ -31,7 +31,7 @@ static int campaign(const char *bin, const char *dir, int n, double *wall, long 
     if (pid == 0) {
         freopen("/dev/null", "w", stdout);
         execl(bin, bin, "run", DROPTEST_SOURCE_DIR "/tests/lua/sweep.lua", "--db", db, "--param",
-              param, (char *)NULL);
+              param, "--jobs", "1", (char *)NULL); /* the bare runs' one process against one */
         _exit(127);
     }
     int status;

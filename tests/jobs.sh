@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# A campaign's runs at --jobs 2 (simulated in worker processes, stored by the one parent) against
+# --jobs 1: the same store, run for run (the same run_ids, metrics bit for bit, verdicts and
+# histories); a run failing in a worker stored failed with its message; a lift law in Lua run in
+# the parent; a campaign stopped with runs still in the workers, and one interrupted by SIGINT,
+# resumed to the same store.
+# usage: jobs.sh DROPTEST SOURCE_DIR
+set -u
+bin=$1
+src=$2
+lua=$src/tests/lua
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/lib.sh"
+
+# dump DB: what the runs stored, all but their wall time and start, in run_id order
+dump() {
+  "$bin" sql --db "$1" --csv "SELECT run_id, campaign_id, gear_id, condition_id, source_id, label, status, message, rtol, steps, rhs_evals, jac_evals, root_evals, restarts, error_test_fails, nonlin_fails, plan_key, tag, rig_id FROM run ORDER BY run_id" &&
+    "$bin" sql --db "$1" --csv "SELECT run_id, name, printf('%.17g', value), unit FROM metric ORDER BY run_id, name" &&
+    "$bin" sql --db "$1" --csv "SELECT verdict_id, criterion_id, run_id, printf('%.17g', value), passed FROM verdict ORDER BY verdict_id" &&
+    "$bin" sql --db "$1" --csv "SELECT run_id, samples, rate, channels, hex(data), encoding FROM history ORDER BY run_id"
+}
+# same A B: the two stores' dumps are byte for byte the same (and not empty)
+same() {
+  dump "$1" >"$1.txt" && dump "$2" >"$2.txt" && [ "$(wc -l <"$1.txt")" -gt 100 ] && cmp "$1.txt" "$2.txt" && echo same
+}
+
+expect jobs-1 3 '50 runs \([0-9]+ failed, 0 kept from before\)' -- "$bin" run "$lua/jobs.lua" --db "$tmp/j1.db" --jobs 1
+expect jobs-2 3 '50 runs \([0-9]+ failed, 0 kept from before\)' -- "$bin" run "$lua/jobs.lua" --db "$tmp/j2.db" --jobs 2
+expect jobs-same 0 '^same$' -- same "$tmp/j1.db" "$tmp/j2.db"
+expect jobs-failed-message 0 '^reduced-mass 0.0 0.5\|failed\|reduced-mass drop needs a sink speed or a start height above 0$' -- sqlite3 "$tmp/j2.db" "SELECT label, status, message FROM run WHERE status <> 'ok' ORDER BY run_id LIMIT 1"
+expect jobs-lift-law 0 '^lift law\|ok\|[0-9]+$' -- sqlite3 "$tmp/j2.db" "SELECT label, status, steps FROM run WHERE label = 'lift law'"
+expect jobs-3 3 '50 runs' -- "$bin" run "$lua/jobs.lua" --db "$tmp/j3.db" --jobs 3
+expect jobs-same-3 0 '^same$' -- same "$tmp/j1.db" "$tmp/j3.db"
+
+# stopped by its hook at run 7 with later runs sent to the workers: nothing of theirs stored,
+# and --resume completes the same store
+expect jobs-stopped 2 'stopped once run 7 is stored' -- "$bin" run "$lua/jobs.lua" --db "$tmp/js.db" --jobs 2 --param stop=7
+expect jobs-stopped-stored 0 '^7$' -- sqlite3 "$tmp/js.db" "SELECT count(*) FROM run"
+expect jobs-stopped-resume 3 '50 runs \([0-9]+ failed, 7 kept from before\)' -- "$bin" run "$lua/jobs.lua" --db "$tmp/js.db" --jobs 2 --param stop=7 --resume
+expect jobs-stopped-same 0 '^same$' -- same "$tmp/j1.db" "$tmp/js.db"
+
+# SIGINT at --jobs 2 once some runs are stored: 130, then --resume to the same store as one
+# uninterrupted run of the same plan
+wait_runs() {
+  local n
+  for _ in $(seq 1 3000); do
+    n=$(sqlite3 "$1" "SELECT count(*) FROM run" 2>/dev/null || echo 0)
+    [ "${n:-0}" -ge "$2" ] && return 0
+    sleep 0.01
+  done
+}
+"$bin" run "$lua/jobs.lua" --db "$tmp/ji.db" --jobs 2 --param n=150 >/dev/null 2>&1 &
+pid=$!
+wait_runs "$tmp/ji.db" 20
+kill -INT $pid
+wait $pid
+expect jobs-sigint 0 '^130$' -- echo $?
+expect jobs-sigint-stored 0 '^interrupted\|1$' -- sqlite3 "$tmp/ji.db" "SELECT c.status, count(*) < 602 FROM campaign c, run"
+expect jobs-sigint-resume 3 '602 runs \([0-9]+ failed, [0-9]+ kept from before\)' -- "$bin" run "$lua/jobs.lua" --db "$tmp/ji.db" --jobs 2 --param n=150 --resume
+"$bin" run "$lua/jobs.lua" --db "$tmp/jn.db" --jobs 1 --param n=150 >/dev/null 2>&1
+expect jobs-sigint-same 0 '^same$' -- same "$tmp/jn.db" "$tmp/ji.db"
+
+printf '%d passed, %d failed\n' "$pass" "$fail"
+[ "$fail" -eq 0 ]
