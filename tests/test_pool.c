@@ -2,7 +2,9 @@
  * every job's figures come back in the place of its arguments whichever worker ran it, the
  * jobs run in the workers (a batch of one, and a pool of one job or fewer, run here), a worker
  * that dies is reported and its job's figures are NAN, and closing the batch ends every
- * worker. The job's figures are exact functions of its argument: they must come back equal. */
+ * worker; the ordered stream of a campaign's runs answers in the order sent, answers of any
+ * size, says a lost worker and ends with jobs unanswered. The job's figures are exact functions
+ * of its argument: they must come back equal. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -138,12 +140,88 @@ static void a_lost_worker_is_reported_and_its_figures_are_nan(void **state)
     no_worker_left();
 }
 
+/* A stream task's answer: i, then i doubles i + k / 8 (an answer of i * 8 bytes more), and the
+ * process that ran it. */
+static void task(void *ctx, const void *arg, struct pool_answer *a)
+{
+    (void)ctx;
+    const struct arg *g = arg;
+    if (g->die) _exit(3);
+    int head[2] = {g->i, (int)getpid()};
+    pool_answer(a, head, sizeof head);
+    for (int k = 0; k < g->i; k++) {
+        double v = g->i + k / 8.0;
+        pool_answer(a, &v, sizeof v);
+    }
+}
+
+/* Read job i's answer from the stream and check it (0 when it was job i's, from a worker). */
+static int read_answer(struct pool_stream *s, int i)
+{
+    int head[2];
+    if (pool_stream_read(s, head, sizeof head)) return -1;
+    if (head[0] != i || head[1] == (int)getpid()) return -1;
+    for (int k = 0; k < i; k++) {
+        double v;
+        if (pool_stream_read(s, &v, sizeof v) || v != i + k / 8.0) return -1;
+    }
+    pool_stream_next(s);
+    return 0;
+}
+
+/* Three workers, 200 jobs sent 30 ahead of the one read, answers of up to 1.6 kB and some of
+ * 80 kB (more than a pipe holds): each answer is its job's, read in the order sent;
+ * the stream closed with jobs unanswered ends every worker. */
+static void a_stream_answers_in_the_order_sent(void **state)
+{
+    (void)state;
+    struct pool_stream *s = pool_stream_open(3, task, NULL, sizeof(struct arg));
+    assert_non_null(s);
+    assert_int_equal(pool_stream_workers(s), 3);
+    int sent = 0;
+    for (int i = 0; i < 200; i++) {
+        while (sent < 200 && sent < i + 30) {
+            struct arg a = {.i = sent % 7 == 0 ? 10000 : sent % 200};
+            assert_int_equal(pool_stream_send(s, &a), 0);
+            sent++;
+        }
+        assert_int_equal(read_answer(s, i % 7 == 0 ? 10000 : i % 200), 0);
+    }
+    assert_int_equal(pool_stream_read(s, &sent, sizeof sent), -1); /* nothing more sent */
+    for (int i = 0; i < 10; i++) {
+        struct arg a = {.i = 3000};
+        assert_int_equal(pool_stream_send(s, &a), 0);
+    }
+    pool_stream_close(s); /* ten jobs unanswered, workers stopped in answers none reads */
+    no_worker_left();
+    assert_null(pool_stream_open(1, task, NULL, sizeof(struct arg))); /* one job: here */
+}
+
+/* A worker that dies is said by the read of its answer. */
+static void a_stream_says_a_lost_worker(void **state)
+{
+    (void)state;
+    struct pool_stream *s = pool_stream_open(2, task, NULL, sizeof(struct arg));
+    assert_non_null(s);
+    for (int i = 0; i < 4; i++) {
+        struct arg a = {.i = i, .die = i == 2};
+        assert_int_equal(pool_stream_send(s, &a), 0);
+    }
+    assert_int_equal(read_answer(s, 0), 0);
+    assert_int_equal(read_answer(s, 1), 0);
+    assert_int_equal(read_answer(s, 2), -1);
+    pool_stream_close(s);
+    no_worker_left();
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(the_figures_come_back_in_the_order_of_the_jobs),
         cmocka_unit_test(one_job_runs_the_batch_here),
         cmocka_unit_test(a_lost_worker_is_reported_and_its_figures_are_nan),
+        cmocka_unit_test(a_stream_answers_in_the_order_sent),
+        cmocka_unit_test(a_stream_says_a_lost_worker),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
