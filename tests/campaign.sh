@@ -12,15 +12,6 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 . "$(dirname "$0")/lib.sh"
 q() { sqlite3 "$1" "$2"; }
-# wait_runs DB N: until the campaign writing DB has committed N runs (30 s at most)
-wait_runs() {
-  local n
-  for _ in $(seq 1 3000); do
-    n=$(sqlite3 "$1" "SELECT count(*) FROM run" 2>/dev/null || echo 0)
-    [ "${n:-0}" -ge "$2" ] && return 0
-    sleep 0.01
-  done
-}
 
 expect help 0 'usage: droptest run CAMPAIGN.lua' -- "$bin" run --help
 expect api 0 '^api: ok$' -- "$bin" run "$lua/api.lua" --db "$tmp/api.db" --param speed=6

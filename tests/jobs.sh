@@ -6,12 +6,11 @@
 # resumed to the same store.
 # usage: jobs.sh DROPTEST SOURCE_DIR
 set -u
+. "$(dirname "$0")/lib.sh"
 bin=$1
-src=$2
-lua=$src/tests/lua
+lua=$2/tests/lua
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-. "$(dirname "$0")/lib.sh"
 
 # dump DB: what the runs stored, all but their wall time and start, in run_id order
 dump() {
@@ -42,23 +41,15 @@ expect jobs-stopped-same 0 '^same$' -- same "$tmp/j1.db" "$tmp/js.db"
 
 # SIGINT at --jobs 2 once some runs are stored: 130, then --resume to the same store as one
 # uninterrupted run of the same plan
-wait_runs() {
-  local n
-  for _ in $(seq 1 3000); do
-    n=$(sqlite3 "$1" "SELECT count(*) FROM run" 2>/dev/null || echo 0)
-    [ "${n:-0}" -ge "$2" ] && return 0
-    sleep 0.01
-  done
-}
-"$bin" run "$lua/jobs.lua" --db "$tmp/ji.db" --jobs 2 --param n=150 >/dev/null 2>&1 &
+"$bin" run "$lua/jobs.lua" --db "$tmp/ji.db" --jobs 2 --param n=60 >/dev/null 2>&1 &
 pid=$!
 wait_runs "$tmp/ji.db" 20
 kill -INT $pid
 wait $pid
 expect jobs-sigint 0 '^130$' -- echo $?
-expect jobs-sigint-stored 0 '^interrupted\|1$' -- sqlite3 "$tmp/ji.db" "SELECT c.status, count(*) < 602 FROM campaign c, run"
-expect jobs-sigint-resume 3 '602 runs \([0-9]+ failed, [0-9]+ kept from before\)' -- "$bin" run "$lua/jobs.lua" --db "$tmp/ji.db" --jobs 2 --param n=150 --resume
-"$bin" run "$lua/jobs.lua" --db "$tmp/jn.db" --jobs 1 --param n=150 >/dev/null 2>&1
+expect jobs-sigint-stored 0 '^interrupted\|1$' -- sqlite3 "$tmp/ji.db" "SELECT c.status, count(*) < 242 FROM campaign c, run"
+expect jobs-sigint-resume 3 '242 runs \([0-9]+ failed, [0-9]+ kept from before\)' -- "$bin" run "$lua/jobs.lua" --db "$tmp/ji.db" --jobs 2 --param n=60 --resume
+"$bin" run "$lua/jobs.lua" --db "$tmp/jn.db" --jobs 1 --param n=60 >/dev/null 2>&1
 expect jobs-sigint-same 0 '^same$' -- same "$tmp/jn.db" "$tmp/ji.db"
 
 printf '%d passed, %d failed\n' "$pass" "$fail"

@@ -17,3 +17,13 @@ expect() {
     printf 'FAIL %s: exit %s (expected %s), output:\n%s\n' "$name" "$rc" "$code" "$out"
   fi
 }
+
+# wait_runs DB N: until the campaign writing DB has committed N runs (30 s at most)
+wait_runs() {
+  local n
+  for _ in $(seq 1 3000); do
+    n=$(sqlite3 "$1" "SELECT count(*) FROM run" 2>/dev/null || echo 0)
+    [ "${n:-0}" -ge "$2" ] && return 0
+    sleep 0.01
+  done
+}
