@@ -15,6 +15,8 @@
 #include "ldroptest.h"
 #include "progress.h"
 
+struct pool_stream;
+
 enum {
     CAMPAIGN_OK = 0,               /* every criterion passed */
     CAMPAIGN_CRITERION_FAILED = 1, /* a criterion failed */
@@ -37,8 +39,9 @@ struct campaign {
     int runs, failed, resumed, measured;
     int tests_passed, tests_failed, tests_resumed; /* drop tests on a bench */
     long long passed_criteria, failed_criteria;
-    char message[4096]; /* a script error, with its traceback */
-    int code;           /* the CAMPAIGN_ code of the protected execution */
+    char message[4096];         /* a script error, with its traceback */
+    int code;                   /* the CAMPAIGN_ code of the protected execution */
+    struct pool_stream *stream; /* the workers simulating the runs (--jobs), while they run */
 };
 
 /* Reads a history setting ("full", "none" or a rate in Hz above 0): *hz INFINITY, 0 or the

@@ -80,6 +80,8 @@ add_test(NAME campaign COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/campaign.sh $<TA
 # bytes, and the progress lines of a campaign's phases on a terminal.
 add_test(NAME history COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/history.sh $<TARGET_FILE:droptest>
          ${PROJECT_SOURCE_DIR})
+add_test(NAME jobs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/jobs.sh $<TARGET_FILE:droptest>
+         ${PROJECT_SOURCE_DIR})
 
 add_executable(bench_campaign perf/bench_campaign.c)
 target_link_libraries(bench_campaign PRIVATE droptest_host)

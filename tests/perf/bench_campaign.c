@@ -1,10 +1,10 @@
 /* bench_campaign: a campaign's cost against the bare simulations it makes (make perf).
  * 1 000 theoretical drops of the paper gear (sink speed swept 3-8 m/s, 0.6 s, 1 kHz history
- * kept): first simulated bare in this process, then as `droptest run tests/lua/sweep.lua`
- * (metrics stored, histories kept, one transaction a run). Then the peak resident memory of
- * the same campaign at 100 and at 10 000 runs; a full-history campaign's bytes a run in the
- * store; and the 100 000-run metrics-only sweep (--param history=none): its wall time, runs a
- * second, bytes a run and peak RSS. The last line is one JSON object.
+ * kept): first simulated bare in this process, then as `droptest run tests/lua/sweep.lua
+ * --jobs 1` (metrics stored, histories kept, one transaction a run). Then the peak resident
+ * memory of the same campaign at 100 and at 10 000 runs; a full-history campaign's bytes a run
+ * in the store; and the 100 000-run metrics-only sweep (--param history=none): its wall time,
+ * runs a second, bytes a run and peak RSS. The last line is one JSON object.
  * usage: bench_campaign DROPTEST [WORKDIR] */
 #define _DEFAULT_SOURCE /* wait4 */
 #include <stdio.h>
@@ -37,7 +37,7 @@ static int campaign_kept(const char *bin, const char *dir, int n, const char *hi
     if (pid == 0) {
         freopen("/dev/null", "w", stdout);
         execl(bin, bin, "run", DROPTEST_SOURCE_DIR "/tests/lua/sweep.lua", "--db", db, "--param",
-              param, "--param", keep, (char *)NULL);
+              param, "--param", keep, "--jobs", "1", (char *)NULL); /* one process against one */
         _exit(127);
     }
     int status;
