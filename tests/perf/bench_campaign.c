@@ -21,8 +21,8 @@
 
 /* Runs the campaign of n drops keeping history (full, none, a rate) in a child; its wall time
  * (s), peak RSS (KiB) and the store's bytes a run (bytes may be NULL). */
-static int campaign_kept(const char *bin, const char *dir, int n, const char *history, double *wall,
-                         long *rss, double *bytes)
+static int campaign_jobs(const char *bin, const char *dir, int n, const char *history,
+                         const char *jobs, double *wall, long *rss, double *bytes)
 {
     char db[1024], param[64], side[1100], keep[64];
     snprintf(db, sizeof db, "%s/bench_campaign.db", dir);
@@ -37,7 +37,7 @@ static int campaign_kept(const char *bin, const char *dir, int n, const char *hi
     if (pid == 0) {
         freopen("/dev/null", "w", stdout);
         execl(bin, bin, "run", DROPTEST_SOURCE_DIR "/tests/lua/sweep.lua", "--db", db, "--param",
-              param, "--param", keep, "--jobs", "1", (char *)NULL); /* one process against one */
+              param, "--param", keep, "--jobs", jobs, (char *)NULL);
         _exit(127);
     }
     int status;
@@ -52,6 +52,13 @@ static int campaign_kept(const char *bin, const char *dir, int n, const char *hi
     if (bytes) *bytes = stat(db, &st) == 0 ? (double)st.st_size / n : -1.0;
     remove(db);
     return 0;
+}
+
+/* At --jobs 1: one process against the bare runs' one. */
+static int campaign_kept(const char *bin, const char *dir, int n, const char *history, double *wall,
+                         long *rss, double *bytes)
+{
+    return campaign_jobs(bin, dir, n, history, "1", wall, rss, bytes);
 }
 
 /* The campaign of n drops, histories kept whole. */
@@ -87,12 +94,13 @@ int main(int argc, char **argv)
         drop_result_free(&r);
     }
     double bare = perf_now() - t0, wall, wall100, wall10k, wall_full, bytes_full, wall100k,
-           bytes100k;
-    long rss, rss100, rss10k, rss_full, rss100k;
+           bytes100k, wall100k2, bytes100k2;
+    long rss, rss100, rss10k, rss_full, rss100k, rss100k2;
     if (campaign(argv[1], dir, n, &wall, &rss) || campaign(argv[1], dir, 100, &wall100, &rss100) ||
         campaign(argv[1], dir, 10000, &wall10k, &rss10k) ||
         campaign_kept(argv[1], dir, 1000, "full", &wall_full, &rss_full, &bytes_full) ||
-        campaign_kept(argv[1], dir, 100000, "none", &wall100k, &rss100k, &bytes100k))
+        campaign_kept(argv[1], dir, 100000, "none", &wall100k, &rss100k, &bytes100k) ||
+        campaign_jobs(argv[1], dir, 100000, "none", "2", &wall100k2, &rss100k2, &bytes100k2))
         return 1;
     printf("1000 bare simulations: %.3f s; the 1000-run campaign: %.3f s (%.2f x)\n", bare, wall,
            wall / bare);
@@ -102,12 +110,15 @@ int main(int argc, char **argv)
     printf("full histories: %.0f bytes a run (1000 runs)\n", bytes_full);
     printf("100000 metrics-only runs: %.1f s, %.0f runs/s, %.0f bytes a run, peak RSS %ld KiB\n",
            wall100k, 100000 / wall100k, bytes100k, rss100k);
-    printf(
-        "{\"bare_s\": %.3f, \"campaign_s\": %.3f, \"ratio\": %.3f, \"rss_100_kib\": %ld, "
-        "\"rss_10000_kib\": %ld, \"full_bytes_run\": %.0f, \"none_100000_s\": %.1f, "
-        "\"none_100000_runs_s\": %.0f, \"none_bytes_run\": %.0f, \"none_100000_rss_kib\": %ld}\n",
-        bare, wall, wall / bare, rss100, rss10k, bytes_full, wall100k, 100000 / wall100k, bytes100k,
-        rss100k);
+    printf("the same at --jobs 2: %.1f s, %.0f runs/s (%.2f x), %.0f bytes a run, peak RSS %ld KiB "
+           "(the largest process)\n",
+           wall100k2, 100000 / wall100k2, wall100k / wall100k2, bytes100k2, rss100k2);
+    printf("{\"bare_s\": %.3f, \"campaign_s\": %.3f, \"ratio\": %.3f, \"rss_100_kib\": %ld, "
+           "\"rss_10000_kib\": %ld, \"full_bytes_run\": %.0f, \"none_100000_s\": %.1f, "
+           "\"none_100000_runs_s\": %.0f, \"none_bytes_run\": %.0f, \"none_100000_rss_kib\": %ld, "
+           "\"none_100000_jobs2_s\": %.1f}\n",
+           bare, wall, wall / bare, rss100, rss10k, bytes_full, wall100k, 100000 / wall100k,
+           bytes100k, rss100k, wall100k2);
     gear_free(&g);
     return 0;
 }
