@@ -482,11 +482,22 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
     }
     int64_t cid = rq->campaign_id;
     if (!cid && campaign_id(s, rq->campaign, &cid, err, errlen)) return -1;
-    if (!rq->group) { /* the campaign's other swept condition variable */
-        long long counts[PLOT_NVARS], runs;
-        if (plot_swept(s, cid, counts, &runs, err, errlen)) return -1;
+    long long counts[PLOT_NVARS], runs;
+    if (plot_swept(s, cid, counts, &runs, err, errlen)) return -1;
+    if (!rq->group) /* the campaign's other swept condition variable */
         for (int i = 0; i < PLOT_NUMERIC_VARS && group < 0; i++)
             if (i != ax && counts[i] > 1) group = i;
+    /* a third swept condition variable would be joined into the lines (a saw-tooth of its
+     * values) or hidden in the contour: no figure rather than a wrong one */
+    for (int i = 0; i < PLOT_NUMERIC_VARS; i++) {
+        if (i == ax || i == group || counts[i] <= 1) continue;
+        snprintf(err, errlen,
+                 "%s: the campaign sweeps %s as well as %s%s%s: a figure over two of them would "
+                 "join the third's values into its lines; the report's summary table lists every "
+                 "condition",
+                 store_path(s), plot_vars[i].name, plot_vars[ax].name, group >= 0 ? " and " : "",
+                 group >= 0 ? plot_vars[group].name : "");
+        return PLOT_NOTHING;
     }
     int contour = rq->kind == PLOT_CONTOUR;
     if (contour && group < 0) {

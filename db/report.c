@@ -1108,8 +1108,9 @@ static long index_of(const double *d, long m, double x)
 }
 
 /* The verdict matrix: a row per value of the first swept variable, a column per value of the
- * second; a cell passes when every verdict of its runs passed, fails when one failed, and is
- * missing without a verdict (no successful run there, or no criterion checked). */
+ * second; a cell passes when every verdict of its runs passed (over any other swept variable
+ * too: the worst case), fails when one failed, and is missing without a verdict (no successful
+ * run there, or no criterion checked). */
 static int verdict_matrix(const struct report_options *o, FILE *out, const char *campaign,
                           const struct summary *u, char *err, size_t errlen)
 {
@@ -1169,6 +1170,17 @@ static int summary_figures(struct store *s, FILE *out, int64_t campaign_id, cons
                            char *err, size_t errlen)
 {
     if (u->a < 0) return 0;
+    int numeric = 0;
+    for (int i = 0; i < u->nswept; i++)
+        numeric += u->swept[i] < NUMERIC;
+    if (numeric > 2) { /* plot.c draws none: a third variable would be joined into the lines */
+        fprintf(out, "<h2>Sweeps</h2>\n<p>The campaign sweeps %d condition variables: a figure "
+                     "over two of them would join the others' values into its lines, so none is "
+                     "drawn. The summary table lists every condition; the verdict matrix takes, "
+                     "in each cell, the worst over the other variables.</p>\n",
+                numeric);
+        return 0;
+    }
     fputs("<h2>Sweeps</h2>\n<div class=\"sweeps\">\n", out);
     for (int i = 0; i < u->nmetric; i++) {
         for (int k = 0; k < (u->b >= 0 && i == u->contour ? 2 : 1); k++) {

@@ -12,7 +12,7 @@
 
 static const char usage[] =
     "usage: droptest plot [--db FILE] (--run ID ... | --campaign NAME [--sink V])\n"
-    "                     --kind load-stroke|time|sweep --out FILE.svg|.png|.pdf\n"
+    "                     --kind load-stroke|time|sweep|contour --out FILE.svg|.png|.pdf\n"
     "\n"
     "Draws stored runs: one curve per run, the legend naming its source and condition.\n"
     "\n"
@@ -23,9 +23,11 @@ static const char usage[] =
     "  --sink V            only the conditions at sink speed V, m/s\n"
     "  --kind K            load-stroke: strut force against stroke and tire force against CG\n"
     "                      displacement (the paper's Figs. 9-12); time: channels against time;\n"
-    "                      sweep: a metric against a condition variable across the campaign\n"
+    "                      sweep: a metric against a condition variable across the campaign,\n"
+    "                      a line per value of the other swept one; contour: a metric over\n"
+    "                      the two swept condition variables\n"
     "  --channels A,B,...  time: the channels (default strut_force,tire_force,lift)\n"
-    "  --metric M          sweep: the metric (default max_tire_force)\n"
+    "  --metric M          sweep, contour: the metric (default max_tire_force)\n"
     "  --x VAR             sweep: the condition variable (default sink_speed)\n"
     "  --title TEXT        the title (default: from the kind)\n"
     "  --out FILE          the file; its suffix picks SVG, PNG or PDF. Written whole or not\n"

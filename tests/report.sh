@@ -51,5 +51,13 @@ page=$(sqlite3 "$tmp/bad.db" "SELECT rootpage FROM sqlite_schema WHERE name = 'v
 size=$(sqlite3 "$tmp/bad.db" "PRAGMA page_size")
 printf '\377\377\377\377\377\377\377\377' | dd of="$tmp/bad.db" bs=1 seek=$(((page - 1) * size)) conv=notrunc status=none
 expect step-error 2 'reading the verdicts: database disk image is malformed' -- "$bin" report --db "$tmp/bad.db" --format html --out "$tmp/bad.html"
+# three swept condition variables: no sweep figure over two of them (it joined the third's
+# values into a saw-tooth line), said by plot and in the report
+(cd "$repo/tests/lua" && "$bin" run report_sweep3.lua --db "$tmp/s3.db" >/dev/null 2>&1)
+expect sweep3-plot 2 'sweeps drop_mass as well as sink_speed and lift_ratio: a figure over two of them would join' -- "$bin" plot --db "$tmp/s3.db" --kind sweep --metric max_stroke --out "$tmp/s3.svg"
+expect sweep3-contour 2 'sweeps drop_mass as well as' -- "$bin" plot --db "$tmp/s3.db" --kind contour --metric max_stroke --out "$tmp/s3c.svg"
+"$bin" report --db "$tmp/s3.db" --format html --out "$tmp/s3.html" 2>/dev/null
+expect sweep3-report 0 'The campaign sweeps 3 condition variables: a figure over two of them' -- cat "$tmp/s3.html"
+expect sweep3-no-figure 0 '^0$' -- bash -c "grep -c 'data:image/svg' '$tmp/s3.html' | head -1; true"
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
