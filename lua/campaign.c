@@ -1,6 +1,7 @@
 #include "campaign.h"
 
 #include <lauxlib.h>
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -446,6 +447,9 @@ int campaign_user_metrics(struct campaign *c, int res, struct campaign_user_metr
             lua_settop(L, res);
             return campaign_script_error(c, what, "the function returned no number");
         }
+        /* NaN or an infinity: no value, as a built-in metric that does not apply (not stored;
+         * a criterion on it then fails as missing) */
+        if (!isfinite(v)) continue;
         um->extra[k] = (struct store_metric){um->names[k], v, um->units[k]};
         um->n++;
     }
@@ -467,6 +471,7 @@ int campaign_history_parse(const char *text, double *hz)
     char *end;
     if (strcmp(text, "full") == 0) return *hz = INFINITY, 0;
     if (strcmp(text, "none") == 0) return *hz = 0.0, 0;
+    if (strpbrk(text, "xXpP")) return -1; /* strtod's hexadecimal floats: not a rate in Hz */
     *hz = strtod(text, &end);
     return end != text && *end == '\0' && *hz > 0.0 && isfinite(*hz) ? 0 : -1;
 }
@@ -502,7 +507,9 @@ static int history_stride(struct campaign *c, int t, int *stride, double *kept, 
             from, hz, rate, rate);
         return -1;
     }
-    *stride = hz == 0.0 ? 0 : isfinite(hz) ? (int)fmax(1.0, round(rate / hz)) : 1;
+    /* every k-th sample; a rate so low that k would not fit keeps the first sample alone */
+    double k = hz == 0.0 ? 0.0 : isfinite(hz) ? fmax(1.0, round(rate / hz)) : 1.0;
+    *stride = k > INT_MAX ? INT_MAX : (int)k;
     *kept = *stride ? rate / *stride : 0.0;
     return 0;
 }
@@ -726,6 +733,7 @@ static int carry_out_run(struct campaign *c, int t, int index, struct ahead *a)
     int res = lua_gettop(L);
     struct drop_result *held = ldroptest_result(L, res);
     decimate_history(&held->history, stride); /* the metrics are the full run's */
+    if (stride == 0) held->history.n = 0; /* none kept, whoever simulated it */
 
     /* user metrics, before the run is stored: all of it goes in one transaction */
     struct campaign_user_metrics um;

@@ -388,6 +388,14 @@ expect lift-law-resume 0 'campaign slow lift law: 2 runs \(0 failed' -- "$bin" r
 # a drop mass below the gear's unsprung mass: that run stored failed, the others made (exit 3)
 expect drop-mass-failed 3 'campaign drop mass: 3 runs \(1 failed' -- "$bin" run "$lua/drop_mass_fail.lua" --db "$tmp/dm.db"
 expect drop-mass-failed-stored 0 '^ok\|failed\|ok$' -- q "$tmp/dm.db" "SELECT group_concat(status, '|') FROM (SELECT status FROM run ORDER BY run_id)"
+# a user metric with no value (NaN) for a run: stored without it, its criterion failing as missing
+expect user-metric-nan 1 'campaign user metric nan: 2 runs \(0 failed' -- "$bin" run "$lua/user_metric_nan.lua" --db "$tmp/nan.db"
+expect user-metric-nan-stored 0 '^1$' -- q "$tmp/nan.db" "SELECT count(*) FROM metric WHERE name = 'odd'"
+# a lift law is one run's: droptest.runs refuses it (it was ignored), and an unknown field
+printf 'local dt = require "droptest"\nlocal g = dt.gear "gear.lua"\ndt.runs { gear = g, lift = function(t) return 1 end, sweep = { sink_speed = {3, 4} } }\n' > "$tmp/runs_lift.lua"
+expect runs-lift 2 "runs_lift.lua:3: droptest.runs: unknown field 'lift' \(a lift law is one run's" -- "$bin" run "$tmp/runs_lift.lua" --db "$tmp/rl.db"
+# a rate in hexadecimal is not a rate in Hz
+expect history-hex 2 "--history" -- "$bin" run "$lua/user_metric_nan.lua" --db "$tmp/hex.db" --history 0x10
 # a count that is not whole, or does not fit, is refused (a cast cut 2.5 to 2, wrapped 1e10)
 expect calibrate-budget-whole 2 "calibrate: max_evaluations = 2.5: expected a whole number from 1 to 10000000" -- "$bin" run "$tmp/long.lua" --db "$tmp/whole.db" --param budget=2.5
 expect calibrate-budget-huge 2 "calibrate: max_evaluations = 1e\+10: expected a whole number" -- "$bin" run "$tmp/long.lua" --db "$tmp/whole.db" --param budget=1e10

@@ -305,8 +305,19 @@ end
 -- sweep = {sink_speed = {...}, lift_ratio = ...} in place of conditions, the product is kept
 -- as it is and each run made when its turn comes, so that a plan of many thousands of runs
 -- costs the memory of its lists, not of its runs.
+-- What a droptest.runs table may hold: a lift law is one run's (droptest.run), not a sweep's.
+local runs_fields = {gear = true, gears = true, rig = true, model = true, models = true,
+                     conditions = true, sweep = true, label = true, rtol = true, duration = true,
+                     rate = true, history = true}
+
 function M.runs(t)
   if type(t) ~= "table" then fail(2, "droptest.runs: expected a table") end
+  for k in pairs(t) do
+    if not runs_fields[k] then
+      fail(2, "droptest.runs: unknown field '%s'%s", tostring(k),
+           k == "lift" and " (a lift law is one run's: droptest.run{lift = ...})" or "")
+    end
+  end
   local gears, models = t.gears or {t.gear}, t.models or {t.model or "theoretical"}
   for _, gear in ipairs(gears) do
     if not core.is_gear(gear) then fail(2, "droptest.runs: gears must be droptest.gear") end
