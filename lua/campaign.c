@@ -733,7 +733,7 @@ static int carry_out_run(struct campaign *c, int t, int index, struct ahead *a)
     int res = lua_gettop(L);
     struct drop_result *held = ldroptest_result(L, res);
     decimate_history(&held->history, stride); /* the metrics are the full run's */
-    if (stride == 0) held->history.n = 0; /* none kept, whoever simulated it */
+    if (stride == 0) held->history.n = 0;     /* none kept, whoever simulated it */
 
     /* user metrics, before the run is stored: all of it goes in one transaction */
     struct campaign_user_metrics um;
@@ -959,6 +959,7 @@ static int carry_out_runs(struct campaign *c, struct run_iter *it, int total, in
     if (total > 1 && c->host->jobs > 1)
         c->stream =
             pool_stream_open(c->host->jobs, simulate_task, NULL, sizeof(struct ldroptest_job));
+    pool_stream_stop_on(c->stream, c->interrupted);
     a.stream = c->stream;
     if (a.stream) a.size = 16 * pool_stream_workers(a.stream);
     a.sent = lua_newuserdatauv(L, (size_t)a.size * sizeof *a.sent, 0);

@@ -233,6 +233,7 @@ struct pool_stream {
     size_t arg_size;
     long sent, answered; /* job k goes to worker k % n, which answers its jobs in turn */
     void (*sigpipe)(int);
+    volatile sig_atomic_t *stop; /* set: reads give up, close kills the workers */
 };
 
 struct pool_stream *pool_stream_open(int jobs, pool_task task, void *ctx, size_t arg_size)
@@ -260,10 +261,25 @@ int pool_stream_send(struct pool_stream *s, const void *arg)
     return full_write(s->w[s->sent++ % s->n].to, arg, s->arg_size);
 }
 
+void pool_stream_stop_on(struct pool_stream *s, volatile sig_atomic_t *stop)
+{
+    if (s) s->stop = stop;
+}
+
 int pool_stream_read(struct pool_stream *s, void *buf, size_t len)
 {
     if (s->answered >= s->sent) return -1;
-    return full_read(s->w[s->answered % s->n].from, buf, len);
+    int fd = s->w[s->answered % s->n].from;
+    /* waits in slices of 0.1 s, so that a stop (an interrupt) is seen even while a worker
+     * hangs (stopped, or stuck in a long run) */
+    while (s->stop) {
+        if (*s->stop) return -1;
+        struct pollfd p = {.fd = fd, .events = POLLIN};
+        int r = poll(&p, 1, 100);
+        if (r > 0) break;
+        if (r < 0 && errno != EINTR) return -1;
+    }
+    return full_read(fd, buf, len);
 }
 
 void pool_stream_next(struct pool_stream *s)
@@ -274,6 +290,9 @@ void pool_stream_next(struct pool_stream *s)
 void pool_stream_close(struct pool_stream *s)
 {
     if (!s) return;
+    if (s->stop && *s->stop) /* stopped: a worker may hang (SIGSTOP, a long run); it is ended */
+        for (int i = 0; i < s->n; i++)
+            kill(s->w[i].pid, SIGKILL);
     reap(s->w, s->n, s->sigpipe);
     free(s);
 }

@@ -6,6 +6,8 @@
 #ifndef DROPTEST_POOL_H
 #define DROPTEST_POOL_H
 
+#include <signal.h>
+
 #include "batch.h"
 
 struct pool_factory {
@@ -42,6 +44,10 @@ int pool_stream_workers(const struct pool_stream *s);
 /* Sends a job. Jobs are answered in the order sent; keep no more than a few dozen a worker
  * unanswered (a request blocks when a pipe is full). Returns 0, or -1 (a worker lost). */
 int pool_stream_send(struct pool_stream *s, const void *arg);
+
+/* Makes reads of s give up (-1) once *stop is set, and its close end the workers (SIGKILL)
+ * rather than wait for them: an interrupt is then seen even while a worker hangs. */
+void pool_stream_stop_on(struct pool_stream *s, volatile sig_atomic_t *stop);
 
 /* Reads the next len bytes of the oldest job's answer into buf (waiting for it). Returns 0, or
  * -1 (no job sent, or a worker lost: the stream is then of no more use). */

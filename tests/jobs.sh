@@ -52,5 +52,21 @@ expect jobs-sigint-resume 3 '242 runs \([0-9]+ failed, [0-9]+ kept from before\)
 "$bin" run "$lua/jobs.lua" --db "$tmp/jn.db" --jobs 1 --param n=60 >/dev/null 2>&1
 expect jobs-sigint-same 0 '^same$' -- same "$tmp/jn.db" "$tmp/ji.db"
 
+# a worker that hangs (stopped by SIGSTOP): the first SIGINT still ends the campaign at once,
+# stored as interrupted, its workers ended (it waited for the worker, and a second signal was
+# needed)
+"$bin" run "$lua/jobs.lua" --db "$tmp/jh.db" --jobs 2 --param n=60 >/dev/null 2>&1 &
+pid=$!
+wait_runs "$tmp/jh.db" 10
+kill -STOP "$(pgrep -P $pid | head -1)"
+sleep 0.3
+kill -INT $pid
+wait $pid
+expect jobs-hung-sigint 0 '^130$' -- echo $?
+expect jobs-hung-stored 0 '^interrupted$' -- sqlite3 "$tmp/jh.db" "SELECT status FROM campaign"
+expect jobs-hung-no-worker 0 '^0$' -- bash -c "pgrep -P $pid | wc -l"
+expect jobs-hung-resume 3 '242 runs \([0-9]+ failed, [0-9]+ kept from before\)' -- "$bin" run "$lua/jobs.lua" --db "$tmp/jh.db" --jobs 2 --param n=60 --resume
+expect jobs-hung-same 0 '^same$' -- same "$tmp/jn.db" "$tmp/jh.db"
+
 printf '%d passed, %d failed\n' "$pass" "$fail"
 [ "$fail" -eq 0 ]
