@@ -1141,7 +1141,11 @@ static int verdict_matrix(const struct report_options *o, FILE *out, const char 
     var_header(a, sizeof a, u->a);
     var_header(b, sizeof b, u->b);
     snprintf(corner, sizeof corner, "%s \\ %s", a, b);
-    snprintf(title, sizeof title, "Campaign %s: verdicts, %s against %s", campaign, a, b);
+    int numeric = 0; /* more swept condition variables than the two: a cell is their worst */
+    for (int i = 0; i < u->nswept; i++)
+        numeric += u->swept[i] < NUMERIC;
+    snprintf(title, sizeof title, "Campaign %s: verdicts, %s against %s%s", campaign, a, b,
+             numeric > 2 ? " (each cell the worst over the other swept variables)" : "");
     snprintf(text[0], sizeof text[0], "%s", "");
     tp[0] = corner;
     for (long j = 0; j < nb; j++) {
