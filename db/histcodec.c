@@ -42,15 +42,17 @@ static void put_double(struct histcodec_buf *b, double x)
     put_u64(b, u);
 }
 
-/* Zigzag (0, -1, 1, -2, ... to 0, 1, 2, 3, ...) and LEB128: 7 bits a byte, low first. */
-static void put_varint(struct histcodec_buf *b, int64_t v)
+/* Zigzag (0, -1, 1, -2, ... to 0, 1, 2, 3, ...) and LEB128: 7 bits a byte, low first, at p
+ * (room reserved). Returns the byte after it. */
+static unsigned char *put_varint(unsigned char *p, int64_t v)
 {
     uint64_t z = ((uint64_t)v << 1) ^ (uint64_t)(v >> 63);
     while (z >= 0x80) {
-        b->data[b->len++] = (unsigned char)(z | 0x80);
+        *p++ = (unsigned char)(z | 0x80);
         z >>= 7;
     }
-    b->data[b->len++] = (unsigned char)z;
+    *p++ = (unsigned char)z;
+    return p;
 }
 
 /* The d-th difference at i of the integers c (c[i] - c[i-1] ..., the first ones as they are). */
@@ -67,8 +69,9 @@ static int encode_channel(const double *data, size_t n, size_t stride, int32_t *
     double peak = 0.0;
     int finite = 1;
     for (size_t i = 0; i < n && finite; i++) {
-        finite = isfinite(data[i * stride]);
-        peak = fmax(peak, fabs(data[i * stride]));
+        double a = fabs(data[i * stride]);
+        finite = isfinite(a);
+        if (a > peak) peak = a;
     }
     if (finite && peak == 0.0) {
         if (reserve(out, 1)) return -1;
@@ -85,21 +88,37 @@ static int encode_channel(const double *data, size_t n, size_t stride, int32_t *
             put_double(out, data[j * stride]);
         return 0;
     }
-    for (size_t i = 0; i < n; i++)
-        c[i] = (int32_t)lround(data[i * stride] / q);
-    /* the order whose differences are smallest in sum: a proxy for the varints' length */
-    double sum[3] = {0.0, 0.0, 0.0};
-    for (size_t i = 0; i < n; i++)
-        for (int d = 0; d < 3; d++)
-            sum[d] += fabs((double)difference(c, i, d));
+    /* c = round(x / q), halves away from zero as lround does, without its call: r - (int)r is
+     * exact for |r| <= 2^23 */
+    for (size_t i = 0; i < n; i++) {
+        double r = data[i * stride] / q;
+        int32_t k = (int32_t)r;
+        double f = r - k;
+        c[i] = k + (f >= 0.5) - (f <= -0.5);
+    }
+    /* the order whose differences are smallest in sum: a proxy for the varints' length (the
+     * first one or two terms, the same for every order, left out) */
+    uint64_t sum[3] = {0, 0, 0};
+    for (size_t i = 2; i < n; i++) {
+        int64_t d1 = (int64_t)c[i] - c[i - 1], d2 = d1 - ((int64_t)c[i - 1] - c[i - 2]);
+        sum[0] += (uint64_t)(c[i] < 0 ? -(int64_t)c[i] : c[i]);
+        sum[1] += (uint64_t)(d1 < 0 ? -d1 : d1);
+        sum[2] += (uint64_t)(d2 < 0 ? -d2 : d2);
+    }
     int order = 0;
     for (int d = 1; d < 3; d++)
         if (sum[d] < sum[order]) order = d;
     if (reserve(out, 9 + 10 * n)) return -1;
     out->data[out->len++] = (unsigned char)(K_QUANT0 + order);
     put_double(out, q);
-    for (size_t i = 0; i < n; i++)
-        put_varint(out, difference(c, i, order));
+    unsigned char *p = out->data + out->len;
+    for (size_t i = 0; i < n && i < (size_t)order; i++) /* the first terms as they are */
+        p = put_varint(p, difference(c, i, order));
+    for (size_t i = (size_t)order; i < n; i++) /* then the order's differences, unbranched */
+        p = put_varint(p, order == 0   ? c[i]
+                          : order == 1 ? (int64_t)c[i] - c[i - 1]
+                                       : (int64_t)c[i] - 2 * (int64_t)c[i - 1] + c[i - 2]);
+    out->len = (size_t)(p - out->data);
     return 0;
 }
 
