@@ -1178,10 +1178,11 @@ static int summary_figures(struct store *s, FILE *out, int64_t campaign_id, cons
     for (int i = 0; i < u->nswept; i++)
         numeric += u->swept[i] < NUMERIC;
     if (numeric > 2) { /* plot.c draws none: a third variable would be joined into the lines */
-        fprintf(out, "<h2>Sweeps</h2>\n<p>The campaign sweeps %d condition variables: a figure "
-                     "over two of them would join the others' values into its lines, so none is "
-                     "drawn. The summary table lists every condition; the verdict matrix takes, "
-                     "in each cell, the worst over the other variables.</p>\n",
+        fprintf(out,
+                "<h2>Sweeps</h2>\n<p>The campaign sweeps %d condition variables: a figure "
+                "over two of them would join the others' values into its lines, so none is "
+                "drawn. The summary table lists every condition; the verdict matrix takes, "
+                "in each cell, the worst over the other variables.</p>\n",
                 numeric);
         return 0;
     }

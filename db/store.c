@@ -22,10 +22,10 @@ extern const char store_migration_001_initial[], store_migration_002_views[],
     store_migration_007_calibration[], store_migration_008_bench[],
     store_migration_009_history_encoding[], store_migration_010_report_indexes[];
 static const char *const migrations[STORE_SCHEMA_VERSION] = {
-    store_migration_001_initial,         store_migration_002_views,
-    store_migration_003_campaign_plans,  store_migration_004_metric_index,
-    store_migration_005_history_blob,    store_migration_006_rig,
-    store_migration_007_calibration,     store_migration_008_bench,
+    store_migration_001_initial,          store_migration_002_views,
+    store_migration_003_campaign_plans,   store_migration_004_metric_index,
+    store_migration_005_history_blob,     store_migration_006_rig,
+    store_migration_007_calibration,      store_migration_008_bench,
     store_migration_009_history_encoding, store_migration_010_report_indexes};
 
 enum stmt {
