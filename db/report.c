@@ -1107,6 +1107,15 @@ static long index_of(const double *d, long m, double x)
     return p ? p - d : -1;
 }
 
+/* How many condition variables (not the gear, rig or source) the campaign sweeps. */
+static int swept_conditions(const struct summary *u)
+{
+    int n = 0;
+    for (int i = 0; i < u->nswept; i++)
+        n += u->swept[i] < NUMERIC;
+    return n;
+}
+
 /* The verdict matrix: a row per value of the first swept variable, a column per value of the
  * second; a cell passes when every verdict of its runs passed (over any other swept variable
  * too: the worst case), fails when one failed, and is missing without a verdict (no successful
@@ -1141,9 +1150,7 @@ static int verdict_matrix(const struct report_options *o, FILE *out, const char 
     var_header(a, sizeof a, u->a);
     var_header(b, sizeof b, u->b);
     snprintf(corner, sizeof corner, "%s \\ %s", a, b);
-    int numeric = 0; /* more swept condition variables than the two: a cell is their worst */
-    for (int i = 0; i < u->nswept; i++)
-        numeric += u->swept[i] < NUMERIC;
+    int numeric = swept_conditions(u); /* more than the two: a cell is their worst */
     snprintf(title, sizeof title, "Campaign %s: verdicts, %s against %s%s", campaign, a, b,
              numeric > 2 ? " (each cell the worst over the other swept variables)" : "");
     snprintf(text[0], sizeof text[0], "%s", "");
@@ -1174,9 +1181,7 @@ static int summary_figures(struct store *s, FILE *out, int64_t campaign_id, cons
                            char *err, size_t errlen)
 {
     if (u->a < 0) return 0;
-    int numeric = 0;
-    for (int i = 0; i < u->nswept; i++)
-        numeric += u->swept[i] < NUMERIC;
+    int numeric = swept_conditions(u);
     if (numeric > 2) { /* plot.c draws none: a third variable would be joined into the lines */
         fprintf(out,
                 "<h2>Sweeps</h2>\n<p>The campaign sweeps %d condition variables: a figure "
