@@ -271,7 +271,7 @@ wait_runs "$tmp/int.db" 30
 kill -INT "$pid"
 wait "$pid"
 expect sigint-code 0 '^130$' -- echo "$?"
-expect sigint-said 0 'interrupted after [0-9]+ runs; --resume continues it' -- cat "$tmp/int.out"
+expect sigint-said 0 'interrupted after [0-9]+ (of [0-9]+ )?runs; --resume continues it' -- cat "$tmp/int.out"
 expect sigint-stored 0 '^interrupted\|interrupted after' -- q "$tmp/int.db" "SELECT status, message FROM campaign"
 expect sigint-resume 0 '3000 runs \(0 failed, [0-9]+ kept from before\)' -- "$bin" run "$lua/series.lua" --db "$tmp/int.db" --param n=3000 --resume
 # SIGTERM between runs: the same, and exit 143 (before: 130, as for Ctrl-C)
