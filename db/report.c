@@ -1325,6 +1325,12 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
         fputc('\n', out);
     }
     int conditions = 0, references = 0, left_out = 0;
+    char found[256] = {0}; /* which of the conditions asked for the campaign has */
+    if (o->nconditions > (int)sizeof found) {
+        sqlite3_finalize(st);
+        snprintf(err, errlen, "--conditions: %d ids, at most %zu", o->nconditions, sizeof found);
+        return -1;
+    }
     int few =
         u.conditions <= REPORT_TABLES_ALL; /* at the paper's scale: every condition's tables */
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
@@ -1332,7 +1338,7 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
         int64_t id = sqlite3_column_int64(st, 0);
         int listed = o->all_conditions || isfinite(o->sink);
         for (int i = 0; i < o->nconditions; i++)
-            listed |= o->conditions[i] == id;
+            if (o->conditions[i] == id) listed = 1, found[i] = 1;
         int shown = listed || (!chosen && (u.nswept == 0 || few || sqlite3_column_int(st, 3)));
         if (!shown || (summarise && o->format == REPORT_CSV)) {
             left_out += !shown;
@@ -1349,6 +1355,14 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
     sqlite3_finalize(st);
     if (o->progress) o->progress(o->progress_user, conditions, conditions);
     if (rc != SQLITE_DONE) return fail(s, "reading the conditions", err, errlen);
+    for (int i = 0; i < o->nconditions; i++)
+        if (!found[i]) {
+            snprintf(err, errlen,
+                     "--conditions %lld: campaign '%s' has no condition of that id (the summary's "
+                     "Condition column gives them)",
+                     (long long)o->conditions[i], campaign);
+            return -1;
+        }
     if (left_out && o->format != REPORT_CSV) {
         char db[1100], name[600], text[2400];
         shell_quoted(db, sizeof db, store_path(s));

@@ -59,6 +59,8 @@ expect sweep3-contour 2 'sweeps drop_mass as well as' -- "$bin" plot --db "$tmp/
 "$bin" report --db "$tmp/s3.db" --format html --out "$tmp/s3.html" 2>/dev/null
 expect sweep3-report 0 'The campaign sweeps 3 condition variables: a figure over two of them' -- cat "$tmp/s3.html"
 expect sweep3-matrix-worst 0 'verdicts, Sink speed / m/s against Lift ratio N \(each cell the worst over the other swept variables\)' -- "$bin" report --db "$tmp/s3.db"
+expect conditions-unknown 2 "--conditions 999: campaign 'report sweep3' has no condition of that id" -- "$bin" report --db "$tmp/s3.db" --conditions 999 --out "$tmp/unknown.md"
+expect conditions-unknown-nothing 0 '^absent$' -- bash -c "test -e '$tmp/unknown.md' || echo absent"
 expect sweep3-no-figure 0 '^0$' -- bash -c "grep -c 'data:image/svg' '$tmp/s3.html' | head -1; true"
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
