@@ -1059,6 +1059,11 @@ static int execute(struct campaign *c)
 
     if (put_measured(c)) return CAMPAIGN_SCRIPT_ERROR;
 
+    /* the plan is carried out as it stands: a hook's droptest.run would not be (init.lua) */
+    lua_getfield(L, LUA_REGISTRYINDEX, LDROPTEST_PLAN);
+    lua_pushboolean(L, 1);
+    lua_setfield(L, -2, "closed");
+    lua_pop(L, 1);
     int total = plan_total(L);
     struct run_iter it = runs_begin(L);
     int rc = carry_out_runs(c, &it, total, &interrupted);

@@ -396,6 +396,9 @@ printf 'local dt = require "droptest"\nlocal g = dt.gear "gear.lua"\ndt.runs { g
 expect runs-lift 2 "runs_lift.lua:3: droptest.runs: unknown field 'lift' \(a lift law is one run's" -- "$bin" run "$tmp/runs_lift.lua" --db "$tmp/rl.db"
 # a rate in hexadecimal is not a rate in Hz
 expect history-hex 2 "--history" -- "$bin" run "$lua/user_metric_nan.lua" --db "$tmp/hex.db" --history 0x10
+# a run planned by a hook would never be made: refused, at the hook's line
+printf 'local dt = require "droptest"\nlocal g = dt.gear "gear.lua"\ndt.run { gear = g, condition = dt.condition { sink_speed = 3 }, duration = 0.3 }\nfunction on_run(r)\n  dt.run { gear = g, condition = dt.condition { sink_speed = 4 } }\nend\n' > "$tmp/hook_run.lua"
+expect hook-run-closed 2 "on_run: .*hook_run.lua:5: droptest.run: the plan is closed" -- "$bin" run "$tmp/hook_run.lua" --db "$tmp/hookrun.db"
 # a count that is not whole, or does not fit, is refused (a cast cut 2.5 to 2, wrapped 1e10)
 expect calibrate-budget-whole 2 "calibrate: max_evaluations = 2.5: expected a whole number from 1 to 10000000" -- "$bin" run "$tmp/long.lua" --db "$tmp/whole.db" --param budget=2.5
 expect calibrate-budget-huge 2 "calibrate: max_evaluations = 1e\+10: expected a whole number" -- "$bin" run "$tmp/long.lua" --db "$tmp/whole.db" --param budget=1e10

@@ -261,7 +261,17 @@ end
 -- Plans one drop by a model: {gear = g, condition = c, model = "theoretical", label = ...,
 -- rtol = 1e-6, duration = 1, rate = 1000, lift = function(t) return N end,
 -- history = "full" | "none" | Hz}.
+-- Runs are planned before the campaign is carried out: once the host has begun (plan.closed),
+-- a run planned by a hook would never be made, so it is refused.
+local function check_open(what)
+  if rawget(plan, "closed") then
+    fail(3, "%s: the plan is closed: runs are planned by the script before the campaign is "
+         .. "carried out, not by its hooks", what)
+  end
+end
+
 function M.run(t)
+  check_open("droptest.run")
   if type(t) ~= "table" then fail(2, "droptest.run: expected a table") end
   for k in pairs(t) do
     if not run_fields[k] then fail(2, "droptest.run: unknown field '%s'", tostring(k)) end
@@ -311,6 +321,7 @@ local runs_fields = {gear = true, gears = true, rig = true, model = true, models
                      rate = true, history = true}
 
 function M.runs(t)
+  check_open("droptest.runs")
   if type(t) ~= "table" then fail(2, "droptest.runs: expected a table") end
   for k in pairs(t) do
     if not runs_fields[k] then
