@@ -837,8 +837,9 @@ static int same_parameters(const char *stored, const char *given, char *why, siz
         const cJSON *q = cJSON_GetObjectItemCaseSensitive(b, p->string);
         if (!q || !cJSON_IsString(p) || !cJSON_IsString(q) ||
             strcmp(p->valuestring, q->valuestring) != 0) {
-            snprintf(why, whylen, "with --param %s=%s", p->string,
-                     cJSON_IsString(p) ? p->valuestring : "?");
+            /* a key of its own is an option (--history), the others --param values */
+            snprintf(why, whylen, p->string[0] == '-' ? "with %s %s" : "with --param %s=%s",
+                     p->string, cJSON_IsString(p) ? p->valuestring : "?");
             same = 0;
             break;
         }
@@ -846,7 +847,8 @@ static int same_parameters(const char *stored, const char *given, char *why, siz
     cJSON_ArrayForEach(p, b)
     {
         if (same && !cJSON_GetObjectItemCaseSensitive(a, p->string)) {
-            snprintf(why, whylen, "without --param %s", p->string);
+            snprintf(why, whylen, p->string[0] == '-' ? "without %s" : "without --param %s",
+                     p->string);
             same = 0;
             break;
         }

@@ -94,12 +94,14 @@ static char *read_text(const char *path, char *err, size_t errlen)
     return text;
 }
 
-/* The command line's parameters as a JSON object, for the campaign row (malloc'd, or NULL). */
-static char *params_json(const struct host *h)
+/* The command line's parameters as a JSON object, for the campaign row (malloc'd, or NULL):
+ * the --param values, and --history when given (a resume must keep what the runs keep). */
+static char *params_json(const struct host *h, const char *history)
 {
     cJSON *o = cJSON_CreateObject();
     for (int i = 0; i < h->nparams; i++)
         cJSON_AddStringToObject(o, h->param_name[i], h->param_value[i]);
+    if (history) cJSON_AddStringToObject(o, "--history", history);
     char *text = cJSON_PrintUnformatted(o);
     cJSON_Delete(o);
     return text;
@@ -117,7 +119,7 @@ static void print_script_error(const char *msg, const char *after)
 
 /* Records a script error on a campaign row (opening the store for it when needed). */
 static void record_failure(struct host *h, const char *db, const char *name, const char *script,
-                           const char *status, const char *message)
+                           const char *history, const char *status, const char *message)
 {
     char err[1024];
     int opened = 0;
@@ -126,7 +128,7 @@ static void record_failure(struct host *h, const char *db, const char *name, con
         opened = 1;
     }
     if (h->campaign_id <= 0) { /* with its --param values, which a --resume must match */
-        char *params = params_json(h);
+        char *params = params_json(h, history);
         int rc =
             store_campaign_begin(h->store, name, script, params, &h->campaign_id, err, sizeof err);
         cJSON_free(params);
@@ -356,7 +358,7 @@ static int make_plan(struct campaign *c, const char *db, char *name, const char 
             snprintf(err, sizeof err, "%s", named);
         }
         print_script_error(err, "");
-        if (!h->dry_run) record_failure(h, db, name, script, "failed", err);
+        if (!h->dry_run) record_failure(h, db, name, script, c->history, "failed", err);
         return EXIT_BAD_INPUT;
     }
     for (int i = 0; i < h->nparams; i++) {
@@ -379,10 +381,11 @@ static int make_plan(struct campaign *c, const char *db, char *name, const char 
 
 /* The campaign's row: the one --resume finds with the same script and parameters, or a new
  * one, into h->campaign_id. Returns 0, or -1 (said on stderr). */
-static int open_campaign(struct host *h, const char *name, const char *script, int resume)
+static int open_campaign(struct host *h, const char *name, const char *script, int resume,
+                         const char *history)
 {
     char err[4096], shown[300];
-    char *params = params_json(h); /* freed here, on every way out */
+    char *params = params_json(h, history); /* freed here, on every way out */
     int found = 0;
     if (resume)
         found = store_campaign_resumable(h->store, name, script, params, &h->campaign_id, err,
@@ -425,10 +428,10 @@ static int carry_out(struct campaign *c, const char *db, const char *name, const
     sandbox_watchdog_note(NULL);
     if (code == CAMPAIGN_SCRIPT_ERROR) {
         print_script_error(c->message, "");
-        record_failure(h, db, name, script, "failed", c->message);
+        record_failure(h, db, name, script, c->history, "failed", c->message);
     } else if (code == CAMPAIGN_INTERRUPTED) {
         print_script_error(c->message, "; --resume continues it");
-        record_failure(h, db, name, script, "interrupted", c->message);
+        record_failure(h, db, name, script, c->history, "interrupted", c->message);
         code = 128 + (interrupted ? interrupted : SIGINT); /* 130 by SIGINT, 143 by SIGTERM */
     } else if (store_campaign_end(h->store, h->campaign_id, "completed", NULL, err, sizeof err)) {
         fprintf(stderr, "droptest run: %s\n", err);
@@ -478,7 +481,8 @@ static int run_in_sandbox(struct host *h, const struct run_options *o, const cha
         fprintf(stderr, "droptest run: %s\n", err);
         goto out;
     }
-    if (open_campaign(h, name, script, o->resume) == 0) code = carry_out(&c, o->db, name, script);
+    if (open_campaign(h, name, script, o->resume, o->history) == 0)
+        code = carry_out(&c, o->db, name, script);
 out:
     running = NULL;
     signal(SIGINT, SIG_DFL);

@@ -56,5 +56,14 @@ expect progress-report-stdout 1 '^0$' -- bash -c "script -qec \"'$bin' report --
 expect progress-pipe 1 '^0$' -- bash -c "'$bin' run '$tmp/orifice_design.lua' --db '$tmp/p3.db' 2>&1 | grep -Ec 'evaluations,|conditions,'"
 expect progress-report-pipe 1 '^0$' -- bash -c "'$bin' report --db '$tmp/p1.db' --out '$tmp/p2.md' 2>&1 | grep -c 'conditions'"
 
+# --resume keeps what the runs kept: another --history is refused (it mixed resolutions)
+"$bin" run "$lua/sweep.lua" --db "$tmp/hres.db" --param n=3000 --history full >/dev/null 2>&1 &
+pid=$!
+wait_runs "$tmp/hres.db" 20
+kill -INT $pid
+wait $pid
+expect history-resume-other 2 "was run with --history full; resume with the same parameters" -- "$bin" run "$lua/sweep.lua" --db "$tmp/hres.db" --param n=3000 --history 100 --resume
+expect history-resume-same 0 'resuming campaign 1 \(sweep\)' -- "$bin" run "$lua/sweep.lua" --db "$tmp/hres.db" --param n=3000 --history full --resume
+
 printf '%d passed, %d failed\n' "$pass" "$fail"
 [ "$fail" -eq 0 ]
