@@ -725,6 +725,7 @@ static int carry_out_run(struct campaign *c, int t, int index, struct ahead *a)
     }
     if (r.failed) {
         c->failed++;
+        progress_clear(&c->bar);      /* the message on a line of its own, not after the progress */
         char shown[sizeof r.message]; /* the message as stored; on the terminal, no escapes */
         fprintf(stderr, "droptest run: run %d (%s, %g m/s) failed: %s\n", index, model_name,
                 k.c.sink_speed, fields_term(shown, sizeof shown, r.message, 1));

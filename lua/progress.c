@@ -42,6 +42,13 @@ void progress_update(struct progress *p, int done, const char *extra)
     if (!p->printed || t - p->shown >= 0.1 || (p->total > 0 && done >= p->total)) show(p, t);
 }
 
+void progress_clear(struct progress *p)
+{
+    if (!p->on || !p->printed) return;
+    fputs("\r\033[K", stderr); /* back to the line's start, the line erased */
+    p->printed = 0;            /* the next update draws it again */
+}
+
 void progress_end(struct progress *p)
 {
     if (!p->on) return;

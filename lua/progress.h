@@ -21,6 +21,10 @@ void progress_begin(struct progress *p, int on, const char *what, int total);
  * printed at most ten times a second, and always at the last step and at the end. */
 void progress_update(struct progress *p, int done, const char *extra);
 
+/* Erases the line (when one is shown) so that a message can take its place; the next update
+ * draws it again. */
+void progress_clear(struct progress *p);
+
 /* Ends the phase's line: its last update shown, then a newline (when anything was printed). */
 void progress_end(struct progress *p);
 
