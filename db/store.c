@@ -32,6 +32,9 @@ enum stmt {
     S_BEGIN,
     S_COMMIT,
     S_ROLLBACK,
+    S_SAVEPOINT,
+    S_RELEASE,
+    S_ROLLBACK_TO,
     S_GEAR_INSERT,
     S_GEAR_ID,
     S_RIG_INSERT,
@@ -150,6 +153,9 @@ static const char *const stmt_sql[S_COUNT] = {
     [S_BEGIN] = "BEGIN IMMEDIATE",
     [S_COMMIT] = "COMMIT",
     [S_ROLLBACK] = "ROLLBACK",
+    [S_SAVEPOINT] = "SAVEPOINT one",
+    [S_RELEASE] = "RELEASE one",
+    [S_ROLLBACK_TO] = "ROLLBACK TO one",
     [S_GEAR_INSERT] = "INSERT INTO gear (name, content_hash, parameters, origin) "
                       "VALUES (?1, ?2, ?3, ?4) ON CONFLICT (content_hash) DO NOTHING",
     [S_GEAR_ID] = "SELECT gear_id FROM gear WHERE content_hash = ?1",
@@ -249,6 +255,11 @@ struct store {
     /* INSERT INTO metric of k rows, k = 1..METRIC_ROWS, prepared when first needed */
     sqlite3_stmt *metric_rows[METRIC_ROWS + 1];
     unsigned long long statements; /* started on the connection: store_statement_count */
+    /* store_group_begin: each change a savepoint of one transaction, committed after
+     * group_runs changes or group_seconds, whichever comes first; 0 when not grouping */
+    int group_runs, group_done;
+    double group_seconds, group_t0;
+    int group_open; /* the group's transaction is open */
 };
 
 const char *store_migration_sql(int version)
@@ -695,6 +706,8 @@ fail:
 void store_close(struct store *s)
 {
     if (!s) return;
+    char err[256];
+    if (store_group_end(s, err, sizeof err)) fprintf(stderr, "droptest: %s\n", err);
     if (s->guarded) protect(s->path, 0);
     if (s->guarded && s->real[0]) protect(s->real, 0);
     for (int i = 0; i < S_COUNT; i++)
@@ -773,22 +786,76 @@ void store_sha256(const void *data, size_t len, char hex[65])
         snprintf(hex + 2 * i, 3, "%02x", digest[i]);
 }
 
+static double monotonic(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* A change's transaction: its own, or a savepoint of the group's (store_group_begin). */
 static int begin(struct store *s, char *err, size_t errlen)
 {
-    return step_done(s, S_BEGIN, "starting a transaction", err, errlen);
+    if (!s->group_runs) return step_done(s, S_BEGIN, "starting a transaction", err, errlen);
+    if (!s->group_open) {
+        if (step_done(s, S_BEGIN, "starting a transaction", err, errlen)) return -1;
+        s->group_open = 1;
+        s->group_done = 0;
+        s->group_t0 = monotonic();
+    }
+    return step_done(s, S_SAVEPOINT, "starting a transaction", err, errlen);
 }
 
-static int commit(struct store *s, char *err, size_t errlen)
+/* Commits the group's transaction (nothing when none is open); on failure it is rolled back:
+ * the changes since the last commit are lost, never half stored. */
+static int commit_group(struct store *s, char *err, size_t errlen)
 {
-    return step_done(s, S_COMMIT, "committing", err, errlen);
-}
-
-static void rollback(struct store *s)
-{
+    if (!s->group_open) return 0;
+    s->group_open = 0;
+    if (step_done(s, S_COMMIT, "committing", err, errlen) == 0) return 0;
     if (!sqlite3_get_autocommit(s->db)) {
         sqlite3_step(s->st[S_ROLLBACK]);
         sqlite3_reset(s->st[S_ROLLBACK]);
     }
+    return -1;
+}
+
+static int commit(struct store *s, char *err, size_t errlen)
+{
+    if (!s->group_open) return step_done(s, S_COMMIT, "committing", err, errlen);
+    if (step_done(s, S_RELEASE, "committing", err, errlen)) return -1;
+    if (++s->group_done >= s->group_runs || monotonic() - s->group_t0 >= s->group_seconds)
+        return commit_group(s, err, errlen);
+    return 0;
+}
+
+static void rollback(struct store *s)
+{
+    if (s->group_open && sqlite3_get_autocommit(s->db)) {
+        /* SQLite rolled the whole transaction back itself (a full disk, an I/O error: its
+         * "automatic rollback"): the group's runs since its last commit went with it */
+        s->group_open = 0;
+    } else if (s->group_open) { /* the change alone: the group's earlier ones stay */
+        sqlite3_step(s->st[S_ROLLBACK_TO]);
+        sqlite3_reset(s->st[S_ROLLBACK_TO]);
+        sqlite3_step(s->st[S_RELEASE]);
+        sqlite3_reset(s->st[S_RELEASE]);
+    } else if (!sqlite3_get_autocommit(s->db)) {
+        sqlite3_step(s->st[S_ROLLBACK]);
+        sqlite3_reset(s->st[S_ROLLBACK]);
+    }
+}
+
+void store_group_begin(struct store *s, int runs, double seconds)
+{
+    s->group_runs = runs > 0 ? runs : 0;
+    s->group_seconds = seconds;
+}
+
+int store_group_end(struct store *s, char *err, size_t errlen)
+{
+    s->group_runs = 0;
+    return commit_group(s, err, errlen);
 }
 
 /* ---- campaigns and sources --------------------------------------------------------------- */
@@ -1028,7 +1095,8 @@ int store_campaign_end(struct store *s, int64_t id, const char *status, const ch
     bind_text(st, 2, when);
     bind_text(st, 3, status);
     bind_text(st, 4, message);
-    return step_done(s, S_CAMPAIGN_END, "ending the campaign", err, errlen);
+    if (step_done(s, S_CAMPAIGN_END, "ending the campaign", err, errlen)) return -1;
+    return store_group_end(s, err, errlen);
 }
 
 int store_source(struct store *s, const char *name, const char *kind, const char *label, char *err,

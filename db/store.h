@@ -102,7 +102,16 @@ int store_error_verdicts(struct store *s, int64_t campaign_id, int64_t criterion
  * `simulate --db` runs go. Returns 0 and *id. */
 int store_campaign_for(struct store *s, const char *name, int64_t *id, char *err, size_t errlen);
 
-/* Ends a campaign with status 'completed', 'failed' or 'interrupted' and a message (or NULL). */
+/* Groups the changes that follow into transactions of at most `runs` changes or `seconds`
+ * (whichever comes first), each change a savepoint: a change that fails is undone alone, and
+ * a killed process loses only the changes since the group's last commit, never half of one. */
+void store_group_begin(struct store *s, int runs, double seconds);
+
+/* Commits the open group and stops grouping (store_campaign_end and store_close do it too). */
+int store_group_end(struct store *s, char *err, size_t errlen);
+
+/* Ends a campaign with status 'completed', 'failed' or 'interrupted' and a message (or NULL);
+ * commits an open group. */
 int store_campaign_end(struct store *s, int64_t id, const char *status, const char *message,
                        char *err, size_t errlen);
 

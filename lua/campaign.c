@@ -955,6 +955,7 @@ static int count_verdicts(struct campaign *c, char *err, size_t errlen)
 static int carry_out_runs(struct campaign *c, struct run_iter *it, int total, int *interrupted)
 {
     lua_State *L = c->L;
+    char err[1024];
     double t0 = now();
     struct ahead a = {.size = 1, .serial = ldroptest_serial()};
     if (total > 1 && c->host->jobs > 1)
@@ -970,6 +971,9 @@ static int carry_out_runs(struct campaign *c, struct run_iter *it, int total, in
     lua_pushvalue(L, a.win);
     lua_rawsetp(L, LUA_REGISTRYINDEX, &window_key);
     int rc = 0;
+    /* a transaction a run cost as much as the run's simulation: the runs go in groups of a
+     * fifth of a second at most (docs/database.md, "When a run is committed") */
+    store_group_begin(c->host->store, CAMPAIGN_GROUP_RUNS, CAMPAIGN_GROUP_SECONDS);
     for (int i = 1; i <= total; i++) {
         if (*c->interrupted) {
             *interrupted = 1;
@@ -995,6 +999,8 @@ static int carry_out_runs(struct campaign *c, struct run_iter *it, int total, in
         progress(c, i, total, t0);
         if (i % 64 == 0) lua_gc(L, LUA_GCSTEP, 0);
     }
+    if (store_group_end(c->host->store, err, sizeof err) && !rc)
+        rc = (campaign_script_error(c, "storing the runs", err), CAMPAIGN_SCRIPT_ERROR);
     lua_pushnil(L);
     lua_rawsetp(L, LUA_REGISTRYINDEX, &window_key);
     lua_settop(L, a.win - 2); /* the window and its record of what was sent */

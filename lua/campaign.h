@@ -79,6 +79,9 @@ void campaign_run_verdicts(struct campaign *c, int64_t run_id, const char *sourc
 int campaign_call_hook(struct campaign *c, const char *name);
 
 #define CAMPAIGN_MAX_USER_METRICS 64
+/* A campaign's runs are committed in groups of at most this many, or this long (s). */
+#define CAMPAIGN_GROUP_RUNS    256
+#define CAMPAIGN_GROUP_SECONDS 0.2
 
 struct campaign_user_metrics {
     struct store_metric extra[CAMPAIGN_MAX_USER_METRICS];

@@ -618,6 +618,56 @@ static void a_full_disk_is_said_and_the_run_rolled_back(void **state)
     gear_free(&g);
 }
 
+static long long runs_now(const char *path);
+
+/* Runs grouped into one transaction (store_group_begin): another connection sees none of them
+ * until the group commits, after its count of runs or at store_group_end. A full disk inside
+ * the group undoes the group since its last commit (SQLite's automatic rollback of an I/O
+ * error): never half a run, and the next run starts a new group. */
+static void grouped_runs_commit_together_and_a_full_disk_undoes_only_the_open_group(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    load_paper(&g);
+    const char *path = db_path("group.db");
+    struct store *s = open_ok(path);
+    put_simulated(s, &g, 4.0, 0); /* before the group: committed alone */
+    struct drop_condition c = {.sink_speed = 5.0, .lift_ratio = 1.0, .release_height = 0.0};
+    struct drop_options o;
+    struct drop_result r;
+    drop_options_default(&o);
+    assert_int_equal(drop_run(&g, NULL, DROP_THEORETICAL, &c, &o, &r), 0);
+    struct store_run sr = {0, &g,   PAPER_GEAR, NULL, &c, "theoretical", NULL, &r, o.rate, o.rtol,
+                           0, NULL, NULL,       NULL, 0,  NULL,          NULL};
+    store_group_begin(s, 3, 1e9);
+    if (store_put_run(s, &sr, NULL, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(runs_now(path), 1); /* the group is not committed yet */
+    /* SQLite's page limit stands in for a full disk: the second run fails to be stored */
+    char sql[128];
+    snprintf(sql, sizeof sql, "PRAGMA max_page_count = %lld",
+             query_int(store_db(s), "PRAGMA page_count") + 1);
+    sqlite3_exec(store_db(s), sql, NULL, NULL, NULL);
+    assert_int_equal(store_put_run(s, &sr, NULL, err, sizeof err), -1);
+    assert_non_null(strstr(err, "the disk or the database is full"));
+    sqlite3_exec(store_db(s), "PRAGMA max_page_count = 1073741823", NULL, NULL, NULL);
+    assert_int_equal(query_int(store_db(s), "SELECT count(*) FROM run"), 1);
+    assert_int_equal(query_int(store_db(s), "SELECT count(*) FROM history"), 1);
+    assert_int_equal(runs_now(path), 1);
+    for (int i = 0; i < 3; i++)
+        if (store_put_run(s, &sr, NULL, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(runs_now(path), 4); /* the third run of the new group committed it */
+    if (store_put_run(s, &sr, NULL, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(runs_now(path), 4);
+    if (store_group_end(s, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(runs_now(path), 5);
+    if (store_put_run(s, &sr, NULL, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(runs_now(path), 6); /* no group: each run its own transaction again */
+    drop_result_free(&r);
+    store_close(s);
+    gear_free(&g);
+}
+
 /* A child that stores simulated runs until it is killed, or limit runs (0: no limit) and then
  * idles until it is killed. */
 static pid_t spawn_writer(const char *path, int limit)
@@ -1689,6 +1739,7 @@ int main(void)
         cmocka_unit_test(histories_read_back_within_the_codecs_bound_and_old_ones_exactly),
         cmocka_unit_test(a_locked_database_is_said_and_nothing_is_written),
         cmocka_unit_test(a_full_disk_is_said_and_the_run_rolled_back),
+        cmocka_unit_test(grouped_runs_commit_together_and_a_full_disk_undoes_only_the_open_group),
         cmocka_unit_test(sigkill_mid_series_leaves_every_finished_run_whole),
         cmocka_unit_test(a_reader_works_while_runs_are_written),
         cmocka_unit_test(the_report_gives_table3_its_own_error_percentages),

@@ -1,7 +1,7 @@
 /* bench_campaign: a campaign's cost against the bare simulations it makes (make perf).
  * 1 000 theoretical drops of the paper gear (sink speed swept 3-8 m/s, 0.6 s, 1 kHz history
  * kept): first simulated bare in this process, then as `droptest run tests/lua/sweep.lua
- * --jobs 1` (metrics stored, histories kept, one transaction a run). Then the peak resident
+ * --jobs 1` (metrics stored, histories kept, runs committed in groups). Then the peak resident
  * memory of the same campaign at 100 and at 10 000 runs; a full-history campaign's bytes a run
  * in the store; and the 100 000-run metrics-only sweep (--param history=none): its wall time,
  * runs a second, bytes a run and peak RSS. The last line is one JSON object.
