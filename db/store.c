@@ -1853,11 +1853,7 @@ static int history_rows(const unsigned char *b, size_t len, size_t n, int stored
                         double *rows, char *why, size_t whylen)
 {
     if (!f64) return histcodec_decode(b, len, n, stored, rows, (size_t)stored, why, whylen);
-    if (len < (size_t)stored * n * 8) {
-        snprintf(why, whylen, "a damaged time history: %zu bytes for %d channels of %zu samples",
-                 len, stored, n);
-        return -1;
-    }
+    /* binary64: the caller checked that the bytes hold n samples of the stored channels */
     for (size_t k = 0; k < (size_t)stored; k++) {
         for (size_t i = 0; i < n; i++) {
             const unsigned char *p = b + 8 * (k * n + i);
@@ -1898,6 +1894,15 @@ int store_get_history(struct store *s, int64_t run_id, struct drop_history *h, i
     if (!names || stored <= 0 || stored > DROP_NCHANNELS) {
         snprintf(err, errlen, "%s: run %lld: a damaged time history (its channels)", s->path,
                  (long long)run_id);
+        goto out;
+    }
+    /* a compact history holds at least a byte a sample (its time channel is not all zero):
+     * a count its bytes cannot hold is damage, not a reason to ask for gigabytes */
+    if (f64 ? len / 8 / (size_t)stored < n : n > 1 && len < n) {
+        snprintf(err, errlen,
+                 "%s: run %lld: a damaged time history: %zu bytes cannot hold %zu samples of %d "
+                 "channels",
+                 s->path, (long long)run_id, len, n, stored);
         goto out;
     }
     h->data = malloc((n * DROP_NCHANNELS + 1) * sizeof *h->data);

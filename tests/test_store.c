@@ -538,6 +538,20 @@ static void histories_read_back_within_the_codecs_bound_and_old_ones_exactly(voi
     free(h.data);
     assert_int_equal(store_get_history(s, id, &h, &channels, err, sizeof err), -1);
     assert_non_null(strstr(err, "not a compact time history"));
+    /* a sample count its bytes cannot hold is damage, said so (before: "out of memory", after
+     * asking for 2e9 samples' memory), in either encoding */
+    assert_int_equal(sqlite3_exec(store_db(s),
+                                  "UPDATE history SET encoding = 'f64', samples = 2000000000", NULL,
+                                  NULL, NULL),
+                     SQLITE_OK);
+    assert_int_equal(store_get_history(s, id, &h, &channels, err, sizeof err), -1);
+    assert_non_null(strstr(err, "a damaged time history: "));
+    assert_non_null(strstr(err, "cannot hold 2000000000 samples"));
+    assert_int_equal(
+        sqlite3_exec(store_db(s), "UPDATE history SET encoding = 'q24'", NULL, NULL, NULL),
+        SQLITE_OK);
+    assert_int_equal(store_get_history(s, id, &h, &channels, err, sizeof err), -1);
+    assert_non_null(strstr(err, "cannot hold 2000000000 samples"));
     free(raw);
     /* the same gear and condition are found again, not stored twice */
     if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
