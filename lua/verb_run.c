@@ -211,36 +211,36 @@ static int add_param(struct host *h, char **param_text, const char *arg)
     return -1;
 }
 
+/* A limit's value that is a number but out of its range: said with the value. */
+static int limit_refused(const char *option, const char *arg, const char *expected)
+{
+    fprintf(stderr, "droptest run: %s '%s': expected %s\n", option, arg, expected);
+    return EXIT_BAD_INPUT;
+}
+
 /* One option of the limits or --jobs. Returns -1 to go on, or the exit code. */
 static int limit_option(int ch, const char *arg, struct host *h, struct run_options *o)
 {
     double jobs;
     switch (ch) {
     case 'i':
-        if (verb_parse_number("run", "--max-instructions", arg, "instructions", &o->instructions) ||
-            o->instructions < 1e3) {
-            fprintf(stderr, "droptest run: --max-instructions: expected at least 1000\n");
+        if (verb_parse_number("run", "--max-instructions", arg, "instructions", &o->instructions))
             return EXIT_BAD_INPUT;
-        }
+        if (o->instructions < 1e3)
+            return limit_refused("--max-instructions", arg, "at least 1000 instructions");
         return -1;
     case 'm':
-        if (verb_parse_number("run", "--max-memory", arg, "MiB", &o->memory) || o->memory < 8) {
-            fprintf(stderr, "droptest run: --max-memory: expected at least 8 MiB\n");
-            return EXIT_BAD_INPUT;
-        }
+        if (verb_parse_number("run", "--max-memory", arg, "MiB", &o->memory)) return EXIT_BAD_INPUT;
+        if (o->memory < 8) return limit_refused("--max-memory", arg, "at least 8 MiB");
         return -1;
     case 's':
-        if (verb_parse_number("run", "--max-seconds", arg, "s", &o->seconds) || o->seconds <= 0) {
-            fprintf(stderr, "droptest run: --max-seconds: expected above 0 s\n");
-            return EXIT_BAD_INPUT;
-        }
+        if (verb_parse_number("run", "--max-seconds", arg, "s", &o->seconds)) return EXIT_BAD_INPUT;
+        if (o->seconds <= 0) return limit_refused("--max-seconds", arg, "above 0 s");
         return -1;
     default: /* 'j' */
-        if (verb_parse_number("run", "--jobs", arg, "processes", &jobs) || jobs < 1 || jobs > 64 ||
-            jobs != (int)jobs) {
-            fprintf(stderr, "droptest run: --jobs: expected a whole number from 1 to 64\n");
-            return EXIT_BAD_INPUT;
-        }
+        if (verb_parse_number("run", "--jobs", arg, "processes", &jobs)) return EXIT_BAD_INPUT;
+        if (jobs < 1 || jobs > 64 || jobs != (int)jobs)
+            return limit_refused("--jobs", arg, "a whole number of processes from 1 to 64");
         h->jobs = (int)jobs;
         return -1;
     }

@@ -417,7 +417,9 @@ expect jobs-same-design 0 '^same$' -- bash -c "[ \"\$(sqlite3 '$tmp/od1.db' 'SEL
 "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cj1.db" --jobs 1 >/dev/null 2>&1
 "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cj2.db" --jobs 2 >/dev/null 2>&1
 expect jobs-same-calibration 0 '^same$' -- bash -c "[ \"\$(sqlite3 '$tmp/cj1.db' 'SELECT final_objective FROM calibration; SELECT derivative FROM calibration_sensitivity ORDER BY 1')\" = \"\$(sqlite3 '$tmp/cj2.db' 'SELECT final_objective FROM calibration; SELECT derivative FROM calibration_sensitivity ORDER BY 1')\" ] && echo same"
-expect jobs-bad 2 '--jobs: expected a whole number from 1 to 64' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/x.db" --jobs 0
+expect jobs-bad 2 "^droptest run: --jobs '0': expected a whole number of processes from 1 to 64$" -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/x.db" --jobs 0
+# a value that is no number is said once (before: that, and the range's line after it)
+expect jobs-not-a-number 0 "^1 droptest run: --jobs 'abc': expected a number \\(processes\\)$" -- bash -c "'$bin' run '$camp/orifice_design.lua' --db '$tmp/x.db' --jobs abc 2>&1 | { mapfile -t l; echo \"\${#l[@]} \${l[0]}\"; }"
 expect dry-run-calibration 0 'calibration Table 3 drop test \(theoretical model, 4 parameters\)' -- "$bin" run "$camp/paper_calibrate.lua" --dry-run
 expect far25 0 'criteria: 5 passed, 0 failed' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db"
 expect far25-strict 1 'load_factor <= 1.5: theoretical at 3.048 m/s' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db" --param limit_load_factor=1.5
