@@ -3,7 +3,9 @@
  * contact; with the lift equal to the weight the system energy is the impact energy; the
  * platform force balances the drop body's inertia; the interlocks refuse, never clamp; a seed
  * reproduces a session; a sim drop written out and replayed gives identical metrics; each
- * injected fault shows where it should; the record at the defaults is pinned. */
+ * injected fault shows where it should; the record at the defaults is pinned; the observer
+ * sees every driver call, and a wait in real time as it goes, which an interrupt ends (not the
+ * safe state's). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -587,6 +589,84 @@ static void the_virtual_rigs_record_is_pinned(void **state)
     bench_record_free(&rec);
 }
 
+/* What an observer saw: the driver calls begun and ended, in order, and a wait's reports. */
+struct seen {
+    int begun, ended, open, updates, nested;
+    double first, last; /* the first and last value reported */
+    char ops[256];
+};
+
+static void seen_begin(void *user, const struct bench_wait *w)
+{
+    struct seen *s = user;
+    s->nested |= s->open;
+    s->open = 1;
+    s->begun++;
+    s->first = s->last = NAN;
+    strncat(s->ops, w->operation, sizeof s->ops - strlen(s->ops) - 2);
+    strcat(s->ops, " ");
+}
+
+static void seen_update(void *user, const struct bench_wait *w)
+{
+    struct seen *s = user;
+    s->nested |= !s->open;
+    s->updates++;
+    if (isnan(s->first)) s->first = w->now;
+    s->last = w->now;
+}
+
+static void seen_end(void *user, const struct bench_wait *w, int status)
+{
+    (void)w, (void)status;
+    struct seen *s = user;
+    s->open = 0;
+    s->ended++;
+}
+
+/* Every driver call is begun and ended for the observer, one at a time (a refusal calls none);
+ * on the virtual rig waiting in real time (wait_scale) a raise reports the height as it rises,
+ * up to the target; an interrupt ends a wait (BENCH_STOPPED), but never the safe state's. */
+static void the_observer_sees_every_driver_call(void **state)
+{
+    struct fixture *f = *state;
+    struct bench_sim_params p;
+    bench_sim_defaults(&p);
+    p.wait_scale = 0.02; /* a raise of 0.5 m, 15 s of the bench's clock: 0.3 s, in 6 reports */
+    const struct bench_driver *d;
+    void *self;
+    char err[512];
+    if (bench_sim_new(&f->g, &f->r, &p, "test rig", &d, &self, err, sizeof err))
+        fail_msg("%s", err);
+    volatile sig_atomic_t stop = 0;
+    struct bench *b;
+    assert_int_equal(bench_open(&b, d, self, 600.0, &stop), 0);
+    struct seen s = {0};
+    bench_observe(b, &(struct bench_observer){seen_begin, seen_update, seen_end, &s});
+    double h;
+    assert_int_equal(bench_raise(b, 5.0, err, sizeof err), BENCH_REFUSED);
+    assert_int_equal(s.begun, 0);
+    assert_int_equal(bench_set_pressure(b, 7e5, err, sizeof err), 0);
+    assert_int_equal(bench_raise(b, 0.5, err, sizeof err), 0);
+    assert_true(s.updates > 3);
+    assert_true(s.first > 0.0 && s.first < 0.5);
+    assert_near(s.last, 0.5, 1e-12);
+    assert_int_equal(bench_read_height(b, &h, err, sizeof err), 0);
+    assert_int_equal(bench_safe(b, err, sizeof err), 0);
+    assert_int_equal(s.begun, 4);
+    assert_int_equal(s.ended, 4);
+    assert_false(s.nested);
+    assert_string_equal(s.ops, "set_pressure raise height safe ");
+    /* interrupted: the raise ends at its next report; the safe state is made whatever */
+    stop = 1;
+    assert_int_equal(bench_raise(b, 0.5, err, sizeof err), BENCH_STOPPED);
+    assert_non_null(strstr(err, "interrupted after"));
+    assert_int_equal(bench_set_pressure(b, 7e5, err, sizeof err), BENCH_STOPPED);
+    assert_int_equal(bench_safe(b, err, sizeof err), 0);
+    bench_observe(b, NULL);
+    bench_close(b);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -603,6 +683,7 @@ int main(void)
         cmocka_unit_test(replay_reads_lines_of_any_length),
         cmocka_unit_test(setup_keys_are_the_documented_ones),
         cmocka_unit_test(the_virtual_rigs_record_is_pinned),
+        cmocka_unit_test(the_observer_sees_every_driver_call),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

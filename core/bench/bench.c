@@ -274,7 +274,54 @@ struct bench {
     double height, pressure; /* m and Pa, the last readings; NAN before */
     struct bench_log_entry *log;
     size_t nlog, caplog;
+    struct bench_observer obs;
+    struct bench_wait w; /* the driver call under way, as the observer sees it */
+    double w_start;      /* s, the bench's clock at its start */
+    int w_stoppable;     /* an interrupt ends it (not the safe state's) */
 };
+
+/* ---- a driver call, told to the observer ------------------------------------------------- */
+
+/* The driver call op begins: a command ('c') or a reading ('r'), waiting for what (target in
+ * unit, or NAN). */
+static void call_begin(struct bench *b, const char *op, char kind, const char *what, double target,
+                       const char *unit)
+{
+    b->w = (struct bench_wait){.operation = op,
+                               .kind = kind,
+                               .what = what,
+                               .unit = unit,
+                               .target = target,
+                               .now = NAN,
+                               .timeout = b->timeout};
+    b->w_start = b->d->clock(b->self);
+    b->w_stoppable = strcmp(op, "safe") != 0;
+    if (b->obs.begin) b->obs.begin(b->obs.user, &b->w);
+}
+
+/* It ended with rc (value: a reading's, or NAN); returns rc. */
+static int call_end(struct bench *b, int rc, double value)
+{
+    if (rc == 0 && !isnan(value)) b->w.now = value;
+    b->w.elapsed = b->d->clock(b->self) - b->w_start;
+    if (b->obs.end) b->obs.end(b->obs.user, &b->w, rc);
+    return rc;
+}
+
+/* The driver's report on a long wait (struct bench_driver's monitor): 1 to stop it. */
+static int on_monitor(void *ctx, double now)
+{
+    struct bench *b = ctx;
+    b->w.now = now;
+    b->w.elapsed = b->d->clock(b->self) - b->w_start;
+    if (b->obs.update) b->obs.update(b->obs.user, &b->w);
+    return b->w_stoppable && b->stop && *b->stop;
+}
+
+void bench_observe(struct bench *b, const struct bench_observer *o)
+{
+    b->obs = o ? *o : (struct bench_observer){0};
+}
 
 int bench_open(struct bench **out, const struct bench_driver *d, void *self, double timeout,
                volatile sig_atomic_t *stop)
@@ -291,6 +338,7 @@ int bench_open(struct bench **out, const struct bench_driver *d, void *self, dou
     b->stop = stop;
     b->mass = b->height = b->pressure = NAN;
     d->identify(self, &b->info);
+    if (d->monitor) d->monitor(self, on_monitor, b);
     *out = b;
     return 0;
 }
@@ -375,7 +423,9 @@ static int reading(struct bench *b, const char *op, double value, const char *un
 
 int bench_read_filling(struct bench *b, double *pressure, char *err, size_t errlen)
 {
+    call_begin(b, "filling", 'r', "the strut's filling", NAN, "Pa");
     int rc = b->d->read_filling(b->self, pressure, err, errlen);
+    call_end(b, rc, *pressure);
     return reading(b, "filling", *pressure, "Pa", rc, err);
 }
 
@@ -384,7 +434,9 @@ int bench_weigh(struct bench *b, double *mass, char *err, size_t errlen)
     if (b->raised)
         return refuse(b, "weigh", NAN, "kg", err, errlen,
                       "weigh: the drop body is raised; lower it onto the scale first");
+    call_begin(b, "weigh", 'r', "the scale", NAN, "kg");
     int rc = b->d->weigh(b->self, mass, err, errlen);
+    call_end(b, rc, *mass);
     if (rc == 0) b->mass = *mass;
     return reading(b, "weigh", *mass, "kg", rc, err);
 }
@@ -407,14 +459,17 @@ int bench_set_ballast(struct bench *b, double mass, char *err, size_t errlen)
     if (b->raised)
         return refuse(b, "ballast", mass, "kg", err, errlen,
                       "ballast: the drop body is raised; lower it first");
-    int rc = b->d->set_ballast(b->self, mass, err, errlen);
+    call_begin(b, "ballast", 'c', "the ballast", NAN, "kg");
+    int rc = call_end(b, b->d->set_ballast(b->self, mass, err, errlen), NAN);
     if (rc == 0) b->mass = NAN; /* weigh again */
     return command(b, "ballast", mass, "kg", rc, err);
 }
 
 int bench_read_pressure(struct bench *b, double *pressure, char *err, size_t errlen)
 {
+    call_begin(b, "pressure", 'r', "the lift pressure", NAN, "Pa");
     int rc = b->d->read_pressure(b->self, pressure, err, errlen);
+    call_end(b, rc, *pressure);
     if (rc == 0) b->pressure = *pressure;
     return reading(b, "pressure", *pressure, "Pa", rc, err);
 }
@@ -426,7 +481,8 @@ int bench_set_pressure(struct bench *b, double pressure, char *err, size_t errle
         return refuse(b, "set_pressure", pressure, "Pa", err, errlen,
                       "lift pressure %.0f Pa: the actuators take 0 to %.0f Pa (gauge)", pressure,
                       l->max_pressure);
-    int rc = b->d->set_pressure(b->self, pressure, b->timeout, err, errlen);
+    call_begin(b, "set_pressure", 'c', "lift pressure", pressure, "Pa");
+    int rc = call_end(b, b->d->set_pressure(b->self, pressure, b->timeout, err, errlen), NAN);
     if (rc == 0) b->pressurised = pressure > 0.0;
     return command(b, "set_pressure", pressure, "Pa", rc, err);
 }
@@ -436,8 +492,9 @@ int bench_zero_point(struct bench *b, char *err, size_t errlen)
     if (b->raised)
         return refuse(b, "zero_point", NAN, "", err, errlen,
                       "zero point: the drop body is raised; lower it first");
-    return command(b, "zero_point", NAN, "", b->d->zero_point(b->self, b->timeout, err, errlen),
-                   err);
+    call_begin(b, "zero_point", 'c', "the tire to touch", NAN, "");
+    int rc = call_end(b, b->d->zero_point(b->self, b->timeout, err, errlen), NAN);
+    return command(b, "zero_point", NAN, "", rc, err);
 }
 
 int bench_raise(struct bench *b, double height, char *err, size_t errlen)
@@ -454,21 +511,25 @@ int bench_raise(struct bench *b, double height, char *err, size_t errlen)
     if (b->released)
         return refuse(b, "raise", height, "m", err, errlen,
                       "raise: a drop is under way; capture it first");
-    int rc = b->d->raise(b->self, height, b->timeout, err, errlen);
+    call_begin(b, "raise", 'c', "height", height, "m");
+    int rc = call_end(b, b->d->raise(b->self, height, b->timeout, err, errlen), NAN);
     if (rc == 0) b->raised = 1;
     return command(b, "raise", height, "m", rc, err);
 }
 
 int bench_read_height(struct bench *b, double *height, char *err, size_t errlen)
 {
+    call_begin(b, "height", 'r', "the height", NAN, "m");
     int rc = b->d->read_height(b->self, height, err, errlen);
+    call_end(b, rc, *height);
     if (rc == 0) b->height = *height;
     return reading(b, "height", *height, "m", rc, err);
 }
 
 int bench_zero(struct bench *b, char *err, size_t errlen)
 {
-    return command(b, "zero", NAN, "", b->d->zero(b->self, err, errlen), err);
+    call_begin(b, "zero", 'c', "the sensors to zero", NAN, "");
+    return command(b, "zero", NAN, "", call_end(b, b->d->zero(b->self, err, errlen), NAN), err);
 }
 
 int bench_hold(struct bench *b, double seconds, char *err, size_t errlen)
@@ -476,12 +537,16 @@ int bench_hold(struct bench *b, double seconds, char *err, size_t errlen)
     if (!(seconds >= 0.0) || seconds > b->timeout)
         return refuse(b, "hold", seconds, "s", err, errlen,
                       "hold %g s: expected 0 to the bench's timeout, %g s", seconds, b->timeout);
-    return command(b, "hold", seconds, "s", b->d->hold(b->self, seconds, err, errlen), err);
+    call_begin(b, "hold", 'c', "the hold's end", NAN, "");
+    int rc = call_end(b, b->d->hold(b->self, seconds, err, errlen), NAN);
+    return command(b, "hold", seconds, "s", rc, err);
 }
 
 int bench_check_sensors(struct bench *b, char *err, size_t errlen)
 {
-    return command(b, "check_sensors", NAN, "", b->d->check_sensors(b->self, err, errlen), err);
+    call_begin(b, "check_sensors", 'c', "the sensors' self-test", NAN, "");
+    int rc = call_end(b, b->d->check_sensors(b->self, err, errlen), NAN);
+    return command(b, "check_sensors", NAN, "", rc, err);
 }
 
 int bench_arm(struct bench *b, double rate, double duration, char *err, size_t errlen)
@@ -495,7 +560,8 @@ int bench_arm(struct bench *b, double rate, double duration, char *err, size_t e
         return refuse(b, "arm", rate, "Hz", err, errlen,
                       "record duration %g s: expected above 0 and within the timeout, %g s",
                       duration, b->timeout);
-    int rc = b->d->arm(b->self, rate, duration, err, errlen);
+    call_begin(b, "arm", 'c', "the acquisition", NAN, "");
+    int rc = call_end(b, b->d->arm(b->self, rate, duration, err, errlen), NAN);
     if (rc == 0) b->armed = 1;
     return command(b, "arm", rate, "Hz", rc, err);
 }
@@ -508,7 +574,8 @@ int bench_release(struct bench *b, char *err, size_t errlen)
     if (!b->armed)
         return refuse(b, "release", NAN, "", err, errlen,
                       "release: the acquisition is not armed; the drop would not be recorded");
-    int rc = b->d->release(b->self, b->timeout, err, errlen);
+    call_begin(b, "release", 'c', "the lock to open", NAN, "");
+    int rc = call_end(b, b->d->release(b->self, b->timeout, err, errlen), NAN);
     if (rc == 0) {
         b->released = 1;
         b->raised = 0;
@@ -528,7 +595,8 @@ int bench_capture(struct bench *b, const struct bench_setup *plan, struct bench_
     if (!isnan(b->mass)) rec->setup.drop_mass = b->mass;
     if (!isnan(b->height)) rec->setup.release_height = b->height;
     if (!isnan(b->pressure)) rec->setup.lift_pressure = b->pressure;
-    int rc = b->d->capture(b->self, rec, b->timeout, b->stop, err, errlen);
+    call_begin(b, "capture", 'c', "the drop's record", NAN, "");
+    int rc = call_end(b, b->d->capture(b->self, rec, b->timeout, b->stop, err, errlen), NAN);
     b->released = b->armed = 0;
     note(b, 'r', "capture", rc ? NAN : (double)rec->h.n, "1", rc, err);
     return rc;
@@ -536,7 +604,8 @@ int bench_capture(struct bench *b, const struct bench_setup *plan, struct bench_
 
 int bench_safe(struct bench *b, char *err, size_t errlen)
 {
-    int rc = b->d->safe(b->self, err, errlen);
+    call_begin(b, "safe", 'c', "height", 0.0, "m"); /* lowered, and vented */
+    int rc = call_end(b, b->d->safe(b->self, err, errlen), NAN);
     if (rc == 0) b->pressurised = b->raised = b->armed = b->released = 0;
     return command(b, "safe", NAN, "", rc, err);
 }

@@ -3,9 +3,10 @@
  * A driver (sim: the virtual rig; replay: a recorded drop) implements the operations of
  * struct bench_driver. The layer in front of it is what callers use: it refuses, never clamps,
  * a command past the driver's declared limits or out of sequence (no release unless raised,
- * locked and armed), bounds every wait by the bench's timeout, logs every command and reading
- * with the bench's clock, and returns the rig to its safe state (vented, lowered) on
- * bench_safe, bench_abort and bench_close. The captured channels are a struct bench_record:
+ * locked and armed), bounds every wait by the bench's timeout, tells an observer of every
+ * driver call (bench_observe), logs every command and reading with the bench's clock, and
+ * returns the rig to its safe state (vented, lowered) on bench_safe, bench_abort and
+ * bench_close. The captured channels are a struct bench_record:
  * the drop-channel history of a bench drop, whose metrics bench_analyse computes with the
  * models' definitions (docs/metrics.md). */
 #ifndef DROPTEST_BENCH_H
@@ -148,6 +149,10 @@ struct bench_driver {
                    volatile sig_atomic_t *stop, char *err, size_t errlen);
     int (*safe)(void *self, char *err, size_t errlen);
     void (*close)(void *self);
+    /* Optional (NULL: none): the layer hands over fn and ctx, which the driver calls during a
+     * long wait with the latest value of what it waits for (NAN: none, it only still waits);
+     * when fn returns nonzero (an interrupt) the driver ends the wait with BENCH_STOPPED. */
+    void (*monitor)(void *self, int (*fn)(void *ctx, double now), void *ctx);
 };
 
 /* ---- the layer --------------------------------------------------------------------------- */
@@ -164,6 +169,30 @@ struct bench_log_entry {
 
 struct bench;
 
+/* A driver call under way, as the layer tells its observer: every driver call waits on the
+ * rig, each bounded by the bench's timeout. */
+struct bench_wait {
+    const char *operation; /* the log's name: "raise", "set_pressure", "capture", ... */
+    char kind;             /* 'c' a command, 'r' a reading */
+    const char *what;      /* what it waits for: "height", "the lock to open", ... */
+    const char *unit;      /* target's and now's SI unit, or "" */
+    double target;         /* the value waited for, SI; NAN: none */
+    double now;            /* the latest value, SI (a reading's result at the end); NAN: none */
+    double elapsed;        /* s of the bench's clock since the call began */
+    double timeout;        /* s, the bound of the call */
+};
+
+/* What a bench tells its caller of its driver calls (bench_observe): begin before each, update
+ * as the driver reports on a long wait (a raise's height as it rises), end after it with its
+ * status. The host excludes the time between begin and end from a script's time limit and
+ * shows the wait on the terminal (docs/bench.md). Any of the three may be NULL. */
+struct bench_observer {
+    void (*begin)(void *user, const struct bench_wait *w);
+    void (*update)(void *user, const struct bench_wait *w);
+    void (*end)(void *user, const struct bench_wait *w, int status);
+    void *user;
+};
+
 /* Opens a bench over a driver instance (which the bench owns from then on, and closes).
  * timeout bounds each wait, s. Returns 0 and *out, or -1 (out of memory; the driver closed). */
 int bench_open(struct bench **out, const struct bench_driver *d, void *self, double timeout,
@@ -173,6 +202,9 @@ int bench_open(struct bench **out, const struct bench_driver *d, void *self, dou
 void bench_close(struct bench *b);
 
 const struct bench_info *bench_info(const struct bench *b);
+
+/* Sets the observer of b's driver calls (o copied; NULL: none). */
+void bench_observe(struct bench *b, const struct bench_observer *o);
 
 /* The state: 1 when the air is not vented, or the body is above its rest, or armed. */
 int bench_pressurised(const struct bench *b);
@@ -231,6 +263,7 @@ struct bench_sim_params {
     double actuator_arm;           /* m, from the drop body's CG to the actuators' line */
     double attitude;               /* rad, the fixture's landing attitude (theta of Eq. 15) */
     double horizontal_speed;       /* m/s, the landing's V_L the wheel's pre-spin stands for */
+    double wait_scale; /* s of wall clock per s of the bench's clock a wait takes; 0: none */
     /* faults */
     int dropout_channel;  /* a bench_channel that drops out (reads 0); -1: none */
     double dropout_time;  /* s after the release */

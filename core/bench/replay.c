@@ -458,7 +458,7 @@ static const struct bench_driver replay_driver = {
     replay_weigh,   replay_set_ballast,   replay_read_pressure, replay_set_pressure,
     replay_wait,    replay_raise,         replay_read_height,   replay_nothing,
     replay_hold,    replay_check_sensors, replay_arm,           replay_release,
-    replay_capture, replay_nothing,       replay_close,
+    replay_capture, replay_nothing,       replay_close,         NULL, /* replay waits for nothing */
 };
 
 int bench_replay_new(const char *path, const struct bench_driver **d, void **self, char *err,

@@ -4,10 +4,13 @@
  * offset and noise, an anti-alias filter and the acquisition's sampling) and the faults a
  * test injects (a sensor dropping out, a leak, a stuck lock, miscalibrations). Every random
  * draw comes from one seeded generator, so a seed reproduces a session. Time is the bench's
- * own clock, advanced by what each operation would take. docs/bench.md has every parameter. */
+ * own clock, advanced by what each operation would take, and with wait_scale waited on the
+ * wall clock too (scaled), as a rig in real time. docs/bench.md has every parameter. */
+#define _POSIX_C_SOURCE 200809L /* clock_nanosleep, for a wait in real time */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "bench.h"
 
@@ -26,6 +29,8 @@ struct sim {
     double rate, duration;
     int stuck_left, dropout_left;
     double lock_delay;
+    int (*monitor)(void *ctx, double now); /* the layer's, for a wait in real time; or NULL */
+    void *monitor_ctx;
     /* the sequence (raised, armed, released) is the layer's to keep and check */
 };
 
@@ -89,6 +94,50 @@ void bench_sim_defaults(struct bench_sim_params *p)
     p->dropout_drops = 1;
 }
 
+/* The bench's clock advanced by dt s. With wait_scale, dt x wait_scale s of wall clock pass
+ * too, in slices of at most 50 ms, each told to the layer's monitor with the value the wait is
+ * at (from to `to` over the first `ramp` s, linear; then `to`; NAN: none); when the monitor
+ * says stop, the wait ends there: BENCH_STOPPED with err. */
+static int elapse(struct sim *s, double dt, double from, double to, double ramp, char *err,
+                  size_t errlen)
+{
+    if (!(s->p.wait_scale > 0.0) || !(dt > 0.0)) {
+        s->clock += dt;
+        return 0;
+    }
+    double real = dt * s->p.wait_scale, t0 = s->clock;
+    long n = (long)ceil(real / 0.05);
+    struct timespec at;
+    clock_gettime(CLOCK_MONOTONIC, &at);
+    for (long i = 1; i <= n; i++) {
+        double slice = real / (double)n;
+        at.tv_sec += (time_t)slice;
+        at.tv_nsec += (long)((slice - floor(slice)) * 1e9);
+        if (at.tv_nsec >= 1000000000L) at.tv_sec++, at.tv_nsec -= 1000000000L;
+        clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, NULL); /* a signal: cut short */
+        double f = (double)i / (double)n, g = ramp > 0.0 ? fmin(f * dt / ramp, 1.0) : 1.0;
+        s->clock = t0 + f * dt;
+        if (s->monitor && s->monitor(s->monitor_ctx, from + g * (to - from))) {
+            snprintf(err, errlen, "interrupted after %.1f s of the wait's %.1f s", f * dt, dt);
+            return BENCH_STOPPED;
+        }
+    }
+    return 0;
+}
+
+/* A wait with nothing to show but that it goes on. */
+static int wait_for(struct sim *s, double dt, char *err, size_t errlen)
+{
+    return elapse(s, dt, NAN, NAN, 0.0, err, errlen);
+}
+
+static void sim_monitor(void *self, int (*fn)(void *ctx, double now), void *ctx)
+{
+    struct sim *s = self;
+    s->monitor = fn;
+    s->monitor_ctx = ctx;
+}
+
 static double sim_clock(void *self)
 {
     return ((struct sim *)self)->clock;
@@ -123,9 +172,8 @@ static double sense(struct sim *s, int c, double x)
 
 static int sim_read_filling(void *self, double *pressure, char *err, size_t errlen)
 {
-    (void)err, (void)errlen;
     struct sim *s = self;
-    s->clock += 30.0;
+    if (wait_for(s, 30.0, err, errlen)) return BENCH_STOPPED;
     *pressure = s->gear.strut.air.pressure * (1.0 + 1e-3 * normal(s)); /* as charged */
     return 0;
 }
@@ -137,9 +185,8 @@ static double body_mass(const struct sim *s)
 
 static int sim_weigh(void *self, double *mass, char *err, size_t errlen)
 {
-    (void)err, (void)errlen;
     struct sim *s = self;
-    s->clock += 60.0;
+    if (wait_for(s, 60.0, err, errlen)) return BENCH_STOPPED;
     *mass = body_mass(s) + s->p.weigh_error * normal(s);
     return 0;
 }
@@ -152,16 +199,15 @@ static int sim_set_ballast(void *self, double mass, char *err, size_t errlen)
                  s->ballast);
         return BENCH_REFUSED;
     }
-    s->clock += 120.0;
+    if (wait_for(s, 120.0, err, errlen)) return BENCH_STOPPED;
     s->ballast += mass;
     return 0;
 }
 
 static int sim_read_pressure(void *self, double *pressure, char *err, size_t errlen)
 {
-    (void)err, (void)errlen;
     struct sim *s = self;
-    s->clock += 0.5;
+    if (wait_for(s, 0.5, err, errlen)) return BENCH_STOPPED;
     *pressure = sense(s, BENCH_PRESSURE, air_now(s));
     return 0;
 }
@@ -171,14 +217,16 @@ static int sim_read_pressure(void *self, double *pressure, char *err, size_t err
 static int sim_set_pressure(void *self, double pressure, double timeout, char *err, size_t errlen)
 {
     struct sim *s = self;
-    double fill = 20.0;
+    double fill = 20.0, from = air_now(s);
     if (fill > timeout) {
-        s->clock += timeout;
+        if (elapse(s, timeout, from, from + (pressure - from) * timeout / fill, timeout, err,
+                   errlen))
+            return BENCH_STOPPED;
         snprintf(err, errlen, "the actuators did not reach %.0f Pa within the timeout, %g s",
                  pressure, timeout);
         return BENCH_TIMEOUT;
     }
-    s->clock += fill;
+    if (elapse(s, fill, from, pressure, fill, err, errlen)) return BENCH_STOPPED;
     s->p_set = pressure / ((1.0 + s->gain[BENCH_PRESSURE]) * (1.0 + s->p.pressure_gain));
     s->t_set = s->clock;
     s->vented = pressure == 0.0;
@@ -192,7 +240,7 @@ static int sim_zero_point(void *self, double timeout, char *err, size_t errlen)
         snprintf(err, errlen, "the zero point took longer than the timeout, %g s", timeout);
         return BENCH_TIMEOUT;
     }
-    s->clock += 10.0;
+    if (wait_for(s, 10.0, err, errlen)) return BENCH_STOPPED;
     s->offset[BENCH_DISPLACEMENT] = s->offset[BENCH_STROKE] = 0.0;
     return 0;
 }
@@ -201,13 +249,16 @@ static int sim_raise(void *self, double height, double timeout, char *err, size_
 {
     struct sim *s = self;
     double travel = fabs(height - s->height) / s->p.raise_speed;
+    double way = height > s->height ? 1.0 : -1.0;
     if (travel > timeout) {
-        s->clock += timeout;
+        if (elapse(s, timeout, s->height, s->height + way * s->p.raise_speed * timeout, timeout,
+                   err, errlen))
+            return BENCH_STOPPED;
         snprintf(err, errlen, "the lift did not reach %.3f m within the timeout, %g s", height,
                  timeout);
         return BENCH_TIMEOUT;
     }
-    s->clock += travel + 5.0;
+    if (elapse(s, travel + 5.0, s->height, height, travel, err, errlen)) return BENCH_STOPPED;
     s->height = fmax(height + s->p.height_error * normal(s), 1e-3);
     return 0;
 }
@@ -215,9 +266,8 @@ static int sim_raise(void *self, double height, double timeout, char *err, size_
 /* The height is read off the displacement sensor: minus the basket's displacement. */
 static int sim_read_height(void *self, double *height, char *err, size_t errlen)
 {
-    (void)err, (void)errlen;
     struct sim *s = self;
-    s->clock += 0.5;
+    if (wait_for(s, 0.5, err, errlen)) return BENCH_STOPPED;
     *height = -sense(s, BENCH_DISPLACEMENT, -s->height);
     return 0;
 }
@@ -226,9 +276,8 @@ static int sim_read_height(void *self, double *height, char *err, size_t errlen)
  * which the zero point sets, nor the inclinometer's). */
 static int sim_zero(void *self, char *err, size_t errlen)
 {
-    (void)err, (void)errlen;
     struct sim *s = self;
-    s->clock += 2.0;
+    if (wait_for(s, 2.0, err, errlen)) return BENCH_STOPPED;
     int zeroed[] = {BENCH_FORCE, BENCH_DRAG, BENCH_LIFT, BENCH_ACCEL, BENCH_AXLE_ACCEL};
     for (size_t i = 0; i < sizeof zeroed / sizeof *zeroed; i++)
         s->offset[zeroed[i]] = 0.0;
@@ -237,9 +286,7 @@ static int sim_zero(void *self, char *err, size_t errlen)
 
 static int sim_hold(void *self, double seconds, char *err, size_t errlen)
 {
-    (void)err, (void)errlen;
-    ((struct sim *)self)->clock += seconds;
-    return 0;
+    return wait_for(self, seconds, err, errlen);
 }
 
 /* A persistent dropout fails the self-test; line interference (a dropout that lasts some
@@ -247,7 +294,7 @@ static int sim_hold(void *self, double seconds, char *err, size_t errlen)
 static int sim_check_sensors(void *self, char *report, size_t reportlen)
 {
     struct sim *s = self;
-    s->clock += 60.0;
+    if (wait_for(s, 60.0, report, reportlen)) return BENCH_STOPPED;
     if (s->p.dropout_channel >= 0 && s->p.dropout_drops == 0) {
         snprintf(report, reportlen, "sensor %s fails its self-test: no signal",
                  drop_channels[bench_channel_map[s->p.dropout_channel]].name);
@@ -258,9 +305,8 @@ static int sim_check_sensors(void *self, char *report, size_t reportlen)
 
 static int sim_arm(void *self, double rate, double duration, char *err, size_t errlen)
 {
-    (void)err, (void)errlen;
     struct sim *s = self;
-    s->clock += 1.0;
+    if (wait_for(s, 1.0, err, errlen)) return BENCH_STOPPED;
     s->rate = rate;
     s->duration = duration;
     return 0;
@@ -271,7 +317,7 @@ static int sim_release(void *self, double timeout, char *err, size_t errlen)
     struct sim *s = self;
     if (s->stuck_left != 0) {
         if (s->stuck_left > 0) s->stuck_left--;
-        s->clock += timeout;
+        if (wait_for(s, timeout, err, errlen)) return BENCH_STOPPED;
         snprintf(err, errlen, "the electromagnetic lock did not open within the timeout, %g s",
                  timeout);
         return BENCH_TIMEOUT;
@@ -317,7 +363,7 @@ static void lowpass_row(struct lowpass *f, double *in)
 static int sim_capture(void *self, struct bench_record *rec, double timeout,
                        volatile sig_atomic_t *stop, char *err, size_t errlen)
 {
-    (void)stop; /* the virtual rig does not wait in real time */
+    (void)stop; /* a wait in real time asks the layer's monitor, which answers the interrupt */
     struct sim *s = self;
     if (s->duration > timeout) {
         snprintf(err, errlen, "the acquisition's %g s exceed the timeout, %g s", s->duration,
@@ -360,12 +406,12 @@ static int sim_capture(void *self, struct bench_record *rec, double timeout,
     int rc = drop_run(&g, &r, DROP_RIG, &c, &o, &truth);
     gear_free(&g);
     rig_free(&r);
-    s->clock += s->duration;
+    int stopped = wait_for(s, s->duration, err, errlen); /* the acquisition's time */
     s->height = 0.0;
-    if (rc) {
-        snprintf(err, errlen, "the virtual rig's drop failed: %s", truth.message);
+    if (rc || stopped) {
+        if (!stopped) snprintf(err, errlen, "the virtual rig's drop failed: %s", truth.message);
         drop_result_free(&truth);
-        return BENCH_FAULT;
+        return stopped ? BENCH_STOPPED : BENCH_FAULT;
     }
 
     /* the truth at the fine rate, on the acquisition's time base (from the release command),
@@ -425,9 +471,10 @@ static int sim_capture(void *self, struct bench_record *rec, double timeout,
 
 static int sim_safe(void *self, char *err, size_t errlen)
 {
-    (void)err, (void)errlen;
     struct sim *s = self;
-    if (!s->vented || s->height > 0.0) s->clock += 10.0 + s->height / s->p.raise_speed;
+    if (!s->vented || s->height > 0.0) /* lowered, vented: never stopped (the layer says so) */
+        elapse(s, 10.0 + s->height / s->p.raise_speed, s->height, 0.0, s->height / s->p.raise_speed,
+               err, errlen);
     s->vented = 1;
     s->p_set = 0.0;
     s->height = 0.0;
@@ -447,7 +494,7 @@ static const struct bench_driver sim_driver = {
     "sim",           sim_identify,      sim_clock,        sim_read_filling,  sim_weigh,
     sim_set_ballast, sim_read_pressure, sim_set_pressure, sim_zero_point,    sim_raise,
     sim_read_height, sim_zero,          sim_hold,         sim_check_sensors, sim_arm,
-    sim_release,     sim_capture,       sim_safe,         sim_close,
+    sim_release,     sim_capture,       sim_safe,         sim_close,         sim_monitor,
 };
 
 int bench_sim_new(const struct gear *g, const struct rig *r, const struct bench_sim_params *p,
@@ -458,6 +505,13 @@ int bench_sim_new(const struct gear *g, const struct rig *r, const struct bench_
         p->dropout_channel < -1) {
         snprintf(err, errlen, "faults.dropout: channel %d is not a bench sensor",
                  p->dropout_channel);
+        return -1;
+    }
+    if (!(p->wait_scale >= 0.0) || p->wait_scale > 1.0) {
+        snprintf(err, errlen,
+                 "wait_scale %g: expected 0 (no waiting) to 1 (the rig's own time), s of wall "
+                 "clock per s of the bench's",
+                 p->wait_scale);
         return -1;
     }
     if (!(p->oversample >= 1.0) || p->oversample > 64.0 || !(p->raise_speed > 0.0)) {
