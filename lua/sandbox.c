@@ -19,6 +19,9 @@ struct budget {
     double deadline; /* CLOCK_MONOTONIC time the current outermost call must end by */
     int depth;       /* nested sandbox_pcall calls: the budget is the outermost call's */
     int fixed;       /* limits droptest set itself: no option raises them */
+    int paused;      /* nested sandbox_pause calls */
+    int pause_timed; /* the outermost pause fell in a timed call: its time is given back */
+    double pause_t0; /* CLOCK_MONOTONIC time it began */
     char first[512]; /* the limit error of this outermost call, where it was first raised */
     volatile sig_atomic_t interrupted;
 };
@@ -121,13 +124,15 @@ static void count_hook(lua_State *L, lua_Debug *ar)
 static timer_t watch_timer;
 static int watch_ready;                    /* the timer and the handler are installed */
 static int watch_depth;                    /* nested arms: only the outermost counts */
-static volatile sig_atomic_t watch_stage;  /* 0 idle, 1 before the limit, 2 in the grace */
+static volatile sig_atomic_t watch_stage;  /* 0 idle, 1 before the limit, 2 in the grace, 3 in
+                                            * a bounded wait (sandbox_pause) */
 static lua_State *volatile watch_L;        /* whose hook to ask, or NULL */
 static volatile sig_atomic_t watch_signal; /* hurried by this signal, or 0 */
-static char watch_msg[1024], watch_sigmsg[768];
+static char watch_msg[1024], watch_sigmsg[768], watch_waitmsg[1024];
 static char watch_note[512]; /* what the user may do next (sandbox_watchdog_note), or "" */
-static size_t watch_len, watch_siglen;
+static size_t watch_len, watch_siglen, watch_waitlen;
 static double watch_grace_s; /* the grace of the work watched */
+static double watch_left;    /* s the script call had left when a wait paused it */
 
 static void watch_set(double seconds)
 {
@@ -166,6 +171,10 @@ static void on_alarm(int sig, siginfo_t *info, void *context)
     int saved = errno;
     if (watch_stage == 1) {
         watch_grace();
+    } else if (watch_stage == 3) { /* a wait past its own bound and the grace */
+        ssize_t n = write(STDERR_FILENO, watch_waitmsg, watch_waitlen);
+        (void)n;
+        _exit(SANDBOX_EXIT_WATCHDOG);
     } else if (watch_stage == 2) {
         int by_signal = watch_signal != 0;
         ssize_t n = by_signal ? write(STDERR_FILENO, watch_sigmsg, watch_siglen)
@@ -205,19 +214,26 @@ static size_t written(int n, size_t size)
     return n < 0 ? 0 : (size_t)n >= size ? size - 1 : (size_t)n;
 }
 
+/* What the watchdog's messages start with: on a terminal, the progress line erased. */
+static const char *erase_line(void)
+{
+    return isatty(STDERR_FILENO) ? "\r\033[K" : "";
+}
+
 void sandbox_watchdog_arm(lua_State *L, double seconds, double grace, const char *what)
 {
     if (watch_depth++ > 0 || !(seconds > 0) || watch_install()) return;
-    int n =
-        snprintf(watch_msg, sizeof watch_msg,
-                 "droptest: %s went on %g s past its time limit of %g s, in work that "
-                 "cannot be stopped there; the watchdog ends droptest (exit %d)%s%s\n",
-                 what, grace, seconds, SANDBOX_EXIT_WATCHDOG, *watch_note ? "; " : "", watch_note);
+    const char *erase = erase_line();
+    int n = snprintf(watch_msg, sizeof watch_msg,
+                     "%sdroptest: %s went on %g s past its time limit of %g s, in work that "
+                     "cannot be stopped there; the watchdog ends droptest (exit %d)%s%s\n",
+                     erase, what, grace, seconds, SANDBOX_EXIT_WATCHDOG, *watch_note ? "; " : "",
+                     watch_note);
     watch_len = written(n, sizeof watch_msg);
     n = snprintf(watch_sigmsg, sizeof watch_sigmsg,
-                 "droptest: interrupted, and %s did not stop within %g s; ending droptest "
+                 "%sdroptest: interrupted, and %s did not stop within %g s; ending droptest "
                  "now%s%s\n",
-                 what, grace, *watch_note ? "; " : "", watch_note);
+                 erase, what, grace, *watch_note ? "; " : "", watch_note);
     watch_siglen = written(n, sizeof watch_sigmsg);
     watch_signal = 0;
     watch_grace_s = grace;
@@ -239,7 +255,74 @@ void sandbox_watchdog_hurry(int sig)
     /* a script call only: the host's own work (a calibration) stops at its own checks */
     if (watch_stage == 0 || !watch_L) return;
     watch_signal = sig;
-    if (watch_stage == 1) watch_grace();
+    if (watch_stage == 1 || watch_stage == 3) watch_grace();
+}
+
+/* SIGALRM held back, the mask before it in *old (sigprocmask(SIG_SETMASK, old) lets it
+ * through again): the stage and the timer change together. */
+static void watch_hold(sigset_t *old)
+{
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGALRM);
+    sigprocmask(SIG_BLOCK, &set, old);
+}
+
+/* The watchdog of L's script call set aside for a wait of `bound` s: it ends the process when
+ * the wait goes on past bound and the grace, with a message naming what. */
+static void watch_pause(lua_State *L, double bound, const char *what)
+{
+    if (!watch_ready) return;
+    sigset_t old;
+    watch_hold(&old);
+    struct itimerspec cur;
+    if (watch_stage == 1 && watch_L == L && timer_gettime(watch_timer, &cur) == 0 &&
+        (cur.it_value.tv_sec || cur.it_value.tv_nsec)) { /* else the limit's signal is due */
+        watch_left = (double)cur.it_value.tv_sec + 1e-9 * (double)cur.it_value.tv_nsec;
+        bound = bound < 1e9 ? bound : 1e9;
+        int n = snprintf(watch_waitmsg, sizeof watch_waitmsg,
+                         "%sdroptest: %s went on %g s past its own timeout of %g s, waiting "
+                         "on a driver that does not stop there; the watchdog ends droptest "
+                         "(exit %d)%s%s\n",
+                         erase_line(), what, SANDBOX_GRACE, bound, SANDBOX_EXIT_WATCHDOG,
+                         *watch_note ? "; " : "", watch_note);
+        watch_waitlen = written(n, sizeof watch_waitmsg);
+        watch_stage = 3;
+        watch_set(bound + SANDBOX_GRACE);
+    }
+    sigprocmask(SIG_SETMASK, &old, NULL);
+}
+
+/* The script call's watchdog back, with the time it had left (unless a signal hurried it). */
+static void watch_resume(void)
+{
+    if (!watch_ready) return;
+    sigset_t old;
+    watch_hold(&old);
+    if (watch_stage == 3) {
+        watch_stage = 1;
+        watch_set(watch_left);
+    }
+    sigprocmask(SIG_SETMASK, &old, NULL);
+}
+
+void sandbox_pause(lua_State *L, double bound, const char *what)
+{
+    struct budget *b = budget_of(L);
+    if (b->paused++ > 0) return;
+    b->pause_timed = b->depth > 0 && b->seconds > 0;
+    if (!b->pause_timed) return;
+    b->pause_t0 = monotonic();
+    watch_pause(L, bound, what);
+}
+
+void sandbox_resume(lua_State *L)
+{
+    struct budget *b = budget_of(L);
+    if (b->paused == 0 || --b->paused > 0 || !b->pause_timed) return;
+    b->deadline += monotonic() - b->pause_t0; /* the wait is not the script's time */
+    b->pause_timed = 0;
+    watch_resume();
 }
 
 int sandbox_charge(lua_State *L, size_t bytes, int force)

@@ -66,6 +66,14 @@ void sandbox_watchdog_note(const char *note);
 void sandbox_watchdog_arm(lua_State *L, double seconds, double grace, const char *what);
 void sandbox_watchdog_disarm(void);
 
+/* Sets aside L's time limit for a wait outside the script (a bench's driver call) that is
+ * bounded by `bound` s of its own: the time until sandbox_resume is not counted against the
+ * outermost call's --max-seconds, and its watchdog ends the process (SANDBOX_EXIT_WATCHDOG,
+ * a message naming `what`) only when the wait goes on SANDBOX_GRACE s past bound. Outside a
+ * timed script call it does nothing; pairs nest, the outermost counts. */
+void sandbox_pause(lua_State *L, double bound, const char *what);
+void sandbox_resume(lua_State *L);
+
 /* From the handler of signal sig (SIGINT, SIGTERM): when the watchdog watches a script call,
  * its grace starts now, and past it the process ends with 128 + sig. */
 void sandbox_watchdog_hurry(int sig);

@@ -1,7 +1,7 @@
 /* The sandbox (lua/sandbox.c): the memory limit (the allocator's, and C memory the host
  * charges), the instruction limit of one outermost call that no pcall swallows, an interrupt,
- * the allow-list, text chunks only, and the watchdog's arm and disarm (seen through the hook
- * it asks for, never through time). */
+ * the allow-list, text chunks only, the watchdog's arm and disarm (seen through the hook
+ * it asks for, never through time), and a bounded wait set aside from the time limit. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -9,9 +9,11 @@
 
 #include <cmocka.h>
 
+#include <errno.h>
 #include <signal.h>
 #include <stdio.h>
 #include <string.h>
+#include <time.h>
 
 #include <lauxlib.h>
 
@@ -224,6 +226,57 @@ static void the_watchdog_watches_between_arm_and_disarm(void **state)
     sandbox_close(L);
 }
 
+/* waiter(seconds, paused, f): sleeps (set aside from the time limit when paused, as a bench's
+ * driver call is), then calls the Lua function f. */
+static int waiter(lua_State *L)
+{
+    double t = luaL_checknumber(L, 1);
+    int paused = lua_toboolean(L, 2);
+    if (paused) sandbox_pause(L, 10.0, "a test's wait");
+    struct timespec ts = {(time_t)t, (long)((t - (double)(time_t)t) * 1e9)};
+    while (nanosleep(&ts, &ts) == -1 && errno == EINTR) /* the watchdog's signal */
+        ;
+    if (paused) sandbox_resume(L);
+    lua_pushvalue(L, 3);
+    lua_call(L, 0, 0);
+    return 0;
+}
+
+/* One outermost call of waiter under a time limit of 0.3 s; its error in err. */
+static int wait_then(lua_State *L, double t, int paused, const char *src, char *err, size_t n)
+{
+    lua_pushcfunction(L, waiter);
+    lua_pushnumber(L, t);
+    lua_pushboolean(L, paused);
+    assert_int_equal(luaL_loadstring(L, src), LUA_OK);
+    err[0] = '\0';
+    return sandbox_pcall(L, 3, 0, err, n);
+}
+
+/* A wait set aside (sandbox_pause .. sandbox_resume) is not the call's time: a call that waits
+ * 0.6 s of a limit of 0.3 s and then works a little finishes, where the same wait not set
+ * aside is stopped at the limit; and a loop after a wait is still stopped at it. */
+static void a_bounded_wait_is_not_the_scripts_time(void **state)
+{
+    (void)state;
+    char err[4096];
+    struct sandbox_limits lim = {.memory = 16 << 20, .seconds = 0.3};
+    lua_State *L = sandbox_new(&lim, err, sizeof err);
+    if (!L) fail_msg("%s", err);
+    const char *work = "local n = 0 for i = 1, 1e5 do n = n + i end";
+    if (wait_then(L, 0.6, 1, work, err, sizeof err)) fail_msg("paused: %s", err);
+    assert_int_equal(wait_then(L, 0.6, 0, work, err, sizeof err), -1);
+    expect_error(err, "time limit of 0.3 s exceeded (raise it with --max-seconds)");
+    assert_int_equal(wait_then(L, 0.1, 1, "while true do end", err, sizeof err), -1);
+    expect_error(err, "time limit of 0.3 s exceeded");
+    /* outside a call, and unpaired resumes: nothing */
+    sandbox_pause(L, 10.0, "a test's wait");
+    sandbox_resume(L);
+    sandbox_resume(L);
+    if (wait_then(L, 0.6, 1, work, err, sizeof err)) fail_msg("paused again: %s", err);
+    sandbox_close(L);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -233,6 +286,7 @@ int main(void)
         cmocka_unit_test(an_interrupt_stops_the_next_chunk),
         cmocka_unit_test(only_the_allowed_globals_and_text_chunks),
         cmocka_unit_test(the_watchdog_watches_between_arm_and_disarm),
+        cmocka_unit_test(a_bounded_wait_is_not_the_scripts_time),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
