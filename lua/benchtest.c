@@ -192,8 +192,8 @@ static void make_safe(struct btest *t, int idx, int bench)
     lbench_close(t->c->L, bench);
 }
 
-/* One planned test. Returns 0, or -1 on a script error or an interrupt. */
-static int carry_out_test(struct campaign *c, int e, int index)
+/* One planned test of total. Returns 0, or -1 on a script error or an interrupt. */
+static int carry_out_test(struct campaign *c, int e, int index, int total)
 {
     lua_State *L = c->L;
     char err[4096], key[1024], status[32], name[128], driver[16], json[8192];
@@ -259,6 +259,11 @@ static int carry_out_test(struct campaign *c, int e, int index)
     }
     int bench = lua_gettop(L);
     lbench_hold(L, bench, 1);
+    struct progress bar; /* the bench's waits on the terminal, erased when the test ends */
+    char prefix[64];
+    snprintf(prefix, sizeof prefix, "drop test %d / %d", index, total);
+    progress_begin(&bar, c->progress, NULL, 0);
+    lbench_progress(L, bench, &bar, prefix);
     lua_pushvalue(L, bench);
     lua_setiuservalue(L, tidx, 1);
     t->active = 1;
@@ -273,6 +278,7 @@ static int carry_out_test(struct campaign *c, int e, int index)
     lua_pushcclosure(L, l_drop, 1);
     int rc = sandbox_pcall(L, 4, 2, err, sizeof err);
     make_safe(t, tidx, bench); /* whatever happened */
+    progress_clear(&bar);      /* the bench closed: no more lines */
     t->active = 0;
     const char *outcome = "error", *message = err;
     char msg[1024] = "";
@@ -314,7 +320,7 @@ int benchtest_carry_out(struct campaign *c)
     int list = lua_gettop(L), n = (int)lua_rawlen(L, list);
     for (int i = 1; i <= n && !*c->interrupted; i++) {
         lua_rawgeti(L, list, i);
-        if (carry_out_test(c, lua_gettop(L), i)) return -1;
+        if (carry_out_test(c, lua_gettop(L), i, n)) return -1;
         lua_settop(L, list);
     }
     lua_pop(L, 1);

@@ -13,11 +13,16 @@
 #include "fields.h"
 #include "ldroptest.h"
 #include "outfile.h"
+#include "progress.h"
 #include "sandbox.h"
 
 struct lbench {
-    struct bench *b; /* NULL: closed */
-    int held;        /* the host's, for a drop test under way: not the script's to close */
+    struct bench *b;      /* NULL: closed */
+    int held;             /* the host's, for a drop test under way: not the script's to close */
+    lua_State *L;         /* whose time limit its driver calls pause */
+    struct progress *bar; /* the line its waits are shown on, or NULL (lbench_progress) */
+    char prefix[64];      /* the line's start: "drop test 2 / 4" */
+    char last[64];        /* the last reading, "height 1.273 m", or "" */
 };
 
 struct lrecord {
@@ -177,10 +182,10 @@ static int limits_fn(struct fields *rd, int idx, void *l)
 
 int lbench_spec(lua_State *L, int idx, struct lbench_spec *s, char *err, size_t errlen)
 {
-    static const char *const known[] = {"driver", "name", "timeout",  "gear",
-                                        "rig",    "seed", "limits",   "imperfections",
-                                        "faults", "file", "attitude", "horizontal_speed",
-                                        NULL};
+    static const char *const known[] = {"driver",     "name", "timeout",  "gear",
+                                        "rig",        "seed", "limits",   "imperfections",
+                                        "faults",     "file", "attitude", "horizontal_speed",
+                                        "wait_scale", NULL};
     idx = lua_absindex(L, idx);
     memset(s, 0, sizeof *s);
     struct fields rd = {L, "droptest.bench", err, errlen};
@@ -190,8 +195,8 @@ int lbench_spec(lua_State *L, int idx, struct lbench_spec *s, char *err, size_t 
     ldroptest_field_string(L, idx, "driver", s->driver, sizeof s->driver);
     ldroptest_field_string(L, idx, "name", s->name, sizeof s->name);
     if (fields_number(&rd, idx, "", "timeout", "s", 0, 60.0, &s->timeout)) return -1;
-    if (!(s->timeout > 0.0))
-        return fields_fail(&rd, "timeout = %g s: expected a wait above 0 s", s->timeout);
+    if (!(s->timeout > 0.0) || !isfinite(s->timeout))
+        return fields_fail(&rd, "timeout = %g s: expected a wait above 0 s, finite", s->timeout);
     bench_sim_defaults(&s->sim);
     if (strcmp(s->driver, "sim") == 0) {
         lua_getfield(L, idx, "gear");
@@ -209,6 +214,8 @@ int lbench_spec(lua_State *L, int idx, struct lbench_spec *s, char *err, size_t 
             fields_number(&rd, idx, "", "attitude", "rad", 0, 0.0, &s->sim.attitude) ||
             fields_number(&rd, idx, "", "horizontal_speed", "m/s", 0, 0.0,
                           &s->sim.horizontal_speed) ||
+            fields_number(&rd, idx, "", "wait_scale", "s of wall clock per s of the bench's", 0,
+                          0.0, &s->sim.wait_scale) ||
             optional(&rd, idx, "limits", limits_fn, &s->sim.limits) ||
             optional(&rd, idx, "imperfections", imperfections_fn, &s->sim) ||
             optional(&rd, idx, "faults", faults_fn, &s->sim))
@@ -255,11 +262,82 @@ struct bench *lbench_check(lua_State *L, int idx)
     return b->b;
 }
 
+/* ---- the driver calls: out of the script's time, on the progress line --------------------- */
+
+/* A figure in its unit, SI in: pressures in kPa. */
+static void figure(char *out, size_t n, double v, const char *unit)
+{
+    if (strcmp(unit, "Pa") == 0)
+        snprintf(out, n, "%.1f kPa", v * 1e-3);
+    else if (strcmp(unit, "m") == 0)
+        snprintf(out, n, "%.3f m", v);
+    else if (strcmp(unit, "kg") == 0)
+        snprintf(out, n, "%.1f kg", v);
+    else
+        snprintf(out, n, "%g %s", v, unit);
+}
+
+/* The progress line of a driver call: "drop test 2 / 4: raise, waiting for height 1.273 m, now
+ * 0.412 m, 16 s, timeout 60 s; last reading pressure 736.7 kPa" (the bench's clock). */
+static void show_wait(struct lbench *ud, const struct bench_wait *w)
+{
+    if (!ud->bar) return;
+    char line[256], target[48] = "", now[48] = "";
+    if (!isnan(w->target)) {
+        target[0] = ' ';
+        figure(target + 1, sizeof target - 1, w->target, w->unit);
+    }
+    if (!isnan(w->now) && w->kind == 'c' && *w->unit) {
+        memcpy(now, ", now ", 7);
+        figure(now + 6, sizeof now - 6, w->now, w->unit);
+    }
+    const char *op = strcmp(w->operation, "set_pressure") == 0 ? "pressurise" : w->operation;
+    snprintf(line, sizeof line, "%s: %s, %s %s%s%s, %.0f s, timeout %g s%s%s", ud->prefix, op,
+             w->kind == 'r' ? "reading" : "waiting for", w->what, target, now, w->elapsed,
+             w->timeout, *ud->last ? "; last reading " : "", ud->last);
+    progress_text(ud->bar, line);
+}
+
+static void on_begin(void *user, const struct bench_wait *w)
+{
+    struct lbench *ud = user;
+    char what[64];
+    snprintf(what, sizeof what, "a bench call (%s)", w->operation);
+    sandbox_pause(ud->L, w->timeout, what); /* bounded by its timeout: not the script's time */
+    show_wait(ud, w);
+}
+
+static void on_update(void *user, const struct bench_wait *w)
+{
+    show_wait(user, w);
+}
+
+static void on_end(void *user, const struct bench_wait *w, int status)
+{
+    struct lbench *ud = user;
+    sandbox_resume(ud->L);
+    if (ud->bar) progress_clear(ud->bar); /* on the terminal only while the rig is waited on */
+    if (w->kind == 'r' && status == 0 && !isnan(w->now)) {
+        size_t n = (size_t)snprintf(ud->last, sizeof ud->last, "%s ",
+                                    strcmp(w->operation, "weigh") == 0 ? "mass" : w->operation);
+        if (n < sizeof ud->last) figure(ud->last + n, sizeof ud->last - n, w->now, w->unit);
+    }
+}
+
+void lbench_progress(lua_State *L, int idx, struct progress *bar, const char *prefix)
+{
+    struct lbench *ud = luaL_testudata(L, idx, LBENCH_BENCH);
+    if (!ud) return;
+    ud->bar = bar;
+    snprintf(ud->prefix, sizeof ud->prefix, "%s", prefix ? prefix : "");
+    ud->last[0] = '\0';
+}
+
 int lbench_open(lua_State *L, const struct lbench_spec *s, char *err, size_t errlen)
 {
     struct lbench *ud = lua_newuserdatauv(L, sizeof *ud, 0); /* closed until opened */
-    ud->b = NULL;
-    ud->held = 0;
+    memset(ud, 0, sizeof *ud);
+    ud->L = L;
     luaL_setmetatable(L, LBENCH_BENCH);
     const struct bench_driver *d;
     void *self;
@@ -272,6 +350,7 @@ int lbench_open(lua_State *L, const struct lbench_spec *s, char *err, size_t err
         lua_pop(L, 1);
         return -1;
     }
+    bench_observe(ud->b, &(struct bench_observer){on_begin, on_update, on_end, ud});
     return 0;
 }
 
@@ -495,6 +574,7 @@ void lbench_close(lua_State *L, int idx)
     bench_close(ud->b);
     ud->b = NULL;
     ud->held = 0;
+    ud->bar = NULL;
 }
 
 void lbench_hold(lua_State *L, int idx, int held)

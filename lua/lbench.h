@@ -16,6 +16,7 @@
 
 struct lgear;
 struct lrig;
+struct progress;
 
 /* What bench.open takes, read from a Lua table. */
 struct lbench_spec {
@@ -47,6 +48,11 @@ void lbench_close(lua_State *L, int idx);
 /* Marks the Bench at idx as the host's (held 1) for a drop test, which the script may use but
  * not close, or gives it back (0). */
 void lbench_hold(lua_State *L, int idx, int held);
+
+/* Shows the driver calls of the Bench at idx on bar (progress_text: the step, what it waits
+ * for, the last reading), each line starting with prefix; bar NULL: none. The bench's close
+ * lets bar go. */
+void lbench_progress(lua_State *L, int idx, struct progress *bar, const char *prefix);
 
 /* Pushes a Record owning *r (r is emptied). */
 void lbench_push_record(lua_State *L, struct bench_record *r);

@@ -1,7 +1,9 @@
 #include "progress.h"
 
 #include <stdio.h>
+#include <sys/ioctl.h>
 #include <time.h>
+#include <unistd.h>
 
 static double seconds(void)
 {
@@ -22,7 +24,13 @@ static void show(struct progress *p, double t)
     p->shown = t;
     p->printed = 1;
     p->pending = 0;
-    if (p->total > 0) {
+    if (!p->what) { /* a line of its own, cut at the terminal's width so that \r rewrites it */
+        struct winsize ws;
+        int width = ioctl(STDERR_FILENO, TIOCGWINSZ, &ws) == 0 && ws.ws_col > 3
+                        ? ws.ws_col - 3
+                        : (int)sizeof p->extra;
+        fprintf(stderr, "\r  %.*s\033[K", width, p->extra);
+    } else if (p->total > 0) {
         double el = t - p->t0, eta = p->done ? el / p->done * (p->total - p->done) : 0.0;
         fprintf(stderr, "\r  %d / %d %s%s%s, ETA %.0f s   ", p->done, p->total, p->what, sep,
                 p->extra, eta);
@@ -40,6 +48,16 @@ void progress_update(struct progress *p, int done, const char *extra)
     p->pending = 1;
     double t = seconds();
     if (!p->printed || t - p->shown >= 0.1 || (p->total > 0 && done >= p->total)) show(p, t);
+}
+
+void progress_text(struct progress *p, const char *line)
+{
+    if (!p->on) return;
+    snprintf(p->extra, sizeof p->extra, "%s", line);
+    p->what = NULL;
+    p->pending = 1;
+    double t = seconds();
+    if (!p->printed || t - p->shown >= 0.1) show(p, t);
 }
 
 void progress_clear(struct progress *p)

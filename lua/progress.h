@@ -6,12 +6,12 @@
 
 struct progress {
     int on;            /* print at all */
-    const char *what;  /* "runs", "evaluations", "conditions" */
+    const char *what;  /* "runs", "evaluations", "conditions"; NULL: progress_text's line */
     int total;         /* 0: not known ahead */
     double t0, shown;  /* s: the phase's start, the line's last printing */
     int printed;       /* a line is on the terminal */
     int done, pending; /* the last update, and whether it is not shown yet */
-    char extra[96];
+    char extra[160];
 };
 
 /* Starts a phase of total steps (0: unknown) named what; nothing printed yet. */
@@ -20,6 +20,10 @@ void progress_begin(struct progress *p, int on, const char *what, int total);
 /* The line after done steps, with an ETA when the total is known and extra (or NULL) after it;
  * printed at most ten times a second, and always at the last step and at the end. */
 void progress_update(struct progress *p, int done, const char *extra);
+
+/* The line is `line` itself (a drop test's wait: the step, what it waits for, the last
+ * reading), cut at the terminal's width, instead of a count; at most ten times a second. */
+void progress_text(struct progress *p, const char *line);
 
 /* Erases the line (when one is shown) so that a message can take its place; the next update
  * draws it again. */

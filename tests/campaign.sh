@@ -491,5 +491,27 @@ expect paper-bench-table 0 '^\| Drop test \(virtual rig\) \| 494\.[0-9]+ \| 433\
 # sim -> file -> replay: the replayed drop's metrics are the live drop's, every one
 expect paper-bench-replay 0 '^0\|[0-9]{2}$' -- q "$tmp/pb.db" "SELECT sum(b.value IS NOT a.value), count(*) FROM metric a JOIN run ra ON ra.run_id = a.run_id JOIN source sa ON sa.source_id = ra.source_id JOIN bench_test t ON t.run_id = ra.run_id JOIN metric b ON b.name = a.name JOIN run rb ON rb.run_id = b.run_id JOIN source sb ON sb.source_id = rb.source_id JOIN bench_test u ON u.run_id = rb.run_id WHERE sa.name = 'bench' AND sb.name = 'replay' AND ra.condition_id = rb.condition_id"
 
+# time on a real rig (docs/bench.md): --max-seconds counts the script's own work, not the
+# bench's waits (the virtual rig waiting in real time, wait_scale): a raise of 1.5 s and a
+# lowering of 2 s under --max-seconds 1 complete, their progress on the terminal; a loop in
+# Lua after the wait is still ended at the limit, a bench call that goes on past its own
+# timeout by the watchdog, and Ctrl-C ends a wait under way, the bench made safe
+(cd "$lua" && script -qec "'$bin' run bench_wait.lua --db '$tmp/bw.db' --max-seconds 1" /dev/null) >"$tmp/bw.out" 2>&1
+expect bench-wait 0 '^0$' -- echo $?
+expect bench-wait-passed 0 'drop tests: 1 passed, 0 failed' -- cat "$tmp/bw.out"
+expect bench-wait-progress 0 'drop test 1 / 1: raise, waiting for height 0\.500 m, now 0\.[0-9]{3} m, [0-9]+ s, timeout 60 s; last reading pressure -?[0-9]+\.[0-9] kPa' -- cat "$tmp/bw.out"
+expect bench-wait-erased 0 $'\r\033\\[Kraised to 0\\.[0-9]{3} m' -- cat "$tmp/bw.out"
+(cd "$lua" && "$bin" run bench_wait.lua --db "$tmp/bw2.db" --max-seconds 1 --param what=loop) >"$tmp/bw2.out" 2>&1
+expect bench-wait-loop 0 '^2$' -- echo $?
+expect bench-wait-loop-limit 0 'bench_wait.lua:[0-9]+: time limit of 1 s exceeded \(raise it with --max-seconds\)' -- cat "$tmp/bw2.out"
+expect bench-wait-pipe 1 '^0$' -- grep -c 'waiting for' "$tmp/bw2.out"
+expect bench-wait-overrun 124 'droptest: a bench call \(weigh\) went on 2 s past its own timeout of 0\.5 s, waiting on a driver that does not stop there; the watchdog ends droptest \(exit 124\)' -- bash -c "cd '$lua' && '$bin' run bench_wait.lua --db '$tmp/bw3.db' --max-seconds 60 --param what=overrun"
+(cd "$lua" && exec "$bin" run bench_wait.lua --db "$tmp/bw4.db" --param scale=1) >"$tmp/bw4.out" 2>&1 &
+for _ in $(seq 1 500); do grep -q raising "$tmp/bw4.out" 2>/dev/null && break; sleep 0.01; done
+kill -INT $!
+wait $!
+expect bench-wait-sigint 0 '^130$' -- echo $?
+expect bench-wait-sigint-safe 0 '^interrupted\|stopped\|safe_state\|ok$' -- q "$tmp/bw4.db" "SELECT t.status, (SELECT group_concat(DISTINCT status) FROM bench_log WHERE test_id = t.test_id AND status <> 'ok'), s.name, s.status FROM bench_test t JOIN bench_step s USING (test_id) ORDER BY s.position DESC LIMIT 1"
+
 printf '%d passed, %d failed\n' "$pass" "$fail"
 [ "$fail" -eq 0 ]
