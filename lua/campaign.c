@@ -1,5 +1,6 @@
 #include "campaign.h"
 
+#include <cjson/cJSON.h>
 #include <lauxlib.h>
 #include <limits.h>
 #include <math.h>
@@ -48,7 +49,7 @@ struct run_iter {
     lua_Integer j, count; /* the next run of the current lazy entry, and its count */
 };
 
-static int plan_total(lua_State *L)
+int campaign_plan_runs(lua_State *L)
 {
     campaign_plan_list(L, "runs");
     int n = (int)lua_rawlen(L, -1), total = 0;
@@ -222,7 +223,7 @@ void campaign_print_plan(struct campaign *c, FILE *out)
     for (int i = 0; i < c->host->nparams; i++)
         fprintf(out, "  parameter %s = %s\n", c->host->param_name[i], c->host->param_value[i]);
 
-    int n = plan_total(L);
+    int n = campaign_plan_runs(L);
     fprintf(out, "\nruns: %d\n", n);
     if (n)
         fprintf(out, "  %4s  %-12s  %-28s  %9s  %6s  %9s  %-8s  %s\n", "#", "model", "gear",
@@ -630,6 +631,7 @@ static int send_run(lua_State *L)
     char err[1024];
     int64_t run_id;
     if (read_head(L, s->t, s->index, &h, err, sizeof err)) return 0;
+    if (!campaign_shard_owns(s->c, h.key)) return 0; /* another shard's */
     if (store_run_done(s->c->host->store, s->c->host->campaign_id, h.key, &run_id, err,
                        sizeof err) != 0)
         return 0; /* done before, or a database error to say in turn */
@@ -668,6 +670,10 @@ static int carry_out_run(struct campaign *c, int t, int index, struct ahead *a)
     int top = t - 1; /* the run table goes too */
     struct run_head h;
     if (read_head(L, t, index, &h, err, sizeof err)) return campaign_script_error(c, "run", err);
+    if (!campaign_shard_owns(c, h.key)) { /* another shard's run */
+        lua_settop(L, top);
+        return 0;
+    }
     struct lgear *g = h.g;
     struct lrig *rig = h.rig;
     int cond = h.cond;
@@ -780,12 +786,30 @@ static int carry_out_run(struct campaign *c, int t, int index, struct ahead *a)
     return rc;
 }
 
-static int compare_and_judge(struct campaign *c)
+int campaign_shard_owns(const struct campaign *c, const char *key)
 {
-    lua_State *L = c->L;
-    char err[1024], ref[128], cand[128];
-    struct store *s = c->host->store;
-    int64_t id = c->host->campaign_id;
+    if (c->shards <= 1) return 1;
+    /* FNV-1a, 64 bits (Fowler, Noll and Vo; the offset basis and prime of its definition) */
+    uint64_t h = 14695981039346656037ULL;
+    for (const unsigned char *p = (const unsigned char *)key; *p; p++)
+        h = (h ^ *p) * 1099511628211ULL;
+    return h % (uint64_t)c->shards == (uint64_t)(c->shard - 1);
+}
+
+/* A [reference, candidate] pair (candidate NULL: every other source) into the list. */
+static void add_pair(cJSON *list, const char *reference, const char *candidate)
+{
+    cJSON *p = cJSON_CreateArray();
+    cJSON_AddItemToArray(p, cJSON_CreateString(reference));
+    cJSON_AddItemToArray(p, candidate ? cJSON_CreateString(candidate) : cJSON_CreateNull());
+    cJSON_AddItemToArray(list, p);
+}
+
+char *campaign_judge_plan(lua_State *L)
+{
+    char ref[128], cand[128], kind[32];
+    cJSON *root = cJSON_CreateObject();
+    cJSON *pairs = cJSON_AddArrayToObject(root, "compare");
     campaign_plan_list(L, "compare");
     int n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
@@ -793,14 +817,12 @@ static int compare_and_judge(struct campaign *c)
         ldroptest_field_string(L, -1, "reference", ref, sizeof ref);
         ldroptest_rawfield(L, -1, "candidates");
         int nc = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
-        if (nc == 0 && store_compare_campaign(s, id, ref, NULL, err, sizeof err) < 0)
-            return campaign_script_error(c, "compare", err);
+        if (nc == 0) add_pair(pairs, ref, NULL);
         for (int j = 1; j <= nc; j++) {
             lua_rawgeti(L, -1, j);
             snprintf(cand, sizeof cand, "%s", luaL_optstring(L, -1, ""));
             lua_pop(L, 1);
-            if (store_compare_campaign(s, id, ref, cand, err, sizeof err) < 0)
-                return campaign_script_error(c, "compare", err);
+            add_pair(pairs, ref, cand);
         }
         lua_pop(L, 2);
     }
@@ -810,38 +832,103 @@ static int compare_and_judge(struct campaign *c)
         int nm = (int)lua_rawlen(L, -1);
         for (int i = 1; i <= nm; i++) {
             lua_rawgeti(L, -1, i);
-            char kind[32];
             ldroptest_field_string(L, -1, "kind", kind, sizeof kind);
             ldroptest_field_string(L, -1, "source", ref, sizeof ref);
-            if (strcmp(kind, "measured") == 0 &&
-                store_compare_campaign(s, id, ref, NULL, err, sizeof err) < 0)
-                return campaign_script_error(c, "compare", err);
+            if (strcmp(kind, "measured") == 0) add_pair(pairs, ref, NULL);
             lua_pop(L, 1);
         }
         lua_pop(L, 1);
     }
 
+    cJSON_AddNumberToObject(root, "runs", campaign_plan_runs(L));
+    campaign_plan_list(L, "measured");
+    cJSON_AddNumberToObject(root, "measured", (double)lua_rawlen(L, -1));
+    lua_pop(L, 1);
+    cJSON *errors = cJSON_AddArrayToObject(root, "errors");
     campaign_plan_list(L, "criteria");
     n = (int)lua_rawlen(L, -1);
     for (int i = 1; i <= n; i++) {
         lua_rawgeti(L, -1, i);
         int t = lua_gettop(L);
-        char kind[32], quantity[128], op[4], src[128], tag[64];
+        char text[256];
         if (strcmp(ldroptest_field_string(L, t, "kind", kind, sizeof kind), "error") == 0) {
-            ldroptest_field_string(L, t, "quantity", quantity, sizeof quantity);
-            ldroptest_field_string(L, t, "source", src, sizeof src);
-            ldroptest_field_string(L, t, "tag", tag, sizeof tag);
-            if (store_error_verdicts(s, id, (int64_t)ldroptest_field_number(L, t, "id", 0),
-                                     quantity + strlen("error:"),
-                                     ldroptest_field_string(L, t, "op", op, sizeof op),
-                                     ldroptest_field_number(L, t, "limit", NAN), *src ? src : NULL,
-                                     *tag ? tag : NULL, err, sizeof err) < 0)
-                return campaign_script_error(c, "criterion", err);
+            cJSON *e = cJSON_CreateObject();
+            static const char *const fields[] = {"name", "quantity", "op", "unit", "source",
+                                                 "tag"};
+            for (size_t f = 0; f < sizeof fields / sizeof *fields; f++)
+                cJSON_AddStringToObject(e, fields[f],
+                                        ldroptest_field_string(L, t, fields[f], text, sizeof text));
+            cJSON_AddNumberToObject(e, "limit", ldroptest_field_number(L, t, "limit", NAN));
+            cJSON_AddItemToArray(errors, e);
         }
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
-    return 0;
+    char *text = cJSON_PrintUnformatted(root);
+    cJSON_Delete(root);
+    return text;
+}
+
+/* A string field of a judge plan's entry ("" when absent). */
+static const char *judge_text(const cJSON *o, const char *name)
+{
+    const cJSON *v = cJSON_GetObjectItemCaseSensitive(o, name);
+    return cJSON_IsString(v) ? v->valuestring : "";
+}
+
+int campaign_judge(struct store *s, int64_t campaign_id, const char *plan, char *err,
+                   size_t errlen)
+{
+    cJSON *root = cJSON_Parse(plan);
+    if (!root) {
+        snprintf(err, errlen, "the campaign's judge plan does not read as JSON (%.60s)", plan);
+        return -1;
+    }
+    int rc = 0;
+    const cJSON *p;
+    cJSON_ArrayForEach(p, cJSON_GetObjectItemCaseSensitive(root, "compare"))
+    {
+        const cJSON *ref = cJSON_GetArrayItem(p, 0), *cand = cJSON_GetArrayItem(p, 1);
+        if (!cJSON_IsString(ref) ||
+            store_compare_campaign(s, campaign_id, ref->valuestring,
+                                   cJSON_IsString(cand) ? cand->valuestring : NULL, err,
+                                   errlen) < 0) {
+            if (!cJSON_IsString(ref)) snprintf(err, errlen, "a comparison without a reference");
+            rc = -1;
+            break;
+        }
+    }
+    cJSON_ArrayForEach(p, cJSON_GetObjectItemCaseSensitive(root, "errors"))
+    {
+        if (rc) break;
+        const char *quantity = judge_text(p, "quantity"), *src = judge_text(p, "source");
+        const char *tag = judge_text(p, "tag");
+        double limit = cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(p, "limit"));
+        int64_t id;
+        if (strncmp(quantity, "error:", 6) != 0) {
+            snprintf(err, errlen, "error criterion '%s': quantity '%s' is not error:METRIC",
+                     judge_text(p, "name"), quantity);
+            rc = -1;
+        } else if (store_put_criterion(s, campaign_id, judge_text(p, "name"), quantity,
+                                       judge_text(p, "op"), limit, judge_text(p, "unit"), &id, err,
+                                       errlen) ||
+                   store_error_verdicts(s, campaign_id, id, quantity + strlen("error:"),
+                                        judge_text(p, "op"), limit, *src ? src : NULL,
+                                        *tag ? tag : NULL, err, errlen) < 0)
+            rc = -1;
+    }
+    cJSON_Delete(root);
+    return rc;
+}
+
+static int compare_and_judge(struct campaign *c)
+{
+    char err[1024];
+    char *plan = campaign_judge_plan(c->L);
+    if (!plan) return campaign_script_error(c, "compare", "out of memory");
+    int rc = campaign_judge(c->host->store, c->host->campaign_id, plan, err, sizeof err);
+    cJSON_free(plan);
+    return rc ? campaign_script_error(c, "compare", err) : 0;
 }
 
 static int write_reports(struct campaign *c)
@@ -1065,7 +1152,7 @@ static int execute(struct campaign *c)
     lua_pushboolean(L, 1);
     lua_setfield(L, -2, "closed");
     lua_pop(L, 1);
-    int total = plan_total(L);
+    int total = campaign_plan_runs(L);
     struct run_iter it = runs_begin(L);
     int rc = carry_out_runs(c, &it, total, &interrupted);
     pool_stream_close(c->stream);
@@ -1081,7 +1168,16 @@ static int execute(struct campaign *c)
         snprintf(c->message, sizeof c->message, "interrupted in a drop test on a bench");
         return CAMPAIGN_INTERRUPTED;
     }
-    if (calibrun_carry_out(c)) return CAMPAIGN_SCRIPT_ERROR;
+    campaign_plan_list(L, "calibrations");
+    int ncal = (int)lua_rawlen(L, -1);
+    lua_pop(L, 1);
+    if (c->shard > 1 && ncal > 0) /* they do not split: shard 1 carries them out */
+        fprintf(stderr,
+                "droptest run: shard %d/%d: the plan's %d calibrations and designs are carried "
+                "out by shard 1\n",
+                c->shard, c->shards, ncal);
+    else if (calibrun_carry_out(c))
+        return CAMPAIGN_SCRIPT_ERROR;
     if (*c->interrupted) {
         snprintf(c->message, sizeof c->message, "interrupted in a calibration or design");
         return CAMPAIGN_INTERRUPTED;
@@ -1106,7 +1202,19 @@ static int execute(struct campaign *c)
     lua_pushinteger(L, c->failed_criteria);
     lua_setfield(L, -2, "criteria_failed");
     if (campaign_call_hook(c, "on_finish")) return CAMPAIGN_SCRIPT_ERROR;
-    if (write_reports(c) || write_plots(c)) return CAMPAIGN_SCRIPT_ERROR;
+    campaign_plan_list(L, "reports");
+    int nout = (int)lua_rawlen(L, -1);
+    lua_pop(L, 1);
+    campaign_plan_list(L, "plots");
+    nout += (int)lua_rawlen(L, -1);
+    lua_pop(L, 1);
+    if (c->shards > 1 && nout > 0) /* a shard's would be of its part, each over the other's */
+        fprintf(stderr,
+                "droptest run: shard %d/%d: the plan's reports and plots are not written by a "
+                "shard; droptest report and plot read the merged store\n",
+                c->shard, c->shards);
+    else if (write_reports(c) || write_plots(c))
+        return CAMPAIGN_SCRIPT_ERROR;
 
     char shown[256];
     printf("campaign %s: %d runs (%d failed, %d kept from before), %d measured; criteria: "
@@ -1117,6 +1225,10 @@ static int execute(struct campaign *c)
         printf("drop tests: %d passed, %d failed (%d kept from before); ", c->tests_passed,
                c->tests_failed, c->tests_resumed);
     printf("campaign %lld in %s\n", (long long)c->host->campaign_id, store_path(c->host->store));
+    if (c->shards > 1)
+        printf("shard %d/%d: %d of the plan's %d runs; droptest merge brings the shards "
+               "together\n",
+               c->shard, c->shards, c->runs + c->resumed, total);
     if (c->failed) return CAMPAIGN_RUNS_FAILED;
     if (c->failed_criteria || c->tests_failed) return CAMPAIGN_CRITERION_FAILED;
     return CAMPAIGN_OK;

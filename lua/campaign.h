@@ -7,6 +7,7 @@
 #define DROPTEST_CAMPAIGN_H
 
 #include <signal.h>
+#include <stdint.h>
 #include <stdio.h>
 
 #include <lua.h>
@@ -34,6 +35,8 @@ struct campaign {
     int progress; /* print a progress line on stderr */
     volatile sig_atomic_t *interrupted;
     const char *history; /* --history: none, full or a rate in Hz; NULL: the plan's */
+    int shard, shards;   /* --shard K/N: the plan's runs whose key falls in part K of N; 0: all */
+    char *shard_plan;    /* a shard's campaign_judge_plan, kept with its parameters, or NULL */
     struct progress bar; /* the runs' progress line */
     /* filled while running */
     int runs, failed, resumed, measured;
@@ -69,6 +72,24 @@ int campaign_script_error(struct campaign *c, const char *what, const char *msg)
 void campaign_plan_key(char *out, size_t n, const char *what, const char *source,
                        const struct lgear *g, const struct lrig *rig, const struct lcondition *k,
                        const char *label, int index);
+
+/* Whether the run of that plan key is this process's: always without --shard; with it, when
+ * the key's FNV-1a 64-bit hash modulo N is K - 1 (the partition of docs/cli.md). */
+int campaign_shard_owns(const struct campaign *c, const char *key);
+
+/* How many runs the plan holds (a lazy sweep counted by its size). */
+int campaign_plan_runs(lua_State *L);
+
+/* The plan's comparisons and error criteria as the JSON text campaign_judge reads, with the
+ * plan's numbers of runs and measured data (malloc'd, freed with cJSON_free), or NULL when out
+ * of memory: what a shard keeps for the merge. */
+char *campaign_judge_plan(lua_State *L);
+
+/* Carries a judge plan out on a campaign's stored runs: its comparisons in order, then the
+ * verdicts of its error criteria. What run does once its runs are stored, and merge once the
+ * shards are. Returns 0, or -1 with err. */
+int campaign_judge(struct store *s, int64_t campaign_id, const char *plan, char *err,
+                   size_t errlen);
 
 /* Verdicts of the metric and condition criteria that apply to one stored run. */
 void campaign_run_verdicts(struct campaign *c, int64_t run_id, const char *source,

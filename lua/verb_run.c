@@ -21,7 +21,7 @@
 static const char usage[] =
     "usage: droptest run CAMPAIGN.lua [--db FILE] [--dry-run] [--resume] [--param k=v ...]\n"
     "                    [--max-instructions N] [--max-memory MIB] [--max-seconds S]\n"
-    "                    [--jobs N] [--history none|full|RATE]\n"
+    "                    [--jobs N] [--history none|full|RATE] [--shard K/N]\n"
     "\n"
     "Carries out a campaign script: its runs, measured data, criteria, comparisons and\n"
     "reports, everything stored in the database (docs/lua-api.md).\n"
@@ -42,6 +42,9 @@ static const char usage[] =
     "  --history KEEP         what each run keeps of its time history, over the script's\n"
     "                         history fields: none (metrics, verdicts and condition only),\n"
     "                         full (every sample) or RATE, in Hz, at most the run's rate\n"
+    "  --shard K/N            carry out the K-th of N parts of the plan's runs (K from 1 to\n"
+    "                         N), by the FNV-1a hash of each run's plan key; droptest merge\n"
+    "                         brings the shards' stores together (docs/cli.md)\n"
     "  -h, --help             this help\n"
     "\n"
     "Exit codes: 0 every criterion passed, 1 a criterion failed, 2 the script or a gear is\n"
@@ -95,13 +98,20 @@ static char *read_text(const char *path, char *err, size_t errlen)
 }
 
 /* The command line's parameters as a JSON object, for the campaign row (malloc'd, or NULL):
- * the --param values, and --history when given (a resume must keep what the runs keep). */
-static char *params_json(const struct host *h, const char *history)
+ * the --param values, --history when given (a resume must keep what the runs keep), and a
+ * shard's --shard with what merge reads of the plan (campaign_judge_plan). */
+static char *params_json(const struct host *h, const struct campaign *c)
 {
     cJSON *o = cJSON_CreateObject();
     for (int i = 0; i < h->nparams; i++)
         cJSON_AddStringToObject(o, h->param_name[i], h->param_value[i]);
-    if (history) cJSON_AddStringToObject(o, "--history", history);
+    if (c->history) cJSON_AddStringToObject(o, "--history", c->history);
+    if (c->shards) {
+        char spec[32];
+        snprintf(spec, sizeof spec, "%d/%d", c->shard, c->shards);
+        cJSON_AddStringToObject(o, "--shard", spec);
+        if (c->shard_plan) cJSON_AddStringToObject(o, "--shard-plan", c->shard_plan);
+    }
     char *text = cJSON_PrintUnformatted(o);
     cJSON_Delete(o);
     return text;
@@ -119,7 +129,7 @@ static void print_script_error(const char *msg, const char *after)
 
 /* Records a script error on a campaign row (opening the store for it when needed). */
 static void record_failure(struct host *h, const char *db, const char *name, const char *script,
-                           const char *history, const char *status, const char *message)
+                           const struct campaign *c, const char *status, const char *message)
 {
     char err[1024];
     int opened = 0;
@@ -128,7 +138,7 @@ static void record_failure(struct host *h, const char *db, const char *name, con
         opened = 1;
     }
     if (h->campaign_id <= 0) { /* with its --param values, which a --resume must match */
-        char *params = params_json(h, history);
+        char *params = params_json(h, c);
         int rc =
             store_campaign_begin(h->store, name, script, params, &h->campaign_id, err, sizeof err);
         cJSON_free(params);
@@ -174,6 +184,7 @@ struct run_options {
     int resume;
     double instructions, memory, seconds;
     const char *history; /* --history, or NULL */
+    int shard, shards;   /* --shard K/N, or 0 */
 };
 
 /* --param NAME=VALUE into the host; param_text keeps the copy, which verb_run frees. Returns
@@ -259,6 +270,37 @@ static int history_option(struct run_options *o, const char *arg)
     return -1;
 }
 
+/* A whole number of at most 9 digits at *p, moved past it; -1 when there is none. */
+static long shard_number(const char **p)
+{
+    long v = 0;
+    int digits = 0;
+    for (; **p >= '0' && **p <= '9' && digits < 10; (*p)++, digits++)
+        v = v * 10 + (**p - '0');
+    return digits == 0 || digits > 9 ? -1 : v;
+}
+
+/* --shard K/N into o. Returns -1 to go on, or the exit code. */
+static int shard_option(struct run_options *o, const char *arg)
+{
+    const char *p = arg;
+    long k = shard_number(&p), n = -1;
+    if (k >= 0 && *p == '/') {
+        p++;
+        n = shard_number(&p);
+    }
+    if (k < 1 || n < 1 || *p || k > n || n > 1000000) {
+        fprintf(stderr,
+                "droptest run: --shard '%s': expected K/N, whole numbers with 1 <= K <= N <= "
+                "1000000\n",
+                arg);
+        return EXIT_BAD_INPUT;
+    }
+    o->shard = (int)k;
+    o->shards = (int)n;
+    return -1;
+}
+
 /* The command line into h and o. Returns -1 to go on, or the exit code. */
 static int parse_run_options(int argc, char **argv, struct host *h, struct run_options *o,
                              char **param_text)
@@ -272,6 +314,7 @@ static int parse_run_options(int argc, char **argv, struct host *h, struct run_o
                                              {"max-seconds", required_argument, NULL, 's'},
                                              {"jobs", required_argument, NULL, 'j'},
                                              {"history", required_argument, NULL, 'H'},
+                                             {"shard", required_argument, NULL, 'S'},
                                              {"help", no_argument, NULL, 'h'},
                                              {NULL, 0, NULL, 0}};
     optind = 1;
@@ -288,6 +331,7 @@ static int parse_run_options(int argc, char **argv, struct host *h, struct run_o
         case 's':
         case 'j': code = limit_option(ch, optarg, h, o); break;
         case 'H': code = history_option(o, optarg); break;
+        case 'S': code = shard_option(o, optarg); break;
         case 'h': fputs(usage, stdout); return EXIT_OK;
         default:
             fprintf(stderr, "droptest run: unknown or incomplete option '%s'\n%s", argv[optind - 1],
@@ -335,6 +379,38 @@ static int read_script(const char *script_path, struct host *h, char *name, size
     return -1;
 }
 
+/* A shard's campaign_judge_plan into c->shard_plan, read under a protected call. */
+static int read_shard_plan(lua_State *L)
+{
+    struct campaign *c = lua_touserdata(L, 1);
+    c->shard_plan = campaign_judge_plan(L);
+    return 0;
+}
+
+/* What a shard needs of the plan before it is carried out: no drop test on a bench (a bench's
+ * tests cannot be split), and what merge reads. Returns -1 to carry it out, or the exit code. */
+static int shard_plan(struct campaign *c)
+{
+    lua_State *L = c->L;
+    char err[1024];
+    campaign_plan_list(L, "bench_tests");
+    int tests = (int)lua_rawlen(L, -1);
+    lua_pop(L, 1);
+    if (tests > 0) {
+        fprintf(stderr,
+                "droptest run: --shard %d/%d: the plan holds %d drop tests on a bench, which "
+                "cannot be split; run it without --shard\n",
+                c->shard, c->shards, tests);
+        return EXIT_BAD_INPUT;
+    }
+    lua_pushnil(L);
+    if (sandbox_call(L, read_shard_plan, c, err, sizeof err) || !c->shard_plan) {
+        fprintf(stderr, "droptest run: the plan: %s\n", c->shard_plan ? err : "out of memory");
+        return EXIT_BAD_INPUT;
+    }
+    return -1;
+}
+
 /* The plan: the script runs once (name, 256 bytes, takes the plan's name), in the sandbox, with
  * require limited to droptest; every
  * --param asked for; a dry run prints it. Returns -1 to carry it out, or the exit code. */
@@ -358,7 +434,7 @@ static int make_plan(struct campaign *c, const char *db, char *name, const char 
             snprintf(err, sizeof err, "%s", named);
         }
         print_script_error(err, "");
-        if (!h->dry_run) record_failure(h, db, name, script, c->history, "failed", err);
+        if (!h->dry_run) record_failure(h, db, name, script, c, "failed", err);
         return EXIT_BAD_INPUT;
     }
     for (int i = 0; i < h->nparams; i++) {
@@ -370,6 +446,7 @@ static int make_plan(struct campaign *c, const char *db, char *name, const char 
             return EXIT_BAD_INPUT;
         }
     }
+    if (!h->dry_run && c->shards) return shard_plan(c);
     if (!h->dry_run) return -1;
     lua_pushnil(L);
     if (sandbox_call(L, print_plan, c, err, sizeof err)) {
@@ -382,10 +459,10 @@ static int make_plan(struct campaign *c, const char *db, char *name, const char 
 /* The campaign's row: the one --resume finds with the same script and parameters, or a new
  * one, into h->campaign_id. Returns 0, or -1 (said on stderr). */
 static int open_campaign(struct host *h, const char *name, const char *script, int resume,
-                         const char *history)
+                         const struct campaign *c)
 {
     char err[4096], shown[300];
-    char *params = params_json(h, history); /* freed here, on every way out */
+    char *params = params_json(h, c); /* freed here, on every way out */
     int found = 0;
     if (resume)
         found = store_campaign_resumable(h->store, name, script, params, &h->campaign_id, err,
@@ -428,10 +505,10 @@ static int carry_out(struct campaign *c, const char *db, const char *name, const
     sandbox_watchdog_note(NULL);
     if (code == CAMPAIGN_SCRIPT_ERROR) {
         print_script_error(c->message, "");
-        record_failure(h, db, name, script, c->history, "failed", c->message);
+        record_failure(h, db, name, script, c, "failed", c->message);
     } else if (code == CAMPAIGN_INTERRUPTED) {
         print_script_error(c->message, "; --resume continues it");
-        record_failure(h, db, name, script, c->history, "interrupted", c->message);
+        record_failure(h, db, name, script, c, "interrupted", c->message);
         code = 128 + (interrupted ? interrupted : SIGINT); /* 130 by SIGINT, 143 by SIGTERM */
     } else if (store_campaign_end(h->store, h->campaign_id, "completed", NULL, err, sizeof err)) {
         fprintf(stderr, "droptest run: %s\n", err);
@@ -462,6 +539,8 @@ static int run_in_sandbox(struct host *h, const struct run_options *o, const cha
                          .env_ref = LUA_NOREF,
                          .progress = isatty(STDERR_FILENO),
                          .history = o->history,
+                         .shard = o->shard,
+                         .shards = o->shards,
                          .interrupted = &interrupted};
     if (ldroptest_load_library(L, err, sizeof err)) {
         fprintf(stderr, "droptest run: the droptest library: %s\n", err);
@@ -481,7 +560,7 @@ static int run_in_sandbox(struct host *h, const struct run_options *o, const cha
         fprintf(stderr, "droptest run: %s\n", err);
         goto out;
     }
-    if (open_campaign(h, name, script, o->resume, o->history) == 0)
+    if (open_campaign(h, name, script, o->resume, &c) == 0)
         code = carry_out(&c, o->db, name, script);
 out:
     running = NULL;
@@ -489,6 +568,7 @@ out:
     signal(SIGTERM, SIG_DFL);
     store_close(h->store);
     sandbox_close(L);
+    cJSON_free(c.shard_plan);
     return code;
 }
 
@@ -499,7 +579,7 @@ static int run_campaign(int argc, char **argv, char **param_text)
     memset(&h, 0, sizeof h);
     h.jobs = pool_default_jobs();
     h.interrupted = &interrupted;
-    struct run_options o = {STORE_DEFAULT_PATH, 0, 1e8, 256, 60, NULL};
+    struct run_options o = {STORE_DEFAULT_PATH, 0, 1e8, 256, 60, NULL, 0, 0};
     int code = parse_run_options(argc, argv, &h, &o, param_text);
     if (code >= 0) return code;
     const char *script_path = argv[optind];
