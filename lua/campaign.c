@@ -853,8 +853,7 @@ char *campaign_judge_plan(lua_State *L)
         char text[256];
         if (strcmp(ldroptest_field_string(L, t, "kind", kind, sizeof kind), "error") == 0) {
             cJSON *e = cJSON_CreateObject();
-            static const char *const fields[] = {"name", "quantity", "op", "unit", "source",
-                                                 "tag"};
+            static const char *const fields[] = {"name", "quantity", "op", "unit", "source", "tag"};
             for (size_t f = 0; f < sizeof fields / sizeof *fields; f++)
                 cJSON_AddStringToObject(e, fields[f],
                                         ldroptest_field_string(L, t, fields[f], text, sizeof text));
@@ -876,8 +875,7 @@ static const char *judge_text(const cJSON *o, const char *name)
     return cJSON_IsString(v) ? v->valuestring : "";
 }
 
-int campaign_judge(struct store *s, int64_t campaign_id, const char *plan, char *err,
-                   size_t errlen)
+int campaign_judge(struct store *s, int64_t campaign_id, const char *plan, char *err, size_t errlen)
 {
     cJSON *root = cJSON_Parse(plan);
     if (!root) {

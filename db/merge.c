@@ -1,0 +1,411 @@
+#include "merge.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "store_raw.h"
+
+/* Runs every statement of sql, binding ?1 index, ?2 the shard's campaign, ?3 the merged one
+ * where a statement has them. Returns 0, or -1 with err naming file and what. */
+static int run_sql(sqlite3 *db, const char *sql, int index, int64_t shard_campaign,
+                   int64_t campaign_id, const char *file, const char *what, char *err,
+                   size_t errlen)
+{
+    const char *tail = sql;
+    while (tail && *tail) {
+        sqlite3_stmt *st = NULL;
+        if (sqlite3_prepare_v2(db, tail, -1, &st, &tail) != SQLITE_OK) goto fail;
+        if (!st) break; /* only white space left */
+        int n = sqlite3_bind_parameter_count(st);
+        if (n >= 1) sqlite3_bind_int(st, 1, index);
+        if (n >= 2) sqlite3_bind_int64(st, 2, shard_campaign);
+        if (n >= 3) sqlite3_bind_int64(st, 3, campaign_id);
+        int rc;
+        while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        }
+        sqlite3_finalize(st);
+        if (rc != SQLITE_DONE) goto fail;
+    }
+    return 0;
+fail:
+    snprintf(err, errlen, "%s: %s: %s", file, what, sqlite3_errmsg(db));
+    return -1;
+}
+
+static int attach(sqlite3 *db, const char *path, char *err, size_t errlen)
+{
+    sqlite3_stmt *st = NULL;
+    int rc = sqlite3_prepare_v2(db, "ATTACH ?1 AS shard", -1, &st, NULL);
+    if (rc == SQLITE_OK) {
+        sqlite3_bind_text(st, 1, path, -1, SQLITE_TRANSIENT);
+        rc = sqlite3_step(st);
+    }
+    sqlite3_finalize(st);
+    if (rc == SQLITE_DONE || rc == SQLITE_OK) return 0;
+    snprintf(err, errlen, "%s: cannot attach: %s", path, sqlite3_errmsg(db));
+    return -1;
+}
+
+static void detach(sqlite3 *db)
+{
+    sqlite3_exec(db, "DETACH shard", NULL, NULL, NULL);
+}
+
+static char *copy_text(const unsigned char *text)
+{
+    if (!text) return NULL;
+    size_t n = strlen((const char *)text) + 1;
+    char *c = malloc(n);
+    if (c) memcpy(c, text, n);
+    return c;
+}
+
+int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, char *err,
+                     size_t errlen)
+{
+    sqlite3 *db = store_db(s);
+    memset(sh, 0, sizeof *sh);
+    if (attach(db, path, err, errlen)) return -1;
+    sqlite3_stmt *st = NULL;
+    int rc = sqlite3_prepare_v2(db,
+                                "SELECT campaign_id, name, coalesce(script_sha256, ''), status, "
+                                "script, parameters FROM shard.campaign "
+                                "WHERE json_extract(parameters, '$.\"--shard\"') IS NOT NULL "
+                                "ORDER BY campaign_id DESC LIMIT 1",
+                                -1, &st, NULL);
+    int found = 0;
+    if (rc == SQLITE_OK && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+        sh->campaign_id = sqlite3_column_int64(st, 0);
+        snprintf(sh->name, sizeof sh->name, "%s", (const char *)sqlite3_column_text(st, 1));
+        snprintf(sh->sha256, sizeof sh->sha256, "%s", (const char *)sqlite3_column_text(st, 2));
+        snprintf(sh->status, sizeof sh->status, "%s", (const char *)sqlite3_column_text(st, 3));
+        sh->script = copy_text(sqlite3_column_text(st, 4));
+        sh->parameters = copy_text(sqlite3_column_text(st, 5));
+        found = 1;
+        rc = SQLITE_DONE;
+    }
+    if (rc != SQLITE_DONE)
+        snprintf(err, errlen, "%s: reading its campaign: %s", path, sqlite3_errmsg(db));
+    sqlite3_finalize(st);
+    detach(db);
+    if (rc != SQLITE_DONE) return -1;
+    if (found && (!sh->script || !sh->parameters)) {
+        snprintf(err, errlen, "%s: its campaign %lld keeps no script or parameters", path,
+                 (long long)sh->campaign_id);
+        merge_shard_free(sh);
+        return -1;
+    }
+    return found;
+}
+
+void merge_shard_free(struct merge_shard *sh)
+{
+    free(sh->script);
+    free(sh->parameters);
+    sh->script = sh->parameters = NULL;
+}
+
+int merge_each_merged(struct store *s, const char *name, const char *sha256,
+                      int (*each)(void *user, int64_t id, const char *parameters), void *user,
+                      char *err, size_t errlen)
+{
+    sqlite3 *db = store_db(s);
+    sqlite3_stmt *st = NULL;
+    int rc = sqlite3_prepare_v2(db,
+                                "SELECT campaign_id, parameters FROM campaign "
+                                "WHERE name = ?1 AND script_sha256 = ?2 "
+                                "AND json_extract(parameters, '$.\"--shards\"') IS NOT NULL "
+                                "ORDER BY campaign_id DESC",
+                                -1, &st, NULL);
+    int got = 0;
+    if (rc == SQLITE_OK) {
+        sqlite3_bind_text(st, 1, name, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(st, 2, sha256, -1, SQLITE_TRANSIENT);
+        while (got == 0 && (rc = sqlite3_step(st)) == SQLITE_ROW)
+            got = each(user, sqlite3_column_int64(st, 0), (const char *)sqlite3_column_text(st, 1));
+        if (rc == SQLITE_ROW) rc = SQLITE_DONE;
+    }
+    if (rc != SQLITE_DONE)
+        snprintf(err, errlen, "%s: finding merged campaigns: %s", store_path(s),
+                 sqlite3_errmsg(db));
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? got : -1;
+}
+
+/* The plan's order: a key's kind (measured data first, as run stores them, then the planned
+ * runs, then the rest) and its place in the plan, the number after its '#'. */
+static const char stage_sql[] =
+    "CREATE TEMP TABLE IF NOT EXISTS merge_plan ("
+    "  plan_key TEXT PRIMARY KEY, shard INTEGER NOT NULL, old_id INTEGER NOT NULL,"
+    "  kind INTEGER NOT NULL, position INTEGER NOT NULL) WITHOUT ROWID;"
+    "INSERT INTO temp.merge_plan (plan_key, shard, old_id, kind, position) "
+    "SELECT r.plan_key, ?1, r.run_id,"
+    "       CASE WHEN r.plan_key GLOB 'measured#*' THEN 0 WHEN r.plan_key GLOB 'run#*' THEN 1"
+    "            ELSE 2 END,"
+    "       CASE WHEN r.plan_key GLOB 'measured#*' OR r.plan_key GLOB 'run#*'"
+    "            THEN CAST(substr(r.plan_key, instr(r.plan_key, '#') + 1) AS INTEGER) ELSE 0 END"
+    "  FROM shard.run r"
+    " WHERE r.campaign_id = ?2 AND r.plan_key IS NOT NULL"
+    "   AND NOT EXISTS (SELECT 1 FROM main.run m WHERE m.campaign_id = ?3"
+    "                                             AND m.plan_key = r.plan_key)"
+    " ORDER BY r.run_id "
+    "ON CONFLICT (plan_key) DO NOTHING;";
+
+int merge_stage(struct store *s, int index, const char *path, int64_t shard_campaign,
+                int64_t campaign_id, long long *staged, char *err, size_t errlen)
+{
+    sqlite3 *db = store_db(s);
+    if (attach(db, path, err, errlen)) return -1;
+    int rc = run_sql(db, stage_sql, index, shard_campaign, campaign_id, path,
+                     "reading its runs' plan keys", err, errlen);
+    *staged = sqlite3_changes64(db);
+    detach(db);
+    return rc;
+}
+
+int merge_number(struct store *s, char *err, size_t errlen)
+{
+    static const char sql[] =
+        "CREATE TEMP TABLE IF NOT EXISTS merge_plan ("
+        "  plan_key TEXT PRIMARY KEY, shard INTEGER NOT NULL, old_id INTEGER NOT NULL,"
+        "  kind INTEGER NOT NULL, position INTEGER NOT NULL) WITHOUT ROWID;"
+        "DROP TABLE IF EXISTS temp.merge_id;"
+        "CREATE TEMP TABLE merge_id (shard INTEGER, old_id INTEGER, new_id INTEGER NOT NULL,"
+        "  PRIMARY KEY (shard, old_id)) WITHOUT ROWID;"
+        "INSERT INTO temp.merge_id (shard, old_id, new_id) "
+        "SELECT shard, old_id, (SELECT coalesce(max(run_id), 0) FROM main.run)"
+        "       + row_number() OVER (ORDER BY kind, position, shard, old_id)"
+        "  FROM temp.merge_plan;";
+    return run_sql(store_db(s), sql, 0, 0, 0, store_path(s), "numbering the runs", err, errlen);
+}
+
+/* What a shard's campaign refers to, found again in the store by content (a gear, a rig by
+ * its hash; a condition by its values; a source by its name), and the maps from the shard's
+ * ids to the store's. */
+static const char refs_sql[] =
+    "DROP TABLE IF EXISTS temp.merge_gear; DROP TABLE IF EXISTS temp.merge_rig;"
+    "DROP TABLE IF EXISTS temp.merge_condition; DROP TABLE IF EXISTS temp.merge_source;"
+    "CREATE TEMP TABLE merge_gear (old_id INTEGER PRIMARY KEY, new_id INTEGER NOT NULL);"
+    "CREATE TEMP TABLE merge_rig (old_id INTEGER PRIMARY KEY, new_id INTEGER NOT NULL);"
+    "CREATE TEMP TABLE merge_condition (old_id INTEGER PRIMARY KEY, new_id INTEGER NOT NULL);"
+    "CREATE TEMP TABLE merge_source (old_id INTEGER PRIMARY KEY, new_id INTEGER NOT NULL);"
+    "INSERT INTO main.gear (name, content_hash, parameters, origin) "
+    "SELECT name, content_hash, parameters, origin FROM shard.gear"
+    " WHERE gear_id IN (SELECT gear_id FROM shard.run WHERE campaign_id = ?2"
+    "                   UNION SELECT gear_id FROM shard.calibration WHERE campaign_id = ?2"
+    "                   UNION SELECT calibrated_gear_id FROM shard.calibration"
+    "                          WHERE campaign_id = ?2"
+    "                   UNION SELECT gear_id FROM shard.orifice_design WHERE campaign_id = ?2"
+    "                   UNION SELECT designed_gear_id FROM shard.orifice_design"
+    "                          WHERE campaign_id = ?2)"
+    " ORDER BY gear_id "
+    "ON CONFLICT (content_hash) DO NOTHING;"
+    "INSERT INTO temp.merge_gear SELECT sg.gear_id, mg.gear_id"
+    "  FROM shard.gear sg JOIN main.gear mg ON mg.content_hash = sg.content_hash;"
+    "INSERT INTO main.rig (name, content_hash, parameters, origin) "
+    "SELECT name, content_hash, parameters, origin FROM shard.rig"
+    " WHERE rig_id IN (SELECT rig_id FROM shard.run WHERE campaign_id = ?2) ORDER BY rig_id "
+    "ON CONFLICT (content_hash) DO NOTHING;"
+    "INSERT INTO temp.merge_rig SELECT sr.rig_id, mr.rig_id"
+    "  FROM shard.rig sr JOIN main.rig mr ON mr.content_hash = sr.content_hash;"
+    "INSERT INTO main.condition (sink_speed, lift_ratio, release_height, drop_mass, attitude,"
+    "                            horizontal_speed) "
+    "SELECT sink_speed, lift_ratio, release_height, drop_mass, attitude, horizontal_speed"
+    "  FROM shard.condition"
+    " WHERE condition_id IN (SELECT condition_id FROM shard.run WHERE campaign_id = ?2"
+    "   UNION SELECT r.condition_id FROM shard.calibration_residual r"
+    "          JOIN shard.calibration c USING (calibration_id) WHERE c.campaign_id = ?2"
+    "   UNION SELECT x.condition_id FROM shard.calibration_sensitivity x"
+    "          JOIN shard.calibration c USING (calibration_id) WHERE c.campaign_id = ?2)"
+    " ORDER BY condition_id "
+    "ON CONFLICT (sink_speed, lift_ratio, release_height, drop_mass, attitude,"
+    "             horizontal_speed) DO NOTHING;"
+    "INSERT INTO temp.merge_condition SELECT sc.condition_id, mc.condition_id"
+    "  FROM shard.condition sc JOIN main.condition mc"
+    "    ON mc.sink_speed = sc.sink_speed AND mc.lift_ratio = sc.lift_ratio"
+    "   AND mc.release_height = sc.release_height AND mc.drop_mass = sc.drop_mass"
+    "   AND mc.attitude = sc.attitude AND mc.horizontal_speed = sc.horizontal_speed;"
+    "INSERT INTO main.source (name, kind, label) "
+    "SELECT name, kind, label FROM shard.source"
+    " WHERE source_id IN (SELECT source_id FROM shard.run WHERE campaign_id = ?2)"
+    " ORDER BY source_id "
+    "ON CONFLICT (name) DO NOTHING;"
+    "INSERT INTO temp.merge_source SELECT ss.source_id, ms.source_id"
+    "  FROM shard.source ss JOIN main.source ms ON ms.name = ss.name;"
+    "INSERT INTO main.criterion (campaign_id, name, quantity, operator, limit_value, unit) "
+    "SELECT ?3, name, quantity, operator, limit_value, unit FROM shard.criterion"
+    " WHERE campaign_id = ?2 ORDER BY criterion_id "
+    "ON CONFLICT (campaign_id, name) DO NOTHING;";
+
+/* The staged runs of shard ?1 with their metrics, histories and verdicts. */
+static const char runs_sql[] =
+    "INSERT INTO main.run (run_id, campaign_id, gear_id, condition_id, source_id, label,"
+    "  status, message, started_at, wall_time, rtol, steps, rhs_evals, jac_evals, root_evals,"
+    "  restarts, error_test_fails, nonlin_fails, plan_key, tag, rig_id) "
+    "SELECT i.new_id, ?3, g.new_id, k.new_id, src.new_id, r.label, r.status, r.message,"
+    "       r.started_at, r.wall_time, r.rtol, r.steps, r.rhs_evals, r.jac_evals, r.root_evals,"
+    "       r.restarts, r.error_test_fails, r.nonlin_fails, r.plan_key, r.tag, rig.new_id"
+    "  FROM temp.merge_id i JOIN shard.run r ON r.run_id = i.old_id"
+    "  JOIN temp.merge_gear g ON g.old_id = r.gear_id"
+    "  JOIN temp.merge_condition k ON k.old_id = r.condition_id"
+    "  JOIN temp.merge_source src ON src.old_id = r.source_id"
+    "  LEFT JOIN temp.merge_rig rig ON rig.old_id = r.rig_id"
+    " WHERE i.shard = ?1 ORDER BY i.new_id;"
+    "INSERT INTO main.metric (run_id, name, value, unit) "
+    "SELECT i.new_id, m.name, m.value, m.unit"
+    "  FROM temp.merge_id i JOIN shard.metric m ON m.run_id = i.old_id"
+    " WHERE i.shard = ?1 ORDER BY i.new_id, m.name;"
+    "INSERT INTO main.history (run_id, samples, rate, channels, data, encoding) "
+    "SELECT i.new_id, h.samples, h.rate, h.channels, h.data, h.encoding"
+    "  FROM temp.merge_id i JOIN shard.history h ON h.run_id = i.old_id"
+    " WHERE i.shard = ?1 ORDER BY i.new_id;"
+    "INSERT INTO main.verdict (criterion_id, run_id, value, passed) "
+    "SELECT mc.criterion_id, i.new_id, v.value, v.passed"
+    "  FROM temp.merge_id i JOIN shard.verdict v ON v.run_id = i.old_id"
+    "  JOIN shard.criterion sc ON sc.criterion_id = v.criterion_id"
+    "  JOIN main.criterion mc ON mc.campaign_id = ?3 AND mc.name = sc.name"
+    " WHERE i.shard = ?1 AND sc.quantity NOT GLOB 'error:*'"
+    " ORDER BY i.new_id, v.verdict_id;";
+
+/* The shard's calibrations and designs of names the merged campaign does not hold, under new
+ * ids after the store's last. */
+static const char calibrations_sql[] =
+    "DROP TABLE IF EXISTS temp.merge_calibration;"
+    "CREATE TEMP TABLE merge_calibration (old_id INTEGER PRIMARY KEY, new_id INTEGER NOT NULL);"
+    "INSERT INTO temp.merge_calibration "
+    "SELECT c.calibration_id, (SELECT coalesce(max(calibration_id), 0) FROM main.calibration)"
+    "       + row_number() OVER (ORDER BY c.calibration_id)"
+    "  FROM shard.calibration c"
+    " WHERE c.campaign_id = ?2 AND NOT EXISTS (SELECT 1 FROM main.calibration x"
+    "                                          WHERE x.campaign_id = ?3 AND x.name = c.name);"
+    "INSERT INTO main.calibration (calibration_id, campaign_id, name, model, method, gear_id,"
+    "  calibrated_gear_id, status, message, evaluations, max_evaluations, start_objective,"
+    "  final_objective, started_at, wall_time) "
+    "SELECT m.new_id, ?3, c.name, c.model, c.method, g.new_id, cg.new_id, c.status, c.message,"
+    "       c.evaluations, c.max_evaluations, c.start_objective, c.final_objective,"
+    "       c.started_at, c.wall_time"
+    "  FROM temp.merge_calibration m JOIN shard.calibration c ON c.calibration_id = m.old_id"
+    "  JOIN temp.merge_gear g ON g.old_id = c.gear_id"
+    "  LEFT JOIN temp.merge_gear cg ON cg.old_id = c.calibrated_gear_id"
+    " ORDER BY m.new_id;"
+    "INSERT INTO main.calibration_parameter SELECT m.new_id, p.position, p.path, p.lower,"
+    "       p.upper, p.start, p.final"
+    "  FROM temp.merge_calibration m JOIN shard.calibration_parameter p"
+    "    ON p.calibration_id = m.old_id;"
+    "INSERT INTO main.calibration_iteration SELECT m.new_id, x.evaluation, x.objective,"
+    "       x.parameters"
+    "  FROM temp.merge_calibration m JOIN shard.calibration_iteration x"
+    "    ON x.calibration_id = m.old_id;"
+    "INSERT INTO main.calibration_residual SELECT m.new_id, k.new_id, x.metric, x.measured,"
+    "       x.computed, x.weight, x.relative_error"
+    "  FROM temp.merge_calibration m JOIN shard.calibration_residual x"
+    "    ON x.calibration_id = m.old_id JOIN temp.merge_condition k ON k.old_id = x.condition_id;"
+    "INSERT INTO main.calibration_sensitivity SELECT m.new_id, k.new_id, x.metric, x.parameter,"
+    "       x.derivative, x.elasticity"
+    "  FROM temp.merge_calibration m JOIN shard.calibration_sensitivity x"
+    "    ON x.calibration_id = m.old_id JOIN temp.merge_condition k ON k.old_id = x.condition_id;"
+    "INSERT INTO main.orifice_design (campaign_id, name, goal, gear_id, designed_gear_id,"
+    "  feasible, converged, stopped, message, evaluations, start_objective, final_objective,"
+    "  stroke_limit, load_factor_limit, rebound_limit, start_stroke_margin,"
+    "  start_load_factor_margin, start_rebound_margin, stroke_margin, load_factor_margin,"
+    "  rebound_margin, started_at, wall_time) "
+    "SELECT ?3, d.name, d.goal, g.new_id, dg.new_id, d.feasible, d.converged, d.stopped,"
+    "       d.message, d.evaluations, d.start_objective, d.final_objective, d.stroke_limit,"
+    "       d.load_factor_limit, d.rebound_limit, d.start_stroke_margin,"
+    "       d.start_load_factor_margin, d.start_rebound_margin, d.stroke_margin,"
+    "       d.load_factor_margin, d.rebound_margin, d.started_at, d.wall_time"
+    "  FROM shard.orifice_design d JOIN temp.merge_gear g ON g.old_id = d.gear_id"
+    "  LEFT JOIN temp.merge_gear dg ON dg.old_id = d.designed_gear_id"
+    " WHERE d.campaign_id = ?2 AND NOT EXISTS (SELECT 1 FROM main.orifice_design x"
+    "                                          WHERE x.campaign_id = ?3 AND x.name = d.name)"
+    " ORDER BY d.design_id;";
+
+int merge_copy(struct store *s, int index, const char *path, int64_t shard_campaign,
+               int64_t campaign_id, char *err, size_t errlen)
+{
+    sqlite3 *db = store_db(s);
+    if (attach(db, path, err, errlen)) return -1;
+    int rc = run_sql(db, "BEGIN IMMEDIATE", 0, 0, 0, path, "starting the merge", err, errlen);
+    if (rc == 0)
+        rc = run_sql(db, refs_sql, index, shard_campaign, campaign_id, path,
+                     "copying its gears, rigs, conditions, sources and criteria", err, errlen) ||
+             run_sql(db, runs_sql, index, shard_campaign, campaign_id, path,
+                     "copying its runs, metrics, histories and verdicts", err, errlen) ||
+             run_sql(db, calibrations_sql, index, shard_campaign, campaign_id, path,
+                     "copying its calibrations and designs", err, errlen) ||
+             run_sql(db, "COMMIT", 0, 0, 0, path, "committing the merge", err, errlen);
+    if (rc) sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+    detach(db);
+    return rc ? -1 : 0;
+}
+
+int merge_unjudge(struct store *s, int64_t campaign_id, char *err, size_t errlen)
+{
+    static const char sql[] =
+        "DELETE FROM main.verdict WHERE criterion_id IN (SELECT criterion_id FROM main.criterion"
+        "  WHERE campaign_id = ?3 AND quantity GLOB 'error:*');"
+        "DELETE FROM main.comparison WHERE candidate_run_id IN (SELECT run_id FROM main.run"
+        "  WHERE campaign_id = ?3);";
+    return run_sql(store_db(s), sql, 0, 0, campaign_id, store_path(s), "clearing the comparisons",
+                   err, errlen);
+}
+
+int merge_count(struct store *s, int64_t campaign_id, struct merge_counts *c, char *err,
+                size_t errlen)
+{
+    sqlite3 *db = store_db(s);
+    sqlite3_stmt *st = NULL;
+    int rc = sqlite3_prepare_v2(db,
+                                "SELECT count(*) FILTER (WHERE plan_key GLOB 'run#*'),"
+                                "       count(*) FILTER (WHERE plan_key GLOB 'measured#*'),"
+                                "       count(*) FILTER (WHERE status = 'failed')"
+                                "  FROM run WHERE campaign_id = ?1",
+                                -1, &st, NULL);
+    if (rc == SQLITE_OK) {
+        sqlite3_bind_int64(st, 1, campaign_id);
+        rc = sqlite3_step(st);
+    }
+    if (rc == SQLITE_ROW) {
+        c->planned = sqlite3_column_int64(st, 0);
+        c->measured = sqlite3_column_int64(st, 1);
+        c->failed = sqlite3_column_int64(st, 2);
+    } else
+        snprintf(err, errlen, "%s: counting the runs: %s", store_path(s), sqlite3_errmsg(db));
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW ? 0 : -1;
+}
+
+int merge_set_parameters(struct store *s, int64_t campaign_id, const char *parameters, char *err,
+                         size_t errlen)
+{
+    sqlite3 *db = store_db(s);
+    sqlite3_stmt *st = NULL;
+    int rc = sqlite3_prepare_v2(db, "UPDATE campaign SET parameters = ?1 WHERE campaign_id = ?2",
+                                -1, &st, NULL);
+    if (rc == SQLITE_OK) {
+        sqlite3_bind_text(st, 1, parameters, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_int64(st, 2, campaign_id);
+        rc = sqlite3_step(st);
+    }
+    sqlite3_finalize(st);
+    if (rc == SQLITE_DONE) return 0;
+    snprintf(err, errlen, "%s: setting the campaign's parameters: %s", store_path(s),
+             sqlite3_errmsg(db));
+    return -1;
+}
+
+int merge_snapshot(struct store *s, const char *to, char *err, size_t errlen)
+{
+    sqlite3 *db = store_db(s);
+    sqlite3_stmt *st = NULL;
+    int rc = sqlite3_prepare_v2(db, "VACUUM INTO ?1", -1, &st, NULL);
+    if (rc == SQLITE_OK) {
+        sqlite3_bind_text(st, 1, to, -1, SQLITE_TRANSIENT);
+        rc = sqlite3_step(st);
+    }
+    sqlite3_finalize(st);
+    if (rc == SQLITE_DONE) return 0;
+    snprintf(err, errlen, "%s: copying it to %s: %s", store_path(s), to, sqlite3_errmsg(db));
+    return -1;
+}
