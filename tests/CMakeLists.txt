@@ -76,6 +76,11 @@ target_compile_definitions(bench_store PRIVATE DROPTEST_SOURCE_DIR="${PROJECT_SO
 add_test(NAME campaign COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/campaign.sh $<TARGET_FILE:droptest>
          ${PROJECT_SOURCE_DIR})
 
+# A campaign in shards (run --shard) merged (droptest merge): the same runs and figures as in one
+# process, a shard killed and resumed, a merge again adding nothing, shards refused.
+add_test(NAME shards COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/shards.sh $<TARGET_FILE:droptest>
+         ${PROJECT_SOURCE_DIR})
+
 # What a run keeps of its history (--history, the plan's history field), a metrics-only run's
 # bytes, and the progress lines of a campaign's phases on a terminal.
 add_test(NAME history COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/history.sh $<TARGET_FILE:droptest>

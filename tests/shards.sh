@@ -1,0 +1,130 @@
+#!/usr/bin/env bash
+# A campaign in shards (`droptest run --shard K/N`) brought together by `droptest merge`: the
+# merged store holds what the campaign run in one process holds (the same runs under the same
+# ids, every metric bit for bit, the same histories, comparisons and verdicts); a shard killed
+# and resumed; a merge again adding nothing; shards of another script or other --param values
+# refused with OUT unchanged; a missing shard said and the campaign not completed; bad --shard
+# values refused.
+# usage: shards.sh DROPTEST SOURCE_DIR
+set -u
+. "$(dirname "$0")/lib.sh"
+test_dirs "$1" "$2"
+cd "$lua" || exit 1
+
+# every stored figure of a store's campaign 'shards', by run id and plan key (%!.17g: the
+# value's every digit)
+figures() {
+  sqlite3 "$1" "
+    SELECT 'run', r.run_id, r.plan_key, r.status, r.label, r.tag, s.name, g.content_hash,
+           k.sink_speed, k.lift_ratio, r.rtol, r.steps, r.rhs_evals
+      FROM run r JOIN source s USING (source_id) JOIN gear g USING (gear_id)
+      JOIN condition k USING (condition_id) ORDER BY r.run_id;
+    SELECT 'metric', run_id, name, printf('%!.17g', value), unit FROM metric ORDER BY 2, 3;
+    SELECT 'history', run_id, samples, rate, channels, encoding, hex(data) FROM history ORDER BY 2;
+    SELECT 'comparison', reference_run_id, candidate_run_id, metric, printf('%!.17g', relative_error)
+      FROM comparison ORDER BY 2, 3, 4;
+    SELECT 'verdict', c.name, v.run_id, printf('%!.17g', v.value), v.passed
+      FROM verdict v JOIN criterion c USING (criterion_id) ORDER BY 2, 3;
+    SELECT 'campaign', name, status, script_sha256 FROM campaign;"
+}
+
+expect merge-help 0 'usage: droptest merge --db OUT.db SHARD.db' -- "$bin" merge --help
+expect help-lists-merge 0 'merge +bring the stores' -- "$bin" help
+expect run-help-shard 0 '--shard K/N' -- "$bin" run --help
+
+# the whole campaign in one process, then in 3 shards merged
+"$bin" run shards.lua --db "$tmp/one.db" >/dev/null 2>&1
+expect one-process 0 '^18$' -- q "$tmp/one.db" "SELECT count(*) FROM run"
+for k in 1 2 3; do "$bin" run shards.lua --db "$tmp/s$k.db" --shard $k/3 >"$tmp/s$k.out" 2>&1; done
+expect shard-says 0 '^shard 2/3: [0-9]+ of the plan.s 16 runs' -- cat "$tmp/s2.out"
+expect shards-partition 0 '^16$' -- bash -c "for k in 1 2 3; do sqlite3 '$tmp/s'\$k.db \"SELECT plan_key FROM run WHERE plan_key GLOB 'run#*'\"; done | sort -u | wc -l"
+expect shards-no-overlap 0 '^16$' -- bash -c "for k in 1 2 3; do sqlite3 '$tmp/s'\$k.db \"SELECT plan_key FROM run WHERE plan_key GLOB 'run#*'\"; done | wc -l"
+expect shard-parameters 0 '^2/3$' -- q "$tmp/s2.db" "SELECT json_extract(parameters, '$.\"--shard\"') FROM campaign"
+expect shard-report 0 'Campaign|campaign' -- "$bin" report --db "$tmp/s2.db"
+expect shard-sql 0 '^[0-9]+$' -- "$bin" sql --db "$tmp/s3.db" "SELECT count(*) FROM run"
+expect merge 1 'campaign shards: 18 runs new in .*: 16 of the plan.s 16 runs \(0 failed\), 2 of 2 measured; criteria: 19 passed, 3 failed' -- "$bin" merge --db "$tmp/m.db" "$tmp/s1.db" "$tmp/s2.db" "$tmp/s3.db"
+figures "$tmp/one.db" >"$tmp/one.txt"
+figures "$tmp/m.db" >"$tmp/m.txt"
+expect merged-figures 0 '^same$' -- bash -c "diff '$tmp/one.txt' '$tmp/m.txt' >&2 && echo same"
+expect merged-figures-many 0 '^[0-9]{3}$' -- bash -c "wc -l <'$tmp/one.txt'"
+expect merged-comparisons 0 '^8\|22$' -- q "$tmp/m.db" "SELECT (SELECT count(*) FROM comparison), (SELECT count(*) FROM verdict)"
+expect merged-completed 0 '^completed\|1-3\|3$' -- q "$tmp/m.db" "SELECT status, json_extract(parameters, '$.\"--merged\"'), json_extract(parameters, '$.\"--shards\"') FROM campaign"
+expect merged-report 0 'shards' -- "$bin" report --db "$tmp/m.db" --campaign shards
+
+# merging again, the same shard twice, adds nothing
+sum=$(figures "$tmp/m.db" | sha256sum)
+expect merge-again 1 '0 runs new' -- "$bin" merge --db "$tmp/m.db" "$tmp/s2.db" "$tmp/s2.db" "$tmp/s1.db" "$tmp/s3.db"
+figures_sum() { figures "$tmp/m.db" | sha256sum; }
+expect merge-again-same 0 "^$sum\$" -- figures_sum
+
+# shards merged one by one come to the same runs and figures
+"$bin" merge --db "$tmp/inc.db" "$tmp/s3.db" >/dev/null 2>&1
+expect incremental-missing 3 'shards 1-2 of 3 missing: the campaign is not completed' -- "$bin" merge --db "$tmp/inc.db" "$tmp/s3.db"
+expect incremental-status 0 '^interrupted\|merged shards 3 of 3: shards 1-2 missing' -- q "$tmp/inc.db" "SELECT status, message FROM campaign"
+"$bin" merge --db "$tmp/inc.db" "$tmp/s1.db" >/dev/null 2>&1
+expect incremental-done 1 '16 of the plan.s 16 runs' -- "$bin" merge --db "$tmp/inc.db" "$tmp/s2.db"
+by_key() { sqlite3 "$1" "SELECT r.plan_key, m.name, printf('%!.17g', m.value) FROM run r JOIN metric m USING (run_id) ORDER BY 1, 2; SELECT c.name, r.plan_key, v.passed FROM verdict v JOIN criterion c USING (criterion_id) JOIN run r USING (run_id) ORDER BY 1, 2; SELECT status FROM campaign"; }
+by_key "$tmp/one.db" >"$tmp/one.key"
+by_key "$tmp/inc.db" >"$tmp/inc.key"
+expect incremental-same 0 '^same$' -- bash -c "diff '$tmp/one.key' '$tmp/inc.key' >&2 && echo same"
+
+# a missing shard: said, the campaign not completed, exit 3
+expect missing-shard 3 'shards 3 of 3 missing: the campaign is not completed' -- "$bin" merge --db "$tmp/miss.db" "$tmp/s1.db" "$tmp/s2.db"
+expect missing-runs 3 '[0-9]+ of the plan.s 16 runs missing' -- "$bin" merge --db "$tmp/miss2.db" "$tmp/s1.db"
+expect missing-status 0 '^interrupted$' -- q "$tmp/miss.db" "SELECT status FROM campaign"
+
+# a shard killed and resumed: the merge is the same as the whole campaign's
+"$bin" run series.lua --db "$tmp/series.db" --param n=200 >/dev/null 2>&1
+"$bin" run series.lua --db "$tmp/k1.db" --param n=200 --shard 1/2 >/dev/null 2>&1 &
+pid=$!
+wait_runs "$tmp/k1.db" 20
+kill -9 "$pid" 2>/dev/null
+wait "$pid" 2>/dev/null
+expect killed-shard 0 '^running$' -- q "$tmp/k1.db" "SELECT status FROM campaign"
+"$bin" run series.lua --db "$tmp/k2.db" --param n=200 --shard 2/2 >/dev/null 2>&1
+expect killed-shard-merge 3 'of the plan.s 200 runs missing' -- "$bin" merge --db "$tmp/killed.db" "$tmp/k1.db" "$tmp/k2.db"
+expect resume-other-shard 2 'was run with --shard 1/2' -- "$bin" run series.lua --db "$tmp/k1.db" --param n=200 --shard 2/2 --resume
+expect resume-shard 0 'kept from before' -- "$bin" run series.lua --db "$tmp/k1.db" --param n=200 --shard 1/2 --resume
+expect resumed-merge 0 '200 of the plan.s 200 runs' -- "$bin" merge --db "$tmp/killed.db" "$tmp/k1.db" "$tmp/k2.db"
+# merged again into the same OUT, the runs that came later come after (by plan key the same);
+# into a new OUT, under the ids of the whole campaign
+series_figures() { sqlite3 "$1" "SELECT r.plan_key, m.name, printf('%!.17g', m.value) FROM run r JOIN metric m USING (run_id) ORDER BY 1, 2; SELECT status FROM campaign"; }
+series_figures "$tmp/series.db" >"$tmp/series.txt"
+series_figures "$tmp/killed.db" >"$tmp/killed.txt"
+expect resumed-figures 0 '^same$' -- bash -c "diff '$tmp/series.txt' '$tmp/killed.txt' >&2 && echo same"
+"$bin" merge --db "$tmp/killed2.db" "$tmp/k2.db" "$tmp/k1.db" >/dev/null 2>&1
+expect resumed-ids 0 '^same$' -- bash -c "diff <(sqlite3 '$tmp/series.db' \"SELECT r.run_id, r.plan_key, m.name, printf('%!.17g', m.value) FROM run r JOIN metric m USING (run_id) ORDER BY 1, 3\") <(sqlite3 '$tmp/killed2.db' \"SELECT r.run_id, r.plan_key, m.name, printf('%!.17g', m.value) FROM run r JOIN metric m USING (run_id) ORDER BY 1, 3\") >&2 && echo same"
+
+# refused, OUT unchanged: another script, other --param values, another split, not a shard
+sum=$(sha256sum <"$tmp/m.db")
+"$bin" run series.lua --db "$tmp/other.db" --param n=4 --shard 1/3 >/dev/null 2>&1
+"$bin" run shards.lua --db "$tmp/param.db" --param n=3 --shard 1/3 >/dev/null 2>&1
+"$bin" run shards.lua --db "$tmp/hist.db" --history none --shard 1/3 >/dev/null 2>&1
+"$bin" run shards.lua --db "$tmp/split.db" --shard 1/4 >/dev/null 2>&1
+expect other-script 2 "other.db: a shard of campaign 'series' .*, not of 'shards' .*; .*m.db is untouched" -- "$bin" merge --db "$tmp/m.db" "$tmp/s1.db" "$tmp/other.db"
+expect other-param 2 'param.db: not a shard of the same campaign: .*param.db was run with --param n=3, .*s1.db without it' -- "$bin" merge --db "$tmp/m.db" "$tmp/s1.db" "$tmp/param.db"
+expect other-history 2 'hist.db: not a shard of the same campaign: .*hist.db was run with --history none' -- "$bin" merge --db "$tmp/m.db" "$tmp/s1.db" "$tmp/hist.db"
+expect other-split 2 'split.db: shard 1/4, where .*s1.db is shard 1/3' -- "$bin" merge --db "$tmp/m.db" "$tmp/s1.db" "$tmp/split.db"
+expect other-split-out 2 'merged from 3 shards; these are of 4' -- "$bin" merge --db "$tmp/m.db" "$tmp/split.db"
+expect not-a-shard 2 'one.db: holds no campaign run with --shard' -- "$bin" merge --db "$tmp/m.db" "$tmp/one.db"
+expect no-such-shard 2 'nope.db' -- "$bin" merge --db "$tmp/m.db" "$tmp/nope.db"
+expect no-such-file-made 0 '^none$' -- bash -c "ls '$tmp/nope.db' 2>/dev/null || echo none"
+printf 'not sqlite' >"$tmp/junk.db"
+expect junk-shard 2 'junk.db' -- "$bin" merge --db "$tmp/m.db" "$tmp/junk.db"
+expect shard-is-out 2 'is the output' -- "$bin" merge --db "$tmp/m.db" "$tmp/m.db"
+expect out-unchanged 0 "^$sum\$" -- bash -c "sha256sum <'$tmp/m.db'"
+expect no-temp-left 0 '^none$' -- bash -c "ls -a '$tmp' | grep -q merge- && ls -a '$tmp' | grep merge- || echo none"
+expect no-out-made 0 '^none$' -- bash -c "'$bin' merge --db '$tmp/new.db' '$tmp/s1.db' '$tmp/other.db' 2>/dev/null; ls '$tmp'/new.db* 2>/dev/null || echo none"
+
+# the command line
+expect merge-no-db 2 'expected --db OUT.db and at least one shard' -- "$bin" merge "$tmp/s1.db"
+expect merge-no-shard 2 'expected --db OUT.db and at least one shard' -- "$bin" merge --db "$tmp/x.db"
+expect merge-bad-option 2 "unknown or incomplete option '--nope'" -- "$bin" merge --nope --db "$tmp/x.db" "$tmp/s1.db"
+for bad in 0/3 4/3 1/0 -1/3 a/3 1/3x 3 /3 1/ '' ' 1/3' 1//3 9999999999/9999999999 1/1000001; do
+  expect "shard-bad-[$bad]" 2 "--shard '$bad': expected K/N, whole numbers with 1 <= K <= N" -- "$bin" run shards.lua --db "$tmp/bad.db" --shard "$bad"
+done
+expect shard-bad-nothing 0 '^none$' -- bash -c "ls '$tmp'/bad.db* 2>/dev/null || echo none"
+expect shard-bench-refused 2 'drop tests on a bench, which cannot be split' -- "$bin" run "$src/campaigns/paper_bench.lua" --db "$tmp/bench.db" --shard 1/2
+
+printf '%d passed, %d failed\n' "$pass" "$fail"
+[ "$fail" -eq 0 ]
