@@ -164,6 +164,26 @@ int merge_stage(struct store *s, int index, const char *path, int64_t shard_camp
     return rc;
 }
 
+int merge_prepare(struct store *s, char *err, size_t errlen)
+{
+    /* Every row a merge copies refers to rows the joins on its maps found in the store: the
+     * foreign keys hold without a check of each row (a lookup a metric). The file is the
+     * merge's own copy, renamed over OUT only when everything went: no journal on disk nor
+     * sync is needed while it is written. A large cache keeps the metric index in memory. */
+    return run_sql(store_db(s),
+                   "PRAGMA foreign_keys = OFF; PRAGMA journal_mode = MEMORY;"
+                   "PRAGMA synchronous = OFF; PRAGMA cache_size = -262144",
+                   0, 0, 0, store_path(s), "setting up the merge", err, errlen);
+}
+
+int merge_finish(struct store *s, char *err, size_t errlen)
+{
+    return run_sql(
+        store_db(s),
+        "PRAGMA foreign_keys = ON; PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL", 0, 0, 0,
+        store_path(s), "ending the merge", err, errlen);
+}
+
 int merge_number(struct store *s, char *err, size_t errlen)
 {
     static const char sql[] =
@@ -251,22 +271,21 @@ static const char runs_sql[] =
     "  JOIN temp.merge_condition k ON k.old_id = r.condition_id"
     "  JOIN temp.merge_source src ON src.old_id = r.source_id"
     "  LEFT JOIN temp.merge_rig rig ON rig.old_id = r.rig_id"
-    " WHERE i.shard = ?1 ORDER BY i.new_id;"
+    " WHERE i.shard = ?1;"
     "INSERT INTO main.metric (run_id, name, value, unit) "
     "SELECT i.new_id, m.name, m.value, m.unit"
     "  FROM temp.merge_id i JOIN shard.metric m ON m.run_id = i.old_id"
-    " WHERE i.shard = ?1 ORDER BY i.new_id, m.name;"
+    " WHERE i.shard = ?1;"
     "INSERT INTO main.history (run_id, samples, rate, channels, data, encoding) "
     "SELECT i.new_id, h.samples, h.rate, h.channels, h.data, h.encoding"
     "  FROM temp.merge_id i JOIN shard.history h ON h.run_id = i.old_id"
-    " WHERE i.shard = ?1 ORDER BY i.new_id;"
+    " WHERE i.shard = ?1;"
     "INSERT INTO main.verdict (criterion_id, run_id, value, passed) "
     "SELECT mc.criterion_id, i.new_id, v.value, v.passed"
     "  FROM temp.merge_id i JOIN shard.verdict v ON v.run_id = i.old_id"
     "  JOIN shard.criterion sc ON sc.criterion_id = v.criterion_id"
     "  JOIN main.criterion mc ON mc.campaign_id = ?3 AND mc.name = sc.name"
-    " WHERE i.shard = ?1 AND sc.quantity NOT GLOB 'error:*'"
-    " ORDER BY i.new_id, v.verdict_id;";
+    " WHERE i.shard = ?1 AND sc.quantity NOT GLOB 'error:*';";
 
 /* The shard's calibrations and designs of names the merged campaign does not hold, under new
  * ids after the store's last. */

@@ -42,6 +42,12 @@ int merge_each_merged(struct store *s, const char *name, const char *sha256,
                       int (*each)(void *user, int64_t id, const char *parameters), void *user,
                       char *err, size_t errlen);
 
+/* Sets the store's connection up for a merge into a file of its own (no foreign-key check of
+ * each copied row, no journal on disk nor sync), and back as store_open left it. Returns 0, or
+ * -1 with err. */
+int merge_prepare(struct store *s, char *err, size_t errlen);
+int merge_finish(struct store *s, char *err, size_t errlen);
+
 /* Pass 1: the runs of the shard's campaign that campaign_id holds no run of the same plan key
  * of (and no shard staged before), as shard number index. *staged receives how many. Returns
  * 0, or -1 with err. */

@@ -200,7 +200,7 @@ struct outcome {
 static int merge_into(struct store *s, struct shard *sh, int n, struct outcome *o, char *err,
                       size_t errlen)
 {
-    if (read_shards(s, sh, n, err, errlen)) return -1;
+    if (read_shards(s, sh, n, err, errlen) || merge_prepare(s, err, errlen)) return -1;
     int N = sh[0].n;
     struct found f = {.rest = sh[0].rest};
     if (merge_each_merged(s, sh[0].sh.name, sh[0].sh.sha256, same_campaign, &f, err, errlen) < 0)
@@ -284,7 +284,8 @@ static int merge_into(struct store *s, struct shard *sh, int n, struct outcome *
             "not finish: droptest run --shard K/%d --resume, then merge it again)",
             merged, N, o->plan_runs - o->planned, o->plan_runs, N);
     rc = store_campaign_end(s, o->id, o->covered ? "completed" : "interrupted",
-                            o->covered ? NULL : message, err, errlen)
+                            o->covered ? NULL : message, err, errlen) ||
+                 merge_finish(s, err, errlen)
              ? -1
              : 0;
 out:
@@ -320,6 +321,16 @@ static int make_temp(const char *out, char *tmp, size_t len, char *err, size_t e
     }
     close(fd);
     return 0;
+}
+
+/* Flushes the file at path to disk (the merge wrote it without syncs). Returns 0, or -1. */
+static int sync_file(const char *path)
+{
+    int fd = open(path, O_RDONLY);
+    if (fd < 0) return -1;
+    int rc = fsync(fd);
+    close(fd);
+    return rc;
 }
 
 /* Whether path is a file with something in it. */
@@ -377,8 +388,9 @@ static int merge(const char *out, struct shard *sh, int n)
     if (rc == 0) rc = store_open(&s, tmp, STORE_READ_WRITE, STORE_BUSY_MS, err, sizeof err);
     if (rc == 0) rc = merge_into(s, sh, n, &o, err, sizeof err);
     store_close(s);
-    if (rc == 0 && chmod(tmp, mode) != 0) {
-        snprintf(err, sizeof err, "%.1000s: cannot set its mode: %s", tmp, strerror(errno));
+    if (rc == 0 && (chmod(tmp, mode) != 0 || sync_file(tmp) != 0)) {
+        snprintf(err, sizeof err, "%.1000s: cannot set its mode or flush it: %s", tmp,
+                 strerror(errno));
         rc = -1;
     }
     if (rc == 0 && nonempty(wal)) {
