@@ -103,6 +103,7 @@ perf: build
 	$(BUILD)/tests/bench_store $(BUILD)/bench_store.db
 	$(BUILD)/tests/bench_campaign $(BUILD)/droptest $(BUILD)
 	bash tests/perf/bench_report.sh $(BUILD)/droptest . $(BUILD) 5
+	bash tests/perf/bench_merge.sh $(BUILD)/droptest . $(BUILD) 5
 
 format:
 	clang-format -i core/*.c core/*.h core/bench/*.c core/bench/*.h db/*.c db/*.h lua/*.c lua/*.h tests/*.c tests/*.h tests/perf/*.c tests/fuzz/*.c

@@ -428,3 +428,16 @@ int merge_snapshot(struct store *s, const char *to, char *err, size_t errlen)
     snprintf(err, errlen, "%s: copying it to %s: %s", store_path(s), to, sqlite3_errmsg(db));
     return -1;
 }
+
+int merge_new_file(const char *path, char *err, size_t errlen)
+{
+    sqlite3 *db = NULL;
+    int rc = sqlite3_open_v2(path, &db, SQLITE_OPEN_READWRITE, NULL);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_exec(db, "PRAGMA page_size = 16384; VACUUM", NULL, NULL, NULL);
+    if (rc != SQLITE_OK)
+        snprintf(err, errlen, "%s: setting its page size: %s", path,
+                 db ? sqlite3_errmsg(db) : "out of memory");
+    sqlite3_close(db);
+    return rc == SQLITE_OK ? 0 : -1;
+}

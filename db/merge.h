@@ -27,6 +27,11 @@ struct merge_shard {
  * a merge works on. Returns 0, or -1 with err. */
 int merge_snapshot(struct store *s, const char *to, char *err, size_t errlen);
 
+/* Gives the empty file at path (a new merged store, before store_open makes its tables) pages
+ * of 16 KiB instead of SQLite's 4 KiB: a third less work a copied metric. Returns 0, or -1 with
+ * err. */
+int merge_new_file(const char *path, char *err, size_t errlen);
+
 /* Reads the latest campaign run with --shard in the store at path (attached for the call).
  * Returns 1 and *sh (merge_shard_free frees it), 0 when the file holds none, -1 with err. */
 int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, char *err,

@@ -345,7 +345,14 @@ static int merge(const char *out, struct shard *sh, int n)
 {
     char err[4096], tmp[4200];
     struct stat st_out;
-    int have_out = stat(out, &st_out) == 0;
+    int have_out = lstat(out, &st_out) == 0;
+    if (have_out && !S_ISREG(st_out.st_mode)) { /* renamed over, a link or a FIFO would go */
+        fprintf(stderr,
+                "droptest merge: %s: not a regular file (%s): a results store is a SQLite "
+                "file; name the file itself\n",
+                out, S_ISLNK(st_out.st_mode) ? "a symbolic link" : "a FIFO or a device");
+        return EXIT_BAD_INPUT;
+    }
     for (int i = 0; i < n; i++) { /* each a droptest store this program reads, not OUT */
         struct store *s;
         struct stat st;
@@ -382,7 +389,8 @@ static int merge(const char *out, struct shard *sh, int n)
             unlink(wal);
             unlink(shm);
         }
-    }
+    } else
+        rc = merge_new_file(tmp, err, sizeof err);
     struct outcome o;
     memset(&o, 0, sizeof o);
     if (rc == 0) rc = store_open(&s, tmp, STORE_READ_WRITE, STORE_BUSY_MS, err, sizeof err);
