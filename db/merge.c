@@ -33,16 +33,24 @@ fail:
     return -1;
 }
 
-static int attach(sqlite3 *db, const char *path, char *err, size_t errlen)
+/* Runs one statement of sql to its end, ?1 bound to text and ?2 (where it has one) to id.
+ * Returns SQLITE_DONE, or the error. */
+static int step_text(sqlite3 *db, const char *sql, const char *text, int64_t id)
 {
     sqlite3_stmt *st = NULL;
-    int rc = sqlite3_prepare_v2(db, "ATTACH ?1 AS shard", -1, &st, NULL);
+    int rc = sqlite3_prepare_v2(db, sql, -1, &st, NULL);
     if (rc == SQLITE_OK) {
-        sqlite3_bind_text(st, 1, path, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(st, 1, text, -1, SQLITE_TRANSIENT);
+        if (sqlite3_bind_parameter_count(st) >= 2) sqlite3_bind_int64(st, 2, id);
         rc = sqlite3_step(st);
     }
     sqlite3_finalize(st);
-    if (rc == SQLITE_DONE || rc == SQLITE_OK) return 0;
+    return rc;
+}
+
+static int attach(sqlite3 *db, const char *path, char *err, size_t errlen)
+{
+    if (step_text(db, "ATTACH ?1 AS shard", path, 0) == SQLITE_DONE) return 0;
     snprintf(err, errlen, "%s: cannot attach: %s", path, sqlite3_errmsg(db));
     return -1;
 }
@@ -399,16 +407,9 @@ int merge_set_parameters(struct store *s, int64_t campaign_id, const char *param
                          size_t errlen)
 {
     sqlite3 *db = store_db(s);
-    sqlite3_stmt *st = NULL;
-    int rc = sqlite3_prepare_v2(db, "UPDATE campaign SET parameters = ?1 WHERE campaign_id = ?2",
-                                -1, &st, NULL);
-    if (rc == SQLITE_OK) {
-        sqlite3_bind_text(st, 1, parameters, -1, SQLITE_TRANSIENT);
-        sqlite3_bind_int64(st, 2, campaign_id);
-        rc = sqlite3_step(st);
-    }
-    sqlite3_finalize(st);
-    if (rc == SQLITE_DONE) return 0;
+    if (step_text(db, "UPDATE campaign SET parameters = ?1 WHERE campaign_id = ?2", parameters,
+                  campaign_id) == SQLITE_DONE)
+        return 0;
     snprintf(err, errlen, "%s: setting the campaign's parameters: %s", store_path(s),
              sqlite3_errmsg(db));
     return -1;
@@ -417,14 +418,7 @@ int merge_set_parameters(struct store *s, int64_t campaign_id, const char *param
 int merge_snapshot(struct store *s, const char *to, char *err, size_t errlen)
 {
     sqlite3 *db = store_db(s);
-    sqlite3_stmt *st = NULL;
-    int rc = sqlite3_prepare_v2(db, "VACUUM INTO ?1", -1, &st, NULL);
-    if (rc == SQLITE_OK) {
-        sqlite3_bind_text(st, 1, to, -1, SQLITE_TRANSIENT);
-        rc = sqlite3_step(st);
-    }
-    sqlite3_finalize(st);
-    if (rc == SQLITE_DONE) return 0;
+    if (step_text(db, "VACUUM INTO ?1", to, 0) == SQLITE_DONE) return 0;
     snprintf(err, errlen, "%s: copying it to %s: %s", store_path(s), to, sqlite3_errmsg(db));
     return -1;
 }
