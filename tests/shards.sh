@@ -95,6 +95,19 @@ expect resumed-figures 0 '^same$' -- bash -c "diff '$tmp/series.txt' '$tmp/kille
 "$bin" merge --db "$tmp/killed2.db" "$tmp/k2.db" "$tmp/k1.db" >/dev/null 2>&1
 expect resumed-ids 0 '^same$' -- bash -c "diff <(sqlite3 '$tmp/series.db' \"SELECT r.run_id, r.plan_key, m.name, printf('%!.17g', m.value) FROM run r JOIN metric m USING (run_id) ORDER BY 1, 3\") <(sqlite3 '$tmp/killed2.db' \"SELECT r.run_id, r.plan_key, m.name, printf('%!.17g', m.value) FROM run r JOIN metric m USING (run_id) ORDER BY 1, 3\") >&2 && echo same"
 
+# calibrations and designs: shard 1 carries them out, the others say so; merged, they are the
+# whole campaign's
+for c in paper_calibrate orifice_design; do
+  "$bin" run "$src/campaigns/$c.lua" --db "$tmp/$c.db" >/dev/null 2>&1
+  "$bin" run "$src/campaigns/$c.lua" --db "$tmp/${c}1.db" --shard 1/2 >/dev/null 2>&1
+  expect "$c-shard-2-says" 0 'shard 2/2: the plan.s 1 calibrations and designs are carried out by shard 1' -- "$bin" run "$src/campaigns/$c.lua" --db "$tmp/${c}2.db" --shard 2/2
+  expect "$c-shard-2-none" 0 '^0\|0$' -- q "$tmp/${c}2.db" "SELECT (SELECT count(*) FROM calibration), (SELECT count(*) FROM orifice_design)"
+  "$bin" merge --db "$tmp/${c}m.db" "$tmp/${c}1.db" "$tmp/${c}2.db" >/dev/null 2>&1
+  cal() { sqlite3 "$1" "SELECT name, model, method, status, evaluations, printf('%!.17g', final_objective), g.content_hash FROM calibration c JOIN gear g ON g.gear_id = c.calibrated_gear_id ORDER BY 1; SELECT c.name, p.path, printf('%!.17g', p.final) FROM calibration_parameter p JOIN calibration c USING (calibration_id) ORDER BY 1, 2; SELECT count(*) FROM calibration_iteration; SELECT count(*), sum(derivative) FROM calibration_sensitivity; SELECT name, goal, printf('%!.17g', final_objective), printf('%!.17g', stroke_margin), g.content_hash FROM orifice_design d JOIN gear g ON g.gear_id = d.designed_gear_id; SELECT r.run_id, r.plan_key, m.name, printf('%!.17g', m.value) FROM run r JOIN metric m USING (run_id) ORDER BY 1, 3"; }
+  expect "$c-merged-one" 0 '^1\|[0-9]+$' -- q "$tmp/${c}m.db" "SELECT (SELECT count(*) FROM calibration) + (SELECT count(*) FROM orifice_design), (SELECT count(*) FROM metric)"
+  expect "$c-merged" 0 '^same$' -- bash -c "diff <(cd / && $(declare -f cal); cal '$tmp/$c.db') <(cd / && $(declare -f cal); cal '$tmp/${c}m.db') >&2 && echo same"
+done
+
 # refused, OUT unchanged: another script, other --param values, another split, not a shard
 sum=$(sha256sum <"$tmp/m.db")
 "$bin" run series.lua --db "$tmp/other.db" --param n=4 --shard 1/3 >/dev/null 2>&1
