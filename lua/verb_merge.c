@@ -206,6 +206,7 @@ static int merge_into(struct store *s, struct shard *sh, int n, struct outcome *
     if (merge_each_merged(s, sh[0].sh.name, sh[0].sh.sha256, same_campaign, &f, err, errlen) < 0)
         return -1;
     unsigned char *have = calloc((size_t)N + 2, 1);
+    char *merged = NULL;
     cJSON *params = f.params ? f.params : cJSON_Duplicate(sh[0].rest, 1);
     int rc = -1;
     if (!have || !params) {
@@ -262,8 +263,14 @@ static int merge_into(struct store *s, struct shard *sh, int n, struct outcome *
     o->measured = c.measured;
     o->failed = c.failed;
 
-    char merged[512];
-    ranges(have, N, 1, merged, sizeof merged);
+    /* every merged shard said, however scattered: at most "K," a shard */
+    size_t merged_len = (size_t)N * 9 + 16;
+    merged = malloc(merged_len);
+    if (!merged) {
+        snprintf(err, errlen, "out of memory");
+        goto out;
+    }
+    ranges(have, N, 1, merged, merged_len);
     ranges(have, N, 0, o->shards_missing, sizeof o->shards_missing);
     o->covered =
         !*o->shards_missing && o->planned == o->plan_runs && o->measured == o->plan_measured;
@@ -290,6 +297,7 @@ static int merge_into(struct store *s, struct shard *sh, int n, struct outcome *
              : 0;
 out:
     free(have);
+    free(merged);
     cJSON_Delete(params);
     return rc;
 }
