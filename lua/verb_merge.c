@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <getopt.h>
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -33,7 +34,8 @@ static const char usage[] =
     "\n"
     "Exit codes: 0 the plan covered and every criterion passed, 1 a criterion failed, 2 bad\n"
     "arguments or input (OUT untouched), 3 runs failed, or shards or runs are missing (the\n"
-    "campaign is then not completed).\n";
+    "campaign is then not completed), 130 interrupted by SIGINT, 143 by SIGTERM (OUT\n"
+    "untouched).\n";
 
 /* One shard on the command line, as read. */
 struct shard {
@@ -302,6 +304,21 @@ out:
     return rc;
 }
 
+/* The temporary file and its -wal and -shm while a merge writes it, for on_signal. */
+static char temp_files[3][4210];
+
+/* SIGINT, SIGTERM: the temporary files go, OUT stays as it was (only unlink and _exit here,
+ * both async-signal-safe). */
+static void on_signal(int sig)
+{
+    for (int i = 0; i < 3; i++)
+        if (temp_files[i][0]) unlink(temp_files[i]);
+    static const char msg[] = "droptest merge: interrupted: the output is untouched\n";
+    ssize_t w = write(STDERR_FILENO, msg, sizeof msg - 1);
+    (void)w;
+    _exit(128 + sig);
+}
+
 static void remove_temp(const char *tmp)
 {
     char side[4210];
@@ -379,6 +396,15 @@ static int merge(const char *out, struct shard *sh, int n)
         fprintf(stderr, "droptest merge: %s\n", err);
         return EXIT_BAD_INPUT;
     }
+    snprintf(temp_files[0], sizeof temp_files[0], "%s", tmp);
+    snprintf(temp_files[1], sizeof temp_files[1], "%s-wal", tmp);
+    snprintf(temp_files[2], sizeof temp_files[2], "%s-shm", tmp);
+    struct sigaction sa; /* not signal(): its System V semantics reset the handler */
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
     mode_t mask = umask(0); /* OUT's mode, or a new file's */
     umask(mask);
     mode_t mode = have_out ? st_out.st_mode & 07777 : 0666 & ~mask;
@@ -416,12 +442,21 @@ static int merge(const char *out, struct shard *sh, int n)
                  out, wal);
         rc = -1;
     }
+    sigset_t block, old; /* the rename is the end: no signal between it and forgetting tmp */
+    sigemptyset(&block);
+    sigaddset(&block, SIGINT);
+    sigaddset(&block, SIGTERM);
+    sigprocmask(SIG_BLOCK, &block, &old);
     if (rc == 0 && rename(tmp, out) != 0) {
         snprintf(err, sizeof err, "%s: cannot replace it: %s", out, strerror(errno));
         rc = -1;
     }
+    if (rc) remove_temp(tmp);
+    memset(temp_files, 0, sizeof temp_files);
+    signal(SIGINT, SIG_DFL);
+    signal(SIGTERM, SIG_DFL);
+    sigprocmask(SIG_SETMASK, &old, NULL);
     if (rc) {
-        remove_temp(tmp);
         fprintf(stderr, "droptest merge: %s; %s is untouched\n", err, out);
         return EXIT_BAD_INPUT;
     }
