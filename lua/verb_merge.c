@@ -399,12 +399,7 @@ static int merge(const char *out, struct shard *sh, int n)
     snprintf(temp_files[0], sizeof temp_files[0], "%s", tmp);
     snprintf(temp_files[1], sizeof temp_files[1], "%s-wal", tmp);
     snprintf(temp_files[2], sizeof temp_files[2], "%s-shm", tmp);
-    struct sigaction sa; /* not signal(): its System V semantics reset the handler */
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
+    verb_catch_signals(on_signal);
     mode_t mask = umask(0); /* OUT's mode, or a new file's */
     umask(mask);
     mode_t mode = have_out ? st_out.st_mode & 07777 : 0666 & ~mask;

@@ -547,12 +547,7 @@ static int run_in_sandbox(struct host *h, const struct run_options *o, const cha
         goto out;
     }
     running = L;
-    struct sigaction sa; /* not signal(): its System V semantics reset the handler */
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
+    verb_catch_signals(on_signal);
     code = make_plan(&c, o->db, name, script);
     if (code >= 0) goto out;
     code = EXIT_BAD_INPUT;

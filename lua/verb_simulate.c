@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <getopt.h>
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -46,6 +47,16 @@ static const char usage[] =
     "\n"
     "Exit codes: 0 ok, 1 the run failed (the message says why), 2 bad arguments or gear,\n"
     "or a database that cannot be opened or written.\n";
+
+void verb_catch_signals(void (*handler)(int))
+{
+    struct sigaction sa; /* not signal(): its System V semantics reset the handler */
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = handler;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
 
 int verb_parse_number(const char *verb, const char *option, const char *text, const char *unit,
                       double *out)

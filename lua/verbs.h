@@ -18,4 +18,8 @@ int verb_merge(int argc, char **argv);
 int verb_parse_number(const char *verb, const char *option, const char *text, const char *unit,
                       double *out);
 
+/* SIGINT and SIGTERM to handler (by sigaction, which keeps it installed), until the caller
+ * sets them back with signal(SIG_DFL). */
+void verb_catch_signals(void (*handler)(int));
+
 #endif
