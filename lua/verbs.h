@@ -11,10 +11,15 @@ int verb_sql(int argc, char **argv);
 int verb_report(int argc, char **argv);
 int verb_run(int argc, char **argv);
 int verb_plot(int argc, char **argv);
+int verb_merge(int argc, char **argv);
 
 /* Parses a whole decimal number into *out; 0 on success, -1 (with a message on stderr naming
  * the verb, the option, the value and the unit expected) otherwise. */
 int verb_parse_number(const char *verb, const char *option, const char *text, const char *unit,
                       double *out);
+
+/* SIGINT and SIGTERM to handler (by sigaction, which keeps it installed), until the caller
+ * sets them back with signal(SIG_DFL). */
+void verb_catch_signals(void (*handler)(int));
 
 #endif
