@@ -20,13 +20,15 @@ extern const char store_migration_001_initial[], store_migration_002_views[],
     store_migration_003_campaign_plans[], store_migration_004_metric_index[],
     store_migration_005_history_blob[], store_migration_006_rig[],
     store_migration_007_calibration[], store_migration_008_bench[],
-    store_migration_009_history_encoding[], store_migration_010_report_indexes[];
+    store_migration_009_history_encoding[], store_migration_010_report_indexes[],
+    store_migration_011_verdict_margin[];
 static const char *const migrations[STORE_SCHEMA_VERSION] = {
     store_migration_001_initial,          store_migration_002_views,
     store_migration_003_campaign_plans,   store_migration_004_metric_index,
     store_migration_005_history_blob,     store_migration_006_rig,
     store_migration_007_calibration,      store_migration_008_bench,
-    store_migration_009_history_encoding, store_migration_010_report_indexes};
+    store_migration_009_history_encoding, store_migration_010_report_indexes,
+    store_migration_011_verdict_margin};
 
 enum stmt {
     S_BEGIN,
@@ -95,12 +97,10 @@ static const char *const stmt_sql[S_COUNT] = {
     [S_KEPT_DESIGN] = "SELECT g.parameters FROM orifice_design d LEFT JOIN gear g "
                       "ON g.gear_id = d.designed_gear_id WHERE d.campaign_id = ?1 "
                       "AND d.name = ?2 AND NOT d.stopped ORDER BY d.design_id DESC LIMIT 1",
-    [S_VERDICTS] = "SELECT v.passed, k.name, s.name, cd.sink_speed, v.value, k.unit "
-                   "FROM verdict v JOIN criterion k ON k.criterion_id = v.criterion_id "
-                   "JOIN run r ON r.run_id = v.run_id "
-                   "JOIN source s ON s.source_id = r.source_id "
-                   "JOIN condition cd ON cd.condition_id = r.condition_id "
-                   "WHERE k.campaign_id = ?1 ORDER BY v.passed, k.name, cd.sink_speed",
+    [S_VERDICTS] = "SELECT passed, criterion, source, sink_speed, value, unit, criterion_id, "
+                   "run_id, operator, limit_value, margin, gear, label, tag, lift_ratio, "
+                   "drop_mass, attitude, quantity FROM verdict_overview WHERE campaign_id = ?1 "
+                   "ORDER BY passed, criterion_id, margin, run_id",
     [S_RESULTS] = "SELECT r.run_id, r.label, r.tag, s.name, cd.sink_speed, cd.lift_ratio, "
                   "r.status, r.message, m.name, m.value FROM run r "
                   "JOIN source s ON s.source_id = r.source_id "
@@ -1608,6 +1608,11 @@ int store_kept_design(struct store *s, int64_t campaign_id, const char *name, ch
     return kept_gear(s, S_KEPT_DESIGN, campaign_id, name, gear_json, err, errlen);
 }
 
+const char *store_verdicts_sql(void)
+{
+    return stmt_sql[S_VERDICTS];
+}
+
 int store_each_verdict(struct store *s, int64_t campaign_id,
                        int (*each)(void *user, const struct store_verdict_row *v), void *user,
                        char *err, size_t errlen)
@@ -1623,7 +1628,20 @@ int store_each_verdict(struct store *s, int64_t campaign_id,
             .source = (const char *)sqlite3_column_text(st, 2),
             .sink_speed = sqlite3_column_double(st, 3),
             .value = sqlite3_column_type(st, 4) == SQLITE_NULL ? NAN : sqlite3_column_double(st, 4),
-            .unit = (const char *)sqlite3_column_text(st, 5)};
+            .unit = (const char *)sqlite3_column_text(st, 5),
+            .criterion_id = sqlite3_column_int64(st, 6),
+            .run_id = sqlite3_column_int64(st, 7),
+            .op = (const char *)sqlite3_column_text(st, 8),
+            .limit = sqlite3_column_double(st, 9),
+            .margin =
+                sqlite3_column_type(st, 10) == SQLITE_NULL ? NAN : sqlite3_column_double(st, 10),
+            .gear = (const char *)sqlite3_column_text(st, 11),
+            .label = (const char *)sqlite3_column_text(st, 12),
+            .tag = (const char *)sqlite3_column_text(st, 13),
+            .lift_ratio = sqlite3_column_double(st, 14),
+            .drop_mass = sqlite3_column_double(st, 15),
+            .attitude = sqlite3_column_double(st, 16),
+            .quantity = (const char *)sqlite3_column_text(st, 17)};
         stop = each(user, &v);
     }
     return walk_end(s, st, rc, stop, "reading the verdicts", err, errlen);

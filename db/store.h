@@ -19,7 +19,7 @@
 #include "rig.h"
 
 #define STORE_DEFAULT_PATH   "droptest.db"
-#define STORE_SCHEMA_VERSION 10
+#define STORE_SCHEMA_VERSION 11
 #define STORE_APPLICATION_ID 0x44524f50 /* "DROP" */
 #define STORE_BUSY_MS        5000
 
@@ -271,16 +271,26 @@ int store_kept_design(struct store *s, int64_t campaign_id, const char *name, ch
 
 struct store_verdict_row {
     int passed;
-    const char *criterion, *source, *unit;
-    double sink_speed; /* m/s, the run's condition */
-    double value;      /* in unit; NAN: the run had none */
+    int64_t criterion_id, run_id;
+    const char *criterion, *quantity, *op, *source, *unit; /* op: <, <=, > or >= */
+    const char *gear, *label, *tag; /* label, tag: NULL when the run has none */
+    double limit;                   /* in unit */
+    double value;                   /* in unit; NAN: the run had none */
+    double margin; /* in unit, verdict_overview's: inside the limit by (negative: failed by); NAN
+                      without a value */
+    double sink_speed, lift_ratio, drop_mass, attitude; /* the run's condition: m/s, 1, kg, rad */
 };
 
-/* Calls each with every verdict of the campaign: failures first, then by criterion and sink
- * speed. A nonzero return of each ends the walk and is returned; 0 at the end, -1 with err. */
+/* Calls each with every verdict of the campaign (verdict_overview's rows): failures first,
+ * then by criterion (in declaration order), the worst margin (no value) first, run id. A nonzero
+ * return of each ends the walk and is returned; 0 at the end, -1 with err. */
 int store_each_verdict(struct store *s, int64_t campaign_id,
                        int (*each)(void *user, const struct store_verdict_row *v), void *user,
                        char *err, size_t errlen);
+
+/* The SQL store_each_verdict steps, for the test that reads the reports' query plans (the
+ * report's verdicts are this walk's). */
+const char *store_verdicts_sql(void);
 
 struct store_result_run {
     int64_t run_id;

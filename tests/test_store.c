@@ -1123,8 +1123,9 @@ static void q_failed_verdicts(struct answer *a, const struct stored *w)
         for (const struct kept_run *k = kept->run; k < runs_end(); k++)
             if (k->sink == sinks[v] && judged(k, first) &&
                 !(k->m.v[METRIC_MAX_STROKE] <= STROKE_LIMIT))
-                row(a, "sssddds", "table3", "max_stroke <= 0.432", k->source, k->sink, 0.0,
-                    k->m.v[METRIC_MAX_STROKE], 0.0, STROKE_LIMIT, 0.0, "m");
+                row(a, "sssdddds", "table3", "max_stroke <= 0.432", k->source, k->sink, 0.0,
+                    k->m.v[METRIC_MAX_STROKE], 0.0, STROKE_LIMIT, 0.0,
+                    STROKE_LIMIT - k->m.v[METRIC_MAX_STROKE], 0.0, "m");
 }
 
 static void q_verdict_counts(struct answer *a, const struct stored *w)
