@@ -554,76 +554,6 @@ static int html_identity(struct store *s, FILE *out, int64_t campaign_id, char *
 #define REPORT_TABLES_ALL 8   /* a sweep of at most this many conditions keeps every table */
 #define VERDICTS_LISTED   200 /* verdicts listed, failures first; the rest are counted */
 
-static const char sql_verdicts[] =
-    "SELECT v.passed, k.name, so.label, r.label, r.tag, cd.sink_speed, "
-    "cd.lift_ratio, v.value, k.unit FROM verdict v "
-    "JOIN criterion k ON k.criterion_id = v.criterion_id "
-    "JOIN run r ON r.run_id = v.run_id "
-    "JOIN source so ON so.source_id = r.source_id "
-    "JOIN condition cd ON cd.condition_id = r.condition_id "
-    "WHERE k.campaign_id = ?1 "
-    "ORDER BY v.passed, k.criterion_id, cd.sink_speed, r.run_id";
-
-/* The criteria and their verdicts, failures first. */
-static int html_verdicts(struct store *s, FILE *out, int64_t campaign_id, char *err, size_t errlen)
-{
-    sqlite3_stmt *st;
-    /* the tables, not verdict_overview, which groups every run's metrics */
-    if (sqlite3_prepare_v2(store_db(s), sql_verdicts, -1, &st, NULL) != SQLITE_OK)
-        return fail(s, "reading the verdicts", err, errlen);
-    sqlite3_bind_int64(st, 1, campaign_id);
-    int rows = 0, failed = 0;
-    fputs("<h2>Criteria and verdicts</h2>\n", out);
-    int rc;
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
-        if (rows >= VERDICTS_LISTED) { /* past the first, failures first: counted */
-            rows++;
-            failed += !sqlite3_column_int(st, 0);
-            continue;
-        }
-        if (rows++ == 0)
-            fputs("<table class=\"verdicts\"><thead><tr><th>Verdict</th><th>Criterion</th>"
-                  "<th>Source</th><th>Run</th><th>Sink speed / m/s</th><th>Lift ratio</th>"
-                  "<th>Value</th></tr></thead>\n<tbody>\n",
-                  out);
-        int passed = sqlite3_column_int(st, 0);
-        failed += !passed;
-        fprintf(out, "<tr class=\"%s\">", passed ? "pass" : "fail");
-        html_cell(out, "td", passed ? "passed" : "FAILED");
-        for (int i = 1; i < 3; i++)
-            html_cell(out, "td", (const char *)sqlite3_column_text(st, i));
-        char run[400], num[64]; /* a label (at most 255) and a tag (63): never cut */
-        const char *label = (const char *)sqlite3_column_text(st, 3);
-        const char *tag = (const char *)sqlite3_column_text(st, 4);
-        snprintf(run, sizeof run, "%s%s%s%s", label ? label : "", label && tag ? ", " : "",
-                 tag ? "tag " : "", tag ? tag : "");
-        html_cell(out, "td", *run ? run : NULL);
-        snprintf(num, sizeof num, "%g", sqlite3_column_double(st, 5));
-        html_cell(out, "td", num);
-        snprintf(num, sizeof num, "%g", sqlite3_column_double(st, 6));
-        html_cell(out, "td", num);
-        if (sqlite3_column_type(st, 7) == SQLITE_NULL)
-            snprintf(num, sizeof num, "missing");
-        else
-            snprintf(num, sizeof num, "%.6g %s", sqlite3_column_double(st, 7),
-                     strcmp((const char *)sqlite3_column_text(st, 8), "1") == 0
-                         ? "" /* a pure number */
-                         : (const char *)sqlite3_column_text(st, 8));
-        html_cell(out, "td", num);
-        fputs("</tr>\n", out);
-    }
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE) return fail(s, "reading the verdicts", err, errlen);
-    if (rows)
-        fprintf(out, "</tbody></table>\n<p>%d of %d verdicts failed%s.</p>\n", failed, rows,
-                rows > VERDICTS_LISTED ? " (the first listed, failures first: the summary "
-                                         "gives each condition's verdict)"
-                                       : "");
-    else
-        fputs("<p>The campaign declares no criteria.</p>\n", out);
-    return 0;
-}
-
 static const char sql_bench_steps[] =
     "SELECT position, name, attempt, status, value, limit_value, unit, "
     "run_id, message FROM bench_step WHERE test_id = ?1 ORDER BY position";
@@ -953,6 +883,117 @@ static void grid_end(FILE *f, enum report_format fmt)
     if (fmt == REPORT_HTML) fputs("</tbody>\n</table>\n", f);
 }
 
+int report_quantity(char *out, size_t n, double value, const char *si_unit, int sign)
+{
+    if (isnan(value)) return snprintf(out, n, "-");
+    struct display d = display_unit(si_unit);
+    const char *unit = *d.unit ? d.unit : strcmp(si_unit, "1") == 0 ? "" : si_unit;
+    /* a known unit with its decimals; another (a user metric's) with six figures */
+    if (*d.unit)
+        return snprintf(out, n, sign ? "%+.*f%s%s" : "%.*f%s%s", d.decimals, value * d.scale,
+                        *unit ? " " : "", unit);
+    return snprintf(out, n, sign ? "%+.6g%s%s" : "%.6g%s%s", value, *unit ? " " : "", unit);
+}
+
+/* The verdicts' columns, and how many verdicts each format lists (failures first; the rest are
+ * counted): a TeX page holds fewer rows than a screen scrolls. */
+enum { VERDICT_COLS = 10 };
+static const char *const verdict_head[VERDICT_COLS] = {
+    "Verdict",           "Criterion",        "Limit",      "Value",          "Margin",
+    "Run (model, gear)", "Sink speed / m/s", "Lift ratio", "Drop mass / kg", "Attitude / deg"};
+
+struct verdict_walk {
+    FILE *out;
+    enum report_format fmt;
+    int rows, failed, listed;
+};
+
+static int verdict_row(void *user, const struct store_verdict_row *v)
+{
+    struct verdict_walk *w = user;
+    w->failed += !v->passed;
+    if (w->rows++ >= w->listed) return 0; /* past the listed: counted */
+    if (w->rows == 1) {
+        if (w->fmt == REPORT_HTML) {
+            fputs("<table class=\"verdicts\"><thead><tr>", w->out);
+            for (int c = 0; c < VERDICT_COLS; c++)
+                html_cell(w->out, "th", verdict_head[c]);
+            fputs("</tr></thead>\n<tbody>\n", w->out);
+        } else {
+            grid_begin(w->out, w->fmt, "Criteria and verdicts", verdict_head, VERDICT_COLS);
+        }
+    }
+    char limit[400], value[64], margin[64], run[700], sink[32], lift[32], mass[32], att[32];
+    char lim[64];
+    report_quantity(lim, sizeof lim, v->limit, v->unit, 0);
+    /* a criterion's quantity is at most 127 characters (init.lua), a gear name 255 */
+    snprintf(limit, sizeof limit, "%.127s %s %s", v->quantity, v->op, lim);
+    if (isnan(v->value))
+        snprintf(value, sizeof value, "missing");
+    else
+        report_quantity(value, sizeof value, v->value, v->unit, 0);
+    report_quantity(margin, sizeof margin, v->margin, v->unit, 1);
+    snprintf(run, sizeof run, "%lld: %.63s, %.255s%s%.255s%s%.63s", (long long)v->run_id, v->source,
+             v->gear, v->label ? ", " : "", v->label ? v->label : "", v->tag ? ", tag " : "",
+             v->tag ? v->tag : "");
+    snprintf(sink, sizeof sink, "%.3f", v->sink_speed);
+    snprintf(lift, sizeof lift, "%.3f", v->lift_ratio);
+    snprintf(mass, sizeof mass, "%.1f", v->drop_mass);
+    snprintf(att, sizeof att, "%.2f", v->attitude * 57.29577951308232); /* rad to degrees */
+    const char *cells[VERDICT_COLS] = {v->passed ? "passed" : "FAILED",
+                                       v->criterion,
+                                       limit,
+                                       value,
+                                       margin,
+                                       run,
+                                       sink,
+                                       lift,
+                                       mass,
+                                       att};
+    if (w->fmt != REPORT_HTML) {
+        static const int num[VERDICT_COLS] = {0};
+        grid_row(w->out, w->fmt, cells, num, VERDICT_COLS);
+        return 0;
+    }
+    fprintf(w->out, "<tr class=\"%s\">", v->passed ? "pass" : "fail");
+    for (int c = 0; c < VERDICT_COLS; c++)
+        html_cell(w->out, "td", cells[c]);
+    fputs("</tr>\n", w->out);
+    return 0;
+}
+
+/* The criteria and their verdicts, failures first, each with its limit, value, margin and the
+ * run it judged with its condition (verdict_overview's rows); CSV has none (one table a file). */
+static int verdicts_section(struct store *s, const struct report_options *o, FILE *out,
+                            int64_t campaign_id, char *err, size_t errlen)
+{
+    if (o->format == REPORT_CSV) return 0;
+    struct verdict_walk w = {out, o->format, 0, 0, o->format == REPORT_TEX ? 40 : 200};
+    if (o->format == REPORT_HTML) fputs("<h2>Criteria and verdicts</h2>\n", out);
+    if (store_each_verdict(s, campaign_id, verdict_row, &w, err, errlen)) return -1;
+    char text[700], more[300] = "";
+    if (w.rows > w.listed)
+        snprintf(more, sizeof more,
+                 " (the first %d listed, failures first, the worst first; all of them: droptest "
+                 "sql \"SELECT * FROM verdict_overview WHERE campaign_id = %lld\")",
+                 w.listed, (long long)campaign_id);
+    snprintf(text, sizeof text,
+             "%d of %d verdicts failed%s. Margin: how far the value lies inside the limit, in "
+             "the limit's unit (limit - value for < and <=, value - limit for > and >=); "
+             "negative: failed by that much",
+             w.failed, w.rows, more);
+    if (w.rows) {
+        if (o->format == REPORT_HTML)
+            fputs("</tbody></table>\n", out);
+        else
+            grid_end(out, o->format);
+        put_note(out, o->format, text);
+    } else if (o->format == REPORT_HTML) {
+        fputs("<p>The campaign declares no criteria.</p>\n", out);
+    }
+    return 0;
+}
+
 /* The verdict of a row: "pass", "FAIL (k of n)", or "-" with no criterion checked. */
 static signed char verdict_of(sqlite3_stmt *st, char *out, size_t n)
 {
@@ -1224,7 +1265,7 @@ static int summary_figures(struct store *s, FILE *out, int64_t campaign_id, cons
 }
 
 /* text in single quotes for a POSIX shell */
-static void shell_quoted(char *out, size_t n, const char *text)
+void report_shell_quoted(char *out, size_t n, const char *text)
 {
     size_t k = 0;
     if (n < 3) return;
@@ -1289,7 +1330,7 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
               "p.note{font-size:90%}table.summary td{white-space:nowrap}</style></head>\n<body>\n",
               out);
         if (html_identity(s, out, campaign_id, err, errlen) ||
-            html_verdicts(s, out, campaign_id, err, errlen) ||
+            verdicts_section(s, o, out, campaign_id, err, errlen) ||
             html_bench_tests(s, out, campaign_id, err, errlen)) {
             sqlite3_finalize(st); /* the conditions' statement, prepared above */
             return -1;
@@ -1299,6 +1340,10 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
     int chosen = isfinite(o->sink) || o->all_conditions || o->nconditions > 0;
     if (summary_swept(s, campaign_id, &u, err, errlen) ||
         (u.nswept && summary_metrics(s, o, campaign_id, &u, err, errlen))) {
+        sqlite3_finalize(st);
+        return -1;
+    }
+    if (o->format != REPORT_HTML && verdicts_section(s, o, out, campaign_id, err, errlen)) {
         sqlite3_finalize(st);
         return -1;
     }
@@ -1365,8 +1410,8 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
         }
     if (left_out && o->format != REPORT_CSV) {
         char db[1100], name[600], text[2400];
-        shell_quoted(db, sizeof db, store_path(s));
-        shell_quoted(name, sizeof name, campaign);
+        report_shell_quoted(db, sizeof db, store_path(s));
+        report_shell_quoted(name, sizeof name, campaign);
         snprintf(text, sizeof text,
                  "%d of %d conditions left out of the per-condition tables (those without a "
                  "measured or bench row; the summary has them). All of them: droptest report "
@@ -1409,7 +1454,7 @@ const char *report_statement(int i)
                                       sql_rig_note,
                                       sql_calibration_note,
                                       sql_identity,
-                                      sql_verdicts,
+                                      NULL, /* the verdicts: the store's walk, below */
                                       sql_bench_steps,
                                       sql_bench_tests,
                                       sql_criterion_metrics,
@@ -1417,7 +1462,7 @@ const char *report_statement(int i)
                                       sql_metric_value,
                                       NULL};
     static const int n = (int)(sizeof all / sizeof all[0]) - 1;
-    if (i >= 0 && i < n) return all[i];
+    if (i >= 0 && i < n) return all[i] ? all[i] : store_verdicts_sql();
     if (i == n) return sql_gears_rigs[0];
     if (i == n + 1) return sql_gears_rigs[1];
     return NULL;

@@ -34,6 +34,13 @@ struct report_options {
  * = + - @, a tab or a carriage return gets a leading ' so that a spreadsheet shows it as text. */
 void report_csv_text(FILE *f, const char *s);
 
+/* A figure as a report prints it into out (n bytes): an SI value in its printed unit ("489.36
+ * mm", "0.85" for a dimensionless "1"), signed with sign, "-" for NAN. Returns snprintf's. */
+int report_quantity(char *out, size_t n, double value, const char *si_unit, int sign);
+
+/* text in single quotes for a POSIX shell, into out (n bytes; cut to fit) */
+void report_shell_quoted(char *out, size_t n, const char *text);
+
 /* Parses "md", "csv", "tex" or "html". Returns 0, or -1. */
 int report_format_parse(const char *name, enum report_format *f);
 
