@@ -405,11 +405,12 @@ static int resume_calibration(struct calibration *k, const struct kept *kept, in
     char shown[sizeof k->base.name];
     fields_term(shown, sizeof shown, k->base.name, 0);
     if (*search)
-        printf("calibration %s: kept from before; searched again for its %d missing runs\n", shown,
-               missing);
+        fprintf(stderr,
+                "calibration %s: kept from before; searched again for its %d missing runs\n", shown,
+                missing);
     else
-        printf("calibration %s: kept from before%s\n", shown,
-               kept->gear_json ? "" : " (it failed)");
+        fprintf(stderr, "calibration %s: kept from before%s\n", shown,
+                kept->gear_json ? "" : " (it failed)");
     if (kept->gear_json) return 0;
     k->base.c->failed++;
     return 1;
@@ -453,11 +454,11 @@ static int store_calibration(struct calibration *k, const struct calibrate_resul
     if (store_put_calibration(k->base.c->host->store, &sc, &cal_id, NULL, err, sizeof err))
         return campaign_script_error(k->base.c, "storing the calibration", err);
     char shown[sizeof k->base.name];
-    printf("calibration %s: %s%s\n", fields_term(shown, sizeof shown, k->base.name, 0),
-           ok ? "" : "FAILED: ", r->message);
+    fprintf(stderr, "calibration %s: %s%s\n", fields_term(shown, sizeof shown, k->base.name, 0),
+            ok ? "" : "FAILED: ", r->message);
     for (int i = 0; i < p->nparams; i++)
-        printf("  %-28s %12.6g -> %12.6g   [%g, %g]\n", k->params[i].path, k->params[i].start,
-               k->params[i].final, k->params[i].lower, k->params[i].upper);
+        fprintf(stderr, "  %-28s %12.6g -> %12.6g   [%g, %g]\n", k->params[i].path,
+                k->params[i].start, k->params[i].final, k->params[i].lower, k->params[i].upper);
     if (ok && r->status != CALIBRATE_STOPPED) return 0;
     k->base.c->failed += !ok;
     return 1; /* an interrupted one is stored as stopped; the campaign ends interrupted */
@@ -655,10 +656,11 @@ static int resume_design(struct design *d, const struct kept *kept)
     char shown[sizeof d->base.name];
     fields_term(shown, sizeof shown, d->base.name, 0);
     if (missing)
-        printf("orifice design %s: kept from before; searched again for its %d missing runs\n",
-               shown, missing);
+        fprintf(stderr,
+                "orifice design %s: kept from before; searched again for its %d missing runs\n",
+                shown, missing);
     else
-        printf("orifice design %s: kept from before\n", shown);
+        fprintf(stderr, "orifice design %s: kept from before\n", shown);
     if (!kept->gear_json) return 1;
     if (missing) return 0;
     return run_designed(d, &d->base.g->g, d->base.g->origin, NULL, NULL) ? -1 : 1;
@@ -670,20 +672,20 @@ static void print_design(const struct design *d, const struct orifice_result *r)
     static const char *const what[3] = {"stroke at the highest sink speed", "load factor",
                                         "rebound"};
     char shown[sizeof d->base.name];
-    printf("orifice design %s: %s%s\n", fields_term(shown, sizeof shown, d->base.name, 0),
-           r->feasible ? "" : "NO FEASIBLE DESIGN: ", r->message);
+    fprintf(stderr, "orifice design %s: %s%s\n", fields_term(shown, sizeof shown, d->base.name, 0),
+            r->feasible ? "" : "NO FEASIBLE DESIGN: ", r->message);
     for (int i = 0; i < 3; i++)
         if (isfinite(r->start_margin[i]))
-            printf("  margin of the %-34s %10.4g -> %10.4g%s\n", what[i], r->start_margin[i],
-                   r->feasible ? r->final_margin[i] : NAN, i == 0 ? " m" : "");
+            fprintf(stderr, "  margin of the %-34s %10.4g -> %10.4g%s\n", what[i],
+                    r->start_margin[i], r->feasible ? r->final_margin[i] : NAN, i == 0 ? " m" : "");
     const struct strut_oil *o = &r->gear.strut.oil;
     for (size_t i = 0; r->feasible && i < o->main.pin.n; i++)
-        printf("  metering pin at %6.1f mm: %10.4g mm2\n", 1e3 * o->main.pin.x[i],
-               1e6 * o->main.pin.y[i]);
+        fprintf(stderr, "  metering pin at %6.1f mm: %10.4g mm2\n", 1e3 * o->main.pin.x[i],
+                1e6 * o->main.pin.y[i]);
     if (r->feasible && !o->main.pin.n)
-        printf("  main orifice %10.4g mm2\n", 1e6 * o->main.orifice_area);
+        fprintf(stderr, "  main orifice %10.4g mm2\n", 1e6 * o->main.orifice_area);
     if (r->feasible && d->p.rebound)
-        printf("  rebound orifice %10.4g mm2\n", 1e6 * o->rebound_orifice_area);
+        fprintf(stderr, "  rebound orifice %10.4g mm2\n", 1e6 * o->rebound_orifice_area);
 }
 
 /* A design's evaluation on its progress line, with the best feasible design's figure. */

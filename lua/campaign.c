@@ -876,7 +876,7 @@ static int write_reports(struct campaign *c)
         int rc = report_write(c->host->store, &o, out.f, err, sizeof err);
         if (outfile_close(&out, rc == 0, err, sizeof err)) rc = -1;
         if (rc == 0 && target)
-            printf("report written to %s\n", fields_term(path, sizeof path, path, 0));
+            fprintf(stderr, "report written to %s\n", fields_term(path, sizeof path, path, 0));
         if (rc) return campaign_script_error(c, "report", err);
         lua_pop(L, 1);
     }
@@ -914,34 +914,97 @@ static int write_plots(struct campaign *c)
         outfile_make_parents(path);
         if (plot_write(c->host->store, &rq, path, err, sizeof err))
             return campaign_script_error(c, "plot", err);
-        printf("plot written to %s\n", fields_term(path, sizeof path, path, 0));
+        fprintf(stderr, "plot written to %s\n", fields_term(path, sizeof path, path, 0));
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
     return 0;
 }
 
-/* One verdict counted, a failure printed. */
+/* One verdict counted. */
 static int count_verdict(void *user, const struct store_verdict_row *v)
 {
     struct campaign *c = user;
-    if (v->passed) {
+    if (v->passed)
         c->passed_criteria++;
-        return 0;
-    }
-    if (c->failed_criteria++ == 0) printf("criteria failed:\n");
-    char crit[256], src[256], unit[64]; /* names from the script, shown on a terminal */
-    fields_term(crit, sizeof crit, v->criterion, 0);
-    fields_term(src, sizeof src, v->source, 0);
-    if (isnan(v->value))
-        printf("  %s: %s at %g m/s: no value\n", crit, src, v->sink_speed);
     else
-        printf("  %s: %s at %g m/s: %g %s\n", crit, src, v->sink_speed, v->value,
-               fields_term(unit, sizeof unit, v->unit, 0));
+        c->failed_criteria++;
     return 0;
 }
 
-/* Verdict counts of the campaign, and the failures printed. 0, or -1 with err. */
+/* The failed verdicts grouped by criterion, as the walk gives them (failures first, by
+ * criterion, the worst margin first): a count each and the worst case with its run. */
+struct failures {
+    FILE *out;
+    int64_t criterion_id;
+    long count;      /* the failures of the criterion being read */
+    char head[600];  /* the criterion and its limit */
+    char worst[900]; /* its worst case */
+};
+
+static void failures_flush(struct failures *f)
+{
+    if (f->count) fprintf(f->out, "  %s: %ld failed; worst: %s\n", f->head, f->count, f->worst);
+}
+
+static int failure_row(void *user, const struct store_verdict_row *v)
+{
+    struct failures *f = user;
+    if (v->passed) return 1; /* the failures are read */
+    if (f->count && v->criterion_id == f->criterion_id) {
+        f->count++;
+        return 0;
+    }
+    failures_flush(f);
+    f->criterion_id = v->criterion_id;
+    f->count = 1;
+    /* names from the script, shown on a terminal */
+    char crit[256], quantity[128], src[64], gear[256], label[256], lim[64], value[64], margin[64];
+    report_quantity(lim, sizeof lim, v->limit, v->unit, 0);
+    report_quantity(margin, sizeof margin, v->margin, v->unit, 1);
+    if (isnan(v->value))
+        snprintf(value, sizeof value, "no value");
+    else
+        report_quantity(value, sizeof value, v->value, v->unit, 0);
+    /* the limit after the name when the name does not say it so */
+    char limit[300];
+    snprintf(limit, sizeof limit, "%s %s %s",
+             fields_term(quantity, sizeof quantity, v->quantity, 0), v->op, lim);
+    fields_term(crit, sizeof crit, v->criterion, 0);
+    snprintf(f->head, sizeof f->head, strcmp(crit, limit) ? "%s (%s)" : "%s", crit, limit);
+    char tag[64];
+    snprintf(f->worst, sizeof f->worst,
+             "%s (margin %s), run %lld: %s, gear %s%s%s%s%s; sink %.3f m/s, lift ratio %.3f, "
+             "mass %.1f kg, attitude %.2f deg",
+             value, margin, (long long)v->run_id, fields_term(src, sizeof src, v->source, 0),
+             fields_term(gear, sizeof gear, v->gear, 0), v->label ? ", " : "",
+             v->label ? fields_term(label, sizeof label, v->label, 0) : "", v->tag ? ", tag " : "",
+             v->tag ? fields_term(tag, sizeof tag, v->tag, 0) : "", v->sink_speed, v->lift_ratio,
+             v->drop_mass, v->attitude * 57.29577951308232); /* rad to degrees */
+    return 0;
+}
+
+/* The failed verdicts on stderr, grouped, and where all of them are listed. */
+static int print_failures(struct campaign *c, char *err, size_t errlen)
+{
+    if (c->failed_criteria == 0) return 0;
+    char db[1100], name[600], shown[256]; /* the name from the script, shown on a terminal */
+    report_shell_quoted(db, sizeof db, store_path(c->host->store));
+    report_shell_quoted(name, sizeof name, fields_term(shown, sizeof shown, c->name, 0));
+    fprintf(stderr, "criteria failed: %lld of %lld verdicts\n", c->failed_criteria,
+            c->failed_criteria + c->passed_criteria);
+    struct failures f = {.out = stderr};
+    int rc = store_each_verdict(c->host->store, c->host->campaign_id, failure_row, &f, err, errlen);
+    failures_flush(&f);
+    fprintf(stderr,
+            "  every verdict with its limit, margin and condition: droptest report --db %s "
+            "--campaign %s --format html; the failures: droptest sql --db %s \"SELECT * FROM "
+            "verdict_overview WHERE campaign_id = %lld AND passed = 0\"\n",
+            db, name, db, (long long)c->host->campaign_id);
+    return rc < 0 ? -1 : 0;
+}
+
+/* Verdict counts of the campaign. 0, or -1 with err. */
 static int count_verdicts(struct campaign *c, char *err, size_t errlen)
 {
     c->passed_criteria = c->failed_criteria = 0;
@@ -1106,17 +1169,25 @@ static int execute(struct campaign *c)
     lua_pushinteger(L, c->failed_criteria);
     lua_setfield(L, -2, "criteria_failed");
     if (campaign_call_hook(c, "on_finish")) return CAMPAIGN_SCRIPT_ERROR;
+    /* ended before its reports, so that they show it as it ended (status and end time); a
+     * report that then fails ends it again, failed */
+    if (store_campaign_end(c->host->store, c->host->campaign_id, "completed", NULL, err,
+                           sizeof err))
+        return campaign_script_error(c, "ending the campaign", err), CAMPAIGN_SCRIPT_ERROR;
     if (write_reports(c) || write_plots(c)) return CAMPAIGN_SCRIPT_ERROR;
 
+    if (print_failures(c, err, sizeof err)) return campaign_script_error(c, "criteria", err);
     char shown[256];
-    printf("campaign %s: %d runs (%d failed, %d kept from before), %d measured; criteria: "
-           "%lld passed, %lld failed; ",
-           fields_term(shown, sizeof shown, c->name, 0), c->runs + c->resumed, c->failed,
-           c->resumed, c->measured, c->passed_criteria, c->failed_criteria);
+    fprintf(stderr,
+            "campaign %s: %d runs (%d failed, %d kept from before), %d measured; criteria: "
+            "%lld passed, %lld failed; ",
+            fields_term(shown, sizeof shown, c->name, 0), c->runs + c->resumed, c->failed,
+            c->resumed, c->measured, c->passed_criteria, c->failed_criteria);
     if (c->tests_passed + c->tests_failed)
-        printf("drop tests: %d passed, %d failed (%d kept from before); ", c->tests_passed,
-               c->tests_failed, c->tests_resumed);
-    printf("campaign %lld in %s\n", (long long)c->host->campaign_id, store_path(c->host->store));
+        fprintf(stderr, "drop tests: %d passed, %d failed (%d kept from before); ", c->tests_passed,
+                c->tests_failed, c->tests_resumed);
+    fprintf(stderr, "campaign %lld in %s\n", (long long)c->host->campaign_id,
+            store_path(c->host->store));
     if (c->failed) return CAMPAIGN_RUNS_FAILED;
     if (c->failed_criteria || c->tests_failed) return CAMPAIGN_CRITERION_FAILED;
     return CAMPAIGN_OK;

@@ -293,6 +293,22 @@ static const struct {
                     {LUA_UTF8LIBNAME, luaopen_utf8},
                     {NULL, NULL}};
 
+/* print as the base library's (its arguments through tostring, tabs between, a newline), but to
+ * stderr: stdout is what the user asked for (a report, JSON, CSV), stderr the talk around it. */
+static int sandbox_print(lua_State *L)
+{
+    int n = lua_gettop(L);
+    for (int i = 1; i <= n; i++) {
+        size_t len;
+        const char *s = luaL_tolstring(L, i, &len);
+        if (i > 1) fputc('\t', stderr);
+        fwrite(s, 1, len, stderr);
+        lua_pop(L, 1);
+    }
+    fputc('\n', stderr);
+    return 0;
+}
+
 /* setmetatable as the base library's, except that a metatable with a __gc field is refused:
  * Lua runs no hook inside a finaliser, so that one that loops could never be stopped. Lua
  * marks a table for finalisation only when its metatable has __gc as setmetatable sets it
@@ -408,6 +424,8 @@ static int open_allowed(lua_State *L)
     lua_pop(L, 1);
     lua_pushcfunction(L, sandbox_setmetatable);
     lua_setfield(L, own, "setmetatable");
+    lua_pushcfunction(L, sandbox_print);
+    lua_setfield(L, own, "print");
     lua_pushcfunction(L, sandbox_pcall_fn);
     lua_setfield(L, own, "pcall");
     lua_pushcfunction(L, sandbox_xpcall_fn);

@@ -44,9 +44,13 @@ static const char usage[] =
     "                         full (every sample) or RATE, in Hz, at most the run's rate\n"
     "  -h, --help             this help\n"
     "\n"
-    "Exit codes: 0 every criterion passed, 1 a criterion failed, 2 the script or a gear is\n"
-    "wrong (or the database), 3 runs failed, 124 the watchdog ended work that went on 2 s\n"
-    "past --max-seconds, 130 interrupted by SIGINT (Ctrl-C), 143 by SIGTERM.\n";
+    "Standard output carries only a report the script prints (dt.report without out) or the\n"
+    "--dry-run plan; progress, the summary, failed criteria and print() go to standard error.\n"
+    "\n"
+    "Exit codes: 0 every run made and every criterion and drop test passed, 1 a criterion or\n"
+    "a drop test failed, 2 the script, a gear or rig, an option or the database is wrong,\n"
+    "3 runs failed (wins over 1), 124 the watchdog ended work that went on 2 s past\n"
+    "--max-seconds, 130 interrupted by SIGINT (Ctrl-C), 143 by SIGTERM.\n";
 
 static volatile sig_atomic_t interrupted; /* the first signal's number, or 0 */
 static lua_State *running;
@@ -397,11 +401,11 @@ static int open_campaign(struct host *h, const char *name, const char *script, i
     else if (found < 0)
         fprintf(stderr, "droptest run: %s\n", err);
     else if (found)
-        printf("resuming campaign %lld (%s)\n", (long long)h->campaign_id,
-               fields_term(shown, sizeof shown, name, 0));
+        fprintf(stderr, "resuming campaign %lld (%s)\n", (long long)h->campaign_id,
+                fields_term(shown, sizeof shown, name, 0));
     else if (resume)
-        printf("nothing to resume for %s: a new campaign\n",
-               fields_term(shown, sizeof shown, name, 0));
+        fprintf(stderr, "nothing to resume for %s: a new campaign\n",
+                fields_term(shown, sizeof shown, name, 0));
     int rc = found < 0 || found == 2 ? -1 : 0;
     if (found == 0 &&
         store_campaign_begin(h->store, name, script, params, &h->campaign_id, err, sizeof err)) {
@@ -416,7 +420,6 @@ static int open_campaign(struct host *h, const char *name, const char *script, i
 static int carry_out(struct campaign *c, const char *db, const char *name, const char *script)
 {
     struct host *h = c->host;
-    char err[4096];
     /* if the watchdog must end the process, its message says how to go on */
     char note[1400];
     snprintf(note, sizeof note,
@@ -433,10 +436,7 @@ static int carry_out(struct campaign *c, const char *db, const char *name, const
         print_script_error(c->message, "; --resume continues it");
         record_failure(h, db, name, script, c->history, "interrupted", c->message);
         code = 128 + (interrupted ? interrupted : SIGINT); /* 130 by SIGINT, 143 by SIGTERM */
-    } else if (store_campaign_end(h->store, h->campaign_id, "completed", NULL, err, sizeof err)) {
-        fprintf(stderr, "droptest run: %s\n", err);
-        code = EXIT_BAD_INPUT;
-    }
+    } /* else campaign_execute ended it, completed, before writing its reports */
     return code;
 }
 

@@ -342,8 +342,8 @@ static int store_simulation(struct store *store, int64_t campaign_id, const stru
         fprintf(stderr, "droptest simulate: %s\n", err);
         return EXIT_BAD_INPUT;
     }
-    if (!a->json)
-        printf("  stored as run %lld in %s (campaign %s)\n", (long long)run_id, a->db, a->campaign);
+    fprintf(stderr, "  stored as run %lld in %s (campaign %s)\n", (long long)run_id, a->db,
+            a->campaign);
     return EXIT_OK;
 }
 

@@ -95,7 +95,7 @@ dt.run { gear = g, condition = dt.condition { sink_speed = 3 } }
 dt.criterion { "max_stroke <= 1 mm", name = "\27[31mred" }
 LUA
 expect term-summary 1 '^campaign \?\[2Jclear\?\]0;title\?: 1 runs' -- "$bin" run "$sl/esc_term.lua" --db "$tmp/term.db"
-expect term-criterion 1 '^  \?\[31mred: ' -- "$bin" run "$sl/esc_term.lua" --db "$tmp/term.db"
+expect term-criterion 1 '^  \?\[31mred \(max_stroke <= 1.00 mm\): 1 failed; worst: ' -- "$bin" run "$sl/esc_term.lua" --db "$tmp/term.db"
 expect term-no-escape 1 '^0$' -- bash -c "'$bin' run '$sl/esc_term.lua' --db '$tmp/term.db' 2>&1 | grep -c \$'[\\x01-\\x08\\x0b-\\x1f\\x7f]'"
 expect term-stored 0 '^1B5B324A636C656172$' -- q "$tmp/term.db" "SELECT DISTINCT substr(hex(name), 1, 18) FROM campaign WHERE name LIKE '%clear%'"
 # and by the other routes: the dry run's plan, the resume line, simulate's gear name
@@ -405,7 +405,7 @@ expect calibrate-budget-huge 2 "calibrate: max_evaluations = 1e\+10: expected a 
 # a resume with another budget is refused (it would not be the campaign stored); with the same
 # parameters the calibration is searched again (stopped here by --max-seconds, whatever the exit)
 expect calibrate-sigint-other-budget 2 "was run without --param budget; resume with the same parameters" -- "$bin" run "$tmp/long.lua" --db "$tmp/long.db" --resume --param budget=3
-expect calibrate-sigint-resume 0 'resuming campaign 1 \(long\).*calibration long: stopped at the time limit after [0-9]+ evaluations' -- bash -c "'$bin' run '$tmp/long.lua' --db '$tmp/long.db' --resume --jobs 1 --max-seconds 1 2>/dev/null | tr '\\n' ' '; true"
+expect calibrate-sigint-resume 0 'resuming campaign 1 \(long\).*calibration long: stopped at the time limit after [0-9]+ evaluations' -- bash -c "'$bin' run '$tmp/long.lua' --db '$tmp/long.db' --resume --jobs 1 --max-seconds 1 2>&1 | tr '\\n' ' '; true"
 # orifice design: the design holds its limits at every condition, and is stored with them
 expect design 0 'orifice design pin 4-7 m/s: converged in [0-9]+ evaluations: mean strut efficiency 0\.8[0-9]+ \(from 0\.8179\)' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od.db"
 expect design-criteria 0 'criteria: 12 passed, 0 failed' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od2.db"
@@ -420,7 +420,7 @@ expect jobs-same-calibration 0 '^same$' -- bash -c "[ \"\$(sqlite3 '$tmp/cj1.db'
 expect jobs-bad 2 '--jobs: expected a whole number from 1 to 64' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/x.db" --jobs 0
 expect dry-run-calibration 0 'calibration Table 3 drop test \(theoretical model, 4 parameters\)' -- "$bin" run "$camp/paper_calibrate.lua" --dry-run
 expect far25 0 'criteria: 5 passed, 0 failed' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db"
-expect far25-strict 1 'load_factor <= 1.5: theoretical at 3.048 m/s' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db" --param limit_load_factor=1.5
+expect far25-strict 1 '^  load_factor <= 1.5: 1 failed; worst: 1.71157 \(margin -0.211566\), run [0-9]+: theoretical, gear paper main gear, tag limit; sink 3.048 m/s, lift ratio 1.000, mass 9400.0 kg' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db" --param limit_load_factor=1.5
 expect orifice-sweep 0 'best orifice: d = 10.0 mm' -- "$bin" run "$camp/orifice_sweep.lua" --db "$tmp/shipped.db"
 
 # drop tests on a bench (docs/bench.md): the Lua API of a bench, the procedure of Fig. 6 on the

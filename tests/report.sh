@@ -62,5 +62,36 @@ expect sweep3-matrix-worst 0 'verdicts, Sink speed / m/s against Lift ratio N \(
 expect conditions-unknown 2 "--conditions 999: campaign 'report sweep3' has no condition of that id" -- "$bin" report --db "$tmp/s3.db" --conditions 999 --out "$tmp/unknown.md"
 expect conditions-unknown-nothing 0 '^absent$' -- bash -c "test -e '$tmp/unknown.md' || echo absent"
 expect sweep3-no-figure 0 '^0$' -- bash -c "grep -c 'data:image/svg' '$tmp/s3.html' | head -1; true"
+# the verdicts with their limits (docs/cli.md, report): a campaign with many failing verdicts,
+# its reports written by run; stdout empty (the reports went to files), the talk on stderr
+vl=$tmp/vl
+(cd "$repo/tests/lua" && "$bin" run verdict_limits.lua --db "$tmp/vl.db" --param out="$vl" >"$tmp/vl.out" 2>"$tmp/vl.err")
+expect vl-exit 0 '^1$' -- bash -c "cd '$repo/tests/lua' && '$bin' run verdict_limits.lua --db '$tmp/vl2.db' --param out='$tmp/vl2' >/dev/null 2>&1; echo \$?"
+expect vl-stdout-empty 0 '^0$' -- bash -c "wc -c <'$tmp/vl.out'"
+expect vl-hook-print-stderr 0 '^hook: 32 failed$' -- cat "$tmp/vl.err"
+# written by run, the report shows the campaign as it ended (it said running, Ended -)
+expect vl-html-status 0 '<th>Status</th><td>completed</td>' -- cat "$vl/verdicts.html"
+expect vl-html-ended 0 '<th>Ended \(UTC\)</th><td>20[0-9]{2}-[0-9]{2}-[0-9]{2}T[0-9:]{8}Z</td>' -- cat "$vl/verdicts.html"
+# a verdict row: the named criterion's limit with its unit, the value, the margin (limit - value)
+# and the run's condition, as verdict_overview has them
+worst=$(sqlite3 "$tmp/vl.db" "SELECT printf('%.2f mm|%+.2f mm|%d|%.3f|%.3f|%.1f', value * 1e3, margin * 1e3, run_id, sink_speed, lift_ratio, drop_mass) FROM verdict_overview WHERE criterion = 'stroke' ORDER BY margin LIMIT 1")
+IFS='|' read -r wv wm wr ws wl wk <<<"$worst"
+expect vl-html-limit 0 "<tr class=\"fail\"><td>FAILED</td><td>stroke</td><td>max_stroke &lt;= 420.00 mm</td><td>$wv</td><td>$wm</td><td>$wr: theoretical, paper main gear</td><td>$ws</td><td>$wl</td><td>$wk</td><td>0.00</td></tr>" -- cat "$vl/verdicts.html"
+expect vl-html-rows 0 '^48$' -- bash -c "grep -c '^<tr class=\"\\(pass\\|fail\\)\"><td>\\(passed\\|FAILED\\)</td>' '$vl/verdicts.html'"
+expect vl-html-sign 0 'Margin: how far the value lies inside the limit' -- cat "$vl/verdicts.html"
+expect vl-md-limit 0 "^\\| FAILED \\| stroke \\| max_stroke &lt;= 420.00 mm \\| $wv \\| $wm \\| $wr: theoretical" -- cat "$vl/verdicts.md"
+# a dimensionless criterion prints its figures without a unit (no "1")
+expect vl-md-dimensionless 0 '^\| FAILED \| load_factor &lt;= 1.5 \| load_factor &lt;= 1.5 \| [0-9.]+ \| -[0-9.]+ \| ' -- cat "$vl/verdicts.md"
+"$bin" report --db "$tmp/vl.db" --format tex >"$tmp/vl.tex"
+expect vl-tex-limit 0 '^FAILED & stroke & max\\_stroke \\textless\{\}= 420.00 mm & [0-9.]+ mm & -[0-9.]+ mm & ' -- cat "$tmp/vl.tex"
+# the terminal: one line per criterion with its count, the worst case with its condition and
+# margin, and where every verdict is listed; never a line per verdict
+expect vl-term-count 0 '^criteria failed: 32 of 48 verdicts$' -- cat "$tmp/vl.err"
+expect vl-term-stroke 0 "^  stroke \\(max_stroke <= 420.00 mm\\): 11 failed; worst: $wv \\(margin $wm\\), run $wr: theoretical, gear paper main gear; sink $ws m/s, lift ratio $wl, mass $wk kg, attitude 0.00 deg$" -- cat "$tmp/vl.err"
+expect vl-term-unitless 0 '^  load_factor <= 1.5: 21 failed; worst: [0-9.]+ \(margin -[0-9.]+\), run ' -- cat "$tmp/vl.err"
+expect vl-term-lines 0 '^2$' -- bash -c "grep -c ' failed; worst: ' '$tmp/vl.err'"
+expect vl-term-pointer 0 "^  every verdict with its limit, margin and condition: droptest report --db '$tmp/vl.db' --campaign 'verdict limits' --format html" -- cat "$tmp/vl.err"
+pointer=$(grep -o 'droptest sql --db .*' "$tmp/vl.err")
+expect vl-term-pointer-runs 0 '^33$' -- bash -c "eval \"'$bin' \${0#droptest } --csv\" | wc -l" "$pointer"
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
