@@ -22,7 +22,8 @@ static const char usage[] =
     "\n"
     "  --db FILE    the database (default droptest.db)\n"
     "  --csv        print CSV (RFC 4180) instead of an aligned table\n"
-    "  --json       print a JSON array of objects (numbers exactly as stored)\n"
+    "  --json       print a JSON array of objects (numbers exactly as stored); with\n"
+    "               several statements one array holding each statement's array\n"
     "  -h, --help   this help\n"
     "\n"
     "Exit codes: 0 ok, 2 bad arguments, a database that cannot be opened, an SQL error, a\n"
@@ -116,13 +117,15 @@ static int append_row(char ***cells, size_t *nrows, size_t *cap, sqlite3_stmt *s
     return 0;
 }
 
-/* Prints one statement's rows. Returns 0, or -1 with the SQLite error. */
-static int print_result(sqlite3_stmt *st, enum format fmt)
+/* Prints one statement's rows; in JSON adds its array of objects to doc instead, which the
+ * caller prints. Returns 0, or -1 with the SQLite error. */
+static int print_result(sqlite3_stmt *st, enum format fmt, cJSON *doc)
 {
     int ncol = sqlite3_column_count(st), rc;
     size_t nrows = 0, cap = 0;
     char **cells = NULL; /* rows x ncol, header first */
     cJSON *array = fmt == JSON ? cJSON_CreateArray() : NULL;
+    if (array) cJSON_AddItemToArray(doc, array); /* a statement without columns: [] */
     if (ncol == 0) {
         while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
         }
@@ -170,12 +173,7 @@ static int print_result(sqlite3_stmt *st, enum format fmt)
             break;
         }
     }
-    if (fmt == JSON) {
-        char *text = cJSON_Print(array);
-        if (text) puts(text);
-        free(text);
-        cJSON_Delete(array);
-    } else if (fmt == TABLE && nrows > 1) {
+    if (fmt == TABLE && nrows > 1) {
         size_t *w = calloc((size_t)ncol, sizeof *w);
         for (size_t r = 0; r < nrows; r++)
             for (int c = 0; c < ncol; c++) {
@@ -267,9 +265,11 @@ int verb_sql(int argc, char **argv)
         sts[n++] = st;
         sql = tail;
     }
-    /* then each in turn, printing its rows */
+    /* then each in turn, printing its rows; JSON is one document, printed once every statement
+     * ran: a statement's array of objects, or with several an array of their arrays */
+    cJSON *doc = fmt == JSON ? cJSON_CreateArray() : NULL;
     for (size_t i = 0; i < n && code == EXIT_OK; i++)
-        if (print_result(sts[i], fmt)) {
+        if (print_result(sts[i], fmt, doc)) {
             if ((sqlite3_errcode(store_db(s)) & 0xff) == SQLITE_AUTH) /* refused as it ran */
                 fprintf(stderr,
                         "droptest sql: %s: refused: %s; droptest sql only reads the store\n", path,
@@ -279,6 +279,12 @@ int verb_sql(int argc, char **argv)
                 fprintf(stderr, "droptest sql: %s: %s\n", path, sqlite3_errmsg(store_db(s)));
             code = EXIT_BAD_INPUT;
         }
+    if (doc && code == EXIT_OK && n > 0) {
+        char *text = cJSON_Print(n == 1 ? cJSON_GetArrayItem(doc, 0) : doc);
+        if (text) puts(text);
+        free(text);
+    }
+    cJSON_Delete(doc);
     for (size_t i = 0; i < n; i++)
         sqlite3_finalize(sts[i]);
     free(sts);
