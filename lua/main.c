@@ -20,15 +20,17 @@ static const struct verb {
 
 static void usage(FILE *f)
 {
-    fputs("usage: droptest VERB [options]      droptest VERB --help for a verb's options\n\n"
+    fputs("usage: droptest VERB [options]      droptest VERB --help for a verb's options\n"
+          "       droptest --version           print the version\n\n"
           "verbs:\n",
           f);
     for (const struct verb *v = verbs; v->name; v++)
         fprintf(f, "  %-10s %s\n", v->name, v->summary);
-    fputs("\nExit codes: 0 ok, 1 a run failed, 2 bad arguments or input; run also 1 a criterion\n"
-          "failed, 3 runs failed, 130 interrupted (SIGINT), 143 ended by SIGTERM (a second\n"
-          "signal ends at once, with the same code);\n"
-          "124 the watchdog ended work that went on 2 s past its time limit.\n",
+    fputs("\nExit codes (docs/cli.md): 0 ok; 1 simulate's run failed, or run's criterion or drop\n"
+          "test failed; 2 bad arguments or input (an option, a file, the database, SQL); 3 run's\n"
+          "runs failed (wins over 1); 124 the watchdog ended work that went on 2 s past its time\n"
+          "limit; 130 run interrupted by SIGINT (Ctrl-C), 143 by SIGTERM (a second signal ends at\n"
+          "once, with the same code).\n",
           f);
 }
 

@@ -200,7 +200,7 @@ else
   expect ro-nothing-beside 0 '^c\.db$' -- ls "$ro/store"
   expect ro-stale-wal 0 '^42$' -- "${reader[@]}" "$bin" sql --db "$ro/stale/c.db" "SELECT x FROM extra"
   expect ro-pending-wal 2 "pending/c.db: cannot read it from a folder you may not write: its write-ahead log .*pending/c.db-wal holds commits not yet in the file" -- "${reader[@]}" "$bin" sql --db "$ro/pending/c.db" "SELECT x FROM extra"
-  expect ro-old 2 'old/c.db: schema version 7 must be migrated to 10; open it once for writing' -- "${reader[@]}" "$bin" report --db "$ro/old/c.db"
+  expect ro-old 2 'old/c.db: schema version 7 must be migrated to 11; open it once for writing' -- "${reader[@]}" "$bin" report --db "$ro/old/c.db"
   expect ro-untouched 0 "^$sum_before\$" -- bash -c "cat '$ro'/*/c.db* | md5sum"
   # in a shared folder a reader leaves SQLite's -wal and -shm files, its own: the store's
   # owner, another user, is then told which file stops it writing
@@ -216,5 +216,63 @@ fi
 cp "$tmp/h.csv" "$tmp/text.db"
 expect store-not-db 2 "$tmp/text.db: not a droptest database" -- "$bin" simulate --gear "$gear" --sink 5 --db "$tmp/text.db"
 
+# stdout is what was asked for, stderr the talk (docs/cli.md): JSON and CSV that parse
+cat >"$tmp/asked.lua" <<LUA
+local dt = require "droptest"
+dt.campaign "asked"
+local g = dt.gear "$gear"
+dt.runs { gear = g, duration = 0.3, sweep = { sink_speed = {3, 4} } }
+dt.criterion "max_stroke <= 1 mm"
+function on_finish(s) print("hook talk") end
+dt.report { format = "csv" }
+LUA
+sed -i "s|dt.gear \"$gear\"|dt.gear \"$(basename "$gear")\"|" "$tmp/asked.lua"
+cp "$gear" "$tmp/"
+"$bin" run "$tmp/asked.lua" --db "$tmp/asked.db" >"$tmp/asked.out" 2>"$tmp/asked.err"
+expect asked-run-exit 0 '^1$' -- bash -c "'$bin' run '$tmp/asked.lua' --db '$tmp/asked2.db' >/dev/null 2>&1; echo \$?"
+expect asked-run-csv 0 '^csv 3 rows$' -- python3 -c "import csv, sys; r = [x for x in csv.reader(open(sys.argv[1])) if x]; assert len({len(x) for x in r}) == 1, r; print('csv', len(r), 'rows')" "$tmp/asked.out"
+expect asked-run-talk 0 '^hook talk$' -- cat "$tmp/asked.err"
+expect asked-run-summary 0 '^campaign asked: 2 runs' -- cat "$tmp/asked.err"
+expect asked-run-failed 0 '^criteria failed: 2 of 2 verdicts$' -- cat "$tmp/asked.err"
+expect asked-run-dry 0 '^campaign asked \(.*\): dry run' -- bash -c "'$bin' run '$tmp/asked.lua' --dry-run 2>/dev/null"
+expect asked-sim-json 0 '^json ok$' -- bash -c "'$bin' simulate --gear '$gear' --sink 5 --json --db '$tmp/asked.db' 2>'$tmp/sim.err' | python3 -c 'import json, sys; d = json.load(sys.stdin); assert d[\"status\"] == \"ok\"; print(\"json ok\")'"
+expect asked-sim-stored-stderr 0 '^  stored as run [0-9]+ in ' -- cat "$tmp/sim.err"
+expect asked-sim-table 0 '^0$' -- bash -c "'$bin' simulate --gear '$gear' --sink 5 --db '$tmp/asked.db' 2>/dev/null | grep -c 'stored as run'; true"
+expect asked-report-csv 0 '^csv ok$' -- bash -c "'$bin' report --db '$tmp/asked.db' --campaign asked --format csv 2>/dev/null | python3 -c 'import csv, sys; r = [x for x in csv.reader(sys.stdin) if x]; assert len(r) == 3 and len({len(x) for x in r}) == 1; print(\"csv ok\")'"
+expect asked-sql-csv 0 '^csv ok$' -- bash -c "'$bin' sql --db '$tmp/asked.db' --csv 'SELECT run_id, label FROM run' 2>/dev/null | python3 -c 'import csv, sys; r = list(csv.reader(sys.stdin)); assert r[0] == [\"run_id\", \"label\"] and len(r) == 5, r; print(\"csv ok\")'"
+# sql --json of several statements: one document, an array of each statement's array; one
+# statement's result as before, its array of objects
+expect sql-json-several 0 '^\[\[1, 2\], \[3\], \[\]\]$' -- bash -c "'$bin' sql --db '$tmp/asked.db' --json 'SELECT 1 AS a UNION ALL SELECT 2; SELECT 3 AS b; SELECT 4 WHERE 0' | python3 -c 'import json, sys; d = json.load(sys.stdin); print([[list(o.values())[0] for o in s] for s in d])'"
+expect sql-json-one 0 '^\[\{.a.: 1\}\]$' -- bash -c "'$bin' sql --db '$tmp/asked.db' --json 'SELECT 1 AS a' | python3 -c 'import json, sys; print(json.load(sys.stdin))'"
+expect sql-json-error-nothing 0 '^0 2$' -- bash -c "'$bin' sql --db '$tmp/asked.db' --json 'SELECT 1; SELECT abs(-9223372036854775808)' 2>/dev/null | wc -c | tr '\\n' ' '; echo \${PIPESTATUS[0]}"
+# one exit-code table: docs/cli.md's codes are those of --help, run --help, README and lua-api.md
+codes=$(grep -oE '^\| [0-9]+ \|' "$src/docs/cli.md" | tr -dc '0-9\n' | sort -n | tr '\n' ' ')
+expect exit-codes-table 0 '^0 1 2 3 124 130 143 $' -- echo "$codes"
+for c in $codes; do
+  expect "exit-code-$c-help" 0 "[^0-9]$c[^0-9]" -- "$bin" --help
+  expect "exit-code-$c-readme" 0 "[^0-9]$c[^0-9]" -- bash -c "sed -n '/^Every verb takes/,/^\$/p' '$src/README.md'"
+  expect "exit-code-$c-lua-api" 0 "\\*\\*$c\\*\\*" -- cat "$src/docs/lua-api.md"
+  expect "exit-code-$c-run-help" 0 "[^0-9]$c[^0-9]" -- bash -c "'$bin' run --help | sed -n '/^Exit codes/,\$p' | tr '\\n' ' '"
+done
+expect help-version 0 'droptest --version +print the version' -- "$bin" --help
+
+# the second gear of docs/gear-file.md loads and drops, and holds to the hand energy balance
+# worked out there: E = 1/2 M V^2 = 34 189 J, stroke 0.264 m and load factor 2.0 at 3.048 m/s
+bj=$src/campaigns/gears/bizjet_mlg.lua
+expect bizjet-limit 0 '^bizjet ok$' -- bash -c "'$bin' simulate --gear '$bj' --sink 3.048 --json | python3 -c '
+import json, sys
+m = json.load(sys.stdin)[\"metrics\"]
+e = 0.5 * 7360 * 3.048 ** 2
+assert abs(m[\"drop_mass\"] - 7360) < 1e-9, m[\"drop_mass\"]
+assert abs(m[\"system_energy\"] / e - 1) < 0.03, (m[\"system_energy\"], e)
+assert abs(m[\"max_stroke\"] / 0.264 - 1) < 0.05, m[\"max_stroke\"]
+assert abs(m[\"load_factor\"] / 2.0 - 1) < 0.10, m[\"load_factor\"]
+assert m[\"max_stroke\"] < 0.280, m[\"max_stroke\"]
+print(\"bizjet ok\")'"
+expect bizjet-reserve 0 '^reserve ok$' -- bash -c "'$bin' simulate --gear '$bj' --sink 3.658 --json | python3 -c '
+import json, sys
+m = json.load(sys.stdin)[\"metrics\"]
+assert m[\"max_stroke\"] < 0.300, m[\"max_stroke\"]
+print(\"reserve ok\")'"
 printf '%d passed, %d failed\n' "$pass" "$fail"
 [ "$fail" -eq 0 ]
