@@ -998,7 +998,8 @@ static int print_failures(struct campaign *c, char *err, size_t errlen)
     failures_flush(&f);
     fprintf(stderr,
             "  every verdict with its limit, margin and condition: droptest report --db %s "
-            "--campaign %s --format html; the failures: droptest sql --db %s \"SELECT * FROM "
+            "--campaign %s --format html --out report.html; the failures: droptest sql --db %s "
+            "\"SELECT * FROM "
             "verdict_overview WHERE campaign_id = %lld AND passed = 0\"\n",
             db, name, db, (long long)c->host->campaign_id);
     return rc < 0 ? -1 : 0;

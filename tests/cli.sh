@@ -240,6 +240,10 @@ expect asked-sim-stored-stderr 0 '^  stored as run [0-9]+ in ' -- cat "$tmp/sim.
 expect asked-sim-table 0 '^0$' -- bash -c "'$bin' simulate --gear '$gear' --sink 5 --db '$tmp/asked.db' 2>/dev/null | grep -c 'stored as run'; true"
 expect asked-report-csv 0 '^csv ok$' -- bash -c "'$bin' report --db '$tmp/asked.db' --campaign asked --format csv 2>/dev/null | python3 -c 'import csv, sys; r = [x for x in csv.reader(sys.stdin) if x]; assert len(r) == 3 and len({len(x) for x in r}) == 1; print(\"csv ok\")'"
 expect asked-sql-csv 0 '^csv ok$' -- bash -c "'$bin' sql --db '$tmp/asked.db' --csv 'SELECT run_id, label FROM run' 2>/dev/null | python3 -c 'import csv, sys; r = list(csv.reader(sys.stdin)); assert r[0] == [\"run_id\", \"label\"] and len(r) == 5, r; print(\"csv ok\")'"
+# a gear file's print goes to stderr: simulate --json stays JSON (the print was in it)
+{ echo "print('gear talk')"; cat "$gear"; } >"$tmp/talk_gear.lua"
+expect asked-gear-print 0 '^json ok$' -- bash -c "'$bin' simulate --gear '$tmp/talk_gear.lua' --sink 5 --json 2>/dev/null | python3 -c 'import json, sys; json.load(sys.stdin); print(\"json ok\")'"
+expect asked-gear-print-stderr 0 '^gear talk$' -- bash -c "'$bin' simulate --gear '$tmp/talk_gear.lua' --sink 5 --json 2>&1 >/dev/null"
 # sql --json of several statements: one document, an array of each statement's array; one
 # statement's result as before, its array of objects
 expect sql-json-several 0 '^\[\[1, 2\], \[3\], \[\]\]$' -- bash -c "'$bin' sql --db '$tmp/asked.db' --json 'SELECT 1 AS a UNION ALL SELECT 2; SELECT 3 AS b; SELECT 4 WHERE 0' | python3 -c 'import json, sys; d = json.load(sys.stdin); print([[list(o.values())[0] for o in s] for s in d])'"

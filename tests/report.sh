@@ -90,7 +90,7 @@ expect vl-term-count 0 '^criteria failed: 32 of 48 verdicts$' -- cat "$tmp/vl.er
 expect vl-term-stroke 0 "^  stroke \\(max_stroke <= 420.00 mm\\): 11 failed; worst: $wv \\(margin $wm\\), run $wr: theoretical, gear paper main gear; sink $ws m/s, lift ratio $wl, mass $wk kg, attitude 0.00 deg$" -- cat "$tmp/vl.err"
 expect vl-term-unitless 0 '^  load_factor <= 1.5: 21 failed; worst: [0-9.]+ \(margin -[0-9.]+\), run ' -- cat "$tmp/vl.err"
 expect vl-term-lines 0 '^2$' -- bash -c "grep -c ' failed; worst: ' '$tmp/vl.err'"
-expect vl-term-pointer 0 "^  every verdict with its limit, margin and condition: droptest report --db '$tmp/vl.db' --campaign 'verdict limits' --format html" -- cat "$tmp/vl.err"
+expect vl-term-pointer 0 "^  every verdict with its limit, margin and condition: droptest report --db '$tmp/vl.db' --campaign 'verdict limits' --format html --out report.html; the failures: " -- cat "$tmp/vl.err"
 pointer=$(grep -o 'droptest sql --db .*' "$tmp/vl.err")
 expect vl-term-pointer-runs 0 '^33$' -- bash -c "eval \"'$bin' \${0#droptest } --csv\" | wc -l" "$pointer"
 echo "$pass passed, $fail failed"
