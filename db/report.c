@@ -898,9 +898,16 @@ int report_quantity(char *out, size_t n, double value, const char *si_unit, int 
 /* The verdicts' columns, and how many verdicts each format lists (failures first; the rest are
  * counted): a TeX page holds fewer rows than a screen scrolls. */
 enum { VERDICT_COLS = 10 };
-static const char *const verdict_head[VERDICT_COLS] = {
-    "Verdict",           "Criterion",        "Limit",      "Value",          "Margin",
-    "Run (model, gear)", "Sink speed / m/s", "Lift ratio", "Drop mass / kg", "Attitude / deg"};
+static const char *const verdict_head[VERDICT_COLS] = {"Verdict",
+                                                       "Criterion",
+                                                       "Limit",
+                                                       "Value",
+                                                       "Margin",
+                                                       "Run: id, model, gear",
+                                                       "Sink speed / m/s",
+                                                       "Lift ratio",
+                                                       "Drop mass / kg",
+                                                       "Attitude / deg"};
 
 struct verdict_walk {
     FILE *out;
@@ -1327,7 +1334,9 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
               "border:1px solid #ccc}figcaption{font-size:90%;color:#333}"
               "div.sweeps{display:grid;grid-template-columns:repeat(auto-fill,minmax(30em,1fr));"
               "gap:1em}pre{background:#f6f6f6;padding:.5em;overflow:auto;font-size:85%}"
-              "p.note{font-size:90%}table.summary td{white-space:nowrap}</style></head>\n<body>\n",
+              "p.note{font-size:90%}table.summary td{white-space:nowrap}"
+              "table.verdicts td:nth-child(n+4):nth-child(-n+5){white-space:nowrap}"
+              "</style></head>\n<body>\n",
               out);
         if (html_identity(s, out, campaign_id, err, errlen) ||
             verdicts_section(s, o, out, campaign_id, err, errlen) ||
