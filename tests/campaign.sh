@@ -95,7 +95,7 @@ dt.run { gear = g, condition = dt.condition { sink_speed = 3 } }
 dt.criterion { "max_stroke <= 1 mm", name = "\27[31mred" }
 LUA
 expect term-summary 1 '^campaign \?\[2Jclear\?\]0;title\?: 1 runs' -- "$bin" run "$sl/esc_term.lua" --db "$tmp/term.db"
-expect term-criterion 1 '^  \?\[31mred: ' -- "$bin" run "$sl/esc_term.lua" --db "$tmp/term.db"
+expect term-criterion 1 '^  \?\[31mred \(max_stroke <= 1.00 mm\): 1 failed; worst: ' -- "$bin" run "$sl/esc_term.lua" --db "$tmp/term.db"
 expect term-no-escape 1 '^0$' -- bash -c "'$bin' run '$sl/esc_term.lua' --db '$tmp/term.db' 2>&1 | grep -c \$'[\\x01-\\x08\\x0b-\\x1f\\x7f]'"
 expect term-stored 0 '^1B5B324A636C656172$' -- q "$tmp/term.db" "SELECT DISTINCT substr(hex(name), 1, 18) FROM campaign WHERE name LIKE '%clear%'"
 # and by the other routes: the dry run's plan, the resume line, simulate's gear name
@@ -251,18 +251,19 @@ expect progress-pipe 1 '^0$' -- bash -c "'$bin' run '$lua/lazy.lua' --db '$tmp/t
 expect dry-run 0 'runs: 4' -- "$bin" run "$lua/api.lua" --db "$tmp/dry.db" --dry-run --param speed=6
 expect dry-nothing 0 '^none$' -- bash -c "ls '$tmp'/dry.db* 2>/dev/null || echo none"
 
-# --resume after SIGKILL: the finished runs are kept, nothing finished is redone
-"$bin" run "$lua/series.lua" --db "$tmp/series.db" >/dev/null 2>&1 &
+# --resume after SIGKILL: the finished runs are kept, nothing finished is redone (3 000 runs:
+# runs are committed a fifth of a second at a time, and the kill must come before the end)
+"$bin" run "$lua/series.lua" --db "$tmp/series.db" --param n=3000 >/dev/null 2>&1 &
 pid=$!
 wait_runs "$tmp/series.db" 40
 kill -9 "$pid" 2>/dev/null
 wait "$pid" 2>/dev/null
 before=$(sqlite3 "$tmp/series.db" "SELECT count(*) FROM run")
 expect killed-mid-series 0 '^running$' -- q "$tmp/series.db" "SELECT status FROM campaign"
-"$bin" run "$lua/series.lua" --db "$tmp/series.db" --resume >"$tmp/resume.out" 2>&1
+"$bin" run "$lua/series.lua" --db "$tmp/series.db" --param n=3000 --resume >"$tmp/resume.out" 2>&1
 expect resume-says 0 '^resuming campaign 1 \(series\)$' -- cat "$tmp/resume.out"
-expect "resume-keeps-$before" 0 "300 runs \(0 failed, $before kept from before\)" -- cat "$tmp/resume.out"
-expect resume-complete 0 '^300\|300\|1\|completed$' -- q "$tmp/series.db" "SELECT count(*), count(DISTINCT plan_key), count(DISTINCT campaign_id), (SELECT status FROM campaign) FROM run"
+expect "resume-keeps-$before" 0 "3000 runs \(0 failed, $before kept from before\)" -- cat "$tmp/resume.out"
+expect resume-complete 0 '^3000\|3000\|1\|completed$' -- q "$tmp/series.db" "SELECT count(*), count(DISTINCT plan_key), count(DISTINCT campaign_id), (SELECT status FROM campaign) FROM run"
 
 # Ctrl-C: stops between runs, exit 130, the campaign stored as interrupted; --resume goes on
 "$bin" run "$lua/series.lua" --db "$tmp/int.db" --param n=3000 >"$tmp/int.out" 2>&1 &
@@ -405,7 +406,7 @@ expect calibrate-budget-huge 2 "calibrate: max_evaluations = 1e\+10: expected a 
 # a resume with another budget is refused (it would not be the campaign stored); with the same
 # parameters the calibration is searched again (stopped here by --max-seconds, whatever the exit)
 expect calibrate-sigint-other-budget 2 "was run without --param budget; resume with the same parameters" -- "$bin" run "$tmp/long.lua" --db "$tmp/long.db" --resume --param budget=3
-expect calibrate-sigint-resume 0 'resuming campaign 1 \(long\).*calibration long: stopped at the time limit after [0-9]+ evaluations' -- bash -c "'$bin' run '$tmp/long.lua' --db '$tmp/long.db' --resume --jobs 1 --max-seconds 1 2>/dev/null | tr '\\n' ' '; true"
+expect calibrate-sigint-resume 0 'resuming campaign 1 \(long\).*calibration long: stopped at the time limit after [0-9]+ evaluations' -- bash -c "'$bin' run '$tmp/long.lua' --db '$tmp/long.db' --resume --jobs 1 --max-seconds 1 2>&1 | tr '\\n' ' '; true"
 # orifice design: the design holds its limits at every condition, and is stored with them
 expect design 0 'orifice design pin 4-7 m/s: converged in [0-9]+ evaluations: mean strut efficiency 0\.8[0-9]+ \(from 0\.8179\)' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od.db"
 expect design-criteria 0 'criteria: 12 passed, 0 failed' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/od2.db"
@@ -422,7 +423,7 @@ expect jobs-bad 2 "^droptest run: --jobs '0': expected a whole number of process
 expect jobs-not-a-number 0 "^1 droptest run: --jobs 'abc': expected a number \\(processes\\)$" -- bash -c "'$bin' run '$camp/orifice_design.lua' --db '$tmp/x.db' --jobs abc 2>&1 | { mapfile -t l; echo \"\${#l[@]} \${l[0]}\"; }"
 expect dry-run-calibration 0 'calibration Table 3 drop test \(theoretical model, 4 parameters\)' -- "$bin" run "$camp/paper_calibrate.lua" --dry-run
 expect far25 0 'criteria: 5 passed, 0 failed' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db"
-expect far25-strict 1 'load_factor <= 1.5: theoretical at 3.048 m/s' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db" --param limit_load_factor=1.5
+expect far25-strict 1 '^  load_factor <= 1.5: 1 failed; worst: 1.71157 \(margin -0.211566\), run [0-9]+: theoretical, gear paper main gear, tag limit; sink 3.048 m/s, lift ratio 1.000, mass 9400.0 kg' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db" --param limit_load_factor=1.5
 expect orifice-sweep 0 'best orifice: d = 10.0 mm' -- "$bin" run "$camp/orifice_sweep.lua" --db "$tmp/shipped.db"
 
 # drop tests on a bench (docs/bench.md): the Lua API of a bench, the procedure of Fig. 6 on the
@@ -503,7 +504,7 @@ expect bench-wait 0 '^0$' -- echo $?
 expect bench-wait-passed 0 'drop tests: 1 passed, 0 failed' -- cat "$tmp/bw.out"
 expect bench-wait-progress 0 'drop test 1 / 1: raise, waiting for height 0\.500 m, now 0\.[0-9]{3} m, [0-9]+ s, timeout 60 s; last reading pressure -?[0-9]+\.[0-9] kPa' -- cat "$tmp/bw.out"
 expect bench-wait-erased 0 $'\r\033\\[Kraised to 0\\.[0-9]{3} m' -- cat "$tmp/bw.out"
-(cd "$lua" && "$bin" run bench_wait.lua --db "$tmp/bw2.db" --max-seconds 1 --param what=loop) >"$tmp/bw2.out" 2>&1
+(cd "$lua" && "$bin" run bench_wait.lua --db "$tmp/bw2.db" --max-seconds 1 --max-instructions 1e12 --param what=loop) >"$tmp/bw2.out" 2>&1
 expect bench-wait-loop 0 '^2$' -- echo $?
 expect bench-wait-loop-limit 0 'bench_wait.lua:[0-9]+: time limit of 1 s exceeded \(raise it with --max-seconds\)' -- cat "$tmp/bw2.out"
 expect bench-wait-pipe 1 '^0$' -- grep -c 'waiting for' "$tmp/bw2.out"

@@ -40,22 +40,23 @@ expect jobs-stopped-resume 3 '50 runs \([0-9]+ failed, 7 kept from before\)' -- 
 expect jobs-stopped-same 0 '^same$' -- same "$tmp/j1.db" "$tmp/js.db"
 
 # SIGINT at --jobs 2 once some runs are stored: 130, then --resume to the same store as one
-# uninterrupted run of the same plan
-"$bin" run "$lua/jobs.lua" --db "$tmp/ji.db" --jobs 2 --param n=60 >/dev/null 2>&1 &
+# uninterrupted run of the same plan (1 202 runs: they are committed 64 at a time, and the
+# signal must come before the end)
+"$bin" run "$lua/jobs.lua" --db "$tmp/ji.db" --jobs 2 --param n=300 >/dev/null 2>&1 &
 pid=$!
 wait_runs "$tmp/ji.db" 20
 kill -INT $pid
 wait $pid
 expect jobs-sigint 0 '^130$' -- echo $?
-expect jobs-sigint-stored 0 '^interrupted\|1$' -- sqlite3 "$tmp/ji.db" "SELECT c.status, count(*) < 242 FROM campaign c, run"
-expect jobs-sigint-resume 3 '242 runs \([0-9]+ failed, [0-9]+ kept from before\)' -- "$bin" run "$lua/jobs.lua" --db "$tmp/ji.db" --jobs 2 --param n=60 --resume
-"$bin" run "$lua/jobs.lua" --db "$tmp/jn.db" --jobs 1 --param n=60 >/dev/null 2>&1
+expect jobs-sigint-stored 0 '^interrupted\|1$' -- sqlite3 "$tmp/ji.db" "SELECT c.status, count(*) < 1202 FROM campaign c, run"
+expect jobs-sigint-resume 3 '1202 runs \([0-9]+ failed, [0-9]+ kept from before\)' -- "$bin" run "$lua/jobs.lua" --db "$tmp/ji.db" --jobs 2 --param n=300 --resume
+"$bin" run "$lua/jobs.lua" --db "$tmp/jn.db" --jobs 1 --param n=300 >/dev/null 2>&1
 expect jobs-sigint-same 0 '^same$' -- same "$tmp/jn.db" "$tmp/ji.db"
 
 # a worker that hangs (stopped by SIGSTOP): the first SIGINT still ends the campaign at once,
 # stored as interrupted, its workers ended (it waited for the worker, and a second signal was
 # needed)
-"$bin" run "$lua/jobs.lua" --db "$tmp/jh.db" --jobs 2 --param n=60 >/dev/null 2>&1 &
+"$bin" run "$lua/jobs.lua" --db "$tmp/jh.db" --jobs 2 --param n=300 >/dev/null 2>&1 &
 pid=$!
 wait_runs "$tmp/jh.db" 10
 kill -STOP "$(pgrep -P $pid | head -1)"
@@ -65,7 +66,7 @@ wait $pid
 expect jobs-hung-sigint 0 '^130$' -- echo $?
 expect jobs-hung-stored 0 '^interrupted$' -- sqlite3 "$tmp/jh.db" "SELECT status FROM campaign"
 expect jobs-hung-no-worker 0 '^0$' -- bash -c "pgrep -P $pid | wc -l"
-expect jobs-hung-resume 3 '242 runs \([0-9]+ failed, [0-9]+ kept from before\)' -- "$bin" run "$lua/jobs.lua" --db "$tmp/jh.db" --jobs 2 --param n=60 --resume
+expect jobs-hung-resume 3 '1202 runs \([0-9]+ failed, [0-9]+ kept from before\)' -- "$bin" run "$lua/jobs.lua" --db "$tmp/jh.db" --jobs 2 --param n=300 --resume
 expect jobs-hung-same 0 '^same$' -- same "$tmp/jn.db" "$tmp/jh.db"
 
 printf '%d passed, %d failed\n' "$pass" "$fail"

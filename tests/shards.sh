@@ -73,19 +73,20 @@ expect missing-shard 3 'shards 3 of 3 missing: the campaign is not completed' --
 expect missing-runs 3 '[0-9]+ of the plan.s 16 runs missing' -- "$bin" merge --db "$tmp/miss2.db" "$tmp/s1.db"
 expect missing-status 0 '^interrupted$' -- q "$tmp/miss.db" "SELECT status FROM campaign"
 
-# a shard killed and resumed: the merge is the same as the whole campaign's
-"$bin" run series.lua --db "$tmp/series.db" --param n=200 >/dev/null 2>&1
-"$bin" run series.lua --db "$tmp/k1.db" --param n=200 --shard 1/2 >/dev/null 2>&1 &
+# a shard killed and resumed: the merge is the same as the whole campaign's (runs are committed
+# in groups of a fifth of a second: the shard has to outlast its first group)
+"$bin" run series.lua --db "$tmp/series.db" --param n=3000 >/dev/null 2>&1
+"$bin" run series.lua --db "$tmp/k1.db" --param n=3000 --shard 1/2 >/dev/null 2>&1 &
 pid=$!
-wait_runs "$tmp/k1.db" 20
+wait_runs "$tmp/k1.db" 20 # a commit a fifth of a second: the shard of 1 500 runs is still under way
 kill -9 "$pid" 2>/dev/null
 wait "$pid" 2>/dev/null
 expect killed-shard 0 '^running$' -- q "$tmp/k1.db" "SELECT status FROM campaign"
-"$bin" run series.lua --db "$tmp/k2.db" --param n=200 --shard 2/2 >/dev/null 2>&1
-expect killed-shard-merge 3 'of the plan.s 200 runs missing' -- "$bin" merge --db "$tmp/killed.db" "$tmp/k1.db" "$tmp/k2.db"
-expect resume-other-shard 2 'was run with --shard 1/2' -- "$bin" run series.lua --db "$tmp/k1.db" --param n=200 --shard 2/2 --resume
-expect resume-shard 0 'kept from before' -- "$bin" run series.lua --db "$tmp/k1.db" --param n=200 --shard 1/2 --resume
-expect resumed-merge 0 '200 of the plan.s 200 runs' -- "$bin" merge --db "$tmp/killed.db" "$tmp/k1.db" "$tmp/k2.db"
+"$bin" run series.lua --db "$tmp/k2.db" --param n=3000 --shard 2/2 >/dev/null 2>&1
+expect killed-shard-merge 3 'of the plan.s 3000 runs missing' -- "$bin" merge --db "$tmp/killed.db" "$tmp/k1.db" "$tmp/k2.db"
+expect resume-other-shard 2 'was run with --shard 1/2' -- "$bin" run series.lua --db "$tmp/k1.db" --param n=3000 --shard 2/2 --resume
+expect resume-shard 0 'kept from before' -- "$bin" run series.lua --db "$tmp/k1.db" --param n=3000 --shard 1/2 --resume
+expect resumed-merge 0 '3000 of the plan.s 3000 runs' -- "$bin" merge --db "$tmp/killed.db" "$tmp/k1.db" "$tmp/k2.db"
 # merged again into the same OUT, the runs that came later come after (by plan key the same);
 # into a new OUT, under the ids of the whole campaign
 series_figures() { sqlite3 "$1" "SELECT r.plan_key, m.name, printf('%!.17g', m.value) FROM run r JOIN metric m USING (run_id) ORDER BY 1, 2; SELECT status FROM campaign"; }
