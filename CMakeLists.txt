@@ -37,14 +37,17 @@ pkg_check_modules(SQLITE REQUIRED IMPORTED_TARGET sqlite3>=3.37)  # libsqlite3-d
 pkg_check_modules(NETTLE REQUIRED IMPORTED_TARGET nettle)  # nettle-dev: SHA-256, base64
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)  # libplplot-dev (+ plplot-driver-cairo)
 pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)    # libnlopt-dev: calibration
+pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET libmodbus)  # libmodbus-dev: the modbus driver
+find_package(Threads REQUIRED)               # the modbus driver's heartbeat
 
 # core/: the physics and the run engine. Knows nothing of Lua or SQLite.
 add_library(droptest_core STATIC
   core/table.c core/check.c core/fieldtab.c core/strut.c core/tire.c core/gear.c
   core/sunfast.c core/solver.c core/metrics.c core/condition.c core/drop.c core/model.c core/rig.c core/rigmodel.c core/calibrate.c core/orifice.c core/batch.c
-  core/bench/bench.c core/bench/sim.c core/bench/replay.c)
+  core/bench/bench.c core/bench/sim.c core/bench/replay.c core/bench/modbus.c core/bench/emulate.c)
 target_include_directories(droptest_core PUBLIC core core/bench)
-target_link_libraries(droptest_core PUBLIC ${DROPTEST_SUNDIALS_LIBS} PkgConfig::NLOPT m)
+target_link_libraries(droptest_core PUBLIC ${DROPTEST_SUNDIALS_LIBS} PkgConfig::NLOPT
+  PkgConfig::MODBUS Threads::Threads m)
 
 # db/: the results store, its reports and plots, and the output files (outfile). The migrations
 # are SQL files embedded into the program.
@@ -75,8 +78,8 @@ target_link_libraries(droptest_store PUBLIC droptest_core PkgConfig::SQLITE PkgC
 target_include_directories(droptest_store PUBLIC ${CJSON_INCLUDE_DIRS})
 
 # lua/: the host, the sandbox and the gear-file loader.
-add_library(droptest_host STATIC lua/sandbox.c lua/fields.c lua/pool.c lua/gearfile.c lua/rigfile.c lua/ldroptest.c lua/lbench.c lua/campaign.c lua/progress.c lua/calibrun.c lua/benchtest.c
-  lua/verb_simulate.c lua/verb_sql.c lua/verb_report.c lua/verb_run.c lua/verb_plot.c
+add_library(droptest_host STATIC lua/sandbox.c lua/fields.c lua/pool.c lua/gearfile.c lua/rigfile.c lua/ldroptest.c lua/lbench.c lua/mapfile.c lua/campaign.c lua/progress.c lua/calibrun.c lua/benchtest.c
+  lua/verb_simulate.c lua/verb_sql.c lua/verb_report.c lua/verb_run.c lua/verb_plot.c lua/verb_emulate.c
   ${CMAKE_BINARY_DIR}/lua_library.c)
 target_include_directories(droptest_host PUBLIC lua)
 target_compile_definitions(droptest_host PUBLIC _POSIX_C_SOURCE=200809L

@@ -13,7 +13,7 @@ JOBS       ?= $(shell nproc 2>/dev/null || echo 2)
 # package for the build (cmake/sundials.cmake); libsundials-dev names its version.
 PACKAGES = gcc make libc6-dev cmake pkg-config liblua5.4-dev libsundials-dev libcjson-dev \
            libsqlite3-dev nettle-dev sqlite3 libcmocka-dev libplplot-dev plplot-driver-cairo \
-           libnlopt-dev dpkg-dev
+           libnlopt-dev libmodbus-dev dpkg-dev
 # Only the test suite's: a real browser for the HTML report, and libpng to read its screenshot.
 TEST_PACKAGES = chromium libpng-dev
 # Only `make fuzz`'s: clang, and the libFuzzer runtime (libclang_rt.fuzzer) beside it.

@@ -18,8 +18,16 @@ dt.runs { gear = gear, rig = rig, conditions = conditions, models = {"theoretica
 
 -- The virtual rig: the paper's rig with its default imperfections (positioning 2 mm, lock
 -- delay 15 ms, guide friction, sensors' gains, offsets and noise, a 500 Hz anti-alias filter
--- at 2 kHz), seed 1 so that the campaign is reproducible.
+-- at 2 kHz), seed 1 so that the campaign is reproducible. --param driver=modbus --param
+-- port=P drives the same virtual rig as a rig controller over Modbus TCP instead, served by
+-- `droptest emulate --map campaigns/rigs/paper_rig_modbus.lua --port P` (docs/bench.md): the
+-- procedure is the same, and so are the drops, to the registers' resolution.
 local bench = { driver = "sim", name = "virtual rig", rig = rig, seed = 1 }
+if dt.param("driver", "sim") == "modbus" then
+  bench = { driver = "modbus", name = "virtual rig over Modbus", rig = rig,
+            host = dt.param("host", "127.0.0.1"), port = tonumber(dt.param("port", "502")),
+            map = "rigs/paper_rig_modbus.lua" }
+end
 dt.drop_test { bench = bench, gear = gear, conditions = conditions, record = out .. "/drops",
                tolerances = { lift = 0.25 } }
 

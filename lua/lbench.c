@@ -12,6 +12,7 @@
 
 #include "fields.h"
 #include "ldroptest.h"
+#include "mapfile.h"
 #include "outfile.h"
 #include "sandbox.h"
 
@@ -175,12 +176,59 @@ static int limits_fn(struct fields *rd, int idx, void *l)
     return read_limits(rd, idx, l);
 }
 
+/* The modbus driver's: host, port, unit, map (its file read now), retries. */
+static int modbus_spec(lua_State *L, int idx, struct fields *rd, struct lbench_spec *s)
+{
+    if (!*ldroptest_field_string(L, idx, "host", s->host, sizeof s->host))
+        snprintf(s->host, sizeof s->host, "127.0.0.1");
+    if (fields_whole(rd, idx, "", "port", "a TCP port", 1, 0, &s->port) ||
+        fields_whole(rd, idx, "", "unit", "the unit id", 0, 1, &s->unit) ||
+        fields_whole(rd, idx, "", "retries", "reconnects", 0, 3, &s->retries))
+        return -1;
+    if (s->port < 1 || s->port > 65535)
+        return fields_fail(rd, "port = %d: expected a TCP port, 1 to 65535", s->port);
+    if (s->unit < 0 || s->unit > 255)
+        return fields_fail(rd, "unit = %d: expected a Modbus unit id, 0 to 255", s->unit);
+    if (s->retries < 0 || s->retries > 100)
+        return fields_fail(rd, "retries = %d: expected 0 to 100 reconnects", s->retries);
+    lua_getfield(L, idx, "map");
+    size_t len = 0;
+    const char *file = lua_tolstring(L, -1, &len);
+    if (!file || strlen(file) != len) {
+        lua_pop(L, 1);
+        return fields_fail(rd, "map: the modbus driver needs its register map's file "
+                               "(docs/bench.md)");
+    }
+    char path[1100];
+    int rc = host_path(host_of(L), file, path, sizeof path);
+    lua_pop(L, 1);
+    if (rc) return fields_fail(rd, "%s", path);
+    return mapfile_load(path, &s->map, NULL, rd->err, rd->errlen);
+}
+
+int lbench_sim_options(struct fields *rd, int idx, struct bench_sim_params *p)
+{
+    double seed;
+    if (fields_number(rd, idx, "", "seed", "1", 0, (double)p->seed, &seed) ||
+        fields_number(rd, idx, "", "attitude", "rad", 0, p->attitude, &p->attitude) ||
+        fields_number(rd, idx, "", "horizontal_speed", "m/s", 0, p->horizontal_speed,
+                      &p->horizontal_speed) ||
+        optional(rd, idx, "limits", limits_fn, &p->limits) ||
+        optional(rd, idx, "imperfections", imperfections_fn, p) ||
+        optional(rd, idx, "faults", faults_fn, p))
+        return -1;
+    if (seed != floor(seed) || seed < 0 || seed > 9007199254740992.0)
+        return fields_fail(rd, "seed = %g: expected a whole number >= 0", seed);
+    p->seed = (uint64_t)seed;
+    return 0;
+}
+
 int lbench_spec(lua_State *L, int idx, struct lbench_spec *s, char *err, size_t errlen)
 {
-    static const char *const known[] = {"driver", "name", "timeout",  "gear",
-                                        "rig",    "seed", "limits",   "imperfections",
-                                        "faults", "file", "attitude", "horizontal_speed",
-                                        NULL};
+    static const char *const known[] = {
+        "driver", "name",          "timeout", "gear", "rig",      "seed",
+        "limits", "imperfections", "faults",  "file", "attitude", "horizontal_speed",
+        "host",   "port",          "unit",    "map",  "retries",  NULL};
     idx = lua_absindex(L, idx);
     memset(s, 0, sizeof *s);
     struct fields rd = {L, "droptest.bench", err, errlen};
@@ -204,19 +252,7 @@ int lbench_spec(lua_State *L, int idx, struct lbench_spec *s, char *err, size_t 
         lua_pop(L, 1);
         if (!s->rig || !s->rig->loaded)
             return fields_fail(&rd, "rig: the sim driver needs the rig it stands for (dt.rig)");
-        double seed;
-        if (fields_number(&rd, idx, "", "seed", "1", 0, 1.0, &seed) ||
-            fields_number(&rd, idx, "", "attitude", "rad", 0, 0.0, &s->sim.attitude) ||
-            fields_number(&rd, idx, "", "horizontal_speed", "m/s", 0, 0.0,
-                          &s->sim.horizontal_speed) ||
-            optional(&rd, idx, "limits", limits_fn, &s->sim.limits) ||
-            optional(&rd, idx, "imperfections", imperfections_fn, &s->sim) ||
-            optional(&rd, idx, "faults", faults_fn, &s->sim))
-            return -1;
-        if (seed != floor(seed) || seed < 0 || seed > 9007199254740992.0)
-            return fields_fail(&rd, "seed = %g: expected a whole number >= 0", seed);
-        s->sim.seed = (uint64_t)seed;
-        return 0;
+        return lbench_sim_options(&rd, idx, &s->sim);
     }
     if (strcmp(s->driver, "replay") == 0) {
         lua_getfield(L, idx, "file");
@@ -235,9 +271,10 @@ int lbench_spec(lua_State *L, int idx, struct lbench_spec *s, char *err, size_t 
         if (rc) return fields_fail(&rd, "%s", s->file);
         return 0;
     }
+    if (strcmp(s->driver, "modbus") == 0) return modbus_spec(L, idx, &rd, s);
     return fields_fail(&rd,
-                       "driver = '%s': expected 'sim' (the virtual rig) or 'replay' (a "
-                       "recorded drop)",
+                       "driver = '%s': expected 'sim' (the virtual rig), 'replay' (a "
+                       "recorded drop) or 'modbus' (a rig controller over Modbus TCP)",
                        s->driver);
 }
 
@@ -265,8 +302,11 @@ int lbench_open(lua_State *L, const struct lbench_spec *s, char *err, size_t err
     void *self;
     int rc = strcmp(s->driver, "sim") == 0
                  ? bench_sim_new(&s->gear->g, &s->rig->r, &s->sim, s->name, &d, &self, err, errlen)
+             : strcmp(s->driver, "modbus") == 0
+                 ? bench_modbus_new(&s->map, s->host, s->port, s->unit, s->timeout, s->retries,
+                                    s->name, host_of(L)->interrupted, &d, &self, err, errlen)
                  : bench_replay_new(s->file, &d, &self, err, errlen);
-    if (!rc && strcmp(s->driver, "sim") != 0) outfile_protect(s->file, "the bench record");
+    if (!rc && strcmp(s->driver, "replay") == 0) outfile_protect(s->file, "the bench record");
     if (rc || bench_open(&ud->b, d, self, s->timeout, host_of(L)->interrupted)) {
         if (!rc) snprintf(err, errlen, "out of memory for the bench");
         lua_pop(L, 1);

@@ -9,6 +9,7 @@
 #include <lua.h>
 
 #include "bench.h"
+#include "modbus.h"
 #include "host.h"
 
 #define LBENCH_BENCH  "droptest.Bench"
@@ -26,7 +27,17 @@ struct lbench_spec {
     struct lgear *gear;          /* sim */
     struct lrig *rig;            /* sim */
     char file[1100];             /* replay, resolved by host_path */
+    char host[256];              /* modbus: the controller's address */
+    int port, unit, retries;     /* modbus */
+    struct bench_mb_map map;     /* modbus: the register map, read from its file */
 };
+
+struct fields;
+
+/* The virtual rig's settings of the table at idx into p (defaults already there): seed,
+ * attitude, horizontal_speed, limits, imperfections, faults, as bench.open's sim driver
+ * takes them. Returns 0, or -1 with rd's err. */
+int lbench_sim_options(struct fields *rd, int idx, struct bench_sim_params *p);
 
 /* Reads the spec at idx. Returns 0, or -1 with err naming the field, its unit and what was
  * expected. */

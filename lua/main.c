@@ -15,6 +15,7 @@ static const struct verb {
     {"sql", verb_sql, "query the results store with SQL"},
     {"report", verb_report, "print the Tables 3-4 comparison of a campaign"},
     {"plot", verb_plot, "draw load-stroke diagrams, time histories and sweeps"},
+    {"emulate", verb_emulate, "serve the virtual rig as a Modbus TCP rig controller"},
     {NULL, NULL, NULL},
 };
 

@@ -106,3 +106,8 @@ droptest_test(test_metrics droptest_core)
 droptest_test(test_sandbox droptest_host)
 droptest_test(test_pool droptest_host)
 droptest_test(test_fields droptest_host)
+
+# The modbus driver against droptest emulate on the loopback (docs/bench.md): needs libmodbus
+# (the build's) and a free loopback port, nothing else.
+add_test(NAME modbus COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/modbus.sh $<TARGET_FILE:droptest>
+         ${PROJECT_SOURCE_DIR})

@@ -112,6 +112,10 @@ int bench_record_read(struct bench_record *r, const char *path, char *err, size_
 /* The same from an open stream, path naming it in messages (lines of any length). */
 int bench_record_fread(struct bench_record *r, FILE *f, const char *path, char *err, size_t errlen);
 
+/* The scale of unit u (its first n characters) to the SI unit si (the units a record file's
+ * header takes, docs/bench.md); 0 when u is not one of si's. */
+double bench_unit_scale(const char *u, size_t n, const char *si);
+
 /* The setup lines of a record file, `# key = value unit`, in the order they are written: the
  * key, its SI unit, where it goes and whether a record must give it (the others read 0).
  * docs/bench.md's table of them is checked against this one (tests/test_bench.c). */

@@ -31,8 +31,7 @@ static const struct {
     {"1", 1, "1"},
 };
 
-/* The scale of unit u (its first n characters) to the SI unit si; 0 when u is not one of si's. */
-static double unit_scale(const char *u, size_t n, const char *si)
+double bench_unit_scale(const char *u, size_t n, const char *si)
 {
     for (size_t i = 0; i < sizeof units / sizeof *units; i++)
         if (strlen(units[i].name) == n && strncmp(units[i].name, u, n) == 0 &&
@@ -94,7 +93,7 @@ static int setup_value(const char *text, const char *si, double *out, const char
     double v = strtod(text, &end);
     const char *unit = end + strspn(end, " \t");
     size_t n = strcspn(unit, " \t");
-    double scale = n ? unit_scale(unit, n, si) : 1.0;
+    double scale = n ? bench_unit_scale(unit, n, si) : 1.0;
     if (end == text || !isfinite(v) || scale == 0.0 || unit[n + strspn(unit + n, " \t")] != '\0') {
         snprintf(err, errlen, "%s:%d: %s = '%.40s%s': expected a number in %s (or a unit of it)",
                  path, line, key, text, strlen(text) > 40 ? "..." : "", si);
@@ -133,7 +132,7 @@ static int header_column(const char *tok, int ncol, int *channel, double *scale,
         return -1;
     }
     const char *si = drop_channels[bench_channel_map[c]].unit;
-    *scale = un ? unit_scale(unit, un, si) : 1.0;
+    *scale = un ? bench_unit_scale(unit, un, si) : 1.0;
     if (*scale == 0.0) {
         snprintf(err, errlen, "%s:%d: channel %s in '%.*s%s': expected %s or a unit of it", path,
                  line, drop_channels[bench_channel_map[c]].name, un > 40 ? 40 : (int)un, unit,
