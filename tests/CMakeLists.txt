@@ -47,6 +47,7 @@ droptest_test(test_fieldtab droptest_host) # the tables against the readers and 
 droptest_test(test_report_plan droptest_store droptest_core)
 target_include_directories(test_report_plan PRIVATE ${PROJECT_SOURCE_DIR}/db/raw) # the connection
 droptest_test(test_histcodec droptest_store droptest_fixture droptest_core)
+droptest_test(test_modbus droptest_host) # the register map: its encodings and its reader
 
 # The fuzz targets' seeds and regression files, fed to each target (tests/fuzz/).
 add_subdirectory(fuzz)

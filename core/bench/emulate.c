@@ -115,12 +115,16 @@ static void fill_window(struct bench_emulator *e)
     }
 }
 
+/* A fresh rig (the old one kept when none can be made). */
 static int session(struct bench_emulator *e, char *err, size_t errlen)
 {
+    const struct bench_driver *d;
+    void *self;
+    if (e->make(e->make_ctx, &d, &self, err, errlen)) return -1;
     if (e->self) e->d->close(e->self);
-    e->self = NULL;
+    e->d = d;
+    e->self = self;
     bench_record_free(&e->rec);
-    if (e->make(e->make_ctx, &e->d, &e->self, err, errlen)) return -1;
     e->pressurised = e->raised = e->locked = e->armed = 0;
     put(e, &e->map.capture.ready, BENCH_MB_RECORDING);
     return 0;
@@ -306,32 +310,16 @@ static void watchdog(struct bench_emulator *e)
 /* The span of the map's points in each table, for the mapping's size. */
 static void extent(const struct bench_mb_map *m, int *bits, int *ibits, int *regs, int *iregs)
 {
-    const struct bench_mb_point *p[64];
-    size_t n = 0;
-    p[n++] = &m->heartbeat, p[n++] = &m->done, p[n++] = &m->result, p[n++] = &m->message;
-    for (int c = 0; c < BENCH_MB_NCOMMANDS; c++) {
-        p[n++] = &m->command[c];
-        for (int k = 0; k < BENCH_MB_NSETPOINTS; k++)
-            p[n++] = &m->setpoint[c][k];
-    }
-    for (int r = 0; r < BENCH_MB_NREADINGS; r++)
-        p[n++] = &m->reading[r];
-    p[n++] = &m->capture.ready, p[n++] = &m->capture.samples, p[n++] = &m->capture.rate;
-    p[n++] = &m->capture.offset;
+    const struct bench_mb_point *p[BENCH_MB_MAXPOINTS];
+    size_t n = bench_mb_points(m, p);
     *bits = *ibits = *regs = *iregs = 1;
     for (size_t i = 0; i < n; i++) {
-        int end = p[i]->address + bench_mb_width(p[i]);
+        int end = p[i]->address + (int)bench_mb_span(m, p[i]);
         int *t = p[i]->table == BENCH_MB_COIL       ? bits
                  : p[i]->table == BENCH_MB_DISCRETE ? ibits
                  : p[i]->table == BENCH_MB_HOLDING  ? regs
                                                     : iregs;
         if (p[i]->table && end > *t) *t = end;
-    }
-    for (int c = 1; c < BENCH_NMEASURED; c++) {
-        const struct bench_mb_point *q = &m->capture.channel[c];
-        int end = q->address + bench_mb_width(q) * m->capture.window;
-        int *t = q->table == BENCH_MB_HOLDING ? regs : iregs;
-        if (q->table && end > *t) *t = end;
     }
 }
 

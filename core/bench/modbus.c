@@ -111,8 +111,7 @@ double bench_mb_decode(const struct bench_mb_point *p, const uint16_t *regs)
     return x * p->scale;
 }
 
-/* Every point of a map, in one list, for the checks. */
-static size_t all_points(const struct bench_mb_map *m, const struct bench_mb_point **out)
+size_t bench_mb_points(const struct bench_mb_map *m, const struct bench_mb_point **out)
 {
     size_t n = 0;
     out[n++] = &m->heartbeat;
@@ -135,11 +134,7 @@ static size_t all_points(const struct bench_mb_map *m, const struct bench_mb_poi
     return n;
 }
 
-#define MAXPOINTS                                                                                  \
-    (4 + BENCH_MB_NCOMMANDS * (1 + BENCH_MB_NSETPOINTS) + BENCH_MB_NREADINGS + 4 + BENCH_NMEASURED)
-
-/* Registers a point spans: a capture channel's block its window's samples. */
-static long span(const struct bench_mb_map *m, const struct bench_mb_point *p)
+long bench_mb_span(const struct bench_mb_map *m, const struct bench_mb_point *p)
 {
     long w = bench_mb_width(p);
     for (int c = 0; c < BENCH_NMEASURED; c++)
@@ -151,26 +146,26 @@ static long span(const struct bench_mb_map *m, const struct bench_mb_point *p)
  * registers are tables of their own too. */
 int bench_mb_check(const struct bench_mb_map *m, char *err, size_t errlen)
 {
-    const struct bench_mb_point *p[MAXPOINTS];
-    size_t n = all_points(m, p);
+    const struct bench_mb_point *p[BENCH_MB_MAXPOINTS];
+    size_t n = bench_mb_points(m, p);
     char what[300];
     for (size_t i = 0; i < n; i++) {
         if (!p[i]->table) continue;
-        long end = p[i]->address + span(m, p[i]);
+        long end = p[i]->address + bench_mb_span(m, p[i]);
         if (p[i]->address < 0 || end > 65536) {
             snprintf(what, sizeof what,
                      "address %d: its %ld registers run past the protocol's 65535", p[i]->address,
-                     span(m, p[i]));
+                     bench_mb_span(m, p[i]));
             point_err(p[i], m->path, err, errlen, what);
             return -1;
         }
         for (size_t j = 0; j < i; j++) {
             if (p[j]->table != p[i]->table) continue;
-            long a0 = p[i]->address, b0 = p[j]->address, b1 = b0 + span(m, p[j]);
+            long a0 = p[i]->address, b0 = p[j]->address, b1 = b0 + bench_mb_span(m, p[j]);
             /* commands may share one register, each with a value of its own */
-            int shared = p[i]->value != p[j]->value && a0 == b0 && span(m, p[i]) == 1 &&
-                         span(m, p[j]) == 1 && p[i]->table == BENCH_MB_HOLDING && p[i]->value > 0 &&
-                         p[j]->value > 0;
+            int shared = p[i]->value != p[j]->value && a0 == b0 && bench_mb_span(m, p[i]) == 1 &&
+                         bench_mb_span(m, p[j]) == 1 && p[i]->table == BENCH_MB_HOLDING &&
+                         p[i]->value > 0 && p[j]->value > 0;
             if (!shared && a0 < b1 && b0 < end) {
                 snprintf(what, sizeof what, "address %d overlaps %s (address %d, line %d)",
                          p[i]->address, p[j]->name, p[j]->address, p[j]->line);

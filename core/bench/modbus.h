@@ -104,8 +104,17 @@ struct bench_mb_map {
     } capture;
 };
 
+/* Every point of a map, in one list (BENCH_MB_MAXPOINTS at most; absent ones too): their
+ * number. */
+#define BENCH_MB_MAXPOINTS                                                                         \
+    (4 + BENCH_MB_NCOMMANDS * (1 + BENCH_MB_NSETPOINTS) + BENCH_MB_NREADINGS + 4 + BENCH_NMEASURED)
+size_t bench_mb_points(const struct bench_mb_map *m, const struct bench_mb_point **out);
+
 /* Registers a point takes: 1 or 2 (a coil: 1). */
 int bench_mb_width(const struct bench_mb_point *p);
+
+/* Registers (or bits) a point of map m spans: a capture channel's block its window's samples. */
+long bench_mb_span(const struct bench_mb_map *m, const struct bench_mb_point *p);
 
 /* The SI value v into a point's registers (regs[0..width-1]); a value past the type's range
  * or not finite is refused. Returns 0, or -1 with err naming the point, its line and value. */
