@@ -348,6 +348,9 @@ int bench_emulate_new(struct bench_emulator **out, const struct bench_mb_map *ma
         bench_emulate_free(e);
         return -1;
     }
+    /* a client that stops in the middle of a request is dropped, never waited for: the
+     * watchdog must keep looking */
+    modbus_set_indication_timeout(e->ctx, 0, 500000);
     e->listener = modbus_tcp_listen(e->ctx, MAXCLIENTS);
     struct sockaddr_in a;
     socklen_t alen = sizeof a;
@@ -368,7 +371,7 @@ int bench_emulate_new(struct bench_emulator **out, const struct bench_mb_map *ma
 /* One request from client fd: answered, and acted on. Returns 0, or -1 when the client went. */
 static int serve_one(struct bench_emulator *e, int fd)
 {
-    uint8_t q[MODBUS_TCP_MAX_ADU_LENGTH];
+    uint8_t q[MODBUS_TCP_MAX_ADU_LENGTH] = {0};
     modbus_set_socket(e->ctx, fd);
     int rc = modbus_receive(e->ctx, q);
     if (rc == 0) return 0;

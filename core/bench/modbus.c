@@ -227,15 +227,14 @@ static void nap(double seconds)
     nanosleep(&ts, NULL);
 }
 
-/* A new connection to the controller, each call bounded by timeout. */
-static modbus_t *connect_to(const struct mb *m, char *err, size_t errlen)
+/* A new connection to the controller, its connect and each request bounded by t, s. */
+static modbus_t *connect_within(const struct mb *m, double t, char *err, size_t errlen)
 {
     modbus_t *ctx = modbus_new_tcp_pi(m->host, m->port);
     if (!ctx) {
         snprintf(err, errlen, "modbus %s:%s: %s", m->host, m->port, modbus_strerror(errno));
         return NULL;
     }
-    double t = m->timeout;
     modbus_set_slave(ctx, m->unit);
     modbus_set_response_timeout(ctx, (uint32_t)t, (uint32_t)((t - floor(t)) * 1e6));
     modbus_set_error_recovery(ctx, MODBUS_ERROR_RECOVERY_NONE);
@@ -246,6 +245,12 @@ static modbus_t *connect_to(const struct mb *m, char *err, size_t errlen)
         return NULL;
     }
     return ctx;
+}
+
+/* The commands' connection, bounded by the bench's timeout. */
+static modbus_t *connect_to(const struct mb *m, char *err, size_t errlen)
+{
+    return connect_within(m, m->timeout, err, errlen);
 }
 
 static void disconnect(modbus_t **ctx)
@@ -477,7 +482,9 @@ static void *heartbeat(void *arg)
         uint16_t beat = ++m->beat;
         pthread_mutex_unlock(&m->lock);
         char why[200] = "";
-        if (!ctx) ctx = connect_to(m, why, sizeof why);
+        /* a beat later than half the watchdog is no beat: the heartbeat's connection waits
+         * no longer, so that closing the bench never waits on a dead controller for long */
+        if (!ctx) ctx = connect_within(m, fmin(m->timeout, 0.5 * m->map.watchdog), why, sizeof why);
         int ok = ctx && request(ctx, &m->map.heartbeat, &beat, 1, 1) != -1;
         if (ctx && !ok) {
             snprintf(why, sizeof why, "%s", modbus_strerror(errno));
