@@ -79,6 +79,12 @@ case_of() { # NAME EXTRA [SED]: a test on a variant map's emulator
   "$bin" run "$lua/bench_modbus.lua" --db "$tmp/$1.db" --param port="$port" --param map="$tmp/$1.lua" --param label="$1" >"$tmp/$1.run" 2>&1
   kill "$epid"
 }
+variant refusals 's/EXTRA//'
+emulate refusals "$tmp/refusals.lua" 3
+expect modbus-refusals 0 '^refusals: ok$' -- "$bin" run "$lua/bench_modbus.lua" --db "$tmp/refusals.db" --param port="$port" --param map="$tmp/refusals.lua" --param what=refusals
+# the controller saw the raise (and its lock) and the close's safe state, nothing refused
+expect modbus-refusals-none-sent 0 '^droptest emulate: raise height 0.5 m: ok\|droptest emulate: lock: ok\|droptest emulate: safe: ok\|$' -- sh -c "grep -v 'droptest emulate: paper' '$elog' | tr '\n' '|'"
+kill "$epid"
 case_of sound ''
 expect modbus-sound 0 '^passed\|1\|$' -- bt "$tmp/sound.db"
 case_of stuck-lock 'faults = { lock_stuck = -1 }'
@@ -87,6 +93,8 @@ case_of leak 'faults = { leak = 2000 }'
 expect modbus-leak 0 '^failed\|0\|confirm: the lift pressure fell [0-9.]+ kPa in 10 s .* a leak$' -- bt "$tmp/leak.db"
 case_of dead-sensor 'faults = { dropout = { channel = "tire_force", at = 0.56, drops = 0 } }'
 expect modbus-dead-sensor 0 '^failed\|0\|confirm: sensor tire_force fails its self-test' -- bt "$tmp/dead-sensor.db"
+case_of filling 'faults = { filling_error = 0.05 }'
+expect modbus-filling 0 '^failed\|0\|check_filling: strut air 1\.19[0-9]+ MPa, the gear file.s 1\.1413 MPa' -- bt "$tmp/filling.db"
 case_of too-high '' 's/max_release_height = 3.0/max_release_height = 1.0/'
 expect modbus-too-high 0 '^failed\|0\|raise: release height 1\.2746 m: the bench raises the body above 0 and up to 1\.000 m$' -- bt "$tmp/too-high.db"
 expect modbus-too-high-logged 0 '^raise\|1\.27[0-9]+\|refused$' -- q "$tmp/too-high.db" "SELECT operation, round(value, 4), status FROM bench_log WHERE status = 'refused'"
@@ -103,7 +111,7 @@ emulate lost "$tmp/lost.lua" 3
 run=$!
 for _ in $(seq 1 1000); do grep -q raised "$tmp/lost.run" 2>/dev/null && break; sleep 0.01; done
 kill -KILL "$epid"
-wait "$run"
+wait "$run" 2>/dev/null
 rc=$?
 { wait "$epid"; } 2>/dev/null
 (exit $rc)
@@ -123,7 +131,12 @@ emulate killed "$tmp/killed.lua" 3
 "$bin" run "$lua/bench_modbus.lua" --db "$tmp/killed.db" --param port="$port" --param map="$tmp/killed.lua" --param what=hold --max-seconds 100 --max-instructions 1e12 >"$tmp/killed.run" 2>&1 &
 run=$!
 for _ in $(seq 1 1000); do grep -q raised "$tmp/killed.run" 2>/dev/null && break; sleep 0.01; done
+# a client that sends half a request and stalls: dropped by the emulator within a tenth of
+# its watchdog, the heartbeat's requests never kept waiting behind it
+exec 3<>"/dev/tcp/127.0.0.1/$port"
+printf '\000\001\000' >&3
 sleep 1
+exec 3>&-
 expect killed-kept-up 1 '^0$' -- grep -c watchdog: "$elog"
 kill -KILL "$run"
 wait "$run" 2>/dev/null

@@ -348,9 +348,12 @@ int bench_emulate_new(struct bench_emulator **out, const struct bench_mb_map *ma
         bench_emulate_free(e);
         return -1;
     }
-    /* a client that stops in the middle of a request is dropped, never waited for: the
-     * watchdog must keep looking */
-    modbus_set_indication_timeout(e->ctx, 0, 500000);
+    /* a client that stops in the middle of a request is dropped after a tenth of the
+     * watchdog (10 to 100 ms), never waited for: the heartbeat's requests and the watchdog
+     * must not wait behind it */
+    uint32_t stall = (uint32_t)(fmin(fmax(0.1 * map->watchdog, 0.01), 0.1) * 1e6);
+    modbus_set_indication_timeout(e->ctx, 0, stall);
+    modbus_set_byte_timeout(e->ctx, 0, stall);
     e->listener = modbus_tcp_listen(e->ctx, MAXCLIENTS);
     struct sockaddr_in a;
     socklen_t alen = sizeof a;
