@@ -292,11 +292,13 @@ static int request(modbus_t *ctx, const struct bench_mb_point *p, uint16_t *regs
 /* Marks the bench unsafe: no command goes out any more but the safe state's. */
 static int lost(struct mb *m, const char *why, char *err, size_t errlen)
 {
+    char tries[40];
+    snprintf(tries, sizeof tries, "%d reconnect%s", m->retries, m->retries == 1 ? "" : "s");
     if (!m->unsafe)
         snprintf(m->unsafe_why, sizeof m->unsafe_why,
-                 "the connection to the controller at %.100s:%s is lost (%.200s) and %d reconnects "
-                 "failed: the bench is unsafe",
-                 m->host, m->port, why, m->retries);
+                 "the connection to the controller at %.100s:%s is lost (%.200s) and %s failed: "
+                 "the bench is unsafe",
+                 m->host, m->port, why, tries);
     m->unsafe = 1;
     snprintf(err, errlen, "%s", m->unsafe_why);
     return BENCH_FAULT;
@@ -715,7 +717,7 @@ static int mb_capture(void *self, struct bench_record *rec, double timeout,
     return 0;
 }
 
-/* The safe state: tried whatever came before (a lost connection is reconnected once more). */
+/* The safe state: tried whatever came before (a lost connection is tried once more). */
 static int mb_safe(void *self, char *err, size_t errlen)
 {
     struct mb *m = self;
@@ -723,7 +725,12 @@ static int mb_safe(void *self, char *err, size_t errlen)
     char why[600];
     snprintf(why, sizeof why, "%s", m->unsafe_why);
     m->unsafe = 0;
+    /* once unsafe, one reconnect tried (within the timeout), not the retries again: on a cut
+     * network each safe state asked for would wait that many timeouts */
+    int retries = m->retries;
+    if (was_unsafe) m->retries = 1;
     int rc = command(m, BENCH_MB_SAFE, (double[]){0, 0}, m->timeout, err, errlen);
+    m->retries = retries;
     if (rc && was_unsafe) {
         char msg[600];
         snprintf(msg, sizeof msg, "the safe state could not be commanded: %s", err);
