@@ -69,6 +69,7 @@ int verb_emulate(int argc, char **argv)
                                              {NULL, 0, NULL, 0}};
     const char *map_path = NULL, *host = "127.0.0.1";
     double port = -1, seed = -1, timeout = 60.0;
+    int have_port = 0;
     optind = 1;
     opterr = 0;
     int ch;
@@ -79,6 +80,7 @@ int verb_emulate(int argc, char **argv)
         case 'p':
             if (verb_parse_number("emulate", "--port", optarg, "a TCP port", &port))
                 return EXIT_BAD_INPUT;
+            have_port = 1;
             break;
         case 's':
             if (verb_parse_number("emulate", "--seed", optarg, "a whole number", &seed))
@@ -94,11 +96,11 @@ int verb_emulate(int argc, char **argv)
             return EXIT_BAD_INPUT;
         }
     }
-    if (optind < argc || !map_path || port < 0) {
+    if (optind < argc || !map_path || !have_port) {
         fprintf(stderr, "droptest emulate: expected --map FILE and --port P\n%s", usage);
         return EXIT_BAD_INPUT;
     }
-    if (port != (int)port || port > 65535) {
+    if (!(port >= 0 && port <= 65535) || port != (int)port) {
         fprintf(stderr, "droptest emulate: --port %g: expected a TCP port, 0 to 65535\n", port);
         return EXIT_BAD_INPUT;
     }

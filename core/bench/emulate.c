@@ -344,7 +344,7 @@ int bench_emulate_new(struct bench_emulator **out, const struct bench_mb_map *ma
     e->regs = modbus_mapping_new(nb, nib, nr, nir);
     e->ctx = modbus_new_tcp(host, port);
     if (!e->regs || !e->ctx) {
-        snprintf(err, errlen, "emulate: %s:%d: %s", host, port, modbus_strerror(errno));
+        snprintf(err, errlen, "cannot serve on %s:%d: %s", host, port, modbus_strerror(errno));
         bench_emulate_free(e);
         return -1;
     }
@@ -358,7 +358,7 @@ int bench_emulate_new(struct bench_emulator **out, const struct bench_mb_map *ma
     struct sockaddr_in a;
     socklen_t alen = sizeof a;
     if (e->listener < 0 || getsockname(e->listener, (struct sockaddr *)&a, &alen)) {
-        snprintf(err, errlen, "emulate: cannot listen on %s:%d: %s", host, port, strerror(errno));
+        snprintf(err, errlen, "cannot listen on %s:%d: %s", host, port, strerror(errno));
         bench_emulate_free(e);
         return -1;
     }
@@ -410,7 +410,7 @@ int bench_emulate_serve(struct bench_emulator *e, volatile sig_atomic_t *stop, F
         struct timeval tv = {0, 20000}; /* the watchdog looks 50 times a second */
         int n = select(top + 1, &rd, NULL, NULL, &tv);
         if (n < 0 && errno != EINTR) {
-            snprintf(err, errlen, "emulate: select: %s", strerror(errno));
+            snprintf(err, errlen, "select: %s", strerror(errno));
             return -1;
         }
         watchdog(e);
