@@ -16,6 +16,7 @@ static const struct verb {
     {"report", verb_report, "print the Tables 3-4 comparison of a campaign"},
     {"plot", verb_plot, "draw load-stroke diagrams, time histories and sweeps"},
     {"merge", verb_merge, "bring the stores of a campaign's shards (run --shard) into one"},
+    {"emulate", verb_emulate, "serve the virtual rig as a Modbus TCP rig controller"},
     {NULL, NULL, NULL},
 };
 
