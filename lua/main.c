@@ -15,6 +15,7 @@ static const struct verb {
     {"sql", verb_sql, "query the results store with SQL"},
     {"report", verb_report, "print the Tables 3-4 comparison of a campaign"},
     {"plot", verb_plot, "draw load-stroke diagrams, time histories and sweeps"},
+    {"slurm", verb_slurm, "run a campaign in shards on a Slurm cluster, merged into one store"},
     {NULL, NULL, NULL},
 };
 

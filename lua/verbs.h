@@ -11,6 +11,7 @@ int verb_sql(int argc, char **argv);
 int verb_report(int argc, char **argv);
 int verb_run(int argc, char **argv);
 int verb_plot(int argc, char **argv);
+int verb_slurm(int argc, char **argv);
 
 /* Parses a whole decimal number into *out; 0 on success, -1 (with a message on stderr naming
  * the verb, the option, the value and the unit expected) otherwise. */

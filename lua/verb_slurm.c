@@ -1,0 +1,784 @@
+/* droptest slurm: a campaign in shards on a Slurm cluster (docs/cluster.md). Writes a job
+ * array script (one task a shard, run on the node's local disk and copied beside the store
+ * when done) and a merge script, and submits both with sbatch, the merge after the array. */
+#define _XOPEN_SOURCE 700 /* realpath */
+#include <errno.h>
+#include <fcntl.h>
+#include <getopt.h>
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "campaign.h"
+#include "host.h"
+#include "outfile.h"
+#include "store.h"
+#include "verbs.h"
+
+/* The most shards: Slurm's own limit on an array (MaxArraySize, 1001 by default) is lower on
+ * most clusters, and sbatch says so. */
+#define SLURM_MAX_SHARDS 100000
+
+static const char usage[] =
+    "usage: droptest slurm CAMPAIGN.lua --shards N [--db FILE] [--partition P] [--time T]\n"
+    "                      [--param k=v ...] [--history KEEP] [--only LIST] [--dry-run]\n"
+    "                      [-- SBATCH-OPTIONS...]\n"
+    "\n"
+    "Runs a campaign in N shards on a Slurm cluster: a job array of N tasks, each running one\n"
+    "shard (droptest run --shard K/N) on the node's local disk ($TMPDIR, else /tmp) and\n"
+    "copying its store to FILE.shards/shard_K_of_N.db when done, and a merge job that runs\n"
+    "once every task ended well and merges the shards into FILE (droptest merge). The job\n"
+    "scripts and the tasks' logs are written in FILE.shards/ too. docs/cluster.md.\n"
+    "\n"
+    "  --shards N             the number of shards, 1 to 100000 (Slurm's MaxArraySize\n"
+    "                         may allow fewer)\n"
+    "  --db FILE              the merged store, in a folder every node sees (default\n"
+    "                         droptest.db)\n"
+    "  --partition P          the Slurm partition of both jobs\n"
+    "  --time T               each job's time limit, as sbatch --time takes it (minutes,\n"
+    "                         H:MM:SS, D-HH:MM...)\n"
+    "  --param NAME=VALUE     a value for the script's droptest.param(NAME, ...)\n"
+    "  --history KEEP         what each run keeps of its history: none, full or RATE (Hz)\n"
+    "  --only LIST            submit only these shards (\"2,4,7-9\"): the ones missing after\n"
+    "                         a task failed; the merge job then merges every shard there\n"
+    "  --dry-run              print the job scripts and the sbatch commands; submit and\n"
+    "                         write nothing\n"
+    "  -- SBATCH-OPTIONS      the rest goes to both sbatch commands as given\n"
+    "                         (--account=A, --cpus-per-task=C: each task then runs C jobs)\n"
+    "  -h, --help             this help\n"
+    "\n"
+    "Exit codes: 0 submitted (or printed), 2 bad arguments, a campaign that does not plan,\n"
+    "sbatch missing or refusing a job (its message is shown).\n";
+
+struct slurm_args {
+    const char *script, *db, *partition, *time, *history, *only;
+    long shards;
+    int dry_run;
+    const char *param[HOST_MAX_PARAMS];
+    int nparams;
+    char **extra; /* after "--", for sbatch */
+    int nextra;
+    char *chosen; /* chosen[k] for k in 1..shards: submitted */
+};
+
+/* The absolute paths the scripts use. */
+struct slurm_paths {
+    char self[PATH_MAX];   /* this droptest binary */
+    char script[PATH_MAX]; /* the campaign script */
+    char db[PATH_MAX];     /* the merged store */
+    char shards[PATH_MAX]; /* FILE.shards */
+    char name[256];        /* the campaign's file name without .lua, for the job names */
+};
+
+/* text single-quoted for sh: every character stands for itself, a quote as '\''. */
+static void shell_quote(FILE *f, const char *text)
+{
+    fputc('\'', f);
+    for (const char *p = text; *p; p++) {
+        if (*p == '\'')
+            fputs("'\\''", f);
+        else
+            fputc(*p, f);
+    }
+    fputc('\'', f);
+}
+
+/* The characters a partition name or a time limit may hold; 0 when text has another one. */
+static int only_chars(const char *text, const char *allowed)
+{
+    if (!*text) return 0;
+    for (const char *p = text; *p; p++)
+        if (!strchr(allowed, *p)) return 0;
+    return 1;
+}
+
+/* --only LIST ("2,4,7-9") into a->chosen. Returns 0, or -1 (said on stderr). */
+static int parse_only(struct slurm_args *a)
+{
+    const char *p = a->only;
+    int any = 0;
+    while (*p) {
+        char *end;
+        errno = 0;
+        long lo = strtol(p, &end, 10), hi = lo;
+        int ok = end != p && !errno && *p >= '0' && *p <= '9';
+        if (ok && *end == '-') {
+            const char *q = end + 1;
+            hi = strtol(q, &end, 10);
+            ok = end != q && !errno && *q >= '0' && *q <= '9' && hi >= lo;
+        }
+        if (!ok || (*end != ',' && *end != '\0') || lo < 1 || hi > a->shards) {
+            fprintf(stderr,
+                    "droptest slurm: --only '%s': expected shard numbers from 1 to %ld and "
+                    "ranges (2,4,7-9)\n",
+                    a->only, a->shards);
+            return -1;
+        }
+        for (long k = lo; k <= hi; k++)
+            a->chosen[k] = 1;
+        any = 1;
+        p = *end ? end + 1 : end;
+        if (*end == ',' && !*p) any = 0; /* a trailing comma */
+    }
+    if (!any) {
+        fprintf(stderr, "droptest slurm: --only '%s': expected shard numbers (2,4,7-9)\n", a->only);
+        return -1;
+    }
+    return 0;
+}
+
+/* The chosen shards as sbatch --array takes them: "1-4", "2,4,7-9". */
+static void array_spec(FILE *f, const struct slurm_args *a)
+{
+    int first = 1;
+    for (long k = 1; k <= a->shards; k++) {
+        if (!a->chosen[k]) continue;
+        long hi = k;
+        while (hi < a->shards && a->chosen[hi + 1])
+            hi++;
+        fprintf(f, first ? "%ld" : ",%ld", k);
+        if (hi > k) fprintf(f, "-%ld", hi);
+        first = 0;
+        k = hi;
+    }
+}
+
+/* The options that take a value, spelled in full: an argument "--" right after one is its
+ * value, not the start of the sbatch options. */
+static int takes_value(const char *arg)
+{
+    static const char *const with_value[] = {"--shards", "--db",      "--partition", "--time",
+                                             "--param",  "--history", "--only",      NULL};
+    for (int i = 0; with_value[i]; i++)
+        if (strcmp(arg, with_value[i]) == 0) return 1;
+    return 0;
+}
+
+/* One option into a. Returns -1 to go on, or the exit code. */
+static int slurm_option(struct slurm_args *a, int ch, const char *arg)
+{
+    double n;
+    switch (ch) {
+    case 'N':
+        if (verb_parse_number("slurm", "--shards", arg, "shards", &n)) return EXIT_BAD_INPUT;
+        if (n < 1 || n > SLURM_MAX_SHARDS || n != (long)n) {
+            fprintf(stderr, "droptest slurm: --shards %s: expected a whole number from 1 to %d\n",
+                    arg, SLURM_MAX_SHARDS);
+            return EXIT_BAD_INPUT;
+        }
+        a->shards = (long)n;
+        return -1;
+    case 'P':
+        if (!only_chars(arg,
+                        "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_.-,")) {
+            fprintf(stderr,
+                    "droptest slurm: --partition '%s': expected a partition name (letters, "
+                    "digits, _ . - and , between names)\n",
+                    arg);
+            return EXIT_BAD_INPUT;
+        }
+        a->partition = arg;
+        return -1;
+    case 'T':
+        if (!only_chars(arg, "0123456789:-") && strcmp(arg, "INFINITE") != 0 &&
+            strcmp(arg, "UNLIMITED") != 0) {
+            fprintf(stderr,
+                    "droptest slurm: --time '%s': expected a time limit as sbatch takes it "
+                    "(minutes, H:MM:SS, D-HH:MM, D-HH:MM:SS)\n",
+                    arg);
+            return EXIT_BAD_INPUT;
+        }
+        a->time = arg;
+        return -1;
+    case 'p': {
+        const char *eq = strchr(arg, '=');
+        if (!eq || eq == arg) {
+            fprintf(stderr, "droptest slurm: --param '%s': expected NAME=VALUE\n", arg);
+            return EXIT_BAD_INPUT;
+        }
+        if (a->nparams == HOST_MAX_PARAMS) {
+            fprintf(stderr, "droptest slurm: --param '%.*s': more than %d parameters\n",
+                    (int)(eq - arg), arg, HOST_MAX_PARAMS);
+            return EXIT_BAD_INPUT;
+        }
+        a->param[a->nparams++] = arg;
+        return -1;
+    }
+    default: { /* 'H' */
+        double hz;
+        if (campaign_history_parse(arg, &hz)) {
+            fprintf(stderr,
+                    "droptest slurm: --history %s: expected none, full or a rate in Hz above 0\n",
+                    arg);
+            return EXIT_BAD_INPUT;
+        }
+        a->history = arg;
+        return -1;
+    }
+    }
+}
+
+/* The command line into a (the sbatch options after the first "--" that is no option's
+ * value). Returns -1 to go on, or the exit code. */
+static int parse_args(int argc, char **argv, struct slurm_args *a)
+{
+    static const struct option longopts[] = {{"shards", required_argument, NULL, 'N'},
+                                             {"db", required_argument, NULL, 'd'},
+                                             {"partition", required_argument, NULL, 'P'},
+                                             {"time", required_argument, NULL, 'T'},
+                                             {"param", required_argument, NULL, 'p'},
+                                             {"history", required_argument, NULL, 'H'},
+                                             {"only", required_argument, NULL, 'o'},
+                                             {"dry-run", no_argument, NULL, 'n'},
+                                             {"help", no_argument, NULL, 'h'},
+                                             {NULL, 0, NULL, 0}};
+    int nopts = argc;
+    for (int i = 1; i < argc; i++) {
+        if (takes_value(argv[i])) {
+            i++;
+        } else if (strcmp(argv[i], "--") == 0) {
+            nopts = i;
+            a->extra = argv + i + 1;
+            a->nextra = argc - i - 1;
+            break;
+        }
+    }
+    optind = 1;
+    opterr = 0;
+    int ch, code = -1;
+    while (code < 0 && (ch = getopt_long(nopts, argv, "h", longopts, NULL)) != -1) {
+        switch (ch) {
+        case 'd': a->db = optarg; break;
+        case 'o': a->only = optarg; break;
+        case 'n': a->dry_run = 1; break;
+        case 'h': fputs(usage, stdout); return EXIT_OK;
+        case 'N':
+        case 'P':
+        case 'T':
+        case 'p':
+        case 'H': code = slurm_option(a, ch, optarg); break;
+        default:
+            fprintf(stderr, "droptest slurm: unknown or incomplete option '%s'\n%s",
+                    argv[optind - 1], usage);
+            return EXIT_BAD_INPUT;
+        }
+    }
+    if (code >= 0) return code;
+    if (optind != nopts - 1) {
+        fprintf(stderr, "droptest slurm: expected one campaign script\n%s", usage);
+        return EXIT_BAD_INPUT;
+    }
+    a->script = argv[optind];
+    if (!a->shards) {
+        fprintf(stderr, "droptest slurm: --shards N is needed (the number of shards)\n");
+        return EXIT_BAD_INPUT;
+    }
+    a->chosen = calloc((size_t)a->shards + 1, 1);
+    if (!a->chosen) {
+        fprintf(stderr, "droptest slurm: out of memory\n");
+        return EXIT_BAD_INPUT;
+    }
+    if (a->only) return parse_only(a) ? EXIT_BAD_INPUT : -1;
+    memset(a->chosen + 1, 1, (size_t)a->shards);
+    return -1;
+}
+
+/* The absolute paths into p. Returns 0, or -1 (said on stderr). */
+static int resolve_paths(const struct slurm_args *a, struct slurm_paths *p)
+{
+    ssize_t n = readlink("/proc/self/exe", p->self, sizeof p->self - 1);
+    if (n <= 0 || n >= (ssize_t)sizeof p->self - 1) {
+        fprintf(stderr, "droptest slurm: /proc/self/exe: cannot read this program's path: %s\n",
+                strerror(errno));
+        return -1;
+    }
+    p->self[n] = '\0';
+    if (!realpath(a->script, p->script)) {
+        fprintf(stderr, "droptest slurm: %s: cannot open: %s\n", a->script, strerror(errno));
+        return -1;
+    }
+    const char *base = strrchr(p->script, '/') + 1;
+    snprintf(p->name, sizeof p->name, "%s", base);
+    char *dot = strrchr(p->name, '.');
+    if (dot && strcmp(dot, ".lua") == 0) *dot = '\0';
+    for (char *c = p->name; *c; c++) /* a job name: only plain characters */
+        if (!strchr("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_.-", *c))
+            *c = '_';
+    /* the store's folder, made absolute; the store itself need not exist yet */
+    const char *slash = strrchr(a->db, '/');
+    const char *file = slash ? slash + 1 : a->db;
+    char folder[PATH_MAX], real[PATH_MAX];
+    snprintf(folder, sizeof folder, "%.*s", slash ? (int)(slash - a->db) + (slash == a->db) : 1,
+             slash ? a->db : ".");
+    if (!*file || strcmp(file, ".") == 0 || strcmp(file, "..") == 0) {
+        fprintf(stderr, "droptest slurm: --db %s: expected a file name\n", a->db);
+        return -1;
+    }
+    if (!realpath(folder, real)) {
+        fprintf(stderr, "droptest slurm: --db %s: its folder %s: %s\n", a->db, folder,
+                strerror(errno));
+        return -1;
+    }
+    int w = snprintf(p->db, sizeof p->db, "%s/%s", strcmp(real, "/") ? real : "", file);
+    if (w < 0 || (size_t)w + 16 >= sizeof p->db ||
+        snprintf(p->shards, sizeof p->shards, "%s.shards", p->db) >= (int)sizeof p->shards) {
+        fprintf(stderr, "droptest slurm: --db %s: the path is too long\n", a->db);
+        return -1;
+    }
+    return 0;
+}
+
+/* The droptest run options every shard shares: --param and --history, quoted for sh. */
+static void run_options(FILE *f, const struct slurm_args *a)
+{
+    for (int i = 0; i < a->nparams; i++) {
+        fputs(" --param ", f);
+        shell_quote(f, a->param[i]);
+    }
+    if (a->history) {
+        fputs(" --history ", f);
+        shell_quote(f, a->history);
+    }
+}
+
+/* The command that resubmits shards, quoted for sh (for the merge script's message). */
+static void resubmit_command(FILE *f, const struct slurm_args *a, const struct slurm_paths *p)
+{
+    shell_quote(f, p->self);
+    fputs(" slurm ", f);
+    shell_quote(f, p->script);
+    fprintf(f, " --shards %ld --db ", a->shards);
+    shell_quote(f, p->db);
+    if (a->partition) fprintf(f, " --partition %s", a->partition);
+    if (a->time) fprintf(f, " --time %s", a->time);
+    run_options(f, a);
+    if (a->nextra) fputs(" --", f);
+    for (int i = 0; i < a->nextra; i++) {
+        fputc(' ', f);
+        shell_quote(f, a->extra[i]);
+    }
+}
+
+/* The job array's script: one task a shard. */
+static void write_array_script(FILE *f, const struct slurm_args *a, const struct slurm_paths *p)
+{
+    fprintf(f,
+            "#!/bin/sh\n"
+            "# droptest slurm: a task of this job array runs shard SLURM_ARRAY_TASK_ID of %ld of\n"
+            "# the campaign below on the node's local disk ($TMPDIR, else /tmp), and copies its\n"
+            "# store into the shards folder when it is done. Written by droptest %s;\n"
+            "# docs/cluster.md. The shell quotes every argument: nothing in them is run.\n"
+            "set -u\n"
+            "n=%ld\n"
+            "k=${SLURM_ARRAY_TASK_ID:?droptest slurm: not a task of a Slurm job array}\n"
+            "shards=",
+            a->shards, DROPTEST_VERSION, a->shards);
+    shell_quote(f, p->shards);
+    fputs("\n"
+          "final=\"$shards/shard_${k}_of_${n}.db\"\n"
+          "part=\"$shards/.shard_${k}_of_${n}.db.${SLURM_JOB_ID:-$$}\"\n"
+          "scratch=$(mktemp -d \"${TMPDIR:-/tmp}/droptest-shard.XXXXXX\") || exit 2\n"
+          "trap 'rm -rf \"$scratch\"; rm -f \"$part\"' EXIT\n"
+          "trap 'exit 143' TERM\n"
+          "trap 'exit 130' INT\n",
+          f);
+    shell_quote(f, p->self);
+    fputs(" run ", f);
+    shell_quote(f, p->script);
+    fputs(" --shard \"$k/$n\" --db \"$scratch/shard.db\" --jobs \"${SLURM_CPUS_PER_TASK:-1}\"", f);
+    run_options(f, a);
+    fputs("\n"
+          "rc=$?\n"
+          "case $rc in\n"
+          "0 | 1 | 3) ;; # the shard is complete (a criterion that failed, runs that failed are "
+          "results)\n"
+          "*)\n"
+          "    echo \"droptest slurm: shard $k of $n: droptest run exited $rc: the shard is not "
+          "copied\" >&2\n"
+          "    exit \"$rc\"\n"
+          "    ;;\n"
+          "esac\n"
+          "# beside the store: copied under a temporary name, then renamed (whole or not at all)\n"
+          "if ! cp \"$scratch/shard.db\" \"$part\" || ! mv -f \"$part\" \"$final\"; then\n"
+          "    echo \"droptest slurm: shard $k of $n: cannot copy it to $final\" >&2\n"
+          "    exit 2\n"
+          "fi\n"
+          "echo \"droptest slurm: shard $k of $n is in $final\"\n",
+          f);
+}
+
+/* The merge job's script: every shard there merged into the store. */
+static void write_merge_script(FILE *f, const struct slurm_args *a, const struct slurm_paths *p)
+{
+    fprintf(f,
+            "#!/bin/sh\n"
+            "# droptest slurm: merges the shards of the job array into the store, once its tasks\n"
+            "# all ended well. Written by droptest %s; docs/cluster.md.\n"
+            "set -u\n"
+            "n=%ld\n"
+            "shards=",
+            DROPTEST_VERSION, a->shards);
+    shell_quote(f, p->shards);
+    fputs("\nresubmit=", f);
+    char *text = NULL;
+    size_t len = 0;
+    FILE *mem = open_memstream(&text, &len);
+    if (mem) {
+        resubmit_command(mem, a, p);
+        fclose(mem);
+    }
+    shell_quote(f, text ? text : "droptest slurm");
+    free(text);
+    fputs(
+        "\n"
+        "set --\n"
+        "missing=\n"
+        "k=1\n"
+        "while [ \"$k\" -le \"$n\" ]; do\n"
+        "    if [ -f \"$shards/shard_${k}_of_${n}.db\" ]; then\n"
+        "        set -- \"$@\" \"$shards/shard_${k}_of_${n}.db\"\n"
+        "    else\n"
+        "        missing=\"$missing${missing:+,}$k\"\n"
+        "    fi\n"
+        "    k=$((k + 1))\n"
+        "done\n"
+        "if [ -n \"$missing\" ]; then\n"
+        "    echo \"droptest slurm: shards $missing of $n are missing; resubmit them with:\" >&2\n"
+        "    echo \"$resubmit --only $missing\" >&2\n"
+        "fi\n"
+        "[ \"$#\" -gt 0 ] || exit 2\n"
+        "exec ",
+        f);
+    shell_quote(f, p->self);
+    fputs(" merge --db ", f);
+    shell_quote(f, p->db);
+    fputs(" \"$@\"\n", f);
+}
+
+/* A path in an sbatch --output pattern: '%' doubled (sbatch replaces %j, %a, ...). */
+static void output_pattern(FILE *f, const char *path)
+{
+    for (const char *c = path; *c; c++) {
+        if (*c == '%') fputc('%', f);
+        fputc(*c, f);
+    }
+}
+
+/* One sbatch command: argv (NULL-ended, malloc'd texts but "sbatch", freed by free_argv)
+ * for the array (dependency NULL) or the merge job after it. */
+static char **sbatch_argv(const struct slurm_args *a, const struct slurm_paths *p,
+                          const char *dependency)
+{
+    int n = 0, cap = 12 + a->nextra;
+    char **v = calloc((size_t)cap, sizeof *v);
+    if (!v) return NULL;
+    char *text;
+    size_t len;
+    FILE *m;
+#define ARG(...)                                                                                   \
+    do {                                                                                           \
+        text = NULL;                                                                               \
+        m = open_memstream(&text, &len);                                                           \
+        if (m) {                                                                                   \
+            fprintf(m, __VA_ARGS__);                                                               \
+            fclose(m);                                                                             \
+        }                                                                                          \
+        v[n++] = text;                                                                             \
+    } while (0)
+    ARG("sbatch");
+    ARG("--parsable");
+    ARG("--job-name=droptest-%s%s", p->name, dependency ? "-merge" : "");
+    ARG("--chdir=%s", p->shards);
+    if (!dependency) {
+        text = NULL;
+        m = open_memstream(&text, &len);
+        if (m) {
+            fputs("--array=", m);
+            array_spec(m, a);
+            fclose(m);
+        }
+        v[n++] = text;
+        text = NULL;
+        m = open_memstream(&text, &len);
+        if (m) {
+            fputs("--output=", m);
+            output_pattern(m, p->shards);
+            fprintf(m, "/shard_%%a_of_%ld-job%%A.log", a->shards);
+            fclose(m);
+        }
+        v[n++] = text;
+    } else {
+        ARG("--dependency=afterok:%s", dependency);
+        ARG("--kill-on-invalid-dep=yes");
+        text = NULL;
+        m = open_memstream(&text, &len);
+        if (m) {
+            fputs("--output=", m);
+            output_pattern(m, p->shards);
+            fputs("/merge-job%j.log", m);
+            fclose(m);
+        }
+        v[n++] = text;
+    }
+    if (a->partition) ARG("--partition=%s", a->partition);
+    if (a->time) ARG("--time=%s", a->time);
+    for (int i = 0; i < a->nextra; i++)
+        ARG("%s", a->extra[i]);
+    ARG("%s/%s", p->shards, dependency ? "merge.sh" : "array.sh");
+#undef ARG
+    for (int i = 0; i < n; i++) {
+        if (!v[i]) {
+            for (int j = 0; j < n; j++)
+                free(v[j]);
+            free(v);
+            return NULL;
+        }
+    }
+    return v;
+}
+
+static void free_argv(char **v)
+{
+    for (int i = 0; v && v[i]; i++)
+        free(v[i]);
+    free(v);
+}
+
+static void print_command(FILE *f, char **v)
+{
+    for (int i = 0; v[i]; i++) {
+        if (i) fputc(' ', f);
+        shell_quote(f, v[i]);
+    }
+    fputc('\n', f);
+}
+
+/* Runs argv (a program found on PATH) with its stdout into out (outlen bytes, NUL-ended) and
+ * its stderr into err; stdin from /dev/null. Returns its exit code, 127 when it could not be
+ * started (err says why), or -1 when it was ended by a signal. */
+static int capture(char **argv, char *out, size_t outlen, char *err, size_t errlen)
+{
+    int po[2], pe[2];
+    out[0] = err[0] = '\0';
+    if (pipe(po)) {
+        snprintf(err, errlen, "pipe: %s", strerror(errno));
+        return 127;
+    }
+    if (pipe(pe)) {
+        snprintf(err, errlen, "pipe: %s", strerror(errno));
+        close(po[0]);
+        close(po[1]);
+        return 127;
+    }
+    fflush(stdout);
+    pid_t pid = fork();
+    if (pid == 0) {
+        int null = open("/dev/null", O_RDONLY);
+        if (null >= 0) dup2(null, STDIN_FILENO);
+        dup2(po[1], STDOUT_FILENO);
+        dup2(pe[1], STDERR_FILENO);
+        close(po[0]);
+        close(pe[0]);
+        execvp(argv[0], argv);
+        fprintf(stderr, "%s: cannot run it: %s", argv[0], strerror(errno));
+        _exit(127);
+    }
+    close(po[1]);
+    close(pe[1]);
+    if (pid < 0) {
+        snprintf(err, errlen, "fork: %s", strerror(errno));
+        close(po[0]);
+        close(pe[0]);
+        return 127;
+    }
+    /* sbatch writes little; read stdout to its end, then stderr (a larger stderr waits in
+     * its pipe's buffer, which holds a few pages) */
+    size_t n = 0, m = 0;
+    ssize_t got;
+    char sink[4096];
+    while ((got = read(po[0], n + 1 < outlen ? out + n : sink,
+                       n + 1 < outlen ? outlen - n - 1 : sizeof sink)) > 0 ||
+           (got < 0 && errno == EINTR))
+        if (got > 0 && n + 1 < outlen) n += (size_t)got;
+    out[n] = '\0';
+    while ((got = read(pe[0], m + 1 < errlen ? err + m : sink,
+                       m + 1 < errlen ? errlen - m - 1 : sizeof sink)) > 0 ||
+           (got < 0 && errno == EINTR))
+        if (got > 0 && m + 1 < errlen) m += (size_t)got;
+    err[m] = '\0';
+    close(po[0]);
+    close(pe[0]);
+    int status;
+    while (waitpid(pid, &status, 0) < 0 && errno == EINTR)
+        ;
+    while (m > 0 && (err[m - 1] == '\n' || err[m - 1] == ' '))
+        err[--m] = '\0';
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+/* The campaign planned here once, as each shard will (droptest run --dry-run --shard 1/N),
+ * so that a script that does not load or a --param it does not ask for is said before
+ * anything is submitted. Returns 0, or -1 (said on stderr). */
+static int check_plan(const struct slurm_args *a, const struct slurm_paths *p)
+{
+    char **v = calloc((size_t)(8 + 2 * a->nparams), sizeof *v);
+    char shard[64];
+    if (!v) return -1;
+    int n = 0;
+    v[n++] = (char *)p->self;
+    v[n++] = (char *)"run";
+    v[n++] = (char *)p->script;
+    v[n++] = (char *)"--dry-run";
+    v[n++] = (char *)"--shard";
+    snprintf(shard, sizeof shard, "1/%ld", a->shards);
+    v[n++] = shard;
+    for (int i = 0; i < a->nparams; i++) {
+        v[n++] = (char *)"--param";
+        v[n++] = (char *)a->param[i];
+    }
+    if (a->history) {
+        v[n++] = (char *)"--history";
+        v[n++] = (char *)a->history;
+    }
+    char out[256], err[8192];
+    int rc = capture(v, out, sizeof out, err, sizeof err);
+    free(v);
+    if (rc == 0) return 0;
+    fprintf(stderr,
+            "droptest slurm: the campaign does not plan (droptest run --dry-run exited %d):"
+            " nothing submitted\n%s\n",
+            rc, err);
+    return -1;
+}
+
+/* A job script into the shards folder, whole or not at all. Returns 0, or -1. */
+static int save_script(const struct slurm_args *a, const struct slurm_paths *p, const char *file,
+                       void (*write)(FILE *, const struct slurm_args *, const struct slurm_paths *))
+{
+    char path[PATH_MAX + 16], err[PATH_MAX + 256];
+    snprintf(path, sizeof path, "%s/%s", p->shards, file);
+    struct outfile o;
+    if (outfile_open(&o, path, err, sizeof err)) {
+        fprintf(stderr, "droptest slurm: %s\n", err);
+        return -1;
+    }
+    write(o.f, a, p);
+    if (outfile_close(&o, 1, err, sizeof err)) {
+        fprintf(stderr, "droptest slurm: %s\n", err);
+        return -1;
+    }
+    chmod(path, 0755);
+    return 0;
+}
+
+/* The shards folder made, and (without --only) no shard left there by an earlier
+ * submission. Returns 0, or -1 (said on stderr). */
+static int prepare_folder(const struct slurm_args *a, const struct slurm_paths *p)
+{
+    if (mkdir(p->shards, 0777) && errno != EEXIST) {
+        fprintf(stderr, "droptest slurm: %s: cannot make the shards folder: %s\n", p->shards,
+                strerror(errno));
+        return -1;
+    }
+    struct stat st;
+    if (stat(p->shards, &st) || !S_ISDIR(st.st_mode)) {
+        fprintf(stderr, "droptest slurm: %s: exists and is not a folder\n", p->shards);
+        return -1;
+    }
+    if (a->only) return 0;
+    for (long k = 1; k <= a->shards; k++) {
+        char path[PATH_MAX + 64];
+        snprintf(path, sizeof path, "%s/shard_%ld_of_%ld.db", p->shards, k, a->shards);
+        if (access(path, F_OK) == 0) {
+            fprintf(stderr,
+                    "droptest slurm: %s exists, from an earlier submission: --only resubmits "
+                    "the shards that are missing; or remove the folder to start anew\n",
+                    path);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* sbatch run with v; its job id into id. Returns 0, or -1 (said on stderr, with sbatch's). */
+static int submit(char **v, const char *what, char *id, size_t idlen)
+{
+    char out[512], err[8192];
+    int rc = capture(v, out, sizeof out, err, sizeof err);
+    size_t n = strspn(out, "0123456789");
+    if (rc == 0 && n > 0 && n < idlen && (out[n] == '\0' || out[n] == ';' || out[n] == '\n')) {
+        snprintf(id, idlen, "%.*s", (int)n, out);
+        return 0;
+    }
+    if (rc == 127)
+        fprintf(stderr, "droptest slurm: sbatch: cannot run it (%s): is Slurm installed here?\n",
+                err);
+    else if (rc == 0)
+        fprintf(stderr, "droptest slurm: sbatch gave no job id for the %s (it printed '%s')\n",
+                what, out);
+    else
+        fprintf(stderr, "droptest slurm: sbatch refused the %s (exit %d): %s\n", what, rc, err);
+    return -1;
+}
+
+static int slurm_main(struct slurm_args *a)
+{
+    struct slurm_paths p;
+    if (resolve_paths(a, &p) || check_plan(a, &p)) return EXIT_BAD_INPUT;
+    char **av = sbatch_argv(a, &p, NULL);
+    char **mv = sbatch_argv(a, &p, a->dry_run ? "ARRAY_JOB_ID" : "0");
+    int code = EXIT_BAD_INPUT;
+    if (!av || !mv) {
+        fprintf(stderr, "droptest slurm: out of memory\n");
+        goto out;
+    }
+    if (a->dry_run) {
+        printf("# %s/array.sh\n", p.shards);
+        write_array_script(stdout, a, &p);
+        printf("\n# %s/merge.sh\n", p.shards);
+        write_merge_script(stdout, a, &p);
+        printf("\n# submitted with\n");
+        print_command(stdout, av);
+        print_command(stdout, mv);
+        code = EXIT_OK;
+        goto out;
+    }
+    if (prepare_folder(a, &p) || save_script(a, &p, "array.sh", write_array_script) ||
+        save_script(a, &p, "merge.sh", write_merge_script))
+        goto out;
+    char array_id[64], merge_id[64];
+    if (submit(av, "job array", array_id, sizeof array_id)) goto out;
+    free_argv(mv);
+    mv = sbatch_argv(a, &p, array_id);
+    if (!mv || submit(mv, "merge job", merge_id, sizeof merge_id)) {
+        fprintf(stderr,
+                "droptest slurm: the job array %s is submitted and runs; its merge is not: "
+                "once it ends, submit it with sbatch --dependency=afterok:%s %s/merge.sh\n",
+                array_id, array_id, p.shards);
+        goto out;
+    }
+    long count = 0;
+    for (long k = 1; k <= a->shards; k++)
+        count += a->chosen[k];
+    printf("array job %s: %ld of %ld shards, logs and shards in %s\n", array_id, count, a->shards,
+           p.shards);
+    printf("merge job %s: into %s once every task ended well\n", merge_id, p.db);
+    code = EXIT_OK;
+out:
+    free_argv(av);
+    free_argv(mv);
+    return code;
+}
+
+int verb_slurm(int argc, char **argv)
+{
+    struct slurm_args a = {.db = STORE_DEFAULT_PATH};
+    int code = parse_args(argc, argv, &a);
+    if (code < 0) code = slurm_main(&a);
+    free(a.chosen);
+    return code;
+}
