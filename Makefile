@@ -14,8 +14,9 @@ JOBS       ?= $(shell nproc 2>/dev/null || echo 2)
 PACKAGES = gcc make libc6-dev cmake pkg-config liblua5.4-dev libsundials-dev libcjson-dev \
            libsqlite3-dev nettle-dev sqlite3 libcmocka-dev libplplot-dev plplot-driver-cairo \
            libnlopt-dev dpkg-dev
-# Only the test suite's: a real browser for the HTML report, and libpng to read its screenshot.
-TEST_PACKAGES = chromium libpng-dev
+# Only the test suite's: a real browser for the HTML report, libpng to read its screenshot, and
+# a one-node Slurm cluster for droptest slurm (tests/slurm.sh).
+TEST_PACKAGES = chromium libpng-dev slurm-wlm munge
 # Only `make fuzz`'s: clang, and the libFuzzer runtime (libclang_rt.fuzzer) beside it.
 FUZZ_PACKAGES = clang libclang-rt-14-dev
 

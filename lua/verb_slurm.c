@@ -345,9 +345,19 @@ static void run_options(FILE *f, const struct slurm_args *a)
     }
 }
 
-/* The command that resubmits shards, quoted for sh (for the merge script's message). */
-static void resubmit_command(FILE *f, const struct slurm_args *a, const struct slurm_paths *p)
+/* The command that resubmits shards, quoted for sh (for the merge script's message): its
+ * droptest options (sbatch 0), or the sbatch options after "--" that end it (sbatch 1). */
+static void resubmit_command(FILE *f, const struct slurm_args *a, const struct slurm_paths *p,
+                             int sbatch)
 {
+    if (sbatch) {
+        if (a->nextra) fputs(" --", f);
+        for (int i = 0; i < a->nextra; i++) {
+            fputc(' ', f);
+            shell_quote(f, a->extra[i]);
+        }
+        return;
+    }
     shell_quote(f, p->self);
     fputs(" slurm ", f);
     shell_quote(f, p->script);
@@ -356,11 +366,23 @@ static void resubmit_command(FILE *f, const struct slurm_args *a, const struct s
     if (a->partition) fprintf(f, " --partition %s", a->partition);
     if (a->time) fprintf(f, " --time %s", a->time);
     run_options(f, a);
-    if (a->nextra) fputs(" --", f);
-    for (int i = 0; i < a->nextra; i++) {
-        fputc(' ', f);
-        shell_quote(f, a->extra[i]);
+}
+
+/* name='the resubmit command's part', quoted twice: its text, quoted for sh */
+static void resubmit_variable(FILE *f, const char *name, const struct slurm_args *a,
+                              const struct slurm_paths *p, int sbatch)
+{
+    char *text = NULL;
+    size_t len = 0;
+    FILE *mem = open_memstream(&text, &len);
+    if (mem) {
+        resubmit_command(mem, a, p, sbatch);
+        fclose(mem);
     }
+    fprintf(f, "%s=", name);
+    shell_quote(f, text ? text : "droptest slurm");
+    fputc('\n', f);
+    free(text);
 }
 
 /* The job array's script: one task a shard. */
@@ -380,34 +402,54 @@ static void write_array_script(FILE *f, const struct slurm_args *a, const struct
     shell_quote(f, p->shards);
     fputs("\n"
           "final=\"$shards/shard_${k}_of_${n}.db\"\n"
+          "partial=\"$shards/shard_${k}_of_${n}.partial.db\"\n"
           "part=\"$shards/.shard_${k}_of_${n}.db.${SLURM_JOB_ID:-$$}\"\n"
+          "stopped=\n"
+          "trap 'stopped=143' TERM\n"
+          "trap 'stopped=130' INT\n"
           "scratch=$(mktemp -d \"${TMPDIR:-/tmp}/droptest-shard.XXXXXX\") || exit 2\n"
           "trap 'rm -rf \"$scratch\"; rm -f \"$part\"' EXIT\n"
-          "trap 'exit 143' TERM\n"
-          "trap 'exit 130' INT\n",
+          "# keep FILE TARGET: FILE copied to TARGET whole or not at all (to a temporary beside\n"
+          "# it, then renamed)\n"
+          "keep() { cp \"$1\" \"$part\" && mv -f \"$part\" \"$2\"; }\n"
+          "# a run of this task that was stopped left what it had committed: resumed\n"
+          "resume=\n"
+          "if [ -f \"$partial\" ]; then\n"
+          "    cp \"$partial\" \"$scratch/shard.db\" || exit 2\n"
+          "    resume=--resume\n"
+          "fi\n"
+          "[ -z \"$stopped\" ] || exit \"$stopped\"\n",
           f);
     shell_quote(f, p->self);
     fputs(" run ", f);
     shell_quote(f, p->script);
-    fputs(" --shard \"$k/$n\" --db \"$scratch/shard.db\" --jobs \"${SLURM_CPUS_PER_TASK:-1}\"", f);
+    fputs(" --shard \"$k/$n\" --db \"$scratch/shard.db\" --jobs \"${SLURM_CPUS_PER_TASK:-1}\" "
+          "$resume",
+          f);
     run_options(f, a);
     fputs("\n"
           "rc=$?\n"
           "case $rc in\n"
-          "0 | 1 | 3) ;; # the shard is complete (a criterion that failed, runs that failed are "
-          "results)\n"
+          "0 | 1 | 3) ;; # complete: a criterion that failed, runs that failed are results\n"
+          "130 | 143)\n"
+          "    # stopped (pre-empted, its time limit, scancel): kept for the task's next run\n"
+          "    keep \"$scratch/shard.db\" \"$partial\" &&\n"
+          "        printf '%s\\n' \"droptest slurm: shard $k of $n stopped (exit $rc): its next "
+          "run resumes $partial\" >&2\n"
+          "    exit \"$rc\"\n"
+          "    ;;\n"
           "*)\n"
-          "    echo \"droptest slurm: shard $k of $n: droptest run exited $rc: the shard is not "
-          "copied\" >&2\n"
+          "    printf '%s\\n' \"droptest slurm: shard $k of $n: droptest run exited $rc: the shard "
+          "is not copied\" >&2\n"
           "    exit \"$rc\"\n"
           "    ;;\n"
           "esac\n"
-          "# beside the store: copied under a temporary name, then renamed (whole or not at all)\n"
-          "if ! cp \"$scratch/shard.db\" \"$part\" || ! mv -f \"$part\" \"$final\"; then\n"
-          "    echo \"droptest slurm: shard $k of $n: cannot copy it to $final\" >&2\n"
+          "if ! keep \"$scratch/shard.db\" \"$final\"; then\n"
+          "    printf '%s\\n' \"droptest slurm: shard $k of $n: cannot copy it to $final\" >&2\n"
           "    exit 2\n"
           "fi\n"
-          "echo \"droptest slurm: shard $k of $n is in $final\"\n",
+          "rm -f \"$partial\"\n"
+          "printf '%s\\n' \"droptest slurm: shard $k of $n is in $final\"\n",
           f);
 }
 
@@ -423,36 +465,27 @@ static void write_merge_script(FILE *f, const struct slurm_args *a, const struct
             "shards=",
             DROPTEST_VERSION, a->shards);
     shell_quote(f, p->shards);
-    fputs("\nresubmit=", f);
-    char *text = NULL;
-    size_t len = 0;
-    FILE *mem = open_memstream(&text, &len);
-    if (mem) {
-        resubmit_command(mem, a, p);
-        fclose(mem);
-    }
-    shell_quote(f, text ? text : "droptest slurm");
-    free(text);
-    fputs(
-        "\n"
-        "set --\n"
-        "missing=\n"
-        "k=1\n"
-        "while [ \"$k\" -le \"$n\" ]; do\n"
-        "    if [ -f \"$shards/shard_${k}_of_${n}.db\" ]; then\n"
-        "        set -- \"$@\" \"$shards/shard_${k}_of_${n}.db\"\n"
-        "    else\n"
-        "        missing=\"$missing${missing:+,}$k\"\n"
-        "    fi\n"
-        "    k=$((k + 1))\n"
-        "done\n"
-        "if [ -n \"$missing\" ]; then\n"
-        "    echo \"droptest slurm: shards $missing of $n are missing; resubmit them with:\" >&2\n"
-        "    echo \"$resubmit --only $missing\" >&2\n"
-        "fi\n"
-        "[ \"$#\" -gt 0 ] || exit 2\n"
-        "exec ",
-        f);
+    fputc('\n', f);
+    resubmit_variable(f, "resubmit", a, p, 0);
+    resubmit_variable(f, "sbatch_options", a, p, 1);
+    fputs("set --\n"
+          "missing=\n"
+          "k=1\n"
+          "while [ \"$k\" -le \"$n\" ]; do\n"
+          "    if [ -f \"$shards/shard_${k}_of_${n}.db\" ]; then\n"
+          "        set -- \"$@\" \"$shards/shard_${k}_of_${n}.db\"\n"
+          "    else\n"
+          "        missing=\"$missing${missing:+,}$k\"\n"
+          "    fi\n"
+          "    k=$((k + 1))\n"
+          "done\n"
+          "if [ -n \"$missing\" ]; then\n"
+          "    printf '%s\\n' \"droptest slurm: shards $missing of $n are missing; resubmit them "
+          "with:\" \"$resubmit --only $missing$sbatch_options\" >&2\n"
+          "fi\n"
+          "[ \"$#\" -gt 0 ] || exit 2\n"
+          "exec ",
+          f);
     shell_quote(f, p->self);
     fputs(" merge --db ", f);
     shell_quote(f, p->db);
@@ -693,7 +726,12 @@ static int prepare_folder(const struct slurm_args *a, const struct slurm_paths *
     for (long k = 1; k <= a->shards; k++) {
         char path[PATH_MAX + 64];
         snprintf(path, sizeof path, "%s/shard_%ld_of_%ld.db", p->shards, k, a->shards);
-        if (access(path, F_OK) == 0) {
+        int found = access(path, F_OK) == 0;
+        if (!found) {
+            snprintf(path, sizeof path, "%s/shard_%ld_of_%ld.partial.db", p->shards, k, a->shards);
+            found = access(path, F_OK) == 0;
+        }
+        if (found) {
             fprintf(stderr,
                     "droptest slurm: %s exists, from an earlier submission: --only resubmits "
                     "the shards that are missing; or remove the folder to start anew\n",

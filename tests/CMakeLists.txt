@@ -106,3 +106,10 @@ droptest_test(test_metrics droptest_core)
 droptest_test(test_sandbox droptest_host)
 droptest_test(test_pool droptest_host)
 droptest_test(test_fields droptest_host)
+
+# droptest slurm on a real one-node Slurm cluster that the test starts and stops (as root; the
+# Debian packages slurm-wlm and munge, which make test installs): a sweep in 4 shards merged
+# into one store, the same as in one process; a task cancelled and its shard resubmitted.
+add_test(NAME slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm.sh $<TARGET_FILE:droptest>
+         ${PROJECT_SOURCE_DIR})
+set_tests_properties(slurm PROPERTIES RUN_SERIAL TRUE)

@@ -1,0 +1,244 @@
+#!/usr/bin/env bash
+# droptest slurm on a real Slurm: a one-node cluster started here (munged, slurmctld and slurmd
+# of Debian's munge and slurm-wlm, as root, with a generated slurm.conf, a temporary state
+# folder and private ports on 127.0.0.1; no cgroups: proctrack/linuxproc, task/none), stopped
+# by the PIDs it started on every way out. A 4-shard sweep of 2 000 metrics-only runs goes
+# through droptest slurm; the merged store must hold the same runs and figures as the same
+# campaign run in one process. Then a task that fails (its shard missing, the merge job
+# cancelled) and the missing shard resubmitted with --only.
+# usage: slurm.sh DROPTEST SOURCE_DIR
+set -u
+. "$(dirname "$0")/lib.sh"
+bin=$1
+lua=$2/tests/lua
+
+# What the test needs, said plainly: it fails (does not skip) without it.
+if [ "$(id -u)" != 0 ]; then
+  echo "FAIL slurm: the Slurm test starts slurmctld and slurmd and needs root (it runs as $(id -un))"
+  exit 1
+fi
+for p in slurmctld slurmd munged mungekey sbatch scontrol sinfo scancel; do
+  if ! command -v "$p" >/dev/null; then
+    echo "FAIL slurm: $p is missing: install the Debian packages slurm-wlm and munge (make test does)"
+    exit 1
+  fi
+done
+
+tmp=$(mktemp -d /tmp/droptest-slurm.XXXXXX)
+chmod 0755 "$tmp"
+pids=()
+# every daemon this test started, stopped by its PID, then the folder removed
+stop_cluster() {
+  local p
+  for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
+  for p in "${pids[@]}"; do
+    for _ in $(seq 1 50); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$p" 2>/dev/null
+    wait "$p" 2>/dev/null
+  done
+  rm -rf "$tmp"
+}
+trap stop_cluster EXIT
+trap 'exit 130' INT
+trap 'exit 143' TERM
+
+# two free TCP ports on 127.0.0.1 (the kernel's choice, released at once)
+read -r ctld_port slurmd_port < <(python3 -c '
+import socket
+s = [socket.socket() for _ in range(2)]
+for x in s: x.bind(("127.0.0.1", 0))
+print(*[x.getsockname()[1] for x in s])')
+
+# munge: its own key, socket, pid and log in the temporary folder
+mkdir -m 0700 "$tmp/munge"
+mungekey --create --keyfile="$tmp/munge/munge.key" --bits=1024 || exit 1
+munged --foreground --force --socket="$tmp/munge/socket" --key-file="$tmp/munge/munge.key" \
+  --pid-file="$tmp/munge/munged.pid" --log-file="$tmp/munge/munged.log" \
+  --seed-file="$tmp/munge/seed" 2>"$tmp/munge/stderr" &
+pids+=($!)
+
+cpus=$(nproc)
+mem=$(awk '/^MemTotal:/ { print int($2 / 1024 * 0.9) }' /proc/meminfo) # MiB, with room
+mkdir -p "$tmp/state" "$tmp/spool"
+export SLURM_CONF=$tmp/slurm.conf
+cat >"$SLURM_CONF" <<EOF
+# a one-node cluster for tests/slurm.sh (Slurm 22.05, slurm.conf(5))
+ClusterName=droptest
+SlurmctldHost=localhost(127.0.0.1)
+SlurmctldPort=$ctld_port
+SlurmdPort=$slurmd_port
+SlurmUser=root
+SlurmdUser=root
+AuthType=auth/munge
+CredType=cred/munge
+AuthInfo=socket=$tmp/munge/socket
+StateSaveLocation=$tmp/state
+SlurmdSpoolDir=$tmp/spool
+SlurmctldPidFile=$tmp/slurmctld.pid
+SlurmdPidFile=$tmp/slurmd.pid
+SlurmctldLogFile=$tmp/slurmctld.log
+SlurmdLogFile=$tmp/slurmd.log
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_CPU
+SchedulerType=sched/backfill
+JobCompType=jobcomp/none
+JobAcctGatherType=jobacct_gather/none
+AccountingStorageType=accounting_storage/none
+MpiDefault=none
+MailProg=/bin/true
+ReturnToService=2
+SlurmdTimeout=30
+InactiveLimit=0
+KillWait=5
+# schedule at once (the defaults wait up to 3 s after a submission, 60 s between passes)
+SchedulerParameters=batch_sched_delay=0,sched_interval=1
+NodeName=localhost NodeAddr=127.0.0.1 CPUs=$cpus RealMemory=$mem State=UNKNOWN
+PartitionName=test Nodes=localhost Default=YES MaxTime=INFINITE State=UP
+EOF
+: >"$tmp/plugstack.conf"
+
+for _ in $(seq 1 100); do [ -S "$tmp/munge/socket" ] && break; sleep 0.1; done
+if [ ! -S "$tmp/munge/socket" ]; then
+  echo "FAIL slurm: munged did not start:"; cat "$tmp/munge/stderr" "$tmp/munge/munged.log" 2>/dev/null
+  exit 1
+fi
+slurmctld -D -f "$SLURM_CONF" -i 2>"$tmp/slurmctld.stderr" &
+pids+=($!)
+slurmd -D -f "$SLURM_CONF" -N localhost 2>"$tmp/slurmd.stderr" &
+pids+=($!)
+
+# the node idle, 30 s at most
+state=
+for _ in $(seq 1 300); do
+  state=$(sinfo --noheader --nodes=localhost --format=%T 2>/dev/null)
+  [ "$state" = idle ] && break
+  sleep 0.1
+done
+if [ "$state" != idle ]; then
+  echo "FAIL slurm: the node is not idle after 30 s (sinfo says '${state:-nothing}'); the logs:"
+  tail -n 20 "$tmp/slurmctld.log" "$tmp/slurmd.log" "$tmp/slurmctld.stderr" "$tmp/slurmd.stderr" 2>/dev/null
+  exit 1
+fi
+
+# job_state ID: the job's state (PENDING, RUNNING, COMPLETED, FAILED, CANCELLED...); for an
+# array, the state of each task, one a line
+job_state() {
+  scontrol show job "$1" 2>/dev/null | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p'
+}
+# wait_job ID: until the job (every task of an array) has ended, 60 s at most; its states
+wait_job() {
+  local s
+  for _ in $(seq 1 600); do
+    s=$(job_state "$1")
+    if [ -n "$s" ] && ! grep -Eq 'PENDING|RUNNING|CONFIGURING|COMPLETING|SUSPENDED|REQUEUE' <<<"$s"; then
+      echo "$s" | sort -u | tr '\n' ' '
+      return 0
+    fi
+    sleep 0.1
+  done
+  echo "still: $(echo "$s" | sort -u | tr '\n' ' ')"
+}
+# job_ids OUTPUT: the array's and the merge's job ids that droptest slurm printed
+array_id() { sed -n 's/^array job \([0-9]*\):.*/\1/p' <<<"$1"; }
+merge_id() { sed -n 's/^merge job \([0-9]*\):.*/\1/p' <<<"$1"; }
+# rows DB: every run's plan key, status and metrics, sorted by plan key (run ids differ)
+rows() {
+  "$bin" sql --db "$1" --csv "SELECT r.plan_key, r.label, r.status, m.name, printf('%.17g', m.value), m.unit FROM run r JOIN metric m USING (run_id) ORDER BY r.plan_key, m.name" | sort
+}
+show_logs() {
+  tail -n 5 "$1".shards/*.log 2>/dev/null
+  tail -n 20 "$tmp/slurmctld.log" 2>/dev/null
+}
+
+# the cluster itself: a job runs, as root
+out=$(sbatch --parsable --output="$tmp/hello.log" --wrap 'echo hello from $SLURM_JOB_ID' 2>&1)
+expect cluster-job 0 'COMPLETED' -- wait_job "$out"
+
+# the sweep in one process, and through the cluster in 4 shards; a --param with quotes, $( )
+# and backquotes, which the job scripts must pass on, not run
+camp=$lua/slurm_sweep.lua
+note="it's \$(touch $tmp/pwned) \`touch $tmp/pwned\` \"; touch $tmp/pwned; \\ "
+sweep=(--param n=2000 --param "note=$note" --history none)
+expect one-process 1 '2000 runs \(0 failed' -- "$bin" run "$camp" --db "$tmp/one.db" "${sweep[@]}"
+rows "$tmp/one.db" >"$tmp/one.txt"
+# same DB: the store's rows are the one process's, over every plan key
+same() {
+  rows "$1" >"$1.txt"
+  [ "$(cut -d, -f1 "$tmp/one.txt" | sort -u | wc -l)" -eq 2000 ] && cmp "$tmp/one.txt" "$1.txt" && echo same
+}
+mkdir "$tmp/out"
+out=$("$bin" slurm "$camp" --shards 4 --db "$tmp/out/all.db" "${sweep[@]}" 2>&1)
+expect submitted 0 '^merge job [0-9]+: into' -- echo "$out"
+a=$(array_id "$out")
+m=$(merge_id "$out")
+expect array-done 0 '^COMPLETED $' -- wait_job "$a"
+expect merge-done 0 '^COMPLETED $' -- wait_job "$m"
+[ "$fail" -eq 0 ] || show_logs "$tmp/out/all.db"
+expect shards-copied 0 '^4$' -- sh -c "ls '$tmp/out/all.db.shards'/shard_*_of_4.db | wc -l"
+expect no-temporaries 0 '^0$' -- sh -c "ls -A '$tmp/out/all.db.shards' | grep '^\\.' | wc -l"
+expect same-rows 0 '^same$' -- same "$tmp/out/all.db"
+expect completed 0 '^completed$' -- sqlite3 "$tmp/out/all.db" "SELECT status FROM campaign"
+expect not-injected 1 '' -- test -e "$tmp/pwned"
+
+# a task that never ran (cancelled, as a pre-empted or failed one): submitted held, task 3
+# cancelled, the rest released. The merge job is cancelled (afterok cannot hold), shard 3 is
+# missing; the merge script run by hand merges the other three and names the missing one; --only
+# 3 runs it alone with a new merge, which completes the store.
+mkdir "$tmp/out2"
+out=$("$bin" slurm "$camp" --shards 4 --db "$tmp/out2/all.db" "${sweep[@]}" -- --hold 2>&1)
+expect submitted-held 0 '^merge job [0-9]+' -- echo "$out"
+a=$(array_id "$out")
+m=$(merge_id "$out")
+scancel "${a}_3"
+scontrol release "$a"
+scontrol release "$m"
+expect held-array 0 'COMPLETED' -- wait_job "$a"
+expect held-merge-cancelled 0 '^CANCELLED $' -- wait_job "$m"
+expect held-missing 0 '^shard_1_of_4.db shard_2_of_4.db shard_4_of_4.db $' -- sh -c "cd '$tmp/out2/all.db.shards' && echo \$(ls shard_*.db) ''"
+expect merge-script-missing 0 "shards 3 of 4 are missing; resubmit them with:.*slurm .*--only 3" -- sh "$tmp/out2/all.db.shards/merge.sh"
+expect partial-not-completed 1 '^completed$' -- sqlite3 "$tmp/out2/all.db" "SELECT status FROM campaign"
+expect only-refused-without 2 'shard_1_of_4.db exists, from an earlier submission: --only' -- "$bin" slurm "$camp" --shards 4 --db "$tmp/out2/all.db" "${sweep[@]}"
+out=$("$bin" slurm "$camp" --shards 4 --db "$tmp/out2/all.db" --only 3 "${sweep[@]}" 2>&1)
+expect submitted-only 0 '^array job [0-9]+: 1 of 4 shards' -- echo "$out"
+expect only-array-done 0 '^COMPLETED $' -- wait_job "$(array_id "$out")"
+expect only-merge-done 0 '^COMPLETED $' -- wait_job "$(merge_id "$out")"
+[ "$fail" -eq 0 ] || show_logs "$tmp/out2/all.db"
+expect only-same-rows 0 '^same$' -- same "$tmp/out2/all.db"
+expect only-completed 0 '^completed$' -- sqlite3 "$tmp/out2/all.db" "SELECT status FROM campaign"
+
+# a task stopped while it runs (SIGTERM, as pre-emption or its time limit sends): what it
+# committed is kept beside the store, and the task's next run (--only 1) resumes it
+mkdir "$tmp/out3" "$tmp/scratch"
+out=$(TMPDIR=$tmp/scratch "$bin" slurm "$camp" --shards 1 --db "$tmp/out3/all.db" --param n=4000 --history none 2>&1)
+expect submitted-3 0 '^merge job [0-9]+' -- echo "$out"
+a=$(array_id "$out")
+m=$(merge_id "$out")
+for _ in $(seq 1 300); do
+  db=$(ls "$tmp"/scratch/droptest-shard.*/shard.db 2>/dev/null | head -n 1)
+  [ -n "$db" ] && break
+  sleep 0.1
+done
+wait_runs "$db" 50
+scancel --signal=TERM --full "${a}_1"
+expect stopped-array 0 '^FAILED $' -- wait_job "$a"
+expect stopped-merge-cancelled 0 '^CANCELLED $' -- wait_job "$m"
+expect stopped-log 0 'shard 1 of 1 stopped \(exit 143\): its next run resumes .*shard_1_of_1.partial.db' -- cat "$tmp/out3/all.db.shards/shard_1_of_1-job$a.log"
+expect stopped-refused 2 'shard_1_of_1.partial.db exists, from an earlier submission' -- "$bin" slurm "$camp" --shards 1 --db "$tmp/out3/all.db" --param n=4000 --history none
+out=$(TMPDIR=$tmp/scratch "$bin" slurm "$camp" --shards 1 --db "$tmp/out3/all.db" --param n=4000 --history none --only 1 2>&1)
+a=$(array_id "$out")
+expect resumed-array 0 '^COMPLETED $' -- wait_job "$a"
+expect resumed-merge 0 '^COMPLETED $' -- wait_job "$(merge_id "$out")"
+expect resumed-log 0 '4000 runs \(0 failed, [1-9][0-9]* kept from before\)' -- cat "$tmp/out3/all.db.shards/shard_1_of_1-job$a.log"
+expect resumed-stored 0 '^4000\|completed$' -- sqlite3 "$tmp/out3/all.db" "SELECT count(*), (SELECT status FROM campaign) FROM run"
+expect resumed-partial-gone 1 '' -- test -e "$tmp/out3/all.db.shards/shard_1_of_1.partial.db"
+expect scratch-removed 0 '^$' -- ls "$tmp/scratch"
+
+# sbatch refusing a job: its message shown, exit 2
+expect sbatch-refuses 2 'sbatch refused the job array \(exit 1\): .*(partition|Invalid)' -- "$bin" slurm "$camp" --shards 2 --db "$tmp/out5.db" "${sweep[@]}" --partition nosuch
+# sbatch missing from PATH
+expect sbatch-missing 2 'sbatch: cannot run it .*is Slurm installed here' -- env PATH=/nonexistent "$bin" slurm "$camp" --shards 2 --db "$tmp/out4.db" "${sweep[@]}"
+
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]
