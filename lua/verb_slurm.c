@@ -162,11 +162,15 @@ static int takes_value(const char *arg)
 static int slurm_option(struct slurm_args *a, int ch, const char *arg)
 {
     double n;
+    char *end;
     switch (ch) {
     case 'N':
-        if (verb_parse_number("slurm", "--shards", arg, "shards", &n)) return EXIT_BAD_INPUT;
-        if (n < 1 || n > SLURM_MAX_SHARDS || n != (long)n) {
-            fprintf(stderr, "droptest slurm: --shards %s: expected a whole number from 1 to %d\n",
+        errno = 0;
+        n = strtod(arg, &end);
+        if (errno || end == arg || *end || !(n >= 1 && n <= SLURM_MAX_SHARDS) || n != (long)n) {
+            fprintf(stderr,
+                    "droptest slurm: --shards '%s': expected the number of shards, a whole number "
+                    "from 1 to %d (each task's --shard K/N is the job script's)\n",
                     arg, SLURM_MAX_SHARDS);
             return EXIT_BAD_INPUT;
         }
@@ -483,13 +487,19 @@ static void write_merge_script(FILE *f, const struct slurm_args *a, const struct
           "    printf '%s\\n' \"droptest slurm: shards $missing of $n are missing; resubmit them "
           "with:\" \"$resubmit --only $missing$sbatch_options\" >&2\n"
           "fi\n"
-          "[ \"$#\" -gt 0 ] || exit 2\n"
-          "exec ",
+          "[ \"$#\" -gt 0 ] || exit 2\n",
           f);
     shell_quote(f, p->self);
     fputs(" merge --db ", f);
     shell_quote(f, p->db);
-    fputs(" \"$@\"\n", f);
+    fputs(" \"$@\"\n"
+          "rc=$?\n"
+          "# merged: a criterion that failed (1), runs that failed or are missing (3) are results\n"
+          "case $rc in\n"
+          "0 | 1 | 3) exit 0 ;;\n"
+          "*) exit \"$rc\" ;;\n"
+          "esac\n",
+          f);
 }
 
 /* A path in an sbatch --output pattern: '%' doubled (sbatch replaces %j, %a, ...). */

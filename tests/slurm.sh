@@ -26,6 +26,41 @@ done
 
 tmp=$(mktemp -d /tmp/droptest-slurm.XXXXXX)
 chmod 0755 "$tmp"
+
+# the verb's refusals and its dry run, before the cluster starts (nothing here needs it)
+camp=$lua/slurm_sweep.lua
+expect help 0 'usage: droptest slurm CAMPAIGN.lua --shards N' -- "$bin" slurm --help
+expect no-shards 2 'droptest slurm: --shards N is needed' -- "$bin" slurm "$camp" --db "$tmp/x.db" --dry-run
+for v in 0 1.5 abc 100001 -3; do
+  expect "shards-$v" 2 "droptest slurm: --shards '$v': expected the number of shards, a whole number from 1 to 100000" -- "$bin" slurm "$camp" --shards "$v" --dry-run
+done
+for v in 0 5 2-1 2, , a 1-x 3--4; do
+  expect "only-$v" 2 "droptest slurm: --only '$v': expected shard numbers" -- "$bin" slurm "$camp" --shards 4 --only "$v" --dry-run
+done
+expect partition-bad 2 "--partition 'a;b': expected a partition name" -- "$bin" slurm "$camp" --shards 4 --partition 'a;b' --dry-run
+expect time-bad 2 "--time '1h': expected a time limit" -- "$bin" slurm "$camp" --shards 4 --time 1h --dry-run
+expect history-bad 2 '--history often: expected none, full or a rate' -- "$bin" slurm "$camp" --shards 4 --history often --dry-run
+expect param-bad 2 "--param 'n': expected NAME=VALUE" -- "$bin" slurm "$camp" --shards 4 --param n --dry-run
+expect param-dashes 2 "--param '--': expected NAME=VALUE" -- "$bin" slurm "$camp" --shards 4 --param -- --dry-run
+expect shard-not-shards 2 "--shards '1/4': expected the number of shards.*--shard K/N is the job script's" -- "$bin" slurm "$camp" --shard 1/4 --dry-run
+expect unknown-option 2 "unknown or incomplete option '--jobs'" -- "$bin" slurm "$camp" --shards 4 --jobs 2 --dry-run
+expect no-script 2 'expected one campaign script' -- "$bin" slurm --shards 4 --dry-run
+expect missing-script 2 "$tmp/none.lua: cannot open: No such file" -- "$bin" slurm "$tmp/none.lua" --shards 4 --dry-run
+expect db-folder-missing 2 "--db $tmp/no/x.db: its folder $tmp/no: No such file" -- "$bin" slurm "$camp" --shards 4 --db "$tmp/no/x.db" --dry-run
+expect param-unknown 2 "^droptest run: --param speed: the script asks for no parameter" -- "$bin" slurm "$camp" --shards 4 --param speed=3 --dry-run
+printf 'local dt = require "droptest"\ndt.campaign(\n' >"$tmp/broken.lua"
+expect script-broken 2 "^droptest run: $tmp/broken.lua:3: unexpected symbol" -- "$bin" slurm "$tmp/broken.lua" --shards 4 --dry-run
+# the dry run: both scripts and both sbatch commands, every argument quoted; nothing written
+out=$("$bin" slurm "$camp" --shards 3 --only 1,3 --db "$tmp/d.db" --partition p1 --time 1:00:00 --param "note=a'b \$(x)" --dry-run -- --account=acc 2>&1)
+expect dry-array 0 "^'sbatch' '--parsable' '--job-name=droptest-slurm_sweep' '--chdir=$tmp/d.db.shards' '--array=1,3' '--output=$tmp/d.db.shards/shard_%a_of_3-job%A.log' '--partition=p1' '--time=1:00:00' '--account=acc' '$tmp/d.db.shards/array.sh'\$" -- echo "$out"
+expect dry-merge 0 "^'sbatch' .*'--dependency=afterok:ARRAY_JOB_ID' '--kill-on-invalid-dep=yes' .*'$tmp/d.db.shards/merge.sh'\$" -- echo "$out"
+expect dry-quoted 0 "--param 'note=a'\\\\''b \\\$\(x\)'" -- echo "$out"
+expect dry-self 0 "^'$(readlink -f "$bin")' run '$camp' --shard \"\\\$k/\\\$n\"" -- echo "$out"
+expect dry-nothing-written 1 '' -- test -e "$tmp/d.db.shards"
+sed -n '/^# .*array.sh$/,/^# .*merge.sh$/p' <<<"$out" >"$tmp/array.sh"
+sed -n '/^# .*merge.sh$/,/^# submitted with$/p' <<<"$out" >"$tmp/merge.sh"
+expect dry-sh-syntax 0 '^ok$' -- sh -c "sh -n '$tmp/array.sh' && sh -n '$tmp/merge.sh' && echo ok"
+rm -f "$tmp/array.sh" "$tmp/merge.sh" "$tmp/broken.lua"
 pids=()
 # every daemon this test started, stopped by its PID, then the folder removed
 stop_cluster() {
@@ -143,10 +178,14 @@ wait_job() {
 # job_ids OUTPUT: the array's and the merge's job ids that droptest slurm printed
 array_id() { sed -n 's/^array job \([0-9]*\):.*/\1/p' <<<"$1"; }
 merge_id() { sed -n 's/^merge job \([0-9]*\):.*/\1/p' <<<"$1"; }
-# rows DB: every run's plan key, status and metrics, sorted by plan key (run ids differ)
+# rows DB: every run's plan key, status and metrics, then its verdicts, sorted by plan key
+# (the run ids differ)
 rows() {
-  "$bin" sql --db "$1" --csv "SELECT r.plan_key, r.label, r.status, m.name, printf('%.17g', m.value), m.unit FROM run r JOIN metric m USING (run_id) ORDER BY r.plan_key, m.name" | sort
+  "$bin" sql --db "$1" --csv "SELECT r.plan_key, r.label, r.status, m.name, printf('%.17g', m.value), m.unit FROM run r JOIN metric m USING (run_id) ORDER BY r.plan_key, m.name" &&
+    "$bin" sql --db "$1" --csv "SELECT r.plan_key, c.name, printf('%.17g', v.value), v.passed FROM verdict v JOIN run r USING (run_id) JOIN criterion c USING (criterion_id) ORDER BY r.plan_key, c.name"
 }
+# listing DIR: the names in DIR, hidden ones too, on one line
+listing() { (cd "$1" && LC_ALL=C ls -A | tr '\n' ' '); }
 show_logs() {
   tail -n 5 "$1".shards/*.log 2>/dev/null
   tail -n 20 "$tmp/slurmctld.log" 2>/dev/null
@@ -158,28 +197,28 @@ expect cluster-job 0 'COMPLETED' -- wait_job "$out"
 
 # the sweep in one process, and through the cluster in 4 shards; a --param with quotes, $( )
 # and backquotes, which the job scripts must pass on, not run
-camp=$lua/slurm_sweep.lua
 note="it's \$(touch $tmp/pwned) \`touch $tmp/pwned\` \"; touch $tmp/pwned; \\ "
 sweep=(--param n=2000 --param "note=$note" --history none)
 expect one-process 1 '2000 runs \(0 failed' -- "$bin" run "$camp" --db "$tmp/one.db" "${sweep[@]}"
 rows "$tmp/one.db" >"$tmp/one.txt"
-# same DB: the store's rows are the one process's, over every plan key
+# same DB: the store's runs, metrics and verdicts are the one process's, all 2000 runs
 same() {
   rows "$1" >"$1.txt"
-  [ "$(cut -d, -f1 "$tmp/one.txt" | sort -u | wc -l)" -eq 2000 ] && cmp "$tmp/one.txt" "$1.txt" && echo same
+  [ "$(sqlite3 "$1" "SELECT count(DISTINCT plan_key) FROM run")" -eq 2000 ] && cmp "$tmp/one.txt" "$1.txt" && echo same
 }
-mkdir "$tmp/out"
-out=$("$bin" slurm "$camp" --shards 4 --db "$tmp/out/all.db" "${sweep[@]}" 2>&1)
+# a folder whose name has a space, a quote and a % (which sbatch --output would replace)
+out1="$tmp/o u't%1"
+mkdir "$out1"
+out=$("$bin" slurm "$camp" --shards 4 --db "$out1/all.db" "${sweep[@]}" 2>&1)
 expect submitted 0 '^merge job [0-9]+: into' -- echo "$out"
 a=$(array_id "$out")
 m=$(merge_id "$out")
 expect array-done 0 '^COMPLETED $' -- wait_job "$a"
 expect merge-done 0 '^COMPLETED $' -- wait_job "$m"
-[ "$fail" -eq 0 ] || show_logs "$tmp/out/all.db"
-expect shards-copied 0 '^4$' -- sh -c "ls '$tmp/out/all.db.shards'/shard_*_of_4.db | wc -l"
-expect no-temporaries 0 '^0$' -- sh -c "ls -A '$tmp/out/all.db.shards' | grep '^\\.' | wc -l"
-expect same-rows 0 '^same$' -- same "$tmp/out/all.db"
-expect completed 0 '^completed$' -- sqlite3 "$tmp/out/all.db" "SELECT status FROM campaign"
+[ "$fail" -eq 0 ] || show_logs "$out1/all.db"
+expect shards-folder 0 '^array.sh merge-job[0-9]+.log merge.sh( shard_[1-4]_of_4-job[0-9]+.log shard_[1-4]_of_4.db){4} $' -- listing "$out1/all.db.shards"
+expect same-rows 0 '^same$' -- same "$out1/all.db"
+expect completed 0 '^completed$' -- sqlite3 "$out1/all.db" "SELECT status FROM campaign"
 expect not-injected 1 '' -- test -e "$tmp/pwned"
 
 # a task that never ran (cancelled, as a pre-empted or failed one): submitted held, task 3
@@ -196,9 +235,9 @@ scontrol release "$a"
 scontrol release "$m"
 expect held-array 0 'COMPLETED' -- wait_job "$a"
 expect held-merge-cancelled 0 '^CANCELLED $' -- wait_job "$m"
-expect held-missing 0 '^shard_1_of_4.db shard_2_of_4.db shard_4_of_4.db $' -- sh -c "cd '$tmp/out2/all.db.shards' && echo \$(ls shard_*.db) ''"
-expect merge-script-missing 0 "shards 3 of 4 are missing; resubmit them with:.*slurm .*--only 3" -- sh "$tmp/out2/all.db.shards/merge.sh"
-expect partial-not-completed 1 '^completed$' -- sqlite3 "$tmp/out2/all.db" "SELECT status FROM campaign"
+expect held-missing 0 '^array.sh merge.sh shard_1_of_4-job[0-9]+.log shard_1_of_4.db shard_2_of_4-job[0-9]+.log shard_2_of_4.db shard_4_of_4-job[0-9]+.log shard_4_of_4.db $' -- listing "$tmp/out2/all.db.shards"
+expect merge-script-missing 0 "^'.*' slurm '.*' --shards 4 .*--only 3 -- '--hold'$" -- sh "$tmp/out2/all.db.shards/merge.sh"
+expect partial-not-completed 0 '^1\|1[0-9]{3}$' -- sqlite3 "$tmp/out2/all.db" "SELECT status <> 'completed', (SELECT count(*) FROM run) FROM campaign"
 expect only-refused-without 2 'shard_1_of_4.db exists, from an earlier submission: --only' -- "$bin" slurm "$camp" --shards 4 --db "$tmp/out2/all.db" "${sweep[@]}"
 out=$("$bin" slurm "$camp" --shards 4 --db "$tmp/out2/all.db" --only 3 "${sweep[@]}" 2>&1)
 expect submitted-only 0 '^array job [0-9]+: 1 of 4 shards' -- echo "$out"
