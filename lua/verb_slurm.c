@@ -1,11 +1,12 @@
 /* droptest slurm: a campaign in shards on a Slurm cluster (docs/cluster.md). Writes a job
  * array script (one task a shard, run on the node's local disk and copied beside the store
  * when done) and a merge script, and submits both with sbatch, the merge after the array. */
-#define _XOPEN_SOURCE 700 /* realpath */
 #include <errno.h>
 #include <fcntl.h>
 #include <getopt.h>
 #include <limits.h>
+#include <poll.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -291,6 +292,30 @@ static int parse_args(int argc, char **argv, struct slurm_args *a)
     return -1;
 }
 
+/* path made absolute as the shell sees it: relative to $PWD when that is this folder (its
+ * symbolic links kept: a shared folder reached through one is named the same on every node),
+ * else to getcwd(). Returns 0, or -1 when it does not fit outlen or the folder is unknown. */
+static int absolute(const char *path, char *out, size_t outlen)
+{
+    char cwd[PATH_MAX];
+    const char *pwd = getenv("PWD");
+    struct stat here, there;
+    if (path[0] == '/') {
+        cwd[0] = '\0';
+    } else if (pwd && pwd[0] == '/' && strlen(pwd) < sizeof cwd && stat(pwd, &there) == 0 &&
+               stat(".", &here) == 0 && here.st_dev == there.st_dev &&
+               here.st_ino == there.st_ino) {
+        strcpy(cwd, pwd);
+    } else if (!getcwd(cwd, sizeof cwd)) {
+        return -1;
+    }
+    while (path[0] == '.' && path[1] == '/')
+        path += 2;
+    size_t n = strlen(cwd);
+    int w = snprintf(out, outlen, "%s%s%s", cwd, n && cwd[n - 1] != '/' ? "/" : "", path);
+    return w >= 0 && (size_t)w < outlen ? 0 : -1;
+}
+
 /* The absolute paths into p. Returns 0, or -1 (said on stderr). */
 static int resolve_paths(const struct slurm_args *a, struct slurm_paths *p)
 {
@@ -301,8 +326,14 @@ static int resolve_paths(const struct slurm_args *a, struct slurm_paths *p)
         return -1;
     }
     p->self[n] = '\0';
-    if (!realpath(a->script, p->script)) {
-        fprintf(stderr, "droptest slurm: %s: cannot open: %s\n", a->script, strerror(errno));
+    struct stat st;
+    if (absolute(a->script, p->script, sizeof p->script)) {
+        fprintf(stderr, "droptest slurm: %s: the path is too long\n", a->script);
+        return -1;
+    }
+    if (stat(p->script, &st) || !S_ISREG(st.st_mode) || access(p->script, R_OK)) {
+        fprintf(stderr, "droptest slurm: %s: cannot open: %s\n", a->script,
+                errno ? strerror(errno) : "not a file");
         return -1;
     }
     const char *base = strrchr(p->script, '/') + 1;
@@ -312,28 +343,35 @@ static int resolve_paths(const struct slurm_args *a, struct slurm_paths *p)
     for (char *c = p->name; *c; c++) /* a job name: only plain characters */
         if (!strchr("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_.-", *c))
             *c = '_';
-    /* the store's folder, made absolute; the store itself need not exist yet */
-    const char *slash = strrchr(a->db, '/');
-    const char *file = slash ? slash + 1 : a->db;
-    char folder[PATH_MAX], real[PATH_MAX];
-    snprintf(folder, sizeof folder, "%.*s", slash ? (int)(slash - a->db) + (slash == a->db) : 1,
-             slash ? a->db : ".");
+    /* the store made absolute, its folder existing; the store itself need not exist yet */
+    const char *file = strrchr(a->db, '/') ? strrchr(a->db, '/') + 1 : a->db;
     if (!*file || strcmp(file, ".") == 0 || strcmp(file, "..") == 0) {
         fprintf(stderr, "droptest slurm: --db %s: expected a file name\n", a->db);
         return -1;
     }
-    if (!realpath(folder, real)) {
-        fprintf(stderr, "droptest slurm: --db %s: its folder %s: %s\n", a->db, folder,
-                strerror(errno));
-        return -1;
-    }
-    int w = snprintf(p->db, sizeof p->db, "%s/%s", strcmp(real, "/") ? real : "", file);
-    if (w < 0 || (size_t)w + 16 >= sizeof p->db ||
+    if (absolute(a->db, p->db, sizeof p->db - 16) ||
         snprintf(p->shards, sizeof p->shards, "%s.shards", p->db) >= (int)sizeof p->shards) {
         fprintf(stderr, "droptest slurm: --db %s: the path is too long\n", a->db);
         return -1;
     }
+    char folder[PATH_MAX];
+    int cut = (int)(strrchr(p->db, '/') - p->db);
+    snprintf(folder, sizeof folder, "%.*s", cut ? cut : 1, p->db);
+    errno = 0;
+    if (stat(folder, &st) || !S_ISDIR(st.st_mode)) {
+        fprintf(stderr, "droptest slurm: --db %s: its folder %s: %s\n", a->db, folder,
+                errno ? strerror(errno) : "not a folder");
+        return -1;
+    }
     return 0;
+}
+
+/* This droptest with its verb's first words and a path, quoted for sh: 'DROPTEST' WORDS 'PATH'. */
+static void self_command(FILE *f, const struct slurm_paths *p, const char *words, const char *path)
+{
+    shell_quote(f, p->self);
+    fputs(words, f);
+    shell_quote(f, path);
 }
 
 /* The droptest run options every shard shares: --param and --history, quoted for sh. */
@@ -362,9 +400,7 @@ static void resubmit_command(FILE *f, const struct slurm_args *a, const struct s
         }
         return;
     }
-    shell_quote(f, p->self);
-    fputs(" slurm ", f);
-    shell_quote(f, p->script);
+    self_command(f, p, " slurm ", p->script);
     fprintf(f, " --shards %ld --db ", a->shards);
     shell_quote(f, p->db);
     if (a->partition) fprintf(f, " --partition %s", a->partition);
@@ -424,9 +460,7 @@ static void write_array_script(FILE *f, const struct slurm_args *a, const struct
           "fi\n"
           "[ -z \"$stopped\" ] || exit \"$stopped\"\n",
           f);
-    shell_quote(f, p->self);
-    fputs(" run ", f);
-    shell_quote(f, p->script);
+    self_command(f, p, " run ", p->script);
     fputs(" --shard \"$k/$n\" --db \"$scratch/shard.db\" --jobs \"${SLURM_CPUS_PER_TASK:-1}\" "
           "$resume",
           f);
@@ -489,9 +523,7 @@ static void write_merge_script(FILE *f, const struct slurm_args *a, const struct
           "fi\n"
           "[ \"$#\" -gt 0 ] || exit 2\n",
           f);
-    shell_quote(f, p->self);
-    fputs(" merge --db ", f);
-    shell_quote(f, p->db);
+    self_command(f, p, " merge --db ", p->db);
     fputs(" \"$@\"\n"
           "rc=$?\n"
           "# merged: a criterion that failed (1), runs that failed or are missing (3) are results\n"
@@ -502,86 +534,77 @@ static void write_merge_script(FILE *f, const struct slurm_args *a, const struct
           f);
 }
 
-/* A path in an sbatch --output pattern: '%' doubled (sbatch replaces %j, %a, ...). */
-static void output_pattern(FILE *f, const char *path)
+/* printf into a new malloc'd text, or NULL. */
+static char *text_of(const char *format, ...)
 {
-    for (const char *c = path; *c; c++) {
-        if (*c == '%') fputc('%', f);
-        fputc(*c, f);
-    }
+    char *text = NULL;
+    size_t len;
+    FILE *m = open_memstream(&text, &len);
+    if (!m) return NULL;
+    va_list ap;
+    va_start(ap, format);
+    vfprintf(m, format, ap);
+    va_end(ap);
+    fclose(m);
+    return text;
 }
 
-/* One sbatch command: argv (NULL-ended, malloc'd texts but "sbatch", freed by free_argv)
- * for the array (dependency NULL) or the merge job after it. */
+/* The shards folder in an sbatch --output pattern, '%' doubled (sbatch replaces %j, %a...),
+ * malloc'd, or NULL. */
+static char *output_folder(const char *path)
+{
+    char *text = malloc(2 * strlen(path) + 1), *t = text;
+    for (const char *c = path; text && *c; c++) {
+        if (*c == '%') *t++ = '%';
+        *t++ = *c;
+    }
+    if (text) *t = '\0';
+    return text;
+}
+
+/* One sbatch command: argv (NULL-ended, malloc'd texts, freed by free_argv) for the array
+ * (dependency NULL) or the merge job after it; NULL when out of memory. */
 static char **sbatch_argv(const struct slurm_args *a, const struct slurm_paths *p,
                           const char *dependency)
 {
     int n = 0, cap = 12 + a->nextra;
     char **v = calloc((size_t)cap, sizeof *v);
-    if (!v) return NULL;
-    char *text;
+    char *folder = output_folder(p->shards), *spec = NULL;
     size_t len;
-    FILE *m;
-#define ARG(...)                                                                                   \
-    do {                                                                                           \
-        text = NULL;                                                                               \
-        m = open_memstream(&text, &len);                                                           \
-        if (m) {                                                                                   \
-            fprintf(m, __VA_ARGS__);                                                               \
-            fclose(m);                                                                             \
-        }                                                                                          \
-        v[n++] = text;                                                                             \
-    } while (0)
-    ARG("sbatch");
-    ARG("--parsable");
-    ARG("--job-name=droptest-%s%s", p->name, dependency ? "-merge" : "");
-    ARG("--chdir=%s", p->shards);
-    if (!dependency) {
-        text = NULL;
-        m = open_memstream(&text, &len);
-        if (m) {
-            fputs("--array=", m);
-            array_spec(m, a);
-            fclose(m);
-        }
-        v[n++] = text;
-        text = NULL;
-        m = open_memstream(&text, &len);
-        if (m) {
-            fputs("--output=", m);
-            output_pattern(m, p->shards);
-            fprintf(m, "/shard_%%a_of_%ld-job%%A.log", a->shards);
-            fclose(m);
-        }
-        v[n++] = text;
-    } else {
-        ARG("--dependency=afterok:%s", dependency);
-        ARG("--kill-on-invalid-dep=yes");
-        text = NULL;
-        m = open_memstream(&text, &len);
-        if (m) {
-            fputs("--output=", m);
-            output_pattern(m, p->shards);
-            fputs("/merge-job%j.log", m);
-            fclose(m);
-        }
-        v[n++] = text;
+    FILE *m = open_memstream(&spec, &len);
+    if (m) {
+        array_spec(m, a);
+        fclose(m);
     }
-    if (a->partition) ARG("--partition=%s", a->partition);
-    if (a->time) ARG("--time=%s", a->time);
-    for (int i = 0; i < a->nextra; i++)
-        ARG("%s", a->extra[i]);
-    ARG("%s/%s", p->shards, dependency ? "merge.sh" : "array.sh");
-#undef ARG
-    for (int i = 0; i < n; i++) {
-        if (!v[i]) {
-            for (int j = 0; j < n; j++)
-                free(v[j]);
-            free(v);
-            return NULL;
+    int ok = v && folder && spec;
+    if (ok) {
+        v[n++] = text_of("sbatch");
+        v[n++] = text_of("--parsable");
+        v[n++] = text_of("--job-name=droptest-%s%s", p->name, dependency ? "-merge" : "");
+        v[n++] = text_of("--chdir=%s", p->shards);
+        if (!dependency) {
+            v[n++] = text_of("--array=%s", spec);
+            v[n++] = text_of("--output=%s/shard_%%a_of_%ld-job%%A.log", folder, a->shards);
+        } else {
+            v[n++] = text_of("--dependency=afterok:%s", dependency);
+            v[n++] = text_of("--kill-on-invalid-dep=yes");
+            v[n++] = text_of("--output=%s/merge-job%%j.log", folder);
         }
+        if (a->partition) v[n++] = text_of("--partition=%s", a->partition);
+        if (a->time) v[n++] = text_of("--time=%s", a->time);
+        for (int i = 0; i < a->nextra; i++)
+            v[n++] = text_of("%s", a->extra[i]);
+        v[n++] = text_of("%s/%s", p->shards, dependency ? "merge.sh" : "array.sh");
+        for (int i = 0; i < n; i++)
+            ok = ok && v[i];
     }
-    return v;
+    free(folder);
+    free(spec);
+    if (ok) return v;
+    for (int j = 0; v && j < n; j++)
+        free(v[j]);
+    free(v);
+    return NULL;
 }
 
 static void free_argv(char **v)
@@ -638,21 +661,33 @@ static int capture(char **argv, char *out, size_t outlen, char *err, size_t errl
         close(pe[0]);
         return 127;
     }
-    /* sbatch writes little; read stdout to its end, then stderr (a larger stderr waits in
-     * its pipe's buffer, which holds a few pages) */
-    size_t n = 0, m = 0;
-    ssize_t got;
-    char sink[4096];
-    while ((got = read(po[0], n + 1 < outlen ? out + n : sink,
-                       n + 1 < outlen ? outlen - n - 1 : sizeof sink)) > 0 ||
-           (got < 0 && errno == EINTR))
-        if (got > 0 && n + 1 < outlen) n += (size_t)got;
-    out[n] = '\0';
-    while ((got = read(pe[0], m + 1 < errlen ? err + m : sink,
-                       m + 1 < errlen ? errlen - m - 1 : sizeof sink)) > 0 ||
-           (got < 0 && errno == EINTR))
-        if (got > 0 && m + 1 < errlen) m += (size_t)got;
-    err[m] = '\0';
+    /* both pipes read as they fill (one full pipe would stop the child), each kept up to
+     * its buffer's size, the rest read and dropped */
+    struct pollfd fds[2] = {{po[0], POLLIN, 0}, {pe[0], POLLIN, 0}};
+    char *buf[2] = {out, err};
+    size_t len[2] = {0, 0}, cap[2] = {outlen, errlen};
+    int open_fds = 2;
+    while (open_fds > 0) {
+        if (poll(fds, 2, -1) < 0) {
+            if (errno == EINTR) continue;
+            break;
+        }
+        for (int i = 0; i < 2; i++) {
+            if (fds[i].fd < 0 || !fds[i].revents) continue;
+            char sink[4096];
+            int keep = len[i] + 1 < cap[i];
+            ssize_t got = read(fds[i].fd, keep ? buf[i] + len[i] : sink,
+                               keep ? cap[i] - len[i] - 1 : sizeof sink);
+            if (got > 0 && keep) len[i] += (size_t)got;
+            if (got == 0 || (got < 0 && errno != EINTR)) {
+                fds[i].fd = -1;
+                open_fds--;
+            }
+        }
+    }
+    out[len[0]] = '\0';
+    err[len[1]] = '\0';
+    size_t m = len[1];
     close(po[0]);
     close(pe[0]);
     int status;

@@ -61,6 +61,13 @@ sed -n '/^# .*array.sh$/,/^# .*merge.sh$/p' <<<"$out" >"$tmp/array.sh"
 sed -n '/^# .*merge.sh$/,/^# submitted with$/p' <<<"$out" >"$tmp/merge.sh"
 expect dry-sh-syntax 0 '^ok$' -- sh -c "sh -n '$tmp/array.sh' && sh -n '$tmp/merge.sh' && echo ok"
 rm -f "$tmp/array.sh" "$tmp/merge.sh" "$tmp/broken.lua"
+# relative paths made absolute as the shell names them: through a link to the folder, the
+# link's name (a shared folder reached by a link is named so on every node)
+ln -s "$lua" "$tmp/link"
+out=$(cd "$tmp/link" && "$bin" slurm ./slurm_sweep.lua --shards 2 --db s.db --dry-run 2>&1)
+expect relative-script 0 "^'[^']*' run '$tmp/link/slurm_sweep.lua' --shard" -- echo "$out"
+expect relative-db 0 "'--chdir=$tmp/link/s.db.shards'" -- echo "$out"
+rm "$tmp/link"
 pids=()
 # every daemon this test started, stopped by its PID, then the folder removed
 stop_cluster() {
