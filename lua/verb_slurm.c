@@ -562,6 +562,16 @@ static char *output_folder(const char *path)
     return text;
 }
 
+/* A short hash of a path (32-bit FNV-1a, http://www.isthe.com/chongo/tech/comp/fnv/), for a
+ * job name that stands for it. */
+static unsigned long path_hash(const char *path)
+{
+    unsigned long h = 2166136261u;
+    for (const unsigned char *c = (const unsigned char *)path; *c; c++)
+        h = ((h ^ *c) * 16777619u) & 0xffffffffu;
+    return h;
+}
+
 /* One sbatch command: argv (NULL-ended, malloc'd texts, freed by free_argv) for the array
  * (dependency NULL) or the merge job after it; NULL when out of memory. */
 static char **sbatch_argv(const struct slurm_args *a, const struct slurm_paths *p,
@@ -580,13 +590,16 @@ static char **sbatch_argv(const struct slurm_args *a, const struct slurm_paths *
     if (ok) {
         v[n++] = text_of("sbatch");
         v[n++] = text_of("--parsable");
-        v[n++] = text_of("--job-name=droptest-%s%s", p->name, dependency ? "-merge" : "");
+        if (dependency) /* one merge into a store at a time: its job name names the store */
+            v[n++] = text_of("--job-name=droptest-%s-merge-%08lx", p->name, path_hash(p->db));
+        else
+            v[n++] = text_of("--job-name=droptest-%s", p->name);
         v[n++] = text_of("--chdir=%s", p->shards);
         if (!dependency) {
             v[n++] = text_of("--array=%s", spec);
             v[n++] = text_of("--output=%s/shard_%%a_of_%ld-job%%A.log", folder, a->shards);
         } else {
-            v[n++] = text_of("--dependency=afterok:%s", dependency);
+            v[n++] = text_of("--dependency=afterok:%s,singleton", dependency);
             v[n++] = text_of("--kill-on-invalid-dep=yes");
             v[n++] = text_of("--output=%s/merge-job%%j.log", folder);
         }
@@ -839,9 +852,9 @@ static int slurm_main(struct slurm_args *a)
     mv = sbatch_argv(a, &p, array_id);
     if (!mv || submit(mv, "merge job", merge_id, sizeof merge_id)) {
         fprintf(stderr,
-                "droptest slurm: the job array %s is submitted and runs; its merge is not: "
-                "once it ends, submit it with sbatch --dependency=afterok:%s %s/merge.sh\n",
-                array_id, array_id, p.shards);
+                "droptest slurm: the job array %s is submitted and runs; its merge is not%s",
+                array_id, mv ? ": submit it with\n" : "\n");
+        if (mv) print_command(stderr, mv);
         goto out;
     }
     long count = 0;

@@ -53,7 +53,7 @@ expect script-broken 2 "^droptest run: $tmp/broken.lua:3: unexpected symbol" -- 
 # the dry run: both scripts and both sbatch commands, every argument quoted; nothing written
 out=$("$bin" slurm "$camp" --shards 3 --only 1,3 --db "$tmp/d.db" --partition p1 --time 1:00:00 --param "note=a'b \$(x)" --dry-run -- --account=acc 2>&1)
 expect dry-array 0 "^'sbatch' '--parsable' '--job-name=droptest-slurm_sweep' '--chdir=$tmp/d.db.shards' '--array=1,3' '--output=$tmp/d.db.shards/shard_%a_of_3-job%A.log' '--partition=p1' '--time=1:00:00' '--account=acc' '$tmp/d.db.shards/array.sh'\$" -- echo "$out"
-expect dry-merge 0 "^'sbatch' .*'--dependency=afterok:ARRAY_JOB_ID' '--kill-on-invalid-dep=yes' .*'$tmp/d.db.shards/merge.sh'\$" -- echo "$out"
+expect dry-merge 0 "^'sbatch' .*'--dependency=afterok:ARRAY_JOB_ID,singleton' '--kill-on-invalid-dep=yes' .*'$tmp/d.db.shards/merge.sh'\$" -- echo "$out"
 expect dry-quoted 0 "--param 'note=a'\\\\''b \\\$\(x\)'" -- echo "$out"
 expect dry-self 0 "^'$(readlink -f "$bin")' run '$camp' --shard \"\\\$k/\\\$n\"" -- echo "$out"
 expect dry-nothing-written 1 '' -- test -e "$tmp/d.db.shards"
@@ -61,6 +61,14 @@ sed -n '/^# .*array.sh$/,/^# .*merge.sh$/p' <<<"$out" >"$tmp/array.sh"
 sed -n '/^# .*merge.sh$/,/^# submitted with$/p' <<<"$out" >"$tmp/merge.sh"
 expect dry-sh-syntax 0 '^ok$' -- sh -c "sh -n '$tmp/array.sh' && sh -n '$tmp/merge.sh' && echo ok"
 rm -f "$tmp/array.sh" "$tmp/merge.sh" "$tmp/broken.lua"
+# sbatch accepting the array (its id with a cluster's name, as --parsable prints it on a
+# federation) and refusing the merge: its message, the array's id, and the merge's command
+mkdir "$tmp/fakebin"
+printf '#!/bin/sh\ncase "$*" in\n*--dependency=*) echo "sbatch: error: Batch job submission failed: refused here" >&2; exit 1 ;;\n*) echo "77;cluster1" ;;\nesac\n' >"$tmp/fakebin/sbatch"
+chmod +x "$tmp/fakebin/sbatch"
+expect merge-refused 2 "sbatch refused the merge job \(exit 1\): sbatch: error: Batch job submission failed: refused here" -- env PATH="$tmp/fakebin:$PATH" "$bin" slurm "$camp" --shards 2 --db "$tmp/f.db"
+expect merge-by-hand 2 "^'sbatch' '--parsable' '--job-name=droptest-slurm_sweep-merge-[0-9a-f]{8}' .*'--dependency=afterok:77,singleton'" -- env PATH="$tmp/fakebin:$PATH" "$bin" slurm "$camp" --shards 2 --db "$tmp/f.db"
+rm -rf "$tmp/fakebin" "$tmp/f.db.shards"
 # relative paths made absolute as the shell names them: through a link to the folder, the
 # link's name (a shared folder reached by a link is named so on every node)
 ln -s "$lua" "$tmp/link"
@@ -72,8 +80,15 @@ pids=()
 # every daemon this test started, stopped by its PID, then the folder removed
 stop_cluster() {
   local p
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-  for p in "${pids[@]}"; do
+  # the jobs of this cluster (ours alone: SLURM_CONF names it) ended first, so that no
+  # slurmstepd outlives the daemons
+  if [ "${#pids[@]}" -gt 2 ] && scancel --user=root 2>/dev/null; then
+    for _ in $(seq 1 50); do [ -z "$(squeue --noheader 2>/dev/null)" ] && break; sleep 0.1; done
+  fi
+  # slurmd, slurmctld, then munged (which the other two use until they end)
+  for ((i = ${#pids[@]} - 1; i >= 0; i--)); do
+    p=${pids[i]}
+    kill "$p" 2>/dev/null
     for _ in $(seq 1 50); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
     kill -KILL "$p" 2>/dev/null
     wait "$p" 2>/dev/null
