@@ -458,10 +458,13 @@ static void write_array_script(FILE *f, const struct slurm_args *a, const struct
           "    cp \"$partial\" \"$scratch/shard.db\" || exit 2\n"
           "    resume=--resume\n"
           "fi\n"
+          "# the task's cores (--cpus-per-task), at most the 64 workers droptest run takes\n"
+          "jobs=${SLURM_CPUS_PER_TASK:-1}\n"
+          "[ \"$jobs\" -le 64 ] 2>/dev/null || jobs=64\n"
           "[ -z \"$stopped\" ] || exit \"$stopped\"\n",
           f);
     self_command(f, p, " run ", p->script);
-    fputs(" --shard \"$k/$n\" --db \"$scratch/shard.db\" --jobs \"${SLURM_CPUS_PER_TASK:-1}\" "
+    fputs(" --shard \"$k/$n\" --db \"$scratch/shard.db\" --jobs \"$jobs\" "
           "$resume",
           f);
     run_options(f, a);

@@ -68,6 +68,10 @@ printf '#!/bin/sh\ncase "$*" in\n*--dependency=*) echo "sbatch: error: Batch job
 chmod +x "$tmp/fakebin/sbatch"
 expect merge-refused 2 "sbatch refused the merge job \(exit 1\): sbatch: error: Batch job submission failed: refused here" -- env PATH="$tmp/fakebin:$PATH" "$bin" slurm "$camp" --shards 2 --db "$tmp/f.db"
 expect merge-by-hand 2 "^'sbatch' '--parsable' '--job-name=droptest-slurm_sweep-merge-[0-9a-f]{8}' .*'--dependency=afterok:77,singleton'" -- env PATH="$tmp/fakebin:$PATH" "$bin" slurm "$camp" --shards 2 --db "$tmp/f.db"
+# the task's script outside Slurm, as a task of 128 cores would run it: droptest run takes 64
+# workers at most, and the shard lands in the shards folder
+expect task-by-hand 0 'shard 1 of 2 is in .*/f.db.shards/shard_1_of_2.db$' -- env SLURM_ARRAY_TASK_ID=1 SLURM_CPUS_PER_TASK=128 TMPDIR="$tmp" sh "$tmp/f.db.shards/array.sh"
+expect task-by-hand-store 0 '^[1-9][0-9]*$' -- sqlite3 "$tmp/f.db.shards/shard_1_of_2.db" "SELECT count(*) FROM run"
 rm -rf "$tmp/fakebin" "$tmp/f.db.shards"
 # relative paths made absolute as the shell names them: through a link to the folder, the
 # link's name (a shared folder reached by a link is named so on every node)
