@@ -33,16 +33,24 @@ fail:
     return -1;
 }
 
-static int attach(sqlite3 *db, const char *path, char *err, size_t errlen)
+/* Runs one statement of sql to its end, ?1 bound to text and ?2 (where it has one) to id.
+ * Returns SQLITE_DONE, or the error. */
+static int step_text(sqlite3 *db, const char *sql, const char *text, int64_t id)
 {
     sqlite3_stmt *st = NULL;
-    int rc = sqlite3_prepare_v2(db, "ATTACH ?1 AS shard", -1, &st, NULL);
+    int rc = sqlite3_prepare_v2(db, sql, -1, &st, NULL);
     if (rc == SQLITE_OK) {
-        sqlite3_bind_text(st, 1, path, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(st, 1, text, -1, SQLITE_TRANSIENT);
+        if (sqlite3_bind_parameter_count(st) >= 2) sqlite3_bind_int64(st, 2, id);
         rc = sqlite3_step(st);
     }
     sqlite3_finalize(st);
-    if (rc == SQLITE_DONE || rc == SQLITE_OK) return 0;
+    return rc;
+}
+
+static int attach(sqlite3 *db, const char *path, char *err, size_t errlen)
+{
+    if (step_text(db, "ATTACH ?1 AS shard", path, 0) == SQLITE_DONE) return 0;
     snprintf(err, errlen, "%s: cannot attach: %s", path, sqlite3_errmsg(db));
     return -1;
 }
@@ -164,6 +172,26 @@ int merge_stage(struct store *s, int index, const char *path, int64_t shard_camp
     return rc;
 }
 
+int merge_prepare(struct store *s, char *err, size_t errlen)
+{
+    /* Every row a merge copies refers to rows the joins on its maps found in the store: the
+     * foreign keys hold without a check of each row (a lookup a metric). The file is the
+     * merge's own copy, renamed over OUT only when everything went: no journal on disk nor
+     * sync is needed while it is written. A large cache keeps the metric index in memory. */
+    return run_sql(store_db(s),
+                   "PRAGMA foreign_keys = OFF; PRAGMA journal_mode = MEMORY;"
+                   "PRAGMA synchronous = OFF; PRAGMA cache_size = -262144",
+                   0, 0, 0, store_path(s), "setting up the merge", err, errlen);
+}
+
+int merge_finish(struct store *s, char *err, size_t errlen)
+{
+    return run_sql(
+        store_db(s),
+        "PRAGMA foreign_keys = ON; PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL", 0, 0, 0,
+        store_path(s), "ending the merge", err, errlen);
+}
+
 int merge_number(struct store *s, char *err, size_t errlen)
 {
     static const char sql[] =
@@ -251,22 +279,21 @@ static const char runs_sql[] =
     "  JOIN temp.merge_condition k ON k.old_id = r.condition_id"
     "  JOIN temp.merge_source src ON src.old_id = r.source_id"
     "  LEFT JOIN temp.merge_rig rig ON rig.old_id = r.rig_id"
-    " WHERE i.shard = ?1 ORDER BY i.new_id;"
+    " WHERE i.shard = ?1;"
     "INSERT INTO main.metric (run_id, name, value, unit) "
     "SELECT i.new_id, m.name, m.value, m.unit"
     "  FROM temp.merge_id i JOIN shard.metric m ON m.run_id = i.old_id"
-    " WHERE i.shard = ?1 ORDER BY i.new_id, m.name;"
+    " WHERE i.shard = ?1;"
     "INSERT INTO main.history (run_id, samples, rate, channels, data, encoding) "
     "SELECT i.new_id, h.samples, h.rate, h.channels, h.data, h.encoding"
     "  FROM temp.merge_id i JOIN shard.history h ON h.run_id = i.old_id"
-    " WHERE i.shard = ?1 ORDER BY i.new_id;"
+    " WHERE i.shard = ?1;"
     "INSERT INTO main.verdict (criterion_id, run_id, value, passed) "
     "SELECT mc.criterion_id, i.new_id, v.value, v.passed"
     "  FROM temp.merge_id i JOIN shard.verdict v ON v.run_id = i.old_id"
     "  JOIN shard.criterion sc ON sc.criterion_id = v.criterion_id"
     "  JOIN main.criterion mc ON mc.campaign_id = ?3 AND mc.name = sc.name"
-    " WHERE i.shard = ?1 AND sc.quantity NOT GLOB 'error:*'"
-    " ORDER BY i.new_id, v.verdict_id;";
+    " WHERE i.shard = ?1 AND sc.quantity NOT GLOB 'error:*';";
 
 /* The shard's calibrations and designs of names the merged campaign does not hold, under new
  * ids after the store's last. */
@@ -380,16 +407,9 @@ int merge_set_parameters(struct store *s, int64_t campaign_id, const char *param
                          size_t errlen)
 {
     sqlite3 *db = store_db(s);
-    sqlite3_stmt *st = NULL;
-    int rc = sqlite3_prepare_v2(db, "UPDATE campaign SET parameters = ?1 WHERE campaign_id = ?2",
-                                -1, &st, NULL);
-    if (rc == SQLITE_OK) {
-        sqlite3_bind_text(st, 1, parameters, -1, SQLITE_TRANSIENT);
-        sqlite3_bind_int64(st, 2, campaign_id);
-        rc = sqlite3_step(st);
-    }
-    sqlite3_finalize(st);
-    if (rc == SQLITE_DONE) return 0;
+    if (step_text(db, "UPDATE campaign SET parameters = ?1 WHERE campaign_id = ?2", parameters,
+                  campaign_id) == SQLITE_DONE)
+        return 0;
     snprintf(err, errlen, "%s: setting the campaign's parameters: %s", store_path(s),
              sqlite3_errmsg(db));
     return -1;
@@ -398,14 +418,20 @@ int merge_set_parameters(struct store *s, int64_t campaign_id, const char *param
 int merge_snapshot(struct store *s, const char *to, char *err, size_t errlen)
 {
     sqlite3 *db = store_db(s);
-    sqlite3_stmt *st = NULL;
-    int rc = sqlite3_prepare_v2(db, "VACUUM INTO ?1", -1, &st, NULL);
-    if (rc == SQLITE_OK) {
-        sqlite3_bind_text(st, 1, to, -1, SQLITE_TRANSIENT);
-        rc = sqlite3_step(st);
-    }
-    sqlite3_finalize(st);
-    if (rc == SQLITE_DONE) return 0;
+    if (step_text(db, "VACUUM INTO ?1", to, 0) == SQLITE_DONE) return 0;
     snprintf(err, errlen, "%s: copying it to %s: %s", store_path(s), to, sqlite3_errmsg(db));
     return -1;
+}
+
+int merge_new_file(const char *path, char *err, size_t errlen)
+{
+    sqlite3 *db = NULL;
+    int rc = sqlite3_open_v2(path, &db, SQLITE_OPEN_READWRITE, NULL);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_exec(db, "PRAGMA page_size = 16384; VACUUM", NULL, NULL, NULL);
+    if (rc != SQLITE_OK)
+        snprintf(err, errlen, "%s: setting its page size: %s", path,
+                 db ? sqlite3_errmsg(db) : "out of memory");
+    sqlite3_close(db);
+    return rc == SQLITE_OK ? 0 : -1;
 }

@@ -27,6 +27,11 @@ struct merge_shard {
  * a merge works on. Returns 0, or -1 with err. */
 int merge_snapshot(struct store *s, const char *to, char *err, size_t errlen);
 
+/* Gives the empty file at path (a new merged store, before store_open makes its tables) pages
+ * of 16 KiB instead of SQLite's 4 KiB: a third less work a copied metric. Returns 0, or -1 with
+ * err. */
+int merge_new_file(const char *path, char *err, size_t errlen);
+
 /* Reads the latest campaign run with --shard in the store at path (attached for the call).
  * Returns 1 and *sh (merge_shard_free frees it), 0 when the file holds none, -1 with err. */
 int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, char *err,
@@ -41,6 +46,12 @@ void merge_shard_free(struct merge_shard *sh);
 int merge_each_merged(struct store *s, const char *name, const char *sha256,
                       int (*each)(void *user, int64_t id, const char *parameters), void *user,
                       char *err, size_t errlen);
+
+/* Sets the store's connection up for a merge into a file of its own (no foreign-key check of
+ * each copied row, no journal on disk nor sync), and back as store_open left it. Returns 0, or
+ * -1 with err. */
+int merge_prepare(struct store *s, char *err, size_t errlen);
+int merge_finish(struct store *s, char *err, size_t errlen);
 
 /* Pass 1: the runs of the shard's campaign that campaign_id holds no run of the same plan key
  * of (and no shard staged before), as shard number index. *staged receives how many. Returns

@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <getopt.h>
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -33,7 +34,8 @@ static const char usage[] =
     "\n"
     "Exit codes: 0 the plan covered and every criterion passed, 1 a criterion failed, 2 bad\n"
     "arguments or input (OUT untouched), 3 runs failed, or shards or runs are missing (the\n"
-    "campaign is then not completed).\n";
+    "campaign is then not completed), 130 interrupted by SIGINT, 143 by SIGTERM (OUT\n"
+    "untouched).\n";
 
 /* One shard on the command line, as read. */
 struct shard {
@@ -200,12 +202,13 @@ struct outcome {
 static int merge_into(struct store *s, struct shard *sh, int n, struct outcome *o, char *err,
                       size_t errlen)
 {
-    if (read_shards(s, sh, n, err, errlen)) return -1;
+    if (read_shards(s, sh, n, err, errlen) || merge_prepare(s, err, errlen)) return -1;
     int N = sh[0].n;
     struct found f = {.rest = sh[0].rest};
     if (merge_each_merged(s, sh[0].sh.name, sh[0].sh.sha256, same_campaign, &f, err, errlen) < 0)
         return -1;
     unsigned char *have = calloc((size_t)N + 2, 1);
+    char *merged = NULL;
     cJSON *params = f.params ? f.params : cJSON_Duplicate(sh[0].rest, 1);
     int rc = -1;
     if (!have || !params) {
@@ -262,8 +265,14 @@ static int merge_into(struct store *s, struct shard *sh, int n, struct outcome *
     o->measured = c.measured;
     o->failed = c.failed;
 
-    char merged[512];
-    ranges(have, N, 1, merged, sizeof merged);
+    /* every merged shard said, however scattered: at most "K," a shard */
+    size_t merged_len = (size_t)N * 9 + 16;
+    merged = malloc(merged_len);
+    if (!merged) {
+        snprintf(err, errlen, "out of memory");
+        goto out;
+    }
+    ranges(have, N, 1, merged, merged_len);
     ranges(have, N, 0, o->shards_missing, sizeof o->shards_missing);
     o->covered =
         !*o->shards_missing && o->planned == o->plan_runs && o->measured == o->plan_measured;
@@ -284,13 +293,30 @@ static int merge_into(struct store *s, struct shard *sh, int n, struct outcome *
             "not finish: droptest run --shard K/%d --resume, then merge it again)",
             merged, N, o->plan_runs - o->planned, o->plan_runs, N);
     rc = store_campaign_end(s, o->id, o->covered ? "completed" : "interrupted",
-                            o->covered ? NULL : message, err, errlen)
+                            o->covered ? NULL : message, err, errlen) ||
+                 merge_finish(s, err, errlen)
              ? -1
              : 0;
 out:
     free(have);
+    free(merged);
     cJSON_Delete(params);
     return rc;
+}
+
+/* The temporary file and its -wal and -shm while a merge writes it, for on_signal. */
+static char temp_files[3][4210];
+
+/* SIGINT, SIGTERM: the temporary files go, OUT stays as it was (only unlink and _exit here,
+ * both async-signal-safe). */
+static void on_signal(int sig)
+{
+    for (int i = 0; i < 3; i++)
+        if (temp_files[i][0]) unlink(temp_files[i]);
+    static const char msg[] = "droptest merge: interrupted: the output is untouched\n";
+    ssize_t w = write(STDERR_FILENO, msg, sizeof msg - 1);
+    (void)w;
+    _exit(128 + sig);
 }
 
 static void remove_temp(const char *tmp)
@@ -322,6 +348,16 @@ static int make_temp(const char *out, char *tmp, size_t len, char *err, size_t e
     return 0;
 }
 
+/* Flushes the file at path to disk (the merge wrote it without syncs). Returns 0, or -1. */
+static int sync_file(const char *path)
+{
+    int fd = open(path, O_RDONLY);
+    if (fd < 0) return -1;
+    int rc = fsync(fd);
+    close(fd);
+    return rc;
+}
+
 /* Whether path is a file with something in it. */
 static int nonempty(const char *path)
 {
@@ -334,7 +370,14 @@ static int merge(const char *out, struct shard *sh, int n)
 {
     char err[4096], tmp[4200];
     struct stat st_out;
-    int have_out = stat(out, &st_out) == 0;
+    int have_out = lstat(out, &st_out) == 0;
+    if (have_out && !S_ISREG(st_out.st_mode)) { /* renamed over, a link or a FIFO would go */
+        fprintf(stderr,
+                "droptest merge: %s: not a regular file (%s): a results store is a SQLite "
+                "file; name the file itself\n",
+                out, S_ISLNK(st_out.st_mode) ? "a symbolic link" : "a FIFO or a device");
+        return EXIT_BAD_INPUT;
+    }
     for (int i = 0; i < n; i++) { /* each a droptest store this program reads, not OUT */
         struct store *s;
         struct stat st;
@@ -353,6 +396,10 @@ static int merge(const char *out, struct shard *sh, int n)
         fprintf(stderr, "droptest merge: %s\n", err);
         return EXIT_BAD_INPUT;
     }
+    snprintf(temp_files[0], sizeof temp_files[0], "%s", tmp);
+    snprintf(temp_files[1], sizeof temp_files[1], "%s-wal", tmp);
+    snprintf(temp_files[2], sizeof temp_files[2], "%s-shm", tmp);
+    verb_catch_signals(on_signal);
     mode_t mask = umask(0); /* OUT's mode, or a new file's */
     umask(mask);
     mode_t mode = have_out ? st_out.st_mode & 07777 : 0666 & ~mask;
@@ -371,14 +418,16 @@ static int merge(const char *out, struct shard *sh, int n)
             unlink(wal);
             unlink(shm);
         }
-    }
+    } else
+        rc = merge_new_file(tmp, err, sizeof err);
     struct outcome o;
     memset(&o, 0, sizeof o);
     if (rc == 0) rc = store_open(&s, tmp, STORE_READ_WRITE, STORE_BUSY_MS, err, sizeof err);
     if (rc == 0) rc = merge_into(s, sh, n, &o, err, sizeof err);
     store_close(s);
-    if (rc == 0 && chmod(tmp, mode) != 0) {
-        snprintf(err, sizeof err, "%.1000s: cannot set its mode: %s", tmp, strerror(errno));
+    if (rc == 0 && (chmod(tmp, mode) != 0 || sync_file(tmp) != 0)) {
+        snprintf(err, sizeof err, "%.1000s: cannot set its mode or flush it: %s", tmp,
+                 strerror(errno));
         rc = -1;
     }
     if (rc == 0 && nonempty(wal)) {
@@ -388,12 +437,21 @@ static int merge(const char *out, struct shard *sh, int n)
                  out, wal);
         rc = -1;
     }
+    sigset_t block, old; /* the rename is the end: no signal between it and forgetting tmp */
+    sigemptyset(&block);
+    sigaddset(&block, SIGINT);
+    sigaddset(&block, SIGTERM);
+    sigprocmask(SIG_BLOCK, &block, &old);
     if (rc == 0 && rename(tmp, out) != 0) {
         snprintf(err, sizeof err, "%s: cannot replace it: %s", out, strerror(errno));
         rc = -1;
     }
+    if (rc) remove_temp(tmp);
+    memset(temp_files, 0, sizeof temp_files);
+    signal(SIGINT, SIG_DFL);
+    signal(SIGTERM, SIG_DFL);
+    sigprocmask(SIG_SETMASK, &old, NULL);
     if (rc) {
-        remove_temp(tmp);
         fprintf(stderr, "droptest merge: %s; %s is untouched\n", err, out);
         return EXIT_BAD_INPUT;
     }
