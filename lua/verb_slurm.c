@@ -148,14 +148,26 @@ static void array_spec(FILE *f, const struct slurm_args *a)
     }
 }
 
-/* The options that take a value, spelled in full: an argument "--" right after one is its
- * value, not the start of the sbatch options. */
+/* The options of droptest slurm. */
+static const struct option longopts[] = {{"shards", required_argument, NULL, 'N'},
+                                         {"db", required_argument, NULL, 'd'},
+                                         {"partition", required_argument, NULL, 'P'},
+                                         {"time", required_argument, NULL, 'T'},
+                                         {"param", required_argument, NULL, 'p'},
+                                         {"history", required_argument, NULL, 'H'},
+                                         {"only", required_argument, NULL, 'o'},
+                                         {"dry-run", no_argument, NULL, 'n'},
+                                         {"help", no_argument, NULL, 'h'},
+                                         {NULL, 0, NULL, 0}};
+
+/* An option that takes a value, spelled in full (--db, not --db=FILE): an argument "--" right
+ * after one is its value, not the start of the sbatch options. */
 static int takes_value(const char *arg)
 {
-    static const char *const with_value[] = {"--shards", "--db",      "--partition", "--time",
-                                             "--param",  "--history", "--only",      NULL};
-    for (int i = 0; with_value[i]; i++)
-        if (strcmp(arg, with_value[i]) == 0) return 1;
+    for (const struct option *o = longopts; o->name; o++)
+        if (o->has_arg == required_argument && arg[0] == '-' && arg[1] == '-' &&
+            strcmp(arg + 2, o->name) == 0)
+            return 1;
     return 0;
 }
 
@@ -231,16 +243,6 @@ static int slurm_option(struct slurm_args *a, int ch, const char *arg)
  * value). Returns -1 to go on, or the exit code. */
 static int parse_args(int argc, char **argv, struct slurm_args *a)
 {
-    static const struct option longopts[] = {{"shards", required_argument, NULL, 'N'},
-                                             {"db", required_argument, NULL, 'd'},
-                                             {"partition", required_argument, NULL, 'P'},
-                                             {"time", required_argument, NULL, 'T'},
-                                             {"param", required_argument, NULL, 'p'},
-                                             {"history", required_argument, NULL, 'H'},
-                                             {"only", required_argument, NULL, 'o'},
-                                             {"dry-run", no_argument, NULL, 'n'},
-                                             {"help", no_argument, NULL, 'h'},
-                                             {NULL, 0, NULL, 0}};
     int nopts = argc;
     for (int i = 1; i < argc; i++) {
         if (takes_value(argv[i])) {
