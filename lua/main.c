@@ -17,6 +17,7 @@ static const struct verb {
     {"plot", verb_plot, "draw load-stroke diagrams, time histories and sweeps"},
     {"merge", verb_merge, "bring the stores of a campaign's shards (run --shard) into one"},
     {"emulate", verb_emulate, "serve the virtual rig as a Modbus TCP rig controller"},
+    {"slurm", verb_slurm, "run a campaign in shards on a Slurm cluster, merged into one store"},
     {NULL, NULL, NULL},
 };
 
