@@ -42,14 +42,39 @@ int plot_kind_parse(const char *name, enum plot_kind *k)
 
 /* ---- what is drawn: series of points, gathered from the store ------------------------- */
 
+/* How a series is drawn, by its source: the theoretical (two-mass) model dashed, the drop
+ * simulation (the rig model) solid, other models dash-dotted, a measured or bench record solid
+ * with markers and drawn last, over the models; a measured record without a history as its
+ * peaks, points only. */
+enum series_style { STYLE_SIMULATION, STYLE_OTHER, STYLE_THEORY, STYLE_MEASURED, STYLE_COUNT };
+
 struct series {
     char label[256];
     char source[256];  /* its source's label and its own: "Drop simulation (planned)" */
     double sink, lift; /* its condition */
+    enum series_style style;
+    int64_t run;
+    int peaks; /* a record without a history: its peak values, one point a panel */
     size_t n;
     double *x, *y;   /* first panel (or the only one), printed units */
     double *x2, *y2; /* load-stroke's second panel */
     double **ys;     /* time: one array per channel */
+};
+
+/* A limit line: a criterion's limit or the gear's stroke, across one panel (0: the first or
+ * only one, 1: load-stroke's second), at x = value (vertical) or y = value, printed units. */
+#define PLOT_MAX_LIMITS 12
+struct limit {
+    int panel, vertical;
+    double value;
+    char label[96];
+};
+
+/* A point that failed a criterion of the panel's quantities, marked over its curve. */
+#define PLOT_MAX_MARKS 64
+struct mark {
+    int panel;
+    double x, y;
 };
 
 struct figure {
@@ -65,6 +90,10 @@ struct figure {
     double *gx, *gy, *gz; /* contour: the grid's axes and values gz[i * gny + j] (NAN: none) */
     int gnx, gny;
     char zlabel[128];
+    struct limit lim[PLOT_MAX_LIMITS]; /* the lines that bound the panels */
+    int nlim;
+    struct mark mark[PLOT_MAX_MARKS]; /* the points of runs that failed a criterion drawn */
+    int nmark;
 };
 
 static void figure_free(struct figure *f)
@@ -163,6 +192,11 @@ static int campaign_runs(struct store *s, const struct plot_request *rq, int64_t
     return 0;
 }
 
+static double column_or_nan(sqlite3_stmt *st, int i)
+{
+    return sqlite3_column_type(st, i) == SQLITE_NULL ? NAN : sqlite3_column_double(st, i);
+}
+
 /* "Drop simulation (planned)": a source's label and a run's own, when it has one of its own. */
 static void source_label(char *out, size_t n, const char *source, const char *own)
 {
@@ -174,13 +208,31 @@ static void source_label(char *out, size_t n, const char *source, const char *ow
 
 static const char sql_run_label[] =
     "SELECT s.label, r.label, c.sink_speed, c.lift_ratio, "
-    "(SELECT value FROM metric m WHERE m.run_id = r.run_id AND m.name = 'time_contact') "
+    "(SELECT value FROM metric m WHERE m.run_id = r.run_id AND m.name = 'time_contact'), "
+    "s.kind, s.name, r.campaign_id, json_extract(g.parameters, '$.strut.stroke'), "
+    "json_extract(g.parameters, '$.strut.operating_stroke') "
     "FROM run r JOIN source s USING (source_id) JOIN condition c USING (condition_id) "
-    "WHERE r.run_id = ?1";
+    "LEFT JOIN gear g ON g.gear_id = r.gear_id WHERE r.run_id = ?1";
+
+/* The style of a source's series: by its kind and name (the house's source names). */
+static enum series_style style_of(const char *kind, const char *name)
+{
+    if (kind && (strcmp(kind, "measured") == 0 || strcmp(kind, "bench") == 0))
+        return STYLE_MEASURED;
+    if (name && strcmp(name, "theoretical") == 0) return STYLE_THEORY;
+    if (name && strcmp(name, "rig") == 0) return STYLE_SIMULATION;
+    return STYLE_OTHER;
+}
+
+/* What bounds a run's load-stroke panels besides the criteria: its gear's strokes, m. */
+struct run_gear {
+    int64_t campaign;
+    double stroke, operating_stroke; /* NAN: not known */
+};
 
 /* A run's source label, condition and contact time, into the series. */
-static int run_label(struct store *s, int64_t run, struct series *out, double *t_contact, char *err,
-                     size_t errlen)
+static int run_label(struct store *s, int64_t run, struct series *out, double *t_contact,
+                     struct run_gear *gear, char *err, size_t errlen)
 {
     sqlite3_stmt *st;
     if (sqlite3_prepare_v2(store_db(s), sql_run_label, -1, &st, NULL) != SQLITE_OK)
@@ -193,6 +245,11 @@ static int run_label(struct store *s, int64_t run, struct series *out, double *t
         out->sink = sqlite3_column_double(st, 2);
         out->lift = sqlite3_column_double(st, 3);
         *t_contact = sqlite3_column_type(st, 4) == SQLITE_NULL ? 0.0 : sqlite3_column_double(st, 4);
+        out->style = style_of((const char *)sqlite3_column_text(st, 5),
+                              (const char *)sqlite3_column_text(st, 6));
+        gear->campaign = sqlite3_column_int64(st, 7);
+        gear->stroke = column_or_nan(st, 8);
+        gear->operating_stroke = column_or_nan(st, 9);
     }
     sqlite3_finalize(st);
     if (rc == SQLITE_ROW) return 0;
@@ -208,10 +265,18 @@ static int channel_index(const char *name)
     return -1;
 }
 
+/* The unit a figure's axis prints a quantity in: the reports' (report_units.h), but energies
+ * in kJ, whose axes would otherwise need a "(x10^5)" exponent. */
+static struct display plot_unit(const char *si_unit)
+{
+    if (strcmp(si_unit, "J") == 0) return (struct display){"kJ", 1e-3, 2};
+    return display_unit(si_unit);
+}
+
 /* "Strut force / kN": a quantity and the unit it prints in. */
 static void axis_label(char *out, size_t n, const char *quantity, const char *si_unit)
 {
-    struct display d = display_unit(si_unit);
+    struct display d = plot_unit(si_unit);
     const char *unit = *d.unit ? d.unit : strcmp(si_unit, "1") == 0 ? "" : si_unit;
     snprintf(out, n, "%s%s%s", quantity, *unit ? " / " : "", unit);
 }
@@ -221,10 +286,217 @@ static double *channel_values(const struct drop_history *h, int ch, size_t first
 {
     double *v = malloc((n ? n : 1) * sizeof *v);
     if (!v) return NULL;
-    double scale = display_unit(drop_channels[ch].unit).scale;
+    double scale = plot_unit(drop_channels[ch].unit).scale;
     for (size_t i = 0; i < n; i++)
         v[i] = h->data[(first + i) * (size_t)h->nch + (size_t)ch] * scale;
     return v;
+}
+
+#define PEAK(name) "(SELECT value FROM metric m WHERE m.run_id = r.run_id AND m.name = '" name "')"
+static const char sql_peaks[] =
+    "SELECT r.run_id, s.label, r.label, c.sink_speed, c.lift_ratio, " PEAK("max_stroke") ", " PEAK(
+        "max_strut_force") ", " PEAK("max_cg_displacement") ", " PEAK("max_tire_force") " " LATEST_RUNS
+                                                                                        "AND "
+                                                                                        "s.kind IN "
+                                                                                        "('"
+                                                                                        "measured',"
+                                                                                        " 'bench') "
+                                                                                        "AND NOT "
+                                                                                        "EXISTS "
+                                                                                        "(SELECT 1 "
+                                                                                        "FROM "
+                                                                                        "history h "
+                                                                                        "WHERE "
+                                                                                        "h.run_id "
+                                                                                        "= "
+                                                                                        "r.run_id) "
+                                                                                        "ORDER BY "
+                                                                                        "c.sink_"
+                                                                                        "speed, "
+                                                                                        "c.lift_"
+                                                                                        "ratio,"
+                                                                                        " " SOURCE_ORDER;
+
+/* One value into a new array of one, scaled from SI unit si to its printed unit. */
+static double *one_value(sqlite3_stmt *st, int col, const char *si)
+{
+    double *v = malloc(sizeof *v);
+    if (v) *v = column_or_nan(st, col) * plot_unit(si).scale;
+    return v;
+}
+
+/* The campaign's measured (or bench) records without a time history at the figure's
+ * conditions: their peaks, a point a panel (max stroke against max strut force, max CG
+ * displacement against max tire force), drawn over the models' curves. */
+static int gather_peaks(struct store *s, const struct plot_request *rq, int64_t cid,
+                        struct figure *f, char *err, size_t errlen)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s), sql_peaks, -1, &st, NULL) != SQLITE_OK)
+        return db_fail(s, "finding the measured peaks", err, errlen);
+    sqlite3_bind_int64(st, 1, cid);
+    if (isfinite(rq->sink)) sqlite3_bind_double(st, 2, rq->sink);
+    if (isfinite(rq->sink) && isfinite(rq->lift)) sqlite3_bind_double(st, 3, rq->lift);
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW && f->n < PLOT_MAX_RUNS) {
+        struct series *sr = &f->s[f->n++];
+        sr->run = sqlite3_column_int64(st, 0);
+        source_label(sr->source, sizeof sr->source, (const char *)sqlite3_column_text(st, 1),
+                     (const char *)sqlite3_column_text(st, 2));
+        snprintf(sr->source + strlen(sr->source), sizeof sr->source - strlen(sr->source),
+                 ", peaks");
+        sr->sink = sqlite3_column_double(st, 3);
+        sr->lift = sqlite3_column_double(st, 4);
+        sr->style = STYLE_MEASURED;
+        sr->peaks = 1;
+        sr->n = 1;
+        sr->x = one_value(st, 5, "m");
+        sr->y = one_value(st, 6, "N");
+        sr->x2 = one_value(st, 7, "m");
+        sr->y2 = one_value(st, 8, "N");
+        if (!sr->x || !sr->y || !sr->x2 || !sr->y2) {
+            sqlite3_finalize(st);
+            snprintf(err, errlen, "out of memory for the measured peaks");
+            return -1;
+        }
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE)
+        return db_fail(s, "finding the measured peaks", err, errlen);
+    return 0;
+}
+
+static void add_limit(struct figure *f, int panel, int vertical, double value, const char *label)
+{
+    if (!isfinite(value) || f->nlim == PLOT_MAX_LIMITS) return;
+    for (int i = 0; i < f->nlim; i++)
+        if (f->lim[i].panel == panel && f->lim[i].vertical == vertical &&
+            fabs(f->lim[i].value - value) <= 1e-9 * fabs(value)) { /* drawn once, both named */
+            size_t k = strlen(f->lim[i].label);
+            if (!strstr(f->lim[i].label, label))
+                snprintf(f->lim[i].label + k, sizeof f->lim[i].label - k, ", %s", label);
+            return;
+        }
+    struct limit *l = &f->lim[f->nlim++];
+    l->panel = panel;
+    l->vertical = vertical;
+    l->value = value;
+    snprintf(l->label, sizeof l->label, "%s", label);
+}
+
+/* The criteria's quantities a load-stroke diagram bounds: its panel, its axis, its unit. */
+static const struct bound {
+    const char *quantity;
+    int panel, vertical;
+    const char *unit;
+} bounds[] = {
+    {"max_stroke", 0, 1, "m"},          {"max_strut_force", 0, 0, "N"},
+    {"max_cg_displacement", 1, 1, "m"}, {"max_tire_force", 1, 0, "N"},
+    {"load_factor", 1, 0, "1"}, /* as a tire force: the limit times the weight */
+};
+#define NBOUNDS (sizeof bounds / sizeof bounds[0])
+
+static const struct bound *bound_of(const char *quantity)
+{
+    for (size_t i = 0; quantity && i < NBOUNDS; i++)
+        if (strcmp(bounds[i].quantity, quantity) == 0) return &bounds[i];
+    return NULL;
+}
+
+static const char sql_limits[] =
+    "SELECT name, quantity, limit_value, operator FROM criterion WHERE campaign_id = ?1 "
+    "AND quantity IN ('max_stroke', 'max_strut_force', 'max_cg_displacement', "
+    "'max_tire_force', 'load_factor') ORDER BY criterion_id";
+static const char sql_failed[] =
+    "SELECT k.quantity FROM verdict v JOIN criterion k USING (criterion_id) "
+    "WHERE v.run_id = ?1 AND v.passed = 0 ORDER BY k.criterion_id";
+/* the weight a load factor divides by: max tire force / load factor (core/metrics.c) */
+static const char sql_weight[] =
+    "SELECT t.value / l.value FROM metric t JOIN metric l ON l.run_id = t.run_id "
+    "AND l.name = 'load_factor' WHERE t.run_id = ?1 AND t.name = 'max_tire_force'";
+
+/* The index of the largest finite value of v, or -1. */
+static long peak_index(const double *v, size_t n)
+{
+    long k = -1;
+    for (size_t i = 0; i < n; i++)
+        if (isfinite(v[i]) && (k < 0 || v[i] > v[k])) k = (long)i;
+    return k;
+}
+
+/* A series' point that a failed criterion on this bound judged: where the curve reaches
+ * the bounded quantity's peak. */
+static void mark_failure(struct figure *f, const struct series *sr, const struct bound *b)
+{
+    const double *x = b->panel ? sr->x2 : sr->x, *y = b->panel ? sr->y2 : sr->y;
+    long k = peak_index(b->vertical ? x : y, sr->n);
+    if (k < 0 || f->nmark == PLOT_MAX_MARKS) return;
+    struct mark *m = &f->mark[f->nmark++];
+    m->panel = b->panel;
+    m->x = x[k];
+    m->y = isfinite(y[k]) ? y[k] : NAN;
+}
+
+/* The lines that bound a load-stroke diagram: each gear's structural and operating stroke,
+ * the campaign's criteria on its quantities (a load factor as the tire force it allows), and
+ * a mark on each run's curve where it failed one of them. */
+static int load_stroke_limits(struct store *s, struct figure *f, int64_t cid,
+                              const struct run_gear *gears, char *err, size_t errlen)
+{
+    double mm = plot_unit("m").scale, kn = plot_unit("N").scale;
+    char text[96];
+    for (int i = 0; i < f->n; i++) {
+        if (f->s[i].peaks) continue;
+        snprintf(text, sizeof text, "operating stroke %g mm", gears[i].operating_stroke * mm);
+        if (gears[i].operating_stroke > 0) add_limit(f, 0, 1, gears[i].operating_stroke * mm, text);
+        snprintf(text, sizeof text, "structural stroke %g mm", gears[i].stroke * mm);
+        add_limit(f, 0, 1, gears[i].stroke * mm, text);
+    }
+    sqlite3_stmt *st, *wt;
+    if (sqlite3_prepare_v2(store_db(s), sql_limits, -1, &st, NULL) != SQLITE_OK)
+        return db_fail(s, "reading the criteria", err, errlen);
+    if (sqlite3_prepare_v2(store_db(s), sql_weight, -1, &wt, NULL) != SQLITE_OK) {
+        sqlite3_finalize(st);
+        return db_fail(s, "reading the criteria", err, errlen);
+    }
+    sqlite3_bind_int64(st, 1, cid);
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        const struct bound *b = bound_of((const char *)sqlite3_column_text(st, 1));
+        if (!b) continue;
+        double limit = sqlite3_column_double(st, 2);
+        struct display d = plot_unit(b->unit);
+        snprintf(text, sizeof text, "%.40s %.2s %g%s%s", b->quantity,
+                 (const char *)sqlite3_column_text(st, 3), limit * d.scale, *d.unit ? " " : "",
+                 d.unit);
+        if (strcmp(b->unit, "1") != 0) {
+            add_limit(f, b->panel, b->vertical, limit * d.scale, text);
+            continue;
+        }
+        for (int i = 0; i < f->n; i++) { /* a load factor: at each run's weight */
+            sqlite3_reset(wt);
+            sqlite3_bind_int64(wt, 1, f->s[i].run);
+            if (sqlite3_step(wt) == SQLITE_ROW)
+                add_limit(f, b->panel, 0, limit * sqlite3_column_double(wt, 0) * kn, text);
+        }
+    }
+    sqlite3_finalize(st);
+    sqlite3_finalize(wt);
+    if (rc != SQLITE_DONE) return db_fail(s, "reading the criteria", err, errlen);
+    if (sqlite3_prepare_v2(store_db(s), sql_failed, -1, &st, NULL) != SQLITE_OK)
+        return db_fail(s, "reading the verdicts", err, errlen);
+    for (int i = 0; i < f->n; i++) {
+        sqlite3_reset(st);
+        sqlite3_bind_int64(st, 1, f->s[i].run);
+        while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+            const struct bound *b = bound_of((const char *)sqlite3_column_text(st, 0));
+            if (b) mark_failure(f, &f->s[i], b);
+        }
+        if (rc != SQLITE_DONE) break;
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE) return db_fail(s, "reading the verdicts", err, errlen);
+    return 0;
 }
 
 static int gather_histories(struct store *s, const struct plot_request *rq, struct figure *f,
@@ -262,15 +534,19 @@ static int gather_histories(struct store *s, const struct plot_request *rq, stru
             for (char *p = q; *p; p++)
                 if (*p == '_') *p = ' ';
             q[0] = (char)(q[0] >= 'a' && q[0] <= 'z' ? q[0] - 32 : q[0]);
+            if (strcmp(drop_channels[chans[c]].unit, "Pa") == 0) /* the rig's: gauge (Eq. 16) */
+                snprintf(q, sizeof q, "Pressure, gauge");
             axis_label(f->ylabels[c], sizeof f->ylabels[c], q, drop_channels[chans[c]].unit);
         }
         f->nchannels = nch;
     }
     const char *skipped = NULL;
+    struct run_gear gears[PLOT_MAX_RUNS];
     for (int i = 0; i < nruns; i++) {
         struct series *sr = &f->s[f->n];
         double t_contact;
-        if (run_label(s, runs[i], sr, &t_contact, err, errlen)) return -1;
+        if (run_label(s, runs[i], sr, &t_contact, &gears[f->n], err, errlen)) return -1;
+        sr->run = runs[i];
         struct drop_history h = {0};
         int got;
         if (store_get_history(s, runs[i], &h, &got, err, errlen)) return -1;
@@ -341,6 +617,9 @@ static int gather_histories(struct store *s, const struct plot_request *rq, stru
         return PLOT_NOTHING;
     }
     if (rq->kind == PLOT_LOAD_STROKE) {
+        int64_t cid = gears[0].campaign;
+        if (!rq->runs && gather_peaks(s, rq, cid, f, err, errlen)) return -1;
+        if (load_stroke_limits(s, f, cid, gears, err, errlen)) return -1;
         axis_label(f->xlabel, sizeof f->xlabel, "Stroke", "m");
         axis_label(f->ylabel, sizeof f->ylabel, "Strut force", "N");
         axis_label(f->x2label, sizeof f->x2label, "CG displacement", "m");
@@ -399,7 +678,9 @@ static void sweep_sql(char *sql, size_t n, int ax, int group)
 {
     const char *g = group >= 0 ? plot_vars[group].name : "sink_speed";
     snprintf(sql, n,
-             "SELECT s.label, r.label, c.%s, m.value, c.%s " LATEST_RUNS_FROM
+             "SELECT s.label, r.label, c.%s, m.value, c.%s, s.kind, s.name, "
+             "EXISTS (SELECT 1 FROM verdict v JOIN criterion k USING (criterion_id) "
+             "WHERE v.run_id = r.run_id AND v.passed = 0 AND k.quantity = ?4) " LATEST_RUNS_FROM
              "JOIN metric m ON m.run_id = r.run_id AND m.name = ?4 " LATEST_RUNS_WHERE
              "%s ORDER BY " SOURCE_ORDER ", c.%s, c.%s",
              plot_vars[ax].name, g,
@@ -463,6 +744,32 @@ static int find_value(const double *v, int n, double x)
     return -1;
 }
 
+static const char sql_metric_limits[] =
+    "SELECT operator, limit_value FROM criterion WHERE campaign_id = ?1 AND quantity = ?2 "
+    "ORDER BY criterion_id";
+
+/* The campaign's criteria on a sweep's metric: a limit line across it. */
+static int sweep_limits(struct store *s, struct figure *f, int64_t cid, const char *metric,
+                        double scale, char *err, size_t errlen)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s), sql_metric_limits, -1, &st, NULL) != SQLITE_OK)
+        return db_fail(s, "reading the criteria", err, errlen);
+    sqlite3_bind_int64(st, 1, cid);
+    sqlite3_bind_text(st, 2, metric, -1, SQLITE_STATIC);
+    int m = metrics_find(metric), rc;
+    struct display d = plot_unit(metric_info[m].unit);
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        char text[96];
+        double v = sqlite3_column_double(st, 1) * scale;
+        snprintf(text, sizeof text, "%.40s %.2s %g%s%s", metric,
+                 (const char *)sqlite3_column_text(st, 0), v, *d.unit ? " " : "", d.unit);
+        add_limit(f, 0, 0, v, text);
+    }
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : db_fail(s, "reading the criteria", err, errlen);
+}
+
 static int gather_sweep(struct store *s, const struct plot_request *rq, struct figure *f, char *err,
                         size_t errlen)
 {
@@ -518,9 +825,9 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
         return db_fail(s, "reading the sweep", err, errlen);
     sqlite3_bind_int64(st, 1, cid);
     sqlite3_bind_text(st, 4, metric, -1, SQLITE_STATIC);
-    double xs = display_unit(plot_vars[ax].unit).scale;
-    double ys = display_unit(metric_info[m].unit).scale;
-    double gs = group >= 0 ? display_unit(plot_vars[group].unit).scale : 1.0;
+    double xs = plot_unit(plot_vars[ax].unit).scale;
+    double ys = plot_unit(metric_info[m].unit).scale;
+    double gs = group >= 0 ? plot_unit(plot_vars[group].unit).scale : 1.0;
     if (contour) {
         f->gnx = nxv;
         f->gny = ngv;
@@ -559,12 +866,15 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
             snprintf(with, sizeof with, "%s = %g", plot_vars[group].label, g * gs);
             if (strcmp(plot_vars[group].unit, "1") != 0)
                 snprintf(with + strlen(with), sizeof with - strlen(with), " %s",
-                         display_unit(plot_vars[group].unit).unit);
+                         plot_unit(plot_vars[group].unit).unit);
             snprintf(label, sizeof label, "%.255s", with);
         }
         if (!cur || strcmp(cur->source, label) != 0 || (group >= 0 && g != cur_g)) {
             if (f->n == PLOT_MAX_RUNS) break;
             cur = &f->s[f->n++];
+            if (group < 0)
+                cur->style = style_of((const char *)sqlite3_column_text(st, 5),
+                                      (const char *)sqlite3_column_text(st, 6));
             snprintf(cur->label, sizeof cur->label, "%s", label);
             snprintf(cur->source, sizeof cur->source, "%s", label);
             cur_g = g;
@@ -580,6 +890,8 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
         }
         cur->x[cur->n] = sqlite3_column_double(st, 2) * xs;
         cur->y[cur->n] = sqlite3_column_double(st, 3) * ys;
+        if (sqlite3_column_int(st, 7) && f->nmark < PLOT_MAX_MARKS)
+            f->mark[f->nmark++] = (struct mark){0, cur->x[cur->n], cur->y[cur->n]};
         cur->n++;
         rows++;
     }
@@ -590,6 +902,7 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
                  rq->campaign ? rq->campaign : "(latest)", metric);
         return PLOT_NOTHING;
     }
+    if (!contour && sweep_limits(s, f, cid, metric, ys, err, errlen)) return -1;
     axis_label(f->xlabel, sizeof f->xlabel, plot_vars[ax].label, plot_vars[ax].unit);
     char q[96];
     snprintf(q, sizeof q, "%s", metric_info[m].label);
@@ -614,12 +927,14 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
 
 const char *plot_statement(int i, char *buf, size_t n)
 {
-    static const char *const fixed[] = {sql_swept, sql_campaign_runs, sql_run_label,
-                                        sql_campaign_id};
-    if (i < 4) return fixed[i];
-    if (i == 4) return sweep_sql(buf, n, 0, 1), buf;
-    if (i == 5) return sweep_sql(buf, n, 0, -1), buf;
-    if (i == 6) return values_sql(buf, n, 1), buf;
+    static const char *const fixed[] = {sql_swept,       sql_campaign_runs, sql_run_label,
+                                        sql_campaign_id, sql_peaks,         sql_limits,
+                                        sql_failed,      sql_weight,        sql_metric_limits};
+    enum { NFIXED = sizeof fixed / sizeof fixed[0] };
+    if (i < NFIXED) return fixed[i];
+    if (i == NFIXED) return sweep_sql(buf, n, 0, 1), buf;
+    if (i == NFIXED + 1) return sweep_sql(buf, n, 0, -1), buf;
+    if (i == NFIXED + 2) return values_sql(buf, n, 1), buf;
     return NULL;
 }
 
@@ -666,6 +981,13 @@ static void window_of(const struct figure *f, int which, int ch, double w[4])
             range(f->s[i].y, f->s[i].n, &ylo, &yhi);
         }
     }
+    for (int i = 0; ch < 0 && i < f->nlim; i++) /* the limits in sight */
+        if (f->lim[i].panel == which) {
+            if (f->lim[i].vertical)
+                range(&f->lim[i].value, 1, &xlo, &xhi);
+            else
+                range(&f->lim[i].value, 1, &ylo, &yhi);
+        }
     double dx = xhi - xlo, dy = yhi - ylo;
     if (!(dx > 0)) dx = fabs(xhi) > 0 ? fabs(xhi) : 1.0;
     if (!(dy > 0)) dy = fabs(yhi) > 0 ? fabs(yhi) : 1.0;
@@ -673,6 +995,89 @@ static void window_of(const struct figure *f, int which, int ch, double w[4])
     w[1] = xhi + 0.05 * dx;
     w[2] = ylo - 0.05 * dy;
     w[3] = yhi + 0.05 * dy;
+}
+
+/* The symbols drawn with plstring (UTF-8, as the cairo drivers write text): a sweep's points,
+ * a measured record's markers and peaks, a failed run's mark. */
+#define SYM_POINT  "\u25cf"
+#define SYM_RECORD "\u25cb"
+#define SYM_PEAK   "\u25c6"
+#define SYM_FAILED "\u2716"
+
+/* A series' pen: its colour, and the line style and width of its source's style. PLplot's
+ * line styles (pllsty): 1 solid, 4 long dashes with short gaps, 5 dash-dot. */
+static const struct pen {
+    int lsty;
+    double width;
+} pens[STYLE_COUNT] = {
+    [STYLE_SIMULATION] = {1, 1.5},
+    [STYLE_OTHER] = {5, 1.5},
+    [STYLE_THEORY] = {4, 3.0}, /* wider: it shows around the thin line drawn over it */
+    [STYLE_MEASURED] = {1, 2.0},
+};
+
+static void series_draw(const struct figure *f, const struct series *s, int i, const double *x,
+                        const double *y, const double w[4])
+{
+    plcol0(2 + i % 8);
+    pllsty(pens[s->style].lsty);
+    plwidth(pens[s->style].width);
+    if (s->peaks) { /* a record's peak: a point, or at its stroke on the axis when no force */
+        plschr(0.0, 1.3);
+        if (isfinite(x[0]) && isfinite(y[0])) plstring(1, x, y, SYM_PEAK);
+        if (isfinite(x[0]) && !isfinite(y[0])) {
+            PLFLT xl[2] = {x[0], x[0]}, yl[2] = {w[2], w[2] + 0.25 * (w[3] - w[2])};
+            plwidth(1.0);
+            plline(2, xl, yl);
+            plstring(1, xl, yl, SYM_PEAK);
+        }
+        plschr(0.0, 0.85);
+        return;
+    }
+    if (s->n > 1) plline((PLINT)s->n, x, y);
+    plschr(0.0, 0.7);
+    if (f->points) plstring((PLINT)s->n, x, y, SYM_POINT);
+    if (s->style == STYLE_MEASURED && !f->points && s->n > 1) { /* a marker every 1/12th */
+        size_t step = s->n / 12 ? s->n / 12 : 1;
+        for (size_t k = 0; k < s->n; k += step)
+            plstring(1, x + k, y + k, SYM_RECORD);
+    }
+    plschr(0.0, 0.85);
+}
+
+/* The limit lines of a panel, dashed black with their names, and the failed runs' marks. */
+static void limits_draw(const struct figure *f, int which, const double w[4])
+{
+    plcol0(1);
+    pllsty(2);
+    plwidth(1.2);
+    plschr(0.0, f->sweep ? 0.8 : 0.6);
+    for (int i = 0; i < f->nlim; i++) {
+        const struct limit *l = &f->lim[i];
+        if (l->panel != which) continue;
+        char text[200];
+        plain(text, sizeof text, l->label);
+        if (l->vertical) {
+            PLFLT x[2] = {l->value, l->value}, y[2] = {w[2], w[3]};
+            plline(2, x, y);
+            plptex(l->value - 0.03 * (w[1] - w[0]), w[3] - 0.02 * (w[3] - w[2]), 0.0, 1.0, 1.0,
+                   text); /* read upwards, left of the line, from its top */
+        } else {
+            PLFLT x[2] = {w[0], w[1]}, y[2] = {l->value, l->value};
+            plline(2, x, y);
+            plptex(w[1] - 0.02 * (w[1] - w[0]), l->value - 0.03 * (w[3] - w[2]), 1.0, 0.0, 1.0,
+                   text);
+        }
+    }
+    pllsty(1);
+    plschr(0.0, 1.4);
+    for (int i = 0; i < f->nmark; i++) {
+        const struct mark *m = &f->mark[i];
+        if (m->panel != which) continue;
+        PLFLT x = m->x, y = isfinite(m->y) ? m->y : w[2] + 0.5 * (w[3] - w[2]);
+        plstring(1, &x, &y, SYM_FAILED);
+    }
+    plschr(0.0, 0.85);
 }
 
 static void panel(const struct figure *f, double x0, double x1, double y0, double y1, int which,
@@ -684,6 +1089,8 @@ static void panel(const struct figure *f, double x0, double x1, double y0, doubl
     plcol0(1);
     plvpor(x0, x1, y0, y1);
     plwind(w[0], w[1], w[2], w[3]);
+    plsxax(8, 0); /* plain numbers on the axes, never a "(x10^5)" exponent */
+    plsyax(8, 0);
     plcol0(10); /* a light grid under black axes */
     plwidth(0.5);
     plbox("g", 0.0, 0, "g", 0.0, 0);
@@ -694,17 +1101,21 @@ static void panel(const struct figure *f, double x0, double x1, double y0, doubl
     plain(yl, sizeof yl, ylabel);
     if (with_xlabel) plmtex("b", 3.0, 0.5, 0.5, xl);
     plmtex("l", 5.0, 0.5, 0.5, yl);
-    for (int i = 0; i < f->n; i++) {
-        const struct series *s = &f->s[i];
-        const double *x = which ? s->x2 : s->x;
-        const double *y = ch >= 0 ? s->ys[ch] : which ? s->y2 : s->y;
-        plcol0(2 + i % 8);
-        pllsty(1 + (i / 8) % 8);
-        plwidth(2.0);
-        if (s->n > 1) plline((PLINT)s->n, x, y);
-        if (f->points) plpoin((PLINT)s->n, x, y, 17);
-    }
+    /* the models first, the theory's wide dashes under the simulation's thin line (both show
+     * where they agree), the records over them */
+    static const enum series_style order[] = {STYLE_THEORY, STYLE_OTHER, STYLE_SIMULATION,
+                                              STYLE_MEASURED};
+    for (int o = 0; o < STYLE_COUNT; o++)
+        for (int i = 0; i < f->n; i++) {
+            const struct series *s = &f->s[i];
+            if (s->style != order[o]) continue;
+            const double *x = which ? s->x2 : s->x;
+            const double *y = ch >= 0 ? s->ys[ch] : which ? s->y2 : s->y;
+            series_draw(f, s, i, x, y, w);
+        }
+    if (ch < 0) limits_draw(f, which, w);
     pllsty(1);
+    plwidth(1.0);
 }
 
 /* A metric over two swept variables: shaded bands between ten levels (plshades) and the
@@ -767,50 +1178,97 @@ static void contour_panel(const struct figure *f, double x0, double x1, double y
     plmtex("t", 1.0, 0.5, 0.5, title);
 }
 
-static void legend(const struct figure *f, double y0, double y1)
+/* The legend's entries (the series, the limit lines, the failed marks) and its columns: two
+ * unless one entry is long. */
+static int legend_entries(const struct figure *f)
 {
-    PLINT opt[PLOT_MAX_RUNS], tcol[PLOT_MAX_RUNS], lcol[PLOT_MAX_RUNS], lsty[PLOT_MAX_RUNS];
-    PLINT scol[PLOT_MAX_RUNS], snum[PLOT_MAX_RUNS];
-    PLFLT lw[PLOT_MAX_RUNS], ss[PLOT_MAX_RUNS];
-    char texts[PLOT_MAX_RUNS][280];
-    const char *text[PLOT_MAX_RUNS], *sym[PLOT_MAX_RUNS];
-    for (int i = 0; i < f->n; i++) {
-        opt[i] = PL_LEGEND_LINE | (f->points ? PL_LEGEND_SYMBOL : 0);
-        tcol[i] = 1;
-        lcol[i] = scol[i] = 2 + i % 8;
-        lsty[i] = 1 + (i / 8) % 8;
-        lw[i] = 2.0;
-        ss[i] = 1.0;
-        snum[i] = 1;
-        plain(texts[i], sizeof texts[i], f->s[i].label);
-        text[i] = texts[i];
-        sym[i] = "#(728)";
-    }
-    PLFLT wl, hl;
+    return f->n + (f->nlim > 0) + (f->nmark > 0);
+}
+
+static int legend_columns(const struct figure *f)
+{
     size_t longest = 0;
     for (int i = 0; i < f->n; i++)
-        if (strlen(texts[i]) > longest) longest = strlen(texts[i]);
-    int cols = f->n < 2 || longest > 34 ? 1 : 2;
+        if (strlen(f->s[i].label) > longest) longest = strlen(f->s[i].label);
+    return legend_entries(f) < 2 || longest > 34 ? 1 : 2;
+}
+
+/* The legend: a sample of each series' line and symbol, then the limit lines' and the failed
+ * marks' when the figure has them. */
+static void legend(const struct figure *f, double y0, double y1)
+{
+    enum { N = PLOT_MAX_RUNS + 2 };
+    PLINT opt[N], tcol[N], lcol[N], lsty[N], scol[N], snum[N];
+    PLFLT lw[N], ss[N];
+    char texts[N][280];
+    const char *text[N], *sym[N];
+    int n = 0;
+    for (int i = 0; i < f->n; i++, n++) {
+        const struct series *s = &f->s[i];
+        int marked = f->points || s->style == STYLE_MEASURED;
+        opt[n] = (s->peaks ? 0 : PL_LEGEND_LINE) | (marked ? PL_LEGEND_SYMBOL : 0);
+        tcol[n] = 1;
+        lcol[n] = scol[n] = 2 + i % 8;
+        lsty[n] = pens[s->style].lsty;
+        lw[n] = pens[s->style].width;
+        ss[n] = s->peaks ? 1.3 : 0.8;
+        snum[n] = 1;
+        plain(texts[n], sizeof texts[n], s->label);
+        text[n] = texts[n];
+        sym[n] = s->peaks ? SYM_PEAK : f->points ? SYM_POINT : SYM_RECORD;
+    }
+    if (f->nlim) {
+        opt[n] = PL_LEGEND_LINE;
+        tcol[n] = lcol[n] = scol[n] = 1;
+        lsty[n] = 2;
+        lw[n] = 1.2;
+        ss[n] = 1.0;
+        snum[n] = 0;
+        snprintf(texts[n], sizeof texts[n], "%s",
+                 f->sweep ? "limit (criterion)" : "limit (criterion, gear stroke)");
+        text[n] = texts[n];
+        sym[n] = "";
+        n++;
+    }
+    if (f->nmark) {
+        opt[n] = PL_LEGEND_SYMBOL;
+        tcol[n] = lcol[n] = scol[n] = 1;
+        lsty[n] = 1;
+        lw[n] = 1.0;
+        ss[n] = 1.4;
+        snum[n] = 1;
+        snprintf(texts[n], sizeof texts[n], "failed the limit");
+        text[n] = texts[n];
+        sym[n] = SYM_FAILED;
+        n++;
+    }
+    PLFLT wl, hl;
+    int cols = legend_columns(f);
     plvpor(0.08, 0.97, y0, y1);
     plwind(0.0, 1.0, 0.0, 1.0);
     pllegend(&wl, &hl, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
              PL_POSITION_VIEWPORT | PL_POSITION_INSIDE | PL_POSITION_TOP | PL_POSITION_LEFT, 0.0,
-             0.0, 0.08, 0, 1, 1, (f->n + cols - 1) / cols, cols, f->n, opt, 0.8, 0.8, 1.7, 0.0,
-             tcol, text, NULL, NULL, NULL, NULL, lcol, lsty, lw, scol, ss, snum, sym);
+             0.0, 0.08, 0, 1, 1, (n + cols - 1) / cols, cols, n, opt, 0.8, 0.8, 1.7, 0.0, tcol,
+             text, NULL, NULL, NULL, NULL, lcol, lsty, lw, scol, ss, snum, sym);
 }
 
 static int draw(const struct figure *f, enum plot_kind kind, const char *device, const char *path)
 {
     /* a page of print size: 720 x 480 pt (10 x 6.7 in), or taller for stacked channels and for
-     * a legend of more than four rows (22 pt a row), so that the panels keep their height */
-    size_t longest = 0;
-    for (int i = 0; i < f->n; i++)
-        if (strlen(f->s[i].label) > longest) longest = strlen(f->s[i].label);
-    int rows = f->n < 2 || longest > 34 ? f->n : (f->n + 1) / 2;
-    int h = (kind == PLOT_TIME ? 240 + 160 * f->nchannels : 480) + 22 * (rows > 4 ? rows - 4 : 0);
+     * a legend of more than four rows (22 pt a row), so that the panels keep their height; a
+     * sweep's smaller (540 x 400 pt), for its text to stay readable where the report sets
+     * its figures two abreast. Margins in points: 38 above for the title, 58 below the
+     * panels for the ticks and the axis label. */
+    int entries = legend_entries(f), cols = legend_columns(f);
+    int rows = (entries + cols - 1) / cols;
+    int wpt = kind == PLOT_SWEEP ? 540 : 720;
+    int h = (kind == PLOT_TIME    ? 120 + 160 * f->nchannels
+             : kind == PLOT_SWEEP ? 400
+                                  : 480) +
+            22 * (rows > 4 ? rows - 4 : 0);
     plsdev(device);
     plsfnam(path);
-    plspage(0.0, 0.0, 720, h, 0, 0);
+    plspage(0.0, 0.0, wpt, h, 0, 0);
     plscolbg(255, 255, 255);
     plscmap0n(16);
     plscol0(0, 255, 255, 255);
@@ -820,22 +1278,23 @@ static int draw(const struct figure *f, enum plot_kind kind, const char *device,
     plscol0(10, 210, 210, 210);
     plinit();
     pladv(0);
-    plschr(0.0, 0.85);
-    double legend_h = (0.045 * rows + 0.03) * 480.0 / h;
-    double top = 0.92, bottom = legend_h + 0.13;
+    plschr(0.0, kind == PLOT_SWEEP ? 1.0 : 0.85);
+    double legend_h = f->n ? (17.0 * rows + 12.0) / h : 0.0;
+    double top = 1.0 - 38.0 / h, bottom = legend_h + 58.0 / h;
+    double left = (kind == PLOT_SWEEP ? 64.0 : 80.0) / wpt, right = 0.97;
     if (kind == PLOT_LOAD_STROKE) {
         panel(f, 0.1, 0.5, bottom, top, 0, -1, f->xlabel, f->ylabel, 1);
         panel(f, 0.6, 0.97, bottom, top, 1, -1, f->x2label, f->y2label, 1);
     } else if (kind == PLOT_TIME) {
         double step = (top - bottom) / f->nchannels;
         for (int c = 0; c < f->nchannels; c++) {
-            double y1 = top - c * step, y0 = y1 - step + 0.03;
+            double y1 = top - c * step, y0 = y1 - step + 16.0 / h;
             panel(f, 0.12, 0.97, y0, y1, 0, c, f->xlabel, f->ylabels[c], c == f->nchannels - 1);
         }
     } else if (kind == PLOT_CONTOUR) {
         contour_panel(f, 0.12, 0.84, bottom, top - 0.05);
     } else {
-        panel(f, 0.12, 0.97, bottom, top, 0, -1, f->xlabel, f->ylabel, 1);
+        panel(f, left, right, bottom, top, 0, -1, f->xlabel, f->ylabel, 1);
     }
     char title[700];
     plain(title, sizeof title, f->title);
@@ -843,7 +1302,7 @@ static int draw(const struct figure *f, enum plot_kind kind, const char *device,
     plvpor(0.0, 1.0, 0.0, 1.0);
     plwind(0.0, 1.0, 0.0, 1.0);
     plschr(0.0, 1.0);
-    plptex(0.5, 0.965, 1.0, 0.0, 0.5, title);
+    plptex(0.5, 1.0 - 22.0 / h, 1.0, 0.0, 0.5, title);
     plschr(0.0, 0.8);
     if (f->n) legend(f, 0.01, legend_h + 0.01);
     plend();
@@ -886,7 +1345,7 @@ static int gather(struct store *s, const struct plot_request *rq, struct figure 
     if (rq->title)
         snprintf(f->title, sizeof f->title, "%s", rq->title);
     else if (rq->kind == PLOT_LOAD_STROKE)
-        snprintf(f->title, sizeof f->title, "Buffer system power diagram%s", cond);
+        snprintf(f->title, sizeof f->title, "Load-stroke diagram%s", cond);
     else if (rq->kind == PLOT_TIME)
         snprintf(f->title, sizeof f->title, "Time histories%s", cond);
     else
