@@ -76,7 +76,7 @@ target_include_directories(droptest_store PUBLIC ${CJSON_INCLUDE_DIRS})
 
 # lua/: the host, the sandbox and the gear-file loader.
 add_library(droptest_host STATIC lua/sandbox.c lua/fields.c lua/pool.c lua/gearfile.c lua/rigfile.c lua/ldroptest.c lua/lbench.c lua/campaign.c lua/progress.c lua/calibrun.c lua/benchtest.c
-  lua/verb_simulate.c lua/verb_sql.c lua/verb_report.c lua/verb_run.c lua/verb_plot.c
+  lua/verb_simulate.c lua/verb_sql.c lua/verb_report.c lua/verb_run.c lua/verb_plot.c lua/htmlpdf.c
   ${CMAKE_BINARY_DIR}/lua_library.c)
 target_include_directories(droptest_host PUBLIC lua)
 target_compile_definitions(droptest_host PUBLIC _POSIX_C_SOURCE=200809L

@@ -14,8 +14,10 @@ JOBS       ?= $(shell nproc 2>/dev/null || echo 2)
 PACKAGES = gcc make libc6-dev cmake pkg-config liblua5.4-dev libsundials-dev libcjson-dev \
            libsqlite3-dev nettle-dev sqlite3 libcmocka-dev libplplot-dev plplot-driver-cairo \
            libnlopt-dev dpkg-dev
-# Only the test suite's: a real browser for the HTML report, and libpng to read its screenshot.
-TEST_PACKAGES = chromium libpng-dev
+# Only the test suite's: a real browser for the HTML report (and `report --format pdf`'s printer,
+# which a user who wants PDF installs too), libpng to read its screenshot, poppler-utils to read
+# the PDFs' text, and LaTeX to compile the TeX report's tables.
+TEST_PACKAGES = chromium libpng-dev poppler-utils texlive-latex-base
 # Only `make fuzz`'s: clang, and the libFuzzer runtime (libclang_rt.fuzzer) beside it.
 FUZZ_PACKAGES = clang libclang-rt-14-dev
 

@@ -148,6 +148,12 @@ static void put_text(FILE *f, enum report_format fmt, const char *s)
     }
 }
 
+/* The columns' headers in TeX, two short lines each (the unit goes in a row below them). */
+static const char *const tex_header[NCOL][2] = {
+    {"Max. CG", "displacement"}, {"Max.", "stroke"},     {"Max. tire", "force"},
+    {"System", "energy"},        {"Absorber", "energy"},
+};
+
 static void table_begin(FILE *f, enum report_format fmt, const char *title)
 {
     switch (fmt) {
@@ -163,16 +169,28 @@ static void table_begin(FILE *f, enum report_format fmt, const char *title)
         fputc('\n', f);
         break;
     case REPORT_CSV: break; /* one header for the whole file, written by report_write */
-    case REPORT_TEX:
-        fputs("\\begin{table}[htbp]\n\\centering\n\\caption{", f);
+    case REPORT_TEX: {
+        /* one float a condition that fits the text width: the source's column takes what the
+         * numbers leave (tabularx's X, its names wrapped), the headers in two short lines
+         * and their units in a row of their own */
+        fputs("\\begin{table}[htbp]\n\\centering\\small\\setlength{\\tabcolsep}{4pt}\n\\caption{",
+              f);
         put_text(f, fmt, title);
-        fputs("}\n\\begin{tabular}{lrrrrr}\n\\hline\nCondition", f);
-        for (int c = 0; c < NCOL; c++) {
-            fputs(" & ", f);
-            put_text(f, fmt, columns[c].header);
+        fputs("}\n\\begin{tabularx}{\\linewidth}{@{}>{\\raggedright\\arraybackslash}Xrrrrr@{}}\n"
+              "\\hline\n",
+              f);
+        for (int line = 0; line < 3; line++) {
+            put_text(f, fmt, line == 1 ? "Condition" : "");
+            for (int c = 0; c < NCOL; c++) {
+                const char *unit = strstr(columns[c].header, " / ");
+                fputs(" & ", f);
+                put_text(f, fmt, line < 2 ? tex_header[c][line] : unit ? unit + 3 : "");
+            }
+            fputs(" \\\\\n", f);
         }
-        fputs(" \\\\\n\\hline\n", f);
+        fputs("\\hline\n", f);
         break;
+    }
     case REPORT_HTML:
         fputs("<table class=\"table34\">\n<caption>", f);
         put_text(f, fmt, title);
@@ -239,7 +257,8 @@ static void table_row(FILE *f, enum report_format fmt, const char *campaign, dou
 static void table_end(FILE *f, enum report_format fmt)
 {
     if (fmt == REPORT_MD) fputc('\n', f);
-    if (fmt == REPORT_TEX) fputs("\\hline\n\\end{tabular}\n\\end{table}\n\n", f);
+    if (fmt == REPORT_TEX)
+        fputs("\\hline\n\\end{tabularx}\n\n", f); /* the float ends below its notes */
     if (fmt == REPORT_HTML) fputs("</tbody>\n</table>\n", f);
 }
 
@@ -414,6 +433,7 @@ static int write_condition(struct store *s, const struct report_options *o, FILE
     if (rig_note(s, o, out, campaign_id, condition_id, err, errlen) ||
         calibration_note(s, o, out, campaign_id, condition_id, err, errlen))
         return -1;
+    if (o->format == REPORT_TEX) fputs("\\end{table}\n\n", out); /* its notes inside it */
     if (o->format != REPORT_HTML) return 0;
     struct plot_request rq = {
         .kind = PLOT_LOAD_STROKE, .campaign_id = campaign_id, .sink = sink, .lift = lift};
@@ -862,6 +882,32 @@ static void var_value(char *out, size_t n, int v, double value)
     snprintf(out, n, "%.10g", value * display_unit(plot_vars[v].unit).scale);
 }
 
+/* A header cell in TeX: its words joined by underscores and its unit after " / " on lines
+ * of their own (a tabular inside the cell), so that a long metric name takes a narrow column. */
+static void tex_stacked(FILE *f, const char *head)
+{
+    const char *unit = strstr(head, " / ");
+    size_t end = unit ? (size_t)(unit - head) : strlen(head);
+    char part[256];
+    fputs("\\begin{tabular}[b]{@{}c@{}}", f);
+    for (size_t i = 0; i < end;) {
+        size_t n = strcspn(head + i, "_");
+        if (i + n > end) n = end - i;
+        snprintf(part, sizeof part, "%.*s", (int)n, head + i);
+        put_tex(f, part);
+        i += n;
+        if (i < end) { /* an underscore: kept, and the line broken after it */
+            fputs("\\_\\\\", f);
+            i++;
+        }
+    }
+    if (unit) {
+        fputs("\\\\", f);
+        put_tex(f, unit + 3);
+    }
+    fputs("\\end{tabular}", f);
+}
+
 /* A table of text cells in each format: its header, a row, its end. */
 static void grid_begin(FILE *f, enum report_format fmt, const char *title, const char *const *head,
                        int n)
@@ -889,7 +935,10 @@ static void grid_begin(FILE *f, enum report_format fmt, const char *title, const
         fputc('\n', f);
         break;
     case REPORT_TEX:
-        fputs("\\begin{longtable}{", f);
+        /* small type, each header stacked at its underscores with its unit below, and a
+         * table of more than six columns on landscape pages (lscape), so that it fits */
+        fprintf(f, "\\begingroup\\footnotesize\\setlength{\\tabcolsep}{3pt}\n%s\\begin{longtable}{",
+                n > 6 ? "\\begin{landscape}\n" : "");
         for (int c = 0; c < n; c++)
             fputc(c ? 'r' : 'l', f);
         fputs("}\n\\caption{", f);
@@ -897,7 +946,7 @@ static void grid_begin(FILE *f, enum report_format fmt, const char *title, const
         fputs("}\\\\\n\\hline\n", f);
         for (int c = 0; c < n; c++) {
             if (c) fputs(" & ", f);
-            put_text(f, fmt, head[c]);
+            tex_stacked(f, head[c]);
         }
         fputs(" \\\\\n\\hline\n\\endhead\n", f);
         break;
@@ -946,10 +995,11 @@ static void grid_row(FILE *f, enum report_format fmt, const char *const *cell, c
     fputs(fmt == REPORT_TEX ? " \\\\\n" : "\n", f);
 }
 
-static void grid_end(FILE *f, enum report_format fmt)
+static void grid_end(FILE *f, enum report_format fmt, int wide)
 {
     if (fmt == REPORT_MD || fmt == REPORT_CSV) fputc('\n', f);
-    if (fmt == REPORT_TEX) fputs("\\hline\n\\end{longtable}\n\n", f);
+    if (fmt == REPORT_TEX)
+        fprintf(f, "\\hline\n\\end{longtable}\n%s\\endgroup\n\n", wide ? "\\end{landscape}\n" : "");
     if (fmt == REPORT_HTML) fputs("</tbody>\n</table>\n", f);
 }
 
@@ -1078,7 +1128,7 @@ static int summary_table(struct store *s, const struct report_options *o, FILE *
     sqlite3_finalize(st);
     sqlite3_finalize(mv);
     if (rc != SQLITE_DONE) return fail(s, "reading the summary", err, errlen);
-    grid_end(out, o->format);
+    grid_end(out, o->format, n > 6);
     return 0;
 }
 
@@ -1169,7 +1219,7 @@ static int verdict_matrix(const struct report_options *o, FILE *out, const char 
         }
         grid_row(out, o->format, tp, num, (int)nb + 1);
     }
-    grid_end(out, o->format);
+    grid_end(out, o->format, (int)nb + 1 > 6);
     free(av), free(bv), free(cell), free(tp), free(text), free(num);
     return 0;
 }
@@ -1272,22 +1322,41 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
     sqlite3_bind_int64(st, 1, campaign_id);
     if (isfinite(o->sink)) sqlite3_bind_double(st, 2, o->sink);
 
+    if (o->format == REPORT_TEX) /* a fragment to \input: what it needs of the preamble */
+        fputs("% droptest report: a fragment for a LaTeX document whose preamble has "
+              "\\usepackage{longtable,tabularx,lscape}\n\n",
+              out);
     if (o->format == REPORT_HTML) {
         fputs("<!DOCTYPE html>\n<html lang=\"en\">\n<head><meta charset=\"utf-8\">"
               "<title>droptest report: ",
               out);
         put_text(out, REPORT_HTML, campaign);
-        fputs("</title>\n<style>body{font-family:sans-serif;max-width:72em;margin:1em auto;"
-              "padding:0 1em}table{border-collapse:collapse;margin:1em 0}"
-              "th,td{border:1px solid #888;padding:.2em .5em}td{text-align:right}"
-              "table.identity td,table.verdicts td{text-align:left}tr.error{color:#555}"
-              "tr.fail td{background:#fdd;font-weight:bold}tr.pass td:first-child{color:#060}"
-              "figure{margin:1em 0}figure img{max-width:100%;height:auto;"
-              "border:1px solid #ccc}figcaption{font-size:90%;color:#333}"
-              "div.sweeps{display:grid;grid-template-columns:repeat(auto-fill,minmax(30em,1fr));"
-              "gap:1em}pre{background:#f6f6f6;padding:.5em;overflow:auto;font-size:85%}"
-              "p.note{font-size:90%}table.summary td{white-space:nowrap}</style></head>\n<body>\n",
-              out);
+        fputs(
+            "</title>\n<style>body{font-family:sans-serif;max-width:72em;margin:1em auto;"
+            "padding:0 1em}table{border-collapse:collapse;margin:1em 0}"
+            "th,td{border:1px solid #888;padding:.2em .5em}td{text-align:right}"
+            "table.identity td,table.verdicts td{text-align:left}tr.error{color:#555}"
+            "tr.fail td{background:#fdd;font-weight:bold}tr.pass td:first-child{color:#060}"
+            "figure{margin:1em 0}figure img{max-width:100%;height:auto;"
+            "border:1px solid #ccc}figcaption{font-size:90%;color:#333}"
+            "div.sweeps{display:grid;grid-template-columns:repeat(auto-fill,minmax(30em,1fr));"
+            "gap:1em}pre{background:#f6f6f6;padding:.5em;overflow:auto;font-size:85%}"
+            "p.note{font-size:90%}table.summary td{white-space:nowrap}"
+            /* printed (a browser's print, or --format pdf): A4, each condition on a page of
+             * its own, no table, row or figure cut across pages, no tinted backgrounds, the
+             * sweeps' figures two abreast, none higher than a page */
+            "@page{size:A4;margin:14mm}"
+            "@media print{body{max-width:none;margin:0;padding:0;font-size:10pt}"
+            "h2{break-after:avoid}section.condition+section.condition{break-before:page}"
+            "caption{break-after:avoid}"
+            "table,tr,figure,pre,section.condition>p.note{break-inside:avoid}"
+            "pre{background:none;border:1px solid #ccc;white-space:pre-wrap}"
+            "tr.fail td{background:none;border-width:2px}"
+            "div.sweeps{grid-template-columns:1fr 1fr;gap:4mm}section.condition{break-inside:avoid}"
+            "figure img{max-height:23cm;width:100%;border:none}"
+            "table.summary{font-size:85%}}"
+            "</style></head>\n<body>\n",
+            out);
         if (html_identity(s, out, campaign_id, err, errlen) ||
             html_verdicts(s, out, campaign_id, err, errlen) ||
             html_bench_tests(s, out, campaign_id, err, errlen)) {
@@ -1344,12 +1413,14 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
             left_out += !shown;
             continue;
         }
+        if (o->format == REPORT_HTML) fputs("<section class=\"condition\">\n", out);
         if (write_condition(s, o, out, campaign_id, campaign, sqlite3_column_int64(st, 0),
                             sqlite3_column_double(st, 1), sqlite3_column_double(st, 2), &references,
                             err, errlen)) {
             sqlite3_finalize(st);
             return -1;
         }
+        if (o->format == REPORT_HTML) fputs("</section>\n", out);
         if (o->progress) o->progress(o->progress_user, conditions, 0);
     }
     sqlite3_finalize(st);

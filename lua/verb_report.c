@@ -1,4 +1,5 @@
 /* droptest report: the Tables 3-4 comparison of a campaign, from the database. */
+#include <errno.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdint.h>
@@ -7,6 +8,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "htmlpdf.h"
 #include "outfile.h"
 #include "progress.h"
 #include "report.h"
@@ -15,7 +17,7 @@
 static const char usage[] =
     "usage: droptest report [--db FILE] [--campaign NAME] [--sink V] [--reference SOURCE]\n"
     "                       [--metrics A,B,...] [--conditions all|ID,ID,...]\n"
-    "                       [--format md|csv|tex|html] [--out FILE]\n"
+    "                       [--format md|csv|tex|html|pdf] [--out FILE]\n"
     "\n"
     "Prints the comparison table of each condition in the layout of the paper's Tables 3-4:\n"
     "a row per source, then the relative errors against the reference row. A sweep (runs\n"
@@ -34,11 +36,48 @@ static const char usage[] =
     "                      the campaign's criteria check; docs/metrics.md lists them)\n"
     "  --conditions C      the Tables 3-4 of these conditions: all, or condition ids as the\n"
     "                      summary's Condition column gives them, comma-separated\n"
-    "  --format F          md (default), csv, tex or html\n"
+    "  --format F          md (default), csv, tex, html, or pdf: the HTML report printed by\n"
+    "                      headless Chromium (which it needs: apt-get install chromium)\n"
     "  --out FILE          write to FILE (replaced whole, or left untouched on failure)\n"
     "  -h, --help          this help\n"
     "\n"
     "Exit codes: 0 ok, 2 bad arguments, no such campaign or runs, a database error.\n";
+
+/* The HTML report printed to PDF (htmlpdf.h) into out, through a folder of its own. */
+static int report_pdf(struct store *s, const struct report_options *o, FILE *out, char *err,
+                      size_t errlen)
+{
+    const char *tmp = getenv("TMPDIR");
+    char dir[1024], html[1100], pdf[1100];
+    snprintf(dir, sizeof dir, "%s/droptest-pdf-XXXXXX", tmp && *tmp ? tmp : "/tmp");
+    if (!mkdtemp(dir)) {
+        snprintf(err, errlen, "%s: cannot make a temporary folder: %s", dir, strerror(errno));
+        return -1;
+    }
+    snprintf(html, sizeof html, "%s/report.html", dir);
+    snprintf(pdf, sizeof pdf, "%s/report.pdf", dir);
+    FILE *f = fopen(html, "w");
+    int rc = f ? report_write(s, o, f, err, errlen) : -1;
+    if (!f) snprintf(err, errlen, "%s: %s", html, strerror(errno));
+    if (f && fclose(f) != 0 && rc == 0) {
+        snprintf(err, errlen, "%s: write failed: %s", html, strerror(errno));
+        rc = -1;
+    }
+    if (rc == 0) rc = htmlpdf_print(html, pdf, err, errlen);
+    FILE *in = rc == 0 ? fopen(pdf, "rb") : NULL;
+    if (rc == 0 && !in) {
+        snprintf(err, errlen, "%s: %s", pdf, strerror(errno));
+        rc = -1;
+    }
+    char buf[65536];
+    for (size_t n; in && (n = fread(buf, 1, sizeof buf, in)) > 0;)
+        if (fwrite(buf, 1, n, out) != n) break; /* outfile_close tells a failed write */
+    if (in) fclose(in);
+    remove(html);
+    remove(pdf);
+    rmdir(dir);
+    return rc;
+}
 
 int verb_report(int argc, char **argv)
 {
@@ -49,6 +88,7 @@ int verb_report(int argc, char **argv)
         {"metrics", required_argument, NULL, 'm'}, {"conditions", required_argument, NULL, 'C'},
         {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0}};
     const char *path = STORE_DEFAULT_PATH, *out_path = NULL;
+    int pdf = 0;
     struct report_options o = {.sink = NAN, .format = REPORT_MD};
     int64_t conditions[256];
     optind = 1;
@@ -64,8 +104,11 @@ int verb_report(int argc, char **argv)
             break;
         case 'r': o.reference = optarg; break;
         case 'f':
-            if (report_format_parse(optarg, &o.format)) {
-                fprintf(stderr, "droptest report: --format '%s': expected md, csv, tex or html\n",
+            pdf = strcmp(optarg, "pdf") == 0;
+            if (pdf) o.format = REPORT_HTML;
+            if (!pdf && report_format_parse(optarg, &o.format)) {
+                fprintf(stderr,
+                        "droptest report: --format '%s': expected md, csv, tex, html or pdf\n",
                         optarg);
                 return EXIT_BAD_INPUT;
             }
@@ -105,6 +148,11 @@ int verb_report(int argc, char **argv)
         return EXIT_BAD_INPUT;
     }
     char err[2200];
+    if (pdf && !out_path && isatty(STDOUT_FILENO)) {
+        fputs("droptest report: --format pdf: a PDF is not for the terminal: --out FILE.pdf\n",
+              stderr);
+        return EXIT_BAD_INPUT;
+    }
     struct store *s;
     if (store_open(&s, path, STORE_READ_ONLY, STORE_BUSY_MS, err, sizeof err)) {
         fprintf(stderr, "droptest report: %s\n", err);
@@ -122,7 +170,8 @@ int verb_report(int argc, char **argv)
                    "conditions", 0);
     o.progress = progress_report;
     o.progress_user = &bar;
-    int rc = report_write(s, &o, out.f, err, sizeof err);
+    int rc = pdf ? report_pdf(s, &o, out.f, err, sizeof err)
+                 : report_write(s, &o, out.f, err, sizeof err);
     store_close(s);
     if (outfile_close(&out, rc == 0, err, sizeof err)) rc = -1;
     if (rc) {

@@ -135,7 +135,7 @@ expect report-md 0 '^\| Theoretical simulation \| 495\.[0-9]+ \| 434\.[0-9]+ \|'
 expect report-html 0 '<table class="table34">' -- "$bin" report --db "$db" --format html --conditions all
 expect report-tex 0 'begin\{tabular\}' -- "$bin" report --db "$db" --format tex --conditions all
 expect report-csv 0 '^"?simulate"?,5,1,' -- "$bin" report --db "$db" --format csv --conditions all
-expect report-format 2 "--format 'pdf': expected md, csv, tex or html" -- "$bin" report --db "$db" --format pdf
+expect report-format 2 "--format 'docx': expected md, csv, tex, html or pdf" -- "$bin" report --db "$db" --format docx
 expect report-campaign 2 "no campaign named 'nope'" -- "$bin" report --db "$db" --campaign nope
 expect report-sink 2 "has no successful run at 9 m/s" -- "$bin" report --db "$db" --sink 9
 "$bin" report --db "$db" --conditions all --out "$tmp/r.md" >/dev/null
@@ -195,7 +195,7 @@ else
   expect ro-report 0 '^\| Theoretical simulation \| 495\.' -- "${reader[@]}" "$bin" report --db "$ro/store/c.db" --sink 5
   expect ro-plot 0 '' -- "${reader[@]}" "$bin" plot --db "$ro/store/c.db" --run 1 --kind time --out "$ro/out/p.svg"
   # drawn, not only begun: one run's curves, in one colour (tests/svg_probe.awk)
-  expect ro-plot-drawn 0 '^curves 1 points [0-9]{3,} legend 1 .* closed 1$' -- bash -c "awk -f '$src/tests/svg_probe.awk' '$ro/out/p.svg' | paste -sd ' '"
+  expect ro-plot-drawn 0 '^curves 1 points [0-9]{3,} legend 1 .* closed 1( |$)' -- bash -c "awk -f '$src/tests/svg_probe.awk' '$ro/out/p.svg' | paste -sd ' '"
   expect ro-sql-write 2 'refused: writing to the table run' -- "${reader[@]}" "$bin" sql --db "$ro/store/c.db" "DELETE FROM run"
   expect ro-nothing-beside 0 '^c\.db$' -- ls "$ro/store"
   expect ro-stale-wal 0 '^42$' -- "${reader[@]}" "$bin" sql --db "$ro/stale/c.db" "SELECT x FROM extra"

@@ -33,9 +33,48 @@ drawn() {
 expect help 0 'usage: droptest plot' -- "$bin" plot --help
 expect campaign 0 'plot written to .*/load_stroke_7\.svg' -- "$bin" run "$src/campaigns/paper_tables.lua" --db "$db" --param out="$out"
 expect campaign-files 0 '^5$' -- bash -c "ls '$out' | grep -cE '^(paper_tables\.html|load_stroke_[4-7]\.svg)$'"
-for v in 4 5 6 7; do
+for v in 4 6 7; do
   expect "campaign-load-stroke-$v-drawn" 0 '^drawn$' -- drawn "$out/load_stroke_$v.svg" 2 2 100
 done
+# at 5 m/s the drop test's record (peaks, no history) too: its stroke, a short line on the axis
+expect campaign-load-stroke-5-drawn 0 '^drawn$' -- drawn "$out/load_stroke_5.svg" 3 2 2
+
+# Figures that compare (tests/svg_probe.awk; the text of a PDF by pdftotext): the theoretical
+# model dashed and wider under the drop simulation's solid line, the gear's operating and
+# structural strokes as limit lines, the title engineers use, the measured peaks
+probe() { awk -f "$src/tests/svg_probe.awk" "$1" | tr '\n' ' '; }
+expect ls-styles 0 ' dashed 1 widths 2 limits 2 $' -- probe "$out/load_stroke_4.svg"
+if ! command -v pdftotext >/dev/null; then
+  fail=$((fail + 1))
+  echo "FAIL pdftotext: poppler-utils is not installed (make test installs it)"
+fi
+"$bin" plot --db "$db" --campaign "paper tables" --kind load-stroke --sink 5 --out "$tmp/ls5.pdf" >/dev/null 2>&1
+pdftotext "$tmp/ls5.pdf" "$tmp/ls5.txt" 2>/dev/null
+expect ls-title 0 '^Load-stroke diagram, V_s = 5 m/s, N = 1$' -- grep -x 'Load-stroke diagram.*' "$tmp/ls5.txt"
+expect ls-no-translation 0 '^0$' -- bash -c "grep -ci 'power diagram' '$tmp/ls5.txt' || true"
+expect ls-strokes 0 'operating stroke 432 mm' -- cat "$tmp/ls5.txt"
+expect ls-structural 0 'structural stroke 480 mm, max_stroke <= 480 mm' -- cat "$tmp/ls5.txt"
+expect ls-measured 0 '^Drop test, peaks$' -- cat "$tmp/ls5.txt"
+expect ls-legend 0 '^limit \(criterion, gear stroke\)$' -- cat "$tmp/ls5.txt"
+# Fig. 8's panel: the actuators' pressure is gauge (core/rig.c gives it so) and says so
+"$bin" plot --db "$db" --campaign "paper tables" --sink 5 --kind time --channels lift,actuator_pressure --out "$tmp/fig8.pdf" >/dev/null 2>&1
+expect fig8-gauge 0 '^Pressure, gauge / MPa$' -- bash -c "pdftotext '$tmp/fig8.pdf' - 2>/dev/null"
+# a sweep of energies in kJ, no axis exponent
+"$bin" plot --db "$db" --campaign "paper tables" --kind sweep --metric system_energy --out "$tmp/energy.pdf" >/dev/null 2>&1
+pdftotext "$tmp/energy.pdf" "$tmp/energy.txt" 2>/dev/null
+expect sweep-kj 0 '^Shock-absorbing system energy / kJ$' -- cat "$tmp/energy.txt"
+expect sweep-no-exponent 0 '^0$' -- bash -c "grep -c '(x10' '$tmp/energy.txt' || true"
+# a failed criterion: its limit line, and the failed run marked (the limit drop at 1.5 g
+# fails; the reserve drop is not judged by it)
+expect far25-fail 1 '' -- bash -c "cd '$src' && '$bin' run campaigns/far25.lua --db '$tmp/far.db' --param limit_load_factor=1.5"
+"$bin" plot --db "$tmp/far.db" --kind load-stroke --out "$tmp/far.svg" >/dev/null 2>&1
+"$bin" plot --db "$tmp/far.db" --kind load-stroke --out "$tmp/far.pdf" >/dev/null 2>&1
+expect far25-limits 0 ' limits 3 $' -- probe "$tmp/far.svg"
+expect far25-limit-named 0 '^load_factor <= 1.5$' -- bash -c "pdftotext '$tmp/far.pdf' - 2>/dev/null"
+expect far25-failed 0 '^failed the limit$' -- bash -c "pdftotext '$tmp/far.pdf' - 2>/dev/null"
+"$bin" plot --db "$tmp/far.db" --kind sweep --metric load_factor --out "$tmp/farsweep.pdf" >/dev/null 2>&1
+expect far25-sweep-failed 0 '^failed the limit$' -- bash -c "pdftotext '$tmp/farsweep.pdf' - 2>/dev/null"
+expect far25-pass 0 '^0$' -- bash -c "grep -c 'failed the limit' <(pdftotext '$tmp/ls5.pdf' - 2>/dev/null) || true"
 
 # an output folder from the command line takes files below it, not beside it
 printf 'local dt = require "droptest"\ndt.plot { kind = "sweep", out = dt.param("out", "x") .. "/../escape.svg" }\n' > "$tmp/escape.lua"
@@ -47,8 +86,8 @@ printf '<svg xmlns="http://www.w3.org/2000/svg"></svg>\n' >"$tmp/empty.svg"
 head -c 60000 "$tmp/whole.svg" >"$tmp/cut.svg"
 grep -v 'stroke:rgb(21.568627%,49.411765%,72.156863%)' "$tmp/whole.svg" >"$tmp/blue-gone.svg"
 expect probe-whole 0 '^drawn$' -- drawn "$tmp/whole.svg" 8 8 100
-expect probe-empty 0 '^curves 0 points 0 legend 0 glyphs 0 closed 1 $' -- drawn "$tmp/empty.svg" 8 8 100
-expect probe-cut 0 'closed 0 $' -- drawn "$tmp/cut.svg" 8 8 100
+expect probe-empty 0 '^curves 0 points 0 legend 0 glyphs 0 closed 1 ' -- drawn "$tmp/empty.svg" 8 8 100
+expect probe-cut 0 'closed 0 ' -- drawn "$tmp/cut.svg" 8 8 100
 expect probe-curve-gone 0 '^curves 7 points [0-9]+ legend 7 ' -- drawn "$tmp/blue-gone.svg" 8 8 100
 
 # every kind into every device: what the SVG shows (the campaign's four sink speeds, each
@@ -124,6 +163,43 @@ else
   expect screenshot-figures 0 '^yes$' -- bash -c "[ '${blue:-0}' -ge 12000 ] && echo yes || echo 'blue pixels: ${blue:-none}'"
   expect screenshot-tables 0 '^yes$' -- bash -c "[ '${grey:-0}' -ge 20000 ] && echo yes || echo 'grey pixels: ${grey:-none}'"
   expect screenshot-ink 0 '^yes$' -- bash -c "[ '${ink:-0}' -ge 200000 ] && echo yes || echo 'ink pixels: ${ink:-none}'"
+fi
+
+# The printable report: print CSS (a page a condition, nothing cut across pages), a PDF by
+# headless Chromium with a page for each condition, and a clear refusal without a browser
+expect print-css 0 '@media print\{' -- grep -o '@media print{' "$html"
+expect print-breaks 0 'section.condition\+section.condition\{break-before:page\}' -- cat "$html"
+expect print-avoid 0 'table,tr,figure,pre,section.condition>p.note\{break-inside:avoid\}' -- cat "$html"
+expect print-sections 0 '^4$' -- grep -c '^<section class="condition">' "$html"
+mkdir -p "$tmp/tmpdir"
+expect pdf 0 '' -- env TMPDIR="$tmp/tmpdir" "$bin" report --db "$db" --format pdf --out "$tmp/report.pdf"
+expect pdf-temporaries-gone 0 '^0$' -- bash -c "ls -A '$tmp/tmpdir' | wc -l"
+expect pdf-signature 0 '^%PDF-' -- head -c 5 "$tmp/report.pdf"
+# each condition's table starts a page of its own: its caption on a page no other has
+pdftotext "$tmp/report.pdf" "$tmp/report.txt" 2>/dev/null
+pages() {
+  awk 'BEGIN { RS = "\f" } /V_s = [0-9] m\/s, lift ratio N = 1/ { n++ } END { printf "%d ", n }' "$1"
+  grep -o 'V_s = [0-9] m/s, lift ratio N = 1' "$1" | sort -u | wc -l
+}
+expect pdf-pages 0 '^4 4$' -- pages "$tmp/report.txt"
+expect pdf-no-browser 2 'neither chromium nor chromium-browser is on PATH: install it \(apt-get install chromium\)' -- env PATH=/nonexistent "$bin" report --db "$db" --format pdf --out "$tmp/nobrowser.pdf"
+expect pdf-bad-browser 2 '/bin/false exited with status 1' -- env DROPTEST_CHROMIUM=/bin/false "$bin" report --db "$db" --format pdf --out "$tmp/nobrowser.pdf"
+expect pdf-no-such-browser 2 'DROPTEST_CHROMIUM=/nonexistent is not an executable browser' -- env DROPTEST_CHROMIUM=/nonexistent "$bin" report --db "$db" --format pdf --out "$tmp/nobrowser.pdf"
+expect pdf-nothing-left 0 '^0$' -- bash -c "ls '$tmp' | grep -c nobrowser || true"
+expect pdf-not-terminal 2 'a PDF is not for the terminal' -- script -qec "'$bin' report --db '$db' --format pdf" /dev/null
+
+# The TeX tables fit the page: compiled by pdflatex, no box too wide
+if ! command -v pdflatex >/dev/null; then
+  fail=$((fail + 1))
+  echo "FAIL pdflatex: texlive-latex-base is not installed (make test installs it)"
+else
+  mkdir -p "$tmp/tex"
+  "$bin" report --db "$db" --format tex --conditions all --out "$tmp/tex/r.tex" >/dev/null 2>&1
+  printf '\\documentclass{article}\n\\usepackage{longtable,tabularx,lscape}\n\\begin{document}\n\\input{r.tex}\n\\end{document}\n' >"$tmp/tex/doc.tex"
+  (cd "$tmp/tex" && pdflatex -interaction=nonstopmode -halt-on-error doc.tex >/dev/null 2>&1)
+  expect tex-compiles 0 '^%PDF' -- head -c 4 "$tmp/tex/doc.pdf"
+  expect tex-fits 0 '^0$' -- bash -c "grep -c 'Overfull .hbox' '$tmp/tex/doc.log' || true"
+  expect tex-one-float-a-condition 0 '^4$' -- grep -c '^\\begin{table}' "$tmp/tex/r.tex"
 fi
 
 printf '%d passed, %d failed\n' "$pass" "$fail"

@@ -1,0 +1,132 @@
+#define _XOPEN_SOURCE 700 /* nftw, mkdtemp, realpath */
+#include "htmlpdf.h"
+
+#include <sys/stat.h>
+#include <sys/wait.h>
+
+#include <errno.h>
+#include <fcntl.h>
+#include <ftw.h>
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+/* The browser: $DROPTEST_CHROMIUM, or the first of chromium, chromium-browser on PATH (Debian
+ * names it chromium). Returns 0 and its path in out, or -1. */
+static int find_browser(char *out, size_t n)
+{
+    const char *env = getenv("DROPTEST_CHROMIUM");
+    if (env && *env) {
+        snprintf(out, n, "%s", env);
+        return access(out, X_OK) == 0 ? 0 : -1;
+    }
+    static const char *const names[] = {"chromium", "chromium-browser"};
+    const char *path = getenv("PATH");
+    for (size_t k = 0; k < sizeof names / sizeof names[0]; k++) {
+        for (const char *p = path && *path ? path : "/usr/bin:/bin"; *p;) {
+            size_t len = strcspn(p, ":");
+            snprintf(out, n, "%.*s/%s", (int)len, len ? p : ".", names[k]);
+            if (access(out, X_OK) == 0) return 0;
+            p += len;
+            if (*p == ':') p++;
+        }
+    }
+    return -1;
+}
+
+static int remove_one(const char *path, const struct stat *st, int flag, struct FTW *ftw)
+{
+    (void)st, (void)flag, (void)ftw;
+    remove(path);
+    return 0;
+}
+
+/* Whether the file begins as a PDF does. */
+static int is_pdf(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    char head[5] = {0};
+    int ok = f && fread(head, 1, sizeof head, f) == sizeof head && memcmp(head, "%PDF-", 5) == 0;
+    if (f) fclose(f);
+    return ok;
+}
+
+int htmlpdf_print(const char *html, const char *pdf, char *err, size_t errlen)
+{
+    char browser[PATH_MAX], abs[PATH_MAX];
+    if (find_browser(browser, sizeof browser)) {
+        const char *env = getenv("DROPTEST_CHROMIUM");
+        if (env && *env)
+            snprintf(err, errlen, "--format pdf: DROPTEST_CHROMIUM=%s is not an executable browser",
+                     env);
+        else
+            snprintf(err, errlen,
+                     "--format pdf prints the HTML report with headless Chromium, and neither "
+                     "chromium nor chromium-browser is on PATH: install it (apt-get install "
+                     "chromium), set DROPTEST_CHROMIUM to its path, or use --format html and "
+                     "print that from a browser");
+        return -1;
+    }
+    if (!realpath(html, abs)) {
+        snprintf(err, errlen, "%s: %s", html, strerror(errno));
+        return -1;
+    }
+    const char *tmp = getenv("TMPDIR");
+    char profile[PATH_MAX];
+    snprintf(profile, sizeof profile, "%s/droptest-chromium-XXXXXX", tmp && *tmp ? tmp : "/tmp");
+    if (!mkdtemp(profile)) {
+        snprintf(err, errlen, "%s: cannot make the browser's profile folder: %s", profile,
+                 strerror(errno));
+        return -1;
+    }
+    char a_profile[PATH_MAX + 32], a_pdf[PATH_MAX + 32], url[PATH_MAX + 16];
+    snprintf(a_profile, sizeof a_profile, "--user-data-dir=%s", profile);
+    snprintf(a_pdf, sizeof a_pdf, "--print-to-pdf=%s", pdf);
+    snprintf(url, sizeof url, "file://%s", abs);
+    char *const argv[] = {browser,
+                          "--headless",
+                          "--no-sandbox",
+                          "--disable-gpu",
+                          "--no-first-run",
+                          "--no-pdf-header-footer",
+                          "--print-to-pdf-no-header", /* its name before Chromium 120 */
+                          a_profile,
+                          a_pdf,
+                          url,
+                          NULL};
+    fflush(NULL);
+    pid_t pid = fork();
+    if (pid == 0) {
+        int null = open("/dev/null", O_RDWR);
+        if (null >= 0) {
+            dup2(null, STDIN_FILENO);
+            dup2(null, STDOUT_FILENO);
+            dup2(null, STDERR_FILENO);
+        }
+        execv(browser, argv);
+        _exit(127);
+    }
+    int status = 0;
+    if (pid > 0)
+        while (waitpid(pid, &status, 0) < 0 && errno == EINTR)
+            ;
+    nftw(profile, remove_one, 16, FTW_DEPTH | FTW_PHYS);
+    if (pid < 0) {
+        snprintf(err, errlen, "--format pdf: cannot start %s: %s", browser, strerror(errno));
+        return -1;
+    }
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || !is_pdf(pdf)) {
+        char how[64];
+        if (WIFSIGNALED(status))
+            snprintf(how, sizeof how, "was killed by signal %d", WTERMSIG(status));
+        else
+            snprintf(how, sizeof how, "exited with status %d", WEXITSTATUS(status));
+        snprintf(err, errlen, "--format pdf: %s %s%s", browser, how,
+                 WIFEXITED(status) && WEXITSTATUS(status) == 0 ? " and wrote no PDF" : "");
+        remove(pdf);
+        return -1;
+    }
+    return 0;
+}
