@@ -165,17 +165,27 @@ static const char sql_campaign_runs[] =
     "SELECT r.run_id " LATEST_RUNS "AND EXISTS (SELECT 1 FROM history h WHERE h.run_id = r.run_id) "
     "ORDER BY c.sink_speed, c.lift_ratio, " SOURCE_ORDER;
 
+/* A statement over LATEST_RUNS prepared in *st, its campaign and condition bound (?1-?3). */
+static int prepare_latest(struct store *s, const char *sql, const struct plot_request *rq,
+                          int64_t cid, sqlite3_stmt **st, const char *what, char *err,
+                          size_t errlen)
+{
+    if (sqlite3_prepare_v2(store_db(s), sql, -1, st, NULL) != SQLITE_OK)
+        return db_fail(s, what, err, errlen);
+    sqlite3_bind_int64(*st, 1, cid);
+    if (isfinite(rq->sink)) sqlite3_bind_double(*st, 2, rq->sink);
+    if (isfinite(rq->sink) && isfinite(rq->lift)) sqlite3_bind_double(*st, 3, rq->lift);
+    return 0;
+}
+
 static int campaign_runs(struct store *s, const struct plot_request *rq, int64_t *runs, int *n,
                          char *err, size_t errlen)
 {
     int64_t cid = rq->campaign_id;
     if (!cid && campaign_id(s, rq->campaign, &cid, err, errlen)) return -1;
     sqlite3_stmt *st;
-    if (sqlite3_prepare_v2(store_db(s), sql_campaign_runs, -1, &st, NULL) != SQLITE_OK)
-        return db_fail(s, "finding the runs", err, errlen);
-    sqlite3_bind_int64(st, 1, cid);
-    if (isfinite(rq->sink)) sqlite3_bind_double(st, 2, rq->sink);
-    if (isfinite(rq->sink) && isfinite(rq->lift)) sqlite3_bind_double(st, 3, rq->lift);
+    if (prepare_latest(s, sql_campaign_runs, rq, cid, &st, "finding the runs", err, errlen))
+        return -1;
     int rc;
     *n = 0;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW && *n < PLOT_MAX_RUNS)
@@ -332,11 +342,8 @@ static int gather_peaks(struct store *s, const struct plot_request *rq, int64_t 
                         struct figure *f, char *err, size_t errlen)
 {
     sqlite3_stmt *st;
-    if (sqlite3_prepare_v2(store_db(s), sql_peaks, -1, &st, NULL) != SQLITE_OK)
-        return db_fail(s, "finding the measured peaks", err, errlen);
-    sqlite3_bind_int64(st, 1, cid);
-    if (isfinite(rq->sink)) sqlite3_bind_double(st, 2, rq->sink);
-    if (isfinite(rq->sink) && isfinite(rq->lift)) sqlite3_bind_double(st, 3, rq->lift);
+    if (prepare_latest(s, sql_peaks, rq, cid, &st, "finding the measured peaks", err, errlen))
+        return -1;
     int rc;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW && f->n < PLOT_MAX_RUNS) {
         struct series *sr = &f->s[f->n++];
@@ -1202,45 +1209,50 @@ static void legend(const struct figure *f, double y0, double y1)
     PLFLT lw[N], ss[N];
     char texts[N][280];
     const char *text[N], *sym[N];
+    /* an entry each: its options, colour, line style and width, symbol's size and glyph */
+    struct entry {
+        PLINT opt, col, lsty, nsym;
+        PLFLT width, size;
+        const char *sym, *text;
+    } e[N];
     int n = 0;
-    for (int i = 0; i < f->n; i++, n++) {
+    for (int i = 0; i < f->n; i++) {
         const struct series *s = &f->s[i];
         int marked = f->points || s->style == STYLE_MEASURED;
-        opt[n] = (s->peaks ? 0 : PL_LEGEND_LINE) | (marked ? PL_LEGEND_SYMBOL : 0);
-        tcol[n] = 1;
-        lcol[n] = scol[n] = 2 + i % 8;
-        lsty[n] = pens[s->style].lsty;
-        lw[n] = pens[s->style].width;
-        ss[n] = s->peaks ? 1.3 : 0.8;
-        snum[n] = 1;
-        plain(texts[n], sizeof texts[n], s->label);
-        text[n] = texts[n];
-        sym[n] = s->peaks ? SYM_PEAK : f->points ? SYM_POINT : SYM_RECORD;
+        e[n++] = (struct entry){(s->peaks ? 0 : PL_LEGEND_LINE) | (marked ? PL_LEGEND_SYMBOL : 0),
+                                2 + i % 8,
+                                pens[s->style].lsty,
+                                1,
+                                pens[s->style].width,
+                                s->peaks ? 1.3 : 0.8,
+                                s->peaks    ? SYM_PEAK
+                                : f->points ? SYM_POINT
+                                            : SYM_RECORD,
+                                s->label};
     }
-    if (f->nlim) {
-        opt[n] = PL_LEGEND_LINE;
-        tcol[n] = lcol[n] = scol[n] = 1;
-        lsty[n] = 2;
-        lw[n] = 1.2;
-        ss[n] = 1.0;
-        snum[n] = 0;
-        snprintf(texts[n], sizeof texts[n], "%s",
-                 f->sweep ? "limit (criterion)" : "limit (criterion, gear stroke)");
-        text[n] = texts[n];
-        sym[n] = "";
-        n++;
-    }
-    if (f->nmark) {
-        opt[n] = PL_LEGEND_SYMBOL;
-        tcol[n] = lcol[n] = scol[n] = 1;
-        lsty[n] = 1;
-        lw[n] = 1.0;
-        ss[n] = 1.4;
-        snum[n] = 1;
-        snprintf(texts[n], sizeof texts[n], "failed the limit");
-        text[n] = texts[n];
-        sym[n] = SYM_FAILED;
-        n++;
+    if (f->nlim)
+        e[n++] = (struct entry){PL_LEGEND_LINE,
+                                1,
+                                2,
+                                0,
+                                1.2,
+                                1.0,
+                                "",
+                                f->sweep ? "limit (criterion)" : "limit (criterion, gear stroke)"};
+    if (f->nmark)
+        e[n++] =
+            (struct entry){PL_LEGEND_SYMBOL, 1, 1, 1, 1.0, 1.4, SYM_FAILED, "failed the limit"};
+    for (int i = 0; i < n; i++) {
+        opt[i] = e[i].opt;
+        tcol[i] = 1;
+        lcol[i] = scol[i] = e[i].col;
+        lsty[i] = e[i].lsty;
+        lw[i] = e[i].width;
+        ss[i] = e[i].size;
+        snum[i] = e[i].nsym;
+        plain(texts[i], sizeof texts[i], e[i].text);
+        text[i] = texts[i];
+        sym[i] = e[i].sym;
     }
     PLFLT wl, hl;
     int cols = legend_columns(f);
