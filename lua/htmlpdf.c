@@ -6,6 +6,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <signal.h>
 #include <ftw.h>
 #include <limits.h>
 #include <stdio.h>
@@ -53,8 +54,19 @@ static int is_pdf(const char *path)
     return ok;
 }
 
-int htmlpdf_print(const char *html, const char *pdf, char *err, size_t errlen)
+/* While the browser prints: the signal that asked droptest to stop, passed on to it. */
+static volatile sig_atomic_t stop_signal;
+static volatile pid_t printing;
+
+static void on_stop(int sig)
 {
+    stop_signal = sig;
+    if (printing > 0) kill(printing, SIGTERM);
+}
+
+int htmlpdf_print(const char *html, const char *pdf, int *interrupted, char *err, size_t errlen)
+{
+    *interrupted = 0;
     char browser[PATH_MAX], abs[PATH_MAX];
     if (find_browser(browser, sizeof browser)) {
         const char *env = getenv("DROPTEST_CHROMIUM");
@@ -97,8 +109,17 @@ int htmlpdf_print(const char *html, const char *pdf, char *err, size_t errlen)
                           url,
                           NULL};
     fflush(NULL);
+    /* Ctrl-C or a SIGTERM stops the browser, and droptest after it has removed its folders */
+    struct sigaction sa = {.sa_handler = on_stop}, old_int, old_term;
+    sigemptyset(&sa.sa_mask);
+    stop_signal = 0;
+    printing = 0;
+    sigaction(SIGINT, &sa, &old_int);
+    sigaction(SIGTERM, &sa, &old_term);
     pid_t pid = fork();
     if (pid == 0) {
+        signal(SIGINT, SIG_DFL);
+        signal(SIGTERM, SIG_DFL);
         int null = open("/dev/null", O_RDWR);
         if (null >= 0) {
             dup2(null, STDIN_FILENO);
@@ -109,10 +130,23 @@ int htmlpdf_print(const char *html, const char *pdf, char *err, size_t errlen)
         _exit(127);
     }
     int status = 0;
-    if (pid > 0)
+    if (pid > 0) {
+        printing = pid;
+        if (stop_signal) kill(pid, SIGTERM); /* a signal before it was known */
         while (waitpid(pid, &status, 0) < 0 && errno == EINTR)
             ;
+    }
+    printing = 0;
+    sigaction(SIGINT, &old_int, NULL);
+    sigaction(SIGTERM, &old_term, NULL);
     nftw(profile, remove_one, 16, FTW_DEPTH | FTW_PHYS);
+    if (stop_signal) {
+        *interrupted = stop_signal;
+        snprintf(err, errlen, "--format pdf: interrupted by %s; no PDF written",
+                 stop_signal == SIGINT ? "SIGINT" : "SIGTERM");
+        remove(pdf);
+        return -1;
+    }
     if (pid < 0) {
         snprintf(err, errlen, "--format pdf: cannot start %s: %s", browser, strerror(errno));
         return -1;

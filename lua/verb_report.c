@@ -41,11 +41,12 @@ static const char usage[] =
     "  --out FILE          write to FILE (replaced whole, or left untouched on failure)\n"
     "  -h, --help          this help\n"
     "\n"
-    "Exit codes: 0 ok, 2 bad arguments, no such campaign or runs, a database error.\n";
+    "Exit codes: 0 ok, 2 bad arguments, no such campaign or runs, a database error, no\n"
+    "browser for --format pdf; 130, 143: SIGINT, SIGTERM while the browser printed.\n";
 
 /* The HTML report printed to PDF (htmlpdf.h) into out, through a folder of its own. */
-static int report_pdf(struct store *s, const struct report_options *o, FILE *out, char *err,
-                      size_t errlen)
+static int report_pdf(struct store *s, const struct report_options *o, FILE *out, int *interrupted,
+                      char *err, size_t errlen)
 {
     const char *tmp = getenv("TMPDIR");
     char dir[1024], html[1100], pdf[1100];
@@ -63,7 +64,7 @@ static int report_pdf(struct store *s, const struct report_options *o, FILE *out
         snprintf(err, errlen, "%s: write failed: %s", html, strerror(errno));
         rc = -1;
     }
-    if (rc == 0) rc = htmlpdf_print(html, pdf, err, errlen);
+    if (rc == 0) rc = htmlpdf_print(html, pdf, interrupted, err, errlen);
     FILE *in = rc == 0 ? fopen(pdf, "rb") : NULL;
     if (rc == 0 && !in) {
         snprintf(err, errlen, "%s: %s", pdf, strerror(errno));
@@ -170,13 +171,14 @@ int verb_report(int argc, char **argv)
                    "conditions", 0);
     o.progress = progress_report;
     o.progress_user = &bar;
-    int rc = pdf ? report_pdf(s, &o, out.f, err, sizeof err)
+    int interrupted = 0;
+    int rc = pdf ? report_pdf(s, &o, out.f, &interrupted, err, sizeof err)
                  : report_write(s, &o, out.f, err, sizeof err);
     store_close(s);
     if (outfile_close(&out, rc == 0, err, sizeof err)) rc = -1;
     if (rc) {
         fprintf(stderr, "droptest report: %s\n", err);
-        return EXIT_BAD_INPUT;
+        return interrupted ? 128 + interrupted : EXIT_BAD_INPUT; /* 130 SIGINT, 143 SIGTERM */
     }
     return EXIT_OK;
 }

@@ -186,6 +186,20 @@ expect pdf-no-browser 2 'neither chromium nor chromium-browser is on PATH: insta
 expect pdf-bad-browser 2 '/bin/false exited with status 1' -- env DROPTEST_CHROMIUM=/bin/false "$bin" report --db "$db" --format pdf --out "$tmp/nobrowser.pdf"
 expect pdf-no-such-browser 2 'DROPTEST_CHROMIUM=/nonexistent is not an executable browser' -- env DROPTEST_CHROMIUM=/nonexistent "$bin" report --db "$db" --format pdf --out "$tmp/nobrowser.pdf"
 expect pdf-nothing-left 0 '^0$' -- bash -c "ls '$tmp' | grep -c nobrowser || true"
+# stopped while the browser prints (a stand-in that waits): the browser stopped too, exit 143,
+# no PDF and no temporary left
+printf '#!/bin/sh\nexec sleep 60\n' >"$tmp/slowbrowser"
+chmod +x "$tmp/slowbrowser"
+mkdir -p "$tmp/tmpstop"
+TMPDIR="$tmp/tmpstop" DROPTEST_CHROMIUM="$tmp/slowbrowser" "$bin" report --db "$db" --format pdf --out "$tmp/stopped.pdf" 2>"$tmp/stopped.err" &
+stopper=$!
+for _ in $(seq 100); do ls "$tmp/tmpstop" | grep -q droptest-chromium && break; sleep 0.1; done
+kill -TERM "$stopper"
+wait "$stopper"
+stopped=$?
+expect pdf-sigterm 0 '^143 interrupted by SIGTERM' -- bash -c "echo $stopped \$(grep -o 'interrupted by SIGTERM' '$tmp/stopped.err')"
+expect pdf-sigterm-nothing-left 0 '^0 0$' -- bash -c "echo \$(ls -A '$tmp/tmpstop' | wc -l) \$(ls '$tmp' | grep -c stopped.pdf)"
+expect pdf-sigterm-browser-stopped 0 '^0$' -- bash -c "pgrep -fc '^sleep 60$' || true"
 expect pdf-not-terminal 2 'a PDF is not for the terminal' -- script -qec "'$bin' report --db '$db' --format pdf" /dev/null
 
 # The TeX tables fit the page: compiled by pdflatex, no box too wide
