@@ -1087,6 +1087,31 @@ static void limits_draw(const struct figure *f, int which, const double w[4])
     plschr(0.0, 0.85);
 }
 
+/* The y axis's label, in two lines (split at the space nearest its middle) when it would be
+ * longer than the panel is high: its length taken as 0.6 character heights a character, as
+ * the sans-serif glyphs are on average (plgchr: the height in mm; plgspa: the page's size). */
+static void y_label(char *label, double height)
+{
+    PLFLT xmin, xmax, ymin, ymax, def, ht;
+    plgspa(&xmin, &xmax, &ymin, &ymax);
+    plgchr(&def, &ht);
+    char *cut = NULL;
+    size_t n = strlen(label);
+    if ((double)n * 0.6 * ht > 0.95 * height * (ymax - ymin))
+        for (char *p = label; *p; p++)
+            if (*p == ' ' && (!cut || labs((long)(p - label) - (long)n / 2) <
+                                          labs((long)(cut - label) - (long)n / 2)))
+                cut = p;
+    if (!cut) {
+        plmtex("l", 5.0, 0.5, 0.5, label);
+        return;
+    }
+    *cut = '\0';
+    plmtex("l", 5.6, 0.5, 0.5, label);
+    plmtex("l", 4.4, 0.5, 0.5, cut + 1);
+    *cut = ' ';
+}
+
 static void panel(const struct figure *f, double x0, double x1, double y0, double y1, int which,
                   int ch, const char *xlabel, const char *ylabel, int with_xlabel)
 {
@@ -1107,7 +1132,7 @@ static void panel(const struct figure *f, double x0, double x1, double y0, doubl
     plain(xl, sizeof xl, xlabel);
     plain(yl, sizeof yl, ylabel);
     if (with_xlabel) plmtex("b", 3.0, 0.5, 0.5, xl);
-    plmtex("l", 5.0, 0.5, 0.5, yl);
+    y_label(yl, y1 - y0);
     /* the models first, the theory's wide dashes under the simulation's thin line (both show
      * where they agree), the records over them */
     static const enum series_style order[] = {STYLE_THEORY, STYLE_OTHER, STYLE_SIMULATION,
@@ -1291,7 +1316,7 @@ static int draw(const struct figure *f, enum plot_kind kind, const char *device,
     plinit();
     pladv(0);
     plschr(0.0, kind == PLOT_SWEEP ? 1.0 : 0.85);
-    double legend_h = f->n ? (17.0 * rows + 12.0) / h : 0.0;
+    double legend_h = f->n ? ((kind == PLOT_SWEEP ? 21.0 : 17.0) * rows + 12.0) / h : 0.0;
     double top = 1.0 - 38.0 / h, bottom = legend_h + 58.0 / h;
     double left = (kind == PLOT_SWEEP ? 64.0 : 80.0) / wpt, right = 0.97;
     if (kind == PLOT_LOAD_STROKE) {
@@ -1315,7 +1340,7 @@ static int draw(const struct figure *f, enum plot_kind kind, const char *device,
     plwind(0.0, 1.0, 0.0, 1.0);
     plschr(0.0, 1.0);
     plptex(0.5, 1.0 - 22.0 / h, 1.0, 0.0, 0.5, title);
-    plschr(0.0, 0.8);
+    plschr(0.0, kind == PLOT_SWEEP ? 1.05 : 0.8);
     if (f->n) legend(f, 0.01, legend_h + 0.01);
     plend();
     return 0;
