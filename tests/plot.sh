@@ -64,6 +64,9 @@ expect fig8-gauge 0 '^Pressure, gauge / MPa$' -- bash -c "pdftotext '$tmp/fig8.p
 pdftotext "$tmp/energy.pdf" "$tmp/energy.txt" 2>/dev/null
 expect sweep-kj 0 '^Shock-absorbing system energy / kJ$' -- cat "$tmp/energy.txt"
 expect sweep-no-exponent 0 '^0$' -- bash -c "grep -c '(x10' '$tmp/energy.txt' || true"
+# a y label longer than its panel is high goes on two lines, not off the panel
+"$bin" plot --db "$db" --campaign "paper tables" --kind sweep --metric max_cg_displacement --out "$tmp/cg.pdf" >/dev/null 2>&1
+expect sweep-label-lines 0 '^of centre of gravity / mm$' -- bash -c "pdftotext '$tmp/cg.pdf' - 2>/dev/null"
 # a failed criterion: its limit line, and the failed run marked (the limit drop at 1.5 g
 # fails; the reserve drop is not judged by it)
 expect far25-fail 1 '' -- bash -c "cd '$src' && '$bin' run campaigns/far25.lua --db '$tmp/far.db' --param limit_load_factor=1.5"
