@@ -94,6 +94,7 @@ struct figure {
     int nlim;
     struct mark mark[PLOT_MAX_MARKS]; /* the points of runs that failed a criterion drawn */
     int nmark;
+    long nfailed; /* the failed points, marked or not (beyond PLOT_MAX_MARKS) */
 };
 
 static void figure_free(struct figure *f)
@@ -437,6 +438,7 @@ static void mark_failure(struct figure *f, const struct series *sr, const struct
 {
     const double *x = b->panel ? sr->x2 : sr->x, *y = b->panel ? sr->y2 : sr->y;
     long k = peak_index(b->vertical ? x : y, sr->n);
+    if (k >= 0) f->nfailed++;
     if (k < 0 || f->nmark == PLOT_MAX_MARKS) return;
     struct mark *m = &f->mark[f->nmark++];
     m->panel = b->panel;
@@ -897,6 +899,7 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
         }
         cur->x[cur->n] = sqlite3_column_double(st, 2) * xs;
         cur->y[cur->n] = sqlite3_column_double(st, 3) * ys;
+        f->nfailed += sqlite3_column_int(st, 7);
         if (sqlite3_column_int(st, 7) && f->nmark < PLOT_MAX_MARKS)
             f->mark[f->nmark++] = (struct mark){0, cur->x[cur->n], cur->y[cur->n]};
         cur->n++;
@@ -1264,9 +1267,10 @@ static void legend(const struct figure *f, double y0, double y1)
                                 1.0,
                                 "",
                                 f->sweep ? "limit (criterion)" : "limit (criterion, gear stroke)"};
-    if (f->nmark)
-        e[n++] =
-            (struct entry){PL_LEGEND_SYMBOL, 1, 1, 1, 1.0, 1.4, SYM_FAILED, "failed the limit"};
+    char failed[96] = "failed the limit"; /* and how many are marked, when not all */
+    if (f->nfailed > f->nmark)
+        snprintf(failed, sizeof failed, "failed (%d of %ld marked)", f->nmark, f->nfailed);
+    if (f->nmark) e[n++] = (struct entry){PL_LEGEND_SYMBOL, 1, 1, 1, 1.0, 1.4, SYM_FAILED, failed};
     for (int i = 0; i < n; i++) {
         opt[i] = e[i].opt;
         tcol[i] = 1;
