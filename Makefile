@@ -14,9 +14,11 @@ JOBS       ?= $(shell nproc 2>/dev/null || echo 2)
 PACKAGES = gcc make libc6-dev cmake pkg-config liblua5.4-dev libsundials-dev libcjson-dev \
            libsqlite3-dev nettle-dev sqlite3 libcmocka-dev libplplot-dev plplot-driver-cairo \
            libnlopt-dev libmodbus-dev dpkg-dev
-# Only the test suite's: a real browser for the HTML report, libpng to read its screenshot, and
-# a one-node Slurm cluster for droptest slurm (tests/slurm.sh).
-TEST_PACKAGES = chromium libpng-dev slurm-wlm munge
+# Only the test suite's: a real browser for the HTML report (and `report --format pdf`'s printer,
+# which a user who wants PDF installs too), libpng to read its screenshot, poppler-utils to read
+# the PDFs' text, LaTeX to compile the TeX report's tables, and a one-node Slurm cluster for
+# droptest slurm (tests/slurm.sh).
+TEST_PACKAGES = chromium libpng-dev poppler-utils texlive-latex-base slurm-wlm munge
 # Only `make fuzz`'s: clang, and the libFuzzer runtime (libclang_rt.fuzzer) beside it.
 FUZZ_PACKAGES = clang libclang-rt-14-dev
 

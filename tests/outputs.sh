@@ -178,7 +178,7 @@ EOF
 expect esc-run 0 'report written to' -- "$bin" run "$tmp/esc/esc.lua" --db "$tmp/esc.db"
 tex=$tmp/esc/r.tex
 expect tex-campaign 0 'Campaign \\textbackslash\{\}input\\\{/etc/passwd\\\}' -- cat "$tex"
-expect tex-label 0 'a\\textasciicircum\{\}b\\textasciitilde\{\}c\$\|\$d \\textbackslash\{\} 50\\% \\#1 \\\$x\\\$ \\\{y\\\} \\_z \\& \\textless\{\}w\\textgreater\{\}' -- cat "$tex"
+expect tex-label 0 'a\\textasciicircum\{\}b\\textasciitilde\{\}c\$\|\$d \\textbackslash\{\} 50\\% \\#1 \\\$x\\\$ \\\{y\\\} \\_\\allowbreak\{\}z \\& \\textless\{\}w\\textgreater\{\}' -- cat "$tex"
 expect tex-no-command 0 '^none$' -- bash -c "grep -E '\\\\input|[^\\\\]\\^|[^{]~' '$tex' || echo none"
 # a row after \\ that begins with [ or * would be the \\'s optional argument: {} comes first
 expect tex-bracket 0 '^\{\}\[2pt\] bracket & ' -- cat "$tex"

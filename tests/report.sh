@@ -83,7 +83,7 @@ expect vl-md-limit 0 "^\\| FAILED \\| stroke \\| max_stroke &lt;= 420.00 mm \\| 
 # a dimensionless criterion prints its figures without a unit (no "1")
 expect vl-md-dimensionless 0 '^\| FAILED \| load_factor &lt;= 1.5 \| load_factor &lt;= 1.5 \| [0-9.]+ \| -[0-9.]+ \| ' -- cat "$vl/verdicts.md"
 "$bin" report --db "$tmp/vl.db" --format tex >"$tmp/vl.tex"
-expect vl-tex-limit 0 '^FAILED & stroke & max\\_stroke \\textless\{\}= 420.00 mm & [0-9.]+ mm & -[0-9.]+ mm & ' -- cat "$tmp/vl.tex"
+expect vl-tex-limit 0 '^FAILED & stroke & max\\_\\allowbreak\{\}stroke \\textless\{\}= 420.00 mm & [0-9.]+ mm & -[0-9.]+ mm & ' -- cat "$tmp/vl.tex"
 # the terminal: one line per criterion with its count, the worst case with its condition and
 # margin, and where every verdict is listed; never a line per verdict
 expect vl-term-count 0 '^criteria failed: 32 of 48 verdicts$' -- cat "$tmp/vl.err"
