@@ -41,7 +41,7 @@ pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)    # libnlopt-dev: calib
 # core/: the physics and the run engine. Knows nothing of Lua or SQLite.
 add_library(droptest_core STATIC
   core/table.c core/check.c core/fieldtab.c core/strut.c core/tire.c core/gear.c
-  core/sunfast.c core/solver.c core/metrics.c core/condition.c core/drop.c core/model.c core/rig.c core/rigmodel.c core/calibrate.c core/orifice.c core/batch.c
+  core/sunfast.c core/solver.c core/metrics.c core/condition.c core/drop.c core/model.c core/rig.c core/rigmodel.c core/calibrate.c core/orifice.c core/batch.c core/units.c core/names.c
   core/bench/bench.c core/bench/sim.c core/bench/replay.c)
 target_include_directories(droptest_core PUBLIC core core/bench)
 target_link_libraries(droptest_core PUBLIC ${DROPTEST_SUNDIALS_LIBS} PkgConfig::NLOPT m)

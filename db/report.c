@@ -15,17 +15,24 @@
 
 #define NCOL 5
 
-/* The columns of Tables 3-4: view column, header, SI-to-printed scale. */
+/* The columns of Tables 3-4: view column, header, SI unit (printed as report_units says). */
 static const struct column {
-    const char *header;
-    double scale;
+    const char *label;
+    const char *si;
 } columns[NCOL] = {
-    {"Maximum vertical displacement of center of gravity / mm", 1e3},
-    {"Maximum shock-absorber stroke / mm", 1e3},
-    {"Maximum tire vertical force / kN", 1e-3},
-    {"Shock-absorbing system energy / J", 1.0},
-    {"Shock absorber energy / J", 1.0},
+    {"Maximum vertical displacement of center of gravity", "m"},
+    {"Maximum shock-absorber stroke", "m"},
+    {"Maximum tire vertical force", "N"},
+    {"Shock-absorbing system energy", "J"},
+    {"Shock absorber energy", "J"},
 };
+
+/* Column c's header in sys: "label / unit", into buf. Returns buf. */
+static const char *column_header(int c, enum units_system sys, char *buf, size_t n)
+{
+    snprintf(buf, n, "%s / %s", columns[c].label, display_in(columns[c].si, sys).unit);
+    return buf;
+}
 
 /* A row as printed: its label and values (already scaled; NAN prints "-"), or percentages. */
 struct row {
@@ -148,15 +155,16 @@ static void put_text(FILE *f, enum report_format fmt, const char *s)
     }
 }
 
-static void table_begin(FILE *f, enum report_format fmt, const char *title)
+static void table_begin(FILE *f, enum report_format fmt, enum units_system sys, const char *title)
 {
+    char h[128];
     switch (fmt) {
     case REPORT_MD:
         fputs("### ", f);
         put_text(f, fmt, title);
         fputs("\n\n| Condition |", f);
         for (int c = 0; c < NCOL; c++)
-            fprintf(f, " %s |", columns[c].header);
+            fprintf(f, " %s |", column_header(c, sys, h, sizeof h));
         fputs("\n| --- |", f);
         for (int c = 0; c < NCOL; c++)
             fputs(" ---: |", f);
@@ -169,7 +177,7 @@ static void table_begin(FILE *f, enum report_format fmt, const char *title)
         fputs("}\n\\begin{tabular}{lrrrrr}\n\\hline\nCondition", f);
         for (int c = 0; c < NCOL; c++) {
             fputs(" & ", f);
-            put_text(f, fmt, columns[c].header);
+            put_text(f, fmt, column_header(c, sys, h, sizeof h));
         }
         fputs(" \\\\\n\\hline\n", f);
         break;
@@ -179,7 +187,7 @@ static void table_begin(FILE *f, enum report_format fmt, const char *title)
         fputs("</caption>\n<thead><tr><th>Condition</th>", f);
         for (int c = 0; c < NCOL; c++) {
             fputs("<th>", f);
-            put_text(f, fmt, columns[c].header);
+            put_text(f, fmt, column_header(c, sys, h, sizeof h));
             fputs("</th>", f);
         }
         fputs("</tr></thead>\n<tbody>\n", f);
@@ -253,8 +261,11 @@ static const char sql_campaign_latest[] =
 /* The conditions, and whether each has a measured or bench row. */
 static const char sql_conditions[] =
     "SELECT condition_id, sink_speed, lift_ratio, max(source_kind IN ('measured', 'bench')) "
-    "FROM table34 WHERE campaign_id = ?1 AND (?2 IS NULL OR abs(sink_speed - ?2) < 1e-9) "
+    "FROM table34 WHERE campaign_id = ?1 AND (?2 IS NULL OR abs(sink_speed - ?2) <= ?3) "
     "GROUP BY condition_id ORDER BY sink_speed, lift_ratio, condition_id";
+/* The sink speeds a campaign has, for the message when --sink matches none. */
+static const char sql_sink_speeds[] =
+    "SELECT DISTINCT sink_speed FROM table34 WHERE campaign_id = ?1 ORDER BY sink_speed";
 static const char sql_rows[] =
     "SELECT source, source_kind, source_label, max_cg_displacement, max_stroke, "
     "max_tire_force, system_energy, strut_energy FROM table34 "
@@ -365,9 +376,10 @@ static int write_condition(struct store *s, const struct report_options *o, FILE
     sqlite3 *db = store_db(s);
     sqlite3_stmt *st = NULL;
     char title[512], reference[256] = "";
-    snprintf(title, sizeof title, "Campaign %s: V_s = %g m/s, lift ratio N = %g", campaign, sink,
-             lift);
-    table_begin(out, o->format, title);
+    struct display v = display_in("m/s", o->units); /* the sink speed as the report prints */
+    snprintf(title, sizeof title, "Campaign %s: V_s = %g %s, lift ratio N = %g", campaign,
+             sink * v.scale, v.unit, lift);
+    table_begin(out, o->format, o->units, title);
 
     if (sqlite3_prepare_v2(db, sql_rows, -1, &st, NULL) != SQLITE_OK)
         return fail(s, "reading table34", err, errlen);
@@ -380,8 +392,8 @@ static int write_condition(struct store *s, const struct report_options *o, FILE
         const char *kind = (const char *)sqlite3_column_text(st, 1);
         snprintf(r.label, sizeof r.label, "%s", (const char *)sqlite3_column_text(st, 2));
         for (int c = 0; c < NCOL; c++)
-            r.v[c] = column_or_nan(st, 3 + c) * columns[c].scale;
-        table_row(out, o->format, campaign, sink, lift, &r);
+            r.v[c] = column_or_nan(st, 3 + c) * display_in(columns[c].si, o->units).scale;
+        table_row(out, o->format, campaign, sink * v.scale, lift, &r);
         int is_ref = o->reference ? strcmp(source, o->reference) == 0
                                   : !reference[0] && (strcmp(kind, "measured") == 0 ||
                                                       strcmp(kind, "bench") == 0);
@@ -405,7 +417,7 @@ static int write_condition(struct store *s, const struct report_options *o, FILE
             snprintf(r.label, sizeof r.label, "|%s - %s| / %s x 100%%", cand, ref, ref);
             for (int c = 0; c < NCOL; c++)
                 r.v[c] = 100.0 * column_or_nan(st, 2 + c);
-            table_row(out, o->format, campaign, sink, lift, &r);
+            table_row(out, o->format, campaign, sink * v.scale, lift, &r);
         }
         sqlite3_finalize(st);
         if (rc != SQLITE_DONE) return fail(s, "reading table34_error", err, errlen);
@@ -848,18 +860,18 @@ static int summary_swept(struct store *s, int64_t campaign_id, struct summary *u
     return 0;
 }
 
-static void var_header(char *out, size_t n, int v)
+static void var_header(char *out, size_t n, int v, enum units_system sys)
 {
     const struct plot_var *x = &plot_vars[v];
     if (!x->unit || strcmp(x->unit, "1") == 0)
         snprintf(out, n, "%s", x->label);
     else
-        snprintf(out, n, "%s / %s", x->label, display_unit(x->unit).unit);
+        snprintf(out, n, "%s / %s", x->label, display_in(x->unit, sys).unit);
 }
 
-static void var_value(char *out, size_t n, int v, double value)
+static void var_value(char *out, size_t n, int v, double value, enum units_system sys)
 {
-    snprintf(out, n, "%.10g", value * display_unit(plot_vars[v].unit).scale);
+    snprintf(out, n, "%.10g", value * display_in(plot_vars[v].unit, sys).scale);
 }
 
 /* A table of text cells in each format: its header, a row, its end. */
@@ -989,12 +1001,12 @@ static int summary_table(struct store *s, const struct report_options *o, FILE *
     snprintf(head[n], sizeof head[n], "Condition");
     num[n++] = 1;
     for (int i = 0; i < u->nswept; i++) {
-        var_header(head[n], sizeof head[n], u->swept[i]);
+        var_header(head[n], sizeof head[n], u->swept[i], o->units);
         num[n++] = u->swept[i] < NUMERIC;
     }
     for (int i = 0; i < u->nmetric; i++) {
         const struct metric_info *m = &metric_info[u->metric[i]];
-        struct display d = display_unit(m->unit);
+        struct display d = display_in(m->unit, o->units);
         if (*d.unit)
             snprintf(head[n], sizeof head[n], "%s / %s", m->key, d.unit);
         else if (strcmp(m->unit, "1") == 0)
@@ -1029,7 +1041,7 @@ static int summary_table(struct store *s, const struct report_options *o, FILE *
         for (int i = 0; i < u->nswept; i++, k++) {
             int v = u->swept[i];
             if (v < NUMERIC)
-                var_value(text[k], sizeof text[0], v, sqlite3_column_double(st, 2 + v));
+                var_value(text[k], sizeof text[0], v, sqlite3_column_double(st, 2 + v), o->units);
             else {
                 const char *t = (const char *)sqlite3_column_text(st, 2 + v);
                 snprintf(text[k], sizeof text[0], "%s", t ? t : "-");
@@ -1041,7 +1053,7 @@ static int summary_table(struct store *s, const struct report_options *o, FILE *
             sqlite3_bind_text(mv, 2, m->key, -1, SQLITE_STATIC);
             int mrc = sqlite3_step(mv);
             if (mrc == SQLITE_ROW) {
-                struct display d = display_unit(m->unit);
+                struct display d = display_in(m->unit, o->units);
                 double x = sqlite3_column_double(mv, 0) * d.scale;
                 snprintf(text[k], sizeof text[0], "%.*f", *d.unit ? d.decimals : 4, x);
             } else
@@ -1147,8 +1159,8 @@ static int verdict_matrix(const struct report_options *o, FILE *out, const char 
             *c = 1;
     }
     char corner[200], a[96], b[96], title[400];
-    var_header(a, sizeof a, u->a);
-    var_header(b, sizeof b, u->b);
+    var_header(a, sizeof a, u->a, o->units);
+    var_header(b, sizeof b, u->b, o->units);
     snprintf(corner, sizeof corner, "%s \\ %s", a, b);
     int numeric = swept_conditions(u); /* more than the two: a cell is their worst */
     snprintf(title, sizeof title, "Campaign %s: verdicts, %s against %s%s", campaign, a, b,
@@ -1156,12 +1168,12 @@ static int verdict_matrix(const struct report_options *o, FILE *out, const char 
     snprintf(text[0], sizeof text[0], "%s", "");
     tp[0] = corner;
     for (long j = 0; j < nb; j++) {
-        var_value(text[j + 1], sizeof text[0], u->b, bv[j]);
+        var_value(text[j + 1], sizeof text[0], u->b, bv[j], o->units);
         tp[j + 1] = text[j + 1];
     }
     grid_begin(out, o->format, title, tp, (int)nb + 1);
     for (long i = 0; i < na; i++) {
-        var_value(text[0], sizeof text[0], u->a, av[i]);
+        var_value(text[0], sizeof text[0], u->a, av[i], o->units);
         tp[0] = text[0];
         for (long j = 0; j < nb; j++) {
             signed char c = cell[i * nb + j];
@@ -1240,6 +1252,41 @@ static void shell_quoted(char *out, size_t n, const char *text)
     out[k] = '\0';
 }
 
+double report_sink_tolerance(double sink)
+{
+    return 1e-9 + REPORT_SINK_TOLERANCE * fabs(sink);
+}
+
+/* "no successful run at V m/s (within 0.5 %); the campaign's sink speeds: ..." into err. */
+static int no_sink(struct store *s, int64_t campaign_id, const char *campaign, double sink,
+                   char *err, size_t errlen)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s), sql_sink_speeds, -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "reading the sink speeds", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    char list[1024] = "";
+    size_t used = 0;
+    int n = 0, rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        if (used + 40 >= sizeof list) { /* the rest counted, not listed */
+            n++;
+            continue;
+        }
+        used += (size_t)snprintf(list + used, sizeof list - used, "%s%.6g", n ? ", " : "",
+                                 sqlite3_column_double(st, 0));
+        n++;
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE) return fail(s, "reading the sink speeds", err, errlen);
+    snprintf(err, errlen,
+             "%s: campaign '%s' has no successful run at %g m/s (within %g %%); its sink "
+             "speeds: %s m/s%s",
+             store_path(s), campaign, sink, 100.0 * REPORT_SINK_TOLERANCE, n ? list : "none",
+             used + 40 >= sizeof list ? ", ..." : "");
+    return -1;
+}
+
 int report_write(struct store *s, const struct report_options *o, FILE *out, char *err,
                  size_t errlen)
 {
@@ -1270,7 +1317,10 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
     if (sqlite3_prepare_v2(db, sql_conditions, -1, &st, NULL) != SQLITE_OK)
         return fail(s, "reading the conditions", err, errlen);
     sqlite3_bind_int64(st, 1, campaign_id);
-    if (isfinite(o->sink)) sqlite3_bind_double(st, 2, o->sink);
+    if (isfinite(o->sink)) {
+        sqlite3_bind_double(st, 2, o->sink);
+        sqlite3_bind_double(st, 3, report_sink_tolerance(o->sink));
+    }
 
     if (o->format == REPORT_HTML) {
         fputs("<!DOCTYPE html>\n<html lang=\"en\">\n<head><meta charset=\"utf-8\">"
@@ -1317,10 +1367,12 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
     }
     if (o->format == REPORT_HTML) fputs("<h2>Tables 3-4: computed against measured</h2>\n", out);
     if (o->format == REPORT_CSV && !summarise) {
-        fputs("campaign,sink speed / m/s,lift ratio,condition", out);
+        char h[128];
+        fprintf(out, "campaign,sink speed / %s,lift ratio,condition",
+                display_in("m/s", o->units).unit);
         for (int c = 0; c < NCOL; c++) {
             fputc(',', out);
-            put_text(out, REPORT_CSV, columns[c].header);
+            put_text(out, REPORT_CSV, column_header(c, o->units, h, sizeof h));
         }
         fputc('\n', out);
     }
@@ -1384,8 +1436,7 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
     }
     if (conditions == 0) {
         if (isfinite(o->sink))
-            snprintf(err, errlen, "%s: campaign '%s' has no successful run at %g m/s",
-                     store_path(s), campaign, o->sink);
+            return no_sink(s, campaign_id, campaign, o->sink, err, errlen);
         else
             snprintf(err, errlen, "%s: campaign '%s' has no successful run", store_path(s),
                      campaign);
@@ -1402,6 +1453,7 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
 const char *report_statement(int i)
 {
     static const char *const all[] = {sql_campaign_named,
+                                      sql_sink_speeds,
                                       sql_campaign_latest,
                                       sql_conditions,
                                       sql_rows,

@@ -10,6 +10,7 @@
 #include <stdio.h>
 
 #include "store.h"
+#include "units.h"
 
 enum report_format { REPORT_MD, REPORT_CSV, REPORT_TEX, REPORT_HTML };
 
@@ -19,6 +20,8 @@ struct report_options {
     const char *reference; /* the reference source; NULL: each condition's measured (or
                               bench) source */
     enum report_format format;
+    enum units_system units;   /* the printed units: UNITS_SI (mm, kN, J) or UNITS_IMPERIAL
+                                  (in, lbf, ft-lbf, ft/s, lb); stored values stay SI */
     const char *metrics;       /* the summary's metrics, comma-separated (max_stroke,load_factor);
                                   NULL: Tables 3-4's five and those the campaign's criteria check */
     const int64_t *conditions; /* the conditions (condition_id) whose Tables 3-4 to print */
@@ -29,6 +32,14 @@ struct report_options {
     void (*progress)(void *user, int done, int total);
     void *progress_user;
 };
+
+/* --sink V matches the conditions within this relative distance of V (0.5 %: a speed typed
+ * to three figures, 3.05 for 3.048 m/s, or converted, 10 ft/s, finds its drop; the speeds of a
+ * campaign's sweep lie much farther apart). */
+#define REPORT_SINK_TOLERANCE 0.005
+
+/* The absolute tolerance within which a stored sink speed matches sink (m/s). */
+double report_sink_tolerance(double sink);
 
 /* Writes s to f as one CSV text cell (RFC 4180, always quoted); a cell that begins with
  * = + - @, a tab or a carriage return gets a leading ' so that a spreadsheet shows it as text. */

@@ -1,9 +1,10 @@
-/* report_units: the one place where SI values become the units a report prints (mm, kN),
- * as the paper's tables do. Inside, everything stays SI. */
+/* report_units: the one place where SI values become the units a report prints (mm, kN, as
+ * the paper's tables do; or in, lbf, ft/s with --units imperial). Inside, everything stays SI;
+ * the table itself is core/units.c's. */
 #ifndef DROPTEST_REPORT_UNITS_H
 #define DROPTEST_REPORT_UNITS_H
 
-#include <string.h>
+#include "units.h"
 
 struct display {
     const char *unit; /* printed unit */
@@ -11,19 +12,17 @@ struct display {
     int decimals;
 };
 
+/* How a value in SI unit si_unit prints in system sys. */
+static inline struct display display_in(const char *si_unit, enum units_system sys)
+{
+    struct units_display d = units_display(si_unit, sys);
+    return (struct display){d.unit, d.scale, d.decimals};
+}
+
+/* ... in SI, the paper's units. */
 static inline struct display display_unit(const char *si_unit)
 {
-    if (strcmp(si_unit, "m") == 0) return (struct display){"mm", 1e3, 2};
-    if (strcmp(si_unit, "N") == 0) return (struct display){"kN", 1e-3, 2};
-    if (strcmp(si_unit, "J") == 0) return (struct display){"J", 1.0, 2};
-    if (strcmp(si_unit, "kg") == 0) return (struct display){"kg", 1.0, 1};
-    if (strcmp(si_unit, "s") == 0) return (struct display){"s", 1.0, 4};
-    if (strcmp(si_unit, "m/s") == 0) return (struct display){"m/s", 1.0, 3};
-    if (strcmp(si_unit, "Pa") == 0) return (struct display){"MPa", 1e-6, 4};
-    if (strcmp(si_unit, "rad/s") == 0) return (struct display){"rad/s", 1.0, 2};
-    if (strcmp(si_unit, "m/s2") == 0) return (struct display){"m/s2", 1.0, 2};
-    if (strcmp(si_unit, "rad") == 0) return (struct display){"deg", 57.29577951308232, 3};
-    return (struct display){"", 1.0, 6};
+    return display_in(si_unit, UNITS_SI);
 }
 
 #endif

@@ -858,6 +858,7 @@ static int write_reports(struct campaign *c)
                                    .reference = NULL,
                                    .format = REPORT_MD};
         report_format_parse(ldroptest_field_string(L, t, "format", fmt, sizeof fmt), &o.format);
+        units_system_parse(ldroptest_field_string(L, t, "units", fmt, sizeof fmt), &o.units);
         if (*ldroptest_field_string(L, t, "reference", ref, sizeof ref)) o.reference = ref;
         const char *target = NULL;
         if (*ldroptest_field_string(L, t, "out", out_rel, sizeof out_rel)) {

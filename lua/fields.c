@@ -7,7 +7,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "names.h"
 #include "sandbox.h"
+#include "units.h"
 
 int fields_fail(struct fields *rd, const char *fmt, ...)
 {
@@ -43,11 +45,12 @@ int fields_check_keys(struct fields *rd, int idx, const char *path, const char *
                 strncat(list, *k, sizeof list - strlen(list) - 1);
                 if (k[1]) strncat(list, ", ", sizeof list - strlen(list) - 1);
             }
-            char full[128];
-            fields_join(full, sizeof full, path,
-                        lua_type(L, -1) == LUA_TSTRING ? lua_tostring(L, -1) : "[non-string key]");
+            char full[128], hint[96] = "";
+            int named = lua_type(L, -1) == LUA_TSTRING;
+            fields_join(full, sizeof full, path, named ? lua_tostring(L, -1) : "[non-string key]");
+            if (named) names_hint(hint, sizeof hint, lua_tostring(L, -1), known);
             lua_pop(L, 1);
-            return fields_fail(rd, "unknown field '%s' (expected one of: %s)", full, list);
+            return fields_fail(rd, "unknown field '%s' (expected one of: %s)%s", full, list, hint);
         }
     }
     return 0;
@@ -75,28 +78,49 @@ int fields_get(struct fields *rd, int idx, const char *path, const char *key)
     return FIELDS_FAILED;
 }
 
-/* A number field; required, or dflt when absent. */
-int fields_number(struct fields *rd, int idx, const char *path, const char *key, const char *unit,
-                  int required, double dflt, double *out)
+/* A number field, or a string with a unit ("320 mm") of the kind the field's SI unit measures;
+ * also (or NULL) says what else the field may be, for messages. */
+static int number_field(struct fields *rd, int idx, const char *path, const char *key,
+                        const char *unit, const char *also, int required, double dflt, double *out)
 {
-    char full[128];
+    char full[128], what[160];
     fields_join(full, sizeof full, path, key);
+    snprintf(what, sizeof what, "%s%s%s", unit, also ? ", " : "", also ? also : "");
     int type = fields_get(rd, idx, path, key);
     if (type == FIELDS_FAILED) return -1;
     if (type == LUA_TNIL) {
         lua_pop(rd->L, 1);
-        if (required) return fields_fail(rd, "missing field '%s' (a number, %s)", full, unit);
+        if (required) return fields_fail(rd, "missing field '%s' (a number, %s)", full, what);
         *out = dflt;
         return 0;
+    }
+    if (type == LUA_TSTRING && units_find(unit)) {
+        char msg[1024];
+        size_t len;
+        const char *text = lua_tolstring(rd->L, -1, &len);
+        /* the string whole (a long one is refused, its start shown), never cut to a number */
+        int rc = len > 200 ? -1 : units_parse(text, unit, full, out, NULL, msg, sizeof msg);
+        if (len > 200)
+            snprintf(msg, sizeof msg, "%s = '%.40s...': %zu characters, not a number with a unit",
+                     full, text, len);
+        lua_pop(rd->L, 1);
+        return rc ? fields_fail(rd, "%s", msg) : 0;
     }
     if (type != LUA_TNUMBER) {
         const char *tn = luaL_typename(rd->L, -1);
         lua_pop(rd->L, 1);
-        return fields_fail(rd, "%s: expected a number (%s), got a %s", full, unit, tn);
+        return fields_fail(rd, "%s: expected a number (%s%s), got a %s", full, what,
+                           units_find(unit) ? "; or a string with a unit" : "", tn);
     }
     *out = lua_tonumber(rd->L, -1);
     lua_pop(rd->L, 1);
     return 0;
+}
+
+int fields_number(struct fields *rd, int idx, const char *path, const char *key, const char *unit,
+                  int required, double dflt, double *out)
+{
+    return number_field(rd, idx, path, key, unit, NULL, required, dflt, out);
 }
 
 /* A sub-table field, pushed on success. Returns 1 pushed, 0 absent (nothing pushed), -1 bad. */
@@ -246,10 +270,8 @@ static int read_number_or_points(struct fields *rd, int idx, const char *path,
     if (type == LUA_TTABLE)
         return fields_points_field(rd, idx, path, key, f->xname, f->yname, f->extrapolation,
                                    (struct table *)((char *)obj + f->points));
-    char unit[96];
-    snprintf(unit, sizeof unit, "%s, %s", f->unit, f->also);
-    return fields_number(rd, idx, path, key, unit, (f->flags & FIELDTAB_REQUIRED) != 0, f->dflt,
-                         field_at(obj, f));
+    return number_field(rd, idx, path, key, f->unit, f->also, (f->flags & FIELDTAB_REQUIRED) != 0,
+                        f->dflt, field_at(obj, f));
 }
 
 static void mark(const struct fieldtab *f, void *obj)

@@ -18,9 +18,11 @@
 #include "rigfile.h"
 #include "lbench.h"
 #include "host.h"
+#include "names.h"
 #include "outfile.h"
 #include "sandbox.h"
 #include "store.h"
+#include "units.h"
 
 extern const char droptest_lua_init[];
 extern const char droptest_lua_procedure[];
@@ -795,11 +797,120 @@ static int l_is_metric(lua_State *L)
     return 1;
 }
 
+/* core.metric_names(): every metric's key, a list. */
+static int l_metric_names(lua_State *L)
+{
+    lua_createtable(L, METRIC_COUNT, 0);
+    for (int i = 0; i < METRIC_COUNT; i++) {
+        lua_pushstring(L, metric_info[i].key);
+        lua_rawseti(L, -2, i + 1);
+    }
+    return 1;
+}
+
 static int l_metric_unit(lua_State *L)
 {
     int m = metrics_find(luaL_checkstring(L, 1));
     if (m < 0) return 0;
     lua_pushstring(L, metric_info[m].unit);
+    return 1;
+}
+
+/* core.units_parse(text, what, expect): the SI value of "12 ft/s" and the SI unit of the unit
+ * given (nil without one), through the one parser (core/units.c); expect (nil: any) is the SI
+ * unit the field takes. An error (a number it is not, an unknown unit or one of another kind)
+ * is raised with the message alone: the Lua half adds the script's position. */
+static int l_units_parse(lua_State *L)
+{
+    const char *text = luaL_checkstring(L, 1), *what = luaL_optstring(L, 2, "value");
+    const char *expect = luaL_optstring(L, 3, NULL), *given;
+    double v;
+    char err[1024];
+    if (units_parse(text, expect, what, &v, &given, err, sizeof err)) {
+        lua_pushstring(L, err);
+        return lua_error(L);
+    }
+    lua_pushnumber(L, v);
+    if (given)
+        lua_pushstring(L, given);
+    else
+        lua_pushnil(L);
+    return 2;
+}
+
+/* core.field_unit(path, "gear" | "rig"): the SI unit of a gear's (or rig's) number field, or
+ * nil when path is none. */
+static int l_field_unit(lua_State *L)
+{
+    const struct fieldtab *tab =
+        strcmp(luaL_optstring(L, 2, "gear"), "rig") == 0 ? rig_fields : gear_fields;
+    const struct fieldtab *f = fieldtab_find(tab, luaL_checkstring(L, 1));
+    if (!f || !units_find(f->unit)) return 0;
+    lua_pushstring(L, f->unit);
+    return 1;
+}
+
+/* core.units_known(si): whether the parser knows SI unit si (and so checks a value's kind). */
+static int l_units_known(lua_State *L)
+{
+    lua_pushboolean(L, units_find(luaL_checkstring(L, 1)) != NULL);
+    return 1;
+}
+
+/* core.unit(name): the factor to SI and the SI unit of the unit called name, or nothing. */
+static int l_unit(lua_State *L)
+{
+    const struct units_unit *u = units_find(luaL_checkstring(L, 1));
+    if (!u) return 0;
+    lua_pushnumber(L, u->factor);
+    lua_pushstring(L, u->si);
+    return 2;
+}
+
+/* core.units_kind(si): the kind SI unit si measures, in words ("a speed"). */
+static int l_units_kind(lua_State *L)
+{
+    lua_pushstring(L, units_kind(luaL_checkstring(L, 1)));
+    return 1;
+}
+
+/* core.units_list([si]): the units of SI unit si (every unit without it), comma-separated. */
+static int l_units_list(lua_State *L)
+{
+    char list[1024];
+    lua_pushstring(L, units_list(list, sizeof list, luaL_optstring(L, 1, NULL)));
+    return 1;
+}
+
+/* core.unit_names(): every unit's name, a list. */
+static int l_unit_names(lua_State *L)
+{
+    lua_newtable(L);
+    const struct units_unit *u;
+    for (int i = 0; (u = units_at(i)) != NULL; i++) {
+        lua_pushstring(L, u->name);
+        lua_rawseti(L, -2, i + 1);
+    }
+    return 1;
+}
+
+/* core.did_you_mean(word, {names...}): "; did you mean 'x'?" or "". */
+static int l_did_you_mean(lua_State *L)
+{
+    const char *word = luaL_checkstring(L, 1);
+    luaL_checktype(L, 2, LUA_TTABLE);
+    lua_Integer n = luaL_len(L, 2);
+    if (n > 4096) n = 4096;
+    const char **known = lua_newuserdatauv(L, ((size_t)n + 1) * sizeof *known, 0);
+    lua_Integer k = 0;
+    for (lua_Integer i = 1; i <= n; i++) {
+        lua_rawgeti(L, 2, i);
+        if (lua_type(L, -1) == LUA_TSTRING) known[k++] = lua_tostring(L, -1);
+        lua_pop(L, 1); /* the strings stay alive in the table */
+    }
+    known[k] = NULL;
+    char hint[160];
+    lua_pushstring(L, names_hint(hint, sizeof hint, word, known));
     return 1;
 }
 
@@ -1095,7 +1206,16 @@ static const luaL_Reg core_functions[] = {
     {"is_channel", l_is_channel},
     {"is_metric", l_is_metric},
     {"metric_unit", l_metric_unit},
+    {"metric_names", l_metric_names},
     {"param", l_param},
+    {"units_parse", l_units_parse},
+    {"field_unit", l_field_unit},
+    {"units_known", l_units_known},
+    {"unit", l_unit},
+    {"units_kind", l_units_kind},
+    {"units_list", l_units_list},
+    {"unit_names", l_unit_names},
+    {"did_you_mean", l_did_you_mean},
     {"read_file", l_read_file},
     {"check_path", l_check_path},
     {"simulate", l_simulate},

@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "names.h"
 #include "verbs.h"
 
 static const struct verb {
@@ -73,7 +74,14 @@ int main(int argc, char **argv)
     for (const struct verb *v = verbs; v->name; v++)
         if (strcmp(v->name, argv[1]) == 0)
             return stdout_checked(v->name, v->run(argc - 1, argv + 1));
-    fprintf(stderr, "droptest: unknown verb '%s'\n", argv[1]);
+    const char *known[sizeof verbs / sizeof verbs[0]];
+    size_t n = 0;
+    for (const struct verb *v = verbs; v->name; v++)
+        known[n++] = v->name;
+    known[n] = NULL;
+    char hint[96];
+    fprintf(stderr, "droptest: unknown verb '%s'%s\n", argv[1],
+            names_hint(hint, sizeof hint, argv[1], known));
     usage(stderr);
     return EXIT_BAD_INPUT;
 }

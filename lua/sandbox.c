@@ -1,5 +1,6 @@
 #include "sandbox.h"
 
+#include <ctype.h>
 #include <errno.h>
 #include <lauxlib.h>
 #include <lualib.h>
@@ -500,7 +501,30 @@ void sandbox_push_env(lua_State *L)
     lua_remove(L, own);
 }
 
-/* The message handler of lua.c: the error message with a traceback. */
+/* msg with its position moved to the user's line: a message raised inside the host's own
+ * chunks (embedded, their names start with '=': "droptest:163: ...") names instead the first
+ * line of a file ('@') on the stack outside them, the script's line that called the library
+ * wrongly. Other messages stay as they are. Returns the message (pushed when moved). */
+static const char *user_position(lua_State *L, const char *msg)
+{
+    lua_Debug ar;
+    size_t host = 0; /* the length of the host chunk's name msg starts with */
+    for (int level = 1; lua_getstack(L, level, &ar); level++) {
+        if (!lua_getinfo(L, "Sl", &ar)) break;
+        size_t n = strlen(ar.short_src);
+        if (ar.source[0] == '=' && !host && strncmp(msg, ar.short_src, n) == 0 && msg[n] == ':' &&
+            isdigit((unsigned char)msg[n + 1]))
+            host = n;
+        else if (ar.source[0] == '@' && host && ar.currentline > 0) {
+            const char *rest = strchr(msg + host + 1, ':');
+            return lua_pushfstring(L, "%s:%d:%s", ar.short_src, ar.currentline, rest + 1);
+        }
+    }
+    return msg;
+}
+
+/* The message handler of lua.c: the error message with a traceback, its position the user's
+ * line (user_position). */
 static int msghandler(lua_State *L)
 {
     const char *msg = lua_tostring(L, 1);
@@ -508,7 +532,7 @@ static int msghandler(lua_State *L)
         if (luaL_callmeta(L, 1, "__tostring") && lua_type(L, -1) == LUA_TSTRING) return 1;
         msg = lua_pushfstring(L, "(error object is a %s value)", luaL_typename(L, 1));
     }
-    luaL_traceback(L, L, msg, 1);
+    luaL_traceback(L, L, user_position(L, msg), 1);
     return 1;
 }
 

@@ -77,7 +77,8 @@ int verb_plot(int argc, char **argv)
         }
         case 'c': rq.campaign = optarg; break;
         case 's':
-            if (verb_parse_number("plot", "--sink", optarg, "m/s", &rq.sink)) return EXIT_BAD_INPUT;
+            if (verb_parse_quantity("plot", "--sink", optarg, "m/s", &rq.sink))
+                return EXIT_BAD_INPUT;
             break;
         case 'k':
             if (plot_kind_parse(optarg, &rq.kind)) {
@@ -93,10 +94,7 @@ int verb_plot(int argc, char **argv)
         case 't': rq.title = optarg; break;
         case 'o': out = optarg; break;
         case 'h': fputs(usage, stdout); return EXIT_OK;
-        default:
-            fprintf(stderr, "droptest plot: unknown or incomplete option '%s'\n%s",
-                    argv[optind - 1], usage);
-            return EXIT_BAD_INPUT;
+        default: return verb_unknown_option("plot", argv[optind - 1], longopts, usage);
         }
     }
     if (optind < argc) {

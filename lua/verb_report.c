@@ -15,7 +15,7 @@
 static const char usage[] =
     "usage: droptest report [--db FILE] [--campaign NAME] [--sink V] [--reference SOURCE]\n"
     "                       [--metrics A,B,...] [--conditions all|ID,ID,...]\n"
-    "                       [--format md|csv|tex|html] [--out FILE]\n"
+    "                       [--format md|csv|tex|html] [--units si|imperial] [--out FILE]\n"
     "\n"
     "Prints the comparison table of each condition in the layout of the paper's Tables 3-4:\n"
     "a row per source, then the relative errors against the reference row. A sweep (runs\n"
@@ -27,7 +27,8 @@ static const char usage[] =
     "\n"
     "  --db FILE           the database (default droptest.db)\n"
     "  --campaign NAME     the latest campaign of that name (default: the latest with runs)\n"
-    "  --sink V            only the conditions at sink speed V, m/s\n"
+    "  --sink V            only the conditions at sink speed V, m/s (or \"10 ft/s\"), matched\n"
+    "                      within 0.5 %; none there: the speeds the campaign has are listed\n"
     "  --reference SOURCE  the row the errors are taken against (default: the measured or\n"
     "                      bench row of each condition)\n"
     "  --metrics A,B,...   the summary's metrics (default: the five of Tables 3-4 and those\n"
@@ -35,6 +36,8 @@ static const char usage[] =
     "  --conditions C      the Tables 3-4 of these conditions: all, or condition ids as the\n"
     "                      summary's Condition column gives them, comma-separated\n"
     "  --format F          md (default), csv, tex or html\n"
+    "  --units SYSTEM      si (default: mm, kN, J, m/s, kg) or imperial (in, lbf, ft-lbf,\n"
+    "                      ft/s, lb: NIST SP 811's exact factors); the store stays SI\n"
     "  --out FILE          write to FILE (replaced whole, or left untouched on failure)\n"
     "  -h, --help          this help\n"
     "\n"
@@ -42,12 +45,17 @@ static const char usage[] =
 
 int verb_report(int argc, char **argv)
 {
-    static const struct option longopts[] = {
-        {"db", required_argument, NULL, 'd'},      {"campaign", required_argument, NULL, 'c'},
-        {"sink", required_argument, NULL, 's'},    {"reference", required_argument, NULL, 'r'},
-        {"format", required_argument, NULL, 'f'},  {"out", required_argument, NULL, 'o'},
-        {"metrics", required_argument, NULL, 'm'}, {"conditions", required_argument, NULL, 'C'},
-        {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0}};
+    static const struct option longopts[] = {{"db", required_argument, NULL, 'd'},
+                                             {"campaign", required_argument, NULL, 'c'},
+                                             {"sink", required_argument, NULL, 's'},
+                                             {"reference", required_argument, NULL, 'r'},
+                                             {"format", required_argument, NULL, 'f'},
+                                             {"out", required_argument, NULL, 'o'},
+                                             {"metrics", required_argument, NULL, 'm'},
+                                             {"conditions", required_argument, NULL, 'C'},
+                                             {"units", required_argument, NULL, 'u'},
+                                             {"help", no_argument, NULL, 'h'},
+                                             {NULL, 0, NULL, 0}};
     const char *path = STORE_DEFAULT_PATH, *out_path = NULL;
     struct report_options o = {.sink = NAN, .format = REPORT_MD};
     int64_t conditions[256];
@@ -59,7 +67,7 @@ int verb_report(int argc, char **argv)
         case 'd': path = optarg; break;
         case 'c': o.campaign = optarg; break;
         case 's':
-            if (verb_parse_number("report", "--sink", optarg, "m/s", &o.sink))
+            if (verb_parse_quantity("report", "--sink", optarg, "m/s", &o.sink))
                 return EXIT_BAD_INPUT;
             break;
         case 'r': o.reference = optarg; break;
@@ -71,6 +79,12 @@ int verb_report(int argc, char **argv)
             }
             break;
         case 'o': out_path = optarg; break;
+        case 'u':
+            if (units_system_parse(optarg, &o.units)) {
+                fprintf(stderr, "droptest report: --units '%s': expected si or imperial\n", optarg);
+                return EXIT_BAD_INPUT;
+            }
+            break;
         case 'm': o.metrics = optarg; break;
         case 'C':
             if (strcmp(optarg, "all") == 0) {
@@ -94,10 +108,7 @@ int verb_report(int argc, char **argv)
             o.conditions = conditions;
             break;
         case 'h': fputs(usage, stdout); return EXIT_OK;
-        default:
-            fprintf(stderr, "droptest report: unknown or incomplete option '%s'\n%s",
-                    argv[optind - 1], usage);
-            return EXIT_BAD_INPUT;
+        default: return verb_unknown_option("report", argv[optind - 1], longopts, usage);
         }
     }
     if (optind < argc) {

@@ -289,10 +289,7 @@ static int parse_run_options(int argc, char **argv, struct host *h, struct run_o
         case 'j': code = limit_option(ch, optarg, h, o); break;
         case 'H': code = history_option(o, optarg); break;
         case 'h': fputs(usage, stdout); return EXIT_OK;
-        default:
-            fprintf(stderr, "droptest run: unknown or incomplete option '%s'\n%s", argv[optind - 1],
-                    usage);
-            return EXIT_BAD_INPUT;
+        default: return verb_unknown_option("run", argv[optind - 1], longopts, usage);
         }
     }
     if (code < 0 && optind != argc - 1) {

@@ -10,6 +10,7 @@
 #include <time.h>
 
 #include "drop.h"
+#include "names.h"
 #include "fields.h"
 #include "gearfile.h"
 #include "rig.h"
@@ -17,6 +18,7 @@
 #include "outfile.h"
 #include "report_units.h"
 #include "store.h"
+#include "units.h"
 #include "verbs.h"
 
 static const char usage[] =
@@ -25,18 +27,22 @@ static const char usage[] =
     "Drops a gear once with a model and prints the figures of the paper's Tables 3-4.\n"
     "\n"
     "  --gear FILE        gear file (Lua, SI units; see docs/gear-file.md)\n"
-    "  --sink V           sink speed at contact, m/s\n"
-    "  --lift N           lift ratio N = L / W, 0 to 1 (default 1)\n"
+    "  --sink V           sink speed at contact, m/s, or with a unit: \"10 ft/s\"\n"
+    "  --lift N           lift ratio N = L / W, 0 to 1 (default 1; \"80 %\" too)\n"
+    "  --mass M           drop mass, kg or \"20000 lb\" (default the gear's M1 + M2)\n"
     "  --model M          theoretical (default), reduced-mass or rig (needs --rig)\n"
     "  --rig FILE         rig file for the rig model (Lua, SI units; docs/rig-file.md)\n"
-    "  --attitude DEG     landing attitude theta, degrees, axle forward + (rig model)\n"
+    "  --attitude DEG     landing attitude theta, degrees (or \"0.05 rad\"), axle forward +\n"
+    "                     (rig model)\n"
     "  --horizontal-speed V  horizontal speed V_L, m/s (rig model: the wheel is dragged)\n"
-    "  --height H         release height, m: the free-fall height that gives the sink\n"
-    "                     speed (alone, V = sqrt(2 g H); default V^2 / 2 g); the run\n"
-    "                     starts at touchdown, as a campaign's\n"
+    "  --height H         release height, m (or \"6 in\"): the free-fall height that\n"
+    "                     gives the sink speed (alone, V = sqrt(2 g H); default\n"
+    "                     V^2 / 2 g); the run starts at touchdown, as a campaign's\n"
     "  --duration T       time limit, s (default 1); the run also ends once settled\n"
     "  --rate HZ          time-history sample rate, Hz (default 1000)\n"
     "  --rtol R           solver relative tolerance (default 1e-6)\n"
+    "  --units SYSTEM     the table's units: si (default: mm, kN, J) or imperial (in, lbf,\n"
+    "                     ft-lbf, ft/s, lb)\n"
     "  --json             print one JSON object (SI units) instead of the table\n"
     "  --csv FILE         write the time history as CSV (SI units, a unit in each header)\n"
     "  --db FILE          store the run (gear, condition, metrics, history) in FILE;\n"
@@ -59,6 +65,33 @@ int verb_parse_number(const char *verb, const char *option, const char *text, co
     }
     *out = v;
     return 0;
+}
+
+int verb_unknown_option(const char *verb, const char *arg, const struct option *longopts,
+                        const char *usage)
+{
+    const char *known[64];
+    char names[64][40];
+    int n = 0;
+    for (const struct option *o = longopts; o->name && n < 63; o++, n++) {
+        snprintf(names[n], sizeof names[n], "--%s", o->name);
+        known[n] = names[n];
+    }
+    known[n] = NULL;
+    char word[64], hint[96];
+    snprintf(word, sizeof word, "%.*s", (int)strcspn(arg, "="), arg); /* --sinc=5: --sinc */
+    fprintf(stderr, "droptest %s: unknown or incomplete option '%s'%s\n%s", verb, arg,
+            names_hint(hint, sizeof hint, word, known), usage);
+    return EXIT_BAD_INPUT;
+}
+
+int verb_parse_quantity(const char *verb, const char *option, const char *text, const char *si,
+                        double *out)
+{
+    char err[1024];
+    if (units_parse(text, si, option, out, NULL, err, sizeof err) == 0) return 0;
+    fprintf(stderr, "droptest %s: %s\n", verb, err);
+    return -1;
 }
 
 static int write_csv(const char *path, const struct drop_history *h)
@@ -125,13 +158,14 @@ static void print_json(const struct gear *g, enum drop_model model, const struct
 }
 
 static void print_table(const struct gear *g, enum drop_model model, const struct drop_condition *c,
-                        const struct drop_result *r)
+                        const struct drop_result *r, enum units_system sys)
 {
     const double *v = r->metrics.v;
     char shown[300];
-    printf("%s: %s model, sink speed %.3f m/s at contact, lift ratio %.3f\n\n",
-           fields_term(shown, sizeof shown, g->name, 0), drop_model_name(model),
-           v[METRIC_SINK_SPEED_CONTACT], c->lift_ratio);
+    struct display sink = display_in("m/s", sys);
+    printf("%s: %s model, sink speed %.*f %s at contact, lift ratio %.3f\n\n",
+           fields_term(shown, sizeof shown, g->name, 0), drop_model_name(model), sink.decimals,
+           v[METRIC_SINK_SPEED_CONTACT] * sink.scale, sink.unit, c->lift_ratio);
     static const struct {
         enum metric m;
         int at; /* the metric holding its time, or -1 */
@@ -167,7 +201,7 @@ static void print_table(const struct gear *g, enum drop_model model, const struc
     for (size_t i = 0; i < sizeof rows / sizeof rows[0]; i++) {
         enum metric m = rows[i].m;
         if (isnan(v[m])) continue;
-        struct display d = display_unit(metric_info[m].unit);
+        struct display d = display_in(metric_info[m].unit, sys);
         if (m == METRIC_ENERGY_RESIDUAL) /* a small pure number: scientific notation */
             printf("  %-52s %12.2e %-3s", metric_info[m].label, v[m], d.unit);
         else
@@ -185,6 +219,7 @@ struct simulate_args {
     const char *gear_path, *csv, *db, *campaign, *rig_path;
     double attitude_deg;
     int json, have_sink, have_height;
+    enum units_system units; /* the table's, not --json's (SI always) */
     enum drop_model model;
     struct drop_condition cond;
     struct drop_options opt;
@@ -197,15 +232,18 @@ static int simulate_option(int ch, const char *arg, struct simulate_args *a)
     switch (ch) {
     case 'g': a->gear_path = arg; break;
     case 's':
-        bad = verb_parse_number("simulate", "--sink", arg, "m/s", &a->cond.sink_speed);
+        bad = verb_parse_quantity("simulate", "--sink", arg, "m/s", &a->cond.sink_speed);
         a->have_sink = 1;
         break;
-    case 'l': bad = verb_parse_number("simulate", "--lift", arg, "1", &a->cond.lift_ratio); break;
+    case 'l': bad = verb_parse_quantity("simulate", "--lift", arg, "1", &a->cond.lift_ratio); break;
+    case 'M': bad = verb_parse_quantity("simulate", "--mass", arg, "kg", &a->cond.drop_mass); break;
     case 'H':
-        bad = verb_parse_number("simulate", "--height", arg, "m", &a->cond.release_height);
+        bad = verb_parse_quantity("simulate", "--height", arg, "m", &a->cond.release_height);
         a->have_height = 1;
         break;
-    case 'd': bad = verb_parse_number("simulate", "--duration", arg, "s", &a->opt.duration); break;
+    case 'd':
+        bad = verb_parse_quantity("simulate", "--duration", arg, "s", &a->opt.duration);
+        break;
     case 'r': bad = verb_parse_number("simulate", "--rate", arg, "Hz", &a->opt.rate); break;
     case 't': bad = verb_parse_number("simulate", "--rtol", arg, "1", &a->opt.rtol); break;
     case 'm':
@@ -217,12 +255,23 @@ static int simulate_option(int ch, const char *arg, struct simulate_args *a)
         }
         break;
     case 'R': a->rig_path = arg; break;
-    case 'a':
-        bad = verb_parse_number("simulate", "--attitude", arg, "degrees", &a->attitude_deg);
+    case 'a': {
+        const char *given; /* a bare number is in degrees; "0.05 rad" or "3 deg" converts */
+        char err[1024];
+        bad = units_parse(arg, "rad", "--attitude", &a->attitude_deg, &given, err, sizeof err);
+        if (bad) fprintf(stderr, "droptest simulate: %s\n", err);
+        if (!bad && given) a->attitude_deg *= 180.0 / 3.14159265358979323846;
         break;
+    }
     case 'x':
-        bad = verb_parse_number("simulate", "--horizontal-speed", arg, "m/s",
-                                &a->cond.horizontal_speed);
+        bad = verb_parse_quantity("simulate", "--horizontal-speed", arg, "m/s",
+                                  &a->cond.horizontal_speed);
+        break;
+    case 'U':
+        if (units_system_parse(arg, &a->units)) {
+            fprintf(stderr, "droptest simulate: --units '%s': expected si or imperial\n", arg);
+            return EXIT_BAD_INPUT;
+        }
         break;
     case 'j': a->json = 1; break;
     case 'c': a->csv = arg; break;
@@ -239,6 +288,8 @@ static int parse_simulate(int argc, char **argv, struct simulate_args *a)
     static const struct option longopts[] = {{"gear", required_argument, NULL, 'g'},
                                              {"sink", required_argument, NULL, 's'},
                                              {"lift", required_argument, NULL, 'l'},
+                                             {"mass", required_argument, NULL, 'M'},
+                                             {"units", required_argument, NULL, 'U'},
                                              {"model", required_argument, NULL, 'm'},
                                              {"height", required_argument, NULL, 'H'},
                                              {"duration", required_argument, NULL, 'd'},
@@ -262,9 +313,7 @@ static int parse_simulate(int argc, char **argv, struct simulate_args *a)
             return EXIT_OK;
         }
         if (ch == '?' || ch == ':') {
-            fprintf(stderr, "droptest simulate: unknown or incomplete option '%s'\n%s",
-                    argv[optind - 1], usage);
-            return EXIT_BAD_INPUT;
+            return verb_unknown_option("simulate", argv[optind - 1], longopts, usage);
         }
         int code = simulate_option(ch, optarg, a);
         if (code >= 0) return code;
@@ -363,7 +412,7 @@ static int simulate(struct simulate_args *a, const struct gear *gear, const stru
         fprintf(stderr, "droptest simulate: run failed: %s\n", r.message);
         code = EXIT_RUN_FAILED;
     } else {
-        if (!a->json) print_table(gear, a->model, &a->cond, &r);
+        if (!a->json) print_table(gear, a->model, &a->cond, &r, a->units);
         if (a->csv && write_csv(a->csv, &r.history)) code = EXIT_BAD_INPUT;
     }
     double wall = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);

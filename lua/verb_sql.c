@@ -222,10 +222,7 @@ int verb_sql(int argc, char **argv)
         case 'c': fmt = CSV; break;
         case 'j': fmt = JSON; break;
         case 'h': fputs(usage, stdout); return EXIT_OK;
-        default:
-            fprintf(stderr, "droptest sql: unknown or incomplete option '%s'\n%s", argv[optind - 1],
-                    usage);
-            return EXIT_BAD_INPUT;
+        default: return verb_unknown_option("sql", argv[optind - 1], longopts, usage);
         }
     }
     if (optind != argc - 1) {

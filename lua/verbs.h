@@ -4,6 +4,8 @@
 #ifndef DROPTEST_VERBS_H
 #define DROPTEST_VERBS_H
 
+#include <getopt.h>
+
 enum { EXIT_OK = 0, EXIT_RUN_FAILED = 1, EXIT_BAD_INPUT = 2 };
 
 int verb_simulate(int argc, char **argv);
@@ -12,9 +14,20 @@ int verb_report(int argc, char **argv);
 int verb_run(int argc, char **argv);
 int verb_plot(int argc, char **argv);
 
+/* Says on stderr that arg is an unknown or incomplete option of verb, with the nearest of
+ * longopts ("did you mean '--sink'?"), then the usage. Returns EXIT_BAD_INPUT. */
+int verb_unknown_option(const char *verb, const char *arg, const struct option *longopts,
+                        const char *usage);
+
 /* Parses a whole decimal number into *out; 0 on success, -1 (with a message on stderr naming
  * the verb, the option, the value and the unit expected) otherwise. */
 int verb_parse_number(const char *verb, const char *option, const char *text, const char *unit,
                       double *out);
+
+/* Parses a quantity, a number with an optional unit ("12 ft/s"), through units_parse into *out
+ * in SI unit si; 0 on success, -1 (with the message on stderr: the option, the value, the
+ * unit given and the kind expected, or the known units) otherwise. */
+int verb_parse_quantity(const char *verb, const char *option, const char *text, const char *si,
+                        double *out);
 
 #endif

@@ -34,6 +34,7 @@ target_include_directories(droptest_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(droptest_fixture PUBLIC droptest_core)
 
 droptest_test(test_table droptest_core)
+droptest_test(test_units droptest_core)
 droptest_test(test_strut droptest_core)
 droptest_test(test_drop droptest_fixture droptest_core)
 droptest_test(test_gearfile droptest_host droptest_fixture)
@@ -106,3 +107,6 @@ droptest_test(test_metrics droptest_core)
 droptest_test(test_sandbox droptest_host)
 droptest_test(test_pool droptest_host)
 droptest_test(test_fields droptest_host)
+
+add_test(NAME units COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/units.sh $<TARGET_FILE:droptest>
+         ${PROJECT_SOURCE_DIR})

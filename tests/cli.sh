@@ -28,7 +28,7 @@ expect no-gear 2 '--gear FILE is required' -- "$bin" simulate --sink 5
 expect no-sink 2 '--sink V \(m/s\) or --height H \(m\) is required' -- "$bin" simulate --gear "$gear"
 expect height-negative 2 "^droptest simulate: --height -1 m: expected 0 to 20 m$" -- "$bin" simulate --gear "$gear" --height -1
 expect height-high 2 "^droptest simulate: --height 20.5 m: expected 0 to 20 m$" -- "$bin" simulate --gear "$gear" --height 20.5
-expect bad-number 2 "--sink 'abc': expected a number \(m/s\)" -- "$bin" simulate --gear "$gear" --sink abc
+expect bad-number 2 "--sink = 'abc': expected a number, with a unit or not" -- "$bin" simulate --gear "$gear" --sink abc
 expect bad-lift 2 'lift_ratio = 1.5: expected 0 to 1 \(Eq. 10' -- "$bin" simulate --gear "$gear" --sink 5 --lift 1.5
 expect bad-model 2 "--model 'rigg': expected theoretical, reduced-mass or rig" -- "$bin" simulate --gear "$gear" --sink 5 --model rigg
 expect bad-option 2 "unknown or incomplete option '--sinc'" -- "$bin" simulate --gear "$gear" --sinc 5
@@ -215,6 +215,16 @@ fi
 
 cp "$tmp/h.csv" "$tmp/text.db"
 expect store-not-db 2 "$tmp/text.db: not a droptest database" -- "$bin" simulate --gear "$gear" --sink 5 --db "$tmp/text.db"
+
+# did you mean: a misspelt verb or option gets the nearest known one
+expect verb-near 2 "unknown verb 'simulat'; did you mean 'simulate'\?" -- "$bin" simulat
+expect option-near 2 "unknown or incomplete option '--snk'; did you mean '--sink'\?" -- "$bin" simulate --gear "$gear" --snk 5
+expect option-near-report 2 "unknown or incomplete option '--uints=si'; did you mean '--units'\?" -- "$bin" report --uints=si
+cp "$gear" "$tmp/gear.lua"
+# a script error names the user's line first, not the library's: a unit the parser does not
+# know, found inside droptest.condition, was told at "droptest:163"
+printf 'local dt = require "droptest"\nlocal g = dt.gear("gear.lua")\n\ndt.run{gear = g, condition = dt.condition{sink_speed = "3 fps"}}\n' >"$tmp/unit_campaign.lua"
+expect script-line 2 "^droptest run: [^ ]*unit_campaign.lua:4: sink_speed = '3 fps': unknown unit 'fps'" -- "$bin" run "$tmp/unit_campaign.lua" --dry-run
 
 printf '%d passed, %d failed\n' "$pass" "$fail"
 [ "$fail" -eq 0 ]

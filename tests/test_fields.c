@@ -127,7 +127,8 @@ static void an_unknown_key_is_refused_with_the_keys_expected(void **state)
     lua_pop(L, 1);
     push_table(L, "return { area = 1, volum = 2 }\n");
     assert_int_equal(fields_check_keys(&rd, -1, "strut.air", known), -1);
-    expect_msg(err, "gear.lua: unknown field 'strut.air.volum' (expected one of: area, volume)");
+    expect_msg(err, "gear.lua: unknown field 'strut.air.volum' (expected one of: area, volume); "
+                    "did you mean 'volume'?");
     lua_pop(L, 1);
     sandbox_close(L);
 }

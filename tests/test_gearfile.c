@@ -126,6 +126,38 @@ static void the_good_gear_loads_with_its_defaults(void **state)
     gear_free(&g);
 }
 
+/* A gear file's numbers may carry units (docs/gear-file.md): the same gear in US units loads
+ * as the SI one, each value converted by the exact NIST SP 811 factor. */
+static void a_gear_in_us_units_is_the_si_gear(void **state)
+{
+    (void)state;
+    static const char us[] =
+        "return {\n"
+        "  name = 'test gear',\n"
+        "  sprung_mass = '20282.64 lb', unsprung_mass = '200 kg',\n"
+        "  strut = { stroke = '18.9 in',\n"
+        "    air = { area = '25.25 in2', volume = '8.5 L', pressure = '165.3 psi', polytropic = "
+        "1.1 },\n"
+        "    oil = { density = 850, main = { area = '70 cm2', orifice = '120 mm2', cd = '80 %' } } "
+        "},\n"
+        "  tire = { radius = '200 mm', curve = { {0, 0}, {0.03, 90e3}, {0.08, 300e3} } },\n"
+        "}\n";
+    struct gear g;
+    char err[1024];
+    if (gearfile_load(write_gear("us.lua", us), &g, err, sizeof err)) fail_msg("%s", err);
+    /* NIST SP 811 B.8: lb = 0.45359237 kg, in = 0.0254 m, lbf = 4.4482216152605 N */
+    assert_rel(g.sprung_mass, 20282.64 * 0.45359237, 1e-15);
+    assert_rel(g.strut.stroke, 18.9 * 0.0254, 1e-15);
+    assert_rel(g.strut.air.area, 25.25 * 0.0254 * 0.0254, 1e-15);
+    assert_rel(g.strut.air.volume, 8.5e-3, 1e-15);
+    assert_rel(g.strut.air.pressure, 165.3 * 4.4482216152605 / (0.0254 * 0.0254), 1e-15);
+    assert_rel(g.strut.oil.main_piston_area, 70e-4, 1e-15);
+    assert_rel(g.strut.oil.main.orifice_area, 120e-6, 1e-15);
+    assert_rel(g.strut.oil.main_cd, 0.8, 1e-15);
+    assert_rel(g.tire.radius, 0.2, 1e-15);
+    gear_free(&g);
+}
+
 static void every_refusal_names_the_parameter_value_and_unit(void **state)
 {
     (void)state;
@@ -139,8 +171,16 @@ static void every_refusal_names_the_parameter_value_and_unit(void **state)
                    "tire.curve: point 3: first column 0.02 does not increase");
     expect_refusal(variant("typo.lua", "pressure = 1.14e6", "presure = 1.14e6"),
                    "unknown field 'strut.air.presure'");
-    expect_refusal(variant("type.lua", "stroke = 0.48", "stroke = '480 mm'"),
-                   "strut.stroke: expected a number (m), got a string");
+    expect_refusal(variant("type.lua", "stroke = 0.48", "stroke = {}"),
+                   "strut.stroke: expected a number (m; or a string with a unit), got a table");
+    /* a string with a unit of another kind, or one the parser does not know */
+    expect_refusal(variant("kind.lua", "stroke = 0.48", "stroke = '480 kg'"),
+                   "strut.stroke = '480 kg': kg is a mass (kg), expected a length (m: m, mm, cm");
+    expect_refusal(variant("unit.lua", "pressure = 1.14e6", "pressure = '165 psig'"),
+                   "strut.air.pressure = '165 psig': unknown unit 'psig' (the units of this "
+                   "field: Pa, kPa, MPa, bar, psi); did you mean 'psi'?");
+    expect_refusal(variant("count.lua", "radius = 0.2", "radius = 0.2, count = '2 tires'"),
+                   "tire.count: expected a number (tires), got a string");
     expect_refusal(variant("gauge.lua", "pressure = 1.14e6", "pressure = 1.04e4"),
                    "strut.air.pressure = 10400 Pa: expected an ABSOLUTE pressure");
     expect_refusal(variant("point.lua", "{0.03, 90e3}", "{0.03}"),
@@ -252,8 +292,8 @@ static void bad_rig_files_are_refused_with_the_parameter_named(void **state)
                        "actuator.pad.stiffness = -1 N/m");
     expect_rig_refusal(rig_variant("rig_count.lua", "count = 4", "count = 2.5"),
                        "actuator.count = 2.5: expected a whole number");
-    expect_rig_refusal(rig_variant("rig_radius.lua", "radius = 0.1", "radius = '0.1 m'"),
-                       "actuator.radius: expected a number (m), got a string");
+    expect_rig_refusal(rig_variant("rig_radius.lua", "radius = 0.1", "radius = '0.1 N'"),
+                       "actuator.radius = '0.1 N': N is a force (N), expected a length (m");
     expect_rig_refusal(rig_variant("rig_volume.lua",
                                    "volume = 0.03,\n               tank_volume = 4",
                                    "volume = 0.02, tank_volume = 0"),
@@ -306,6 +346,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(paper_gear_has_the_figures_of_tables_1_and_2),
         cmocka_unit_test(the_good_gear_loads_with_its_defaults),
+        cmocka_unit_test(a_gear_in_us_units_is_the_si_gear),
         cmocka_unit_test(every_refusal_names_the_parameter_value_and_unit),
         cmocka_unit_test(lua_errors_give_the_file_and_line),
         cmocka_unit_test(the_sandbox_refuses_each_escape),

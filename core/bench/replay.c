@@ -9,36 +9,18 @@
 #include <string.h>
 
 #include "bench.h"
+#include "units.h"
 
-/* Units a record's header and setup lines may use, to SI. */
-static const struct {
-    const char *name;
-    double scale;
-    const char *si;
-} units[] = {
-    {"s", 1, "s"},         {"ms", 1e-3, "s"},
-    {"m", 1, "m"},         {"mm", 1e-3, "m"},
-    {"cm", 1e-2, "m"},     {"N", 1, "N"},
-    {"kN", 1e3, "N"},      {"MN", 1e6, "N"},
-    {"Pa", 1, "Pa"},       {"kPa", 1e3, "Pa"},
-    {"MPa", 1e6, "Pa"},    {"bar", 1e5, "Pa"},
-    {"rad", 1, "rad"},     {"deg", M_PI / 180, "rad"},
-    {"rad/s", 1, "rad/s"}, {"rpm", 2 * M_PI / 60, "rad/s"},
-    {"m/s2", 1, "m/s2"},   {"g", DROP_G, "m/s2"},
-    {"m/s", 1, "m/s"},     {"kg", 1, "kg"},
-    {"t", 1e3, "kg"},      {"m2", 1, "m2"},
-    {"cm2", 1e-4, "m2"},   {"Hz", 1, "Hz"},
-    {"1", 1, "1"},
-};
-
-/* The scale of unit u (its first n characters) to the SI unit si; 0 when u is not one of si's. */
+/* The scale of unit u (its first n characters) to the SI unit si, by the one unit table
+ * (core/units.c); 0 when u is not one of si's. */
 static double unit_scale(const char *u, size_t n, const char *si)
 {
-    for (size_t i = 0; i < sizeof units / sizeof *units; i++)
-        if (strlen(units[i].name) == n && strncmp(units[i].name, u, n) == 0 &&
-            strcmp(units[i].si, si) == 0)
-            return units[i].scale;
-    return 0.0;
+    char name[32];
+    if (n >= sizeof name) return 0.0;
+    memcpy(name, u, n);
+    name[n] = '\0';
+    const struct units_unit *x = units_find(name);
+    return x && strcmp(x->si, si) == 0 ? x->factor : 0.0;
 }
 
 const struct bench_setup_key bench_setup_keys[] = {

@@ -17,20 +17,6 @@ local g = core.g           -- standard gravity, m/s2
 M.g = g
 M.version = core.version
 
--- Units accepted where figures are typed in or imported, to SI.
-local units = {
-  m = {1, "m"}, mm = {1e-3, "m"}, cm = {1e-2, "m"},
-  N = {1, "N"}, kN = {1e3, "N"}, MN = {1e6, "N"},
-  J = {1, "J"}, kJ = {1e3, "J"}, MJ = {1e6, "J"},
-  s = {1, "s"}, ms = {1e-3, "s"},
-  ["m/s"] = {1, "m/s"}, ["mm/s"] = {1e-3, "m/s"}, ["ft/s"] = {0.3048, "m/s"},
-  ft = {0.3048, "m"}, ["in"] = {0.0254, "m"},
-  kg = {1, "kg"}, t = {1e3, "kg"},
-  Pa = {1, "Pa"}, kPa = {1e3, "Pa"}, MPa = {1e6, "Pa"},
-  m2 = {1, "m2"}, cm2 = {1e-4, "m2"}, mm2 = {1e-6, "m2"},
-  ["1"] = {1, "1"}, ["%"] = {1e-2, "1"},
-}
-
 local function fail(level, fmt, ...)
   error(string.format(fmt, ...), level + 1)
 end
@@ -42,19 +28,31 @@ local function call(f, ...)
   return a, b
 end
 
--- A number, or a string "value unit": the SI value and its unit.
-function M.si(v, what)
+-- "unknown <noun> 'word' (known: a, b, ...); did you mean 'x'?": what a misspelt name is told,
+-- the known names from a set (name = true) or a list.
+local function unknown(noun, word, known)
+  local names = {}
+  if #known > 0 then
+    for i, v in ipairs(known) do names[i] = v end
+  else
+    for k in pairs(known) do names[#names + 1] = tostring(k) end
+  end
+  table.sort(names)
+  return string.format("unknown %s '%s' (known: %s)%s", noun, tostring(word),
+                       table.concat(names, ", "), core.did_you_mean(tostring(word), names))
+end
+
+-- A number, or a string "value unit": the SI value and its SI unit, through the host's one
+-- parser (core/units.c, the command line's and the gear files' too). kind is the SI unit the
+-- value must measure ("m/s"): a unit of another kind is refused (nil: any unit).
+function M.si(v, what, kind)
   if type(v) == "number" then return v end
   if type(v) ~= "string" then
     fail(2, "%s: expected a number or a string like '489.36 mm', got a %s", what or "value", type(v))
   end
-  local num, unit = v:match("^%s*([-+%d.eE]+)%s*(%S*)%s*$")
-  local x = tonumber(num)
-  if not x then fail(2, "%s = '%s': not a number with a unit", what or "value", v) end
-  if unit == "" then return x end
-  local u = units[unit]
-  if not u then fail(2, "%s = '%s': unknown unit '%s'", what or "value", v, unit) end
-  return x * u[1], u[2]
+  local ok, x, unit = pcall(core.units_parse, v, what or "value", kind)
+  if not ok then error(x, 2) end
+  return x, unit
 end
 
 local function deep_copy(t)
@@ -130,6 +128,10 @@ function M.campaign(t)
   plan.name = t.name
 end
 
+-- the SI units of a condition's fields (lift_ratio, guide_friction: ratios)
+local condition_units = {sink_speed = "m/s", release_height = "m", drop_mass = "kg",
+                         horizontal_speed = "m/s", attitude = "rad", lift_ratio = "1",
+                         guide_friction = "1"}
 local condition_fields = {sink_speed = true, lift_ratio = true, release_height = true,
                           guide_friction = true, drop_mass = true, attitude = true,
                           horizontal_speed = true, tag = true}
@@ -147,7 +149,7 @@ local condition_mt = {__name = "droptest.Condition",
 function M.condition(t)
   if type(t) ~= "table" then fail(2, "droptest.condition: expected a table") end
   for k in pairs(t) do
-    if not condition_fields[k] then fail(2, "droptest.condition: unknown field '%s'", tostring(k)) end
+    if not condition_fields[k] then fail(2, "droptest.condition: %s", unknown("field", k, condition_fields)) end
   end
   local c = {}
   for k, v in pairs(t) do c[k] = v end
@@ -160,12 +162,12 @@ function M.condition(t)
   if type(c.lift_ratio) ~= "number" then
     fail(2, "lift_ratio = %s: expected 0 to 1 (Eq. 10: N <= 1)", tostring(c.lift_ratio))
   end
-  if c.sink_speed ~= nil then c.sink_speed = M.si(c.sink_speed, "sink_speed") end
-  if c.release_height ~= nil then c.release_height = M.si(c.release_height, "release_height") end
+  if c.sink_speed ~= nil then c.sink_speed = M.si(c.sink_speed, "sink_speed", "m/s") end
+  if c.release_height ~= nil then c.release_height = M.si(c.release_height, "release_height", "m") end
   if c.sink_speed == nil and c.release_height == nil then
     fail(2, "droptest.condition: give sink_speed (m/s) or release_height (m)")
   end
-  if c.drop_mass ~= nil then c.drop_mass = M.si(c.drop_mass, "drop_mass") end
+  if c.drop_mass ~= nil then c.drop_mass = M.si(c.drop_mass, "drop_mass", "kg") end
   for _, k in ipairs {"attitude", "horizontal_speed"} do
     if c[k] ~= nil and type(c[k]) ~= "number" then fail(2, "%s = %s: expected a number", k, tostring(c[k])) end
   end
@@ -274,7 +276,7 @@ function M.run(t)
   check_open("droptest.run")
   if type(t) ~= "table" then fail(2, "droptest.run: expected a table") end
   for k in pairs(t) do
-    if not run_fields[k] then fail(2, "droptest.run: unknown field '%s'", tostring(k)) end
+    if not run_fields[k] then fail(2, "droptest.run: %s", unknown("field", k, run_fields)) end
   end
   if not core.is_gear(t.gear) then fail(2, "droptest.run: gear must be a droptest.gear") end
   check_condition(t.condition, "droptest.run")
@@ -302,7 +304,7 @@ end
 local function axes_of(sweep)
   local keys, count = {}, 1
   for k, v in pairs(sweep) do
-    if not condition_fields[k] then fail(3, "droptest.runs: sweep: unknown field '%s'", tostring(k)) end
+    if not condition_fields[k] then fail(3, "droptest.runs: sweep: %s", unknown("field", k, condition_fields)) end
     keys[#keys + 1] = k
     count = count * (type(v) == "table" and #v or 1)
   end
@@ -325,8 +327,9 @@ function M.runs(t)
   if type(t) ~= "table" then fail(2, "droptest.runs: expected a table") end
   for k in pairs(t) do
     if not runs_fields[k] then
-      fail(2, "droptest.runs: unknown field '%s'%s", tostring(k),
-           k == "lift" and " (a lift law is one run's: droptest.run{lift = ...})" or "")
+      fail(2, "droptest.runs: %s", k == "lift"
+           and "unknown field 'lift' (a lift law is one run's: droptest.run{lift = ...})"
+           or unknown("field", k, runs_fields))
     end
   end
   local gears, models = t.gears or {t.gear}, t.models or {t.model or "theoretical"}
@@ -410,8 +413,8 @@ function M.measured(t)
   end
   local figures = {}
   for name, v in pairs(t.figures or {}) do
-    if not core.is_metric(name) then fail(2, "droptest.measured: unknown metric '%s'", tostring(name)) end
-    figures[name] = M.si(v, name)
+    if not core.is_metric(name) then fail(2, "droptest.measured: %s", unknown("metric", name, core.metric_names())) end
+    figures[name] = M.si(v, name, core.metric_unit(name))
   end
   local m = {gear = t.gear, condition = t.condition, source = source, kind = kind,
              label = t.label or (kind == "measured" and "Drop test" or source),
@@ -474,11 +477,22 @@ function M.import(t)
           bad(lineno, string.format("column %d '%s': expected 'name [unit]'", i, h),
               string.format("column %d: expected 'name [unit]'", i))
         end
-        if unit and not units[unit] then
-          bad(lineno, string.format("column %s: unknown unit '%s'", name, unit),
-              string.format("column %d: unknown unit", i))
+        local factor, si = 1, nil
+        if unit then
+          factor, si = core.unit(unit)
+          if not factor then
+            bad(lineno, string.format("column %s: unknown unit '%s' (known units: %s)%s", name, unit,
+                                      core.units_list(), core.did_you_mean(unit, core.unit_names())),
+                string.format("column %d: unknown unit", i))
+          end
+          local expected = condition_units[name] or core.metric_unit(name)
+          if expected and core.units_known(expected) and si ~= expected then
+            bad(lineno, string.format("column %s [%s]: %s is %s (%s), expected %s (%s)", name, unit,
+                                      unit, core.units_kind(si), si, core.units_kind(expected), expected),
+                string.format("column %d: a unit of another kind", i))
+          end
         end
-        header[i] = {name = name, unit = unit}
+        header[i] = {name = name, unit = unit, factor = factor}
       end
     else
       local f = csv_fields(line)
@@ -496,7 +510,7 @@ function M.import(t)
             bad(lineno, string.format("%s = '%s': not a number", col.name, v),
                 string.format("column %d: not a number", i))
           end
-          if col.unit then x = x * units[col.unit][1] end
+          if col.unit then x = x * col.factor end
           if condition_fields[col.name] then cond[col.name] = x
           elseif core.is_metric(col.name) then figures[col.name] = x
           else bad(lineno, string.format("unknown column '%s'", col.name),
@@ -528,22 +542,25 @@ function M.criterion(t)
   if not q or not ops[op] then
     fail(2, "criterion '%s': expected 'quantity OP limit', OP one of <, <=, >, >=", text)
   end
-  local limit, unit = M.si(rest, "criterion '" .. text .. "' limit")
-  local quantity, kind = q, "metric"
+  local quantity, kind, expected = q, "metric", nil
   local metric = q:match("^(.+)_error$")
   if q == "energy_error" then metric = "system_energy" end
   if metric then
     if not core.is_metric(metric) then fail(2, "criterion '%s': unknown metric '%s'", text, metric) end
-    quantity, kind, unit = "error:" .. metric, "error", "1"
+    quantity, kind, expected = "error:" .. metric, "error", "1"
   elseif condition_fields[q] then
     kind = "condition"
-    unit = unit or ({sink_speed = "m/s", release_height = "m", drop_mass = "kg",
-                     horizontal_speed = "m/s", attitude = "rad"})[q] or "1"
+    expected = condition_units[q] or "1"
   elseif core.is_metric(q) or plan.metric_names[q] then
-    unit = unit or core.metric_unit(q) or plan.metric_names[q] or "1"
+    expected = core.metric_unit(q) or plan.metric_names[q]
   else
     fail(2, "criterion '%s': unknown quantity '%s' (a metric, <metric>_error, or a condition field)", text, q)
   end
+  -- a limit typed with a unit must measure what the quantity does: "max_stroke <= 5 kN" is
+  -- refused, naming both kinds (a user metric's unit the table does not know is not checked)
+  local checked = expected and core.units_known(expected) and expected or nil
+  local limit, unit = M.si(rest, "criterion '" .. text .. "' limit", checked)
+  unit = kind == "error" and "1" or unit or expected or "1"
   local c = {name = t.name or text, quantity = quantity, kind = kind, op = op, limit = limit,
              unit = unit or "1", source = t.source, tag = t.tag}
   plan.criteria[#plan.criteria + 1] = c
@@ -568,14 +585,19 @@ function M.report(t)
     fail(2, "droptest.report: format '%s': expected md, csv, tex or html", tostring(t.format))
   end
   if t.out ~= nil then call(core.check_path, t.out) end
-  plan.reports[#plan.reports + 1] = {format = t.format or "md", out = t.out, sink = t.sink,
-                                     reference = t.reference}
+  -- the printed units: "si" (mm, kN, J; the default) or "imperial" (in, lbf, ft-lbf, ft/s, lb)
+  if t.units ~= nil and t.units ~= "si" and t.units ~= "imperial" then
+    fail(2, "droptest.report: units '%s': expected si or imperial", tostring(t.units))
+  end
+  plan.reports[#plan.reports + 1] = {format = t.format or "md", out = t.out,
+                                     sink = t.sink and M.si(t.sink, "droptest.report: sink", "m/s"),
+                                     reference = t.reference, units = t.units or "si"}
 end
 
 -- Refuses a field of t not in fields, at the script's line (level: the caller's caller's).
 local function known_fields(t, fields, what, level)
   for k in pairs(t) do
-    if not fields[k] then fail(level + 1, "%s: unknown field '%s'", what, tostring(k)) end
+    if not fields[k] then fail(level + 1, "%s: %s", what, unknown("field", k, fields)) end
   end
 end
 
@@ -612,7 +634,7 @@ function M.plot(t)
   end
   call(core.check_path, t.out)
   if t.metric ~= nil and not core.is_metric(t.metric) then
-    fail(2, "droptest.plot: unknown metric '%s'", tostring(t.metric))
+    fail(2, "droptest.plot: %s", unknown("metric", t.metric, core.metric_names()))
   end
   local channels
   if t.channels ~= nil then
@@ -621,7 +643,7 @@ function M.plot(t)
     end
     channels = table.concat(t.channels, ",")
   end
-  plan.plots[#plan.plots + 1] = {kind = t.kind, out = t.out, sink = t.sink and M.si(t.sink, "sink"),
+  plan.plots[#plan.plots + 1] = {kind = t.kind, out = t.out, sink = t.sink and M.si(t.sink, "sink", "m/s"),
                                  lift = t.lift, channels = channels, metric = t.metric, x = t.x,
                                  title = t.title}
 end
@@ -648,8 +670,10 @@ function M.calibrate(t)
     if type(p) ~= "table" or type(p[1]) ~= "string" then
       fail(2, "droptest.calibrate: parameters[%d]: expected {path, lower, upper}", i)
     end
-    params[i] = {path = p[1], lower = M.si(p[2], p[1] .. " lower bound"),
-                 upper = M.si(p[3], p[1] .. " upper bound")}
+    local rig_path = p[1]:match("^rig%.(.+)$")
+    local unit = rig_path and core.field_unit(rig_path, "rig") or core.field_unit(p[1], "gear")
+    params[i] = {path = p[1], lower = M.si(p[2], p[1] .. " lower bound", unit),
+                 upper = M.si(p[3], p[1] .. " upper bound", unit)}
   end
   call(core.check_parameters, t.gear, params, t.rig)  -- bounds that hold no valid gear: refused now
   if (t.measured == nil) == (t.targets == nil) then
@@ -662,8 +686,8 @@ function M.calibrate(t)
       check_condition(x.condition, "droptest.calibrate: targets[" .. i .. "]")
       local figures = {}
       for k, v in pairs(x.figures or {}) do
-        if not core.is_metric(k) then fail(2, "droptest.calibrate: targets[%d]: unknown metric '%s'", i, tostring(k)) end
-        figures[k] = M.si(v, k)
+        if not core.is_metric(k) then fail(2, "droptest.calibrate: targets[%d]: %s", i, unknown("metric", k, core.metric_names())) end
+        figures[k] = M.si(v, k, core.metric_unit(k))
       end
       targets[i] = {condition = x.condition, figures = figures}
     end
@@ -673,7 +697,7 @@ function M.calibrate(t)
     for k, v in pairs(t.metrics) do
       local name, w = k, v
       if type(k) == "number" then name, w = v, 1 end
-      if not core.is_metric(name) then fail(2, "droptest.calibrate: metrics: unknown metric '%s'", tostring(name)) end
+      if not core.is_metric(name) then fail(2, "droptest.calibrate: metrics: %s", unknown("metric", name, core.metric_names())) end
       if type(w) ~= "number" or w < 0 then fail(2, "droptest.calibrate: metrics.%s: a weight of 0 or more", name) end
       metrics[name] = w
     end
@@ -721,11 +745,11 @@ function M.design_orifice(t)
   local r = t.rebound or {}
   plan.calibrations[#plan.calibrations + 1] = {
     design = true, name = t.name, gear = t.gear, rig = t.rig, model = model, goal = goal,
-    pin_points = t.pin_points or 0, area_lower = M.si(t.area[1], "area lower bound"),
-    area_upper = M.si(t.area[2], "area upper bound"),
-    rebound_lower = r[1] and M.si(r[1], "rebound lower bound"),
-    rebound_upper = r[2] and M.si(r[2], "rebound upper bound"),
-    conditions = t.conditions, max_stroke = t.max_stroke and M.si(t.max_stroke, "max_stroke") or t.gear.operating_stroke,
+    pin_points = t.pin_points or 0, area_lower = M.si(t.area[1], "area lower bound", "m2"),
+    area_upper = M.si(t.area[2], "area upper bound", "m2"),
+    rebound_lower = r[1] and M.si(r[1], "rebound lower bound", "m2"),
+    rebound_upper = r[2] and M.si(r[2], "rebound upper bound", "m2"),
+    conditions = t.conditions, max_stroke = t.max_stroke and M.si(t.max_stroke, "max_stroke", "m") or t.gear.operating_stroke,
     max_load_factor = t.max_load_factor, max_rebound = t.max_rebound,
     max_evaluations = t.max_evaluations, xtol = t.xtol, label = t.label}
 end
@@ -806,7 +830,7 @@ end
 function M.drop_test(t)
   if type(t) ~= "table" then fail(2, "droptest.drop_test: expected a table") end
   for k in pairs(t) do
-    if not test_fields[k] then fail(2, "droptest.drop_test: unknown field '%s'", tostring(k)) end
+    if not test_fields[k] then fail(2, "droptest.drop_test: %s", unknown("field", k, test_fields)) end
   end
   if not core.is_gear(t.gear) then fail(2, "droptest.drop_test: gear must be a droptest.gear") end
   if type(t.bench) ~= "table" then
@@ -833,7 +857,7 @@ function M.drop_test(t)
     end
     call(core.check_path, t.record)
   end
-  local rate = t.rate and M.si(t.rate, "rate") or 2000
+  local rate = t.rate and M.si(t.rate, "rate", "Hz") or 2000
   local impact = t.impact and M.si(t.impact, "impact") or 0.8
   local tests = {}
   for _, c in ipairs(conditions) do
