@@ -16,6 +16,9 @@ static const struct verb {
     {"sql", verb_sql, "query the results store with SQL"},
     {"report", verb_report, "print the Tables 3-4 comparison of a campaign"},
     {"plot", verb_plot, "draw load-stroke diagrams, time histories and sweeps"},
+    {"diff", verb_diff,
+     "put two campaigns (or gear variants) side by side, condition by condition"},
+    {"check", verb_check, "validate gear, rig, campaign and record files without running them"},
     {NULL, NULL, NULL},
 };
 

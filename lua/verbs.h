@@ -13,6 +13,8 @@ int verb_sql(int argc, char **argv);
 int verb_report(int argc, char **argv);
 int verb_run(int argc, char **argv);
 int verb_plot(int argc, char **argv);
+int verb_diff(int argc, char **argv);
+int verb_check(int argc, char **argv);
 
 /* Says on stderr that arg is an unknown or incomplete option of verb, with the nearest of
  * longopts ("did you mean '--sink'?"), then the usage. Returns EXIT_BAD_INPUT. */

@@ -110,3 +110,5 @@ droptest_test(test_fields droptest_host)
 
 add_test(NAME units COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/units.sh $<TARGET_FILE:droptest>
          ${PROJECT_SOURCE_DIR})
+add_test(NAME diff COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/diff.sh $<TARGET_FILE:droptest>
+         ${PROJECT_SOURCE_DIR})

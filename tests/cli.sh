@@ -220,7 +220,19 @@ expect store-not-db 2 "$tmp/text.db: not a droptest database" -- "$bin" simulate
 expect verb-near 2 "unknown verb 'simulat'; did you mean 'simulate'\?" -- "$bin" simulat
 expect option-near 2 "unknown or incomplete option '--snk'; did you mean '--sink'\?" -- "$bin" simulate --gear "$gear" --snk 5
 expect option-near-report 2 "unknown or incomplete option '--uints=si'; did you mean '--units'\?" -- "$bin" report --uints=si
+# check: each file validated without running, every problem at file:line, exit 0 or 2
+sed -e 's/stroke = 0.480, /stroke = "480 kg",/' "$gear" >"$tmp/kind_gear.lua"
+sed -e 's/polytropic = 1.1,/polytopic = 1.1,/' "$gear" >"$tmp/typo_gear.lua"
+printf 'local dt = require "droptest"\nlocal g = dt.gear("gear.lua")\ndt.run{gear = g, condition = dt.condition{sink_speed = 3, lift_ratoi = 1}}\n' >"$tmp/typo_campaign.lua"
 cp "$gear" "$tmp/gear.lua"
+expect check-good 0 'paper_mlg.lua: a gear file, good' -- "$bin" check "$gear" "$src/campaigns/rigs/paper_rig.lua" "$src/campaigns/paper_tables.lua" "$src/tests/fuzz/replay/crlf.csv"
+expect check-kind 2 "kind_gear.lua:16: strut.stroke = '480 kg': kg is a mass \(kg\), expected a length" -- "$bin" check "$tmp/kind_gear.lua"
+expect check-typo 2 "typo_gear.lua:23: unknown field 'strut.air.polytopic' .*did you mean 'polytropic'\?" -- "$bin" check "$tmp/typo_gear.lua" "$gear"
+expect check-count 2 "1 of 2 files with problems" -- "$bin" check "$tmp/typo_gear.lua" "$gear"
+expect check-campaign 2 "typo_campaign.lua:3: droptest.condition: unknown field 'lift_ratoi' .*did you mean 'lift_ratio'\?" -- "$bin" check "$tmp/typo_campaign.lua"
+expect check-record 2 "bad_unit.csv:[0-9]+: " -- "$bin" check "$src/tests/fuzz/replay/bad_unit.csv"
+expect check-missing 2 "none.lua: cannot open" -- "$bin" check "$tmp/none.lua"
+expect check-nothing 2 'no file given' -- "$bin" check
 # a script error names the user's line first, not the library's: a unit the parser does not
 # know, found inside droptest.condition, was told at "droptest:163"
 printf 'local dt = require "droptest"\nlocal g = dt.gear("gear.lua")\n\ndt.run{gear = g, condition = dt.condition{sink_speed = "3 fps"}}\n' >"$tmp/unit_campaign.lua"

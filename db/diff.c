@@ -1,0 +1,585 @@
+#include "diff.h"
+
+#include "store_raw.h"
+
+#include <cjson/cJSON.h>
+#include <inttypes.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "metrics.h"
+#include "names.h"
+#include "report.h"
+#include "report_units.h"
+
+/* A campaign by id, or the latest of that name. */
+static const char sql_campaign[] =
+    "SELECT campaign_id, name FROM campaign WHERE campaign_id = ?1 OR name = ?2 "
+    "ORDER BY campaign_id = ?1 DESC, started_at DESC, campaign_id DESC LIMIT 1";
+/* The names a store has, for the message when none is the one asked for. */
+static const char sql_campaign_names[] =
+    "SELECT name FROM campaign GROUP BY name ORDER BY max(started_at) DESC LIMIT 200";
+/* A side's runs: the latest successful one of each source and condition (of one gear when
+ * ?2 names one), in the order the match walks them. SQLite takes the bare columns from the
+ * row max() picks. */
+static const char sql_side[] =
+    "SELECT max(r.run_id), s.name, c.sink_speed, c.lift_ratio, c.drop_mass, c.attitude, "
+    "c.horizontal_speed, g.name FROM run r JOIN source s USING (source_id) "
+    "JOIN condition c USING (condition_id) JOIN gear g USING (gear_id) "
+    "WHERE r.campaign_id = ?1 AND r.status = 'ok' AND (?2 IS NULL OR g.name = ?2) "
+    "GROUP BY r.source_id, r.condition_id "
+    "ORDER BY s.name, c.sink_speed, c.lift_ratio, c.drop_mass, c.attitude, c.horizontal_speed";
+static const char sql_metrics[] = "SELECT name, value FROM metric WHERE run_id = ?1";
+static const char sql_verdicts[] =
+    "SELECT k.name, v.passed FROM verdict v JOIN criterion k USING (criterion_id) "
+    "WHERE v.run_id = ?1 ORDER BY k.name";
+
+#define NKEY 5 /* sink speed, lift ratio, drop mass, attitude, horizontal speed */
+static const char *const key_name[NKEY] = {"sink_speed", "lift_ratio", "drop_mass", "attitude",
+                                           "horizontal_speed"};
+
+struct key {
+    int64_t run;
+    char source[64], gear[128];
+    double k[NKEY];
+};
+
+struct side {
+    int64_t id;
+    char name[256];
+    struct key *keys;
+    size_t n;
+};
+
+struct verdicts {
+    char (*name)[256];
+    int *passed;
+    int n;
+};
+
+int diff_format_parse(const char *name, enum diff_format *f)
+{
+    static const char *const names[] = {"md", "csv", "json"};
+    for (int i = 0; i < 3; i++)
+        if (strcmp(name, names[i]) == 0) {
+            *f = (enum diff_format)i;
+            return 0;
+        }
+    return -1;
+}
+
+static int db_fail(struct store *s, const char *what, char *err, size_t errlen)
+{
+    snprintf(err, errlen, "%s: %s: %s", store_path(s), what, sqlite3_errmsg(store_db(s)));
+    return -1;
+}
+
+/* "no campaign 'x' (its campaigns: a, b, ...); did you mean 'y'?" into err. */
+static int no_campaign(struct store *s, const char *asked, char *err, size_t errlen)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s), sql_campaign_names, -1, &st, NULL) != SQLITE_OK)
+        return db_fail(s, "reading the campaigns", err, errlen);
+    char list[1024] = "", names[200][64];
+    const char *known[201];
+    int n = 0;
+    size_t used = 0;
+    while (sqlite3_step(st) == SQLITE_ROW && n < 200) {
+        snprintf(names[n], sizeof names[n], "%s", (const char *)sqlite3_column_text(st, 0));
+        known[n] = names[n];
+        if (used + strlen(names[n]) + 8 < sizeof list)
+            used += (size_t)snprintf(list + used, sizeof list - used, "%s'%s'", n ? ", " : "",
+                                     names[n]);
+        n++;
+    }
+    known[n] = NULL;
+    sqlite3_finalize(st);
+    char hint[128];
+    snprintf(err, errlen, "%s: no campaign '%s' (by id or name; the store has %s)%s", store_path(s),
+             asked, n ? list : "none", names_hint(hint, sizeof hint, asked, known));
+    return -1;
+}
+
+static int load_side(const struct diff_side *d, struct side *out, char *err, size_t errlen)
+{
+    sqlite3 *db = store_db(d->store);
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(db, sql_campaign, -1, &st, NULL) != SQLITE_OK)
+        return db_fail(d->store, "reading the campaign", err, errlen);
+    char *end;
+    long long id = strtoll(d->campaign, &end, 10);
+    sqlite3_bind_int64(st, 1, *end || end == d->campaign ? -1 : id);
+    sqlite3_bind_text(st, 2, d->campaign, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) {
+        out->id = sqlite3_column_int64(st, 0);
+        snprintf(out->name, sizeof out->name, "%s", (const char *)sqlite3_column_text(st, 1));
+    }
+    sqlite3_finalize(st);
+    if (rc == SQLITE_DONE) return no_campaign(d->store, d->campaign, err, errlen);
+    if (rc != SQLITE_ROW) return db_fail(d->store, "reading the campaign", err, errlen);
+
+    if (sqlite3_prepare_v2(db, sql_side, -1, &st, NULL) != SQLITE_OK)
+        return db_fail(d->store, "reading the runs", err, errlen);
+    sqlite3_bind_int64(st, 1, out->id);
+    if (d->gear) sqlite3_bind_text(st, 2, d->gear, -1, SQLITE_STATIC);
+    size_t cap = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        if (out->n == cap) {
+            cap = cap ? 2 * cap : 256;
+            struct key *k = realloc(out->keys, cap * sizeof *k);
+            if (!k) {
+                sqlite3_finalize(st);
+                snprintf(err, errlen, "out of memory for %zu runs", cap);
+                return -1;
+            }
+            out->keys = k;
+        }
+        struct key *k = &out->keys[out->n++];
+        k->run = sqlite3_column_int64(st, 0);
+        snprintf(k->source, sizeof k->source, "%s", (const char *)sqlite3_column_text(st, 1));
+        for (int i = 0; i < NKEY; i++)
+            k->k[i] = sqlite3_column_double(st, 2 + i);
+        snprintf(k->gear, sizeof k->gear, "%s", (const char *)sqlite3_column_text(st, 7));
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE) return db_fail(d->store, "reading the runs", err, errlen);
+    return 0;
+}
+
+/* The order sql_side sorts in, equal within DIFF_MATCH_TOLERANCE. */
+static int key_cmp(const struct key *a, const struct key *b)
+{
+    int c = strcmp(a->source, b->source);
+    if (c) return c < 0 ? -1 : 1;
+    for (int i = 0; i < NKEY; i++) {
+        double x = a->k[i], y = b->k[i];
+        if (fabs(x - y) <= DIFF_MATCH_TOLERANCE * fmax(fabs(x), fabs(y))) continue;
+        return x < y ? -1 : 1;
+    }
+    return 0;
+}
+
+/* The metrics asked for into m (indices into metric_info). Returns their count, or -1. */
+static int chosen_metrics(const char *list, int *m, char *err, size_t errlen)
+{
+    static const char *const tables34[] = {"max_cg_displacement", "max_stroke", "max_tire_force",
+                                           "system_energy", "strut_energy"};
+    int n = 0;
+    if (list && strcmp(list, "all") == 0) {
+        for (int i = 0; i < METRIC_COUNT; i++)
+            m[n++] = i;
+        return n;
+    }
+    if (!list) {
+        for (int i = 0; i < 5; i++)
+            m[n++] = metrics_find(tables34[i]);
+        return n;
+    }
+    const char *known[METRIC_COUNT + 1];
+    for (int i = 0; i < METRIC_COUNT; i++)
+        known[i] = metric_info[i].key;
+    known[METRIC_COUNT] = NULL;
+    for (const char *p = list; *p;) {
+        size_t len = strcspn(p, ",");
+        char name[64];
+        snprintf(name, sizeof name, "%.*s", (int)(len < 63 ? len : 63), p);
+        int i = metrics_find(name);
+        if (i < 0) {
+            char hint[128];
+            snprintf(err, errlen,
+                     "--metrics: unknown metric '%s' (docs/metrics.md lists them, or 'all')%s",
+                     name, names_hint(hint, sizeof hint, name, known));
+            return -1;
+        }
+        if (n < METRIC_COUNT) m[n++] = i;
+        p += len;
+        if (*p) p++;
+    }
+    return n;
+}
+
+/* run's metrics into v (NAN where it has none). */
+static int run_metrics(struct store *s, sqlite3_stmt *st, int64_t run, double *v, char *err,
+                       size_t errlen)
+{
+    for (int i = 0; i < METRIC_COUNT; i++)
+        v[i] = NAN;
+    sqlite3_bind_int64(st, 1, run);
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        int m = metrics_find((const char *)sqlite3_column_text(st, 0));
+        if (m >= 0) v[m] = sqlite3_column_double(st, 1);
+    }
+    sqlite3_reset(st);
+    return rc == SQLITE_DONE ? 0 : db_fail(s, "reading the metrics", err, errlen);
+}
+
+static int run_verdicts(struct store *s, sqlite3_stmt *st, int64_t run, struct verdicts *v,
+                        char *err, size_t errlen)
+{
+    v->n = 0;
+    sqlite3_bind_int64(st, 1, run);
+    int rc, cap = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        if (v->n == cap) {
+            cap = cap ? 2 * cap : 16;
+            void *a = realloc(v->name, (size_t)cap * sizeof *v->name);
+            if (a) v->name = a;
+            void *b = a ? realloc(v->passed, (size_t)cap * sizeof *v->passed) : NULL;
+            if (b) v->passed = b;
+            if (!a || !b) {
+                sqlite3_reset(st);
+                snprintf(err, errlen, "out of memory for the verdicts");
+                return -1;
+            }
+        }
+        snprintf(v->name[v->n], sizeof v->name[0], "%s", (const char *)sqlite3_column_text(st, 0));
+        v->passed[v->n++] = sqlite3_column_int(st, 1);
+    }
+    sqlite3_reset(st);
+    return rc == SQLITE_DONE ? 0 : db_fail(s, "reading the verdicts", err, errlen);
+}
+
+/* ---- output ----------------------------------------------------------------------------- */
+
+struct writer {
+    FILE *f;
+    const struct diff_options *o;
+    cJSON *root, *rows, *only_a, *only_b; /* JSON: built whole, printed at the end */
+    int matched, changed, figures_differ;
+};
+
+/* The condition in words, in the units asked: "V = 3.048 m/s, N = 1, m = 9400 kg". */
+static void condition_text(const struct key *k, enum units_system sys, char *out, size_t n)
+{
+    struct display v = display_in("m/s", sys), m = display_in("kg", sys),
+                   a = display_in("rad", sys);
+    int w = snprintf(out, n, "V = %.6g %s, N = %.6g, m = %.6g %s", k->k[0] * v.scale, v.unit,
+                     k->k[1], k->k[2] * m.scale, m.unit);
+    if (w > 0 && (size_t)w < n && k->k[3] != 0)
+        w += snprintf(out + w, n - (size_t)w, ", attitude %.6g %s", k->k[3] * a.scale, a.unit);
+    if (w > 0 && (size_t)w < n && k->k[4] != 0)
+        snprintf(out + w, n - (size_t)w, ", V_L = %.6g %s", k->k[4] * v.scale, v.unit);
+}
+
+static void md_text(FILE *f, const char *s)
+{
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '|' || c == '\\')
+            fprintf(f, "\\%c", c);
+        else
+            fputc(c < 0x20 || c == 0x7f ? ' ' : c, f);
+    }
+}
+
+static void csv_key(FILE *f, const struct key *k)
+{
+    report_csv_text(f, k->source);
+    for (int i = 0; i < NKEY; i++)
+        fprintf(f, ",%.10g", k->k[i]);
+}
+
+static cJSON *json_key(const struct key *k)
+{
+    cJSON *c = cJSON_CreateObject();
+    cJSON_AddStringToObject(c, "source", k->source);
+    for (int i = 0; i < NKEY; i++)
+        cJSON_AddNumberToObject(c, key_name[i], k->k[i]);
+    return c;
+}
+
+static void begin(struct writer *w, const struct side *a, const struct side *b,
+                  const struct diff_side *da, const struct diff_side *db)
+{
+    FILE *f = w->f;
+    switch (w->o->format) {
+    case DIFF_MD:
+        fputs("### Campaign ", f);
+        md_text(f, a->name);
+        fprintf(f, " (A, id %" PRId64 "%s%s) against ", a->id, da->gear ? ", gear " : "",
+                da->gear ? da->gear : "");
+        md_text(f, b->name);
+        fprintf(f, " (B, id %" PRId64 "%s%s)\n\n", b->id, db->gear ? ", gear " : "",
+                db->gear ? db->gear : "");
+        fputs("| Source | Condition | Figure | A | B | B - A | (B - A) / A |\n"
+              "| --- | --- | --- | ---: | ---: | ---: | ---: |\n",
+              f);
+        break;
+    case DIFF_CSV: {
+        struct display v = display_in("m/s", w->o->units), m = display_in("kg", w->o->units);
+        fprintf(f,
+                "source,sink speed / %s,lift ratio,drop mass / %s,attitude / rad,horizontal "
+                "speed / %s,run A,run B,figure,unit,A,B,B - A,relative / %%\n",
+                v.unit, m.unit, v.unit);
+        break;
+    }
+    case DIFF_JSON: {
+        w->root = cJSON_CreateObject();
+        cJSON *ca = cJSON_AddObjectToObject(w->root, "a"),
+              *cb = cJSON_AddObjectToObject(w->root, "b");
+        cJSON_AddNumberToObject(ca, "campaign_id", (double)a->id);
+        cJSON_AddStringToObject(ca, "campaign", a->name);
+        cJSON_AddStringToObject(ca, "store", store_path(da->store));
+        if (da->gear) cJSON_AddStringToObject(ca, "gear", da->gear);
+        cJSON_AddNumberToObject(cb, "campaign_id", (double)b->id);
+        cJSON_AddStringToObject(cb, "campaign", b->name);
+        cJSON_AddStringToObject(cb, "store", store_path(db->store));
+        if (db->gear) cJSON_AddStringToObject(cb, "gear", db->gear);
+        cJSON_AddStringToObject(w->root, "units", "SI");
+        w->rows = cJSON_AddArrayToObject(w->root, "conditions");
+        w->only_a = cJSON_AddArrayToObject(w->root, "only_a");
+        w->only_b = cJSON_AddArrayToObject(w->root, "only_b");
+        break;
+    }
+    }
+}
+
+/* One matched condition: each figure either run has, and the verdicts that changed. */
+static void matched(struct writer *w, const struct key *ka, const struct key *kb, const int *m,
+                    int nm, const double *va, const double *vb, const struct verdicts *pa,
+                    const struct verdicts *pb, char (*changes)[600], int *nchanges)
+{
+    FILE *f = w->f;
+    char cond[256];
+    condition_text(ka, w->o->units, cond, sizeof cond);
+    cJSON *row = NULL, *figs = NULL;
+    if (w->o->format == DIFF_JSON) {
+        row = json_key(ka);
+        cJSON_AddNumberToObject(row, "run_a", (double)ka->run);
+        cJSON_AddNumberToObject(row, "run_b", (double)kb->run);
+        cJSON_AddStringToObject(row, "gear_a", ka->gear);
+        cJSON_AddStringToObject(row, "gear_b", kb->gear);
+        figs = cJSON_AddObjectToObject(row, "figures");
+        cJSON_AddItemToArray(w->rows, row);
+    }
+    for (int i = 0; i < nm; i++) {
+        double a = va[m[i]], b = vb[m[i]];
+        if (isnan(a) && isnan(b)) continue;
+        const char *si = metric_info[m[i]].unit;
+        /* (B - A) / |A|: the change relative to A, NAN where A is 0 or either is missing */
+        double d = b - a, rel = a != 0 ? 100.0 * d / fabs(a) : NAN;
+        if (d != 0 || isnan(d)) w->figures_differ++;
+        struct display u = display_in(si, w->o->units);
+        int pure = !*u.unit;
+        switch (w->o->format) {
+        case DIFF_MD: {
+            char ta[64] = "-", tb[64] = "-", td[64] = "-", tr[64] = "-";
+            int dec = pure ? 4 : u.decimals;
+            if (!isnan(a)) snprintf(ta, sizeof ta, "%.*f", dec, a * u.scale);
+            if (!isnan(b)) snprintf(tb, sizeof tb, "%.*f", dec, b * u.scale);
+            if (!isnan(d))
+                snprintf(td, sizeof td, "%+.*f%s%s", dec, d * u.scale, pure ? "" : " ", u.unit);
+            if (!isnan(rel)) snprintf(tr, sizeof tr, "%+.2f %%", rel);
+            fputs("| ", f);
+            md_text(f, ka->source);
+            fputs(" | ", f);
+            md_text(f, cond);
+            fprintf(f, " | %s%s%s | %s | %s | %s | %s |\n", metric_info[m[i]].key,
+                    pure ? "" : " / ", u.unit, ta, tb, td, tr);
+            break;
+        }
+        case DIFF_CSV:
+            csv_key(f, ka);
+            fprintf(f, ",%" PRId64 ",%" PRId64 ",%s,", ka->run, kb->run, metric_info[m[i]].key);
+            report_csv_text(f, pure ? "1" : u.unit);
+            if (!isnan(a))
+                fprintf(f, ",%.10g", a * u.scale);
+            else
+                fputc(',', f);
+            if (!isnan(b))
+                fprintf(f, ",%.10g", b * u.scale);
+            else
+                fputc(',', f);
+            if (!isnan(d))
+                fprintf(f, ",%.10g", d * u.scale);
+            else
+                fputc(',', f);
+            if (!isnan(rel))
+                fprintf(f, ",%.10g\n", rel);
+            else
+                fputs(",\n", f);
+            break;
+        case DIFF_JSON: {
+            cJSON *x = cJSON_AddObjectToObject(figs, metric_info[m[i]].key);
+            if (isnan(a))
+                cJSON_AddNullToObject(x, "a");
+            else
+                cJSON_AddNumberToObject(x, "a", a);
+            if (isnan(b))
+                cJSON_AddNullToObject(x, "b");
+            else
+                cJSON_AddNumberToObject(x, "b", b);
+            if (isnan(d))
+                cJSON_AddNullToObject(x, "difference");
+            else
+                cJSON_AddNumberToObject(x, "difference", d);
+            if (isnan(rel))
+                cJSON_AddNullToObject(x, "relative_percent");
+            else
+                cJSON_AddNumberToObject(x, "relative_percent", rel);
+            cJSON_AddStringToObject(x, "unit", si);
+            break;
+        }
+        }
+    }
+    /* the verdicts, merged by criterion name (both lists sorted): those that differ */
+    cJSON *vj = row ? cJSON_AddArrayToObject(row, "verdicts_changed") : NULL;
+    for (int i = 0, j = 0; i < pa->n || j < pb->n;) {
+        int c = i == pa->n ? 1 : j == pb->n ? -1 : strcmp(pa->name[i], pb->name[j]);
+        const char *name = c <= 0 ? pa->name[i] : pb->name[j];
+        int x = c <= 0 ? pa->passed[i] : -1, y = c >= 0 ? pb->passed[j] : -1;
+        if (c <= 0) i++;
+        if (c >= 0) j++;
+        if (x == y) continue;
+        static const char *const word[] = {"none", "fail", "pass"};
+        w->changed++;
+        if (vj) {
+            cJSON *e = cJSON_CreateObject();
+            cJSON_AddStringToObject(e, "criterion", name);
+            cJSON_AddStringToObject(e, "a", word[x + 1]);
+            cJSON_AddStringToObject(e, "b", word[y + 1]);
+            cJSON_AddItemToArray(vj, e);
+        } else if (*nchanges < 256) {
+            snprintf(changes[(*nchanges)++], sizeof changes[0], "%s\x1f%s\x1f%s\x1f%s\x1f%s",
+                     ka->source, cond, name, word[x + 1], word[y + 1]);
+        }
+    }
+    w->matched++;
+}
+
+static void unmatched(struct writer *w, const struct key *k, int side_b)
+{
+    if (w->o->format == DIFF_JSON) {
+        cJSON *x = json_key(k);
+        cJSON_AddNumberToObject(x, "run", (double)k->run);
+        cJSON_AddStringToObject(x, "gear", k->gear);
+        cJSON_AddItemToArray(side_b ? w->only_b : w->only_a, x);
+    }
+}
+
+/* The unmatched conditions of one side, listed after the figures (md, csv). */
+static void list_unmatched(struct writer *w, const struct side *s, const unsigned char *seen,
+                           const char *which)
+{
+    FILE *f = w->f;
+    int first = 1;
+    for (size_t i = 0; i < s->n; i++) {
+        if (seen[i]) continue;
+        char cond[256];
+        condition_text(&s->keys[i], w->o->units, cond, sizeof cond);
+        if (w->o->format == DIFF_MD) {
+            if (first) fprintf(f, "\nOnly in %s:\n\n", which);
+            fputs("- ", f);
+            md_text(f, s->keys[i].source);
+            fputs(", ", f);
+            md_text(f, cond);
+            fprintf(f, " (run %" PRId64 ")\n", s->keys[i].run);
+        } else if (w->o->format == DIFF_CSV) {
+            /* a row with its side's run alone, and no figures */
+            csv_key(f, &s->keys[i]);
+            if (which[0] == 'A')
+                fprintf(f, ",%" PRId64 ",,,,,,,\n", s->keys[i].run);
+            else
+                fprintf(f, ",,%" PRId64 ",,,,,,\n", s->keys[i].run);
+        }
+        first = 0;
+    }
+}
+
+int diff_write(const struct diff_side *da, const struct diff_side *db, const struct diff_options *o,
+               FILE *out, char *err, size_t errlen)
+{
+    struct side a = {0}, b = {0};
+    int m[METRIC_COUNT], nm = chosen_metrics(o->metrics, m, err, errlen);
+    if (nm < 0) return -1;
+    if (load_side(da, &a, err, errlen) || load_side(db, &b, err, errlen)) {
+        free(a.keys), free(b.keys);
+        return -1;
+    }
+    sqlite3_stmt *ma = NULL, *mb = NULL, *sa = NULL, *sb = NULL;
+    int rc = -1;
+    unsigned char *seen_a = calloc(a.n + 1, 1), *seen_b = calloc(b.n + 1, 1);
+    struct verdicts pa = {0}, pb = {0};
+    char(*changes)[600] = malloc(256 * sizeof *changes);
+    int nchanges = 0;
+    struct writer w = {.f = out, .o = o};
+    if (!seen_a || !seen_b || !changes) {
+        snprintf(err, errlen, "out of memory for %zu and %zu runs", a.n, b.n);
+        goto done;
+    }
+    if (sqlite3_prepare_v2(store_db(da->store), sql_metrics, -1, &ma, NULL) != SQLITE_OK ||
+        sqlite3_prepare_v2(store_db(da->store), sql_verdicts, -1, &sa, NULL) != SQLITE_OK) {
+        db_fail(da->store, "reading the figures", err, errlen);
+        goto done;
+    }
+    if (sqlite3_prepare_v2(store_db(db->store), sql_metrics, -1, &mb, NULL) != SQLITE_OK ||
+        sqlite3_prepare_v2(store_db(db->store), sql_verdicts, -1, &sb, NULL) != SQLITE_OK) {
+        db_fail(db->store, "reading the figures", err, errlen);
+        goto done;
+    }
+    begin(&w, &a, &b, da, db);
+    /* a merge of the two sorted lists: O(n) pairs, each two indexed reads a side */
+    double va[METRIC_COUNT], vb[METRIC_COUNT];
+    for (size_t i = 0, j = 0; i < a.n && j < b.n;) {
+        int c = key_cmp(&a.keys[i], &b.keys[j]);
+        if (c < 0 || c > 0) { /* listed after the merge */
+            c < 0 ? i++ : j++;
+            continue;
+        }
+        if (run_metrics(da->store, ma, a.keys[i].run, va, err, errlen) ||
+            run_metrics(db->store, mb, b.keys[j].run, vb, err, errlen) ||
+            run_verdicts(da->store, sa, a.keys[i].run, &pa, err, errlen) ||
+            run_verdicts(db->store, sb, b.keys[j].run, &pb, err, errlen))
+            goto done;
+        matched(&w, &a.keys[i], &b.keys[j], m, nm, va, vb, &pa, &pb, changes, &nchanges);
+        seen_a[i++] = seen_b[j++] = 1;
+    }
+    if (o->format == DIFF_JSON) {
+        for (size_t i = 0; i < a.n; i++)
+            if (!seen_a[i]) unmatched(&w, &a.keys[i], 0);
+        for (size_t j = 0; j < b.n; j++)
+            if (!seen_b[j]) unmatched(&w, &b.keys[j], 1);
+        cJSON_AddNumberToObject(w.root, "matched", w.matched);
+        cJSON_AddNumberToObject(w.root, "verdicts_changed", w.changed);
+        char *text = cJSON_Print(w.root);
+        if (text) fprintf(out, "%s\n", text);
+        free(text);
+    } else {
+        if (o->format == DIFF_MD && nchanges > 0) {
+            fputs("\nVerdicts that changed:\n\n| Source | Condition | Criterion | A | B |\n"
+                  "| --- | --- | --- | --- | --- |\n",
+                  out);
+            for (int k = 0; k < nchanges; k++) {
+                fputs("|", out);
+                for (char *p = changes[k], *q; p; p = q) {
+                    q = strchr(p, '\x1f');
+                    if (q) *q++ = '\0';
+                    fputc(' ', out);
+                    md_text(out, p);
+                    fputs(" |", out);
+                }
+                fputc('\n', out);
+            }
+        }
+        if (o->format == DIFF_MD || o->format == DIFF_CSV) {
+            list_unmatched(&w, &a, seen_a, "A");
+            list_unmatched(&w, &b, seen_b, "B");
+        }
+        if (o->format == DIFF_MD)
+            fprintf(out,
+                    "\n%d conditions matched, %zu only in A, %zu only in B; %d verdicts "
+                    "changed.\n",
+                    w.matched, a.n - (size_t)w.matched, b.n - (size_t)w.matched, w.changed);
+    }
+    rc = 0;
+done:
+    sqlite3_finalize(ma), sqlite3_finalize(mb), sqlite3_finalize(sa), sqlite3_finalize(sb);
+    cJSON_Delete(w.root);
+    free(pa.name), free(pa.passed), free(pb.name), free(pb.passed);
+    free(seen_a), free(seen_b), free(changes), free(a.keys), free(b.keys);
+    return rc;
+}
