@@ -292,6 +292,24 @@ static cJSON *json_key(const struct key *k)
     return c;
 }
 
+/* A number, or null where it is missing (NaN). */
+static void json_number(cJSON *o, const char *key, double v)
+{
+    if (isnan(v))
+        cJSON_AddNullToObject(o, key);
+    else
+        cJSON_AddNumberToObject(o, key, v);
+}
+
+/* ",value" in CSV, or "," where it is missing. */
+static void csv_number(FILE *f, double v)
+{
+    if (isnan(v))
+        fputc(',', f);
+    else
+        fprintf(f, ",%.10g", v);
+}
+
 static void begin(struct writer *w, const struct side *a, const struct side *b,
                   const struct diff_side *da, const struct diff_side *db)
 {
@@ -386,41 +404,18 @@ static void matched(struct writer *w, const struct key *ka, const struct key *kb
             csv_key(f, ka);
             fprintf(f, ",%" PRId64 ",%" PRId64 ",%s,", ka->run, kb->run, metric_info[m[i]].key);
             report_csv_text(f, pure ? "1" : u.unit);
-            if (!isnan(a))
-                fprintf(f, ",%.10g", a * u.scale);
-            else
-                fputc(',', f);
-            if (!isnan(b))
-                fprintf(f, ",%.10g", b * u.scale);
-            else
-                fputc(',', f);
-            if (!isnan(d))
-                fprintf(f, ",%.10g", d * u.scale);
-            else
-                fputc(',', f);
-            if (!isnan(rel))
-                fprintf(f, ",%.10g\n", rel);
-            else
-                fputs(",\n", f);
+            csv_number(f, a * u.scale);
+            csv_number(f, b * u.scale);
+            csv_number(f, d * u.scale);
+            csv_number(f, rel);
+            fputc('\n', f);
             break;
         case DIFF_JSON: {
             cJSON *x = cJSON_AddObjectToObject(figs, metric_info[m[i]].key);
-            if (isnan(a))
-                cJSON_AddNullToObject(x, "a");
-            else
-                cJSON_AddNumberToObject(x, "a", a);
-            if (isnan(b))
-                cJSON_AddNullToObject(x, "b");
-            else
-                cJSON_AddNumberToObject(x, "b", b);
-            if (isnan(d))
-                cJSON_AddNullToObject(x, "difference");
-            else
-                cJSON_AddNumberToObject(x, "difference", d);
-            if (isnan(rel))
-                cJSON_AddNullToObject(x, "relative_percent");
-            else
-                cJSON_AddNumberToObject(x, "relative_percent", rel);
+            json_number(x, "a", a);
+            json_number(x, "b", b);
+            json_number(x, "difference", d);
+            json_number(x, "relative_percent", rel);
             cJSON_AddStringToObject(x, "unit", si);
             break;
         }

@@ -86,13 +86,20 @@ static int field_line(const char *text, const char *dotted)
     return line;
 }
 
+/* A reader's message on stderr, control characters made harmless (a file's bytes may be in it). */
+static void say(const char *msg)
+{
+    char shown[4096];
+    fprintf(stderr, "%s\n", fields_term(shown, sizeof shown, msg, 1));
+}
+
 /* A reader's message "path: field...: why" with the field's line put after the path. */
 static void say_at_line(const char *path, const char *text, const char *msg)
 {
     size_t plen = strlen(path);
     if (strncmp(msg, path, plen) != 0 || strncmp(msg + plen, ": ", 2) != 0 ||
         (msg[plen + 2] >= '0' && msg[plen + 2] <= '9')) { /* its own file:line already */
-        fprintf(stderr, "%s\n", msg);
+        say(msg);
         return;
     }
     const char *rest = msg + plen + 2, *field = rest;
@@ -163,14 +170,14 @@ static int check_file(const char *path)
         int rc = bench_record_read(&r, path, err, sizeof err);
         bench_record_free(&r);
         if (rc)
-            fprintf(stderr, "%s\n", err);
+            say(err);
         else
             printf("%s: a bench record, good\n", path);
         return rc;
     }
     char *text = slurp(path, err, sizeof err);
     if (!text) {
-        fprintf(stderr, "%s\n", err);
+        say(err);
         return -1;
     }
     int rc, is_rig = 0;
@@ -178,7 +185,7 @@ static int check_file(const char *path)
         rc = check_campaign(path);
         if (rc == 0) printf("%s: a campaign, good\n", path);
     } else if ((rc = fields_load(path, table_kind, &is_rig, err, sizeof err)) != 0) {
-        fprintf(stderr, "%s\n", err); /* the file's own Lua error, at its line */
+        say(err); /* the file's own Lua error, at its line */
     } else if (is_rig) {
         struct rig r = {0};
         rc = rigfile_load(path, &r, err, sizeof err);

@@ -65,10 +65,7 @@ int verb_diff(int argc, char **argv)
             }
             break;
         case 'u':
-            if (units_system_parse(optarg, &o.units)) {
-                fprintf(stderr, "droptest diff: --units '%s': expected si or imperial\n", optarg);
-                return EXIT_BAD_INPUT;
-            }
+            if (verb_parse_units("diff", optarg, &o.units)) return EXIT_BAD_INPUT;
             break;
         case 'o': out_path = optarg; break;
         case 'h': fputs(usage, stdout); return EXIT_OK;

@@ -80,10 +80,7 @@ int verb_report(int argc, char **argv)
             break;
         case 'o': out_path = optarg; break;
         case 'u':
-            if (units_system_parse(optarg, &o.units)) {
-                fprintf(stderr, "droptest report: --units '%s': expected si or imperial\n", optarg);
-                return EXIT_BAD_INPUT;
-            }
+            if (verb_parse_units("report", optarg, &o.units)) return EXIT_BAD_INPUT;
             break;
         case 'm': o.metrics = optarg; break;
         case 'C':

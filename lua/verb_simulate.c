@@ -67,6 +67,13 @@ int verb_parse_number(const char *verb, const char *option, const char *text, co
     return 0;
 }
 
+int verb_parse_units(const char *verb, const char *text, enum units_system *sys)
+{
+    if (units_system_parse(text, sys) == 0) return 0;
+    fprintf(stderr, "droptest %s: --units '%s': expected si or imperial\n", verb, text);
+    return -1;
+}
+
 int verb_unknown_option(const char *verb, const char *arg, const struct option *longopts,
                         const char *usage)
 {
@@ -267,12 +274,7 @@ static int simulate_option(int ch, const char *arg, struct simulate_args *a)
         bad = verb_parse_quantity("simulate", "--horizontal-speed", arg, "m/s",
                                   &a->cond.horizontal_speed);
         break;
-    case 'U':
-        if (units_system_parse(arg, &a->units)) {
-            fprintf(stderr, "droptest simulate: --units '%s': expected si or imperial\n", arg);
-            return EXIT_BAD_INPUT;
-        }
-        break;
+    case 'U': bad = verb_parse_units("simulate", arg, &a->units); break;
     case 'j': a->json = 1; break;
     case 'c': a->csv = arg; break;
     case 'D': a->db = arg; break;

@@ -6,6 +6,8 @@
 
 #include <getopt.h>
 
+#include "units.h"
+
 enum { EXIT_OK = 0, EXIT_RUN_FAILED = 1, EXIT_BAD_INPUT = 2 };
 
 int verb_simulate(int argc, char **argv);
@@ -15,6 +17,9 @@ int verb_run(int argc, char **argv);
 int verb_plot(int argc, char **argv);
 int verb_diff(int argc, char **argv);
 int verb_check(int argc, char **argv);
+
+/* Parses --units' value, si or imperial, into *sys; 0, or -1 with the message on stderr. */
+int verb_parse_units(const char *verb, const char *text, enum units_system *sys);
 
 /* Says on stderr that arg is an unknown or incomplete option of verb, with the nearest of
  * longopts ("did you mean '--sink'?"), then the usage. Returns EXIT_BAD_INPUT. */

@@ -233,6 +233,9 @@ expect check-campaign 2 "typo_campaign.lua:3: droptest.condition: unknown field 
 expect check-record 2 "bad_unit.csv:[0-9]+: " -- "$bin" check "$src/tests/fuzz/replay/bad_unit.csv"
 expect check-missing 2 "none.lua: cannot open" -- "$bin" check "$tmp/none.lua"
 expect check-nothing 2 'no file given' -- "$bin" check
+# a file's bytes in a message reach the terminal harmless (a column named with an escape)
+sed 's/^time \[s\],/time [s],x\x1b[2J [m],/' "$src/tests/fuzz/replay/crlf.csv" >"$tmp/escape.csv"
+expect check-escape 0 '^clean$' -- bash -c "'$bin' check '$tmp/escape.csv' 2>&1 | grep -q \$'\\033' || echo clean"
 # a script error names the user's line first, not the library's: a unit the parser does not
 # know, found inside droptest.condition, was told at "droptest:163"
 printf 'local dt = require "droptest"\nlocal g = dt.gear("gear.lua")\n\ndt.run{gear = g, condition = dt.condition{sink_speed = "3 fps"}}\n' >"$tmp/unit_campaign.lua"
