@@ -50,6 +50,12 @@ dt.run{gear = g, condition = dt.condition{sink_speed = "3 mm"}}
 LUA
 cp "$gear" "$tmp/gear.lua"
 expect script-kind 2 "kind.lua:3: sink_speed = '3 mm': mm is a length \(m\), expected a speed \(m/s" -- "$bin" run "$tmp/kind.lua" --db "$tmp/k.db" --dry-run
+cat >"$tmp/attitude.lua" <<'LUA'
+local dt = require "droptest"
+print(string.format("%.17g %.17g", dt.condition{sink_speed = 3, attitude = "3 deg"}.attitude,
+                    dt.condition{sink_speed = 3, horizontal_speed = "100 ft/s"}.horizontal_speed))
+LUA
+expect script-attitude 0 "^$(python3 -c 'import math; print("%.17g %.17g" % (3 * (math.pi / 180), 100 * 0.3048))')\$" -- "$bin" run "$tmp/attitude.lua" --db "$tmp/a.db" --dry-run
 cat >"$tmp/crit.lua" <<'LUA'
 local dt = require "droptest"
 dt.criterion "max_stroke <= 5 kN"

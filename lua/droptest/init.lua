@@ -169,6 +169,7 @@ function M.condition(t)
   end
   if c.drop_mass ~= nil then c.drop_mass = M.si(c.drop_mass, "drop_mass", "kg") end
   for _, k in ipairs {"attitude", "horizontal_speed"} do
+    if type(c[k]) == "string" then c[k] = M.si(c[k], k, condition_units[k]) end  -- "3 deg"
     if c[k] ~= nil and type(c[k]) ~= "number" then fail(2, "%s = %s: expected a number", k, tostring(c[k])) end
   end
   -- the ranges: core's one check (drop_condition_check), on what was given, then on what follows
