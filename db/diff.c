@@ -265,17 +265,6 @@ static void condition_text(const struct key *k, enum units_system sys, char *out
         snprintf(out + w, n - (size_t)w, ", V_L = %.6g %s", k->k[4] * v.scale, v.unit);
 }
 
-static void md_text(FILE *f, const char *s)
-{
-    for (; *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '|' || c == '\\')
-            fprintf(f, "\\%c", c);
-        else
-            fputc(c < 0x20 || c == 0x7f ? ' ' : c, f);
-    }
-}
-
 static void csv_key(FILE *f, const struct key *k)
 {
     report_csv_text(f, k->source);
@@ -317,10 +306,10 @@ static void begin(struct writer *w, const struct side *a, const struct side *b,
     switch (w->o->format) {
     case DIFF_MD:
         fputs("### Campaign ", f);
-        md_text(f, a->name);
+        report_md_text(f, a->name);
         fprintf(f, " (A, id %" PRId64 "%s%s) against ", a->id, da->gear ? ", gear " : "",
                 da->gear ? da->gear : "");
-        md_text(f, b->name);
+        report_md_text(f, b->name);
         fprintf(f, " (B, id %" PRId64 "%s%s)\n\n", b->id, db->gear ? ", gear " : "",
                 db->gear ? db->gear : "");
         fputs("| Source | Condition | Figure | A | B | B - A | (B - A) / A |\n"
@@ -393,9 +382,9 @@ static void matched(struct writer *w, const struct key *ka, const struct key *kb
                 snprintf(td, sizeof td, "%+.*f%s%s", dec, d * u.scale, pure ? "" : " ", u.unit);
             if (!isnan(rel)) snprintf(tr, sizeof tr, "%+.2f %%", rel);
             fputs("| ", f);
-            md_text(f, ka->source);
+            report_md_text(f, ka->source);
             fputs(" | ", f);
-            md_text(f, cond);
+            report_md_text(f, cond);
             fprintf(f, " | %s%s%s | %s | %s | %s | %s |\n", metric_info[m[i]].key,
                     pure ? "" : " / ", u.unit, ta, tb, td, tr);
             break;
@@ -469,9 +458,9 @@ static void list_unmatched(struct writer *w, const struct side *s, const unsigne
         if (w->o->format == DIFF_MD) {
             if (first) fprintf(f, "\nOnly in %s:\n\n", which);
             fputs("- ", f);
-            md_text(f, s->keys[i].source);
+            report_md_text(f, s->keys[i].source);
             fputs(", ", f);
-            md_text(f, cond);
+            report_md_text(f, cond);
             fprintf(f, " (run %" PRId64 ")\n", s->keys[i].run);
         } else if (w->o->format == DIFF_CSV) {
             /* a row with its side's run alone, and no figures */
@@ -554,7 +543,7 @@ int diff_write(const struct diff_side *da, const struct diff_side *db, const str
                     q = strchr(p, '\x1f');
                     if (q) *q++ = '\0';
                     fputc(' ', out);
-                    md_text(out, p);
+                    report_md_text(out, p);
                     fputs(" |", out);
                 }
                 fputc('\n', out);

@@ -115,6 +115,11 @@ static void put_md(FILE *f, const char *s)
     }
 }
 
+void report_md_text(FILE *f, const char *s)
+{
+    put_md(f, s);
+}
+
 /* HTML: element text and attribute values alike. */
 static void put_html(FILE *f, const char *s)
 {

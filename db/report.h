@@ -45,6 +45,10 @@ double report_sink_tolerance(double sink);
  * = + - @, a tab or a carriage return gets a leading ' so that a spreadsheet shows it as text. */
 void report_csv_text(FILE *f, const char *s);
 
+/* Writes s to f as Markdown table-cell text: | and \ escaped, < and > as entities (no raw
+ * HTML), control characters as spaces. */
+void report_md_text(FILE *f, const char *s);
+
 /* Parses "md", "csv", "tex" or "html". Returns 0, or -1. */
 int report_format_parse(const char *name, enum report_format *f);
 
