@@ -43,7 +43,7 @@ find_package(Threads REQUIRED)               # the modbus driver's heartbeat
 # core/: the physics and the run engine. Knows nothing of Lua or SQLite.
 add_library(droptest_core STATIC
   core/table.c core/check.c core/fieldtab.c core/strut.c core/tire.c core/gear.c
-  core/sunfast.c core/solver.c core/metrics.c core/condition.c core/drop.c core/model.c core/rig.c core/rigmodel.c core/calibrate.c core/orifice.c core/batch.c
+  core/sunfast.c core/solver.c core/metrics.c core/condition.c core/drop.c core/model.c core/rig.c core/rigmodel.c core/calibrate.c core/orifice.c core/batch.c core/units.c core/names.c
   core/bench/bench.c core/bench/sim.c core/bench/replay.c core/bench/modbus.c core/bench/emulate.c)
 target_include_directories(droptest_core PUBLIC core core/bench)
 target_link_libraries(droptest_core PUBLIC ${DROPTEST_SUNDIALS_LIBS} PkgConfig::NLOPT
@@ -68,7 +68,7 @@ droptest_embed(${CMAKE_BINARY_DIR}/migrations.c store_migration_ ${MIGRATIONS})
 file(GLOB LUA_LIBRARY CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/lua/droptest/*.lua)
 droptest_embed(${CMAKE_BINARY_DIR}/lua_library.c droptest_lua_ ${LUA_LIBRARY})
 
-add_library(droptest_store STATIC db/store.c db/histcodec.c db/report.c db/plot.c db/outfile.c db/merge.c ${CMAKE_BINARY_DIR}/migrations.c)
+add_library(droptest_store STATIC db/store.c db/histcodec.c db/report.c db/plot.c db/outfile.c db/merge.c db/diff.c ${CMAKE_BINARY_DIR}/migrations.c)
 target_include_directories(droptest_store PUBLIC db PRIVATE db/raw)
 target_compile_definitions(droptest_store PUBLIC _POSIX_C_SOURCE=200809L
   DROPTEST_VERSION="${PROJECT_VERSION}")
@@ -78,7 +78,7 @@ target_link_libraries(droptest_store PUBLIC droptest_core PkgConfig::SQLITE PkgC
 target_include_directories(droptest_store PUBLIC ${CJSON_INCLUDE_DIRS})
 
 # lua/: the host, the sandbox and the gear-file loader.
-add_library(droptest_host STATIC lua/sandbox.c lua/fields.c lua/pool.c lua/gearfile.c lua/rigfile.c lua/ldroptest.c lua/lbench.c lua/mapfile.c lua/campaign.c lua/progress.c lua/calibrun.c lua/benchtest.c
+add_library(droptest_host STATIC lua/sandbox.c lua/fields.c lua/pool.c lua/gearfile.c lua/rigfile.c lua/ldroptest.c lua/lbench.c lua/mapfile.c lua/campaign.c lua/progress.c lua/calibrun.c lua/benchtest.c lua/verb_diff.c lua/verb_check.c
   lua/verb_simulate.c lua/verb_sql.c lua/verb_report.c lua/verb_run.c lua/verb_plot.c lua/verb_merge.c lua/verb_emulate.c lua/verb_slurm.c lua/htmlpdf.c
   ${CMAKE_BINARY_DIR}/lua_library.c)
 target_include_directories(droptest_host PUBLIC lua)

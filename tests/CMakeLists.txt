@@ -34,6 +34,7 @@ target_include_directories(droptest_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(droptest_fixture PUBLIC droptest_core)
 
 droptest_test(test_table droptest_core)
+droptest_test(test_units droptest_core)
 droptest_test(test_strut droptest_core)
 droptest_test(test_drop droptest_fixture droptest_core)
 droptest_test(test_gearfile droptest_host droptest_fixture)
@@ -123,3 +124,7 @@ add_test(NAME modbus COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/modbus.sh $<TARGET
 add_test(NAME slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm.sh $<TARGET_FILE:droptest>
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(slurm PROPERTIES RUN_SERIAL TRUE)
+add_test(NAME units COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/units.sh $<TARGET_FILE:droptest>
+         ${PROJECT_SOURCE_DIR})
+add_test(NAME diff COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/diff.sh $<TARGET_FILE:droptest>
+         ${PROJECT_SOURCE_DIR})

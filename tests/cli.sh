@@ -28,7 +28,7 @@ expect no-gear 2 '--gear FILE is required' -- "$bin" simulate --sink 5
 expect no-sink 2 '--sink V \(m/s\) or --height H \(m\) is required' -- "$bin" simulate --gear "$gear"
 expect height-negative 2 "^droptest simulate: --height -1 m: expected 0 to 20 m$" -- "$bin" simulate --gear "$gear" --height -1
 expect height-high 2 "^droptest simulate: --height 20.5 m: expected 0 to 20 m$" -- "$bin" simulate --gear "$gear" --height 20.5
-expect bad-number 2 "--sink 'abc': expected a number \(m/s\)" -- "$bin" simulate --gear "$gear" --sink abc
+expect bad-number 2 "--sink = 'abc': expected a number, with a unit or not" -- "$bin" simulate --gear "$gear" --sink abc
 expect bad-lift 2 'lift_ratio = 1.5: expected 0 to 1 \(Eq. 10' -- "$bin" simulate --gear "$gear" --sink 5 --lift 1.5
 expect bad-model 2 "--model 'rigg': expected theoretical, reduced-mass or rig" -- "$bin" simulate --gear "$gear" --sink 5 --model rigg
 expect bad-option 2 "unknown or incomplete option '--sinc'" -- "$bin" simulate --gear "$gear" --sinc 5
@@ -278,5 +278,30 @@ import json, sys
 m = json.load(sys.stdin)[\"metrics\"]
 assert m[\"max_stroke\"] < 0.300, m[\"max_stroke\"]
 print(\"reserve ok\")'"
+# did you mean: a misspelt verb or option gets the nearest known one
+expect verb-near 2 "unknown verb 'simulat'; did you mean 'simulate'\?" -- "$bin" simulat
+expect option-near 2 "unknown or incomplete option '--snk'; did you mean '--sink'\?" -- "$bin" simulate --gear "$gear" --snk 5
+expect option-near-report 2 "unknown or incomplete option '--uints=si'; did you mean '--units'\?" -- "$bin" report --uints=si
+# check: each file validated without running, every problem at file:line, exit 0 or 2
+sed -e 's/stroke = 0.480, /stroke = "480 kg",/' "$gear" >"$tmp/kind_gear.lua"
+sed -e 's/polytropic = 1.1,/polytopic = 1.1,/' "$gear" >"$tmp/typo_gear.lua"
+printf 'local dt = require "droptest"\nlocal g = dt.gear("gear.lua")\ndt.run{gear = g, condition = dt.condition{sink_speed = 3, lift_ratoi = 1}}\n' >"$tmp/typo_campaign.lua"
+cp "$gear" "$tmp/gear.lua"
+expect check-good 0 'paper_mlg.lua: a gear file, good' -- "$bin" check "$gear" "$src/campaigns/rigs/paper_rig.lua" "$src/campaigns/paper_tables.lua" "$src/tests/fuzz/replay/crlf.csv"
+expect check-kind 2 "kind_gear.lua:16: strut.stroke = '480 kg': kg is a mass \(kg\), expected a length" -- "$bin" check "$tmp/kind_gear.lua"
+expect check-typo 2 "typo_gear.lua:23: unknown field 'strut.air.polytopic' .*did you mean 'polytropic'\?" -- "$bin" check "$tmp/typo_gear.lua" "$gear"
+expect check-count 2 "1 of 2 files with problems" -- "$bin" check "$tmp/typo_gear.lua" "$gear"
+expect check-campaign 2 "typo_campaign.lua:3: droptest.condition: unknown field 'lift_ratoi' .*did you mean 'lift_ratio'\?" -- "$bin" check "$tmp/typo_campaign.lua"
+expect check-record 2 "bad_unit.csv:[0-9]+: " -- "$bin" check "$src/tests/fuzz/replay/bad_unit.csv"
+expect check-missing 2 "none.lua: cannot open" -- "$bin" check "$tmp/none.lua"
+expect check-nothing 2 'no file given' -- "$bin" check
+# a file's bytes in a message reach the terminal harmless (a column named with an escape)
+sed 's/^time \[s\],/time [s],x\x1b[2J [m],/' "$src/tests/fuzz/replay/crlf.csv" >"$tmp/escape.csv"
+expect check-escape 0 '^clean$' -- bash -c "'$bin' check '$tmp/escape.csv' 2>&1 | grep -q \$'\\033' || echo clean"
+# a script error names the user's line first, not the library's: a unit the parser does not
+# know, found inside droptest.condition, was told at "droptest:163"
+printf 'local dt = require "droptest"\nlocal g = dt.gear("gear.lua")\n\ndt.run{gear = g, condition = dt.condition{sink_speed = "3 fps"}}\n' >"$tmp/unit_campaign.lua"
+expect script-line 2 "^droptest run: [^ ]*unit_campaign.lua:4: sink_speed = '3 fps': unknown unit 'fps'" -- "$bin" run "$tmp/unit_campaign.lua" --dry-run
+
 printf '%d passed, %d failed\n' "$pass" "$fail"
 [ "$fail" -eq 0 ]
