@@ -65,7 +65,7 @@ droptest_embed(${CMAKE_BINARY_DIR}/migrations.c store_migration_ ${MIGRATIONS})
 file(GLOB LUA_LIBRARY CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/lua/droptest/*.lua)
 droptest_embed(${CMAKE_BINARY_DIR}/lua_library.c droptest_lua_ ${LUA_LIBRARY})
 
-add_library(droptest_store STATIC db/store.c db/histcodec.c db/report.c db/plot.c db/outfile.c ${CMAKE_BINARY_DIR}/migrations.c)
+add_library(droptest_store STATIC db/store.c db/histcodec.c db/report.c db/headline.c db/plot.c db/outfile.c ${CMAKE_BINARY_DIR}/migrations.c)
 target_include_directories(droptest_store PUBLIC db PRIVATE db/raw)
 target_compile_definitions(droptest_store PUBLIC _POSIX_C_SOURCE=200809L
   DROPTEST_VERSION="${PROJECT_VERSION}")

@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "headline.h"
 #include "metrics.h"
 #include "plot.h"
 #include "report_units.h"
@@ -1294,6 +1295,15 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
             sqlite3_finalize(st); /* the conditions' statement, prepared above */
             return -1;
         }
+    }
+    if (o->format != REPORT_CSV) { /* the honest headline first (docs/cli.md, report) */
+        struct headline h;
+        char text[1024];
+        if (headline_find(s, campaign_id, &h, err, errlen)) {
+            sqlite3_finalize(st);
+            return -1;
+        }
+        if (h.found) put_note(out, o->format, headline_text(&h, 1, text, sizeof text));
     }
     struct summary u = {.nswept = 0};
     int chosen = isfinite(o->sink) || o->all_conditions || o->nconditions > 0;

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "fields.h"
+#include "headline.h"
 #include "ldroptest.h"
 #include "outfile.h"
 #include "plot.h"
@@ -1117,6 +1118,9 @@ static int execute(struct campaign *c)
         printf("drop tests: %d passed, %d failed (%d kept from before); ", c->tests_passed,
                c->tests_failed, c->tests_resumed);
     printf("campaign %lld in %s\n", (long long)c->host->campaign_id, store_path(c->host->store));
+    struct headline h; /* beside the verdict count, the largest model-measured disagreement */
+    if (headline_find(c->host->store, c->host->campaign_id, &h, err, sizeof err) == 0 && h.found)
+        printf("  %s\n", headline_text(&h, 0, err, sizeof err));
     if (c->failed) return CAMPAIGN_RUNS_FAILED;
     if (c->failed_criteria || c->tests_failed) return CAMPAIGN_CRITERION_FAILED;
     return CAMPAIGN_OK;

@@ -62,5 +62,15 @@ expect sweep3-matrix-worst 0 'verdicts, Sink speed / m/s against Lift ratio N \(
 expect conditions-unknown 2 "--conditions 999: campaign 'report sweep3' has no condition of that id" -- "$bin" report --db "$tmp/s3.db" --conditions 999 --out "$tmp/unknown.md"
 expect conditions-unknown-nothing 0 '^absent$' -- bash -c "test -e '$tmp/unknown.md' || echo absent"
 expect sweep3-no-figure 0 '^0$' -- bash -c "grep -c 'data:image/svg' '$tmp/s3.html' | head -1; true"
+# the honest headline (issue 18): every comparison report but the CSV, and the campaign's
+# closing summary, name the largest model-measured disagreement beside the verdict count; it is
+# the view's largest error, recomputed here from table34_error
+(cd "$repo/campaigns" && "$bin" run paper_calibrate.lua --db "$tmp/pc.db" >"$tmp/pc.out" 2>&1)
+big=$("$bin" sql --db "$tmp/pc.db" --csv "SELECT printf('%.2f', 100 * max(max(coalesce(max_cg_displacement_error, 0), coalesce(max_stroke_error, 0), coalesce(max_tire_force_error, 0), coalesce(system_energy_error, 0), coalesce(strut_energy_error, 0)))) FROM table34_error WHERE candidate_kind = 'model' AND reference_kind = 'measured'" | tail -1 | tr -d '"')
+expect headline-summary 0 "largest disagreement with the measured row: max_tire_force at V_s = 5 m/s, N = 1: Theoretical simulation $big % from Drop test" -- cat "$tmp/pc.out"
+expect headline-md 0 "^criteria: 3 passed, 0 failed; largest disagreement with the measured row: max_tire_force at V_s = 5 m/s, N = 1: Theoretical simulation $big % from Drop test\.\$" -- "$bin" report --db "$tmp/pc.db"
+expect headline-tex 0 "largest disagreement with the measured row: max\\\\_tire\\\\_force at V\\\\_s = 5 m/s, N = 1: Theoretical simulation $big \\\\% from" -- "$bin" report --db "$tmp/pc.db" --format tex
+expect headline-html 0 "<p class=\"note\">criteria: 3 passed, 0 failed; largest disagreement" -- "$bin" report --db "$tmp/pc.db" --format html
+expect headline-csv 0 '^0$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format csv | grep -c 'largest disagreement' || true"
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
