@@ -16,6 +16,29 @@ static const struct {
     {"cobyla", NLOPT_LN_COBYLA},
 };
 
+/* The global phases (docs/calibration.md): NLopt's multi-level single-linkage with
+ * low-discrepancy starts, controlled random search with local mutation, improved stochastic
+ * ranking evolution. */
+static const struct {
+    const char *name;
+    nlopt_algorithm algorithm;
+} globals[] = {
+    {"mlsl", NLOPT_G_MLSL_LDS},
+    {"crs2", NLOPT_GN_CRS2_LM},
+    {"isres", NLOPT_GN_ISRES},
+};
+
+int calibrate_global_parse(const char *name, int *out)
+{
+    for (size_t i = 0; i < sizeof globals / sizeof globals[0]; i++) {
+        if (strcmp(name, globals[i].name) == 0) {
+            *out = (int)globals[i].algorithm;
+            return 0;
+        }
+    }
+    return -1;
+}
+
 int calibrate_method_parse(const char *name, int *out)
 {
     for (size_t i = 0; i < sizeof methods / sizeof methods[0]; i++) {
@@ -122,6 +145,35 @@ static double objective_of(const struct calibrate_problem *pb, const double *com
     return sum;
 }
 
+/* The measured figures' relative sd (0: 1 %). */
+static double noise_of(const struct calibrate_problem *pb)
+{
+    return pb->noise > 0.0 ? pb->noise : 0.01;
+}
+
+/* The prior's mean of parameter i (the gear's value unless given). */
+static double prior_mean(const struct calibrate_param *c)
+{
+    return isfinite(c->prior_mean) ? c->prior_mean : c->start;
+}
+
+/* noise^2 sum over the parameters with a prior of ((p - p0) / sd)^2: with the misfit's sum of
+ * w e^2 it is 2 noise^2 times the negative log posterior under Gaussian errors of relative sd
+ * noise / sqrt(w) and Gaussian priors (the maximum a posteriori estimate; Tarantola, Inverse
+ * Problem Theory, 2005, Eq. 3.46). 0 without priors: the objective is then the plain least
+ * squares. */
+static double prior_term(const struct calibrate_problem *pb, const double *p)
+{
+    double sum = 0.0, s2 = noise_of(pb) * noise_of(pb);
+    for (int i = 0; i < pb->nparams; i++) {
+        const struct calibrate_param *c = &pb->params[i];
+        if (!(c->prior_sd > 0.0)) continue;
+        double z = (p[i] - prior_mean(c)) / c->prior_sd;
+        sum += s2 * z * z;
+    }
+    return sum;
+}
+
 struct search {
     int stop_reason; /* what the stop callback returned, 0 while it has not */
     const struct calibrate_problem *pb;
@@ -154,6 +206,12 @@ static void calibrate_job(void *ctx, const void *arg, struct metrics *out)
     char err[400];
     if (gear_check(&s->work, err, sizeof err) || (rig && rig_check(rig, err, sizeof err))) return;
     struct drop_result r;
+    if (a->target >= pb->ntargets) { /* a predicted condition: its figures only */
+        if (run_model(pb, &s->work, rig, &pb->predict[a->target - pb->ntargets], 0, &r) == 0)
+            *out = r.metrics;
+        drop_result_free(&r);
+        return;
+    }
     const struct calibrate_target *t = &pb->targets[a->target];
     if (run_model(pb, &s->work, rig, &t->condition, t->history != NULL, &r) == 0) {
         *out = r.metrics;
@@ -202,8 +260,9 @@ static double nlopt_objective(unsigned n, const double *x, double *grad, void *d
     for (unsigned i = 0; i < n; i++) /* x in [0, 1]: each parameter scaled to its bounds */
         s->p[i] = pb->params[i].lower + x[i] * (pb->params[i].upper - pb->params[i].lower);
     char err[512];
-    double f =
-        figures(s, s->p, s->computed, err, sizeof err) ? PENALTY : objective_of(pb, s->computed);
+    double f = figures(s, s->p, s->computed, err, sizeof err)
+                   ? PENALTY
+                   : objective_of(pb, s->computed) + prior_term(pb, s->p);
     if (!isfinite(f)) f = PENALTY;
     s->evaluations++;
     if (pb->on_evaluation) pb->on_evaluation(pb->user, s->evaluations, f, s->p);
@@ -261,6 +320,40 @@ int calibrate_check(struct calibrate_problem *p, char *err, size_t errlen)
         snprintf(err, errlen, "max_evaluations = %d: expected at least 1", p->max_evaluations);
         return -1;
     }
+    int galgorithm;
+    if (p->global && calibrate_global_parse(p->global, &galgorithm)) {
+        snprintf(err, errlen, "global = '%s': expected mlsl, crs2 or isres", p->global);
+        return -1;
+    }
+    if (p->global && !(p->global_evaluations >= 1 && p->global_evaluations < p->max_evaluations)) {
+        snprintf(err, errlen,
+                 "global_evaluations = %d: expected 1 to max_evaluations - 1 = %d (the local "
+                 "phase takes the rest of the budget)",
+                 p->global_evaluations, p->max_evaluations - 1);
+        return -1;
+    }
+    if (!(p->noise >= 0.0 && p->noise < 1.0)) { /* NAN too */
+        snprintf(err, errlen,
+                 "noise = %g: expected the measured figures' relative standard deviation, from "
+                 "0 (1 %%) to below 1",
+                 p->noise);
+        return -1;
+    }
+    for (int i = 0; i < p->nparams && i < CALIBRATE_MAX_PARAMS; i++) {
+        const struct calibrate_param *c = &p->params[i];
+        if (!(c->prior_sd >= 0.0) && !isnan(c->prior_sd)) {
+            snprintf(err, errlen, "parameter '%s': prior sd %g: expected 0 (none) or above",
+                     c->path, c->prior_sd);
+            return -1;
+        }
+        if (isinf(c->prior_sd) || isinf(c->prior_mean)) {
+            snprintf(err, errlen,
+                     "parameter '%s': prior {%g, sd %g}: expected finite values in the "
+                     "parameter's unit",
+                     c->path, c->prior_mean, c->prior_sd);
+            return -1;
+        }
+    }
     return calibrate_check_params(p->gear, p->rig, p->params, p->nparams, err, errlen);
 }
 
@@ -299,11 +392,13 @@ int calibrate_check_params(const struct gear *g, const struct rig *rig,
         struct calibrate_param *c = &params[i];
         double v;
         if (get_param(g, rig, c->path, &v)) {
-            snprintf(err, errlen,
-                     "parameter '%s': not a parameter of gear '%s'%s (docs/calibration.md lists "
-                     "them; a metering pin, an air curve or a missing chamber has none, and a "
-                     "rig's are \"rig.<path>\" with the rig model)",
-                     c->path, g->name, rig ? " or of its rig" : "");
+            snprintf(
+                err, errlen,
+                "parameter '%s': not a parameter of gear '%s'%s (docs/calibration.md lists "
+                "them; a metering pin, an air curve or a missing chamber has none, a curve's or "
+                "a pin's point is <path>[k] with k from 1, and a rig's are \"rig.<path>\" "
+                "with the rig model)",
+                c->path, g->name, rig ? " or of its rig" : "");
             rc = -1;
             break;
         }
@@ -342,29 +437,35 @@ void calibrate_result_free(struct calibrate_result *r)
     r->has_rig = 0;
     free(r->computed);
     free(r->sensitivity);
-    r->computed = r->sensitivity = NULL;
+    free(r->covariance);
+    free(r->correlation);
+    free(r->predicted);
+    free(r->predicted_sd);
+    free(r->computed_sd);
+    r->computed = r->sensitivity = r->covariance = r->correlation = NULL;
+    r->predicted = r->predicted_sd = r->computed_sd = NULL;
 }
 
-/* d figure / d parameter at the optimum, by central differences of 1e-3 of each bound range
- * (one-sided at a bound). */
-static void sensitivities(struct search *s, const double *p, double *out)
+/* d figure / d parameter at the optimum at the nc conditions (the targets, then the predicted
+ * ones), by central differences of 1e-3 of each bound range (one-sided at a bound). */
+static void sensitivities(struct search *s, const double *p, int nc, double *out)
 {
     const struct calibrate_problem *pb = s->pb;
-    int n = pb->nparams, nt = pb->ntargets, jobs = 2 * n * nt;
-    for (size_t k = 0; k < (size_t)nt * METRIC_COUNT * (size_t)n; k++)
+    int n = pb->nparams, jobs = 2 * n * nc;
+    for (size_t k = 0; k < (size_t)nc * METRIC_COUNT * (size_t)n; k++)
         out[k] = NAN;
     struct calibrate_arg *args = malloc((size_t)jobs * sizeof *args);
     double *step = malloc((size_t)n * sizeof *step);
     struct metrics *m = malloc((size_t)jobs * sizeof *m);
     if (args && step && m) {
-        /* every parameter moved down and up at every target: one batch of 2 n nt runs */
+        /* every parameter moved down and up at every condition: one batch of 2 n nc runs */
         for (int i = 0; i < n; i++) {
             const struct calibrate_param *c = &pb->params[i];
             double h = 1e-3 * (c->upper - c->lower);
             double a = fmax(c->lower, p[i] - h), b = fmin(c->upper, p[i] + h);
             step[i] = b - a;
-            for (int t = 0; t < nt; t++) {
-                int j = (i * nt + t) * 2;
+            for (int t = 0; t < nc; t++) {
+                int j = (i * nc + t) * 2;
                 args[j] = (struct calibrate_arg){.target = t, .shift = i, .value = a};
                 args[j + 1] = (struct calibrate_arg){.target = t, .shift = i, .value = b};
                 memcpy(args[j].p, p, (size_t)n * sizeof *p);
@@ -373,15 +474,248 @@ static void sensitivities(struct search *s, const double *p, double *out)
         }
         batch_map(s->batch, jobs, args, m);
         for (int i = 0; i < n; i++)
-            for (int t = 0; t < nt; t++)
+            for (int t = 0; t < nc; t++)
                 for (int k = 0; k < METRIC_COUNT; k++)
                     if (step[i] > 0.0)
                         out[((size_t)t * METRIC_COUNT + (size_t)k) * (size_t)n + (size_t)i] =
-                            (m[(i * nt + t) * 2 + 1].v[k] - m[(i * nt + t) * 2].v[k]) / step[i];
+                            (m[(i * nc + t) * 2 + 1].v[k] - m[(i * nc + t) * 2].v[k]) / step[i];
     }
     free(args);
     free(step);
     free(m);
+}
+
+/* The eigenvalues (w) and eigenvectors (the columns of v) of the symmetric n x n matrix a,
+ * by cyclic Jacobi rotations (Golub and Van Loan, Matrix Computations, 4th ed., Sec. 8.5);
+ * a is destroyed. */
+static void eigen_symmetric(int n, double *a, double *w, double *v)
+{
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++)
+            v[i * n + j] = i == j;
+    for (int sweep = 0; sweep < 100; sweep++) {
+        double off = 0.0, diag = 0.0;
+        for (int i = 0; i < n; i++)
+            for (int j = 0; j < n; j++)
+                *(i == j ? &diag : &off) += a[i * n + j] * a[i * n + j];
+        if (off <= 1e-30 * diag || off == 0.0) break;
+        for (int p = 0; p < n; p++)
+            for (int q = p + 1; q < n; q++) {
+                double apq = a[p * n + q];
+                if (apq == 0.0) continue;
+                double theta = (a[q * n + q] - a[p * n + p]) / (2.0 * apq);
+                double t = (theta >= 0 ? 1.0 : -1.0) / (fabs(theta) + sqrt(theta * theta + 1.0));
+                double c = 1.0 / sqrt(t * t + 1.0), sn = t * c;
+                for (int k = 0; k < n; k++) { /* a <- a J */
+                    double akp = a[k * n + p], akq = a[k * n + q];
+                    a[k * n + p] = c * akp - sn * akq;
+                    a[k * n + q] = sn * akp + c * akq;
+                }
+                for (int k = 0; k < n; k++) { /* a <- J^T a */
+                    double apk = a[p * n + k], aqk = a[q * n + k];
+                    a[p * n + k] = c * apk - sn * aqk;
+                    a[q * n + k] = sn * apk + c * aqk;
+                }
+                for (int k = 0; k < n; k++) {
+                    double vkp = v[k * n + p], vkq = v[k * n + q];
+                    v[k * n + p] = c * vkp - sn * vkq;
+                    v[k * n + q] = sn * vkp + c * vkq;
+                }
+            }
+    }
+    for (int i = 0; i < n; i++)
+        w[i] = a[i * n + i];
+}
+
+/* A direction of J^T W J (scaled) is near its null space below this share of its largest
+ * eigenvalue; a posterior eigenvalue below POSTERIOR_FREE of the largest leaves its direction
+ * free (infinite variance). */
+#define NEAR_NULL      1e-6
+#define POSTERIOR_FREE 1e-12
+
+/* The posterior covariance at the optimum (the Laplace approximation of the MAP estimate):
+ * C = (J^T W J / noise^2 + P)^-1 with J the relative residuals' Jacobian, d e_k / d p_i =
+ * (d figure_k / d p_i) / measured_k, W the weights, P = diag(1 / prior_sd^2); worked on the
+ * parameters scaled by their bound ranges. Also the correlations, the condition number of the
+ * scaled J^T W J, the unidentified parameters (posterior sd at least 0.9 of the prior's, or
+ * without a prior at least the bound range, an infinite sd, or a component of at least 0.5 on
+ * a direction near J^T W J's null space) and the misfit. Returns 0, or -1 out of memory. */
+static int posterior(const struct calibrate_problem *pb, struct calibrate_result *r)
+{
+    int n = pb->nparams, nt = pb->ntargets;
+    double s2 = noise_of(pb) * noise_of(pb);
+    double *a = calloc((size_t)n * (size_t)n, sizeof *a), *h = calloc((size_t)n * n, sizeof *h);
+    double *v = malloc((size_t)n * n * sizeof *v), *w = malloc((size_t)n * sizeof *w);
+    double *range = malloc((size_t)n * sizeof *range);
+    r->covariance = malloc((size_t)n * n * sizeof *r->covariance);
+    r->correlation = malloc((size_t)n * n * sizeof *r->correlation);
+    int rc = -1;
+    if (!a || !h || !v || !w || !range || !r->covariance || !r->correlation) goto out;
+    for (int i = 0; i < n; i++)
+        range[i] = pb->params[i].upper - pb->params[i].lower;
+    double sum_we2 = 0.0, sum_w = 0.0;
+    for (int t = 0; t < nt; t++)
+        for (int m = 0; m < METRIC_COUNT; m++) {
+            double wt = pb->weight[m], meas = pb->targets[t].measured[m];
+            if (!(wt > 0.0) || !isfinite(meas) || meas == 0.0 || m == METRIC_HISTORY_RESIDUAL)
+                continue;
+            const double *g = r->sensitivity + ((size_t)t * METRIC_COUNT + (size_t)m) * n;
+            double e = (r->computed[t * METRIC_COUNT + m] - meas) / meas;
+            sum_we2 += wt * e * e;
+            sum_w += wt;
+            for (int i = 0; i < n; i++)
+                for (int j = 0; j < n; j++) {
+                    double gi = g[i] * range[i] / meas, gj = g[j] * range[j] / meas;
+                    if (isfinite(gi) && isfinite(gj)) a[i * n + j] += wt * gi * gj;
+                }
+        }
+    r->misfit = sum_w > 0.0 ? sqrt(sum_we2 / sum_w) / noise_of(pb) : NAN;
+    for (int i = 0; i < n * n; i++)
+        h[i] = a[i] / s2;
+    for (int i = 0; i < n; i++)
+        if (pb->params[i].prior_sd > 0.0)
+            h[i * n + i] += range[i] * range[i] / (pb->params[i].prior_sd * pb->params[i].prior_sd);
+    /* the data's part: its condition number and near-null directions */
+    eigen_symmetric(n, a, w, v);
+    double wmax = 0.0, wmin = INFINITY;
+    for (int k = 0; k < n; k++) {
+        wmax = fmax(wmax, w[k]);
+        wmin = fmin(wmin, w[k]);
+    }
+    r->condition_number = wmin > 0.0 && wmax > 0.0 ? wmax / wmin : INFINITY;
+    for (int i = 0; i < n; i++)
+        pb->params[i].unidentified = 0;
+    for (int k = 0; k < n; k++)
+        if (!(w[k] > NEAR_NULL * wmax))
+            for (int i = 0; i < n; i++)
+                if (fabs(v[i * n + k]) >= 0.5) pb->params[i].unidentified = 1;
+    /* the posterior's: C~ = V diag(1 / mu) V^T; a free direction spreads INFINITY */
+    eigen_symmetric(n, h, w, v);
+    wmax = 0.0;
+    for (int k = 0; k < n; k++)
+        wmax = fmax(wmax, w[k]);
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) {
+            double c = 0.0;
+            for (int k = 0; k < n; k++) {
+                double vv = v[i * n + k] * v[j * n + k];
+                if (w[k] > POSTERIOR_FREE * wmax)
+                    c += vv / w[k];
+                else if (fabs(vv) > 1e-12)
+                    c = INFINITY;
+            }
+            r->covariance[i * n + j] = c * range[i] * range[j];
+        }
+    r->unidentified = 0;
+    for (int i = 0; i < n; i++) {
+        struct calibrate_param *c = &pb->params[i];
+        c->sd = sqrt(r->covariance[i * n + i]);
+        if (!isfinite(c->sd) || (c->prior_sd > 0.0 && c->sd >= 0.9 * c->prior_sd) ||
+            (!(c->prior_sd > 0.0) && c->sd >= range[i]))
+            c->unidentified = 1;
+        r->unidentified += c->unidentified;
+    }
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) {
+            double d = pb->params[i].sd * pb->params[j].sd;
+            r->correlation[i * n + j] = isfinite(d) && d > 0.0 ? r->covariance[i * n + j] / d : NAN;
+        }
+    rc = 0;
+out:
+    free(a);
+    free(h);
+    free(v);
+    free(w);
+    free(range);
+    return rc;
+}
+
+/* The standard deviation of each figure from the covariance, linearised: sqrt(g^T C g) with g
+ * its sensitivities (nc conditions' worth of [metric][param] rows); INFINITY along a free
+ * direction, NAN where a sensitivity is. */
+static void bands(int n, int nc, const double *sens, const double *cov, double *sd)
+{
+    for (int t = 0; t < nc; t++)
+        for (int m = 0; m < METRIC_COUNT; m++) {
+            const double *g = sens + ((size_t)t * METRIC_COUNT + (size_t)m) * n;
+            double var = 0.0;
+            for (int i = 0; i < n; i++)
+                for (int j = 0; j < n; j++) {
+                    if (g[i] == 0.0 || g[j] == 0.0) continue; /* 0 x INFINITY */
+                    var += g[i] * cov[i * n + j] * g[j];
+                }
+            sd[t * METRIC_COUNT + m] = var >= 0.0 ? sqrt(var) : NAN;
+        }
+}
+
+/* The global phase on the scaled box [lb, ub] from x (its best point back into x), within
+ * its budget: 0, or -1 with msg when NLopt cannot set it up. MLSL's local searches use the
+ * local method; NLopt's random numbers are seeded, so that a search is the same each time
+ * (--resume relies on it). */
+static int global_phase(struct search *s, int galgorithm, int algorithm, double *x,
+                        const double *lb, const double *ub, char *msg, size_t msglen)
+{
+    const struct calibrate_problem *pb = s->pb;
+    unsigned n = (unsigned)pb->nparams;
+    nlopt_srand(18);
+    nlopt_opt g = nlopt_create((nlopt_algorithm)galgorithm, n);
+    nlopt_opt local = g ? nlopt_create((nlopt_algorithm)algorithm, n) : NULL;
+    s->opt = g;
+    int bad = !g || !local || nlopt_set_min_objective(g, nlopt_objective, s) < 0 ||
+              nlopt_set_lower_bounds(g, lb) < 0 || nlopt_set_upper_bounds(g, ub) < 0 ||
+              nlopt_set_maxeval(g, pb->global_evaluations) < 0 ||
+              nlopt_set_xtol_rel(local, pb->xtol > 0.0 ? pb->xtol : 1e-4) < 0 ||
+              nlopt_set_initial_step1(local, 0.1) < 0 ||
+              (galgorithm == NLOPT_G_MLSL_LDS && nlopt_set_local_optimizer(g, local) < 0);
+    double best;
+    nlopt_result res = bad ? NLOPT_FAILURE : nlopt_optimize(g, x, &best);
+    if (local) nlopt_destroy(local);
+    if (g) nlopt_destroy(g);
+    s->opt = NULL;
+    if (bad || (res < 0 && res != NLOPT_FORCED_STOP)) {
+        snprintf(msg, msglen, "NLopt %s (%s, %d evaluations): %d",
+                 bad ? "could not set up the global phase" : "failed in the global phase",
+                 nlopt_algorithm_name((nlopt_algorithm)galgorithm), s->evaluations, (int)res);
+        return -1;
+    }
+    return 0;
+}
+
+/* At the optimum (s->p, figures in r->computed): the sensitivities at the targets and the
+ * predicted conditions, the figures there, the posterior covariance and the bands. Returns 0,
+ * or -1 out of memory. */
+static int uncertainty(struct search *s, struct calibrate_result *r)
+{
+    const struct calibrate_problem *pb = s->pb;
+    int n = pb->nparams, nt = pb->ntargets, np = pb->npredict > 0 ? pb->npredict : 0;
+    size_t row = (size_t)METRIC_COUNT * (size_t)n;
+    double *sens = malloc((size_t)(nt + np) * row * sizeof *sens);
+    struct calibrate_arg *args = malloc((size_t)(np ? np : 1) * sizeof *args);
+    struct metrics *m = malloc((size_t)(np ? np : 1) * sizeof *m);
+    r->predicted = malloc((size_t)(np ? np : 1) * METRIC_COUNT * sizeof *r->predicted);
+    r->predicted_sd = malloc((size_t)(np ? np : 1) * METRIC_COUNT * sizeof *r->predicted_sd);
+    r->computed_sd = malloc((size_t)nt * METRIC_COUNT * sizeof *r->computed_sd);
+    int rc = -1;
+    if (!sens || !args || !m || !r->predicted || !r->predicted_sd || !r->computed_sd) goto out;
+    sensitivities(s, s->p, nt + np, sens);
+    memcpy(r->sensitivity, sens, (size_t)nt * row * sizeof *sens);
+    for (int j = 0; j < np; j++) {
+        args[j] = (struct calibrate_arg){.target = nt + j, .shift = -1};
+        memcpy(args[j].p, s->p, (size_t)n * sizeof *s->p);
+    }
+    if (np) batch_map(s->batch, np, args, m);
+    for (int j = 0; j < np; j++)
+        for (int k = 0; k < METRIC_COUNT; k++)
+            r->predicted[j * METRIC_COUNT + k] = m[j].v[k];
+    if (posterior(pb, r)) goto out;
+    bands(n, nt, sens, r->covariance, r->computed_sd);
+    if (np) bands(n, np, sens + (size_t)nt * row, r->covariance, r->predicted_sd);
+    rc = 0;
+out:
+    free(sens);
+    free(args);
+    free(m);
+    return rc;
 }
 
 int calibrate_run(const struct calibrate_problem *pb, struct calibrate_result *r)
@@ -424,19 +758,26 @@ int calibrate_run(const struct calibrate_problem *pb, struct calibrate_result *r
         snprintf(r->message, sizeof r->message, "the starting gear: %.400s", err);
         goto out;
     }
-    r->start_objective = objective_of(pb, s.computed);
+    r->start_objective = objective_of(pb, s.computed) + prior_term(pb, s.p);
+    int galgorithm;
+    if (pb->global && calibrate_global_parse(pb->global, &galgorithm) == 0) {
+        if (global_phase(&s, galgorithm, algorithm, x, lb, ub, r->message, sizeof r->message))
+            goto out;
+    }
+    int local_budget = pb->max_evaluations - s.evaluations;
+    if (local_budget < 1) local_budget = 1;
     opt = nlopt_create((nlopt_algorithm)algorithm, (unsigned)n);
     s.opt = opt;
     if (!opt || nlopt_set_min_objective(opt, nlopt_objective, &s) < 0 ||
         nlopt_set_lower_bounds(opt, lb) < 0 || nlopt_set_upper_bounds(opt, ub) < 0 ||
         nlopt_set_xtol_rel(opt, pb->xtol > 0.0 ? pb->xtol : 1e-4) < 0 ||
-        nlopt_set_maxeval(opt, pb->max_evaluations) < 0 || nlopt_set_initial_step1(opt, 0.1) < 0) {
+        nlopt_set_maxeval(opt, local_budget) < 0 || nlopt_set_initial_step1(opt, 0.1) < 0) {
         snprintf(r->message, sizeof r->message, "NLopt could not set up the %s method",
                  nlopt_algorithm_name((nlopt_algorithm)algorithm));
         goto out;
     }
     double best;
-    nlopt_result res = nlopt_optimize(opt, x, &best);
+    nlopt_result res = s.stop_reason ? NLOPT_FORCED_STOP : nlopt_optimize(opt, x, &best);
     r->evaluations = s.evaluations;
     if (res < 0 && res != NLOPT_FORCED_STOP) {
         snprintf(r->message, sizeof r->message, "NLopt failed (%d) after %d evaluations", (int)res,
@@ -451,8 +792,11 @@ int calibrate_run(const struct calibrate_problem *pb, struct calibrate_result *r
         snprintf(r->message, sizeof r->message, "the calibrated gear: %.400s", err);
         goto out;
     }
-    r->final_objective = objective_of(pb, r->computed);
-    sensitivities(&s, s.p, r->sensitivity);
+    r->final_objective = objective_of(pb, r->computed) + prior_term(pb, s.p);
+    if (uncertainty(&s, r)) {
+        snprintf(r->message, sizeof r->message, "out of memory for the calibration's covariance");
+        goto out;
+    }
     gear_at(pb, &s.work, s.has_rig ? &s.rig : NULL, s.p, err, sizeof err);
     r->gear = s.work;
     memset(&s.work, 0, sizeof s.work); /* r owns it now, and the rig */

@@ -22,6 +22,13 @@ struct calibrate_param {
     double lower, upper; /* bounds, in the parameter's SI unit */
     double start;        /* the gear's value (clamped into the bounds) */
     double final;        /* the calibrated value */
+    /* The prior (a maximum a posteriori fit): its mean (NAN: the gear's value) and standard
+     * deviation in the parameter's unit (0 or NAN: none, a flat prior within the bounds). */
+    double prior_mean, prior_sd;
+    /* At the optimum: the posterior standard deviation (INFINITY where the data and the prior
+     * leave it free), and whether the data cannot identify it (docs/calibration.md's rule). */
+    double sd;
+    int unidentified;
 };
 
 #define CALIBRATE_MAX_CHANNELS 8
@@ -59,8 +66,19 @@ struct calibrate_problem {
     int ntargets;
     double weight[METRIC_COUNT]; /* 0: not matched */
     const char *method;          /* "bobyqa" (default), "neldermead", "sbplx", "cobyla" */
-    int max_evaluations;         /* the budget */
-    double xtol;                 /* relative change of the parameters that ends the search */
+    /* A global phase before the local one (NULL: none): "mlsl" (NLopt's MLSL with low-
+     * discrepancy starts, each local search with method), "crs2", "isres"; with its own budget
+     * of global_evaluations, taken out of max_evaluations. */
+    const char *global;
+    int global_evaluations;
+    /* The measured figures' relative standard deviation (0: 0.01) for the prior terms and the
+     * covariance: a figure of weight w has the relative sd noise / sqrt(w). */
+    double noise;
+    /* Conditions the calibrated gear predicts (may be 0): their figures and bands. */
+    const struct drop_condition *predict;
+    int npredict;
+    int max_evaluations; /* the budget */
+    double xtol;         /* relative change of the parameters that ends the search */
     struct drop_options options;
     const struct batch_runner *runner; /* where the independent runs go; NULL: in turn */
     /* May be NULL; when it returns non-zero the search stops after the evaluation under way:
@@ -85,7 +103,23 @@ struct calibrate_result {
     double *computed;    /* [target][metric], the calibrated gear's figures */
     double *sensitivity; /* [target][metric][param]: d figure / d parameter at the optimum,
                           * by central differences (SI per SI; NAN where not defined) */
+    double *covariance;  /* [param][param] at the optimum, SI (INFINITY on a free direction) */
+    double *correlation; /* [param][param] */
+    /* The condition number of J^T W J, the parameters scaled by their bound ranges (INFINITY:
+     * singular), and how many parameters are unidentified. */
+    double condition_number;
+    int unidentified;
+    /* The weighted RMS of the relative residuals over the matched figures, over noise: near 1
+     * or below when the model family can fit the data, well above when it cannot. */
+    double misfit;
+    /* [predict][metric]: the calibrated gear's figures at the predicted conditions and their
+     * standard deviations from the covariance (linearised, g^T C g) */
+    double *predicted, *predicted_sd;
+    double *computed_sd; /* [target][metric], the same at the calibration's conditions */
 };
+
+/* A global phase's name ("mlsl", "crs2", "isres") as its NLopt algorithm; 0 and *out, or -1. */
+int calibrate_global_parse(const char *name, int *out);
 
 /* "bobyqa", ... as their NLopt names; 0 and *out, or -1. */
 int calibrate_method_parse(const char *name, int *out);

@@ -2,6 +2,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "check.h"
@@ -107,8 +108,31 @@ int fieldtab_check(const struct fieldtab *tab, const void *obj, char *err, size_
     return 0;
 }
 
+/* "path[k]": the value (y) of point k, from 1, of a curve or a metering pin of obj, or NULL
+ * when path is no such field, does not apply, or has fewer points. */
+static double *point_parameter(const struct fieldtab *tab, const char *path, void *obj)
+{
+    const char *open = strchr(path, '[');
+    char name[128], *end;
+    size_t len = (size_t)(open - path);
+    if (len >= sizeof name) return NULL;
+    memcpy(name, path, len);
+    name[len] = '\0';
+    long k = strtol(open + 1, &end, 10);
+    if (end == open + 1 || strcmp(end, "]") != 0 || k < 1) return NULL;
+    const struct fieldtab *f = fieldtab_find(tab, name);
+    if (!f || !fieldtab_applies(tab, f, obj)) return NULL;
+    size_t at_table = f->kind == FIELDTAB_POINTS             ? f->offset
+                      : f->kind == FIELDTAB_NUMBER_OR_POINTS ? f->points
+                                                             : (size_t)-1;
+    if (at_table == (size_t)-1) return NULL;
+    struct table *t = (struct table *)((char *)obj + at_table);
+    return (size_t)k <= t->n ? &t->y[k - 1] : NULL;
+}
+
 double *fieldtab_parameter(const struct fieldtab *tab, const char *path, void *obj)
 {
+    if (strchr(path, '[')) return point_parameter(tab, path, obj);
     const struct fieldtab *f = fieldtab_find(tab, path);
     if (!f || !(f->flags & FIELDTAB_FREE) || !fieldtab_applies(tab, f, obj)) return NULL;
     if (f->kind == FIELDTAB_NUMBER_OR_POINTS && ((const struct table *)at(obj, f->points))->n)

@@ -99,7 +99,9 @@ int fieldtab_check_bounds(const struct fieldtab *tab, const struct fieldtab *f, 
 int fieldtab_check(const struct fieldtab *tab, const void *obj, char *err, size_t errlen);
 
 /* The number a calibration may free at path in obj, or NULL when path is no such field or does
- * not apply to obj (FIELDTAB_SCALE fields have no number: the caller handles them). */
+ * not apply to obj (FIELDTAB_SCALE fields have no number: the caller handles them). "path[k]"
+ * is the value of point k (from 1) of a curve or a metering pin: "tire.curve[3]" the force of
+ * the tire curve's third point, "strut.oil.main.orifice[2]" the pin's second area. */
 double *fieldtab_parameter(const struct fieldtab *tab, const char *path, void *obj);
 
 /* f's range as the docs write it ("(0, 5]", "[0, strut.stroke]", its range text, or ""), into

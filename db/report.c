@@ -33,6 +33,9 @@ struct row {
     char label[256];
     double v[NCOL];
     int percent;
+    /* a calibrated row's band: +- 2 standard deviations beside each figure (scaled as v; 0:
+     * none, INFINITY: unbounded) */
+    double band[NCOL];
 };
 
 int report_format_parse(const char *name, enum report_format *f)
@@ -60,6 +63,10 @@ static void cell(const struct row *r, int c, char *out, size_t n)
         snprintf(out, n, "-");
     else if (r->percent) /* truncated to 0.01 %, as Table 3 prints 0.2289 % as 0.22 % */
         snprintf(out, n, "%.2f%%", floor(v * 100.0 + 1e-6) / 100.0);
+    else if (r->band[c] > 0.0 && isfinite(r->band[c]))
+        snprintf(out, n, "%.2f +- %.2f", v, r->band[c]);
+    else if (r->band[c] > 0.0)
+        snprintf(out, n, "%.2f +- unbounded", v);
     else
         snprintf(out, n, "%.2f", v);
 }
@@ -294,6 +301,38 @@ static double column_or_nan(sqlite3_stmt *st, int i)
     return sqlite3_column_type(st, i) == SQLITE_NULL ? NAN : sqlite3_column_double(st, i);
 }
 
+/* A calibrated source's bands at a condition, from its latest calibration (schema 11). */
+static const char sql_bands[] =
+    "SELECT b.metric, b.sd FROM calibration_band b WHERE b.condition_id = ?3 AND "
+    "b.calibration_id = (SELECT max(calibration_id) FROM calibration WHERE campaign_id = ?1 "
+    "AND 'calibrated:' || name = ?2)";
+
+/* The band of a calibrated source's row (r->band, +- 2 sd, the coverage of about 95 % of a
+ * Gaussian). Nothing in CSV, which holds the table's numbers only. */
+static int row_bands(struct store *s, const struct report_options *o, int64_t campaign_id,
+                     int64_t condition_id, const char *source, struct row *r, char *err,
+                     size_t errlen)
+{
+    if (o->format == REPORT_CSV || strncmp(source, "calibrated:", 11) != 0) return 0;
+    static const char *const metric[NCOL] = {"max_cg_displacement", "max_stroke", "max_tire_force",
+                                             "system_energy", "strut_energy"};
+    sqlite3_stmt *st = NULL;
+    if (sqlite3_prepare_v2(store_db(s), sql_bands, -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "reading the calibration's bands", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    sqlite3_bind_text(st, 2, source, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_int64(st, 3, condition_id);
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW)
+        for (int c = 0; c < NCOL; c++)
+            if (strcmp((const char *)sqlite3_column_text(st, 0), metric[c]) == 0) {
+                double sd = column_or_nan(st, 1);
+                r->band[c] = isnan(sd) ? INFINITY : 2.0 * sd * columns[c].scale;
+            }
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : fail(s, "reading the calibration's bands", err, errlen);
+}
+
 static void put_note(FILE *out, enum report_format fmt, const char *text)
 {
     fputs(fmt == REPORT_HTML ? "<p class=\"note\">" : "", out);
@@ -316,7 +355,10 @@ static int calibration_note(struct store *s, const struct report_options *o, FIL
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
         char text[512];
         int used = strcmp((const char *)sqlite3_column_text(st, 1), "calibration") == 0;
-        snprintf(text, sizeof text, "%s: %s", (const char *)sqlite3_column_text(st, 0),
+        snprintf(text, sizeof text,
+                 "%s: %s; +- is two standard deviations of its figures from "
+                 "the calibration's parameter covariance (linearised, about 95 %% coverage)",
+                 (const char *)sqlite3_column_text(st, 0),
                  used ? "calibrated on this condition's drop test (not a validation)"
                       : "predicted; this condition was not used for its calibration");
         put_note(out, o->format, text);
@@ -382,6 +424,10 @@ static int write_condition(struct store *s, const struct report_options *o, FILE
         snprintf(r.label, sizeof r.label, "%s", (const char *)sqlite3_column_text(st, 2));
         for (int c = 0; c < NCOL; c++)
             r.v[c] = column_or_nan(st, 3 + c) * columns[c].scale;
+        if (row_bands(s, o, campaign_id, condition_id, source, &r, err, errlen)) {
+            sqlite3_finalize(st);
+            return -1;
+        }
         table_row(out, o->format, campaign, sink, lift, &r);
         int is_ref = o->reference ? strcmp(source, o->reference) == 0
                                   : !reference[0] && (strcmp(kind, "measured") == 0 ||
@@ -1418,6 +1464,7 @@ const char *report_statement(int i)
                                       sql_errors,
                                       sql_rig_note,
                                       sql_calibration_note,
+                                      sql_bands,
                                       sql_identity,
                                       sql_verdicts,
                                       sql_bench_steps,

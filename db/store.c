@@ -20,13 +20,20 @@ extern const char store_migration_001_initial[], store_migration_002_views[],
     store_migration_003_campaign_plans[], store_migration_004_metric_index[],
     store_migration_005_history_blob[], store_migration_006_rig[],
     store_migration_007_calibration[], store_migration_008_bench[],
-    store_migration_009_history_encoding[], store_migration_010_report_indexes[];
+    store_migration_009_history_encoding[], store_migration_010_report_indexes[],
+    store_migration_011_calibration_uncertainty[];
 static const char *const migrations[STORE_SCHEMA_VERSION] = {
-    store_migration_001_initial,          store_migration_002_views,
-    store_migration_003_campaign_plans,   store_migration_004_metric_index,
-    store_migration_005_history_blob,     store_migration_006_rig,
-    store_migration_007_calibration,      store_migration_008_bench,
-    store_migration_009_history_encoding, store_migration_010_report_indexes};
+    store_migration_001_initial,
+    store_migration_002_views,
+    store_migration_003_campaign_plans,
+    store_migration_004_metric_index,
+    store_migration_005_history_blob,
+    store_migration_006_rig,
+    store_migration_007_calibration,
+    store_migration_008_bench,
+    store_migration_009_history_encoding,
+    store_migration_010_report_indexes,
+    store_migration_011_calibration_uncertainty};
 
 enum stmt {
     S_BEGIN,
@@ -1285,6 +1292,123 @@ static int put_target_figures(struct store *s, const struct store_calibration *c
     return 0;
 }
 
+/* A statement of the calibration's uncertainty, prepared for this one calibration. */
+static sqlite3_stmt *prepare_once(struct store *s, const char *sql, char *err, size_t errlen)
+{
+    sqlite3_stmt *st = NULL;
+    if (sqlite3_prepare_v2(s->db, sql, -1, &st, NULL) != SQLITE_OK)
+        snprintf(err, errlen, "%s: storing the calibration's uncertainty: %s", s->path,
+                 sqlite3_errmsg(s->db));
+    return st;
+}
+
+static int step_once(struct store *s, sqlite3_stmt *st, char *err, size_t errlen)
+{
+    int rc = sqlite3_step(st);
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
+    if (rc == SQLITE_DONE) return 0;
+    snprintf(err, errlen, "%s: storing the calibration's uncertainty: %s", s->path,
+             sqlite3_errmsg(s->db));
+    return -1;
+}
+
+/* The bands of nc conditions' figures (role calibration or prediction). */
+static int put_bands(struct store *s, sqlite3_stmt *st, const struct store_calibration *c,
+                     int64_t cal, const char *role, const struct drop_condition *conds,
+                     size_t stride, int nc, const double *value, const double *sd, char *err,
+                     size_t errlen)
+{
+    for (int t = 0; t < nc; t++) {
+        const struct drop_condition *k =
+            (const struct drop_condition *)((const char *)conds + (size_t)t * stride);
+        int64_t cid;
+        if (condition_id(s, k, drop_condition_mass(k, c->gear), &cid, err, errlen)) return -1;
+        for (int m = 0; m < METRIC_COUNT; m++) {
+            double v = value[t * METRIC_COUNT + m];
+            if (!isfinite(v) || m == METRIC_HISTORY_RESIDUAL) continue;
+            sqlite3_bind_int64(st, 1, cal);
+            sqlite3_bind_int64(st, 2, cid);
+            bind_text(st, 3, role);
+            bind_text(st, 4, metric_info[m].key);
+            sqlite3_bind_double(st, 5, v);
+            bind_real(st, 6, sd[t * METRIC_COUNT + m]);
+            if (step_once(s, st, err, errlen)) return -1;
+        }
+    }
+    return 0;
+}
+
+/* Schema 11: the priors, the global phase, the posterior and the bands. */
+static int put_uncertainty(struct store *s, const struct store_calibration *c, int64_t cal,
+                           char *err, size_t errlen)
+{
+    const struct calibrate_result *r = c->result;
+    sqlite3_stmt *st = prepare_once(
+        s,
+        "UPDATE calibration SET global_method = ?2, global_evaluations = ?3, noise = ?4, "
+        "condition_number = ?5, misfit = ?6, unidentified = ?7 WHERE calibration_id = ?1",
+        err, errlen);
+    if (!st) return -1;
+    sqlite3_bind_int64(st, 1, cal);
+    if (c->global) bind_text(st, 2, c->global);
+    if (c->global) sqlite3_bind_int(st, 3, c->global_evaluations);
+    sqlite3_bind_double(st, 4, c->noise);
+    if (r) bind_real(st, 5, r->condition_number);
+    if (r) bind_real(st, 6, r->misfit);
+    if (r) sqlite3_bind_int(st, 7, r->unidentified);
+    int rc = step_once(s, st, err, errlen);
+    sqlite3_finalize(st);
+    if (rc || !(st = prepare_once(s,
+                                  "UPDATE calibration_parameter SET prior_mean = ?3, prior_sd = "
+                                  "?4, sd = ?5, unidentified = ?6 WHERE calibration_id = ?1 AND "
+                                  "position = ?2",
+                                  err, errlen)))
+        return -1;
+    for (int i = 0; i < c->nparams && !rc; i++) {
+        const struct calibrate_param *p = &c->params[i];
+        sqlite3_bind_int64(st, 1, cal);
+        sqlite3_bind_int(st, 2, i);
+        if (p->prior_sd > 0.0) {
+            sqlite3_bind_double(st, 3, isfinite(p->prior_mean) ? p->prior_mean : p->start);
+            sqlite3_bind_double(st, 4, p->prior_sd);
+        }
+        if (r) bind_real(st, 5, p->sd);
+        if (r) sqlite3_bind_int(st, 6, p->unidentified);
+        rc = step_once(s, st, err, errlen);
+    }
+    sqlite3_finalize(st);
+    if (rc || !r) return rc;
+    if (!(st = prepare_once(s,
+                            "INSERT INTO calibration_correlation (calibration_id, a, b, "
+                            "correlation) VALUES (?1, ?2, ?3, ?4)",
+                            err, errlen)))
+        return -1;
+    for (int i = 0; i < c->nparams && !rc; i++)
+        for (int j = 0; j < c->nparams && !rc; j++) {
+            double v = r->correlation[i * c->nparams + j];
+            if (!isfinite(v)) continue;
+            sqlite3_bind_int64(st, 1, cal);
+            sqlite3_bind_int(st, 2, i);
+            sqlite3_bind_int(st, 3, j);
+            sqlite3_bind_double(st, 4, fmax(-1.0, fmin(1.0, v)));
+            rc = step_once(s, st, err, errlen);
+        }
+    sqlite3_finalize(st);
+    if (rc || !(st = prepare_once(s,
+                                  "INSERT OR REPLACE INTO calibration_band (calibration_id, "
+                                  "condition_id, role, metric, value, sd) VALUES (?1, ?2, ?3, "
+                                  "?4, ?5, ?6)",
+                                  err, errlen)))
+        return -1;
+    rc = put_bands(s, st, c, cal, "calibration", &c->targets[0].condition, sizeof *c->targets,
+                   c->ntargets, r->computed, r->computed_sd, err, errlen) ||
+         (c->npredict > 0 && put_bands(s, st, c, cal, "prediction", c->predict, sizeof *c->predict,
+                                       c->npredict, r->predicted, r->predicted_sd, err, errlen));
+    sqlite3_finalize(st);
+    return rc ? -1 : 0;
+}
+
 int store_put_calibration(struct store *s, const struct store_calibration *c, int64_t *id,
                           int64_t *calibrated_gear_id, char *err, size_t errlen)
 {
@@ -1341,6 +1465,7 @@ int store_put_calibration(struct store *s, const struct store_calibration *c, in
     }
     for (int t = 0; c->computed && t < c->ntargets; t++)
         if (put_target_figures(s, c, cal, t, err, errlen)) goto fail;
+    if (put_uncertainty(s, c, cal, err, errlen)) goto fail;
     if (commit(s, err, errlen)) goto fail;
     if (id) *id = cal;
     if (calibrated_gear_id) *calibrated_gear_id = cgid;

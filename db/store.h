@@ -19,7 +19,7 @@
 #include "rig.h"
 
 #define STORE_DEFAULT_PATH   "droptest.db"
-#define STORE_SCHEMA_VERSION 10
+#define STORE_SCHEMA_VERSION 11
 #define STORE_APPLICATION_ID 0x44524f50 /* "DROP" */
 #define STORE_BUSY_MS        5000
 
@@ -178,6 +178,14 @@ struct store_calibration {
     const double *weight;      /* [METRIC_COUNT] */
     const double *computed;    /* [target][metric], or NULL */
     const double *sensitivity; /* [target][metric][param], or NULL */
+    /* schema 11: the global phase (NULL: none) and its budget, the figures' relative sd, the
+     * predicted conditions, and the result's posterior and bands (NULL when it failed) */
+    const char *global;
+    int global_evaluations;
+    double noise;
+    const struct drop_condition *predict;
+    int npredict;
+    const struct calibrate_result *result;
 };
 
 /* Stores a calibration in one transaction: its row, parameters, every evaluation, the

@@ -229,11 +229,12 @@ static void derivation_begin(struct derivation *b, struct campaign *c, int t, in
 struct calibration {
     struct derivation base;
     int npredict;
-    char method[32];
+    char method[32], global[32];
     struct calibrate_problem p;
     struct calibrate_param params[CALIBRATE_MAX_PARAMS];
     struct calibrate_target targets[CALIBRATE_MAX_TARGETS + 1];
     struct drop_history histories[CALIBRATE_MAX_TARGETS + 1]; /* measured, read from the store */
+    struct drop_condition predict[CALIBRATE_MAX_TARGETS];     /* those with bands */
     char origin[1024];                                        /* the calibrated gear's */
 };
 
@@ -275,6 +276,9 @@ static void read_search(struct calibration *k)
     p->method =
         *ldroptest_field_string(L, t, "method", k->method, sizeof k->method) ? k->method : "bobyqa";
     p->xtol = ldroptest_field_number(L, t, "xtol", 1e-4);
+    p->global =
+        *ldroptest_field_string(L, t, "global", k->global, sizeof k->global) ? k->global : NULL;
+    p->noise = ldroptest_field_number(L, t, "noise", 0.0);
     drop_options_default(&p->options);
     p->options.rtol = ldroptest_field_number(L, t, "rtol", p->options.rtol);
     p->runner = &k->base.runner;
@@ -287,6 +291,8 @@ static void read_search(struct calibration *k)
         ldroptest_field_string(L, -1, "path", k->params[i].path, sizeof k->params[i].path);
         k->params[i].lower = ldroptest_field_number(L, -1, "lower", NAN);
         k->params[i].upper = ldroptest_field_number(L, -1, "upper", NAN);
+        k->params[i].prior_sd = ldroptest_field_number(L, -1, "prior_sd", 0.0);
+        k->params[i].prior_mean = ldroptest_field_number(L, -1, "prior_mean", NAN);
         lua_pop(L, 1);
     }
     lua_pop(L, 1);
@@ -370,6 +376,9 @@ static int read_calibration(struct calibration *k)
     if (count_field(L, k->base.t, "max_evaluations", 200, 1, 10000000, &k->p.max_evaluations, err,
                     sizeof err))
         return campaign_script_error(k->base.c, "calibrate", err);
+    if (count_field(L, k->base.t, "global_evaluations", k->p.global ? k->p.max_evaluations / 2 : 0,
+                    0, 10000000, &k->p.global_evaluations, err, sizeof err))
+        return campaign_script_error(k->base.c, "calibrate", err);
     int rc = *ldroptest_field_string(L, k->base.t, "measured", source, sizeof source)
                  ? read_measured_targets(k, source, err, sizeof err)
                  : read_plan_targets(k, err, sizeof err);
@@ -382,7 +391,18 @@ static int read_calibration(struct calibration *k)
     }
     ldroptest_rawfield(L, k->base.t, "predict");
     k->npredict = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
+    /* the first CALIBRATE_MAX_TARGETS predicted conditions get bands (docs/calibration.md) */
+    for (int i = 0; i < k->npredict && i < CALIBRATE_MAX_TARGETS; i++) {
+        lua_rawgeti(L, -1, i + 1);
+        struct lcondition lc;
+        if (ldroptest_condition(L, -1, &lc, err, sizeof err))
+            return campaign_script_error(k->base.c, "calibrate: predict", err);
+        lua_pop(L, 1);
+        k->predict[i] = lc.c;
+    }
     lua_pop(L, 1);
+    k->p.predict = k->predict;
+    k->p.npredict = k->npredict < CALIBRATE_MAX_TARGETS ? k->npredict : CALIBRATE_MAX_TARGETS;
     return 0;
 }
 
@@ -413,6 +433,32 @@ static int resume_calibration(struct calibration *k, const struct kept *kept, in
     if (kept->gear_json) return 0;
     k->base.c->failed++;
     return 1;
+}
+
+/* Under the parameters (their +- is one standard deviation): the correlations, the
+ * condition number, the misfit and whether the calibration may be trusted to predict. */
+static void print_uncertainty(const struct calibration *k, const struct calibrate_result *r)
+{
+    int n = k->p.nparams;
+    for (int i = 0; i < n; i++)
+        for (int j = i + 1; j < n; j++) {
+            double c = r->correlation[i * n + j];
+            if (fabs(c) >= 0.9)
+                printf("  correlation of %s and %s: %.3f\n", k->params[i].path, k->params[j].path,
+                       c);
+        }
+    printf("  condition number of J^T W J %.3g, misfit %.3g (weighted RMS relative residual / "
+           "noise %g)\n",
+           r->condition_number, r->misfit, k->p.noise > 0.0 ? k->p.noise : 0.01);
+    if (r->unidentified)
+        printf("  WARNING: %d of %d parameters are not identified by the data (their sd is not "
+               "smaller than 0.9 of the prior's, or they lie on a direction the figures do not "
+               "see): their predictions are the prior's, not the drop test's\n",
+               r->unidentified, n);
+    if (r->misfit > 3.0)
+        printf("  WARNING: the residuals are %.3g times the measurement noise: the model family "
+               "cannot fit the drop test, and its predictions are not to be trusted\n",
+               r->misfit);
 }
 
 /* Stores the searched calibration and prints its outcome. Returns 1 when it ends there
@@ -448,16 +494,33 @@ static int store_calibration(struct calibration *k, const struct calibrate_resul
                                    .ntargets = p->ntargets,
                                    .weight = p->weight,
                                    .computed = ok ? r->computed : NULL,
-                                   .sensitivity = ok ? r->sensitivity : NULL};
+                                   .sensitivity = ok ? r->sensitivity : NULL,
+                                   .global = p->global,
+                                   .global_evaluations = p->global_evaluations,
+                                   .noise = p->noise > 0.0 ? p->noise : 0.01,
+                                   .predict = p->predict,
+                                   .npredict = p->npredict,
+                                   .result = ok ? r : NULL};
     int64_t cal_id;
     if (store_put_calibration(k->base.c->host->store, &sc, &cal_id, NULL, err, sizeof err))
         return campaign_script_error(k->base.c, "storing the calibration", err);
     char shown[sizeof k->base.name];
     printf("calibration %s: %s%s\n", fields_term(shown, sizeof shown, k->base.name, 0),
            ok ? "" : "FAILED: ", r->message);
-    for (int i = 0; i < p->nparams; i++)
-        printf("  %-28s %12.6g -> %12.6g   [%g, %g]\n", k->params[i].path, k->params[i].start,
-               k->params[i].final, k->params[i].lower, k->params[i].upper);
+    for (int i = 0; i < p->nparams; i++) {
+        const struct calibrate_param *c = &k->params[i];
+        printf("  %-28s %12.6g -> %12.6g", c->path, c->start, c->final);
+        if (ok && isfinite(c->sd))
+            printf(" +- %-10.4g", c->sd);
+        else if (ok)
+            printf(" +- %-10s", "free");
+        printf("   [%g, %g]", c->lower, c->upper);
+        if (c->prior_sd > 0.0)
+            printf(" prior %g +- %g", isfinite(c->prior_mean) ? c->prior_mean : c->start,
+                   c->prior_sd);
+        printf("%s\n", ok && c->unidentified ? "  UNIDENTIFIED" : "");
+    }
+    if (ok) print_uncertainty(k, r);
     if (ok && r->status != CALIBRATE_STOPPED) return 0;
     k->base.c->failed += !ok;
     return 1; /* an interrupted one is stored as stopped; the campaign ends interrupted */

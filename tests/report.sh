@@ -72,5 +72,12 @@ expect headline-md 0 "^criteria: 3 passed, 0 failed; largest disagreement with t
 expect headline-tex 0 "largest disagreement with the measured row: max\\\\_tire\\\\_force at V\\\\_s = 5 m/s, N = 1: Theoretical simulation $big \\\\% from" -- "$bin" report --db "$tmp/pc.db" --format tex
 expect headline-html 0 "<p class=\"note\">criteria: 3 passed, 0 failed; largest disagreement" -- "$bin" report --db "$tmp/pc.db" --format html
 expect headline-csv 0 '^0$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format csv | grep -c 'largest disagreement' || true"
+# the calibration's uncertainty (schema 11): every parameter's sd or its flag, the bands of
+# the calibrated figures where calibrated and where predicted, and +- beside them in the report
+expect cal-sd 0 '^4$' -- "$bin" sql --db "$tmp/pc.db" --csv "SELECT count(*) FROM calibration_parameter WHERE unidentified IN (0, 1) AND (sd > 0 OR sd IS NULL)"
+expect cal-condition 0 '^1$' -- "$bin" sql --db "$tmp/pc.db" --csv "SELECT count(*) FROM calibration WHERE misfit > 0 AND noise = 0.01 AND unidentified BETWEEN 0 AND 4"
+expect cal-bands 0 '^prediction,3$' -- bash -c "'$bin' sql --db '$tmp/pc.db' --csv \"SELECT role, count(DISTINCT condition_id) FROM calibration_band WHERE metric = 'max_stroke' GROUP BY role\" | tr -d '\"' | grep prediction"
+expect cal-band-md 0 '^\| Theoretical simulation, calibrated at 5 m/s \| [0-9.]+ \+- [0-9.]+ \|' -- "$bin" report --db "$tmp/pc.db" --sink 6
+expect cal-band-csv 0 '^0$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format csv | grep -c -- '+-' || true"
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

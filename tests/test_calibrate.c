@@ -55,6 +55,7 @@ static void problem(struct calibrate_problem *p, const struct gear *g,
                     struct calibrate_param *params, const struct calibrate_target *t)
 {
     memset(p, 0, sizeof *p);
+    memset(params, 0, 2 * sizeof *params);
     p->gear = g;
     p->model = DROP_THEORETICAL;
     snprintf(params[0].path, sizeof params[0].path, "strut.air.volume");
@@ -454,6 +455,134 @@ static void a_rig_is_for_the_rig_model_only(void **state)
     rig_free(&rig);
 }
 
+/* The posterior of the exact-data fixture: C = (J^T W J / noise^2)^-1 from the stored
+ * sensitivities (two parameters: the 2 x 2 inverse by hand), the condition number from the
+ * scaled matrix's eigenvalues, both parameters identified. */
+static void the_covariance_is_the_inverse_of_the_weighted_normal_matrix(void **state)
+{
+    (void)state;
+    struct fixture f;
+    char err[1024];
+    fixture_open(&f);
+    f.p.noise = 0.01;
+    if (calibrate_check(&f.p, err, sizeof err)) fail_msg("%s", err);
+    struct calibrate_result r;
+    if (calibrate_run(&f.p, &r)) fail_msg("%s", r.message);
+    double a[4] = {0}, range[2] = {f.params[0].upper - f.params[0].lower,
+                                   f.params[1].upper - f.params[1].lower};
+    for (int t = 0; t < 2; t++)
+        for (size_t k = 0; k < 5; k++) {
+            int m = tables34[k];
+            double meas = f.t[t].measured[m];
+            const double *g = r.sensitivity + ((size_t)t * METRIC_COUNT + (size_t)m) * 2;
+            for (int i = 0; i < 2; i++)
+                for (int j = 0; j < 2; j++)
+                    a[i * 2 + j] += (g[i] / meas) * (g[j] / meas) / 1e-4;
+        }
+    double det = a[0] * a[3] - a[1] * a[2];
+    assert_rel(r.covariance[0], a[3] / det, 1e-6);
+    assert_rel(r.covariance[3], a[0] / det, 1e-6);
+    assert_rel(r.covariance[1], -a[1] / det, 1e-6);
+    assert_rel(f.params[0].sd, sqrt(a[3] / det), 1e-6);
+    assert_rel(r.correlation[1], -a[1] / det / sqrt(a[0] / det * a[3] / det), 1e-6);
+    /* the scaled matrix D A D: its eigenvalues' ratio */
+    double s0 = a[0] * range[0] * range[0], s3 = a[3] * range[1] * range[1];
+    double s1 = a[1] * range[0] * range[1], tr = s0 + s3, dt = s0 * s3 - s1 * s1;
+    double l1 = tr / 2 + sqrt(tr * tr / 4 - dt), l2 = tr / 2 - sqrt(tr * tr / 4 - dt);
+    assert_rel(r.condition_number, l1 / l2, 1e-3);
+    assert_int_equal(r.unidentified, 0);
+    assert_true(r.misfit < 0.01); /* exact data */
+    calibrate_result_free(&r);
+    gear_free(&f.g);
+}
+
+/* A parameter the figures do not see (the bending friction acts only when the rig model drags
+ * the wheel): with a prior it stays at the prior's mean with the prior's sd and is flagged;
+ * without one its sd is unbounded and it is flagged too; the air volume stays identified. */
+static void a_parameter_the_data_cannot_see_is_flagged(void **state)
+{
+    (void)state;
+    struct fixture f;
+    char err[1024];
+    fixture_open(&f);
+    snprintf(f.params[1].path, sizeof f.params[1].path, "strut.friction.bending");
+    f.params[1].lower = 0.0;
+    f.params[1].upper = 0.3;
+    f.params[1].prior_sd = 0.05;
+    f.params[1].prior_mean = 0.12;
+    if (calibrate_check(&f.p, err, sizeof err)) fail_msg("%s", err);
+    struct calibrate_result r;
+    if (calibrate_run(&f.p, &r)) fail_msg("%s", r.message);
+    assert_rel(f.params[1].final, 0.12, 1e-3);
+    assert_rel(f.params[1].sd, 0.05, 1e-6);
+    assert_int_equal(f.params[1].unidentified, 1);
+    assert_int_equal(f.params[0].unidentified, 0);
+    assert_int_equal(r.unidentified, 1);
+    assert_true(isinf(r.condition_number));
+    calibrate_result_free(&r);
+    f.params[1].prior_sd = 0.0;
+    if (calibrate_check(&f.p, err, sizeof err)) fail_msg("%s", err);
+    if (calibrate_run(&f.p, &r)) fail_msg("%s", r.message);
+    assert_true(isinf(f.params[1].sd));
+    assert_int_equal(f.params[1].unidentified, 1);
+    assert_int_equal(f.params[0].unidentified, 0);
+    calibrate_result_free(&r);
+    gear_free(&f.g);
+}
+
+/* A global phase (CRS2, then BOBYQA from its best point) recovers the truth too, within the
+ * budget; a global phase NLopt lacks, or one that leaves the local phase nothing, is refused
+ * before any run. */
+static void a_global_phase_recovers_the_truth_within_its_budget(void **state)
+{
+    (void)state;
+    struct fixture f;
+    char err[1024];
+    fixture_open(&f);
+    f.p.global = "crs2";
+    f.p.global_evaluations = 60;
+    if (calibrate_check(&f.p, err, sizeof err)) fail_msg("%s", err);
+    struct calibrate_result r;
+    if (calibrate_run(&f.p, &r)) fail_msg("%s", r.message);
+    assert_rel(f.params[0].final, 0.0085, 0.002);
+    assert_rel(f.params[1].final, 0.70, 0.002);
+    assert_true(r.evaluations <= f.p.max_evaluations && r.evaluations > 60);
+    calibrate_result_free(&r);
+    f.p.global = "annealing";
+    assert_int_equal(calibrate_check(&f.p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "global = 'annealing': expected mlsl, crs2 or isres"));
+    f.p.global = "mlsl";
+    f.p.global_evaluations = f.p.max_evaluations;
+    assert_int_equal(calibrate_check(&f.p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "global_evaluations = 300: expected 1 to max_evaluations - 1"));
+    f.p.global_evaluations = 10;
+    f.params[0].prior_sd = -1.0;
+    assert_int_equal(calibrate_check(&f.p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "prior sd -1: expected 0 (none) or above"));
+    gear_free(&f.g);
+}
+
+/* A point of a curve by its path: "tire.curve[3]" is the tire curve's third force, read and
+ * set; a point the curve lacks, or a malformed index, is no parameter. */
+static void a_curve_point_is_a_parameter(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    if (fixture_paper_gear(&g, err, sizeof err)) fail_msg("%s", err);
+    double v;
+    assert_int_equal(gear_get_parameter(&g, "tire.curve[3]", &v), 0);
+    assert_near(v, 390e3, 1e-9);
+    assert_int_equal(gear_set_parameter(&g, &g, "tire.curve[3]", 400e3), 0);
+    assert_near(g.tire.curve.y[2], 400e3, 1e-9);
+    assert_int_equal(gear_get_parameter(&g, "tire.curve[5]", &v), -1);
+    assert_int_equal(gear_get_parameter(&g, "tire.curve[0]", &v), -1);
+    assert_int_equal(gear_get_parameter(&g, "tire.curve[2", &v), -1);
+    assert_int_equal(gear_get_parameter(&g, "tire.curve[x]", &v), -1);
+    assert_int_equal(gear_get_parameter(&g, "strut.oil.main.orifice[1]", &v), -1); /* no pin */
+    gear_free(&g);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -467,6 +596,10 @@ int main(void)
         cmocka_unit_test(a_rig_is_for_the_rig_model_only),
         cmocka_unit_test(too_many_targets_are_refused),
         cmocka_unit_test(a_parameter_freed_twice_is_refused),
+        cmocka_unit_test(the_covariance_is_the_inverse_of_the_weighted_normal_matrix),
+        cmocka_unit_test(a_parameter_the_data_cannot_see_is_flagged),
+        cmocka_unit_test(a_global_phase_recovers_the_truth_within_its_budget),
+        cmocka_unit_test(a_curve_point_is_a_parameter),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -631,11 +631,14 @@ end
 -- ones it predicts. {name, gear, model = "theoretical", rig = r, parameters = {{path, lower,
 -- upper}, ...}, measured = "source" | targets = {{condition = c, figures = {...}}, ...},
 -- metrics = {name = weight, ...} (default the Tables 3-4 five, weight 1), method = "bobyqa",
--- max_evaluations = 200, xtol = 1e-4, predict = {conditions}, label = "...", rtol = 1e-6}.
+-- max_evaluations = 200, xtol = 1e-4, predict = {conditions}, label = "...", rtol = 1e-6,
+-- global = "mlsl" | "crs2" | "isres", global_evaluations = n, noise = 0.01}; a parameter may
+-- carry a prior, {path, lower, upper, sd = s, mean = m} (mean: the gear's value).
 local calibrate_fields = {name = true, gear = true, model = true, rig = true, parameters = true,
                           measured = true, tag = true, histories = true, targets = true,
                           metrics = true, method = true, max_evaluations = true, xtol = true,
-                          predict = true, label = true, rtol = true}
+                          predict = true, label = true, rtol = true, global = true,
+                          global_evaluations = true, noise = true}
 local tables34 = {"max_cg_displacement", "max_stroke", "max_tire_force", "system_energy",
                   "strut_energy"}
 function M.calibrate(t)
@@ -649,7 +652,17 @@ function M.calibrate(t)
       fail(2, "droptest.calibrate: parameters[%d]: expected {path, lower, upper}", i)
     end
     params[i] = {path = p[1], lower = M.si(p[2], p[1] .. " lower bound"),
-                 upper = M.si(p[3], p[1] .. " upper bound")}
+                 upper = M.si(p[3], p[1] .. " upper bound"),
+                 prior_sd = p.sd ~= nil and M.si(p.sd, p[1] .. " prior sd") or nil,
+                 prior_mean = p.mean ~= nil and M.si(p.mean, p[1] .. " prior mean") or nil}
+    for k in pairs(p) do
+      if type(k) ~= "number" and k ~= "sd" and k ~= "mean" then
+        fail(2, "droptest.calibrate: parameters[%d]: unknown field '%s' (expected {path, lower, upper, sd = s, mean = m})", i, tostring(k))
+      end
+    end
+    if p.mean ~= nil and p.sd == nil then
+      fail(2, "droptest.calibrate: parameters[%d]: a prior mean without sd: give sd = s too", i)
+    end
   end
   call(core.check_parameters, t.gear, params, t.rig)  -- bounds that hold no valid gear: refused now
   if (t.measured == nil) == (t.targets == nil) then
@@ -695,7 +708,8 @@ function M.calibrate(t)
     measured = t.measured, tag = t.tag, histories = t.histories, targets = targets,
     metrics = metrics, method = t.method,
     max_evaluations = t.max_evaluations, xtol = t.xtol, predict = t.predict, label = t.label,
-    rtol = t.rtol}
+    rtol = t.rtol, global = t.global, global_evaluations = t.global_evaluations,
+    noise = t.noise}
 end
 
 -- An orifice design (docs/calibration.md): {name, gear, model = "theoretical", rig = r,
