@@ -553,7 +553,7 @@ static int posterior(const struct calibrate_problem *pb, struct calibrate_result
     if (!a || !h || !v || !w || !range || !r->covariance || !r->correlation) goto out;
     for (int i = 0; i < n; i++)
         range[i] = pb->params[i].upper - pb->params[i].lower;
-    double sum_we2 = 0.0, sum_w = 0.0;
+    double sum_we2 = 0.0;
     for (int t = 0; t < nt; t++)
         for (int m = 0; m < METRIC_COUNT; m++) {
             double wt = pb->weight[m], meas = pb->targets[t].measured[m];
@@ -562,14 +562,27 @@ static int posterior(const struct calibrate_problem *pb, struct calibrate_result
             const double *g = r->sensitivity + ((size_t)t * METRIC_COUNT + (size_t)m) * n;
             double e = (r->computed[t * METRIC_COUNT + m] - meas) / meas;
             sum_we2 += wt * e * e;
-            sum_w += wt;
             for (int i = 0; i < n; i++)
                 for (int j = 0; j < n; j++) {
                     double gi = g[i] * range[i] / meas, gj = g[j] * range[j] / meas;
                     if (isfinite(gi) && isfinite(gj)) a[i * n + j] += wt * gi * gj;
                 }
         }
-    r->misfit = sum_w > 0.0 ? sqrt(sum_we2 / sum_w) / noise_of(pb) : NAN;
+    /* the reduced chi-square of the figures and the priors at the optimum: chi^2 over the
+     * degrees of freedom, rows (figures and priors) less parameters */
+    int rows = 0;
+    for (int t = 0; t < nt; t++)
+        for (int m = 0; m < METRIC_COUNT; m++)
+            rows += pb->weight[m] > 0.0 && isfinite(pb->targets[t].measured[m]) &&
+                    pb->targets[t].measured[m] != 0.0 && m != METRIC_HISTORY_RESIDUAL;
+    for (int i = 0; i < n; i++)
+        rows += pb->params[i].prior_sd > 0.0;
+    double fin[CALIBRATE_MAX_PARAMS] = {0};
+    for (int i = 0; i < n; i++)
+        fin[i] = pb->params[i].final;
+    double chi2 = sum_we2 / s2 + prior_term(pb, fin) / s2;
+    r->dof = rows - n;
+    r->misfit = r->dof > 0 ? chi2 / r->dof : NAN;
     for (int i = 0; i < n * n; i++)
         h[i] = a[i] / s2;
     for (int i = 0; i < n; i++)
@@ -615,6 +628,7 @@ static int posterior(const struct calibrate_problem *pb, struct calibrate_result
             c->unidentified = 1;
         r->unidentified += c->unidentified;
     }
+    r->untrusted = r->unidentified > 0 || !(r->misfit <= CALIBRATE_MISFIT_UNTRUSTED);
     for (int i = 0; i < n; i++)
         for (int j = 0; j < n; j++) {
             double d = pb->params[i].sd * pb->params[j].sd;

@@ -33,6 +33,11 @@ struct calibrate_param {
 
 #define CALIBRATE_MAX_CHANNELS 8
 
+/* A misfit (the reduced chi-square) above this says the model family cannot fit the data within
+ * its noise (a chance below 2 % with 4 degrees of freedom were the family right): its
+ * predictions are not to be trusted. */
+#define CALIBRATE_MISFIT_UNTRUSTED 3.0
+
 /* The most parameters and targets a calibration takes; calibrate_check and calibrate_run
  * refuse more, saying so. */
 #define CALIBRATE_MAX_PARAMS  32
@@ -109,9 +114,14 @@ struct calibrate_result {
      * singular), and how many parameters are unidentified. */
     double condition_number;
     int unidentified;
-    /* The weighted RMS of the relative residuals over the matched figures, over noise: near 1
-     * or below when the model family can fit the data, well above when it cannot. */
+    /* The reduced chi-square at the optimum: (sum w e^2 / noise^2 + the priors' sum of z^2)
+     * over dof, the matched figures and priors less the parameters (NAN when dof < 1: the fit
+     * cannot be judged); near 1 when the model family fits the data within its noise. */
     double misfit;
+    int dof;
+    /* Whether its predictions are not to be trusted: a misfit above CALIBRATE_MISFIT_UNTRUSTED
+     * or none (dof < 1), or an unidentified parameter. */
+    int untrusted;
     /* [predict][metric]: the calibrated gear's figures at the predicted conditions and their
      * standard deviations from the covariance (linearised, g^T C g) */
     double *predicted, *predicted_sd;

@@ -365,6 +365,11 @@ const struct fieldtab gear_fields[] = {
      .offset = AT(tire.curve),
      .unit = "1",
      .flags = FIELDTAB_FREE | FIELDTAB_UNBOUNDED},
+    {.path = "tire.progression",
+     .kind = FIELDTAB_SCALE,
+     .offset = AT(tire.curve),
+     .unit = "1",
+     .flags = FIELDTAB_FREE | FIELDTAB_UNBOUNDED},
     {.path = NULL},
 };
 
@@ -376,8 +381,8 @@ int gear_check(const struct gear *g, char *err, size_t errlen)
 int gear_get_parameter(const struct gear *g, const char *path, double *v)
 {
     const struct fieldtab *f = fieldtab_find(gear_fields, path);
-    if (f && f->kind == FIELDTAB_SCALE) {
-        *v = 1.0;
+    if (f && f->kind == FIELDTAB_SCALE) { /* the curve as given: scale 1, progression 0 */
+        *v = strcmp(f->path, "tire.progression") == 0 ? 0.0 : 1.0;
         return 0;
     }
     double *p = fieldtab_parameter(gear_fields, path, (struct gear *)g);
@@ -389,11 +394,22 @@ int gear_get_parameter(const struct gear *g, const char *path, double *v)
 int gear_set_parameter(struct gear *g, const struct gear *base, const char *path, double value)
 {
     const struct fieldtab *f = fieldtab_find(gear_fields, path);
-    if (f && f->kind == FIELDTAB_SCALE) { /* the curve at f->offset, base's scaled into g's */
+    if (f && f->kind == FIELDTAB_SCALE) { /* the curve at f->offset, base's shaped into g's */
         struct table *t = (struct table *)((char *)g + f->offset);
         const struct table *b = (const struct table *)((const char *)base + f->offset);
+        if (strcmp(f->path, "tire.progression") == 0)
+            g->tire.shape_progression = value;
+        else
+            g->tire.shape_scale = value;
+        double scale = g->tire.shape_scale != 0.0 ? g->tire.shape_scale : 1.0;
+        double progression = g->tire.shape_progression;
+        /* f(delta) = scale f0(delta) (delta / delta_n)^progression, delta_n the last point's
+         * deflection: a stiffening curve for a progression above 0, the same force there */
+        double xn = t->n ? b->x[t->n - 1] : 0.0;
         for (size_t i = 0; i < t->n && i < b->n; i++)
-            t->y[i] = b->y[i] * value;
+            t->y[i] = progression == 0.0 || !(b->x[i] > 0.0 && xn > 0.0)
+                          ? b->y[i] * scale
+                          : b->y[i] * scale * pow(b->x[i] / xn, progression);
         return 0;
     }
     double *p = fieldtab_parameter(gear_fields, path, g);

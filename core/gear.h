@@ -24,8 +24,9 @@ int gear_check(const struct gear *g, char *err, size_t errlen);
 /* The gear's fields: its gear-file paths, units, bounds and defaults (docs/gear-file.md). The
  * entries flagged FIELDTAB_FREE are what a calibration or an optimisation may free: the air
  * spring's volume, pressure and exponent, the stop stiffness, the oil's orifices, areas and
- * discharge coefficients, the seal and bending friction, tire.damping, and tire.scale, a
- * factor on the tire curve's forces (1 for the gear as given). */
+ * discharge coefficients, the seal and bending friction, tire.damping, tire.scale, a
+ * factor on the tire curve's forces (1 for the gear as given), and tire.progression q, the
+ * curve's shape (0 as given; f = scale f0 (delta / delta_n)^q). */
 extern const struct fieldtab gear_fields[];
 
 /* The value of parameter path of g into *v (tire.scale: 1). Returns 0, or -1 for a path that
@@ -33,8 +34,9 @@ extern const struct fieldtab gear_fields[];
  * pin, an air curve). */
 int gear_get_parameter(const struct gear *g, const char *path, double *v);
 
-/* Sets parameter path of g to value; tire.scale scales base's tire curve into g's (g and base
- * share the curve's size). Returns 0, or -1 as gear_get_parameter. */
+/* Sets parameter path of g to value; tire.scale and tire.progression shape base's tire curve
+ * into g's, each keeping the other's value that g has (g and base share the curve's size).
+ * Returns 0, or -1 as gear_get_parameter. */
 int gear_set_parameter(struct gear *g, const struct gear *base, const char *path, double value);
 
 /* Deep copy (the tables are copied). Returns 0, or -1 when memory is short. */

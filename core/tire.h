@@ -10,6 +10,10 @@ struct tire {
     double radius;      /* m, unloaded radius R */
     double damping;     /* s/m, C_T */
     struct table curve; /* f(delta) per tire: N against m, linear past the last point */
+    /* The shape a calibration gave the curve as given (gear_set_parameter's tire.scale and
+     * tire.progression): 0 and 0 when it has not (a scale of 0 is read as 1). Not a file
+     * field: the curve holds the shaped forces. */
+    double shape_scale, shape_progression;
 };
 
 struct tire_forces {

@@ -447,18 +447,22 @@ static void print_uncertainty(const struct calibration *k, const struct calibrat
                 printf("  correlation of %s and %s: %.3f\n", k->params[i].path, k->params[j].path,
                        c);
         }
-    printf("  condition number of J^T W J %.3g, misfit %.3g (weighted RMS relative residual / "
-           "noise %g)\n",
-           r->condition_number, r->misfit, k->p.noise > 0.0 ? k->p.noise : 0.01);
+    printf("  condition number of J^T W J %.3g; misfit %.3g (reduced chi-square, %d degrees of "
+           "freedom, figures' noise %g)\n",
+           r->condition_number, r->misfit, r->dof, k->p.noise > 0.0 ? k->p.noise : 0.01);
     if (r->unidentified)
         printf("  WARNING: %d of %d parameters are not identified by the data (their sd is not "
                "smaller than 0.9 of the prior's, or they lie on a direction the figures do not "
                "see): their predictions are the prior's, not the drop test's\n",
                r->unidentified, n);
-    if (r->misfit > 3.0)
-        printf("  WARNING: the residuals are %.3g times the measurement noise: the model family "
-               "cannot fit the drop test, and its predictions are not to be trusted\n",
-               r->misfit);
+    if (r->misfit > CALIBRATE_MISFIT_UNTRUSTED)
+        printf("  WARNING: a misfit of %.3g (above %g): the model family cannot fit the drop test "
+               "within its noise, and its predictions are not to be trusted\n",
+               r->misfit, CALIBRATE_MISFIT_UNTRUSTED);
+    else if (!(r->dof > 0))
+        printf("  WARNING: %d degrees of freedom (matched figures and priors less parameters): "
+               "nothing checks the model family, and its predictions are not to be trusted\n",
+               r->dof);
 }
 
 /* Stores the searched calibration and prints its outcome. Returns 1 when it ends there

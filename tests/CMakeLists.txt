@@ -41,6 +41,7 @@ droptest_test(test_store droptest_store droptest_fixture droptest_core)
 target_include_directories(test_store PRIVATE ${PROJECT_SOURCE_DIR}/db/raw) # the connection
 droptest_test(test_rig droptest_fixture droptest_core)
 droptest_test(test_calibrate droptest_fixture droptest_core)
+droptest_test(test_twin droptest_fixture droptest_core)
 droptest_test(test_bench droptest_fixture droptest_core)
 droptest_test(test_pin droptest_host)      # the paper's files through the real readers
 droptest_test(test_fieldtab droptest_host) # the tables against the readers and the docs

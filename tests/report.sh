@@ -75,7 +75,9 @@ expect headline-csv 0 '^0$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format
 # the calibration's uncertainty (schema 11): every parameter's sd or its flag, the bands of
 # the calibrated figures where calibrated and where predicted, and +- beside them in the report
 expect cal-sd 0 '^4$' -- "$bin" sql --db "$tmp/pc.db" --csv "SELECT count(*) FROM calibration_parameter WHERE unidentified IN (0, 1) AND (sd > 0 OR sd IS NULL)"
-expect cal-condition 0 '^1$' -- "$bin" sql --db "$tmp/pc.db" --csv "SELECT count(*) FROM calibration WHERE misfit > 0 AND noise = 0.01 AND unidentified BETWEEN 0 AND 4"
+# four figures, four parameters: no degree of freedom to check the fit with, said
+expect cal-condition 0 '^1$' -- "$bin" sql --db "$tmp/pc.db" --csv "SELECT count(*) FROM calibration WHERE misfit IS NULL AND noise = 0.01 AND unidentified BETWEEN 1 AND 4"
+expect cal-no-dof 0 'WARNING: 0 degrees of freedom \(matched figures and priors less parameters\): nothing checks the model family' -- cat "$tmp/pc.out"
 expect cal-bands 0 '^prediction,3$' -- bash -c "'$bin' sql --db '$tmp/pc.db' --csv \"SELECT role, count(DISTINCT condition_id) FROM calibration_band WHERE metric = 'max_stroke' GROUP BY role\" | tr -d '\"' | grep prediction"
 expect cal-band-md 0 '^\| Theoretical simulation, calibrated at 5 m/s \| [0-9.]+ \+- [0-9.]+ \|' -- "$bin" report --db "$tmp/pc.db" --sink 6
 expect cal-band-csv 0 '^0$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format csv | grep -c -- '+-' || true"

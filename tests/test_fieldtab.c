@@ -198,7 +198,7 @@ static void the_free_parameters_are_the_tables_and_apply_where_the_gear_has_them
             assert_true(*(double *)((char *)&g + f->offset) == v * 1.5);
         }
     }
-    assert_int_equal(free_fields, 14);
+    assert_int_equal(free_fields, 15);
     g.strut.oil.has_rebound = 0; /* no rebound chamber: its fields are not this gear's */
     double v;
     assert_int_equal(gear_get_parameter(&g, "strut.oil.rebound.cd", &v), -1);
