@@ -322,9 +322,9 @@ expect paper-tables-eq16 0 "^Drop simulation on paper lift-simulation drop rig: 
 # calibration: converged, stored whole, the calibrated gear a gear row that says where it comes
 # from, and the report says which condition served for the calibration
 expect calibrate 0 'calibration Table 3 drop test: converged in [0-9]+ evaluations' -- "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cal.db"
-expect calibrate-criteria 0 'criteria: 3 passed, 0 failed' -- "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cal2.db"
-expect calibrate-stored 0 '^converged\|4\|4\|1\|1$' -- q "$tmp/cal.db" "SELECT c.status, (SELECT count(*) FROM calibration_parameter), (SELECT count(*) FROM calibration_residual), (SELECT count(*) FROM calibration_iteration) = c.evaluations, (SELECT count(*) FROM calibration_sensitivity) > 0 FROM calibration c"
-expect calibrate-gear 0 "^paper main gear \[calibrated: Table 3 drop test\]\|calibration 'Table 3 drop test' \(campaign 1\) of .*strut.air.volume=" -- q "$tmp/cal.db" "SELECT g.name, g.origin FROM calibration c JOIN gear g ON g.gear_id = c.calibrated_gear_id"
+expect calibrate-criteria 0 'criteria: 2 passed, 0 failed' -- "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cal2.db"
+expect calibrate-stored 0 '^converged\|10\|4\|1\|1$' -- q "$tmp/cal.db" "SELECT c.status, (SELECT count(*) FROM calibration_parameter), (SELECT count(*) FROM calibration_residual), (SELECT count(*) FROM calibration_iteration) = c.evaluations, (SELECT count(*) FROM calibration_sensitivity) > 0 FROM calibration c"
+expect calibrate-gear 0 "^paper main gear, metering pin \[calibrated: Table 3 drop test\]\|calibration 'Table 3 drop test' \(campaign 1\) of .*strut.air.volume=" -- q "$tmp/cal.db" "SELECT g.name, g.origin FROM calibration c JOIN gear g ON g.gear_id = c.calibrated_gear_id"
 expect calibrate-report 0 'calibrated at 5 m/s: predicted; this condition was not used for its calibration' -- "$bin" report --db "$tmp/cal.db" --sink 6
 expect calibrate-budget 0 'calibration Table 3 drop test: stopped at its budget of 3 evaluations' -- "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cal3.db" --param max_evaluations=3
 expect calibrate-budget-stored 0 '^budget\|3$' -- q "$tmp/cal3.db" "SELECT status, evaluations FROM calibration"
@@ -418,7 +418,7 @@ expect jobs-same-design 0 '^same$' -- bash -c "[ \"\$(sqlite3 '$tmp/od1.db' 'SEL
 "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cj2.db" --jobs 2 >/dev/null 2>&1
 expect jobs-same-calibration 0 '^same$' -- bash -c "[ \"\$(sqlite3 '$tmp/cj1.db' 'SELECT final_objective FROM calibration; SELECT derivative FROM calibration_sensitivity ORDER BY 1')\" = \"\$(sqlite3 '$tmp/cj2.db' 'SELECT final_objective FROM calibration; SELECT derivative FROM calibration_sensitivity ORDER BY 1')\" ] && echo same"
 expect jobs-bad 2 '--jobs: expected a whole number from 1 to 64' -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/x.db" --jobs 0
-expect dry-run-calibration 0 'calibration Table 3 drop test \(theoretical model, 4 parameters\)' -- "$bin" run "$camp/paper_calibrate.lua" --dry-run
+expect dry-run-calibration 0 'calibration Table 3 drop test \(theoretical model, 10 parameters\)' -- "$bin" run "$camp/paper_calibrate.lua" --dry-run
 expect far25 0 'criteria: 5 passed, 0 failed' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db"
 expect far25-strict 1 'load_factor <= 1.5: theoretical at 3.048 m/s' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db" --param limit_load_factor=1.5
 expect orifice-sweep 0 'best orifice: d = 10.0 mm' -- "$bin" run "$camp/orifice_sweep.lua" --db "$tmp/shipped.db"

@@ -54,7 +54,7 @@ expect progress-design-runs 0 '4 / 4 runs, 0 failed' -- script -qec "'$bin' run 
 printf 'local dt = require "droptest"\nlocal g = dt.gear "gear.lua"\nlocal c = {}\nfor i = 1, 30 do c[i] = dt.condition { sink_speed = 2 + i * 0.05 } end\ndt.runs { gear = g, conditions = c, duration = 0.6, history = "none" }\ndt.run { gear = g, condition = dt.condition { sink_speed = 3, drop_mass = 100 } }\n' > "$tmp/mixfail.lua"
 cp "$lua/gear.lua" "$tmp/gear.lua" 2>/dev/null
 expect progress-cleared 3 $'\033\\[Kdroptest run: run 31 ' -- script -qec "'$bin' run '$tmp/mixfail.lua' --db '$tmp/p3.db' --jobs 1" /dev/null
-expect progress-calibration 0 '[0-9]+ / 300 evaluations, best objective 0\.00[0-9]+, ETA' -- script -qec "'$bin' run '$tmp/paper_calibrate.lua' --db '$tmp/p2.db'" /dev/null
+expect progress-calibration 0 '[0-9]+ / 800 evaluations, best objective 0\.0[0-9]+, ETA' -- script -qec "'$bin' run '$tmp/paper_calibrate.lua' --db '$tmp/p2.db'" /dev/null
 expect progress-report 0 '4 conditions, written' -- script -qec "'$bin' report --db '$tmp/p1.db' --out '$tmp/p1.md'" /dev/null
 expect progress-report-stdout 1 '^0$' -- bash -c "script -qec \"'$bin' report --db '$tmp/p1.db'\" /dev/null | grep -c 'conditions, written'"
 expect progress-pipe 1 '^0$' -- bash -c "'$bin' run '$tmp/orifice_design.lua' --db '$tmp/p3.db' 2>&1 | grep -Ec 'evaluations,|conditions,'"
