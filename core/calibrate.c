@@ -184,7 +184,19 @@ struct search {
     int evaluations;
     struct batch *batch;
     nlopt_opt opt;
+    /* the least objective evaluated and where (scaled), whatever a method returns when it is
+     * stopped (MLSL's stopped local search gave back its start) */
+    double best_f;
+    double best_x[CALIBRATE_MAX_PARAMS];
 };
+
+/* x (and *f) to the best point evaluated when it is better than what the method returned. */
+static void keep_best(const struct search *s, double *x, double *f)
+{
+    if (!(s->best_f < *f)) return;
+    memcpy(x, s->best_x, (size_t)s->pb->nparams * sizeof *x);
+    *f = s->best_f;
+}
 
 /* A job: the gear at the parameters p, parameter `shift` (or none, -1) moved to `value`, run
  * at target `target`. Each job builds its gear itself, so that it may run anywhere. */
@@ -264,6 +276,10 @@ static double nlopt_objective(unsigned n, const double *x, double *grad, void *d
                    ? PENALTY
                    : objective_of(pb, s->computed) + prior_term(pb, s->p);
     if (!isfinite(f)) f = PENALTY;
+    if (f < s->best_f) {
+        s->best_f = f;
+        memcpy(s->best_x, x, n * sizeof *x);
+    }
     s->evaluations++;
     if (pb->on_evaluation) pb->on_evaluation(pb->user, s->evaluations, f, s->p);
     if (pb->stop && (s->stop_reason = pb->stop(pb->stop_user)) != 0)
@@ -373,6 +389,18 @@ int calibrate_check_params(const struct gear *g, const struct rig *rig,
                 snprintf(err, errlen,
                          "parameter '%s' is freed twice (parameters %d and %d): free each once",
                          params[i].path, j + 1, i + 1);
+                return -1;
+            }
+    /* tire.scale and tire.progression shape the curve as given: a point freed too is lost */
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++)
+            if (strncmp(params[i].path, "tire.curve[", 11) == 0 &&
+                (strcmp(params[j].path, "tire.scale") == 0 ||
+                 strcmp(params[j].path, "tire.progression") == 0)) {
+                snprintf(err, errlen,
+                         "parameters '%s' and '%s': the scale and progression shape the tire "
+                         "curve as given, overwriting its points: free one or the other",
+                         params[j].path, params[i].path);
                 return -1;
             }
     struct gear work;
@@ -681,8 +709,9 @@ static int global_phase(struct search *s, int galgorithm, int algorithm, double 
               nlopt_set_xtol_rel(local, pb->xtol > 0.0 ? pb->xtol : 1e-4) < 0 ||
               nlopt_set_initial_step1(local, 0.1) < 0 ||
               (galgorithm == NLOPT_G_MLSL_LDS && nlopt_set_local_optimizer(g, local) < 0);
-    double best;
+    double best = INFINITY;
     nlopt_result res = bad ? NLOPT_FAILURE : nlopt_optimize(g, x, &best);
+    keep_best(s, x, &best);
     if (local) nlopt_destroy(local);
     if (g) nlopt_destroy(g);
     s->opt = NULL;
@@ -741,7 +770,7 @@ int calibrate_run(const struct calibrate_problem *pb, struct calibrate_result *r
     calibrate_method_parse(pb->method ? pb->method : "bobyqa", &algorithm);
     /* BOBYQA's quadratic model needs two dimensions at least */
     if (n == 1 && algorithm == NLOPT_LN_BOBYQA) algorithm = NLOPT_LN_NELDERMEAD;
-    struct search s = {.pb = pb};
+    struct search s = {.pb = pb, .best_f = INFINITY};
     double *x = malloc((size_t)n * sizeof *x), *lb = calloc((size_t)n, sizeof *lb);
     double *ub = malloc((size_t)n * sizeof *ub);
     s.p = malloc((size_t)n * sizeof *s.p);
@@ -790,8 +819,9 @@ int calibrate_run(const struct calibrate_problem *pb, struct calibrate_result *r
                  nlopt_algorithm_name((nlopt_algorithm)algorithm));
         goto out;
     }
-    double best;
+    double best = INFINITY;
     nlopt_result res = s.stop_reason ? NLOPT_FORCED_STOP : nlopt_optimize(opt, x, &best);
+    keep_best(&s, x, &best);
     r->evaluations = s.evaluations;
     if (res < 0 && res != NLOPT_FORCED_STOP) {
         snprintf(r->message, sizeof r->message, "NLopt failed (%d) after %d evaluations", (int)res,

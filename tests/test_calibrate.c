@@ -580,7 +580,51 @@ static void a_curve_point_is_a_parameter(void **state)
     assert_int_equal(gear_get_parameter(&g, "tire.curve[2", &v), -1);
     assert_int_equal(gear_get_parameter(&g, "tire.curve[x]", &v), -1);
     assert_int_equal(gear_get_parameter(&g, "strut.oil.main.orifice[1]", &v), -1); /* no pin */
+    struct calibrate_param both[2] = {{.path = "tire.curve[2]", .lower = 1e5, .upper = 3e5},
+                                      {.path = "tire.progression", .lower = 0, .upper = 1}};
+    assert_int_equal(calibrate_check_params(&g, NULL, both, 2, err, sizeof err), -1);
+    assert_non_null(strstr(err, "free one or the other"));
     gear_free(&g);
+}
+
+static double least_seen;
+
+static void least_evaluation(void *user, int k, double objective, const double *x)
+{
+    (void)user;
+    (void)x;
+    evaluations_seen = k;
+    if (objective < least_seen) least_seen = objective;
+}
+
+static int stop_after_thirty(void *user)
+{
+    (void)user;
+    return evaluations_seen >= 30;
+}
+
+/* Stopped in MLSL's global phase, the calibration keeps the best point it evaluated (NLopt gave
+ * back the stopped local search's start: the start's objective). */
+static void a_stopped_global_phase_keeps_its_best_point(void **state)
+{
+    (void)state;
+    struct fixture f;
+    char err[1024];
+    fixture_open(&f);
+    f.p.global = "mlsl";
+    f.p.global_evaluations = 100;
+    f.p.on_evaluation = least_evaluation;
+    f.p.stop = stop_after_thirty;
+    evaluations_seen = 0;
+    least_seen = INFINITY;
+    if (calibrate_check(&f.p, err, sizeof err)) fail_msg("%s", err);
+    struct calibrate_result r;
+    if (calibrate_run(&f.p, &r)) fail_msg("%s", r.message);
+    assert_int_equal(r.status, CALIBRATE_STOPPED);
+    assert_true(least_seen < r.start_objective);
+    assert_rel(r.final_objective, least_seen, 1e-9);
+    calibrate_result_free(&r);
+    gear_free(&f.g);
 }
 
 int main(void)
@@ -600,6 +644,7 @@ int main(void)
         cmocka_unit_test(a_parameter_the_data_cannot_see_is_flagged),
         cmocka_unit_test(a_global_phase_recovers_the_truth_within_its_budget),
         cmocka_unit_test(a_curve_point_is_a_parameter),
+        cmocka_unit_test(a_stopped_global_phase_keeps_its_best_point),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
