@@ -28,26 +28,26 @@ static const struct {
     {"isres", NLOPT_GN_ISRES},
 };
 
+/* The algorithm of name in the n entries of a table of names and algorithms (methods,
+ * globals): 0 and *out, or -1. */
+#define FIND_ALGORITHM(table, name, out)                                                           \
+    do {                                                                                           \
+        for (size_t i_ = 0; i_ < sizeof table / sizeof table[0]; i_++)                             \
+            if (strcmp(name, table[i_].name) == 0) {                                               \
+                *(out) = (int)table[i_].algorithm;                                                 \
+                return 0;                                                                          \
+            }                                                                                      \
+        return -1;                                                                                 \
+    } while (0)
+
 int calibrate_global_parse(const char *name, int *out)
 {
-    for (size_t i = 0; i < sizeof globals / sizeof globals[0]; i++) {
-        if (strcmp(name, globals[i].name) == 0) {
-            *out = (int)globals[i].algorithm;
-            return 0;
-        }
-    }
-    return -1;
+    FIND_ALGORITHM(globals, name, out);
 }
 
 int calibrate_method_parse(const char *name, int *out)
 {
-    for (size_t i = 0; i < sizeof methods / sizeof methods[0]; i++) {
-        if (strcmp(name, methods[i].name) == 0) {
-            *out = (int)methods[i].algorithm;
-            return 0;
-        }
-    }
-    return -1;
+    FIND_ALGORITHM(methods, name, out);
 }
 
 /* A working copy of the gear with the parameters at p (SI). Returns 0, or -1 when the gear

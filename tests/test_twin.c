@@ -136,6 +136,35 @@ static void param(struct calibrate_param *p, const char *path, double lo, double
     p->prior_mean = NAN;
 }
 
+/* Calibrates g's n params on the 5 m/s drop of t (its figures weighted 1, its histories),
+ * predicting the three others, within budget evaluations. */
+static void calibrate_on_five(const struct gear *g, struct calibrate_param *params, int n,
+                              const struct calibrate_target t[4], struct drop_condition predict[3],
+                              int budget, struct calibrate_problem *p, struct calibrate_result *r)
+{
+    char err[1024];
+    for (int j = 0, i = 0; i < 4; i++)
+        if (i != CALIBRATED) predict[j++] = t[i].condition;
+    *p = (struct calibrate_problem){.gear = g,
+                                    .model = DROP_THEORETICAL,
+                                    .params = params,
+                                    .nparams = n,
+                                    .targets = &t[CALIBRATED],
+                                    .ntargets = 1,
+                                    .max_evaluations = budget,
+                                    .xtol = 1e-6,
+                                    .noise = 0.01,
+                                    .predict = predict,
+                                    .npredict = 3};
+    for (int k = 0; k < NFIG; k++)
+        p->weight[tables34[k]] = 1.0;
+    for (int k = 0; k < NEXTRA; k++)
+        p->weight[extra[k]] = 1.0;
+    drop_options_default(&p->options);
+    if (calibrate_check(p, err, sizeof err)) fail_msg("%s", err);
+    if (calibrate_run(p, r)) fail_msg("%s", r->message);
+}
+
 static void report(const char *what, const struct calibrate_problem *p,
                    const struct calibrate_result *r, double exact[4][METRIC_COUNT])
 {
@@ -183,27 +212,9 @@ static void the_right_family_predicts_within_two_per_cent(void **state)
     param(&params[n++], "tire.progression", -0.5, 1.0, 0.0);
     param(&params[n++], "strut.friction.seal", 0.0, 0.12, 0.02);
     struct drop_condition predict[3];
-    for (int j = 0, i = 0; i < 4; i++)
-        if (i != CALIBRATED) predict[j++] = t[i].condition;
-    struct calibrate_problem p = {.gear = &g,
-                                  .model = DROP_THEORETICAL,
-                                  .params = params,
-                                  .nparams = n,
-                                  .targets = &t[CALIBRATED],
-                                  .ntargets = 1,
-                                  .max_evaluations = 600,
-                                  .xtol = 1e-6,
-                                  .noise = 0.01,
-                                  .predict = predict,
-                                  .npredict = 3};
-    for (int k = 0; k < NFIG; k++)
-        p.weight[tables34[k]] = 1.0;
-    for (int k = 0; k < NEXTRA; k++)
-        p.weight[extra[k]] = 1.0;
-    drop_options_default(&p.options);
-    if (calibrate_check(&p, err, sizeof err)) fail_msg("%s", err);
+    struct calibrate_problem p;
     struct calibrate_result r;
-    if (calibrate_run(&p, &r)) fail_msg("%s", r.message);
+    calibrate_on_five(&g, params, n, t, predict, 600, &p, &r);
     report("right family", &p, &r, exact);
     assert_true(r.status == CALIBRATE_CONVERGED);
     assert_int_equal(r.unidentified, 0);
@@ -241,27 +252,9 @@ static void the_wrong_family_is_not_to_be_trusted(void **state)
     param(&params[n++], "tire.scale", 0.6, 1.6, 0.0);
     param(&params[n++], "strut.friction.seal", 0.0, 0.12, 0.02);
     struct drop_condition predict[3];
-    for (int j = 0, i = 0; i < 4; i++)
-        if (i != CALIBRATED) predict[j++] = t[i].condition;
-    struct calibrate_problem p = {.gear = &g,
-                                  .model = DROP_THEORETICAL,
-                                  .params = params,
-                                  .nparams = n,
-                                  .targets = &t[CALIBRATED],
-                                  .ntargets = 1,
-                                  .max_evaluations = 400,
-                                  .xtol = 1e-6,
-                                  .noise = 0.01,
-                                  .predict = predict,
-                                  .npredict = 3};
-    for (int k = 0; k < NFIG; k++)
-        p.weight[tables34[k]] = 1.0;
-    for (int k = 0; k < NEXTRA; k++)
-        p.weight[extra[k]] = 1.0;
-    drop_options_default(&p.options);
-    if (calibrate_check(&p, err, sizeof err)) fail_msg("%s", err);
+    struct calibrate_problem p;
     struct calibrate_result r;
-    if (calibrate_run(&p, &r)) fail_msg("%s", r.message);
+    calibrate_on_five(&g, params, n, t, predict, 400, &p, &r);
     report("wrong family", &p, &r, exact);
     assert_true(r.misfit > CALIBRATE_MISFIT_UNTRUSTED);
     assert_true(r.untrusted);
