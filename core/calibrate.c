@@ -730,7 +730,10 @@ static int global_phase(struct search *s, int galgorithm, int algorithm, double 
 static int uncertainty(struct search *s, struct calibrate_result *r)
 {
     const struct calibrate_problem *pb = s->pb;
-    int n = pb->nparams, nt = pb->ntargets, np = pb->npredict > 0 ? pb->npredict : 0;
+    /* a stopped search (an interrupt, the time limit) is searched again: no bands then for
+     * its predictions, whose runs would outlast the limit */
+    int n = pb->nparams, nt = pb->ntargets,
+        np = pb->npredict > 0 && !s->stop_reason ? pb->npredict : 0;
     size_t row = (size_t)METRIC_COUNT * (size_t)n;
     double *sens = malloc((size_t)(nt + np) * row * sizeof *sens);
     struct calibrate_arg *args = malloc((size_t)(np ? np : 1) * sizeof *args);

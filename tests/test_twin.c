@@ -98,6 +98,14 @@ static void noisy_history(const struct drop_history *h, struct drop_history *out
     }
 }
 
+static void free_measured(void)
+{
+    for (int i = 0; i < 4; i++) {
+        free(measured[i].data);
+        measured[i].data = NULL;
+    }
+}
+
 static void drop_tests(const struct gear *truth, double exact[4][METRIC_COUNT],
                        struct calibrate_target t[4])
 {
@@ -231,6 +239,7 @@ static void the_right_family_predicts_within_two_per_cent(void **state)
     calibrate_result_free(&r);
     gear_free(&g);
     gear_free(&truth);
+    free_measured();
 }
 
 /* The wrong family: the same drop tests, a model with a constant orifice and the linear tire
@@ -269,6 +278,7 @@ static void the_wrong_family_is_not_to_be_trusted(void **state)
     calibrate_result_free(&r);
     gear_free(&g);
     gear_free(&truth);
+    free_measured();
 }
 
 int main(void)
