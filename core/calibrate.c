@@ -53,17 +53,42 @@ int calibrate_method_parse(const char *name, int *out)
 /* A working copy of the gear with the parameters at p (SI). Returns 0, or -1 when the gear
  * cannot work there (message in err). */
 /* Sets parameter path (a gear's, or with "rig." a rig's) of the working gear and rig. */
+/* The drop test's own nuisance quantities: the deviations of its actual sink speed (relative)
+ * and lift ratio (absolute) from the measured runs' nominal ones (docs/bench.md's
+ * deviations), applied to the calibration's targets, never to its predictions. */
+static int nuisance(const char *path)
+{
+    return strcmp(path, "drop.sink_speed") == 0 ? 1 : strcmp(path, "drop.lift_ratio") == 0 ? 2 : 0;
+}
+
 static int set_param(const struct gear *base, struct gear *g, struct rig *rig, const char *path,
                      double v)
 {
+    if (nuisance(path)) return 0; /* the condition's, applied where each target runs */
     if (strncmp(path, "rig.", 4) == 0) return rig ? rig_set_parameter(rig, path + 4, v) : -1;
     return gear_set_parameter(g, base, path, v);
 }
 
 static int get_param(const struct gear *g, const struct rig *rig, const char *path, double *v)
 {
+    if (nuisance(path)) {
+        *v = 0.0; /* no deviation */
+        return 0;
+    }
     if (strncmp(path, "rig.", 4) == 0) return rig ? rig_get_parameter(rig, path + 4, v) : -1;
     return gear_get_parameter(g, path, v);
+}
+
+/* Target condition c as the drop test actually made it, with the parameters' deviations at p. */
+static struct drop_condition actual(const struct calibrate_problem *pb, const double *p,
+                                    struct drop_condition c)
+{
+    for (int i = 0; i < pb->nparams; i++) {
+        int k = nuisance(pb->params[i].path);
+        if (k == 1) c.sink_speed *= 1.0 + p[i];
+        if (k == 2) c.lift_ratio += p[i];
+    }
+    return c;
 }
 
 static int gear_at(const struct calibrate_problem *pb, struct gear *work, struct rig *rig,
@@ -225,7 +250,11 @@ static void calibrate_job(void *ctx, const void *arg, struct metrics *out)
         return;
     }
     const struct calibrate_target *t = &pb->targets[a->target];
-    if (run_model(pb, &s->work, rig, &t->condition, t->history != NULL, &r) == 0) {
+    double p[CALIBRATE_MAX_PARAMS];
+    for (int i = 0; i < pb->nparams; i++)
+        p[i] = i == a->shift ? a->value : a->p[i];
+    struct drop_condition c = actual(pb, p, t->condition);
+    if (run_model(pb, &s->work, rig, &c, t->history != NULL, &r) == 0) {
         *out = r.metrics;
         if (t->history) out->v[METRIC_HISTORY_RESIDUAL] = history_residual(t, &r.history);
     }

@@ -627,6 +627,66 @@ static void a_stopped_global_phase_keeps_its_best_point(void **state)
     gear_free(&f.g);
 }
 
+/* A drop test's actual sink speed is a parameter too: figures made at 5.1 m/s by a gear of
+ * V0 = 0.0085 m3, stored as a drop at 5 m/s, give back both the volume and the 2 % deviation;
+ * the deviation is the targets', the predictions run at their own speed. */
+static void a_drop_tests_sink_speed_deviation_is_recovered(void **state)
+{
+    (void)state;
+    struct gear g, truth;
+    char err[1024];
+    if (fixture_paper_gear(&g, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(gear_copy(&truth, &g), 0);
+    truth.strut.air.volume = 0.0085;
+    struct drop_options o;
+    drop_options_default(&o);
+    o.keep_history = 0;
+    struct calibrate_target t = {.condition = {.sink_speed = 5.1, .lift_ratio = 1.0}};
+    struct drop_result dr;
+    if (drop_run(&truth, NULL, DROP_THEORETICAL, &t.condition, &o, &dr)) fail_msg("%s", dr.message);
+    for (int m = 0; m < METRIC_COUNT; m++)
+        t.measured[m] = NAN;
+    for (size_t k = 0; k < 4; k++)
+        t.measured[tables34[k]] = dr.metrics.v[tables34[k]];
+    drop_result_free(&dr);
+    t.condition.sink_speed = 5.0; /* as the rig's plan says */
+    struct calibrate_param params[2] = {
+        {.path = "strut.air.volume", .lower = 0.0079, .upper = 0.0100, .prior_mean = NAN},
+        {.path = "drop.sink_speed",
+         .lower = -0.05,
+         .upper = 0.05,
+         .prior_sd = 0.03,
+         .prior_mean = NAN}};
+    struct drop_condition predict = {.sink_speed = 6.0, .lift_ratio = 1.0};
+    struct calibrate_problem p = {.gear = &g,
+                                  .model = DROP_THEORETICAL,
+                                  .params = params,
+                                  .nparams = 2,
+                                  .targets = &t,
+                                  .ntargets = 1,
+                                  .max_evaluations = 300,
+                                  .xtol = 1e-8,
+                                  .noise = 1e-4,
+                                  .predict = &predict,
+                                  .npredict = 1};
+    for (size_t k = 0; k < 4; k++)
+        p.weight[tables34[k]] = 1.0;
+    drop_options_default(&p.options);
+    if (calibrate_check(&p, err, sizeof err)) fail_msg("%s", err);
+    assert_near(params[1].start, 0.0, 0.0);
+    struct calibrate_result r;
+    if (calibrate_run(&p, &r)) fail_msg("%s", r.message);
+    assert_rel(params[0].final, 0.0085, 0.003);
+    assert_near(params[1].final, 0.02, 0.001);
+    /* the prediction at 6 m/s is the truth's at 6 m/s, not at 6.12 */
+    if (drop_run(&truth, NULL, DROP_THEORETICAL, &predict, &o, &dr)) fail_msg("%s", dr.message);
+    assert_rel(r.predicted[METRIC_MAX_STROKE], dr.metrics.v[METRIC_MAX_STROKE], 0.002);
+    drop_result_free(&dr);
+    calibrate_result_free(&r);
+    gear_free(&truth);
+    gear_free(&g);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -645,6 +705,7 @@ int main(void)
         cmocka_unit_test(a_global_phase_recovers_the_truth_within_its_budget),
         cmocka_unit_test(a_curve_point_is_a_parameter),
         cmocka_unit_test(a_stopped_global_phase_keeps_its_best_point),
+        cmocka_unit_test(a_drop_tests_sink_speed_deviation_is_recovered),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
