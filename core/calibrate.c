@@ -453,8 +453,9 @@ int calibrate_check_params(const struct gear *g, const struct rig *rig,
                 err, errlen,
                 "parameter '%s': not a parameter of gear '%s'%s (docs/calibration.md lists "
                 "them; a metering pin, an air curve or a missing chamber has none, a curve's or "
-                "a pin's point is <path>[k] with k from 1, and a rig's are \"rig.<path>\" "
-                "with the rig model)",
+                "a pin's point is <path>[k] with k from 1, the drop test's deviations are "
+                "drop.sink_speed and drop.lift_ratio, and a rig's are \"rig.<path>\" with the "
+                "rig model)",
                 c->path, g->name, rig ? " or of its rig" : "");
             rc = -1;
             break;
