@@ -139,21 +139,22 @@ static void a_calibration_that_cannot_converge_stops_at_its_budget(void **state)
     gear_free(&f.g);
 }
 
-static int evaluations_seen;
+static int evaluations_seen, stop_at;
+static double least_seen; /* the least objective evaluated */
 
 static void count_evaluation(void *user, int k, double objective, const double *x)
 {
     (void)user;
-    (void)objective;
     (void)x;
     evaluations_seen = k;
+    if (objective < least_seen) least_seen = objective;
 }
 
-/* an interrupt arriving during the fifth evaluation */
-static int stop_after_five(void *user)
+/* an interrupt arriving during evaluation stop_at */
+static int stop_after(void *user)
 {
     (void)user;
-    return evaluations_seen >= 5;
+    return evaluations_seen >= stop_at;
 }
 
 static void an_interrupt_stops_the_search_after_the_evaluation_under_way(void **state)
@@ -164,8 +165,9 @@ static void an_interrupt_stops_the_search_after_the_evaluation_under_way(void **
     fixture_open(&f);
     struct calibrate_problem *p = &f.p;
     p->on_evaluation = count_evaluation;
-    p->stop = stop_after_five;
+    p->stop = stop_after;
     evaluations_seen = 0;
+    stop_at = 5;
     if (calibrate_check(p, err, sizeof err)) fail_msg("%s", err);
     struct calibrate_result r;
     if (calibrate_run(p, &r)) fail_msg("%s", r.message);
@@ -587,22 +589,6 @@ static void a_curve_point_is_a_parameter(void **state)
     gear_free(&g);
 }
 
-static double least_seen;
-
-static void least_evaluation(void *user, int k, double objective, const double *x)
-{
-    (void)user;
-    (void)x;
-    evaluations_seen = k;
-    if (objective < least_seen) least_seen = objective;
-}
-
-static int stop_after_thirty(void *user)
-{
-    (void)user;
-    return evaluations_seen >= 30;
-}
-
 /* Stopped in MLSL's global phase, the calibration keeps the best point it evaluated (NLopt gave
  * back the stopped local search's start: the start's objective). */
 static void a_stopped_global_phase_keeps_its_best_point(void **state)
@@ -613,9 +599,10 @@ static void a_stopped_global_phase_keeps_its_best_point(void **state)
     fixture_open(&f);
     f.p.global = "mlsl";
     f.p.global_evaluations = 100;
-    f.p.on_evaluation = least_evaluation;
-    f.p.stop = stop_after_thirty;
+    f.p.on_evaluation = count_evaluation;
+    f.p.stop = stop_after;
     evaluations_seen = 0;
+    stop_at = 30;
     least_seen = INFINITY;
     if (calibrate_check(&f.p, err, sizeof err)) fail_msg("%s", err);
     struct calibrate_result r;
