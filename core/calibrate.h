@@ -22,9 +22,21 @@ struct calibrate_param {
     double lower, upper; /* bounds, in the parameter's SI unit */
     double start;        /* the gear's value (clamped into the bounds) */
     double final;        /* the calibrated value */
+    /* The prior (a maximum a posteriori fit): its mean (NAN: the gear's value) and standard
+     * deviation in the parameter's unit (0 or NAN: none, a flat prior within the bounds). */
+    double prior_mean, prior_sd;
+    /* At the optimum: the posterior standard deviation (INFINITY where the data and the prior
+     * leave it free), and whether the data cannot identify it (docs/calibration.md's rule). */
+    double sd;
+    int unidentified;
 };
 
 #define CALIBRATE_MAX_CHANNELS 8
+
+/* A misfit (the reduced chi-square) above this says the model family cannot fit the data within
+ * its noise (a chance below 2 % with 4 degrees of freedom were the family right): its
+ * predictions are not to be trusted. */
+#define CALIBRATE_MISFIT_UNTRUSTED 3.0
 
 /* The most parameters and targets a calibration takes; calibrate_check and calibrate_run
  * refuse more, saying so. */
@@ -59,8 +71,19 @@ struct calibrate_problem {
     int ntargets;
     double weight[METRIC_COUNT]; /* 0: not matched */
     const char *method;          /* "bobyqa" (default), "neldermead", "sbplx", "cobyla" */
-    int max_evaluations;         /* the budget */
-    double xtol;                 /* relative change of the parameters that ends the search */
+    /* A global phase before the local one (NULL: none): "mlsl" (NLopt's MLSL with low-
+     * discrepancy starts, each local search with method), "crs2", "isres"; with its own budget
+     * of global_evaluations, taken out of max_evaluations. */
+    const char *global;
+    int global_evaluations;
+    /* The measured figures' relative standard deviation (0: 0.01) for the prior terms and the
+     * covariance: a figure of weight w has the relative sd noise / sqrt(w). */
+    double noise;
+    /* Conditions the calibrated gear predicts (may be 0): their figures and bands. */
+    const struct drop_condition *predict;
+    int npredict;
+    int max_evaluations; /* the budget */
+    double xtol;         /* relative change of the parameters that ends the search */
     struct drop_options options;
     const struct batch_runner *runner; /* where the independent runs go; NULL: in turn */
     /* May be NULL; when it returns non-zero the search stops after the evaluation under way:
@@ -85,7 +108,28 @@ struct calibrate_result {
     double *computed;    /* [target][metric], the calibrated gear's figures */
     double *sensitivity; /* [target][metric][param]: d figure / d parameter at the optimum,
                           * by central differences (SI per SI; NAN where not defined) */
+    double *covariance;  /* [param][param] at the optimum, SI (INFINITY on a free direction) */
+    double *correlation; /* [param][param] */
+    /* The condition number of J^T W J, the parameters scaled by their bound ranges (INFINITY:
+     * singular), and how many parameters are unidentified. */
+    double condition_number;
+    int unidentified;
+    /* The reduced chi-square at the optimum: (sum w e^2 / noise^2 + the priors' sum of z^2)
+     * over dof, the matched figures and priors less the parameters (NAN when dof < 1: the fit
+     * cannot be judged); near 1 when the model family fits the data within its noise. */
+    double misfit;
+    int dof;
+    /* Whether its predictions are not to be trusted: a misfit above CALIBRATE_MISFIT_UNTRUSTED
+     * or none (dof < 1), or an unidentified parameter. */
+    int untrusted;
+    /* [predict][metric]: the calibrated gear's figures at the predicted conditions and their
+     * standard deviations from the covariance (linearised, g^T C g) */
+    double *predicted, *predicted_sd;
+    double *computed_sd; /* [target][metric], the same at the calibration's conditions */
 };
+
+/* A global phase's name ("mlsl", "crs2", "isres") as its NLopt algorithm; 0 and *out, or -1. */
+int calibrate_global_parse(const char *name, int *out);
 
 /* "bobyqa", ... as their NLopt names; 0 and *out, or -1. */
 int calibrate_method_parse(const char *name, int *out);
