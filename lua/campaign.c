@@ -212,6 +212,16 @@ static void print_plot(lua_State *L, int t, FILE *out)
             ldroptest_field_string(L, t, "out", path, sizeof path));
 }
 
+/* What a planned run's table says (read_head, below). */
+struct run_head {
+    struct lgear *g;
+    struct lrig *rig;
+    struct lcondition k;
+    int cond;
+    char model_name[32], label[256], key[1024];
+};
+static int read_head(lua_State *L, int t, int index, struct run_head *h, char *err, size_t errlen);
+
 void campaign_print_plan(struct campaign *c, FILE *out)
 {
     lua_State *L = c->L;
@@ -223,7 +233,7 @@ void campaign_print_plan(struct campaign *c, FILE *out)
     for (int i = 0; i < c->host->nparams; i++)
         fprintf(out, "  parameter %s = %s\n", c->host->param_name[i], c->host->param_value[i]);
 
-    int n = campaign_plan_runs(L);
+    int n = campaign_plan_runs(L), listed = 0;
     fprintf(out, "\nruns: %d\n", n);
     if (n)
         fprintf(out, "  %4s  %-12s  %-28s  %9s  %6s  %9s  %-8s  %s\n", "#", "model", "gear",
@@ -231,6 +241,17 @@ void campaign_print_plan(struct campaign *c, FILE *out)
     struct run_iter it = runs_begin(L);
     for (int i = 1; next_run(L, &it, err, sizeof err) == 1; i++) {
         int t = lua_gettop(L);
+        if (c->shards > 1) { /* a shard's dry run lists the runs that shard carries out */
+            struct run_head h;
+            int owned =
+                read_head(L, t, i, &h, err, sizeof err) == 0 && campaign_shard_owns(c, h.key);
+            lua_settop(L, t);
+            if (!owned) {
+                lua_pop(L, 1);
+                continue;
+            }
+        }
+        listed++;
         struct lgear *g = campaign_field_gear(L, t);
         ldroptest_rawfield(L, t, "condition");
         ldroptest_condition(L, -1, &k, err, sizeof err);
@@ -241,6 +262,11 @@ void campaign_print_plan(struct campaign *c, FILE *out)
                 ldroptest_field_string(L, t, "label", label, sizeof label));
         lua_pop(L, 1);
     }
+    if (c->shards > 1)
+        fprintf(
+            out,
+            "shard %d/%d: %d of the plan's %d runs listed (by the hash of each run's plan key)\n",
+            c->shard, c->shards, listed, n);
 
     print_list(L, out, "measured", "measured and reference data", print_measured);
     benchtest_print_plan(c, out);
@@ -589,13 +615,6 @@ static int take_answer(struct pool_stream *s, struct drop_result *r, double *wal
 
 /* What a planned run's table says: its gear, rig, condition (the table at cond), model name,
  * label and key. Returns 0, or -1 with err (a bad condition). */
-struct run_head {
-    struct lgear *g;
-    struct lrig *rig;
-    struct lcondition k;
-    int cond;
-    char model_name[32], label[256], key[1024];
-};
 
 static int read_head(lua_State *L, int t, int index, struct run_head *h, char *err, size_t errlen)
 {

@@ -38,6 +38,13 @@ expect one-process 0 '^18$' -- q "$tmp/one.db" "SELECT count(*) FROM run"
 for k in 1 2 3; do "$bin" run shards.lua --db "$tmp/s$k.db" --shard $k/3 >"$tmp/s$k.out" 2>&1; done
 expect shard-says 0 '^shard 2/3: [0-9]+ of the plan.s 16 runs' -- cat "$tmp/s2.out"
 expect shards-partition 0 '^16$' -- bash -c "for k in 1 2 3; do sqlite3 '$tmp/s'\$k.db \"SELECT plan_key FROM run WHERE plan_key GLOB 'run#*'\"; done | sort -u | wc -l"
+# a shard's dry run lists the shard's runs alone, the very ones the shard carries out
+for k in 1 2 3; do
+  n=$(sqlite3 "$tmp/s$k.db" "SELECT count(*) FROM run WHERE plan_key GLOB 'run#*'")
+  expect "shard-dry-run-$k" 0 "^shard $k/3: $n of the plan.s 16 runs listed" -- "$bin" run shards.lua --dry-run --shard $k/3
+  expect "shard-dry-run-rows-$k" 0 "^$n\$" -- bash -c "'$bin' run shards.lua --dry-run --shard $k/3 | grep -Ec '^ +[0-9]+  '"
+done
+expect shard-dry-run-union 0 '^16$' -- bash -c "for k in 1 2 3; do '$bin' run shards.lua --dry-run --shard \$k/3 | grep -E '^ +[0-9]+  ' | awk '{print \$1}'; done | sort -u | wc -l"
 expect shards-no-overlap 0 '^16$' -- bash -c "for k in 1 2 3; do sqlite3 '$tmp/s'\$k.db \"SELECT plan_key FROM run WHERE plan_key GLOB 'run#*'\"; done | wc -l"
 expect shard-parameters 0 '^2/3$' -- q "$tmp/s2.db" "SELECT json_extract(parameters, '$.\"--shard\"') FROM campaign"
 expect shard-report 0 'Campaign|campaign' -- "$bin" report --db "$tmp/s2.db"
