@@ -1035,12 +1035,14 @@ static int verdicts_section(struct store *s, const struct report_options *o, FIL
     struct verdict_walk w = {out, o->format, 0, 0, o->format == REPORT_TEX ? 40 : 200};
     if (o->format == REPORT_HTML) fputs("<h2>Criteria and verdicts</h2>\n", out);
     if (store_each_verdict(s, campaign_id, verdict_row, &w, err, errlen)) return -1;
-    char text[700], more[300] = "";
-    if (w.rows > w.listed)
+    char text[1900], more[1500] = "", db[1100];
+    if (w.rows > w.listed) {
+        report_shell_quoted(db, sizeof db, store_path(s)); /* the store this report read */
         snprintf(more, sizeof more,
                  " (the first %d listed, failures first, the worst first; all of them: droptest "
-                 "sql \"SELECT * FROM verdict_overview WHERE campaign_id = %lld\")",
-                 w.listed, (long long)campaign_id);
+                 "sql --db %s \"SELECT * FROM verdict_overview WHERE campaign_id = %lld\")",
+                 w.listed, db, (long long)campaign_id);
+    }
     snprintf(text, sizeof text,
              "%d of %d verdicts failed%s. Margin: how far the value lies inside the limit, in "
              "the limit's unit (limit - value for < and <=, value - limit for > and >=); "

@@ -84,6 +84,8 @@ expect vl-md-limit 0 "^\\| FAILED \\| stroke \\| max_stroke &lt;= 420.00 mm \\| 
 expect vl-md-dimensionless 0 '^\| FAILED \| load_factor &lt;= 1.5 \| load_factor &lt;= 1.5 \| [0-9.]+ \| -[0-9.]+ \| ' -- cat "$vl/verdicts.md"
 "$bin" report --db "$tmp/vl.db" --format tex >"$tmp/vl.tex"
 expect vl-tex-limit 0 '^FAILED & stroke & max\\_\\allowbreak\{\}stroke \\textless\{\}= 420.00 mm & [0-9.]+ mm & -[0-9.]+ mm & ' -- cat "$tmp/vl.tex"
+# the note under a cut verdict table (TeX lists 40 of 48) names the store its query reads
+expect vl-tex-all-db 0 "all of them: droptest sql --db '[^']*vl\.db' \"SELECT" -- cat "$tmp/vl.tex"
 # the terminal: one line per criterion with its count, the worst case with its condition and
 # margin, and where every verdict is listed; never a line per verdict
 expect vl-term-count 0 '^criteria failed: 32 of 48 verdicts$' -- cat "$tmp/vl.err"
