@@ -53,7 +53,8 @@ static const char usage[] =
     "  -h, --help             this help\n"
     "\n"
     "Exit codes: 0 submitted (or printed), 2 bad arguments, a campaign that does not plan,\n"
-    "sbatch missing or refusing a job (its message is shown).\n";
+    "a shards folder holding an earlier submission's shards (resubmit with --only, or remove\n"
+    "the folder), sbatch missing or refusing a job (its message is shown).\n";
 
 struct slurm_args {
     const char *script, *db, *partition, *time, *history, *only;

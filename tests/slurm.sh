@@ -30,6 +30,7 @@ chmod 0755 "$tmp"
 # the verb's refusals and its dry run, before the cluster starts (nothing here needs it)
 camp=$lua/slurm_sweep.lua
 expect help 0 'usage: droptest slurm CAMPAIGN.lua --shards N' -- "$bin" slurm --help
+expect help-exit-earlier 0 "a shards folder holding an earlier submission's shards" -- "$bin" slurm --help
 expect no-shards 2 'droptest slurm: --shards N is needed' -- "$bin" slurm "$camp" --db "$tmp/x.db" --dry-run
 for v in 0 1.5 abc 100001 -3; do
   expect "shards-$v" 2 "droptest slurm: --shards '$v': expected the number of shards, a whole number from 1 to 100000" -- "$bin" slurm "$camp" --shards "$v" --dry-run
