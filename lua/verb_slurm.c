@@ -817,8 +817,8 @@ static int submit(char **v, const char *what, char *id, size_t idlen)
         return 0;
     }
     if (rc == 127)
-        fprintf(stderr, "droptest slurm: sbatch: cannot run it (%s): is Slurm installed here?\n",
-                err);
+        fprintf(stderr, "droptest slurm: %s: is Slurm installed here (sbatch on PATH)?\n",
+                err[0] ? err : "sbatch: cannot run it"); /* err: the child's "sbatch: ..." */
     else if (rc == 0)
         fprintf(stderr, "droptest slurm: sbatch gave no job id for the %s (it printed '%s')\n",
                 what, out);

@@ -304,7 +304,7 @@ expect scratch-removed 0 '^$' -- ls "$tmp/scratch"
 # sbatch refusing a job: its message shown, exit 2
 expect sbatch-refuses 2 'sbatch refused the job array \(exit 1\): .*(partition|Invalid)' -- "$bin" slurm "$camp" --shards 2 --db "$tmp/out5.db" "${sweep[@]}" --partition nosuch
 # sbatch missing from PATH
-expect sbatch-missing 2 'sbatch: cannot run it .*is Slurm installed here' -- env PATH=/nonexistent "$bin" slurm "$camp" --shards 2 --db "$tmp/out4.db" "${sweep[@]}"
+expect sbatch-missing 2 '^droptest slurm: sbatch: cannot run it: No such file or directory: is Slurm installed here' -- env PATH=/nonexistent "$bin" slurm "$camp" --shards 2 --db "$tmp/out4.db" "${sweep[@]}"
 
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
