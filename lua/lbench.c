@@ -414,14 +414,18 @@ static int l_open(lua_State *L)
     return 1;
 }
 
-/* bench.check{...}: true, or raises what is wrong with the spec. */
+/* bench.check{...}: true and, for a modbus bench, the name it opens under (the spec's, else
+ * its map's, else "rig controller", as bench_modbus_new names it); or raises what is wrong with
+ * the spec. */
 static int l_check(lua_State *L)
 {
     char err[1024];
     struct lbench_spec s;
     if (lbench_spec(L, 1, &s, err, sizeof err)) return luaL_error(L, "%s", err);
     lua_pushboolean(L, 1);
-    return 1;
+    if (strcmp(s.driver, "modbus") != 0) return 1;
+    lua_pushstring(L, *s.name ? s.name : *s.map.name ? s.map.name : "rig controller");
+    return 2;
 }
 
 static const char *code_name(int rc)

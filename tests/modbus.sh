@@ -48,6 +48,8 @@ variant fast-beat 's/watchdog = 1.0, /watchdog = 0.3, /; s/EXTRA//'
 expect map-watchdog 2 "fast-beat.lua:18: heartbeat: period 0.2 s with the controller's watchdog 0.3 s: expected a period above 0 and at most half the watchdog" -- "$bin" emulate --map "$tmp/fast-beat.lua" --port 0
 variant typo 's/window = 100,/windows = 100,/; s/EXTRA//'
 expect map-typo 2 "typo.lua:[0-9]+: capture: unknown field 'windows'" -- "$bin" emulate --map "$tmp/typo.lua" --port 0
+# a modbus bench without a name of its own is planned and stored under its map's (the plan cuts it)
+expect map-name-planned 0 '1  paper lift-simulation dr +source sound' -- "$bin" run "$lua/bench_modbus.lua" --dry-run --param port=1 --param map="$shipped"
 expect map-in-run 2 "bad-type.lua:31: commands.raise.height: the type" -- "$bin" run "$lua/bench_modbus.lua" --dry-run --param port=1 --param map="$tmp/bad-type.lua"
 
 # the paper's drop tests through the modbus driver: the sim driver's metrics with the same
@@ -87,6 +89,7 @@ expect modbus-refusals-none-sent 0 '^droptest emulate: raise height 0.5 m: ok\|d
 kill "$epid"
 case_of sound ''
 expect modbus-sound 0 '^passed\|1\|$' -- bt "$tmp/sound.db"
+expect modbus-sound-name 0 '^paper lift-simulation drop rig \(Modbus\)$' -- q "$tmp/sound.db" "SELECT name FROM bench"
 case_of stuck-lock 'faults = { lock_stuck = -1 }'
 expect modbus-stuck-lock 0 '^failed\|0\|low_drop: the electromagnetic lock did not open within the timeout, 60 s$' -- bt "$tmp/stuck-lock.db"
 case_of leak 'faults = { leak = 2000 }'

@@ -849,12 +849,13 @@ function M.drop_test(t)
         fail(2, "droptest.drop_test: the sim driver needs bench.rig = droptest.rig(file)")
       end
     end
-    call(bench.check, spec)
+    local _, opened_as = call(bench.check, spec)
     local test = {bench = spec, gear = t.gear, condition = c, label = t.label, source = source,
                   procedure = proc, tolerances = tol, max_repeats = t.max_repeats,
                   rate = rate, impact = impact, record = t.record,
-                  bench_name = spec.name or (spec.driver == "sim" and "virtual rig" or
-                                             "replay of " .. tostring(spec.file)),
+                  bench_name = spec.name or opened_as or
+                               (spec.driver == "sim" and "virtual rig" or
+                                "replay of " .. tostring(spec.file)),
                   bench_json = spec_json(spec)}
     plan.bench_tests[#plan.bench_tests + 1] = test
     test.index = #plan.bench_tests
