@@ -38,19 +38,19 @@ static void f32_word_orders(void **state)
     char err[200];
     uint16_t regs[2];
     struct bench_mb_point abcd = reg(BENCH_MB_F32, 0, 1.0), cdab = reg(BENCH_MB_F32, 1, 1.0);
-    assert_int_equal(bench_mb_encode(&abcd, 123456.0, regs, err, sizeof err), 0);
+    assert_int_equal(bench_mb_encode(&abcd, NULL, 123456.0, regs, err, sizeof err), 0);
     assert_int_equal(regs[0], 0x47f1);
     assert_int_equal(regs[1], 0x2000);
     assert_true(bench_mb_decode(&abcd, regs) == 123456.0);
-    assert_int_equal(bench_mb_encode(&cdab, 123456.0, regs, err, sizeof err), 0);
+    assert_int_equal(bench_mb_encode(&cdab, NULL, 123456.0, regs, err, sizeof err), 0);
     assert_int_equal(regs[0], 0x2000);
     assert_int_equal(regs[1], 0x47f1);
     assert_true(bench_mb_decode(&cdab, regs) == 123456.0);
-    assert_int_equal(bench_mb_encode(&cdab, -734.125, regs, err, sizeof err), 0);
+    assert_int_equal(bench_mb_encode(&cdab, NULL, -734.125, regs, err, sizeof err), 0);
     assert_true(bench_mb_decode(&cdab, regs) == -734.125);
     /* a value in the map's unit: f32 kPa holds 734.125 for 734125 Pa */
     struct bench_mb_point kpa = reg(BENCH_MB_F32, 0, 1e3);
-    assert_int_equal(bench_mb_encode(&kpa, 734125.0, regs, err, sizeof err), 0);
+    assert_int_equal(bench_mb_encode(&kpa, NULL, 734125.0, regs, err, sizeof err), 0);
     uint32_t raw = (uint32_t)regs[0] << 16 | regs[1];
     float f;
     memcpy(&f, &raw, sizeof f);
@@ -65,14 +65,14 @@ static void integer_words_and_signs(void **state)
     uint16_t regs[2];
     struct bench_mb_point u32 = reg(BENCH_MB_U32, 0, 1.0), i32 = reg(BENCH_MB_I32, 1, 1.0),
                           i16 = reg(BENCH_MB_I16, 0, 1.0);
-    assert_int_equal(bench_mb_encode(&u32, 0x12345678, regs, err, sizeof err), 0);
+    assert_int_equal(bench_mb_encode(&u32, NULL, 0x12345678, regs, err, sizeof err), 0);
     assert_int_equal(regs[0], 0x1234);
     assert_int_equal(regs[1], 0x5678);
-    assert_int_equal(bench_mb_encode(&i32, -2, regs, err, sizeof err), 0);
+    assert_int_equal(bench_mb_encode(&i32, NULL, -2, regs, err, sizeof err), 0);
     assert_int_equal(regs[0], 0xfffe); /* cdab: the low word first */
     assert_int_equal(regs[1], 0xffff);
     assert_true(bench_mb_decode(&i32, regs) == -2.0);
-    assert_int_equal(bench_mb_encode(&i16, -32768, regs, err, sizeof err), 0);
+    assert_int_equal(bench_mb_encode(&i16, NULL, -32768, regs, err, sizeof err), 0);
     assert_int_equal(regs[0], 0x8000);
     assert_true(bench_mb_decode(&i16, regs) == -32768.0);
 }
@@ -84,13 +84,13 @@ static void scale_and_unit_bring_counts_to_si(void **state)
     char err[200];
     uint16_t regs[2];
     struct bench_mb_point h = reg(BENCH_MB_I32, 0, 0.001 * 1e-3); /* scale 0.001, unit mm */
-    assert_int_equal(bench_mb_encode(&h, 1.2746, regs, err, sizeof err), 0);
+    assert_int_equal(bench_mb_encode(&h, NULL, 1.2746, regs, err, sizeof err), 0);
     assert_int_equal((uint32_t)regs[0] << 16 | regs[1], 1274600);
     assert_true(fabs(bench_mb_decode(&h, regs) - 1.2746) < 1e-12);
     /* rounded to the nearest count, never truncated */
-    assert_int_equal(bench_mb_encode(&h, 1.27460049e0, regs, err, sizeof err), 0);
+    assert_int_equal(bench_mb_encode(&h, NULL, 1.27460049e0, regs, err, sizeof err), 0);
     assert_int_equal((uint32_t)regs[0] << 16 | regs[1], 1274600);
-    assert_int_equal(bench_mb_encode(&h, 1.27460051e0, regs, err, sizeof err), 0);
+    assert_int_equal(bench_mb_encode(&h, NULL, 1.27460051e0, regs, err, sizeof err), 0);
     assert_int_equal((uint32_t)regs[0] << 16 | regs[1], 1274601);
 }
 
@@ -101,15 +101,22 @@ static void a_value_past_its_type_is_refused(void **state)
     char err[200];
     uint16_t regs[2];
     struct bench_mb_point u16 = reg(BENCH_MB_U16, 0, 0.1);
-    assert_int_equal(bench_mb_encode(&u16, 6553.5, regs, err, sizeof err), 0);
+    assert_int_equal(bench_mb_encode(&u16, NULL, 6553.5, regs, err, sizeof err), 0);
     assert_int_equal(regs[0], 65535);
-    assert_int_equal(bench_mb_encode(&u16, 6553.6 + 0.1, regs, err, sizeof err), -1);
+    assert_int_equal(bench_mb_encode(&u16, NULL, 6553.6 + 0.1, regs, err, sizeof err), -1);
     assert_non_null(
         strstr(err, "the map:7: test.point: 6553.7 (SI) does not fit its register's type"));
-    assert_int_equal(bench_mb_encode(&u16, -1, regs, err, sizeof err), -1);
-    assert_int_equal(bench_mb_encode(&u16, NAN, regs, err, sizeof err), -1);
+    assert_int_equal(bench_mb_encode(&u16, NULL, -1, regs, err, sizeof err), -1);
+    assert_int_equal(bench_mb_encode(&u16, NULL, NAN, regs, err, sizeof err), -1);
     struct bench_mb_point f = reg(BENCH_MB_F32, 0, 1.0);
-    assert_int_equal(bench_mb_encode(&f, INFINITY, regs, err, sizeof err), -1);
+    assert_int_equal(bench_mb_encode(&f, NULL, INFINITY, regs, err, sizeof err), -1);
+    /* with the map's file, named once, as "file:line: field: ...", with the type: a ballast
+     * taken off (negative) through an unsigned register */
+    struct bench_mb_point u32 = reg(BENCH_MB_U32, 1, 0.1);
+    assert_int_equal(bench_mb_encode(&u32, "rigs/lab.lua", -10, regs, err, sizeof err), -1);
+    assert_string_equal(
+        err, "rigs/lab.lua:7: test.point: -10 (SI) does not fit its register's type, u32 "
+             "(unsigned)");
 }
 
 static struct bench_mb_map shipped;

@@ -65,8 +65,8 @@ static void put(struct bench_emulator *e, const struct bench_mb_point *p, double
 {
     if (!p->table) return;
     uint16_t regs[2] = {0, 0};
-    char err[200];
-    if (bench_mb_encode(p, v, regs, err, sizeof err) && e->log)
+    char err[1400];
+    if (bench_mb_encode(p, e->map.path, v, regs, err, sizeof err) && e->log)
         fprintf(e->log, "droptest emulate: %s\n", err);
     if (p->table == BENCH_MB_COIL)
         e->regs->tab_bits[p->address] = (uint8_t)regs[0];

@@ -53,9 +53,10 @@ static void point_err(const struct bench_mb_point *p, const char *path, char *er
         snprintf(err, errlen, "%s: %s: %s", path ? path : "the map", p->name, what);
 }
 
-int bench_mb_encode(const struct bench_mb_point *p, double v, uint16_t *regs, char *err,
-                    size_t errlen)
+int bench_mb_encode(const struct bench_mb_point *p, const char *path, double v, uint16_t *regs,
+                    char *err, size_t errlen)
 {
+    static const char *const types[] = {"u16", "i16", "u32", "i32", "f32"};
     static const double lo[] = {0.0, -32768.0, 0.0, -2147483648.0},
                         hi[] = {65535.0, 32767.0, 4294967295.0, 2147483647.0};
     char what[160];
@@ -67,8 +68,10 @@ int bench_mb_encode(const struct bench_mb_point *p, double v, uint16_t *regs, ch
     if (!isfinite(x) ||
         (p->type != BENCH_MB_F32 && (x < lo[p->type] - 0.5 || x > hi[p->type] + 0.5)) ||
         (p->type == BENCH_MB_F32 && fabs(x) > 3.4e38)) {
-        snprintf(what, sizeof what, "%g (SI) does not fit its register's type", v);
-        point_err(p, NULL, err, errlen, what);
+        snprintf(what, sizeof what, "%g (SI) does not fit its register's type, %s%s", v,
+                 types[p->type],
+                 p->type == BENCH_MB_U16 || p->type == BENCH_MB_U32 ? " (unsigned)" : "");
+        point_err(p, path, err, errlen, what);
         return -1;
     }
     uint32_t raw;
@@ -374,11 +377,7 @@ static int write_point(struct mb *m, const struct bench_mb_point *p, double v, c
                        size_t errlen)
 {
     uint16_t regs[2];
-    char msg[300];
-    if (bench_mb_encode(p, v, regs, msg, sizeof msg)) {
-        snprintf(err, errlen, "%s: %s", m->map.path, msg);
-        return BENCH_REFUSED;
-    }
+    if (bench_mb_encode(p, m->map.path, v, regs, err, errlen)) return BENCH_REFUSED;
     return transfer(m, p, regs, bench_mb_width(p), 1, 0, err, errlen);
 }
 

@@ -117,9 +117,10 @@ int bench_mb_width(const struct bench_mb_point *p);
 long bench_mb_span(const struct bench_mb_map *m, const struct bench_mb_point *p);
 
 /* The SI value v into a point's registers (regs[0..width-1]); a value past the type's range
- * or not finite is refused. Returns 0, or -1 with err naming the point, its line and value. */
-int bench_mb_encode(const struct bench_mb_point *p, double v, uint16_t *regs, char *err,
-                    size_t errlen);
+ * or not finite is refused. Returns 0, or -1 with err naming the map's file (path, NULL: "the
+ * map"), the point's line and field, the value and the type. */
+int bench_mb_encode(const struct bench_mb_point *p, const char *path, double v, uint16_t *regs,
+                    char *err, size_t errlen);
 
 /* A point's registers as the SI value. */
 double bench_mb_decode(const struct bench_mb_point *p, const uint16_t *regs);
