@@ -401,25 +401,30 @@ end:
     out[k] = '\0';
 }
 
-/* Whether a wait is to end: the host's interrupt flag, or the layer's monitor (told that the
- * wait goes on; the controller's value is not read for it) asking it to stop. */
-static int stopped(struct mb *m)
+/* Whether a wait is to end: the host's interrupt flag, or the layer's monitor (told the latest
+ * value of what the wait is for, NAN when none is read) asking it to stop. */
+static int stopped(struct mb *m, double value)
 {
-    return (m->stop && *m->stop) || (m->monitor && m->monitor(m->monitor_ctx, NAN));
+    return (m->stop && *m->stop) || (m->monitor && m->monitor(m->monitor_ctx, value));
 }
 
 /* Waits for the done counter to move from before; the timeout ends the wait, and so does
- * stop when the wait is stoppable (the safe state's never is: it is what an interrupt asks for). */
+ * stop when the wait is stoppable (the safe state's never is: it is what an interrupt asks for).
+ * watch (or NULL): the reading the wait is for, read a few times a second for the monitor. */
 static int await_done(struct mb *m, const char *what, uint16_t before, double timeout,
-                      int stoppable, char *err, size_t errlen)
+                      int stoppable, const struct bench_mb_point *watch, char *err, size_t errlen)
 {
-    double t_end = now() + timeout, pause = 0.001;
+    double t_end = now() + timeout, pause = 0.001, t_watch = now(), latest = NAN;
     for (;;) {
         double v;
         int rc = read_point(m, &m->map.done, &v, err, errlen);
         if (rc) return rc;
         if ((uint16_t)v != before) return 0;
-        if (stoppable && stopped(m)) {
+        if (watch && watch->table && m->monitor && now() >= t_watch) {
+            if ((rc = read_point(m, watch, &latest, err, errlen))) return rc;
+            t_watch = now() + 0.2;
+        }
+        if (stoppable && stopped(m, latest)) {
             snprintf(err, errlen, "%s: interrupted while the controller carried it out", what);
             return BENCH_STOPPED;
         }
@@ -460,7 +465,12 @@ static int command(struct mb *m, int c, const double *setpoint, double timeout, 
         rc = (uint16_t)v != before ? 0 : transfer(m, trigger, regs, 1, 1, 0, err, errlen);
     }
     if (rc) return rc;
-    if ((rc = await_done(m, name, before, timeout, c != BENCH_MB_SAFE, err, errlen))) return rc;
+    const struct bench_mb_point *watch = c == BENCH_MB_RAISE ? &m->map.reading[BENCH_MB_HEIGHT]
+                                         : c == BENCH_MB_PRESSURISE
+                                             ? &m->map.reading[BENCH_MB_PRESSURE]
+                                             : NULL;
+    if ((rc = await_done(m, name, before, timeout, c != BENCH_MB_SAFE, watch, err, errlen)))
+        return rc;
     if ((rc = read_point(m, &m->map.result, &v, err, errlen))) return rc;
     if (v == BENCH_MB_OK) return 0;
     char msg[256];
@@ -607,7 +617,7 @@ static int mb_hold(void *self, double seconds, char *err, size_t errlen)
     while (now() < t_end) {
         int rc = live(m, err, errlen);
         if (rc) return rc;
-        if (stopped(m)) {
+        if (stopped(m, NAN)) {
             snprintf(err, errlen, "hold: interrupted");
             return BENCH_STOPPED;
         }
@@ -647,7 +657,7 @@ static int mb_capture(void *self, struct bench_record *rec, double timeout,
     double t_end = now() + timeout, ready = BENCH_MB_RECORDING, count, rate;
     while (!(rc = read_point(m, &m->map.capture.ready, &ready, err, errlen)) &&
            ready == BENCH_MB_RECORDING) {
-        if ((stop && *stop) || stopped(m)) {
+        if ((stop && *stop) || stopped(m, NAN)) {
             snprintf(err, errlen, "capture: interrupted while the recorder recorded");
             return BENCH_STOPPED;
         }
