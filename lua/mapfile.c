@@ -253,6 +253,11 @@ static int point(struct reader *r, int idx, const char *field, const char *key, 
              length);
         goto out;
     }
+    if (length > 0 && strcmp(full, "handshake.message") != 0) {
+        /* the driver reads a point's one or two registers: only the message is a block */
+        fail(r, p->line, full, "length applies to handshake.message only");
+        goto out;
+    }
     p->length = (int)length;
     rc = 0;
 out:

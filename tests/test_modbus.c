@@ -199,6 +199,11 @@ static void map_errors_name_file_line_and_field(void **state)
          ":69: capture.channels.attitude: address 65500: its 200 registers run past"},
         {"height = holding { 22, \"i32\"", "height = holding { 22, \"i32\", speed = 1",
          ":31: commands.raise.height: unknown field 'speed'"},
+        /* a block on a reading overran the driver's two registers (a crash in a drop test) */
+        {"height = input { 106, \"i32\",", "height = input { 106, \"i32\", length = 100,",
+         ":47: readings.height: length applies to handshake.message only"},
+        {"tire_force = input { 1400, \"f32\",", "tire_force = input { 1400, \"f32\", length = 2,",
+         ":62: capture.channels.tire_force: length applies to handshake.message only"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
         assert_int_equal(load(edited(cases[i].from, cases[i].to), err, sizeof err), -1);

@@ -151,6 +151,15 @@ int bench_mb_check(const struct bench_mb_map *m, char *err, size_t errlen)
     char what[300];
     for (size_t i = 0; i < n; i++) {
         if (!p[i]->table) continue;
+        /* a block (length) is the message's only: every other point is read into and
+         * written from one or two registers */
+        if (p[i] == &m->message ? p[i]->length < 1 || p[i]->length > 120 : p[i]->length != 0) {
+            snprintf(what, sizeof what, "length %d: %s", p[i]->length,
+                     p[i] == &m->message ? "expected 1 to 120 registers"
+                                         : "applies to handshake.message only");
+            point_err(p[i], m->path, err, errlen, what);
+            return -1;
+        }
         long end = p[i]->address + bench_mb_span(m, p[i]);
         if (p[i]->address < 0 || end > 65536) {
             snprintf(what, sizeof what,
