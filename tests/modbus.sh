@@ -120,6 +120,24 @@ expect lost-test 0 "^failed\|0\|record_conditions: the connection to the control
 expect lost-safe-step 0 "^safe_state\|failed\|the safe state could not be commanded: .*the bench is unsafe$" -- q "$tmp/lost.db" "SELECT name || '|' || status || '|' || message FROM bench_step ORDER BY position DESC LIMIT 1"
 expect lost-safe-logged 0 '^safe\|fault$' -- q "$tmp/lost.db" "SELECT operation || '|' || status FROM bench_log ORDER BY seq DESC LIMIT 1"
 
+# the controller stops answering mid-procedure (the emulator stopped: its socket still takes
+# connections, nothing answers): each request and reconnect waits at most the call's time
+# left, so the retries end within the bench's timeout (11 s here) and the safe state is
+# attempted and logged, not the watchdog ending droptest at 13 s (exit 124)
+variant silent 's/EXTRA//'
+emulate silent "$tmp/silent.lua" 3
+"$bin" run "$lua/bench_modbus.lua" --db "$tmp/silent.db" --param port="$port" --param map="$tmp/silent.lua" --param what=poll --param retries=2 --param timeout=11 --max-seconds 100 --max-instructions 1e12 >"$tmp/silent.run" 2>&1 &
+run=$!
+for _ in $(seq 1 1000); do grep -q raised "$tmp/silent.run" 2>/dev/null && break; sleep 0.01; done
+kill -STOP "$epid"
+wait "$run" 2>/dev/null
+rc=$?
+kill -CONT "$epid"; kill "$epid"
+(exit $rc)
+expect silent-exit 0 '^1$' -- echo $?
+expect silent-test 0 "^failed\|0\|record_conditions: the connection to the controller at 127\.0\.0\.1:$port is lost \(.* within the call's timeout, 11 s\) and [0-2] reconnects? failed: the bench is unsafe$" -- bt "$tmp/silent.db"
+expect silent-safe-logged 0 '^safe\|fault$' -- q "$tmp/silent.db" "SELECT operation || '|' || status FROM bench_log ORDER BY seq DESC LIMIT 1"
+
 # droptest killed outright (SIGKILL) with the body raised and the actuators pressurised: the
 # heartbeat stops and the emulator's watchdog vents the rig by itself, within its time (the
 # watchdog 0.3 s here, the heartbeat every 0.05 s; the emulator looks 50 times a second, and

@@ -207,6 +207,7 @@ struct mb {
     char host[256], port[16], name[128];
     int unit, retries;
     double timeout, t0;
+    double deadline; /* monotonic s the driver call under way must end by (its timeout) */
     volatile sig_atomic_t *stop;
     int (*monitor)(void *ctx, double now); /* the layer's (bench_driver.monitor), or NULL */
     void *monitor_ctx;
@@ -230,6 +231,12 @@ static double now(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* A driver call begins: it ends within the bench's timeout, whatever its requests meet. */
+static void begin(struct mb *m)
+{
+    m->deadline = now() + m->timeout;
 }
 
 static void nap(double seconds)
@@ -301,10 +308,10 @@ static int request(modbus_t *ctx, const struct bench_mb_point *p, uint16_t *regs
 }
 
 /* Marks the bench unsafe: no command goes out any more but the safe state's. */
-static int lost(struct mb *m, const char *why, char *err, size_t errlen)
+static int lost(struct mb *m, const char *why, int retries, char *err, size_t errlen)
 {
     char tries[40];
-    snprintf(tries, sizeof tries, "%d reconnect%s", m->retries, m->retries == 1 ? "" : "s");
+    snprintf(tries, sizeof tries, "%d reconnect%s", retries, retries == 1 ? "" : "s");
     if (!m->unsafe)
         snprintf(m->unsafe_why, sizeof m->unsafe_why,
                  "the connection to the controller at %.100s:%s is lost (%.200s) and %s failed: "
@@ -323,12 +330,24 @@ static int transfer(struct mb *m, const struct bench_mb_point *p, uint16_t *regs
                     int write, int once, char *err, size_t errlen)
 {
     char why[200] = "not connected";
-    for (int attempt = 0; attempt <= m->retries; attempt++) {
+    int attempt;
+    for (attempt = 0; attempt <= m->retries; attempt++) {
+        /* each request and connect waits at most the call's time left (and a second more,
+         * so that the last read of a wait is not cut short): the retries of a controller
+         * that has stopped answering never outlast the call's timeout */
+        double left = fmin(m->timeout, m->deadline + 1.0 - now());
+        if (!(left > 0.001)) {
+            if (attempt == 0) snprintf(why, sizeof why, "no answer on %s", p->name);
+            snprintf(why + strlen(why), sizeof why - strlen(why),
+                     " within the call's timeout, %g s", m->timeout);
+            break;
+        }
         if (!m->ctx) {
-            m->ctx = connect_to(m, why, sizeof why);
+            m->ctx = connect_within(m, left, why, sizeof why);
             if (!m->ctx) continue;
             if (once && attempt > 0) return 1;
         }
+        modbus_set_response_timeout(m->ctx, (uint32_t)left, (uint32_t)((left - floor(left)) * 1e6));
         if (request(m->ctx, p, regs, count, write) != -1) return 0;
         int e = errno;
         if (e >= MODBUS_ENOBASE && e != EMBBADDATA && e != EMBBADCRC) {
@@ -341,7 +360,7 @@ static int transfer(struct mb *m, const struct bench_mb_point *p, uint16_t *regs
         snprintf(why, sizeof why, "%s on %s", modbus_strerror(e), p->name);
         disconnect(&m->ctx);
     }
-    return lost(m, why, err, errlen);
+    return lost(m, why, attempt > m->retries ? m->retries : attempt, err, errlen);
 }
 
 /* 0 while the bench may take commands: connected, and the heartbeat reaching the controller
@@ -423,7 +442,7 @@ static int stopped(struct mb *m)
 static int await_done(struct mb *m, const char *what, uint16_t before, double timeout,
                       int stoppable, char *err, size_t errlen)
 {
-    double t_end = now() + timeout, pause = 0.001;
+    double t_end = fmin(now() + timeout, m->deadline), pause = 0.001;
     for (;;) {
         double v;
         int rc = read_point(m, &m->map.done, &v, err, errlen);
@@ -486,6 +505,7 @@ static int command(struct mb *m, int c, const double *setpoint, double timeout, 
 static int reading(struct mb *m, int r, double *v, char *err, size_t errlen)
 {
     *v = NAN;
+    begin(m);
     int rc = live(m, err, errlen);
     if (rc) return rc;
     if (!m->map.reading[r].table) return 0; /* the bench does not read it */
@@ -558,6 +578,7 @@ static int mb_weigh(void *self, double *mass, char *err, size_t errlen)
 static int mb_set_ballast(void *self, double mass, char *err, size_t errlen)
 {
     struct mb *m = self;
+    begin(m);
     return command(m, BENCH_MB_BALLAST, (double[]){mass, 0}, m->timeout, err, errlen);
 }
 
@@ -569,6 +590,7 @@ static int mb_read_pressure(void *self, double *pressure, char *err, size_t errl
 static int mb_set_pressure(void *self, double pressure, double timeout, char *err, size_t errlen)
 {
     struct mb *m = self;
+    begin(m);
     if (pressure == 0.0 && m->map.command[BENCH_MB_VENT].table)
         return command(m, BENCH_MB_VENT, (double[]){0, 0}, timeout, err, errlen);
     return command(m, BENCH_MB_PRESSURISE, (double[]){pressure, 0}, timeout, err, errlen);
@@ -576,6 +598,7 @@ static int mb_set_pressure(void *self, double pressure, double timeout, char *er
 
 static int mb_zero_point(void *self, double timeout, char *err, size_t errlen)
 {
+    begin(self);
     return command(self, BENCH_MB_ZERO_POINT, (double[]){0, 0}, timeout, err, errlen);
 }
 
@@ -583,6 +606,7 @@ static int mb_zero_point(void *self, double timeout, char *err, size_t errlen)
 static int mb_raise(void *self, double height, double timeout, char *err, size_t errlen)
 {
     struct mb *m = self;
+    begin(m);
     int rc = command(m, BENCH_MB_RAISE, (double[]){height, 0}, timeout, err, errlen);
     if (!rc && m->map.command[BENCH_MB_LOCK].table)
         rc = command(m, BENCH_MB_LOCK, (double[]){0, 0}, timeout, err, errlen);
@@ -603,6 +627,7 @@ static int mb_read_height(void *self, double *height, char *err, size_t errlen)
 static int mb_zero(void *self, char *err, size_t errlen)
 {
     struct mb *m = self;
+    begin(m);
     return command(m, BENCH_MB_ZERO, (double[]){0, 0}, m->timeout, err, errlen);
 }
 
@@ -611,6 +636,7 @@ static int mb_zero(void *self, char *err, size_t errlen)
 static int mb_hold(void *self, double seconds, char *err, size_t errlen)
 {
     struct mb *m = self;
+    begin(m);
     if (m->map.command[BENCH_MB_HOLD].table)
         return command(m, BENCH_MB_HOLD, (double[]){seconds, 0}, seconds + m->timeout, err, errlen);
     double t_end = now() + seconds;
@@ -629,6 +655,7 @@ static int mb_hold(void *self, double seconds, char *err, size_t errlen)
 static int mb_check_sensors(void *self, char *report, size_t reportlen)
 {
     struct mb *m = self;
+    begin(m);
     if (!m->map.command[BENCH_MB_SELF_TEST].table) return 0; /* none to run */
     return command(m, BENCH_MB_SELF_TEST, (double[]){0, 0}, m->timeout, report, reportlen);
 }
@@ -636,6 +663,7 @@ static int mb_check_sensors(void *self, char *report, size_t reportlen)
 static int mb_arm(void *self, double rate, double duration, char *err, size_t errlen)
 {
     struct mb *m = self;
+    begin(m);
     int rc = command(m, BENCH_MB_ARM, (double[]){rate, duration}, m->timeout, err, errlen);
     if (!rc) m->armed_rate = rate, m->armed_duration = duration;
     return rc;
@@ -643,6 +671,7 @@ static int mb_arm(void *self, double rate, double duration, char *err, size_t er
 
 static int mb_release(void *self, double timeout, char *err, size_t errlen)
 {
+    begin(self);
     return command(self, BENCH_MB_RELEASE, (double[]){0, 0}, timeout, err, errlen);
 }
 
@@ -652,9 +681,10 @@ static int mb_capture(void *self, struct bench_record *rec, double timeout,
                       volatile sig_atomic_t *stop, char *err, size_t errlen)
 {
     struct mb *m = self;
+    begin(m);
     int rc = live(m, err, errlen);
     if (rc) return rc;
-    double t_end = now() + timeout, ready = BENCH_MB_RECORDING, count, rate;
+    double t_end = fmin(now() + timeout, m->deadline), ready = BENCH_MB_RECORDING, count, rate;
     while (!(rc = read_point(m, &m->map.capture.ready, &ready, err, errlen)) &&
            ready == BENCH_MB_RECORDING) {
         if ((stop && *stop) || stopped(m)) {
@@ -740,6 +770,7 @@ static int mb_capture(void *self, struct bench_record *rec, double timeout,
 static int mb_safe(void *self, char *err, size_t errlen)
 {
     struct mb *m = self;
+    begin(m);
     int was_unsafe = m->unsafe;
     char why[600];
     snprintf(why, sizeof why, "%s", m->unsafe_why);
@@ -825,6 +856,7 @@ int bench_modbus_new(const struct bench_mb_map *map, const char *host, int port,
     m->t0 = now();
     pthread_mutex_init(&m->lock, NULL);
     pthread_cond_init(&m->wake, NULL);
+    begin(m);
     char why[300];
     m->ctx = connect_to(m, why, sizeof why);
     /* the first beat before any command, so that the controller takes them */

@@ -47,6 +47,7 @@ if what ~= "" then
   end }
 end
 dt.drop_test { bench = { driver = "modbus", port = port, map = map,
-                         rig = rig, retries = tonumber(dt.param("retries", "3")) },
+                         rig = rig, retries = tonumber(dt.param("retries", "3")),
+                         timeout = tonumber(dt.param("timeout", "60")) },
                gear = dt.gear "gear.lua", condition = dt.condition { sink_speed = 5, lift_ratio = 1 },
                label = label, source = label, procedure = proc }
