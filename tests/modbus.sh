@@ -135,8 +135,17 @@ rc=$?
 kill -CONT "$epid"; kill "$epid"
 (exit $rc)
 expect silent-exit 0 '^1$' -- echo $?
-expect silent-test 0 "^failed\|0\|record_conditions: the connection to the controller at 127\.0\.0\.1:$port is lost \(.* within the call's timeout, 11 s\) and [0-2] reconnects? failed: the bench is unsafe$" -- bt "$tmp/silent.db"
+expect silent-test 0 "^failed\|0\|record_conditions: the connection to the controller at 127\.0\.0\.1:$port is lost \(.*\) and [0-2] reconnects? failed: the bench is unsafe$" -- bt "$tmp/silent.db"
 expect silent-safe-logged 0 '^safe\|fault$' -- q "$tmp/silent.db" "SELECT operation || '|' || status FROM bench_log ORDER BY seq DESC LIMIT 1"
+
+# a controller that trickles its answers, a byte every 0.4 s: libmodbus's byte timeout (0.5 s)
+# let a request of the bench's 1 s timeout go on for seconds (the watchdog ended droptest,
+# exit 124, at 7 s); each request is now bounded whole, and the bench does not open
+python3 "$src/tests/modbus_trickle.py" 0.4 >"$tmp/trickle.port" &
+pids+=("$!")
+for _ in $(seq 1 500); do [ -s "$tmp/trickle.port" ] && break; sleep 0.01; done
+expect slow-controller 1 "the bench did not open: the connection to the controller at 127\.0\.0\.1:[0-9]+ is lost \(Connection timed out on heartbeat\)" -- timeout 20 "$bin" run "$lua/bench_modbus.lua" --db "$tmp/trickle.db" --param port="$(cat "$tmp/trickle.port")" --param map="$tmp/silent.lua" --param what=poll --param timeout=1
+kill "${pids[-1]}"
 
 # droptest killed outright (SIGKILL) with the body raised and the actuators pressurised: the
 # heartbeat stops and the emulator's watchdog vents the rig by itself, within its time (the

@@ -245,6 +245,17 @@ static void nap(double seconds)
     nanosleep(&ts, NULL);
 }
 
+/* A request on ctx bounded by t, s, whole: libmodbus waits its response timeout for the
+ * answer's first bytes and its byte timeout for each later read, so half of t for the first
+ * and the other half spread over the 260 bytes an answer has at most (a controller that
+ * trickles its answer a byte at a time still ends within t). */
+static void bound_request(modbus_t *ctx, double t)
+{
+    double first = 0.5 * t, later = fmax(0.5 * t / MODBUS_TCP_MAX_ADU_LENGTH, 0.001);
+    modbus_set_response_timeout(ctx, (uint32_t)first, (uint32_t)((first - floor(first)) * 1e6));
+    modbus_set_byte_timeout(ctx, (uint32_t)later, (uint32_t)((later - floor(later)) * 1e6));
+}
+
 /* A new connection to the controller, its connect and each request bounded by t, s. */
 static modbus_t *connect_within(const struct mb *m, double t, char *err, size_t errlen)
 {
@@ -254,7 +265,7 @@ static modbus_t *connect_within(const struct mb *m, double t, char *err, size_t 
         return NULL;
     }
     modbus_set_slave(ctx, m->unit);
-    modbus_set_response_timeout(ctx, (uint32_t)t, (uint32_t)((t - floor(t)) * 1e6));
+    bound_request(ctx, t);
     modbus_set_error_recovery(ctx, MODBUS_ERROR_RECOVERY_NONE);
     if (modbus_connect(ctx) == -1) {
         snprintf(err, errlen, "modbus %s:%s: cannot connect: %s", m->host, m->port,
@@ -347,7 +358,7 @@ static int transfer(struct mb *m, const struct bench_mb_point *p, uint16_t *regs
             if (!m->ctx) continue;
             if (once && attempt > 0) return 1;
         }
-        modbus_set_response_timeout(m->ctx, (uint32_t)left, (uint32_t)((left - floor(left)) * 1e6));
+        bound_request(m->ctx, left);
         if (request(m->ctx, p, regs, count, write) != -1) return 0;
         int e = errno;
         if (e >= MODBUS_ENOBASE && e != EMBBADDATA && e != EMBBADCRC) {
