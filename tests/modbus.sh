@@ -45,7 +45,7 @@ expect map-overlap 2 "overlap.lua:46: readings.pressure: address 101 overlaps re
 variant no-safe 's/^    safe = coil { 1 },//; s/EXTRA//'
 expect map-missing 2 "no-safe.lua:28: commands.safe: missing: the map must name it" -- "$bin" emulate --map "$tmp/no-safe.lua" --port 0
 variant fast-beat 's/watchdog = 1.0, /watchdog = 0.3, /; s/EXTRA//'
-expect map-watchdog 2 "fast-beat.lua:18: heartbeat: period 0.2 s with the controller's watchdog 0.3 s: expected a period above 0 and at most half the watchdog" -- "$bin" emulate --map "$tmp/fast-beat.lua" --port 0
+expect map-watchdog 2 "fast-beat.lua:18: heartbeat: period 0.2 s with the controller's watchdog 0.3 s: expected a period of 0.01 s or more and at most half the watchdog" -- "$bin" emulate --map "$tmp/fast-beat.lua" --port 0
 variant typo 's/window = 100,/windows = 100,/; s/EXTRA//'
 expect map-typo 2 "typo.lua:[0-9]+: capture: unknown field 'windows'" -- "$bin" emulate --map "$tmp/typo.lua" --port 0
 expect map-in-run 2 "bad-type.lua:31: commands.raise.height: the type" -- "$bin" run "$lua/bench_modbus.lua" --dry-run --param port=1 --param map="$tmp/bad-type.lua"

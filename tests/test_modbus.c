@@ -199,6 +199,9 @@ static void map_errors_name_file_line_and_field(void **state)
          ":69: capture.channels.attitude: address 65500: its 200 registers run past"},
         {"height = holding { 22, \"i32\"", "height = holding { 22, \"i32\", speed = 1",
          ":31: commands.raise.height: unknown field 'speed'"},
+        {"holding { 0, period = 0.2 }", "holding { 0, period = 0.000001 }",
+         ":18: heartbeat: period 1e-06 s with the controller's watchdog 1 s: expected a period of "
+         "0.01 s or more"},
         /* a block on a reading overran the driver's two registers (a crash in a drop test) */
         {"height = input { 106, \"i32\",", "height = input { 106, \"i32\", length = 100,",
          ":47: readings.height: length applies to handshake.message only"},

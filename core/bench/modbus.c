@@ -183,11 +183,13 @@ int bench_mb_check(const struct bench_mb_map *m, char *err, size_t errlen)
             }
         }
     }
-    if (!(m->watchdog > 0.0) || !(m->heartbeat_period > 0.0) ||
+    /* a period under 10 ms would have the heartbeat's thread hammer the controller (1e-6 s: a
+     * million writes a second, a core spent) */
+    if (!(m->watchdog > 0.0) || !(m->heartbeat_period >= 0.01) ||
         m->heartbeat_period > 0.5 * m->watchdog) {
         snprintf(what, sizeof what,
-                 "period %g s with the controller's watchdog %g s: expected a period above 0 "
-                 "and at most half the watchdog, so that one lost beat does not trip it",
+                 "period %g s with the controller's watchdog %g s: expected a period of 0.01 s "
+                 "or more and at most half the watchdog, so that one lost beat does not trip it",
                  m->heartbeat_period, m->watchdog);
         point_err(&m->heartbeat, m->path, err, errlen, what);
         return -1;
