@@ -45,7 +45,7 @@ expect map-overlap 2 "overlap.lua:46: readings.pressure: address 101 overlaps re
 variant no-safe 's/^    safe = coil { 1 },//; s/EXTRA//'
 expect map-missing 2 "no-safe.lua:28: commands.safe: missing: the map must name it" -- "$bin" emulate --map "$tmp/no-safe.lua" --port 0
 variant fast-beat 's/watchdog = 1.0, /watchdog = 0.3, /; s/EXTRA//'
-expect map-watchdog 2 "fast-beat.lua:18: heartbeat: period 0.2 s with the controller's watchdog 0.3 s: expected a period above 0 and at most half the watchdog" -- "$bin" emulate --map "$tmp/fast-beat.lua" --port 0
+expect map-watchdog 2 "fast-beat.lua:18: heartbeat: period 0.2 s with the controller's watchdog 0.3 s: expected a period of 0.01 s or more and at most half the watchdog" -- "$bin" emulate --map "$tmp/fast-beat.lua" --port 0
 variant typo 's/window = 100,/windows = 100,/; s/EXTRA//'
 expect map-typo 2 "typo.lua:[0-9]+: capture: unknown field 'windows'" -- "$bin" emulate --map "$tmp/typo.lua" --port 0
 # a modbus bench without a name of its own is planned and stored under its map's (the plan cuts it)
@@ -122,6 +122,33 @@ expect lost-exit 0 '^1$' -- echo $?
 expect lost-test 0 "^failed\|0\|record_conditions: the connection to the controller at 127\.0\.0\.1:$port is lost \(.*\) and 2 reconnects failed: the bench is unsafe$" -- bt "$tmp/lost.db"
 expect lost-safe-step 0 "^safe_state\|failed\|the safe state could not be commanded: .*the bench is unsafe$" -- q "$tmp/lost.db" "SELECT name || '|' || status || '|' || message FROM bench_step ORDER BY position DESC LIMIT 1"
 expect lost-safe-logged 0 '^safe\|fault$' -- q "$tmp/lost.db" "SELECT operation || '|' || status FROM bench_log ORDER BY seq DESC LIMIT 1"
+
+# the controller stops answering mid-procedure (the emulator stopped: its socket still takes
+# connections, nothing answers): each request and reconnect waits at most the call's time
+# left, so the retries end within the bench's timeout (11 s here) and the safe state is
+# attempted and logged, not the watchdog ending droptest at 13 s (exit 124)
+variant silent 's/EXTRA//'
+emulate silent "$tmp/silent.lua" 3
+"$bin" run "$lua/bench_modbus.lua" --db "$tmp/silent.db" --param port="$port" --param map="$tmp/silent.lua" --param what=poll --param retries=2 --param timeout=11 --max-seconds 100 --max-instructions 1e12 >"$tmp/silent.run" 2>&1 &
+run=$!
+for _ in $(seq 1 1000); do grep -q raised "$tmp/silent.run" 2>/dev/null && break; sleep 0.01; done
+kill -STOP "$epid"
+wait "$run" 2>/dev/null
+rc=$?
+kill -CONT "$epid"; kill "$epid"
+(exit $rc)
+expect silent-exit 0 '^1$' -- echo $?
+expect silent-test 0 "^failed\|0\|record_conditions: the connection to the controller at 127\.0\.0\.1:$port is lost \(.*\) and [0-2] reconnects? failed: the bench is unsafe$" -- bt "$tmp/silent.db"
+expect silent-safe-logged 0 '^safe\|fault$' -- q "$tmp/silent.db" "SELECT operation || '|' || status FROM bench_log ORDER BY seq DESC LIMIT 1"
+
+# a controller that trickles its answers, a byte every 0.4 s: libmodbus's byte timeout (0.5 s)
+# let a request of the bench's 1 s timeout go on for seconds (the watchdog ended droptest,
+# exit 124, at 7 s); each request is now bounded whole, and the bench does not open
+python3 "$src/tests/modbus_trickle.py" 0.4 >"$tmp/trickle.port" &
+pids+=("$!")
+for _ in $(seq 1 500); do [ -s "$tmp/trickle.port" ] && break; sleep 0.01; done
+expect slow-controller 1 "the bench did not open: the connection to the controller at 127\.0\.0\.1:[0-9]+ is lost \(Connection timed out on heartbeat\)" -- timeout 20 "$bin" run "$lua/bench_modbus.lua" --db "$tmp/trickle.db" --param port="$(cat "$tmp/trickle.port")" --param map="$tmp/silent.lua" --param what=poll --param timeout=1
+kill "${pids[-1]}"
 
 # droptest killed outright (SIGKILL) with the body raised and the actuators pressurised: the
 # heartbeat stops and the emulator's watchdog vents the rig by itself, within its time (the

@@ -154,6 +154,15 @@ int bench_mb_check(const struct bench_mb_map *m, char *err, size_t errlen)
     char what[300];
     for (size_t i = 0; i < n; i++) {
         if (!p[i]->table) continue;
+        /* a block (length) is the message's only: every other point is read into and
+         * written from one or two registers */
+        if (p[i] == &m->message ? p[i]->length < 1 || p[i]->length > 120 : p[i]->length != 0) {
+            snprintf(what, sizeof what, "length %d: %s", p[i]->length,
+                     p[i] == &m->message ? "expected 1 to 120 registers"
+                                         : "applies to handshake.message only");
+            point_err(p[i], m->path, err, errlen, what);
+            return -1;
+        }
         long end = p[i]->address + bench_mb_span(m, p[i]);
         if (p[i]->address < 0 || end > 65536) {
             snprintf(what, sizeof what,
@@ -177,11 +186,13 @@ int bench_mb_check(const struct bench_mb_map *m, char *err, size_t errlen)
             }
         }
     }
-    if (!(m->watchdog > 0.0) || !(m->heartbeat_period > 0.0) ||
+    /* a period under 10 ms would have the heartbeat's thread hammer the controller (1e-6 s: a
+     * million writes a second, a core spent) */
+    if (!(m->watchdog > 0.0) || !(m->heartbeat_period >= 0.01) ||
         m->heartbeat_period > 0.5 * m->watchdog) {
         snprintf(what, sizeof what,
-                 "period %g s with the controller's watchdog %g s: expected a period above 0 "
-                 "and at most half the watchdog, so that one lost beat does not trip it",
+                 "period %g s with the controller's watchdog %g s: expected a period of 0.01 s "
+                 "or more and at most half the watchdog, so that one lost beat does not trip it",
                  m->heartbeat_period, m->watchdog);
         point_err(&m->heartbeat, m->path, err, errlen, what);
         return -1;
@@ -201,6 +212,7 @@ struct mb {
     char host[256], port[16], name[128];
     int unit, retries;
     double timeout, t0;
+    double deadline; /* monotonic s the driver call under way must end by (its timeout) */
     volatile sig_atomic_t *stop;
     int (*monitor)(void *ctx, double now); /* the layer's (bench_driver.monitor), or NULL */
     void *monitor_ctx;
@@ -226,10 +238,27 @@ static double now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* A driver call begins: it ends within the bench's timeout, whatever its requests meet. */
+static void begin(struct mb *m)
+{
+    m->deadline = now() + m->timeout;
+}
+
 static void nap(double seconds)
 {
     struct timespec ts = {(time_t)seconds, (long)((seconds - floor(seconds)) * 1e9)};
     nanosleep(&ts, NULL);
+}
+
+/* A request on ctx bounded by t, s, whole: libmodbus waits its response timeout for the
+ * answer's first bytes and its byte timeout for each later read, so half of t for the first
+ * and the other half spread over the 260 bytes an answer has at most (a controller that
+ * trickles its answer a byte at a time still ends within t). */
+static void bound_request(modbus_t *ctx, double t)
+{
+    double first = 0.5 * t, later = fmax(0.5 * t / MODBUS_TCP_MAX_ADU_LENGTH, 0.001);
+    modbus_set_response_timeout(ctx, (uint32_t)first, (uint32_t)((first - floor(first)) * 1e6));
+    modbus_set_byte_timeout(ctx, (uint32_t)later, (uint32_t)((later - floor(later)) * 1e6));
 }
 
 /* A new connection to the controller, its connect and each request bounded by t, s. */
@@ -241,7 +270,7 @@ static modbus_t *connect_within(const struct mb *m, double t, char *err, size_t 
         return NULL;
     }
     modbus_set_slave(ctx, m->unit);
-    modbus_set_response_timeout(ctx, (uint32_t)t, (uint32_t)((t - floor(t)) * 1e6));
+    bound_request(ctx, t);
     modbus_set_error_recovery(ctx, MODBUS_ERROR_RECOVERY_NONE);
     if (modbus_connect(ctx) == -1) {
         snprintf(err, errlen, "modbus %s:%s: cannot connect: %s", m->host, m->port,
@@ -295,10 +324,10 @@ static int request(modbus_t *ctx, const struct bench_mb_point *p, uint16_t *regs
 }
 
 /* Marks the bench unsafe: no command goes out any more but the safe state's. */
-static int lost(struct mb *m, const char *why, char *err, size_t errlen)
+static int lost(struct mb *m, const char *why, int retries, char *err, size_t errlen)
 {
     char tries[40];
-    snprintf(tries, sizeof tries, "%d reconnect%s", m->retries, m->retries == 1 ? "" : "s");
+    snprintf(tries, sizeof tries, "%d reconnect%s", retries, retries == 1 ? "" : "s");
     if (!m->unsafe)
         snprintf(m->unsafe_why, sizeof m->unsafe_why,
                  "the connection to the controller at %.100s:%s is lost (%.200s) and %s failed: "
@@ -317,12 +346,24 @@ static int transfer(struct mb *m, const struct bench_mb_point *p, uint16_t *regs
                     int write, int once, char *err, size_t errlen)
 {
     char why[200] = "not connected";
-    for (int attempt = 0; attempt <= m->retries; attempt++) {
+    int attempt;
+    for (attempt = 0; attempt <= m->retries; attempt++) {
+        /* each request and connect waits at most the call's time left (and a second more,
+         * so that the last read of a wait is not cut short): the retries of a controller
+         * that has stopped answering never outlast the call's timeout */
+        double left = fmin(m->timeout, m->deadline + 1.0 - now());
+        if (!(left > 0.001)) {
+            if (attempt == 0) snprintf(why, sizeof why, "no answer on %s", p->name);
+            snprintf(why + strlen(why), sizeof why - strlen(why),
+                     " within the call's timeout, %g s", m->timeout);
+            break;
+        }
         if (!m->ctx) {
-            m->ctx = connect_to(m, why, sizeof why);
+            m->ctx = connect_within(m, left, why, sizeof why);
             if (!m->ctx) continue;
             if (once && attempt > 0) return 1;
         }
+        bound_request(m->ctx, left);
         if (request(m->ctx, p, regs, count, write) != -1) return 0;
         int e = errno;
         if (e >= MODBUS_ENOBASE && e != EMBBADDATA && e != EMBBADCRC) {
@@ -335,7 +376,7 @@ static int transfer(struct mb *m, const struct bench_mb_point *p, uint16_t *regs
         snprintf(why, sizeof why, "%s on %s", modbus_strerror(e), p->name);
         disconnect(&m->ctx);
     }
-    return lost(m, why, err, errlen);
+    return lost(m, why, attempt > m->retries ? m->retries : attempt, err, errlen);
 }
 
 /* 0 while the bench may take commands: connected, and the heartbeat reaching the controller
@@ -414,7 +455,7 @@ static int stopped(struct mb *m, double value)
 static int await_done(struct mb *m, const char *what, uint16_t before, double timeout,
                       int stoppable, const struct bench_mb_point *watch, char *err, size_t errlen)
 {
-    double t_end = now() + timeout, pause = 0.001, t_watch = now(), latest = NAN;
+    double t_end = fmin(now() + timeout, m->deadline), pause = 0.001, t_watch = now(), latest = NAN;
     for (;;) {
         double v;
         int rc = read_point(m, &m->map.done, &v, err, errlen);
@@ -486,6 +527,7 @@ static int command(struct mb *m, int c, const double *setpoint, double timeout, 
 static int reading(struct mb *m, int r, double *v, char *err, size_t errlen)
 {
     *v = NAN;
+    begin(m);
     int rc = live(m, err, errlen);
     if (rc) return rc;
     if (!m->map.reading[r].table) return 0; /* the bench does not read it */
@@ -558,6 +600,7 @@ static int mb_weigh(void *self, double *mass, char *err, size_t errlen)
 static int mb_set_ballast(void *self, double mass, char *err, size_t errlen)
 {
     struct mb *m = self;
+    begin(m);
     return command(m, BENCH_MB_BALLAST, (double[]){mass, 0}, m->timeout, err, errlen);
 }
 
@@ -569,6 +612,7 @@ static int mb_read_pressure(void *self, double *pressure, char *err, size_t errl
 static int mb_set_pressure(void *self, double pressure, double timeout, char *err, size_t errlen)
 {
     struct mb *m = self;
+    begin(m);
     if (pressure == 0.0 && m->map.command[BENCH_MB_VENT].table)
         return command(m, BENCH_MB_VENT, (double[]){0, 0}, timeout, err, errlen);
     return command(m, BENCH_MB_PRESSURISE, (double[]){pressure, 0}, timeout, err, errlen);
@@ -576,6 +620,7 @@ static int mb_set_pressure(void *self, double pressure, double timeout, char *er
 
 static int mb_zero_point(void *self, double timeout, char *err, size_t errlen)
 {
+    begin(self);
     return command(self, BENCH_MB_ZERO_POINT, (double[]){0, 0}, timeout, err, errlen);
 }
 
@@ -583,6 +628,7 @@ static int mb_zero_point(void *self, double timeout, char *err, size_t errlen)
 static int mb_raise(void *self, double height, double timeout, char *err, size_t errlen)
 {
     struct mb *m = self;
+    begin(m);
     int rc = command(m, BENCH_MB_RAISE, (double[]){height, 0}, timeout, err, errlen);
     if (!rc && m->map.command[BENCH_MB_LOCK].table)
         rc = command(m, BENCH_MB_LOCK, (double[]){0, 0}, timeout, err, errlen);
@@ -603,6 +649,7 @@ static int mb_read_height(void *self, double *height, char *err, size_t errlen)
 static int mb_zero(void *self, char *err, size_t errlen)
 {
     struct mb *m = self;
+    begin(m);
     return command(m, BENCH_MB_ZERO, (double[]){0, 0}, m->timeout, err, errlen);
 }
 
@@ -611,6 +658,7 @@ static int mb_zero(void *self, char *err, size_t errlen)
 static int mb_hold(void *self, double seconds, char *err, size_t errlen)
 {
     struct mb *m = self;
+    begin(m);
     if (m->map.command[BENCH_MB_HOLD].table)
         return command(m, BENCH_MB_HOLD, (double[]){seconds, 0}, seconds + m->timeout, err, errlen);
     double t_end = now() + seconds;
@@ -629,6 +677,7 @@ static int mb_hold(void *self, double seconds, char *err, size_t errlen)
 static int mb_check_sensors(void *self, char *report, size_t reportlen)
 {
     struct mb *m = self;
+    begin(m);
     if (!m->map.command[BENCH_MB_SELF_TEST].table) return 0; /* none to run */
     return command(m, BENCH_MB_SELF_TEST, (double[]){0, 0}, m->timeout, report, reportlen);
 }
@@ -636,6 +685,7 @@ static int mb_check_sensors(void *self, char *report, size_t reportlen)
 static int mb_arm(void *self, double rate, double duration, char *err, size_t errlen)
 {
     struct mb *m = self;
+    begin(m);
     int rc = command(m, BENCH_MB_ARM, (double[]){rate, duration}, m->timeout, err, errlen);
     if (!rc) m->armed_rate = rate, m->armed_duration = duration;
     return rc;
@@ -643,6 +693,7 @@ static int mb_arm(void *self, double rate, double duration, char *err, size_t er
 
 static int mb_release(void *self, double timeout, char *err, size_t errlen)
 {
+    begin(self);
     return command(self, BENCH_MB_RELEASE, (double[]){0, 0}, timeout, err, errlen);
 }
 
@@ -652,9 +703,10 @@ static int mb_capture(void *self, struct bench_record *rec, double timeout,
                       volatile sig_atomic_t *stop, char *err, size_t errlen)
 {
     struct mb *m = self;
+    begin(m);
     int rc = live(m, err, errlen);
     if (rc) return rc;
-    double t_end = now() + timeout, ready = BENCH_MB_RECORDING, count, rate;
+    double t_end = fmin(now() + timeout, m->deadline), ready = BENCH_MB_RECORDING, count, rate;
     while (!(rc = read_point(m, &m->map.capture.ready, &ready, err, errlen)) &&
            ready == BENCH_MB_RECORDING) {
         if ((stop && *stop) || stopped(m, NAN)) {
@@ -740,6 +792,7 @@ static int mb_capture(void *self, struct bench_record *rec, double timeout,
 static int mb_safe(void *self, char *err, size_t errlen)
 {
     struct mb *m = self;
+    begin(m);
     int was_unsafe = m->unsafe;
     char why[600];
     snprintf(why, sizeof why, "%s", m->unsafe_why);
@@ -825,6 +878,7 @@ int bench_modbus_new(const struct bench_mb_map *map, const char *host, int port,
     m->t0 = now();
     pthread_mutex_init(&m->lock, NULL);
     pthread_cond_init(&m->wake, NULL);
+    begin(m);
     char why[300];
     m->ctx = connect_to(m, why, sizeof why);
     /* the first beat before any command, so that the controller takes them */
