@@ -375,7 +375,15 @@ static int merge(const char *out, struct shard *sh, int n)
         fprintf(stderr,
                 "droptest merge: %s: not a regular file (%s): a results store is a SQLite "
                 "file; name the file itself\n",
-                out, S_ISLNK(st_out.st_mode) ? "a symbolic link" : "a FIFO or a device");
+                out,
+                S_ISLNK(st_out.st_mode)   ? "a symbolic link"
+                : S_ISDIR(st_out.st_mode) ? "a directory"
+                                          : "a FIFO or a device");
+        return EXIT_BAD_INPUT;
+    }
+    if (have_out && access(out, W_OK) != 0) { /* the rename would replace what may not be written */
+        fprintf(stderr, "droptest merge: %s: cannot write it: %s; it is untouched\n", out,
+                strerror(errno));
         return EXIT_BAD_INPUT;
     }
     for (int i = 0; i < n; i++) { /* each a droptest store this program reads, not OUT */

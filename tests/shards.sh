@@ -133,6 +133,18 @@ expect out-unchanged 0 "^$sum\$" -- bash -c "sha256sum <'$tmp/m.db'"
 expect no-temp-left 0 '^none$' -- bash -c "ls -a '$tmp' | grep -q merge- && ls -a '$tmp' | grep merge- || echo none"
 expect no-out-made 0 '^none$' -- bash -c "'$bin' merge --db '$tmp/new.db' '$tmp/s1.db' '$tmp/other.db' 2>/dev/null; ls '$tmp'/new.db* 2>/dev/null || echo none"
 
+# an OUT that may not be written is refused, not replaced by the copy renamed over it (the
+# folder is writable: the rename would go); as root, the check is a user's (setpriv)
+mkdir "$tmp/ro" && chmod 777 "$tmp/ro" && chmod 755 "$tmp"
+cp "$tmp/one.db" "$tmp/ro/out.db" && cp "$tmp/s1.db" "$tmp/ro/s1.db" && chmod 444 "$tmp/ro/out.db"
+as_user=()
+[ "$(id -u)" = 0 ] && command -v setpriv >/dev/null && as_user=(setpriv --reuid=65534 --regid=65534 --clear-groups)
+sum=$(sha256sum <"$tmp/ro/out.db")
+expect out-read-only 2 'out.db: cannot write it: Permission denied; it is untouched' -- "${as_user[@]}" "$bin" merge --db "$tmp/ro/out.db" "$tmp/ro/s1.db"
+expect out-read-only-kept 0 "^$sum\$" -- bash -c "sha256sum <'$tmp/ro/out.db'"
+mkdir "$tmp/dir.db"
+expect out-directory 2 'dir.db: not a regular file \(a directory\)' -- "$bin" merge --db "$tmp/dir.db" "$tmp/s1.db"
+
 # the command line
 expect merge-no-db 2 'expected --db OUT.db and at least one shard' -- "$bin" merge "$tmp/s1.db"
 expect merge-no-shard 2 'expected --db OUT.db and at least one shard' -- "$bin" merge --db "$tmp/x.db"
