@@ -8,6 +8,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <dirent.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -329,7 +331,44 @@ static void remove_temp(const char *tmp)
     unlink(side);
 }
 
-/* A fresh empty file beside out into tmp (a hidden .NAME.merge-XXXXXX). Returns 0, or -1. */
+/* The temporary file's descriptor, locked (flock) while this merge writes it: a merge that
+ * was killed (SIGKILL, where no handler runs) left its copy unlocked. */
+static int temp_fd = -1;
+
+/* Removes what merges into out that were killed left beside it: the hidden copies
+ * .NAME.merge-XXXXXX (with their -wal and -shm) that no merge holds locked. */
+static void remove_leftovers(const char *out)
+{
+    const char *slash = strrchr(out, '/');
+    int dir = slash ? (int)(slash - out + 1) : 0;
+    char folder[4100], prefix[4100], path[4100];
+    if ((size_t)snprintf(folder, sizeof folder, "%.*s", dir ? dir : 1, dir ? out : ".") >=
+            sizeof folder ||
+        (size_t)snprintf(prefix, sizeof prefix, ".%s.merge-", out + dir) >= sizeof prefix)
+        return;
+    DIR *d = opendir(folder);
+    if (!d) return;
+    size_t plen = strlen(prefix);
+    struct dirent *e;
+    while ((e = readdir(d))) {
+        if (strncmp(e->d_name, prefix, plen) != 0 || strlen(e->d_name) != plen + 6) continue;
+        if ((size_t)snprintf(path, sizeof path, "%.*s%s", dir, out, e->d_name) >= sizeof path)
+            continue;
+        int fd = open(path, O_RDWR | O_NOFOLLOW | O_CLOEXEC);
+        struct stat st;
+        if (fd < 0) continue;
+        if (fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && flock(fd, LOCK_EX | LOCK_NB) == 0) {
+            remove_temp(path);
+            fprintf(stderr, "droptest merge: removed %s, the copy a merge that was killed left\n",
+                    path);
+        }
+        close(fd);
+    }
+    closedir(d);
+}
+
+/* A fresh empty file beside out into tmp (a hidden .NAME.merge-XXXXXX), locked in temp_fd.
+ * Returns 0, or -1. */
 static int make_temp(const char *out, char *tmp, size_t len, char *err, size_t errlen)
 {
     const char *slash = strrchr(out, '/');
@@ -338,13 +377,20 @@ static int make_temp(const char *out, char *tmp, size_t len, char *err, size_t e
         snprintf(err, errlen, "%s: the name is too long", out);
         return -1;
     }
+    remove_leftovers(out);
     int fd = mkstemp(tmp);
     if (fd < 0) {
         snprintf(err, errlen, "%s: cannot make a temporary file beside it: %s", out,
                  strerror(errno));
         return -1;
     }
-    close(fd);
+    if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        snprintf(err, errlen, "%.4000s: cannot lock it: %s", tmp, strerror(errno));
+        close(fd);
+        unlink(tmp);
+        return -1;
+    }
+    temp_fd = fd;
     return 0;
 }
 
@@ -456,6 +502,8 @@ static int merge(const char *out, struct shard *sh, int n)
     }
     if (rc) remove_temp(tmp);
     memset(temp_files, 0, sizeof temp_files);
+    close(temp_fd); /* its lock with it */
+    temp_fd = -1;
     signal(SIGINT, SIG_DFL);
     signal(SIGTERM, SIG_DFL);
     sigprocmask(SIG_SETMASK, &old, NULL);

@@ -145,6 +145,20 @@ expect out-read-only-kept 0 "^$sum\$" -- bash -c "sha256sum <'$tmp/ro/out.db'"
 mkdir "$tmp/dir.db"
 expect out-directory 2 'dir.db: not a regular file \(a directory\)' -- "$bin" merge --db "$tmp/dir.db" "$tmp/s1.db"
 
+# what a merge killed outright (SIGKILL) left beside OUT, its hidden copy, goes at the next merge;
+# the copy of a merge under way (locked) stays
+printf 'left' >"$tmp/.m.db.merge-AbC123"
+printf 'left' >"$tmp/.m.db.merge-AbC123-wal"
+printf 'busy' >"$tmp/.m.db.merge-Busy12"
+flock "$tmp/.m.db.merge-Busy12" sleep 30 &
+lock_pid=$!
+sleep 0.2
+expect leftover-said 1 'removed .*/\.m\.db\.merge-AbC123, the copy a merge that was killed left' -- "$bin" merge --db "$tmp/m.db" "$tmp/s1.db"
+expect leftover-gone 0 '^\.m\.db\.merge-Busy12 $' -- bash -c "ls -a '$tmp' | grep merge- | tr '\n' ' '"
+kill "$lock_pid" 2>/dev/null
+wait "$lock_pid" 2>/dev/null
+rm -f "$tmp/.m.db.merge-Busy12"
+
 # the command line
 expect merge-no-db 2 'expected --db OUT.db and at least one shard' -- "$bin" merge "$tmp/s1.db"
 expect merge-no-shard 2 'expected --db OUT.db and at least one shard' -- "$bin" merge --db "$tmp/x.db"
