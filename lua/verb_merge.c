@@ -491,6 +491,19 @@ static int merge(const char *out, struct shard *sh, int n)
                  out, wal);
         rc = -1;
     }
+    struct stat st_now; /* OUT as the merge found it: not written, replaced nor made meanwhile */
+    int have_now = lstat(out, &st_now) == 0;
+    if (rc == 0 &&
+        (have_now != have_out ||
+         (have_out &&
+          (st_now.st_dev != st_out.st_dev || st_now.st_ino != st_out.st_ino ||
+           st_now.st_size != st_out.st_size || st_now.st_mtim.tv_sec != st_out.st_mtim.tv_sec ||
+           st_now.st_mtim.tv_nsec != st_out.st_mtim.tv_nsec)))) {
+        snprintf(err, sizeof err,
+                 "%.1000s: %s while the merge ran (another process wrote it): merge again", out,
+                 have_out ? (have_now ? "changed" : "removed") : "made");
+        rc = -1;
+    }
     sigset_t block, old; /* the rename is the end: no signal between it and forgetting tmp */
     sigemptyset(&block);
     sigaddset(&block, SIGINT);

@@ -159,6 +159,23 @@ kill "$lock_pid" 2>/dev/null
 wait "$lock_pid" 2>/dev/null
 rm -f "$tmp/.m.db.merge-Busy12"
 
+# OUT written by another process while the merge ran (stopped once its copy is there): refused,
+# what the other process wrote kept
+cp "$tmp/one.db" "$tmp/w.db"
+"$bin" merge --db "$tmp/w.db" "$tmp/k1.db" "$tmp/k2.db" >"$tmp/w.out" 2>&1 &
+pid=$!
+size=$(($(stat -c %s "$tmp/w.db") * 9 / 10)) # stopped once the copy is (nearly) made
+until [ "$(stat -c %s "$tmp"/.w.db.merge-* 2>/dev/null | head -1)" -ge "$size" ] 2>/dev/null ||
+  ! kill -0 "$pid" 2>/dev/null; do :; done
+kill -STOP "$pid" 2>/dev/null
+sqlite3 "$tmp/w.db" "UPDATE campaign SET message = 'written meanwhile'"
+kill -CONT "$pid" 2>/dev/null
+wait "$pid"
+echo "exit $?" >>"$tmp/w.out"
+expect out-written-meanwhile 0 'w.db: (changed while the merge ran .*: merge again|another process has it open .*); .*w.db is untouched' -- cat "$tmp/w.out"
+expect out-written-kept 0 '^written meanwhile\|1$' -- q "$tmp/w.db" "SELECT message, count(*) FROM campaign"
+expect out-written-exit 0 '^exit 2$' -- tail -1 "$tmp/w.out"
+
 # the command line
 expect merge-no-db 2 'expected --db OUT.db and at least one shard' -- "$bin" merge "$tmp/s1.db"
 expect merge-no-shard 2 'expected --db OUT.db and at least one shard' -- "$bin" merge --db "$tmp/x.db"
