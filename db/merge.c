@@ -96,8 +96,36 @@ int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, 
     if (rc != SQLITE_DONE)
         snprintf(err, errlen, "%s: reading its campaign: %s", path, sqlite3_errmsg(db));
     sqlite3_finalize(st);
+    st = NULL;
+    /* another shard of the same split in the same store: only the last would be merged, the
+     * other lost without a word */
+    if (rc == SQLITE_DONE && found &&
+        sqlite3_prepare_v2(
+            db,
+            "WITH s AS (SELECT campaign_id, name,"
+            "  json_extract(parameters, '$.\"--shard\"') AS spec FROM shard.campaign)"
+            "SELECT o.campaign_id, o.spec, f.spec FROM s o JOIN s f ON f.campaign_id = ?1"
+            " WHERE o.campaign_id <> f.campaign_id AND o.name = f.name AND o.spec <> f.spec"
+            "   AND substr(o.spec, instr(o.spec, '/')) = substr(f.spec, instr(f.spec, '/'))"
+            " ORDER BY o.campaign_id LIMIT 1",
+            -1, &st, NULL) == SQLITE_OK) {
+        sqlite3_bind_int64(st, 1, sh->campaign_id);
+        if (sqlite3_step(st) == SQLITE_ROW) {
+            snprintf(err, errlen,
+                     "%s: holds shard %s of campaign '%s' (campaign %lld) and shard %s (campaign "
+                     "%lld): a store is one shard's (run each shard with its own --db)",
+                     path, (const char *)sqlite3_column_text(st, 2), sh->name,
+                     (long long)sh->campaign_id, (const char *)sqlite3_column_text(st, 1),
+                     (long long)sqlite3_column_int64(st, 0));
+            rc = SQLITE_ERROR;
+        }
+    }
+    sqlite3_finalize(st);
     detach(db);
-    if (rc != SQLITE_DONE) return -1;
+    if (rc != SQLITE_DONE) {
+        merge_shard_free(sh);
+        return -1;
+    }
     if (found && (!sh->script || !sh->parameters)) {
         snprintf(err, errlen, "%s: its campaign %lld keeps no script or parameters", path,
                  (long long)sh->campaign_id);

@@ -176,6 +176,16 @@ expect out-written-meanwhile 0 'w.db: (changed while the merge ran .*: merge aga
 expect out-written-kept 0 '^written meanwhile\|1$' -- q "$tmp/w.db" "SELECT message, count(*) FROM campaign"
 expect out-written-exit 0 '^exit 2$' -- tail -1 "$tmp/w.out"
 
+# one store holding two shards of a split: refused (only the last was merged, the other said
+# missing though it was given)
+cp "$tmp/s1.db" "$tmp/two.db"
+"$bin" run shards.lua --db "$tmp/two.db" --shard 2/3 >/dev/null 2>&1
+expect two-shards-one-store 2 "two.db: holds shard 2/3 of campaign 'shards' \(campaign 2\) and shard 1/3 \(campaign 1\)" -- "$bin" merge --db "$tmp/two-m.db" "$tmp/two.db" "$tmp/s3.db"
+expect two-shards-no-out 0 '^none$' -- bash -c "ls '$tmp'/two-m.db* 2>/dev/null || echo none"
+"$bin" run shards.lua --db "$tmp/resplit.db" --shard 1/4 >/dev/null 2>&1
+"$bin" run shards.lua --db "$tmp/resplit.db" --shard 1/3 >/dev/null 2>&1
+expect resplit-store-merged 3 'shards 2-3 of 3 missing' -- "$bin" merge --db "$tmp/resplit-m.db" "$tmp/resplit.db"
+
 # the command line
 expect merge-no-db 2 'expected --db OUT.db and at least one shard' -- "$bin" merge "$tmp/s1.db"
 expect merge-no-shard 2 'expected --db OUT.db and at least one shard' -- "$bin" merge --db "$tmp/x.db"
