@@ -376,6 +376,35 @@ static const char calibrations_sql[] =
     "                                          WHERE x.campaign_id = ?3 AND x.name = d.name)"
     " ORDER BY d.design_id;";
 
+/* A staged run of shard index the copy left out (it refers to a gear, condition or source the
+ * shard does not hold: a store edited by hand): said into err. Returns 0, or -1. */
+static int check_copied(sqlite3 *db, int index, const char *path, char *err, size_t errlen)
+{
+    sqlite3_stmt *st = NULL;
+    int rc = sqlite3_prepare_v2(
+        db,
+        "SELECT r.run_id, r.plan_key, r.gear_id, r.condition_id, r.source_id"
+        "  FROM temp.merge_id i JOIN shard.run r ON r.run_id = i.old_id"
+        " WHERE i.shard = ?1 AND NOT EXISTS (SELECT 1 FROM main.run m WHERE m.run_id = i.new_id)"
+        " ORDER BY r.run_id LIMIT 1",
+        -1, &st, NULL);
+    if (rc == SQLITE_OK) {
+        sqlite3_bind_int(st, 1, index);
+        rc = sqlite3_step(st);
+    }
+    if (rc == SQLITE_ROW)
+        snprintf(err, errlen,
+                 "%s: run %lld (%.60s...) refers to a gear, condition or source it does not hold "
+                 "(gear %lld, condition %lld, source %lld): the store is damaged",
+                 path, (long long)sqlite3_column_int64(st, 0),
+                 (const char *)sqlite3_column_text(st, 1), (long long)sqlite3_column_int64(st, 2),
+                 (long long)sqlite3_column_int64(st, 3), (long long)sqlite3_column_int64(st, 4));
+    else if (rc != SQLITE_DONE)
+        snprintf(err, errlen, "%s: checking its runs: %s", path, sqlite3_errmsg(db));
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : -1;
+}
+
 int merge_copy(struct store *s, int index, const char *path, int64_t shard_campaign,
                int64_t campaign_id, char *err, size_t errlen)
 {
@@ -387,6 +416,7 @@ int merge_copy(struct store *s, int index, const char *path, int64_t shard_campa
                      "copying its gears, rigs, conditions, sources and criteria", err, errlen) ||
              run_sql(db, runs_sql, index, shard_campaign, campaign_id, path,
                      "copying its runs, metrics, histories and verdicts", err, errlen) ||
+             check_copied(db, index, path, err, errlen) ||
              run_sql(db, calibrations_sql, index, shard_campaign, campaign_id, path,
                      "copying its calibrations and designs", err, errlen) ||
              run_sql(db, "COMMIT", 0, 0, 0, path, "committing the merge", err, errlen);

@@ -186,6 +186,13 @@ expect two-shards-no-out 0 '^none$' -- bash -c "ls '$tmp'/two-m.db* 2>/dev/null 
 "$bin" run shards.lua --db "$tmp/resplit.db" --shard 1/3 >/dev/null 2>&1
 expect resplit-store-merged 3 'shards 2-3 of 3 missing' -- "$bin" merge --db "$tmp/resplit-m.db" "$tmp/resplit.db"
 
+# a shard edited by hand, a run referring to a condition it does not hold: refused, not merged
+# without its run but with its metrics and verdicts (foreign keys broken in OUT)
+cp "$tmp/s2.db" "$tmp/damaged.db"
+sqlite3 "$tmp/damaged.db" "PRAGMA foreign_keys = OFF; UPDATE run SET condition_id = 9999 WHERE run_id = (SELECT max(run_id) FROM run)"
+expect damaged-shard 2 'damaged.db: run [0-9]+ .* refers to a gear, condition or source it does not hold \(gear [0-9]+, condition 9999, source [0-9]+\): the store is damaged' -- "$bin" merge --db "$tmp/damaged-m.db" "$tmp/s1.db" "$tmp/damaged.db" "$tmp/s3.db"
+expect damaged-no-out 0 '^none$' -- bash -c "ls '$tmp'/damaged-m.db* 2>/dev/null || echo none"
+
 # the command line
 expect merge-no-db 2 'expected --db OUT.db and at least one shard' -- "$bin" merge "$tmp/s1.db"
 expect merge-no-shard 2 'expected --db OUT.db and at least one shard' -- "$bin" merge --db "$tmp/x.db"
