@@ -140,8 +140,10 @@ cp "$tmp/one.db" "$tmp/ro/out.db" && cp "$tmp/s1.db" "$tmp/ro/s1.db" && chmod 44
 as_user=()
 [ "$(id -u)" = 0 ] && command -v setpriv >/dev/null && as_user=(setpriv --reuid=65534 --regid=65534 --clear-groups)
 sum=$(sha256sum <"$tmp/ro/out.db")
-expect out-read-only 2 'out.db: cannot write it: Permission denied; it is untouched' -- "${as_user[@]}" "$bin" merge --db "$tmp/ro/out.db" "$tmp/ro/s1.db"
-expect out-read-only-kept 0 "^$sum\$" -- bash -c "sha256sum <'$tmp/ro/out.db'"
+if [ "$(id -u)" != 0 ] || [ ${#as_user[@]} -gt 0 ]; then # root without setpriv writes anything
+  expect out-read-only 2 'out.db: cannot write it: Permission denied; it is untouched' -- "${as_user[@]}" "$bin" merge --db "$tmp/ro/out.db" "$tmp/ro/s1.db"
+  expect out-read-only-kept 0 "^$sum\$" -- bash -c "sha256sum <'$tmp/ro/out.db'"
+fi
 mkdir "$tmp/dir.db"
 expect out-directory 2 'dir.db: not a regular file \(a directory\)' -- "$bin" merge --db "$tmp/dir.db" "$tmp/s1.db"
 
