@@ -140,6 +140,68 @@ expect out-unchanged 0 "^$sum\$" -- bash -c "sha256sum <'$tmp/m.db'"
 expect no-temp-left 0 '^none$' -- bash -c "ls -a '$tmp' | grep -q merge- && ls -a '$tmp' | grep merge- || echo none"
 expect no-out-made 0 '^none$' -- bash -c "'$bin' merge --db '$tmp/new.db' '$tmp/s1.db' '$tmp/other.db' 2>/dev/null; ls '$tmp'/new.db* 2>/dev/null || echo none"
 
+# an OUT that may not be written is refused, not replaced by the copy renamed over it (the
+# folder is writable: the rename would go); as root, the check is a user's (setpriv)
+mkdir "$tmp/ro" && chmod 777 "$tmp/ro" && chmod 755 "$tmp"
+cp "$tmp/one.db" "$tmp/ro/out.db" && cp "$tmp/s1.db" "$tmp/ro/s1.db" && chmod 444 "$tmp/ro/out.db"
+as_user=()
+[ "$(id -u)" = 0 ] && command -v setpriv >/dev/null && as_user=(setpriv --reuid=65534 --regid=65534 --clear-groups)
+sum=$(sha256sum <"$tmp/ro/out.db")
+if [ "$(id -u)" != 0 ] || [ ${#as_user[@]} -gt 0 ]; then # root without setpriv writes anything
+  expect out-read-only 2 'out.db: cannot write it: Permission denied; it is untouched' -- "${as_user[@]}" "$bin" merge --db "$tmp/ro/out.db" "$tmp/ro/s1.db"
+  expect out-read-only-kept 0 "^$sum\$" -- bash -c "sha256sum <'$tmp/ro/out.db'"
+fi
+mkdir "$tmp/dir.db"
+expect out-directory 2 'dir.db: not a regular file \(a directory\)' -- "$bin" merge --db "$tmp/dir.db" "$tmp/s1.db"
+
+# what a merge killed outright (SIGKILL) left beside OUT, its hidden copy, goes at the next merge;
+# the copy of a merge under way (locked) stays
+printf 'left' >"$tmp/.m.db.merge-AbC123"
+printf 'left' >"$tmp/.m.db.merge-AbC123-wal"
+printf 'busy' >"$tmp/.m.db.merge-Busy12"
+flock "$tmp/.m.db.merge-Busy12" sleep 30 &
+lock_pid=$!
+sleep 0.2
+expect leftover-said 1 'removed .*/\.m\.db\.merge-AbC123, the copy a merge that was killed left' -- "$bin" merge --db "$tmp/m.db" "$tmp/s1.db"
+expect leftover-gone 0 '^\.m\.db\.merge-Busy12 $' -- bash -c "ls -a '$tmp' | grep merge- | tr '\n' ' '"
+kill "$lock_pid" 2>/dev/null
+wait "$lock_pid" 2>/dev/null
+rm -f "$tmp/.m.db.merge-Busy12"
+
+# OUT written by another process while the merge ran (stopped once its copy is there): refused,
+# what the other process wrote kept
+cp "$tmp/one.db" "$tmp/w.db"
+"$bin" merge --db "$tmp/w.db" "$tmp/k1.db" "$tmp/k2.db" >"$tmp/w.out" 2>&1 &
+pid=$!
+size=$(($(stat -c %s "$tmp/w.db") * 9 / 10)) # stopped once the copy is (nearly) made
+until [ "$(stat -c %s "$tmp"/.w.db.merge-* 2>/dev/null | head -1)" -ge "$size" ] 2>/dev/null ||
+  ! kill -0 "$pid" 2>/dev/null; do :; done
+kill -STOP "$pid" 2>/dev/null
+sqlite3 "$tmp/w.db" "UPDATE campaign SET message = 'written meanwhile'"
+kill -CONT "$pid" 2>/dev/null
+wait "$pid"
+echo "exit $?" >>"$tmp/w.out"
+expect out-written-meanwhile 0 'w.db: (changed while the merge ran .*: merge again|another process has it open .*); .*w.db is untouched' -- cat "$tmp/w.out"
+expect out-written-kept 0 '^written meanwhile\|1$' -- q "$tmp/w.db" "SELECT message, count(*) FROM campaign"
+expect out-written-exit 0 '^exit 2$' -- tail -1 "$tmp/w.out"
+
+# one store holding two shards of a split: refused (only the last was merged, the other said
+# missing though it was given)
+cp "$tmp/s1.db" "$tmp/two.db"
+"$bin" run shards.lua --db "$tmp/two.db" --shard 2/3 >/dev/null 2>&1
+expect two-shards-one-store 2 "two.db: holds shard 2/3 of campaign 'shards' \(campaign 2\) and shard 1/3 \(campaign 1\)" -- "$bin" merge --db "$tmp/two-m.db" "$tmp/two.db" "$tmp/s3.db"
+expect two-shards-no-out 0 '^none$' -- bash -c "ls '$tmp'/two-m.db* 2>/dev/null || echo none"
+"$bin" run shards.lua --db "$tmp/resplit.db" --shard 1/4 >/dev/null 2>&1
+"$bin" run shards.lua --db "$tmp/resplit.db" --shard 1/3 >/dev/null 2>&1
+expect resplit-store-merged 3 'shards 2-3 of 3 missing' -- "$bin" merge --db "$tmp/resplit-m.db" "$tmp/resplit.db"
+
+# a shard edited by hand, a run referring to a condition it does not hold: refused, not merged
+# without its run but with its metrics and verdicts (foreign keys broken in OUT)
+cp "$tmp/s2.db" "$tmp/damaged.db"
+sqlite3 "$tmp/damaged.db" "PRAGMA foreign_keys = OFF; UPDATE run SET condition_id = 9999 WHERE run_id = (SELECT max(run_id) FROM run)"
+expect damaged-shard 2 'damaged.db: run [0-9]+ .* refers to a gear, condition or source it does not hold \(gear [0-9]+, condition 9999, source [0-9]+\): the store is damaged' -- "$bin" merge --db "$tmp/damaged-m.db" "$tmp/s1.db" "$tmp/damaged.db" "$tmp/s3.db"
+expect damaged-no-out 0 '^none$' -- bash -c "ls '$tmp'/damaged-m.db* 2>/dev/null || echo none"
+
 # the command line
 expect merge-no-db 2 'expected --db OUT.db and at least one shard' -- "$bin" merge "$tmp/s1.db"
 expect merge-no-shard 2 'expected --db OUT.db and at least one shard' -- "$bin" merge --db "$tmp/x.db"
