@@ -130,6 +130,26 @@ static double *point_parameter(const struct fieldtab *tab, const char *path, voi
     return (size_t)k <= t->n ? &t->y[k - 1] : NULL;
 }
 
+const char *fieldtab_parameter_unit(const struct fieldtab *tab, const char *path)
+{
+    const char *open = strchr(path, '[');
+    if (!open) {
+        const struct fieldtab *f = fieldtab_find(tab, path);
+        return f ? f->unit : NULL;
+    }
+    char name[128];
+    size_t len = (size_t)(open - path);
+    if (len >= sizeof name) return NULL;
+    memcpy(name, path, len);
+    name[len] = '\0';
+    const struct fieldtab *f = fieldtab_find(tab, name);
+    if (!f || !f->unit) return NULL;
+    if (f->kind == FIELDTAB_NUMBER_OR_POINTS) return f->unit; /* a pin's area */
+    if (f->kind != FIELDTAB_POINTS) return NULL;
+    const char *y = strrchr(f->unit, ' '); /* "m, N": a point's value is its second column */
+    return y ? y + 1 : f->unit;
+}
+
 double *fieldtab_parameter(const struct fieldtab *tab, const char *path, void *obj)
 {
     if (strchr(path, '[')) return point_parameter(tab, path, obj);

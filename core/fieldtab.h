@@ -104,6 +104,11 @@ int fieldtab_check(const struct fieldtab *tab, const void *obj, char *err, size_
  * the tire curve's third point, "strut.oil.main.orifice[2]" the pin's second area. */
 double *fieldtab_parameter(const struct fieldtab *tab, const char *path, void *obj);
 
+/* The SI unit of calibration parameter path (as fieldtab_parameter reads it): a field's own,
+ * or for "path[k]" that of the curve's value column (a metering pin's area); NULL when path is
+ * no field of tab. */
+const char *fieldtab_parameter_unit(const struct fieldtab *tab, const char *path);
+
 /* f's range as the docs write it ("(0, 5]", "[0, strut.stroke]", its range text, or ""), into
  * buf of n bytes. Returns buf. */
 char *fieldtab_range_text(const struct fieldtab *tab, const struct fieldtab *f, char *buf,

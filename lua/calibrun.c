@@ -450,7 +450,7 @@ static void print_uncertainty(const struct calibration *k, const struct calibrat
         }
     fprintf(stderr,
             "  condition number of J^T W J %.3g; misfit %.3g (reduced chi-square, %d degrees of "
-            "freedom, figures' noise %g)\n",
+            "freedom, figures' noise %g; +- is one standard deviation)\n",
             r->condition_number, r->misfit, r->dof, k->p.noise > 0.0 ? k->p.noise : 0.01);
     if (r->unidentified)
         fprintf(stderr,
@@ -468,6 +468,19 @@ static void print_uncertainty(const struct calibration *k, const struct calibrat
                 "  WARNING: %d degrees of freedom (matched figures and priors less parameters): "
                 "nothing checks the model family, and its predictions are not to be trusted\n",
                 r->dof);
+}
+
+/* " m3": the SI unit of parameter path to print after its figures, "" for a ratio (unit 1, a
+ * drop test's deviation) or a path without a unit. */
+static const char *param_unit(const char *path)
+{
+    const char *u = strncmp(path, "drop.", 5) == 0  ? NULL
+                    : strncmp(path, "rig.", 4) == 0 ? fieldtab_parameter_unit(rig_fields, path + 4)
+                                                    : fieldtab_parameter_unit(gear_fields, path);
+    static char buf[32];
+    if (!u || strcmp(u, "1") == 0) return "";
+    snprintf(buf, sizeof buf, " %s", u);
+    return buf;
 }
 
 /* Stores the searched calibration and prints its outcome. Returns 1 when it ends there
@@ -518,15 +531,15 @@ static int store_calibration(struct calibration *k, const struct calibrate_resul
             ok ? "" : "FAILED: ", r->message);
     for (int i = 0; i < p->nparams; i++) {
         const struct calibrate_param *c = &k->params[i];
+        const char *u = param_unit(c->path);
         fprintf(stderr, "  %-28s %12.6g -> %12.6g", c->path, c->start, c->final);
-        if (ok && isfinite(c->sd))
-            fprintf(stderr, " +- %-10.4g", c->sd);
-        else if (ok)
-            fprintf(stderr, " +- %-10s", "free");
-        fprintf(stderr, "   [%g, %g]", c->lower, c->upper);
+        char sd[48];
+        snprintf(sd, sizeof sd, "%.4g%s", c->sd, u);
+        if (ok) fprintf(stderr, " +- %-14s", isfinite(c->sd) ? sd : "free");
+        fprintf(stderr, "   [%g, %g]%s", c->lower, c->upper, u);
         if (c->prior_sd > 0.0)
-            fprintf(stderr, " prior %g +- %g", isfinite(c->prior_mean) ? c->prior_mean : c->start,
-                    c->prior_sd);
+            fprintf(stderr, " prior %g +- %g%s", isfinite(c->prior_mean) ? c->prior_mean : c->start,
+                    c->prior_sd, u);
         fprintf(stderr, "%s\n", ok && c->unidentified ? "  UNIDENTIFIED" : "");
     }
     if (ok) print_uncertainty(k, r);

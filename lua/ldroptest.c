@@ -838,15 +838,15 @@ static int l_units_parse(lua_State *L)
     return 2;
 }
 
-/* core.field_unit(path, "gear" | "rig"): the SI unit of a gear's (or rig's) number field, or
- * nil when path is none. */
+/* core.field_unit(path, "gear" | "rig"): the SI unit of a gear's (or rig's) number field or
+ * curve point ("tire.curve[3]": N), or nil when path is none. */
 static int l_field_unit(lua_State *L)
 {
     const struct fieldtab *tab =
         strcmp(luaL_optstring(L, 2, "gear"), "rig") == 0 ? rig_fields : gear_fields;
-    const struct fieldtab *f = fieldtab_find(tab, luaL_checkstring(L, 1));
-    if (!f || !units_find(f->unit)) return 0;
-    lua_pushstring(L, f->unit);
+    const char *unit = fieldtab_parameter_unit(tab, luaL_checkstring(L, 1));
+    if (!unit || !units_find(unit)) return 0;
+    lua_pushstring(L, unit);
     return 1;
 }
 

@@ -377,6 +377,7 @@ wait $!
 expect calibrate-sigint 0 '^130$' -- echo $?
 expect calibrate-sigint-stored 0 '^stopped\|interrupted$' -- q "$tmp/long.db" "SELECT c.status, p.status FROM calibration c JOIN campaign p USING (campaign_id)"
 expect calibrate-too-many 2 "calibration 'many': 65 targets: expected 1 to 64" -- "$bin" run "$lua/calibrate_many.lua" --db "$tmp/many.db"
+expect calibrate-point-unit 0 'tire.curve\[2\] +195000 -> +[0-9.e+]+ \+- [0-9.e+]+ N +\[100000, 300000\] N prior 195000 \+- 20000 N' -- "$bin" run "$lua/calibrate_point_unit.lua" --db "$tmp/point_unit.db"
 # Ctrl-C inside a run's Lua lift law: exit 130, the run not stored as failed, --resume makes it
 cp "$lua/lift_law_slow.lua" "$tmp/lift_law_slow.lua"
 "$bin" run "$tmp/lift_law_slow.lua" --db "$tmp/law.db" >/dev/null 2>&1 &

@@ -109,6 +109,9 @@ expect cal-sd 0 '^10$' -- "$bin" sql --db "$tmp/pc.db" --csv "SELECT count(*) FR
 # four figures, ten parameters with priors: a misfit and the unidentified, said
 expect cal-condition 0 '^1$' -- "$bin" sql --db "$tmp/pc.db" --csv "SELECT count(*) FROM calibration WHERE misfit > 3 AND noise = 0.01 AND unidentified BETWEEN 1 AND 10 AND global_method = 'mlsl'"
 expect cal-untrusted 0 'WARNING: a misfit of [0-9.]+ \(above 3\): the model family cannot fit the drop test within its noise, and its predictions are not to be trusted' -- cat "$tmp/pc.out"
+# each parameter's figures in its unit, and what +- is
+expect cal-units 0 'strut.air.volume +0.0079 -> +[0-9.e-]+ \+- [0-9.e-]+ m3 +\[0.0079, 0.012\] m3 prior 0.0079 \+- 0.001 m3' -- cat "$tmp/pc.out"
+expect cal-sd-note 0 'figures. noise 0.01; \+- is one standard deviation' -- cat "$tmp/pc.out"
 expect cal-unidentified 0 'WARNING: [0-9]+ of 10 parameters are not identified by the data' -- cat "$tmp/pc.out"
 expect cal-bands 0 '^prediction,3$' -- bash -c "'$bin' sql --db '$tmp/pc.db' --csv \"SELECT role, count(DISTINCT condition_id) FROM calibration_band WHERE metric = 'max_stroke' GROUP BY role\" | tr -d '\"' | grep prediction"
 expect cal-band-md 0 '^\| Theoretical simulation, calibrated at 5 m/s \| [0-9.]+ \+- [0-9.]+ \|' -- "$bin" report --db "$tmp/pc.db" --sink 6
