@@ -1400,7 +1400,7 @@ static int put_bands(struct store *s, sqlite3_stmt *st, const struct store_calib
     return 0;
 }
 
-/* Schema 11: the priors, the global phase, the posterior and the bands. */
+/* Schema 12: the priors, the global phase, the posterior and the bands. */
 static int put_uncertainty(struct store *s, const struct store_calibration *c, int64_t cal,
                            char *err, size_t errlen)
 {

@@ -98,6 +98,7 @@ struct kept {
     int evaluations;
     struct calibrate_param param;
     double calibrated_volume, computed[METRIC_COUNT], derivative[METRIC_COUNT];
+    double misfit, condition_number, stroke_sd; /* the calibration's uncertainty (schema 12) */
 };
 static struct kept *kept;
 
@@ -296,7 +297,11 @@ static void a_bench_test_is_stored_whole(void **state)
 /* A small calibration (the air volume on a 5 m/s stroke), stored. */
 static void put_calibration(struct store *s, const struct gear *g, int64_t campaign)
 {
-    struct calibrate_param param = {.path = "strut.air.volume", .lower = 0.0080, .upper = 0.0100};
+    struct calibrate_param param = {.path = "strut.air.volume",
+                                    .lower = 0.0080,
+                                    .upper = 0.0100,
+                                    .prior_sd = 0.0005,
+                                    .prior_mean = NAN};
     struct calibrate_target target = {.condition = {.sink_speed = 5.0, .lift_ratio = 1.0}};
     for (int m = 0; m < METRIC_COUNT; m++)
         target.measured[m] = NAN;
@@ -336,12 +341,17 @@ static void put_calibration(struct store *s, const struct gear *g, int64_t campa
                                    .ntargets = 1,
                                    .weight = p.weight,
                                    .computed = r.computed,
-                                   .sensitivity = r.sensitivity};
+                                   .sensitivity = r.sensitivity,
+                                   .noise = 0.01,
+                                   .result = &r};
     if (store_put_calibration(s, &sc, NULL, NULL, err, sizeof err)) fail_msg("%s", err);
     if (kept) {
         kept->evaluations = r.evaluations;
         kept->param = param;
         kept->calibrated_volume = r.gear.strut.air.volume;
+        kept->misfit = r.misfit;
+        kept->condition_number = r.condition_number;
+        kept->stroke_sd = r.computed_sd[METRIC_MAX_STROKE];
         for (int m = 0; m < METRIC_COUNT; m++) {
             kept->computed[m] = r.computed[m];
             kept->derivative[m] = r.sensitivity[m]; /* one target, one parameter */
@@ -1095,6 +1105,25 @@ static void q_calibration(struct answer *a, const struct stored *w)
         p->upper, 0.0, p->start, 0.0, p->final, 0.0);
 }
 
+/* the posterior sd beside the prior's, the flag, the misfit and the condition number */
+static void q_uncertainty(struct answer *a, const struct stored *w)
+{
+    (void)w;
+    const struct calibrate_param *p = &kept->param;
+    assert_true(isfinite(kept->misfit) && isfinite(kept->condition_number) && isfinite(p->sd));
+    row(a, "sddsdddi", "queries", kept->misfit, 0.0, kept->condition_number, 0.0, p->path, p->final,
+        0.0, p->sd, 0.0, p->prior_sd, 0.0, (long long)p->unidentified);
+}
+
+/* the stroke where calibrated, in mm, and its band of two standard deviations */
+static void q_bands(struct answer *a, const struct stored *w)
+{
+    (void)w;
+    assert_true(kept->stroke_sd > 0.0);
+    row(a, "sdddd", "calibration", 5.0, 0.0, 1.0, 0.0, kept->computed[METRIC_MAX_STROKE] * 1000,
+        0.0, 2 * kept->stroke_sd * 1000, 0.0);
+}
+
 /* elasticity = (d figure / figure) / (d parameter / parameter), NULL where the figure is 0 */
 static void q_sensitivity(struct answer *a, const struct stored *w)
 {
@@ -1352,6 +1381,8 @@ static void the_documented_queries_run_and_answer(void **state)
         {"'$.actuator.pad.stiffness'", q_rig_runs},
         {"FROM calibration c JOIN", q_calibration},
         {"FROM calibration_sensitivity", q_sensitivity},
+        {"FROM calibration_parameter p JOIN calibration c", q_uncertainty},
+        {"FROM calibration_band b", q_bands},
         {"max_tire_force / 1000.0", q_tire_force},
         {"WHERE sink_speed = 5 AND reference_kind", q_errors_at_5},
         {"system_energy_error > 0.03", q_energy_over_3_pct},
