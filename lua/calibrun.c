@@ -456,7 +456,9 @@ static void print_uncertainty(const struct calibration *k, const struct calibrat
         fprintf(stderr,
                 "  WARNING: %d of %d parameters are not identified by the data (their sd is not "
                 "smaller than 0.9 of the prior's, or they lie on a direction the figures do not "
-                "see): their predictions are the prior's, not the drop test's\n",
+                "see): their values are the prior's, not the drop test's, and so is what the "
+                "predictions "
+                "take from them\n",
                 r->unidentified, n);
     if (r->misfit > CALIBRATE_MISFIT_UNTRUSTED)
         fprintf(stderr,
