@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "calibrate.h"
 #include "headline.h"
 #include "metrics.h"
 #include "plot.h"
@@ -327,8 +328,14 @@ static const char sql_rig_note[] =
     "'rig') AND r.campaign_id = ?1 AND r.status = 'ok' "
     "ORDER BY r.run_id DESC LIMIT 1";
 
+/* ... with its latest calibration's misfit (NULL: none, no degree of freedom), its number of
+ * unidentified parameters and of parameters (schema 12; NULL before it). */
 static const char sql_calibration_note[] =
-    "SELECT s.label, r.tag FROM run r JOIN source s USING (source_id) "
+    "SELECT s.label, r.tag, c.misfit, c.unidentified, (SELECT count(*) FROM "
+    "calibration_parameter p WHERE p.calibration_id = c.calibration_id) "
+    "FROM run r JOIN source s USING (source_id) LEFT JOIN calibration c ON c.calibration_id = "
+    "(SELECT max(calibration_id) FROM calibration WHERE campaign_id = ?1 AND 'calibrated:' || "
+    "name = s.name) "
     "WHERE r.campaign_id = ?1 AND r.condition_id = ?2 AND r.status = 'ok' "
     "AND s.name LIKE 'calibrated:%' AND r.tag IN ('calibration', 'prediction') "
     "GROUP BY s.source_id ORDER BY s.name";
@@ -391,14 +398,33 @@ static int calibration_note(struct store *s, const struct report_options *o, FIL
     sqlite3_bind_int64(st, 2, condition_id);
     int rc;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
-        char text[512];
+        char text[1024];
         int used = strcmp((const char *)sqlite3_column_text(st, 1), "calibration") == 0;
-        snprintf(text, sizeof text,
-                 "%s: %s; +- is two standard deviations of its figures from "
-                 "the calibration's parameter covariance (linearised, about 95 %% coverage)",
-                 (const char *)sqlite3_column_text(st, 0),
-                 used ? "calibrated on this condition's drop test (not a validation)"
-                      : "predicted; this condition was not used for its calibration");
+        int len = snprintf(text, sizeof text,
+                           "%s: %s; +- is two standard deviations of its figures from "
+                           "the calibration's parameter covariance (linearised, about 95 %% "
+                           "coverage)",
+                           (const char *)sqlite3_column_text(st, 0),
+                           used ? "calibrated on this condition's drop test (not a validation)"
+                                : "predicted; this condition was not used for its calibration");
+        /* what the calibration says of itself (docs/calibration.md, when not to trust it) */
+        if (sqlite3_column_type(st, 3) != SQLITE_NULL && len > 0 && (size_t)len < sizeof text) {
+            double misfit = column_or_nan(st, 2);
+            int unidentified = sqlite3_column_int(st, 3), n = sqlite3_column_int(st, 4);
+            char m[64];
+            if (isnan(misfit))
+                snprintf(m, sizeof m, "none (no degree of freedom left)");
+            else
+                snprintf(m, sizeof m, "%.3g", misfit);
+            snprintf(text + len, sizeof text - (size_t)len,
+                     ". The calibration's misfit %s (reduced chi-square: near 1 when the model "
+                     "fits the drop test within its noise, above %g it cannot), %d of %d "
+                     "parameters unidentified by the data%s",
+                     m, CALIBRATE_MISFIT_UNTRUSTED, unidentified, n,
+                     !(misfit <= CALIBRATE_MISFIT_UNTRUSTED) || unidentified > 0
+                         ? ": its figures here are not to be trusted"
+                         : "");
+        }
         put_note(out, o->format, text);
     }
     sqlite3_finalize(st);

@@ -115,6 +115,11 @@ expect cal-sd-note 0 'figures. noise 0.01; \+- is one standard deviation' -- cat
 expect cal-unidentified 0 'WARNING: [0-9]+ of 10 parameters are not identified by the data' -- cat "$tmp/pc.out"
 expect cal-bands 0 '^prediction,3$' -- bash -c "'$bin' sql --db '$tmp/pc.db' --csv \"SELECT role, count(DISTINCT condition_id) FROM calibration_band WHERE metric = 'max_stroke' GROUP BY role\" | tr -d '\"' | grep prediction"
 expect cal-band-md 0 '^\| Theoretical simulation, calibrated at 5 m/s \| [0-9.]+ \+- [0-9.]+ \|' -- "$bin" report --db "$tmp/pc.db" --sink 6
+# the report says what the calibration says of itself, under each calibrated row (issue 18:
+# "the report says the prediction is not to be trusted"); nothing in CSV
+expect cal-trust-md 0 "The calibration's misfit [0-9.]+ \(reduced chi-square: near 1 when the model fits the drop test within its noise, above 3 it cannot\), [0-9]+ of 10 parameters unidentified by the data: its figures here are not to be trusted\.\$" -- "$bin" report --db "$tmp/pc.db" --sink 6
+expect cal-trust-html 0 '^4$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format html | grep -o 'its figures here are not to be trusted' | wc -l"
+expect cal-trust-csv 0 '^0$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format csv | grep -c 'not to be trusted' || true"
 expect cal-band-csv 0 '^0$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format csv | grep -c -- '+-' || true"
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
