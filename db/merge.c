@@ -208,7 +208,8 @@ int merge_prepare(struct store *s, char *err, size_t errlen)
      * sync is needed while it is written. A large cache keeps the metric index in memory. */
     return run_sql(store_db(s),
                    "PRAGMA foreign_keys = OFF; PRAGMA journal_mode = MEMORY;"
-                   "PRAGMA synchronous = OFF; PRAGMA cache_size = -262144",
+                   "PRAGMA synchronous = OFF; PRAGMA cache_size = -262144;"
+                   "PRAGMA temp_store = MEMORY; PRAGMA temp.cache_size = -262144",
                    0, 0, 0, store_path(s), "setting up the merge", err, errlen);
 }
 
