@@ -1478,6 +1478,15 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
     if (isfinite(o->sink)) {
         sqlite3_bind_double(st, 2, o->sink);
         sqlite3_bind_double(st, 3, report_sink_tolerance(o->sink));
+        /* refused before anything is written: on standard output a refusal would leave half a
+         * report (its verdicts and summary) behind it */
+        rc = sqlite3_step(st);
+        if (rc != SQLITE_ROW) {
+            sqlite3_finalize(st);
+            if (rc != SQLITE_DONE) return fail(s, "reading the conditions", err, errlen);
+            return no_sink(s, campaign_id, campaign, o->sink, err, errlen);
+        }
+        sqlite3_reset(st);
     }
 
     if (o->format == REPORT_TEX) /* a fragment to \input: what it needs of the preamble */

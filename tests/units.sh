@@ -94,6 +94,8 @@ expect simulate-us 0 'maximum shock-absorber stroke +[0-9.]+ in ' -- "$bin" simu
 # report --sink: 3.05 finds the drop stored at 3.048 m/s (within 0.5 %); 3.2 lists the speeds
 expect sink-near 0 'V_s = 3.048 m/s' -- "$bin" report --db "$tmp/us.db" --sink 3.05
 expect sink-none 2 "has no successful run at 3.2 m/s \(within 0.5 %\); its sink speeds: 3.048 m/s" -- "$bin" report --db "$tmp/us.db" --sink 3.2
+# and refused before anything is printed: nothing on stdout (the verdicts came out before)
+expect sink-none-stdout 0 '^0$' -- sh -c '"$1" report --db "$2" --sink 3.2 2>/dev/null | wc -c' sh "$bin" "$tmp/us.db"
 
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
