@@ -681,8 +681,9 @@ static int numeric_var(const char *name)
 }
 
 /* The sweep's rows: the runs the reports show (every condition: ?2 and ?3 unbound) of the
- * campaign's first source, with the metric ?4; the column names come from plot_vars, never
- * from the caller. */
+ * campaign's first model source (its first source when it has no model run: the measured data,
+ * stored first, are a point or two, not the sweep), with the metric ?4; the column names come
+ * from plot_vars, never from the caller. */
 static void sweep_sql(char *sql, size_t n, int ax, int group)
 {
     const char *g = group >= 0 ? plot_vars[group].name : "sink_speed";
@@ -693,8 +694,9 @@ static void sweep_sql(char *sql, size_t n, int ax, int group)
              "JOIN metric m ON m.run_id = r.run_id AND m.name = ?4 " LATEST_RUNS_WHERE
              "%s ORDER BY " SOURCE_ORDER ", c.%s, c.%s",
              plot_vars[ax].name, g,
-             group >= 0 ? "AND r.source_id = (SELECT r3.source_id FROM run r3 WHERE "
-                          "r3.campaign_id = ?1 AND r3.status = 'ok' ORDER BY r3.run_id LIMIT 1)"
+             group >= 0 ? "AND r.source_id = (SELECT r3.source_id FROM run r3 JOIN source s3 "
+                          "USING (source_id) WHERE r3.campaign_id = ?1 AND r3.status = 'ok' "
+                          "ORDER BY s3.kind <> 'model', r3.run_id LIMIT 1)"
                         : "",
              g, plot_vars[ax].name);
 }

@@ -78,6 +78,19 @@ expect far25-failed 0 '^failed the limit$' -- bash -c "pdftotext '$tmp/far.pdf' 
 "$bin" plot --db "$tmp/far.db" --kind sweep --metric load_factor --out "$tmp/farsweep.pdf" >/dev/null 2>&1
 expect far25-sweep-failed 0 '^failed the limit$' -- bash -c "pdftotext '$tmp/farsweep.pdf' - 2>/dev/null"
 expect far25-pass 0 '^0$' -- bash -c "grep -c 'failed the limit' <(pdftotext '$tmp/ls5.pdf' - 2>/dev/null) || true"
+# a sweep's lines are of a model, not of the measured row stored first (a measured drop at one
+# condition, then a sweep of sink speed by lift ratio: the figure drew the lone measured point)
+mkdir -p "$tmp/msw"
+cp "$src/campaigns/gears/paper_mlg.lua" "$tmp/msw/gear.lua"
+cat >"$tmp/msw/c.lua" <<'LUA'
+local dt = require "droptest"
+local g = dt.gear "gear.lua"
+dt.measured { gear = g, condition = dt.condition { sink_speed = 5 }, figures = { max_stroke = "424 mm" } }
+dt.runs { gear = g, duration = 0.6, sweep = { sink_speed = {4, 5, 6}, lift_ratio = {0.9, 1.0} } }
+LUA
+"$bin" run "$tmp/msw/c.lua" --db "$tmp/msw.db" >/dev/null 2>&1
+"$bin" plot --db "$tmp/msw.db" --kind sweep --metric max_stroke --out "$tmp/msw.pdf" >/dev/null 2>&1
+expect sweep-model-lines 0 '^Lift ratio N = 0.9$' -- bash -c "pdftotext '$tmp/msw.pdf' - 2>/dev/null"
 
 # an output folder from the command line takes files below it, not beside it
 printf 'local dt = require "droptest"\ndt.plot { kind = "sweep", out = dt.param("out", "x") .. "/../escape.svg" }\n' > "$tmp/escape.lua"
