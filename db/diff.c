@@ -102,6 +102,42 @@ static int no_campaign(struct store *s, const char *asked, char *err, size_t err
     return -1;
 }
 
+/* The gears a campaign ran, for --gear-a and --gear-b: 0 when `gear` is one of them, else -1
+ * with "campaign 'C' ran no gear 'x' (its gears: 'a', 'b'); did you mean 'a'?" in err. */
+static const char sql_gear_names[] =
+    "SELECT DISTINCT g.name FROM run r JOIN gear g USING (gear_id) WHERE r.campaign_id = ?1 "
+    "ORDER BY 1 LIMIT 200";
+
+static int gear_known(struct store *s, int64_t campaign_id, const char *campaign, const char *gear,
+                      char *err, size_t errlen)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s), sql_gear_names, -1, &st, NULL) != SQLITE_OK)
+        return db_fail(s, "reading the gears", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    char list[1024] = "", names[200][128];
+    const char *known[201];
+    int n = 0, found = 0, rc;
+    size_t used = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW && n < 200) {
+        snprintf(names[n], sizeof names[n], "%s", (const char *)sqlite3_column_text(st, 0));
+        found |= strcmp(names[n], gear) == 0;
+        known[n] = names[n];
+        if (used + strlen(names[n]) + 8 < sizeof list)
+            used += (size_t)snprintf(list + used, sizeof list - used, "%s'%s'", n ? ", " : "",
+                                     names[n]);
+        n++;
+    }
+    known[n] = NULL;
+    sqlite3_finalize(st);
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE) return db_fail(s, "reading the gears", err, errlen);
+    if (found) return 0;
+    char hint[192];
+    snprintf(err, errlen, "%s: campaign '%s' ran no gear '%s' (its gears: %s)%s", store_path(s),
+             campaign, gear, n ? list : "none", names_hint(hint, sizeof hint, gear, known));
+    return -1;
+}
+
 static int load_side(const struct diff_side *d, struct side *out, char *err, size_t errlen)
 {
     sqlite3 *db = store_db(d->store);
@@ -120,6 +156,8 @@ static int load_side(const struct diff_side *d, struct side *out, char *err, siz
     sqlite3_finalize(st);
     if (rc == SQLITE_DONE) return no_campaign(d->store, d->campaign, err, errlen);
     if (rc != SQLITE_ROW) return db_fail(d->store, "reading the campaign", err, errlen);
+    /* a misspelt gear matched no run: every run "only in" the other side, and exit 0 */
+    if (d->gear && gear_known(d->store, out->id, out->name, d->gear, err, errlen)) return -1;
 
     if (sqlite3_prepare_v2(db, sql_side, -1, &st, NULL) != SQLITE_OK)
         return db_fail(d->store, "reading the runs", err, errlen);

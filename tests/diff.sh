@@ -71,6 +71,8 @@ LUA
 cp "$repo/campaigns/gears/paper_mlg.lua" "$tmp/gear.lua"
 "$bin" run "$tmp/two.lua" --db "$tmp/two.db" >/dev/null 2>&1
 expect gear-variants 0 '^2 conditions matched, 0 only in A, 0 only in B; 0 verdicts changed.$' -- "$bin" diff --db "$tmp/two.db" two two --gear-a "paper main gear" --gear-b "paper main gear [strut.air.pressure=1300000.0]"
+# a misspelt gear is refused with the campaign's gears (it matched nothing: exit 0, every run "only in A")
+expect gear-unknown 2 "campaign 'two' ran no gear 'paper main gear \\[strut.air.pressure=1300000\\]' \\(its gears: 'paper main gear', 'paper main gear \\[strut.air.pressure=1300000.0\\]'\\); did you mean 'paper main gear \\[strut.air.pressure=1300000.0\\]'\\?" -- "$bin" diff --db "$tmp/two.db" two two --gear-a "paper main gear" --gear-b "paper main gear [strut.air.pressure=1300000]"
 # refusals
 expect no-campaign 2 "no campaign 'varaint' \(by id or name; the store has .*'variant'.*\); did you mean 'variant'\?" -- "$bin" diff --db "$db" base varaint
 expect one-campaign 2 'expected two campaigns, A and B \(ids or names\), got 1' -- "$bin" diff --db "$db" base
