@@ -1002,16 +1002,23 @@ static void grid_end(FILE *f, enum report_format fmt, int wide)
     if (fmt == REPORT_HTML) fputs("</tbody>\n</table>\n", f);
 }
 
-int report_quantity(char *out, size_t n, double value, const char *si_unit, int sign)
+/* report_quantity in the unit system sys (the report's --units) */
+static int quantity_in(char *out, size_t n, double value, const char *si_unit, int sign,
+                       enum units_system sys)
 {
     if (isnan(value)) return snprintf(out, n, "-");
-    struct display d = display_unit(si_unit);
+    struct display d = display_in(si_unit, sys);
     const char *unit = *d.unit ? d.unit : strcmp(si_unit, "1") == 0 ? "" : si_unit;
     /* a known unit with its decimals; another (a user metric's) with six figures */
     if (*d.unit)
         return snprintf(out, n, sign ? "%+.*f%s%s" : "%.*f%s%s", d.decimals, value * d.scale,
                         *unit ? " " : "", unit);
     return snprintf(out, n, sign ? "%+.6g%s%s" : "%.6g%s%s", value, *unit ? " " : "", unit);
+}
+
+int report_quantity(char *out, size_t n, double value, const char *si_unit, int sign)
+{
+    return quantity_in(out, n, value, si_unit, sign, UNITS_SI);
 }
 
 /* The verdicts' columns, and how many verdicts each format lists (failures first; the rest are
@@ -1032,6 +1039,7 @@ struct verdict_walk {
     FILE *out;
     enum report_format fmt;
     int rows, failed, listed;
+    enum units_system units; /* the report's --units: the limit, value, margin, speed, mass */
 };
 
 static int verdict_row(void *user, const struct store_verdict_row *v)
@@ -1039,35 +1047,42 @@ static int verdict_row(void *user, const struct store_verdict_row *v)
     struct verdict_walk *w = user;
     w->failed += !v->passed;
     if (w->rows++ >= w->listed) return 0; /* past the listed: counted */
+    struct display vs = display_in("m/s", w->units), vm = display_in("kg", w->units);
+    char hsink[40], hmass[40];
+    snprintf(hsink, sizeof hsink, "Sink speed / %s", vs.unit);
+    snprintf(hmass, sizeof hmass, "Drop mass / %s", vm.unit);
+    const char *head[VERDICT_COLS];
+    for (int c = 0; c < VERDICT_COLS; c++)
+        head[c] = c == 6 ? hsink : c == 8 ? hmass : verdict_head[c];
     if (w->rows == 1) {
         if (w->fmt == REPORT_HTML) {
             fputs("<table class=\"verdicts\"><thead><tr>", w->out);
             for (int c = 0; c < VERDICT_COLS; c++)
-                html_cell(w->out, "th", verdict_head[c]);
+                html_cell(w->out, "th", head[c]);
             fputs("</tr></thead>\n<tbody>\n", w->out);
         } else {
             /* in TeX the names wrap in paragraph columns, so that the table fits a
              * landscape page */
-            grid_begin(w->out, w->fmt, "Criteria and verdicts", verdict_head, VERDICT_COLS,
+            grid_begin(w->out, w->fmt, "Criteria and verdicts", head, VERDICT_COLS,
                        "lp{2.4cm}p{2.4cm}rrp{2.8cm}rrrr");
         }
     }
     char limit[400], value[64], margin[64], run[700], sink[32], lift[32], mass[32], att[32];
     char lim[64];
-    report_quantity(lim, sizeof lim, v->limit, v->unit, 0);
+    quantity_in(lim, sizeof lim, v->limit, v->unit, 0, w->units);
     /* a criterion's quantity is at most 127 characters (init.lua), a gear name 255 */
     snprintf(limit, sizeof limit, "%.127s %s %s", v->quantity, v->op, lim);
     if (isnan(v->value))
         snprintf(value, sizeof value, "missing");
     else
-        report_quantity(value, sizeof value, v->value, v->unit, 0);
-    report_quantity(margin, sizeof margin, v->margin, v->unit, 1);
+        quantity_in(value, sizeof value, v->value, v->unit, 0, w->units);
+    quantity_in(margin, sizeof margin, v->margin, v->unit, 1, w->units);
     snprintf(run, sizeof run, "%lld: %.63s, %.255s%s%.255s%s%.63s", (long long)v->run_id, v->source,
              v->gear, v->label ? ", " : "", v->label ? v->label : "", v->tag ? ", tag " : "",
              v->tag ? v->tag : "");
-    snprintf(sink, sizeof sink, "%.3f", v->sink_speed);
+    snprintf(sink, sizeof sink, "%.3f", v->sink_speed * vs.scale);
     snprintf(lift, sizeof lift, "%.3f", v->lift_ratio);
-    snprintf(mass, sizeof mass, "%.1f", v->drop_mass);
+    snprintf(mass, sizeof mass, "%.1f", v->drop_mass * vm.scale);
     snprintf(att, sizeof att, "%.2f", v->attitude * 57.29577951308232); /* rad to degrees */
     const char *cells[VERDICT_COLS] = {v->passed ? "passed" : "FAILED",
                                        v->criterion,
@@ -1097,7 +1112,7 @@ static int verdicts_section(struct store *s, const struct report_options *o, FIL
                             int64_t campaign_id, char *err, size_t errlen)
 {
     if (o->format == REPORT_CSV) return 0;
-    struct verdict_walk w = {out, o->format, 0, 0, o->format == REPORT_TEX ? 40 : 200};
+    struct verdict_walk w = {out, o->format, 0, 0, o->format == REPORT_TEX ? 40 : 200, o->units};
     if (o->format == REPORT_HTML) fputs("<h2>Criteria and verdicts</h2>\n", out);
     if (store_each_verdict(s, campaign_id, verdict_row, &w, err, errlen)) return -1;
     char text[700], more[300] = "";
