@@ -12,7 +12,28 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
+
+/* How long the browser may print, in seconds: $DROPTEST_PDF_TIMEOUT, else this (a report of
+ * some hundred conditions prints in well under a minute; a browser that hangs must not hang
+ * droptest, a job on a cluster above all). */
+#define PDF_TIMEOUT_DEFAULT 120.0
+
+static double pdf_timeout(void)
+{
+    const char *env = getenv("DROPTEST_PDF_TIMEOUT");
+    char *end;
+    double t = env && *env ? strtod(env, &end) : 0;
+    return env && *env && *end == '\0' && t > 0 && t <= 86400 ? t : PDF_TIMEOUT_DEFAULT;
+}
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 
 /* The browser: $DROPTEST_CHROMIUM, or the first of chromium, chromium-browser on PATH (Debian
  * names it chromium). Returns 0 and its path in out, or -1. */
@@ -61,7 +82,7 @@ static volatile pid_t printing;
 static void on_stop(int sig)
 {
     stop_signal = sig;
-    if (printing > 0) kill(printing, SIGTERM);
+    if (printing > 0) kill(-printing, SIGTERM); /* the browser's group: its renderers too */
 }
 
 int htmlpdf_print(const char *html, const char *pdf, int *interrupted, char *err, size_t errlen)
@@ -118,6 +139,7 @@ int htmlpdf_print(const char *html, const char *pdf, int *interrupted, char *err
     sigaction(SIGTERM, &sa, &old_term);
     pid_t pid = fork();
     if (pid == 0) {
+        setpgid(0, 0); /* a group of its own, stopped whole at a signal or the time limit */
         signal(SIGINT, SIG_DFL);
         signal(SIGTERM, SIG_DFL);
         int null = open("/dev/null", O_RDWR);
@@ -129,10 +151,24 @@ int htmlpdf_print(const char *html, const char *pdf, int *interrupted, char *err
         execv(browser, argv);
         _exit(127);
     }
-    int status = 0;
+    int status = 0, timed_out = 0;
+    double limit = pdf_timeout();
     if (pid > 0) {
+        setpgid(pid, pid); /* as the child does, whichever runs first */
         printing = pid;
-        if (stop_signal) kill(pid, SIGTERM); /* a signal before it was known */
+        if (stop_signal) kill(-pid, SIGTERM); /* a signal before it was known */
+        double deadline = now() + limit;
+        for (;;) { /* exited, not yet reaped: its pid, and so its group's, not reused */
+            siginfo_t info = {0};
+            int w = waitid(P_PID, (id_t)pid, &info, WEXITED | WNOHANG | WNOWAIT);
+            if ((w == 0 && info.si_pid == pid) || (w < 0 && errno != EINTR)) break;
+            if (!timed_out && now() > deadline) {
+                timed_out = 1;
+                kill(-pid, SIGKILL);
+            }
+            nanosleep(&(struct timespec){0, 20 * 1000 * 1000}, NULL);
+        }
+        kill(-pid, SIGKILL); /* what the browser left running in its group */
         while (waitpid(pid, &status, 0) < 0 && errno == EINTR)
             ;
     }
@@ -149,6 +185,14 @@ int htmlpdf_print(const char *html, const char *pdf, int *interrupted, char *err
     }
     if (pid < 0) {
         snprintf(err, errlen, "--format pdf: cannot start %s: %s", browser, strerror(errno));
+        return -1;
+    }
+    if (timed_out) {
+        snprintf(err, errlen,
+                 "--format pdf: %s did not finish within %g s and was stopped; no PDF written "
+                 "(DROPTEST_PDF_TIMEOUT=SECONDS gives it longer)",
+                 browser, limit);
+        remove(pdf);
         return -1;
     }
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || !is_pdf(pdf)) {

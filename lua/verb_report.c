@@ -45,7 +45,8 @@ static const char usage[] =
     "  -h, --help          this help\n"
     "\n"
     "Exit codes: 0 ok, 2 bad arguments, no such campaign or runs, a database error, no\n"
-    "browser for --format pdf; 130, 143: SIGINT, SIGTERM while the browser printed.\n";
+    "browser for --format pdf, or one that failed or took over $DROPTEST_PDF_TIMEOUT s (120);\n"
+    "130, 143: SIGINT, SIGTERM while the browser printed.\n";
 
 /* The HTML report printed to PDF (htmlpdf.h) into out, through a folder of its own. */
 static int report_pdf(struct store *s, const struct report_options *o, FILE *out, int *interrupted,

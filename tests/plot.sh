@@ -203,6 +203,11 @@ stopped=$?
 expect pdf-sigterm 0 '^143 interrupted by SIGTERM' -- bash -c "echo $stopped \$(grep -o 'interrupted by SIGTERM' '$tmp/stopped.err')"
 expect pdf-sigterm-nothing-left 0 '^0 0$' -- bash -c "echo \$(ls -A '$tmp/tmpstop' | wc -l) \$(ls '$tmp' | grep -c stopped.pdf)"
 expect pdf-sigterm-browser-stopped 0 '^0$' -- bash -c "pgrep -fc '^sleep 60$' || true"
+# a browser that hangs (and leaves a child behind) is stopped, group and all, at the time limit
+printf '#!/bin/sh\nsleep 61 &\nexec sleep 62\n' >"$tmp/hungbrowser"
+chmod +x "$tmp/hungbrowser"
+expect pdf-timeout 2 'hungbrowser did not finish within 1 s and was stopped; no PDF written' -- env DROPTEST_PDF_TIMEOUT=1 DROPTEST_CHROMIUM="$tmp/hungbrowser" timeout 30 "$bin" report --db "$db" --format pdf --out "$tmp/hung.pdf"
+expect pdf-timeout-group-stopped 0 '^0 0$' -- bash -c "echo \$(pgrep -fc '^sleep 6[12]$') \$(ls '$tmp' | grep -c hung.pdf)"
 expect pdf-not-terminal 2 'a PDF is not for the terminal' -- script -qec "'$bin' report --db '$db' --format pdf" /dev/null
 
 # The TeX tables fit the page: compiled by pdflatex, no box too wide
