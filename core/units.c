@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "names.h"
 
@@ -164,7 +165,7 @@ int units_parse(const char *text, const char *expect, const char *what, double *
     while (len && (end[len - 1] == ' ' || end[len - 1] == '\t'))
         len--;
     if (len == 0) {
-        *out = v;
+        *out = v + 0.0; /* "-0" is 0: never a "-0.000 m/s" printed back */
         return 0;
     }
     char name[32];
@@ -182,10 +183,17 @@ int units_parse(const char *text, const char *expect, const char *what, double *
         for (size_t i = 0; i < NUNITS; i++)
             known[i] = table[i].name;
         known[NUNITS] = NULL;
+        /* "FT/S", "KN": a unit in the wrong case, the expected kind's first */
+        const struct units_unit *cased = NULL;
+        for (size_t i = 0; i < NUNITS && len < sizeof name; i++)
+            if (strcasecmp(table[i].name, name) == 0 &&
+                (!cased || (expect && strcmp(table[i].si, expect) == 0)))
+                cased = &table[i];
         snprintf(err, errlen, "%s = '%s': unknown unit '%s' (%s: %s)%s", what, p, name,
                  expect && units_find(expect) ? "the units of this field" : "known units",
                  units_list(list, sizeof list, expect && units_find(expect) ? expect : NULL),
-                 names_hint(hint, sizeof hint, name, known));
+                 cased ? (snprintf(hint, sizeof hint, "; did you mean '%s'?", cased->name), hint)
+                       : names_hint(hint, sizeof hint, name, known));
         return -1;
     }
     if (expect && strcmp(u->si, expect) != 0) {
@@ -195,7 +203,12 @@ int units_parse(const char *text, const char *expect, const char *what, double *
                  units_list(list, sizeof list, expect));
         return -1;
     }
-    *out = v * u->factor;
+    double si = v * u->factor;
+    if (!isfinite(si) || (si == 0 && v != 0)) { /* 1e306 km: out of a double's range in SI */
+        snprintf(err, errlen, "%s = '%s': out of range in %s", what, p, u->si);
+        return -1;
+    }
+    *out = si + 0.0; /* "-0 ft/s" is 0 */
     if (given) *given = u->si;
     return 0;
 }

@@ -36,6 +36,11 @@ print('same')" "$tmp/si10.json" "$tmp/usg.json"
 # refusals: the option, the value, the unit given and the kind expected, or the known units
 expect sink-length 2 "^droptest simulate: --sink = '12 mm': mm is a length \(m\), expected a speed \(m/s: m/s, mm/s, ft/s, in/s\)$" -- "$bin" simulate --gear "$gear" --sink "12 mm"
 expect sink-unknown 2 "--sink = '12 fps': unknown unit 'fps' \(the units of this field: m/s, mm/s, ft/s, in/s\)" -- "$bin" simulate --gear "$gear" --sink "12 fps"
+# a unit in the wrong case is named; a value out of a double's range in SI is refused where it
+# is typed (1e306 km was inf m, refused by the range check as "inf m"); "-0 ft/s" is 0
+expect sink-case 2 "--sink = '10 FT/S': unknown unit 'FT/S' .*did you mean 'ft/s'\?$" -- "$bin" simulate --gear "$gear" --sink "10 FT/S"
+expect height-overflow 2 "^droptest simulate: --height = '1e306 km': out of range in m$" -- "$bin" simulate --gear "$gear" --height "1e306 km"
+expect sink-minus-zero 0 'sink speed 0.000 m/s at contact' -- "$bin" simulate --gear "$gear" --sink "-0 ft/s"
 expect mass-speed 2 "--mass = '5 m/s': m/s is a speed \(m/s\), expected a mass \(kg" -- "$bin" simulate --gear "$gear" --sink 3 --mass "5 m/s"
 expect height-us 0 'sink speed 2.445 m/s' -- "$bin" simulate --gear "$gear" --height "1 ft"
 expect report-sink-kind 2 "--sink = '3 kg': kg is a mass" -- "$bin" report --db "$tmp/none.db" --sink "3 kg"
