@@ -116,24 +116,56 @@ static void say_at_line(const char *path, const char *text, const char *msg)
         fprintf(stderr, "%s\n", fields_term(shown, sizeof shown, msg, 1));
 }
 
+/* One line of the dry run's stderr as check says it: run's "droptest run: " taken off (the
+ * problem at file:line first, as for the other files) and its stack traceback left out (lines
+ * of droptest's own Lua half, not the user's); *traceback carries that over lines. */
+static void say_campaign_line(char *line, int *traceback)
+{
+    static const char prefix[] = "droptest run: ";
+    if (*traceback && line[0] == '\t') return;
+    *traceback = strcmp(line, "stack traceback:\n") == 0;
+    if (*traceback) return;
+    fputs(strncmp(line, prefix, sizeof prefix - 1) == 0 ? line + sizeof prefix - 1 : line, stderr);
+}
+
 /* A campaign: its plan built by `run --dry-run` in a child (whose plan listing is not ours to
- * print), its messages on our stderr. Returns 0 good, -1 not. */
+ * print), its messages on our stderr (say_campaign_line). Returns 0 good, -1 not. */
 static int check_campaign(const char *path)
 {
     fflush(stdout);
     fflush(stderr);
+    int talk[2];
+    if (pipe(talk) != 0) {
+        fprintf(stderr, "%s: cannot check: pipe: %s\n", path, strerror(errno));
+        return -1;
+    }
     pid_t pid = fork();
     if (pid < 0) {
         fprintf(stderr, "%s: cannot check: fork: %s\n", path, strerror(errno));
+        close(talk[0]);
+        close(talk[1]);
         return -1;
     }
     if (pid == 0) {
         int fd = open("/dev/null", O_WRONLY);
         if (fd >= 0) dup2(fd, STDOUT_FILENO);
+        close(talk[0]);
+        dup2(talk[1], STDERR_FILENO);
+        close(talk[1]);
         char run[] = "run", dry[] = "--dry-run", db[] = "--db", mem[] = ":memory:";
         char *args[] = {run, (char *)path, dry, db, mem, NULL};
-        fflush(stderr);
         _exit(verb_run(5, args));
+    }
+    close(talk[1]);
+    FILE *in = fdopen(talk[0], "r");
+    if (in) {
+        char line[4096];
+        int traceback = 0;
+        while (fgets(line, sizeof line, in))
+            say_campaign_line(line, &traceback);
+        fclose(in);
+    } else {
+        close(talk[0]);
     }
     int status;
     while (waitpid(pid, &status, 0) < 0)

@@ -292,6 +292,11 @@ expect check-kind 2 "kind_gear.lua:16: strut.stroke = '480 kg': kg is a mass \(k
 expect check-typo 2 "typo_gear.lua:23: unknown field 'strut.air.polytopic' .*did you mean 'polytropic'\?" -- "$bin" check "$tmp/typo_gear.lua" "$gear"
 expect check-count 2 "1 of 2 files with problems" -- "$bin" check "$tmp/typo_gear.lua" "$gear"
 expect check-campaign 2 "typo_campaign.lua:3: droptest.condition: unknown field 'lift_ratoi' .*did you mean 'lift_ratio'\?" -- "$bin" check "$tmp/typo_campaign.lua"
+# a campaign's problem is said as the other files' are, at file:line first: not run's
+# "droptest run: " and its stack traceback through droptest's own Lua half (droptest:558)
+printf 'local dt = require "droptest"\ndt.criterion "max_strok <= 0.43"\n' >"$tmp/crit_campaign.lua"
+expect check-campaign-line 2 "^[^ ]*crit_campaign.lua:2: criterion 'max_strok <= 0.43': unknown quantity 'max_strok' .*did you mean 'max_stroke'\?$" -- "$bin" check "$tmp/crit_campaign.lua"
+expect check-campaign-no-traceback 0 '^0$' -- bash -c "'$bin' check '$tmp/crit_campaign.lua' 2>&1 | grep -c 'droptest run\|traceback\|droptest:[0-9]' || true"
 expect check-record 2 "bad_unit.csv:[0-9]+: " -- "$bin" check "$src/tests/fuzz/replay/bad_unit.csv"
 expect check-missing 2 "none.lua: cannot open" -- "$bin" check "$tmp/none.lua"
 expect check-nothing 2 'no file given' -- "$bin" check

@@ -555,7 +555,11 @@ function M.criterion(t)
   elseif core.is_metric(q) or plan.metric_names[q] then
     expected = core.metric_unit(q) or plan.metric_names[q]
   else
-    fail(2, "criterion '%s': unknown quantity '%s' (a metric, <metric>_error, or a condition field)", text, q)
+    local names = core.metric_names()
+    for k in pairs(condition_fields) do names[#names + 1] = k end
+    for k in pairs(plan.metric_names) do names[#names + 1] = k end
+    fail(2, "criterion '%s': unknown quantity '%s' (a metric, <metric>_error, or a condition field)%s",
+         text, q, core.did_you_mean(q, names))
   end
   -- a limit typed with a unit must measure what the quantity does: "max_stroke <= 5 kN" is
   -- refused, naming both kinds (a user metric's unit the table does not know is not checked)
