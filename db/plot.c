@@ -276,12 +276,16 @@ static int channel_index(const char *name)
     return -1;
 }
 
+/* The system the figure being drawn prints in (render sets it; one figure at a time). */
+static enum units_system plot_system = UNITS_SI;
+
 /* The unit a figure's axis prints a quantity in: the reports' (report_units.h), but energies
- * in kJ, whose axes would otherwise need a "(x10^5)" exponent. */
+ * in SI in kJ, whose axes would otherwise need a "(x10^5)" exponent. */
 static struct display plot_unit(const char *si_unit)
 {
-    if (strcmp(si_unit, "J") == 0) return (struct display){"kJ", 1e-3, 2};
-    return display_unit(si_unit);
+    if (plot_system == UNITS_SI && strcmp(si_unit, "J") == 0)
+        return (struct display){"kJ", 1e-3, 2};
+    return display_in(si_unit, plot_system);
 }
 
 /* "Strut force / kN": a quantity and the unit it prints in. */
@@ -453,12 +457,13 @@ static int load_stroke_limits(struct store *s, struct figure *f, int64_t cid,
                               const struct run_gear *gears, char *err, size_t errlen)
 {
     double mm = plot_unit("m").scale, kn = plot_unit("N").scale;
+    const char *lu = plot_unit("m").unit;
     char text[96];
     for (int i = 0; i < f->n; i++) {
         if (f->s[i].peaks) continue;
-        snprintf(text, sizeof text, "operating stroke %g mm", gears[i].operating_stroke * mm);
+        snprintf(text, sizeof text, "operating stroke %g %s", gears[i].operating_stroke * mm, lu);
         if (gears[i].operating_stroke > 0) add_limit(f, 0, 1, gears[i].operating_stroke * mm, text);
-        snprintf(text, sizeof text, "structural stroke %g mm", gears[i].stroke * mm);
+        snprintf(text, sizeof text, "structural stroke %g %s", gears[i].stroke * mm, lu);
         add_limit(f, 0, 1, gears[i].stroke * mm, text);
     }
     sqlite3_stmt *st, *wt;
@@ -1431,6 +1436,7 @@ static int render(struct store *s, const struct plot_request *rq, const char *de
                   const char *name, int fd, const char *shown, char *err, size_t errlen)
 {
     struct figure f;
+    plot_system = rq->units;
     int rc = gather(s, rq, &f, err, errlen);
     if (rc) {
         figure_free(&f);

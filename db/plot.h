@@ -7,6 +7,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "units.h"
+
 #include "store.h"
 
 enum plot_kind { PLOT_LOAD_STROKE, PLOT_TIME, PLOT_SWEEP, PLOT_CONTOUR, PLOT_KIND_COUNT };
@@ -53,12 +55,13 @@ struct plot_request {
     double lift;          /* with a sink speed, only the runs at that lift ratio too; NAN: all */
     const char *const *channels; /* time: channel names; NULL: strut_force, tire_force, lift */
     int nchannels;
-    const char *metric; /* sweep: the metric (default max_tire_force) */
-    const char *x;      /* sweep, contour: the condition variable (default sink_speed) */
-    const char *group;  /* sweep: one line per value of this condition variable (at most
-                           PLOT_MAX_LINES of them, evenly chosen); contour: the second axis.
-                           NULL: the campaign's other swept condition variable, if any */
-    const char *title;  /* NULL: made from the runs */
+    const char *metric;      /* sweep: the metric (default max_tire_force) */
+    const char *x;           /* sweep, contour: the condition variable (default sink_speed) */
+    const char *group;       /* sweep: one line per value of this condition variable (at most
+                                PLOT_MAX_LINES of them, evenly chosen); contour: the second axis.
+                                NULL: the campaign's other swept condition variable, if any */
+    const char *title;       /* NULL: made from the runs */
+    enum units_system units; /* the axes' units: SI (mm, kN, kJ) or imperial (in, lbf, ft-lbf) */
 };
 
 /* Draws the plot into path, the device chosen by its suffix (.svg, .png, .pdf), written whole

@@ -502,8 +502,11 @@ static int write_condition(struct store *s, const struct report_options *o, FILE
         return -1;
     if (o->format == REPORT_TEX) fputs("\\end{table}\n\n", out); /* its notes inside it */
     if (o->format != REPORT_HTML) return 0;
-    struct plot_request rq = {
-        .kind = PLOT_LOAD_STROKE, .campaign_id = campaign_id, .sink = sink, .lift = lift};
+    struct plot_request rq = {.kind = PLOT_LOAD_STROKE,
+                              .campaign_id = campaign_id,
+                              .sink = sink,
+                              .lift = lift,
+                              .units = o->units};
     char caption[200];
     snprintf(caption, sizeof caption,
              "Load-stroke diagram at V_s = %g m/s, N = %g: strut force against stroke, tire "
@@ -1348,7 +1351,7 @@ static int verdict_matrix(const struct report_options *o, FILE *out, const char 
  * second, and where both vary, a contour over them of one metric (u->contour: the first a
  * criterion checks, or the first shown; a contour is some megabytes of SVG). */
 static int summary_figures(struct store *s, FILE *out, int64_t campaign_id, const struct summary *u,
-                           char *err, size_t errlen)
+                           enum units_system units, char *err, size_t errlen)
 {
     if (u->a < 0) return 0;
     int numeric = swept_conditions(u);
@@ -1365,6 +1368,7 @@ static int summary_figures(struct store *s, FILE *out, int64_t campaign_id, cons
     for (int i = 0; i < u->nmetric; i++) {
         for (int k = 0; k < (u->b >= 0 && i == u->contour ? 2 : 1); k++) {
             struct plot_request rq = {.kind = k ? PLOT_CONTOUR : PLOT_SWEEP,
+                                      .units = units,
                                       .campaign_id = campaign_id,
                                       .sink = NAN,
                                       .lift = NAN,
@@ -1549,7 +1553,7 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
         rc = summary_table(s, o, out, campaign_id, campaign, &u, err, errlen);
         if (rc == 0) rc = verdict_matrix(o, out, campaign, &u, err, errlen);
         if (rc == 0 && o->format == REPORT_HTML)
-            rc = summary_figures(s, out, campaign_id, &u, err, errlen);
+            rc = summary_figures(s, out, campaign_id, &u, o->units, err, errlen);
         free(u.av), free(u.bv), free(u.state);
         if (rc) {
             sqlite3_finalize(st);

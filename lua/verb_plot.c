@@ -30,6 +30,8 @@ static const char usage[] =
     "  --metric M          sweep, contour: the metric (default max_tire_force)\n"
     "  --x VAR             sweep: the condition variable (default sink_speed)\n"
     "  --title TEXT        the title (default: from the kind)\n"
+    "  --units SYSTEM      the axes in si (default: mm, kN, kJ, MPa) or imperial (in, lbf,\n"
+    "                      ft-lbf, psi: NIST SP 811's exact factors)\n"
     "  --out FILE          the file; its suffix picks SVG, PNG or PDF. Written whole or not\n"
     "                      at all\n"
     "  -h, --help          this help\n"
@@ -39,13 +41,19 @@ static const char usage[] =
 
 int verb_plot(int argc, char **argv)
 {
-    static const struct option longopts[] = {
-        {"db", required_argument, NULL, 'd'},       {"run", required_argument, NULL, 'r'},
-        {"campaign", required_argument, NULL, 'c'}, {"sink", required_argument, NULL, 's'},
-        {"kind", required_argument, NULL, 'k'},     {"channels", required_argument, NULL, 'C'},
-        {"metric", required_argument, NULL, 'm'},   {"x", required_argument, NULL, 'x'},
-        {"title", required_argument, NULL, 't'},    {"out", required_argument, NULL, 'o'},
-        {"help", no_argument, NULL, 'h'},           {NULL, 0, NULL, 0}};
+    static const struct option longopts[] = {{"db", required_argument, NULL, 'd'},
+                                             {"run", required_argument, NULL, 'r'},
+                                             {"campaign", required_argument, NULL, 'c'},
+                                             {"sink", required_argument, NULL, 's'},
+                                             {"kind", required_argument, NULL, 'k'},
+                                             {"channels", required_argument, NULL, 'C'},
+                                             {"metric", required_argument, NULL, 'm'},
+                                             {"x", required_argument, NULL, 'x'},
+                                             {"title", required_argument, NULL, 't'},
+                                             {"out", required_argument, NULL, 'o'},
+                                             {"units", required_argument, NULL, 'u'},
+                                             {"help", no_argument, NULL, 'h'},
+                                             {NULL, 0, NULL, 0}};
     const char *path = STORE_DEFAULT_PATH, *out = NULL;
     int64_t runs[PLOT_MAX_RUNS];
     char channel_text[512] = "";
@@ -93,6 +101,9 @@ int verb_plot(int argc, char **argv)
         case 'x': rq.x = optarg; break;
         case 't': rq.title = optarg; break;
         case 'o': out = optarg; break;
+        case 'u':
+            if (verb_parse_units("plot", optarg, &rq.units)) return EXIT_BAD_INPUT;
+            break;
         case 'h': fputs(usage, stdout); return EXIT_OK;
         default: return verb_unknown_option("plot", argv[optind - 1], longopts, usage);
         }

@@ -56,6 +56,15 @@ expect ls-strokes 0 'operating stroke 432 mm' -- cat "$tmp/ls5.txt"
 expect ls-structural 0 'structural stroke 480 mm, max_stroke <= 480 mm' -- cat "$tmp/ls5.txt"
 expect ls-measured 0 '^Drop test, peaks$' -- cat "$tmp/ls5.txt"
 expect ls-legend 0 '^limit \(criterion, gear stroke\)$' -- cat "$tmp/ls5.txt"
+# --units imperial: the axes and the limit lines in in and lbf by the exact factors (480 mm is
+# 480 / 25.4 in); the figures were SI whatever the report's units
+"$bin" plot --db "$db" --campaign "paper tables" --kind load-stroke --sink 5 --units imperial --out "$tmp/ls5us.pdf" >/dev/null 2>&1
+pdftotext "$tmp/ls5us.pdf" "$tmp/ls5us.txt" 2>/dev/null
+expect ls-us-axes 0 '^Stroke / in Strut force / lbf$' -- bash -c "echo \$(grep -x 'Stroke / in' '$tmp/ls5us.txt') \$(grep -x 'Strut force / lbf' '$tmp/ls5us.txt')"
+expect ls-us-stroke 0 "structural stroke $(python3 -c 'print("%g" % (0.480 / 0.0254))') in" -- cat "$tmp/ls5us.txt"
+expect ls-us-no-si 0 '^0$' -- bash -c "grep -c ' mm\\| kN' '$tmp/ls5us.txt' || true"
+"$bin" plot --db "$db" --campaign "paper tables" --kind sweep --metric system_energy --units imperial --out "$tmp/energyus.pdf" >/dev/null 2>&1
+expect sweep-us 0 '^Shock-absorbing system energy / ft-lbf$' -- bash -c "pdftotext '$tmp/energyus.pdf' - 2>/dev/null"
 # Fig. 8's panel: the actuators' pressure is gauge (core/rig.c gives it so) and says so
 "$bin" plot --db "$db" --campaign "paper tables" --sink 5 --kind time --channels lift,actuator_pressure --out "$tmp/fig8.pdf" >/dev/null 2>&1
 expect fig8-gauge 0 '^Pressure, gauge / MPa$' -- bash -c "pdftotext '$tmp/fig8.pdf' - 2>/dev/null"
