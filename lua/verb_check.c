@@ -14,7 +14,7 @@
 #include "verbs.h"
 
 static const char usage[] =
-    "usage: droptest check FILE...\n"
+    "usage: droptest check [--] FILE...\n"
     "\n"
     "Validates each file as the verb that reads it would, without running anything, and says\n"
     "every problem at file:line. The kind is told by the file itself:\n"
@@ -153,7 +153,15 @@ static int check_campaign(const char *path)
         dup2(talk[1], STDERR_FILENO);
         close(talk[1]);
         char run[] = "run", dry[] = "--dry-run", db[] = "--db", mem[] = ":memory:";
-        char *args[] = {run, (char *)path, dry, db, mem, NULL};
+        /* "-x.lua" is a file to run, not run's options: "./-x.lua" */
+        char *script = (char *)path;
+        if (path[0] == '-') {
+            script = malloc(strlen(path) + 3);
+            if (!script) _exit(EXIT_BAD_INPUT);
+            strcpy(script, "./");
+            strcat(script, path);
+        }
+        char *args[] = {run, script, dry, db, mem, NULL};
         _exit(verb_run(5, args));
     }
     close(talk[1]);
@@ -241,8 +249,12 @@ static int check_file(const char *path)
 
 int verb_check(int argc, char **argv)
 {
-    int files = 0, bad = 0;
+    int files = 0, bad = 0, first = 1, last = argc; /* the files: argv[first, argc) */
     for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--") == 0) { /* the rest are files, "-x.lua" among them */
+            last = i;
+            break;
+        }
         if (strcmp(argv[i], "-h") == 0 || strcmp(argv[i], "--help") == 0) {
             fputs(usage, stdout);
             return EXIT_OK;
@@ -253,7 +265,8 @@ int verb_check(int argc, char **argv)
             return verb_unknown_option("check", argv[i], none, usage);
         }
     }
-    for (int i = 1; i < argc; i++) {
+    for (int i = first; i < argc; i++) {
+        if (i == last) continue;
         files++;
         bad += check_file(argv[i]) != 0;
     }

@@ -297,6 +297,11 @@ expect check-campaign 2 "typo_campaign.lua:3: droptest.condition: unknown field 
 printf 'local dt = require "droptest"\ndt.criterion "max_strok <= 0.43"\n' >"$tmp/crit_campaign.lua"
 expect check-campaign-line 2 "^[^ ]*crit_campaign.lua:2: criterion 'max_strok <= 0.43': unknown quantity 'max_strok' .*did you mean 'max_stroke'\?$" -- "$bin" check "$tmp/crit_campaign.lua"
 expect check-campaign-no-traceback 0 '^0$' -- bash -c "'$bin' check '$tmp/crit_campaign.lua' 2>&1 | grep -c 'droptest run\|traceback\|droptest:[0-9]' || true"
+# a file whose name starts with '-', after "--": a gear and a campaign (which check ran as
+# run's options: "unknown or incomplete option")
+cp "$gear" "$tmp/-dash_gear.lua"
+printf 'local dt = require "droptest"\ndt.campaign("dash")\n' >"$tmp/-dash_campaign.lua"
+expect check-dashdash 0 '^-dash_campaign.lua: a campaign, good$' -- bash -c "cd '$tmp' && '$bin' check -- -dash_gear.lua -dash_campaign.lua"
 expect check-record 2 "bad_unit.csv:[0-9]+: " -- "$bin" check "$src/tests/fuzz/replay/bad_unit.csv"
 expect check-missing 2 "none.lua: cannot open" -- "$bin" check "$tmp/none.lua"
 expect check-nothing 2 'no file given' -- "$bin" check
