@@ -262,6 +262,10 @@ int verb_sql(int argc, char **argv)
         sts[n++] = st;
         sql = tail;
     }
+    if (code == EXIT_OK && n == 0) { /* "" or a comment: --json would print no document */
+        fputs("droptest sql: the SQL text holds no statement (only blanks or comments)\n", stderr);
+        code = EXIT_BAD_INPUT;
+    }
     /* then each in turn, printing its rows; JSON is one document, printed once every statement
      * ran: a statement's array of objects, or with several an array of their arrays */
     cJSON *doc = fmt == JSON ? cJSON_CreateArray() : NULL;

@@ -83,6 +83,8 @@ for v in "sql sql --db '$db' 'SELECT * FROM run'" "sql sql --json --db '$db' 'SE
   expect "stdout-full-$i" 2 "^droptest ${v%% *}: standard output: write failed: " -- bash -c "'$bin' ${v#* } >/dev/full"
 done
 expect sql-csv 0 '^run_id,sink_speed$' -- "$bin" sql --db "$db" --csv "SELECT run_id, sink_speed FROM run_overview"
+# no statement ("" or a comment only): refused, not exit 0 with no document on stdout
+expect sql-json-none 2 'the SQL text holds no statement' -- "$bin" sql --db "$db" --json ' -- nothing'
 expect sql-json 0 '"sink_speed":[[:space:]]+6' -- "$bin" sql --db "$db" --json "SELECT run_id, sink_speed FROM run_overview"
 expect sql-syntax 2 "c.db: SQL error: near \"SELEC\": syntax error" -- "$bin" sql --db "$db" "SELEC 1"
 expect sql-readonly 2 'c.db: refused: writing to the table run; droptest sql only reads the store' -- "$bin" sql --db "$db" "DELETE FROM run"
