@@ -14,7 +14,7 @@
 #include "verbs.h"
 
 static const char usage[] =
-    "usage: droptest check FILE...\n"
+    "usage: droptest check [--] FILE...\n"
     "\n"
     "Validates each file as the verb that reads it would, without running anything, and says\n"
     "every problem at file:line. The kind is told by the file itself:\n"
@@ -116,24 +116,64 @@ static void say_at_line(const char *path, const char *text, const char *msg)
         fprintf(stderr, "%s\n", fields_term(shown, sizeof shown, msg, 1));
 }
 
+/* One line of the dry run's stderr as check says it: run's "droptest run: " taken off (the
+ * problem at file:line first, as for the other files) and its stack traceback left out (lines
+ * of droptest's own Lua half, not the user's); *traceback carries that over lines. */
+static void say_campaign_line(char *line, int *traceback)
+{
+    static const char prefix[] = "droptest run: ";
+    if (*traceback && line[0] == '\t') return;
+    *traceback = strcmp(line, "stack traceback:\n") == 0;
+    if (*traceback) return;
+    fputs(strncmp(line, prefix, sizeof prefix - 1) == 0 ? line + sizeof prefix - 1 : line, stderr);
+}
+
 /* A campaign: its plan built by `run --dry-run` in a child (whose plan listing is not ours to
- * print), its messages on our stderr. Returns 0 good, -1 not. */
+ * print), its messages on our stderr (say_campaign_line). Returns 0 good, -1 not. */
 static int check_campaign(const char *path)
 {
     fflush(stdout);
     fflush(stderr);
+    int talk[2];
+    if (pipe(talk) != 0) {
+        fprintf(stderr, "%s: cannot check: pipe: %s\n", path, strerror(errno));
+        return -1;
+    }
     pid_t pid = fork();
     if (pid < 0) {
         fprintf(stderr, "%s: cannot check: fork: %s\n", path, strerror(errno));
+        close(talk[0]);
+        close(talk[1]);
         return -1;
     }
     if (pid == 0) {
         int fd = open("/dev/null", O_WRONLY);
         if (fd >= 0) dup2(fd, STDOUT_FILENO);
+        close(talk[0]);
+        dup2(talk[1], STDERR_FILENO);
+        close(talk[1]);
         char run[] = "run", dry[] = "--dry-run", db[] = "--db", mem[] = ":memory:";
-        char *args[] = {run, (char *)path, dry, db, mem, NULL};
-        fflush(stderr);
+        /* "-x.lua" is a file to run, not run's options: "./-x.lua" */
+        char *script = (char *)path;
+        if (path[0] == '-') {
+            script = malloc(strlen(path) + 3);
+            if (!script) _exit(EXIT_BAD_INPUT);
+            strcpy(script, "./");
+            strcat(script, path);
+        }
+        char *args[] = {run, script, dry, db, mem, NULL};
         _exit(verb_run(5, args));
+    }
+    close(talk[1]);
+    FILE *in = fdopen(talk[0], "r");
+    if (in) {
+        char line[4096];
+        int traceback = 0;
+        while (fgets(line, sizeof line, in))
+            say_campaign_line(line, &traceback);
+        fclose(in);
+    } else {
+        close(talk[0]);
     }
     int status;
     while (waitpid(pid, &status, 0) < 0)
@@ -209,8 +249,12 @@ static int check_file(const char *path)
 
 int verb_check(int argc, char **argv)
 {
-    int files = 0, bad = 0;
+    int files = 0, bad = 0, first = 1, last = argc; /* the files: argv[first, argc) */
     for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--") == 0) { /* the rest are files, "-x.lua" among them */
+            last = i;
+            break;
+        }
         if (strcmp(argv[i], "-h") == 0 || strcmp(argv[i], "--help") == 0) {
             fputs(usage, stdout);
             return EXIT_OK;
@@ -221,7 +265,8 @@ int verb_check(int argc, char **argv)
             return verb_unknown_option("check", argv[i], none, usage);
         }
     }
-    for (int i = 1; i < argc; i++) {
+    for (int i = first; i < argc; i++) {
+        if (i == last) continue;
         files++;
         bad += check_file(argv[i]) != 0;
     }

@@ -83,6 +83,8 @@ for v in "sql sql --db '$db' 'SELECT * FROM run'" "sql sql --json --db '$db' 'SE
   expect "stdout-full-$i" 2 "^droptest ${v%% *}: standard output: write failed: " -- bash -c "'$bin' ${v#* } >/dev/full"
 done
 expect sql-csv 0 '^run_id,sink_speed$' -- "$bin" sql --db "$db" --csv "SELECT run_id, sink_speed FROM run_overview"
+# no statement ("" or a comment only): refused, not exit 0 with no document on stdout
+expect sql-json-none 2 'the SQL text holds no statement' -- "$bin" sql --db "$db" --json ' -- nothing'
 expect sql-json 0 '"sink_speed":[[:space:]]+6' -- "$bin" sql --db "$db" --json "SELECT run_id, sink_speed FROM run_overview"
 expect sql-syntax 2 "c.db: SQL error: near \"SELEC\": syntax error" -- "$bin" sql --db "$db" "SELEC 1"
 expect sql-readonly 2 'c.db: refused: writing to the table run; droptest sql only reads the store' -- "$bin" sql --db "$db" "DELETE FROM run"
@@ -292,6 +294,16 @@ expect check-kind 2 "kind_gear.lua:16: strut.stroke = '480 kg': kg is a mass \(k
 expect check-typo 2 "typo_gear.lua:23: unknown field 'strut.air.polytopic' .*did you mean 'polytropic'\?" -- "$bin" check "$tmp/typo_gear.lua" "$gear"
 expect check-count 2 "1 of 2 files with problems" -- "$bin" check "$tmp/typo_gear.lua" "$gear"
 expect check-campaign 2 "typo_campaign.lua:3: droptest.condition: unknown field 'lift_ratoi' .*did you mean 'lift_ratio'\?" -- "$bin" check "$tmp/typo_campaign.lua"
+# a campaign's problem is said as the other files' are, at file:line first: not run's
+# "droptest run: " and its stack traceback through droptest's own Lua half (droptest:558)
+printf 'local dt = require "droptest"\ndt.criterion "max_strok <= 0.43"\n' >"$tmp/crit_campaign.lua"
+expect check-campaign-line 2 "^[^ ]*crit_campaign.lua:2: criterion 'max_strok <= 0.43': unknown quantity 'max_strok' .*did you mean 'max_stroke'\?$" -- "$bin" check "$tmp/crit_campaign.lua"
+expect check-campaign-no-traceback 0 '^0$' -- bash -c "'$bin' check '$tmp/crit_campaign.lua' 2>&1 | grep -c 'droptest run\|traceback\|droptest:[0-9]' || true"
+# a file whose name starts with '-', after "--": a gear and a campaign (which check ran as
+# run's options: "unknown or incomplete option")
+cp "$gear" "$tmp/-dash_gear.lua"
+printf 'local dt = require "droptest"\ndt.campaign("dash")\n' >"$tmp/-dash_campaign.lua"
+expect check-dashdash 0 '^-dash_campaign.lua: a campaign, good$' -- bash -c "cd '$tmp' && '$bin' check -- -dash_gear.lua -dash_campaign.lua"
 expect check-record 2 "bad_unit.csv:[0-9]+: " -- "$bin" check "$src/tests/fuzz/replay/bad_unit.csv"
 expect check-missing 2 "none.lua: cannot open" -- "$bin" check "$tmp/none.lua"
 expect check-nothing 2 'no file given' -- "$bin" check

@@ -56,6 +56,15 @@ expect ls-strokes 0 'operating stroke 432 mm' -- cat "$tmp/ls5.txt"
 expect ls-structural 0 'structural stroke 480 mm, max_stroke <= 480 mm' -- cat "$tmp/ls5.txt"
 expect ls-measured 0 '^Drop test, peaks$' -- cat "$tmp/ls5.txt"
 expect ls-legend 0 '^limit \(criterion, gear stroke\)$' -- cat "$tmp/ls5.txt"
+# --units imperial: the axes and the limit lines in in and lbf by the exact factors (480 mm is
+# 480 / 25.4 in); the figures were SI whatever the report's units
+"$bin" plot --db "$db" --campaign "paper tables" --kind load-stroke --sink 5 --units imperial --out "$tmp/ls5us.pdf" >/dev/null 2>&1
+pdftotext "$tmp/ls5us.pdf" "$tmp/ls5us.txt" 2>/dev/null
+expect ls-us-axes 0 '^Stroke / in Strut force / lbf$' -- bash -c "echo \$(grep -x 'Stroke / in' '$tmp/ls5us.txt') \$(grep -x 'Strut force / lbf' '$tmp/ls5us.txt')"
+expect ls-us-stroke 0 "structural stroke $(python3 -c 'print("%g" % (0.480 / 0.0254))') in" -- cat "$tmp/ls5us.txt"
+expect ls-us-no-si 0 '^0$' -- bash -c "grep -c ' mm\\| kN' '$tmp/ls5us.txt' || true"
+"$bin" plot --db "$db" --campaign "paper tables" --kind sweep --metric system_energy --units imperial --out "$tmp/energyus.pdf" >/dev/null 2>&1
+expect sweep-us 0 '^Shock-absorbing system energy / ft-lbf$' -- bash -c "pdftotext '$tmp/energyus.pdf' - 2>/dev/null"
 # Fig. 8's panel: the actuators' pressure is gauge (core/rig.c gives it so) and says so
 "$bin" plot --db "$db" --campaign "paper tables" --sink 5 --kind time --channels lift,actuator_pressure --out "$tmp/fig8.pdf" >/dev/null 2>&1
 expect fig8-gauge 0 '^Pressure, gauge / MPa$' -- bash -c "pdftotext '$tmp/fig8.pdf' - 2>/dev/null"
@@ -216,6 +225,11 @@ stopped=$?
 expect pdf-sigterm 0 '^143 interrupted by SIGTERM' -- bash -c "echo $stopped \$(grep -o 'interrupted by SIGTERM' '$tmp/stopped.err')"
 expect pdf-sigterm-nothing-left 0 '^0 0$' -- bash -c "echo \$(ls -A '$tmp/tmpstop' | wc -l) \$(ls '$tmp' | grep -c stopped.pdf)"
 expect pdf-sigterm-browser-stopped 0 '^0$' -- bash -c "pgrep -fc '^sleep 60$' || true"
+# a browser that hangs (and leaves a child behind) is stopped, group and all, at the time limit
+printf '#!/bin/sh\nsleep 61 &\nexec sleep 62\n' >"$tmp/hungbrowser"
+chmod +x "$tmp/hungbrowser"
+expect pdf-timeout 2 'hungbrowser did not finish within 1 s and was stopped; no PDF written' -- env DROPTEST_PDF_TIMEOUT=1 DROPTEST_CHROMIUM="$tmp/hungbrowser" timeout 30 "$bin" report --db "$db" --format pdf --out "$tmp/hung.pdf"
+expect pdf-timeout-group-stopped 0 '^0 0$' -- bash -c "echo \$(pgrep -fc '^sleep 6[12]$') \$(ls '$tmp' | grep -c hung.pdf)"
 expect pdf-not-terminal 2 'a PDF is not for the terminal' -- script -qec "'$bin' report --db '$db' --format pdf" /dev/null
 
 # The TeX tables fit the page: compiled by pdflatex, no box too wide
