@@ -118,6 +118,9 @@ static double *point_parameter(const struct fieldtab *tab, const char *path, voi
     if (len >= sizeof name) return NULL;
     memcpy(name, path, len);
     name[len] = '\0';
+    /* k written one way only, digits without a sign, blank or leading zero: "[02]" or "[ +2]"
+     * would free point 2 a second time under a name the duplicate check does not know */
+    if (!(open[1] >= '1' && open[1] <= '9')) return NULL;
     long k = strtol(open + 1, &end, 10);
     if (end == open + 1 || strcmp(end, "]") != 0 || k < 1) return NULL;
     const struct fieldtab *f = fieldtab_find(tab, name);

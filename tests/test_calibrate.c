@@ -581,6 +581,15 @@ static void a_curve_point_is_a_parameter(void **state)
     assert_int_equal(gear_get_parameter(&g, "tire.curve[0]", &v), -1);
     assert_int_equal(gear_get_parameter(&g, "tire.curve[2", &v), -1);
     assert_int_equal(gear_get_parameter(&g, "tire.curve[x]", &v), -1);
+    /* one spelling of a point: another would free it twice past the duplicate check */
+    assert_int_equal(gear_get_parameter(&g, "tire.curve[02]", &v), -1);
+    assert_int_equal(gear_get_parameter(&g, "tire.curve[+2]", &v), -1);
+    assert_int_equal(gear_get_parameter(&g, "tire.curve[ 2]", &v), -1);
+    assert_int_equal(gear_get_parameter(&g, "tire.curve[-1]", &v), -1);
+    assert_int_equal(gear_get_parameter(&g, "tire.curve[1.5]", &v), -1);
+    struct calibrate_param twice[2] = {{.path = "tire.curve[2]", .lower = 1e5, .upper = 3e5},
+                                       {.path = "tire.curve[02]", .lower = 1e5, .upper = 3e5}};
+    assert_int_equal(calibrate_check_params(&g, NULL, twice, 2, err, sizeof err), -1);
     assert_int_equal(gear_get_parameter(&g, "strut.oil.main.orifice[1]", &v), -1); /* no pin */
     struct calibrate_param both[2] = {{.path = "tire.curve[2]", .lower = 1e5, .upper = 3e5},
                                       {.path = "tire.progression", .lower = 0, .upper = 1}};
