@@ -384,21 +384,6 @@ int calibrate_check(struct calibrate_problem *p, char *err, size_t errlen)
                  p->noise);
         return -1;
     }
-    for (int i = 0; i < p->nparams && i < CALIBRATE_MAX_PARAMS; i++) {
-        const struct calibrate_param *c = &p->params[i];
-        if (!(c->prior_sd >= 0.0) && !isnan(c->prior_sd)) {
-            snprintf(err, errlen, "parameter '%s': prior sd %g: expected 0 (none) or above",
-                     c->path, c->prior_sd);
-            return -1;
-        }
-        if (isinf(c->prior_sd) || isinf(c->prior_mean)) {
-            snprintf(err, errlen,
-                     "parameter '%s': prior {%g, sd %g}: expected finite values in the "
-                     "parameter's unit",
-                     c->path, c->prior_mean, c->prior_sd);
-            return -1;
-        }
-    }
     return calibrate_check_params(p->gear, p->rig, p->params, p->nparams, err, errlen);
 }
 
@@ -406,6 +391,32 @@ int calibrate_check(struct calibrate_problem *p, char *err, size_t errlen)
 static int valid(const struct gear *g, const struct rig *rig, char *err, size_t errlen)
 {
     return gear_check(g, err, errlen) || (rig && rig_check(rig, err, errlen)) ? -1 : 0;
+}
+
+/* Parameter c's prior, its bounds valid: none (sd 0), or a finite sd not below 1e-6 of the
+ * bound range (a tighter one holds the parameter: leave it out; its 1 / sd^2 would swamp the
+ * posterior's eigenvalues and leave the other parameters "free") and a mean, when given,
+ * within the bounds (outside, the prior fights the bounds and its term is read as a misfit of
+ * the model family). 0, or -1 with err. */
+static int check_prior(const struct calibrate_param *c, char *err, size_t errlen)
+{
+    if (c->prior_sd == 0.0) return 0;
+    double range = c->upper - c->lower;
+    if (!(isfinite(c->prior_sd) && c->prior_sd >= 1e-6 * range) || isinf(c->prior_mean)) {
+        snprintf(err, errlen,
+                 "parameter '%s': prior sd %g: expected a finite sd of at least 1e-6 of the bound "
+                 "range (%g), or none (to hold the parameter, leave it out of the parameters)",
+                 c->path, c->prior_sd, 1e-6 * range);
+        return -1;
+    }
+    if (isfinite(c->prior_mean) && !(c->prior_mean >= c->lower && c->prior_mean <= c->upper)) {
+        snprintf(err, errlen,
+                 "parameter '%s': prior mean %g outside the bounds [%g, %g]: expected a mean "
+                 "within them (in the parameter's SI unit)",
+                 c->path, c->prior_mean, c->lower, c->upper);
+        return -1;
+    }
+    return 0;
 }
 
 int calibrate_check_params(const struct gear *g, const struct rig *rig,
@@ -463,6 +474,10 @@ int calibrate_check_params(const struct gear *g, const struct rig *rig,
         if (!(isfinite(c->lower) && isfinite(c->upper) && c->lower < c->upper)) {
             snprintf(err, errlen, "parameter '%s': bounds [%g, %g]: expected lower < upper",
                      c->path, c->lower, c->upper);
+            rc = -1;
+            break;
+        }
+        if (check_prior(c, err, errlen)) {
             rc = -1;
             break;
         }

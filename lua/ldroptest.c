@@ -364,7 +364,11 @@ static int l_check_parameters(lua_State *L)
         params[i].lower = luaL_optnumber(L, -1, NAN);
         lua_getfield(L, -3, "upper");
         params[i].upper = luaL_optnumber(L, -1, NAN);
-        lua_pop(L, 4);
+        lua_getfield(L, -4, "prior_sd"); /* checked too: refused before anything runs */
+        params[i].prior_sd = luaL_optnumber(L, -1, 0.0);
+        lua_getfield(L, -5, "prior_mean");
+        params[i].prior_mean = luaL_optnumber(L, -1, NAN);
+        lua_pop(L, 6);
     }
     char err[1024];
     struct lrig *rig = lua_isnoneornil(L, 3) ? NULL : checkrig(L, 3);

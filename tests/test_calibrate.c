@@ -560,7 +560,23 @@ static void a_global_phase_recovers_the_truth_within_its_budget(void **state)
     f.p.global_evaluations = 10;
     f.params[0].prior_sd = -1.0;
     assert_int_equal(calibrate_check(&f.p, err, sizeof err), -1);
-    assert_non_null(strstr(err, "prior sd -1: expected 0 (none) or above"));
+    assert_non_null(strstr(err, "prior sd -1: expected a finite sd of at least 1e-6"));
+    /* NaN was taken for no prior; a vanishing sd put 1 / sd^2 = inf in the posterior and
+     * printed the held parameter "+- free, UNIDENTIFIED" */
+    double bad_sd[] = {NAN, 1e-300, INFINITY};
+    for (size_t k = 0; k < sizeof bad_sd / sizeof bad_sd[0]; k++) {
+        f.params[0].prior_sd = bad_sd[k];
+        assert_int_equal(calibrate_check(&f.p, err, sizeof err), -1);
+        assert_non_null(strstr(err, "expected a finite sd of at least 1e-6"));
+        assert_int_equal(calibrate_check_params(&f.g, NULL, f.params, 2, err, sizeof err), -1);
+    }
+    /* a mean outside the bounds fought them, and its prior term was read as a misfit */
+    f.params[0].prior_sd = 0.1 * (f.params[0].upper - f.params[0].lower);
+    f.params[0].prior_mean = f.params[0].upper + f.params[0].prior_sd;
+    assert_int_equal(calibrate_check(&f.p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "outside the bounds"));
+    f.params[0].prior_mean = f.params[0].lower;
+    assert_int_equal(calibrate_check(&f.p, err, sizeof err), 0);
     gear_free(&f.g);
 }
 

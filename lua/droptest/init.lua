@@ -685,11 +685,43 @@ function M.calibrate(t)
         fail(2, "droptest.calibrate: parameters[%d]: unknown field '%s' (expected {path, lower, upper, sd = s, mean = m})", i, tostring(k))
       end
     end
+    -- sd = 0 (or NaN) was taken silently for no prior, a NaN mean for the gear's value
+    local sd, mean = params[i].prior_sd, params[i].prior_mean
+    if sd ~= nil and not (sd > 0) then
+      fail(2, "droptest.calibrate: parameters[%d]: prior sd %s: expected above 0 (for no prior, leave sd out; to hold the parameter, leave it out of parameters)", i, tostring(sd))
+    end
+    if mean ~= nil and mean ~= mean then
+      fail(2, "droptest.calibrate: parameters[%d]: prior mean nan: expected a number", i)
+    end
     if p.mean ~= nil and p.sd == nil then
       fail(2, "droptest.calibrate: parameters[%d]: a prior mean without sd: give sd = s too", i)
     end
   end
   call(core.check_parameters, t.gear, params, t.rig)  -- bounds that hold no valid gear: refused now
+  -- the search's names and budgets, refused at this line (before: after the campaign's runs,
+  -- with no line, and a misspelt name without a suggestion)
+  local methods, globals = {"bobyqa", "cobyla", "neldermead", "sbplx"}, {"crs2", "isres", "mlsl"}
+  local function one_of(word, list)
+    for _, v in ipairs(list) do if v == word then return true end end
+    return false
+  end
+  if t.method ~= nil and not one_of(t.method, methods) then
+    fail(2, "droptest.calibrate: method: %s", unknown("method", t.method, methods))
+  end
+  if t.global ~= nil and not one_of(t.global, globals) then
+    fail(2, "droptest.calibrate: global: %s", unknown("global method", t.global, globals))
+  end
+  if t.global_evaluations ~= nil and t.global == nil then
+    fail(2, "droptest.calibrate: global_evaluations without global: give global = 'mlsl', 'crs2' or 'isres' too")
+  end
+  local budget = t.max_evaluations == nil and 200 or t.max_evaluations
+  if t.global ~= nil and math.type(budget) == "integer" then
+    local ge = t.global_evaluations == nil and budget // 2 or t.global_evaluations
+    if type(ge) == "number" and not (ge >= 1 and ge < budget) then
+      fail(2, "droptest.calibrate: global_evaluations = %s%s: expected 1 to max_evaluations - 1 = %d (the local phase takes the rest of the budget)",
+           tostring(ge), t.global_evaluations == nil and " (half of max_evaluations)" or "", budget - 1)
+    end
+  end
   if (t.measured == nil) == (t.targets == nil) then
     fail(2, "droptest.calibrate: give measured = 'source' or targets = {...}, one of them")
   end
