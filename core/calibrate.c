@@ -612,8 +612,11 @@ static void eigen_symmetric(int n, double *a, double *w, double *v)
  * parameters scaled by their bound ranges. Also the correlations, the condition number of the
  * scaled J^T W J, the unidentified parameters (posterior sd at least 0.9 of the prior's, or
  * without a prior at least the bound range, an infinite sd, or a component of at least 0.5 on
- * a direction near J^T W J's null space) and the misfit. Returns 0, or -1 out of memory. */
-static int posterior(const struct calibrate_problem *pb, struct calibrate_result *r)
+ * a direction near J^T W J's null space) and the misfit; the scaled posterior precision's
+ * eigenvalues and eigenvectors (columns) into pw and pv, for the bands. Returns 0, or -1 out of
+ * memory. */
+static int posterior(const struct calibrate_problem *pb, struct calibrate_result *r, double *pw,
+                     double *pv)
 {
     int n = pb->nparams, nt = pb->ntargets;
     double s2 = noise_of(pb) * noise_of(pb);
@@ -677,6 +680,8 @@ static int posterior(const struct calibrate_problem *pb, struct calibrate_result
                 if (fabs(v[i * n + k]) >= 0.5) pb->params[i].unidentified = 1;
     /* the posterior's: C~ = V diag(1 / mu) V^T; a free direction spreads INFINITY */
     eigen_symmetric(n, h, w, v);
+    memcpy(pw, w, (size_t)n * sizeof *w);
+    memcpy(pv, v, (size_t)n * n * sizeof *v);
     wmax = 0.0;
     for (int k = 0; k < n; k++)
         wmax = fmax(wmax, w[k]);
@@ -718,20 +723,42 @@ out:
 }
 
 /* The standard deviation of each figure from the covariance, linearised: sqrt(g^T C g) with g
- * its sensitivities (nc conditions' worth of [metric][param] rows); INFINITY along a free
- * direction, NAN where a sensitivity is. */
-static void bands(int n, int nc, const double *sens, const double *cov, double *sd)
+ * its sensitivities (nc conditions' worth of [metric][param] rows), worked from the scaled
+ * posterior precision's eigenvalues w and eigenvectors v (columns) as the sum over its
+ * directions of (g~ . v_k)^2 / w_k, g~ the sensitivities scaled by the bound ranges: INFINITY
+ * only when a free direction (w_k below POSTERIOR_FREE of the largest) reaches the figure, by
+ * more than 1e-6 of |g~| (the figures' own rounding); NAN where a sensitivity is. (Summed over
+ * C's entries, a free direction's INFINITY made every figure that moves at all unbounded, or
+ * NaN from inf - inf, even one the data hold, such as the figure fitted by two parameters.) */
+static void bands(const struct calibrate_problem *pb, int nc, const double *sens, const double *w,
+                  const double *v, double *sd)
 {
+    int n = pb->nparams;
+    double wmax = 0.0;
+    for (int k = 0; k < n; k++)
+        wmax = fmax(wmax, w[k]);
     for (int t = 0; t < nc; t++)
         for (int m = 0; m < METRIC_COUNT; m++) {
             const double *g = sens + ((size_t)t * METRIC_COUNT + (size_t)m) * n;
-            double var = 0.0;
-            for (int i = 0; i < n; i++)
-                for (int j = 0; j < n; j++) {
-                    if (g[i] == 0.0 || g[j] == 0.0) continue; /* 0 x INFINITY */
-                    var += g[i] * cov[i * n + j] * g[j];
-                }
-            sd[t * METRIC_COUNT + m] = var >= 0.0 ? sqrt(var) : NAN;
+            double gs[CALIBRATE_MAX_PARAMS], norm = 0.0, var = 0.0;
+            for (int i = 0; i < n; i++) {
+                gs[i] = g[i] * (pb->params[i].upper - pb->params[i].lower);
+                norm += gs[i] * gs[i];
+            }
+            if (!isfinite(norm)) {
+                sd[t * METRIC_COUNT + m] = NAN;
+                continue;
+            }
+            for (int k = 0; k < n; k++) {
+                double proj = 0.0;
+                for (int i = 0; i < n; i++)
+                    proj += gs[i] * v[i * n + k];
+                if (w[k] > POSTERIOR_FREE * wmax)
+                    var += proj * proj / w[k];
+                else if (fabs(proj) > 1e-6 * sqrt(norm))
+                    var = INFINITY;
+            }
+            sd[t * METRIC_COUNT + m] = sqrt(var);
         }
 }
 
@@ -798,9 +825,10 @@ static int uncertainty(struct search *s, struct calibrate_result *r)
     for (int j = 0; j < np; j++)
         for (int k = 0; k < METRIC_COUNT; k++)
             r->predicted[j * METRIC_COUNT + k] = m[j].v[k];
-    if (posterior(pb, r)) goto out;
-    bands(n, nt, sens, r->covariance, r->computed_sd);
-    if (np) bands(n, np, sens + (size_t)nt * row, r->covariance, r->predicted_sd);
+    double pw[CALIBRATE_MAX_PARAMS], pv[CALIBRATE_MAX_PARAMS * CALIBRATE_MAX_PARAMS];
+    if (posterior(pb, r, pw, pv)) goto out;
+    bands(pb, nt, sens, pw, pv, r->computed_sd);
+    if (np) bands(pb, np, sens + (size_t)nt * row, pw, pv, r->predicted_sd);
     rc = 0;
 out:
     free(sens);

@@ -498,6 +498,33 @@ static void the_covariance_is_the_inverse_of_the_weighted_normal_matrix(void **s
     gear_free(&f.g);
 }
 
+/* Two parameters on one figure: the figure the data hold has the band of its noise, sd =
+ * noise x measured, whatever the free direction along which the two trade; a figure that
+ * direction moves is unbounded (before: every band was unbounded, or NaN from inf - inf). */
+static void a_figure_the_data_hold_has_a_finite_band_along_a_free_direction(void **state)
+{
+    (void)state;
+    struct fixture f;
+    char err[1024];
+    fixture_open(&f);
+    f.p.noise = 0.01;
+    f.p.ntargets = 1;
+    for (int m = 0; m < METRIC_COUNT; m++)
+        f.p.weight[m] = 0.0;
+    f.p.weight[METRIC_MAX_STROKE] = 1.0;
+    if (calibrate_check(&f.p, err, sizeof err)) fail_msg("%s", err);
+    struct calibrate_result r;
+    if (calibrate_run(&f.p, &r)) fail_msg("%s", r.message);
+    assert_int_equal(r.unidentified, 2);
+    double sd = r.computed_sd[METRIC_MAX_STROKE];
+    assert_true(isfinite(sd));
+    assert_rel(sd, 0.01 * f.t[0].measured[METRIC_MAX_STROKE], 0.02);
+    assert_true(isinf(r.computed_sd[METRIC_MAX_TIRE_FORCE]));
+    assert_true(r.computed_sd[METRIC_DROP_MASS] == 0.0); /* moved by neither */
+    calibrate_result_free(&r);
+    gear_free(&f.g);
+}
+
 /* A parameter the figures do not see (the bending friction acts only when the rig model drags
  * the wheel): with a prior it stays at the prior's mean with the prior's sd and is flagged;
  * without one its sd is unbounded and it is flagged too; the air volume stays identified. */
@@ -714,6 +741,7 @@ int main(void)
         cmocka_unit_test(a_parameter_freed_twice_is_refused),
         cmocka_unit_test(the_covariance_is_the_inverse_of_the_weighted_normal_matrix),
         cmocka_unit_test(a_parameter_the_data_cannot_see_is_flagged),
+        cmocka_unit_test(a_figure_the_data_hold_has_a_finite_band_along_a_free_direction),
         cmocka_unit_test(a_global_phase_recovers_the_truth_within_its_budget),
         cmocka_unit_test(a_curve_point_is_a_parameter),
         cmocka_unit_test(a_stopped_global_phase_keeps_its_best_point),
