@@ -651,6 +651,7 @@ static int posterior(const struct calibrate_problem *pb, struct calibrate_result
         for (int m = 0; m < METRIC_COUNT; m++)
             rows += pb->weight[m] > 0.0 && isfinite(pb->targets[t].measured[m]) &&
                     pb->targets[t].measured[m] != 0.0 && m != METRIC_HISTORY_RESIDUAL;
+    int figure_rows = rows;
     for (int i = 0; i < n; i++)
         rows += pb->params[i].prior_sd > 0.0;
     double fin[CALIBRATE_MAX_PARAMS] = {0};
@@ -671,7 +672,10 @@ static int posterior(const struct calibrate_problem *pb, struct calibrate_result
         wmax = fmax(wmax, w[k]);
         wmin = fmin(wmin, w[k]);
     }
-    r->condition_number = wmin > 0.0 && wmax > 0.0 ? wmax / wmin : INFINITY;
+    /* singular (INFINITY) with fewer figures than parameters, and below POSTERIOR_FREE: an
+     * eigenvalue at the rounding's level (one figure and two parameters gave 2.3e16) */
+    r->condition_number =
+        figure_rows >= n && wmax > 0.0 && wmin > POSTERIOR_FREE * wmax ? wmax / wmin : INFINITY;
     for (int i = 0; i < n; i++)
         pb->params[i].unidentified = 0;
     for (int k = 0; k < n; k++)
@@ -710,7 +714,10 @@ static int posterior(const struct calibrate_problem *pb, struct calibrate_result
     for (int i = 0; i < n; i++)
         for (int j = 0; j < n; j++) {
             double d = pb->params[i].sd * pb->params[j].sd;
-            r->correlation[i * n + j] = isfinite(d) && d > 0.0 ? r->covariance[i * n + j] / d : NAN;
+            /* within [-1, 1]: C's rounding near a free direction stepped out (the store's
+             * CHECK refuses beyond 1.000001) */
+            r->correlation[i * n + j] =
+                isfinite(d) && d > 0.0 ? fmax(-1.0, fmin(1.0, r->covariance[i * n + j] / d)) : NAN;
         }
     rc = 0;
 out:

@@ -522,6 +522,13 @@ static void a_figure_the_data_hold_has_a_finite_band_along_a_free_direction(void
     assert_true(isinf(r.computed_sd[METRIC_MAX_TIRE_FORCE]));
     assert_true(r.computed_sd[METRIC_DROP_MASS] == 0.0); /* moved by neither */
     calibrate_result_free(&r);
+    /* one figure, two parameters: singular, whatever the rounding (the tire force alone gave a
+     * condition number of 1.7e20) */
+    f.p.weight[METRIC_MAX_STROKE] = 0.0;
+    f.p.weight[METRIC_MAX_TIRE_FORCE] = 1.0;
+    if (calibrate_run(&f.p, &r)) fail_msg("%s", r.message);
+    assert_true(isinf(r.condition_number));
+    calibrate_result_free(&r);
     gear_free(&f.g);
 }
 
