@@ -384,21 +384,6 @@ int calibrate_check(struct calibrate_problem *p, char *err, size_t errlen)
                  p->noise);
         return -1;
     }
-    for (int i = 0; i < p->nparams && i < CALIBRATE_MAX_PARAMS; i++) {
-        const struct calibrate_param *c = &p->params[i];
-        if (!(c->prior_sd >= 0.0) && !isnan(c->prior_sd)) {
-            snprintf(err, errlen, "parameter '%s': prior sd %g: expected 0 (none) or above",
-                     c->path, c->prior_sd);
-            return -1;
-        }
-        if (isinf(c->prior_sd) || isinf(c->prior_mean)) {
-            snprintf(err, errlen,
-                     "parameter '%s': prior {%g, sd %g}: expected finite values in the "
-                     "parameter's unit",
-                     c->path, c->prior_mean, c->prior_sd);
-            return -1;
-        }
-    }
     return calibrate_check_params(p->gear, p->rig, p->params, p->nparams, err, errlen);
 }
 
@@ -406,6 +391,32 @@ int calibrate_check(struct calibrate_problem *p, char *err, size_t errlen)
 static int valid(const struct gear *g, const struct rig *rig, char *err, size_t errlen)
 {
     return gear_check(g, err, errlen) || (rig && rig_check(rig, err, errlen)) ? -1 : 0;
+}
+
+/* Parameter c's prior, its bounds valid: none (sd 0), or a finite sd not below 1e-6 of the
+ * bound range (a tighter one holds the parameter: leave it out; its 1 / sd^2 would swamp the
+ * posterior's eigenvalues and leave the other parameters "free") and a mean, when given,
+ * within the bounds (outside, the prior fights the bounds and its term is read as a misfit of
+ * the model family). 0, or -1 with err. */
+static int check_prior(const struct calibrate_param *c, char *err, size_t errlen)
+{
+    if (c->prior_sd == 0.0) return 0;
+    double range = c->upper - c->lower;
+    if (!(isfinite(c->prior_sd) && c->prior_sd >= 1e-6 * range) || isinf(c->prior_mean)) {
+        snprintf(err, errlen,
+                 "parameter '%s': prior sd %g: expected a finite sd of at least 1e-6 of the bound "
+                 "range (%g), or none (to hold the parameter, leave it out of the parameters)",
+                 c->path, c->prior_sd, 1e-6 * range);
+        return -1;
+    }
+    if (isfinite(c->prior_mean) && !(c->prior_mean >= c->lower && c->prior_mean <= c->upper)) {
+        snprintf(err, errlen,
+                 "parameter '%s': prior mean %g outside the bounds [%g, %g]: expected a mean "
+                 "within them (in the parameter's SI unit)",
+                 c->path, c->prior_mean, c->lower, c->upper);
+        return -1;
+    }
+    return 0;
 }
 
 int calibrate_check_params(const struct gear *g, const struct rig *rig,
@@ -463,6 +474,10 @@ int calibrate_check_params(const struct gear *g, const struct rig *rig,
         if (!(isfinite(c->lower) && isfinite(c->upper) && c->lower < c->upper)) {
             snprintf(err, errlen, "parameter '%s': bounds [%g, %g]: expected lower < upper",
                      c->path, c->lower, c->upper);
+            rc = -1;
+            break;
+        }
+        if (check_prior(c, err, errlen)) {
             rc = -1;
             break;
         }
@@ -597,8 +612,11 @@ static void eigen_symmetric(int n, double *a, double *w, double *v)
  * parameters scaled by their bound ranges. Also the correlations, the condition number of the
  * scaled J^T W J, the unidentified parameters (posterior sd at least 0.9 of the prior's, or
  * without a prior at least the bound range, an infinite sd, or a component of at least 0.5 on
- * a direction near J^T W J's null space) and the misfit. Returns 0, or -1 out of memory. */
-static int posterior(const struct calibrate_problem *pb, struct calibrate_result *r)
+ * a direction near J^T W J's null space) and the misfit; the scaled posterior precision's
+ * eigenvalues and eigenvectors (columns) into pw and pv, for the bands. Returns 0, or -1 out of
+ * memory. */
+static int posterior(const struct calibrate_problem *pb, struct calibrate_result *r, double *pw,
+                     double *pv)
 {
     int n = pb->nparams, nt = pb->ntargets;
     double s2 = noise_of(pb) * noise_of(pb);
@@ -633,6 +651,7 @@ static int posterior(const struct calibrate_problem *pb, struct calibrate_result
         for (int m = 0; m < METRIC_COUNT; m++)
             rows += pb->weight[m] > 0.0 && isfinite(pb->targets[t].measured[m]) &&
                     pb->targets[t].measured[m] != 0.0 && m != METRIC_HISTORY_RESIDUAL;
+    int figure_rows = rows;
     for (int i = 0; i < n; i++)
         rows += pb->params[i].prior_sd > 0.0;
     double fin[CALIBRATE_MAX_PARAMS] = {0};
@@ -653,7 +672,10 @@ static int posterior(const struct calibrate_problem *pb, struct calibrate_result
         wmax = fmax(wmax, w[k]);
         wmin = fmin(wmin, w[k]);
     }
-    r->condition_number = wmin > 0.0 && wmax > 0.0 ? wmax / wmin : INFINITY;
+    /* singular (INFINITY) with fewer figures than parameters, and below POSTERIOR_FREE: an
+     * eigenvalue at the rounding's level (one figure and two parameters gave 2.3e16) */
+    r->condition_number =
+        figure_rows >= n && wmax > 0.0 && wmin > POSTERIOR_FREE * wmax ? wmax / wmin : INFINITY;
     for (int i = 0; i < n; i++)
         pb->params[i].unidentified = 0;
     for (int k = 0; k < n; k++)
@@ -662,6 +684,8 @@ static int posterior(const struct calibrate_problem *pb, struct calibrate_result
                 if (fabs(v[i * n + k]) >= 0.5) pb->params[i].unidentified = 1;
     /* the posterior's: C~ = V diag(1 / mu) V^T; a free direction spreads INFINITY */
     eigen_symmetric(n, h, w, v);
+    memcpy(pw, w, (size_t)n * sizeof *w);
+    memcpy(pv, v, (size_t)n * n * sizeof *v);
     wmax = 0.0;
     for (int k = 0; k < n; k++)
         wmax = fmax(wmax, w[k]);
@@ -690,7 +714,10 @@ static int posterior(const struct calibrate_problem *pb, struct calibrate_result
     for (int i = 0; i < n; i++)
         for (int j = 0; j < n; j++) {
             double d = pb->params[i].sd * pb->params[j].sd;
-            r->correlation[i * n + j] = isfinite(d) && d > 0.0 ? r->covariance[i * n + j] / d : NAN;
+            /* within [-1, 1]: C's rounding near a free direction stepped out (the store's
+             * CHECK refuses beyond 1.000001) */
+            r->correlation[i * n + j] =
+                isfinite(d) && d > 0.0 ? fmax(-1.0, fmin(1.0, r->covariance[i * n + j] / d)) : NAN;
         }
     rc = 0;
 out:
@@ -703,20 +730,42 @@ out:
 }
 
 /* The standard deviation of each figure from the covariance, linearised: sqrt(g^T C g) with g
- * its sensitivities (nc conditions' worth of [metric][param] rows); INFINITY along a free
- * direction, NAN where a sensitivity is. */
-static void bands(int n, int nc, const double *sens, const double *cov, double *sd)
+ * its sensitivities (nc conditions' worth of [metric][param] rows), worked from the scaled
+ * posterior precision's eigenvalues w and eigenvectors v (columns) as the sum over its
+ * directions of (g~ . v_k)^2 / w_k, g~ the sensitivities scaled by the bound ranges: INFINITY
+ * only when a free direction (w_k below POSTERIOR_FREE of the largest) reaches the figure, by
+ * more than 1e-6 of |g~| (the figures' own rounding); NAN where a sensitivity is. (Summed over
+ * C's entries, a free direction's INFINITY made every figure that moves at all unbounded, or
+ * NaN from inf - inf, even one the data hold, such as the figure fitted by two parameters.) */
+static void bands(const struct calibrate_problem *pb, int nc, const double *sens, const double *w,
+                  const double *v, double *sd)
 {
+    int n = pb->nparams;
+    double wmax = 0.0;
+    for (int k = 0; k < n; k++)
+        wmax = fmax(wmax, w[k]);
     for (int t = 0; t < nc; t++)
         for (int m = 0; m < METRIC_COUNT; m++) {
             const double *g = sens + ((size_t)t * METRIC_COUNT + (size_t)m) * n;
-            double var = 0.0;
-            for (int i = 0; i < n; i++)
-                for (int j = 0; j < n; j++) {
-                    if (g[i] == 0.0 || g[j] == 0.0) continue; /* 0 x INFINITY */
-                    var += g[i] * cov[i * n + j] * g[j];
-                }
-            sd[t * METRIC_COUNT + m] = var >= 0.0 ? sqrt(var) : NAN;
+            double gs[CALIBRATE_MAX_PARAMS], norm = 0.0, var = 0.0;
+            for (int i = 0; i < n; i++) {
+                gs[i] = g[i] * (pb->params[i].upper - pb->params[i].lower);
+                norm += gs[i] * gs[i];
+            }
+            if (!isfinite(norm)) {
+                sd[t * METRIC_COUNT + m] = NAN;
+                continue;
+            }
+            for (int k = 0; k < n; k++) {
+                double proj = 0.0;
+                for (int i = 0; i < n; i++)
+                    proj += gs[i] * v[i * n + k];
+                if (w[k] > POSTERIOR_FREE * wmax)
+                    var += proj * proj / w[k];
+                else if (fabs(proj) > 1e-6 * sqrt(norm))
+                    var = INFINITY;
+            }
+            sd[t * METRIC_COUNT + m] = sqrt(var);
         }
 }
 
@@ -783,9 +832,10 @@ static int uncertainty(struct search *s, struct calibrate_result *r)
     for (int j = 0; j < np; j++)
         for (int k = 0; k < METRIC_COUNT; k++)
             r->predicted[j * METRIC_COUNT + k] = m[j].v[k];
-    if (posterior(pb, r)) goto out;
-    bands(n, nt, sens, r->covariance, r->computed_sd);
-    if (np) bands(n, np, sens + (size_t)nt * row, r->covariance, r->predicted_sd);
+    double pw[CALIBRATE_MAX_PARAMS], pv[CALIBRATE_MAX_PARAMS * CALIBRATE_MAX_PARAMS];
+    if (posterior(pb, r, pw, pv)) goto out;
+    bands(pb, nt, sens, pw, pv, r->computed_sd);
+    if (np) bands(pb, np, sens + (size_t)nt * row, pw, pv, r->predicted_sd);
     rc = 0;
 out:
     free(sens);

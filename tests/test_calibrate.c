@@ -498,6 +498,40 @@ static void the_covariance_is_the_inverse_of_the_weighted_normal_matrix(void **s
     gear_free(&f.g);
 }
 
+/* Two parameters on one figure: the figure the data hold has the band of its noise, sd =
+ * noise x measured, whatever the free direction along which the two trade; a figure that
+ * direction moves is unbounded (before: every band was unbounded, or NaN from inf - inf). */
+static void a_figure_the_data_hold_has_a_finite_band_along_a_free_direction(void **state)
+{
+    (void)state;
+    struct fixture f;
+    char err[1024];
+    fixture_open(&f);
+    f.p.noise = 0.01;
+    f.p.ntargets = 1;
+    for (int m = 0; m < METRIC_COUNT; m++)
+        f.p.weight[m] = 0.0;
+    f.p.weight[METRIC_MAX_STROKE] = 1.0;
+    if (calibrate_check(&f.p, err, sizeof err)) fail_msg("%s", err);
+    struct calibrate_result r;
+    if (calibrate_run(&f.p, &r)) fail_msg("%s", r.message);
+    assert_int_equal(r.unidentified, 2);
+    double sd = r.computed_sd[METRIC_MAX_STROKE];
+    assert_true(isfinite(sd));
+    assert_rel(sd, 0.01 * f.t[0].measured[METRIC_MAX_STROKE], 0.02);
+    assert_true(isinf(r.computed_sd[METRIC_MAX_TIRE_FORCE]));
+    assert_true(r.computed_sd[METRIC_DROP_MASS] == 0.0); /* moved by neither */
+    calibrate_result_free(&r);
+    /* one figure, two parameters: singular, whatever the rounding (the tire force alone gave a
+     * condition number of 1.7e20) */
+    f.p.weight[METRIC_MAX_STROKE] = 0.0;
+    f.p.weight[METRIC_MAX_TIRE_FORCE] = 1.0;
+    if (calibrate_run(&f.p, &r)) fail_msg("%s", r.message);
+    assert_true(isinf(r.condition_number));
+    calibrate_result_free(&r);
+    gear_free(&f.g);
+}
+
 /* A parameter the figures do not see (the bending friction acts only when the rig model drags
  * the wheel): with a prior it stays at the prior's mean with the prior's sd and is flagged;
  * without one its sd is unbounded and it is flagged too; the air volume stays identified. */
@@ -560,7 +594,23 @@ static void a_global_phase_recovers_the_truth_within_its_budget(void **state)
     f.p.global_evaluations = 10;
     f.params[0].prior_sd = -1.0;
     assert_int_equal(calibrate_check(&f.p, err, sizeof err), -1);
-    assert_non_null(strstr(err, "prior sd -1: expected 0 (none) or above"));
+    assert_non_null(strstr(err, "prior sd -1: expected a finite sd of at least 1e-6"));
+    /* NaN was taken for no prior; a vanishing sd put 1 / sd^2 = inf in the posterior and
+     * printed the held parameter "+- free, UNIDENTIFIED" */
+    double bad_sd[] = {NAN, 1e-300, INFINITY};
+    for (size_t k = 0; k < sizeof bad_sd / sizeof bad_sd[0]; k++) {
+        f.params[0].prior_sd = bad_sd[k];
+        assert_int_equal(calibrate_check(&f.p, err, sizeof err), -1);
+        assert_non_null(strstr(err, "expected a finite sd of at least 1e-6"));
+        assert_int_equal(calibrate_check_params(&f.g, NULL, f.params, 2, err, sizeof err), -1);
+    }
+    /* a mean outside the bounds fought them, and its prior term was read as a misfit */
+    f.params[0].prior_sd = 0.1 * (f.params[0].upper - f.params[0].lower);
+    f.params[0].prior_mean = f.params[0].upper + f.params[0].prior_sd;
+    assert_int_equal(calibrate_check(&f.p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "outside the bounds"));
+    f.params[0].prior_mean = f.params[0].lower;
+    assert_int_equal(calibrate_check(&f.p, err, sizeof err), 0);
     gear_free(&f.g);
 }
 
@@ -581,6 +631,15 @@ static void a_curve_point_is_a_parameter(void **state)
     assert_int_equal(gear_get_parameter(&g, "tire.curve[0]", &v), -1);
     assert_int_equal(gear_get_parameter(&g, "tire.curve[2", &v), -1);
     assert_int_equal(gear_get_parameter(&g, "tire.curve[x]", &v), -1);
+    /* one spelling of a point: another would free it twice past the duplicate check */
+    assert_int_equal(gear_get_parameter(&g, "tire.curve[02]", &v), -1);
+    assert_int_equal(gear_get_parameter(&g, "tire.curve[+2]", &v), -1);
+    assert_int_equal(gear_get_parameter(&g, "tire.curve[ 2]", &v), -1);
+    assert_int_equal(gear_get_parameter(&g, "tire.curve[-1]", &v), -1);
+    assert_int_equal(gear_get_parameter(&g, "tire.curve[1.5]", &v), -1);
+    struct calibrate_param twice[2] = {{.path = "tire.curve[2]", .lower = 1e5, .upper = 3e5},
+                                       {.path = "tire.curve[02]", .lower = 1e5, .upper = 3e5}};
+    assert_int_equal(calibrate_check_params(&g, NULL, twice, 2, err, sizeof err), -1);
     assert_int_equal(gear_get_parameter(&g, "strut.oil.main.orifice[1]", &v), -1); /* no pin */
     struct calibrate_param both[2] = {{.path = "tire.curve[2]", .lower = 1e5, .upper = 3e5},
                                       {.path = "tire.progression", .lower = 0, .upper = 1}};
@@ -689,6 +748,7 @@ int main(void)
         cmocka_unit_test(a_parameter_freed_twice_is_refused),
         cmocka_unit_test(the_covariance_is_the_inverse_of_the_weighted_normal_matrix),
         cmocka_unit_test(a_parameter_the_data_cannot_see_is_flagged),
+        cmocka_unit_test(a_figure_the_data_hold_has_a_finite_band_along_a_free_direction),
         cmocka_unit_test(a_global_phase_recovers_the_truth_within_its_budget),
         cmocka_unit_test(a_curve_point_is_a_parameter),
         cmocka_unit_test(a_stopped_global_phase_keeps_its_best_point),
