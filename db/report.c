@@ -982,9 +982,17 @@ static void grid_begin(FILE *f, enum report_format fmt, const char *title, const
         fputs("<table class=\"summary\">\n<caption>", f);
         put_text(f, fmt, title);
         fputs("</caption>\n<thead><tr>", f);
-        for (int c = 0; c < n; c++) {
+        for (int c = 0; c < n; c++) { /* a metric's name may wrap after its underscores */
             fputs("<th>", f);
-            put_text(f, fmt, head[c]);
+            char word[256];
+            for (const char *p = head[c]; *p;) {
+                size_t k = strcspn(p, "_");
+                snprintf(word, sizeof word, "%.*s", (int)(k < sizeof word ? k : sizeof word - 1),
+                         p);
+                put_html(f, word);
+                p += k;
+                if (*p == '_') fputs("_<wbr>", f), p++;
+            }
         }
         fputs("</thead>\n<tbody>\n", f);
         break;
@@ -1569,7 +1577,11 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
             "tr.fail td{background:none;border-width:2px}"
             "div.sweeps{grid-template-columns:1fr 1fr;gap:4mm}section.condition{break-inside:avoid}"
             "figure img{max-height:23cm;width:100%;border:none}"
-            "table.summary{font-size:85%}}"
+            /* a summary of many metrics: small type, its headers wrapped after their names'
+             * underscores (<wbr>), so that its last column stays on the page */
+            "table.summary{font-size:65%;width:100%}"
+            "table.summary th{padding:.1em .2em}"
+            "table.summary td{padding:.1em .2em}}"
             "</style></head>\n<body>\n",
             out);
         if (html_identity(s, out, campaign_id, err, errlen) ||

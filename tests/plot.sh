@@ -207,6 +207,10 @@ pages() {
   grep -o 'V_s = [0-9] m/s, lift ratio N = 1' "$1" | sort -u | wc -l
 }
 expect pdf-pages 0 '^4 4$' -- pages "$tmp/report.txt"
+# a summary of ten metrics keeps its last column (Verdict) on the A4 page (it was cut off at
+# max_strut_force): its headers wrap after their names' underscores
+"$bin" report --db "$db" --format pdf --metrics max_cg_displacement,max_stroke,max_tire_force,system_energy,strut_energy,load_factor,max_strut_force,max_tire_deflection,strut_efficiency,system_efficiency --out "$tmp/wide.pdf" >/dev/null 2>&1
+expect pdf-wide-summary 0 '^1$' -- bash -c "pdftotext -layout '$tmp/wide.pdf' - 2>/dev/null | grep -A3 'summary, a row per condition' | grep -c ' Verdict\$'"
 expect pdf-no-browser 2 'neither chromium nor chromium-browser is on PATH: install it \(apt-get install chromium\)' -- env PATH=/nonexistent "$bin" report --db "$db" --format pdf --out "$tmp/nobrowser.pdf"
 expect pdf-bad-browser 2 '/bin/false exited with status 1' -- env DROPTEST_CHROMIUM=/bin/false "$bin" report --db "$db" --format pdf --out "$tmp/nobrowser.pdf"
 expect pdf-no-such-browser 2 'DROPTEST_CHROMIUM=/nonexistent is not an executable browser' -- env DROPTEST_CHROMIUM=/nonexistent "$bin" report --db "$db" --format pdf --out "$tmp/nobrowser.pdf"
