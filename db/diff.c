@@ -76,29 +76,54 @@ static int db_fail(struct store *s, const char *what, char *err, size_t errlen)
     return -1;
 }
 
+/* The names a statement's first column gives (at most 200): each for names_hint, and a list
+ * "'a', 'b', ..." cut to fit, for a message. */
+struct name_list {
+    char list[1024], names[200][128];
+    const char *known[201];
+    int n;
+};
+
+/* Steps st to its end into l; found is set when `name` is among the names. Returns the last
+ * sqlite3_step code (SQLITE_DONE, or the error). */
+static int collect_names(sqlite3_stmt *st, struct name_list *l, const char *name, int *found)
+{
+    size_t used = 0;
+    int rc;
+    l->list[0] = '\0';
+    l->n = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW && l->n < 200) {
+        char *nm = l->names[l->n];
+        snprintf(nm, sizeof l->names[0], "%s", (const char *)sqlite3_column_text(st, 0));
+        if (found && strcmp(nm, name) == 0) *found = 1;
+        l->known[l->n] = nm;
+        size_t k = strlen(nm);
+        if (used + k + 8 < sizeof l->list) { /* , 'name' */
+            if (l->n) memcpy(l->list + used, ", ", 2), used += 2;
+            l->list[used++] = '\'';
+            memcpy(l->list + used, nm, k);
+            used += k;
+            l->list[used++] = '\'';
+            l->list[used] = '\0';
+        }
+        l->n++;
+    }
+    l->known[l->n] = NULL;
+    return rc == SQLITE_ROW ? SQLITE_DONE : rc; /* past the 200 listed: the rest left unread */
+}
+
 /* "no campaign 'x' (its campaigns: a, b, ...); did you mean 'y'?" into err. */
 static int no_campaign(struct store *s, const char *asked, char *err, size_t errlen)
 {
     sqlite3_stmt *st;
     if (sqlite3_prepare_v2(store_db(s), sql_campaign_names, -1, &st, NULL) != SQLITE_OK)
         return db_fail(s, "reading the campaigns", err, errlen);
-    char list[1024] = "", names[200][64];
-    const char *known[201];
-    int n = 0;
-    size_t used = 0;
-    while (sqlite3_step(st) == SQLITE_ROW && n < 200) {
-        snprintf(names[n], sizeof names[n], "%s", (const char *)sqlite3_column_text(st, 0));
-        known[n] = names[n];
-        if (used + strlen(names[n]) + 8 < sizeof list)
-            used += (size_t)snprintf(list + used, sizeof list - used, "%s'%s'", n ? ", " : "",
-                                     names[n]);
-        n++;
-    }
-    known[n] = NULL;
+    static struct name_list l; /* 26 kB: not on the stack */
+    collect_names(st, &l, asked, NULL);
     sqlite3_finalize(st);
     char hint[128];
     snprintf(err, errlen, "%s: no campaign '%s' (by id or name; the store has %s)%s", store_path(s),
-             asked, n ? list : "none", names_hint(hint, sizeof hint, asked, known));
+             asked, l.n ? l.list : "none", names_hint(hint, sizeof hint, asked, l.known));
     return -1;
 }
 
@@ -115,26 +140,14 @@ static int gear_known(struct store *s, int64_t campaign_id, const char *campaign
     if (sqlite3_prepare_v2(store_db(s), sql_gear_names, -1, &st, NULL) != SQLITE_OK)
         return db_fail(s, "reading the gears", err, errlen);
     sqlite3_bind_int64(st, 1, campaign_id);
-    char list[1024] = "", names[200][128];
-    const char *known[201];
-    int n = 0, found = 0, rc;
-    size_t used = 0;
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW && n < 200) {
-        snprintf(names[n], sizeof names[n], "%s", (const char *)sqlite3_column_text(st, 0));
-        found |= strcmp(names[n], gear) == 0;
-        known[n] = names[n];
-        if (used + strlen(names[n]) + 8 < sizeof list)
-            used += (size_t)snprintf(list + used, sizeof list - used, "%s'%s'", n ? ", " : "",
-                                     names[n]);
-        n++;
-    }
-    known[n] = NULL;
+    static struct name_list l;
+    int found = 0, rc = collect_names(st, &l, gear, &found);
     sqlite3_finalize(st);
-    if (rc != SQLITE_ROW && rc != SQLITE_DONE) return db_fail(s, "reading the gears", err, errlen);
+    if (rc != SQLITE_DONE) return db_fail(s, "reading the gears", err, errlen);
     if (found) return 0;
     char hint[192];
     snprintf(err, errlen, "%s: campaign '%s' ran no gear '%s' (its gears: %s)%s", store_path(s),
-             campaign, gear, n ? list : "none", names_hint(hint, sizeof hint, gear, known));
+             campaign, gear, l.n ? l.list : "none", names_hint(hint, sizeof hint, gear, l.known));
     return -1;
 }
 
