@@ -131,8 +131,9 @@ void report_md_text(FILE *f, const char *s)
     put_md(f, s);
 }
 
-/* HTML: element text and attribute values alike. */
-static void put_html(FILE *f, const char *s)
+/* HTML: element text and attribute values alike; with wrap, a line may break after each
+ * underscore (<wbr>), so that a metric's name as a header wraps in a narrow column. */
+static void put_html_wrap(FILE *f, const char *s, int wrap)
 {
     for (; *s; s++) {
         switch (*s) {
@@ -141,9 +142,15 @@ static void put_html(FILE *f, const char *s)
         case '&': fputs("&amp;", f); break;
         case '"': fputs("&quot;", f); break;
         case '\'': fputs("&#39;", f); break;
+        case '_': fputs(wrap ? "_<wbr>" : "_", f); break;
         default: fputc(*s, f);
         }
     }
+}
+
+static void put_html(FILE *f, const char *s)
+{
+    put_html_wrap(f, s, 0);
 }
 
 /* CSV (RFC 4180): every text cell quoted, a quote doubled. A text cell that begins with
@@ -984,15 +991,7 @@ static void grid_begin(FILE *f, enum report_format fmt, const char *title, const
         fputs("</caption>\n<thead><tr>", f);
         for (int c = 0; c < n; c++) { /* a metric's name may wrap after its underscores */
             fputs("<th>", f);
-            char word[256];
-            for (const char *p = head[c]; *p;) {
-                size_t k = strcspn(p, "_");
-                snprintf(word, sizeof word, "%.*s", (int)(k < sizeof word ? k : sizeof word - 1),
-                         p);
-                put_html(f, word);
-                p += k;
-                if (*p == '_') fputs("_<wbr>", f), p++;
-            }
+            put_html_wrap(f, head[c], 1);
         }
         fputs("</thead>\n<tbody>\n", f);
         break;
