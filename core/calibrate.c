@@ -611,8 +611,9 @@ static void eigen_symmetric(int n, double *a, double *w, double *v)
  * (d figure_k / d p_i) / measured_k, W the weights, P = diag(1 / prior_sd^2); worked on the
  * parameters scaled by their bound ranges. Also the correlations, the condition number of the
  * scaled J^T W J, the unidentified parameters (posterior sd at least 0.9 of the prior's, or
- * without a prior at least the bound range, an infinite sd, or a component of at least 0.5 on
- * a direction near J^T W J's null space) and the misfit; the scaled posterior precision's
+ * without a prior at least the bound range, an infinite sd, no figure moving it, or a
+ * component of at least 0.5 on a direction near the null space of J^T W J's correlation
+ * form, which no parameter's bounds change) and the misfit; the scaled posterior precision's
  * eigenvalues and eigenvectors (columns) into pw and pv, for the bands. Returns 0, or -1 out of
  * memory. */
 static int posterior(const struct calibrate_problem *pb, struct calibrate_result *r, double *pw,
@@ -665,7 +666,28 @@ static int posterior(const struct calibrate_problem *pb, struct calibrate_result
     for (int i = 0; i < n; i++)
         if (pb->params[i].prior_sd > 0.0)
             h[i * n + i] += range[i] * range[i] / (pb->params[i].prior_sd * pb->params[i].prior_sd);
-    /* the data's part: its condition number and near-null directions */
+    /* the data's part in its correlation form, a_ij / sqrt(a_ii a_jj): what the figures say of
+     * each parameter whatever its unit or anyone's bounds (Brun, Reichert and Kuensch, Water
+     * Resour. Res. 37(4), 2001, Eq. 7: the columns of the Jacobian scaled to unit length) */
+    double *nrm = malloc((size_t)n * n * sizeof *nrm);
+    if (!nrm) goto out;
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) {
+            double d = sqrt(a[i * n + i] * a[j * n + j]);
+            nrm[i * n + j] = d > 0.0 ? a[i * n + j] / d : (double)(i == j && a[i * n + i] > 0.0);
+        }
+    for (int i = 0; i < n; i++)
+        pb->params[i].unidentified = !(a[i * n + i] > 0.0); /* no figure moves it */
+    eigen_symmetric(n, nrm, w, v);
+    double nmax = 0.0;
+    for (int k = 0; k < n; k++)
+        nmax = fmax(nmax, w[k]);
+    for (int k = 0; k < n; k++)
+        if (!(w[k] > NEAR_NULL * nmax))
+            for (int i = 0; i < n; i++)
+                if (fabs(v[i * n + k]) >= 0.5) pb->params[i].unidentified = 1;
+    free(nrm);
+    /* its condition number, of the matrix scaled by the bound ranges */
     eigen_symmetric(n, a, w, v);
     double wmax = 0.0, wmin = INFINITY;
     for (int k = 0; k < n; k++) {
@@ -676,12 +698,6 @@ static int posterior(const struct calibrate_problem *pb, struct calibrate_result
      * eigenvalue at the rounding's level (one figure and two parameters gave 2.3e16) */
     r->condition_number =
         figure_rows >= n && wmax > 0.0 && wmin > POSTERIOR_FREE * wmax ? wmax / wmin : INFINITY;
-    for (int i = 0; i < n; i++)
-        pb->params[i].unidentified = 0;
-    for (int k = 0; k < n; k++)
-        if (!(w[k] > NEAR_NULL * wmax))
-            for (int i = 0; i < n; i++)
-                if (fabs(v[i * n + k]) >= 0.5) pb->params[i].unidentified = 1;
     /* the posterior's: C~ = V diag(1 / mu) V^T; a free direction spreads INFINITY */
     eigen_symmetric(n, h, w, v);
     memcpy(pw, w, (size_t)n * sizeof *w);

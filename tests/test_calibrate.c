@@ -566,6 +566,45 @@ static void a_parameter_the_data_cannot_see_is_flagged(void **state)
     gear_free(&f.g);
 }
 
+/* The unidentified flag of a parameter is what the data say of it: the same data and the same
+ * C_d, identified whatever the bounds given to the air volume (before: widening the volume's
+ * bounds 40-fold put C_d on a direction below 1e-6 of the largest eigenvalue of J^T W J scaled
+ * by the bounds, and flagged it). */
+/* Whether a parameter is unidentified is what the data say of it, whatever the bounds given to
+ * another: one figure (the stroke) cannot tell the air volume from C_d, both with priors, and
+ * both are flagged whether C_d's bounds are [0.69, 0.71] or [0.3, 1.5] (before: the null
+ * direction of J^T W J scaled by the bounds lay along C_d alone with the narrow bounds, and
+ * the air volume was flagged only with the wide ones). */
+static void a_parameters_flag_does_not_depend_on_anothers_bounds(void **state)
+{
+    (void)state;
+    struct fixture f;
+    char err[1024];
+    fixture_open(&f);
+    f.p.ntargets = 1;
+    for (int m = 0; m < METRIC_COUNT; m++)
+        f.p.weight[m] = 0.0;
+    f.p.weight[METRIC_MAX_STROKE] = 1.0;
+    f.params[0].prior_sd = 0.001;
+    f.params[0].prior_mean = 0.0085;
+    f.params[1].prior_sd = 0.01;
+    f.params[1].prior_mean = 0.70;
+    double lower[] = {0.69, 0.3}, upper[] = {0.71, 1.5}, sd[2];
+    for (size_t k = 0; k < 2; k++) {
+        f.params[1].lower = lower[k];
+        f.params[1].upper = upper[k];
+        if (calibrate_check(&f.p, err, sizeof err)) fail_msg("%s", err);
+        struct calibrate_result r;
+        if (calibrate_run(&f.p, &r)) fail_msg("%s", r.message);
+        assert_int_equal(f.params[0].unidentified, 1);
+        assert_int_equal(f.params[1].unidentified, 1);
+        sd[k] = f.params[0].sd; /* the posterior does not see the bounds either */
+        calibrate_result_free(&r);
+    }
+    assert_rel(sd[0], sd[1], 0.01);
+    gear_free(&f.g);
+}
+
 /* A global phase (CRS2, then BOBYQA from its best point) recovers the truth too, within the
  * budget; a global phase NLopt lacks, or one that leaves the local phase nothing, is refused
  * before any run. */
@@ -749,6 +788,7 @@ int main(void)
         cmocka_unit_test(the_covariance_is_the_inverse_of_the_weighted_normal_matrix),
         cmocka_unit_test(a_parameter_the_data_cannot_see_is_flagged),
         cmocka_unit_test(a_figure_the_data_hold_has_a_finite_band_along_a_free_direction),
+        cmocka_unit_test(a_parameters_flag_does_not_depend_on_anothers_bounds),
         cmocka_unit_test(a_global_phase_recovers_the_truth_within_its_budget),
         cmocka_unit_test(a_curve_point_is_a_parameter),
         cmocka_unit_test(a_stopped_global_phase_keeps_its_best_point),
