@@ -59,6 +59,12 @@ struct series {
     double *x, *y;   /* first panel (or the only one), printed units */
     double *x2, *y2; /* load-stroke's second panel */
     double **ys;     /* time: one array per channel */
+    /* a sweep of a calibrated source (docs/calibration.md): its band, value -+ 2 sd at each
+     * point in printed units, NAN where none is stored or its sd is unbounded (a gap); NULL:
+     * no band. name: its source's name, to find the band by. */
+    double *blo, *bhi;
+    int unbounded; /* points whose sd is unbounded */
+    char name[256];
 };
 
 /* A limit line: a criterion's limit or the gear's stroke, across one panel (0: the first or
@@ -104,6 +110,8 @@ static void figure_free(struct figure *f)
         free(f->s[i].y);
         free(f->s[i].x2);
         free(f->s[i].y2);
+        free(f->s[i].blo);
+        free(f->s[i].bhi);
         if (f->s[i].ys)
             for (int c = 0; c < f->nchannels; c++)
                 free(f->s[i].ys[c]);
@@ -786,6 +794,112 @@ static int sweep_limits(struct store *s, struct figure *f, int64_t cid, const ch
     return rc == SQLITE_DONE ? 0 : db_fail(s, "reading the criteria", err, errlen);
 }
 
+/* The bands of a campaign's calibrated sources for one metric (schema 12): the source, the
+ * condition variable ?3's value, the sd (NULL: unbounded), from each calibration's latest
+ * execution in the campaign, by source and value. */
+static void bands_sql(char *sql, size_t n, int ax)
+{
+    snprintf(sql, n,
+             "SELECT 'calibrated:' || k.name, c.%s, b.sd FROM calibration k "
+             "JOIN calibration_band b USING (calibration_id) JOIN condition c USING "
+             "(condition_id) WHERE k.campaign_id = ?1 AND b.metric = ?2 AND k.calibration_id = "
+             "(SELECT max(k2.calibration_id) FROM calibration k2 WHERE k2.campaign_id = ?1 AND "
+             "k2.name = k.name) ORDER BY 1, 2",
+             plot_vars[ax].name);
+}
+
+/* Calls row(user, source, value, sd) for each band of metric against condition variable ax in
+ * campaign cid (sd NAN: unbounded). Returns 0, or -1 with err. */
+static int each_band(struct store *s, int64_t cid, const char *metric, int ax,
+                     void (*row)(void *user, const char *source, double x, double sd), void *user,
+                     char *err, size_t errlen)
+{
+    char sql[1024];
+    bands_sql(sql, sizeof sql, ax);
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s), sql, -1, &st, NULL) != SQLITE_OK)
+        return db_fail(s, "reading the calibration's bands", err, errlen);
+    sqlite3_bind_int64(st, 1, cid);
+    sqlite3_bind_text(st, 2, metric, -1, SQLITE_STATIC);
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW)
+        row(user, (const char *)sqlite3_column_text(st, 0), sqlite3_column_double(st, 1),
+            column_or_nan(st, 2));
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : db_fail(s, "reading the calibration's bands", err, errlen);
+}
+
+struct band_fill {
+    struct figure *f;
+    double xs, ys; /* the printed units' scales */
+    int nomem;
+};
+
+/* A band's row onto its series' point at that value: value -+ 2 sd (the coverage of about
+ * 95 % of a Gaussian, as the report's +- beside the figure). */
+static void band_onto(void *user, const char *source, double x, double sd)
+{
+    struct band_fill *b = user;
+    for (int i = 0; i < b->f->n; i++) {
+        struct series *sr = &b->f->s[i];
+        if (strcmp(sr->name, source) != 0 || sr->n == 0) continue;
+        if (!sr->blo) {
+            sr->blo = malloc(sr->n * sizeof *sr->blo);
+            sr->bhi = malloc(sr->n * sizeof *sr->bhi);
+            if (!sr->blo || !sr->bhi) {
+                b->nomem = 1;
+                return;
+            }
+            for (size_t k = 0; k < sr->n; k++)
+                sr->blo[k] = sr->bhi[k] = NAN;
+        }
+        for (size_t k = 0; k < sr->n; k++)
+            if (sr->x[k] == x * b->xs) {
+                sr->blo[k] = sr->y[k] - 2.0 * sd * b->ys;
+                sr->bhi[k] = sr->y[k] + 2.0 * sd * b->ys;
+                sr->unbounded += !isfinite(sd);
+            }
+    }
+}
+
+struct band_note {
+    char *out;
+    size_t n;
+    int bands, unbounded;
+    struct display d;
+};
+
+static void band_noted(void *user, const char *source, double x, double sd)
+{
+    (void)source;
+    struct band_note *b = user;
+    b->bands++;
+    if (isfinite(sd)) return;
+    size_t k = strlen(b->out);
+    snprintf(b->out + k, b->n - k, "%s%g", b->unbounded++ ? ", " : "", x * b->d.scale);
+}
+
+int plot_band_note(struct store *s, int64_t campaign_id, const char *metric, const char *x,
+                   enum units_system units, char *out, size_t n, char *err, size_t errlen)
+{
+    int ax = numeric_var(x ? x : "sink_speed");
+    char at[256] = "";
+    struct band_note b = {at, sizeof at, 0, 0,
+                          display_in(ax >= 0 ? plot_vars[ax].unit : "1", units)};
+    if (n) *out = '\0';
+    if (ax < 0 || metrics_find(metric) < 0) return 0;
+    if (each_band(s, campaign_id, metric, ax, band_noted, &b, err, errlen)) return -1;
+    if (!b.bands) return 0;
+    int k = snprintf(out, n,
+                     "; shaded: the calibrated model's figures +- 2 sd (linearised, from its "
+                     "parameters' covariance)");
+    if (b.unbounded && k >= 0 && (size_t)k < n)
+        snprintf(out + k, n - (size_t)k,
+                 "; no band (a gap) at %s = %s%s%s, where the sd is unbounded", plot_vars[ax].label,
+                 at, *b.d.unit ? " " : "", b.d.unit);
+    return 0;
+}
+
 static int gather_sweep(struct store *s, const struct plot_request *rq, struct figure *f, char *err,
                         size_t errlen)
 {
@@ -893,6 +1007,9 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
                                       (const char *)sqlite3_column_text(st, 6));
             snprintf(cur->label, sizeof cur->label, "%s", label);
             snprintf(cur->source, sizeof cur->source, "%s", label);
+            if (group < 0)
+                snprintf(cur->name, sizeof cur->name, "%s",
+                         (const char *)sqlite3_column_text(st, 6));
             cur_g = g;
         }
         double *nx = realloc(cur->x, (cur->n + 1) * sizeof *nx);
@@ -920,6 +1037,14 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
         return PLOT_NOTHING;
     }
     if (!contour && sweep_limits(s, f, cid, metric, ys, err, errlen)) return -1;
+    if (!contour && group < 0) { /* one line per source: a calibrated one's band */
+        struct band_fill b = {f, xs, ys, 0};
+        if (each_band(s, cid, metric, ax, band_onto, &b, err, errlen)) return -1;
+        if (b.nomem) {
+            snprintf(err, errlen, "out of memory for a band");
+            return -1;
+        }
+    }
     axis_label(f->xlabel, sizeof f->xlabel, plot_vars[ax].label, plot_vars[ax].unit);
     char q[96];
     snprintf(q, sizeof q, "%s", metric_info[m].label);
@@ -952,10 +1077,15 @@ const char *plot_statement(int i, char *buf, size_t n)
     if (i == NFIXED) return sweep_sql(buf, n, 0, 1), buf;
     if (i == NFIXED + 1) return sweep_sql(buf, n, 0, -1), buf;
     if (i == NFIXED + 2) return values_sql(buf, n, 1), buf;
+    if (i == NFIXED + 3) return bands_sql(buf, n, 0), buf;
     return NULL;
 }
 
 /* ---- drawing ---------------------------------------------------------------------------- */
+
+/* The most points of one band's polygon side (a sweep's points of a source beyond it are
+ * drawn without their band's remainder). */
+#define PLOT_BAND_MAX 512
 
 /* Set1 of ColorBrewer: told apart in colour, and by line style in grey print. */
 static const int palette[8][3] = {{228, 26, 28}, {55, 126, 184}, {77, 175, 74},   {152, 78, 163},
@@ -996,6 +1126,10 @@ static void window_of(const struct figure *f, int which, int ch, double w[4])
         for (int i = 0; i < f->n; i++) {
             range(f->s[i].x, f->s[i].n, &xlo, &xhi);
             range(f->s[i].y, f->s[i].n, &ylo, &yhi);
+            if (f->s[i].blo) { /* the band whole, however wide: it says what is predicted */
+                range(f->s[i].blo, f->s[i].n, &ylo, &yhi);
+                range(f->s[i].bhi, f->s[i].n, &ylo, &yhi);
+            }
         }
     }
     for (int i = 0; ch < 0 && i < f->nlim; i++) /* the limits in sight */
@@ -1060,6 +1194,59 @@ static void series_draw(const struct figure *f, const struct series *s, int i, c
             plstring(1, x + k, y + k, SYM_RECORD);
     }
     plschr(0.0, 0.85);
+}
+
+/* A banded series' band colour: one of the colour map's five spare entries (11 to 15), set
+ * to the series' colour at a quarter opacity when its band is drawn. */
+static int band_colour(const struct figure *f, int i)
+{
+    int j = 0;
+    for (int k = 0; k < i; k++)
+        j += f->s[k].blo != NULL;
+    return 11 + j % 5;
+}
+
+/* A series' band, shaded under the lines in its colour: a polygon over each run of points
+ * with a band, an error bar where a point's neighbours have none; nothing (a gap) where the
+ * sd is unbounded or not stored. */
+static void band_draw(const struct figure *f, int i)
+{
+    const struct series *s = &f->s[i];
+    int col = band_colour(f, i);
+    plscol0a(col, palette[i % 8][0], palette[i % 8][1], palette[i % 8][2], 0.25);
+    plcol0(col);
+    pllsty(1);
+    plwidth(1.5);
+    for (size_t k = 0; k < s->n;) {
+        if (!isfinite(s->blo[k]) || !isfinite(s->bhi[k])) {
+            k++;
+            continue;
+        }
+        size_t e = k;
+        while (e + 1 < s->n && isfinite(s->blo[e + 1]) && isfinite(s->bhi[e + 1]))
+            e++;
+        if (e == k) { /* a bar, darker than a shade to be seen */
+            PLFLT x = s->x[k], lo = s->blo[k], hi = s->bhi[k];
+            plscol0a(col, palette[i % 8][0], palette[i % 8][1], palette[i % 8][2], 0.6);
+            plcol0(col);
+            plerry(1, &x, &lo, &hi);
+            plscol0a(col, palette[i % 8][0], palette[i % 8][1], palette[i % 8][2], 0.25);
+            plcol0(col);
+        } else {
+            PLFLT px[2 * PLOT_BAND_MAX], py[2 * PLOT_BAND_MAX];
+            size_t m = 0;
+            for (size_t q = k; q <= e && m < PLOT_BAND_MAX; q++, m++) {
+                px[m] = s->x[q];
+                py[m] = s->bhi[q];
+            }
+            for (size_t q = k + m; q-- > k;) {
+                px[m] = s->x[q];
+                py[m++] = s->blo[q];
+            }
+            plfill((PLINT)m, px, py);
+        }
+        k = e + 1;
+    }
 }
 
 /* The limit lines of a panel, dashed black with their names, and the failed runs' marks. */
@@ -1147,6 +1334,8 @@ static void panel(const struct figure *f, double x0, double x1, double y0, doubl
      * where they agree), the records over them */
     static const enum series_style order[] = {STYLE_THEORY, STYLE_OTHER, STYLE_SIMULATION,
                                               STYLE_MEASURED};
+    for (int i = 0; ch < 0 && !which && i < f->n; i++) /* the bands under every line */
+        if (f->s[i].blo) band_draw(f, i);
     for (int o = 0; o < STYLE_COUNT; o++)
         for (int i = 0; i < f->n; i++) {
             const struct series *s = &f->s[i];
@@ -1224,7 +1413,10 @@ static void contour_panel(const struct figure *f, double x0, double x1, double y
  * unless one entry is long. */
 static int legend_entries(const struct figure *f)
 {
-    return f->n + (f->nlim > 0) + (f->nmark > 0);
+    int bands = 0;
+    for (int i = 0; i < f->n; i++)
+        bands += f->s[i].blo != NULL;
+    return f->n + bands + (f->nlim > 0) + (f->nmark > 0);
 }
 
 static int legend_columns(const struct figure *f)
@@ -1239,9 +1431,9 @@ static int legend_columns(const struct figure *f)
  * marks' when the figure has them. */
 static void legend(const struct figure *f, double y0, double y1)
 {
-    enum { N = PLOT_MAX_RUNS + 2 };
-    PLINT opt[N], tcol[N], lcol[N], lsty[N], scol[N], snum[N];
-    PLFLT lw[N], ss[N];
+    enum { N = 2 * PLOT_MAX_RUNS + 2 };
+    PLINT opt[N], tcol[N], lcol[N], lsty[N], scol[N], snum[N], bcol[N], bpat[N];
+    PLFLT lw[N], ss[N], bscale[N], bwidth[N];
     char texts[N][280];
     const char *text[N], *sym[N];
     /* an entry each: its options, colour, line style and width, symbol's size and glyph */
@@ -1264,6 +1456,16 @@ static void legend(const struct figure *f, double y0, double y1)
                                 : f->points ? SYM_POINT
                                             : SYM_RECORD,
                                 s->label};
+        if (s->blo) /* its band, a box of its shade */
+            e[n++] = (struct entry){PL_LEGEND_COLOR_BOX,
+                                    band_colour(f, i),
+                                    1,
+                                    0,
+                                    1.0,
+                                    1.0,
+                                    "",
+                                    s->unbounded ? "+- 2 sd (linearised); gap: unbounded"
+                                                 : "+- 2 sd (linearised)"};
     }
     if (f->nlim)
         e[n++] = (struct entry){PL_LEGEND_LINE,
@@ -1281,7 +1483,10 @@ static void legend(const struct figure *f, double y0, double y1)
     for (int i = 0; i < n; i++) {
         opt[i] = e[i].opt;
         tcol[i] = 1;
-        lcol[i] = scol[i] = e[i].col;
+        lcol[i] = scol[i] = bcol[i] = e[i].col;
+        bpat[i] = 0;
+        bscale[i] = 0.8;
+        bwidth[i] = 1.0;
         lsty[i] = e[i].lsty;
         lw[i] = e[i].width;
         ss[i] = e[i].size;
@@ -1297,7 +1502,7 @@ static void legend(const struct figure *f, double y0, double y1)
     pllegend(&wl, &hl, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
              PL_POSITION_VIEWPORT | PL_POSITION_INSIDE | PL_POSITION_TOP | PL_POSITION_LEFT, 0.0,
              0.0, 0.08, 0, 1, 1, (n + cols - 1) / cols, cols, n, opt, 0.8, 0.8, 1.7, 0.0, tcol,
-             text, NULL, NULL, NULL, NULL, lcol, lsty, lw, scol, ss, snum, sym);
+             text, bcol, bpat, bscale, bwidth, lcol, lsty, lw, scol, ss, snum, sym);
 }
 
 static int draw(const struct figure *f, enum plot_kind kind, const char *device, const char *path)

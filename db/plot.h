@@ -75,4 +75,11 @@ int plot_write(struct store *s, const struct plot_request *rq, const char *path,
 int plot_svg(struct store *s, const struct plot_request *rq, char **svg, size_t *len, char *err,
              size_t errlen);
 
+/* A sweep's caption note on its bands (docs/calibration.md): "" when the campaign stores no
+ * calibration band of metric, else that the calibrated model's figures are shaded +- 2 sd
+ * (linearised), and at which values of condition variable x (NULL: sink_speed), in units,
+ * there is no band because the sd is unbounded. Returns 0, or -1 with err. */
+int plot_band_note(struct store *s, int64_t campaign_id, const char *metric, const char *x,
+                   enum units_system units, char *out, size_t n, char *err, size_t errlen);
+
 #endif

@@ -1425,7 +1425,7 @@ static int summary_figures(struct store *s, FILE *out, int64_t campaign_id, cons
                                       .metric = metric_info[u->metric[i]].key,
                                       .x = plot_vars[u->a].name,
                                       .group = u->b >= 0 ? plot_vars[u->b].name : NULL};
-            char caption[400];
+            char caption[800];
             if (k)
                 snprintf(caption, sizeof caption,
                          "Contour: %s over %s and %s (at most %d values of each, evenly chosen)",
@@ -1437,9 +1437,14 @@ static int summary_figures(struct store *s, FILE *out, int64_t campaign_id, cons
                          "chosen)",
                          metric_info[u->metric[i]].label, plot_vars[u->a].label,
                          plot_vars[u->b].label, PLOT_MAX_LINES);
-            else
-                snprintf(caption, sizeof caption, "Sweep: %s against %s, one line per source",
-                         metric_info[u->metric[i]].label, plot_vars[u->a].label);
+            else {
+                char note[400];
+                if (plot_band_note(s, campaign_id, metric_info[u->metric[i]].key,
+                                   plot_vars[u->a].name, units, note, sizeof note, err, errlen))
+                    return -1;
+                snprintf(caption, sizeof caption, "Sweep: %s against %s, one line per source%s",
+                         metric_info[u->metric[i]].label, plot_vars[u->a].label, note);
+            }
             if (html_figure(s, out, &rq, caption, err, errlen)) return -1;
         }
     }

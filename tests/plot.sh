@@ -236,6 +236,38 @@ expect pdf-timeout 2 'hungbrowser did not finish within 1 s and was stopped; no 
 expect pdf-timeout-group-stopped 0 '^0 0$' -- bash -c "echo \$(pgrep -fc '^sleep 6[12]$') \$(ls '$tmp' | grep -c hung.pdf)"
 expect pdf-not-terminal 2 'a PDF is not for the terminal' -- script -qec "'$bin' report --db '$db' --format pdf" /dev/null
 
+# A calibration's bands on its figures (docs/calibration.md): the paper gear calibrated at 5 m/s
+# and predicting 4, 6 and 7 m/s; each sweep shades the calibrated source's figures +- 2 sd
+# (linearised) under its line, one polygon over the four points, its legend names it, and an
+# unbounded sd (NULL in calibration_band) leaves a gap that the legend and the report's caption
+# name: the band over 4-5 m/s, a bar at 7 m/s, none at 6 m/s.
+cal=$tmp/cal.db
+expect cal-campaign 0 'campaign paper calibration' -- "$bin" run "$src/campaigns/paper_calibrate.lua" --db "$cal"
+"$bin" plot --db "$cal" --kind sweep --metric max_stroke --out "$tmp/calband.svg" >/dev/null 2>&1
+expect cal-band-drawn 0 ' bands 1 9 bars 0 dashed ' -- probe "$tmp/calband.svg"
+"$bin" plot --db "$cal" --kind sweep --metric max_stroke --out "$tmp/calband.pdf" >/dev/null 2>&1
+expect cal-band-legend 0 '^\+- 2 sd \(linearised\)$' -- bash -c "pdftotext '$tmp/calband.pdf' - 2>/dev/null"
+"$bin" plot --db "$cal" --kind sweep --metric max_stroke --units imperial --out "$tmp/calbandus.pdf" >/dev/null 2>&1
+expect cal-band-imperial 0 '^Maximum shock-absorber stroke / in$' -- bash -c "pdftotext '$tmp/calbandus.pdf' - 2>/dev/null"
+cp "$cal" "$tmp/gap.db"
+python3 -c "import sqlite3,sys; c=sqlite3.connect(sys.argv[1]); c.execute(\"UPDATE calibration_band SET sd = NULL WHERE metric = 'max_stroke' AND condition_id IN (SELECT condition_id FROM condition WHERE sink_speed = 6)\"); c.commit()" "$tmp/gap.db"
+"$bin" plot --db "$tmp/gap.db" --kind sweep --metric max_stroke --out "$tmp/gap.svg" >/dev/null 2>&1
+expect cal-band-gap 0 ' bands 1 5 bars 3 dashed ' -- probe "$tmp/gap.svg"
+"$bin" plot --db "$tmp/gap.db" --kind sweep --metric max_stroke --out "$tmp/gap.pdf" >/dev/null 2>&1
+expect cal-band-gap-legend 0 '^\+- 2 sd \(linearised\); gap: unbounded$' -- bash -c "pdftotext '$tmp/gap.pdf' - 2>/dev/null"
+"$bin" report --db "$tmp/gap.db" --format html --out "$tmp/gap.html" >/dev/null 2>&1
+expect cal-band-gap-caption 0 'stroke against Sink speed, one line per source; shaded: the calibrated model&#39;s figures \+- 2 sd \(linearised, from its parameters&#39; covariance\); no band \(a gap\) at Sink speed = 6 m/s, where the sd is unbounded' -- cat "$tmp/gap.html"
+expect cal-band-caption-bounded 0 '^4$' -- bash -c "grep -o 'one line per source; shaded: the calibrated[^<]*covariance)<' '$tmp/gap.html' | grep -vc unbounded"
+"$bin" report --db "$cal" --format html --out "$tmp/cal.html" >/dev/null 2>&1
+if [ -n "$chromium" ]; then
+  # the shade a reader sees: Set1 blue at a quarter over white (205,223,237), in the five
+  # sweeps of the screenshot (about 10 000 pixels a figure); none before the bands
+  "$chromium" --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --hide-scrollbars --window-size=1280,6000 \
+    --screenshot="$tmp/calshot.png" "file://$tmp/cal.html" >/dev/null 2>&1
+  read -r shade _ < <("$probe" "$tmp/calshot.png" 205,223,237 | tr '\n' ' ')
+  expect cal-band-screenshot 0 '^yes$' -- bash -c "[ '${shade:-0}' -ge 20000 ] && echo yes || echo 'band pixels: ${shade:-none}'"
+fi
+
 # The TeX tables fit the page: compiled by pdflatex, no box too wide
 if ! command -v pdflatex >/dev/null; then
   fail=$((fail + 1))

@@ -10,8 +10,22 @@
 #   dashed  colours drawn dashed in the panels (most of their paths single dashes)
 #   widths  the different line widths of the data lines
 #   limits  the black dashed limit lines (1.2 wide) in the panels, each counted once
+#   bands   a calibrated source's shaded bands in the panels (quarter-opaque fills) and each
+#           one's vertices ("bands 1 8": one polygon over four points), then the bars
+#           (0.6-opaque lines) that stand for a band at a point whose neighbours have none
 #   usage: awk -f svg_probe.awk FILE.svg
 /<path style="fill-rule:nonzero;fill:rgb\(100%,100%,100%\)/ { if (data) legend_on = 1 }
+/<path style="fill-rule:nonzero;fill:rgb\([^)]*\);fill-opacity:0.25;/ {
+  if (!legend_on) {
+    b = $0
+    sub(/.* d="/, "", b)
+    sub(/".*/, "", b)
+    bandv = bandv " " gsub(/[ML] /, "&", b)
+    nbands++
+  }
+  next
+}
+/<path style="fill:none;.*stroke-opacity:0.6;/ { if (!legend_on) bars++; next }
 /<path style="fill:none;/ {
   c = $0
   sub(/.*stroke:rgb\(/, "", c)
@@ -60,5 +74,6 @@ END {
   limits = 0
   for (l in lim) limits++
   printf "curves %d\npoints %d\nlegend %d\nglyphs %d\nclosed %d\n", curves, points, legend, glyphs, closed
+  printf "bands %d%s bars %d\n", nbands, bandv, bars
   printf "dashed %d\nwidths %d\nlimits %d\n", dashed, widths, limits
 }
