@@ -58,7 +58,7 @@ dt.calibrate {
 -- 5 %, the energy within the paper's 3.97 %. The CG travel (7.5 %) and the tire force (7.9 %)
 -- miss the aim of 5 % and are reported, not held: a softening tire (progression down to -1)
 -- reaches 3.3 % and 3.0 % at 5 m/s but lets the CG travel 964 mm at 7 m/s (docs/paper-gear.md),
--- and the calibration itself says its predictions are not to be trusted (a misfit of 39, seven
+-- and the calibration itself says its predictions are not to be trusted (a misfit of 39, nine
 -- of ten parameters unidentified by four figures).
 local calibrated = "calibrated:Table 3 drop test"
 dt.criterion { "max_stroke_error <= 0.05", source = calibrated }
