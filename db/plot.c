@@ -1111,6 +1111,9 @@ static void range(const double *v, size_t n, double *lo, double *hi)
     }
 }
 
+/* How far a sweep's window reaches for its bands, in spans of its values. */
+#define BAND_REACH 2.0
+
 /* The window of one panel: every series' values, 0 included, 5 % margins. */
 static void window_of(const struct figure *f, int which, int ch, double w[4])
 {
@@ -1123,14 +1126,21 @@ static void window_of(const struct figure *f, int which, int ch, double w[4])
     if (f->sweep && f->n) { /* a sweep: its own range, not from 0 */
         xlo = xhi = f->s[0].x[0];
         ylo = yhi = f->s[0].y[0];
+        double blo = INFINITY, bhi = -INFINITY;
         for (int i = 0; i < f->n; i++) {
             range(f->s[i].x, f->s[i].n, &xlo, &xhi);
             range(f->s[i].y, f->s[i].n, &ylo, &yhi);
-            if (f->s[i].blo) { /* the band whole, however wide: it says what is predicted */
-                range(f->s[i].blo, f->s[i].n, &ylo, &yhi);
-                range(f->s[i].bhi, f->s[i].n, &ylo, &yhi);
+            if (f->s[i].blo) {
+                range(f->s[i].blo, f->s[i].n, &blo, &bhi);
+                range(f->s[i].bhi, f->s[i].n, &blo, &bhi);
             }
         }
+        /* the bands as far as BAND_REACH times the values' span beyond them, cut at the frame
+         * past it: a band many times its figure (a time of a peak's, docs/calibration.md)
+         * would flatten every line */
+        double span = yhi - ylo > 0 ? yhi - ylo : fabs(yhi) > 0 ? fabs(yhi) : 1.0;
+        ylo = fmin(ylo, fmax(blo, ylo - BAND_REACH * span));
+        yhi = fmax(yhi, fmin(bhi, yhi + BAND_REACH * span));
     }
     for (int i = 0; ch < 0 && i < f->nlim; i++) /* the limits in sight */
         if (f->lim[i].panel == which) {
@@ -1427,6 +1437,21 @@ static int legend_columns(const struct figure *f)
     return legend_entries(f) < 2 || longest > 34 ? 1 : 2;
 }
 
+/* Whether a series' band runs past its panel's frame (window_of's BAND_REACH). */
+static int band_cut(const struct figure *f, const struct series *s)
+{
+    double w[4];
+    window_of(f, 0, -1, w);
+    for (size_t k = 0; k < s->n; k++)
+        if (s->blo[k] < w[2] || s->bhi[k] > w[3]) return 1;
+    return 0;
+}
+
+/* A band's legend entry: [unbounded somewhere][cut at the frame]. */
+static const char *const band_text[2][2] = {
+    {"+- 2 sd (linearised)", "+- 2 sd (linearised), cut at the frame"},
+    {"+- 2 sd (linearised); gap: unbounded", "+- 2 sd (linearised), cut; gap: unbounded"}};
+
 /* The legend: a sample of each series' line and symbol, then the limit lines' and the failed
  * marks' when the figure has them. */
 static void legend(const struct figure *f, double y0, double y1)
@@ -1464,8 +1489,7 @@ static void legend(const struct figure *f, double y0, double y1)
                                     1.0,
                                     1.0,
                                     "",
-                                    s->unbounded ? "+- 2 sd (linearised); gap: unbounded"
-                                                 : "+- 2 sd (linearised)"};
+                                    band_text[s->unbounded > 0][band_cut(f, s)]};
     }
     if (f->nlim)
         e[n++] = (struct entry){PL_LEGEND_LINE,

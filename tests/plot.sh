@@ -247,6 +247,11 @@ expect cal-campaign 0 'campaign paper calibration' -- "$bin" run "$src/campaigns
 expect cal-band-drawn 0 ' bands 1 9 bars 0 dashed ' -- probe "$tmp/calband.svg"
 "$bin" plot --db "$cal" --kind sweep --metric max_stroke --out "$tmp/calband.pdf" >/dev/null 2>&1
 expect cal-band-legend 0 '^\+- 2 sd \(linearised\)$' -- bash -c "pdftotext '$tmp/calband.pdf' - 2>/dev/null"
+# a band many times its figure (the time of the strut force's peak, +- 19 s on 0.19 s) is cut at
+# the frame, and says so, rather than flatten the lines
+"$bin" plot --db "$cal" --kind sweep --metric time_max_strut_force --out "$tmp/calcut.pdf" >/dev/null 2>&1
+expect cal-band-cut 0 '^\+- 2 sd \(linearised\), cut at the frame$' -- bash -c "pdftotext '$tmp/calcut.pdf' - 2>/dev/null"
+expect cal-band-cut-axis 0 '^0\.4$' -- bash -c "pdftotext '$tmp/calcut.pdf' - 2>/dev/null"
 "$bin" plot --db "$cal" --kind sweep --metric max_stroke --units imperial --out "$tmp/calbandus.pdf" >/dev/null 2>&1
 expect cal-band-imperial 0 '^Maximum shock-absorber stroke / in$' -- bash -c "pdftotext '$tmp/calbandus.pdf' - 2>/dev/null"
 cp "$cal" "$tmp/gap.db"
