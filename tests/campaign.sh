@@ -327,6 +327,11 @@ expect calibrate-criteria 0 'criteria: 2 passed, 0 failed' -- "$bin" run "$camp/
 expect calibrate-stored 0 '^converged\|10\|4\|1\|1$' -- q "$tmp/cal.db" "SELECT c.status, (SELECT count(*) FROM calibration_parameter), (SELECT count(*) FROM calibration_residual), (SELECT count(*) FROM calibration_iteration) = c.evaluations, (SELECT count(*) FROM calibration_sensitivity) > 0 FROM calibration c"
 expect calibrate-gear 0 "^paper main gear, metering pin \[calibrated: Table 3 drop test\]\|calibration 'Table 3 drop test' \(campaign 1\) of .*strut.air.volume=" -- q "$tmp/cal.db" "SELECT g.name, g.origin FROM calibration c JOIN gear g ON g.gear_id = c.calibrated_gear_id"
 expect calibrate-report 0 'calibrated at 5 m/s: predicted; this condition was not used for its calibration' -- "$bin" report --db "$tmp/cal.db" --sink 6
+# the rig model calibrated by the rig's own paths: the truth's pads back, the calibrated rig a
+# rig row of its own that runs the calibration's condition and the two predicted ones
+expect calibrate-rig 0 'calibration rig pads: converged' -- "$bin" run "$lua/calibrate_rig.lua" --db "$tmp/calrig.db"
+expect calibrate-rig-found 0 '^rig.actuator.pad.stiffness\|800000$' -- q "$tmp/calrig.db" "SELECT path, printf('%.0f', round(final / 1000) * 1000) FROM calibration_parameter WHERE position = (SELECT min(position) FROM calibration_parameter)"
+expect calibrate-rig-runs 0 '^calibration\|1\|paper lift-simulation drop rig \[calibrated: rig pads\] prediction\|2\|paper lift-simulation drop rig \[calibrated: rig pads\]$' -- bash -c "sqlite3 '$tmp/calrig.db' \"SELECT r.tag, count(*), g.name FROM run r JOIN source s USING (source_id) JOIN rig g USING (rig_id) WHERE s.name = 'calibrated:rig pads' GROUP BY r.tag ORDER BY r.tag\" | paste -sd ' '"
 expect calibrate-budget 0 'calibration Table 3 drop test: stopped at its budget of 3 evaluations' -- "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cal3.db" --param max_evaluations=3
 expect calibrate-budget-stored 0 '^budget\|3$' -- q "$tmp/cal3.db" "SELECT status, evaluations FROM calibration"
 cp "$lua/gear.lua" "$tmp/gear.lua"
