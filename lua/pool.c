@@ -1,8 +1,10 @@
 #include "pool.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -58,28 +60,53 @@ static int full_read(int fd, void *buf, size_t len)
     return 0;
 }
 
-/* A worker: a task's arguments in, its answer out, until the request pipe closes. */
-static void work(int in, int out, pool_task task, void *ctx, size_t arg_size)
+/* A worker: a task's arguments in, its answer out, until the request pipe closes. A framed
+ * answer (a stream's) is gathered and written whole after its length, so that the parent can
+ * read it as it comes, from whichever worker answers first. */
+static void work(int in, int out, pool_task task, void *ctx, size_t arg_size, int framed)
 {
     signal(SIGINT, SIG_IGN); /* the parent stops between jobs; a worker just finishes */
     signal(SIGTERM, SIG_DFL);
     char *arg = malloc(arg_size);
     if (!arg) _exit(1);
-    struct pool_answer a = {out};
-    while (full_read(in, arg, arg_size) == 0)
+    struct pool_answer a = {out, framed, malloc(4096), 0, 4096};
+    if (!a.buf) _exit(1);
+    while (full_read(in, arg, arg_size) == 0) {
+        a.len = framed ? sizeof(uint64_t) : 0; /* the length goes first */
         task(ctx, arg, &a);
+        if (framed) {
+            uint64_t len = a.len - sizeof len;
+            memcpy(a.buf, &len, sizeof len);
+            if (full_write(out, a.buf, a.len)) _exit(1);
+        }
+    }
     free(arg);
+    free(a.buf);
     _exit(0); /* nothing of the parent's is flushed, closed or freed here */
 }
 
 void pool_answer(struct pool_answer *a, const void *buf, size_t len)
 {
-    if (full_write(a->fd, buf, len)) _exit(1); /* the parent is gone, or stopped reading */
+    if (!a->framed) {
+        if (full_write(a->fd, buf, len)) _exit(1); /* the parent is gone, or stopped reading */
+        return;
+    }
+    if (a->len + len > a->cap) {
+        size_t cap = a->cap ? a->cap : 4096;
+        while (cap < a->len + len)
+            cap *= 2;
+        char *b = realloc(a->buf, cap);
+        if (!b) _exit(1); /* the parent sees the worker lost */
+        a->buf = b;
+        a->cap = cap;
+    }
+    memcpy(a->buf + a->len, buf, len);
+    a->len += len;
 }
 
 /* Forks up to want workers into w for task and ctx. Returns how many run, with the parent's
  * SIGPIPE handler in *sigpipe (SIGPIPE ignored now) when there is one. */
-static int spawn(struct worker *w, int want, pool_task task, void *ctx, size_t arg_size,
+static int spawn(struct worker *w, int want, pool_task task, void *ctx, size_t arg_size, int framed,
                  void (**sigpipe)(int))
 {
     int n = 0;
@@ -107,7 +134,7 @@ static int spawn(struct worker *w, int want, pool_task task, void *ctx, size_t a
                 close(w[k].to);
                 close(w[k].from);
             }
-            work(req[0], ans[1], task, ctx, arg_size);
+            work(req[0], ans[1], task, ctx, arg_size, framed);
         }
         close(req[0]);
         close(ans[1]);
@@ -158,7 +185,7 @@ static void *pool_open(void *factory, batch_job job, void *ctx, size_t arg_size)
     p->arg_size = arg_size;
     p->job = job;
     p->ctx = ctx;
-    p->n = spawn(p->w, n, batch_task, p, arg_size, &p->sigpipe);
+    p->n = spawn(p->w, n, batch_task, p, arg_size, 0, &p->sigpipe);
     if (p->n == 0) {
         free(p);
         return NULL; /* no worker: the jobs run in turn */
@@ -227,14 +254,40 @@ void pool_runner(struct batch_runner *r, struct pool_factory *factory)
 
 /* ---- a stream of jobs answered in order ------------------------------------------------- */
 
+/* A job sent and not yet taken by the reader: the worker it went to and its answer as it comes
+ * in (the frame: its length, then its bytes). */
+struct slot {
+    int worker;
+    long next; /* the next job sent to the same worker, or -1 */
+    unsigned char head[sizeof(uint64_t)];
+    char *buf;       /* the answer (kept for the slot's next job) */
+    size_t len, cap; /* len: the answer's length, once its head is in */
+    size_t got;      /* bytes of the frame read so far */
+    size_t pos;      /* bytes of the answer the reader has taken */
+};
+
 struct pool_stream {
     struct worker w[POOL_MAX];
     int n;
     size_t arg_size;
-    long sent, answered; /* job k goes to worker k % n, which answers its jobs in turn */
+    /* each job goes to the worker with the fewest answers outstanding, so that a worker
+     * slowed by the storing process (or given long runs) is given fewer; the answers are read
+     * as they come, from every worker, and taken in the order the jobs were sent */
+    long sent, answered;
+    struct slot *slots; /* job k at slots[k % cap], for answered <= k < sent */
+    long cap;
+    long oldest[POOL_MAX], newest[POOL_MAX]; /* a worker's oldest job not answered in full
+                                              * (-1: none) and the last sent to it */
+    int outstanding[POOL_MAX], lost[POOL_MAX];
     void (*sigpipe)(int);
     volatile sig_atomic_t *stop; /* set: reads give up, close kills the workers */
 };
+
+static int set_nonblocking(int fd)
+{
+    int fl = fcntl(fd, F_GETFL);
+    return fl < 0 ? -1 : fcntl(fd, F_SETFL, fl | O_NONBLOCK);
+}
 
 struct pool_stream *pool_stream_open(int jobs, pool_task task, void *ctx, size_t arg_size)
 {
@@ -243,10 +296,18 @@ struct pool_stream *pool_stream_open(int jobs, pool_task task, void *ctx, size_t
     struct pool_stream *s = calloc(1, sizeof *s);
     if (!s) return NULL;
     s->arg_size = arg_size;
-    s->n = spawn(s->w, n, task, ctx, arg_size, &s->sigpipe);
+    s->cap = 64;
+    s->slots = calloc((size_t)s->cap, sizeof *s->slots);
+    s->n = s->slots ? spawn(s->w, n, task, ctx, arg_size, 1, &s->sigpipe) : 0;
     if (s->n == 0) {
+        free(s->slots);
         free(s);
         return NULL;
+    }
+    for (int i = 0; i < s->n; i++) {
+        s->oldest[i] = s->newest[i] = -1;
+        /* the parent never blocks on one pipe while another worker waits to be read */
+        if (set_nonblocking(s->w[i].to) || set_nonblocking(s->w[i].from)) s->lost[i] = 1;
     }
     return s;
 }
@@ -256,9 +317,144 @@ int pool_stream_workers(const struct pool_stream *s)
     return s ? s->n : 0;
 }
 
+static struct slot *slot_of(const struct pool_stream *s, long k)
+{
+    return &s->slots[k % s->cap];
+}
+
+/* Reads what worker i has written of its answers, without waiting. Returns 0, or -1 (the
+ * worker is lost: it is marked so). */
+static int take_in(struct pool_stream *s, int i)
+{
+    while (s->oldest[i] >= 0) {
+        struct slot *sl = slot_of(s, s->oldest[i]);
+        const size_t hl = sizeof sl->head;
+        char *to;
+        size_t want;
+        if (sl->got < hl) {
+            to = (char *)sl->head + sl->got;
+            want = hl - sl->got;
+        } else {
+            to = sl->buf + (sl->got - hl);
+            want = sl->len - (sl->got - hl);
+        }
+        ssize_t r = want ? read(s->w[i].from, to, want) : 0;
+        if (want && r < 0 && errno == EINTR) continue;
+        if (want && r < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return 0;
+        if (want && r <= 0) {
+            s->lost[i] = 1;
+            return -1;
+        }
+        sl->got += (size_t)r;
+        if (sl->got == hl && want) { /* its length: room for it */
+            uint64_t len;
+            memcpy(&len, sl->head, sizeof len);
+            if (len > sl->cap) {
+                char *b = realloc(sl->buf, len);
+                if (!b) {
+                    s->lost[i] = 1; /* its answer cannot be held: as if the worker were lost */
+                    return -1;
+                }
+                sl->buf = b;
+                sl->cap = len;
+            }
+            sl->len = len;
+        }
+        if (sl->got >= hl && sl->got - hl == sl->len) { /* answered in full */
+            s->outstanding[i]--;
+            s->oldest[i] = sl->next;
+        }
+    }
+    return 0;
+}
+
+static int answered_in_full(const struct slot *sl)
+{
+    return sl->got >= sizeof sl->head && sl->got - sizeof sl->head == sl->len;
+}
+
+/* Waits up to timeout ms (-1: without end) for any worker's answer, and reads what has come;
+ * with want_write >= 0, also for room in that worker's request pipe. Returns 0, or -1 (poll
+ * failed). */
+static int gather(struct pool_stream *s, int timeout, int want_write)
+{
+    struct pollfd fds[POOL_MAX + 1];
+    int map[POOL_MAX + 1], k = 0;
+    for (int i = 0; i < s->n; i++) {
+        if (s->lost[i] || s->oldest[i] < 0) continue;
+        fds[k] = (struct pollfd){.fd = s->w[i].from, .events = POLLIN};
+        map[k++] = i;
+    }
+    if (want_write >= 0) {
+        fds[k] = (struct pollfd){.fd = s->w[want_write].to, .events = POLLOUT};
+        map[k++] = -1;
+    }
+    if (k == 0) return 0;
+    int r = poll(fds, (nfds_t)k, timeout);
+    if (r < 0) return errno == EINTR ? 0 : -1;
+    for (int q = 0; q < k; q++)
+        if (map[q] >= 0 && (fds[q].revents & (POLLIN | POLLHUP | POLLERR))) take_in(s, map[q]);
+    return 0;
+}
+
+/* Makes room for one more job in the ring. Returns 0, or -1 (out of memory). */
+static int grow(struct pool_stream *s)
+{
+    if (s->sent - s->answered < s->cap) return 0;
+    long cap = 2 * s->cap;
+    struct slot *b = calloc((size_t)cap, sizeof *b);
+    if (!b) return -1;
+    for (long k = s->answered; k < s->sent; k++) {
+        b[k % cap] = *slot_of(s, k);
+        *slot_of(s, k) = (struct slot){0};
+    }
+    for (long k = 0; k < s->cap; k++) /* the spare buffers go */
+        free(s->slots[k].buf);
+    free(s->slots);
+    s->slots = b;
+    s->cap = cap;
+    return 0;
+}
+
 int pool_stream_send(struct pool_stream *s, const void *arg)
 {
-    return full_write(s->w[s->sent++ % s->n].to, arg, s->arg_size);
+    gather(s, 0, -1); /* the answers in now: who has the fewest outstanding */
+    int best = -1;
+    for (int d = 0; d < s->n; d++) {
+        int i = (int)((s->sent + d) % s->n);
+        if (!s->lost[i] && (best < 0 || s->outstanding[i] < s->outstanding[best])) best = i;
+    }
+    if (best < 0 || grow(s)) return -1;
+    const char *p = arg;
+    size_t left = s->arg_size;
+    while (left) {
+        ssize_t w = write(s->w[best].to, p, left);
+        if (w < 0 && errno == EINTR) continue;
+        if (w < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+            /* its pipe is full: read answers while waiting, or the worker may wait on us */
+            if (gather(s, 100, best)) return -1;
+            if (s->stop && *s->stop) return -1;
+            continue;
+        }
+        if (w <= 0) {
+            s->lost[best] = 1;
+            return -1;
+        }
+        p += w;
+        left -= (size_t)w;
+    }
+    long k = s->sent++;
+    struct slot *sl = slot_of(s, k);
+    sl->worker = best;
+    sl->next = -1;
+    sl->got = sl->len = sl->pos = 0;
+    if (s->oldest[best] < 0)
+        s->oldest[best] = k;
+    else
+        slot_of(s, s->newest[best])->next = k;
+    s->newest[best] = k;
+    s->outstanding[best]++;
+    return 0;
 }
 
 void pool_stream_stop_on(struct pool_stream *s, volatile sig_atomic_t *stop)
@@ -269,17 +465,17 @@ void pool_stream_stop_on(struct pool_stream *s, volatile sig_atomic_t *stop)
 int pool_stream_read(struct pool_stream *s, void *buf, size_t len)
 {
     if (s->answered >= s->sent) return -1;
-    int fd = s->w[s->answered % s->n].from;
-    /* waits in slices of 0.1 s, so that a stop (an interrupt) is seen even while a worker
-     * hangs (stopped, or stuck in a long run) */
-    while (s->stop) {
-        if (*s->stop) return -1;
-        struct pollfd p = {.fd = fd, .events = POLLIN};
-        int r = poll(&p, 1, 100);
-        if (r > 0) break;
-        if (r < 0 && errno != EINTR) return -1;
+    struct slot *sl = slot_of(s, s->answered);
+    /* waits in slices of 0.1 s when it can be stopped, so that a stop (an interrupt) is seen
+     * even while a worker hangs (stopped, or stuck in a long run) */
+    while (!answered_in_full(sl)) {
+        if (s->lost[sl->worker] || (s->stop && *s->stop)) return -1;
+        if (gather(s, s->stop ? 100 : -1, -1)) return -1;
     }
-    return full_read(fd, buf, len);
+    if (len > sl->len - sl->pos) return -1; /* not what the worker answered */
+    memcpy(buf, sl->buf + sl->pos, len);
+    sl->pos += len;
+    return 0;
 }
 
 void pool_stream_next(struct pool_stream *s)
@@ -294,5 +490,8 @@ void pool_stream_close(struct pool_stream *s)
         for (int i = 0; i < s->n; i++)
             kill(s->w[i].pid, SIGKILL);
     reap(s->w, s->n, s->sigpipe);
+    for (long k = 0; k < s->cap; k++)
+        free(s->slots[k].buf);
+    free(s->slots);
     free(s);
 }

@@ -23,6 +23,9 @@ int pool_default_jobs(void);
 /* A worker's answer, written by pool_answer. */
 struct pool_answer {
     int fd;
+    int framed; /* a stream's: gathered in buf, written whole when the job ends */
+    char *buf;
+    size_t len, cap;
 };
 
 /* Writes len bytes of buf into the answer (a worker that cannot write exits). */
@@ -41,8 +44,9 @@ struct pool_stream *pool_stream_open(int jobs, pool_task task, void *ctx, size_t
 /* The stream's workers (0 for NULL). */
 int pool_stream_workers(const struct pool_stream *s);
 
-/* Sends a job. Jobs are answered in the order sent; keep no more than a few dozen a worker
- * unanswered (a request blocks when a pipe is full). Returns 0, or -1 (a worker lost). */
+/* Sends a job, to the worker with the fewest answers outstanding. Jobs are taken in the order
+ * sent; the answers are read as they come and held until taken, so keep the jobs unanswered
+ * to a window (a few dozen a worker). Returns 0, or -1 (no worker left, or out of memory). */
 int pool_stream_send(struct pool_stream *s, const void *arg);
 
 /* Makes reads of s give up (-1) once *stop is set, and its close end the workers (SIGKILL)

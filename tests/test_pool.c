@@ -3,7 +3,8 @@
  * jobs run in the workers (a batch of one, and a pool of one job or fewer, run here), a worker
  * that dies is reported and its job's figures are NAN, and closing the batch ends every
  * worker; the ordered stream of a campaign's runs answers in the order sent, answers of any
- * size, says a lost worker and ends with jobs unanswered. The job's figures are exact functions
+ * size, gives a job to the worker least behind, says a lost worker and ends with jobs
+ * unanswered. The job's figures are exact functions
  * of its argument: they must come back equal. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -15,14 +16,19 @@
 #include <errno.h>
 #include <math.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "pool.h"
 
 struct arg {
     int i;
-    int die; /* the worker that runs this job exits without an answer */
+    int die;  /* the worker that runs this job exits without an answer */
+    int hold; /* the worker waits for a byte on the release pipe first */
+    int tell; /* the worker writes a byte on the told pipe when it has answered */
 };
+
+static int release[2], told[2]; /* made before a stream's workers, which share them */
 
 struct ctx {
     double scale;
@@ -147,12 +153,15 @@ static void task(void *ctx, const void *arg, struct pool_answer *a)
     (void)ctx;
     const struct arg *g = arg;
     if (g->die) _exit(3);
+    char byte = 0;
+    if (g->hold && read(release[0], &byte, 1) != 1) _exit(4);
     int head[2] = {g->i, (int)getpid()};
     pool_answer(a, head, sizeof head);
     for (int k = 0; k < g->i; k++) {
         double v = g->i + k / 8.0;
         pool_answer(a, &v, sizeof v);
     }
+    if (g->tell && write(told[1], &byte, 1) != 1) _exit(4);
 }
 
 /* Read job i's answer from the stream and check it (0 when it was job i's, from a worker). */
@@ -214,6 +223,44 @@ static void a_stream_says_a_lost_worker(void **state)
     no_worker_left();
 }
 
+/* Read job i's answer and give the process that ran it (-1: not job i's). */
+static int ran_by(struct pool_stream *s, int i)
+{
+    int head[2];
+    if (pool_stream_read(s, head, sizeof head) || head[0] != i) return -1;
+    pool_stream_next(s);
+    return head[1];
+}
+
+/* A job goes to the worker with the fewest answers outstanding, not in turn: while job 0
+ * holds the first worker, job 2 goes to the second, which has answered job 1 (in turn it
+ * would wait behind job 0); the answers are still taken in the order sent. */
+static void a_stream_gives_a_job_to_the_worker_least_behind(void **state)
+{
+    (void)state;
+    assert_int_equal(pipe(release), 0);
+    assert_int_equal(pipe(told), 0);
+    struct pool_stream *s = pool_stream_open(2, task, NULL, sizeof(struct arg));
+    assert_non_null(s);
+    struct arg held = {.i = 0, .hold = 1}, quick = {.i = 1, .tell = 1}, next = {.i = 2};
+    assert_int_equal(pool_stream_send(s, &held), 0);
+    assert_int_equal(pool_stream_send(s, &quick), 0);
+    char byte;
+    assert_int_equal(read(told[0], &byte, 1), 1);      /* job 1 answered ... */
+    nanosleep(&(struct timespec){0, 100000000}, NULL); /* ... its frame written after it */
+    assert_int_equal(pool_stream_send(s, &next), 0);
+    assert_int_equal(write(release[1], &byte, 1), 1);
+    int first = ran_by(s, 0), second = ran_by(s, 1), third = ran_by(s, 2);
+    assert_true(first > 0 && second > 0 && first != second);
+    assert_int_equal(third, second);
+    pool_stream_close(s);
+    no_worker_left();
+    for (int i = 0; i < 2; i++) {
+        close(release[i]);
+        close(told[i]);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -222,6 +269,7 @@ int main(void)
         cmocka_unit_test(a_lost_worker_is_reported_and_its_figures_are_nan),
         cmocka_unit_test(a_stream_answers_in_the_order_sent),
         cmocka_unit_test(a_stream_says_a_lost_worker),
+        cmocka_unit_test(a_stream_gives_a_job_to_the_worker_least_behind),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
