@@ -674,6 +674,10 @@ int store_open(struct store **out, const char *path, enum store_mode mode, int b
             goto fail;
         }
         sqlite3_finalize(st);
+        /* a run is a savepoint inside its group's transaction (store_group_begin): the pages
+         * it changes are copied to a sub-journal, in a temporary file once past 64 KiB (22
+         * writes a metrics-only run); kept in memory, they cost no system call */
+        if (exec(s, "PRAGMA temp_store = MEMORY", "setting up", err, errlen)) goto fail;
     }
     /* synchronous = NORMAL, SQLite's advice for WAL: a commit survives the process being
      * killed; only an operating-system crash may lose the last commits, never the file. */
