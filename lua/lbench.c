@@ -330,9 +330,11 @@ static void show_wait(struct lbench *ud, const struct bench_wait *w)
         figure(now + 6, sizeof now - 6, w->now, w->unit);
     }
     const char *op = strcmp(w->operation, "set_pressure") == 0 ? "pressurise" : w->operation;
-    snprintf(line, sizeof line, "%s: %s, %s %s%s%s, %.0f s, timeout %g s%s%s", ud->prefix, op,
-             w->kind == 'r' ? "reading" : "waiting for", w->what, target, now, w->elapsed,
-             w->timeout, *ud->last ? "; last reading " : "", ud->last);
+    /* a line longer than the terminal's is cut there anyway: cut here, it still says the step */
+    if (snprintf(line, sizeof line, "%s: %s, %s %s%s%s, %.0f s, timeout %g s%s%s", ud->prefix, op,
+                 w->kind == 'r' ? "reading" : "waiting for", w->what, target, now, w->elapsed,
+                 w->timeout, *ud->last ? "; last reading " : "", ud->last) < 0)
+        return;
     progress_text(ud->bar, line);
 }
 
