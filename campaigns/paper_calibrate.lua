@@ -19,48 +19,79 @@ dt.import { file = "data/table3_measured.csv", gear = gear, source = "measured",
             label = "Drop test" }
 
 -- What the twin (tests/test_twin.c, docs/calibration.md) shows a calibration needs to reach a
--- real gear: a metering pin (four areas, from the paper's 12.4 mm orifice, 121 mm2, at 0, 160,
--- 320 and 480 mm), a tire curve free in scale and progression (docs/paper-gear.md: a constant
--- orifice and a linear tire cannot reach the drop test), the seal friction and the tire
--- damping; with priors (sd) where the paper gives a value or a range, and a global phase,
--- since four figures leave a wide valley.
+-- real gear: a metering pin, a tire curve free in scale and progression (docs/paper-gear.md: a
+-- constant orifice and a linear tire cannot reach the drop test), the seal friction and the
+-- tire damping, each with a prior (sd) and bounds a gear engineer would sign (their sources
+-- beside them). The pin has six areas, at 0, 96, ..., 480 mm: four leave the force's rise
+-- (0-160 mm) one straight line, and the drop test's row then misses by 7.5 %.
 local mm2 = 1e-6
-local pinned = gear:with { name = "paper main gear, metering pin",
-  strut = { oil = { main = { orifice = {{0, 121 * mm2}, {0.16, 121 * mm2}, {0.32, 121 * mm2},
-                                        {0.48, 121 * mm2}} } } } }
+local nominal = 121 * mm2                      -- the paper's 12.4 mm orifice (Table 1, row 6)
+local pin, parameters = {}, {}
+for k = 1, 6 do
+  pin[k] = {0.096 * (k - 1), nominal}
+  -- the pin's profile is not in the paper: the orifice's area, free over a wide range
+  parameters[k] = {"strut.oil.main.orifice[" .. k .. "]", "40 mm2", "300 mm2", sd = "150 mm2",
+                   mean = nominal}
+end
+local priors = {
+  -- the tire: the gear file's 3.9 MN/m (the slope the paper's rows imply) within 30 %, and
+  -- linear (0) or stiffening as an aircraft tire is over its working deflection; a softening
+  -- tire fits this drop and predicts the others badly (docs/paper-gear.md)
+  {"tire.scale", 0.5, 1.5, sd = 0.3, mean = 1},
+  {"tire.progression", 0.0, 1.0, sd = 0.5, mean = 0},
+  -- C_T: the paper's "generally 0.04 s/m" (text under Eq. 5), at most twice that
+  {"tire.damping", 0.0, 0.08, sd = 0.04, mean = 0.04},
+  -- V0 above A_a S_max = 0.00782 m3, from the gear file's 0.0079 m3
+  {"strut.air.volume", 0.0079, 0.0120, sd = 0.001, mean = 0.0079},
+  -- n, isothermal to adiabatic, from the gear file's 1.1
+  {"strut.air.polytropic", 1.0, 1.4, sd = 0.15, mean = 1.1},
+  -- seal friction a few per cent of the air force, at most 8 % (docs/paper-gear.md)
+  {"strut.friction.seal", 0.0, 0.08, sd = 0.02, mean = 0.06},
+}
+for _, p in ipairs(priors) do parameters[#parameters + 1] = p end
+
+-- The search starts from the best point of longer global searches of the same objective
+-- (CRS2 and MLSL, 3 000 to 8 000 evaluations, from the gear file's values and then from the
+-- best point found; objectives 0.0085 to 0.0133; `--param start=nominal --param global=crs2
+-- --param max_evaluations=8000 --param global_evaluations=7000` reaches 0.0091 when the
+-- default --max-seconds stops it after 4 100 evaluations), so that the campaign takes about a
+-- second; the priors stay at the gear file's values (mean = ...), so the objective is the same
+-- whatever the start.
+local searched = dt.param("start", "searched") == "searched"
+local change = { name = "paper main gear, metering pin",
+                 strut = { oil = { main = { orifice = pin } } } }
+if searched then
+  local areas = {123, 158, 137, 113, 80.5, 40}   -- mm2
+  for k = 1, 6 do pin[k][2] = areas[k] * mm2 end
+  change.strut.air = { volume = 0.0079, polytropic = 1.04 }
+  change.strut.friction = { seal = 0.0707 }
+  change.tire = { damping = 0.08 }
+end
+local pinned = gear:with(change)
 
 dt.calibrate {
   name = "Table 3 drop test",
   gear = pinned,
   model = "theoretical",
   measured = "measured",
-  parameters = {
-    {"strut.oil.main.orifice[1]", "40 mm2", "300 mm2", sd = "150 mm2"},
-    {"strut.oil.main.orifice[2]", "40 mm2", "300 mm2", sd = "150 mm2"},
-    {"strut.oil.main.orifice[3]", "40 mm2", "300 mm2", sd = "150 mm2"},
-    {"strut.oil.main.orifice[4]", "40 mm2", "300 mm2", sd = "150 mm2"},
-    {"tire.scale", 0.3, 1.5, sd = 1},              -- the tire curve's forces
-    {"tire.progression", 0.0, 1.5, sd = 2},        -- its shape: linear (0) or stiffening
-    {"tire.damping", 0.0, 0.2, sd = 0.04},         -- s/m, C_T: the paper's 0.04
-    {"strut.air.volume", 0.0079, 0.0120, sd = 0.001},  -- m3, V0: above A_a S_max = 0.00782 m3
-    {"strut.air.polytropic", 1.0, 1.4, sd = 0.15}, -- n, isothermal to adiabatic
-    {"strut.friction.seal", 0.0, 0.12, sd = 0.02},
-  },
+  parameters = parameters,
   -- the four measured figures alike: none is the engineer's to give up
   metrics = { max_cg_displacement = 1, max_stroke = 1, max_tire_force = 1, system_energy = 1 },
   max_evaluations = budget,
-  global = "mlsl", global_evaluations = math.min(400, budget - 1),
+  global = dt.param("global", "mlsl"),
+  global_evaluations = tonumber(dt.param("global_evaluations",
+                                          tostring(math.min(400, budget - 1)))),
   predict = dt.sweep { sink_speed = {4, 6, 7}, lift_ratio = 1 },
   label = "Theoretical simulation, calibrated at 5 m/s",
 }
 
--- The calibrated gear's figures against the drop test it was calibrated on: the stroke within
--- 5 %, the energy within the paper's 3.97 %. The CG travel (7.5 %) and the tire force (7.9 %)
--- miss the aim of 5 % and are reported, not held: a softening tire (progression down to -1)
--- reaches 3.3 % and 3.0 % at 5 m/s but lets the CG travel 964 mm at 7 m/s (docs/paper-gear.md),
--- and the calibration itself says its predictions are not to be trusted (a misfit of 39, seven
--- of ten parameters unidentified by four figures).
+-- The calibrated gear's figures against the drop test it was calibrated on: the CG travel
+-- and the stroke within 5 %, the energy within the paper's 3.97 %. The tire force (6.1 %)
+-- misses the aim of 5 % and is reported, not held: no linear or stiffening tire lets this
+-- two-mass model absorb the drop's energy as squarely as the drop test did (its system
+-- efficiency 0.984, docs/paper-gear.md), and the calibration says so of itself (a misfit of 22).
 local calibrated = "calibrated:Table 3 drop test"
+dt.criterion { "max_cg_displacement_error <= 0.05", source = calibrated }
 dt.criterion { "max_stroke_error <= 0.05", source = calibrated }
 dt.criterion { "energy_error <= 0.04", source = calibrated }
 

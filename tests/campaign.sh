@@ -323,8 +323,8 @@ expect paper-tables-eq16 0 "^Drop simulation on paper lift-simulation drop rig: 
 # calibration: converged, stored whole, the calibrated gear a gear row that says where it comes
 # from, and the report says which condition served for the calibration
 expect calibrate 0 'calibration Table 3 drop test: converged in [0-9]+ evaluations' -- "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cal.db"
-expect calibrate-criteria 0 'criteria: 2 passed, 0 failed' -- "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cal2.db"
-expect calibrate-stored 0 '^converged\|10\|4\|1\|1$' -- q "$tmp/cal.db" "SELECT c.status, (SELECT count(*) FROM calibration_parameter), (SELECT count(*) FROM calibration_residual), (SELECT count(*) FROM calibration_iteration) = c.evaluations, (SELECT count(*) FROM calibration_sensitivity) > 0 FROM calibration c"
+expect calibrate-criteria 0 'criteria: 3 passed, 0 failed' -- "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cal2.db"
+expect calibrate-stored 0 '^converged\|12\|4\|1\|1$' -- q "$tmp/cal.db" "SELECT c.status, (SELECT count(*) FROM calibration_parameter), (SELECT count(*) FROM calibration_residual), (SELECT count(*) FROM calibration_iteration) = c.evaluations, (SELECT count(*) FROM calibration_sensitivity) > 0 FROM calibration c"
 expect calibrate-gear 0 "^paper main gear, metering pin \[calibrated: Table 3 drop test\]\|calibration 'Table 3 drop test' \(campaign 1\) of .*strut.air.volume=" -- q "$tmp/cal.db" "SELECT g.name, g.origin FROM calibration c JOIN gear g ON g.gear_id = c.calibrated_gear_id"
 expect calibrate-report 0 'calibrated at 5 m/s: predicted; this condition was not used for its calibration' -- "$bin" report --db "$tmp/cal.db" --sink 6
 expect calibrate-budget 0 'calibration Table 3 drop test: stopped at its budget of 3 evaluations' -- "$bin" run "$camp/paper_calibrate.lua" --db "$tmp/cal3.db" --param max_evaluations=3
@@ -435,7 +435,7 @@ expect jobs-same-calibration 0 '^same$' -- bash -c "[ \"\$(sqlite3 '$tmp/cj1.db'
 expect jobs-bad 2 "^droptest run: --jobs '0': expected a whole number of processes from 1 to 64$" -- "$bin" run "$camp/orifice_design.lua" --db "$tmp/x.db" --jobs 0
 # a value that is no number is said once (before: that, and the range's line after it)
 expect jobs-not-a-number 0 "^1 droptest run: --jobs 'abc': expected a number \\(processes\\)$" -- bash -c "'$bin' run '$camp/orifice_design.lua' --db '$tmp/x.db' --jobs abc 2>&1 | { mapfile -t l; echo \"\${#l[@]} \${l[0]}\"; }"
-expect dry-run-calibration 0 'calibration Table 3 drop test \(theoretical model, 10 parameters\)' -- "$bin" run "$camp/paper_calibrate.lua" --dry-run
+expect dry-run-calibration 0 'calibration Table 3 drop test \(theoretical model, 12 parameters\)' -- "$bin" run "$camp/paper_calibrate.lua" --dry-run
 expect far25 0 'criteria: 5 passed, 0 failed' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db"
 expect far25-strict 1 '^  load_factor <= 1.5: 1 failed; worst: 1.71157 \(margin -0.211566\), run [0-9]+: theoretical, gear paper main gear, tag limit; sink 3.048 m/s, lift ratio 1.000, mass 9400.0 kg' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db" --param limit_load_factor=1.5
 expect orifice-sweep 0 'best orifice: d = 10.0 mm' -- "$bin" run "$camp/orifice_sweep.lua" --db "$tmp/shipped.db"

@@ -101,25 +101,25 @@ expect vl-term-pointer-runs 0 '^33$' -- bash -c "eval \"'$bin' \${0#droptest } -
 (cd "$repo/campaigns" && "$bin" run paper_calibrate.lua --db "$tmp/pc.db" >"$tmp/pc.out" 2>&1)
 big=$("$bin" sql --db "$tmp/pc.db" --csv "SELECT printf('%.2f', 100 * max(max(coalesce(max_cg_displacement_error, 0), coalesce(max_stroke_error, 0), coalesce(max_tire_force_error, 0), coalesce(system_energy_error, 0), coalesce(strut_energy_error, 0)))) FROM table34_error WHERE candidate_kind = 'model' AND reference_kind = 'measured'" | tail -1 | tr -d '"')
 expect headline-summary 0 "largest disagreement with the measured row: max_tire_force at V_s = 5 m/s, N = 1: Theoretical simulation $big % from Drop test" -- cat "$tmp/pc.out"
-expect headline-md 0 "^criteria: 2 passed, 0 failed; largest disagreement with the measured row: max_tire_force at V_s = 5 m/s, N = 1: Theoretical simulation $big % from Drop test\.\$" -- "$bin" report --db "$tmp/pc.db"
+expect headline-md 0 "^criteria: 3 passed, 0 failed; largest disagreement with the measured row: max_tire_force at V_s = 5 m/s, N = 1: Theoretical simulation $big % from Drop test\.\$" -- "$bin" report --db "$tmp/pc.db"
 expect headline-tex 0 "largest disagreement with the measured row: max\\\\_\\\\allowbreak\\{\\}tire\\\\_\\\\allowbreak\\{\\}force at V\\\\_\\\\allowbreak\\{\\}s = 5 m/s, N = 1: Theoretical simulation $big \\\\% from" -- "$bin" report --db "$tmp/pc.db" --format tex
-expect headline-html 0 "<p class=\"note\">criteria: 2 passed, 0 failed; largest disagreement" -- "$bin" report --db "$tmp/pc.db" --format html
+expect headline-html 0 "<p class=\"note\">criteria: 3 passed, 0 failed; largest disagreement" -- "$bin" report --db "$tmp/pc.db" --format html
 expect headline-csv 0 '^0$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format csv | grep -c 'largest disagreement' || true"
 # the calibration's uncertainty (schema 12): every parameter's sd or its flag, the bands of
 # the calibrated figures where calibrated and where predicted, and +- beside them in the report
-expect cal-sd 0 '^10$' -- "$bin" sql --db "$tmp/pc.db" --csv "SELECT count(*) FROM calibration_parameter WHERE unidentified IN (0, 1) AND (sd > 0 OR sd IS NULL)"
-# four figures, ten parameters with priors: a misfit and the unidentified, said
-expect cal-condition 0 '^1$' -- "$bin" sql --db "$tmp/pc.db" --csv "SELECT count(*) FROM calibration WHERE misfit > 3 AND noise = 0.01 AND unidentified BETWEEN 1 AND 10 AND global_method = 'mlsl'"
+expect cal-sd 0 '^12$' -- "$bin" sql --db "$tmp/pc.db" --csv "SELECT count(*) FROM calibration_parameter WHERE unidentified IN (0, 1) AND (sd > 0 OR sd IS NULL)"
+# four figures, twelve parameters with priors: a misfit and the unidentified, said
+expect cal-condition 0 '^1$' -- "$bin" sql --db "$tmp/pc.db" --csv "SELECT count(*) FROM calibration WHERE misfit > 3 AND noise = 0.01 AND unidentified BETWEEN 1 AND 12 AND global_method = 'mlsl'"
 expect cal-untrusted 0 'WARNING: a misfit of [0-9.]+ \(above 3\): the model family cannot fit the drop test within its noise, and its predictions are not to be trusted' -- cat "$tmp/pc.out"
 # each parameter's figures in its unit, and what +- is
 expect cal-units 0 'strut.air.volume +0.0079 -> +[0-9.e-]+ \+- [0-9.e-]+ m3 +\[0.0079, 0.012\] m3 prior 0.0079 \+- 0.001 m3' -- cat "$tmp/pc.out"
 expect cal-sd-note 0 'figures. noise 0.01; \+- is one standard deviation' -- cat "$tmp/pc.out"
-expect cal-unidentified 0 'WARNING: [0-9]+ of 10 parameters are not identified by the data' -- cat "$tmp/pc.out"
+expect cal-unidentified 0 'WARNING: [0-9]+ of 12 parameters are not identified by the data' -- cat "$tmp/pc.out"
 expect cal-bands 0 '^prediction,3$' -- bash -c "'$bin' sql --db '$tmp/pc.db' --csv \"SELECT role, count(DISTINCT condition_id) FROM calibration_band WHERE metric = 'max_stroke' GROUP BY role\" | tr -d '\"' | grep prediction"
 expect cal-band-md 0 '^\| Theoretical simulation, calibrated at 5 m/s \| [0-9.]+ \+- [0-9.]+ \|' -- "$bin" report --db "$tmp/pc.db" --sink 6
 # the report says what the calibration says of itself, under each calibrated row (issue 18:
 # "the report says the prediction is not to be trusted"); nothing in CSV
-expect cal-trust-md 0 "The calibration's misfit [0-9.]+ \(reduced chi-square: near 1 when the model fits the drop test within its noise, above 3 it cannot\), [0-9]+ of 10 parameters unidentified by the data: its figures here are not to be trusted\.\$" -- "$bin" report --db "$tmp/pc.db" --sink 6
+expect cal-trust-md 0 "The calibration's misfit [0-9.]+ \(reduced chi-square: near 1 when the model fits the drop test within its noise, above 3 it cannot\), [0-9]+ of 12 parameters unidentified by the data: its figures here are not to be trusted\.\$" -- "$bin" report --db "$tmp/pc.db" --sink 6
 expect cal-trust-html 0 '^4$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format html | grep -o 'its figures here are not to be trusted' | wc -l"
 expect cal-trust-csv 0 '^0$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format csv | grep -c 'not to be trusted' || true"
 expect cal-band-csv 0 '^0$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format csv | grep -c -- '+-' || true"
