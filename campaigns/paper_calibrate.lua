@@ -57,7 +57,11 @@ for _, p in ipairs(priors) do parameters[#parameters + 1] = p end
 -- default --max-seconds stops it after 4 100 evaluations), so that the campaign takes about a
 -- second; the priors stay at the gear file's values (mean = ...), so the objective is the same
 -- whatever the start.
-local searched = dt.param("start", "searched") == "searched"
+local start = dt.param("start", "searched")
+if start ~= "searched" and start ~= "nominal" then
+  error("--param start=" .. start .. ": expected searched (the default) or nominal")
+end
+local searched = start == "searched"
 local change = { name = "paper main gear, metering pin",
                  strut = { oil = { main = { orifice = pin } } } }
 if searched then
