@@ -10,7 +10,12 @@ local dt = require "droptest"
 dt.campaign "paper calibration"
 
 local gear = dt.gear "gears/paper_mlg.lua"
-local budget = tonumber(dt.param("max_evaluations", "800"))
+-- a --param that must be a number, refused at this line when it is not
+local function number(name, default)
+  local text = dt.param(name, default)
+  return tonumber(text) or error("--param " .. name .. "=" .. text .. ": expected a number", 2)
+end
+local budget = number("max_evaluations", "800")
 
 local speeds = {4, 5, 6, 7}
 dt.runs { gear = gear, conditions = dt.sweep { sink_speed = speeds, lift_ratio = 1 },
@@ -83,8 +88,7 @@ dt.calibrate {
   metrics = { max_cg_displacement = 1, max_stroke = 1, max_tire_force = 1, system_energy = 1 },
   max_evaluations = budget,
   global = dt.param("global", "mlsl"),
-  global_evaluations = tonumber(dt.param("global_evaluations",
-                                          tostring(math.min(400, budget - 1)))),
+  global_evaluations = number("global_evaluations", tostring(math.min(400, budget - 1))),
   predict = dt.sweep { sink_speed = {4, 6, 7}, lift_ratio = 1 },
   label = "Theoretical simulation, calibrated at 5 m/s",
 }

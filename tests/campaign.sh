@@ -437,6 +437,8 @@ expect jobs-bad 2 "^droptest run: --jobs '0': expected a whole number of process
 expect jobs-not-a-number 0 "^1 droptest run: --jobs 'abc': expected a number \\(processes\\)$" -- bash -c "'$bin' run '$camp/orifice_design.lua' --db '$tmp/x.db' --jobs abc 2>&1 | { mapfile -t l; echo \"\${#l[@]} \${l[0]}\"; }"
 expect dry-run-calibration 0 'calibration Table 3 drop test \(theoretical model, 12 parameters\)' -- "$bin" run "$camp/paper_calibrate.lua" --dry-run
 expect dry-run-calibration-start 2 "paper_calibrate.lua:[0-9]+: --param start=foo: expected searched \(the default\) or nominal" -- "$bin" run "$camp/paper_calibrate.lua" --dry-run --param start=foo
+expect dry-run-calibration-budget 2 "paper_calibrate.lua:[0-9]+: --param max_evaluations=abc: expected a number" -- "$bin" run "$camp/paper_calibrate.lua" --dry-run --param max_evaluations=abc
+expect dry-run-calibration-global 2 "paper_calibrate.lua:[0-9]+: --param global_evaluations=abc: expected a number" -- "$bin" run "$camp/paper_calibrate.lua" --dry-run --param global_evaluations=abc
 expect far25 0 'criteria: 5 passed, 0 failed' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db"
 expect far25-strict 1 '^  load_factor <= 1.5: 1 failed; worst: 1.71157 \(margin -0.211566\), run [0-9]+: theoretical, gear paper main gear, tag limit; sink 3.048 m/s, lift ratio 1.000, mass 9400.0 kg' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db" --param limit_load_factor=1.5
 expect orifice-sweep 0 'best orifice: d = 10.0 mm' -- "$bin" run "$camp/orifice_sweep.lua" --db "$tmp/shipped.db"
