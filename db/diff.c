@@ -21,16 +21,26 @@ static const char sql_campaign[] =
 /* The names a store has, for the message when none is the one asked for. */
 static const char sql_campaign_names[] =
     "SELECT name FROM campaign GROUP BY name ORDER BY max(started_at) DESC LIMIT 200";
-/* A side's runs: the latest successful one of each source and condition (of one gear when
- * ?2 names one), in the order the match walks them. SQLite takes the bare columns from the
- * row max() picks. */
+/* A side's runs: the latest successful one of each source, gear and condition (of one gear
+ * when ?2 names one), in the order the match walks them: by gear too unless ?3 is 0 (both
+ * sides name their gear, so that two variants compare). SQLite takes the bare columns from
+ * the row max() picks. */
+#define SIDE_COLUMNS                                                                               \
+    "s.name, c.sink_speed, c.lift_ratio, c.drop_mass, c.attitude, c.horizontal_speed, g.name "     \
+    "FROM run r JOIN source s USING (source_id) JOIN condition c USING (condition_id) "            \
+    "JOIN gear g USING (gear_id) "
 static const char sql_side[] =
-    "SELECT max(r.run_id), s.name, c.sink_speed, c.lift_ratio, c.drop_mass, c.attitude, "
-    "c.horizontal_speed, g.name FROM run r JOIN source s USING (source_id) "
-    "JOIN condition c USING (condition_id) JOIN gear g USING (gear_id) "
+    "SELECT max(r.run_id), " SIDE_COLUMNS
     "WHERE r.campaign_id = ?1 AND r.status = 'ok' AND (?2 IS NULL OR g.name = ?2) "
-    "GROUP BY r.source_id, r.condition_id "
-    "ORDER BY s.name, c.sink_speed, c.lift_ratio, c.drop_mass, c.attitude, c.horizontal_speed";
+    "GROUP BY r.source_id, r.condition_id, r.gear_id "
+    "ORDER BY s.name, CASE WHEN ?3 THEN g.name END, c.sink_speed, c.lift_ratio, c.drop_mass, "
+    "c.attitude, c.horizontal_speed";
+/* How many gears a side ran (successfully), for whether the match is by gear too. */
+static const char sql_gear_count[] =
+    "SELECT count(DISTINCT r.gear_id) FROM run r JOIN gear g USING (gear_id) "
+    "WHERE r.campaign_id = ?1 AND r.status = 'ok' AND (?2 IS NULL OR g.name = ?2)";
+/* One run's key, for the conditions only one side has (listed after the matched ones). */
+static const char sql_key[] = "SELECT r.run_id, " SIDE_COLUMNS "WHERE r.run_id = ?1";
 static const char sql_metrics[] = "SELECT name, value FROM metric WHERE run_id = ?1";
 static const char sql_verdicts[] =
     "SELECT k.name, v.passed FROM verdict v JOIN criterion k USING (criterion_id) "
@@ -46,11 +56,19 @@ struct key {
     double k[NKEY];
 };
 
+/* A side: its campaign, and a cursor over its runs in sql_side's order (one row at a time,
+ * so that a diff of 100 000 runs holds two keys, not 100 000), and the run ids of those the
+ * other side did not match, listed after the matched ones. */
 struct side {
     int64_t id;
     char name[256];
-    struct key *keys;
-    size_t n;
+    struct store *store;
+    sqlite3_stmt *runs;
+    struct key k; /* the current run, when has */
+    int has;
+    int gears;     /* how many it ran */
+    int64_t *only; /* the unmatched runs, in order */
+    size_t nonly, caponly;
 };
 
 struct verdicts {
@@ -172,38 +190,62 @@ static int load_side(const struct diff_side *d, struct side *out, char *err, siz
     /* a misspelt gear matched no run: every run "only in" the other side, and exit 0 */
     if (d->gear && gear_known(d->store, out->id, out->name, d->gear, err, errlen)) return -1;
 
-    if (sqlite3_prepare_v2(db, sql_side, -1, &st, NULL) != SQLITE_OK)
-        return db_fail(d->store, "reading the runs", err, errlen);
-    sqlite3_bind_int64(st, 1, out->id);
-    if (d->gear) sqlite3_bind_text(st, 2, d->gear, -1, SQLITE_STATIC);
-    size_t cap = 0;
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
-        if (out->n == cap) {
-            cap = cap ? 2 * cap : 256;
-            struct key *k = realloc(out->keys, cap * sizeof *k);
-            if (!k) {
-                sqlite3_finalize(st);
-                snprintf(err, errlen, "out of memory for %zu runs", cap);
-                return -1;
-            }
-            out->keys = k;
-        }
-        struct key *k = &out->keys[out->n++];
-        k->run = sqlite3_column_int64(st, 0);
-        snprintf(k->source, sizeof k->source, "%s", (const char *)sqlite3_column_text(st, 1));
-        for (int i = 0; i < NKEY; i++)
-            k->k[i] = sqlite3_column_double(st, 2 + i);
-        snprintf(k->gear, sizeof k->gear, "%s", (const char *)sqlite3_column_text(st, 7));
+    out->store = d->store;
+    for (int q = 0; q < 2; q++) { /* its gears' count, then its runs (?3 bound by diff_write) */
+        sqlite3_stmt **p = q ? &out->runs : &st;
+        if (sqlite3_prepare_v2(db, q ? sql_side : sql_gear_count, -1, p, NULL) != SQLITE_OK)
+            return db_fail(d->store, "reading the runs", err, errlen);
+        sqlite3_bind_int64(*p, 1, out->id);
+        if (d->gear) sqlite3_bind_text(*p, 2, d->gear, -1, SQLITE_STATIC);
     }
+    rc = sqlite3_step(st);
+    out->gears = rc == SQLITE_ROW ? sqlite3_column_int(st, 0) : 0;
     sqlite3_finalize(st);
-    if (rc != SQLITE_DONE) return db_fail(d->store, "reading the runs", err, errlen);
-    return 0;
+    return rc == SQLITE_ROW ? 0 : db_fail(d->store, "reading the gears", err, errlen);
 }
 
-/* The order sql_side sorts in, equal within DIFF_MATCH_TOLERANCE. */
-static int key_cmp(const struct key *a, const struct key *b)
+/* A key from a row of sql_side or sql_key. */
+static void read_key(sqlite3_stmt *st, struct key *k)
+{
+    k->run = sqlite3_column_int64(st, 0);
+    snprintf(k->source, sizeof k->source, "%s", (const char *)sqlite3_column_text(st, 1));
+    for (int i = 0; i < NKEY; i++)
+        k->k[i] = sqlite3_column_double(st, 2 + i);
+    snprintf(k->gear, sizeof k->gear, "%s", (const char *)sqlite3_column_text(st, 7));
+}
+
+/* Steps the side to its next run (has 0 past the last). Returns 0, or -1 with err. */
+static int side_next(struct side *s, char *err, size_t errlen)
+{
+    int rc = sqlite3_step(s->runs);
+    s->has = rc == SQLITE_ROW;
+    if (s->has) read_key(s->runs, &s->k);
+    return rc == SQLITE_ROW || rc == SQLITE_DONE
+               ? 0
+               : db_fail(s->store, "reading the runs", err, errlen);
+}
+
+/* Notes the side's current run as unmatched and steps on. */
+static int side_skip(struct side *s, char *err, size_t errlen)
+{
+    if (s->nonly == s->caponly) {
+        size_t cap = s->caponly ? 2 * s->caponly : 256;
+        int64_t *o = realloc(s->only, cap * sizeof *o);
+        if (!o) {
+            snprintf(err, errlen, "out of memory for %zu unmatched runs", cap);
+            return -1;
+        }
+        s->only = o, s->caponly = cap;
+    }
+    s->only[s->nonly++] = s->k.run;
+    return side_next(s, err, errlen);
+}
+
+/* The order sql_side sorts in, equal within DIFF_MATCH_TOLERANCE; by gear too when by_gear. */
+static int key_cmp(const struct key *a, const struct key *b, int by_gear)
 {
     int c = strcmp(a->source, b->source);
+    if (!c && by_gear) c = strcmp(a->gear, b->gear);
     if (c) return c < 0 ? -1 : 1;
     for (int i = 0; i < NKEY; i++) {
         double x = a->k[i], y = b->k[i];
@@ -299,7 +341,7 @@ static int run_verdicts(struct store *s, sqlite3_stmt *st, int64_t run, struct v
 struct writer {
     FILE *f;
     const struct diff_options *o;
-    cJSON *root, *rows, *only_a, *only_b; /* JSON: built whole, printed at the end */
+    int rows; /* JSON: the objects written in the current array */
     int matched, changed, figures_differ;
 };
 
@@ -341,6 +383,22 @@ static void json_number(cJSON *o, const char *key, double v)
         cJSON_AddNumberToObject(o, key, v);
 }
 
+/* One object of an array of the document's top level, printed and freed: cJSON's layout two
+ * levels deeper (the object's and the array's: two tabs after each line break), ", " between
+ * objects as cJSON_Print puts it. */
+static void json_item(struct writer *w, cJSON *o)
+{
+    char *text = cJSON_Print(o);
+    cJSON_Delete(o);
+    if (!text) return;
+    if (w->rows++) fputs(", ", w->f);
+    for (const char *p = text; *p; p++) {
+        fputc(*p, w->f);
+        if (*p == '\n') fputs("\t\t", w->f);
+    }
+    free(text);
+}
+
 /* ",value" in CSV, or "," where it is missing. */
 static void csv_number(FILE *f, double v)
 {
@@ -376,9 +434,11 @@ static void begin(struct writer *w, const struct side *a, const struct side *b,
         break;
     }
     case DIFF_JSON: {
-        w->root = cJSON_CreateObject();
-        cJSON *ca = cJSON_AddObjectToObject(w->root, "a"),
-              *cb = cJSON_AddObjectToObject(w->root, "b");
+        /* the document is written as it goes, as cJSON_Print would lay it out whole: the
+         * head (a, b, units) printed by cJSON without its closing brace, then each array's
+         * objects one by one (json_item), then the counts */
+        cJSON *root = cJSON_CreateObject(), *ca = cJSON_AddObjectToObject(root, "a"),
+              *cb = cJSON_AddObjectToObject(root, "b");
         cJSON_AddNumberToObject(ca, "campaign_id", (double)a->id);
         cJSON_AddStringToObject(ca, "campaign", a->name);
         cJSON_AddStringToObject(ca, "store", store_path(da->store));
@@ -387,10 +447,12 @@ static void begin(struct writer *w, const struct side *a, const struct side *b,
         cJSON_AddStringToObject(cb, "campaign", b->name);
         cJSON_AddStringToObject(cb, "store", store_path(db->store));
         if (db->gear) cJSON_AddStringToObject(cb, "gear", db->gear);
-        cJSON_AddStringToObject(w->root, "units", "SI");
-        w->rows = cJSON_AddArrayToObject(w->root, "conditions");
-        w->only_a = cJSON_AddArrayToObject(w->root, "only_a");
-        w->only_b = cJSON_AddArrayToObject(w->root, "only_b");
+        cJSON_AddStringToObject(root, "units", "SI");
+        char *text = cJSON_Print(root);
+        cJSON_Delete(root);
+        size_t n = text ? strlen(text) : 0;
+        if (n >= 2) fprintf(f, "%.*s,\n\t\"conditions\":\t[", (int)(n - 2), text); /* no "\n}" */
+        free(text);
         break;
     }
     }
@@ -412,7 +474,6 @@ static void matched(struct writer *w, const struct key *ka, const struct key *kb
         cJSON_AddStringToObject(row, "gear_a", ka->gear);
         cJSON_AddStringToObject(row, "gear_b", kb->gear);
         figs = cJSON_AddObjectToObject(row, "figures");
-        cJSON_AddItemToArray(w->rows, row);
     }
     for (int i = 0; i < nm; i++) {
         double a = va[m[i]], b = vb[m[i]];
@@ -483,46 +544,54 @@ static void matched(struct writer *w, const struct key *ka, const struct key *kb
                      ka->source, cond, name, word[x + 1], word[y + 1]);
         }
     }
+    if (row) json_item(w, row);
     w->matched++;
 }
 
-static void unmatched(struct writer *w, const struct key *k, int side_b)
-{
-    if (w->o->format == DIFF_JSON) {
-        cJSON *x = json_key(k);
-        cJSON_AddNumberToObject(x, "run", (double)k->run);
-        cJSON_AddStringToObject(x, "gear", k->gear);
-        cJSON_AddItemToArray(side_b ? w->only_b : w->only_a, x);
-    }
-}
-
-/* The unmatched conditions of one side, listed after the figures (md, csv). */
-static void list_unmatched(struct writer *w, const struct side *s, const unsigned char *seen,
-                           const char *which)
+/* The runs of one side the other did not match, after the matched ones: md a list, csv a row
+ * with its side's run alone and no figures, JSON the array's objects. Each is read again by its
+ * run id. */
+static int list_unmatched(struct writer *w, const struct side *s, const char *which, char *err,
+                          size_t errlen)
 {
     FILE *f = w->f;
-    int first = 1;
-    for (size_t i = 0; i < s->n; i++) {
-        if (seen[i]) continue;
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s->store), sql_key, -1, &st, NULL) != SQLITE_OK)
+        return db_fail(s->store, "reading the runs", err, errlen);
+    w->rows = 0;
+    for (size_t i = 0; i < s->nonly; i++) {
+        sqlite3_bind_int64(st, 1, s->only[i]);
+        if (sqlite3_step(st) != SQLITE_ROW) {
+            sqlite3_finalize(st);
+            return db_fail(s->store, "reading the runs", err, errlen);
+        }
+        struct key k;
+        read_key(st, &k);
+        sqlite3_reset(st);
         char cond[256];
-        condition_text(&s->keys[i], w->o->units, cond, sizeof cond);
+        condition_text(&k, w->o->units, cond, sizeof cond);
         if (w->o->format == DIFF_MD) {
-            if (first) fprintf(f, "\nOnly in %s:\n\n", which);
+            if (i == 0) fprintf(f, "\nOnly in %s:\n\n", which);
             fputs("- ", f);
-            report_md_text(f, s->keys[i].source);
+            report_md_text(f, k.source);
             fputs(", ", f);
             report_md_text(f, cond);
-            fprintf(f, " (run %" PRId64 ")\n", s->keys[i].run);
+            fprintf(f, " (run %" PRId64 ")\n", k.run);
         } else if (w->o->format == DIFF_CSV) {
-            /* a row with its side's run alone, and no figures */
-            csv_key(f, &s->keys[i]);
+            csv_key(f, &k);
             if (which[0] == 'A')
-                fprintf(f, ",%" PRId64 ",,,,,,,\n", s->keys[i].run);
+                fprintf(f, ",%" PRId64 ",,,,,,,\n", k.run);
             else
-                fprintf(f, ",,%" PRId64 ",,,,,,\n", s->keys[i].run);
+                fprintf(f, ",,%" PRId64 ",,,,,,\n", k.run);
+        } else {
+            cJSON *x = json_key(&k);
+            cJSON_AddNumberToObject(x, "run", (double)k.run);
+            cJSON_AddStringToObject(x, "gear", k.gear);
+            json_item(w, x);
         }
-        first = 0;
     }
+    sqlite3_finalize(st);
+    return 0;
 }
 
 int diff_write(const struct diff_side *da, const struct diff_side *db, const struct diff_options *o,
@@ -531,19 +600,19 @@ int diff_write(const struct diff_side *da, const struct diff_side *db, const str
     struct side a = {0}, b = {0};
     int m[METRIC_COUNT], nm = chosen_metrics(o->metrics, m, err, errlen);
     if (nm < 0) return -1;
-    if (load_side(da, &a, err, errlen) || load_side(db, &b, err, errlen)) {
-        free(a.keys), free(b.keys);
-        return -1;
-    }
     sqlite3_stmt *ma = NULL, *mb = NULL, *sa = NULL, *sb = NULL;
     int rc = -1;
-    unsigned char *seen_a = calloc(a.n + 1, 1), *seen_b = calloc(b.n + 1, 1);
     struct verdicts pa = {0}, pb = {0};
     char(*changes)[600] = malloc(256 * sizeof *changes);
     int nchanges = 0;
     struct writer w = {.f = out, .o = o};
-    if (!seen_a || !seen_b || !changes) {
-        snprintf(err, errlen, "out of memory for %zu and %zu runs", a.n, b.n);
+    if (load_side(da, &a, err, errlen) || load_side(db, &b, err, errlen)) goto done;
+    /* a side of several gears pairs each gear with the other side's of that name; one gear a
+     * side (or one named by --gear-a and --gear-b) is compared with the other whatever its name */
+    int by_gear = a.gears > 1 || b.gears > 1;
+    sqlite3_bind_int(a.runs, 3, by_gear), sqlite3_bind_int(b.runs, 3, by_gear);
+    if (!changes) {
+        snprintf(err, errlen, "out of memory for the verdicts that changed");
         goto done;
     }
     if (sqlite3_prepare_v2(store_db(da->store), sql_metrics, -1, &ma, NULL) != SQLITE_OK ||
@@ -556,65 +625,62 @@ int diff_write(const struct diff_side *da, const struct diff_side *db, const str
         db_fail(db->store, "reading the figures", err, errlen);
         goto done;
     }
+    if (side_next(&a, err, errlen) || side_next(&b, err, errlen)) goto done;
     begin(&w, &a, &b, da, db);
-    /* a merge of the two sorted lists: O(n) pairs, each two indexed reads a side */
+    /* a merge of the two sorted cursors: O(n) pairs, each two indexed reads a side, and the
+     * memory of two keys (and of the unmatched runs' ids) whatever n */
     double va[METRIC_COUNT], vb[METRIC_COUNT];
-    for (size_t i = 0, j = 0; i < a.n && j < b.n;) {
-        int c = key_cmp(&a.keys[i], &b.keys[j]);
+    while (a.has && b.has) {
+        int c = key_cmp(&a.k, &b.k, by_gear);
         if (c < 0 || c > 0) { /* listed after the merge */
-            c < 0 ? i++ : j++;
+            if (side_skip(c < 0 ? &a : &b, err, errlen)) goto done;
             continue;
         }
-        if (run_metrics(da->store, ma, a.keys[i].run, va, err, errlen) ||
-            run_metrics(db->store, mb, b.keys[j].run, vb, err, errlen) ||
-            run_verdicts(da->store, sa, a.keys[i].run, &pa, err, errlen) ||
-            run_verdicts(db->store, sb, b.keys[j].run, &pb, err, errlen))
+        if (run_metrics(da->store, ma, a.k.run, va, err, errlen) ||
+            run_metrics(db->store, mb, b.k.run, vb, err, errlen) ||
+            run_verdicts(da->store, sa, a.k.run, &pa, err, errlen) ||
+            run_verdicts(db->store, sb, b.k.run, &pb, err, errlen))
             goto done;
-        matched(&w, &a.keys[i], &b.keys[j], m, nm, va, vb, &pa, &pb, changes, &nchanges);
-        seen_a[i++] = seen_b[j++] = 1;
+        matched(&w, &a.k, &b.k, m, nm, va, vb, &pa, &pb, changes, &nchanges);
+        if (side_next(&a, err, errlen) || side_next(&b, err, errlen)) goto done;
     }
-    if (o->format == DIFF_JSON) {
-        for (size_t i = 0; i < a.n; i++)
-            if (!seen_a[i]) unmatched(&w, &a.keys[i], 0);
-        for (size_t j = 0; j < b.n; j++)
-            if (!seen_b[j]) unmatched(&w, &b.keys[j], 1);
-        cJSON_AddNumberToObject(w.root, "matched", w.matched);
-        cJSON_AddNumberToObject(w.root, "verdicts_changed", w.changed);
-        char *text = cJSON_Print(w.root);
-        if (text) fprintf(out, "%s\n", text);
-        free(text);
-    } else {
-        if (o->format == DIFF_MD && nchanges > 0) {
-            fputs("\nVerdicts that changed:\n\n| Source | Condition | Criterion | A | B |\n"
-                  "| --- | --- | --- | --- | --- |\n",
-                  out);
-            for (int k = 0; k < nchanges; k++) {
-                fputs("|", out);
-                for (char *p = changes[k], *q; p; p = q) {
-                    q = strchr(p, '\x1f');
-                    if (q) *q++ = '\0';
-                    fputc(' ', out);
-                    report_md_text(out, p);
-                    fputs(" |", out);
-                }
-                fputc('\n', out);
+    while (a.has)
+        if (side_skip(&a, err, errlen)) goto done;
+    while (b.has)
+        if (side_skip(&b, err, errlen)) goto done;
+    if (o->format == DIFF_MD && nchanges > 0) {
+        fputs("\nVerdicts that changed:\n\n| Source | Condition | Criterion | A | B |\n"
+              "| --- | --- | --- | --- | --- |\n",
+              out);
+        for (int k = 0; k < nchanges; k++) {
+            fputs("|", out);
+            for (char *p = changes[k], *q; p; p = q) {
+                q = strchr(p, '\x1f');
+                if (q) *q++ = '\0';
+                fputc(' ', out);
+                report_md_text(out, p);
+                fputs(" |", out);
             }
+            fputc('\n', out);
         }
-        if (o->format == DIFF_MD || o->format == DIFF_CSV) {
-            list_unmatched(&w, &a, seen_a, "A");
-            list_unmatched(&w, &b, seen_b, "B");
-        }
-        if (o->format == DIFF_MD)
-            fprintf(out,
-                    "\n%d conditions matched, %zu only in A, %zu only in B; %d verdicts "
-                    "changed.\n",
-                    w.matched, a.n - (size_t)w.matched, b.n - (size_t)w.matched, w.changed);
     }
+    if (o->format == DIFF_JSON) fputs("],\n\t\"only_a\":\t[", out);
+    if (list_unmatched(&w, &a, "A", err, errlen)) goto done;
+    if (o->format == DIFF_JSON) fputs("],\n\t\"only_b\":\t[", out);
+    if (list_unmatched(&w, &b, "B", err, errlen)) goto done;
+    if (o->format == DIFF_JSON)
+        fprintf(out, "],\n\t\"matched\":\t%d,\n\t\"verdicts_changed\":\t%d\n}\n", w.matched,
+                w.changed);
+    if (o->format == DIFF_MD)
+        fprintf(out,
+                "\n%d conditions matched, %zu only in A, %zu only in B; %d verdicts "
+                "changed.\n",
+                w.matched, a.nonly, b.nonly, w.changed);
     rc = 0;
 done:
     sqlite3_finalize(ma), sqlite3_finalize(mb), sqlite3_finalize(sa), sqlite3_finalize(sb);
-    cJSON_Delete(w.root);
+    sqlite3_finalize(a.runs), sqlite3_finalize(b.runs);
     free(pa.name), free(pa.passed), free(pb.name), free(pb.passed);
-    free(seen_a), free(seen_b), free(changes), free(a.keys), free(b.keys);
+    free(changes), free(a.only), free(b.only);
     return rc;
 }

@@ -71,6 +71,11 @@ LUA
 cp "$repo/campaigns/gears/paper_mlg.lua" "$tmp/gear.lua"
 "$bin" run "$tmp/two.lua" --db "$tmp/two.db" >/dev/null 2>&1
 expect gear-variants 0 '^2 conditions matched, 0 only in A, 0 only in B; 0 verdicts changed.$' -- "$bin" diff --db "$tmp/two.db" two two --gear-a "paper main gear" --gear-b "paper main gear [strut.air.pressure=1300000.0]"
+# without --gear-a and --gear-b each gear is its own row (schema 13): both variants at each
+# condition, matched by gear name; and table34 and the report have a row per gear too
+expect gears-by-name 0 '^4 conditions matched, 0 only in A, 0 only in B; 0 verdicts changed.$' -- "$bin" diff --db "$tmp/two.db" two two
+expect table34-gears 0 '^"paper main gear",2/"paper main gear \[strut.air.pressure=1300000.0\]",2$' -- bash -c "'$bin' sql --db '$tmp/two.db' --csv 'SELECT gear, count(*) FROM table34 GROUP BY gear ORDER BY gear' | tail -n +2 | paste -sd/"
+expect report-gears 0 '^2$' -- bash -c "'$bin' report --db '$tmp/two.db' --sink 3 | grep -c '^| Theoretical simulation, paper main gear\( \[strut.air.pressure=1300000.0\]\)\? |'"
 # a misspelt gear is refused with the campaign's gears (it matched nothing: exit 0, every run "only in A")
 expect gear-unknown 2 "campaign 'two' ran no gear 'paper main gear \\[strut.air.pressure=1300000\\]' \\(its gears: 'paper main gear', 'paper main gear \\[strut.air.pressure=1300000.0\\]'\\); did you mean 'paper main gear \\[strut.air.pressure=1300000.0\\]'\\?" -- "$bin" diff --db "$tmp/two.db" two two --gear-a "paper main gear" --gear-b "paper main gear [strut.air.pressure=1300000]"
 # refusals
@@ -81,6 +86,41 @@ expect bad-format 2 "--format 'xml': expected md, csv or json" -- "$bin" diff --
 expect bad-option 2 "unknown or incomplete option '--gear'; did you mean '--gear-a'\?" -- "$bin" diff --db "$db" base variant --gear x
 expect help 0 'usage: droptest diff' -- "$bin" diff --help
 expect out-untouched 0 '^absent$' -- bash -c "'$bin' diff --db '$db' base nope --out '$tmp/x.md' 2>/dev/null; test -e '$tmp/x.md' || echo absent"
+
+# memory that does not grow with the runs (issue 16: a 100 000-run campaign within 64 MiB):
+# base and variant copied, through SQL, to SMALL and then 10 x SMALL more conditions each, and
+# diff's peak resident set in each format, the large store's against the small one's, within
+# 8 MB (it held every row of both sides before, and JSON built the whole document: 60 MB more
+# at 20 000 conditions). ASan's quarantine would keep what is freed: it is turned off here.
+grow() { # grow DB N: N more conditions, each with a copy of both campaigns' run at 3 m/s
+  sqlite3 "$1" "PRAGMA foreign_keys = ON; BEGIN;
+WITH RECURSIVE i(k) AS (SELECT 1 UNION ALL SELECT k + 1 FROM i WHERE k < $2)
+INSERT INTO condition (sink_speed, lift_ratio, release_height, drop_mass, attitude, horizontal_speed)
+  SELECT 10 + k * 1e-3, lift_ratio, release_height, drop_mass, attitude, horizontal_speed
+    FROM i, (SELECT * FROM condition WHERE sink_speed = 3);
+CREATE TEMP TABLE t AS SELECT r.* FROM run r JOIN condition c USING (condition_id) WHERE c.sink_speed = 3;
+INSERT INTO run (campaign_id, gear_id, condition_id, source_id, status, started_at)
+  SELECT t.campaign_id, t.gear_id, c.condition_id, t.source_id, 'ok', t.started_at
+    FROM t, condition c WHERE c.sink_speed >= 10 ORDER BY t.campaign_id, c.condition_id;
+INSERT INTO metric (run_id, name, value, unit)
+  SELECT r.run_id, m.name, m.value * (1 + r.condition_id * 1e-6), m.unit
+    FROM run r JOIN condition c USING (condition_id) JOIN t ON t.campaign_id = r.campaign_id
+    JOIN metric m ON m.run_id = t.run_id WHERE c.sink_speed >= 10;
+COMMIT;"
+}
+peak_kb() { # peak_kb DB FORMAT: diff's peak resident set, kB
+  ASAN_OPTIONS="${ASAN_OPTIONS:-}:quarantine_size_mb=0" python3 -c "
+import resource, subprocess, sys
+subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, check=True)
+print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)" "$bin" diff --db "$1" base variant --format "$2"
+}
+cp "$db" "$tmp/small.db" && grow "$tmp/small.db" 2000
+cp "$db" "$tmp/large.db" && grow "$tmp/large.db" 20000
+expect large-matched 0 '^20003$' -- bash -c "'$bin' diff --db '$tmp/large.db' base variant --format json | python3 -c 'import json, sys; print(json.load(sys.stdin)[\"matched\"])'"
+for f in json md csv; do
+  small=$(peak_kb "$tmp/small.db" $f) large=$(peak_kb "$tmp/large.db" $f)
+  expect memory-$f 0 '^flat$' -- bash -c "[ $((large - small)) -lt 8192 ] && echo flat || echo '$f: $small kB at 2 000 conditions, $large kB at 20 000'"
+done
 
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
