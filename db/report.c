@@ -308,20 +308,32 @@ static const char sql_conditions[] =
 /* The sink speeds a campaign has, for the message when --sink matches none. */
 static const char sql_sink_speeds[] =
     "SELECT DISTINCT sink_speed FROM table34 WHERE campaign_id = ?1 ORDER BY sink_speed";
+/* A row per source and gear (schema 13), then the gear's name and how many gears the
+ * source SOURCE (an id) has at the condition: a row's label names its gear where its source
+ * has several (two variants of one model), not where a source has a gear of its own. */
+#define SOURCE_GEARS(SOURCE)                                                                       \
+    "(SELECT count(DISTINCT r.gear_id) FROM run r WHERE r.campaign_id = ?1 "                       \
+    "AND r.condition_id = ?2 AND r.source_id = " SOURCE " AND r.status = 'ok')"
+#define RUN_SOURCE(RUN) "(SELECT x.source_id FROM run x WHERE x.run_id = " RUN ")"
+#define ROW_GEARS       SOURCE_GEARS("table34.source_id")
+#define CAND_GEARS      SOURCE_GEARS(RUN_SOURCE("candidate_run_id"))
+#define REF_GEARS       SOURCE_GEARS(RUN_SOURCE("reference_run_id"))
 static const char sql_rows[] =
     "SELECT source, source_kind, source_label, max_cg_displacement, max_stroke, "
-    "max_tire_force, system_energy, strut_energy FROM table34 "
+    "max_tire_force, system_energy, strut_energy, gear, " ROW_GEARS " FROM table34 "
     "WHERE campaign_id = ?1 AND condition_id = ?2 "
     "ORDER BY CASE source_kind WHEN 'model' THEN 0 WHEN 'reference' THEN 1 "
     "WHEN 'bench' THEN 2 ELSE 3 END, "
-    "CASE source WHEN 'theoretical' THEN 0 WHEN 'rig' THEN 1 ELSE 2 END, source";
+    "CASE source WHEN 'theoretical' THEN 0 WHEN 'rig' THEN 1 ELSE 2 END, source, gear";
 static const char sql_errors[] =
     "SELECT candidate_label, reference_label, max_cg_displacement_error, max_stroke_error, "
-    "max_tire_force_error, system_energy_error, strut_energy_error FROM table34_error "
+    "max_tire_force_error, system_energy_error, strut_energy_error, candidate_gear, "
+    "reference_gear, max(" CAND_GEARS ", " REF_GEARS ") FROM table34_error "
     "WHERE campaign_id = ?1 AND condition_id = ?2 AND reference = ?3 "
     "ORDER BY CASE candidate_kind WHEN 'model' THEN 0 WHEN 'reference' THEN 1 "
     "WHEN 'bench' THEN 2 ELSE 3 END, "
-    "CASE candidate WHEN 'theoretical' THEN 0 WHEN 'rig' THEN 1 ELSE 2 END, candidate";
+    "CASE candidate WHEN 'theoretical' THEN 0 WHEN 'rig' THEN 1 ELSE 2 END, candidate, "
+    "candidate_gear, reference_gear";
 
 static const char sql_rig_note[] =
     "SELECT g.name, "
@@ -493,7 +505,13 @@ static int write_condition(struct store *s, const struct report_options *o, FILE
         struct row r = {.percent = 0};
         const char *source = (const char *)sqlite3_column_text(st, 0);
         const char *kind = (const char *)sqlite3_column_text(st, 1);
-        snprintf(r.label, sizeof r.label, "%s", (const char *)sqlite3_column_text(st, 2));
+        const char *label = (const char *)sqlite3_column_text(st, 2);
+        if (sqlite3_column_int(st, 9) >
+            1) /* its source has several gears here: each row names its own */
+            snprintf(r.label, sizeof r.label, "%s, %s", label,
+                     (const char *)sqlite3_column_text(st, 8));
+        else
+            snprintf(r.label, sizeof r.label, "%s", label);
         for (int c = 0; c < NCOL; c++)
             r.v[c] = column_or_nan(st, 3 + c) * display_in(columns[c].si, o->units).scale;
         if (row_bands(s, o, campaign_id, condition_id, source, &r, err, errlen)) {
@@ -520,8 +538,14 @@ static int write_condition(struct store *s, const struct report_options *o, FILE
             struct row r = {.percent = 1};
             const char *cand = (const char *)sqlite3_column_text(st, 0);
             const char *ref = (const char *)sqlite3_column_text(st, 1);
-            /* the paper's error definition, as its error rows read */
-            snprintf(r.label, sizeof r.label, "|%s - %s| / %s x 100%%", cand, ref, ref);
+            /* the paper's error definition, as its error rows read; with the gears compared
+             * where the candidate's or the reference's source has several */
+            const char *gc = (const char *)sqlite3_column_text(st, 7),
+                       *gr = (const char *)sqlite3_column_text(st, 8);
+            int w = snprintf(r.label, sizeof r.label, "|%s - %s| / %s x 100%%", cand, ref, ref);
+            if (sqlite3_column_int(st, 9) > 1 && w > 0 && (size_t)w < sizeof r.label)
+                snprintf(r.label + w, sizeof r.label - (size_t)w,
+                         strcmp(gc, gr) ? ", %s against %s" : ", %s", gc, gr);
             for (int c = 0; c < NCOL; c++)
                 r.v[c] = 100.0 * column_or_nan(st, 2 + c);
             table_row(out, o->format, campaign, sink * v.scale, lift, &r);

@@ -21,14 +21,16 @@ extern const char store_migration_001_initial[], store_migration_002_views[],
     store_migration_005_history_blob[], store_migration_006_rig[],
     store_migration_007_calibration[], store_migration_008_bench[],
     store_migration_009_history_encoding[], store_migration_010_report_indexes[],
-    store_migration_011_verdict_margin[], store_migration_012_calibration_uncertainty[];
+    store_migration_011_verdict_margin[], store_migration_012_calibration_uncertainty[],
+    store_migration_013_table34_gear[];
 static const char *const migrations[STORE_SCHEMA_VERSION] = {
     store_migration_001_initial,          store_migration_002_views,
     store_migration_003_campaign_plans,   store_migration_004_metric_index,
     store_migration_005_history_blob,     store_migration_006_rig,
     store_migration_007_calibration,      store_migration_008_bench,
     store_migration_009_history_encoding, store_migration_010_report_indexes,
-    store_migration_011_verdict_margin,   store_migration_012_calibration_uncertainty};
+    store_migration_011_verdict_margin,   store_migration_012_calibration_uncertainty,
+    store_migration_013_table34_gear};
 
 enum stmt {
     S_BEGIN,
@@ -212,8 +214,9 @@ static const char *const stmt_sql[S_COUNT] = {
     [S_VERDICT] = "INSERT INTO verdict (criterion_id, run_id, value, passed) "
                   "VALUES (?1, ?2, ?3, ?4) ON CONFLICT (criterion_id, run_id) DO UPDATE SET "
                   "value = excluded.value, passed = excluded.passed",
-    /* The latest successful run of each source at each condition of the campaign, straight
-     * from the tables (table34's view would group every run of the database first). */
+    /* The latest successful run of each source and gear at each condition of the campaign,
+     * straight from the tables, paired as table34_error pairs them (migration 013): the
+     * reference's run of the candidate's gear where it has one, else each of its runs. */
     [S_COMPARE_CAMPAIGN] =
         "INSERT INTO comparison (reference_run_id, candidate_run_id, metric, reference_value, "
         "candidate_value, relative_error) "
@@ -228,9 +231,14 @@ static const char *const stmt_sql[S_COUNT] = {
         "WHERE ref.campaign_id = ?1 AND rs.name = ?2 AND (?3 IS NULL OR cs.name = ?3) "
         "AND ref.status = 'ok' AND cand.status = 'ok' "
         "AND ref.run_id = (SELECT max(run_id) FROM run WHERE campaign_id = ref.campaign_id "
-        "AND condition_id = ref.condition_id AND source_id = ref.source_id AND status = 'ok') "
+        "AND condition_id = ref.condition_id AND source_id = ref.source_id "
+        "AND gear_id = ref.gear_id AND status = 'ok') "
         "AND cand.run_id = (SELECT max(run_id) FROM run WHERE campaign_id = cand.campaign_id "
-        "AND condition_id = cand.condition_id AND source_id = cand.source_id AND status = 'ok') "
+        "AND condition_id = cand.condition_id AND source_id = cand.source_id "
+        "AND gear_id = cand.gear_id AND status = 'ok') "
+        "AND (cand.gear_id = ref.gear_id OR NOT EXISTS (SELECT 1 FROM run r3 "
+        "WHERE r3.campaign_id = ref.campaign_id AND r3.condition_id = ref.condition_id "
+        "AND r3.source_id = ref.source_id AND r3.gear_id = cand.gear_id AND r3.status = 'ok')) "
         "ON CONFLICT (reference_run_id, candidate_run_id, metric) DO UPDATE SET "
         "reference_value = excluded.reference_value, candidate_value = excluded.candidate_value, "
         "relative_error = excluded.relative_error",

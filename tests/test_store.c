@@ -390,6 +390,52 @@ static void file_bytes(const char *path, char *out, size_t n, size_t *len)
     fclose(f);
 }
 
+/* Migration 013: a version-12 store whose campaign dropped two gear variants at one condition
+ * (theoretical runs of each, a measured drop of the first) gets a Tables 3-4 row per gear, and
+ * error rows that pair each variant with the measured drop; before, the variant run last hid
+ * the other. */
+static void a_version_12_store_gets_a_table34_row_per_gear(void **state)
+{
+    (void)state;
+    const char *path = db_path("gears12.db");
+    sqlite3 *db;
+    assert_int_equal(sqlite3_open(path, &db), SQLITE_OK);
+    for (int v = 1; v <= 12; v++)
+        assert_int_equal(sqlite3_exec(db, store_migration_sql(v), NULL, NULL, NULL), SQLITE_OK);
+    char sql[256];
+    snprintf(sql, sizeof sql, "PRAGMA application_id = %d; PRAGMA user_version = 12",
+             STORE_APPLICATION_ID);
+    assert_int_equal(sqlite3_exec(db, sql, NULL, NULL, NULL), SQLITE_OK);
+    assert_int_equal(
+        sqlite3_exec(
+            db,
+            "INSERT INTO campaign (campaign_id, name, started_at, droptest_version, host) VALUES "
+            "(1, 'c', 'now', 'x', 'h');"
+            "INSERT INTO gear (gear_id, name, content_hash, parameters) VALUES "
+            "(1, 'a', printf('%064d', 1), '{}'), (2, 'b', printf('%064d', 2), '{}');"
+            "INSERT INTO condition VALUES (1, 3, 1, 0, 9400, 0, 0);"
+            "INSERT INTO run (run_id, campaign_id, gear_id, condition_id, source_id, status, "
+            "started_at) VALUES (1, 1, 1, 1, 1, 'ok', 'now'), (2, 1, 2, 1, 1, 'ok', 'now'), "
+            "(3, 1, 1, 1, 4, 'ok', 'now');"
+            "INSERT INTO metric VALUES (1, 'max_stroke', 0.40, 'm'), "
+            "(2, 'max_stroke', 0.44, 'm'), (3, 'max_stroke', 0.42, 'm');",
+            NULL, NULL, NULL),
+        SQLITE_OK);
+    sqlite3_close(db);
+
+    struct store *s = open_ok(path);
+    assert_int_equal(query_int(store_db(s), "PRAGMA user_version"), STORE_SCHEMA_VERSION);
+    assert_int_equal(query_int(store_db(s), "SELECT count(*) FROM table34 WHERE source = "
+                                            "'theoretical'"),
+                     2);
+    assert_int_equal(query_int(store_db(s), "SELECT group_concat(gear || ':' || candidate_run_id) "
+                                            "= 'a:1,b:2' FROM (SELECT candidate_gear AS gear, "
+                                            "candidate_run_id FROM table34_error WHERE "
+                                            "reference = 'measured' ORDER BY 1)"),
+                     1);
+    store_close(s);
+}
+
 static void an_old_file_is_migrated_and_keeps_its_runs(void **state)
 {
     (void)state;
@@ -1781,6 +1827,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(an_old_file_is_migrated_and_keeps_its_runs),
+        cmocka_unit_test(a_version_12_store_gets_a_table34_row_per_gear),
         cmocka_unit_test(a_newer_or_foreign_file_is_refused_untouched),
         cmocka_unit_test(histories_read_back_within_the_codecs_bound_and_old_ones_exactly),
         cmocka_unit_test(a_locked_database_is_said_and_nothing_is_written),
