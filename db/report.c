@@ -829,6 +829,19 @@ static const char sql_summary[] =
     "ORDER BY c.sink_speed, c.lift_ratio, c.attitude, c.horizontal_speed, c.drop_mass, "
     "r.gear_id, r.rig_id, r.source_id";
 static const char sql_metric_value[] = "SELECT value FROM metric WHERE run_id = ?1 AND name = ?2";
+/* A campaign's runs that succeeded and that failed. */
+static const char sql_run_counts[] =
+    "SELECT count(*) FILTER (WHERE status = 'ok'), count(*) FILTER (WHERE status = 'failed') "
+    "FROM run WHERE campaign_id = ?1";
+/* Its failed runs, the first FAILED_LISTED + 1, with their conditions (plot_vars' order) and
+ * their stored reasons. */
+static const char sql_failed[] =
+    "SELECT r.run_id, r.condition_id, c.sink_speed, c.lift_ratio, c.attitude, "
+    "c.horizontal_speed, c.drop_mass, g.name, ig.name, s.label, r.message "
+    "FROM run r JOIN condition c USING (condition_id) JOIN gear g USING (gear_id) "
+    "JOIN source s USING (source_id) LEFT JOIN rig ig ON ig.rig_id = r.rig_id "
+    "WHERE r.campaign_id = ?1 AND r.status = 'failed' ORDER BY r.run_id LIMIT ?2";
+#define FAILED_LISTED 200
 /* The metrics of the campaign's criteria, in the order declared. */
 static const char sql_criterion_metrics[] =
     "SELECT quantity FROM criterion WHERE campaign_id = ?1 GROUP BY quantity "
@@ -1493,6 +1506,66 @@ double report_sink_tolerance(double sink)
     return 1e-9 + REPORT_SINK_TOLERANCE * fabs(sink);
 }
 
+/* The campaign's failed runs (of failed, counted): a table of each run's id, model, gear,
+ * condition and stored reason, at most FAILED_LISTED with the query for the rest. */
+static int failed_section(struct store *s, const struct report_options *o, FILE *out,
+                          int64_t campaign_id, const char *campaign, long long failed, char *err,
+                          size_t errlen)
+{
+    if (failed == 0) return 0;
+    enum { NC = 4 + NUMERIC + 1 }; /* the TeX columns below follow NUMERIC (5) */
+    char head[NC][160], text[NC][600], title[400];
+    const char *hp[NC], *tp[NC];
+    int num[NC], n = 0;
+    snprintf(head[n], sizeof head[n], "Run"), num[n++] = 1;
+    snprintf(head[n], sizeof head[n], "Model"), num[n++] = 0;
+    snprintf(head[n], sizeof head[n], "Gear"), num[n++] = 0;
+    for (int v = 0; v < NUMERIC; v++, n++) {
+        var_header(head[n], sizeof head[n], v, o->units);
+        num[n] = 1;
+    }
+    snprintf(head[n], sizeof head[n], "Reason"), num[n++] = 0;
+    for (int c = 0; c < n; c++)
+        hp[c] = head[c], tp[c] = text[c];
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s), sql_failed, -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "reading the failed runs", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    sqlite3_bind_int(st, 2, FAILED_LISTED + 1);
+    snprintf(title, sizeof title, "Campaign %s: %lld failed run%s", campaign, failed,
+             failed == 1 ? "" : "s");
+    if (o->format == REPORT_HTML) fputs("<h2>Failed runs</h2>\n", out);
+    grid_begin(out, o->format, title, hp, n, "rll" "rrrrr" "p{5cm}"); /* the reason wraps */
+    int rc, rows = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW && rows < FAILED_LISTED) {
+        int k = 0;
+        const char *model = (const char *)sqlite3_column_text(st, 9),
+                   *gear = (const char *)sqlite3_column_text(st, 7),
+                   *why = (const char *)sqlite3_column_text(st, 10);
+        snprintf(text[k++], sizeof text[0], "%lld", (long long)sqlite3_column_int64(st, 0));
+        snprintf(text[k++], sizeof text[0], "%s", model ? model : "-");
+        snprintf(text[k++], sizeof text[0], "%s", gear ? gear : "-");
+        for (int v = 0; v < NUMERIC; v++)
+            var_value(text[k++], sizeof text[0], v, sqlite3_column_double(st, 2 + v), o->units);
+        snprintf(text[k++], sizeof text[0], "%s", why ? why : "-");
+        grid_row(out, o->format, tp, num, n);
+        rows++;
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE && rc != SQLITE_ROW)
+        return fail(s, "reading the failed runs", err, errlen);
+    grid_end(out, o->format, n > 6);
+    if (failed > rows && o->format != REPORT_CSV) {
+        char q[300];
+        snprintf(q, sizeof q,
+                 "%lld more failed runs not listed; all of them: droptest sql \"SELECT * FROM "
+                 "run WHERE campaign_id = %lld AND status = 'failed'\"",
+                 failed - rows, (long long)campaign_id);
+        put_note(out, o->format, q);
+    }
+    return 0;
+}
+
 /* "no successful run at V m/s (within 0.5 %); the campaign's sink speeds: ..." into err. */
 static int no_sink(struct store *s, int64_t campaign_id, const char *campaign, double sink,
                    char *err, size_t errlen)
@@ -1549,6 +1622,17 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
             snprintf(err, errlen, "%s: no campaign with runs to report", store_path(s));
         return -1;
     }
+    long long ok = 0, failed = 0; /* its runs that succeeded, that failed */
+    if (sqlite3_prepare_v2(db, sql_run_counts, -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "counting the runs", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) ok = sqlite3_column_int64(st, 0), failed = sqlite3_column_int64(st, 1);
+    sqlite3_finalize(st);
+    if (rc != SQLITE_ROW) return fail(s, "counting the runs", err, errlen);
+    /* a campaign whose runs all failed: its report is the failed runs (exit 0, as any report
+     * written; a condition asked for has no successful run: refused below) */
+    int only_failed = ok == 0 && failed > 0 && !isfinite(o->sink) && o->nconditions == 0;
 
     if (sqlite3_prepare_v2(db, sql_conditions, -1, &st, NULL) != SQLITE_OK)
         return fail(s, "reading the conditions", err, errlen);
@@ -1647,8 +1731,9 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
             return -1;
         }
     }
-    if (o->format == REPORT_HTML) fputs("<h2>Tables 3-4: computed against measured</h2>\n", out);
-    if (o->format == REPORT_CSV && !summarise) {
+    if (o->format == REPORT_HTML && !only_failed)
+        fputs("<h2>Tables 3-4: computed against measured</h2>\n", out);
+    if (o->format == REPORT_CSV && !summarise && !only_failed) {
         char h[128];
         fprintf(out, "campaign,sink speed / %s,lift ratio,condition",
                 display_in("m/s", o->units).unit);
@@ -1712,13 +1797,17 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
                  (const char *[]){"md", "csv", "tex", "html"}[o->format]);
         put_note(out, o->format, text);
     }
+    /* the failed runs: in CSV (one table a file) when they are all the campaign has */
+    if ((o->format != REPORT_CSV || only_failed) &&
+        failed_section(s, o, out, campaign_id, campaign, failed, err, errlen))
+        return -1;
     if (o->format == REPORT_HTML) {
         fprintf(out, "<footer><p>Made by droptest %s from ", DROPTEST_VERSION);
         put_html(out, store_path(s));
         fputs(".</p></footer>\n", out);
         fputs("</body>\n</html>\n", out);
     }
-    if (conditions == 0) {
+    if (conditions == 0 && !only_failed) {
         if (isfinite(o->sink))
             return no_sink(s, campaign_id, campaign, o->sink, err, errlen);
         else
@@ -1742,6 +1831,8 @@ const char *report_statement(int i)
                                       sql_conditions,
                                       sql_rows,
                                       sql_errors,
+                                      sql_run_counts,
+                                      sql_failed,
                                       sql_rig_note,
                                       sql_calibration_note,
                                       sql_bands,

@@ -123,5 +123,21 @@ expect cal-trust-md 0 "The calibration's misfit [0-9.]+ \(reduced chi-square: ne
 expect cal-trust-html 0 '^4$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format html | grep -o 'its figures here are not to be trusted' | wc -l"
 expect cal-trust-csv 0 '^0$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format csv | grep -c 'not to be trusted' || true"
 expect cal-band-csv 0 '^0$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format csv | grep -c -- '+-' || true"
+# failed runs (a drop mass below the unsprung mass): listed with their conditions and stored
+# reasons in md, html and tex; a campaign whose runs all failed reports them (exit 0, a report
+# written), in CSV as its one table
+(cd "$repo/tests/lua" && "$bin" run report_failed.lua --db "$tmp/rf.db" >/dev/null 2>&1
+ "$bin" run report_failed.lua --db "$tmp/rf.db" --param all=1 >/dev/null 2>&1)
+why=$("$bin" sql --db "$tmp/rf.db" --csv "SELECT message FROM run WHERE campaign_id = 1 AND status = 'failed' ORDER BY run_id LIMIT 1" | tail -1 | tr -d '"')
+expect failed-md 0 "^\\| 2 \\| Theoretical simulation \\| paper main gear \\| 3 \\| 1 \\| 0 \\| 0 \\| 100 \\| $why \\|\$" -- "$bin" report --db "$tmp/rf.db" --campaign "some failed"
+expect failed-md-title 0 '^### Campaign some failed: 2 failed runs$' -- "$bin" report --db "$tmp/rf.db" --campaign "some failed"
+expect failed-html 0 "<tr><td>2<td>Theoretical simulation<td>paper main gear<td>3<td>1<td>0<td>0<td>100<td>$why\$" -- "$bin" report --db "$tmp/rf.db" --campaign "some failed" --format html
+expect failed-tex 0 '^3 & Theoretical simulation & paper main gear & 4 & 1 & 0 & 0 & 90 & drop\\_\\allowbreak\{\}mass = 90 kg: not above the unsprung mass' -- "$bin" report --db "$tmp/rf.db" --campaign "some failed" --format tex
+expect failed-csv-apart 0 '^0$' -- bash -c "'$bin' report --db '$tmp/rf.db' --campaign 'some failed' --format csv | grep -c 'unsprung' || true"
+expect all-failed-md 0 '^### Campaign all failed: 2 failed runs$' -- "$bin" report --db "$tmp/rf.db" --campaign "all failed"
+expect all-failed-csv 0 '^4 100 drop_mass = 100 kg: not above the unsprung mass 200 kg/5 90 drop_mass = 90 kg' -- bash -c "'$bin' report --db '$tmp/rf.db' --campaign 'all failed' --format csv | python3 -c \"
+import csv, sys
+print('/'.join(' '.join((r['Run'], r['Drop mass / kg'], r['Reason'])) for r in csv.DictReader(sys.stdin)))\""
+expect all-failed-sink 2 "campaign 'all failed' has no successful run at 3 m/s" -- "$bin" report --db "$tmp/rf.db" --campaign "all failed" --sink 3
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
