@@ -390,6 +390,25 @@ static void file_bytes(const char *path, char *out, size_t n, size_t *len)
     fclose(f);
 }
 
+/* A file of schema `version` as that droptest wrote it (migrations 1 to version), holding
+ * what `rows` inserts; then opened by this droptest, which migrates it. */
+static struct store *old_store(const char *path, int version, const char *rows)
+{
+    sqlite3 *db;
+    assert_int_equal(sqlite3_open(path, &db), SQLITE_OK);
+    for (int v = 1; v <= version; v++)
+        assert_int_equal(sqlite3_exec(db, store_migration_sql(v), NULL, NULL, NULL), SQLITE_OK);
+    char sql[256];
+    snprintf(sql, sizeof sql, "PRAGMA application_id = %d; PRAGMA user_version = %d",
+             STORE_APPLICATION_ID, version);
+    assert_int_equal(sqlite3_exec(db, sql, NULL, NULL, NULL), SQLITE_OK);
+    if (sqlite3_exec(db, rows, NULL, NULL, NULL) != SQLITE_OK) fail_msg("%s", sqlite3_errmsg(db));
+    sqlite3_close(db);
+    struct store *s = open_ok(path);
+    assert_int_equal(query_int(store_db(s), "PRAGMA user_version"), STORE_SCHEMA_VERSION);
+    return s;
+}
+
 /* Migration 013: a version-12 store whose campaign dropped two gear variants at one condition
  * (theoretical runs of each, a measured drop of the first) gets a Tables 3-4 row per gear, and
  * error rows that pair each variant with the measured drop; before, the variant run last hid
@@ -397,34 +416,18 @@ static void file_bytes(const char *path, char *out, size_t n, size_t *len)
 static void a_version_12_store_gets_a_table34_row_per_gear(void **state)
 {
     (void)state;
-    const char *path = db_path("gears12.db");
-    sqlite3 *db;
-    assert_int_equal(sqlite3_open(path, &db), SQLITE_OK);
-    for (int v = 1; v <= 12; v++)
-        assert_int_equal(sqlite3_exec(db, store_migration_sql(v), NULL, NULL, NULL), SQLITE_OK);
-    char sql[256];
-    snprintf(sql, sizeof sql, "PRAGMA application_id = %d; PRAGMA user_version = 12",
-             STORE_APPLICATION_ID);
-    assert_int_equal(sqlite3_exec(db, sql, NULL, NULL, NULL), SQLITE_OK);
-    assert_int_equal(
-        sqlite3_exec(
-            db,
-            "INSERT INTO campaign (campaign_id, name, started_at, droptest_version, host) VALUES "
-            "(1, 'c', 'now', 'x', 'h');"
-            "INSERT INTO gear (gear_id, name, content_hash, parameters) VALUES "
-            "(1, 'a', printf('%064d', 1), '{}'), (2, 'b', printf('%064d', 2), '{}');"
-            "INSERT INTO condition VALUES (1, 3, 1, 0, 9400, 0, 0);"
-            "INSERT INTO run (run_id, campaign_id, gear_id, condition_id, source_id, status, "
-            "started_at) VALUES (1, 1, 1, 1, 1, 'ok', 'now'), (2, 1, 2, 1, 1, 'ok', 'now'), "
-            "(3, 1, 1, 1, 4, 'ok', 'now');"
-            "INSERT INTO metric VALUES (1, 'max_stroke', 0.40, 'm'), "
-            "(2, 'max_stroke', 0.44, 'm'), (3, 'max_stroke', 0.42, 'm');",
-            NULL, NULL, NULL),
-        SQLITE_OK);
-    sqlite3_close(db);
-
-    struct store *s = open_ok(path);
-    assert_int_equal(query_int(store_db(s), "PRAGMA user_version"), STORE_SCHEMA_VERSION);
+    struct store *s = old_store(
+        db_path("gears12.db"), 12,
+        "INSERT INTO campaign (campaign_id, name, started_at, droptest_version, host) VALUES "
+        "(1, 'c', 'now', 'x', 'h');"
+        "INSERT INTO gear (gear_id, name, content_hash, parameters) VALUES "
+        "(1, 'a', printf('%064d', 1), '{}'), (2, 'b', printf('%064d', 2), '{}');"
+        "INSERT INTO condition VALUES (1, 3, 1, 0, 9400, 0, 0);"
+        "INSERT INTO run (run_id, campaign_id, gear_id, condition_id, source_id, status, "
+        "started_at) VALUES (1, 1, 1, 1, 1, 'ok', 'now'), (2, 1, 2, 1, 1, 'ok', 'now'), "
+        "(3, 1, 1, 1, 4, 'ok', 'now');"
+        "INSERT INTO metric VALUES (1, 'max_stroke', 0.40, 'm'), "
+        "(2, 'max_stroke', 0.44, 'm'), (3, 'max_stroke', 0.42, 'm');");
     assert_int_equal(query_int(store_db(s), "SELECT count(*) FROM table34 WHERE source = "
                                             "'theoretical'"),
                      2);
@@ -439,34 +442,20 @@ static void a_version_12_store_gets_a_table34_row_per_gear(void **state)
 static void an_old_file_is_migrated_and_keeps_its_runs(void **state)
 {
     (void)state;
-    const char *path = db_path("old.db");
-    sqlite3 *db;
-    assert_int_equal(sqlite3_open(path, &db), SQLITE_OK);
     /* a version-1 file as the first droptest wrote it: schema 1 and one run, no views */
-    char sql[256];
-    assert_int_equal(sqlite3_exec(db, store_migration_sql(1), NULL, NULL, NULL), SQLITE_OK);
-    snprintf(sql, sizeof sql, "PRAGMA application_id = %d; PRAGMA user_version = 1",
-             STORE_APPLICATION_ID);
-    assert_int_equal(sqlite3_exec(db, sql, NULL, NULL, NULL), SQLITE_OK);
-    assert_int_equal(
-        sqlite3_exec(db,
-                     "INSERT INTO gear VALUES (1, 'g', printf('%064d', 0), '{}', NULL);"
-                     "INSERT INTO condition VALUES (1, 5, 1, 0, 9400, 0, 0);"
-                     "INSERT INTO run (gear_id, condition_id, source_id, status, started_at) "
-                     "VALUES (1, 1, 1, 'ok', '2026-01-01T00:00:00Z');"
-                     "INSERT INTO metric VALUES (1, 'max_stroke', 0.42, 'm');"
-                     /* two channels of three samples, one row each, as version 1 kept them:
-                      * time 0, 0.5, 1 s and stroke 0.1, 0.2, 0.3 m (binary64, little-endian) */
-                     "INSERT INTO history VALUES (1, 3, 2);"
-                     "INSERT INTO history_channel (run_id, position, name, unit, data) VALUES "
-                     "(1, 0, 'time', 's', x'0000000000000000000000000000e03f000000000000f03f'),"
-                     "(1, 1, 'stroke', 'm', x'9a9999999999b93f9a9999999999c93f333333333333d33f');",
-                     NULL, NULL, NULL),
-        SQLITE_OK);
-    sqlite3_close(db);
-
-    struct store *s = open_ok(path);
-    assert_int_equal(query_int(store_db(s), "PRAGMA user_version"), STORE_SCHEMA_VERSION);
+    struct store *s =
+        old_store(db_path("old.db"), 1,
+                  "INSERT INTO gear VALUES (1, 'g', printf('%064d', 0), '{}', NULL);"
+                  "INSERT INTO condition VALUES (1, 5, 1, 0, 9400, 0, 0);"
+                  "INSERT INTO run (gear_id, condition_id, source_id, status, started_at) "
+                  "VALUES (1, 1, 1, 'ok', '2026-01-01T00:00:00Z');"
+                  "INSERT INTO metric VALUES (1, 'max_stroke', 0.42, 'm');"
+                  /* two channels of three samples, one row each, as version 1 kept them:
+                   * time 0, 0.5, 1 s and stroke 0.1, 0.2, 0.3 m (binary64, little-endian) */
+                  "INSERT INTO history VALUES (1, 3, 2);"
+                  "INSERT INTO history_channel (run_id, position, name, unit, data) VALUES "
+                  "(1, 0, 'time', 's', x'0000000000000000000000000000e03f000000000000f03f'),"
+                  "(1, 1, 'stroke', 'm', x'9a9999999999b93f9a9999999999c93f333333333333d33f');");
     /* the views of version 2 exist and see the old run */
     assert_int_equal(query_int(store_db(s), "SELECT count(*) FROM run_overview "
                                             "WHERE max_stroke = 0.42"),
