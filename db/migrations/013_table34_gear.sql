@@ -6,13 +6,15 @@
 -- the columns it had. table34_error pairs each candidate row with the reference rows of
 -- another source: the reference's row of the candidate's gear where the reference source has
 -- one at that condition, else each of its rows (a measured drop of one gear against every
--- variant); it gains each side's gear. The index below finds those runs by gear as well (its
--- first four columns serve what version 10's did, which goes).
+-- variant); it gains each side's gear. The index below finds those runs by gear as well; its
+-- first four columns are version 10's index's, which goes, so that a query that names no
+-- gear (the plots' latest run of a source and label) still finds its latest run at the end of
+-- an index range.
 DROP VIEW table34_error;
 DROP VIEW table34;
 DROP INDEX run_by_campaign_condition;
 CREATE INDEX run_by_campaign_condition_gear
-    ON run (campaign_id, condition_id, source_id, gear_id, status);
+    ON run (campaign_id, condition_id, source_id, status, gear_id);
 
 CREATE VIEW table34 AS
 SELECT r.campaign_id, c.name AS campaign, r.condition_id, k.sink_speed, k.lift_ratio,
