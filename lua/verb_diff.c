@@ -20,7 +20,7 @@ static const char usage[] =
     "that passed on one side and failed, or was not checked, on the other), then the conditions\n"
     "only one side has. A and B are campaign ids (the sql verb's campaign_id) or names (the\n"
     "latest campaign of that name); the same campaign twice with --gear-a and --gear-b compares\n"
-    "two gear variants it ran.\n"
+    "two gear variants it ran; a side that ran several gears is matched gear by gear, by name.\n"
     "\n"
     "  --db FILE         the database of A (default droptest.db), and of B unless --db-b\n"
     "  --db-b FILE       the database of B\n"

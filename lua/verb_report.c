@@ -26,6 +26,8 @@ static const char usage[] =
     "two swept variables and (html) the sweep's figures; the Tables 3-4 then are those of the\n"
     "conditions with a measured or bench row, or those chosen, and a note says how many were\n"
     "left out. In CSV a sweep gives the summary, or with --sink/--conditions the tables.\n"
+    "Failed runs follow, each with its condition and stored reason (in CSV only when every\n"
+    "run failed); a campaign whose runs all failed is reported so, exit 0.\n"
     "\n"
     "  --db FILE           the database (default droptest.db)\n"
     "  --campaign NAME     the latest campaign of that name (default: the latest with runs)\n"
