@@ -1535,7 +1535,8 @@ static int failed_section(struct store *s, const struct report_options *o, FILE 
     snprintf(title, sizeof title, "Campaign %s: %lld failed run%s", campaign, failed,
              failed == 1 ? "" : "s");
     if (o->format == REPORT_HTML) fputs("<h2>Failed runs</h2>\n", out);
-    grid_begin(out, o->format, title, hp, n, "rll" "rrrrr" "p{5cm}"); /* the reason wraps */
+    /* run, model, gear, the NUMERIC condition variables, the reason (it wraps) */
+    grid_begin(out, o->format, title, hp, n, "rllrrrrrp{5cm}");
     int rc, rows = 0;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW && rows < FAILED_LISTED) {
         int k = 0;
