@@ -90,8 +90,9 @@ expect out-untouched 0 '^absent$' -- bash -c "'$bin' diff --db '$db' base nope -
 # memory that does not grow with the runs (issue 16: a 100 000-run campaign within 64 MiB):
 # base and variant copied, through SQL, to SMALL and then 10 x SMALL more conditions each, and
 # diff's peak resident set in each format, the large store's against the small one's, within
-# 8 MB (it held every row of both sides before, and JSON built the whole document: 60 MB more
-# at 20 000 conditions). ASan's quarantine would keep what is freed: it is turned off here.
+# 16 MB (JSON built the whole document before: 120 MB more at 20 000 conditions). What grows is
+# SQLite's sort of a side's runs, bounded by its cache (some 9 MB more under ASan, whose
+# allocator pads each block); ASan's quarantine, which would keep what is freed, is off here.
 grow() { # grow DB N: N more conditions, each with a copy of both campaigns' run at 3 m/s
   sqlite3 "$1" "PRAGMA foreign_keys = ON; BEGIN;
 WITH RECURSIVE i(k) AS (SELECT 1 UNION ALL SELECT k + 1 FROM i WHERE k < $2)
@@ -119,7 +120,7 @@ cp "$db" "$tmp/large.db" && grow "$tmp/large.db" 20000
 expect large-matched 0 '^20003$' -- bash -c "'$bin' diff --db '$tmp/large.db' base variant --format json | python3 -c 'import json, sys; print(json.load(sys.stdin)[\"matched\"])'"
 for f in json md csv; do
   small=$(peak_kb "$tmp/small.db" $f) large=$(peak_kb "$tmp/large.db" $f)
-  expect memory-$f 0 '^flat$' -- bash -c "[ $((large - small)) -lt 8192 ] && echo flat || echo '$f: $small kB at 2 000 conditions, $large kB at 20 000'"
+  expect memory-$f 0 '^flat$' -- bash -c "[ $((large - small)) -lt 16384 ] && echo flat || echo '$f: $small kB at 2 000 conditions, $large kB at 20 000'"
 done
 
 echo "$pass passed, $fail failed"
