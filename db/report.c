@@ -3,6 +3,7 @@
 #include "store_raw.h"
 
 #include <cjson/cJSON.h>
+#include <limits.h>
 #include <math.h>
 #include <nettle/base64.h>
 #include <stdint.h>
@@ -833,7 +834,7 @@ static const char sql_metric_value[] = "SELECT value FROM metric WHERE run_id = 
 static const char sql_run_counts[] =
     "SELECT count(*) FILTER (WHERE status = 'ok'), count(*) FILTER (WHERE status = 'failed') "
     "FROM run WHERE campaign_id = ?1";
-/* Its failed runs, the first FAILED_LISTED + 1, with their conditions (plot_vars' order) and
+/* Its failed runs, the first ?2 (-1: all), with their conditions (plot_vars' order) and
  * their stored reasons. */
 static const char sql_failed[] =
     "SELECT r.run_id, r.condition_id, c.sink_speed, c.lift_ratio, c.attitude, "
@@ -1507,7 +1508,7 @@ double report_sink_tolerance(double sink)
 }
 
 /* The campaign's failed runs (of failed, counted): a table of each run's id, model, gear,
- * condition and stored reason, at most FAILED_LISTED with the query for the rest. */
+ * condition and stored reason, at most FAILED_LISTED with the query for the rest (CSV all). */
 static int failed_section(struct store *s, const struct report_options *o, FILE *out,
                           int64_t campaign_id, const char *campaign, long long failed, char *err,
                           size_t errlen)
@@ -1531,14 +1532,16 @@ static int failed_section(struct store *s, const struct report_options *o, FILE 
     if (sqlite3_prepare_v2(store_db(s), sql_failed, -1, &st, NULL) != SQLITE_OK)
         return fail(s, "reading the failed runs", err, errlen);
     sqlite3_bind_int64(st, 1, campaign_id);
-    sqlite3_bind_int(st, 2, FAILED_LISTED + 1);
+    /* CSV, data, has them all; the others list FAILED_LISTED and count the rest */
+    int listed = o->format == REPORT_CSV ? INT_MAX : FAILED_LISTED;
+    sqlite3_bind_int64(st, 2, o->format == REPORT_CSV ? -1 : FAILED_LISTED + 1);
     snprintf(title, sizeof title, "Campaign %s: %lld failed run%s", campaign, failed,
              failed == 1 ? "" : "s");
     if (o->format == REPORT_HTML) fputs("<h2>Failed runs</h2>\n", out);
     /* run, model, gear, the NUMERIC condition variables, the reason (it wraps) */
     grid_begin(out, o->format, title, hp, n, "rllrrrrrp{5cm}");
     int rc, rows = 0;
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW && rows < FAILED_LISTED) {
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW && rows < listed) {
         int k = 0;
         const char *model = (const char *)sqlite3_column_text(st, 9),
                    *gear = (const char *)sqlite3_column_text(st, 7),

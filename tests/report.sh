@@ -138,6 +138,14 @@ expect all-failed-md 0 '^### Campaign all failed: 2 failed runs$' -- "$bin" repo
 expect all-failed-csv 0 '^4 100 drop_mass = 100 kg: not above the unsprung mass 200 kg/5 90 drop_mass = 90 kg' -- bash -c "'$bin' report --db '$tmp/rf.db' --campaign 'all failed' --format csv | python3 -c \"
 import csv, sys
 print('/'.join(' '.join((r['Run'], r['Drop mass / kg'], r['Reason'])) for r in csv.DictReader(sys.stdin)))\""
+# past 200 failed runs: md lists 200 and counts the rest with the query; CSV, data, has all
+cp "$tmp/rf.db" "$tmp/rf250.db"
+sqlite3 "$tmp/rf250.db" "WITH RECURSIVE i(k) AS (SELECT 1 UNION ALL SELECT k + 1 FROM i WHERE k < 250) INSERT INTO run (campaign_id, gear_id, condition_id, source_id, status, message, started_at) SELECT campaign_id, gear_id, condition_id, source_id, 'failed', 'made to fail ' || k, started_at FROM i, (SELECT * FROM run WHERE status = 'failed' ORDER BY run_id DESC LIMIT 1)"
+expect failed-past-200-md 0 "^52 more failed runs not listed; all of them: droptest sql \"SELECT \* FROM run WHERE campaign_id = 2 AND status = 'failed'\"\.$" -- "$bin" report --db "$tmp/rf250.db" --campaign "all failed"
+expect failed-past-200-csv 0 '^252 made to fail 250$' -- bash -c "'$bin' report --db '$tmp/rf250.db' --campaign 'all failed' --format csv | python3 -c \"
+import csv, sys
+r = list(csv.DictReader(sys.stdin))
+print(len(r), r[-1]['Reason'])\""
 expect all-failed-sink 2 "campaign 'all failed' has no successful run at 3 m/s" -- "$bin" report --db "$tmp/rf.db" --campaign "all failed" --sink 3
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
