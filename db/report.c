@@ -3,6 +3,7 @@
 #include "store_raw.h"
 
 #include <cjson/cJSON.h>
+#include <limits.h>
 #include <math.h>
 #include <nettle/base64.h>
 #include <stdint.h>
@@ -308,20 +309,32 @@ static const char sql_conditions[] =
 /* The sink speeds a campaign has, for the message when --sink matches none. */
 static const char sql_sink_speeds[] =
     "SELECT DISTINCT sink_speed FROM table34 WHERE campaign_id = ?1 ORDER BY sink_speed";
+/* A row per source and gear (schema 13), then the gear's name and how many gears the
+ * source SOURCE (an id) has at the condition: a row's label names its gear where its source
+ * has several (two variants of one model), not where a source has a gear of its own. */
+#define SOURCE_GEARS(SOURCE)                                                                       \
+    "(SELECT count(DISTINCT r.gear_id) FROM run r WHERE r.campaign_id = ?1 "                       \
+    "AND r.condition_id = ?2 AND r.source_id = " SOURCE " AND r.status = 'ok')"
+#define RUN_SOURCE(RUN) "(SELECT x.source_id FROM run x WHERE x.run_id = " RUN ")"
+#define ROW_GEARS       SOURCE_GEARS("table34.source_id")
+#define CAND_GEARS      SOURCE_GEARS(RUN_SOURCE("candidate_run_id"))
+#define REF_GEARS       SOURCE_GEARS(RUN_SOURCE("reference_run_id"))
 static const char sql_rows[] =
     "SELECT source, source_kind, source_label, max_cg_displacement, max_stroke, "
-    "max_tire_force, system_energy, strut_energy FROM table34 "
+    "max_tire_force, system_energy, strut_energy, gear, " ROW_GEARS " FROM table34 "
     "WHERE campaign_id = ?1 AND condition_id = ?2 "
     "ORDER BY CASE source_kind WHEN 'model' THEN 0 WHEN 'reference' THEN 1 "
     "WHEN 'bench' THEN 2 ELSE 3 END, "
-    "CASE source WHEN 'theoretical' THEN 0 WHEN 'rig' THEN 1 ELSE 2 END, source";
+    "CASE source WHEN 'theoretical' THEN 0 WHEN 'rig' THEN 1 ELSE 2 END, source, gear";
 static const char sql_errors[] =
     "SELECT candidate_label, reference_label, max_cg_displacement_error, max_stroke_error, "
-    "max_tire_force_error, system_energy_error, strut_energy_error FROM table34_error "
+    "max_tire_force_error, system_energy_error, strut_energy_error, candidate_gear, "
+    "reference_gear, max(" CAND_GEARS ", " REF_GEARS ") FROM table34_error "
     "WHERE campaign_id = ?1 AND condition_id = ?2 AND reference = ?3 "
     "ORDER BY CASE candidate_kind WHEN 'model' THEN 0 WHEN 'reference' THEN 1 "
     "WHEN 'bench' THEN 2 ELSE 3 END, "
-    "CASE candidate WHEN 'theoretical' THEN 0 WHEN 'rig' THEN 1 ELSE 2 END, candidate";
+    "CASE candidate WHEN 'theoretical' THEN 0 WHEN 'rig' THEN 1 ELSE 2 END, candidate, "
+    "candidate_gear, reference_gear";
 
 static const char sql_rig_note[] =
     "SELECT g.name, "
@@ -493,7 +506,13 @@ static int write_condition(struct store *s, const struct report_options *o, FILE
         struct row r = {.percent = 0};
         const char *source = (const char *)sqlite3_column_text(st, 0);
         const char *kind = (const char *)sqlite3_column_text(st, 1);
-        snprintf(r.label, sizeof r.label, "%s", (const char *)sqlite3_column_text(st, 2));
+        const char *label = (const char *)sqlite3_column_text(st, 2);
+        if (sqlite3_column_int(st, 9) >
+            1) /* its source has several gears here: each row names its own */
+            snprintf(r.label, sizeof r.label, "%s, %s", label,
+                     (const char *)sqlite3_column_text(st, 8));
+        else
+            snprintf(r.label, sizeof r.label, "%s", label);
         for (int c = 0; c < NCOL; c++)
             r.v[c] = column_or_nan(st, 3 + c) * display_in(columns[c].si, o->units).scale;
         if (row_bands(s, o, campaign_id, condition_id, source, &r, err, errlen)) {
@@ -520,8 +539,14 @@ static int write_condition(struct store *s, const struct report_options *o, FILE
             struct row r = {.percent = 1};
             const char *cand = (const char *)sqlite3_column_text(st, 0);
             const char *ref = (const char *)sqlite3_column_text(st, 1);
-            /* the paper's error definition, as its error rows read */
-            snprintf(r.label, sizeof r.label, "|%s - %s| / %s x 100%%", cand, ref, ref);
+            /* the paper's error definition, as its error rows read; with the gears compared
+             * where the candidate's or the reference's source has several */
+            const char *gc = (const char *)sqlite3_column_text(st, 7),
+                       *gr = (const char *)sqlite3_column_text(st, 8);
+            int w = snprintf(r.label, sizeof r.label, "|%s - %s| / %s x 100%%", cand, ref, ref);
+            if (sqlite3_column_int(st, 9) > 1 && w > 0 && (size_t)w < sizeof r.label)
+                snprintf(r.label + w, sizeof r.label - (size_t)w,
+                         strcmp(gc, gr) ? ", %s against %s" : ", %s", gc, gr);
             for (int c = 0; c < NCOL; c++)
                 r.v[c] = 100.0 * column_or_nan(st, 2 + c);
             table_row(out, o->format, campaign, sink * v.scale, lift, &r);
@@ -805,6 +830,19 @@ static const char sql_summary[] =
     "ORDER BY c.sink_speed, c.lift_ratio, c.attitude, c.horizontal_speed, c.drop_mass, "
     "r.gear_id, r.rig_id, r.source_id";
 static const char sql_metric_value[] = "SELECT value FROM metric WHERE run_id = ?1 AND name = ?2";
+/* A campaign's runs that succeeded and that failed. */
+static const char sql_run_counts[] =
+    "SELECT count(*) FILTER (WHERE status = 'ok'), count(*) FILTER (WHERE status = 'failed') "
+    "FROM run WHERE campaign_id = ?1";
+/* Its failed runs, the first ?2 (-1: all), with their conditions (plot_vars' order) and
+ * their stored reasons. */
+static const char sql_failed[] =
+    "SELECT r.run_id, r.condition_id, c.sink_speed, c.lift_ratio, c.attitude, "
+    "c.horizontal_speed, c.drop_mass, g.name, ig.name, s.label, r.message "
+    "FROM run r JOIN condition c USING (condition_id) JOIN gear g USING (gear_id) "
+    "JOIN source s USING (source_id) LEFT JOIN rig ig ON ig.rig_id = r.rig_id "
+    "WHERE r.campaign_id = ?1 AND r.status = 'failed' ORDER BY r.run_id LIMIT ?2";
+#define FAILED_LISTED 200
 /* The metrics of the campaign's criteria, in the order declared. */
 static const char sql_criterion_metrics[] =
     "SELECT quantity FROM criterion WHERE campaign_id = ?1 GROUP BY quantity "
@@ -1474,6 +1512,69 @@ double report_sink_tolerance(double sink)
     return 1e-9 + REPORT_SINK_TOLERANCE * fabs(sink);
 }
 
+/* The campaign's failed runs (of failed, counted): a table of each run's id, model, gear,
+ * condition and stored reason, at most FAILED_LISTED with the query for the rest (CSV all). */
+static int failed_section(struct store *s, const struct report_options *o, FILE *out,
+                          int64_t campaign_id, const char *campaign, long long failed, char *err,
+                          size_t errlen)
+{
+    if (failed == 0) return 0;
+    enum { NC = 4 + NUMERIC + 1 }; /* the TeX columns below follow NUMERIC (5) */
+    char head[NC][160], text[NC][600], title[400];
+    const char *hp[NC], *tp[NC];
+    int num[NC], n = 0;
+    snprintf(head[n], sizeof head[n], "Run"), num[n++] = 1;
+    snprintf(head[n], sizeof head[n], "Model"), num[n++] = 0;
+    snprintf(head[n], sizeof head[n], "Gear"), num[n++] = 0;
+    for (int v = 0; v < NUMERIC; v++, n++) {
+        var_header(head[n], sizeof head[n], v, o->units);
+        num[n] = 1;
+    }
+    snprintf(head[n], sizeof head[n], "Reason"), num[n++] = 0;
+    for (int c = 0; c < n; c++)
+        hp[c] = head[c], tp[c] = text[c];
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_db(s), sql_failed, -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "reading the failed runs", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    /* CSV, data, has them all; the others list FAILED_LISTED and count the rest */
+    int listed = o->format == REPORT_CSV ? INT_MAX : FAILED_LISTED;
+    sqlite3_bind_int64(st, 2, o->format == REPORT_CSV ? -1 : FAILED_LISTED + 1);
+    snprintf(title, sizeof title, "Campaign %s: %lld failed run%s", campaign, failed,
+             failed == 1 ? "" : "s");
+    if (o->format == REPORT_HTML) fputs("<h2>Failed runs</h2>\n", out);
+    /* run, model, gear, the NUMERIC condition variables, the reason (it wraps) */
+    grid_begin(out, o->format, title, hp, n, "rllrrrrrp{5cm}");
+    int rc, rows = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW && rows < listed) {
+        int k = 0;
+        const char *model = (const char *)sqlite3_column_text(st, 9),
+                   *gear = (const char *)sqlite3_column_text(st, 7),
+                   *why = (const char *)sqlite3_column_text(st, 10);
+        snprintf(text[k++], sizeof text[0], "%lld", (long long)sqlite3_column_int64(st, 0));
+        snprintf(text[k++], sizeof text[0], "%s", model ? model : "-");
+        snprintf(text[k++], sizeof text[0], "%s", gear ? gear : "-");
+        for (int v = 0; v < NUMERIC; v++)
+            var_value(text[k++], sizeof text[0], v, sqlite3_column_double(st, 2 + v), o->units);
+        snprintf(text[k++], sizeof text[0], "%s", why ? why : "-");
+        grid_row(out, o->format, tp, num, n);
+        rows++;
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE && rc != SQLITE_ROW)
+        return fail(s, "reading the failed runs", err, errlen);
+    grid_end(out, o->format, n > 6);
+    if (failed > rows && o->format != REPORT_CSV) {
+        char q[300];
+        snprintf(q, sizeof q,
+                 "%lld more failed runs not listed; all of them: droptest sql \"SELECT * FROM "
+                 "run WHERE campaign_id = %lld AND status = 'failed'\"",
+                 failed - rows, (long long)campaign_id);
+        put_note(out, o->format, q);
+    }
+    return 0;
+}
+
 /* "no successful run at V m/s (within 0.5 %); the campaign's sink speeds: ..." into err. */
 static int no_sink(struct store *s, int64_t campaign_id, const char *campaign, double sink,
                    char *err, size_t errlen)
@@ -1530,6 +1631,17 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
             snprintf(err, errlen, "%s: no campaign with runs to report", store_path(s));
         return -1;
     }
+    long long ok = 0, failed = 0; /* its runs that succeeded, that failed */
+    if (sqlite3_prepare_v2(db, sql_run_counts, -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "counting the runs", err, errlen);
+    sqlite3_bind_int64(st, 1, campaign_id);
+    rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) ok = sqlite3_column_int64(st, 0), failed = sqlite3_column_int64(st, 1);
+    sqlite3_finalize(st);
+    if (rc != SQLITE_ROW) return fail(s, "counting the runs", err, errlen);
+    /* a campaign whose runs all failed: its report is the failed runs (exit 0, as any report
+     * written; a condition asked for has no successful run: refused below) */
+    int only_failed = ok == 0 && failed > 0 && !isfinite(o->sink) && o->nconditions == 0;
 
     if (sqlite3_prepare_v2(db, sql_conditions, -1, &st, NULL) != SQLITE_OK)
         return fail(s, "reading the conditions", err, errlen);
@@ -1628,8 +1740,9 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
             return -1;
         }
     }
-    if (o->format == REPORT_HTML) fputs("<h2>Tables 3-4: computed against measured</h2>\n", out);
-    if (o->format == REPORT_CSV && !summarise) {
+    if (o->format == REPORT_HTML && !only_failed)
+        fputs("<h2>Tables 3-4: computed against measured</h2>\n", out);
+    if (o->format == REPORT_CSV && !summarise && !only_failed) {
         char h[128];
         fprintf(out, "campaign,sink speed / %s,lift ratio,condition",
                 display_in("m/s", o->units).unit);
@@ -1693,13 +1806,17 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
                  (const char *[]){"md", "csv", "tex", "html"}[o->format]);
         put_note(out, o->format, text);
     }
+    /* the failed runs: in CSV (one table a file) when they are all the campaign has */
+    if ((o->format != REPORT_CSV || only_failed) &&
+        failed_section(s, o, out, campaign_id, campaign, failed, err, errlen))
+        return -1;
     if (o->format == REPORT_HTML) {
         fprintf(out, "<footer><p>Made by droptest %s from ", DROPTEST_VERSION);
         put_html(out, store_path(s));
         fputs(".</p></footer>\n", out);
         fputs("</body>\n</html>\n", out);
     }
-    if (conditions == 0) {
+    if (conditions == 0 && !only_failed) {
         if (isfinite(o->sink))
             return no_sink(s, campaign_id, campaign, o->sink, err, errlen);
         else
@@ -1723,6 +1840,8 @@ const char *report_statement(int i)
                                       sql_conditions,
                                       sql_rows,
                                       sql_errors,
+                                      sql_run_counts,
+                                      sql_failed,
                                       sql_rig_note,
                                       sql_calibration_note,
                                       sql_bands,
