@@ -69,6 +69,57 @@ static char *copy_text(const unsigned char *text)
     return c;
 }
 
+/* The latest campaign of schema's store named name whose --shard differs from spec (of the same
+ * split /N only, when same_split), but campaign not_id: 1 and its id and spec into *id and
+ * other (othlen bytes), 0 when there is none, -1 on an error of the database. */
+static int other_shard(sqlite3 *db, const char *schema, const char *name, const char *spec,
+                       int same_split, int64_t not_id, int64_t *id, char *other, size_t othlen)
+{
+    char sql[600];
+    snprintf(sql, sizeof sql,
+             "WITH s AS (SELECT campaign_id, json_extract(parameters, '$.\"--shard\"') AS spec"
+             "  FROM %s.campaign WHERE name = ?1)"
+             "SELECT campaign_id, spec FROM s WHERE spec IS NOT NULL AND spec <> ?2"
+             "   AND campaign_id <> ?3"
+             "   AND (?4 = 0 OR substr(spec, instr(spec, '/')) = substr(?2, instr(?2, '/')))"
+             " ORDER BY campaign_id DESC LIMIT 1",
+             schema);
+    sqlite3_stmt *st = NULL;
+    int rc = sqlite3_prepare_v2(db, sql, -1, &st, NULL);
+    if (rc == SQLITE_OK) {
+        sqlite3_bind_text(st, 1, name, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(st, 2, spec, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_int64(st, 3, not_id);
+        sqlite3_bind_int(st, 4, same_split);
+        rc = sqlite3_step(st);
+    }
+    int found = rc == SQLITE_ROW;
+    if (found) {
+        *id = sqlite3_column_int64(st, 0);
+        snprintf(other, othlen, "%s", (const char *)sqlite3_column_text(st, 1));
+    }
+    sqlite3_finalize(st);
+    return found ? 1 : rc == SQLITE_DONE ? 0 : -1;
+}
+
+int merge_refuse_other_shard(struct store *s, const char *name, int k, int n, char *err,
+                             size_t errlen)
+{
+    char spec[32], other[64];
+    int64_t id = 0;
+    snprintf(spec, sizeof spec, "%d/%d", k, n);
+    int rc = other_shard(store_db(s), "main", name, spec, 0, 0, &id, other, sizeof other);
+    if (rc < 0)
+        snprintf(err, errlen, "%s: reading its campaigns: %s", store_path(s),
+                 sqlite3_errmsg(store_db(s)));
+    else if (rc)
+        snprintf(err, errlen,
+                 "%s: holds shard %s of campaign '%s' (campaign %lld), not shard %s: a store is "
+                 "one shard's (run each shard with its own --db)",
+                 store_path(s), other, name, (long long)id, spec);
+    return rc ? -1 : 0;
+}
+
 int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, char *err,
                      size_t errlen)
 {
@@ -78,11 +129,13 @@ int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, 
     sqlite3_stmt *st = NULL;
     int rc = sqlite3_prepare_v2(db,
                                 "SELECT campaign_id, name, coalesce(script_sha256, ''), status, "
-                                "script, parameters FROM shard.campaign "
+                                "script, parameters, json_extract(parameters, '$.\"--shard\"') "
+                                "FROM shard.campaign "
                                 "WHERE json_extract(parameters, '$.\"--shard\"') IS NOT NULL "
                                 "ORDER BY campaign_id DESC LIMIT 1",
                                 -1, &st, NULL);
     int found = 0;
+    char spec[64] = "", other[64];
     if (rc == SQLITE_OK && (rc = sqlite3_step(st)) == SQLITE_ROW) {
         sh->campaign_id = sqlite3_column_int64(st, 0);
         snprintf(sh->name, sizeof sh->name, "%s", (const char *)sqlite3_column_text(st, 1));
@@ -90,37 +143,28 @@ int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, 
         snprintf(sh->status, sizeof sh->status, "%s", (const char *)sqlite3_column_text(st, 3));
         sh->script = copy_text(sqlite3_column_text(st, 4));
         sh->parameters = copy_text(sqlite3_column_text(st, 5));
+        snprintf(spec, sizeof spec, "%s", (const char *)sqlite3_column_text(st, 6));
         found = 1;
         rc = SQLITE_DONE;
     }
     if (rc != SQLITE_DONE)
         snprintf(err, errlen, "%s: reading its campaign: %s", path, sqlite3_errmsg(db));
     sqlite3_finalize(st);
-    st = NULL;
-    /* another shard of the same split in the same store: only the last would be merged, the
-     * other lost without a word */
-    if (rc == SQLITE_DONE && found &&
-        sqlite3_prepare_v2(
-            db,
-            "WITH s AS (SELECT campaign_id, name,"
-            "  json_extract(parameters, '$.\"--shard\"') AS spec FROM shard.campaign)"
-            "SELECT o.campaign_id, o.spec, f.spec FROM s o JOIN s f ON f.campaign_id = ?1"
-            " WHERE o.campaign_id <> f.campaign_id AND o.name = f.name AND o.spec <> f.spec"
-            "   AND substr(o.spec, instr(o.spec, '/')) = substr(f.spec, instr(f.spec, '/'))"
-            " ORDER BY o.campaign_id LIMIT 1",
-            -1, &st, NULL) == SQLITE_OK) {
-        sqlite3_bind_int64(st, 1, sh->campaign_id);
-        if (sqlite3_step(st) == SQLITE_ROW) {
-            snprintf(err, errlen,
-                     "%s: holds shard %s of campaign '%s' (campaign %lld) and shard %s (campaign "
-                     "%lld): a store is one shard's (run each shard with its own --db)",
-                     path, (const char *)sqlite3_column_text(st, 2), sh->name,
-                     (long long)sh->campaign_id, (const char *)sqlite3_column_text(st, 1),
-                     (long long)sqlite3_column_int64(st, 0));
-            rc = SQLITE_ERROR;
-        }
-    }
-    sqlite3_finalize(st);
+    /* another shard of the same split in the same store (written by a droptest that did not
+     * refuse it at run time): only the last would be merged, the other lost without a word */
+    int64_t other_id = 0;
+    int two = rc == SQLITE_DONE && found
+                  ? other_shard(db, "shard", sh->name, spec, 1, sh->campaign_id, &other_id, other,
+                                sizeof other)
+                  : 0;
+    if (two > 0)
+        snprintf(err, errlen,
+                 "%s: holds shard %s of campaign '%s' (campaign %lld) and shard %s (campaign "
+                 "%lld): a store is one shard's (run each shard with its own --db)",
+                 path, spec, sh->name, (long long)sh->campaign_id, other, (long long)other_id);
+    else if (two < 0)
+        snprintf(err, errlen, "%s: reading its campaigns: %s", path, sqlite3_errmsg(db));
+    if (two) rc = SQLITE_ERROR;
     detach(db);
     if (rc != SQLITE_DONE) {
         merge_shard_free(sh);

@@ -37,6 +37,11 @@ int merge_new_file(const char *path, char *err, size_t errlen);
 int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, char *err,
                      size_t errlen);
 
+/* Refuses shard k of n of campaign name into the store when it holds a campaign of that name
+ * run with another --shard (another K or N). Returns 0, or -1 with err naming both shards. */
+int merge_refuse_other_shard(struct store *s, const char *name, int k, int n, char *err,
+                             size_t errlen);
+
 /* Frees what merge_read_shard allocated; sh may be zeroed. */
 void merge_shard_free(struct merge_shard *sh);
 

@@ -12,6 +12,7 @@
 #include "campaign.h"
 #include "fields.h"
 #include "ldroptest.h"
+#include "merge.h"
 #include "outfile.h"
 #include "sandbox.h"
 #include "store.h"
@@ -465,6 +466,12 @@ static int open_campaign(struct host *h, const char *name, const char *script, i
     char err[4096], shown[300];
     char *params = params_json(h, c); /* freed here, on every way out */
     int found = 0;
+    if (c->shards &&
+        merge_refuse_other_shard(h->store, name, c->shard, c->shards, err, sizeof err)) {
+        fprintf(stderr, "droptest run: %s\n", err);
+        cJSON_free(params);
+        return -1;
+    }
     if (resume)
         found = store_campaign_resumable(h->store, name, script, params, &h->campaign_id, err,
                                          sizeof err);

@@ -91,7 +91,7 @@ wait "$pid" 2>/dev/null
 expect killed-shard 0 '^running$' -- q "$tmp/k1.db" "SELECT status FROM campaign"
 "$bin" run series.lua --db "$tmp/k2.db" --param n=3000 --shard 2/2 >/dev/null 2>&1
 expect killed-shard-merge 3 'of the plan.s 3000 runs missing' -- "$bin" merge --db "$tmp/killed.db" "$tmp/k1.db" "$tmp/k2.db"
-expect resume-other-shard 2 'was run with --shard 1/2' -- "$bin" run series.lua --db "$tmp/k1.db" --param n=3000 --shard 2/2 --resume
+expect resume-other-shard 2 'k1.db: holds shard 1/2 of campaign .series. \(campaign 1\), not shard 2/2: a store is one shard.s' -- "$bin" run series.lua --db "$tmp/k1.db" --param n=3000 --shard 2/2 --resume
 expect resume-shard 0 'kept from before' -- "$bin" run series.lua --db "$tmp/k1.db" --param n=3000 --shard 1/2 --resume
 expect resumed-merge 0 '3000 of the plan.s 3000 runs' -- "$bin" merge --db "$tmp/killed.db" "$tmp/k1.db" "$tmp/k2.db"
 # merged again into the same OUT, the runs that came later come after (by plan key the same);
@@ -185,14 +185,22 @@ expect out-written-meanwhile 0 'w.db: (changed while the merge ran .*: merge aga
 expect out-written-kept 0 '^written meanwhile\|1$' -- q "$tmp/w.db" "SELECT message, count(*) FROM campaign"
 expect out-written-exit 0 '^exit 2$' -- tail -1 "$tmp/w.out"
 
-# one store holding two shards of a split: refused (only the last was merged, the other said
-# missing though it was given)
+# a shard run into a store holding another shard, or a shard of another split, of the same
+# campaign: refused at run time, the store as it was
 cp "$tmp/s1.db" "$tmp/two.db"
-"$bin" run shards.lua --db "$tmp/two.db" --shard 2/3 >/dev/null 2>&1
+expect run-other-shard 2 "two.db: holds shard 1/3 of campaign 'shards' \(campaign 1\), not shard 2/3: a store is one shard's \(run each shard with its own --db\)" -- "$bin" run shards.lua --db "$tmp/two.db" --shard 2/3
+expect run-other-split 2 "two.db: holds shard 1/3 of campaign 'shards' \(campaign 1\), not shard 1/4" -- "$bin" run shards.lua --db "$tmp/two.db" --shard 1/4
+expect run-other-shard-kept 0 '^1\|1/3$' -- q "$tmp/two.db" "SELECT count(*), json_extract(parameters, '$.\"--shard\"') FROM campaign"
+expect run-same-shard-again 1 'shard 1/3: ' -- "$bin" run shards.lua --db "$tmp/two.db" --shard 1/3
+expect run-unsharded-beside 1 'campaign shards' -- "$bin" run shards.lua --db "$tmp/two.db"
+# one store holding two shards of a split (as a droptest that did not refuse it wrote them):
+# refused by merge (only the last was merged, the other said missing though it was given)
+cp "$tmp/s1.db" "$tmp/two.db"
+sqlite3 "$tmp/two.db" "INSERT INTO campaign (name, script, script_sha256, started_at, ended_at, status, droptest_version, host, parameters) SELECT name, script, script_sha256, started_at, ended_at, status, droptest_version, host, json_set(parameters, '$.\"--shard\"', '2/3') FROM campaign"
 expect two-shards-one-store 2 "two.db: holds shard 2/3 of campaign 'shards' \(campaign 2\) and shard 1/3 \(campaign 1\)" -- "$bin" merge --db "$tmp/two-m.db" "$tmp/two.db" "$tmp/s3.db"
 expect two-shards-no-out 0 '^none$' -- bash -c "ls '$tmp'/two-m.db* 2>/dev/null || echo none"
 "$bin" run shards.lua --db "$tmp/resplit.db" --shard 1/4 >/dev/null 2>&1
-"$bin" run shards.lua --db "$tmp/resplit.db" --shard 1/3 >/dev/null 2>&1
+sqlite3 "$tmp/resplit.db" "INSERT INTO campaign (name, script, script_sha256, started_at, ended_at, status, droptest_version, host, parameters) SELECT name, script, script_sha256, started_at, ended_at, status, droptest_version, host, json_set(parameters, '$.\"--shard\"', '1/3') FROM campaign"
 expect resplit-store-merged 3 'shards 2-3 of 3 missing' -- "$bin" merge --db "$tmp/resplit-m.db" "$tmp/resplit.db"
 
 # a shard edited by hand, a run referring to a condition it does not hold: refused, not merged
