@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "drop.h"
 #include "store_raw.h"
 
 /* Runs every statement of sql, binding ?1 index, ?2 the shard's campaign, ?3 the merged one
@@ -459,6 +460,45 @@ static int check_copied(sqlite3 *db, int index, const char *path, char *err, siz
     return rc == SQLITE_DONE ? 0 : -1;
 }
 
+/* A staged run of shard index whose time history its bytes cannot hold (what
+ * store_get_history refuses: its channels not a list of 1 to DROP_NCHANNELS names, binary64
+ * shorter than 8 bytes a sample a channel, a compact one than a byte a sample): said into
+ * err. Only the rows' headers and lengths are read. Returns 0, or -1. */
+static int check_histories(sqlite3 *db, int index, const char *path, char *err, size_t errlen)
+{
+    sqlite3_stmt *st = NULL;
+    int rc = sqlite3_prepare_v2(
+        db,
+        "WITH h AS (SELECT i.old_id, h.samples, length(h.data) AS bytes, h.encoding,"
+        "  CASE WHEN json_valid(h.channels) AND json_type(h.channels) = 'array'"
+        "       THEN json_array_length(h.channels) ELSE 0 END AS channels"
+        "  FROM temp.merge_id i JOIN shard.history h ON h.run_id = i.old_id WHERE i.shard = ?1)"
+        "SELECT h.old_id, r.plan_key, h.samples, h.channels, h.bytes, h.encoding"
+        "  FROM h JOIN shard.run r ON r.run_id = h.old_id"
+        " WHERE h.channels NOT BETWEEN 1 AND ?2 OR h.samples < 0"
+        "    OR CASE h.encoding WHEN 'f64' THEN h.bytes / 8 / h.channels < h.samples"
+        "                       ELSE h.samples > 1 AND h.bytes < h.samples END"
+        " ORDER BY h.old_id LIMIT 1",
+        -1, &st, NULL);
+    if (rc == SQLITE_OK) {
+        sqlite3_bind_int(st, 1, index);
+        sqlite3_bind_int(st, 2, DROP_NCHANNELS);
+        rc = sqlite3_step(st);
+    }
+    if (rc == SQLITE_ROW)
+        snprintf(err, errlen,
+                 "%s: run %lld (%.60s...): a damaged time history: %lld bytes (%s) cannot hold "
+                 "%lld samples of %d channels: the store is damaged",
+                 path, (long long)sqlite3_column_int64(st, 0),
+                 (const char *)sqlite3_column_text(st, 1), (long long)sqlite3_column_int64(st, 4),
+                 (const char *)sqlite3_column_text(st, 5), (long long)sqlite3_column_int64(st, 2),
+                 sqlite3_column_int(st, 3));
+    else if (rc != SQLITE_DONE)
+        snprintf(err, errlen, "%s: checking its time histories: %s", path, sqlite3_errmsg(db));
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : -1;
+}
+
 int merge_copy(struct store *s, int index, const char *path, int64_t shard_campaign,
                int64_t campaign_id, char *err, size_t errlen)
 {
@@ -466,7 +506,8 @@ int merge_copy(struct store *s, int index, const char *path, int64_t shard_campa
     if (attach(db, path, err, errlen)) return -1;
     int rc = run_sql(db, "BEGIN IMMEDIATE", 0, 0, 0, path, "starting the merge", err, errlen);
     if (rc == 0)
-        rc = run_sql(db, refs_sql, index, shard_campaign, campaign_id, path,
+        rc = check_histories(db, index, path, err, errlen) ||
+             run_sql(db, refs_sql, index, shard_campaign, campaign_id, path,
                      "copying its gears, rigs, conditions, sources and criteria", err, errlen) ||
              run_sql(db, runs_sql, index, shard_campaign, campaign_id, path,
                      "copying its runs, metrics, histories and verdicts", err, errlen) ||

@@ -209,6 +209,18 @@ cp "$tmp/s2.db" "$tmp/damaged.db"
 sqlite3 "$tmp/damaged.db" "PRAGMA foreign_keys = OFF; UPDATE run SET condition_id = 9999 WHERE run_id = (SELECT max(run_id) FROM run)"
 expect damaged-shard 2 'damaged.db: run [0-9]+ .* refers to a gear, condition or source it does not hold \(gear [0-9]+, condition 9999, source [0-9]+\): the store is damaged' -- "$bin" merge --db "$tmp/damaged-m.db" "$tmp/s1.db" "$tmp/damaged.db" "$tmp/s3.db"
 expect damaged-no-out 0 '^none$' -- bash -c "ls '$tmp'/damaged-m.db* 2>/dev/null || echo none"
+# a shard's time history cut short, or its channels unreadable: refused naming the shard and
+# the run, OUT not made (the reader would refuse the history in OUT later)
+cp "$tmp/s2.db" "$tmp/cut.db"
+sqlite3 "$tmp/cut.db" "UPDATE history SET data = substr(data, 1, 10) WHERE run_id = (SELECT max(run_id) FROM history)"
+expect damaged-history 2 'cut.db: run [0-9]+ \(run#[0-9]+.*\): a damaged time history: 10 bytes \(q24\) cannot hold [0-9]+ samples of 13 channels: the store is damaged; .*cut-m.db is untouched' -- "$bin" merge --db "$tmp/cut-m.db" "$tmp/s1.db" "$tmp/cut.db" "$tmp/s3.db"
+sqlite3 "$tmp/cut.db" "UPDATE history SET data = zeroblob(8 * samples * 13 - 1), encoding = 'f64' WHERE run_id = (SELECT max(run_id) FROM history)"
+expect damaged-history-f64 2 'cut.db: run [0-9]+ .*: a damaged time history: [0-9]+ bytes \(f64\) cannot hold [0-9]+ samples of 13 channels' -- "$bin" merge --db "$tmp/cut-m.db" "$tmp/cut.db"
+sqlite3 "$tmp/cut.db" "UPDATE history SET data = zeroblob(8 * samples * 13) WHERE run_id = (SELECT max(run_id) FROM history)"
+expect whole-history-f64 3 'shards 1,3 of 3 missing' -- "$bin" merge --db "$tmp/cut-m2.db" "$tmp/cut.db"
+sqlite3 "$tmp/cut.db" "UPDATE history SET channels = '{}' WHERE run_id = (SELECT max(run_id) FROM history)"
+expect damaged-history-channels 2 'cut.db: run [0-9]+ .*: a damaged time history: [0-9]+ bytes \(f64\) cannot hold [0-9]+ samples of 0 channels' -- "$bin" merge --db "$tmp/cut-m.db" "$tmp/cut.db"
+expect damaged-history-no-out 0 '^none$' -- bash -c "ls '$tmp'/cut-m.db* 2>/dev/null || echo none"
 
 # the command line
 expect merge-no-db 2 'expected --db OUT.db and at least one shard' -- "$bin" merge "$tmp/s1.db"
