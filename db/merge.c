@@ -431,72 +431,69 @@ static const char calibrations_sql[] =
     "                                          WHERE x.campaign_id = ?3 AND x.name = d.name)"
     " ORDER BY d.design_id;";
 
-/* A staged run of shard index the copy left out (it refers to a gear, condition or source the
- * shard does not hold: a store edited by hand): said into err. Returns 0, or -1. */
-static int check_copied(sqlite3 *db, int index, const char *path, char *err, size_t errlen)
+/* Steps sql (?1 bound to the shard's index, ?2 where it has one to DROP_NCHANNELS), which
+ * finds the first damaged row of shard index: said into err by say, or an error of the
+ * database naming what was checked. Returns 0 when it finds none, or -1. */
+static int check_shard(sqlite3 *db, const char *sql, int index, const char *path, const char *what,
+                       void (*say)(sqlite3_stmt *st, const char *path, char *err, size_t errlen),
+                       char *err, size_t errlen)
 {
     sqlite3_stmt *st = NULL;
-    int rc = sqlite3_prepare_v2(
-        db,
-        "SELECT r.run_id, r.plan_key, r.gear_id, r.condition_id, r.source_id"
-        "  FROM temp.merge_id i JOIN shard.run r ON r.run_id = i.old_id"
-        " WHERE i.shard = ?1 AND NOT EXISTS (SELECT 1 FROM main.run m WHERE m.run_id = i.new_id)"
-        " ORDER BY r.run_id LIMIT 1",
-        -1, &st, NULL);
+    int rc = sqlite3_prepare_v2(db, sql, -1, &st, NULL);
     if (rc == SQLITE_OK) {
         sqlite3_bind_int(st, 1, index);
+        if (sqlite3_bind_parameter_count(st) >= 2) sqlite3_bind_int(st, 2, DROP_NCHANNELS);
         rc = sqlite3_step(st);
     }
     if (rc == SQLITE_ROW)
-        snprintf(err, errlen,
-                 "%s: run %lld (%.60s...) refers to a gear, condition or source it does not hold "
-                 "(gear %lld, condition %lld, source %lld): the store is damaged",
-                 path, (long long)sqlite3_column_int64(st, 0),
-                 (const char *)sqlite3_column_text(st, 1), (long long)sqlite3_column_int64(st, 2),
-                 (long long)sqlite3_column_int64(st, 3), (long long)sqlite3_column_int64(st, 4));
+        say(st, path, err, errlen);
     else if (rc != SQLITE_DONE)
-        snprintf(err, errlen, "%s: checking its runs: %s", path, sqlite3_errmsg(db));
+        snprintf(err, errlen, "%s: checking %s: %s", path, what, sqlite3_errmsg(db));
     sqlite3_finalize(st);
     return rc == SQLITE_DONE ? 0 : -1;
 }
 
-/* A staged run of shard index whose time history its bytes cannot hold (what
- * store_get_history refuses: its channels not a list of 1 to DROP_NCHANNELS names, binary64
- * shorter than 8 bytes a sample a channel, a compact one than a byte a sample): said into
- * err. Only the rows' headers and lengths are read. Returns 0, or -1. */
-static int check_histories(sqlite3 *db, int index, const char *path, char *err, size_t errlen)
+/* A staged run of shard ?1 the copy left out (it refers to a gear, condition or source the
+ * shard does not hold: a store edited by hand). */
+static const char left_out_sql[] =
+    "SELECT r.run_id, r.plan_key, r.gear_id, r.condition_id, r.source_id"
+    "  FROM temp.merge_id i JOIN shard.run r ON r.run_id = i.old_id"
+    " WHERE i.shard = ?1 AND NOT EXISTS (SELECT 1 FROM main.run m WHERE m.run_id = i.new_id)"
+    " ORDER BY r.run_id LIMIT 1";
+
+static void say_left_out(sqlite3_stmt *st, const char *path, char *err, size_t errlen)
 {
-    sqlite3_stmt *st = NULL;
-    int rc = sqlite3_prepare_v2(
-        db,
-        "WITH h AS (SELECT i.old_id, h.samples, length(h.data) AS bytes, h.encoding,"
-        "  CASE WHEN json_valid(h.channels) AND json_type(h.channels) = 'array'"
-        "       THEN json_array_length(h.channels) ELSE 0 END AS channels"
-        "  FROM temp.merge_id i JOIN shard.history h ON h.run_id = i.old_id WHERE i.shard = ?1)"
-        "SELECT h.old_id, r.plan_key, h.samples, h.channels, h.bytes, h.encoding"
-        "  FROM h JOIN shard.run r ON r.run_id = h.old_id"
-        " WHERE h.channels NOT BETWEEN 1 AND ?2 OR h.samples < 0"
-        "    OR CASE h.encoding WHEN 'f64' THEN h.bytes / 8 / h.channels < h.samples"
-        "                       ELSE h.samples > 1 AND h.bytes < h.samples END"
-        " ORDER BY h.old_id LIMIT 1",
-        -1, &st, NULL);
-    if (rc == SQLITE_OK) {
-        sqlite3_bind_int(st, 1, index);
-        sqlite3_bind_int(st, 2, DROP_NCHANNELS);
-        rc = sqlite3_step(st);
-    }
-    if (rc == SQLITE_ROW)
-        snprintf(err, errlen,
-                 "%s: run %lld (%.60s...): a damaged time history: %lld bytes (%s) cannot hold "
-                 "%lld samples of %d channels: the store is damaged",
-                 path, (long long)sqlite3_column_int64(st, 0),
-                 (const char *)sqlite3_column_text(st, 1), (long long)sqlite3_column_int64(st, 4),
-                 (const char *)sqlite3_column_text(st, 5), (long long)sqlite3_column_int64(st, 2),
-                 sqlite3_column_int(st, 3));
-    else if (rc != SQLITE_DONE)
-        snprintf(err, errlen, "%s: checking its time histories: %s", path, sqlite3_errmsg(db));
-    sqlite3_finalize(st);
-    return rc == SQLITE_DONE ? 0 : -1;
+    snprintf(err, errlen,
+             "%s: run %lld (%.60s...) refers to a gear, condition or source it does not hold "
+             "(gear %lld, condition %lld, source %lld): the store is damaged",
+             path, (long long)sqlite3_column_int64(st, 0), (const char *)sqlite3_column_text(st, 1),
+             (long long)sqlite3_column_int64(st, 2), (long long)sqlite3_column_int64(st, 3),
+             (long long)sqlite3_column_int64(st, 4));
+}
+
+/* A staged run of shard ?1 whose time history its bytes cannot hold (what store_get_history
+ * refuses: its channels not a list of 1 to ?2 names, binary64 shorter than 8 bytes a sample a
+ * channel, a compact one than a byte a sample). Only the rows' headers and lengths are read. */
+static const char damaged_history_sql[] =
+    "WITH h AS (SELECT i.old_id, h.samples, length(h.data) AS bytes, h.encoding,"
+    "  CASE WHEN json_valid(h.channels) AND json_type(h.channels) = 'array'"
+    "       THEN json_array_length(h.channels) ELSE 0 END AS channels"
+    "  FROM temp.merge_id i JOIN shard.history h ON h.run_id = i.old_id WHERE i.shard = ?1)"
+    "SELECT h.old_id, r.plan_key, h.samples, h.channels, h.bytes, h.encoding"
+    "  FROM h JOIN shard.run r ON r.run_id = h.old_id"
+    " WHERE h.channels NOT BETWEEN 1 AND ?2 OR h.samples < 0"
+    "    OR CASE h.encoding WHEN 'f64' THEN h.bytes / 8 / h.channels < h.samples"
+    "                       ELSE h.samples > 1 AND h.bytes < h.samples END"
+    " ORDER BY h.old_id LIMIT 1";
+
+static void say_damaged_history(sqlite3_stmt *st, const char *path, char *err, size_t errlen)
+{
+    snprintf(err, errlen,
+             "%s: run %lld (%.60s...): a damaged time history: %lld bytes (%s) cannot hold %lld "
+             "samples of %d channels: the store is damaged",
+             path, (long long)sqlite3_column_int64(st, 0), (const char *)sqlite3_column_text(st, 1),
+             (long long)sqlite3_column_int64(st, 4), (const char *)sqlite3_column_text(st, 5),
+             (long long)sqlite3_column_int64(st, 2), sqlite3_column_int(st, 3));
 }
 
 int merge_copy(struct store *s, int index, const char *path, int64_t shard_campaign,
@@ -506,12 +503,13 @@ int merge_copy(struct store *s, int index, const char *path, int64_t shard_campa
     if (attach(db, path, err, errlen)) return -1;
     int rc = run_sql(db, "BEGIN IMMEDIATE", 0, 0, 0, path, "starting the merge", err, errlen);
     if (rc == 0)
-        rc = check_histories(db, index, path, err, errlen) ||
+        rc = check_shard(db, damaged_history_sql, index, path, "its time histories",
+                         say_damaged_history, err, errlen) ||
              run_sql(db, refs_sql, index, shard_campaign, campaign_id, path,
                      "copying its gears, rigs, conditions, sources and criteria", err, errlen) ||
              run_sql(db, runs_sql, index, shard_campaign, campaign_id, path,
                      "copying its runs, metrics, histories and verdicts", err, errlen) ||
-             check_copied(db, index, path, err, errlen) ||
+             check_shard(db, left_out_sql, index, path, "its runs", say_left_out, err, errlen) ||
              run_sql(db, calibrations_sql, index, shard_campaign, campaign_id, path,
                      "copying its calibrations and designs", err, errlen) ||
              run_sql(db, "COMMIT", 0, 0, 0, path, "committing the merge", err, errlen);
