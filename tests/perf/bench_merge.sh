@@ -4,9 +4,9 @@
 # shards; each shard's runs are then replicated through SQL to RUNS / SHARDS runs with plan keys
 # of their own (each a copy of one of its real runs: its 23 metrics, varied a little, and its
 # verdict), and the plan's size set to RUNS. Then the merge into a new store is timed REPEAT
-# times (min and median, s, and runs a second at the min; its processor time likewise, which a
-# loaded machine changes less than the wall time), and once more into the merged store
-# (everything there already: what a merge again costs).
+# times (min and median, s, and runs a second at the min; its CPU time, user + system, likewise,
+# in runs a CPU-second: a loaded machine changes it less than the wall time), and once more into
+# the merged store (everything there already: what a merge again costs).
 # usage: bench_merge.sh DROPTEST REPO WORKDIR [REPEAT] [RUNS] [SHARDS]
 set -eu
 bin=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
@@ -73,8 +73,8 @@ for _ in $(seq "$repeat"); do
   cpus+=("$(awk '{print $1 + $2}' "$dir/bench_merge.time")")
 done
 printf '%s\n' "${cpus[@]}" | sort -n | awk -v n="$total" '{v[NR] = $1}
-  END {printf "its processor time (user + system): min %.2f s, median %.2f s: %.0f runs a processor-second\n", v[1], v[int((NR + 1) / 2)], n / v[1]}'
-echo "load average: $(cut -d' ' -f1-3 /proc/loadavg)"
+  END {printf "its CPU time (user + system): min %.2f s, median %.2f s: %.0f runs a CPU-second (issue 17 asks for 50 000)\n", v[1], v[int((NR + 1) / 2)], n / v[1]}'
+echo "load average: $(cut -d' ' -f1-3 /proc/loadavg) on $(nproc) cores (a shared machine's wall time says more about the load than about the merge: compare CPU seconds)"
 [ "$(sqlite3 "$out" "SELECT count(*) || ' ' || c.status FROM run r JOIN campaign c USING (campaign_id) GROUP BY c.status")" = "$total completed" ]
 printf '%s\n' "${times[@]}" | sort -n | awk -v n="$total" '{v[NR] = $1}
   END {printf "merge of %d runs into a new store: min %.2f s, median %.2f s: %.0f runs/s\n", n, v[1], v[int((NR + 1) / 2)], n / v[1]}'
