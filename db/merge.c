@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "drop.h"
 #include "store_raw.h"
 
 /* Runs every statement of sql, binding ?1 index, ?2 the shard's campaign, ?3 the merged one
@@ -69,6 +70,57 @@ static char *copy_text(const unsigned char *text)
     return c;
 }
 
+/* The latest campaign of schema's store named name whose --shard differs from spec (of the same
+ * split /N only, when same_split), but campaign not_id: 1 and its id and spec into *id and
+ * other (othlen bytes), 0 when there is none, -1 on an error of the database. */
+static int other_shard(sqlite3 *db, const char *schema, const char *name, const char *spec,
+                       int same_split, int64_t not_id, int64_t *id, char *other, size_t othlen)
+{
+    char sql[600];
+    snprintf(sql, sizeof sql,
+             "WITH s AS (SELECT campaign_id, json_extract(parameters, '$.\"--shard\"') AS spec"
+             "  FROM %s.campaign WHERE name = ?1)"
+             "SELECT campaign_id, spec FROM s WHERE spec IS NOT NULL AND spec <> ?2"
+             "   AND campaign_id <> ?3"
+             "   AND (?4 = 0 OR substr(spec, instr(spec, '/')) = substr(?2, instr(?2, '/')))"
+             " ORDER BY campaign_id DESC LIMIT 1",
+             schema);
+    sqlite3_stmt *st = NULL;
+    int rc = sqlite3_prepare_v2(db, sql, -1, &st, NULL);
+    if (rc == SQLITE_OK) {
+        sqlite3_bind_text(st, 1, name, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(st, 2, spec, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_int64(st, 3, not_id);
+        sqlite3_bind_int(st, 4, same_split);
+        rc = sqlite3_step(st);
+    }
+    int found = rc == SQLITE_ROW;
+    if (found) {
+        *id = sqlite3_column_int64(st, 0);
+        snprintf(other, othlen, "%s", (const char *)sqlite3_column_text(st, 1));
+    }
+    sqlite3_finalize(st);
+    return found ? 1 : rc == SQLITE_DONE ? 0 : -1;
+}
+
+int merge_refuse_other_shard(struct store *s, const char *name, int k, int n, char *err,
+                             size_t errlen)
+{
+    char spec[32], other[64];
+    int64_t id = 0;
+    snprintf(spec, sizeof spec, "%d/%d", k, n);
+    int rc = other_shard(store_db(s), "main", name, spec, 0, 0, &id, other, sizeof other);
+    if (rc < 0)
+        snprintf(err, errlen, "%s: reading its campaigns: %s", store_path(s),
+                 sqlite3_errmsg(store_db(s)));
+    else if (rc)
+        snprintf(err, errlen,
+                 "%s: holds shard %s of campaign '%s' (campaign %lld), not shard %s: a store is "
+                 "one shard's (run each shard with its own --db)",
+                 store_path(s), other, name, (long long)id, spec);
+    return rc ? -1 : 0;
+}
+
 int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, char *err,
                      size_t errlen)
 {
@@ -78,11 +130,13 @@ int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, 
     sqlite3_stmt *st = NULL;
     int rc = sqlite3_prepare_v2(db,
                                 "SELECT campaign_id, name, coalesce(script_sha256, ''), status, "
-                                "script, parameters FROM shard.campaign "
+                                "script, parameters, json_extract(parameters, '$.\"--shard\"') "
+                                "FROM shard.campaign "
                                 "WHERE json_extract(parameters, '$.\"--shard\"') IS NOT NULL "
                                 "ORDER BY campaign_id DESC LIMIT 1",
                                 -1, &st, NULL);
     int found = 0;
+    char spec[64] = "", other[64];
     if (rc == SQLITE_OK && (rc = sqlite3_step(st)) == SQLITE_ROW) {
         sh->campaign_id = sqlite3_column_int64(st, 0);
         snprintf(sh->name, sizeof sh->name, "%s", (const char *)sqlite3_column_text(st, 1));
@@ -90,37 +144,28 @@ int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, 
         snprintf(sh->status, sizeof sh->status, "%s", (const char *)sqlite3_column_text(st, 3));
         sh->script = copy_text(sqlite3_column_text(st, 4));
         sh->parameters = copy_text(sqlite3_column_text(st, 5));
+        snprintf(spec, sizeof spec, "%s", (const char *)sqlite3_column_text(st, 6));
         found = 1;
         rc = SQLITE_DONE;
     }
     if (rc != SQLITE_DONE)
         snprintf(err, errlen, "%s: reading its campaign: %s", path, sqlite3_errmsg(db));
     sqlite3_finalize(st);
-    st = NULL;
-    /* another shard of the same split in the same store: only the last would be merged, the
-     * other lost without a word */
-    if (rc == SQLITE_DONE && found &&
-        sqlite3_prepare_v2(
-            db,
-            "WITH s AS (SELECT campaign_id, name,"
-            "  json_extract(parameters, '$.\"--shard\"') AS spec FROM shard.campaign)"
-            "SELECT o.campaign_id, o.spec, f.spec FROM s o JOIN s f ON f.campaign_id = ?1"
-            " WHERE o.campaign_id <> f.campaign_id AND o.name = f.name AND o.spec <> f.spec"
-            "   AND substr(o.spec, instr(o.spec, '/')) = substr(f.spec, instr(f.spec, '/'))"
-            " ORDER BY o.campaign_id LIMIT 1",
-            -1, &st, NULL) == SQLITE_OK) {
-        sqlite3_bind_int64(st, 1, sh->campaign_id);
-        if (sqlite3_step(st) == SQLITE_ROW) {
-            snprintf(err, errlen,
-                     "%s: holds shard %s of campaign '%s' (campaign %lld) and shard %s (campaign "
-                     "%lld): a store is one shard's (run each shard with its own --db)",
-                     path, (const char *)sqlite3_column_text(st, 2), sh->name,
-                     (long long)sh->campaign_id, (const char *)sqlite3_column_text(st, 1),
-                     (long long)sqlite3_column_int64(st, 0));
-            rc = SQLITE_ERROR;
-        }
-    }
-    sqlite3_finalize(st);
+    /* another shard of the same split in the same store (written by a droptest that did not
+     * refuse it at run time): only the last would be merged, the other lost without a word */
+    int64_t other_id = 0;
+    int two = rc == SQLITE_DONE && found
+                  ? other_shard(db, "shard", sh->name, spec, 1, sh->campaign_id, &other_id, other,
+                                sizeof other)
+                  : 0;
+    if (two > 0)
+        snprintf(err, errlen,
+                 "%s: holds shard %s of campaign '%s' (campaign %lld) and shard %s (campaign "
+                 "%lld): a store is one shard's (run each shard with its own --db)",
+                 path, spec, sh->name, (long long)sh->campaign_id, other, (long long)other_id);
+    else if (two < 0)
+        snprintf(err, errlen, "%s: reading its campaigns: %s", path, sqlite3_errmsg(db));
+    if (two) rc = SQLITE_ERROR;
     detach(db);
     if (rc != SQLITE_DONE) {
         merge_shard_free(sh);
@@ -386,33 +431,69 @@ static const char calibrations_sql[] =
     "                                          WHERE x.campaign_id = ?3 AND x.name = d.name)"
     " ORDER BY d.design_id;";
 
-/* A staged run of shard index the copy left out (it refers to a gear, condition or source the
- * shard does not hold: a store edited by hand): said into err. Returns 0, or -1. */
-static int check_copied(sqlite3 *db, int index, const char *path, char *err, size_t errlen)
+/* Steps sql (?1 bound to the shard's index, ?2 where it has one to DROP_NCHANNELS), which
+ * finds the first damaged row of shard index: said into err by say, or an error of the
+ * database naming what was checked. Returns 0 when it finds none, or -1. */
+static int check_shard(sqlite3 *db, const char *sql, int index, const char *path, const char *what,
+                       void (*say)(sqlite3_stmt *st, const char *path, char *err, size_t errlen),
+                       char *err, size_t errlen)
 {
     sqlite3_stmt *st = NULL;
-    int rc = sqlite3_prepare_v2(
-        db,
-        "SELECT r.run_id, r.plan_key, r.gear_id, r.condition_id, r.source_id"
-        "  FROM temp.merge_id i JOIN shard.run r ON r.run_id = i.old_id"
-        " WHERE i.shard = ?1 AND NOT EXISTS (SELECT 1 FROM main.run m WHERE m.run_id = i.new_id)"
-        " ORDER BY r.run_id LIMIT 1",
-        -1, &st, NULL);
+    int rc = sqlite3_prepare_v2(db, sql, -1, &st, NULL);
     if (rc == SQLITE_OK) {
         sqlite3_bind_int(st, 1, index);
+        if (sqlite3_bind_parameter_count(st) >= 2) sqlite3_bind_int(st, 2, DROP_NCHANNELS);
         rc = sqlite3_step(st);
     }
     if (rc == SQLITE_ROW)
-        snprintf(err, errlen,
-                 "%s: run %lld (%.60s...) refers to a gear, condition or source it does not hold "
-                 "(gear %lld, condition %lld, source %lld): the store is damaged",
-                 path, (long long)sqlite3_column_int64(st, 0),
-                 (const char *)sqlite3_column_text(st, 1), (long long)sqlite3_column_int64(st, 2),
-                 (long long)sqlite3_column_int64(st, 3), (long long)sqlite3_column_int64(st, 4));
+        say(st, path, err, errlen);
     else if (rc != SQLITE_DONE)
-        snprintf(err, errlen, "%s: checking its runs: %s", path, sqlite3_errmsg(db));
+        snprintf(err, errlen, "%s: checking %s: %s", path, what, sqlite3_errmsg(db));
     sqlite3_finalize(st);
     return rc == SQLITE_DONE ? 0 : -1;
+}
+
+/* A staged run of shard ?1 the copy left out (it refers to a gear, condition or source the
+ * shard does not hold: a store edited by hand). */
+static const char left_out_sql[] =
+    "SELECT r.run_id, r.plan_key, r.gear_id, r.condition_id, r.source_id"
+    "  FROM temp.merge_id i JOIN shard.run r ON r.run_id = i.old_id"
+    " WHERE i.shard = ?1 AND NOT EXISTS (SELECT 1 FROM main.run m WHERE m.run_id = i.new_id)"
+    " ORDER BY r.run_id LIMIT 1";
+
+static void say_left_out(sqlite3_stmt *st, const char *path, char *err, size_t errlen)
+{
+    snprintf(err, errlen,
+             "%s: run %lld (%.60s...) refers to a gear, condition or source it does not hold "
+             "(gear %lld, condition %lld, source %lld): the store is damaged",
+             path, (long long)sqlite3_column_int64(st, 0), (const char *)sqlite3_column_text(st, 1),
+             (long long)sqlite3_column_int64(st, 2), (long long)sqlite3_column_int64(st, 3),
+             (long long)sqlite3_column_int64(st, 4));
+}
+
+/* A staged run of shard ?1 whose time history its bytes cannot hold (what store_get_history
+ * refuses: its channels not a list of 1 to ?2 names, binary64 shorter than 8 bytes a sample a
+ * channel, a compact one than a byte a sample). Only the rows' headers and lengths are read. */
+static const char damaged_history_sql[] =
+    "WITH h AS (SELECT i.old_id, h.samples, length(h.data) AS bytes, h.encoding,"
+    "  CASE WHEN json_valid(h.channels) AND json_type(h.channels) = 'array'"
+    "       THEN json_array_length(h.channels) ELSE 0 END AS channels"
+    "  FROM temp.merge_id i JOIN shard.history h ON h.run_id = i.old_id WHERE i.shard = ?1)"
+    "SELECT h.old_id, r.plan_key, h.samples, h.channels, h.bytes, h.encoding"
+    "  FROM h JOIN shard.run r ON r.run_id = h.old_id"
+    " WHERE h.channels NOT BETWEEN 1 AND ?2 OR h.samples < 0"
+    "    OR CASE h.encoding WHEN 'f64' THEN h.bytes / 8 / h.channels < h.samples"
+    "                       ELSE h.samples > 1 AND h.bytes < h.samples END"
+    " ORDER BY h.old_id LIMIT 1";
+
+static void say_damaged_history(sqlite3_stmt *st, const char *path, char *err, size_t errlen)
+{
+    snprintf(err, errlen,
+             "%s: run %lld (%.60s...): a damaged time history: %lld bytes (%s) cannot hold %lld "
+             "samples of %d channels: the store is damaged",
+             path, (long long)sqlite3_column_int64(st, 0), (const char *)sqlite3_column_text(st, 1),
+             (long long)sqlite3_column_int64(st, 4), (const char *)sqlite3_column_text(st, 5),
+             (long long)sqlite3_column_int64(st, 2), sqlite3_column_int(st, 3));
 }
 
 int merge_copy(struct store *s, int index, const char *path, int64_t shard_campaign,
@@ -422,11 +503,13 @@ int merge_copy(struct store *s, int index, const char *path, int64_t shard_campa
     if (attach(db, path, err, errlen)) return -1;
     int rc = run_sql(db, "BEGIN IMMEDIATE", 0, 0, 0, path, "starting the merge", err, errlen);
     if (rc == 0)
-        rc = run_sql(db, refs_sql, index, shard_campaign, campaign_id, path,
+        rc = check_shard(db, damaged_history_sql, index, path, "its time histories",
+                         say_damaged_history, err, errlen) ||
+             run_sql(db, refs_sql, index, shard_campaign, campaign_id, path,
                      "copying its gears, rigs, conditions, sources and criteria", err, errlen) ||
              run_sql(db, runs_sql, index, shard_campaign, campaign_id, path,
                      "copying its runs, metrics, histories and verdicts", err, errlen) ||
-             check_copied(db, index, path, err, errlen) ||
+             check_shard(db, left_out_sql, index, path, "its runs", say_left_out, err, errlen) ||
              run_sql(db, calibrations_sql, index, shard_campaign, campaign_id, path,
                      "copying its calibrations and designs", err, errlen) ||
              run_sql(db, "COMMIT", 0, 0, 0, path, "committing the merge", err, errlen);
