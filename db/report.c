@@ -111,16 +111,19 @@ static void put_tex(FILE *f, const char *s)
     }
 }
 
-/* Markdown (GitHub's tables): a | ends a cell unless escaped, a \ escapes what follows, and
- * < would open raw HTML. */
+/* Markdown (GitHub's tables, CommonMark): a | ends a cell unless escaped and a \ escapes what
+ * follows. A < opens raw HTML or an autolink only before a letter, /, ! or ? (CommonMark 0.30,
+ * sections 6.5 and 6.6), an & an entity only before a letter or #, a > a block quote only
+ * first on a line: escaped there with a \, printed as it is everywhere else ("<=" reads
+ * "<=" in the file and in the rendering). */
 static void put_md(FILE *f, const char *s)
 {
-    for (; *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '|' || c == '\\')
+    for (const char *p = s; *p; p++) {
+        unsigned char c = (unsigned char)*p, next = (unsigned char)p[1];
+        int letter = (next | 0x20) >= 'a' && (next | 0x20) <= 'z';
+        if (c == '|' || c == '\\' || (c == '<' && (letter || (next && strchr("/!?", next)))) ||
+            (c == '&' && (letter || next == '#')) || (c == '>' && p == s))
             fprintf(f, "\\%c", c);
-        else if (c == '<' || c == '>')
-            fputs(c == '<' ? "&lt;" : "&gt;", f);
         else
             fputc(c < 0x20 || c == 0x7f ? ' ' : c, f);
     }

@@ -40,7 +40,7 @@ print(d['matched'], d['verdicts_changed'], len(d['only_a']), d['only_b'][0]['sin
 # the one verdict that changed: max_stroke at 5 m/s, 434 mm before, 428 mm with the higher
 # pressure (the store's verdicts say so too)
 expect verdict-store 0 '^"base",5(\.0)?,0$' -- "$bin" sql --db "$db" --csv "SELECT c.name, k.sink_speed, v.passed FROM verdict v JOIN run r USING (run_id) JOIN campaign c USING (campaign_id) JOIN condition k USING (condition_id) WHERE c.name = 'base' AND v.passed = 0"
-expect verdict-changed 0 '^\| theoretical \| V = 5 m/s, N = 1, m = 9400 kg \| max_stroke &lt;= 0.43 \| fail \| pass \|$' -- "$bin" diff --db "$db" base variant
+expect verdict-changed 0 '^\| theoretical \| V = 5 m/s, N = 1, m = 9400 kg \| max_stroke <= 0.43 \| fail \| pass \|$' -- "$bin" diff --db "$db" base variant
 expect only-b 0 '^- theoretical, V = 6 m/s, N = 1, m = 9400 kg \(run [0-9]+\)$' -- "$bin" diff --db "$db" base variant
 expect summary 0 '^3 conditions matched, 0 only in A, 1 only in B; 1 verdicts changed.$' -- "$bin" diff --db "$db" base variant
 # md: the stroke at 3 m/s in mm, the difference with its unit and sign, relative to A

@@ -190,7 +190,7 @@ expect csv-number 0 '^"\\input\{/etc/passwd\}",5,1,"\|Theoretical simulation - '
 # every row of a Markdown table has the header's seven cell borders, eight fields (escaped |
 # do not count)
 expect md-cells 0 '^8$' -- bash -c "grep '^| ' '$tmp/esc/r.md' | sed 's/\\\\\\\\//g; s/\\\\|//g' | awk -F'|' '{ print NF }' | sort -u"
-expect md-label 0 '\| a\^b~c\\\|d \\\\ 50% #1 \$x\$ \{y\} _z & &lt;w&gt; \|' -- cat "$tmp/esc/r.md"
+expect md-label 0 '\| a\^b~c\\\|d \\\\ 50% #1 \$x\$ \{y\} _z & \\<w> \|' -- cat "$tmp/esc/r.md"
 expect html-gear 0 '<b>=HYPERLINK\(&quot;x&quot;\)</b>' -- cat "$tmp/esc/r.html"
 expect html-label 0 'a\^b~c\|d \\ 50% #1 \$x\$ \{y\} _z &amp; &lt;w&gt;' -- cat "$tmp/esc/r.html"
 

@@ -79,9 +79,23 @@ IFS='|' read -r wv wm wr ws wl wk <<<"$worst"
 expect vl-html-limit 0 "<tr class=\"fail\"><td>FAILED</td><td>stroke</td><td>max_stroke &lt;= 420.00 mm</td><td>$wv</td><td>$wm</td><td>$wr: theoretical, paper main gear</td><td>$ws</td><td>$wl</td><td>$wk</td><td>0.00</td></tr>" -- cat "$vl/verdicts.html"
 expect vl-html-rows 0 '^48$' -- bash -c "grep -c '^<tr class=\"\\(pass\\|fail\\)\"><td>\\(passed\\|FAILED\\)</td>' '$vl/verdicts.html'"
 expect vl-html-sign 0 'Margin: how far the value lies inside the limit' -- cat "$vl/verdicts.html"
-expect vl-md-limit 0 "^\\| FAILED \\| stroke \\| max_stroke &lt;= 420.00 mm \\| $wv \\| $wm \\| $wr: theoretical" -- cat "$vl/verdicts.md"
+# Markdown prints "<=" as it reads, not HTML's "&lt;=" (which a Markdown file shows raw)
+expect vl-md-limit 0 "^\\| FAILED \\| stroke \\| max_stroke <= 420.00 mm \\| $wv \\| $wm \\| $wr: theoretical" -- cat "$vl/verdicts.md"
+expect vl-md-no-entity 0 '^0$' -- bash -c "grep -c '&lt;\\|&gt;' '$vl/verdicts.md' || true"
 # a dimensionless criterion prints its figures without a unit (no "1")
-expect vl-md-dimensionless 0 '^\| FAILED \| load_factor &lt;= 1.5 \| load_factor &lt;= 1.5 \| [0-9.]+ \| -[0-9.]+ \| ' -- cat "$vl/verdicts.md"
+expect vl-md-dimensionless 0 '^\| FAILED \| load_factor <= 1.5 \| load_factor <= 1.5 \| [0-9.]+ \| -[0-9.]+ \| ' -- cat "$vl/verdicts.md"
+# what Markdown does need escaped in a cell: a | (it ends the cell), and a < or & that would
+# open an HTML tag or an entity; a < before a space or = stays as it is
+mkdir -p "$tmp/mde"
+cp "$repo/tests/lua/gear.lua" "$tmp/mde/gear.lua"
+cat >"$tmp/mde/c.lua" <<'LUA'
+local dt = require "droptest"
+dt.campaign "md escapes"
+dt.criterion { "max_stroke <= 420 mm", name = "a|b <br> &amp; c < d" }
+dt.run { gear = dt.gear "gear.lua", condition = dt.condition { sink_speed = 3 }, duration = 0.6 }
+LUA
+"$bin" run "$tmp/mde/c.lua" --db "$tmp/mde.db" >/dev/null 2>&1
+expect md-escape-cell 0 '^\| (passed|FAILED) \| a\\\|b \\<br> \\&amp; c < d \| max_stroke <= 420.00 mm \| ' -- "$bin" report --db "$tmp/mde.db"
 "$bin" report --db "$tmp/vl.db" --format tex >"$tmp/vl.tex"
 expect vl-tex-limit 0 '^FAILED & stroke & max\\_\\allowbreak\{\}stroke \\textless\{\}= 420.00 mm & [0-9.]+ mm & -[0-9.]+ mm & ' -- cat "$tmp/vl.tex"
 # the note under a cut verdict table (TeX lists 40 of 48) names the store its query reads

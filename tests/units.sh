@@ -94,7 +94,7 @@ print('converted')" "$tmp/si.csv" "$tmp/us.csv"
 expect run-report-us 0 '^\| Theoretical simulation \| 15.22 \| 14.30 \| 35469.56 \| 32885.54 \|' -- cat "$tmp/r_us.md"
 expect run-report-us-title 0 'V_s = 10 ft/s, lift ratio N = 1$' -- cat "$tmp/r_us.md"
 # its verdict table in US units too: limit, value and margin in in, the condition in ft/s and lb
-expect run-report-us-verdict 0 '^\| passed \| max_stroke &lt;= 17 in \| max_stroke &lt;= 17.000 in \| [0-9.]+ in \| \+[0-9.]+ in \| .* \| 10.000 \| 1.000 \| [0-9.]+ \| 0.00 \|$' -- cat "$tmp/r_us.md"
+expect run-report-us-verdict 0 '^\| passed \| max_stroke <= 17 in \| max_stroke <= 17.000 in \| [0-9.]+ in \| \+[0-9.]+ in \| .* \| 10.000 \| 1.000 \| [0-9.]+ \| 0.00 \|$' -- cat "$tmp/r_us.md"
 expect run-report-us-verdict-head 0 '\| Sink speed / ft/s \| Lift ratio \| Drop mass / lb \|' -- cat "$tmp/r_us.md"
 expect run-report-si 0 '^\| Theoretical simulation \| 386.58 \| 363.22 \| 157.78 \| 44586.81 \|' -- cat "$tmp/r_si.md"
 expect simulate-us 0 'maximum shock-absorber stroke +[0-9.]+ in ' -- "$bin" simulate --gear "$gear" --sink "10 ft/s" --units imperial
