@@ -77,8 +77,10 @@ int headline_find(struct store *s, int64_t campaign_id, struct headline *h, char
     return 0;
 }
 
-char *headline_text(const struct headline *h, int counts, char *buf, size_t n)
+char *headline_text(const struct headline *h, int counts, enum units_system sys, char *buf,
+                    size_t n)
 {
+    struct units_display v = units_display("m/s", sys);
     int len =
         counts ? snprintf(buf, n, "criteria: %lld passed, %lld failed; ", h->passed, h->failed) : 0;
     if (len < 0 || (size_t)len >= n) return buf;
@@ -86,8 +88,9 @@ char *headline_text(const struct headline *h, int counts, char *buf, size_t n)
         snprintf(buf + len, n - (size_t)len, "no model row shares a condition with a measured row");
     else
         snprintf(buf + len, n - (size_t)len,
-                 "largest disagreement with the measured row: %s at V_s = %g m/s, N = %g: %s "
+                 "largest disagreement with the measured row: %s at V_s = %g %s, N = %g: %s "
                  "%.2f %% from %s",
-                 h->metric, h->sink, h->lift, h->model, 100.0 * h->error, h->measured);
+                 h->metric, h->sink * v.scale, v.unit, h->lift, h->model, 100.0 * h->error,
+                 h->measured);
     return buf;
 }

@@ -9,6 +9,7 @@
 #include <stdint.h>
 
 #include "store.h"
+#include "units.h"
 
 struct headline {
     int found;                /* 0: no model row shares a condition with a measured (bench) row */
@@ -27,7 +28,9 @@ int headline_find(struct store *s, int64_t campaign_id, struct headline *h, char
 
 /* The headline in words into buf of n bytes ("largest disagreement with the measured row:
  * max_tire_force at V_s = 5 m/s, N = 1: Theoretical simulation 31.80 % from Drop test"), or
- * one saying there is none; with counts, the verdict count before it. Returns buf. */
-char *headline_text(const struct headline *h, int counts, char *buf, size_t n);
+ * one saying there is none; with counts, the verdict count before it; the sink speed in sys
+ * (core/units.c). Returns buf. */
+char *headline_text(const struct headline *h, int counts, enum units_system sys, char *buf,
+                    size_t n);
 
 #endif

@@ -1379,15 +1379,18 @@ static int gather(struct store *s, const struct plot_request *rq, struct figure 
     for (int i = 1; i < f->n; i++)
         if (f->s[i].sink != f->s[0].sink || f->s[i].lift != f->s[0].lift) same = 0;
     char cond[96] = "";
+    struct display v = plot_unit("m/s"); /* the sink speed in the axes' units */
     if (!sweep && same)
-        snprintf(cond, sizeof cond, ", V_s = %g m/s, N = %g", f->s[0].sink, f->s[0].lift);
+        snprintf(cond, sizeof cond, ", V_s = %g %s, N = %g", f->s[0].sink * v.scale, v.unit,
+                 f->s[0].lift);
     for (int i = 0; !sweep && i < f->n; i++) {
         struct series *sr = &f->s[i];
         char label[sizeof sr->label + 64];
         if (same)
             snprintf(label, sizeof label, "%s", sr->source);
         else
-            snprintf(label, sizeof label, "%s, %g m/s, N = %g", sr->source, sr->sink, sr->lift);
+            snprintf(label, sizeof label, "%s, %g %s, N = %g", sr->source, sr->sink * v.scale,
+                     v.unit, sr->lift);
         snprintf(sr->label, sizeof sr->label, "%.255s", label);
     }
     if (rq->title)

@@ -458,10 +458,12 @@ static int rig_note(struct store *s, const struct report_options *o, FILE *out, 
         char text[768];
         double p = column_or_nan(st, 1), t = column_or_nan(st, 2), n = column_or_nan(st, 3);
         double lo = column_or_nan(st, 4), hi = column_or_nan(st, 5);
+        struct display dp = display_in("Pa", o->units), dt = display_in("N", o->units);
         int len = snprintf(text, sizeof text,
-                           "Drop simulation on %s: lift set-point %.4f MPa gauge (Eq. 16, "
-                           "T = n p pi R^2 = %.2f kN, N = %.3f)",
-                           (const char *)sqlite3_column_text(st, 0), p * 1e-6, t * 1e-3, n);
+                           "Drop simulation on %s: lift set-point %.*f %s gauge (Eq. 16, "
+                           "T = n p pi R^2 = %.*f %s, N = %.3f)",
+                           (const char *)sqlite3_column_text(st, 0), dp.decimals, p * dp.scale,
+                           dp.unit, dt.decimals, t * dt.scale, dt.unit, n);
         if (isfinite(lo) && isfinite(hi) && len > 0 && (size_t)len < sizeof text)
             snprintf(text + len, sizeof text - (size_t)len,
                      "; over the impact the lift stays within %.2f to %.2f of it", lo, hi);
@@ -545,9 +547,9 @@ static int write_condition(struct store *s, const struct report_options *o, FILE
                               .units = o->units};
     char caption[200];
     snprintf(caption, sizeof caption,
-             "Load-stroke diagram at V_s = %g m/s, N = %g: strut force against stroke, tire "
+             "Load-stroke diagram at V_s = %g %s, N = %g: strut force against stroke, tire "
              "force against CG displacement, one curve per source (the paper's Figs. 9-12)",
-             sink, lift);
+             sink * v.scale, v.unit, lift);
     return html_figure(s, out, &rq, caption, err, errlen);
 }
 
@@ -1600,7 +1602,7 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
             sqlite3_finalize(st);
             return -1;
         }
-        if (h.found) put_note(out, o->format, headline_text(&h, 1, text, sizeof text));
+        if (h.found) put_note(out, o->format, headline_text(&h, 1, o->units, text, sizeof text));
     }
     struct summary u = {.nswept = 0};
     int chosen = isfinite(o->sink) || o->all_conditions || o->nconditions > 0;

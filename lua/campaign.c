@@ -1329,7 +1329,7 @@ static int execute(struct campaign *c)
                 c->shard, c->shards, c->runs + c->resumed, total);
     struct headline hl; /* beside the verdict count, the largest model-measured disagreement */
     if (headline_find(c->host->store, c->host->campaign_id, &hl, err, sizeof err) == 0 && hl.found)
-        fprintf(stderr, "  %s\n", headline_text(&hl, 0, err, sizeof err));
+        fprintf(stderr, "  %s\n", headline_text(&hl, 0, UNITS_SI, err, sizeof err));
     if (c->failed) return CAMPAIGN_RUNS_FAILED;
     if (c->failed_criteria || c->tests_failed) return CAMPAIGN_CRITERION_FAILED;
     return CAMPAIGN_OK;

@@ -63,6 +63,21 @@ pdftotext "$tmp/ls5us.pdf" "$tmp/ls5us.txt" 2>/dev/null
 expect ls-us-axes 0 '^Stroke / in Strut force / lbf$' -- bash -c "echo \$(grep -x 'Stroke / in' '$tmp/ls5us.txt') \$(grep -x 'Strut force / lbf' '$tmp/ls5us.txt')"
 expect ls-us-stroke 0 "structural stroke $(python3 -c 'print("%g" % (0.480 / 0.0254))') in" -- cat "$tmp/ls5us.txt"
 expect ls-us-no-si 0 '^0$' -- bash -c "grep -c ' mm\\| kN' '$tmp/ls5us.txt' || true"
+# ... and the title's sink speed (5 m/s is 5 / 0.3048 ft/s), and each curve's in the legend
+# when the curves' conditions differ
+expect ls-us-title 0 "^Load-stroke diagram, V_s = $(python3 -c 'print("%g" % (5 / 0.3048))') ft/s, N = 1\$" -- cat "$tmp/ls5us.txt"
+"$bin" plot --db "$db" --campaign "paper tables" --kind load-stroke --units imperial --out "$tmp/lsallus.pdf" >/dev/null 2>&1
+expect ls-us-legend 0 "^Drop simulation, $(python3 -c 'print("%g" % (7 / 0.3048))') ft/s, N = 1\$" -- bash -c "pdftotext '$tmp/lsallus.pdf' - 2>/dev/null"
+expect ls-us-legend-no-si 0 '^0$' -- bash -c "pdftotext '$tmp/lsallus.pdf' - 2>/dev/null | grep -c 'm/s' || true"
+# the imperial report: the figures' captions, the headline, the rig's note in US units too
+# (they said 5 m/s, MPa and kN under tables in ft/s)
+"$bin" report --db "$db" --campaign "paper tables" --format html --units imperial --out "$tmp/us.html" >/dev/null 2>&1
+v5=$(python3 -c 'print("%g" % (5 / 0.3048))')
+expect report-us-caption 0 "<figcaption>Load-stroke diagram at V_s = $v5 ft/s, N = 1: " -- cat "$tmp/us.html"
+expect report-us-headline 0 "largest disagreement with the measured row: max_tire_force at V_s = $v5 ft/s, N = 1" -- cat "$tmp/us.html"
+expect report-us-rig 0 'lift set-point [0-9.]+ psi gauge \(Eq. 16, T = n p pi R\^2 = [0-9]+ lbf, N = 1.000\)' -- cat "$tmp/us.html"
+expect report-us-no-si 0 '^0$' -- bash -c "sed 's/<pre>.*//' '$tmp/us.html' | sed -n '/<h2>Gears/,\$p' | grep -c '[0-9] m/s\\|MPa\\| kN' || true"
+expect report-us-md-headline 0 "at V_s = $v5 ft/s, N = 1: " -- "$bin" report --db "$db" --campaign "paper tables" --units imperial
 "$bin" plot --db "$db" --campaign "paper tables" --kind sweep --metric system_energy --units imperial --out "$tmp/energyus.pdf" >/dev/null 2>&1
 expect sweep-us 0 '^Shock-absorbing system energy / ft-lbf$' -- bash -c "pdftotext '$tmp/energyus.pdf' - 2>/dev/null"
 # Fig. 8's panel: the actuators' pressure is gauge (core/rig.c gives it so) and says so
