@@ -416,12 +416,16 @@ static const struct bound *bound_of(const char *quantity)
 }
 
 static const char sql_limits[] =
-    "SELECT name, quantity, limit_value, operator FROM criterion WHERE campaign_id = ?1 "
+    "SELECT name, quantity, limit_value, operator, criterion_id FROM criterion "
+    "WHERE campaign_id = ?1 "
     "AND quantity IN ('max_stroke', 'max_strut_force', 'max_cg_displacement', "
     "'max_tire_force', 'load_factor') ORDER BY criterion_id";
 static const char sql_failed[] =
     "SELECT k.quantity FROM verdict v JOIN criterion k USING (criterion_id) "
     "WHERE v.run_id = ?1 AND v.passed = 0 ORDER BY k.criterion_id";
+/* whether a criterion judged a run: a criterion of the runs tagged "reserve" (a 25.723
+ * reserve-energy drop) bounds their figures, not the limit drop's */
+static const char sql_judged[] = "SELECT 1 FROM verdict WHERE run_id = ?1 AND criterion_id = ?2";
 /* the weight a load factor divides by: max tire force / load factor (core/metrics.c) */
 static const char sql_weight[] =
     "SELECT t.value / l.value FROM metric t JOIN metric l ON l.run_id = t.run_id "
@@ -450,9 +454,18 @@ static void mark_failure(struct figure *f, const struct series *sr, const struct
     m->y = isfinite(y[k]) ? y[k] : NAN;
 }
 
+static int judged(sqlite3_stmt *jt, int64_t run, int64_t criterion)
+{
+    sqlite3_reset(jt);
+    sqlite3_bind_int64(jt, 1, run);
+    sqlite3_bind_int64(jt, 2, criterion);
+    return sqlite3_step(jt) == SQLITE_ROW;
+}
+
 /* The lines that bound a load-stroke diagram: each gear's structural and operating stroke,
- * the campaign's criteria on its quantities (a load factor as the tire force it allows), and
- * a mark on each run's curve where it failed one of them. */
+ * the campaign's criteria on its quantities that judged one of its runs (a load factor as
+ * the tire force it allows each run it judged), and a mark on each run's curve where it
+ * failed one of them. */
 static int load_stroke_limits(struct store *s, struct figure *f, int64_t cid,
                               const struct run_gear *gears, char *err, size_t errlen)
 {
@@ -466,11 +479,12 @@ static int load_stroke_limits(struct store *s, struct figure *f, int64_t cid,
         snprintf(text, sizeof text, "structural stroke %g %s", gears[i].stroke * mm, lu);
         add_limit(f, 0, 1, gears[i].stroke * mm, text);
     }
-    sqlite3_stmt *st, *wt;
-    if (sqlite3_prepare_v2(store_db(s), sql_limits, -1, &st, NULL) != SQLITE_OK)
-        return db_fail(s, "reading the criteria", err, errlen);
-    if (sqlite3_prepare_v2(store_db(s), sql_weight, -1, &wt, NULL) != SQLITE_OK) {
+    sqlite3_stmt *st = NULL, *wt = NULL, *jt = NULL;
+    if (sqlite3_prepare_v2(store_db(s), sql_limits, -1, &st, NULL) != SQLITE_OK ||
+        sqlite3_prepare_v2(store_db(s), sql_weight, -1, &wt, NULL) != SQLITE_OK ||
+        sqlite3_prepare_v2(store_db(s), sql_judged, -1, &jt, NULL) != SQLITE_OK) {
         sqlite3_finalize(st);
+        sqlite3_finalize(wt);
         return db_fail(s, "reading the criteria", err, errlen);
     }
     sqlite3_bind_int64(st, 1, cid);
@@ -478,6 +492,11 @@ static int load_stroke_limits(struct store *s, struct figure *f, int64_t cid,
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
         const struct bound *b = bound_of((const char *)sqlite3_column_text(st, 1));
         if (!b) continue;
+        int64_t criterion = sqlite3_column_int64(st, 4);
+        int any = 0; /* drawn on the figures of the runs it judged only */
+        for (int i = 0; i < f->n && !any; i++)
+            any = judged(jt, f->s[i].run, criterion);
+        if (!any) continue;
         double limit = sqlite3_column_double(st, 2);
         struct display d = plot_unit(b->unit);
         snprintf(text, sizeof text, "%.40s %.2s %g%s%s", b->quantity,
@@ -487,7 +506,8 @@ static int load_stroke_limits(struct store *s, struct figure *f, int64_t cid,
             add_limit(f, b->panel, b->vertical, limit * d.scale, text);
             continue;
         }
-        for (int i = 0; i < f->n; i++) { /* a load factor: at each run's weight */
+        for (int i = 0; i < f->n; i++) { /* a load factor: at each judged run's weight */
+            if (!judged(jt, f->s[i].run, criterion)) continue;
             sqlite3_reset(wt);
             sqlite3_bind_int64(wt, 1, f->s[i].run);
             if (sqlite3_step(wt) == SQLITE_ROW)
@@ -496,6 +516,7 @@ static int load_stroke_limits(struct store *s, struct figure *f, int64_t cid,
     }
     sqlite3_finalize(st);
     sqlite3_finalize(wt);
+    sqlite3_finalize(jt);
     if (rc != SQLITE_DONE) return db_fail(s, "reading the criteria", err, errlen);
     if (sqlite3_prepare_v2(store_db(s), sql_failed, -1, &st, NULL) != SQLITE_OK)
         return db_fail(s, "reading the verdicts", err, errlen);
@@ -944,9 +965,9 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
 
 const char *plot_statement(int i, char *buf, size_t n)
 {
-    static const char *const fixed[] = {sql_swept,       sql_campaign_runs, sql_run_label,
-                                        sql_campaign_id, sql_peaks,         sql_limits,
-                                        sql_failed,      sql_weight,        sql_metric_limits};
+    static const char *const fixed[] = {
+        sql_swept,  sql_campaign_runs, sql_run_label, sql_campaign_id,   sql_peaks,
+        sql_limits, sql_failed,        sql_weight,    sql_metric_limits, sql_judged};
     enum { NFIXED = sizeof fixed / sizeof fixed[0] };
     if (i < NFIXED) return fixed[i];
     if (i == NFIXED) return sweep_sql(buf, n, 0, 1), buf;

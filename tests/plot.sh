@@ -99,6 +99,13 @@ expect far25-fail 1 '' -- bash -c "cd '$src' && '$bin' run campaigns/far25.lua -
 expect far25-limits 0 ' limits 3 $' -- probe "$tmp/far.svg"
 expect far25-limit-named 0 '^load_factor <= 1.5$' -- bash -c "pdftotext '$tmp/far.pdf' - 2>/dev/null"
 expect far25-failed 0 '^failed the limit$' -- bash -c "pdftotext '$tmp/far.pdf' - 2>/dev/null"
+# a criterion's limit only on the figures of the runs it judges: the reserve drop's structural
+# stroke criterion (tag reserve) not on the limit drop's figure, the limit drop's load factor
+# and operating stroke criteria (tag limit) not on the reserve drop's (the gear's strokes on both)
+"$bin" plot --db "$tmp/far.db" --kind load-stroke --sink "10 ft/s" --out "$tmp/far10.pdf" >/dev/null 2>&1
+"$bin" plot --db "$tmp/far.db" --kind load-stroke --sink "12 ft/s" --out "$tmp/far12.pdf" >/dev/null 2>&1
+expect far25-limit-own 0 '^load_factor max_stroke <= 432 mm$' -- bash -c "pdftotext '$tmp/far10.pdf' - | grep -o 'load_factor\|max_stroke <= [0-9]* mm' | tr '\n' ' ' | sed 's/ \$//'"
+expect far25-reserve-own 0 '^max_stroke <= 480 mm operating stroke 432 mm structural stroke 480 mm$' -- bash -c "pdftotext '$tmp/far12.pdf' - | grep -o 'load_factor\|max_stroke <= [0-9]* mm\|[a-z]* stroke [0-9]* mm' | LC_ALL=C sort | tr '\n' ' ' | sed 's/ \$//'"
 "$bin" plot --db "$tmp/far.db" --kind sweep --metric load_factor --out "$tmp/farsweep.pdf" >/dev/null 2>&1
 expect far25-sweep-failed 0 '^failed the limit$' -- bash -c "pdftotext '$tmp/farsweep.pdf' - 2>/dev/null"
 expect far25-pass 0 '^0$' -- bash -c "grep -c 'failed the limit' <(pdftotext '$tmp/ls5.pdf' - 2>/dev/null) || true"
