@@ -510,8 +510,12 @@ static int load_stroke_limits(struct store *s, struct figure *f, int64_t cid,
             if (!judged(jt, f->s[i].run, criterion)) continue;
             sqlite3_reset(wt);
             sqlite3_bind_int64(wt, 1, f->s[i].run);
-            if (sqlite3_step(wt) == SQLITE_ROW)
-                add_limit(f, b->panel, 0, limit * sqlite3_column_double(wt, 0) * kn, text);
+            if (sqlite3_step(wt) != SQLITE_ROW) continue;
+            double force = limit * sqlite3_column_double(wt, 0) * kn;
+            char at[128]; /* the tire force it allows this run: the line's value, named */
+            snprintf(at, sizeof at, "%.60s (%.*f %s)", text, plot_unit("N").decimals, force,
+                     plot_unit("N").unit);
+            add_limit(f, b->panel, 0, force, at);
         }
     }
     sqlite3_finalize(st);
@@ -1083,31 +1087,93 @@ static void series_draw(const struct figure *f, const struct series *s, int i, c
     plschr(0.0, 0.85);
 }
 
-/* The limit lines of a panel, dashed black with their names, and the failed runs' marks. */
-static void limits_draw(const struct figure *f, int which, const double w[4])
+/* A limit line's pen: black, each of a figure's limits in a dash pattern of its own (PLplot's
+ * pllsty 2 to 8: short dashes, long dashes, and dash-dot patterns), wider past the seventh, so
+ * that its legend entry names it. */
+static const int limit_styles[] = {2, 3, 6, 7, 8, 4, 5};
+#define NLIMIT_STYLES (int)(sizeof limit_styles / sizeof limit_styles[0])
+static int limit_style(int i)
 {
-    plcol0(1);
-    pllsty(2);
-    plwidth(1.2);
-    plschr(0.0, f->sweep ? 0.8 : 0.6);
+    return limit_styles[i % NLIMIT_STYLES];
+}
+static double limit_width(int i)
+{
+    return i < NLIMIT_STYLES ? 1.2 : 2.4;
+}
+
+/* Whether a tag centred at (x, y) of size w x h (mm) would touch one of the n placed. */
+static int tag_collides(double (*placed)[2], int n, double x, double y, double w, double h)
+{
+    for (int i = 0; i < n; i++)
+        if (fabs(placed[i][0] - x) < w && fabs(placed[i][1] - y) < h) return 1;
+    return 0;
+}
+
+/* Each limit line of a panel tagged with its number, which its legend entry begins with: a
+ * vertical line's right of it (left at the frame) just below the panel's top, a horizontal
+ * line's above it at the panel's right; a tag that would touch one already placed goes a row
+ * lower (a column further left). Sizes in mm: plgchr's character height, plgvpd and plgspa's
+ * viewport and page. */
+static void limit_tags(const struct figure *f, int which, const double w[4])
+{
+    PLFLT def, ht, vx0, vx1, vy0, vy1, sx0, sx1, sy0, sy1;
+    plschr(0.0, 0.7);
+    plgchr(&def, &ht);
+    plgvpd(&vx0, &vx1, &vy0, &vy1);
+    plgspa(&sx0, &sx1, &sy0, &sy1);
+    double pw = (vx1 - vx0) * (sx1 - sx0), ph = (vy1 - vy0) * (sy1 - sy0);
+    double mx = pw / (w[1] - w[0]), my = ph / (w[3] - w[2]); /* mm a unit of each axis */
+    double placed[PLOT_MAX_LIMITS][2];
+    int n = 0;
     for (int i = 0; i < f->nlim; i++) {
         const struct limit *l = &f->lim[i];
         if (l->panel != which) continue;
-        char text[200];
-        plain(text, sizeof text, l->label);
+        char tag[8];
+        snprintf(tag, sizeof tag, "%d", i + 1);
+        double tw = ht * (0.65 * (double)strlen(tag) + 0.5), th = ht * 1.5, x, y;
         if (l->vertical) {
-            PLFLT x[2] = {l->value, l->value}, y[2] = {w[2], w[3]};
-            plline(2, x, y);
-            plptex(l->value - 0.03 * (w[1] - w[0]), w[3] - 0.02 * (w[3] - w[2]), 0.0, 1.0, 1.0,
-                   text); /* read upwards, left of the line, from its top */
+            double at = (l->value - w[0]) * mx;
+            x = at + 0.6 * tw <= pw - 0.5 * tw ? at + 0.6 * tw : at - 0.6 * tw;
+            y = ph - 0.6 * th;
+            for (int k = 0; k <= n && tag_collides(placed, n, x, y, tw, th); k++)
+                y -= th;
         } else {
-            PLFLT x[2] = {w[0], w[1]}, y[2] = {l->value, l->value};
-            plline(2, x, y);
-            plptex(w[1] - 0.02 * (w[1] - w[0]), l->value - 0.03 * (w[3] - w[2]), 1.0, 0.0, 1.0,
-                   text);
+            x = pw - 0.6 * tw;
+            y = (l->value - w[2]) * my + 0.6 * th;
+            if (y + 0.5 * th > ph) y -= 1.2 * th; /* at the top: below the line */
+            for (int k = 0; k <= n && tag_collides(placed, n, x, y, tw, th); k++)
+                x -= tw;
         }
+        placed[n][0] = x;
+        placed[n][1] = y;
+        n++;
+        plptex(w[0] + x / mx, w[2] + y / my, 1.0, 0.0, 0.5, tag);
+    }
+    plschr(0.0, 0.85);
+}
+
+/* The limit lines of a panel, dashed black and numbered, and the failed runs' marks. Their
+ * names go in the legend after their numbers, not beside the lines: two close lines' names
+ * printed there overlapped each other and the curves (docs/cli.md, plot). */
+static void limits_draw(const struct figure *f, int which, const double w[4])
+{
+    plcol0(1);
+    for (int i = 0; i < f->nlim; i++) {
+        const struct limit *l = &f->lim[i];
+        if (l->panel != which) continue;
+        pllsty(limit_style(i));
+        plwidth(limit_width(i));
+        PLFLT x[2] = {w[0], w[1]}, y[2] = {l->value, l->value};
+        if (l->vertical) {
+            x[0] = x[1] = l->value;
+            y[0] = w[2];
+            y[1] = w[3];
+        }
+        plline(2, x, y);
     }
     pllsty(1);
+    plwidth(1.0);
+    limit_tags(f, which, w);
     plschr(0.0, 1.4);
     for (int i = 0; i < f->nmark; i++) {
         const struct mark *m = &f->mark[i];
@@ -1121,8 +1187,17 @@ static void limits_draw(const struct figure *f, int which, const double w[4])
 /* The y axis's label, in two lines (split at the space nearest its middle) when it would be
  * longer than the panel is high: its length taken as 0.6 character heights a character, as
  * the sans-serif glyphs are on average (plgchr: the height in mm; plgspa: the page's size). */
-static void y_label(char *label, double height)
+/* How many character heights further out than their usual 5 a y axis's label goes for the
+ * axis's ticks, plain numbers (52000 lbf): past four digits, one more a digit. */
+static double tick_reach(double lo, double hi)
 {
+    double m = fmax(fabs(lo), fabs(hi));
+    return m >= 1e4 ? floor(log10(m)) - 3.0 : 0.0;
+}
+
+static void y_label(char *label, double height, double lo, double hi)
+{
+    double out = tick_reach(lo, hi);
     PLFLT xmin, xmax, ymin, ymax, def, ht;
     plgspa(&xmin, &xmax, &ymin, &ymax);
     plgchr(&def, &ht);
@@ -1134,12 +1209,12 @@ static void y_label(char *label, double height)
                                           labs((long)(cut - label) - (long)n / 2)))
                 cut = p;
     if (!cut) {
-        plmtex("l", 5.0, 0.5, 0.5, label);
+        plmtex("l", 5.0 + out, 0.5, 0.5, label);
         return;
     }
     *cut = '\0';
-    plmtex("l", 5.6, 0.5, 0.5, label);
-    plmtex("l", 4.4, 0.5, 0.5, cut + 1);
+    plmtex("l", 5.6 + out, 0.5, 0.5, label);
+    plmtex("l", 4.4 + out, 0.5, 0.5, cut + 1);
     *cut = ' ';
 }
 
@@ -1163,7 +1238,7 @@ static void panel(const struct figure *f, double x0, double x1, double y0, doubl
     plain(xl, sizeof xl, xlabel);
     plain(yl, sizeof yl, ylabel);
     if (with_xlabel) plmtex("b", 3.0, 0.5, 0.5, xl);
-    y_label(yl, y1 - y0);
+    y_label(yl, y1 - y0, w[2], w[3]);
     /* the models first, the theory's wide dashes under the simulation's thin line (both show
      * where they agree), the records over them */
     static const enum series_style order[] = {STYLE_THEORY, STYLE_OTHER, STYLE_SIMULATION,
@@ -1245,7 +1320,7 @@ static void contour_panel(const struct figure *f, double x0, double x1, double y
  * unless one entry is long. */
 static int legend_entries(const struct figure *f)
 {
-    return f->n + (f->nlim > 0) + (f->nmark > 0);
+    return f->n + f->nlim + (f->nmark > 0);
 }
 
 static int legend_columns(const struct figure *f)
@@ -1253,14 +1328,16 @@ static int legend_columns(const struct figure *f)
     size_t longest = 0;
     for (int i = 0; i < f->n; i++)
         if (strlen(f->s[i].label) > longest) longest = strlen(f->s[i].label);
+    for (int i = 0; i < f->nlim; i++)
+        if (strlen(f->lim[i].label) > longest) longest = strlen(f->lim[i].label);
     return legend_entries(f) < 2 || longest > 34 ? 1 : 2;
 }
 
-/* The legend: a sample of each series' line and symbol, then the limit lines' and the failed
- * marks' when the figure has them. */
+/* The legend: a sample of each series' line and symbol, then each limit line's with its name,
+ * and the failed marks' when the figure has them. */
 static void legend(const struct figure *f, double y0, double y1)
 {
-    enum { N = PLOT_MAX_RUNS + 2 };
+    enum { N = PLOT_MAX_RUNS + PLOT_MAX_LIMITS + 1 };
     PLINT opt[N], tcol[N], lcol[N], lsty[N], scol[N], snum[N];
     PLFLT lw[N], ss[N];
     char texts[N][280];
@@ -1286,15 +1363,12 @@ static void legend(const struct figure *f, double y0, double y1)
                                             : SYM_RECORD,
                                 s->label};
     }
-    if (f->nlim)
-        e[n++] = (struct entry){PL_LEGEND_LINE,
-                                1,
-                                2,
-                                0,
-                                1.2,
-                                1.0,
-                                "",
-                                f->sweep ? "limit (criterion)" : "limit (criterion, gear stroke)"};
+    char named[PLOT_MAX_LIMITS][sizeof f->lim[0].label + 8]; /* "2: structural stroke ..." */
+    for (int i = 0; i < f->nlim; i++) {
+        snprintf(named[i], sizeof named[i], "%d: %s", i + 1, f->lim[i].label);
+        e[n++] =
+            (struct entry){PL_LEGEND_LINE, 1, limit_style(i), 0, limit_width(i), 1.0, "", named[i]};
+    }
     char failed[96] = "failed the limit"; /* and how many are marked, when not all */
     if (f->nfailed > f->nmark)
         snprintf(failed, sizeof failed, "failed (%d of %ld marked)", f->nmark, f->nfailed);
@@ -1324,17 +1398,19 @@ static void legend(const struct figure *f, double y0, double y1)
 static int draw(const struct figure *f, enum plot_kind kind, const char *device, const char *path)
 {
     /* a page of print size: 720 x 480 pt (10 x 6.7 in), or taller for stacked channels and for
-     * a legend of more than four rows (22 pt a row), so that the panels keep their height; a
+     * a legend of more than four rows (two in a load-stroke diagram, whose limit lines take a
+     * row each; 22 pt a row), so that the panels keep their height; a
      * sweep's smaller (540 x 400 pt), for its text to stay readable where the report sets
      * its figures two abreast. Margins in points: 38 above for the title, 58 below the
      * panels for the ticks and the axis label. */
     int entries = legend_entries(f), cols = legend_columns(f);
     int rows = (entries + cols - 1) / cols;
     int wpt = kind == PLOT_SWEEP ? 540 : 720;
+    int kept = kind == PLOT_LOAD_STROKE ? 2 : 4; /* its limits named in a row each below */
     int h = (kind == PLOT_TIME    ? 120 + 160 * f->nchannels
              : kind == PLOT_SWEEP ? 400
                                   : 480) +
-            22 * (rows > 4 ? rows - 4 : 0);
+            22 * (rows > kept ? rows - kept : 0);
     plsdev(device);
     plsfnam(path);
     plspage(0.0, 0.0, wpt, h, 0, 0);
@@ -1351,6 +1427,12 @@ static int draw(const struct figure *f, enum plot_kind kind, const char *device,
     double legend_h = f->n ? ((kind == PLOT_SWEEP ? 21.0 : 17.0) * rows + 12.0) / h : 0.0;
     double top = 1.0 - 38.0 / h, bottom = legend_h + 58.0 / h;
     double left = (kind == PLOT_SWEEP ? 64.0 : 80.0) / wpt, right = 0.97;
+    if (kind == PLOT_SWEEP) { /* wide ticks (160000 ft-lbf): the panel further right */
+        PLFLT def, ht, w[4];
+        plgchr(&def, &ht);
+        window_of(f, 0, -1, w);
+        left += tick_reach(w[2], w[3]) * ht * 72.0 / 25.4 / wpt;
+    }
     if (kind == PLOT_LOAD_STROKE) {
         panel(f, 0.1, 0.5, bottom, top, 0, -1, f->xlabel, f->ylabel, 1);
         panel(f, 0.6, 0.97, bottom, top, 1, -1, f->x2label, f->y2label, 1);

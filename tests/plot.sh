@@ -55,7 +55,9 @@ expect ls-no-translation 0 '^0$' -- bash -c "grep -ci 'power diagram' '$tmp/ls5.
 expect ls-strokes 0 'operating stroke 432 mm' -- cat "$tmp/ls5.txt"
 expect ls-structural 0 'structural stroke 480 mm, max_stroke <= 480 mm' -- cat "$tmp/ls5.txt"
 expect ls-measured 0 '^Drop test, peaks$' -- cat "$tmp/ls5.txt"
-expect ls-legend 0 '^limit \(criterion, gear stroke\)$' -- cat "$tmp/ls5.txt"
+# each limit line numbered at the line, named after its number in the legend (names printed
+# beside the lines overlapped where two lie close)
+expect ls-legend 0 '^1: operating stroke 432 mm$' -- cat "$tmp/ls5.txt"
 # --units imperial: the axes and the limit lines in in and lbf by the exact factors (480 mm is
 # 480 / 25.4 in); the figures were SI whatever the report's units
 "$bin" plot --db "$db" --campaign "paper tables" --kind load-stroke --sink 5 --units imperial --out "$tmp/ls5us.pdf" >/dev/null 2>&1
@@ -97,18 +99,52 @@ expect far25-fail 1 '' -- bash -c "cd '$src' && '$bin' run campaigns/far25.lua -
 "$bin" plot --db "$tmp/far.db" --kind load-stroke --out "$tmp/far.svg" >/dev/null 2>&1
 "$bin" plot --db "$tmp/far.db" --kind load-stroke --out "$tmp/far.pdf" >/dev/null 2>&1
 expect far25-limits 0 ' limits 3 $' -- probe "$tmp/far.svg"
-expect far25-limit-named 0 '^load_factor <= 1.5$' -- bash -c "pdftotext '$tmp/far.pdf' - 2>/dev/null"
+expect far25-limit-named 0 '^[0-9]: load_factor <= 1.5 \([0-9.]+ kN\)$' -- bash -c "pdftotext '$tmp/far.pdf' - 2>/dev/null"
 expect far25-failed 0 '^failed the limit$' -- bash -c "pdftotext '$tmp/far.pdf' - 2>/dev/null"
 # a criterion's limit only on the figures of the runs it judges: the reserve drop's structural
 # stroke criterion (tag reserve) not on the limit drop's figure, the limit drop's load factor
 # and operating stroke criteria (tag limit) not on the reserve drop's (the gear's strokes on both)
 "$bin" plot --db "$tmp/far.db" --kind load-stroke --sink "10 ft/s" --out "$tmp/far10.pdf" >/dev/null 2>&1
 "$bin" plot --db "$tmp/far.db" --kind load-stroke --sink "12 ft/s" --out "$tmp/far12.pdf" >/dev/null 2>&1
-expect far25-limit-own 0 '^load_factor max_stroke <= 432 mm$' -- bash -c "pdftotext '$tmp/far10.pdf' - | grep -o 'load_factor\|max_stroke <= [0-9]* mm' | tr '\n' ' ' | sed 's/ \$//'"
+expect far25-limit-own 0 '^load_factor max_stroke <= 432 mm$' -- bash -c "pdftotext '$tmp/far10.pdf' - | grep -o 'load_factor\|max_stroke <= [0-9]* mm' | LC_ALL=C sort | tr '\n' ' ' | sed 's/ \$//'"
 expect far25-reserve-own 0 '^max_stroke <= 480 mm operating stroke 432 mm structural stroke 480 mm$' -- bash -c "pdftotext '$tmp/far12.pdf' - | grep -o 'load_factor\|max_stroke <= [0-9]* mm\|[a-z]* stroke [0-9]* mm' | LC_ALL=C sort | tr '\n' ' ' | sed 's/ \$//'"
 "$bin" plot --db "$tmp/far.db" --kind sweep --metric load_factor --out "$tmp/farsweep.pdf" >/dev/null 2>&1
 expect far25-sweep-failed 0 '^failed the limit$' -- bash -c "pdftotext '$tmp/farsweep.pdf' - 2>/dev/null"
 expect far25-pass 0 '^0$' -- bash -c "grep -c 'failed the limit' <(pdftotext '$tmp/ls5.pdf' - 2>/dev/null) || true"
+# No label printed over another (tests/pdf_overlap.py reads the PDF's word boxes): the
+# business-jet gear's 25.723 drops held to its hand figures (docs/gear-file.md) put six limit
+# lines within 50 mm of stroke, whose names, printed beside the lines, overlapped; each is
+# numbered at its line and named in the legend. Under --units imperial the five-digit lbf
+# ticks overlapped the tire force's axis label, the six-digit ft-lbf ones a sweep's.
+mkdir -p "$tmp/bj"
+cp "$src/campaigns/gears/bizjet_mlg.lua" "$tmp/bj/gear.lua"
+cat >"$tmp/bj/c.lua" <<'LUA'
+local dt = require "droptest"
+dt.campaign "bizjet 25.723"
+local gear = dt.gear "gear.lua"
+dt.run { gear = gear, condition = dt.condition { sink_speed = "10 ft/s", tag = "limit" }, model = "theoretical" }
+dt.run { gear = gear, condition = dt.condition { sink_speed = "12 ft/s", tag = "reserve" }, model = "theoretical" }
+dt.criterion { "max_stroke <= 277.2 mm", tag = "limit" }
+dt.criterion { "max_stroke >= 250.8 mm", tag = "limit" }
+dt.criterion { "max_stroke <= " .. gear.operating_stroke, tag = "limit" }
+dt.criterion { "load_factor <= 2.2", tag = "limit" }
+dt.criterion { "load_factor <= 2.0", tag = "limit" }
+dt.criterion { "max_stroke <= " .. gear.stroke, tag = "reserve" }
+LUA
+"$bin" run "$tmp/bj/c.lua" --db "$tmp/bj.db" >/dev/null 2>&1
+"$bin" plot --db "$tmp/bj.db" --kind load-stroke --sink "10 ft/s" --out "$tmp/bj10.pdf" >/dev/null 2>&1
+overlaps() { python3 "$src/tests/pdf_overlap.py" "$1" | tail -1; }
+expect bj-no-overlap 0 '^overlaps 0$' -- overlaps "$tmp/bj10.pdf"
+expect bj-named 0 '^1: operating stroke 280 mm, max_stroke <= 280 mm 2: structural stroke 300 mm 3: max_stroke <= 277.2 mm 4: max_stroke >= 250.8 mm 5: load_factor <= 2.2 \([0-9.]+ kN\) 6: load_factor <= 2 \([0-9.]+ kN\)$' -- bash -c "pdftotext '$tmp/bj10.pdf' - | grep '^[1-6]: ' | tr '\\n' ' ' | sed 's/ \$//'"
+expect bj-numbered 0 '^1 2 3 4 5 6$' -- bash -c "pdftotext '$tmp/bj10.pdf' - | grep -x '[1-6]\\( [1-6]\\)*' | tr ' ' '\\n' | LC_ALL=C sort | tr '\\n' ' ' | sed 's/ \$//'"
+"$bin" plot --db "$tmp/bj.db" --kind load-stroke --units imperial --out "$tmp/bjus.pdf" >/dev/null 2>&1
+expect bj-us-no-overlap 0 '^overlaps 0$' -- overlaps "$tmp/bjus.pdf"
+expect far25-us-no-overlap 0 '^overlaps 0$' -- bash -c "'$bin' plot --db '$tmp/far.db' --kind load-stroke --units imperial --out '$tmp/farus.pdf' >/dev/null 2>&1; python3 '$src/tests/pdf_overlap.py' '$tmp/farus.pdf' | tail -1"
+expect sweep-us-no-overlap 0 '^overlaps 0$' -- overlaps "$tmp/energyus.pdf"
+for v in 4 5 6 7; do
+  "$bin" plot --db "$db" --campaign "paper tables" --kind load-stroke --sink $v --out "$tmp/pt$v.pdf" >/dev/null 2>&1
+  expect "paper-$v-no-overlap" 0 '^overlaps 0$' -- overlaps "$tmp/pt$v.pdf"
+done
 # a sweep's lines are of a model, not of the measured row stored first (a measured drop at one
 # condition, then a sweep of sink speed by lift ratio: the figure drew the lone measured point)
 mkdir -p "$tmp/msw"
