@@ -474,9 +474,9 @@ static int load_stroke_limits(struct store *s, struct figure *f, int64_t cid,
     char text[96];
     for (int i = 0; i < f->n; i++) {
         if (f->s[i].peaks) continue;
-        snprintf(text, sizeof text, "operating stroke %g %s", gears[i].operating_stroke * mm, lu);
+        snprintf(text, sizeof text, "operating stroke %.5g %s", gears[i].operating_stroke * mm, lu);
         if (gears[i].operating_stroke > 0) add_limit(f, 0, 1, gears[i].operating_stroke * mm, text);
-        snprintf(text, sizeof text, "structural stroke %g %s", gears[i].stroke * mm, lu);
+        snprintf(text, sizeof text, "structural stroke %.5g %s", gears[i].stroke * mm, lu);
         add_limit(f, 0, 1, gears[i].stroke * mm, text);
     }
     sqlite3_stmt *st = NULL, *wt = NULL, *jt = NULL;
@@ -499,7 +499,7 @@ static int load_stroke_limits(struct store *s, struct figure *f, int64_t cid,
         if (!any) continue;
         double limit = sqlite3_column_double(st, 2);
         struct display d = plot_unit(b->unit);
-        snprintf(text, sizeof text, "%.40s %.2s %g%s%s", b->quantity,
+        snprintf(text, sizeof text, "%.40s %.2s %.5g%s%s", b->quantity,
                  (const char *)sqlite3_column_text(st, 3), limit * d.scale, *d.unit ? " " : "",
                  d.unit);
         if (strcmp(b->unit, "1") != 0) {
@@ -803,7 +803,7 @@ static int sweep_limits(struct store *s, struct figure *f, int64_t cid, const ch
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
         char text[96];
         double v = sqlite3_column_double(st, 1) * scale;
-        snprintf(text, sizeof text, "%.40s %.2s %g%s%s", metric,
+        snprintf(text, sizeof text, "%.40s %.2s %.5g%s%s", metric,
                  (const char *)sqlite3_column_text(st, 0), v, *d.unit ? " " : "", d.unit);
         add_limit(f, 0, 0, v, text);
     }

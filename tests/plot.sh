@@ -59,11 +59,12 @@ expect ls-measured 0 '^Drop test, peaks$' -- cat "$tmp/ls5.txt"
 # beside the lines overlapped where two lie close)
 expect ls-legend 0 '^1: operating stroke 432 mm$' -- cat "$tmp/ls5.txt"
 # --units imperial: the axes and the limit lines in in and lbf by the exact factors (480 mm is
-# 480 / 25.4 in); the figures were SI whatever the report's units
+# 480 / 25.4 in, to five figures as the legend names it); the figures were SI whatever the
+# report's units
 "$bin" plot --db "$db" --campaign "paper tables" --kind load-stroke --sink 5 --units imperial --out "$tmp/ls5us.pdf" >/dev/null 2>&1
 pdftotext "$tmp/ls5us.pdf" "$tmp/ls5us.txt" 2>/dev/null
 expect ls-us-axes 0 '^Stroke / in Strut force / lbf$' -- bash -c "echo \$(grep -x 'Stroke / in' '$tmp/ls5us.txt') \$(grep -x 'Strut force / lbf' '$tmp/ls5us.txt')"
-expect ls-us-stroke 0 "structural stroke $(python3 -c 'print("%g" % (0.480 / 0.0254))') in" -- cat "$tmp/ls5us.txt"
+expect ls-us-stroke 0 "structural stroke $(python3 -c 'print("%.5g" % (0.480 / 0.0254))') in" -- cat "$tmp/ls5us.txt"
 expect ls-us-no-si 0 '^0$' -- bash -c "grep -c ' mm\\| kN' '$tmp/ls5us.txt' || true"
 # ... and the title's sink speed (5 m/s is 5 / 0.3048 ft/s), and each curve's in the legend
 # when the curves' conditions differ
