@@ -1407,10 +1407,8 @@ static int draw(const struct figure *f, enum plot_kind kind, const char *device,
     int rows = (entries + cols - 1) / cols;
     int wpt = kind == PLOT_SWEEP ? 540 : 720;
     int kept = kind == PLOT_LOAD_STROKE ? 2 : 4; /* its limits named in a row each below */
-    int h = (kind == PLOT_TIME    ? 120 + 160 * f->nchannels
-             : kind == PLOT_SWEEP ? 400
-                                  : 480) +
-            22 * (rows > kept ? rows - kept : 0);
+    int grown = 22 * (rows > kept ? rows - kept : 0);
+    int h = (kind == PLOT_TIME ? 120 + 160 * f->nchannels : kind == PLOT_SWEEP ? 400 : 480) + grown;
     plsdev(device);
     plsfnam(path);
     plspage(0.0, 0.0, wpt, h, 0, 0);
@@ -1423,12 +1421,18 @@ static int draw(const struct figure *f, enum plot_kind kind, const char *device,
     plscol0(10, 210, 210, 210);
     plinit();
     pladv(0);
-    plschr(0.0, kind == PLOT_SWEEP ? 1.0 : 0.85);
+    /* PLplot's characters grow with the page, as the square root of its area (plgchr's
+     * default height, mm): a page grown for its legend keeps the type of the page it grew
+     * from, or its legend's rows, taller than the 17 pt a row reserved below, ran over the
+     * axes' labels and off the page, and its ticks and labels over one another */
+    PLFLT def, ht;
+    plgchr(&def, &ht);
+    plschr(grown ? def * sqrt((double)(h - grown) / h) : 0.0, kind == PLOT_SWEEP ? 1.0 : 0.85);
     double legend_h = f->n ? ((kind == PLOT_SWEEP ? 21.0 : 17.0) * rows + 12.0) / h : 0.0;
     double top = 1.0 - 38.0 / h, bottom = legend_h + 58.0 / h;
     double left = (kind == PLOT_SWEEP ? 64.0 : 80.0) / wpt, right = 0.97;
     if (kind == PLOT_SWEEP) { /* wide ticks (160000 ft-lbf): the panel further right */
-        PLFLT def, ht, w[4];
+        PLFLT w[4];
         plgchr(&def, &ht);
         window_of(f, 0, -1, w);
         left += tick_reach(w[2], w[3]) * ht * 72.0 / 25.4 / wpt;

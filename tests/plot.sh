@@ -146,6 +146,13 @@ for v in 4 5 6 7; do
   "$bin" plot --db "$db" --campaign "paper tables" --kind load-stroke --sink $v --out "$tmp/pt$v.pdf" >/dev/null 2>&1
   expect "paper-$v-no-overlap" 0 '^overlaps 0$' -- overlaps "$tmp/pt$v.pdf"
 done
+# a legend of 28 rows (24 runs, 3 limits, the failed mark): its page grows and keeps the type
+# of the page it grew from (PLplot's type grew with the page: the legend ran off the page and
+# the ticks and the limits' names over one another)
+(cd "$src/tests/lua" && "$bin" run verdict_limits.lua --db "$tmp/tall.db" --param out="$tmp/tall" >/dev/null 2>&1)
+"$bin" plot --db "$tmp/tall.db" --kind load-stroke --out "$tmp/tall.pdf" >/dev/null 2>&1
+expect tall-legend-no-overlap 0 '^overlaps 0$' -- overlaps "$tmp/tall.pdf"
+expect tall-legend-whole 0 '^[0-9]: load_factor <= 1.5 \([0-9.]+ kN\)$' -- bash -c "pdftotext '$tmp/tall.pdf' - 2>/dev/null"
 # a sweep's lines are of a model, not of the measured row stored first (a measured drop at one
 # condition, then a sweep of sink speed by lift ratio: the figure drew the lone measured point)
 mkdir -p "$tmp/msw"
