@@ -424,12 +424,16 @@ static const struct bound *bound_of(const char *quantity)
 }
 
 static const char sql_limits[] =
-    "SELECT name, quantity, limit_value, operator FROM criterion WHERE campaign_id = ?1 "
+    "SELECT name, quantity, limit_value, operator, criterion_id FROM criterion "
+    "WHERE campaign_id = ?1 "
     "AND quantity IN ('max_stroke', 'max_strut_force', 'max_cg_displacement', "
     "'max_tire_force', 'load_factor') ORDER BY criterion_id";
 static const char sql_failed[] =
     "SELECT k.quantity FROM verdict v JOIN criterion k USING (criterion_id) "
     "WHERE v.run_id = ?1 AND v.passed = 0 ORDER BY k.criterion_id";
+/* whether a criterion judged a run: a criterion of the runs tagged "reserve" (a 25.723
+ * reserve-energy drop) bounds their figures, not the limit drop's */
+static const char sql_judged[] = "SELECT 1 FROM verdict WHERE run_id = ?1 AND criterion_id = ?2";
 /* the weight a load factor divides by: max tire force / load factor (core/metrics.c) */
 static const char sql_weight[] =
     "SELECT t.value / l.value FROM metric t JOIN metric l ON l.run_id = t.run_id "
@@ -458,9 +462,18 @@ static void mark_failure(struct figure *f, const struct series *sr, const struct
     m->y = isfinite(y[k]) ? y[k] : NAN;
 }
 
+static int judged(sqlite3_stmt *jt, int64_t run, int64_t criterion)
+{
+    sqlite3_reset(jt);
+    sqlite3_bind_int64(jt, 1, run);
+    sqlite3_bind_int64(jt, 2, criterion);
+    return sqlite3_step(jt) == SQLITE_ROW;
+}
+
 /* The lines that bound a load-stroke diagram: each gear's structural and operating stroke,
- * the campaign's criteria on its quantities (a load factor as the tire force it allows), and
- * a mark on each run's curve where it failed one of them. */
+ * the campaign's criteria on its quantities that judged one of its runs (a load factor as
+ * the tire force it allows each run it judged), and a mark on each run's curve where it
+ * failed one of them. */
 static int load_stroke_limits(struct store *s, struct figure *f, int64_t cid,
                               const struct run_gear *gears, char *err, size_t errlen)
 {
@@ -469,16 +482,17 @@ static int load_stroke_limits(struct store *s, struct figure *f, int64_t cid,
     char text[96];
     for (int i = 0; i < f->n; i++) {
         if (f->s[i].peaks) continue;
-        snprintf(text, sizeof text, "operating stroke %g %s", gears[i].operating_stroke * mm, lu);
+        snprintf(text, sizeof text, "operating stroke %.5g %s", gears[i].operating_stroke * mm, lu);
         if (gears[i].operating_stroke > 0) add_limit(f, 0, 1, gears[i].operating_stroke * mm, text);
-        snprintf(text, sizeof text, "structural stroke %g %s", gears[i].stroke * mm, lu);
+        snprintf(text, sizeof text, "structural stroke %.5g %s", gears[i].stroke * mm, lu);
         add_limit(f, 0, 1, gears[i].stroke * mm, text);
     }
-    sqlite3_stmt *st, *wt;
-    if (sqlite3_prepare_v2(store_db(s), sql_limits, -1, &st, NULL) != SQLITE_OK)
-        return db_fail(s, "reading the criteria", err, errlen);
-    if (sqlite3_prepare_v2(store_db(s), sql_weight, -1, &wt, NULL) != SQLITE_OK) {
+    sqlite3_stmt *st = NULL, *wt = NULL, *jt = NULL;
+    if (sqlite3_prepare_v2(store_db(s), sql_limits, -1, &st, NULL) != SQLITE_OK ||
+        sqlite3_prepare_v2(store_db(s), sql_weight, -1, &wt, NULL) != SQLITE_OK ||
+        sqlite3_prepare_v2(store_db(s), sql_judged, -1, &jt, NULL) != SQLITE_OK) {
         sqlite3_finalize(st);
+        sqlite3_finalize(wt);
         return db_fail(s, "reading the criteria", err, errlen);
     }
     sqlite3_bind_int64(st, 1, cid);
@@ -486,24 +500,35 @@ static int load_stroke_limits(struct store *s, struct figure *f, int64_t cid,
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
         const struct bound *b = bound_of((const char *)sqlite3_column_text(st, 1));
         if (!b) continue;
+        int64_t criterion = sqlite3_column_int64(st, 4);
+        int any = 0; /* drawn on the figures of the runs it judged only */
+        for (int i = 0; i < f->n && !any; i++)
+            any = judged(jt, f->s[i].run, criterion);
+        if (!any) continue;
         double limit = sqlite3_column_double(st, 2);
         struct display d = plot_unit(b->unit);
-        snprintf(text, sizeof text, "%.40s %.2s %g%s%s", b->quantity,
+        snprintf(text, sizeof text, "%.40s %.2s %.5g%s%s", b->quantity,
                  (const char *)sqlite3_column_text(st, 3), limit * d.scale, *d.unit ? " " : "",
                  d.unit);
         if (strcmp(b->unit, "1") != 0) {
             add_limit(f, b->panel, b->vertical, limit * d.scale, text);
             continue;
         }
-        for (int i = 0; i < f->n; i++) { /* a load factor: at each run's weight */
+        for (int i = 0; i < f->n; i++) { /* a load factor: at each judged run's weight */
+            if (!judged(jt, f->s[i].run, criterion)) continue;
             sqlite3_reset(wt);
             sqlite3_bind_int64(wt, 1, f->s[i].run);
-            if (sqlite3_step(wt) == SQLITE_ROW)
-                add_limit(f, b->panel, 0, limit * sqlite3_column_double(wt, 0) * kn, text);
+            if (sqlite3_step(wt) != SQLITE_ROW) continue;
+            double force = limit * sqlite3_column_double(wt, 0) * kn;
+            char at[128]; /* the tire force it allows this run: the line's value, named */
+            snprintf(at, sizeof at, "%.60s (%.*f %s)", text, plot_unit("N").decimals, force,
+                     plot_unit("N").unit);
+            add_limit(f, b->panel, 0, force, at);
         }
     }
     sqlite3_finalize(st);
     sqlite3_finalize(wt);
+    sqlite3_finalize(jt);
     if (rc != SQLITE_DONE) return db_fail(s, "reading the criteria", err, errlen);
     if (sqlite3_prepare_v2(store_db(s), sql_failed, -1, &st, NULL) != SQLITE_OK)
         return db_fail(s, "reading the verdicts", err, errlen);
@@ -786,7 +811,7 @@ static int sweep_limits(struct store *s, struct figure *f, int64_t cid, const ch
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
         char text[96];
         double v = sqlite3_column_double(st, 1) * scale;
-        snprintf(text, sizeof text, "%.40s %.2s %g%s%s", metric,
+        snprintf(text, sizeof text, "%.40s %.2s %.5g%s%s", metric,
                  (const char *)sqlite3_column_text(st, 0), v, *d.unit ? " " : "", d.unit);
         add_limit(f, 0, 0, v, text);
     }
@@ -1069,9 +1094,9 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
 
 const char *plot_statement(int i, char *buf, size_t n)
 {
-    static const char *const fixed[] = {sql_swept,       sql_campaign_runs, sql_run_label,
-                                        sql_campaign_id, sql_peaks,         sql_limits,
-                                        sql_failed,      sql_weight,        sql_metric_limits};
+    static const char *const fixed[] = {
+        sql_swept,  sql_campaign_runs, sql_run_label, sql_campaign_id,   sql_peaks,
+        sql_limits, sql_failed,        sql_weight,    sql_metric_limits, sql_judged};
     enum { NFIXED = sizeof fixed / sizeof fixed[0] };
     if (i < NFIXED) return fixed[i];
     if (i == NFIXED) return sweep_sql(buf, n, 0, 1), buf;
@@ -1259,31 +1284,93 @@ static void band_draw(const struct figure *f, int i)
     }
 }
 
-/* The limit lines of a panel, dashed black with their names, and the failed runs' marks. */
-static void limits_draw(const struct figure *f, int which, const double w[4])
+/* A limit line's pen: black, each of a figure's limits in a dash pattern of its own (PLplot's
+ * pllsty 2 to 8: short dashes, long dashes, and dash-dot patterns), wider past the seventh, so
+ * that its legend entry names it. */
+static const int limit_styles[] = {2, 3, 6, 7, 8, 4, 5};
+#define NLIMIT_STYLES (int)(sizeof limit_styles / sizeof limit_styles[0])
+static int limit_style(int i)
 {
-    plcol0(1);
-    pllsty(2);
-    plwidth(1.2);
-    plschr(0.0, f->sweep ? 0.8 : 0.6);
+    return limit_styles[i % NLIMIT_STYLES];
+}
+static double limit_width(int i)
+{
+    return i < NLIMIT_STYLES ? 1.2 : 2.4;
+}
+
+/* Whether a tag centred at (x, y) of size w x h (mm) would touch one of the n placed. */
+static int tag_collides(double (*placed)[2], int n, double x, double y, double w, double h)
+{
+    for (int i = 0; i < n; i++)
+        if (fabs(placed[i][0] - x) < w && fabs(placed[i][1] - y) < h) return 1;
+    return 0;
+}
+
+/* Each limit line of a panel tagged with its number, which its legend entry begins with: a
+ * vertical line's right of it (left at the frame) just below the panel's top, a horizontal
+ * line's above it at the panel's right; a tag that would touch one already placed goes a row
+ * lower (a column further left). Sizes in mm: plgchr's character height, plgvpd and plgspa's
+ * viewport and page. */
+static void limit_tags(const struct figure *f, int which, const double w[4])
+{
+    PLFLT def, ht, vx0, vx1, vy0, vy1, sx0, sx1, sy0, sy1;
+    plschr(0.0, 0.7);
+    plgchr(&def, &ht);
+    plgvpd(&vx0, &vx1, &vy0, &vy1);
+    plgspa(&sx0, &sx1, &sy0, &sy1);
+    double pw = (vx1 - vx0) * (sx1 - sx0), ph = (vy1 - vy0) * (sy1 - sy0);
+    double mx = pw / (w[1] - w[0]), my = ph / (w[3] - w[2]); /* mm a unit of each axis */
+    double placed[PLOT_MAX_LIMITS][2];
+    int n = 0;
     for (int i = 0; i < f->nlim; i++) {
         const struct limit *l = &f->lim[i];
         if (l->panel != which) continue;
-        char text[200];
-        plain(text, sizeof text, l->label);
+        char tag[8];
+        snprintf(tag, sizeof tag, "%d", i + 1);
+        double tw = ht * (0.65 * (double)strlen(tag) + 0.5), th = ht * 1.5, x, y;
         if (l->vertical) {
-            PLFLT x[2] = {l->value, l->value}, y[2] = {w[2], w[3]};
-            plline(2, x, y);
-            plptex(l->value - 0.03 * (w[1] - w[0]), w[3] - 0.02 * (w[3] - w[2]), 0.0, 1.0, 1.0,
-                   text); /* read upwards, left of the line, from its top */
+            double at = (l->value - w[0]) * mx;
+            x = at + 0.6 * tw <= pw - 0.5 * tw ? at + 0.6 * tw : at - 0.6 * tw;
+            y = ph - 0.6 * th;
+            for (int k = 0; k <= n && tag_collides(placed, n, x, y, tw, th); k++)
+                y -= th;
         } else {
-            PLFLT x[2] = {w[0], w[1]}, y[2] = {l->value, l->value};
-            plline(2, x, y);
-            plptex(w[1] - 0.02 * (w[1] - w[0]), l->value - 0.03 * (w[3] - w[2]), 1.0, 0.0, 1.0,
-                   text);
+            x = pw - 0.6 * tw;
+            y = (l->value - w[2]) * my + 0.6 * th;
+            if (y + 0.5 * th > ph) y -= 1.2 * th; /* at the top: below the line */
+            for (int k = 0; k <= n && tag_collides(placed, n, x, y, tw, th); k++)
+                x -= tw;
         }
+        placed[n][0] = x;
+        placed[n][1] = y;
+        n++;
+        plptex(w[0] + x / mx, w[2] + y / my, 1.0, 0.0, 0.5, tag);
+    }
+    plschr(0.0, 0.85);
+}
+
+/* The limit lines of a panel, dashed black and numbered, and the failed runs' marks. Their
+ * names go in the legend after their numbers, not beside the lines: two close lines' names
+ * printed there overlapped each other and the curves (docs/cli.md, plot). */
+static void limits_draw(const struct figure *f, int which, const double w[4])
+{
+    plcol0(1);
+    for (int i = 0; i < f->nlim; i++) {
+        const struct limit *l = &f->lim[i];
+        if (l->panel != which) continue;
+        pllsty(limit_style(i));
+        plwidth(limit_width(i));
+        PLFLT x[2] = {w[0], w[1]}, y[2] = {l->value, l->value};
+        if (l->vertical) {
+            x[0] = x[1] = l->value;
+            y[0] = w[2];
+            y[1] = w[3];
+        }
+        plline(2, x, y);
     }
     pllsty(1);
+    plwidth(1.0);
+    limit_tags(f, which, w);
     plschr(0.0, 1.4);
     for (int i = 0; i < f->nmark; i++) {
         const struct mark *m = &f->mark[i];
@@ -1297,8 +1384,17 @@ static void limits_draw(const struct figure *f, int which, const double w[4])
 /* The y axis's label, in two lines (split at the space nearest its middle) when it would be
  * longer than the panel is high: its length taken as 0.6 character heights a character, as
  * the sans-serif glyphs are on average (plgchr: the height in mm; plgspa: the page's size). */
-static void y_label(char *label, double height)
+/* How many character heights further out than their usual 5 a y axis's label goes for the
+ * axis's ticks, plain numbers (52000 lbf): past four digits, one more a digit. */
+static double tick_reach(double lo, double hi)
 {
+    double m = fmax(fabs(lo), fabs(hi));
+    return m >= 1e4 ? floor(log10(m)) - 3.0 : 0.0;
+}
+
+static void y_label(char *label, double height, double lo, double hi)
+{
+    double out = tick_reach(lo, hi);
     PLFLT xmin, xmax, ymin, ymax, def, ht;
     plgspa(&xmin, &xmax, &ymin, &ymax);
     plgchr(&def, &ht);
@@ -1310,12 +1406,12 @@ static void y_label(char *label, double height)
                                           labs((long)(cut - label) - (long)n / 2)))
                 cut = p;
     if (!cut) {
-        plmtex("l", 5.0, 0.5, 0.5, label);
+        plmtex("l", 5.0 + out, 0.5, 0.5, label);
         return;
     }
     *cut = '\0';
-    plmtex("l", 5.6, 0.5, 0.5, label);
-    plmtex("l", 4.4, 0.5, 0.5, cut + 1);
+    plmtex("l", 5.6 + out, 0.5, 0.5, label);
+    plmtex("l", 4.4 + out, 0.5, 0.5, cut + 1);
     *cut = ' ';
 }
 
@@ -1339,7 +1435,7 @@ static void panel(const struct figure *f, double x0, double x1, double y0, doubl
     plain(xl, sizeof xl, xlabel);
     plain(yl, sizeof yl, ylabel);
     if (with_xlabel) plmtex("b", 3.0, 0.5, 0.5, xl);
-    y_label(yl, y1 - y0);
+    y_label(yl, y1 - y0, w[2], w[3]);
     /* the models first, the theory's wide dashes under the simulation's thin line (both show
      * where they agree), the records over them */
     static const enum series_style order[] = {STYLE_THEORY, STYLE_OTHER, STYLE_SIMULATION,
@@ -1426,7 +1522,7 @@ static int legend_entries(const struct figure *f)
     int bands = 0;
     for (int i = 0; i < f->n; i++)
         bands += f->s[i].blo != NULL;
-    return f->n + bands + (f->nlim > 0) + (f->nmark > 0);
+    return f->n + bands + f->nlim + (f->nmark > 0);
 }
 
 static int legend_columns(const struct figure *f)
@@ -1434,6 +1530,8 @@ static int legend_columns(const struct figure *f)
     size_t longest = 0;
     for (int i = 0; i < f->n; i++)
         if (strlen(f->s[i].label) > longest) longest = strlen(f->s[i].label);
+    for (int i = 0; i < f->nlim; i++)
+        if (strlen(f->lim[i].label) > longest) longest = strlen(f->lim[i].label);
     return legend_entries(f) < 2 || longest > 34 ? 1 : 2;
 }
 
@@ -1452,11 +1550,11 @@ static const char *const band_text[2][2] = {
     {"+- 2 sd (linearised)", "+- 2 sd (linearised), cut at the frame"},
     {"+- 2 sd (linearised); gap: unbounded", "+- 2 sd (linearised), cut; gap: unbounded"}};
 
-/* The legend: a sample of each series' line and symbol, then the limit lines' and the failed
- * marks' when the figure has them. */
+/* The legend: a sample of each series' line and symbol (and its band's shade), then each
+ * limit line's with its name, and the failed marks' when the figure has them. */
 static void legend(const struct figure *f, double y0, double y1)
 {
-    enum { N = 2 * PLOT_MAX_RUNS + 2 };
+    enum { N = 2 * PLOT_MAX_RUNS + PLOT_MAX_LIMITS + 1 };
     PLINT opt[N], tcol[N], lcol[N], lsty[N], scol[N], snum[N], bcol[N], bpat[N];
     PLFLT lw[N], ss[N], bscale[N], bwidth[N];
     char texts[N][280];
@@ -1491,15 +1589,12 @@ static void legend(const struct figure *f, double y0, double y1)
                                     "",
                                     band_text[s->unbounded > 0][band_cut(f, s)]};
     }
-    if (f->nlim)
-        e[n++] = (struct entry){PL_LEGEND_LINE,
-                                1,
-                                2,
-                                0,
-                                1.2,
-                                1.0,
-                                "",
-                                f->sweep ? "limit (criterion)" : "limit (criterion, gear stroke)"};
+    char named[PLOT_MAX_LIMITS][sizeof f->lim[0].label + 8]; /* "2: structural stroke ..." */
+    for (int i = 0; i < f->nlim; i++) {
+        snprintf(named[i], sizeof named[i], "%d: %s", i + 1, f->lim[i].label);
+        e[n++] =
+            (struct entry){PL_LEGEND_LINE, 1, limit_style(i), 0, limit_width(i), 1.0, "", named[i]};
+    }
     char failed[96] = "failed the limit"; /* and how many are marked, when not all */
     if (f->nfailed > f->nmark)
         snprintf(failed, sizeof failed, "failed (%d of %ld marked)", f->nmark, f->nfailed);
@@ -1532,17 +1627,17 @@ static void legend(const struct figure *f, double y0, double y1)
 static int draw(const struct figure *f, enum plot_kind kind, const char *device, const char *path)
 {
     /* a page of print size: 720 x 480 pt (10 x 6.7 in), or taller for stacked channels and for
-     * a legend of more than four rows (22 pt a row), so that the panels keep their height; a
+     * a legend of more than four rows (two in a load-stroke diagram, whose limit lines take a
+     * row each; 22 pt a row), so that the panels keep their height; a
      * sweep's smaller (540 x 400 pt), for its text to stay readable where the report sets
      * its figures two abreast. Margins in points: 38 above for the title, 58 below the
      * panels for the ticks and the axis label. */
     int entries = legend_entries(f), cols = legend_columns(f);
     int rows = (entries + cols - 1) / cols;
     int wpt = kind == PLOT_SWEEP ? 540 : 720;
-    int h = (kind == PLOT_TIME    ? 120 + 160 * f->nchannels
-             : kind == PLOT_SWEEP ? 400
-                                  : 480) +
-            22 * (rows > 4 ? rows - 4 : 0);
+    int kept = kind == PLOT_LOAD_STROKE ? 2 : 4; /* its limits named in a row each below */
+    int grown = 22 * (rows > kept ? rows - kept : 0);
+    int h = (kind == PLOT_TIME ? 120 + 160 * f->nchannels : kind == PLOT_SWEEP ? 400 : 480) + grown;
     plsdev(device);
     plsfnam(path);
     plspage(0.0, 0.0, wpt, h, 0, 0);
@@ -1555,10 +1650,22 @@ static int draw(const struct figure *f, enum plot_kind kind, const char *device,
     plscol0(10, 210, 210, 210);
     plinit();
     pladv(0);
-    plschr(0.0, kind == PLOT_SWEEP ? 1.0 : 0.85);
+    /* PLplot's characters grow with the page, as the square root of its area (plgchr's
+     * default height, mm): a page grown for its legend keeps the type of the page it grew
+     * from, or its legend's rows, taller than the 17 pt a row reserved below, ran over the
+     * axes' labels and off the page, and its ticks and labels over one another */
+    PLFLT def, ht;
+    plgchr(&def, &ht);
+    plschr(grown ? def * sqrt((double)(h - grown) / h) : 0.0, kind == PLOT_SWEEP ? 1.0 : 0.85);
     double legend_h = f->n ? ((kind == PLOT_SWEEP ? 21.0 : 17.0) * rows + 12.0) / h : 0.0;
     double top = 1.0 - 38.0 / h, bottom = legend_h + 58.0 / h;
     double left = (kind == PLOT_SWEEP ? 64.0 : 80.0) / wpt, right = 0.97;
+    if (kind == PLOT_SWEEP) { /* wide ticks (160000 ft-lbf): the panel further right */
+        PLFLT w[4];
+        plgchr(&def, &ht);
+        window_of(f, 0, -1, w);
+        left += tick_reach(w[2], w[3]) * ht * 72.0 / 25.4 / wpt;
+    }
     if (kind == PLOT_LOAD_STROKE) {
         panel(f, 0.1, 0.5, bottom, top, 0, -1, f->xlabel, f->ylabel, 1);
         panel(f, 0.6, 0.97, bottom, top, 1, -1, f->x2label, f->y2label, 1);
@@ -1608,15 +1715,18 @@ static int gather(struct store *s, const struct plot_request *rq, struct figure 
     for (int i = 1; i < f->n; i++)
         if (f->s[i].sink != f->s[0].sink || f->s[i].lift != f->s[0].lift) same = 0;
     char cond[96] = "";
+    struct display v = plot_unit("m/s"); /* the sink speed in the axes' units */
     if (!sweep && same)
-        snprintf(cond, sizeof cond, ", V_s = %g m/s, N = %g", f->s[0].sink, f->s[0].lift);
+        snprintf(cond, sizeof cond, ", V_s = %g %s, N = %g", f->s[0].sink * v.scale, v.unit,
+                 f->s[0].lift);
     for (int i = 0; !sweep && i < f->n; i++) {
         struct series *sr = &f->s[i];
         char label[sizeof sr->label + 64];
         if (same)
             snprintf(label, sizeof label, "%s", sr->source);
         else
-            snprintf(label, sizeof label, "%s, %g m/s, N = %g", sr->source, sr->sink, sr->lift);
+            snprintf(label, sizeof label, "%s, %g %s, N = %g", sr->source, sr->sink * v.scale,
+                     v.unit, sr->lift);
         snprintf(sr->label, sizeof sr->label, "%.255s", label);
     }
     if (rq->title)
