@@ -419,6 +419,41 @@ static int check_prior(const struct calibrate_param *c, char *err, size_t errlen
     return 0;
 }
 
+/* What the gear (rig) has at path instead, for the message of a path that is no parameter:
+ * "base[k]" of a single value, or past a curve's (pin's) last point, or a curve (pin) asked
+ * for whole. Writes "" when there is nothing to add. */
+static void param_hint(const struct gear *g, const struct rig *rig, const char *path, char *out,
+                       size_t len)
+{
+    char base[128], probe[160];
+    double v;
+    out[0] = '\0';
+    const char *open = strchr(path, '[');
+    size_t n = open ? (size_t)(open - path) : strlen(path);
+    if (n == 0 || n >= sizeof base) return;
+    memcpy(base, path, n);
+    base[n] = '\0';
+    int points = 0;
+    for (int k = 1; k <= 1000; k++) {
+        snprintf(probe, sizeof probe, "%s[%d]", base, k);
+        if (get_param(g, rig, probe, &v)) break;
+        points = k;
+    }
+    if (open && points == 0 && get_param(g, rig, base, &v) == 0)
+        snprintf(out, len,
+                 ": '%s' is one value in this gear, not a curve or a metering pin; free '%s' "
+                 "itself, or give the gear a curve (pin) of points with gear:with "
+                 "(docs/lua-api.md) and free its points",
+                 base, base);
+    else if (open && points > 0)
+        snprintf(out, len, ": '%s' has %d points: k from 1 to %d", base, points, points);
+    else if (!open && points > 0)
+        snprintf(out, len,
+                 ": '%s' is a curve (metering pin) of %d points in this gear; free its points as "
+                 "'%s[k]', k from 1 to %d",
+                 base, points, base, points);
+}
+
 int calibrate_check_params(const struct gear *g, const struct rig *rig,
                            struct calibrate_param *params, int n, char *err, size_t errlen)
 {
@@ -460,14 +495,16 @@ int calibrate_check_params(const struct gear *g, const struct rig *rig,
         struct calibrate_param *c = &params[i];
         double v;
         if (get_param(g, rig, c->path, &v)) {
+            char hint[1024];
+            param_hint(g, rig, c->path, hint, sizeof hint);
             snprintf(
                 err, errlen,
-                "parameter '%s': not a parameter of gear '%s'%s (docs/calibration.md lists "
+                "parameter '%s': not a parameter of gear '%s'%s%s (docs/calibration.md lists "
                 "them; a metering pin, an air curve or a missing chamber has none, a curve's or "
                 "a pin's point is <path>[k] with k from 1, the drop test's deviations are "
                 "drop.sink_speed and drop.lift_ratio, and a rig's are \"rig.<path>\" with the "
                 "rig model)",
-                c->path, g->name, rig ? " or of its rig" : "");
+                c->path, g->name, rig ? " or of its rig" : "", hint);
             rc = -1;
             break;
         }

@@ -276,6 +276,31 @@ static void a_parameter_freed_twice_is_refused(void **state)
     gear_free(&g);
 }
 
+/* A point of a curve or pin asked of what is no curve or pin, or past its last point, is
+ * refused with what the gear has instead (before: only the generic list, and a user freeing
+ * a constant orifice's "[2]" was not told that the gear must be given a pin first). */
+static void a_point_the_gear_lacks_says_what_it_has(void **state)
+{
+    (void)state;
+    struct gear g;
+    char err[1024];
+    if (fixture_paper_gear(&g, err, sizeof err)) fail_msg("%s", err);
+    struct calibrate_param p = {.path = "strut.oil.main.orifice[2]", .lower = 4e-5, .upper = 3e-4};
+    assert_int_equal(calibrate_check_params(&g, NULL, &p, 1, err, sizeof err), -1);
+    assert_non_null(strstr(err, "'strut.oil.main.orifice' is one value in this gear"));
+    assert_non_null(strstr(err, "gear:with"));
+    /* the tire curve of the fixture has points: past the last one */
+    p = (struct calibrate_param){.path = "tire.curve[99]", .lower = 1, .upper = 1e6};
+    assert_int_equal(calibrate_check_params(&g, NULL, &p, 1, err, sizeof err), -1);
+    assert_non_null(strstr(err, "'tire.curve' has "));
+    assert_non_null(strstr(err, " points: k from 1 to "));
+    /* a curve freed whole */
+    p = (struct calibrate_param){.path = "tire.curve", .lower = 1, .upper = 1e6};
+    assert_int_equal(calibrate_check_params(&g, NULL, &p, 1, err, sizeof err), -1);
+    assert_non_null(strstr(err, "free its points as 'tire.curve[k]'"));
+    gear_free(&g);
+}
+
 /* More targets than a calibration takes are refused, by the check and by the run (before: the
  * check let 65 pass and the run left the 65th target's figures unset, silently). */
 static void too_many_targets_are_refused(void **state)
@@ -776,6 +801,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(calibration_recovers_known_parameters),
+        cmocka_unit_test(a_point_the_gear_lacks_says_what_it_has),
         cmocka_unit_test(a_calibration_that_cannot_converge_stops_at_its_budget),
         cmocka_unit_test(an_interrupt_stops_the_search_after_the_evaluation_under_way),
         cmocka_unit_test(bounds_without_a_valid_gear_are_refused_before_any_run),
