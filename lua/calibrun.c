@@ -452,14 +452,20 @@ static void print_uncertainty(const struct calibration *k, const struct calibrat
             "  condition number of J^T W J %.3g; misfit %.3g (reduced chi-square, %d degrees of "
             "freedom, figures' noise %g; +- is one standard deviation)\n",
             r->condition_number, r->misfit, r->dof, k->p.noise > 0.0 ? k->p.noise : 0.01);
-    if (r->unidentified)
+    if (r->unidentified) {
+        fprintf(stderr, "  WARNING: %d of %d parameters %s not identified by the data (",
+                r->unidentified, n, r->unidentified == 1 ? "is" : "are");
+        for (int i = 0, said = 0; i < n; i++)
+            if (k->params[i].unidentified)
+                fprintf(stderr, "%s%s", said++ ? ", " : "", k->params[i].path);
         fprintf(stderr,
-                "  WARNING: %d of %d parameters are not identified by the data (their sd is not "
-                "smaller than 0.9 of the prior's, or they lie on a direction the figures do not "
-                "see): their values are the prior's, not the drop test's, and so is what the "
-                "predictions "
-                "take from them\n",
-                r->unidentified, n);
+                "; the sd is not smaller than 0.9 of the prior's, or the parameter lies on a "
+                "direction the figures do not see): their values are the prior's, not the drop "
+                "test's, and so is what the predictions take from them; to identify one, match "
+                "a figure or a time history that moves it (histories = {...}), add a drop test "
+                "at another condition, or narrow its prior from what else is known of it "
+                "(docs/calibration.md)\n");
+    }
     if (r->misfit > CALIBRATE_MISFIT_UNTRUSTED)
         fprintf(stderr,
                 "  WARNING: a misfit of %.3g (above %g): the model family cannot fit the drop test "

@@ -129,6 +129,8 @@ expect cal-untrusted 0 'WARNING: a misfit of [0-9.]+ \(above 3\): the model fami
 expect cal-units 0 'strut.air.volume +0.0079 -> +[0-9.e-]+ \+- [0-9.e-]+ m3 +\[0.0079, 0.012\] m3 prior 0.0079 \+- 0.001 m3' -- cat "$tmp/pc.out"
 expect cal-sd-note 0 'figures. noise 0.01; \+- is one standard deviation' -- cat "$tmp/pc.out"
 expect cal-unidentified 0 'WARNING: [0-9]+ of 12 parameters are not identified by the data' -- cat "$tmp/pc.out"
+# ... naming them, and saying what would identify one (before: a count alone)
+expect cal-unidentified-named 0 'parameters are not identified by the data \(strut\.oil\.main\.orifice\[1\], strut\.oil\.main\.orifice\[2\], .*strut\.friction\.seal; .*to identify one, match a figure or a time history that moves it' -- cat "$tmp/pc.out"
 expect cal-bands 0 '^prediction,3$' -- bash -c "'$bin' sql --db '$tmp/pc.db' --csv \"SELECT role, count(DISTINCT condition_id) FROM calibration_band WHERE metric = 'max_stroke' GROUP BY role\" | tr -d '\"' | grep prediction"
 expect cal-band-md 0 '^\| Theoretical simulation, calibrated at 5 m/s \| [0-9.]+ \+- [0-9.]+ \|' -- "$bin" report --db "$tmp/pc.db" --sink 6
 # the report says what the calibration says of itself, under each calibrated row (issue 18:
