@@ -78,6 +78,7 @@ enum stmt {
     S_BENCH_LOG_INSERT,
     S_BENCH_LOG_SEQ,
     S_MEASURED_RUNS,
+    S_RUN_SOURCES,
     S_KEPT_CALIBRATION,
     S_KEPT_DESIGN,
     S_VERDICTS,
@@ -95,6 +96,9 @@ static const char *const stmt_sql[S_COUNT] = {
                         "LEFT JOIN metric m ON m.run_id = r.run_id WHERE r.campaign_id = ?1 "
                         "AND s.name = ?2 AND r.status = 'ok' AND (?3 IS NULL OR r.tag = ?3) "
                         "ORDER BY cd.sink_speed, r.run_id",
+    [S_RUN_SOURCES] = "SELECT DISTINCT s.name FROM run r JOIN source s USING (source_id) "
+                      "WHERE r.campaign_id = ?1 AND r.status = 'ok' AND (?2 IS NULL OR r.tag = ?2) "
+                      "ORDER BY s.kind = 'model', s.name",
     [S_KEPT_CALIBRATION] = "SELECT g.parameters FROM calibration k LEFT JOIN gear g "
                            "ON g.gear_id = k.calibrated_gear_id WHERE k.campaign_id = ?1 "
                            "AND k.name = ?2 AND k.status <> 'stopped' "
@@ -1766,6 +1770,29 @@ int store_measured_runs(struct store *s, int64_t campaign_id, const char *source
         if (m >= 0) out[n - 1].metrics[m] = sqlite3_column_double(st, 7);
     }
     return walk_end(s, st, rc, 0, "reading the measured runs", err, errlen) ? -1 : n;
+}
+
+int store_run_sources(struct store *s, int64_t campaign_id, const char *tag, char *out, size_t len,
+                      char *err, size_t errlen)
+{
+    sqlite3_stmt *st = s->st[S_RUN_SOURCES];
+    sqlite3_bind_int64(st, 1, campaign_id);
+    if (tag && *tag) bind_text(st, 2, tag);
+    int n = 0, rc;
+    size_t used = 0;
+    if (len) out[0] = '\0';
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        const char *name = (const char *)sqlite3_column_text(st, 0);
+        int w = snprintf(out + used, len - used, "%s'%s'", n ? ", " : "", name ? name : "");
+        n++;
+        if (w < 0 || (size_t)w >= len - used) { /* cut: end it with an ellipsis */
+            if (len >= 4) memcpy(out + len - 4, "...", 4);
+            rc = SQLITE_DONE;
+            break;
+        }
+        used += (size_t)w;
+    }
+    return walk_end(s, st, rc, 0, "reading the campaign's sources", err, errlen) ? -1 : n;
 }
 
 /* The derived gear's parameters of the latest kept calibration or design (statement i). */

@@ -278,6 +278,12 @@ struct store_measured_run {
 int store_measured_runs(struct store *s, int64_t campaign_id, const char *source, const char *tag,
                         struct store_measured_run *out, int max, char *err, size_t errlen);
 
+/* The names of the sources of the campaign's successful runs (those of tag; NULL or "": any),
+ * quoted and comma-separated into out (cut with "..." past len), measured before model
+ * sources: what a calibration's measured = ... may name. Returns how many, or -1 with err. */
+int store_run_sources(struct store *s, int64_t campaign_id, const char *tag, char *out, size_t len,
+                      char *err, size_t errlen);
+
 /* Whether the campaign holds a calibration (a design) of that name that was not stopped: 1 and
  * *gear_json, the latest one's derived gear parameters (malloc'd, NULL when it made none), 0
  * when it holds none, -1 with err. What --resume keeps. */

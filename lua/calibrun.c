@@ -77,7 +77,16 @@ static int measured_targets(struct campaign *c, const char *source, const char *
     }
     free(runs);
     if (*n == 0) {
-        snprintf(err, errlen, "measured = '%s': the campaign has no run of that source", source);
+        char names[512];
+        int k = store_run_sources(c->host->store, c->host->campaign_id, tag, names, sizeof names,
+                                  err, errlen);
+        if (k < 0) return -1;
+        snprintf(err, errlen,
+                 "measured = '%s'%s%s%s: the campaign has no successful run of that source%s; "
+                 "%s%s (a dt.import's or dt.measured's source, or a drop test's)",
+                 source, tag && *tag ? ", tag = '" : "", tag && *tag ? tag : "",
+                 tag && *tag ? "'" : "", tag && *tag ? " and tag" : "",
+                 k ? "its runs' sources are " : "it has no successful run", k ? names : "");
         return -1;
     }
     return 0;

@@ -356,6 +356,9 @@ expect calibrate-history-value 0 '^0\.008(49|50|51)' -- q "$tmp/calh.db" "SELECT
 expect calibrate-history-residual 0 '^history_residual\|0\.0\|' -- q "$tmp/calh.db" "SELECT metric, measured, computed FROM calibration_residual"
 printf 'local dt = require "droptest"\nlocal g = dt.gear "gear.lua"\ndt.calibrate { name = "x", gear = g, measured = "measured", histories = {"speed"}, parameters = {{"strut.air.volume", 0.008, 0.01}} }\n' > "$tmp/cal_channel.lua"
 expect calibrate-bad-channel 2 "cal_channel.lua:3: droptest.calibrate: histories: unknown channel 'speed'" -- "$bin" run "$tmp/cal_channel.lua" --db "$tmp/calc.db"
+# a measured source the campaign lacks names those it has (before: only that it had none)
+printf 'local dt = require "droptest"\nlocal g = dt.gear "gear.lua"\nlocal c = dt.condition{sink_speed = 5}\ndt.run { gear = g, condition = c }\ndt.measured { gear = g, condition = c, source = "drop", figures = {max_stroke = 0.42} }\ndt.calibrate { name = "x", gear = g, measured = "dorp", parameters = {{"strut.air.volume", 0.008, 0.01}} }\n' > "$tmp/cal_source.lua"
+expect calibrate-unknown-source 2 "measured = 'dorp': the campaign has no successful run of that source; its runs' sources are 'drop', 'theoretical'" -- "$bin" run "$tmp/cal_source.lua" --db "$tmp/calsrc.db"
 expect calibrate-resume 0 'calibration Table 3 drop test: kept from before' -- bash -c "'$bin' run '$camp/paper_calibrate.lua' --db '$tmp/calr.db' >/dev/null; sqlite3 '$tmp/calr.db' \"UPDATE campaign SET status = 'interrupted'\"; '$bin' run '$camp/paper_calibrate.lua' --db '$tmp/calr.db' --resume"
 expect calibrate-resume-once 0 '^1\|4$' -- q "$tmp/calr.db" "SELECT (SELECT count(*) FROM calibration), (SELECT count(*) FROM run r JOIN source s USING (source_id) WHERE s.name LIKE 'calibrated:%')"
 # killed between storing a calibration (a design) and storing its runs: --resume completes
