@@ -651,7 +651,8 @@ static const char *const sql_gears_rigs[2] = {
     "JOIN rig g USING (rig_id) WHERE r.campaign_id = ?1 ORDER BY g.rig_id"};
 
 /* The campaign's identity: what was run, by which version, when, on what gears and rigs. */
-static int html_identity(struct store *s, FILE *out, int64_t campaign_id, char *err, size_t errlen)
+static int html_identity(struct store *s, FILE *out, int64_t campaign_id, const char *headline,
+                         char *err, size_t errlen)
 {
     sqlite3 *db = store_db(s);
     sqlite3_stmt *st;
@@ -677,6 +678,7 @@ static int html_identity(struct store *s, FILE *out, int64_t campaign_id, char *
             fputs("</tr>\n", out);
         }
         fputs("</tbody></table>\n", out);
+        if (headline[0]) put_note(out, REPORT_HTML, headline);
         const char *script = (const char *)sqlite3_column_text(st, 1);
         if (script) {
             fputs("<details><summary>The campaign script</summary><pre>", out);
@@ -1648,6 +1650,14 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
      * written; a condition asked for has no successful run: refused below) */
     int only_failed = ok == 0 && failed > 0 && !isfinite(o->sink) && o->nconditions == 0;
 
+    /* the honest headline first (docs/cli.md, report): in HTML under the campaign's identity,
+     * above the gears and the verdicts, as the other formats open with it */
+    char headline[1024] = "";
+    if (o->format != REPORT_CSV) {
+        struct headline h;
+        if (headline_find(s, campaign_id, &h, err, errlen)) return -1;
+        if (h.found) headline_text(&h, 1, o->units, headline, sizeof headline);
+    }
     if (sqlite3_prepare_v2(db, sql_conditions, -1, &st, NULL) != SQLITE_OK)
         return fail(s, "reading the conditions", err, errlen);
     sqlite3_bind_int64(st, 1, campaign_id);
@@ -1705,22 +1715,15 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
             "table.summary td{padding:.1em .2em}}"
             "</style></head>\n<body>\n",
             out);
-        if (html_identity(s, out, campaign_id, err, errlen) ||
+        if (html_identity(s, out, campaign_id, headline, err, errlen) ||
             verdicts_section(s, o, out, campaign_id, err, errlen) ||
             html_bench_tests(s, out, campaign_id, err, errlen)) {
             sqlite3_finalize(st); /* the conditions' statement, prepared above */
             return -1;
         }
     }
-    if (o->format != REPORT_CSV) { /* the honest headline first (docs/cli.md, report) */
-        struct headline h;
-        char text[1024];
-        if (headline_find(s, campaign_id, &h, err, errlen)) {
-            sqlite3_finalize(st);
-            return -1;
-        }
-        if (h.found) put_note(out, o->format, headline_text(&h, 1, o->units, text, sizeof text));
-    }
+    if (o->format != REPORT_CSV && o->format != REPORT_HTML && headline[0])
+        put_note(out, o->format, headline);
     struct summary u = {.nswept = 0};
     int chosen = isfinite(o->sink) || o->all_conditions || o->nconditions > 0;
     if (summary_swept(s, campaign_id, &u, err, errlen) ||

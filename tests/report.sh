@@ -44,13 +44,14 @@ expect sweep-lines 0 '^curves 4$' -- bash -c "awk -f '$repo/tests/svg_probe.awk'
 expect sweep-legend 0 '^legend 4$' -- bash -c "awk -f '$repo/tests/svg_probe.awk' '$tmp/sweep.svg' | grep legend"
 expect contour-caption 0 'Contour: maximum shock-absorber stroke over Sink speed and Lift ratio N' -- cat "$tmp/r.html"
 # a step error inside a loop is the report's failure, not the end of its rows: the verdict
-# table's page overwritten (the HTML reads the verdicts first, through their index)
+# table's page overwritten (the HTML reads the verdicts first, through their index: the
+# headline's count of them, then the verdicts' table)
 cp "$db" "$tmp/bad.db"
 sqlite3 "$tmp/bad.db" "PRAGMA journal_mode = DELETE" >/dev/null
 page=$(sqlite3 "$tmp/bad.db" "SELECT rootpage FROM sqlite_schema WHERE name = 'verdict'")
 size=$(sqlite3 "$tmp/bad.db" "PRAGMA page_size")
 printf '\377\377\377\377\377\377\377\377' | dd of="$tmp/bad.db" bs=1 seek=$(((page - 1) * size)) conv=notrunc status=none
-expect step-error 2 'reading the verdicts: database disk image is malformed' -- "$bin" report --db "$tmp/bad.db" --format html --out "$tmp/bad.html"
+expect step-error 2 '(counting|reading) the verdicts: database disk image is malformed' -- "$bin" report --db "$tmp/bad.db" --format html --out "$tmp/bad.html"
 # three swept condition variables: no sweep figure over two of them (it joined the third's
 # values into a saw-tooth line), said by plot and in the report
 (cd "$repo/tests/lua" && "$bin" run report_sweep3.lua --db "$tmp/s3.db" >/dev/null 2>&1)
@@ -118,6 +119,9 @@ expect headline-summary 0 "largest disagreement with the measured row: max_tire_
 expect headline-md 0 "^criteria: 3 passed, 0 failed; largest disagreement with the measured row: max_tire_force at V_s = 5 m/s, N = 1: Theoretical simulation $big % from Drop test\.\$" -- "$bin" report --db "$tmp/pc.db"
 expect headline-tex 0 "largest disagreement with the measured row: max\\\\_\\\\allowbreak\\{\\}tire\\\\_\\\\allowbreak\\{\\}force at V\\\\_\\\\allowbreak\\{\\}s = 5 m/s, N = 1: Theoretical simulation $big \\\\% from" -- "$bin" report --db "$tmp/pc.db" --format tex
 expect headline-html 0 "<p class=\"note\">criteria: 3 passed, 0 failed; largest disagreement" -- "$bin" report --db "$tmp/pc.db" --format html
+# ... at the HTML's top, under the campaign's identity and above its gears and verdicts, as
+# docs/cli.md says every report opens with it (before: under the criteria table)
+expect headline-html-top 0 '^top$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format html | awk '/largest disagreement/ { print (below ? \"below\" : \"top\"); exit } /<h2>Gears and rigs/ { below = 1 }'"
 expect headline-csv 0 '^0$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format csv | grep -c 'largest disagreement' || true"
 # the calibration's uncertainty (schema 12): every parameter's sd or its flag, the bands of
 # the calibrated figures where calibrated and where predicted, and +- beside them in the report
