@@ -706,6 +706,106 @@ static int html_identity(struct store *s, FILE *out, int64_t campaign_id, const 
     return 0;
 }
 
+/* The campaign's calibrations (docs/calibration.md), each with its parameters as the run printed
+ * them: start, calibrated, one posterior sd, bounds, prior and whether the data identified
+ * it, under its misfit and condition number, so that the report shows what the bands below
+ * rest on (issue 18: "stored, queryable, and shown in the report"). Nothing without one. */
+static const char sql_html_calibrations[] =
+    "SELECT k.calibration_id, k.name, k.model, k.status, k.evaluations, k.final_objective, "
+    "k.misfit, k.condition_number, k.unidentified, k.noise, "
+    "(SELECT count(*) FROM calibration_parameter p WHERE p.calibration_id = k.calibration_id) "
+    "FROM calibration k WHERE k.campaign_id = ?1 ORDER BY k.calibration_id";
+static const char sql_html_calibration_parameters[] =
+    "SELECT path, start, final, sd, lower, upper, prior_mean, prior_sd, unidentified "
+    "FROM calibration_parameter WHERE calibration_id = ?1 ORDER BY position";
+
+static void html_number_cell(FILE *out, sqlite3_stmt *st, int col, const char *none)
+{
+    char text[64];
+    if (sqlite3_column_type(st, col) == SQLITE_NULL)
+        snprintf(text, sizeof text, "%s", none);
+    else
+        snprintf(text, sizeof text, "%.6g", sqlite3_column_double(st, col));
+    html_cell(out, "td", text);
+}
+
+static int html_calibrations(struct store *s, FILE *out, int64_t campaign_id, char *err,
+                             size_t errlen)
+{
+    sqlite3 *db = store_db(s);
+    sqlite3_stmt *st, *pt;
+    if (sqlite3_prepare_v2(db, sql_html_calibrations, -1, &st, NULL) != SQLITE_OK)
+        return fail(s, "reading the calibrations", err, errlen);
+    if (sqlite3_prepare_v2(db, sql_html_calibration_parameters, -1, &pt, NULL) != SQLITE_OK) {
+        sqlite3_finalize(st);
+        return fail(s, "reading the calibrations", err, errlen);
+    }
+    sqlite3_bind_int64(st, 1, campaign_id);
+    int rc, n = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        if (n++ == 0) fputs("<h2>Calibrations</h2>\n", out);
+        char text[1024], misfit[32] = "-", cond[32] = "-";
+        if (sqlite3_column_type(st, 6) != SQLITE_NULL)
+            snprintf(misfit, sizeof misfit, "%.3g", sqlite3_column_double(st, 6));
+        if (sqlite3_column_type(st, 7) != SQLITE_NULL)
+            snprintf(cond, sizeof cond, "%.3g", sqlite3_column_double(st, 7));
+        else if (sqlite3_column_type(st, 6) != SQLITE_NULL)
+            snprintf(cond, sizeof cond, "inf");
+        double noise =
+            sqlite3_column_type(st, 9) == SQLITE_NULL || !(sqlite3_column_double(st, 9) > 0)
+                ? 0.01
+                : sqlite3_column_double(st, 9);
+        snprintf(text, sizeof text,
+                 "Calibration %s (%s model): %s in %d evaluations, objective %.4g; misfit %s "
+                 "(reduced chi-square, figures' noise %g: near 1 when the model family fits the "
+                 "drop test, above %g it cannot), condition number of J^T W J %s; %d of %d "
+                 "parameters unidentified%s%s. The parameters in their SI units; +- is one "
+                 "posterior standard deviation, the tables' bands two",
+                 (const char *)sqlite3_column_text(st, 1), (const char *)sqlite3_column_text(st, 2),
+                 (const char *)sqlite3_column_text(st, 3), sqlite3_column_int(st, 4),
+                 sqlite3_column_double(st, 5), misfit, noise, CALIBRATE_MISFIT_UNTRUSTED, cond,
+                 sqlite3_column_int(st, 8), sqlite3_column_int(st, 10),
+                 sqlite3_column_int(st, 8) > 0
+                     ? " (their values are their priors', not the drop test's)"
+                     : "",
+                 sqlite3_column_type(st, 6) != SQLITE_NULL &&
+                         sqlite3_column_double(st, 6) > CALIBRATE_MISFIT_UNTRUSTED
+                     ? ". WARNING: the misfit is above 3: the model family cannot fit the drop "
+                       "test within its noise, and its predictions are not to be trusted"
+                     : "");
+        put_note(out, REPORT_HTML, text);
+        fputs("<table class=\"calibration\"><thead><tr><th>Parameter</th><th>Start</th>"
+              "<th>Calibrated</th><th>+- sd</th><th>Lower</th><th>Upper</th><th>Prior mean</th>"
+              "<th>Prior sd</th><th>Identified</th></tr></thead><tbody>\n",
+              out);
+        sqlite3_bind_int64(pt, 1, sqlite3_column_int64(st, 0));
+        int prc;
+        while ((prc = sqlite3_step(pt)) == SQLITE_ROW) {
+            int flagged = sqlite3_column_type(pt, 8) != SQLITE_NULL && sqlite3_column_int(pt, 8);
+            fputs(flagged ? "<tr class=\"fail\">" : "<tr>", out);
+            html_cell(out, "td", (const char *)sqlite3_column_text(pt, 0));
+            for (int c = 1; c < 8; c++)
+                html_number_cell(out, pt, c, c == 3 ? "free" : "-");
+            html_cell(out, "td",
+                      sqlite3_column_type(pt, 8) == SQLITE_NULL ? "-"
+                      : flagged                                 ? "UNIDENTIFIED"
+                                                                : "yes");
+            fputs("</tr>\n", out);
+        }
+        sqlite3_reset(pt);
+        fputs("</tbody></table>\n", out);
+        if (prc != SQLITE_DONE) {
+            rc = prc;
+            break;
+        }
+    }
+    sqlite3_finalize(pt);
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE && rc != SQLITE_ROW)
+        return fail(s, "reading the calibrations", err, errlen);
+    return 0;
+}
+
 #define REPORT_TABLES_ALL 8   /* a sweep of at most this many conditions keeps every table */
 #define VERDICTS_LISTED   200 /* verdicts listed, failures first; the rest are counted */
 
@@ -1716,6 +1816,7 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
             "</style></head>\n<body>\n",
             out);
         if (html_identity(s, out, campaign_id, headline, err, errlen) ||
+            html_calibrations(s, out, campaign_id, err, errlen) ||
             verdicts_section(s, o, out, campaign_id, err, errlen) ||
             html_bench_tests(s, out, campaign_id, err, errlen)) {
             sqlite3_finalize(st); /* the conditions' statement, prepared above */

@@ -141,6 +141,10 @@ expect cal-band-md 0 '^\| Theoretical simulation, calibrated at 5 m/s \| [0-9.]+
 # "the report says the prediction is not to be trusted"); nothing in CSV
 expect cal-trust-md 0 "The calibration's misfit [0-9.]+ \(reduced chi-square: near 1 when the model fits the drop test within its noise, above 3 it cannot\), [0-9]+ of 12 parameters unidentified by the data: its figures here are not to be trusted\.\$" -- "$bin" report --db "$tmp/pc.db" --sink 6
 expect cal-trust-html 0 '^4$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format html | grep -o 'its figures here are not to be trusted' | wc -l"
+# the HTML shows the calibration itself: each parameter with its sd and flag, the misfit's
+# warning (before: only on standard error and in the store)
+expect cal-html-section 0 '^10$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format html | sed -n '/<h2>Calibrations<\/h2>/,/<\/table>/p' | grep -o '<td>UNIDENTIFIED</td>' | wc -l"
+expect cal-html-misfit 0 'misfit 2[0-9.]+ .*WARNING: the misfit is above 3' -- bash -c "'$bin' report --db '$tmp/pc.db' --format html | grep -A1 '<h2>Calibrations</h2>'"
 expect cal-trust-csv 0 '^0$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format csv | grep -c 'not to be trusted' || true"
 expect cal-band-csv 0 '^0$' -- bash -c "'$bin' report --db '$tmp/pc.db' --format csv | grep -c -- '+-' || true"
 # failed runs (a drop mass below the unsprung mass): listed with their conditions and stored
