@@ -478,9 +478,28 @@ int pool_stream_read(struct pool_stream *s, void *buf, size_t len)
     return 0;
 }
 
+/* An answer buffer larger than this is freed once its answer is taken, not kept for the slot's
+ * next job: every slot of the ring would otherwise keep the largest answer it ever held (a
+ * run's full history, megabytes), whatever the reader holds. */
+#define SLOT_KEEP 65536
+
 void pool_stream_next(struct pool_stream *s)
 {
+    struct slot *sl = slot_of(s, s->answered);
+    if (sl->cap > SLOT_KEEP) {
+        free(sl->buf);
+        sl->buf = NULL;
+        sl->cap = 0;
+    }
     s->answered++;
+}
+
+size_t pool_stream_held(const struct pool_stream *s)
+{
+    size_t n = 0;
+    for (long k = 0; s && k < s->cap; k++)
+        n += s->slots[k].cap;
+    return n;
 }
 
 void pool_stream_close(struct pool_stream *s)

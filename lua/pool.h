@@ -60,6 +60,10 @@ int pool_stream_read(struct pool_stream *s, void *buf, size_t len);
 /* The oldest job's answer is read: the next reads are the next job's. */
 void pool_stream_next(struct pool_stream *s);
 
+/* The bytes the stream holds for answers (0 for NULL): those not yet taken, and small buffers
+ * kept for the next answers. */
+size_t pool_stream_held(const struct pool_stream *s);
+
 /* Ends the stream and its workers (the jobs unanswered are dropped); s may be NULL. */
 void pool_stream_close(struct pool_stream *s);
 

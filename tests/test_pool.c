@@ -206,6 +206,28 @@ static void a_stream_answers_in_the_order_sent(void **state)
     assert_null(pool_stream_open(1, task, NULL, sizeof(struct arg))); /* one job: here */
 }
 
+/* The answers taken are not held on: after 100 answers of 800 kB (a run's full history), read
+ * 20 ahead, the stream holds no more than its small buffers (each slot of the ring kept the
+ * largest answer it had held: 64 slots of 800 kB). */
+static void a_stream_lets_go_of_the_answers_taken(void **state)
+{
+    (void)state;
+    struct pool_stream *s = pool_stream_open(2, task, NULL, sizeof(struct arg));
+    assert_non_null(s);
+    int sent = 0;
+    for (int i = 0; i < 100; i++) {
+        while (sent < 100 && sent < i + 20) {
+            struct arg a = {.i = 100000};
+            assert_int_equal(pool_stream_send(s, &a), 0);
+            sent++;
+        }
+        assert_int_equal(read_answer(s, 100000), 0);
+    }
+    assert_true(pool_stream_held(s) <= (size_t)64 * 65536);
+    pool_stream_close(s);
+    no_worker_left();
+}
+
 /* A worker that dies is said by the read of its answer. */
 static void a_stream_says_a_lost_worker(void **state)
 {
@@ -268,6 +290,7 @@ int main(void)
         cmocka_unit_test(one_job_runs_the_batch_here),
         cmocka_unit_test(a_lost_worker_is_reported_and_its_figures_are_nan),
         cmocka_unit_test(a_stream_answers_in_the_order_sent),
+        cmocka_unit_test(a_stream_lets_go_of_the_answers_taken),
         cmocka_unit_test(a_stream_says_a_lost_worker),
         cmocka_unit_test(a_stream_gives_a_job_to_the_worker_least_behind),
     };
