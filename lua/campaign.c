@@ -566,7 +566,22 @@ struct ahead {
     unsigned long serial;       /* the last gear or rig the workers hold */
     struct ldroptest_job *sent; /* sent[i % size]: run i's simulation if it went to a worker
                                  * (g NULL if not) */
+    double held; /* bytes of the histories sent and not yet taken (held by the stream) */
 };
+
+/* The bytes of histories the runs read ahead may hold at once in this process (answers come
+ * back as the workers make them and wait for their turn): beyond it no run is read ahead but
+ * the one to carry out, so that 16 runs a worker of full histories at a high rate (megabytes
+ * each, 1 024 runs at --jobs 64) are not all held here, uncounted by --max-memory. */
+#define AHEAD_BYTES (32.0 * 1048576.0)
+
+/* The bytes of the history a run sent to a worker answers with. */
+static double job_history_bytes(const struct ldroptest_job *j)
+{
+    if (!j->o.keep_history) return 0.0;
+    double rows = floor(j->o.duration * j->o.rate + 1e-9) + 1;
+    return rows * (j->rig ? DROP_NCH_RIG : DROP_NCH_TWOMASS) * sizeof(double);
+}
 
 static const char window_key = 'w'; /* the registry's key of the window's table */
 
@@ -659,7 +674,10 @@ static int send_run(lua_State *L)
     double kept;
     if (history_stride(s->c, s->t, &stride, &kept, err, sizeof err)) return 0; /* said in turn */
     if (!ldroptest_run_job(L, s->t, stride > 0, &j) || j.serial > s->a->serial) return 0;
-    if (pool_stream_send(s->a->stream, &j) == 0) *s->sent = j;
+    if (pool_stream_send(s->a->stream, &j) == 0) {
+        *s->sent = j;
+        s->a->held += job_history_bytes(&j);
+    }
     return 0;
 }
 
@@ -668,7 +686,9 @@ static int send_run(lua_State *L)
 static void read_ahead(struct campaign *c, struct ahead *a, struct run_iter *it, int upto)
 {
     lua_State *L = c->L;
-    while (a->read < upto && !a->failed) {
+    /* upto - a->size + 1: the run to carry out, always read */
+    while (a->read < upto && !a->failed &&
+           !(a->read >= upto - a->size + 1 && a->held > AHEAD_BYTES)) {
         int got = next_run(L, it, a->err, sizeof a->err);
         if (got < 0) a->failed = 1;
         if (got <= 0) return;
@@ -730,10 +750,12 @@ static int carry_out_run(struct campaign *c, int t, int index, struct ahead *a)
     if (sent) { /* its history must fit now, as a run here checks it */
         if (ldroptest_history_fits(L, &sent->o, sent->rig != NULL, err, sizeof err))
             return campaign_script_error(c, "run", err);
+        a->held -= job_history_bytes(sent);
         simulated = take_answer(a->stream, &r, &wall) == 0;
         if (!simulated) { /* a worker lost: the rest run here */
             pool_stream_close(a->stream);
             a->stream = c->stream = NULL;
+            a->held = 0.0;
         }
     }
     if (!simulated) {
