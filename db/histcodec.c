@@ -180,13 +180,14 @@ static int decode_channel(struct reader *r, size_t n, double *out, size_t stride
     if (r->p == r->end) return -1;
     int kind = *r->p++;
     if (kind == K_ZERO) {
-        for (size_t i = 0; i < n; i++)
+        for (size_t i = 0; out && i < n; i++)
             out[i * stride] = 0.0;
         return 0;
     }
     if (kind == K_RAW) {
+        double x;
         for (size_t i = 0; i < n; i++)
-            if (get_double(r, &out[i * stride])) return -1;
+            if (get_double(r, out ? &out[i * stride] : &x)) return -1;
         return 0;
     }
     int order = kind - K_QUANT0;
@@ -203,7 +204,7 @@ static int decode_channel(struct reader *r, size_t n, double *out, size_t stride
         else
             c = d + 2 * c1 - c2;
         if (c < -(int64_t)FULL - 1 || c > (int64_t)FULL + 1) return -1;
-        out[i * stride] = (double)c * q;
+        if (out) out[i * stride] = (double)c * q;
         c2 = c1;
         c1 = c;
     }
@@ -220,7 +221,7 @@ int histcodec_decode(const unsigned char *blob, size_t len, size_t n, int nch, d
     }
     r.p += 4;
     for (int k = 0; k < nch; k++) {
-        if (decode_channel(&r, n, out + k, stride)) {
+        if (decode_channel(&r, n, out ? out + k : NULL, stride)) {
             snprintf(err, errlen,
                      "a damaged time history: channel %d of %d does not hold %zu samples", k + 1,
                      nch, n);

@@ -28,9 +28,14 @@ int histcodec_encode(const double *data, size_t n, int nch, size_t stride,
                      struct histcodec_buf *out);
 
 /* Decodes a blob of nch channels of n samples: sample i of channel k into
- * out[i * stride + k]. Returns 0, or -1 with the reason in err for a blob that is not a
- * history of that shape (truncated, trailing bytes, a value out of range). */
+ * out[i * stride + k] (out NULL: only checked). Returns 0, or -1 with the reason in err for a blob
+ * that is not a history of that shape (truncated, trailing bytes, a value out of range). */
 int histcodec_decode(const unsigned char *blob, size_t len, size_t n, int nch, double *out,
                      size_t stride, char *err, size_t errlen);
+
+/* Whether histcodec_decode would decode the blob (0, or -1 with the reason in err), without
+ * its samples: out NULL there does the same. */
+#define histcodec_check(blob, len, n, nch, err, errlen)                                            \
+    histcodec_decode(blob, len, n, nch, NULL, 0, err, errlen)
 
 #endif

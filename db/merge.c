@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "drop.h"
+#include "histcodec.h"
 #include "store_raw.h"
 
 /* Runs every statement of sql, binding ?1 index, ?2 the shard's campaign, ?3 the merged one
@@ -471,11 +472,30 @@ static void say_left_out(sqlite3_stmt *st, const char *path, char *err, size_t e
              (long long)sqlite3_column_int64(st, 4));
 }
 
+/* SQL droptest_compact_decodes(data, samples, channels): 0 when a compact history's blob is
+ * not samples samples of channels channels (cut short, trailing bytes, a value out of range:
+ * what the store's reader refuses in histcodec_decode), else 1 (also for arguments the header
+ * checks refuse). It walks the blob; nothing is decoded into memory. */
+static void compact_decodes(sqlite3_context *ctx, int argc, sqlite3_value **argv)
+{
+    (void)argc;
+    const unsigned char *b = sqlite3_value_blob(argv[0]);
+    size_t len = (size_t)sqlite3_value_bytes(argv[0]);
+    sqlite3_int64 n = sqlite3_value_int64(argv[1]);
+    int nch = sqlite3_value_int(argv[2]);
+    char why[160];
+    if (n < 0 || nch < 1 || nch > DROP_NCHANNELS) {
+        sqlite3_result_int(ctx, 1);
+        return;
+    }
+    sqlite3_result_int(ctx, histcodec_check(b, len, (size_t)n, nch, why, sizeof why) == 0);
+}
+
 /* A staged run of shard ?1 whose time history its bytes cannot hold (what store_get_history
  * refuses: its channels not a list of 1 to ?2 names, binary64 shorter than 8 bytes a sample a
- * channel, a compact one than a byte a sample). Only the rows' headers and lengths are read. */
+ * channel, a compact one that does not decode to its samples: cut by a byte, or longer). */
 static const char damaged_history_sql[] =
-    "WITH h AS (SELECT i.old_id, h.samples, length(h.data) AS bytes, h.encoding,"
+    "WITH h AS (SELECT i.old_id, h.samples, length(h.data) AS bytes, h.encoding, h.data,"
     "  CASE WHEN json_valid(h.channels) AND json_type(h.channels) = 'array'"
     "       THEN json_array_length(h.channels) ELSE 0 END AS channels"
     "  FROM temp.merge_id i JOIN shard.history h ON h.run_id = i.old_id WHERE i.shard = ?1)"
@@ -483,7 +503,7 @@ static const char damaged_history_sql[] =
     "  FROM h JOIN shard.run r ON r.run_id = h.old_id"
     " WHERE h.channels NOT BETWEEN 1 AND ?2 OR h.samples < 0"
     "    OR CASE h.encoding WHEN 'f64' THEN h.bytes / 8 / h.channels < h.samples"
-    "                       ELSE h.samples > 1 AND h.bytes < h.samples END"
+    "                       ELSE NOT droptest_compact_decodes(h.data, h.samples, h.channels) END"
     " ORDER BY h.old_id LIMIT 1";
 
 static void say_damaged_history(sqlite3_stmt *st, const char *path, char *err, size_t errlen)
@@ -502,6 +522,12 @@ int merge_copy(struct store *s, int index, const char *path, int64_t shard_campa
     sqlite3 *db = store_db(s);
     if (attach(db, path, err, errlen)) return -1;
     int rc = run_sql(db, "BEGIN IMMEDIATE", 0, 0, 0, path, "starting the merge", err, errlen);
+    if (rc == 0 && sqlite3_create_function(db, "droptest_compact_decodes", 3,
+                                           SQLITE_UTF8 | SQLITE_DETERMINISTIC, NULL,
+                                           compact_decodes, NULL, NULL) != SQLITE_OK) {
+        snprintf(err, errlen, "%s: checking its time histories: %s", path, sqlite3_errmsg(db));
+        rc = -1;
+    }
     if (rc == 0)
         rc = check_shard(db, damaged_history_sql, index, path, "its time histories",
                          say_damaged_history, err, errlen) ||

@@ -214,6 +214,14 @@ expect damaged-no-out 0 '^none$' -- bash -c "ls '$tmp'/damaged-m.db* 2>/dev/null
 cp "$tmp/s2.db" "$tmp/cut.db"
 sqlite3 "$tmp/cut.db" "UPDATE history SET data = substr(data, 1, 10) WHERE run_id = (SELECT max(run_id) FROM history)"
 expect damaged-history 2 'cut.db: run [0-9]+ \(run#[0-9]+.*\): a damaged time history: 10 bytes \(q24\) cannot hold [0-9]+ samples of 13 channels: the store is damaged; .*cut-m.db is untouched' -- "$bin" merge --db "$tmp/cut-m.db" "$tmp/s1.db" "$tmp/cut.db" "$tmp/s3.db"
+# a compact history cut by one byte, or one byte longer: as damaged (the reader refuses it; only
+# a blob shorter than a byte a sample was refused)
+cp "$tmp/s2.db" "$tmp/cut1.db"
+sqlite3 "$tmp/cut1.db" "UPDATE history SET data = substr(data, 1, length(data) - 1) WHERE run_id = (SELECT max(run_id) FROM history)"
+expect damaged-history-byte 2 'cut1.db: run [0-9]+ \(run#[0-9]+.*\): a damaged time history: [0-9]+ bytes \(q24\) cannot hold [0-9]+ samples of 13 channels: the store is damaged; .*cut-m.db is untouched' -- "$bin" merge --db "$tmp/cut-m.db" "$tmp/s1.db" "$tmp/cut1.db" "$tmp/s3.db"
+cp "$tmp/s2.db" "$tmp/cut1.db"
+sqlite3 "$tmp/cut1.db" "UPDATE history SET data = CAST(data || x'00' AS BLOB) WHERE run_id = (SELECT min(run_id) FROM history)"
+expect damaged-history-longer 2 'cut1.db: run [0-9]+ .*: a damaged time history: [0-9]+ bytes \(q24\)' -- "$bin" merge --db "$tmp/cut-m.db" "$tmp/cut1.db"
 sqlite3 "$tmp/cut.db" "UPDATE history SET data = zeroblob(8 * samples * 13 - 1), encoding = 'f64' WHERE run_id = (SELECT max(run_id) FROM history)"
 expect damaged-history-f64 2 'cut.db: run [0-9]+ .*: a damaged time history: [0-9]+ bytes \(f64\) cannot hold [0-9]+ samples of 13 channels' -- "$bin" merge --db "$tmp/cut-m.db" "$tmp/cut.db"
 sqlite3 "$tmp/cut.db" "UPDATE history SET data = zeroblob(8 * samples * 13) WHERE run_id = (SELECT max(run_id) FROM history)"
