@@ -72,20 +72,24 @@ static char *copy_text(const unsigned char *text)
 }
 
 /* The latest campaign of schema's store named name whose --shard differs from spec (of the same
- * split /N only, when same_split), but campaign not_id: 1 and its id and spec into *id and
- * other (othlen bytes), 0 when there is none, -1 on an error of the database. */
+ * split /N only, when same_split), but campaign not_id; with any_name, also any campaign of
+ * another name run with a --shard. 1 and its id, spec and name into *id, other (othlen bytes)
+ * and oname (onamelen bytes, when not NULL), 0 when there is none, -1 on an error of the
+ * database. */
 static int other_shard(sqlite3 *db, const char *schema, const char *name, const char *spec,
-                       int same_split, int64_t not_id, int64_t *id, char *other, size_t othlen)
+                       int same_split, int any_name, int64_t not_id, int64_t *id, char *other,
+                       size_t othlen, char *oname, size_t onamelen)
 {
-    char sql[600];
-    snprintf(sql, sizeof sql,
-             "WITH s AS (SELECT campaign_id, json_extract(parameters, '$.\"--shard\"') AS spec"
-             "  FROM %s.campaign WHERE name = ?1)"
-             "SELECT campaign_id, spec FROM s WHERE spec IS NOT NULL AND spec <> ?2"
-             "   AND campaign_id <> ?3"
-             "   AND (?4 = 0 OR substr(spec, instr(spec, '/')) = substr(?2, instr(?2, '/')))"
-             " ORDER BY campaign_id DESC LIMIT 1",
-             schema);
+    char sql[700];
+    snprintf(
+        sql, sizeof sql,
+        "WITH s AS (SELECT campaign_id, name, json_extract(parameters, '$.\"--shard\"') AS spec"
+        "  FROM %s.campaign WHERE name = ?1 OR ?5)"
+        "SELECT campaign_id, spec, name FROM s WHERE spec IS NOT NULL"
+        "   AND (spec <> ?2 OR name <> ?1) AND campaign_id <> ?3"
+        "   AND (?4 = 0 OR substr(spec, instr(spec, '/')) = substr(?2, instr(?2, '/')))"
+        " ORDER BY campaign_id DESC LIMIT 1",
+        schema);
     sqlite3_stmt *st = NULL;
     int rc = sqlite3_prepare_v2(db, sql, -1, &st, NULL);
     if (rc == SQLITE_OK) {
@@ -93,12 +97,14 @@ static int other_shard(sqlite3 *db, const char *schema, const char *name, const 
         sqlite3_bind_text(st, 2, spec, -1, SQLITE_TRANSIENT);
         sqlite3_bind_int64(st, 3, not_id);
         sqlite3_bind_int(st, 4, same_split);
+        sqlite3_bind_int(st, 5, any_name);
         rc = sqlite3_step(st);
     }
     int found = rc == SQLITE_ROW;
     if (found) {
         *id = sqlite3_column_int64(st, 0);
         snprintf(other, othlen, "%s", (const char *)sqlite3_column_text(st, 1));
+        if (oname) snprintf(oname, onamelen, "%s", (const char *)sqlite3_column_text(st, 2));
     }
     sqlite3_finalize(st);
     return found ? 1 : rc == SQLITE_DONE ? 0 : -1;
@@ -107,18 +113,26 @@ static int other_shard(sqlite3 *db, const char *schema, const char *name, const 
 int merge_refuse_other_shard(struct store *s, const char *name, int k, int n, char *err,
                              size_t errlen)
 {
-    char spec[32], other[64];
+    char spec[32], other[64], oname[256];
     int64_t id = 0;
     snprintf(spec, sizeof spec, "%d/%d", k, n);
-    int rc = other_shard(store_db(s), "main", name, spec, 0, 0, &id, other, sizeof other);
+    /* a shard of a campaign of another name too (the campaign renamed): merge reads one shard
+     * campaign of a store, the last, and the other would be lost without a word */
+    int rc = other_shard(store_db(s), "main", name, spec, 0, 1, 0, &id, other, sizeof other, oname,
+                         sizeof oname);
     if (rc < 0)
         snprintf(err, errlen, "%s: reading its campaigns: %s", store_path(s),
                  sqlite3_errmsg(store_db(s)));
-    else if (rc)
+    else if (rc && strcmp(oname, name) == 0)
         snprintf(err, errlen,
                  "%s: holds shard %s of campaign '%s' (campaign %lld), not shard %s: a store is "
                  "one shard's (run each shard with its own --db)",
                  store_path(s), other, name, (long long)id, spec);
+    else if (rc)
+        snprintf(err, errlen,
+                 "%s: holds shard %s of campaign '%s' (campaign %lld), not shard %s of '%s': a "
+                 "store is one shard's (run each shard with its own --db)",
+                 store_path(s), other, oname, (long long)id, spec, name);
     return rc ? -1 : 0;
 }
 
@@ -156,8 +170,8 @@ int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, 
      * refuse it at run time): only the last would be merged, the other lost without a word */
     int64_t other_id = 0;
     int two = rc == SQLITE_DONE && found
-                  ? other_shard(db, "shard", sh->name, spec, 1, sh->campaign_id, &other_id, other,
-                                sizeof other)
+                  ? other_shard(db, "shard", sh->name, spec, 1, 0, sh->campaign_id, &other_id,
+                                other, sizeof other, NULL, 0)
                   : 0;
     if (two > 0)
         snprintf(err, errlen,

@@ -38,7 +38,9 @@ int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, 
                      size_t errlen);
 
 /* Refuses shard k of n of campaign name into the store when it holds a campaign of that name
- * run with another --shard (another K or N). Returns 0, or -1 with err naming both shards. */
+ * run with another --shard (another K or N), or a campaign of another name run with any
+ * --shard (merge reads one shard campaign of a store). Returns 0, or -1 with err naming both
+ * shards. */
 int merge_refuse_other_shard(struct store *s, const char *name, int k, int n, char *err,
                              size_t errlen);
 

@@ -192,6 +192,13 @@ expect run-other-shard 2 "two.db: holds shard 1/3 of campaign 'shards' \(campaig
 expect run-other-split 2 "two.db: holds shard 1/3 of campaign 'shards' \(campaign 1\), not shard 1/4" -- "$bin" run shards.lua --db "$tmp/two.db" --shard 1/4
 expect run-other-shard-kept 0 '^1\|1/3$' -- q "$tmp/two.db" "SELECT count(*), json_extract(parameters, '$.\"--shard\"') FROM campaign"
 expect run-same-shard-again 1 'shard 1/3: ' -- "$bin" run shards.lua --db "$tmp/two.db" --shard 1/3
+# the campaign renamed (a shard of another campaign in the store): refused too, since merge reads
+# one shard campaign of a store, the last, and the other was lost without a word
+sed 's/dt.campaign "shards"/dt.campaign "shards renamed"/' shards.lua >"$tmp/renamed.lua"
+cp gear.lua "$tmp/"
+expect run-renamed-shard 2 "two.db: holds shard 1/3 of campaign 'shards' \(campaign [0-9]+\), not shard 2/3 of 'shards renamed': a store is one shard's" -- "$bin" run "$tmp/renamed.lua" --db "$tmp/two.db" --shard 2/3
+expect run-renamed-same-shard 2 "not shard 1/3 of 'shards renamed'" -- "$bin" run "$tmp/renamed.lua" --db "$tmp/two.db" --shard 1/3
+expect run-renamed-kept 0 '^shards$' -- q "$tmp/two.db" "SELECT DISTINCT name FROM campaign WHERE json_extract(parameters, '$.\"--shard\"') IS NOT NULL"
 expect run-unsharded-beside 1 'campaign shards' -- "$bin" run shards.lua --db "$tmp/two.db"
 # one store holding two shards of a split (as a droptest that did not refuse it wrote them):
 # refused by merge (only the last was merged, the other said missing though it was given)
