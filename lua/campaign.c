@@ -575,6 +575,13 @@ struct ahead {
  * each, 1 024 runs at --jobs 64) are not all held here, uncounted by --max-memory. */
 #define AHEAD_BYTES (32.0 * 1048576.0)
 
+/* AHEAD_BYTES, or the memory limit when it is less (--max-memory 8). */
+static double ahead_bytes(lua_State *L)
+{
+    double limit = (double)sandbox_memory_limit(L);
+    return limit > 0 && limit < AHEAD_BYTES ? limit : AHEAD_BYTES;
+}
+
 /* The bytes of the history a run sent to a worker answers with. */
 static double job_history_bytes(const struct ldroptest_job *j)
 {
@@ -688,7 +695,7 @@ static void read_ahead(struct campaign *c, struct ahead *a, struct run_iter *it,
     lua_State *L = c->L;
     /* upto - a->size + 1: the run to carry out, always read */
     while (a->read < upto && !a->failed &&
-           !(a->read >= upto - a->size + 1 && a->held > AHEAD_BYTES)) {
+           !(a->read >= upto - a->size + 1 && a->held > ahead_bytes(L))) {
         int got = next_run(L, it, a->err, sizeof a->err);
         if (got < 0) a->failed = 1;
         if (got <= 0) return;
@@ -752,10 +759,19 @@ static int carry_out_run(struct campaign *c, int t, int index, struct ahead *a)
             return campaign_script_error(c, "run", err);
         a->held -= job_history_bytes(sent);
         simulated = take_answer(a->stream, &r, &wall) == 0;
-        if (!simulated) { /* a worker lost: the rest run here */
+        if (!simulated) { /* a worker lost (or the wait stopped): the rest run here */
             pool_stream_close(a->stream);
             a->stream = c->stream = NULL;
             a->held = 0.0;
+            if (*c->interrupted) { /* stopped while waiting: not simulated here after all */
+                lua_settop(L, top);
+                return -1;
+            }
+            progress_clear(&c->bar);
+            fprintf(stderr,
+                    "droptest run: run %d: a worker process was lost; the rest of the runs are "
+                    "simulated here, one at a time\n",
+                    index);
         }
     }
     if (!simulated) {

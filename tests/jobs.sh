@@ -59,6 +59,17 @@ expect jobs-sigint-resume 3 '1202 runs \([0-9]+ failed, [0-9]+ kept from before\
 "$bin" run "$lua/jobs.lua" --db "$tmp/jn.db" --jobs 1 --param n=300 >/dev/null 2>&1
 expect jobs-sigint-same 0 '^same$' -- same "$tmp/jn.db" "$tmp/ji.db"
 
+# a worker killed (SIGKILL) mid-campaign: said on stderr, the rest simulated here, the store the
+# same as --jobs 1 (it went on at one process without a word)
+"$bin" run "$lua/jobs.lua" --db "$tmp/jk.db" --jobs 2 --param n=300 >"$tmp/jk.out" 2>&1 &
+pid=$!
+wait_runs "$tmp/jk.db" 20
+kill -KILL "$(pgrep -P $pid | head -1)"
+wait $pid
+expect jobs-killed-exit 0 '^3$' -- echo $?
+expect jobs-killed-said 0 'run [0-9]+: a worker process was lost; the rest of the runs are simulated here' -- cat "$tmp/jk.out"
+expect jobs-killed-same 0 '^same$' -- same "$tmp/jn.db" "$tmp/jk.db"
+
 # a worker that hangs (stopped by SIGSTOP): the first SIGINT still ends the campaign at once,
 # stored as interrupted, its workers ended (it waited for the worker, and a second signal was
 # needed)
