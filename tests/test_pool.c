@@ -228,6 +228,27 @@ static void a_stream_lets_go_of_the_answers_taken(void **state)
     no_worker_left();
 }
 
+/* The ring grows (64 slots at first) under answers in flight: 300 jobs sent 150 ahead, some
+ * answers larger than a pipe holds and partly read when the ring is moved; each still its
+ * job's, in the order sent. */
+static void a_stream_grows_with_answers_in_flight(void **state)
+{
+    (void)state;
+    struct pool_stream *s = pool_stream_open(3, task, NULL, sizeof(struct arg));
+    assert_non_null(s);
+    int sent = 0;
+    for (int i = 0; i < 300; i++) {
+        while (sent < 300 && sent < i + 150) {
+            struct arg a = {.i = sent % 5 == 0 ? 20000 : sent % 50};
+            assert_int_equal(pool_stream_send(s, &a), 0);
+            sent++;
+        }
+        assert_int_equal(read_answer(s, i % 5 == 0 ? 20000 : i % 50), 0);
+    }
+    pool_stream_close(s);
+    no_worker_left();
+}
+
 /* A worker that dies is said by the read of its answer. */
 static void a_stream_says_a_lost_worker(void **state)
 {
@@ -291,6 +312,7 @@ int main(void)
         cmocka_unit_test(a_lost_worker_is_reported_and_its_figures_are_nan),
         cmocka_unit_test(a_stream_answers_in_the_order_sent),
         cmocka_unit_test(a_stream_lets_go_of_the_answers_taken),
+        cmocka_unit_test(a_stream_grows_with_answers_in_flight),
         cmocka_unit_test(a_stream_says_a_lost_worker),
         cmocka_unit_test(a_stream_gives_a_job_to_the_worker_least_behind),
     };
