@@ -566,7 +566,8 @@ struct ahead {
     unsigned long serial;       /* the last gear or rig the workers hold */
     struct ldroptest_job *sent; /* sent[i % size]: run i's simulation if it went to a worker
                                  * (g NULL if not) */
-    double held; /* bytes of the histories sent and not yet taken (held by the stream) */
+    double held;   /* bytes of the histories sent and not yet taken (held by the stream) */
+    int said_lost; /* a lost worker was said */
 };
 
 /* The bytes of histories the runs read ahead may hold at once in this process (answers come
@@ -684,6 +685,12 @@ static int send_run(lua_State *L)
     if (pool_stream_send(s->a->stream, &j) == 0) {
         *s->sent = j;
         s->a->held += job_history_bytes(&j);
+    } else if (!*s->c->interrupted && !s->a->said_lost) { /* it runs here in its turn */
+        s->a->said_lost = 1;
+        progress_clear(&s->c->bar);
+        fprintf(stderr,
+                "droptest run: run %d: a worker process was lost; the run is simulated here\n",
+                s->index);
     }
     return 0;
 }

@@ -67,7 +67,7 @@ wait_runs "$tmp/jk.db" 20
 kill -KILL "$(pgrep -P $pid | head -1)"
 wait $pid
 expect jobs-killed-exit 0 '^3$' -- echo $?
-expect jobs-killed-said 0 'run [0-9]+: a worker process was lost; the rest of the runs are simulated here' -- cat "$tmp/jk.out"
+expect jobs-killed-said 0 "run [0-9]+: a worker process was lost; (the rest of the runs are|the run is) simulated here" -- cat "$tmp/jk.out"
 expect jobs-killed-same 0 '^same$' -- same "$tmp/jn.db" "$tmp/jk.db"
 
 # a worker that hangs (stopped by SIGSTOP): the first SIGINT still ends the campaign at once,
