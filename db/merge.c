@@ -73,9 +73,9 @@ static char *copy_text(const unsigned char *text)
 
 /* The latest campaign of schema's store named name whose --shard differs from spec (of the same
  * split /N only, when same_split), but campaign not_id; with any_name, also any campaign of
- * another name run with a --shard. 1 and its id, spec and name into *id, other (othlen bytes)
- * and oname (onamelen bytes, when not NULL), 0 when there is none, -1 on an error of the
- * database. */
+ * another name run with a --shard (any_name 2: only those). 1 and its id, spec and name into *id,
+ * other (othlen bytes) and oname (onamelen bytes, when not NULL), 0 when there is none, -1 on an
+ * error of the database. */
 static int other_shard(sqlite3 *db, const char *schema, const char *name, const char *spec,
                        int same_split, int any_name, int64_t not_id, int64_t *id, char *other,
                        size_t othlen, char *oname, size_t onamelen)
@@ -86,7 +86,7 @@ static int other_shard(sqlite3 *db, const char *schema, const char *name, const 
         "WITH s AS (SELECT campaign_id, name, json_extract(parameters, '$.\"--shard\"') AS spec"
         "  FROM %s.campaign WHERE name = ?1 OR ?5)"
         "SELECT campaign_id, spec, name FROM s WHERE spec IS NOT NULL"
-        "   AND (spec <> ?2 OR name <> ?1) AND campaign_id <> ?3"
+        "   AND (spec <> ?2 OR name <> ?1) AND (?5 < 2 OR name <> ?1) AND campaign_id <> ?3"
         "   AND (?4 = 0 OR substr(spec, instr(spec, '/')) = substr(?2, instr(?2, '/')))"
         " ORDER BY campaign_id DESC LIMIT 1",
         schema);
@@ -173,7 +173,19 @@ int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, 
                   ? other_shard(db, "shard", sh->name, spec, 1, 0, sh->campaign_id, &other_id,
                                 other, sizeof other, NULL, 0)
                   : 0;
-    if (two > 0)
+    char oname[256];
+    if (two == 0 && rc == SQLITE_DONE && found) /* a shard of another campaign beside it */
+        two = other_shard(db, "shard", sh->name, spec, 0, 2, sh->campaign_id, &other_id, other,
+                          sizeof other, oname, sizeof oname);
+    else
+        snprintf(oname, sizeof oname, "%s", sh->name);
+    if (two > 0 && strcmp(oname, sh->name) != 0)
+        snprintf(err, errlen,
+                 "%s: holds shard %s of campaign '%s' (campaign %lld) and shard %s of campaign "
+                 "'%s' (campaign %lld): a store is one shard's (run each shard with its own --db)",
+                 path, spec, sh->name, (long long)sh->campaign_id, other, oname,
+                 (long long)other_id);
+    else if (two > 0)
         snprintf(err, errlen,
                  "%s: holds shard %s of campaign '%s' (campaign %lld) and shard %s (campaign "
                  "%lld): a store is one shard's (run each shard with its own --db)",

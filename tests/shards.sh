@@ -206,6 +206,12 @@ cp "$tmp/s1.db" "$tmp/two.db"
 sqlite3 "$tmp/two.db" "INSERT INTO campaign (name, script, script_sha256, started_at, ended_at, status, droptest_version, host, parameters) SELECT name, script, script_sha256, started_at, ended_at, status, droptest_version, host, json_set(parameters, '$.\"--shard\"', '2/3') FROM campaign"
 expect two-shards-one-store 2 "two.db: holds shard 2/3 of campaign 'shards' \(campaign 2\) and shard 1/3 \(campaign 1\)" -- "$bin" merge --db "$tmp/two-m.db" "$tmp/two.db" "$tmp/s3.db"
 expect two-shards-no-out 0 '^none$' -- bash -c "ls '$tmp'/two-m.db* 2>/dev/null || echo none"
+# one store holding shards of two campaigns (the campaign renamed, written by a droptest that
+# did not refuse it): refused by merge (only the last was read, the other lost without a word)
+cp "$tmp/s1.db" "$tmp/two.db"
+sqlite3 "$tmp/two.db" "INSERT INTO campaign (name, script, script_sha256, started_at, ended_at, status, droptest_version, host, parameters) SELECT 'renamed', script, script_sha256, started_at, ended_at, status, droptest_version, host, json_set(parameters, '$.\"--shard\"', '2/3') FROM campaign"
+expect two-campaigns-one-store 2 "two.db: holds shard 2/3 of campaign 'renamed' \(campaign 2\) and shard 1/3 of campaign 'shards' \(campaign 1\)" -- "$bin" merge --db "$tmp/two-m.db" "$tmp/two.db"
+expect two-campaigns-no-out 0 '^none$' -- bash -c "ls '$tmp'/two-m.db* 2>/dev/null || echo none"
 "$bin" run shards.lua --db "$tmp/resplit.db" --shard 1/4 >/dev/null 2>&1
 sqlite3 "$tmp/resplit.db" "INSERT INTO campaign (name, script, script_sha256, started_at, ended_at, status, droptest_version, host, parameters) SELECT name, script, script_sha256, started_at, ended_at, status, droptest_version, host, json_set(parameters, '$.\"--shard\"', '1/3') FROM campaign"
 expect resplit-store-merged 3 'shards 2-3 of 3 missing' -- "$bin" merge --db "$tmp/resplit-m.db" "$tmp/resplit.db"
