@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "drop.h"
+#include "histcodec.h"
 #include "store_raw.h"
 
 /* Runs every statement of sql, binding ?1 index, ?2 the shard's campaign, ?3 the merged one
@@ -71,20 +72,24 @@ static char *copy_text(const unsigned char *text)
 }
 
 /* The latest campaign of schema's store named name whose --shard differs from spec (of the same
- * split /N only, when same_split), but campaign not_id: 1 and its id and spec into *id and
- * other (othlen bytes), 0 when there is none, -1 on an error of the database. */
+ * split /N only, when same_split), but campaign not_id; with any_name, also any campaign of
+ * another name run with a --shard (any_name 2: only those). 1 and its id, spec and name into *id,
+ * other (othlen bytes) and oname (onamelen bytes, when not NULL), 0 when there is none, -1 on an
+ * error of the database. */
 static int other_shard(sqlite3 *db, const char *schema, const char *name, const char *spec,
-                       int same_split, int64_t not_id, int64_t *id, char *other, size_t othlen)
+                       int same_split, int any_name, int64_t not_id, int64_t *id, char *other,
+                       size_t othlen, char *oname, size_t onamelen)
 {
-    char sql[600];
-    snprintf(sql, sizeof sql,
-             "WITH s AS (SELECT campaign_id, json_extract(parameters, '$.\"--shard\"') AS spec"
-             "  FROM %s.campaign WHERE name = ?1)"
-             "SELECT campaign_id, spec FROM s WHERE spec IS NOT NULL AND spec <> ?2"
-             "   AND campaign_id <> ?3"
-             "   AND (?4 = 0 OR substr(spec, instr(spec, '/')) = substr(?2, instr(?2, '/')))"
-             " ORDER BY campaign_id DESC LIMIT 1",
-             schema);
+    char sql[700];
+    snprintf(
+        sql, sizeof sql,
+        "WITH s AS (SELECT campaign_id, name, json_extract(parameters, '$.\"--shard\"') AS spec"
+        "  FROM %s.campaign WHERE name = ?1 OR ?5)"
+        "SELECT campaign_id, spec, name FROM s WHERE spec IS NOT NULL"
+        "   AND (spec <> ?2 OR name <> ?1) AND (?5 < 2 OR name <> ?1) AND campaign_id <> ?3"
+        "   AND (?4 = 0 OR substr(spec, instr(spec, '/')) = substr(?2, instr(?2, '/')))"
+        " ORDER BY campaign_id DESC LIMIT 1",
+        schema);
     sqlite3_stmt *st = NULL;
     int rc = sqlite3_prepare_v2(db, sql, -1, &st, NULL);
     if (rc == SQLITE_OK) {
@@ -92,12 +97,14 @@ static int other_shard(sqlite3 *db, const char *schema, const char *name, const 
         sqlite3_bind_text(st, 2, spec, -1, SQLITE_TRANSIENT);
         sqlite3_bind_int64(st, 3, not_id);
         sqlite3_bind_int(st, 4, same_split);
+        sqlite3_bind_int(st, 5, any_name);
         rc = sqlite3_step(st);
     }
     int found = rc == SQLITE_ROW;
     if (found) {
         *id = sqlite3_column_int64(st, 0);
         snprintf(other, othlen, "%s", (const char *)sqlite3_column_text(st, 1));
+        if (oname) snprintf(oname, onamelen, "%s", (const char *)sqlite3_column_text(st, 2));
     }
     sqlite3_finalize(st);
     return found ? 1 : rc == SQLITE_DONE ? 0 : -1;
@@ -106,18 +113,26 @@ static int other_shard(sqlite3 *db, const char *schema, const char *name, const 
 int merge_refuse_other_shard(struct store *s, const char *name, int k, int n, char *err,
                              size_t errlen)
 {
-    char spec[32], other[64];
+    char spec[32], other[64], oname[256];
     int64_t id = 0;
     snprintf(spec, sizeof spec, "%d/%d", k, n);
-    int rc = other_shard(store_db(s), "main", name, spec, 0, 0, &id, other, sizeof other);
+    /* a shard of a campaign of another name too (the campaign renamed): merge reads one shard
+     * campaign of a store, the last, and the other would be lost without a word */
+    int rc = other_shard(store_db(s), "main", name, spec, 0, 1, 0, &id, other, sizeof other, oname,
+                         sizeof oname);
     if (rc < 0)
         snprintf(err, errlen, "%s: reading its campaigns: %s", store_path(s),
                  sqlite3_errmsg(store_db(s)));
-    else if (rc)
+    else if (rc && strcmp(oname, name) == 0)
         snprintf(err, errlen,
                  "%s: holds shard %s of campaign '%s' (campaign %lld), not shard %s: a store is "
                  "one shard's (run each shard with its own --db)",
                  store_path(s), other, name, (long long)id, spec);
+    else if (rc)
+        snprintf(err, errlen,
+                 "%s: holds shard %s of campaign '%s' (campaign %lld), not shard %s of '%s': a "
+                 "store is one shard's (run each shard with its own --db)",
+                 store_path(s), other, oname, (long long)id, spec, name);
     return rc ? -1 : 0;
 }
 
@@ -155,10 +170,22 @@ int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, 
      * refuse it at run time): only the last would be merged, the other lost without a word */
     int64_t other_id = 0;
     int two = rc == SQLITE_DONE && found
-                  ? other_shard(db, "shard", sh->name, spec, 1, sh->campaign_id, &other_id, other,
-                                sizeof other)
+                  ? other_shard(db, "shard", sh->name, spec, 1, 0, sh->campaign_id, &other_id,
+                                other, sizeof other, NULL, 0)
                   : 0;
-    if (two > 0)
+    char oname[256];
+    if (two == 0 && rc == SQLITE_DONE && found) /* a shard of another campaign beside it */
+        two = other_shard(db, "shard", sh->name, spec, 0, 2, sh->campaign_id, &other_id, other,
+                          sizeof other, oname, sizeof oname);
+    else
+        snprintf(oname, sizeof oname, "%s", sh->name);
+    if (two > 0 && strcmp(oname, sh->name) != 0)
+        snprintf(err, errlen,
+                 "%s: holds shard %s of campaign '%s' (campaign %lld) and shard %s of campaign "
+                 "'%s' (campaign %lld): a store is one shard's (run each shard with its own --db)",
+                 path, spec, sh->name, (long long)sh->campaign_id, other, oname,
+                 (long long)other_id);
+    else if (two > 0)
         snprintf(err, errlen,
                  "%s: holds shard %s of campaign '%s' (campaign %lld) and shard %s (campaign "
                  "%lld): a store is one shard's (run each shard with its own --db)",
@@ -471,11 +498,30 @@ static void say_left_out(sqlite3_stmt *st, const char *path, char *err, size_t e
              (long long)sqlite3_column_int64(st, 4));
 }
 
+/* SQL droptest_compact_decodes(data, samples, channels): 0 when a compact history's blob is
+ * not samples samples of channels channels (cut short, trailing bytes, a value out of range:
+ * what the store's reader refuses in histcodec_decode), else 1 (also for arguments the header
+ * checks refuse). It walks the blob; nothing is decoded into memory. */
+static void compact_decodes(sqlite3_context *ctx, int argc, sqlite3_value **argv)
+{
+    (void)argc;
+    const unsigned char *b = sqlite3_value_blob(argv[0]);
+    size_t len = (size_t)sqlite3_value_bytes(argv[0]);
+    sqlite3_int64 n = sqlite3_value_int64(argv[1]);
+    int nch = sqlite3_value_int(argv[2]);
+    char why[160];
+    if (n < 0 || nch < 1 || nch > DROP_NCHANNELS) {
+        sqlite3_result_int(ctx, 1);
+        return;
+    }
+    sqlite3_result_int(ctx, histcodec_check(b, len, (size_t)n, nch, why, sizeof why) == 0);
+}
+
 /* A staged run of shard ?1 whose time history its bytes cannot hold (what store_get_history
  * refuses: its channels not a list of 1 to ?2 names, binary64 shorter than 8 bytes a sample a
- * channel, a compact one than a byte a sample). Only the rows' headers and lengths are read. */
+ * channel, a compact one that does not decode to its samples: cut by a byte, or longer). */
 static const char damaged_history_sql[] =
-    "WITH h AS (SELECT i.old_id, h.samples, length(h.data) AS bytes, h.encoding,"
+    "WITH h AS (SELECT i.old_id, h.samples, length(h.data) AS bytes, h.encoding, h.data,"
     "  CASE WHEN json_valid(h.channels) AND json_type(h.channels) = 'array'"
     "       THEN json_array_length(h.channels) ELSE 0 END AS channels"
     "  FROM temp.merge_id i JOIN shard.history h ON h.run_id = i.old_id WHERE i.shard = ?1)"
@@ -483,7 +529,7 @@ static const char damaged_history_sql[] =
     "  FROM h JOIN shard.run r ON r.run_id = h.old_id"
     " WHERE h.channels NOT BETWEEN 1 AND ?2 OR h.samples < 0"
     "    OR CASE h.encoding WHEN 'f64' THEN h.bytes / 8 / h.channels < h.samples"
-    "                       ELSE h.samples > 1 AND h.bytes < h.samples END"
+    "                       ELSE NOT droptest_compact_decodes(h.data, h.samples, h.channels) END"
     " ORDER BY h.old_id LIMIT 1";
 
 static void say_damaged_history(sqlite3_stmt *st, const char *path, char *err, size_t errlen)
@@ -502,6 +548,12 @@ int merge_copy(struct store *s, int index, const char *path, int64_t shard_campa
     sqlite3 *db = store_db(s);
     if (attach(db, path, err, errlen)) return -1;
     int rc = run_sql(db, "BEGIN IMMEDIATE", 0, 0, 0, path, "starting the merge", err, errlen);
+    if (rc == 0 && sqlite3_create_function(db, "droptest_compact_decodes", 3,
+                                           SQLITE_UTF8 | SQLITE_DETERMINISTIC, NULL,
+                                           compact_decodes, NULL, NULL) != SQLITE_OK) {
+        snprintf(err, errlen, "%s: checking its time histories: %s", path, sqlite3_errmsg(db));
+        rc = -1;
+    }
     if (rc == 0)
         rc = check_shard(db, damaged_history_sql, index, path, "its time histories",
                          say_damaged_history, err, errlen) ||

@@ -192,6 +192,13 @@ expect run-other-shard 2 "two.db: holds shard 1/3 of campaign 'shards' \(campaig
 expect run-other-split 2 "two.db: holds shard 1/3 of campaign 'shards' \(campaign 1\), not shard 1/4" -- "$bin" run shards.lua --db "$tmp/two.db" --shard 1/4
 expect run-other-shard-kept 0 '^1\|1/3$' -- q "$tmp/two.db" "SELECT count(*), json_extract(parameters, '$.\"--shard\"') FROM campaign"
 expect run-same-shard-again 1 'shard 1/3: ' -- "$bin" run shards.lua --db "$tmp/two.db" --shard 1/3
+# the campaign renamed (a shard of another campaign in the store): refused too, since merge reads
+# one shard campaign of a store, the last, and the other was lost without a word
+sed 's/dt.campaign "shards"/dt.campaign "shards renamed"/' shards.lua >"$tmp/renamed.lua"
+cp gear.lua "$tmp/"
+expect run-renamed-shard 2 "two.db: holds shard 1/3 of campaign 'shards' \(campaign [0-9]+\), not shard 2/3 of 'shards renamed': a store is one shard's" -- "$bin" run "$tmp/renamed.lua" --db "$tmp/two.db" --shard 2/3
+expect run-renamed-same-shard 2 "not shard 1/3 of 'shards renamed'" -- "$bin" run "$tmp/renamed.lua" --db "$tmp/two.db" --shard 1/3
+expect run-renamed-kept 0 '^shards$' -- q "$tmp/two.db" "SELECT DISTINCT name FROM campaign WHERE json_extract(parameters, '$.\"--shard\"') IS NOT NULL"
 expect run-unsharded-beside 1 'campaign shards' -- "$bin" run shards.lua --db "$tmp/two.db"
 # one store holding two shards of a split (as a droptest that did not refuse it wrote them):
 # refused by merge (only the last was merged, the other said missing though it was given)
@@ -199,6 +206,12 @@ cp "$tmp/s1.db" "$tmp/two.db"
 sqlite3 "$tmp/two.db" "INSERT INTO campaign (name, script, script_sha256, started_at, ended_at, status, droptest_version, host, parameters) SELECT name, script, script_sha256, started_at, ended_at, status, droptest_version, host, json_set(parameters, '$.\"--shard\"', '2/3') FROM campaign"
 expect two-shards-one-store 2 "two.db: holds shard 2/3 of campaign 'shards' \(campaign 2\) and shard 1/3 \(campaign 1\)" -- "$bin" merge --db "$tmp/two-m.db" "$tmp/two.db" "$tmp/s3.db"
 expect two-shards-no-out 0 '^none$' -- bash -c "ls '$tmp'/two-m.db* 2>/dev/null || echo none"
+# one store holding shards of two campaigns (the campaign renamed, written by a droptest that
+# did not refuse it): refused by merge (only the last was read, the other lost without a word)
+cp "$tmp/s1.db" "$tmp/two.db"
+sqlite3 "$tmp/two.db" "INSERT INTO campaign (name, script, script_sha256, started_at, ended_at, status, droptest_version, host, parameters) SELECT 'renamed', script, script_sha256, started_at, ended_at, status, droptest_version, host, json_set(parameters, '$.\"--shard\"', '2/3') FROM campaign"
+expect two-campaigns-one-store 2 "two.db: holds shard 2/3 of campaign 'renamed' \(campaign 2\) and shard 1/3 of campaign 'shards' \(campaign 1\)" -- "$bin" merge --db "$tmp/two-m.db" "$tmp/two.db"
+expect two-campaigns-no-out 0 '^none$' -- bash -c "ls '$tmp'/two-m.db* 2>/dev/null || echo none"
 "$bin" run shards.lua --db "$tmp/resplit.db" --shard 1/4 >/dev/null 2>&1
 sqlite3 "$tmp/resplit.db" "INSERT INTO campaign (name, script, script_sha256, started_at, ended_at, status, droptest_version, host, parameters) SELECT name, script, script_sha256, started_at, ended_at, status, droptest_version, host, json_set(parameters, '$.\"--shard\"', '1/3') FROM campaign"
 expect resplit-store-merged 3 'shards 2-3 of 3 missing' -- "$bin" merge --db "$tmp/resplit-m.db" "$tmp/resplit.db"
@@ -214,6 +227,14 @@ expect damaged-no-out 0 '^none$' -- bash -c "ls '$tmp'/damaged-m.db* 2>/dev/null
 cp "$tmp/s2.db" "$tmp/cut.db"
 sqlite3 "$tmp/cut.db" "UPDATE history SET data = substr(data, 1, 10) WHERE run_id = (SELECT max(run_id) FROM history)"
 expect damaged-history 2 'cut.db: run [0-9]+ \(run#[0-9]+.*\): a damaged time history: 10 bytes \(q24\) cannot hold [0-9]+ samples of 13 channels: the store is damaged; .*cut-m.db is untouched' -- "$bin" merge --db "$tmp/cut-m.db" "$tmp/s1.db" "$tmp/cut.db" "$tmp/s3.db"
+# a compact history cut by one byte, or one byte longer: as damaged (the reader refuses it; only
+# a blob shorter than a byte a sample was refused)
+cp "$tmp/s2.db" "$tmp/cut1.db"
+sqlite3 "$tmp/cut1.db" "UPDATE history SET data = substr(data, 1, length(data) - 1) WHERE run_id = (SELECT max(run_id) FROM history)"
+expect damaged-history-byte 2 'cut1.db: run [0-9]+ \(run#[0-9]+.*\): a damaged time history: [0-9]+ bytes \(q24\) cannot hold [0-9]+ samples of 13 channels: the store is damaged; .*cut-m.db is untouched' -- "$bin" merge --db "$tmp/cut-m.db" "$tmp/s1.db" "$tmp/cut1.db" "$tmp/s3.db"
+cp "$tmp/s2.db" "$tmp/cut1.db"
+sqlite3 "$tmp/cut1.db" "UPDATE history SET data = CAST(data || x'00' AS BLOB) WHERE run_id = (SELECT min(run_id) FROM history)"
+expect damaged-history-longer 2 'cut1.db: run [0-9]+ .*: a damaged time history: [0-9]+ bytes \(q24\)' -- "$bin" merge --db "$tmp/cut-m.db" "$tmp/cut1.db"
 sqlite3 "$tmp/cut.db" "UPDATE history SET data = zeroblob(8 * samples * 13 - 1), encoding = 'f64' WHERE run_id = (SELECT max(run_id) FROM history)"
 expect damaged-history-f64 2 'cut.db: run [0-9]+ .*: a damaged time history: [0-9]+ bytes \(f64\) cannot hold [0-9]+ samples of 13 channels' -- "$bin" merge --db "$tmp/cut-m.db" "$tmp/cut.db"
 sqlite3 "$tmp/cut.db" "UPDATE history SET data = zeroblob(8 * samples * 13) WHERE run_id = (SELECT max(run_id) FROM history)"
