@@ -1222,7 +1222,8 @@ static void series_draw(const struct figure *f, const struct series *s, int i, c
     }
     if (s->n > 1) plline((PLINT)s->n, x, y);
     plschr(0.0, 0.7);
-    if (f->points) plstring((PLINT)s->n, x, y, SYM_POINT);
+    /* a lone point among dense lines: its symbol, or it would not be drawn at all */
+    if (f->points || s->n == 1) plstring((PLINT)s->n, x, y, SYM_POINT);
     if (s->style == STYLE_MEASURED && !f->points && s->n > 1) { /* a marker every 1/12th */
         size_t step = s->n / 12 ? s->n / 12 : 1;
         for (size_t k = 0; k < s->n; k += step)
@@ -1568,16 +1569,17 @@ static void legend(const struct figure *f, double y0, double y1)
     int n = 0;
     for (int i = 0; i < f->n; i++) {
         const struct series *s = &f->s[i];
-        int marked = f->points || s->style == STYLE_MEASURED;
+        int lone = s->n == 1 && !s->peaks; /* drawn as its symbol (series_draw) */
+        int marked = f->points || lone || s->style == STYLE_MEASURED;
         e[n++] = (struct entry){(s->peaks ? 0 : PL_LEGEND_LINE) | (marked ? PL_LEGEND_SYMBOL : 0),
                                 2 + i % 8,
                                 pens[s->style].lsty,
                                 1,
                                 pens[s->style].width,
                                 s->peaks ? 1.3 : 0.8,
-                                s->peaks    ? SYM_PEAK
-                                : f->points ? SYM_POINT
-                                            : SYM_RECORD,
+                                s->peaks            ? SYM_PEAK
+                                : f->points || lone ? SYM_POINT
+                                                    : SYM_RECORD,
                                 s->label};
         if (s->blo) /* its band, a box of its shade */
             e[n++] = (struct entry){PL_LEGEND_COLOR_BOX,

@@ -339,6 +339,14 @@ if [ -n "$chromium" ]; then
   expect cal-band-screenshot 0 '^yes$' -- bash -c "[ '${shade:-0}' -ge 20000 ] && echo yes || echo 'band pixels: ${shade:-none}'"
 fi
 
+# A dense calibrated sweep (100 predicted speeds, drawn as a line without symbols) beside the
+# single points of the drop test and the uncalibrated gear at 5 m/s: each point drawn as a
+# symbol, not lost (a line of one point is nothing)
+dense=$tmp/dense.db
+expect dense-campaign 0 'campaign dense calibration' -- "$bin" run "$src/tests/lua/calibrate_dense.lua" --db "$dense" --param campaigns="$src/campaigns"
+"$bin" plot --db "$dense" --kind sweep --metric max_stroke --out "$tmp/dense.pdf" >/dev/null 2>&1
+expect dense-lone-points 0 '^4$' -- bash -c "pdftotext '$tmp/dense.pdf' - 2>/dev/null | grep -o '●' | wc -l"
+
 # The TeX tables fit the page: compiled by pdflatex, no box too wide
 if ! command -v pdflatex >/dev/null; then
   fail=$((fail + 1))
