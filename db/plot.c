@@ -14,6 +14,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "calibrate.h"
 #include "outfile.h"
 #include "report_units.h"
 
@@ -64,6 +65,7 @@ struct series {
      * no band. name: its source's name, to find the band by. */
     double *blo, *bhi;
     int unbounded; /* points whose sd is unbounded */
+    int banded;    /* points with a stored band row (the rest: beyond the first predicted) */
     char name[256];
 };
 
@@ -883,6 +885,7 @@ static void band_onto(void *user, const char *source, double x, double sd)
                 sr->blo[k] = sr->y[k] - 2.0 * sd * b->ys;
                 sr->bhi[k] = sr->y[k] + 2.0 * sd * b->ys;
                 sr->unbounded += !isfinite(sd);
+                sr->banded++;
             }
     }
 }
@@ -904,6 +907,33 @@ static void band_noted(void *user, const char *source, double x, double sd)
     snprintf(b->out + k, b->n - k, "%s%g", b->unbounded++ ? ", " : "", x * b->d.scale);
 }
 
+/* How many conditions of the campaign's calibrated sources have metric but no band row (a
+ * calibration bands only its first 64 predicted conditions, docs/calibration.md). */
+static const char sql_unbanded[] =
+    "SELECT count(*) FROM run r JOIN source s USING (source_id) JOIN calibration k ON s.name = "
+    "'calibrated:' || k.name AND k.campaign_id = ?1 AND k.calibration_id = (SELECT "
+    "max(k2.calibration_id) FROM calibration k2 WHERE k2.campaign_id = ?1 AND k2.name = k.name) "
+    "JOIN metric m ON m.run_id = r.run_id AND m.name = ?2 WHERE r.campaign_id = ?1 AND r.status "
+    "= 'ok' AND r.run_id = (SELECT max(r2.run_id) FROM run r2 WHERE r2.campaign_id = ?1 AND "
+    "r2.condition_id = r.condition_id AND r2.source_id = r.source_id AND r2.status = 'ok') AND "
+    "NOT EXISTS (SELECT 1 FROM calibration_band b WHERE b.calibration_id = k.calibration_id AND "
+    "b.condition_id = r.condition_id AND b.metric = ?2)";
+
+static int unbanded(struct store *s, int64_t cid, const char *metric, long long *n, char *err,
+                    size_t errlen)
+{
+    sqlite3_stmt *st;
+    *n = 0;
+    if (sqlite3_prepare_v2(store_db(s), sql_unbanded, -1, &st, NULL) != SQLITE_OK)
+        return db_fail(s, "reading the calibration's bands", err, errlen);
+    sqlite3_bind_int64(st, 1, cid);
+    sqlite3_bind_text(st, 2, metric, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) *n = sqlite3_column_int64(st, 0);
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW ? 0 : db_fail(s, "reading the calibration's bands", err, errlen);
+}
+
 int plot_band_note(struct store *s, int64_t campaign_id, const char *metric, const char *x,
                    enum units_system units, char *out, size_t n, char *err, size_t errlen)
 {
@@ -922,6 +952,14 @@ int plot_band_note(struct store *s, int64_t campaign_id, const char *metric, con
         snprintf(out + k, n - (size_t)k,
                  "; no band (a gap) at %s = %s%s%s, where the sd is unbounded", plot_vars[ax].label,
                  at, *b.d.unit ? " " : "", b.d.unit);
+    long long none;
+    if (unbanded(s, campaign_id, metric, &none, err, errlen)) return -1;
+    k = (int)strlen(out);
+    if (none && (size_t)k < n)
+        snprintf(out + k, n - (size_t)k,
+                 "; no band at %lld of its conditions, past the first %d predicted ones, which "
+                 "alone are banded",
+                 none, CALIBRATE_MAX_TARGETS);
     return 0;
 }
 
@@ -1103,6 +1141,7 @@ const char *plot_statement(int i, char *buf, size_t n)
     if (i == NFIXED + 1) return sweep_sql(buf, n, 0, -1), buf;
     if (i == NFIXED + 2) return values_sql(buf, n, 1), buf;
     if (i == NFIXED + 3) return bands_sql(buf, n, 0), buf;
+    if (i == NFIXED + 4) return sql_unbanded;
     return NULL;
 }
 
@@ -1526,16 +1565,6 @@ static int legend_entries(const struct figure *f)
     return f->n + bands + f->nlim + (f->nmark > 0);
 }
 
-static int legend_columns(const struct figure *f)
-{
-    size_t longest = 0;
-    for (int i = 0; i < f->n; i++)
-        if (strlen(f->s[i].label) > longest) longest = strlen(f->s[i].label);
-    for (int i = 0; i < f->nlim; i++)
-        if (strlen(f->lim[i].label) > longest) longest = strlen(f->lim[i].label);
-    return legend_entries(f) < 2 || longest > 34 ? 1 : 2;
-}
-
 /* Whether a series' band runs past its panel's frame (window_of's BAND_REACH). */
 static int band_cut(const struct figure *f, const struct series *s)
 {
@@ -1551,6 +1580,32 @@ static const char *const band_text[2][2] = {
     {"+- 2 sd (linearised)", "+- 2 sd (linearised), cut at the frame"},
     {"+- 2 sd (linearised); gap: unbounded", "+- 2 sd (linearised), cut; gap: unbounded"}};
 
+/* A band's legend entry into out, with "none past the first 64 predicted" when points of its
+ * series have no band stored. */
+static const char *band_entry(const struct figure *f, const struct series *s, char *out, size_t n)
+{
+    const char *t = band_text[s->unbounded > 0][band_cut(f, s)];
+    if ((size_t)s->banded >= s->n) return t;
+    snprintf(out, n, "%s; none past the first %d predicted", t, CALIBRATE_MAX_TARGETS);
+    return out;
+}
+
+static int legend_columns(const struct figure *f)
+{
+    size_t longest = 0;
+    for (int i = 0; i < f->n; i++)
+        if (strlen(f->s[i].label) > longest) longest = strlen(f->s[i].label);
+    for (int i = 0; i < f->nlim; i++)
+        if (strlen(f->lim[i].label) > longest) longest = strlen(f->lim[i].label);
+    for (int i = 0; i < f->n; i++) /* a band's entry: "+- 2 sd (linearised), cut; ..." */
+        if (f->s[i].blo) {
+            char t[96];
+            size_t l = strlen(band_entry(f, &f->s[i], t, sizeof t));
+            if (l > longest) longest = l;
+        }
+    return legend_entries(f) < 2 || longest > 34 ? 1 : 2;
+}
+
 /* The legend: a sample of each series' line and symbol (and its band's shade), then each
  * limit line's with its name, and the failed marks' when the figure has them. */
 static void legend(const struct figure *f, double y0, double y1)
@@ -1558,7 +1613,7 @@ static void legend(const struct figure *f, double y0, double y1)
     enum { N = 2 * PLOT_MAX_RUNS + PLOT_MAX_LIMITS + 1 };
     PLINT opt[N], tcol[N], lcol[N], lsty[N], scol[N], snum[N], bcol[N], bpat[N];
     PLFLT lw[N], ss[N], bscale[N], bwidth[N];
-    char texts[N][280];
+    char texts[N][280], bandtexts[PLOT_MAX_RUNS][96];
     const char *text[N], *sym[N];
     /* an entry each: its options, colour, line style and width, symbol's size and glyph */
     struct entry {
@@ -1589,7 +1644,7 @@ static void legend(const struct figure *f, double y0, double y1)
                                     1.0,
                                     1.0,
                                     "",
-                                    band_text[s->unbounded > 0][band_cut(f, s)]};
+                                    band_entry(f, s, bandtexts[i], sizeof bandtexts[i])};
     }
     char named[PLOT_MAX_LIMITS][sizeof f->lim[0].label + 8]; /* "2: structural stroke ..." */
     for (int i = 0; i < f->nlim; i++) {

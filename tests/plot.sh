@@ -346,6 +346,11 @@ dense=$tmp/dense.db
 expect dense-campaign 0 'campaign dense calibration' -- "$bin" run "$src/tests/lua/calibrate_dense.lua" --db "$dense" --param campaigns="$src/campaigns"
 "$bin" plot --db "$dense" --kind sweep --metric max_stroke --out "$tmp/dense.pdf" >/dev/null 2>&1
 expect dense-lone-points 0 '^4$' -- bash -c "pdftotext '$tmp/dense.pdf' - 2>/dev/null | grep -o '●' | wc -l"
+# the band stops at the 64th predicted condition (the first 64 alone are banded): the legend and
+# the report's caption say so, rather than leave the rest of the line silently bare
+expect dense-band-legend 0 '^\+- 2 sd \(linearised\); none past the first 64 predicted$' -- bash -c "pdftotext '$tmp/dense.pdf' - 2>/dev/null"
+"$bin" report --db "$dense" --format html --out "$tmp/dense.html" >/dev/null 2>&1
+expect dense-band-caption 0 'stroke against Sink speed, one line per source; shaded: [^<]*covariance\); no band at 36 of its conditions, past the first 64 predicted ones, which alone are banded' -- cat "$tmp/dense.html"
 
 # The TeX tables fit the page: compiled by pdflatex, no box too wide
 if ! command -v pdflatex >/dev/null; then
