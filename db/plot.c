@@ -1271,14 +1271,15 @@ static void series_draw(const struct figure *f, const struct series *s, int i, c
     plschr(0.0, 0.85);
 }
 
-/* A banded series' band colour: one of the colour map's five spare entries (11 to 15), set
- * to the series' colour at a quarter opacity when its band is drawn. */
+/* A banded series' band colour: an entry of the colour map's own past the line colours (11
+ * on, one a banded series: the legend's boxes, drawn after every band, read them all at once),
+ * set to the series' colour at a quarter opacity when its band is drawn. */
 static int band_colour(const struct figure *f, int i)
 {
     int j = 0;
     for (int k = 0; k < i; k++)
         j += f->s[k].blo != NULL;
-    return 11 + j % 5;
+    return 11 + j;
 }
 
 /* A series' band, shaded under the lines in its colour: a polygon over each run of points
@@ -1699,7 +1700,7 @@ static int draw(const struct figure *f, enum plot_kind kind, const char *device,
     plsfnam(path);
     plspage(0.0, 0.0, wpt, h, 0, 0);
     plscolbg(255, 255, 255);
-    plscmap0n(16);
+    plscmap0n(11 + PLOT_MAX_RUNS); /* the line colours, then a band colour a series */
     plscol0(0, 255, 255, 255);
     plscol0(1, 0, 0, 0);
     for (int i = 0; i < 8; i++)

@@ -352,6 +352,13 @@ expect dense-band-legend 0 '^\+- 2 sd \(linearised\); none past the first 64 pre
 "$bin" report --db "$dense" --format html --out "$tmp/dense.html" >/dev/null 2>&1
 expect dense-band-caption 0 'stroke against Sink speed, one line per source; shaded: [^<]*covariance\); no band at 36 of its conditions, past the first 64 predicted ones, which alone are banded' -- cat "$tmp/dense.html"
 
+# six banded lines (six calibrations): each band's legend box in its own line's shade, as its
+# band is; the colour map's five spare entries gave the first box the sixth band's colour
+expect six-campaign 0 'campaign six calibrations' -- "$bin" run "$src/tests/lua/calibrate_six.lua" --db "$tmp/six.db" --param campaigns="$src/campaigns"
+"$bin" plot --db "$tmp/six.db" --kind sweep --metric max_stroke --out "$tmp/six.svg" >/dev/null 2>&1
+# (the shades' colours, then how many fills of each there are: a band and its box)
+expect six-band-colours 0 '^6 2$' -- bash -c "grep -o 'fill:rgb([^)]*);fill-opacity:0.25;' '$tmp/six.svg' | sort | uniq -c | awk '{n++; c[\$1]} END {printf \"%d\", n; for (k in c) printf \" %s\", k; print \"\"}'"
+
 # The TeX tables fit the page: compiled by pdflatex, no box too wide
 if ! command -v pdflatex >/dev/null; then
   fail=$((fail + 1))
