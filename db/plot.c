@@ -893,7 +893,7 @@ static void band_onto(void *user, const char *source, double x, double sd)
 struct band_note {
     char *out;
     size_t n;
-    int bands, unbounded;
+    int bands, unbounded, unlisted; /* unlisted: unbounded values past what out holds */
     struct display d;
 };
 
@@ -903,8 +903,13 @@ static void band_noted(void *user, const char *source, double x, double sd)
     struct band_note *b = user;
     b->bands++;
     if (isfinite(sd)) return;
+    char v[48];
+    snprintf(v, sizeof v, "%s%g", b->unbounded++ ? ", " : "", x * b->d.scale);
     size_t k = strlen(b->out);
-    snprintf(b->out + k, b->n - k, "%s%g", b->unbounded++ ? ", " : "", x * b->d.scale);
+    if (b->unlisted || k + strlen(v) + 1 > b->n) /* a whole value or none: "and N more" */
+        b->unlisted++;
+    else
+        memcpy(b->out + k, v, strlen(v) + 1);
 }
 
 /* How many conditions of the campaign's calibrated sources have metric but no band row (a
@@ -939,8 +944,8 @@ int plot_band_note(struct store *s, int64_t campaign_id, const char *metric, con
 {
     int ax = numeric_var(x ? x : "sink_speed");
     char at[256] = "";
-    struct band_note b = {at, sizeof at, 0, 0,
-                          display_in(ax >= 0 ? plot_vars[ax].unit : "1", units)};
+    struct band_note b = {at, sizeof at, 0,
+                          0,  0,         display_in(ax >= 0 ? plot_vars[ax].unit : "1", units)};
     if (n) *out = '\0';
     if (ax < 0 || metrics_find(metric) < 0) return 0;
     if (each_band(s, campaign_id, metric, ax, band_noted, &b, err, errlen)) return -1;
@@ -948,10 +953,12 @@ int plot_band_note(struct store *s, int64_t campaign_id, const char *metric, con
     int k = snprintf(out, n,
                      "; shaded: the calibrated model's figures +- 2 sd (linearised, from its "
                      "parameters' covariance)");
+    char more[48] = "";
+    if (b.unlisted) snprintf(more, sizeof more, " and %d more", b.unlisted);
     if (b.unbounded && k >= 0 && (size_t)k < n)
         snprintf(out + k, n - (size_t)k,
-                 "; no band (a gap) at %s = %s%s%s, where the sd is unbounded", plot_vars[ax].label,
-                 at, *b.d.unit ? " " : "", b.d.unit);
+                 "; no band (a gap) at %s = %s%s%s%s, where the sd is unbounded",
+                 plot_vars[ax].label, at, *b.d.unit ? " " : "", b.d.unit, more);
     long long none;
     if (unbanded(s, campaign_id, metric, &none, err, errlen)) return -1;
     k = (int)strlen(out);

@@ -1481,7 +1481,7 @@ static int summary_figures(struct store *s, FILE *out, int64_t campaign_id, cons
                          metric_info[u->metric[i]].label, plot_vars[u->a].label,
                          plot_vars[u->b].label, PLOT_MAX_LINES);
             else {
-                char note[400];
+                char note[600]; /* plot_band_note's: its list of values is 255 at most */
                 if (plot_band_note(s, campaign_id, metric_info[u->metric[i]].key,
                                    plot_vars[u->a].name, units, note, sizeof note, err, errlen))
                     return -1;

@@ -352,6 +352,14 @@ expect dense-band-legend 0 '^\+- 2 sd \(linearised\); none past the first 64 pre
 "$bin" report --db "$dense" --format html --out "$tmp/dense.html" >/dev/null 2>&1
 expect dense-band-caption 0 'stroke against Sink speed, one line per source; shaded: [^<]*covariance\); no band at 36 of its conditions, past the first 64 predicted ones, which alone are banded' -- cat "$tmp/dense.html"
 
+# every sd unbounded at 64 conditions: the caption lists whole values and counts the rest, then
+# says where the sd is unbounded and where no band was computed (it was cut mid-value, "4.76, 4
+# m/s, where the ", and lost the rest)
+cp "$dense" "$tmp/densenull.db"
+python3 -c "import sqlite3,sys; c=sqlite3.connect(sys.argv[1]); c.execute(\"UPDATE calibration_band SET sd = NULL WHERE metric = 'max_stroke'\"); c.commit()" "$tmp/densenull.db"
+"$bin" report --db "$tmp/densenull.db" --format html --out "$tmp/densenull.html" >/dev/null 2>&1
+expect dense-null-caption 0 'no band \(a gap\) at Sink speed = 3.04, 3.08, [0-9., ]*, 4.76 m/s and 20 more, where the sd is unbounded; no band at 36 of its conditions' -- cat "$tmp/densenull.html"
+
 # six banded lines (six calibrations): each band's legend box in its own line's shade, as its
 # band is; the colour map's five spare entries gave the first box the sixth band's colour
 expect six-campaign 0 'campaign six calibrations' -- "$bin" run "$src/tests/lua/calibrate_six.lua" --db "$tmp/six.db" --param campaigns="$src/campaigns"
