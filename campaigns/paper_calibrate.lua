@@ -88,7 +88,8 @@ dt.calibrate {
   metrics = { max_cg_displacement = 1, max_stroke = 1, max_tire_force = 1, system_energy = 1 },
   max_evaluations = budget,
   global = dt.param("global", "mlsl"),
-  global_evaluations = number("global_evaluations", tostring(math.min(400, budget - 1))),
+  -- (at least 1: a budget of 1 is refused for itself, not for the global phase's share)
+  global_evaluations = number("global_evaluations", tostring(math.max(1, math.min(400, budget - 1)))),
   predict = dt.sweep { sink_speed = {4, 6, 7}, lift_ratio = 1 },
   label = "Theoretical simulation, calibrated at 5 m/s",
 }

@@ -350,7 +350,7 @@ sed 's/sd = 0}}/}}, global = "MSLS"/' "$tmp/cal_sd0.lua" > "$tmp/cal_global.lua"
 expect calibrate-global-name 2 "cal_global.lua:4: droptest.calibrate: global: unknown global method 'MSLS' \(known: crs2, isres, mlsl\)" -- "$bin" run "$tmp/cal_global.lua" --db "$tmp/calg.db"
 expect calibrate-global-no-run 0 '^0$' -- q "$tmp/calg.db" "SELECT count(*) FROM run"
 sed 's/sd = 0}}/}}, global = "mlsl", max_evaluations = 1/' "$tmp/cal_sd0.lua" > "$tmp/cal_gbudget.lua"
-expect calibrate-global-budget 2 "cal_gbudget.lua:4: droptest.calibrate: global_evaluations = 0 \(half of max_evaluations\): expected 1 to max_evaluations - 1 = 0" -- "$bin" run "$tmp/cal_gbudget.lua" --db "$tmp/calgb.db"
+expect calibrate-global-budget 2 "cal_gbudget.lua:4: droptest.calibrate: max_evaluations = 1: expected 2 or more with a global phase" -- "$bin" run "$tmp/cal_gbudget.lua" --db "$tmp/calgb.db"
 expect calibrate-history 0 'calibration from histories: converged' -- "$bin" run "$lua/calibrate_history.lua" --db "$tmp/calh.db"
 expect calibrate-history-value 0 '^0\.008(49|50|51)' -- q "$tmp/calh.db" "SELECT final FROM calibration_parameter"
 expect calibrate-history-residual 0 '^history_residual\|0\.0\|' -- q "$tmp/calh.db" "SELECT metric, measured, computed FROM calibration_residual"
@@ -444,6 +444,12 @@ expect dry-run-calibration 0 'calibration Table 3 drop test \(theoretical model,
 expect dry-run-calibration-start 2 "paper_calibrate.lua:[0-9]+: --param start=foo: expected searched \(the default\) or nominal" -- "$bin" run "$camp/paper_calibrate.lua" --dry-run --param start=foo
 expect dry-run-calibration-budget 2 "paper_calibrate.lua:[0-9]+: --param max_evaluations=abc: expected a number" -- "$bin" run "$camp/paper_calibrate.lua" --dry-run --param max_evaluations=abc
 expect dry-run-calibration-global 2 "paper_calibrate.lua:[0-9]+: --param global_evaluations=abc: expected a number" -- "$bin" run "$camp/paper_calibrate.lua" --dry-run --param global_evaluations=abc
+# a budget that is no whole number, or too small for the global phase, refused at the line on a
+# dry run (before: after the campaign's runs, or blamed on the global phase's share)
+expect dry-run-calibration-budget-whole 2 "paper_calibrate.lua:[0-9]+: droptest.calibrate: max_evaluations = 1.5: expected a whole number from 1 to 10000000" -- "$bin" run "$camp/paper_calibrate.lua" --dry-run --param max_evaluations=1.5
+expect dry-run-calibration-budget-inf 2 "paper_calibrate.lua:[0-9]+: droptest.calibrate: max_evaluations = inf: expected a whole number" -- "$bin" run "$camp/paper_calibrate.lua" --dry-run --param max_evaluations=1e400
+expect dry-run-calibration-budget-one 2 "paper_calibrate.lua:[0-9]+: droptest.calibrate: max_evaluations = 1: expected 2 or more with a global phase" -- "$bin" run "$camp/paper_calibrate.lua" --dry-run --param max_evaluations=1
+expect dry-run-calibration-global-whole 2 "paper_calibrate.lua:[0-9]+: droptest.calibrate: global_evaluations = 2.5: expected a whole number" -- "$bin" run "$camp/paper_calibrate.lua" --dry-run --param global_evaluations=2.5
 expect far25 0 'criteria: 5 passed, 0 failed' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db"
 expect far25-strict 1 '^  load_factor <= 1.5: 1 failed; worst: 1.71157 \(margin -0.211566\), run [0-9]+: theoretical, gear paper main gear, tag limit; sink 3.048 m/s, lift ratio 1.000, mass 9400.0 kg' -- "$bin" run "$camp/far25.lua" --db "$tmp/shipped.db" --param limit_load_factor=1.5
 expect orifice-sweep 0 'best orifice: d = 10.0 mm' -- "$bin" run "$camp/orifice_sweep.lua" --db "$tmp/shipped.db"

@@ -718,7 +718,23 @@ function M.calibrate(t)
   if t.global_evaluations ~= nil and t.global == nil then
     fail(2, "droptest.calibrate: global_evaluations without global: give global = 'mlsl', 'crs2' or 'isres' too")
   end
-  local budget = t.max_evaluations == nil and 200 or t.max_evaluations
+  -- the budgets' own ranges, here too (a budget of 1.5 or 1e400, or one of 1 with a global
+  -- phase, was refused after the campaign's runs, or blamed on global_evaluations)
+  local counts = {}
+  for _, name in ipairs {"max_evaluations", "global_evaluations"} do
+    local v = t[name]
+    local x = tonumber(v)
+    if v ~= nil and not (x and x == math.floor(x) and x >= 1 and x <= 10000000) then
+      fail(2, "droptest.calibrate: %s = %s: expected a whole number from 1 to 10000000", name,
+           type(v) == "number" and string.format("%g", v) or tostring(v))
+    end
+    counts[name] = x and math.tointeger(x)
+  end
+  local budget = counts.max_evaluations or 200
+  if t.global ~= nil and budget < 2 then
+    fail(2, "droptest.calibrate: max_evaluations = %d: expected 2 or more with a global phase (global = '%s' takes 1 to max_evaluations - 1, the local phase the rest)",
+         budget, tostring(t.global))
+  end
   if t.global ~= nil and math.type(budget) == "integer" then
     local ge = t.global_evaluations == nil and budget // 2 or t.global_evaluations
     if type(ge) == "number" and not (ge >= 1 and ge < budget) then
