@@ -352,10 +352,12 @@ static const char sql_rig_note[] =
     "ORDER BY r.run_id DESC LIMIT 1";
 
 /* ... with its latest calibration's misfit (NULL: none, no degree of freedom), its number of
- * unidentified parameters and of parameters (schema 12; NULL before it). */
+ * unidentified parameters and of parameters (schema 12; NULL before it), and whether it has
+ * bands at the condition (none before schema 12, nor past its first 64 predicted conditions). */
 static const char sql_calibration_note[] =
     "SELECT s.label, r.tag, c.misfit, c.unidentified, (SELECT count(*) FROM "
-    "calibration_parameter p WHERE p.calibration_id = c.calibration_id) "
+    "calibration_parameter p WHERE p.calibration_id = c.calibration_id), EXISTS (SELECT 1 FROM "
+    "calibration_band b WHERE b.calibration_id = c.calibration_id AND b.condition_id = ?2) "
     "FROM run r JOIN source s USING (source_id) LEFT JOIN calibration c ON c.calibration_id = "
     "(SELECT max(calibration_id) FROM calibration WHERE campaign_id = ?1 AND 'calibrated:' || "
     "name = s.name) "
@@ -423,13 +425,15 @@ static int calibration_note(struct store *s, const struct report_options *o, FIL
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
         char text[1024];
         int used = strcmp((const char *)sqlite3_column_text(st, 1), "calibration") == 0;
-        int len = snprintf(text, sizeof text,
-                           "%s: %s; +- is two standard deviations of its figures from "
-                           "the calibration's parameter covariance (linearised, about 95 %% "
-                           "coverage)",
-                           (const char *)sqlite3_column_text(st, 0),
-                           used ? "calibrated on this condition's drop test (not a validation)"
-                                : "predicted; this condition was not used for its calibration");
+        int len = snprintf(
+            text, sizeof text, "%s: %s; %s", (const char *)sqlite3_column_text(st, 0),
+            used ? "calibrated on this condition's drop test (not a validation)"
+                 : "predicted; this condition was not used for its calibration",
+            sqlite3_column_int(st, 5)
+                ? "+- is two standard deviations of its figures from the calibration's "
+                  "parameter covariance (linearised, about 95 % coverage)"
+                : "no band (+-) is stored for its figures here (a calibration before schema "
+                  "12, or a condition past its first 64 predicted ones)");
         /* what the calibration says of itself (docs/calibration.md, when not to trust it) */
         if (sqlite3_column_type(st, 3) != SQLITE_NULL && len > 0 && (size_t)len < sizeof text) {
             double misfit = column_or_nan(st, 2);

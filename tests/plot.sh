@@ -351,6 +351,13 @@ expect dense-lone-points 0 '^4$' -- bash -c "pdftotext '$tmp/dense.pdf' - 2>/dev
 expect dense-band-legend 0 '^\+- 2 sd \(linearised\); none past the first 64 predicted$' -- bash -c "pdftotext '$tmp/dense.pdf' - 2>/dev/null"
 "$bin" report --db "$dense" --format html --out "$tmp/dense.html" >/dev/null 2>&1
 expect dense-band-caption 0 'stroke against Sink speed, one line per source; shaded: [^<]*covariance\); no band at 36 of its conditions, past the first 64 predicted ones, which alone are banded' -- cat "$tmp/dense.html"
+# the notes under the conditions' tables say +- where a band is stored, and that none is where
+# it is not (they said "+- is two standard deviations" under a row with no +-): a store migrated
+# from before schema 12, its calibration without bands
+cp "$cal" "$tmp/old.db"
+sqlite3 "$tmp/old.db" "DELETE FROM calibration_band; UPDATE calibration SET misfit = NULL, unidentified = NULL"
+"$bin" report --db "$tmp/old.db" --format md >"$tmp/old.md" 2>&1
+expect old-store-no-band-note 0 '^4 0$' -- bash -c "echo \$(grep -c 'no band (+-) is stored for its figures here (a calibration before schema 12' '$tmp/old.md') \$(grep -c '+- is two\|[0-9] +- [0-9]' '$tmp/old.md')"
 
 # every sd unbounded at 64 conditions: the caption lists whole values and counts the rest, then
 # says where the sd is unbounded and where no band was computed (it was cut mid-value, "4.76, 4
