@@ -58,9 +58,9 @@ for _, p in ipairs(priors) do parameters[#parameters + 1] = p end
 -- The search starts from the best point of longer global searches of the same objective
 -- (CRS2 and MLSL, 3 000 to 8 000 evaluations, from the gear file's values and then from the
 -- best point found; objectives 0.0085 to 0.0133; `--param start=nominal --param global=crs2
--- --param max_evaluations=8000 --param global_evaluations=7000` reaches 0.0091 when the
--- default --max-seconds stops it after 4 100 evaluations), so that the campaign takes about a
--- second; the priors stay at the gear file's values (mean = ...), so the objective is the same
+-- --param max_evaluations=8000 --param global_evaluations=7000` converges in 7 160 evaluations
+-- at 0.0083, below this start's 0.0087: optima of nearly the same objective, docs/paper-gear.md),
+-- so that the campaign takes about a second; the priors stay at the gear file's values (mean = ...), so the objective is the same
 -- whatever the start.
 local start = dt.param("start", "searched")
 if start ~= "searched" and start ~= "nominal" then
