@@ -950,9 +950,12 @@ int plot_band_note(struct store *s, int64_t campaign_id, const char *metric, con
     if (ax < 0 || metrics_find(metric) < 0) return 0;
     if (each_band(s, campaign_id, metric, ax, band_noted, &b, err, errlen)) return -1;
     if (!b.bands) return 0;
-    int k = snprintf(out, n,
-                     "; shaded: the calibrated model's figures +- 2 sd (linearised, from its "
-                     "parameters' covariance)");
+    /* nothing shaded when every band is unbounded: no "shaded" then */
+    int k = snprintf(out, n, "%s",
+                     b.unbounded == b.bands
+                         ? "; not shaded: the calibrated model's figures have no band"
+                         : "; shaded: the calibrated model's figures +- 2 sd (linearised, from "
+                           "its parameters' covariance)");
     char more[48] = "";
     if (b.unlisted) snprintf(more, sizeof more, " and %d more", b.unlisted);
     if (b.unbounded && k >= 0 && (size_t)k < n)
@@ -1592,6 +1595,7 @@ static const char *const band_text[2][2] = {
  * series have no band stored. */
 static const char *band_entry(const struct figure *f, const struct series *s, char *out, size_t n)
 {
+    if (s->unbounded >= s->banded) return "no band: its sd is unbounded"; /* nothing shaded */
     const char *t = band_text[s->unbounded > 0][band_cut(f, s)];
     if ((size_t)s->banded >= s->n) return t;
     snprintf(out, n, "%s; none past the first %d predicted", t, CALIBRATE_MAX_TARGETS);

@@ -367,6 +367,15 @@ python3 -c "import sqlite3,sys; c=sqlite3.connect(sys.argv[1]); c.execute(\"UPDA
 "$bin" report --db "$tmp/densenull.db" --format html --out "$tmp/densenull.html" >/dev/null 2>&1
 expect dense-null-caption 0 'no band \(a gap\) at Sink speed = 3.04, 3.08, [0-9., ]*, 4.76 m/s and 20 more, where the sd is unbounded; no band at 36 of its conditions' -- cat "$tmp/densenull.html"
 
+# every sd of a figure unbounded: nothing shaded, and neither the caption nor the legend says it
+# is ("shaded: ... +- 2 sd" and "+- 2 sd (linearised); gap: unbounded" before)
+cp "$cal" "$tmp/allnull.db"
+sqlite3 "$tmp/allnull.db" "UPDATE calibration_band SET sd = NULL WHERE metric = 'max_stroke'"
+"$bin" report --db "$tmp/allnull.db" --format html --out "$tmp/allnull.html" >/dev/null 2>&1
+expect all-unbounded-caption 0 'stroke against Sink speed, one line per source; not shaded: the calibrated model&#39;s figures have no band; no band \(a gap\) at Sink speed = 4, 5, 6, 7 m/s, where the sd is unbounded' -- cat "$tmp/allnull.html"
+"$bin" plot --db "$tmp/allnull.db" --kind sweep --metric max_stroke --out "$tmp/allnull.pdf" >/dev/null 2>&1
+expect all-unbounded-legend 0 '^no band: its sd is unbounded$' -- bash -c "pdftotext '$tmp/allnull.pdf' - 2>/dev/null"
+
 # six banded lines (six calibrations): each band's legend box in its own line's shade, as its
 # band is; the colour map's five spare entries gave the first box the sixth band's colour
 expect six-campaign 0 'campaign six calibrations' -- "$bin" run "$src/tests/lua/calibrate_six.lua" --db "$tmp/six.db" --param campaigns="$src/campaigns"
