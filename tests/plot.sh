@@ -339,6 +339,50 @@ if [ -n "$chromium" ]; then
   expect cal-band-screenshot 0 '^yes$' -- bash -c "[ '${shade:-0}' -ge 20000 ] && echo yes || echo 'band pixels: ${shade:-none}'"
 fi
 
+# A dense calibrated sweep (100 predicted speeds, drawn as a line without symbols) beside the
+# single points of the drop test and the uncalibrated gear at 5 m/s: each point drawn as a
+# symbol, not lost (a line of one point is nothing)
+dense=$tmp/dense.db
+expect dense-campaign 0 'campaign dense calibration' -- "$bin" run "$src/tests/lua/calibrate_dense.lua" --db "$dense" --param campaigns="$src/campaigns"
+"$bin" plot --db "$dense" --kind sweep --metric max_stroke --out "$tmp/dense.pdf" >/dev/null 2>&1
+expect dense-lone-points 0 '^4$' -- bash -c "pdftotext '$tmp/dense.pdf' - 2>/dev/null | grep -o '●' | wc -l"
+# the band stops at the 64th predicted condition (the first 64 alone are banded): the legend and
+# the report's caption say so, rather than leave the rest of the line silently bare
+expect dense-band-legend 0 '^\+- 2 sd \(linearised\); none past the first 64 predicted$' -- bash -c "pdftotext '$tmp/dense.pdf' - 2>/dev/null"
+"$bin" report --db "$dense" --format html --out "$tmp/dense.html" >/dev/null 2>&1
+expect dense-band-caption 0 'stroke against Sink speed, one line per source; shaded: [^<]*covariance\); no band at 36 of its conditions, past the first 64 predicted ones, which alone are banded' -- cat "$tmp/dense.html"
+# the notes under the conditions' tables say +- where a band is stored, and that none is where
+# it is not (they said "+- is two standard deviations" under a row with no +-): a store migrated
+# from before schema 12, its calibration without bands
+cp "$cal" "$tmp/old.db"
+sqlite3 "$tmp/old.db" "DELETE FROM calibration_band; UPDATE calibration SET misfit = NULL, unidentified = NULL"
+"$bin" report --db "$tmp/old.db" --format md >"$tmp/old.md" 2>&1
+expect old-store-no-band-note 0 '^4 0$' -- bash -c "echo \$(grep -c 'no band (+-) is stored for its figures here (a calibration before schema 12' '$tmp/old.md') \$(grep -c '+- is two\|[0-9] +- [0-9]' '$tmp/old.md')"
+
+# every sd unbounded at 64 conditions: the caption lists whole values and counts the rest, then
+# says where the sd is unbounded and where no band was computed (it was cut mid-value, "4.76, 4
+# m/s, where the ", and lost the rest)
+cp "$dense" "$tmp/densenull.db"
+python3 -c "import sqlite3,sys; c=sqlite3.connect(sys.argv[1]); c.execute(\"UPDATE calibration_band SET sd = NULL WHERE metric = 'max_stroke'\"); c.commit()" "$tmp/densenull.db"
+"$bin" report --db "$tmp/densenull.db" --format html --out "$tmp/densenull.html" >/dev/null 2>&1
+expect dense-null-caption 0 'no band \(a gap\) at Sink speed = 3.04, 3.08, [0-9., ]*, 4.76 m/s and 20 more, where the sd is unbounded; no band at 36 of its conditions' -- cat "$tmp/densenull.html"
+
+# every sd of a figure unbounded: nothing shaded, and neither the caption nor the legend says it
+# is ("shaded: ... +- 2 sd" and "+- 2 sd (linearised); gap: unbounded" before)
+cp "$cal" "$tmp/allnull.db"
+sqlite3 "$tmp/allnull.db" "UPDATE calibration_band SET sd = NULL WHERE metric = 'max_stroke'"
+"$bin" report --db "$tmp/allnull.db" --format html --out "$tmp/allnull.html" >/dev/null 2>&1
+expect all-unbounded-caption 0 'stroke against Sink speed, one line per source; not shaded: the calibrated model&#39;s figures have no band; no band \(a gap\) at Sink speed = 4, 5, 6, 7 m/s, where the sd is unbounded' -- cat "$tmp/allnull.html"
+"$bin" plot --db "$tmp/allnull.db" --kind sweep --metric max_stroke --out "$tmp/allnull.pdf" >/dev/null 2>&1
+expect all-unbounded-legend 0 '^no band: its sd is unbounded$' -- bash -c "pdftotext '$tmp/allnull.pdf' - 2>/dev/null"
+
+# six banded lines (six calibrations): each band's legend box in its own line's shade, as its
+# band is; the colour map's five spare entries gave the first box the sixth band's colour
+expect six-campaign 0 'campaign six calibrations' -- "$bin" run "$src/tests/lua/calibrate_six.lua" --db "$tmp/six.db" --param campaigns="$src/campaigns"
+"$bin" plot --db "$tmp/six.db" --kind sweep --metric max_stroke --out "$tmp/six.svg" >/dev/null 2>&1
+# (the shades' colours, then how many fills of each there are: a band and its box)
+expect six-band-colours 0 '^6 2$' -- bash -c "grep -o 'fill:rgb([^)]*);fill-opacity:0.25;' '$tmp/six.svg' | sort | uniq -c | awk '{n++; c[\$1]} END {printf \"%d\", n; for (k in c) printf \" %s\", k; print \"\"}'"
+
 # The TeX tables fit the page: compiled by pdflatex, no box too wide
 if ! command -v pdflatex >/dev/null; then
   fail=$((fail + 1))
