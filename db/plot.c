@@ -154,8 +154,9 @@ static int campaign_id(struct store *s, const char *name, int64_t *id, char *err
     return -1;
 }
 
-/* The latest successful run of each source, label and condition of the campaign: what its
- * reports show. The paper's order: theoretical, rig, then the rest by name. */
+/* The latest successful run of each source, label, gear and condition of the campaign: what its
+ * reports show (two gear variants at one condition, a curve or a line each). The paper's order:
+ * theoretical, rig, then the rest by name. */
 #define LATEST_RUNS LATEST_RUNS_FROM LATEST_RUNS_WHERE
 #define LATEST_RUNS_FROM                                                                           \
     "FROM run r JOIN condition c USING (condition_id) JOIN source s USING (source_id) "
@@ -165,7 +166,7 @@ static int campaign_id(struct store *s, const char *name, int64_t *id, char *err
     "AND (?3 IS NULL OR abs(c.lift_ratio - ?3) < 1e-9) "                                           \
     "AND r.run_id = (SELECT max(r2.run_id) FROM run r2 WHERE r2.campaign_id = r.campaign_id "      \
     "AND r2.condition_id = r.condition_id AND r2.source_id = r.source_id "                         \
-    "AND r2.label IS r.label AND r2.status = 'ok') "
+    "AND r2.label IS r.label AND r2.gear_id IS r.gear_id AND r2.status = 'ok') "
 #define SOURCE_ORDER                                                                               \
     "CASE s.kind WHEN 'model' THEN 0 WHEN 'bench' THEN 1 WHEN 'measured' THEN 2 ELSE 3 END, "      \
     "CASE s.name WHEN 'theoretical' THEN 0 WHEN 'rig' THEN 1 ELSE 2 END, s.name, r.label"
@@ -229,7 +230,7 @@ static const char sql_run_label[] =
     "SELECT s.label, r.label, c.sink_speed, c.lift_ratio, "
     "(SELECT value FROM metric m WHERE m.run_id = r.run_id AND m.name = 'time_contact'), "
     "s.kind, s.name, r.campaign_id, json_extract(g.parameters, '$.strut.stroke'), "
-    "json_extract(g.parameters, '$.strut.operating_stroke') "
+    "json_extract(g.parameters, '$.strut.operating_stroke'), g.name "
     "FROM run r JOIN source s USING (source_id) JOIN condition c USING (condition_id) "
     "LEFT JOIN gear g ON g.gear_id = r.gear_id WHERE r.run_id = ?1";
 
@@ -247,6 +248,7 @@ static enum series_style style_of(const char *kind, const char *name)
 struct run_gear {
     int64_t campaign;
     double stroke, operating_stroke; /* NAN: not known */
+    char name[256];                  /* the gear's name, to tell variants' curves apart */
 };
 
 /* A run's source label, condition and contact time, into the series. */
@@ -269,6 +271,8 @@ static int run_label(struct store *s, int64_t run, struct series *out, double *t
         gear->campaign = sqlite3_column_int64(st, 7);
         gear->stroke = column_or_nan(st, 8);
         gear->operating_stroke = column_or_nan(st, 9);
+        snprintf(gear->name, sizeof gear->name, "%s",
+                 sqlite3_column_text(st, 10) ? (const char *)sqlite3_column_text(st, 10) : "");
     }
     sqlite3_finalize(st);
     if (rc == SQLITE_ROW) return 0;
@@ -663,6 +667,13 @@ static int gather_histories(struct store *s, const struct plot_request *rq, stru
                  rq->campaign ? rq->campaign : "(latest)", skipped ? skipped : "?");
         return PLOT_NOTHING;
     }
+    int variants = 0; /* runs of several gears: each curve named by its gear as well */
+    for (int i = 1; i < f->n; i++)
+        if (strcmp(gears[i].name, gears[0].name) != 0) variants = 1;
+    for (int i = 0; variants && i < f->n; i++) {
+        size_t k = strlen(f->s[i].source);
+        snprintf(f->s[i].source + k, sizeof f->s[i].source - k, ", %s", gears[i].name);
+    }
     if (rq->kind == PLOT_LOAD_STROKE) {
         int64_t cid = gears[0].campaign;
         if (!rq->runs && gather_peaks(s, rq, cid, f, err, errlen)) return -1;
@@ -728,9 +739,10 @@ static void sweep_sql(char *sql, size_t n, int ax, int group)
     snprintf(sql, n,
              "SELECT s.label, r.label, c.%s, m.value, c.%s, s.kind, s.name, "
              "EXISTS (SELECT 1 FROM verdict v JOIN criterion k USING (criterion_id) "
-             "WHERE v.run_id = r.run_id AND v.passed = 0 AND k.quantity = ?4) " LATEST_RUNS_FROM
+             "WHERE v.run_id = r.run_id AND v.passed = 0 AND k.quantity = ?4), "
+             "(SELECT g.name FROM gear g WHERE g.gear_id = r.gear_id) " LATEST_RUNS_FROM
              "JOIN metric m ON m.run_id = r.run_id AND m.name = ?4 " LATEST_RUNS_WHERE
-             "%s ORDER BY " SOURCE_ORDER ", c.%s, c.%s",
+             "%s ORDER BY " SOURCE_ORDER ", r.gear_id, c.%s, c.%s",
              plot_vars[ax].name, g,
              group >= 0 ? "AND r.source_id = (SELECT r3.source_id FROM run r3 JOIN source s3 "
                           "USING (source_id) WHERE r3.campaign_id = ?1 AND r3.status = 'ok' "
@@ -1023,6 +1035,11 @@ static int gather_sweep(struct store *s, const struct plot_request *rq, struct f
                 snprintf(with + strlen(with), sizeof with - strlen(with), " %s",
                          plot_unit(plot_vars[group].unit).unit);
             snprintf(label, sizeof label, "%.255s", with);
+        }
+        if (counts[5] > 1 /* plot_vars[5]: gear */ &&
+            sqlite3_column_text(st, 8)) { /* a line a variant */
+            size_t k = strlen(label);
+            snprintf(label + k, sizeof label - k, ", %s", (const char *)sqlite3_column_text(st, 8));
         }
         if (!cur || strcmp(cur->source, label) != 0 || (group >= 0 && g != cur_g)) {
             if (f->n == PLOT_MAX_RUNS) break;

@@ -339,6 +339,19 @@ if [ -n "$chromium" ]; then
   expect cal-band-screenshot 0 '^yes$' -- bash -c "[ '${shade:-0}' -ge 20000 ] && echo yes || echo 'band pixels: ${shade:-none}'"
 fi
 
+# Two gear variants at the same conditions: a curve each on the load-stroke diagram and a line
+# each on the sweep, each named by its gear (the latest run of one gear used to hide the other)
+(cd "$src/tests/lua" && "$bin" run plot_variants.lua --db "$tmp/var.db" >/dev/null 2>&1)
+"$bin" plot --db "$tmp/var.db" --campaign "plot variants" --sink 5 --kind load-stroke --out "$tmp/var_ls.svg" >/dev/null 2>&1
+"$bin" plot --db "$tmp/var.db" --campaign "plot variants" --kind sweep --metric max_stroke --out "$tmp/var_sw.svg" >/dev/null 2>&1
+expect variants-load-stroke-drawn 0 '^drawn$' -- drawn "$tmp/var_ls.svg" 2 2 100
+expect variants-sweep-drawn 0 '^drawn$' -- drawn "$tmp/var_sw.svg" 2 2 3
+"$bin" plot --db "$tmp/var.db" --campaign "plot variants" --sink 5 --kind load-stroke --out "$tmp/var_ls.pdf" >/dev/null 2>&1
+"$bin" plot --db "$tmp/var.db" --campaign "plot variants" --kind sweep --metric max_stroke --out "$tmp/var_sw.pdf" >/dev/null 2>&1
+for k in ls sw; do
+  expect "variants-$k-named" 0 '^2$' -- bash -c "pdftotext '$tmp/var_$k.pdf' - 2>/dev/null | grep -cxE 'Theoretical simulation, (paper main gear|large orifice)'"
+done
+
 # The TeX tables fit the page: compiled by pdflatex, no box too wide
 if ! command -v pdflatex >/dev/null; then
   fail=$((fail + 1))
