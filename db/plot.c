@@ -1567,6 +1567,10 @@ static const char *const band_text[2][2] = {
     {"+- 2 sd (linearised)", "+- 2 sd (linearised), cut at the frame"},
     {"+- 2 sd (linearised); gap: unbounded", "+- 2 sd (linearised), cut; gap: unbounded"}};
 
+/* The characters of a legend entry that fit the page's width at the legend's usual type size
+ * (a one-column legend, its line sample before the text; some 88 of them on either page) */
+#define LEGEND_FITS 76
+
 /* The legend: a sample of each series' line and symbol (and its band's shade), then each
  * limit line's with its name, and the failed marks' when the figure has them. */
 static void legend(const struct figure *f, double y0, double y1)
@@ -1631,14 +1635,21 @@ static void legend(const struct figure *f, double y0, double y1)
         text[i] = texts[i];
         sym[i] = e[i].sym;
     }
+    /* an entry too long for the page's width (a gear variant's name, with the field it
+     * changed) in smaller type, so that it ends inside the page rather than cut at its edge */
+    size_t longest = 0;
+    for (int i = 0; i < n; i++)
+        if (strlen(text[i]) > longest) longest = strlen(text[i]);
+    PLFLT ts = longest > LEGEND_FITS ? 0.8 * LEGEND_FITS / (PLFLT)longest : 0.8;
+    if (ts < 0.4) ts = 0.4;
     PLFLT wl, hl;
     int cols = legend_columns(f);
     plvpor(0.08, 0.97, y0, y1);
     plwind(0.0, 1.0, 0.0, 1.0);
     pllegend(&wl, &hl, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
              PL_POSITION_VIEWPORT | PL_POSITION_INSIDE | PL_POSITION_TOP | PL_POSITION_LEFT, 0.0,
-             0.0, 0.08, 0, 1, 1, (n + cols - 1) / cols, cols, n, opt, 0.8, 0.8, 1.7, 0.0, tcol,
-             text, bcol, bpat, bscale, bwidth, lcol, lsty, lw, scol, ss, snum, sym);
+             0.0, 0.08, 0, 1, 1, (n + cols - 1) / cols, cols, n, opt, 0.8, ts, 1.7, 0.0, tcol, text,
+             bcol, bpat, bscale, bwidth, lcol, lsty, lw, scol, ss, snum, sym);
 }
 
 static int draw(const struct figure *f, enum plot_kind kind, const char *device, const char *path)

@@ -352,6 +352,15 @@ for k in ls sw; do
   expect "variants-$k-named" 0 '^2$' -- bash -c "pdftotext '$tmp/var_$k.pdf' - 2>/dev/null | grep -cxE 'Theoretical simulation, (paper main gear|large orifice)'"
 done
 
+# a variant's long name (the field it changed, as gear:with names it) ends inside the page,
+# in smaller type, where it was cut at the right edge: every word's box within the page's width
+long="paper main gear [strut.oil.main.orifice=0.000200000000000, strut.air.pressure=1300000.0]"
+(cd "$src/tests/lua" && "$bin" run plot_variants.lua --db "$tmp/long.db" --param name="$long" >/dev/null 2>&1)
+for k in load-stroke sweep; do
+  "$bin" plot --db "$tmp/long.db" --campaign "plot variants" --sink 5 --kind $k --metric max_stroke --out "$tmp/long_$k.pdf" >/dev/null 2>&1
+  expect "variants-long-name-inside-$k" 0 '^inside$' -- bash -c "pdftotext -bbox '$tmp/long_$k.pdf' - 2>/dev/null | awk -F'\"' '/<page /{w=\$2} /<word /{if (\$6 + 0 > w - 2) out = out \" \" \$6} /orifice/{seen=1} END{print (seen && out == \"\") ? \"inside\" : \"cut at\" out}'"
+done
+
 # The TeX tables fit the page: compiled by pdflatex, no box too wide
 if ! command -v pdflatex >/dev/null; then
   fail=$((fail + 1))
