@@ -1686,6 +1686,9 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
             "gap:1em}pre{background:#f6f6f6;padding:.5em;overflow:auto;font-size:85%}"
             "p.note{font-size:90%}table.summary td{white-space:nowrap}"
             "table.verdicts td:nth-child(n+4):nth-child(-n+5){white-space:nowrap}"
+            /* the run judged: a gear variant's long name may break anywhere, so that the
+             * table keeps its last column on the page */
+            "table.verdicts td:nth-child(6){overflow-wrap:anywhere;min-width:18em}"
             /* printed (a browser's print, or --format pdf): A4, each condition on a page of
              * its own, no table, row or figure cut across pages, no tinted backgrounds, the
              * sweeps' figures two abreast, none higher than a page */

@@ -361,6 +361,11 @@ for k in load-stroke sweep; do
   expect "variants-long-name-inside-$k" 0 '^inside$' -- bash -c "pdftotext -bbox '$tmp/long_$k.pdf' - 2>/dev/null | awk -F'\"' '/<page /{w=\$2} /<word /{if (\$6 + 0 > w - 2) out = out \" \" \$6} /orifice/{seen=1} END{print (seen && out == \"\") ? \"inside\" : \"cut at\" out}'"
 done
 
+# and the PDF report keeps every column of its verdicts on the A4 page (the table ran past the
+# 14 mm margin, its Attitude column cut): every word within the page less its margin
+"$bin" report --db "$tmp/long.db" --format pdf --units imperial --out "$tmp/long.pdf" >/dev/null 2>&1
+expect variants-long-name-report-inside 0 '^inside$' -- bash -c "pdftotext -bbox '$tmp/long.pdf' - 2>/dev/null | awk -F'\"' '/<page /{w=\$2} /<word /{if (\$6 + 0 > w - 39.2) out = out \" \" \$6} />Attitude</{seen=1} END{print (seen && out == \"\") ? \"inside\" : \"cut at\" out}'"
+
 # The TeX tables fit the page: compiled by pdflatex, no box too wide
 if ! command -v pdflatex >/dev/null; then
   fail=$((fail + 1))
