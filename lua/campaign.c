@@ -237,8 +237,8 @@ void campaign_print_plan(struct campaign *c, FILE *out)
     int n = campaign_plan_runs(L), listed = 0;
     fprintf(out, "\nruns: %d\n", n);
     if (n)
-        fprintf(out, "  %4s  %-12s  %-28s  %9s  %6s  %9s  %-8s  %s\n", "#", "model", "gear",
-                "sink m/s", "lift N", "height m", "tag", "label");
+        fprintf(out, "  %4s  %-12s  %-28s  %9s  %6s  %9s  %9s  %-8s  %s\n", "#", "model", "gear",
+                "sink m/s", "lift N", "height m", "mass kg", "tag", "label");
     struct run_iter it = runs_begin(L);
     for (int i = 1; next_run(L, &it, err, sizeof err) == 1; i++) {
         int t = lua_gettop(L);
@@ -257,9 +257,12 @@ void campaign_print_plan(struct campaign *c, FILE *out)
         ldroptest_rawfield(L, t, "condition");
         ldroptest_condition(L, -1, &k, err, sizeof err);
         lua_pop(L, 1);
-        fprintf(out, "  %4d  %-12s  %-28.28s  %9.3f  %6.3f  %9.4f  %-8s  %s\n", i,
+        /* the gear's whole name, so that two variants ("... [strut.oil.main.orifice=...]")
+         * are told apart, and the drop mass a condition may set below the gear's */
+        fprintf(out, "  %4d  %-12s  %-28s  %9.3f  %6.3f  %9.4f  %9.1f  %-8s  %s\n", i,
                 ldroptest_field_string(L, t, "model", model, sizeof model), g->g.name,
-                k.c.sink_speed, k.c.lift_ratio, k.c.release_height, k.tag,
+                k.c.sink_speed, k.c.lift_ratio, k.c.release_height,
+                drop_condition_mass(&k.c, &g->g), k.tag,
                 ldroptest_field_string(L, t, "label", label, sizeof label));
         lua_pop(L, 1);
     }

@@ -235,6 +235,12 @@ expect metric-error 2 'user metric broken: .*metric_error.lua:4: attempt to perf
 expect metric-no-half-run 0 '^0\|failed$' -- q "$tmp/merr.db" "SELECT (SELECT count(*) FROM run), status FROM campaign"
 expect missing-script 2 "cannot open" -- "$bin" run "$tmp/none.lua"
 
+# the plan names each gear whole (two variants' names were cut to the same 28 characters) and
+# gives each run's drop mass (a condition's drop_mass below the gear's looked like the rest)
+expect plan-variant-named 0 '^ +4 +theoretical +paper main gear \[strut.oil.main.orifice=0.0002, more\] +4\.000 +1\.000 +0\.8158 +9400\.0 ' -- "$bin" run "$lua/plot_variants.lua" --dry-run --param "name=paper main gear [strut.oil.main.orifice=0.0002, more]"
+printf 'local dt = require "droptest"\ndt.run { gear = dt.gear(dt.param("gear", "")), condition = dt.condition { sink_speed = 5, drop_mass = "100 lb" } }\n' >"$tmp/plan_mass.lua"
+expect plan-drop-mass 0 '^ +1 +theoretical +paper main gear +5\.000 +1\.000 +[0-9.]+ +45\.4 ' -- "$bin" run "$tmp/plan_mass.lua" --dry-run --param gear="$lua/gear.lua"
+
 # a lazy sweep: the product made one run at a time, in the plan's order
 expect lazy-plan 0 'runs: 8' -- "$bin" run "$lua/lazy.lua" --dry-run
 expect lazy-order 0 '^ +2 +theoretical .* 5\.000 +0\.500 ' -- "$bin" run "$lua/lazy.lua" --dry-run
