@@ -4,6 +4,7 @@
 
 #include <cjson/cJSON.h>
 #include <limits.h>
+#include <ctype.h>
 #include <math.h>
 #include <nettle/base64.h>
 #include <stdint.h>
@@ -95,6 +96,10 @@ static void put_tex(FILE *f, const char *s)
         unsigned char c = (unsigned char)*s;
         if (c == '_') /* a name's words may wrap in a paragraph column (p{}, X) */
             fputs("\\_\\allowbreak{}", f);
+        else if (c == '=' || (c == '.' && isalpha((unsigned char)s[1])))
+            /* and a gear variant's name at its changed field's path and value
+             * ("[strut.oil.main.orifice=7.088e-05]"), whose one word overran its column */
+            fprintf(f, "%c\\allowbreak{}", c);
         else if (strchr("&%$#{}", c))
             fprintf(f, "\\%c", c);
         else if (c == '\\')
@@ -1282,7 +1287,14 @@ static int summary_table(struct store *s, const struct report_options *o, FILE *
         sqlite3_finalize(st);
         return fail(s, "reading the summary", err, errlen);
     }
-    grid_begin(out, o->format, title, hp, n, NULL);
+    /* in TeX a text column (a gear's or rig's name: a variant's is long) wraps in a paragraph
+     * column, so that the table keeps to the page's width */
+    char cols[MAXC * 40] = "";
+    for (int c = 0; c < n; c++)
+        strcat(cols, c == 0                 ? "l"
+                     : num[c] || c == n - 1 ? "r"
+                                            : ">{\\raggedright\\arraybackslash}p{3cm}");
+    grid_begin(out, o->format, title, hp, n, cols);
     sqlite3_bind_int64(st, 1, campaign_id);
     int rc;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {

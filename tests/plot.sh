@@ -378,6 +378,14 @@ else
   expect tex-compiles 0 '^%PDF' -- head -c 4 "$tmp/tex/doc.pdf"
   expect tex-fits 0 '^0$' -- bash -c "grep -c 'Overfull .hbox' '$tmp/tex/doc.log' || true"
   expect tex-one-float-a-condition 0 '^4$' -- grep -c '^\\begin{table}' "$tmp/tex/r.tex"
+  # a gear variant's long name wraps at its field's path and value, in the verdicts' run
+  # column and the Tables 3-4 source column, where its one word ran 68 pt into the next column
+  mkdir -p "$tmp/texv"
+  "$bin" report --db "$tmp/long.db" --format tex --units imperial --out "$tmp/texv/r.tex" >/dev/null 2>&1
+  cp "$tmp/tex/doc.tex" "$tmp/texv/doc.tex"
+  (cd "$tmp/texv" && pdflatex -interaction=nonstopmode -halt-on-error doc.tex >/dev/null 2>&1)
+  expect tex-variant-compiles 0 '^%PDF' -- head -c 4 "$tmp/texv/doc.pdf"
+  expect tex-variant-wraps 0 '^0$' -- bash -c "grep -c 'Overfull .hbox.* in paragraph' '$tmp/texv/doc.log' || true"
 fi
 
 printf '%d passed, %d failed\n' "$pass" "$fail"
