@@ -89,16 +89,18 @@ static void cell(const struct row *r, int c, char *out, size_t n)
 /* TeX: the ten specials as text, so that a name never becomes a command. A text that begins
  * with [ or * gets {} before it: after a row's \\ they would be its optional arguments
  * (\\[2pt] a vertical skip, \\* no page break), and the text would vanish or break the build. */
-static void put_tex(FILE *f, const char *s)
+/* TeX's specials escaped; in a table's cell (cell), a name may also wrap at a gear variant's
+ * changed field, its path and value ("[strut.oil.main.orifice=7.088e-05]"), whose one word
+ * overran its column. */
+static void put_tex_in(FILE *f, const char *s, int cell)
 {
     if (*s == '[' || *s == '*') fputs("{}", f);
     for (; *s; s++) {
         unsigned char c = (unsigned char)*s;
         if (c == '_') /* a name's words may wrap in a paragraph column (p{}, X) */
             fputs("\\_\\allowbreak{}", f);
-        else if (c == '=' || (c == '.' && isalpha((unsigned char)s[1])))
-            /* and a gear variant's name at its changed field's path and value
-             * ("[strut.oil.main.orifice=7.088e-05]"), whose one word overran its column */
+        else if (cell && ((c == '=' && isalnum((unsigned char)s[1])) ||
+                          (c == '.' && isalpha((unsigned char)s[1]))))
             fprintf(f, "%c\\allowbreak{}", c);
         else if (strchr("&%$#{}", c))
             fprintf(f, "\\%c", c);
@@ -115,6 +117,11 @@ static void put_tex(FILE *f, const char *s)
         else
             fputc(c < 0x20 || c == 0x7f ? ' ' : c, f);
     }
+}
+
+static void put_tex(FILE *f, const char *s)
+{
+    put_tex_in(f, s, 0);
 }
 
 /* Markdown (GitHub's tables, CommonMark): a | ends a cell unless escaped and a \ escapes what
@@ -273,7 +280,7 @@ static void table_row(FILE *f, enum report_format fmt, const char *campaign, dou
         fputc('\n', f);
         break;
     case REPORT_TEX:
-        put_text(f, fmt, r->label);
+        put_tex_in(f, r->label, 1); /* the source's column wraps its names (X) */
         for (int c = 0; c < NCOL; c++) {
             cell(r, c, text, sizeof text);
             fputs(" & ", f);
@@ -1067,7 +1074,7 @@ static void grid_row(FILE *f, enum report_format fmt, const char *const *cell, c
             break;
         case REPORT_TEX:
             if (c) fputs(" & ", f);
-            put_text(f, fmt, cell[c]);
+            put_tex_in(f, cell[c], 1);
             break;
         case REPORT_HTML:
             fputs(c ? "<td>" : "<tr><td>", f);
