@@ -4,6 +4,7 @@
 
 #include <cjson/cJSON.h>
 #include <limits.h>
+#include <ctype.h>
 #include <math.h>
 #include <nettle/base64.h>
 #include <stdint.h>
@@ -88,13 +89,19 @@ static void cell(const struct row *r, int c, char *out, size_t n)
 /* TeX: the ten specials as text, so that a name never becomes a command. A text that begins
  * with [ or * gets {} before it: after a row's \\ they would be its optional arguments
  * (\\[2pt] a vertical skip, \\* no page break), and the text would vanish or break the build. */
-static void put_tex(FILE *f, const char *s)
+/* TeX's specials escaped; in a table's cell (cell), a name may also wrap at a gear variant's
+ * changed field, its path and value ("[strut.oil.main.orifice=7.088e-05]"), whose one word
+ * overran its column. */
+static void put_tex_in(FILE *f, const char *s, int cell)
 {
     if (*s == '[' || *s == '*') fputs("{}", f);
     for (; *s; s++) {
         unsigned char c = (unsigned char)*s;
         if (c == '_') /* a name's words may wrap in a paragraph column (p{}, X) */
             fputs("\\_\\allowbreak{}", f);
+        else if (cell && ((c == '=' && isalnum((unsigned char)s[1])) ||
+                          (c == '.' && isalpha((unsigned char)s[1]))))
+            fprintf(f, "%c\\allowbreak{}", c);
         else if (strchr("&%$#{}", c))
             fprintf(f, "\\%c", c);
         else if (c == '\\')
@@ -110,6 +117,11 @@ static void put_tex(FILE *f, const char *s)
         else
             fputc(c < 0x20 || c == 0x7f ? ' ' : c, f);
     }
+}
+
+static void put_tex(FILE *f, const char *s)
+{
+    put_tex_in(f, s, 0);
 }
 
 /* Markdown (GitHub's tables, CommonMark): a | ends a cell unless escaped and a \ escapes what
@@ -268,7 +280,7 @@ static void table_row(FILE *f, enum report_format fmt, const char *campaign, dou
         fputc('\n', f);
         break;
     case REPORT_TEX:
-        put_text(f, fmt, r->label);
+        put_tex_in(f, r->label, 1); /* the source's column wraps its names (X) */
         for (int c = 0; c < NCOL; c++) {
             cell(r, c, text, sizeof text);
             fputs(" & ", f);
@@ -1168,7 +1180,7 @@ static void grid_row(FILE *f, enum report_format fmt, const char *const *cell, c
             break;
         case REPORT_TEX:
             if (c) fputs(" & ", f);
-            put_text(f, fmt, cell[c]);
+            put_tex_in(f, cell[c], 1);
             break;
         case REPORT_HTML:
             fputs(c ? "<td>" : "<tr><td>", f);
@@ -1388,7 +1400,14 @@ static int summary_table(struct store *s, const struct report_options *o, FILE *
         sqlite3_finalize(st);
         return fail(s, "reading the summary", err, errlen);
     }
-    grid_begin(out, o->format, title, hp, n, NULL);
+    /* in TeX a text column (a gear's or rig's name: a variant's is long) wraps in a paragraph
+     * column, so that the table keeps to the page's width */
+    char cols[MAXC * 40] = "";
+    for (int c = 0; c < n; c++)
+        strcat(cols, c == 0                 ? "l"
+                     : num[c] || c == n - 1 ? "r"
+                                            : ">{\\raggedright\\arraybackslash}p{3cm}");
+    grid_begin(out, o->format, title, hp, n, cols);
     sqlite3_bind_int64(st, 1, campaign_id);
     int rc;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
@@ -1800,6 +1819,9 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
             "gap:1em}pre{background:#f6f6f6;padding:.5em;overflow:auto;font-size:85%}"
             "p.note{font-size:90%}table.summary td{white-space:nowrap}"
             "table.verdicts td:nth-child(n+4):nth-child(-n+5){white-space:nowrap}"
+            /* the run judged: a gear variant's long name may break anywhere, so that the
+             * table keeps its last column on the page */
+            "table.verdicts td:nth-child(6){overflow-wrap:anywhere;min-width:18em}"
             /* printed (a browser's print, or --format pdf): A4, each condition on a page of
              * its own, no table, row or figure cut across pages, no tinted backgrounds, the
              * sweeps' figures two abreast, none higher than a page */

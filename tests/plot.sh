@@ -383,6 +383,33 @@ expect six-campaign 0 'campaign six calibrations' -- "$bin" run "$src/tests/lua/
 # (the shades' colours, then how many fills of each there are: a band and its box)
 expect six-band-colours 0 '^6 2$' -- bash -c "grep -o 'fill:rgb([^)]*);fill-opacity:0.25;' '$tmp/six.svg' | sort | uniq -c | awk '{n++; c[\$1]} END {printf \"%d\", n; for (k in c) printf \" %s\", k; print \"\"}'"
 
+# Two gear variants at the same conditions: a curve each on the load-stroke diagram and a line
+# each on the sweep, each named by its gear (the latest run of one gear used to hide the other)
+(cd "$src/tests/lua" && "$bin" run plot_variants.lua --db "$tmp/var.db" >/dev/null 2>&1)
+"$bin" plot --db "$tmp/var.db" --campaign "plot variants" --sink 5 --kind load-stroke --out "$tmp/var_ls.svg" >/dev/null 2>&1
+"$bin" plot --db "$tmp/var.db" --campaign "plot variants" --kind sweep --metric max_stroke --out "$tmp/var_sw.svg" >/dev/null 2>&1
+expect variants-load-stroke-drawn 0 '^drawn$' -- drawn "$tmp/var_ls.svg" 2 2 100
+expect variants-sweep-drawn 0 '^drawn$' -- drawn "$tmp/var_sw.svg" 2 2 3
+"$bin" plot --db "$tmp/var.db" --campaign "plot variants" --sink 5 --kind load-stroke --out "$tmp/var_ls.pdf" >/dev/null 2>&1
+"$bin" plot --db "$tmp/var.db" --campaign "plot variants" --kind sweep --metric max_stroke --out "$tmp/var_sw.pdf" >/dev/null 2>&1
+for k in ls sw; do
+  expect "variants-$k-named" 0 '^2$' -- bash -c "pdftotext '$tmp/var_$k.pdf' - 2>/dev/null | grep -cxE 'Theoretical simulation, (paper main gear|large orifice)'"
+done
+
+# a variant's long name (the field it changed, as gear:with names it) ends inside the page,
+# in smaller type, where it was cut at the right edge: every word's box within the page's width
+long="paper main gear [strut.oil.main.orifice=0.000200000000000, strut.air.pressure=1300000.0]"
+(cd "$src/tests/lua" && "$bin" run plot_variants.lua --db "$tmp/long.db" --param name="$long" >/dev/null 2>&1)
+for k in load-stroke sweep; do
+  "$bin" plot --db "$tmp/long.db" --campaign "plot variants" --sink 5 --kind $k --metric max_stroke --out "$tmp/long_$k.pdf" >/dev/null 2>&1
+  expect "variants-long-name-inside-$k" 0 '^inside$' -- bash -c "pdftotext -bbox '$tmp/long_$k.pdf' - 2>/dev/null | awk -F'\"' '/<page /{w=\$2} /<word /{if (\$6 + 0 > w - 2) out = out \" \" \$6} /orifice/{seen=1} END{print (seen && out == \"\") ? \"inside\" : \"cut at\" out}'"
+done
+
+# and the PDF report keeps every column of its verdicts on the A4 page (the table ran past the
+# 14 mm margin, its Attitude column cut): every word within the page less its margin
+"$bin" report --db "$tmp/long.db" --format pdf --units imperial --out "$tmp/long.pdf" >/dev/null 2>&1
+expect variants-long-name-report-inside 0 '^inside$' -- bash -c "pdftotext -bbox '$tmp/long.pdf' - 2>/dev/null | awk -F'\"' '/<page /{w=\$2} /<word /{if (\$6 + 0 > w - 39.2) out = out \" \" \$6} />Attitude</{seen=1} END{print (seen && out == \"\") ? \"inside\" : \"cut at\" out}'"
+
 # The TeX tables fit the page: compiled by pdflatex, no box too wide
 if ! command -v pdflatex >/dev/null; then
   fail=$((fail + 1))
@@ -395,6 +422,14 @@ else
   expect tex-compiles 0 '^%PDF' -- head -c 4 "$tmp/tex/doc.pdf"
   expect tex-fits 0 '^0$' -- bash -c "grep -c 'Overfull .hbox' '$tmp/tex/doc.log' || true"
   expect tex-one-float-a-condition 0 '^4$' -- grep -c '^\\begin{table}' "$tmp/tex/r.tex"
+  # a gear variant's long name wraps at its field's path and value, in the verdicts' run
+  # column and the Tables 3-4 source column, where its one word ran 68 pt into the next column
+  mkdir -p "$tmp/texv"
+  "$bin" report --db "$tmp/long.db" --format tex --units imperial --out "$tmp/texv/r.tex" >/dev/null 2>&1
+  cp "$tmp/tex/doc.tex" "$tmp/texv/doc.tex"
+  (cd "$tmp/texv" && pdflatex -interaction=nonstopmode -halt-on-error doc.tex >/dev/null 2>&1)
+  expect tex-variant-compiles 0 '^%PDF' -- head -c 4 "$tmp/texv/doc.pdf"
+  expect tex-variant-wraps 0 '^0$' -- bash -c "grep -c 'Overfull .hbox.* in paragraph' '$tmp/texv/doc.log' || true"
 fi
 
 printf '%d passed, %d failed\n' "$pass" "$fail"
