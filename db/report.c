@@ -112,18 +112,24 @@ static void put_tex(FILE *f, const char *s)
     }
 }
 
-/* Markdown (GitHub's tables, CommonMark): a | ends a cell unless escaped and a \ escapes what
- * follows. A < opens raw HTML or an autolink only before a letter, /, ! or ? (CommonMark 0.30,
- * sections 6.5 and 6.6), an & an entity only before a letter or #, a > a block quote only
- * first on a line: escaped there with a \, printed as it is everywhere else ("<=" reads
- * "<=" in the file and in the rendering). */
+/* Markdown (GitHub's tables, CommonMark, Python-Markdown): a | ends a cell unless escaped and a
+ * \ escapes what follows; a [ would open a link or an image (![), a ` a code span (inside which
+ * no escape holds): both escaped with a \. A < opens raw HTML or an autolink only before a
+ * letter, /, ! or ? (CommonMark 0.30, sections 6.5 and 6.6), an & an entity only before a letter
+ * or #: there they print as the entities &lt; and &amp;, which every renderer shows as < and &
+ * (Python-Markdown has no \< and passed \<script> on as a tag), and as they are everywhere
+ * else ("<=" reads "<=" in the file and in the rendering). A > first in a cell is escaped with
+ * a \ (a block quote first on a line). */
 static void put_md(FILE *f, const char *s)
 {
     for (const char *p = s; *p; p++) {
         unsigned char c = (unsigned char)*p, next = (unsigned char)p[1];
         int letter = (next | 0x20) >= 'a' && (next | 0x20) <= 'z';
-        if (c == '|' || c == '\\' || (c == '<' && (letter || (next && strchr("/!?", next)))) ||
-            (c == '&' && (letter || next == '#')) || (c == '>' && p == s))
+        if (c == '<' && (letter || (next && strchr("/!?", next))))
+            fputs("&lt;", f);
+        else if (c == '&' && (letter || next == '#'))
+            fputs("&amp;", f);
+        else if (c == '|' || c == '\\' || c == '[' || c == '`' || (c == '>' && p == s))
             fprintf(f, "\\%c", c);
         else
             fputc(c < 0x20 || c == 0x7f ? ' ' : c, f);

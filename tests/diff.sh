@@ -75,7 +75,7 @@ expect gear-variants 0 '^2 conditions matched, 0 only in A, 0 only in B; 0 verdi
 # condition, matched by gear name; and table34 and the report have a row per gear too
 expect gears-by-name 0 '^4 conditions matched, 0 only in A, 0 only in B; 0 verdicts changed.$' -- "$bin" diff --db "$tmp/two.db" two two
 expect table34-gears 0 '^"paper main gear",2/"paper main gear \[strut.air.pressure=1300000.0\]",2$' -- bash -c "'$bin' sql --db '$tmp/two.db' --csv 'SELECT gear, count(*) FROM table34 GROUP BY gear ORDER BY gear' | tail -n +2 | paste -sd/"
-expect report-gears 0 '^2$' -- bash -c "'$bin' report --db '$tmp/two.db' --sink 3 | grep -c '^| Theoretical simulation, paper main gear\( \[strut.air.pressure=1300000.0\]\)\? |'"
+expect report-gears 0 '^2$' -- bash -c "'$bin' report --db '$tmp/two.db' --sink 3 | grep -c '^| Theoretical simulation, paper main gear\( \\\\\[strut.air.pressure=1300000.0\]\)\? |'"
 # a misspelt gear is refused with the campaign's gears (it matched nothing: exit 0, every run "only in A")
 expect gear-unknown 2 "campaign 'two' ran no gear 'paper main gear \\[strut.air.pressure=1300000\\]' \\(its gears: 'paper main gear', 'paper main gear \\[strut.air.pressure=1300000.0\\]'\\); did you mean 'paper main gear \\[strut.air.pressure=1300000.0\\]'\\?" -- "$bin" diff --db "$tmp/two.db" two two --gear-a "paper main gear" --gear-b "paper main gear [strut.air.pressure=1300000]"
 # refusals

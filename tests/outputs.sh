@@ -173,6 +173,9 @@ dt.measured { gear = gear, condition = c, source = "m3", kind = "reference",
               label = "[2pt] bracket", figures = { max_stroke = "431 mm" } }
 dt.measured { gear = gear, condition = c, source = "m4", kind = "reference",
               label = "*star", figures = { max_stroke = "432 mm" } }
+dt.measured { gear = gear, condition = c, source = "m5", kind = "reference",
+              label = "<script>alert(1)</script> [l](javascript:x) ![i](http://e.invalid/i.png) `<b>`",
+              figures = { max_stroke = "433 mm" } }
 for _, f in ipairs { "tex", "csv", "md", "html" } do dt.report { format = f, out = "r." .. f } end
 EOF
 expect esc-run 0 'report written to' -- "$bin" run "$tmp/esc/esc.lua" --db "$tmp/esc.db"
@@ -190,7 +193,21 @@ expect csv-number 0 '^"\\input\{/etc/passwd\}",5,1,"\|Theoretical simulation - '
 # every row of a Markdown table has the header's seven cell borders, eight fields (escaped |
 # do not count)
 expect md-cells 0 '^8$' -- bash -c "grep '^| ' '$tmp/esc/r.md' | sed 's/\\\\\\\\//g; s/\\\\|//g' | awk -F'|' '{ print NF }' | sort -u"
-expect md-label 0 '\| a\^b~c\\\|d \\\\ 50% #1 \$x\$ \{y\} _z & \\<w> \|' -- cat "$tmp/esc/r.md"
+expect md-label 0 '\| a\^b~c\\\|d \\\\ 50% #1 \$x\$ \{y\} _z & &lt;w> \|' -- cat "$tmp/esc/r.md"
+# no tag, link, image or code span in any renderer: a < that would open a tag is &lt; (Python-
+# Markdown, MkDocs' renderer, has no \< escape and passed \<script> on as a tag), a [ and a `
+# are escaped
+# unescaped FILE: the lines of FILE with a < before a letter, /, ! or ?, or a [ or ` not after a
+# backslash, or "none"
+unescaped() { grep -E '<[A-Za-z/!?]|(^|[^\\])[[`]' "$1" || echo none; }
+expect md-unescaped 0 '^none$' -- unescaped "$tmp/esc/r.md"
+expect md-script 0 '&lt;script>alert\(1\)&lt;/script> \\\[l\]\(javascript:x\) !\\\[i\]' -- cat "$tmp/esc/r.md"
+for py in python3 /usr/bin/python3; do # rendered by Python-Markdown where it is installed
+  if "$py" -c 'import markdown' 2>/dev/null; then
+    expect md-rendered 0 '^none$' -- bash -c "'$py' -m markdown -x tables '$tmp/esc/r.md' | grep -E '<(script|a|img|b|code)[ >]' || echo none"
+    break
+  fi
+done
 expect html-gear 0 '<b>=HYPERLINK\(&quot;x&quot;\)</b>' -- cat "$tmp/esc/r.html"
 expect html-label 0 'a\^b~c\|d \\ 50% #1 \$x\$ \{y\} _z &amp; &lt;w&gt;' -- cat "$tmp/esc/r.html"
 

@@ -95,7 +95,7 @@ dt.criterion { "max_stroke <= 420 mm", name = "a|b <br> &amp; c < d" }
 dt.run { gear = dt.gear "gear.lua", condition = dt.condition { sink_speed = 3 }, duration = 0.6 }
 LUA
 "$bin" run "$tmp/mde/c.lua" --db "$tmp/mde.db" >/dev/null 2>&1
-expect md-escape-cell 0 '^\| (passed|FAILED) \| a\\\|b \\<br> \\&amp; c < d \| max_stroke <= 420.00 mm \| ' -- "$bin" report --db "$tmp/mde.db"
+expect md-escape-cell 0 '^\| (passed|FAILED) \| a\\\|b &lt;br> &amp;amp; c < d \| max_stroke <= 420.00 mm \| ' -- "$bin" report --db "$tmp/mde.db"
 "$bin" report --db "$tmp/vl.db" --format tex >"$tmp/vl.tex"
 expect vl-tex-limit 0 '^FAILED & stroke & max\\_\\allowbreak\{\}stroke \\textless\{\}= 420.00 mm & [0-9.]+ mm & -[0-9.]+ mm & ' -- cat "$tmp/vl.tex"
 # the note under a cut verdict table (TeX lists 40 of 48) names the store its query reads
