@@ -1116,13 +1116,15 @@ const char *plot_statement(int i, char *buf, size_t n)
 static const int palette[8][3] = {{228, 26, 28}, {55, 126, 184}, {77, 175, 74},   {152, 78, 163},
                                   {255, 127, 0}, {166, 86, 40},  {247, 129, 191}, {153, 153, 153}};
 
-/* PLplot reads '#' as its escape character. */
+/* PLplot reads '#' as its escape character; a control character prints as a space (PLplot
+ * broke a legend entry at a label's newline, its lines printed over the next entries'). */
 static void plain(char *out, size_t n, const char *in)
 {
     size_t k = 0;
     for (; *in && k + 2 < n; in++) {
-        if (*in == '#') out[k++] = '#';
-        out[k++] = *in;
+        unsigned char c = (unsigned char)*in;
+        if (c == '#') out[k++] = '#';
+        out[k++] = c < 0x20 || c == 0x7f ? ' ' : *in;
     }
     out[k] = '\0';
 }

@@ -353,5 +353,23 @@ else
   expect tex-one-float-a-condition 0 '^4$' -- grep -c '^\\begin{table}' "$tmp/tex/r.tex"
 fi
 
+# a label's control characters print as spaces: a newline had broken a legend entry into lines
+# printed over the next entries' (a measured label "m\n# two\nthree" over "1: operating stroke")
+mkdir -p "$tmp/nl"
+cp "$src/tests/lua/gear.lua" "$tmp/nl/gear.lua"
+cat >"$tmp/nl/c.lua" <<'LUA'
+local dt = require "droptest"
+dt.campaign "newline"
+local g = dt.gear "gear.lua"
+local c = dt.condition { sink_speed = 4 }
+dt.run { gear = g, condition = c, duration = 0.6, label = "run\none" }
+dt.measured { gear = g, condition = c, source = "m", kind = "measured", label = "meas\n# two\nthree",
+              figures = { max_stroke = "420 mm" } }
+LUA
+"$bin" run "$tmp/nl/c.lua" --db "$tmp/nl.db" >/dev/null 2>&1
+"$bin" plot --db "$tmp/nl.db" --kind load-stroke --out "$tmp/nl.pdf" >/dev/null 2>&1
+expect legend-newline 0 'meas # two three' -- pdftotext -layout "$tmp/nl.pdf" -
+expect legend-newline-run 0 'run one' -- pdftotext -layout "$tmp/nl.pdf" -
+
 printf '%d passed, %d failed\n' "$pass" "$fail"
 [ "$fail" -eq 0 ]
