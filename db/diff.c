@@ -52,7 +52,7 @@ static const char *const key_name[NKEY] = {"sink_speed", "lift_ratio", "drop_mas
 
 struct key {
     int64_t run;
-    char source[64], gear[128];
+    char source[256], gear[128]; /* as long as a source's and a gear's names may be */
     double k[NKEY];
 };
 
@@ -343,7 +343,17 @@ struct writer {
     const struct diff_options *o;
     int rows; /* JSON: the objects written in the current array */
     int matched, changed, figures_differ;
+    int by_gear; /* a side ran several gears: Markdown names each row's gear */
 };
+
+/* Markdown: a run's source, and its gear when a side ran several. */
+static void md_source(const struct writer *w, const struct key *k)
+{
+    report_md_text(w->f, k->source);
+    if (!w->by_gear) return;
+    fputs(", ", w->f);
+    report_md_text(w->f, k->gear);
+}
 
 /* The condition in words, in the units asked: "V = 3.048 m/s, N = 1, m = 9400 kg". */
 static void condition_text(const struct key *k, enum units_system sys, char *out, size_t n)
@@ -416,11 +426,13 @@ static void begin(struct writer *w, const struct side *a, const struct side *b,
     case DIFF_MD:
         fputs("### Campaign ", f);
         report_md_text(f, a->name);
-        fprintf(f, " (A, id %" PRId64 "%s%s) against ", a->id, da->gear ? ", gear " : "",
-                da->gear ? da->gear : "");
+        fprintf(f, " (A, id %" PRId64 "%s", a->id, da->gear ? ", gear " : "");
+        if (da->gear) report_md_text(f, da->gear);
+        fputs(") against ", f);
         report_md_text(f, b->name);
-        fprintf(f, " (B, id %" PRId64 "%s%s)\n\n", b->id, db->gear ? ", gear " : "",
-                db->gear ? db->gear : "");
+        fprintf(f, " (B, id %" PRId64 "%s", b->id, db->gear ? ", gear " : "");
+        if (db->gear) report_md_text(f, db->gear);
+        fputs(")\n\n", f);
         fputs("| Source | Condition | Figure | A | B | B - A | (B - A) / A |\n"
               "| --- | --- | --- | ---: | ---: | ---: | ---: |\n",
               f);
@@ -461,7 +473,7 @@ static void begin(struct writer *w, const struct side *a, const struct side *b,
 /* One matched condition: each figure either run has, and the verdicts that changed. */
 static void matched(struct writer *w, const struct key *ka, const struct key *kb, const int *m,
                     int nm, const double *va, const double *vb, const struct verdicts *pa,
-                    const struct verdicts *pb, char (*changes)[600], int *nchanges)
+                    const struct verdicts *pb, char (*changes)[1024], int *nchanges)
 {
     FILE *f = w->f;
     char cond[256];
@@ -494,7 +506,7 @@ static void matched(struct writer *w, const struct key *ka, const struct key *kb
                 snprintf(td, sizeof td, "%+.*f%s%s", dec, d * u.scale, pure ? "" : " ", u.unit);
             if (!isnan(rel)) snprintf(tr, sizeof tr, "%+.2f %%", rel);
             fputs("| ", f);
-            report_md_text(f, ka->source);
+            md_source(w, ka);
             fputs(" | ", f);
             report_md_text(f, cond);
             fprintf(f, " | %s%s%s | %s | %s | %s | %s |\n", metric_info[m[i]].key,
@@ -540,8 +552,9 @@ static void matched(struct writer *w, const struct key *ka, const struct key *kb
             cJSON_AddStringToObject(e, "b", word[y + 1]);
             cJSON_AddItemToArray(vj, e);
         } else if (*nchanges < 256) {
-            snprintf(changes[(*nchanges)++], sizeof changes[0], "%s\x1f%s\x1f%s\x1f%s\x1f%s",
-                     ka->source, cond, name, word[x + 1], word[y + 1]);
+            snprintf(changes[(*nchanges)++], sizeof changes[0], "%s%s%s\x1f%s\x1f%s\x1f%s\x1f%s",
+                     ka->source, w->by_gear ? ", " : "", w->by_gear ? ka->gear : "", cond, name,
+                     word[x + 1], word[y + 1]);
         }
     }
     if (row) json_item(w, row);
@@ -573,7 +586,7 @@ static int list_unmatched(struct writer *w, const struct side *s, const char *wh
         if (w->o->format == DIFF_MD) {
             if (i == 0) fprintf(f, "\nOnly in %s:\n\n", which);
             fputs("- ", f);
-            report_md_text(f, k.source);
+            md_source(w, &k);
             fputs(", ", f);
             report_md_text(f, cond);
             fprintf(f, " (run %" PRId64 ")\n", k.run);
@@ -603,13 +616,14 @@ int diff_write(const struct diff_side *da, const struct diff_side *db, const str
     sqlite3_stmt *ma = NULL, *mb = NULL, *sa = NULL, *sb = NULL;
     int rc = -1;
     struct verdicts pa = {0}, pb = {0};
-    char(*changes)[600] = malloc(256 * sizeof *changes);
+    char(*changes)[1024] = malloc(256 * sizeof *changes);
     int nchanges = 0;
     struct writer w = {.f = out, .o = o};
     if (load_side(da, &a, err, errlen) || load_side(db, &b, err, errlen)) goto done;
     /* a side of several gears pairs each gear with the other side's of that name; one gear a
      * side (or one named by --gear-a and --gear-b) is compared with the other whatever its name */
     int by_gear = a.gears > 1 || b.gears > 1;
+    w.by_gear = by_gear;
     sqlite3_bind_int(a.runs, 3, by_gear), sqlite3_bind_int(b.runs, 3, by_gear);
     if (!changes) {
         snprintf(err, errlen, "out of memory for the verdicts that changed");
@@ -663,6 +677,8 @@ int diff_write(const struct diff_side *da, const struct diff_side *db, const str
             }
             fputc('\n', out);
         }
+        if (w.changed > nchanges) /* the table holds the first 256 */
+            fprintf(out, "\n(the first %d of the %d verdicts that changed)\n", nchanges, w.changed);
     }
     if (o->format == DIFF_JSON) fputs("],\n\t\"only_a\":\t[", out);
     if (list_unmatched(&w, &a, "A", err, errlen)) goto done;

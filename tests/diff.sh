@@ -76,6 +76,19 @@ expect gear-variants 0 '^2 conditions matched, 0 only in A, 0 only in B; 0 verdi
 expect gears-by-name 0 '^4 conditions matched, 0 only in A, 0 only in B; 0 verdicts changed.$' -- "$bin" diff --db "$tmp/two.db" two two
 expect table34-gears 0 '^"paper main gear",2/"paper main gear \[strut.air.pressure=1300000.0\]",2$' -- bash -c "'$bin' sql --db '$tmp/two.db' --csv 'SELECT gear, count(*) FROM table34 GROUP BY gear ORDER BY gear' | tail -n +2 | paste -sd/"
 expect report-gears 0 '^2$' -- bash -c "'$bin' report --db '$tmp/two.db' --sink 3 | grep -c '^| Theoretical simulation, paper main gear\( \\\\\[strut.air.pressure=1300000.0\]\)\? |'"
+# a side of several gears names each row's gear in Markdown (four rows a condition had read
+# alike), and the heading's --gear-a is escaped as every cell is
+expect gears-rows 0 '^2$' -- bash -c "'$bin' diff --db '$tmp/two.db' two two --metrics max_stroke | grep -c '^| theoretical, paper main gear \\\\\[strut.air.pressure=1300000.0\] | V = '"
+expect gears-only 0 '^- theoretical, paper main gear \\\[strut.air.pressure=1300000.0\], V = 3 m/s' -- "$bin" diff --db "$tmp/two.db" --db-b "$db" two base
+expect gear-heading 0 'id [0-9]+, gear paper main gear \\\[strut.air.pressure=1300000.0\]\) against' -- "$bin" diff --db "$tmp/two.db" two two --gear-a "paper main gear [strut.air.pressure=1300000.0]" --gear-b "paper main gear"
+# two sources whose names share their first 63 characters are two sources (a key's 64 bytes
+# had cut them alike and matched one campaign's measured drop with the other's)
+long=$(printf 'S%.0s' $(seq 100))
+for s in 1 2; do
+  printf 'local dt = require "droptest"\ndt.campaign "long %s"\nlocal g = dt.gear "gear.lua"\ndt.measured { gear = g, condition = dt.condition { sink_speed = 4 }, source = "%s%s", kind = "measured", figures = { max_stroke = "420 mm" } }\n' "$s" "$long" "$s" >"$tmp/long$s.lua"
+  "$bin" run "$tmp/long$s.lua" --db "$tmp/long.db" >/dev/null 2>&1
+done
+expect long-sources 0 '^0 conditions matched, 1 only in A, 1 only in B' -- "$bin" diff --db "$tmp/long.db" "long 1" "long 2"
 # a misspelt gear is refused with the campaign's gears (it matched nothing: exit 0, every run "only in A")
 expect gear-unknown 2 "campaign 'two' ran no gear 'paper main gear \\[strut.air.pressure=1300000\\]' \\(its gears: 'paper main gear', 'paper main gear \\[strut.air.pressure=1300000.0\\]'\\); did you mean 'paper main gear \\[strut.air.pressure=1300000.0\\]'\\?" -- "$bin" diff --db "$tmp/two.db" two two --gear-a "paper main gear" --gear-b "paper main gear [strut.air.pressure=1300000]"
 # refusals
