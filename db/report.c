@@ -1692,6 +1692,12 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
             "gap:1em}pre{background:#f6f6f6;padding:.5em;overflow:auto;font-size:85%}"
             "p.note{font-size:90%}table.summary td{white-space:nowrap}"
             "table.verdicts td:nth-child(n+4):nth-child(-n+5){white-space:nowrap}"
+            /* a name without a space (a criterion's, a gear's) wraps anywhere in its cell
+             * rather than widen the table past the page: the verdicts' criterion and run, the
+             * summary's gear and source, the Tables 3-4 rows' names, a gear's or rig's heading */
+            "table.verdicts td:nth-child(2),table.verdicts td:nth-child(6),"
+            "table.summary td:nth-child(2),table.summary td:nth-child(3),table.table34 "
+            "td:first-child,summary{white-space:normal;overflow-wrap:anywhere}"
             /* printed (a browser's print, or --format pdf): A4, each condition on a page of
              * its own, no table, row or figure cut across pages, no tinted backgrounds, the
              * sweeps' figures two abreast, none higher than a page */

@@ -254,6 +254,22 @@ else
   expect screenshot-figures 0 '^yes$' -- bash -c "[ '${blue:-0}' -ge 12000 ] && echo yes || echo 'blue pixels: ${blue:-none}'"
   expect screenshot-tables 0 '^yes$' -- bash -c "[ '${grey:-0}' -ge 20000 ] && echo yes || echo 'grey pixels: ${grey:-none}'"
   expect screenshot-ink 0 '^yes$' -- bash -c "[ '${ink:-0}' -ge 200000 ] && echo yes || echo 'ink pixels: ${ink:-none}'"
+  # names without a space (a criterion of 250 letters, a gear of 120) wrap in their cells: the
+  # report is as wide as a 1280-pixel window (the verdicts' and the summary's tables had run
+  # 2 300 pixels past it). The report's width is read in an iframe of a page beside it.
+  mkdir -p "$tmp/wide"
+  cp "$src/tests/lua/gear.lua" "$tmp/wide/gear.lua"
+  cat >"$tmp/wide/c.lua" <<'LUA'
+local dt = require "droptest"
+dt.campaign "wide"
+local g = dt.gear "gear.lua"
+dt.criterion { "max_stroke <= 420 mm", name = "N" .. string.rep("L", 249) }
+dt.run { gear = g:with{ name = "G" .. string.rep("W", 119) }, condition = dt.condition { sink_speed = 4 }, duration = 0.6 }
+dt.report { format = "html", out = "wide.html" }
+LUA
+  "$bin" run "$tmp/wide/c.lua" --db "$tmp/wide.db" >/dev/null 2>&1
+  printf '<!doctype html><iframe id="f" src="wide.html" style="width:1280px;height:800px"></iframe><script>document.getElementById("f").onload = function () { document.body.setAttribute("data-width", this.contentDocument.documentElement.scrollWidth); };</script>\n' >"$tmp/wide/w.html"
+  expect html-long-names 0 'data-width="(1[0-2][0-9][0-9]|[0-9]{1,3})"' -- "$chromium" --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --allow-file-access-from-files --virtual-time-budget=5000 --dump-dom "file://$tmp/wide/w.html"
 fi
 
 # The printable report: print CSS (a page a condition, nothing cut across pages), a PDF by
