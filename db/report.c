@@ -91,8 +91,17 @@ static void cell(const struct row *r, int c, char *out, size_t n)
 static void put_tex(FILE *f, const char *s)
 {
     if (*s == '[' || *s == '*') fputs("{}", f);
+    int word = 1;   /* at a word's start: after a space or an underscore's break */
+    size_t len = 0; /* the word's bytes */
     for (; *s; s++) {
         unsigned char c = (unsigned char)*s;
+        /* a word longer than 20 bytes, wider than a paragraph column, may wrap between any
+         * two of its characters (not inside one of UTF-8's): a name of 250 letters had run
+         * 1 260 pt past its column and off the page. Shorter words are kept whole. */
+        if (word) len = strcspn(s, " _");
+        if (!word && len > 20 && c != ' ' && c != '_' && (c < 0x80 || c >= 0xc0))
+            fputs("\\allowbreak{}", f);
+        word = c == ' ' || c == '_';
         if (c == '_') /* a name's words may wrap in a paragraph column (p{}, X) */
             fputs("\\_\\allowbreak{}", f);
         else if (strchr("&%$#{}", c))
@@ -1576,11 +1585,12 @@ static int failed_section(struct store *s, const struct report_options *o, FILE 
         return fail(s, "reading the failed runs", err, errlen);
     grid_end(out, o->format, n > 6);
     if (failed > rows && o->format != REPORT_CSV) {
-        char q[300];
+        char q[1400], db[1100];
+        report_shell_quoted(db, sizeof db, store_path(s)); /* the store this report read */
         snprintf(q, sizeof q,
-                 "%lld more failed runs not listed; all of them: droptest sql \"SELECT * FROM "
-                 "run WHERE campaign_id = %lld AND status = 'failed'\"",
-                 failed - rows, (long long)campaign_id);
+                 "%lld more failed runs not listed; all of them: droptest sql --db %s \"SELECT * "
+                 "FROM run WHERE campaign_id = %lld AND status = 'failed'\"",
+                 failed - rows, db, (long long)campaign_id);
         put_note(out, o->format, q);
     }
     return 0;

@@ -235,6 +235,19 @@ expect html-figure-drawn 0 '^drawn$' -- drawn "$tmp/html1.svg" 2 2 100
 expect html-identity 0 'Script SHA-256' -- grep -o 'Script SHA-256' "$html"
 expect html-verdicts 0 '0 of 17 verdicts failed' -- cat "$html"
 expect html-rig 0 'Rig <b>paper lift-simulation drop rig</b>' -- cat "$html"
+# a campaign whose names have no space (a criterion of 250 letters, a gear of 120): its HTML
+# and TeX reports are read below
+mkdir -p "$tmp/wide"
+cp "$src/tests/lua/gear.lua" "$tmp/wide/gear.lua"
+cat >"$tmp/wide/c.lua" <<'LUA'
+local dt = require "droptest"
+dt.campaign "wide"
+local g = dt.gear "gear.lua"
+dt.criterion { "max_stroke <= 420 mm", name = "N" .. string.rep("L", 249) }
+dt.run { gear = g:with{ name = "G" .. string.rep("W", 119) }, condition = dt.condition { sink_speed = 4 }, duration = 0.6 }
+dt.report { format = "html", out = "wide.html" }
+LUA
+"$bin" run "$tmp/wide/c.lua" --db "$tmp/wide.db" >/dev/null 2>&1
 chromium=$(command -v chromium || true)
 if [ -z "$chromium" ]; then
   fail=$((fail + 1))
@@ -254,20 +267,8 @@ else
   expect screenshot-figures 0 '^yes$' -- bash -c "[ '${blue:-0}' -ge 12000 ] && echo yes || echo 'blue pixels: ${blue:-none}'"
   expect screenshot-tables 0 '^yes$' -- bash -c "[ '${grey:-0}' -ge 20000 ] && echo yes || echo 'grey pixels: ${grey:-none}'"
   expect screenshot-ink 0 '^yes$' -- bash -c "[ '${ink:-0}' -ge 200000 ] && echo yes || echo 'ink pixels: ${ink:-none}'"
-  # names without a space (a criterion of 250 letters, a gear of 120) wrap in their cells: the
-  # report is as wide as a 1280-pixel window (the verdicts' and the summary's tables had run
-  # 2 300 pixels past it). The report's width is read in an iframe of a page beside it.
-  mkdir -p "$tmp/wide"
-  cp "$src/tests/lua/gear.lua" "$tmp/wide/gear.lua"
-  cat >"$tmp/wide/c.lua" <<'LUA'
-local dt = require "droptest"
-dt.campaign "wide"
-local g = dt.gear "gear.lua"
-dt.criterion { "max_stroke <= 420 mm", name = "N" .. string.rep("L", 249) }
-dt.run { gear = g:with{ name = "G" .. string.rep("W", 119) }, condition = dt.condition { sink_speed = 4 }, duration = 0.6 }
-dt.report { format = "html", out = "wide.html" }
-LUA
-  "$bin" run "$tmp/wide/c.lua" --db "$tmp/wide.db" >/dev/null 2>&1
+  # names without a space wrap in their cells: the report is as wide as a 1280-pixel window
+  # (it had been 4 929 pixels wide); its width is read in an iframe of a page beside it
   printf '<!doctype html><iframe id="f" src="wide.html" style="width:1280px;height:800px"></iframe><script>document.getElementById("f").onload = function () { document.body.setAttribute("data-width", this.contentDocument.documentElement.scrollWidth); };</script>\n' >"$tmp/wide/w.html"
   expect html-long-names 0 'data-width="(1[0-2][0-9][0-9]|[0-9]{1,3})"' -- "$chromium" --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --allow-file-access-from-files --virtual-time-budget=5000 --dump-dom "file://$tmp/wide/w.html"
 fi
@@ -367,6 +368,12 @@ else
   expect tex-compiles 0 '^%PDF' -- head -c 4 "$tmp/tex/doc.pdf"
   expect tex-fits 0 '^0$' -- bash -c "grep -c 'Overfull .hbox' '$tmp/tex/doc.log' || true"
   expect tex-one-float-a-condition 0 '^4$' -- grep -c '^\\begin{table}' "$tmp/tex/r.tex"
+  # a name without a space wraps in its column (one of 250 letters had run 1 260 pt past it)
+  mkdir -p "$tmp/wide/tex"
+  "$bin" report --db "$tmp/wide.db" --format tex --out "$tmp/wide/tex/r.tex" >/dev/null 2>&1
+  cp "$tmp/tex/doc.tex" "$tmp/wide/tex/doc.tex"
+  (cd "$tmp/wide/tex" && pdflatex -interaction=nonstopmode -halt-on-error doc.tex >/dev/null 2>&1)
+  expect tex-long-names 0 '^0$' -- bash -c "grep -c 'Overfull .hbox' '$tmp/wide/tex/doc.log' || true"
 fi
 
 # a label's control characters print as spaces: a newline had broken a legend entry into lines

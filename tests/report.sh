@@ -99,7 +99,7 @@ expect md-escape-cell 0 '^\| (passed|FAILED) \| a\\\|b &lt;br> &amp;amp; c < d \
 "$bin" report --db "$tmp/vl.db" --format tex >"$tmp/vl.tex"
 expect vl-tex-limit 0 '^FAILED & stroke & max\\_\\allowbreak\{\}stroke \\textless\{\}= 420.00 mm & [0-9.]+ mm & -[0-9.]+ mm & ' -- cat "$tmp/vl.tex"
 # the note under a cut verdict table (TeX lists 40 of 48) names the store its query reads
-expect vl-tex-all-db 0 "all of them: droptest sql --db '[^']*vl\.db' \"SELECT" -- cat "$tmp/vl.tex"
+expect vl-tex-all-db 0 "all of them: droptest sql --db '[^']*vl\.db' \"SELECT" -- bash -c "sed 's/\\\\allowbreak{}//g' '$tmp/vl.tex'"
 # the terminal: one line per criterion with its count, the worst case with its condition and
 # margin, and where every verdict is listed; never a line per verdict
 expect vl-term-count 0 '^criteria failed: 32 of 48 verdicts$' -- cat "$tmp/vl.err"
@@ -155,7 +155,7 @@ print('/'.join(' '.join((r['Run'], r['Drop mass / kg'], r['Reason'])) for r in c
 # past 200 failed runs: md lists 200 and counts the rest with the query; CSV, data, has all
 cp "$tmp/rf.db" "$tmp/rf250.db"
 sqlite3 "$tmp/rf250.db" "WITH RECURSIVE i(k) AS (SELECT 1 UNION ALL SELECT k + 1 FROM i WHERE k < 250) INSERT INTO run (campaign_id, gear_id, condition_id, source_id, status, message, started_at) SELECT campaign_id, gear_id, condition_id, source_id, 'failed', 'made to fail ' || k, started_at FROM i, (SELECT * FROM run WHERE status = 'failed' ORDER BY run_id DESC LIMIT 1)"
-expect failed-past-200-md 0 "^52 more failed runs not listed; all of them: droptest sql \"SELECT \* FROM run WHERE campaign_id = 2 AND status = 'failed'\"\.$" -- "$bin" report --db "$tmp/rf250.db" --campaign "all failed"
+expect failed-past-200-md 0 "^52 more failed runs not listed; all of them: droptest sql --db '[^']*rf250\.db' \"SELECT \* FROM run WHERE campaign_id = 2 AND status = 'failed'\"\.$" -- "$bin" report --db "$tmp/rf250.db" --campaign "all failed"
 expect failed-past-200-csv 0 '^252 made to fail 250$' -- bash -c "'$bin' report --db '$tmp/rf250.db' --campaign 'all failed' --format csv | python3 -c \"
 import csv, sys
 r = list(csv.DictReader(sys.stdin))
