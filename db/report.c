@@ -95,8 +95,17 @@ static void cell(const struct row *r, int c, char *out, size_t n)
 static void put_tex_in(FILE *f, const char *s, int cell)
 {
     if (*s == '[' || *s == '*') fputs("{}", f);
+    int word = 1;   /* at a word's start: after a space or an underscore's break */
+    size_t len = 0; /* the word's bytes */
     for (; *s; s++) {
         unsigned char c = (unsigned char)*s;
+        /* a word longer than 20 bytes, wider than a paragraph column, may wrap between any
+         * two of its characters (not inside one of UTF-8's): a name of 250 letters had run
+         * 1 260 pt past its column and off the page. Shorter words are kept whole. */
+        if (word) len = strcspn(s, " _");
+        if (!word && len > 20 && c != ' ' && c != '_' && (c < 0x80 || c >= 0xc0))
+            fputs("\\allowbreak{}", f);
+        word = c == ' ' || c == '_';
         if (c == '_') /* a name's words may wrap in a paragraph column (p{}, X) */
             fputs("\\_\\allowbreak{}", f);
         else if (cell && ((c == '=' && isalnum((unsigned char)s[1])) ||
@@ -124,18 +133,24 @@ static void put_tex(FILE *f, const char *s)
     put_tex_in(f, s, 0);
 }
 
-/* Markdown (GitHub's tables, CommonMark): a | ends a cell unless escaped and a \ escapes what
- * follows. A < opens raw HTML or an autolink only before a letter, /, ! or ? (CommonMark 0.30,
- * sections 6.5 and 6.6), an & an entity only before a letter or #, a > a block quote only
- * first on a line: escaped there with a \, printed as it is everywhere else ("<=" reads
- * "<=" in the file and in the rendering). */
+/* Markdown (GitHub's tables, CommonMark, Python-Markdown): a | ends a cell unless escaped and a
+ * \ escapes what follows; a [ would open a link or an image (![), a ` a code span (inside which
+ * no escape holds): both escaped with a \. A < opens raw HTML or an autolink only before a
+ * letter, /, ! or ? (CommonMark 0.30, sections 6.5 and 6.6), an & an entity only before a letter
+ * or #: there they print as the entities &lt; and &amp;, which every renderer shows as < and &
+ * (Python-Markdown has no \< and passed \<script> on as a tag), and as they are everywhere
+ * else ("<=" reads "<=" in the file and in the rendering). A > first in a cell is escaped with
+ * a \ (a block quote first on a line). */
 static void put_md(FILE *f, const char *s)
 {
     for (const char *p = s; *p; p++) {
         unsigned char c = (unsigned char)*p, next = (unsigned char)p[1];
         int letter = (next | 0x20) >= 'a' && (next | 0x20) <= 'z';
-        if (c == '|' || c == '\\' || (c == '<' && (letter || (next && strchr("/!?", next)))) ||
-            (c == '&' && (letter || next == '#')) || (c == '>' && p == s))
+        if (c == '<' && (letter || (next && strchr("/!?", next))))
+            fputs("&lt;", f);
+        else if (c == '&' && (letter || next == '#'))
+            fputs("&amp;", f);
+        else if (c == '|' || c == '\\' || c == '[' || c == '`' || (c == '>' && p == s))
             fprintf(f, "\\%c", c);
         else
             fputc(c < 0x20 || c == 0x7f ? ' ' : c, f);
@@ -1695,11 +1710,12 @@ static int failed_section(struct store *s, const struct report_options *o, FILE 
         return fail(s, "reading the failed runs", err, errlen);
     grid_end(out, o->format, n > 6);
     if (failed > rows && o->format != REPORT_CSV) {
-        char q[300];
+        char q[1400], db[1100];
+        report_shell_quoted(db, sizeof db, store_path(s)); /* the store this report read */
         snprintf(q, sizeof q,
-                 "%lld more failed runs not listed; all of them: droptest sql \"SELECT * FROM "
-                 "run WHERE campaign_id = %lld AND status = 'failed'\"",
-                 failed - rows, (long long)campaign_id);
+                 "%lld more failed runs not listed; all of them: droptest sql --db %s \"SELECT * "
+                 "FROM run WHERE campaign_id = %lld AND status = 'failed'\"",
+                 failed - rows, db, (long long)campaign_id);
         put_note(out, o->format, q);
     }
     return 0;
@@ -1819,9 +1835,15 @@ int report_write(struct store *s, const struct report_options *o, FILE *out, cha
             "gap:1em}pre{background:#f6f6f6;padding:.5em;overflow:auto;font-size:85%}"
             "p.note{font-size:90%}table.summary td{white-space:nowrap}"
             "table.verdicts td:nth-child(n+4):nth-child(-n+5){white-space:nowrap}"
-            /* the run judged: a gear variant's long name may break anywhere, so that the
-             * table keeps its last column on the page */
-            "table.verdicts td:nth-child(6){overflow-wrap:anywhere;min-width:18em}"
+            /* a name without a space (a criterion's, a gear's) wraps anywhere in its cell
+             * rather than widen the table past the page: the verdicts' criterion and run, the
+             * summary's gear and source, the Tables 3-4 rows' names, a gear's or rig's heading */
+            "table.verdicts td:nth-child(2),table.verdicts td:nth-child(6),"
+            "table.summary td:nth-child(2),table.summary td:nth-child(3),table.table34 "
+            "td:first-child,summary{white-space:normal;overflow-wrap:anywhere}"
+            /* the run judged: a gear variant's long name keeps the table's last column on the
+             * page */
+            "table.verdicts td:nth-child(6){min-width:18em}"
             /* printed (a browser's print, or --format pdf): A4, each condition on a page of
              * its own, no table, row or figure cut across pages, no tinted backgrounds, the
              * sweeps' figures two abreast, none higher than a page */
