@@ -300,7 +300,9 @@ expect pdf-no-such-browser 2 'DROPTEST_CHROMIUM=/nonexistent is not an executabl
 expect pdf-nothing-left 0 '^0$' -- bash -c "ls '$tmp' | grep -c nobrowser || true"
 # stopped while the browser prints (a stand-in that waits): the browser stopped too, exit 143,
 # no PDF and no temporary left
-printf '#!/bin/sh\nexec sleep 60\n' >"$tmp/slowbrowser"
+# (its sleep's length is this test's own, so that another test's stand-ins are not counted)
+slow="60.$$"
+printf '#!/bin/sh\nexec sleep %s\n' "$slow" >"$tmp/slowbrowser"
 chmod +x "$tmp/slowbrowser"
 mkdir -p "$tmp/tmpstop"
 TMPDIR="$tmp/tmpstop" DROPTEST_CHROMIUM="$tmp/slowbrowser" "$bin" report --db "$db" --format pdf --out "$tmp/stopped.pdf" 2>"$tmp/stopped.err" &
@@ -311,12 +313,13 @@ wait "$stopper"
 stopped=$?
 expect pdf-sigterm 0 '^143 interrupted by SIGTERM' -- bash -c "echo $stopped \$(grep -o 'interrupted by SIGTERM' '$tmp/stopped.err')"
 expect pdf-sigterm-nothing-left 0 '^0 0$' -- bash -c "echo \$(ls -A '$tmp/tmpstop' | wc -l) \$(ls '$tmp' | grep -c stopped.pdf)"
-expect pdf-sigterm-browser-stopped 0 '^0$' -- bash -c "pgrep -fc '^sleep 60$' || true"
+expect pdf-sigterm-browser-stopped 0 '^0$' -- bash -c "pgrep -fc '^sleep $slow\$' || true"
 # a browser that hangs (and leaves a child behind) is stopped, group and all, at the time limit
-printf '#!/bin/sh\nsleep 61 &\nexec sleep 62\n' >"$tmp/hungbrowser"
+hung1="61.$$" hung2="62.$$"
+printf '#!/bin/sh\nsleep %s &\nexec sleep %s\n' "$hung1" "$hung2" >"$tmp/hungbrowser"
 chmod +x "$tmp/hungbrowser"
 expect pdf-timeout 2 'hungbrowser did not finish within 1 s and was stopped; no PDF written' -- env DROPTEST_PDF_TIMEOUT=1 DROPTEST_CHROMIUM="$tmp/hungbrowser" timeout 30 "$bin" report --db "$db" --format pdf --out "$tmp/hung.pdf"
-expect pdf-timeout-group-stopped 0 '^0 0$' -- bash -c "echo \$(pgrep -fc '^sleep 6[12]$') \$(ls '$tmp' | grep -c hung.pdf)"
+expect pdf-timeout-group-stopped 0 '^0 0$' -- bash -c "echo \$(pgrep -fc '^sleep ($hung1|$hung2)\$') \$(ls '$tmp' | grep -c hung.pdf)"
 expect pdf-not-terminal 2 'a PDF is not for the terminal' -- script -qec "'$bin' report --db '$db' --format pdf" /dev/null
 
 # A calibration's bands on its figures (docs/calibration.md): the paper gear calibrated at 5 m/s
