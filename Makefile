@@ -17,8 +17,8 @@ PACKAGES = gcc make libc6-dev cmake pkg-config liblua5.4-dev libsundials-dev lib
 # Only the test suite's: a real browser for the HTML report (and `report --format pdf`'s printer,
 # which a user who wants PDF installs too), libpng to read its screenshot, poppler-utils to read
 # the PDFs' text, LaTeX to compile the TeX report's tables, and a one-node Slurm cluster for
-# droptest slurm (tests/slurm.sh).
-TEST_PACKAGES = chromium libpng-dev poppler-utils texlive-latex-base slurm-wlm munge
+# droptest slurm (tests/slurm.sh), and GNU time for the peak memory the tests and benchmarks read.
+TEST_PACKAGES = chromium libpng-dev poppler-utils texlive-latex-base slurm-wlm munge time
 # Only `make fuzz`'s: clang, and the libFuzzer runtime (libclang_rt.fuzzer) beside it.
 FUZZ_PACKAGES = clang libclang-rt-14-dev
 
@@ -107,6 +107,7 @@ perf: build
 	$(BUILD)/tests/bench_campaign $(BUILD)/droptest $(BUILD)
 	bash tests/perf/bench_report.sh $(BUILD)/droptest . $(BUILD) 5
 	bash tests/perf/bench_merge.sh $(BUILD)/droptest . $(BUILD) 5
+	bash tests/perf/bench_jobs.sh $(BUILD)/droptest . $(BUILD)/bench_jobs 5
 
 format:
 	clang-format -i core/*.c core/*.h core/bench/*.c core/bench/*.h db/*.c db/*.h lua/*.c lua/*.h tests/*.c tests/*.h tests/perf/*.c tests/fuzz/*.c
