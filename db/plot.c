@@ -1395,7 +1395,7 @@ static void limit_tags(const struct figure *f, int which, const double w[4])
     for (int i = 0; i < f->nlim; i++) {
         const struct limit *l = &f->lim[i];
         if (l->panel != which) continue;
-        char tag[8];
+        char tag[16]; /* i is below PLOT_MAX_LIMITS */
         snprintf(tag, sizeof tag, "%d", i + 1);
         double tw = ht * (0.65 * (double)strlen(tag) + 0.5), th = ht * 1.5, x, y;
         if (l->vertical) {
@@ -1681,7 +1681,7 @@ static void legend(const struct figure *f, double y0, double y1)
                                     "",
                                     band_entry(f, s, bandtexts[i], sizeof bandtexts[i])};
     }
-    char named[PLOT_MAX_LIMITS][sizeof f->lim[0].label + 8]; /* "2: structural stroke ..." */
+    char named[PLOT_MAX_LIMITS][sizeof f->lim[0].label + 16]; /* "2: structural stroke ..." */
     for (int i = 0; i < f->nlim; i++) {
         snprintf(named[i], sizeof named[i], "%d: %s", i + 1, f->lim[i].label);
         e[n++] =

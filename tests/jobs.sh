@@ -34,7 +34,8 @@ expect jobs-same-3 0 '^same$' -- same "$tmp/j1.db" "$tmp/j3.db"
 
 # full histories at 20 kHz (1.2 MB a run) at --jobs 16: the runs read ahead are bounded by the
 # bytes of their histories, not 16 a worker (the parent held 256 of them, 320 MB)
-/usr/bin/time -f "%M" -o "$tmp/rss" "$bin" run "$lua/sweep.lua" --db "$tmp/jr.db" --jobs 16 --param n=300 --param rate=20000 >/dev/null 2>&1
+# (under AddressSanitizer, with its quarantine of freed memory off: the memory held, not freed)
+ASAN_OPTIONS="${ASAN_OPTIONS:-}:quarantine_size_mb=0" /usr/bin/time -f "%M" -o "$tmp/rss" "$bin" run "$lua/sweep.lua" --db "$tmp/jr.db" --jobs 16 --param n=300 --param rate=20000 >/dev/null 2>&1
 expect jobs-histories-rss 0 "^bounded$" -- bash -c "[ \$(tail -1 '$tmp/rss') -lt 150000 ] && echo bounded"
 expect jobs-histories-stored 0 '^300\|300$' -- sqlite3 "$tmp/jr.db" "SELECT count(*), (SELECT count(*) FROM history WHERE samples = 12001) FROM run"
 
