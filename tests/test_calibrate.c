@@ -591,10 +591,6 @@ static void a_parameter_the_data_cannot_see_is_flagged(void **state)
     gear_free(&f.g);
 }
 
-/* The unidentified flag of a parameter is what the data say of it: the same data and the same
- * C_d, identified whatever the bounds given to the air volume (before: widening the volume's
- * bounds 40-fold put C_d on a direction below 1e-6 of the largest eigenvalue of J^T W J scaled
- * by the bounds, and flagged it). */
 /* Whether a parameter is unidentified is what the data say of it, whatever the bounds given to
  * another: one figure (the stroke) cannot tell the air volume from C_d, both with priors, and
  * both are flagged whether C_d's bounds are [0.69, 0.71] or [0.3, 1.5] (before: the null
