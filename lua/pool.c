@@ -322,6 +322,11 @@ static struct slot *slot_of(const struct pool_stream *s, long k)
     return &s->slots[k % s->cap];
 }
 
+static int answered_in_full(const struct slot *sl)
+{
+    return sl->got >= sizeof sl->head && sl->got - sizeof sl->head == sl->len;
+}
+
 /* Reads what worker i has written of its answers, without waiting. Returns 0, or -1 (the
  * worker is lost: it is marked so). */
 static int take_in(struct pool_stream *s, int i)
@@ -360,17 +365,12 @@ static int take_in(struct pool_stream *s, int i)
             }
             sl->len = len;
         }
-        if (sl->got >= hl && sl->got - hl == sl->len) { /* answered in full */
+        if (answered_in_full(sl)) {
             s->outstanding[i]--;
             s->oldest[i] = sl->next;
         }
     }
     return 0;
-}
-
-static int answered_in_full(const struct slot *sl)
-{
-    return sl->got >= sizeof sl->head && sl->got - sizeof sl->head == sl->len;
 }
 
 /* Waits up to timeout ms (-1: without end) for any worker's answer, and reads what has come;
