@@ -381,9 +381,14 @@ static const char runs_sql[] =
     "  JOIN temp.merge_source src ON src.old_id = r.source_id"
     "  LEFT JOIN temp.merge_rig rig ON rig.old_id = r.rig_id"
     " WHERE i.shard = ?1;"
-    "INSERT INTO main.metric (run_id, name, value, unit) "
-    "SELECT i.new_id, m.name, m.value, m.unit"
-    "  FROM temp.merge_id i JOIN shard.metric m ON m.run_id = i.old_id"
+    "INSERT INTO main.run_metric (run_id, @@) SELECT i.new_id, @m.@"
+    "  FROM temp.merge_id i JOIN shard.run_metric m ON m.run_id = i.old_id"
+    " WHERE i.shard = ?1;"
+    "INSERT INTO main.metric_kind (name) SELECT name FROM shard.metric_kind"
+    " WHERE position IS NULL ORDER BY name ON CONFLICT (name) DO NOTHING;"
+    "INSERT INTO main.user_metric (run_id, name, value, unit) "
+    "SELECT i.new_id, u.name, u.value, u.unit"
+    "  FROM temp.merge_id i JOIN shard.user_metric u ON u.run_id = i.old_id"
     " WHERE i.shard = ?1;"
     "INSERT INTO main.history (run_id, samples, rate, channels, data, encoding) "
     "SELECT i.new_id, h.samples, h.rate, h.channels, h.data, h.encoding"
@@ -546,7 +551,15 @@ int merge_copy(struct store *s, int index, const char *path, int64_t shard_campa
                int64_t campaign_id, char *err, size_t errlen)
 {
     sqlite3 *db = store_db(s);
-    if (attach(db, path, err, errlen)) return -1;
+    char *runs = store_metric_sql(runs_sql);
+    if (!runs) {
+        snprintf(err, errlen, "%s: out of memory", path);
+        return -1;
+    }
+    if (attach(db, path, err, errlen)) {
+        free(runs);
+        return -1;
+    }
     int rc = run_sql(db, "BEGIN IMMEDIATE", 0, 0, 0, path, "starting the merge", err, errlen);
     if (rc == 0 && sqlite3_create_function(db, "droptest_compact_decodes", 3,
                                            SQLITE_UTF8 | SQLITE_DETERMINISTIC, NULL,
@@ -559,7 +572,7 @@ int merge_copy(struct store *s, int index, const char *path, int64_t shard_campa
                          say_damaged_history, err, errlen) ||
              run_sql(db, refs_sql, index, shard_campaign, campaign_id, path,
                      "copying its gears, rigs, conditions, sources and criteria", err, errlen) ||
-             run_sql(db, runs_sql, index, shard_campaign, campaign_id, path,
+             run_sql(db, runs, index, shard_campaign, campaign_id, path,
                      "copying its runs, metrics, histories and verdicts", err, errlen) ||
              check_shard(db, left_out_sql, index, path, "its runs", say_left_out, err, errlen) ||
              run_sql(db, calibrations_sql, index, shard_campaign, campaign_id, path,
@@ -567,6 +580,7 @@ int merge_copy(struct store *s, int index, const char *path, int64_t shard_campa
              run_sql(db, "COMMIT", 0, 0, 0, path, "committing the merge", err, errlen);
     if (rc) sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
     detach(db);
+    free(runs);
     return rc ? -1 : 0;
 }
 

@@ -22,7 +22,7 @@ extern const char store_migration_001_initial[], store_migration_002_views[],
     store_migration_007_calibration[], store_migration_008_bench[],
     store_migration_009_history_encoding[], store_migration_010_report_indexes[],
     store_migration_011_verdict_margin[], store_migration_012_calibration_uncertainty[],
-    store_migration_013_table34_gear[];
+    store_migration_013_table34_gear[], store_migration_014_run_metric[];
 static const char *const migrations[STORE_SCHEMA_VERSION] = {
     store_migration_001_initial,          store_migration_002_views,
     store_migration_003_campaign_plans,   store_migration_004_metric_index,
@@ -30,7 +30,7 @@ static const char *const migrations[STORE_SCHEMA_VERSION] = {
     store_migration_007_calibration,      store_migration_008_bench,
     store_migration_009_history_encoding, store_migration_010_report_indexes,
     store_migration_011_verdict_margin,   store_migration_012_calibration_uncertainty,
-    store_migration_013_table34_gear};
+    store_migration_013_table34_gear,     store_migration_014_run_metric};
 
 enum stmt {
     S_BEGIN,
@@ -83,6 +83,7 @@ enum stmt {
     S_KEPT_DESIGN,
     S_VERDICTS,
     S_RESULTS,
+    S_METRICS_INSERT,
     S_COUNT
 };
 
@@ -90,10 +91,9 @@ static const char *const stmt_sql[S_COUNT] = {
     /* a campaign's own runs, verdicts and derived gears: the tables themselves, not the
      * views, which would group every run of the database first */
     [S_MEASURED_RUNS] = "SELECT r.run_id, cd.sink_speed, cd.lift_ratio, cd.attitude, "
-                        "cd.horizontal_speed, cd.release_height, m.name, m.value, cd.drop_mass "
-                        "FROM run r "
+                        "cd.horizontal_speed, cd.release_height, cd.drop_mass, @m.@ FROM run r "
                         "JOIN source s USING (source_id) JOIN condition cd USING (condition_id) "
-                        "LEFT JOIN metric m ON m.run_id = r.run_id WHERE r.campaign_id = ?1 "
+                        "LEFT JOIN run_metric m ON m.run_id = r.run_id WHERE r.campaign_id = ?1 "
                         "AND s.name = ?2 AND r.status = 'ok' AND (?3 IS NULL OR r.tag = ?3) "
                         "ORDER BY cd.sink_speed, r.run_id",
     [S_RUN_SOURCES] = "SELECT DISTINCT s.name FROM run r JOIN source s USING (source_id) "
@@ -110,12 +110,15 @@ static const char *const stmt_sql[S_COUNT] = {
                    "run_id, operator, limit_value, margin, gear, label, tag, lift_ratio, "
                    "drop_mass, attitude, quantity FROM verdict_overview WHERE campaign_id = ?1 "
                    "ORDER BY passed, criterion_id, margin, run_id",
+    /* a run's built-in metrics, then a row a user metric (or one, with NULL, when it has none) */
     [S_RESULTS] = "SELECT r.run_id, r.label, r.tag, s.name, cd.sink_speed, cd.lift_ratio, "
-                  "r.status, r.message, m.name, m.value FROM run r "
+                  "r.status, r.message, u.name, u.value, @m.@ FROM run r "
                   "JOIN source s ON s.source_id = r.source_id "
                   "JOIN condition cd ON cd.condition_id = r.condition_id "
-                  "LEFT JOIN metric m ON m.run_id = r.run_id WHERE r.campaign_id = ?1 "
-                  "ORDER BY r.run_id",
+                  "LEFT JOIN run_metric m ON m.run_id = r.run_id "
+                  "LEFT JOIN user_metric u ON u.run_id = r.run_id WHERE r.campaign_id = ?1 "
+                  "ORDER BY r.run_id, u.name",
+    [S_METRICS_INSERT] = "INSERT INTO run_metric (run_id, @@) VALUES (?1, @?@)",
     [S_CAL_INSERT] = "INSERT INTO calibration (campaign_id, name, model, method, gear_id, "
                      "calibrated_gear_id, status, message, evaluations, max_evaluations, "
                      "start_objective, final_objective, started_at, wall_time) "
@@ -248,9 +251,8 @@ static const char *const stmt_sql[S_COUNT] = {
         "relative_error = excluded.relative_error",
 };
 
-/* The most metric rows one INSERT writes: a run's metrics (and most runs' user metrics) in
- * one statement, 4 parameters a row. */
-#define METRIC_ROWS 64
+/* The most user metrics one INSERT writes (a campaign has at most 64: lua/droptest). */
+#define USER_ROWS 64
 
 struct store {
     sqlite3 *db;
@@ -264,8 +266,9 @@ struct store {
     char path[1024];
     int guarded;     /* its files are recorded as outputs may not replace them */
     char real[1100]; /* the file's name as SQLite opened it (links resolved), also guarded */
-    /* INSERT INTO metric of k rows, k = 1..METRIC_ROWS, prepared when first needed */
-    sqlite3_stmt *metric_rows[METRIC_ROWS + 1];
+    /* a run's user metrics, k = 1..USER_ROWS a statement, prepared when first needed: their
+     * names into metric_kind, their rows into user_metric */
+    sqlite3_stmt *user_kinds[USER_ROWS + 1], *user_rows[USER_ROWS + 1];
     unsigned long long statements; /* started on the connection: store_statement_count */
     /* store_group_begin: each change a savepoint of one transaction, committed after
      * group_runs changes or group_seconds, whichever comes first; 0 when not grouping */
@@ -620,6 +623,32 @@ static void protect(const char *path, int on)
     }
 }
 
+char *store_metric_sql(const char *sql)
+{
+    size_t cap = strlen(sql) + 1;
+    for (const char *at = strchr(sql, '@'); at; at = strchr(at + 1, '@'))
+        cap += (size_t)METRIC_COUNT * 48;
+    char *out = malloc(cap), *w = out;
+    if (!out) return NULL;
+    for (const char *p = sql; *p;) {
+        const char *end = *p == '@' ? strchr(p + 1, '@') : NULL;
+        if (!end) {
+            *w++ = *p++;
+            continue;
+        }
+        int params = end - p == 2 && p[1] == '?';
+        int plen = params ? 0 : (int)(end - p - 1); /* "X." before each column */
+        for (int m = 0; m < METRIC_COUNT; m++) {
+            const char *sep = m ? ", " : "";
+            w += params ? sprintf(w, "%s?%d", sep, m + 2)
+                        : sprintf(w, "%s%.*s%s", sep, plen, p + 1, metric_info[m].key);
+        }
+        p = end + 1;
+    }
+    *w = '\0';
+    return out;
+}
+
 int store_open(struct store **out, const char *path, enum store_mode mode, int busy_ms, char *err,
                size_t errlen)
 {
@@ -698,8 +727,12 @@ int store_open(struct store **out, const char *path, enum store_mode mode, int b
         migrate(s, mode, version, err, errlen))
         goto fail;
     for (int i = 0; i < S_COUNT; i++) {
-        if (sqlite3_prepare_v3(s->db, stmt_sql[i], -1, SQLITE_PREPARE_PERSISTENT, &s->st[i],
-                               NULL) != SQLITE_OK) {
+        char *sql = store_metric_sql(stmt_sql[i]);
+        int rc =
+            sql ? sqlite3_prepare_v3(s->db, sql, -1, SQLITE_PREPARE_PERSISTENT, &s->st[i], NULL)
+                : SQLITE_NOMEM;
+        free(sql);
+        if (rc != SQLITE_OK) {
             db_fail(s, "preparing a statement", err, errlen);
             goto fail;
         }
@@ -728,8 +761,10 @@ void store_close(struct store *s)
     if (s->guarded && s->real[0]) protect(s->real, 0);
     for (int i = 0; i < S_COUNT; i++)
         sqlite3_finalize(s->st[i]);
-    for (int i = 0; i <= METRIC_ROWS; i++)
-        sqlite3_finalize(s->metric_rows[i]);
+    for (int i = 0; i <= USER_ROWS; i++) {
+        sqlite3_finalize(s->user_kinds[i]);
+        sqlite3_finalize(s->user_rows[i]);
+    }
     sqlite3_close(s->db);
     for (int i = 0; i <= DROP_NCHANNELS; i++)
         cJSON_free(s->channels[i]);
@@ -1598,40 +1633,60 @@ fail:
     return -1;
 }
 
-/* The INSERT INTO metric of k rows (1..METRIC_ROWS): ?1 the run, then name, value and unit
- * of each row. Prepared once, kept. NULL with err when it cannot be prepared. */
-static sqlite3_stmt *metric_rows(struct store *s, int k, char *err, size_t errlen)
+/* The INSERT of k user metrics (1..USER_ROWS) into metric_kind (kinds: their names, ?1 to
+ * ?k) or user_metric (?1 the run, then name, value and unit of each). Prepared once, kept.
+ * NULL with err when it cannot be prepared. */
+static sqlite3_stmt *user_insert(struct store *s, int kinds, int k, char *err, size_t errlen)
 {
-    if (s->metric_rows[k]) return s->metric_rows[k];
-    char sql[64 + 32 * METRIC_ROWS];
-    int at = snprintf(sql, sizeof sql, "INSERT INTO metric (run_id, name, value, unit) VALUES ");
+    sqlite3_stmt **st = kinds ? &s->user_kinds[k] : &s->user_rows[k];
+    if (*st) return *st;
+    char sql[96 + 32 * USER_ROWS];
+    int at = snprintf(sql, sizeof sql, "%s",
+                      kinds ? "INSERT INTO metric_kind (name) VALUES "
+                            : "INSERT INTO user_metric (run_id, name, value, unit) VALUES ");
     for (int j = 0; j < k; j++)
-        at += snprintf(sql + at, sizeof sql - (size_t)at, "%s(?1, ?%d, ?%d, ?%d)", j ? ", " : "",
-                       2 + 3 * j, 3 + 3 * j, 4 + 3 * j);
-    if (sqlite3_prepare_v3(s->db, sql, -1, SQLITE_PREPARE_PERSISTENT, &s->metric_rows[k], NULL) !=
-        SQLITE_OK) {
-        db_fail(s, "preparing the metrics' statement", err, errlen);
+        at += kinds ? snprintf(sql + at, sizeof sql - (size_t)at, "%s(?%d)", j ? ", " : "", 1 + j)
+                    : snprintf(sql + at, sizeof sql - (size_t)at, "%s(?1, ?%d, ?%d, ?%d)",
+                               j ? ", " : "", 2 + 3 * j, 3 + 3 * j, 4 + 3 * j);
+    if (kinds) snprintf(sql + at, sizeof sql - (size_t)at, " ON CONFLICT (name) DO NOTHING");
+    if (sqlite3_prepare_v3(s->db, sql, -1, SQLITE_PREPARE_PERSISTENT, st, NULL) != SQLITE_OK) {
+        db_fail(s, "preparing the user metrics' statement", err, errlen);
         return NULL;
     }
-    return s->metric_rows[k];
+    return *st;
 }
 
-/* A run's n metrics (a value NAN is NULL, which the table refuses), METRIC_ROWS a statement.
- * 0, or -1 with err. */
-static int put_metrics(struct store *s, int64_t run, const struct store_metric *m, int n,
-                       const char *what, char *err, size_t errlen)
+/* A run's metrics (schema 14): its built-in ones (NAN: not defined for it, NULL) as one row of
+ * run_metric, when it has any metric at all; its n user metrics as rows of user_metric, their
+ * names in metric_kind. 0, or -1 with err. */
+static int put_metrics(struct store *s, int64_t run, const struct metrics *own,
+                       const struct store_metric *user, int n, char *err, size_t errlen)
 {
-    for (int done = 0; done < n;) {
-        int k = n - done < METRIC_ROWS ? n - done : METRIC_ROWS;
-        sqlite3_stmt *st = metric_rows(s, k, err, errlen);
+    int any = n > 0;
+    for (int m = 0; m < METRIC_COUNT && !any; m++)
+        any = isfinite(own->v[m]);
+    if (!any) return 0;
+    sqlite3_stmt *st = s->st[S_METRICS_INSERT];
+    sqlite3_bind_int64(st, 1, run);
+    for (int m = 0; m < METRIC_COUNT; m++)
+        bind_real(st, 2 + m, own->v[m]);
+    if (step_done(s, S_METRICS_INSERT, "storing the metrics", err, errlen)) return -1;
+    for (int done = 0; done < n;) { /* USER_ROWS a statement */
+        int k = n - done < USER_ROWS ? n - done : USER_ROWS;
+        sqlite3_stmt *kinds = user_insert(s, 1, k, err, errlen);
+        if (!kinds) return -1;
+        for (int j = 0; j < k; j++)
+            bind_text(kinds, 1 + j, user[done + j].name);
+        if (run_done(s, kinds, "storing a user metric's name", err, errlen)) return -1;
+        st = user_insert(s, 0, k, err, errlen);
         if (!st) return -1;
         sqlite3_bind_int64(st, 1, run);
         for (int j = 0; j < k; j++) {
-            bind_text(st, 2 + 3 * j, m[done + j].name);
-            bind_real(st, 3 + 3 * j, m[done + j].value);
-            bind_text(st, 4 + 3 * j, m[done + j].unit);
+            bind_text(st, 2 + 3 * j, user[done + j].name);
+            bind_real(st, 3 + 3 * j, user[done + j].value);
+            bind_text(st, 4 + 3 * j, user[done + j].unit);
         }
-        if (run_done(s, st, what, err, errlen)) return -1;
+        if (run_done(s, st, "storing a user metric", err, errlen)) return -1;
         done += k;
     }
     return 0;
@@ -1695,15 +1750,7 @@ int store_put_run(struct store *s, const struct store_run *run, int64_t *run_id,
     rid = sqlite3_last_insert_rowid(s->db);
 
     if (!r->failed) {
-        struct store_metric own[METRIC_COUNT];
-        int n = 0;
-        for (int m = 0; m < METRIC_COUNT; m++)
-            if (isfinite(r->metrics.v[m]))
-                own[n++] =
-                    (struct store_metric){metric_info[m].key, r->metrics.v[m], metric_info[m].unit};
-        if (put_metrics(s, rid, own, n, "storing a metric", err, errlen) ||
-            put_metrics(s, rid, run->extra, run->nextra, "storing a user metric", err, errlen))
-            goto fail;
+        if (put_metrics(s, rid, &r->metrics, run->extra, run->nextra, err, errlen)) goto fail;
         if (r->history.n && put_history(s, rid, &r->history, run->rate, err, errlen)) goto fail;
     }
     if (commit(s, err, errlen)) goto fail;
@@ -1745,29 +1792,23 @@ int store_measured_runs(struct store *s, int64_t campaign_id, const char *source
     bind_text(st, 2, source);
     if (tag && *tag) bind_text(st, 3, tag);
     int n = 0, rc;
-    int64_t last = 0;
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
-        int64_t run = sqlite3_column_int64(st, 0);
-        if (n == 0 || run != last) {
-            if (n == max) {
-                rc = SQLITE_DONE; /* the rest not read */
-                break;
-            }
-            struct store_measured_run *x = &out[n++];
-            last = x->run_id = run;
-            x->condition = (struct drop_condition){.sink_speed = sqlite3_column_double(st, 1),
-                                                   .lift_ratio = sqlite3_column_double(st, 2),
-                                                   .attitude = sqlite3_column_double(st, 3),
-                                                   .horizontal_speed = sqlite3_column_double(st, 4),
-                                                   .release_height = sqlite3_column_double(st, 5),
-                                                   .drop_mass = sqlite3_column_double(st, 8)};
-            for (int m = 0; m < METRIC_COUNT; m++)
-                x->metrics[m] = NAN;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) { /* a row a run, its metrics its columns */
+        if (n == max) {
+            rc = SQLITE_DONE; /* the rest not read */
+            break;
         }
-        int m = sqlite3_column_type(st, 6) == SQLITE_NULL
-                    ? -1
-                    : metrics_find((const char *)sqlite3_column_text(st, 6));
-        if (m >= 0) out[n - 1].metrics[m] = sqlite3_column_double(st, 7);
+        struct store_measured_run *x = &out[n++];
+        x->run_id = sqlite3_column_int64(st, 0);
+        x->condition = (struct drop_condition){.sink_speed = sqlite3_column_double(st, 1),
+                                               .lift_ratio = sqlite3_column_double(st, 2),
+                                               .attitude = sqlite3_column_double(st, 3),
+                                               .horizontal_speed = sqlite3_column_double(st, 4),
+                                               .release_height = sqlite3_column_double(st, 5),
+                                               .drop_mass = sqlite3_column_double(st, 6)};
+        for (int m = 0; m < METRIC_COUNT; m++)
+            x->metrics[m] = sqlite3_column_type(st, 7 + m) == SQLITE_NULL
+                                ? NAN
+                                : sqlite3_column_double(st, 7 + m);
     }
     return walk_end(s, st, rc, 0, "reading the measured runs", err, errlen) ? -1 : n;
 }
@@ -1893,6 +1934,10 @@ int store_each_result(struct store *s, int64_t campaign_id, const struct store_r
                                          .status = (const char *)sqlite3_column_text(st, 6),
                                          .message = (const char *)sqlite3_column_text(st, 7)};
             stop = w->run(w->user, &r);
+            for (int m = 0; m < METRIC_COUNT && !stop; m++)
+                if (sqlite3_column_type(st, 10 + m) != SQLITE_NULL)
+                    stop =
+                        w->metric(w->user, metric_info[m].key, sqlite3_column_double(st, 10 + m));
         }
         if (!stop && sqlite3_column_type(st, 8) != SQLITE_NULL)
             stop = w->metric(w->user, (const char *)sqlite3_column_text(st, 8),

@@ -19,7 +19,7 @@
 #include "rig.h"
 
 #define STORE_DEFAULT_PATH   "droptest.db"
-#define STORE_SCHEMA_VERSION 13
+#define STORE_SCHEMA_VERSION 14
 #define STORE_APPLICATION_ID 0x44524f50 /* "DROP" */
 #define STORE_BUSY_MS        5000
 

@@ -202,7 +202,7 @@ else
   expect ro-nothing-beside 0 '^c\.db$' -- ls "$ro/store"
   expect ro-stale-wal 0 '^42$' -- "${reader[@]}" "$bin" sql --db "$ro/stale/c.db" "SELECT x FROM extra"
   expect ro-pending-wal 2 "pending/c.db: cannot read it from a folder you may not write: its write-ahead log .*pending/c.db-wal holds commits not yet in the file" -- "${reader[@]}" "$bin" sql --db "$ro/pending/c.db" "SELECT x FROM extra"
-  expect ro-old 2 'old/c.db: schema version 7 must be migrated to 13; open it once for writing' -- "${reader[@]}" "$bin" report --db "$ro/old/c.db"
+  expect ro-old 2 'old/c.db: schema version 7 must be migrated to 14; open it once for writing' -- "${reader[@]}" "$bin" report --db "$ro/old/c.db"
   expect ro-untouched 0 "^$sum_before\$" -- bash -c "cat '$ro'/*/c.db* | md5sum"
   # in a shared folder a reader leaves SQLite's -wal and -shm files, its own: the store's
   # owner, another user, is then told which file stops it writing

@@ -106,7 +106,8 @@ expect out-untouched 0 '^absent$' -- bash -c "'$bin' diff --db '$db' base nope -
 # 16 MB (JSON built the whole document before: 120 MB more at 20 000 conditions). What grows is
 # SQLite's sort of a side's runs, bounded by its cache (some 9 MB more under ASan, whose
 # allocator pads each block); ASan's quarantine, which would keep what is freed, is off here.
-grow() { # grow DB N: N more conditions, each with a copy of both campaigns' run at 3 m/s
+grow() { # grow DB N: N more conditions, each with a copy of both campaigns' run at 3 m/s and
+         # its metrics (their row of run_metric, schema 14)
   sqlite3 "$1" "PRAGMA foreign_keys = ON; BEGIN;
 WITH RECURSIVE i(k) AS (SELECT 1 UNION ALL SELECT k + 1 FROM i WHERE k < $2)
 INSERT INTO condition (sink_speed, lift_ratio, release_height, drop_mass, attitude, horizontal_speed)
@@ -116,10 +117,10 @@ CREATE TEMP TABLE t AS SELECT r.* FROM run r JOIN condition c USING (condition_i
 INSERT INTO run (campaign_id, gear_id, condition_id, source_id, status, started_at)
   SELECT t.campaign_id, t.gear_id, c.condition_id, t.source_id, 'ok', t.started_at
     FROM t, condition c WHERE c.sink_speed >= 10 ORDER BY t.campaign_id, c.condition_id;
-INSERT INTO metric (run_id, name, value, unit)
-  SELECT r.run_id, m.name, m.value * (1 + r.condition_id * 1e-6), m.unit
+INSERT INTO run_metric (run_id, $(metric_columns "$1" ""))
+  SELECT r.run_id, $(metric_columns "$1" "m." " * (1 + r.condition_id * 1e-6)")
     FROM run r JOIN condition c USING (condition_id) JOIN t ON t.campaign_id = r.campaign_id
-    JOIN metric m ON m.run_id = t.run_id WHERE c.sink_speed >= 10;
+    JOIN run_metric m ON m.run_id = t.run_id WHERE c.sink_speed >= 10;
 COMMIT;"
 }
 peak_kb() { # peak_kb DB FORMAT: diff's peak resident set, kB

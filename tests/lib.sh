@@ -15,6 +15,13 @@ test_dirs() {
 }
 q() { sqlite3 "$1" "$2"; }
 
+# metric_columns DB BEFORE AFTER: the built-in metrics' columns of run_metric (schema 14), in
+# their order, each between BEFORE and AFTER, comma-separated: for SQL that copies a run's row.
+metric_columns() {
+  sqlite3 "$1" "SELECT group_concat('${2-}' || name || '${3-}', ', ') FROM (SELECT name FROM metric_kind
+                 WHERE position IS NOT NULL ORDER BY position)"
+}
+
 expect() {
   local name=$1 code=$2 pattern=$3
   shift 4

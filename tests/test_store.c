@@ -439,6 +439,133 @@ static void a_version_12_store_gets_a_table34_row_per_gear(void **state)
     store_close(s);
 }
 
+/* The text of the first column of sql's first row, into out (len bytes; "" when none). */
+static void query_text(sqlite3 *db, const char *sql, char *out, size_t len)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
+        fail_msg("%s: %s", sql, sqlite3_errmsg(db));
+    const unsigned char *t = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_text(st, 0) : NULL;
+    snprintf(out, len, "%s", t ? (const char *)t : "");
+    sqlite3_finalize(st);
+}
+
+/* Every metric row of the store, in long form and key order, one text. */
+static const char all_metric_rows[] =
+    "SELECT group_concat(run_id || ' ' || name || ' ' || printf('%.17g', value) || ' ' || unit, "
+    "'; ') FROM (SELECT * FROM metric ORDER BY run_id, name)";
+
+/* Migration 014, nothing lost: a version-13 store's metric rows (built-in ones of two runs, a
+ * user metric of one of them, a run with only a user metric, a failed run with none) are the
+ * same rows of the metric view after it, each run's built-in metrics one row of run_metric. */
+static void a_version_13_store_keeps_every_metric_in_one_row_a_run(void **state)
+{
+    (void)state;
+    static const char metrics[] =
+        "(1, 'load_factor', 2.125, '1'), (1, 'max_stroke', 0.42, 'm'), (1, 'peak_g', 2.5, '1'), "
+        "(2, 'late', 0.1, 's'), (4, 'max_stroke', 0.4375, 'm'), (4, 'time_contact', 0, 's')";
+    static const char expected[] = "1 load_factor 2.125 1; 1 max_stroke 0.4199999999999999 m; "
+                                   "1 peak_g 2.5 1; 2 late 0.1 s; "
+                                   "4 max_stroke 0.4375 m; 4 time_contact 0 s";
+    char rows[1024], sql[1024];
+    snprintf(rows, sizeof rows,
+             "INSERT INTO gear (gear_id, name, content_hash, parameters) VALUES "
+             "(1, 'a', printf('%%064d', 1), '{}');"
+             "INSERT INTO condition VALUES (1, 3, 1, 0, 9400, 0, 0);"
+             "INSERT INTO run (run_id, gear_id, condition_id, source_id, status, message, "
+             "started_at) VALUES (1, 1, 1, 1, 'ok', NULL, 'now'), (2, 1, 1, 1, 'ok', NULL, 'now'), "
+             "(3, 1, 1, 1, 'failed', 'why', 'now'), (4, 1, 1, 1, 'ok', NULL, 'now');"
+             "INSERT INTO metric VALUES %s;",
+             metrics);
+    struct store *s = old_store(db_path("metrics13.db"), 13, rows);
+    sqlite3 *db = store_db(s);
+    query_text(db, all_metric_rows, sql, sizeof sql);
+    assert_string_equal(sql, expected);
+    assert_int_equal(query_int(db, "SELECT count(*) FROM run_metric"), 3); /* runs 1, 2 and 4 */
+    assert_int_equal(query_int(db, "SELECT max_stroke = 0.42 AND load_factor = 2.125 AND "
+                                   "time_contact IS NULL FROM run_metric WHERE run_id = 1"),
+                     1);
+    assert_int_equal(query_int(db, "SELECT count(*) FROM user_metric"), 2);
+    assert_int_equal(query_int(db, "SELECT max_stroke = 0.4375 FROM table34 WHERE run_id = 4"), 1);
+    store_close(s);
+}
+
+/* Schema 14 says each built-in metric once: metric_kind holds metric_info's keys and units,
+ * each at its index + 1, and run_metric's columns after run_id are those keys in that order (a
+ * metric added to core/metrics.c without a migration fails here). */
+static void the_metric_kinds_are_the_programs_metrics(void **state)
+{
+    (void)state;
+    struct store *s = open_ok(db_path("kinds.db"));
+    sqlite3 *db = store_db(s);
+    assert_int_equal(query_int(db, "SELECT count(*) FROM metric_kind WHERE position IS NOT NULL"),
+                     METRIC_COUNT);
+    assert_int_equal(query_int(db, "SELECT count(*) FROM pragma_table_info('run_metric')"),
+                     METRIC_COUNT + 1);
+    for (int m = 0; m < METRIC_COUNT; m++) {
+        char sql[256], got[128];
+        snprintf(sql, sizeof sql, "SELECT name || ' ' || unit FROM metric_kind WHERE position = %d",
+                 m + 1);
+        query_text(db, sql, got, sizeof got);
+        char want[128];
+        snprintf(want, sizeof want, "%s %s", metric_info[m].key, metric_info[m].unit);
+        assert_string_equal(got, want);
+        snprintf(sql, sizeof sql, "SELECT name FROM pragma_table_info('run_metric') WHERE cid = %d",
+                 m + 1);
+        query_text(db, sql, got, sizeof got);
+        assert_string_equal(got, metric_info[m].key);
+    }
+    store_close(s);
+}
+
+/* The metric view takes the writes its table took (migration 014's triggers): a built-in
+ * metric into its column, in its SI unit only and once a run; another name a user metric; an
+ * UPDATE of a value and a DELETE of a row as on a table. */
+static void the_metric_view_takes_writes_as_its_table_did(void **state)
+{
+    (void)state;
+    struct store *s = old_store(db_path("metricwrites.db"), 13,
+                                "INSERT INTO gear (gear_id, name, content_hash, parameters) VALUES "
+                                "(1, 'a', printf('%064d', 1), '{}');"
+                                "INSERT INTO condition VALUES (1, 3, 1, 0, 9400, 0, 0);"
+                                "INSERT INTO run (run_id, gear_id, condition_id, source_id, "
+                                "status, started_at) VALUES (1, 1, 1, 1, 'ok', 'now');");
+    sqlite3 *db = store_db(s);
+    char got[512];
+    assert_int_equal(sqlite3_exec(db,
+                                  "INSERT INTO metric VALUES (1, 'max_stroke', 0.25, 'm'), "
+                                  "(1, 'peak_g', 3, '1'), (1, 'strut_energy', 1000, 'J')",
+                                  NULL, NULL, NULL),
+                     SQLITE_OK);
+    query_text(db, all_metric_rows, got, sizeof got);
+    assert_string_equal(got, "1 max_stroke 0.25 m; 1 peak_g 3 1; 1 strut_energy 1000 J");
+    /* a built-in metric in another unit, twice, or without a value: refused, nothing written */
+    assert_int_equal(sqlite3_exec(db, "INSERT INTO metric VALUES (1, 'max_tire_force', 9, 'kN')",
+                                  NULL, NULL, NULL),
+                     SQLITE_CONSTRAINT_TRIGGER);
+    assert_non_null(strstr(sqlite3_errmsg(db), "SI unit"));
+    assert_int_equal(
+        sqlite3_exec(db, "INSERT INTO metric VALUES (1, 'max_stroke', 0.3, 'm')", NULL, NULL, NULL),
+        SQLITE_CONSTRAINT_TRIGGER);
+    assert_int_equal(
+        sqlite3_exec(db, "INSERT INTO metric VALUES (1, 'peak_g', 4, '1')", NULL, NULL, NULL),
+        SQLITE_CONSTRAINT_TRIGGER);
+    assert_int_equal(
+        sqlite3_exec(db, "INSERT INTO metric VALUES (1, 'rebound', NULL, '1')", NULL, NULL, NULL),
+        SQLITE_CONSTRAINT_TRIGGER);
+    assert_int_equal(sqlite3_exec(db,
+                                  "UPDATE metric SET value = value * 2 WHERE name IN "
+                                  "('max_stroke', 'peak_g'); DELETE FROM metric WHERE name = "
+                                  "'strut_energy'",
+                                  NULL, NULL, NULL),
+                     SQLITE_OK);
+    query_text(db, all_metric_rows, got, sizeof got);
+    assert_string_equal(got, "1 max_stroke 0.5 m; 1 peak_g 6 1");
+    assert_int_equal(sqlite3_exec(db, "DELETE FROM metric", NULL, NULL, NULL), SQLITE_OK);
+    assert_int_equal(query_int(db, "SELECT count(*) FROM metric"), 0);
+    store_close(s);
+}
+
 static void an_old_file_is_migrated_and_keeps_its_runs(void **state)
 {
     (void)state;
@@ -1755,7 +1882,9 @@ static void a_run_costs_a_few_statements(void **state)
         if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
         unsigned long long spent = store_statement_count(s) - before;
         print_message("a two-mass run with 2 user metrics: %llu statements\n", spent);
-        assert_true(spent <= (k == 0 ? 12u : 10u));
+        /* schema 14: the built-in metrics one row, the user metrics' names one statement
+         * and their rows one */
+        assert_true(spent <= (k == 0 ? 13u : 11u));
     }
     drop_result_free(&r);
     /* every metric there, as given */
@@ -1800,7 +1929,7 @@ static void a_run_costs_a_few_statements(void **state)
     sr.nextra = 70;
     before = store_statement_count(s);
     if (store_put_run(s, &sr, &id, err, sizeof err)) fail_msg("%s", err);
-    assert_true(store_statement_count(s) - before <= 12);
+    assert_true(store_statement_count(s) - before <= 15); /* 64 + 6: 2 of names, 2 of rows */
     snprintf(sql, sizeof sql, "SELECT count(*), sum(value) FROM metric WHERE run_id = %lld",
              (long long)id);
     assert_int_equal(query_int(db, sql), 70);
@@ -1817,6 +1946,9 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(an_old_file_is_migrated_and_keeps_its_runs),
         cmocka_unit_test(a_version_12_store_gets_a_table34_row_per_gear),
+        cmocka_unit_test(a_version_13_store_keeps_every_metric_in_one_row_a_run),
+        cmocka_unit_test(the_metric_kinds_are_the_programs_metrics),
+        cmocka_unit_test(the_metric_view_takes_writes_as_its_table_did),
         cmocka_unit_test(a_newer_or_foreign_file_is_refused_untouched),
         cmocka_unit_test(histories_read_back_within_the_codecs_bound_and_old_ones_exactly),
         cmocka_unit_test(a_locked_database_is_said_and_nothing_is_written),

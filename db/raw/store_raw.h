@@ -26,4 +26,10 @@ int store_query_prepare(struct store *s, const char *sql, sqlite3_stmt **st, con
  * comes when a statement steps (SQLITE_AUTH) rather than at store_query_prepare. */
 const char *store_query_refused(const struct store *s);
 
+/* sql with its lists of the built-in metrics written out, malloc'd (NULL: out of memory):
+ * "@@" their columns of run_metric (schema 14) in metric_info's order, "@X.@" the same each
+ * after "X.", "@?@" the parameters ?2 to ?(METRIC_COUNT + 1). A statement so names the columns
+ * metric_info names: SQLite refuses to prepare it where the table lacks one. */
+char *store_metric_sql(const char *sql);
+
 #endif

@@ -1,11 +1,13 @@
 -- A campaign for tests/shards.sh, run whole and in shards then merged: measured data, a lazy
 -- sweep without histories, single runs with theirs, a metric criterion, error criteria of
--- two sources and the comparisons against the measured data.
+-- two sources and the comparisons against the measured data, a user metric.
 local dt = require "droptest"
 dt.campaign "shards"
 local gear = dt.gear "gear.lua"
 local n = tonumber(dt.param("n", "6"))
 dt.criterion "max_stroke <= 0.42"
+-- a user metric of every run (a row of user_metric each, merged with its run)
+dt.metric("stroke_ratio", "1", function(r) return r.metrics.max_stroke / r.metrics.max_cg_displacement end)
 dt.criterion { "max_stroke_error <= 0.05", source = "theoretical" }
 dt.criterion { "max_cg_displacement_error <= 0.2" }
 for _, v in ipairs {3, 4} do

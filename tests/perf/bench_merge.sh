@@ -2,8 +2,8 @@
 # bench_merge: `droptest merge` of a campaign's shards, 100 000 metrics-only runs in all (make
 # perf; docs/performance.md). A real sweep (tests/lua/merge_sweep.lua, 500 runs) is run in SHARDS
 # shards; each shard's runs are then replicated through SQL to RUNS / SHARDS runs with plan keys
-# of their own (each a copy of one of its real runs: its 23 metrics, varied a little, and its
-# verdict), and the plan's size set to RUNS. Then the merge into a new store is timed REPEAT
+# of their own (each a copy of one of its real runs: its 23 metrics, its row of run_metric,
+# varied a little, and its verdict), and the plan's size set to RUNS. Then the merge into a new store is timed REPEAT
 # times (min and median, s, and runs a second at the min; its CPU time, user + system, likewise,
 # in runs a CPU-second: a loaded machine changes it less than the wall time), and once more into
 # the merged store (everything there already: what a merge again costs).
@@ -11,6 +11,7 @@
 set -eu
 bin=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
 repo=$(cd "$2" && pwd)
+. "$repo/tests/lib.sh" # metric_columns
 dir=$3
 repeat=${4:-5}
 runs=${5:-100000}
@@ -39,10 +40,10 @@ INSERT INTO run (campaign_id, gear_id, condition_id, source_id, label, status, m
          r.rig_id
     FROM seq s JOIN tpl p ON p.t = s.i % (SELECT n FROM old) JOIN run r ON r.run_id = p.run_id
    ORDER BY s.i;
-INSERT INTO metric (run_id, name, value, unit)
-  SELECT r.run_id, m.name, m.value * (1 + 1e-6 * (r.run_id % 997)), m.unit
+INSERT INTO run_metric (run_id, $(metric_columns "$db" ""))
+  SELECT r.run_id, $(metric_columns "$db" "m." " * (1 + 1e-6 * (r.run_id % 997))")
     FROM run r JOIN tpl p ON p.t = CAST(substr(r.plan_key, 5) AS INTEGER) % (SELECT n FROM old)
-    JOIN metric m ON m.run_id = p.run_id
+    JOIN run_metric m ON m.run_id = p.run_id
    WHERE r.run_id > (SELECT last FROM old);
 INSERT INTO verdict (criterion_id, run_id, value, passed)
   SELECT v.criterion_id, r.run_id, v.value, v.passed

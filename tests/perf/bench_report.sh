@@ -11,6 +11,7 @@
 set -eu
 bin=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
 repo=$(cd "$2" && pwd)
+. "$repo/tests/lib.sh" # metric_columns
 dir=$3
 repeat=${4:-5}
 db=$dir/bench_report.db
@@ -18,7 +19,7 @@ rm -f "$db" "$db-wal" "$db-shm"
 (cd "$repo/tests/lua" && "$bin" run report_sweep.lua --db "$db" >/dev/null) || true # its criteria fail on purpose
 [ "$(sqlite3 "$db" "SELECT count(*) FROM run")" = 24 ]
 t0=$(date +%s.%N)
-sqlite3 "$db" <<'SQL'
+sqlite3 "$db" <<SQL
 PRAGMA foreign_keys = ON;
 BEGIN;
 DELETE FROM history;
@@ -40,9 +41,9 @@ INSERT INTO run (campaign_id, gear_id, condition_id, source_id, status, started_
          t.steps, t.rhs_evals, t.jac_evals, t.root_evals, t.restarts, t.error_test_fails,
          t.nonlin_fails, t.tag
     FROM grid g JOIN run t ON t.run_id = g.template ORDER BY g.condition_id;
-INSERT INTO metric (run_id, name, value, unit)
-  SELECT r.run_id, m.name, m.value * (1 + 0.0001 * (r.condition_id % 97)), m.unit
-    FROM run r JOIN grid g USING (condition_id) JOIN metric m ON m.run_id = g.template
+INSERT INTO run_metric (run_id, $(metric_columns "$db" ""))
+  SELECT r.run_id, $(metric_columns "$db" "m." " * (1 + 0.0001 * (r.condition_id % 97))")
+    FROM run r JOIN grid g USING (condition_id) JOIN run_metric m ON m.run_id = g.template
    WHERE r.campaign_id = 2;
 INSERT INTO verdict (criterion_id, run_id, value, passed)
   SELECT k.criterion_id, m.run_id, m.value, m.value <= k.limit_value
@@ -80,12 +81,13 @@ INSERT INTO run (campaign_id, gear_id, condition_id, source_id, status, started_
   SELECT k.campaign_id, r.gear_id, r.condition_id, r.source_id, r.status, r.started_at, r.tag
     FROM campaign k JOIN run r ON r.campaign_id = 2 WHERE k.name LIKE 'bench copy %'
    ORDER BY k.campaign_id, r.run_id;
-INSERT INTO metric (run_id, name, value, unit)
-  SELECT r.run_id, m.name, m.value, m.unit
+INSERT INTO run_metric (run_id, max_cg_displacement, max_stroke, max_tire_force, system_energy,
+                        strut_energy)
+  SELECT r.run_id, m.max_cg_displacement, m.max_stroke, m.max_tire_force, m.system_energy,
+         m.strut_energy
     FROM run r JOIN campaign k ON k.campaign_id = r.campaign_id AND k.name LIKE 'bench copy %'
     JOIN run o ON o.campaign_id = 2 AND o.condition_id = r.condition_id
-    JOIN metric m ON m.run_id = o.run_id
-   WHERE m.name IN ('max_cg_displacement', 'max_stroke', 'max_tire_force', 'system_energy', 'strut_energy');
+    JOIN run_metric m ON m.run_id = o.run_id;
 COMMIT;
 SQL
 echo "store: $(sqlite3 "$db" "SELECT count(*) FROM run") runs, $(stat -c %s "$db") bytes"
