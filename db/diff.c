@@ -41,7 +41,9 @@ static const char sql_gear_count[] =
     "WHERE r.campaign_id = ?1 AND r.status = 'ok' AND (?2 IS NULL OR g.name = ?2)";
 /* One run's key, for the conditions only one side has (listed after the matched ones). */
 static const char sql_key[] = "SELECT r.run_id, " SIDE_COLUMNS "WHERE r.run_id = ?1";
-static const char sql_metrics[] = "SELECT name, value FROM metric WHERE run_id = ?1";
+/* A run's built-in metrics, its row of run_metric: column m + 1 is metric_info[m] (schema 14;
+ * tests/test_store.c holds the columns to metric_info's order). */
+static const char sql_metrics[] = "SELECT * FROM run_metric WHERE run_id = ?1";
 static const char sql_verdicts[] =
     "SELECT k.name, v.passed FROM verdict v JOIN criterion k USING (criterion_id) "
     "WHERE v.run_id = ?1 ORDER BY k.name";
@@ -301,13 +303,12 @@ static int run_metrics(struct store *s, sqlite3_stmt *st, int64_t run, double *v
     for (int i = 0; i < METRIC_COUNT; i++)
         v[i] = NAN;
     sqlite3_bind_int64(st, 1, run);
-    int rc;
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
-        int m = metrics_find((const char *)sqlite3_column_text(st, 0));
-        if (m >= 0) v[m] = sqlite3_column_double(st, 1);
-    }
+    int rc = sqlite3_step(st);
+    for (int m = 0; rc == SQLITE_ROW && m < METRIC_COUNT; m++)
+        if (sqlite3_column_type(st, 1 + m) != SQLITE_NULL) v[m] = sqlite3_column_double(st, 1 + m);
     sqlite3_reset(st);
-    return rc == SQLITE_DONE ? 0 : db_fail(s, "reading the metrics", err, errlen);
+    return rc == SQLITE_DONE || rc == SQLITE_ROW ? 0
+                                                 : db_fail(s, "reading the metrics", err, errlen);
 }
 
 static int run_verdicts(struct store *s, sqlite3_stmt *st, int64_t run, struct verdicts *v,

@@ -277,7 +277,7 @@ int merge_prepare(struct store *s, char *err, size_t errlen)
     /* Every row a merge copies refers to rows the joins on its maps found in the store: the
      * foreign keys hold without a check of each row (a lookup a metric). The file is the
      * merge's own copy, renamed over OUT only when everything went: no journal on disk nor
-     * sync is needed while it is written. A large cache keeps the metric index in memory. */
+     * sync is needed while it is written. A large cache keeps the pages being written in memory. */
     return run_sql(store_db(s),
                    "PRAGMA foreign_keys = OFF; PRAGMA journal_mode = MEMORY;"
                    "PRAGMA synchronous = OFF; PRAGMA cache_size = -262144;"

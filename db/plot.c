@@ -230,7 +230,7 @@ static void source_label(char *out, size_t n, const char *source, const char *ow
 
 static const char sql_run_label[] =
     "SELECT s.label, r.label, c.sink_speed, c.lift_ratio, "
-    "(SELECT value FROM metric m WHERE m.run_id = r.run_id AND m.name = 'time_contact'), "
+    "(SELECT time_contact FROM run_metric m WHERE m.run_id = r.run_id), "
     "s.kind, s.name, r.campaign_id, json_extract(g.parameters, '$.strut.stroke'), "
     "json_extract(g.parameters, '$.strut.operating_stroke'), g.name "
     "FROM run r JOIN source s USING (source_id) JOIN condition c USING (condition_id) "
@@ -321,7 +321,7 @@ static double *channel_values(const struct drop_history *h, int ch, size_t first
     return v;
 }
 
-#define PEAK(name) "(SELECT value FROM metric m WHERE m.run_id = r.run_id AND m.name = '" name "')"
+#define PEAK(name) "(SELECT " name " FROM run_metric m WHERE m.run_id = r.run_id)"
 static const char sql_peaks[] =
     "SELECT r.run_id, s.label, r.label, c.sink_speed, c.lift_ratio, " PEAK("max_stroke") ", " PEAK(
         "max_strut_force") ", " PEAK("max_cg_displacement") ", " PEAK("max_tire_force") " " LATEST_RUNS
@@ -442,8 +442,7 @@ static const char sql_failed[] =
 static const char sql_judged[] = "SELECT 1 FROM verdict WHERE run_id = ?1 AND criterion_id = ?2";
 /* the weight a load factor divides by: max tire force / load factor (core/metrics.c) */
 static const char sql_weight[] =
-    "SELECT t.value / l.value FROM metric t JOIN metric l ON l.run_id = t.run_id "
-    "AND l.name = 'load_factor' WHERE t.run_id = ?1 AND t.name = 'max_tire_force'";
+    "SELECT max_tire_force / load_factor FROM run_metric WHERE run_id = ?1";
 
 /* The index of the largest finite value of v, or -1. */
 static long peak_index(const double *v, size_t n)

@@ -368,12 +368,8 @@ static const char sql_errors[] =
 
 static const char sql_rig_note[] =
     "SELECT g.name, "
-    "(SELECT value FROM metric WHERE run_id = r.run_id AND name = 'lift_pressure'), "
-    "(SELECT value FROM metric WHERE run_id = r.run_id AND name = 'lift'), "
-    "(SELECT value FROM metric WHERE run_id = r.run_id AND name = 'lift_setpoint_ratio'), "
-    "(SELECT value FROM metric WHERE run_id = r.run_id AND name = 'lift_min_ratio'), "
-    "(SELECT value FROM metric WHERE run_id = r.run_id AND name = 'lift_max_ratio') "
-    "FROM run r JOIN rig g USING (rig_id) "
+    "m.lift_pressure, m.lift, m.lift_setpoint_ratio, m.lift_min_ratio, m.lift_max_ratio "
+    "FROM run r JOIN rig g USING (rig_id) LEFT JOIN run_metric m ON m.run_id = r.run_id "
     "WHERE r.condition_id = ?2 AND r.source_id = (SELECT source_id FROM source WHERE name = "
     "'rig') AND r.campaign_id = ?1 AND r.status = 'ok' "
     "ORDER BY r.run_id DESC LIMIT 1";
@@ -967,7 +963,9 @@ static const char sql_summary[] =
     "AND r2.gear_id = r.gear_id AND r2.rig_id IS r.rig_id) "
     "ORDER BY c.sink_speed, c.lift_ratio, c.attitude, c.horizontal_speed, c.drop_mass, "
     "r.gear_id, r.rig_id, r.source_id";
-static const char sql_metric_value[] = "SELECT value FROM metric WHERE run_id = ?1 AND name = ?2";
+/* A run's built-in metrics, its row of run_metric: column m + 1 is metric_info[m] (schema 14;
+ * tests/test_store.c holds the columns to metric_info's order). */
+static const char sql_metric_value[] = "SELECT * FROM run_metric WHERE run_id = ?1";
 /* A campaign's runs that succeeded and that failed. */
 static const char sql_run_counts[] =
     "SELECT count(*) FILTER (WHERE status = 'ok'), count(*) FILTER (WHERE status = 'failed') "
@@ -1441,23 +1439,19 @@ static int summary_table(struct store *s, const struct report_options *o, FILE *
                 snprintf(text[k], sizeof text[0], "%s", t ? t : "-");
             }
         }
+        sqlite3_bind_int64(mv, 1, sqlite3_column_int64(st, 0));
+        int mrc = sqlite3_step(mv); /* the run's metrics, one row */
         for (int i = 0; i < u->nmetric; i++, k++) {
             const struct metric_info *m = &metric_info[u->metric[i]];
-            sqlite3_bind_int64(mv, 1, sqlite3_column_int64(st, 0));
-            sqlite3_bind_text(mv, 2, m->key, -1, SQLITE_STATIC);
-            int mrc = sqlite3_step(mv);
-            if (mrc == SQLITE_ROW) {
+            if (mrc == SQLITE_ROW && sqlite3_column_type(mv, 1 + u->metric[i]) != SQLITE_NULL) {
                 struct display d = display_in(m->unit, o->units);
-                double x = sqlite3_column_double(mv, 0) * d.scale;
+                double x = sqlite3_column_double(mv, 1 + u->metric[i]) * d.scale;
                 snprintf(text[k], sizeof text[0], "%.*f", *d.unit ? d.decimals : 4, x);
             } else
                 snprintf(text[k], sizeof text[0], "-");
-            sqlite3_reset(mv);
-            if (mrc != SQLITE_ROW && mrc != SQLITE_DONE) {
-                rc = mrc;
-                break;
-            }
         }
+        sqlite3_reset(mv);
+        if (mrc != SQLITE_ROW && mrc != SQLITE_DONE) rc = mrc;
         if (rc != SQLITE_ROW) break;
         signed char state = verdict_of(st, text[k++], sizeof text[0]);
         grid_row(out, o->format, tp, num, k);

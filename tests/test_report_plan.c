@@ -1,6 +1,7 @@
 /* test_report_plan: every statement the report (db/report.c) and its figures (db/plot.c)
- * prepare finds its rows of the large tables through an index: none reads run, metric,
- * verdict, history, history_channel or comparison whole, so that a report of a 100 000-run
+ * prepare finds its rows of the large tables through an index: none reads run, run_metric or
+ * user_metric (the metric view's, schema 14), verdict, history, history_channel or comparison
+ * whole, so that a report of a 100 000-run
  * campaign in a store of a million runs reads its own rows only. A whole read shows in the
  * statement's bytecode (EXPLAIN) as a Rewind or Last on a cursor opened on that table or one
  * of its indexes: what EXPLAIN QUERY PLAN prints as SCAN. */
@@ -20,7 +21,7 @@
 #include "report.h"
 #include "store_raw.h"
 
-static const char *const large[] = {"run",     "metric",          "verdict",
+static const char *const large[] = {"run",     "run_metric",      "user_metric", "verdict",
                                     "history", "history_channel", "comparison"};
 
 /* The table a b-tree's root page belongs to (a table's or one of its indexes'), or "". */
