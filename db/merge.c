@@ -547,40 +547,105 @@ static void say_damaged_history(sqlite3_stmt *st, const char *path, char *err, s
              (long long)sqlite3_column_int64(st, 2), sqlite3_column_int(st, 3));
 }
 
-int merge_copy(struct store *s, int index, const char *path, int64_t shard_campaign,
-               int64_t campaign_id, char *err, size_t errlen)
+/* sql with each "shard." (the attached shard's schema) made schema's, malloc'd; NULL: out of
+ * memory. */
+static char *in_schema(const char *sql, const char *schema)
 {
-    sqlite3 *db = store_db(s);
-    char *runs = store_metric_sql(runs_sql);
-    if (!runs) {
+    static const char name[] = "shard.";
+    size_t n = 0, len = strlen(schema);
+    for (const char *p = strstr(sql, name); p; p = strstr(p + 1, name))
+        n++;
+    char *out = malloc(strlen(sql) + n * (len + 1) + 1), *w = out;
+    if (!out) return NULL;
+    for (const char *p = sql, *at; (at = strstr(p, name)) || *p; p = at + sizeof name - 1) {
+        if (!at) {
+            strcpy(w, p);
+            return out;
+        }
+        memcpy(w, p, (size_t)(at - p));
+        w += at - p;
+        w += sprintf(w, "%s.", schema);
+    }
+    *w = '\0';
+    return out;
+}
+
+/* Shard index's copy (merge_copy), its file attached as schema. */
+static int copy_one(sqlite3 *db, const char *schema, int index, const char *path,
+                    int64_t shard_campaign, int64_t campaign_id, char *err, size_t errlen)
+{
+    const char *const sql[] = {damaged_history_sql, refs_sql, runs_sql, left_out_sql,
+                               calibrations_sql};
+    char *own[5] = {NULL};
+    int rc = 0;
+    for (int i = 0; i < 5 && rc == 0; i++)
+        if (!(own[i] = in_schema(sql[i], schema))) rc = -1;
+    char *runs = own[2] ? store_metric_sql(own[2]) : NULL;
+    if (rc || !runs) {
         snprintf(err, errlen, "%s: out of memory", path);
-        return -1;
-    }
-    if (attach(db, path, err, errlen)) {
-        free(runs);
-        return -1;
-    }
-    int rc = run_sql(db, "BEGIN IMMEDIATE", 0, 0, 0, path, "starting the merge", err, errlen);
-    if (rc == 0 && sqlite3_create_function(db, "droptest_compact_decodes", 3,
-                                           SQLITE_UTF8 | SQLITE_DETERMINISTIC, NULL,
-                                           compact_decodes, NULL, NULL) != SQLITE_OK) {
-        snprintf(err, errlen, "%s: checking its time histories: %s", path, sqlite3_errmsg(db));
         rc = -1;
     }
     if (rc == 0)
-        rc = check_shard(db, damaged_history_sql, index, path, "its time histories",
-                         say_damaged_history, err, errlen) ||
-             run_sql(db, refs_sql, index, shard_campaign, campaign_id, path,
+        rc = check_shard(db, own[0], index, path, "its time histories", say_damaged_history, err,
+                         errlen) ||
+             run_sql(db, own[1], index, shard_campaign, campaign_id, path,
                      "copying its gears, rigs, conditions, sources and criteria", err, errlen) ||
              run_sql(db, runs, index, shard_campaign, campaign_id, path,
                      "copying its runs, metrics, histories and verdicts", err, errlen) ||
-             check_shard(db, left_out_sql, index, path, "its runs", say_left_out, err, errlen) ||
-             run_sql(db, calibrations_sql, index, shard_campaign, campaign_id, path,
-                     "copying its calibrations and designs", err, errlen) ||
-             run_sql(db, "COMMIT", 0, 0, 0, path, "committing the merge", err, errlen);
-    if (rc) sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
-    detach(db);
+             check_shard(db, own[3], index, path, "its runs", say_left_out, err, errlen) ||
+             run_sql(db, own[4], index, shard_campaign, campaign_id, path,
+                     "copying its calibrations and designs", err, errlen);
+    for (int i = 0; i < 5; i++)
+        free(own[i]);
     free(runs);
+    return rc ? -1 : 0;
+}
+
+int merge_copy(struct store *s, int first, int n, const char *const *paths,
+               const int64_t *shard_campaigns, int64_t campaign_id, char *err, size_t errlen)
+{
+    sqlite3 *db = store_db(s);
+    char schema[MERGE_GROUP][16];
+    int attached = 0, rc = 0;
+    if (n < 1 || n > MERGE_GROUP) {
+        snprintf(err, errlen, "merge_copy: %d shards at once, 1 to %d", n, MERGE_GROUP);
+        return -1;
+    }
+    for (; attached < n && rc == 0; attached++) {
+        snprintf(schema[attached], sizeof schema[attached], "shard%d", attached + 1);
+        sqlite3_stmt *st = NULL;
+        rc = sqlite3_prepare_v2(db, "ATTACH ?1 AS ?2", -1, &st, NULL);
+        if (rc == SQLITE_OK) {
+            sqlite3_bind_text(st, 1, paths[attached], -1, SQLITE_TRANSIENT);
+            sqlite3_bind_text(st, 2, schema[attached], -1, SQLITE_TRANSIENT);
+            rc = sqlite3_step(st) == SQLITE_DONE ? 0 : -1;
+        }
+        if (rc) snprintf(err, errlen, "%s: cannot attach: %s", paths[attached], sqlite3_errmsg(db));
+        sqlite3_finalize(st);
+    }
+    if (rc) attached--; /* the one that failed */
+    if (rc == 0)
+        /* deferred: the store (the merge's own file) is locked for writing as it is first
+         * written, the shards only for reading (BEGIN IMMEDIATE would lock each attached file
+         * for writing, and one shard named twice against itself) */
+        rc = run_sql(db, "BEGIN", 0, 0, 0, paths[0], "starting the merge", err, errlen);
+    if (rc == 0 && sqlite3_create_function(db, "droptest_compact_decodes", 3,
+                                           SQLITE_UTF8 | SQLITE_DETERMINISTIC, NULL,
+                                           compact_decodes, NULL, NULL) != SQLITE_OK) {
+        snprintf(err, errlen, "%s: checking its time histories: %s", paths[0], sqlite3_errmsg(db));
+        rc = -1;
+    }
+    for (int i = 0; i < n && rc == 0; i++)
+        rc = copy_one(db, schema[i], first + i, paths[i], shard_campaigns[i], campaign_id, err,
+                      errlen);
+    if (rc == 0)
+        rc = run_sql(db, "COMMIT", 0, 0, 0, paths[n - 1], "committing the merge", err, errlen);
+    if (rc) sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+    for (int i = 0; i < attached; i++) {
+        char sql[32];
+        snprintf(sql, sizeof sql, "DETACH shard%d", i + 1); /* schema[i] */
+        sqlite3_exec(db, sql, NULL, NULL, NULL);
+    }
     return rc ? -1 : 0;
 }
 

@@ -6,8 +6,8 @@
  * A merge goes in two passes over the shards: merge_stage reads which runs are new (by plan
  * key: a run the merged campaign holds already, or another shard's of the same key, is not
  * taken twice), merge_number gives them their ids in the plan's order, and merge_copy copies
- * them, each shard in one transaction. The caller works on a copy of its output and renames
- * it over the output only when everything went. */
+ * them, up to MERGE_GROUP shards a transaction. The caller works on a copy of its output and
+ * renames it over the output only when everything went. */
 #ifndef DROPTEST_MERGE_H
 #define DROPTEST_MERGE_H
 
@@ -71,13 +71,20 @@ int merge_stage(struct store *s, int index, const char *path, int64_t shard_camp
  * designs') as their shard stored them. Returns 0, or -1 with err. */
 int merge_number(struct store *s, char *err, size_t errlen);
 
-/* Pass 2: copies shard number index's staged runs, their gears, rigs, conditions, sources,
- * metrics, histories (as they are stored) and verdicts (not those of error criteria, which
- * campaign_judge makes over the whole), the campaign's criteria, and its calibrations and
- * designs that campaign_id does not hold one of the same name of; in one transaction.
- * Returns 0, or -1 with err (nothing of the shard then written). */
-int merge_copy(struct store *s, int index, const char *path, int64_t shard_campaign,
-               int64_t campaign_id, char *err, size_t errlen);
+/* The most shards merge_copy takes at once: SQLite attaches at most 10 files to a connection
+ * (SQLITE_MAX_ATTACHED, Debian's build), and a merge's own connection may attach others. */
+#define MERGE_GROUP 8
+
+/* Pass 2: copies the staged runs of shards first to first + n - 1 (n from 1 to MERGE_GROUP,
+ * their files at paths, their campaigns' ids in shard_campaigns): their gears, rigs, conditions,
+ * sources, metrics, histories (as they are stored) and verdicts (not those of error criteria,
+ * which campaign_judge makes over the whole), the campaign's criteria, and their calibrations
+ * and designs that campaign_id does not hold one of the same name of; all n in one transaction
+ * (a commit writes the pages its shards touched, most of the run table's when the shards' runs
+ * interleave: one commit for 8 shards instead of 8). Returns 0, or -1 with err naming the shard
+ * (nothing of the n shards then written). */
+int merge_copy(struct store *s, int first, int n, const char *const *paths,
+               const int64_t *shard_campaigns, int64_t campaign_id, char *err, size_t errlen);
 
 /* Removes the campaign's comparisons and its error criteria's verdicts, which campaign_judge
  * then makes again over every run. Returns 0, or -1 with err. */

@@ -248,8 +248,16 @@ static int merge_into(struct store *s, struct shard *sh, int n, struct outcome *
         have[sh[i].k] = 1;
     }
     if (merge_number(s, err, errlen)) goto out;
-    for (int i = 0; i < n; i++)
-        if (merge_copy(s, i + 1, sh[i].path, sh[i].sh.campaign_id, o->id, err, errlen)) goto out;
+    for (int i = 0; i < n; i += MERGE_GROUP) { /* MERGE_GROUP shards a transaction */
+        const char *paths[MERGE_GROUP];
+        int64_t campaigns[MERGE_GROUP];
+        int g = n - i < MERGE_GROUP ? n - i : MERGE_GROUP;
+        for (int j = 0; j < g; j++) {
+            paths[j] = sh[i + j].path;
+            campaigns[j] = sh[i + j].sh.campaign_id;
+        }
+        if (merge_copy(s, i + 1, g, paths, campaigns, o->id, err, errlen)) goto out;
+    }
 
     const char *plan =
         cJSON_GetStringValue(cJSON_GetObjectItemCaseSensitive(sh[0].rest, "--shard-plan"));

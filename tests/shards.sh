@@ -58,6 +58,14 @@ expect merged-comparisons 0 '^8\|22$' -- q "$tmp/m.db" "SELECT (SELECT count(*) 
 expect merged-completed 0 '^completed\|1-3\|3$' -- q "$tmp/m.db" "SELECT status, json_extract(parameters, '$.\"--merged\"'), json_extract(parameters, '$.\"--shards\"') FROM campaign"
 expect merged-report 0 'shards' -- "$bin" report --db "$tmp/m.db" --campaign shards
 
+# in 11 shards: merge_copy takes 8 shards a transaction (MERGE_GROUP), so the 11 go in two
+# groups; the merged store is still the one process's, every id and figure (some shards hold no
+# planned run)
+for k in $(seq 11); do "$bin" run shards.lua --db "$tmp/e$k.db" --shard $k/11 >/dev/null 2>&1; done
+expect merge-eleven 1 '18 runs new in .*: 16 of the plan.s 16 runs \(0 failed\), 2 of 2 measured' -- "$bin" merge --db "$tmp/m11.db" $(for k in $(seq 11); do echo "$tmp/e$k.db"; done)
+figures "$tmp/m11.db" >"$tmp/m11.txt"
+expect merged-eleven-figures 0 '^same$' -- bash -c "diff '$tmp/one.txt' '$tmp/m11.txt' >&2 && echo same"
+
 # merging again, the same shard twice, adds nothing
 sum=$(figures "$tmp/m.db" | sha256sum)
 expect merge-again 1 '0 runs new' -- "$bin" merge --db "$tmp/m.db" "$tmp/s2.db" "$tmp/s2.db" "$tmp/s1.db" "$tmp/s3.db"
