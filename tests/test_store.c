@@ -529,7 +529,8 @@ static void the_metric_view_takes_writes_as_its_table_did(void **state)
                                 "(1, 'a', printf('%064d', 1), '{}');"
                                 "INSERT INTO condition VALUES (1, 3, 1, 0, 9400, 0, 0);"
                                 "INSERT INTO run (run_id, gear_id, condition_id, source_id, "
-                                "status, started_at) VALUES (1, 1, 1, 1, 'ok', 'now');");
+                                "status, started_at) VALUES (1, 1, 1, 1, 'ok', 'now'), "
+                                "(2, 1, 1, 1, 'ok', 'now');");
     sqlite3 *db = store_db(s);
     char got[512];
     assert_int_equal(sqlite3_exec(db,
@@ -550,6 +551,14 @@ static void the_metric_view_takes_writes_as_its_table_did(void **state)
     assert_int_equal(
         sqlite3_exec(db, "INSERT INTO metric VALUES (1, 'peak_g', 4, '1')", NULL, NULL, NULL),
         SQLITE_CONSTRAINT_TRIGGER);
+    assert_non_null(strstr(sqlite3_errmsg(db), "UNIQUE"));
+    /* a user metric metric_kind knows already (from run 1) is taken for another run, in any
+     * unit the script gives it */
+    assert_int_equal(
+        sqlite3_exec(db, "INSERT INTO metric VALUES (2, 'peak_g', 5, 'g')", NULL, NULL, NULL),
+        SQLITE_OK);
+    assert_int_equal(sqlite3_exec(db, "DELETE FROM metric WHERE run_id = 2", NULL, NULL, NULL),
+                     SQLITE_OK);
     assert_int_equal(
         sqlite3_exec(db, "INSERT INTO metric VALUES (1, 'rebound', NULL, '1')", NULL, NULL, NULL),
         SQLITE_CONSTRAINT_TRIGGER);

@@ -251,7 +251,8 @@ BEGIN
     SELECT RAISE(ABORT, 'metric: a value of NULL (a metric that has no value is not stored)')
      WHERE NEW.value IS NULL;
     SELECT RAISE(ABORT, 'metric: a built-in metric is stored in its SI unit, the unit metric_kind gives it')
-      FROM metric_kind k WHERE k.name = NEW.name AND k.unit IS NOT NEW.unit;
+     FROM metric_kind k
+     WHERE k.name = NEW.name AND k.position IS NOT NULL AND k.unit IS NOT NEW.unit;
     SELECT RAISE(ABORT, 'UNIQUE constraint failed: metric.run_id, metric.name')
      WHERE EXISTS (SELECT 1 FROM metric WHERE run_id = NEW.run_id AND name = NEW.name);
     INSERT INTO run_metric (run_id) VALUES (NEW.run_id) ON CONFLICT (run_id) DO NOTHING;
