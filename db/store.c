@@ -528,6 +528,15 @@ static int check_file(struct store *s, long long *version, char *err, size_t err
     return 0;
 }
 
+/* droptest_migration_refuses(why): a migration's refusal of what it cannot keep (migration
+ * 014: a built-in metric in another unit), why its error, which stops it. */
+static void migration_refuses(sqlite3_context *ctx, int argc, sqlite3_value **argv)
+{
+    (void)argc;
+    const char *why = (const char *)sqlite3_value_text(argv[0]);
+    sqlite3_result_error(ctx, why ? why : "the migration refuses this store", -1);
+}
+
 static int migrate(struct store *s, enum store_mode mode, long long version, char *err,
                    size_t errlen)
 {
@@ -541,6 +550,11 @@ static int migrate(struct store *s, enum store_mode mode, long long version, cha
     }
     /* All migrations in one transaction; the version is read again inside it, in case
      * another process migrated the file meanwhile. */
+    if (sqlite3_create_function(s->db, "droptest_migration_refuses", 1, SQLITE_UTF8, NULL,
+                                migration_refuses, NULL, NULL) != SQLITE_OK) {
+        db_fail(s, "starting the migration", err, errlen);
+        return -1;
+    }
     if (exec(s, "BEGIN IMMEDIATE", "starting the migration", err, errlen)) return -1;
     if (pragma_int(s, "user_version", &version, err, errlen)) goto fail;
     for (long long v = version; v < STORE_SCHEMA_VERSION; v++) {

@@ -391,8 +391,8 @@ static void file_bytes(const char *path, char *out, size_t n, size_t *len)
 }
 
 /* A file of schema `version` as that droptest wrote it (migrations 1 to version), holding
- * what `rows` inserts; then opened by this droptest, which migrates it. */
-static struct store *old_store(const char *path, int version, const char *rows)
+ * what `rows` inserts (with foreign keys off, as the sqlite3 shell writes). */
+static void old_file(const char *path, int version, const char *rows)
 {
     sqlite3 *db;
     assert_int_equal(sqlite3_open(path, &db), SQLITE_OK);
@@ -404,6 +404,12 @@ static struct store *old_store(const char *path, int version, const char *rows)
     assert_int_equal(sqlite3_exec(db, sql, NULL, NULL, NULL), SQLITE_OK);
     if (sqlite3_exec(db, rows, NULL, NULL, NULL) != SQLITE_OK) fail_msg("%s", sqlite3_errmsg(db));
     sqlite3_close(db);
+}
+
+/* old_file's store, opened by this droptest, which migrates it. */
+static struct store *old_store(const char *path, int version, const char *rows)
+{
+    old_file(path, version, rows);
     struct store *s = open_ok(path);
     assert_int_equal(query_int(store_db(s), "PRAGMA user_version"), STORE_SCHEMA_VERSION);
     return s;
@@ -563,6 +569,111 @@ static void the_metric_view_takes_writes_as_its_table_did(void **state)
     assert_string_equal(got, "1 max_stroke 0.5 m; 1 peak_g 6 1");
     assert_int_equal(sqlite3_exec(db, "DELETE FROM metric", NULL, NULL, NULL), SQLITE_OK);
     assert_int_equal(query_int(db, "SELECT count(*) FROM metric"), 0);
+    store_close(s);
+}
+
+/* One gear, one condition and runs 1 and 2 of a version-13 store. */
+static const char two_runs13[] =
+    "INSERT INTO gear (gear_id, name, content_hash, parameters) VALUES "
+    "(1, 'a', printf('%064d', 1), '{}');"
+    "INSERT INTO condition VALUES (1, 3, 1, 0, 9400, 0, 0);"
+    "INSERT INTO run (run_id, gear_id, condition_id, source_id, status, started_at) VALUES "
+    "(1, 1, 1, 1, 'ok', 'now'), (2, 1, 1, 1, 'ok', 'now');";
+
+/* Migration 014 cannot keep a metric of a built-in metric's name in another unit (a user
+ * metric named before the built-in one existed, or a row written with sqlite3): run_metric
+ * holds SI values only, and it would have become 2.5 N from 2.5 kN. It is refused, naming the
+ * row, and the file is left at version 13, every row as it was. */
+static void a_built_in_metric_in_another_unit_stops_the_migration_untouched(void **state)
+{
+    (void)state;
+    char rows[1024], err[1024], got[512];
+    snprintf(rows, sizeof rows,
+             "%sINSERT INTO metric VALUES (1, 'max_stroke', 0.42, 'm'), "
+             "(2, 'lift_from_energy', 2.5, 'kN');",
+             two_runs13);
+    const char *path = db_path("unit13.db");
+    old_file(path, 13, rows);
+    struct store *s;
+    assert_int_equal(store_open(&s, path, STORE_READ_WRITE, 2000, err, sizeof err), -1);
+    assert_non_null(strstr(err, "run 2's metric lift_from_energy is in kN"));
+    assert_non_null(strstr(err, "its SI unit N"));
+    sqlite3 *db;
+    assert_int_equal(sqlite3_open(path, &db), SQLITE_OK);
+    assert_int_equal(query_int(db, "PRAGMA user_version"), 13);
+    query_text(db, all_metric_rows, got, sizeof got);
+    assert_string_equal(got, "1 max_stroke 0.4199999999999999 m; 2 lift_from_energy 2.5 kN");
+    sqlite3_close(db);
+}
+
+/* A metric row of a run that is gone (deleted with the sqlite3 shell, whose foreign keys are
+ * off) stopped migration 014 with "FOREIGN KEY constraint failed": run_metric refers to the
+ * run. Such rows belong to no run, no view showed them; the migration leaves them out and
+ * keeps every other. */
+static void metrics_of_a_deleted_run_do_not_stop_the_migration(void **state)
+{
+    (void)state;
+    char rows[1024], got[512];
+    snprintf(rows, sizeof rows,
+             "%sINSERT INTO metric VALUES (1, 'max_stroke', 0.5, 'm'), (2, 'peak_g', 3, '1'), "
+             "(9, 'max_stroke', 0.25, 'm'), (9, 'late', 1, 's');",
+             two_runs13);
+    struct store *s = old_store(db_path("orphans13.db"), 13, rows);
+    sqlite3 *db = store_db(s);
+    query_text(db, all_metric_rows, got, sizeof got);
+    assert_string_equal(got, "1 max_stroke 0.5 m; 2 peak_g 3 1");
+    assert_int_equal(query_int(db, "SELECT count(*) FROM pragma_foreign_key_check"), 0);
+    store_close(s);
+}
+
+/* The view's writes as the table took them: a user metric another run has (its unit the
+ * script's, checked against nothing) is stored, where the built-in metrics' unit check
+ * refused it; a second of a run's is refused as a duplicate; an UPDATE of a row's name, unit
+ * or run moves the row as on a table (through the checks an INSERT passes), where an UPDATE
+ * of name, unit or run_id was ignored or refused and one of value and unit kept the old unit. */
+static void the_metric_view_takes_user_metrics_of_two_runs_and_updates_of_any_column(void **state)
+{
+    (void)state;
+    struct store *s = old_store(db_path("metricwrites2.db"), 13, two_runs13);
+    sqlite3 *db = store_db(s);
+    char got[512];
+    assert_int_equal(sqlite3_exec(db,
+                                  "INSERT INTO metric VALUES (1, 'max_stroke', 0.25, 'm'), "
+                                  "(1, 'peak_g', 3, 'g'); INSERT INTO metric VALUES "
+                                  "(2, 'peak_g', 4, 'g')",
+                                  NULL, NULL, NULL),
+                     SQLITE_OK);
+    query_text(db, all_metric_rows, got, sizeof got);
+    assert_string_equal(got, "1 max_stroke 0.25 m; 1 peak_g 3 g; 2 peak_g 4 g");
+    assert_int_equal(
+        sqlite3_exec(db, "INSERT INTO metric VALUES (2, 'peak_g', 5, 'g')", NULL, NULL, NULL),
+        SQLITE_CONSTRAINT_TRIGGER);
+    assert_non_null(strstr(sqlite3_errmsg(db), "UNIQUE"));
+    /* a built-in metric's unit, alone or with its value, or its name to one of another unit */
+    const char *refused[] = {
+        "UPDATE metric SET unit = 'mm' WHERE run_id = 1 AND name = 'max_stroke'",
+        "UPDATE metric SET value = 250, unit = 'mm' WHERE run_id = 1 AND name = 'max_stroke'",
+        "UPDATE metric SET name = 'max_tire_force' WHERE run_id = 1 AND name = 'max_stroke'",
+        "UPDATE metric SET run_id = 2 WHERE run_id = 1 AND name = 'peak_g'"}; /* 2 has one */
+    for (size_t i = 0; i < sizeof refused / sizeof *refused; i++) {
+        assert_int_equal(sqlite3_exec(db, refused[i], NULL, NULL, NULL), SQLITE_CONSTRAINT_TRIGGER);
+        query_text(db, all_metric_rows, got, sizeof got);
+        assert_string_equal(got, "1 max_stroke 0.25 m; 1 peak_g 3 g; 2 peak_g 4 g");
+    }
+    assert_int_equal(sqlite3_exec(db,
+                                  "UPDATE metric SET name = 'stroke' WHERE run_id = 1 AND name = "
+                                  "'max_stroke'; UPDATE metric SET unit = 'm/s2', value = value * "
+                                  "9.80665 WHERE name = 'peak_g';"
+                                  "UPDATE metric SET run_id = 2 WHERE name = 'stroke';"
+                                  "UPDATE metric SET name = 'max_stroke', unit = 'm' WHERE "
+                                  "name = 'stroke'",
+                                  NULL, NULL, NULL),
+                     SQLITE_OK);
+    query_text(db, all_metric_rows, got, sizeof got);
+    assert_string_equal(got, "1 peak_g 29.41995 m/s2; 2 max_stroke 0.25 m; "
+                             "2 peak_g 39.22659999999999 m/s2");
+    assert_int_equal(query_int(db, "SELECT max_stroke IS NULL FROM run_metric WHERE run_id = 1"),
+                     1);
     store_close(s);
 }
 
@@ -1949,6 +2060,9 @@ int main(void)
         cmocka_unit_test(a_version_13_store_keeps_every_metric_in_one_row_a_run),
         cmocka_unit_test(the_metric_kinds_are_the_programs_metrics),
         cmocka_unit_test(the_metric_view_takes_writes_as_its_table_did),
+        cmocka_unit_test(a_built_in_metric_in_another_unit_stops_the_migration_untouched),
+        cmocka_unit_test(metrics_of_a_deleted_run_do_not_stop_the_migration),
+        cmocka_unit_test(the_metric_view_takes_user_metrics_of_two_runs_and_updates_of_any_column),
         cmocka_unit_test(a_newer_or_foreign_file_is_refused_untouched),
         cmocka_unit_test(histories_read_back_within_the_codecs_bound_and_old_ones_exactly),
         cmocka_unit_test(a_locked_database_is_said_and_nothing_is_written),

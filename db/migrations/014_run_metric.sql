@@ -123,7 +123,19 @@ CREATE TABLE user_metric (
     PRIMARY KEY (run_id, name)
 ) STRICT, WITHOUT ROWID;
 
--- the metric table's rows, into the new tables
+-- A row of a built-in metric's name in another unit (a user metric named so before the built-in
+-- metric existed, or a row written with sqlite3) has no place: run_metric holds SI values. The
+-- migration stops there, naming it (droptest_migration_refuses, store.c), the file untouched.
+SELECT droptest_migration_refuses(printf('run %d''s metric %s is in %s, not in its SI unit %s, '
+       || 'the one unit schema 14 keeps a built-in metric in: rename the row (UPDATE metric SET '
+       || 'name = ...) or convert its value and unit with sqlite3, then open the store again',
+       m.run_id, m.name, m.unit, k.unit))
+  FROM metric m JOIN metric_kind k ON k.name = m.name
+ WHERE k.position IS NOT NULL AND m.unit IS NOT k.unit LIMIT 1;
+
+-- the metric table's rows, into the new tables; those of a run that is gone (deleted with
+-- foreign keys off, the sqlite3 shell's default: no view showed them) are left out, the new
+-- tables referring to the run
 INSERT INTO run_metric SELECT run_id,
        max(value) FILTER (WHERE name = 'max_cg_displacement'),
        max(value) FILTER (WHERE name = 'time_max_cg_displacement'),
@@ -171,11 +183,14 @@ INSERT INTO run_metric SELECT run_id,
        max(value) FILTER (WHERE name = 'force_deviation'),
        max(value) FILTER (WHERE name = 'energy_deviation'),
        max(value) FILTER (WHERE name = 'lift_from_energy')
-  FROM metric GROUP BY run_id; -- a run with user metrics only too: the view starts from its row
+  FROM metric WHERE run_id IN (SELECT run_id FROM run)
+ GROUP BY run_id; -- a run with user metrics only too: the view starts from its row
 INSERT INTO metric_kind (name) SELECT DISTINCT name FROM metric
- WHERE name NOT IN (SELECT name FROM metric_kind) ORDER BY name;
+ WHERE name NOT IN (SELECT name FROM metric_kind) AND run_id IN (SELECT run_id FROM run)
+ ORDER BY name;
 INSERT INTO user_metric SELECT run_id, name, value, unit FROM metric
- WHERE name IN (SELECT name FROM metric_kind WHERE position IS NULL);
+ WHERE name IN (SELECT name FROM metric_kind WHERE position IS NULL)
+   AND run_id IN (SELECT run_id FROM run);
 DROP VIEW metric_overview;
 DROP VIEW table34_error;
 DROP VIEW table34;
@@ -251,7 +266,7 @@ BEGIN
     SELECT RAISE(ABORT, 'metric: a value of NULL (a metric that has no value is not stored)')
      WHERE NEW.value IS NULL;
     SELECT RAISE(ABORT, 'metric: a built-in metric is stored in its SI unit, the unit metric_kind gives it')
-      FROM metric_kind k WHERE k.name = NEW.name AND k.unit IS NOT NEW.unit;
+      FROM metric_kind k WHERE k.name = NEW.name AND k.position IS NOT NULL AND k.unit IS NOT NEW.unit;
     SELECT RAISE(ABORT, 'UNIQUE constraint failed: metric.run_id, metric.name')
      WHERE EXISTS (SELECT 1 FROM metric WHERE run_id = NEW.run_id AND name = NEW.name);
     INSERT INTO run_metric (run_id) VALUES (NEW.run_id) ON CONFLICT (run_id) DO NOTHING;
@@ -364,9 +379,15 @@ BEGIN
     DELETE FROM user_metric WHERE run_id = OLD.run_id AND name = OLD.name;
 END;
 
-CREATE TRIGGER metric_update INSTEAD OF UPDATE OF value ON metric
+-- An UPDATE of a value alone sets it in place; one of a row's run, name or unit moves the row,
+-- as a DELETE of the old row and an INSERT of the new would (through the same checks).
+CREATE TRIGGER metric_update INSTEAD OF UPDATE ON metric
 BEGIN
     SELECT RAISE(ABORT, 'metric: a value of NULL (delete the row instead)') WHERE NEW.value IS NULL;
+    DELETE FROM metric WHERE run_id = OLD.run_id AND name = OLD.name
+       AND (NEW.run_id IS NOT OLD.run_id OR NEW.name IS NOT OLD.name OR NEW.unit IS NOT OLD.unit);
+    INSERT INTO metric (run_id, name, value, unit) SELECT NEW.run_id, NEW.name, NEW.value, NEW.unit
+     WHERE NEW.run_id IS NOT OLD.run_id OR NEW.name IS NOT OLD.name OR NEW.unit IS NOT OLD.unit;
     UPDATE run_metric SET
                 max_cg_displacement = iif(NEW.name = 'max_cg_displacement', NEW.value, max_cg_displacement),
                 time_max_cg_displacement = iif(NEW.name = 'time_max_cg_displacement', NEW.value, time_max_cg_displacement),
@@ -414,9 +435,11 @@ BEGIN
                 force_deviation = iif(NEW.name = 'force_deviation', NEW.value, force_deviation),
                 energy_deviation = iif(NEW.name = 'energy_deviation', NEW.value, energy_deviation),
                 lift_from_energy = iif(NEW.name = 'lift_from_energy', NEW.value, lift_from_energy)
-     WHERE run_id = OLD.run_id
+     WHERE run_id = OLD.run_id AND NEW.run_id IS OLD.run_id AND NEW.name IS OLD.name
+       AND NEW.unit IS OLD.unit
        AND EXISTS (SELECT 1 FROM metric_kind k WHERE k.name = OLD.name AND k.position IS NOT NULL);
-    UPDATE user_metric SET value = NEW.value WHERE run_id = OLD.run_id AND name = OLD.name;
+    UPDATE user_metric SET value = NEW.value WHERE run_id = OLD.run_id AND name = OLD.name
+       AND NEW.run_id IS OLD.run_id AND NEW.name IS OLD.name AND NEW.unit IS OLD.unit;
 END;
 -- The views that read the metric table, again: run_overview and table34 take their columns of
 -- run_metric (one row a run, no grouping of its metric rows); the others as they were.
