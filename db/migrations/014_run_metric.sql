@@ -379,15 +379,19 @@ BEGIN
     DELETE FROM user_metric WHERE run_id = OLD.run_id AND name = OLD.name;
 END;
 
--- An UPDATE of a value alone sets it in place; one of a row's run, name or unit moves the row,
--- as a DELETE of the old row and an INSERT of the new would (through the same checks).
+-- An UPDATE of a row's run, name or unit moves the row, as a DELETE of the old row and an INSERT
+-- of the new would (through the same checks); one of its value alone sets it in place.
+CREATE TRIGGER metric_move INSTEAD OF UPDATE ON metric
+  WHEN NEW.run_id IS NOT OLD.run_id OR NEW.name IS NOT OLD.name OR NEW.unit IS NOT OLD.unit
+BEGIN
+    DELETE FROM metric WHERE run_id = OLD.run_id AND name = OLD.name;
+    INSERT INTO metric (run_id, name, value, unit) VALUES (NEW.run_id, NEW.name, NEW.value, NEW.unit);
+END;
+
 CREATE TRIGGER metric_update INSTEAD OF UPDATE ON metric
+  WHEN NEW.run_id IS OLD.run_id AND NEW.name IS OLD.name AND NEW.unit IS OLD.unit
 BEGIN
     SELECT RAISE(ABORT, 'metric: a value of NULL (delete the row instead)') WHERE NEW.value IS NULL;
-    DELETE FROM metric WHERE run_id = OLD.run_id AND name = OLD.name
-       AND (NEW.run_id IS NOT OLD.run_id OR NEW.name IS NOT OLD.name OR NEW.unit IS NOT OLD.unit);
-    INSERT INTO metric (run_id, name, value, unit) SELECT NEW.run_id, NEW.name, NEW.value, NEW.unit
-     WHERE NEW.run_id IS NOT OLD.run_id OR NEW.name IS NOT OLD.name OR NEW.unit IS NOT OLD.unit;
     UPDATE run_metric SET
                 max_cg_displacement = iif(NEW.name = 'max_cg_displacement', NEW.value, max_cg_displacement),
                 time_max_cg_displacement = iif(NEW.name = 'time_max_cg_displacement', NEW.value, time_max_cg_displacement),
@@ -435,11 +439,9 @@ BEGIN
                 force_deviation = iif(NEW.name = 'force_deviation', NEW.value, force_deviation),
                 energy_deviation = iif(NEW.name = 'energy_deviation', NEW.value, energy_deviation),
                 lift_from_energy = iif(NEW.name = 'lift_from_energy', NEW.value, lift_from_energy)
-     WHERE run_id = OLD.run_id AND NEW.run_id IS OLD.run_id AND NEW.name IS OLD.name
-       AND NEW.unit IS OLD.unit
+     WHERE run_id = OLD.run_id
        AND EXISTS (SELECT 1 FROM metric_kind k WHERE k.name = OLD.name AND k.position IS NOT NULL);
-    UPDATE user_metric SET value = NEW.value WHERE run_id = OLD.run_id AND name = OLD.name
-       AND NEW.run_id IS OLD.run_id AND NEW.name IS OLD.name AND NEW.unit IS OLD.unit;
+    UPDATE user_metric SET value = NEW.value WHERE run_id = OLD.run_id AND name = OLD.name;
 END;
 -- The views that read the metric table, again: run_overview and table34 take their columns of
 -- run_metric (one row a run, no grouping of its metric rows); the others as they were.
