@@ -552,10 +552,11 @@ static void the_metric_view_takes_writes_as_its_table_did(void **state)
     assert_non_null(strstr(sqlite3_errmsg(db), "SI unit"));
     assert_int_equal(
         sqlite3_exec(db, "INSERT INTO metric VALUES (1, 'max_stroke', 0.3, 'm')", NULL, NULL, NULL),
-        SQLITE_CONSTRAINT_TRIGGER);
+        SQLITE_CONSTRAINT_NOTNULL); /* metric_once: the statement's conflict policy decides */
+    assert_non_null(strstr(sqlite3_errmsg(db), "stored once"));
     assert_int_equal(
         sqlite3_exec(db, "INSERT INTO metric VALUES (1, 'peak_g', 4, '1')", NULL, NULL, NULL),
-        SQLITE_CONSTRAINT_TRIGGER);
+        SQLITE_CONSTRAINT_NOTNULL);
     assert_int_equal(
         sqlite3_exec(db, "INSERT INTO metric VALUES (1, 'rebound', NULL, '1')", NULL, NULL, NULL),
         SQLITE_CONSTRAINT_TRIGGER);
@@ -647,8 +648,8 @@ static void the_metric_view_takes_user_metrics_of_two_runs_and_updates_of_any_co
     assert_string_equal(got, "1 max_stroke 0.25 m; 1 peak_g 3 g; 2 peak_g 4 g");
     assert_int_equal(
         sqlite3_exec(db, "INSERT INTO metric VALUES (2, 'peak_g', 5, 'g')", NULL, NULL, NULL),
-        SQLITE_CONSTRAINT_TRIGGER);
-    assert_non_null(strstr(sqlite3_errmsg(db), "UNIQUE"));
+        SQLITE_CONSTRAINT_NOTNULL);
+    assert_non_null(strstr(sqlite3_errmsg(db), "a run's metric is stored once"));
     /* a built-in metric's unit, alone or with its value, or its name to one of another unit */
     const char *refused[] = {
         "UPDATE metric SET unit = 'mm' WHERE run_id = 1 AND name = 'max_stroke'",
@@ -656,7 +657,8 @@ static void the_metric_view_takes_user_metrics_of_two_runs_and_updates_of_any_co
         "UPDATE metric SET name = 'max_tire_force' WHERE run_id = 1 AND name = 'max_stroke'",
         "UPDATE metric SET run_id = 2 WHERE run_id = 1 AND name = 'peak_g'"}; /* 2 has one */
     for (size_t i = 0; i < sizeof refused / sizeof *refused; i++) {
-        assert_int_equal(sqlite3_exec(db, refused[i], NULL, NULL, NULL), SQLITE_CONSTRAINT_TRIGGER);
+        assert_int_equal(sqlite3_exec(db, refused[i], NULL, NULL, NULL),
+                         i == 3 ? SQLITE_CONSTRAINT_NOTNULL : SQLITE_CONSTRAINT_TRIGGER);
         query_text(db, all_metric_rows, got, sizeof got);
         assert_string_equal(got, "1 max_stroke 0.25 m; 1 peak_g 3 g; 2 peak_g 4 g");
     }
@@ -674,6 +676,44 @@ static void the_metric_view_takes_user_metrics_of_two_runs_and_updates_of_any_co
                              "2 peak_g 39.22659999999999 m/s2");
     assert_int_equal(query_int(db, "SELECT max_stroke IS NULL FROM run_metric WHERE run_id = 1"),
                      1);
+    store_close(s);
+}
+
+/* INSERT OR IGNORE and INSERT OR REPLACE of a row a run has, built-in or user metric, act on
+ * the view as on the table: the old value kept, or the new one in its place (both were refused
+ * as duplicates, as a plain INSERT still is); the other rows of the statement are stored. */
+static void insert_or_ignore_and_or_replace_act_on_the_view_as_on_the_table(void **state)
+{
+    (void)state;
+    struct store *s = old_store(db_path("metricconflict.db"), 13, two_runs13);
+    sqlite3 *db = store_db(s);
+    char got[512];
+    assert_int_equal(sqlite3_exec(db,
+                                  "INSERT INTO metric VALUES (1, 'max_stroke', 0.25, 'm'), "
+                                  "(1, 'peak_g', 3, 'g')",
+                                  NULL, NULL, NULL),
+                     SQLITE_OK);
+    assert_int_equal(
+        sqlite3_exec(db,
+                     "INSERT OR IGNORE INTO metric VALUES (1, 'max_stroke', 0.5, 'm'), "
+                     "(1, 'peak_g', 4, 'g'), (2, 'max_stroke', 0.125, 'm')",
+                     NULL, NULL, NULL),
+        SQLITE_OK);
+    query_text(db, all_metric_rows, got, sizeof got);
+    assert_string_equal(got, "1 max_stroke 0.25 m; 1 peak_g 3 g; 2 max_stroke 0.125 m");
+    assert_int_equal(sqlite3_exec(db,
+                                  "INSERT OR REPLACE INTO metric VALUES (1, 'max_stroke', 0.5, "
+                                  "'m'), (1, 'peak_g', 4, 'm/s2'), (2, 'peak_g', 5, 'g')",
+                                  NULL, NULL, NULL),
+                     SQLITE_OK);
+    query_text(db, all_metric_rows, got, sizeof got);
+    assert_string_equal(got, "1 max_stroke 0.5 m; 1 peak_g 4 m/s2; 2 max_stroke 0.125 m; "
+                             "2 peak_g 5 g");
+    assert_int_equal(
+        sqlite3_exec(db, "INSERT INTO metric VALUES (2, 'max_stroke', 1, 'm')", NULL, NULL, NULL),
+        SQLITE_CONSTRAINT_NOTNULL);
+    assert_non_null(strstr(sqlite3_errmsg(db), "a run's metric is stored once"));
+    assert_int_equal(query_int(db, "SELECT count(*) FROM metric_once"), 0);
     store_close(s);
 }
 
@@ -2063,6 +2103,7 @@ int main(void)
         cmocka_unit_test(a_built_in_metric_in_another_unit_stops_the_migration_untouched),
         cmocka_unit_test(metrics_of_a_deleted_run_do_not_stop_the_migration),
         cmocka_unit_test(the_metric_view_takes_user_metrics_of_two_runs_and_updates_of_any_column),
+        cmocka_unit_test(insert_or_ignore_and_or_replace_act_on_the_view_as_on_the_table),
         cmocka_unit_test(a_newer_or_foreign_file_is_refused_untouched),
         cmocka_unit_test(histories_read_back_within_the_codecs_bound_and_old_ones_exactly),
         cmocka_unit_test(a_locked_database_is_said_and_nothing_is_written),

@@ -123,6 +123,14 @@ CREATE TABLE user_metric (
     PRIMARY KEY (run_id, name)
 ) STRICT, WITHOUT ROWID;
 
+-- Always empty: the view's INSERT of a row the run has writes NULL here (metric_insert), so that
+-- the statement's conflict policy decides, as it did for the table's key: an error (plain INSERT,
+-- OR ABORT, OR FAIL, OR ROLLBACK), the row left out (OR IGNORE) or put in place of the old one
+-- (OR REPLACE: the column's default, deleted again by the trigger).
+CREATE TABLE metric_once (
+    "a run's metric is stored once" INTEGER NOT NULL DEFAULT 1
+) STRICT;
+
 -- A row of a built-in metric's name in another unit (a user metric named so before the built-in
 -- metric existed, or a row written with sqlite3) has no place: run_metric holds SI values. The
 -- migration stops there, naming it (droptest_migration_refuses, store.c), the file untouched.
@@ -267,9 +275,10 @@ BEGIN
      WHERE NEW.value IS NULL;
     SELECT RAISE(ABORT, 'metric: a built-in metric is stored in its SI unit, the unit metric_kind gives it')
       FROM metric_kind k WHERE k.name = NEW.name AND k.position IS NOT NULL AND k.unit IS NOT NEW.unit;
-    SELECT RAISE(ABORT, 'UNIQUE constraint failed: metric.run_id, metric.name')
-     WHERE EXISTS (SELECT 1 FROM metric WHERE run_id = NEW.run_id AND name = NEW.name);
     INSERT INTO run_metric (run_id) VALUES (NEW.run_id) ON CONFLICT (run_id) DO NOTHING;
+    -- a row the run has: refused, left out (changes() 0 below) or replaced (1), as said above
+    INSERT INTO metric_once SELECT NULL
+     WHERE EXISTS (SELECT 1 FROM metric WHERE run_id = NEW.run_id AND name = NEW.name);
     UPDATE run_metric SET
                 max_cg_displacement = iif(NEW.name = 'max_cg_displacement', NEW.value, max_cg_displacement),
                 time_max_cg_displacement = iif(NEW.name = 'time_max_cg_displacement', NEW.value, time_max_cg_displacement),
@@ -318,7 +327,9 @@ BEGIN
                 energy_deviation = iif(NEW.name = 'energy_deviation', NEW.value, energy_deviation),
                 lift_from_energy = iif(NEW.name = 'lift_from_energy', NEW.value, lift_from_energy)
      WHERE run_id = NEW.run_id
-       AND EXISTS (SELECT 1 FROM metric_kind k WHERE k.name = NEW.name AND k.position IS NOT NULL);
+       AND EXISTS (SELECT 1 FROM metric_kind k WHERE k.name = NEW.name AND k.position IS NOT NULL)
+       AND (changes() = 1 OR NOT EXISTS (SELECT 1 FROM metric WHERE run_id = NEW.run_id AND name = NEW.name));
+    DELETE FROM metric_once;
     INSERT INTO metric_kind (name) VALUES (NEW.name) ON CONFLICT (name) DO NOTHING;
     INSERT INTO user_metric (run_id, name, value, unit)
     SELECT NEW.run_id, NEW.name, NEW.value, NEW.unit
