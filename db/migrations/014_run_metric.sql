@@ -208,62 +208,69 @@ DROP TABLE metric;
 
 -- The long form: a row a run and metric that has a value. A built-in metric's value is its
 -- column of run_metric (the CASE below, by the position metric_kind gives it); a user metric's
--- is its row of user_metric. A query on a run (run_id = ?) reads one row of run_metric, one
--- on a metric (name = ?) one column of each.
+-- is its row of user_metric, looked up for a user metric's kind only. A query on a run (run_id =
+-- ?) reads one row of run_metric, one on a metric (name = ?) one column of each. The join's order
+-- is SQLite's to choose: a GROUP BY name reads the kinds in their order, each over the runs, and
+-- sorts nothing (100 000 runs: 1.6 s; the old table 1.35 s; the runs first 8.6 s).
 CREATE VIEW metric (run_id, name, value, unit) AS
 SELECT run_id, name, value, unit
-  FROM (SELECT m.run_id, k.name, coalesce(k.unit, u.unit) AS unit,
-               coalesce(CASE k.position
-                WHEN 1 THEN m.max_cg_displacement
-                WHEN 2 THEN m.time_max_cg_displacement
-                WHEN 3 THEN m.max_stroke
-                WHEN 4 THEN m.time_max_stroke
-                WHEN 5 THEN m.max_tire_force
-                WHEN 6 THEN m.time_max_tire_force
-                WHEN 7 THEN m.max_strut_force
-                WHEN 8 THEN m.time_max_strut_force
-                WHEN 9 THEN m.max_tire_deflection
-                WHEN 10 THEN m.system_energy
-                WHEN 11 THEN m.strut_energy
-                WHEN 12 THEN m.strut_efficiency
-                WHEN 13 THEN m.system_efficiency
-                WHEN 14 THEN m.load_factor
-                WHEN 15 THEN m.energy_residual
-                WHEN 16 THEN m.sink_speed_contact
-                WHEN 17 THEN m.time_contact
-                WHEN 18 THEN m.lift
-                WHEN 19 THEN m.drop_mass
-                WHEN 20 THEN m.effective_mass
-                WHEN 21 THEN m.effective_mass_iterations
-                WHEN 22 THEN m.settled
-                WHEN 23 THEN m.end_time
-                WHEN 24 THEN m.lift_work
-                WHEN 25 THEN m.rebound
-                WHEN 26 THEN m.history_residual
-                WHEN 27 THEN m.release_height
-                WHEN 28 THEN m.lift_contact
-                WHEN 29 THEN m.lift_rise_time
-                WHEN 30 THEN m.lift_max_ratio
-                WHEN 31 THEN m.lift_min_ratio
-                WHEN 32 THEN m.lift_pressure
-                WHEN 33 THEN m.lift_setpoint_ratio
-                WHEN 34 THEN m.actuator_travel
-                WHEN 35 THEN m.max_drag_load
-                WHEN 36 THEN m.time_max_drag_load
-                WHEN 37 THEN m.spin_up_time
-                WHEN 38 THEN m.max_aft_deflection
-                WHEN 39 THEN m.max_spring_back
-                WHEN 40 THEN m.platform_friction_work
-                WHEN 41 THEN m.guide_friction_work
-                WHEN 42 THEN m.sink_speed_deviation
-                WHEN 43 THEN m.attitude_change
-                WHEN 44 THEN m.force_deviation
-                WHEN 45 THEN m.energy_deviation
-                WHEN 46 THEN m.lift_from_energy
-               END, u.value) AS value
-          FROM run_metric m CROSS JOIN metric_kind k
-          LEFT JOIN user_metric u
-            ON k.position IS NULL AND u.run_id = m.run_id AND u.name = k.name)
+  FROM (SELECT m.run_id, k.name,
+               CASE WHEN k.position IS NULL
+                    THEN (SELECT u.unit FROM user_metric u
+                           WHERE u.run_id = m.run_id AND u.name = k.name)
+                    ELSE k.unit END AS unit,
+               CASE WHEN k.position IS NULL
+                    THEN (SELECT u.value FROM user_metric u
+                           WHERE u.run_id = m.run_id AND u.name = k.name)
+                    ELSE CASE k.position
+                    WHEN 1 THEN m.max_cg_displacement
+                    WHEN 2 THEN m.time_max_cg_displacement
+                    WHEN 3 THEN m.max_stroke
+                    WHEN 4 THEN m.time_max_stroke
+                    WHEN 5 THEN m.max_tire_force
+                    WHEN 6 THEN m.time_max_tire_force
+                    WHEN 7 THEN m.max_strut_force
+                    WHEN 8 THEN m.time_max_strut_force
+                    WHEN 9 THEN m.max_tire_deflection
+                    WHEN 10 THEN m.system_energy
+                    WHEN 11 THEN m.strut_energy
+                    WHEN 12 THEN m.strut_efficiency
+                    WHEN 13 THEN m.system_efficiency
+                    WHEN 14 THEN m.load_factor
+                    WHEN 15 THEN m.energy_residual
+                    WHEN 16 THEN m.sink_speed_contact
+                    WHEN 17 THEN m.time_contact
+                    WHEN 18 THEN m.lift
+                    WHEN 19 THEN m.drop_mass
+                    WHEN 20 THEN m.effective_mass
+                    WHEN 21 THEN m.effective_mass_iterations
+                    WHEN 22 THEN m.settled
+                    WHEN 23 THEN m.end_time
+                    WHEN 24 THEN m.lift_work
+                    WHEN 25 THEN m.rebound
+                    WHEN 26 THEN m.history_residual
+                    WHEN 27 THEN m.release_height
+                    WHEN 28 THEN m.lift_contact
+                    WHEN 29 THEN m.lift_rise_time
+                    WHEN 30 THEN m.lift_max_ratio
+                    WHEN 31 THEN m.lift_min_ratio
+                    WHEN 32 THEN m.lift_pressure
+                    WHEN 33 THEN m.lift_setpoint_ratio
+                    WHEN 34 THEN m.actuator_travel
+                    WHEN 35 THEN m.max_drag_load
+                    WHEN 36 THEN m.time_max_drag_load
+                    WHEN 37 THEN m.spin_up_time
+                    WHEN 38 THEN m.max_aft_deflection
+                    WHEN 39 THEN m.max_spring_back
+                    WHEN 40 THEN m.platform_friction_work
+                    WHEN 41 THEN m.guide_friction_work
+                    WHEN 42 THEN m.sink_speed_deviation
+                    WHEN 43 THEN m.attitude_change
+                    WHEN 44 THEN m.force_deviation
+                    WHEN 45 THEN m.energy_deviation
+                    WHEN 46 THEN m.lift_from_energy
+                    END END AS value
+          FROM run_metric m JOIN metric_kind k)
  WHERE value IS NOT NULL;
 
 -- Writes to the long form, as the table took them: a row of a built-in metric sets (or clears)
