@@ -273,6 +273,65 @@ SELECT run_id, name, value, unit
           FROM run_metric m JOIN metric_kind k)
  WHERE value IS NOT NULL;
 
+-- A built-in metric's cell of a run's row of run_metric, as a row: what the metric view's
+-- triggers below write a built-in metric's value through (NULL clears it), the one place that
+-- names each column's name in a write.
+CREATE VIEW metric_slot (run_id, name, value) AS
+SELECT m.run_id, k.name, NULL
+  FROM run_metric m JOIN metric_kind k ON k.position IS NOT NULL;
+
+CREATE TRIGGER metric_slot_update INSTEAD OF UPDATE OF value ON metric_slot
+BEGIN
+    UPDATE run_metric SET
+                max_cg_displacement = iif(OLD.name = 'max_cg_displacement', NEW.value, max_cg_displacement),
+                time_max_cg_displacement = iif(OLD.name = 'time_max_cg_displacement', NEW.value, time_max_cg_displacement),
+                max_stroke = iif(OLD.name = 'max_stroke', NEW.value, max_stroke),
+                time_max_stroke = iif(OLD.name = 'time_max_stroke', NEW.value, time_max_stroke),
+                max_tire_force = iif(OLD.name = 'max_tire_force', NEW.value, max_tire_force),
+                time_max_tire_force = iif(OLD.name = 'time_max_tire_force', NEW.value, time_max_tire_force),
+                max_strut_force = iif(OLD.name = 'max_strut_force', NEW.value, max_strut_force),
+                time_max_strut_force = iif(OLD.name = 'time_max_strut_force', NEW.value, time_max_strut_force),
+                max_tire_deflection = iif(OLD.name = 'max_tire_deflection', NEW.value, max_tire_deflection),
+                system_energy = iif(OLD.name = 'system_energy', NEW.value, system_energy),
+                strut_energy = iif(OLD.name = 'strut_energy', NEW.value, strut_energy),
+                strut_efficiency = iif(OLD.name = 'strut_efficiency', NEW.value, strut_efficiency),
+                system_efficiency = iif(OLD.name = 'system_efficiency', NEW.value, system_efficiency),
+                load_factor = iif(OLD.name = 'load_factor', NEW.value, load_factor),
+                energy_residual = iif(OLD.name = 'energy_residual', NEW.value, energy_residual),
+                sink_speed_contact = iif(OLD.name = 'sink_speed_contact', NEW.value, sink_speed_contact),
+                time_contact = iif(OLD.name = 'time_contact', NEW.value, time_contact),
+                lift = iif(OLD.name = 'lift', NEW.value, lift),
+                drop_mass = iif(OLD.name = 'drop_mass', NEW.value, drop_mass),
+                effective_mass = iif(OLD.name = 'effective_mass', NEW.value, effective_mass),
+                effective_mass_iterations = iif(OLD.name = 'effective_mass_iterations', NEW.value, effective_mass_iterations),
+                settled = iif(OLD.name = 'settled', NEW.value, settled),
+                end_time = iif(OLD.name = 'end_time', NEW.value, end_time),
+                lift_work = iif(OLD.name = 'lift_work', NEW.value, lift_work),
+                rebound = iif(OLD.name = 'rebound', NEW.value, rebound),
+                history_residual = iif(OLD.name = 'history_residual', NEW.value, history_residual),
+                release_height = iif(OLD.name = 'release_height', NEW.value, release_height),
+                lift_contact = iif(OLD.name = 'lift_contact', NEW.value, lift_contact),
+                lift_rise_time = iif(OLD.name = 'lift_rise_time', NEW.value, lift_rise_time),
+                lift_max_ratio = iif(OLD.name = 'lift_max_ratio', NEW.value, lift_max_ratio),
+                lift_min_ratio = iif(OLD.name = 'lift_min_ratio', NEW.value, lift_min_ratio),
+                lift_pressure = iif(OLD.name = 'lift_pressure', NEW.value, lift_pressure),
+                lift_setpoint_ratio = iif(OLD.name = 'lift_setpoint_ratio', NEW.value, lift_setpoint_ratio),
+                actuator_travel = iif(OLD.name = 'actuator_travel', NEW.value, actuator_travel),
+                max_drag_load = iif(OLD.name = 'max_drag_load', NEW.value, max_drag_load),
+                time_max_drag_load = iif(OLD.name = 'time_max_drag_load', NEW.value, time_max_drag_load),
+                spin_up_time = iif(OLD.name = 'spin_up_time', NEW.value, spin_up_time),
+                max_aft_deflection = iif(OLD.name = 'max_aft_deflection', NEW.value, max_aft_deflection),
+                max_spring_back = iif(OLD.name = 'max_spring_back', NEW.value, max_spring_back),
+                platform_friction_work = iif(OLD.name = 'platform_friction_work', NEW.value, platform_friction_work),
+                guide_friction_work = iif(OLD.name = 'guide_friction_work', NEW.value, guide_friction_work),
+                sink_speed_deviation = iif(OLD.name = 'sink_speed_deviation', NEW.value, sink_speed_deviation),
+                attitude_change = iif(OLD.name = 'attitude_change', NEW.value, attitude_change),
+                force_deviation = iif(OLD.name = 'force_deviation', NEW.value, force_deviation),
+                energy_deviation = iif(OLD.name = 'energy_deviation', NEW.value, energy_deviation),
+                lift_from_energy = iif(OLD.name = 'lift_from_energy', NEW.value, lift_from_energy)
+     WHERE run_id = OLD.run_id;
+END;
+
 -- Writes to the long form, as the table took them: a row of a built-in metric sets (or clears)
 -- its column, in its SI unit only; another name is a user metric. A run's row of run_metric
 -- exists when it has a metric (a user metric's row needs it, for the view to show it).
@@ -286,55 +345,8 @@ BEGIN
     -- a row the run has: refused, left out (changes() 0 below) or replaced (1), as said above
     INSERT INTO metric_once SELECT NULL
      WHERE EXISTS (SELECT 1 FROM metric WHERE run_id = NEW.run_id AND name = NEW.name);
-    UPDATE run_metric SET
-                max_cg_displacement = iif(NEW.name = 'max_cg_displacement', NEW.value, max_cg_displacement),
-                time_max_cg_displacement = iif(NEW.name = 'time_max_cg_displacement', NEW.value, time_max_cg_displacement),
-                max_stroke = iif(NEW.name = 'max_stroke', NEW.value, max_stroke),
-                time_max_stroke = iif(NEW.name = 'time_max_stroke', NEW.value, time_max_stroke),
-                max_tire_force = iif(NEW.name = 'max_tire_force', NEW.value, max_tire_force),
-                time_max_tire_force = iif(NEW.name = 'time_max_tire_force', NEW.value, time_max_tire_force),
-                max_strut_force = iif(NEW.name = 'max_strut_force', NEW.value, max_strut_force),
-                time_max_strut_force = iif(NEW.name = 'time_max_strut_force', NEW.value, time_max_strut_force),
-                max_tire_deflection = iif(NEW.name = 'max_tire_deflection', NEW.value, max_tire_deflection),
-                system_energy = iif(NEW.name = 'system_energy', NEW.value, system_energy),
-                strut_energy = iif(NEW.name = 'strut_energy', NEW.value, strut_energy),
-                strut_efficiency = iif(NEW.name = 'strut_efficiency', NEW.value, strut_efficiency),
-                system_efficiency = iif(NEW.name = 'system_efficiency', NEW.value, system_efficiency),
-                load_factor = iif(NEW.name = 'load_factor', NEW.value, load_factor),
-                energy_residual = iif(NEW.name = 'energy_residual', NEW.value, energy_residual),
-                sink_speed_contact = iif(NEW.name = 'sink_speed_contact', NEW.value, sink_speed_contact),
-                time_contact = iif(NEW.name = 'time_contact', NEW.value, time_contact),
-                lift = iif(NEW.name = 'lift', NEW.value, lift),
-                drop_mass = iif(NEW.name = 'drop_mass', NEW.value, drop_mass),
-                effective_mass = iif(NEW.name = 'effective_mass', NEW.value, effective_mass),
-                effective_mass_iterations = iif(NEW.name = 'effective_mass_iterations', NEW.value, effective_mass_iterations),
-                settled = iif(NEW.name = 'settled', NEW.value, settled),
-                end_time = iif(NEW.name = 'end_time', NEW.value, end_time),
-                lift_work = iif(NEW.name = 'lift_work', NEW.value, lift_work),
-                rebound = iif(NEW.name = 'rebound', NEW.value, rebound),
-                history_residual = iif(NEW.name = 'history_residual', NEW.value, history_residual),
-                release_height = iif(NEW.name = 'release_height', NEW.value, release_height),
-                lift_contact = iif(NEW.name = 'lift_contact', NEW.value, lift_contact),
-                lift_rise_time = iif(NEW.name = 'lift_rise_time', NEW.value, lift_rise_time),
-                lift_max_ratio = iif(NEW.name = 'lift_max_ratio', NEW.value, lift_max_ratio),
-                lift_min_ratio = iif(NEW.name = 'lift_min_ratio', NEW.value, lift_min_ratio),
-                lift_pressure = iif(NEW.name = 'lift_pressure', NEW.value, lift_pressure),
-                lift_setpoint_ratio = iif(NEW.name = 'lift_setpoint_ratio', NEW.value, lift_setpoint_ratio),
-                actuator_travel = iif(NEW.name = 'actuator_travel', NEW.value, actuator_travel),
-                max_drag_load = iif(NEW.name = 'max_drag_load', NEW.value, max_drag_load),
-                time_max_drag_load = iif(NEW.name = 'time_max_drag_load', NEW.value, time_max_drag_load),
-                spin_up_time = iif(NEW.name = 'spin_up_time', NEW.value, spin_up_time),
-                max_aft_deflection = iif(NEW.name = 'max_aft_deflection', NEW.value, max_aft_deflection),
-                max_spring_back = iif(NEW.name = 'max_spring_back', NEW.value, max_spring_back),
-                platform_friction_work = iif(NEW.name = 'platform_friction_work', NEW.value, platform_friction_work),
-                guide_friction_work = iif(NEW.name = 'guide_friction_work', NEW.value, guide_friction_work),
-                sink_speed_deviation = iif(NEW.name = 'sink_speed_deviation', NEW.value, sink_speed_deviation),
-                attitude_change = iif(NEW.name = 'attitude_change', NEW.value, attitude_change),
-                force_deviation = iif(NEW.name = 'force_deviation', NEW.value, force_deviation),
-                energy_deviation = iif(NEW.name = 'energy_deviation', NEW.value, energy_deviation),
-                lift_from_energy = iif(NEW.name = 'lift_from_energy', NEW.value, lift_from_energy)
-     WHERE run_id = NEW.run_id
-       AND EXISTS (SELECT 1 FROM metric_kind k WHERE k.name = NEW.name AND k.position IS NOT NULL)
+    UPDATE metric_slot SET value = NEW.value
+     WHERE run_id = NEW.run_id AND name = NEW.name
        AND (changes() = 1 OR NOT EXISTS (SELECT 1 FROM metric WHERE run_id = NEW.run_id AND name = NEW.name));
     DELETE FROM metric_once;
     INSERT INTO metric_kind (name) VALUES (NEW.name) ON CONFLICT (name) DO NOTHING;
@@ -345,55 +357,7 @@ END;
 
 CREATE TRIGGER metric_delete INSTEAD OF DELETE ON metric
 BEGIN
-    UPDATE run_metric SET
-                max_cg_displacement = iif(OLD.name = 'max_cg_displacement', NULL, max_cg_displacement),
-                time_max_cg_displacement = iif(OLD.name = 'time_max_cg_displacement', NULL, time_max_cg_displacement),
-                max_stroke = iif(OLD.name = 'max_stroke', NULL, max_stroke),
-                time_max_stroke = iif(OLD.name = 'time_max_stroke', NULL, time_max_stroke),
-                max_tire_force = iif(OLD.name = 'max_tire_force', NULL, max_tire_force),
-                time_max_tire_force = iif(OLD.name = 'time_max_tire_force', NULL, time_max_tire_force),
-                max_strut_force = iif(OLD.name = 'max_strut_force', NULL, max_strut_force),
-                time_max_strut_force = iif(OLD.name = 'time_max_strut_force', NULL, time_max_strut_force),
-                max_tire_deflection = iif(OLD.name = 'max_tire_deflection', NULL, max_tire_deflection),
-                system_energy = iif(OLD.name = 'system_energy', NULL, system_energy),
-                strut_energy = iif(OLD.name = 'strut_energy', NULL, strut_energy),
-                strut_efficiency = iif(OLD.name = 'strut_efficiency', NULL, strut_efficiency),
-                system_efficiency = iif(OLD.name = 'system_efficiency', NULL, system_efficiency),
-                load_factor = iif(OLD.name = 'load_factor', NULL, load_factor),
-                energy_residual = iif(OLD.name = 'energy_residual', NULL, energy_residual),
-                sink_speed_contact = iif(OLD.name = 'sink_speed_contact', NULL, sink_speed_contact),
-                time_contact = iif(OLD.name = 'time_contact', NULL, time_contact),
-                lift = iif(OLD.name = 'lift', NULL, lift),
-                drop_mass = iif(OLD.name = 'drop_mass', NULL, drop_mass),
-                effective_mass = iif(OLD.name = 'effective_mass', NULL, effective_mass),
-                effective_mass_iterations = iif(OLD.name = 'effective_mass_iterations', NULL, effective_mass_iterations),
-                settled = iif(OLD.name = 'settled', NULL, settled),
-                end_time = iif(OLD.name = 'end_time', NULL, end_time),
-                lift_work = iif(OLD.name = 'lift_work', NULL, lift_work),
-                rebound = iif(OLD.name = 'rebound', NULL, rebound),
-                history_residual = iif(OLD.name = 'history_residual', NULL, history_residual),
-                release_height = iif(OLD.name = 'release_height', NULL, release_height),
-                lift_contact = iif(OLD.name = 'lift_contact', NULL, lift_contact),
-                lift_rise_time = iif(OLD.name = 'lift_rise_time', NULL, lift_rise_time),
-                lift_max_ratio = iif(OLD.name = 'lift_max_ratio', NULL, lift_max_ratio),
-                lift_min_ratio = iif(OLD.name = 'lift_min_ratio', NULL, lift_min_ratio),
-                lift_pressure = iif(OLD.name = 'lift_pressure', NULL, lift_pressure),
-                lift_setpoint_ratio = iif(OLD.name = 'lift_setpoint_ratio', NULL, lift_setpoint_ratio),
-                actuator_travel = iif(OLD.name = 'actuator_travel', NULL, actuator_travel),
-                max_drag_load = iif(OLD.name = 'max_drag_load', NULL, max_drag_load),
-                time_max_drag_load = iif(OLD.name = 'time_max_drag_load', NULL, time_max_drag_load),
-                spin_up_time = iif(OLD.name = 'spin_up_time', NULL, spin_up_time),
-                max_aft_deflection = iif(OLD.name = 'max_aft_deflection', NULL, max_aft_deflection),
-                max_spring_back = iif(OLD.name = 'max_spring_back', NULL, max_spring_back),
-                platform_friction_work = iif(OLD.name = 'platform_friction_work', NULL, platform_friction_work),
-                guide_friction_work = iif(OLD.name = 'guide_friction_work', NULL, guide_friction_work),
-                sink_speed_deviation = iif(OLD.name = 'sink_speed_deviation', NULL, sink_speed_deviation),
-                attitude_change = iif(OLD.name = 'attitude_change', NULL, attitude_change),
-                force_deviation = iif(OLD.name = 'force_deviation', NULL, force_deviation),
-                energy_deviation = iif(OLD.name = 'energy_deviation', NULL, energy_deviation),
-                lift_from_energy = iif(OLD.name = 'lift_from_energy', NULL, lift_from_energy)
-     WHERE run_id = OLD.run_id
-       AND EXISTS (SELECT 1 FROM metric_kind k WHERE k.name = OLD.name AND k.position IS NOT NULL);
+    UPDATE metric_slot SET value = NULL WHERE run_id = OLD.run_id AND name = OLD.name;
     DELETE FROM user_metric WHERE run_id = OLD.run_id AND name = OLD.name;
 END;
 
@@ -410,55 +374,7 @@ CREATE TRIGGER metric_update INSTEAD OF UPDATE ON metric
   WHEN NEW.run_id IS OLD.run_id AND NEW.name IS OLD.name AND NEW.unit IS OLD.unit
 BEGIN
     SELECT RAISE(ABORT, 'metric: a value of NULL (delete the row instead)') WHERE NEW.value IS NULL;
-    UPDATE run_metric SET
-                max_cg_displacement = iif(NEW.name = 'max_cg_displacement', NEW.value, max_cg_displacement),
-                time_max_cg_displacement = iif(NEW.name = 'time_max_cg_displacement', NEW.value, time_max_cg_displacement),
-                max_stroke = iif(NEW.name = 'max_stroke', NEW.value, max_stroke),
-                time_max_stroke = iif(NEW.name = 'time_max_stroke', NEW.value, time_max_stroke),
-                max_tire_force = iif(NEW.name = 'max_tire_force', NEW.value, max_tire_force),
-                time_max_tire_force = iif(NEW.name = 'time_max_tire_force', NEW.value, time_max_tire_force),
-                max_strut_force = iif(NEW.name = 'max_strut_force', NEW.value, max_strut_force),
-                time_max_strut_force = iif(NEW.name = 'time_max_strut_force', NEW.value, time_max_strut_force),
-                max_tire_deflection = iif(NEW.name = 'max_tire_deflection', NEW.value, max_tire_deflection),
-                system_energy = iif(NEW.name = 'system_energy', NEW.value, system_energy),
-                strut_energy = iif(NEW.name = 'strut_energy', NEW.value, strut_energy),
-                strut_efficiency = iif(NEW.name = 'strut_efficiency', NEW.value, strut_efficiency),
-                system_efficiency = iif(NEW.name = 'system_efficiency', NEW.value, system_efficiency),
-                load_factor = iif(NEW.name = 'load_factor', NEW.value, load_factor),
-                energy_residual = iif(NEW.name = 'energy_residual', NEW.value, energy_residual),
-                sink_speed_contact = iif(NEW.name = 'sink_speed_contact', NEW.value, sink_speed_contact),
-                time_contact = iif(NEW.name = 'time_contact', NEW.value, time_contact),
-                lift = iif(NEW.name = 'lift', NEW.value, lift),
-                drop_mass = iif(NEW.name = 'drop_mass', NEW.value, drop_mass),
-                effective_mass = iif(NEW.name = 'effective_mass', NEW.value, effective_mass),
-                effective_mass_iterations = iif(NEW.name = 'effective_mass_iterations', NEW.value, effective_mass_iterations),
-                settled = iif(NEW.name = 'settled', NEW.value, settled),
-                end_time = iif(NEW.name = 'end_time', NEW.value, end_time),
-                lift_work = iif(NEW.name = 'lift_work', NEW.value, lift_work),
-                rebound = iif(NEW.name = 'rebound', NEW.value, rebound),
-                history_residual = iif(NEW.name = 'history_residual', NEW.value, history_residual),
-                release_height = iif(NEW.name = 'release_height', NEW.value, release_height),
-                lift_contact = iif(NEW.name = 'lift_contact', NEW.value, lift_contact),
-                lift_rise_time = iif(NEW.name = 'lift_rise_time', NEW.value, lift_rise_time),
-                lift_max_ratio = iif(NEW.name = 'lift_max_ratio', NEW.value, lift_max_ratio),
-                lift_min_ratio = iif(NEW.name = 'lift_min_ratio', NEW.value, lift_min_ratio),
-                lift_pressure = iif(NEW.name = 'lift_pressure', NEW.value, lift_pressure),
-                lift_setpoint_ratio = iif(NEW.name = 'lift_setpoint_ratio', NEW.value, lift_setpoint_ratio),
-                actuator_travel = iif(NEW.name = 'actuator_travel', NEW.value, actuator_travel),
-                max_drag_load = iif(NEW.name = 'max_drag_load', NEW.value, max_drag_load),
-                time_max_drag_load = iif(NEW.name = 'time_max_drag_load', NEW.value, time_max_drag_load),
-                spin_up_time = iif(NEW.name = 'spin_up_time', NEW.value, spin_up_time),
-                max_aft_deflection = iif(NEW.name = 'max_aft_deflection', NEW.value, max_aft_deflection),
-                max_spring_back = iif(NEW.name = 'max_spring_back', NEW.value, max_spring_back),
-                platform_friction_work = iif(NEW.name = 'platform_friction_work', NEW.value, platform_friction_work),
-                guide_friction_work = iif(NEW.name = 'guide_friction_work', NEW.value, guide_friction_work),
-                sink_speed_deviation = iif(NEW.name = 'sink_speed_deviation', NEW.value, sink_speed_deviation),
-                attitude_change = iif(NEW.name = 'attitude_change', NEW.value, attitude_change),
-                force_deviation = iif(NEW.name = 'force_deviation', NEW.value, force_deviation),
-                energy_deviation = iif(NEW.name = 'energy_deviation', NEW.value, energy_deviation),
-                lift_from_energy = iif(NEW.name = 'lift_from_energy', NEW.value, lift_from_energy)
-     WHERE run_id = OLD.run_id
-       AND EXISTS (SELECT 1 FROM metric_kind k WHERE k.name = OLD.name AND k.position IS NOT NULL);
+    UPDATE metric_slot SET value = NEW.value WHERE run_id = OLD.run_id AND name = OLD.name;
     UPDATE user_metric SET value = NEW.value WHERE run_id = OLD.run_id AND name = OLD.name;
 END;
 -- The views that read the metric table, again: run_overview and table34 take their columns of
