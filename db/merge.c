@@ -50,16 +50,30 @@ static int step_text(sqlite3 *db, const char *sql, const char *text, int64_t id)
     return rc;
 }
 
-static int attach(sqlite3 *db, const char *path, char *err, size_t errlen)
+/* Attaches the file at path as schema ("shard", or "shardK" for merge_copy's K-th). */
+static int attach(sqlite3 *db, const char *path, const char *schema, char *err, size_t errlen)
 {
-    if (step_text(db, "ATTACH ?1 AS shard", path, 0) == SQLITE_DONE) return 0;
+    sqlite3_stmt *st = NULL;
+    int rc = sqlite3_prepare_v2(db, "ATTACH ?1 AS ?2", -1, &st, NULL);
+    if (rc == SQLITE_OK) {
+        sqlite3_bind_text(st, 1, path, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(st, 2, schema, -1, SQLITE_TRANSIENT);
+        rc = sqlite3_step(st);
+    }
+    sqlite3_finalize(st);
+    if (rc == SQLITE_DONE) return 0;
     snprintf(err, errlen, "%s: cannot attach: %s", path, sqlite3_errmsg(db));
     return -1;
 }
 
-static void detach(sqlite3 *db)
+static void detach(sqlite3 *db, const char *schema)
 {
-    sqlite3_exec(db, "DETACH shard", NULL, NULL, NULL);
+    sqlite3_stmt *st = NULL;
+    if (sqlite3_prepare_v2(db, "DETACH ?1", -1, &st, NULL) == SQLITE_OK) {
+        sqlite3_bind_text(st, 1, schema, -1, SQLITE_TRANSIENT);
+        sqlite3_step(st);
+    }
+    sqlite3_finalize(st);
 }
 
 static char *copy_text(const unsigned char *text)
@@ -141,7 +155,7 @@ int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, 
 {
     sqlite3 *db = store_db(s);
     memset(sh, 0, sizeof *sh);
-    if (attach(db, path, err, errlen)) return -1;
+    if (attach(db, path, "shard", err, errlen)) return -1;
     sqlite3_stmt *st = NULL;
     int rc = sqlite3_prepare_v2(db,
                                 "SELECT campaign_id, name, coalesce(script_sha256, ''), status, "
@@ -193,7 +207,7 @@ int merge_read_shard(struct store *s, const char *path, struct merge_shard *sh, 
     else if (two < 0)
         snprintf(err, errlen, "%s: reading its campaigns: %s", path, sqlite3_errmsg(db));
     if (two) rc = SQLITE_ERROR;
-    detach(db);
+    detach(db, "shard");
     if (rc != SQLITE_DONE) {
         merge_shard_free(sh);
         return -1;
@@ -264,11 +278,11 @@ int merge_stage(struct store *s, int index, const char *path, int64_t shard_camp
                 int64_t campaign_id, long long *staged, char *err, size_t errlen)
 {
     sqlite3 *db = store_db(s);
-    if (attach(db, path, err, errlen)) return -1;
+    if (attach(db, path, "shard", err, errlen)) return -1;
     int rc = run_sql(db, stage_sql, index, shard_campaign, campaign_id, path,
                      "reading its runs' plan keys", err, errlen);
     *staged = sqlite3_changes64(db);
-    detach(db);
+    detach(db, "shard");
     return rc;
 }
 
@@ -557,7 +571,8 @@ static char *in_schema(const char *sql, const char *schema)
         n++;
     char *out = malloc(strlen(sql) + n * (len + 1) + 1), *w = out;
     if (!out) return NULL;
-    for (const char *p = sql, *at; (at = strstr(p, name)) || *p; p = at + sizeof name - 1) {
+    for (const char *p = sql;;) {
+        const char *at = strstr(p, name);
         if (!at) {
             strcpy(w, p);
             return out;
@@ -565,9 +580,8 @@ static char *in_schema(const char *sql, const char *schema)
         memcpy(w, p, (size_t)(at - p));
         w += at - p;
         w += sprintf(w, "%s.", schema);
+        p = at + sizeof name - 1;
     }
-    *w = '\0';
-    return out;
 }
 
 /* Shard index's copy (merge_copy), its file attached as schema. */
@@ -613,17 +627,8 @@ int merge_copy(struct store *s, int first, int n, const char *const *paths,
     }
     for (; attached < n && rc == 0; attached++) {
         snprintf(schema[attached], sizeof schema[attached], "shard%d", attached + 1);
-        sqlite3_stmt *st = NULL;
-        rc = sqlite3_prepare_v2(db, "ATTACH ?1 AS ?2", -1, &st, NULL);
-        if (rc == SQLITE_OK) {
-            sqlite3_bind_text(st, 1, paths[attached], -1, SQLITE_TRANSIENT);
-            sqlite3_bind_text(st, 2, schema[attached], -1, SQLITE_TRANSIENT);
-            rc = sqlite3_step(st) == SQLITE_DONE ? 0 : -1;
-        }
-        if (rc) snprintf(err, errlen, "%s: cannot attach: %s", paths[attached], sqlite3_errmsg(db));
-        sqlite3_finalize(st);
+        if ((rc = attach(db, paths[attached], schema[attached], err, errlen))) break;
     }
-    if (rc) attached--; /* the one that failed */
     if (rc == 0)
         /* deferred: the store (the merge's own file) is locked for writing as it is first
          * written, the shards only for reading (BEGIN IMMEDIATE would lock each attached file
@@ -641,11 +646,8 @@ int merge_copy(struct store *s, int first, int n, const char *const *paths,
     if (rc == 0)
         rc = run_sql(db, "COMMIT", 0, 0, 0, paths[n - 1], "committing the merge", err, errlen);
     if (rc) sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
-    for (int i = 0; i < attached; i++) {
-        char sql[32];
-        snprintf(sql, sizeof sql, "DETACH shard%d", i + 1); /* schema[i] */
-        sqlite3_exec(db, sql, NULL, NULL, NULL);
-    }
+    for (int i = 0; i < attached; i++)
+        detach(db, schema[i]);
     return rc ? -1 : 0;
 }
 
